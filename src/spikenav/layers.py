@@ -1,0 +1,225 @@
+"""Per-edge cost layers, their combination into one planning map, and sensor calibration.
+
+Each layer (Nav2 costmap style) owns one float per directed edge, in [1, 10]: the expected cost
+of entering the edge's target waypoint from its source, as measured by one sensor. A *query*
+picks any subset of layers and combines them at planning time:
+
+1. per edge, sum the chosen layers;
+2. rescale min-max over all edges to [1, 10] (as the authors' released analysis does);
+3. the SWP delay of an edge is ``round(k * w)`` for delay resolution ``k`` (default 1).
+
+``round`` is numpy's round half to even, which is also Python's ``round()``: the released code
+rounds with Python's builtin, and the two agree on every float.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .errors import SpikenavError
+
+COST_MIN = 1.0
+COST_MAX = 10.0
+
+#: The paper's three measured costs and the timeout cost, in the order the authors stored them.
+STANDARD_LAYERS = ("current", "obstacle", "slope", "blocked")
+#: What ``layers=None`` means in a query: the paper plans with all four.
+DEFAULT_QUERY = STANDARD_LAYERS
+
+
+class LayerError(SpikenavError, ValueError):
+    """Unknown layer name, wrong shape, or a value outside [1, 10]."""
+
+
+def rescale(total: np.ndarray, lo: float = COST_MIN, hi: float = COST_MAX) -> np.ndarray:
+    """Min-max rescale to ``[lo, hi]`` over all entries; a constant map becomes all ``lo``.
+
+    A constant map carries no preference, so every edge gets the least cost: planning on it
+    is planning by hop count, which is what an untrained network does.
+    """
+    total = np.asarray(total, dtype=np.float64)
+    if total.size == 0:
+        return total.copy()
+    tmin, tmax = float(total.min()), float(total.max())
+    if not np.isfinite(tmin) or not np.isfinite(tmax):
+        raise LayerError("cost layers contain non-finite values")
+    if tmax - tmin <= 0.0:
+        return np.full_like(total, lo)
+    return lo + (hi - lo) * (total - tmin) / (tmax - tmin)
+
+
+def to_delays(values: np.ndarray, resolution: int = 1) -> np.ndarray:
+    """Integer SWP delays ``round(resolution * values)`` (half to even), at least 1."""
+    if int(resolution) != resolution or resolution < 1:
+        raise LayerError(f"delay resolution must be a positive integer, got {resolution!r}")
+    d = np.rint(np.asarray(values, dtype=np.float64) * int(resolution)).astype(np.int64)
+    return np.maximum(d, 1)
+
+
+@dataclass(frozen=True, eq=False)
+class CostMap:
+    """The planning objective shared by every planner: one combined cost per edge.
+
+    Attributes
+    ----------
+    values : float array, per edge, in [1, 10]
+        The rescaled combination; "normalized cost" of a path is the sum of these.
+    delays : int array, per edge
+        ``round(delay_resolution * values)``: the SWP's axonal delays.
+    layers : tuple of str
+        The layers that were combined.
+    delay_resolution : int
+    """
+
+    values: np.ndarray
+    delays: np.ndarray
+    layers: tuple[str, ...]
+    delay_resolution: int = 1
+
+    def __post_init__(self):
+        for a in (self.values, self.delays):
+            a.setflags(write=False)
+
+
+class CostLayers:
+    """Named per-edge cost layers over one graph's edges.
+
+    Parameters
+    ----------
+    n_edges : int
+        Number of directed edges of the graph the layers belong to.
+    names : sequence of str
+        Layer names; each starts at 1 everywhere (the paper initialises every delay to 1).
+    """
+
+    def __init__(self, n_edges: int, names: Sequence[str] = STANDARD_LAYERS):
+        self.n_edges = int(n_edges)
+        self._names: list[str] = []
+        self._values = np.ones((0, self.n_edges), dtype=np.float64)
+        for name in names:
+            self.add(name)
+
+    # ------------------------------------------------------------------ structure
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._names)
+
+    @property
+    def values(self) -> np.ndarray:
+        """(n_layers, n_edges) array, layer order as ``names``. Writable: learning updates it in place."""
+        return self._values
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._names
+
+    def index(self, name: str) -> int:
+        try:
+            return self._names.index(name)
+        except ValueError:
+            raise LayerError(f"unknown cost layer {name!r}; this model has {', '.join(self._names) or 'none'}") from None
+
+    def add(self, name: str, values: np.ndarray | None = None) -> None:
+        """Add a layer (a user layer is as good as a standard one)."""
+        if not isinstance(name, str) or not name or not name.replace("_", "").isalnum():
+            raise LayerError(f"layer names are non-empty identifiers, got {name!r}")
+        if name in self._names:
+            raise LayerError(f"layer {name!r} already exists")
+        row = np.ones(self.n_edges) if values is None else self._checked(values)
+        self._values = np.vstack([self._values, row[None, :]])
+        self._names.append(name)
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self._values[self.index(name)]
+
+    def __setitem__(self, name: str, values: np.ndarray) -> None:
+        if name not in self._names:
+            self.add(name, values)
+        else:
+            self._values[self.index(name)] = self._checked(values)
+
+    def _checked(self, values) -> np.ndarray:
+        v = np.asarray(values, dtype=np.float64).reshape(-1)
+        if v.shape != (self.n_edges,):
+            raise LayerError(f"a layer has one value per edge ({self.n_edges}), got {v.shape[0]}")
+        if not np.all(np.isfinite(v)) or v.min() < COST_MIN or v.max() > COST_MAX:
+            raise LayerError("layer values must be finite and within [1, 10]")
+        return v.copy()
+
+    def copy(self) -> "CostLayers":
+        other = CostLayers(self.n_edges, ())
+        other._names = list(self._names)
+        other._values = self._values.copy()
+        return other
+
+    # ------------------------------------------------------------------ queries
+    def resolve(self, layers: Iterable[str] | str | None) -> tuple[str, ...]:
+        """Normalise a layer selection (None = the paper's four, or all present if absent)."""
+        if layers is None:
+            chosen = tuple(n for n in DEFAULT_QUERY if n in self._names) or self.names
+        elif isinstance(layers, str):
+            chosen = tuple(s.strip() for s in layers.split(",") if s.strip())
+        else:
+            chosen = tuple(layers)
+        if not chosen:
+            raise LayerError("choose at least one cost layer")
+        for n in chosen:
+            self.index(n)
+        if len(set(chosen)) != len(chosen):
+            raise LayerError(f"a layer is chosen twice in {','.join(chosen)}")
+        return chosen
+
+    def combine(self, layers: Iterable[str] | str | None = None) -> np.ndarray:
+        """Sum the chosen layers per edge and rescale over all edges to [1, 10]."""
+        idx = [self.index(n) for n in self.resolve(layers)]
+        return rescale(self._values[idx].sum(axis=0))
+
+    def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1) -> CostMap:
+        """The combined map and its integer delays for one query."""
+        chosen = self.resolve(layers)
+        values = self.combine(chosen)
+        return CostMap(values, to_delays(values, delay_resolution), chosen, int(delay_resolution))
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Sensor -> cost mapping from calibration drives: mean +/- 2 sd maps linearly onto [1, 10].
+
+    Readings outside the band are clamped first (the paper clamps outliers). A larger reading
+    always means a larger cost.
+    """
+
+    mean: float
+    sd: float
+    n_sd: float = 2.0
+
+    @classmethod
+    def fit(cls, samples: Sequence[float] | np.ndarray, n_sd: float = 2.0) -> "Calibration":
+        s = np.asarray(samples, dtype=np.float64)
+        s = s[np.isfinite(s)]
+        if s.size < 2:
+            raise LayerError("calibration needs at least two finite readings")
+        return cls(float(s.mean()), float(s.std(ddof=1)), n_sd)
+
+    @property
+    def low(self) -> float:
+        return self.mean - self.n_sd * self.sd
+
+    @property
+    def high(self) -> float:
+        return self.mean + self.n_sd * self.sd
+
+    def to_cost(self, reading):
+        """Map readings to costs in [1, 10]; NaN stays NaN (no measurement)."""
+        x = np.asarray(reading, dtype=np.float64)
+        span = self.high - self.low
+        if span <= 0:
+            out = np.where(np.isnan(x), np.nan, COST_MIN)
+        else:
+            out = COST_MIN + (COST_MAX - COST_MIN) * (np.clip(x, self.low, self.high) - self.low) / span
+        return float(out) if out.ndim == 0 else out
+
+    def to_dict(self) -> dict:
+        return {"mean": self.mean, "sd": self.sd, "n_sd": self.n_sd}
