@@ -1,0 +1,97 @@
+"""E-prop delay learning: eligibility traces (Eq. 6) and the delay update (Eq. 5).
+
+Eligibility. A neuron's trace is set to 1 when it spikes and decays by ``e / tau`` per step
+until the goal fires (``tau = 25``), so at the goal's time ``T``::
+
+    e_i = (1 - 1/tau) ** (T - t_i)        for neurons that fired (first spike t_i <= T)
+    e_i = 0                               otherwise
+
+Update. For each waypoint ``i`` the robot entered along the driven path, in order, and each
+layer with a measurement ``m`` there, every delay *into* ``i`` (from each neighbour ``j``)
+moves toward the measured cost::
+
+    D_ji <- D_ji + delta * e_i * (m - D_ji)      (delta = 0.5)
+
+A layer without a measurement for that step (NaN) is left as it is. A timeout sets the
+``blocked`` layer into the waypoint that could not be reached to 10. Results are clamped to
+[1, 10] and stay finite whatever the input.
+
+The paper writes the delay as ``D_ij`` with ``i`` the neuron at the measured location; our
+edges are directed source -> target, so the delays updated are those of edges ``j -> i``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .layers import COST_MAX, COST_MIN, CostLayers
+
+TAU = 25.0
+DELTA = 0.5
+
+
+def eligibility(first_spike: np.ndarray, goal_time: int, tau: float = TAU) -> np.ndarray:
+    """Eligibility of every neuron when the goal fires at ``goal_time`` (Eq. 6)."""
+    if not tau > 0:
+        raise ValueError("tau must be positive")
+    t = np.asarray(first_spike, dtype=np.int64)
+    fired = (t >= 0) & (t <= goal_time)
+    e = np.zeros(t.shape, dtype=np.float64)
+    e[fired] = (1.0 - 1.0 / tau) ** (goal_time - t[fired])
+    return e
+
+
+@njit(cache=True)
+def _update(values, in_indptr, in_edges, nodes, measured, elig, delta, lo, hi):
+    for k in range(nodes.shape[0]):
+        i = nodes[k]
+        rate = delta * elig[i]
+        for layer in range(values.shape[0]):
+            m = measured[k, layer]
+            if not np.isfinite(m):
+                continue
+            for p in range(in_indptr[i], in_indptr[i + 1]):
+                e = in_edges[p]
+                d = values[layer, e] + rate * (m - values[layer, e])
+                values[layer, e] = min(max(d, lo), hi)
+
+
+def update(
+    layers: CostLayers,
+    graph,
+    entered: np.ndarray | list[int],
+    measurements: dict[str, np.ndarray],
+    elig: np.ndarray,
+    delta: float = DELTA,
+    timeout_node: int | None = None,
+) -> None:
+    """Apply Eq. 5 in place for a driven trial.
+
+    Parameters
+    ----------
+    layers : CostLayers
+        Updated in place.
+    graph : WaypointGraph
+    entered : node ids of the waypoints entered, in driving order (the start excluded).
+    measurements : layer name -> cost in [1, 10] per entered waypoint (NaN = not measured).
+        Layers not named are not measured this trial.
+    elig : eligibility per neuron (:func:`eligibility`).
+    delta : learning rate.
+    timeout_node : waypoint the robot failed to reach; ``blocked`` into it becomes 10.
+    """
+    nodes = np.ascontiguousarray(entered, dtype=np.int64)
+    measured = np.full((len(layers.names), len(nodes)), np.nan)
+    for name, vals in measurements.items():
+        vals = np.asarray(vals, dtype=np.float64).reshape(-1)
+        if vals.shape != (len(nodes),):
+            raise ValueError(f"layer {name!r}: one measurement per entered waypoint expected")
+        measured[layers.index(name)] = np.where(np.isfinite(vals), np.clip(vals, COST_MIN, COST_MAX), np.nan)
+    if len(nodes):
+        _update(
+            layers.values, graph.in_indptr, graph.in_edges, nodes, np.ascontiguousarray(measured.T),
+            np.ascontiguousarray(elig, dtype=np.float64), float(delta), COST_MIN, COST_MAX,
+        )
+    if timeout_node is not None:
+        into = graph.in_edges[graph.in_indptr[timeout_node] : graph.in_indptr[timeout_node + 1]]
+        layers.values[layers.index("blocked"), into] = COST_MAX

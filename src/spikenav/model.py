@@ -1,0 +1,132 @@
+"""A learned map: the waypoint graph plus its cost layers, and planning on it."""
+
+from __future__ import annotations
+
+import zlib
+from pathlib import Path
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from .graph import GraphError, WaypointGraph
+from .layers import STANDARD_LAYERS, CostLayers, CostMap
+from .planners.base import PlanResult, make_planner
+
+Cell = tuple[int, int]
+
+
+class Model:
+    """Waypoint graph + named per-edge cost layers (the SWP's delays, before combination).
+
+    Parameters
+    ----------
+    graph : WaypointGraph
+    layers : CostLayers
+        One value per edge of ``graph`` in each layer.
+    meta : dict, optional
+        JSON-serialisable provenance (source, trials, seed, ...), saved with the model.
+    """
+
+    def __init__(self, graph: WaypointGraph, layers: CostLayers | None = None, meta: dict | None = None):
+        if layers is None:
+            layers = CostLayers(graph.n_edges, STANDARD_LAYERS)
+        if layers.n_edges != graph.n_edges:
+            raise GraphError(f"layers have {layers.n_edges} edges, the graph {graph.n_edges}")
+        self.graph = graph
+        self.layers = layers
+        self.meta = dict(meta or {})
+        self._costmaps: dict = {}
+        self._planners: dict = {}
+
+    def __repr__(self) -> str:
+        return f"Model({self.graph!r}, layers={list(self.layers.names)})"
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | Path) -> Path:
+        """Write the model file (NPZ + JSON metadata, atomic; see :mod:`spikenav.io.modelfile`)."""
+        from .io.modelfile import save
+
+        return save(self, path)
+
+    def copy(self) -> "Model":
+        return Model(self.graph, self.layers.copy(), meta=dict(self.meta))
+
+    # ------------------------------------------------------------------ planning
+    def node(self, where: Cell | int) -> int:
+        """Node id from ``(row, col)`` (or an id, passed through after a range check)."""
+        if isinstance(where, (int, np.integer)) and not isinstance(where, bool):
+            if not 0 <= int(where) < self.graph.n_nodes:
+                raise GraphError(f"node id {where} out of range")
+            return int(where)
+        return self.graph.node(where)
+
+    def _fingerprint(self) -> int:
+        # Layers are mutated in place by learning; a checksum tells when cached maps are stale.
+        return zlib.crc32(self.layers.values.tobytes()) ^ (len(self.layers.names) << 24)
+
+    def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1) -> CostMap:
+        """The combined cost map for a query (cached until the layers change)."""
+        chosen = self.layers.resolve(layers)
+        key = (chosen, int(delay_resolution), self._fingerprint())
+        cm = self._costmaps.get(key)
+        if cm is None:
+            if len(self._costmaps) > 32:
+                self._costmaps.clear()
+                self._planners.clear()
+            cm = self._costmaps[key] = self.layers.costmap(chosen, delay_resolution)
+        return cm
+
+    def planner(self, planner: str = "swp", layers=None, delay_resolution: int = 1, **options):
+        """A planner built on this model's cost map (cached like :meth:`costmap`)."""
+        cm = self.costmap(layers, delay_resolution)
+        key = (planner, cm.layers, cm.delay_resolution, self._fingerprint(), tuple(sorted(options.items())))
+        p = self._planners.get(key)
+        if p is None:
+            p = self._planners[key] = make_planner(planner, self.graph, cm, **options)
+        return p
+
+    def plan(
+        self,
+        start: Cell | int,
+        goal: Cell | int,
+        layers: Sequence[str] | str | None = None,
+        planner: str = "swp",
+        readout: str = "causal",
+        delay_resolution: int = 1,
+        **options,
+    ) -> PlanResult:
+        """Plan from ``start`` to ``goal`` (``(row, col)`` cells).
+
+        Parameters
+        ----------
+        layers : names of the layers to combine; None = current+obstacle+slope+blocked.
+        planner : registered planner name (see :func:`spikenav.planners.available`).
+        readout : SWP readout, ``"causal"`` or ``"legacy"`` (ignored by other planners).
+        delay_resolution : k in ``delay = round(k * cost)``.
+
+        Raises
+        ------
+        GraphError
+            If a cell has no waypoint.
+        NoPathError
+            If the goal is unreachable.
+        """
+        s, g = self.node(start), self.node(goal)
+        if planner == "swp":
+            options = {"readout": readout, **options}
+        return self.planner(planner, layers, delay_resolution, **options).plan(s, g)
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def grid(cls, rows: int, cols: int, spacing_m: float = 5.0, removed=(), origin=None, rotation_deg: float = 0.0,
+             layers: Sequence[str] = STANDARD_LAYERS, meta: dict | None = None) -> "Model":
+        """An untrained model (every layer 1) on a grid."""
+        graph = WaypointGraph.grid(rows, cols, spacing_m, removed=removed, origin=origin, rotation_deg=rotation_deg)
+        return cls(graph, CostLayers(graph.n_edges, layers), meta=meta)
+
+
+def load(path: str | Path) -> Model:
+    """Read a model file written by :meth:`Model.save`."""
+    from .io.modelfile import load as _load
+
+    return _load(path)

@@ -1,0 +1,1 @@
+"""The Spiking Wavefront Planner: reference dynamics, event-driven engine and readouts."""

@@ -1,0 +1,147 @@
+"""Reference SWP dynamics: Eqs. (1)-(4) of the paper, stepped literally, vectorised with numpy.
+
+State per neuron ``i``: membrane ``v_i``, recovery ``u_i`` and input ``I_i``; per synapse
+``j -> i`` a countdown ``d_ij``. At each step ``t -> t+1``:
+
+* every running countdown decreases by one; a synapse whose countdown reaches 0 delivers
+  one unit of input to its target (Eq. 3);
+* ``v_i(t+1) = u_i(t) + I_i(t+1)`` (Eq. 1); the neuron fires when ``v_i >= 1``;
+* ``u_i(t+1) = beta`` if it fired, else ``min(u_i(t) + 1, 0)`` (Eq. 2);
+* a neuron that fires (re)starts the countdown of each outgoing synapse at ``D`` (Eq. 4).
+
+Timing convention. A spike fired at step ``t`` across a synapse of delay ``D`` arrives at
+step ``t + D``, as the paper's text says ("a spike signal takes D time steps before being
+received"). Eqs. (3)-(4) read literally (countdown set at ``t+1``, input counted one step
+after it reaches 1) would add one extra step per hop, i.e. use ``D + 1``; we follow the text,
+so first-spike times equal least total delays (checked against Dijkstra in the tests).
+
+When a neuron fires twice. After a spike ``u = beta`` and recovers by 1 per step, so at
+``k`` steps after its spike the neuron needs ``1 - min(beta + k - 1, 0)`` coincident inputs to
+fire again. A spike echoed back by a neighbour arrives after a round trip ``D_ij + D_ji``; when
+the round trip is longer than ``|beta|`` (with ``beta = -10``: ``D_ij + D_ji >= 11``) one echo
+re-fires the neuron, and the pair keeps oscillating. Re-firings never reach a neuron that has
+not fired yet (a neuron's first spike already reached all its neighbours), so they change no
+first-spike time. The spike table records every spike; the readouts and the eligibility traces
+use each neuron's *first* spike, the wavefront the paper describes.
+
+Termination. The wave stops at the end of the step in which the goal fires. If no spike is in
+flight toward a neuron that has not fired yet and the goal has not fired, no later step can
+change that: :class:`~spikenav.errors.NoPathError` is raised at once (the released code loops
+forever in this case).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import NoPathError
+
+DEFAULT_BETA = -10
+
+
+@dataclass
+class SpikeTable:
+    """Result of a time-stepped run.
+
+    Attributes
+    ----------
+    times, neurons : int arrays
+        Every spike, in firing order (by time, then neuron id within a step).
+    first_spike : int array
+        First-spike time of each neuron, -1 if it did not fire.
+    goal_time : int
+        Step at which the goal fired (or the last simulated step of a full run).
+    """
+
+    times: np.ndarray
+    neurons: np.ndarray
+    first_spike: np.ndarray
+    goal_time: int
+
+    @property
+    def n_spikes(self) -> int:
+        return len(self.times)
+
+
+def simulate(
+    indptr: np.ndarray,
+    indices: np.ndarray,
+    delays: np.ndarray,
+    source: int,
+    goal: int | None = None,
+    beta: int = DEFAULT_BETA,
+    max_steps: int | None = None,
+) -> SpikeTable:
+    """Step Eqs. (1)-(4) from a spike at ``source`` until ``goal`` fires.
+
+    Parameters
+    ----------
+    indptr, indices : CSR adjacency (edge ``e`` goes ``src(e) -> indices[e]``).
+    delays : int array, one axonal delay ``D >= 1`` per edge.
+    source : neuron whose ``v`` is set to 1 at step 0.
+    goal : neuron whose first spike ends the run; ``None`` runs until every reachable
+        neuron has fired once (re-firings may continue, but cannot reach anyone new).
+    beta : recovery value after a spike (Eq. 2), negative.
+    max_steps : optional safety bound on steps.
+
+    Returns
+    -------
+    SpikeTable
+
+    Raises
+    ------
+    NoPathError
+        If ``goal`` can never fire.
+    """
+    indptr = np.asarray(indptr, dtype=np.int64)
+    indices = np.asarray(indices, dtype=np.int64)
+    delays = np.asarray(delays, dtype=np.int64)
+    n = len(indptr) - 1
+    m = len(indices)
+    if len(delays) != m:
+        raise ValueError(f"one delay per edge expected ({m}), got {len(delays)}")
+    if m and delays.min() < 1:
+        raise ValueError("SWP delays are integers >= 1")
+    if beta >= 0:
+        raise ValueError("beta must be negative")
+    if not (0 <= source < n) or (goal is not None and not (0 <= goal < n)):
+        raise ValueError("source/goal out of range")
+
+    src_of_edge = np.repeat(np.arange(n), np.diff(indptr))
+    countdown = np.zeros(m, dtype=np.int64)  # d_ij per synapse
+    first = np.full(n, -1, dtype=np.int64)
+    times, neurons = [], []
+
+    # Step 0: the start neuron is driven to v = 1; u(-1) = 0 everywhere.
+    t = 0
+    fired = np.zeros(n, dtype=bool)
+    fired[source] = True
+    u = np.where(fired, beta, 0).astype(np.int64)  # Eq. 2 at t = 0
+    while True:
+        ids = np.flatnonzero(fired)
+        if ids.size:
+            times.append(np.full(ids.size, t, dtype=np.int64))
+            neurons.append(ids)
+            first[ids[first[ids] < 0]] = t
+            out = fired[src_of_edge]
+            countdown[out] = delays[out]  # Eq. 4: a spike (re)starts each outgoing countdown
+        if goal is not None and first[goal] >= 0:
+            break
+        in_flight = countdown > 0
+        # Only a spike travelling toward a neuron that never fired can change the outcome.
+        if not np.any(in_flight & (first[indices] < 0)):
+            if goal is not None:
+                raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
+            break
+        if max_steps is not None and t >= max_steps:
+            raise NoPathError(f"goal did not fire within {max_steps} steps")
+        t += 1
+        countdown[in_flight] -= 1
+        arrived = in_flight & (countdown == 0)
+        current = np.bincount(indices[arrived], minlength=n)  # Eq. 3: I_i(t)
+        v = u + current  # Eq. 1: v_i(t) = u_i(t-1) + I_i(t)
+        fired = v >= 1
+        u = np.where(fired, beta, np.minimum(u + 1, 0))  # Eq. 2
+    return SpikeTable(np.concatenate(times), np.concatenate(neurons), first, t)
