@@ -1,0 +1,92 @@
+"""``spikenav <command>``: the command-line interface.
+
+Each command lives in its own module under :mod:`spikenav.commands` and provides
+``register(subparsers)``, which adds its parser and sets ``func`` (called with the parsed
+arguments; returns an exit code or None). Errors spikenav raises on purpose, and bad input,
+end as one line on stderr and exit code 2; never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import pkgutil
+import sys
+
+from .errors import SpikenavError
+
+EXIT_USAGE = 2
+
+
+class UsageError(SpikenavError):
+    """Bad command-line input."""
+
+
+def parse_cell(text: str) -> tuple[int, int]:
+    """``"R,C"`` -> (R, C); argparse type for waypoints."""
+    try:
+        r, c = (int(v) for v in text.replace("(", "").replace(")", "").split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a waypoint is ROW,COL (two integers), got {text!r}") from None
+    return (r, c)
+
+
+def print_json(obj) -> None:
+    json.dump(obj, sys.stdout, indent=2, sort_keys=False, default=_json_default)
+    sys.stdout.write("\n")
+
+
+def _json_default(o):
+    import numpy as np
+
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, tuple):
+        return list(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse's default prints usage too)
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__, commands
+
+    parser = _Parser(prog="spikenav", description="Spiking Wavefront Planner with E-prop delay learning.")
+    parser.add_argument("--version", action="version", version=f"spikenav {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for mod in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"{commands.__name__}.{mod.name}")
+        if hasattr(module, "register"):
+            module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_USAGE
+    try:
+        code = args.func(args)
+    except SpikenavError as exc:
+        print(f"spikenav {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"spikenav {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+    return int(code or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

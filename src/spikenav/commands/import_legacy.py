@@ -1,0 +1,28 @@
+"""``spikenav import-legacy``: convert an authors' network pickle to a model file."""
+
+from __future__ import annotations
+
+from ..cli import print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("import-legacy", help="import an authors' network pickle",
+                       description="Read an authors' network pickle safely (restricted unpickler) and write a model file.")
+    p.add_argument("file", help="network pickle, e.g. ../shared/data/aldrich/fixed_wgts.pkl")
+    p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from .. import import_legacy
+
+    model = import_legacy(args.file)
+    path = model.save(args.out)
+    info = {"model": str(path), "nodes": model.graph.n_nodes, "edges": model.graph.n_edges,
+            "layers": list(model.layers.names), "shape": list(model.graph.shape)}
+    if args.json:
+        print_json(info)
+    else:
+        print(f"wrote {path}: {info['nodes']} waypoints, {info['edges']} directed edges, layers {', '.join(info['layers'])}")
+    return 0

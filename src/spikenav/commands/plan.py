@@ -1,0 +1,39 @@
+"""``spikenav plan``: plan one route on a model."""
+
+from __future__ import annotations
+
+from ..cli import parse_cell, print_json
+from ..planners.base import available
+
+
+def register(sub) -> None:
+    p = sub.add_parser("plan", help="plan a route on a model", description="Plan a route from START to GOAL on a model file.")
+    p.add_argument("--model", required=True, help="model file (.npz, see `spikenav import-legacy`)")
+    p.add_argument("--start", required=True, type=parse_cell, help="start waypoint ROW,COL")
+    p.add_argument("--goal", required=True, type=parse_cell, help="goal waypoint ROW,COL")
+    p.add_argument("--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)")
+    p.add_argument("--planner", default="swp", help="planner name (default swp)")
+    p.add_argument("--readout", default="causal", choices=("causal", "legacy"), help="SWP path readout")
+    p.add_argument("--delay-resolution", type=int, default=1, metavar="K", help="SWP delays are round(K * cost)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..model import load
+    from ..planners.base import PlannerError
+
+    if args.planner not in available():
+        raise PlannerError(f"unknown planner {args.planner!r}; choose from {', '.join(available())}")
+    model = load(args.model)
+    res = model.plan(args.start, args.goal, layers=args.layers, planner=args.planner, readout=args.readout,
+                     delay_resolution=args.delay_resolution)
+    out = res.to_dict()
+    out["layers"] = list(model.costmap(args.layers, args.delay_resolution).layers)
+    if args.json:
+        print_json(out)
+    else:
+        print(" -> ".join(f"({r},{c})" for r, c in res.path))
+        print(f"{len(res.path) - 1} steps, {res.length_m:.2f} m, normalized cost {res.normalized_cost:.2f}, "
+              f"delay cost {res.delay_cost}" + (f", {res.spikes} spikes" if res.planner == "swp" else ""))
+    return 0
