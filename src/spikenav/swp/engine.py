@@ -35,95 +35,133 @@ _NO_TIME = -1
 
 
 @njit(cache=True, nogil=True)
-def _wave(indptr, indices, delays, elen, source, goal, max_delay, t_first, parent, length, tent, pool_node, pool_next, heads):
+def _wave(indptr, indices, delays, elen, source, goal, max_delay, t_first, parent, length, state, nxt, prv, heads):
     """Core bucket-queue wave. ``goal < 0`` runs a full wave. Returns (goal_time, spikes, last_time).
 
-    Work arrays (``t_first``, ``parent``, ``length``, ``tent``, ``pool_*``, ``heads``) are
-    overwritten; they are passed in so repeated queries allocate nothing.
+    Work arrays are overwritten; they are passed in so repeated queries allocate nothing.
+    ``t_first`` doubles as the tentative arrival time while a neuron waits in a bucket;
+    ``state`` is 0 (no spike on its way), 1 (in a bucket) or 2 (fired). Each waiting neuron
+    sits in exactly one bucket (a doubly linked list threaded through ``nxt``/``prv``), so a
+    neuron whose arrival time improves is moved, not duplicated: no stale entries, and the
+    queue needs ``O(n + max_delay)`` memory whatever the number of synapses.
     """
     n = t_first.shape[0]
     nb = max_delay + 1
     for i in range(n):
-        t_first[i] = -1
-        parent[i] = -1
-        tent[i] = -1
-        length[i] = 0.0
+        state[i] = 0
     for b in range(nb):
         heads[b] = -1
-    n_pool = 0
-    tent[source] = 0
-    pool_node[0] = source
-    pool_next[0] = -1
-    heads[0] = 0
-    n_pool = 1
-    pending = 1  # entries in the queue (including stale ones)
+    t_first[source] = 0
+    parent[source] = -1
+    length[source] = 0.0
+    state[source] = 1
+    nxt[source] = -1
+    prv[source] = -1
+    heads[0] = source
+    pending = 1  # neurons waiting in buckets
     t = 0
+    b = 0  # == t % nb
     spikes = 0
     goal_time = -1
     while pending > 0:
-        b = t % nb
-        e = heads[b]
+        i = heads[b]
         heads[b] = -1
-        while e >= 0:
+        while i >= 0:
+            nx = nxt[i]
             pending -= 1
-            i = pool_node[e]
-            e = pool_next[e]
-            if t_first[i] >= 0 or tent[i] != t:
-                continue  # stale entry: fired already or improved later
-            t_first[i] = t
+            state[i] = 2
             spikes += 1
             if i == goal:
                 goal_time = t
-            if goal_time >= 0:
-                continue  # finish the goal's time step without spreading further
-            li = length[i]
-            for k in range(indptr[i], indptr[i + 1]):
-                j = indices[k]
-                if t_first[j] >= 0:
-                    continue
-                tj = t + delays[k]
-                lj = li + elen[k]
-                tt = tent[j]
-                if tt < 0 or tj < tt:
-                    tent[j] = tj
+            if goal_time < 0:
+                li = length[i]
+                for k in range(indptr[i], indptr[i + 1]):
+                    j = indices[k]
+                    sj = state[j]
+                    if sj == 2:
+                        continue
+                    tj = t + delays[k]
+                    lj = li + elen[k]
+                    if sj == 0:
+                        state[j] = 1
+                        pending += 1
+                    else:
+                        tt = t_first[j]
+                        if tj > tt:
+                            continue
+                        if tj == tt:
+                            d = lj - length[j]
+                            if d < -LENGTH_TOL_M or (d <= LENGTH_TOL_M and i < parent[j]):
+                                parent[j] = i
+                                length[j] = lj
+                            continue
+                        # strictly earlier: unlink from its bucket
+                        p = prv[j]
+                        q = nxt[j]
+                        if p >= 0:
+                            nxt[p] = q
+                        else:
+                            ob = b + (tt - t)
+                            if ob >= nb:
+                                ob -= nb
+                            heads[ob] = q
+                        if q >= 0:
+                            prv[q] = p
+                    t_first[j] = tj
                     parent[j] = i
                     length[j] = lj
-                    bj = tj % nb
-                    pool_node[n_pool] = j
-                    pool_next[n_pool] = heads[bj]
-                    heads[bj] = n_pool
-                    n_pool += 1
-                    pending += 1
-                elif tj == tt:
-                    d = lj - length[j]
-                    if d < -LENGTH_TOL_M or (d <= LENGTH_TOL_M and i < parent[j]):
-                        parent[j] = i
-                        length[j] = lj
+                    bj = b + (tj - t)
+                    if bj >= nb:
+                        bj -= nb
+                    h = heads[bj]
+                    nxt[j] = h
+                    prv[j] = -1
+                    if h >= 0:
+                        prv[h] = j
+                    heads[bj] = j
+            i = nx
         if goal_time >= 0:
             break
         t += 1
+        b += 1
+        if b == nb:
+            b = 0
+    # Neurons that never fired: no first-spike time; those never reached: no cause.
+    for i in range(n):
+        s = state[i]
+        if s != 2:
+            t_first[i] = _NO_TIME
+            if s == 0:
+                parent[i] = -1
     return goal_time, spikes, t
 
 
-def _pool_size(n_nodes: int, n_edges: int) -> int:
-    # Each push follows a strict improvement of a tentative time along one edge: <= n_edges + 1.
-    return n_edges + 1
-
-
 class Workspace:
-    """Preallocated work arrays for repeated queries on graphs of up to ``n`` nodes / ``m`` edges."""
+    """Preallocated work arrays for repeated queries on graphs of up to ``n`` nodes / ``m`` edges.
 
-    __slots__ = ("t_first", "parent", "length", "tent", "pool_node", "pool_next", "heads")
+    ``t_first`` (first-spike times, -1 = not fired), ``parent`` (causes) and ``length``
+    (metres of each neuron's causal route) hold the last wave's results. The bucket queue
+    needs ``O(n + max_delay)`` memory; ``m`` is accepted for compatibility and not needed.
+    """
+
+    __slots__ = ("t_first", "parent", "length", "state", "nxt", "prv", "heads", "path")
 
     def __init__(self, n: int, m: int, max_delay: int):
         self.t_first = np.empty(n, np.int64)
         self.parent = np.empty(n, np.int64)
         self.length = np.empty(n, np.float64)
-        self.tent = np.empty(n, np.int64)
-        size = _pool_size(n, m)
-        self.pool_node = np.empty(size, np.int64)
-        self.pool_next = np.empty(size, np.int64)
-        self.heads = np.empty(max_delay + 1, np.int64)
+        self.state = np.empty(n, np.uint8)
+        self.nxt = np.empty(n, np.int64)
+        self.prv = np.empty(n, np.int64)
+        self.heads = np.empty(max(int(max_delay), 1) + 1, np.int64)
+        self.path = np.empty(max(n, 1), np.int64)
+
+    @property
+    def max_delay(self) -> int:
+        return len(self.heads) - 1
+
+    def fits(self, n: int, max_delay: int) -> bool:
+        return len(self.t_first) == n and len(self.heads) > max_delay
 
 
 def _check(indptr, indices, delays):
@@ -167,13 +205,59 @@ def query(indptr, indices, delays, elen, source: int, goal: int, workspace: Work
     n = len(indptr) - 1
     max_delay = int(delays.max()) if len(delays) else 1
     ws = workspace
-    if ws is None or len(ws.heads) <= max_delay or len(ws.t_first) != n or len(ws.pool_node) < len(indices) + 1:
+    if ws is None or not ws.fits(n, max_delay):
         ws = Workspace(n, len(indices), max_delay)
     goal_time, spikes, _ = _wave(
         indptr, indices, delays, elen, int(source), int(goal), len(ws.heads) - 1,
-        ws.t_first, ws.parent, ws.length, ws.tent, ws.pool_node, ws.pool_next, ws.heads,
+        ws.t_first, ws.parent, ws.length, ws.state, ws.nxt, ws.prv, ws.heads,
     )
     return int(goal_time), int(spikes), ws
+
+
+@njit(cache=True, nogil=True)
+def _plan(indptr, indices, delays, elen, source, goal, max_delay, t_first, parent, length, state, nxt, prv, heads, out):
+    """Wave until ``goal`` fires, then trace its causes into ``out``; returns the path's node count (0: no path)."""
+    goal_time, _, _ = _wave(indptr, indices, delays, elen, source, goal, max_delay, t_first, parent, length, state, nxt, prv, heads)
+    if goal_time < 0:
+        return 0
+    return _trace(parent, source, goal, out)
+
+
+class PathQuery:
+    """Repeated SWP queries on one fixed graph: wave and causal trace in one compiled call.
+
+    The arrays are checked and converted once, here; each call then costs one compiled
+    function call (the fast path for benchmarks and batch evaluation). Calling it returns
+    the node path, start first, as a new array, or raises :class:`~spikenav.errors.NoPathError`.
+    After a call, ``workspace`` holds that wave's first-spike times and causes.
+    """
+
+    __slots__ = ("indptr", "indices", "delays", "elen", "n", "workspace", "_args", "_out", "_fn")
+
+    def __init__(self, indptr, indices, delays, elen=None):
+        self.indptr = np.ascontiguousarray(indptr, dtype=np.int64)
+        self.indices = np.ascontiguousarray(indices, dtype=np.int64)
+        self.delays = np.ascontiguousarray(delays, dtype=np.int64)
+        _check(self.indptr, self.indices, self.delays)
+        self.n = len(self.indptr) - 1
+        self.elen = np.zeros(len(self.indices)) if elen is None else np.ascontiguousarray(elen, dtype=np.float64)
+        if len(self.elen) != len(self.indices):
+            raise ValueError(f"one edge length per edge expected ({len(self.indices)}), got {len(self.elen)}")
+        max_delay = int(self.delays.max()) if len(self.delays) else 1
+        ws = self.workspace = Workspace(self.n, len(self.indices), max_delay)
+        self._out = ws.path
+        self._args = (ws.max_delay, ws.t_first, ws.parent, ws.length, ws.state, ws.nxt, ws.prv, ws.heads, ws.path)
+        self._fn = _plan
+
+    def __call__(self, source: int, goal: int) -> np.ndarray:
+        if not (0 <= source < self.n and 0 <= goal < self.n):
+            raise ValueError("source/goal out of range")
+        k = self._fn(self.indptr, self.indices, self.delays, self.elen, source, goal, *self._args)
+        if k == 0:
+            from ..errors import NoPathError
+
+            raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
+        return self._out[:k].copy()
 
 
 def full_wave(indptr, indices, delays, source: int, elen=None):
@@ -190,25 +274,20 @@ def full_wave(indptr, indices, delays, source: int, elen=None):
     n = len(indptr) - 1
     ws = Workspace(n, len(indices), int(delays.max()) if len(delays) else 1)
     _wave(indptr, indices, delays, np.ascontiguousarray(elen, np.float64), int(source), -1, len(ws.heads) - 1,
-          ws.t_first, ws.parent, ws.length, ws.tent, ws.pool_node, ws.pool_next, ws.heads)
+          ws.t_first, ws.parent, ws.length, ws.state, ws.nxt, ws.prv, ws.heads)
     return ws.t_first, ws.parent
 
 
 @njit(cache=True, parallel=True)
 def _batch(indptr, indices, delays, elen, sources, max_delay, out_t, out_parent):
     n = indptr.shape[0] - 1
-    m = indices.shape[0]
     for s in prange(sources.shape[0]):
-        t_first = np.empty(n, np.int64)
-        parent = np.empty(n, np.int64)
         length = np.empty(n, np.float64)
-        tent = np.empty(n, np.int64)
-        pool_node = np.empty(m + 1, np.int64)
-        pool_next = np.empty(m + 1, np.int64)
+        state = np.empty(n, np.uint8)
+        nxt = np.empty(n, np.int64)
+        prv = np.empty(n, np.int64)
         heads = np.empty(max_delay + 1, np.int64)
-        _wave(indptr, indices, delays, elen, sources[s], -1, max_delay, t_first, parent, length, tent, pool_node, pool_next, heads)
-        out_t[s, :] = t_first
-        out_parent[s, :] = parent
+        _wave(indptr, indices, delays, elen, sources[s], -1, max_delay, out_t[s], out_parent[s], length, state, nxt, prv, heads)
 
 
 def batch_waves(indptr, indices, delays, sources, elen=None):

@@ -1,0 +1,327 @@
+"""The continual-learning loop: Levy-flight goal -> SWP plan -> drive -> measure -> E-prop.
+
+Data flows one way: the world produces raw measurements, the calibration turns them into
+costs in [1, 10], E-prop moves the delays of the cost layers, the planner reads the layers.
+
+A training run lives in a directory::
+
+    RUN/config.json              settings, calibration (JSON)
+    RUN/truth.npz                the world's expected cost per edge and layer (for scoring)
+    RUN/checkpoints/trial_NNNN.npz   model after trial N; its metadata holds the RNG and
+                                 world state, so a run resumes bit for bit
+    RUN/model.npz                the final model (``spikenav.load``)
+    RUN/trials.sqlite            one row per trial and per waypoint entered
+
+One seed drives everything: it is split (``numpy.random.SeedSequence``) into the world's
+stream and the agent's (goal selection) stream. The same seed gives the same run, and a run
+resumed from any checkpoint ends with the same bytes in ``model.npz``.
+
+Measurement choices (documented here, tested in ``tests/test_agent.py``):
+
+* a waypoint entered gives ``current``, ``obstacle`` and ``slope`` costs from its raw
+  measures through the calibration, and ``blocked = 1`` (it was traversable), so a blockage
+  that goes away is unlearned by the same rule;
+* a waypoint not reached in 45 s (timeout) gets ``blocked = 10`` on every delay into it, and
+  nothing else is learned from that partial leg.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from . import eprop
+from .errors import NoPathError, SpikenavError
+from .explore import LEVY_BETA, LEVY_SCALE_WAYPOINTS, levy_goal
+from .io.atomic import write_text_atomic
+from .io.trialstore import TrialStore
+from .layers import STANDARD_LAYERS, Calibration, CostLayers
+from .model import Model, load
+
+MEASURED = ("current", "obstacle", "slope")
+
+
+class RunError(SpikenavError):
+    """A run directory cannot be created or resumed as asked."""
+
+
+@dataclass
+class TrainConfig:
+    """Settings of one training run (saved in ``RUN/config.json``)."""
+
+    world: str = "park"
+    trials: int = 350
+    seed: int = 0
+    calibration_drives: int = 40
+    delta: float = eprop.DELTA
+    tau: float = eprop.TAU
+    levy_beta: float = LEVY_BETA
+    levy_scale: float = LEVY_SCALE_WAYPOINTS
+    world_overrides: dict = field(default_factory=dict)
+
+    def validate(self) -> None:
+        if self.trials < 0:
+            raise RunError("--trials must be >= 0")
+        if self.calibration_drives < 2:
+            raise RunError("calibration needs at least 2 drives")
+
+
+@dataclass
+class TrialOutcome:
+    trial: int
+    start: int
+    goal: int
+    planned: list[int]
+    driven: list[int]
+    timed_out: bool
+    mse_truth: float
+    sim_seconds: float
+
+
+def mse_against_truth(layers: CostLayers, truth: dict[str, np.ndarray]) -> float:
+    """Mean squared error of the learned layers against the world's expected costs."""
+    errs = [np.mean((layers[name] - truth[name]) ** 2) for name in truth if name in layers]
+    return float(np.mean(errs)) if errs else float("nan")
+
+
+class Agent:
+    """Plans, drives and learns in a world, one trial at a time.
+
+    Parameters
+    ----------
+    world : the simulator (see :mod:`spikenav.world`).
+    model : the map being learned (updated in place).
+    calibration : sensor -> cost mappings for ``current``, ``obstacle``, ``slope``.
+    rng : the agent's own random stream (goal selection).
+    """
+
+    def __init__(self, world, model: Model, calibration: dict[str, Calibration], rng: np.random.Generator,
+                 config: TrainConfig, truth: dict[str, np.ndarray] | None = None):
+        self.world, self.model, self.calibration, self.rng, self.config = world, model, calibration, rng, config
+        self.truth = truth
+        from scipy.sparse.csgraph import connected_components
+
+        g = model.graph
+        _, self._component = connected_components(g.to_csr_matrix(np.ones(g.n_edges)), directed=True, connection="strong")
+
+    def measurements(self, visits) -> tuple[list[int], dict[str, np.ndarray]]:
+        """Costs in [1, 10] per reached waypoint, from the raw measures of a drive."""
+        reached = [v for v in visits if v.reached]
+        nodes = [int(v.node) for v in reached]
+        raw = {
+            "current": [v.current_mean_A for v in reached],
+            "obstacle": [v.obstacle_fraction for v in reached],
+            "slope": [v.slope_mean_rad for v in reached],
+        }
+        costs = {k: np.asarray(self.calibration[k].to_cost(np.asarray(raw[k], float)), float).reshape(-1) for k in MEASURED}
+        costs["blocked"] = np.ones(len(nodes))
+        return nodes, costs
+
+    def run_trial(self, trial: int) -> tuple[TrialOutcome, dict, list[dict]]:
+        g = self.model.graph
+        start = int(self.world.robot_node)
+        allowed = self._component == self._component[start]
+        planner = self.model.planner("swp", STANDARD_LAYERS)
+        goal = levy_goal(g, start, self.rng, self.config.levy_beta, self.config.levy_scale, allowed=allowed)
+        try:
+            plan = planner.plan(start, goal)
+        except NoPathError:  # cannot happen within a strongly connected component; kept for safety
+            raise SpikenavError(f"trial {trial}: no path {g.cell(start)} -> {g.cell(goal)}") from None
+        elig = eprop.eligibility(plan.first_spike, plan.steps, self.config.tau)
+        drive = self.world.drive(plan.nodes)
+        nodes, costs = self.measurements(drive.visits)
+        eprop.update(self.model.layers, g, nodes, costs, elig, delta=self.config.delta,
+                     timeout_node=drive.timeout_node if drive.timed_out else None)
+        mse = mse_against_truth(self.model.layers, self.truth) if self.truth else float("nan")
+        driven = [start] + [int(v.node) for v in drive.visits if v.reached]
+        cost_by_node = {n: {k: float(costs[k][i]) for k in MEASURED} for i, n in enumerate(nodes)}
+        visit_rows = []
+        for v in drive.visits:
+            r, c = g.cell(v.node)
+            cst = cost_by_node.get(int(v.node), {}) if v.reached else {}
+            visit_rows.append({
+                "node": int(v.node), "row": r, "col": c, "from_node": int(v.from_node), "reached": int(bool(v.reached)),
+                "seconds": float(v.seconds), "ticks": int(v.ticks), "current_mean_A": float(v.current_mean_A),
+                "charge_As": float(v.charge_As), "obstacle_fraction": float(v.obstacle_fraction),
+                "obstacle_ticks": int(v.obstacle_ticks), "slope_mean_rad": float(v.slope_mean_rad),
+                "slope_sum_rad": float(v.slope_sum_rad), "slope_readings": int(v.slope_readings),
+                "cost_current": cst.get("current"), "cost_obstacle": cst.get("obstacle"), "cost_slope": cst.get("slope"),
+            })
+        record = {
+            "start": start, "goal": goal, "planned_path": plan.path, "driven_path": [g.cell(n) for n in driven],
+            "timed_out": int(bool(drive.timed_out)), "timeout_node": None if drive.timeout_node is None else int(drive.timeout_node),
+            "delay_cost": int(plan.delay_cost), "normalized_cost": float(plan.normalized_cost), "spikes": int(plan.spikes),
+            "sim_seconds": float(drive.seconds), "sim_time_s": float(self.world.sim_time_s), "mse_truth": mse,
+        }
+        outcome = TrialOutcome(trial, start, goal, plan.nodes, driven, bool(drive.timed_out), mse, float(drive.seconds))
+        return outcome, record, visit_rows
+
+
+# ---------------------------------------------------------------------- run directories
+def _checkpoint_path(run: Path, trial: int) -> Path:
+    return run / "checkpoints" / f"trial_{trial:04d}.npz"
+
+
+def latest_checkpoint(run: Path) -> tuple[int, Path] | None:
+    best = None
+    for p in (run / "checkpoints").glob("trial_*.npz"):
+        try:
+            k = int(p.stem.split("_")[1])
+        except (IndexError, ValueError):
+            continue
+        if best is None or k > best[0]:
+            best = (k, p)
+    return best
+
+
+def _save_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
+    from .io.atomic import atomic_write
+
+    with atomic_write(path) as fh:
+        np.savez(fh, **{k: np.asarray(v, float) for k, v in truth.items()})
+
+
+def load_truth(run: Path) -> dict[str, np.ndarray]:
+    with np.load(Path(run) / "truth.npz", allow_pickle=False) as z:
+        return {k: z[k] for k in z.files}
+
+
+@dataclass
+class TrainSummary:
+    trials: int
+    timeouts: int
+    sim_hours: float
+    wall_s: float
+    mse_truth_first: float
+    mse_truth_last: float
+    model: str
+    run: str
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _start_world(config: TrainConfig):
+    """The world and the agent's stream, both derived from the run's one seed."""
+    from .world import make_world
+
+    world_ss, agent_ss = np.random.SeedSequence(config.seed).spawn(2)
+    world = make_world(config.world, seed=int(world_ss.generate_state(1)[0]), **config.world_overrides)
+    return world, np.random.default_rng(agent_ss)
+
+
+def train(
+    out: str | Path,
+    config: TrainConfig | None = None,
+    resume: bool = False,
+    trials: int | None = None,
+    seed: int | None = None,
+    on_trial: Callable[[TrialOutcome, int], None] | None = None,
+    stop_after: int | None = None,
+) -> TrainSummary:
+    """Run (or resume) a training run in directory ``out``.
+
+    Parameters
+    ----------
+    out : run directory.
+    config : settings of a new run; on resume they are read from ``RUN/config.json``.
+    resume : continue from the last checkpoint instead of refusing an existing run.
+    trials, seed : override ``config`` (on resume: ``trials`` may change, ``seed`` must match).
+    on_trial : called after each trial with (outcome, timeouts so far), e.g. a progress bar.
+    stop_after : stop after this many trials in this call (simulates an interruption; tests).
+
+    Raises
+    ------
+    RunError
+        If ``out`` already holds a run and ``resume`` is false, or the settings conflict.
+    """
+    t_wall = time.perf_counter()
+    run = Path(out)
+    cfg_path = run / "config.json"
+    config = config or TrainConfig()
+    if cfg_path.exists():
+        if not resume:
+            raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
+        try:
+            saved = json.loads(cfg_path.read_text())
+            saved_cfg = TrainConfig(**saved["config"])
+            calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
+        except (ValueError, KeyError, TypeError) as exc:
+            raise RunError(f"{cfg_path} is not a readable run configuration ({exc})") from None
+        if seed is not None and seed != saved_cfg.seed:
+            raise RunError(f"{run} was started with seed {saved_cfg.seed}, not {seed}")
+        if trials is not None:
+            saved_cfg.trials = trials
+        config = saved_cfg
+    else:
+        if seed is not None:
+            config.seed = seed
+        if trials is not None:
+            config.trials = trials
+        saved = calibration = None
+    config.validate()
+    world, agent_rng = _start_world(config)
+    calibration_now = world.calibrate(n_drives=config.calibration_drives)
+    world.reset()
+    done = 0
+    model = Model(world.graph, CostLayers(world.graph.n_edges, STANDARD_LAYERS),
+                  meta={"source": "spikenav train", "world": config.world, "seed": config.seed})
+    if saved is None:
+        calibration = calibration_now
+        run.mkdir(parents=True, exist_ok=True)
+        truth = world.truth(calibration)
+        _save_truth(run / "truth.npz", truth)
+        write_text_atomic(cfg_path, json.dumps({
+            "format": "spikenav-run", "version": 1, "config": asdict(config),
+            "calibration": {k: v.to_dict() for k, v in calibration.items()},
+        }, indent=1, sort_keys=True))
+    else:
+        truth = load_truth(run)
+        ck = latest_checkpoint(run)
+        if ck is not None:
+            done, path = ck
+            model = load(path)
+            state = model.meta.pop("checkpoint")
+            agent_rng.bit_generator.state = state["agent_rng"]
+            world.load_state_dict(state["world"])
+    store = TrialStore(run / "trials.sqlite")
+    store.truncate_after(done)
+    store.set_meta("config", asdict(config))
+    agent = Agent(world, model, calibration, agent_rng, config, truth)
+    target = config.trials if stop_after is None else min(config.trials, done + stop_after)
+    try:
+        for trial in range(done + 1, target + 1):
+            outcome, record, visits = agent.run_trial(trial)
+            store.add_trial(trial, record, visits)
+            ck_model = Model(model.graph, model.layers, meta={**model.meta, "trials": trial, "checkpoint": {
+                "trial": trial, "agent_rng": agent_rng.bit_generator.state, "world": world.state_dict()}})
+            ck_model.save(_checkpoint_path(run, trial))
+            if on_trial:
+                on_trial(outcome, _count_timeouts(store))
+        rows = store.trials()
+    finally:
+        store.close()
+    final = None
+    if target == config.trials:
+        model.meta["trials"] = config.trials
+        final = model.save(run / "model.npz")
+    mses = [r["mse_truth"] for r in rows]
+    return TrainSummary(
+        trials=len(rows),
+        timeouts=sum(r["timed_out"] for r in rows),
+        sim_hours=float(sum(r["sim_seconds"] for r in rows) / 3600.0),
+        wall_s=time.perf_counter() - t_wall,
+        mse_truth_first=float(mses[0]) if mses else float("nan"),
+        mse_truth_last=float(mses[-1]) if mses else float("nan"),
+        model=str(final) if final else "",
+        run=str(run),
+    )
+
+
+def _count_timeouts(store: TrialStore) -> int:
+    return int(store.db.execute("SELECT COALESCE(SUM(timed_out), 0) FROM trials").fetchone()[0])

@@ -1,0 +1,37 @@
+"""``spikenav train``: the paper's learning loop in the simulated park."""
+
+from __future__ import annotations
+
+from ..cli import print_json
+from .progress import progress_bar
+
+
+def register(sub) -> None:
+    p = sub.add_parser("train", help="learn cost maps in the simulated park",
+                       description="Run the learning loop (Levy goal, SWP plan, drive, measure, E-prop) for N trials.")
+    p.add_argument("--world", default="park", help="world name (default park)")
+    p.add_argument("--trials", type=int, default=None, help="number of trials (default 350)")
+    p.add_argument("--seed", type=int, default=None, help="seed of the whole run (default 0)")
+    p.add_argument("--out", required=True, help="run directory")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
+    p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..agent import TrainConfig, train
+
+    config = TrainConfig(world=args.world)
+    total = args.trials if args.trials is not None else config.trials
+    with progress_bar("training", total, enabled=not args.json) as update:
+        summary = train(
+            args.out, config, resume=args.resume, trials=args.trials, seed=args.seed,
+            on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts, mse_truth=f"{o.mse_truth:.3f}"),
+        )
+    if args.json:
+        print_json(summary.to_dict())
+    else:
+        print(f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h simulated in "
+              f"{summary.wall_s:.1f} s; MSE vs truth {summary.mse_truth_first:.3f} -> {summary.mse_truth_last:.3f}")
+        print(f"model: {summary.model}")
+    return 0

@@ -1,0 +1,190 @@
+"""Table I: RRT* vs A* vs SWP on routes the robot actually drove.
+
+Input: the learned network (``fixed_wgts.pkl``) and a folder of route logs
+(:mod:`spikenav.io.routes`). Logs are grouped by (start, goal); a pair counts only when all
+three planners (file prefixes ``RRT``, ``astar``, ``spike``) drove it. Unusable logs (see
+:mod:`spikenav.io.routes`; also unknown prefixes, and routes whose sensor sums are zero) are
+skipped with a warning naming the file.
+
+Per route (the released analysis' formulas, ``../shared/README.md``), over its records:
+
+* ``length_m``       haversine sum over the waypoints' (lat, lon) from the network;
+* ``normalized_cost`` sum over the path's edges of the combined map of layers [0, 1, 4, 5]
+  (current, obstacle, slope, blocked; summed per edge, min-max rescaled to [1, 10], float);
+* ``paper_current``  ``sum(current_readings) / sum(current_sum_amps) * sum(seconds)``: the
+  paper's "current drawn" column. The readings field is the *count* (integers at 20 Hz) and
+  the sum field the amps, so this is time divided by mean current, not a charge;
+* ``mean_current_A`` ``sum(current_sum_amps) / sum(current_readings)``;
+* ``charge_As``      ``sum_k seconds_k * current_sum_amps_k / current_readings_k`` (records
+  without readings contribute 0);
+* ``obstacle_pct``   ``100 * sum(blocked_ticks) / sum(control_ticks)``;
+* ``slope_deg``      ``degrees(sum(slope_sum_rad) / sum(slope_readings))``.
+
+**The start's record.** The first record of a log belongs to the start waypoint itself: it is
+(near) zero when the robot was already there and otherwise the approach drive to the start
+(``astar_0-0_11-3.txt``: 11.8 s), which is not part of the planned route. It is therefore
+excluded by default (``include_start=False``); ``include_start=True`` sums all records.
+
+Then each column is averaged over routes, per planner. p-values: two-sided two-sample
+t-test SWP vs each other planner per column (over routes), Bonferroni-corrected for the
+number of comparisons (2: RRT* and A*), as the paper's Table I. With fewer than two routes
+a p-value is ``None``.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from ..io.legacy import LEGACY_QUERY
+from ..io.routes import RouteLog, RouteLogError, RouteLogWarning, RouteSet, check_route_in_graph, read_route_logs
+from . import paper
+
+#: File-name prefix -> planner key.
+PREFIXES = {"RRT": "rrtstar", "astar": "astar", "spike": "swp"}
+PLANNERS = ("rrtstar", "astar", "swp")
+METRICS = ("length_m", "normalized_cost", "paper_current", "mean_current_A", "charge_As", "obstacle_pct", "slope_deg")
+
+
+def route_metrics(log: RouteLog, model, include_start: bool = False, layers=LEGACY_QUERY) -> dict:
+    """Table I's columns for one driven route (see the module docstring).
+
+    Raises
+    ------
+    RouteLogError
+        If a waypoint or step is not in the network, or a sensor sum needed is zero.
+    """
+    graph = model.graph
+    nodes = check_route_in_graph(log, graph)
+    edges = graph.path_edges(nodes)
+    values = model.costmap(list(layers)).values
+    col = lambda name: log.column(name, include_start)  # noqa: E731
+    sec, n_cur, amps = col("seconds"), col("current_readings"), col("current_sum_amps")
+    blocked, ticks = col("blocked_ticks"), col("control_ticks")
+    slope, n_slope = col("slope_sum_rad"), col("slope_readings")
+    for name, total in (("current_sum_amps", amps.sum()), ("current_readings", n_cur.sum()),
+                        ("control_ticks", ticks.sum()), ("slope_readings", n_slope.sum())):
+        if not total > 0:
+            raise RouteLogError(f"{log.path.name}: sum of {name} is zero over the route")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        per_wp_mean = np.where(n_cur > 0, amps / np.where(n_cur > 0, n_cur, 1), 0.0)
+    return {
+        "length_m": float(graph.edge_length_m[edges].sum()),
+        "normalized_cost": float(values[edges].sum()),
+        "paper_current": float(n_cur.sum() / amps.sum() * sec.sum()),
+        "mean_current_A": float(amps.sum() / n_cur.sum()),
+        "charge_As": float((per_wp_mean * sec).sum()),
+        "obstacle_pct": float(100.0 * blocked.sum() / ticks.sum()),
+        "slope_deg": float(math.degrees(slope.sum() / n_slope.sum())),
+        "seconds": float(sec.sum()),
+        "steps": len(nodes) - 1,
+    }
+
+
+def ttest_bonferroni(a, b, n_comparisons: int) -> float | None:
+    """Two-sided two-sample t-test p-value times ``n_comparisons`` (capped at 1); None if undefined."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if len(a) < 2 or len(b) < 2:
+        return None
+    try:
+        from ..experiments import stats as _stats  # the shared implementation, when present
+    except ImportError:
+        _stats = None
+    fn = getattr(_stats, "ttest_bonferroni", None) if _stats is not None else None
+    if fn is not None:
+        try:
+            p = fn(a, b, n_comparisons)
+            p = p.get("p_value") if isinstance(p, dict) else p
+            return None if p is None or not np.isfinite(p) else float(p)
+        except TypeError:
+            pass
+    from scipy import stats
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        p = float(stats.ttest_ind(a, b).pvalue)
+    return None if not np.isfinite(p) else min(1.0, p * n_comparisons)
+
+
+def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool = False) -> dict:
+    """Table I from route logs.
+
+    Parameters
+    ----------
+    model : Model
+        The network the routes were planned on (``import_legacy(fixed_wgts.pkl)``).
+    routes : folder of route logs, or an already read :class:`~spikenav.io.routes.RouteSet`.
+    include_start : bool
+        Also count the start waypoint's own record (default False; see the module docstring).
+
+    Returns
+    -------
+    dict
+        ``{"rrtstar": row, "astar": row, "swp": row, "_meta": {...}}`` where a row is
+        ``{n, length_m, normalized_cost, p_value, paper_current, mean_current_A, charge_As,
+        obstacle_pct, slope_deg, significant}``. ``p_value`` is ``None`` for ``swp`` and
+        otherwise maps each column to its Bonferroni-corrected p (``None`` if undefined);
+        ``significant`` lists the columns with corrected p < 0.05. ``_meta`` holds
+        ``routes`` (per-pair per-planner metrics), ``skipped`` (``{file, reason}``),
+        ``incomplete_pairs`` (pairs not driven by all three planners), ``paper`` (published
+        Table I) and ``settings``.
+    """
+    if not isinstance(routes, RouteSet):
+        routes = read_route_logs(routes, model.graph, planners=PREFIXES)
+    skipped = [{"file": f, "reason": r} for f, r in routes.skipped]
+    by_pair: dict[tuple, dict[str, dict]] = {}
+    files: dict[tuple, dict[str, str]] = {}
+    for log in routes.logs:
+        key = PREFIXES.get(log.planner)
+        if key is None:
+            reason = f"planner prefix {log.planner!r} is not one of {', '.join(PREFIXES)}"
+            skipped.append({"file": log.path.name, "reason": reason})
+            warnings.warn(f"skipped route log {log.path.name}: {reason}", RouteLogWarning, stacklevel=2)
+            continue
+        try:
+            m = route_metrics(log, model, include_start)
+        except RouteLogError as exc:
+            reason = str(exc).removeprefix(log.path.name + ": ")
+            skipped.append({"file": log.path.name, "reason": reason})
+            warnings.warn(f"skipped route log {log.path.name}: {reason}", RouteLogWarning, stacklevel=2)
+            continue
+        pair = (log.start, log.goal)
+        by_pair.setdefault(pair, {})[key] = m
+        files.setdefault(pair, {})[key] = log.path.name
+    complete = sorted(p for p, d in by_pair.items() if all(k in d for k in PLANNERS))
+    incomplete = [{"start": list(p[0]), "goal": list(p[1]), "planners": sorted(by_pair[p])}
+                  for p in sorted(by_pair) if p not in complete]
+    table: dict = {}
+    cols = {k: {m: np.array([by_pair[p][k][m] for p in complete], float) for m in METRICS} for k in PLANNERS}
+    others = [k for k in PLANNERS if k != "swp"]
+    for k in PLANNERS:
+        row: dict = {"n": len(complete)}
+        for m in METRICS:
+            row[m] = float(cols[k][m].mean()) if len(complete) else None
+        if k == "swp":
+            row["p_value"] = None
+            row["significant"] = []
+        else:
+            row["p_value"] = {m: ttest_bonferroni(cols["swp"][m], cols[k][m], len(others)) for m in METRICS}
+            row["significant"] = [m for m, p in row["p_value"].items() if p is not None and p < 0.05]
+        ordered = {key: row[key] for key in ("n", "length_m", "normalized_cost", "p_value", "paper_current",
+                                              "mean_current_A", "charge_As", "obstacle_pct", "slope_deg", "significant")}
+        table[k] = ordered
+    table["_meta"] = {
+        "routes": [{"start": list(p[0]), "goal": list(p[1]), "files": files[p], **{k: by_pair[p][k] for k in PLANNERS}}
+                   for p in complete],
+        "skipped": skipped,
+        "incomplete_pairs": incomplete,
+        "paper": {"n": paper.TABLE1_N_ROUTES, **paper.TABLE1},
+        "settings": {
+            "layers": list(LEGACY_QUERY),
+            "include_start_record": bool(include_start),
+            "test": "two-sided two-sample t-test SWP vs each planner, per column, over routes; "
+                    f"Bonferroni x{len(others)}",
+            "aggregation": "each column computed per route from that route's record sums, then averaged over routes",
+        },
+    }
+    return table
