@@ -58,6 +58,7 @@ def _setup_axes(ax, graph, geo: bool) -> None:
         ax.set_ylabel("latitude (deg)")
         ax.ticklabel_format(useOffset=False, style="plain")
         ax.tick_params(labelsize=6)
+        ax.locator_params(axis="x", nbins=4)
     else:
         ax.set_aspect("equal")
         ax.set_xlabel("east (m)")

@@ -79,7 +79,7 @@ class WorldConfig:
     benches: tuple = ((8.5, 3.0, 0.0), (5.5, 9.5, 0.0), (13.5, 7.5, 90.0))
     bench_length_m: float = 1.6
     bench_depth_m: float = 0.5
-    n_pedestrians: int = 6
+    n_pedestrians: int = 4
     pedestrian_speed_mps: tuple = (1.0, 1.5)
     pedestrian_radius_m: float = 0.25
     # -- robot (Clearpath Jackal-like)
@@ -87,7 +87,7 @@ class WorldConfig:
     speed_mps: float = 0.5
     turn_drive_radps: float = 0.75
     turn_inplace_radps: float = 0.5
-    heading_gain: float = 2.0
+    heading_gain: float = 3.0
     robot_radius_m: float = 0.25
     track_m: float = 0.37
     wheelbase_m: float = 0.42
@@ -98,6 +98,9 @@ class WorldConfig:
     regen_fraction: float = 0.3
     scrub_coeff: float = 0.12
     # -- sensors
+    # GPS: "1.2 m precision" read as 2 sd per axis; the error wanders slowly (Gauss-Markov,
+    # correlation time gps_tau_s) like a real single-antenna fix, plus a little white noise.
+    # Fixes arrive every gps_period_ticks and are blended into dead reckoning (alpha).
     gps_sigma_m: float = 0.6
     gps_tau_s: float = 30.0
     gps_white_m: float = 0.1
@@ -105,11 +108,14 @@ class WorldConfig:
     gps_filter_alpha: float = 0.2
     imu_heading_sd_rad: float = 0.01
     imu_tilt_sd_rad: float = 0.003
-    lidar_height_m: float = 0.40
+    lidar_height_m: float = 0.38
     lidar_fov_deg: float = 270.0
     lidar_step_deg: float = 0.5
     lidar_noise_m: float = 0.02
-    # -- controller (paper, "Environment Mapping")
+    # -- controller (paper, "Environment Mapping"): rotate in place until the bearing error is
+    # under heading_tol_rad, then drive with a proportional turn capped at turn_drive_radps;
+    # a LiDAR run of obstacle_min_run returns under obstacle_range_m inside +/- front_window_deg
+    # means blocked: turn away in place until clear, then drive straight for avoid_drive_s.
     heading_tol_rad: float = math.pi / 12
     reach_m: float = 0.9
     timeout_s: float = 45.0

@@ -397,6 +397,10 @@ class World:
         The obstacle fraction is mostly 0, where mean - 2 sd would be negative and map "no
         obstacle" to a mid cost; its band is [0, mean + 2 sd] instead (upper end at least 0.05
         so the sd is never 0), i.e. no obstacle in view is always the minimum cost.
+
+        The drives are real drives: they advance :attr:`sim_time_s`, draw from the world's
+        generator and leave the robot where the last route ended (read :attr:`robot_node`,
+        or call :meth:`reset`, afterwards). The result is kept as the default for :meth:`truth`.
         """
         if int(n_drives) < 1:
             raise WorldError(f"calibration needs at least one drive, got {n_drives}")
