@@ -83,3 +83,22 @@ def test_train_cli_json(tmp_path):
     r = subprocess.run([sys.executable, "-m", "spikenav.cli", "train", "--trials", "3", "--out", str(out)],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "--resume" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_learned_map_ranks_hill_and_tree_rows_costly(tmp_path):
+    """After training, edges the world says are steep / near trees are learned as costlier."""
+    from spikenav.agent import load_truth
+
+    s = train(tmp_path / "r", TrainConfig(trials=150, seed=2))
+    m = spikenav.load(s.model)
+    truth = load_truth(tmp_path / "r")
+    # Edges into a waypoint the robot entered: their slope delay always moved off its initial 1.
+    visited = m.layers["slope"] != 1.0
+    assert visited.sum() > 500, "too few edges learned to judge"
+    for layer in ("slope", "obstacle"):
+        learned, true = m.layers[layer], truth[layer]
+        hi = visited & (true >= np.quantile(true[visited], 0.8))
+        lo = visited & (true <= np.quantile(true[visited], 0.2))
+        # The costliest fifth by the world's truth (the hill; the tree rows) is learned clearly costlier
+        # than the cheapest fifth.
+        assert learned[hi].mean() > learned[lo].mean() + 0.5, layer

@@ -47,6 +47,7 @@ def register(sub) -> None:
     le = rs.add_parser("learning", help="Fig. 4: learning curve from per-trial pickles wp_N.pkl",
                        description="Fig. 4: MSE of each trial's combined map (layers 0,1,4,5) against the last trial's.")
     le.add_argument("--checkpoints", required=True, metavar="DIR", help="folder of wp_N.pkl network pickles")
+    le.add_argument("--rounded", action="store_true", help="compare the integer delays round(w), not the float map")
     _outputs(le)
     le.set_defaults(func=run_learning)
 
@@ -279,7 +280,7 @@ def run_learning(args) -> int:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        res = learning_curve(args.checkpoints)
+        res = learning_curve(args.checkpoints, rounded=args.rounded)
     _warnings_to_stderr(caught, "learning")
     out = _Out(args, "learning", "Fig. 4: learning curve",
                {"checkpoints": args.checkpoints, "reference": res["reference"], "layers": ", ".join(res["layers"])})

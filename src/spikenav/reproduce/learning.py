@@ -2,8 +2,9 @@
 
 A folder holds one network pickle per trial, ``wp_N.pkl`` (N = trial number, the authors'
 checkpoint format, read with the restricted unpickler of :mod:`spikenav.io.legacy`). For each
-trial the combined map of layers [0, 1, 4, 5] (summed per edge, min-max rescaled to [1, 10],
-float) is compared with that of the highest N: ``mse = mean over edges (w_N - w_final)^2``.
+trial the combined map of layers [0, 1, 4, 5] (summed per edge, min-max rescaled to [1, 10];
+float by default, the rounded integer delays with ``rounded=True``) is compared with that of
+the highest N: ``mse = mean over edges (w_N - w_final)^2``.
 Every pickle must have the same waypoints and directed edges. Files that do not match
 ``wp_N.pkl`` are ignored; unreadable pickles are skipped with a warning naming the file.
 """
@@ -49,8 +50,11 @@ def same_graph(a, b) -> bool:
             and np.array_equal(ga.indptr, gb.indptr) and np.array_equal(ga.indices, gb.indices))
 
 
-def learning_curve(directory: str | Path, layers=LEGACY_QUERY) -> dict:
+def learning_curve(directory: str | Path, layers=LEGACY_QUERY, rounded: bool = False) -> dict:
     """MSE of each trial's combined map against the last trial's.
+
+    ``rounded=False`` (default) compares the rescaled float values; ``rounded=True`` the
+    integer SWP delays ``round()`` of them.
 
     Returns
     -------
@@ -74,13 +78,14 @@ def learning_curve(directory: str | Path, layers=LEGACY_QUERY) -> dict:
     if not models:
         raise CheckpointError(f"no readable wp_N.pkl network pickle in {directory}")
     ref_n, ref_path, ref = models[-1]
-    ref_values = ref.costmap(list(layers)).values
+    pick = (lambda cm: cm.delays.astype(np.float64)) if rounded else (lambda cm: cm.values)
+    ref_values = pick(ref.costmap(list(layers)))
     trials, mse = [], []
     for n, path, m in models:
         if not same_graph(m, ref):
             raise CheckpointError(f"{path.name} has other waypoints or edges than {ref_path.name}")
-        v = m.costmap(list(layers)).values
+        v = pick(m.costmap(list(layers)))
         trials.append(n)
         mse.append(float(np.mean((v - ref_values) ** 2)))
     return {"trials": trials, "mse": mse, "reference": ref_path.name, "layers": list(layers),
-            "n_edges": int(ref.graph.n_edges), "skipped": skipped}
+            "n_edges": int(ref.graph.n_edges), "rounded": bool(rounded), "skipped": skipped}

@@ -98,9 +98,10 @@ def ttest_bonferroni(a, b, n_comparisons: int) -> float | None:
         try:
             p = fn(a, b, n_comparisons)
             p = p.get("p_value") if isinstance(p, dict) else p
-            return None if p is None or not np.isfinite(p) else float(p)
-        except TypeError:
-            pass
+            if p is None or isinstance(p, (int, float, np.floating)):
+                return None if p is None or not np.isfinite(p) else float(p)
+        except (TypeError, ValueError):
+            pass  # another signature: use the direct test below
     from scipy import stats
 
     with warnings.catch_warnings():

@@ -1,0 +1,178 @@
+"""The main job: learn in the simulated park, then every experiment, figure and the report.
+
+``run_demo`` = ``train`` (350 trials) -> Table II on the learned map (all pairs, every planner)
+-> Table I in simulation (25 routes driven by every planner) -> adaptation (Fig. 5) ->
+learning curve (Fig. 4) -> figures and the HTML report with ``results.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from ..agent import TrainConfig, _start_world, train
+from ..io.atomic import write_text_atomic
+from ..layers import STANDARD_LAYERS, rescale
+from ..model import load
+
+#: The paper's published numbers, shown beside ours.
+PAPER_TABLE1 = {
+    "rrtstar": {"length_m": 60.23, "paper_current": 468.74, "obstacle_pct": 4.45, "slope_deg": 7.52, "normalized_cost": 24.63},
+    "astar": {"length_m": 46.98, "paper_current": 382.82, "obstacle_pct": 3.95, "slope_deg": 7.72, "normalized_cost": 21.83},
+    "swp": {"length_m": 46.6, "paper_current": 415.89, "obstacle_pct": 2.06, "slope_deg": 7.57, "normalized_cost": 21.67},
+}
+PAPER_TABLE2 = {
+    "rrtstar": {"length_m": 59.01, "normalized_cost": 22.07},
+    "astar": {"length_m": 51.73, "normalized_cost": 19.55},
+    "naive": {"length_m": 47.73, "normalized_cost": 21.85},
+    "swp": {"length_m": 50.91, "normalized_cost": 19.36},
+}
+PLANNER_LABELS = {"swp": "SWP (ours)", "astar": "A*", "rrtstar": "RRT*", "naive": "Naive", "dijkstra": "Dijkstra (optimum)",
+                  "dstar_lite": "D* Lite", "astar_admissible": "A* (admissible)", "astar_legacy": "A* (released code)"}
+TABLE_PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite")
+
+
+def _strip(row: dict) -> dict:
+    """A table row without per-pair/per-route arrays (those go to the figures, not the JSON tables)."""
+    return {k: v for k, v in row.items() if not isinstance(v, (list, np.ndarray, dict)) or k == "p_values"}
+
+
+def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2) -> dict:
+    """Table II on ``model``: all ordered pairs at grid distance >= ``min_grid_distance``."""
+    from .table2 import evaluate_pairs
+
+    return evaluate_pairs(model, planners=list(planners), min_grid_distance=min_grid_distance)
+
+
+def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | None = None,
+             log: Callable[[str], None] = lambda s: None, on_trial=None) -> dict:
+    """Train in ``out/run`` (resuming if it exists), evaluate, and write the report into ``out``."""
+    t0 = time.perf_counter()
+    out = Path(out)
+    run = out / "run"
+    n_trials = trials if trials is not None else (8 if quick else 350)
+    log(f"training {n_trials} trials in the simulated park (seed {seed})")
+    t = time.perf_counter()
+    train(run, TrainConfig(trials=n_trials, seed=seed), resume=(run / "config.json").exists(), trials=n_trials,
+          seed=seed, on_trial=on_trial)
+    train_s = time.perf_counter() - t
+    results = report_run(run, out, quick=quick, log=log)
+    results["settings"]["timings"]["train_s"] = train_s
+    results["settings"]["timings"]["total_s"] = time.perf_counter() - t0
+    write_text_atomic(out / "results.json", json.dumps(results, indent=1, default=_json_default))
+    return results
+
+
+def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None] = lambda s: None) -> tuple[dict, dict]:
+    """Every experiment on a finished training run.
+
+    Returns ``(results, full)``: ``results`` is what ``results.json`` holds (planner rows
+    without per-pair arrays), ``full`` the same with the arrays the figures need.
+    """
+    from ..agent import RunError
+    from ..layers import Calibration
+    from .adaptation import choose_route, run_adaptation
+    from .learning import learning_curve
+    from .simroutes import drive_routes, random_routes
+
+    run = Path(run)
+    if not (run / "model.npz").exists() or not (run / "config.json").exists():
+        raise RunError(f"{run} is not a finished training run (no model.npz/config.json); run `spikenav train --out {run}`")
+    saved = json.loads((run / "config.json").read_text())
+    config = TrainConfig(**saved["config"])
+    calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
+    model = load(run / "model.npz")
+    world, _ = _start_world(config)
+    rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])
+    timings = {}
+
+    log("Table II: every ordered pair on the learned map, every planner")
+    t = time.perf_counter()
+    table2 = table2_for(model)
+    timings["table2_s"] = time.perf_counter() - t
+
+    n_routes = 5 if quick else 25
+    log(f"Table I: {n_routes} routes driven in the park by every planner")
+    t = time.perf_counter()
+    routes = random_routes(model, n_routes, rng, min_grid_distance=3)
+    table1 = drive_routes(world, model, routes, planners=TABLE_PLANNERS)
+    timings["table1_s"] = time.perf_counter() - t
+
+    log("adaptation: an obstacle on a learned route, two updates")
+    t = time.perf_counter()
+    a_start, a_goal = choose_route(model, rng)
+    adaptation = run_adaptation(world, model, calibration, a_start, a_goal, updates=2, seed=config.seed)
+    timings["adaptation_s"] = time.perf_counter() - t
+
+    log("learning curve")
+    t = time.perf_counter()
+    learning = learning_curve(run)
+    timings["learning_s"] = time.perf_counter() - t
+    with TrialStoreReader(run) as trials:
+        training = trials
+
+    results = {
+        "table1": {k: _strip(v) for k, v in table1.items()},
+        "table2": {k: _strip(v) for k, v in table2.items() if not k.startswith("_")},
+        "adaptation": {k: v for k, v in adaptation.items() if k != "changes"} | {
+            "changes": [{k: v for k, v in c.items() if k != "per_edge"} for c in adaptation["changes"]]},
+        "learning": learning,
+        "training": training,
+        "paper": {"table1": PAPER_TABLE1, "table2": PAPER_TABLE2},
+        "settings": {"run": str(run), "seed": config.seed, "trials": config.trials, "world": config.world, "quick": quick,
+                     "routes": n_routes, "layers": list(STANDARD_LAYERS), "table2_min_grid_distance": 2,
+                     "table1_min_grid_distance": 3, "timings": timings},
+    }
+    full = {"table1": table1, "table2": table2, "adaptation": adaptation, "model": model, "run": run}
+    return results, full
+
+
+def report_run(run: str | Path, out: str | Path, quick: bool = False, log: Callable[[str], None] = lambda s: None) -> dict:
+    """Evaluate a finished run and write ``out/index.html``, figures and ``out/results.json``."""
+    from ..report.simulation import build_report
+
+    results, full = evaluate_run(run, quick=quick, log=log)
+    log("figures and report")
+    t = time.perf_counter()
+    report_path = build_report(Path(out), results, full)
+    results["settings"]["timings"]["report_s"] = time.perf_counter() - t
+    results["report"] = str(report_path)
+    write_text_atomic(Path(out) / "results.json", json.dumps(results, indent=1, default=_json_default))
+    return results
+
+
+class TrialStoreReader:
+    """Training summary (trials, timeouts, simulated hours, MSE first/last) from a run's store."""
+
+    def __init__(self, run: Path):
+        from ..io.trialstore import TrialStore
+
+        self.store = TrialStore(Path(run) / "trials.sqlite")
+
+    def __enter__(self) -> dict:
+        rows = self.store.trials()
+        mse = [r["mse_truth"] for r in rows]
+        return {"trials": len(rows), "timeouts": int(sum(r["timed_out"] for r in rows)),
+                "sim_hours": float(sum(r["sim_seconds"] for r in rows) / 3600.0),
+                "mse_truth_first": mse[0] if mse else None, "mse_truth_last": mse[-1] if mse else None}
+
+    def __exit__(self, *exc):
+        self.store.close()
+
+
+def _json_default(o):
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(type(o).__name__)
+
+
+def truth_combined(truth: dict) -> np.ndarray:
+    return rescale(sum(truth[k] for k in STANDARD_LAYERS if k in truth))

@@ -1,0 +1,159 @@
+"""The A* kernel shared by ``astar``, ``astar_admissible`` and ``astar_legacy`` (numba).
+
+One search routine covers the three variants through its arguments:
+
+* ``hmode`` 0: Euclidean distance between grid cells (``rowcol``); 1: Chebyshev distance.
+  Either is multiplied by ``hscale``.
+* ``legacy`` False: textbook A*, ``g(child) = g(parent) + c(edge)``.
+  ``legacy`` True: the authors' released A*, ``g(child) = f(parent) + c(edge)`` where
+  ``f = g + h``: the parent's whole priority, heuristic included, is carried into the child.
+
+In all cases: a lazy binary heap of ``(f, node)`` (ties to the lower node id, as Python's
+``heapq`` on tuples), neighbours relaxed in ascending id, a child's entry replaced only on a
+strict improvement of its ``g``, and a closed set (a node is expanded at most once and closed
+neighbours are not relaxed again). The search stops when the goal is popped.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ._common import PathBatch, as_pairs, check_nodes, heap_pop, heap_push, no_path, run_two_pass, trace_to
+from .base import make_result
+
+
+@njit(cache=True, inline="always")
+def _h(rowcol, hmode, hscale, v, goal):
+    dr = abs(rowcol[v, 0] - rowcol[goal, 0])
+    dc = abs(rowcol[v, 1] - rowcol[goal, 1])
+    if hmode == 0:
+        return hscale * np.sqrt(dr * dr + dc * dc)
+    return hscale * max(dr, dc)
+
+
+@njit(cache=True)
+def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, g, f, parent, closed, hk, ht, hn):
+    """One query; fills ``parent``. Returns the number of expansions, or -1 if the goal is unreachable."""
+    n = indptr.shape[0] - 1
+    for i in range(n):
+        g[i] = np.inf
+        f[i] = np.inf
+        parent[i] = -1
+        closed[i] = False
+    g[s] = 0.0
+    f[s] = _h(rowcol, hmode, hscale, s, goal)
+    size = heap_push(hk, ht, hn, 0, f[s], s, s)
+    expanded = 0
+    while size > 0:
+        _, _, u, size = heap_pop(hk, ht, hn, size)
+        if closed[u]:
+            continue
+        closed[u] = True
+        expanded += 1
+        if u == goal:
+            return expanded
+        base = f[u] if legacy else g[u]
+        for k in range(indptr[u], indptr[u + 1]):
+            v = indices[k]
+            if closed[v]:
+                continue
+            ng = base + cost[k]
+            if ng < g[v]:
+                g[v] = ng
+                f[v] = ng + _h(rowcol, hmode, hscale, v, goal)
+                parent[v] = u
+                size = heap_push(hk, ht, hn, size, f[v], v, v)
+    return -1
+
+
+@njit(cache=True, parallel=True)
+def _astar_many(indptr, indices, cost, rowcol, hmode, hscale, legacy, S, G, lens, flat, offsets, write):
+    n = indptr.shape[0] - 1
+    m = indices.shape[0]
+    npairs = S.shape[0]
+    nchunk = min(npairs, 256)
+    for c in prange(nchunk):
+        g = np.empty(n)
+        f = np.empty(n)
+        parent = np.empty(n, np.int64)
+        closed = np.empty(n, np.bool_)
+        hk = np.empty(m + 2)
+        ht = np.empty(m + 2, np.int64)
+        hn = np.empty(m + 2, np.int64)
+        out = np.empty(n, np.int64)
+        for q in range(c, npairs, nchunk):
+            s = S[q]
+            t = G[q]
+            if s == t:
+                k = 1
+                out[0] = s
+            elif astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, t, g, f, parent, closed, hk, ht, hn) < 0:
+                k = 0
+            else:
+                k = trace_to(parent, s, t, out)
+            if write:
+                a = offsets[q]
+                for i in range(k):
+                    flat[a + i] = out[i]
+            else:
+                lens[q] = k
+
+
+class AStarBase:
+    """Common machinery of the A* planners (subclasses set the heuristic and cost)."""
+
+    name = "astar"
+    _hmode = 0
+    _legacy = False
+
+    def _setup(self, graph, costmap, cost: np.ndarray, hscale: float) -> None:
+        self.graph, self.costmap = graph, costmap
+        self._indptr = np.ascontiguousarray(graph.indptr, np.int64)
+        self._indices = np.ascontiguousarray(graph.indices, np.int64)
+        self._rowcol = np.ascontiguousarray(graph.rowcol, np.int64)
+        self._cost = np.ascontiguousarray(cost, np.float64)
+        self.hscale = float(hscale)
+        n, m = graph.n_nodes, graph.n_edges
+        self._work = (np.empty(n), np.empty(n), np.empty(n, np.int64), np.empty(n, np.bool_),
+                      np.empty(m + 2), np.empty(m + 2, np.int64), np.empty(m + 2, np.int64))
+        self.last_expanded = 0
+
+    def heuristic(self, node: int, goal: int) -> float:
+        """The heuristic value ``h(node)`` towards ``goal``."""
+        dr, dc = np.abs(self._rowcol[node] - self._rowcol[goal])
+        return self.hscale * (float(np.hypot(dr, dc)) if self._hmode == 0 else float(max(dr, dc)))
+
+    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
+        """Node path only (raises :class:`~spikenav.errors.NoPathError`)."""
+        check_nodes(self.graph, start, goal)
+        start, goal = int(start), int(goal)
+        if start == goal:
+            return np.array([start], np.int64)
+        g, f, parent, closed, hk, ht, hn = self._work
+        k = astar_search(self._indptr, self._indices, self._cost, self._rowcol, self._hmode, self.hscale, self._legacy,
+                         start, goal, g, f, parent, closed, hk, ht, hn)
+        if k < 0:
+            raise no_path(self.graph, start, goal)
+        self.last_expanded = k
+        out = np.empty(self.graph.n_nodes, np.int64)
+        return out[: trace_to(parent, start, goal, out)].copy()
+
+    def plan(self, start: int, goal: int):
+        nodes = self.plan_nodes(start, goal)
+        return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_expanded if len(nodes) > 1 else 0)
+
+    def plan_many(self, starts, goals=None) -> PathBatch:
+        """Paths for many ``(start, goal)`` pairs in one parallel numba call (empty path = unreachable)."""
+        S, G = as_pairs(starts, goals)
+        if len(S):
+            check_nodes(self.graph, S.min(), S.max(), G.min(), G.max())
+        args = (self._indptr, self._indices, self._cost, self._rowcol, self._hmode, self.hscale, self._legacy, S, G)
+        dummy = np.zeros(1, np.int64)
+        if not len(S):
+            return PathBatch(np.zeros(0, np.int64), np.zeros(1, np.int64))
+        return run_two_pass(
+            lambda lens: _astar_many(*args, lens, dummy, dummy, False),
+            lambda flat, offsets: _astar_many(*args, dummy, flat, offsets, True),
+            len(S),
+        )

@@ -1,0 +1,216 @@
+"""Shared numba kernels for the search planners: a binary heap, path batches and scoring.
+
+Nothing here is a planner; the module name starts with an underscore so that it is clearly
+internal (the registry imports it like any other module, which is harmless).
+
+Heap entries are ``(key, tie, node)`` triples ordered by ``key``, then ``tie``: with
+``tie = node`` this is exactly Python's ``heapq`` on ``(priority, node)`` tuples, so ties go
+to the lower node id.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ..errors import NoPathError
+
+
+# ---------------------------------------------------------------------------- heap
+@njit(cache=True, inline="always")
+def _less(k1, t1, k2, t2):
+    return k1 < k2 or (k1 == k2 and t1 < t2)
+
+
+@njit(cache=True)
+def heap_push(hk, ht, hn, size, key, tie, node):
+    """Push ``(key, tie, node)``; returns the new size (arrays must have room)."""
+    i = size
+    hk[i] = key
+    ht[i] = tie
+    hn[i] = node
+    while i > 0:
+        par = (i - 1) >> 1
+        if _less(hk[i], ht[i], hk[par], ht[par]):
+            hk[i], hk[par] = hk[par], hk[i]
+            ht[i], ht[par] = ht[par], ht[i]
+            hn[i], hn[par] = hn[par], hn[i]
+            i = par
+        else:
+            break
+    return size + 1
+
+
+@njit(cache=True)
+def heap_pop(hk, ht, hn, size):
+    """Pop the least entry; returns ``(key, tie, node, new_size)``."""
+    key = hk[0]
+    tie = ht[0]
+    node = hn[0]
+    size -= 1
+    hk[0] = hk[size]
+    ht[0] = ht[size]
+    hn[0] = hn[size]
+    i = 0
+    while True:
+        c = 2 * i + 1
+        if c >= size:
+            break
+        r = c + 1
+        if r < size and _less(hk[r], ht[r], hk[c], ht[c]):
+            c = r
+        if _less(hk[c], ht[c], hk[i], ht[i]):
+            hk[i], hk[c] = hk[c], hk[i]
+            ht[i], ht[c] = ht[c], ht[i]
+            hn[i], hn[c] = hn[c], hn[i]
+            i = c
+        else:
+            break
+    return key, tie, node, size
+
+
+@njit(cache=True)
+def trace_to(parent, source, goal, out):
+    """Follow ``parent`` from ``goal`` to ``source`` into ``out`` (start first).
+
+    Returns the number of nodes, or -1 when the chain breaks (goal not reached).
+    """
+    n = parent.shape[0]
+    k = 0
+    i = goal
+    while True:
+        if k >= n or i < 0:
+            return -1
+        out[k] = i
+        k += 1
+        if i == source:
+            break
+        i = parent[i]
+    for a in range(k // 2):
+        tmp = out[a]
+        out[a] = out[k - 1 - a]
+        out[k - 1 - a] = tmp
+    return k
+
+
+@njit(cache=True)
+def find_edge(indptr, indices, u, v):
+    lo = indptr[u]
+    hi = indptr[u + 1]
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if indices[mid] < v:
+            lo = mid + 1
+        else:
+            hi = mid
+    if lo < indptr[u + 1] and indices[lo] == v:
+        return lo
+    return -1
+
+
+@njit(cache=True)
+def score_batch(indptr, indices, flat, offsets, elen, values, delays, out_len, out_cost, out_delay):
+    for q in range(offsets.shape[0] - 1):
+        a = offsets[q]
+        b = offsets[q + 1]
+        L = 0.0
+        C = 0.0
+        D = 0
+        if b - a <= 0:
+            out_len[q] = np.nan
+            out_cost[q] = np.nan
+            out_delay[q] = -1
+            continue
+        for k in range(a, b - 1):
+            e = find_edge(indptr, indices, flat[k], flat[k + 1])
+            L += elen[e]
+            C += values[e]
+            D += delays[e]
+        out_len[q] = L
+        out_cost[q] = C
+        out_delay[q] = D
+
+
+# ---------------------------------------------------------------------------- batches
+@dataclass
+class PathBatch:
+    """Many node paths in one flat array: path ``q`` is ``flat[offsets[q]:offsets[q+1]]``.
+
+    An empty path (``offsets[q] == offsets[q+1]``) means no path was found.
+    """
+
+    flat: np.ndarray
+    offsets: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.offsets) - 1
+
+    def __getitem__(self, q: int) -> np.ndarray:
+        return self.flat[self.offsets[q] : self.offsets[q + 1]]
+
+    def paths(self) -> list[np.ndarray]:
+        return [self[q] for q in range(len(self))]
+
+    @property
+    def found(self) -> np.ndarray:
+        return np.diff(self.offsets) > 0
+
+    def score(self, graph, costmap) -> dict:
+        """Per-path ``length_m``, ``normalized_cost`` (float values) and ``delay_cost`` (NaN/-1: no path)."""
+        m = len(self)
+        out_len, out_cost, out_delay = np.empty(m), np.empty(m), np.empty(m, np.int64)
+        score_batch(
+            graph.indptr, graph.indices, np.ascontiguousarray(self.flat, np.int64), np.ascontiguousarray(self.offsets, np.int64),
+            np.ascontiguousarray(graph.edge_length_m, np.float64), np.ascontiguousarray(costmap.values, np.float64),
+            np.ascontiguousarray(costmap.delays, np.int64), out_len, out_cost, out_delay,
+        )
+        return {"length_m": out_len, "normalized_cost": out_cost, "delay_cost": out_delay}
+
+    @classmethod
+    def from_paths(cls, paths) -> "PathBatch":
+        lens = np.array([len(p) for p in paths], dtype=np.int64)
+        offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
+        flat = np.concatenate([np.asarray(p, np.int64) for p in paths]) if len(paths) and lens.sum() else np.zeros(0, np.int64)
+        return cls(flat, offsets)
+
+
+def as_pairs(starts, goals=None):
+    """``(starts, goals)`` int64 arrays from two sequences or one ``(m, 2)`` array of pairs."""
+    if goals is None:
+        pairs = np.asarray(starts, dtype=np.int64).reshape(-1, 2)
+        return np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
+    s = np.ascontiguousarray(np.asarray(starts, dtype=np.int64).reshape(-1))
+    g = np.ascontiguousarray(np.asarray(goals, dtype=np.int64).reshape(-1))
+    if s.shape != g.shape:
+        raise ValueError("starts and goals differ in length")
+    return s, g
+
+
+def check_nodes(graph, *nodes) -> None:
+    from ..graph import GraphError
+
+    for v in nodes:
+        if not 0 <= int(v) < graph.n_nodes:
+            raise GraphError(f"node id {v} out of range (graph has {graph.n_nodes} nodes)")
+
+
+def no_path(graph, start, goal) -> NoPathError:
+    return NoPathError(f"no path from {graph.cell(start)} to {graph.cell(goal)}")
+
+
+def run_two_pass(kernel_lengths, kernel_write, npairs):
+    """Run a path kernel twice: once for the path sizes, once writing into the exact buffer."""
+    lens = np.zeros(npairs, np.int64)
+    kernel_lengths(lens)
+    offsets = np.concatenate([[0], np.cumsum(np.maximum(lens, 0))]).astype(np.int64)
+    flat = np.empty(int(offsets[-1]), np.int64)
+    kernel_write(flat, offsets)
+    return PathBatch(flat, offsets)
+
+
+def group_by_start(starts):
+    """Unique starts and, for each pair, the index of its start in that array."""
+    uniq, inv = np.unique(starts, return_inverse=True)
+    return uniq.astype(np.int64), inv.astype(np.int64)

@@ -1,0 +1,131 @@
+"""The simulation report: the paper's story told with a run in the simulated park.
+
+Writes ``OUT/index.html`` (self-contained) and the figures as files in ``OUT/figures/``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..layers import STANDARD_LAYERS
+from .figures import (PATH_COLORS, animate_wave, plot_adaptation, plot_cost_vs_distance, plot_costmap,
+                      plot_learned_vs_true, plot_learning_curve, save_png)
+from .html import Report
+
+LABELS = {"swp": "SWP (ours)", "astar": "A*", "rrtstar": "RRT*", "naive": "Naive", "dijkstra": "Dijkstra (optimum)",
+          "dstar_lite": "D* Lite", "astar_admissible": "A* (admissible)", "astar_legacy": "A* (released code)"}
+
+
+def _fmt_p(p):
+    return None if p is None else float(p)
+
+
+def table1_rows(table1: dict, paper: dict) -> list[dict]:
+    rows = []
+    for key, r in table1.items():
+        pub = paper.get(key, {})
+        rows.append({
+            "planner": LABELS.get(key, key), "n": r["n"], "timeouts": r.get("timeouts"),
+            "length (m)": r["length_m"], "paper length": pub.get("length_m"),
+            "normalized cost": r["normalized_cost"], "paper cost": pub.get("normalized_cost"),
+            "charge (A s)": r["charge_As"], "mean current (A)": r["mean_current_A"],
+            "obstacles (%)": r["obstacle_pct"], "paper obstacles": pub.get("obstacle_pct"),
+            "slope (deg)": r["slope_deg"], "paper slope": pub.get("slope_deg"),
+            "p (cost, vs SWP)": _fmt_p(r.get("p_value")),
+        })
+    return rows
+
+
+def table2_rows(table2: dict, paper: dict) -> list[dict]:
+    rows = []
+    for key, r in table2.items():
+        if key.startswith("_") or not isinstance(r, dict):
+            continue
+        pub = paper.get(key, {})
+        rows.append({"planner": LABELS.get(key, key), "n": r.get("n"), "length (m)": r.get("length_m"),
+                     "paper length": pub.get("length_m"), "normalized cost": r.get("normalized_cost"),
+                     "paper cost": pub.get("normalized_cost"), "p (cost, vs SWP)": _fmt_p(r.get("p_value"))})
+    return rows
+
+
+def build_report(out: Path, results: dict, full: dict) -> Path:
+    """Figures + HTML for one evaluated run; returns the HTML path."""
+    from ..agent import load_truth
+    from ..experiments.pipeline import truth_combined
+    from ..reproduce.figures import farthest_pair, fig3_paths
+    from ..reproduce.table2 import fig6_curves
+
+    out = Path(out)
+    figdir = out / "figures"
+    figdir.mkdir(parents=True, exist_ok=True)
+    model, run = full["model"], Path(full["run"])
+    g = model.graph
+    learned = model.costmap(STANDARD_LAYERS).values
+    truth = load_truth(run)
+    s = results["settings"]
+    report = Report("spikenav: learning and planning in the simulated park", settings={
+        "world": s["world"], "seed": s["seed"], "trials": s["trials"], "layers": ", ".join(s["layers"]),
+        "Table I routes": s["routes"], "run": s["run"],
+        "training": f"{results['training']['trials']} trials, {results['training']['timeouts']} timeouts, "
+                    f"{results['training']['sim_hours']:.2f} h simulated",
+    })
+    report.add_text(
+        "The robot learned per-edge cost layers (current, obstacle, slope, blocked) online with E-prop while the Spiking "
+        "Wavefront Planner planned every trial. Tables compare planners on the learned map, with the paper's published "
+        "numbers beside ours (the paper's come from the real park; ours from the simulated one, so they agree in kind, "
+        "not in value).", heading="Overview")
+
+    # Fig. 3: the learned map and single-cost paths.
+    start, goal = farthest_pair(g)
+    info = fig3_paths(model, start, goal, readout="causal")
+    paths = [(f"min {k}", [tuple(c) for c in v["path"]], PATH_COLORS[k]) for k, v in info["paths"].items()]
+    report.add_heading("Learned cost map (Fig. 3)")
+    report.add_figure(f"Combined learned cost map; SWP paths {start} -> {goal} minimising current (green), obstacles (red), "
+                      "slope (blue).", save_png(plot_costmap(g, learned, paths, "learned combined cost map",
+                                                              label="mean incoming combined cost"), figdir / "fig3_costmap.png"))
+    report.add_figure("Learned (left) and true (right) combined cost maps.",
+                      save_png(plot_learned_vs_true(g, learned, truth_combined(truth), ("learned", "world truth")),
+                               figdir / "learned_vs_true.png"))
+    gif = animate_wave(g, model.plan(start, goal, readout="causal").first_spike, model.plan(start, goal).nodes,
+                       figdir / "wave.gif")
+    report.add_figure("The spike wave spreading from the start and the path traced back.", gif)
+
+    # Fig. 4
+    lc = results["learning"]
+    report.add_heading("Learning curve (Fig. 4)")
+    report.add_figure("MSE of the combined map after each trial against the final map.",
+                      save_png(plot_learning_curve(lc["trials"], lc["mse_final"], "MSE vs final map"), figdir / "fig4_learning.png"))
+    report.add_figure("MSE of the learned layers against the world's truth after each trial.",
+                      save_png(plot_learning_curve(lc["trials"], lc["mse_truth"], "MSE vs world truth"),
+                               figdir / "fig4_learning_truth.png"))
+
+    # Table II and Fig. 6
+    report.add_table("Table II: all ordered pairs at grid distance >= 2 on the learned map",
+                     table2_rows(results["table2"], results["paper"]["table2"]),
+                     note="p: paired two-sided t-test of the per-pair normalized cost against the SWP, Bonferroni-corrected.")
+    curves = fig6_curves(full["table2"])
+    if curves:
+        report.add_figure("Mean normalized cost of pairs at least x apart (x = naive shortest length), 99% CI bands (Fig. 6).",
+                          save_png(plot_cost_vs_distance(curves, labels=LABELS), figdir / "fig6_cost_vs_distance.png"))
+
+    # Table I
+    report.add_table("Table I (simulation): routes driven in the park by each planner",
+                     table1_rows(results["table1"], results["paper"]["table1"]),
+                     note="Charge and mean current are physical (A s, A); the paper's 'current drawn' column was time / mean "
+                          "current (see the reproduction report). p: paired t-test on normalized cost vs SWP, Bonferroni.")
+
+    # Fig. 5
+    ad = full["adaptation"]
+    deltas = [np.asarray(c["per_edge"]) for c in ad["changes"]]
+    report.add_heading("Adaptation (Fig. 5)")
+    report.add_figure(
+        f"Obstacle placed at {tuple(ad['obstacle'])} on the learned route {tuple(ad['start'])} -> {tuple(ad['goal'])}: planned "
+        "paths after 0 (red), 1 (blue) and 2 (green) updates; below, the per-edge change of the combined map per update.",
+        save_png(plot_adaptation(g, learned, [[tuple(c) for c in p] for p in ad["paths"]], deltas,
+                                 obstacle=tuple(ad["obstacle"])), figdir / "fig5_adaptation.png"))
+    report.add_table("Adaptation paths", [
+        {"updates": k, "path": " ".join(f"({r},{c})" for r, c in p), "avoids obstacle": av}
+        for k, (p, av) in enumerate(zip(ad["paths"], ad["avoids_obstacle"]))])
+    return report.write(out / "index.html")
