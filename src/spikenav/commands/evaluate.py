@@ -41,9 +41,9 @@ def run_evaluate(args) -> int:
     if args.json:
         print_json(res)
     else:
-        from rich.console import Console
+        from .summary import console
 
-        Console().print(planner_table(f"Table II on {args.model}", res,
+        console().print(planner_table(f"Table II on {args.model}", res,
                                       [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"), ("p_value", "p vs SWP")]))
     return 0
 
@@ -70,9 +70,9 @@ def run_routes(args) -> int:
     if args.json:
         print_json(res)
     else:
-        from rich.console import Console
+        from .summary import console
 
-        Console().print(planner_table("Table I (simulation)", res,
+        console().print(planner_table("Table I (simulation)", res,
                                       [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"), ("charge_As", "charge A s"),
                                        ("mean_current_A", "current A"), ("obstacle_pct", "obstacle %"), ("slope_deg", "slope deg"),
                                        ("p_value", "p vs SWP")]))

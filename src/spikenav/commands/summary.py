@@ -35,8 +35,15 @@ def planner_table(title: str, rows: dict, columns: list[tuple[str, str]], paper:
     return t
 
 
+def console() -> Console:
+    """A console that does not squeeze tables when output is piped (e.g. `make demo | tee`)."""
+    import sys
+
+    return Console() if sys.stdout.isatty() else Console(width=160)
+
+
 def print_summary(results: dict) -> None:
-    con = Console()
+    con = console()
     tr = results.get("training", {})
     s = results.get("settings", {})
     con.print(f"trained {tr.get('trials')} trials ({tr.get('timeouts')} timeouts, {_f(tr.get('sim_hours'))} h simulated); "

@@ -15,6 +15,7 @@ from typing import Callable
 import numpy as np
 
 from ..agent import TrainConfig, _start_world, train
+from ..io import jsonio
 from ..io.atomic import write_text_atomic
 from ..layers import STANDARD_LAYERS, rescale
 from ..model import load
@@ -37,8 +38,21 @@ TABLE_PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite")
 
 
 def _strip(row: dict) -> dict:
-    """A table row without per-pair/per-route arrays (those go to the figures, not the JSON tables)."""
-    return {k: v for k, v in row.items() if not isinstance(v, (list, np.ndarray, dict)) or k == "p_values"}
+    """A table row for ``results.json``: no per-pair/per-route arrays (those feed the figures).
+
+    ``p_value`` is the headline test (normalized cost vs the SWP, Bonferroni-corrected; None
+    for the SWP); ``p_values`` holds it for every metric tested.
+    """
+    out = {k: v for k, v in row.items() if not isinstance(v, (list, np.ndarray, dict))}
+    p = row.get("p_value")
+    if isinstance(p, dict):
+        out["p_values"] = p
+        out["p_value"] = p.get("normalized_cost")
+    else:
+        out["p_value"] = p
+        if isinstance(row.get("p_values"), dict):
+            out["p_values"] = row["p_values"]
+    return out
 
 
 def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2) -> dict:
@@ -63,7 +77,7 @@ def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | 
     results = report_run(run, out, quick=quick, log=log)
     results["settings"]["timings"]["train_s"] = train_s
     results["settings"]["timings"]["total_s"] = time.perf_counter() - t0
-    write_text_atomic(out / "results.json", json.dumps(results, indent=1, default=_json_default))
+    write_text_atomic(out / "results.json", jsonio.dumps(results, indent=1))
     return results
 
 
@@ -141,7 +155,7 @@ def report_run(run: str | Path, out: str | Path, quick: bool = False, log: Calla
     report_path = build_report(Path(out), results, full)
     results["settings"]["timings"]["report_s"] = time.perf_counter() - t
     results["report"] = str(report_path)
-    write_text_atomic(Path(out) / "results.json", json.dumps(results, indent=1, default=_json_default))
+    write_text_atomic(Path(out) / "results.json", jsonio.dumps(results, indent=1))
     return results
 
 
@@ -162,16 +176,6 @@ class TrialStoreReader:
 
     def __exit__(self, *exc):
         self.store.close()
-
-
-def _json_default(o):
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(type(o).__name__)
 
 
 def truth_combined(truth: dict) -> np.ndarray:

@@ -109,39 +109,61 @@ def simulate(
     if not (0 <= source < n) or (goal is not None and not (0 <= goal < n)):
         raise ValueError("source/goal out of range")
 
+    # Preallocated state and scratch arrays: every step below is the same whole-array update
+    # of Eqs. (1)-(4), done in place (no per-step allocation except the spike records).
     src_of_edge = np.repeat(np.arange(n), np.diff(indptr))
     countdown = np.zeros(m, dtype=np.int64)  # d_ij per synapse
     first = np.full(n, -1, dtype=np.int64)
     times, neurons = [], []
+    in_flight = np.empty(m, dtype=bool)
+    arrived = np.empty(m, dtype=bool)
+    scratch = np.empty(m, dtype=bool)
+    restart = np.empty(m, dtype=bool)
+    # toward_new[e]: the target of synapse e has not fired yet (first[indices] < 0), kept up to
+    # date as neurons first fire instead of being recomputed every step.
+    unfired = np.ones(n, dtype=bool)
+    toward_new = np.ones(m, dtype=bool)
+    v = np.empty(n, dtype=np.int64)
+    fired = np.zeros(n, dtype=bool)
+    beta = int(beta)
 
     # Step 0: the start neuron is driven to v = 1; u(-1) = 0 everywhere.
     t = 0
-    fired = np.zeros(n, dtype=bool)
     fired[source] = True
-    u = np.where(fired, beta, 0).astype(np.int64)  # Eq. 2 at t = 0
+    u = np.zeros(n, dtype=np.int64)
+    u[source] = beta  # Eq. 2 at t = 0
+    ids = np.array([source], dtype=np.int64)
     while True:
-        ids = np.flatnonzero(fired)
         if ids.size:
             times.append(np.full(ids.size, t, dtype=np.int64))
             neurons.append(ids)
-            first[ids[first[ids] < 0]] = t
-            out = fired[src_of_edge]
-            countdown[out] = delays[out]  # Eq. 4: a spike (re)starts each outgoing countdown
+            new = ids[unfired[ids]]
+            if new.size:
+                first[new] = t
+                unfired[new] = False
+                np.take(unfired, indices, out=toward_new)
+            np.take(fired, src_of_edge, out=restart)
+            np.copyto(countdown, delays, where=restart)  # Eq. 4: a spike (re)starts each outgoing countdown
         if goal is not None and first[goal] >= 0:
             break
-        in_flight = countdown > 0
+        np.greater(countdown, 0, out=in_flight)
         # Only a spike travelling toward a neuron that never fired can change the outcome.
-        if not np.any(in_flight & (first[indices] < 0)):
+        np.logical_and(in_flight, toward_new, out=scratch)
+        if not scratch.any():
             if goal is not None:
                 raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
             break
         if max_steps is not None and t >= max_steps:
             raise NoPathError(f"goal did not fire within {max_steps} steps")
         t += 1
-        countdown[in_flight] -= 1
-        arrived = in_flight & (countdown == 0)
+        np.subtract(countdown, in_flight, out=countdown)
+        np.equal(countdown, 0, out=arrived)
+        np.logical_and(arrived, in_flight, out=arrived)
         current = np.bincount(indices[arrived], minlength=n)  # Eq. 3: I_i(t)
-        v = u + current  # Eq. 1: v_i(t) = u_i(t-1) + I_i(t)
-        fired = v >= 1
-        u = np.where(fired, beta, np.minimum(u + 1, 0))  # Eq. 2
+        np.add(u, current, out=v)  # Eq. 1: v_i(t) = u_i(t-1) + I_i(t)
+        np.greater_equal(v, 1, out=fired)
+        np.add(u, 1, out=u)  # Eq. 2: u_i(t) = beta if fired, else min(u_i(t-1) + 1, 0)
+        np.minimum(u, 0, out=u)
+        np.copyto(u, beta, where=fired)
+        ids = np.flatnonzero(fired)
     return SpikeTable(np.concatenate(times), np.concatenate(neurons), first, t)

@@ -25,13 +25,35 @@ a first-spike time, so the engine does not simulate them.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from llvmlite import ir
+from numba import njit, prange, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 #: Two route lengths closer than this (metres) count as equal when choosing a spike's cause,
 #: so that float rounding of equal sums cannot decide between equally long routes.
 LENGTH_TOL_M = 1e-9
 
 _NO_TIME = -1
+
+
+@intrinsic
+def _prefetch(typingctx, arr, idx):
+    """Hint the CPU to fetch ``arr[idx]`` into cache (LLVM ``prefetch``; no effect on results)."""
+    sig = types.void(arr, idx)
+
+    def codegen(context, builder, signature, args):
+        aryty = signature.args[0]
+        ary = context.make_array(aryty)(context, builder, args[0])
+        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
+        i8p = ir.IntType(8).as_pointer()
+        i32 = ir.IntType(32)
+        fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
+        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])  # read, high locality, data
+        return context.get_dummy_value()
+
+    return sig, codegen
 
 
 @njit(cache=True, nogil=True)
@@ -47,6 +69,7 @@ def _wave(indptr, indices, delays, elen, source, goal, max_delay, t_first, paren
     """
     n = t_first.shape[0]
     nb = max_delay + 1
+    has_len = elen.shape[0] > 0  # no lengths: every route counts as equally long
     for i in range(n):
         state[i] = 0
     for b in range(nb):
@@ -81,10 +104,16 @@ def _wave(indptr, indices, delays, elen, source, goal, max_delay, t_first, paren
                     if sj == 2:
                         continue
                     tj = t + delays[k]
-                    lj = li + elen[k]
+                    lj = li + elen[k] if has_len else 0.0
                     if sj == 0:
                         state[j] = 1
                         pending += 1
+                        # j fires in a few steps: start fetching its synapses now.
+                        kj = indptr[j]
+                        _prefetch(indices, kj)
+                        _prefetch(delays, kj)
+                        if has_len:
+                            _prefetch(elen, kj)
                     else:
                         tt = t_first[j]
                         if tj > tt:
@@ -163,6 +192,10 @@ class Workspace:
     def fits(self, n: int, max_delay: int) -> bool:
         return len(self.t_first) == n and len(self.heads) > max_delay
 
+    def arrays(self) -> tuple:
+        """The work arrays in :func:`_wave`'s argument order (after ``max_delay``)."""
+        return (self.t_first, self.parent, self.length, self.state, self.nxt, self.prv, self.heads)
+
 
 def _check(indptr, indices, delays):
     if len(delays) != len(indices):
@@ -208,8 +241,7 @@ def query(indptr, indices, delays, elen, source: int, goal: int, workspace: Work
     if ws is None or not ws.fits(n, max_delay):
         ws = Workspace(n, len(indices), max_delay)
     goal_time, spikes, _ = _wave(
-        indptr, indices, delays, elen, int(source), int(goal), len(ws.heads) - 1,
-        ws.t_first, ws.parent, ws.length, ws.state, ws.nxt, ws.prv, ws.heads,
+        indptr, indices, delays, elen, int(source), int(goal), ws.max_delay, *ws.arrays()
     )
     return int(goal_time), int(spikes), ws
 
@@ -223,41 +255,69 @@ def _plan(indptr, indices, delays, elen, source, goal, max_delay, t_first, paren
     return _trace(parent, source, goal, out)
 
 
+def _compact_delays(delays: np.ndarray) -> np.ndarray:
+    top = int(delays.max()) if len(delays) else 1
+    for dt in (np.uint8, np.uint16, np.uint32):
+        if top <= np.iinfo(dt).max:
+            return delays.astype(dt)
+    return delays
+
+
 class PathQuery:
     """Repeated SWP queries on one fixed graph: wave and causal trace in one compiled call.
 
-    The arrays are checked and converted once, here; each call then costs one compiled
-    function call (the fast path for benchmarks and batch evaluation). Calling it returns
-    the node path, start first, as a new array, or raises :class:`~spikenav.errors.NoPathError`.
-    After a call, ``workspace`` holds that wave's first-spike times and causes.
+    The arrays are checked and converted once, here (to the narrowest integer types that
+    hold them: less memory traffic on large graphs; the results are the same); each call then
+    costs one compiled function call. Calling ``pq(source, goal)`` returns the node path,
+    start first, as a new array, or raises :class:`~spikenav.errors.NoPathError`;
+    :meth:`wave` runs a full wave. After a call, ``workspace`` holds that wave's first-spike
+    times (``t_first``) and causes (``parent``).
+
+    Parameters
+    ----------
+    indptr, indices, delays : CSR graph and integer delays >= 1.
+    elen : optional per-edge lengths (metres) for the causal tie-break; None = ties go to the
+        lowest id.
     """
 
-    __slots__ = ("indptr", "indices", "delays", "elen", "n", "workspace", "_args", "_out", "_fn")
+    __slots__ = ("indptr", "indices", "delays", "elen", "n", "workspace", "_args", "_out")
 
     def __init__(self, indptr, indices, delays, elen=None):
-        self.indptr = np.ascontiguousarray(indptr, dtype=np.int64)
-        self.indices = np.ascontiguousarray(indices, dtype=np.int64)
-        self.delays = np.ascontiguousarray(delays, dtype=np.int64)
-        _check(self.indptr, self.indices, self.delays)
-        self.n = len(self.indptr) - 1
-        self.elen = np.zeros(len(self.indices)) if elen is None else np.ascontiguousarray(elen, dtype=np.float64)
-        if len(self.elen) != len(self.indices):
-            raise ValueError(f"one edge length per edge expected ({len(self.indices)}), got {len(self.elen)}")
-        max_delay = int(self.delays.max()) if len(self.delays) else 1
-        ws = self.workspace = Workspace(self.n, len(self.indices), max_delay)
+        indptr = np.ascontiguousarray(indptr, dtype=np.int64)
+        indices = np.ascontiguousarray(indices, dtype=np.int64)
+        delays = np.ascontiguousarray(delays, dtype=np.int64)
+        _check(indptr, indices, delays)
+        self.n = n = len(indptr) - 1
+        self.indptr = indptr
+        self.indices = indices.astype(np.int32) if n < 2**31 - 1 else indices
+        self.delays = _compact_delays(delays)
+        self.elen = np.zeros(0) if elen is None else np.ascontiguousarray(elen, dtype=np.float64)
+        if elen is not None and len(self.elen) != len(indices):
+            raise ValueError(f"one edge length per edge expected ({len(indices)}), got {len(self.elen)}")
+        max_delay = int(delays.max()) if len(delays) else 1
+        ws = self.workspace = Workspace(n, len(indices), max_delay)
         self._out = ws.path
-        self._args = (ws.max_delay, ws.t_first, ws.parent, ws.length, ws.state, ws.nxt, ws.prv, ws.heads, ws.path)
-        self._fn = _plan
+        self._args = (ws.max_delay, *ws.arrays(), ws.path)
 
     def __call__(self, source: int, goal: int) -> np.ndarray:
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
-        k = self._fn(self.indptr, self.indices, self.delays, self.elen, source, goal, *self._args)
+        k = _plan(self.indptr, self.indices, self.delays, self.elen, source, goal, *self._args)
         if k == 0:
             from ..errors import NoPathError
 
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
         return self._out[:k].copy()
+
+    def wave(self, source: int, goal: int = -1) -> tuple[int, int]:
+        """Run a wave (full when ``goal < 0``); returns ``(goal_time, spikes)``.
+
+        The first-spike times and causes are left in ``workspace`` (not copied).
+        """
+        if not 0 <= source < self.n:
+            raise ValueError("source out of range")
+        goal_time, spikes, _ = _wave(self.indptr, self.indices, self.delays, self.elen, source, goal, *self._args[:-1])
+        return int(goal_time), int(spikes)
 
 
 def full_wave(indptr, indices, delays, source: int, elen=None):
@@ -270,11 +330,10 @@ def full_wave(indptr, indices, delays, source: int, elen=None):
     delays = np.ascontiguousarray(delays, dtype=np.int64)
     _check(indptr, indices, delays)
     if elen is None:
-        elen = np.zeros(len(indices))
+        elen = np.zeros(0)  # no lengths: ties go to the lowest id, as with all-zero lengths
     n = len(indptr) - 1
     ws = Workspace(n, len(indices), int(delays.max()) if len(delays) else 1)
-    _wave(indptr, indices, delays, np.ascontiguousarray(elen, np.float64), int(source), -1, len(ws.heads) - 1,
-          ws.t_first, ws.parent, ws.length, ws.state, ws.nxt, ws.prv, ws.heads)
+    _wave(indptr, indices, delays, np.ascontiguousarray(elen, np.float64), int(source), -1, ws.max_delay, *ws.arrays())
     return ws.t_first, ws.parent
 
 
@@ -301,7 +360,7 @@ def batch_waves(indptr, indices, delays, sources, elen=None):
     _check(indptr, indices, delays)
     sources = np.ascontiguousarray(sources, dtype=np.int64)
     n = len(indptr) - 1
-    elen = np.zeros(len(indices)) if elen is None else np.ascontiguousarray(elen, np.float64)
+    elen = np.zeros(0) if elen is None else np.ascontiguousarray(elen, np.float64)
     out_t = np.empty((len(sources), n), np.int64)
     out_parent = np.empty((len(sources), n), np.int64)
     _batch(indptr, indices, delays, elen, sources, int(delays.max()) if len(delays) else 1, out_t, out_parent)

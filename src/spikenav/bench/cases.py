@@ -1,0 +1,459 @@
+"""The benchmark cases. Each takes a :class:`Context` and returns one JSON-able result dict:
+
+``name, ours_s, peers {name: seconds}, ratio (ours / main peer, or None), target, met`` plus
+``spread, repeats, notes, build_s`` and case-specific extras. Every case checks, outside the
+timed region, that our timed result equals the peers' optimum on the same graph.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import peers as peer_mod
+from .grids import cost_grid
+from .timing import measure, timed
+
+#: Where the authors' data sits: ``<repo>/../shared`` (override: SPIKENAV_SHARED).
+def shared_dir() -> Path:
+    env = os.environ.get("SPIKENAV_SHARED")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[3].parent / "shared"
+
+
+@dataclass
+class Context:
+    quick: bool = False
+    out_dir: Path | None = None
+    out_stem: str = "bench"
+    seed: int = 0
+    _park: dict | None = field(default=None, repr=False)
+
+    # sizes
+    @property
+    def big_side(self) -> int:
+        return 60 if self.quick else 1000
+
+    @property
+    def scaling_sides(self) -> tuple[int, ...]:
+        return (30, 60, 120) if self.quick else (100, 200, 500, 1000, 2000)
+
+    def park(self) -> dict:
+        """The park map (authors' fixed_wgts.pkl, or a generated 17x17 map) and its query pairs."""
+        if self._park is None:
+            self._park = _load_park(self.seed)
+        return self._park
+
+
+def _result(name, ours, peers, main_peer, target, met, notes, **extra) -> dict:
+    ratio = None
+    if main_peer and peers.get(main_peer):
+        ratio = ours.median / peers[main_peer]
+    out = {"name": name, "ours_s": ours.median if ours else None, "peers": peers, "ratio": ratio, "target": target,
+           "met": met, "spread": ours.spread if ours else None, "repeats": ours.repeats if ours else 0,
+           "notes": notes}
+    if ours:
+        out["ours_stats"] = ours.to_dict()
+    out.update(extra)
+    return out
+
+
+def skipped(name: str, target: str, reason: str) -> dict:
+    return {"name": name, "ours_s": None, "peers": {}, "ratio": None, "target": target, "met": None,
+            "skipped": reason, "notes": [reason], "repeats": 0}
+
+
+# ============================================================================ park map
+def _load_park(seed: int) -> dict:
+    from ..model import Model
+
+    t0 = time.perf_counter()
+    pkl = shared_dir() / "data" / "aldrich" / "fixed_wgts.pkl"
+    if pkl.exists():
+        from .. import import_legacy
+
+        model = import_legacy(pkl)
+        source = f"authors' map {pkl.name} (layers current,obstacle,slope,blocked)"
+    else:
+        from ..graph import WaypointGraph
+        from ..layers import STANDARD_LAYERS, CostLayers
+
+        rng = np.random.default_rng(seed)
+        g = WaypointGraph.grid(17, 17, 5.0)
+        layers = CostLayers(g.n_edges, STANDARD_LAYERS)
+        layers.values[:] = rng.uniform(1.0, 10.0, size=layers.values.shape)
+        model = Model(g, layers)
+        source = f"generated 17x17 map with random costs ({pkl} not found)"
+    cm = model.costmap(None)
+    g = model.graph
+    rng = np.random.default_rng(seed)
+    a = rng.integers(0, g.n_nodes, 4000)
+    b = rng.integers(0, g.n_nodes, 4000)
+    keep = g.grid_distance(a, b) >= 2
+    pairs = [(int(x), int(y)) for x, y in zip(a[keep], b[keep])][:1000]
+    return {"model": model, "graph": g, "costmap": cm, "pairs": pairs, "source": source,
+            "build_s": time.perf_counter() - t0}
+
+
+def case_park_query(ctx: Context) -> dict:
+    from scipy.sparse.csgraph import dijkstra
+
+    from ..swp import engine
+
+    park = ctx.park()
+    g, cm, pairs = park["graph"], park["costmap"], park["pairs"]
+    pairs = pairs[:200] if ctx.quick else pairs
+    (pq, build_s) = timed(lambda: engine.PathQuery(g.indptr, g.indices, cm.delays, g.edge_length_m))
+    M = g.to_csr_matrix(cm.delays)
+
+    def ours():
+        for s, t in pairs:
+            pq(s, t)
+
+    def scipy_peer():
+        for s, t in pairs:
+            dijkstra(M, indices=s)
+
+    reps = 3 if ctx.quick else 9
+    st = measure(ours, repeats=reps, warmup=1, per=len(pairs))
+    sp = measure(scipy_peer, repeats=reps, warmup=1, per=len(pairs))
+    planner = park["model"].planner("swp")
+    pn = measure(lambda: [planner.plan_nodes(s, t) for s, t in pairs], repeats=3, warmup=1, per=len(pairs))
+    # correctness: same least delay as scipy, same path as the planner
+    ok = True
+    for s, t in pairs[:200]:
+        path = pq(s, t)
+        d = dijkstra(M, indices=s)[t]
+        e = g.path_edges(path)
+        ok &= int(cm.delays[e].sum()) == int(d) and path[0] == s and path[-1] == t
+        ok &= np.array_equal(path, planner.plan_nodes(s, t))
+    ratio = st.median / sp.median
+    met = bool(ok and st.median <= 10e-6 and ratio <= 0.25)
+    notes = [park["source"], f"{len(pairs)} random pairs at grid distance >= 2",
+             "ours: engine.PathQuery(s, g) = one compiled call (event wave + causal trace), path array returned",
+             "peer: scipy.sparse.csgraph.dijkstra(M, indices=s) on the same integer delays",
+             f"SWPPlanner.plan_nodes (Python path around engine.query): {pn.median * 1e6:.1f} us"]
+    if not ok:
+        notes.append("MISMATCH between our paths and the optimum")
+    return _result("park query", st, {"scipy dijkstra": sp.median}, "scipy dijkstra",
+                   "median <= 10 us and <= 0.25x scipy dijkstra", met, notes, build_s=build_s + park["build_s"],
+                   verified=bool(ok), plan_nodes_s=pn.median)
+
+
+def case_park_reference(ctx: Context) -> dict:
+    from scipy.sparse.csgraph import dijkstra
+
+    from ..swp import dynamics
+
+    park = ctx.park()
+    g, cm = park["graph"], park["costmap"]
+    pairs = park["pairs"][: 20 if ctx.quick else 100]
+    ip, ind, dl = g.indptr, g.indices, np.ascontiguousarray(cm.delays, np.int64)
+
+    def ours():
+        for s, t in pairs:
+            dynamics.simulate(ip, ind, dl, s, t)
+
+    st = measure(ours, repeats=3 if ctx.quick else 5, warmup=1, per=len(pairs))
+    M = g.to_csr_matrix(cm.delays)
+    ok = all(dynamics.simulate(ip, ind, dl, s, t).first_spike[t] == dijkstra(M, indices=s)[t] for s, t in pairs[:50])
+    notes = [park["source"], "literal time-stepped Eqs. 1-4 (swp.dynamics.simulate), goal first-spike ends the run",
+             "the authors' released code: about 9 ms per query here (not run)"]
+    return _result("park reference", st, {}, None, "median <= 1 ms", bool(ok and st.median <= 1e-3), notes,
+                   build_s=park["build_s"], verified=bool(ok))
+
+
+def case_table2(ctx: Context) -> dict:
+    from scipy.sparse.csgraph import dijkstra
+
+    from .kernels import all_pairs_metrics
+
+    park = ctx.park()
+    g, cm = park["graph"], park["costmap"]
+
+    def ours():
+        return all_pairs_metrics(g.indptr, g.indices, cm.delays, g.edge_length_m, cm.values, g.rowcol, 2)
+
+    res = ours()  # warm-up (and compile)
+    st = measure(ours, repeats=3 if ctx.quick else 5, warmup=0)
+    M = g.to_csr_matrix(cm.delays)
+    sp = measure(lambda: dijkstra(M, return_predecessors=True), repeats=3, warmup=1)
+    dist = dijkstra(M)
+    okm = res["hops"] >= 0
+    ok = bool(np.array_equal(res["delay"][okm], dist[okm].astype(np.int64)))
+    notes = [park["source"], f"{res['pairs']} ordered pairs at grid distance >= 2, causal readout",
+             f"mean length {res['mean_length_m']:.2f} m, mean normalized cost {res['mean_normalized_cost']:.2f}",
+             "ours: batch of full waves (parallel over sources) + trace + metrics in one numba kernel",
+             "peer (context only): scipy all-pairs dijkstra with predecessors, no paths or metrics",
+             "the authors' released code: about 8 minutes (not run)"]
+    return _result("Table II", st, {"scipy dijkstra all-pairs": sp.median}, None, "<= 1 s end to end",
+                   bool(ok and st.median <= 1.0), notes, build_s=park["build_s"], verified=ok, pairs=res["pairs"],
+                   mean_length_m=res["mean_length_m"], mean_normalized_cost=res["mean_normalized_cost"])
+
+
+# ============================================================================ big grid
+def case_big_wave(ctx: Context) -> dict:
+    from scipy.sparse.csgraph import dijkstra
+
+    from ..swp import engine
+
+    side = ctx.big_side
+    G, build_grid = timed(lambda: cost_grid(side, side, 10, ctx.seed))
+    pq, build_s = timed(lambda: engine.PathQuery(G.indptr, G.indices, G.delays))
+    M = G.csr_matrix()
+    reps = 3 if ctx.quick else 9
+    st = measure(lambda: pq.wave(0), repeats=reps, warmup=1)
+    sp = measure(lambda: dijkstra(M, indices=0), repeats=reps, warmup=1)
+    fw = measure(lambda: engine.full_wave(G.indptr, G.indices, G.delays, 0), repeats=3, warmup=1)
+    pq.wave(0)
+    ok = bool(np.array_equal(pq.workspace.t_first, dijkstra(M, indices=0).astype(np.int64)))
+    ratio = st.median / sp.median
+    notes = [f"{side}x{side} grid, 8 neighbours, delay = cost 1..10 of the cell entered; "
+             f"{G.n_nodes} nodes, {G.n_edges} edges", "ours: PathQuery.wave(corner) (every first-spike time and cause)",
+             f"engine.full_wave (public function, converts/allocates per call): {fw.median:.4f} s"]
+    return _result("big wave", st, {"scipy dijkstra": sp.median}, "scipy dijkstra", "<= 0.5x scipy dijkstra",
+                   bool(ok and ratio <= 0.5), notes, build_s=build_s + build_grid, verified=ok,
+                   full_wave_s=fw.median)
+
+
+def big_query_problem(side: int, seed: int = 0):
+    """Grid, our prepared query object and the corner-to-corner query."""
+    from ..swp import engine
+
+    G = cost_grid(side, side, 10, seed)
+    diag = np.where(G.elen > 1.0, np.sqrt(2.0), 1.0)
+    pq = engine.PathQuery(G.indptr, G.indices, G.delays, diag)
+    return G, pq, 0, G.n_nodes - 1
+
+
+def path_cost_cells(cost: np.ndarray, cells: np.ndarray) -> int:
+    """Cost of a (k, 2) cell path: the costs of the cells entered (start excluded)."""
+    cells = np.asarray(cells)
+    return int(cost[cells[1:, 0], cells[1:, 1]].sum())
+
+
+def case_big_query(ctx: Context) -> dict:
+    side = ctx.big_side
+    (G, pq, s, t), build_s = timed(lambda: big_query_problem(side, ctx.seed))
+    reps = 3 if ctx.quick else 9
+    st = measure(lambda: pq(s, t), repeats=reps, warmup=1)
+    path = pq(s, t)
+    ours_cost = int(G.cost.reshape(-1)[path[1:]].sum())  # the cells entered = our delays along the path
+    peers, notes, ok = {}, [f"{side}x{side} grid as in big wave, corner (0,0) to ({side - 1},{side - 1}), path returned",
+                            "ours: PathQuery(s, g), causal readout (ties: shortest in cells, then lowest id)"], True
+    goal = (side - 1, side - 1)
+    astar = peer_mod.load("pyastar2d")
+    if astar is None:
+        notes.append("pyastar2d not installed: skipped")
+    else:
+        w = G.cost.astype(np.float32)
+        peers["pyastar2d"] = measure(lambda: peer_mod.astar_path(astar, w, (0, 0), goal), repeats=reps, warmup=1).median
+        c = path_cost_cells(G.cost, peer_mod.astar_path(astar, w, (0, 0), goal))
+        ok &= c == ours_cost
+        notes.append(f"pyastar2d path cost {c} (ours {ours_cost}); a move costs the cell entered, no sqrt(2)")
+    sk = peer_mod.load("skimage")
+    if sk is None:
+        notes.append("scikit-image not installed: skipped")
+    else:
+        costf = G.cost.astype(np.float64)
+        holder = {}
+        setup = lambda: holder.__setitem__("m", peer_mod.mcp_solver(sk, costf))  # noqa: E731
+        peers["skimage MCP"] = measure(lambda: peer_mod.mcp_query(holder["m"], (0, 0), goal), repeats=reps, warmup=1,
+                                       setup=setup).median
+        setup()
+        cum, tb = peer_mod.mcp_query(holder["m"], (0, 0), goal)
+        ok &= int(round(cum - G.cost[0, 0])) == ours_cost == path_cost_cells(G.cost, np.array(tb))
+        notes.append("MCP: fully_connected=True, not geometric; its cumulative cost counts the start cell too "
+                     f"(minus cost[start]: {int(round(cum - G.cost[0, 0]))}); MCP construction untimed")
+    met = ok
+    if "pyastar2d" in peers:
+        met &= st.median <= 1.0 * peers["pyastar2d"]
+    if "skimage MCP" in peers:
+        met &= st.median <= 0.5 * peers["skimage MCP"]
+    main = "pyastar2d" if "pyastar2d" in peers else ("skimage MCP" if peers else None)
+    extra = {f"ratio_{k.replace(' ', '_')}": st.median / v for k, v in peers.items()}
+    return _result("big query", st, peers, main, "<= 1.0x pyastar2d and <= 0.5x skimage MCP", bool(met), notes,
+                   build_s=build_s, verified=bool(ok), **extra)
+
+
+_MEM_CHILD = r"""
+import json, resource, sys
+side, seed, who = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+import numpy as np
+from spikenav.bench.cases import big_query_problem
+if who == "ours":
+    G, pq, s, t = big_query_problem(side, seed)
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    pq(s, t)
+else:  # the peer's own problem only: the same cell costs, no CSR graph
+    import pyastar2d
+    w = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64).astype(np.float32)
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    pyastar2d.astar_path(w, (0, 0), (side - 1, side - 1), allow_diagonal=True)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({"peak_kb": peak, "before_query_kb": base}))
+"""
+
+
+def _child_rss(side: int, seed: int, who: str) -> dict:
+    env = dict(os.environ)
+    src = str(Path(__file__).resolve().parents[2])
+    env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
+    out = subprocess.run([sys.executable, "-c", _MEM_CHILD, str(side), str(seed), who], capture_output=True, text=True,
+                         env=env, timeout=600)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "child failed")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def case_memory(ctx: Context) -> dict:
+    side = ctx.big_side
+    r, secs = timed(lambda: _child_rss(side, ctx.seed, "ours"))
+    peak_gb = r["peak_kb"] / 1024**2
+    peers = {}
+    notes = [f"peak RSS (ru_maxrss) of a fresh process that builds the {side}x{side} grid and runs the big query; "
+             f"values in GB, not seconds", f"before the query: {r['before_query_kb'] / 1024**2:.3f} GB",
+             "peer: a fresh process with only pyastar2d's own problem (the same cell costs as float32)"]
+    if peer_mod.load("pyastar2d") is not None:
+        try:
+            rp = _child_rss(side, ctx.seed, "astar")
+            peers["pyastar2d"] = rp["peak_kb"] / 1024**2
+        except Exception as exc:  # pragma: no cover
+            notes.append(f"pyastar2d child failed: {exc}")
+    out = {"name": "memory", "ours_s": None, "ours_gb": peak_gb, "peers": peers,
+           "ratio": peak_gb / peers["pyastar2d"] if peers else None, "target": "peak RSS <= 1.5 GB",
+           "met": bool(peak_gb <= 1.5), "repeats": 1, "spread": 0.0, "notes": notes, "unit": "GB",
+           "wall_s": secs}
+    return out
+
+
+def case_scaling(ctx: Context) -> dict:
+    from ..swp import engine
+
+    rows = []
+    for side in ctx.scaling_sides:
+        G = cost_grid(side, side, 10, ctx.seed)
+        pq = engine.PathQuery(G.indptr, G.indices, G.delays)
+        st = measure(lambda: pq.wave(0), repeats=3 if side >= 1000 else 5, warmup=1)
+        rows.append({"side": side, "nodes": G.n_nodes, "edges": G.n_edges, "median_s": st.median,
+                     "ns_per_edge": st.median / G.n_edges * 1e9})
+        del pq, G
+    e = np.array([r["edges"] for r in rows], float)
+    tm = np.array([r["median_s"] for r in rows])
+    slope = float(np.polyfit(np.log(e), np.log(tm), 1)[0])
+    fig = None
+    if ctx.out_dir is not None:
+        fig = str(_scaling_figure(rows, slope, ctx.out_dir / f"{ctx.out_stem}_scaling.png"))
+    largest = measure(lambda: None, repeats=1, warmup=0)
+    largest.median = rows[-1]["median_s"]
+    sides = ", ".join(f"{r['side']}^2" for r in rows)
+    notes = [f"full wave from a corner, grids {sides}",
+             f"log-log slope of time vs edges: {slope:.3f}"] + ([f"figure: {fig}"] if fig else
+                                                                  ["no --out: figure not written"])
+    return _result("scaling", largest, {}, None, "log-log slope <= 1.15", bool(slope <= 1.15), notes, slope=slope,
+                   sizes=rows, figure=fig)
+
+
+def _scaling_figure(rows, slope, path: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    e = np.array([r["edges"] for r in rows], float)
+    tm = np.array([r["median_s"] for r in rows])
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ax.loglog(e, tm, "o-", label=f"SWP full wave (slope {slope:.2f})")
+    ax.loglog(e, tm[0] * e / e[0], "--", color="grey", label="linear in edges")
+    ax.set_xlabel("edges")
+    ax.set_ylabel("seconds (median)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+# ============================================================================ learning
+def case_learning(ctx: Context) -> dict:
+    from .. import eprop
+    from ..swp import engine
+
+    park = ctx.park()
+    model, g, cm = park["model"], park["graph"], park["costmap"]
+    ws = engine.Workspace(g.n_nodes, g.n_edges, int(cm.delays.max()))
+    # a trial of 12 waypoints entered: the longest of the query paths, cut to 12
+    pq = engine.PathQuery(g.indptr, g.indices, cm.delays, g.edge_length_m)
+    best = max(park["pairs"][:300], key=lambda p: len(pq(*p)))
+    path = pq(*best)
+    entered = np.resize(path[1:], 12)  # (repeats nodes if the longest path is shorter)
+    goal_time, _, ws = engine.query(g.indptr, g.indices, np.ascontiguousarray(cm.delays, np.int64),
+                                    g.edge_length_m, best[0], best[1], ws)
+    first = ws.t_first.copy()
+    layers = model.layers.copy()
+    rng = np.random.default_rng(ctx.seed)
+    meas = {k: rng.uniform(1, 10, 12) for k in ("current", "obstacle", "slope")}
+    meas["blocked"] = np.ones(12)
+
+    def ours():
+        elig = eprop.eligibility(first, goal_time)
+        eprop.update(layers, g, entered, meas, elig)
+
+    st = measure(lambda: [ours() for _ in range(100)], repeats=5 if not ctx.quick else 3, warmup=1, per=100)
+    notes = [park["source"], "eprop.eligibility (Eq. 6) + eprop.update (Eq. 5) for 12 entered waypoints, 4 layers"]
+    return _result("learning", st, {}, None, "<= 50 us", bool(st.median <= 50e-6), notes)
+
+
+# ============================================================================ training
+def case_training(ctx: Context) -> dict:
+    import importlib
+
+    target = "350 simulated trials <= 60 s"
+    try:
+        agent = importlib.import_module("spikenav.agent")
+    except Exception as exc:
+        return skipped("training", target, f"spikenav.agent not available ({type(exc).__name__}: {exc})")
+    if not hasattr(agent, "train") or not hasattr(agent, "TrainConfig"):
+        return skipped("training", target, "spikenav.agent has no train()/TrainConfig")
+    n = 10 if ctx.quick else 350
+    limit = 300.0
+
+    class _Abort(Exception):
+        pass
+
+    t0 = time.perf_counter()
+
+    def on_trial(outcome, timeouts):
+        if time.perf_counter() - t0 > limit:
+            raise _Abort
+
+    with tempfile.TemporaryDirectory(prefix="spikenav-bench-") as tmp:
+        cfg = agent.TrainConfig(trials=n, seed=ctx.seed)
+        t0 = time.perf_counter()
+        try:
+            summary = agent.train(Path(tmp) / "run", cfg, on_trial=on_trial)
+        except _Abort:
+            return {**skipped("training", target, f"aborted after {limit:.0f} s"), "met": False}
+        except Exception as exc:
+            return skipped("training", target, f"spikenav.agent.train failed ({type(exc).__name__}: {exc})")
+        secs = time.perf_counter() - t0
+    st = measure(lambda: None, repeats=1, warmup=0)
+    st.median = st.q1 = st.q3 = st.min = st.max = secs
+    notes = [f"spikenav.agent.train(TrainConfig(trials={n}, seed={ctx.seed})) in a temporary run directory "
+             "(world, calibration drives, planning, driving, E-prop, per-trial checkpoints and trial store)",
+             f"{summary.trials} trials, {summary.timeouts} timeouts"]
+    met = bool(secs <= 60.0) if n == 350 else None
+    if n != 350:
+        notes.append("--quick: fewer trials, target not assessed")
+    return _result("training", st, {}, None, target, met, notes, trials=n)

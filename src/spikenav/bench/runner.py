@@ -1,0 +1,143 @@
+"""Run the cases, print the table (rich), write the JSON (and the scaling figure)."""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Callable
+
+from . import cases as C
+from .timing import machine_info
+
+CASES: dict[str, Callable] = {
+    "park query": C.case_park_query,
+    "park reference": C.case_park_reference,
+    "Table II": C.case_table2,
+    "big wave": C.case_big_wave,
+    "big query": C.case_big_query,
+    "memory": C.case_memory,
+    "scaling": C.case_scaling,
+    "learning": C.case_learning,
+    "training": C.case_training,
+}
+
+
+def _key(name: str) -> str:
+    return name.lower().replace(" ", "-").replace("_", "-")
+
+
+def select(names: str | None) -> list[str]:
+    """Case names from a comma-separated list (``park-query``, ``park query``, ``table-ii``, ...)."""
+    if not names:
+        return list(CASES)
+    by_key = {_key(n): n for n in CASES}
+    out = []
+    for raw in names.split(","):
+        k = _key(raw.strip())
+        if not k:
+            continue
+        if k not in by_key:
+            raise KeyError(f"unknown case {raw.strip()!r}; choose from {', '.join(by_key)}")
+        out.append(by_key[k])
+    return out
+
+
+def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Path | None = None,
+              progress: Callable[[str], None] | None = None, seed: int = 0) -> dict:
+    """Run the chosen cases; returns ``{"machine": ..., "cases": [...]}`` (and writes ``out``)."""
+    names = names or list(CASES)
+    out_path = Path(out) if out else None
+    ctx = C.Context(quick=quick, out_dir=out_path.parent if out_path else None,
+                    out_stem=out_path.stem if out_path else "bench", seed=seed)
+    results = []
+    t0 = time.perf_counter()
+    for name in names:
+        if progress:
+            progress(name)
+        try:
+            r = CASES[name](ctx)
+        except Exception as exc:  # a broken case must not hide the others
+            r = C.skipped(name, "", f"error: {type(exc).__name__}: {exc}")
+            r["met"] = False
+        results.append(r)
+    skipped_peers = sorted(k for k, v in machine_info()["peers"].items() if v is None)
+    report = {"machine": machine_info(), "quick": bool(quick), "wall_s": time.perf_counter() - t0,
+              "skipped_peers": skipped_peers, "cases": results}
+    if out_path:
+        out_path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out_path.with_suffix(out_path.suffix + ".tmp")
+        tmp.write_text(json.dumps(report, indent=2, default=_default))
+        tmp.replace(out_path)
+    return report
+
+
+def _default(o):
+    import numpy as np
+
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(type(o).__name__)
+
+
+def fmt_time(s) -> str:
+    if s is None:
+        return "-"
+    if s < 1e-3:
+        return f"{s * 1e6:.2f} us"
+    if s < 1:
+        return f"{s * 1e3:.2f} ms"
+    return f"{s:.3f} s"
+
+
+def _ours(r) -> str:
+    if r.get("unit") == "GB":
+        return f"{r['ours_gb']:.3f} GB"
+    if r["name"] == "scaling" and "slope" in r:
+        return f"slope {r['slope']:.3f}"
+    return fmt_time(r.get("ours_s"))
+
+
+def _peers(r) -> str:
+    if r.get("unit") == "GB":
+        return ", ".join(f"{k} {v:.3f} GB" for k, v in r["peers"].items()) or "-"
+    return ", ".join(f"{k} {fmt_time(v)}" for k, v in r["peers"].items()) or "-"
+
+
+def _ratios(r) -> str:
+    extra = [f"{k[6:]} {v:.2f}x" for k, v in r.items() if k.startswith("ratio_")]
+    if extra:
+        return ", ".join(extra)
+    return "-" if r.get("ratio") is None else f"{r['ratio']:.3f}x"
+
+
+def print_table(report: dict, file=None) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console(file=file or sys.stdout, width=160)
+    t = Table(title="spikenav bench" + (" (--quick)" if report.get("quick") else ""))
+    for col in ("case", "ours (median)", "spread", "peers (median)", "ratio", "target", "met"):
+        t.add_column(col)
+    for r in report["cases"]:
+        met = r.get("met")
+        mark = "skipped" if r.get("skipped") and met is None else ("yes" if met else ("-" if met is None else "NO"))
+        spread = "-" if not r.get("spread") else f"±{100 * r['spread'] / 2:.1f}% ({r.get('repeats', 0)}x)"
+        t.add_row(r["name"], _ours(r), spread, _peers(r), _ratios(r), r.get("target", ""), mark)
+    console.print(t)
+    m = report["machine"]
+    console.print(f"numpy {m['numpy']} ({m['numpy_config'].get('blas', '?')}), numba {m['numba']} "
+                  f"(threading {m['numba_threading_layer']}, {m['numba_threads']} threads), scipy {m['scipy']}, "
+                  f"{m.get('cpu_model', m['processor'])}, {m['cpu_count']} CPUs")
+    if report.get("skipped_peers"):
+        console.print(f"peers not installed (skipped): {', '.join(report['skipped_peers'])}")
+    for r in report["cases"]:
+        for n in r.get("notes", []):
+            console.print(f"  [{r['name']}] {n}", markup=False, highlight=False)

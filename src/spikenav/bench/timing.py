@@ -1,0 +1,134 @@
+"""Clock and statistics: ``time.perf_counter_ns``, warm-up, repeats, median and spread."""
+
+from __future__ import annotations
+
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+
+@dataclass
+class Stats:
+    """Seconds per call: median, inter-quartile spread, extremes, number of repeats."""
+
+    median: float
+    q1: float
+    q3: float
+    min: float
+    max: float
+    repeats: int
+
+    def to_dict(self) -> dict:
+        return {"median_s": self.median, "q1_s": self.q1, "q3_s": self.q3, "min_s": self.min, "max_s": self.max,
+                "repeats": self.repeats}
+
+    @property
+    def spread(self) -> float:
+        """Inter-quartile range relative to the median."""
+        return (self.q3 - self.q1) / self.median if self.median > 0 else 0.0
+
+
+def measure(fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: int = 1,
+            setup: Callable[[], object] | None = None) -> Stats:
+    """Time ``fn()`` ``repeats`` times after ``warmup`` untimed calls.
+
+    ``per``: ``fn`` performs this many operations; times are reported per operation.
+    ``setup``: called untimed before every call (e.g. to rebuild a one-shot peer object).
+    """
+    for _ in range(warmup):
+        if setup:
+            setup()
+        fn()
+    samples = []
+    for _ in range(max(1, repeats)):
+        if setup:
+            setup()
+        t0 = time.perf_counter_ns()
+        fn()
+        samples.append((time.perf_counter_ns() - t0) / 1e9 / per)
+    a = np.asarray(samples)
+    return Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
+                 float(a.max()), len(a))
+
+
+def timed(fn: Callable[[], object]) -> tuple[object, float]:
+    """Run once; returns ``(result, seconds)``."""
+    t0 = time.perf_counter_ns()
+    out = fn()
+    return out, (time.perf_counter_ns() - t0) / 1e9
+
+
+def _numpy_config() -> dict:
+    try:
+        cfg = np.show_config(mode="dicts")
+    except TypeError:  # numpy < 1.25
+        return {}
+    out = {}
+    deps = cfg.get("Build Dependencies", {})
+    for key in ("blas", "lapack"):
+        d = deps.get(key, {})
+        if d:
+            out[key] = f"{d.get('name', '?')} {d.get('version', '')}".strip()
+    simd = cfg.get("SIMD Extensions", {})
+    if simd:
+        out["simd_baseline"] = list(simd.get("baseline", []))
+        out["simd_found"] = list(simd.get("found", []))
+    return out
+
+
+def machine_info() -> dict:
+    """What ran: interpreter, CPU, numpy/numba kernels and threading, peer versions."""
+    import numba
+    import scipy
+
+    info = {
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "numpy": np.__version__,
+        "numpy_config": _numpy_config(),
+        "scipy": scipy.__version__,
+        "numba": numba.__version__,
+        "numba_threads": int(numba.config.NUMBA_NUM_THREADS),
+        "numba_threading_layer": _threading_layer(),
+        "numba_cpu": numba.config.CPU_NAME or "host",
+    }
+    try:
+        import llvmlite.binding as llvm
+
+        info["llvm"] = ".".join(map(str, llvm.llvm_version_info))
+    except Exception:  # pragma: no cover
+        pass
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    info["cpu_model"] = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    from . import peers
+
+    info["peers"] = peers.versions()
+    return info
+
+
+def _threading_layer() -> str:
+    import numba
+
+    try:
+        return numba.threading_layer()
+    except ValueError:  # no parallel kernel has run yet
+        from ..swp import engine
+
+        engine.batch_waves(np.array([0, 1, 2]), np.array([1, 0]), np.array([1, 1]), np.array([0, 1]))
+        try:
+            return numba.threading_layer()
+        except ValueError:
+            return "unknown"

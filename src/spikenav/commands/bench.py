@@ -1,0 +1,36 @@
+"""``spikenav bench``: the performance suite (see :mod:`spikenav.bench`)."""
+
+from __future__ import annotations
+
+import sys
+
+from ..cli import UsageError, print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("bench", help="run the performance benchmarks",
+                       description="Time the SWP against its peers (scipy, pyastar2d, scikit-image) in the same run.")
+    p.add_argument("--out", default=None, metavar="FILE", help="write the JSON report here (and FILE_scaling.png beside it)")
+    p.add_argument("--json", action="store_true", help="print the JSON report instead of the table")
+    p.add_argument("--quick", action="store_true", help="tiny sizes and few repeats (smoke test)")
+    p.add_argument("--cases", default=None, help="comma-separated case names, e.g. park-query,big-wave")
+    p.add_argument("--seed", type=int, default=0, help="seed of the generated problems")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..bench.runner import print_table, run_suite, select
+
+    try:
+        names = select(args.cases)
+    except KeyError as exc:
+        raise UsageError(exc.args[0]) from None
+    progress = None if args.json else (lambda name: print(f"running {name} ...", file=sys.stderr, flush=True))
+    report = run_suite(names, quick=args.quick, out=args.out, progress=progress, seed=args.seed)
+    if args.json:
+        print_json(report)
+    else:
+        print_table(report)
+        if args.out:
+            print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,1 @@
+"""Experiments: reproductions of the paper's tables and figures (see the submodules)."""

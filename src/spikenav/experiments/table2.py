@@ -1,0 +1,284 @@
+"""Table II: every planner on all ordered (start, goal) pairs of a map.
+
+The paper simulated "all possible paths" on the learned map: the 57086 ordered pairs of
+``fixed_wgts.pkl`` whose Chebyshev grid distance is at least 2, planning with layers current,
+obstacle, slope and blocked. Each path is scored on the shared objective: ``length_m`` = sum of
+haversine edge lengths, ``normalized_cost`` = sum of the rescaled float values of its edges
+(always on the trained map, whatever map the planner searched).
+
+Every planner runs as one batch (``plan_many``; the SWP as a batch of full waves), so a full
+table takes seconds. Statistics: paired two-sided t-tests of each planner against the SWP on
+the same pairs, Bonferroni-corrected by the number of planners compared (see
+:mod:`spikenav.experiments.stats`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from ..layers import CostMap, to_delays
+from ..planners.base import make_planner
+from . import stats
+
+#: Layers the paper planned and evaluated with (legacy indices 0, 1, 4, 5).
+PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
+
+#: Published Table II (length m, normalized cost).
+PAPER_TABLE2 = {
+    "rrtstar": {"length_m": 59.01, "normalized_cost": 22.07},
+    "astar": {"length_m": 51.73, "normalized_cost": 19.55},
+    "naive": {"length_m": 47.73, "normalized_cost": 21.85},
+    "swp": {"length_m": 50.91, "normalized_cost": 19.36},
+}
+PAPER_N_PAIRS = 57086
+
+DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "naive", "dijkstra", "dstar_lite")
+
+
+def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Ordered pairs ``(starts, goals)`` with Chebyshev grid distance ``>= min_grid_distance``."""
+    rc = graph.rowcol
+    d = np.max(np.abs(rc[:, None, :] - rc[None, :, :]), axis=-1)
+    s, g = np.nonzero(d >= int(min_grid_distance))
+    return s.astype(np.int64), g.astype(np.int64)
+
+
+def uniform_costmap(costmap: CostMap) -> CostMap:
+    """The untrained map: every value 1 (an all-constant map rescales to 1), every delay equal."""
+    v = np.ones_like(np.asarray(costmap.values, np.float64))
+    return CostMap(v, to_delays(v, costmap.delay_resolution), costmap.layers, costmap.delay_resolution)
+
+
+def _resolve(model_or_graph, costmap, layers, delay_resolution):
+    if hasattr(model_or_graph, "layers") and hasattr(model_or_graph, "graph"):
+        model = model_or_graph
+        graph = model.graph
+        if costmap is None:
+            costmap = model.costmap(layers if layers is not None else PAPER_LAYERS, delay_resolution)
+        return graph, costmap, model
+    if costmap is None:
+        raise ValueError("give a Model, or a WaypointGraph together with its CostMap")
+    return model_or_graph, costmap, None
+
+
+def _spec(item):
+    """Planner spec -> (key, planner name, options)."""
+    if isinstance(item, str):
+        return item, item, {}
+    if len(item) == 2:
+        return item[0], item[0], dict(item[1])
+    return item[0], item[1], dict(item[2])
+
+
+def run_planner(graph, costmap, name: str, starts, goals, **options):
+    """Paths of one planner for all pairs (a :class:`~spikenav.planners._common.PathBatch`).
+
+    ``name`` is a registered planner; ``"swp"`` takes ``readout`` and runs as batch waves. A
+    planner without ``plan_many`` is run pair by pair (unreachable pairs get an empty path).
+    """
+    from ..errors import NoPathError
+    from ..planners._common import PathBatch
+    from ..planners._swp_batch import swp_plan_many
+
+    if name == "swp":
+        readout = options.pop("readout", "causal")
+        options.pop("engine", None)
+        return swp_plan_many(graph, costmap, starts, goals, readout=readout)
+    planner = make_planner(name, graph, costmap, **options)
+    if hasattr(planner, "plan_many"):
+        return planner.plan_many(starts, goals)
+    paths = []
+    for s, g in zip(starts, goals):
+        try:
+            paths.append(np.asarray(planner.plan(int(s), int(g)).nodes, np.int64))
+        except NoPathError:
+            paths.append(np.zeros(0, np.int64))
+    return PathBatch.from_paths(paths)
+
+
+def _row(scores, seconds, keep_per_pair, found):
+    L, C, D = scores["length_m"], scores["normalized_cost"], scores["delay_cost"]
+    row = {
+        "n": int(np.sum(found)),
+        "length_m": float(np.nanmean(L)) if np.any(found) else math.nan,
+        "normalized_cost": float(np.nanmean(C)) if np.any(found) else math.nan,
+        "delay_cost": float(np.mean(D[found])) if np.any(found) else math.nan,
+        "length_m_sd": float(np.nanstd(L, ddof=1)) if np.sum(found) > 1 else math.nan,
+        "normalized_cost_sd": float(np.nanstd(C, ddof=1)) if np.sum(found) > 1 else math.nan,
+        "unreachable": int(np.sum(~found)),
+        "seconds": float(seconds),
+    }
+    if keep_per_pair:
+        row["per_pair"] = {"length_m": L, "normalized_cost": C, "delay_cost": D}
+    return row
+
+
+def evaluate_pairs(
+    model_or_graph,
+    costmap: CostMap | None = None,
+    planners: Sequence = DEFAULT_PLANNERS,
+    min_grid_distance: int = 2,
+    layers: Iterable[str] | None = None,
+    delay_resolution: int = 1,
+    reference: str = "swp",
+    pairs: tuple[np.ndarray, np.ndarray] | None = None,
+    keep_per_pair: bool = True,
+    options: dict | None = None,
+) -> dict:
+    """Run planners on all pairs and compare them with the reference (the SWP).
+
+    Parameters
+    ----------
+    model_or_graph : Model or WaypointGraph
+        With a Model the cost map is ``model.costmap(layers or PAPER_LAYERS, delay_resolution)``.
+    costmap : CostMap, optional
+        Required with a bare graph; it is also the map every path is scored on.
+    planners : sequence
+        Planner keys (registered names, e.g. ``"swp"``, ``"astar"``), or ``(key, options)`` /
+        ``(key, planner_name, options)`` tuples, e.g. ``("swp_causal", "swp", {"readout": "causal"})``
+        or ``("naive_paper", "naive", {"legacy": True})``. ``dijkstra`` (the optimum) is always added.
+    min_grid_distance : int
+        Keep ordered pairs whose Chebyshev distance is at least this (paper: 2 -> 57086 pairs).
+    reference : str
+        Key every other planner is t-tested against.
+    pairs : (starts, goals), optional
+        Explicit pairs instead of all pairs.
+    keep_per_pair : bool
+        Keep the per-pair arrays (``row["per_pair"]``) for statistics and figures.
+    options : dict, optional
+        Extra options per key, merged into the spec's options.
+
+    Returns
+    -------
+    dict
+        key -> ``{n, length_m, normalized_cost, delay_cost, ..._sd, unreachable, seconds,
+        p_value: {length_m, normalized_cost} (None for the reference), ttest: {...}, per_pair}``,
+        plus ``"_meta"`` with the pair count and settings.
+    """
+    graph, costmap, _ = _resolve(model_or_graph, costmap, layers, delay_resolution)
+    S, G = pairs if pairs is not None else all_pairs(graph, min_grid_distance)
+    S = np.asarray(S, np.int64)
+    G = np.asarray(G, np.int64)
+    specs = [_spec(p) for p in planners]
+    if not any(k == "dijkstra" for k, _, _ in specs):
+        specs.append(("dijkstra", "dijkstra", {}))
+    options = options or {}
+    out: dict = {}
+    per: dict = {}
+    for key, name, opts in specs:
+        opts = {**opts, **options.get(key, {})}
+        t0 = time.perf_counter()
+        batch = run_planner(graph, costmap, name, S, G, **opts)
+        scores = batch.score(graph, costmap)
+        out[key] = _row(scores, time.perf_counter() - t0, True, batch.found)
+        out[key]["planner"] = name
+        if opts:
+            out[key]["options"] = {k: v for k, v in opts.items()}
+        per[key] = out[key]["per_pair"]
+    add_pvalues(out, reference)
+    if not keep_per_pair:
+        for row in out.values():
+            row.pop("per_pair", None)
+    out["_meta"] = {
+        "n_pairs": int(len(S)),
+        "min_grid_distance": int(min_grid_distance),
+        "layers": list(costmap.layers),
+        "delay_resolution": int(costmap.delay_resolution),
+        "reference": reference,
+        "test": "paired two-sided t-test (scipy.stats.ttest_rel), Bonferroni over the compared planners",
+    }
+    return out
+
+
+def add_pvalues(rows: dict, reference: str = "swp", metrics=("length_m", "normalized_cost")) -> None:
+    """Fill ``p_value``/``ttest`` of every row with ``per_pair`` against ``rows[reference]`` (in place)."""
+    keys = [k for k, r in rows.items() if not k.startswith("_") and "per_pair" in r]
+    if reference not in rows:
+        for k in keys:
+            rows[k]["p_value"] = None
+        return
+    others = [k for k in keys if k != reference]
+    ncomp = max(1, len(others))
+    ref = rows[reference]["per_pair"]
+    rows[reference]["p_value"] = None
+    for k in others:
+        tests = {m: stats.ttest_vs(ref[m], rows[k]["per_pair"][m], ncomp, paired=True) for m in metrics}
+        rows[k]["p_value"] = {m: tests[m]["p_value"] for m in metrics}
+        rows[k]["ttest"] = {m: {kk: tests[m][kk] for kk in ("t", "p", "n", "n_comparisons")} for m in metrics}
+
+
+def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, rrt_seeds: int = 5,
+                     layers: Iterable[str] | None = None, min_grid_distance: int = 2, keep_per_pair: bool = False) -> dict:
+    """The paper's Table II settings plus the corrected planners, as a JSON-serialisable dict.
+
+    Rows (keys) follow the paper's columns: ``swp`` (readout ``readout``, delays at
+    ``delay_resolution``), ``astar`` (the paper's "A*": planner ``astar_legacy``, the released
+    A* on the trained map), ``naive`` (the paper's "Naive": the
+    released A* on the untrained map, all delays equal, scored on the trained map),
+    ``rrtstar`` (mean and sd over ``rrt_seeds`` seeds), and for comparison ``swp_causal``,
+    ``swp_res10`` (delay resolution 10, causal readout), ``astar_textbook`` (planner ``astar``,
+    the correctly implemented A* with the same Euclidean heuristic),
+    ``astar_admissible``, ``dstar_lite``, ``naive_shortest`` (true shortest route) and
+    ``dijkstra`` (the optimum). Rows the paper published carry ``paper``; p-values are paired
+    t-tests against ``swp``, Bonferroni-corrected over all compared rows (RRT*: seed 0's paths).
+    """
+    graph, costmap, _ = _resolve(model, None, layers if layers is not None else PAPER_LAYERS, delay_resolution)
+    cm10 = model.costmap(costmap.layers, 10)
+    S, G = all_pairs(graph, min_grid_distance)
+    rows: dict = {}
+
+    def run(key, name, cm_search, **opts):
+        t0 = time.perf_counter()
+        batch = run_planner(graph, cm_search, name, S, G, **opts)
+        scores = batch.score(graph, costmap)  # always scored on the trained map
+        rows[key] = _row(scores, time.perf_counter() - t0, True, batch.found)
+        rows[key]["planner"] = name
+        if opts:
+            rows[key]["options"] = dict(opts)
+
+    run("swp", "swp", costmap, readout=readout)
+    run("astar", "astar_legacy", costmap)
+    run("naive", "astar_legacy", uniform_costmap(costmap))
+    rows["naive"]["options"] = {"untrained_map": True}
+    seeds = []
+    t0 = time.perf_counter()
+    for seed in range(int(rrt_seeds)):
+        run(f"_rrt{seed}", "rrtstar", costmap, seed=seed)
+        seeds.append(rows.pop(f"_rrt{seed}"))
+    if seeds:
+        rr = dict(seeds[0])
+        Ls = [s["length_m"] for s in seeds]
+        Cs = [s["normalized_cost"] for s in seeds]
+        rr.update({
+            "length_m": float(np.mean(Ls)), "normalized_cost": float(np.mean(Cs)),
+            "length_m_seed_sd": float(np.std(Ls, ddof=1)) if len(Ls) > 1 else 0.0,
+            "normalized_cost_seed_sd": float(np.std(Cs, ddof=1)) if len(Cs) > 1 else 0.0,
+            "seeds": list(range(int(rrt_seeds))), "per_seed": {"length_m": Ls, "normalized_cost": Cs},
+            "seconds": float(time.perf_counter() - t0), "seconds_per_seed": float((time.perf_counter() - t0) / len(seeds)),
+        })
+        rows["rrtstar"] = rr
+    run("swp_causal", "swp", costmap, readout="causal")
+    run("swp_res10", "swp", cm10, readout="causal")
+    run("astar_textbook", "astar", costmap)
+    run("astar_admissible", "astar_admissible", costmap)
+    run("dstar_lite", "dstar_lite", costmap)
+    run("naive_shortest", "naive", costmap)
+    run("dijkstra", "dijkstra", costmap)
+    add_pvalues(rows, "swp")
+    for key, pub in PAPER_TABLE2.items():
+        if key in rows:
+            rows[key]["paper"] = dict(pub)
+    if not keep_per_pair:
+        for r in rows.values():
+            r.pop("per_pair", None)
+    rows["_meta"] = {
+        "n_pairs": int(len(S)), "paper_n_pairs": PAPER_N_PAIRS, "min_grid_distance": int(min_grid_distance),
+        "layers": list(costmap.layers), "delay_resolution": int(delay_resolution), "readout": readout,
+        "rrt_seeds": int(rrt_seeds),
+        "test": "paired two-sided t-test vs swp (scipy.stats.ttest_rel), Bonferroni over the compared rows",
+    }
+    return rows

@@ -1,0 +1,83 @@
+"""All-pairs SWP paths from one batch of full waves (for Table II and benchmarks).
+
+A full wave from each distinct start (:func:`spikenav.swp.engine.batch_waves`, parallel over
+starts) gives every first-spike time and causal parent; each pair's path is then read out with
+the causal or the legacy trace-back, exactly as :class:`~spikenav.planners.swp.SWPPlanner`
+does for a single query (a full wave and a wave stopped at the goal agree on every neuron that
+fired by the goal's time step, and both readouts only look at those).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ..swp import engine as swp_engine
+from ..swp.readout import _legacy_trace
+from ._common import PathBatch, as_pairs, check_nodes
+from ._tree import batch_from_parents
+
+
+@njit(cache=True, parallel=True)
+def _legacy_many(indptr, indices, rowcol, T, row_of_pair, S, G, lens, flat, offsets, write):
+    n = T.shape[1]
+    npairs = S.shape[0]
+    nchunk = min(npairs, 256)
+    for c in prange(nchunk):
+        out = np.empty(n + 1, np.int64)
+        for q in range(c, npairs, nchunk):
+            if T[row_of_pair[q], G[q]] < 0:
+                k = 0
+            elif S[q] == G[q]:
+                out[0] = S[q]
+                k = 1
+            else:
+                k = _legacy_trace(indptr, indices, rowcol, T[row_of_pair[q]], S[q], G[q], out)
+                if k < 0:
+                    k = 0
+            if write:
+                a = offsets[q]
+                for i in range(k):
+                    flat[a + i] = out[i]
+            else:
+                lens[q] = k
+
+
+def swp_plan_many(graph, costmap, starts, goals=None, readout: str = "causal") -> PathBatch:
+    """SWP paths for many pairs (empty path: the goal never fires).
+
+    Parameters
+    ----------
+    graph : WaypointGraph
+    costmap : CostMap
+        Its integer ``delays`` are the synaptic delays.
+    readout : {"causal", "legacy"}
+    """
+    if readout not in ("causal", "legacy"):
+        raise ValueError(f"unknown readout {readout!r}")
+    S, G = as_pairs(starts, goals)
+    if not len(S):
+        return PathBatch(np.zeros(0, np.int64), np.zeros(1, np.int64))
+    check_nodes(graph, S.min(), S.max(), G.min(), G.max())
+    uniq, inv = np.unique(S, return_inverse=True)
+    T, P = swp_engine.batch_waves(graph.indptr, graph.indices, costmap.delays, uniq, graph.edge_length_m)
+    inv = inv.astype(np.int64)
+    if readout == "causal":
+        P = P.copy()
+        # a parent array that never reaches the goal (goal did not fire) must yield no path
+        unreached = T[inv, G] < 0
+        batch = batch_from_parents(P, inv, S, G)
+        if np.any(unreached):
+            paths = batch.paths()
+            batch = PathBatch.from_paths([np.zeros(0, np.int64) if u else p for p, u in zip(paths, unreached)])
+        return batch
+    indptr = np.ascontiguousarray(graph.indptr, np.int64)
+    indices = np.ascontiguousarray(graph.indices, np.int64)
+    rowcol = np.ascontiguousarray(graph.rowcol, np.int64)
+    lens = np.zeros(len(S), np.int64)
+    dummy = np.zeros(1, np.int64)
+    _legacy_many(indptr, indices, rowcol, T, inv, S, G, lens, dummy, dummy, False)
+    offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
+    flat = np.empty(int(offsets[-1]), np.int64)
+    _legacy_many(indptr, indices, rowcol, T, inv, S, G, dummy, flat, offsets, True)
+    return PathBatch(flat, offsets)

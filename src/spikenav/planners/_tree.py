@@ -1,0 +1,171 @@
+"""Single-source shortest-path trees (numba Dijkstra) shared by ``dijkstra`` and ``naive``.
+
+The order is lexicographic on ``(primary, secondary)`` path sums: among paths whose primary
+sums agree to within ``TIE_TOL`` the one with the smaller secondary sum wins, then the lower
+parent id. Batches compute one tree per distinct start (in parallel) and trace every pair.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from ._common import PathBatch, as_pairs, check_nodes, heap_pop, heap_push, no_path, trace_to
+
+#: Relative tolerance under which two primary sums count as equal (float rounding of equal sums).
+TIE_TOL = 1e-9
+
+
+@njit(cache=True, inline="always")
+def _better(a1, a2, b1, b2):
+    if b1 == np.inf:
+        return a1 < np.inf
+    tol = TIE_TOL * max(1.0, abs(b1))
+    if a1 < b1 - tol:
+        return True
+    if a1 <= b1 + tol and a2 < b2 - TIE_TOL * max(1.0, abs(b2)):
+        return True
+    return False
+
+
+@njit(cache=True)
+def dijkstra_tree(indptr, indices, w1, w2, s, goal, d1, d2, parent, closed, hk, ht, hn):
+    """Tree from ``s`` (stops early once ``goal >= 0`` is settled). Returns settled count."""
+    n = indptr.shape[0] - 1
+    for i in range(n):
+        d1[i] = np.inf
+        d2[i] = np.inf
+        parent[i] = -1
+        closed[i] = False
+    d1[s] = 0.0
+    d2[s] = 0.0
+    size = heap_push(hk, ht, hn, 0, 0.0, s, s)
+    settled = 0
+    while size > 0:
+        _, _, u, size = heap_pop(hk, ht, hn, size)
+        if closed[u]:
+            continue
+        closed[u] = True
+        settled += 1
+        if u == goal:
+            break
+        for k in range(indptr[u], indptr[u + 1]):
+            v = indices[k]
+            if closed[v]:
+                continue
+            a1 = d1[u] + w1[k]
+            a2 = d2[u] + w2[k]
+            if _better(a1, a2, d1[v], d2[v]):
+                d1[v] = a1
+                d2[v] = a2
+                parent[v] = u
+                size = heap_push(hk, ht, hn, size, a1, v, v)
+    return settled
+
+
+@njit(cache=True, parallel=True)
+def _trees(indptr, indices, w1, w2, sources, out_parent, out_d1):
+    n = indptr.shape[0] - 1
+    m = indices.shape[0]
+    for q in prange(sources.shape[0]):
+        d1 = np.empty(n)
+        d2 = np.empty(n)
+        parent = np.empty(n, np.int64)
+        closed = np.empty(n, np.bool_)
+        cap = 2 * m + 2
+        hk = np.empty(cap)
+        ht = np.empty(cap, np.int64)
+        hn = np.empty(cap, np.int64)
+        dijkstra_tree(indptr, indices, w1, w2, sources[q], -1, d1, d2, parent, closed, hk, ht, hn)
+        out_parent[q, :] = parent
+        out_d1[q, :] = d1
+
+
+@njit(cache=True, parallel=True)
+def trace_pairs(parents, row_of_pair, S, G, lens, flat, offsets, write):
+    """Trace pair ``q`` through ``parents[row_of_pair[q]]``; two-pass (sizes, then writing)."""
+    n = parents.shape[1]
+    npairs = S.shape[0]
+    nchunk = min(npairs, 256)
+    for c in prange(nchunk):
+        out = np.empty(n, np.int64)
+        for q in range(c, npairs, nchunk):
+            k = trace_to(parents[row_of_pair[q]], S[q], G[q], out)
+            if k < 0:
+                k = 0
+            if write:
+                a = offsets[q]
+                for i in range(k):
+                    flat[a + i] = out[i]
+            else:
+                lens[q] = k
+
+
+def batch_from_parents(parents, row_of_pair, S, G) -> PathBatch:
+    """Paths of many pairs from per-source parent arrays."""
+    parents = np.ascontiguousarray(parents, np.int64)
+    row_of_pair = np.ascontiguousarray(row_of_pair, np.int64)
+    npairs = len(S)
+    lens = np.zeros(npairs, np.int64)
+    dummy = np.zeros(1, np.int64)
+    if npairs:
+        trace_pairs(parents, row_of_pair, S, G, lens, dummy, dummy, False)
+    offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
+    flat = np.empty(int(offsets[-1]), np.int64)
+    if npairs:
+        trace_pairs(parents, row_of_pair, S, G, dummy, flat, offsets, True)
+    return PathBatch(flat, offsets)
+
+
+class TreePlanner:
+    """Base of planners that are a Dijkstra tree on ``(primary, secondary)`` edge weights."""
+
+    name = "tree"
+
+    def _setup(self, graph, costmap, w1, w2):
+        self.graph, self.costmap = graph, costmap
+        self._indptr = np.ascontiguousarray(graph.indptr, np.int64)
+        self._indices = np.ascontiguousarray(graph.indices, np.int64)
+        self._w1 = np.ascontiguousarray(w1, np.float64)
+        self._w2 = np.ascontiguousarray(w2, np.float64)
+        n, m = graph.n_nodes, graph.n_edges
+        self._work = (np.empty(n), np.empty(n), np.empty(n, np.int64), np.empty(n, np.bool_),
+                      np.empty(2 * m + 2), np.empty(2 * m + 2, np.int64), np.empty(2 * m + 2, np.int64))
+        self.last_settled = 0
+
+    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
+        check_nodes(self.graph, start, goal)
+        start, goal = int(start), int(goal)
+        d1, d2, parent, closed, hk, ht, hn = self._work
+        self.last_settled = dijkstra_tree(self._indptr, self._indices, self._w1, self._w2, start, goal,
+                                          d1, d2, parent, closed, hk, ht, hn)
+        if not closed[goal]:
+            raise no_path(self.graph, start, goal)
+        out = np.empty(self.graph.n_nodes, np.int64)
+        return out[: trace_to(parent, start, goal, out)].copy()
+
+    def plan(self, start: int, goal: int):
+        from .base import make_result
+
+        nodes = self.plan_nodes(start, goal)
+        return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_settled)
+
+    def trees(self, sources):
+        """``(parent, dist)`` arrays ``(len(sources), n)`` of full trees (dist on the primary weight)."""
+        sources = np.ascontiguousarray(np.asarray(sources, np.int64).reshape(-1))
+        n = self.graph.n_nodes
+        parent = np.empty((len(sources), n), np.int64)
+        dist = np.empty((len(sources), n))
+        if len(sources):
+            _trees(self._indptr, self._indices, self._w1, self._w2, sources, parent, dist)
+        return parent, dist
+
+    def plan_many(self, starts, goals=None) -> PathBatch:
+        """Paths for many pairs: one tree per distinct start, in parallel (empty path = unreachable)."""
+        S, G = as_pairs(starts, goals)
+        if not len(S):
+            return PathBatch(np.zeros(0, np.int64), np.zeros(1, np.int64))
+        check_nodes(self.graph, S.min(), S.max(), G.min(), G.max())
+        uniq, inv = np.unique(S, return_inverse=True)
+        parent, _ = self.trees(uniq)
+        return batch_from_parents(parent, inv, S, G)

@@ -1,0 +1,56 @@
+"""The Naive planner: the shortest route ignoring the cost map."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._tree import TreePlanner
+from .base import register
+
+
+@register("naive")
+class NaivePlanner(TreePlanner):
+    """Shortest path in metres (Dijkstra on ``graph.edge_length_m``), cost ignored.
+
+    Ties (equal length to ``1e-9``) go to the lower normalized cost. Paths are still scored on
+    the given cost map.
+
+    Parameters
+    ----------
+    graph : WaypointGraph
+    costmap : CostMap
+        Used only to score the paths.
+    legacy : bool
+        The paper's Naive planner instead: the released A* (``astar_legacy``) searched on the
+        untrained map, where every delay is equal, scored on ``costmap`` (Table II, 47.73 m /
+        21.85). It is not a shortest-path planner: its heuristic/cost bug makes it favour
+        straight grid lines, so it is slightly longer than the true shortest route.
+    """
+
+    name = "naive"
+
+    def __init__(self, graph, costmap, legacy: bool = False):
+        self.legacy = bool(legacy)
+        self._setup(graph, costmap, graph.edge_length_m, costmap.values)
+        if self.legacy:
+            from .astar_legacy import LegacyAStarPlanner
+
+            self._inner = LegacyAStarPlanner(graph, costmap, uniform=True)
+
+    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
+        if self.legacy:
+            return self._inner.plan_nodes(start, goal)
+        return super().plan_nodes(start, goal)
+
+    def plan(self, start: int, goal: int):
+        if not self.legacy:
+            return super().plan(start, goal)
+        from .base import make_result
+
+        nodes = self._inner.plan_nodes(start, goal)
+        return make_result(self.graph, self.costmap, nodes, self.name, steps=self._inner.last_expanded)
+
+    def plan_many(self, starts, goals=None):
+        if self.legacy:
+            return self._inner.plan_many(starts, goals)
+        return super().plan_many(starts, goals)
