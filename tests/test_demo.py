@@ -61,7 +61,7 @@ def test_report_has_every_figure_and_table(demo_out):
     p = _Images()
     p.feed(html)
     assert p.tables >= 4  # settings, Table II, Table I, adaptation
-    assert len(p.srcs) >= 8
+    assert len(p.srcs) >= 7  # Figs. 3-6, learned vs true, second learning curve, wave GIF
     for src in p.srcs:
         assert src.startswith("data:image/"), src[:40]
         head, data = src.split(",", 1)
