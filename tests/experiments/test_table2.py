@@ -63,7 +63,8 @@ def test_table2_small_map_equals_brute_force():
             if np.all(a == b):
                 continue
             want = min(1.0, sps.ttest_rel(b, a).pvalue * ncomp)
-            assert res[k]["p_value"][m] == pytest.approx(want, rel=1e-9)
+            assert res[k]["p_values"][m] == pytest.approx(want, rel=1e-9)
+        assert res[k]["p_value"] == res[k]["p_values"]["normalized_cost"]
 
 
 def test_stats_match_scipy():
@@ -114,7 +115,7 @@ def test_paper_table2_astar_and_naive_rows(aldrich):
     for key, (L, C) in {"astar": (51.73, 19.55), "naive": (47.73, 21.85), "swp": (50.91, 19.36)}.items():
         assert round(res[key]["length_m"], 2) == L, key
         assert round(res[key]["normalized_cost"], 2) == C, key
-        assert res[key]["paper"] == {"length_m": L, "normalized_cost": C}
+        assert (res[key]["paper"]["length_m"], res[key]["paper"]["normalized_cost"]) == (L, C)
     opt = res["dijkstra"]["normalized_cost"]
     for key in ("astar_admissible", "dstar_lite"):
         assert res[key]["normalized_cost"] == pytest.approx(opt, rel=1e-12)

@@ -60,7 +60,8 @@ def test_table1_on_released_routes_equals_hand_computation(include_start):
         assert row["n"] == 1
         for m, v in want.items():
             assert row[m] == pytest.approx(v, rel=1e-12), (key, m)
-        assert row["p_value"] is None if key == "swp" else all(p is None for p in row["p_value"].values())
+        assert row["p_value"] is None
+        assert row["p_values"] is None if key == "swp" else all(p is None for p in row["p_values"].values())
     assert t["_meta"]["settings"]["include_start_record"] is include_start
 
 
@@ -102,8 +103,9 @@ def test_table1_averages_routes_and_tests_with_bonferroni(tmp_path):
             assert t[k][m] == pytest.approx(np.mean([r[m] for r in per[k]]), rel=1e-12)
     for k in ("rrtstar", "astar"):
         for m in ("length_m", "obstacle_pct", "paper_current"):
-            p = stats.ttest_ind([r[m] for r in per["swp"]], [r[m] for r in per[k]]).pvalue
-            got = t[k]["p_value"][m]
+            # Paired over routes: the same start/goal driven by each planner.
+            p = stats.ttest_rel([r[m] for r in per[k]], [r[m] for r in per["swp"]]).pvalue
+            got = t[k]["p_values"][m]
             if np.isfinite(p):
                 assert got == pytest.approx(min(1.0, 2 * p), rel=1e-9)
             else:

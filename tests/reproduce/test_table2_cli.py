@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 
 import pytest
@@ -12,7 +11,6 @@ from spikenav.cli import main
 from spikenav.io.legacy import import_legacy
 from spikenav.reproduce import table2 as t2
 
-HAVE_TABLE2 = importlib.util.find_spec("spikenav.experiments.table2") is not None
 
 
 @pytest.fixture(scope="module")
@@ -20,19 +18,14 @@ def aldrich():
     return import_legacy(shared("fixed_wgts.pkl"))
 
 
-def test_table2_swp_row_matches_paper(aldrich):
-    res = t2.swp_only_table2(aldrich, readout="legacy")
-    assert res["swp"]["n"] == 57086
-    assert round(res["swp"]["length_m"], 2) == 50.91
-    assert round(res["swp"]["normalized_cost"], 2) == 19.36
-
-
-@pytest.mark.skipif(not HAVE_TABLE2, reason="spikenav.experiments.table2 does not exist yet (another engineer's module)")
 def test_table2_module_rows(aldrich):
     res = t2.run_table2(aldrich, readout="legacy", rrt_seeds=1)
+    assert res["swp"]["n"] == 57086
     assert round(res["swp"]["length_m"], 2) == 50.91 and round(res["swp"]["normalized_cost"], 2) == 19.36
     assert round(res["astar"]["normalized_cost"], 2) == 19.55 and round(res["astar"]["length_m"], 2) == 51.73
     assert round(res["naive"]["normalized_cost"], 2) == 21.85 and round(res["naive"]["length_m"], 2) == 47.73
+    curves = t2.fig6_curves(res)
+    assert {"swp", "astar", "naive"} <= set(curves)
 
 
 @pytest.mark.parametrize("argv", [

@@ -144,7 +144,7 @@ T1_COLUMNS = (("length_m", "Path length (m)"), ("paper_current", "Current drawn 
 
 
 def table1_rows(t: dict) -> list[dict]:
-    from ..reproduce import paper
+    from .. import paper
 
     rows = []
     for m, label in T1_COLUMNS:
@@ -154,7 +154,7 @@ def table1_rows(t: dict) -> list[dict]:
             row[name] = t[k][m]
             row[f"{name} paper"] = paper.TABLE1[k].get(m)
             if k != "swp":
-                row[f"p {name}"] = t[k]["p_value"][m]
+                row[f"p {name}"] = t[k]["p_values"][m]
         rows.append(row)
     return rows
 
@@ -232,12 +232,8 @@ def run_table2(args) -> int:
     model = _load(args.network)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        try:
-            res = t2.run_table2(model, readout=args.readout, delay_resolution=args.delay_resolution,
-                                rrt_seeds=args.rrt_seeds)
-        except t2.Table2Unavailable as exc:
-            warnings.warn(f"{exc}; computing the SWP row only")
-            res = t2.swp_only_table2(model, args.readout, args.delay_resolution)
+        res = t2.run_table2(model, readout=args.readout, delay_resolution=args.delay_resolution,
+                            rrt_seeds=args.rrt_seeds)
     _warnings_to_stderr(caught, "table2")
     rows = t2.rows_beside_paper(res)
     out = _Out(args, "table2", "Table II: planners on every pair of the learned map",
@@ -252,7 +248,7 @@ def run_table2(args) -> int:
             out.report.add_table("Table II (ours beside the paper's)", rows)
         curves = t2.fig6_curves(res)
         if curves:
-            from ..reproduce.paper import LABELS
+            from ..paper import LABELS
 
             out.figure("fig6_cost_vs_distance.png", plot_cost_vs_distance(curves, "Fig. 6", labels=LABELS),
                        "Fig. 6: mean normalized cost of the pairs whose minimum path length is at least x, per "
@@ -262,7 +258,8 @@ def run_table2(args) -> int:
         out.gif("swp_wave.gif", lambda p: wave_gif(model, info["start"], info["goal"], p, args.readout))
     if args.json:
         out.finish()
-        doc = dict(res)
+        doc = {k: ({kk: vv for kk, vv in v.items() if kk != "per_pair"} if isinstance(v, dict) else v)
+               for k, v in res.items()}
         if curves is not None:
             doc.setdefault("_meta", {})
             doc["_meta"] = {**doc["_meta"], "fig6": curves}

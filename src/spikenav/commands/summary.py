@@ -5,8 +5,8 @@ from __future__ import annotations
 from rich.console import Console
 from rich.table import Table
 
-LABELS = {"swp": "SWP (ours)", "astar": "A*", "rrtstar": "RRT*", "naive": "Naive", "dijkstra": "Dijkstra (optimum)",
-          "dstar_lite": "D* Lite", "astar_admissible": "A* (admissible)", "astar_legacy": "A* (released code)"}
+from ..paper import LABELS
+
 
 
 def _f(v, d=2):

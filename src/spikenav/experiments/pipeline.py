@@ -15,25 +15,12 @@ from typing import Callable
 import numpy as np
 
 from ..agent import TrainConfig, _start_world, train
+from .. import paper
 from ..io import jsonio
 from ..io.atomic import write_text_atomic
 from ..layers import STANDARD_LAYERS, rescale
 from ..model import load
 
-#: The paper's published numbers, shown beside ours.
-PAPER_TABLE1 = {
-    "rrtstar": {"length_m": 60.23, "paper_current": 468.74, "obstacle_pct": 4.45, "slope_deg": 7.52, "normalized_cost": 24.63},
-    "astar": {"length_m": 46.98, "paper_current": 382.82, "obstacle_pct": 3.95, "slope_deg": 7.72, "normalized_cost": 21.83},
-    "swp": {"length_m": 46.6, "paper_current": 415.89, "obstacle_pct": 2.06, "slope_deg": 7.57, "normalized_cost": 21.67},
-}
-PAPER_TABLE2 = {
-    "rrtstar": {"length_m": 59.01, "normalized_cost": 22.07},
-    "astar": {"length_m": 51.73, "normalized_cost": 19.55},
-    "naive": {"length_m": 47.73, "normalized_cost": 21.85},
-    "swp": {"length_m": 50.91, "normalized_cost": 19.36},
-}
-PLANNER_LABELS = {"swp": "SWP (ours)", "astar": "A*", "rrtstar": "RRT*", "naive": "Naive", "dijkstra": "Dijkstra (optimum)",
-                  "dstar_lite": "D* Lite", "astar_admissible": "A* (admissible)", "astar_legacy": "A* (released code)"}
 TABLE_PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite")
 
 
@@ -136,7 +123,7 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
             "changes": [{k: v for k, v in c.items() if k != "per_edge"} for c in adaptation["changes"]]},
         "learning": learning,
         "training": training,
-        "paper": {"table1": PAPER_TABLE1, "table2": PAPER_TABLE2},
+        "paper": {"table1": paper.TABLE1, "table2": paper.TABLE2},
         "settings": {"run": str(run), "seed": config.seed, "trials": config.trials, "world": config.world, "quick": quick,
                      "routes": n_routes, "layers": list(STANDARD_LAYERS), "table2_min_grid_distance": 2,
                      "table1_min_grid_distance": 3, "timings": timings},

@@ -22,19 +22,13 @@ import numpy as np
 
 from ..layers import CostMap, to_delays
 from ..planners.base import make_planner
+from .. import paper
 from . import stats
 
 #: Layers the paper planned and evaluated with (legacy indices 0, 1, 4, 5).
 PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
 
-#: Published Table II (length m, normalized cost).
-PAPER_TABLE2 = {
-    "rrtstar": {"length_m": 59.01, "normalized_cost": 22.07},
-    "astar": {"length_m": 51.73, "normalized_cost": 19.55},
-    "naive": {"length_m": 47.73, "normalized_cost": 21.85},
-    "swp": {"length_m": 50.91, "normalized_cost": 19.36},
-}
-PAPER_N_PAIRS = 57086
+PAPER_N_PAIRS = paper.TABLE2_N_PAIRS
 
 DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "naive", "dijkstra", "dstar_lite")
 
@@ -195,19 +189,25 @@ def evaluate_pairs(
 
 
 def add_pvalues(rows: dict, reference: str = "swp", metrics=("length_m", "normalized_cost")) -> None:
-    """Fill ``p_value``/``ttest`` of every row with ``per_pair`` against ``rows[reference]`` (in place)."""
+    """Fill ``p_value``/``p_values``/``ttest`` of every row with ``per_pair`` (in place).
+
+    ``p_values[metric]`` is the Bonferroni-corrected p of the paired test against
+    ``rows[reference]``; ``p_value`` is the headline one, on ``normalized_cost`` (None for the
+    reference itself).
+    """
     keys = [k for k, r in rows.items() if not k.startswith("_") and "per_pair" in r]
     if reference not in rows:
         for k in keys:
-            rows[k]["p_value"] = None
+            rows[k]["p_value"] = rows[k]["p_values"] = None
         return
     others = [k for k in keys if k != reference]
     ncomp = max(1, len(others))
     ref = rows[reference]["per_pair"]
-    rows[reference]["p_value"] = None
+    rows[reference]["p_value"] = rows[reference]["p_values"] = None
     for k in others:
         tests = {m: stats.ttest_vs(ref[m], rows[k]["per_pair"][m], ncomp, paired=True) for m in metrics}
-        rows[k]["p_value"] = {m: tests[m]["p_value"] for m in metrics}
+        rows[k]["p_values"] = {m: tests[m]["p_value"] for m in metrics}
+        rows[k]["p_value"] = rows[k]["p_values"].get("normalized_cost")
         rows[k]["ttest"] = {m: {kk: tests[m][kk] for kk in ("t", "p", "n", "n_comparisons")} for m in metrics}
 
 
@@ -269,7 +269,7 @@ def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, 
     run("naive_shortest", "naive", costmap)
     run("dijkstra", "dijkstra", costmap)
     add_pvalues(rows, "swp")
-    for key, pub in PAPER_TABLE2.items():
+    for key, pub in paper.TABLE2.items():
         if key in rows:
             rows[key]["paper"] = dict(pub)
     if not keep_per_pair:

@@ -13,9 +13,8 @@ from ..layers import STANDARD_LAYERS
 from .figures import (PATH_COLORS, animate_wave, plot_adaptation, plot_cost_vs_distance, plot_costmap,
                       plot_learned_vs_true, plot_learning_curve, save_png)
 from .html import Report
+from ..paper import LABELS
 
-LABELS = {"swp": "SWP (ours)", "astar": "A*", "rrtstar": "RRT*", "naive": "Naive", "dijkstra": "Dijkstra (optimum)",
-          "dstar_lite": "D* Lite", "astar_admissible": "A* (admissible)", "astar_legacy": "A* (released code)"}
 
 
 def _fmt_p(p):

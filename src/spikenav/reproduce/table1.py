@@ -41,7 +41,7 @@ import numpy as np
 
 from ..io.legacy import LEGACY_QUERY
 from ..io.routes import RouteLog, RouteLogError, RouteLogWarning, RouteSet, check_route_in_graph, read_route_logs
-from . import paper
+from .. import paper
 
 #: File-name prefix -> planner key.
 PREFIXES = {"RRT": "rrtstar", "astar": "astar", "spike": "swp"}
@@ -85,29 +85,11 @@ def route_metrics(log: RouteLog, model, include_start: bool = False, layers=LEGA
 
 
 def ttest_bonferroni(a, b, n_comparisons: int) -> float | None:
-    """Two-sided two-sample t-test p-value times ``n_comparisons`` (capped at 1); None if undefined."""
-    a, b = np.asarray(a, float), np.asarray(b, float)
-    if len(a) < 2 or len(b) < 2:
-        return None
-    try:
-        from ..experiments import stats as _stats  # the shared implementation, when present
-    except ImportError:
-        _stats = None
-    fn = getattr(_stats, "ttest_bonferroni", None) if _stats is not None else None
-    if fn is not None:
-        try:
-            p = fn(a, b, n_comparisons)
-            p = p.get("p_value") if isinstance(p, dict) else p
-            if p is None or isinstance(p, (int, float, np.floating)):
-                return None if p is None or not np.isfinite(p) else float(p)
-        except (TypeError, ValueError):
-            pass  # another signature: use the direct test below
-    from scipy import stats
+    """Paired two-sided t-test (same routes) of ``b`` against ``a``, Bonferroni-corrected; None if undefined."""
+    from ..experiments.stats import ttest_vs
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        p = float(stats.ttest_ind(a, b).pvalue)
-    return None if not np.isfinite(p) else min(1.0, p * n_comparisons)
+    p = ttest_vs(a, b, n_comparisons, paired=True)["p_value"]
+    return None if p is None or not np.isfinite(p) else float(p)
 
 
 def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool = False) -> dict:
@@ -125,9 +107,10 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
     -------
     dict
         ``{"rrtstar": row, "astar": row, "swp": row, "_meta": {...}}`` where a row is
-        ``{n, length_m, normalized_cost, p_value, paper_current, mean_current_A, charge_As,
+        ``{n, length_m, normalized_cost, p_value, p_values, paper_current, mean_current_A, charge_As,
         obstacle_pct, slope_deg, significant}``. ``p_value`` is ``None`` for ``swp`` and
-        otherwise maps each column to its Bonferroni-corrected p (``None`` if undefined);
+        otherwise the Bonferroni-corrected p of the normalized cost; ``p_values`` maps every
+        column to its corrected p (paired t-test over routes; ``None`` if undefined);
         ``significant`` lists the columns with corrected p < 0.05. ``_meta`` holds
         ``routes`` (per-pair per-planner metrics), ``skipped`` (``{file, reason}``),
         ``incomplete_pairs`` (pairs not driven by all three planners), ``paper`` (published
@@ -166,12 +149,13 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
         for m in METRICS:
             row[m] = float(cols[k][m].mean()) if len(complete) else None
         if k == "swp":
-            row["p_value"] = None
+            row["p_value"] = row["p_values"] = None
             row["significant"] = []
         else:
-            row["p_value"] = {m: ttest_bonferroni(cols["swp"][m], cols[k][m], len(others)) for m in METRICS}
-            row["significant"] = [m for m, p in row["p_value"].items() if p is not None and p < 0.05]
-        ordered = {key: row[key] for key in ("n", "length_m", "normalized_cost", "p_value", "paper_current",
+            row["p_values"] = {m: ttest_bonferroni(cols["swp"][m], cols[k][m], len(others)) for m in METRICS}
+            row["p_value"] = row["p_values"]["normalized_cost"]
+            row["significant"] = [m for m, p in row["p_values"].items() if p is not None and p < 0.05]
+        ordered = {key: row[key] for key in ("n", "length_m", "normalized_cost", "p_value", "p_values", "paper_current",
                                               "mean_current_A", "charge_As", "obstacle_pct", "slope_deg", "significant")}
         table[k] = ordered
     table["_meta"] = {
@@ -183,7 +167,7 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
         "settings": {
             "layers": list(LEGACY_QUERY),
             "include_start_record": bool(include_start),
-            "test": "two-sided two-sample t-test SWP vs each planner, per column, over routes; "
+            "test": "paired two-sided t-test SWP vs each planner (same routes), per column; "
                     f"Bonferroni x{len(others)}",
             "aggregation": "each column computed per route from that route's record sums, then averaged over routes",
         },

@@ -24,6 +24,8 @@ TABLE2 = {
 }
 TABLE2_N_PAIRS = 57086
 
-#: Display names.
-LABELS = {"rrtstar": "RRT*", "astar": "A*", "naive": "Naive", "swp": "SWP", "dijkstra": "Dijkstra",
-          "astar_legacy": "A* (legacy)", "dstar_lite": "D* Lite"}
+#: Display names of planner keys (tables, legends).
+LABELS = {"swp": "SWP (ours)", "astar": "A*", "rrtstar": "RRT*", "naive": "Naive", "dijkstra": "Dijkstra (optimum)",
+          "dstar_lite": "D* Lite", "astar_admissible": "A* (admissible)", "astar_legacy": "A* (released code)",
+          "astar_textbook": "A* (correct)", "swp_causal": "SWP causal readout", "swp_res10": "SWP delay resolution 10",
+          "naive_shortest": "shortest route"}
