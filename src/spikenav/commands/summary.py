@@ -58,6 +58,16 @@ def print_summary(results: dict) -> None:
                                 [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"), ("charge_As", "charge A s"),
                                  ("mean_current_A", "current A"), ("obstacle_pct", "obstacle %"), ("slope_deg", "slope deg"),
                                  ("p_value", "p vs SWP")], paper.get("table1")))
+    rep = results.get("reproduction")
+    if rep:
+        con.print(planner_table("Table II reproduced from the authors' fixed_wgts.pkl (paper's value in brackets)",
+                                rep["table2"], [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"),
+                                                ("p_value", "p vs SWP")], paper.get("table2")))
+        if rep.get("table1"):
+            con.print(planner_table("Table I from the authors' route logs (paper's value in brackets)", rep["table1"],
+                                    [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"),
+                                     ("paper_current", "paper current"), ("mean_current_A", "current A"),
+                                     ("obstacle_pct", "obstacle %"), ("slope_deg", "slope deg")], paper.get("table1")))
     ad = results.get("adaptation")
     if ad:
         con.print(f"adaptation: obstacle at {tuple(ad['obstacle'])} on {tuple(ad['start'])} -> {tuple(ad['goal'])}")

@@ -42,11 +42,16 @@ def _strip(row: dict) -> dict:
     return out
 
 
-def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2) -> dict:
+#: Extra Table II rows the demo shows: the SWP at delay resolution 10 (closer to the float
+#: optimum) and the released A* that produced the paper's A* row.
+EXTRA_TABLE2 = (("swp_res10", "swp", {"delay_resolution": 10}), ("astar_legacy", "astar_legacy", {}))
+
+
+def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2, extra=()) -> dict:
     """Table II on ``model``: all ordered pairs at grid distance >= ``min_grid_distance``."""
     from .table2 import evaluate_pairs
 
-    return evaluate_pairs(model, planners=list(planners), min_grid_distance=min_grid_distance)
+    return evaluate_pairs(model, planners=list(planners) + list(extra), min_grid_distance=min_grid_distance)
 
 
 def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | None = None,
@@ -61,7 +66,19 @@ def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | 
     train(run, TrainConfig(trials=n_trials, seed=seed), resume=(run / "config.json").exists(), trials=n_trials,
           seed=seed, on_trial=on_trial)
     train_s = time.perf_counter() - t
-    results = report_run(run, out, quick=quick, log=log)
+    authors = None
+    from ..data import aldrich_dir
+
+    if aldrich_dir() is not None:
+        from .authors import reproduce_all
+
+        log(f"reproducing the paper's tables from the authors' robot data in {aldrich_dir()}")
+        t = time.perf_counter()
+        authors = reproduce_all(aldrich_dir(), rrt_seeds=2 if quick else 5)
+        authors["seconds"] = time.perf_counter() - t
+    else:
+        log("the authors' data (../shared) is not here: skipping the reproduction from real robot data")
+    results = report_run(run, out, quick=quick, log=log, authors=authors)
     results["settings"]["timings"]["train_s"] = train_s
     results["settings"]["timings"]["total_s"] = time.perf_counter() - t0
     write_text_atomic(out / "results.json", jsonio.dumps(results, indent=1))
@@ -93,7 +110,7 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
 
     log("Table II: every ordered pair on the learned map, every planner")
     t = time.perf_counter()
-    table2 = table2_for(model)
+    table2 = table2_for(model, extra=EXTRA_TABLE2)
     timings["table2_s"] = time.perf_counter() - t
 
     n_routes = 5 if quick else 25
@@ -132,11 +149,24 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
     return results, full
 
 
-def report_run(run: str | Path, out: str | Path, quick: bool = False, log: Callable[[str], None] = lambda s: None) -> dict:
-    """Evaluate a finished run and write ``out/index.html``, figures and ``out/results.json``."""
+def report_run(run: str | Path, out: str | Path, quick: bool = False, log: Callable[[str], None] = lambda s: None,
+               authors: dict | None = None) -> dict:
+    """Evaluate a finished run and write ``out/index.html``, figures and ``out/results.json``.
+
+    ``authors`` (from :func:`spikenav.experiments.authors.reproduce_all`) adds the
+    reproduction from the authors' robot data to the report and to ``results["reproduction"]``.
+    """
     from ..report.simulation import build_report
 
     results, full = evaluate_run(run, quick=quick, log=log)
+    if authors is not None:
+        results["reproduction"] = {
+            "table2": {k: _strip(v) for k, v in authors["table2"].items() if not k.startswith("_")},
+            "table1": {k: _strip(v) for k, v in authors.get("table1", {}).items() if not k.startswith("_")},
+            "adaptation": {k: v for k, v in authors.get("adaptation", {}).items() if k != "changes"},
+            "seconds": authors.get("seconds"),
+        }
+        full["authors"] = authors
     log("figures and report")
     t = time.perf_counter()
     report_path = build_report(Path(out), results, full)

@@ -134,7 +134,9 @@ def evaluate_pairs(
     planners : sequence
         Planner keys (registered names, e.g. ``"swp"``, ``"astar"``), or ``(key, options)`` /
         ``(key, planner_name, options)`` tuples, e.g. ``("swp_causal", "swp", {"readout": "causal"})``
-        or ``("naive_paper", "naive", {"legacy": True})``. ``dijkstra`` (the optimum) is always added.
+        or ``("naive_paper", "naive", {"legacy": True})``; the option ``delay_resolution`` makes a
+        planner search on finer delays (scored on the same map). ``dijkstra`` (the optimum) is
+        always added.
     min_grid_distance : int
         Keep ordered pairs whose Chebyshev distance is at least this (paper: 2 -> 57086 pairs).
     reference : str
@@ -153,7 +155,7 @@ def evaluate_pairs(
         p_value: {length_m, normalized_cost} (None for the reference), ttest: {...}, per_pair}``,
         plus ``"_meta"`` with the pair count and settings.
     """
-    graph, costmap, _ = _resolve(model_or_graph, costmap, layers, delay_resolution)
+    graph, costmap, model = _resolve(model_or_graph, costmap, layers, delay_resolution)
     S, G = pairs if pairs is not None else all_pairs(graph, min_grid_distance)
     S = np.asarray(S, np.int64)
     G = np.asarray(G, np.int64)
@@ -166,9 +168,17 @@ def evaluate_pairs(
     for key, name, opts in specs:
         opts = {**opts, **options.get(key, {})}
         t0 = time.perf_counter()
-        batch = run_planner(graph, costmap, name, S, G, **opts)
+        # A planner may search with finer delays (e.g. the SWP at resolution 10); every path
+        # is still scored on the same cost map.
+        res = opts.pop("delay_resolution", None)
+        if res is not None and model is None:
+            raise ValueError("a per-planner delay_resolution needs a Model")
+        search = costmap if res is None else model.costmap(costmap.layers, int(res))
+        batch = run_planner(graph, search, name, S, G, **opts)
         scores = batch.score(graph, costmap)
         out[key] = _row(scores, time.perf_counter() - t0, True, batch.found)
+        if res is not None:
+            opts["delay_resolution"] = int(res)
         out[key]["planner"] = name
         if opts:
             out[key]["options"] = {k: v for k, v in opts.items()}

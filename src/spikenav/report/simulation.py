@@ -127,4 +127,44 @@ def build_report(out: Path, results: dict, full: dict) -> Path:
     report.add_table("Adaptation paths", [
         {"updates": k, "path": " ".join(f"({r},{c})" for r, c in p), "avoids obstacle": av}
         for k, (p, av) in enumerate(zip(ad["paths"], ad["avoids_obstacle"]))])
+    if full.get("authors"):
+        _authors_section(report, full["authors"], figdir)
     return report.write(out / "index.html")
+
+
+def _authors_section(report: Report, authors: dict, figdir: Path) -> None:
+    """The paper's tables and figures recomputed from the authors' released robot data."""
+    from ..commands.reproduce import table1_rows as real_table1_rows
+    from ..reproduce.figures import fig3, fig3_paths
+    from ..reproduce.table2 import fig6_curves, rows_beside_paper
+
+    model = authors["model"]
+    report.add_heading("Reproduction from the authors' robot data (Aldrich Park)")
+    report.add_text("The same code run on the networks and route logs the authors released (../shared/data/aldrich). "
+                    "Table II uses the paper's settings: the SWP with the released (legacy) trace-back, A* and Naive as "
+                    "the released A* ran them; the corrected planners and the optimum are listed below them.")
+    report.add_table("Table II from fixed_wgts.pkl (ours beside the paper's)", rows_beside_paper(authors["table2"]))
+    curves = fig6_curves(authors["table2"])
+    if curves:
+        keep = {k: v for k, v in curves.items() if k in ("swp", "astar", "rrtstar", "naive", "dijkstra")}
+        report.add_figure("Fig. 6 from the real map: mean normalized cost of pairs at least x apart, 99% CI bands.",
+                          save_png(plot_cost_vs_distance(keep, labels=LABELS), figdir / "real_fig6.png"))
+    info = fig3_paths(model, readout="legacy")
+    report.add_figure("Fig. 3 from the real map: combined costs at the waypoints' GPS positions; SWP paths minimising "
+                      "current (green), obstacles (red), slope (blue).", save_png(fig3(model, info), figdir / "real_fig3.png"))
+    if authors.get("table1"):
+        meta = authors["table1"].get("_meta", {})
+        report.add_table("Table I from the released route logs", real_table1_rows(authors["table1"]),
+                         note=f"{authors['table1']['swp']['n']} start/goal pair(s) driven by all three planners; "
+                              f"{len(meta.get('skipped', []))} log(s) skipped. 'Current drawn (paper formula)' is time / mean "
+                              "current, as the released analysis computed it; mean current and charge are the physical values.")
+    ad = authors.get("adaptation")
+    if ad:
+        import numpy as np
+
+        deltas = [np.asarray(c["delta"]) for c in ad["changes"]]
+        values = model.costmap(ad["layers"]).values
+        report.add_figure(f"Fig. 5 from the released networks: route {tuple(ad['start'])} -> {tuple(ad['goal'])} planned on "
+                          "chkpt.pkl (red), trial1.pkl (blue), trial2.pkl (green); below, the per-edge changes.",
+                          save_png(plot_adaptation(model.graph, values, [[tuple(c) for c in n["path"]] for n in ad["networks"]],
+                                                   deltas), figdir / "real_fig5.png"))
