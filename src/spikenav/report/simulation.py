@@ -49,11 +49,40 @@ def table2_rows(table2: dict, paper: dict) -> list[dict]:
     return rows
 
 
+def diverse_route(model, n_candidates: int = 300, min_grid_distance: int = 8, seed: int = 0) -> tuple:
+    """A long route on which the current-, obstacle- and slope-minimising SWP paths differ most.
+
+    Fig. 3 is about how the choice of cost changes the path; a route where all three agree
+    shows nothing, so the candidates are scored by how many waypoints the three paths do not
+    share (ties: the longer route).
+    """
+    g = model.graph
+    rng = np.random.default_rng(seed)
+    best, best_score = None, (-1, -1)
+    planners = [model.planner("swp", [layer]) for layer in ("current", "obstacle", "slope")]
+    for _ in range(n_candidates):
+        s, t = (int(v) for v in rng.integers(g.n_nodes, size=2))
+        if int(g.grid_distance(s, t)) < min_grid_distance:
+            continue
+        try:
+            paths = [set(p.plan_nodes(s, t).tolist()) for p in planners]
+        except Exception:  # unreachable pair
+            continue
+        score = (len(set.union(*paths)) - len(set.intersection(*paths)), int(g.grid_distance(s, t)))
+        if score > best_score:
+            best, best_score = (g.cell(s), g.cell(t)), score
+    if best is None:
+        from ..reproduce.figures import farthest_pair
+
+        return farthest_pair(g)
+    return best
+
+
 def build_report(out: Path, results: dict, full: dict) -> Path:
     """Figures + HTML for one evaluated run; returns the HTML path."""
     from ..agent import load_truth
     from ..experiments.pipeline import truth_combined
-    from ..reproduce.figures import farthest_pair, fig3_paths
+    from ..reproduce.figures import fig3_paths
     from ..reproduce.table2 import fig6_curves
 
     out = Path(out)
@@ -77,7 +106,7 @@ def build_report(out: Path, results: dict, full: dict) -> Path:
         "not in value).", heading="Overview")
 
     # Fig. 3: the learned map and single-cost paths.
-    start, goal = farthest_pair(g)
+    start, goal = diverse_route(model)
     info = fig3_paths(model, start, goal, readout="causal")
     paths = [(f"min {k}", [tuple(c) for c in v["path"]], PATH_COLORS[k]) for k, v in info["paths"].items()]
     report.add_heading("Learned cost map (Fig. 3)")
