@@ -289,6 +289,8 @@ def train(
             state = model.meta.pop("checkpoint")
             agent_rng.bit_generator.state = state["agent_rng"]
             world.load_state_dict(state["world"])
+    if done > config.trials:
+        raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
     store = TrialStore(run / "trials.sqlite")
     store.truncate_after(done)
     store.set_meta("config", asdict(config))
