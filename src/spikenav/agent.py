@@ -144,14 +144,10 @@ class Agent:
         for v in drive.visits:
             r, c = g.cell(v.node)
             cst = cost_by_node.get(int(v.node), {}) if v.reached else {}
-            visit_rows.append({
-                "node": int(v.node), "row": r, "col": c, "from_node": int(v.from_node), "reached": int(bool(v.reached)),
-                "seconds": float(v.seconds), "ticks": int(v.ticks), "current_mean_A": float(v.current_mean_A),
-                "charge_As": float(v.charge_As), "obstacle_fraction": float(v.obstacle_fraction),
-                "obstacle_ticks": int(v.obstacle_ticks), "slope_mean_rad": float(v.slope_mean_rad),
-                "slope_sum_rad": float(v.slope_sum_rad), "slope_readings": int(v.slope_readings),
-                "cost_current": cst.get("current"), "cost_obstacle": cst.get("obstacle"), "cost_slope": cst.get("slope"),
-            })
+            row = v.to_dict()
+            row.update({"row": r, "col": c, "reached": int(bool(v.reached)),
+                        "cost_current": cst.get("current"), "cost_obstacle": cst.get("obstacle"), "cost_slope": cst.get("slope")})
+            visit_rows.append(row)
         record = {
             "start": start, "goal": goal, "planned_path": plan.path, "driven_path": [g.cell(n) for n in driven],
             "timed_out": int(bool(drive.timed_out)), "timeout_node": None if drive.timeout_node is None else int(drive.timeout_node),
