@@ -12,7 +12,7 @@ import pytest
 import spikenav
 from spikenav import Model
 from spikenav.errors import ModelFileError, NoPathError
-from spikenav.graph import GraphError, WaypointGraph, enu_to_geodetic, geodetic_to_enu, haversine_m
+from spikenav.graph import GraphError, WaypointGraph, geodetic_to_enu
 from spikenav.layers import Calibration, CostLayers, LayerError
 
 

@@ -18,7 +18,7 @@ from ..agent import TrainConfig, _start_world, train
 from .. import paper
 from ..io import jsonio
 from ..io.atomic import write_text_atomic
-from ..layers import STANDARD_LAYERS, rescale
+from ..layers import STANDARD_LAYERS
 from ..model import load
 
 TABLE_PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite")
@@ -193,7 +193,3 @@ class TrialStoreReader:
 
     def __exit__(self, *exc):
         self.store.close()
-
-
-def truth_combined(truth: dict) -> np.ndarray:
-    return rescale(sum(truth[k] for k in STANDARD_LAYERS if k in truth))

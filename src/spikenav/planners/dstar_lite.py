@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..layers import CostMap, to_delays
-from ._common import PathBatch, as_pairs, check_nodes, find_edge, no_path
+from ._common import PathBatch, as_pairs, check_nodes, no_path
 from .astar_admissible import chebyshev_scale
 from .base import PlannerError, make_result, register
 

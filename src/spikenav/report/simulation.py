@@ -81,7 +81,6 @@ def diverse_route(model, n_candidates: int = 300, min_grid_distance: int = 8, se
 def build_report(out: Path, results: dict, full: dict) -> Path:
     """Figures + HTML for one evaluated run; returns the HTML path."""
     from ..agent import load_truth
-    from ..experiments.pipeline import truth_combined
     from ..reproduce.figures import fig3_paths
     from ..reproduce.table2 import fig6_curves
 
@@ -113,8 +112,13 @@ def build_report(out: Path, results: dict, full: dict) -> Path:
     report.add_figure(f"Combined learned cost map; SWP paths {start} -> {goal} minimising current (green), obstacles (red), "
                       "slope (blue).", save_png(plot_costmap(g, learned, paths, "learned combined cost map",
                                                               label="mean incoming combined cost"), figdir / "fig3_costmap.png"))
-    report.add_figure("Learned (left) and true (right) combined cost maps.",
-                      save_png(plot_learned_vs_true(g, learned, truth_combined(truth), ("learned", "world truth")),
+    # Raw layer means, not the rescaled combination: rescaling each map by its own extremes
+    # (the truth has blocked = 10 at benches) would put the two on different scales.
+    learned_mean = np.mean([model.layers[k] for k in STANDARD_LAYERS], axis=0)
+    truth_mean = np.mean([truth[k] for k in STANDARD_LAYERS], axis=0)
+    report.add_figure("Learned (left) and true (right) cost maps: the mean of the current, obstacle, slope and blocked "
+                      "layers per edge, on one colour scale. Edges never driven keep the initial cost 1.",
+                      save_png(plot_learned_vs_true(g, learned_mean, truth_mean, ("learned", "world truth")),
                                figdir / "learned_vs_true.png"))
     gif = animate_wave(g, model.plan(start, goal, readout="causal").first_spike, model.plan(start, goal).nodes,
                        figdir / "wave.gif")
