@@ -78,6 +78,24 @@ def diverse_route(model, n_candidates: int = 300, min_grid_distance: int = 8, se
     return best
 
 
+def _table2_reading(t2: dict) -> str:
+    """One paragraph saying what Table II shows, from its numbers."""
+    opt = t2["dijkstra"]["normalized_cost"]
+
+    def gap(key):
+        return 100.0 * (t2[key]["normalized_cost"] - opt) / opt
+
+    parts = [f"The SWP's paths cost {gap('swp'):.1f}% more than the optimum (Dijkstra on the float costs): its delays are "
+             "the costs rounded to integers."]
+    if "swp_res10" in t2:
+        parts.append(f"At delay resolution 10 the gap is {gap('swp_res10'):.2f}%.")
+    parts.append(f"A* with the paper's Euclidean heuristic, implemented correctly, is {gap('astar'):.1f}% above the optimum"
+                 + (f"; the released A* (which adds the parent's heuristic to every child's cost) {gap('astar_legacy'):.1f}%."
+                    if "astar_legacy" in t2 else "."))
+    parts.append(f"RRT* is {gap('rrtstar'):.1f}% and the cost-blind naive route {gap('naive'):.1f}% above it.")
+    return " ".join(parts)
+
+
 def build_report(out: Path, results: dict, full: dict) -> Path:
     """Figures + HTML for one evaluated run; returns the HTML path."""
     from ..agent import load_truth
@@ -137,6 +155,7 @@ def build_report(out: Path, results: dict, full: dict) -> Path:
     report.add_table("Table II: all ordered pairs at grid distance >= 2 on the learned map",
                      table2_rows(results["table2"], results["paper"]["table2"]),
                      note="p: paired two-sided t-test of the per-pair normalized cost against the SWP, Bonferroni-corrected.")
+    report.add_text(_table2_reading(results["table2"]))
     curves = fig6_curves(full["table2"])
     if curves:
         report.add_figure("Mean normalized cost of pairs at least x apart (x = naive shortest length), 99% CI bands (Fig. 6).",
