@@ -149,3 +149,31 @@ def test_delays_round_half_to_even_like_python():
     np.testing.assert_array_equal(to_delays(vals, 10), [round(10 * v) for v in vals])
     r = rescale(np.array([2.0, 4.0, 6.0]))
     np.testing.assert_allclose(r, [1.0, 5.5, 10.0])
+
+
+def test_refire_does_not_cancel_a_spike_in_flight():
+    """0 <-> 1 with delay 6 oscillates (round trip 12 > |beta|); 1 -> 2 has delay 15.
+
+    Neuron 1 fires at 6 and again at 18 (echo via 0). Read literally, Eq. 4 would restart the
+    1 -> 2 countdown at 18 and neuron 2 would first fire at 33; the spike in flight arrives
+    at 6 + 15 = 21, the least delay.
+    """
+    g = WaypointGraph.grid(1, 3, 5.0)
+    d = np.empty(g.n_edges, dtype=np.int64)
+    d[g.edge_id(0, 1)] = d[g.edge_id(1, 0)] = 6
+    d[g.edge_id(1, 2)] = 15
+    d[g.edge_id(2, 1)] = 15
+    table = dynamics.simulate(g.indptr, g.indices, d, 0, 2)
+    assert table.goal_time == 21
+    assert list(table.times[table.neurons == 1]) == [6, 18]
+    np.testing.assert_array_equal(dynamics.simulate(g.indptr, g.indices, d, 0).first_spike, [0, 6, 21])
+
+
+@settings(max_examples=80, deadline=None)
+@given(random_maps(max_side=6, max_delay=40))
+def test_long_delays_agree_too(case):
+    """Delays above |beta| (delay resolution > 1): re-firing is common, first spikes unchanged."""
+    g, d, src = case
+    expected = scipy_times(g, d, src)
+    np.testing.assert_array_equal(dynamics.simulate(g.indptr, g.indices, d, src).first_spike, expected)
+    np.testing.assert_array_equal(engine.full_wave(g.indptr, g.indices, d, src)[0], expected)

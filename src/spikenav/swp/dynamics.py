@@ -24,6 +24,19 @@ not fired yet (a neuron's first spike already reached all its neighbours), so th
 first-spike time. The spike table records every spike; the readouts and the eligibility traces
 use each neuron's *first* spike, the wavefront the paper describes.
 
+One spike per synapse. Eq. (4) read literally *restarts* a running countdown when its
+neuron fires again, which would cancel the spike in flight. That can happen: a neuron
+re-fired by echoes (after a round trip longer than ``|beta|``, or sooner by several
+coincident echoes, since ``k`` steps after a spike ``12 - k`` inputs suffice with
+``beta = -10``) while one of its synapses with a longer delay is still counting would delay,
+or with a running oscillation forever postpone, its neighbour's first spike. The paper's
+premise is that ``beta`` keeps visited neurons from being reactivated, so the wavefront is
+what the model means: here a synapse that is still counting keeps its spike and ignores
+the new one. Only re-fire spikes are ever ignored, and a re-fire spike can never be a
+neuron's first input (the first spike of the same neuron crossed the same synapse earlier),
+so first-spike times are exactly the least total delays for any delays (tested against
+Dijkstra, the event engine and Brian2, including delays above ``|beta|``).
+
 Termination. The wave stops at the end of the step in which the goal fires. If no spike is in
 flight toward a neuron that has not fired yet and the goal has not fired, no later step can
 change that: :class:`~spikenav.errors.NoPathError` is raised at once (the released code loops
@@ -142,8 +155,11 @@ def simulate(
                 first[new] = t
                 unfired[new] = False
                 np.take(unfired, indices, out=toward_new)
+            # Eq. 4: a spike starts the countdown of each outgoing synapse; a synapse still
+            # carrying a spike keeps it (see "One spike per synapse" in the module docstring).
             np.take(fired, src_of_edge, out=restart)
-            np.copyto(countdown, delays, where=restart)  # Eq. 4: a spike (re)starts each outgoing countdown
+            np.logical_and(restart, countdown == 0, out=restart)
+            np.copyto(countdown, delays, where=restart)
         if goal is not None and first[goal] >= 0:
             break
         np.greater(countdown, 0, out=in_flight)
