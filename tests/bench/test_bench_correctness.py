@@ -135,3 +135,17 @@ def test_path_query_no_path_and_trivial():
         pq(0, g.node((0, 4)))
     assert pq(0, 0).tolist() == [0]
     assert pq(0, 1).tolist() == [0, 1]
+
+
+def test_memory_child_does_not_count_the_parent():
+    """The memory case's peak is the child's own: Linux carries the parent's peak RSS over
+    fork/exec into the child's ru_maxrss, so a big benchmark process must not show up in it."""
+    from pathlib import Path
+
+    if not Path("/proc/self/status").exists():
+        pytest.skip("needs /proc (Linux)")
+    ballast = np.ones(50_000_000)  # 400 MB resident in this (parent) process
+    r = cases._child_rss(30, 0, "ours")
+    assert r["measure"] == "VmHWM"
+    assert r["peak_kb"] < 350 * 1024, r  # a small child, far below the parent's ballast
+    assert ballast[-1] == 1.0

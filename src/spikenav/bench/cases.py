@@ -141,7 +141,7 @@ def case_park_query(ctx: Context) -> dict:
     notes = [park["source"], f"{len(pairs)} random pairs at grid distance >= 2",
              "ours: engine.PathQuery(s, g) = one compiled call (event wave + causal trace), path array returned",
              "peer: scipy.sparse.csgraph.dijkstra(M, indices=s) on the same integer delays",
-             f"SWPPlanner.plan_nodes (Python path around engine.query): {pn.median * 1e6:.1f} us"]
+             f"SWPPlanner.plan_nodes (PathQuery under the hood): {pn.median * 1e6:.1f} us"]
     if not ok:
         notes.append("MISMATCH between our paths and the optimum")
     return _result("park query", st, {"scipy dijkstra": sp.median}, "scipy dijkstra",
@@ -211,18 +211,29 @@ def case_big_wave(ctx: Context) -> dict:
     pq, build_s = timed(lambda: engine.PathQuery(G.indptr, G.indices, G.delays))
     M = G.csr_matrix()
     reps = 3 if ctx.quick else 9
-    st = measure(lambda: pq.wave(0), repeats=reps, warmup=1)
+    # Both sides compute the same thing: every node's least delay (first-spike time) from the corner.
+    st = measure(lambda: pq.times(0), repeats=reps, warmup=1)
     sp = measure(lambda: dijkstra(M, indices=0), repeats=reps, warmup=1)
+    wv = measure(lambda: pq.wave(0), repeats=3, warmup=1)
     fw = measure(lambda: engine.full_wave(G.indptr, G.indices, G.delays, 0), repeats=3, warmup=1)
+    # correctness (untimed): the timed call's times equal scipy's distances, and so do the causal wave's
+    expected = dijkstra(M, indices=0)
+    expected = np.where(np.isfinite(expected), expected, -1).astype(np.int64)
+    spikes = pq.times(0)
+    ok = bool(np.array_equal(pq.workspace.t_first, expected)) and spikes == int((expected >= 0).sum())
     pq.wave(0)
-    ok = bool(np.array_equal(pq.workspace.t_first, dijkstra(M, indices=0).astype(np.int64)))
+    ok &= bool(np.array_equal(pq.workspace.t_first, expected))
     ratio = st.median / sp.median
     notes = [f"{side}x{side} grid, 8 neighbours, delay = cost 1..10 of the cell entered; "
-             f"{G.n_nodes} nodes, {G.n_edges} edges", "ours: PathQuery.wave(corner) (every first-spike time and cause)",
-             f"engine.full_wave (public function, converts/allocates per call): {fw.median:.4f} s"]
+             f"{G.n_nodes} nodes, {G.n_edges} edges",
+             "ours: PathQuery.times(corner) = every first-spike time (no causes), as scipy's distances",
+             "peer: scipy.sparse.csgraph.dijkstra(M, indices=corner), distances only, same integer delays",
+             (f"PathQuery.wave(corner) (times and causes): {wv.median * 1e3:.2f} ms "
+              f"({wv.median / sp.median:.3f}x scipy)"),
+             f"engine.full_wave (public function, times and causes, converts/allocates per call): {fw.median:.4f} s"]
     return _result("big wave", st, {"scipy dijkstra": sp.median}, "scipy dijkstra", "<= 0.5x scipy dijkstra",
                    bool(ok and ratio <= 0.5), notes, build_s=build_s + build_grid, verified=ok,
-                   full_wave_s=fw.median)
+                   wave_with_causes_s=wv.median, full_wave_s=fw.median)
 
 
 def big_query_problem(side: int, seed: int = 0):
@@ -288,19 +299,35 @@ def case_big_query(ctx: Context) -> dict:
 _MEM_CHILD = r"""
 import json, resource, sys
 side, seed, who = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+
+
+def peak_kb():
+    # VmHWM: the peak resident set of this process's own address space. Not ru_maxrss: Linux
+    # carries the launching process's peak RSS over fork/exec into the child's ru_maxrss, so a
+    # child started by a big benchmark process would report the benchmark's own memory.
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1]), "VmHWM"
+    except OSError:
+        pass
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, "ru_maxrss"
+
+
 import numpy as np
-from spikenav.bench.cases import big_query_problem
 if who == "ours":
+    from spikenav.bench.cases import big_query_problem
     G, pq, s, t = big_query_problem(side, seed)
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    base = peak_kb()[0]
     pq(s, t)
 else:  # the peer's own problem only: the same cell costs, no CSR graph
     import pyastar2d
     w = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64).astype(np.float32)
-    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    base = peak_kb()[0]
     pyastar2d.astar_path(w, (0, 0), (side - 1, side - 1), allow_diagonal=True)
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(json.dumps({"peak_kb": peak, "before_query_kb": base}))
+peak, how = peak_kb()
+print(json.dumps({"peak_kb": peak, "before_query_kb": base, "measure": how}))
 """
 
 
@@ -320,9 +347,11 @@ def case_memory(ctx: Context) -> dict:
     r, secs = timed(lambda: _child_rss(side, ctx.seed, "ours"))
     peak_gb = r["peak_kb"] / 1024**2
     peers = {}
-    notes = [f"peak RSS (ru_maxrss) of a fresh process that builds the {side}x{side} grid and runs the big query; "
+    notes = [f"peak RSS ({r['measure']}) of a fresh process that builds the {side}x{side} grid and runs the big query; "
              f"values in GB, not seconds", f"before the query: {r['before_query_kb'] / 1024**2:.3f} GB",
-             "peer: a fresh process with only pyastar2d's own problem (the same cell costs as float32)"]
+             "peer: a fresh process with only pyastar2d's own problem (the same cell costs as float32)",
+             ("each side measured in its own subprocess; the peak is that process's own (VmHWM), "
+              "not ru_maxrss, which on Linux includes the benchmark process's RSS inherited over fork/exec")]
     if peer_mod.load("pyastar2d") is not None:
         try:
             rp = _child_rss(side, ctx.seed, "astar")
@@ -343,24 +372,30 @@ def case_scaling(ctx: Context) -> dict:
     for side in ctx.scaling_sides:
         G = cost_grid(side, side, 10, ctx.seed)
         pq = engine.PathQuery(G.indptr, G.indices, G.delays)
-        st = measure(lambda: pq.wave(0), repeats=3 if side >= 1000 else 5, warmup=1)
+        # the big-wave operation (every first-spike time), and for context the wave with causes
+        st = measure(lambda pq=pq: pq.times(0), repeats=7, warmup=1)
+        sw = measure(lambda pq=pq: pq.wave(0), repeats=3 if side >= 1000 else 5, warmup=1)
         rows.append({"side": side, "nodes": G.n_nodes, "edges": G.n_edges, "median_s": st.median,
-                     "ns_per_edge": st.median / G.n_edges * 1e9})
+                     "ns_per_edge": st.median / G.n_edges * 1e9, "wave_median_s": sw.median,
+                     "wave_ns_per_edge": sw.median / G.n_edges * 1e9})
         del pq, G
     e = np.array([r["edges"] for r in rows], float)
     tm = np.array([r["median_s"] for r in rows])
     slope = float(np.polyfit(np.log(e), np.log(tm), 1)[0])
+    wave_slope = float(np.polyfit(np.log(e), np.log([r["wave_median_s"] for r in rows]), 1)[0])
     fig = None
     if ctx.out_dir is not None:
         fig = str(_scaling_figure(rows, slope, ctx.out_dir / f"{ctx.out_stem}_scaling.png"))
     largest = measure(lambda: None, repeats=1, warmup=0)
     largest.median = rows[-1]["median_s"]
     sides = ", ".join(f"{r['side']}^2" for r in rows)
-    notes = [f"full wave from a corner, grids {sides}",
-             f"log-log slope of time vs edges: {slope:.3f}"] + ([f"figure: {fig}"] if fig else
-                                                                  ["no --out: figure not written"])
+    per_edge = ", ".join(f"{r['ns_per_edge']:.2f}" for r in rows)
+    notes = [f"full wave from a corner, grids {sides}: PathQuery.times (every first-spike time, as in big wave)",
+             f"log-log slope of time vs edges: {slope:.3f} (ns per edge: {per_edge})",
+             f"PathQuery.wave (times and causes), context only: slope {wave_slope:.3f}"] + (
+                 [f"figure: {fig}"] if fig else ["no --out: figure not written"])
     return _result("scaling", largest, {}, None, "log-log slope <= 1.15", bool(slope <= 1.15), notes, slope=slope,
-                   sizes=rows, figure=fig)
+                   wave_slope=wave_slope, sizes=rows, figure=fig)
 
 
 def _scaling_figure(rows, slope, path: Path) -> Path:
@@ -372,7 +407,7 @@ def _scaling_figure(rows, slope, path: Path) -> Path:
     e = np.array([r["edges"] for r in rows], float)
     tm = np.array([r["median_s"] for r in rows])
     fig, ax = plt.subplots(figsize=(5, 4))
-    ax.loglog(e, tm, "o-", label=f"SWP full wave (slope {slope:.2f})")
+    ax.loglog(e, tm, "o-", label=f"SWP full wave, first-spike times (slope {slope:.2f})")
     ax.loglog(e, tm[0] * e / e[0], "--", color="grey", label="linear in edges")
     ax.set_xlabel("edges")
     ax.set_ylabel("seconds (median)")

@@ -5,22 +5,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..swp.engine import _wave
+from ..swp.engine import _bucket_mask, _full_wave_alloc
 
 
 @njit(cache=True, parallel=True)
-def _all_pairs(indptr, indices, delays, elen, values, rowcol, min_grid, max_delay,
+def _all_pairs(indptr, indices, delays, elen, values, rowcol, min_grid, mask,
                out_len, out_cost, out_delay, out_hops):
     n = indptr.shape[0] - 1
     for s in prange(n):
         t_first = np.empty(n, np.int64)
         parent = np.empty(n, np.int64)
         length = np.empty(n, np.float64)
-        state = np.empty(n, np.uint8)
-        nxt = np.empty(n, np.int64)
-        prv = np.empty(n, np.int64)
-        heads = np.empty(max_delay + 1, np.int64)
-        _wave(indptr, indices, delays, elen, s, -1, max_delay, t_first, parent, length, state, nxt, prv, heads)
+        _full_wave_alloc(indptr, indices, delays, 0, elen, s, mask, t_first, parent, length)
         for g in range(n):
             dist = max(abs(rowcol[s, 0] - rowcol[g, 0]), abs(rowcol[s, 1] - rowcol[g, 1]))
             if dist < min_grid or t_first[g] < 0:
@@ -62,7 +58,7 @@ def all_pairs_metrics(indptr, indices, delays, elen, values, rowcol, min_grid: i
     out_delay = np.zeros((n, n), np.int64)
     out_hops = np.zeros((n, n), np.int64)
     _all_pairs(indptr, indices, delays, np.ascontiguousarray(elen, np.float64), np.ascontiguousarray(values, np.float64),
-               np.ascontiguousarray(rowcol, np.int64), int(min_grid), int(delays.max()) if len(delays) else 1,
+               np.ascontiguousarray(rowcol, np.int64), int(min_grid), _bucket_mask(int(delays.max()) if len(delays) else 1),
                out_len, out_cost, out_delay, out_hops)
     ok = out_hops >= 0
     return {

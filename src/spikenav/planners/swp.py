@@ -39,8 +39,10 @@ class SWPPlanner:
         self._indices = graph.indices
         self._delays = np.ascontiguousarray(costmap.delays, dtype=np.int64)
         self._elen = np.ascontiguousarray(graph.edge_length_m, dtype=np.float64)
-        max_delay = int(self._delays.max()) if len(self._delays) else 1
-        self._ws = swp_engine.Workspace(graph.n_nodes, graph.n_edges, max_delay) if engine == "event" else None
+        # The event engine: one prepared query object (checked, compact arrays and work space),
+        # so that a causal plan is a single compiled call (wave + trace).
+        self._pq = swp_engine.PathQuery(self._indptr, self._indices, self._delays, self._elen) if engine == "event" else None
+        self._ws = self._pq.workspace if self._pq is not None else None
 
     def spike_wave(self, start: int, goal: int):
         """Run the wave; returns ``(first_spike, goal_time, spikes, parent_or_None)``."""
@@ -49,15 +51,21 @@ class SWPPlanner:
             t[start] = 0
             return t, 0, 1, None
         if self.engine == "event":
-            goal_time, spikes, ws = swp_engine.query(self._indptr, self._indices, self._delays, self._elen, start, goal, self._ws)
+            goal_time, spikes = self._pq.wave(start, goal)
             if goal_time < 0:
                 raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}")
+            ws = self._ws
             return ws.t_first, goal_time, spikes, ws.parent
         table = dynamics.simulate(self._indptr, self._indices, self._delays, start, goal, beta=self.beta)
         return table.first_spike, table.goal_time, table.n_spikes, None
 
     def plan_nodes(self, start: int, goal: int) -> np.ndarray:
         """Node path only (the fast path used by batch evaluation and benchmarks)."""
+        if self._pq is not None and self.readout == "causal" and start != goal:
+            try:
+                return self._pq(start, goal)  # one compiled call: wave until the goal fires + causal trace
+            except NoPathError:
+                raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}") from None
         first, _, _, parent = self.spike_wave(start, goal)
         return self._read(first, parent, start, goal)
 
