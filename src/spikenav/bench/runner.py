@@ -66,25 +66,50 @@ def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Pa
     report = {"machine": machine_info(), "quick": bool(quick), "wall_s": time.perf_counter() - t0,
               "skipped_peers": skipped_peers, "cases": results}
     if out_path:
-        out_path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out_path.with_suffix(out_path.suffix + ".tmp")
-        tmp.write_text(json.dumps(report, indent=2, default=_default))
-        tmp.replace(out_path)
+        from ..io.atomic import write_text_atomic
+
+        write_text_atomic(out_path, json.dumps(report, indent=2, default=_default))
+        write_html(report, out_path.with_suffix(".html"))
     return report
 
 
 def _default(o):
-    import numpy as np
+    from ..io.jsonio import json_default
 
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(type(o).__name__)
+    return str(o) if isinstance(o, Path) else json_default(o)
+
+
+def table_rows(report: dict) -> list[dict]:
+    """The printed table as rows (for the HTML report)."""
+    rows = []
+    for r in report["cases"]:
+        met = r.get("met")
+        rows.append({"case": r["name"], "ours (median)": _ours(r),
+                     "spread": "-" if not r.get("spread") else f"±{100 * r['spread'] / 2:.1f}% ({r.get('repeats', 0)}x)",
+                     "peers (median)": _peers(r), "ratio": _ratios(r), "target": r.get("target", ""),
+                     "met": "skipped" if r.get("skipped") and met is None else ("yes" if met else ("-" if met is None else "NO"))})
+    return rows
+
+
+def write_html(report: dict, path: Path) -> Path:
+    """A self-contained HTML page: the table, the notes and the scaling figure (log-log)."""
+    from ..report.html import Report
+
+    m = report["machine"]
+    page = Report("spikenav bench", settings={
+        "numpy": f"{m['numpy']} ({m['numpy_config'].get('blas', '?')})", "numba": f"{m['numba']} "
+        f"(threading {m['numba_threading_layer']}, {m['numba_threads']} threads)", "scipy": m["scipy"],
+        "cpu": f"{m.get('cpu_model', m['processor'])}, {m['cpu_count']} CPUs", "quick": report.get("quick"),
+        "peers skipped": ", ".join(report.get("skipped_peers", [])) or "none"})
+    page.add_table("Benchmarks (each case against its peers in the same run)", table_rows(report))
+    notes = [f"[{r['name']}] {n}" for r in report["cases"] for n in r.get("notes", [])]
+    if notes:
+        page.add_text("\n".join(notes), heading="Notes")
+    for r in report["cases"]:
+        fig = r.get("figure")
+        if fig and Path(fig).is_file():
+            page.add_figure(f"{r['name']}: full-wave time against grid size (log-log)", Path(fig))
+    return page.write(path)
 
 
 def fmt_time(s) -> str:
@@ -126,11 +151,8 @@ def print_table(report: dict, file=None) -> None:
     t = Table(title="spikenav bench" + (" (--quick)" if report.get("quick") else ""))
     for col in ("case", "ours (median)", "spread", "peers (median)", "ratio", "target", "met"):
         t.add_column(col)
-    for r in report["cases"]:
-        met = r.get("met")
-        mark = "skipped" if r.get("skipped") and met is None else ("yes" if met else ("-" if met is None else "NO"))
-        spread = "-" if not r.get("spread") else f"±{100 * r['spread'] / 2:.1f}% ({r.get('repeats', 0)}x)"
-        t.add_row(r["name"], _ours(r), spread, _peers(r), _ratios(r), r.get("target", ""), mark)
+    for row in table_rows(report):
+        t.add_row(*row.values())
     console.print(t)
     m = report["machine"]
     console.print(f"numpy {m['numpy']} ({m['numpy_config'].get('blas', '?')}), numba {m['numba']} "

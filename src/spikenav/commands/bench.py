@@ -10,7 +10,7 @@ from ..cli import UsageError, print_json
 def register(sub) -> None:
     p = sub.add_parser("bench", help="run the performance benchmarks",
                        description="Time the SWP against its peers (scipy, pyastar2d, scikit-image) in the same run.")
-    p.add_argument("--out", default=None, metavar="FILE", help="write the JSON report here (and FILE_scaling.png beside it)")
+    p.add_argument("--out", default=None, metavar="FILE", help="write the JSON report here, with FILE.html and FILE_scaling.png beside it")
     p.add_argument("--json", action="store_true", help="print the JSON report instead of the table")
     p.add_argument("--quick", action="store_true", help="tiny sizes and few repeats (smoke test)")
     p.add_argument("--cases", default=None, help="comma-separated case names, e.g. park-query,big-wave")
