@@ -301,24 +301,14 @@ def train(
             ck_model.save(_checkpoint_path(run, trial))
             if on_trial:
                 on_trial(outcome, _count_timeouts(store))
-        rows = store.trials()
+        summary = store.summary()
     finally:
         store.close()
     final = None
     if target == config.trials:
         model.meta["trials"] = config.trials
         final = model.save(run / "model.npz")
-    mses = [r["mse_truth"] for r in rows]
-    return TrainSummary(
-        trials=len(rows),
-        timeouts=sum(r["timed_out"] for r in rows),
-        sim_hours=float(sum(r["sim_seconds"] for r in rows) / 3600.0),
-        wall_s=time.perf_counter() - t_wall,
-        mse_truth_first=float(mses[0]) if mses else float("nan"),
-        mse_truth_last=float(mses[-1]) if mses else float("nan"),
-        model=str(final) if final else "",
-        run=str(run),
-    )
+    return TrainSummary(**summary, wall_s=time.perf_counter() - t_wall, model=str(final) if final else "", run=str(run))
 
 
 def _count_timeouts(store: TrialStore) -> int:

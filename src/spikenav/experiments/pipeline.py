@@ -130,9 +130,10 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
     t = time.perf_counter()
     learning = learning_curve(run)
     timings["learning_s"] = time.perf_counter() - t
-    with TrialStoreReader(run) as trials:
-        training = trials
+    from ..io.trialstore import TrialStore
 
+    with TrialStore(run / "trials.sqlite") as store:
+        training = store.summary()
     results = {
         "table1": {k: _strip(v) for k, v in table1.items()},
         "table2": {k: _strip(v) for k, v in table2.items() if not k.startswith("_")},
@@ -174,22 +175,3 @@ def report_run(run: str | Path, out: str | Path, quick: bool = False, log: Calla
     results["report"] = str(report_path)
     write_text_atomic(Path(out) / "results.json", jsonio.dumps(results, indent=1))
     return results
-
-
-class TrialStoreReader:
-    """Training summary (trials, timeouts, simulated hours, MSE first/last) from a run's store."""
-
-    def __init__(self, run: Path):
-        from ..io.trialstore import TrialStore
-
-        self.store = TrialStore(Path(run) / "trials.sqlite")
-
-    def __enter__(self) -> dict:
-        rows = self.store.trials()
-        mse = [r["mse_truth"] for r in rows]
-        return {"trials": len(rows), "timeouts": int(sum(r["timed_out"] for r in rows)),
-                "sim_hours": float(sum(r["sim_seconds"] for r in rows) / 3600.0),
-                "mse_truth_first": mse[0] if mse else None, "mse_truth_last": mse[-1] if mse else None}
-
-    def __exit__(self, *exc):
-        self.store.close()

@@ -110,6 +110,14 @@ class TrialStore:
             out.append(d)
         return out
 
+    def summary(self) -> dict:
+        """Trials, timeouts, simulated hours, and the MSE against truth after the first and last trial."""
+        rows = self.db.execute("SELECT timed_out, sim_seconds, mse_truth FROM trials ORDER BY trial").fetchall()
+        return {"trials": len(rows), "timeouts": int(sum(r[0] for r in rows)),
+                "sim_hours": float(sum(r[1] for r in rows) / 3600.0),
+                "mse_truth_first": rows[0][2] if rows else float("nan"),
+                "mse_truth_last": rows[-1][2] if rows else float("nan")}
+
     def visits(self, trial: int | None = None) -> list[dict]:
         q = f"SELECT trial, seq, {', '.join(VISIT_FIELDS)} FROM visits"
         args: tuple = ()
