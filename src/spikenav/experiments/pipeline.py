@@ -79,8 +79,12 @@ def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | 
     else:
         log("the authors' data (../shared) is not here: skipping the reproduction from real robot data")
     results = report_run(run, out, quick=quick, log=log, authors=authors)
-    results["settings"]["timings"]["train_s"] = train_s
-    results["settings"]["timings"]["total_s"] = time.perf_counter() - t0
+    timings = {"train_s": train_s}
+    if authors is not None:
+        timings["reproduction_s"] = authors["seconds"]
+    timings.update(results["settings"]["timings"])
+    timings["total_s"] = time.perf_counter() - t0
+    results["settings"]["timings"] = timings
     write_text_atomic(out / "results.json", jsonio.dumps(results, indent=1))
     return results
 
