@@ -62,6 +62,7 @@ def test_evaluate_json_matches_brute_force_optimum(small_model, capsys):
     ["report", "/nonexistent", "-o", "/tmp/x"],
     ["train", "--out", "OUT", "--trials", "-1"],
     ["plan", "--model", "MODEL", "--start", "0,0", "--goal", "0,0,0"],
+    ["train", "--out", "/proc/spikenav-cannot-write-here/run", "--trials", "1"],
 ])
 def test_bad_input_exits_2_with_one_line(argv, small_model, tmp_path, capsys):
     argv = [str(small_model) if a == "MODEL" else str(tmp_path / "run") if a == "OUT" else a for a in argv]

@@ -12,6 +12,7 @@ import argparse
 import importlib
 import json
 import pkgutil
+import sqlite3
 import sys
 
 from .errors import SpikenavError
@@ -67,6 +68,13 @@ def main(argv: list[str] | None = None) -> int:
         code = args.func(args)
     except SpikenavError as exc:
         print(f"spikenav {args.command}: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # unreadable input, unwritable output, full disk: say which file
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"spikenav {args.command}: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return EXIT_USAGE
+    except sqlite3.Error as exc:
+        print(f"spikenav {args.command}: error: trial store: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"spikenav {args.command}: interrupted", file=sys.stderr)
