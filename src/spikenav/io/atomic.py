@@ -12,16 +12,17 @@ from pathlib import Path
 
 
 @contextmanager
-def atomic_write(path: str | Path, mode: str = "wb"):
-    """Context manager yielding a file object; on success it replaces ``path`` atomically."""
+def atomic_path(path: str | Path, suffix: str = ".tmp"):
+    """Context manager yielding a temporary path beside ``path`` for a writer that wants a file
+    name (matplotlib, h5py, ...); on success the file is fsynced and renamed over ``path``."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+    os.close(fd)
     try:
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
-        with os.fdopen(fd, mode) as fh:
-            yield fh
-            fh.flush()
+        yield tmp
+        with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
@@ -30,6 +31,13 @@ def atomic_write(path: str | Path, mode: str = "wb"):
         except FileNotFoundError:
             pass
         raise
+
+
+@contextmanager
+def atomic_write(path: str | Path, mode: str = "wb"):
+    """Context manager yielding a file object; on success it replaces ``path`` atomically."""
+    with atomic_path(path) as tmp, open(tmp, mode) as fh:
+        yield fh
 
 
 def _umask() -> int:

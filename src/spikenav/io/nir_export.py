@@ -65,13 +65,11 @@ everything (weights, delays, thresholds, resets, ``dt``) from the ``NIRGraph`` o
 from __future__ import annotations
 
 import json
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
 from ..errors import SpikenavError
+from .atomic import atomic_path
 from ..swp.dynamics import DEFAULT_BETA
 
 #: NIR has no sparse Linear: the two one-hot matrices are dense ``n × m``. Refuse beyond this
@@ -208,35 +206,12 @@ def export_nir(model, path, layers=None, delay_resolution: int = 1, dt: float = 
     """
     nir = require_nir()
     graph = to_nir(model, layers=layers, delay_resolution=delay_resolution, dt=dt)
-    path = Path(path)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        with atomic_path(path) as tmp:
+            nir.write(tmp, graph)
     except OSError as exc:
         raise NirExportError(f"cannot write {path}: {exc.strerror or exc}") from None
-    os.close(fd)
-    try:
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o666 & ~mask)
-        nir.write(tmp, graph)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except OSError as exc:
-        _unlink(tmp)
-        raise NirExportError(f"cannot write {path}: {exc.strerror or exc}") from None
-    except BaseException:
-        _unlink(tmp)
-        raise
     return graph
-
-
-def _unlink(p) -> None:
-    try:
-        os.unlink(p)
-    except FileNotFoundError:
-        pass
 
 
 def simulate_nir(graph, source: int, steps: int, dt: float | None = None) -> np.ndarray:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._common import PathBatch, as_pairs, check_nodes, heap_pop, heap_push, no_path, run_two_pass, trace_to
+from ._common import PathBatch, as_pairs, check_nodes, emit_path, heap_pop, heap_push, no_path, run_two_pass, trace_to
 from .base import make_result
 
 
@@ -92,12 +92,7 @@ def _astar_many(indptr, indices, cost, rowcol, hmode, hscale, legacy, S, G, lens
                 k = 0
             else:
                 k = trace_to(parent, s, t, out)
-            if write:
-                a = offsets[q]
-                for i in range(k):
-                    flat[a + i] = out[i]
-            else:
-                lens[q] = k
+            emit_path(flat, offsets, lens, q, out, k, write)
 
 
 class AStarBase:

@@ -71,6 +71,18 @@ def heap_pop(hk, ht, hn, size):
     return key, tie, node, size
 
 
+@njit(cache=True, inline="always")
+def emit_path(flat, offsets, lens, q, out, k, write):
+    """Two-pass batch output: the count pass stores pair ``q``'s path length, the write pass copies
+    its ``k`` nodes from ``out`` into ``flat`` at ``offsets[q]``."""
+    if write:
+        a = offsets[q]
+        for i in range(k):
+            flat[a + i] = out[i]
+    else:
+        lens[q] = k
+
+
 @njit(cache=True)
 def trace_to(parent, source, goal, out):
     """Follow ``parent`` from ``goal`` to ``source`` into ``out`` (start first).

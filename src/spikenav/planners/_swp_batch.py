@@ -14,7 +14,7 @@ from numba import njit, prange
 
 from ..swp import engine as swp_engine
 from ..swp.readout import _legacy_trace
-from ._common import PathBatch, as_pairs, check_nodes
+from ._common import PathBatch, as_pairs, check_nodes, emit_path
 from ._tree import batch_from_parents
 
 
@@ -35,12 +35,7 @@ def _legacy_many(indptr, indices, rowcol, T, row_of_pair, S, G, lens, flat, offs
                 k = _legacy_trace(indptr, indices, rowcol, T[row_of_pair[q]], S[q], G[q], out)
                 if k < 0:
                     k = 0
-            if write:
-                a = offsets[q]
-                for i in range(k):
-                    flat[a + i] = out[i]
-            else:
-                lens[q] = k
+            emit_path(flat, offsets, lens, q, out, k, write)
 
 
 def swp_plan_many(graph, costmap, starts, goals=None, readout: str = "causal") -> PathBatch:

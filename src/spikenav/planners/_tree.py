@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._common import PathBatch, as_pairs, check_nodes, heap_pop, heap_push, no_path, trace_to
+from ._common import PathBatch, as_pairs, check_nodes, emit_path, heap_pop, heap_push, no_path, trace_to
 
 #: Relative tolerance under which two primary sums count as equal (float rounding of equal sums).
 TIE_TOL = 1e-9
@@ -93,12 +93,7 @@ def trace_pairs(parents, row_of_pair, S, G, lens, flat, offsets, write):
             k = trace_to(parents[row_of_pair[q]], S[q], G[q], out)
             if k < 0:
                 k = 0
-            if write:
-                a = offsets[q]
-                for i in range(k):
-                    flat[a + i] = out[i]
-            else:
-                lens[q] = k
+            emit_path(flat, offsets, lens, q, out, k, write)
 
 
 def batch_from_parents(parents, row_of_pair, S, G) -> PathBatch:

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..layers import CostMap, to_delays
-from ._common import PathBatch, as_pairs, check_nodes, no_path
+from ._common import PathBatch, as_pairs, check_nodes, emit_path, no_path
 from .astar_admissible import chebyshev_scale
 from .base import PlannerError, make_result, register
 
@@ -260,12 +260,7 @@ def _many(indptr, indices, in_indptr, in_edges, edge_src, cost, rowcol, hscale, 
             size, _ = _compute(indptr, indices, in_indptr, in_edges, edge_src, cost, rowcol, hscale, s, goal, km,
                                g, rhs, inU, key1, key2, h1, h2, hn, size)
             k = _extract(indptr, indices, cost, g, rhs[s], s, goal, out)
-            if write:
-                o = offsets[q]
-                for j in range(k):
-                    flat[o + j] = out[j]
-            else:
-                lens[q] = k
+            emit_path(flat, offsets, lens, q, out, k, write)
 
 
 @register("dstar_lite")

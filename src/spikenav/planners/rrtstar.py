@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._common import PathBatch, as_pairs, check_nodes, no_path, trace_to
+from ._common import PathBatch, as_pairs, check_nodes, emit_path, no_path, trace_to
 from .base import PlannerError, make_result, register
 
 _MASK = (1 << 64) - 1
@@ -173,12 +173,7 @@ def _rrt_many(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_ord
                 k = 0 if it < 0 else trace_to(parent, s, t, out)
                 if k < 0:
                     k = 0
-            if write:
-                a = offsets[q]
-                for i in range(k):
-                    flat[a + i] = out[i]
-            else:
-                lens[q] = k
+            emit_path(flat, offsets, lens, q, out, k, write)
 
 
 @register("rrtstar")

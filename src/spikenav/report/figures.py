@@ -20,8 +20,6 @@ animate_wave          GIF of the spike wave (first-spike times) and the read-out
 from __future__ import annotations
 
 import io
-import os
-import tempfile
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -34,7 +32,7 @@ import numpy as np  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from ..io.atomic import write_bytes_atomic  # noqa: E402
+from ..io.atomic import atomic_path, write_bytes_atomic  # noqa: E402
 
 #: Default path colours (the paper's Fig. 3: current green, obstacle red, slope blue).
 PATH_COLORS = {"current": "tab:green", "obstacle": "tab:red", "slope": "tab:blue"}
@@ -292,18 +290,9 @@ def animate_wave(graph, first_spike_times: np.ndarray, path: Sequence | None, ou
         return sc, line, title
 
     anim = FuncAnimation(fig, frame, frames=len(times), blit=False)
-    out_gif.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out_gif.stem}.", suffix=".gif", dir=out_gif.parent)
-    os.close(fd)
     try:
-        anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
-        os.replace(tmp, out_gif)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+        with atomic_path(out_gif, suffix=".gif") as tmp:  # the writer picks its format by suffix
+            anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)
     finally:
         plt.close(fig)
     return out_gif

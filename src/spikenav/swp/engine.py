@@ -405,12 +405,17 @@ def _trace(parent, source, goal, out):
         i = parent[i]
     out[k] = source
     k += 1
-    # reverse in place: start first
+    reverse_prefix(out, k)  # start first
+    return k
+
+
+@njit(cache=True, inline="always")
+def reverse_prefix(out, k):
+    """Reverse ``out[:k]`` in place (trace-backs run goal to start)."""
     for a in range(k // 2):
         tmp = out[a]
         out[a] = out[k - 1 - a]
         out[k - 1 - a] = tmp
-    return k
 
 
 def _run_wave(indptr, indices, delays, elen, source: int, goal: int, ws: Workspace) -> tuple[int, int]:

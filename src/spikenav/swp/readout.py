@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .engine import LENGTH_TOL_M, _trace
+from .engine import LENGTH_TOL_M, _trace, reverse_prefix
 
 READOUTS = ("causal", "legacy")
 
@@ -92,10 +92,7 @@ def _legacy_trace(indptr, indices, rowcol, first_spike, source, goal, out):
         i = best
         out[k] = i
         k += 1
-    for a in range(k // 2):
-        tmp = out[a]
-        out[a] = out[k - 1 - a]
-        out[k - 1 - a] = tmp
+    reverse_prefix(out, k)
     return k
 
 
