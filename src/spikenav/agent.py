@@ -41,6 +41,7 @@ from .explore import LEVY_BETA, LEVY_SCALE_WAYPOINTS, levy_goal
 from .io.atomic import write_text_atomic
 from .io.trialstore import TrialStore
 from .layers import STANDARD_LAYERS, Calibration, CostLayers
+from .limits import MAX_TRIALS
 from .model import Model, load
 
 MEASURED = ("current", "obstacle", "slope")
@@ -48,6 +49,10 @@ MEASURED = ("current", "obstacle", "slope")
 
 class RunError(SpikenavError):
     """A run directory cannot be created or resumed as asked."""
+
+
+def _is_int(v) -> bool:
+    return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
 
 
 @dataclass
@@ -65,10 +70,17 @@ class TrainConfig:
     world_overrides: dict = field(default_factory=dict)
 
     def validate(self) -> None:
-        if self.trials < 0:
-            raise RunError("--trials must be >= 0")
-        if self.calibration_drives < 2:
-            raise RunError("calibration needs at least 2 drives")
+        """Refuse settings no run can use (negative or absurd counts, a seed numpy rejects)."""
+        if not _is_int(self.trials) or not 1 <= self.trials <= MAX_TRIALS:
+            raise RunError(f"--trials must be an integer in [1, {MAX_TRIALS}], got {self.trials!r}")
+        if not _is_int(self.seed) or not 0 <= self.seed < 2**63:
+            raise RunError(f"--seed must be an integer in [0, 2**63), got {self.seed!r}")
+        if not _is_int(self.calibration_drives) or not 2 <= self.calibration_drives <= 10_000:
+            raise RunError("calibration needs between 2 and 10000 drives")
+        if not (0.0 < float(self.delta) <= 1.0):
+            raise RunError(f"the learning rate delta must be in (0, 1], got {self.delta!r}")
+        if not (0.0 < float(self.tau) < float("inf")):
+            raise RunError(f"the eligibility time constant tau must be positive and finite, got {self.tau!r}")
 
 
 @dataclass

@@ -33,6 +33,27 @@ def parse_cell(text: str) -> tuple[int, int]:
     return (r, c)
 
 
+def int_in_range(lo: int, hi: int):
+    """argparse type: an integer in ``[lo, hi]`` (absurd counts are refused before any work starts)."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be between {lo} and {hi}, got {value}")
+        return value
+
+    parse.__name__ = "integer"  # argparse names the type in its messages
+    return parse
+
+
+def one_line(message: object) -> str:
+    """``message`` with every run of whitespace (newlines included) folded to one space."""
+    return " ".join(str(message).split())
+
+
 def print_json(obj) -> None:
     from .io.jsonio import json_default
 
@@ -67,14 +88,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         code = args.func(args)
     except SpikenavError as exc:
-        print(f"spikenav {args.command}: error: {exc}", file=sys.stderr)
+        print(f"spikenav {args.command}: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:  # unreadable input, unwritable output, full disk: say which file
         where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
-        print(f"spikenav {args.command}: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        print(f"spikenav {args.command}: error: {one_line(exc.strerror or exc)}{where}", file=sys.stderr)
         return EXIT_USAGE
     except sqlite3.Error as exc:
-        print(f"spikenav {args.command}: error: trial store: {exc}", file=sys.stderr)
+        print(f"spikenav {args.command}: error: trial store: {one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"spikenav {args.command}: interrupted", file=sys.stderr)

@@ -9,6 +9,10 @@ class NoPathError(SpikenavError):
     """The goal cannot be reached from the start (no spike can ever arrive at the goal neuron)."""
 
 
+class QueryError(SpikenavError, ValueError):
+    """A planning query that asks nothing sensible, such as a start equal to the goal."""
+
+
 class ModelFileError(SpikenavError, ValueError):
     """A model file is missing, truncated, of another format, or of an unsupported version."""
 

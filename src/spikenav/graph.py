@@ -96,6 +96,8 @@ class WaypointGraph:
         indices = np.ascontiguousarray(self.indices, dtype=np.int64)
         if len(xy) != n:
             raise GraphError(f"xy has {len(xy)} rows, rowcol has {n}")
+        if n == 0:
+            raise GraphError("the waypoint graph is empty (no waypoints)")
         if len(indptr) != n + 1 or indptr[0] != 0 or indptr[-1] != len(indices) or np.any(np.diff(indptr) < 0):
             raise GraphError("indptr is not a valid CSR row pointer for this graph")
         if len(indices) and (indices.min() < 0 or indices.max() >= n):

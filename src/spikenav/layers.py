@@ -20,6 +20,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .errors import SpikenavError
+from .limits import MAX_DELAY_RESOLUTION
 
 COST_MIN = 1.0
 COST_MAX = 10.0
@@ -52,9 +53,16 @@ def rescale(total: np.ndarray, lo: float = COST_MIN, hi: float = COST_MAX) -> np
 
 
 def to_delays(values: np.ndarray, resolution: int = 1) -> np.ndarray:
-    """Integer SWP delays ``round(resolution * values)`` (half to even), at least 1."""
-    if int(resolution) != resolution or resolution < 1:
-        raise LayerError(f"delay resolution must be a positive integer, got {resolution!r}")
+    """Integer SWP delays ``round(resolution * values)`` (half to even), at least 1.
+
+    Raises
+    ------
+    LayerError
+        If ``resolution`` is not an integer in ``[1, MAX_DELAY_RESOLUTION]``.
+    """
+    if (not isinstance(resolution, (int, np.integer)) or isinstance(resolution, bool)
+            or not 1 <= resolution <= MAX_DELAY_RESOLUTION):
+        raise LayerError(f"delay resolution must be an integer in [1, {MAX_DELAY_RESOLUTION}], got {resolution!r}")
     d = np.rint(np.asarray(values, dtype=np.float64) * int(resolution)).astype(np.int64)
     return np.maximum(d, 1)
 

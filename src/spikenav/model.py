@@ -8,6 +8,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from .errors import QueryError
 from .graph import GraphError, WaypointGraph
 from .layers import STANDARD_LAYERS, CostLayers, CostMap
 from .planners.base import PlanResult, make_planner
@@ -110,8 +111,12 @@ class Model:
             If a cell has no waypoint.
         NoPathError
             If the goal is unreachable.
+        QueryError
+            If the start is the goal.
         """
         s, g = self.node(start), self.node(goal)
+        if s == g:
+            raise QueryError(f"start and goal are the same waypoint {self.graph.cell(s)}; nothing to plan")
         if planner == "swp":
             options = {"readout": readout, **options}
         return self.planner(planner, layers, delay_resolution, **options).plan(s, g)

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from ..cli import print_json
+from ..cli import int_in_range, print_json
+from ..limits import MAX_TRIALS
 from .progress import progress_bar
 
 
@@ -14,8 +15,8 @@ def register(sub) -> None:
                                    "curve, write an HTML report and results.json, print a summary.")
     p.add_argument("--out", default="out/demo", help="output directory (default out/demo); an existing run is resumed")
     p.add_argument("--quick", action="store_true", help="a handful of trials and routes (for tests)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the whole run")
-    p.add_argument("--trials", type=int, default=None, help="override the number of trials")
+    p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of the whole run")
+    p.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="override the number of trials")
     p.add_argument("--json", action="store_true", help="print results.json's content instead of the summary")
     p.set_defaults(func=run)
 

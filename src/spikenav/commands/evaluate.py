@@ -5,7 +5,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..cli import print_json
+from ..cli import int_in_range, print_json
+from ..limits import MAX_ROUTES
 
 
 def register(sub) -> None:
@@ -14,14 +15,14 @@ def register(sub) -> None:
                                    "normalized cost, paired t-tests vs the SWP (Bonferroni).")
     p.add_argument("--model", required=True, help="model file (.npz)")
     p.add_argument("--planners", default=None, help="comma-separated planners (default swp,astar,rrtstar,naive,dijkstra,dstar_lite)")
-    p.add_argument("--min-grid-distance", type=int, default=2, help="minimum Chebyshev distance of a pair (default 2)")
+    p.add_argument("--min-grid-distance", type=int_in_range(1, 10**6), default=2, help="minimum Chebyshev distance of a pair (default 2)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run_evaluate)
 
     r = sub.add_parser("routes", help="Table I in simulation: routes driven by every planner",
                        description="25 random routes (start and goal >= 3 apart) planned on RUN's model and driven in its world.")
     r.add_argument("--run", required=True, help="finished training run directory")
-    r.add_argument("--routes", type=int, default=25, help="number of routes (default 25)")
+    r.add_argument("--routes", type=int_in_range(1, MAX_ROUTES), default=25, help="number of routes (default 25)")
     r.add_argument("--json", action="store_true", help="machine-readable output")
     r.set_defaults(func=run_routes)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from ..cli import print_json
 
@@ -19,8 +20,13 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    from ..errors import SpikenavError
     from ..experiments.pipeline import report_run
     from .summary import print_summary
+
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():  # say so before minutes of evaluation, not after
+        raise SpikenavError(f"--out {out} exists and is not a directory")
 
     results = report_run(args.run, args.out, quick=args.quick,
                          log=(lambda s: None) if args.json else (lambda s: print(f"[spikenav] {s}", file=sys.stderr)))

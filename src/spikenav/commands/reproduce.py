@@ -13,7 +13,8 @@ import sys
 import warnings
 from pathlib import Path
 
-from ..cli import parse_cell, print_json
+from ..cli import int_in_range, parse_cell, print_json
+from ..limits import MAX_DELAY_RESOLUTION
 from ..errors import SpikenavError
 
 
@@ -39,8 +40,8 @@ def register(sub) -> None:
                        description="Table II and Fig. 6: every ordered pair at grid distance >= 2 planned by each planner.")
     t2.add_argument("--network", required=True, metavar="PKL", help="network pickle, e.g. fixed_wgts.pkl")
     t2.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
-    t2.add_argument("--delay-resolution", type=int, default=1, metavar="K", help="SWP delays are round(K * cost)")
-    t2.add_argument("--rrt-seeds", type=int, default=5, metavar="N", help="RRT* seeds per pair (default 5)")
+    t2.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
+    t2.add_argument("--rrt-seeds", type=int_in_range(1, 1000), default=5, metavar="N", help="RRT* seeds per pair (default 5)")
     _outputs(t2)
     t2.set_defaults(func=run_table2)
 
@@ -59,7 +60,7 @@ def register(sub) -> None:
     ad.add_argument("--start", type=parse_cell, default=(12, 11), help="start ROW,COL (default 12,11)")
     ad.add_argument("--goal", type=parse_cell, default=(5, 11), help="goal ROW,COL (default 5,11)")
     ad.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
-    ad.add_argument("--top", type=int, default=10, metavar="N", help="largest edge changes to list (default 10)")
+    ad.add_argument("--top", type=int_in_range(1, 10**6), default=10, metavar="N", help="largest edge changes to list (default 10)")
     _outputs(ad)
     ad.set_defaults(func=run_adaptation)
 

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from ..cli import print_json
+from ..cli import int_in_range, print_json
+from ..limits import MAX_TRIALS
 from .progress import progress_bar
 
 
@@ -10,8 +11,8 @@ def register(sub) -> None:
     p = sub.add_parser("train", help="learn cost maps in the simulated park",
                        description="Run the learning loop (Levy goal, SWP plan, drive, measure, E-prop) for N trials.")
     p.add_argument("--world", default="park", help="world name (default park)")
-    p.add_argument("--trials", type=int, default=None, help="number of trials (default 350)")
-    p.add_argument("--seed", type=int, default=None, help="seed of the whole run (default 0)")
+    p.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="number of trials (default 350)")
+    p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=None, help="seed of the whole run (default 0)")
     p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
     p.add_argument("--json", action="store_true", help="machine-readable summary")

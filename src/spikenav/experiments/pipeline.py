@@ -108,6 +108,10 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
     config = TrainConfig(**saved["config"])
     calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
     model = load(run / "model.npz")
+    from ..io.trialstore import TrialStore
+
+    with TrialStore(run / "trials.sqlite") as store:  # a broken store fails here, before minutes of work
+        training = store.summary()
     world, _ = _start_world(config)
     rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])
     timings = {}
@@ -134,10 +138,6 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
     t = time.perf_counter()
     learning = learning_curve(run)
     timings["learning_s"] = time.perf_counter() - t
-    from ..io.trialstore import TrialStore
-
-    with TrialStore(run / "trials.sqlite") as store:
-        training = store.summary()
     results = {
         "table1": {k: _strip(v) for k, v in table1.items()},
         "table2": {k: _strip(v) for k, v in table2.items() if not k.startswith("_")},

@@ -20,6 +20,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from ..errors import QueryError
 from ..layers import CostMap, to_delays
 from ..planners.base import make_planner
 from .. import paper
@@ -34,10 +35,21 @@ DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar
 
 
 def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """Ordered pairs ``(starts, goals)`` with Chebyshev grid distance ``>= min_grid_distance``."""
+    """Ordered pairs ``(starts, goals)`` with Chebyshev grid distance ``>= min_grid_distance``.
+
+    Raises
+    ------
+    QueryError
+        If ``min_grid_distance`` is below 1 (a pair would be a waypoint and itself) or no pair
+        is that far apart.
+    """
+    if int(min_grid_distance) < 1:
+        raise QueryError(f"the minimum grid distance must be >= 1, got {min_grid_distance}")
     rc = graph.rowcol
     d = np.max(np.abs(rc[:, None, :] - rc[None, :, :]), axis=-1)
     s, g = np.nonzero(d >= int(min_grid_distance))
+    if s.size == 0:
+        raise QueryError(f"no pair of waypoints is at grid distance >= {min_grid_distance} on this map")
     return s.astype(np.int64), g.astype(np.int64)
 
 

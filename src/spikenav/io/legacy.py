@@ -39,6 +39,9 @@ _ALLOWED_NUMPY = frozenset(
 )
 
 
+#: Largest network pickle read (the released ones are ~130 kB).
+MAX_PICKLE_BYTES = 256 << 20
+
 def _numpy_scalar():
     try:  # numpy >= 2 keeps it in numpy._core; numpy.core is a deprecated alias there
         from numpy._core.multiarray import scalar
@@ -84,6 +87,13 @@ def read_legacy_network(path: str | Path) -> dict:
         On any structural problem or forbidden pickle global.
     """
     path = Path(path)
+    # Only regular files, and only of a plausible size: a FIFO or device would block the
+    # read, and a network of a 17x17 grid is ~130 kB (a 200x200 one would be ~20 MB).
+    if not path.is_file():
+        raise LegacyFormatError(f"cannot read {path}: not a regular file (or missing)")
+    size = path.stat().st_size
+    if size > MAX_PICKLE_BYTES:
+        raise LegacyFormatError(f"{path} is {size} bytes; refusing network pickles over {MAX_PICKLE_BYTES} bytes")
     try:
         data = path.read_bytes()
     except OSError as exc:

@@ -116,8 +116,13 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
         ``incomplete_pairs`` (pairs not driven by all three planners), ``paper`` (published
         Table I) and ``settings``.
     """
+    source = "the given route set" if isinstance(routes, RouteSet) else str(routes)
     if not isinstance(routes, RouteSet):
         routes = read_route_logs(routes, model.graph, planners=PREFIXES)
+    if not routes.logs:
+        first = f" (first: {routes.skipped[0][0]}: {routes.skipped[0][1]})" if routes.skipped else ""
+        raise RouteLogError(f"no usable route logs in {source}: "
+                            f"{len(routes.skipped)} skipped{first}")
     skipped = [{"file": f, "reason": r} for f, r in routes.skipped]
     by_pair: dict[tuple, dict[str, dict]] = {}
     files: dict[tuple, dict[str, str]] = {}
