@@ -6,10 +6,16 @@
 """
 
 from .config import SURFACES, WorldConfig, WorldConfigError, WorldError
+from .faults import COUNTERS, FAULT_KINDS, PRESETS, FaultConfigError, SensorFaults
 from .world import DriveResult, WaypointVisit, World, make_world, summarize_visits
 
 __all__ = [
+    "COUNTERS",
+    "FAULT_KINDS",
+    "PRESETS",
     "SURFACES",
+    "FaultConfigError",
+    "SensorFaults",
     "DriveResult",
     "WaypointVisit",
     "World",

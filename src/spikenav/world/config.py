@@ -112,6 +112,14 @@ class WorldConfig:
     lidar_fov_deg: float = 270.0
     lidar_step_deg: float = 0.5
     lidar_noise_m: float = 0.02
+    # -- bad-reading guards (see spikenav.world.faults): a GPS fix farther than gps_gate_m plus
+    # what the robot could have driven from the last good fix is rejected; a tilt beyond
+    # imu_tilt_limit_rad (no terrain here is that steep), a heading off the gyro prediction by
+    # more than imu_heading_gate_rad, or a current outside [0, current_limit_A] is held.
+    gps_gate_m: float = 2.0
+    imu_tilt_limit_rad: float = 0.7
+    imu_heading_gate_rad: float = 0.3
+    current_limit_A: float = 12.0
     # -- controller (paper, "Environment Mapping"): rotate in place until the bearing error is
     # under heading_tol_rad, then drive with a proportional turn capped at turn_drive_radps;
     # a LiDAR run of obstacle_min_run returns under obstacle_range_m inside +/- front_window_deg
@@ -134,7 +142,8 @@ class WorldConfig:
         need(int(self.rows) >= 2 and int(self.cols) >= 2, f"grid must be at least 2x2, got {self.rows}x{self.cols}")
         for name in ("spacing_m", "dt_s", "speed_mps", "turn_drive_radps", "turn_inplace_radps", "timeout_s",
                      "reach_m", "obstacle_range_m", "terrain_res_m", "lidar_step_deg", "robot_radius_m",
-                     "mass_kg", "force_per_A_N", "gps_tau_s", "lidar_height_m", "heading_tol_rad"):
+                     "mass_kg", "force_per_A_N", "gps_tau_s", "lidar_height_m", "heading_tol_rad", "gps_gate_m",
+                     "imu_tilt_limit_rad", "imu_heading_gate_rad", "current_limit_A"):
             v = getattr(self, name)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, f"{name} must be positive, got {v!r}")
         need(0 < self.lidar_fov_deg <= 360, f"lidar_fov_deg must be in (0, 360], got {self.lidar_fov_deg}")

@@ -18,16 +18,28 @@ import math
 import numpy as np
 from numba import njit
 
+from .faults import (
+    C_CURRENT_HELD, C_CURRENT_SPIKE, C_GPS_DROPOUT, C_GPS_HELD, C_GPS_JUMP, C_GPS_REJECTED, C_IMU_HELD,
+    C_IMU_SPIKE, C_LIDAR_HELD, C_LIDAR_MISSING, C_LIDAR_ZERO, F_CURRENT_SPIKE, F_CURRENT_SPIKE_A, F_GPS_DROPOUT,
+    F_GPS_JUMP, F_GPS_JUMP_M, F_IMU_SPIKE, F_IMU_SPIKE_RAD, F_LIDAR_MISSING, F_LIDAR_ZERO, N_COUNTERS,
+    N_FAULT_PARAMS,
+)
+
 # ---- parameter vector indices (built by World._params)
 DT, SPEED, W_DRIVE, W_INPLACE, KP, R_ROBOT, TRACK, WHEELBASE, MG2, I_IDLE = range(10)
 I_SPEED, K_F, REGEN, SCRUB, GPS_SIG, GPS_TAU, GPS_WHITE, GPS_PERIOD, GPS_ALPHA, IMU_HEAD = range(10, 20)
 IMU_TILT, LIDAR_H, FOV_MIN, LIDAR_STEP, N_BEAMS, LIDAR_NOISE, HEAD_TOL, REACH, TIMEOUT_TICKS, OBS_RANGE = range(20, 30)
-MIN_RUN, WIN_LO, WIN_HI, AVOID_TICKS, PED_R, NOISE, CLOSE_R = range(30, 37)
-N_PARAMS = 37
+MIN_RUN, WIN_LO, WIN_HI, AVOID_TICKS, PED_R, NOISE, CLOSE_R, GPS_GATE, TILT_LIMIT, HEAD_GATE = range(30, 40)
+CUR_LIMIT = 40
+N_PARAMS = 41
 
-# ---- robot state vector indices
+# ---- robot state vector indices. The second row is the robot's memory for bad readings:
+# the last accepted GPS fix and its age, the last heading reading and turn command (the gyro
+# prediction), the last good tilt and current readings, the last good scan's verdict.
 X, Y, PSI, EX, EY, GEX, GEY, T, TICK, AVOID, ADIR, MODE, WASBLK, VPREV = range(14)
-N_STATE = 14
+LGX, LGY, LGAGE, HPREV, WCMD, LPITCH, LROLL, LCUR, HIN, HBLK, HSIDE = range(14, 25)
+N_STATE = 25
+N_STATE_V1 = 14  # world state version 1 had only the first row
 ROTATE, DRIVE = 0.0, 1.0
 
 # ---- per-leg output vector indices
@@ -231,11 +243,29 @@ def _runs(hit, lo, hi, P):
 
 
 @njit(cache=True)
+def _sign(rng):
+    return 1.0 if rng.random() < 0.5 else -1.0
+
+
+@njit(cache=True)
+def init_memory(st):
+    """Start the robot's reading memory from its current state (after a reset or a carry)."""
+    st[LGX] = st[EX]
+    st[LGY] = st[EY]
+    st[LGAGE] = 0.0
+    st[HPREV] = st[PSI]
+    st[WCMD] = 0.0
+
+
+@njit(cache=True)
 def run_leg(st, P, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, coll, peds, road, road_cum, closed_xy,
-            rng, out, hit, pxy):
+            rng, out, hit, pxy, F, fc):
     """Drive from the current pose toward waypoint (tx, ty) until reached or timed out.
 
     ``st`` (robot state) and ``peds`` are updated in place; ``out`` receives the raw measures.
+    ``F`` holds the fault rates and magnitudes (:class:`~spikenav.world.faults.SensorFaults`);
+    ``fc`` receives this leg's fault and handling counters (indices ``C_*`` of
+    :mod:`spikenav.world.faults`). A fault kind with rate 0 draws no random numbers.
     """
     dt = P[DT]
     noise = P[NOISE]
@@ -257,6 +287,13 @@ def run_leg(st, P, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, coll, peds
     mode = st[MODE]
     wasblk = st[WASBLK] > 0.5
     vprev = st[VPREV]
+    lgx, lgy, lgage = st[LGX], st[LGY], st[LGAGE]
+    hprev, wcmd = st[HPREV], st[WCMD]
+    lpitch, lroll, lcur = st[LPITCH], st[LROLL], st[LCUR]
+    hin, hblk, hside = st[HIN] > 0.5, st[HBLK] > 0.5, st[HSIDE]
+    gps_gate, speed_gate = P[GPS_GATE], 1.5 * speed
+    lidar_faults = F[F_LIDAR_MISSING] + F[F_LIDAR_ZERO] > 0.0
+    fc[:] = 0
     lohi = np.empty(2, np.int64)
     ticks = 0
     cur_sum = 0.0
@@ -284,29 +321,85 @@ def run_leg(st, P, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, coll, peds
         pm = pitch + P[IMU_TILT] * noise * rng.normal()
         rm = roll + P[IMU_TILT] * noise * rng.normal()
         psim = psi + P[IMU_HEAD] * noise * rng.normal()
+        if F[F_IMU_SPIKE] > 0.0 and rng.random() < F[F_IMU_SPIKE]:
+            fc[C_IMU_SPIKE] += 1
+            axis = rng.random()
+            spike = F[F_IMU_SPIKE_RAD] * _sign(rng)
+            if axis < 1.0 / 3.0:
+                pm += spike
+            elif axis < 2.0 / 3.0:
+                rm += spike
+            else:
+                psim += spike
+        # IMU outliers: a tilt no terrain here can give, or a heading the gyro cannot explain,
+        # is replaced by the last good tilt / the predicted heading.
+        if not (abs(pm) <= P[TILT_LIMIT]):
+            pm = lpitch
+            fc[C_IMU_HELD] += 1
+        lpitch = pm
+        if not (abs(rm) <= P[TILT_LIMIT]):
+            rm = lroll
+            fc[C_IMU_HELD] += 1
+        lroll = rm
+        predicted = hprev + wcmd * dt
+        if not (abs(wrap(psim - predicted)) <= P[HEAD_GATE]):
+            psim = predicted
+            fc[C_IMU_HELD] += 1
+        hprev = psim
         # -- LiDAR
-        lohi[0] = hit.shape[0]
-        lohi[1] = -1
-        for k in range(circ.shape[0]):
-            _cast_circle(x, y, psi, circ[k, 0], circ[k, 1], circ[k, 2], P, hit, rng, noise, lohi)
-        for k in range(nped):
-            _cast_circle(x, y, psi, pxy[k, 0], pxy[k, 1], P[PED_R], P, hit, rng, noise, lohi)
-        _cast_ground(x, y, psi, pitch, roll, H, tg, P, hit, lohi)
+        scan_ok = True
+        if lidar_faults:
+            u = rng.random()
+            if u < F[F_LIDAR_MISSING]:
+                scan_ok = False
+                fc[C_LIDAR_MISSING] += 1
+            elif u < F[F_LIDAR_MISSING] + F[F_LIDAR_ZERO]:
+                scan_ok = False  # every range 0: the driver's "no return", so no beam is usable
+                fc[C_LIDAR_ZERO] += 1
         in_view = False
         blocked = False
         side = 0.0
-        if lohi[1] >= lohi[0]:
-            in_view, blocked, side = _runs(hit, lohi[0], lohi[1], P)
+        if scan_ok:
+            lohi[0] = hit.shape[0]
+            lohi[1] = -1
+            for k in range(circ.shape[0]):
+                _cast_circle(x, y, psi, circ[k, 0], circ[k, 1], circ[k, 2], P, hit, rng, noise, lohi)
+            for k in range(nped):
+                _cast_circle(x, y, psi, pxy[k, 0], pxy[k, 1], P[PED_R], P, hit, rng, noise, lohi)
+            _cast_ground(x, y, psi, pitch, roll, H, tg, P, hit, lohi)
+            if lohi[1] >= lohi[0]:
+                in_view, blocked, side = _runs(hit, lohi[0], lohi[1], P)
+            hin, hblk, hside = in_view, blocked, side
+        else:
+            # No reading says nothing about the way ahead: keep the last scan's verdict.
+            in_view, blocked, side = hin, hblk, hside
+            fc[C_LIDAR_HELD] += 1
         # -- GPS fix and light complementary filter
         tick += 1
+        lgage += dt
         if tick >= gps_period:
             tick = 0
             gex = gex * ph + q_gps * noise * rng.normal()
             gey = gey * ph + q_gps * noise * rng.normal()
             fx = x + gex + P[GPS_WHITE] * noise * rng.normal()
             fy = y + gey + P[GPS_WHITE] * noise * rng.normal()
-            ex += P[GPS_ALPHA] * (fx - ex)
-            ey += P[GPS_ALPHA] * (fy - ey)
+            if F[F_GPS_DROPOUT] > 0.0 and rng.random() < F[F_GPS_DROPOUT]:
+                fx = math.nan
+                fy = math.nan
+                fc[C_GPS_DROPOUT] += 1
+            elif F[F_GPS_JUMP] > 0.0 and rng.random() < F[F_GPS_JUMP]:
+                a = 2.0 * math.pi * rng.random()
+                fx += F[F_GPS_JUMP_M] * math.cos(a)
+                fy += F[F_GPS_JUMP_M] * math.sin(a)
+                fc[C_GPS_JUMP] += 1
+            if not (math.isfinite(fx) and math.isfinite(fy)):
+                fc[C_GPS_HELD] += 1  # no fix: dead reckoning carries the estimate
+            elif math.hypot(fx - lgx, fy - lgy) > gps_gate + speed_gate * lgage:
+                fc[C_GPS_REJECTED] += 1  # farther than the robot could have driven since the last good fix
+            else:
+                lgx, lgy, lgage = fx, fy, 0.0
+                ex += P[GPS_ALPHA] * (fx - ex)
+                ey += P[GPS_ALPHA] * (fy - ey)
         # -- controller
         err = wrap(math.atan2(ty - ey, tx - ex) - psim)
         v = 0.0
@@ -333,6 +426,7 @@ def run_leg(st, P, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, coll, peds
                 else:
                     v = speed
                     w = min(max(P[KP] * err, -P[W_DRIVE]), P[W_DRIVE])
+        wcmd = w
         # -- motion
         sf = surf[sid, S_SPEEDF]
         va = v * sf * (1.0 + 0.02 * noise * rng.normal()) if v > 0.0 else 0.0
@@ -390,6 +484,14 @@ def run_leg(st, P, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, coll, peds
                 i_side = 0.0
             if i_side < i_min:
                 i_min = i_side
+        if F[F_CURRENT_SPIKE] > 0.0 and rng.random() < F[F_CURRENT_SPIKE]:
+            i_min += F[F_CURRENT_SPIKE_A] * _sign(rng)
+            fc[C_CURRENT_SPIKE] += 1
+        # A current the motors cannot draw is a bad reading: keep the last good one.
+        if not (0.0 <= i_min <= P[CUR_LIMIT]):
+            i_min = lcur
+            fc[C_CURRENT_HELD] += 1
+        lcur = i_min
         # -- odometry dead reckoning (wheels stall against a bench, spin in roots)
         odo = 0.0 if stall else v * dt
         ex += odo * math.cos(psim)
@@ -413,6 +515,12 @@ def run_leg(st, P, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, coll, peds
     st[MODE] = mode
     st[WASBLK] = 1.0 if wasblk else 0.0
     st[VPREV] = vprev
+    st[LGX], st[LGY], st[LGAGE] = lgx, lgy, lgage
+    st[HPREV], st[WCMD] = hprev, wcmd
+    st[LPITCH], st[LROLL], st[LCUR] = lpitch, lroll, lcur
+    st[HIN] = 1.0 if hin else 0.0
+    st[HBLK] = 1.0 if hblk else 0.0
+    st[HSIDE] = hside
     out[O_TICKS] = ticks
     out[O_CUR] = cur_sum
     out[O_OBS] = obs
@@ -431,6 +539,8 @@ def truth_kernel(src_xy, dst_xy, closed, elen, reps, P, H, tg, S, surf, circ, co
     st = np.zeros(N_STATE)
     out = np.zeros(N_OUT)
     hit = np.zeros(int(P[N_BEAMS]), np.int8)
+    no_faults = np.zeros(N_FAULT_PARAMS)  # the truth is the world's model, not a faulty sensor's
+    fc = np.zeros(N_COUNTERS, np.int64)
     peds = np.zeros((n_peds, 4))
     pxy = np.zeros((n_peds, 2))
     for e in range(src_xy.shape[0]):
@@ -445,12 +555,13 @@ def truth_kernel(src_xy, dst_xy, closed, elen, reps, P, H, tg, S, surf, circ, co
             st[EY] = st[Y] + st[GEY]
             st[MODE] = DRIVE
             st[VPREV] = P[SPEED]
+            init_memory(st)
             if n_peds:
                 init_pedestrians(peds, road_cum, ped_lo, ped_hi, ped_lat, rng)
                 for _ in range(20):  # settle positions (pxy) before the first scan
                     _move_pedestrians(peds, road, road_cum, P[DT], pxy)
             run_leg(st, P, dst_xy[e, 0], dst_xy[e, 1], closed[e], elen[e], H, tg, S, surf, circ, coll, peds, road,
-                    road_cum, closed_xy, rng, out, hit, pxy)
+                    road_cum, closed_xy, rng, out, hit, pxy, no_faults, fc)
             n = max(out[O_TICKS], 1.0)
             result[e, k, 0] = out[O_CUR] / n
             result[e, k, 1] = out[O_OBS] / n

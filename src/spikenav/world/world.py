@@ -8,6 +8,10 @@ Timeout recovery: when a waypoint is not reached within ``timeout_s`` the robot 
 the previous waypoint (a teleport, like the authors' manual recovery); the time a drive back
 would take (straight-line distance at ``speed_mps``) is added to the clock, no measures are
 recorded for it, and the pedestrians do not move meanwhile.
+
+Sensor faults (:mod:`spikenav.world.faults`) are injected where the sensors produce readings,
+drawn from the same generator; each :class:`WaypointVisit` counts the faults of its leg and
+what the robot did about them.
 """
 
 from __future__ import annotations
@@ -22,9 +26,12 @@ from ..graph import WaypointGraph
 from ..layers import COST_MAX, COST_MIN, Calibration
 from . import kernels as K
 from .config import SURFACES, WorldConfig, WorldConfigError, WorldError
+from .faults import N_COUNTERS, SensorFaults, add_counts, counts_dict
 from .terrain import GridFrame, build_layout
 
-_STATE_VERSION = 1
+#: Version 2 added the robot's reading memory to the robot state and the fault settings;
+#: version 1 states still load (the memory starts from the pose, as after a reset).
+_STATE_VERSION = 2
 
 
 @dataclass
@@ -53,6 +60,9 @@ class WaypointVisit:
         Number of IMU readings summed.
     reached : bool
         False when the leg timed out (the measures cover the ticks spent).
+    faults : dict
+        Sensor faults injected on this leg and readings the robot held or rejected, by name
+        (:data:`spikenav.world.faults.COUNTERS`).
     """
 
     node: int
@@ -67,6 +77,7 @@ class WaypointVisit:
     slope_sum_rad: float
     slope_readings: int
     reached: bool
+    faults: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         """Plain dict of the fields."""
@@ -104,6 +115,13 @@ class DriveResult:
         """Plain dict (visits as dicts)."""
         d = asdict(self)
         return d
+
+    def fault_counts(self) -> dict[str, int]:
+        """Fault and handling counters summed over the legs (``{}`` for a drive of no legs)."""
+        total: dict[str, int] = {}
+        for v in self.visits:
+            add_counts(total, v.faults)
+        return total
 
 
 def summarize_visits(visits: Sequence[WaypointVisit]) -> dict:
@@ -144,6 +162,8 @@ class World:
         Seeds the one generator used for the layout and all simulation noise.
     name : str
         World name (for state dicts).
+    faults : SensorFaults, optional
+        Sensor faults to inject (default none).
 
     Notes
     -----
@@ -151,9 +171,10 @@ class World:
     waypoint (as after :meth:`reset`).
     """
 
-    def __init__(self, config: WorldConfig, seed: int = 0, name: str = "park"):
+    def __init__(self, config: WorldConfig, seed: int = 0, name: str = "park", faults: SensorFaults | None = None):
         if not isinstance(config, WorldConfig):
             raise WorldConfigError(f"config must be a WorldConfig, got {type(config).__name__}")
+        self.set_faults(faults)
         self.config = config
         self.name = name
         self.seed = int(seed)
@@ -204,6 +225,8 @@ class World:
             K.MIN_RUN: c.obstacle_min_run, K.WIN_LO: int(math.ceil((-win - fov_min) / step - 1e-9)),
             K.WIN_HI: int(math.floor((win - fov_min) / step + 1e-9)), K.AVOID_TICKS: int(round(c.avoid_drive_s / c.dt_s)),
             K.PED_R: c.pedestrian_radius_m, K.NOISE: 1.0, K.CLOSE_R: 0.5 * c.spacing_m,
+            K.GPS_GATE: c.gps_gate_m, K.TILT_LIMIT: c.imu_tilt_limit_rad, K.HEAD_GATE: c.imu_heading_gate_rad,
+            K.CUR_LIMIT: c.current_limit_A,
         }
         for k, v in vals.items():
             P[k] = v
@@ -222,7 +245,27 @@ class World:
     def _ped_lateral(self) -> float:
         return max(self.config.road_width_m / 2 - 0.3, 0.0)
 
+    def set_faults(self, faults: SensorFaults | None) -> None:
+        """Inject these sensor faults from now on (None: none).
+
+        Raises
+        ------
+        WorldConfigError
+            ``faults`` is not a :class:`SensorFaults`.
+        """
+        faults = SensorFaults() if faults is None else faults
+        if not isinstance(faults, SensorFaults):
+            raise WorldConfigError(f"faults must be a SensorFaults, got {type(faults).__name__}")
+        self.faults = faults
+        self._F = faults.vector()
+        self._fc = np.zeros(N_COUNTERS, np.int64)
+
     # ------------------------------------------------------------------ properties
+    @property
+    def position_estimate(self) -> tuple[float, float]:
+        """The robot's own (x, y) estimate: GPS fixes blended into odometry."""
+        return float(self._st[K.EX]), float(self._st[K.EY])
+
     @property
     def sim_time_s(self) -> float:
         """Simulated seconds since the last :meth:`reset`."""
@@ -304,6 +347,7 @@ class World:
         st[K.GEX], st[K.GEY] = self.rng.normal(0.0, self.config.gps_sigma_m, 2)
         st[K.EX], st[K.EY] = st[K.X] + st[K.GEX], st[K.Y] + st[K.GEY]
         st[K.MODE] = K.ROTATE
+        K.init_memory(st)
         if len(self._peds):
             lo, hi = self.config.pedestrian_speed_mps
             K.init_pedestrians(self._peds, self.layout.road_cum, float(lo), float(hi), self._ped_lateral(), self.rng)
@@ -350,8 +394,10 @@ class World:
             K.run_leg(self._st, self._P, float(tx), float(ty), (a, b) in self._closed_edges, leg_len,
                       self.layout.heights, self.layout.tg, self.layout.surface, self._surf, self._circ, self._coll,
                       self._peds, self.layout.road, self.layout.road_cum, self._closed_xy, self.rng, out, self._hit,
-                      self._pxy)
-            res.visits.append(_visit(b, a, out, dt))
+                      self._pxy, self._F, self._fc)
+            visit = _visit(b, a, out, dt)
+            visit.faults = counts_dict(self._fc)
+            res.visits.append(visit)
             if out[K.O_REACHED] < 0.5:
                 res.timed_out, res.timeout_node = True, b
                 self._teleport(a)
@@ -368,6 +414,7 @@ class World:
         st[K.X], st[K.Y] = self._node_xy[node]
         st[K.EX], st[K.EY] = st[K.X] + st[K.GEX], st[K.Y] + st[K.GEY]
         st[K.MODE], st[K.VPREV], st[K.AVOID], st[K.WASBLK] = K.ROTATE, 0.0, 0.0, 0.0
+        K.init_memory(st)
         self.robot_node = node
 
     # ------------------------------------------------------------------ calibration and truth
@@ -567,21 +614,31 @@ class World:
             },
             "calibration": None if self._calibration is None
             else {k: v.to_dict() for k, v in self._calibration.items()},
+            "faults": self.faults.to_dict(),
         }
 
     def load_state_dict(self, d: dict) -> None:
         """Restore :meth:`state_dict` output into a world built with the same name, seed and config."""
         try:
-            if d["version"] != _STATE_VERSION:
-                raise WorldError(f"unsupported world state version {d['version']!r}")
-            if d["world"] != self.name or int(d["seed"]) != self.seed or d["config"] != self.config.to_dict():
+            version = d["version"]
+            if version not in (1, _STATE_VERSION):
+                raise WorldError(f"unsupported world state version {version!r}")
+            # Fields added to WorldConfig after a state was saved count as their defaults.
+            saved_config = {**WorldConfig().to_dict(), **d["config"]} if version == 1 else d["config"]
+            if d["world"] != self.name or int(d["seed"]) != self.seed or saved_config != self.config.to_dict():
                 raise WorldError("world state is from a different world (name, seed or config differ)")
+            if SensorFaults.from_dict(d.get("faults")) != self.faults:
+                raise WorldError("world state was saved with other sensor faults")
             rng = np.random.default_rng()
             rng.bit_generator.state = d["rng"]
             st = np.asarray(d["robot"], dtype=np.float64)
             peds = np.asarray(d["pedestrians"], dtype=np.float64).reshape(-1, 4)
-            if st.shape != (K.N_STATE,) or peds.shape != self._peds.shape:
+            n_state = K.N_STATE_V1 if version == 1 else K.N_STATE
+            if st.shape != (n_state,) or peds.shape != self._peds.shape:
                 raise WorldError("world state has the wrong robot or pedestrian shape")
+            if version == 1:
+                st = np.concatenate([st, np.zeros(K.N_STATE - K.N_STATE_V1)])
+                K.init_memory(st)
             sc = d["scenario"]
             obstacles = [(float(x), float(y), float(r), bool(v)) for x, y, r, v in sc["obstacles"]]
             closed_edges = {(int(a), int(b)) for a, b in sc["closed_edges"]}
@@ -618,7 +675,7 @@ def _visit(node: int, from_node: int, out: np.ndarray, dt: float) -> WaypointVis
 WORLDS = {"park": WorldConfig}
 
 
-def make_world(name: str = "park", seed: int = 0, **overrides) -> World:
+def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = None, **overrides) -> World:
     """Build a named world.
 
     Parameters
@@ -627,6 +684,8 @@ def make_world(name: str = "park", seed: int = 0, **overrides) -> World:
         ``"park"`` (the authors' Aldrich Park-like grid).
     seed : int
         Seed of the world's single generator.
+    faults : SensorFaults, optional
+        Sensor faults to inject (default none).
     **overrides
         :class:`WorldConfig` fields to change (e.g. ``n_pedestrians=0``, ``rows=9``).
 
@@ -645,4 +704,4 @@ def make_world(name: str = "park", seed: int = 0, **overrides) -> World:
         seed = int(seed)
     except (TypeError, ValueError):
         raise WorldConfigError(f"seed must be an integer, got {seed!r}") from None
-    return World(WORLDS[name].from_overrides(**overrides), seed=seed, name=name)
+    return World(WORLDS[name].from_overrides(**overrides), seed=seed, name=name, faults=faults)
