@@ -11,6 +11,7 @@ A training run lives in a directory::
                                  world state, so a run resumes bit for bit
     RUN/model.npz                the final model (``spikenav.load``)
     RUN/trials.sqlite            one row per trial and per waypoint entered
+    RUN/.lock                    held (``flock``) while a process trains in RUN
 
 One seed drives everything: it is split (``numpy.random.SeedSequence``) into the world's
 stream and the agent's (goal selection) stream. The same seed gives the same run, and a run
@@ -23,12 +24,27 @@ Measurement choices (documented here, tested in ``tests/test_agent.py``):
   that goes away is unlearned by the same rule;
 * a waypoint not reached in 45 s (timeout) gets ``blocked = 10`` on every delay into it, and
   nothing else is learned from that partial leg.
+
+Crash safety. Every file is written atomically (:mod:`spikenav.io.atomic`) and each trial is
+one SQLite transaction, so a run killed at any moment (SIGKILL included) leaves whole files.
+After each trial the store row is committed first and the checkpoint written second. The
+store is the record of completed trials, the checkpoint the learning state after one: on
+resume the run continues from the newest checkpoint the store covers, drops store rows after
+it (a kill between the two writes leaves one) and re-runs those trials, which the seed makes
+identical. So no completed trial is lost and the final ``model.npz`` is byte-identical to an
+uninterrupted run's. Temporary files of a killed writer are removed on resume, and a lock
+keeps a second process from training in the same directory at once.
+
+Sensor faults (``TrainConfig.faults``, :class:`spikenav.world.SensorFaults`) are injected in
+the world; each trial row records its fault and handling counts.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import time
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -38,10 +54,11 @@ import numpy as np
 from . import eprop
 from .errors import NoPathError, SpikenavError
 from .explore import LEVY_BETA, LEVY_SCALE_WAYPOINTS, levy_goal
-from .io.atomic import write_text_atomic
+from .io.atomic import remove_stale_temps, write_text_atomic
 from .io.trialstore import TrialStore
 from .layers import STANDARD_LAYERS, Calibration, CostLayers
 from .model import Model, load
+from .world.faults import SensorFaults
 
 MEASURED = ("current", "obstacle", "slope")
 
@@ -63,12 +80,24 @@ class TrainConfig:
     levy_beta: float = LEVY_BETA
     levy_scale: float = LEVY_SCALE_WAYPOINTS
     world_overrides: dict = field(default_factory=dict)
+    #: Sensor faults to inject, as :meth:`spikenav.world.SensorFaults.to_dict` (``{}``: none).
+    faults: dict = field(default_factory=dict)
 
     def validate(self) -> None:
+        """Check the settings.
+
+        Raises
+        ------
+        RunError
+            Negative trials, too few calibration drives.
+        FaultConfigError
+            Malformed ``faults``.
+        """
         if self.trials < 0:
             raise RunError("--trials must be >= 0")
         if self.calibration_drives < 2:
             raise RunError("calibration needs at least 2 drives")
+        SensorFaults.from_dict(self.faults)
 
 
 @dataclass
@@ -81,6 +110,7 @@ class TrialOutcome:
     timed_out: bool
     mse_truth: float
     sim_seconds: float
+    faults: dict = field(default_factory=dict)
 
 
 def mse_against_truth(layers: CostLayers, truth: dict[str, np.ndarray]) -> float:
@@ -153,8 +183,10 @@ class Agent:
             "timed_out": int(bool(drive.timed_out)), "timeout_node": None if drive.timeout_node is None else int(drive.timeout_node),
             "delay_cost": int(plan.delay_cost), "normalized_cost": float(plan.normalized_cost), "spikes": int(plan.spikes),
             "sim_seconds": float(drive.seconds), "sim_time_s": float(self.world.sim_time_s), "mse_truth": mse,
+            "faults": drive.fault_counts(),
         }
-        outcome = TrialOutcome(trial, start, goal, plan.nodes, driven, bool(drive.timed_out), mse, float(drive.seconds))
+        outcome = TrialOutcome(trial, start, goal, plan.nodes, driven, bool(drive.timed_out), mse, float(drive.seconds),
+                               record["faults"])
         return outcome, record, visit_rows
 
 
@@ -163,16 +195,59 @@ def _checkpoint_path(run: Path, trial: int) -> Path:
     return run / "checkpoints" / f"trial_{trial:04d}.npz"
 
 
-def latest_checkpoint(run: Path) -> tuple[int, Path] | None:
-    best = None
-    for p in (run / "checkpoints").glob("trial_*.npz"):
+def _checkpoints(run: Path) -> list[tuple[int, Path]]:
+    found = []
+    for p in (Path(run) / "checkpoints").glob("trial_*.npz"):
         try:
-            k = int(p.stem.split("_")[1])
+            found.append((int(p.stem.split("_")[1]), p))
         except (IndexError, ValueError):
             continue
-        if best is None or k > best[0]:
-            best = (k, p)
-    return best
+    return sorted(found)
+
+
+def latest_checkpoint(run: Path, at_most: int | None = None) -> tuple[int, Path] | None:
+    """The newest checkpoint of a run, optionally no later than trial ``at_most``.
+
+    Parameters
+    ----------
+    run : Path
+        Run directory.
+    at_most : int, optional
+        Ignore checkpoints after this trial.
+
+    Returns
+    -------
+    (int, Path) or None
+        Trial number and file, or None when there is none.
+    """
+    found = [c for c in _checkpoints(run) if at_most is None or c[0] <= at_most]
+    return found[-1] if found else None
+
+
+@contextmanager
+def run_lock(run: Path):
+    """Hold ``RUN/.lock`` (an exclusive ``flock``) for the duration; the kernel drops it if the
+    process dies, so a killed run never leaves a stale lock.
+
+    Raises
+    ------
+    RunError
+        Another process is training in ``run``.
+    """
+    try:
+        import fcntl
+    except ImportError:  # no flock on this platform: run unlocked
+        yield
+        return
+    fd = os.open(Path(run) / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RunError(f"another process is training in {run}") from None
+        yield
+    finally:
+        os.close(fd)
 
 
 def _save_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
@@ -197,8 +272,11 @@ class TrainSummary:
     mse_truth_last: float
     model: str
     run: str
+    #: Sensor faults injected and readings handled over the whole run, by name (zeros omitted).
+    faults: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
+        """Plain dict of the fields."""
         return asdict(self)
 
 
@@ -207,7 +285,8 @@ def _start_world(config: TrainConfig):
     from .world import make_world
 
     world_ss, agent_ss = np.random.SeedSequence(config.seed).spawn(2)
-    world = make_world(config.world, seed=int(world_ss.generate_state(1)[0]), **config.world_overrides)
+    world = make_world(config.world, seed=int(world_ss.generate_state(1)[0]), faults=SensorFaults.from_dict(config.faults),
+                       **config.world_overrides)
     return world, np.random.default_rng(agent_ss)
 
 
@@ -219,6 +298,7 @@ def train(
     seed: int | None = None,
     on_trial: Callable[[TrialOutcome, int], None] | None = None,
     stop_after: int | None = None,
+    faults: SensorFaults | dict | str | None = None,
 ) -> TrainSummary:
     """Run (or resume) a training run in directory ``out``.
 
@@ -230,14 +310,34 @@ def train(
     trials, seed : override ``config`` (on resume: ``trials`` may change, ``seed`` must match).
     on_trial : called after each trial with (outcome, timeouts so far), e.g. a progress bar.
     stop_after : stop after this many trials in this call (simulates an interruption; tests).
+    faults : sensor faults (a :class:`~spikenav.world.SensorFaults`, its dict, or a
+        ``--faults`` string); overrides ``config.faults``; on resume it must match the run's.
+
+    Returns
+    -------
+    TrainSummary
 
     Raises
     ------
     RunError
-        If ``out`` already holds a run and ``resume`` is false, or the settings conflict.
+        If ``out`` already holds a run and ``resume`` is false, the settings conflict, or
+        another process is training in ``out``.
+    FaultConfigError
+        A malformed ``faults``.
     """
     t_wall = time.perf_counter()
     run = Path(out)
+    if faults is not None and not isinstance(faults, SensorFaults):
+        faults = SensorFaults.parse(faults) if isinstance(faults, str) else SensorFaults.from_dict(faults)
+    run.mkdir(parents=True, exist_ok=True)
+    with run_lock(run):
+        # A writer killed mid-write left its temporary file; nobody else writes here (we hold the lock).
+        remove_stale_temps(run)
+        remove_stale_temps(run / "checkpoints")
+        return _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall)
+
+
+def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall) -> TrainSummary:
     cfg_path = run / "config.json"
     config = config or TrainConfig()
     if cfg_path.exists():
@@ -251,6 +351,8 @@ def train(
             raise RunError(f"{cfg_path} is not a readable run configuration ({exc})") from None
         if seed is not None and seed != saved_cfg.seed:
             raise RunError(f"{run} was started with seed {saved_cfg.seed}, not {seed}")
+        if faults is not None and faults != SensorFaults.from_dict(saved_cfg.faults):
+            raise RunError(f"{run} was started with sensor faults {saved_cfg.faults or 'none'}, not {faults.to_dict() or 'none'}")
         if trials is not None:
             saved_cfg.trials = trials
         config = saved_cfg
@@ -259,43 +361,48 @@ def train(
             config.seed = seed
         if trials is not None:
             config.trials = trials
+        if faults is not None:
+            config.faults = faults.to_dict()
         saved = calibration = None
     config.validate()
     world, agent_rng = _start_world(config)
-    calibration_now = world.calibrate(n_drives=config.calibration_drives)
-    world.reset()
     done = 0
     model = Model(world.graph, CostLayers(world.graph.n_edges, STANDARD_LAYERS),
                   meta={"source": "spikenav train", "world": config.world, "seed": config.seed})
     if saved is None:
-        calibration = calibration_now
-        run.mkdir(parents=True, exist_ok=True)
+        calibration = world.calibrate(n_drives=config.calibration_drives)
+        world.reset()
         truth = world.truth(calibration)
         _save_truth(run / "truth.npz", truth)
+        # config.json last: until it exists the directory holds no run and a relaunch starts afresh.
         write_text_atomic(cfg_path, json.dumps({
             "format": "spikenav-run", "version": 1, "config": asdict(config),
             "calibration": {k: v.to_dict() for k, v in calibration.items()},
         }, indent=1, sort_keys=True))
-    else:
-        truth = load_truth(run)
-        ck = latest_checkpoint(run)
-        if ck is not None:
-            done, path = ck
-            model = load(path)
-            state = model.meta.pop("checkpoint")
-            agent_rng.bit_generator.state = state["agent_rng"]
-            world.load_state_dict(state["world"])
-    if done > config.trials:
-        raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
     store = TrialStore(run / "trials.sqlite")
-    store.truncate_after(done)
-    store.set_meta("config", asdict(config))
-    agent = Agent(world, model, calibration, agent_rng, config, truth)
-    target = config.trials if stop_after is None else min(config.trials, done + stop_after)
     try:
+        if saved is not None:
+            truth = load_truth(run)
+            # The newest checkpoint the store covers: trials after it re-run identically.
+            ck = latest_checkpoint(run, at_most=store.last_trial())
+            if ck is None:  # killed before the first checkpoint: the world as at the start
+                world.calibrate(n_drives=config.calibration_drives)
+                world.reset()
+            else:
+                done, path = ck
+                model = load(path)
+                state = model.meta.pop("checkpoint")
+                agent_rng.bit_generator.state = state["agent_rng"]
+                world.load_state_dict(state["world"])
+        if done > config.trials:
+            raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
+        store.truncate_after(done)
+        store.set_meta("config", asdict(config))
+        agent = Agent(world, model, calibration, agent_rng, config, truth)
+        target = config.trials if stop_after is None else min(config.trials, done + stop_after)
         for trial in range(done + 1, target + 1):
             outcome, record, visits = agent.run_trial(trial)
-            store.add_trial(trial, record, visits)
+            store.add_trial(trial, record, visits)  # the record first, then the state (see module notes)
             ck_model = Model(model.graph, model.layers, meta={**model.meta, "trials": trial, "checkpoint": {
                 "trial": trial, "agent_rng": agent_rng.bit_generator.state, "world": world.state_dict()}})
             ck_model.save(_checkpoint_path(run, trial))

@@ -12,9 +12,11 @@ moves toward the measured cost::
 
     D_ji <- D_ji + delta * e_i * (m - D_ji)      (delta = 0.5)
 
-A layer without a measurement for that step (NaN) is left as it is. A timeout sets the
-``blocked`` layer into the waypoint that could not be reached to 10. Results are clamped to
-[1, 10] and stay finite whatever the input.
+A layer without a measurement for that step (NaN) is left as it is; so is one whose
+measurement is infinite (a broken reading is no measurement), so nothing non-finite ever
+reaches a delay. A timeout sets the ``blocked`` layer into the waypoint that could not be
+reached to 10. Results are clamped to [1, 10] and stay finite whatever the measurements; a
+non-finite eligibility or learning rate is refused with :class:`EpropError`.
 
 The paper writes the delay as ``D_ij`` with ``i`` the neuron at the measured location; our
 edges are directed source -> target, so the delays updated are those of edges ``j -> i``.
@@ -25,7 +27,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .errors import SpikenavError
 from .layers import COST_MAX, COST_MIN, CostLayers
+
+
+class EpropError(SpikenavError, ValueError):
+    """An update was asked with a non-finite eligibility or learning rate, or a bad waypoint."""
+
 
 TAU = 25.0
 DELTA = 0.5
@@ -79,8 +87,24 @@ def update(
     elig : eligibility per neuron (:func:`eligibility`).
     delta : learning rate.
     timeout_node : waypoint the robot failed to reach; ``blocked`` into it becomes 10.
+
+    Raises
+    ------
+    EpropError
+        Non-finite or negative ``delta`` or eligibility, or a waypoint outside the graph.
+    ValueError
+        A measurement array of the wrong length.
     """
     nodes = np.ascontiguousarray(entered, dtype=np.int64)
+    elig = np.ascontiguousarray(elig, dtype=np.float64)
+    if not (np.isfinite(delta) and delta >= 0):
+        raise EpropError(f"learning rate delta must be finite and >= 0, got {delta!r}")
+    if elig.shape != (graph.n_nodes,) or not np.all(np.isfinite(elig)) or (elig.size and elig.min() < 0):
+        raise EpropError("eligibility must be one finite, non-negative value per neuron")
+    if len(nodes) and (nodes.min() < 0 or nodes.max() >= graph.n_nodes):
+        raise EpropError("an entered waypoint is not a node of the graph")
+    if timeout_node is not None and not 0 <= int(timeout_node) < graph.n_nodes:
+        raise EpropError(f"timeout waypoint {timeout_node!r} is not a node of the graph")
     measured = np.full((len(layers.names), len(nodes)), np.nan)
     for name, vals in measurements.items():
         vals = np.asarray(vals, dtype=np.float64).reshape(-1)
@@ -90,7 +114,7 @@ def update(
     if len(nodes):
         _update(
             layers.values, graph.in_indptr, graph.in_edges, nodes, np.ascontiguousarray(measured.T),
-            np.ascontiguousarray(elig, dtype=np.float64), float(delta), COST_MIN, COST_MAX,
+            elig, float(delta), COST_MIN, COST_MAX,
         )
     if timeout_node is not None:
         into = graph.in_edges[graph.in_indptr[timeout_node] : graph.in_indptr[timeout_node + 1]]

@@ -188,12 +188,24 @@ class Calibration:
     """Sensor -> cost mapping from calibration drives: mean +/- 2 sd maps linearly onto [1, 10].
 
     Readings outside the band are clamped first (the paper clamps outliers). A larger reading
-    always means a larger cost.
+    always means a larger cost. A non-finite reading (NaN, or an infinity from a broken
+    sensor) is no measurement: its cost is NaN, which learning skips.
+
+    Raises
+    ------
+    LayerError
+        A non-finite mean, or a negative or non-finite sd or n_sd.
     """
 
     mean: float
     sd: float
     n_sd: float = 2.0
+
+    def __post_init__(self):
+        if not (np.isfinite(self.mean) and np.isfinite(self.sd) and self.sd >= 0
+                and np.isfinite(self.n_sd) and self.n_sd >= 0):
+            raise LayerError(f"calibration needs a finite mean and finite sd, n_sd >= 0, got "
+                             f"mean={self.mean!r} sd={self.sd!r} n_sd={self.n_sd!r}")
 
     @classmethod
     def fit(cls, samples: Sequence[float] | np.ndarray, n_sd: float = 2.0) -> "Calibration":
@@ -212,13 +224,15 @@ class Calibration:
         return self.mean + self.n_sd * self.sd
 
     def to_cost(self, reading):
-        """Map readings to costs in [1, 10]; NaN stays NaN (no measurement)."""
+        """Map readings to costs in [1, 10]; a non-finite reading gives NaN (no measurement)."""
         x = np.asarray(reading, dtype=np.float64)
         span = self.high - self.low
         if span <= 0:
-            out = np.where(np.isnan(x), np.nan, COST_MIN)
+            out = np.where(np.isfinite(x), COST_MIN, np.nan)
         else:
-            out = COST_MIN + (COST_MAX - COST_MIN) * (np.clip(x, self.low, self.high) - self.low) / span
+            with np.errstate(invalid="ignore"):
+                out = COST_MIN + (COST_MAX - COST_MIN) * (np.clip(x, self.low, self.high) - self.low) / span
+            out = np.where(np.isfinite(x), out, np.nan)
         return float(out) if out.ndim == 0 else out
 
     def to_dict(self) -> dict:

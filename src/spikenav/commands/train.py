@@ -14,18 +14,25 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int, default=None, help="seed of the whole run (default 0)")
     p.add_argument("--out", required=True, help="run directory")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its last checkpoint")
+    p.add_argument("--faults", default=None, metavar="SPEC",
+                   help="inject sensor faults: a preset (none, mild, harsh), all=RATE, and/or KIND=RATE items, "
+                        "comma-separated, e.g. gps_dropout=0.1,imu_spike=0.05; kinds: gps_dropout, gps_jump, "
+                        "imu_spike, lidar_missing, lidar_zero, current_spike (rates per reading); magnitudes "
+                        "gps_jump_m, imu_spike_rad, current_spike_A")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from ..agent import TrainConfig, train
+    from ..world.faults import SensorFaults
 
     config = TrainConfig(world=args.world)
+    faults = SensorFaults.parse(args.faults) if args.faults is not None else None  # bad specs fail before any work
     total = args.trials if args.trials is not None else config.trials
     with progress_bar("training", total, enabled=not args.json) as update:
         summary = train(
-            args.out, config, resume=args.resume, trials=args.trials, seed=args.seed,
+            args.out, config, resume=args.resume, trials=args.trials, seed=args.seed, faults=faults,
             on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts, mse_truth=f"{o.mse_truth:.3f}"),
         )
     if args.json:
@@ -33,5 +40,7 @@ def run(args) -> int:
     else:
         print(f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h simulated in "
               f"{summary.wall_s:.1f} s; MSE vs truth {summary.mse_truth_first:.3f} -> {summary.mse_truth_last:.3f}")
+        if summary.faults:
+            print("sensor faults: " + ", ".join(f"{k} {v}" for k, v in summary.faults.items()))
         print(f"model: {summary.model}")
     return 0
