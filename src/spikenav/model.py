@@ -93,16 +93,31 @@ class Model:
         planner: str = "swp",
         readout: str = "causal",
         delay_resolution: int = 1,
+        backend: str = "engine",
         **options,
     ) -> PlanResult:
         """Plan from ``start`` to ``goal`` (``(row, col)`` cells).
 
         Parameters
         ----------
-        layers : names of the layers to combine; None = current+obstacle+slope+blocked.
-        planner : registered planner name (see :func:`spikenav.planners.available`).
-        readout : SWP readout, ``"causal"`` or ``"legacy"`` (ignored by other planners).
-        delay_resolution : k in ``delay = round(k * cost)``.
+        start, goal : (row, col) or int
+            Waypoint cells (or node ids).
+        layers : sequence of str or str, optional
+            Names of the layers to combine; None = current+obstacle+slope+blocked.
+        planner : str
+            Registered planner name (see :func:`spikenav.planners.available`).
+        readout : str
+            SWP readout, ``"causal"`` or ``"legacy"`` (ignored by other planners).
+        delay_resolution : int
+            k in ``delay = round(k * cost)``.
+        backend : {"engine", "reference", "brian2"}
+            Simulator of the SWP's wave (see :mod:`spikenav.swp.backends`): the event engine,
+            the literal time-stepped Eqs. 1-4, or Brian2. All give the same first-spike times,
+            path, ``spikes`` and ``synaptic_events``. Only the SWP has backends.
+
+        Returns
+        -------
+        PlanResult
 
         Raises
         ------
@@ -110,8 +125,24 @@ class Model:
             If a cell has no waypoint.
         NoPathError
             If the goal is unreachable.
+        PlannerError
+            On an unknown planner, readout or backend, or a backend other than the engine for
+            another planner.
+        Brian2MissingError
+            With ``backend="brian2"`` when brian2 is not installed.
         """
+        from .planners.base import PlannerError
+        from .swp import backends
+
+        backends.check_backend(backend)
         s, g = self.node(start), self.node(goal)
+        if backend != "engine":
+            if planner != "swp":
+                raise PlannerError(f"backend {backend!r} simulates the SWP; planner {planner!r} has no backends")
+            if options:
+                raise PlannerError(f"options {sorted(options)} are not supported with backend {backend!r}")
+            return backends.plan(self.graph, self.costmap(layers, delay_resolution), s, g, backend=backend,
+                                 readout=readout)
         if planner == "swp":
             options = {"readout": readout, **options}
         return self.planner(planner, layers, delay_resolution, **options).plan(s, g)

@@ -33,8 +33,13 @@ def _h(rowcol, hmode, hscale, v, goal):
 
 
 @njit(cache=True)
-def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, g, f, parent, closed, hk, ht, hn):
-    """One query; fills ``parent``. Returns the number of expansions, or -1 if the goal is unreachable."""
+def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, g, f, parent, closed, hk, ht, hn, stats):
+    """One query; fills ``parent``. Returns the number of expansions, or -1 if the goal is unreachable.
+
+    ``stats[0]`` receives the number of edge relaxations: out-edges of expanded nodes whose
+    target is not closed, for which a tentative ``g`` is computed (the work the SWP's synaptic
+    events are compared with).
+    """
     n = indptr.shape[0] - 1
     for i in range(n):
         g[i] = np.inf
@@ -45,6 +50,7 @@ def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, 
     f[s] = _h(rowcol, hmode, hscale, s, goal)
     size = heap_push(hk, ht, hn, 0, f[s], s, s)
     expanded = 0
+    relaxed = 0
     while size > 0:
         _, _, u, size = heap_pop(hk, ht, hn, size)
         if closed[u]:
@@ -52,18 +58,21 @@ def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, 
         closed[u] = True
         expanded += 1
         if u == goal:
+            stats[0] = relaxed
             return expanded
         base = f[u] if legacy else g[u]
         for k in range(indptr[u], indptr[u + 1]):
             v = indices[k]
             if closed[v]:
                 continue
+            relaxed += 1
             ng = base + cost[k]
             if ng < g[v]:
                 g[v] = ng
                 f[v] = ng + _h(rowcol, hmode, hscale, v, goal)
                 parent[v] = u
                 size = heap_push(hk, ht, hn, size, f[v], v, v)
+    stats[0] = relaxed
     return -1
 
 
@@ -82,13 +91,15 @@ def _astar_many(indptr, indices, cost, rowcol, hmode, hscale, legacy, S, G, lens
         ht = np.empty(m + 2, np.int64)
         hn = np.empty(m + 2, np.int64)
         out = np.empty(n, np.int64)
+        stats = np.zeros(1, np.int64)
         for q in range(c, npairs, nchunk):
             s = S[q]
             t = G[q]
             if s == t:
                 k = 1
                 out[0] = s
-            elif astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, t, g, f, parent, closed, hk, ht, hn) < 0:
+            elif astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, t, g, f, parent, closed, hk, ht, hn,
+                              stats) < 0:
                 k = 0
             else:
                 k = trace_to(parent, s, t, out)
@@ -112,7 +123,9 @@ class AStarBase:
         n, m = graph.n_nodes, graph.n_edges
         self._work = (np.empty(n), np.empty(n), np.empty(n, np.int64), np.empty(n, np.bool_),
                       np.empty(m + 2), np.empty(m + 2, np.int64), np.empty(m + 2, np.int64))
+        self._stats = np.zeros(1, np.int64)
         self.last_expanded = 0
+        self.last_relaxations = 0
 
     def heuristic(self, node: int, goal: int) -> float:
         """The heuristic value ``h(node)`` towards ``goal``."""
@@ -124,19 +137,22 @@ class AStarBase:
         check_nodes(self.graph, start, goal)
         start, goal = int(start), int(goal)
         if start == goal:
+            self.last_expanded = self.last_relaxations = 0
             return np.array([start], np.int64)
         g, f, parent, closed, hk, ht, hn = self._work
         k = astar_search(self._indptr, self._indices, self._cost, self._rowcol, self._hmode, self.hscale, self._legacy,
-                         start, goal, g, f, parent, closed, hk, ht, hn)
+                         start, goal, g, f, parent, closed, hk, ht, hn, self._stats)
         if k < 0:
             raise no_path(self.graph, start, goal)
         self.last_expanded = k
+        self.last_relaxations = int(self._stats[0])
         out = np.empty(self.graph.n_nodes, np.int64)
         return out[: trace_to(parent, start, goal, out)].copy()
 
     def plan(self, start: int, goal: int):
         nodes = self.plan_nodes(start, goal)
-        return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_expanded if len(nodes) > 1 else 0)
+        return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_expanded,
+                           edge_relaxations=self.last_relaxations)
 
     def plan_many(self, starts, goals=None) -> PathBatch:
         """Paths for many ``(start, goal)`` pairs in one parallel numba call (empty path = unreachable)."""

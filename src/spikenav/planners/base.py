@@ -39,7 +39,12 @@ class PlanResult:
     length_m : float
     planner : str
     spikes : int
-        Spikes emitted by the SWP until the goal fired (0 for other planners).
+        Spikes emitted by the SWP up to the goal's first spike (0 for other planners); see
+        :mod:`spikenav.swp.neurocost` (also :attr:`spikes_emitted`).
+    synaptic_events : int
+        Spikes delivered through synapses up to the goal's first spike (SWP only).
+    edge_relaxations : int
+        Edges relaxed by a search planner (A*: out-edges of expanded nodes to open nodes).
     steps : int
         SWP time steps until the goal fired (= the goal's first-spike time); node expansions
         for search planners.
@@ -56,6 +61,13 @@ class PlanResult:
     spikes: int = 0
     steps: int = 0
     first_spike: np.ndarray | None = field(default=None, repr=False)
+    synaptic_events: int = 0
+    edge_relaxations: int = 0
+
+    @property
+    def spikes_emitted(self) -> int:
+        """Spikes emitted up to the goal's first spike (the same as :attr:`spikes`)."""
+        return self.spikes
 
     def to_dict(self) -> dict:
         return {
@@ -66,6 +78,9 @@ class PlanResult:
             "length_m": float(self.length_m),
             "spikes": int(self.spikes),
             "steps": int(self.steps),
+            "spikes_emitted": int(self.spikes),
+            "synaptic_events": int(self.synaptic_events),
+            "edge_relaxations": int(self.edge_relaxations),
         }
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import NoPathError
-from ..swp import dynamics, readout as readouts
+from ..swp import dynamics, neurocost, readout as readouts
 from ..swp import engine as swp_engine
 from .base import PlannerError, PlanResult, make_result, register
 
@@ -81,4 +81,7 @@ class SWPPlanner:
     def plan(self, start: int, goal: int) -> PlanResult:
         first, goal_time, spikes, parent = self.spike_wave(start, goal)
         nodes = self._read(first, parent, start, goal)
-        return make_result(self.graph, self.costmap, nodes, "swp", spikes=spikes, steps=goal_time, first_spike=first.copy())
+        # Synaptic events of the fire-once wave (swp.neurocost), from the first-spike times.
+        _, events = neurocost.wavefront_counts(self.graph.edge_src, self._delays, first, goal_time)
+        return make_result(self.graph, self.costmap, nodes, "swp", spikes=spikes, steps=goal_time, first_spike=first.copy(),
+                           synaptic_events=events)

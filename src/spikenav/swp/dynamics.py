@@ -66,12 +66,16 @@ class SpikeTable:
         First-spike time of each neuron, -1 if it did not fire.
     goal_time : int
         Step at which the goal fired (or the last simulated step of a full run).
+    synaptic_events : int
+        Spikes that arrived at a synapse's target (Eq. 3 deliveries) in steps ``1..goal_time``
+        (see :mod:`spikenav.swp.neurocost`).
     """
 
     times: np.ndarray
     neurons: np.ndarray
     first_spike: np.ndarray
     goal_time: int
+    synaptic_events: int = 0
 
     @property
     def n_spikes(self) -> int:
@@ -146,6 +150,7 @@ def simulate(
     u = np.zeros(n, dtype=np.int64)
     u[source] = beta  # Eq. 2 at t = 0
     ids = np.array([source], dtype=np.int64)
+    events = 0
     while True:
         if ids.size:
             times.append(np.full(ids.size, t, dtype=np.int64))
@@ -175,6 +180,7 @@ def simulate(
         np.subtract(countdown, in_flight, out=countdown)
         np.equal(countdown, 0, out=arrived)
         np.logical_and(arrived, in_flight, out=arrived)
+        events += int(np.count_nonzero(arrived))
         current = np.bincount(indices[arrived], minlength=n)  # Eq. 3: I_i(t)
         np.add(u, current, out=v)  # Eq. 1: v_i(t) = u_i(t-1) + I_i(t)
         np.greater_equal(v, 1, out=fired)
@@ -182,4 +188,4 @@ def simulate(
         np.minimum(u, 0, out=u)
         np.copyto(u, beta, where=fired)
         ids = np.flatnonzero(fired)
-    return SpikeTable(np.concatenate(times), np.concatenate(neurons), first, t)
+    return SpikeTable(np.concatenate(times), np.concatenate(neurons), first, t, events)

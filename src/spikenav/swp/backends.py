@@ -1,0 +1,167 @@
+"""SWP simulation backends: one wave, three independent simulators, the same answer.
+
+* ``"engine"`` (default): the event-driven numba engine (:mod:`spikenav.swp.engine`);
+* ``"reference"``: Eqs. 1-4 stepped literally (:func:`spikenav.swp.dynamics.simulate`), with
+  ``beta`` = :data:`FIRE_ONCE_BETA` so that the network is the fire-once SWP whose cost is
+  counted (:mod:`spikenav.swp.neurocost`); first-spike times do not depend on ``beta``;
+* ``"brian2"``: Brian2 with numpy code generation (:mod:`spikenav.swp.brian2_backend`).
+
+Each returns a :class:`Wave`: first-spike times up to the goal's step, the goal's step, and the
+counts ``spikes_emitted`` and ``synaptic_events``. The engine's counts are derived from its
+first-spike times (:func:`~spikenav.swp.neurocost.wavefront_counts`); the reference and Brian2
+count spikes and deliveries while they simulate. :func:`plan` turns a wave into the
+:class:`~spikenav.planners.base.PlanResult` every planner returns, with the same readouts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import NoPathError
+from . import dynamics, neurocost, readout as readouts
+from . import engine as swp_engine
+
+BACKENDS = ("engine", "reference", "brian2")
+
+#: Recovery value of the fire-once network: far below any input count a plan can bring
+#: (u recovers by 1 per step, so a neuron stays refractory for 2**40 steps).
+FIRE_ONCE_BETA = -(1 << 40)
+
+
+@dataclass
+class Wave:
+    """One backend's wave from a start until the goal fired.
+
+    Attributes
+    ----------
+    first_spike : int array
+        First-spike step of each neuron, -1 if it did not fire by ``goal_time``.
+    goal_time : int
+        Step at which the goal fired.
+    spikes_emitted, synaptic_events : int
+        See :mod:`spikenav.swp.neurocost`.
+    parent : int array or None
+        Causes of the first spikes when the backend records them (the event engine), else None.
+    """
+
+    first_spike: np.ndarray
+    goal_time: int
+    spikes_emitted: int
+    synaptic_events: int
+    parent: np.ndarray | None = None
+
+
+def check_backend(backend: str) -> str:
+    """Return ``backend`` if it is known, else raise :class:`~spikenav.planners.base.PlannerError`."""
+    from ..planners.base import PlannerError
+
+    if backend not in BACKENDS:
+        raise PlannerError(f"unknown SWP backend {backend!r}; choose from {', '.join(BACKENDS)}")
+    return backend
+
+
+def run_wave(backend: str, indptr, indices, delays, source: int, goal: int) -> Wave:
+    """Spread the wave from ``source`` until ``goal`` fires on the chosen backend.
+
+    Parameters
+    ----------
+    backend : {"engine", "reference", "brian2"}
+    indptr, indices : int arrays
+        CSR adjacency.
+    delays : int array
+        Per-edge delays (steps, >= 1).
+    source, goal : int
+        Neuron ids.
+
+    Returns
+    -------
+    Wave
+
+    Raises
+    ------
+    PlannerError
+        On an unknown backend.
+    NoPathError
+        If the goal cannot fire.
+    Brian2MissingError
+        For ``"brian2"`` without brian2 installed.
+    """
+    check_backend(backend)
+    indptr = np.ascontiguousarray(indptr, np.int64)
+    indices = np.ascontiguousarray(indices, np.int64)
+    delays = np.ascontiguousarray(delays, np.int64)
+    source, goal = int(source), int(goal)
+    n = len(indptr) - 1
+    if source == goal:
+        first = np.full(n, -1, np.int64)
+        first[source] = 0
+        return Wave(first, 0, 1, 0)
+    if backend == "engine":
+        goal_time, _, ws = swp_engine.query(indptr, indices, delays, np.zeros(0), source, goal)
+        if goal_time < 0:
+            raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
+        first = ws.t_first.copy()
+        spikes, events = neurocost.wavefront_counts(np.repeat(np.arange(n), np.diff(indptr)), delays, first, goal_time)
+        return Wave(first, goal_time, spikes, events, ws.parent.copy())
+    if backend == "reference":
+        table = dynamics.simulate(indptr, indices, delays, source, goal, beta=FIRE_ONCE_BETA)
+        return Wave(table.first_spike, table.goal_time, table.n_spikes, table.synaptic_events)
+    from .brian2_backend import brian2_wave
+
+    return brian2_wave(indptr, indices, delays, source, goal)
+
+
+def read_path(graph, delays, wave: Wave, start: int, goal: int, readout: str = "causal") -> np.ndarray:
+    """Node path from a wave's first-spike times with the chosen readout (:mod:`spikenav.swp.readout`).
+
+    The causal readout's causes are recomputed from first-spike times and edge lengths
+    (:func:`~spikenav.swp.readout.causal_parents`), so every backend is read out the same way.
+    """
+    if start == goal:
+        return np.array([start], np.int64)
+    if readout == "legacy":
+        return readouts.legacy_path(graph.indptr, graph.indices, graph.rowcol, wave.first_spike, start, goal)
+    parent, _ = readouts.causal_parents(graph.indptr, graph.indices, np.asarray(delays, np.int64),
+                                        np.asarray(graph.edge_length_m, np.float64), wave.first_spike, start)
+    return readouts.trace_parents(parent, start, goal)
+
+
+def plan(graph, costmap, start: int, goal: int, backend: str = "engine", readout: str = "causal"):
+    """Plan ``start -> goal`` with the SWP simulated on ``backend``.
+
+    Parameters
+    ----------
+    graph : WaypointGraph
+    costmap : CostMap
+        Its integer ``delays`` are the synaptic delays.
+    start, goal : int
+        Node ids.
+    backend : {"engine", "reference", "brian2"}
+    readout : {"causal", "legacy"}
+
+    Returns
+    -------
+    PlanResult
+        ``planner="swp"``, with ``spikes`` (= spikes emitted), ``synaptic_events``, ``steps``
+        (the goal's first-spike step) and ``first_spike``.
+
+    Raises
+    ------
+    PlannerError
+        On an unknown backend or readout.
+    NoPathError
+        If the goal is unreachable.
+    """
+    from ..planners.base import PlannerError, make_result
+
+    if readout not in readouts.READOUTS:
+        raise PlannerError(f"unknown readout {readout!r}; choose causal or legacy")
+    try:
+        wave = run_wave(backend, graph.indptr, graph.indices, costmap.delays, start, goal)
+    except NoPathError:
+        raise NoPathError(f"no path from {graph.cell(start)} to {graph.cell(goal)}") from None
+    nodes = read_path(graph, costmap.delays, wave, start, goal, readout)
+    return make_result(graph, costmap, nodes, "swp", spikes=wave.spikes_emitted, synaptic_events=wave.synaptic_events,
+                       steps=wave.goal_time, first_spike=wave.first_spike)
