@@ -24,7 +24,30 @@ def import_legacy(path) -> Model:
     return _imp(path)
 
 
+def from_nir(path_or_graph):
+    """Rebuild the SWP planner from a NIR file or graph (see :mod:`spikenav.io.nir_import`).
+
+    Parameters
+    ----------
+    path_or_graph : str, Path or nir.NIRGraph
+        Written by ``spikenav export-nir``.
+
+    Returns
+    -------
+    spikenav.io.nir_import.NirPlanner
+        ``.plan(start, goal, backend="nir")`` gives the same spike times and path as the model.
+
+    Raises
+    ------
+    NirExportError
+        If nir is missing or the input is not an exported SWP network.
+    """
+    from .io.nir_import import from_nir as _from_nir
+
+    return _from_nir(path_or_graph)
+
+
 __all__ = [
     "Calibration", "CostLayers", "CostMap", "LegacyFormatError", "Model", "ModelFileError", "NoPathError",
-    "PlanResult", "SpikenavError", "WaypointGraph", "import_legacy", "load", "__version__",
+    "PlanResult", "SpikenavError", "WaypointGraph", "from_nir", "import_legacy", "load", "__version__",
 ]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..cli import parse_cell, print_json
 from ..planners.base import available
+from ..swp import BACKENDS
 
 
 def register(sub) -> None:
@@ -15,6 +16,8 @@ def register(sub) -> None:
     p.add_argument("--planner", default="swp", help="planner name (default swp)")
     p.add_argument("--readout", default="causal", choices=("causal", "legacy"), help="SWP path readout")
     p.add_argument("--delay-resolution", type=int, default=1, metavar="K", help="SWP delays are round(K * cost)")
+    p.add_argument("--backend", default="engine", choices=BACKENDS,
+                   help="SWP simulator: event engine (default), literal Eqs. 1-4, or Brian2")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
 
@@ -27,13 +30,16 @@ def run(args) -> int:
         raise PlannerError(f"unknown planner {args.planner!r}; choose from {', '.join(available())}")
     model = load(args.model)
     res = model.plan(args.start, args.goal, layers=args.layers, planner=args.planner, readout=args.readout,
-                     delay_resolution=args.delay_resolution)
+                     delay_resolution=args.delay_resolution, backend=args.backend)
     out = res.to_dict()
     out["layers"] = list(model.costmap(args.layers, args.delay_resolution).layers)
+    if res.planner == "swp":
+        out["backend"] = args.backend
     if args.json:
         print_json(out)
     else:
         print(" -> ".join(f"({r},{c})" for r, c in res.path))
         print(f"{len(res.path) - 1} steps, {res.length_m:.2f} m, normalized cost {res.normalized_cost:.2f}, "
-              f"delay cost {res.delay_cost}" + (f", {res.spikes} spikes" if res.planner == "swp" else ""))
+              f"delay cost {res.delay_cost}" + (f", {res.spikes} spikes, {res.synaptic_events} synaptic events"
+                                                if res.planner == "swp" else f", {res.edge_relaxations} edge relaxations"))
     return 0

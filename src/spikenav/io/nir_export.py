@@ -12,7 +12,8 @@ are summed. :func:`to_nir` builds this graph (node names in quotes)::
 * ``"input"`` (n channels) carries the start stimulus: one spike on the start neuron's channel
   at ``t = 0`` (the paper sets ``v_start = 1``).
 * ``"neurons"``: one IF neuron per waypoint, ``r = 1`` (each spike raises ``v`` by its weight,
-  1), ``v_reset = beta = -10``, ``v_threshold = 0.5`` (see *Threshold* below).
+  1), ``v_reset = min(beta, -in_degree)`` (``beta = -10``; see *Refractoriness*),
+  ``v_threshold = 0.5`` (see *Threshold* below).
 * ``"fanout"``: one-hot ``m × n``, row ``e`` copies the spikes of synapse ``e``'s source neuron,
   so every synapse gets its own channel (NIR's ``Delay`` is element-wise, one delay per channel).
 * ``"delays"``: ``delay[e] = D_e * dt``, in NIR time units.
@@ -45,18 +46,45 @@ unit weights ``v`` only takes integer values, so any threshold in ``[0, 1)`` wit
 paper's ``>= 1``; 0.5 is used because it also gives the same result for simulators that test
 ``v >= v_threshold``. The paper's threshold (1) is kept in the graph metadata.
 
-What of Eq. 2's recovery NIR can express
-----------------------------------------
-Expressed: the drop after a spike (``v_reset = beta = -10``). Not expressible with NIR's
-primitives: the linear recovery of ``u`` by +1 per step back to 0 (no NIR neuron has a linear,
-capped recovery; an ``LIF`` leak is exponential and would also leak the input), and Eq. 1's
-``v(t+1) = u(t) + I(t+1)``, which forgets sub-threshold input after one step (NIR's IF keeps
-integrating). So an exported neuron, after its spike, stays at ``-10 + (inputs received)`` and
-fires again only after 11 further input spikes (never, when it has at most 10 in-neighbours, as
-on 8-neighbour grids), whereas the SWP neuron may re-fire on an echo arriving more than 10 steps
-later. Re-firings never change first-spike times (a neuron's first spike already reached all its
-neighbours; every later spike arrives later), so the wavefront — the planner's output — is the
-same; only the spike counts after each neuron's first spike differ.
+Refractoriness: a fire-once network
+-----------------------------------
+Each neuron's ``v_reset`` is ``min(beta, -in_degree)`` (``beta = -10``, so ``-10`` on
+8-neighbour grids). After its spike a neuron receives at most ``in_degree - 1`` further inputs
+(each synapse carries each spike of its source once, and the input that fired it is consumed),
+so ``v`` stays below 0 and the neuron never fires again: the exported network is the fire-once
+SWP whose spikes and synaptic events :mod:`spikenav.swp.neurocost` defines, and a NIR simulator
+counts exactly what the other backends count. Not expressible with NIR's primitives, and not
+needed for the plan: Eq. 2's linear recovery of ``u`` by +1 per step back to 0 (no NIR neuron
+has a linear, capped recovery; an ``LIF`` leak is exponential and would also leak the input),
+and Eq. 1's ``v(t+1) = u(t) + I(t+1)``, which forgets sub-threshold input after one step (NIR's
+IF keeps integrating; with unit weights a resting neuron fires on its first input, so nothing is
+ever held below threshold before the first spike). The paper's neuron may re-fire on echoes
+arriving more than 10 steps after its spike; re-firings never change a first-spike time (a
+neuron's first spike already reached all its neighbours; every later spike arrives later).
+
+Start input and readout
+-----------------------
+The start is one spike on the start neuron's channel of ``"input"`` at ``t = 0``; the
+planner's answer is each output channel's first spike time (``t / dt`` steps = least total
+delay), from which the path is read back by :mod:`spikenav.swp.readout` (the causal readout
+needs the waypoint geometry stored in ``neurons.metadata``). The plan ends at the goal
+channel's first spike.
+
+What a target must support
+--------------------------
+``IF`` neurons (strict threshold, reset to ``v_reset``), ``Linear`` with one-hot weights (or,
+equivalently, one synapse per fan-out entry), a per-channel ``Delay`` of integer multiples of
+``dt`` up to ``max(D) * dt`` (10 steps at delay resolution 1, ``10 k`` at resolution ``k``),
+recurrent edges, and a spike input at ``t = 0``. Monitoring the first spike per neuron is enough
+to read the plan out.
+
+Metadata
+--------
+Graph: ``layers``, ``delay_resolution``, ``dt``, ``beta``, ``paper_threshold``, the conventions
+above, ``graph_shape`` and ``graph_origin`` (``[]`` if none). ``neurons``: ``waypoint_rowcol``,
+``xy_m`` and, for geodetic maps, ``latlon_deg``. ``delays``: ``delay_steps``, ``edge_src``,
+``edge_dst`` and ``cost_values`` (the combined float costs, for scoring paths).
+:func:`spikenav.from_nir` rebuilds a planner from the weights, delays and this metadata.
 
 :func:`simulate_nir` is an independent time-stepped interpreter of such a graph; it reads
 everything (weights, delays, thresholds, resets, ``dt``) from the ``NIRGraph`` object.
@@ -65,6 +93,7 @@ everything (weights, delays, thresholds, resets, ``dt``) from the ``NIRGraph`` o
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -87,9 +116,10 @@ DELAY_CONVENTION = (
     "around the loop neurons->fanout->delays->fanin->neurons needs delay = (D - L) * dt."
 )
 RECOVERY_NOTE = (
-    "Eq. 2 drop to beta after a spike is v_reset = beta. Not expressible in NIR: the linear recovery "
-    "u += 1 per step up to 0, and Eq. 1's non-integrating v = u + I; exported neurons re-fire only "
-    "after 11 more input spikes. First-spike times are unaffected."
+    "Fire-once: v_reset = min(beta, -in_degree), so a neuron never gets enough inputs after its spike to "
+    "fire again (the network whose spikes and synaptic events spikenav counts). Not expressible in NIR: "
+    "Eq. 2's linear recovery u += 1 per step up to 0 and Eq. 1's non-integrating v = u + I. "
+    "First-spike times are unaffected."
 )
 
 
@@ -157,16 +187,20 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
 
     neuron_meta = {"waypoint_rowcol": np.asarray(g.rowcol, np.int64), "xy_m": np.asarray(g.xy, np.float64),
                    "beta": DEFAULT_BETA, "paper_threshold": 1.0}
+    # Fire-once (module docstring, *Refractoriness*): no neuron can collect enough inputs after its spike.
+    in_degree = np.bincount(dst, minlength=n)
+    v_reset = np.minimum(float(DEFAULT_BETA), -in_degree.astype(np.float64))
     if g.latlon is not None:
         neuron_meta["latlon_deg"] = np.asarray(g.latlon, np.float64)
     nodes = {
         "input": nir.Input(input_type={"input": np.array([n])},
                            metadata={"description": "start stimulus: one spike on the start neuron's channel at t=0"}),
-        "neurons": nir.IF(r=np.ones(n), v_threshold=np.full(n, NIR_THRESHOLD), v_reset=np.full(n, float(DEFAULT_BETA)),
+        "neurons": nir.IF(r=np.ones(n), v_threshold=np.full(n, NIR_THRESHOLD), v_reset=v_reset,
                           metadata=neuron_meta),
         "fanout": nir.Linear(weight=fanout, metadata={"description": "one-hot: channel e = spikes of edge_src[e]"}),
         "delays": nir.Delay(delay=steps.astype(np.float64) * dt,
-                            metadata={"delay_steps": steps, "edge_src": src, "edge_dst": dst, "dt": dt}),
+                            metadata={"delay_steps": steps, "edge_src": src, "edge_dst": dst, "dt": dt,
+                                      "cost_values": np.asarray(cm.values, np.float64)}),
         "fanin": nir.Linear(weight=fanin, metadata={"description": "one-hot: channel e adds into edge_dst[e]"}),
         "output": nir.Output(output_type={"output": np.array([n])},
                              metadata={"description": "spikes of the waypoint neurons"}),
@@ -184,6 +218,8 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
         "n_neurons": int(n), "n_synapses": int(m), "beta": DEFAULT_BETA, "paper_threshold": 1.0,
         "nir_threshold": NIR_THRESHOLD, "delay_convention": DELAY_CONVENTION, "recovery": RECOVERY_NOTE,
         "model_meta_json": model_meta,
+        "graph_shape": np.asarray(g.shape if g.shape is not None else (), np.int64),
+        "graph_origin": np.asarray(g.origin if g.origin is not None else (), np.float64),
     }
     return nir.NIRGraph(nodes=nodes, edges=edges, metadata=meta)
 
@@ -214,16 +250,30 @@ def export_nir(model, path, layers=None, delay_resolution: int = 1, dt: float = 
     return graph
 
 
-def simulate_nir(graph, source: int, steps: int, dt: float | None = None) -> np.ndarray:
-    """Interpret a NIR graph in discrete time and return each output channel's first spike step.
+@dataclass
+class NirRun:
+    """Result of :func:`run_nir`.
 
-    Independent of the model: every parameter is read from ``graph``. Supported nodes: ``Input``,
-    ``Output``, ``Linear``, ``Delay`` and ``IF``. Semantics per step ``t`` (NIR's, discretised
-    with step ``dt``): edges and ``Linear`` are instantaneous, inputs into a node are summed;
-    ``Delay`` outputs at ``t`` its input from step ``t - round(delay / dt)``; ``IF`` does
-    ``v += r * input``, spikes where ``v > v_threshold`` and sets ``v = v_reset`` there. The
-    stimulus is a single spike on channel ``source`` of the (single) ``Input`` node at ``t = 0``.
-    Delays of at least one step break the recurrent loop; any other cycle is rejected.
+    Attributes
+    ----------
+    first_spike : int array
+        First step at which each channel of the ``Output`` node spiked; -1 if none.
+    goal_time : int
+        Step at which the goal channel first spiked (the last simulated step of a full run).
+    spikes_emitted : int
+        Spikes of every ``IF`` neuron in steps ``0..goal_time``.
+    synaptic_events : int
+        Spikes leaving every ``Delay`` channel (arriving at their targets) in steps ``0..goal_time``.
+    """
+
+    first_spike: np.ndarray
+    goal_time: int
+    spikes_emitted: int
+    synaptic_events: int
+
+
+def simulate_nir(graph, source: int, steps: int, dt: float | None = None) -> np.ndarray:
+    """First spike step of each output channel of a NIR graph (:func:`run_nir` without a goal).
 
     Parameters
     ----------
@@ -231,8 +281,7 @@ def simulate_nir(graph, source: int, steps: int, dt: float | None = None) -> np.
     source : int
         Input channel (neuron) receiving the stimulus.
     steps : int
-        Number of steps simulated, ``t = 0 .. steps - 1`` (stops early once every output
-        channel has spiked).
+        Number of steps simulated at most.
     dt : float, optional
         Step length in NIR time units; default ``graph.metadata["dt"]``, else 1.
 
@@ -240,6 +289,46 @@ def simulate_nir(graph, source: int, steps: int, dt: float | None = None) -> np.
     -------
     int array
         First step at which each channel of the (single) ``Output`` node spiked; -1 if none.
+
+    Raises
+    ------
+    NirExportError
+        As :func:`run_nir`.
+    """
+    return run_nir(graph, source, goal=None, steps=steps, dt=dt).first_spike
+
+
+def run_nir(graph, source: int, goal: int | None = None, steps: int | None = None, dt: float | None = None) -> NirRun:
+    """Interpret a NIR graph in discrete time from a stimulus on ``source`` until ``goal`` spikes.
+
+    Independent of the model: every parameter is read from ``graph``. Supported nodes: ``Input``,
+    ``Output``, ``Linear``, ``Delay`` and ``IF``. Semantics per step ``t`` (NIR's, discretised
+    with step ``dt``): edges and ``Linear`` are instantaneous, inputs into a node are summed;
+    ``Delay`` outputs at ``t`` its input from step ``t - round(delay / dt)``; ``IF`` does
+    ``v += r * input``, spikes where ``v > v_threshold`` and sets ``v = v_reset`` there. The
+    stimulus is a single spike on channel ``source`` of the (single) ``Input`` node at ``t = 0``.
+    Delays of at least one step break the recurrent loop; any other cycle is rejected. The run
+    stops at the end of the step in which output channel ``goal`` first spikes, when every output
+    channel has spiked, after ``steps`` steps, or when no spike is left in any delay line (then
+    nothing can change any more: IF neurons only move on input).
+
+    Parameters
+    ----------
+    graph : nir.NIRGraph
+    source : int
+        Input channel (neuron) receiving the stimulus.
+    goal : int, optional
+        Output channel whose first spike ends the run.
+    steps : int, optional
+        Bound on the number of steps, ``t = 0 .. steps - 1``; default: until one of the other
+        stopping conditions.
+    dt : float, optional
+        Step length in NIR time units; default ``graph.metadata["dt"]``, else 1.
+
+    Returns
+    -------
+    NirRun
+        First-spike steps of the output channels and the spike / synaptic event counts.
 
     Raises
     ------
@@ -260,6 +349,9 @@ def simulate_nir(graph, source: int, steps: int, dt: float | None = None) -> np.
     n_in = int(np.prod(nodes[inp].input_type["input"]))
     if not 0 <= int(source) < n_in:
         raise NirExportError(f"source {source} out of range for an input of {n_in} channels")
+    n_out = int(np.prod(nodes[out].output_type["output"]))
+    if goal is not None and not 0 <= int(goal) < n_out:
+        raise NirExportError(f"goal {goal} out of range for an output of {n_out} channels")
 
     preds = {k: [] for k in nodes}
     for a, b in edges:
@@ -307,12 +399,20 @@ def simulate_nir(graph, source: int, steps: int, dt: float | None = None) -> np.
     v = {k: np.zeros(prm[0].size) for k, prm in neur.items()}
     stim = np.zeros(n_in)
     stim[int(source)] = 1.0
-    first = None
-    for t in range(int(steps)):
+    first = np.full(n_out, -1, np.int64)
+    spikes = events = 0
+    in_flight = 0.0  # spikes written into delay lines and not yet delivered
+    t = -1
+    limit = int(steps) if steps is not None else None
+    while limit is None or t + 1 < limit:
+        t += 1
         vals = {}
         for k in cut:
             h, kk = hist[k], dly[k]
             vals[k] = h[(t - kk) % len(h), np.arange(kk.size)]
+            delivered = float(vals[k].sum())
+            events += int(round(delivered))
+            in_flight -= delivered
         for k in order:
             if k == inp:
                 vals[k] = stim if t == 0 else np.zeros(n_in)
@@ -326,20 +426,23 @@ def simulate_nir(graph, source: int, steps: int, dt: float | None = None) -> np.
                 z = v[k] > thr
                 v[k][z] = reset[z]
                 vals[k] = z.astype(np.float64)
+                spikes += int(np.count_nonzero(z))
             elif k in dly:  # a zero-step delay somewhere (not produced by to_nir)
                 h, kk = hist[k], dly[k]
                 h[t % len(h)] = x
                 vals[k] = h[(t - kk) % len(h), np.arange(kk.size)]
+                events += int(round(float(vals[k].sum())))
             else:  # Output
                 vals[k] = x
         for k in cut:
-            hist[k][t % len(hist[k])] = summed(k, vals)
+            x = summed(k, vals)
+            hist[k][t % len(hist[k])] = x
+            in_flight += float(np.sum(x))
         y = np.asarray(vals[out]).ravel()
-        if first is None:
-            first = np.full(y.size, -1, np.int64)
         first[(y > 0) & (first < 0)] = t
-        if np.all(first >= 0):
+        if goal is not None and first[int(goal)] >= 0:
             break
-    if first is None:
-        first = np.full(int(np.prod(nodes[out].output_type["output"])), -1, np.int64)
-    return first
+        if np.all(first >= 0) or in_flight <= 0:
+            break
+    goal_time = int(first[int(goal)]) if goal is not None and first[int(goal)] >= 0 else t
+    return NirRun(first, goal_time, spikes, events)

@@ -23,7 +23,7 @@ from ..errors import NoPathError
 from . import dynamics, neurocost, readout as readouts
 from . import engine as swp_engine
 
-BACKENDS = ("engine", "reference", "brian2")
+from . import BACKENDS  # noqa: E402  (re-exported)
 
 #: Recovery value of the fire-once network: far below any input count a plan can bring
 #: (u recovers by 1 per step, so a neuron stays refractory for 2**40 steps).
