@@ -308,9 +308,9 @@ def run_nir(graph, source: int, goal: int | None = None, steps: int | None = Non
     ``v += r * input``, spikes where ``v > v_threshold`` and sets ``v = v_reset`` there. The
     stimulus is a single spike on channel ``source`` of the (single) ``Input`` node at ``t = 0``.
     Delays of at least one step break the recurrent loop; any other cycle is rejected. The run
-    stops at the end of the step in which output channel ``goal`` first spikes, when every output
-    channel has spiked, after ``steps`` steps, or when no spike is left in any delay line (then
-    nothing can change any more: IF neurons only move on input).
+    stops at the end of the step in which output channel ``goal`` first spikes, after ``steps``
+    steps, or when no spike is left in any delay line (then nothing can change any more: IF
+    neurons only move on input).
 
     Parameters
     ----------
@@ -320,8 +320,9 @@ def run_nir(graph, source: int, goal: int | None = None, steps: int | None = Non
     goal : int, optional
         Output channel whose first spike ends the run.
     steps : int, optional
-        Bound on the number of steps, ``t = 0 .. steps - 1``; default: until one of the other
-        stopping conditions.
+        Bound on the number of steps, ``t = 0 .. steps - 1``; default
+        ``(outputs + 1) * (max delay steps + 1) + 1``, beyond any first-spike time of a
+        fire-once network (a network that keeps re-firing would otherwise never stop).
     dt : float, optional
         Step length in NIR time units; default ``graph.metadata["dt"]``, else 1.
 
@@ -403,8 +404,11 @@ def run_nir(graph, source: int, goal: int | None = None, steps: int | None = Non
     spikes = events = 0
     in_flight = 0.0  # spikes written into delay lines and not yet delivered
     t = -1
-    limit = int(steps) if steps is not None else None
-    while limit is None or t + 1 < limit:
+    if steps is None:
+        # Bounds every first-spike time of a fire-once network; stops networks that keep re-firing.
+        steps = (n_out + 1) * (1 + max((int(kk.max(initial=0)) for kk in dly.values()), default=0)) + 1
+    limit = int(steps)
+    while t + 1 < limit:
         t += 1
         vals = {}
         for k in cut:
@@ -442,7 +446,7 @@ def run_nir(graph, source: int, goal: int | None = None, steps: int | None = Non
         first[(y > 0) & (first < 0)] = t
         if goal is not None and first[int(goal)] >= 0:
             break
-        if np.all(first >= 0) or in_flight <= 0:
+        if in_flight <= 0:
             break
     goal_time = int(first[int(goal)]) if goal is not None and first[int(goal)] >= 0 else t
     return NirRun(first, goal_time, spikes, events)
