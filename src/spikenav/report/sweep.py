@@ -1,0 +1,152 @@
+"""Sweep summary: each metric across each axis, with Student-t 95% confidence intervals over seeds.
+
+The table has one row per combination of the non-seed axes; each metric cell is the mean over
+the seeds of that combination with its 95% t interval (:func:`spikenav.experiments.stats.
+confidence_interval`). Each figure shows one metric against one axis: for every axis value, the
+mean and 95% interval over the cells with that value (pooled over the other non-seed axes when
+there are several), one line per planner. Written as ``DIR/report.html`` plus one PNG per figure
+in ``DIR/figures/``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from ..experiments.stats import confidence_interval
+
+#: (experiment, metric, label) shown per planner; metrics of experiments without planners below.
+PLANNER_METRICS = (("table2", "normalized_cost", "Table II mean normalized cost"),
+                   ("table2", "length_m", "Table II mean length (m)"),
+                   ("table1", "normalized_cost", "Table I (sim) normalized cost"),
+                   ("table1", "charge_As", "Table I (sim) charge (A s)"))
+SCALAR_METRICS = (("training", "mse_truth_last", "MSE vs truth after training"),
+                  ("adaptation", "avoids_after_updates", "adaptation: final path avoids the obstacle"))
+
+
+def flatten(results: dict) -> dict[str, float]:
+    """``{"table2/swp/normalized_cost": value, "training/mse_truth_last": value, ...}`` of one cell."""
+    flat: dict[str, float] = {}
+    for exp, metric, _ in PLANNER_METRICS:
+        for planner, row in (results.get(exp) or {}).items():
+            if isinstance(row, dict) and isinstance(row.get(metric), (int, float)):
+                flat[f"{exp}/{planner}/{metric}"] = float(row[metric])
+    for exp, metric, _ in SCALAR_METRICS:
+        v = (results.get(exp) or {}).get(metric)
+        if isinstance(v, (bool, int, float)):
+            flat[f"{exp}/{metric}"] = float(v)
+    return flat
+
+
+def _label(v) -> str:
+    return ",".join(v) if isinstance(v, list) else str(v)
+
+
+def _interval(values: Sequence[float]) -> dict:
+    m, lo, hi = confidence_interval(values)
+    return {"mean": m, "low": lo, "high": hi, "n": int(np.sum(np.isfinite(np.asarray(values, float))))}
+
+
+def summarize(cells: list[dict], axes: Sequence[str]) -> list[dict]:
+    """One row per non-seed parameter combination: ``{params, metrics: {name: {mean, low, high, n}}}``."""
+    groups: dict[str, dict] = {}
+    for cell in cells:
+        params = {a: cell["params"][a] for a in axes if a != "seed" and a in cell["params"]}
+        key = json.dumps(params, sort_keys=True)
+        g = groups.setdefault(key, {"params": params, "values": {}})
+        for name, v in flatten(cell["results"]).items():
+            g["values"].setdefault(name, []).append(v)
+    return [{"params": g["params"], "metrics": {n: _interval(v) for n, v in g["values"].items()}} for g in groups.values()]
+
+
+def axis_curves(cells: list[dict], axis: str, experiment: str, metric: str) -> tuple[list, dict]:
+    """Axis values (in first-seen order) and per-series ``[{mean, low, high, n}]`` for one metric."""
+    values: list = []
+    for c in cells:
+        if c["params"].get(axis) not in values:
+            values.append(c["params"].get(axis))
+    series: dict[str, list] = {}
+    for c in cells:
+        flat = flatten(c["results"])
+        for name, v in flat.items():
+            parts = name.split("/")
+            if parts[0] != experiment or parts[-1] != metric:
+                continue
+            label = parts[1] if len(parts) == 3 else metric
+            series.setdefault(label, [[] for _ in values])[values.index(c["params"].get(axis))].append(v)
+    return values, {k: [_interval(v) for v in per] for k, per in series.items()}
+
+
+def plot_axis(axis: str, values: list, series: dict, title: str):
+    """Mean with 95% CI error bars against the axis values, one line per series."""
+    import matplotlib.pyplot as plt
+
+    from .figures import PLANNER_COLORS
+
+    numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+    x = np.asarray(values, float) if numeric else np.arange(len(values), dtype=float)
+    fig, ax = plt.subplots(figsize=(5.5, 3.6), constrained_layout=True)
+    for k, (label, points) in enumerate(sorted(series.items())):
+        m = np.array([p["mean"] for p in points], float)
+        lo = np.array([p["low"] for p in points], float)
+        hi = np.array([p["high"] for p in points], float)
+        err = np.vstack([np.where(np.isfinite(lo), m - lo, 0.0), np.where(np.isfinite(hi), hi - m, 0.0)])
+        shift = (k - (len(series) - 1) / 2) * 0.02 * (np.ptp(x) if len(x) > 1 and np.ptp(x) > 0 else 1.0)
+        ax.errorbar(x + shift, m, yerr=err, marker="o", capsize=3, label=label, color=PLANNER_COLORS.get(label))
+    if not numeric:
+        ax.set_xticks(x, [_label(v) for v in values], rotation=15, fontsize=8)
+    ax.set_xlabel(axis)
+    ax.set_title(title, fontsize=10)
+    if len(series) > 1:
+        ax.legend(fontsize=8)
+    return fig
+
+
+def build_sweep_report(out: str | Path, cells: list[dict], axes: Sequence[str], settings: dict | None = None) -> Path:
+    """Write ``out/report.html`` (+ ``out/figures/*.png``) summarising a sweep's finished cells.
+
+    Parameters
+    ----------
+    out : sweep directory.
+    cells : finished cells, ``{params, results}`` (e.g. :meth:`SweepStore.cells`).
+    axes : the SPEC's axis names, in order.
+    settings : shown at the top of the report.
+
+    Returns
+    -------
+    Path
+        The report file.
+    """
+    from .figures import save_png
+    from .html import Report
+
+    out = Path(out)
+    report = Report("Sweep summary", settings={"cells": len(cells), "axes": ", ".join(axes), **(settings or {})})
+    rows = []
+    for group in summarize(cells, axes):
+        row = {a: _label(v) for a, v in group["params"].items()}
+        for name, ci in group["metrics"].items():
+            if np.isfinite(ci["low"]):
+                row[name] = f"{ci['mean']:.3f} [{ci['low']:.3f}, {ci['high']:.3f}]"
+            else:
+                row[name] = f"{ci['mean']:.3f} (n={ci['n']})"
+        rows.append(row)
+    report.add_table("Mean [95% t confidence interval] over seeds, per combination of the other axes", rows,
+                     note="Seeds are the replicates; an interval needs at least two seeds.")
+    k = 0
+    for axis in axes:
+        if axis == "seed" or len({json.dumps(c["params"].get(axis)) for c in cells}) < 2:
+            continue
+        report.add_heading(f"Across {axis}")
+        for exp, metric, label in PLANNER_METRICS + SCALAR_METRICS:
+            values, series = axis_curves(cells, axis, exp, metric)
+            if not series:
+                continue
+            k += 1
+            path = save_png(plot_axis(axis, values, series, label), out / "figures" / f"sweep_{k:02d}_{axis}_{exp}_{metric}.png")
+            report.add_figure(f"{label} against {axis}: mean and 95% t interval over the cells with each value "
+                              "(seeds, pooled over the other axes).", path)
+    return report.write(out / "report.html")

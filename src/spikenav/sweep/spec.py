@@ -1,0 +1,220 @@
+"""Sweep specifications: a TOML file naming the axes and the experiments; its cells, in order.
+
+Format (``SPEC.toml``, one ``[sweep]`` table)::
+
+    [sweep]
+    experiments = ["table2", "table1", "adaptation"]   # any of these, at least one
+    # axes: each a non-empty list; every combination is one cell, in the order written here
+    seed = [0, 1]                 # run seed (world + agent streams), int >= 0
+    trials = [20]                 # training trials, int >= 1
+    tau = [10, 25]                # eligibility time constant, > 0
+    delta = [0.5]                 # E-prop learning rate, > 0
+    delay_resolution = [1, 10]    # SWP delays round(resolution * cost), int >= 1
+    layers = ["current,obstacle,slope,blocked"]   # cost layers planned and scored with
+    planners = ["swp,astar,dijkstra"]             # planner sets compared (dijkstra always added)
+    grid = [9, 17]                # park grid size (rows = cols), int >= 3
+    # settings (scalars, not axes)
+    routes = 5                    # Table I routes per cell
+    min_grid_distance = 2         # Table II pair distance
+
+An axis left out takes its default (:data:`DEFAULTS`) and is not part of the cell parameters.
+A ``layers`` / ``planners`` value is a comma-separated string or a list of names.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import SpikenavError
+
+EXPERIMENTS = ("table2", "table1", "adaptation")
+AXES = ("seed", "trials", "tau", "delta", "delay_resolution", "layers", "planners", "grid")
+SETTINGS = {"experiments": None, "routes": 5, "min_grid_distance": 2}
+#: Value of an axis a SPEC leaves out (tau, delta: None = the E-prop defaults of
+#: :mod:`spikenav.eprop`).
+DEFAULTS = {"seed": 0, "trials": 20, "tau": None, "delta": None, "delay_resolution": 1, "layers": ("current", "obstacle", "slope", "blocked"),
+            "planners": ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite"), "grid": 17}
+
+
+class SpecError(SpikenavError, ValueError):
+    """A sweep SPEC that cannot be read or is not valid."""
+
+
+def _int(axis, v, lo):
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise SpecError(f"{axis} values are integers, got {v!r}")
+    if v < lo:
+        raise SpecError(f"{axis} values must be >= {lo}, got {v}")
+    return int(v)
+
+
+def _positive(axis, v):
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+        raise SpecError(f"{axis} values are positive numbers, got {v!r}")
+    return float(v)
+
+
+def _names(axis, v, known):
+    if isinstance(v, str):
+        names = [s.strip() for s in v.split(",") if s.strip()]
+    elif isinstance(v, list) and all(isinstance(s, str) for s in v):
+        names = [s.strip() for s in v]
+    else:
+        raise SpecError(f"a {axis} value is a comma-separated string or a list of names, got {v!r}")
+    if not names:
+        raise SpecError(f"a {axis} value names nothing")
+    for s in names:
+        if s not in known:
+            raise SpecError(f"unknown {axis[:-1]} {s!r} in {axis}; choose from {', '.join(known)}")
+    if len(set(names)) != len(names):
+        raise SpecError(f"a {axis} value repeats a name: {v!r}")
+    return names
+
+
+def _grid(v):
+    from ..world.config import WorldConfigError
+
+    n = _int("grid", v, 3)
+    try:
+        world_overrides(n)
+    except WorldConfigError as exc:
+        raise SpecError(f"grid {n}: {exc}") from None
+    return n
+
+
+def world_overrides(grid: int) -> dict:
+    """``WorldConfig`` overrides of a ``grid x grid`` park: root zones kept where they fit."""
+    from ..world.config import WorldConfig
+
+    if int(grid) == WorldConfig.rows == WorldConfig.cols:
+        return {}
+    zones = [list(z) for z in WorldConfig.root_zones if z[1] < grid and z[3] < grid]
+    overrides = {"rows": int(grid), "cols": int(grid), "root_zones": zones}
+    WorldConfig.from_overrides(**{**overrides, "root_zones": tuple(tuple(z) for z in zones)})
+    return overrides
+
+
+def _check_value(axis: str, v):
+    from ..layers import STANDARD_LAYERS
+    from ..planners.base import available
+
+    if axis == "seed":
+        return _int(axis, v, 0)
+    if axis == "trials":
+        return _int(axis, v, 1)
+    if axis == "delay_resolution":
+        return _int(axis, v, 1)
+    if axis in ("tau", "delta"):
+        return _positive(axis, v)
+    if axis == "layers":
+        return _names(axis, v, tuple(STANDARD_LAYERS))
+    if axis == "planners":
+        return _names(axis, v, tuple(available()))
+    return _grid(v)
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One point of the sweep: ``params`` (axis -> value, in the SPEC's axis order)."""
+
+    position: int
+    params: dict
+
+    @property
+    def key(self) -> str:
+        """Stable identity: canonical JSON of the parameters."""
+        return cell_key(self.params)
+
+
+def cell_key(params: dict) -> str:
+    return json.dumps(params, sort_keys=True, separators=(",", ":"))
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A parsed, validated SPEC: ``axes`` (name -> values, in file order) and ``settings``."""
+
+    axes: dict
+    experiments: tuple
+    settings: dict = field(default_factory=dict)
+    text: str = ""
+
+    def cells(self) -> list[Cell]:
+        """Every combination of the axes (last axis varying fastest), numbered from 0."""
+        names = list(self.axes)
+        return [Cell(i, dict(zip(names, combo))) for i, combo in enumerate(itertools.product(*self.axes.values()))]
+
+    def canonical(self) -> str:
+        """What makes two SPECs the same sweep (axes in order, experiments, settings)."""
+        return json.dumps({"axes": self.axes, "experiments": list(self.experiments), "settings": self.settings},
+                          separators=(",", ":"))
+
+
+def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
+    """Parse and validate SPEC text.
+
+    Raises
+    ------
+    SpecError
+        Bad TOML, a missing ``[sweep]`` table, unknown keys, wrong types, empty axes, unknown
+        experiments, planners or layers.
+    """
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{source} is not valid TOML: {exc}") from None
+    extra = [k for k in data if k != "sweep"]
+    if extra:
+        raise SpecError(f"{source}: unknown table or key {extra[0]!r} (everything goes under [sweep])")
+    sweep = data.get("sweep")
+    if not isinstance(sweep, dict):
+        raise SpecError(f"{source} has no [sweep] table")
+    axes: dict = {}
+    settings = {"routes": SETTINGS["routes"], "min_grid_distance": SETTINGS["min_grid_distance"]}
+    experiments = None
+    for key, value in sweep.items():
+        if key == "experiments":
+            if not isinstance(value, list) or not value or not all(isinstance(e, str) for e in value):
+                raise SpecError("experiments is a non-empty list of names")
+            for e in value:
+                if e not in EXPERIMENTS:
+                    raise SpecError(f"unknown experiment {e!r}; choose from {', '.join(EXPERIMENTS)}")
+            if len(set(value)) != len(value):
+                raise SpecError("experiments repeats a name")
+            experiments = tuple(e for e in EXPERIMENTS if e in value)
+        elif key in ("routes", "min_grid_distance"):
+            settings[key] = _int(key, value, 1 if key == "routes" else 0)
+        elif key in AXES:
+            if not isinstance(value, list):
+                raise SpecError(f"axis {key} is a list of values, got {value!r}")
+            if not value:
+                raise SpecError(f"axis {key} is empty")
+            vals = [_check_value(key, v) for v in value]
+            if len({json.dumps(v) for v in vals}) != len(vals):
+                raise SpecError(f"axis {key} repeats a value")
+            axes[key] = vals
+        else:
+            raise SpecError(f"unknown key {key!r} in [sweep]; axes: {', '.join(AXES)}; "
+                            f"settings: {', '.join(SETTINGS)}")
+    if experiments is None:
+        raise SpecError("[sweep] needs experiments = [...] (any of table2, table1, adaptation)")
+    if not axes:
+        raise SpecError(f"[sweep] names no axis; give at least one of {', '.join(AXES)}")
+    return SweepSpec(axes, experiments, settings, text)
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and validate a SPEC file (see :func:`parse_spec`)."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SpecError(f"no such SPEC file: {path}") from None
+    except UnicodeDecodeError:
+        raise SpecError(f"{path} is not UTF-8 text") from None
+    return parse_spec(text, str(path))

@@ -1,0 +1,128 @@
+"""``DIR/results.sqlite``: one row per finished sweep cell, written as each cell finishes.
+
+Schema (version 1)::
+
+    meta(key TEXT PRIMARY KEY, value TEXT)       -- format 'spikenav-sweep', version, spec (JSON)
+    runs(run_id INTEGER PRIMARY KEY,             -- one per `spikenav sweep` invocation
+         started_at TEXT, finished_at TEXT,      -- ISO 8601 UTC; finished_at NULL: interrupted
+         scheduler TEXT, workers INTEGER,
+         planned INTEGER)                        -- cells this run set out to compute
+    cells(key TEXT PRIMARY KEY,                  -- canonical JSON of params
+          position INTEGER,                      -- index in the SPEC's cell order
+          params TEXT, results TEXT,             -- JSON
+          run_id INTEGER,                        -- the run that computed the cell
+          wall_s REAL, worker TEXT,              -- how long, where (not part of the results)
+          finished_at TEXT)
+
+Each cell is inserted in its own transaction, so an interrupted sweep keeps every finished cell
+and nothing half-written.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import sqlite3
+from pathlib import Path
+
+from ..errors import SpikenavError
+
+FORMAT = "spikenav-sweep"
+SCHEMA_VERSION = 1
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT);
+CREATE TABLE IF NOT EXISTS runs(run_id INTEGER PRIMARY KEY, started_at TEXT, finished_at TEXT, scheduler TEXT,
+    workers INTEGER, planned INTEGER);
+CREATE TABLE IF NOT EXISTS cells(key TEXT PRIMARY KEY, position INTEGER, params TEXT, results TEXT, run_id INTEGER,
+    wall_s REAL, worker TEXT, finished_at TEXT);
+"""
+
+
+class SweepStoreError(SpikenavError):
+    """The results store is not a spikenav sweep store, or of another version."""
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+class SweepStore:
+    """Open (or create) a sweep's results store.
+
+    Parameters
+    ----------
+    path : path of ``results.sqlite``.
+
+    Raises
+    ------
+    SweepStoreError
+        The file holds something else or a newer schema.
+    """
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.db = sqlite3.connect(str(self.path))
+        try:
+            self.db.executescript(_SCHEMA)
+            with self.db:
+                self.db.execute("INSERT OR IGNORE INTO meta VALUES ('format', ?)", (FORMAT,))
+                self.db.execute("INSERT OR IGNORE INTO meta VALUES ('version', ?)", (str(SCHEMA_VERSION),))
+            fmt = self.db.execute("SELECT value FROM meta WHERE key='format'").fetchone()[0]
+            version = self.db.execute("SELECT value FROM meta WHERE key='version'").fetchone()[0]
+        except sqlite3.DatabaseError as exc:
+            self.db.close()
+            raise SweepStoreError(f"{self.path} is not a sweep results store ({exc})") from None
+        if fmt != FORMAT or version != str(SCHEMA_VERSION):
+            self.db.close()
+            raise SweepStoreError(f"{self.path} is a {fmt!r} store version {version}, not {FORMAT} {SCHEMA_VERSION}")
+
+    def close(self) -> None:
+        self.db.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def get_meta(self, key: str, default=None):
+        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+        return default if row is None else json.loads(row[0])
+
+    def set_meta(self, key: str, value) -> None:
+        with self.db:
+            self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value)))
+
+    def begin_run(self, scheduler: str, workers: int | None, planned: int) -> int:
+        """Record the start of one invocation; returns its ``run_id``."""
+        with self.db:
+            cur = self.db.execute("INSERT INTO runs(started_at, scheduler, workers, planned) VALUES (?, ?, ?, ?)",
+                                  (_now(), scheduler, workers, int(planned)))
+        return int(cur.lastrowid)
+
+    def finish_run(self, run_id: int) -> None:
+        with self.db:
+            self.db.execute("UPDATE runs SET finished_at = ? WHERE run_id = ?", (_now(), int(run_id)))
+
+    def add_cell(self, key: str, position: int, params: dict, results: dict, run_id: int, wall_s: float,
+                 worker: str) -> None:
+        """Insert one finished cell (one transaction)."""
+        with self.db:
+            self.db.execute("INSERT INTO cells VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                            (key, int(position), json.dumps(params), json.dumps(results), int(run_id), float(wall_s),
+                             str(worker), _now()))
+
+    def done_keys(self) -> set[str]:
+        return {r[0] for r in self.db.execute("SELECT key FROM cells")}
+
+    def cells(self) -> list[dict]:
+        """Finished cells in SPEC order: ``{key, position, params, results, run_id, wall_s, worker}``."""
+        rows = self.db.execute("SELECT key, position, params, results, run_id, wall_s, worker FROM cells ORDER BY position")
+        return [{"key": k, "position": p, "params": json.loads(a), "results": json.loads(r), "run_id": rid,
+                 "wall_s": w, "worker": wk} for k, p, a, r, rid, w, wk in rows]
+
+    def runs(self) -> list[dict]:
+        rows = self.db.execute("SELECT run_id, started_at, finished_at, scheduler, workers, planned FROM runs ORDER BY run_id")
+        return [dict(zip(("run_id", "started_at", "finished_at", "scheduler", "workers", "planned"), r)) for r in rows]
