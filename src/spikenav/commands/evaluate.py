@@ -1,4 +1,9 @@
-"""``spikenav evaluate`` (Table II on a model) and ``spikenav routes`` (Table I in simulation)."""
+"""``spikenav evaluate`` (Table II on a model) and ``spikenav routes`` (Table I in simulation).
+
+``evaluate --scheduler serial|local|ADDRESS`` (or ``--grid N``) runs the exhaustive evaluation
+of :mod:`spikenav.experiments.exhaustive` instead: every ordered pair for the tree planners,
+split by source nodes into tasks, with the same numbers whatever the scheduler.
+"""
 
 from __future__ import annotations
 
@@ -12,9 +17,21 @@ def register(sub) -> None:
     p = sub.add_parser("evaluate", help="Table II: every planner on all pairs of a model",
                        description="All ordered pairs at grid distance >= 2 on MODEL, every planner; mean length, mean "
                                    "normalized cost, paired t-tests vs the SWP (Bonferroni).")
-    p.add_argument("--model", required=True, help="model file (.npz)")
-    p.add_argument("--planners", default=None, help="comma-separated planners (default swp,astar,rrtstar,naive,dijkstra,dstar_lite)")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--model", help="model file (.npz)")
+    src.add_argument("--grid", type=int, default=None,
+                     help="exhaustive evaluation of a generated N x N map with seeded random costs (see --grid-seed)")
+    p.add_argument("--planners", default=None,
+                   help="comma-separated planners (default swp,astar,rrtstar,naive,dijkstra,dstar_lite; "
+                        "exhaustive: swp,dijkstra,naive)")
     p.add_argument("--min-grid-distance", type=int, default=2, help="minimum Chebyshev distance of a pair (default 2)")
+    p.add_argument("--scheduler", default=None,
+                   help="exhaustive evaluation split by source nodes: serial (in-process), local (a LocalCluster) "
+                        "or a Dask scheduler address such as tcp://host:8786")
+    p.add_argument("--workers", type=int, default=None, help="workers of a local cluster (default: one per core)")
+    p.add_argument("--chunk-size", type=int, default=None, help="sources per task (exhaustive; default 64)")
+    p.add_argument("--grid-seed", type=int, default=0, help="seed of the --grid map's costs (default 0)")
+    p.add_argument("--delay-resolution", type=int, default=1, help="SWP delay resolution (exhaustive; default 1)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run_evaluate)
 
@@ -32,6 +49,8 @@ def run_evaluate(args) -> int:
     from ..planners.base import PlannerError, available
     from .summary import planner_table
 
+    if args.scheduler is not None or args.grid is not None:
+        return run_exhaustive(args)
     planners = TABLE_PLANNERS if not args.planners else tuple(s.strip() for s in args.planners.split(",") if s.strip())
     unknown = [p for p in planners if p not in available()]
     if unknown:
@@ -45,6 +64,45 @@ def run_evaluate(args) -> int:
 
         console().print(planner_table(f"Table II on {args.model}", res,
                                       [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"), ("p_value", "p vs SWP")]))
+    return 0
+
+
+def run_exhaustive(args) -> int:
+    """Every ordered pair for the tree planners, chunked by source, on the chosen scheduler."""
+    import time
+
+    from ..experiments.exhaustive import DEFAULT_CHUNK, TREE_PLANNERS, check_planners, evaluate_exhaustive, synthetic_model
+    from ..experiments.table2 import PAPER_LAYERS
+    from ..model import load
+    from ..sweep.scheduler import check_scheduler, open_client
+    from .progress import progress_bar
+
+    scheduler = check_scheduler(args.scheduler or "serial", args.workers)
+    planners = check_planners(TREE_PLANNERS if not args.planners else
+                              [s.strip() for s in args.planners.split(",") if s.strip()])
+    model = synthetic_model(args.grid, args.grid_seed) if args.grid is not None else load(args.model)
+    costmap = model.costmap(PAPER_LAYERS, args.delay_resolution)
+    chunk = args.chunk_size or DEFAULT_CHUNK
+    n_tasks = len(planners) * -(-model.graph.n_nodes // max(1, chunk))
+    t0 = time.perf_counter()
+    with open_client(scheduler, args.workers) as client, \
+            progress_bar("exhaustive chunks", n_tasks, enabled=not args.json) as update:
+        res = evaluate_exhaustive(model.graph, costmap, planners, args.min_grid_distance, chunk, client=client,
+                                  on_chunk=lambda done, total: update())
+    wall = time.perf_counter() - t0
+    source = f"--grid {args.grid} (seed {args.grid_seed})" if args.grid is not None else args.model
+    res["_meta"].update({"map": source, "scheduler": scheduler, "workers": args.workers, "wall_s": wall})
+    if args.json:
+        print_json(res)
+    else:
+        from .summary import console, planner_table
+
+        meta = res["_meta"]
+        console().print(planner_table(f"Exhaustive evaluation of {source}: {meta['n_pairs']} ordered pairs", res,
+                                      [("n", "n"), ("length_m", "length m"), ("length_m_sd", "sd"),
+                                       ("normalized_cost", "norm. cost"), ("normalized_cost_sd", "sd"),
+                                       ("unreachable", "unreachable")]))
+        print(f"{meta['n_chunks']} chunks of {meta['chunk_size']} sources per planner, {scheduler}: {wall:.1f} s")
     return 0
 
 

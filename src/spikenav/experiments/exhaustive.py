@@ -50,7 +50,7 @@ def check_planners(planners: Sequence[str]) -> tuple[str, ...]:
     for p in planners:
         if p not in TREE_PLANNERS:
             raise ExhaustiveError(f"exhaustive evaluation supports the tree planners {', '.join(TREE_PLANNERS)}; "
-                                  f"{p!r} plans pair by pair (use evaluate_pairs on a smaller map)")
+                                  f"{p!r} plans pair by pair (evaluate it with `spikenav evaluate --model` on a smaller map)")
     return planners
 
 

@@ -18,6 +18,9 @@ import numpy as np
 
 from ..experiments.stats import confidence_interval
 
+#: Confidence level of every interval in the sweep summary.
+LEVEL = 0.95
+
 #: (experiment, metric, label) shown per planner; metrics of experiments without planners below.
 PLANNER_METRICS = (("table2", "normalized_cost", "Table II mean normalized cost"),
                    ("table2", "length_m", "Table II mean length (m)"),
@@ -46,7 +49,7 @@ def _label(v) -> str:
 
 
 def _interval(values: Sequence[float]) -> dict:
-    m, lo, hi = confidence_interval(values)
+    m, lo, hi = confidence_interval(values, LEVEL)
     return {"mean": m, "low": lo, "high": hi, "n": int(np.sum(np.isfinite(np.asarray(values, float))))}
 
 

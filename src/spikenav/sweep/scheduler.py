@@ -56,12 +56,18 @@ def default_workers() -> int:
 
 
 @contextmanager
-def open_client(scheduler: str = LOCAL, workers: int | None = None):
+def open_client(scheduler: str = LOCAL, workers: int | None = None, timeout_s: float = 10.0):
     """Yield a ``distributed.Client`` (``None`` for ``serial``) and shut down what was started.
 
     ``local`` starts ``LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)``;
     each worker runs numba single-threaded, so ``workers`` processes use ``workers`` cores.
-    An address connects to a running scheduler (``workers`` is then ignored).
+    An address connects to a running scheduler (``workers`` is then ignored), waiting up to
+    ``timeout_s`` seconds.
+
+    Raises
+    ------
+    SchedulerError
+        Bad scheduler, Dask missing, or no scheduler answering at the address.
     """
     scheduler = check_scheduler(scheduler, workers)
     if scheduler == SERIAL:
@@ -79,7 +85,7 @@ def open_client(scheduler: str = LOCAL, workers: int | None = None):
             cluster.close()
         return
     try:
-        client = distributed.Client(scheduler, timeout="10s")
+        client = distributed.Client(scheduler, timeout=f"{float(timeout_s)}s")
     except (OSError, TimeoutError) as exc:
         raise SchedulerError(f"cannot reach the Dask scheduler at {scheduler}: {exc}") from None
     with client:
