@@ -77,7 +77,7 @@ def test_cell_parameters_reach_the_experiments(serial_reference):
     for c in cells:
         r = c["results"]
         assert r["training"]["trials"] == 4
-        assert set(r["table2"]) == {"swp", "astar", "naive", "dijkstra"}  # dijkstra always added
+        assert set(r["table2"]) == {"swp", "astar", "naive", "dijkstra", "_meta"}  # dijkstra always added
         assert set(r["table1"]) == {"swp", "astar", "naive"} and r["table1"]["swp"]["n"] == 2
         assert len(r["adaptation"]["avoids_obstacle"]) == 3
         # the optimum is never beaten on the map it optimises

@@ -44,7 +44,18 @@ def _param(params: dict, name: str):
 
 
 def train_config(params: dict):
-    """The :class:`~spikenav.agent.TrainConfig` of a cell."""
+    """The training settings of a cell.
+
+    Parameters
+    ----------
+    params : dict
+        Cell parameters; ``seed``, ``trials``, ``tau``, ``delta`` and ``grid`` are used.
+
+    Returns
+    -------
+    TrainConfig
+        Axes the cell does not set keep :data:`~spikenav.sweep.spec.DEFAULTS` / the E-prop defaults.
+    """
     from ..agent import TrainConfig
 
     config = TrainConfig(trials=int(_param(params, "trials")), seed=int(_param(params, "seed")),
@@ -99,7 +110,7 @@ def run_cell(params: dict, experiments, settings: dict) -> dict:
     if "table2" in experiments:
         rows = evaluate_pairs(model, planners=planners, layers=layers, delay_resolution=resolution,
                               min_grid_distance=int(settings["min_grid_distance"]), keep_per_pair=False)
-        out["table2"] = {k: v for k, v in rows.items() if not k.startswith("_")}
+        out["table2"] = rows  # planner rows plus "_meta" (pairs, layers, delay resolution)
     if "table1" in experiments or "adaptation" in experiments:
         world, _ = _start_world(config)
         if "table1" in experiments:
