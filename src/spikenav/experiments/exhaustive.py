@@ -43,7 +43,21 @@ class ExhaustiveError(SpikenavError, ValueError):
 
 
 def check_planners(planners: Sequence[str]) -> tuple[str, ...]:
-    """The planners as a tuple; raises :class:`ExhaustiveError` for one without a per-source tree."""
+    """Check that every planner has a per-source tree.
+
+    Parameters
+    ----------
+    planners : sequence of str
+
+    Returns
+    -------
+    tuple of str
+
+    Raises
+    ------
+    ExhaustiveError
+        No planner, or one that is not in :data:`TREE_PLANNERS`.
+    """
     planners = tuple(planners)
     if not planners:
         raise ExhaustiveError("give at least one planner")
@@ -126,7 +140,18 @@ def _rows(indptr, indices, rowcol, elen, values, delays, sources, parents, reach
 
 
 def map_arrays(graph, costmap) -> dict:
-    """The plain arrays a chunk task needs (cheap to ship to workers)."""
+    """The plain arrays a chunk task needs (cheap to ship to workers).
+
+    Parameters
+    ----------
+    graph : WaypointGraph
+    costmap : CostMap
+
+    Returns
+    -------
+    dict
+        ``indptr``, ``indices``, ``rowcol``, ``elen`` (edge metres), ``values``, ``delays``.
+    """
     return {
         "indptr": np.ascontiguousarray(graph.indptr, np.int64),
         "indices": np.ascontiguousarray(graph.indices, np.int64),
@@ -138,9 +163,28 @@ def map_arrays(graph, costmap) -> dict:
 
 
 def chunk_rows(arrays: dict, planner: str, sources: np.ndarray, min_grid_distance: int = 2) -> np.ndarray:
-    """Per-source rows (``len(sources) x len(COLUMNS)``) of one planner for one chunk of sources.
+    """Per-source sums of one planner for one chunk of sources: the task every scheduler runs.
 
-    A pure function of its arguments: the task every scheduler runs.
+    Parameters
+    ----------
+    arrays : dict
+        From :func:`map_arrays`.
+    planner : str
+        One of :data:`TREE_PLANNERS`.
+    sources : int array
+        Source node ids of the chunk.
+    min_grid_distance : int
+        Targets closer than this (Chebyshev) are left out.
+
+    Returns
+    -------
+    ndarray, shape (len(sources), len(COLUMNS))
+        One row per source, columns :data:`COLUMNS`; a pure function of the arguments.
+
+    Raises
+    ------
+    ExhaustiveError
+        ``planner`` has no per-source tree.
     """
     from ..planners._tree import _trees
     from ..swp import engine
@@ -167,7 +211,19 @@ def chunk_rows(arrays: dict, planner: str, sources: np.ndarray, min_grid_distanc
 
 
 def merge_rows(rows: np.ndarray) -> dict:
-    """Table-II-style means and sds from per-source rows (exactly rounded sums: order-free)."""
+    """Table-II-style means and sds from per-source rows.
+
+    Parameters
+    ----------
+    rows : ndarray, shape (k, len(COLUMNS))
+        Per-source rows from :func:`chunk_rows`, in any order.
+
+    Returns
+    -------
+    dict
+        ``n, length_m, normalized_cost, delay_cost, length_m_sd, normalized_cost_sd, unreachable``;
+        the sums are exactly rounded (:func:`math.fsum`), so the row order does not matter.
+    """
     rows = np.asarray(rows, np.float64)
     n = int(round(math.fsum(rows[:, 0]))) if len(rows) else 0
     s = {c: math.fsum(rows[:, i]) for i, c in enumerate(COLUMNS)} if len(rows) else {c: 0.0 for c in COLUMNS}
@@ -193,7 +249,23 @@ def merge_rows(rows: np.ndarray) -> dict:
 
 
 def source_chunks(n_nodes: int, chunk_size: int = DEFAULT_CHUNK) -> list[np.ndarray]:
-    """Source ids ``0..n-1`` in consecutive chunks of ``chunk_size``."""
+    """Source ids ``0..n-1`` in consecutive chunks.
+
+    Parameters
+    ----------
+    n_nodes : int
+    chunk_size : int
+        Sources per chunk (the last may be shorter).
+
+    Returns
+    -------
+    list of int arrays
+
+    Raises
+    ------
+    ExhaustiveError
+        ``chunk_size < 1``.
+    """
     if int(chunk_size) < 1:
         raise ExhaustiveError(f"chunk size must be >= 1, got {chunk_size}")
     ids = np.arange(int(n_nodes), dtype=np.int64)
@@ -266,8 +338,24 @@ def evaluate_exhaustive(graph, costmap, planners: Sequence[str] = TREE_PLANNERS,
 
 
 def synthetic_model(grid: int, seed: int = 0):
-    """A ``grid x grid`` model with seeded random costs: each layer's cost of entering a cell is
-    uniform in [1, 10], per layer and cell (for reproducible large-map evaluations)."""
+    """A ``grid x grid`` model with seeded random costs, for reproducible large-map evaluations.
+
+    Parameters
+    ----------
+    grid : int
+        Rows and columns (>= 2).
+    seed : int
+        Seed of the costs: each layer's cost of entering a cell is uniform in [1, 10].
+
+    Returns
+    -------
+    Model
+
+    Raises
+    ------
+    ExhaustiveError
+        ``grid < 2``.
+    """
     from ..layers import STANDARD_LAYERS
     from ..model import Model
 

@@ -54,7 +54,20 @@ def _interval(values: Sequence[float]) -> dict:
 
 
 def summarize(cells: list[dict], axes: Sequence[str]) -> list[dict]:
-    """One row per non-seed parameter combination: ``{params, metrics: {name: {mean, low, high, n}}}``."""
+    """Mean and 95% t interval of every metric over the seeds of each non-seed combination.
+
+    Parameters
+    ----------
+    cells : list of dict
+        ``{params, results}`` of finished cells.
+    axes : sequence of str
+        The SPEC's axes; ``seed`` is the replicate axis.
+
+    Returns
+    -------
+    list of dict
+        ``{params, metrics: {name: {mean, low, high, n}}}``, in first-seen order.
+    """
     groups: dict[str, dict] = {}
     for cell in cells:
         params = {a: cell["params"][a] for a in axes if a != "seed" and a in cell["params"]}
@@ -66,7 +79,21 @@ def summarize(cells: list[dict], axes: Sequence[str]) -> list[dict]:
 
 
 def axis_curves(cells: list[dict], axis: str, experiment: str, metric: str) -> tuple[list, dict]:
-    """Axis values (in first-seen order) and per-series ``[{mean, low, high, n}]`` for one metric."""
+    """One metric against one axis.
+
+    Parameters
+    ----------
+    cells : list of dict
+    axis : str
+    experiment, metric : str
+        E.g. ``"table2"``, ``"normalized_cost"``.
+
+    Returns
+    -------
+    (values, series)
+        Axis values in first-seen order; series label (planner, or the metric) -> one
+        ``{mean, low, high, n}`` per value, over every cell with that value.
+    """
     values: list = []
     for c in cells:
         if c["params"].get(axis) not in values:

@@ -88,7 +88,23 @@ def _grid(v):
 
 
 def world_overrides(grid: int) -> dict:
-    """``WorldConfig`` overrides of a ``grid x grid`` park: root zones kept where they fit."""
+    """World settings of a ``grid x grid`` park.
+
+    Parameters
+    ----------
+    grid : int
+
+    Returns
+    -------
+    dict
+        ``WorldConfig`` overrides (empty for the default 17 x 17 park); the root zones are kept
+        where they fit in the grid.
+
+    Raises
+    ------
+    WorldConfigError
+        The grid gives an invalid world.
+    """
     from ..world.config import WorldConfig
 
     if int(grid) == WorldConfig.rows == WorldConfig.cols:
@@ -132,6 +148,7 @@ class Cell:
 
 
 def cell_key(params: dict) -> str:
+    """Canonical JSON (sorted keys, no spaces) of cell parameters: the cell's identity in the store."""
     return json.dumps(params, sort_keys=True, separators=(",", ":"))
 
 
@@ -157,6 +174,17 @@ class SweepSpec:
 
 def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
     """Parse and validate SPEC text.
+
+    Parameters
+    ----------
+    text : str
+        TOML with one ``[sweep]`` table (see the module docstring).
+    source : str
+        Name used in error messages.
+
+    Returns
+    -------
+    SweepSpec
 
     Raises
     ------
@@ -209,7 +237,21 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
 
 
 def load_spec(path: str | Path) -> SweepSpec:
-    """Read and validate a SPEC file (see :func:`parse_spec`)."""
+    """Read and validate a SPEC file.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    SweepSpec
+
+    Raises
+    ------
+    SpecError
+        Missing or non-UTF-8 file, or an invalid SPEC (see :func:`parse_spec`).
+    """
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
