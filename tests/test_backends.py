@@ -47,7 +47,8 @@ def counts_from_dijkstra(model: Model, delays, s: int, g: int) -> tuple[int, int
 def test_engine_and_reference_agree_with_the_definition(seed, data):
     model = random_model(seed)
     n = model.graph.n_nodes
-    s, g = data.draw(st.integers(0, n - 1)), data.draw(st.integers(0, n - 1))
+    s = data.draw(st.integers(0, n - 1))
+    g = data.draw(st.integers(0, n - 1).filter(lambda v: v != s))  # start = goal is refused (QueryError)
     delays = model.costmap().delays
     dist = dijkstra(model.graph.to_csr_matrix(delays), directed=True, indices=s)
     if not np.isfinite(dist[g]):

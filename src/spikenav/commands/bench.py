@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from ..cli import UsageError, print_json
+from ..cli import UsageError, int_in_range, print_json
 
 
 def register(sub) -> None:
@@ -14,7 +14,7 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print the JSON report instead of the table")
     p.add_argument("--quick", action="store_true", help="tiny sizes and few repeats (smoke test)")
     p.add_argument("--cases", default=None, help="comma-separated case names, e.g. park-query,big-wave")
-    p.add_argument("--seed", type=int, default=0, help="seed of the generated problems")
+    p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of the generated problems")
     p.set_defaults(func=run)
 
 

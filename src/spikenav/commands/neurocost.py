@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..cli import print_json
+from ..cli import int_in_range, print_json
 from .progress import progress_bar
 
 
@@ -15,7 +15,7 @@ def register(sub) -> None:
     p.add_argument("--model", required=True,
                    help="model file (.npz), or an authors' network pickle (.pkl, read with the restricted loader)")
     p.add_argument("--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)")
-    p.add_argument("--min-grid-distance", type=int, default=1, metavar="K",
+    p.add_argument("--min-grid-distance", type=int_in_range(1, 10**6), default=1, metavar="K",
                    help="only pairs at least K cells apart (Chebyshev; Table II uses 2; default 1 = all pairs)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
