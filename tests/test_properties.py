@@ -23,7 +23,7 @@ from spikenav.io.modelfile import dumps
 from spikenav.layers import COST_MAX, COST_MIN, STANDARD_LAYERS, to_delays
 from spikenav.planners.base import available
 
-from .conftest import random_grid_graph
+from spikenav.graph import WaypointGraph
 
 PROPERTY_SETTINGS = settings(max_examples=40, deadline=None,
                              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
@@ -37,7 +37,9 @@ READING = st.one_of(
 
 def random_model(seed: int, rows: int, cols: int) -> Model:
     rng = np.random.default_rng(seed)
-    graph = random_grid_graph(rng, rows, cols, p_remove=0.15)
+    cells = [(r, c) for r in range(rows) for c in range(cols)]
+    removed = [cell for cell in cells if rng.random() < 0.15][: len(cells) - 2]  # islands and dead ends
+    graph = WaypointGraph.grid(rows, cols, 5.0, removed=removed)
     model = Model(graph)
     model.layers.values[:] = rng.uniform(COST_MIN, COST_MAX, model.layers.values.shape)
     return model

@@ -31,6 +31,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import SpikenavError
+from ..limits import MAX_DELAY_RESOLUTION, MAX_ROUTES, MAX_TRIALS
+
+#: Largest park a sweep cell simulates (grid x grid waypoints; the paper's park is 17 x 17).
+MAX_PARK_GRID = 101
 
 EXPERIMENTS = ("table2", "table1", "adaptation")
 AXES = ("seed", "trials", "tau", "delta", "delay_resolution", "layers", "planners", "grid")
@@ -45,11 +49,11 @@ class SpecError(SpikenavError, ValueError):
     """A sweep SPEC that cannot be read or is not valid."""
 
 
-def _int(axis, v, lo):
+def _int(axis, v, lo, hi=2**63 - 1):
     if isinstance(v, bool) or not isinstance(v, int):
         raise SpecError(f"{axis} values are integers, got {v!r}")
-    if v < lo:
-        raise SpecError(f"{axis} values must be >= {lo}, got {v}")
+    if not lo <= v <= hi:
+        raise SpecError(f"{axis} values must be between {lo} and {hi}, got {v}")
     return int(v)
 
 
@@ -79,7 +83,7 @@ def _names(axis, v, known):
 def _grid(v):
     from ..world.config import WorldConfigError
 
-    n = _int("grid", v, 3)
+    n = _int("grid", v, 3, MAX_PARK_GRID)
     try:
         world_overrides(n)
     except WorldConfigError as exc:
@@ -122,9 +126,9 @@ def _check_value(axis: str, v):
     if axis == "seed":
         return _int(axis, v, 0)
     if axis == "trials":
-        return _int(axis, v, 1)
+        return _int(axis, v, 1, MAX_TRIALS)
     if axis == "delay_resolution":
-        return _int(axis, v, 1)
+        return _int(axis, v, 1, MAX_DELAY_RESOLUTION)
     if axis in ("tau", "delta"):
         return _positive(axis, v)
     if axis == "layers":
@@ -216,7 +220,7 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
                 raise SpecError("experiments repeats a name")
             experiments = tuple(e for e in EXPERIMENTS if e in value)
         elif key in ("routes", "min_grid_distance"):
-            settings[key] = _int(key, value, 1 if key == "routes" else 0)
+            settings[key] = _int(key, value, 1, MAX_ROUTES if key == "routes" else 10**6)
         elif key in AXES:
             if not isinstance(value, list):
                 raise SpecError(f"axis {key} is a list of values, got {value!r}")
