@@ -79,10 +79,18 @@ def test_reference_counts_deliveries_literally():
 
 
 def test_start_equals_goal():
+    # The API refuses the query; the wave itself, asked directly, is the start's lone spike.
+    from spikenav.errors import QueryError
+    from spikenav.swp.backends import run_wave
+
     m = random_model(1)
+    g = m.graph
     for b in ("engine", "reference"):
-        r = m.plan(0, 0, backend=b)
-        assert (r.nodes, r.spikes, r.synaptic_events, r.steps) == ([0], 1, 0, 0)
+        with pytest.raises(QueryError):
+            m.plan(0, 0, backend=b)
+        w = run_wave(b, g.indptr, g.indices, m.costmap().delays, 0, 0)
+        assert (w.goal_time, w.spikes_emitted, w.synaptic_events) == (0, 1, 0)
+        assert w.first_spike[0] == 0 and np.all(w.first_spike[1:] == -1)
 
 
 def test_legacy_readout_is_the_same_on_every_backend():

@@ -118,6 +118,13 @@ def workdir(tmp_path_factory) -> Path:
     (routes / "spike_1-0_2-2.txt").write_text("[(1, 0), (2, 2)]\n[[0, 0, 0, 0, 0, 0, 0], [1, 2, 3")  # truncated
     os.mkfifo(routes / "spike_1-1_2-2.txt")
     (w / "empty_dir").mkdir()
+    ok = '[sweep]\nexperiments = ["table2"]\ntrials = [2]\nseed = [0]\n'
+    (w / "ok.toml").write_text(ok)
+    (w / "bad.toml").write_text("[sweep\nexperiments = [")
+    (w / "unknown_axis.toml").write_text(ok + "colour = [1]\n")
+    (w / "empty_axis.toml").write_text('[sweep]\nexperiments = ["table2"]\nseed = []\n')
+    (w / "absurd.toml").write_text('[sweep]\nexperiments = ["table2"]\ntrials = [1000000000000]\n')
+    (w / "not_utf8.toml").write_bytes(b"[sweep]\nexperiments = [\"\xff\xfe\"]\n")
     (w / "a_file").write_text("a file, not a folder\n")
     # A finished one-trial run, for the commands that read or extend runs.
     assert main(["train", "--out", str(w / "run"), "--trials", "1", "--seed", "0", "--json"]) == 0
@@ -228,6 +235,26 @@ CASES = [
     ("reproduce-learning-missing", ["reproduce", "learning", "--checkpoints", "{w}/missing_dir"], "missing_dir"),
     ("reproduce-learning-empty", ["reproduce", "learning", "--checkpoints", "{w}/empty_dir"], ""),
     ("reproduce-adaptation-evil", ["reproduce", "adaptation", "--before", "{w}/evil.pkl", "--after", "{w}/evil.pkl"], "refusing"),
+    ("plan-unknown-backend", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--backend", "abacus"], "abacus"),
+    ("export-nir-bad-model", ["export-nir", "--model", "{w}/version.npz", "-o", "{w}/new.nir"], "version"),
+    ("export-nir-unknown-layer", ["export-nir", "--model", "{w}/good.npz", "--layers", "nope", "-o", "{w}/new.nir"], "nope"),
+    ("neurocost-missing", ["neurocost", "--model", "{w}/missing.npz"], "missing"),
+    ("neurocost-empty", ["neurocost", "--model", "{w}/empty.npz"], "empty"),
+    ("train-bad-faults", ["train", "--out", "{w}/new_run", "--trials", "1", "--faults", "gps_dropout=lots"], "gps_dropout"),
+    ("train-unknown-fault", ["train", "--out", "{w}/new_run", "--trials", "1", "--faults", "gremlins=0.5"], "gremlins"),
+    ("evaluate-grid-tiny", ["evaluate", "--grid", "1", "--scheduler", "serial"], "grid"),
+    ("evaluate-grid-absurd", ["evaluate", "--grid", "100000", "--scheduler", "serial"], "grid"),
+    ("evaluate-exhaustive-bad-model", ["evaluate", "--model", "{w}/nan.npz", "--scheduler", "serial"], "finite"),
+    ("evaluate-exhaustive-astar", ["evaluate", "--model", "{w}/good.npz", "--scheduler", "serial", "--planners", "astar"], "astar"),
+    ("evaluate-workers-0", ["evaluate", "--grid", "10", "--scheduler", "local", "--workers", "0"], "workers"),
+    ("sweep-missing-spec", ["sweep", "{w}/missing.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "missing.toml"),
+    ("sweep-bad-toml", ["sweep", "{w}/bad.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "bad.toml"),
+    ("sweep-unknown-axis", ["sweep", "{w}/unknown_axis.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "colour"),
+    ("sweep-empty-axis", ["sweep", "{w}/empty_axis.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "seed"),
+    ("sweep-absurd-trials", ["sweep", "{w}/absurd.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "trials"),
+    ("sweep-not-utf8", ["sweep", "{w}/not_utf8.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], ""),
+    ("sweep-out-is-a-run", ["sweep", "{w}/ok.toml", "--scheduler", "serial", "--out", "{w}/run"], "run"),
+    ("sweep-workers-0", ["sweep", "{w}/ok.toml", "--workers", "0", "--out", "{w}/new_sweep"], "workers"),
     ("bench-unknown-case", ["bench", "--cases", "warp-drive"], "warp-drive"),
     ("unknown-command", ["fly"], "fly"),
 ]

@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
@@ -341,12 +342,20 @@ def train(
     run = Path(out)
     if faults is not None and not isinstance(faults, SensorFaults):
         faults = SensorFaults.parse(faults) if isinstance(faults, str) else SensorFaults.from_dict(faults)
+    created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
-    with run_lock(run):
-        # A writer killed mid-write left its temporary file; nobody else writes here (we hold the lock).
-        remove_stale_temps(run)
-        remove_stale_temps(run / "checkpoints")
-        return _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall)
+    try:
+        with run_lock(run):
+            # A writer killed mid-write left its temporary file; nobody else writes here (we hold the lock).
+            remove_stale_temps(run)
+            remove_stale_temps(run / "checkpoints")
+            return _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall)
+    except BaseException:
+        # Refused settings (or an interruption) before the run's configuration existed: leave
+        # no half-made run folder behind. Nothing was learned yet, so nothing is lost.
+        if created and not (run / "config.json").exists():
+            shutil.rmtree(run, ignore_errors=True)
+        raise
 
 
 def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall) -> TrainSummary:

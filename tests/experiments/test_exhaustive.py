@@ -37,7 +37,7 @@ def reference(graph, costmap, planner, min_grid_distance):
 
 
 @pytest.mark.parametrize("planner", TREE_PLANNERS)
-@pytest.mark.parametrize("mgd", [0, 2])
+@pytest.mark.parametrize("mgd", [1, 2])
 def test_tree_sums_equal_traced_and_scored_paths(planner, mgd):
     graph, costmap = disconnected_map()
     sc, found, ref = reference(graph, costmap, planner, mgd)

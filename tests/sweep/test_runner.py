@@ -113,7 +113,11 @@ def test_cli_errors_exit_2_with_one_line(tmp_path, capsys):
                  ["sweep", str(good), "--scheduler", "smoke signals", "--out", str(tmp_path / "o")],
                  ["sweep", str(good), "--scheduler", "serial", "--workers", "0", "--out", str(tmp_path / "o")],
                  ["sweep", str(good), "--scheduler", "serial", "--out", str(tmp_path / "taken")]):
-        assert main(argv) == 2
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse refuses --workers 0 itself
+            code = exc.code
+        assert code == 2
         err = capsys.readouterr().err
         assert err.startswith("spikenav sweep: error:") and err.count("\n") == 1
     assert not (tmp_path / "o").exists()

@@ -305,8 +305,8 @@ def evaluate_exhaustive(graph, costmap, planners: Sequence[str] = TREE_PLANNERS,
         A planner that is not a tree planner, or a bad chunk size / distance.
     """
     planners = check_planners(planners)
-    if int(min_grid_distance) < 0:
-        raise ExhaustiveError(f"min grid distance must be >= 0, got {min_grid_distance}")
+    if int(min_grid_distance) < 1:  # a pair is two waypoints; start = goal is no query
+        raise ExhaustiveError(f"min grid distance must be >= 1, got {min_grid_distance}")
     chunks = source_chunks(graph.n_nodes, chunk_size)
     arrays = map_arrays(graph, costmap)
     jobs = [(p, i) for p in planners for i in range(len(chunks))]

@@ -161,13 +161,17 @@ class NirPlanner:
             If the goal is unreachable.
         PlannerError
             On an unknown backend or readout.
+        QueryError
+            If the start is the goal.
         """
-        from ..errors import NoPathError
+        from ..errors import NoPathError, QueryError
         from ..planners.base import PlannerError, make_result
         from ..swp import backends
         from ..swp.readout import READOUTS
 
         s, g = self.node(start), self.node(goal)
+        if s == g:
+            raise QueryError(f"start and goal are the same waypoint {self.graph.cell(s)}; nothing to plan")
         if backend != "nir":
             backends.check_backend(backend)
             return backends.plan(self.graph, self.costmap, s, g, backend=backend, readout=readout)

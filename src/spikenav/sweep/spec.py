@@ -53,7 +53,7 @@ def _int(axis, v, lo, hi=2**63 - 1):
     if isinstance(v, bool) or not isinstance(v, int):
         raise SpecError(f"{axis} values are integers, got {v!r}")
     if not lo <= v <= hi:
-        raise SpecError(f"{axis} values must be between {lo} and {hi}, got {v}")
+        raise SpecError(f"{axis} values must be >= {lo} and <= {hi}, got {v}")
     return int(v)
 
 
