@@ -11,6 +11,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -25,7 +27,8 @@ from spikenav.planners.base import available
 
 from spikenav.graph import WaypointGraph
 
-PROPERTY_SETTINGS = settings(max_examples=40, deadline=None,
+# 40 examples per run by default; SPIKENAV_PROPERTY_EXAMPLES=2000 for a deeper search.
+PROPERTY_SETTINGS = settings(max_examples=int(os.environ.get("SPIKENAV_PROPERTY_EXAMPLES", "40")), deadline=None,
                              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 # Readings a faulty sensor could produce, beside ordinary ones.

@@ -24,6 +24,8 @@ edges are directed source -> target, so the delays updated are those of edges ``
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -50,15 +52,29 @@ def eligibility(first_spike: np.ndarray, goal_time: int, tau: float = TAU) -> np
     return e
 
 
+#: Codes :func:`_update` returns before changing anything when its inputs are unusable.
+_OK, _BAD_ELIGIBILITY, _BAD_NODE = 0, 1, 2
+
+
 @njit(cache=True)
 def _update(values, in_indptr, in_edges, nodes, measured, elig, delta, lo, hi):
+    # Checks first, all of them, so a refused update changes nothing; compiled, because the
+    # same checks in numpy cost more than the update itself.
+    for i in range(elig.shape[0]):
+        if not (np.isfinite(elig[i]) and elig[i] >= 0.0):
+            return _BAD_ELIGIBILITY
+    n = in_indptr.shape[0] - 1
+    for k in range(nodes.shape[0]):
+        if nodes[k] < 0 or nodes[k] >= n:
+            return _BAD_NODE
     for k in range(nodes.shape[0]):
         i = nodes[k]
         rate = delta * elig[i]
         for layer in range(values.shape[0]):
             m = measured[k, layer]
-            if not np.isfinite(m):
+            if not np.isfinite(m):  # no measurement, or a broken one: leave the layer
                 continue
+            m = min(max(m, lo), hi)  # readings are clamped to the cost range first
             for p in range(in_indptr[i], in_indptr[i + 1]):
                 e = in_edges[p]
                 d = values[layer, e] + rate * (m - values[layer, e])
@@ -97,25 +113,24 @@ def update(
     """
     nodes = np.ascontiguousarray(entered, dtype=np.int64)
     elig = np.ascontiguousarray(elig, dtype=np.float64)
-    if not (np.isfinite(delta) and delta >= 0):
+    delta = float(delta)
+    if not (math.isfinite(delta) and delta >= 0):
         raise EpropError(f"learning rate delta must be finite and >= 0, got {delta!r}")
-    if elig.shape != (graph.n_nodes,) or not np.all(np.isfinite(elig)) or (elig.size and elig.min() < 0):
+    if elig.shape != (graph.n_nodes,):
         raise EpropError("eligibility must be one finite, non-negative value per neuron")
-    if len(nodes) and (nodes.min() < 0 or nodes.max() >= graph.n_nodes):
-        raise EpropError("an entered waypoint is not a node of the graph")
     if timeout_node is not None and not 0 <= int(timeout_node) < graph.n_nodes:
         raise EpropError(f"timeout waypoint {timeout_node!r} is not a node of the graph")
-    measured = np.full((len(layers.names), len(nodes)), np.nan)
+    measured = np.full((len(nodes), len(layers.names)), np.nan)
     for name, vals in measurements.items():
         vals = np.asarray(vals, dtype=np.float64).reshape(-1)
         if vals.shape != (len(nodes),):
             raise ValueError(f"layer {name!r}: one measurement per entered waypoint expected")
-        measured[layers.index(name)] = np.where(np.isfinite(vals), np.clip(vals, COST_MIN, COST_MAX), np.nan)
-    if len(nodes):
-        _update(
-            layers.values, graph.in_indptr, graph.in_edges, nodes, np.ascontiguousarray(measured.T),
-            elig, float(delta), COST_MIN, COST_MAX,
-        )
+        measured[:, layers.index(name)] = vals
+    code = _update(layers.values, graph.in_indptr, graph.in_edges, nodes, measured, elig, delta, COST_MIN, COST_MAX)
+    if code == _BAD_ELIGIBILITY:
+        raise EpropError("eligibility must be one finite, non-negative value per neuron")
+    if code == _BAD_NODE:
+        raise EpropError("an entered waypoint is not a node of the graph")
     if timeout_node is not None:
         into = graph.in_edges[graph.in_indptr[timeout_node] : graph.in_indptr[timeout_node + 1]]
         layers.values[layers.index("blocked"), into] = COST_MAX

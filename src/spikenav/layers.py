@@ -49,7 +49,8 @@ def rescale(total: np.ndarray, lo: float = COST_MIN, hi: float = COST_MAX) -> np
         raise LayerError("cost layers contain non-finite values")
     if tmax - tmin <= 0.0:
         return np.full_like(total, lo)
-    return lo + (hi - lo) * (total - tmin) / (tmax - tmin)
+    # Clipped because the affine map can round past the ends (10.000000000000002).
+    return np.clip(lo + (hi - lo) * (total - tmin) / (tmax - tmin), lo, hi)
 
 
 def to_delays(values: np.ndarray, resolution: int = 1) -> np.ndarray:
