@@ -101,6 +101,17 @@ def test_cli_resume_prints_stable_json_and_writes_the_report(small_spec, serial_
     assert len(list((out / "figures").glob("*.png"))) >= 4
 
 
+def test_report_command_summarises_a_sweep_directory(small_spec, tmp_path, capsys):
+    out = tmp_path / "sweep"
+    run_sweep(small_spec, out, scheduler="serial", stop_after=2)  # an unfinished sweep: 2 of 4 cells
+    assert main(["report", str(out), "-o", str(tmp_path / "rep"), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert (printed["cells"], printed["total"]) == (2, 4)
+    html = (tmp_path / "rep" / "report.html").read_text()
+    assert "95% t confidence interval" in html and "Across tau" in html
+    assert len(list((tmp_path / "rep" / "figures").glob("*.png"))) >= 4
+
+
 def test_cli_errors_exit_2_with_one_line(tmp_path, capsys):
     bad = tmp_path / "bad.toml"
     bad.write_text("[sweep]\nexperiments = ['table2']\nseed = []\n")

@@ -1,4 +1,4 @@
-"""``spikenav report``: evaluate a finished training run and write the HTML report."""
+"""``spikenav report``: evaluate a finished training run, or summarise a sweep, as an HTML report."""
 
 from __future__ import annotations
 
@@ -12,7 +12,8 @@ def register(sub) -> None:
     p = sub.add_parser("report", help="evaluate a training run and write the HTML report",
                        description="Run Tables I/II, adaptation and the learning curve on RUN; write DIR/index.html, "
                                    "figures and results.json.")
-    p.add_argument("run", help="training run directory (from `spikenav train --out RUN`)")
+    p.add_argument("run", help="training run directory (from `spikenav train --out RUN`), or a sweep directory "
+                               "(from `spikenav sweep --out DIR`: the sweep summary across its axes)")
     p.add_argument("-o", "--out", required=True, help="report directory")
     p.add_argument("--quick", action="store_true", help="fewer routes for Table I")
     p.add_argument("--json", action="store_true", help="print results.json's content")
@@ -27,6 +28,8 @@ def run(args) -> int:
     out = Path(args.out)
     if out.exists() and not out.is_dir():  # say so before minutes of evaluation, not after
         raise SpikenavError(f"--out {out} exists and is not a directory")
+    if is_sweep(Path(args.run)):
+        return run_sweep_report(args)
 
     results = report_run(args.run, args.out, quick=args.quick,
                          log=(lambda s: None) if args.json else (lambda s: print(f"[spikenav] {s}", file=sys.stderr)))
@@ -35,4 +38,36 @@ def run(args) -> int:
     else:
         print_summary(results)
         print(f"report: {results['report']}")
+    return 0
+
+
+def is_sweep(path: Path) -> bool:
+    from ..sweep.runner import SPEC_FILE, STORE_FILE
+
+    return (path / SPEC_FILE).is_file() and (path / STORE_FILE).is_file()
+
+
+def run_sweep_report(args) -> int:
+    """The sweep summary (each metric across each axis, 95% t intervals over seeds) into ``--out``."""
+    from ..report.sweep import build_sweep_report
+    from ..sweep.runner import SPEC_FILE, STORE_FILE
+    from ..sweep.spec import load_spec
+    from ..sweep.store import SweepStore
+
+    sweep = Path(args.run)
+    spec = load_spec(sweep / SPEC_FILE)
+    with SweepStore(sweep / STORE_FILE) as store:
+        cells = store.cells()
+    if not cells:
+        from ..errors import SpikenavError
+
+        raise SpikenavError(f"{sweep} holds no finished cells yet; run `spikenav sweep ... --resume`")
+    report = build_sweep_report(args.out, cells, list(spec.axes),
+                                settings={"sweep": str(sweep), "experiments": ", ".join(spec.experiments)})
+    total = len(spec.cells())
+    if args.json:
+        print_json({"report": str(report), "cells": len(cells), "total": total})
+    else:
+        print(f"sweep {sweep}: {len(cells)}/{total} cells summarised")
+        print(f"report: {report}")
     return 0
