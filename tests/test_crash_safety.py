@@ -105,7 +105,9 @@ def test_sigkill_at_random_moments_loses_no_trial_and_ends_byte_identical(tmp_pa
         elif finished or done >= TRIALS or kills >= KILLS - 3:
             phase, n = "final", 1  # run every trial left, then die while writing model.npz
         else:
-            phase = str(rng.choice(["timer", "store", "ckpt_before", "ckpt_after"]))
+            # In turn, so every kind of moment is hit whatever the machine's speed; how far into
+            # the kind (which trial, which visit, how long a wait) is random.
+            phase = ("store", "ckpt_before", "timer", "ckpt_after")[(launches - 2) % 4]
             n = int(rng.integers(1, 4)) if phase != "store" else int(rng.integers(1, 20))
         child = subprocess.Popen([sys.executable, "-c", CHILD, phase, str(n), *cli],
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
