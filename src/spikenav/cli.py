@@ -45,7 +45,6 @@ def int_in_range(lo: int, hi: int):
             raise argparse.ArgumentTypeError(f"must be between {lo} and {hi}, got {value}")
         return value
 
-    parse.__name__ = "integer"  # argparse names the type in its messages
     return parse
 
 

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from ..cli import print_json
+from ..errors import SpikenavError
 
 
 def register(sub) -> None:
@@ -21,7 +22,6 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..errors import SpikenavError
     from ..experiments.pipeline import report_run
     from .summary import print_summary
 
@@ -59,8 +59,6 @@ def run_sweep_report(args) -> int:
     with SweepStore(sweep / STORE_FILE) as store:
         cells = store.cells()
     if not cells:
-        from ..errors import SpikenavError
-
         raise SpikenavError(f"{sweep} holds no finished cells yet; run `spikenav sweep ... --resume`")
     report = build_sweep_report(args.out, cells, list(spec.axes),
                                 settings={"sweep": str(sweep), "experiments": ", ".join(spec.experiments)})
