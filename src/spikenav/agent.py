@@ -42,10 +42,7 @@ the world; each trial row records its fault and handling counts.
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import time
-from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -55,18 +52,18 @@ import numpy as np
 from . import eprop
 from .errors import NoPathError, SpikenavError
 from .explore import LEVY_BETA, LEVY_SCALE_WAYPOINTS, levy_goal
-from .io.atomic import remove_stale_temps, write_text_atomic
+from .io.atomic import write_text_atomic
+from .io.runfolder import RunError, latest_checkpoint, load_truth, open_run_folder, read_run_config, run_lock  # noqa: F401
+from .io.runfolder import checkpoint_path as _checkpoint_path
+from .io.runfolder import restore_checkpoint
+from .io.runfolder import save_truth as _save_truth
 from .io.trialstore import TrialStore
 from .layers import STANDARD_LAYERS, Calibration, CostLayers
 from .limits import MAX_TRIALS
-from .model import Model, load
+from .model import Model
 from .world.faults import SensorFaults
 
 MEASURED = ("current", "obstacle", "slope")
-
-
-class RunError(SpikenavError):
-    """A run directory cannot be created or resumed as asked."""
 
 
 def _is_int(v) -> bool:
@@ -204,75 +201,7 @@ class Agent:
 
 
 # ---------------------------------------------------------------------- run directories
-def _checkpoint_path(run: Path, trial: int) -> Path:
-    return run / "checkpoints" / f"trial_{trial:04d}.npz"
-
-
-def _checkpoints(run: Path) -> list[tuple[int, Path]]:
-    found = []
-    for p in (Path(run) / "checkpoints").glob("trial_*.npz"):
-        try:
-            found.append((int(p.stem.split("_")[1]), p))
-        except (IndexError, ValueError):
-            continue
-    return sorted(found)
-
-
-def latest_checkpoint(run: Path, at_most: int | None = None) -> tuple[int, Path] | None:
-    """The newest checkpoint of a run, optionally no later than trial ``at_most``.
-
-    Parameters
-    ----------
-    run : Path
-        Run directory.
-    at_most : int, optional
-        Ignore checkpoints after this trial.
-
-    Returns
-    -------
-    (int, Path) or None
-        Trial number and file, or None when there is none.
-    """
-    found = [c for c in _checkpoints(run) if at_most is None or c[0] <= at_most]
-    return found[-1] if found else None
-
-
-@contextmanager
-def run_lock(run: Path):
-    """Hold ``RUN/.lock`` (an exclusive ``flock``) for the duration; the kernel drops it if the
-    process dies, so a killed run never leaves a stale lock.
-
-    Raises
-    ------
-    RunError
-        Another process is training in ``run``.
-    """
-    try:
-        import fcntl
-    except ImportError:  # no flock on this platform: run unlocked
-        yield
-        return
-    fd = os.open(Path(run) / ".lock", os.O_RDWR | os.O_CREAT, 0o644)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            raise RunError(f"another process is training in {run}") from None
-        yield
-    finally:
-        os.close(fd)
-
-
-def _save_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
-    from .io.atomic import atomic_write
-
-    with atomic_write(path) as fh:
-        np.savez(fh, **{k: np.asarray(v, float) for k, v in truth.items()})
-
-
-def load_truth(run: Path) -> dict[str, np.ndarray]:
-    with np.load(Path(run) / "truth.npz", allow_pickle=False) as z:
-        return {k: z[k] for k in z.files}
+# Creating, locking, cleaning up and validated reading of run folders: spikenav.io.runfolder.
 
 
 @dataclass
@@ -339,37 +268,21 @@ def train(
         A malformed ``faults``.
     """
     t_wall = time.perf_counter()
-    run = Path(out)
     if faults is not None and not isinstance(faults, SensorFaults):
         faults = SensorFaults.parse(faults) if isinstance(faults, str) else SensorFaults.from_dict(faults)
-    created = not run.exists()
-    run.mkdir(parents=True, exist_ok=True)
-    try:
-        with run_lock(run):
-            # A writer killed mid-write left its temporary file; nobody else writes here (we hold the lock).
-            remove_stale_temps(run)
-            remove_stale_temps(run / "checkpoints")
-            return _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall)
-    except BaseException:
-        # Refused settings (or an interruption) before the run's configuration existed: leave
-        # no half-made run folder behind. Nothing was learned yet, so nothing is lost.
-        if created and not (run / "config.json").exists():
-            shutil.rmtree(run, ignore_errors=True)
-        raise
+    # Refused settings (or an interruption) before the run's configuration exists remove exactly
+    # the folders and files this call made, nothing else (spikenav.io.runfolder).
+    with open_run_folder(out) as (run, created):
+        return _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall, created)
 
 
-def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall) -> TrainSummary:
+def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall, created) -> TrainSummary:
     cfg_path = run / "config.json"
     config = config or TrainConfig()
     if cfg_path.exists():
         if not resume:
             raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
-        try:
-            saved = json.loads(cfg_path.read_text())
-            saved_cfg = TrainConfig(**saved["config"])
-            calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
-        except (ValueError, KeyError, TypeError) as exc:
-            raise RunError(f"{cfg_path} is not a readable run configuration ({exc})") from None
+        saved, saved_cfg, calibration = read_run_config(run, TrainConfig, Calibration)
         if seed is not None and seed != saved_cfg.seed:
             raise RunError(f"{run} was started with seed {saved_cfg.seed}, not {seed}")
         if faults is not None and faults != SensorFaults.from_dict(saved_cfg.faults):
@@ -394,16 +307,20 @@ def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, fault
         calibration = world.calibrate(n_drives=config.calibration_drives)
         world.reset()
         truth = world.truth(calibration)
+        if not (run / "truth.npz").exists():
+            created.append(run / "truth.npz")
         _save_truth(run / "truth.npz", truth)
         # config.json last: until it exists the directory holds no run and a relaunch starts afresh.
         write_text_atomic(cfg_path, json.dumps({
             "format": "spikenav-run", "version": 1, "config": asdict(config),
             "calibration": {k: v.to_dict() for k, v in calibration.items()},
         }, indent=1, sort_keys=True))
+    if not (run / "trials.sqlite").exists():
+        created.append(run / "trials.sqlite")
     store = TrialStore(run / "trials.sqlite")
     try:
         if saved is not None:
-            truth = load_truth(run)
+            truth = load_truth(run, world.graph.n_edges)
             # The newest checkpoint the store covers: trials after it re-run identically.
             ck = latest_checkpoint(run, at_most=store.last_trial())
             if ck is None:  # killed before the first checkpoint: the world as at the start
@@ -411,15 +328,17 @@ def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, fault
                 world.reset()
             else:
                 done, path = ck
-                model = load(path)
-                state = model.meta.pop("checkpoint")
-                agent_rng.bit_generator.state = state["agent_rng"]
-                world.load_state_dict(state["world"])
+                model = restore_checkpoint(path, agent_rng, world)
+                if model.graph.n_edges != world.graph.n_edges:
+                    raise RunError(f"checkpoint {path} holds a map of {model.graph.n_edges} edges, the world has "
+                                   f"{world.graph.n_edges}")
         if done > config.trials:
             raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
-        store.truncate_after(done)
-        store.set_meta("config", asdict(config))
         agent = Agent(world, model, calibration, agent_rng, config, truth)
+        # Only now that the resume is known to work is the store changed.
+        store.truncate_after(done)
+        if store.get_meta("config") != asdict(config):
+            store.set_meta("config", asdict(config))
         target = config.trials if stop_after is None else min(config.trials, done + stop_after)
         for trial in range(done + 1, target + 1):
             outcome, record, visits = agent.run_trial(trial)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import os
 import pkgutil
 import sqlite3
 import sys
@@ -78,14 +79,40 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _quiet_broken_pipe() -> int:
+    """The reader of our stdout went away (``spikenav plan ... | head``): exit quietly.
+
+    Python would complain again when it flushes stdout at exit, so stdout is pointed at
+    ``/dev/null`` first (the recipe of the Python docs, "Note on SIGPIPE").
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
+    import warnings
+
+    from .io.outpath import clear_protected
+
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return EXIT_USAGE
+    clear_protected()
     try:
-        code = args.func(args)
+        with warnings.catch_warnings():
+            # numpy's RuntimeWarnings (overflow, invalid value) on hostile numbers must not leak
+            # beside the one-line error; the readers refuse those inputs themselves.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            code = args.func(args)
+        sys.stdout.flush()
+    except BrokenPipeError:  # before OSError, of which it is a subclass
+        return _quiet_broken_pipe()
     except SpikenavError as exc:
         print(f"spikenav {args.command}: error: {one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
@@ -96,11 +123,15 @@ def main(argv: list[str] | None = None) -> int:
     except sqlite3.Error as exc:
         print(f"spikenav {args.command}: error: trial store: {one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
+    except (MemoryError, RecursionError) as exc:  # a limit missed somewhere: still one line, never a traceback
+        print(f"spikenav {args.command}: error: input too large or too deeply nested ({type(exc).__name__})",
+              file=sys.stderr)
+        return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"spikenav {args.command}: interrupted", file=sys.stderr)
         return 130
-    except BrokenPipeError:
-        return 0
+    finally:
+        clear_protected()
     return int(code or 0)
 
 

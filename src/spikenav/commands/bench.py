@@ -21,6 +21,11 @@ def register(sub) -> None:
 def run(args) -> int:
     from ..bench.runner import print_table, run_suite, select
 
+    if args.out:  # before the benchmark runs, not after
+        from ..io.outpath import check_output
+
+        for path in (args.out, f"{args.out}.html", f"{args.out}_scaling.png"):
+            check_output(path, kind="file", option="--out")
     try:
         names = select(args.cases)
     except KeyError as exc:

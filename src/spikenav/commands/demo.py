@@ -29,6 +29,9 @@ def run(args) -> int:
     from ..experiments.pipeline import run_demo
     from .summary import print_summary
 
+    from ..io.outpath import check_output
+
+    check_output(args.out, kind="dir", option="--out")
     n = args.trials if args.trials is not None else (8 if args.quick else 350)
     with progress_bar("training", n, enabled=not args.json) as update:
         results = run_demo(args.out, quick=args.quick, seed=args.seed, trials=args.trials,

@@ -33,9 +33,12 @@ def run(args) -> int:
     from ..io.nir_export import export_nir, require_nir
     from ..model import load
 
+    from ..io.outpath import check_output
+
     nir = require_nir()  # fail early, with the install hint, when nir is missing
+    output = check_output(args.output, inputs=[args.model], kind="file", option="-o")
     model = load(args.model)
-    graph = export_nir(model, args.output, layers=args.layers, delay_resolution=args.delay_resolution, dt=args.dt)
+    graph = export_nir(model, output, layers=args.layers, delay_resolution=args.delay_resolution, dt=args.dt)
     steps = graph.nodes["delays"].metadata["delay_steps"]
     out = {
         "path": str(args.output),

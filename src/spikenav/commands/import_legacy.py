@@ -16,9 +16,11 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from .. import import_legacy
+    from ..io.outpath import check_output
 
+    out = check_output(args.out, inputs=[args.file], kind="file", option="-o")
     model = import_legacy(args.file)
-    path = model.save(args.out)
+    path = model.save(out)
     info = {"model": str(path), "nodes": model.graph.n_nodes, "edges": model.graph.n_edges,
             "layers": list(model.layers.names), "shape": list(model.graph.shape)}
     if args.json:

@@ -25,9 +25,10 @@ def run(args) -> int:
     from ..experiments.pipeline import report_run
     from .summary import print_summary
 
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():  # say so before minutes of evaluation, not after
-        raise SpikenavError(f"--out {out} exists and is not a directory")
+    from ..io.outpath import check_output
+
+    # Say so before minutes of evaluation, not after: a file, a device, or the run itself.
+    check_output(args.out, inputs=[args.run], kind="dir", option="-o")
     if is_sweep(Path(args.run)):
         return run_sweep_report(args)
 

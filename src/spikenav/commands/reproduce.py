@@ -72,6 +72,17 @@ def _outputs(p) -> None:
 
 
 # ---------------------------------------------------------------------- plumbing
+def _check_outputs(args) -> None:
+    """Refuse --figures/--report that are inputs or not folders, before any work (spikenav.io.outpath)."""
+    from ..io.outpath import check_output
+
+    inputs = [getattr(args, k, None) for k in ("network", "routes", "checkpoints", "before")]
+    inputs += list(getattr(args, "after", None) or [])
+    for option in ("figures", "report"):
+        if getattr(args, option, None):
+            check_output(getattr(args, option), inputs=inputs, kind="dir", option=f"--{option}")
+
+
 class _Out:
     """Collects figures into --figures DIR and an HTML report for --report DIR."""
 
@@ -161,6 +172,7 @@ def table1_rows(t: dict) -> list[dict]:
 
 
 def run_table1(args) -> int:
+    _check_outputs(args)
     from ..reproduce.figures import fig3, fig3_paths, wave_gif
     from ..reproduce.table1 import reproduce_table1
 
@@ -228,6 +240,7 @@ def _print_rows(rows: list[dict]) -> None:
 
 # ---------------------------------------------------------------------- table2
 def run_table2(args) -> int:
+    _check_outputs(args)
     from ..reproduce import table2 as t2
 
     model = _load(args.network)
@@ -274,6 +287,7 @@ def run_table2(args) -> int:
 
 # ---------------------------------------------------------------------- learning
 def run_learning(args) -> int:
+    _check_outputs(args)
     from ..reproduce.learning import learning_curve
 
     with warnings.catch_warnings(record=True) as caught:
@@ -303,6 +317,7 @@ def run_learning(args) -> int:
 
 # ---------------------------------------------------------------------- adaptation
 def run_adaptation(args) -> int:
+    _check_outputs(args)
     import numpy as np
 
     from ..reproduce.adaptation import adaptation

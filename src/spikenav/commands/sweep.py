@@ -29,6 +29,9 @@ def run(args) -> int:
     from ..sweep import load_spec, run_sweep
     from ..sweep.scheduler import check_scheduler
 
+    from ..io.outpath import check_output
+
+    check_output(args.out, inputs=[args.spec], kind="dir", option="--out")  # before the SPEC is even read
     check_scheduler(args.scheduler, args.workers)
     spec = load_spec(args.spec)
     total = len(spec.cells())
