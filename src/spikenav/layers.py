@@ -153,7 +153,7 @@ class CostLayers:
         v = np.asarray(values, dtype=np.float64).reshape(-1)
         if v.shape != (self.n_edges,):
             raise LayerError(f"a layer has one value per edge ({self.n_edges}), got {v.shape[0]}")
-        if not np.all(np.isfinite(v)) or v.min() < COST_MIN or v.max() > COST_MAX:
+        if v.size and (not np.all(np.isfinite(v)) or v.min() < COST_MIN or v.max() > COST_MAX):
             raise LayerError("layer values must be finite and within [1, 10]")
         return v.copy()
 

@@ -47,10 +47,11 @@ MAX_JSON_DEPTH = 64
 #: Largest authors' network pickle read: the released 17 x 17 networks are 130 kB, a
 #: 200 x 200 one would be ~20 MB.
 MAX_PICKLE_BYTES = 32 << 20
-#: Objects a network pickle may build, as bytes of Python objects per byte of pickle: the
-#: released files need ~12 (measured by ``tests/test_hostile_pickle.py``); past 40 the
-#: unpickler stops, so no crafted pickle allocates more than ~40x its size.
-MAX_PICKLE_ALLOC_FACTOR = 40
+#: Objects a network pickle may build, as bytes of Python objects per byte of pickle (CPython
+#: object sizes, counted by the unpickler as it goes): the released files need 12 (tracemalloc
+#: measures a peak of 11x); past 30 the unpickler stops, so no crafted pickle allocates more
+#: than ~30x its size, whatever its opcodes.
+MAX_PICKLE_ALLOC_FACTOR = 30
 #: Deepest nesting of a TOML sweep SPEC (ours nest 3 deep); tomllib recurses.
 MAX_TOML_DEPTH = 32
 #: Largest sweep SPEC file (ours are a few hundred bytes).
