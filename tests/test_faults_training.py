@@ -120,7 +120,10 @@ def test_version_1_trial_store_is_upgraded(tmp_path):
     db.close()
     with TrialStore(path) as st:
         assert st.trials()[0]["faults"] == {} and st.summary()["trials"] == 1
-        assert st.get_meta("version") == 2 and st.integrity_check() == "ok"
+        assert st.get_meta("version") == 1  # opening (reading) never writes to the store
+        st.set_meta("note", "x")  # the first write upgrades it
+        assert st.trials()[0]["faults"] == {}
+        assert st.get_meta("version") == 3 and st.integrity_check() == "ok"
         assert st.db.execute("PRAGMA journal_mode").fetchone()[0] == "delete"
 
 

@@ -57,13 +57,13 @@ def run_sweep_report(args) -> int:
 
     sweep = Path(args.run)
     spec = load_spec(sweep / SPEC_FILE)
-    with SweepStore(sweep / STORE_FILE) as store:
+    with SweepStore(sweep / STORE_FILE, readonly=True) as store:
         cells = store.cells()
     if not cells:
         raise SpikenavError(f"{sweep} holds no finished cells yet; run `spikenav sweep ... --resume`")
     report = build_sweep_report(args.out, cells, list(spec.axes),
                                 settings={"sweep": str(sweep), "experiments": ", ".join(spec.experiments)})
-    total = len(spec.cells())
+    total = spec.n_cells
     if args.json:
         print_json({"report": str(report), "cells": len(cells), "total": total})
     else:

@@ -34,7 +34,7 @@ def run(args) -> int:
     check_output(args.out, inputs=[args.spec], kind="dir", option="--out")  # before the SPEC is even read
     check_scheduler(args.scheduler, args.workers)
     spec = load_spec(args.spec)
-    total = len(spec.cells())
+    total = spec.n_cells
     with progress_bar("sweep cells", total, enabled=not args.json) as update:
         outcome = run_sweep(spec, args.out, scheduler=args.scheduler, workers=args.workers, resume=args.resume,
                             on_cell=lambda done, n, cell: update(wall=f"{cell['wall_s']:.1f}s"))

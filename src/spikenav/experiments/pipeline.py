@@ -7,7 +7,6 @@ learning curve (Fig. 4) -> figures and the HTML report with ``results.json``.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 from typing import Callable
@@ -104,9 +103,9 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
     run = Path(run)
     if not (run / "model.npz").exists() or not (run / "config.json").exists():
         raise RunError(f"{run} is not a finished training run (no model.npz/config.json); run `spikenav train --out {run}`")
-    saved = json.loads((run / "config.json").read_text())
-    config = TrainConfig(**saved["config"])
-    calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
+    from ..io.runfolder import read_run_config
+
+    saved, config, calibration = read_run_config(run, TrainConfig, Calibration)  # checked, one-line errors
     model = load(run / "model.npz")
     from ..io.trialstore import TrialStore
 

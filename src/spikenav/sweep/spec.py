@@ -26,12 +26,14 @@ from __future__ import annotations
 import itertools
 import json
 import math
+import re
+import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import SpikenavError
-from ..limits import MAX_DELAY_RESOLUTION, MAX_ROUTES, MAX_TRIALS
+from ..limits import MAX_DELAY_RESOLUTION, MAX_ROUTES, MAX_SPEC_BYTES, MAX_SWEEP_CELLS, MAX_TOML_DEPTH, MAX_TRIALS
 
 #: Largest park a sweep cell simulates (grid x grid waypoints; the paper's park is 17 x 17).
 MAX_PARK_GRID = 101
@@ -165,6 +167,11 @@ class SweepSpec:
     settings: dict = field(default_factory=dict)
     text: str = ""
 
+    @property
+    def n_cells(self) -> int:
+        """Number of cells (the product of the axis lengths), without building them."""
+        return math.prod(len(v) for v in self.axes.values())
+
     def cells(self) -> list[Cell]:
         """Every combination of the axes (last axis varying fastest), numbered from 0."""
         names = list(self.axes)
@@ -196,10 +203,17 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
         Bad TOML, a missing ``[sweep]`` table, unknown keys, wrong types, empty axes, unknown
         experiments, planners or layers.
     """
+    if len(text) > MAX_SPEC_BYTES:
+        raise SpecError(f"{source} is {len(text)} characters, over the limit of {MAX_SPEC_BYTES}")
+    depth = toml_depth(text)
+    if depth > MAX_TOML_DEPTH:
+        raise SpecError(f"{source} nests {depth} levels deep, over the limit of {MAX_TOML_DEPTH}")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{source} is not valid TOML: {exc}") from None
+        raise SpecError(f"{source} is not valid TOML: {' '.join(str(exc).split())}") from None
+    except RecursionError:
+        raise SpecError(f"{source} nests too deeply") from None
     extra = [k for k in data if k != "sweep"]
     if extra:
         raise SpecError(f"{source}: unknown table or key {extra[0]!r} (everything goes under [sweep])")
@@ -226,6 +240,8 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
                 raise SpecError(f"axis {key} is a list of values, got {value!r}")
             if not value:
                 raise SpecError(f"axis {key} is empty")
+            if len(value) > MAX_SWEEP_CELLS:
+                raise SpecError(f"axis {key} has {len(value)} values, over the limit of {MAX_SWEEP_CELLS} cells")
             vals = [_check_value(key, v) for v in value]
             if len({json.dumps(v) for v in vals}) != len(vals):
                 raise SpecError(f"axis {key} repeats a value")
@@ -237,7 +253,10 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
         raise SpecError("[sweep] needs experiments = [...] (any of table2, table1, adaptation)")
     if not axes:
         raise SpecError(f"[sweep] names no axis; give at least one of {', '.join(AXES)}")
-    return SweepSpec(axes, experiments, settings, text)
+    spec = SweepSpec(axes, experiments, settings, text)
+    if spec.n_cells > MAX_SWEEP_CELLS:
+        raise SpecError(f"{source} has {spec.n_cells} cells, over the limit of {MAX_SWEEP_CELLS}")
+    return spec
 
 
 def load_spec(path: str | Path) -> SweepSpec:
@@ -258,9 +277,36 @@ def load_spec(path: str | Path) -> SweepSpec:
     """
     path = Path(path)
     try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise SpecError(f"no such SPEC file: {path}") from None
+    except OSError as exc:
+        raise SpecError(f"cannot read SPEC {path}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise SpecError(f"SPEC {path} is not a regular file")
+    if st.st_size > MAX_SPEC_BYTES:
+        raise SpecError(f"SPEC {path} is {st.st_size} bytes, over the limit of {MAX_SPEC_BYTES}")
+    try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise SpecError(f"no such SPEC file: {path}") from None
     except UnicodeDecodeError:
         raise SpecError(f"{path} is not UTF-8 text") from None
     return parse_spec(text, str(path))
+
+
+_TOML_STRING = re.compile(r'"""[\s\S]*?"""' r"|'''[\s\S]*?'''" r'|"(?:[^"\\\n]|\\.)*"' r"|'[^'\n]*'" r"|#[^\n]*")
+_TOML_BRACKET = re.compile(r"[\[\]{}]")
+
+
+def toml_depth(text: str) -> int:
+    """Deepest nesting of arrays and inline tables in TOML ``text`` (strings and comments
+    ignored), in linear time: :mod:`tomllib` recurses, so deep nesting is refused first."""
+    depth = deepest = 0
+    for m in _TOML_BRACKET.finditer(_TOML_STRING.sub("", text)):
+        if m.group() in "[{":
+            depth += 1
+            deepest = max(deepest, depth)
+        else:
+            depth = max(0, depth - 1)
+    return deepest

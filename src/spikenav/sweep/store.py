@@ -26,6 +26,8 @@ import sqlite3
 from pathlib import Path
 
 from ..errors import SpikenavError
+from ..io.jsonio import loads_bounded
+from ..limits import MAX_STORE_TEXT_BYTES
 
 FORMAT = "spikenav-sweep"
 SCHEMA_VERSION = 1
@@ -60,18 +62,25 @@ class SweepStore:
         The file holds something else or a newer schema.
     """
 
-    def __init__(self, path: str | Path):
+    def __init__(self, path: str | Path, readonly: bool = False):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.db = sqlite3.connect(str(self.path))
         try:
-            self.db.executescript(_SCHEMA)
-            with self.db:
-                self.db.execute("INSERT OR IGNORE INTO meta VALUES ('format', ?)", (FORMAT,))
-                self.db.execute("INSERT OR IGNORE INTO meta VALUES ('version', ?)", (str(SCHEMA_VERSION),))
+            if readonly:  # a reader (report) never writes into the file, nor creates it
+                self.db = sqlite3.connect(f"file:{self.path.resolve()}?mode=ro", uri=True)
+            else:
+                self.path.parent.mkdir(parents=True, exist_ok=True)
+                self.db = sqlite3.connect(str(self.path))
+        except sqlite3.Error as exc:
+            raise SweepStoreError(f"cannot open {self.path} ({exc})") from None
+        try:
+            if not readonly:
+                self.db.executescript(_SCHEMA)
+                with self.db:
+                    self.db.execute("INSERT OR IGNORE INTO meta VALUES ('format', ?)", (FORMAT,))
+                    self.db.execute("INSERT OR IGNORE INTO meta VALUES ('version', ?)", (str(SCHEMA_VERSION),))
             fmt = self.db.execute("SELECT value FROM meta WHERE key='format'").fetchone()[0]
             version = self.db.execute("SELECT value FROM meta WHERE key='version'").fetchone()[0]
-        except sqlite3.DatabaseError as exc:
+        except (sqlite3.DatabaseError, TypeError) as exc:  # TypeError: no format/version row
             self.db.close()
             raise SweepStoreError(f"{self.path} is not a sweep results store ({exc})") from None
         if fmt != FORMAT or version != str(SCHEMA_VERSION):
@@ -89,7 +98,16 @@ class SweepStore:
 
     def get_meta(self, key: str, default=None):
         row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
-        return default if row is None else json.loads(row[0])
+        return default if row is None else self._json(row[0], f"meta {key!r}")
+
+    def _json(self, text, where: str):
+        """Decode one stored JSON field (bounded); a corrupt one is a one-line :class:`SweepStoreError`."""
+        if not isinstance(text, (str, bytes)):
+            raise SweepStoreError(f"{self.path}: {where} holds {type(text).__name__} {text!r}, not JSON text")
+        try:
+            return loads_bounded(text, max_bytes=MAX_STORE_TEXT_BYTES, what=where)
+        except SpikenavError as exc:
+            raise SweepStoreError(f"{self.path}: {exc}") from None
 
     def set_meta(self, key: str, value) -> None:
         with self.db:
@@ -120,8 +138,19 @@ class SweepStore:
     def cells(self) -> list[dict]:
         """Finished cells in SPEC order: ``{key, position, params, results, run_id, wall_s, worker}``."""
         rows = self.db.execute("SELECT key, position, params, results, run_id, wall_s, worker FROM cells ORDER BY position")
-        return [{"key": k, "position": p, "params": json.loads(a), "results": json.loads(r), "run_id": rid,
-                 "wall_s": w, "worker": wk} for k, p, a, r, rid, w, wk in rows]
+        out = []
+        for k, p, a, r, rid, w, wk in rows:
+            where = f"cell {str(k)[:80]}"
+            params, results = self._json(a, f"{where} params"), self._json(r, f"{where} results")
+            if not isinstance(params, dict) or not isinstance(results, dict):
+                raise SweepStoreError(f"{self.path}: {where} params and results must be JSON objects")
+            if isinstance(p, bool) or not isinstance(p, int):
+                raise SweepStoreError(f"{self.path}: {where} position is {p!r}, not an integer")
+            if w is not None and (isinstance(w, bool) or not isinstance(w, (int, float))):
+                raise SweepStoreError(f"{self.path}: {where} wall_s is {w!r}, not a number")
+            out.append({"key": k, "position": p, "params": params, "results": results, "run_id": rid,
+                        "wall_s": w, "worker": wk})
+        return out
 
     def runs(self) -> list[dict]:
         rows = self.db.execute("SELECT run_id, started_at, finished_at, scheduler, workers, planned FROM runs ORDER BY run_id")
