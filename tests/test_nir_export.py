@@ -147,7 +147,9 @@ def test_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
         raise RuntimeError("disk on fire")
 
     monkeypatch.setattr(nir, "write", boom)
-    with pytest.raises(RuntimeError):
+    from spikenav.io.nir_export import NirExportError
+
+    with pytest.raises(NirExportError, match="disk on fire"):  # a typed error: one line in the CLI
         export_nir(model, path)
     assert path.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["m.nir"]

@@ -98,7 +98,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SpikenavError
-from .atomic import atomic_path
+from .atomic import write_bytes_atomic
 from ..swp.dynamics import DEFAULT_BETA
 
 #: NIR has no sparse Linear: the two one-hot matrices are dense ``n × m``. Refuse beyond this
@@ -240,11 +240,22 @@ def export_nir(model, path, layers=None, delay_resolution: int = 1, dt: float = 
     NirExportError
         As :func:`to_nir`, or when the file cannot be written.
     """
+    import io
+
     nir = require_nir()
     graph = to_nir(model, layers=layers, delay_resolution=delay_resolution, dt=dt)
+    # HDF5 writes into memory (h5py's file-like driver), never into the file system: a full
+    # disk cannot crash the HDF5 library or make it print its error stack. The bytes are then
+    # written atomically, which reports a full disk as one line and leaves no temporary file.
+    buf = io.BytesIO()
     try:
-        with atomic_path(path) as tmp:
-            nir.write(tmp, graph)
+        nir.write(buf, graph)
+    except (OSError, ValueError, RuntimeError, TypeError) as exc:
+        raise NirExportError(f"cannot encode the NIR graph for {path}: {exc}") from None
+    try:
+        write_bytes_atomic(path, buf.getvalue())
+    except SpikenavError:
+        raise
     except OSError as exc:
         raise NirExportError(f"cannot write {path}: {exc.strerror or exc}") from None
     return graph
