@@ -320,6 +320,7 @@ def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, fault
     store = TrialStore(run / "trials.sqlite")
     try:
         if saved is not None:
+            store.check()  # a corrupt row fails the resume now, before any trial runs
             truth = load_truth(run, world.graph.n_edges)
             # The newest checkpoint the store covers: trials after it re-run identically.
             ck = latest_checkpoint(run, at_most=store.last_trial())

@@ -7,7 +7,6 @@ split by source nodes into tasks, with the same numbers whatever the scheduler.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from ..cli import int_in_range, print_json
@@ -121,7 +120,10 @@ def run_routes(args) -> int:
         raise RunError(f"{run} is not a finished training run (no model.npz/config.json)")
     if args.routes < 1:
         raise RunError("--routes must be >= 1")
-    config = TrainConfig(**json.loads((run / "config.json").read_text())["config"])
+    from ..io.runfolder import read_run_config
+    from ..layers import Calibration
+
+    _, config, _ = read_run_config(run, TrainConfig, Calibration)  # checked: one-line errors
     model = load(run / "model.npz")
     world, _ = _start_world(config)
     rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])

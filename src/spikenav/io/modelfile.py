@@ -144,8 +144,10 @@ def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, kinds: str
                 shape, fortran, dtype = np.lib.format.read_array_header_2_0(fh, max_header_size=MAX_NPY_HEADER_BYTES)
             else:
                 raise ValueError(f"unsupported .npy version {version}")
-        except (ValueError, SyntaxError, TypeError, OverflowError, EOFError, RecursionError) as exc:
-            raise ModelFileError(f"{path}: {name} has no valid .npy header ({one_line(exc)})") from None
+        except ModelFileError:
+            raise
+        except Exception as exc:  # numpy parses the (size-bounded) header with ast; any failure means garbage
+            raise ModelFileError(f"{path}: {name} has no valid .npy header ({type(exc).__name__}: {one_line(exc)})") from None
         if dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None or dtype.kind not in kinds \
                 or dtype.itemsize > 8:
             raise ModelFileError(f"{path}: {name} has dtype {dtype}, not a plain number type")

@@ -261,6 +261,21 @@ class TrialStore:
         cur = self.db.execute(f"SELECT trial, {select} FROM trials ORDER BY trial")
         return [self._decode.row(("trial", *TRIAL_FIELDS), row) for row in cur.fetchall()]
 
+    def check(self) -> int:
+        """Decode every row (trials, visits, meta) against the schema; returns the number of trials.
+
+        Raises
+        ------
+        TrialStoreError
+            The first corrupt row, by trial and column.
+        """
+        for (key,) in self.db.execute("SELECT key FROM meta").fetchall():
+            if key not in ("format", "version"):
+                self.get_meta(key)
+        self.fault_totals()
+        self.visits()
+        return len(self.trials())
+
     def last_trial(self) -> int:
         """Number of the last trial stored (0 when none)."""
         return int(self.db.execute("SELECT COALESCE(MAX(trial), 0) FROM trials").fetchone()[0])

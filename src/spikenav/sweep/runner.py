@@ -109,7 +109,9 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str = "local", worker
     cells = spec.cells()
     experiments = list(spec.experiments)
     with SweepStore(out / STORE_FILE) as store:
-        store.set_meta("spec", spec.canonical())
+        store.cells()  # a corrupt store fails here, before anything is written to it
+        if store.get_meta("spec") != spec.canonical():
+            store.set_meta("spec", spec.canonical())
         done = store.done_keys()
         missing = [c for c in cells if c.key not in done]
         label = "client" if client is not None else scheduler

@@ -300,13 +300,21 @@ _TOML_BRACKET = re.compile(r"[\[\]{}]")
 
 
 def toml_depth(text: str) -> int:
-    """Deepest nesting of arrays and inline tables in TOML ``text`` (strings and comments
-    ignored), in linear time: :mod:`tomllib` recurses, so deep nesting is refused first."""
+    """Deepest nesting in TOML ``text``, in linear time, strings and comments ignored: arrays
+    and inline tables (``tomllib`` recurses into them) and dotted keys or table headers
+    (``a.b.c = 1``; ``tomllib`` is quadratic in their length: a 50 000-part key took 3 GB)."""
+    stripped = _TOML_STRING.sub('""', text)
     depth = deepest = 0
-    for m in _TOML_BRACKET.finditer(_TOML_STRING.sub("", text)):
+    for m in _TOML_BRACKET.finditer(stripped):
         if m.group() in "[{":
             depth += 1
             deepest = max(deepest, depth)
         else:
             depth = max(0, depth - 1)
+    for m in _TOML_KEY.finditer(stripped):
+        deepest = max(deepest, m.group().count(".") + 1)
     return deepest
+
+
+#: A key before ``=`` (possibly dotted), or a table header: where dotted keys live.
+_TOML_KEY = re.compile(r"[^=,{}\[\]\n]*=|^[ \t]*\[\[?[^\]\n]*\]", re.MULTILINE)
