@@ -1,0 +1,88 @@
+"""Fork server for the fuzz test: runs ``spikenav`` command lines in forked, limited children.
+
+Started as ``python tests/fuzz_server.py``; imports the CLI and its heavy modules once, then
+reads one JSON request per line on stdin (``{"argv": [...], "cwd": DIR, "as_bytes": N}``).
+For each it forks a child that caps its address space (``RLIMIT_AS``), points stderr at a
+file, runs :func:`spikenav.cli.main` and exits with its code. The parent waits with
+``os.wait4`` and answers one JSON line: exit code (a negative number is the signal that
+killed the child, -11 a segfault), the child's peak RSS in bytes, its wall time, its stderr.
+Forking keeps an example at tens of milliseconds instead of a second of imports, while each
+input still runs in its own process, so a crash or a blow-up is measured, never fatal.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import signal
+import sys
+import tempfile
+import time
+
+
+def _warm_up() -> None:
+    import spikenav.cli  # noqa: F401
+    from spikenav.cli import build_parser
+
+    build_parser()  # imports every command module
+    import scipy.sparse.csgraph  # noqa: F401
+
+    import spikenav.io.legacy  # noqa: F401
+    import spikenav.io.modelfile  # noqa: F401
+    import spikenav.io.routes  # noqa: F401
+    import spikenav.model  # noqa: F401
+    import spikenav.sweep  # noqa: F401
+
+
+def _child(argv, cwd, as_bytes, err_path, timeout) -> None:
+    try:
+        signal.alarm(int(timeout))  # a hang ends as SIGALRM (exit code -14), reported as a failure
+        resource.setrlimit(resource.RLIMIT_AS, (as_bytes, as_bytes))
+        os.chdir(cwd)
+        fd = os.open(err_path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        os.dup2(fd, 2)
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)
+        sys.stdout = open(1, "w", closefd=False)
+        sys.stderr = open(2, "w", closefd=False)
+        from spikenav.cli import main
+
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse
+            code = exc.code if isinstance(exc.code, int) else 2
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(int(code or 0))
+    except BaseException:  # anything escaping main is a failure the test reports
+        import traceback
+
+        traceback.print_exc()
+        sys.stderr.flush()
+        os._exit(99)
+
+
+def main() -> None:
+    _warm_up()
+    base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+    print(json.dumps({"ready": True, "parent_rss": base}), flush=True)
+    for line in sys.stdin:
+        req = json.loads(line)
+        with tempfile.NamedTemporaryFile(prefix="fuzz_err_", delete=False) as tmp:
+            err_path = tmp.name
+        t0 = time.monotonic()
+        pid = os.fork()
+        if pid == 0:
+            _child(req["argv"], req["cwd"], int(req["as_bytes"]), err_path, req.get("timeout", 60))
+        _, status, usage = os.wait4(pid, 0)
+        wall = time.monotonic() - t0
+        with open(err_path, errors="replace") as fh:
+            err = fh.read()
+        os.unlink(err_path)
+        print(json.dumps({"code": os.waitstatus_to_exitcode(status), "rss": usage.ru_maxrss * 1024,
+                          "wall": wall, "stderr": err[-4000:]}), flush=True)
+
+
+if __name__ == "__main__":
+    main()
