@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from .world import make_world
+from . import make_world
 
 
 def random_walk(graph, start: int, n_steps: int, rng: np.random.Generator) -> list[int]:

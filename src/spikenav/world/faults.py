@@ -17,7 +17,8 @@ The draws come from the world's own ``np.random.Generator``, so a run with fault
 reproducible by its seed; a kind with rate 0 draws nothing, so a run without faults is
 bit-identical to one from before faults existed.
 
-How the robot copes (in :func:`spikenav.world.kernels.run_leg`, counted per leg):
+How the robot copes (in :mod:`spikenav.robot.sensing` and :mod:`spikenav.robot.obstacles`,
+the same code for every world and every recording; counted per leg):
 
 * ``gps_held``: a non-finite fix is dropped; the estimate runs on odometry, the last good
   fix is kept;
@@ -41,12 +42,12 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
+from ..robot.state import HANDLED_KINDS
 from .config import WorldConfigError
 
 #: Fault kinds, in the order of their counters.
 FAULT_KINDS = ("gps_dropout", "gps_jump", "imu_spike", "lidar_missing", "lidar_zero", "current_spike")
-#: What the robot did about them, in the order of their counters (after the kinds).
-HANDLED_KINDS = ("gps_held", "gps_rejected", "imu_held", "lidar_held", "current_held")
+#: What the robot did about them (:data:`spikenav.robot.state.HANDLED_KINDS`), after the kinds.
 #: Every counter a leg reports: the faults injected, then the readings handled.
 COUNTERS = FAULT_KINDS + HANDLED_KINDS
 
@@ -55,10 +56,11 @@ F_GPS_DROPOUT, F_GPS_JUMP, F_GPS_JUMP_M, F_IMU_SPIKE, F_IMU_SPIKE_RAD = range(5)
 F_LIDAR_MISSING, F_LIDAR_ZERO, F_CURRENT_SPIKE, F_CURRENT_SPIKE_A = range(5, 9)
 N_FAULT_PARAMS = 9
 
-# ---- counter indices (same order as COUNTERS)
-(C_GPS_DROPOUT, C_GPS_JUMP, C_IMU_SPIKE, C_LIDAR_MISSING, C_LIDAR_ZERO, C_CURRENT_SPIKE,
- C_GPS_HELD, C_GPS_REJECTED, C_IMU_HELD, C_LIDAR_HELD, C_CURRENT_HELD) = range(11)
-N_COUNTERS = 11
+# ---- injected-fault counter indices (same order as FAULT_KINDS); the robot counts what it
+# handled in its own vector (spikenav.robot.state.H_*)
+C_GPS_DROPOUT, C_GPS_JUMP, C_IMU_SPIKE, C_LIDAR_MISSING, C_LIDAR_ZERO, C_CURRENT_SPIKE = range(6)
+N_FAULT_COUNTERS = 6
+N_COUNTERS = N_FAULT_COUNTERS + len(HANDLED_KINDS)
 
 
 class FaultConfigError(WorldConfigError):
@@ -188,9 +190,12 @@ PRESETS = {
 }
 
 
-def counts_dict(counters: np.ndarray) -> dict[str, int]:
-    """Counter vector (indices ``C_*``) as ``{name: count}`` over :data:`COUNTERS`."""
-    return {name: int(counters[i]) for i, name in enumerate(COUNTERS)}
+def counts_dict(faults: np.ndarray, handled: np.ndarray) -> dict[str, int]:
+    """Injected-fault counters (indices ``C_*``) and the robot's handled-reading counters as
+    ``{name: count}`` over :data:`COUNTERS`."""
+    out = {name: int(faults[i]) for i, name in enumerate(FAULT_KINDS)}
+    out.update({name: int(handled[i]) for i, name in enumerate(HANDLED_KINDS)})
+    return out
 
 
 def add_counts(total: dict[str, int], more: dict[str, int]) -> dict[str, int]:

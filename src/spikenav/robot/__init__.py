@@ -1,0 +1,13 @@
+"""The robot, written once for every world: waypoint controller and measurement pipeline.
+
+Timestamped readings go in (fixes, IMU, LiDAR scans, driver currents, wheel odometry, control
+ticks), per-leg readings come out (current, obstacle, slope; reached or timed out). The
+simulated park calls the compiled handlers tick by tick (:mod:`spikenav.world.leg`); recorded
+drives go through the same handlers from typed message streams (:mod:`spikenav.robot.streams`).
+See ``docs/robot.md``.
+"""
+
+from .legs import DriveResult, LegReading, summarize_legs
+from .params import RobotConfig, RobotConfigError
+
+__all__ = ["DriveResult", "LegReading", "RobotConfig", "RobotConfigError", "summarize_legs"]

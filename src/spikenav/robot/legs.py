@@ -1,0 +1,162 @@
+"""One waypoint leg: its accumulators while driving, and the readings it ends with.
+
+Accumulator vector ``L`` (zeroed by :func:`start_leg` at the start of each leg):
+
+* ``L_TICKS``: control ticks; ``L_OBS``: ticks with an obstacle in view;
+* ``L_CUR``, ``L_NCUR``: sum and count of current readings (``min(left, right)``);
+* ``L_SLOPE``, ``L_NSLOPE``: sum and count of ``|pitch| + |roll|`` readings;
+* ``L_REACHED``: 1 once the waypoint is reached.
+
+The leg's readings are the means (current: per driver message; slope: per IMU message; obstacle:
+share of control ticks with an obstacle in view), see :class:`LegReading`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from numba import njit
+
+L_TICKS, L_OBS, L_CUR, L_NCUR, L_SLOPE, L_NSLOPE, L_REACHED = range(7)
+N_LEG = 7
+
+
+@njit(cache=True)
+def clear_leg(L):
+    """Zero the accumulators."""
+    for k in range(L.shape[0]):
+        L[k] = 0.0
+
+
+@dataclass
+class LegReading:
+    """Raw measures of one waypoint leg (before calibration): what the robot learns from.
+
+    Attributes
+    ----------
+    node, from_node : int
+        Waypoint entered and the waypoint the leg started from.
+    seconds : float
+        Time of the leg (``ticks * dt`` in the simulator, stamps in a recording).
+    ticks : int
+        Control ticks.
+    current_mean_A : float
+        Mean of ``min(left, right)`` driver current over the driver messages (NaN: none).
+    charge_As : float
+        Current sum times the control period (the simulator's charge drawn).
+    obstacle_ticks : int
+        Ticks with an obstacle (a run of LiDAR hits) in view.
+    obstacle_fraction : float
+        ``obstacle_ticks / ticks``.
+    slope_mean_rad, slope_sum_rad : float
+        Mean and sum of ``|pitch| + |roll|`` IMU readings.
+    slope_readings : int
+        Number of IMU readings summed.
+    reached : bool
+        False when the leg timed out (the measures cover the time spent).
+    faults : dict
+        Sensor faults injected on this leg (simulator) and readings the robot held or rejected.
+    """
+
+    node: int
+    from_node: int
+    seconds: float
+    ticks: int
+    current_mean_A: float
+    charge_As: float
+    obstacle_ticks: int
+    obstacle_fraction: float
+    slope_mean_rad: float
+    slope_sum_rad: float
+    slope_readings: int
+    reached: bool
+    faults: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """Plain dict of the fields."""
+        return asdict(self)
+
+    @classmethod
+    def from_accumulators(cls, node: int, from_node: int, L: np.ndarray, dt: float,
+                          seconds: float | None = None) -> "LegReading":
+        """The readings of a finished leg from its accumulators (``seconds`` defaults to ``ticks * dt``)."""
+        ticks = int(L[L_TICKS])
+        nan = float("nan")
+        ncur, nslope = int(L[L_NCUR]), int(L[L_NSLOPE])
+        return cls(
+            node=int(node), from_node=int(from_node), seconds=ticks * dt if seconds is None else float(seconds),
+            ticks=ticks, current_mean_A=float(L[L_CUR] / ncur) if ncur else nan, charge_As=float(L[L_CUR] * dt),
+            obstacle_ticks=int(L[L_OBS]), obstacle_fraction=float(L[L_OBS] / ticks) if ticks else nan,
+            slope_mean_rad=float(L[L_SLOPE] / nslope) if nslope else nan, slope_sum_rad=float(L[L_SLOPE]),
+            slope_readings=nslope, reached=bool(L[L_REACHED] > 0.5),
+        )
+
+
+def summarize_legs(legs) -> dict:
+    """Table I style totals of a path: charge, mean current, obstacle percentage, slope.
+
+    Parameters
+    ----------
+    legs : sequence of LegReading
+
+    Returns
+    -------
+    dict
+        ``charge_As`` (total), ``mean_current_A`` (charge / time), ``obstacle_pct`` (obstacle
+        ticks / ticks * 100), ``slope_deg`` (mean |pitch|+|roll| over all readings, degrees),
+        ``seconds`` and ``ticks``.
+    """
+    ticks = sum(v.ticks for v in legs)
+    secs = sum(v.seconds for v in legs)
+    charge = sum(v.charge_As for v in legs)
+    n_slope = sum(v.slope_readings for v in legs)
+    return {
+        "charge_As": float(charge),
+        "mean_current_A": float(charge / secs) if secs > 0 else float("nan"),
+        "obstacle_pct": 100.0 * sum(v.obstacle_ticks for v in legs) / ticks if ticks else float("nan"),
+        "slope_deg": math.degrees(sum(v.slope_sum_rad for v in legs) / n_slope) if n_slope else float("nan"),
+        "seconds": float(secs),
+        "ticks": int(ticks),
+    }
+
+
+@dataclass
+class DriveResult:
+    """Outcome of driving a path (``World.drive`` and every other world's drive).
+
+    Attributes
+    ----------
+    visits : list of LegReading
+        One per waypoint entered (attempted), in order, not including the start.
+    timed_out : bool
+        True when a waypoint was not reached in time; the drive stopped there.
+    timeout_node : int or None
+        The waypoint that was not reached.
+    end_node : int
+        Where the robot is now (the previous waypoint after a timeout).
+    seconds : float
+        Seconds spent, including the drive back after a timeout.
+    start_node : int
+        Where the drive began.
+    """
+
+    visits: list = field(default_factory=list)
+    timed_out: bool = False
+    timeout_node: int | None = None
+    end_node: int = -1
+    seconds: float = 0.0
+    start_node: int = -1
+
+    def to_dict(self) -> dict:
+        """Plain dict (visits as dicts)."""
+        return asdict(self)
+
+    def fault_counts(self) -> dict[str, int]:
+        """Fault and handling counters summed over the legs (``{}`` for a drive of no legs)."""
+        total: dict[str, int] = {}
+        for v in self.visits:
+            for k, n in v.faults.items():
+                total[k] = int(total.get(k, 0)) + int(n)
+        return total

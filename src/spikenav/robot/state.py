@@ -1,0 +1,65 @@
+"""The robot's memory as one float vector, and the counters of readings it handled.
+
+Indices of the state vector ``R`` (one per robot; :func:`new_state`):
+
+* position estimate ``EX, EY`` (local east/north metres), the heading reading in use ``PSIM``
+  and the guarded tilt readings of the last IMU message ``PM`` (pitch, nose up) and ``RM`` (roll);
+* controller: ``MODE`` (rotate / drive), ``AVOID`` (ticks of straight driving left after a
+  blockage), ``ADIR`` (turn direction while blocked), ``WASBLK``;
+* memory for bad readings: the last accepted fix ``LGX, LGY`` and its age ``LGAGE``, the last
+  heading reading ``HPREV`` and turn command ``WCMD`` (the gyro prediction), the last good tilt
+  ``LPITCH, LROLL`` and current ``LCUR``, the last good scan's verdict ``HIN`` (obstacle in
+  view), ``HBLK`` (blocked), ``HSIDE`` (which side).
+
+Counters of handled readings (vector ``hc``, :data:`HANDLED_KINDS`): a fix dropped (non-finite)
+or rejected (jump), an IMU or current reading held, a scan held (missing or all zero).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+EX, EY, PSIM, PM, RM, MODE, AVOID, ADIR, WASBLK, LGX, LGY, LGAGE, HPREV, WCMD, LPITCH, LROLL, LCUR, HIN, HBLK, \
+    HSIDE = range(20)
+N_RSTATE = 20
+ROTATE, DRIVE = 0.0, 1.0
+
+#: What the robot did about bad readings, in the order of the ``hc`` counters.
+HANDLED_KINDS = ("gps_held", "gps_rejected", "imu_held", "lidar_held", "current_held")
+H_GPS_HELD, H_GPS_REJECTED, H_IMU_HELD, H_LIDAR_HELD, H_CURRENT_HELD = range(5)
+N_HANDLED = 5
+
+
+def new_state() -> np.ndarray:
+    """A zeroed robot state (estimate at the origin, rotate mode, empty memory)."""
+    return np.zeros(N_RSTATE)
+
+
+@njit(cache=True)
+def set_pose(R, ex, ey, heading):
+    """Put the robot's estimate at (ex, ey) facing ``heading`` (a reset, a carry, ROS ``initialpose``).
+
+    The reading memory restarts from this pose (last good fix here, age 0, no turn command) and
+    the controller restarts in rotate mode; the held tilt, current and scan verdict are kept.
+    """
+    R[EX] = ex
+    R[EY] = ey
+    R[MODE] = ROTATE
+    R[AVOID] = 0.0
+    R[WASBLK] = 0.0
+    R[LGX] = ex
+    R[LGY] = ey
+    R[LGAGE] = 0.0
+    R[HPREV] = heading
+    R[WCMD] = 0.0
+
+
+@njit(cache=True)
+def restart_memory(R, heading):
+    """Restart only the reading memory from the current estimate (old states without one)."""
+    R[LGX] = R[EX]
+    R[LGY] = R[EY]
+    R[LGAGE] = 0.0
+    R[HPREV] = heading
+    R[WCMD] = 0.0
