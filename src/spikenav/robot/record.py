@@ -15,6 +15,7 @@ import numpy as np
 
 from ..world import indices as K
 from .state import EX, EY, HPREV
+from .units import rpy_from_quats
 from .streams import (CmdStream, CurrentStream, FixStream, ImuStream, OdomStream, PlanStream, PoseStream, ScanStream,
                       Streams)
 
@@ -55,7 +56,7 @@ class StreamRecorder:
                 self.clock_ns += int(round(gap * 1e9))
             self._t_world = world.sim_time_s
             R = world._R
-            self._poses.append((self.clock_ns, float(R[EX]), float(R[EY]), float(R[HPREV])))
+            self._poses.append((self.clock_ns, float(R[EX]), float(R[EY]), float(R[HPREV]), *world.pose_quat))
         elif event == "leg":
             world, _a, _b, _t0, visit = data
             self._leg(visit.ticks)
@@ -76,7 +77,7 @@ class StreamRecorder:
         ranges[tp[ok, K.TP_SCAN] == K.SCAN_ZERO] = 0.0
         fix = tp[:, K.TP_FIX] > 0.5
         self._parts.append({
-            "imu": (t, tp[:, K.TP_ROLL].copy(), tp[:, K.TP_PITCH].copy(), tp[:, K.TP_YAW].copy()),
+            "imu": (t, tp[:, K.TP_QX:K.TP_QW + 1].copy()),
             "scan": (t[ok], ranges),
             "fix": (t[fix], tp[fix, K.TP_FX].copy(), tp[fix, K.TP_FY].copy()),
             "cmd": (t, tp[:, K.TP_V].copy(), tp[:, K.TP_W].copy()),
@@ -95,12 +96,12 @@ class StreamRecorder:
     def streams(self) -> Streams:
         """Everything recorded so far."""
         nb = self._ranges.shape[1]
-        poses = np.asarray(self._poses, dtype=object).reshape(-1, 4)
+        poses = np.asarray(self._poses, dtype=object).reshape(-1, 8)
+        rpy = rpy_from_quats(self.imu_quats(), False)
         plan_nodes = [n for _, n in self._plans]
         offsets = np.concatenate([[0], np.cumsum([len(n) for n in plan_nodes], dtype=np.int64)]).astype(np.int64)
         return Streams(
-            imu=ImuStream(t=self._cat("imu", 0, np.int64), roll=self._cat("imu", 1), pitch=self._cat("imu", 2),
-                          yaw=self._cat("imu", 3)),
+            imu=ImuStream(t=self._cat("imu", 0, np.int64), roll=rpy[:, 0], pitch=rpy[:, 1], yaw=rpy[:, 2]),
             scan=ScanStream(t=self._cat("scan", 0, np.int64), ranges=self._cat("scan", 1, np.float32, nb)),
             fix=FixStream(t=self._cat("fix", 0, np.int64), x=self._cat("fix", 1), y=self._cat("fix", 2)),
             cmd=CmdStream(t=self._cat("cmd", 0, np.int64), v=self._cat("cmd", 1), w=self._cat("cmd", 2)),
@@ -112,6 +113,14 @@ class StreamRecorder:
             plan=PlanStream(t=np.asarray([t for t, _ in self._plans], np.int64), offsets=offsets,
                             nodes=np.asarray([v for n in plan_nodes for v in n], np.int64)),
         )
+
+    def imu_quats(self) -> np.ndarray:
+        """(n, 4) orientation quaternions (x, y, z, w) the simulated IMU reported."""
+        return self._cat("imu", 1, np.float64, 4).reshape(-1, 4)
+
+    def pose_quats(self) -> np.ndarray:
+        """(n, 4) heading quaternions of the pose messages."""
+        return np.asarray([p[4:] for p in self._poses], np.float64).reshape(-1, 4)
 
     def estimates(self) -> tuple[np.ndarray, np.ndarray]:
         """(t_ns, (n, 3) x, y, heading) of the robot's own estimate after each tick."""

@@ -8,7 +8,9 @@ estimate and measures, and its controller returns the command; the world then mo
 consumes those and decides whether the leg is over. All randomness comes from the one
 ``np.random.Generator`` passed in, in a fixed order, so one seed makes runs bit-identical.
 
-When ``tape`` has rows, every tick's raw sensor outputs, command, estimate and true pose are
+The sensors report what the real messages carry: the IMU an orientation quaternion (read back
+through :mod:`spikenav.robot.units`), the drivers float32 currents, so a recorded drive replays
+bit for bit. When ``tape`` has rows, every tick's raw sensor outputs, command, estimate and true pose are
 written to it (and each beam's nearest return to ``ranges``) so the leg can be recorded as
 messages (:mod:`spikenav.robot.record`).
 """
@@ -24,6 +26,7 @@ from ..robot.controller import GOING, control, leg_status, start_leg
 from ..robot.legs import L_CUR, L_OBS, L_SLOPE, L_TICKS, N_LEG
 from ..robot.obstacles import on_scan, on_scan_lost
 from ..robot.sensing import on_current, on_fix, on_imu, on_odom, wrap
+from ..robot.units import quat_from_rpy, rpy_from_quat
 from ..robot.state import DRIVE, EX, EY, MODE, N_HANDLED, N_RSTATE, PSIM, restart_memory
 from .faults import (C_CURRENT_SPIKE, C_GPS_DROPOUT, C_GPS_JUMP, C_IMU_SPIKE, C_LIDAR_MISSING, C_LIDAR_ZERO,
                      F_CURRENT_SPIKE, F_CURRENT_SPIKE_A, F_GPS_DROPOUT, F_GPS_JUMP, F_GPS_JUMP_M, F_IMU_SPIKE,
@@ -31,8 +34,8 @@ from .faults import (C_CURRENT_SPIKE, C_GPS_DROPOUT, C_GPS_JUMP, C_IMU_SPIKE, C_
 from .indices import (CLOSE_R, DT, GEX, GEY, GPS_PERIOD, GPS_SIG, GPS_TAU, GPS_WHITE, I_IDLE, I_SPEED, IMU_HEAD,
                       IMU_TILT, K_F, MG2, N_BEAMS, N_WSTATE, NOISE, PED_R, PSI, R_ROBOT, REGEN, S_CRR, S_INOISE,
                       S_ROUGH, S_SPEEDF, SCAN_MISSING, SCAN_ZERO, SCRUB, SPEED, T, TICK, TP_EX, TP_EY, TP_FIX,
-                      TP_FX, TP_FY, TP_IL, TP_IR, TP_ODO, TP_PITCH, TP_PSI, TP_PSIM, TP_ROLL, TP_SCAN, TP_V, TP_W,
-                      TP_X, TP_Y, TP_YAW, TRACK, VPREV, W_INPLACE, WHEELBASE, X, Y)
+                      TP_FX, TP_FY, TP_IL, TP_IR, TP_ODO, TP_PSI, TP_PSIM, TP_QW, TP_QX, TP_QY, TP_QZ, TP_SCAN, TP_V, TP_W,
+                      TP_X, TP_Y, TRACK, VPREV, W_INPLACE, WHEELBASE, X, Y)
 from .lidar import cast_circle, cast_ground
 from .pedestrians import init_pedestrians, move_pedestrians
 from .terrain_kernels import height, surface_at
@@ -108,10 +111,14 @@ def run_leg(W, P, R, RP, L, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, c
                 rm += spike
             else:
                 psim += spike
+        # the IMU driver reports an orientation quaternion; the robot reads it back (robot.units)
+        qx, qy, qz, qw = quat_from_rpy(rm, -pm, psim)
         if rec:
-            tape[k_tick, TP_PITCH] = pm
-            tape[k_tick, TP_ROLL] = rm
-            tape[k_tick, TP_YAW] = psim
+            tape[k_tick, TP_QX] = qx
+            tape[k_tick, TP_QY] = qy
+            tape[k_tick, TP_QZ] = qz
+            tape[k_tick, TP_QW] = qw
+        rm, pm, psim = rpy_from_quat(qx, qy, qz, qw)
         on_imu(R, RP, L, hc, dt, pm, rm, psim)
         # -- LiDAR
         scan_state = 0
@@ -229,6 +236,8 @@ def run_leg(W, P, R, RP, L, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, c
             i_l += spike  # a spike on the bridge's reading: both drivers' values move
             i_r += spike
             fc[C_CURRENT_SPIKE] += 1
+        i_l = float(np.float32(i_l))  # jackal_msgs/DriveFeedback.current is a float32
+        i_r = float(np.float32(i_r))
         on_current(R, RP, L, hc, i_l, i_r)
         # -- wheel odometry (the wheels stall against a bench, spin in roots)
         odo_v = 0.0 if stall else v

@@ -31,6 +31,7 @@ from ..robot import state as RS
 from ..robot.controller import REACHED
 from ..robot.legs import N_LEG, DriveResult, LegReading
 from ..robot.params import RobotConfig
+from ..robot.units import yaw_of, yaw_quat
 from . import indices as K
 from .calibration import CalibrationMixin
 from .config import SURFACES, WorldConfig, WorldConfigError, WorldError
@@ -102,6 +103,7 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         #: Called with (event, data) as the robot is placed and as each leg is driven; see
         #: :class:`spikenav.robot.record.LegTape` (None: nothing is recorded).
         self.recorder = None
+        self.pose_quat = (0.0, 0.0, 0.0, 1.0)
         self._rebuild_scenario()
         self.robot_node = -1
         self.reset()
@@ -240,7 +242,7 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         W[K.X], W[K.Y] = self._node_xy[node]
         W[K.PSI] = self.rng.uniform(-math.pi, math.pi)
         W[K.GEX], W[K.GEY] = self.rng.normal(0.0, self.config.gps_sigma_m, 2)
-        RS.set_pose(R, W[K.X] + W[K.GEX], W[K.Y] + W[K.GEY], W[K.PSI])
+        self._place(W[K.X] + W[K.GEX], W[K.Y] + W[K.GEY], W[K.PSI])
         if len(self._peds):
             lo, hi = self.config.pedestrian_speed_mps
             init_pedestrians(self._peds, self.layout.road_cum, float(lo), float(hi), self._ped_lateral(), self.rng)
@@ -306,12 +308,18 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         return res
 
     def _teleport(self, node: int, add_time: bool = True) -> None:
-        W, R = self._W, self._R
+        W = self._W
         if add_time:
             W[K.T] += math.hypot(W[K.X] - self._node_xy[node, 0], W[K.Y] - self._node_xy[node, 1]) / self.config.speed_mps
         W[K.X], W[K.Y] = self._node_xy[node]
         W[K.VPREV] = 0.0
-        RS.set_pose(R, W[K.X] + W[K.GEX], W[K.Y] + W[K.GEY], W[K.PSI])
+        self._place(W[K.X] + W[K.GEX], W[K.Y] + W[K.GEY], W[K.PSI])
         self.robot_node = node
         if self.recorder is not None:
             self.recorder("pose", self)
+
+    def _place(self, ex: float, ey: float, heading: float) -> None:
+        # The robot is told where it was put as a pose message would tell it (the heading as
+        # a quaternion, read back by the robot), so a recording replays bit for bit.
+        self.pose_quat = yaw_quat(heading)
+        RS.set_pose(self._R, ex, ey, yaw_of(self.pose_quat))

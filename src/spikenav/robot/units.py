@@ -1,0 +1,73 @@
+"""Conversions between ROS message fields and robot units, compiled so every path agrees bit for bit.
+
+The simulated IMU reports its orientation as a quaternion and the drivers report float32
+currents, like the real messages; the robot reads them through these functions in-process and
+from a bag alike, so a recorded drive replays with the very same floats.
+
+ROS (REP 103) body axes: x forward, y left, z up; pitch about y is positive nose *down*. Robot
+units: pitch positive nose up (:mod:`spikenav.robot.streams`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def quat_from_rpy(roll, pitch_ros, yaw):
+    """(x, y, z, w) of the ZYX rotation roll, pitch (REP 103), yaw."""
+    cr = math.cos(0.5 * roll)
+    sr = math.sin(0.5 * roll)
+    cp = math.cos(0.5 * pitch_ros)
+    sp = math.sin(0.5 * pitch_ros)
+    cy = math.cos(0.5 * yaw)
+    sy = math.sin(0.5 * yaw)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy)
+
+
+@njit(cache=True)
+def rpy_from_quat(x, y, z, w):
+    """(roll, pitch nose-up, yaw) in robot units from an orientation quaternion."""
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    s = 2.0 * (w * y - z * x)
+    if s > 1.0:
+        s = 1.0
+    elif s < -1.0:
+        s = -1.0
+    pitch_ros = math.asin(s)
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, -pitch_ros, yaw
+
+
+@njit(cache=True)
+def rpy_from_quats(q, upside_down):
+    """(n, 3) roll, pitch (nose up), yaw from (n, 4) quaternions x, y, z, w.
+
+    ``upside_down``: the IMU is mounted upside down (the paper's Jackal): roll reads about
+    +/-pi on flat ground and is shifted by pi.
+    """
+    out = np.empty((q.shape[0], 3))
+    for k in range(q.shape[0]):
+        r, p, y = rpy_from_quat(q[k, 0], q[k, 1], q[k, 2], q[k, 3])
+        if upside_down:  # rotated pi about the forward axis: roll shifted by pi, pitch and yaw mirrored
+            r = (r + 2.0 * math.pi) % (2.0 * math.pi) - math.pi
+            p = -p
+            y = -y
+        out[k, 0] = r
+        out[k, 1] = p
+        out[k, 2] = y
+    return out
+
+
+def yaw_quat(yaw: float) -> tuple[float, float, float, float]:
+    """The quaternion of a heading (x, y, z, w), as a pose message carries it."""
+    return quat_from_rpy(0.0, 0.0, float(yaw))
+
+
+def yaw_of(q) -> float:
+    """Heading of a quaternion (x, y, z, w), as the robot reads a pose message."""
+    return float(rpy_from_quat(float(q[0]), float(q[1]), float(q[2]), float(q[3]))[2])
