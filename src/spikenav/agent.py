@@ -144,9 +144,12 @@ class Agent:
     """
 
     def __init__(self, world, model: Model, calibration: dict[str, Calibration], rng: np.random.Generator,
-                 config: TrainConfig, truth: dict[str, np.ndarray] | None = None):
+                 config: TrainConfig, truth: dict[str, np.ndarray] | None = None, sinks: list | None = None):
         self.world, self.model, self.calibration, self.rng, self.config = world, model, calibration, rng, config
         self.truth = truth
+        #: Observers of each trial (``plan(trial, plan)`` before the drive, ``trial(...)`` after
+        #: learning): the bag recorder, the MCAP log, the live Foxglove server.
+        self.sinks = list(sinks or [])
         from scipy.sparse.csgraph import connected_components
 
         g = model.graph
@@ -176,6 +179,8 @@ class Agent:
         except NoPathError:  # cannot happen within a strongly connected component; kept for safety
             raise SpikenavError(f"trial {trial}: no path {g.cell(start)} -> {g.cell(goal)}") from None
         elig = eprop.eligibility(plan.first_spike, plan.steps, self.config.tau)
+        for sink in self.sinks:
+            sink.plan(trial, plan)
         drive = self.world.drive(plan.nodes)
         nodes, costs = self.measurements(drive.visits)
         eprop.update(self.model.layers, g, nodes, costs, elig, delta=self.config.delta,
@@ -200,6 +205,8 @@ class Agent:
         }
         outcome = TrialOutcome(trial, start, goal, plan.nodes, driven, bool(drive.timed_out), mse, float(drive.seconds),
                                record["faults"])
+        for sink in self.sinks:
+            sink.trial(self.model, plan, driven, drive)
         return outcome, record, visit_rows
 
 
@@ -312,6 +319,7 @@ def train(
     on_trial: Callable[[TrialOutcome, int], None] | None = None,
     stop_after: int | None = None,
     faults: SensorFaults | dict | str | None = None,
+    record=None,
 ) -> TrainSummary:
     """Run (or resume) a training run in directory ``out``.
 
@@ -325,6 +333,8 @@ def train(
     stop_after : stop after this many trials in this call (simulates an interruption; tests).
     faults : sensor faults (a :class:`~spikenav.world.SensorFaults`, its dict, or a
         ``--faults`` string); overrides ``config.faults``; on resume it must match the run's.
+    record : a :class:`spikenav.recording.Recording` (``--bag``, ``--mcap``, ``--live``): the run
+        is recorded from its first trial (a fresh run only).
 
     Returns
     -------
@@ -349,7 +359,7 @@ def train(
             # A writer killed mid-write left its temporary file; nobody else writes here (we hold the lock).
             remove_stale_temps(run)
             remove_stale_temps(run / "checkpoints")
-            return _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall)
+            return _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall, record)
     except BaseException:
         # Refused settings (or an interruption) before the run's configuration existed: leave
         # no half-made run folder behind. Nothing was learned yet, so nothing is lost.
@@ -358,7 +368,7 @@ def train(
         raise
 
 
-def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall) -> TrainSummary:
+def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall, recording=None) -> TrainSummary:
     cfg_path = run / "config.json"
     config = config or TrainConfig()
     if cfg_path.exists():
@@ -377,6 +387,8 @@ def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, fault
         if trials is not None:
             saved_cfg.trials = trials
         config = saved_cfg
+        if recording is not None:
+            raise RunError("--bag, --mcap and --live record a run from its first trial; not with --resume")
     else:
         if seed is not None:
             config.seed = seed
@@ -392,6 +404,8 @@ def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, fault
                   meta={"source": "spikenav train", "world": config.world, "seed": config.seed})
     if saved is None:
         calibration = world.calibrate(n_drives=config.calibration_drives)
+        if recording is not None:  # from the robot's placement on, every message is recorded
+            recording.start(run, world, model, calibration)
         world.reset()
         truth = world.truth(calibration)
         _save_truth(run / "truth.npz", truth)
@@ -419,7 +433,7 @@ def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, fault
             raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
         store.truncate_after(done)
         store.set_meta("config", asdict(config))
-        agent = Agent(world, model, calibration, agent_rng, config, truth)
+        agent = Agent(world, model, calibration, agent_rng, config, truth, sinks=recording.sinks() if recording else None)
         target = config.trials if stop_after is None else min(config.trials, done + stop_after)
         for trial in range(done + 1, target + 1):
             outcome, record, visits = agent.run_trial(trial)
@@ -436,6 +450,8 @@ def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, fault
     if target == config.trials:
         model.meta["trials"] = config.trials
         final = model.save(run / "model.npz")
+    if recording is not None:
+        recording.finish(world)
     return TrainSummary(**summary, wall_s=time.perf_counter() - t_wall, model=str(final) if final else "", run=str(run))
 
 

@@ -20,6 +20,14 @@ def register(sub) -> None:
                         "comma-separated, e.g. gps_dropout=0.1,imu_spike=0.05; kinds: gps_dropout, gps_jump, "
                         "imu_spike, lidar_missing, lidar_zero, current_spike (rates per reading); magnitudes "
                         "gps_jump_m, imu_spike_rad, current_spike_A")
+    p.add_argument("--bag", default=None, metavar="PATH",
+                   help="record the robot's messages as a bag (PATH.bag: ROS 1; else a ROS 2 bag directory); "
+                        "RUN/start_model.npz is the model it started from (for learn-bag)")
+    p.add_argument("--bag-format", choices=("ros1", "sqlite3", "mcap"), default=None,
+                   help="bag format (default: ros1 for *.bag, else sqlite3)")
+    p.add_argument("--mcap", default=None, metavar="FILE", help="write a Foxglove MCAP log of the run")
+    p.add_argument("--live", action="store_true", help="serve the run live to Foxglove (WebSocket on 127.0.0.1)")
+    p.add_argument("--port", type=int_in_range(0, 65535), default=8765, help="WebSocket port for --live (default 8765)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=run)
 
@@ -31,17 +39,37 @@ def run(args) -> int:
     config = TrainConfig(world=args.world)
     faults = SensorFaults.parse(args.faults) if args.faults is not None else None  # bad specs fail before any work
     total = args.trials if args.trials is not None else config.trials
-    with progress_bar("training", total, enabled=not args.json) as update:
-        summary = train(
-            args.out, config, resume=args.resume, trials=args.trials, seed=args.seed, faults=faults,
-            on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts, mse_truth=f"{o.mse_truth:.3f}"),
-        )
+    record = None
+    if args.bag or args.mcap or args.live:
+        from ..recording import Recording
+
+        record = Recording(bag=args.bag, bag_format=args.bag_format, mcap=args.mcap, live=args.live, port=args.port)
+    try:
+        with progress_bar("training", total, enabled=not args.json) as update:
+            summary = train(
+                args.out, config, resume=args.resume, trials=args.trials, seed=args.seed, faults=faults,
+                on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts, mse_truth=f"{o.mse_truth:.3f}"),
+                record=record,
+            )
+    finally:
+        if record is not None:
+            record.close()
+    out = summary.to_dict()
+    if record is not None:
+        out["recording"] = {"bag": record.bag_info or None, "mcap": str(record.mcap) if record.mcap else None,
+                            "start_model": str(record.start_model) if record.start_model else None}
     if args.json:
-        print_json(summary.to_dict())
+        print_json(out)
     else:
         print(f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h simulated in "
               f"{summary.wall_s:.1f} s; MSE vs truth {summary.mse_truth_first:.3f} -> {summary.mse_truth_last:.3f}")
         if summary.faults:
             print("sensor faults: " + ", ".join(f"{k} {v}" for k, v in summary.faults.items()))
         print(f"model: {summary.model}")
+        if record is not None and record.bag_info:
+            print(f"bag: {record.bag_info['path']} ({record.bag_info['format']}, "
+                  f"{sum(record.bag_info['messages'].values())} messages, {record.bag_info['duration_s']:.0f} s); "
+                  f"start model: {record.start_model}")
+        if record is not None and record.mcap:
+            print(f"mcap: {record.mcap}")
     return 0

@@ -30,7 +30,7 @@ from .legs import L_REACHED, N_LEG, LegReading
 from .obstacles import hits_from_ranges, on_scan, on_scan_lost
 from .params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
 from .sensing import on_current, on_fix, on_imu, on_odom
-from .state import EX, EY, N_HANDLED, N_RSTATE, WCMD, set_pose
+from .state import EX, EY, N_HANDLED, WCMD, new_state, set_pose
 from .streams import Streams
 
 # leg table columns (float) of the kernel's output
@@ -70,8 +70,7 @@ def _nearest(xy, x, y, reach):
 
 @njit(cache=True)
 def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, cv, cw, tcur, il, ir, to_, ov,
-             tp, px, py, pyaw, tpl, offs, pnodes, out, ts):
-    R = np.zeros(N_RSTATE)
+             tp, px, py, pyaw, tpl, offs, pnodes, out, ts, R, clk):
     L = np.zeros(N_LEG)
     scratch = np.zeros(N_LEG)
     hc = np.zeros(N_HANDLED, np.int64)
@@ -85,9 +84,9 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
     has_odom = to_.shape[0] > 0
     has_scan = tsc.shape[0] > 0
     tick_on_scan = tc.shape[0] == 0
-    t_imu = -1
-    t_odom = -1
-    scan_seen = False
+    t_imu = clk[0]
+    t_odom = clk[1]
+    scan_seen = clk[2] > 0
     active = False
     trial = -1
     plan_k = -1
@@ -202,6 +201,9 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
     if active and intent:
         st = TIMED_OUT if best - t_leg >= timeout_ns else ABANDONED
         n = _close(out, ts, n, trial, frm, tgt, st, L, hc, t_leg, best)
+    clk[0] = t_imu
+    clk[1] = t_odom
+    clk[2] = 1 if scan_seen else 0
     return n
 
 
@@ -218,7 +220,16 @@ class MeasuredLeg:
     handled: dict
 
 
-def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: bool | None = None) -> list[MeasuredLeg]:
+class ReplayState:
+    """The robot's memory between calls of :func:`measure` on consecutive pieces of one drive."""
+
+    def __init__(self):
+        self.R = new_state()
+        self.clk = np.array([-1, -1, 0], np.int64)
+
+
+def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: bool | None = None,
+            state: ReplayState | None = None) -> list[MeasuredLeg]:
     """Per-leg readings of a recorded drive.
 
     Parameters
@@ -231,6 +242,8 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
         Waypoint positions, local east/north metres (the model's graph).
     intent : bool, optional
         Use the plans (default: when there are any).
+    state : ReplayState, optional
+        Carry the robot's memory over from the previous piece of the same drive (updated).
 
     Returns
     -------
@@ -260,9 +273,11 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
     if ranges.shape[0] == 0:
         ranges = np.zeros((0, max(int(config.n_beams), 1)), np.float32)
     P = config.vector()
+    state = state if state is not None else ReplayState()
     n = _measure(P, xy, bool(intent), s.imu.t, s.imu.roll, s.imu.pitch, s.imu.yaw, s.scan.t, ranges, s.fix.t,
                  s.fix.x, s.fix.y, s.cmd.t, s.cmd.v, s.cmd.w, s.current.t, s.current.left, s.current.right, s.odom.t,
-                 s.odom.v, s.pose.t, s.pose.x, s.pose.y, s.pose.yaw, s.plan.t, s.plan.offsets, s.plan.nodes, out, ts)
+                 s.odom.v, s.pose.t, s.pose.x, s.pose.y, s.pose.yaw, s.plan.t, s.plan.offsets, s.plan.nodes, out, ts,
+                 state.R, state.clk)
     legs = []
     for k in range(n):
         row = out[k]

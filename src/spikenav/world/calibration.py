@@ -9,6 +9,30 @@ from .config import WorldError
 from .leg import truth_kernel
 
 
+def fit_calibration(current, obstacle, slope) -> dict[str, Calibration]:
+    """Sensor -> cost calibrations from per-leg readings (the paper's mean +/- 2 sd band).
+
+    The obstacle fraction is mostly 0, where mean - 2 sd would map "no obstacle" to a mid cost;
+    its band is [0, mean + 2 sd] instead (upper end at least 0.05).
+
+    Parameters
+    ----------
+    current, obstacle, slope : sequences of per-leg readings (at least two each)
+
+    Returns
+    -------
+    dict
+        ``{"current", "obstacle", "slope"}`` -> :class:`~spikenav.layers.Calibration`.
+    """
+    o = np.asarray(obstacle, dtype=np.float64)
+    high = max(float(o.mean() + 2.0 * o.std(ddof=1)), 0.05)
+    return {
+        "current": Calibration.fit(current),
+        "obstacle": Calibration(mean=high / 2.0, sd=high / 4.0),
+        "slope": Calibration.fit(slope),
+    }
+
+
 class CalibrationMixin:
     """:meth:`calibrate`, :meth:`truth_raw` and :meth:`truth` of :class:`~spikenav.world.World`."""
 
@@ -66,13 +90,7 @@ class CalibrationMixin:
                     slo.append(v.slope_mean_rad)
         if len(cur) < 2:
             raise WorldError("calibration collected fewer than two readings; use more drives")
-        o = np.asarray(obs)
-        high = max(float(o.mean() + 2.0 * o.std(ddof=1)), 0.05)
-        cal = {
-            "current": Calibration.fit(cur),
-            "obstacle": Calibration(mean=high / 2.0, sd=high / 4.0),
-            "slope": Calibration.fit(slo),
-        }
+        cal = fit_calibration(cur, obs, slo)
         self._calibration = cal
         return cal
 

@@ -1,0 +1,61 @@
+"""``spikenav learn-bag``: learn a model from recorded drives (ROS 1 and ROS 2 bags)."""
+
+from __future__ import annotations
+
+import sys
+
+from ..cli import print_json
+from .progress import progress_bar
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "learn-bag", help="learn cost maps from recorded drives (ROS 1 .bag, ROS 2 SQLite or MCAP bags)",
+        description="Split the recorded drives into waypoint legs, measure each with the shared robot pipeline, "
+                    "apply E-prop from --model and write the learned model and a per-leg table.")
+    p.add_argument("bags", nargs="+", metavar="BAG", help="bag files (.bag) or ROS 2 bag directories, in driving order")
+    p.add_argument("--model", required=True, metavar="M", help="starting model (e.g. RUN/start_model.npz)")
+    p.add_argument("-o", "--out", required=True, metavar="M2", help="learned model to write")
+    p.add_argument("--topics", default=None, metavar="FILE.toml", help="topic mapping for bags recorded elsewhere")
+    p.add_argument("--table", default=None, metavar="FILE", help="per-leg table, CSV or .json (default M2.legs.csv)")
+    p.add_argument("--calibration", default=None, metavar="FILE",
+                   help="sensor calibration: a run's config.json or a calibration JSON (default: the bag's, "
+                        "the model's, or fitted to the bag)")
+    p.add_argument("--mcap", default=None, metavar="FILE", help="write a Foxglove MCAP log of the learning")
+    p.add_argument("--json", action="store_true", help="machine-readable summary")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..learn_bag import learn_from_bags
+
+    log = None
+    if args.mcap:
+        from pathlib import Path
+
+        from ..errors import SpikenavError
+
+        if Path(args.mcap).exists():
+            raise SpikenavError(f"{args.mcap} exists; choose another --mcap")
+    with progress_bar("learning", 0, enabled=not args.json) as update:
+        if args.mcap:
+            from ..io.foxglove_log import BagLogSink
+
+            log = BagLogSink(args.mcap)
+        try:
+            s = learn_from_bags(args.bags, args.model, args.out, topics=args.topics, table=args.table,
+                                calibration=args.calibration, sink=log, on_trial=lambda n: update(trials=n))
+        finally:
+            if log is not None:
+                log.close()
+    if args.json:
+        print_json(s.to_dict())
+        return 0
+    for note in s.notes:
+        print(f"note: {note}", file=sys.stderr)
+    speed = s.duration_s / s.wall_s if s.wall_s > 0 else float("inf")
+    print(f"{len(s.bags)} bag(s), {s.duration_s:.0f} s of driving: {s.trials} trials, {s.legs} legs "
+          f"({s.reached} reached, {s.timeouts} timeouts, {s.abandoned} abandoned) in {s.wall_s:.1f} s "
+          f"({speed:.0f}x real time); calibration: {s.calibration}")
+    print(f"model: {s.model}\ntable: {s.table}")
+    return 0

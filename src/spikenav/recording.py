@@ -1,0 +1,84 @@
+"""Recording a training run: a bag of the robot's messages, an MCAP log for Foxglove, a live server.
+
+:class:`Recording` is handed to :func:`spikenav.agent.train` (``record=``): it attaches a
+:class:`~spikenav.robot.record.StreamRecorder` to the world before the robot is first placed,
+saves the starting model (``RUN/start_model.npz``, so ``learn-bag`` can start where the run
+started), observes each trial, and at the end writes the bag (:mod:`spikenav.io.bag_write`).
+The MCAP log and the live server (:mod:`spikenav.io.foxglove_log`) receive each trial as it ends.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .errors import SpikenavError
+
+
+class Recording:
+    """What to record (any of ``bag``, ``mcap``, ``live``).
+
+    Parameters
+    ----------
+    bag : path of the bag to write (``.bag``: ROS 1; else a ROS 2 bag directory)
+    bag_format : ``ros1``, ``sqlite3`` or ``mcap`` (default from the name)
+    mcap : path of a Foxglove MCAP log
+    live : serve the Foxglove WebSocket on 127.0.0.1 while training
+    port : the WebSocket port (0: any free one)
+    """
+
+    def __init__(self, bag=None, bag_format=None, mcap=None, live: bool = False, port: int = 8765):
+        from .io.bag_write import guess_format
+
+        self.bag = Path(bag) if bag else None
+        self.bag_format = guess_format(self.bag, bag_format) if self.bag else None
+        self.mcap, self.live, self.port = (Path(mcap) if mcap else None), bool(live), int(port)
+        for p in (self.bag, self.mcap):
+            if p is not None and p.exists():
+                raise SpikenavError(f"{p} exists; choose another file name")
+        self.recorder = None
+        self.log = None
+        self.bag_info: dict = {}
+        self.start_model = None
+
+    def start(self, run: Path, world, model, calibration) -> None:
+        """Attach to a fresh run's world (before its first reset)."""
+        from .robot.record import StreamRecorder
+
+        self.world, self.calibration = world, calibration
+        self.start_model = model.save(Path(run) / "start_model.npz")
+        self.recorder = StreamRecorder(world)
+        world.recorder = self.recorder
+        if self.mcap is not None or self.live:
+            from .io.foxglove_log import FoxgloveLog
+
+            self.log = FoxgloveLog(world.graph, mcap=self.mcap, live=self.live, port=self.port)
+            self.log.start(model, calibration)
+
+    def sinks(self) -> list:
+        """Observers for the agent's trials."""
+        return [self]
+
+    def plan(self, trial: int, plan) -> None:
+        self.recorder.plan(plan.nodes)
+        if self.log is not None:
+            self.log.plan(self.recorder.clock_ns, plan)
+
+    def trial(self, model, plan, driven, drive) -> None:
+        if self.log is not None:
+            self.log.trial(self.recorder, model, plan, driven)
+
+    def finish(self, world) -> None:
+        """Write the bag and close the log."""
+        world.recorder = None
+        if self.bag is not None and self.recorder is not None:
+            from .io.bag_write import write_drive
+
+            self.bag_info = write_drive(self.bag, self.recorder, world.graph, world.config, self.calibration,
+                                        fmt=self.bag_format, robot_config=world.robot_config)
+        self.close()
+
+    def close(self) -> None:
+        """Stop the live server and close the MCAP log (also after an error)."""
+        if self.log is not None:
+            self.log.close()
+            self.log = None
