@@ -14,7 +14,9 @@ What a recording lacks is the controller's decision of when a leg ends; it is re
 
 A ``pose`` message (a reset, a carry, ``initialpose``) restarts the estimate and the robot's
 clocks: the next IMU and odometry messages count one control period (``dt_s``) after it, as the
-simulated robot does after being placed.
+simulated robot does after being placed. A recording without one is placed by its first fix
+(heading: the IMU's); an IMU reading before that, or after a gap of over a second, is taken as
+the heading without the gyro check.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from .legs import L_REACHED, N_LEG, LegReading
 from .obstacles import hits_from_ranges, on_scan, on_scan_lost
 from .params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
 from .sensing import on_current, on_fix, on_imu, on_odom
-from .state import EX, EY, N_HANDLED, WCMD, new_state, set_pose
+from .state import EX, EY, HPREV, N_HANDLED, WCMD, new_state, set_pose
 from .streams import Streams
 
 # leg table columns (float) of the kernel's output
@@ -115,6 +117,10 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
         if kind == 0:  # imu
             dt = (t - t_imu) / 1e9 if t_imu >= 0 else 0.0
             t_imu = t
+            if clk[3] == 0 or dt > 1.0:
+                # not placed yet, or after a gap: the gyro cannot predict, take the heading as read
+                R[HPREV] = yaw[i]
+                R[WCMD] = 0.0
             on_imu(R, P, Lc, hc, dt, pitch[i], roll[i], yaw[i])
         elif kind == 1:  # scan
             scan_seen = True
@@ -128,6 +134,9 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
             if tick_on_scan:
                 count_tick(R, Lc)
         elif kind == 2:  # fix
+            if clk[3] == 0 and math.isfinite(fx[i]) and math.isfinite(fy[i]):
+                set_pose(R, fx[i], fy[i], R[HPREV])  # no placement recorded: the first fix places the robot
+                clk[3] = 1
             on_fix(R, P, hc, fx[i], fy[i])
             check = not has_odom
         elif kind == 3:  # cmd: one control tick
@@ -145,6 +154,7 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
             check = True
         elif kind == 6:  # pose: the robot was placed
             set_pose(R, px[i], py[i], pyaw[i])
+            clk[3] = 1
             t_imu = t - dt_ns
             t_odom = t - dt_ns
             if not intent:
@@ -225,7 +235,7 @@ class ReplayState:
 
     def __init__(self):
         self.R = new_state()
-        self.clk = np.array([-1, -1, 0], np.int64)
+        self.clk = np.array([-1, -1, 0, 0], np.int64)  # last IMU, last odometry, scan seen, placed
 
 
 def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: bool | None = None,
