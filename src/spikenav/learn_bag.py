@@ -148,6 +148,8 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
             notes.append(f"{bag}: goal messages without planned paths are not used as intent")
         intent_any |= intent
         legs = measure(data.streams, rc, g.xy, intent=intent, state=ReplayState())
+        if sink is not None and hasattr(sink, "bag"):
+            sink.bag(g, data)
         datas.append((data, legs, intent, rc))
         notes += [f"{bag}: {n}" for n in data.notes]
         if not intent:

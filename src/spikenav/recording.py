@@ -49,10 +49,16 @@ class Recording:
         self.recorder = StreamRecorder(world)
         world.recorder = self.recorder
         if self.mcap is not None or self.live:
-            from .io.foxglove_log import FoxgloveLog
+            from .io.bag_write import EPOCH_NS
+            from .io.foxglove_log import FoxgloveLog, TrainLogSink
 
-            self.log = FoxgloveLog(world.graph, mcap=self.mcap, live=self.live, port=self.port)
-            self.log.start(model, calibration)
+            self.foxglove = FoxgloveLog(world.graph, mcap=self.mcap, live=self.live, port=self.port)
+            self.log = TrainLogSink(self.foxglove, EPOCH_NS)
+            self.log.start(model)
+            if self.foxglove.port:
+                import sys
+
+                print(f"Foxglove live: ws://127.0.0.1:{self.foxglove.port} (open it in Foxglove)", file=sys.stderr)
 
     def sinks(self) -> list:
         """Observers for the agent's trials."""
@@ -77,8 +83,8 @@ class Recording:
                                         fmt=self.bag_format, robot_config=world.robot_config)
         self.close()
 
-    def close(self) -> None:
-        """Stop the live server and close the MCAP log (also after an error)."""
+    def close(self, ok: bool = True) -> None:
+        """Stop the live server and close the MCAP log; after an error (``ok`` false) drop the log."""
         if self.log is not None:
-            self.log.close()
+            self.foxglove.close() if ok else self.foxglove.abort()
             self.log = None

@@ -45,9 +45,12 @@ def run(args) -> int:
         try:
             s = learn_from_bags(args.bags, args.model, args.out, topics=args.topics, table=args.table,
                                 calibration=args.calibration, sink=log, on_trial=lambda n: update(trials=n))
-        finally:
+        except BaseException:
             if log is not None:
-                log.close()
+                log.close(ok=False)
+            raise
+        if log is not None:
+            log.close()
     if args.json:
         print_json(s.to_dict())
         return 0

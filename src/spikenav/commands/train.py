@@ -51,9 +51,12 @@ def run(args) -> int:
                 on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts, mse_truth=f"{o.mse_truth:.3f}"),
                 record=record,
             )
-    finally:
+    except BaseException:
         if record is not None:
-            record.close()
+            record.close(ok=False)
+        raise
+    if record is not None:
+        record.close()
     out = summary.to_dict()
     if record is not None:
         out["recording"] = {"bag": record.bag_info or None, "mcap": str(record.mcap) if record.mcap else None,

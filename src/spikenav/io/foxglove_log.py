@@ -1,0 +1,293 @@
+"""A Foxglove log of the robot: an MCAP file and/or a live WebSocket, with the Foxglove schemas.
+
+:class:`FoxgloveLog` is the reusable writer (the training loop, ``learn-bag`` and the live ROS
+node call it). Channels, all with ``foxglove.*`` schemas, log times in nanoseconds::
+
+    /robot/gps          foxglove.LocationFix     the robot's position (WGS84, through the map's origin)
+    /robot/pose         foxglove.PoseInFrame     the robot's estimate in the local ENU frame "map"
+    /tf                 foxglove.FrameTransforms map -> base_link
+    /waypoints          foxglove.SceneUpdate     one sphere per waypoint (logged once)
+    /plan/spike_wave    foxglove.SceneUpdate     each plan's wave: a sphere per neuron that fired,
+                                                 coloured and labelled by its first-spike time
+    /plan/path          foxglove.PosesInFrame    each planned path
+    /drive/path         foxglove.PosesInFrame    each driven path (waypoints entered)
+    /layers/NAME        foxglove.Grid            after each trial, each cost layer per waypoint
+                                                 (mean delay into it; NaN where no waypoint), on
+                                                 the rows x cols grid (NAME: current, obstacle,
+                                                 slope, blocked)
+
+The robot pose is logged at most ``pose_hz`` times a second of the run (default 2). The MCAP is
+written to a temporary name and renamed when closed.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SpikenavError
+from .atomic import atomic_path
+
+CHANNELS = ("/robot/gps", "/robot/pose", "/tf", "/waypoints", "/plan/spike_wave", "/plan/path", "/drive/path")
+
+
+def _ts(t_ns: int):
+    from foxglove.messages import Timestamp
+
+    return Timestamp(int(t_ns // 1_000_000_000), int(t_ns % 1_000_000_000))
+
+
+class FoxgloveLog:
+    """Log robot runs for Foxglove.
+
+    Parameters
+    ----------
+    graph : WaypointGraph (waypoint positions; ``origin`` for WGS84; ``shape`` for layer grids)
+    mcap : path of the MCAP file to write (None: none)
+    live : also serve the log on a Foxglove WebSocket
+    host, port : where the WebSocket listens (port 0: any free one; see :attr:`port`)
+    pose_hz : most robot poses logged per second of the run
+
+    Raises
+    ------
+    SpikenavError
+        ``mcap`` exists, or foxglove-sdk is not installed.
+    """
+
+    def __init__(self, graph, mcap=None, live: bool = False, host: str = "127.0.0.1", port: int = 8765,
+                 pose_hz: float = 2.0, layers=("current", "obstacle", "slope", "blocked")):
+        try:
+            import foxglove
+            from foxglove import channels as C
+        except ImportError:  # pragma: no cover - the bags extra brings it
+            raise SpikenavError("--mcap and --live need foxglove-sdk (pip install spikenav[bags])") from None
+        self.graph = graph
+        self.ctx = foxglove.Context()
+        self.mcap = Path(mcap) if mcap else None
+        if self.mcap is not None and self.mcap.exists():
+            raise SpikenavError(f"{self.mcap} exists; choose another MCAP file")
+        self._atomic = None
+        self.writer = None
+        if self.mcap is not None:
+            self._atomic = atomic_path(self.mcap)
+            tmp = self._atomic.__enter__()
+            os.unlink(tmp)
+            self.writer = foxglove.open_mcap(tmp, context=self.ctx)
+        self.server = foxglove.start_server(host=host, port=int(port), context=self.ctx) if live else None
+        self.port = self.server.port if self.server is not None else None
+        self.ch = {
+            "/robot/gps": C.LocationFixChannel("/robot/gps", context=self.ctx),
+            "/robot/pose": C.PoseInFrameChannel("/robot/pose", context=self.ctx),
+            "/tf": C.FrameTransformsChannel("/tf", context=self.ctx),
+            "/waypoints": C.SceneUpdateChannel("/waypoints", context=self.ctx),
+            "/plan/spike_wave": C.SceneUpdateChannel("/plan/spike_wave", context=self.ctx),
+            "/plan/path": C.PosesInFrameChannel("/plan/path", context=self.ctx),
+            "/drive/path": C.PosesInFrameChannel("/drive/path", context=self.ctx),
+        }
+        self.layer_names = tuple(layers)
+        for name in self.layer_names:
+            self.ch[f"/layers/{name}"] = C.GridChannel(f"/layers/{name}", context=self.ctx)
+        self.counts = {k: 0 for k in self.ch}
+        self.pose_period_ns = int(1e9 / pose_hz) if pose_hz > 0 else 0
+        self._last_pose = None
+        self._xy = np.asarray(graph.xy, float)
+
+    # -- helpers
+    def _log(self, topic: str, msg, t_ns: int) -> None:
+        self.ch[topic].log(msg, log_time=int(t_ns))
+        self.counts[topic] += 1
+
+    @staticmethod
+    def _quat(yaw=0.0):
+        from foxglove.messages import Quaternion
+
+        return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+
+    def _pose(self, x, y, yaw=0.0):
+        from foxglove.messages import Pose, Vector3
+
+        return Pose(position=Vector3(x=float(x), y=float(y), z=0.0), orientation=self._quat(yaw))
+
+    def _latlon(self, xy: np.ndarray) -> np.ndarray | None:
+        if self.graph.origin is None:
+            return None
+        from ..graph import enu_to_geodetic
+
+        return enu_to_geodetic(np.asarray(xy, float).reshape(-1, 2), self.graph.origin)
+
+    # -- what is logged
+    def waypoints(self, t_ns: int) -> None:
+        """One sphere per waypoint, labelled (row, col)."""
+        from foxglove.messages import Color, SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Vector3
+
+        spheres = [SpherePrimitive(pose=self._pose(x, y), size=Vector3(x=0.6, y=0.6, z=0.6),
+                                   color=Color(r=0.2, g=0.5, b=1.0, a=0.8)) for x, y in self._xy]
+        texts = [TextPrimitive(pose=self._pose(x, y), billboard=True, font_size=12.0, scale_invariant=True,
+                               color=Color(r=1, g=1, b=1, a=1), text=f"{tuple(self.graph.cell(i))}")
+                 for i, (x, y) in enumerate(self._xy)]
+        ent = SceneEntity(timestamp=_ts(t_ns), frame_id="map", id="waypoints", spheres=spheres, texts=texts)
+        self._log("/waypoints", SceneUpdate(entities=[ent]), t_ns)
+
+    def poses(self, t_ns: np.ndarray, xyh: np.ndarray, force: bool = False) -> None:
+        """The robot's estimate over time (local pose, transform, WGS84 fix), thinned to ``pose_hz``."""
+        from foxglove.messages import FrameTransform, FrameTransforms, LocationFix, PoseInFrame, Vector3
+
+        t_ns = np.asarray(t_ns, np.int64)
+        if len(t_ns) == 0:
+            return
+        keep = []
+        last = self._last_pose
+        for k, t in enumerate(t_ns):
+            if force or last is None or t - last >= self.pose_period_ns:
+                keep.append(k)
+                last = int(t)
+        self._last_pose = last
+        if not keep:
+            return
+        sel = np.asarray(xyh, float)[keep]
+        ll = self._latlon(sel[:, :2])
+        for j, k in enumerate(keep):
+            t = int(t_ns[k])
+            x, y, h = sel[j]
+            if not (math.isfinite(x) and math.isfinite(y)):
+                continue
+            ts = _ts(t)
+            h = h if math.isfinite(h) else 0.0
+            self._log("/robot/pose", PoseInFrame(timestamp=ts, frame_id="map", pose=self._pose(x, y, h)), t)
+            self._log("/tf", FrameTransforms(transforms=[FrameTransform(
+                timestamp=ts, parent_frame_id="map", child_frame_id="base_link",
+                translation=Vector3(x=float(x), y=float(y), z=0.0), rotation=self._quat(h))]), t)
+            if ll is not None:
+                self._log("/robot/gps", LocationFix(timestamp=ts, frame_id="gps", latitude=float(ll[j, 0]),
+                                                    longitude=float(ll[j, 1]), altitude=0.0), t)
+
+    def plan(self, t_ns: int, nodes, first_spike: np.ndarray) -> None:
+        """A plan: its path and its spike wave (first-spike time of every neuron that fired)."""
+        from foxglove.messages import Color, PosesInFrame, SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, \
+            Vector3
+
+        ts = _ts(t_ns)
+        self._log("/plan/path", PosesInFrame(timestamp=ts, frame_id="map",
+                                             poses=[self._pose(*self._xy[n]) for n in nodes]), t_ns)
+        fs = np.asarray(first_spike)
+        fired = np.flatnonzero(fs >= 0)
+        top = max(int(fs.max(initial=0)), 1)
+        spheres, texts = [], []
+        for i in fired:
+            u = float(fs[i]) / top  # early spikes red, late ones blue
+            x, y = self._xy[i]
+            spheres.append(SpherePrimitive(pose=self._pose(x, y), size=Vector3(x=1.0, y=1.0, z=1.0),
+                                           color=Color(r=1.0 - u, g=0.2, b=u, a=0.7)))
+            texts.append(TextPrimitive(pose=self._pose(x, y), billboard=True, font_size=11.0, scale_invariant=True,
+                                       color=Color(r=1, g=1, b=1, a=1), text=str(int(fs[i]))))
+        ent = SceneEntity(timestamp=ts, frame_id="map", id="spike_wave", spheres=spheres, texts=texts)
+        self._log("/plan/spike_wave", SceneUpdate(entities=[ent]), t_ns)
+
+    def driven(self, t_ns: int, nodes) -> None:
+        """The waypoints a drive entered."""
+        from foxglove.messages import PosesInFrame
+
+        self._log("/drive/path", PosesInFrame(timestamp=_ts(t_ns), frame_id="map",
+                                              poses=[self._pose(*self._xy[n]) for n in nodes]), t_ns)
+
+    def layers(self, t_ns: int, layers) -> None:
+        """Each cost layer as a grid: the mean delay into each waypoint (NaN: no waypoint)."""
+        from foxglove.messages import Grid, PackedElementField, PackedElementFieldNumericType, Vector2
+
+        g = self.graph
+        rows, cols = g.shape if g.shape is not None else (1, g.n_nodes)
+        rc = np.asarray(g.rowcol) if g.shape is not None else np.column_stack([np.zeros(g.n_nodes, int),
+                                                                                np.arange(g.n_nodes)])
+        spacing = float(np.median(g.edge_length_m)) if g.n_edges else 1.0
+        counts = np.diff(g.in_indptr)
+        for name in self.layer_names:
+            if name not in layers.names:
+                continue
+            vals = layers[name][g.in_edges]
+            sums = np.add.reduceat(vals, g.in_indptr[:-1]) if len(vals) else np.zeros(g.n_nodes)
+            node_val = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
+            grid = np.full((rows, cols), np.nan, np.float32)
+            grid[rc[:, 0], rc[:, 1]] = node_val
+            grid = grid[::-1]  # row 0 is north: the grid's first row is the southern edge
+            self._log(f"/layers/{name}", Grid(
+                timestamp=_ts(t_ns), frame_id="grid", pose=self._pose(0.0, 0.0), column_count=cols,
+                cell_size=Vector2(x=spacing, y=spacing), row_stride=4 * cols,
+                cell_stride=4, fields=[PackedElementField(name=name, offset=0, type=PackedElementFieldNumericType.Float32)],
+                data=grid.tobytes()), t_ns)
+
+    def close(self) -> None:
+        """Finish the MCAP (renamed into place) and stop the server."""
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+            self._atomic.__exit__(None, None, None)
+
+    def abort(self) -> None:
+        """Stop without keeping the MCAP (an error ended the run)."""
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+            err = SpikenavError("aborted")
+            self._atomic.__exit__(SpikenavError, err, None)
+
+
+class TrainLogSink:
+    """Feeds a :class:`FoxgloveLog` from a training run (used by :class:`spikenav.recording.Recording`)."""
+
+    def __init__(self, log: FoxgloveLog, epoch_ns: int):
+        self.log, self.e0 = log, int(epoch_ns)
+        self._n = 0
+
+    def start(self, model) -> None:
+        self.log.waypoints(self.e0)
+        self.log.layers(self.e0, model.layers)
+
+    def plan(self, clock_ns: int, plan) -> None:
+        self.log.plan(self.e0 + clock_ns, plan.nodes, plan.first_spike)
+
+    def trial(self, recorder, model, plan, driven) -> None:
+        t, est = recorder.estimates()
+        t, est = t[self._n:], est[self._n:]
+        self._n += len(t)
+        self.log.poses(self.e0 + t, est)
+        end = self.e0 + (int(t[-1]) if len(t) else recorder.clock_ns)
+        self.log.driven(end, driven)
+        self.log.layers(end, model.layers)
+
+
+class BagLogSink:
+    """Feeds a :class:`FoxgloveLog` from ``learn-bag``: the bag's fixes as poses, each trial's plan,
+    wave, driven path and the layers after it."""
+
+    def __init__(self, path):
+        self.path = path
+        self.log = None
+
+    def bag(self, graph, data) -> None:
+        if self.log is None:
+            self.log = FoxgloveLog(graph, mcap=self.path)
+        f = data.streams.fix
+        ok = np.isfinite(f.x) & np.isfinite(f.y)
+        if len(f):
+            self.log.waypoints(int(f.t[0]))
+        yaw = np.zeros(int(ok.sum()))
+        self.log.poses(f.t[ok], np.column_stack([f.x[ok], f.y[ok], yaw]))
+
+    def trial(self, model, plan, driven, legs) -> None:
+        t0, t1 = legs[0].t0_ns, legs[-1].t1_ns
+        self.log.plan(t0, plan.nodes, plan.first_spike)
+        self.log.driven(t1, driven)
+        self.log.layers(t1, model.layers)
+
+    def close(self, ok: bool = True) -> None:
+        if self.log is not None:
+            self.log.close() if ok else self.log.abort()

@@ -1,0 +1,120 @@
+"""Foxglove: the MCAP log of a run read back with the mcap reader (channels, schemas, counts, time
+order, contents against the run), and the live WebSocket server answering a Foxglove handshake."""
+
+import base64
+import os
+import socket
+
+import numpy as np
+import pytest
+
+pytest.importorskip("foxglove")
+from mcap.reader import make_reader  # noqa: E402
+from mcap_protobuf.decoder import DecoderFactory  # noqa: E402
+
+from spikenav.agent import TrainConfig, train  # noqa: E402
+from spikenav.cli import main  # noqa: E402
+from spikenav.io.foxglove_log import FoxgloveLog  # noqa: E402
+from spikenav.model import load  # noqa: E402
+from spikenav.recording import Recording  # noqa: E402
+
+TOPICS = {"/robot/gps": "foxglove.LocationFix", "/robot/pose": "foxglove.PoseInFrame", "/tf": "foxglove.FrameTransforms",
+          "/waypoints": "foxglove.SceneUpdate", "/plan/spike_wave": "foxglove.SceneUpdate",
+          "/plan/path": "foxglove.PosesInFrame", "/drive/path": "foxglove.PosesInFrame",
+          **{f"/layers/{k}": "foxglove.Grid" for k in ("current", "obstacle", "slope", "blocked")}}
+
+
+def _read(path):
+    with open(path, "rb") as fh:
+        r = make_reader(fh, decoder_factories=[DecoderFactory()])
+        summary = r.get_summary()
+        chans = {c.topic: summary.schemas[c.schema_id].name for c in summary.channels.values()}
+        counts = {c.topic: summary.statistics.channel_message_counts[c.id] for c in summary.channels.values()}
+        msgs = [(ch.topic, m.log_time, dec) for _, ch, m, dec in r.iter_decoded_messages(log_time_order=False)]
+    return chans, counts, msgs
+
+
+def test_train_mcap_matches_the_run(tmp_path):
+    import sqlite3
+
+    trials = 4
+    rec = Recording(mcap=tmp_path / "run.mcap", bag=tmp_path / "run.bag")
+    train(tmp_path / "run", TrainConfig(trials=trials, seed=5), record=rec)
+    chans, counts, msgs = _read(tmp_path / "run.mcap")
+    assert chans == TOPICS
+    for topic in ("/plan/path", "/plan/spike_wave", "/drive/path"):
+        assert counts[topic] == trials
+    assert all(counts[f"/layers/{k}"] == trials + 1 for k in ("current", "obstacle", "slope", "blocked"))
+    assert counts["/waypoints"] == 1 and counts["/robot/pose"] == counts["/tf"] == counts["/robot/gps"] > trials
+    # time order: every channel's log times never go back, and they cover the bag's span
+    last = {}
+    for topic, t, _ in msgs:
+        assert t >= last.get(topic, 0), topic
+        last[topic] = t
+    # contents against the run: the planned and driven paths of the trial store, the final layers
+    db = sqlite3.connect(tmp_path / "run" / "trials.sqlite")
+    rows = db.execute("SELECT planned_path, driven_path FROM trials ORDER BY trial").fetchall()
+    model = load(tmp_path / "run" / "model.npz")
+    g = model.graph
+    import json
+
+    plans = [m for tp, _, m in msgs if tp == "/plan/path"]
+    drives = [m for tp, _, m in msgs if tp == "/drive/path"]
+    for (planned, driven), p, d in zip(rows, plans, drives):
+        for cells, msg in ((json.loads(planned), p), (json.loads(driven), d)):
+            xy = np.array([[q.position.x, q.position.y] for q in msg.poses])
+            np.testing.assert_allclose(xy, g.xy[[g.node(tuple(c)) for c in cells]])
+    # the spike wave of the first plan: one sphere per neuron that fired, labelled with its first-spike time
+    start = load(tmp_path / "run" / "start_model.npz")
+    first = json.loads(rows[0][0])
+    res = start.plan(tuple(first[0]), tuple(first[-1]))
+    wave = next(m for tp, _, m in msgs if tp == "/plan/spike_wave").entities[0]
+    fired = np.flatnonzero(res.first_spike >= 0)
+    assert len(wave.spheres) == len(fired)
+    assert sorted(int(t.text) for t in wave.texts) == sorted(int(v) for v in res.first_spike[fired])
+    # the last layer grids are the final model's mean delay into each waypoint
+    grid = [m for tp, _, m in msgs if tp == "/layers/current"][-1]
+    vals = np.frombuffer(grid.data, np.float32).reshape(-1, grid.column_count)[::-1]
+    r, c = g.cell(10)
+    into = g.in_edges[g.in_indptr[10]:g.in_indptr[11]]
+    assert vals[r, c] == pytest.approx(float(np.mean(model.layers["current"][into])), rel=1e-6)
+    # pose samples come from the robot's estimate at 2 Hz: no more than the run's seconds * 2 + trials
+    span_s = (max(t for _, t, _ in msgs) - min(t for _, t, _ in msgs)) / 1e9
+    assert counts["/robot/pose"] <= 2 * span_s + trials + 2
+
+
+def test_learn_bag_mcap(tmp_path, capsys):
+    train(tmp_path / "run", TrainConfig(trials=3, seed=2), record=Recording(bag=tmp_path / "d.bag"))
+    code = main(["learn-bag", str(tmp_path / "d.bag"), "--model", str(tmp_path / "run" / "start_model.npz"),
+                 "-o", str(tmp_path / "m2.npz"), "--mcap", str(tmp_path / "lb.mcap")])
+    assert code == 0, capsys.readouterr().err
+    chans, counts, _ = _read(tmp_path / "lb.mcap")
+    assert chans == TOPICS and counts["/plan/path"] == 3 and counts["/layers/blocked"] == 3
+
+
+def test_a_failed_run_leaves_no_mcap(tmp_path, capsys):
+    code = main(["train", "--trials", "2", "--seed", "1", "--out", str(tmp_path / "r"), "--mcap", str(tmp_path / "x.mcap"),
+                 "--faults", "gps_dropout=7"])
+    assert code == 2 and not (tmp_path / "x.mcap").exists()
+    assert [p for p in os.listdir(tmp_path) if p.endswith(".tmp")] == []
+
+
+def test_live_server_speaks_the_foxglove_websocket_protocol():
+    from spikenav.world import make_world
+
+    g = make_world("park", seed=0).graph
+    log = FoxgloveLog(g, live=True, port=0)
+    try:
+        assert log.port and log.port > 0
+        key = base64.b64encode(os.urandom(16)).decode()
+        with socket.create_connection(("127.0.0.1", log.port), timeout=10) as s:
+            s.sendall((f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{log.port}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                       f"Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
+                       "Sec-WebSocket-Protocol: foxglove.sdk.v1, foxglove.websocket.v1\r\n\r\n").encode())
+            head = s.recv(4096).decode("latin1")
+            assert head.startswith("HTTP/1.1 101") and "foxglove" in head.lower()
+            log.waypoints(1)  # logging while a client is connected
+    finally:
+        log.close()
+    with pytest.raises(OSError):
+        socket.create_connection(("127.0.0.1", log.port), timeout=2).close()
