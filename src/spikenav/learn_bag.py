@@ -7,10 +7,12 @@ of Eq. 6), calibrate the reached legs' readings into costs and apply E-prop (Eq.
 :class:`spikenav.agent.Agent` does in the simulator. So learning from a bag that ``spikenav
 train --bag`` wrote, starting from the run's starting model, ends with the run's model bytes.
 
-* **Intent.** A trial is one plan (``nav_msgs/Path``). A leg not reached within the timeout
-  (45 s) marks its waypoint blocked; a leg cut short by the next plan is not learned. Without
-  plans, legs run between waypoints the estimate came within reach of, a trial is a stretch
-  between estimate resets, and only reached waypoints are learned (no timeouts: the note says so).
+* **Intent.** A trial is one plan (``nav_msgs/Path``), or one goal (``geometry_msgs/PoseStamped``,
+  planned on the current model from the waypoint nearest the robot when the goal arrives). A leg
+  not reached within the timeout (45 s) marks its waypoint blocked; a leg cut short by the next
+  plan or goal is not learned. Without intent, legs run between waypoints the estimate came
+  within reach of, a trial is a stretch between estimate resets, and only reached waypoints are
+  learned (no timeouts: the note says so).
 * **Calibration.** ``--calibration`` (a run's ``config.json`` or a JSON of calibrations), else
   the bag's calibration message, else the model's metadata, else fitted from the bag's own legs
   (mean +/- 2 sd, as the simulator calibrates).
@@ -145,14 +147,14 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
             raise BagError(f"{bag}: its robot settings are not usable ({exc})") from None
         intent = len(data.streams.plan) > 0
         if not intent and len(data.goals[0]):
-            notes.append(f"{bag}: goal messages without planned paths are not used as intent")
+            intent_any = True
         intent_any |= intent
         legs = measure(data.streams, rc, g.xy, intent=intent, state=ReplayState())
         if sink is not None and hasattr(sink, "bag"):
             sink.bag(g, data)
         datas.append((data, legs, intent, rc))
         notes += [f"{bag}: {n}" for n in data.notes]
-        if not intent:
+        if not intent and not len(data.goals[0]):
             notes.append(f"{bag}: no planned path (intent) in the bag: only reached waypoints are learned, "
                          f"no timeouts")
         if cal is None and data.calibration is not None:
@@ -179,8 +181,62 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
         cal = fit_calibration(cur, obs, slo)
         cal_src = "fitted to the bags' legs"
         notes.append("calibration fitted to the bags' own legs (mean +/- 2 sd)")
-    rows, n_trials = [], 0
+    rows, counter = [], [0]
+
+    def learn_trial(data, trial, tl, start, goal, recorded=None, plan=None):
+        """E-prop for one trial's legs (as the agent's run_trial); its table rows."""
+        learned = [leg for leg in tl if leg.status == REACHED]
+        timeout = next((leg for leg in tl if leg.status == TIMED_OUT), None)
+        costs = {}
+        if start != goal and (learned or timeout is not None):
+            if plan is None:
+                try:  # a planner per trial, as the agent makes one: it reads the delays learned so far
+                    plan = m.planner("swp", STANDARD_LAYERS).plan(start, goal)
+                except NoPathError:
+                    notes.append(f"{data.path}: trial {trial}: no path {g.cell(start)} -> {g.cell(goal)} on the model")
+            if plan is not None:
+                if recorded is not None and list(plan.nodes) != [int(v) for v in recorded]:
+                    notes.append(f"{data.path}: trial {trial}: the recorded plan differs from the model's plan "
+                                 f"(the starting model is not the one the robot planned with)")
+                elig = eprop.eligibility(plan.first_spike, plan.steps, tau)
+                ent = [leg.reading.node for leg in learned]
+                raw = {"current": [x.reading.current_mean_A for x in learned],
+                       "obstacle": [x.reading.obstacle_fraction for x in learned],
+                       "slope": [x.reading.slope_mean_rad for x in learned]}
+                costs = {k: np.asarray(cal[k].to_cost(np.asarray(raw[k], float)), float).reshape(-1) for k in MEASURED}
+                costs["blocked"] = np.ones(len(ent))
+                eprop.update(m.layers, g, ent, costs, elig, delta=delta,
+                             timeout_node=timeout.reading.node if timeout is not None else None)
+                counter[0] += 1
+                if sink is not None:
+                    sink.trial(m, plan, [start] + ent, tl)
+        pos = {id(leg): k for k, leg in enumerate(learned)}
+        for leg in tl:
+            r = leg.reading
+            i = pos.get(id(leg)) if costs else None
+            fr, fc_ = g.cell(r.from_node)
+            tr, tc = g.cell(r.node)
+            rows.append({
+                "bag": str(data.path), "trial": int(trial), "from_row": fr, "from_col": fc_, "to_row": tr,
+                "to_col": tc, "t0_s": leg.t0_ns / 1e9, "seconds": r.seconds, "ticks": r.ticks,
+                "status": _STATUS[leg.status], "timeout": int(leg.status == TIMED_OUT),
+                "current_A": _finite(r.current_mean_A), "obstacle_fraction": _finite(r.obstacle_fraction),
+                "slope_rad": _finite(r.slope_mean_rad),
+                "cost_current": _finite(costs["current"][i]) if i is not None else None,
+                "cost_obstacle": _finite(costs["obstacle"][i]) if i is not None else None,
+                "cost_slope": _finite(costs["slope"][i]) if i is not None else None,
+                "learned": int(bool(costs) and leg.status != ABANDONED),
+            })
+        if on_trial:
+            on_trial(counter[0])
+
+    final_legs = []
     for data, legs, intent, rc in datas:
+        if not intent and len(data.goals[0]):
+            legs = _goal_trials(data, rc, g, m, learn_trial, notes)
+            final_legs += legs
+            continue
+        final_legs += legs
         by_trial: dict[int, list] = {}
         for leg in legs:
             by_trial.setdefault(leg.trial, []).append(leg)
@@ -188,53 +244,11 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
             tl = by_trial[trial]
             if intent:
                 nodes = data.streams.plan.plan(trial)
-                start, goal = int(nodes[0]), int(nodes[-1])
+                learn_trial(data, trial, tl, int(nodes[0]), int(nodes[-1]), recorded=nodes)
             else:
-                start, goal = tl[0].reading.from_node, tl[-1].reading.node
-            learned = [leg for leg in tl if leg.status == REACHED]
-            timeout = next((leg for leg in tl if leg.status == TIMED_OUT), None)
-            costs = {}
-            if start != goal and (learned or timeout is not None):
-                try:  # a planner per trial, as the agent makes one: it reads the delays learned so far
-                    plan = m.planner("swp", STANDARD_LAYERS).plan(start, goal)
-                except NoPathError:
-                    plan = None
-                    notes.append(f"{data.path}: trial {trial}: no path {g.cell(start)} -> {g.cell(goal)} on the model")
-                if plan is not None:
-                    if intent and list(plan.nodes) != [int(v) for v in nodes]:
-                        notes.append(f"{data.path}: trial {trial}: the recorded plan differs from the model's plan "
-                                     f"(the starting model is not the one the robot planned with)")
-                    elig = eprop.eligibility(plan.first_spike, plan.steps, tau)
-                    ent = [leg.reading.node for leg in learned]
-                    raw = {"current": [x.reading.current_mean_A for x in learned],
-                           "obstacle": [x.reading.obstacle_fraction for x in learned],
-                           "slope": [x.reading.slope_mean_rad for x in learned]}
-                    costs = {k: np.asarray(cal[k].to_cost(np.asarray(raw[k], float)), float).reshape(-1) for k in MEASURED}
-                    costs["blocked"] = np.ones(len(ent))
-                    eprop.update(m.layers, g, ent, costs, elig, delta=delta,
-                                 timeout_node=timeout.reading.node if timeout is not None else None)
-                    n_trials += 1
-                    if sink is not None:
-                        sink.trial(m, plan, [start] + ent, tl)
-            pos = {id(leg): k for k, leg in enumerate(learned)}
-            for leg in tl:
-                r = leg.reading
-                i = pos.get(id(leg)) if costs else None
-                fr, fc_ = g.cell(r.from_node)
-                tr, tc = g.cell(r.node)
-                rows.append({
-                    "bag": str(data.path), "trial": int(trial), "from_row": fr, "from_col": fc_, "to_row": tr,
-                    "to_col": tc, "t0_s": leg.t0_ns / 1e9, "seconds": r.seconds, "ticks": r.ticks,
-                    "status": _STATUS[leg.status], "timeout": int(leg.status == TIMED_OUT),
-                    "current_A": _finite(r.current_mean_A), "obstacle_fraction": _finite(r.obstacle_fraction),
-                    "slope_rad": _finite(r.slope_mean_rad),
-                    "cost_current": _finite(costs["current"][i]) if i is not None else None,
-                    "cost_obstacle": _finite(costs["obstacle"][i]) if i is not None else None,
-                    "cost_slope": _finite(costs["slope"][i]) if i is not None else None,
-                    "learned": int(bool(costs) and leg.status != ABANDONED),
-                })
-            if on_trial:
-                on_trial(n_trials)
+                learn_trial(data, trial, tl, tl[0].reading.from_node, tl[-1].reading.node)
+    all_legs = final_legs
+    n_trials = counter[0]
     m.meta["trials"] = int(m.meta.get("trials", 0)) + n_trials
     write_text_atomic(table, table_rows(rows, table))
     saved = m.save(out)
@@ -248,6 +262,43 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
         abandoned=sum(leg.status == ABANDONED for leg in all_legs),
         duration_s=float(sum(d.duration_s for d, *_ in datas)), wall_s=time.perf_counter() - t_wall, model=str(saved),
         table=str(table), calibration=cal_src, intent=intent_any, notes=notes, messages=msgs)
+
+
+def _goal_trials(data, rc, g, m, learn_trial, notes) -> list:
+    """Goals as intent: each goal message starts a trial planned on the current model from the
+    waypoint nearest the robot's estimate; its legs are measured with that plan, then learned."""
+    from .robot.state import EX, EY
+    from .robot.streams import PlanStream
+
+    times, goals = data.goals
+    state = ReplayState()
+    measure(data.streams.window(None, int(times[0])), rc, g.xy, intent=True, state=state)
+    out = []
+    for k in range(len(times)):
+        t1 = int(times[k + 1]) if k + 1 < len(times) else None
+        w = data.streams.window(int(times[k]), t1)
+        x, y = state.R[EX], state.R[EY]
+        if state.clk[3] == 0:  # not placed yet: the goal's first fix says where the robot is
+            ok = np.flatnonzero(np.isfinite(w.fix.x) & np.isfinite(w.fix.y))
+            if len(ok):
+                x, y = w.fix.x[ok[0]], w.fix.y[ok[0]]
+        start = int(np.argmin(np.hypot(g.xy[:, 0] - x, g.xy[:, 1] - y)))
+        goal = int(goals[k])
+        plan = None
+        if start != goal:
+            try:
+                plan = m.planner("swp", STANDARD_LAYERS).plan(start, goal)
+            except NoPathError:
+                notes.append(f"{data.path}: goal {k}: no path {g.cell(start)} -> {g.cell(goal)} on the model")
+        if plan is not None:
+            w.plan = PlanStream(t=[int(times[k])], offsets=[0, len(plan.nodes)], nodes=plan.nodes)
+        legs = measure(w, rc, g.xy, intent=True, state=state)
+        for leg in legs:
+            leg.trial = k
+        if plan is not None:
+            learn_trial(data, k, legs, start, goal, plan=plan)
+        out += legs
+    return out
 
 
 __all__ = ["LearnSummary", "learn_from_bags", "BagError", "SpikenavError"]

@@ -92,7 +92,8 @@ def _store(ros1):
     return ts
 
 
-def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1, blocked_leg=2, fixes_far=False):
+def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1, blocked_leg=2, fixes_far=False,
+                      intent="path"):
     """A drive along four waypoints at 0.5 m/s: IMU 100 Hz (roll 0.02, nose up 0.03), currents
     50 Hz (left 2.0, right 1.25 A), fixes 5 Hz with a 3 s dropout, a 20 Hz scan with an obstacle
     ahead on one leg, wheel odometry 50 Hz, the plan, extra topics; the last leg never arrives."""
@@ -141,10 +142,17 @@ def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1
             samples.append((t, a[0] + s * math.cos(yaw), a[1] + s * math.sin(yaw), yaw, v, k))
             t += 10**7
     msgs = []  # (topic, msgtype, t, msg)
-    msgs.append(("/nav/global_plan", "nav_msgs/msg/Path", t0 - 10**8,
-                 T["nav_msgs/msg/Path"](header=hdr(t0 - 10**8, "map"), poses=[
-                     T["geometry_msgs/msg/PoseStamped"](header=hdr(t0 - 10**8, "map"), pose=pose(float(x), float(y)))
-                     for x, y in xy])))
+    if intent == "goal":  # a goal per leg, sent as the robot arrives at the previous waypoint
+        starts = [t0] + [samples[i][0] for i in range(1, len(samples)) if samples[i][5] != samples[i - 1][5]]
+        for k, tg in enumerate(starts):
+            msgs.append(("/move_base_simple/goal", "geometry_msgs/msg/PoseStamped", tg - 10**6,
+                         T["geometry_msgs/msg/PoseStamped"](header=hdr(tg - 10**6, "map"),
+                                                            pose=pose(float(xy[k + 1][0]), float(xy[k + 1][1])))))
+    if intent == "path":
+        msgs.append(("/nav/global_plan", "nav_msgs/msg/Path", t0 - 10**8,
+                     T["nav_msgs/msg/Path"](header=hdr(t0 - 10**8, "map"), poses=[
+                         T["geometry_msgs/msg/PoseStamped"](header=hdr(t0 - 10**8, "map"), pose=pose(float(x), float(y)))
+                         for x, y in xy])))
     origin = graph.origin
     for i, (t, x, y, yaw, v, leg) in enumerate(samples):
         msgs.append(("/jackal/imu", "sensor_msgs/msg/Imu", t, T["sensor_msgs/msg/Imu"](
@@ -180,6 +188,7 @@ def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1
                 position_covariance_type=0)))
         if i % 100 == 0:
             msgs.append(("/rosout_agg", "std_msgs/msg/String", t, T["std_msgs/msg/String"](data="hello")))
+    msgs.sort(key=lambda m: m[2])
     if out_of_order:  # two fixes swapped
         fixes = [k for k, m in enumerate(msgs) if m[0] == "/gps/fix"]
         a, b = fixes[3], fixes[4]
@@ -249,6 +258,22 @@ def test_a_bag_recorded_elsewhere_through_a_mapping(tmp_path, ros1, capsys):
     assert np.all(m2.layers["blocked"][into] == 10.0)  # the timeout marks the waypoint blocked
     into1 = g.in_edges[g.in_indptr[nodes[1]]:g.in_indptr[nodes[1] + 1]]
     assert np.all(m2.layers["current"][into1] != load(tmp_path / "m.npz").layers["current"][into1])
+
+
+def test_goal_messages_are_intent(tmp_path, capsys):
+    graph = _start_model(tmp_path / "m.npz")
+    nodes = write_foreign_bag(tmp_path / "g.bag", graph, intent="goal")
+    (tmp_path / "map.toml").write_text(MAPPING.replace('plan = "/nav/global_plan"', 'goal = "/move_base_simple/goal"'))
+    code = main(["learn-bag", str(tmp_path / "g.bag"), "--model", str(tmp_path / "m.npz"), "-o", str(tmp_path / "o.npz"),
+                 "--topics", str(tmp_path / "map.toml"), "--table", str(tmp_path / "legs.json")])
+    assert code == 0, capsys.readouterr().err
+    legs = json.loads((tmp_path / "legs.json").read_text())["legs"]
+    assert [(r["to_row"], r["to_col"]) for r in legs] == [graph.cell(n) for n in nodes[1:]]
+    assert [r["status"] for r in legs] == ["reached", "reached", "timeout"]
+    assert legs[1]["obstacle_fraction"] == 1.0  # this leg starts where the obstacle's stretch does
+    m2 = load(tmp_path / "o.npz")
+    into = m2.graph.in_edges[m2.graph.in_indptr[nodes[3]]:m2.graph.in_indptr[nodes[3] + 1]]
+    assert np.all(m2.layers["blocked"][into] == 10.0)
 
 
 def test_without_intent_only_reached_waypoints_count(tmp_path, capsys):

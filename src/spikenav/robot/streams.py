@@ -184,6 +184,21 @@ class Streams:
             return 0.0
         return (max(int(t[-1]) for t in ts) - min(int(t[0]) for t in ts)) / 1e9
 
+    def window(self, t0: int | None, t1: int | None) -> "Streams":
+        """The messages with ``t0 <= t < t1`` (None: unbounded), plans included."""
+        out = Streams()
+        for name in KINDS:
+            st = getattr(self, name)
+            a = 0 if t0 is None else int(np.searchsorted(st.t, t0, side="left"))
+            b = len(st) if t1 is None else int(np.searchsorted(st.t, t1, side="left"))
+            if name == "plan":
+                base = st.offsets[a]
+                setattr(out, name, PlanStream(t=st.t[a:b], offsets=st.offsets[a:b + 1] - base,
+                                              nodes=st.nodes[base:st.offsets[b]]))
+                continue
+            setattr(out, name, type(st)(**{f.name: getattr(st, f.name)[a:b] for f in fields(st)}))
+        return out
+
     @staticmethod
     def concat(parts: list["Streams"]) -> "Streams":
         """Streams of several drives one after the other (stamps kept)."""
