@@ -48,6 +48,12 @@ class Recording:
         self.start_model = model.save(Path(run) / "start_model.npz")
         self.recorder = StreamRecorder(world)
         world.recorder = self.recorder
+        self.drive_bag = None
+        if self.bag is not None:
+            from .io.bag_write import DriveBag
+
+            self.drive_bag = DriveBag(self.bag, world.graph, world.config, calibration, fmt=self.bag_format,
+                                      robot_config=world.robot_config).__enter__()
         if self.mcap is not None or self.live:
             from .io.bag_write import EPOCH_NS
             from .io.foxglove_log import FoxgloveLog, TrainLogSink
@@ -70,21 +76,30 @@ class Recording:
             self.log.plan(self.recorder.clock_ns, plan)
 
     def trial(self, model, plan, driven, drive) -> None:
+        # trial by trial into the bag and the log, so a long run is not held in memory
+        chunk = self.recorder.drain()
+        if self.drive_bag is not None:
+            self.drive_bag.write(chunk)
         if self.log is not None:
-            self.log.trial(self.recorder, model, plan, driven)
+            self.log.trial(chunk, model, plan, driven)
 
     def finish(self, world) -> None:
-        """Write the bag and close the log."""
+        """Complete the bag (renamed into place) and close the log."""
         world.recorder = None
-        if self.bag is not None and self.recorder is not None:
-            from .io.bag_write import write_drive
-
-            self.bag_info = write_drive(self.bag, self.recorder, world.graph, world.config, self.calibration,
-                                        fmt=self.bag_format, robot_config=world.robot_config)
+        if self.drive_bag is not None:
+            self.drive_bag.write(self.recorder.drain())
+            self.drive_bag.__exit__(None, None, None)
+            self.bag_info = self.drive_bag.info()
+            self.drive_bag = None
         self.close()
 
     def close(self, ok: bool = True) -> None:
-        """Stop the live server and close the MCAP log; after an error (``ok`` false) drop the log."""
+        """Stop the live server and close the MCAP log; after an error (``ok`` false) drop the
+        unfinished bag and log (their temporary files are removed)."""
+        if getattr(self, "drive_bag", None) is not None:
+            err = SpikenavError("recording aborted")
+            self.drive_bag.__exit__(SpikenavError, err, None)
+            self.drive_bag = None
         if self.log is not None:
             self.foxglove.close() if ok else self.foxglove.abort()
             self.log = None

@@ -343,7 +343,7 @@ def test_unknown_message_type_in_a_bag(tmp_path, capsys):
     # a topic whose type no typestore knows and whose definition the bag does not carry (ROS 2)
     from rosbags.rosbag2 import Writer
 
-    graph = _start_model(tmp_path / "m.npz")
+    _start_model(tmp_path / "m.npz")
     with Writer(tmp_path / "odd", version=9) as w:
         c = w.add_connection("/gps/fix", "acme_msgs/msg/Fix", msgdef="float64 x\n", rihs01="RIHS01_" + "0" * 64)
         w.write(c, 1, b"\x00\x01\x00\x00" + bytes(8))

@@ -116,5 +116,15 @@ def test_live_server_speaks_the_foxglove_websocket_protocol():
             log.waypoints(1)  # logging while a client is connected
     finally:
         log.close()
-    with pytest.raises(OSError):
-        socket.create_connection(("127.0.0.1", log.port), timeout=2).close()
+    # the server stops with the log (its shutdown is asynchronous: allow it a moment)
+    import time
+
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        try:
+            socket.create_connection(("127.0.0.1", log.port), timeout=1).close()
+        except OSError:
+            break
+        time.sleep(0.2)
+    else:
+        pytest.fail("the live server still accepts connections after close()")

@@ -25,7 +25,6 @@ def case_learn_bag(ctx: Context) -> dict:
     from ..learn_bag import learn_from_bags
     from ..recording import Recording
 
-    want_s = 600.0 if ctx.quick else 3600.0
     with tempfile.TemporaryDirectory(prefix="spikenav-bench-bag-") as tmp:
         tmp = Path(tmp)
         trials = 20 if ctx.quick else 110  # about 40 s of driving per trial in the park

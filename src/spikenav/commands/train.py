@@ -40,6 +40,10 @@ def run(args) -> int:
     faults = SensorFaults.parse(args.faults) if args.faults is not None else None  # bad specs fail before any work
     total = args.trials if args.trials is not None else config.trials
     record = None
+    if args.bag_format and not args.bag:
+        from ..errors import SpikenavError
+
+        raise SpikenavError("--bag-format needs --bag PATH")
     if args.bag or args.mcap or args.live:
         from ..recording import Recording
 

@@ -118,102 +118,115 @@ class BagWriter:
         self._w.write(conn, int(t_ns), self.msgs.serialize(msg))
 
 
-def write_drive(path: str | Path, recorder, graph, world_config, calibration: dict | None = None,
-                fmt: str | None = None, topics: Topics = Topics(), robot_config=None) -> dict:
-    """Write everything a :class:`~spikenav.robot.record.StreamRecorder` holds as a bag.
+class DriveBag:
+    """A simulated drive written as a bag chunk by chunk (a context manager).
 
     Parameters
     ----------
     path : bag file (``ros1``) or directory (ROS 2)
-    recorder : StreamRecorder
     graph : WaypointGraph (waypoint positions for plans; its origin for WGS84 fixes)
     world_config : WorldConfig (LiDAR geometry, GPS accuracy)
     calibration : dict of name -> Calibration, written as JSON on the calibration topic
         (with ``robot``: the robot's settings, so a replay uses the same reach, timeout and guards)
     fmt : ``ros1``, ``sqlite3`` or ``mcap`` (default from the file name)
-
-    Returns
-    -------
-    dict
-        Messages per topic, the format and the bag's duration in seconds.
+    robot_config : RobotConfig written with the calibration
     """
-    from ..graph import enu_to_geodetic
 
-    s = recorder.streams()
-    tp = topics
-    counts: dict[str, int] = {}
-    e0 = EPOCH_NS
-    c = world_config
-    ang_min = -math.radians(c.lidar_fov_deg) / 2
-    ang_inc = math.radians(c.lidar_step_deg)
-    est_t, est = recorder.estimates()
-    imu_q = recorder.imu_quats()
-    pose_q = recorder.pose_quats()
-    fix_ll = (enu_to_geodetic(np.column_stack([s.fix.x, s.fix.y]), graph.origin) if graph.origin is not None
-              and len(s.fix) else None)
-    est_q = [None] * len(est_t)
-    from ..robot.units import yaw_quat
+    def __init__(self, path, graph, world_config, calibration: dict | None = None, fmt: str | None = None,
+                 topics: Topics = Topics(), robot_config=None):
+        self.w = BagWriter(path, fmt, topics)
+        self.graph, self.c, self.tp = graph, world_config, topics
+        self.calibration, self.robot_config = calibration, robot_config
+        self.counts: dict[str, int] = {}
+        self.t_first = self.t_last = None
 
-    with BagWriter(path, fmt, topics) as w:
-        m = w.msgs
-        events = []  # (t, order, writer)
-        if calibration:
-            doc = {k: v.to_dict() for k, v in calibration.items()}
-            if robot_config is not None:
-                doc["robot"] = robot_config.to_dict()
-            text = json.dumps(doc, sort_keys=True)
-            w.write(tp.calibration, m.string(text), e0)
-            counts[tp.calibration] = 1
-        for k in range(len(s.pose)):
-            events.append((int(s.pose.t[k]), 6, ("pose", k)))
-        for k in range(len(s.plan)):
-            events.append((int(s.plan.t[k]), 7, ("plan", k)))
-        # ticks: every stream in stamp order (the writers index by time; order within a stamp kept)
-        i_scan = i_fix = 0
-        nt = len(s.imu)
-        ev = iter(sorted(events))
+    def __enter__(self):
+        self.w.__enter__()
+        if self.calibration:
+            doc = {k: v.to_dict() for k, v in self.calibration.items()}
+            if self.robot_config is not None:
+                doc["robot"] = self.robot_config.to_dict()
+            self._put(self.tp.calibration, self.w.msgs.string(json.dumps(doc, sort_keys=True)), EPOCH_NS)
+        return self
+
+    def __exit__(self, et, ev, tb):
+        return self.w.__exit__(et, ev, tb)
+
+    def _put(self, topic, msg, t):
+        if topic:
+            self.w.write(topic, msg, t)
+            self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def info(self) -> dict:
+        """Messages per topic, the format, the path and the duration in seconds."""
+        span = 0.0 if self.t_first is None else (self.t_last - self.t_first) / 1e9
+        return {"format": self.w.fmt, "path": str(self.w.path), "messages": dict(self.counts), "duration_s": span}
+
+    def write(self, chunk) -> None:
+        """Write a :class:`~spikenav.robot.record.Chunk` (everything since the previous one)."""
+        from ..graph import enu_to_geodetic
+        from ..robot.units import yaw_quat
+
+        s, m, tp, c, e0 = chunk.streams, self.w.msgs, self.tp, self.c, EPOCH_NS
+        ang_min = -math.radians(c.lidar_fov_deg) / 2
+        ang_inc = math.radians(c.lidar_step_deg)
+        fix_ll = (enu_to_geodetic(np.column_stack([s.fix.x, s.fix.y]), self.graph.origin)
+                  if self.graph.origin is not None and len(s.fix) else None)
+        events = sorted([(int(s.pose.t[k]), 6, "pose", k) for k in range(len(s.pose))]
+                        + [(int(s.plan.t[k]), 7, "plan", k) for k in range(len(s.plan))])
+        ev = iter(events)
         nxt = next(ev, None)
-        for k in range(nt):
+        i_scan = i_fix = 0
+        for k in range(len(s.imu)):
             t = int(s.imu.t[k])
             while nxt is not None and nxt[0] < t:
-                _write_event(w, m, tp, nxt, s, pose_q, graph, e0, counts)
+                self._event(nxt, s, chunk.pose_quats)
                 nxt = next(ev, None)
             te = e0 + t
-            w.write(tp.imu, m.imu(te, imu_q[k]), te)
+            self._put(tp.imu, m.imu(te, chunk.imu_quats[k]), te)
             if i_scan < len(s.scan) and int(s.scan.t[i_scan]) == t:
-                w.write(tp.scan, m.scan(te, s.scan.ranges[i_scan], ang_min, ang_inc, 30.0, scan_time=c.dt_s), te)
+                self._put(tp.scan, m.scan(te, s.scan.ranges[i_scan], ang_min, ang_inc, 30.0, scan_time=c.dt_s), te)
                 i_scan += 1
             if i_fix < len(s.fix) and int(s.fix.t[i_fix]) == t:
                 fx, fy = float(s.fix.x[i_fix]), float(s.fix.y[i_fix])
                 ok = math.isfinite(fx) and math.isfinite(fy)
                 if fix_ll is not None:
                     lat, lon = (fix_ll[i_fix] if ok else (math.nan, math.nan))
-                    w.write(tp.fix, m.navsatfix(te, lat, lon, ok, c.gps_sigma_m), te)
-                w.write(tp.fix_local, m.odometry(te, fx, fy, (0.0, 0.0, 0.0, 1.0), 0.0, 0.0, child="gps"), te)
+                    self._put(tp.fix, m.navsatfix(te, lat, lon, ok, c.gps_sigma_m), te)
+                self._put(tp.fix_local, m.odometry(te, fx, fy, (0.0, 0.0, 0.0, 1.0), 0.0, 0.0, child="gps"), te)
                 i_fix += 1
-            w.write(tp.cmd_vel, m.twist(s.cmd.v[k], s.cmd.w[k]), te)
-            w.write(tp.feedback, m.feedback(te, s.current.left[k], s.current.right[k]), te)
-            if est_q[k] is None:
-                est_q[k] = yaw_quat(float(est[k, 2]))
-            w.write(tp.odometry, m.odometry(te, est[k, 0], est[k, 1], est_q[k], s.odom.v[k], s.cmd.w[k]), te)
+            self._put(tp.cmd_vel, m.twist(s.cmd.v[k], s.cmd.w[k]), te)
+            self._put(tp.feedback, m.feedback(te, s.current.left[k], s.current.right[k]), te)
+            est = chunk.est[k]
+            self._put(tp.odometry, m.odometry(te, est[0], est[1], yaw_quat(float(est[2])), s.odom.v[k], s.cmd.w[k]), te)
         while nxt is not None:
-            _write_event(w, m, tp, nxt, s, pose_q, graph, e0, counts)
+            self._event(nxt, s, chunk.pose_quats)
             nxt = next(ev, None)
-        for name, n in ((tp.imu, nt), (tp.scan, len(s.scan)), (tp.fix_local, len(s.fix)), (tp.cmd_vel, nt),
-                        (tp.feedback, nt), (tp.odometry, nt)):
-            counts[name] = counts.get(name, 0) + n
-        if fix_ll is not None:
-            counts[tp.fix] = len(s.fix)
-    return {"format": w.fmt, "path": str(path), "messages": counts, "duration_s": s.span_s()}
+        ts = [int(x.t[0]) for x in (s.imu, s.pose, s.plan) if len(x)] + [int(x.t[-1]) for x in (s.imu, s.pose, s.plan)
+                                                                          if len(x)]
+        if ts:
+            lo, hi = min(ts), max(ts)
+            self.t_first = lo if self.t_first is None else min(self.t_first, lo)
+            self.t_last = hi if self.t_last is None else max(self.t_last, hi)
+
+    def _event(self, event, s, pose_q) -> None:
+        t, _, kind, k = event
+        te = EPOCH_NS + t
+        if kind == "pose":
+            self._put(self.tp.initialpose, self.w.msgs.pose_cov(te, s.pose.x[k], s.pose.y[k], pose_q[k]), te)
+        else:
+            self._put(self.tp.plan, self.w.msgs.path(te, self.graph.xy[s.plan.plan(k)]), te)
 
 
-def _write_event(w, m, tp, event, s, pose_q, graph, e0, counts) -> None:
-    t, _, (kind, k) = event
-    te = e0 + t
-    if kind == "pose":
-        w.write(tp.initialpose, m.pose_cov(te, s.pose.x[k], s.pose.y[k], pose_q[k]), te)
-        counts[tp.initialpose] = counts.get(tp.initialpose, 0) + 1
-    else:
-        nodes = s.plan.plan(k)
-        w.write(tp.plan, m.path(te, graph.xy[nodes]), te)
-        counts[tp.plan] = counts.get(tp.plan, 0) + 1
+def write_drive(path: str | Path, recorder, graph, world_config, calibration: dict | None = None,
+                fmt: str | None = None, topics: Topics = Topics(), robot_config=None) -> dict:
+    """Write everything a :class:`~spikenav.robot.record.StreamRecorder` holds as one bag (see :class:`DriveBag`).
+
+    Returns
+    -------
+    dict
+        Messages per topic, the format, the path and the bag's duration in seconds.
+    """
+    with DriveBag(path, graph, world_config, calibration, fmt, topics, robot_config) as bag:
+        bag.write(recorder.drain())
+    return bag.info()

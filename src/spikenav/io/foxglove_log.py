@@ -245,7 +245,6 @@ class TrainLogSink:
 
     def __init__(self, log: FoxgloveLog, epoch_ns: int):
         self.log, self.e0 = log, int(epoch_ns)
-        self._n = 0
 
     def start(self, model) -> None:
         self.log.waypoints(self.e0)
@@ -254,12 +253,10 @@ class TrainLogSink:
     def plan(self, clock_ns: int, plan) -> None:
         self.log.plan(self.e0 + clock_ns, plan.nodes, plan.first_spike)
 
-    def trial(self, recorder, model, plan, driven) -> None:
-        t, est = recorder.estimates()
-        t, est = t[self._n:], est[self._n:]
-        self._n += len(t)
+    def trial(self, chunk, model, plan, driven) -> None:
+        t, est = chunk.est_t, chunk.est
         self.log.poses(self.e0 + t, est)
-        end = self.e0 + (int(t[-1]) if len(t) else recorder.clock_ns)
+        end = self.e0 + (int(t[-1]) if len(t) else int(chunk.streams.span_s() * 1e9))
         self.log.driven(end, driven)
         self.log.layers(end, model.layers)
 

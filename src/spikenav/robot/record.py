@@ -11,6 +11,8 @@ agent's plans. The stamps are integer nanoseconds on the recording's own clock: 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..world import indices as K
@@ -18,6 +20,17 @@ from .state import EX, EY, HPREV
 from .units import rpy_from_quats
 from .streams import (CmdStream, CurrentStream, FixStream, ImuStream, OdomStream, PlanStream, PoseStream, ScanStream,
                       Streams)
+
+
+@dataclass
+class Chunk:
+    """A stretch of a recording: the streams and the raw message fields a bag needs."""
+
+    streams: Streams
+    imu_quats: np.ndarray  # (n, 4) the IMU's orientation quaternions
+    pose_quats: np.ndarray  # (m, 4) the pose messages' heading quaternions
+    est_t: np.ndarray  # (n,) tick stamps
+    est: np.ndarray  # (n, 3) the robot's estimate x, y, heading after each tick
 
 
 class StreamRecorder:
@@ -42,7 +55,6 @@ class StreamRecorder:
         self._parts: list[dict] = []
         self._poses: list[tuple] = []
         self._plans: list[tuple[int, list[int]]] = []
-        self.truth: list[np.ndarray] = []  # (t_ns, x, y, psi) per tick
 
     def tapes(self):
         """The tick tape and range buffer the leg kernel writes into."""
@@ -85,7 +97,6 @@ class StreamRecorder:
             "odom": (t, tp[:, K.TP_ODO].copy()),
             "estimate": (t, tp[:, K.TP_EX].copy(), tp[:, K.TP_EY].copy(), tp[:, K.TP_PSIM].copy()),
         })
-        self.truth.append(np.column_stack([t, tp[:, K.TP_X], tp[:, K.TP_Y], tp[:, K.TP_PSI]]))
 
     def _cat(self, kind: str, k: int, dtype=np.float64, width: int | None = None):
         arrs = [p[kind][k] for p in self._parts]
@@ -113,6 +124,14 @@ class StreamRecorder:
             plan=PlanStream(t=np.asarray([t for t, _ in self._plans], np.int64), offsets=offsets,
                             nodes=np.asarray([v for n in plan_nodes for v in n], np.int64)),
         )
+
+    def drain(self) -> "Chunk":
+        """Everything recorded since the last drain, as a :class:`Chunk`; the recorder forgets it
+        (so a long run is written out trial by trial instead of held in memory)."""
+        s = self.streams()
+        chunk = Chunk(s, self.imu_quats(), self.pose_quats(), *self.estimates())
+        self._parts, self._poses, self._plans = [], [], []
+        return chunk
 
     def imu_quats(self) -> np.ndarray:
         """(n, 4) orientation quaternions (x, y, z, w) the simulated IMU reported."""
