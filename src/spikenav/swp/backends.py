@@ -15,42 +15,18 @@ count spikes and deliveries while they simulate. :func:`plan` turns a wave into 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ..errors import NoPathError
 from . import dynamics, neurocost, readout as readouts
 from . import engine as swp_engine
+from .wave import Wave  # noqa: F401  (re-exported)
 
 from . import BACKENDS  # noqa: E402  (re-exported)
 
 #: Recovery value of the fire-once network: far below any input count a plan can bring
 #: (u recovers by 1 per step, so a neuron stays refractory for 2**40 steps).
 FIRE_ONCE_BETA = -(1 << 40)
-
-
-@dataclass
-class Wave:
-    """One backend's wave from a start until the goal fired.
-
-    Attributes
-    ----------
-    first_spike : int array
-        First-spike step of each neuron, -1 if it did not fire by ``goal_time``.
-    goal_time : int
-        Step at which the goal fired.
-    spikes_emitted, synaptic_events : int
-        See :mod:`spikenav.swp.neurocost`.
-    parent : int array or None
-        Causes of the first spikes when the backend records them (the event engine), else None.
-    """
-
-    first_spike: np.ndarray
-    goal_time: int
-    spikes_emitted: int
-    synaptic_events: int
-    parent: np.ndarray | None = None
 
 
 def check_backend(backend: str) -> str:

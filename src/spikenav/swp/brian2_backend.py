@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import NoPathError, SpikenavError
-from .backends import Wave
+from .wave import Wave
 
 
 class Brian2MissingError(SpikenavError, ImportError):

@@ -24,7 +24,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .engine import LENGTH_TOL_M, _trace, reverse_prefix
+from .bucket_queue import LENGTH_TOL_M
+from .wave_kernels import _trace, reverse_prefix
 
 READOUTS = ("causal", "legacy")
 

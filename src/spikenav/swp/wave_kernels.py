@@ -1,0 +1,316 @@
+"""Compiled (numba) kernels of the event-driven SWP engine: the bucket-queue wave and the causal trace.
+
+See :mod:`spikenav.swp.engine` for the model and the public entry points; the queue's layout
+and work arrays are in :mod:`spikenav.swp.bucket_queue`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .bucket_queue import _BLOCK, _BLOCK_LOG, _BLOCK_MASK, _NO_TIME, _UNREACHED, LENGTH_TOL_M, _prefetch
+
+
+@njit(cache=True, nogil=True)
+def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail):
+    """Core bucket-queue wave. ``goal < 0`` runs a full wave. Returns (goal_time, spikes, last_time).
+
+    Synapse ``k`` goes to ``indices[k]`` with delay ``delays[k]``; with ``delays=None`` the
+    synapses are packed, ``indices[k] = (target << shift) | delay`` (one array to stream
+    instead of two: see :class:`PathQuery`). ``shift`` is ignored when ``delays`` is given.
+
+    ``spikes < 0`` means the queue's block pool (``link``) was too small: the results are
+    invalid; run again with a larger pool (:meth:`Workspace.grow`).
+
+    Work arrays are overwritten; they are passed in so repeated queries allocate nothing.
+    ``t_first`` doubles as the tentative arrival time while a neuron waits in a bucket
+    (:data:`_UNREACHED`: no spike on its way). There are ``mask + 1`` buckets (a power of two
+    above the largest delay, so a bucket only ever holds one arrival time: ``t & mask``). Each
+    bucket is a stack of contiguous blocks of :data:`_BLOCK` neuron ids in ``pool``; ``tail[b]``
+    is one past its last entry (0: empty), ``link`` chains a bucket's blocks (and the free
+    blocks). A neuron whose arrival time improves is pushed again and its old entry is skipped
+    when popped (its time no longer matches). Buckets are popped last in, first out: the same
+    order as a linked-list bucket whose neurons are moved on improvement, so the causes chosen
+    among equally good candidates are those of that queue.
+    """
+    n = t_first.shape[0]
+    nb = mask + 1
+    nblocks = link.shape[0]
+    has_len = elen.shape[0] > 0  # no lengths: every route counts as equally long
+    dmask = (1 << shift) - 1
+    for i in range(n):
+        t_first[i] = _UNREACHED
+    for b in range(nb):
+        tail[b] = 0
+    t_first[source] = 0
+    parent[source] = -1
+    length[source] = 0.0
+    link[0] = -1
+    pool[0] = source
+    tail[0] = 1
+    nused = 1  # blocks ever handed out
+    free_head = -1  # freed blocks, chained through link
+    pending = 1  # entries waiting in buckets (stale ones included)
+    t = 0
+    spikes = 0
+    goal_time = -1
+    while pending > 0:
+        b = t & mask
+        p = tail[b]
+        if p > 0:
+            tail[b] = 0  # delays >= 1: nothing is pushed into the bucket being popped
+            while p > 0:
+                blk = (p - 1) >> _BLOCK_LOG
+                first = blk << _BLOCK_LOG
+                prev = link[blk]
+                pending -= p - first
+                for q in range(p - 1, first - 1, -1):
+                    i = pool[q]
+                    if t_first[i] != t:
+                        continue  # stale entry: i was queued again for an earlier time
+                    spikes += 1
+                    if i == goal:
+                        goal_time = t
+                    if goal_time >= 0:
+                        continue
+                    if has_len:
+                        li = length[i]
+                        for k in range(indptr[i], indptr[i + 1]):
+                            if delays is None:  # packed synapses: (target << shift) | delay
+                                e = np.int64(indices[k])
+                                j = e >> shift
+                                tj = t + (e & dmask)
+                            else:
+                                j = indices[k]
+                                tj = t + delays[k]
+                            tt = t_first[j]
+                            if tj > tt:
+                                continue  # includes every neuron that already fired (tt <= t)
+                            lj = li + elen[k]
+                            if tj == tt:
+                                d = lj - length[j]
+                                if d < -LENGTH_TOL_M or (d <= LENGTH_TOL_M and i < parent[j]):
+                                    parent[j] = i
+                                    length[j] = lj
+                                continue
+                            if tt == _UNREACHED:
+                                # j fires in a few steps: start fetching its synapses now.
+                                kj = indptr[j]
+                                _prefetch(indices, kj)
+                                if delays is not None:
+                                    _prefetch(delays, kj)
+                                _prefetch(elen, kj)
+                            t_first[j] = tj
+                            parent[j] = i
+                            length[j] = lj
+                            bj = tj & mask
+                            pj = tail[bj]
+                            if (pj & _BLOCK_MASK) == 0:  # empty bucket or full block: take a block
+                                if free_head >= 0:
+                                    nbk = free_head
+                                    free_head = link[nbk]
+                                elif nused < nblocks:
+                                    nbk = nused
+                                    nused += 1
+                                else:
+                                    return goal_time, -1, t
+                                link[nbk] = ((pj - 1) >> _BLOCK_LOG) if pj > 0 else -1
+                                pj = nbk << _BLOCK_LOG
+                            pool[pj] = j
+                            tail[bj] = pj + 1
+                            pending += 1
+                        continue
+                    # No lengths: every route is equally long (0 m), ties go to the lowest id;
+                    # ``length`` is not touched here (zeroed once at the end).
+                    for k in range(indptr[i], indptr[i + 1]):
+                        if delays is None:  # packed synapses: (target << shift) | delay
+                            e = np.int64(indices[k])
+                            j = e >> shift
+                            tj = t + (e & dmask)
+                        else:
+                            j = indices[k]
+                            tj = t + delays[k]
+                        tt = t_first[j]
+                        if tj > tt:
+                            continue
+                        if tj == tt:
+                            if i < parent[j]:  # noqa: PLR1730  (write only when it changes)
+                                parent[j] = i
+                            continue
+                        if tt == _UNREACHED:
+                            kj = indptr[j]
+                            _prefetch(indices, kj)
+                            if delays is not None:
+                                _prefetch(delays, kj)
+                        t_first[j] = tj
+                        parent[j] = i
+                        bj = tj & mask
+                        pj = tail[bj]
+                        if (pj & _BLOCK_MASK) == 0:  # empty bucket or full block: take a block
+                            if free_head >= 0:
+                                nbk = free_head
+                                free_head = link[nbk]
+                            elif nused < nblocks:
+                                nbk = nused
+                                nused += 1
+                            else:
+                                return goal_time, -1, t
+                            link[nbk] = ((pj - 1) >> _BLOCK_LOG) if pj > 0 else -1
+                            pj = nbk << _BLOCK_LOG
+                        pool[pj] = j
+                        tail[bj] = pj + 1
+                        pending += 1
+                link[blk] = free_head
+                free_head = blk
+                p = ((prev + 1) << _BLOCK_LOG) if prev >= 0 else 0
+        if goal_time >= 0:
+            break
+        t += 1
+    # Neurons that never fired: no first-spike time; those never reached: no cause.
+    for i in range(n):
+        ti = t_first[i]
+        if ti > t:
+            if ti == _UNREACHED:
+                parent[i] = -1
+            t_first[i] = _NO_TIME
+        if not has_len:
+            length[i] = 0.0
+    return goal_time, spikes, t
+
+
+@njit(cache=True, nogil=True)
+def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, link, tail):
+    """Full wave that records first-spike times only (no causes, no route lengths).
+
+    Synapses (``indices``, ``delays``, ``shift``) and queue as in :func:`_wave`.
+    Returns (spikes, last_time); ``spikes < 0``: pool too small.
+    """
+    n = t_first.shape[0]
+    nb = mask + 1
+    nblocks = link.shape[0]
+    dmask = (1 << shift) - 1
+    for i in range(n):
+        t_first[i] = _UNREACHED
+    for b in range(nb):
+        tail[b] = 0
+    t_first[source] = 0
+    link[0] = -1
+    pool[0] = source
+    tail[0] = 1
+    nused = 1
+    free_head = -1
+    pending = 1
+    t = 0
+    spikes = 0
+    while pending > 0:
+        b = t & mask
+        p = tail[b]
+        if p > 0:
+            tail[b] = 0
+            while p > 0:
+                blk = (p - 1) >> _BLOCK_LOG
+                first = blk << _BLOCK_LOG
+                prev = link[blk]
+                pending -= p - first
+                for q in range(p - 1, first - 1, -1):
+                    i = pool[q]
+                    if t_first[i] != t:
+                        continue
+                    spikes += 1
+                    for k in range(indptr[i], indptr[i + 1]):
+                        if delays is None:  # packed synapses: (target << shift) | delay
+                            e = np.int64(indices[k])
+                            j = e >> shift
+                            tj = t + (e & dmask)
+                        else:
+                            j = indices[k]
+                            tj = t + delays[k]
+                        tt = t_first[j]
+                        if tj >= tt:
+                            continue
+                        if tt == _UNREACHED:
+                            kj = indptr[j]
+                            _prefetch(indices, kj)
+                            if delays is not None:
+                                _prefetch(delays, kj)
+                        t_first[j] = tj
+                        bj = tj & mask
+                        pj = tail[bj]
+                        if (pj & _BLOCK_MASK) == 0:
+                            if free_head >= 0:
+                                nbk = free_head
+                                free_head = link[nbk]
+                            elif nused < nblocks:
+                                nbk = nused
+                                nused += 1
+                            else:
+                                return -1, t
+                            link[nbk] = ((pj - 1) >> _BLOCK_LOG) if pj > 0 else -1
+                            pj = nbk << _BLOCK_LOG
+                        pool[pj] = j
+                        tail[bj] = pj + 1
+                        pending += 1
+                link[blk] = free_head
+                free_head = blk
+                p = ((prev + 1) << _BLOCK_LOG) if prev >= 0 else 0
+        t += 1
+    for i in range(n):
+        if t_first[i] == _UNREACHED:
+            t_first[i] = _NO_TIME
+    return spikes, t
+
+
+@njit(cache=True, nogil=True)
+def _full_wave_alloc(indptr, indices, delays, shift, elen, source, mask, t_first, parent, length):
+    """:func:`_wave` (full) with its own queue, enlarged until it suffices (for parallel kernels)."""
+    n = t_first.shape[0]
+    nblocks = n // _BLOCK + min(mask + 1, max(n, 1)) + 2
+    tail = np.empty(mask + 1, np.int64)
+    while True:
+        pool = np.empty(nblocks << _BLOCK_LOG, indices.dtype)
+        link = np.empty(nblocks, np.int64)
+        _, spikes, _ = _wave(indptr, indices, delays, shift, elen, source, -1, mask, t_first, parent, length, pool, link,
+                             tail)
+        if spikes >= 0:
+            return spikes
+        nblocks *= 2
+
+
+@njit(cache=True)
+def _trace(parent, source, goal, out):
+    """Follow causes from goal to source into ``out``; returns the path length in nodes."""
+    k = 0
+    i = goal
+    while i != source:
+        out[k] = i
+        k += 1
+        i = parent[i]
+    out[k] = source
+    k += 1
+    reverse_prefix(out, k)  # start first
+    return k
+
+
+@njit(cache=True, inline="always")
+def reverse_prefix(out, k):
+    """Reverse ``out[:k]`` in place (trace-backs run goal to start)."""
+    for a in range(k // 2):
+        tmp = out[a]
+        out[a] = out[k - 1 - a]
+        out[k - 1 - a] = tmp
+
+
+@njit(cache=True, nogil=True)
+def _plan(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out):
+    """Wave until ``goal`` fires, then trace its causes into ``out``; returns the path's node count (0: no path).
+
+    -1: the queue was too small (see :func:`_wave`); enlarge it and call again.
+    """
+    goal_time, spikes, _ = _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool,
+                                 link, tail)
+    if spikes < 0:
+        return -1
+    if goal_time < 0:
+        return 0
+    return _trace(parent, source, goal, out)
