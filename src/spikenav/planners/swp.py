@@ -7,6 +7,7 @@ import numpy as np
 from ..errors import NoPathError
 from ..swp import dynamics, neurocost, readout as readouts
 from ..swp import engine as swp_engine
+from ..swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery
 from .base import PlannerError, PlanResult, make_result, register
 
 
@@ -21,8 +22,12 @@ class SWPPlanner:
         Its ``delays`` are the synaptic delays.
     readout : {"causal", "legacy"}
         Path trace-back (see :mod:`spikenav.swp.readout`).
-    engine : {"event", "reference"}
-        The numba event engine, or the literal time-stepped Eqs. 1-4 (slow; for checking).
+    engine : {"event", "grid", "csr", "reference"}
+        ``"event"`` (default): the numba event engine, on the grid-native kernels
+        (:mod:`spikenav.swp.grid_engine`) when the graph is a grid model of at least
+        ``GRID_ENGINE_MIN_NODES`` nodes, else on the CSR;
+        ``"grid"`` / ``"csr"`` force one of them (``"grid"`` raises on a non-grid graph);
+        ``"reference"``: the literal time-stepped Eqs. 1-4 (slow; for checking).
     beta : int
         Recovery value after a spike (reference engine only; it cannot change first spikes).
     """
@@ -32,8 +37,8 @@ class SWPPlanner:
     def __init__(self, graph, costmap, readout: str = "causal", engine: str = "event", beta: int = dynamics.DEFAULT_BETA):
         if readout not in readouts.READOUTS:
             raise PlannerError(f"unknown readout {readout!r}; choose causal or legacy")
-        if engine not in ("event", "reference"):
-            raise PlannerError(f"unknown SWP engine {engine!r}; choose event or reference")
+        if engine not in ("event", "grid", "csr", "reference"):
+            raise PlannerError(f"unknown SWP engine {engine!r}; choose event, grid, csr or reference")
         self.graph, self.costmap, self.readout, self.engine, self.beta = graph, costmap, readout, engine, beta
         self._indptr = graph.indptr
         self._indices = graph.indices
@@ -41,8 +46,23 @@ class SWPPlanner:
         self._elen = np.ascontiguousarray(graph.edge_length_m, dtype=np.float64)
         # The event engine: one prepared query object (checked, compact arrays and work space),
         # so that a causal plan is a single compiled call (wave + trace).
-        self._pq = swp_engine.PathQuery(self._indptr, self._indices, self._delays, self._elen) if engine == "event" else None
+        self._grid = None
+        if engine == "grid" or (engine == "event" and graph.n_nodes >= GRID_ENGINE_MIN_NODES):
+            self._grid = GridQuery.from_graph(graph, self._delays, self._elen)
+            if self._grid is None and engine == "grid":
+                raise PlannerError("engine 'grid' needs a grid model (every edge between 8-neighbouring cells)")
+        use_csr = engine == "csr" or (engine == "event" and self._grid is None)
+        self._pq = swp_engine.PathQuery(self._indptr, self._indices, self._delays, self._elen) if use_csr else None
         self._ws = self._pq.workspace if self._pq is not None else None
+        if self._grid is not None:
+            self.engine = "grid"
+        elif self._pq is not None:
+            self.engine = "event"
+
+    @property
+    def query(self):
+        """The prepared engine query object (:class:`GridQuery` or ``PathQuery``), None for the reference."""
+        return self._grid if self._grid is not None else self._pq
 
     def spike_wave(self, start: int, goal: int):
         """Run the wave; returns ``(first_spike, goal_time, spikes, parent_or_None)``."""
@@ -50,6 +70,11 @@ class SWPPlanner:
             t = np.full(self.graph.n_nodes, -1, np.int64)
             t[start] = 0
             return t, 0, 1, None
+        if self._grid is not None:
+            goal_time, spikes = self._grid.wave(start, goal)
+            if goal_time < 0:
+                raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}")
+            return self._grid.first_spike(), goal_time, spikes, self._grid.parents()
         if self.engine == "event":
             goal_time, spikes = self._pq.wave(start, goal)
             if goal_time < 0:
@@ -61,9 +86,10 @@ class SWPPlanner:
 
     def plan_nodes(self, start: int, goal: int) -> np.ndarray:
         """Node path only (the fast path used by batch evaluation and benchmarks)."""
-        if self._pq is not None and self.readout == "causal" and start != goal:
+        q = self.query
+        if q is not None and self.readout == "causal" and start != goal:
             try:
-                return self._pq(start, goal)  # one compiled call: wave until the goal fires + causal trace
+                return q(start, goal)  # one compiled call: wave until the goal fires + causal trace
             except NoPathError:
                 raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}") from None
         first, _, _, parent = self.spike_wave(start, goal)
@@ -79,9 +105,35 @@ class SWPPlanner:
         return readouts.trace_parents(parent, start, goal)
 
     def plan(self, start: int, goal: int) -> PlanResult:
+        if self._grid is not None and start != goal:
+            return self._plan_grid(start, goal)
         first, goal_time, spikes, parent = self.spike_wave(start, goal)
         nodes = self._read(first, parent, start, goal)
         # Synaptic events of the fire-once wave (swp.neurocost), from the first-spike times.
         _, events = neurocost.wavefront_counts(self.graph.edge_src, self._delays, first, goal_time)
         return make_result(self.graph, self.costmap, nodes, "swp", spikes=spikes, steps=goal_time, first_spike=first.copy(),
                            synaptic_events=events)
+
+    def _plan_grid(self, start: int, goal: int) -> PlanResult:
+        """:meth:`plan` on the grid engine: one wave, counts from the kernel, scores vectorised."""
+        gq = self._grid
+        goal_time, spikes = gq.wave(start, goal)
+        if goal_time < 0:
+            raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}")
+        first = gq.first_spike()
+        nodes = gq.trace(start, goal) if self.readout == "causal" else self._read(first, None, start, goal)
+        return grid_result(self.graph, self.costmap, nodes, spikes=spikes, steps=goal_time, first_spike=first,
+                           synaptic_events=gq.events)
+
+
+def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
+    """:func:`~spikenav.planners.base.make_result` with the path's edges found in one compiled loop."""
+    from ..swp.grid_kernels import edge_ids
+
+    nodes = np.asarray(nodes, np.int64)
+    edges = np.empty(max(len(nodes) - 1, 0), np.int64)
+    edge_ids(graph.indptr, graph.indices, nodes, edges)
+    rc = graph.rowcol[nodes]
+    return PlanResult(nodes=nodes.tolist(), path=[(int(r), int(c)) for r, c in rc],
+                      delay_cost=int(costmap.delays[edges].sum()), normalized_cost=float(costmap.values[edges].sum()),
+                      length_m=float(graph.edge_length_m[edges].sum()), planner="swp", **extra)

@@ -1,0 +1,237 @@
+"""The grid-native SWP engine: :class:`GridQuery`, used automatically for grid models.
+
+A model whose every synapse joins two 8-neighbouring cells of its grid (a map imported from an
+image, :meth:`spikenav.model.Model.grid`) needs no CSR for its wave: :func:`grid_layout`
+recognises it and keeps the delays in a compact array (one small integer per cell when every
+neuron's in-synapses share one delay, else 8 per cell). :class:`GridQuery` answers the same
+calls as :class:`~spikenav.swp.engine.PathQuery` (``pq(s, g)``, :meth:`~GridQuery.wave`,
+:meth:`~GridQuery.times`) with the same first-spike times, causes and paths (see
+:mod:`spikenav.swp.grid_kernels`), in node ids.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..graph import NEIGHBOURS_8
+from . import grid_kernels as K
+from .bucket_queue import _BLOCK_LOG, _UNREACHED, _bucket_mask, _queue_blocks
+
+#: Grid models of at least this many nodes plan on the grid engine by default (``engine="event"``).
+#: Below it the CSR engine's single compiled call has less per-call overhead (a few microseconds)
+#: and the wave is too short for the grid's savings to matter.
+GRID_ENGINE_MIN_NODES = 4096
+
+#: Relative spread of the step lengths of one direction that still counts as one length (a grid
+#: whose steps differ more than this keeps the CSR engine, whose tie-break uses each edge's length).
+LENGTH_RTOL = 1e-12
+
+
+@dataclass
+class GridLayout:
+    """Where the neurons of a grid model sit and how their synapses are stored.
+
+    Attributes
+    ----------
+    shape : (rows, cols) of the map; cells are numbered in the grid padded by one ring.
+    cells : int array, per node: its padded cell index (ascending, so node order = cell order).
+    off : 8 int offsets of the neighbours (:data:`~spikenav.graph.NEIGHBOURS_8` order).
+    dcell : per padded cell delay of entering it (0: no neuron), or empty.
+    ddir : per padded cell and direction delay (0: no synapse), or empty (when ``dcell`` is used).
+    dlen : 8 step lengths in metres, or empty (no lengths).
+    """
+
+    shape: tuple[int, int]
+    cells: np.ndarray
+    off: np.ndarray
+    dcell: np.ndarray
+    ddir: np.ndarray
+    dlen: np.ndarray
+    max_delay: int
+
+    @property
+    def n_cells(self) -> int:
+        return (self.shape[0] + 2) * (self.shape[1] + 2)
+
+    def nodes_of(self, cells: np.ndarray) -> np.ndarray:
+        """Node ids of padded cell indices (which must hold neurons)."""
+        return np.searchsorted(self.cells, cells).astype(np.int64)
+
+
+def _small(a: np.ndarray) -> np.ndarray:
+    top = int(a.max()) if a.size else 0
+    for dt in (np.uint8, np.uint16, np.uint32):
+        if top <= np.iinfo(dt).max:
+            return a.astype(dt)
+    return a.astype(np.int64)
+
+
+def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
+    """The compact layout of a grid model, or None when the graph is not one.
+
+    A grid model: node ids in row-major cell order, every edge joins two 8-neighbouring cells,
+    and (with lengths) every step of one direction has one length.
+    """
+    rows, cols = graph.shape
+    rc = graph.rowcol
+    if graph.n_nodes == 0 or rows * cols > 2**31 // 2:
+        return None
+    Wp = cols + 2
+    cells = (rc[:, 0] + 1) * Wp + (rc[:, 1] + 1)
+    if graph.n_nodes > 1 and np.any(np.diff(cells) <= 0):
+        return None
+    src, dst = graph.edge_src, graph.indices
+    dr = rc[dst, 0] - rc[src, 0]
+    dc = rc[dst, 1] - rc[src, 1]
+    if len(dr) and (np.abs(dr).max() > 1 or np.abs(dc).max() > 1):
+        return None
+    code = (dr + 1) * 3 + (dc + 1)  # 0..8, 4 = no move (excluded by the graph)
+    dir_of_code = np.array([0, 1, 2, 3, -1, 4, 5, 6, 7], np.int64)
+    d = dir_of_code[code]
+    off = np.array([a * Wp + b for a, b in NEIGHBOURS_8], np.int64)
+    dlen = np.zeros(0)
+    if edge_length is not None:
+        el = np.asarray(edge_length, np.float64)
+        dlen = np.ones(8)
+        for k in range(8):
+            sel = el[d == k]
+            if len(sel):
+                lo, hi = float(sel.min()), float(sel.max())
+                if hi - lo > LENGTH_RTOL * max(abs(hi), 1e-300):
+                    return None
+                dlen[k] = sel[0]
+    delays = np.asarray(delays, np.int64)
+    n_cells = (rows + 2) * Wp
+    max_delay = int(delays.max()) if len(delays) else 1
+    dcell = np.zeros(0, np.uint8)
+    ddir = np.zeros(0, np.uint8)
+    per_cell = np.zeros(n_cells, np.int64)
+    if len(delays):
+        per_cell[cells[dst]] = delays
+    occupied = np.zeros(n_cells, bool)
+    occupied[cells] = True
+    pairs = sum(int(np.count_nonzero(occupied & np.roll(occupied, -o))) for o in off)  # neighbour pairs (padded: no wrap)
+    if pairs == len(delays) and (len(delays) == 0 or np.array_equal(per_cell[cells[dst]], delays)):
+        per_cell[cells] = np.maximum(per_cell[cells], 1)  # isolated neurons: never entered
+        dcell = _small(per_cell)
+    else:
+        full = np.zeros(8 * n_cells, np.int64)
+        full[8 * cells[src] + d] = delays
+        ddir = _small(full)
+    return GridLayout((rows, cols), cells.astype(np.int64), off, dcell, ddir, dlen, max_delay)
+
+
+class GridQuery:
+    """Repeated SWP queries on one grid model, on the grid engine (drop-in for ``PathQuery``).
+
+    ``gq(source, goal)`` returns the node path (start first) or raises
+    :class:`~spikenav.errors.NoPathError`; :meth:`wave` and :meth:`times` run a wave and leave
+    the per-cell results in place (:meth:`first_spike` gives them per node).
+    """
+
+    def __init__(self, layout: GridLayout):
+        self.layout = L = layout
+        self.n = len(L.cells)
+        self.mask = _bucket_mask(L.max_delay)
+        nc = L.n_cells
+        big = (self.n + 1) * max(L.max_delay, 1) >= 2**31 - 2
+        self._tdt = np.int64 if big else np.int32
+        self._unreached = np.int64(_UNREACHED) if big else np.int32(2**31 - 1)
+        self.t_first = np.full(nc, -1, self._tdt)
+        self.pdir = np.full(nc, K.NO_DIR, np.uint8)
+        self.length = np.zeros(nc if len(L.dlen) else 1, np.float64)
+        self.tail = np.empty(self.mask + 1, np.int64)
+        self.ring = np.empty(self.mask + 1, np.int64)
+        self.link = np.empty(_queue_blocks(self.n, self.mask), np.int64)
+        self.pool = np.empty(len(self.link) << _BLOCK_LOG, np.int32)
+        self.path = np.empty(max(self.n, 1), np.int64)
+        self.node_of = np.full(nc, -1, np.int32 if self.n < 2**31 - 1 else np.int64)
+        self.node_of[L.cells] = np.arange(self.n)
+        self.last = None  # (source, goal_time, spikes, events) of the last wave
+        self._bind()
+
+    def _bind(self) -> None:
+        L = self.layout
+        self._pre = (L.dcell, L.ddir, L.off, L.dlen, L.cells, self.node_of)
+        self._post = (self.mask, self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
+                      self.tail, self.ring, self.path)
+
+    def _grow(self) -> None:
+        self.link = np.empty(2 * len(self.link), np.int64)
+        self.pool = np.empty(len(self.link) << _BLOCK_LOG, np.int32)
+        self._bind()
+
+    @classmethod
+    def from_graph(cls, graph, delays, edge_length=None) -> "GridQuery | None":
+        """A query object for ``graph`` with per-edge ``delays``, or None if it is not a grid model."""
+        layout = grid_layout(graph, delays, edge_length)
+        return None if layout is None else cls(layout)
+
+    def _check(self, node: int) -> int:
+        if not 0 <= node < self.n:
+            raise ValueError("source/goal out of range")
+        return int(self.layout.cells[node])
+
+    def _run(self, source_cell: int, goal_cell: int, causes: bool) -> tuple[int, int, int]:
+        L = self.layout
+        while True:
+            gt, spikes, events = K.gwave(L.dcell, L.ddir, L.off, L.dlen, L.cells, source_cell, goal_cell, self.mask,
+                                        self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
+                                        self.tail, self.ring, causes)
+            if spikes >= 0:
+                self.last = (source_cell, int(gt), int(spikes), int(events))
+                return int(gt), int(spikes), int(events)
+            self._grow()
+
+    def wave(self, source: int, goal: int = -1) -> tuple[int, int]:
+        """Run a wave (full when ``goal < 0``); returns ``(goal_time, spikes)`` like ``PathQuery.wave``."""
+        s = self._check(source)
+        g = -1 if goal < 0 else self._check(goal)
+        gt, spikes, _ = self._run(s, g, True)
+        return gt, spikes
+
+    def times(self, source: int) -> int:
+        """Full wave recording first-spike times only; returns the spike count."""
+        return self._run(self._check(source), -1, False)[1]
+
+    @property
+    def events(self) -> int:
+        """Synaptic events of the last wave (deliveries up to the goal's step; all for a full wave)."""
+        return self.last[3] if self.last else 0
+
+    def first_spike(self) -> np.ndarray:
+        """The last wave's first-spike time of every node (-1: did not fire), a new int64 array."""
+        out = np.empty(self.n, np.int64)
+        K.gather_times(self.t_first, self.layout.cells, out)
+        return out
+
+    def trace(self, source: int, goal: int) -> np.ndarray:
+        """Node path from the last wave's causes (the goal must have fired)."""
+        L = self.layout
+        k = K.gtrace(self.pdir, L.off, int(L.cells[source]), int(L.cells[goal]), self.path)
+        return self.node_of[self.path[:k]].astype(np.int64)
+
+    def parents(self) -> np.ndarray:
+        """The last wave's cause of every node (-1: none), a new array."""
+        L = self.layout
+        pd = self.pdir[L.cells]
+        out = np.full(self.n, -1, np.int64)
+        ok = pd != K.NO_DIR
+        out[ok] = L.nodes_of(L.cells[ok] - L.off[pd[ok]])
+        return out
+
+    def __call__(self, source: int, goal: int) -> np.ndarray:
+        if not (0 <= source < self.n and 0 <= goal < self.n):
+            raise ValueError("source/goal out of range")
+        k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
+        while k < 0:
+            self._grow()
+            k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
+        self.last = (int(self.layout.cells[source]), int(gt), int(spikes), int(events))
+        if k == 0:
+            from ..errors import NoPathError
+
+            raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
+        return self.path[:k].copy()
