@@ -1,0 +1,40 @@
+"""``spikenav export-map``: a model's per-cell cost as a Nav2 map (scale-mode PGM + YAML)."""
+
+from __future__ import annotations
+
+from ..cli import print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("export-map", help="write a model's cost as a Nav2 map (scale-mode PGM + YAML)",
+                       description="Write the learned or combined cost of entering each cell as a map_server map "
+                                   "(scale mode) in the model's frame; cells without a node are occupied.")
+    p.add_argument("--model", required=True, help="model file (.npz)")
+    p.add_argument("-o", "--out", required=True, help="map YAML to write (the PGM is written beside it)")
+    p.add_argument("--layers", default=None,
+                   help="comma-separated layers (one: its costs; several: their combination; default as plan)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from pathlib import Path
+
+    from ..maps.gridmodel import write_map
+    from ..maps.nav2 import MapError
+    from ..maps.outputs import check_outputs
+    from ..model import load
+
+    out = Path(args.out)
+    if out.suffix.lower() not in (".yaml", ".yml"):
+        raise MapError(f"the output is a map YAML (.yaml), got {out.name}")
+    out, _ = check_outputs([out, out.with_suffix(".pgm")], [args.model])
+    model = load(args.model)
+    info = write_map(model, out, args.layers)
+    if args.json:
+        print_json(info)
+    else:
+        print(f"{info['yaml']} + {Path(info['image']).name}: {info['width']}x{info['height']}, "
+              f"resolution {info['resolution']} m, layers {', '.join(info['layers'])}"
+              + ("" if info["per_cell_exact"] else " (cells whose in-edges differ: their mean cost)"))
+    return 0

@@ -1,0 +1,33 @@
+"""``spikenav import-graph``: a Nav2 Route Server graph (GeoJSON) as a model."""
+
+from __future__ import annotations
+
+from ..cli import print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("import-graph", help="read a Nav2 route graph (GeoJSON) into a model",
+                       description="Read a Route Server graph: Point nodes, directed LineString edges with optional "
+                                   "cost (default: length in metres) and per-layer costs in metadata.layers. Node k "
+                                   "(in ascending id order) is waypoint 0,k.")
+    p.add_argument("graph", metavar="GRAPH.geojson", help="route graph")
+    p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
+    p.add_argument("--layer", default="cost", help="name of the edge-cost layer (default cost)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..maps.geojson import model_from_geojson
+    from ..maps.outputs import check_outputs
+
+    (out,) = check_outputs([args.out], [args.graph])
+    model = model_from_geojson(args.graph, layer=args.layer)
+    model.save(out)
+    g = model.graph
+    info = {"model": str(out), "nodes": g.n_nodes, "edges": g.n_edges, "layers": list(model.layers.names)}
+    if args.json:
+        print_json(info)
+    else:
+        print(f"{out}: {g.n_nodes} nodes, {g.n_edges} directed edges, layers {', '.join(model.layers.names)}")
+    return 0

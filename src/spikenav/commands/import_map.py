@@ -1,0 +1,47 @@
+"""``spikenav import-map``: a Nav2 map_server map (YAML + image) as a grid model."""
+
+from __future__ import annotations
+
+from ..cli import print_json
+
+
+def register(sub) -> None:
+    p = sub.add_parser("import-map", help="read a Nav2 map (YAML + PGM/PNG) into a grid model",
+                       description="Read a Nav2 map_server map (any mode: trinary, scale, raw) into an 8-connected "
+                                   "grid model: occupied cells are removed, occupancy between free and occupied "
+                                   "becomes a cost layer (1 + occupancy / 11 of the cell entered).")
+    p.add_argument("map", metavar="MAP.yaml", help="map_server YAML")
+    p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
+    p.add_argument("--unknown", default="blocked", choices=("blocked", "free"),
+                   help="unknown cells: removed (default) or free (cost 1)")
+    p.add_argument("--layer", default="occupancy", help="name of the occupancy cost layer (default occupancy)")
+    p.add_argument("--mask", action="append", default=[], metavar="NAME=FILE.yaml",
+                   help="a further cost layer from a map of the same size (occupied = cost 10)")
+    p.add_argument("--keepout", action="append", default=[], metavar="NAME=FILE.yaml",
+                   help="a keepout filter mask: its occupied cells are removed, the rest becomes layer NAME")
+    p.add_argument("--speed", action="append", default=[], metavar="NAME=FILE.yaml",
+                   help="a speed filter mask (percent): layer NAME costs min(10, 100 / percent), 0 = no limit")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ..maps.gridmodel import _parse_mask, model_from_map
+    from ..maps.outputs import check_outputs
+
+    masks = ([_parse_mask(s, "cost") for s in args.mask] + [_parse_mask(s, "keepout") for s in args.keepout]
+             + [_parse_mask(s, "speed") for s in args.speed])
+    inputs = [args.map] + [str(m[1]) for m in masks]
+    (out,) = check_outputs([args.out], inputs)
+    model = model_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks)
+    model.save(out)
+    g = model.graph
+    info = {"model": str(out), "rows": g.shape[0], "cols": g.shape[1], "nodes": g.n_nodes, "edges": g.n_edges,
+            "layers": list(model.layers.names), "resolution": model.meta["map"]["resolution"],
+            "origin": model.meta["map"]["origin"]}
+    if args.json:
+        print_json(info)
+    else:
+        print(f"{out}: {g.shape[1]}x{g.shape[0]} map, {g.n_nodes} nodes, {g.n_edges} edges, "
+              f"layers {', '.join(model.layers.names)}")
+    return 0

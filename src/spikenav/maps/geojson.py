@@ -1,0 +1,266 @@
+"""Nav2 Route Server graphs (GeoJSON) <-> models.
+
+Reading: ``Point`` features are nodes (``properties.id``, coordinates ``[x, y]`` in metres),
+``LineString``/``MultiLineString`` features are directed edges (``id``, ``startid``,
+``endid``, optional ``cost`` and ``metadata``). Node ``k`` in ascending id order becomes the
+model's node ``k`` at cell ``(0, k)``. Layers:
+
+* ``cost`` (the name given by ``layer``): the edge's ``cost``, or its length in metres when it
+  has none (Nav2's default distance scorer);
+* one layer per key of an edge's ``metadata.layers`` (the per-layer costs export writes).
+
+A layer's costs are kept as they are when they all lie in the model's [1, 10] (a graph that
+spikenav exported), else mapped affinely onto [1, 10] (lowest -> 1, highest -> 10; all equal ->
+1); the range and every original value are kept in the model's metadata, so an
+unchanged edge is written back with its original numbers and a changed one in the original
+units. Every property of the collection, the nodes and the edges is kept and written back,
+so import -> export gives the same collection.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from .nav2 import MapError
+
+GEOJSON_LIMIT_BYTES = 1 << 30
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _int_id(v, what: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise MapError(f"{what} must be an integer id, got {v!r}")
+    return int(v)
+
+
+def read_geojson(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise MapError(f"no GeoJSON file at {path}")
+    if path.stat().st_size > GEOJSON_LIMIT_BYTES:
+        raise MapError(f"{path} is larger than {GEOJSON_LIMIT_BYTES >> 20} MB")
+    try:
+        doc = json.loads(path.read_bytes().decode("utf-8"))
+    except (ValueError, UnicodeDecodeError, RecursionError) as exc:
+        raise MapError(f"{path} is not JSON ({type(exc).__name__})") from None
+    if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection" or not isinstance(doc.get("features"), list):
+        raise MapError(f"{path} is not a GeoJSON FeatureCollection")
+    return doc
+
+
+def model_from_geojson(path: str | Path, layer: str = "cost"):
+    """Import a Route Server graph as a :class:`~spikenav.model.Model` (see the module notes).
+
+    Raises
+    ------
+    MapError
+        No nodes, duplicate ids, non-numeric coordinates, edges whose ends are not nodes,
+        self-loops, two edges with the same ends, non-positive or non-numeric costs.
+    """
+    from ..graph import GraphError, WaypointGraph
+    from ..layers import CostLayers, LayerError
+    from ..model import Model
+
+    doc = read_geojson(path)
+    nodes, edges, seen = [], [], set()
+    for k, f in enumerate(doc["features"]):
+        if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
+            raise MapError(f"feature {k} has no geometry")
+        props = f.get("properties")
+        if not isinstance(props, dict):
+            raise MapError(f"feature {k} has no properties")
+        fid = _int_id(props.get("id"), f"feature {k}'s properties.id")
+        if fid in seen:
+            raise MapError(f"duplicate id {fid} (ids are unique among nodes and edges)")
+        seen.add(fid)
+        gtype = f["geometry"].get("type")
+        coords = f["geometry"].get("coordinates")
+        if gtype == "Point":
+            if not isinstance(coords, list) or len(coords) < 2 or not all(_finite(c) for c in coords[:2]):
+                raise MapError(f"node {fid} has non-numeric coordinates {coords!r}")
+            nodes.append((fid, float(coords[0]), float(coords[1]), f))
+        elif gtype in ("LineString", "MultiLineString"):
+            s = _int_id(props.get("startid"), f"edge {fid}'s startid")
+            e = _int_id(props.get("endid"), f"edge {fid}'s endid")
+            cost = props.get("cost")
+            if cost is not None and (not _finite(cost) or cost <= 0):
+                raise MapError(f"edge {fid}: cost must be a positive number, got {cost!r}")
+            md = props.get("metadata")
+            lay = md.get("layers") if isinstance(md, dict) else None
+            if lay is not None and (not isinstance(lay, dict) or not all(_finite(v) and v > 0 for v in lay.values())):
+                raise MapError(f"edge {fid}: metadata.layers must map names to positive numbers")
+            edges.append((fid, s, e, cost, lay or {}, f))
+        else:
+            raise MapError(f"feature {fid}: geometry {gtype!r} is neither a node (Point) nor an edge (LineString)")
+    if not nodes:
+        raise MapError(f"{path} has no nodes (Point features)")
+    nodes.sort(key=lambda t: t[0])
+    index = {fid: k for k, (fid, *_rest) in enumerate(nodes)}
+    xy = np.array([[x, y] for _, x, y, _ in nodes], np.float64)
+    src, dst = [], []
+    for fid, s, e, *_ in edges:
+        if s not in index or e not in index:
+            raise MapError(f"edge {fid} joins {s} -> {e}, but {s if s not in index else e} is not a node")
+        if s == e:
+            raise MapError(f"edge {fid} is a self-loop on node {s}")
+        src.append(index[s])
+        dst.append(index[e])
+    src, dst = np.array(src, np.int64), np.array(dst, np.int64)
+    n = len(nodes)
+    key = src * n + dst
+    if len(np.unique(key)) != len(key):
+        raise MapError("two edges join the same pair of nodes in the same direction")
+    order = np.argsort(key, kind="stable")  # CSR edge k is GeoJSON edge order[k]
+    try:
+        g = WaypointGraph.from_edges(np.column_stack([np.zeros(n, np.int64), np.arange(n)]), xy, src, dst,
+                                     shape=(1, n))
+    except GraphError as exc:
+        raise MapError(str(exc)) from None
+    length = g.edge_length_m
+    raw = {layer: np.array([c if c is not None else np.nan for (_, _, _, c, _, _) in edges], np.float64)[order]}
+    has_cost = ~np.isnan(raw[layer])
+    raw[layer] = np.where(has_cost, raw[layer], length)
+    if np.any(raw[layer] <= 0):
+        raise MapError("an edge without cost has length 0 (its ends coincide); give it a cost")
+    names = sorted({k for (*_, lay, _) in edges for k in lay})
+    for name in names:
+        if name == layer:
+            continue
+        col = np.array([lay.get(name, np.nan) for (*_, lay, _) in edges], np.float64)[order]
+        raw[name] = np.where(np.isnan(col), raw[layer], col)
+    layers = CostLayers(g.n_edges, ())
+    ranges = {}
+    try:
+        for name, vals in raw.items():
+            lo, hi = (float(vals.min()), float(vals.max())) if len(vals) else (1.0, 1.0)
+            if lo >= 1.0 and hi <= 10.0:  # already model costs (e.g. an exported learned map): kept as they are
+                ranges[name] = None
+                layers.add(name, vals)
+            else:
+                ranges[name] = [lo, hi]
+                layers.add(name, to_unit(vals, lo, hi))
+    except LayerError as exc:
+        raise MapError(str(exc)) from None
+    rg = {"collection": {k: v for k, v in doc.items() if k != "features"},
+          "nodes": [f for (*_, f) in nodes], "edges": [edges[i][5] for i in order],
+          "layer": layer, "ranges": ranges, "original": {k: v.tolist() for k, v in raw.items()},
+          "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist()}
+    meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
+    return Model(g, layers, meta=meta)
+
+
+def _frame(nodes) -> str:
+    for *_, f in nodes:
+        fr = f.get("properties", {}).get("frame")
+        if isinstance(fr, str):
+            return fr
+    return "map"
+
+
+def to_unit(vals: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Costs in ``[lo, hi]`` -> the model's [1, 10] (affine; a constant layer -> 1)."""
+    if hi <= lo:
+        return np.ones_like(vals)
+    return np.clip(1.0 + 9.0 * (vals - lo) / (hi - lo), 1.0, 10.0)
+
+
+def from_unit(vals: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Inverse of :func:`to_unit`."""
+    return lo + (np.asarray(vals, np.float64) - 1.0) * (hi - lo) / 9.0
+
+
+def layer_costs(model, name: str) -> np.ndarray:
+    """One layer's per-edge costs in its original units (unchanged edges: the imported numbers)."""
+    v = model.layers[name]
+    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
+    if not isinstance(rg, dict) or rg.get("ranges", {}).get(name) is None:
+        return v.copy()
+    lo, hi = rg["ranges"][name]
+    out = from_unit(v, lo, hi)
+    orig = np.asarray(rg["original"][name], np.float64)
+    unit = np.asarray(rg["unit_values"][name], np.float64)
+    if len(orig) == len(v):
+        same = unit == v
+        out[same] = orig[same]
+    return out
+
+
+def _num(x: float):
+    return int(x) if float(x).is_integer() and abs(x) < 2**53 else float(x)
+
+
+def geojson_doc(model, layers=None) -> dict:
+    """The Route Server FeatureCollection of a model (see :func:`write_geojson`)."""
+    g = model.graph
+    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
+    if layers is None and isinstance(rg, dict) and rg.get("layer") in model.layers:
+        layers = [rg["layer"]]
+    chosen = model.layers.resolve(layers)
+    per = {name: layer_costs(model, name) for name in model.layers.names}
+    cost = np.sum([per[name] for name in chosen], axis=0) if g.n_edges else np.zeros(0)
+    if rg is not None and len(rg.get("nodes", [])) == g.n_nodes and len(rg.get("edges", [])) == g.n_edges:
+        doc = {**rg["collection"], "features": []}
+        for k, f in enumerate(rg["nodes"]):
+            f = json.loads(json.dumps(f))
+            f["geometry"]["coordinates"][:2] = [float(g.xy[k, 0]), float(g.xy[k, 1])]
+            doc["features"].append(f)
+        single = list(chosen) == [rg["layer"]]
+        unit = rg["unit_values"]
+        for k, f in enumerate(rg["edges"]):
+            f = json.loads(json.dumps(f))
+            p = f["properties"]
+            changed = {name for name in model.layers.names
+                       if name not in unit or unit[name][k] != model.layers[name][k]}
+            if not single or rg["layer"] in changed:
+                p["cost"] = float(cost[k])
+            md = p.get("metadata") if isinstance(p.get("metadata"), dict) else None
+            had = set((md or {}).get("layers", {}) or {})
+            write = {name: float(per[name][k]) for name in model.layers.names
+                     if name != rg["layer"] and (name in changed or name in had)}
+            for name in had & set(write):
+                if name not in changed:
+                    write[name] = md["layers"][name]  # unchanged: the original number as it was
+            if write:
+                p.setdefault("metadata", {})["layers"] = write
+            doc["features"].append(f)
+        return doc
+    # a native model (e.g. the learned park): ids 0..n-1 for nodes, n.. for edges
+    n = g.n_nodes
+    feats = []
+    for k in range(n):
+        props = {"id": k, "frame": model.meta.get("frame", "map") if isinstance(model.meta, dict) else "map",
+                 "metadata": {"row": int(g.rowcol[k, 0]), "col": int(g.rowcol[k, 1])}}
+        if g.latlon is not None:
+            props["metadata"].update(lat=float(g.latlon[k, 0]), lon=float(g.latlon[k, 1]))
+        feats.append({"type": "Feature", "properties": props,
+                      "geometry": {"type": "Point", "coordinates": [float(g.xy[k, 0]), float(g.xy[k, 1])]}})
+    src, dst = g.edge_src, g.indices
+    for e in range(g.n_edges):
+        a, b = int(src[e]), int(dst[e])
+        feats.append({"type": "Feature", "properties": {
+            "id": n + e, "startid": a, "endid": b, "cost": _num(cost[e]),
+            "metadata": {"layers": {name: _num(per[name][e]) for name in model.layers.names}}},
+            "geometry": {"type": "MultiLineString", "coordinates": [[[float(g.xy[a, 0]), float(g.xy[a, 1])],
+                                                                      [float(g.xy[b, 0]), float(g.xy[b, 1])]]]}})
+    return {"type": "FeatureCollection", "name": "spikenav", "features": feats}
+
+
+def write_geojson(model, out: str | Path, layers=None) -> dict:
+    """Write ``model`` as a Route Server graph: edge ``cost`` = the chosen layers' sum (each in
+    its own units), ``metadata.layers`` every layer's cost. Returns a summary."""
+    from ..io.atomic import write_text_atomic
+
+    doc = geojson_doc(model, layers)
+    write_text_atomic(Path(out), json.dumps(doc, indent=1))
+    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
+    if layers is None and isinstance(rg, dict) and rg.get("layer") in model.layers:
+        layers = [rg["layer"]]
+    return {"path": str(out), "nodes": model.graph.n_nodes, "edges": model.graph.n_edges,
+            "layers": list(model.layers.resolve(layers))}

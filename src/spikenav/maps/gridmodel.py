@@ -1,0 +1,218 @@
+"""Occupancy maps <-> 8-connected grid models, and a model's per-cell cost as a scale-mode map.
+
+One node per traversable cell, row and column as in the image (row 0 at the top), ``xy`` the
+cell centre in the map frame (metres, ``origin`` and ``yaw`` applied). Every pair of
+8-neighbouring nodes is joined both ways; an edge's cost is the cost of the cell it enters
+(as the SWP's delays are the cost of entering a waypoint, and as pyastar2d's weights are).
+
+Occupancy ``v`` (0 free .. 99) costs ``1 + v / 11`` (1 .. 10); occupied cells (100) are not
+nodes; unknown cells are removed (``unknown="blocked"``) or free (cost 1). The export writes
+cost ``c`` as ``v = round(11 * (c - 1))`` in a scale-mode PGM whose thresholds make ``v``
+exact (pixel ``255 - v``, ``free_thresh = 0``, ``occupied_thresh = 99 / 255``), so a model
+imported from a map writes the same cells and costs back.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..graph import NEIGHBOURS_8, WaypointGraph
+from ..layers import CostLayers
+from .nav2 import OCCUPIED, UNKNOWN, MapError, MapInfo, read_map
+
+#: Occupancy 0..99 -> cost 1..10.
+COST_PER_LEVEL = 1.0 / 11.0
+#: Thresholds of an exported scale-mode map: pixel ``255 - v`` reads back as occupancy ``v``.
+EXPORT_FREE_THRESH = 0.0
+EXPORT_OCCUPIED_THRESH = 99.0 / 255.0
+UNKNOWN_CHOICES = ("blocked", "free")
+MASK_KINDS = ("cost", "keepout", "speed")
+
+
+def occupancy_cost(v: np.ndarray) -> np.ndarray:
+    """Cost 1..10 of occupancy values 0..99 (unknown and occupied are handled by the caller)."""
+    return 1.0 + np.clip(np.asarray(v, np.float64), 0, 99) * COST_PER_LEVEL
+
+
+def cost_level(c: np.ndarray) -> np.ndarray:
+    """The occupancy level 0..99 a cost 1..10 is written as (nearest level)."""
+    return np.clip(np.rint((np.asarray(c, np.float64) - 1.0) * 11.0), 0, 99).astype(np.int64)
+
+
+def grid_graph(keep: np.ndarray, resolution: float, origin=(0.0, 0.0, 0.0)) -> WaypointGraph:
+    """8-connected graph of the ``True`` cells of ``keep`` (row 0 = top of the map), in the map frame."""
+    H, W = keep.shape
+    rr, cc = np.nonzero(keep)
+    n = len(rr)
+    if n == 0:
+        raise MapError("the map has no free cell: nothing to plan on")
+    node_at = np.full((H + 2, W + 2), -1, np.int64)
+    node_at[rr + 1, cc + 1] = np.arange(n)
+    tgt = np.empty((n, 8), np.int64)
+    for k, (dr, dc) in enumerate(NEIGHBOURS_8):
+        tgt[:, k] = node_at[rr + 1 + dr, cc + 1 + dc]
+    ok = tgt >= 0
+    indptr = np.zeros(n + 1, np.int64)
+    np.cumsum(ok.sum(axis=1), out=indptr[1:])
+    indices = tgt[ok]  # per source in direction order = ascending ids (row-major numbering)
+    del tgt, ok, node_at
+    ox, oy, yaw = (float(v) for v in origin)
+    u = (cc + 0.5) * resolution
+    v = (H - rr - 0.5) * resolution
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    xy = np.column_stack([ox + cy * u - sy * v, oy + sy * u + cy * v])
+    return WaypointGraph(np.column_stack([rr, cc]), xy, indptr, indices, shape=(H, W))
+
+
+def _parse_mask(spec: str, kind: str) -> tuple[str, Path, str]:
+    name, sep, path = spec.partition("=")
+    if not sep or not name.strip() or not path.strip():
+        raise MapError(f"a mask is NAME=FILE.yaml, got {spec!r}")
+    return name.strip(), Path(path.strip()), kind
+
+
+def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=()):
+    """Import a map_server map as a grid :class:`~spikenav.model.Model`.
+
+    Parameters
+    ----------
+    path : map YAML.
+    unknown : ``"blocked"`` (unknown cells are not nodes) or ``"free"`` (cost 1).
+    layer : name of the occupancy cost layer.
+    masks : iterable of ``(name, yaml_path, kind)``, kind ``"cost"`` (occupancy as a cost
+        layer, occupied = 10), ``"keepout"`` (occupied cells are removed, the rest as ``"cost"``)
+        or ``"speed"`` (a speed-limit percent ``s`` costs ``min(10, 100 / s)``, 0 = no limit).
+
+    Raises
+    ------
+    MapError
+        Bad map or mask, masks of another size, or no traversable cell.
+    """
+    from ..layers import LayerError
+    from ..model import Model
+
+    if unknown not in UNKNOWN_CHOICES:
+        raise MapError(f"--unknown is free or blocked, got {unknown!r}")
+    info = read_map(path)
+    cells = info.cells
+    keep = (cells != OCCUPIED) & (cells != UNKNOWN if unknown == "blocked" else True)
+    cost = np.where(cells >= 0, occupancy_cost(np.clip(cells, 0, 99)), 1.0)
+    extra, mask_meta = [], {}
+    for name, mpath, kind in masks:
+        if kind not in MASK_KINDS:
+            raise MapError(f"unknown mask kind {kind!r}")
+        m = read_map(mpath)
+        if m.cells.shape != cells.shape:
+            raise MapError(f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map "
+                           f"{cells.shape[1]}x{cells.shape[0]}")
+        mv = m.cells
+        if kind == "speed":
+            pct = np.where(mv > 0, mv, 0).astype(np.float64)
+            mc = np.where(pct > 0, np.minimum(10.0, 100.0 / np.maximum(pct, 1e-9)), 1.0)
+        else:
+            mc = np.where(mv == OCCUPIED, 10.0, np.where(mv >= 0, occupancy_cost(np.clip(mv, 0, 99)), 1.0))
+            if kind == "keepout":
+                keep &= mv != OCCUPIED
+        extra.append((name, mc))
+        mask_meta[name] = {"kind": kind, **m.to_meta()}
+    g = grid_graph(keep, info.resolution, info.origin)
+    rc = g.rowcol[g.indices]
+    layers = CostLayers(g.n_edges, ())
+    try:
+        layers.add(layer, cost[rc[:, 0], rc[:, 1]])
+        for name, mc in extra:
+            layers.add(name, mc[rc[:, 0], rc[:, 1]])
+    except LayerError as exc:
+        raise MapError(str(exc)) from None
+    meta = {"source": "nav2 map", "frame": "map",
+            "map": {**info.to_meta(), "unknown": unknown, "layer": layer, "masks": mask_meta,
+                    "cost": "1 + occupancy / 11 of the cell entered; occupied cells are not nodes"}}
+    return Model(g, layers, meta=meta)
+
+
+def map_frame(model) -> tuple[float, tuple[float, float, float]]:
+    """``(resolution, origin)`` of the map a model is drawn on: the imported map's, else the
+    grid spacing and the lower-left corner of the cells (unrotated models)."""
+    m = model.meta.get("map") if isinstance(model.meta, dict) else None
+    if isinstance(m, dict) and "resolution" in m and "origin" in m:
+        return float(m["resolution"]), tuple(float(v) for v in m["origin"])
+    g = model.graph
+    rc, xy = g.rowcol, g.xy
+    card = (np.abs(rc[g.indices] - rc[g.edge_src]).sum(axis=1) == 1)
+    if not card.any():
+        raise MapError("the model has no grid steps: its spacing (the map's resolution) is unknown")
+    res = float(np.median(g.edge_length_m[card]))
+    H = g.shape[0]
+    # cell centre = origin + ((c + 0.5) res, (H - r - 0.5) res): solve for the origin at node 0
+    ox = float(xy[0, 0] - (rc[0, 1] + 0.5) * res)
+    oy = float(xy[0, 1] - (H - rc[0, 0] - 0.5) * res)
+    return res, (ox, oy, 0.0)
+
+
+def cell_costs(model, layers=None) -> tuple[np.ndarray, bool]:
+    """Per-cell cost (H, W) of entering each cell (NaN: no node), and whether every cell's
+    in-edges agree (if not, the mean is written).
+
+    One chosen layer: its values; several: the query's combination (sum, rescaled to [1, 10])."""
+    g = model.graph
+    chosen = model.layers.resolve(layers)
+    vals = model.layers[chosen[0]] if len(chosen) == 1 else model.costmap(chosen).values
+    n = g.n_nodes
+    cnt = np.bincount(g.indices, minlength=n)
+    tot = np.bincount(g.indices, weights=vals, minlength=n)
+    mean = np.where(cnt > 0, tot / np.maximum(cnt, 1), 1.0)
+    exact = bool(np.all(np.abs(vals - mean[g.indices]) <= 1e-12 * np.maximum(1.0, np.abs(vals))))
+    H, W = g.shape
+    out = np.full((H, W), np.nan)
+    out[g.rowcol[:, 0], g.rowcol[:, 1]] = mean
+    return out, exact
+
+
+def map_image(model, layers=None) -> np.ndarray:
+    """The (H, W) uint8 scale-mode image of a model: 255 - level of each cell's cost, 0 = no node."""
+    cost, _ = cell_costs(model, layers)
+    img = np.zeros(cost.shape, np.uint8)
+    ok = np.isfinite(cost)
+    img[ok] = (255 - cost_level(cost[ok])).astype(np.uint8)
+    return img
+
+
+def write_map(model, out_yaml: str | Path, layers=None) -> dict:
+    """Write ``model``'s per-cell cost as a scale-mode map_server map (PGM beside the YAML).
+
+    Returns a summary (paths, size, resolution, origin, whether in-edge costs agreed per cell).
+    """
+    import io
+
+    import yaml
+    from PIL import Image
+
+    from ..io.atomic import write_bytes_atomic, write_text_atomic
+
+    out_yaml = Path(out_yaml)
+    if out_yaml.suffix.lower() not in (".yaml", ".yml"):
+        raise MapError(f"the output is a map YAML (.yaml), got {out_yaml.name}")
+    res, origin = map_frame(model)
+    cost, exact = cell_costs(model, layers)
+    img = map_image(model, layers)
+    pgm = out_yaml.with_suffix(".pgm")
+    buf = io.BytesIO()
+    Image.fromarray(img, "L").save(buf, format="PPM")
+    doc = {"image": pgm.name, "mode": "scale", "resolution": res, "origin": [float(v) for v in origin],
+           "negate": 0, "occupied_thresh": EXPORT_OCCUPIED_THRESH, "free_thresh": EXPORT_FREE_THRESH}
+    write_bytes_atomic(pgm, buf.getvalue())
+    write_text_atomic(out_yaml, yaml.safe_dump(doc, sort_keys=False))
+    return {"yaml": str(out_yaml), "image": str(pgm), "width": img.shape[1], "height": img.shape[0],
+            "resolution": res, "origin": list(origin), "cells": int(np.isfinite(cost).sum()),
+            "layers": list(model.layers.resolve(layers)), "per_cell_exact": exact}
+
+
+def info_of(model) -> MapInfo | None:
+    """The :class:`MapInfo` fields an imported model remembers (no cells), or None."""
+    m = model.meta.get("map") if isinstance(model.meta, dict) else None
+    if not isinstance(m, dict):
+        return None
+    return MapInfo(Path(m["yaml"]), Path(m["image"]), float(m["resolution"]), tuple(m["origin"]), int(m["negate"]),
+                   float(m["occupied_thresh"]), float(m["free_thresh"]), m["mode"])

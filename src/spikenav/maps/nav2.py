@@ -1,0 +1,245 @@
+"""Nav2 map_server maps: a YAML file and an occupancy image, read into occupancy values and written back.
+
+Reading follows the map_server conventions (``../shared/formats/nav2.md``): the image's first
+row is the top of the map; a pixel value ``x`` in 0..255 (colour channels averaged, 16-bit
+images scaled to 0..255) gives ``p = (255 - x) / 255`` (``negate: 0``) or ``p = x / 255``;
+
+* ``trinary``: ``p > occupied_thresh`` occupied (100), ``p < free_thresh`` free (0), else unknown (-1);
+* ``scale``: as trinary, but between the thresholds ``round(99 * (p - free) / (occ - free))``,
+  and a transparent pixel (alpha 0) is unknown;
+* ``raw``: the pixel value is the cell value: 0..100 occupancy, 255 unknown, 101..254 occupied
+  (as Nav2's static layer reads values at or above its lethal threshold).
+
+The image's header is read first and its size checked against :data:`MAX_MAP_CELLS` and the
+memory a model of that size needs (:func:`check_size`) before any pixel is decoded.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import SpikenavError
+
+MODES = ("trinary", "scale", "raw")
+DEFAULT_OCCUPIED = 0.65
+DEFAULT_FREE = 0.196
+UNKNOWN = -1
+OCCUPIED = 100
+#: Largest map (cells) that is imported: a model needs about :data:`BYTES_PER_CELL` per cell
+#: (8 synapses with targets, per-layer costs and lengths), so 25 M cells is about 10 GB.
+MAX_MAP_CELLS = 25_000_000
+#: Memory a model needs per map cell (bytes), to refuse maps larger than the machine's memory.
+BYTES_PER_CELL = 400
+
+
+class MapError(SpikenavError, ValueError):
+    """A map YAML, image or GeoJSON graph that cannot be read, or a model that cannot be written as one."""
+
+
+@dataclass
+class MapInfo:
+    """A map_server map's YAML fields (paths resolved) and its decoded cells.
+
+    ``cells`` is an (H, W) int16 array of occupancy values: -1 unknown, 0 free .. 100 occupied.
+    """
+
+    yaml_path: Path
+    image: Path
+    resolution: float
+    origin: tuple[float, float, float]
+    negate: int = 0
+    occupied_thresh: float = DEFAULT_OCCUPIED
+    free_thresh: float = DEFAULT_FREE
+    mode: str = "trinary"
+    cells: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return tuple(self.cells.shape)
+
+    def to_meta(self) -> dict:
+        """JSON-able description (stored in an imported model's metadata)."""
+        return {"yaml": str(self.yaml_path), "image": str(self.image), "resolution": self.resolution,
+                "origin": list(self.origin), "negate": self.negate, "occupied_thresh": self.occupied_thresh,
+                "free_thresh": self.free_thresh, "mode": self.mode, "shape": list(self.shape)}
+
+
+def _number(doc: dict, key: str, default=None) -> float:
+    if key not in doc:
+        if default is None:
+            raise MapError(f"map YAML has no {key!r}")
+        return default
+    v = doc[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+        raise MapError(f"map YAML: {key} must be a finite number, got {v!r}")
+    return float(v)
+
+
+def read_yaml(path: str | Path) -> MapInfo:
+    """Parse and check a map_server YAML (``yaml.safe_load``); the image is not read yet."""
+    import yaml
+
+    path = Path(path)
+    if not path.is_file():
+        raise MapError(f"no map YAML at {path}")
+    try:
+        with open(path, "rb") as fh:
+            raw = fh.read((1 << 20) + 1)
+        if len(raw) > 1 << 20:
+            raise MapError(f"{path}: a map YAML over 1 MB is not a map YAML")
+        doc = yaml.safe_load(raw.decode("utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError, OSError) as exc:
+        raise MapError(f"{path} is not a readable YAML file ({type(exc).__name__})") from None
+    if not isinstance(doc, dict):
+        raise MapError(f"{path}: a map YAML is a mapping with image, resolution, origin, ...")
+    image = doc.get("image")
+    if not isinstance(image, str) or not image.strip():
+        raise MapError(f"{path}: map YAML has no image")
+    res = _number(doc, "resolution")
+    if not res > 0:
+        raise MapError(f"{path}: resolution must be positive, got {res}")
+    origin = doc.get("origin", [0.0, 0.0, 0.0])
+    if (not isinstance(origin, list) or len(origin) not in (2, 3)
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in origin)):
+        raise MapError(f"{path}: origin must be [x, y, yaw] in metres and radians, got {origin!r}")
+    origin = tuple(float(v) for v in origin) + ((0.0,) if len(origin) == 2 else ())
+    negate = doc.get("negate", 0)
+    if negate not in (0, 1) or isinstance(negate, float) and negate not in (0.0, 1.0):
+        raise MapError(f"{path}: negate must be 0 or 1, got {negate!r}")
+    occ = _number(doc, "occupied_thresh", DEFAULT_OCCUPIED)
+    free = _number(doc, "free_thresh", DEFAULT_FREE)
+    if not 0.0 <= free < occ <= 1.0:
+        raise MapError(f"{path}: thresholds out of order: need 0 <= free_thresh < occupied_thresh <= 1, "
+                       f"got free_thresh={free} occupied_thresh={occ}")
+    mode = doc.get("mode", "trinary")
+    if mode not in MODES:
+        raise MapError(f"{path}: unknown mode {mode!r}; choose trinary, scale or raw")
+    img = Path(image)
+    if not img.is_absolute():
+        img = path.parent / img
+    return MapInfo(path, img, res, origin, int(negate), occ, free, mode)
+
+
+def check_size(width: int, height: int, what: str) -> None:
+    """Refuse a map too large to import (before any pixel is decoded)."""
+    cells = int(width) * int(height)
+    if cells <= 0:
+        raise MapError(f"{what} has no pixels")
+    if cells > MAX_MAP_CELLS:
+        raise MapError(f"{what} is {width}x{height} = {cells} cells; at most {MAX_MAP_CELLS} are imported")
+    avail = _available_memory()
+    if avail is not None and cells * BYTES_PER_CELL > avail:
+        raise MapError(f"{what} is {width}x{height}: its model needs about {cells * BYTES_PER_CELL / 1e9:.1f} GB, "
+                       f"more than the {avail / 1e9:.1f} GB of memory available")
+
+
+def _available_memory() -> int | None:
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def read_pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """``(value, alpha)``: pixel values as float64 in 0..255 (channels averaged, 16-bit scaled) and
+    the alpha channel (0..255) or None. The header's size is checked before decoding."""
+    import warnings
+
+    from PIL import Image, UnidentifiedImageError
+
+    if not path.is_file():
+        raise MapError(f"map image {path} does not exist")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            im = Image.open(path)
+            with im:
+                w, h = im.size
+                check_size(w, h, f"map image {path.name}")
+                old = Image.MAX_IMAGE_PIXELS
+                Image.MAX_IMAGE_PIXELS = None  # our own limit was checked above
+                try:
+                    im.load()
+                finally:
+                    Image.MAX_IMAGE_PIXELS = old
+                return _to_values(im)
+    except MapError:
+        raise
+    except UnidentifiedImageError:
+        raise MapError(f"map image {path} is not an image Pillow can read") from None
+    except (OSError, ValueError, SyntaxError, EOFError, Image.DecompressionBombError, Image.DecompressionBombWarning,
+            MemoryError) as exc:
+        raise MapError(f"map image {path} cannot be decoded ({type(exc).__name__}: {str(exc)[:80]})") from None
+
+
+def _to_values(im) -> tuple[np.ndarray, np.ndarray | None]:
+    mode = im.mode
+    if mode in ("I;16", "I;16B", "I;16L", "I;16N", "I"):
+        a = np.asarray(im).astype(np.float64)
+        top = 65535.0
+        if a.size and (a.min() < 0 or a.max() > top):
+            raise MapError(f"map image has {mode} values outside 0..65535")
+        return a * (255.0 / top), None
+    if mode == "F":
+        raise MapError("map images with floating-point pixels are not supported")
+    if mode in ("1", "L"):
+        return np.asarray(im.convert("L")).astype(np.float64), None
+    if mode == "LA":
+        a = np.asarray(im)
+        return a[..., 0].astype(np.float64), a[..., 1].astype(np.float64)
+    if mode == "P" or mode == "PA":
+        im = im.convert("RGBA")
+        mode = "RGBA"
+    if mode in ("RGBA", "RGBa"):
+        a = np.asarray(im.convert("RGBA"))
+        return a[..., :3].astype(np.float64).mean(axis=2), a[..., 3].astype(np.float64)
+    a = np.asarray(im.convert("RGB"))
+    return a.astype(np.float64).mean(axis=2), None
+
+
+def occupancy(value: np.ndarray, alpha: np.ndarray | None, info: MapInfo) -> np.ndarray:
+    """Occupancy values (-1 unknown, 0..100) of decoded pixels under the map's mode and thresholds."""
+    if info.mode == "raw":
+        v = np.rint(value).astype(np.int64)
+        out = np.where(v == 255, UNKNOWN, np.minimum(v, OCCUPIED))
+        return out.astype(np.int16)
+    p = value / 255.0 if info.negate else (255.0 - value) / 255.0
+    occ, free = info.occupied_thresh, info.free_thresh
+    out = np.full(value.shape, UNKNOWN, np.int16)
+    if info.mode == "scale":
+        mid = np.rint(99.0 * (p - free) / (occ - free))
+        out = np.clip(mid, 0, 99).astype(np.int16)
+        if alpha is not None:
+            out[alpha == 0] = UNKNOWN
+    out[p > occ] = OCCUPIED
+    out[p < free] = 0
+    if info.mode == "scale" and alpha is not None:
+        out[alpha == 0] = UNKNOWN
+    return out
+
+
+def read_map(path: str | Path) -> MapInfo:
+    """Read a map_server map (YAML and image) into :class:`MapInfo` with its ``cells``.
+
+    Raises
+    ------
+    MapError
+        On a bad YAML (no image, a non-positive resolution, an unknown mode, thresholds out of
+        order), or an image that is missing, truncated, not an image, or too large.
+    """
+    info = read_yaml(path)
+    value, alpha = read_pixels(info.image)
+    info.cells = occupancy(value, alpha, info)
+    return info
