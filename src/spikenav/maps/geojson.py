@@ -69,7 +69,7 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
     from ..model import Model
 
     doc = read_geojson(path)
-    nodes, edges, seen = [], [], set()
+    nodes, edges, seen, where = [], [], set(), []
     for k, f in enumerate(doc["features"]):
         if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
             raise MapError(f"feature {k} has no geometry")
@@ -86,6 +86,7 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
             if not isinstance(coords, list) or len(coords) < 2 or not all(_finite(c) for c in coords[:2]):
                 raise MapError(f"node {fid} has non-numeric coordinates {coords!r}")
             nodes.append((fid, float(coords[0]), float(coords[1]), f))
+            where.append(("n", fid))
         elif gtype in ("LineString", "MultiLineString"):
             s = _int_id(props.get("startid"), f"edge {fid}'s startid")
             e = _int_id(props.get("endid"), f"edge {fid}'s endid")
@@ -97,6 +98,7 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
             if lay is not None and (not isinstance(lay, dict) or not all(_finite(v) and v > 0 for v in lay.values())):
                 raise MapError(f"edge {fid}: metadata.layers must map names to positive numbers")
             edges.append((fid, s, e, cost, lay or {}, f))
+            where.append(("e", len(edges) - 1))
         else:
             raise MapError(f"feature {fid}: geometry {gtype!r} is neither a node (Point) nor an edge (LineString)")
     if not nodes:
@@ -118,6 +120,10 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
     if len(np.unique(key)) != len(key):
         raise MapError("two edges join the same pair of nodes in the same direction")
     order = np.argsort(key, kind="stable")  # CSR edge k is GeoJSON edge order[k]
+    csr_of = np.empty(len(order), np.int64)
+    csr_of[order] = np.arange(len(order))
+    # original feature order: node k -> k, CSR edge e -> -(e + 1)
+    feature_order = [index[v] if kind == "n" else -int(csr_of[v]) - 1 for kind, v in where]
     try:
         g = WaypointGraph.from_edges(np.column_stack([np.zeros(n, np.int64), np.arange(n)]), xy, src, dst,
                                      shape=(1, n))
@@ -151,7 +157,8 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
     rg = {"collection": {k: v for k, v in doc.items() if k != "features"},
           "nodes": [f for (*_, f) in nodes], "edges": [edges[i][5] for i in order],
           "layer": layer, "ranges": ranges, "original": {k: v.tolist() for k, v in raw.items()},
-          "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist()}
+          "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist(),
+          "feature_order": feature_order}
     meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
     return Model(g, layers, meta=meta)
 
@@ -213,6 +220,7 @@ def geojson_doc(model, layers=None) -> dict:
             doc["features"].append(f)
         single = list(chosen) == [rg["layer"]]
         unit = rg["unit_values"]
+        feats_e = []
         for k, f in enumerate(rg["edges"]):
             f = json.loads(json.dumps(f))
             p = f["properties"]
@@ -229,7 +237,12 @@ def geojson_doc(model, layers=None) -> dict:
                     write[name] = md["layers"][name]  # unchanged: the original number as it was
             if write:
                 p.setdefault("metadata", {})["layers"] = write
-            doc["features"].append(f)
+            feats_e.append(f)
+        fo = rg.get("feature_order")
+        if isinstance(fo, list) and len(fo) == g.n_nodes + g.n_edges:
+            doc["features"] = [doc["features"][k] if k >= 0 else feats_e[-k - 1] for k in fo]
+        else:
+            doc["features"] += feats_e
         return doc
     # a native model (e.g. the learned park): ids 0..n-1 for nodes, n.. for edges
     n = g.n_nodes

@@ -33,7 +33,7 @@ MASK_KINDS = ("cost", "keepout", "speed")
 
 def occupancy_cost(v: np.ndarray) -> np.ndarray:
     """Cost 1..10 of occupancy values 0..99 (unknown and occupied are handled by the caller)."""
-    return 1.0 + np.clip(np.asarray(v, np.float64), 0, 99) * COST_PER_LEVEL
+    return 1.0 + np.clip(np.asarray(v, np.float64), 0, 99) / 11.0
 
 
 def cost_level(c: np.ndarray) -> np.ndarray:
