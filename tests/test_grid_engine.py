@@ -1,0 +1,102 @@
+"""The grid-native engine against the CSR engine and scipy's Dijkstra on the same integer delays."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy.sparse.csgraph import dijkstra
+
+from spikenav.graph import WaypointGraph
+from spikenav.model import Model
+from spikenav.swp import engine
+from spikenav.swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery, grid_layout
+from spikenav.swp.neurocost import wavefront_counts
+
+
+def _problem(rows, cols, holes, per_cell, seed, max_delay=10):
+    rng = np.random.default_rng(seed)
+    removed = [(r, c) for r in range(rows) for c in range(cols) if rng.random() < holes]
+    if len(removed) == rows * cols:
+        removed = removed[1:]
+    g = WaypointGraph.grid(rows, cols, 5.0, removed=removed)
+    if per_cell:
+        d = rng.integers(1, max_delay + 1, g.n_nodes)[g.indices]
+    else:
+        d = rng.integers(1, max_delay + 1, g.n_edges)
+    return g, d
+
+
+def _scipy_times(g, d, s):
+    ref = dijkstra(g.to_csr_matrix(d), indices=s)
+    return np.where(np.isfinite(ref), ref, -1).astype(np.int64)
+
+
+@settings(max_examples=60, deadline=None)
+@given(rows=st.integers(1, 9), cols=st.integers(1, 9), holes=st.sampled_from([0.0, 0.15, 0.4]),
+       per_cell=st.booleans(), lengths=st.booleans(), seed=st.integers(0, 2**31), max_delay=st.sampled_from([1, 10, 300]))
+def test_same_as_csr_engine_and_scipy(rows, cols, holes, per_cell, lengths, seed, max_delay):
+    g, d = _problem(rows, cols, holes, per_cell, seed, max_delay)
+    elen = g.edge_length_m if lengths else None
+    gq = GridQuery.from_graph(g, d, elen)
+    assert gq is not None
+    if per_cell:
+        assert len(gq.layout.dcell) > 0  # one small integer per cell
+    pq = engine.PathQuery(g.indptr, g.indices, d, elen)
+    rng = np.random.default_rng(seed)
+    for s in rng.choice(g.n_nodes, size=min(3, g.n_nodes), replace=False):
+        s = int(s)
+        ref = _scipy_times(g, d, s)
+        assert gq.times(s) == int((ref >= 0).sum())
+        np.testing.assert_array_equal(gq.first_spike(), ref)
+        assert pq.wave(s) == gq.wave(s)
+        np.testing.assert_array_equal(gq.first_spike(), ref)
+        np.testing.assert_array_equal(gq.parents(), pq.workspace.parent)
+        for t in rng.choice(g.n_nodes, size=min(4, g.n_nodes), replace=False):
+            t = int(t)
+            if t == s:
+                continue
+            gt, spikes = gq.wave(s, t)
+            assert (gt, spikes) == pq.wave(s, t)
+            np.testing.assert_array_equal(gq.first_spike(), pq.workspace.t_first)
+            if gt >= 0:
+                assert gt == ref[t]
+                assert (spikes, gq.events) == wavefront_counts(g.edge_src, d, gq.first_spike(), gt)
+                np.testing.assert_array_equal(gq(s, t), pq(s, t))
+
+
+def test_not_a_grid_model_falls_back():
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [5.0, 0.0]])
+    g = WaypointGraph.from_edges([[0, 0], [0, 1], [0, 5]], xy, [0, 1, 0], [1, 2, 2], shape=(1, 6))
+    assert grid_layout(g, np.ones(3, np.int64)) is None  # 0 -> 2 jumps over cells
+
+
+def test_planner_uses_grid_engine_and_matches_csr():
+    side = int(np.ceil(np.sqrt(GRID_ENGINE_MIN_NODES))) + 3
+    m = Model.grid(side, side + 5, removed=[(r, 7) for r in range(2, side)], layers=("current",))
+    rng = np.random.default_rng(0)
+    m.layers["current"] = rng.uniform(1, 10, m.graph.n_nodes)[m.graph.indices]
+    auto = m.planner("swp")
+    csr = m.planner("swp", engine="csr")
+    assert auto.engine == "grid" and csr.engine == "event"
+    for s, t in [(0, m.graph.n_nodes - 1), (5, 3000), (m.graph.node((side - 1, 0)), m.graph.node((0, side + 4)))]:
+        a, b = auto.plan(s, t), csr.plan(s, t)
+        assert a.nodes == b.nodes and a.delay_cost == b.delay_cost and a.spikes == b.spikes
+        assert a.synaptic_events == b.synaptic_events and a.length_m == pytest.approx(b.length_m)
+        np.testing.assert_array_equal(a.first_spike, b.first_spike)
+        assert auto.plan_nodes(s, t).tolist() == b.nodes
+    legacy_a = m.planner("swp", readout="legacy").plan(0, m.graph.n_nodes - 1)
+    legacy_b = m.planner("swp", readout="legacy", engine="csr").plan(0, m.graph.n_nodes - 1)
+    assert legacy_a.nodes == legacy_b.nodes
+
+
+def test_queue_grows_when_arrivals_improve():
+    # long delays and many improvements: the block pool must grow, results stay exact
+    g, d = _problem(30, 30, 0.0, False, 1, 1000)
+    gq = GridQuery.from_graph(g, d)
+    gq.link = np.empty(2, np.int64)
+    gq.pool = np.empty(2 << 6, np.int32)
+    gq._bind()
+    np.testing.assert_array_equal(gq(0, g.n_nodes - 1), engine.PathQuery(g.indptr, g.indices, d)(0, g.n_nodes - 1))
+    gq.times(0)
+    np.testing.assert_array_equal(gq.first_spike(), _scipy_times(g, d, 0))
