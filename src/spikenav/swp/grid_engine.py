@@ -158,6 +158,21 @@ class GridQuery:
         self._post = (self.mask, self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
                       self.tail, self.ring, self.path)
 
+    def delays_changed(self) -> None:
+        """Re-size the bucket ring after ``layout``'s delays were changed in place (replanning)."""
+        L = self.layout
+        mask = _bucket_mask(L.max_delay)
+        if (self.n + 1) * max(L.max_delay, 1) >= 2**31 - 2 and self._tdt != np.int64:
+            self._tdt, self._unreached = np.int64, np.int64(_UNREACHED)
+            self.t_first = self.t_first.astype(np.int64)
+        if mask != self.mask:
+            self.mask = mask
+            self.tail = np.empty(mask + 1, np.int64)
+            self.ring = np.empty(mask + 1, np.int64)
+            self.link = np.empty(_queue_blocks(self.n, mask), np.int64)
+            self.pool = np.empty(len(self.link) << _BLOCK_LOG, np.int32)
+        self._bind()
+
     def _grow(self) -> None:
         self.link = np.empty(2 * len(self.link), np.int64)
         self.pool = np.empty(len(self.link) << _BLOCK_LOG, np.int32)

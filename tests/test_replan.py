@@ -1,0 +1,115 @@
+"""Incremental replanning: the repaired first-spike times and paths equal a fresh wave's, and
+D* Lite's replanned path costs the same, for rises, falls, removals and returns."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+from scipy.sparse.csgraph import dijkstra
+
+from spikenav.graph import WaypointGraph
+from spikenav.layers import CostMap
+from spikenav.planners.dstar_lite import DStarLitePlanner
+from spikenav.swp.grid_engine import GridQuery
+from spikenav.swp.replan import ReplanError, Replanner
+
+
+def _fresh(rows, cols, cost, source, lengths):
+    """A fresh wave on the current costs (cost 0: no cell), built from scratch."""
+    full = WaypointGraph.grid(rows, cols, 5.0)
+    present = cost > 0
+    keep = np.nonzero(present)[0]
+    g = WaypointGraph.grid(rows, cols, 5.0, removed=[tuple(full.rowcol[i]) for i in np.nonzero(~present)[0]])
+    d = cost[keep][g.indices]
+    gq = GridQuery.from_graph(g, d, g.edge_length_m if lengths else None)
+    s = int(np.searchsorted(keep, source))
+    gq.times(s)
+    times = np.full(len(cost), -1, np.int64)
+    times[keep] = gq.first_spike()
+    return g, d, gq, keep, s, times
+
+
+@settings(max_examples=40, deadline=None)
+@given(rows=st.integers(2, 9), cols=st.integers(2, 9), seed=st.integers(0, 2**31), lengths=st.booleans(),
+       kind=st.sampled_from(["rise", "fall", "mixed", "remove", "return"]))
+def test_repair_equals_fresh_wave_and_dstar(rows, cols, seed, lengths, kind):
+    rng = np.random.default_rng(seed)
+    full = WaypointGraph.grid(rows, cols, 5.0)
+    n = full.n_nodes
+    cost = rng.integers(1, 11, n)
+    source = int(rng.integers(n))
+    gq = GridQuery.from_graph(full, cost[full.indices], full.edge_length_m if lengths else None)
+    rp = Replanner(gq, source)
+    for _ in range(3):
+        k = int(rng.integers(1, min(6, n) + 1))
+        nodes = rng.choice(n, k, replace=False)
+        old = cost[nodes]
+        if kind == "rise":
+            new = np.minimum(old + rng.integers(1, 9, k), 10)
+        elif kind == "fall":
+            new = np.maximum(old - rng.integers(1, 9, k), 1)
+        elif kind == "remove":
+            new = np.zeros(k, np.int64)
+        elif kind == "return":
+            new = np.where(old == 0, rng.integers(1, 11, k), 0)
+        else:
+            new = rng.integers(0, 11, k)
+        new = np.where(nodes == source, np.maximum(new, 1), new)
+        rp.replan(nodes, new)
+        cost[nodes] = new
+        g, d, fresh_q, keep, s, times = _fresh(rows, cols, cost, source, lengths)
+        np.testing.assert_array_equal(rp.first_spike(), times)
+        ref = dijkstra(g.to_csr_matrix(d), indices=s)
+        np.testing.assert_array_equal(times[keep], np.where(np.isfinite(ref), ref, -1))
+        goals = [int(x) for x in rng.choice(keep, min(3, len(keep)), replace=False) if x != source and times[x] >= 0]
+        for goal in goals:
+            path = rp.path(goal)
+            np.testing.assert_array_equal(path, keep[fresh_q(s, int(np.searchsorted(keep, goal)))])
+            # D* Lite on the same map (a dear edge for a removed cell) finds a path of the same cost
+            cm = CostMap(cost[full.indices].astype(np.float64) + np.where(cost[full.indices] == 0, 1e6, 0),
+                         np.maximum(cost[full.indices], 1), ("x",))
+            ds = DStarLitePlanner(full, cm).plan(source, goal)
+            assert ds.normalized_cost == pytest.approx(float(times[goal]))
+
+
+def test_dstar_lite_replan_agrees_after_a_patch():
+    rng = np.random.default_rng(3)
+    rows, cols = 24, 30
+    full = WaypointGraph.grid(rows, cols, 1.0)
+    cost = rng.integers(1, 11, full.n_nodes)
+    gq = GridQuery.from_graph(full, cost[full.indices], full.edge_length_m)
+    s, goal = 0, full.n_nodes - 1
+    rp = Replanner(gq, s)
+    cm = CostMap(cost[full.indices].astype(np.float64), cost[full.indices], ("x",))
+    ds = DStarLitePlanner(full, cm)
+    ds.plan(s, goal)
+    path = rp.path(goal)
+    mid = full.rowcol[path[len(path) // 2]]
+    patch = np.array([full.node((r, c)) for r in range(max(mid[0] - 2, 0), min(mid[0] + 3, rows))
+                      for c in range(max(mid[1] - 2, 0), min(mid[1] + 3, cols)) if (r, c) not in ((0, 0),)])
+    refired = rp.replan(patch, 0)
+    assert 0 < refired < full.n_nodes
+    into = np.isin(full.indices, patch)
+    ds.update_costs(np.nonzero(into)[0], 1e6)
+    new_path = rp.path(goal)
+    assert not np.isin(new_path, patch).any()
+    assert ds.replan().normalized_cost == pytest.approx(float(rp.first_spike()[goal]))
+    # and back: the patch is lifted, the old path returns
+    rp.replan(patch, cost[patch])
+    np.testing.assert_array_equal(rp.path(goal), path)
+
+
+def test_replan_refuses_bad_changes():
+    g = WaypointGraph.grid(4, 4, 1.0)
+    gq = GridQuery.from_graph(g, np.arange(1, g.n_nodes + 1)[g.indices])
+    rp = Replanner(gq, 0)
+    with pytest.raises(ReplanError):
+        rp.replan([0], 0)  # the source
+    with pytest.raises(ReplanError):
+        rp.replan([99], 3)
+    with pytest.raises(ReplanError):
+        rp.replan([3], 100000)
+    per_edge = GridQuery.from_graph(g, np.random.default_rng(0).integers(1, 9, g.n_edges))
+    with pytest.raises(ReplanError):
+        Replanner(per_edge, 0)
