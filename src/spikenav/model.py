@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import zlib
 from pathlib import Path
 from typing import Iterable, Sequence
 
@@ -63,12 +62,14 @@ class Model:
 
     def _fingerprint(self) -> int:
         # Layers are mutated in place by learning; a checksum tells when cached maps are stale.
-        return zlib.crc32(self.layers.values.tobytes()) ^ (len(self.layers.names) << 24)
+        from .fingerprint import fingerprint
 
-    def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1) -> CostMap:
+        return fingerprint(self.layers.values) ^ (len(self.layers.names) << 24)
+
+    def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1, _fp=None) -> CostMap:
         """The combined cost map for a query (cached until the layers change)."""
         chosen = self.layers.resolve(layers)
-        key = (chosen, int(delay_resolution), self._fingerprint())
+        key = (chosen, int(delay_resolution), self._fingerprint() if _fp is None else _fp)
         cm = self._costmaps.get(key)
         if cm is None:
             if len(self._costmaps) > 32:
@@ -79,8 +80,9 @@ class Model:
 
     def planner(self, planner: str = "swp", layers=None, delay_resolution: int = 1, **options):
         """A planner built on this model's cost map (cached like :meth:`costmap`)."""
-        cm = self.costmap(layers, delay_resolution)
-        key = (planner, cm.layers, cm.delay_resolution, self._fingerprint(), tuple(sorted(options.items())))
+        fp = self._fingerprint()  # once per call: a full read of the layers
+        cm = self.costmap(layers, delay_resolution, _fp=fp)
+        key = (planner, cm.layers, cm.delay_resolution, fp, tuple(sorted(options.items())))
         p = self._planners.get(key)
         if p is None:
             p = self._planners[key] = make_planner(planner, self.graph, cm, **options)

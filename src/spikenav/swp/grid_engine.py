@@ -55,6 +55,25 @@ class GridLayout:
     def n_cells(self) -> int:
         return (self.shape[0] + 2) * (self.shape[1] + 2)
 
+    @classmethod
+    def from_cell_costs(cls, cost: np.ndarray, spacing: float | None = None) -> "GridLayout":
+        """The layout of a full ``rows x cols`` grid whose delay of entering cell ``(r, c)`` is
+        ``cost[r, c]`` (integers >= 1), built without any CSR; node ``r * cols + c``.
+        ``spacing``: step length (diagonals ``sqrt(2)`` times) for the causal tie-break, None = none."""
+        cost = np.asarray(cost)
+        rows, cols = cost.shape
+        if cost.size == 0 or int(cost.min()) < 1:
+            raise ValueError("cell costs are integer delays >= 1")
+        Wp = cols + 2
+        padded = np.zeros((rows + 2, Wp), cost.dtype)
+        padded[1:-1, 1:-1] = cost
+        r, c = np.divmod(np.arange(rows * cols, dtype=np.int64), cols)
+        cells = (r + 1) * Wp + (c + 1)
+        off = np.array([a * Wp + b for a, b in NEIGHBOURS_8], np.int64)
+        dlen = np.zeros(0) if spacing is None else np.array(
+            [spacing * (np.sqrt(2.0) if a and b else 1.0) for a, b in NEIGHBOURS_8])
+        return cls((rows, cols), cells, off, _small(padded.reshape(-1)), np.zeros(0, np.uint8), dlen, int(cost.max()))
+
     def nodes_of(self, cells: np.ndarray) -> np.ndarray:
         """Node ids of padded cell indices (which must hold neurons)."""
         return np.searchsorted(self.cells, cells).astype(np.int64)
