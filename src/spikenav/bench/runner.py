@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Callable
 
 from . import cases as C
+from .cases_maps import MAP_CASES
 from .timing import machine_info
 
 CASES: dict[str, Callable] = {
@@ -22,6 +23,7 @@ CASES: dict[str, Callable] = {
     "learning": C.case_learning,
     "training": C.case_training,
 }
+CASES.update(MAP_CASES)  # large maps: grid engine, imported Nav2 map, replanning (bench/cases_maps.py)
 
 
 def _key(name: str) -> str:

@@ -45,6 +45,9 @@ class Replanner:
         gq.times(self.source)
         self.t = gq.t_first.astype(np.int64)
         self._mark = np.zeros(L.n_cells, np.int32)
+        self._nxt = np.empty(L.n_cells, np.int32 if L.n_cells < 2**31 - 1 else np.int64)
+        self._prv = np.empty_like(self._nxt)
+        self._inq = np.zeros(L.n_cells, np.uint8)
         self._seen = np.zeros(L.n_cells, np.int32)
         self._stamp = 1
         self._out = np.empty(max(gq.n, 1), np.int64)
@@ -72,7 +75,8 @@ class Replanner:
             self._stamp = 1
         L.max_delay = max(L.max_delay, int(delays.max()) if len(delays) else 0)
         mask = _bucket_mask(L.max_delay)
-        n = K.repair(L.dcell, L.off, self.t, self._src, cells, delays.astype(np.int64), self._mark, self._stamp, mask)
+        n = K.repair(L.dcell, L.off, self.t, self._src, cells, delays.astype(np.int64), self._mark, self._stamp, mask,
+                     self._nxt, self._prv, self._inq, np.int64(1) << 62)
         self._stamp += 3
         self.gq.delays_changed()
         self.last_refired = int(n)

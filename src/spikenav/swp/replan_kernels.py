@@ -24,14 +24,38 @@ from numba import njit
 from .bucket_queue import LENGTH_TOL_M
 
 
-@njit(cache=True)
-def _grow_entries(enode, enext, nent):
-    """Twice the room for bucket entries (rare: called only when full, so pushes stay inline)."""
-    n2 = np.empty(2 * enode.shape[0], enode.dtype)
-    x2 = np.empty(2 * enext.shape[0], enext.dtype)
-    n2[:nent] = enode[:nent]
-    x2[:nent] = enext[:nent]
-    return n2, x2
+@njit(cache=True, inline="always")
+def _link(head, nxt, prv, inq, b, v):
+    """Put neuron ``v`` on bucket ``b`` (doubly linked per-cell lists: one bucket per neuron)."""
+    h = head[b]
+    nxt[v] = h
+    prv[v] = -1
+    if h >= 0:
+        prv[h] = v
+    head[b] = v
+    inq[v] = 1
+
+
+@njit(cache=True, inline="always")
+def _unlink(head, nxt, prv, inq, b, v):
+    p = prv[v]
+    q = nxt[v]
+    if p >= 0:
+        nxt[p] = q
+    else:
+        head[b] = q
+    if q >= 0:
+        prv[q] = p
+    inq[v] = 0
+
+
+@njit(cache=True, inline="always")
+def _queue(head, nxt, prv, inq, t, mask, v, tv):
+    """Give ``v`` the (better) time ``tv`` and (re)queue it in that time's bucket."""
+    if inq[v]:
+        _unlink(head, nxt, prv, inq, t[v] & mask, v)
+    t[v] = tv
+    _link(head, nxt, prv, inq, tv & mask, v)
 
 
 @njit(cache=True)
@@ -41,32 +65,24 @@ def _sorted_by(keys, items):
 
 
 @njit(cache=True)
-def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask):
+def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask, nxt, prv, inq, big):
     """Apply ``dcell[changed[k]] = new_delay[k]`` and repair the first-spike times ``t`` in place.
 
     ``mark`` (int32 per cell, all < ``stamp`` on entry) flags neurons with ``stamp`` (affected
     by a rise), ``stamp + 1`` (checked, still supported) and ``stamp + 2`` (fired earlier after
-    a fall). ``mask + 1`` buckets, a power of two above every delay. Each phase is a bucket
-    queue over time whose seeds (changed neurons, at arbitrary times) join it once their time
-    is within one maximal delay of the queue's clock. Returns the neurons that fired again.
+    a fall). ``mask + 1`` buckets, a power of two above every delay; ``nxt``, ``prv`` (int32) and
+    ``inq`` (uint8, all 0) per cell hold the bucket lists; ``big`` is above every time ``t``
+    can hold. Each phase is a bucket queue over time whose seeds (changed neurons, at
+    arbitrary times) join it once their time is within one maximal delay of the queue's clock.
+    Returns the number of neurons that fired again.
     """
     nb = mask + 1
     maxd = mask  # delays are < nb
     head = np.full(nb, -1, np.int64)
-    enode = np.empty(1024, np.int64)
-    enext = np.empty(1024, np.int64)
-    big = np.int64(1) << 62
     refired = 0
     # ---------------------------------------------------------------- rises (and removals)
-    nrise = 0
-    for k in range(changed.shape[0]):
-        v = changed[k]
-        old = np.int64(dcell[v])
-        new = np.int64(new_delay[k])
-        if new == 0 or (old > 0 and new > old):
-            nrise += 1
-    skeys = np.empty(nrise, np.int64)
-    sitems = np.empty(nrise, np.int64)
+    skeys = np.empty(changed.shape[0], np.int64)
+    sitems = np.empty(changed.shape[0], np.int64)
     ns = 0
     for k in range(changed.shape[0]):
         v = changed[k]
@@ -81,7 +97,6 @@ def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask):
     skeys, sitems = _sorted_by(skeys[:ns], sitems[:ns])
     aff = np.empty(256, np.int64)
     naff = 0
-    nent = 0
     pending = 0
     si = 0
     cur = skeys[0] if ns > 0 else 0
@@ -89,23 +104,18 @@ def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask):
         if pending == 0 and skeys[si] > cur:
             cur = skeys[si]
         while si < ns and skeys[si] <= cur + maxd:
-            if nent >= enode.shape[0]:
-                enode, enext = _grow_entries(enode, enext, nent)
-            enode[nent] = sitems[si]
-            enext[nent] = head[skeys[si] & mask]
-            head[skeys[si] & mask] = nent
-            nent += 1
-            pending += 1
+            v = sitems[si]
+            if not inq[v]:
+                _link(head, nxt, prv, inq, skeys[si] & mask, v)
+                pending += 1
             si += 1
         b = cur & mask
-        e = head[b]
+        v = head[b]
         head[b] = -1
-        while e >= 0:
-            v = enode[e]
-            e = enext[e]
+        while v >= 0:
+            nv = nxt[v]
+            inq[v] = 0
             pending -= 1
-            if mark[v] == stamp or mark[v] == stamp + 1 or t[v] != cur:
-                continue
             dv = np.int64(dcell[v])
             supported = False
             if dv > 0:
@@ -116,31 +126,27 @@ def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask):
                         break
             if supported:
                 mark[v] = stamp + 1
-                continue
-            mark[v] = stamp
-            if naff >= aff.shape[0]:
-                a2 = np.empty(2 * aff.shape[0], np.int64)
-                a2[:naff] = aff[:naff]
-                aff = a2
-            aff[naff] = v
-            naff += 1
-            for d in range(8):
-                x = v + off[d]
-                dx = np.int64(dcell[x])
-                if dx > 0 and mark[x] < stamp and t[x] == cur + dx:
-                    if nent >= enode.shape[0]:
-                        enode, enext = _grow_entries(enode, enext, nent)
-                    enode[nent] = x
-                    enext[nent] = head[(cur + dx) & mask]
-                    head[(cur + dx) & mask] = nent
-                    nent += 1
-                    pending += 1
+            else:
+                mark[v] = stamp
+                if naff >= aff.shape[0]:
+                    a2 = np.empty(2 * aff.shape[0], np.int64)
+                    a2[:naff] = aff[:naff]
+                    aff = a2
+                aff[naff] = v
+                naff += 1
+                for d in range(8):
+                    x = v + off[d]
+                    dx = np.int64(dcell[x])
+                    if dx > 0 and mark[x] < stamp and not inq[x] and t[x] == cur + dx:
+                        _link(head, nxt, prv, inq, (cur + dx) & mask, x)
+                        pending += 1
+            v = nv
         cur += 1
     # new times of the affected neurons: seeded from unaffected inputs, spread among themselves
-    skeys = np.empty(naff, np.int64)
-    sitems = np.empty(naff, np.int64)
     for a in range(naff):
         t[aff[a]] = big
+    skeys = np.empty(naff, np.int64)
+    sitems = np.empty(naff, np.int64)
     ns = 0
     for a in range(naff):
         v = aff[a]
@@ -150,16 +156,14 @@ def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask):
         best = big
         for d in range(8):
             w = v - off[d]
-            tw = t[w]
+            tw = np.int64(t[w])
             if dcell[w] > 0 and 0 <= tw < big and tw + dv < best:
                 best = tw + dv
         if best < big:
-            t[v] = best
             skeys[ns] = best
             sitems[ns] = v
             ns += 1
     skeys, sitems = _sorted_by(skeys[:ns], sitems[:ns])
-    nent = 0
     pending = 0
     si = 0
     cur = skeys[0] if ns > 0 else 0
@@ -167,38 +171,29 @@ def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask):
         if pending == 0 and skeys[si] > cur:
             cur = skeys[si]
         while si < ns and skeys[si] <= cur + maxd:
-            if t[sitems[si]] == skeys[si]:
-                if nent >= enode.shape[0]:
-                    enode, enext = _grow_entries(enode, enext, nent)
-                enode[nent] = sitems[si]
-                enext[nent] = head[skeys[si] & mask]
-                head[skeys[si] & mask] = nent
-                nent += 1
-                pending += 1
+            v = sitems[si]
+            if skeys[si] < t[v]:
+                if not inq[v]:
+                    pending += 1
+                _queue(head, nxt, prv, inq, t, mask, v, skeys[si])
             si += 1
         b = cur & mask
-        e = head[b]
+        v = head[b]
         head[b] = -1
-        while e >= 0:
-            v = enode[e]
-            e = enext[e]
+        while v >= 0:
+            nv = nxt[v]
+            inq[v] = 0
             pending -= 1
-            if t[v] != cur:
-                continue
             for d in range(8):
                 x = v + off[d]
                 if mark[x] != stamp:
                     continue
                 dx = np.int64(dcell[x])
                 if dx > 0 and cur + dx < t[x]:
-                    t[x] = cur + dx
-                    if nent >= enode.shape[0]:
-                        enode, enext = _grow_entries(enode, enext, nent)
-                    enode[nent] = x
-                    enext[nent] = head[(cur + dx) & mask]
-                    head[(cur + dx) & mask] = nent
-                    nent += 1
-                    pending += 1
+                    if not inq[x]:
+                        pending += 1
+                    _queue(head, nxt, prv, inq, t, mask, x, cur + dx)
+            v = nv
         cur += 1
     for a in range(naff):
         v = aff[a]
@@ -221,12 +216,10 @@ def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask):
                 if dcell[w] > 0 and t[w] >= 0 and (best < 0 or t[w] + new < best):
                     best = t[w] + new
             if best >= 0 and (t[v] < 0 or best < t[v]):
-                t[v] = best
                 skeys[ns] = best
                 sitems[ns] = v
                 ns += 1
     skeys, sitems = _sorted_by(skeys[:ns], sitems[:ns])
-    nent = 0
     pending = 0
     si = 0
     cur = skeys[0] if ns > 0 else 0
@@ -234,24 +227,19 @@ def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask):
         if pending == 0 and skeys[si] > cur:
             cur = skeys[si]
         while si < ns and skeys[si] <= cur + maxd:
-            if t[sitems[si]] == skeys[si]:
-                if nent >= enode.shape[0]:
-                    enode, enext = _grow_entries(enode, enext, nent)
-                enode[nent] = sitems[si]
-                enext[nent] = head[skeys[si] & mask]
-                head[skeys[si] & mask] = nent
-                nent += 1
-                pending += 1
+            v = sitems[si]
+            if t[v] < 0 or skeys[si] < t[v]:
+                if not inq[v]:
+                    pending += 1
+                _queue(head, nxt, prv, inq, t, mask, v, skeys[si])
             si += 1
         b = cur & mask
-        e = head[b]
+        v = head[b]
         head[b] = -1
-        while e >= 0:
-            v = enode[e]
-            e = enext[e]
+        while v >= 0:
+            nv = nxt[v]
+            inq[v] = 0
             pending -= 1
-            if t[v] != cur:
-                continue
             if mark[v] != stamp + 2:
                 mark[v] = stamp + 2
                 refired += 1
@@ -262,14 +250,10 @@ def repair(dcell, off, t, source, changed, new_delay, mark, stamp, mask):
                     continue
                 tx = cur + dx
                 if t[x] < 0 or tx < t[x]:
-                    t[x] = tx
-                    if nent >= enode.shape[0]:
-                        enode, enext = _grow_entries(enode, enext, nent)
-                    enode[nent] = x
-                    enext[nent] = head[tx & mask]
-                    head[tx & mask] = nent
-                    nent += 1
-                    pending += 1
+                    if not inq[x]:
+                        pending += 1
+                    _queue(head, nxt, prv, inq, t, mask, x, tx)
+            v = nv
         cur += 1
     return refired
 

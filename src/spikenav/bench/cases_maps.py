@@ -1,0 +1,390 @@
+"""Benchmark cases of large maps: the grid-native engine, an imported Nav2 map, replanning.
+
+Every case times what users call (``Model.plan`` on a model) as the headline where there is
+one, with the inner kernel beside it, and checks outside the timed region that both sides
+found the same optimum. Sizes shrink with ``--quick``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import peers as peer_mod
+from .cases import _result, skipped
+from .timing import measure, timed
+
+
+def _side(ctx) -> int:
+    return 60 if ctx.quick else 1000
+
+
+def cell_cost(side: int, seed: int) -> np.ndarray:
+    """The big cases' map: integer cell costs 1..10 (the same draw as :func:`~spikenav.bench.grids.cost_grid`)."""
+    return np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64)
+
+
+def grid_model(cost: np.ndarray):
+    """A model whose single layer ``cost`` is the cost of the cell each edge enters."""
+    from ..layers import CostLayers
+    from ..maps.gridmodel import grid_graph
+    from ..model import Model
+
+    g = grid_graph(np.ones(cost.shape, bool), 1.0)
+    layers = CostLayers(g.n_edges, ())
+    layers.add("cost", cost.reshape(-1)[g.indices].astype(np.float64))
+    return Model(g, layers)
+
+
+def _astar_cost(cost, path) -> int:
+    p = np.asarray(path)
+    return int(cost[p[1:, 0], p[1:, 1]].sum())
+
+
+# ============================================================================ grid query
+def case_grid_query(ctx) -> dict:
+    side = _side(ctx)
+    cost = cell_cost(side, ctx.seed)
+    model, build_s = timed(lambda: grid_model(cost))
+    s, t = 0, side * side - 1
+    reps = 3 if ctx.quick else 9
+    _, plan_build = timed(lambda: model.plan(s, t))  # builds the cost map and the grid engine once
+    st = measure(lambda: model.plan(s, t), repeats=reps, warmup=1)
+    gq = model.planner("swp").query
+    kern = measure(lambda: gq(s, t), repeats=reps, warmup=1)
+    res = model.plan(s, t)
+    from scipy.sparse.csgraph import dijkstra
+
+    best = dijkstra(model.graph.to_csr_matrix(model.costmap(None).delays), indices=s)[t]
+    peers, notes, ok = {}, [], res.delay_cost == int(best) and res.nodes[0] == s and res.nodes[-1] == t
+    notes.append(f"{side}x{side} cell costs 1..10, corner to corner; ours: Model.plan(s, g) (PlanResult with path, "
+                 f"costs, spikes, synaptic events, first-spike times) on the grid engine ({type(gq).__name__})")
+    notes.append(f"inner kernel GridQuery(s, g) (wave + causal path): {kern.median * 1e3:.2f} ms; "
+                 f"model build {build_s:.2f} s, first plan (cost map + layout) {plan_build:.2f} s, untimed")
+    astar = peer_mod.load("pyastar2d")
+    if astar is None:
+        notes.append("pyastar2d not installed: skipped")
+    else:
+        w = cost.astype(np.float32)
+        peers["pyastar2d"] = measure(lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1)), repeats=reps,
+                                     warmup=1).median
+        c = _astar_cost(cost, peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1)))
+        ok &= c == res.delay_cost
+        notes.append(f"pyastar2d: path only, cost {c} (ours {res.delay_cost})")
+    ratio = st.median / peers["pyastar2d"] if peers else None
+    extra = {"kernel_s": kern.median, "ratio_kernel_pyastar2d": kern.median / peers["pyastar2d"] if peers else None}
+    return _result("grid query", st, peers, "pyastar2d" if peers else None, "Model.plan <= 0.35x pyastar2d",
+                   bool(ok and (ratio is None or ratio <= 0.35)), notes, build_s=build_s, verified=bool(ok), **extra)
+
+
+# ============================================================================ full wave
+def case_grid_wave(ctx) -> dict:
+    from scipy.sparse.csgraph import dijkstra
+
+    from ..swp.grid_engine import GridLayout, GridQuery
+
+    side = _side(ctx)
+    cost = cell_cost(side, ctx.seed)
+    gq, build_s = timed(lambda: GridQuery(GridLayout.from_cell_costs(cost)))
+    model = grid_model(cost)
+    M = model.graph.to_csr_matrix(model.costmap("cost").delays)
+    reps = 3 if ctx.quick else 9
+    st = measure(lambda: gq.times(0), repeats=reps, warmup=1)
+    sp = measure(lambda: dijkstra(M, indices=0), repeats=reps, warmup=1)
+    wv = measure(lambda: gq.wave(0), repeats=3, warmup=1)
+    expected = dijkstra(M, indices=0)
+    expected = np.where(np.isfinite(expected), expected, -1).astype(np.int64)
+    gq.times(0)
+    ok = bool(np.array_equal(gq.first_spike(), expected))
+    gq.wave(0)
+    ok &= bool(np.array_equal(gq.first_spike(), expected))
+    ratio = st.median / sp.median
+    notes = [f"{side}x{side} cell costs 1..10, every first-spike time from the corner",
+             "ours: GridQuery.times(corner) on the grid engine (built from the cell costs, no CSR)",
+             "peer: scipy.sparse.csgraph.dijkstra(M, indices=corner), distances only, same integer delays (CSR)",
+             f"GridQuery.wave(corner) (times and causes): {wv.median * 1e3:.2f} ms ({wv.median / sp.median:.3f}x scipy)"]
+    return _result("grid wave", st, {"scipy dijkstra": sp.median}, "scipy dijkstra", "<= 0.2x scipy dijkstra",
+                   bool(ok and ratio <= 0.2), notes, build_s=build_s, verified=ok, wave_with_causes_s=wv.median)
+
+
+# ============================================================================ memory
+_MEM_CHILD = r"""
+import json, sys
+side, seed, who = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
+
+
+def peak_kb():
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1])
+
+
+import numpy as np
+if who == "ours":
+    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    GridQuery(GridLayout.from_cell_costs(np.ones((4, 4), np.int64)))(0, 15)  # runtime loaded, kernels compiled
+    base = peak_kb()
+    cost = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64)
+    gq = GridQuery(GridLayout.from_cell_costs(cost, 1.0))
+    del cost
+    gq(0, side * side - 1)
+else:
+    import pyastar2d
+    pyastar2d.astar_path(np.ones((4, 4), np.float32), (0, 0), (3, 3), allow_diagonal=True)
+    base = peak_kb()
+    w = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64).astype(np.float32)
+    pyastar2d.astar_path(w, (0, 0), (side - 1, side - 1), allow_diagonal=True)
+print(json.dumps({"peak_kb": peak_kb(), "base_kb": base}))
+"""
+
+
+def _child(side: int, seed: int, who: str) -> dict:
+    env = dict(os.environ)
+    src = str(Path(__file__).resolve().parents[2])
+    env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
+    out = subprocess.run([sys.executable, "-c", _MEM_CHILD, str(side), str(seed), who], capture_output=True, text=True,
+                         env=env, timeout=600)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "child failed")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def case_grid_memory(ctx) -> dict:
+    side = _side(ctx)
+    target = "map memory (peak RSS above the loaded runtime) <= 2x pyastar2d's"
+    ours = _child(side, ctx.seed, "ours")
+    gb = lambda kb: kb / 1024**2  # noqa: E731
+    notes = [f"{side}x{side} cell costs, corner-to-corner query with path, each side in a fresh subprocess (VmHWM)",
+             "ours: GridQuery built from the cell costs (GridLayout.from_cell_costs), no CSR; "
+             f"total peak {gb(ours['peak_kb']):.3f} GB, of which {gb(ours['base_kb']):.3f} GB is Python + numpy + "
+             "numba/LLVM with the kernels loaded (before the map exists)"]
+    if peer_mod.load("pyastar2d") is None:
+        return {**skipped("grid memory", target, "pyastar2d not installed"), "ours_gb": gb(ours["peak_kb"])}
+    peer = _child(side, ctx.seed, "astar")
+    mine, theirs = ours["peak_kb"] - ours["base_kb"], peer["peak_kb"] - peer["base_kb"]
+    notes.append(f"pyastar2d: total peak {gb(peer['peak_kb']):.3f} GB, {gb(peer['base_kb']):.3f} GB before the map")
+    notes.append(f"total peaks: ours {gb(ours['peak_kb']) / gb(peer['peak_kb']):.2f}x pyastar2d's (numba's runtime "
+                 "is a fixed cost independent of the map)")
+    ratio = mine / max(theirs, 1)
+    return {"name": "grid memory", "ours_s": None, "ours_gb": gb(mine), "peers": {"pyastar2d": gb(theirs)},
+            "ratio": ratio, "target": target, "met": bool(ratio <= 2.0), "repeats": 1, "spread": 0.0, "notes": notes,
+            "unit": "GB", "total_peak_gb": gb(ours["peak_kb"]), "peer_total_peak_gb": gb(peer["peak_kb"]),
+            "ratio_total": ours["peak_kb"] / peer["peak_kb"]}
+
+
+# ============================================================================ scaling
+def case_grid_scaling(ctx) -> dict:
+    from ..swp.grid_engine import GridLayout, GridQuery
+
+    sides = (30, 60, 120) if ctx.quick else (100, 200, 500, 1000, 2000, 4000)
+    rows = []
+    for side in sides:
+        gq = GridQuery(GridLayout.from_cell_costs(cell_cost(side, ctx.seed)))
+        st = measure(lambda gq=gq: gq.times(0), repeats=5 if side < 4000 else 3, warmup=1)
+        rows.append({"side": side, "cells": side * side, "median_s": st.median, "ns_per_cell": st.median / side**2 * 1e9})
+        del gq
+    cells = np.array([r["cells"] for r in rows], float)
+    tm = np.array([r["median_s"] for r in rows])
+    slope = float(np.polyfit(np.log(cells), np.log(tm), 1)[0])
+    largest = measure(lambda: None, repeats=1, warmup=0)
+    largest.median = rows[-1]["median_s"]
+    per_cell = ", ".join(f"{r['ns_per_cell']:.1f}" for r in rows)
+    grids = ", ".join(f"{s}^2" for s in sides)
+    notes = [f"full wave from a corner (GridQuery.times) on {grids} cell-cost grids",
+             f"log-log slope of time vs cells: {slope:.3f} (ns per cell: {per_cell})"]
+    return _result("grid scaling", largest, {}, None, "log-log slope <= 1.1", bool(slope <= 1.1), notes, slope=slope,
+                   sizes=rows)
+
+
+# ============================================================================ imported map
+def nav2_test_map(directory: Path, side: int, seed: int) -> Path:
+    """A map_server map written as a Nav2 user would have it: scale mode PGM, walls, unknown border."""
+    from PIL import Image
+
+    rng = np.random.default_rng(seed)
+    x = rng.integers(150, 256, (side, side)).astype(np.uint8)  # free to mid-occupancy
+    for _ in range(max(side // 25, 2)):  # walls with gaps
+        r = int(rng.integers(side // 10, side - side // 10))
+        x[r, : side - side // 5] = 0
+        c = int(rng.integers(side // 10, side - side // 10))
+        x[side // 5:, c] = 0
+    x[0, :] = 255
+    x[:, 0] = 255
+    x[-1, :] = 255
+    x[:, -1] = 255
+    Image.fromarray(x, "L").save(directory / "map.pgm")
+    (directory / "map.yaml").write_text("image: map.pgm\nmode: scale\nresolution: 0.05\norigin: [-25.0, -25.0, 0.0]\n"
+                                        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    return directory / "map.yaml"
+
+
+def case_map_query(ctx) -> dict:
+    from ..maps import model_from_map
+
+    side = _side(ctx)
+    with tempfile.TemporaryDirectory(prefix="spikenav-map-") as tmp:
+        y = nav2_test_map(Path(tmp), side, ctx.seed)
+        model, build_s = timed(lambda: model_from_map(y))
+    g = model.graph
+    s, t = g.node((0, 0)), g.node((side - 1, side - 1))
+    reps = 3 if ctx.quick else 9
+    _, first = timed(lambda: model.plan(s, t))
+    st = measure(lambda: model.plan(s, t), repeats=reps, warmup=1)
+    res = model.plan(s, t)
+    gq = model.planner("swp").query
+    kern = measure(lambda: gq(s, t), repeats=reps, warmup=1)
+    notes = [f"Nav2 map {side}x{side} (scale PGM with walls), read by spikenav.maps.model_from_map "
+             f"({g.n_nodes} nodes, {build_s:.2f} s untimed); ours: Model.plan corner to corner, grid engine "
+             f"({type(gq).__name__}); first plan {first:.2f} s untimed",
+             f"inner kernel GridQuery(s, g): {kern.median * 1e3:.2f} ms"]
+    peers, ok = {}, True
+    astar = peer_mod.load("pyastar2d")
+    if astar is not None:
+        cm = model.costmap(None)
+        w = np.full(g.shape, np.inf, np.float32)
+        w[g.rowcol[g.indices, 0], g.rowcol[g.indices, 1]] = cm.delays  # the same integer delay per cell
+        w[0, 0] = 1.0
+        peers["pyastar2d"] = measure(lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1)), repeats=reps,
+                                     warmup=1).median
+        p = np.asarray(peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1)))
+        c = int(w[p[1:, 0], p[1:, 1]].sum())
+        ok &= c == res.delay_cost
+        notes.append(f"pyastar2d on the same per-cell delays (inf = no node): path cost {c} (ours {res.delay_cost})")
+    else:
+        notes.append("pyastar2d not installed: skipped")
+    ratio = st.median / peers["pyastar2d"] if peers else None
+    return _result("map query", st, peers, "pyastar2d" if peers else None, "Model.plan <= 0.35x pyastar2d",
+                   bool(ok and (ratio is None or ratio <= 0.35)), notes, build_s=build_s, verified=bool(ok),
+                   kernel_s=kern.median, ratio_kernel_pyastar2d=kern.median / peers["pyastar2d"] if peers else None)
+
+
+# ============================================================================ replanning
+def case_replan(ctx) -> dict:
+    from ..graph import WaypointGraph
+    from ..layers import CostMap
+    from ..planners.dstar_lite import DStarLitePlanner
+    from ..swp.grid_engine import GridLayout, GridQuery
+    from ..swp.replan import Replanner
+
+    side = _side(ctx)
+    cost = cell_cost(side, ctx.seed)
+    flat = cost.reshape(-1)
+    gq = GridQuery(GridLayout.from_cell_costs(cost, 1.0))
+    s, t = 0, side * side - 1
+    rp, tree_s = timed(lambda: Replanner(gq, s))
+    path = rp.path(t)
+    mid = path[len(path) // 2]
+    r0, c0 = divmod(int(mid), side)
+    h = 5 if side >= 20 else 2
+    patch = np.array([r * side + c for r in range(r0 - h, r0 + h) for c in range(c0 - h, c0 + h)
+                      if 0 <= r < side and 0 <= c < side and (r, c) != (0, 0)], np.int64)
+    drop = np.array([min(max(r + 3 * h, 0), side - 1) * side + c for r, c in (divmod(int(p), side) for p in patch)],
+                    np.int64)
+    drop = np.unique(drop[(drop != s) & (drop != t)])
+    old_patch, old_drop = flat[patch].copy(), flat[drop].copy()
+    reps = 3 if ctx.quick else 7
+
+    def patch_on():
+        rp.replan(patch, 0)
+        return rp.path(t)
+
+    def patch_off():
+        rp.replan(patch, old_patch)
+
+    def drop_on():
+        rp.replan(drop, 1)
+        return rp.path(t)
+
+    def drop_off():
+        rp.replan(drop, old_drop)
+
+    st = measure(patch_on, repeats=reps, warmup=1, setup=patch_off)
+    patch_off()
+    patch_on()
+    refired = rp.last_refired
+    new_path = rp.path(t)
+    fresh = measure(lambda: gq(s, t), repeats=reps, warmup=1)  # the same changed delays, from scratch
+    ok = bool(np.array_equal(new_path, gq(s, t))) and not np.isin(new_path, patch).any()
+    t_goal_patch = int(rp.first_spike()[t])
+    patch_off()
+    sd = measure(drop_on, repeats=reps, warmup=1, setup=drop_off)
+    drop_off()
+    drop_on()
+    drop_refired = rp.last_refired
+    ok &= bool(np.array_equal(rp.path(t), gq(s, t)))
+    fresh_drop = measure(lambda: gq(s, t), repeats=3, warmup=1)
+    t_goal_drop = int(rp.first_spike()[t])
+    drop_off()
+    notes = [f"{side}x{side} cell costs, wave from the corner kept up to date (Replanner: full wave once, "
+             f"{tree_s:.2f} s untimed); path to the opposite corner",
+             f"patch: {len(patch)} cells on the current path removed; ours: Replanner.replan + path = "
+             f"{st.median * 1e3:.2f} ms, {refired} neurons fired again ({100 * refired / side**2:.1f}% of the map)",
+             f"fresh wave on the changed map (GridQuery(s, g)): {fresh.median * 1e3:.2f} ms; "
+             f"repair / fresh = {st.median / fresh.median:.3f}",
+             f"cost drop: {len(drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms, {drop_refired} "
+             f"re-fired; fresh {fresh_drop.median * 1e3:.2f} ms; ratio {sd.median / fresh_drop.median:.3f}"]
+    peers = {"fresh wave": fresh.median}
+    if not ctx.quick or side <= 200:
+        g = WaypointGraph.grid(side, side, 1.0)
+        cm = CostMap(flat[g.indices].astype(np.float64), flat[g.indices], ("cost",))
+        ds, ds_build = timed(lambda: DStarLitePlanner(g, cm))
+        _, ds_first = timed(lambda: ds.plan(s, t))
+        into_patch = np.nonzero(np.isin(g.indices, patch))[0]
+        into_drop = np.nonzero(np.isin(g.indices, drop))[0]
+        holder = {}
+
+        def ds_patch():
+            ds.update_costs(into_patch, 1e6)
+            holder["r"] = ds.replan()
+
+        def ds_unpatch():
+            ds.update_costs(into_patch, flat[g.indices[into_patch]].astype(np.float64))
+            ds.replan()
+
+        dsr = measure(ds_patch, repeats=3, warmup=0, setup=ds_unpatch)
+        ok &= abs(holder["r"].normalized_cost - t_goal_patch) < 1e-6
+        ds_unpatch()
+
+        def ds_drop():
+            ds.update_costs(into_drop, 1.0)
+            holder["d"] = ds.replan()
+
+        def ds_undrop():
+            ds.update_costs(into_drop, flat[g.indices[into_drop]].astype(np.float64))
+            ds.replan()
+
+        dsd = measure(ds_drop, repeats=3, warmup=0, setup=ds_undrop)
+        ok &= abs(holder["d"].normalized_cost - t_goal_drop) < 1e-6
+        peers["D* Lite replan"] = dsr.median
+        notes.append(f"D* Lite (planners/dstar_lite): update_costs(edges into the patch -> 1e6) + replan = "
+                     f"{dsr.median * 1e3:.2f} ms (first plan {ds_first:.2f} s untimed); cost drop "
+                     f"{dsd.median * 1e3:.2f} ms; same path costs: {ok}")
+    else:
+        dsd = None
+    ratio = st.median / fresh.median
+    met = bool(ok and ratio <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"]))
+    extra = {"refired": refired, "drop_s": sd.median, "drop_refired": drop_refired, "fresh_drop_s": fresh_drop.median,
+             "ratio_fresh_wave": ratio}
+    if "D* Lite replan" in peers:
+        extra["ratio_dstar_lite"] = st.median / peers["D* Lite replan"]
+        extra["dstar_drop_s"] = dsd.median
+    return _result("replan", st, peers, "fresh wave", "patch repair <= 0.1x a fresh wave and < D* Lite's replan", met,
+                   notes, build_s=tree_s, verified=bool(ok), **extra)
+
+
+MAP_CASES = {
+    "grid query": case_grid_query,
+    "grid wave": case_grid_wave,
+    "grid memory": case_grid_memory,
+    "grid scaling": case_grid_scaling,
+    "map query": case_map_query,
+    "replan": case_replan,
+}
