@@ -417,3 +417,25 @@ def test_output_that_is_an_input_is_refused(tmp_path, capsys):
     before = (tmp_path / "m.yaml").read_bytes()
     assert _cli("import-map", tmp_path / "m.yaml", "-o", tmp_path / "m.yaml") == 2
     assert (tmp_path / "m.yaml").read_bytes() == before
+
+
+def test_evaluate_on_imported_maps(tmp_path, capsys, monkeypatch):
+    from spikenav.experiments import table2
+
+    rng = np.random.default_rng(8)
+    _pgm(tmp_path / "m.pgm", rng.integers(150, 256, (9, 11)))
+    _yaml(tmp_path / "m.yaml", "m.pgm", mode="scale")
+    assert _cli("import-map", tmp_path / "m.yaml", "-o", tmp_path / "m.npz") == 0
+    capsys.readouterr()
+    assert _cli("evaluate", "--model", tmp_path / "m.npz", "--planners", "swp,dijkstra", "--json") == 0
+    res = json.loads(capsys.readouterr().out)
+    n = 9 * 11
+    assert res["swp"]["n"] == sum(1 for a in range(n) for b in range(n)
+                                  if max(abs(a // 11 - b // 11), abs(a % 11 - b % 11)) >= 2)
+    assert res["swp"]["normalized_cost"] >= res["dijkstra"]["normalized_cost"] - 1e-9
+    assert _cli("evaluate", "--model", tmp_path / "m.npz", "--planners", "swp,dijkstra", "--pairs", "25", "--json") == 0
+    assert json.loads(capsys.readouterr().out)["swp"]["n"] == 25
+    monkeypatch.setattr(table2, "MAX_ALL_PAIRS_NODES", 50)  # a map too large for all pairs: one line, exit 2
+    assert _cli("evaluate", "--model", tmp_path / "m.npz") == 2
+    err = capsys.readouterr().err
+    assert "--pairs" in err and len(err.strip().splitlines()) == 1

@@ -33,6 +33,9 @@ def register(sub) -> None:
     p.add_argument("--chunk-size", type=int_in_range(1, 10**7), default=None, help="sources per task (exhaustive; default 64)")
     p.add_argument("--grid-seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of the --grid map's costs (default 0)")
     p.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, help="SWP delay resolution (exhaustive; default 1)")
+    p.add_argument("--pairs", type=int_in_range(1, 10**7), default=None,
+                   help="evaluate N seeded random pairs instead of all (large maps, e.g. an imported Nav2 map)")
+    p.add_argument("--pairs-seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of --pairs (default 0)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run_evaluate)
 
@@ -57,7 +60,13 @@ def run_evaluate(args) -> int:
     if unknown:
         raise PlannerError(f"unknown planner {unknown[0]!r}; choose from {', '.join(available())}")
     model = load(args.model)
-    res = {k: _strip(v) for k, v in table2_for(model, planners, args.min_grid_distance).items() if not k.startswith("_")}
+    pairs = None
+    if args.pairs is not None:
+        from ..experiments.table2 import sample_pairs
+
+        pairs = sample_pairs(model.graph, args.pairs, args.min_grid_distance, args.pairs_seed)
+    res = {k: _strip(v) for k, v in table2_for(model, planners, args.min_grid_distance, pairs=pairs).items()
+           if not k.startswith("_")}
     if args.json:
         print_json(res)
     else:

@@ -30,6 +30,8 @@ from . import stats
 PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
 
 PAPER_N_PAIRS = paper.TABLE2_N_PAIRS
+#: Largest map whose ordered pairs are all evaluated (the pair table is n x n); larger maps are sampled.
+MAX_ALL_PAIRS_NODES = 20_000
 
 DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "naive", "dijkstra", "dstar_lite")
 
@@ -45,12 +47,34 @@ def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray
     """
     if int(min_grid_distance) < 1:
         raise QueryError(f"the minimum grid distance must be >= 1, got {min_grid_distance}")
+    if graph.n_nodes > MAX_ALL_PAIRS_NODES:
+        raise QueryError(f"this map has {graph.n_nodes} waypoints: all {graph.n_nodes * (graph.n_nodes - 1)} ordered "
+                         f"pairs are too many to evaluate; sample some (evaluate --pairs N)")
     rc = graph.rowcol
     d = np.max(np.abs(rc[:, None, :] - rc[None, :, :]), axis=-1)
     s, g = np.nonzero(d >= int(min_grid_distance))
     if s.size == 0:
         raise QueryError(f"no pair of waypoints is at grid distance >= {min_grid_distance} on this map")
     return s.astype(np.int64), g.astype(np.int64)
+
+
+def sample_pairs(graph, n_pairs: int, min_grid_distance: int = 2, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """``n_pairs`` ordered pairs drawn uniformly (seeded) among those at Chebyshev grid distance
+    ``>= min_grid_distance``, for maps too large for :func:`all_pairs`."""
+    rng = np.random.default_rng(seed)
+    rc = graph.rowcol
+    S, G, got, tries = [], [], 0, 0
+    while got < n_pairs and tries < 50:
+        a = rng.integers(0, graph.n_nodes, 4 * n_pairs + 16)
+        b = rng.integers(0, graph.n_nodes, 4 * n_pairs + 16)
+        ok = np.max(np.abs(rc[a] - rc[b]), axis=1) >= int(min_grid_distance)
+        S.append(a[ok])
+        G.append(b[ok])
+        got += int(ok.sum())
+        tries += 1
+    if got == 0:
+        raise QueryError(f"no pair of waypoints is at grid distance >= {min_grid_distance} on this map")
+    return np.concatenate(S)[:n_pairs].astype(np.int64), np.concatenate(G)[:n_pairs].astype(np.int64)
 
 
 def uniform_costmap(costmap: CostMap) -> CostMap:
@@ -64,6 +88,8 @@ def _resolve(model_or_graph, costmap, layers, delay_resolution):
         model = model_or_graph
         graph = model.graph
         if costmap is None:
+            if layers is None and not set(PAPER_LAYERS) <= set(model.layers.names):
+                layers = model.layers.resolve(None)  # e.g. an imported map's occupancy layer
             costmap = model.costmap(layers if layers is not None else PAPER_LAYERS, delay_resolution)
         return graph, costmap, model
     if costmap is None:
