@@ -66,7 +66,7 @@ def case_grid_query(ctx) -> dict:
     peers, notes, ok = {}, [], res.delay_cost == int(best) and res.nodes[0] == s and res.nodes[-1] == t
     notes.append(f"{side}x{side} cell costs 1..10, corner to corner; ours: Model.plan(s, g) (PlanResult with path, "
                  f"costs, spikes, synaptic events, first-spike times) on the grid engine ({type(gq).__name__})")
-    notes.append(f"inner kernel GridQuery(s, g) (wave + causal path): {kern.median * 1e3:.2f} ms; "
+    notes.append(f"inner kernel {type(gq).__name__}(s, g) (wave + causal path): {kern.median * 1e3:.2f} ms; "
                  f"model build {build_s:.2f} s, first plan (cost map + layout) {plan_build:.2f} s, untimed")
     astar = peer_mod.load("pyastar2d")
     if astar is None:
@@ -79,7 +79,9 @@ def case_grid_query(ctx) -> dict:
         ok &= c == res.delay_cost
         notes.append(f"pyastar2d: path only, cost {c} (ours {res.delay_cost})")
     ratio = st.median / peers["pyastar2d"] if peers else None
-    extra = {"kernel_s": kern.median, "ratio_kernel_pyastar2d": kern.median / peers["pyastar2d"] if peers else None}
+    extra = {"kernel_s": kern.median}
+    if peers:
+        extra.update(ratio_pyastar2d=ratio, ratio_kernel=kern.median / peers["pyastar2d"])
     return _result("grid query", st, peers, "pyastar2d" if peers else None, "Model.plan <= 0.35x pyastar2d",
                    bool(ok and (ratio is None or ratio <= 0.35)), notes, build_s=build_s, verified=bool(ok), **extra)
 
@@ -244,7 +246,7 @@ def case_map_query(ctx) -> dict:
     notes = [f"Nav2 map {side}x{side} (scale PGM with walls), read by spikenav.maps.model_from_map "
              f"({g.n_nodes} nodes, {build_s:.2f} s untimed); ours: Model.plan corner to corner, grid engine "
              f"({type(gq).__name__}); first plan {first:.2f} s untimed",
-             f"inner kernel GridQuery(s, g): {kern.median * 1e3:.2f} ms"]
+             f"inner kernel {type(gq).__name__}(s, g): {kern.median * 1e3:.2f} ms"]
     peers, ok = {}, True
     astar = peer_mod.load("pyastar2d")
     if astar is not None:
@@ -263,7 +265,8 @@ def case_map_query(ctx) -> dict:
     ratio = st.median / peers["pyastar2d"] if peers else None
     return _result("map query", st, peers, "pyastar2d" if peers else None, "Model.plan <= 0.35x pyastar2d",
                    bool(ok and (ratio is None or ratio <= 0.35)), notes, build_s=build_s, verified=bool(ok),
-                   kernel_s=kern.median, ratio_kernel_pyastar2d=kern.median / peers["pyastar2d"] if peers else None)
+                   kernel_s=kern.median, **({"ratio_pyastar2d": ratio, "ratio_kernel": kern.median / peers["pyastar2d"]}
+                                            if peers else {}))
 
 
 # ============================================================================ replanning
@@ -372,7 +375,7 @@ def case_replan(ctx) -> dict:
     ratio = st.median / fresh.median
     met = bool(ok and ratio <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"]))
     extra = {"refired": refired, "drop_s": sd.median, "drop_refired": drop_refired, "fresh_drop_s": fresh_drop.median,
-             "ratio_fresh_wave": ratio}
+             "ratio_fresh_wave": ratio, "ratio_drop_fresh": sd.median / fresh_drop.median}
     if "D* Lite replan" in peers:
         extra["ratio_dstar_lite"] = st.median / peers["D* Lite replan"]
         extra["dstar_drop_s"] = dsd.median
