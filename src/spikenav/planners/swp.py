@@ -43,12 +43,12 @@ class SWPPlanner:
         self._indptr = graph.indptr
         self._indices = graph.indices
         self._delays = np.ascontiguousarray(costmap.delays, dtype=np.int64)
-        self._elen = np.ascontiguousarray(graph.edge_length_m, dtype=np.float64)
+        self._elen_cache = None
         # The event engine: one prepared query object (checked, compact arrays and work space),
         # so that a causal plan is a single compiled call (wave + trace).
         self._grid = None
         if engine == "grid" or (engine == "event" and graph.n_nodes >= GRID_ENGINE_MIN_NODES):
-            self._grid = GridQuery.from_graph(graph, self._delays, self._elen)
+            self._grid = GridQuery.from_graph(graph, self._delays, edge_length=True)
             if self._grid is None and engine == "grid":
                 raise PlannerError("engine 'grid' needs a grid model (every edge between 8-neighbouring cells)")
         use_csr = engine == "csr" or (engine == "event" and self._grid is None)
@@ -58,6 +58,13 @@ class SWPPlanner:
             self.engine = "grid"
         elif self._pq is not None:
             self.engine = "event"
+
+    @property
+    def _elen(self) -> np.ndarray:
+        """Edge lengths (metres), computed when first needed (the grid engine does not need them)."""
+        if self._elen_cache is None:
+            self._elen_cache = np.ascontiguousarray(self.graph.edge_length_m, dtype=np.float64)
+        return self._elen_cache
 
     @property
     def query(self):
@@ -134,6 +141,10 @@ def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
     edges = np.empty(max(len(nodes) - 1, 0), np.int64)
     edge_ids(graph.indptr, graph.indices, nodes, edges)
     rc = graph.rowcol[nodes]
+    if "edge_length_m" in graph._cache or graph.latlon is not None:
+        length = float(graph.edge_length_m[edges].sum())
+    else:  # the same per-edge lengths as graph.edge_length_m (planar), without computing them for every edge
+        length = float(np.linalg.norm(graph.xy[nodes[1:]] - graph.xy[nodes[:-1]], axis=1).sum())
     return PlanResult(nodes=nodes.tolist(), path=[(int(r), int(c)) for r, c in rc],
                       delay_cost=int(costmap.delays[edges].sum()), normalized_cost=float(costmap.values[edges].sum()),
-                      length_m=float(graph.edge_length_m[edges].sum()), planner="swp", **extra)
+                      length_m=length, planner="swp", **extra)

@@ -24,9 +24,9 @@ from .bucket_queue import _BLOCK_LOG, _UNREACHED, _bucket_mask, _queue_blocks
 #: and the wave is too short for the grid's savings to matter.
 GRID_ENGINE_MIN_NODES = 4096
 
-#: Relative spread of the step lengths of one direction that still counts as one length (a grid
-#: whose steps differ more than this keeps the CSR engine, whose tie-break uses each edge's length).
-LENGTH_RTOL = 1e-12
+#: Largest deviation of a node from the affine grid of its (row, col), relative to a step, for the
+#: grid engine (beyond it the CSR engine, whose tie-break uses each edge's own length, is kept).
+LENGTH_RTOL = 1e-6
 
 
 @dataclass
@@ -90,37 +90,38 @@ def _small(a: np.ndarray) -> np.ndarray:
 def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
     """The compact layout of a grid model, or None when the graph is not one.
 
-    A grid model: node ids in row-major cell order, every edge joins two 8-neighbouring cells,
-    and (with lengths) every step of one direction has one length.
+    A grid model: node ids in row-major cell order and every edge joins two 8-neighbouring
+    cells. With ``edge_length`` (not None: the causal tie-break uses lengths) the node
+    positions must also be an affine function of (row, col), within :data:`LENGTH_RTOL` of a
+    step, so that every step of one direction has one length; it is computed from the
+    positions (the CSR engine's per-edge lengths of the same steps differ by float rounding).
     """
     rows, cols = graph.shape
     rc = graph.rowcol
-    if graph.n_nodes == 0 or rows * cols > 2**31 // 2:
+    n = graph.n_nodes
+    if n == 0 or (rows + 2) * (cols + 2) > 2**31 - 2:
         return None
     Wp = cols + 2
     cells = (rc[:, 0] + 1) * Wp + (rc[:, 1] + 1)
-    if graph.n_nodes > 1 and np.any(np.diff(cells) <= 0):
+    if n > 1 and np.any(np.diff(cells) <= 0):
         return None
-    src, dst = graph.edge_src, graph.indices
-    dr = rc[dst, 0] - rc[src, 0]
-    dc = rc[dst, 1] - rc[src, 1]
-    if len(dr) and (np.abs(dr).max() > 1 or np.abs(dc).max() > 1):
-        return None
-    code = (dr + 1) * 3 + (dc + 1)  # 0..8, 4 = no move (excluded by the graph)
-    dir_of_code = np.array([0, 1, 2, 3, -1, 4, 5, 6, 7], np.int64)
-    d = dir_of_code[code]
     off = np.array([a * Wp + b for a, b in NEIGHBOURS_8], np.int64)
+    src_cells = np.repeat(cells, np.diff(graph.indptr))
+    dst_cells = cells[graph.indices]
+    diff = dst_cells - src_cells
+    if len(diff) and (diff.min() < -(Wp + 1) or diff.max() > Wp + 1):
+        return None
+    table = np.full(2 * Wp + 3, -1, np.int64)
+    table[off + Wp + 1] = np.arange(8)
+    d = table[diff + Wp + 1]
+    if len(d) and d.min() < 0:
+        return None
+    del diff
     dlen = np.zeros(0)
     if edge_length is not None:
-        el = np.asarray(edge_length, np.float64)
-        dlen = np.ones(8)
-        for k in range(8):
-            sel = el[d == k]
-            if len(sel):
-                lo, hi = float(sel.min()), float(sel.max())
-                if hi - lo > LENGTH_RTOL * max(abs(hi), 1e-300):
-                    return None
-                dlen[k] = sel[0]
+        dlen = _step_lengths(graph)
+        if dlen is None:
+            return None
     delays = np.asarray(delays, np.int64)
     n_cells = (rows + 2) * Wp
     max_delay = int(delays.max()) if len(delays) else 1
@@ -128,18 +129,34 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
     ddir = np.zeros(0, np.uint8)
     per_cell = np.zeros(n_cells, np.int64)
     if len(delays):
-        per_cell[cells[dst]] = delays
+        per_cell[dst_cells] = delays
     occupied = np.zeros(n_cells, bool)
     occupied[cells] = True
     pairs = sum(int(np.count_nonzero(occupied & np.roll(occupied, -o))) for o in off)  # neighbour pairs (padded: no wrap)
-    if pairs == len(delays) and (len(delays) == 0 or np.array_equal(per_cell[cells[dst]], delays)):
+    if pairs == len(delays) and (len(delays) == 0 or np.array_equal(per_cell[dst_cells], delays)):
         per_cell[cells] = np.maximum(per_cell[cells], 1)  # isolated neurons: never entered
         dcell = _small(per_cell)
     else:
         full = np.zeros(8 * n_cells, np.int64)
-        full[8 * cells[src] + d] = delays
+        full[8 * src_cells + d] = delays
         ddir = _small(full)
     return GridLayout((rows, cols), cells.astype(np.int64), off, dcell, ddir, dlen, max_delay)
+
+
+def _step_lengths(graph) -> np.ndarray | None:
+    """Length of a step in each of the 8 directions when ``xy`` is affine in (row, col), else None."""
+    rc = graph.rowcol.astype(np.float64)
+    xy = graph.xy
+    X = np.column_stack([rc, np.ones(len(rc))])
+    coef, *_ = np.linalg.lstsq(X, xy, rcond=None)  # xy ~ r * coef[0] + c * coef[1] + coef[2]
+    steps = np.array([np.hypot(*(a * coef[0] + b * coef[1])) for a, b in NEIGHBOURS_8])
+    unit = max(float(np.hypot(*coef[0])), float(np.hypot(*coef[1])))
+    if len(rc) > 1 and unit <= 0:
+        return None
+    resid = np.abs(X @ coef - xy).max() if len(rc) else 0.0
+    if resid > LENGTH_RTOL * unit:
+        return None
+    return steps
 
 
 class GridQuery:
