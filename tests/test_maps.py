@@ -439,3 +439,13 @@ def test_evaluate_on_imported_maps(tmp_path, capsys, monkeypatch):
     assert _cli("evaluate", "--model", tmp_path / "m.npz") == 2
     err = capsys.readouterr().err
     assert "--pairs" in err and len(err.strip().splitlines()) == 1
+
+
+def test_export_never_overwrites_the_source_map(tmp_path, capsys):
+    _pgm(tmp_path / "m.pgm", np.full((4, 4), 254))
+    _yaml(tmp_path / "m.yaml", "m.pgm")
+    assert _cli("import-map", tmp_path / "m.yaml", "-o", tmp_path / "m.npz") == 0
+    before = (tmp_path / "m.pgm").read_bytes()
+    assert _cli("export-map", "--model", tmp_path / "m.npz", "-o", tmp_path / "m.yaml") == 2
+    assert (tmp_path / "m.pgm").read_bytes() == before
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1

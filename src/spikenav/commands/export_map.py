@@ -28,8 +28,13 @@ def run(args) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".yaml", ".yml"):
         raise MapError(f"the output is a map YAML (.yaml), got {out.name}")
-    out, _ = check_outputs([out, out.with_suffix(".pgm")], [args.model])
+    check_outputs([out, out.with_suffix(".pgm")], [args.model])
     model = load(args.model)
+    src = model.meta.get("map") if isinstance(model.meta, dict) else None
+    sources = [src.get(k) for k in ("yaml", "image")] if isinstance(src, dict) else []
+    sources += [m.get(k) for m in (src or {}).get("masks", {}).values() if isinstance(m, dict) for k in ("yaml", "image")]
+    # the map the model was imported from is never overwritten (the PGM is written beside the YAML)
+    out, _ = check_outputs([out, out.with_suffix(".pgm")], [args.model] + [p for p in sources if isinstance(p, str)])
     info = write_map(model, out, args.layers)
     if args.json:
         print_json(info)

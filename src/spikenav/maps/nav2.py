@@ -64,7 +64,8 @@ class MapInfo:
 
     def to_meta(self) -> dict:
         """JSON-able description (stored in an imported model's metadata)."""
-        return {"yaml": str(self.yaml_path), "image": str(self.image), "resolution": self.resolution,
+        return {"yaml": str(Path(self.yaml_path).resolve()), "image": str(Path(self.image).resolve()),
+                "resolution": self.resolution,
                 "origin": list(self.origin), "negate": self.negate, "occupied_thresh": self.occupied_thresh,
                 "free_thresh": self.free_thresh, "mode": self.mode, "shape": list(self.shape)}
 
