@@ -220,6 +220,12 @@ class GridQuery:
         layout = grid_layout(graph, delays, edge_length)
         return None if layout is None else cls(layout)
 
+    def replanner(self, source: int):
+        """A :class:`~spikenav.swp.replan.Replanner` on this query's delays (one full wave from ``source``)."""
+        from .replan import Replanner
+
+        return Replanner(self, source)
+
     def _check(self, node: int) -> int:
         if not 0 <= node < self.n:
             raise ValueError("source/goal out of range")
