@@ -10,6 +10,7 @@ from typing import Callable
 
 from . import cases as C
 from . import cases_robot as CR
+from .cases_maps import MAP_CASES
 from .timing import machine_info
 
 CASES: dict[str, Callable] = {
@@ -24,6 +25,7 @@ CASES: dict[str, Callable] = {
     "training": C.case_training,
     "learn-bag": CR.case_learn_bag,
 }
+CASES.update(MAP_CASES)  # large maps: grid engine, imported Nav2 map, replanning (bench/cases_maps.py)
 
 
 def _key(name: str) -> str:
