@@ -1,52 +1,58 @@
-"""The simulation report: the paper's story told with a run in the simulated park.
+"""The demo report: the paper's results in the paper's order, from each source of numbers.
 
-Writes ``OUT/index.html`` (self-contained) and the figures as files in ``OUT/figures/``.
+Sections: Table I, Table II, Fig. 3, Fig. 4, Fig. 5, Fig. 6. Each holds one block per source
+(:mod:`.sections`): the simulated park's run and, when present, the authors' released data;
+``extra`` adds blocks from other sources (e.g. a twin world) without changing this module.
+Writes ``OUT/index.html`` (self-contained: inline SVG, no network; works from ``file://``).
 """
 
 from __future__ import annotations
 
+import json
+import subprocess
 from pathlib import Path
 
 import numpy as np
 
 from ..layers import STANDARD_LAYERS
-from .figures import (PATH_COLORS, animate_wave, plot_adaptation, plot_cost_vs_distance, plot_costmap,
-                      plot_learned_vs_true, plot_learning_curve, save_png)
 from .html import Report
-from ..paper import LABELS
+from .mapplot import never_driven
+from .sections import (SIM_PARK, fig3_block, fig4_block, fig5_block, fig6_block, planner_label, table1_block,
+                       table2_block)
+
+#: Order of the sections (the paper's).
+SECTIONS = (("table1", "Table I: routes driven by each planner"),
+            ("table2", "Table II: every pair of waypoints"),
+            ("fig3", "Fig. 3: the learned cost map and single-cost paths"),
+            ("fig4", "Fig. 4: learning curve"),
+            ("fig5", "Fig. 5: adaptation to a new obstacle"),
+            ("fig6", "Fig. 6: cost against distance"))
 
 
-
-def _fmt_p(p):
-    return None if p is None else float(p)
-
-
-def table1_rows(table1: dict, paper: dict) -> list[dict]:
-    rows = []
-    for key, r in table1.items():
-        pub = paper.get(key, {})
-        rows.append({
-            "planner": LABELS.get(key, key), "n": r["n"], "timeouts": r.get("timeouts"),
-            "length (m)": r["length_m"], "paper length": pub.get("length_m"),
-            "normalized cost": r["normalized_cost"], "paper cost": pub.get("normalized_cost"),
-            "charge (A s)": r["charge_As"], "mean current (A)": r["mean_current_A"],
-            "obstacles (%)": r["obstacle_pct"], "paper obstacles": pub.get("obstacle_pct"),
-            "slope (deg)": r["slope_deg"], "paper slope": pub.get("slope_deg"),
-            "p (cost, vs SWP)": _fmt_p(r.get("p_value")),
-        })
-    return rows
+def git_commit() -> str:
+    """The source checkout's commit (``+dirty`` with local changes), or ``unknown``."""
+    here = Path(__file__).resolve().parent
+    try:
+        rev = subprocess.run(["git", "-C", str(here), "rev-parse", "--short=12", "HEAD"], capture_output=True, text=True,
+                             timeout=10)
+        if rev.returncode != 0:
+            return "unknown (not a git checkout)"
+        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+                               capture_output=True, text=True, timeout=10).stdout.strip()
+        return rev.stdout.strip() + ("+dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (git not available)"
 
 
-def table2_rows(table2: dict, paper: dict) -> list[dict]:
-    rows = []
-    for key, r in table2.items():
-        if key.startswith("_") or not isinstance(r, dict):
-            continue
-        pub = paper.get(key, {})
-        rows.append({"planner": LABELS.get(key, key), "n": r.get("n"), "length (m)": r.get("length_m"),
-                     "paper length": pub.get("length_m"), "normalized cost": r.get("normalized_cost"),
-                     "paper cost": pub.get("normalized_cost"), "p (cost, vs SWP)": _fmt_p(r.get("p_value"))})
-    return rows
+def authors_source(path) -> str:
+    """``"authors' data (../shared)"`` for the shared folder beside the checkout, else ``"authors' data (fetched)"``."""
+    from ..data import shared_dir
+
+    try:
+        Path(path).resolve().relative_to(shared_dir().resolve())
+        return "authors' data (../shared)"
+    except (ValueError, OSError):
+        return "authors' data (fetched)"
 
 
 def diverse_route(model, n_candidates: int = 300, min_grid_distance: int = 8, seed: int = 0) -> tuple:
@@ -78,8 +84,10 @@ def diverse_route(model, n_candidates: int = 300, min_grid_distance: int = 8, se
     return best
 
 
-def _table2_reading(t2: dict) -> str:
+def table2_reading(t2: dict) -> str:
     """One paragraph saying what Table II shows, from its numbers."""
+    if "dijkstra" not in t2:
+        return ""
     opt = t2["dijkstra"]["normalized_cost"]
 
     def gap(key):
@@ -89,134 +97,126 @@ def _table2_reading(t2: dict) -> str:
              "the costs rounded to integers."]
     if "swp_res10" in t2:
         parts.append(f"At delay resolution 10 the gap is {gap('swp_res10'):.2f}%.")
-    parts.append(f"A* with the paper's Euclidean heuristic, implemented correctly, is {gap('astar'):.1f}% above the optimum"
-                 + (f"; the released A* (which adds the parent's heuristic to every child's cost) {gap('astar_legacy'):.1f}%."
-                    if "astar_legacy" in t2 else "."))
-    parts.append(f"RRT* is {gap('rrtstar'):.1f}% and the cost-blind naive route {gap('naive'):.1f}% above it.")
+    if "astar" in t2:
+        parts.append(f"{planner_label('astar', t2['astar'])} with the paper's Euclidean heuristic is {gap('astar'):.1f}% "
+                     "above the optimum" + (f"; A* (released code), which adds the parent's heuristic to every child's "
+                                            f"cost, {gap('astar_legacy'):.1f}%." if "astar_legacy" in t2 else "."))
+    if "rrtstar" in t2 and "naive" in t2:
+        parts.append(f"RRT* is {gap('rrtstar'):.1f}% and the cost-blind naive route {gap('naive'):.1f}% above it.")
     return " ".join(parts)
 
 
-def build_report(out: Path, results: dict, full: dict) -> Path:
-    """Figures + HTML for one evaluated run; returns the HTML path."""
+def _g(v):
+    return None if v is None else f"{v:g}"
+
+
+def _settings(results: dict, run: Path, authors: dict | None) -> dict:
+    from .. import __version__
+
+    s = results["settings"]
+    cfg = {}
+    if (run / "config.json").is_file():
+        cfg = json.loads((run / "config.json").read_text()).get("config", {})
+    out = {"world": s["world"], "seed (one seed drives the run)": s["seed"], "trials": s["trials"],
+           "tau (eligibility time constant, steps)": _g(cfg.get("tau")), "delta (learning rate)": _g(cfg.get("delta")),
+           "layers": ", ".join(s["layers"]), "Table I routes": s["routes"],
+           "Table II pairs": f"every ordered pair at grid distance >= {s.get('table2_min_grid_distance', 2)}",
+           "run": s["run"], "spikenav version": __version__, "git commit": git_commit(),
+           "training": f"{results['training']['trials']} trials, {results['training']['timeouts']} timeouts, "
+                       f"{results['training']['sim_hours']:.2f} h simulated"}
+    if authors is not None:
+        meta = authors["table2"].get("_meta", {})
+        out["authors' data"] = f"{authors.get('path', '')} (RRT* seeds: {meta.get('rrt_seeds')}, readout {meta.get('readout')})"
+    return out
+
+
+def build_report(out: Path, results: dict, full: dict, extra: dict | None = None) -> Path:
+    """Figures + HTML for one evaluated run; returns the HTML path.
+
+    Parameters
+    ----------
+    out : report directory (``index.html`` is written there).
+    results, full : from :func:`spikenav.experiments.pipeline.evaluate_run` (``full["authors"]``:
+        the authors' data reproduction, optional, with ``full["authors"]["source"]`` its label).
+    extra : ``{section: [(source, result), ...]}``, optional
+        More blocks per section from other sources, e.g. ``{"table1": [("simulation (twin)", rows)],
+        "table2": [("simulation (twin)", rows)]}`` with rows as the simulation's (planner -> row).
+    """
     from ..agent import load_truth
-    from ..reproduce.figures import fig3_paths
-    from ..reproduce.table2 import fig6_curves
 
     out = Path(out)
-    figdir = out / "figures"
-    figdir.mkdir(parents=True, exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
     model, run = full["model"], Path(full["run"])
     g = model.graph
-    learned = model.costmap(STANDARD_LAYERS).values
     truth = load_truth(run)
-    s = results["settings"]
-    report = Report("spikenav: learning and planning in the simulated park", settings={
-        "world": s["world"], "seed": s["seed"], "trials": s["trials"], "layers": ", ".join(s["layers"]),
-        "Table I routes": s["routes"], "run": s["run"],
-        "training": f"{results['training']['trials']} trials, {results['training']['timeouts']} timeouts, "
-                    f"{results['training']['sim_hours']:.2f} h simulated",
-    })
+    grey = never_driven(model.layers)
+    authors = full.get("authors")
+    if authors is not None and not authors.get("path"):
+        from ..data import aldrich_dir
+
+        authors = {**authors, "path": str(aldrich_dir() or "")}
+    a_src = (authors.get("source") or authors_source(authors["path"])) if authors else None
+    report = Report("spikenav: the paper's results, reproduced", settings=_settings(results, run, authors))
     report.add_text(
         "The robot learned per-edge cost layers (current, obstacle, slope, blocked) online with E-prop while the Spiking "
-        "Wavefront Planner planned every trial. Tables compare planners on the learned map, with the paper's published "
-        "numbers beside ours (the paper's come from the real park; ours from the simulated one, so they agree in kind, "
-        "not in value).", heading="Overview")
+        "Wavefront Planner planned every trial. Each section below is one result of the paper, in the paper's order; "
+        "within it, one block per source of numbers: a simulation (the simulated park here) or the authors' released "
+        "robot data. The paper's published values appear only beside numbers on the same scale, i.e. computed from the "
+        "authors' own map and logs: a simulated world's costs are rescaled over its own map.", heading="About this report")
+    extra = extra or {}
+    learned = model.costmap(STANDARD_LAYERS).values
 
-    # Fig. 3: the learned map and single-cost paths.
-    start, goal = diverse_route(model)
-    info = fig3_paths(model, start, goal, readout="causal")
-    paths = [(f"min {k}", [tuple(c) for c in v["path"]], PATH_COLORS[k]) for k, v in info["paths"].items()]
-    report.add_heading("Learned cost map (Fig. 3)")
-    report.add_figure(f"Combined learned cost map; SWP paths {start} -> {goal} minimising current (green), obstacles (red), "
-                      "slope (blue).", save_png(plot_costmap(g, learned, paths, "learned combined cost map",
-                                                              label="mean incoming combined cost"), figdir / "fig3_costmap.png"))
-    # Raw layer means, not the rescaled combination: rescaling each map by its own extremes
-    # (the truth has blocked = 10 at benches) would put the two on different scales.
-    learned_mean = np.mean([model.layers[k] for k in STANDARD_LAYERS], axis=0)
-    truth_mean = np.mean([truth[k] for k in STANDARD_LAYERS], axis=0)
-    report.add_figure("Learned (left) and true (right) cost maps: the mean of the current, obstacle, slope and blocked "
-                      "layers per edge, on one colour scale. Edges never driven keep the initial cost 1.",
-                      save_png(plot_learned_vs_true(g, learned_mean, truth_mean, ("learned", "world truth")),
-                               figdir / "learned_vs_true.png"))
-    gif = animate_wave(g, model.plan(start, goal, readout="causal").first_spike, model.plan(start, goal).nodes,
-                       figdir / "wave.gif")
-    report.add_figure("The spike wave spreading from the start and the path traced back.", gif)
+    for key, title in SECTIONS:
+        report.add_section(title)
+        if key == "table1":
+            table1_block(report, full["table1"], SIM_PARK,
+                         routes_note="Charge and mean current are physical (A s, A). A* (correct) is the textbook A* with "
+                                     "the paper's Euclidean heuristic; Dijkstra and D* Lite are optimal on the same costs.")
+            if authors and authors.get("table1"):
+                meta = authors["table1"].get("_meta", {})
+                table1_block(report, authors["table1"], a_src,
+                             routes_note=f"{len(meta.get('skipped', []))} log(s) skipped. 'Current drawn (paper formula)' "
+                                         "is time / mean current, as the released analysis computed it; mean current and "
+                                         "charge are the physical values. A* is the released code the robot ran.")
+        elif key == "table2":
+            table2_block(report, full["table2"], SIM_PARK, reading=table2_reading(results["table2"]))
+            if authors:
+                table2_block(report, authors["table2"], a_src,
+                             reading="The paper's settings: the SWP with the released (legacy) trace-back, A* and Naive "
+                                     "as the released A* ran them; the corrected planners and the optimum below them.")
+        elif key == "fig3":
+            start, goal = diverse_route(model)
+            fig3_block(report, model, SIM_PARK, start, goal, readout="causal", truth=truth, grey=grey)
+            if authors:
+                from ..reproduce.figures import farthest_pair
 
-    # Fig. 4
-    lc = results["learning"]
-    report.add_heading("Learning curve (Fig. 4)")
-    report.add_figure("MSE of the combined map after each trial against the final map.",
-                      save_png(plot_learning_curve(lc["trials"], lc["mse_final"], "MSE vs final map"), figdir / "fig4_learning.png"))
-    report.add_figure("MSE of the learned layers against the world's truth after each trial.",
-                      save_png(plot_learning_curve(lc["trials"], lc["mse_truth"], "MSE vs world truth"),
-                               figdir / "fig4_learning_truth.png"))
-
-    # Table II and Fig. 6
-    report.add_table("Table II: all ordered pairs at grid distance >= 2 on the learned map",
-                     table2_rows(results["table2"], results["paper"]["table2"]),
-                     note="p: paired two-sided t-test of the per-pair normalized cost against the SWP, Bonferroni-corrected.")
-    report.add_text(_table2_reading(results["table2"]))
-    curves = fig6_curves(full["table2"])
-    if curves:
-        report.add_figure("Mean normalized cost of pairs at least x apart (x = naive shortest length), 99% CI bands (Fig. 6).",
-                          save_png(plot_cost_vs_distance(curves, labels=LABELS), figdir / "fig6_cost_vs_distance.png"))
-
-    # Table I
-    report.add_table("Table I (simulation): routes driven in the park by each planner",
-                     table1_rows(results["table1"], results["paper"]["table1"]),
-                     note="Charge and mean current are physical (A s, A); the paper's 'current drawn' column was time / mean "
-                          "current (see the reproduction report). p: paired t-test on normalized cost vs SWP, Bonferroni.")
-
-    # Fig. 5
-    ad = full["adaptation"]
-    deltas = [np.asarray(c["per_edge"]) for c in ad["changes"]]
-    report.add_heading("Adaptation (Fig. 5)")
-    report.add_figure(
-        f"Obstacle placed at {tuple(ad['obstacle'])} on the learned route {tuple(ad['start'])} -> {tuple(ad['goal'])}: planned "
-        "paths after 0 (red), 1 (blue) and 2 (green) updates; below, the per-edge change of the combined map per update.",
-        save_png(plot_adaptation(g, learned, [[tuple(c) for c in p] for p in ad["paths"]], deltas,
-                                 obstacle=tuple(ad["obstacle"])), figdir / "fig5_adaptation.png"))
-    report.add_table("Adaptation paths", [
-        {"updates": k, "path": " ".join(f"({r},{c})" for r, c in p), "avoids obstacle": av}
-        for k, (p, av) in enumerate(zip(ad["paths"], ad["avoids_obstacle"]))])
-    if full.get("authors"):
-        _authors_section(report, full["authors"], figdir)
+                s, t = farthest_pair(authors["model"].graph)
+                fig3_block(report, authors["model"], a_src, s, t, readout="legacy")
+        elif key == "fig4":
+            fig4_block(report, results["learning"], SIM_PARK)
+            if authors:
+                fig4_block(report, authors.get("learning"), a_src)
+        elif key == "fig5":
+            ad = full["adaptation"]
+            fig5_block(report, g, learned, [[tuple(c) for c in p] for p in ad["paths"]],
+                       [np.asarray(c["per_edge"]) for c in ad["changes"]], SIM_PARK, obstacle=tuple(ad["obstacle"]),
+                       grey=grey, what=f"an obstacle placed at {tuple(ad['obstacle'])} on the learned route "
+                                       f"{tuple(ad['start'])} -> {tuple(ad['goal'])}, driven and learned twice")
+            report.add_table("Adaptation paths (simulation)", [
+                {"updates": k, "path": " ".join(f"({r},{c})" for r, c in p), "avoids obstacle": av}
+                for k, (p, av) in enumerate(zip(ad["paths"], ad["avoids_obstacle"]))])
+            if authors and authors.get("adaptation"):
+                aa = authors["adaptation"]
+                am = authors["model"]
+                fig5_block(report, am.graph, am.costmap(aa["layers"]).values,
+                           [[tuple(c) for c in n["path"]] for n in aa["networks"]],
+                           [np.asarray(c["delta"]) for c in aa["changes"]], a_src,
+                           labels=["chkpt.pkl (before)", "trial1.pkl (1 update)", "trial2.pkl (2 updates)"],
+                           what=f"route {tuple(aa['start'])} -> {tuple(aa['goal'])} on the three released networks")
+        elif key == "fig6":
+            fig6_block(report, full["table2"], SIM_PARK)
+            if authors:
+                fig6_block(report, authors["table2"], a_src, keep=("swp", "astar", "rrtstar", "naive", "dijkstra"))
+        for source, result in extra.get(key, ()):
+            {"table1": table1_block, "table2": table2_block, "fig6": fig6_block}[key](report, result, source)
     return report.write(out / "index.html")
-
-
-def _authors_section(report: Report, authors: dict, figdir: Path) -> None:
-    """The paper's tables and figures recomputed from the authors' released robot data."""
-    from ..commands.reproduce import table1_rows as real_table1_rows
-    from ..reproduce.figures import fig3, fig3_paths
-    from ..reproduce.table2 import fig6_curves, rows_beside_paper
-
-    model = authors["model"]
-    report.add_heading("Reproduction from the authors' robot data (Aldrich Park)")
-    report.add_text("The same code run on the networks and route logs the authors released (../shared/data/aldrich). "
-                    "Table II uses the paper's settings: the SWP with the released (legacy) trace-back, A* and Naive as "
-                    "the released A* ran them; the corrected planners and the optimum are listed below them.")
-    report.add_table("Table II from fixed_wgts.pkl (ours beside the paper's)", rows_beside_paper(authors["table2"]))
-    curves = fig6_curves(authors["table2"])
-    if curves:
-        keep = {k: v for k, v in curves.items() if k in ("swp", "astar", "rrtstar", "naive", "dijkstra")}
-        report.add_figure("Fig. 6 from the real map: mean normalized cost of pairs at least x apart, 99% CI bands.",
-                          save_png(plot_cost_vs_distance(keep, labels=LABELS), figdir / "real_fig6.png"))
-    info = fig3_paths(model, readout="legacy")
-    report.add_figure("Fig. 3 from the real map: combined costs at the waypoints' GPS positions; SWP paths minimising "
-                      "current (green), obstacles (red), slope (blue).", save_png(fig3(model, info), figdir / "real_fig3.png"))
-    if authors.get("table1"):
-        meta = authors["table1"].get("_meta", {})
-        report.add_table("Table I from the released route logs", real_table1_rows(authors["table1"]),
-                         note=f"{authors['table1']['swp']['n']} start/goal pair(s) driven by all three planners; "
-                              f"{len(meta.get('skipped', []))} log(s) skipped. 'Current drawn (paper formula)' is time / mean "
-                              "current, as the released analysis computed it; mean current and charge are the physical values.")
-    ad = authors.get("adaptation")
-    if ad:
-        import numpy as np
-
-        deltas = [np.asarray(c["delta"]) for c in ad["changes"]]
-        values = model.costmap(ad["layers"]).values
-        report.add_figure(f"Fig. 5 from the released networks: route {tuple(ad['start'])} -> {tuple(ad['goal'])} planned on "
-                          "chkpt.pkl (red), trial1.pkl (blue), trial2.pkl (green); below, the per-edge changes.",
-                          save_png(plot_adaptation(model.graph, values, [[tuple(c) for c in n["path"]] for n in ad["networks"]],
-                                                   deltas), figdir / "real_fig5.png"))
