@@ -326,8 +326,19 @@ class WaypointGraph:
             raise GraphError(f"a waypoint is given as (row, col), got {rc!r}") from None
         rows, cols = self.shape
         if not (0 <= r < rows and 0 <= c < cols) or self.node_at[r, c] < 0:
-            raise GraphError(f"no waypoint at ({r}, {c}) in this {rows}x{cols} map")
+            where = "a removed cell" if 0 <= r < rows and 0 <= c < cols else "outside the grid"
+            near = ", ".join(f"({a}, {b})" for a, b in self.nearest_cells((r, c)))
+            raise GraphError(f"no waypoint at ({r}, {c}) in this {rows}x{cols} map ({where})"
+                             + (f"; nearest waypoints: {near}" if near else ""))
         return int(self.node_at[r, c])
+
+    def nearest_cells(self, rc: tuple[int, int], k: int = 3) -> list[tuple[int, int]]:
+        """The ``k`` waypoints nearest to grid cell ``rc`` (row/column distance, ties: lower id)."""
+        if self.n_nodes == 0:
+            return []
+        d = np.hypot(self.rowcol[:, 0] - int(rc[0]), self.rowcol[:, 1] - int(rc[1]))
+        order = np.lexsort((np.arange(self.n_nodes), d))[:k]
+        return [self.cell(int(i)) for i in order]
 
     def cell(self, node: int) -> tuple[int, int]:
         """``(row, col)`` of a node id."""

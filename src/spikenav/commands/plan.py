@@ -18,6 +18,8 @@ def register(sub) -> None:
     p.add_argument("--delay-resolution", type=int, default=1, metavar="K", help="SWP delays are round(K * cost)")
     p.add_argument("--backend", default="engine", choices=BACKENDS,
                    help="SWP simulator: event engine (default), literal Eqs. 1-4, or Brian2")
+    p.add_argument("--figure", default=None, metavar="OUT.svg|OUT.png",
+                   help="also draw the route on the map, edges coloured by the chosen layers' combined cost")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
 
@@ -28,6 +30,10 @@ def run(args) -> int:
 
     if args.planner not in available():
         raise PlannerError(f"unknown planner {args.planner!r}; choose from {', '.join(available())}")
+    if args.figure is not None:
+        from ..report.mapfigure import check_output
+
+        check_output(args.figure)  # refuse a bad name before planning
     model = load(args.model)
     res = model.plan(args.start, args.goal, layers=args.layers, planner=args.planner, readout=args.readout,
                      delay_resolution=args.delay_resolution, backend=args.backend)
@@ -35,6 +41,10 @@ def run(args) -> int:
     out["layers"] = list(model.costmap(args.layers, args.delay_resolution).layers)
     if res.planner == "swp":
         out["backend"] = args.backend
+    if args.figure is not None:
+        from ..report.mapfigure import plan_figure, write
+
+        out["figure"] = str(write(plan_figure(model, res, args.layers, args.delay_resolution), args.figure))
     if args.json:
         print_json(out)
     else:
@@ -42,4 +52,6 @@ def run(args) -> int:
         print(f"{len(res.path) - 1} steps, {res.length_m:.2f} m, normalized cost {res.normalized_cost:.2f}, "
               f"delay cost {res.delay_cost}" + (f", {res.spikes} spikes, {res.synaptic_events} synaptic events"
                                                 if res.planner == "swp" else f", {res.edge_relaxations} edge relaxations"))
+        if args.figure is not None:
+            print(f"figure: {out['figure']}")
     return 0

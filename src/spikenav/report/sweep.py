@@ -30,6 +30,22 @@ SCALAR_METRICS = (("training", "mse_truth_last", "MSE vs truth after training"),
                   ("adaptation", "avoids_after_updates", "adaptation: final path avoids the obstacle"))
 
 
+#: Human names of the sweep axes (table headers, figure captions).
+AXIS_NAMES = {"seed": "seed", "trials": "trials", "tau": "tau", "delta": "delta", "delay_resolution": "delay resolution",
+              "layers": "layers", "planners": "planners", "grid": "grid size"}
+
+
+def metric_label(name: str) -> tuple[str, str]:
+    """``"table2/swp/normalized_cost"`` -> ``("Table II mean normalized cost", "SWP")`` (planner "" for scalars)."""
+    from .sections import planner_label
+
+    parts = name.split("/")
+    labels = {(e, m): lab for e, m, lab in PLANNER_METRICS + SCALAR_METRICS}
+    if len(parts) == 3:
+        return labels.get((parts[0], parts[2]), name), planner_label(parts[1])
+    return labels.get((parts[0], parts[-1]), name), ""
+
+
 def flatten(results: dict) -> dict[str, float]:
     """``{"table2/swp/normalized_cost": value, "training/mse_truth_last": value, ...}`` of one cell."""
     flat: dict[str, float] = {}
@@ -115,6 +131,7 @@ def plot_axis(axis: str, values: list, series: dict, title: str):
     import matplotlib.pyplot as plt
 
     from .figures import PLANNER_COLORS
+    from .sections import planner_label
 
     numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
     x = np.asarray(values, float) if numeric else np.arange(len(values), dtype=float)
@@ -125,10 +142,11 @@ def plot_axis(axis: str, values: list, series: dict, title: str):
         hi = np.array([p["high"] for p in points], float)
         err = np.vstack([np.where(np.isfinite(lo), m - lo, 0.0), np.where(np.isfinite(hi), hi - m, 0.0)])
         shift = (k - (len(series) - 1) / 2) * 0.02 * (np.ptp(x) if len(x) > 1 and np.ptp(x) > 0 else 1.0)
-        ax.errorbar(x + shift, m, yerr=err, marker="o", capsize=3, label=label, color=PLANNER_COLORS.get(label))
+        ax.errorbar(x + shift, m, yerr=err, marker="o", capsize=3, color=PLANNER_COLORS.get(label),
+                    label=planner_label(label) if label in PLANNER_COLORS or label.startswith(("swp", "astar")) else label)
     if not numeric:
         ax.set_xticks(x, [_label(v) for v in values], rotation=15, fontsize=8)
-    ax.set_xlabel(axis)
+    ax.set_xlabel(AXIS_NAMES.get(axis, axis))
     ax.set_title(title, fontsize=10)
     if len(series) > 1:
         ax.legend(fontsize=8)
@@ -150,21 +168,21 @@ def build_sweep_report(out: str | Path, cells: list[dict], axes: Sequence[str], 
     Path
         The report file.
     """
-    from .figures import save_png
+    from ..io.atomic import write_bytes_atomic
+    from .figures import png_bytes
     from .html import Report
 
     out = Path(out)
     report = Report("Sweep summary", settings={"cells": len(cells), "axes": ", ".join(axes), **(settings or {})})
     rows = []
     for group in summarize(cells, axes):
-        row = {a: _label(v) for a, v in group["params"].items()}
+        params = {AXIS_NAMES.get(a, a): _label(v) for a, v in group["params"].items()}
         for name, ci in group["metrics"].items():
-            if np.isfinite(ci["low"]):
-                row[name] = f"{ci['mean']:.3f} [{ci['low']:.3f}, {ci['high']:.3f}]"
-            else:
-                row[name] = f"{ci['mean']:.3f} (n={ci['n']})"
-        rows.append(row)
-    report.add_table("Mean [95% t confidence interval] over seeds, per combination of the other axes", rows,
+            what, planner = metric_label(name)
+            rows.append({**params, "metric": what, "planner": planner, "mean": ci["mean"],
+                         "95% interval": f"[{ci['low']:.3f}, {ci['high']:.3f}]" if np.isfinite(ci["low"]) else "\u2014",
+                         "seeds": ci["n"]})
+    report.add_table("Mean [95% t confidence interval] over seeds, per combination of the other axes", rows, digits=3,
                      note="Seeds are the replicates; an interval needs at least two seeds.")
     k = 0
     for axis in axes:
@@ -176,7 +194,8 @@ def build_sweep_report(out: str | Path, cells: list[dict], axes: Sequence[str], 
             if not series:
                 continue
             k += 1
-            path = save_png(plot_axis(axis, values, series, label), out / "figures" / f"sweep_{k:02d}_{axis}_{exp}_{metric}.png")
-            report.add_figure(f"{label} against {axis}: mean and 95% t interval over the cells with each value "
-                              "(seeds, pooled over the other axes).", path)
+            fig = plot_axis(axis, values, series, label)
+            write_bytes_atomic(out / "figures" / f"sweep_{k:02d}_{axis}_{exp}_{metric}.png", png_bytes(fig, close=False))
+            report.add_figure(f"{label} against {AXIS_NAMES.get(axis, axis)}: mean and 95% t interval over the cells with "
+                              "each value (seeds, pooled over the other axes).", fig)
     return report.write(out / "report.html")

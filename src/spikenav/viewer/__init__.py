@@ -155,7 +155,7 @@ def build_page(data: dict) -> str:
     title = html.escape(data["title"])
     src = html.escape(data["source"])
     return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width,initial-scale=1">
+<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width,initial-scale=1"><link rel="icon" href="data:,">
 <title>{title}</title><style>{_CSS}</style></head><body>
 <header><h1>{title}</h1><p>{src} &middot; {data['graph']['n']} waypoints, {data['graph']['m']} edges &middot;
 click a start, then a goal: the Spiking Wavefront Planner runs in this page</p></header>
