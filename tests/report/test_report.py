@@ -1,9 +1,10 @@
-"""HTML reports parse, embed every image as a valid PNG/GIF data URI, escape text; figures draw."""
+"""HTML reports parse, inline figures as SVG or embed valid PNG/GIF data URIs, escape text; figures draw."""
 
 from __future__ import annotations
 
 import base64
 import io
+import re
 from html.parser import HTMLParser
 
 import numpy as np
@@ -20,22 +21,34 @@ from spikenav.report.html import Report, ReportError
 class _Collect(HTMLParser):
     def __init__(self):
         super().__init__()
-        self.imgs, self.tags, self.text = [], [], []
+        self.imgs, self.tags, self.text, self.svgs, self.scripts = [], [], [], 0, []
+        self._in_script = False
 
     def handle_starttag(self, tag, attrs):
         self.tags.append((tag, dict(attrs)))
         if tag == "img":
             self.imgs.append(dict(attrs))
+        self.svgs += tag == "svg"
+        if tag == "script":
+            self._in_script = True
+            self.scripts.append("")
+
+    def handle_endtag(self, tag):
+        if tag == "script":
+            self._in_script = False
 
     def handle_data(self, data):
-        self.text.append(data)
+        if self._in_script:
+            self.scripts[-1] += data
+        else:
+            self.text.append(data)
 
 
 def check_html(text: str) -> _Collect:
     p = _Collect()
     p.feed(text)
     p.close()
-    assert p.imgs, "the report has figures"
+    assert p.imgs or p.svgs, "the report has figures"
     for img in p.imgs:
         src = img["src"]
         assert src.startswith(("data:image/png;base64,", "data:image/gif;base64,"))
@@ -44,9 +57,12 @@ def check_html(text: str) -> _Collect:
         im.verify()
         assert im.format == ("PNG" if src.startswith("data:image/png") else "GIF")
     for tag, attrs in p.tags:  # self-contained: nothing is fetched
-        assert tag not in ("script", "link", "iframe")
-        for k in ("src", "href"):
-            assert not attrs.get(k, "data:").lower().startswith(("http", "//", "file:"))
+        assert tag not in ("link", "iframe") or (tag == "link" and attrs.get("href") == "data:,")
+        assert tag != "script" or "src" not in attrs
+        for k in ("src", "href", "xlink:href"):
+            v = attrs.get(k, "data:").lower()
+            assert v.startswith(("data:", "#")), (tag, k, v[:60])
+    assert "http://" not in text and "https://" not in text
     return p
 
 
@@ -82,15 +98,61 @@ def test_report_with_all_figures(tmp_path, model):
     out = rep.write(tmp_path / "r" / "report.html")
     text = out.read_text()
     p = check_html(text)
-    assert len(p.imgs) == len(figs) + 2
-    assert "<script>" not in text and "&lt;script&gt;alert(1)&lt;/script&gt;" in text
+    assert len(p.imgs) == 2 and p.svgs >= len(figs)  # matplotlib figures inline as SVG, bytes as data URIs
+    assert "<script>alert" not in text and "&lt;script&gt;alert(1)&lt;/script&gt;" in text
     assert "Test &lt;report&gt; &amp; &quot;quotes&quot;" in text
     assert "1.23" in "".join(p.text)
 
 
 def test_report_rejects_non_images(tmp_path):
     with pytest.raises(ReportError):
-        Report("x").add_figure("bad", b"<svg></svg>")
+        Report("x").add_figure("bad", b"<svg></svg>")  # raw markup is not trusted
+    with pytest.raises(ReportError):
+        Report("x").add_figure("bad", object())
+
+
+def test_p_values_and_toc():
+    from spikenav.report.html import PValue, format_p
+
+    assert format_p(0.0) == "< 1e-300" and format_p(1e-320) == "< 1e-300"
+    assert format_p(3.1e-38) == "3.1e-38" and format_p(0.0123) == "0.012" and format_p(None) == "\u2014"
+    r = Report("t")
+    r.add_section("Table I")
+    r.add_subsection("Table I from simulation (park)")
+    r.add_section("Table II")
+    r.add_table("x", [{"p": PValue(0.0)}])
+    text = r.to_html()
+    assert '<a href="#table-i">Table I</a><ol><li><a href="#table-i-from-simulation-park">' in text
+    assert 'id="table-ii"' in text and "&lt; 1e-300" in text and "0.00<" not in text
+
+
+def test_svg_ids_unique_across_figures():
+    r = Report("t")
+    for _ in range(2):
+        r.add_figure("same figure twice", F.plot_learning_curve([0, 1], [1, 0]))
+    ids = re.findall(r'\bid="([^"]+)"', r.to_html())
+    assert len(ids) == len(set(ids))
+
+
+def _coloured(im) -> int:
+    a = np.asarray(im.convert("RGB"), dtype=int)
+    return int(((a.max(axis=2) - a.min(axis=2)) > 60).sum())
+
+
+def test_wave_gif_spreads(tmp_path, model):
+    """The GIF's frames differ and the coloured (fired) area grows frame by frame."""
+    r = model.plan((0, 0), (4, 5))
+    gif = F.animate_wave(model.graph, r.first_spike, r.nodes, tmp_path / "w.gif", max_frames=8)
+    with Image.open(gif) as im:
+        assert im.size[0] >= 500
+        frames = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            frames.append(im.convert("RGB").copy())
+    counts = [_coloured(f) for f in frames[:-1]]
+    # the colour bar and legend are coloured in every frame; the fired waypoints add to them
+    assert all(b >= a for a, b in zip(counts, counts[1:])) and counts[-1] > counts[0] + 500
+    assert np.abs(np.asarray(frames[0], int) - np.asarray(frames[-2], int)).sum() > 0
 
 
 def test_save_png_atomic(tmp_path):
