@@ -16,13 +16,14 @@ PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite")
 class _Images(HTMLParser):
     def __init__(self):
         super().__init__()
-        self.srcs, self.tables, self.figures = [], 0, 0
+        self.srcs, self.tables, self.figures, self.svgs = [], 0, 0, 0
 
     def handle_starttag(self, tag, attrs):
         if tag == "img":
             self.srcs.append(dict(attrs).get("src", ""))
         self.tables += tag == "table"
         self.figures += tag == "figure"
+        self.svgs += tag == "svg"
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +62,7 @@ def test_report_has_every_figure_and_table(demo_out):
     p = _Images()
     p.feed(html)
     assert p.tables >= 4  # settings, Table II, Table I, adaptation
-    assert len(p.srcs) >= 7  # Figs. 3-6, learned vs true, second learning curve, wave GIF
+    assert p.figures >= 7 and p.svgs >= 7  # Figs. 3-6, learned vs true, second learning curve, the wave (inline SVG)
     for src in p.srcs:
         assert src.startswith("data:image/"), src[:40]
         head, data = src.split(",", 1)
