@@ -182,3 +182,14 @@ def test_cli_learning_report(tmp_path):
                  "--figures", str(tmp_path / "fig")]) == 0
     check_html((tmp_path / "rep" / "learning.html").read_text())
     assert (tmp_path / "fig" / "fig4_learning_curve.png").exists()
+
+
+def test_figures_also_written_as_standalone_svg(tmp_path):
+    import xml.etree.ElementTree as ET
+
+    r = Report("t", figdir=tmp_path / "figs")
+    r.add_figure("a curve", F.plot_learning_curve([0, 1, 2], [2, 1, 0]))
+    (f,) = (tmp_path / "figs").iterdir()
+    root = ET.parse(f).getroot()  # a well-formed SVG document on its own
+    assert root.tag == "{http://www.w3.org/2000/svg}svg"
+    assert "trial" in ET.tostring(root, encoding="unicode")

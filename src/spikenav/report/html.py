@@ -149,9 +149,12 @@ class Report:
     title : str
     settings : mapping, optional
         Shown as a two-column table at the top (command, files, options, ...).
+    figdir : path, optional
+        Also write every matplotlib figure there as a standalone SVG file (``figNN_<caption>.svg``).
     """
 
-    def __init__(self, title: str, settings: Mapping[str, Any] | None = None):
+    def __init__(self, title: str, settings: Mapping[str, Any] | None = None, figdir: str | Path | None = None):
+        self.figdir = Path(figdir) if figdir is not None else None
         self.title = str(title)
         self.settings = dict(settings or {})
         self._parts: list[str] = []
@@ -214,12 +217,23 @@ class Report:
         elif hasattr(image, "savefig"):
             from .figures import svg_text
 
-            svg = unique_svg_ids(svg_text(image), f"f{self._n_fig}-")
+            raw = svg_text(image)
+            self.save_svg(raw, caption)
+            svg = unique_svg_ids(raw, f"f{self._n_fig}-")
             body = svg.replace("<svg ", f'<svg role="img" aria-label="{alt}" ', 1)
         else:
             raise ReportError("a report figure must be PNG or GIF data or a matplotlib figure")
         self._parts.append(f'<figure id="fig-{self._n_fig}">{body}<figcaption>{html.escape(caption)}</figcaption></figure>')
         return self
+
+    def save_svg(self, inline_svg: str, caption: str) -> None:
+        """Write an inline SVG (from :func:`.figures.svg_text`) as a standalone file into ``figdir``."""
+        if self.figdir is None:
+            return
+        standalone = inline_svg.replace("<svg ", '<svg xmlns="http://www.w3.org/2000/svg" '
+                                                 'xmlns:xlink="http://www.w3.org/1999/xlink" ', 1)
+        name = f"fig{self._n_fig:02d}_{slug(caption)[:40].rstrip('-')}.svg"
+        write_text_atomic(self.figdir / name, '<?xml version="1.0" encoding="utf-8"?>\n' + standalone)
 
     def add_raw(self, markup: str, script_name: str | None = None, script: str | None = None) -> "Report":
         """Trusted markup made by spikenav itself (the wave player), with an optional script added once."""

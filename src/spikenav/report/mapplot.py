@@ -76,11 +76,28 @@ def scale_bar(ax, length_m: float | None = None, loc: str = "lower left") -> Non
     ax.add_artist(bar)
 
 
-def removed_cells(graph) -> np.ndarray:
-    """Positions of grid cells without a waypoint (grid-like maps only; see viewer.removed_positions)."""
-    from ..viewer import removed_positions
+def removed_positions(graph) -> np.ndarray:
+    """Plot positions (x, y in metres) of grid cells without a waypoint, for grid-like graphs.
 
-    return removed_positions(graph)
+    Positions come from the least-squares affine map (row, col) -> (x, y) of the existing
+    waypoints; when that map does not fit them (within a tenth of the median edge length),
+    the graph is not a grid and nothing is returned.
+    """
+    rows, cols = graph.shape
+    n = graph.n_nodes
+    if n < 3 or rows * cols == n or rows * cols > 4_000_000:
+        return np.zeros((0, 2))
+    A = np.column_stack([graph.rowcol.astype(float), np.ones(n)])
+    coef, *_ = np.linalg.lstsq(A, graph.xy, rcond=None)
+    resid = np.abs(A @ coef - graph.xy).max()
+    scale = float(np.median(graph.edge_length_m)) if graph.n_edges else 1.0
+    if resid > 0.1 * scale:
+        return np.zeros((0, 2))
+    rr, cc = np.nonzero(graph.node_at < 0)
+    return np.column_stack([rr, cc, np.ones(len(rr))]) @ coef
+
+
+removed_cells = removed_positions
 
 
 def draw_map(ax, graph, values: np.ndarray | None = None, *, cmap: str = COST_CMAP, vmin: float | None = None,

@@ -3,7 +3,8 @@
 Sections: Table I, Table II, Fig. 3, Fig. 4, Fig. 5, Fig. 6. Each holds one block per source
 (:mod:`.sections`): the simulated park's run and, when present, the authors' released data;
 ``extra`` adds blocks from other sources (e.g. a twin world) without changing this module.
-Writes ``OUT/index.html`` (self-contained: inline SVG, no network; works from ``file://``).
+Writes ``OUT/index.html`` (self-contained: inline SVG, no network; works from ``file://``) and
+every figure as a standalone SVG file in ``OUT/figures/``.
 """
 
 from __future__ import annotations
@@ -156,7 +157,8 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
 
         authors = {**authors, "path": str(aldrich_dir() or "")}
     a_src = (authors.get("source") or authors_source(authors["path"])) if authors else None
-    report = Report("spikenav: the paper's results, reproduced", settings=_settings(results, run, authors))
+    report = Report("spikenav: the paper's results, reproduced", settings=_settings(results, run, authors),
+                    figdir=out / "figures")
     report.add_text(
         "The robot learned per-edge cost layers (current, obstacle, slope, blocked) online with E-prop while the Spiking "
         "Wavefront Planner planned every trial. Each section below is one result of the paper, in the paper's order; "

@@ -55,8 +55,9 @@ def add_wave(report: Report, graph, first_spike_times, path, caption: str, title
     t = np.asarray(first_spike_times, dtype=np.int64)
     colors, t_end = wave_colors(t)
     k = report.next_figure_id()
-    svg = unique_svg_ids(svg_text(plot_wave(graph, t, path, title=title, node_gid="wave-nodes", path_gid="wave-path")),
-                         f"f{k}-")
+    raw = svg_text(plot_wave(graph, t, path, title=title, node_gid="wave-nodes", path_gid="wave-path"))
+    report.save_svg(raw, caption)
+    svg = unique_svg_ids(raw, f"f{k}-")
     import matplotlib.colors as mcolors
 
     attrs = {"data-times": json.dumps(t.tolist()), "data-colors": json.dumps([_hex(c) for c in colors]),

@@ -44,28 +44,9 @@ def _layer_set(layers, names) -> dict:
     return {n: _b64(layers[n], "f8") for n in names}
 
 
-def removed_positions(graph) -> np.ndarray:
-    """Plot positions (x, y in metres) of grid cells without a waypoint, for grid-like graphs.
-
-    Positions come from the least-squares affine map (row, col) -> (x, y) of the existing
-    waypoints; when that map does not fit them (within a tenth of the median edge length),
-    the graph is not a grid and nothing is returned.
-    """
-    rows, cols = graph.shape
-    n = graph.n_nodes
-    if n < 3 or rows * cols == n or rows * cols > 4_000_000:
-        return np.zeros((0, 2))
-    A = np.column_stack([graph.rowcol.astype(float), np.ones(n)])
-    coef, *_ = np.linalg.lstsq(A, graph.xy, rcond=None)
-    resid = np.abs(A @ coef - graph.xy).max()
-    scale = float(np.median(graph.edge_length_m)) if graph.n_edges else 1.0
-    if resid > 0.1 * scale:
-        return np.zeros((0, 2))
-    rr, cc = np.nonzero(graph.node_at < 0)
-    return np.column_stack([rr, cc, np.ones(len(rr))]) @ coef
-
-
 def _graph_data(graph) -> dict:
+    from ..report.mapplot import removed_positions
+
     xy = np.asarray(graph.xy, float)
     return {"n": int(graph.n_nodes), "m": int(graph.n_edges), "shape": list(map(int, graph.shape)),
             "indptr": _b64(graph.indptr, "i4"), "indices": _b64(graph.indices, "i4"),
