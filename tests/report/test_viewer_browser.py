@@ -225,3 +225,18 @@ def test_page_data_is_exact(island_model):
     elen = np.frombuffer(base64.b64decode(data["graph"]["elen"]), "<f8")
     assert np.array_equal(elen, m.graph.edge_length_m)
     assert json.loads(json.dumps(data)) == data
+
+
+def test_rounding_and_formatting_match_python(island_model, open_page):
+    """The page's rint (half to even), pairwise sums and 2-decimal text equal numpy's and Python's."""
+    _, page_path = island_model
+    w = open_page(page_path.as_uri())
+    rng = np.random.default_rng(0)
+    halves = [0.5, 1.5, 2.5, 3.5, 9.5, 10.5, 4.4999999999999991, 4.5000000000000009]
+    values = [0.125, 0.375, 2.675, 1.005, 12.345, 0.0, 5.0] + list(1 + 99 * rng.random(200))
+    arrays = [list(1 + 9 * rng.random(n)) for n in (1, 7, 8, 9, 15, 16, 17, 130, 300)]
+    got = w.page.evaluate("""([h, v, a]) => [h.map(SWP.rint), v.map(x => SWP.fixed(x, 2)),
+                             a.map(x => SWP.pairwiseSum(Float64Array.from(x), 0, x.length))]""", [halves, values, arrays])
+    assert got[0] == [float(np.rint(x)) for x in halves]
+    assert got[1] == [f"{x:.2f}" for x in values]
+    assert got[2] == [float(np.asarray(x).sum()) for x in arrays]
