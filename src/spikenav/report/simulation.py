@@ -165,6 +165,11 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
         "within it, one block per source of numbers: a simulation (the simulated park here) or the authors' released "
         "robot data. The paper's published values appear only beside numbers on the same scale, i.e. computed from the "
         "authors' own map and logs: a simulated world's costs are rescaled over its own map.", heading="About this report")
+    from ..viewer import write_page
+
+    write_page(run, out / "view.html")
+    report.add_raw('<p class="note">To plan routes yourself on the learned map (and on the checkpoints of the run), '
+                   'open <a href="view.html">view.html</a>: click a start and a goal; the planner runs in the page.</p>')
     extra = extra or {}
     learned = model.costmap(STANDARD_LAYERS).values
 
