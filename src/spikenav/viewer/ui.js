@@ -173,6 +173,8 @@
     requestAnimationFrame(frame);
   }
   function plan(animateIt) {
+    state.anim++;  // a running animation stops: it would repaint an older wave
+    svg.setAttribute("data-wave-done", "1");
     clearMarks(); drawMarks(); updateCommand();
     var out = document.getElementById("result");
     out.textContent = ""; out.removeAttribute("data-path");
