@@ -21,8 +21,15 @@ from pathlib import Path
 import numpy as np
 
 from .. import paper
-from .figures import (PATH_COLORS, plot_adaptation, plot_cost_vs_distance, plot_costmap, plot_learned_vs_true,
-                      plot_learning_curve, same_paths_note)
+from .figures import (
+    PATH_COLORS,
+    plot_adaptation,
+    plot_cost_vs_distance,
+    plot_costmap,
+    plot_learned_vs_true,
+    plot_learning_curve,
+    same_paths_note,
+)
 from .html import PValue, Report
 
 SIM_PARK = "simulation (park)"
