@@ -193,3 +193,13 @@ def test_figures_also_written_as_standalone_svg(tmp_path):
     root = ET.parse(f).getroot()  # a well-formed SVG document on its own
     assert root.tag == "{http://www.w3.org/2000/svg}svg"
     assert "trial" in ET.tostring(root, encoding="unicode")
+
+
+def test_authors_source_labels():
+    from spikenav.report.simulation import authors_label
+
+    assert authors_label({"source": "authors' data (fetched)"}) == "authors' data (fetched)"
+    assert authors_label({"sources": {"network": {"path": "/x/a.pkl", "source": "fetched"},
+                                      "routes": {"path": "/y", "source": "shared"}}}) == "authors' data (fetched)"
+    assert authors_label({"sources": {"network": {"path": "/y/a.pkl", "source": "shared"}}}) == "authors' data (../shared)"
+    assert authors_label({"path": "/somewhere/else"}) == "authors' data (fetched)"

@@ -1,6 +1,9 @@
 """The demo report in real headless Chromium: it loads clean, every figure is drawn, the wave spreads.
 
-The report is the one `spikenav demo --quick` writes (a short run; the same code as the full demo).
+The report is the one `spikenav demo --quick` writes (a short run; the same code as the full demo),
+without the authors' data blocks: those are drawn by the same block functions
+(:mod:`spikenav.report.sections`), and their reproduction alone would double this file's time
+(tests/test_demo.py writes the report with them where ../shared is present).
 """
 
 from __future__ import annotations
@@ -17,7 +20,10 @@ def report_page(tmp_path_factory):
     from spikenav.experiments.pipeline import run_demo
 
     out = tmp_path_factory.mktemp("demo_report")
-    results = run_demo(out, quick=True, seed=0)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("SPIKENAV_SHARED", str(out / "no-shared-data"))  # see the module docstring
+        mp.setenv("SPIKENAV_DATA", str(out / "no-fetched-data"))
+        results = run_demo(out, quick=True, seed=0)
     return out / "index.html", results
 
 

@@ -55,6 +55,32 @@ def authors_source(path) -> str:
         return "authors' data (fetched)"
 
 
+def authors_label(authors: dict) -> str:
+    """The source label of the authors' data blocks.
+
+    ``authors["source"]`` when given; else from ``authors["sources"]`` (``{item: {path, source:
+    "fetched"|"shared"}}``, as :func:`spikenav.data.sources` reports them): any fetched item
+    makes it ``"authors' data (fetched)"``; else from ``authors["path"]`` or, failing that,
+    :func:`spikenav.data.aldrich_dir`.
+    """
+    if authors.get("source"):
+        return str(authors["source"])
+    kinds = {str(v.get("source")) for v in (authors.get("sources") or {}).values() if isinstance(v, dict)}
+    if "fetched" in kinds:
+        return "authors' data (fetched)"
+    if kinds == {"shared"}:
+        return "authors' data (../shared)"
+    path = authors.get("path")
+    if not path:
+        try:
+            from ..data import aldrich_dir
+
+            path = aldrich_dir() or ""
+        except ImportError:
+            path = ""
+    return authors_source(path)
+
+
 def diverse_route(model, n_candidates: int = 300, min_grid_distance: int = 8, seed: int = 0) -> tuple:
     """A long route on which the current-, obstacle- and slope-minimising SWP paths differ most.
 
@@ -126,7 +152,9 @@ def _settings(results: dict, run: Path, authors: dict | None) -> dict:
                        f"{results['training']['sim_hours']:.2f} h simulated"}
     if authors is not None:
         meta = authors["table2"].get("_meta", {})
-        out["authors' data"] = f"{authors.get('path', '')} (RRT* seeds: {meta.get('rrt_seeds')}, readout {meta.get('readout')})"
+        where = "; ".join(f"{k}: {v.get('source')} ({v.get('path')})" for k, v in (authors.get("sources") or {}).items()
+                          if isinstance(v, dict)) or str(authors.get("path") or authors_label(authors))
+        out["authors' data"] = f"{where} (RRT* seeds: {meta.get('rrt_seeds')}, readout {meta.get('readout')})"
     return out
 
 
@@ -151,11 +179,7 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
     truth = load_truth(run)
     grey = never_driven(model.layers)
     authors = full.get("authors")
-    if authors is not None and not authors.get("path"):
-        from ..data import aldrich_dir
-
-        authors = {**authors, "path": str(aldrich_dir() or "")}
-    a_src = (authors.get("source") or authors_source(authors["path"])) if authors else None
+    a_src = authors_label(authors) if authors else None
     report = Report("spikenav: the paper's results, reproduced", settings=_settings(results, run, authors),
                     figdir=out / "figures")
     report.add_text(
