@@ -120,7 +120,7 @@ _CSS = """
 header{padding:.6em 1em;background:#24323f;color:#fff}header h1{font-size:1.15em;margin:0}header p{margin:.2em 0 0;font-size:.85em;color:#cfd8e0}
 main{display:flex;flex-wrap:wrap;gap:1em;padding:1em;max-width:1400px;margin:0 auto}
 #mapbox{flex:1 1 600px;min-width:0;background:#fff;border:1px solid #ddd;border-radius:4px}
-#map{width:100%;height:auto;display:block;touch-action:manipulation}
+#map{width:100%;height:auto;max-height:85vh;display:block;touch-action:manipulation}
 aside{flex:0 1 340px;min-width:0;font-size:.92em}aside section{background:#fff;border:1px solid #ddd;border-radius:4px;padding:.6em .8em;margin-bottom:.8em}
 aside h2{font-size:1em;margin:.1em 0 .4em}label{display:inline-block;margin:.15em .8em .15em 0}
 #result{white-space:pre-wrap;word-break:break-word;font-family:ui-monospace,Menlo,Consolas,monospace;font-size:.85em}
