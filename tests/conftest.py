@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
+SHARED = Path(os.environ["SPIKENAV_SHARED"]) if os.environ.get("SPIKENAV_SHARED") else REPO.parent / "shared"
 ALDRICH = SHARED / "data" / "aldrich"
 
 

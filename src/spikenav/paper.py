@@ -28,4 +28,5 @@ TABLE2_N_PAIRS = 57086
 LABELS = {"swp": "SWP (ours)", "astar": "A*", "rrtstar": "RRT*", "naive": "Naive", "dijkstra": "Dijkstra (optimum)",
           "dstar_lite": "D* Lite", "astar_admissible": "A* (admissible)", "astar_legacy": "A* (released code)",
           "astar_textbook": "A* (correct)", "swp_causal": "SWP causal readout", "swp_res10": "SWP delay resolution 10",
-          "naive_shortest": "shortest route"}
+          "naive_shortest": "shortest route",
+          "rrtstar_legacy": "RRT* (released code)", "rrtstar_textbook": "RRT* (textbook)"}

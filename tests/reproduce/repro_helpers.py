@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 import pickle
+import os
 from pathlib import Path
 
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
-SHARED = REPO.parent / "shared"
+SHARED = Path(os.environ["SPIKENAV_SHARED"]) if os.environ.get("SPIKENAV_SHARED") else REPO.parent / "shared"
 ALDRICH = SHARED / "data" / "aldrich"
 
 

@@ -24,6 +24,12 @@ def test_table2_module_rows(aldrich):
     assert round(res["swp"]["length_m"], 2) == 50.91 and round(res["swp"]["normalized_cost"], 2) == 19.36
     assert round(res["astar"]["normalized_cost"], 2) == 19.55 and round(res["astar"]["length_m"], 2) == 51.73
     assert round(res["naive"]["normalized_cost"], 2) == 21.85 and round(res["naive"]["length_m"], 2) == 47.73
+    # the paper's RRT* row is the released RRT*: within 0.5 m and 0.15 of 59.01 / 22.07
+    assert res["rrtstar"]["planner"] == "rrtstar_legacy" and res["rrtstar"]["n"] == 57086
+    assert abs(res["rrtstar"]["length_m"] - 59.01) < 0.5 and abs(res["rrtstar"]["normalized_cost"] - 22.07) < 0.15
+    # the textbook RRT* is a different algorithm and gives different figures
+    assert res["rrtstar_textbook"]["planner"] == "rrtstar"
+    assert abs(res["rrtstar_textbook"]["length_m"] - res["rrtstar"]["length_m"]) > 1.0
     curves = t2.fig6_curves(res)
     assert {"swp", "astar", "naive"} <= set(curves)
 

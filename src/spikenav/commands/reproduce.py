@@ -41,7 +41,8 @@ def register(sub) -> None:
     t2.add_argument("--network", required=True, metavar="PKL", help="network pickle, e.g. fixed_wgts.pkl")
     t2.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
     t2.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
-    t2.add_argument("--rrt-seeds", type=int_in_range(1, 1000), default=5, metavar="N", help="RRT* seeds per pair (default 5)")
+    t2.add_argument("--rrt-seeds", type=int_in_range(1, 1000), default=3, metavar="N",
+                    help="seeds of the released RRT* (the paper's RRT* row: mean over seeds; default 3)")
     _outputs(t2)
     t2.set_defaults(func=run_table2)
 
@@ -161,6 +162,7 @@ def table1_rows(t: dict) -> list[dict]:
 
 
 def run_table1(args) -> int:
+    from .. import paper
     from ..reproduce.figures import fig3, fig3_paths, wave_gif
     from ..reproduce.table1 import reproduce_table1
 
@@ -169,6 +171,10 @@ def run_table1(args) -> int:
         warnings.simplefilter("always")
         t = reproduce_table1(model, args.routes, include_start=args.include_start_record)
     _warnings_to_stderr(caught, "table1")
+    ignored = t["_meta"].get("ignored_dirs") or []
+    if ignored:
+        print(f"spikenav reproduce table1: note: ignored {len(ignored)} subfolder(s) of {args.routes}, which are not "
+              f"routes: {', '.join(d + '/' for d in ignored)}", file=sys.stderr)
     t["_meta"]["settings"].update({"network": str(args.network), "routes_dir": str(args.routes)})
     out = _Out(args, "table1", "Table I: planners on routes driven by the robot",
                {"network": args.network, "routes": args.routes, "routes used": t["swp"]["n"],
@@ -184,6 +190,14 @@ def run_table1(args) -> int:
     print(f"Table I: {n} route{'s' if n != 1 else ''} driven by RRT*, A* and SWP "
           f"(paper: 25); {len(t['_meta']['skipped'])} log(s) skipped")
     _print_rows(table1_rows(t))
+    rep = t["_meta"]["repeats"]
+    print(f"{rep['n_routes_with_repeats']} route(s) had repeated drives ({rep['n_logs_with_repeats']} log(s)); "
+          "the table uses each route's first drive.")
+    if rep["n_logs_with_repeats"]:
+        print("Later drives (separately):")
+        _print_rows([{"measure": label, **{f"{paper.LABELS[k]} (n={rep['later_drives'][k]['n_drives']})":
+                                           rep["later_drives"][k][m] for k in ("rrtstar", "astar", "swp")}}
+                     for m, label in T1_COLUMNS])
     if n < 2:
         print("p-values need at least two routes per planner (shown as -).")
     out.finish()
@@ -268,6 +282,12 @@ def run_table2(args) -> int:
         return 0
     print(f"Table II ({args.readout} readout, delay resolution {args.delay_resolution})")
     _print_rows([{k: v for k, v in r.items()} for r in rows])
+    rr = res.get("rrtstar")
+    if rr and "per_seed" in rr:
+        ps = rr["per_seed"]
+        print("RRT* row = the released RRT* (rrtstar_legacy), per seed: " + "; ".join(
+            f"seed {s}: {L:.2f} m / {C:.2f} ({t:.1f} s)"
+            for s, L, C, t in zip(rr["seeds"], ps["length_m"], ps["normalized_cost"], ps["seconds"])))
     out.finish()
     return 0
 

@@ -31,7 +31,8 @@ PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
 
 PAPER_N_PAIRS = paper.TABLE2_N_PAIRS
 
-DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "naive", "dijkstra", "dstar_lite")
+DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "rrtstar_legacy", "naive", "dijkstra",
+                    "dstar_lite")
 
 
 def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray]:
@@ -233,7 +234,7 @@ def add_pvalues(rows: dict, reference: str = "swp", metrics=("length_m", "normal
         rows[k]["ttest"] = {m: {kk: tests[m][kk] for kk in ("t", "p", "n", "n_comparisons")} for m in metrics}
 
 
-def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, rrt_seeds: int = 5,
+def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, rrt_seeds: int = 3,
                      layers: Iterable[str] | None = None, min_grid_distance: int = 2, keep_per_pair: bool = False) -> dict:
     """The paper's Table II settings plus the corrected planners, as a JSON-serialisable dict.
 
@@ -241,7 +242,9 @@ def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, 
     ``delay_resolution``), ``astar`` (the paper's "A*": planner ``astar_legacy``, the released
     A* on the trained map), ``naive`` (the paper's "Naive": the
     released A* on the untrained map, all delays equal, scored on the trained map),
-    ``rrtstar`` (mean and sd over ``rrt_seeds`` seeds), and for comparison ``swp_causal``,
+    ``rrtstar`` (the paper's "RRT*": planner ``rrtstar_legacy``, the released RRT*; mean and
+    sd over ``rrt_seeds`` seeds, each seed's figures and time in ``per_seed``), and for
+    comparison ``rrtstar_textbook`` (planner ``rrtstar``, seed 0), ``swp_causal``,
     ``swp_res10`` (delay resolution 10, causal readout), ``astar_textbook`` (planner ``astar``,
     the correctly implemented A* with the same Euclidean heuristic),
     ``astar_admissible``, ``dstar_lite``, ``naive_shortest`` (true shortest route) and
@@ -269,7 +272,7 @@ def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, 
     seeds = []
     t0 = time.perf_counter()
     for seed in range(int(rrt_seeds)):
-        run(f"_rrt{seed}", "rrtstar", costmap, seed=seed)
+        run(f"_rrt{seed}", "rrtstar_legacy", costmap, seed=seed)
         seeds.append(rows.pop(f"_rrt{seed}"))
     if seeds:
         rr = dict(seeds[0])
@@ -279,10 +282,12 @@ def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, 
             "length_m": float(np.mean(Ls)), "normalized_cost": float(np.mean(Cs)),
             "length_m_seed_sd": float(np.std(Ls, ddof=1)) if len(Ls) > 1 else 0.0,
             "normalized_cost_seed_sd": float(np.std(Cs, ddof=1)) if len(Cs) > 1 else 0.0,
-            "seeds": list(range(int(rrt_seeds))), "per_seed": {"length_m": Ls, "normalized_cost": Cs},
+            "seeds": list(range(int(rrt_seeds))),
+            "per_seed": {"length_m": Ls, "normalized_cost": Cs, "seconds": [s["seconds"] for s in seeds]},
             "seconds": float(time.perf_counter() - t0), "seconds_per_seed": float((time.perf_counter() - t0) / len(seeds)),
         })
         rows["rrtstar"] = rr
+    run("rrtstar_textbook", "rrtstar", costmap, seed=0)
     run("swp_causal", "swp", costmap, readout="causal")
     run("swp_res10", "swp", cm10, readout="causal")
     run("astar_textbook", "astar", costmap)

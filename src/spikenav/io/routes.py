@@ -2,7 +2,8 @@
 
 Format (``../shared/README.md``)
 --------------------------------
-File name ``PLANNER_R-C_R-C.txt`` (start, goal). Two lines, each one Python literal:
+File name ``PLANNER_R-C_R-C.txt`` (start, goal). One drive is two lines, each one Python
+literal:
 
 1. a list of ``(row, col)`` waypoints, start first, goal last;
 2. a list with one record per waypoint driven (the first is the start itself)::
@@ -10,16 +11,22 @@ File name ``PLANNER_R-C_R-C.txt`` (start, goal). Two lines, each one Python lite
        [seconds, current_readings, current_sum_amps, blocked_ticks, control_ticks,
         slope_sum_rad, slope_readings]
 
+A log of the same route driven k times has 2k lines: k (waypoints, records) pairs, oldest
+first. Every drive is read (:attr:`RouteLog.drives`); the first is the log's own
+``waypoints``/``records`` (the paper's Table I uses the first drive of each route).
+
 Lines are parsed with :func:`ast.literal_eval` only: nothing in a log is ever executed.
 A log is *unusable* (:class:`RouteLogError`, which names the file) when its name does not
-follow the pattern, a line is missing, is not a literal (truncated, or code such as
+follow the pattern, it is empty or has an odd number of lines, a line is not a literal (truncated, or code such as
 ``__import__('os')...``), has the wrong type, a record does not have 7 finite non-negative
 numbers, the number of records differs from the number of waypoints, the path does not run
-from the start to the goal in the name, or (given a graph) a waypoint is not in the network or
+from the start to the goal in the name (for every drive: a later drive with another start or goal
+makes the log unusable), or (given a graph) a waypoint is not in the network or
 two consecutive waypoints are not connected by an edge.
 
-:func:`read_route_logs` reads a folder, skips unusable logs with a :class:`RouteLogWarning`
-naming the file, and returns the usable ones.
+:func:`read_route_logs` reads the logs at the top of a folder (subfolders are not routes: they
+are listed in :attr:`RouteSet.ignored_dirs`, not read), skips unusable logs with a
+:class:`RouteLogWarning` naming the file, and returns the usable ones.
 """
 
 from __future__ import annotations
@@ -74,9 +81,13 @@ class RouteLog:
         File-name prefix as written (``RRT``, ``astar``, ``spike``, ...).
     start, goal : (row, col)
     waypoints : list of (row, col)
-        Start first, goal last.
+        Start first, goal last (of this drive).
     records : (n_waypoints, 7) float array
         One row per waypoint, columns :data:`RECORD_FIELDS`; row 0 is the start itself.
+    drive : int
+        Index of this drive in the file (0 = the first, oldest).
+    later : tuple of RouteLog
+        The file's later drives of the same route (only on the first drive; oldest first).
     """
 
     path: Path
@@ -85,6 +96,13 @@ class RouteLog:
     goal: Cell
     waypoints: list[Cell]
     records: np.ndarray = field(repr=False)
+    drive: int = 0
+    later: tuple = field(default=(), repr=False)
+
+    @property
+    def drives(self) -> tuple["RouteLog", ...]:
+        """Every drive of the file, oldest first (this one, then :attr:`later`)."""
+        return (self, *self.later)
 
     def column(self, name: str, include_start: bool = False) -> np.ndarray:
         """One record field over the route (without the start's record unless asked)."""
@@ -133,19 +151,48 @@ def _is_number(v) -> bool:
 
 
 def parse_route_text(text: str, name: str, start: Cell | None = None, goal: Cell | None = None) -> tuple[list[Cell], np.ndarray]:
-    """Parse the two lines of a log; ``name`` is used in error messages.
+    """Parse a one-drive log (exactly two lines); ``name`` is used in error messages.
 
-    Returns ``(waypoints, records)``; see :class:`RouteLog`.
+    Returns ``(waypoints, records)``; see :class:`RouteLog`. :func:`parse_route_drives` reads
+    logs of several drives.
+    """
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    if len(lines) > 2:
+        raise RouteLogError(f"{name}: expected 2 lines, found {len(lines)}")
+    return parse_route_drives(text, name, start, goal)[0]
+
+
+def parse_route_drives(text: str, name: str, start: Cell | None = None,
+                       goal: Cell | None = None) -> list[tuple[list[Cell], np.ndarray]]:
+    """Parse every drive of a log (2k non-blank lines: k drives, oldest first).
+
+    Every drive must run from ``start`` to ``goal`` (the first drive's, when not given).
+
+    Raises
+    ------
+    RouteLogError
+        If the log is empty, has an odd number of lines, or any drive is unusable.
     """
     lines = [ln for ln in text.splitlines() if ln.strip()]
     if not lines:
         raise RouteLogError(f"{name}: empty file")
-    if len(lines) < 2:
+    if len(lines) == 1:
         raise RouteLogError(f"{name}: the second line (per-waypoint records) is missing")
-    if len(lines) > 2:
-        raise RouteLogError(f"{name}: expected 2 lines, found {len(lines)}")
-    wps = _literal(lines[0].strip(), "line 1 (waypoints)", name)
-    recs = _literal(lines[1].strip(), "line 2 (records)", name)
+    if len(lines) % 2:
+        raise RouteLogError(f"{name}: {len(lines)} lines is an odd count (a drive is 2 lines: waypoints, records)")
+    drives = []
+    for k in range(0, len(lines), 2):
+        where = name if k == 0 else f"{name} (drive {k // 2 + 1}, lines {k + 1}-{k + 2})"
+        wps, recs = _parse_drive(lines[k], lines[k + 1], where, start, goal)
+        if k == 0:
+            start, goal = wps[0], wps[-1]
+        drives.append((wps, recs))
+    return drives
+
+
+def _parse_drive(line1: str, line2: str, name: str, start, goal) -> tuple[list[Cell], np.ndarray]:
+    wps = _literal(line1.strip(), "line 1 (waypoints)", name)
+    recs = _literal(line2.strip(), "line 2 (records)", name)
     if not isinstance(wps, (list, tuple)) or len(wps) < 2:
         raise RouteLogError(f"{name}: line 1 is not a list of at least two (row, col) waypoints")
     waypoints: list[Cell] = []
@@ -193,38 +240,49 @@ def read_route_log(path: str | Path, graph=None) -> RouteLog:
         raise RouteLogError(f"{path.name}: cannot read ({exc.strerror or exc})") from None
     except UnicodeDecodeError:
         raise RouteLogError(f"{path.name}: not UTF-8 text") from None
-    waypoints, records = parse_route_text(text, path.name, start, goal)
-    log = RouteLog(path, planner, start, goal, waypoints, records)
+    drives = parse_route_drives(text, path.name, start, goal)
+    later = tuple(RouteLog(path, planner, start, goal, w, r, drive=k) for k, (w, r) in enumerate(drives) if k)
+    log = RouteLog(path, planner, start, goal, drives[0][0], drives[0][1], later=later)
     if graph is not None:
-        check_route_in_graph(log, graph)
+        for d in log.drives:
+            check_route_in_graph(d, graph)
     return log
 
 
 def check_route_in_graph(log: RouteLog, graph) -> list[int]:
     """Node ids of the route; raises :class:`RouteLogError` on a missing waypoint or edge."""
     nodes = log.nodes(graph)
+    where = "" if log.drive == 0 else f" of drive {log.drive + 1}"
     for k, (a, b) in enumerate(zip(nodes[:-1], nodes[1:])):
         lo, hi = graph.indptr[a], graph.indptr[a + 1]
         if b not in graph.indices[lo:hi]:
             raise RouteLogError(
-                f"{log.path.name}: step {k} {log.waypoints[k]} -> {log.waypoints[k + 1]} is not an edge of the network"
+                f"{log.path.name}: step {k}{where} {log.waypoints[k]} -> {log.waypoints[k + 1]} is not an edge of the network"
             )
     return nodes
 
 
 @dataclass
 class RouteSet:
-    """Usable logs of a folder and the files that were skipped (``(file name, reason)``)."""
+    """Usable logs of a folder, the files that were skipped (``(file name, reason)``) and the
+    subfolders that were not read (their names; subfolders are not routes)."""
 
     logs: list[RouteLog]
     skipped: list[tuple[str, str]]
+    ignored_dirs: list[str] = field(default_factory=list)
+
+    @property
+    def repeated(self) -> list[RouteLog]:
+        """Logs holding more than one drive of their route."""
+        return [log for log in self.logs if log.later]
 
 
 def read_route_logs(directory: str | Path, graph=None, planners: Iterable[str] | None = None,
                     pattern: str = "*.txt") -> RouteSet:
-    """Read every ``*.txt`` log in ``directory`` (sorted by name).
+    """Read every ``*.txt`` log at the top of ``directory`` (sorted by name), every drive of each.
 
-    Unusable logs, and logs whose planner prefix is not in ``planners`` (when given), are
+    Subfolders are not routes (the release sets runs aside in ``INCOMPLETE/`` and
+    ``too_short/``): they are not read, and their names are in ``ignored_dirs``. Unusable logs, and logs whose planner prefix is not in ``planners`` (when given), are
     skipped with a :class:`RouteLogWarning` naming the file.
 
     Raises
@@ -237,6 +295,10 @@ def read_route_logs(directory: str | Path, graph=None, planners: Iterable[str] |
         raise RouteLogError(f"route folder {directory} does not exist or is not a directory")
     wanted = None if planners is None else set(planners)
     logs, skipped = [], []
+    try:
+        ignored = sorted(p.name for p in directory.iterdir() if p.is_dir())
+    except OSError as exc:
+        raise RouteLogError(f"cannot list route folder {directory}: {exc.strerror or exc}") from None
     seen: dict[tuple, str] = {}
     for path in sorted(p for p in directory.glob(pattern) if p.is_file()):
         try:
@@ -255,4 +317,4 @@ def read_route_logs(directory: str | Path, graph=None, planners: Iterable[str] |
             warnings.warn(f"skipped route log {path.name}: {reason}", RouteLogWarning, stacklevel=2)
             continue
         logs.append(log)
-    return RouteSet(logs, skipped)
+    return RouteSet(logs, skipped, ignored)

@@ -1,7 +1,11 @@
-"""RRT* restricted to waypoint connections, as the paper ran it (numba).
+"""RRT* (textbook) restricted to waypoint connections (numba).
 
-The paper: "for RRT*, the extension of the tree was constrained to be only in the direction of
-waypoints", because costs exist only for the 8-neighbour connections. One iteration:
+A textbook RRT* (sample, nearest, steer, choose parent, rewire with subtree updates) on the
+waypoint graph, following the paper's constraint that "for RRT*, the extension of the tree was
+constrained to be only in the direction of waypoints". It is *not* the planner behind the
+paper's RRT* rows: the authors' released RRT* behaves differently (it changes the new node, not
+its parent, in "choose", and stops as soon as the goal joins) and is ``rrtstar_legacy``
+(:mod:`spikenav.planners.rrtstar_legacy`). One iteration here:
 
 1. **sample** a waypoint (the goal with probability ``goal_bias``, else uniformly); a sample
    already in the tree wastes the iteration;
@@ -178,7 +182,7 @@ def _rrt_many(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_ord
 
 @register("rrtstar")
 class RRTStarPlanner:
-    """RRT* on the waypoint graph (see the module docstring for the exact loop).
+    """RRT* (textbook) on the waypoint graph (see the module docstring for the exact loop).
 
     Parameters
     ----------
@@ -196,6 +200,7 @@ class RRTStarPlanner:
     """
 
     name = "rrtstar"
+    label = "RRT* (textbook)"
 
     def __init__(self, graph, costmap, seed: int = 0, max_iter: int | None = None, budget: int = 100, goal_bias: float = 0.05):
         if not 0.0 <= goal_bias <= 1.0:

@@ -2,7 +2,13 @@
 
 Input: the learned network (``fixed_wgts.pkl``) and a folder of route logs
 (:mod:`spikenav.io.routes`). Logs are grouped by (start, goal); a pair counts only when all
-three planners (file prefixes ``RRT``, ``astar``, ``spike``) drove it. Unusable logs (see
+three planners (file prefixes ``RRT``, ``astar``, ``spike``) drove it. Subfolders of the folder
+are not routes (the release's ``INCOMPLETE/`` and ``too_short/``) and are not read.
+
+**Repeated drives.** A log may hold the same route driven k times (2k lines, oldest first).
+Table I uses the first drive of each route, as the paper did. ``_meta.repeats`` says how many
+routes had repeated drives and gives, separately, each planner's figures averaged over the
+later drives (every later drive of a route in the table counts once). Unusable logs (see
 :mod:`spikenav.io.routes`; also unknown prefixes, and routes whose sensor sums are zero) are
 skipped with a warning naming the file.
 
@@ -126,6 +132,7 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
     skipped = [{"file": f, "reason": r} for f, r in routes.skipped]
     by_pair: dict[tuple, dict[str, dict]] = {}
     files: dict[tuple, dict[str, str]] = {}
+    later: dict[tuple, dict[str, list[dict]]] = {}
     for log in routes.logs:
         key = PREFIXES.get(log.planner)
         if key is None:
@@ -140,9 +147,17 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
             skipped.append({"file": log.path.name, "reason": reason})
             warnings.warn(f"skipped route log {log.path.name}: {reason}", RouteLogWarning, stacklevel=2)
             continue
+        try:
+            later_m = [route_metrics(d, model, include_start) for d in log.later]
+        except RouteLogError as exc:
+            reason = str(exc).removeprefix(log.path.name + ": ")
+            skipped.append({"file": log.path.name, "reason": f"a later drive: {reason}"})
+            warnings.warn(f"skipped route log {log.path.name}: a later drive: {reason}", RouteLogWarning, stacklevel=2)
+            continue
         pair = (log.start, log.goal)
         by_pair.setdefault(pair, {})[key] = m
         files.setdefault(pair, {})[key] = log.path.name
+        later.setdefault(pair, {})[key] = later_m
     complete = sorted(p for p, d in by_pair.items() if all(k in d for k in PLANNERS))
     incomplete = [{"start": list(p[0]), "goal": list(p[1]), "planners": sorted(by_pair[p])}
                   for p in sorted(by_pair) if p not in complete]
@@ -164,6 +179,8 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
                                               "mean_current_A", "charge_As", "obstacle_pct", "slope_deg", "significant")}
         table[k] = ordered
     table["_meta"] = {
+        "repeats": _repeats(complete, later, files),
+        "ignored_dirs": list(getattr(routes, "ignored_dirs", [])),
         "routes": [{"start": list(p[0]), "goal": list(p[1]), "files": files[p], **{k: by_pair[p][k] for k in PLANNERS}}
                    for p in complete],
         "skipped": skipped,
@@ -175,6 +192,24 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
             "test": "paired two-sided t-test SWP vs each planner (same routes), per column; "
                     f"Bonferroni x{len(others)}",
             "aggregation": "each column computed per route from that route's record sums, then averaged over routes",
+            "drives": "Table I uses the first drive of each route; later drives are in repeats",
         },
     }
     return table
+
+
+def _repeats(complete, later, files) -> dict:
+    """How many routes (of the table) were driven more than once, and the later drives' figures."""
+    logs = [{"file": files[p][k], "planner": k, "later_drives": len(later[p][k])}
+            for p in complete for k in PLANNERS if later.get(p, {}).get(k)]
+    rows = {}
+    for k in PLANNERS:
+        ms = [m for p in complete for m in later.get(p, {}).get(k, [])]
+        rows[k] = {"n_drives": len(ms), **{m: (float(np.mean([d[m] for d in ms])) if ms else None) for m in METRICS}}
+    return {
+        "n_routes_with_repeats": len({(tuple(p[0]), tuple(p[1])) for p in complete
+                                      if any(later.get(p, {}).get(k) for k in PLANNERS)}),
+        "n_logs_with_repeats": len(logs),
+        "logs": logs,
+        "later_drives": rows,
+    }
