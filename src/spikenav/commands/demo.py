@@ -18,6 +18,10 @@ def register(sub) -> None:
     p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of the whole run")
     p.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="override the number of trials")
     p.add_argument("--json", action="store_true", help="print results.json's content instead of the summary")
+    p.add_argument("--no-fetch", action="store_true",
+                   help="do not download the authors' data when it is missing (--quick never downloads)")
+    p.add_argument("--fetch-timeout", type=float, default=5.0, metavar="S",
+                   help="seconds to wait for the data server before going on without it (default 5)")
     p.set_defaults(func=run)
 
 
@@ -25,10 +29,37 @@ def _log(msg: str) -> None:
     print(f"[spikenav] {msg}", file=sys.stderr, flush=True)
 
 
+def fetch_if_missing(timeout: float, quiet: bool = False, base_url: str | None = None) -> str | None:
+    """Download the authors' data when some of it is missing; returns a one-line note of what is
+    left out, or None when everything is there. Gives up after ``timeout`` s without a server."""
+    from ..data import DataError, DataUnreachableError, fetch, missing
+
+    todo = missing()
+    if not todo:
+        return None
+    with progress_bar("fetching the authors' data (bytes)", sum(e.size for e in todo), enabled=not quiet) as update:
+        try:
+            fetch(base_url=base_url, timeout=timeout, advance=lambda n: update(advance=n))
+        except DataUnreachableError:
+            return ("the authors' data could not be fetched (no network?): left out the reproduction from the complete "
+                    "release (75 route logs, 350 checkpoints); run `spikenav data fetch` later")
+        except DataError as exc:
+            return f"the authors' data could not be fetched ({exc}): left out the complete release; retry `spikenav data fetch`"
+    return None
+
+
 def run(args) -> int:
     from ..experiments.pipeline import run_demo
     from .summary import print_summary
 
+    if not (args.quick or args.no_fetch):
+        note = fetch_if_missing(args.fetch_timeout, quiet=args.json)
+        if note:
+            from ..data import locate
+
+            shared = locate("network")
+            extra = f"; reproducing from the {shared.source} part only ({shared.path.parent})" if shared else ""
+            _log(note + extra)
     n = args.trials if args.trials is not None else (8 if args.quick else 350)
     with progress_bar("training", n, enabled=not args.json) as update:
         results = run_demo(args.out, quick=args.quick, seed=args.seed, trials=args.trials,

@@ -18,6 +18,21 @@ from ..limits import MAX_DELAY_RESOLUTION
 from ..errors import SpikenavError
 
 
+_DEFAULT = "default: the authors' data, fetched (spikenav data fetch) or in ../shared"
+
+
+def _located(value, item: str, flag: str, sub: str = "") -> str:
+    """The given path, or the authors' data item (fetched first, then ../shared)."""
+    if value:
+        return value
+    from ..data import locate
+
+    loc = locate(item)
+    if loc is None:
+        raise SpikenavError(f"give {flag}, or run `spikenav data fetch` to get the authors' data")
+    return str(loc.path / sub) if sub else str(loc.path)
+
+
 def register(sub) -> None:
     p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures from the released data",
                        description="Reproduce Tables I/II and Figs. 3-6 of Espino, Bain, Krichmar 2024 "
@@ -29,8 +44,8 @@ def register(sub) -> None:
                        description="Table I: per planner, mean path length, normalized cost, the paper's "
                                    "'current drawn', mean current, charge, obstacles and slope over the routes "
                                    "driven by all three planners; t-tests SWP vs each (Bonferroni).")
-    t1.add_argument("--network", required=True, metavar="PKL", help="network pickle, e.g. fixed_wgts.pkl")
-    t1.add_argument("--routes", required=True, metavar="DIR", help="folder of route logs PLANNER_R-C_R-C.txt")
+    t1.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({_DEFAULT})")
+    t1.add_argument("--routes", metavar="DIR", help=f"folder of route logs PLANNER_R-C_R-C.txt ({_DEFAULT})")
     t1.add_argument("--include-start-record", action="store_true",
                     help="also count each log's first record (the start waypoint itself; default: excluded)")
     _outputs(t1)
@@ -38,7 +53,7 @@ def register(sub) -> None:
 
     t2 = rs.add_parser("table2", help="Table II: all pairs at grid distance >= 2 on a network",
                        description="Table II and Fig. 6: every ordered pair at grid distance >= 2 planned by each planner.")
-    t2.add_argument("--network", required=True, metavar="PKL", help="network pickle, e.g. fixed_wgts.pkl")
+    t2.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({_DEFAULT})")
     t2.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
     t2.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
     t2.add_argument("--rrt-seeds", type=int_in_range(1, 1000), default=3, metavar="N",
@@ -48,7 +63,7 @@ def register(sub) -> None:
 
     le = rs.add_parser("learning", help="Fig. 4: learning curve from per-trial pickles wp_N.pkl",
                        description="Fig. 4: MSE of each trial's combined map (layers 0,1,4,5) against the last trial's.")
-    le.add_argument("--checkpoints", required=True, metavar="DIR", help="folder of wp_N.pkl network pickles")
+    le.add_argument("--checkpoints", metavar="DIR", help=f"folder of wp_N.pkl network pickles ({_DEFAULT})")
     le.add_argument("--rounded", action="store_true", help="compare the integer delays round(w), not the float map")
     _outputs(le)
     le.set_defaults(func=run_learning)
@@ -56,8 +71,9 @@ def register(sub) -> None:
     ad = rs.add_parser("adaptation", help="Fig. 5: re-planning after updates with an obstacle",
                        description="Fig. 5: the SWP route on the network before and after each update, and the "
                                    "per-edge changes of the combined map between consecutive networks.")
-    ad.add_argument("--before", required=True, metavar="PKL", help="network before the obstacle (chkpt.pkl)")
-    ad.add_argument("--after", required=True, nargs="+", metavar="PKL", help="networks after each update, in order")
+    ad.add_argument("--before", metavar="PKL", help=f"network before the obstacle (chkpt.pkl; {_DEFAULT})")
+    ad.add_argument("--after", nargs="+", metavar="PKL",
+                    help=f"networks after each update, in order (adaptive/trial1.pkl trial2.pkl; {_DEFAULT})")
     ad.add_argument("--start", type=parse_cell, default=(12, 11), help="start ROW,COL (default 12,11)")
     ad.add_argument("--goal", type=parse_cell, default=(5, 11), help="goal ROW,COL (default 5,11)")
     ad.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
@@ -166,6 +182,9 @@ def run_table1(args) -> int:
     from ..reproduce.figures import fig3, fig3_paths, wave_gif
     from ..reproduce.table1 import reproduce_table1
 
+    args.network = _located(args.network, "network", "--network")
+    args.routes = _located(args.routes, "routes", "--routes")
+
     model = _load(args.network)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -244,6 +263,8 @@ def _print_rows(rows: list[dict]) -> None:
 def run_table2(args) -> int:
     from ..reproduce import table2 as t2
 
+    args.network = _located(args.network, "network", "--network")
+
     model = _load(args.network)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -296,6 +317,8 @@ def run_table2(args) -> int:
 def run_learning(args) -> int:
     from ..reproduce.learning import learning_curve
 
+    args.checkpoints = _located(args.checkpoints, "checkpoints", "--checkpoints")
+
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = learning_curve(args.checkpoints, rounded=args.rounded)
@@ -327,6 +350,8 @@ def run_adaptation(args) -> int:
 
     from ..reproduce.adaptation import adaptation
 
+    args.before = _located(args.before, "chkpt", "--before")
+    args.after = args.after or [_located(None, "adaptive", "--after", f"trial{k}.pkl") for k in (1, 2)]
     files = [args.before, *args.after]
     models = [_load(f) for f in files]
     res = adaptation(files, args.start, args.goal, readout=args.readout, top=args.top, models=models)

@@ -11,20 +11,39 @@ import warnings
 from pathlib import Path
 
 
-def reproduce_all(aldrich: Path, rrt_seeds: int = 5) -> dict:
-    """``{"table2": rows, "table1": rows, "adaptation": {...}, "model": Model}`` (per-pair arrays kept)."""
+def reproduce_all(aldrich: Path | None = None, rrt_seeds: int = 3) -> dict:
+    """``{"table2": rows, "table1": rows, "adaptation": {...}, "model": Model, "sources": {...}}``.
+
+    With ``aldrich`` a folder in the ``../shared/data/aldrich`` layout is used; by default each
+    item is located with :func:`spikenav.data.locate` (fetched first, then ``../shared``), and
+    ``sources`` says which (``{item: {"path", "source"}}``). Per-pair arrays are kept.
+    """
+    from ..data import Located, locate
     from ..io.legacy import import_legacy
     from ..reproduce.adaptation import adaptation
     from ..reproduce.table1 import reproduce_table1
     from ..reproduce.table2 import run_table2
 
-    model = import_legacy(aldrich / "fixed_wgts.pkl")
-    out = {"model": model, "table2": run_table2(model, readout="legacy", rrt_seeds=rrt_seeds)}
-    if (aldrich / "routes").is_dir():
+    if aldrich is not None:
+        aldrich = Path(aldrich)
+        found = {k: Located(aldrich / rel, "given") for k, rel in
+                 (("network", "fixed_wgts.pkl"), ("chkpt", "chkpt.pkl"), ("adaptive", "adaptive"), ("routes", "routes"))
+                 if (aldrich / rel).exists()}
+    else:
+        found = {k: loc for k in ("network", "chkpt", "adaptive", "routes") if (loc := locate(k)) is not None}
+    if "network" not in found:
+        from ..data import DataError
+
+        raise DataError("the authors' learned network fixed_wgts.pkl is not here; run `spikenav data fetch`")
+    model = import_legacy(found["network"].path)
+    out = {"model": model, "sources": {k: {"path": str(v.path), "source": v.source} for k, v in found.items()},
+           "table2": run_table2(model, readout="legacy", rrt_seeds=rrt_seeds)}
+    if "routes" in found:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # unusable logs are listed in _meta.skipped
-            out["table1"] = reproduce_table1(model, aldrich / "routes")
-    nets = [aldrich / "chkpt.pkl", aldrich / "adaptive" / "trial1.pkl", aldrich / "adaptive" / "trial2.pkl"]
-    if all(p.is_file() for p in nets):
-        out["adaptation"] = adaptation(nets)
+            out["table1"] = reproduce_table1(model, found["routes"].path)
+    if "chkpt" in found and "adaptive" in found:
+        nets = [found["chkpt"].path, found["adaptive"].path / "trial1.pkl", found["adaptive"].path / "trial2.pkl"]
+        if all(p.is_file() for p in nets):
+            out["adaptation"] = adaptation(nets)
     return out

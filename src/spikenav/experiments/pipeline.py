@@ -67,17 +67,18 @@ def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | 
           seed=seed, on_trial=on_trial)
     train_s = time.perf_counter() - t
     authors = None
-    from ..data import aldrich_dir
+    from ..data import locate
 
-    if aldrich_dir() is not None:
+    net = locate("network")
+    if net is not None:
         from .authors import reproduce_all
 
-        log(f"reproducing the paper's tables from the authors' robot data in {aldrich_dir()}")
+        log(f"reproducing the paper's tables from the authors' robot data ({net.source}: {net.path.parent})")
         t = time.perf_counter()
-        authors = reproduce_all(aldrich_dir(), rrt_seeds=2 if quick else 5)
+        authors = reproduce_all(rrt_seeds=2 if quick else 3)
         authors["seconds"] = time.perf_counter() - t
     else:
-        log("the authors' data (../shared) is not here: skipping the reproduction from real robot data")
+        log("the authors' data is not here (not fetched, no ../shared): skipping the reproduction from real robot data")
     results = report_run(run, out, quick=quick, log=log, authors=authors)
     timings = {"train_s": train_s}
     if authors is not None:
@@ -170,6 +171,7 @@ def report_run(run: str | Path, out: str | Path, quick: bool = False, log: Calla
             "table1": {k: _strip(v) for k, v in authors.get("table1", {}).items() if not k.startswith("_")},
             "adaptation": {k: v for k, v in authors.get("adaptation", {}).items() if k != "changes"},
             "seconds": authors.get("seconds"),
+            "sources": authors.get("sources", {}),
         }
         full["authors"] = authors
     log("figures and report")

@@ -192,7 +192,8 @@ def _authors_section(report: Report, authors: dict, figdir: Path) -> None:
 
     model = authors["model"]
     report.add_heading("Reproduction from the authors' robot data (Aldrich Park)")
-    report.add_text("The same code run on the networks and route logs the authors released (../shared/data/aldrich). "
+    where = "; ".join(f"{k}: {v['source']} ({v['path']})" for k, v in authors.get("sources", {}).items())
+    report.add_text(f"The same code run on the networks and route logs the authors released ({where or 'given files'}). "
                     "Table II uses the paper's settings: the SWP with the released (legacy) trace-back, A* and Naive as "
                     "the released A* ran them; the corrected planners and the optimum are listed below them.")
     report.add_table("Table II from fixed_wgts.pkl (ours beside the paper's)", rows_beside_paper(authors["table2"]))
