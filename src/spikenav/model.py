@@ -8,7 +8,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .errors import QueryError
+from .errors import QueryError, SpikenavError
 from .graph import GraphError, WaypointGraph
 from .layers import STANDARD_LAYERS, CostLayers, CostMap
 from .planners.base import PlanResult, make_planner
@@ -38,6 +38,8 @@ class Model:
         self.meta = dict(meta or {})
         self._costmaps: dict = {}
         self._planners: dict = {}
+        self._fast: dict = {}  # (layers, delay_resolution) -> swp.fastplan.FastPlan (default SWP plan)
+        self._fast_default = None  # the same for layers=None, delay_resolution=1
 
     def __repr__(self) -> str:
         return f"Model({self.graph!r}, layers={list(self.layers.names)})"
@@ -63,6 +65,7 @@ class Model:
 
     def _fingerprint(self) -> int:
         # Layers are mutated in place by learning; a checksum tells when cached maps are stale.
+        # (The default SWP plan does not pay for it per call: see swp.fastplan.)
         return zlib.crc32(self.layers.values.tobytes()) ^ (len(self.layers.names) << 24)
 
     def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1) -> CostMap:
@@ -134,6 +137,16 @@ class Model:
         QueryError
             If the start is the goal.
         """
+        if planner == "swp" and backend == "engine" and readout == "causal" and not options:
+            # the default SWP plan: one compiled call (swp.fastplan), prepared once per cost map
+            fp = self._fast_default
+            if fp is not None and layers is None and delay_resolution == 1:
+                res = fp.plan(self, start, goal)
+                if res:
+                    return res
+            res = self._plan_fast(start, goal, layers, delay_resolution)
+            if res is not None:
+                return res
         from .planners.base import PlannerError
         from .swp import backends
 
@@ -151,6 +164,37 @@ class Model:
         if planner == "swp":
             options = {"readout": readout, **options}
         return self.planner(planner, layers, delay_resolution, **options).plan(s, g)
+
+    def _plan_fast(self, start, goal, layers, delay_resolution) -> PlanResult | None:
+        """The default SWP plan as one compiled call (:mod:`spikenav.swp.fastplan`); None: use
+        the general path (unusual arguments, or an error to report)."""
+        default = layers is None and delay_resolution == 1
+        if default:
+            fp = self._fast_default
+        else:
+            try:
+                key = (layers if layers is None or isinstance(layers, str) else tuple(layers), int(delay_resolution))
+                hash(key)
+            except (TypeError, ValueError):
+                return None
+            fp = self._fast.get(key)
+        res = fp.plan(self, start, goal) if fp is not None else False
+        if res is not False:
+            return res
+        try:  # first plan, or the model changed: prepare the plan for the current layers
+            from .swp.fastplan import FastPlan
+
+            fp = FastPlan(self, self.costmap(layers, delay_resolution))
+        except SpikenavError:  # bad layers or resolution: the general path reports it
+            return None
+        if default:
+            self._fast_default = fp
+        else:
+            if len(self._fast) > 32:
+                self._fast.clear()
+            self._fast[key] = fp
+        res = fp.plan(self, start, goal)
+        return res if res is not False else None
 
     # ------------------------------------------------------------------ construction
     @classmethod

@@ -39,10 +39,15 @@ class PlanResult:
     length_m : float
     planner : str
     spikes : int
-        Spikes emitted by the SWP up to the goal's first spike (0 for other planners); see
-        :mod:`spikenav.swp.neurocost` (also :attr:`spikes_emitted`).
+        First spikes of the SWP up to the goal's first spike: the neurons that fired in steps
+        ``0..T`` (the fire-once wave a chip runs; 0 for other planners). The same on every
+        backend (event engine, reference, Brian2, a NIR run); see :mod:`spikenav.swp.neurocost`
+        (also :attr:`first_spikes`, :attr:`spikes_emitted`). Re-fires are not in it:
+        :attr:`refires`.
     synaptic_events : int
-        Spikes delivered through synapses up to the goal's first spike (SWP only).
+        Spikes delivered through synapses up to the goal's first spike (SWP only; the
+        fire-once wave's, :mod:`spikenav.swp.neurocost`). Given as None with the refire
+        arguments, it is counted from ``first_spike`` when first read.
     edge_relaxations : int
         Edges relaxed by a search planner (A*: out-edges of expanded nodes to open nodes).
     steps : int
@@ -63,11 +68,35 @@ class PlanResult:
     first_spike: np.ndarray | None = field(default=None, repr=False)
     synaptic_events: int = 0
     edge_relaxations: int = 0
+    _refires: int | None = field(default=None, repr=False, compare=False)
+    _refire_args: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def spikes_emitted(self) -> int:
-        """Spikes emitted up to the goal's first spike (the same as :attr:`spikes`)."""
+        """Spikes emitted by the fire-once wave up to the goal's first spike (= :attr:`spikes`)."""
         return self.spikes
+
+    @property
+    def first_spikes(self) -> int:
+        """Neurons that fired a first spike in steps ``0..T`` (= :attr:`spikes`)."""
+        return self.spikes
+
+    @property
+    def refires(self) -> int:
+        """Spikes of neurons firing *again* in steps ``0..T`` under the paper's dynamics
+        (Eqs. 1-4, beta = -10: echoes re-fire a recovered neuron); 0 for other planners.
+
+        Measured by the reference simulator while it steps the equations; the fire-once
+        backends count them with :func:`spikenav.swp.dynamics.count_refires` (on first use).
+        The same on every backend; re-fires change no first-spike time and no path.
+        """
+        if self._refires is None:
+            if self._refire_args is None:
+                return 0
+            from ..swp.dynamics import count_refires
+
+            self._refires = count_refires(*self._refire_args)[1]
+        return self._refires
 
     def to_dict(self) -> dict:
         return {
@@ -79,9 +108,47 @@ class PlanResult:
             "spikes": int(self.spikes),
             "steps": int(self.steps),
             "spikes_emitted": int(self.spikes),
+            "first_spikes": int(self.spikes),
+            "refires": int(self.refires),
             "synaptic_events": int(self.synaptic_events),
             "edge_relaxations": int(self.edge_relaxations),
         }
+
+
+def _get_events(self) -> int:
+    v = self.__dict__.get("_events")
+    if v is None:
+        if self._refire_args is None or self.first_spike is None:
+            return 0
+        from ..swp.neurocost import wavefront_counts
+
+        indptr, _, delays = self._refire_args[:3]
+        src = np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))
+        v = self.__dict__["_events"] = wavefront_counts(src, delays, self.first_spike, self._refire_args[4])[1]
+    return v
+
+
+def _set_events(self, value) -> None:
+    self.__dict__["_events"] = value
+
+
+def _get_path(self) -> list:
+    d = self.__dict__
+    p = d.get("_path")
+    if p is None:
+        cells = d.get("_cells")
+        p = d["_path"] = list(map(cells.__getitem__, self.nodes)) if cells is not None else []
+    return p
+
+
+def _set_path(self, value) -> None:
+    self.__dict__["_path"] = value
+
+
+# synaptic_events and path stay dataclass fields (constructor, repr, eq) read through these
+# properties, so that the fast default plan (swp.fastplan) can leave them to be made on first read.
+PlanResult.synaptic_events = property(_get_events, _set_events, doc="Synaptic events (see the class docstring).")
+PlanResult.path = property(_get_path, _set_path, doc="The path's (row, col) cells, start first.")
 
 
 def make_result(graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int], planner: str, **extra) -> PlanResult:

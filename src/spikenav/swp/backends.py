@@ -120,8 +120,11 @@ def plan(graph, costmap, start: int, goal: int, backend: str = "engine", readout
     Returns
     -------
     PlanResult
-        ``planner="swp"``, with ``spikes`` (= spikes emitted), ``synaptic_events``, ``steps``
-        (the goal's first-spike step) and ``first_spike``.
+        ``planner="swp"``, with ``spikes`` (first spikes of the fire-once wave), ``refires``
+        (re-fires of the paper's dynamics, beta = -10: measured by the reference, which steps
+        them; counted by :func:`~spikenav.swp.dynamics.count_refires` on the fire-once
+        backends), ``synaptic_events``, ``steps`` (the goal's first-spike step) and
+        ``first_spike``. All of them are the same on every backend.
 
     Raises
     ------
@@ -139,5 +142,15 @@ def plan(graph, costmap, start: int, goal: int, backend: str = "engine", readout
     except NoPathError:
         raise NoPathError(f"no path from {graph.cell(start)} to {graph.cell(goal)}") from None
     nodes = read_path(graph, costmap.delays, wave, start, goal, readout)
+    extra = {}
+    if start != goal:
+        if backend == "reference":  # step the paper's dynamics (beta = -10) too: re-fires measured
+            table = dynamics.simulate(graph.indptr, graph.indices, np.asarray(costmap.delays, np.int64), start, goal,
+                                      beta=dynamics.DEFAULT_BETA)
+            extra["_refires"] = table.n_spikes - int(np.count_nonzero(
+                (table.first_spike >= 0) & (table.first_spike <= table.goal_time)))
+        else:
+            extra["_refire_args"] = (graph.indptr, graph.indices, np.asarray(costmap.delays, np.int64), start,
+                                     wave.goal_time, dynamics.DEFAULT_BETA)
     return make_result(graph, costmap, nodes, "swp", spikes=wave.spikes_emitted, synaptic_events=wave.synaptic_events,
-                       steps=wave.goal_time, first_spike=wave.first_spike)
+                       steps=wave.goal_time, first_spike=wave.first_spike, **extra)

@@ -48,6 +48,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..errors import NoPathError
 
@@ -189,3 +190,81 @@ def simulate(
         np.copyto(u, beta, where=fired)
         ids = np.flatnonzero(fired)
     return SpikeTable(np.concatenate(times), np.concatenate(neurons), first, t, events)
+
+
+@njit(cache=True)
+def _count_refires(indptr, indices, delays, source, goal_time, beta):
+    n = indptr.shape[0] - 1
+    m = indices.shape[0]
+    R = 1
+    for e in range(m):
+        if delays[e] + 1 > R:
+            R = delays[e] + 1
+    head = np.full(R, -1, np.int64)
+    nxt = np.full(m, -1, np.int64)
+    busy = np.zeros(m, np.bool_)
+    last = np.full(n, -1, np.int64)  # step of the latest spike (-1: never fired)
+    inp = np.zeros(n, np.int64)
+    touched = np.empty(n, np.int64)
+    fired = np.empty(n, np.int64)
+    first = 1
+    refires = 0
+    last[source] = 0
+    for e in range(indptr[source], indptr[source + 1]):
+        busy[e] = True
+        b = delays[e] % R
+        nxt[e] = head[b]
+        head[b] = e
+    for t in range(1, goal_time + 1):
+        b = t % R
+        e = head[b]
+        head[b] = -1
+        nt = 0
+        while e >= 0:  # Eq. 3: deliveries at step t
+            f = nxt[e]
+            busy[e] = False
+            j = indices[e]
+            if inp[j] == 0:
+                touched[nt] = j
+                nt += 1
+            inp[j] += 1
+            e = f
+        nf = 0
+        for a in range(nt):  # Eq. 1-2: v = u(t-1) + I(t); u recovers by 1 per step up to 0
+            j = touched[a]
+            u = 0 if last[j] < 0 else min(beta + (t - 1 - last[j]), 0)
+            if u + inp[j] >= 1:
+                if last[j] < 0:
+                    first += 1
+                else:
+                    refires += 1
+                last[j] = t
+                fired[nf] = j
+                nf += 1
+            inp[j] = 0
+        for a in range(nf):  # Eq. 4, one spike per synapse: a synapse still in flight keeps its spike
+            j = fired[a]
+            for e2 in range(indptr[j], indptr[j + 1]):
+                if not busy[e2]:
+                    busy[e2] = True
+                    b2 = (t + delays[e2]) % R
+                    nxt[e2] = head[b2]
+                    head[b2] = e2
+    return first, refires
+
+
+def count_refires(indptr, indices, delays, source: int, goal_time: int, beta: int = DEFAULT_BETA) -> tuple[int, int]:
+    """``(first_spikes, refires)`` of Eqs. (1)-(4) with ``beta`` in steps ``0..goal_time``.
+
+    An event-driven count of the same dynamics :func:`simulate` steps (same timing, recovery
+    and one-spike-per-synapse rules): ``first_spikes`` neurons fire for the first time and
+    ``refires`` spikes are neurons firing again (echoes), up to the end of step ``goal_time``.
+    The fire-once backends (event engine, Brian2, a NIR run) report their re-fires with it;
+    the tests check it against :func:`simulate`'s spike table.
+    """
+    if beta >= 0:
+        raise ValueError("beta must be negative")
+    return tuple(int(v) for v in _count_refires(np.ascontiguousarray(indptr, np.int64),
+                                                np.ascontiguousarray(indices, np.int64),
+                                                np.ascontiguousarray(delays, np.int64), int(source), int(goal_time),
+                                                int(beta)))

@@ -1,0 +1,179 @@
+"""One public SWP plan as one compiled call: staleness check, wave, causal trace and scores.
+
+:meth:`spikenav.model.Model.plan` with the default SWP (causal readout, event engine) goes
+through a :class:`FastPlan` built once per (layers, delay resolution) and cached on the model.
+Everything that depends only on the model is prepared here once: the packed synapses and work
+space of a :class:`~spikenav.swp.engine.PathQuery`, the cost map's delays and float values, edge
+lengths, the cells of the nodes. A call then makes one compiled call that
+
+1. checks that the model's layer values are still those the plan was built from (the layers are
+   mutated in place by learning, so the check compares the used rows with a snapshot; any
+   change makes the call return "stale" and the model rebuilds the plan);
+2. runs the wave until the goal fires and traces the causal path (the engine's own kernels);
+3. sums the path's delays, float costs and lengths, and counts the wave's first spikes.
+
+Synaptic events and re-fires are counted from the first-spike times when first read
+(:class:`~spikenav.planners.base.PlanResult`), so a plan that does not read them does not pay.
+
+The result is the same :class:`~spikenav.planners.base.PlanResult` as the planner's
+(``SWPPlanner.plan``); the tests compare them field by field.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..planners.base import PlanResult
+from .engine import PathQuery
+from .wave_kernels import _plan
+
+STALE = -2
+
+
+@njit(cache=True, nogil=True)
+def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent, length, pool, link, tail, out,
+          csr_indices, dl, vals, elen_m, layer_bits, rows, snapshot, res_f, res_i):
+    """Returns the path's node count (0: no path, -1: queue too small, STALE: layers changed).
+
+    ``res_f`` <- (normalized cost, length m); ``res_i`` <- (delay cost, goal time, first spikes).
+    """
+    # the layer rows this cost map was built from, bit for bit (an OR of XORs vectorises)
+    acc = np.int64(0)
+    for a in range(rows.shape[0]):
+        row = layer_bits[rows[a]]
+        sn = snapshot[a]
+        for e in range(row.shape[0]):
+            acc |= row[e] ^ sn[e]
+    if acc != 0:
+        return STALE
+    k = _plan(indptr, syn, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out)
+    if k <= 0:
+        return k
+    dsum = 0
+    csum = 0.0
+    lsum = 0.0
+    for i in range(k - 1):
+        u = out[i]
+        v = out[i + 1]
+        lo = indptr[u]
+        hi = indptr[u + 1]
+        while lo < hi:  # CSR rows are sorted: binary search for u -> v
+            mid = (lo + hi) >> 1
+            if csr_indices[mid] < v:
+                lo = mid + 1
+            else:
+                hi = mid
+        dsum += dl[lo]
+        csum += vals[lo]
+        lsum += elen_m[lo]
+    T = t_first[goal]
+    spikes = 0
+    for i in range(t_first.shape[0]):
+        if 0 <= t_first[i] <= T:
+            spikes += 1
+    res_f[0] = csum
+    res_f[1] = lsum
+    res_i[0] = dsum
+    res_i[1] = T
+    res_i[2] = spikes
+    return k
+
+
+class FastPlan:
+    """The prepared default SWP plan of a model for one cost map (see the module docstring).
+
+    Parameters
+    ----------
+    model : Model
+    costmap : CostMap
+        ``model.costmap(layers, delay_resolution)``.
+    """
+
+    def __init__(self, model, costmap):
+        g = model.graph
+        self.model_layers = model.layers
+        self.source_values = model.layers.values
+        self.graph = g
+        self.costmap = costmap
+        self.rows = np.array([model.layers.index(n) for n in costmap.layers], np.int64)
+        self.snapshot = np.ascontiguousarray(self.source_values[self.rows]).view(np.int64)
+        self._bits = self.source_values.view(np.int64)  # the live values, seen as bits
+        dl = np.ascontiguousarray(costmap.delays, np.int64)
+        self.pq = PathQuery(g.indptr, g.indices, dl, g.edge_length_m)
+        self.cells = [tuple(int(v) for v in rc) for rc in g.rowcol]
+        self.index = {c: i for i, c in enumerate(self.cells)}
+        self._cell = self.cells.__getitem__
+        self.n = g.n_nodes
+        self._res_f = np.zeros(2)
+        self._res_i = np.zeros(3, np.int64)
+        self._tail = (np.ascontiguousarray(g.indices, np.int64), dl, np.ascontiguousarray(costmap.values, np.float64),
+                      np.ascontiguousarray(g.edge_length_m, np.float64))
+        self.refire_csr = (self.pq.indptr, self._tail[0], self._tail[1])
+        from .dynamics import DEFAULT_BETA
+
+        self.beta = DEFAULT_BETA
+        self._bind()
+
+    def _bind(self):
+        ws = self.pq.workspace
+        # t_first is not in here: each call writes the first-spike times into a new array, the result's
+        self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, *self._tail, self._bits, self.rows,
+                      self.snapshot, self._res_f, self._res_i)
+        self._path = ws.path
+        self._call = _fast  # the dispatcher until the compiled entry point for these types is known
+        self._typed = False
+
+    def _entry(self, s, g):
+        """The compiled entry point for this plan's argument types (skips numba's type dispatch;
+        every array here keeps its dtype and layout until :meth:`_bind` runs again)."""
+        from numba import typeof
+
+        cres = _fast.overloads.get(tuple(typeof(a) for a in (s, g, np.empty(1, np.int64), *self._rest)))
+        self._typed = True
+        if cres is not None:
+            self._call = cres.entry_point
+
+    def valid_for(self, model) -> bool:
+        """Cheap identity part of the staleness check (the values are compared in the kernel)."""
+        return model.layers is self.model_layers and model.layers.values is self.source_values
+
+    def plan(self, model, start, goal):
+        """The :class:`PlanResult` of ``start -> goal``; ``None``: not for the fast path (the general
+        path then plans or reports the error); ``False``: the model changed, build a new plan."""
+        layers = model.layers
+        if layers is not self.model_layers or layers._values is not self.source_values:
+            return False
+        index = self.index
+        s = index.get(start) if type(start) is tuple else (start if type(start) is int and 0 <= start < self.n else None)
+        g = index.get(goal) if type(goal) is tuple else (goal if type(goal) is int and 0 <= goal < self.n else None)
+        if s is None or g is None or s == g:
+            return None
+        first = _empty(self.n, _i64)
+        k = self._call(s, g, first, *self._rest)
+        while k == -1:
+            self.pq._grow()
+            self._bind()
+            k = self._call(s, g, first, *self._rest)
+        if not self._typed:
+            self._entry(s, g)
+        if k == STALE:
+            return False
+        if k == 0:
+            from ..errors import NoPathError
+
+            raise NoPathError(f"no path from {self.cells[s]} to {self.cells[g]}")
+        nodes = self._path[:k].tolist()
+        d, T, spikes = self._res_i.tolist()
+        c, length = self._res_f.tolist()
+        r = _new(PlanResult)
+        r.__dict__ = {"nodes": nodes, "_path": None, "_cells": self.cells, "delay_cost": d, "normalized_cost": c,
+                      "length_m": length, "planner": "swp", "spikes": spikes, "steps": T, "first_spike": first,
+                      "_events": None, "edge_relaxations": 0, "_refires": None,
+                      "_refire_args": (*self.refire_csr, s, T, self.beta)}
+        return r
+
+
+_new = object.__new__
+_empty = np.empty
+_i64 = np.int64
