@@ -59,7 +59,18 @@ def test_runs_without_optional_peers(monkeypatch):
 
 def test_park_cases_without_shared(monkeypatch, tmp_path):
     monkeypatch.setenv("SPIKENAV_SHARED", str(tmp_path / "absent"))
+    monkeypatch.setenv("SPIKENAV_DATA", str(tmp_path / "absent-fetched"))
     report = run_suite(select("park-query,park-reference"), quick=True)
     for c in report["cases"]:
         assert any("generated 17x17 map" in n for n in c["notes"])
         assert c["verified"]
+
+
+def test_park_query_names_what_each_side_computes():
+    report = run_suite(select("park-query"), quick=True)
+    c = report["cases"][0]
+    assert c["verified"] and c["inner_s"] > 0 and c["ratio_inner"] > 0
+    assert set(c["computes"]) >= {"Model.plan", "PathQuery", "scipy dijkstra", "igraph", "networkx astar",
+                                  "networkx bidirectional"}
+    assert "point to point" in c["computes"]["igraph"] and "single-source" in c["computes"]["scipy dijkstra"]
+    assert not any("not run" in n for case in report["cases"] for n in case["notes"])

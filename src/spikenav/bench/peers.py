@@ -9,7 +9,7 @@ from __future__ import annotations
 import importlib
 import os
 
-OPTIONAL = {"pyastar2d": "pyastar2d", "skimage": "scikit-image"}
+OPTIONAL = {"pyastar2d": "pyastar2d", "skimage": "scikit-image", "igraph": "igraph", "networkx": "networkx"}
 DISABLED: set[str] = set()
 
 
@@ -58,3 +58,22 @@ def mcp_solver(skgraph, cost):
 def mcp_query(mcp, start, goal):
     costs, _ = mcp.find_costs([start], [goal], find_all_ends=True)
     return costs[goal], mcp.traceback(goal)
+
+
+# --------------------------------------------------------------------------- point-to-point peers
+def igraph_graph(igraph, edge_src, edge_dst, n: int, weights):
+    """A directed igraph Graph of the same edges, weights as the ``weight`` edge attribute."""
+    g = igraph.Graph(n=int(n), edges=list(zip(map(int, edge_src), map(int, edge_dst))), directed=True)
+    g.es["weight"] = [float(w) for w in weights]
+    return g
+
+
+def igraph_path(g, s: int, t: int) -> list[int]:
+    """igraph's ``get_shortest_path`` with weights: Dijkstra in C that stops once ``t`` is settled."""
+    return g.get_shortest_path(s, t, weights="weight", output="vpath")
+
+
+def networkx_graph(nx, edge_src, edge_dst, weights):
+    g = nx.DiGraph()
+    g.add_weighted_edges_from(zip(map(int, edge_src), map(int, edge_dst), map(float, weights)))
+    return g

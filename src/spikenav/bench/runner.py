@@ -13,6 +13,7 @@ from .timing import machine_info
 
 CASES: dict[str, Callable] = {
     "park query": C.case_park_query,
+    "plan command": C.case_plan_command,
     "park reference": C.case_park_reference,
     "Table II": C.case_table2,
     "big wave": C.case_big_wave,

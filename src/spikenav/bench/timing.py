@@ -56,6 +56,26 @@ def measure(fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: in
                  float(a.max()), len(a))
 
 
+def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int = 1) -> dict:
+    """Time several functions in the same rounds (one call of each per round, in turn), so that
+    load on a shared machine affects every side alike; ``{name: Stats}`` per operation."""
+    for _ in range(warmup):
+        for fn in fns.values():
+            fn()
+    samples = {k: [] for k in fns}
+    for _ in range(max(1, repeats)):
+        for k, fn in fns.items():
+            t0 = time.perf_counter_ns()
+            fn()
+            samples[k].append((time.perf_counter_ns() - t0) / 1e9 / per)
+    out = {}
+    for k, v in samples.items():
+        a = np.asarray(v)
+        out[k] = Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
+                       float(a.max()), len(a))
+    return out
+
+
 def timed(fn: Callable[[], object]) -> tuple[object, float]:
     """Run once; returns ``(result, seconds)``."""
     t0 = time.perf_counter_ns()
