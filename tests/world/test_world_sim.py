@@ -76,12 +76,15 @@ def test_uphill_draws_more_current_than_flat(quiet):
     assert mean(up, "current_mean_A") > mean(flat, "current_mean_A") + 0.5
 
 
-def test_grass_draws_more_current_than_pavement(quiet):
+def test_grass_and_pavement_draw_similar_current(quiet):
+    """The paper found similar current on grass, dirt road and pavement (world/config.py SURFACES);
+    a slope draws far more (test_uphill_draws_more_current_than_flat)."""
     assert quiet.surface(*quiet.cell_xy((8, 5.5))) == "paved"
     assert quiet.surface(*quiet.cell_xy((11, 6.5))) == "grass"
     paved = leg_visits(quiet, (8, 5), (8, 6))
     grass = leg_visits(quiet, (11, 6), (11, 7))
-    assert mean(grass, "current_mean_A") > mean(paved, "current_mean_A") + 0.2
+    diff = mean(grass, "current_mean_A") - mean(paved, "current_mean_A")
+    assert 0.0 < diff < 0.25  # grass a little more, within a fifth of an ampere
 
 
 def expected_slope(world, a, b, n=200):

@@ -1,5 +1,12 @@
 """The authors' released A*, kept (and labelled) to reproduce the paper's Table II.
 
+**A reconstruction of the published behaviour, not the authors' code.** It was rebuilt from
+what the paper and the release show (Table II's A* and Naive rows on ``fixed_wgts.pkl``);
+where several rules give the same published numbers, the tie rules below were *chosen* to
+match Python ``heapq`` as the released analysis used it: the heap orders ``(f, node id)`` (ties
+to the lower id), neighbours are relaxed in ascending id, a child is updated only on a strict
+improvement, and a closed node is never reopened.
+
 Variant (found by reproducing Table II on ``fixed_wgts.pkl``; every detail below was varied
 systematically and this combination gives the published A* row 51.73 m / 19.55 and, on the
 untrained map, the Naive row 47.73 m / 21.85):

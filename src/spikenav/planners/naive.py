@@ -1,4 +1,13 @@
-"""The Naive planner: the shortest route ignoring the cost map."""
+"""The Naive planner: the shortest route ignoring the cost map.
+
+``naive`` is the true shortest route in metres. ``naive(legacy=True)`` is the paper's "Naive"
+planner, **a reconstruction of the published behaviour**: the released A* (``astar_legacy``,
+itself a reconstruction) run on the untrained map, where every delay is 1, then scored on the
+trained map. With all delays equal, ties are everywhere, so the tie rules decide the path; they
+were chosen to reproduce the published Naive row (47.73 m / 21.85): the heap orders
+``(f, node id)`` with ties to the lower id, neighbours in ascending id, updates only on a strict
+improvement (see :mod:`spikenav.planners.astar_legacy`).
+"""
 
 from __future__ import annotations
 

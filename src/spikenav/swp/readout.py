@@ -9,7 +9,9 @@
     reference dynamics and to cross-check the engine).
 
 ``legacy``
-    The authors' released trace-back, kept to reproduce their Table II. From the goal's first
+    The authors' released trace-back, kept to reproduce their Table II: **a reconstruction of
+    the published behaviour**, not the authors' code; its tie rules were chosen so that the
+    SWP row of Table II comes out as published (50.91 m / 19.36 on ``fixed_wgts.pkl``). From the goal's first
     spike, among connected neighbours that spiked earlier, take the one with the earliest spike
     time; ties go to the nearest on the grid (a cardinal step before a diagonal one), then to
     the one listed last in the spike table (the higher id within a time step); repeat until the
@@ -98,7 +100,9 @@ def _legacy_trace(indptr, indices, rowcol, first_spike, source, goal, out):
 
 
 def legacy_path(indptr, indices, rowcol, first_spike, source: int, goal: int) -> np.ndarray:
-    """The authors' trace-back (see module docstring)."""
+    """The authors' trace-back, reconstructed (see the module docstring): earliest-firing
+    connected neighbour; ties to the nearer grid neighbour (cardinal before diagonal), then the
+    higher id (the one listed last in the spike table), chosen to reproduce Table II."""
     out = np.empty(len(first_spike), dtype=np.int64)
     k = _legacy_trace(
         np.asarray(indptr, np.int64), np.asarray(indices, np.int64), np.asarray(rowcol, np.int64),

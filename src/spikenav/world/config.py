@@ -22,10 +22,14 @@ class WorldConfigError(WorldError):
 
 #: Surface id -> (name, rolling resistance coefficient, vibration sd [rad],
 #: motor-current noise sd [A], speed factor). Thick grass is the default surface.
+#: Rolling resistance: the paper "found similar values [of current] between the grass, dirt
+#: road, and pavement", so the three differ little here (grass 1.3x pavement: about 0.14 A at
+#: 17 kg, against about 1.2 A of idle and driving current); slope and turning dominate the
+#: current, as on the real robot (docs/modelling.md, "Surfaces").
 SURFACES = (
-    ("grass", 0.10, 0.020, 0.10, 0.97),
-    ("paved", 0.025, 0.004, 0.04, 1.00),
-    ("dirt", 0.05, 0.012, 0.07, 0.99),
+    ("grass", 0.045, 0.020, 0.10, 0.97),
+    ("paved", 0.035, 0.004, 0.04, 1.00),
+    ("dirt", 0.040, 0.012, 0.07, 0.99),
     # Root structures: the wheels spin and the robot barely moves (intraversable).
     ("roots", 0.30, 0.060, 0.20, 0.05),
 )
