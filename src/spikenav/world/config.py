@@ -23,9 +23,8 @@ class WorldConfigError(WorldError):
 #: Surface id -> (name, rolling resistance coefficient, vibration sd [rad],
 #: motor-current noise sd [A], speed factor). Thick grass is the default surface.
 #: Rolling resistance: the paper "found similar values [of current] between the grass, dirt
-#: road, and pavement", so the three differ little here (grass 1.3x pavement: about 0.14 A at
-#: 17 kg, against about 1.2 A of idle and driving current); slope and turning dominate the
-#: current, as on the real robot (docs/modelling.md, "Surfaces").
+#: road, and pavement", so the three differ little here (flat legs: grass 1.05 A, pavement
+#: 1.03 A; an uphill leg 2.84 A): slope and turning dominate the current (docs/modelling.md).
 SURFACES = (
     ("grass", 0.045, 0.020, 0.10, 0.97),
     ("paved", 0.035, 0.004, 0.04, 1.00),
