@@ -33,10 +33,11 @@ STALE = -2
 
 @njit(cache=True, nogil=True)
 def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent, length, pool, link, tail, out,
-          csr_indices, dl, vals, elen_m, layer_bits, rows, snapshot, res_f, res_i):
+          ed, ef, layer_bits, rows, snapshot, res):
     """Returns the path's node count (0: no path, -1: queue too small, STALE: layers changed).
 
-    ``res_f`` <- (normalized cost, length m); ``res_i`` <- (delay cost, goal time, first spikes).
+    ``ed`` is (2, m) int: each edge's target and delay; ``ef`` (2, m) float: its cost-map value
+    and length. ``res`` <- (delay cost, normalized cost, length m, goal time, first spikes).
     """
     # the layer rows this cost map was built from, bit for bit (an OR of XORs vectorises)
     acc = np.int64(0)
@@ -60,23 +61,23 @@ def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent,
         hi = indptr[u + 1]
         while lo < hi:  # CSR rows are sorted: binary search for u -> v
             mid = (lo + hi) >> 1
-            if csr_indices[mid] < v:
+            if ed[0, mid] < v:
                 lo = mid + 1
             else:
                 hi = mid
-        dsum += dl[lo]
-        csum += vals[lo]
-        lsum += elen_m[lo]
+        dsum += ed[1, lo]
+        csum += ef[0, lo]
+        lsum += ef[1, lo]
     T = t_first[goal]
     spikes = 0
     for i in range(t_first.shape[0]):
         if 0 <= t_first[i] <= T:
             spikes += 1
-    res_f[0] = csum
-    res_f[1] = lsum
-    res_i[0] = dsum
-    res_i[1] = T
-    res_i[2] = spikes
+    res[0] = dsum
+    res[1] = csum
+    res[2] = lsum
+    res[3] = T
+    res[4] = spikes
     return k
 
 
@@ -105,10 +106,12 @@ class FastPlan:
         self.index = {c: i for i, c in enumerate(self.cells)}
         self._cell = self.cells.__getitem__
         self.n = g.n_nodes
-        self._res_f = np.zeros(2)
-        self._res_i = np.zeros(3, np.int64)
-        self._tail = (np.ascontiguousarray(g.indices, np.int64), dl, np.ascontiguousarray(costmap.values, np.float64),
-                      np.ascontiguousarray(g.edge_length_m, np.float64))
+        self._res = np.zeros(5)
+        ind = np.ascontiguousarray(g.indices, np.int64)
+        self._ed = np.ascontiguousarray(np.stack([ind, dl]))
+        self._ef = np.ascontiguousarray(np.stack([np.asarray(costmap.values, np.float64),
+                                                  np.asarray(g.edge_length_m, np.float64)]))
+        self._tail = (ind, dl)
         self.refire_csr = (self.pq.indptr, self._tail[0], self._tail[1])
         from .dynamics import DEFAULT_BETA
 
@@ -118,8 +121,8 @@ class FastPlan:
     def _bind(self):
         ws = self.pq.workspace
         # t_first is not in here: each call writes the first-spike times into a new array, the result's
-        self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, *self._tail, self._bits, self.rows,
-                      self.snapshot, self._res_f, self._res_i)
+        self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, self._ed, self._ef, self._bits, self.rows,
+                      self.snapshot, self._res)
         self._path = ws.path
         self._call = _fast  # the dispatcher until the compiled entry point for these types is known
         self._typed = False
@@ -164,8 +167,8 @@ class FastPlan:
 
             raise NoPathError(f"no path from {self.cells[s]} to {self.cells[g]}")
         nodes = self._path[:k].tolist()
-        d, T, spikes = self._res_i.tolist()
-        c, length = self._res_f.tolist()
+        d, c, length, T, spikes = self._res.tolist()
+        d, T, spikes = int(d), int(T), int(spikes)
         r = _new(PlanResult)
         r.__dict__ = {"nodes": nodes, "_path": None, "_cells": self.cells, "delay_cost": d, "normalized_cost": c,
                       "length_m": length, "planner": "swp", "spikes": spikes, "steps": T, "first_spike": first,
