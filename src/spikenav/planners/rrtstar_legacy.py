@@ -40,7 +40,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._common import PathBatch, as_pairs, check_nodes, emit_path, find_edge, no_path, trace_to
+from ._common import PathBatch, as_pairs, check_nodes, find_edge, no_path, trace_to
 from .base import PlannerError, make_result, register
 from .rrtstar import _pair_key, _splitmix
 
@@ -150,7 +150,8 @@ def _legacy_query(indptr, indices, cost, rc, start, goal, key, max_draws, cand, 
 
 
 @njit(cache=True, parallel=True)
-def _legacy_many(indptr, indices, cost, rc, S, G, base, max_draws, lens, flat, offsets, write):
+def _legacy_many(indptr, indices, cost, rc, S, G, base, max_draws, lens, buf):
+    """Pair ``q``'s path into ``buf[q, :lens[q]]`` (``lens[q] = 0``: no path); one pass, parallel."""
     n = indptr.shape[0] - 1
     npairs = S.shape[0]
     nchunk = min(npairs, 256)
@@ -173,7 +174,9 @@ def _legacy_many(indptr, indices, cost, rc, S, G, base, max_draws, lens, flat, o
                 k = 0 if it < 0 else trace_to(parent, s, t, out)
                 if k < 0:
                     k = 0
-            emit_path(flat, offsets, lens, q, out, k, write)
+            lens[q] = k
+            for i in range(k):
+                buf[q, i] = out[i]
 
 
 @register("rrtstar_legacy")
@@ -240,11 +243,18 @@ class LegacyRRTStarPlanner:
         if not len(S):
             return PathBatch(np.zeros(0, np.int64), np.zeros(1, np.int64))
         check_nodes(self.graph, S.min(), S.max(), G.min(), G.max())
-        args = (self._indptr, self._indices, self._cost, self._rc, S, G, np.uint64(self._base), self.max_draws)
-        lens = np.zeros(len(S), np.int64)
-        dummy = np.zeros(1, np.int64)
-        _legacy_many(*args, lens, dummy, dummy, False)
+        n = self.graph.n_nodes
+        chunk = max(1, min(len(S), (8 << 20) // (4 * max(n, 1))))  # about 8 MB of path buffer at a time
+        paths_flat, all_lens = [], []
+        buf = np.empty((chunk, n), np.int32)
+        for a in range(0, len(S), chunk):
+            s, g = S[a:a + chunk], G[a:a + chunk]
+            lens = np.zeros(len(s), np.int64)
+            _legacy_many(self._indptr, self._indices, self._cost, self._rc, s, g, np.uint64(self._base),
+                         self.max_draws, lens, buf)
+            mask = np.arange(n)[None, :] < lens[:, None]
+            paths_flat.append(buf[: len(s)][mask].astype(np.int64))
+            all_lens.append(lens)
+        lens = np.concatenate(all_lens)
         offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
-        flat = np.empty(int(offsets[-1]), np.int64)
-        _legacy_many(*args, dummy, flat, offsets, True)
-        return PathBatch(flat, offsets)
+        return PathBatch(np.concatenate(paths_flat), offsets)
