@@ -186,3 +186,14 @@ def test_park_query_counts_first_spikes_and_refires_apart(aldrich_model):
     eng = m.plan(s, g)
     table = dynamics.simulate(m.graph.indptr, m.graph.indices, m.costmap().delays, s, g)
     assert eng.spikes == ref.spikes and eng.refires == ref.refires == table.n_spikes - ref.spikes
+
+
+def test_large_maps_take_the_planner_path():
+    """From FAST_PLAN_MAX_NODES on, Model.plan goes through the SWP planner (its engine choice)."""
+    from spikenav.swp.fastplan import FAST_PLAN_MAX_NODES
+
+    m = Model.grid(64, 64)
+    assert m.graph.n_nodes >= FAST_PLAN_MAX_NODES
+    r = m.plan((0, 0), (63, 63))
+    assert m._fast_default is None and not m._fast
+    assert r.delay_cost == m.planner("dijkstra").plan(0, m.graph.n_nodes - 1).delay_cost and r.spikes > 0

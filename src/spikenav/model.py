@@ -65,7 +65,6 @@ class Model:
 
     def _fingerprint(self) -> int:
         # Layers are mutated in place by learning; a checksum tells when cached maps are stale.
-        # (The default SWP plan does not pay for it per call: see swp.fastplan.)
         return zlib.crc32(self.layers.values.tobytes()) ^ (len(self.layers.names) << 24)
 
     def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1) -> CostMap:
@@ -182,8 +181,10 @@ class Model:
         if res is not False:
             return res
         try:  # first plan, or the model changed: prepare the plan for the current layers
-            from .swp.fastplan import FastPlan
+            from .swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
 
+            if self.graph.n_nodes >= FAST_PLAN_MAX_NODES:
+                return None
             fp = FastPlan(self, self.costmap(layers, delay_resolution))
         except SpikenavError:  # bad layers or resolution: the general path reports it
             return None

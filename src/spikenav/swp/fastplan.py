@@ -29,6 +29,10 @@ from .engine import PathQuery
 from .wave_kernels import _plan
 
 STALE = -2
+#: The fast path is for small maps, where per-call overheads are what a plan costs. From this
+#: size on, Model.plan goes through the SWP planner, which picks its engine for the map (the
+#: grid-native engine on large grid maps) and whose per-call overheads no longer matter.
+FAST_PLAN_MAX_NODES = 4096
 
 
 @njit(cache=True, nogil=True)
