@@ -151,8 +151,7 @@ class NirPlanner:
         Returns
         -------
         PlanResult
-            With first-spike times, ``spikes`` (first spikes), ``refires`` and ``synaptic_events``
-            as every backend reports them.
+            With first-spike times, ``spikes`` and ``synaptic_events`` as every backend reports them.
 
         Raises
         ------
@@ -183,12 +182,8 @@ class NirPlanner:
             raise NoPathError(f"no path from {self.graph.cell(s)} to {self.graph.cell(g)}")
         wave = backends.Wave(run.first_spike, run.goal_time, run.spikes_emitted, run.synaptic_events)
         nodes = backends.read_path(self.graph, self.costmap.delays, wave, s, g, readout)
-        from ..swp.dynamics import DEFAULT_BETA
-
-        refire_args = (self.graph.indptr, self.graph.indices, self.costmap.delays, s, wave.goal_time, DEFAULT_BETA)
         return make_result(self.graph, self.costmap, nodes, "swp", spikes=wave.spikes_emitted,
-                           synaptic_events=wave.synaptic_events, steps=wave.goal_time, first_spike=wave.first_spike,
-                           _refire_args=refire_args)
+                           synaptic_events=wave.synaptic_events, steps=wave.goal_time, first_spike=wave.first_spike)
 
 
 def from_nir(path_or_graph) -> NirPlanner:

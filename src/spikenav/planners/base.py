@@ -155,6 +155,12 @@ def make_result(graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int], pl
     """Score a node path on the shared objective."""
     nodes = [int(n) for n in nodes]
     edges = graph.path_edges(nodes) if len(nodes) > 1 else np.zeros(0, dtype=np.int64)
+    if planner == "swp" and len(nodes) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
+        # an SWP wave: its re-fires (paper's beta) are counted from the same delays on first read
+        from ..swp.dynamics import DEFAULT_BETA
+
+        extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, nodes[0],
+                                          int(extra.get("steps", 0)), DEFAULT_BETA))
     return PlanResult(
         nodes=nodes,
         path=[graph.cell(n) for n in nodes],

@@ -24,9 +24,7 @@ class SWPPlanner:
     engine : {"event", "reference"}
         The numba event engine, or the literal time-stepped Eqs. 1-4 (slow; for checking).
     beta : int
-        Recovery value after a spike (Eq. 2; default the text's -10). It changes no first
-        spike; it sets how many re-fires :attr:`PlanResult.refires` counts (the reference
-        engine measures them while stepping, the event engine counts them on first use).
+        Recovery value after a spike (reference engine only; it cannot change first spikes).
     """
 
     name = "swp"
@@ -59,8 +57,8 @@ class SWPPlanner:
             ws = self._ws
             return ws.t_first, goal_time, spikes, ws.parent
         table = dynamics.simulate(self._indptr, self._indices, self._delays, start, goal, beta=self.beta)
+        # spikes = first spikes on every engine; re-fires are PlanResult.refires (paper's beta)
         first = int(np.count_nonzero((table.first_spike >= 0) & (table.first_spike <= table.goal_time)))
-        self._last_refires = table.n_spikes - first  # the reference steps the equations: re-fires measured
         return table.first_spike, table.goal_time, first, None
 
     def plan_nodes(self, start: int, goal: int) -> np.ndarray:
@@ -87,10 +85,5 @@ class SWPPlanner:
         nodes = self._read(first, parent, start, goal)
         # Synaptic events of the fire-once wave (swp.neurocost), from the first-spike times.
         _, events = neurocost.wavefront_counts(self.graph.edge_src, self._delays, first, goal_time)
-        extra = {}
-        if self.engine == "reference" and start != goal:
-            extra["_refires"] = self._last_refires
-        elif start != goal:
-            extra["_refire_args"] = (self._indptr, self._indices, self._delays, start, goal_time, self.beta)
         return make_result(self.graph, self.costmap, nodes, "swp", spikes=spikes, steps=goal_time, first_spike=first.copy(),
-                           synaptic_events=events, **extra)
+                           synaptic_events=events)
