@@ -174,9 +174,10 @@ class FastPlan:
         d, c, length, T, spikes = self._res.tolist()
         d, T, spikes = int(d), int(T), int(spikes)
         r = _new(PlanResult)
-        r.__dict__ = {"nodes": nodes, "_path": None, "_cells": self.cells, "delay_cost": d, "normalized_cost": c,
-                      "length_m": length, "planner": "swp", "spikes": spikes, "steps": T, "first_spike": first,
-                      "_events": None, "edge_relaxations": 0, "_refires": None,
+        # fields left out take their class defaults (edge_relaxations 0, _refires None); path and
+        # synaptic_events are made on first read (PlanResult's properties)
+        r.__dict__ = {"nodes": nodes, "_cells": self.cells, "delay_cost": d, "normalized_cost": c, "length_m": length,
+                      "planner": "swp", "spikes": spikes, "steps": T, "first_spike": first,
                       "_refire_args": (*self.refire_csr, s, T, self.beta)}
         return r
 
