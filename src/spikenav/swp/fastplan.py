@@ -108,6 +108,7 @@ class FastPlan:
         self.pq = PathQuery(g.indptr, g.indices, dl, g.edge_length_m)
         self.cells = [tuple(int(v) for v in rc) for rc in g.rowcol]
         self.index = {c: i for i, c in enumerate(self.cells)}
+        self.index.update((i, i) for i in range(len(self.cells)))  # node ids look up as themselves
         self._cell = self.cells.__getitem__
         self.n = g.n_nodes
         self._res = np.zeros(5)
@@ -128,18 +129,15 @@ class FastPlan:
         self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, self._ed, self._ef, self._bits, self.rows,
                       self.snapshot, self._res)
         self._path = ws.path
-        self._call = _fast  # the dispatcher until the compiled entry point for these types is known
-        self._typed = False
-
-    def _entry(self, s, g):
-        """The compiled entry point for this plan's argument types (skips numba's type dispatch;
-        every array here keeps its dtype and layout until :meth:`_bind` runs again)."""
+        # Compile (or load) the kernel for these argument types with a trivial query, then call its
+        # entry point directly: it skips numba's type dispatch, and every array here keeps its dtype
+        # and layout until _bind runs again.
         from numba import typeof
 
-        cres = _fast.overloads.get(tuple(typeof(a) for a in (s, g, np.empty(1, np.int64), *self._rest)))
-        self._typed = True
-        if cres is not None:
-            self._call = cres.entry_point
+        args = (0, 0, np.empty(self.n, np.int64), *self._rest)
+        _fast(*args)
+        cres = _fast.overloads.get(tuple(typeof(a) for a in args))
+        self._call = cres.entry_point if cres is not None else _fast
 
     def valid_for(self, model) -> bool:
         """Cheap identity part of the staleness check (the values are compared in the kernel)."""
@@ -149,36 +147,46 @@ class FastPlan:
         """The :class:`PlanResult` of ``start -> goal``; ``None``: not for the fast path (the general
         path then plans or reports the error); ``False``: the model changed, build a new plan."""
         layers = model.layers
-        if layers is not self.model_layers or layers._values is not self.source_values:
+        if layers._values is not self.source_values or layers is not self.model_layers:
             return False
-        index = self.index
-        s = index.get(start) if type(start) is tuple else (start if type(start) is int and 0 <= start < self.n else None)
-        g = index.get(goal) if type(goal) is tuple else (goal if type(goal) is int and 0 <= goal < self.n else None)
-        if s is None or g is None or s == g:
+        s = self.index.get(start)  # (row, col) cells and node ids alike
+        g = self.index.get(goal)
+        if s is None or g is None or s == g or type(start) is bool or type(goal) is bool:
             return None
         first = _empty(self.n, _i64)
         k = self._call(s, g, first, *self._rest)
-        while k == -1:
+        if k < 1:
+            return self._unusual(k, s, g, first)
+        nodes = self._path[:k].tolist()
+        d, c, length, T, spikes = self._res.tolist()
+        r = _new(PlanResult)
+        # fields left out take their class defaults (edge_relaxations 0, _refires None); path and
+        # synaptic_events are made on first read (PlanResult's properties)
+        r.__dict__ = {"nodes": nodes, "_cells": self.cells, "delay_cost": int(d), "normalized_cost": c,
+                      "length_m": length, "planner": "swp", "spikes": int(spikes), "steps": int(T),
+                      "first_spike": first, "_refire_args": (*self.refire_csr, s, int(T), self.beta)}
+        return r
+
+    def _unusual(self, k, s, g, first):
+        while k == -1:  # the queue's block pool was too small: enlarge it and run again
             self.pq._grow()
             self._bind()
             k = self._call(s, g, first, *self._rest)
-        if not self._typed:
-            self._entry(s, g)
         if k == STALE:
             return False
         if k == 0:
             from ..errors import NoPathError
 
             raise NoPathError(f"no path from {self.cells[s]} to {self.cells[g]}")
+        return self.plan_ids(s, g, first, k)
+
+    def plan_ids(self, s, g, first, k):
         nodes = self._path[:k].tolist()
         d, c, length, T, spikes = self._res.tolist()
-        d, T, spikes = int(d), int(T), int(spikes)
         r = _new(PlanResult)
-        # fields left out take their class defaults (edge_relaxations 0, _refires None); path and
-        # synaptic_events are made on first read (PlanResult's properties)
-        r.__dict__ = {"nodes": nodes, "_cells": self.cells, "delay_cost": d, "normalized_cost": c, "length_m": length,
-                      "planner": "swp", "spikes": spikes, "steps": T, "first_spike": first,
-                      "_refire_args": (*self.refire_csr, s, T, self.beta)}
+        r.__dict__ = {"nodes": nodes, "_cells": self.cells, "delay_cost": int(d), "normalized_cost": c,
+                      "length_m": length, "planner": "swp", "spikes": int(spikes), "steps": int(T),
+                      "first_spike": first, "_refire_args": (*self.refire_csr, s, int(T), self.beta)}
         return r
 
 
