@@ -139,10 +139,6 @@ class FastPlan:
         cres = _fast.overloads.get(tuple(typeof(a) for a in args))
         self._call = cres.entry_point if cres is not None else _fast
 
-    def valid_for(self, model) -> bool:
-        """Cheap identity part of the staleness check (the values are compared in the kernel)."""
-        return model.layers is self.model_layers and model.layers.values is self.source_values
-
     def plan(self, model, start, goal):
         """The :class:`PlanResult` of ``start -> goal``; ``None``: not for the fast path (the general
         path then plans or reports the error); ``False``: the model changed, build a new plan."""
@@ -178,9 +174,9 @@ class FastPlan:
             from ..errors import NoPathError
 
             raise NoPathError(f"no path from {self.cells[s]} to {self.cells[g]}")
-        return self.plan_ids(s, g, first, k)
+        return self._result(s, first, k)
 
-    def plan_ids(self, s, g, first, k):
+    def _result(self, s, first, k):
         nodes = self._path[:k].tolist()
         d, c, length, T, spikes = self._res.tolist()
         r = _new(PlanResult)
