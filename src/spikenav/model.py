@@ -183,7 +183,7 @@ class Model:
         try:  # first plan, or the model changed: prepare the plan for the current layers
             from .swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
 
-            if self.graph.n_nodes >= FAST_PLAN_MAX_NODES:
+            if not 2 <= self.graph.n_nodes < FAST_PLAN_MAX_NODES:
                 return None
             fp = FastPlan(self, self.costmap(layers, delay_resolution))
         except SpikenavError:  # bad layers or resolution: the general path reports it
