@@ -197,3 +197,17 @@ def test_large_maps_take_the_planner_path():
     r = m.plan((0, 0), (63, 63))
     assert m._fast_default is None and not m._fast
     assert r.delay_cost == m.planner("dijkstra").plan(0, m.graph.n_nodes - 1).delay_cost and r.spikes > 0
+
+
+def test_fast_path_refuses_what_the_general_path_refuses():
+    from spikenav.errors import QueryError, SpikenavError
+
+    m = random_model(2)
+    s, g = _connected_pair(m)
+    m.plan(s, g)
+    for bad in (float(s), True, (99, 99), "0,0"):
+        with pytest.raises(SpikenavError):
+            m.plan(bad, g)
+    with pytest.raises(QueryError):
+        m.plan(s, s)
+    same_result(m.plan(np.int64(s), np.int64(g)), m.plan(m.graph.cell(s), m.graph.cell(g)))

@@ -147,8 +147,8 @@ class FastPlan:
             return False
         s = self.index.get(start)  # (row, col) cells and node ids alike
         g = self.index.get(goal)
-        if s is None or g is None or s == g or type(start) is bool or type(goal) is bool:
-            return None
+        if s is None or g is None or s == g or type(start) in _NOT_IDS or type(goal) in _NOT_IDS:
+            return None  # (True == 1 and 5.0 == 5 as dict keys: the general path refuses them)
         first = _empty(self.n, _i64)
         k = self._call(s, g, first, *self._rest)
         if k < 1:
@@ -187,5 +187,6 @@ class FastPlan:
 
 
 _new = object.__new__
+_NOT_IDS = frozenset((bool, float))
 _empty = np.empty
 _i64 = np.int64
