@@ -20,7 +20,7 @@ import numpy as np
 
 from . import peers as peer_mod
 from .grids import cost_grid
-from .timing import measure, measure_interleaved, timed
+from .timing import measure, measure_interleaved, paired_ratio, timed
 
 #: Where the authors' data sits: ``<repo>/../shared`` (override: SPIKENAV_SHARED).
 def shared_dir() -> Path:
@@ -151,7 +151,7 @@ def case_park_query(ctx: Context) -> dict:
         computes["networkx astar"] = "peer, point to point: networkx.astar_path (no heuristic), stops at the goal"
         computes["networkx bidirectional"] = ("peer, point to point: networkx.bidirectional_dijkstra, two searches "
                                               "until they meet")
-    reps = 5 if ctx.quick else 15
+    reps = 5 if ctx.quick else 21
     st = measure_interleaved(fns, repeats=reps, per=len(pairs))
     ours, inner, sp = st["Model.plan"], st["PathQuery"], st["scipy dijkstra"]
     # correctness (untimed): every side's path has the least total delay (scipy's distance), and the
@@ -168,13 +168,15 @@ def case_park_query(ctx: Context) -> dict:
         if nx is not None:
             ok &= int(cm.delays[g.path_edges(nx.astar_path(NX, s, t, weight="weight"))].sum()) == d
             ok &= int(nx.bidirectional_dijkstra(NX, s, t, weight="weight")[0]) == d
-    peers = {k: v.median for k, v in st.items() if k not in ("Model.plan", "PathQuery")}
-    ratio_inner = ours.median / inner.median
-    ratio_scipy = ours.median / sp.median
-    ratio_igraph = ours.median / peers["igraph"] if "igraph" in peers else None
+    peers = {k: v.median for k, v in st.items() if k not in ("Model.plan", "PathQuery", "_samples")}
+    # ratios: median over rounds of the two sides' times in the same round (paired)
+    ratio_inner = paired_ratio(st, "Model.plan", "PathQuery")
+    ratio_scipy = paired_ratio(st, "Model.plan", "scipy dijkstra")
+    ratio_igraph = paired_ratio(st, "Model.plan", "igraph") if "igraph" in peers else None
     met = bool(ok and ratio_inner <= 1.5 and ratio_scipy <= 0.25 and (ratio_igraph is None or ratio_igraph <= 0.5))
     notes = [park["source"], f"{len(pairs)} random pairs at grid distance >= 2, integer delays of layers "
-             "current,obstacle,slope,blocked; every side timed in the same rounds (interleaved)",
+             "current,obstacle,slope,blocked; every side timed in the same rounds (interleaved); ratios are the "
+             "median over rounds of the two sides' times in the same round",
              *[f"{k}: {v}" for k, v in computes.items()],
              f"inner PathQuery {inner.median * 1e6:.2f} us; public call / inner = {ratio_inner:.2f}",
              f"public call / scipy single-source = {ratio_scipy:.3f}"
@@ -186,11 +188,13 @@ def case_park_query(ctx: Context) -> dict:
     if not ok:
         notes.append("MISMATCH between our paths and the optimum")
     main = "igraph" if "igraph" in peers else "scipy dijkstra"
-    return _result("park query", ours, peers, main,
+    out = _result("park query", ours, peers, main,
                    "Model.plan <= 1.5x inner PathQuery, <= 0.25x scipy single-source, <= 0.5x igraph point-to-point",
                    met, notes, build_s=build_s + park["build_s"], verified=bool(ok), inner_s=inner.median,
                    ratio_inner=ratio_inner, ratio_scipy=ratio_scipy, ratio_igraph=ratio_igraph, computes=computes,
                    inner_stats=inner.to_dict())
+    out["ratio"] = ratio_igraph if ratio_igraph is not None else ratio_scipy  # paired, as the target
+    return out
 
 
 _PLAN_CHILD = "import sys; from spikenav.cli import main; sys.exit(main(sys.argv[1:]))"

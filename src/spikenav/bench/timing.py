@@ -58,22 +58,43 @@ def measure(fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: in
 
 def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int = 1) -> dict:
     """Time several functions in the same rounds (one call of each per round, in turn), so that
-    load on a shared machine affects every side alike; ``{name: Stats}`` per operation."""
+    load on a shared machine affects every side alike; ``{name: Stats}`` per operation, and the
+    raw per-round times under ``"_samples"`` (see :func:`paired_ratio`). The garbage collector is
+    off while a side runs (collected before), as :mod:`timeit` does."""
+    import gc
+
     for _ in range(warmup):
         for fn in fns.values():
             fn()
     samples = {k: [] for k in fns}
-    for _ in range(max(1, repeats)):
-        for k, fn in fns.items():
-            t0 = time.perf_counter_ns()
-            fn()
-            samples[k].append((time.perf_counter_ns() - t0) / 1e9 / per)
+    enabled = gc.isenabled()
+    try:
+        for _ in range(max(1, repeats)):
+            for k, fn in fns.items():
+                gc.collect()
+                gc.disable()  # as timeit does: a collection triggered by one side would be timed on it
+                t0 = time.perf_counter_ns()
+                fn()
+                samples[k].append((time.perf_counter_ns() - t0) / 1e9 / per)
+                if enabled:
+                    gc.enable()
+    finally:
+        if enabled:
+            gc.enable()
     out = {}
     for k, v in samples.items():
         a = np.asarray(v)
         out[k] = Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
                        float(a.max()), len(a))
+    out["_samples"] = {k: np.asarray(v) for k, v in samples.items()}
     return out
+
+
+def paired_ratio(stats: dict, a: str, b: str) -> float:
+    """Median over rounds of ``a``'s time / ``b``'s time in the *same* round (from
+    :func:`measure_interleaved`): a drift of the machine's load between rounds cancels."""
+    s = stats["_samples"]
+    return float(np.median(s[a] / s[b]))
 
 
 def timed(fn: Callable[[], object]) -> tuple[object, float]:
