@@ -75,6 +75,7 @@ def test_mcp_counts_target_cells_and_start():
 
 def _park(tmp_path, monkeypatch):
     monkeypatch.setenv("SPIKENAV_SHARED", str(tmp_path / "absent"))
+    monkeypatch.setenv("SPIKENAV_DATA", str(tmp_path / "absent-fetched"))
     park = cases._load_park(seed=3)
     assert "generated" in park["source"]
     return park

@@ -1,0 +1,229 @@
+"""The park benchmark cases: the public plan call and its peers, ``spikenav plan`` as a process,
+the reference dynamics and Table II, all on the park map (the authors' learned network when it is
+here, fetched or in ``../shared``, else a generated 17 x 17 map). See :mod:`spikenav.bench.cases`.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import peers as peer_mod
+from .cases import Context, _result, shared_dir
+from .timing import measure, measure_interleaved, paired_ratio, timed
+
+
+def _park_pickle() -> Path | None:
+    """The authors' learned network: fetched (``spikenav data fetch``) first, then ``../shared``."""
+    from ..data import locate
+
+    loc = locate("network")
+    return loc.path if loc is not None else None
+
+
+# ============================================================================ park map
+def _load_park(seed: int) -> dict:
+    from ..model import Model
+
+    t0 = time.perf_counter()
+    pkl = _park_pickle() or shared_dir() / "data" / "aldrich" / "fixed_wgts.pkl"
+    if pkl.exists():
+        from .. import import_legacy
+
+        model = import_legacy(pkl)
+        source = f"authors' map {pkl.name} (layers current,obstacle,slope,blocked)"
+    else:
+        from ..graph import WaypointGraph
+        from ..layers import STANDARD_LAYERS, CostLayers
+
+        rng = np.random.default_rng(seed)
+        g = WaypointGraph.grid(17, 17, 5.0)
+        layers = CostLayers(g.n_edges, STANDARD_LAYERS)
+        layers.values[:] = rng.uniform(1.0, 10.0, size=layers.values.shape)
+        model = Model(g, layers)
+        source = f"generated 17x17 map with random costs ({pkl} not found)"
+    cm = model.costmap(None)
+    g = model.graph
+    rng = np.random.default_rng(seed)
+    a = rng.integers(0, g.n_nodes, 4000)
+    b = rng.integers(0, g.n_nodes, 4000)
+    keep = g.grid_distance(a, b) >= 2
+    pairs = [(int(x), int(y)) for x, y in zip(a[keep], b[keep])][:1000]
+    return {"model": model, "graph": g, "costmap": cm, "pairs": pairs, "source": source,
+            "build_s": time.perf_counter() - t0}
+
+
+def case_park_query(ctx: Context) -> dict:
+    """The public call ``Model.plan(start, goal)`` on the park: the headline, with the inner
+    ``PathQuery`` beside it and point-to-point and single-source peers on the same delays."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from ..swp import engine
+
+    park = ctx.park()
+    model, g, cm, pairs = park["model"], park["graph"], park["costmap"], park["pairs"]
+    pairs = pairs[:200] if ctx.quick else pairs
+    cells = [(g.cell(s), g.cell(t)) for s, t in pairs]
+    (pq, build_s) = timed(lambda: engine.PathQuery(g.indptr, g.indices, cm.delays, g.edge_length_m))
+    M = g.to_csr_matrix(cm.delays)
+    fns = {
+        "Model.plan": lambda: [model.plan(a, b) for a, b in cells],
+        "PathQuery": lambda: [pq(s, t) for s, t in pairs],
+        "scipy dijkstra": lambda: [dijkstra(M, indices=s) for s, t in pairs],
+    }
+    computes = {
+        "Model.plan": "ours, the public call: Model.plan((r, c), (r, c)) = wave until the goal fires, causal path, "
+                      "PlanResult (delay cost, normalized cost, length, first spikes)",
+        "PathQuery": "ours, inner kernel: engine.PathQuery(s, g) = wave until the goal fires + causal path (node ids)",
+        "scipy dijkstra": "peer, whole single-source wave: scipy.sparse.csgraph.dijkstra(M, indices=s), every "
+                          "distance, no path",
+    }
+    ig = peer_mod.load("igraph")
+    if ig is not None:
+        G = peer_mod.igraph_graph(ig, g.edge_src, g.edge_dst, g.n_nodes, cm.delays)
+        fns["igraph"] = lambda: [peer_mod.igraph_path(G, s, t) for s, t in pairs]
+        computes["igraph"] = ("peer, point to point: igraph Graph.get_shortest_path(s, t, weights) (C core), "
+                              "Dijkstra stopping at the goal, node path")
+    nx = peer_mod.load("networkx")
+    if nx is not None:
+        NX = peer_mod.networkx_graph(nx, g.edge_src, g.edge_dst, cm.delays)
+        fns["networkx astar"] = lambda: [nx.astar_path(NX, s, t, weight="weight") for s, t in pairs]
+        fns["networkx bidirectional"] = lambda: [nx.bidirectional_dijkstra(NX, s, t, weight="weight") for s, t in pairs]
+        computes["networkx astar"] = "peer, point to point: networkx.astar_path (no heuristic), stops at the goal"
+        computes["networkx bidirectional"] = ("peer, point to point: networkx.bidirectional_dijkstra, two searches "
+                                              "until they meet")
+    reps = 5 if ctx.quick else 21
+    st = measure_interleaved(fns, repeats=reps, per=len(pairs))
+    ours, inner = st["Model.plan"], st["PathQuery"]
+    # correctness (untimed): every side's path has the least total delay (scipy's distance), and the
+    # public call returns the inner query's path with its scores
+    ok = True
+    for (s, t), (a, b) in list(zip(pairs, cells))[:200]:
+        d = int(dijkstra(M, indices=s)[t])
+        r = model.plan(a, b)
+        path = pq(s, t)
+        ok &= r.nodes == path.tolist() and r.delay_cost == d == int(cm.delays[g.path_edges(path)].sum())
+        ok &= r.path[0] == a and r.path[-1] == b and abs(r.normalized_cost - cm.values[g.path_edges(path)].sum()) < 1e-9
+        if ig is not None:
+            ok &= int(cm.delays[g.path_edges(peer_mod.igraph_path(G, s, t))].sum()) == d
+        if nx is not None:
+            ok &= int(cm.delays[g.path_edges(nx.astar_path(NX, s, t, weight="weight"))].sum()) == d
+            ok &= int(nx.bidirectional_dijkstra(NX, s, t, weight="weight")[0]) == d
+    peers = {k: v.median for k, v in st.items() if k not in ("Model.plan", "PathQuery", "_samples")}
+    # ratios: median over rounds of the two sides' times in the same round (paired)
+    ratio_inner = paired_ratio(st, "Model.plan", "PathQuery")
+    ratio_scipy = paired_ratio(st, "Model.plan", "scipy dijkstra")
+    ratio_igraph = paired_ratio(st, "Model.plan", "igraph") if "igraph" in peers else None
+    met = bool(ok and ratio_inner <= 1.5 and ratio_scipy <= 0.25 and (ratio_igraph is None or ratio_igraph <= 0.5))
+    notes = [park["source"], f"{len(pairs)} random pairs at grid distance >= 2, integer delays of layers "
+             "current,obstacle,slope,blocked; every side timed in the same rounds (interleaved); ratios are the "
+             "median over rounds of the two sides' times in the same round",
+             *[f"{k}: {v}" for k, v in computes.items()],
+             f"inner PathQuery {inner.median * 1e6:.2f} us; public call / inner = {ratio_inner:.2f}",
+             f"public call / scipy single-source = {ratio_scipy:.3f}"
+             + (f"; public call / igraph point-to-point = {ratio_igraph:.3f}" if ratio_igraph is not None else "")]
+    if ig is None:
+        notes.append("igraph not installed: skipped")
+    if nx is None:
+        notes.append("networkx not installed: skipped")
+    if not ok:
+        notes.append("MISMATCH between our paths and the optimum")
+    main = "igraph" if "igraph" in peers else "scipy dijkstra"
+    out = _result("park query", ours, peers, main,
+                   "Model.plan <= 1.5x inner PathQuery, <= 0.25x scipy single-source, <= 0.5x igraph point-to-point",
+                   met, notes, build_s=build_s + park["build_s"], verified=bool(ok), inner_s=inner.median,
+                   ratio_inner=ratio_inner, ratio_scipy=ratio_scipy, ratio_igraph=ratio_igraph, computes=computes,
+                   inner_stats=inner.to_dict())
+    out["ratio"] = ratio_igraph if ratio_igraph is not None else ratio_scipy  # paired, as the target
+    return out
+
+
+_PLAN_CHILD = "import sys; from spikenav.cli import main; sys.exit(main(sys.argv[1:]))"
+
+
+def case_plan_command(ctx: Context) -> dict:
+    """``spikenav plan`` as a user runs it: a whole process (start, imports, model file, plan, JSON)."""
+    park = ctx.park()
+    model, g, pairs = park["model"], park["graph"], park["pairs"]
+    reps = 3 if ctx.quick else 7
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2]) + os.pathsep + env.get("PYTHONPATH", "")
+    with tempfile.TemporaryDirectory(prefix="spikenav-bench-") as tmp:
+        path = model.save(Path(tmp) / "park.npz")
+        s, t = pairs[0]
+        argv = ["plan", "--model", str(path), "--start", "%d,%d" % g.cell(s), "--goal", "%d,%d" % g.cell(t), "--json"]
+
+        def run(args):
+            out = subprocess.run([sys.executable, "-c", *args], capture_output=True, text=True, env=env, timeout=300)
+            if out.returncode != 0:
+                raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "failed")
+            return out.stdout
+
+        doc = json.loads(run([_PLAN_CHILD, *argv]))  # also warms the numba cache
+        st = measure(lambda: run([_PLAN_CHILD, *argv]), repeats=reps, warmup=0)
+        bare = measure(lambda: run(["import numpy, scipy"]), repeats=reps, warmup=1)
+    ok = doc["path"][0] == list(g.cell(s)) and doc["delay_cost"] == model.plan(s, t).delay_cost
+    notes = [park["source"], f"ours: a new process running `spikenav plan --model park.npz --start "
+             f"{g.cell(s)} --goal {g.cell(t)} --json` (interpreter start, imports, model file, plan, JSON)",
+             "context: a new process that only imports numpy and scipy",
+             "the plan call itself is the park query case's headline"]
+    return _result("plan command", st, {"python -c 'import numpy, scipy'": bare.median}, None,
+                   "context only (process start dominates)", None, notes, verified=bool(ok))
+
+
+def case_park_reference(ctx: Context) -> dict:
+    from scipy.sparse.csgraph import dijkstra
+
+    from ..swp import dynamics
+
+    park = ctx.park()
+    g, cm = park["graph"], park["costmap"]
+    pairs = park["pairs"][: 20 if ctx.quick else 100]
+    ip, ind, dl = g.indptr, g.indices, np.ascontiguousarray(cm.delays, np.int64)
+
+    def ours():
+        for s, t in pairs:
+            dynamics.simulate(ip, ind, dl, s, t)
+
+    st = measure(ours, repeats=3 if ctx.quick else 5, warmup=1, per=len(pairs))
+    M = g.to_csr_matrix(cm.delays)
+    ok = all(dynamics.simulate(ip, ind, dl, s, t).first_spike[t] == dijkstra(M, indices=s)[t] for s, t in pairs[:50])
+    notes = [park["source"], "literal time-stepped Eqs. 1-4 (swp.dynamics.simulate), goal first-spike ends the run"]
+    return _result("park reference", st, {}, None, "median <= 1 ms", bool(ok and st.median <= 1e-3), notes,
+                   build_s=park["build_s"], verified=bool(ok))
+
+
+def case_table2(ctx: Context) -> dict:
+    from scipy.sparse.csgraph import dijkstra
+
+    from .kernels import all_pairs_metrics
+
+    park = ctx.park()
+    g, cm = park["graph"], park["costmap"]
+
+    def ours():
+        return all_pairs_metrics(g.indptr, g.indices, cm.delays, g.edge_length_m, cm.values, g.rowcol, 2)
+
+    res = ours()  # warm-up (and compile)
+    st = measure(ours, repeats=3 if ctx.quick else 5, warmup=0)
+    M = g.to_csr_matrix(cm.delays)
+    sp = measure(lambda: dijkstra(M, return_predecessors=True), repeats=3, warmup=1)
+    dist = dijkstra(M)
+    okm = res["hops"] >= 0
+    ok = bool(np.array_equal(res["delay"][okm], dist[okm].astype(np.int64)))
+    notes = [park["source"], f"{res['pairs']} ordered pairs at grid distance >= 2, causal readout",
+             f"mean length {res['mean_length_m']:.2f} m, mean normalized cost {res['mean_normalized_cost']:.2f}",
+             "ours: batch of full waves (parallel over sources) + trace + metrics in one numba kernel",
+             "peer (context only): scipy all-pairs dijkstra with predecessors, no paths or metrics"]
+    return _result("Table II", st, {"scipy dijkstra all-pairs": sp.median}, None, "<= 1 s end to end",
+                   bool(ok and st.median <= 1.0), notes, build_s=park["build_s"], verified=ok, pairs=res["pairs"],
+                   mean_length_m=res["mean_length_m"], mean_normalized_cost=res["mean_normalized_cost"])
+
+
