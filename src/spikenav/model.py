@@ -7,7 +7,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from .errors import QueryError
+from .errors import QueryError, SpikenavError
 from .graph import GraphError, WaypointGraph
 from .layers import STANDARD_LAYERS, CostLayers, CostMap
 from .planners.base import PlanResult, make_planner
@@ -37,6 +37,8 @@ class Model:
         self.meta = dict(meta or {})
         self._costmaps: dict = {}
         self._planners: dict = {}
+        self._fast: dict = {}  # (layers, delay_resolution) -> swp.fastplan.FastPlan (default SWP plan)
+        self._fast_default = None  # the same for layers=None, delay_resolution=1
 
     def __repr__(self) -> str:
         return f"Model({self.graph!r}, layers={list(self.layers.names)})"
@@ -136,6 +138,16 @@ class Model:
         QueryError
             If the start is the goal.
         """
+        if planner == "swp" and backend == "engine" and readout == "causal" and not options:
+            # the default SWP plan: one compiled call (swp.fastplan), prepared once per cost map
+            fp = self._fast_default
+            if fp is not None and layers is None and delay_resolution == 1:
+                res = fp.plan(self, start, goal)
+                if res:
+                    return res
+            res = self._plan_fast(start, goal, layers, delay_resolution)
+            if res is not None:
+                return res
         from .planners.base import PlannerError
         from .swp import backends
 
@@ -153,6 +165,39 @@ class Model:
         if planner == "swp":
             options = {"readout": readout, **options}
         return self.planner(planner, layers, delay_resolution, **options).plan(s, g)
+
+    def _plan_fast(self, start, goal, layers, delay_resolution) -> PlanResult | None:
+        """The default SWP plan as one compiled call (:mod:`spikenav.swp.fastplan`); None: use
+        the general path (unusual arguments, or an error to report)."""
+        default = layers is None and delay_resolution == 1
+        if default:
+            fp = self._fast_default
+        else:
+            try:
+                key = (layers if layers is None or isinstance(layers, str) else tuple(layers), int(delay_resolution))
+                hash(key)
+            except (TypeError, ValueError):
+                return None
+            fp = self._fast.get(key)
+        res = fp.plan(self, start, goal) if fp is not None else False
+        if res is not False:
+            return res
+        try:  # first plan, or the model changed: prepare the plan for the current layers
+            from .swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
+
+            if not 2 <= self.graph.n_nodes < FAST_PLAN_MAX_NODES:
+                return None
+            fp = FastPlan(self, self.costmap(layers, delay_resolution))
+        except SpikenavError:  # bad layers or resolution: the general path reports it
+            return None
+        if default:
+            self._fast_default = fp
+        else:
+            if len(self._fast) > 32:
+                self._fast.clear()
+            self._fast[key] = fp
+        res = fp.plan(self, start, goal)
+        return res if res is not False else None
 
     # ------------------------------------------------------------------ construction
     @classmethod

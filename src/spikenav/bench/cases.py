@@ -50,6 +50,8 @@ class Context:
     def park(self) -> dict:
         """The park map (authors' fixed_wgts.pkl, or a generated 17x17 map) and its query pairs."""
         if self._park is None:
+            from .cases_park import _load_park
+
             self._park = _load_park(self.seed)
         return self._park
 
@@ -70,134 +72,6 @@ def _result(name, ours, peers, main_peer, target, met, notes, **extra) -> dict:
 def skipped(name: str, target: str, reason: str) -> dict:
     return {"name": name, "ours_s": None, "peers": {}, "ratio": None, "target": target, "met": None,
             "skipped": reason, "notes": [reason], "repeats": 0}
-
-
-# ============================================================================ park map
-def _load_park(seed: int) -> dict:
-    from ..model import Model
-
-    t0 = time.perf_counter()
-    pkl = shared_dir() / "data" / "aldrich" / "fixed_wgts.pkl"
-    if pkl.exists():
-        from .. import import_legacy
-
-        model = import_legacy(pkl)
-        source = f"authors' map {pkl.name} (layers current,obstacle,slope,blocked)"
-    else:
-        from ..graph import WaypointGraph
-        from ..layers import STANDARD_LAYERS, CostLayers
-
-        rng = np.random.default_rng(seed)
-        g = WaypointGraph.grid(17, 17, 5.0)
-        layers = CostLayers(g.n_edges, STANDARD_LAYERS)
-        layers.values[:] = rng.uniform(1.0, 10.0, size=layers.values.shape)
-        model = Model(g, layers)
-        source = f"generated 17x17 map with random costs ({pkl} not found)"
-    cm = model.costmap(None)
-    g = model.graph
-    rng = np.random.default_rng(seed)
-    a = rng.integers(0, g.n_nodes, 4000)
-    b = rng.integers(0, g.n_nodes, 4000)
-    keep = g.grid_distance(a, b) >= 2
-    pairs = [(int(x), int(y)) for x, y in zip(a[keep], b[keep])][:1000]
-    return {"model": model, "graph": g, "costmap": cm, "pairs": pairs, "source": source,
-            "build_s": time.perf_counter() - t0}
-
-
-def case_park_query(ctx: Context) -> dict:
-    from scipy.sparse.csgraph import dijkstra
-
-    from ..swp import engine
-
-    park = ctx.park()
-    g, cm, pairs = park["graph"], park["costmap"], park["pairs"]
-    pairs = pairs[:200] if ctx.quick else pairs
-    (pq, build_s) = timed(lambda: engine.PathQuery(g.indptr, g.indices, cm.delays, g.edge_length_m))
-    M = g.to_csr_matrix(cm.delays)
-
-    def ours():
-        for s, t in pairs:
-            pq(s, t)
-
-    def scipy_peer():
-        for s, t in pairs:
-            dijkstra(M, indices=s)
-
-    reps = 3 if ctx.quick else 9
-    st = measure(ours, repeats=reps, warmup=1, per=len(pairs))
-    sp = measure(scipy_peer, repeats=reps, warmup=1, per=len(pairs))
-    planner = park["model"].planner("swp")
-    pn = measure(lambda: [planner.plan_nodes(s, t) for s, t in pairs], repeats=3, warmup=1, per=len(pairs))
-    # correctness: same least delay as scipy, same path as the planner
-    ok = True
-    for s, t in pairs[:200]:
-        path = pq(s, t)
-        d = dijkstra(M, indices=s)[t]
-        e = g.path_edges(path)
-        ok &= int(cm.delays[e].sum()) == int(d) and path[0] == s and path[-1] == t
-        ok &= np.array_equal(path, planner.plan_nodes(s, t))
-    ratio = st.median / sp.median
-    met = bool(ok and st.median <= 10e-6 and ratio <= 0.25)
-    notes = [park["source"], f"{len(pairs)} random pairs at grid distance >= 2",
-             "ours: engine.PathQuery(s, g) = one compiled call (event wave + causal trace), path array returned",
-             "peer: scipy.sparse.csgraph.dijkstra(M, indices=s) on the same integer delays",
-             f"SWPPlanner.plan_nodes (PathQuery under the hood): {pn.median * 1e6:.1f} us"]
-    if not ok:
-        notes.append("MISMATCH between our paths and the optimum")
-    return _result("park query", st, {"scipy dijkstra": sp.median}, "scipy dijkstra",
-                   "median <= 10 us and <= 0.25x scipy dijkstra", met, notes, build_s=build_s + park["build_s"],
-                   verified=bool(ok), plan_nodes_s=pn.median)
-
-
-def case_park_reference(ctx: Context) -> dict:
-    from scipy.sparse.csgraph import dijkstra
-
-    from ..swp import dynamics
-
-    park = ctx.park()
-    g, cm = park["graph"], park["costmap"]
-    pairs = park["pairs"][: 20 if ctx.quick else 100]
-    ip, ind, dl = g.indptr, g.indices, np.ascontiguousarray(cm.delays, np.int64)
-
-    def ours():
-        for s, t in pairs:
-            dynamics.simulate(ip, ind, dl, s, t)
-
-    st = measure(ours, repeats=3 if ctx.quick else 5, warmup=1, per=len(pairs))
-    M = g.to_csr_matrix(cm.delays)
-    ok = all(dynamics.simulate(ip, ind, dl, s, t).first_spike[t] == dijkstra(M, indices=s)[t] for s, t in pairs[:50])
-    notes = [park["source"], "literal time-stepped Eqs. 1-4 (swp.dynamics.simulate), goal first-spike ends the run",
-             "the authors' released code: about 9 ms per query here (not run)"]
-    return _result("park reference", st, {}, None, "median <= 1 ms", bool(ok and st.median <= 1e-3), notes,
-                   build_s=park["build_s"], verified=bool(ok))
-
-
-def case_table2(ctx: Context) -> dict:
-    from scipy.sparse.csgraph import dijkstra
-
-    from .kernels import all_pairs_metrics
-
-    park = ctx.park()
-    g, cm = park["graph"], park["costmap"]
-
-    def ours():
-        return all_pairs_metrics(g.indptr, g.indices, cm.delays, g.edge_length_m, cm.values, g.rowcol, 2)
-
-    res = ours()  # warm-up (and compile)
-    st = measure(ours, repeats=3 if ctx.quick else 5, warmup=0)
-    M = g.to_csr_matrix(cm.delays)
-    sp = measure(lambda: dijkstra(M, return_predecessors=True), repeats=3, warmup=1)
-    dist = dijkstra(M)
-    okm = res["hops"] >= 0
-    ok = bool(np.array_equal(res["delay"][okm], dist[okm].astype(np.int64)))
-    notes = [park["source"], f"{res['pairs']} ordered pairs at grid distance >= 2, causal readout",
-             f"mean length {res['mean_length_m']:.2f} m, mean normalized cost {res['mean_normalized_cost']:.2f}",
-             "ours: batch of full waves (parallel over sources) + trace + metrics in one numba kernel",
-             "peer (context only): scipy all-pairs dijkstra with predecessors, no paths or metrics",
-             "the authors' released code: about 8 minutes (not run)"]
-    return _result("Table II", st, {"scipy dijkstra all-pairs": sp.median}, None, "<= 1 s end to end",
-                   bool(ok and st.median <= 1.0), notes, build_s=park["build_s"], verified=ok, pairs=res["pairs"],
-                   mean_length_m=res["mean_length_m"], mean_normalized_cost=res["mean_normalized_cost"])
 
 
 # ============================================================================ big grid
@@ -494,3 +368,7 @@ def case_training(ctx: Context) -> dict:
     if n != 350:
         notes.append("--quick: fewer trials, target not assessed")
     return _result("training", st, {}, None, target, met, notes, trials=n)
+
+
+# The park cases live in their own module; re-exported here, where the runner finds every case.
+from .cases_park import _load_park, case_park_query, case_park_reference, case_plan_command, case_table2  # noqa: E402,F401

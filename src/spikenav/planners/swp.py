@@ -89,7 +89,9 @@ class SWPPlanner:
             ws = self._ws
             return ws.t_first, goal_time, spikes, ws.parent
         table = dynamics.simulate(self._indptr, self._indices, self._delays, start, goal, beta=self.beta)
-        return table.first_spike, table.goal_time, table.n_spikes, None
+        # spikes = first spikes on every engine; re-fires are PlanResult.refires (paper's beta)
+        first = int(np.count_nonzero((table.first_spike >= 0) & (table.first_spike <= table.goal_time)))
+        return table.first_spike, table.goal_time, first, None
 
     def plan_nodes(self, start: int, goal: int) -> np.ndarray:
         """Node path only (the fast path used by batch evaluation and benchmarks)."""

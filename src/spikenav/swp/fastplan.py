@@ -1,0 +1,192 @@
+"""One public SWP plan as one compiled call: staleness check, wave, causal trace and scores.
+
+:meth:`spikenav.model.Model.plan` with the default SWP (causal readout, event engine) goes
+through a :class:`FastPlan` built once per (layers, delay resolution) and cached on the model.
+Everything that depends only on the model is prepared here once: the packed synapses and work
+space of a :class:`~spikenav.swp.engine.PathQuery`, the cost map's delays and float values, edge
+lengths, the cells of the nodes. A call then makes one compiled call that
+
+1. checks that the model's layer values are still those the plan was built from (the layers are
+   mutated in place by learning, so the check compares the used rows with a snapshot; any
+   change makes the call return "stale" and the model rebuilds the plan);
+2. runs the wave until the goal fires and traces the causal path (the engine's own kernels);
+3. sums the path's delays, float costs and lengths, and counts the wave's first spikes.
+
+Synaptic events and re-fires are counted from the first-spike times when first read
+(:class:`~spikenav.planners.base.PlanResult`), so a plan that does not read them does not pay.
+
+The result is the same :class:`~spikenav.planners.base.PlanResult` as the planner's
+(``SWPPlanner.plan``); the tests compare them field by field.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from ..planners.base import PlanResult
+from .engine import PathQuery
+from .wave_kernels import _plan
+
+STALE = -2
+#: The fast path is for small maps, where per-call overheads are what a plan costs. From this
+#: size on, Model.plan goes through the SWP planner, which picks its engine for the map (the
+#: grid-native engine on large grid maps) and whose per-call overheads no longer matter.
+FAST_PLAN_MAX_NODES = 4096
+
+
+@njit(cache=True, nogil=True)
+def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent, length, pool, link, tail, out,
+          ed, ef, layer_bits, rows, snapshot, res):
+    """Returns the path's node count (0: no path, -1: queue too small, STALE: layers changed).
+
+    ``ed`` is (2, m) int: each edge's target and delay; ``ef`` (2, m) float: its cost-map value
+    and length. ``res`` <- (delay cost, normalized cost, length m, goal time, first spikes).
+    """
+    # the layer rows this cost map was built from, bit for bit (an OR of XORs vectorises)
+    acc = np.int64(0)
+    for a in range(rows.shape[0]):
+        row = layer_bits[rows[a]]
+        sn = snapshot[a]
+        for e in range(row.shape[0]):
+            acc |= row[e] ^ sn[e]
+    if acc != 0:
+        return STALE
+    k = _plan(indptr, syn, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out)
+    if k <= 0:
+        return k
+    dsum = 0
+    csum = 0.0
+    lsum = 0.0
+    for i in range(k - 1):
+        u = out[i]
+        v = out[i + 1]
+        lo = indptr[u]
+        hi = indptr[u + 1]
+        while lo < hi:  # CSR rows are sorted: binary search for u -> v
+            mid = (lo + hi) >> 1
+            if ed[0, mid] < v:
+                lo = mid + 1
+            else:
+                hi = mid
+        dsum += ed[1, lo]
+        csum += ef[0, lo]
+        lsum += ef[1, lo]
+    T = t_first[goal]
+    spikes = 0
+    for i in range(t_first.shape[0]):
+        if 0 <= t_first[i] <= T:
+            spikes += 1
+    res[0] = dsum
+    res[1] = csum
+    res[2] = lsum
+    res[3] = T
+    res[4] = spikes
+    return k
+
+
+class FastPlan:
+    """The prepared default SWP plan of a model for one cost map (see the module docstring).
+
+    Parameters
+    ----------
+    model : Model
+    costmap : CostMap
+        ``model.costmap(layers, delay_resolution)``.
+    """
+
+    def __init__(self, model, costmap):
+        g = model.graph
+        self.model_layers = model.layers
+        self.source_values = model.layers.values
+        self.graph = g
+        self.costmap = costmap
+        self.rows = np.array([model.layers.index(n) for n in costmap.layers], np.int64)
+        self.snapshot = np.ascontiguousarray(self.source_values[self.rows]).view(np.int64)
+        self._bits = self.source_values.view(np.int64)  # the live values, seen as bits
+        dl = np.ascontiguousarray(costmap.delays, np.int64)
+        self.pq = PathQuery(g.indptr, g.indices, dl, g.edge_length_m)
+        self.cells = [tuple(int(v) for v in rc) for rc in g.rowcol]
+        self.index = {c: i for i, c in enumerate(self.cells)}
+        self.index.update((i, i) for i in range(len(self.cells)))  # node ids look up as themselves
+        self._cell = self.cells.__getitem__
+        self.n = g.n_nodes
+        self._res = np.zeros(5)
+        ind = np.ascontiguousarray(g.indices, np.int64)
+        self._ed = np.ascontiguousarray(np.stack([ind, dl]))
+        self._ef = np.ascontiguousarray(np.stack([np.asarray(costmap.values, np.float64),
+                                                  np.asarray(g.edge_length_m, np.float64)]))
+        self._tail = (ind, dl)
+        self.refire_csr = (self.pq.indptr, self._tail[0], self._tail[1])
+        from .dynamics import DEFAULT_BETA
+
+        self.beta = DEFAULT_BETA
+        self._bind()
+
+    def _bind(self):
+        ws = self.pq.workspace
+        # t_first is not in here: each call writes the first-spike times into a new array, the result's
+        self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, self._ed, self._ef, self._bits, self.rows,
+                      self.snapshot, self._res)
+        self._path = ws.path
+        # Compile (or load) the kernel for these argument types with a trivial query, then call its
+        # entry point directly: it skips numba's type dispatch, and every array here keeps its dtype
+        # and layout until _bind runs again.
+        from numba import typeof
+
+        args = (0, 0, np.empty(self.n, np.int64), *self._rest)
+        _fast(*args)
+        cres = _fast.overloads.get(tuple(typeof(a) for a in args))
+        self._call = cres.entry_point if cres is not None else _fast
+
+    def plan(self, model, start, goal):
+        """The :class:`PlanResult` of ``start -> goal``; ``None``: not for the fast path (the general
+        path then plans or reports the error); ``False``: the model changed, build a new plan."""
+        layers = model.layers
+        if layers._values is not self.source_values or layers is not self.model_layers:
+            return False
+        s = self.index.get(start)  # (row, col) cells and node ids alike
+        g = self.index.get(goal)
+        if s is None or g is None or s == g or type(start) in _NOT_IDS or type(goal) in _NOT_IDS:
+            return None  # (True == 1 and 5.0 == 5 as dict keys: the general path refuses them)
+        first = _empty(self.n, _i64)
+        k = self._call(s, g, first, *self._rest)
+        if k < 1:
+            return self._unusual(k, s, g, first)
+        nodes = self._path[:k].tolist()
+        d, c, length, T, spikes = self._res.tolist()
+        r = _new(PlanResult)
+        # fields left out take their class defaults (edge_relaxations 0, _refires None); path and
+        # synaptic_events are made on first read (PlanResult's properties)
+        r.__dict__ = {"nodes": nodes, "_cells": self.cells, "delay_cost": int(d), "normalized_cost": c,
+                      "length_m": length, "planner": "swp", "spikes": int(spikes), "steps": int(T),
+                      "first_spike": first, "_refire_args": (*self.refire_csr, s, int(T), self.beta)}
+        return r
+
+    def _unusual(self, k, s, g, first):
+        while k == -1:  # the queue's block pool was too small: enlarge it and run again
+            self.pq._grow()
+            self._bind()
+            k = self._call(s, g, first, *self._rest)
+        if k == STALE:
+            return False
+        if k == 0:
+            from ..errors import NoPathError
+
+            raise NoPathError(f"no path from {self.cells[s]} to {self.cells[g]}")
+        return self._result(s, first, k)
+
+    def _result(self, s, first, k):
+        nodes = self._path[:k].tolist()
+        d, c, length, T, spikes = self._res.tolist()
+        r = _new(PlanResult)
+        r.__dict__ = {"nodes": nodes, "_cells": self.cells, "delay_cost": int(d), "normalized_cost": c,
+                      "length_m": length, "planner": "swp", "spikes": int(spikes), "steps": int(T),
+                      "first_spike": first, "_refire_args": (*self.refire_csr, s, int(T), self.beta)}
+        return r
+
+
+_new = object.__new__
+_NOT_IDS = frozenset((bool, float))
+_empty = np.empty
+_i64 = np.int64
