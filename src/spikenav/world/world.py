@@ -673,6 +673,8 @@ def _visit(node: int, from_node: int, out: np.ndarray, dt: float) -> WaypointVis
 
 #: Registered world names -> default config factories.
 WORLDS = {"park": WorldConfig}
+#: Worlds built by their own function, ``"module:function"`` called as ``f(seed=, faults=, **overrides)``.
+WORLD_BUILDERS = {"aldrich": "spikenav.world.aldrich_world:make_aldrich"}
 
 
 def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = None, **overrides) -> World:
@@ -698,10 +700,15 @@ def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = 
     WorldConfigError
         Unknown world, unknown field or a bad value.
     """
-    if name not in WORLDS:
-        raise WorldConfigError(f"unknown world {name!r}; known: {', '.join(sorted(WORLDS))}")
+    if name not in WORLDS and name not in WORLD_BUILDERS:
+        raise WorldConfigError(f"unknown world {name!r}; known: {', '.join(sorted({*WORLDS, *WORLD_BUILDERS}))}")
     try:
         seed = int(seed)
     except (TypeError, ValueError):
         raise WorldConfigError(f"seed must be an integer, got {seed!r}") from None
+    if name in WORLD_BUILDERS:
+        import importlib
+
+        module, func = WORLD_BUILDERS[name].split(":")
+        return getattr(importlib.import_module(module), func)(seed=seed, faults=faults, **overrides)
     return World(WORLDS[name].from_overrides(**overrides), seed=seed, name=name, faults=faults)

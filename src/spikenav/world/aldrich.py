@@ -1,0 +1,307 @@
+"""The Aldrich Park twin: a park rebuilt from the authors' learned network (``fixed_wgts.pkl``).
+
+:func:`load_twin` returns a :class:`TwinSpec`, a plain data object that any world can consume
+(the kinematic :class:`~spikenav.world.aldrich_world.AldrichWorld` here, a physics world
+elsewhere). Everything in it is in the twin's local east/north frame (metres, ENU on WGS84 at
+the mean GPS position of the waypoints, as :func:`spikenav.import_legacy` builds it) and is
+fully determined by the network file (no randomness, no seed):
+
+``graph``
+    The 243 waypoints at their GPS positions and the released 1720 directed edges
+    (:class:`~spikenav.graph.WaypointGraph`; node and edge ids as in ``import_legacy``).
+``removed_cells``
+    The 46 ``(row, col)`` grid cells the authors removed (no waypoint there).
+``frame``
+    :class:`~spikenav.world.aldrich_fit.AffineFrame`, grid ``(row, col)`` <-> metres.
+``real``, ``driven``
+    The authors' learned layers per edge (``current``, ``obstacle``, ``slope``, ``blocked``)
+    and the edges the robot drove (a value that left the initial delay 1, see
+    :func:`~spikenav.world.aldrich_fit.driven_edges`).
+``target``
+    Per-edge target costs: the real value on driven edges; elsewhere the harmonic fill of the
+    node means over the waypoint graph (see ``docs/modelling.md``, "Aldrich twin").
+``height``
+    :class:`~spikenav.world.aldrich_fit.Heightfield`, ``height(x, y)`` in metres; its
+    ``heights`` array holds the fitted node heights on the grid plus a 2-cell margin.
+``cell_crr``
+    Rolling-resistance coefficient per waypoint cell (``cell_crr[i]`` for node ``i``; the
+    extra last entry is the removed cells' root surface). ``cell_id(x, y)`` gives the cell
+    under a point (nearest grid cell).
+``trees``, ``benches``
+    ``(n, 3)`` circles ``(x, y, radius)``: trees are seen by the LiDAR and block; benches
+    block but sit below the scan plane.
+``walkway``, ``n_pedestrians``
+    ``(q, 2)`` polyline (metres) the foot traffic walks along, and how many people.
+``bands``
+    The calibration band per measured layer, the readings of cost 1 and cost 10:
+    ``{"current": (A, A), "slope": (rad, rad), "obstacle": (0, fraction)}``. An edge of
+    target cost ``v`` is built to read ``lo + (v - 1) / 9 * (hi - lo)``; ``calibration()``
+    gives the band as :class:`~spikenav.layers.Calibration` (mean -/+ 2 sd).
+``fit``
+    How well the simulator reproduces the targets after fitting (Pearson r, rmse).
+
+Where the data is: :func:`spikenav.data.aldrich_dir` (``../shared/data/aldrich`` or the
+fetched-data cache); without it :class:`TwinDataError` says how to fetch it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import aldrich_fit as F
+from .config import WorldError
+
+#: The layers of the authors' map the twin reproduces (legacy indices 0, 1, 4, 5).
+TWIN_LAYERS = ("current", "obstacle", "slope", "blocked")
+#: The calibration band of the twin (the readings that map to costs 1 and 10): current (A)
+#: and slope (rad, mean |pitch| + |roll|). An edge of target cost ``v`` reads
+#: ``lo + (v - 1) / 9 * (hi - lo)`` (see ``docs/modelling.md``, "Aldrich twin").
+CURRENT_BAND = (1.3, 4.0)
+SLOPE_BAND = (math.radians(3.0), math.radians(21.0))
+#: Surface roughness (vibration sd, rad), current noise (A) and speed factor of every cell:
+#: one surface everywhere, as the paper found similar current on grass, dirt and pavement.
+CELL_ROUGH, CELL_INOISE, CELL_SPEEDF = 0.02, 0.07, 0.99
+#: The removed cells' surface (root structures), as in the synthetic park.
+ROOTS = (0.30, 0.060, 0.20, 0.05)
+#: Trees per unit of obstacle cost above 1 at a waypoint (at most MAX_TREES), and where.
+TREES_PER_COST, MAX_TREES, TREE_RING_M, TREE_RADIUS_M = 1.5, 4, 1.8, 0.25
+#: A bench on each waypoint whose blocked cost is at least this, of this radius.
+BENCH_BLOCKED, BENCH_RADIUS_M = 1.5, 0.75
+#: Foot traffic: people on the walkway through the most obstacle-laden waypoints.
+N_PEDESTRIANS = 2
+#: Fitting: Laplacian weight of the terrain, simulator correction rounds, resistance rounds.
+TERRAIN_SMOOTH, TERRAIN_ROUNDS, RESISTANCE_ROUNDS = 0.05, 2, 3
+
+
+class TwinDataError(WorldError):
+    """The twin was asked for without the authors' network (or the network is unusable)."""
+
+
+@dataclass
+class TwinSpec:
+    """The Aldrich Park twin as data (see the module docstring for every field)."""
+
+    network: str
+    sha256: str
+    graph: object
+    removed_cells: tuple
+    frame: F.AffineFrame
+    real: dict
+    driven: np.ndarray
+    target: dict
+    height: F.Heightfield
+    cell_crr: np.ndarray
+    node_at: np.ndarray
+    trees: np.ndarray
+    benches: np.ndarray
+    walkway: np.ndarray
+    n_pedestrians: int
+    bands: dict
+    fit: dict = field(default_factory=dict)
+
+    def cell_id(self, x, y) -> np.ndarray:
+        """Waypoint cell under east/north points (``len(graph)`` on a removed cell)."""
+        xy = np.stack(np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float)), axis=-1)
+        return F.cell_of(self.frame, self.node_at, xy, self.graph.n_nodes)
+
+    def surface_table(self) -> np.ndarray:
+        """(n_nodes + 1, 4) rows ``(crr, roughness, current noise, speed factor)`` per cell."""
+        n = self.graph.n_nodes
+        tab = np.empty((n + 1, 4))
+        tab[:n] = (0.0, CELL_ROUGH, CELL_INOISE, CELL_SPEEDF)
+        tab[:n, 0] = self.cell_crr[:n]
+        tab[n] = ROOTS
+        return np.ascontiguousarray(tab)
+
+    def calibration(self) -> dict:
+        """The twin's calibration: ``{"current", "obstacle", "slope"}`` -> Calibration whose
+        mean -/+ 2 sd are the band ends (costs 1 and 10)."""
+        from ..layers import Calibration
+
+        return {k: Calibration(mean=(lo + hi) / 2.0, sd=(hi - lo) / 4.0) for k, (lo, hi) in self.bands.items()}
+
+    def summary(self) -> dict:
+        """JSON-friendly counts and fit figures."""
+        return {"network": self.network, "sha256": self.sha256, "waypoints": int(self.graph.n_nodes),
+                "edges": int(self.graph.n_edges), "removed_cells": len(self.removed_cells),
+                "driven_edges": int(self.driven.sum()), "trees": int(len(self.trees)), "benches": int(len(self.benches)),
+                "pedestrians": int(self.n_pedestrians), "fit": dict(self.fit)}
+
+
+def network_path(path: str | Path | None = None) -> Path:
+    """The authors' ``fixed_wgts.pkl``: ``path`` or the one :func:`spikenav.data.aldrich_dir` finds.
+
+    Raises
+    ------
+    TwinDataError
+        No network file (with how to fetch it).
+    """
+    if path is not None:
+        p = Path(path)
+        if not p.is_file():
+            raise TwinDataError(f"the Aldrich twin network {p} does not exist")
+        return p
+    from ..data import aldrich_dir
+
+    d = aldrich_dir()
+    if d is None or not (Path(d) / "fixed_wgts.pkl").is_file():
+        raise TwinDataError("the Aldrich Park twin needs the authors' network fixed_wgts.pkl: "
+                            "run `spikenav data fetch` (or put the shared data beside the checkout)")
+    return Path(d) / "fixed_wgts.pkl"
+
+
+_CACHE: dict = {}
+
+
+def load_twin(path: str | Path | None = None) -> TwinSpec:
+    """The twin of the network at ``path`` (default: the authors' data), built once per process.
+
+    Raises
+    ------
+    TwinDataError
+        Missing data; :class:`~spikenav.errors.LegacyFormatError` for a malformed file.
+    """
+    p = network_path(path)
+    data = p.read_bytes()
+    key = hashlib.sha256(data).hexdigest()
+    if key not in _CACHE:
+        _CACHE.clear()
+        _CACHE[key] = build_twin(p, key)
+    return _CACHE[key]
+
+
+def band_reading(cost: np.ndarray, band: tuple[float, float]) -> np.ndarray:
+    """The raw reading that the calibration ``band`` (readings of costs 1 and 10) maps to ``cost``."""
+    lo, hi = band
+    return lo + (np.asarray(cost, float) - 1.0) / 9.0 * (hi - lo)
+
+
+def build_twin(path: Path, sha256: str = "") -> TwinSpec:
+    """Fit the twin to the network at ``path`` (a few seconds; use :func:`load_twin`)."""
+    from ..io.legacy import import_legacy
+    from .config import WorldConfig
+
+    model = import_legacy(path)
+    g = model.graph
+    missing = [name for name in TWIN_LAYERS if name not in model.layers]
+    if missing:
+        raise TwinDataError(f"{Path(path).name} has no {missing[0]!r} layer; the twin needs {', '.join(TWIN_LAYERS)}")
+    real = {name: np.asarray(model.layers[name], float).copy() for name in TWIN_LAYERS}
+    rows, cols = g.shape if g.shape is not None else (int(g.rowcol[:, 0].max()) + 1, int(g.rowcol[:, 1].max()) + 1)
+    node_at = np.full((rows, cols), -1, np.int64)
+    node_at[g.rowcol[:, 0], g.rowcol[:, 1]] = np.arange(g.n_nodes)
+    removed = tuple((int(r), int(c)) for r, c in zip(*np.nonzero(node_at < 0)))
+    frame = F.AffineFrame.fit(g.rowcol, g.xy)
+    src, dst = g.edge_src, g.edge_dst
+    driven = F.driven_edges(real)
+    # Targets: the real value where the robot drove, the harmonic fill of node means elsewhere.
+    target = {}
+    node_target = {}
+    for name in TWIN_LAYERS:
+        nm = F.node_means(dst, real[name], driven, g.n_nodes)
+        # Silent data: current and slope vary smoothly (harmonic fill); no evidence of an
+        # obstacle or a blockage means none (the minimum cost 1).
+        nm = F.harmonic_fill(src, dst, nm) if name in ("current", "slope") else np.where(np.isfinite(nm), nm, 1.0)
+        node_target[name] = nm
+        target[name] = np.where(driven, real[name], nm[dst])
+    cfg = WorldConfig()
+    reach, tilt = cfg.reach_m, cfg.imu_tilt_sd_rad
+    xs, xd = g.xy[src], g.xy[dst]
+
+    slope_t = band_reading(target["slope"], SLOPE_BAND)
+    current_t = band_reading(target["current"], CURRENT_BAND)
+    noise = math.hypot(CELL_ROUGH, tilt)
+    heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, slope_t, driven, noise, reach, smooth=TERRAIN_SMOOTH)
+    n = g.n_nodes
+    crr = np.full(n + 1, 0.1)
+    crr[n] = ROOTS[0]
+    spec = TwinSpec(network=Path(path).name, sha256=sha256, graph=g, removed_cells=removed, frame=frame, real=real,
+                    driven=driven, target=target, height=F.Heightfield(frame, heights), cell_crr=crr, node_at=node_at,
+                    trees=np.zeros((0, 3)), benches=np.zeros((0, 3)), walkway=g.xy[[0, 1]].copy(), n_pedestrians=0,
+                    bands={"current": CURRENT_BAND, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)})
+    fit = {"terrain_model_r": info["r"]}
+    # Correct the analytic slope model with the simulator: refit toward target + (target - simulated).
+    goal = slope_t.copy()
+    for _ in range(TERRAIN_ROUNDS):
+        sim = _simulate(spec)["slope"]
+        goal = goal + (slope_t - sim) * driven
+        heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, np.maximum(goal, 1e-3), driven, noise, reach,
+                                      smooth=TERRAIN_SMOOTH, init=spec.height.heights)
+        spec.height = F.Heightfield(frame, heights)
+    # Rolling resistance per cell, toward the current target (after the terrain is final).
+    W = F.leg_cell_fractions(frame, node_at, xs, xd, n, reach)
+    gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
+    for _ in range(RESISTANCE_ROUNDS):
+        sim = _simulate(spec)
+        spec.cell_crr = F.fit_resistance_step(W, sim["current"], current_t, driven, spec.cell_crr, gain, src, dst)
+    sim = _simulate(spec)
+    fit.update(_fit_figures(sim, slope_t, current_t, driven))
+    # Obstacles: trees where the obstacle layer is high, benches where the blocked layer is.
+    spec.trees = _place_trees(spec, node_target["obstacle"])
+    spec.benches = np.array([(g.xy[i, 0], g.xy[i, 1], BENCH_RADIUS_M) for i in range(n)
+                             if node_target["blocked"][i] >= BENCH_BLOCKED]).reshape(-1, 3)
+    spec.walkway = _walkway(g, node_target["obstacle"])
+    spec.n_pedestrians = N_PEDESTRIANS
+    # The obstacle band: the fraction of ticks with an obstacle in view that reads cost 10,
+    # fitted (least squares through cost 1 at no obstacle) to the node means of the layer.
+    f = F.node_means(dst, _simulate(spec, bare=False)["obstacle"], driven, n)
+    c = F.node_means(dst, target["obstacle"], driven, n) - 1.0
+    ok = np.isfinite(f) & np.isfinite(c)
+    scale = float(np.dot(f[ok], c[ok]) / max(np.dot(f[ok], f[ok]), 1e-12))  # cost - 1 per unit fraction
+    spec.bands["obstacle"] = (0.0, 9.0 / scale if scale > 0 else 0.5)
+    fit["obstacle_node_r"] = float(np.corrcoef(f[ok], c[ok])[0, 1])
+    spec.fit = fit
+    return spec
+
+
+def _fit_figures(sim: dict, slope_t, current_t, driven) -> dict:
+    out = {}
+    for name, t in (("slope", slope_t), ("current", current_t)):
+        s = sim[name][driven]
+        out[f"{name}_r"] = float(np.corrcoef(s, t[driven])[0, 1])
+        out[f"{name}_rmse"] = float(np.sqrt(np.mean((s - t[driven]) ** 2)))
+    return out
+
+
+def _simulate(spec: TwinSpec, bare: bool = True) -> dict:
+    """Per-edge raw readings of the twin without people (``bare``: nor trees and benches)."""
+    from .aldrich_world import AldrichWorld, twin_config
+
+    world = AldrichWorld(spec, twin_config(spec, n_pedestrians=0, truth_repeats=1), seed=0, bare=bare)
+    return world.truth_raw()
+
+
+def _place_trees(spec: TwinSpec, obstacle_node: np.ndarray) -> np.ndarray:
+    """Up to MAX_TREES trees on a ring around each waypoint, between the edge directions."""
+    g, frame = spec.graph, spec.frame
+    trees = []
+    for i in range(g.n_nodes):
+        k = int(min(MAX_TREES, round((obstacle_node[i] - 1.0) * TREES_PER_COST)))
+        for m in range(k):
+            ang = math.radians((22.5, 202.5, 112.5, 292.5)[m])
+            d = frame.L @ np.array([-math.sin(ang), math.cos(ang)])  # grid direction -> metres
+            p = g.xy[i] + TREE_RING_M * d / np.linalg.norm(d)
+            trees.append((p[0], p[1], TREE_RADIUS_M))
+    return np.asarray(trees, float).reshape(-1, 3)
+
+
+def _walkway(g, obstacle_node: np.ndarray) -> np.ndarray:
+    """The least-cost route (length x (11 - obstacle cost)) between the two farthest of the
+    ten most obstacle-laden waypoints: where people walk."""
+    from scipy.sparse.csgraph import dijkstra
+
+    top = np.argsort(-obstacle_node, kind="stable")[:10]
+    d = np.linalg.norm(g.xy[top][:, None] - g.xy[top][None], axis=-1)
+    a, b = np.unravel_index(np.argmax(d), d.shape)
+    s, t = int(top[a]), int(top[b])
+    w = g.edge_length_m * (11.0 - np.clip(obstacle_node[g.edge_dst], 1, 10))
+    _, pred = dijkstra(g.to_csr_matrix(w), indices=s, return_predecessors=True)
+    path = [t]
+    while path[-1] != s and pred[path[-1]] >= 0:
+        path.append(int(pred[path[-1]]))
+    return np.ascontiguousarray(g.xy[path[::-1]], dtype=np.float64)

@@ -1,0 +1,142 @@
+"""``--world aldrich``: the kinematic park simulator on the Aldrich Park twin.
+
+The same robot, sensors, controller and kernels as the synthetic park
+(:class:`~spikenav.world.world.World`); only the park differs: waypoints, terrain, surfaces,
+obstacles and foot traffic come from :class:`~spikenav.world.aldrich.TwinSpec`. Each waypoint
+cell is its own surface (its fitted rolling resistance), so the simulator's surface table has
+one row per waypoint plus the removed cells' roots.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import kernels as K
+from .aldrich import TwinSpec, load_twin
+from .config import WorldConfig, WorldConfigError
+from .faults import SensorFaults
+from .terrain import Layout
+from .world import World
+
+#: Raster of the simulator's height and surface maps (metres) and its margin around the park.
+RASTER_M, RASTER_MARGIN_M = 0.5, 10.0
+
+
+def twin_config(spec: TwinSpec, **overrides) -> WorldConfig:
+    """The :class:`WorldConfig` of the twin: the robot as in the park, the grid from the data.
+
+    ``root_zones`` are the 46 removed cells (one 1 x 1 zone each), ``road`` the walkway in
+    grid coordinates; the terrain and layout fields of the synthetic park are unused.
+    """
+    g, frame = spec.graph, spec.frame
+    rows, cols = spec.node_at.shape
+    walk_rc = frame.to_rc(spec.walkway)
+    base = dict(rows=int(rows), cols=int(cols), spacing_m=round(frame.spacing_m, 6),
+                origin=tuple(round(float(v), 9) for v in g.origin), rotation_deg=round(frame.rotation_deg, 6),
+                root_zones=tuple((r, r, c, c) for r, c in spec.removed_cells),
+                road=tuple((round(float(a), 6), round(float(b), 6)) for a, b in walk_rc),
+                n_pedestrians=int(spec.n_pedestrians), tree_rows=(), n_extra_trees=0, benches=())
+    base.update(overrides)
+    return WorldConfig.from_overrides(**base)
+
+
+def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False) -> Layout:
+    """Height and surface rasters, trees, benches and walkway of the twin for the kernels."""
+    xy = spec.graph.xy
+    x0, y0 = xy.min(0) - RASTER_MARGIN_M
+    x1, y1 = xy.max(0) + RASTER_MARGIN_M
+    xs = x0 + RASTER_M * np.arange(int(math.ceil((x1 - x0) / RASTER_M)) + 1)
+    ys = y0 + RASTER_M * np.arange(int(math.ceil((y1 - y0) / RASTER_M)) + 1)
+    gx, gy = np.meshgrid(xs, ys)
+    heights = np.ascontiguousarray(spec.height(gx, gy), dtype=np.float64)
+    surface = np.ascontiguousarray(spec.cell_id(gx, gy).astype(np.uint8))
+    road = np.ascontiguousarray(spec.walkway, dtype=np.float64)
+    if len(road) < 2:
+        road = np.ascontiguousarray(np.vstack([xy[0], xy[0] + 1.0]))
+    road_cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(road, axis=0), axis=1))])
+    trees = np.zeros((0, 3)) if bare else np.ascontiguousarray(spec.trees, dtype=np.float64).reshape(-1, 3)
+    benches = np.zeros((0, 3)) if bare else np.ascontiguousarray(spec.benches, dtype=np.float64).reshape(-1, 3)
+    return Layout(heights, surface, np.array([x0, y0, 1.0 / RASTER_M]), trees, benches, road, road_cum)
+
+
+class AldrichWorld(World):
+    """The park simulator on the Aldrich Park twin (build it with ``make_world("aldrich")``).
+
+    Parameters
+    ----------
+    spec : TwinSpec
+    config : WorldConfig
+        From :func:`twin_config` (overrides such as ``n_pedestrians=0`` allowed).
+    seed : int
+        Seeds the sensor and motion noise (the park itself is fixed by the data).
+    name : str
+    faults : SensorFaults, optional
+    bare : bool
+        No trees and benches (used while fitting the terrain and resistance).
+    """
+
+    def __init__(self, spec: TwinSpec, config: WorldConfig, seed: int = 0, name: str = "aldrich",
+                 faults: SensorFaults | None = None, bare: bool = False):
+        if not isinstance(config, WorldConfig):
+            raise WorldConfigError(f"config must be a WorldConfig, got {type(config).__name__}")
+        self.set_faults(faults)
+        self.spec = spec
+        self.config = config
+        self.name = name
+        self.seed = int(seed)
+        self.rng = np.random.default_rng(self.seed)
+        self.frame = spec.frame
+        self.layout = twin_layout(spec, config, bare=bare)
+        self.graph = spec.graph
+        self._node_xy = np.ascontiguousarray(self.graph.xy, dtype=np.float64)
+        self._P = self._params()
+        self._surf = spec.surface_table()
+        self._st = np.zeros(K.N_STATE)
+        self._peds = np.zeros((int(config.n_pedestrians), 4))
+        self._pxy = np.zeros((int(config.n_pedestrians), 2))
+        self._hit = np.zeros(int(self._P[K.N_BEAMS]), np.int8)
+        self._obstacles: list[tuple[float, float, float, bool]] = []
+        self._closed_edges: set[tuple[int, int]] = set()
+        self._closed_nodes: set[int] = set()
+        self._scenario_version = 0
+        self._truth_cache: dict = {}
+        self._calibration = None
+        self._rebuild_scenario()
+        self.robot_node = -1
+        self.reset()
+
+    def calibrate(self, n_drives: int = 40, rng: np.random.Generator | None = None,
+                  steps: tuple[int, int] = (3, 5)) -> dict:
+        """Drive the calibration routes as the park does, then use the twin's band.
+
+        The drives happen (they advance the clock and the generator exactly as in
+        :meth:`World.calibrate`), but the band is the twin's (:meth:`TwinSpec.calibration`):
+        the one the authors' calibration gave, which their learned map is on. A band refitted
+        to random drives through the whole twin would centre every layer on cost 5.5, while the
+        authors' costs sit near the bottom of their band (see ``docs/modelling.md``).
+        """
+        super().calibrate(n_drives=n_drives, rng=rng, steps=steps)
+        self._calibration = self.spec.calibration()
+        return dict(self._calibration)
+
+    def surface(self, x: float, y: float) -> str:
+        """``"cell R,C"`` of the waypoint cell under a point, or ``"roots"`` on a removed cell."""
+        k = int(self.spec.cell_id(float(x), float(y)))
+        if k >= self.graph.n_nodes:
+            return "roots"
+        r, c = self.graph.rowcol[k]
+        return f"cell {r},{c}"
+
+
+def make_aldrich(seed: int = 0, faults: SensorFaults | None = None, network=None, **overrides) -> AldrichWorld:
+    """The Aldrich Park twin world (``network``: a network pickle instead of the authors' data).
+
+    Raises
+    ------
+    TwinDataError
+        The authors' data is not here (the message says how to fetch it).
+    """
+    spec = load_twin(network)
+    return AldrichWorld(spec, twin_config(spec, **overrides), seed=seed, name="aldrich", faults=faults)
