@@ -26,6 +26,10 @@ def register(sub) -> None:
                    help="comma-separated planners (default swp,astar,rrtstar,naive,dijkstra,dstar_lite; "
                         "exhaustive: swp,dijkstra,naive)")
     p.add_argument("--min-grid-distance", type=int_in_range(1, 10**6), default=2, help="minimum Chebyshev distance of a pair (default 2)")
+    p.add_argument("--readout", choices=("causal", "legacy"), default="causal",
+                   help="causal (default): the SWP's least-delay trace-back and naive = the shortest route; legacy: "
+                        "the released code as reproduce table2 runs it, the SWP's earliest-neighbour trace-back and "
+                        "naive = the released A* on the untrained map")
     p.add_argument("--scheduler", default=None,
                    help="exhaustive evaluation split by source nodes: serial (in-process), local (a LocalCluster) "
                         "or a Dask scheduler address such as tcp://host:8786")
@@ -57,7 +61,8 @@ def run_evaluate(args) -> int:
     if unknown:
         raise PlannerError(f"unknown planner {unknown[0]!r}; choose from {', '.join(available())}")
     model = load(args.model)
-    res = {k: _strip(v) for k, v in table2_for(model, planners, args.min_grid_distance).items() if not k.startswith("_")}
+    res = {k: _strip(v) for k, v in table2_for(model, _with_readout(planners, args.readout), args.min_grid_distance).items()
+           if not k.startswith("_")}
     if args.json:
         print_json(res)
     else:
@@ -66,6 +71,23 @@ def run_evaluate(args) -> int:
         console().print(planner_table(f"Table II on {args.model}", res,
                                       [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"), ("p_value", "p vs SWP")]))
     return 0
+
+
+def _with_readout(planners, readout: str) -> list:
+    """Planner specs for ``evaluate_pairs``: with ``legacy``, the SWP uses the released trace-back
+    and ``naive`` is the paper's Naive (the released A* on the untrained map), as in
+    ``reproduce table2``; with ``causal`` the planners run with their defaults."""
+    if readout != "legacy":
+        return list(planners)
+    specs = []
+    for name in planners:
+        if name == "swp":
+            specs.append(("swp", {"readout": "legacy"}))
+        elif name == "naive":
+            specs.append(("naive", {"legacy": True}))
+        else:
+            specs.append(name)
+    return specs
 
 
 def run_exhaustive(args) -> int:
@@ -78,6 +100,11 @@ def run_exhaustive(args) -> int:
     from ..sweep.scheduler import check_scheduler, open_client
     from .progress import progress_bar
 
+    if getattr(args, "readout", "causal") == "legacy":
+        from ..errors import QueryError
+
+        raise QueryError("--readout legacy needs the pair-by-pair evaluation (drop --scheduler/--grid): the "
+                         "exhaustive evaluation reads every path from the shortest-path tree")
     scheduler = check_scheduler(args.scheduler or "serial", args.workers)
     planners = check_planners(TREE_PLANNERS if not args.planners else
                               [s.strip() for s in args.planners.split(",") if s.strip()])

@@ -61,17 +61,17 @@ TWIN_LAYERS = ("current", "obstacle", "slope", "blocked")
 #: The calibration band of the twin (the readings that map to costs 1 and 10): current (A)
 #: and slope (rad, mean |pitch| + |roll|). An edge of target cost ``v`` reads
 #: ``lo + (v - 1) / 9 * (hi - lo)`` (see ``docs/modelling.md``, "Aldrich twin").
-CURRENT_BAND = (1.3, 4.0)
-SLOPE_BAND = (math.radians(3.0), math.radians(21.0))
+CURRENT_BAND = (0.9, 6.3)
+SLOPE_BAND = (math.radians(1.0), math.radians(10.0))
 #: Surface roughness (vibration sd, rad), current noise (A) and speed factor of every cell:
 #: one surface everywhere, as the paper found similar current on grass, dirt and pavement.
-CELL_ROUGH, CELL_INOISE, CELL_SPEEDF = 0.02, 0.07, 0.99
+CELL_ROUGH, CELL_INOISE, CELL_SPEEDF = 0.008, 0.07, 0.99
 #: The removed cells' surface (root structures), as in the synthetic park.
 ROOTS = (0.30, 0.060, 0.20, 0.05)
 #: Trees per unit of obstacle cost above 1 at a waypoint (at most MAX_TREES), and where.
-TREES_PER_COST, MAX_TREES, TREE_RING_M, TREE_RADIUS_M = 1.5, 4, 1.8, 0.25
+TREES_PER_COST, MAX_TREES, TREE_RING_M, TREE_RADIUS_M = 1.5, 3, 1.8, 0.25
 #: A bench on each waypoint whose blocked cost is at least this, of this radius.
-BENCH_BLOCKED, BENCH_RADIUS_M = 1.5, 0.75
+BENCH_BLOCKED, BENCH_RADIUS_M = 1.5, 0.45
 #: Foot traffic: people on the walkway through the most obstacle-laden waypoints.
 N_PEDESTRIANS = 2
 #: Fitting: Laplacian weight of the terrain, simulator correction rounds, resistance rounds.
@@ -233,23 +233,25 @@ def build_twin(path: Path, sha256: str = "") -> TwinSpec:
         heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, np.maximum(goal, 1e-3), driven, noise, reach,
                                       smooth=TERRAIN_SMOOTH, init=spec.height.heights)
         spec.height = F.Heightfield(frame, heights)
-    # Rolling resistance per cell, toward the current target (after the terrain is final).
-    W = F.leg_cell_fractions(frame, node_at, xs, xd, n, reach)
-    gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
-    for _ in range(RESISTANCE_ROUNDS):
-        sim = _simulate(spec)
-        spec.cell_crr = F.fit_resistance_step(W, sim["current"], current_t, driven, spec.cell_crr, gain, src, dst)
-    sim = _simulate(spec)
-    fit.update(_fit_figures(sim, slope_t, current_t, driven))
     # Obstacles: trees where the obstacle layer is high, benches where the blocked layer is.
     spec.trees = _place_trees(spec, node_target["obstacle"])
     spec.benches = np.array([(g.xy[i, 0], g.xy[i, 1], BENCH_RADIUS_M) for i in range(n)
                              if node_target["blocked"][i] >= BENCH_BLOCKED]).reshape(-1, 3)
     spec.walkway = _walkway(g, node_target["obstacle"])
     spec.n_pedestrians = N_PEDESTRIANS
+    # Rolling resistance per cell, toward the current target, with the terrain final and the
+    # trees and benches in place (avoiding a tree turns the robot; a bench stalls it).
+    W = F.leg_cell_fractions(frame, node_at, xs, xd, n, reach)
+    gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
+    for _ in range(RESISTANCE_ROUNDS):
+        sim = _simulate(spec, bare=False)
+        use = driven & (sim["timeout"] < 0.5)  # a leg that times out teaches nothing but "blocked"
+        spec.cell_crr = F.fit_resistance_step(W, sim["current"], current_t, use, spec.cell_crr, gain, src, dst)
+    sim = _simulate(spec, bare=False)
+    fit.update(_fit_figures(sim, slope_t, current_t, driven))
     # The obstacle band: the fraction of ticks with an obstacle in view that reads cost 10,
     # fitted (least squares through cost 1 at no obstacle) to the node means of the layer.
-    f = F.node_means(dst, _simulate(spec, bare=False)["obstacle"], driven, n)
+    f = F.node_means(dst, sim["obstacle"], driven, n)
     c = F.node_means(dst, target["obstacle"], driven, n) - 1.0
     ok = np.isfinite(f) & np.isfinite(c)
     scale = float(np.dot(f[ok], c[ok]) / max(np.dot(f[ok], f[ok]), 1e-12))  # cost - 1 per unit fraction

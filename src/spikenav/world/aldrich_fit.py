@@ -315,7 +315,7 @@ def in_mean_operator(dst: np.ndarray, use: np.ndarray, n_nodes: int) -> sp.csr_m
 
 def fit_resistance_step(W: sp.csr_matrix, simulated: np.ndarray, target: np.ndarray, use: np.ndarray,
                         crr: np.ndarray, gain_A: float, src: np.ndarray, dst: np.ndarray,
-                        smooth: float = 0.05, bounds: tuple[float, float] = (0.01, 0.45)) -> np.ndarray:
+                        smooth: float = 0.05, bounds: tuple[float, float] = (0.01, 0.6)) -> np.ndarray:
     """One Gauss-Newton step of the per-cell rolling resistance toward the node-level current.
 
     The mean current of a leg is modelled as ``simulated + gain_A * W @ (crr_new - crr)``
