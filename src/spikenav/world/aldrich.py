@@ -71,11 +71,11 @@ ROOTS = (0.30, 0.060, 0.20, 0.05)
 #: Trees per unit of obstacle cost above 1 at a waypoint (at most MAX_TREES), and where.
 TREES_PER_COST, MAX_TREES, TREE_RING_M, TREE_RADIUS_M = 1.5, 3, 1.8, 0.25
 #: A bench on each waypoint whose blocked cost is at least this, of this radius.
-BENCH_BLOCKED, BENCH_RADIUS_M = 1.5, 0.45
+BENCH_BLOCKED, BENCH_RADIUS_M = 1.5, 0.75
 #: Foot traffic: people on the walkway through the most obstacle-laden waypoints.
 N_PEDESTRIANS = 2
 #: Fitting: Laplacian weight of the terrain, simulator correction rounds, resistance rounds.
-TERRAIN_SMOOTH, TERRAIN_ROUNDS, RESISTANCE_ROUNDS = 0.05, 2, 3
+TERRAIN_SMOOTH, TERRAIN_ROUNDS, RESISTANCE_ROUNDS = 0.05, 1, 2
 
 
 class TwinDataError(WorldError):

@@ -8,7 +8,7 @@ Pure numpy/scipy building blocks used by :func:`spikenav.world.aldrich.build_twi
   value that left the initial delay 1) and a smooth fill of the others;
 * :class:`Heightfield` and :func:`fit_terrain` - node heights on the (margin-padded) grid,
   bilinear in grid coordinates, fitted by sparse nonlinear least squares
-  (:func:`scipy.optimize.least_squares`, LSMR inner solver) so that the mean ``|pitch| +
+  (:func:`scipy.optimize.least_squares`, trust region on the dense Jacobian) so that the mean ``|pitch| +
   |roll|`` along each driven edge matches a target, with a Laplacian smoothness term that
   alone shapes the terrain where the robot never drove;
 * :func:`cell_of` and :func:`leg_cell_fractions` - the waypoint cell (nearest grid cell) under
@@ -200,6 +200,46 @@ def _slope_operators(frame: AffineFrame, shape: tuple[int, int], samples: np.nda
     return P, R
 
 
+def levenberg_marquardt(fun, jac, x0: np.ndarray, max_iter: int = 60, tol: float = 1e-9):
+    """Minimise ``0.5 * |fun(x)|**2`` by Levenberg-Marquardt with a sparse Jacobian.
+
+    Each step solves ``(J^T J + mu diag(J^T J)) dx = -J^T f`` with a sparse direct solver
+    (:func:`scipy.sparse.linalg.spsolve`); ``mu`` shrinks after a step that lowers the cost
+    and grows after one that does not. Returns ``(x, cost, evaluations)``.
+    """
+    from scipy.sparse.linalg import spsolve
+
+    x = np.asarray(x0, float).copy()
+    f = fun(x)
+    cost = 0.5 * float(f @ f)
+    mu, nfev = 1e-3, 1
+    for _ in range(int(max_iter)):
+        J = jac(x)
+        JtJ = (J.T @ J).tocsc()
+        g = J.T @ f
+        d = JtJ.diagonal()
+        step_ok = False
+        for _ in range(12):
+            A = JtJ + sp.diags(mu * np.maximum(d, 1e-12)).tocsc()
+            dx = -spsolve(A, g)
+            f_new = fun(x + dx)
+            nfev += 1
+            c_new = 0.5 * float(f_new @ f_new)
+            if c_new < cost:
+                step_ok = True
+                break
+            mu *= 10.0
+        if not step_ok:
+            break
+        x, f = x + dx, f_new
+        done = cost - c_new <= tol * max(cost, 1e-300)
+        cost = c_new
+        mu = max(mu / 3.0, 1e-9)
+        if done:
+            break
+    return x, cost, nfev
+
+
 def _laplacian_grid(ny: int, nx: int) -> sp.csr_matrix:
     """5-point Laplacian (free boundary) of an ny x nx grid, as a sparse operator."""
     def lap1(n):
@@ -233,8 +273,6 @@ def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndar
     heights : (rows + 2 MARGIN, cols + 2 MARGIN) array
     info : dict with the final cost, the fitted readings and their Pearson r with the target.
     """
-    from scipy.optimize import least_squares
-
     ny, nx = grid_shape[0] + 2 * MARGIN, grid_shape[1] + 2 * MARGIN
     d = xy_dst - xy_src
     head = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
@@ -257,13 +295,12 @@ def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndar
 
     def fun(z):
         m, _, _ = model(z)
-        return np.concatenate([m - tgt, smooth * (Lap @ z), ridge * (z - z.mean())])
+        return np.concatenate([m - tgt, smooth * (Lap @ z), ridge * z])
 
     def jac(z):
         _, dp, dq = model(z)
         J = avg @ (sp.diags(dp) @ P + sp.diags(dq) @ R)
-        Rg = ridge * (sp.identity(n_h) - np.full((1, n_h), 1.0 / n_h))
-        return sp.vstack([J, smooth * Lap, sp.csr_matrix(Rg)]).tocsr()
+        return sp.vstack([J, smooth * Lap, ridge * sp.identity(n_h)]).tocsr()
 
     if init is None:
         rng = np.random.default_rng(seed)
@@ -275,12 +312,11 @@ def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndar
             lam = rng.uniform(5.0, 9.0)
             z0 += amp * np.sin(2 * math.pi * (rr * math.cos(ang) + cc * math.sin(ang)) / lam + rng.uniform(0, 2 * math.pi))
         init = z0
-    res = least_squares(fun, np.asarray(init, float).ravel(), jac=jac, method="trf", tr_solver="lsmr",
-                        x_scale=1.0, max_nfev=200, ftol=1e-10, xtol=1e-10)
-    z = res.x.reshape(ny, nx)
-    fitted = model(res.x)[0]
+    x, cost, nfev = levenberg_marquardt(fun, jac, np.asarray(init, float).ravel())
+    z = x.reshape(ny, nx)
+    fitted = model(x)[0]
     r = float(np.corrcoef(fitted, tgt)[0, 1]) if E > 2 else float("nan")
-    return z, {"cost": float(res.cost), "r": r, "nfev": int(res.nfev),
+    return z, {"cost": float(cost), "r": r, "nfev": int(nfev),
                "rmse_rad": float(np.sqrt(np.mean((fitted - tgt) ** 2)))}
 
 

@@ -1,0 +1,204 @@
+"""The Aldrich Park twin (``--world aldrich``) against the authors' released network and the paper.
+
+Needs the authors' data (``spikenav.data.aldrich_dir()``: ``../shared`` or a fetched copy);
+every test that reads it skips with a reason otherwise. The references are independent of the
+twin: the network pickle read by :func:`spikenav.io.legacy.read_legacy_network`, pymap3d for
+the GPS positions, and the published Tables I and II.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spikenav import paper
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def _network() -> Path:
+    from spikenav.data import aldrich_dir
+
+    d = aldrich_dir()
+    if d is None or not (Path(d) / "fixed_wgts.pkl").is_file():
+        pytest.skip("the authors' data is not here (spikenav data fetch, or ../shared): fixed_wgts.pkl missing")
+    return Path(d) / "fixed_wgts.pkl"
+
+
+def _cli(*args, env=None, cwd=None):
+    e = dict(os.environ, **(env or {}))
+    code = "import sys; from spikenav.cli import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=e,
+                          cwd=cwd, timeout=900)
+
+
+@pytest.fixture(scope="module")
+def spec():
+    from spikenav.world.aldrich import load_twin
+
+    return load_twin(_network())
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory, spec):
+    """A full 350-trial run in the twin (seed 0), as ``spikenav train --world aldrich``."""
+    from spikenav.agent import TrainConfig, train
+
+    run = tmp_path_factory.mktemp("twin") / "run"
+    train(run, TrainConfig(world="aldrich", trials=350, seed=0))
+    return run
+
+
+# ---------------------------------------------------------------------- the park from the data
+def test_twin_waypoints_at_their_gps_positions_and_the_real_removed_cells(spec):
+    import pymap3d
+
+    from spikenav.io.legacy import read_legacy_network
+
+    raw = read_legacy_network(_network())
+    g = spec.graph
+    assert g.n_nodes == 243 and g.n_edges == 1720
+    lat0, lon0 = raw["latlon"].mean(0)
+    e, n, _ = pymap3d.geodetic2enu(raw["latlon"][:, 0], raw["latlon"][:, 1], 0 * raw["latlon"][:, 0], lat0, lon0, 0)
+    np.testing.assert_allclose(g.xy, np.column_stack([e, n]), atol=1e-6)
+    present = {tuple(rc) for rc in raw["rowcol"].tolist()}
+    absent = {(r, c) for r in range(17) for c in range(17)} - present
+    assert len(absent) == 46 and set(spec.removed_cells) == absent
+    # The removed cells are root surface in the simulator; every waypoint cell is its own surface.
+    cells = np.array([spec.frame.to_xy(rc) for rc in sorted(absent)])
+    assert np.all(spec.cell_id(cells[:, 0], cells[:, 1]) == g.n_nodes)
+    assert np.array_equal(spec.cell_id(g.xy[:, 0], g.xy[:, 1]), np.arange(g.n_nodes))
+
+
+def test_twin_driven_edges_are_those_that_left_the_initial_delay(spec):
+    from spikenav.io.legacy import read_legacy_network
+
+    raw = read_legacy_network(_network())
+    w = raw["weights"]
+    untouched = (w[:, 0] == 1.0) & (w[:, 4] == 1.0)
+    assert spec.driven.sum() == (~untouched).sum() == 1608
+
+
+def test_twin_simulated_slope_follows_the_learned_slope_layer(spec):
+    """The fitted terrain: the simulator's |pitch|+|roll| per waypoint entered, through the
+    twin's calibration, against the authors' learned slope layer (node means, driven edges)."""
+    from spikenav.world import make_world
+    from spikenav.world.aldrich_fit import node_means
+
+    world = make_world("aldrich", seed=3, n_pedestrians=0)
+    cal = world.spec.calibration()
+    sim = np.asarray(cal["slope"].to_cost(world.truth_raw()["slope"]))
+    dst, n, d = spec.graph.edge_dst, spec.graph.n_nodes, spec.driven
+    a, b = node_means(dst, sim, d, n), node_means(dst, spec.real["slope"], d, n)
+    ok = np.isfinite(a) & np.isfinite(b)
+    assert np.corrcoef(a[ok], b[ok])[0, 1] >= 0.85
+    # and on the same scale: mean cost within 15 % of the authors'
+    assert abs(np.mean(a[ok]) - np.mean(b[ok])) <= 0.15 * np.mean(b[ok])
+
+
+def test_twin_obstacles_where_the_obstacle_and_blocked_layers_are_high(spec):
+    from spikenav.world.aldrich_fit import node_means
+
+    g = spec.graph
+    obs = node_means(g.edge_dst, spec.real["obstacle"], spec.driven, g.n_nodes)
+    blk = node_means(g.edge_dst, spec.real["blocked"], spec.driven, g.n_nodes)
+    near = np.linalg.norm(g.xy[:, None, :] - spec.trees[None, :, :2], axis=-1).min(1) < 3.0
+    assert np.nanmean(obs[near]) > np.nanmean(obs[~near]) + 0.5
+    on_bench = np.linalg.norm(g.xy[:, None, :] - spec.benches[None, :, :2], axis=-1).min(1) < 0.1
+    assert on_bench.sum() == np.sum(blk >= 1.5) and np.all(blk[on_bench] >= 1.5)
+
+
+def test_twin_same_seed_same_run(tmp_path):
+    from spikenav.agent import TrainConfig, train
+
+    _network()
+    for k in range(2):
+        train(tmp_path / f"r{k}", TrainConfig(world="aldrich", trials=4, seed=5, calibration_drives=4))
+    assert (tmp_path / "r0" / "model.npz").read_bytes() == (tmp_path / "r1" / "model.npz").read_bytes()
+
+
+# ---------------------------------------------------------------------- against the paper
+def test_evaluate_readout_legacy_gives_the_papers_table2_on_the_real_map(tmp_path):
+    net = _network()
+    model = tmp_path / "real.npz"
+    assert _cli("import-legacy", str(net), "-o", str(model)).returncode == 0
+    p = _cli("evaluate", "--model", str(model), "--readout", "legacy", "--planners", "swp,astar_legacy,naive", "--json")
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout)
+    for key, pub in (("swp", "swp"), ("astar_legacy", "astar"), ("naive", "naive")):
+        assert res[key]["n"] == paper.TABLE2_N_PAIRS
+        assert round(res[key]["length_m"], 2) == paper.TABLE2[pub]["length_m"]
+        assert round(res[key]["normalized_cost"], 2) == paper.TABLE2[pub]["normalized_cost"]
+    # the default (causal) readout differs: the SWP's own least-delay trace-back
+    p = _cli("evaluate", "--model", str(model), "--planners", "swp", "--json")
+    assert round(json.loads(p.stdout)["swp"]["normalized_cost"], 2) != paper.TABLE2["swp"]["normalized_cost"]
+
+
+def test_trained_twin_slope_layer_correlates_with_the_real_one(trained):
+    from spikenav import import_legacy, load
+    from spikenav.world.aldrich_check import layer_correlations
+
+    r = layer_correlations(load(trained / "model.npz"), import_legacy(_network()))
+    assert r["edges_both"] > 1400
+    assert r["slope"]["r"] >= 0.7
+    assert r["obstacle"]["r"] >= 0.35 and r["current"]["r"] >= 0.2
+
+
+def test_current_layer_ceiling_for_a_learner_that_moves_every_delay_into_a_waypoint(spec):
+    """Why current stays under r = 0.7: E-prop as implemented moves every delay into the
+    waypoint entered by the same amount, so a learned map is constant over the edges into a
+    node; the best such map (the node means) correlates with the authors' current layer at
+    only r ~ 0.67, while slope and obstacle allow r ~ 0.9."""
+    from spikenav.world.aldrich_fit import node_means
+
+    dst, n, d = spec.graph.edge_dst, spec.graph.n_nodes, spec.driven
+    ceiling = {k: np.corrcoef(spec.real[k][d], node_means(dst, spec.real[k], d, n)[dst][d])[0, 1]
+               for k in ("current", "obstacle", "slope")}
+    assert ceiling["current"] < 0.7 < ceiling["slope"] and ceiling["obstacle"] > 0.9
+
+
+def test_trained_twin_table2_lengths_within_5_percent_of_the_paper(trained):
+    from spikenav import load
+    from spikenav.world.aldrich_check import table2_rows
+
+    rows = table2_rows(load(trained / "model.npz"))
+    for key, row in rows.items():
+        assert abs(row["length_m"] - row["paper"]["length_m"]) <= 0.05 * row["paper"]["length_m"], key
+        assert abs(row["normalized_cost"] - row["paper"]["normalized_cost"]) <= 0.10 * row["paper"]["normalized_cost"], key
+    # the SWP beats the paper's Naive on cost, as in the paper
+    assert rows["swp"]["normalized_cost"] < rows["naive"]["normalized_cost"]
+
+
+def test_twin_cli_compares_a_run_with_the_paper(trained):
+    p = _cli("twin", str(trained), "--no-table1", "--json")
+    assert p.returncode == 0, p.stderr
+    res = json.loads(p.stdout)
+    rows = {(r["table"], r["key"], r["metric"]): r for r in res["rows"]}
+    assert rows[("II", "swp", "length_m")]["paper"] == paper.TABLE2["swp"]["length_m"]
+    assert set(res["layers"]) >= {"current", "obstacle", "slope", "edges_both"}
+
+
+# ---------------------------------------------------------------------- bad input
+def test_unknown_world_is_one_line_and_exit_2(tmp_path):
+    p = _cli("train", "--world", "atlantis", "--trials", "2", "--out", str(tmp_path / "r"))
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "unknown world 'atlantis'" in p.stderr
+    assert "aldrich" in p.stderr and not (tmp_path / "r").exists()
+
+
+def test_twin_without_the_data_says_how_to_fetch_it(tmp_path):
+    env = {"SPIKENAV_SHARED": str(tmp_path / "none"), "SPIKENAV_DATA": str(tmp_path / "nodata"),
+           "XDG_CACHE_HOME": str(tmp_path / "cache")}
+    p = _cli("train", "--world", "aldrich", "--trials", "2", "--out", str(tmp_path / "r"), env=env)
+    assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
+    assert "spikenav data fetch" in p.stderr and not (tmp_path / "r").exists()
+
+
+def test_evaluate_readout_legacy_refused_for_the_exhaustive_mode():
+    p = _cli("evaluate", "--grid", "5", "--readout", "legacy")
+    assert p.returncode == 2 and "--readout legacy" in p.stderr and p.stderr.count("\n") == 1
