@@ -27,6 +27,15 @@ def _park(seed: int, faults, **overrides) -> World:
 WORLDS = {"park": _park}
 
 
+def _aldrich(seed: int, faults, **overrides):
+    from .aldrich_world import make_aldrich  # the twin of Aldrich Park (needs the authors' data)
+
+    return make_aldrich(seed=seed, faults=faults, **overrides)
+
+
+WORLDS["aldrich"] = _aldrich
+
+
 def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = None, **overrides):
     """Build a named world.
 
