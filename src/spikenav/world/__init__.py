@@ -7,7 +7,10 @@
 
 from .config import SURFACES, WorldConfig, WorldConfigError, WorldError
 from .faults import COUNTERS, FAULT_KINDS, PRESETS, FaultConfigError, SensorFaults
-from .world import DriveResult, WaypointVisit, World, make_world, summarize_visits
+from .world import BUILDERS, DriveResult, WaypointVisit, World, make_world, summarize_visits
+from .mujoco import build as _build_mujoco
+
+BUILDERS["mujoco"] = _build_mujoco
 
 __all__ = [
     "COUNTERS",

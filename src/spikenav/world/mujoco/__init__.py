@@ -1,0 +1,41 @@
+"""``--world mujoco``: the park with the Jackal on the MuJoCo physics engine (``pip install spikenav[mujoco]``).
+
+Importing this package is cheap: MuJoCo is imported only when a world is built.
+
+>>> from spikenav.world import make_world
+>>> world = make_world("mujoco", seed=0, rows=4, cols=4, root_zones=(), n_pedestrians=0)  # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+#: Options of the mujoco world that are not WorldConfig fields.
+OPTIONS = ("lidar",)
+
+
+def build(seed: int = 0, faults=None, **overrides):
+    """Build the MuJoCo world (registered as ``make_world("mujoco", ...)``).
+
+    Parameters
+    ----------
+    seed : int
+    faults : SensorFaults, optional
+        Must be none: the mujoco world injects no faults.
+    **overrides
+        :class:`~spikenav.world.WorldConfig` fields, and ``lidar=False`` to switch the scan off.
+
+    Raises
+    ------
+    MujocoMissingError
+        MuJoCo is not installed.
+    WorldConfigError
+        A bad field, a heightfield too large for memory, or faults asked for.
+    """
+    from ..config import WorldConfig
+    from .physics import import_mujoco
+
+    opts = {k: overrides.pop(k) for k in OPTIONS if k in overrides}
+    config = WorldConfig.from_overrides(**overrides)
+    import_mujoco()
+    from .world import MujocoWorld
+
+    return MujocoWorld(config, seed=seed, name="mujoco", faults=faults, **opts)
