@@ -1,0 +1,50 @@
+"""Small hand-made scenes for the MuJoCo physics tests: flat ground, a ramp, obstacles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from spikenav.world.config import GRASS, WorldConfig
+from spikenav.world.terrain import GridFrame, Layout
+
+
+def ramp_layout(slope_deg: float = 0.0, surface: int = GRASS, length_m: float = 40.0, width_m: float = 12.0,
+                res: float = 0.25, trees=()) -> Layout:
+    """Terrain rising along +x at ``slope_deg`` (0: flat), from x = 0, y in [-width/2, width/2]."""
+    xs = np.arange(0.0, length_m + 1e-9, res)
+    ys = np.arange(-width_m / 2, width_m / 2 + 1e-9, res)
+    gx, _ = np.meshgrid(xs, ys)
+    heights = np.ascontiguousarray(math.tan(math.radians(slope_deg)) * gx)
+    surf = np.full(heights.shape, surface, dtype=np.uint8)
+    road = np.array([[0.0, 0.0], [length_m, 0.0]])
+    return Layout(heights, surf, np.array([0.0, -width_m / 2, 1.0 / res]),
+                  np.asarray(trees, float).reshape(-1, 3), np.zeros((0, 3)), road, np.array([0.0, length_m]))
+
+
+def physics(layout: Layout, seed: int = 0, obstacles=(), **overrides):
+    """A :class:`~spikenav.world.mujoco.physics.Physics` of ``layout`` with no people and no benches."""
+    from spikenav.world.mujoco.physics import Physics
+
+    cfg = WorldConfig.from_overrides(**{"n_pedestrians": 0, "benches": (), **overrides})
+    return Physics(cfg, GridFrame(cfg.spacing_m, cfg.rotation_deg), layout, np.random.default_rng(seed),
+                   obstacles=obstacles, node_xy=np.zeros((0, 2)))
+
+
+def drive_open_loop(phys, v: float, w: float, seconds: float, start=(4.0, 0.0), settle_s: float = 2.0) -> dict:
+    """Command (v, w) from ``start`` heading +x; mean currents (per side), speed and yaw rate after ``settle_s``."""
+    phys.place_robot(start, 0.0)
+    dt = phys.c.dt_s
+    cur, speed, yaw, pitch = [], [], [], []
+    for k in range(int(round(seconds / dt))):
+        msgs = phys.sense(dt)
+        fb, imu = msgs[0], msgs[1]
+        if k * dt >= settle_s:
+            cur.append(fb.current_A)
+            speed.append(phys.speed())
+            yaw.append(imu.angular_velocity[2])
+        phys.act(v, w, dt)
+    cur = np.asarray(cur)
+    return {"left": float(cur[:, 0].mean()), "right": float(cur[:, 1].mean()), "min": float(cur.min(axis=1).mean()),
+            "speed": float(np.mean(speed)), "yaw_rate": float(np.mean(yaw)), "pose": phys.pose()}

@@ -1,0 +1,129 @@
+"""``make_world("mujoco")``: legs, timeouts at benches, determinism, resume, training, bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco", reason="the mujoco extra is not installed (pip install spikenav[mujoco])")
+
+from spikenav.world import WorldConfigError, make_world  # noqa: E402
+
+#: A 3 x 3 park with no hill, trees, root zones or benches unless a test adds them.
+SMALL = dict(rows=3, cols=3, root_zones=(), tree_rows=(), n_extra_trees=0, benches=(), hill_height_m=0.0,
+             n_pedestrians=0, truth_repeats=1)
+
+
+def _world(seed=0, **kw):
+    return make_world("mujoco", seed=seed, **{**SMALL, **kw})
+
+
+def test_a_leg_reaches_the_next_waypoint_in_about_the_time_the_distance_takes():
+    w = _world()
+    a, b = w.graph.node((1, 1)), w.graph.node((1, 2))
+    w.reset(node=a)
+    res = w.drive([a, b])
+    v = res.visits[0]
+    assert v.reached and not res.timed_out and w.robot_node == b
+    # 5 m at 0.5 m/s is 10 s, plus turning toward it at the start (GPS error moves the goal)
+    assert 8.0 < v.seconds < 30.0
+    x, y, _ = w.robot_pose
+    assert np.hypot(*(w.graph.xy[b] - (x, y))) < 2.5
+    assert v.current_mean_A > 0.4 and v.slope_mean_rad < 0.05 and v.obstacle_fraction == 0.0
+
+
+def test_a_bench_ahead_ends_the_leg_in_the_45_s_timeout():
+    # a bench across the middle of the leg (0,0) -> (0,1): under the scan plane, so unseen
+    w = _world(benches=((0.0, 0.5, 90.0),))
+    a, b = w.graph.node((0, 0)), w.graph.node((0, 1))
+    w.reset(node=a)
+    res = w.drive([a, b, w.graph.node((0, 2))])
+    assert res.timed_out and res.timeout_node == b and len(res.visits) == 1
+    v = res.visits[0]
+    assert not v.reached and v.ticks == 450 and v.seconds == pytest.approx(45.0)
+    assert v.obstacle_ticks == 0  # the LiDAR never saw it
+    assert w.robot_node == a  # carried back to where the leg began
+    # pushing against it the motors work hard: more current than driving freely
+    free = _world()
+    free.reset(node=a)
+    assert v.current_mean_A > free.drive([a, b]).visits[0].current_mean_A
+
+
+def test_a_tree_ahead_is_seen_and_driven_around():
+    w = _world()
+    a, b = w.graph.node((0, 0)), w.graph.node((0, 2))
+    w.place_obstacle(cell=(0.0, 1.0), radius_m=0.3, lidar_visible=True)
+    w.reset(node=a)
+    res = w.drive([a, w.graph.node((0, 1)), b])
+    # the obstacle sits on the middle waypoint: the robot sees it on the way in
+    assert res.visits[0].obstacle_ticks > 0
+
+
+def test_same_seed_same_trajectory_other_seed_other():
+    def run(seed):
+        w = _world(seed=seed, n_pedestrians=2)
+        start = w.reset(node=w.graph.node((0, 0)))
+        route = [start, w.graph.node((1, 1)), w.graph.node((2, 1)), w.graph.node((2, 2))]
+        res = w.drive(route)
+        return [v.to_dict() for v in res.visits], w.robot_pose, w.position_estimate
+
+    a, b, c = run(4), run(4), run(5)
+    assert a == b
+    assert a[0] != c[0]
+
+
+def test_resume_from_a_state_dict_gives_the_same_drive():
+    w = _world(seed=2, n_pedestrians=1)
+    g = w.graph
+    w.reset(node=g.node((0, 0)))
+    w.drive([g.node((0, 0)), g.node((0, 1))])
+    state = json.loads(json.dumps(w.state_dict()))
+    rest = [g.node((0, 1)), g.node((1, 1)), g.node((1, 0))]
+    first = [v.to_dict() for v in w.drive(rest).visits]
+    w2 = _world(seed=2, n_pedestrians=1)
+    w2.load_state_dict(state)
+    assert [v.to_dict() for v in w2.drive(rest).visits] == first
+    assert w2.robot_pose == w.robot_pose
+
+
+def test_train_on_mujoco_learns_from_physics(tmp_path):
+    from spikenav.agent import TrainConfig, train
+
+    cfg = TrainConfig(world="mujoco", trials=3, seed=1, calibration_drives=3, world_overrides=dict(SMALL))
+    s = train(tmp_path / "run", cfg)
+    assert s.trials == 3 and (tmp_path / "run" / "model.npz").exists()
+    with np.load(tmp_path / "run" / "truth.npz") as z:
+        assert np.all(np.isfinite(z["current"])) and z["current"].std() > 0  # measured by driving, not constant
+
+
+def test_unknown_world_and_bad_input_are_one_line_exit_2(tmp_path):
+    def cli(*args):
+        return subprocess.run([sys.executable, "-m", "spikenav.cli", *args], capture_output=True, text=True, timeout=120)
+
+    r = cli("train", "--world", "nosuch", "--trials", "1", "--out", str(tmp_path / "r"))
+    assert r.returncode == 2 and "unknown world 'nosuch'" in r.stderr and "mujoco" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "r").exists()
+
+
+def test_a_heightfield_too_large_is_refused_before_allocating():
+    with pytest.raises(WorldConfigError, match="heightfield"):
+        make_world("mujoco", terrain_res_m=0.005)
+
+
+def test_faults_are_refused_on_mujoco():
+    from spikenav.world import SensorFaults
+
+    with pytest.raises(WorldConfigError, match="faults"):
+        make_world("mujoco", faults=SensorFaults.parse("mild"), **SMALL)
+
+
+def test_mujoco_missing_says_how_to_install(monkeypatch):
+    from spikenav.world.mujoco.physics import MujocoMissingError
+
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # the one fault that cannot be produced otherwise here
+    with pytest.raises(MujocoMissingError, match=r"pip install 'spikenav\[mujoco\]'"):
+        make_world("mujoco", **SMALL)
