@@ -16,6 +16,10 @@ from .planners.base import PlanResult
 
 __version__ = "0.1.0"
 
+from ._gym_registration import install as _install_gym
+
+_install_gym()  # gymnasium.make("spikenav/Park-v0", ...) without importing Gymnasium here
+
 
 def import_legacy(path) -> Model:
     """Read one of the authors' network pickles safely (see :mod:`spikenav.io.legacy`)."""
