@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Callable
 
 from . import cases as C
+from .cases_mujoco import case_mujoco
 from .timing import machine_info
 
 CASES: dict[str, Callable] = {
@@ -21,6 +22,7 @@ CASES: dict[str, Callable] = {
     "scaling": C.case_scaling,
     "learning": C.case_learning,
     "training": C.case_training,
+    "mujoco": case_mujoco,
 }
 
 

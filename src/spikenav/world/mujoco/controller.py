@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .sensors import DriveFeedback, Imu, LaserScan, NavSatFix, quat_to_rpy
 
@@ -90,15 +91,9 @@ class WaypointController:
             self.ey += a * (msg.north_m - self.ey)
 
     def on_scan(self, msg: LaserScan) -> None:
-        near = np.asarray(msg.ranges) < self.c.obstacle_range_m
-        n = len(near)
-        ang = msg.angle_min + msg.angle_increment * np.arange(n)
-        window = np.abs(ang) <= self.win + 1e-9
-        k = int(self.c.obstacle_min_run)
-        self.in_view = _longest_run(near) >= k
-        wnear = near & window
-        self.blocked = _longest_run(wnear) >= k
-        self.side = float(np.sum(ang[wnear])) if self.blocked else 0.0
+        self.in_view, self.blocked, self.side = _scan_verdict(np.asarray(msg.ranges, dtype=np.float64), msg.angle_min,
+                                                              msg.angle_increment, self.c.obstacle_range_m, self.win,
+                                                              int(self.c.obstacle_min_run))
 
     # ------------------------------------------------------------------ control
     def step(self, dt: float) -> tuple[float, float]:
@@ -142,10 +137,29 @@ class WaypointController:
         return math.hypot(self.tx - self.ex, self.ty - self.ey) < self.c.reach_m
 
 
-def _longest_run(mask: np.ndarray) -> int:
-    if not mask.any():
-        return 0
-    m = np.concatenate([[0], mask.astype(np.int8), [0]])
-    d = np.diff(m)
-    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-    return int((ends - starts).max())
+@njit(cache=True)
+def _scan_verdict(ranges, angle_min, angle_inc, near_m, window, min_run):
+    """(obstacle in view, blocked ahead, side): runs of ``min_run`` returns under ``near_m``,
+    anywhere / inside +/- ``window``; ``side`` sums the bearings of the returns ahead (> 0: left)."""
+    run = 0
+    wrun = 0
+    in_view = False
+    blocked = False
+    side = 0.0
+    for i in range(ranges.shape[0]):
+        a = angle_min + i * angle_inc
+        if ranges[i] < near_m:
+            run += 1
+            if run >= min_run:
+                in_view = True
+            if abs(a) <= window + 1e-9:
+                wrun += 1
+                side += a
+                if wrun >= min_run:
+                    blocked = True
+            else:
+                wrun = 0
+        else:
+            run = 0
+            wrun = 0
+    return in_view, blocked, side if blocked else 0.0

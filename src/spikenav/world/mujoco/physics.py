@@ -9,7 +9,7 @@ from numba import njit
 
 from ...limits import MAX_HFIELD_CELLS
 from ..config import WorldConfig, WorldConfigError, WorldError
-from .sensors import Sensors, heights_at
+from .sensors import Sensors, _height, heights_at
 from .vehicle import SURFACE_FRICTION, WHEELS, Jackal, scene_xml
 
 #: Height of benches, barriers and hidden obstacles: under the 0.38 m scan plane, above the
@@ -91,10 +91,33 @@ def _people_init(n, road_cum, lo, hi, lateral, rng) -> np.ndarray:
     return p
 
 
-def _people_xy(peds, road, road_cum) -> np.ndarray:
-    j = np.clip(np.searchsorted(road_cum, peds[:, 0]) - 1, 0, len(road) - 2)
-    u = (road[j + 1] - road[j]) / (road_cum[j + 1] - road_cum[j])[:, None]
-    return road[j] + (peds[:, 0] - road_cum[j])[:, None] * u + peds[:, 1:2] * np.column_stack([-u[:, 1], u[:, 0]])
+@njit(cache=True)
+def _people_step(peds, road, road_cum, dt, H, tg, mocap_pos, mocap_ids):
+    """Walk the people ``dt`` along the road (turning at its ends); put their bodies there."""
+    L = road_cum[road_cum.shape[0] - 1]
+    nseg = road.shape[0] - 1
+    for k in range(peds.shape[0]):
+        s = peds[k, 0] + peds[k, 3] * peds[k, 2] * dt
+        if s < 0.0:
+            s = -s
+            peds[k, 3] = 1.0
+        elif s > L:
+            s = 2.0 * L - s
+            peds[k, 3] = -1.0
+        peds[k, 0] = s
+        j = 0
+        while j < nseg - 1 and road_cum[j + 1] < s:
+            j += 1
+        seg = road_cum[j + 1] - road_cum[j]
+        ux = (road[j + 1, 0] - road[j, 0]) / seg
+        uy = (road[j + 1, 1] - road[j, 1]) / seg
+        t = s - road_cum[j]
+        x = road[j, 0] + t * ux - peds[k, 1] * uy
+        y = road[j, 1] + t * uy + peds[k, 1] * ux
+        i = mocap_ids[k]
+        mocap_pos[i, 0] = x
+        mocap_pos[i, 1] = y
+        mocap_pos[i, 2] = _height(H, tg, x, y) + 0.85
 
 
 class Physics:
@@ -228,23 +251,15 @@ class Physics:
             self._place_people()
 
     def people_xy(self) -> np.ndarray:
-        return _people_xy(self.peds, self.layout.road, self.layout.road_cum) if self.n_people else np.zeros((0, 2))
+        """(p, 2) positions of the people."""
+        return self.d.mocap_pos[self._people_mocap, :2].copy()
 
     def _move_people(self, dt: float) -> None:
-        L = self.layout.road_cum[-1]
-        for p in self.peds:
-            s = p[0] + p[3] * p[2] * dt
-            if s < 0.0:
-                s, p[3] = -s, 1.0
-            elif s > L:
-                s, p[3] = 2 * L - s, -1.0
-            p[0] = s
-        self._place_people()
+        _people_step(self.peds, self.layout.road, self.layout.road_cum, dt, self.layout.heights, self.layout.tg,
+                     self.d.mocap_pos, self._people_mocap)
 
     def _place_people(self) -> None:
-        xy = self.people_xy()
-        z = heights_at(self.layout.heights, self.layout.tg, xy)
-        self.d.mocap_pos[self._people_mocap] = np.column_stack([xy, z + 0.85])
+        self._move_people(0.0)
 
     # ------------------------------------------------------------------ one control tick
     def sense(self, dt: float) -> list:
@@ -253,7 +268,7 @@ class Physics:
             self._move_people(dt)
         self.mj.mj_forward(self.m, self.d)  # messages from the state as it is now (also after a resume)
         s = self.sensors
-        msgs = [s.drive_feedback(self.tau_motoring, self.tau_braking, self.d.qvel[self._wheel_dofs]), s.imu()]
+        msgs = [s.drive_feedback(self.tau_motoring, self.tau_braking, self.d.qvel), s.imu()]
         self.tick += 1
         period = int(self.c.gps_period_ticks)
         if self.tick % period == 0:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .vehicle import G_PEOPLE, G_STATIC, Jackal
+from .vehicle import G_GROUND, G_PEOPLE, G_STATIC, Jackal
 
 
 @dataclass(frozen=True)
@@ -167,7 +167,8 @@ class Sensors:
     rng : numpy.random.Generator
     """
 
-    def __init__(self, model, data, jackal: Jackal, config, heights, tg, rng, range_max_m: float = 10.0):
+    def __init__(self, model, data, jackal: Jackal, config, heights, tg, rng, range_max_m: float = 10.0,
+                 rays_on_heightfield: bool = False):
         import mujoco
 
         self._mj = mujoco
@@ -185,11 +186,18 @@ class Sensors:
         groups = np.zeros(6, np.uint8)
         groups[G_STATIC] = groups[G_PEOPLE] = 1
         self._groups = groups
+        self.rays_on_heightfield = False
+        self.cast_on_heightfield(rays_on_heightfield)
         self._max_slope = max_slope(heights, 1.0 / tg[2])
         self._hb = block_max(heights)
         self.bind(model, data)
         # GPS error state (Gauss-Markov per axis)
         self.gps_err = np.zeros(2)
+
+    def cast_on_heightfield(self, on: bool = True) -> None:
+        """The slow way, for comparison: cast every ray against the heightfield too (no terrain function)."""
+        self.rays_on_heightfield = bool(on)
+        self._groups[G_GROUND] = 1 if on else 0
 
     def bind(self, model, data) -> None:
         """Point at a (re)built model and its data."""
@@ -197,64 +205,101 @@ class Sensors:
         self._base = model.body("base").id
         self._lidar = model.site("lidar").id
         self._sadr = {n: int(model.sensor_adr[model.sensor(n).id]) for n in ("imu_quat", "imu_gyro", "imu_acc", "pos")}
+        gg = model.geom_group
+        self._obs_geoms = np.flatnonzero(self._groups[gg] > 0).astype(np.int64)
+        self._obs_rbound = np.asarray(model.geom_rbound[self._obs_geoms], float)
+        self._dofs = [int(model.jnt_dofadr[model.joint(n).id]) for n in ("front_left", "rear_left", "front_right", "rear_right")]
 
     def reset_gps(self) -> None:
         """Draw a fresh GPS error (after a reset)."""
         self.gps_err = self.rng.normal(0.0, self.c.gps_sigma_m, 2)
 
     # ------------------------------------------------------------------ messages
-    def drive_feedback(self, tau_motoring, tau_braking, wheel_speed) -> DriveFeedback:
+    def drive_feedback(self, tau_motoring, tau_braking, qvel) -> DriveFeedback:
         """Per-side current from the wheels' mean motoring and braking torques over the tick.
 
         ``current = no_load + (motoring + regen_fraction * braking) / torque_per_A`` for the
-        two wheels of a side (one motor drives both); ``wheel_speed`` in actuator order.
+        two wheels of a side (one motor drives both); wheels in actuator order (left, right).
         """
-        j = self.j
-        cur, vel = [], []
-        for side in (0, 1):
-            k = slice(2 * side, 2 * side + 2)
-            i = j.no_load_current_A + (float(np.sum(tau_motoring[k])) + j.regen_fraction * float(np.sum(tau_braking[k]))) / j.torque_per_A
-            cur.append(float(i))
-            vel.append(float(np.mean(wheel_speed[k])))
-        return DriveFeedback(float(self.d.time), (cur[0], cur[1]), (vel[0], vel[1]))
+        j, q, dofs = self.j, qvel, self._dofs
+        i0, kt, rf = j.no_load_current_A, j.torque_per_A, j.regen_fraction
+        left = i0 + (tau_motoring[0] + tau_motoring[1] + rf * (tau_braking[0] + tau_braking[1])) / kt
+        right = i0 + (tau_motoring[2] + tau_motoring[3] + rf * (tau_braking[2] + tau_braking[3])) / kt
+        return DriveFeedback(float(self.d.time), (float(left), float(right)),
+                             (0.5 * float(q[dofs[0]] + q[dofs[1]]), 0.5 * float(q[dofs[2]] + q[dofs[3]])))
 
     def imu(self) -> Imu:
         """Body orientation, rates and acceleration with white noise (heading sd, tilt sd of the config)."""
-        s, a, d, c, rng = self._sadr, self.d.sensordata, self.d, self.c, self.rng
+        s, a, c = self._sadr, self.d.sensordata, self.c
+        n = self.rng.normal(size=9)
         q = a[s["imu_quat"]:s["imu_quat"] + 4]
         roll, pitch, yaw = quat_to_rpy(q)
-        roll += c.imu_tilt_sd_rad * rng.normal()
-        pitch += c.imu_tilt_sd_rad * rng.normal()
-        yaw += c.imu_heading_sd_rad * rng.normal()
-        gyro = a[s["imu_gyro"]:s["imu_gyro"] + 3] + 0.005 * rng.normal(size=3)
-        acc = a[s["imu_acc"]:s["imu_acc"] + 3] + 0.05 * rng.normal(size=3)
-        return Imu(float(d.time), tuple(rpy_to_quat(roll, pitch, yaw)), tuple(map(float, gyro)), tuple(map(float, acc)))
+        roll += c.imu_tilt_sd_rad * n[0]
+        pitch += c.imu_tilt_sd_rad * n[1]
+        yaw += c.imu_heading_sd_rad * n[2]
+        g = a[s["imu_gyro"]:s["imu_gyro"] + 3]
+        ac = a[s["imu_acc"]:s["imu_acc"] + 3]
+        return Imu(float(self.d.time), tuple(rpy_to_quat(roll, pitch, yaw).tolist()),
+                   (float(g[0] + 0.005 * n[3]), float(g[1] + 0.005 * n[4]), float(g[2] + 0.005 * n[5])),
+                   (float(ac[0] + 0.05 * n[6]), float(ac[1] + 0.05 * n[7]), float(ac[2] + 0.05 * n[8])))
 
     def gps(self, dt_since_last: float) -> NavSatFix:
         """Body position plus the wandering error and white noise."""
         c, rng = self.c, self.rng
         ph = math.exp(-dt_since_last / c.gps_tau_s)
         q = c.gps_sigma_m * math.sqrt(1.0 - ph * ph)
-        self.gps_err = self.gps_err * ph + q * rng.normal(size=2)
+        n = rng.normal(size=4)
+        self.gps_err = self.gps_err * ph + q * n[:2]
         p = self.d.sensordata[self._sadr["pos"]:self._sadr["pos"] + 2]
-        return NavSatFix(float(self.d.time), float(p[0] + self.gps_err[0] + c.gps_white_m * rng.normal()),
-                         float(p[1] + self.gps_err[1] + c.gps_white_m * rng.normal()))
+        return NavSatFix(float(self.d.time), float(p[0] + self.gps_err[0] + c.gps_white_m * n[2]),
+                         float(p[1] + self.gps_err[1] + c.gps_white_m * n[3]))
 
     def scan(self) -> LaserScan:
-        """One 270 deg scan: obstacle rays by ``mj_multiRay``, ground returns from the terrain function."""
+        """One 270 deg scan: obstacle rays by ``mj_multiRay``, ground returns from the terrain function.
+
+        The rays are cast only when an obstacle geom's bounding sphere comes within range
+        (the same answer: a ray cannot hit a geom out of range), the noise is added to
+        the returns, and a return beyond the range is no return.
+        """
         d = self.d
         R = d.site_xmat[self._lidar].reshape(3, 3)
         p = d.site_xpos[self._lidar].copy()
         np.matmul(self._local, R.T, out=self._vec)
         n = len(self._dist)
-        self._mj.mj_multiRay(self.m, d, p, self._vec.reshape(-1), self._groups, 1, self._base, self._gid, self._dist,
-                             None, n, self.range_max)
-        ranges = np.where(self._dist >= 0, self._dist, np.inf)
-        ground_ranges(self.H, self.tg, p, self._vec, self.range_max, self._max_slope, self._ground, self._hb)
-        ranges = np.minimum(ranges, self._ground)
-        ranges = ranges + self.c.lidar_noise_m * self.rng.normal(size=n)
-        ranges[ranges > self.range_max] = np.inf
+        if self.rays_on_heightfield or _any_within(d.geom_xpos, self._obs_geoms, self._obs_rbound, p, self.range_max):
+            self._mj.mj_multiRay(self.m, d, p, self._vec.reshape(-1), self._groups, 1, self._base, self._gid,
+                                 self._dist, None, n, self.range_max)
+        else:
+            self._dist[:] = -1.0
+        if self.rays_on_heightfield:
+            self._ground[:] = np.inf
+        else:
+            ground_ranges(self.H, self.tg, p, self._vec, self.range_max, self._max_slope, self._ground, self._hb)
+        ranges = np.empty(n)
+        _combine(self._dist, self._ground, self.rng.normal(size=n), self.c.lidar_noise_m, self.range_max, ranges)
         return LaserScan(float(d.time), self.angle_min, self.angle_inc, self.range_max, ranges)
+
+
+@njit(cache=True)
+def _any_within(xpos, ids, rbound, p, rmax):
+    for k in range(ids.shape[0]):
+        g = ids[k]
+        dx = xpos[g, 0] - p[0]
+        dy = xpos[g, 1] - p[1]
+        r = rmax + rbound[k]
+        if dx * dx + dy * dy <= r * r:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _combine(dist, ground, noise, sd, rmax, out):
+    for k in range(dist.shape[0]):
+        r = ground[k]
+        if dist[k] >= 0.0 and dist[k] < r:
+            r = dist[k]
+        r += sd * noise[k]
+        out[k] = r if r <= rmax else np.inf
 
 
 def quat_to_rpy(q) -> tuple[float, float, float]:

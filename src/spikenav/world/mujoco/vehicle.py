@@ -107,7 +107,7 @@ def _vehicle_xml(j: Jackal, lidar_height_m: float) -> str:
 
 def scene_xml(j: Jackal, *, hfield_shape: tuple[int, int], hfield_size: tuple[float, float, float, float],
               hfield_pos: tuple[float, float, float], trees: np.ndarray, boxes: np.ndarray, n_people: int,
-              lidar_height_m: float, timestep_s: float = 0.004) -> str:
+              lidar_height_m: float, timestep_s: float = 0.005) -> str:
     """The whole scene as MJCF.
 
     Parameters

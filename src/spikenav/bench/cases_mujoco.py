@@ -1,0 +1,68 @@
+"""Benchmark of the MuJoCo world: simulated seconds per wall second with the LiDAR on.
+
+Peers, measured in the same run on the same routes: the same world with the scan off (the
+physics alone) and with every ray also cast against the heightfield (the naive scan the
+terrain-function ground returns replace). One process, one core: MuJoCo steps single-threaded.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+
+import numpy as np
+
+from .cases import Context, _result, skipped
+from .timing import measure
+
+TARGET = 40.0
+
+
+def _drive(world, routes) -> tuple[float, float]:
+    """(wall s, simulated s) to drive ``routes`` (each carried to its start first, untimed)."""
+    wall = sim = 0.0
+    for route in routes:
+        world.reset(seed=route[0], node=route[0])
+        t0, s0 = time.perf_counter(), world.sim_time_s
+        world.drive(route)
+        wall += time.perf_counter() - t0
+        sim += world.sim_time_s - s0
+    return wall, sim
+
+
+def case_mujoco(ctx: Context) -> dict:
+    """``make_world("mujoco").drive(route)`` on random walks of the park: real-time factor."""
+    name, target = "mujoco world", f"simulated / wall time >= {TARGET:.0f}x with the LiDAR on, one core"
+    if importlib.util.find_spec("mujoco") is None:
+        return skipped(name, target, "MuJoCo is not installed (pip install spikenav[mujoco])")
+    from ..world import make_world
+    from ..world.bench import random_walk
+
+    t0 = time.perf_counter()
+    world = make_world("mujoco", seed=ctx.seed)
+    build_s = time.perf_counter() - t0
+    rng = np.random.default_rng(ctx.seed + 1)
+    n_routes, steps = (2, 4) if ctx.quick else (6, 10)
+    routes = []
+    for _ in range(n_routes):
+        start = int(rng.integers(world.graph.n_nodes))
+        routes.append(random_walk(world.graph, start, steps, rng))
+    _drive(world, routes[:1])  # warm-up: numba kernels load from the cache
+    wall, sim = _drive(world, routes)
+    rt = sim / wall
+    peers = {}
+    off = make_world("mujoco", seed=ctx.seed, lidar=False)
+    w_off, s_off = _drive(off, routes)
+    peers["lidar off"] = w_off / s_off  # wall seconds per simulated second
+    slow = make_world("mujoco", seed=ctx.seed)
+    slow.physics.sensors.cast_on_heightfield(True)
+    w_slow, s_slow = _drive(slow, [routes[0][:2]])  # one leg: this one runs near real time
+    peers["rays on the heightfield"] = w_slow / s_slow
+    st = measure(lambda: None, repeats=1, warmup=0)
+    st.median = st.q1 = st.q3 = st.min = st.max = wall / sim
+    notes = [f"{n_routes} random walks of {steps} legs: {sim:.0f} s simulated in {wall:.1f} s wall = {rt:.0f}x real time",
+             f"LiDAR off: {s_off / w_off:.0f}x; every ray also against the heightfield: {s_slow / w_slow:.1f}x",
+             "ours_s and peers are wall seconds per simulated second"]
+    return _result(name, st, peers, "lidar off", target, bool(rt >= TARGET), notes, build_s=build_s,
+                   realtime_factor=rt, realtime_factor_lidar_off=s_off / w_off,
+                   realtime_factor_rays_on_heightfield=s_slow / w_slow, simulated_s=sim)
