@@ -7,10 +7,7 @@
 
 from .config import SURFACES, WorldConfig, WorldConfigError, WorldError
 from .faults import COUNTERS, FAULT_KINDS, PRESETS, FaultConfigError, SensorFaults
-from .world import BUILDERS, DriveResult, WaypointVisit, World, make_world, summarize_visits
-from .mujoco import build as _build_mujoco
-
-BUILDERS["mujoco"] = _build_mujoco
+from .world import DriveResult, WaypointVisit, World, make_world, summarize_visits
 
 __all__ = [
     "COUNTERS",

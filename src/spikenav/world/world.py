@@ -673,8 +673,6 @@ def _visit(node: int, from_node: int, out: np.ndarray, dt: float) -> WaypointVis
 
 #: Registered world names -> default config factories.
 WORLDS = {"park": WorldConfig}
-#: Worlds of their own class: name -> builder ``(seed=, faults=, **overrides) -> World``.
-BUILDERS: dict = {}
 
 
 def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = None, **overrides) -> World:
@@ -700,12 +698,10 @@ def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = 
     WorldConfigError
         Unknown world, unknown field or a bad value.
     """
-    if name not in WORLDS and name not in BUILDERS:
-        raise WorldConfigError(f"unknown world {name!r}; known: {', '.join(sorted({**WORLDS, **BUILDERS}))}")
+    if name not in WORLDS:
+        raise WorldConfigError(f"unknown world {name!r}; known: {', '.join(sorted(WORLDS))}")
     try:
         seed = int(seed)
     except (TypeError, ValueError):
         raise WorldConfigError(f"seed must be an integer, got {seed!r}") from None
-    if name in BUILDERS:
-        return BUILDERS[name](seed=seed, faults=faults, **overrides)
     return World(WORLDS[name].from_overrides(**overrides), seed=seed, name=name, faults=faults)
