@@ -7,7 +7,10 @@
 
 from .config import SURFACES, WorldConfig, WorldConfigError, WorldError
 from .faults import COUNTERS, FAULT_KINDS, PRESETS, FaultConfigError, SensorFaults
-from .world import DriveResult, WaypointVisit, World, make_world, summarize_visits
+from .world import WORLD_BUILDERS, DriveResult, WaypointVisit, World, make_world, summarize_visits
+
+# The Jackal on MuJoCo (imported only when built): the synthetic park and the Aldrich twin.
+WORLD_BUILDERS.update({"mujoco": "spikenav.world.mujoco:build", "mujoco-aldrich": "spikenav.world.mujoco:build_aldrich"})
 
 __all__ = [
     "COUNTERS",

@@ -39,3 +39,29 @@ def build(seed: int = 0, faults=None, **overrides):
     from .world import MujocoWorld
 
     return MujocoWorld(config, seed=seed, name="mujoco", faults=faults, **opts)
+
+
+def build_aldrich(seed: int = 0, faults=None, network=None, **overrides):
+    """The Aldrich Park twin on MuJoCo (registered as ``make_world("mujoco-aldrich", ...)``).
+
+    Raises
+    ------
+    TwinDataError
+        The authors' data is not here (the message says how to fetch it).
+    MujocoMissingError, WorldConfigError
+        As :func:`build`.
+    """
+    from ..aldrich import load_twin
+    from ..aldrich_world import twin_config
+    from ..config import WorldConfigError
+    from ..faults import SensorFaults
+    from .physics import import_mujoco
+
+    if faults is not None and faults != SensorFaults():
+        raise WorldConfigError("the mujoco world injects no sensor faults; run without --faults")
+    opts = {k: overrides.pop(k) for k in OPTIONS if k in overrides}
+    import_mujoco()
+    spec = load_twin(network)
+    from .world import MujocoAldrichWorld
+
+    return MujocoAldrichWorld(spec, twin_config(spec, **overrides), seed=seed, **opts)

@@ -136,7 +136,7 @@ class Physics:
     """
 
     def __init__(self, config: WorldConfig, frame, layout, rng, obstacles=(), closed_edges=(), closed_nodes=(),
-                 node_xy=None, lidar: bool = True, jackal: Jackal | None = None):
+                 node_xy=None, lidar: bool = True, jackal: Jackal | None = None, friction=None):
         mujoco = import_mujoco()
         self.mj = mujoco
         self.c, self.layout, self.jackal = config, layout, jackal or Jackal()
@@ -150,6 +150,9 @@ class Physics:
         trees = [(x, y, r) for x, y, r in layout.trees] + [(x, y, r) for x, y, r, v in obstacles if v]
         trees = np.asarray(trees, float).reshape(-1, 3)
         boxes = []
+        if not config.benches:  # benches given only as circles (the twin's): square low boxes
+            for x, y, rad in np.asarray(layout.benches, float).reshape(-1, 3):
+                boxes.append((x, y, rad, rad, 0.0))
         for r, cc, ang in config.benches:
             centre = frame.to_xy([r, cc])
             t = math.radians(ang)
@@ -171,6 +174,9 @@ class Physics:
         tree_rows = np.column_stack([trees[:, :2], z(trees[:, :2]) if len(trees) else np.zeros(0), trees[:, 2]])
         box_rows = np.column_stack([boxes[:, :2], z(boxes[:, :2]) if len(boxes) else np.zeros(0), boxes[:, 2:4],
                                     np.full(len(boxes), LOW_BOX_HEIGHT_M), boxes[:, 4], np.zeros(len(boxes))])
+        # footprints of the static obstacles (x, y, bounding radius), to put the robot down beside them
+        self._footprints = np.vstack([tree_rows[:, [0, 1, 3]].reshape(-1, 3),
+                                      np.column_stack([box_rows[:, :2], np.hypot(box_rows[:, 3], box_rows[:, 4])]).reshape(-1, 3)])
         self.n_people = int(config.n_pedestrians)
         xml = scene_xml(self.jackal, hfield_shape=(ny, nx), hfield_size=(rx, ry, ez, 1.0),
                         hfield_pos=(float(tg[0]) + rx, float(tg[1]) + ry, hmin), trees=tree_rows, boxes=box_rows,
@@ -188,7 +194,10 @@ class Physics:
         self.peds = np.zeros((self.n_people, 4))
         self.lidar = bool(lidar)
         self.sensors = Sensors(m, self.d, self.jackal, config, H, tg, rng)
-        self._friction = np.asarray(SURFACE_FRICTION, float)
+        #: (sliding friction, rolling resistance coefficient) per surface id of the layout
+        self._friction = np.ascontiguousarray(SURFACE_FRICTION if friction is None else friction, dtype=float)
+        if self._friction.ndim != 2 or len(self._friction) <= int(layout.surface.max()):
+            raise WorldConfigError("the friction table has no row for some surface of the layout")
         self._rr_torque = self.jackal.mass_kg * 9.81 / 4 * self.jackal.wheel_radius_m
         self.tick = 0
         self.tau_motoring = np.zeros(4)
@@ -209,7 +218,7 @@ class Physics:
     def place_robot(self, xy, psi: float) -> None:
         """Put the robot down at ``xy`` heading ``psi``, level with the terrain there, and let it settle."""
         mj, m, d = self.mj, self.m, self.d
-        x, y = float(xy[0]), float(xy[1])
+        x, y = self._clear_of_obstacles(float(xy[0]), float(xy[1]))
         H, tg = self.layout.heights, self.layout.tg
         a, b = 0.5 * self.jackal.wheelbase_m, 0.5 * self.jackal.track_m
         c, s = math.cos(psi), math.sin(psi)
@@ -230,6 +239,24 @@ class Physics:
         self.tick = 0
         self.tau_motoring = np.abs(d.actuator_force).copy()
         self.tau_braking = np.zeros(4)
+
+    def _clear_of_obstacles(self, x: float, y: float) -> tuple[float, float]:
+        """The nearest spot to (x, y) where the robot's footprint overlaps no obstacle's (as a person
+        carrying it would put it down beside a bench that stands on a waypoint)."""
+        reach = math.hypot(0.5 * self.jackal.length_m, 0.5 * self.jackal.width_m) + 0.05
+        for _ in range(20):
+            moved = False
+            for cx, cy, r in self._footprints:
+                dx, dy = x - cx, y - cy
+                dist = math.hypot(dx, dy)
+                if dist < r + reach:
+                    if dist < 1e-9:
+                        dx, dy, dist = 1.0, 0.0, 1.0
+                    x, y = cx + dx / dist * (r + reach), cy + dy / dist * (r + reach)
+                    moved = True
+            if not moved:
+                break
+        return x, y
 
     def copy_robot_from(self, other: "Physics") -> None:
         """Take over the robot and people of another instance (after the scenario was rebuilt)."""

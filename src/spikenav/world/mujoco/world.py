@@ -18,12 +18,17 @@ from typing import Sequence
 
 import numpy as np
 
-from ...layers import Calibration  # noqa: F401  (re-exported type in signatures)
 from ..config import SURFACES, WorldConfig, WorldConfigError, WorldError
 from ..faults import SensorFaults
+from ..aldrich_world import AldrichWorld
 from ..world import DriveResult, WaypointVisit, World
 from .controller import WaypointController
 from .physics import Physics, hfield_shape_for
+from .vehicle import SURFACE_FRICTION
+
+#: The twin's one sliding friction (grass-like); its rolling resistance is per cell.
+TWIN_FRICTION = 0.75
+ROOTS_ID = 3
 
 _STATE_VERSION = 1
 
@@ -56,12 +61,19 @@ class MujocoWorld(World):
     def _rebuild_scenario(self) -> None:
         super()._rebuild_scenario()
         old = self._phys
-        self._phys = Physics(self.config, self.frame, self.layout, self.rng, obstacles=self._obstacles,
-                             closed_edges=self._closed_edges, closed_nodes=self._closed_nodes,
-                             node_xy=self._node_xy, lidar=self._lidar_on)
+        self._phys = self._physics(self.rng)
         if old is not None:
             self._phys.copy_robot_from(old)
         self._ctl = getattr(self, "_ctl", None) or WaypointController(self.config, self._phys.jackal.wheel_radius_m)
+
+    def _friction_table(self):
+        """(sliding friction, rolling resistance) per surface id; None: the park's surfaces."""
+        return None
+
+    def _physics(self, rng) -> Physics:
+        return Physics(self.config, self.frame, self.layout, rng, obstacles=self._obstacles,
+                       closed_edges=self._closed_edges, closed_nodes=self._closed_nodes, node_xy=self._node_xy,
+                       lidar=self._lidar_on, friction=self._friction_table())
 
     def close_edge(self, i: int, j: int, both: bool = True) -> None:
         """Put a low barrier across the middle of the leg ``i -> j`` (blocks both ways).
@@ -188,9 +200,7 @@ class MujocoWorld(World):
             g = self.graph
             reps = int(self.config.truth_repeats)
             trng = np.random.default_rng([self.seed, 0x7275])
-            phys = Physics(self.config, self.frame, self.layout, trng, obstacles=self._obstacles,
-                           closed_edges=self._closed_edges, closed_nodes=self._closed_nodes, node_xy=self._node_xy,
-                           lidar=self._lidar_on)
+            phys = self._physics(trng)
             ctl = WaypointController(self.config, phys.jackal.wheel_radius_m)
             result = np.zeros((g.n_edges, reps, 4))
             for e, (a, b) in enumerate(zip(g.edge_src, g.edge_dst)):
@@ -235,6 +245,28 @@ class MujocoWorld(World):
             self._clock = float(mj["clock"])
         except (KeyError, TypeError, ValueError) as exc:
             raise WorldError(f"malformed mujoco world state: {exc}") from None
+
+
+class MujocoAldrichWorld(MujocoWorld, AldrichWorld):
+    """The Aldrich Park twin (:class:`~spikenav.world.aldrich.TwinSpec`) on MuJoCo.
+
+    The twin's terrain becomes the heightfield, its trees and benches geoms, its walkway the
+    people's; every waypoint cell has the twin's fitted rolling resistance (one sliding
+    friction everywhere, as the paper found similar current on every surface). Calibration
+    uses the twin's band, as ``--world aldrich`` does.
+    """
+
+    def __init__(self, spec, config: WorldConfig, seed: int = 0, name: str = "mujoco-aldrich", lidar: bool = True):
+        self._lidar_on = bool(lidar)
+        self._phys = None
+        self._clock = 0.0
+        AldrichWorld.__init__(self, spec, config, seed=seed, name=name, faults=None)
+
+    def _friction_table(self):
+        crr = np.asarray(self.spec.cell_crr, float)
+        mu = np.full(len(crr), TWIN_FRICTION)
+        mu[-1] = SURFACE_FRICTION[ROOTS_ID][0]
+        return np.column_stack([mu, crr])
 
 
 def _dispatch(ctl, msg) -> None:
