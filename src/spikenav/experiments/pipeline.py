@@ -55,15 +55,19 @@ def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2, extra
 
 
 def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | None = None,
-             log: Callable[[str], None] = lambda s: None, on_trial=None) -> dict:
-    """Train in ``out/run_seed{seed}_{trials}trials`` (resumed if it exists), evaluate, report into ``out``."""
+             log: Callable[[str], None] = lambda s: None, on_trial=None, world: str = "park") -> dict:
+    """Train in ``out/run_seed{seed}_{trials}trials`` (resumed if it exists), evaluate, report into ``out``.
+
+    ``world``: where to learn and drive (``run_{world}_seed...`` for a world other than the park).
+    """
     t0 = time.perf_counter()
     out = Path(out).resolve()
     n_trials = trials if trials is not None else (8 if quick else 350)
-    run = out / f"run_seed{seed}_{n_trials}trials"  # a quick and a full demo never share a run
-    log(f"training {n_trials} trials in the simulated park (seed {seed})")
+    run = out / (f"run_seed{seed}_{n_trials}trials" if world == "park" else f"run_{world}_seed{seed}_{n_trials}trials")
+    log(f"training {n_trials} trials in the simulated park (seed {seed})" if world == "park"
+        else f"training {n_trials} trials in the {world} world (seed {seed})")
     t = time.perf_counter()
-    train(run, TrainConfig(trials=n_trials, seed=seed), resume=(run / "config.json").exists(), trials=n_trials,
+    train(run, TrainConfig(trials=n_trials, seed=seed, world=world), resume=(run / "config.json").exists(), trials=n_trials,
           seed=seed, on_trial=on_trial)
     train_s = time.perf_counter() - t
     authors = None

@@ -10,6 +10,9 @@ from __future__ import annotations
 
 #: Options of the mujoco world that are not WorldConfig fields.
 OPTIONS = ("lidar",)
+#: Drives per directed edge for the truth (scoring only): one, not the park's two, since on
+#: MuJoCo every drive costs real physics (1696 edges x ~13 s simulated each).
+TRUTH_REPEATS = 1
 
 
 def build(seed: int = 0, faults=None, **overrides):
@@ -34,6 +37,7 @@ def build(seed: int = 0, faults=None, **overrides):
     from .physics import import_mujoco
 
     opts = {k: overrides.pop(k) for k in OPTIONS if k in overrides}
+    overrides.setdefault("truth_repeats", TRUTH_REPEATS)
     config = WorldConfig.from_overrides(**overrides)
     import_mujoco()
     from .world import MujocoWorld
@@ -60,6 +64,7 @@ def build_aldrich(seed: int = 0, faults=None, network=None, **overrides):
     if faults is not None and faults != SensorFaults():
         raise WorldConfigError("the mujoco world injects no sensor faults; run without --faults")
     opts = {k: overrides.pop(k) for k in OPTIONS if k in overrides}
+    overrides.setdefault("truth_repeats", TRUTH_REPEATS)
     import_mujoco()
     spec = load_twin(network)
     from .world import MujocoAldrichWorld
