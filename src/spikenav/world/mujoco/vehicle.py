@@ -100,6 +100,7 @@ def _vehicle_xml(j: Jackal, lidar_height_m: float) -> str:
       <geom name="chassis" type="box" size="{0.5 * j.length_m} {0.5 * (j.track_m - j.wheel_width_m) - 0.005} {hz}"
             pos="0 0 {z0 + hz}" mass="{chassis_mass}" rgba="0.95 0.75 0.1 1" contype="1" conaffinity="3"/>
       <site name="imu" pos="0 0 0"/>
+      <camera name="chase" pos="-2.4 0 1.1" xyaxes="0 -1 0 0.34 0 0.94" fovy="60"/>
       <site name="lidar" pos="0.12 0 {lidar_height_m - j.wheel_radius_m}"/>
       {''.join(wheels)}
     </body>"""
@@ -163,12 +164,16 @@ def scene_xml(j: Jackal, *, hfield_shape: tuple[int, int], hfield_size: tuple[fl
             contype="1" conaffinity="1" rgba="0.1 0.1 0.1 1"/>
     </default>
   </default>
+  <visual><global offwidth="640" offheight="480"/><map znear="0.0005" zfar="2"/><headlight ambient="0.4 0.4 0.4" diffuse="0.6 0.6 0.6"/></visual>
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.95" rgb2="0.95 0.95 1" width="32" height="32"/>
+    <texture name="lawn" type="2d" builtin="checker" rgb1="0.33 0.55 0.27" rgb2="0.30 0.50 0.25" width="64" height="64"/>
+    <material name="lawn" texture="lawn" texrepeat="{rx} {ry}"/>
     <hfield name="terrain" nrow="{nrow}" ncol="{ncol}" size="{rx} {ry} {ez} {base}"/>
   </asset>
   <worldbody>
     <geom name="ground" type="hfield" hfield="terrain" pos="{px} {py} {pz}" friction="0.01 0 0" condim="3"
-          group="{G_GROUND}" contype="1" conaffinity="1" rgba="0.35 0.55 0.3 1"/>
+          group="{G_GROUND}" contype="1" conaffinity="1" material="lawn"/>
     {''.join(statics)}
     {''.join(people)}
     {_vehicle_xml(j, lidar_height_m)}
