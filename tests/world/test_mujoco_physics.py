@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("mujoco", reason="the mujoco extra is not installed (pip install spikenav[mujoco])")
 
-from mujoco_scenes import drive_open_loop, physics, ramp_layout  # noqa: E402
+from spikenav.world.mujoco.scenes import drive_open_loop, physics, ramp_layout  # noqa: E402
 
 from spikenav.world.config import GRASS, PAVED  # noqa: E402
 from spikenav.world.mujoco.vehicle import Jackal  # noqa: E402

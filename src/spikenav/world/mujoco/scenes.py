@@ -1,4 +1,8 @@
-"""Small hand-made scenes for the MuJoCo physics tests: flat ground, a ramp, obstacles."""
+"""Hand-made scenes for the physical checks of the MuJoCo Jackal: flat ground, ramps, obstacles.
+
+``python -m spikenav.world.mujoco.scenes`` prints the table of the README's "MuJoCo and
+Gymnasium" section: current, speed and yaw rate for open-loop commands on grades and turns.
+"""
 
 from __future__ import annotations
 
@@ -48,3 +52,20 @@ def drive_open_loop(phys, v: float, w: float, seconds: float, start=(4.0, 0.0), 
     cur = np.asarray(cur)
     return {"left": float(cur[:, 0].mean()), "right": float(cur[:, 1].mean()), "min": float(cur.min(axis=1).mean()),
             "speed": float(np.mean(speed)), "yaw_rate": float(np.mean(yaw)), "pose": phys.pose()}
+
+
+def main() -> None:
+    """Print current (lower side), speed and yaw rate for the README's table."""
+    from ..config import PAVED
+
+    print("| scene | command (v m/s, w rad/s) | left / right current (A) | speed (m/s) | yaw rate (rad/s) |")
+    print("| --- | --- | --- | --- | --- |")
+    rows = [(f"paved, {s} deg climb", s, PAVED, 0.5, 0.0) for s in (0, 10, 20, 30)]
+    rows += [("grass, flat", 0, GRASS, v, w) for v, w in ((0.25, 0.0), (0.5, 0.0), (1.0, 0.0), (2.0, 0.0), (0.5, 0.5), (0.0, 0.5))]
+    for label, slope, surf, v, w in rows:
+        r = drive_open_loop(physics(ramp_layout(slope, surf)), v, w, 8.0)
+        print(f"| {label} | {v}, {w} | {r['left']:.2f} / {r['right']:.2f} | {r['speed']:.3f} | {r['yaw_rate']:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
