@@ -127,3 +127,50 @@ def test_mujoco_missing_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # the one fault that cannot be produced otherwise here
     with pytest.raises(MujocoMissingError, match=r"pip install 'spikenav\[mujoco\]'"):
         make_world("mujoco", **SMALL)
+
+
+def test_cli_without_mujoco_is_one_line_exit_2_saying_how_to_install(tmp_path):
+    # a Python where `import mujoco` fails: the one fault that cannot be produced otherwise here
+    code = ("import sys; sys.modules['mujoco'] = None; from spikenav.cli import main; "
+            f"sys.exit(main(['train', '--world', 'mujoco', '--trials', '1', '--out', {str(tmp_path / 'r')!r}]))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.strip() == "spikenav train: error: the mujoco world needs MuJoCo: pip install 'spikenav[mujoco]'"
+    assert not (tmp_path / "r").exists()
+
+
+def test_demo_refuses_an_unknown_world_before_any_work(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "spikenav.cli", "demo", "--world", "mujoko", "--quick", "--out",
+                        str(tmp_path / "d")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "unknown world 'mujoko'" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "d").exists()
+
+
+def _aldrich_data():
+    from spikenav.data import aldrich_dir
+
+    return aldrich_dir()
+
+
+@pytest.mark.skipif(_aldrich_data() is None, reason="needs the authors' data in ../shared (spikenav data fetch)")
+def test_the_aldrich_twin_runs_on_mujoco():
+    w = make_world("mujoco-aldrich", seed=0, n_pedestrians=0)
+    assert w.graph.n_nodes == 243 and w.physics.m.nhfield == 1
+    rng = np.random.default_rng(0)
+    from spikenav.world.bench import random_walk
+
+    res = w.drive(random_walk(w.graph, w.robot_node, 3, rng))
+    assert len(res.visits) >= 1
+    for v in res.visits:
+        assert v.ticks > 0 and v.current_mean_A > 0.4 and 0.0 <= v.obstacle_fraction <= 1.0
+    # the twin's calibration band, as --world aldrich uses
+    cal = w.calibrate(n_drives=2)
+    assert set(cal) >= {"current", "obstacle", "slope"}
+
+
+def test_the_aldrich_twin_without_data_says_how_to_fetch_it(tmp_path, monkeypatch):
+    from spikenav.world.aldrich import TwinDataError
+
+    monkeypatch.setenv("SPIKENAV_SHARED", str(tmp_path))  # an empty shared folder
+    with pytest.raises(TwinDataError, match="spikenav data fetch"):
+        make_world("mujoco-aldrich")
