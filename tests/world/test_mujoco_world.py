@@ -100,6 +100,19 @@ def test_train_on_mujoco_learns_from_physics(tmp_path):
         assert np.all(np.isfinite(z["current"])) and z["current"].std() > 0  # measured by driving, not constant
 
 
+def test_an_interrupted_mujoco_run_resumes_to_the_same_bytes(tmp_path):
+    from spikenav.agent import TrainConfig, train
+
+    def cfg():
+        return TrainConfig(world="mujoco", trials=3, seed=2, calibration_drives=2,
+                           world_overrides=dict(SMALL, n_pedestrians=1))
+
+    train(tmp_path / "a", cfg())
+    train(tmp_path / "b", cfg(), stop_after=1)
+    train(tmp_path / "b", cfg(), resume=True)
+    assert (tmp_path / "a" / "model.npz").read_bytes() == (tmp_path / "b" / "model.npz").read_bytes()
+
+
 def test_unknown_world_and_bad_input_are_one_line_exit_2(tmp_path):
     def cli(*args):
         return subprocess.run([sys.executable, "-m", "spikenav.cli", *args], capture_output=True, text=True, timeout=120)
