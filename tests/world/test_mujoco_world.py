@@ -93,11 +93,17 @@ def test_resume_from_a_state_dict_gives_the_same_drive():
 def test_train_on_mujoco_learns_from_physics(tmp_path):
     from spikenav.agent import TrainConfig, train
 
-    cfg = TrainConfig(world="mujoco", trials=3, seed=1, calibration_drives=3, world_overrides=dict(SMALL))
+    cfg = TrainConfig(world="mujoco", trials=3, seed=1, calibration_drives=3, world_overrides=dict(SMALL, rows=4, cols=4))
     s = train(tmp_path / "run", cfg)
     assert s.trials == 3 and (tmp_path / "run" / "model.npz").exists()
     with np.load(tmp_path / "run" / "truth.npz") as z:
-        assert np.all(np.isfinite(z["current"])) and z["current"].std() > 0  # measured by driving, not constant
+        for k in ("current", "obstacle", "slope", "blocked"):
+            assert np.all((z[k] >= 1.0) & (z[k] <= 10.0))
+    import spikenav
+
+    learned = spikenav.load(tmp_path / "run" / "model.npz").layers
+    # the legs driven moved the current delays away from where they started (all equal)
+    assert np.unique(np.round(learned["current"], 6)).size > 1
 
 
 def test_an_interrupted_mujoco_run_resumes_to_the_same_bytes(tmp_path):
@@ -105,7 +111,7 @@ def test_an_interrupted_mujoco_run_resumes_to_the_same_bytes(tmp_path):
 
     def cfg():
         return TrainConfig(world="mujoco", trials=3, seed=2, calibration_drives=2,
-                           world_overrides=dict(SMALL, n_pedestrians=1))
+                           world_overrides=dict(SMALL, rows=4, cols=4, n_pedestrians=1))
 
     train(tmp_path / "a", cfg())
     train(tmp_path / "b", cfg(), stop_after=1)

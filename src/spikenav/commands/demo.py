@@ -32,12 +32,10 @@ def run(args) -> int:
     from ..experiments.pipeline import run_demo
     from .summary import print_summary
 
-    from ..world.world import WORLD_BUILDERS, WORLDS
+    from ..world import WORLDS, WorldConfigError
 
-    if args.world not in WORLDS and args.world not in WORLD_BUILDERS:
-        from ..world import WorldConfigError
-
-        raise WorldConfigError(f"unknown world {args.world!r}; known: {', '.join(sorted({*WORLDS, *WORLD_BUILDERS}))}")
+    if args.world not in WORLDS:
+        raise WorldConfigError(f"unknown world {args.world!r}; known: {', '.join(sorted(WORLDS))}")
     n = args.trials if args.trials is not None else (8 if args.quick else 350)
     with progress_bar("training", n, enabled=not args.json) as update:
         results = run_demo(args.out, quick=args.quick, seed=args.seed, trials=args.trials, world=args.world,

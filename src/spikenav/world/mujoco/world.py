@@ -1,11 +1,14 @@
-"""``--world mujoco``: the park's layout, the Jackal on MuJoCo, the same controller and measures.
+"""``--world mujoco``: the park's layout, the Jackal on MuJoCo, the shared robot driving it.
 
 The layout (terrain, surfaces, trees, benches, people on the road, root zones) is the park
 world's, from the same seed; the terrain becomes a MuJoCo heightfield, trees tall cylinders,
-benches low boxes under the scan plane. Each 10 Hz control tick: people move, the sensors
-publish messages (:mod:`.sensors`), the controller reads them and commands (v, w), the wheel
-speeds follow through the velocity actuators for 25 physics steps of 4 ms. Current draw,
-slope readings and blocking all come out of the physics.
+benches low boxes under the scan plane. The robot is :mod:`spikenav.robot`'s, the same
+controller and measurement pipeline as in every world: this module is only the adapter
+(:class:`_Ticks`, a :class:`~spikenav.robot.drive.TickWorld`) that turns the sensor messages of
+:mod:`.sensors` into the robot's readings and the robot's (v, w) into wheel commands. Each
+10 Hz tick: people move, the sensors publish, the robot reads and commands, the wheels follow
+for 20 physics steps of 5 ms. Current draw, slope readings and blocking all come out of the
+physics.
 
 Timeout recovery is the park world's: the robot is carried back to the previous waypoint and
 the drive-back time is added to the clock.
@@ -18,19 +21,58 @@ from typing import Sequence
 
 import numpy as np
 
-from ..config import SURFACES, WorldConfig, WorldConfigError, WorldError
+from ...graph import WaypointGraph
+from ...robot import state as RS
+from ...robot.drive import Readings, Robot, drive_path
+from ...robot.legs import DriveResult
+from ...robot.params import RobotConfig
+from ..config import WorldConfig, WorldConfigError, WorldError
 from ..faults import SensorFaults
-from ..aldrich_world import AldrichWorld
-from ..world import DriveResult, WaypointVisit, World
-from .controller import WaypointController
+from .. import indices as K
+from ..terrain import GridFrame, build_layout
+from ..world import World
 from .physics import Physics, hfield_shape_for
+from .sensors import DriveFeedback, Imu, LaserScan, NavSatFix, quat_to_rpy
 from .vehicle import SURFACE_FRICTION
 
+_STATE_VERSION = 2
 #: The twin's one sliding friction (grass-like); its rolling resistance is per cell.
 TWIN_FRICTION = 0.75
 ROOTS_ID = 3
 
-_STATE_VERSION = 1
+
+class _Ticks:
+    """The physics as the shared robot sees it: messages -> :class:`Readings`, (v, w) -> wheels.
+
+    This is the one place where sensor messages become robot units: the IMU's REP 103 pitch
+    (nose down) becomes the robot's nose-up pitch, a scan's no-returns stay ``inf`` (no hit),
+    the drive feedback gives the per-side currents and the wheel odometry (m/s).
+    """
+
+    def __init__(self, phys: Physics, dt: float, clock=None):
+        self.phys, self.dt, self.clock = phys, float(dt), clock
+
+    def sense(self) -> Readings:
+        r = Readings()
+        for msg in self.phys.sense(self.dt):
+            if isinstance(msg, Imu):
+                roll, pitch, yaw = quat_to_rpy(msg.orientation)
+                r.imu = (roll, -pitch, yaw)
+            elif isinstance(msg, LaserScan):
+                r.ranges = msg.ranges
+            elif isinstance(msg, NavSatFix):
+                r.fix = (msg.east_m, msg.north_m)
+            elif isinstance(msg, DriveFeedback):
+                self._fb = msg
+        return r
+
+    def act(self, v: float, w: float) -> tuple[float, float, float]:
+        self.phys.act(v, w, self.dt)
+        if self.clock is not None:
+            self.clock(self.dt)
+        fb = self.phys.sensors.drive_feedback(self.phys.tau_motoring, self.phys.tau_braking, self.phys.d.qvel)
+        wheel = 0.5 * (fb.measured_velocity[0] + fb.measured_velocity[1]) * self.phys.jackal.wheel_radius_m
+        return fb.current_A[0], fb.current_A[1], wheel
 
 
 class MujocoWorld(World):
@@ -49,13 +91,43 @@ class MujocoWorld(World):
 
     def __init__(self, config: WorldConfig, seed: int = 0, name: str = "mujoco", faults: SensorFaults | None = None,
                  lidar: bool = True):
-        if faults is not None and faults != SensorFaults():
-            raise WorldConfigError("the mujoco world injects no sensor faults; run without --faults")
+        _refuse_faults(faults)
+        if not isinstance(config, WorldConfig):
+            raise WorldConfigError(f"config must be a WorldConfig, got {type(config).__name__}")
         hfield_shape_for(config)  # refuses a heightfield too large before anything is allocated
+        rng = np.random.default_rng(int(seed))
+        frame = GridFrame(config.spacing_m, config.rotation_deg)
+        layout = build_layout(config, frame, rng)
+        graph = WaypointGraph.grid(config.rows, config.cols, config.spacing_m, removed=config.removed_cells(),
+                                   origin=tuple(config.origin), rotation_deg=config.rotation_deg)
+        self._setup(config, seed, name, rng, frame, layout, graph, lidar)
+
+    def _setup(self, config, seed, name, rng, frame, layout, graph, lidar) -> None:
+        """What :class:`~spikenav.world.World`'s calibration, scenario and checkpoint methods use."""
+        if graph.n_nodes < 2:
+            raise WorldConfigError("bad WorldConfig: root zones leave fewer than two waypoints")
+        self.set_faults(None)
+        self.config, self.name, self.seed, self.rng = config, name, int(seed), rng
+        self.frame, self.layout, self.graph = frame, layout, graph
+        self._node_xy = np.ascontiguousarray(graph.xy, dtype=np.float64)
+        self.robot_config = RobotConfig.from_world_config(config)
+        self._W = np.zeros(K.N_WSTATE)  # the park's kernel state: unused here, kept for the checkpoint layout
+        self._R = RS.new_state()
+        self._peds = np.zeros((int(config.n_pedestrians), 4))
+        self._obstacles: list[tuple[float, float, float, bool]] = []
+        self._closed_edges: set[tuple[int, int]] = set()
+        self._closed_nodes: set[int] = set()
+        self._scenario_version = 0
+        self._truth_cache: dict = {}
+        self._calibration = None
+        self.recorder = None
         self._lidar_on = bool(lidar)
         self._phys: Physics | None = None
+        self._robot: Robot | None = None
         self._clock = 0.0
-        super().__init__(config, seed=seed, name=name, faults=None)
+        self._rebuild_scenario()
+        self.robot_node = -1
+        self.reset()
 
     # ------------------------------------------------------------------ scenario -> physics
     def _rebuild_scenario(self) -> None:
@@ -64,7 +136,8 @@ class MujocoWorld(World):
         self._phys = self._physics(self.rng)
         if old is not None:
             self._phys.copy_robot_from(old)
-        self._ctl = getattr(self, "_ctl", None) or WaypointController(self.config, self._phys.jackal.wheel_radius_m)
+        if self._robot is None:
+            self._robot = Robot(self.robot_config)
 
     def _friction_table(self):
         """(sliding friction, rolling resistance) per surface id; None: the park's surfaces."""
@@ -94,8 +167,14 @@ class MujocoWorld(World):
         return self._phys
 
     @property
+    def robot(self) -> Robot:
+        """The shared robot (:class:`spikenav.robot.drive.Robot`) driving here."""
+        return self._robot
+
+    @property
     def position_estimate(self) -> tuple[float, float]:
-        return float(self._ctl.ex), float(self._ctl.ey)
+        x, y, _ = self._robot.estimate
+        return x, y
 
     @property
     def sim_time_s(self) -> float:
@@ -108,24 +187,31 @@ class MujocoWorld(World):
     def pedestrian_xy(self) -> np.ndarray:
         return self._phys.people_xy()
 
+    def _tick(self, dt: float) -> None:
+        self._clock += dt
+
     # ------------------------------------------------------------------ episode
     def reset(self, seed: int | None = None, node: int | None = None) -> int:
         if seed is not None:
             self.rng = np.random.default_rng(int(seed))
-            self._phys.sensors.rng = self.rng
+        self._phys.sensors.rng = self.rng
         if node is None:
             node = int(self.rng.integers(self.graph.n_nodes))
         node = self._check_node(node)
         psi = self.rng.uniform(-math.pi, math.pi)
-        self._phys.sensors.rng = self.rng
         self._phys.place_robot(self._node_xy[node], psi)
         self._phys.sensors.reset_gps()
         self._phys.init_people(self.rng)
-        x, y, _ = self._phys.pose()
-        self._ctl.reset(x + self._phys.sensors.gps_err[0], y + self._phys.sensors.gps_err[1])
+        self._put_down(self._phys, self._robot)
         self._clock = 0.0
         self.robot_node = node
         return node
+
+    @staticmethod
+    def _put_down(phys: Physics, robot: Robot) -> None:
+        """Tell the robot where it was put, as a pose message would: the estimate with the GPS error."""
+        x, y, psi = phys.pose()
+        robot.place(x + phys.sensors.gps_err[0], y + phys.sensors.gps_err[1], psi)
 
     def drive(self, nodes: Sequence[int]) -> DriveResult:
         nodes = [self._check_node(v) for v in nodes]
@@ -135,56 +221,22 @@ class MujocoWorld(World):
             lo, hi = self.graph.indptr[a], self.graph.indptr[a + 1]
             if b not in self.graph.indices[lo:hi]:
                 raise WorldError(f"no edge {self.graph.cell(a)} -> {self.graph.cell(b)} in the world graph")
-        res = DriveResult(start_node=nodes[0], end_node=nodes[0])
         t0 = self._clock
-        for a, b in zip(nodes[:-1], nodes[1:]):
-            visit = self._leg(a, b)
-            res.visits.append(visit)
-            if not visit.reached:
-                res.timed_out, res.timeout_node = True, b
-                self._teleport(a)
-                break
-            self.robot_node = b
+        res = drive_path(_Ticks(self._phys, self.config.dt_s, self._tick), self._robot, nodes, self._node_xy)
+        if res.timed_out:
+            self._teleport(nodes[len(res.visits) - 1])
+        else:
+            self.robot_node = res.end_node
         res.end_node = self.robot_node
         res.seconds = self._clock - t0
         return res
-
-    def _leg(self, a: int, b: int, phys: Physics | None = None, ctl: WaypointController | None = None) -> WaypointVisit:
-        phys = phys or self._phys
-        ctl = ctl or self._ctl
-        c = self.config
-        tx, ty = self._node_xy[b]
-        leg = ctl.start_leg(tx, ty)
-        dt = c.dt_s
-        max_ticks = int(round(c.timeout_s / dt))
-        reached = False
-        for _ in range(max_ticks):
-            for msg in phys.sense(dt):
-                ctl.on_message(msg) if hasattr(ctl, "on_message") else _dispatch(ctl, msg)
-            v, w = ctl.step(dt)
-            phys.act(v, w, dt)
-            if phys is self._phys:
-                self._clock += dt
-            if ctl.reached():
-                reached = True
-                break
-        n = max(leg.ticks, 1)
-        nan = float("nan")
-        return WaypointVisit(
-            node=int(b), from_node=int(a), seconds=leg.ticks * dt, ticks=leg.ticks,
-            current_mean_A=leg.current_sum / n if leg.ticks else nan, charge_As=leg.current_sum * dt,
-            obstacle_ticks=leg.obstacle_ticks, obstacle_fraction=leg.obstacle_ticks / n if leg.ticks else nan,
-            slope_mean_rad=leg.slope_sum / n if leg.ticks else nan, slope_sum_rad=leg.slope_sum,
-            slope_readings=leg.ticks, reached=reached, faults={},
-        )
 
     def _teleport(self, node: int, add_time: bool = True) -> None:
         x, y, psi = self._phys.pose()
         if add_time:
             self._clock += math.hypot(x - self._node_xy[node, 0], y - self._node_xy[node, 1]) / self.config.speed_mps
         self._phys.place_robot(self._node_xy[node], psi)
-        x, y, _ = self._phys.pose()
-        self._ctl.reset(x + self._phys.sensors.gps_err[0], y + self._phys.sensors.gps_err[1])
+        self._put_down(self._phys, self._robot)
         self.robot_node = node
 
     # ------------------------------------------------------------------ truth
@@ -192,8 +244,8 @@ class MujocoWorld(World):
         """Per-edge expected raw measures, each edge driven on MuJoCo from its aligned source.
 
         Like the park world's: ``truth_repeats`` drives per directed edge, fresh GPS errors and
-        people, on a separate physics instance and a generator derived from the seed, so the
-        world's own state and stream are untouched.
+        people, on a separate physics instance and robot with a generator derived from the
+        seed, so the world's own state and stream are untouched.
         """
         key = self._scenario_version
         if key not in self._truth_cache:
@@ -201,7 +253,8 @@ class MujocoWorld(World):
             reps = int(self.config.truth_repeats)
             trng = np.random.default_rng([self.seed, 0x7275])
             phys = self._physics(trng)
-            ctl = WaypointController(self.config, phys.jackal.wheel_radius_m)
+            robot = Robot(self.robot_config)
+            ticks = _Ticks(phys, self.config.dt_s)
             result = np.zeros((g.n_edges, reps, 4))
             for e, (a, b) in enumerate(zip(g.edge_src, g.edge_dst)):
                 pa, pb = self._node_xy[a], self._node_xy[b]
@@ -209,10 +262,8 @@ class MujocoWorld(World):
                     phys.place_robot(pa, math.atan2(pb[1] - pa[1], pb[0] - pa[0]))
                     phys.sensors.reset_gps()
                     phys.init_people(trng)
-                    x, y, _ = phys.pose()
-                    ctl.reset(x + phys.sensors.gps_err[0], y + phys.sensors.gps_err[1])
-                    ctl.rotate = False
-                    v = self._leg(int(a), int(b), phys, ctl)
+                    self._put_down(phys, robot)
+                    v = drive_path(ticks, robot, [int(a), int(b)], self._node_xy).visits[0]
                     result[e, k] = (v.current_mean_A, v.obstacle_fraction, v.slope_mean_rad, 0.0 if v.reached else 1.0)
             m = result.mean(axis=1)
             raw = {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
@@ -224,9 +275,9 @@ class MujocoWorld(World):
     # ------------------------------------------------------------------ checkpointing
     def state_dict(self) -> dict:
         d = super().state_dict()
+        r = self._robot
         d["mujoco"] = {"version": _STATE_VERSION, "clock": self._clock, "physics": self._phys.state(),
-                       "controller": {k: v for k, v in vars(self._ctl).items()
-                                      if isinstance(v, (int, float, bool)) and k not in ("r", "win", "avoid_ticks")}}
+                       "robot": {"R": r.R.tolist(), "L": r.L.tolist(), "hc": r.hc.tolist()}}
         return d
 
     def load_state_dict(self, d: dict) -> None:
@@ -240,27 +291,33 @@ class MujocoWorld(World):
         self._phys.sensors.rng = self.rng
         try:
             self._phys.load_state(mj["physics"])
-            for k, v in mj["controller"].items():
-                setattr(self._ctl, k, v)
+            r = self._robot
+            for name in ("R", "L", "hc"):
+                arr = getattr(r, name)
+                val = np.asarray(mj["robot"][name], dtype=arr.dtype)
+                if val.shape != arr.shape:
+                    raise ValueError(f"robot {name} has the wrong shape")
+                arr[:] = val
             self._clock = float(mj["clock"])
         except (KeyError, TypeError, ValueError) as exc:
             raise WorldError(f"malformed mujoco world state: {exc}") from None
 
 
-class MujocoAldrichWorld(MujocoWorld, AldrichWorld):
+class MujocoAldrichWorld(MujocoWorld):
     """The Aldrich Park twin (:class:`~spikenav.world.aldrich.TwinSpec`) on MuJoCo.
 
     The twin's terrain becomes the heightfield, its trees and benches geoms, its walkway the
     people's; every waypoint cell has the twin's fitted rolling resistance (one sliding
     friction everywhere, as the paper found similar current on every surface). Calibration
-    uses the twin's band, as ``--world aldrich`` does.
+    drives as the park does and then uses the twin's band, as ``--world aldrich`` does.
     """
 
     def __init__(self, spec, config: WorldConfig, seed: int = 0, name: str = "mujoco-aldrich", lidar: bool = True):
-        self._lidar_on = bool(lidar)
-        self._phys = None
-        self._clock = 0.0
-        AldrichWorld.__init__(self, spec, config, seed=seed, name=name, faults=None)
+        from ..aldrich_world import twin_layout
+
+        self.spec = spec
+        self._setup(config, seed, name, np.random.default_rng(int(seed)), spec.frame, twin_layout(spec, config),
+                    spec.graph, lidar)
 
     def _friction_table(self):
         crr = np.asarray(self.spec.cell_crr, float)
@@ -268,20 +325,21 @@ class MujocoAldrichWorld(MujocoWorld, AldrichWorld):
         mu[-1] = SURFACE_FRICTION[ROOTS_ID][0]
         return np.column_stack([mu, crr])
 
+    def calibrate(self, n_drives: int = 40, rng: np.random.Generator | None = None, steps: tuple[int, int] = (3, 5)):
+        """Drive the calibration routes as the park does, then use the twin's band (see ``--world aldrich``)."""
+        super().calibrate(n_drives=n_drives, rng=rng, steps=steps)
+        self._calibration = self.spec.calibration()
+        return dict(self._calibration)
 
-def _dispatch(ctl, msg) -> None:
-    from .sensors import DriveFeedback, Imu, LaserScan, NavSatFix
-
-    if isinstance(msg, Imu):
-        ctl.on_imu(msg)
-    elif isinstance(msg, DriveFeedback):
-        ctl.on_feedback(msg)
-    elif isinstance(msg, NavSatFix):
-        ctl.on_gps(msg)
-    elif isinstance(msg, LaserScan):
-        ctl.on_scan(msg)
+    def surface(self, x: float, y: float) -> str:
+        """``"cell R,C"`` of the waypoint cell under a point, or ``"roots"`` on a removed cell."""
+        k = int(self.spec.cell_id(float(x), float(y)))
+        if k >= self.graph.n_nodes:
+            return "roots"
+        r, c = self.graph.rowcol[k]
+        return f"cell {r},{c}"
 
 
-def surface_names() -> list[str]:
-    """Surface names in id order."""
-    return [s[0] for s in SURFACES]
+def _refuse_faults(faults) -> None:
+    if faults is not None and faults != SensorFaults():
+        raise WorldConfigError("the mujoco world injects no sensor faults; run without --faults")
