@@ -53,11 +53,11 @@ def case_mujoco(ctx: Context) -> dict:
     rt, rt_cpu = sim / wall, sim / cpu
     peers = {}
     off = make_world("mujoco", seed=ctx.seed, lidar=False)
-    w_off, c_off, s_off = _drive(off, routes)
+    _, c_off, s_off = _drive(off, routes)
     peers["lidar off"] = c_off / s_off  # CPU seconds per simulated second
     slow = make_world("mujoco", seed=ctx.seed)
     slow.physics.sensors.cast_on_heightfield(True)
-    w_slow, c_slow, s_slow = _drive(slow, [routes[0][:2]])  # one leg: this one runs near real time
+    _, c_slow, s_slow = _drive(slow, [routes[0][:2]])  # one leg: this one runs near real time
     peers["rays on the heightfield"] = c_slow / s_slow
     st = measure(lambda: None, repeats=1, warmup=0)
     st.median = st.q1 = st.q3 = st.min = st.max = cpu / sim

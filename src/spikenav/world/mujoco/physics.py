@@ -146,7 +146,7 @@ class Physics:
         hmin, hmax = float(H.min()), float(H.max())
         ez = max(hmax - hmin, 1e-3)
         rx, ry = 0.5 * (nx - 1) * res, 0.5 * (ny - 1) * res
-        z = lambda xy: heights_at(H, tg, xy)  # noqa: E731
+        z = lambda xy: heights_at(H, tg, xy)
         trees = [(x, y, r) for x, y, r in layout.trees] + [(x, y, r) for x, y, r, v in obstacles if v]
         trees = np.asarray(trees, float).reshape(-1, 3)
         boxes = []
@@ -258,7 +258,7 @@ class Physics:
                 break
         return x, y
 
-    def copy_robot_from(self, other: "Physics") -> None:
+    def copy_robot_from(self, other: Physics) -> None:
         """Take over the robot and people of another instance (after the scenario was rebuilt)."""
         self.d.qpos[:] = other.d.qpos
         self.d.qvel[:] = other.d.qvel

@@ -40,7 +40,7 @@ def drive_open_loop(phys, v: float, w: float, seconds: float, start=(4.0, 0.0), 
     """Command (v, w) from ``start`` heading +x; mean currents (per side), speed and yaw rate after ``settle_s``."""
     phys.place_robot(start, 0.0)
     dt = phys.c.dt_s
-    cur, speed, yaw, pitch = [], [], [], []
+    cur, speed, yaw = [], [], []
     for k in range(int(round(seconds / dt))):
         msgs = phys.sense(dt)
         fb, imu = msgs[0], msgs[1]

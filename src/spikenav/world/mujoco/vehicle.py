@@ -12,7 +12,6 @@ function (:mod:`spikenav.world.mujoco.sensors`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
