@@ -11,7 +11,8 @@ MAX_ROUTES = 10_000
 #: Largest delay resolution k in ``delay = round(k * cost)``: delays up to 10 000 steps keep
 #: every wave short, and a finer resolution changes no route on a 1..10 map (ties aside).
 MAX_DELAY_RESOLUTION = 1000
-#: Most terrain samples a MuJoCo heightfield may have: MuJoCo keeps float32 data plus its own
-#: copies (about 40 bytes a sample with ours); 25 million samples is ~1 GiB, a tenth of a
-#: shared 24 GiB machine's share, and 400x the park's 62 500 at 0.5 m.
+#: Most terrain samples a MuJoCo heightfield may have. Each sample costs about 40 bytes (our
+#: float64 heights and the surface map, MuJoCo's float32 copy and its collision data), so
+#: 25 million is about 1 GiB: safe beside other jobs on a 24 GiB machine, and 400x the park's
+#: 62 500 samples at 0.5 m. Beyond it a world would swap or be killed rather than fail cleanly.
 MAX_HFIELD_CELLS = 25_000_000
