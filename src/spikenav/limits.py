@@ -62,3 +62,8 @@ MAX_SWEEP_CELLS = 100_000
 #: Largest text field of a store row (a JSON path of the largest model, ~30 MB, is refused
 #: well before memory is at risk).
 MAX_STORE_TEXT_BYTES = 64 << 20
+#: Most terrain samples a MuJoCo heightfield may have. Each sample costs about 40 bytes (our
+#: float64 heights and the surface map, MuJoCo's float32 copy and its collision data), so
+#: 25 million is about 1 GiB: safe beside other jobs on a 24 GiB machine, and 400x the park's
+#: 62 500 samples at 0.5 m. Beyond it a world would swap or be killed rather than fail cleanly.
+MAX_HFIELD_CELLS = 25_000_000

@@ -11,6 +11,7 @@ from typing import Callable
 from . import cases as C
 from . import cases_robot as CR
 from .cases_maps import MAP_CASES
+from .cases_mujoco import case_mujoco
 from .timing import machine_info
 
 CASES: dict[str, Callable] = {
@@ -25,6 +26,7 @@ CASES: dict[str, Callable] = {
     "learning": C.case_learning,
     "training": C.case_training,
     "learn-bag": CR.case_learn_bag,
+    "mujoco": case_mujoco,
 }
 CASES.update(MAP_CASES)  # large maps: grid engine, imported Nav2 map, replanning (bench/cases_maps.py)
 

@@ -27,13 +27,21 @@ def _park(seed: int, faults, **overrides) -> World:
 WORLDS = {"park": _park}
 
 
-def _aldrich(seed: int, faults, **overrides):
-    from .aldrich_world import make_aldrich  # the twin of Aldrich Park (needs the authors' data)
+def _lazy(module: str, func: str):
+    """A factory that imports its world only when one is built (MuJoCo, the twin's fitting)."""
 
-    return make_aldrich(seed=seed, faults=faults, **overrides)
+    def factory(seed: int, faults, **overrides):
+        import importlib
+
+        return getattr(importlib.import_module(module), func)(seed=seed, faults=faults, **overrides)
+
+    return factory
 
 
-WORLDS["aldrich"] = _aldrich
+# The Aldrich twin, and the Jackal on MuJoCo in the synthetic park and in the twin.
+WORLDS.update({"aldrich": _lazy("spikenav.world.aldrich_world", "make_aldrich"),
+               "mujoco": _lazy("spikenav.world.mujoco", "build"),
+               "mujoco-aldrich": _lazy("spikenav.world.mujoco", "build_aldrich")})
 
 
 def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = None, **overrides):
