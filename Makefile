@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: install test demo bench clean
+.PHONY: install test demo bench clean ros
 
 $(BIN)/python:
 	$(PYTHON) -c 'import sys; sys.exit("spikenav needs Python >= 3.11") if sys.version_info < (3, 11) else None'
@@ -25,6 +25,21 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/spikenav bench --out bench.json
+
+# ROS 1 (Noetic-era) from Debian 12 packages, for `spikenav ros` and tests/ros (needs root).
+# They are pure Python for the system's Python 3.11; a .pth file appends the system's
+# dist-packages AFTER the venv's own packages, so the venv's numpy & co. still win.
+ROS_DEBS := ros-core python3-rospy python3-rosbag python3-genpy python3-genmsg python3-std-msgs \
+	python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-visualization-msgs \
+	python3-rosgraph python3-rosgraph-msgs python3-roslaunch python3-rosmaster python3-yaml
+APT_GET := apt-get -y -qq -o DPkg::Lock::Timeout=600
+
+ros: $(STAMP)
+	@dpkg -s $(ROS_DEBS) >/dev/null 2>&1 || { \
+	  [ "$$(id -u)" = 0 ] || { echo "make ros: installing ROS 1 needs root (apt-get install $(ROS_DEBS))" >&2; exit 2; }; \
+	  $(APT_GET) update && DEBIAN_FRONTEND=noninteractive $(APT_GET) install --no-install-recommends $(ROS_DEBS); }
+	$(BIN)/python -c 'import pathlib, sysconfig; pathlib.Path(sysconfig.get_paths()["purelib"], "zz_spikenav_ros.pth").write_text("/usr/lib/python3/dist-packages\n")'
+	$(BIN)/python -c 'import numpy, rospy, genpy, rosbag, sensor_msgs.msg; assert "dist-packages" not in numpy.__file__, numpy.__file__; print("ROS 1 importable from $(VENV): rospy", rospy.__file__)'
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache

@@ -1,0 +1,273 @@
+"""The learning node's rospy plumbing: one ordered inbox of sensor messages, publishers, time.
+
+Every sensor message is appended, with its stamp, to one inbox in the order rospy delivers
+it; the node drains the inbox once per control tick and hands the messages, in that order,
+to the measurement pipeline. ``--record-inputs`` writes exactly that sequence to a ROS 1
+bag, so replaying the bag through the pipeline gives the same readings.
+
+Time. With ``/use_sim_time`` the node ticks on ``/clock`` (10 Hz of robot time, however fast
+the simulator runs); without it, on the wall clock. A clock that moves backwards is reported
+once per jump and the tick counter follows it; legs count only forward time (see
+:mod:`spikenav.ros.node`).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import xmlrpc.client
+
+from ..errors import SpikenavError
+from . import master as M
+from .topics import SENSOR_ROLES, TopicMap
+
+NODE_NAME = "spikenav"
+
+
+class TopicError(SpikenavError):
+    """A configured topic never publishes, or publishes another message type."""
+
+
+class ClockStoppedError(SpikenavError):
+    """The robot's clock (``/clock``) stopped advancing."""
+
+
+def message_classes() -> dict[str, type]:
+    """Message class per role (rospy)."""
+    from geometry_msgs.msg import PoseStamped, Twist
+    from nav_msgs.msg import Odometry, Path
+    from sensor_msgs.msg import Imu, LaserScan, NavSatFix
+    from std_msgs.msg import Float32
+    from visualization_msgs.msg import MarkerArray
+
+    from .jackal import classes
+
+    return {"scan": LaserScan, "feedback": classes()[0], "imu": Imu, "fix": NavSatFix, "fix_accuracy": Float32,
+            "odometry": Odometry, "cmd_vel": Twist, "goal": PoseStamped, "path": Path, "learned_map": MarkerArray}
+
+
+def stamp_of(msg, fallback: float) -> float:
+    """Seconds of a message's ``header.stamp`` (``fallback`` for messages without a header)."""
+    h = getattr(msg, "header", None)
+    return h.stamp.to_sec() if h is not None else float(fallback)
+
+
+class RosLink:
+    """Connect to the master, subscribe the sensors, publish commands, path and map.
+
+    Parameters
+    ----------
+    topics : TopicMap
+    wait_s : float
+        Wall seconds to wait for the master and for each sensor's first message.
+    on_event : callable
+        Receives one-line notices (master lost / back, clock jumps).
+    record_inputs : str, optional
+        ROS 1 bag receiving every drained sensor message, in drain order.
+    """
+
+    def __init__(self, topics: TopicMap, wait_s: float, on_event, record_inputs: str | None = None,
+                 node_name: str = NODE_NAME):
+        self.topics, self.wait_s, self.on_event = topics, float(wait_s), on_event
+        self.record_inputs, self.node_name = record_inputs, node_name
+        self._lock = threading.Lock()
+        self._tick = threading.Condition(self._lock)
+        self._inbox: list[tuple[str, float, object]] = []
+        self._seen: dict[str, int] = {}
+        self._clock = None
+        self._bag = None
+        self.watch = None
+        self.sim_time = False
+
+    # ------------------------------------------------------------------ start / stop
+    def start(self) -> "RosLink":
+        """Check the master (one line naming the URI when absent), init the node, subscribe.
+
+        Raises
+        ------
+        MasterUnreachableError, TopicError
+        """
+        import rospy
+        from rosgraph_msgs.msg import Clock
+
+        uri = M.master_uri()
+        M.wait_for_master(uri, self.wait_s)
+        self.sim_time = bool(_get_param(uri, "/use_sim_time", False))
+        rospy.init_node(self.node_name, disable_signals=True, disable_rosout=True)
+        classes = message_classes()
+        self.classes = classes
+        self._subs = [rospy.Subscriber(self.topics.name(role), classes[role], self._on_msg, callback_args=role,
+                                       queue_size=1000, tcp_nodelay=True) for role in SENSOR_ROLES]
+        if self.sim_time:
+            self._subs.append(rospy.Subscriber("/clock", Clock, self._on_clock, queue_size=100, tcp_nodelay=True))
+        self.pub = {role: rospy.Publisher(self.topics.name(role), classes[role], queue_size=10,
+                                          latch=role in ("path", "learned_map"), tcp_nodelay=True)
+                    for role in ("cmd_vel", "goal", "path", "learned_map")}
+        if self.record_inputs:
+            import rosbag
+
+            self._bag = rosbag.Bag(self.record_inputs, "w")
+        self.watch = M.MasterWatch(uri, self.on_event)
+        self.watch.start()
+        return self
+
+    def close(self) -> None:
+        """Stop the robot, close the input bag, leave the master."""
+        import rospy
+
+        try:
+            self.stop_robot()
+        except Exception:
+            pass
+        if self.watch is not None:
+            self.watch.stop()
+        if self._bag is not None:
+            self._bag.close()
+            self._bag = None
+        rospy.signal_shutdown("spikenav ros run finished")
+
+    # ------------------------------------------------------------------ callbacks
+    def _on_msg(self, msg, role: str) -> None:
+        with self._lock:
+            self._inbox.append((role, stamp_of(msg, self._now_locked()), msg))
+            self._seen[role] = self._seen.get(role, 0) + 1
+
+    def _on_clock(self, msg) -> None:
+        with self._tick:
+            self._clock = msg.clock.to_sec()
+            self._tick.notify_all()
+
+    def _now_locked(self) -> float:
+        if self.sim_time:
+            return self._clock if self._clock is not None else 0.0
+        return time.time()
+
+    # ------------------------------------------------------------------ startup checks
+    def wait_for_sensors(self, roles) -> None:
+        """Wait until each of ``roles`` has delivered a message.
+
+        Raises
+        ------
+        TopicError
+            A topic is published with another message type, or never delivers within ``wait_s``.
+        """
+        deadline = time.monotonic() + self.wait_s
+        while True:
+            with self._lock:
+                missing = [r for r in roles if not self._seen.get(r)]
+                clock_ok = not self.sim_time or self._clock is not None
+            if not missing and clock_ok:
+                return
+            wrong = self._wrong_types(missing)
+            if wrong:
+                raise TopicError(wrong)
+            if time.monotonic() >= deadline:
+                if not clock_ok:
+                    raise TopicError(f"/use_sim_time is set but /clock never published within {self.wait_s:g} s")
+                r = missing[0]
+                raise TopicError(f"no message on {self._resolved(r)} ({self.topics.type_of(r)}, the {r} topic) "
+                                 f"within {self.wait_s:g} s; check the robot's drivers or the --topics map")
+            time.sleep(0.05)
+
+    def _resolved(self, role: str) -> str:
+        import rospy
+
+        return rospy.resolve_name(self.topics.name(role))
+
+    def _wrong_types(self, roles) -> str | None:
+        try:
+            proxy = xmlrpc.client.ServerProxy(M.master_uri(), transport=M._TimeoutTransport(1.0))
+            code, _m, published = proxy.getPublishedTopics("/" + self.node_name, "")
+        except (OSError, xmlrpc.client.Error):
+            return None
+        if code != 1:
+            return None
+        by_name = dict((n, t) for n, t in published)
+        for r in roles:
+            name = self._resolved(r)
+            if name in by_name and by_name[name] != self.topics.type_of(r):
+                return (f"{name} is published as {by_name[name]}, but the {r} topic must be "
+                        f"{self.topics.type_of(r)}; fix the --topics map")
+        return None
+
+    # ------------------------------------------------------------------ per tick
+    def now(self) -> float:
+        """Robot time in seconds (``/clock`` under sim time)."""
+        with self._lock:
+            return self._now_locked()
+
+    def wait_until(self, t: float, last: float) -> float:
+        """Block until robot time reaches ``t``, or moves back before ``last``; the time then.
+
+        Raises
+        ------
+        ClockStoppedError
+            The clock did not move for ``wait_s`` wall seconds.
+        """
+        if not self.sim_time:
+            now = time.time()
+            if t > now:
+                time.sleep(t - now)
+            return time.time()
+        deadline = time.monotonic() + self.wait_s
+        with self._tick:
+            while True:
+                c = self._clock
+                if c is not None and (c >= t - 1e-9 or c < last - 1e-9):
+                    return c
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    raise ClockStoppedError(f"/clock stopped at {c:.1f} s for {self.wait_s:g} s (wall); "
+                                            "is the robot or simulator still running?")
+                self._tick.wait(min(left, 0.5))
+
+    def drain(self) -> list[tuple[str, float, object]]:
+        """Every sensor message received since the last drain, in arrival order (recorded too)."""
+        with self._lock:
+            out, self._inbox = self._inbox, []
+        if self._bag is not None:
+            import rospy
+
+            for role, stamp, msg in out:
+                self._bag.write(self._resolved(role), msg, t=rospy.Time.from_sec(max(stamp, 0.0)))
+        return out
+
+    def seen(self, role: str) -> int:
+        with self._lock:
+            return self._seen.get(role, 0)
+
+    # ------------------------------------------------------------------ publishing
+    def command(self, v: float, w: float) -> None:
+        """Publish ``cmd_vel`` (m/s forward, rad/s counter-clockwise)."""
+        from geometry_msgs.msg import Twist
+
+        msg = Twist()
+        msg.linear.x, msg.angular.z = float(v), float(w)
+        self.pub["cmd_vel"].publish(msg)
+
+    def stop_robot(self) -> None:
+        self.command(0.0, 0.0)
+
+    def goal(self, x: float, y: float, stamp: float) -> None:
+        """Publish a move_base goal at local (x, y) metres in frame ``map``."""
+        import rospy
+        from geometry_msgs.msg import PoseStamped
+
+        msg = PoseStamped()
+        msg.header.stamp = rospy.Time.from_sec(max(stamp, 0.0))
+        msg.header.frame_id = "map"
+        msg.pose.position.x, msg.pose.position.y = float(x), float(y)
+        msg.pose.orientation.w = 1.0
+        self.pub["goal"].publish(msg)
+
+    def publish(self, role: str, msg) -> None:
+        self.pub[role].publish(msg)
+
+
+def _get_param(uri: str, key: str, default):
+    proxy = xmlrpc.client.ServerProxy(uri, transport=M._TimeoutTransport(2.0))
+    try:
+        code, _m, value = proxy.getParam("/" + NODE_NAME, key)
+    except (OSError, xmlrpc.client.Error):
+        return default
+    return value if code == 1 else default

@@ -1,0 +1,201 @@
+"""``spikenav ros run``: the paper's loop on a ROS robot, in a run directory like ``train``'s.
+
+Each trial is :meth:`spikenav.agent.Agent.run_trial` (Levy goal, SWP plan, drive, measure,
+E-prop) with a :class:`RosWorld` in place of the simulator: its ``drive`` sends the robot
+waypoint to waypoint over ROS (``cmd_vel`` from the shared waypoint controller, or goals
+for move_base) and measures each leg with the shared measurement pipeline
+(:mod:`spikenav.ros.legs`).
+
+The run directory is that of ``spikenav train`` (``config.json`` with the calibration,
+``trials.sqlite``, ``checkpoints/trial_NNNN.npz``, ``model.npz``) and is written the same
+crash-safe way: the trial's store row first, its checkpoint second, both atomic. After a
+crash or a restart (``--resume``, also fine for a run that does not exist yet) the run goes
+on from the newest checkpoint the store covers; an interrupted trial is driven again from
+where the robot now is, so no completed trial is lost. The goal sequence's generator is in
+every checkpoint. There is no world state to restore: the robot is where it is.
+
+Calibration: ``--calibration RUN/config.json`` takes the sensor -> cost bands of an earlier
+run; otherwise the robot first makes ``--calibration-drives`` random drives of 3 to 5
+waypoints from where it stands (the paper drove the Jackal between waypoints before
+training) and the bands are fitted as the simulator fits them.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..agent import (Agent, RunError, TrainConfig, TrainSummary, _checkpoint_path, _count_timeouts, latest_checkpoint,
+                     run_lock)
+from ..io.atomic import remove_stale_temps, write_text_atomic
+from ..io.trialstore import TrialStore
+from ..layers import Calibration
+from ..model import Model, load
+from .topics import TopicMap, load_topics
+
+#: Sensors that must have published before the first trial (odometry and GPS accuracy are optional).
+REQUIRED_SENSORS = ("fix", "imu", "feedback", "scan")
+
+
+@dataclass
+class NodeOptions:
+    """Settings of ``spikenav ros run`` (see its ``--help``)."""
+
+    model: str
+    out: str
+    topics: TopicMap
+    trials: int | None = None
+    seed: int | None = None
+    resume: bool = False
+    drive: str = "cmd_vel"
+    calibration: str | None = None
+    calibration_drives: int | None = None
+    wait_s: float = 15.0
+    record_inputs: str | None = None
+    mcap: str | None = None
+    live: bool = False
+    topics_file: str | None = None
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_args(cls, args) -> "NodeOptions":
+        return cls(model=args.model, out=args.out, topics=load_topics(args.topics), trials=args.trials, seed=args.seed,
+                   resume=args.resume, drive=args.drive, calibration=args.calibration,
+                   calibration_drives=args.calibration_drives, wait_s=args.wait, record_inputs=args.record_inputs,
+                   mcap=args.mcap, live=args.live, topics_file=args.topics)
+
+
+def read_calibration(path: str | Path) -> dict[str, Calibration]:
+    """The calibration of a training run's ``config.json`` (or of the run directory holding it).
+
+    Raises
+    ------
+    RunError
+        Not a readable run configuration.
+    """
+    p = Path(path)
+    if p.is_dir():
+        p = p / "config.json"
+    try:
+        saved = json.loads(p.read_text())
+        return {k: Calibration(**saved["calibration"][k]) for k in ("current", "obstacle", "slope")}
+    except FileNotFoundError:
+        raise RunError(f"calibration file {p} does not exist") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise RunError(f"{p} holds no usable calibration ({exc})") from None
+
+
+def _notice(line: str) -> None:
+    print(f"spikenav ros run: {line}", file=sys.stderr, flush=True)
+
+
+def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
+    """Run (or resume) ``spikenav ros run``; see the module notes.
+
+    Raises
+    ------
+    RunError, ModelFileError, TopicConfigError, MasterUnreachableError, TopicError
+    """
+    from .legs import RosWorld
+    from .link import RosLink
+
+    t_wall = time.perf_counter()
+    start_model = load(opts.model)
+    if start_model.graph.origin is None:
+        raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints")
+    run = Path(opts.out)
+    if (run / "config.json").exists() and not opts.resume:
+        raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
+    calibration = read_calibration(opts.calibration) if opts.calibration else None
+    link = RosLink(opts.topics, opts.wait_s, _notice, record_inputs=opts.record_inputs)
+    created = not run.exists()
+    run.mkdir(parents=True, exist_ok=True)
+    try:
+        with run_lock(run):
+            remove_stale_temps(run)
+            remove_stale_temps(run / "checkpoints")
+            link.start()
+            try:
+                link.wait_for_sensors(REQUIRED_SENSORS)
+                world = RosWorld(start_model.graph, link, drive=opts.drive, on_event=_notice)
+                return _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall)
+            finally:
+                link.close()
+    except BaseException:
+        if created and not (run / "config.json").exists():
+            shutil.rmtree(run, ignore_errors=True)
+        raise
+
+
+def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibration, on_trial, t_wall) -> TrainSummary:
+    cfg_path = run / "config.json"
+    if cfg_path.exists():
+        try:
+            saved = json.loads(cfg_path.read_text())
+            config = TrainConfig(**saved["config"])
+            calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
+        except (ValueError, KeyError, TypeError) as exc:
+            raise RunError(f"{cfg_path} is not a readable run configuration ({exc})") from None
+        if opts.seed is not None and opts.seed != config.seed:
+            raise RunError(f"{run} was started with seed {config.seed}, not {opts.seed}")
+        if opts.trials is not None:
+            config.trials = opts.trials
+    else:
+        config = TrainConfig(world="ros")
+        if opts.seed is not None:
+            config.seed = opts.seed
+        if opts.trials is not None:
+            config.trials = opts.trials
+        if opts.calibration_drives is not None:
+            config.calibration_drives = opts.calibration_drives
+        config.validate()
+        if calibration is None:
+            calibration = world.calibrate(config.calibration_drives, np.random.default_rng([config.seed, 0xCA1]))
+        write_text_atomic(cfg_path, json.dumps({
+            "format": "spikenav-run", "version": 1, "config": asdict(config),
+            "calibration": {k: v.to_dict() for k, v in calibration.items()},
+            "ros": {"model": str(opts.model), "topics": opts.topics.to_dict(), "drive": opts.drive},
+        }, indent=1, sort_keys=True))
+    config.validate()
+    # The goal stream is split from the seed exactly as in `spikenav train`.
+    _world_ss, agent_ss = np.random.SeedSequence(config.seed).spawn(2)
+    agent_rng = np.random.default_rng(agent_ss)
+    model = Model(start_model.graph, start_model.layers.copy(),
+                  meta={**start_model.meta, "source": "spikenav ros run", "seed": config.seed})
+    done = 0
+    store = TrialStore(run / "trials.sqlite")
+    try:
+        ck = latest_checkpoint(run, at_most=store.last_trial())
+        if ck is not None:
+            done, path = ck
+            model = load(path)
+            state = model.meta.pop("checkpoint")
+            agent_rng.bit_generator.state = state["agent_rng"]
+        if done > config.trials:
+            raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
+        store.truncate_after(done)
+        store.set_meta("config", asdict(config))
+        world.publish_map(model)
+        agent = Agent(world, model, calibration, agent_rng, config, truth=None)
+        for trial in range(done + 1, config.trials + 1):
+            world.begin_trial(trial)
+            outcome, record, visits = agent.run_trial(trial)
+            store.add_trial(trial, record, visits)
+            ck_model = Model(model.graph, model.layers, meta={**model.meta, "trials": trial, "checkpoint": {
+                "trial": trial, "agent_rng": agent_rng.bit_generator.state, "world": world.state_dict()}})
+            ck_model.save(_checkpoint_path(run, trial))
+            world.publish_map(model)
+            if on_trial:
+                on_trial(outcome, _count_timeouts(store))
+        summary = store.summary()
+    finally:
+        store.close()
+    model.meta["trials"] = config.trials
+    final = model.save(run / "model.npz")
+    return TrainSummary(**summary, wall_s=time.perf_counter() - t_wall, model=str(final), run=str(run))

@@ -1,0 +1,245 @@
+"""``spikenav ros sim``: the simulated park and robot as a ROS 1 node, on simulated time.
+
+Each control tick (``dt``, 10 Hz) the node
+
+1. takes the latest command (``cmd_vel``, or the controller's own command toward the last
+   ``move_base_simple/goal``; a command older than 0.5 s of sim time stops the robot, like
+   the Jackal's base controller),
+2. steps the park's physics and sensors one tick (:mod:`spikenav.ros.simworld`),
+3. publishes the tick's sensor messages stamped inside the tick, at the rates of ``ros.md``,
+4. publishes ``/clock`` at the end of the tick (``/use_sim_time`` is set on the master).
+
+Lock-step (the default): the next tick starts when a ``cmd_vel`` arrives or after 0.2 s of
+wall time without one, so a controller on sim time runs as fast as both processes can go
+and never misses a tick; ``--realtime F`` instead runs the clock at F times real time.
+
+Fault injection for tests and demos: ``--faults`` (the park's sensor faults: NaN fixes,
+GPS jumps, IMU spikes, ...), ``--silence ROLE@T`` (a sensor stops publishing at sim second T)
+and ``--time-jump T:S`` (the clock is set S seconds back at sim second T).
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+from ..errors import SpikenavError
+from . import master as M
+from .topics import SENSOR_ROLES, TopicMap, load_topics
+
+LOCKSTEP_WAIT_S = 0.2
+CMD_TIMEOUT_S = 0.5
+
+
+class SimOptionError(SpikenavError, ValueError):
+    """A ``spikenav ros sim`` option that cannot be used."""
+
+
+def _parse_silence(items) -> dict[str, float]:
+    out = {}
+    for item in items:
+        role, _, t = item.partition("@")
+        if role not in SENSOR_ROLES or not t:
+            raise SimOptionError(f"--silence takes ROLE@T with ROLE one of {', '.join(SENSOR_ROLES)}, got {item!r}")
+        try:
+            out[role] = float(t)
+        except ValueError:
+            raise SimOptionError(f"--silence {item!r}: T must be a number of sim seconds") from None
+        if not out[role] >= 0:
+            raise SimOptionError(f"--silence {item!r}: T must be >= 0")
+    return out
+
+
+def _parse_jumps(items) -> list[tuple[float, float]]:
+    out = []
+    for item in items:
+        try:
+            t, s = (float(v) for v in item.split(":"))
+        except ValueError:
+            raise SimOptionError(f"--time-jump takes T:S (sim seconds), got {item!r}") from None
+        if not (t >= 0 and s > 0):
+            raise SimOptionError(f"--time-jump {item!r}: need T >= 0 and S > 0")
+        out.append((t, s))
+    return sorted(out)
+
+
+@dataclass
+class SimOptions:
+    """Settings of ``spikenav ros sim`` (see its ``--help``)."""
+
+    world: str = "park"
+    seed: int = 0
+    topics: TopicMap = field(default_factory=lambda: load_topics(None))
+    record: str | None = None
+    realtime: float | None = None
+    faults: str | None = None
+    silence: dict = field(default_factory=dict)
+    time_jumps: list = field(default_factory=list)
+    write_model: str | None = None
+    duration: float | None = None
+    wait_s: float = 15.0
+
+    @classmethod
+    def from_args(cls, args) -> "SimOptions":
+        return cls(world=args.world, seed=args.seed, topics=load_topics(args.topics), record=args.record,
+                   realtime=args.realtime, faults=args.faults, silence=_parse_silence(args.silence),
+                   time_jumps=_parse_jumps(args.time_jump), write_model=args.write_model, duration=args.duration)
+
+
+def _notice(line: str) -> None:
+    print(f"spikenav ros sim: {line}", file=sys.stderr, flush=True)
+
+
+def run_sim_node(opts: SimOptions) -> dict | None:
+    """Run the simulator node until interrupted (or ``opts.duration``); a summary dict.
+
+    Raises
+    ------
+    MasterUnreachableError, SimOptionError, WorldConfigError, FaultConfigError
+    """
+    from .simworld import SimWorld
+
+    sim = SimWorld(opts.world, opts.seed, faults=opts.faults)
+    if opts.write_model:
+        sim.start_model().save(opts.write_model)
+        return {"model": str(opts.write_model), "waypoints": sim.graph.n_nodes}
+    uri = M.master_uri()
+    M.wait_for_master(uri, opts.wait_s)
+    node = SimNode(sim, opts, uri)
+    try:
+        return node.run()
+    finally:
+        node.close()
+
+
+class SimNode:
+    """The ROS side of the simulator: publishers, the command subscriber, the clock loop."""
+
+    def __init__(self, sim, opts: SimOptions, uri: str):
+        import rospy
+        from geometry_msgs.msg import PoseStamped, Twist
+        from rosgraph_msgs.msg import Clock
+
+        from .link import message_classes
+
+        self.sim, self.opts, self.uri = sim, opts, uri
+        _set_param(uri, "/use_sim_time", True)
+        rospy.init_node("spikenav_sim", disable_signals=True, disable_rostime=True, disable_rosout=True)
+        classes = message_classes()
+        t = opts.topics
+        self.pub = {role: rospy.Publisher(t.name(role), classes[role], queue_size=200, tcp_nodelay=True)
+                    for role in SENSOR_ROLES}
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True)
+        self._cmd_lock = threading.Condition()
+        self._cmd = (0.0, 0.0)
+        self._cmd_t = -1e9
+        self._cmd_new = False
+        self._goal = None
+        self.commands = 0
+        rospy.Subscriber(t.name("cmd_vel"), Twist, self._on_cmd, queue_size=10, tcp_nodelay=True)
+        rospy.Subscriber(t.name("goal"), PoseStamped, self._on_goal, queue_size=10, tcp_nodelay=True)
+        self._bag = None
+        if opts.record:
+            import rosbag
+
+            self._bag = rosbag.Bag(opts.record, "w")
+        self.watch = M.MasterWatch(uri, self._on_master_event)
+        self.watch.start()
+        self.published = {role: 0 for role in SENSOR_ROLES}
+        self.clock_offset = 0.0  # minus the sum of the backward jumps so far
+        self._jumps = list(opts.time_jumps)
+
+    def _on_master_event(self, line: str) -> None:
+        if "is back" in line:
+            _set_param(self.uri, "/use_sim_time", True)
+        _notice(line)
+
+    def _on_cmd(self, msg) -> None:
+        with self._cmd_lock:
+            self._cmd = (float(msg.linear.x), float(msg.angular.z))
+            self._cmd_t = self.sim.time_s
+            self._cmd_new = True
+            self.commands += 1
+            self._cmd_lock.notify_all()
+
+    def _on_goal(self, msg) -> None:
+        with self._cmd_lock:
+            self._goal = (float(msg.pose.position.x), float(msg.pose.position.y))
+            self._cmd_new = True
+            self._cmd_lock.notify_all()
+
+    def _wait_command(self) -> tuple[float, float]:
+        with self._cmd_lock:
+            if self.opts.realtime is None and not self._cmd_new:
+                self._cmd_lock.wait(LOCKSTEP_WAIT_S)
+            self._cmd_new = False
+            if self._goal is not None:
+                return self.sim.command_toward(*self._goal)
+            if self.sim.time_s - self._cmd_t > CMD_TIMEOUT_S:
+                return 0.0, 0.0
+            return self._cmd
+
+    def run(self) -> dict:
+        import rospy
+        from rosgraph_msgs.msg import Clock
+
+        wall0 = time.monotonic()
+        ticks = 0
+        while not rospy.is_shutdown():
+            if self.opts.duration is not None and self.sim.time_s >= self.opts.duration:
+                break
+            v, w = self._wait_command()
+            for role, stamp, msg in self.sim.tick(v, w):
+                silent_from = self.opts.silence.get(role)
+                if silent_from is not None and stamp >= silent_from:
+                    continue
+                self._stamp(msg, stamp)
+                self.pub[role].publish(msg)
+                self.published[role] += 1
+                if self._bag is not None:
+                    self._bag.write(self.pub[role].resolved_name, msg, t=rospy.Time.from_sec(self._clock_s(stamp)))
+            ticks += 1
+            t = self.sim.time_s
+            while self._jumps and t >= self._jumps[0][0]:
+                _at, back = self._jumps.pop(0)
+                self.clock_offset -= back
+                _notice(f"clock set {back:g} s back at sim second {t:.1f}")
+            c = Clock()
+            c.clock = rospy.Time.from_sec(self._clock_s(t))
+            self.clock_pub.publish(c)
+            if self.opts.realtime is not None:
+                lag = wall0 + t / self.opts.realtime - time.monotonic()
+                if lag > 0:
+                    time.sleep(lag)
+        return {"ticks": ticks, "sim_seconds": self.sim.time_s, "wall_s": time.monotonic() - wall0,
+                "published": dict(self.published), "commands": self.commands}
+
+    def _clock_s(self, t: float) -> float:
+        return max(t + self.clock_offset, 0.0)
+
+    def _stamp(self, msg, t: float) -> None:
+        import rospy
+
+        h = getattr(msg, "header", None)
+        if h is not None:
+            h.stamp = rospy.Time.from_sec(self._clock_s(t))
+
+    def close(self) -> None:
+        import rospy
+
+        self.watch.stop()
+        if self._bag is not None:
+            self._bag.close()
+        rospy.signal_shutdown("spikenav ros sim finished")
+
+
+def _set_param(uri: str, key: str, value) -> None:
+    import xmlrpc.client
+
+    proxy = xmlrpc.client.ServerProxy(uri, transport=M._TimeoutTransport(2.0))
+    try:
+        proxy.setParam("/spikenav_sim", key, value)
+    except (OSError, xmlrpc.client.Error):
+        pass
