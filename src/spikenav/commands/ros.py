@@ -40,6 +40,9 @@ def register(sub) -> None:
                    help="stop publishing a sensor (scan, feedback, imu, fix, odometry) from sim second T on")
     s.add_argument("--time-jump", action="append", default=[], metavar="T:S",
                    help="at sim second T, set the clock S seconds back (S > 0)")
+    s.add_argument("--rates", default=None, metavar="ROLE=N,...",
+                   help="messages per 10 Hz tick for imu, feedback, odometry (default imu=10,feedback=5,odometry=5: "
+                        "100, 50, 50 Hz)")
     s.add_argument("--write-model", default=None, metavar="FILE.npz",
                    help="write the park's waypoint map (untrained) for `ros run --model` and exit")
     s.add_argument("--duration", type=_positive_float, default=None, metavar="S",

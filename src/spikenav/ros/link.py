@@ -1,9 +1,8 @@
 """The learning node's rospy plumbing: one ordered inbox of sensor messages, publishers, time.
 
 Every sensor message is appended, with its stamp, to one inbox in the order rospy delivers
-it; the node drains the inbox once per control tick and hands the messages, in that order,
-to the measurement pipeline. ``--record-inputs`` writes exactly that sequence to a ROS 1
-bag, so replaying the bag through the pipeline gives the same readings.
+it; the node drains the inbox once per control tick and hands the messages to the live
+pipeline (:mod:`spikenav.ros.pipeline`), which orders them as a replay would.
 
 Time. With ``/use_sim_time`` the node ticks on ``/clock`` (10 Hz of robot time, however fast
 the simulator runs); without it, on the wall clock. A clock that moves backwards is reported
@@ -42,7 +41,7 @@ def message_classes() -> dict[str, type]:
 
     from .jackal import classes
 
-    return {"scan": LaserScan, "feedback": classes()[0], "imu": Imu, "fix": NavSatFix, "fix_accuracy": Float32,
+    return {"scan": LaserScan, "feedback": classes()[0], "drive_feedback": classes()[1], "imu": Imu, "fix": NavSatFix, "fix_accuracy": Float32,
             "odometry": Odometry, "cmd_vel": Twist, "goal": PoseStamped, "path": Path, "learned_map": MarkerArray}
 
 
@@ -66,16 +65,15 @@ class RosLink:
         ROS 1 bag receiving every drained sensor message, in drain order.
     """
 
-    def __init__(self, topics: TopicMap, wait_s: float, on_event, record_inputs: str | None = None,
+    def __init__(self, topics: TopicMap, wait_s: float, on_event, listen_cmd: bool = False,
                  node_name: str = NODE_NAME):
         self.topics, self.wait_s, self.on_event = topics, float(wait_s), on_event
-        self.record_inputs, self.node_name = record_inputs, node_name
+        self.listen_cmd, self.node_name = listen_cmd, node_name
         self._lock = threading.Lock()
         self._tick = threading.Condition(self._lock)
         self._inbox: list[tuple[str, float, object]] = []
         self._seen: dict[str, int] = {}
         self._clock = None
-        self._bag = None
         self.watch = None
         self.sim_time = False
 
@@ -98,15 +96,14 @@ class RosLink:
         self.classes = classes
         self._subs = [rospy.Subscriber(self.topics.name(role), classes[role], self._on_msg, callback_args=role,
                                        queue_size=1000, tcp_nodelay=True) for role in SENSOR_ROLES]
+        if self.listen_cmd:  # move_base drives: its cmd_vel are the control ticks
+            self._subs.append(rospy.Subscriber(self.topics.name("cmd_vel"), classes["cmd_vel"], self._on_msg,
+                                               callback_args="cmd_vel", queue_size=1000, tcp_nodelay=True))
         if self.sim_time:
             self._subs.append(rospy.Subscriber("/clock", Clock, self._on_clock, queue_size=100, tcp_nodelay=True))
         self.pub = {role: rospy.Publisher(self.topics.name(role), classes[role], queue_size=10,
                                           latch=role in ("path", "learned_map"), tcp_nodelay=True)
                     for role in ("cmd_vel", "goal", "path", "learned_map")}
-        if self.record_inputs:
-            import rosbag
-
-            self._bag = rosbag.Bag(self.record_inputs, "w")
         self.watch = M.MasterWatch(uri, self.on_event)
         self.watch.start()
         return self
@@ -121,9 +118,6 @@ class RosLink:
             pass
         if self.watch is not None:
             self.watch.stop()
-        if self._bag is not None:
-            self._bag.close()
-            self._bag = None
         rospy.signal_shutdown("spikenav ros run finished")
 
     # ------------------------------------------------------------------ callbacks
@@ -221,15 +215,22 @@ class RosLink:
                                             "is the robot or simulator still running?")
                 self._tick.wait(min(left, 0.5))
 
+    def settle(self, roles, stamp: float, timeout: float = 0.01) -> None:
+        """Wait up to ``timeout`` wall seconds for a message of each of ``roles`` stamped at or
+        after ``stamp`` (messages of one tick travel on separate connections: the clock may
+        arrive first)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            with self._lock:
+                have = {r for r, t, _m in self._inbox if t >= stamp - 1e-6}
+            if all(r in have for r in roles) or time.monotonic() >= deadline:
+                return
+            time.sleep(0.0005)
+
     def drain(self) -> list[tuple[str, float, object]]:
-        """Every sensor message received since the last drain, in arrival order (recorded too)."""
+        """Every sensor message received since the last drain, in arrival order."""
         with self._lock:
             out, self._inbox = self._inbox, []
-        if self._bag is not None:
-            import rospy
-
-            for role, stamp, msg in out:
-                self._bag.write(self._resolved(role), msg, t=rospy.Time.from_sec(max(stamp, 0.0)))
         return out
 
     def seen(self, role: str) -> int:

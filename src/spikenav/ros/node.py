@@ -39,8 +39,8 @@ from ..layers import Calibration
 from ..model import Model, load
 from .topics import TopicMap, load_topics
 
-#: Sensors that must have published before the first trial (odometry and GPS accuracy are optional).
-REQUIRED_SENSORS = ("fix", "imu", "feedback", "scan")
+#: Sensors that must have published before the first trial (GPS accuracy is optional).
+REQUIRED_SENSORS = ("fix", "imu", "feedback", "scan", "odometry")
 
 
 @dataclass
@@ -113,7 +113,8 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
     if (run / "config.json").exists() and not opts.resume:
         raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
     calibration = read_calibration(opts.calibration) if opts.calibration else None
-    link = RosLink(opts.topics, opts.wait_s, _notice, record_inputs=opts.record_inputs)
+    robot_config = opts.topics.robot_config()
+    link = RosLink(opts.topics, opts.wait_s, _notice, listen_cmd=opts.drive == "move_base")
     created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
     try:
@@ -121,11 +122,21 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
             remove_stale_temps(run)
             remove_stale_temps(run / "checkpoints")
             link.start()
+            recorder = None
             try:
                 link.wait_for_sensors(REQUIRED_SENSORS)
-                world = RosWorld(start_model.graph, link, drive=opts.drive, on_event=_notice)
+                if opts.record_inputs:
+                    from .record import InputRecorder
+
+                    import rospy
+
+                    recorder = InputRecorder(opts.record_inputs, opts.topics, start_model.graph, rospy.resolve_name)
+                world = RosWorld(start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice,
+                                 recorder=recorder)
                 return _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall)
             finally:
+                if recorder is not None:
+                    recorder.close()
                 link.close()
     except BaseException:
         if created and not (run / "config.json").exists():

@@ -52,6 +52,23 @@ def _parse_silence(items) -> dict[str, float]:
     return out
 
 
+def _parse_rates(text) -> dict[str, int]:
+    out = {}
+    if not text:
+        return out
+    for item in text.split(","):
+        role, _, n = item.partition("=")
+        if role not in ("imu", "feedback", "odometry"):
+            raise SimOptionError(f"--rates takes imu, feedback, odometry, got {role!r}")
+        try:
+            out[role] = int(n)
+        except ValueError:
+            raise SimOptionError(f"--rates {item!r}: N must be an integer") from None
+        if not 1 <= out[role] <= 100:
+            raise SimOptionError(f"--rates {item!r}: N must be between 1 and 100 messages per tick")
+    return out
+
+
 def _parse_jumps(items) -> list[tuple[float, float]]:
     out = []
     for item in items:
@@ -80,12 +97,14 @@ class SimOptions:
     write_model: str | None = None
     duration: float | None = None
     wait_s: float = 15.0
+    rates: dict = field(default_factory=dict)
 
     @classmethod
     def from_args(cls, args) -> "SimOptions":
         return cls(world=args.world, seed=args.seed, topics=load_topics(args.topics), record=args.record,
                    realtime=args.realtime, faults=args.faults, silence=_parse_silence(args.silence),
-                   time_jumps=_parse_jumps(args.time_jump), write_model=args.write_model, duration=args.duration)
+                   time_jumps=_parse_jumps(args.time_jump), write_model=args.write_model, duration=args.duration,
+                   rates=_parse_rates(args.rates))
 
 
 def _notice(line: str) -> None:
@@ -101,7 +120,7 @@ def run_sim_node(opts: SimOptions) -> dict | None:
     """
     from .simworld import SimWorld
 
-    sim = SimWorld(opts.world, opts.seed, faults=opts.faults)
+    sim = SimWorld(opts.world, opts.seed, faults=opts.faults, repeats=opts.rates)
     if opts.write_model:
         sim.start_model().save(opts.write_model)
         return {"model": str(opts.write_model), "waypoints": sim.graph.n_nodes}
@@ -128,6 +147,7 @@ class SimNode:
         _set_param(uri, "/use_sim_time", True)
         rospy.init_node("spikenav_sim", disable_signals=True, disable_rostime=True, disable_rosout=True)
         classes = message_classes()
+        self.classes = classes
         t = opts.topics
         self.pub = {role: rospy.Publisher(t.name(role), classes[role], queue_size=200, tcp_nodelay=True)
                     for role in SENSOR_ROLES}
@@ -138,6 +158,7 @@ class SimNode:
         self._cmd_new = False
         self._goal = None
         self.commands = 0
+        self.cmd_pub = rospy.Publisher(t.name("cmd_vel"), Twist, queue_size=10, tcp_nodelay=True)
         rospy.Subscriber(t.name("cmd_vel"), Twist, self._on_cmd, queue_size=10, tcp_nodelay=True)
         rospy.Subscriber(t.name("goal"), PoseStamped, self._on_goal, queue_size=10, tcp_nodelay=True)
         self._bag = None
@@ -157,6 +178,8 @@ class SimNode:
         _notice(line)
 
     def _on_cmd(self, msg) -> None:
+        if self._goal is not None:
+            return  # our own stand-in's commands
         with self._cmd_lock:
             self._cmd = (float(msg.linear.x), float(msg.angular.z))
             self._cmd_t = self.sim.time_s
@@ -170,51 +193,82 @@ class SimNode:
             self._cmd_new = True
             self._cmd_lock.notify_all()
 
-    def _wait_command(self) -> tuple[float, float]:
+    def _wait_command(self, readings) -> tuple[float, float]:
         with self._cmd_lock:
             if self.opts.realtime is None and not self._cmd_new:
                 self._cmd_lock.wait(LOCKSTEP_WAIT_S)
             self._cmd_new = False
-            if self._goal is not None:
-                return self.sim.command_toward(*self._goal)
-            if self.sim.time_s - self._cmd_t > CMD_TIMEOUT_S:
-                return 0.0, 0.0
-            return self._cmd
+            goal, cmd, cmd_t = self._goal, self._cmd, self._cmd_t
+        if goal is not None:  # stand in for move_base: the shared controller toward the goal
+            v, w = self.sim.command_toward(*goal, readings)
+            self._publish_cmd(v, w)
+            return v, w
+        if self.sim.time_s - cmd_t > CMD_TIMEOUT_S:
+            return 0.0, 0.0
+        return cmd
 
-    def run(self) -> dict:
+    def _publish_cmd(self, v: float, w: float) -> None:
+        from geometry_msgs.msg import Twist
+
+        m = Twist()
+        m.linear.x, m.angular.z = float(v), float(w)
+        self.cmd_pub.publish(m)
+
+    def _send(self, msgs) -> None:
+        import rospy
+
+        for role, stamp, msg in msgs:
+            silent_from = self.opts.silence.get(role)
+            if silent_from is not None and stamp >= silent_from:
+                continue
+            self._stamp(msg, stamp)
+            self.pub[role].publish(msg)
+            self.published[role] += 1
+            if self._bag is not None:
+                self._bag.write(self.pub[role].resolved_name, msg, t=rospy.Time.from_sec(self._clock_s(stamp)))
+
+    def _clock(self, t: float) -> None:
         import rospy
         from rosgraph_msgs.msg import Clock
 
+        c = Clock()
+        c.clock = rospy.Time.from_sec(self._clock_s(t))
+        self.clock_pub.publish(c)
+
+    def run(self) -> dict:
+        """Tick until shut down or ``duration``: sensors and ``/clock`` at the tick's stamp, wait for
+        the command, move, then the tick's driver feedback and odometry (the park's order)."""
+        import rospy
+
+        self.sim.start()
+        dt = self.sim.world.config.dt_s
         wall0 = time.monotonic()
+        t_start = self.sim.time_s
         ticks = 0
+        self._clock(self.sim.time_s)
         while not rospy.is_shutdown():
-            if self.opts.duration is not None and self.sim.time_s >= self.opts.duration:
+            if self.opts.duration is not None and self.sim.time_s - t_start >= self.opts.duration:
                 break
-            v, w = self._wait_command()
-            for role, stamp, msg in self.sim.tick(v, w):
-                silent_from = self.opts.silence.get(role)
-                if silent_from is not None and stamp >= silent_from:
-                    continue
-                self._stamp(msg, stamp)
-                self.pub[role].publish(msg)
-                self.published[role] += 1
-                if self._bag is not None:
-                    self._bag.write(self.pub[role].resolved_name, msg, t=rospy.Time.from_sec(self._clock_s(stamp)))
-            ticks += 1
-            t = self.sim.time_s
-            while self._jumps and t >= self._jumps[0][0]:
+            stamp = self.sim.time_s + dt  # a tick's messages carry the tick's end, as recordings do
+            while self._jumps and stamp >= self._jumps[0][0]:
                 _at, back = self._jumps.pop(0)
                 self.clock_offset -= back
-                _notice(f"clock set {back:g} s back at sim second {t:.1f}")
-            c = Clock()
-            c.clock = rospy.Time.from_sec(self._clock_s(t))
-            self.clock_pub.publish(c)
+                _notice(f"clock set {back:g} s back at sim second {stamp:.1f}")
+            readings = self.sim.sense()
+            self._send(self.sim.sensor_messages(readings, stamp, self.classes))
+            self._clock(stamp)
+            v, w = self._wait_command(readings)
+            il, ir, wheel = self.sim.act(v, w)
+            self.sim.after_act(il, ir, wheel)
+            self._send(self.sim.motion_messages(il, ir, wheel, w, stamp, self.classes))
+            ticks += 1
             if self.opts.realtime is not None:
-                lag = wall0 + t / self.opts.realtime - time.monotonic()
+                lag = wall0 + (self.sim.time_s - t_start) / self.opts.realtime - time.monotonic()
                 if lag > 0:
                     time.sleep(lag)
-        return {"ticks": ticks, "sim_seconds": self.sim.time_s, "wall_s": time.monotonic() - wall0,
-                "published": dict(self.published), "commands": self.commands}
+        x, y, _ = self.sim.pose
+        return {"ticks": ticks, "sim_seconds": self.sim.time_s - t_start, "wall_s": time.monotonic() - wall0,
+                "published": dict(self.published), "commands": self.commands, "pose": [x, y]}
 
     def _clock_s(self, t: float) -> float:
         return max(t + self.clock_offset, 0.0)

@@ -1,21 +1,41 @@
 """The park behind ``spikenav ros sim``: physics and sensors one tick at a time, as messages.
 
 The world is built exactly as ``spikenav train --seed S`` builds it (the same split of the
-one seed), so the waypoints, the terrain and the world's truth are the training run's.
+one seed, the same calibration drives, the same reset), so the waypoints, the terrain, the
+world's truth and the robot's first waypoint are the training run's. Each tick is the park's
+own two halves (:func:`spikenav.world.leg.sense_tick` before the command,
+:func:`~spikenav.world.leg.act_tick` after it), with the command coming from ROS.
+
+Rates: the park simulates its sensors once per 10 Hz tick. The IMU (100 Hz), the driver
+feedback and the odometry (50 Hz) are published at ``ros.md``'s rates by repeating the tick's
+sample with stamps spread over the tick (a zero-order hold, as a driver republishing its last
+reading); the scan goes out once per tick (10 Hz), the fix every ``gps_period_ticks``
+(5 Hz) with its accuracy on ``fix_accuracy``. ``rates`` can lower the repeats (e.g. for tests).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from ..agent import TrainConfig, _start_world
 from ..layers import STANDARD_LAYERS, CostLayers
 from ..model import Model
+from ..robot.drive import Robot
 from ..world.faults import SensorFaults
+from ..world.indices import FOV_MIN, LIDAR_STEP, N_BEAMS, PSI, SCAN_MISSING, SCAN_ZERO, T, X, Y
+from ..world.leg import N_TV, TV_FIX, TV_FX, TV_FY, TV_IL, TV_IR, TV_ODO, TV_PM, TV_PSIM, TV_RM, TV_SCAN, act_tick, \
+    sense_tick
+from . import convert
+
+#: Messages per 10 Hz tick for each stream (ros.md: IMU 100 Hz, feedback and odometry 50 Hz).
+DEFAULT_REPEATS = {"imu": 10, "feedback": 5, "odometry": 5}
+GPS_ACCURACY_M = 1.2  # the authors' GPS: about 1.2 m
 
 
 class SimWorld:
-    """A park world stepped by external commands (see :meth:`tick`).
+    """A park world stepped by external commands (:meth:`sense`, :meth:`act`).
 
     Parameters
     ----------
@@ -25,14 +45,32 @@ class SimWorld:
         The run seed, split as by ``spikenav train``.
     faults : str, optional
         A ``--faults`` spec.
+    repeats : dict, optional
+        Messages per tick for ``imu``, ``feedback``, ``odometry`` (default :data:`DEFAULT_REPEATS`).
     """
 
-    def __init__(self, name: str = "park", seed: int = 0, faults: str | None = None):
+    def __init__(self, name: str = "park", seed: int = 0, faults: str | None = None, repeats: dict | None = None):
         f = SensorFaults.parse(faults) if faults else SensorFaults()
         self.config = TrainConfig(world=name, seed=int(seed), faults=f.to_dict())
         self.config.validate()
         self.world, _agent_rng = _start_world(self.config)
         self.graph = self.world.graph
+        self.repeats = {**DEFAULT_REPEATS, **(repeats or {})}
+        self._tv = np.zeros(N_TV)
+        self._lohi = np.empty(2, np.int64)
+        w = self.world
+        self._rrow = np.full(int(w._P[N_BEAMS]), np.inf)
+        self._tick = 0
+        self._cal_done = False
+        self.goal_robot: Robot | None = None  # the move_base stand-in's own robot (goal mode)
+
+    def start(self) -> None:
+        """Bring the park to where ``spikenav train`` starts its first trial (calibration, reset)."""
+        if not self._cal_done:
+            self.world.calibrate(n_drives=self.config.calibration_drives)
+            self.world.reset()
+            self._cal_done = True
+        self._t0, self._tick = self.time_s, 0
 
     def start_model(self) -> Model:
         """The untrained map of this park (what ``spikenav train`` starts from)."""
@@ -41,4 +79,146 @@ class SimWorld:
 
     @property
     def time_s(self) -> float:
-        return float(self.world.sim_time_s)
+        """Simulated seconds (the park's clock)."""
+        return float(self.world._W[T])
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """True (x, y, heading)."""
+        W = self.world._W
+        return float(W[X]), float(W[Y]), float(W[PSI])
+
+    # ------------------------------------------------------------------ one tick
+    def sense(self) -> dict:
+        """The park's readings at the start of a tick: ``imu`` (roll, pitch, yaw), ``scan`` (ranges
+        or None when missing), ``fix`` ((x, y) possibly NaN, or None between fixes)."""
+        w = self.world
+        hit = w._hit
+        sense_tick(w._W, w._P, w.layout.heights, w.layout.tg, w.layout.surface, w._surf, w._circ, w._peds,
+                   w.layout.road, w.layout.road_cum, w.rng, hit, self._lohi, w._pxy, w._F, w._fc, True, self._rrow,
+                   self._tv)
+        tv = self._tv
+        scan = None
+        if tv[TV_SCAN] == 0:
+            lo, hi = int(self._lohi[0]), int(self._lohi[1])
+            if hi >= lo:
+                hit[lo:hi + 1] = 0
+            lo_m = np.nextafter(np.float32(w.robot_config.scan_min_m), np.float32(np.inf))
+            hi_m = np.nextafter(np.float32(w.robot_config.scan_max_m), np.float32(0))
+            scan = self._rrow.astype(np.float32)
+            finite = np.isfinite(scan)
+            np.clip(scan, lo_m, hi_m, out=scan, where=finite)
+        elif tv[TV_SCAN] == SCAN_ZERO:
+            scan = np.zeros(self._rrow.shape[0], np.float32)
+        else:
+            assert tv[TV_SCAN] == SCAN_MISSING
+        fix = (float(tv[TV_FX]), float(tv[TV_FY])) if tv[TV_FIX] > 0.5 else None
+        return {"imu": (float(tv[TV_RM]), float(tv[TV_PM]), float(tv[TV_PSIM])), "scan": scan, "fix": fix}
+
+    def act(self, v: float, w_: float) -> tuple[float, float, float]:
+        """Apply (v, w) for one tick: (left A, right A, wheel speed m/s); the clock advances."""
+        w = self.world
+        act_tick(w._W, w._P, float(v), float(w_), w._surf, w._circ, w._coll, w._closed_xy, False, 1.0, 0.0, 0.0,
+                 w.rng, w._F, w._fc, self._tv)
+        self._tick += 1
+        w._W[T] = self._t0 + self._tick * w.config.dt_s
+        return float(self._tv[TV_IL]), float(self._tv[TV_IR]), float(self._tv[TV_ODO])
+
+    _t0 = 0.0
+
+    # ------------------------------------------------------------------ messages
+    def sensor_messages(self, r: dict, stamp: float, classes: dict) -> list[tuple[str, float, object]]:
+        """ROS messages of :meth:`sense`'s readings, stamped ``stamp`` (the IMU repeated back over the tick)."""
+        out = []
+        roll, pitch, yaw = r["imu"]
+        qx, qy, qz, qw = convert.rpy_to_quaternion(roll, -pitch, yaw)  # REP 103 pitch is nose down
+        dt = self.world.config.dt_s
+        n = max(int(self.repeats["imu"]), 1)
+        for k in range(n):  # the last one at the tick's stamp, so the tick's reading is the newest
+            m = classes["imu"]()
+            m.header.frame_id = "imu_link"
+            m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = qx, qy, qz, qw
+            m.orientation_covariance = [1e-5, 0, 0, 0, 1e-5, 0, 0, 0, 1e-4]
+            out.append(("imu", stamp - (n - 1 - k) * dt / n, m))
+        if r["scan"] is not None:
+            s = classes["scan"]()
+            s.header.frame_id = "front_laser"
+            P = self.world._P
+            s.angle_min = float(P[FOV_MIN])
+            s.angle_increment = float(P[LIDAR_STEP])
+            s.angle_max = float(P[FOV_MIN] + (len(r["scan"]) - 1) * P[LIDAR_STEP])
+            s.scan_time = dt
+            s.time_increment = 0.0
+            s.range_min, s.range_max = 0.0, float(self.world.robot_config.scan_max_m)
+            s.ranges = r["scan"].tolist()
+            out.append(("scan", stamp, s))
+        if r["fix"] is not None:
+            lat, lon = convert.latlon(r["fix"][0], r["fix"][1], self.graph.origin)
+            f = classes["fix"]()
+            f.header.frame_id = "gps"
+            f.status.status = 0 if math.isfinite(lat) else -1
+            f.status.service = 1
+            f.latitude, f.longitude, f.altitude = lat, lon, 0.0
+            var = (GPS_ACCURACY_M / 2) ** 2
+            f.position_covariance = [var, 0, 0, 0, var, 0, 0, 0, 4 * var]
+            f.position_covariance_type = 2
+            out.append(("fix", stamp, f))
+            a = classes["fix_accuracy"]()
+            a.data = GPS_ACCURACY_M if math.isfinite(lat) else float("nan")
+            out.append(("fix_accuracy", stamp, a))
+        return out
+
+    def motion_messages(self, il: float, ir: float, wheel: float, w_cmd: float, stamp: float,
+                        classes: dict) -> list[tuple[str, float, object]]:
+        """Driver feedback and odometry of :meth:`act`, stamped ``stamp`` (repeated back over the tick)."""
+        out = []
+        dt = self.world.config.dt_s
+        Fb, Drive = classes["feedback"], classes["drive_feedback"]
+        track = self.world.config.track_m
+        radius = 0.098  # Jackal wheel radius (m): measured_speed in rad/s
+        nf = max(int(self.repeats["feedback"]), 1)
+        for k in range(nf):
+            m = Fb()
+            m.header.frame_id = "base_link"
+            m.drivers = [Drive(current=il, measured_speed=(wheel - w_cmd * track / 2) / radius),
+                         Drive(current=ir, measured_speed=(wheel + w_cmd * track / 2) / radius)]
+            m.pcb_temperature, m.mcu_temperature = 35.0, 40.0
+            m.commanded_mode = m.actual_mode = 1
+            out.append(("feedback", stamp - (nf - 1 - k) * dt / nf, m))
+        x, y, psi = self.pose
+        no = max(int(self.repeats["odometry"]), 1)
+        for k in range(no):
+            o = classes["odometry"]()
+            o.header.frame_id = "odom"
+            o.child_frame_id = "base_link"
+            o.pose.pose.position.x, o.pose.pose.position.y = x, y
+            qx, qy, qz, qw = convert.rpy_to_quaternion(0.0, 0.0, psi)
+            o.pose.pose.orientation.x, o.pose.pose.orientation.y = qx, qy
+            o.pose.pose.orientation.z, o.pose.pose.orientation.w = qz, qw
+            o.twist.twist.linear.x = wheel
+            o.twist.twist.angular.z = w_cmd
+            out.append(("odometry", stamp - (no - 1 - k) * dt / no, o))
+        return out
+
+    # ------------------------------------------------------------------ move_base stand-in
+    def command_toward(self, x: float, y: float, r: dict) -> tuple[float, float]:
+        """The shared controller's command toward (x, y) from the sim's own robot (goal mode)."""
+        if self.goal_robot is None:
+            self.goal_robot = Robot(self.world.robot_config)
+            R = self.world._R
+            from ..robot.state import EX, EY, PSIM
+
+            self.goal_robot.place(R[EX], R[EY], R[PSIM])
+        g = self.goal_robot
+        dt = self.world.config.dt_s
+        g.imu(*r["imu"], dt=dt)
+        g.scan(r["scan"])
+        if r["fix"] is not None:
+            g.fix(*r["fix"])
+        return g.command(x, y)
+
+    def after_act(self, il: float, ir: float, wheel: float) -> None:
+        """Feed the move_base stand-in's robot the tick's currents and odometry."""
+        if self.goal_robot is not None:
+            self.goal_robot.currents(il, ir)
+            self.goal_robot.odometry(wheel, self.world.config.dt_s)

@@ -8,8 +8,10 @@ Defaults are the authors' Jackal (``shared/formats/ros.md``). A file changes any
     scan = { name = "/front/scan", type = "sensor_msgs/LaserScan" }   # ... or name and type
 
 Each role has one message type (the node decodes exactly that); a ``type`` given for a
-role must be it. Unknown tables, roles or keys are refused with one line naming them, so a
-misspelt topic never silently falls back to a default.
+role must be it. An optional ``[robot]`` table sets the shared robot's settings
+(:class:`spikenav.robot.RobotConfig` fields: reach, timeout, LiDAR window, guards); the
+default is the simulated park's robot. Unknown tables, roles or keys are refused with one
+line naming them, so a misspelt topic never silently falls back to a default.
 """
 
 from __future__ import annotations
@@ -42,7 +44,7 @@ ROLES: dict[str, tuple[str, str, str]] = {
 #: Roles the node listens to (the rest it publishes).
 SENSOR_ROLES = ("scan", "feedback", "imu", "fix", "fix_accuracy", "odometry")
 
-_TABLES = {"topics"}
+_TABLES = {"topics", "robot"}
 _ENTRY_KEYS = {"name", "type"}
 
 
@@ -51,6 +53,18 @@ class TopicMap:
     """Resolved topic names by role; ``types`` are the message types (fixed per role)."""
 
     names: dict
+    robot: dict = None  # RobotConfig fields given in [robot]
+
+    def robot_config(self):
+        """The shared robot's settings: the park's robot with the ``[robot]`` table applied."""
+        from dataclasses import replace
+
+        from ..robot.params import RobotConfig
+        from ..world.config import WorldConfig
+
+        base = RobotConfig.from_world_config(WorldConfig())
+        RobotConfig.from_dict(self.robot or {})  # unknown names raise here
+        return replace(base, **(self.robot or {}))
 
     def name(self, role: str) -> str:
         return self.names[role]
@@ -65,7 +79,7 @@ class TopicMap:
 
 def default_topics() -> TopicMap:
     """The authors' Jackal topic names."""
-    return TopicMap({role: spec[0] for role, spec in ROLES.items()})
+    return TopicMap({role: spec[0] for role, spec in ROLES.items()}, {})
 
 
 def _check_name(role: str, name) -> str:
@@ -84,7 +98,7 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
     """
     unknown = sorted(set(data) - _TABLES)
     if unknown:
-        raise TopicConfigError(f"{source}: unknown key(s) {', '.join(unknown)}; expected a [topics] table")
+        raise TopicConfigError(f"{source}: unknown key(s) {', '.join(unknown)}; expected [topics] and [robot] tables")
     table = data.get("topics", {})
     if not isinstance(table, dict):
         raise TopicConfigError(f"{source}: [topics] must be a table")
@@ -104,7 +118,16 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
                 names[role] = _check_name(role, entry["name"])
         else:
             names[role] = _check_name(role, entry)
-    return TopicMap(names)
+    robot = data.get("robot", {})
+    if not isinstance(robot, dict):
+        raise TopicConfigError(f"{source}: [robot] must be a table")
+    from ..robot.params import RobotConfigError
+
+    try:
+        TopicMap(names, robot).robot_config()
+    except (RobotConfigError, TypeError) as exc:
+        raise TopicConfigError(f"{source}: [robot]: {exc}") from None
+    return TopicMap(names, dict(robot))
 
 
 def load_topics(path: str | Path | None) -> TopicMap:

@@ -9,6 +9,28 @@ from .config import WorldError
 from .leg import truth_kernel
 
 
+def fit_calibration(current, obstacle, slope) -> dict[str, Calibration]:
+    """The calibration bands from per-leg readings of calibration drives (any world, any robot).
+
+    Current and slope: mean +/- 2 sd (the paper). Obstacle fraction: [0, mean + 2 sd], upper
+    end at least 0.05 (see :meth:`CalibrationMixin.calibrate`).
+
+    Raises
+    ------
+    WorldError
+        Fewer than two readings.
+    """
+    if len(current) < 2:
+        raise WorldError("calibration collected fewer than two readings; use more drives")
+    o = np.asarray(obstacle)
+    high = max(float(o.mean() + 2.0 * o.std(ddof=1)), 0.05)
+    return {
+        "current": Calibration.fit(current),
+        "obstacle": Calibration(mean=high / 2.0, sd=high / 4.0),
+        "slope": Calibration.fit(slope),
+    }
+
+
 class CalibrationMixin:
     """:meth:`calibrate`, :meth:`truth_raw` and :meth:`truth` of :class:`~spikenav.world.World`."""
 
@@ -64,15 +86,7 @@ class CalibrationMixin:
                     cur.append(v.current_mean_A)
                     obs.append(v.obstacle_fraction)
                     slo.append(v.slope_mean_rad)
-        if len(cur) < 2:
-            raise WorldError("calibration collected fewer than two readings; use more drives")
-        o = np.asarray(obs)
-        high = max(float(o.mean() + 2.0 * o.std(ddof=1)), 0.05)
-        cal = {
-            "current": Calibration.fit(cur),
-            "obstacle": Calibration(mean=high / 2.0, sd=high / 4.0),
-            "slope": Calibration.fit(slo),
-        }
+        cal = fit_calibration(cur, obs, slo)
         self._calibration = cal
         return cal
 

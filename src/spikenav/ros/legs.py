@@ -1,0 +1,262 @@
+"""The robot behind ROS as a world for :class:`spikenav.agent.Agent`: ``drive(nodes)`` over topics.
+
+Each control tick (10 Hz of robot time) the node uses the messages received so far
+(:class:`~spikenav.ros.pipeline.LivePipeline`, the shared robot), then commands the robot:
+
+* ``--drive cmd_vel``: the shared waypoint controller's (v, w) on ``cmd_vel``;
+* ``--drive move_base``: the leg's waypoint as a ``move_base_simple/goal`` (re-sent each tick);
+  the ``cmd_vel`` that move_base publishes are the control ticks, as in a recording.
+
+A leg ends reached or timed out (``timeout_s``, 45 s: the target is blocked, as in the paper);
+after a timeout the robot drives back to the previous waypoint unmeasured (the paper's
+return). The robot does not drive blind: while a sensor it needs (fix, IMU, scan,
+odometry) has been silent for over :data:`STALE_S` seconds it stands still, so a sensor that
+falls silent makes the leg time out. A sensor silent for over :data:`GIVE_UP_S` stops the run
+with one line (``--resume`` continues it).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..robot.legs import DriveResult
+from ..robot.params import RobotConfig
+from ..robot.streams import K_FIX, K_IMU, K_ODOM, K_SCAN
+from ..world.calibration import fit_calibration
+from . import convert
+from .link import TopicError
+from .pipeline import REACHED, LivePipeline
+
+#: A needed sensor silent this long (robot seconds) stops the robot.
+STALE_S = {K_FIX: 3.0, K_IMU: 1.0, K_SCAN: 1.0, K_ODOM: 1.0}
+#: A needed sensor silent this long stops the run.
+GIVE_UP_S = 60.0
+_ROLE_OF = {K_FIX: "fix", K_IMU: "imu", K_SCAN: "scan", K_ODOM: "odometry"}
+
+
+class RosWorld:
+    """``graph``, ``robot_node``, ``sim_time_s``, ``drive``, ``calibrate``, ``state_dict`` over ROS.
+
+    Parameters
+    ----------
+    graph : WaypointGraph
+        The map's waypoints (with a geodetic origin).
+    link : RosLink
+        The started rospy plumbing.
+    config : RobotConfig
+    drive : {"cmd_vel", "move_base"}
+    on_event : callable
+        One-line notices.
+    recorder : callable, optional
+        ``recorder(kind, use_ns, item)`` of every input used (``--record-inputs``).
+    """
+
+    def __init__(self, graph, link, config: RobotConfig, drive: str = "cmd_vel", on_event=print, recorder=None):
+        self.graph, self.link, self.config, self.mode, self.on_event = graph, link, config, drive, on_event
+        self.pipe = LivePipeline(config, graph.xy, graph.origin, record=recorder)
+        self.dt_ns = int(round(config.dt_s * 1e9))
+        self.mono_ns = 0
+        self._clock_ns = None
+        self._last_tick_ns = None
+        self.jumps = 0
+        self.trial = 0
+        self.legs_driven = 0
+        self.on_leg = None
+        self._start()
+
+    # ------------------------------------------------------------------ time and messages
+    def _advance_clock(self) -> None:
+        """Move the node's monotone time with the robot's clock (a backward jump adds nothing)."""
+        c = int(round(self.link.now() * 1e9))
+        if self._clock_ns is not None:
+            step = c - self._clock_ns
+            if step < 0:
+                self.jumps += 1
+                self.on_event(f"the robot's clock went back {-step / 1e9:.1f} s; counting only forward time")
+                step = 0
+            self.mono_ns += step
+        self._clock_ns = c
+        self.pipe.set_clock(c, self.mono_ns)
+
+    def _pull(self) -> None:
+        self._advance_clock()
+        for role, stamp, msg in self.link.drain():
+            if role in ("imu", "scan", "fix", "feedback", "odometry"):
+                self.pipe.add(role, int(round(stamp * 1e9)), msg, self.mono_ns)
+            elif role == "cmd_vel":  # move_base's commands: the control ticks
+                self._passive.append((msg.linear.x, msg.angular.z))
+
+    def _wait_tick(self) -> None:
+        """Block until the next control tick (robot time), then take in what arrived."""
+        last = self.link.now()
+        target = last + self.config.dt_s * 0.999 if self._last_tick_ns is not None else last
+        now = self.link.wait_until(target, last)
+        if self.link.sim_time:
+            fresh = [r for r, k in (("imu", K_IMU), ("scan", K_SCAN))
+                     if self.pipe.last_use.get(k, -1) >= self.mono_ns - 2 * self.dt_ns]
+            self.link.settle(fresh, now)
+        self._pull()
+        self._last_tick_ns = self.mono_ns
+
+    def _stale(self) -> int | None:
+        """A needed sensor kind silent past its limit (None: all fresh)."""
+        for kind, limit in STALE_S.items():
+            t = self.pipe.last_use.get(kind)
+            if t is None or self.mono_ns - t > limit * 1e9:
+                return kind
+        return None
+
+    def _give_up_if_silent(self) -> None:
+        kind = self._stale()
+        if kind is None:
+            return
+        t = self.pipe.last_use.get(kind, 0)
+        if self.mono_ns - t > GIVE_UP_S * 1e9:
+            role = _ROLE_OF[kind]
+            raise TopicError(f"no message on {self.link._resolved(role)} (the {role} topic) for "
+                             f"{(self.mono_ns - t) / 1e9:.0f} s of robot time; stopping (continue with --resume)")
+
+    # ------------------------------------------------------------------ start
+    def _start(self) -> None:
+        """Drop what came before, then place the estimate at the first fix facing the IMU's heading."""
+        self._passive = []
+        self._pull()
+        self._passive = []
+        self.pipe._heap.clear()
+        fix = imu = None
+        for _ in range(int(max(self.link.wait_s, 1.0) / self.config.dt_s) + 50):
+            self._wait_tick()
+            for use, kind, _s, msg in sorted(self.pipe._heap):
+                if kind == K_FIX:
+                    x, y = convert.fix_xy(msg, self.graph.origin)
+                    if math.isfinite(x):
+                        fix = (x, y)
+                elif kind == K_IMU:
+                    imu = convert.imu_reading(msg)[2]
+            if fix is not None and imu is not None:
+                break
+            self.pipe._heap.clear()
+            self._passive = []
+        else:
+            raise TopicError(f"no usable GPS fix on {self.link._resolved('fix')} to start from")
+        self.pipe._heap.clear()
+        self._passive = []
+        self.pipe.place(fix[0], fix[1], imu, self.mono_ns)
+
+    # ------------------------------------------------------------------ what Agent reads
+    @property
+    def robot_node(self) -> int:
+        """The waypoint nearest the robot's estimate."""
+        x, y, _ = self.pipe.estimate
+        return int(np.argmin(np.hypot(self.graph.xy[:, 0] - x, self.graph.xy[:, 1] - y)))
+
+    @property
+    def sim_time_s(self) -> float:
+        """Robot seconds counted by the node (forward time only)."""
+        return self.mono_ns / 1e9
+
+    def begin_trial(self, trial: int) -> None:
+        self.trial = trial
+        self._give_up_if_silent()
+
+    # ------------------------------------------------------------------ driving
+    def _tick(self, target, measured: bool = True) -> None:
+        """One control tick toward ``target`` (local x, y)."""
+        self._wait_tick()
+        stale = self._stale()
+        t = self.mono_ns
+        if self.mode == "move_base":
+            for v, w in self._passive:
+                self.pipe.passive_tick(t, v, w)
+            self._passive = []
+            if target is not None and stale is None:
+                self.link.goal(target[0], target[1], self.link.now())
+        else:
+            v, w = self.pipe.tick(t, target, drive=stale is None)
+            self.link.command(v, w)
+        if stale == K_ODOM:
+            self.pipe.check_stale_timeout(t)
+
+    def drive(self, nodes) -> DriveResult:
+        """Drive ``nodes`` waypoint to waypoint; stop at the first timeout and return to the previous waypoint."""
+        from .viz import path_msg
+
+        nodes = [int(v) for v in nodes]
+        import rospy
+
+        self.link.publish("path", path_msg(self.graph, nodes, rospy.Time.from_sec(max(self.link.now(), 0.0))))
+        res = DriveResult(start_node=nodes[0], end_node=nodes[0])
+        t0 = self.mono_ns
+        self.pipe.start_plan(nodes, self.mono_ns)
+        while self.pipe.active:
+            tgt = nodes[self.pipe.pos + 1]
+            self._tick(self.graph.xy[tgt])
+            self._collect(res)
+            if self._stale() is not None:
+                self._give_up_if_silent()
+        self._collect(res)
+        if res.timed_out:
+            self._return_to(nodes[nodes.index(res.timeout_node) - 1] if res.timeout_node in nodes[1:] else nodes[0])
+        res.end_node = self.robot_node
+        res.seconds = (self.mono_ns - t0) / 1e9
+        self.link.stop_robot()
+        return res
+
+    def _collect(self, res: DriveResult) -> None:
+        for end in self.pipe.ended:
+            res.visits.append(end.reading)
+            self.legs_driven += 1
+            if end.status != REACHED:
+                res.timed_out, res.timeout_node = True, int(end.reading.node)
+            if self.on_leg is not None:
+                self.on_leg(end)
+        self.pipe.ended.clear()
+
+    def _return_to(self, node: int) -> None:
+        """Drive back to ``node`` unmeasured (at most one timeout long)."""
+        xy = self.graph.xy[node]
+        t_end = self.mono_ns + self.config.timeout_s * 1e9
+        while self.mono_ns < t_end:
+            x, y, _ = self.pipe.estimate
+            if math.hypot(xy[0] - x, xy[1] - y) < self.config.reach_m:
+                break
+            if self._stale() is not None:
+                self._give_up_if_silent()
+            self._tick(xy)  # stands still while a needed sensor is silent
+        self.link.stop_robot()
+
+    # ------------------------------------------------------------------ calibration
+    def calibrate(self, n_drives: int, rng: np.random.Generator, steps: tuple[int, int] = (3, 5)):
+        """Random drives of ``steps`` waypoints from where the robot stands; the calibration bands."""
+        cur, obs, slo = [], [], []
+        g = self.graph
+        for k in range(int(n_drives)):
+            self.on_event(f"calibration drive {k + 1}/{n_drives}")
+            route = [self.robot_node]
+            for _ in range(int(rng.integers(steps[0], steps[1] + 1))):
+                nb = g.neighbours(route[-1])
+                if len(route) > 1:
+                    nb = nb[nb != route[-2]] if len(nb) > 1 else nb
+                route.append(int(nb[rng.integers(len(nb))]))
+            for v in self.drive(route).visits:
+                if v.ticks:
+                    cur.append(v.current_mean_A)
+                    obs.append(v.obstacle_fraction)
+                    slo.append(v.slope_mean_rad)
+        return fit_calibration(cur, obs, slo)
+
+    # ------------------------------------------------------------------ checkpoints, rviz
+    def state_dict(self) -> dict:
+        """What a checkpoint keeps of the robot (informative: the real robot is wherever it is)."""
+        x, y, h = self.pipe.estimate
+        return {"world": "ros", "robot_node": self.robot_node, "estimate": [x, y, h], "robot_time_s": self.sim_time_s}
+
+    def publish_map(self, model) -> None:
+        import rospy
+
+        from .viz import map_msg
+
+        self.link.publish("learned_map", map_msg(model, rospy.Time.from_sec(max(self.link.now(), 0.0))))
+
