@@ -8,7 +8,9 @@ estimate and measures, and its controller returns the command; the world then mo
 consumes those and decides whether the leg is over. All randomness comes from the one
 ``np.random.Generator`` passed in, in a fixed order, so one seed makes runs bit-identical.
 
-When ``tape`` has rows, every tick's raw sensor outputs, command, estimate and true pose are
+The sensors report what the real messages carry: the IMU an orientation quaternion (read back
+through :mod:`spikenav.robot.units`), the drivers float32 currents, so a recorded drive replays
+bit for bit. When ``tape`` has rows, every tick's raw sensor outputs, command, estimate and true pose are
 written to it (and each beam's nearest return to ``ranges``) so the leg can be recorded as
 messages (:mod:`spikenav.robot.record`).
 """
@@ -24,6 +26,7 @@ from ..robot.controller import GOING, control, leg_status, start_leg
 from ..robot.legs import L_CUR, L_OBS, L_SLOPE, L_TICKS, N_LEG
 from ..robot.obstacles import on_scan, on_scan_lost
 from ..robot.sensing import on_current, on_fix, on_imu, on_odom, wrap
+from ..robot.units import quat_from_rpy, rpy_from_quat
 from ..robot.state import DRIVE, EX, EY, MODE, N_HANDLED, N_RSTATE, PSIM, restart_memory
 from .faults import (C_CURRENT_SPIKE, C_GPS_DROPOUT, C_GPS_JUMP, C_IMU_SPIKE, C_LIDAR_MISSING, C_LIDAR_ZERO,
                      F_CURRENT_SPIKE, F_CURRENT_SPIKE_A, F_GPS_DROPOUT, F_GPS_JUMP, F_GPS_JUMP_M, F_IMU_SPIKE,
@@ -31,8 +34,8 @@ from .faults import (C_CURRENT_SPIKE, C_GPS_DROPOUT, C_GPS_JUMP, C_IMU_SPIKE, C_
 from .indices import (CLOSE_R, DT, GEX, GEY, GPS_PERIOD, GPS_SIG, GPS_TAU, GPS_WHITE, I_IDLE, I_SPEED, IMU_HEAD,
                       IMU_TILT, K_F, MG2, N_BEAMS, N_WSTATE, NOISE, PED_R, PSI, R_ROBOT, REGEN, S_CRR, S_INOISE,
                       S_ROUGH, S_SPEEDF, SCAN_MISSING, SCAN_ZERO, SCRUB, SPEED, T, TICK, TP_EX, TP_EY, TP_FIX,
-                      TP_FX, TP_FY, TP_IL, TP_IR, TP_ODO, TP_PITCH, TP_PSI, TP_PSIM, TP_ROLL, TP_SCAN, TP_V, TP_W,
-                      TP_X, TP_Y, TP_YAW, TRACK, VPREV, W_INPLACE, WHEELBASE, X, Y)
+                      TP_FX, TP_FY, TP_IL, TP_IR, TP_ODO, TP_PSI, TP_PSIM, TP_QW, TP_QX, TP_QY, TP_QZ, TP_SCAN, TP_V, TP_W,
+                      TP_X, TP_Y, TRACK, VPREV, W_INPLACE, WHEELBASE, X, Y)
 from .lidar import cast_circle, cast_ground
 from .pedestrians import init_pedestrians, move_pedestrians
 from .terrain_kernels import height, surface_at
@@ -45,15 +48,16 @@ def _sign(rng):
 
 # ---- per-tick values the world's two halves share (vector ``TV`` of sense_tick / act_tick)
 (TV_C, TV_S, TV_SID, TV_PITCH_T, TV_PM, TV_RM, TV_PSIM, TV_SCAN, TV_FIX, TV_FX, TV_FY, TV_IL, TV_IR,
- TV_ODO) = range(14)
-N_TV = 14
+ TV_ODO, TV_QX, TV_QY, TV_QZ, TV_QW) = range(18)
+N_TV = 18
 
 
 @njit(cache=True)
 def sense_tick(W, P, H, tg, S, surf, circ, peds, road, road_cum, rng, hit, lohi, pxy, F, fc, rec, rrow, TV):
     """The world's half of a tick before the command: pedestrians, terrain, IMU, LiDAR, GPS.
 
-    Writes the IMU reading (``TV_PM, TV_RM, TV_PSIM``), the scan state (``TV_SCAN``; when 0 the
+    Writes the IMU's orientation quaternion (``TV_QX .. TV_QW``, what the driver reports) and
+    the reading the robot takes from it (``TV_PM, TV_RM, TV_PSIM``), the scan state (``TV_SCAN``; when 0 the
     hits are in ``hit[lohi[0]..lohi[1]]`` and, with ``rec``, each beam's nearest return in
     ``rrow``) and the fix (``TV_FIX`` 1 with ``TV_FX, TV_FY``, possibly NaN) into ``TV``, and
     what :func:`act_tick` needs (heading, surface, grade) too. Advances the GPS tick in ``W``.
@@ -96,6 +100,10 @@ def sense_tick(W, P, H, tg, S, surf, circ, peds, road, road_cum, rng, hit, lohi,
         else:
             psim += spike
     TV[TV_C], TV[TV_S], TV[TV_SID], TV[TV_PITCH_T] = c, s, sid, pitch_t
+    # the IMU driver reports an orientation quaternion; the robot reads it back (robot.units)
+    qx, qy, qz, qw = quat_from_rpy(rm, -pm, psim)
+    TV[TV_QX], TV[TV_QY], TV[TV_QZ], TV[TV_QW] = qx, qy, qz, qw
+    rm, pm, psim = rpy_from_quat(qx, qy, qz, qw)
     TV[TV_PM], TV[TV_RM], TV[TV_PSIM] = pm, rm, psim
     # -- LiDAR
     scan_state = 0
@@ -226,7 +234,8 @@ def act_tick(W, P, v, w, surf, circ, coll, closed_xy, leg_closed, leg_len, tx, t
         i_r += spike
         fc[C_CURRENT_SPIKE] += 1
     # -- wheel odometry (the wheels stall against a bench, spin in roots)
-    TV[TV_IL], TV[TV_IR] = i_l, i_r
+    TV[TV_IL] = float(np.float32(i_l))  # jackal_msgs/DriveFeedback.current is a float32
+    TV[TV_IR] = float(np.float32(i_r))
     TV[TV_ODO] = 0.0 if stall else v
     W[VPREV] = va
 
@@ -258,9 +267,10 @@ def run_leg(W, P, R, RP, L, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, c
         rrow = ranges[k_tick] if rec else ranges[0]
         sense_tick(W, P, H, tg, S, surf, circ, peds, road, road_cum, rng, hit, lohi, pxy, F, fc, rec, rrow, TV)
         if rec:
-            tape[k_tick, TP_PITCH] = TV[TV_PM]
-            tape[k_tick, TP_ROLL] = TV[TV_RM]
-            tape[k_tick, TP_YAW] = TV[TV_PSIM]
+            tape[k_tick, TP_QX] = TV[TV_QX]
+            tape[k_tick, TP_QY] = TV[TV_QY]
+            tape[k_tick, TP_QZ] = TV[TV_QZ]
+            tape[k_tick, TP_QW] = TV[TV_QW]
         on_imu(R, RP, L, hc, dt, TV[TV_PM], TV[TV_RM], TV[TV_PSIM])
         if TV[TV_SCAN] == 0:
             on_scan(R, RP, hit, lohi[0], lohi[1])
