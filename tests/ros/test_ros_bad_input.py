@@ -100,7 +100,7 @@ def test_no_master_reachable(ros, tmp_path):
     env = dict(os.environ, ROS_MASTER_URI=uri, ROS_HOME=str(tmp_path / "h"), ROS_LOG_DIR=str(tmp_path / "l"))
     model = _park_model(tmp_path)
     for args in (["ros", "run", "--model", model, "--out", tmp_path / "run", "--wait", "2"],
-                 ["ros", "sim", "--duration", "5"]):
+                 ["ros", "sim", "--duration", "5", "--wait", "2"]):
         p, secs = _run(args, env=env)
         _one_line_error(p, uri)
         assert secs < 30

@@ -3,10 +3,9 @@
 The functions read fields by name, so they take rospy messages and ``rosbags`` messages
 alike (the two differ only in how a stamp is spelt: :func:`stamp_ns`).
 
-* ``sensor_msgs/Imu``: orientation quaternion -> roll, pitch, yaw (REP 103, ZYX). REP 103 pitch
-  is nose down; the robot's is nose up, so its sign is flipped. A roll within 90 deg of +/-pi
-  means the IMU is mounted upside down (as on the authors' Jackal): roll is shifted by pi, as
-  the released robot code did.
+* ``sensor_msgs/Imu``: orientation quaternion -> roll, pitch (nose up), yaw through
+  :mod:`spikenav.robot.units` (the park reads its own IMU the same way, so the floats agree);
+  ``upside_down`` (the authors' Jackal) shifts roll by pi and mirrors pitch and yaw.
 * ``sensor_msgs/NavSatFix``: latitude/longitude -> local east/north metres at the map's
   geodetic origin; no fix (status -1) or a non-finite coordinate is NaN.
 * ``jackal_msgs/Feedback``: ``drivers[0].current`` (left), ``drivers[1].current`` (right).
@@ -21,6 +20,7 @@ import math
 import numpy as np
 
 from ..graph import enu_to_geodetic, geodetic_to_enu
+from ..robot.units import quat_from_rpy, rpy_from_quat, rpy_from_quats, yaw_of, yaw_quat  # noqa: F401
 
 
 def stamp_ns(stamp) -> int:
@@ -30,33 +30,21 @@ def stamp_ns(stamp) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
-def quaternion_to_rpy(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
-    """REP 103 roll, pitch (nose down), yaw of a unit quaternion (ZYX Euler angles)."""
-    sinr = 2.0 * (w * x + y * z)
-    cosr = 1.0 - 2.0 * (x * x + y * y)
-    roll = math.atan2(sinr, cosr)
-    sinp = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
-    pitch = math.asin(sinp)
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+def imu_reading(msg, upside_down: bool = False) -> tuple[float, float, float]:
+    """(roll left side up, pitch nose up, yaw CCW from east) of a ``sensor_msgs/Imu``."""
+    q = msg.orientation
+    if upside_down:
+        r = rpy_from_quats(np.array([[q.x, q.y, q.z, q.w]], dtype=np.float64), True)[0]
+        return float(r[0]), float(r[1]), float(r[2])
+    roll, pitch, yaw = rpy_from_quat(float(q.x), float(q.y), float(q.z), float(q.w))
     return roll, pitch, yaw
 
 
-def rpy_to_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of REP 103 roll, pitch (nose down), yaw (ZYX)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy)
-
-
-def imu_reading(msg) -> tuple[float, float, float]:
-    """(roll left side up, pitch nose up, yaw CCW from east) of a ``sensor_msgs/Imu``."""
-    q = msg.orientation
-    roll, pitch, yaw = quaternion_to_rpy(q.x, q.y, q.z, q.w)
-    if abs(roll) > math.pi / 2:  # mounted upside down: flat ground reads +/-pi
-        roll = roll - math.copysign(math.pi, roll)
-    return roll, -pitch, yaw
+def pose_reading(msg) -> tuple[float, float, float]:
+    """(x, y, heading) of a ``geometry_msgs/PoseWithCovarianceStamped`` (``initialpose``)."""
+    p = msg.pose.pose
+    o = p.orientation
+    return float(p.position.x), float(p.position.y), yaw_of((o.x, o.y, o.z, o.w))
 
 
 def fix_xy(msg, origin) -> tuple[float, float]:

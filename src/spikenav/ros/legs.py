@@ -11,19 +11,21 @@ A leg ends reached or timed out (``timeout_s``, 45 s: the target is blocked, as 
 after a timeout the robot drives back to the previous waypoint unmeasured (the paper's
 return). The robot does not drive blind: while a sensor it needs (fix, IMU, scan,
 odometry) has been silent for over :data:`STALE_S` seconds it stands still, so a sensor that
-falls silent makes the leg time out. A sensor silent for over :data:`GIVE_UP_S` stops the run
-with one line (``--resume`` continues it).
+falls silent makes the leg time out. A sensor silent for over :data:`GIVE_UP_S` when a
+trial is due stops the run with one line (``--resume`` continues it).
 """
 
 from __future__ import annotations
 
+import heapq
 import math
+import time
 
 import numpy as np
 
 from ..robot.legs import DriveResult
 from ..robot.params import RobotConfig
-from ..robot.streams import K_FIX, K_IMU, K_ODOM, K_SCAN
+from ..robot.streams import K_FIX, K_IMU, K_ODOM, K_POSE, K_SCAN
 from ..world.calibration import fit_calibration
 from . import convert
 from .link import TopicError
@@ -55,11 +57,12 @@ class RosWorld:
 
     def __init__(self, graph, link, config: RobotConfig, drive: str = "cmd_vel", on_event=print, recorder=None):
         self.graph, self.link, self.config, self.mode, self.on_event = graph, link, config, drive, on_event
-        self.pipe = LivePipeline(config, graph.xy, graph.origin, record=recorder)
+        self.pipe = LivePipeline(config, graph.xy, graph.origin, record=recorder,
+                                 imu_upside_down=link.topics.imu_upside_down)
         self.dt_ns = int(round(config.dt_s * 1e9))
         self.mono_ns = 0
         self._clock_ns = None
-        self._last_tick_ns = None
+        self._commanded = None  # robot time (s) of the last command
         self.jumps = 0
         self.trial = 0
         self.legs_driven = 0
@@ -70,7 +73,9 @@ class RosWorld:
     def _advance_clock(self) -> None:
         """Move the node's monotone time with the robot's clock (a backward jump adds nothing)."""
         c = int(round(self.link.now() * 1e9))
-        if self._clock_ns is not None:
+        if self._clock_ns is None:
+            self.mono_ns = c
+        else:
             step = c - self._clock_ns
             if step < 0:
                 self.jumps += 1
@@ -83,67 +88,77 @@ class RosWorld:
     def _pull(self) -> None:
         self._advance_clock()
         for role, stamp, msg in self.link.drain():
-            if role in ("imu", "scan", "fix", "feedback", "odometry"):
+            if role in ("imu", "scan", "fix", "feedback", "odometry", "initialpose"):
                 self.pipe.add(role, int(round(stamp * 1e9)), msg, self.mono_ns)
             elif role == "cmd_vel":  # move_base's commands: the control ticks
                 self._passive.append((msg.linear.x, msg.angular.z))
 
     def _wait_tick(self) -> None:
-        """Block until the next control tick (robot time), then take in what arrived."""
+        """Block until the robot's clock is a tick past the last command, then take in what arrived."""
         last = self.link.now()
-        target = last + self.config.dt_s * 0.999 if self._last_tick_ns is not None else last
-        now = self.link.wait_until(target, last)
+        if self._commanded is not None and last < self._commanded + self.config.dt_s * 0.999:
+            last = self.link.wait_until(self._commanded + self.config.dt_s * 0.999, self._commanded)
         if self.link.sim_time:
             fresh = [r for r, k in (("imu", K_IMU), ("scan", K_SCAN))
                      if self.pipe.last_use.get(k, -1) >= self.mono_ns - 2 * self.dt_ns]
-            self.link.settle(fresh, now)
+            self.link.settle(fresh, last)
         self._pull()
-        self._last_tick_ns = self.mono_ns
 
     def _stale(self) -> int | None:
-        """A needed sensor kind silent past its limit (None: all fresh)."""
+        """A needed sensor kind silent past its limit (None: all fresh). A kind never seen is
+        not stale here: the start checks that every sensor publishes."""
         for kind, limit in STALE_S.items():
             t = self.pipe.last_use.get(kind)
-            if t is None or self.mono_ns - t > limit * 1e9:
+            if t is not None and self.mono_ns - t > limit * 1e9:
                 return kind
         return None
 
     def _give_up_if_silent(self) -> None:
-        kind = self._stale()
-        if kind is None:
-            return
-        t = self.pipe.last_use.get(kind, 0)
-        if self.mono_ns - t > GIVE_UP_S * 1e9:
+        for kind in STALE_S:
+            t = self.pipe.last_use.get(kind)
             role = _ROLE_OF[kind]
-            raise TopicError(f"no message on {self.link._resolved(role)} (the {role} topic) for "
-                             f"{(self.mono_ns - t) / 1e9:.0f} s of robot time; stopping (continue with --resume)")
+            if t is None:
+                if self.link.seen(role) == 0 and time.monotonic() - self._wall0 > self.link.wait_s:
+                    raise TopicError(f"no message on {self.link._resolved(role)} ({self.link.topics.type_of(role)}, "
+                                     f"the {role} topic) within {self.link.wait_s:g} s; check the robot's drivers "
+                                     "or the --topics map")
+                continue
+            if self.mono_ns - t > GIVE_UP_S * 1e9:
+                raise TopicError(f"no message on {self.link._resolved(role)} (the {role} topic) for "
+                                 f"{(self.mono_ns - t) / 1e9:.0f} s of robot time; stopping (continue with --resume)")
 
     # ------------------------------------------------------------------ start
     def _start(self) -> None:
-        """Drop what came before, then place the estimate at the first fix facing the IMU's heading."""
+        """Place the estimate: a recent ``initialpose`` (within 1 s), else the first fix facing
+        the IMU's heading; messages before it are dropped."""
         self._passive = []
-        self._pull()
-        self._passive = []
-        self.pipe._heap.clear()
-        fix = imu = None
-        for _ in range(int(max(self.link.wait_s, 1.0) / self.config.dt_s) + 50):
-            self._wait_tick()
-            for use, kind, _s, msg in sorted(self.pipe._heap):
-                if kind == K_FIX:
-                    x, y = convert.fix_xy(msg, self.graph.origin)
-                    if math.isfinite(x):
-                        fix = (x, y)
-                elif kind == K_IMU:
-                    imu = convert.imu_reading(msg)[2]
-            if fix is not None and imu is not None:
+        self._wall0 = time.monotonic()
+        deadline = self._wall0 + self.link.wait_s
+        while True:
+            self._pull()
+            heap = sorted(self.pipe._heap)
+            poses = [h for h in heap if h[1] == K_POSE and h[0] >= self.mono_ns - 1_000_000_000]
+            if poses:
+                t0 = poses[-1][0]
+                self.pipe._heap = [h for h in heap if (h[0], h[1]) >= (t0, K_POSE)]
+                heapq.heapify(self.pipe._heap)
+                self.pipe.run_until(t0, K_POSE + 1)
                 break
-            self.pipe._heap.clear()
-            self._passive = []
-        else:
-            raise TopicError(f"no usable GPS fix on {self.link._resolved('fix')} to start from")
-        self.pipe._heap.clear()
+            fixes = [h for h in heap if h[1] == K_FIX and math.isfinite(convert.fix_xy(h[3], self.graph.origin)[0])]
+            imus = [h for h in heap if h[1] == K_IMU]
+            if fixes and imus:
+                t0 = fixes[-1][0]
+                x, y = convert.fix_xy(fixes[-1][3], self.graph.origin)
+                yaw = convert.imu_reading(imus[-1][3], self.pipe.upside_down)[2]
+                self.pipe._heap = [h for h in heap if (h[0], h[1]) > (t0, K_FIX)]
+                heapq.heapify(self.pipe._heap)
+                self.pipe.place(x, y, yaw, t0)
+                break
+            if time.monotonic() > deadline:
+                raise TopicError(f"no usable GPS fix on {self.link._resolved('fix')} (and no initialpose) "
+                                 f"within {self.link.wait_s:g} s to start from")
+            time.sleep(0.02)
         self._passive = []
-        self.pipe.place(fix[0], fix[1], imu, self.mono_ns)
 
     # ------------------------------------------------------------------ what Agent reads
     @property
@@ -162,8 +177,9 @@ class RosWorld:
         self._give_up_if_silent()
 
     # ------------------------------------------------------------------ driving
-    def _tick(self, target, measured: bool = True) -> None:
-        """One control tick toward ``target`` (local x, y)."""
+    def _tick(self, target=None) -> bool:
+        """One control tick (toward the active leg's waypoint, or ``target`` when no plan is
+        driven); False when the plan ended before the command (no command sent)."""
         self._wait_tick()
         stale = self._stale()
         t = self.mono_ns
@@ -171,13 +187,21 @@ class RosWorld:
             for v, w in self._passive:
                 self.pipe.passive_tick(t, v, w)
             self._passive = []
-            if target is not None and stale is None:
-                self.link.goal(target[0], target[1], self.link.now())
+            if not self.pipe.run_until(t):
+                return False
+            goal = self.pipe.target() if self.pipe.active else target
+            if goal is not None and stale is None:
+                self.link.goal(goal[0], goal[1], self.link.now())
+            self._commanded = self.link.now()
         else:
-            v, w = self.pipe.tick(t, target, drive=stale is None)
-            self.link.command(v, w)
+            cmd = self.pipe.tick(t, target, drive=stale is None)
+            if cmd is None:
+                return False
+            self.link.command(*cmd)
+            self._commanded = self.link.now()
         if stale == K_ODOM:
             self.pipe.check_stale_timeout(t)
+        return True
 
     def drive(self, nodes) -> DriveResult:
         """Drive ``nodes`` waypoint to waypoint; stop at the first timeout and return to the previous waypoint."""
@@ -189,19 +213,16 @@ class RosWorld:
         self.link.publish("path", path_msg(self.graph, nodes, rospy.Time.from_sec(max(self.link.now(), 0.0))))
         res = DriveResult(start_node=nodes[0], end_node=nodes[0])
         t0 = self.mono_ns
-        self.pipe.start_plan(nodes, self.mono_ns)
+        self.pipe.start_plan(nodes)
         while self.pipe.active:
-            tgt = nodes[self.pipe.pos + 1]
-            self._tick(self.graph.xy[tgt])
+            self._tick()
             self._collect(res)
-            if self._stale() is not None:
-                self._give_up_if_silent()
+            self._give_up_if_silent()
         self._collect(res)
         if res.timed_out:
             self._return_to(nodes[nodes.index(res.timeout_node) - 1] if res.timeout_node in nodes[1:] else nodes[0])
         res.end_node = self.robot_node
         res.seconds = (self.mono_ns - t0) / 1e9
-        self.link.stop_robot()
         return res
 
     def _collect(self, res: DriveResult) -> None:
@@ -222,10 +243,7 @@ class RosWorld:
             x, y, _ = self.pipe.estimate
             if math.hypot(xy[0] - x, xy[1] - y) < self.config.reach_m:
                 break
-            if self._stale() is not None:
-                self._give_up_if_silent()
             self._tick(xy)  # stands still while a needed sensor is silent
-        self.link.stop_robot()
 
     # ------------------------------------------------------------------ calibration
     def calibrate(self, n_drives: int, rng: np.random.Generator, steps: tuple[int, int] = (3, 5)):

@@ -33,7 +33,7 @@ class ClockStoppedError(SpikenavError):
 
 def message_classes() -> dict[str, type]:
     """Message class per role (rospy)."""
-    from geometry_msgs.msg import PoseStamped, Twist
+    from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
     from nav_msgs.msg import Odometry, Path
     from sensor_msgs.msg import Imu, LaserScan, NavSatFix
     from std_msgs.msg import Float32
@@ -42,7 +42,7 @@ def message_classes() -> dict[str, type]:
     from .jackal import classes
 
     return {"scan": LaserScan, "feedback": classes()[0], "drive_feedback": classes()[1], "imu": Imu, "fix": NavSatFix, "fix_accuracy": Float32,
-            "odometry": Odometry, "cmd_vel": Twist, "goal": PoseStamped, "path": Path, "learned_map": MarkerArray}
+            "odometry": Odometry, "initialpose": PoseWithCovarianceStamped, "cmd_vel": Twist, "goal": PoseStamped, "path": Path, "learned_map": MarkerArray}
 
 
 def stamp_of(msg, fallback: float) -> float:
@@ -152,7 +152,7 @@ class RosLink:
                 clock_ok = not self.sim_time or self._clock is not None
             if not missing and clock_ok:
                 return
-            wrong = self._wrong_types(missing)
+            wrong = self._wrong_types([r for r in SENSOR_ROLES if r != "initialpose"])
             if wrong:
                 raise TopicError(wrong)
             if time.monotonic() >= deadline:

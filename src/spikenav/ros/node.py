@@ -39,8 +39,9 @@ from ..layers import Calibration
 from ..model import Model, load
 from .topics import TopicMap, load_topics
 
-#: Sensors that must have published before the first trial (GPS accuracy is optional).
-REQUIRED_SENSORS = ("fix", "imu", "feedback", "scan", "odometry")
+#: Sensors that must have published before the robot is placed; the fix (or an initialpose),
+#: the driver feedback and the odometry must follow within ``--wait`` once it drives.
+REQUIRED_SENSORS = ("imu", "scan")
 
 
 @dataclass

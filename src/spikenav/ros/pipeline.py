@@ -37,7 +37,8 @@ from ..robot.streams import K_CMD, K_CURRENT, K_FIX, K_IMU, K_ODOM, K_PLAN, K_PO
 from . import convert
 
 #: topic role -> stream kind
-ROLE_KIND = {"imu": K_IMU, "scan": K_SCAN, "fix": K_FIX, "feedback": K_CURRENT, "odometry": K_ODOM}
+ROLE_KIND = {"imu": K_IMU, "scan": K_SCAN, "fix": K_FIX, "feedback": K_CURRENT, "odometry": K_ODOM,
+             "initialpose": K_POSE}
 GOING, REACHED, TIMED_OUT = 0, 1, -1
 
 
@@ -66,8 +67,9 @@ class LivePipeline:
         message for sensors; for ``cmd`` the (v, w) pair, ``pose`` (x, y, yaw), ``plan`` the nodes).
     """
 
-    def __init__(self, config: RobotConfig, node_xy: np.ndarray, origin, record=None):
+    def __init__(self, config: RobotConfig, node_xy: np.ndarray, origin, record=None, imu_upside_down: bool = False):
         self.config = config
+        self.upside_down = bool(imu_upside_down)
         self.P = config.vector()
         self.xy = np.ascontiguousarray(node_xy, dtype=np.float64)
         self.origin = origin
@@ -114,11 +116,16 @@ class LivePipeline:
         return use
 
     # ------------------------------------------------------------------ processing
-    def run_until(self, t_ns: int, kind: int = K_CMD) -> None:
-        """Use every queued message that comes before ``(t_ns, kind)``."""
+    def run_until(self, t_ns: int, kind: int = K_CMD) -> bool:
+        """Use every queued message that comes before ``(t_ns, kind)``; stop early (False) right
+        after the message that ends the plan (its last leg reached or timed out)."""
         while self._heap and (self._heap[0][0], self._heap[0][1]) < (t_ns, kind):
             use, k, _s, msg = heapq.heappop(self._heap)
+            was = self.active
             self._use(self._next_stamp(use, k), k, msg)
+            if was and not self.active:
+                return False
+        return True
 
     def _use(self, t: int, kind: int, msg) -> None:
         if self.record is not None:
@@ -126,7 +133,7 @@ class LivePipeline:
         self.last_use[kind] = t
         Lc = self.L if self.active else self.scratch
         if kind == K_IMU:
-            roll, pitch, yaw = convert.imu_reading(msg)
+            roll, pitch, yaw = convert.imu_reading(msg, self.upside_down)
             dt = (t - self.t_imu) / 1e9 if self.t_imu >= 0 else 0.0
             self.t_imu = t
             on_imu(self.R, self.P, Lc, self.hc, dt, pitch, roll, yaw)
@@ -152,6 +159,9 @@ class LivePipeline:
             self.t_odom = t
             on_odom(self.R, convert.odom_speed(msg), dt)
             self._check_leg(t)
+        elif kind == K_POSE:  # initialpose: the robot was put here
+            x, y, yaw = convert.pose_reading(msg)
+            self._set_pose(x, y, yaw, t)
 
     def _check_leg(self, t: int) -> None:
         if not self.active:
@@ -182,18 +192,20 @@ class LivePipeline:
         """Put the estimate at (x, y, yaw) (the node's start: first fix and heading)."""
         self.run_until(t_ns, K_POSE)
         t = self._next_stamp(int(t_ns), K_POSE)
-        yaw = convert.quaternion_to_rpy(*convert.rpy_to_quaternion(0.0, 0.0, yaw))[2]  # as a recording reads it
+        yaw = convert.yaw_of(convert.yaw_quat(yaw))  # as a recording reads it back
         if self.record is not None:
             self.record(K_POSE, t, (x, y, yaw))
+        self._set_pose(x, y, yaw, t)
+
+    def _set_pose(self, x: float, y: float, yaw: float, t: int) -> None:
         set_pose(self.R, float(x), float(y), float(yaw))
         self.t_imu = t - self.dt_ns
         self.t_odom = t - self.dt_ns
         self.placed = True
 
-    def start_plan(self, nodes, t_ns: int) -> None:
-        """Drive ``nodes`` (intent) from now: the first leg starts."""
-        self.run_until(t_ns, K_PLAN)
-        t = self._next_stamp(int(t_ns), K_PLAN)
+    def start_plan(self, nodes) -> None:
+        """Drive ``nodes`` (intent) from the last message used on: the first leg starts."""
+        t = self._next_stamp(max(self.cursor[0], 0), K_PLAN)
         if self.record is not None:
             self.record(K_PLAN, t, [int(v) for v in nodes])
         if self.active:
@@ -205,15 +217,23 @@ class LivePipeline:
             self.t_leg = t
             start_leg(self.R, self.L)
 
-    def tick(self, t_ns: int, target, drive: bool = True) -> tuple[float, float]:
+    def target(self):
+        """(x, y) of the waypoint the active leg drives to (None: no plan being driven)."""
+        return self.xy[self.plan[self.pos + 1]] if self.active else None
+
+    def tick(self, t_ns: int, target=None, drive: bool = True):
         """One control tick at ``t_ns``: messages before it are used, then the controller's
-        command toward ``target`` (x, y) — or (0, 0) with ``drive`` false — is counted.
+        command toward the active leg's waypoint (or ``target`` when no plan is driven) — (0, 0)
+        with ``drive`` false — is counted.
 
         Returns
         -------
-        (v, w)
+        (v, w), or None when the plan ended on the way (no command: the next plan starts there)
         """
-        self.run_until(t_ns, K_CMD)
+        if not self.run_until(t_ns, K_CMD):
+            return None
+        if self.active:
+            target = self.target()
         t = self._next_stamp(int(t_ns), K_CMD)
         Lc = self.L if self.active else self.scratch
         if not self.scan_seen:

@@ -14,7 +14,6 @@ from __future__ import annotations
 from ..robot.streams import K_CMD, K_CURRENT, K_FIX, K_IMU, K_ODOM, K_PLAN, K_POSE, K_SCAN
 from . import convert
 
-INITIALPOSE = "/initialpose"
 _SENSOR_ROLE = {K_IMU: "imu", K_SCAN: "scan", K_FIX: "fix", K_CURRENT: "feedback", K_ODOM: "odometry"}
 
 
@@ -52,16 +51,19 @@ class InputRecorder:
             m = Twist()
             m.linear.x, m.angular.z = float(item[0]), float(item[1])
             self.bag.write(self.resolve(self.topics.name("cmd_vel")), m, t=t)
-        elif kind == K_POSE:
+        elif kind == K_POSE and not isinstance(item, tuple):  # an initialpose message received
+            item.header.stamp = t
+            self.bag.write(self.resolve(self.topics.name("initialpose")), item, t=t)
+        elif kind == K_POSE:  # the node placed the robot at its first fix
             from geometry_msgs.msg import PoseWithCovarianceStamped
 
             m = PoseWithCovarianceStamped()
             m.header.stamp, m.header.frame_id = t, "map"
             m.pose.pose.position.x, m.pose.pose.position.y = float(item[0]), float(item[1])
-            qx, qy, qz, qw = convert.rpy_to_quaternion(0.0, 0.0, float(item[2]))
+            qx, qy, qz, qw = convert.yaw_quat(float(item[2]))
             o = m.pose.pose.orientation
             o.x, o.y, o.z, o.w = qx, qy, qz, qw
-            self.bag.write(INITIALPOSE, m, t=t)
+            self.bag.write(self.resolve(self.topics.name("initialpose")), m, t=t)
         elif kind == K_PLAN:
             from .viz import path_msg
 

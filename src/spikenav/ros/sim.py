@@ -11,7 +11,10 @@ Each control tick (``dt``, 10 Hz) the node
 
 Lock-step (the default): the next tick starts when a ``cmd_vel`` arrives or after 0.2 s of
 wall time without one, so a controller on sim time runs as fast as both processes can go
-and never misses a tick; ``--realtime F`` instead runs the clock at F times real time.
+and never misses a tick; ``--strict`` waits for every command however long (the park then
+moves exactly as in-process training moves it); ``--realtime F`` instead runs the clock at
+F times real time. At its start the node publishes where the park put the robot on
+``initialpose`` (latched), as an operator would in rviz.
 
 Fault injection for tests and demos: ``--faults`` (the park's sensor faults: NaN fixes,
 GPS jumps, IMU spikes, ...), ``--silence ROLE@T`` (a sensor stops publishing at sim second T)
@@ -27,9 +30,15 @@ from dataclasses import dataclass, field
 
 from ..errors import SpikenavError
 from . import master as M
-from .topics import SENSOR_ROLES, TopicMap, load_topics
+from .topics import SIM_ROLES, TopicMap, load_topics
 
 LOCKSTEP_WAIT_S = 0.2
+
+
+def rospy_shutdown() -> bool:
+    import rospy
+
+    return rospy.is_shutdown()
 CMD_TIMEOUT_S = 0.5
 
 
@@ -41,8 +50,8 @@ def _parse_silence(items) -> dict[str, float]:
     out = {}
     for item in items:
         role, _, t = item.partition("@")
-        if role not in SENSOR_ROLES or not t:
-            raise SimOptionError(f"--silence takes ROLE@T with ROLE one of {', '.join(SENSOR_ROLES)}, got {item!r}")
+        if role not in SIM_ROLES or not t:
+            raise SimOptionError(f"--silence takes ROLE@T with ROLE one of {', '.join(SIM_ROLES)}, got {item!r}")
         try:
             out[role] = float(t)
         except ValueError:
@@ -96,6 +105,7 @@ class SimOptions:
     time_jumps: list = field(default_factory=list)
     write_model: str | None = None
     duration: float | None = None
+    strict: bool = False
     wait_s: float = 15.0
     rates: dict = field(default_factory=dict)
 
@@ -104,7 +114,7 @@ class SimOptions:
         return cls(world=args.world, seed=args.seed, topics=load_topics(args.topics), record=args.record,
                    realtime=args.realtime, faults=args.faults, silence=_parse_silence(args.silence),
                    time_jumps=_parse_jumps(args.time_jump), write_model=args.write_model, duration=args.duration,
-                   rates=_parse_rates(args.rates))
+                   rates=_parse_rates(args.rates), wait_s=args.wait, strict=args.strict)
 
 
 def _notice(line: str) -> None:
@@ -120,12 +130,14 @@ def run_sim_node(opts: SimOptions) -> dict | None:
     """
     from .simworld import SimWorld
 
+    uri = M.master_uri()
+    if not opts.write_model:
+        M.wait_for_master(uri, opts.wait_s)
+        _set_param(uri, "/use_sim_time", True)  # before anything else: nodes read it when they start
     sim = SimWorld(opts.world, opts.seed, faults=opts.faults, repeats=opts.rates)
     if opts.write_model:
         sim.start_model().save(opts.write_model)
         return {"model": str(opts.write_model), "waypoints": sim.graph.n_nodes}
-    uri = M.master_uri()
-    M.wait_for_master(uri, opts.wait_s)
     node = SimNode(sim, opts, uri)
     try:
         return node.run()
@@ -150,7 +162,8 @@ class SimNode:
         self.classes = classes
         t = opts.topics
         self.pub = {role: rospy.Publisher(t.name(role), classes[role], queue_size=200, tcp_nodelay=True)
-                    for role in SENSOR_ROLES}
+                    for role in SIM_ROLES}
+        self.pose_pub = rospy.Publisher(t.name("initialpose"), classes["initialpose"], queue_size=1, latch=True)
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True)
         self._cmd_lock = threading.Condition()
         self._cmd = (0.0, 0.0)
@@ -168,8 +181,8 @@ class SimNode:
             self._bag = rosbag.Bag(opts.record, "w")
         self.watch = M.MasterWatch(uri, self._on_master_event)
         self.watch.start()
-        self.published = {role: 0 for role in SENSOR_ROLES}
-        self.clock_offset = 0.0  # minus the sum of the backward jumps so far
+        self.published = {role: 0 for role in SIM_ROLES}
+        self.clock_offset = 0  # ns: minus the sum of the backward jumps so far
         self._jumps = list(opts.time_jumps)
 
     def _on_master_event(self, line: str) -> None:
@@ -196,7 +209,11 @@ class SimNode:
     def _wait_command(self, readings) -> tuple[float, float]:
         with self._cmd_lock:
             if self.opts.realtime is None and not self._cmd_new:
-                self._cmd_lock.wait(LOCKSTEP_WAIT_S)
+                if self.opts.strict:
+                    while not self._cmd_new and not rospy_shutdown():
+                        self._cmd_lock.wait(0.5)
+                else:
+                    self._cmd_lock.wait(LOCKSTEP_WAIT_S)
             self._cmd_new = False
             goal, cmd, cmd_t = self._goal, self._cmd, self._cmd_t
         if goal is not None:  # stand in for move_base: the shared controller toward the goal
@@ -215,24 +232,23 @@ class SimNode:
         self.cmd_pub.publish(m)
 
     def _send(self, msgs) -> None:
-        import rospy
-
         for role, stamp, msg in msgs:
             silent_from = self.opts.silence.get(role)
-            if silent_from is not None and stamp >= silent_from:
+            if silent_from is not None and stamp >= silent_from * 1e9:
                 continue
-            self._stamp(msg, stamp)
+            t = self._clock_t(stamp)
+            if hasattr(msg, "header"):
+                msg.header.stamp = t
             self.pub[role].publish(msg)
             self.published[role] += 1
             if self._bag is not None:
-                self._bag.write(self.pub[role].resolved_name, msg, t=rospy.Time.from_sec(self._clock_s(stamp)))
+                self._bag.write(self.pub[role].resolved_name, msg, t=t)
 
-    def _clock(self, t: float) -> None:
-        import rospy
+    def _clock(self, t_ns: int) -> None:
         from rosgraph_msgs.msg import Clock
 
         c = Clock()
-        c.clock = rospy.Time.from_sec(self._clock_s(t))
+        c.clock = self._clock_t(t_ns)
         self.clock_pub.publish(c)
 
     def run(self) -> dict:
@@ -241,19 +257,22 @@ class SimNode:
         import rospy
 
         self.sim.start()
-        dt = self.sim.world.config.dt_s
+        dt = int(round(self.sim.world.config.dt_s * 1e9))
         wall0 = time.monotonic()
         t_start = self.sim.time_s
         ticks = 0
-        self._clock(self.sim.time_s)
+        pose = self.sim.initialpose_message(self.classes)
+        pose.header.stamp = self._clock_t(self.sim.time_ns)
+        self.pose_pub.publish(pose)
+        self._clock(self.sim.time_ns)
         while not rospy.is_shutdown():
             if self.opts.duration is not None and self.sim.time_s - t_start >= self.opts.duration:
                 break
-            stamp = self.sim.time_s + dt  # a tick's messages carry the tick's end, as recordings do
-            while self._jumps and stamp >= self._jumps[0][0]:
+            stamp = self.sim.time_ns + dt  # a tick's messages carry the tick's end, as recordings do
+            while self._jumps and stamp >= self._jumps[0][0] * 1e9:
                 _at, back = self._jumps.pop(0)
-                self.clock_offset -= back
-                _notice(f"clock set {back:g} s back at sim second {stamp:.1f}")
+                self.clock_offset -= int(round(back * 1e9))
+                _notice(f"clock set {back:g} s back at sim second {stamp / 1e9:.1f}")
             readings = self.sim.sense()
             self._send(self.sim.sensor_messages(readings, stamp, self.classes))
             self._clock(stamp)
@@ -270,15 +289,10 @@ class SimNode:
         return {"ticks": ticks, "sim_seconds": self.sim.time_s - t_start, "wall_s": time.monotonic() - wall0,
                 "published": dict(self.published), "commands": self.commands, "pose": [x, y]}
 
-    def _clock_s(self, t: float) -> float:
-        return max(t + self.clock_offset, 0.0)
+    def _clock_t(self, t_ns: int):
+        import genpy
 
-    def _stamp(self, msg, t: float) -> None:
-        import rospy
-
-        h = getattr(msg, "header", None)
-        if h is not None:
-            h.stamp = rospy.Time.from_sec(self._clock_s(t))
+        return genpy.Time(nsecs=max(int(t_ns) + self.clock_offset, 0))
 
     def close(self) -> None:
         import rospy

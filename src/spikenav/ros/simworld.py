@@ -25,8 +25,8 @@ from ..model import Model
 from ..robot.drive import Robot
 from ..world.faults import SensorFaults
 from ..world.indices import FOV_MIN, LIDAR_STEP, N_BEAMS, PSI, SCAN_MISSING, SCAN_ZERO, T, X, Y
-from ..world.leg import N_TV, TV_FIX, TV_FX, TV_FY, TV_IL, TV_IR, TV_ODO, TV_PM, TV_PSIM, TV_RM, TV_SCAN, act_tick, \
-    sense_tick
+from ..world.leg import N_TV, TV_FIX, TV_FX, TV_FY, TV_IL, TV_IR, TV_ODO, TV_PM, TV_PSIM, TV_QW, TV_QX, TV_QY, \
+    TV_QZ, TV_RM, TV_SCAN, act_tick, sense_tick
 from . import convert
 
 #: Messages per 10 Hz tick for each stream (ros.md: IMU 100 Hz, feedback and odometry 50 Hz).
@@ -83,6 +83,11 @@ class SimWorld:
         return float(self.world._W[T])
 
     @property
+    def time_ns(self) -> int:
+        """Simulated nanoseconds since the start, counted in whole ticks (exact stamps)."""
+        return int(round(self._t0 * 1e9)) + self._tick * int(round(self.world.config.dt_s * 1e9))
+
+    @property
     def pose(self) -> tuple[float, float, float]:
         """True (x, y, heading)."""
         W = self.world._W
@@ -113,7 +118,8 @@ class SimWorld:
         else:
             assert tv[TV_SCAN] == SCAN_MISSING
         fix = (float(tv[TV_FX]), float(tv[TV_FY])) if tv[TV_FIX] > 0.5 else None
-        return {"imu": (float(tv[TV_RM]), float(tv[TV_PM]), float(tv[TV_PSIM])), "scan": scan, "fix": fix}
+        return {"imu": (float(tv[TV_RM]), float(tv[TV_PM]), float(tv[TV_PSIM])),
+                "imu_q": (float(tv[TV_QX]), float(tv[TV_QY]), float(tv[TV_QZ]), float(tv[TV_QW])), "scan": scan, "fix": fix}
 
     def act(self, v: float, w_: float) -> tuple[float, float, float]:
         """Apply (v, w) for one tick: (left A, right A, wheel speed m/s); the clock advances."""
@@ -127,19 +133,18 @@ class SimWorld:
     _t0 = 0.0
 
     # ------------------------------------------------------------------ messages
-    def sensor_messages(self, r: dict, stamp: float, classes: dict) -> list[tuple[str, float, object]]:
-        """ROS messages of :meth:`sense`'s readings, stamped ``stamp`` (the IMU repeated back over the tick)."""
+    def sensor_messages(self, r: dict, stamp: int, classes: dict) -> list[tuple[str, int, object]]:
+        """ROS messages of :meth:`sense`'s readings, stamped ``stamp`` ns (the IMU repeated back over the tick)."""
         out = []
-        roll, pitch, yaw = r["imu"]
-        qx, qy, qz, qw = convert.rpy_to_quaternion(roll, -pitch, yaw)  # REP 103 pitch is nose down
-        dt = self.world.config.dt_s
+        qx, qy, qz, qw = r["imu_q"]  # what the park's IMU reports
+        dt = int(round(self.world.config.dt_s * 1e9))
         n = max(int(self.repeats["imu"]), 1)
         for k in range(n):  # the last one at the tick's stamp, so the tick's reading is the newest
             m = classes["imu"]()
             m.header.frame_id = "imu_link"
             m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = qx, qy, qz, qw
             m.orientation_covariance = [1e-5, 0, 0, 0, 1e-5, 0, 0, 0, 1e-4]
-            out.append(("imu", stamp - (n - 1 - k) * dt / n, m))
+            out.append(("imu", stamp - (n - 1 - k) * dt // n, m))
         if r["scan"] is not None:
             s = classes["scan"]()
             s.header.frame_id = "front_laser"
@@ -147,7 +152,7 @@ class SimWorld:
             s.angle_min = float(P[FOV_MIN])
             s.angle_increment = float(P[LIDAR_STEP])
             s.angle_max = float(P[FOV_MIN] + (len(r["scan"]) - 1) * P[LIDAR_STEP])
-            s.scan_time = dt
+            s.scan_time = dt / 1e9
             s.time_increment = 0.0
             s.range_min, s.range_max = 0.0, float(self.world.robot_config.scan_max_m)
             s.ranges = r["scan"].tolist()
@@ -168,11 +173,11 @@ class SimWorld:
             out.append(("fix_accuracy", stamp, a))
         return out
 
-    def motion_messages(self, il: float, ir: float, wheel: float, w_cmd: float, stamp: float,
-                        classes: dict) -> list[tuple[str, float, object]]:
-        """Driver feedback and odometry of :meth:`act`, stamped ``stamp`` (repeated back over the tick)."""
+    def motion_messages(self, il: float, ir: float, wheel: float, w_cmd: float, stamp: int,
+                        classes: dict) -> list[tuple[str, int, object]]:
+        """Driver feedback and odometry of :meth:`act`, stamped ``stamp`` ns (repeated back over the tick)."""
         out = []
-        dt = self.world.config.dt_s
+        dt = int(round(self.world.config.dt_s * 1e9))
         Fb, Drive = classes["feedback"], classes["drive_feedback"]
         track = self.world.config.track_m
         radius = 0.098  # Jackal wheel radius (m): measured_speed in rad/s
@@ -184,7 +189,7 @@ class SimWorld:
                          Drive(current=ir, measured_speed=(wheel + w_cmd * track / 2) / radius)]
             m.pcb_temperature, m.mcu_temperature = 35.0, 40.0
             m.commanded_mode = m.actual_mode = 1
-            out.append(("feedback", stamp - (nf - 1 - k) * dt / nf, m))
+            out.append(("feedback", stamp - (nf - 1 - k) * dt // nf, m))
         x, y, psi = self.pose
         no = max(int(self.repeats["odometry"]), 1)
         for k in range(no):
@@ -192,13 +197,26 @@ class SimWorld:
             o.header.frame_id = "odom"
             o.child_frame_id = "base_link"
             o.pose.pose.position.x, o.pose.pose.position.y = x, y
-            qx, qy, qz, qw = convert.rpy_to_quaternion(0.0, 0.0, psi)
+            qx, qy, qz, qw = convert.yaw_quat(psi)
             o.pose.pose.orientation.x, o.pose.pose.orientation.y = qx, qy
             o.pose.pose.orientation.z, o.pose.pose.orientation.w = qz, qw
             o.twist.twist.linear.x = wheel
             o.twist.twist.angular.z = w_cmd
-            out.append(("odometry", stamp - (no - 1 - k) * dt / no, o))
+            out.append(("odometry", stamp - (no - 1 - k) * dt // no, o))
         return out
+
+    def initialpose_message(self, classes: dict):
+        """Where the park put the robot (its estimate and heading), as ``initialpose``."""
+        from ..robot.state import EX, EY
+
+        R = self.world._R
+        m = classes["initialpose"]()
+        m.header.frame_id = "map"
+        m.pose.pose.position.x, m.pose.pose.position.y = float(R[EX]), float(R[EY])
+        o = m.pose.pose.orientation
+        o.x, o.y, o.z, o.w = (float(v) for v in self.world.pose_quat)
+        m.pose.covariance = [0.36, 0, 0, 0, 0, 0, 0, 0.36] + [0.0] * 27 + [0.01]
+        return m
 
     # ------------------------------------------------------------------ move_base stand-in
     def command_toward(self, x: float, y: float, r: dict) -> tuple[float, float]:

@@ -6,6 +6,7 @@ Defaults are the authors' Jackal (``shared/formats/ros.md``). A file changes any
     [topics]
     fix = "/gps/fix"                                   # a name ...
     scan = { name = "/front/scan", type = "sensor_msgs/LaserScan" }   # ... or name and type
+    imu = { name = "/imu/data", upside_down = true }   # the authors' IMU was mounted upside down
 
 Each role has one message type (the node decodes exactly that); a ``type`` given for a
 role must be it. An optional ``[robot]`` table sets the shared robot's settings
@@ -36,16 +37,20 @@ ROLES: dict[str, tuple[str, str, str]] = {
     "fix_accuracy": ("/fone_gps/acc", "std_msgs/Float32", "GPS accuracy"),
     "odometry": ("odometry/filtered", "nav_msgs/Odometry", "dead reckoning between fixes"),
     "cmd_vel": ("cmd_vel", "geometry_msgs/Twist", "driving (published)"),
+    "initialpose": ("/initialpose", "geometry_msgs/PoseWithCovarianceStamped", "where the robot was put (estimate reset)"),
     "goal": ("move_base_simple/goal", "geometry_msgs/PoseStamped", "waypoint goals for move_base (published)"),
     "path": ("spikenav/path", "nav_msgs/Path", "the planned path, for rviz (published)"),
     "learned_map": ("spikenav/map", "visualization_msgs/MarkerArray", "the learned map, for rviz (published)"),
 }
 
 #: Roles the node listens to (the rest it publishes).
-SENSOR_ROLES = ("scan", "feedback", "imu", "fix", "fix_accuracy", "odometry")
+SENSOR_ROLES = ("scan", "feedback", "imu", "fix", "fix_accuracy", "odometry", "initialpose")
+#: What the simulator publishes (``initialpose`` too, latched, at its start).
+SIM_ROLES = ("scan", "feedback", "imu", "fix", "fix_accuracy", "odometry")
 
 _TABLES = {"topics", "robot"}
 _ENTRY_KEYS = {"name", "type"}
+_IMU_KEYS = {"name", "type", "upside_down"}
 
 
 @dataclass(frozen=True)
@@ -54,6 +59,7 @@ class TopicMap:
 
     names: dict
     robot: dict = None  # RobotConfig fields given in [robot]
+    imu_upside_down: bool = False
 
     def robot_config(self):
         """The shared robot's settings: the park's robot with the ``[robot]`` table applied."""
@@ -106,11 +112,18 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
     if unknown:
         raise TopicConfigError(f"{source}: unknown topic role(s) {', '.join(unknown)}; known: {', '.join(ROLES)}")
     names = {role: spec[0] for role, spec in ROLES.items()}
+    upside = False
     for role, entry in table.items():
         if isinstance(entry, dict):
-            bad = sorted(set(entry) - _ENTRY_KEYS)
+            allowed = _IMU_KEYS if role == "imu" else _ENTRY_KEYS
+            bad = sorted(set(entry) - allowed)
             if bad:
-                raise TopicConfigError(f"{source}: topics.{role}: unknown key(s) {', '.join(bad)}; use name and type")
+                raise TopicConfigError(f"{source}: topics.{role}: unknown key(s) {', '.join(bad)}; "
+                                       f"use {', '.join(sorted(allowed))}")
+            if role == "imu" and "upside_down" in entry:
+                if not isinstance(entry["upside_down"], bool):
+                    raise TopicConfigError(f"{source}: topics.imu.upside_down must be true or false")
+                upside = entry["upside_down"]
             if "type" in entry and entry["type"] != ROLES[role][1]:
                 raise TopicConfigError(f"{source}: topics.{role} must be of type {ROLES[role][1]}, "
                                        f"not {entry['type']!r}")
@@ -127,7 +140,7 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
         TopicMap(names, robot).robot_config()
     except (RobotConfigError, TypeError) as exc:
         raise TopicConfigError(f"{source}: [robot]: {exc}") from None
-    return TopicMap(names, dict(robot))
+    return TopicMap(names, dict(robot), upside)
 
 
 def load_topics(path: str | Path | None) -> TopicMap:
