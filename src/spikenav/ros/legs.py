@@ -72,7 +72,7 @@ class RosWorld:
     # ------------------------------------------------------------------ time and messages
     def _advance_clock(self) -> None:
         """Move the node's monotone time with the robot's clock (a backward jump adds nothing)."""
-        c = int(round(self.link.now() * 1e9))
+        c = self.link.now_ns()
         if self._clock_ns is None:
             self.mono_ns = c
         else:
@@ -89,7 +89,7 @@ class RosWorld:
         self._advance_clock()
         for role, stamp, msg in self.link.drain():
             if role in ("imu", "scan", "fix", "feedback", "odometry", "initialpose"):
-                self.pipe.add(role, int(round(stamp * 1e9)), msg, self.mono_ns)
+                self.pipe.add(role, stamp, msg, self.mono_ns)
             elif role == "cmd_vel":  # move_base's commands: the control ticks
                 self._passive.append((msg.linear.x, msg.angular.z))
 
@@ -192,13 +192,13 @@ class RosWorld:
             goal = self.pipe.target() if self.pipe.active else target
             if goal is not None and stale is None:
                 self.link.goal(goal[0], goal[1], self.link.now())
-            self._commanded = self.link.now()
+            self._commanded = self._clock_ns / 1e9  # the clock this tick answered (not now: it may have moved)
         else:
             cmd = self.pipe.tick(t, target, drive=stale is None)
             if cmd is None:
                 return False
             self.link.command(*cmd)
-            self._commanded = self.link.now()
+            self._commanded = self._clock_ns / 1e9  # the clock this tick answered (not now: it may have moved)
         if stale == K_ODOM:
             self.pipe.check_stale_timeout(t)
         return True

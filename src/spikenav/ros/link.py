@@ -45,10 +45,10 @@ def message_classes() -> dict[str, type]:
             "odometry": Odometry, "initialpose": PoseWithCovarianceStamped, "cmd_vel": Twist, "goal": PoseStamped, "path": Path, "learned_map": MarkerArray}
 
 
-def stamp_of(msg, fallback: float) -> float:
-    """Seconds of a message's ``header.stamp`` (``fallback`` for messages without a header)."""
+def stamp_of(msg, fallback_ns: int) -> int:
+    """Integer nanoseconds of a message's ``header.stamp`` (``fallback_ns`` for messages without a header)."""
     h = getattr(msg, "header", None)
-    return h.stamp.to_sec() if h is not None else float(fallback)
+    return int(h.stamp.to_nsec()) if h is not None else int(fallback_ns)
 
 
 class RosLink:
@@ -74,6 +74,7 @@ class RosLink:
         self._inbox: list[tuple[str, float, object]] = []
         self._seen: dict[str, int] = {}
         self._clock = None
+        self._clock_ns = 0
         self.watch = None
         self.sim_time = False
 
@@ -123,13 +124,24 @@ class RosLink:
     # ------------------------------------------------------------------ callbacks
     def _on_msg(self, msg, role: str) -> None:
         with self._lock:
-            self._inbox.append((role, stamp_of(msg, self._now_locked()), msg))
+            self._inbox.append((role, stamp_of(msg, self._now_ns_locked()), msg))
             self._seen[role] = self._seen.get(role, 0) + 1
 
     def _on_clock(self, msg) -> None:
         with self._tick:
-            self._clock = msg.clock.to_sec()
+            self._clock_ns = int(msg.clock.to_nsec())
+            self._clock = self._clock_ns / 1e9
             self._tick.notify_all()
+
+    def _now_ns_locked(self) -> int:
+        if self.sim_time:
+            return self._clock_ns if self._clock is not None else 0
+        return time.time_ns()
+
+    def now_ns(self) -> int:
+        """Robot time in integer nanoseconds."""
+        with self._lock:
+            return self._now_ns_locked()
 
     def _now_locked(self) -> float:
         if self.sim_time:
@@ -222,7 +234,7 @@ class RosLink:
         deadline = time.monotonic() + timeout
         while True:
             with self._lock:
-                have = {r for r, t, _m in self._inbox if t >= stamp - 1e-6}
+                have = {r for r, t, _m in self._inbox if t >= stamp * 1e9 - 1000}
             if all(r in have for r in roles) or time.monotonic() >= deadline:
                 return
             time.sleep(0.0005)
