@@ -164,7 +164,7 @@ class SimNode:
         self.pub = {role: rospy.Publisher(t.name(role), classes[role], queue_size=200, tcp_nodelay=True)
                     for role in SIM_ROLES}
         self.pose_pub = rospy.Publisher(t.name("initialpose"), classes["initialpose"], queue_size=1, latch=True)
-        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True)
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True, latch=True)
         self._cmd_lock = threading.Condition()
         self._cmd = (0.0, 0.0)
         self._cmd_t = -1e9
@@ -261,6 +261,11 @@ class SimNode:
         wall0 = time.monotonic()
         t_start = self.sim.time_s
         ticks = 0
+        if self.opts.strict:  # nothing may be lost: wait until a node listens to every stream
+            _notice("strict lock-step: waiting for a node to subscribe")
+            while not rospy.is_shutdown() and not all(
+                    p.get_num_connections() > 0 for p in [self.clock_pub, *self.pub.values()]):
+                time.sleep(0.05)
         pose = self.sim.initialpose_message(self.classes)
         pose.header.stamp = self._clock_t(self.sim.time_ns)
         self.pose_pub.publish(pose)

@@ -1,0 +1,190 @@
+"""``spikenav ros run`` against ``spikenav ros sim`` over real topics and a real master.
+
+Each test starts its own ``rosmaster`` (conftest), the simulated park as a ROS node and the
+learning node, as separate processes. Every wait has a timeout; every process is killed at
+teardown.
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+
+import numpy as np
+import pytest
+
+from spikenav.agent import TrainConfig, load_truth, mse_against_truth, train
+from spikenav.model import load
+
+from .conftest import wait_until
+from .helpers import LOW_RATES, T_RUN, integrity, start_node, start_sim, store_rows, store_visits, summary
+
+
+@pytest.fixture(scope="module")
+def park(tmp_path_factory):
+    """The park's untrained map and an in-process training run of the same seed (its
+    calibration is the node's, its learning the yardstick)."""
+    from spikenav.ros.simworld import SimWorld
+
+    d = tmp_path_factory.mktemp("park")
+    SimWorld("park", 0).start_model().save(d / "park.npz")
+    train(d / "inproc", TrainConfig(trials=4, seed=0))
+    return {"model": d / "park.npz", "config": d / "inproc" / "config.json", "inproc": d / "inproc"}
+
+
+def _checkpoints(run):
+    return sorted(int(p.stem.split("_")[1]) for p in (run / "checkpoints").glob("trial_*.npz"))
+
+
+def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master, spawn, park, tmp_path):
+    """Three trials at the rates of ros.md; the recorded inputs, replayed through the shared
+    robot (robot.replay.measure), give exactly the node's per-leg readings."""
+    from .replay import replay_bag
+
+    from .listen import Listener
+
+    start_sim(master, spawn)
+    run = tmp_path / "run"
+    listener = Listener(master, ["/spikenav/path", "/spikenav/map"], tmp_path)
+    node = start_node(master, spawn, park, run, "--trials", "3", "--json", "--record-inputs", tmp_path / "in.bag")
+    seen = listener.result(timeout=T_RUN)
+    assert node.wait(T_RUN) == 0, node.stderr()
+    s = summary(node)
+    assert s["trials"] == 3
+    rows = store_rows(run)
+    assert [r["trial"] for r in rows] == [1, 2, 3]
+    assert integrity(run) == "ok"
+    assert _checkpoints(run) == [1, 2, 3]
+    model = load(run / "model.npz")
+    assert model.meta["trials"] == 3 and model.graph.n_nodes == load(park["model"]).graph.n_nodes
+    # learning happened: delays into the waypoints entered moved away from the initial 1.0
+    assert not np.array_equal(model.layers.values, load(park["model"]).layers.values)
+    # rviz topics: a nav_msgs/Path through waypoints of the map, and the learned map's markers
+    assert seen["/spikenav/path"]["type"] == "nav_msgs/Path" and seen["/spikenav/path"]["n"] >= 2
+    assert seen["/spikenav/map"]["type"] == "visualization_msgs/MarkerArray"
+    assert {"current", "obstacle", "slope", "blocked", "combined", "waypoints"} <= set(seen["/spikenav/map"]["ns"])
+    # replay
+    legs = replay_bag(tmp_path / "in.bag", load(park["model"]).graph)
+    visits = store_visits(run)
+    assert len(legs) == len(visits) > 0
+    for leg, v in zip(legs, visits):
+        r = leg.reading
+        assert (r.node, r.from_node, r.ticks, r.slope_readings, r.obstacle_ticks) == \
+            (v["node"], v["from_node"], v["ticks"], v["slope_readings"], v["obstacle_ticks"])
+        assert r.current_mean_A == v["current_mean_A"] and r.slope_mean_rad == v["slope_mean_rad"]
+        assert r.seconds == v["seconds"] and int(r.reached) == v["reached"]
+
+
+def test_learns_at_least_as_far_as_in_process_training(master, spawn, park, tmp_path):
+    """Same seed, same calibration, same number of trials: the MSE against the world's truth
+    falls as far over ROS as in-process (to within 10 %: the GPS fix goes through latitude and
+    longitude on the wire, and that rounding alone lets the two drives part ways)."""
+    start_sim(master, spawn, "--strict", *LOW_RATES)
+    run = tmp_path / "run"
+    node = start_node(master, spawn, park, run, "--trials", "4", "--json")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    truth = load_truth(park["inproc"])
+    e0 = mse_against_truth(load(park["model"]).layers, truth)
+    e_in = mse_against_truth(load(park["inproc"] / "model.npz").layers, truth)
+    e_ros = mse_against_truth(load(run / "model.npz").layers, truth)
+    assert e0 - e_in > 0
+    assert e0 - e_ros >= 0.9 * (e0 - e_in), (e0, e_in, e_ros)
+    # the same park and robot: the first trial is driven through the same waypoints, tick for tick
+    ours, theirs = store_visits(run), store_visits(park["inproc"])
+    first = [(v["node"], v["ticks"]) for v in ours if v["trial"] == 1]
+    assert first == [(v["node"], v["ticks"]) for v in theirs if v["trial"] == 1]
+
+
+def test_node_killed_mid_trial_resumes_with_no_trial_lost(master, spawn, park, tmp_path):
+    start_sim(master, spawn, *LOW_RATES)
+    run = tmp_path / "run"
+    args = ("--trials", "4", "--resume", "--json")
+    node = start_node(master, spawn, park, run, *args, name="node_a")
+    wait_until(lambda: (run / "checkpoints").is_dir() and len(_checkpoints(run)) >= 2 or node.p.poll() is not None,
+               T_RUN, "two trials")
+    time.sleep(1.0)  # into the next trial
+    node.kill(signal.SIGKILL)
+    before = store_rows(run)
+    assert integrity(run) == "ok" and len(before) >= 2
+    node = start_node(master, spawn, park, run, *args, name="node_b")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    after = store_rows(run)
+    assert [r["trial"] for r in after] == [1, 2, 3, 4]
+    assert integrity(run) == "ok"
+    for a, b in zip(before, after):  # the trials completed before the kill are kept as they were
+        assert a == b
+    assert _checkpoints(run) == [1, 2, 3, 4] and load(run / "model.npz").meta["trials"] == 4
+
+
+def test_master_killed_and_restarted(master, spawn, park, tmp_path):
+    """The data keeps flowing peer to peer; when a master answers again both nodes register anew."""
+    from .helpers import published
+
+    start_sim(master, spawn, *LOW_RATES)
+    run = tmp_path / "run"
+    node = start_node(master, spawn, park, run, "--trials", "6", "--json")
+    wait_until(lambda: (run / "checkpoints").is_dir() and len(_checkpoints(run)) >= 1 or node.p.poll() is not None,
+               T_RUN, "a trial")
+    master.stop(signal.SIGKILL)
+    wait_until(lambda: "is not answering" in node.stderr(), 30, "the node to notice")
+    master.start(timeout=30)  # a new master on the same port knows nothing ...
+    wait_until(lambda: "is back" in node.stderr(), 30, "the node to register again")
+    # ... until both nodes register again: the path (node) and the clock (sim) are known to it
+    wait_until(lambda: published(master, "/spikenav/path") and published(master, "/clock"), 30, "registrations")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    assert [r["trial"] for r in store_rows(run)] == [1, 2, 3, 4, 5, 6] and integrity(run) == "ok"
+
+
+def test_sensor_falls_silent_leg_times_out_blocked(master, spawn, park, tmp_path):
+    """GPS silent from sim second 12: the robot stops, the leg times out (blocked, cost 10 into
+    its waypoint), the trial is stored, and the run then stops with one line naming the topic."""
+    start_sim(master, spawn, "--silence", "fix@12", *LOW_RATES)
+    run = tmp_path / "run"
+    node = start_node(master, spawn, park, run, "--trials", "3")
+    assert node.wait(T_RUN) == 2
+    lines = [ln for ln in node.stderr().splitlines() if "error" in ln]
+    assert len(lines) == 1 and "/fone_gps/fix" in lines[0] and "--resume" in lines[0], node.stderr()
+    rows = store_rows(run)
+    assert rows and rows[-1]["timed_out"] == 1 and integrity(run) == "ok"
+    last = [v for v in store_visits(run) if v["trial"] == rows[-1]["trial"]][-1]
+    assert last["reached"] == 0 and last["node"] == rows[-1]["timeout_node"]
+    model = load(run / "checkpoints" / f"trial_{rows[-1]['trial']:04d}.npz")
+    g = model.graph
+    into = g.in_edges[g.in_indptr[last["node"]]:g.in_indptr[last["node"] + 1]]
+    assert model.layers["blocked"][into].max() > 1.0
+
+
+def test_nan_fixes_and_time_jumping_back(master, spawn, park, tmp_path):
+    """A third of the fixes NaN, and the clock set 20 s back mid-run: the trials complete, the
+    NaN fixes are counted as held, legs count only forward time."""
+    start_sim(master, spawn, "--faults", "gps_dropout=0.3", "--time-jump", "15:20", *LOW_RATES)
+    run = tmp_path / "run"
+    node = start_node(master, spawn, park, run, "--trials", "2", "--json")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    s = summary(node)
+    assert s["trials"] == 2 and s["faults"].get("gps_held", 0) > 0
+    assert "clock went back" in node.stderr()
+    visits = store_visits(run)
+    assert visits and all(v["seconds"] >= 0 for v in visits)
+    rows = store_rows(run)
+    assert all(r["sim_seconds"] > 0 for r in rows) and rows[0]["sim_time_s"] < rows[1]["sim_time_s"]
+
+
+def test_topic_never_publishes_and_wrong_type(master, spawn, park, tmp_path):
+    # the simulator publishes its scan on the node's fix topic and its fix elsewhere
+    sim_topics = tmp_path / "sim.toml"
+    sim_topics.write_text('[topics]\nscan = "/fone_gps/fix"\nfix = "/gps/fix"\n')
+    start_sim(master, spawn, "--topics", sim_topics, *LOW_RATES)
+    node = start_node(master, spawn, park, tmp_path / "a", "--trials", "1")
+    assert node.wait(60) == 2
+    line = node.stderr().strip()
+    assert len(line.splitlines()) == 1 and "/fone_gps/fix" in line and "sensor_msgs/LaserScan" in line, line
+    assert not (tmp_path / "a").exists()
+    node_topics = tmp_path / "node.toml"
+    node_topics.write_text('[topics]\nscan = "/nothing"\nfix = "/gps/fix"\n')
+    node = start_node(master, spawn, park, tmp_path / "b", "--trials", "1", "--topics", node_topics,
+                      "--wait", "3")
+    assert node.wait(60) == 2
+    line = node.stderr().strip()
+    assert len(line.splitlines()) == 1 and "/nothing" in line and "no message" in line, line
+    assert not (tmp_path / "b").exists()
