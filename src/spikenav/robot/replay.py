@@ -14,7 +14,9 @@ What a recording lacks is the controller's decision of when a leg ends; it is re
 
 A ``pose`` message (a reset, a carry, ``initialpose``) restarts the estimate and the robot's
 clocks: the next IMU and odometry messages count one control period (``dt_s``) after it, as the
-simulated robot does after being placed.
+simulated robot does after being placed. A recording without one is placed by its first fix
+(heading: the IMU's); an IMU reading before that, or after a gap of over a second, is taken as
+the heading without the gyro check.
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from .legs import L_REACHED, N_LEG, LegReading
 from .obstacles import hits_from_ranges, on_scan, on_scan_lost
 from .params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
 from .sensing import on_current, on_fix, on_imu, on_odom
-from .state import EX, EY, N_HANDLED, N_RSTATE, WCMD, set_pose
+from .state import EX, EY, HPREV, N_HANDLED, WCMD, new_state, set_pose
 from .streams import Streams
 
 # leg table columns (float) of the kernel's output
@@ -70,8 +72,7 @@ def _nearest(xy, x, y, reach):
 
 @njit(cache=True)
 def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, cv, cw, tcur, il, ir, to_, ov,
-             tp, px, py, pyaw, tpl, offs, pnodes, out, ts):
-    R = np.zeros(N_RSTATE)
+             tp, px, py, pyaw, tpl, offs, pnodes, out, ts, R, clk):
     L = np.zeros(N_LEG)
     scratch = np.zeros(N_LEG)
     hc = np.zeros(N_HANDLED, np.int64)
@@ -85,9 +86,9 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
     has_odom = to_.shape[0] > 0
     has_scan = tsc.shape[0] > 0
     tick_on_scan = tc.shape[0] == 0
-    t_imu = -1
-    t_odom = -1
-    scan_seen = False
+    t_imu = clk[0]
+    t_odom = clk[1]
+    scan_seen = clk[2] > 0
     active = False
     trial = -1
     plan_k = -1
@@ -116,6 +117,10 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
         if kind == 0:  # imu
             dt = (t - t_imu) / 1e9 if t_imu >= 0 else 0.0
             t_imu = t
+            if clk[3] == 0 or dt > 1.0:
+                # not placed yet, or after a gap: the gyro cannot predict, take the heading as read
+                R[HPREV] = yaw[i]
+                R[WCMD] = 0.0
             on_imu(R, P, Lc, hc, dt, pitch[i], roll[i], yaw[i])
         elif kind == 1:  # scan
             scan_seen = True
@@ -129,6 +134,9 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
             if tick_on_scan:
                 count_tick(R, Lc)
         elif kind == 2:  # fix
+            if clk[3] == 0 and math.isfinite(fx[i]) and math.isfinite(fy[i]):
+                set_pose(R, fx[i], fy[i], R[HPREV])  # no placement recorded: the first fix places the robot
+                clk[3] = 1
             on_fix(R, P, hc, fx[i], fy[i])
             check = not has_odom
         elif kind == 3:  # cmd: one control tick
@@ -146,6 +154,7 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
             check = True
         elif kind == 6:  # pose: the robot was placed
             set_pose(R, px[i], py[i], pyaw[i])
+            clk[3] = 1
             t_imu = t - dt_ns
             t_odom = t - dt_ns
             if not intent:
@@ -202,6 +211,9 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
     if active and intent:
         st = TIMED_OUT if best - t_leg >= timeout_ns else ABANDONED
         n = _close(out, ts, n, trial, frm, tgt, st, L, hc, t_leg, best)
+    clk[0] = t_imu
+    clk[1] = t_odom
+    clk[2] = 1 if scan_seen else 0
     return n
 
 
@@ -218,7 +230,16 @@ class MeasuredLeg:
     handled: dict
 
 
-def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: bool | None = None) -> list[MeasuredLeg]:
+class ReplayState:
+    """The robot's memory between calls of :func:`measure` on consecutive pieces of one drive."""
+
+    def __init__(self):
+        self.R = new_state()
+        self.clk = np.array([-1, -1, 0, 0], np.int64)  # last IMU, last odometry, scan seen, placed
+
+
+def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: bool | None = None,
+            state: ReplayState | None = None) -> list[MeasuredLeg]:
     """Per-leg readings of a recorded drive.
 
     Parameters
@@ -231,6 +252,8 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
         Waypoint positions, local east/north metres (the model's graph).
     intent : bool, optional
         Use the plans (default: when there are any).
+    state : ReplayState, optional
+        Carry the robot's memory over from the previous piece of the same drive (updated).
 
     Returns
     -------
@@ -260,9 +283,11 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
     if ranges.shape[0] == 0:
         ranges = np.zeros((0, max(int(config.n_beams), 1)), np.float32)
     P = config.vector()
+    state = state if state is not None else ReplayState()
     n = _measure(P, xy, bool(intent), s.imu.t, s.imu.roll, s.imu.pitch, s.imu.yaw, s.scan.t, ranges, s.fix.t,
                  s.fix.x, s.fix.y, s.cmd.t, s.cmd.v, s.cmd.w, s.current.t, s.current.left, s.current.right, s.odom.t,
-                 s.odom.v, s.pose.t, s.pose.x, s.pose.y, s.pose.yaw, s.plan.t, s.plan.offsets, s.plan.nodes, out, ts)
+                 s.odom.v, s.pose.t, s.pose.x, s.pose.y, s.pose.yaw, s.plan.t, s.plan.offsets, s.plan.nodes, out, ts,
+                 state.R, state.clk)
     legs = []
     for k in range(n):
         row = out[k]

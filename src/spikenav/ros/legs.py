@@ -263,6 +263,10 @@ class RosWorld:
                     cur.append(v.current_mean_A)
                     obs.append(v.obstacle_fraction)
                     slo.append(v.slope_mean_rad)
+        if len(cur) < 2:
+            from ..world.config import WorldError
+
+            raise WorldError("calibration collected fewer than two readings; use more drives")
         return fit_calibration(cur, obs, slo)
 
     # ------------------------------------------------------------------ checkpoints, rviz

@@ -10,19 +10,21 @@ from .leg import truth_kernel
 
 
 def fit_calibration(current, obstacle, slope) -> dict[str, Calibration]:
-    """The calibration bands from per-leg readings of calibration drives (any world, any robot).
+    """Sensor -> cost calibrations from per-leg readings (the paper's mean +/- 2 sd band).
 
-    Current and slope: mean +/- 2 sd (the paper). Obstacle fraction: [0, mean + 2 sd], upper
-    end at least 0.05 (see :meth:`CalibrationMixin.calibrate`).
+    The obstacle fraction is mostly 0, where mean - 2 sd would map "no obstacle" to a mid cost;
+    its band is [0, mean + 2 sd] instead (upper end at least 0.05).
 
-    Raises
-    ------
-    WorldError
-        Fewer than two readings.
+    Parameters
+    ----------
+    current, obstacle, slope : sequences of per-leg readings (at least two each)
+
+    Returns
+    -------
+    dict
+        ``{"current", "obstacle", "slope"}`` -> :class:`~spikenav.layers.Calibration`.
     """
-    if len(current) < 2:
-        raise WorldError("calibration collected fewer than two readings; use more drives")
-    o = np.asarray(obstacle)
+    o = np.asarray(obstacle, dtype=np.float64)
     high = max(float(o.mean() + 2.0 * o.std(ddof=1)), 0.05)
     return {
         "current": Calibration.fit(current),
@@ -86,6 +88,8 @@ class CalibrationMixin:
                     cur.append(v.current_mean_A)
                     obs.append(v.obstacle_fraction)
                     slo.append(v.slope_mean_rad)
+        if len(cur) < 2:
+            raise WorldError("calibration collected fewer than two readings; use more drives")
         cal = fit_calibration(cur, obs, slo)
         self._calibration = cal
         return cal
