@@ -39,6 +39,12 @@ def ros():
     _ros_gate()
 
 
+@pytest.fixture(scope="module")
+def ros_module():
+    """:func:`ros` for module-scoped fixtures (checked before their work starts)."""
+    _ros_gate()
+
+
 class Proc:
     """A spikenav command run in its own process group, output to files."""
 

@@ -7,7 +7,9 @@ teardown.
 
 from __future__ import annotations
 
+import re
 import signal
+import socket
 import time
 
 import numpy as np
@@ -21,7 +23,7 @@ from .helpers import LOW_RATES, T_RUN, integrity, start_node, start_sim, store_r
 
 
 @pytest.fixture(scope="module")
-def park(tmp_path_factory):
+def park(ros_module, tmp_path_factory):
     """The park's untrained map and an in-process training run of the same seed (its
     calibration is the node's, its learning the yardstick)."""
     from spikenav.ros.simworld import SimWorld
@@ -30,6 +32,14 @@ def park(tmp_path_factory):
     SimWorld("park", 0).start_model().save(d / "park.npz")
     train(d / "inproc", TrainConfig(trials=4, seed=0))
     return {"model": d / "park.npz", "config": d / "inproc" / "config.json", "inproc": d / "inproc"}
+
+
+def _websocket_handshake(port: int) -> bytes:
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+                  b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
+                  b"Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n")
+        return s.recv(4096)
 
 
 def _checkpoints(run):
@@ -46,7 +56,8 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
     start_sim(master, spawn)
     run = tmp_path / "run"
     listener = Listener(master, ["/spikenav/path", "/spikenav/map"], tmp_path)
-    node = start_node(master, spawn, park, run, "--trials", "3", "--json", "--record-inputs", tmp_path / "in.bag")
+    node = start_node(master, spawn, park, run, "--trials", "3", "--json", "--record-inputs", tmp_path / "in.bag",
+                      "--mcap", tmp_path / "run.mcap")
     seen = listener.result(timeout=T_RUN)
     assert node.wait(T_RUN) == 0, node.stderr()
     s = summary(node)
@@ -63,6 +74,22 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
     assert seen["/spikenav/path"]["type"] == "nav_msgs/Path" and seen["/spikenav/path"]["n"] >= 2
     assert seen["/spikenav/map"]["type"] == "visualization_msgs/MarkerArray"
     assert {"current", "obstacle", "slope", "blocked", "combined", "waypoints"} <= set(seen["/spikenav/map"]["ns"])
+    # the Foxglove log, read back with the mcap reader: channels, schemas, counts, time order
+    from mcap.reader import make_reader
+
+    with open(tmp_path / "run.mcap", "rb") as fh:
+        reader = make_reader(fh)
+        schemas = {c.topic: reader.get_summary().schemas[c.schema_id].name for c in reader.get_summary().channels.values()}
+        counts, times = {}, []
+        for _schema, channel, message in reader.iter_messages(log_time_order=False):
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            times.append(message.log_time)
+    assert schemas["/plan/path"] == "foxglove.PosesInFrame" and schemas["/layers/current"] == "foxglove.Grid"
+    assert schemas["/robot/gps"] == "foxglove.LocationFix" and schemas["/plan/spike_wave"] == "foxglove.SceneUpdate"
+    assert counts["/plan/path"] == counts["/plan/spike_wave"] == counts["/drive/path"] == 3
+    assert counts["/layers/current"] == counts["/layers/blocked"] == 4 and counts["/waypoints"] == 1
+    assert counts["/robot/pose"] >= 2 * s["sim_hours"] * 3600 * 0.5  # 2 Hz of robot time, give or take
+    assert times == sorted(times)
     # replay
     legs = replay_bag(tmp_path / "in.bag", load(park["model"]).graph)
     visits = store_visits(run)
@@ -99,7 +126,9 @@ def test_node_killed_mid_trial_resumes_with_no_trial_lost(master, spawn, park, t
     start_sim(master, spawn, *LOW_RATES)
     run = tmp_path / "run"
     args = ("--trials", "4", "--resume", "--json")
-    node = start_node(master, spawn, park, run, *args, name="node_a")
+    node = start_node(master, spawn, park, run, *args, "--live", "--port", "0", name="node_a")
+    port = int(wait_until(lambda: re.search(r"ws://127.0.0.1:(\d+)", node.stderr()), 120, "the live server").group(1))
+    assert _websocket_handshake(port).startswith(b"HTTP/1.1 101")  # a Foxglove client gets in
     wait_until(lambda: (run / "checkpoints").is_dir() and len(_checkpoints(run)) >= 2 or node.p.poll() is not None,
                T_RUN, "two trials")
     time.sleep(1.0)  # into the next trial
@@ -168,6 +197,20 @@ def test_nan_fixes_and_time_jumping_back(master, spawn, park, tmp_path):
     assert visits and all(v["seconds"] >= 0 for v in visits)
     rows = store_rows(run)
     assert all(r["sim_seconds"] > 0 for r in rows) and rows[0]["sim_time_s"] < rows[1]["sim_time_s"]
+
+
+def test_drive_by_move_base_goals(master, spawn, park, tmp_path):
+    """--drive move_base: the node sends each leg's waypoint as a goal and counts the control
+    ticks from the cmd_vel move_base publishes (here the simulator's stand-in)."""
+    start_sim(master, spawn, *LOW_RATES)
+    run = tmp_path / "run"
+    node = start_node(master, spawn, park, run, "--trials", "2", "--drive", "move_base", "--json")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    rows = store_rows(run)
+    assert [r["trial"] for r in rows] == [1, 2] and integrity(run) == "ok"
+    visits = store_visits(run)
+    assert visits and all(v["ticks"] > 0 for v in visits)
+    assert sum(v["reached"] for v in visits) >= 1
 
 
 def test_topic_never_publishes_and_wrong_type(master, spawn, park, tmp_path):

@@ -77,6 +77,8 @@ def register(sub) -> None:
                    help="record every sensor message the node used, in the order used (ROS 1 bag)")
     r.add_argument("--mcap", default=None, metavar="FILE.mcap", help="write the run's Foxglove MCAP log")
     r.add_argument("--live", action="store_true", help="serve the Foxglove WebSocket on 127.0.0.1")
+    r.add_argument("--port", type=int_in_range(0, 65535), default=8765,
+                   help="port of the Foxglove WebSocket (default 8765; 0: any free one, printed)")
     r.add_argument("--json", action="store_true", help="machine-readable summary")
     r.set_defaults(func=run_node)
 

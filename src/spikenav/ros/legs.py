@@ -67,6 +67,7 @@ class RosWorld:
         self.trial = 0
         self.legs_driven = 0
         self.on_leg = None
+        self.estimates = None  # a list when a Foxglove log wants the robot's poses
         self._start()
 
     # ------------------------------------------------------------------ time and messages
@@ -201,6 +202,8 @@ class RosWorld:
             self._commanded = self._clock_ns / 1e9  # the clock this tick answered (not now: it may have moved)
         if stale == K_ODOM:
             self.pipe.check_stale_timeout(t)
+        if self.estimates is not None:
+            self.estimates.append((t, *self.pipe.estimate))
         return True
 
     def drive(self, nodes) -> DriveResult:

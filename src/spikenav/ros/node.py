@@ -61,6 +61,7 @@ class NodeOptions:
     record_inputs: str | None = None
     mcap: str | None = None
     live: bool = False
+    port: int = 8765
     topics_file: str | None = None
     extra: dict = field(default_factory=dict)
 
@@ -69,7 +70,7 @@ class NodeOptions:
         return cls(model=args.model, out=args.out, topics=load_topics(args.topics), trials=args.trials, seed=args.seed,
                    resume=args.resume, drive=args.drive, calibration=args.calibration,
                    calibration_drives=args.calibration_drives, wait_s=args.wait, record_inputs=args.record_inputs,
-                   mcap=args.mcap, live=args.live, topics_file=args.topics)
+                   mcap=args.mcap, live=args.live, port=args.port, topics_file=args.topics)
 
 
 def read_calibration(path: str | Path) -> dict[str, Calibration]:
@@ -122,8 +123,10 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
         with run_lock(run):
             remove_stale_temps(run)
             remove_stale_temps(run / "checkpoints")
+            if opts.mcap and Path(opts.mcap).exists():
+                raise RunError(f"{opts.mcap} exists; choose another MCAP file")
             link.start()
-            recorder = None
+            recorder = flog = sink = None
             try:
                 link.wait_for_sensors(REQUIRED_SENSORS)
                 if opts.record_inputs:
@@ -134,8 +137,22 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
                     recorder = InputRecorder(opts.record_inputs, opts.topics, start_model.graph, rospy.resolve_name)
                 world = RosWorld(start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice,
                                  recorder=recorder)
-                return _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall)
+                if opts.mcap or opts.live:
+                    from ..io.foxglove_log import FoxgloveLog
+                    from .foxglove import RosLogSink
+
+                    flog = FoxgloveLog(start_model.graph, mcap=opts.mcap, live=opts.live, port=opts.port)
+                    if flog.port:
+                        _notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
+                    sink = RosLogSink(flog, world)
+                summary = _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall, sink)
+                if flog is not None:
+                    flog.close()
+                    flog = None
+                return summary
             finally:
+                if flog is not None:
+                    flog.abort()
                 if recorder is not None:
                     recorder.close()
                 link.close()
@@ -145,7 +162,8 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
         raise
 
 
-def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibration, on_trial, t_wall) -> TrainSummary:
+def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibration, on_trial, t_wall,
+                sink=None) -> TrainSummary:
     cfg_path = run / "config.json"
     if cfg_path.exists():
         try:
@@ -194,7 +212,9 @@ def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibra
         store.truncate_after(done)
         store.set_meta("config", asdict(config))
         world.publish_map(model)
-        agent = Agent(world, model, calibration, agent_rng, config, truth=None)
+        if sink is not None:
+            sink.start(model)
+        agent = Agent(world, model, calibration, agent_rng, config, truth=None, sinks=[sink] if sink else None)
         for trial in range(done + 1, config.trials + 1):
             world.begin_trial(trial)
             outcome, record, visits = agent.run_trial(trial)
