@@ -44,9 +44,12 @@ def test_default_topics_are_the_jackals():
 
 def test_topic_map_names_and_tables(tmp_path):
     f = tmp_path / "t.toml"
-    f.write_text('[topics]\nfix = "/gps/fix"\nscan = { name = "/front/scan", type = "sensor_msgs/LaserScan" }\n')
+    f.write_text('[topics]\nfix = "/gps/fix"\nscan = { name = "/front/scan", type = "sensor_msgs/LaserScan" }\n'
+                 'fix_local = "odometry/gps"\n[imu]\nupside_down = true\n[frame]\norigin = [33.6, -117.8]\n'
+                 '[robot]\ntimeout_s = 30.0\n')
     t = load_topics(f)
     assert t.name("fix") == "/gps/fix" and t.name("scan") == "/front/scan" and t.name("imu") == "/gx5/imu/data"
+    assert t.imu_upside_down and t.origin == (33.6, -117.8) and t.robot_config().timeout_s == 30.0
 
 
 @pytest.mark.parametrize("text, words", [
@@ -56,6 +59,9 @@ def test_topic_map_names_and_tables(tmp_path):
     ('[topics]\nscan = { name = "/s", type = "sensor_msgs/PointCloud2" }\n', ["sensor_msgs/LaserScan"]),
     ('[topics]\nfix = ""\n', ["fix"]),
     ('[topics]\nfix = 3\n', ["fix"]),
+    ('[imu]\nupside = true\n', ["imu"]),
+    ('[frame]\norigin = [100, 0]\n', ["origin"]),
+    ('[robot]\nreach = 2.0\n', ["reach"]),
     ('[topics\nfix = "/gps/fix"\n', ["TOML"]),
 ])
 def test_topic_map_refuses(tmp_path, text, words):

@@ -55,7 +55,7 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
 
     start_sim(master, spawn)
     run = tmp_path / "run"
-    listener = Listener(master, ["/spikenav/path", "/spikenav/map"], tmp_path)
+    listener = Listener(master, ["/plan", "/spikenav/map"], tmp_path)
     node = start_node(master, spawn, park, run, "--trials", "3", "--json", "--record-inputs", tmp_path / "in.bag",
                       "--mcap", tmp_path / "run.mcap")
     seen = listener.result(timeout=T_RUN)
@@ -71,7 +71,7 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
     # learning happened: delays into the waypoints entered moved away from the initial 1.0
     assert not np.array_equal(model.layers.values, load(park["model"]).layers.values)
     # rviz topics: a nav_msgs/Path through waypoints of the map, and the learned map's markers
-    assert seen["/spikenav/path"]["type"] == "nav_msgs/Path" and seen["/spikenav/path"]["n"] >= 2
+    assert seen["/plan"]["type"] == "nav_msgs/Path" and seen["/plan"]["n"] >= 2
     assert seen["/spikenav/map"]["type"] == "visualization_msgs/MarkerArray"
     assert {"current", "obstacle", "slope", "blocked", "combined", "waypoints"} <= set(seen["/spikenav/map"]["ns"])
     # the Foxglove log, read back with the mcap reader: channels, schemas, counts, time order
@@ -159,7 +159,7 @@ def test_master_killed_and_restarted(master, spawn, park, tmp_path):
     master.start(timeout=30)  # a new master on the same port knows nothing ...
     wait_until(lambda: "is back" in node.stderr(), 30, "the node to register again")
     # ... until both nodes register again: the path (node) and the clock (sim) are known to it
-    wait_until(lambda: published(master, "/spikenav/path") and published(master, "/clock"), 30, "registrations")
+    wait_until(lambda: published(master, "/plan") and published(master, "/clock"), 30, "registrations")
     assert node.wait(T_RUN) == 0, node.stderr()
     assert [r["trial"] for r in store_rows(run)] == [1, 2, 3, 4, 5, 6] and integrity(run) == "ok"
 

@@ -57,7 +57,8 @@ class RosWorld:
 
     def __init__(self, graph, link, config: RobotConfig, drive: str = "cmd_vel", on_event=print, recorder=None):
         self.graph, self.link, self.config, self.mode, self.on_event = graph, link, config, drive, on_event
-        self.pipe = LivePipeline(config, graph.xy, graph.origin, record=recorder,
+        self.origin = link.topics.origin or graph.origin
+        self.pipe = LivePipeline(config, graph.xy, self.origin, record=recorder,
                                  imu_upside_down=link.topics.imu_upside_down)
         self.dt_ns = int(round(config.dt_s * 1e9))
         self.mono_ns = 0
@@ -145,11 +146,11 @@ class RosWorld:
                 heapq.heapify(self.pipe._heap)
                 self.pipe.run_until(t0, K_POSE + 1)
                 break
-            fixes = [h for h in heap if h[1] == K_FIX and math.isfinite(convert.fix_xy(h[3], self.graph.origin)[0])]
+            fixes = [h for h in heap if h[1] == K_FIX and math.isfinite(convert.fix_xy(h[3], self.origin)[0])]
             imus = [h for h in heap if h[1] == K_IMU]
             if fixes and imus:
                 t0 = fixes[-1][0]
-                x, y = convert.fix_xy(fixes[-1][3], self.graph.origin)
+                x, y = convert.fix_xy(fixes[-1][3], self.origin)
                 yaw = convert.imu_reading(imus[-1][3], self.pipe.upside_down)[2]
                 self.pipe._heap = [h for h in heap if (h[0], h[1]) > (t0, K_FIX)]
                 heapq.heapify(self.pipe._heap)
@@ -213,7 +214,7 @@ class RosWorld:
         nodes = [int(v) for v in nodes]
         import rospy
 
-        self.link.publish("path", path_msg(self.graph, nodes, rospy.Time.from_sec(max(self.link.now(), 0.0))))
+        self.link.publish("plan", path_msg(self.graph, nodes, rospy.Time.from_sec(max(self.link.now(), 0.0))))
         res = DriveResult(start_node=nodes[0], end_node=nodes[0])
         t0 = self.mono_ns
         self.pipe.start_plan(nodes)

@@ -42,7 +42,7 @@ def message_classes() -> dict[str, type]:
     from .jackal import classes
 
     return {"scan": LaserScan, "feedback": classes()[0], "drive_feedback": classes()[1], "imu": Imu, "fix": NavSatFix, "fix_accuracy": Float32,
-            "odometry": Odometry, "initialpose": PoseWithCovarianceStamped, "cmd_vel": Twist, "goal": PoseStamped, "path": Path, "learned_map": MarkerArray}
+            "odometry": Odometry, "initialpose": PoseWithCovarianceStamped, "cmd_vel": Twist, "goal": PoseStamped, "plan": Path, "learned_map": MarkerArray}
 
 
 def stamp_of(msg, fallback_ns: int) -> int:
@@ -103,8 +103,8 @@ class RosLink:
         if self.sim_time:
             self._subs.append(rospy.Subscriber("/clock", Clock, self._on_clock, queue_size=100, tcp_nodelay=True))
         self.pub = {role: rospy.Publisher(self.topics.name(role), classes[role], queue_size=10,
-                                          latch=role in ("path", "learned_map"), tcp_nodelay=True)
-                    for role in ("cmd_vel", "goal", "path", "learned_map")}
+                                          latch=role in ("plan", "learned_map"), tcp_nodelay=True)
+                    for role in ("cmd_vel", "goal", "plan", "learned_map")}
         self.watch = M.MasterWatch(uri, self.on_event)
         self.watch.start()
         return self

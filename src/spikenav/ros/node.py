@@ -109,8 +109,9 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
 
     t_wall = time.perf_counter()
     start_model = load(opts.model)
-    if start_model.graph.origin is None:
-        raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints")
+    if start_model.graph.origin is None and opts.topics.origin is None:
+        raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
+                       "(give [frame] origin in the --topics file)")
     run = Path(opts.out)
     if (run / "config.json").exists() and not opts.resume:
         raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")

@@ -67,7 +67,7 @@ class InputRecorder:
         elif kind == K_PLAN:
             from .viz import path_msg
 
-            self.bag.write(self.resolve(self.topics.name("path")), path_msg(self.graph, item, t), t=t)
+            self.bag.write(self.resolve(self.topics.name("plan")), path_msg(self.graph, item, t), t=t)
         self.count += 1
 
     def close(self) -> None:

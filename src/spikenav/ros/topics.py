@@ -1,18 +1,24 @@
 """Which topics the node and the simulator use: names (and types) from a TOML file.
 
-Defaults are the authors' Jackal (``shared/formats/ros.md``). A file changes any of them::
+The file has the format of ``learn-bag``'s topic mapping (:mod:`spikenav.io.bag_topics`), so one
+file serves a robot live and its recordings; each table is optional::
 
-    # topics.toml
+    # jackal.toml
     [topics]
-    fix = "/gps/fix"                                   # a name ...
+    fix = "/gps/fix"                                                   # a name ...
     scan = { name = "/front/scan", type = "sensor_msgs/LaserScan" }   # ... or name and type
-    imu = { name = "/imu/data", upside_down = true }   # the authors' IMU was mounted upside down
+    [imu]
+    upside_down = true        # the authors' IMU was mounted upside down
+    [frame]
+    origin = [33.646362, -117.843127]   # (lat, lon) of the map's local frame; default the model's
+    [robot]                   # spikenav.robot.RobotConfig fields; default the simulated park's robot
+    timeout_s = 45.0
 
-Each role has one message type (the node decodes exactly that); a ``type`` given for a
-role must be it. An optional ``[robot]`` table sets the shared robot's settings
-(:class:`spikenav.robot.RobotConfig` fields: reach, timeout, LiDAR window, guards); the
-default is the simulated park's robot. Unknown tables, roles or keys are refused with one
-line naming them, so a misspelt topic never silently falls back to a default.
+Defaults are the authors' Jackal (``shared/formats/ros.md``). Each role has one message type
+(the node decodes exactly that); a ``type`` given for a role must be it. ``fix_local`` and
+``calibration`` (bag-only streams) are accepted and not used live. Unknown tables, roles or
+keys are refused with one line naming them, so a misspelt topic never silently falls back to
+a default.
 """
 
 from __future__ import annotations
@@ -37,9 +43,9 @@ ROLES: dict[str, tuple[str, str, str]] = {
     "fix_accuracy": ("/fone_gps/acc", "std_msgs/Float32", "GPS accuracy"),
     "odometry": ("odometry/filtered", "nav_msgs/Odometry", "dead reckoning between fixes"),
     "cmd_vel": ("cmd_vel", "geometry_msgs/Twist", "driving (published)"),
-    "initialpose": ("/initialpose", "geometry_msgs/PoseWithCovarianceStamped", "where the robot was put (estimate reset)"),
+    "initialpose": ("initialpose", "geometry_msgs/PoseWithCovarianceStamped", "where the robot was put (estimate reset)"),
     "goal": ("move_base_simple/goal", "geometry_msgs/PoseStamped", "waypoint goals for move_base (published)"),
-    "path": ("spikenav/path", "nav_msgs/Path", "the planned path, for rviz (published)"),
+    "plan": ("plan", "nav_msgs/Path", "the planned path (intent), for rviz and recordings (published)"),
     "learned_map": ("spikenav/map", "visualization_msgs/MarkerArray", "the learned map, for rviz (published)"),
 }
 
@@ -48,9 +54,10 @@ SENSOR_ROLES = ("scan", "feedback", "imu", "fix", "fix_accuracy", "odometry", "i
 #: What the simulator publishes (``initialpose`` too, latched, at its start).
 SIM_ROLES = ("scan", "feedback", "imu", "fix", "fix_accuracy", "odometry")
 
-_TABLES = {"topics", "robot"}
+_TABLES = {"topics", "imu", "frame", "robot"}
 _ENTRY_KEYS = {"name", "type"}
-_IMU_KEYS = {"name", "type", "upside_down"}
+#: Roles of learn-bag's mapping that only recordings have (accepted, unused live).
+_BAG_ONLY = {"fix_local", "calibration"}
 
 
 @dataclass(frozen=True)
@@ -60,6 +67,7 @@ class TopicMap:
     names: dict
     robot: dict = None  # RobotConfig fields given in [robot]
     imu_upside_down: bool = False
+    origin: tuple | None = None  # [frame] origin (lat, lon); None: the model's
 
     def robot_config(self):
         """The shared robot's settings: the park's robot with the ``[robot]`` table applied."""
@@ -104,26 +112,22 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
     """
     unknown = sorted(set(data) - _TABLES)
     if unknown:
-        raise TopicConfigError(f"{source}: unknown key(s) {', '.join(unknown)}; expected [topics] and [robot] tables")
+        raise TopicConfigError(f"{source}: unknown key(s) {', '.join(unknown)}; expected the tables "
+                               f"{', '.join(sorted(_TABLES))}")
     table = data.get("topics", {})
     if not isinstance(table, dict):
         raise TopicConfigError(f"{source}: [topics] must be a table")
-    unknown = sorted(set(table) - set(ROLES))
+    unknown = sorted(set(table) - set(ROLES) - _BAG_ONLY)
     if unknown:
         raise TopicConfigError(f"{source}: unknown topic role(s) {', '.join(unknown)}; known: {', '.join(ROLES)}")
     names = {role: spec[0] for role, spec in ROLES.items()}
-    upside = False
     for role, entry in table.items():
+        if role in _BAG_ONLY:
+            continue
         if isinstance(entry, dict):
-            allowed = _IMU_KEYS if role == "imu" else _ENTRY_KEYS
-            bad = sorted(set(entry) - allowed)
+            bad = sorted(set(entry) - _ENTRY_KEYS)
             if bad:
-                raise TopicConfigError(f"{source}: topics.{role}: unknown key(s) {', '.join(bad)}; "
-                                       f"use {', '.join(sorted(allowed))}")
-            if role == "imu" and "upside_down" in entry:
-                if not isinstance(entry["upside_down"], bool):
-                    raise TopicConfigError(f"{source}: topics.imu.upside_down must be true or false")
-                upside = entry["upside_down"]
+                raise TopicConfigError(f"{source}: topics.{role}: unknown key(s) {', '.join(bad)}; use name and type")
             if "type" in entry and entry["type"] != ROLES[role][1]:
                 raise TopicConfigError(f"{source}: topics.{role} must be of type {ROLES[role][1]}, "
                                        f"not {entry['type']!r}")
@@ -131,6 +135,22 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
                 names[role] = _check_name(role, entry["name"])
         else:
             names[role] = _check_name(role, entry)
+    imu = data.get("imu", {})
+    if not isinstance(imu, dict) or set(imu) - {"upside_down"}:
+        raise TopicConfigError(f"{source}: [imu] takes only upside_down")
+    upside = imu.get("upside_down", False)
+    if not isinstance(upside, bool):
+        raise TopicConfigError(f"{source}: imu.upside_down must be true or false")
+    frame = data.get("frame", {})
+    if not isinstance(frame, dict) or set(frame) - {"origin"}:
+        raise TopicConfigError(f"{source}: [frame] takes only origin")
+    origin = frame.get("origin")
+    if origin is not None:
+        if not (isinstance(origin, list) and len(origin) == 2
+                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in origin)
+                and -90 <= origin[0] <= 90 and -180 <= origin[1] <= 180):
+            raise TopicConfigError(f"{source}: frame.origin must be [lat, lon] in degrees")
+        origin = (float(origin[0]), float(origin[1]))
     robot = data.get("robot", {})
     if not isinstance(robot, dict):
         raise TopicConfigError(f"{source}: [robot] must be a table")
@@ -140,7 +160,7 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
         TopicMap(names, robot).robot_config()
     except (RobotConfigError, TypeError) as exc:
         raise TopicConfigError(f"{source}: [robot]: {exc}") from None
-    return TopicMap(names, dict(robot), upside)
+    return TopicMap(names, dict(robot), upside, origin)
 
 
 def load_topics(path: str | Path | None) -> TopicMap:
