@@ -47,9 +47,13 @@ def _checkpoints(run):
 
 
 def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master, spawn, park, tmp_path):
-    """Three trials at the rates of ros.md; the recorded inputs, replayed through the shared
-    robot (robot.replay.measure), give exactly the node's per-leg readings."""
-    from .replay import replay_bag
+    """Three trials at the rates of ros.md; the recorded inputs, read back with rosbags (the
+    bag reader of learn-bag) and replayed through the shared robot (robot.replay.measure), give
+    exactly the node's per-leg readings."""
+    from spikenav.io.bag_read import read_bag
+    from spikenav.io.bag_topics import TopicMap, Topics
+    from spikenav.robot.replay import measure
+    from spikenav.ros.topics import default_topics
 
     from .listen import Listener
 
@@ -91,7 +95,12 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
     assert counts["/robot/pose"] >= 2 * s["sim_hours"] * 3600 * 0.5  # 2 Hz of robot time, give or take
     assert times == sorted(times)
     # replay
-    legs = replay_bag(tmp_path / "in.bag", load(park["model"]).graph)
+    graph = load(park["model"]).graph
+    names = Topics(imu="/gx5/imu/data", scan="/scan", fix="/fone_gps/fix", fix_local="", feedback="/feedback",
+                   odometry="/odometry/filtered", cmd_vel="/cmd_vel", initialpose="/initialpose", plan="/plan",
+                   goal="", calibration="")
+    data = read_bag(tmp_path / "in.bag", TopicMap(topics=names), graph)
+    legs = measure(data.streams, default_topics().robot_config(), graph.xy, intent=True)
     visits = store_visits(run)
     assert len(legs) == len(visits) > 0
     for leg, v in zip(legs, visits):
