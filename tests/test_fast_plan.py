@@ -36,8 +36,8 @@ def fresh(m: Model) -> Model:
 def same_result(a, b):
     assert a.nodes == b.nodes and a.path == b.path
     assert a.delay_cost == b.delay_cost and a.steps == b.steps and a.spikes == b.spikes
-    assert a.normalized_cost == pytest.approx(b.normalized_cost, rel=1e-12)
-    assert a.length_m == pytest.approx(b.length_m, rel=1e-12)
+    assert a.normalized_cost == b.normalized_cost  # same summation order, to the last bit
+    assert a.length_m == b.length_m
     assert a.synaptic_events == b.synaptic_events and a.refires == b.refires
     np.testing.assert_array_equal(a.first_spike, b.first_spike)
     assert a.to_dict().keys() == b.to_dict().keys()

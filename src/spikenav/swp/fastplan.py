@@ -36,8 +36,41 @@ FAST_PLAN_MAX_NODES = 4096
 
 
 @njit(cache=True, nogil=True)
+def pairwise_sum(a, lo, n):
+    """numpy's pairwise summation of ``a[lo:lo + n]`` (as ``np.sum`` does it), so that the fast
+    path's sums equal :func:`spikenav.planners.base.make_result`'s to the last bit."""
+    if n < 8:
+        res = 0.0
+        for i in range(n):
+            res += a[lo + i]
+        return res
+    if n <= 128:
+        r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+        r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+        i = 8
+        while i < n - (n % 8):
+            r0 += a[lo + i]
+            r1 += a[lo + i + 1]
+            r2 += a[lo + i + 2]
+            r3 += a[lo + i + 3]
+            r4 += a[lo + i + 4]
+            r5 += a[lo + i + 5]
+            r6 += a[lo + i + 6]
+            r7 += a[lo + i + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res += a[lo + i]
+            i += 1
+        return res
+    n2 = n // 2
+    n2 -= n2 % 8
+    return pairwise_sum(a, lo, n2) + pairwise_sum(a, lo + n2, n - n2)
+
+
+@njit(cache=True, nogil=True)
 def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent, length, pool, link, tail, out,
-          ed, ef, layer_bits, rows, snapshot, res):
+          ed, ef, layer_bits, rows, snapshot, res, scratch):
     """Returns the path's node count (0: no path, -1: queue too small, STALE: layers changed).
 
     ``ed`` is (2, m) int: each edge's target and delay; ``ef`` (2, m) float: its cost-map value
@@ -56,8 +89,6 @@ def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent,
     if k <= 0:
         return k
     dsum = 0
-    csum = 0.0
-    lsum = 0.0
     for i in range(k - 1):
         u = out[i]
         v = out[i + 1]
@@ -70,8 +101,10 @@ def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent,
             else:
                 hi = mid
         dsum += ed[1, lo]
-        csum += ef[0, lo]
-        lsum += ef[1, lo]
+        scratch[0, i] = ef[0, lo]
+        scratch[1, i] = ef[1, lo]
+    csum = pairwise_sum(scratch[0], 0, k - 1)
+    lsum = pairwise_sum(scratch[1], 0, k - 1)
     T = t_first[goal]
     spikes = 0
     for i in range(t_first.shape[0]):
@@ -112,6 +145,7 @@ class FastPlan:
         self._cell = self.cells.__getitem__
         self.n = g.n_nodes
         self._res = np.zeros(5)
+        self._scratch = np.zeros((2, max(self.n, 1)))  # per-edge costs and lengths of a path
         ind = np.ascontiguousarray(g.indices, np.int64)
         self._ed = np.ascontiguousarray(np.stack([ind, dl]))
         self._ef = np.ascontiguousarray(np.stack([np.asarray(costmap.values, np.float64),
@@ -127,7 +161,7 @@ class FastPlan:
         ws = self.pq.workspace
         # t_first is not in here: each call writes the first-spike times into a new array, the result's
         self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, self._ed, self._ef, self._bits, self.rows,
-                      self.snapshot, self._res)
+                      self.snapshot, self._res, self._scratch)
         self._path = ws.path
         # Compile (or load) the kernel for these argument types with a trivial query, then call its
         # entry point directly: it skips numba's type dispatch, and every array here keeps its dtype
