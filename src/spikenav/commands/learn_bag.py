@@ -37,7 +37,7 @@ def run(args) -> int:
 
         if Path(args.mcap).exists():
             raise SpikenavError(f"{args.mcap} exists; choose another --mcap")
-    with progress_bar("learning", 0, enabled=not args.json) as update:
+    with progress_bar("learning", None, enabled=not args.json) as update:
         if args.mcap:
             from ..io.foxglove_log import BagLogSink
 
