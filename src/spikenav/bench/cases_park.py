@@ -73,10 +73,12 @@ def case_park_query(ctx: Context) -> dict:
     cells = [(g.cell(s), g.cell(t)) for s, t in pairs]
     (pq, build_s) = timed(lambda: engine.PathQuery(g.indptr, g.indices, cm.delays, g.edge_length_m))
     M = g.to_csr_matrix(cm.delays)
+    # every side runs the same chunks of pairs, taking turns chunk by chunk (measure_interleaved)
+    idx = [range(a, min(a + 25, len(pairs))) for a in range(0, len(pairs), 25)]
     fns = {
-        "Model.plan": lambda: [model.plan(a, b) for a, b in cells],
-        "PathQuery": lambda: [pq(s, t) for s, t in pairs],
-        "scipy dijkstra": lambda: [dijkstra(M, indices=s) for s, t in pairs],
+        "Model.plan": lambda r: [model.plan(*cells[i]) for i in r],
+        "PathQuery": lambda r: [pq(*pairs[i]) for i in r],
+        "scipy dijkstra": lambda r: [dijkstra(M, indices=pairs[i][0]) for i in r],
     }
     computes = {
         "Model.plan": "ours, the public call: Model.plan((r, c), (r, c)) = wave until the goal fires, causal path, "
@@ -88,19 +90,19 @@ def case_park_query(ctx: Context) -> dict:
     ig = peer_mod.load("igraph")
     if ig is not None:
         G = peer_mod.igraph_graph(ig, g.edge_src, g.edge_dst, g.n_nodes, cm.delays)
-        fns["igraph"] = lambda: [peer_mod.igraph_path(G, s, t) for s, t in pairs]
+        fns["igraph"] = lambda r: [peer_mod.igraph_path(G, *pairs[i]) for i in r]
         computes["igraph"] = ("peer, point to point: igraph Graph.get_shortest_path(s, t, weights) (C core), "
                               "Dijkstra stopping at the goal, node path")
     nx = peer_mod.load("networkx")
     if nx is not None:
         NX = peer_mod.networkx_graph(nx, g.edge_src, g.edge_dst, cm.delays)
-        fns["networkx astar"] = lambda: [nx.astar_path(NX, s, t, weight="weight") for s, t in pairs]
-        fns["networkx bidirectional"] = lambda: [nx.bidirectional_dijkstra(NX, s, t, weight="weight") for s, t in pairs]
+        fns["networkx astar"] = lambda r: [nx.astar_path(NX, *pairs[i], weight="weight") for i in r]
+        fns["networkx bidirectional"] = lambda r: [nx.bidirectional_dijkstra(NX, *pairs[i], weight="weight") for i in r]
         computes["networkx astar"] = "peer, point to point: networkx.astar_path (no heuristic), stops at the goal"
         computes["networkx bidirectional"] = ("peer, point to point: networkx.bidirectional_dijkstra, two searches "
                                               "until they meet")
-    reps = 5 if ctx.quick else 21
-    st = measure_interleaved(fns, repeats=reps, per=len(pairs))
+    reps = 5 if ctx.quick else 15
+    st = measure_interleaved(fns, repeats=reps, per=len(pairs), chunks=idx)
     ours, inner = st["Model.plan"], st["PathQuery"]
     # correctness (untimed): every side's path has the least total delay (scipy's distance), and the
     # public call returns the inner query's path with its scores
@@ -123,8 +125,8 @@ def case_park_query(ctx: Context) -> dict:
     ratio_igraph = paired_ratio(st, "Model.plan", "igraph") if "igraph" in peers else None
     met = bool(ok and ratio_inner <= 1.5 and ratio_scipy <= 0.25 and (ratio_igraph is None or ratio_igraph <= 0.5))
     notes = [park["source"], f"{len(pairs)} random pairs at grid distance >= 2, integer delays of layers "
-             "current,obstacle,slope,blocked; every side timed in the same rounds (interleaved); ratios are the "
-             "median over rounds of the two sides' times in the same round",
+             "current,obstacle,slope,blocked; the sides take turns every 25 pairs (interleaved) and a round "
+             "is all the pairs; ratios are the median over rounds of the two sides' times in the same round",
              *[f"{k}: {v}" for k, v in computes.items()],
              f"inner PathQuery {inner.median * 1e6:.2f} us; public call / inner = {ratio_inner:.2f}",
              f"public call / scipy single-source = {ratio_scipy:.3f}"

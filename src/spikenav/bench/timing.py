@@ -56,28 +56,45 @@ def measure(fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: in
                  float(a.max()), len(a))
 
 
-def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int = 1) -> dict:
-    """Time several functions in the same rounds (one call of each per round, in turn), so that
-    load on a shared machine affects every side alike; ``{name: Stats}`` per operation, and the
-    raw per-round times under ``"_samples"`` (see :func:`paired_ratio`). The garbage collector is
-    off while a side runs (collected before), as :mod:`timeit` does."""
+def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int = 1, chunks=None) -> dict:
+    """Time several functions in the same rounds, in turn, so that load on a shared machine
+    affects every side alike; ``{name: Stats}`` per operation, and the raw per-round times under
+    ``"_samples"`` (see :func:`paired_ratio`).
+
+    With ``chunks`` (a sequence of arguments), each function is called as ``fn(chunk)``; a round
+    runs every chunk on every side in turn (side A on chunk 1, side B on chunk 1, ..., then chunk
+    2, ...), and a side's round time is the sum over the chunks: the sides alternate every few
+    milliseconds, so that they meet the same load. The garbage collector is off while a side runs
+    (collected before each round), as :mod:`timeit` does.
+    """
     import gc
+
+    calls = [None] if chunks is None else list(chunks)
+
+    def run(fn, c):
+        return fn() if chunks is None else fn(c)
 
     for _ in range(warmup):
         for fn in fns.values():
-            fn()
+            for c in calls:
+                run(fn, c)
     samples = {k: [] for k in fns}
     enabled = gc.isenabled()
+    clock = time.perf_counter_ns
     try:
         for _ in range(max(1, repeats)):
-            for k, fn in fns.items():
-                gc.collect()
-                gc.disable()  # as timeit does: a collection triggered by one side would be timed on it
-                t0 = time.perf_counter_ns()
-                fn()
-                samples[k].append((time.perf_counter_ns() - t0) / 1e9 / per)
-                if enabled:
-                    gc.enable()
+            gc.collect()
+            gc.disable()  # as timeit does: a collection triggered by one side would be timed on it
+            acc = dict.fromkeys(fns, 0)
+            for c in calls:
+                for k, fn in fns.items():
+                    t0 = clock()
+                    run(fn, c)
+                    acc[k] += clock() - t0
+            for k in fns:
+                samples[k].append(acc[k] / 1e9 / per)
+            if enabled:
+                gc.enable()
     finally:
         if enabled:
             gc.enable()
