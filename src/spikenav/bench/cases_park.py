@@ -128,7 +128,8 @@ def case_park_query(ctx: Context) -> dict:
              "current,obstacle,slope,blocked; the sides take turns every 25 pairs (interleaved) and a round "
              "is all the pairs; ratios are the median over rounds of the two sides' times in the same round",
              *[f"{k}: {v}" for k, v in computes.items()],
-             f"inner PathQuery {inner.median * 1e6:.2f} us; public call / inner = {ratio_inner:.2f}",
+             f"inner PathQuery {inner.median * 1e6:.2f} us; public call / inner = {ratio_inner:.2f} "
+             f"(best round of each: {ours.min / inner.min:.2f}, {ours.min * 1e6:.2f} us / {inner.min * 1e6:.2f} us)",
              f"public call / scipy single-source = {ratio_scipy:.3f}"
              + (f"; public call / igraph point-to-point = {ratio_igraph:.3f}" if ratio_igraph is not None else "")]
     if ig is None:
