@@ -1,6 +1,7 @@
 """Benchmark cases of large maps: the grid-native engine, an imported Nav2 map, replanning.
 
-Every case times what users call (``Model.plan`` on a model) as the headline where there is
+Our side and its peers are timed in turns (:func:`interleaved`), so that the shared machine's
+load falls on both alike. Every case times what users call (``Model.plan`` on a model) as the headline where there is
 one, with the inner kernel beside it, and checks outside the timed region that both sides
 found the same optimum. Sizes shrink with ``--quick``.
 """
@@ -20,6 +21,33 @@ import numpy as np
 from . import peers as peer_mod
 from .cases import _result, skipped
 from .timing import measure, timed
+
+
+def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | None = None) -> dict:
+    """Time several functions in turns (a, b, a, b, ...) so that each sees the same machine load;
+    returns ``{name: Stats}`` (seconds per call, as :func:`~spikenav.bench.timing.measure`)."""
+    from .timing import Stats
+
+    setups = setups or {}
+    for _ in range(warmup):
+        for k, fn in fns.items():
+            if k in setups:
+                setups[k]()
+            fn()
+    samples = {k: [] for k in fns}
+    for _ in range(max(1, repeats)):
+        for k, fn in fns.items():
+            if k in setups:
+                setups[k]()
+            t0 = time.perf_counter_ns()
+            fn()
+            samples[k].append((time.perf_counter_ns() - t0) / 1e9)
+    out = {}
+    for k, v in samples.items():
+        a = np.asarray(v)
+        out[k] = Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
+                       float(a.max()), len(a))
+    return out
 
 
 def _side(ctx) -> int:
@@ -56,9 +84,14 @@ def case_grid_query(ctx) -> dict:
     s, t = 0, side * side - 1
     reps = 3 if ctx.quick else 9
     _, plan_build = timed(lambda: model.plan(s, t))  # builds the cost map and the grid engine once
-    st = measure(lambda: model.plan(s, t), repeats=reps, warmup=1)
     gq = model.planner("swp").query
-    kern = measure(lambda: gq(s, t), repeats=reps, warmup=1)
+    astar = peer_mod.load("pyastar2d")
+    w = cost.astype(np.float32)
+    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t)}
+    if astar is not None:
+        fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
+    timed_all = interleaved(fns, repeats=reps)
+    st, kern = timed_all["ours"], timed_all["kernel"]
     res = model.plan(s, t)
     from scipy.sparse.csgraph import dijkstra
 
@@ -68,13 +101,10 @@ def case_grid_query(ctx) -> dict:
                  f"costs, spikes, synaptic events, first-spike times) on the grid engine ({type(gq).__name__})")
     notes.append(f"inner kernel {type(gq).__name__}(s, g) (wave + causal path): {kern.median * 1e3:.2f} ms; "
                  f"model build {build_s:.2f} s, first plan (cost map + layout) {plan_build:.2f} s, untimed")
-    astar = peer_mod.load("pyastar2d")
     if astar is None:
         notes.append("pyastar2d not installed: skipped")
     else:
-        w = cost.astype(np.float32)
-        peers["pyastar2d"] = measure(lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1)), repeats=reps,
-                                     warmup=1).median
+        peers["pyastar2d"] = timed_all["pyastar2d"].median
         c = _astar_cost(cost, peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1)))
         ok &= c == res.delay_cost
         notes.append(f"pyastar2d: path only, cost {c} (ours {res.delay_cost})")
@@ -98,9 +128,9 @@ def case_grid_wave(ctx) -> dict:
     model = grid_model(cost)
     M = model.graph.to_csr_matrix(model.costmap("cost").delays)
     reps = 3 if ctx.quick else 9
-    st = measure(lambda: gq.times(0), repeats=reps, warmup=1)
-    sp = measure(lambda: dijkstra(M, indices=0), repeats=reps, warmup=1)
-    wv = measure(lambda: gq.wave(0), repeats=3, warmup=1)
+    tm = interleaved({"ours": lambda: gq.times(0), "scipy": lambda: dijkstra(M, indices=0),
+                      "wave": lambda: gq.wave(0)}, repeats=reps)
+    st, sp, wv = tm["ours"], tm["scipy"], tm["wave"]
     expected = dijkstra(M, indices=0)
     expected = np.where(np.isfinite(expected), expected, -1).astype(np.int64)
     gq.times(0)
@@ -187,12 +217,12 @@ def case_grid_scaling(ctx) -> dict:
     from ..swp.grid_engine import GridLayout, GridQuery
 
     sides = (30, 60, 120) if ctx.quick else (100, 200, 500, 1000, 2000, 4000)
-    rows = []
-    for side in sides:
-        gq = GridQuery(GridLayout.from_cell_costs(cell_cost(side, ctx.seed)))
-        st = measure(lambda gq=gq: gq.times(0), repeats=5 if side < 4000 else 3, warmup=1)
-        rows.append({"side": side, "cells": side * side, "median_s": st.median, "ns_per_cell": st.median / side**2 * 1e9})
-        del gq
+    queries = {side: GridQuery(GridLayout.from_cell_costs(cell_cost(side, ctx.seed))) for side in sides}
+    # all sizes in turns, so that a change of the machine's load does not tilt the slope
+    tm = interleaved({side: (lambda q=q: q.times(0)) for side, q in queries.items()}, repeats=5)
+    rows = [{"side": side, "cells": side * side, "median_s": tm[side].median,
+             "ns_per_cell": tm[side].median / side**2 * 1e9} for side in sides]
+    del queries
     cells = np.array([r["cells"] for r in rows], float)
     tm = np.array([r["median_s"] for r in rows])
     slope = float(np.polyfit(np.log(cells), np.log(tm), 1)[0])
@@ -239,23 +269,26 @@ def case_map_query(ctx) -> dict:
     s, t = g.node((0, 0)), g.node((side - 1, side - 1))
     reps = 3 if ctx.quick else 9
     _, first = timed(lambda: model.plan(s, t))
-    st = measure(lambda: model.plan(s, t), repeats=reps, warmup=1)
     res = model.plan(s, t)
     gq = model.planner("swp").query
-    kern = measure(lambda: gq(s, t), repeats=reps, warmup=1)
+    astar = peer_mod.load("pyastar2d")
+    w = np.full(g.shape, np.inf, np.float32)
+    if astar is not None:
+        cm = model.costmap(None)
+        w[g.rowcol[g.indices, 0], g.rowcol[g.indices, 1]] = cm.delays  # the same integer delay per cell
+        w[0, 0] = 1.0
+    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t)}
+    if astar is not None:
+        fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
+    tm = interleaved(fns, repeats=reps)
+    st, kern = tm["ours"], tm["kernel"]
     notes = [f"Nav2 map {side}x{side} (scale PGM with walls), read by spikenav.maps.model_from_map "
              f"({g.n_nodes} nodes, {build_s:.2f} s untimed); ours: Model.plan corner to corner, grid engine "
              f"({type(gq).__name__}); first plan {first:.2f} s untimed",
              f"inner kernel {type(gq).__name__}(s, g): {kern.median * 1e3:.2f} ms"]
     peers, ok = {}, True
-    astar = peer_mod.load("pyastar2d")
     if astar is not None:
-        cm = model.costmap(None)
-        w = np.full(g.shape, np.inf, np.float32)
-        w[g.rowcol[g.indices, 0], g.rowcol[g.indices, 1]] = cm.delays  # the same integer delay per cell
-        w[0, 0] = 1.0
-        peers["pyastar2d"] = measure(lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1)), repeats=reps,
-                                     warmup=1).median
+        peers["pyastar2d"] = tm["pyastar2d"].median
         p = np.asarray(peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1)))
         c = int(w[p[1:, 0], p[1:, 1]].sum())
         ok &= c == res.delay_cost
@@ -309,21 +342,26 @@ def case_replan(ctx) -> dict:
     def drop_off():
         rp.replan(drop, old_drop)
 
-    st = measure(patch_on, repeats=reps, warmup=1, setup=patch_off)
+    def fresh_patched():  # a fresh wave on the same changed delays, from scratch
+        gq(s, t)
+
+    tm = interleaved({"ours": patch_on, "fresh": fresh_patched}, repeats=reps,
+                     setups={"ours": patch_off, "fresh": lambda: (patch_off(), rp.replan(patch, 0))})
+    st, fresh = tm["ours"], tm["fresh"]
     patch_off()
     patch_on()
     refired = rp.last_refired
     new_path = rp.path(t)
-    fresh = measure(lambda: gq(s, t), repeats=reps, warmup=1)  # the same changed delays, from scratch
     ok = bool(np.array_equal(new_path, gq(s, t))) and not np.isin(new_path, patch).any()
     t_goal_patch = int(rp.first_spike()[t])
     patch_off()
-    sd = measure(drop_on, repeats=reps, warmup=1, setup=drop_off)
+    tm = interleaved({"ours": drop_on, "fresh": lambda: gq(s, t)}, repeats=reps,
+                     setups={"ours": drop_off, "fresh": lambda: (drop_off(), rp.replan(drop, 1))})
+    sd, fresh_drop = tm["ours"], tm["fresh"]
     drop_off()
     drop_on()
     drop_refired = rp.last_refired
     ok &= bool(np.array_equal(rp.path(t), gq(s, t)))
-    fresh_drop = measure(lambda: gq(s, t), repeats=3, warmup=1)
     t_goal_drop = int(rp.first_spike()[t])
     drop_off()
     notes = [f"{side}x{side} cell costs, wave from the corner kept up to date (Replanner: full wave once, "

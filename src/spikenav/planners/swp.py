@@ -8,7 +8,7 @@ from ..errors import NoPathError
 from ..swp import dynamics, neurocost, readout as readouts
 from ..swp import engine as swp_engine
 from ..swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery
-from .base import PlannerError, PlanResult, make_result, register
+from .base import PlannerError, PlanResult, register
 
 
 @register("swp")
@@ -118,7 +118,7 @@ class SWPPlanner:
         nodes = self._read(first, parent, start, goal)
         # Synaptic events of the fire-once wave (swp.neurocost), from the first-spike times.
         _, events = neurocost.wavefront_counts(self.graph.edge_src, self._delays, first, goal_time)
-        return make_result(self.graph, self.costmap, nodes, "swp", spikes=spikes, steps=goal_time, first_spike=first.copy(),
+        return grid_result(self.graph, self.costmap, nodes, spikes=spikes, steps=goal_time, first_spike=first.copy(),
                            synaptic_events=events)
 
     def _plan_grid(self, start: int, goal: int) -> PlanResult:
@@ -134,12 +134,17 @@ class SWPPlanner:
 
 
 def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
-    """:func:`~spikenav.planners.base.make_result` with the path's edges found in one compiled loop."""
+    """:func:`~spikenav.planners.base.make_result` with the path's edges found in one compiled loop
+    (any graph; named for the large grid maps where the per-step Python lookups showed)."""
     from ..swp.grid_kernels import edge_ids
 
     nodes = np.asarray(nodes, np.int64)
     edges = np.empty(max(len(nodes) - 1, 0), np.int64)
     edge_ids(graph.indptr, graph.indices, nodes, edges)
+    if len(edges) and edges.min() < 0:
+        from ..graph import GraphError
+
+        raise GraphError("the path takes a step along no edge")
     rc = graph.rowcol[nodes]
     if "edge_length_m" in graph._cache or graph.latlon is not None:
         length = float(graph.edge_length_m[edges].sum())
