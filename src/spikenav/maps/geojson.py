@@ -216,7 +216,9 @@ def geojson_doc(model, layers=None) -> dict:
         doc = {**rg["collection"], "features": []}
         for k, f in enumerate(rg["nodes"]):
             f = json.loads(json.dumps(f))
-            f["geometry"]["coordinates"][:2] = [float(g.xy[k, 0]), float(g.xy[k, 1])]
+            c = f["geometry"]["coordinates"]
+            if float(c[0]) != g.xy[k, 0] or float(c[1]) != g.xy[k, 1]:  # moved: write the model's position
+                c[:2] = [float(g.xy[k, 0]), float(g.xy[k, 1])]
             doc["features"].append(f)
         single = list(chosen) == [rg["layer"]]
         unit = rg["unit_values"]
