@@ -8,6 +8,8 @@ first-spike time changes fire again (kernels in :mod:`spikenav.swp.replan_kernel
 
 Delays are per cell (the cost of entering it), as in maps imported from images; the
 :class:`~spikenav.swp.grid_engine.GridQuery` shares them, so its later waves see the change.
+Build the query for the replanner (``GridQuery.from_graph(graph, costmap.delays)``) rather
+than taking a model's cached planner's, whose delays must keep matching the model's layers.
 """
 
 from __future__ import annotations
