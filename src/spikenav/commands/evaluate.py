@@ -44,6 +44,10 @@ def register(sub) -> None:
                        description="25 random routes (start and goal >= 3 apart) planned on RUN's model and driven in its world.")
     r.add_argument("--run", required=True, help="finished training run directory")
     r.add_argument("--routes", type=int_in_range(1, MAX_ROUTES), default=25, help="number of routes (default 25)")
+    r.add_argument("--paper", action="store_true",
+                   help="the paper's Table I instead: its 25 start/goal pairs (from the authors' release, else random "
+                        "ones) and its planners (RRT*, the released A*, the SWP with the released trace-back), beside "
+                        "the published values")
     r.add_argument("--json", action="store_true", help="machine-readable output")
     r.set_defaults(func=run_routes)
 
@@ -148,6 +152,20 @@ def run_routes(args) -> int:
         raise RunError(f"{run} is not a finished training run (no model.npz/config.json)")
     if args.routes < 1:
         raise RunError("--routes must be >= 1")
+    if args.paper:
+        from ..world.aldrich_check import table1_rows
+
+        res = table1_rows(run, n_routes=args.routes)
+        if args.json:
+            print_json(res)
+        else:
+            from .summary import console
+
+            console().print(planner_table("Table I (simulation, the paper's routes and planners; paper in brackets)", res,
+                                          [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"),
+                                           ("obstacle_pct", "obstacle %"), ("slope_deg", "slope deg"),
+                                           ("timeouts", "timeouts")], {k: v["paper"] for k, v in res.items()}))
+        return 0
     config = TrainConfig(**json.loads((run / "config.json").read_text())["config"])
     model = load(run / "model.npz")
     world, _ = _start_world(config)

@@ -75,7 +75,9 @@ BENCH_BLOCKED, BENCH_RADIUS_M = 1.5, 0.75
 #: Foot traffic: people on the walkway through the most obstacle-laden waypoints.
 N_PEDESTRIANS = 2
 #: Fitting: Laplacian weight of the terrain, simulator correction rounds, resistance rounds.
-TERRAIN_SMOOTH, TERRAIN_ROUNDS, RESISTANCE_ROUNDS = 0.05, 1, 2
+TERRAIN_SMOOTH, TERRAIN_ROUNDS, RESISTANCE_ROUNDS, RESISTANCE_SMOOTH = 0.05, 1, 2, 0.05
+#: Fit the terrain to the node means of the slope layer (True) or to every edge (False).
+TERRAIN_NODE_MEANS = True
 
 
 class TwinDataError(WorldError):
@@ -216,7 +218,8 @@ def build_twin(path: Path, sha256: str = "") -> TwinSpec:
     slope_t = band_reading(target["slope"], SLOPE_BAND)
     current_t = band_reading(target["current"], CURRENT_BAND)
     noise = math.hypot(CELL_ROUGH, tilt)
-    heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, slope_t, driven, noise, reach, smooth=TERRAIN_SMOOTH)
+    heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, slope_t, driven, noise, reach, smooth=TERRAIN_SMOOTH,
+                                  dst=dst if TERRAIN_NODE_MEANS else None)
     n = g.n_nodes
     crr = np.full(n + 1, 0.1)
     crr[n] = ROOTS[0]
@@ -231,7 +234,8 @@ def build_twin(path: Path, sha256: str = "") -> TwinSpec:
         sim = _simulate(spec)["slope"]
         goal = goal + (slope_t - sim) * driven
         heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, np.maximum(goal, 1e-3), driven, noise, reach,
-                                      smooth=TERRAIN_SMOOTH, init=spec.height.heights)
+                                      smooth=TERRAIN_SMOOTH, init=spec.height.heights,
+                                      dst=dst if TERRAIN_NODE_MEANS else None)
         spec.height = F.Heightfield(frame, heights)
     # Obstacles: trees where the obstacle layer is high, benches where the blocked layer is.
     spec.trees = _place_trees(spec, node_target["obstacle"])
@@ -246,7 +250,8 @@ def build_twin(path: Path, sha256: str = "") -> TwinSpec:
     for _ in range(RESISTANCE_ROUNDS):
         sim = _simulate(spec, bare=False)
         use = driven & (sim["timeout"] < 0.5)  # a leg that times out teaches nothing but "blocked"
-        spec.cell_crr = F.fit_resistance_step(W, sim["current"], current_t, use, spec.cell_crr, gain, src, dst)
+        spec.cell_crr = F.fit_resistance_step(W, sim["current"], current_t, use, spec.cell_crr, gain, src, dst,
+                                              smooth=RESISTANCE_SMOOTH)
     sim = _simulate(spec, bare=False)
     fit.update(_fit_figures(sim, slope_t, current_t, driven))
     # The obstacle band: the fraction of ticks with an obstacle in view that reads cost 10,

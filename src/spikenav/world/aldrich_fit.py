@@ -251,7 +251,8 @@ def _laplacian_grid(ny: int, nx: int) -> sp.csr_matrix:
 
 def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndarray, xy_dst: np.ndarray,
                 target_rad: np.ndarray, use: np.ndarray, noise_rad: float, reach_m: float,
-                smooth: float = 0.05, init: np.ndarray | None = None, seed: int = 2024) -> tuple[np.ndarray, dict]:
+                smooth: float = 0.05, init: np.ndarray | None = None, seed: int = 2024,
+                dst: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
     """Node heights whose mean ``|pitch| + |roll|`` along each used leg matches ``target_rad``.
 
     Parameters
@@ -267,6 +268,9 @@ def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndar
     smooth : weight of the Laplacian term (rad per metre of curvature).
     init : optional starting heights (warm start).
     seed : seeds the smooth random starting terrain (the fit is deterministic).
+    dst : optional (E,) target node of each leg: fit the means over the used legs into each
+        node instead of each leg (what a learner that moves every delay into a waypoint by
+        the same amount can represent).
 
     Returns
     -------
@@ -285,6 +289,11 @@ def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndar
     n_h = ny * nx
     eps2 = (2.0 / math.pi) * noise_rad**2
     tgt = np.asarray(target_rad, float)[use]
+    if dst is None:
+        G = sp.identity(E, format="csr")
+    else:
+        M = in_mean_operator(np.asarray(dst), use, int(np.max(dst)) + 1)[:, np.where(use)[0]]
+        G = M[np.asarray(M.sum(1)).ravel() > 0].tocsr()
     ridge = 1e-3
 
     def model(z):
@@ -295,11 +304,11 @@ def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndar
 
     def fun(z):
         m, _, _ = model(z)
-        return np.concatenate([m - tgt, smooth * (Lap @ z), ridge * z])
+        return np.concatenate([G @ (m - tgt), smooth * (Lap @ z), ridge * z])
 
     def jac(z):
         _, dp, dq = model(z)
-        J = avg @ (sp.diags(dp) @ P + sp.diags(dq) @ R)
+        J = G @ (avg @ (sp.diags(dp) @ P + sp.diags(dq) @ R))
         return sp.vstack([J, smooth * Lap, ridge * sp.identity(n_h)]).tocsr()
 
     if init is None:
