@@ -119,7 +119,8 @@ def test_twin_same_seed_same_run(tmp_path):
 
     _network()
     for k in range(2):
-        train(tmp_path / f"r{k}", TrainConfig(world="aldrich", trials=4, seed=5, calibration_drives=4))
+        train(tmp_path / f"r{k}", TrainConfig(world="aldrich", trials=4, seed=5, calibration_drives=4,
+                                              world_overrides={"truth_repeats": 1}))
     assert (tmp_path / "r0" / "model.npz").read_bytes() == (tmp_path / "r1" / "model.npz").read_bytes()
 
 
