@@ -211,3 +211,14 @@ def test_fast_path_refuses_what_the_general_path_refuses():
     with pytest.raises(QueryError):
         m.plan(s, s)
     same_result(m.plan(np.int64(s), np.int64(g)), m.plan(m.graph.cell(s), m.graph.cell(g)))
+
+
+def test_pairwise_sum_is_numpys_sum_to_the_last_bit():
+    # The fast path's costs and lengths must equal make_result's np.sum (and the viewer's) exactly,
+    # also past numpy's 128-value blocks, where it splits the range in halves.
+    from spikenav.swp.fastplan import pairwise_sum
+
+    rng = np.random.default_rng(7)
+    for n in [*range(0, 300), 1000, 4097, 50_001]:
+        a = rng.uniform(0.0, 10.0, n)
+        assert pairwise_sum(a, 0, n) == a.sum(), n

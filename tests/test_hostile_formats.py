@@ -3,7 +3,7 @@
 Model files (zip members, .npy headers, meta.json, array consistency), run folders
 (config.json, truth.npz, checkpoints, trials.sqlite), sweep SPECs and sweep stores. Each case
 runs the real CLI in a child process under ``RLIMIT_AS`` and reads its peak RSS from
-``os.wait4``: a small file may not cost gigabytes.
+the child itself (``VmHWM``, see limited_run.py): a small file may not cost gigabytes.
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from limited_run import run_limited as _run_limited
 
 from spikenav import Model
 from spikenav.io.modelfile import dumps
@@ -34,18 +35,9 @@ CHILD_AS = 3 << 30
 RSS_LIMIT = 400 * MB
 
 
-def run_limited(argv, cwd, timeout=180):
-    def limit():
-        resource.setrlimit(resource.RLIMIT_AS, (CHILD_AS, CHILD_AS))
-
-    proc = subprocess.Popen([sys.executable, "-m", "spikenav.cli", *map(str, argv)], cwd=cwd,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, preexec_fn=limit)
-    try:
-        err = proc.stderr.read().decode(errors="replace")
-        _, status, usage = os.wait4(proc.pid, 0)
-    finally:
-        proc.stderr.close()
-    return os.waitstatus_to_exitcode(status), err, usage.ru_maxrss * 1024
+def run_limited(argv, cwd, as_bytes=CHILD_AS, timeout=180):
+    """``spikenav ARGV`` in a limited child: (exit code, stderr, its own peak RSS); see limited_run."""
+    return _run_limited(argv, cwd, as_bytes=as_bytes, timeout=timeout)
 
 
 def snapshot(root: Path) -> dict:

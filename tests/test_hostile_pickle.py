@@ -6,7 +6,7 @@ cases throw at it what a hostile file could: numpy dtypes with a forged ``__sets
 object-building opcodes, allocation amplifiers, and schema violations. Each runs the real
 ``spikenav import-legacy`` in a child process, so a segfault is a failed assertion (exit -11),
 not a dead pytest; the child's address space is capped with ``RLIMIT_AS`` and its peak RSS
-read from ``os.wait4``.
+read from the child itself (``VmHWM``, see limited_run.py).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from limited_run import run_limited as _run_limited
 
 from spikenav.errors import LegacyFormatError
 from spikenav.io.legacy import safe_load_pickle
@@ -31,21 +32,9 @@ MB = 1 << 20
 CHILD_AS = 3 << 30
 
 
-def run_limited(argv, cwd, as_bytes=CHILD_AS, timeout=120):
-    """Run ``spikenav ARGV`` in a child under RLIMIT_AS; returns (exit code, stderr, peak RSS in bytes)."""
-
-    def limit():
-        resource.setrlimit(resource.RLIMIT_AS, (as_bytes, as_bytes))
-
-    proc = subprocess.Popen([sys.executable, "-m", "spikenav.cli", *map(str, argv)], cwd=cwd,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, preexec_fn=limit)
-    try:
-        err = proc.stderr.read().decode(errors="replace")
-        _, status, usage = os.wait4(proc.pid, 0)
-    finally:
-        proc.stderr.close()
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    return proc.returncode, err, usage.ru_maxrss * 1024
+def run_limited(argv, cwd, as_bytes=CHILD_AS, timeout=180):
+    """``spikenav ARGV`` in a limited child: (exit code, stderr, its own peak RSS); see limited_run."""
+    return _run_limited(argv, cwd, as_bytes=as_bytes, timeout=timeout)
 
 
 class Reduce:

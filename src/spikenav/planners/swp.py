@@ -152,6 +152,10 @@ def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
         length = float(graph.edge_length_m[edges].sum())
     else:  # the same per-edge lengths as graph.edge_length_m (planar), without computing them for every edge
         length = float(np.linalg.norm(graph.xy[nodes[1:]] - graph.xy[nodes[:-1]], axis=1).sum())
+    if len(nodes) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
+        # as make_result: the wave's re-fires (paper's beta) are counted from the same delays on first read
+        extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, int(nodes[0]),
+                                          int(extra.get("steps", 0)), dynamics.DEFAULT_BETA))
     return PlanResult(nodes=nodes.tolist(), path=[(int(r), int(c)) for r, c in rc],
                       delay_cost=int(costmap.delays[edges].sum()), normalized_cost=float(costmap.values[edges].sum()),
                       length_m=length, planner="swp", **extra)

@@ -36,36 +36,76 @@ FAST_PLAN_MAX_NODES = 4096
 
 
 @njit(cache=True, nogil=True)
-def pairwise_sum(a, lo, n):
-    """numpy's pairwise summation of ``a[lo:lo + n]`` (as ``np.sum`` does it), so that the fast
-    path's sums equal :func:`spikenav.planners.base.make_result`'s to the last bit."""
+def _pairwise_block(a, lo, n):
+    """numpy's pairwise summation of a block of ``n <= 128`` values (eight accumulators)."""
     if n < 8:
         res = 0.0
         for i in range(n):
             res += a[lo + i]
         return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@njit(cache=True, nogil=True)
+def pairwise_sum(a, lo, n):
+    """numpy's pairwise summation of ``a[lo:lo + n]`` (as ``np.sum`` does it), so that the fast
+    path's sums equal :func:`spikenav.planners.base.make_result`'s to the last bit.
+
+    numpy splits a range of over 128 values in two halves (the first a multiple of 8) and adds
+    the halves' sums; this walks the same tree with an explicit stack (numba's cache and
+    recursive functions do not mix).
+    """
     if n <= 128:
-        r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
-        r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
-        i = 8
-        while i < n - (n % 8):
-            r0 += a[lo + i]
-            r1 += a[lo + i + 1]
-            r2 += a[lo + i + 2]
-            r3 += a[lo + i + 3]
-            r4 += a[lo + i + 4]
-            r5 += a[lo + i + 5]
-            r6 += a[lo + i + 6]
-            r7 += a[lo + i + 7]
-            i += 8
-        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-        while i < n:
-            res += a[lo + i]
-            i += 1
-        return res
-    n2 = n // 2
-    n2 -= n2 % 8
-    return pairwise_sum(a, lo, n2) + pairwise_sum(a, lo + n2, n - n2)
+        return _pairwise_block(a, lo, n)
+    los = np.empty(64, np.int64)
+    ns = np.empty(64, np.int64)
+    state = np.zeros(64, np.int64)  # 0: not split yet, 1: left half pending, 2: right half pending
+    left = np.empty(64, np.float64)
+    top = 0
+    los[0] = lo
+    ns[0] = n
+    while True:
+        if ns[top] > 128:
+            state[top] = 1
+            n2 = ns[top] // 2
+            n2 -= n2 % 8
+            los[top + 1] = los[top]
+            ns[top + 1] = n2
+            state[top + 1] = 0
+            top += 1
+            continue
+        v = _pairwise_block(a, los[top], ns[top])
+        top -= 1
+        while top >= 0 and state[top] == 2:  # a right half is done: add it to its left half
+            v = left[top] + v
+            top -= 1
+        if top < 0:
+            return v
+        left[top] = v  # a left half is done: now the right half
+        state[top] = 2
+        n2 = ns[top] // 2
+        n2 -= n2 % 8
+        los[top + 1] = los[top] + n2
+        ns[top + 1] = ns[top] - n2
+        state[top + 1] = 0
+        top += 1
 
 
 @njit(cache=True, nogil=True)
