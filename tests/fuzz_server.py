@@ -84,5 +84,34 @@ def main() -> None:
                           "wall": wall, "stderr": err[-4000:]}), flush=True)
 
 
+class ForkServer:
+    """Client side: start the server, run command lines, read back measured results.
+
+    ``run(argv, cwd)`` returns ``{"code", "rss", "wall", "stderr"}`` with ``rss`` the child's
+    peak RSS *over the server's own* (the pages a fork starts with).
+    """
+
+    def __init__(self, as_bytes: int = 3 << 30, timeout: float = 60.0):
+        import subprocess
+
+        self.as_bytes, self.timeout = as_bytes, timeout
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+        self.proc = subprocess.Popen([sys.executable, os.path.abspath(__file__)], env=env, stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+        self.base = json.loads(self.proc.stdout.readline())["parent_rss"]
+
+    def run(self, argv, cwd) -> dict:
+        self.proc.stdin.write(json.dumps({"argv": [str(a) for a in argv], "cwd": str(cwd), "as_bytes": self.as_bytes,
+                                          "timeout": self.timeout}) + "\n")
+        self.proc.stdin.flush()
+        result = json.loads(self.proc.stdout.readline())
+        result["rss"] = max(0, result["rss"] - self.base)
+        return result
+
+    def close(self) -> None:
+        self.proc.stdin.close()
+        self.proc.wait(timeout=30)
+
+
 if __name__ == "__main__":
     main()

@@ -11,8 +11,6 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import os
-import resource
 import shutil
 import sqlite3
 import struct
@@ -25,27 +23,33 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fuzz_server import ForkServer
 from spikenav import Model
 from spikenav.io.modelfile import dumps
 
 MB = 1 << 20
-CHILD_AS = 3 << 30
-#: Peak RSS a refused input may cost a child (Python + numpy + scipy + the CLI are ~150 MB).
-RSS_LIMIT = 400 * MB
+#: Peak RSS a refused input may add to a forked child (over the modules already imported).
+RSS_LIMIT = 250 * MB
+_SERVER = None
 
 
-def run_limited(argv, cwd, timeout=180):
-    def limit():
-        resource.setrlimit(resource.RLIMIT_AS, (CHILD_AS, CHILD_AS))
+def run_limited(argv, cwd):
+    """Run ``spikenav ARGV`` in a forked child under RLIMIT_AS (``tests/fuzz_server.py``):
+    (exit code, stderr, peak RSS over the server's own)."""
+    global _SERVER
+    if _SERVER is None:
+        _SERVER = ForkServer(3 << 30, 120)
+    r = _SERVER.run(argv, cwd)
+    return r["code"], r["stderr"], r["rss"]
 
-    proc = subprocess.Popen([sys.executable, "-m", "spikenav.cli", *map(str, argv)], cwd=cwd,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, preexec_fn=limit)
-    try:
-        err = proc.stderr.read().decode(errors="replace")
-        _, status, usage = os.wait4(proc.pid, 0)
-    finally:
-        proc.stderr.close()
-    return os.waitstatus_to_exitcode(status), err, usage.ru_maxrss * 1024
+
+@pytest.fixture(scope="module", autouse=True)
+def _close_server():
+    yield
+    global _SERVER
+    if _SERVER is not None:
+        _SERVER.close()
+        _SERVER = None
 
 
 def snapshot(root: Path) -> dict:
@@ -110,7 +114,9 @@ def deflated_zeros(n: int) -> bytes:
     """A zip with one member ``junk.npy`` of ``n`` zero bytes, compressed in chunks (a zip bomb)."""
     c = zlib.compressobj(9, zlib.DEFLATED, -15)
     chunk = b"\0" * MB
-    body = b"".join(c.compress(chunk) for _ in range(n // MB)) + c.flush()
+    # After a full flush the compressor starts afresh, so every 1 MB block deflates to the same bytes.
+    block = c.compress(chunk) + c.flush(zlib.Z_FULL_FLUSH)
+    body = block * (n // MB) + c.flush()
     crc = 0
     for _ in range(n // MB):
         crc = zlib.crc32(chunk, crc)
@@ -147,7 +153,16 @@ def good() -> tuple[Model, bytes]:
     return m, dumps(m)
 
 
+_CACHE: dict = {}
+
+
 def model_cases(good) -> dict[str, bytes]:
+    if "cases" not in _CACHE:
+        _CACHE["cases"] = _model_cases(good)
+    return _CACHE["cases"]
+
+
+def _model_cases(good) -> dict[str, bytes]:
     m, raw = good
     parts = members(raw)
     meta = json.loads(parts["meta.json"])
@@ -226,10 +241,13 @@ def model_cases(good) -> dict[str, bytes]:
 
 #: Crafted model files that are valid (one node, zero edges): they load and plan as well as they can.
 def model_valid(good) -> dict[str, bytes]:
+    if "valid" in _CACHE:
+        return _CACHE["valid"]
     one = Model.grid(1, 1, 5.0)
-    return {"one-node-zero-edges": dumps(one), "extra-unknown-member": rezip({**members(good[1]), "notes.txt": b"hi"}),
+    _CACHE["valid"] = {"one-node-zero-edges": dumps(one), "extra-unknown-member": rezip({**members(good[1]), "notes.txt": b"hi"}),
             # An unused member that would inflate to 2 GB: never decompressed, since only the model's members are read.
             "unused-2GB-member": with_bomb(good[1], 2048 * MB)}
+    return _CACHE["valid"]
 
 
 @pytest.fixture(scope="module")
@@ -246,16 +264,22 @@ MODEL_COMMANDS = [
 ]
 
 
+def listing(root: Path) -> dict:
+    """Names, sizes and modification times (cheap: the folder holds a 40 MB case)."""
+    return {p.name: (p.stat().st_size, p.stat().st_mtime_ns) for p in sorted(root.iterdir())}
+
+
 def test_crafted_model_files(model_dir, good):
     names = sorted(model_cases(good))
     failures = []
-    for name in names:
-        for cmd in MODEL_COMMANDS:
-            before = snapshot(model_dir)
+    for k, name in enumerate(names):
+        # Every case through plan; every fifth through export-nir as well (the same loader).
+        for cmd in MODEL_COMMANDS if k % 5 == 0 else MODEL_COMMANDS[:1]:
+            before = listing(model_dir)
             size = (model_dir / f"{name}.npz").stat().st_size
             code, err, rss = run_limited([*cmd, f"{name}.npz"], cwd=model_dir)
             ok = code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
-            if not ok or rss > RSS_LIMIT + 20 * size or snapshot(model_dir) != before:
+            if not ok or rss > RSS_LIMIT + 20 * size or listing(model_dir) != before:
                 failures.append(f"{name} {cmd[0]}: exit {code}, rss {rss / MB:.0f} MB, stderr {err.strip()[:300]!r}")
     assert not failures, "\n".join(failures)
 

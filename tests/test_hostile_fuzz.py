@@ -31,6 +31,7 @@ import pytest
 from hypothesis import HealthCheck, given, seed, settings
 from hypothesis import strategies as st
 
+from fuzz_server import ForkServer
 from spikenav import Model
 from spikenav.io.modelfile import dumps
 
@@ -53,30 +54,9 @@ def _settings(kind: str):
     return (lambda f: seed(int(fuzz_seed))(s(f))) if fuzz_seed is not None else s
 
 
-class Server:
-    def __init__(self):
-        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-        self.proc = subprocess.Popen([sys.executable, str(Path(__file__).with_name("fuzz_server.py"))], env=env,
-                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-        hello = json.loads(self.proc.stdout.readline())
-        self.base = hello["parent_rss"]
-
-    def run(self, argv, cwd) -> dict:
-        self.proc.stdin.write(json.dumps({"argv": [str(a) for a in argv], "cwd": str(cwd), "as_bytes": AS_LIMIT,
-                                          "timeout": WALL_BOUND}) + "\n")
-        self.proc.stdin.flush()
-        result = json.loads(self.proc.stdout.readline())
-        result["rss"] = max(0, result["rss"] - self.base)  # growth over the forked server's own pages
-        return result
-
-    def close(self):
-        self.proc.stdin.close()
-        self.proc.wait(timeout=30)
-
-
 @pytest.fixture(scope="module")
 def server():
-    s = Server()
+    s = ForkServer(AS_LIMIT, WALL_BOUND)
     yield s
     s.close()
     print(f"\nfuzz: {sum(STATS.values())} examples, exit codes {dict(STATS)}, worst peak RSS "

@@ -13,39 +13,38 @@ from __future__ import annotations
 
 import os
 import pickle
-import resource
 import struct
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fuzz_server import ForkServer
 from spikenav.errors import LegacyFormatError
 from spikenav.io.legacy import safe_load_pickle
 
 ALDRICH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "aldrich"
 MB = 1 << 20
-#: Address space a child may map: Python + numpy + scipy need ~1 GB of (mostly unused) mappings.
-CHILD_AS = 3 << 30
+_SERVER = None
 
 
-def run_limited(argv, cwd, as_bytes=CHILD_AS, timeout=120):
-    """Run ``spikenav ARGV`` in a child under RLIMIT_AS; returns (exit code, stderr, peak RSS in bytes)."""
+def run_limited(argv, cwd):
+    """Run ``spikenav ARGV`` in a forked child under RLIMIT_AS (``tests/fuzz_server.py``):
+    (exit code, stderr, peak RSS over the server's own)."""
+    global _SERVER
+    if _SERVER is None:
+        _SERVER = ForkServer(3 << 30, 120)
+    r = _SERVER.run(argv, cwd)
+    return r["code"], r["stderr"], r["rss"]
 
-    def limit():
-        resource.setrlimit(resource.RLIMIT_AS, (as_bytes, as_bytes))
 
-    proc = subprocess.Popen([sys.executable, "-m", "spikenav.cli", *map(str, argv)], cwd=cwd,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, preexec_fn=limit)
-    try:
-        err = proc.stderr.read().decode(errors="replace")
-        _, status, usage = os.wait4(proc.pid, 0)
-    finally:
-        proc.stderr.close()
-    proc.returncode = os.waitstatus_to_exitcode(status)
-    return proc.returncode, err, usage.ru_maxrss * 1024
+@pytest.fixture(scope="module", autouse=True)
+def _close_server():
+    yield
+    global _SERVER
+    if _SERVER is not None:
+        _SERVER.close()
+        _SERVER = None
 
 
 class Reduce:
@@ -193,7 +192,7 @@ def test_crafted_pickle_refused_in_a_child(crafted, name):
     assert code == 2, f"exit {code} (a negative code is a signal: -11 is the segfault); stderr {err!r}"
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
     assert not (crafted / f"{name}.npz").exists()
-    assert rss < 400 * MB + 40 * size, f"peak RSS {rss / MB:.0f} MB for a {size}-byte pickle"
+    assert rss < 100 * MB + 40 * size, f"peak RSS {rss / MB:.0f} MB over the parent's for a {size}-byte pickle"
 
 
 @pytest.mark.parametrize("name", sorted(VALID))
@@ -237,11 +236,10 @@ def test_allocation_is_bounded_by_file_size(tmp_path, name):
     f.write_bytes(AMPLIFIERS[name])
     size = f.stat().st_size
     code, err, rss = run_limited(["import-legacy", f, "-o", tmp_path / "out.npz"], cwd=tmp_path)
-    base_code, _, base = run_limited(["import-legacy", tmp_path / "missing.pkl", "-o", tmp_path / "out.npz"], cwd=tmp_path)
-    assert code == 2 and base_code == 2, err
+    assert code == 2, err
     assert "Traceback" not in err
-    # Measured, not assumed: the child's peak RSS over a child that reads nothing.
-    assert rss - base < 40 * size + 24 * MB, f"{name}: {(rss - base) / MB:.0f} MB over baseline for {size / MB:.1f} MB"
+    # Measured, not assumed: the forked child's peak RSS over its parent's (modules imported).
+    assert rss < 40 * size + 24 * MB, f"{name}: {rss / MB:.0f} MB for {size / MB:.1f} MB"
 
 
 def test_real_networks_fit_the_allocation_budget():
