@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import os
 import shutil
 import sqlite3
 import struct
@@ -365,6 +366,11 @@ RUN_CASES = {
     "store-newer-version": lambda r: _sql(r / "trials.sqlite", "UPDATE meta SET value = '99' WHERE key = 'version'"),
     "store-bad-meta-json": lambda r: _sql(r / "trials.sqlite", "UPDATE meta SET value = '{' WHERE key = 'config'"),
     "store-no-trials-table": lambda r: _sql(r / "trials.sqlite", "DROP TABLE trials"),
+    "store-a-fifo": lambda r: ((r / "trials.sqlite").unlink(), os.mkfifo(r / "trials.sqlite")),
+    "lock-a-fifo": lambda r: ((r / ".lock").unlink(), os.mkfifo(r / ".lock")),
+    "lock-a-directory": lambda r: ((r / ".lock").unlink(), (r / ".lock").mkdir()),
+    "config-a-fifo": lambda r: ((r / "config.json").unlink(), os.mkfifo(r / "config.json")),
+    "truth-a-fifo": lambda r: ((r / "truth.npz").unlink(), os.mkfifo(r / "truth.npz")),
     "store-garbage": lambda r: (r / "trials.sqlite").write_bytes(b"SQLite format 3\x00" + b"\x01" * 3000),
 }
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import stat
 import zipfile
 from contextlib import contextmanager
 from dataclasses import fields
@@ -105,10 +106,13 @@ def run_lock(run: Path, created: list[Path] | None = None):
         if created is not None:
             created.append(lock)
     except FileExistsError:
-        try:
-            fd = os.open(lock, os.O_RDWR | os.O_NOFOLLOW)
+        try:  # O_NONBLOCK: a FIFO planted as .lock must not hang the open
+            fd = os.open(lock, os.O_RDWR | os.O_NOFOLLOW | os.O_NONBLOCK)
         except OSError as exc:
             raise RunError(f"cannot open the run lock {lock}: {exc.strerror or exc}") from None
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise RunError(f"the run lock {lock} is not a regular file")
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)

@@ -151,6 +151,8 @@ class TrialStore:
     def __init__(self, path: str | Path):
         self.path = Path(path)
         self._decode = _Decoder(self.path)
+        if self.path.exists() and not self.path.is_file():  # a FIFO would hang SQLite's first read
+            raise TrialStoreError(f"{self.path} is not a regular file")
         new = not self.path.exists() or self.path.stat().st_size == 0
         if new:
             self.path.parent.mkdir(parents=True, exist_ok=True)

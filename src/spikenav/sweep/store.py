@@ -64,6 +64,8 @@ class SweepStore:
 
     def __init__(self, path: str | Path, readonly: bool = False):
         self.path = Path(path)
+        if self.path.exists() and not self.path.is_file():  # a FIFO would hang SQLite's first read
+            raise SweepStoreError(f"{self.path} is not a regular file")
         try:
             if readonly:  # a reader (report) never writes into the file, nor creates it
                 self.db = sqlite3.connect(f"file:{self.path.resolve()}?mode=ro", uri=True)
