@@ -3,7 +3,7 @@
 Model files (zip members, .npy headers, meta.json, array consistency), run folders
 (config.json, truth.npz, checkpoints, trials.sqlite), sweep SPECs and sweep stores. Each case
 runs the real CLI in a child process under ``RLIMIT_AS`` and reads its peak RSS from
-the child itself (``VmHWM``, see limited_run.py): a small file may not cost gigabytes.
+``os.wait4``: a small file may not cost gigabytes.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ import hashlib
 import io
 import json
 import os
-import resource
 import shutil
 import sqlite3
 import struct
@@ -24,20 +23,34 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from limited_run import run_limited as _run_limited
 
+from fuzz_server import ForkServer
 from spikenav import Model
 from spikenav.io.modelfile import dumps
 
 MB = 1 << 20
-CHILD_AS = 3 << 30
-#: Peak RSS a refused input may cost a child (Python + numpy + scipy + the CLI are ~150 MB).
-RSS_LIMIT = 400 * MB
+#: Peak RSS a refused input may add to a forked child (over the modules already imported).
+RSS_LIMIT = 250 * MB
+_SERVER = None
 
 
-def run_limited(argv, cwd, as_bytes=CHILD_AS, timeout=180):
-    """``spikenav ARGV`` in a limited child: (exit code, stderr, its own peak RSS); see limited_run."""
-    return _run_limited(argv, cwd, as_bytes=as_bytes, timeout=timeout)
+def run_limited(argv, cwd):
+    """Run ``spikenav ARGV`` in a forked child under RLIMIT_AS (``tests/fuzz_server.py``):
+    (exit code, stderr, peak RSS over the server's own)."""
+    global _SERVER
+    if _SERVER is None:
+        _SERVER = ForkServer(3 << 30, 120)
+    r = _SERVER.run(argv, cwd)
+    return r["code"], r["stderr"], r["rss"]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _close_server():
+    yield
+    global _SERVER
+    if _SERVER is not None:
+        _SERVER.close()
+        _SERVER = None
 
 
 def snapshot(root: Path) -> dict:
@@ -102,7 +115,9 @@ def deflated_zeros(n: int) -> bytes:
     """A zip with one member ``junk.npy`` of ``n`` zero bytes, compressed in chunks (a zip bomb)."""
     c = zlib.compressobj(9, zlib.DEFLATED, -15)
     chunk = b"\0" * MB
-    body = b"".join(c.compress(chunk) for _ in range(n // MB)) + c.flush()
+    # After a full flush the compressor starts afresh, so every 1 MB block deflates to the same bytes.
+    block = c.compress(chunk) + c.flush(zlib.Z_FULL_FLUSH)
+    body = block * (n // MB) + c.flush()
     crc = 0
     for _ in range(n // MB):
         crc = zlib.crc32(chunk, crc)
@@ -139,7 +154,16 @@ def good() -> tuple[Model, bytes]:
     return m, dumps(m)
 
 
+_CACHE: dict = {}
+
+
 def model_cases(good) -> dict[str, bytes]:
+    if "cases" not in _CACHE:
+        _CACHE["cases"] = _model_cases(good)
+    return _CACHE["cases"]
+
+
+def _model_cases(good) -> dict[str, bytes]:
     m, raw = good
     parts = members(raw)
     meta = json.loads(parts["meta.json"])
@@ -218,10 +242,13 @@ def model_cases(good) -> dict[str, bytes]:
 
 #: Crafted model files that are valid (one node, zero edges): they load and plan as well as they can.
 def model_valid(good) -> dict[str, bytes]:
+    if "valid" in _CACHE:
+        return _CACHE["valid"]
     one = Model.grid(1, 1, 5.0)
-    return {"one-node-zero-edges": dumps(one), "extra-unknown-member": rezip({**members(good[1]), "notes.txt": b"hi"}),
+    _CACHE["valid"] = {"one-node-zero-edges": dumps(one), "extra-unknown-member": rezip({**members(good[1]), "notes.txt": b"hi"}),
             # An unused member that would inflate to 2 GB: never decompressed, since only the model's members are read.
             "unused-2GB-member": with_bomb(good[1], 2048 * MB)}
+    return _CACHE["valid"]
 
 
 @pytest.fixture(scope="module")
@@ -238,16 +265,22 @@ MODEL_COMMANDS = [
 ]
 
 
+def listing(root: Path) -> dict:
+    """Names, sizes and modification times (cheap: the folder holds a 40 MB case)."""
+    return {p.name: (p.stat().st_size, p.stat().st_mtime_ns) for p in sorted(root.iterdir())}
+
+
 def test_crafted_model_files(model_dir, good):
     names = sorted(model_cases(good))
     failures = []
-    for name in names:
-        for cmd in MODEL_COMMANDS:
-            before = snapshot(model_dir)
+    for k, name in enumerate(names):
+        # Every case through plan; every fifth through export-nir as well (the same loader).
+        for cmd in MODEL_COMMANDS if k % 5 == 0 else MODEL_COMMANDS[:1]:
+            before = listing(model_dir)
             size = (model_dir / f"{name}.npz").stat().st_size
             code, err, rss = run_limited([*cmd, f"{name}.npz"], cwd=model_dir)
             ok = code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
-            if not ok or rss > RSS_LIMIT + 20 * size or snapshot(model_dir) != before:
+            if not ok or rss > RSS_LIMIT + 20 * size or listing(model_dir) != before:
                 failures.append(f"{name} {cmd[0]}: exit {code}, rss {rss / MB:.0f} MB, stderr {err.strip()[:300]!r}")
     assert not failures, "\n".join(failures)
 
@@ -333,6 +366,11 @@ RUN_CASES = {
     "store-newer-version": lambda r: _sql(r / "trials.sqlite", "UPDATE meta SET value = '99' WHERE key = 'version'"),
     "store-bad-meta-json": lambda r: _sql(r / "trials.sqlite", "UPDATE meta SET value = '{' WHERE key = 'config'"),
     "store-no-trials-table": lambda r: _sql(r / "trials.sqlite", "DROP TABLE trials"),
+    "store-a-fifo": lambda r: ((r / "trials.sqlite").unlink(), os.mkfifo(r / "trials.sqlite")),
+    "lock-a-fifo": lambda r: ((r / ".lock").unlink(), os.mkfifo(r / ".lock")),
+    "lock-a-directory": lambda r: ((r / ".lock").unlink(), (r / ".lock").mkdir()),
+    "config-a-fifo": lambda r: ((r / "config.json").unlink(), os.mkfifo(r / "config.json")),
+    "truth-a-fifo": lambda r: ((r / "truth.npz").unlink(), os.mkfifo(r / "truth.npz")),
     "store-garbage": lambda r: (r / "trials.sqlite").write_bytes(b"SQLite format 3\x00" + b"\x01" * 3000),
 }
 

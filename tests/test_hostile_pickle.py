@@ -6,35 +6,45 @@ cases throw at it what a hostile file could: numpy dtypes with a forged ``__sets
 object-building opcodes, allocation amplifiers, and schema violations. Each runs the real
 ``spikenav import-legacy`` in a child process, so a segfault is a failed assertion (exit -11),
 not a dead pytest; the child's address space is capped with ``RLIMIT_AS`` and its peak RSS
-read from the child itself (``VmHWM``, see limited_run.py).
+read from ``os.wait4``.
 """
 
 from __future__ import annotations
 
 import os
 import pickle
-import resource
 import struct
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
-from limited_run import run_limited as _run_limited
 
+from fuzz_server import ForkServer
 from spikenav.errors import LegacyFormatError
 from spikenav.io.legacy import safe_load_pickle
 
 ALDRICH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "aldrich"
 MB = 1 << 20
-#: Address space a child may map: Python + numpy + scipy need ~1 GB of (mostly unused) mappings.
-CHILD_AS = 3 << 30
+_SERVER = None
 
 
-def run_limited(argv, cwd, as_bytes=CHILD_AS, timeout=180):
-    """``spikenav ARGV`` in a limited child: (exit code, stderr, its own peak RSS); see limited_run."""
-    return _run_limited(argv, cwd, as_bytes=as_bytes, timeout=timeout)
+def run_limited(argv, cwd):
+    """Run ``spikenav ARGV`` in a forked child under RLIMIT_AS (``tests/fuzz_server.py``):
+    (exit code, stderr, peak RSS over the server's own)."""
+    global _SERVER
+    if _SERVER is None:
+        _SERVER = ForkServer(3 << 30, 120)
+    r = _SERVER.run(argv, cwd)
+    return r["code"], r["stderr"], r["rss"]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _close_server():
+    yield
+    global _SERVER
+    if _SERVER is not None:
+        _SERVER.close()
+        _SERVER = None
 
 
 class Reduce:
@@ -182,7 +192,7 @@ def test_crafted_pickle_refused_in_a_child(crafted, name):
     assert code == 2, f"exit {code} (a negative code is a signal: -11 is the segfault); stderr {err!r}"
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
     assert not (crafted / f"{name}.npz").exists()
-    assert rss < 400 * MB + 40 * size, f"peak RSS {rss / MB:.0f} MB for a {size}-byte pickle"
+    assert rss < 100 * MB + 40 * size, f"peak RSS {rss / MB:.0f} MB over the parent's for a {size}-byte pickle"
 
 
 @pytest.mark.parametrize("name", sorted(VALID))
@@ -226,11 +236,10 @@ def test_allocation_is_bounded_by_file_size(tmp_path, name):
     f.write_bytes(AMPLIFIERS[name])
     size = f.stat().st_size
     code, err, rss = run_limited(["import-legacy", f, "-o", tmp_path / "out.npz"], cwd=tmp_path)
-    base_code, _, base = run_limited(["import-legacy", tmp_path / "missing.pkl", "-o", tmp_path / "out.npz"], cwd=tmp_path)
-    assert code == 2 and base_code == 2, err
+    assert code == 2, err
     assert "Traceback" not in err
-    # Measured, not assumed: the child's peak RSS over a child that reads nothing.
-    assert rss - base < 40 * size + 24 * MB, f"{name}: {(rss - base) / MB:.0f} MB over baseline for {size / MB:.1f} MB"
+    # Measured, not assumed: the forked child's peak RSS over its parent's (modules imported).
+    assert rss < 40 * size + 24 * MB, f"{name}: {rss / MB:.0f} MB for {size / MB:.1f} MB"
 
 
 def test_real_networks_fit_the_allocation_budget():
