@@ -193,6 +193,8 @@ def build_twin(path: Path, sha256: str = "") -> TwinSpec:
     missing = [name for name in TWIN_LAYERS if name not in model.layers]
     if missing:
         raise TwinDataError(f"{Path(path).name} has no {missing[0]!r} layer; the twin needs {', '.join(TWIN_LAYERS)}")
+    if g.n_nodes > 254:  # one surface id per waypoint cell plus the roots, in the simulator's uint8 map
+        raise TwinDataError(f"{Path(path).name} has {g.n_nodes} waypoints; the twin supports at most 254")
     real = {name: np.asarray(model.layers[name], float).copy() for name in TWIN_LAYERS}
     rows, cols = g.shape if g.shape is not None else (int(g.rowcol[:, 0].max()) + 1, int(g.rowcol[:, 1].max()) + 1)
     node_at = np.full((rows, cols), -1, np.int64)
