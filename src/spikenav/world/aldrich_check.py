@@ -5,8 +5,8 @@
 * :func:`table2_rows` - Table II on a learned map with the paper's settings (the SWP with the
   released trace-back, the released A*, the paper's Naive) beside the published rows;
 * :func:`table1_rows` - Table I in simulation (routes driven in the twin) beside the paper's;
-* :func:`twin_tables` - both, as rows ``{planner, metric, twin, paper, source}`` that the
-  report can put side by side on the same scale.
+* :func:`compare_run` / :func:`twin_tables` - all of it for a run, as rows ``{table, planner,
+  metric, twin, paper, diff_pct, source}`` that the report can put side by side on one scale.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import paper
+from ..errors import SpikenavError
 from .aldrich_fit import driven_edges
 
 #: Layers compared with the authors' map (blocked is set by timeouts, not by a reading).
@@ -78,12 +79,16 @@ def paper_routes(model) -> list | None:
     from ..data import aldrich_dir
 
     d = aldrich_dir()
-    man = None if d is None else Path(d) / "MANIFEST.tsv"
-    if man is None or not man.is_file():
+    if d is None:
         return None
+    names = []
+    man = Path(d) / "MANIFEST.tsv"
+    if man.is_file():  # the shared copy: the release's file list
+        names = [ln.split("\t")[0] for ln in man.read_text().splitlines()]
+    elif (Path(d) / "pathanalysis" / "paths").is_dir():  # a fetched release
+        names = [f"pathanalysis/paths/{p.name}" for p in sorted((Path(d) / "pathanalysis" / "paths").glob("*.txt"))]
     pairs = []
-    for line in man.read_text().splitlines():
-        path = line.split("\t")[0]
+    for path in names:
         parts = path.split("/")
         if len(parts) != 3 or parts[:2] != ["pathanalysis", "paths"] or not parts[2].startswith("spike_"):
             continue
@@ -92,7 +97,7 @@ def paper_routes(model) -> list | None:
             s = tuple(int(v) for v in a.split("-"))
             g = tuple(int(v) for v in b.split("-"))
             pairs.append((model.graph.node(s), model.graph.node(g)))
-        except (ValueError, KeyError, Exception):  # noqa: BLE001 - a name we cannot read is skipped
+        except (ValueError, SpikenavError):  # a name we cannot read, or a removed cell: skipped
             continue
     return sorted(set(pairs)) or None
 
@@ -105,7 +110,7 @@ def table1_rows(run: str | Path, n_routes: int = 25, routes: str = "paper") -> d
     the run's seed, as ``spikenav routes`` does.
     """
     from ..agent import TrainConfig, _start_world
-    from ..experiments.simroutes import RouteSpec, drive_routes, random_routes
+    from ..experiments.simroutes import RouteSpec, random_routes
     from ..model import load
 
     run = Path(run)
@@ -138,25 +143,58 @@ def _drive(world, model, specs, planners, opts):
     return out
 
 
-def twin_tables(run: str | Path) -> list[dict]:
-    """Twin and paper side by side: ``{table, planner, metric, twin, paper, source}`` rows.
+def _pct(a, b):
+    return None if a is None or b in (None, 0) else 100.0 * (a - b) / b
 
-    ``source`` says where each twin number comes from (the run, the settings); the paper's
-    numbers come from :mod:`spikenav.paper`.
+
+def compare_run(run: str | Path, table1: bool = True) -> dict:
+    """Layers, Table II and (optionally) Table I of a twin run beside the paper.
+
+    Returns
+    -------
+    dict
+        ``layers`` (:func:`~spikenav.world.aldrich_check.layer_correlations`), ``rows`` (one per
+        table, planner and metric: ``twin``, ``paper``, ``diff_pct``, ``source``), ``run``.
+
+    Raises
+    ------
+    RunError
+        ``run`` is not a finished run, or was not trained in the twin.
     """
+    from ..agent import RunError
+    from ..io.legacy import import_legacy
     from ..model import load
+    from .aldrich import network_path
 
     run = Path(run)
+    if not (run / "model.npz").is_file() or not (run / "config.json").is_file():
+        raise RunError(f"{run} is not a finished training run (no model.npz/config.json)")
+    try:
+        world = json.loads((run / "config.json").read_text())["config"]["world"]
+    except (ValueError, KeyError, TypeError):
+        raise RunError(f"{run}/config.json is not a readable run configuration") from None
+    if world != "aldrich":
+        raise RunError(f"{run} was trained in the {world!r} world; the comparison needs --world aldrich")
+    model = load(run / "model.npz")
+    layers = layer_correlations(model, import_legacy(network_path()))
     rows = []
-    t2 = table2_rows(load(run / "model.npz"))
-    for k, row in t2.items():
+    for key, row in table2_rows(model).items():
+        name, opts = PAPER_TABLE2[key]
         for m in ("length_m", "normalized_cost"):
-            rows.append({"table": "II", "planner": paper.LABELS.get(k, k), "metric": m, "twin": row[m],
-                         "paper": row["paper"][m], "source": f"{run}/model.npz, all pairs at grid distance >= 2, "
-                         f"{PAPER_TABLE2[k][0]} {PAPER_TABLE2[k][1] or ''}".strip()})
-    t1 = table1_rows(run)
-    for k, row in t1.items():
-        for m in ("length_m", "normalized_cost"):
-            rows.append({"table": "I", "planner": paper.LABELS.get(k, k), "metric": m, "twin": row[m],
-                         "paper": row["paper"][m], "source": f"{run}: {row['n']} routes driven in the twin"})
-    return rows
+            rows.append({"table": "II", "planner": paper.LABELS.get(key, key), "key": key, "metric": m,
+                         "twin": row[m], "paper": row["paper"][m], "diff_pct": _pct(row[m], row["paper"][m]),
+                         "source": f"{run / 'model.npz'}: {row['n']} ordered pairs, planner {name} {opts or ''}".rstrip()})
+    if table1:
+        for key, row in table1_rows(run).items():
+            for m in ("length_m", "normalized_cost"):
+                rows.append({"table": "I", "planner": paper.LABELS.get(key, key), "key": key, "metric": m,
+                             "twin": row[m], "paper": row["paper"][m], "diff_pct": _pct(row[m], row["paper"][m]),
+                             "source": f"{run}: {row['n']} routes driven in the twin ({row['timeouts']} timeouts)"})
+    return {"run": str(run), "layers": layers, "rows": rows}
+
+
+def twin_tables(run: str | Path, table1: bool = True) -> list[dict]:
+    """Twin and paper side by side for a report: the ``rows`` of :func:`compare_run`, each
+    ``{table, planner, key, metric, twin, paper, diff_pct, source}``; ``source`` says where the
+    twin's number comes from (the paper's come from :mod:`spikenav.paper`)."""
+    return compare_run(run, table1=table1)["rows"]

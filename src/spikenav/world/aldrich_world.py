@@ -13,7 +13,6 @@ import math
 
 import numpy as np
 
-from . import kernels as K
 from .aldrich import TwinSpec, load_twin
 from .config import WorldConfig, WorldConfigError
 from .faults import SensorFaults
@@ -81,27 +80,17 @@ class AldrichWorld(World):
                  faults: SensorFaults | None = None, bare: bool = False):
         if not isinstance(config, WorldConfig):
             raise WorldConfigError(f"config must be a WorldConfig, got {type(config).__name__}")
-        self.set_faults(faults)
+        # The park's constructor sets up the robot, sensors and state (its grid has the same
+        # 17 x 17 cells minus the removed ones); the park itself is then replaced by the twin's.
+        super().__init__(config, seed=seed, name=name, faults=faults)
         self.spec = spec
-        self.config = config
-        self.name = name
-        self.seed = int(seed)
-        self.rng = np.random.default_rng(self.seed)
+        self.rng = np.random.default_rng(self.seed)  # the twin's layout draws nothing: noise starts here
         self.frame = spec.frame
         self.layout = twin_layout(spec, config, bare=bare)
         self.graph = spec.graph
         self._node_xy = np.ascontiguousarray(self.graph.xy, dtype=np.float64)
-        self._P = self._params()
         self._surf = spec.surface_table()
-        self._st = np.zeros(K.N_STATE)
-        self._peds = np.zeros((int(config.n_pedestrians), 4))
-        self._pxy = np.zeros((int(config.n_pedestrians), 2))
-        self._hit = np.zeros(int(self._P[K.N_BEAMS]), np.int8)
-        self._obstacles: list[tuple[float, float, float, bool]] = []
-        self._closed_edges: set[tuple[int, int]] = set()
-        self._closed_nodes: set[int] = set()
-        self._scenario_version = 0
-        self._truth_cache: dict = {}
+        self._truth_cache = {}
         self._calibration = None
         self._rebuild_scenario()
         self.robot_node = -1
