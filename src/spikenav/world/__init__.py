@@ -27,21 +27,28 @@ def _park(seed: int, faults, **overrides) -> World:
 WORLDS = {"park": _park}
 
 
-def _lazy(module: str, func: str):
-    """A factory that imports its world only when one is built (MuJoCo, the twin's fitting)."""
+def _aldrich(seed: int, faults, **overrides):
+    from .aldrich_world import make_aldrich  # the twin of Aldrich Park (needs the authors' data)
 
-    def factory(seed: int, faults, **overrides):
-        import importlib
-
-        return getattr(importlib.import_module(module), func)(seed=seed, faults=faults, **overrides)
-
-    return factory
+    return make_aldrich(seed=seed, faults=faults, **overrides)
 
 
-# The Aldrich twin, and the Jackal on MuJoCo in the synthetic park and in the twin.
-WORLDS.update({"aldrich": _lazy("spikenav.world.aldrich_world", "make_aldrich"),
-               "mujoco": _lazy("spikenav.world.mujoco", "build"),
-               "mujoco-aldrich": _lazy("spikenav.world.mujoco", "build_aldrich")})
+WORLDS["aldrich"] = _aldrich
+
+
+def _mujoco(seed: int, faults, **overrides):
+    from .mujoco import build  # the Jackal on MuJoCo (imported only when a world is built)
+
+    return build(seed=seed, faults=faults, **overrides)
+
+
+def _mujoco_aldrich(seed: int, faults, **overrides):
+    from .mujoco import build_aldrich  # the twin on MuJoCo
+
+    return build_aldrich(seed=seed, faults=faults, **overrides)
+
+
+WORLDS.update({"mujoco": _mujoco, "mujoco-aldrich": _mujoco_aldrich})
 
 
 def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = None, **overrides):
