@@ -211,10 +211,21 @@ def test_nan_fixes_and_time_jumping_back(master, spawn, park, tmp_path):
 def test_drive_by_move_base_goals(master, spawn, park, tmp_path):
     """--drive move_base: the node sends each leg's waypoint as a goal and counts the control
     ticks from the cmd_vel move_base publishes (here the simulator's stand-in)."""
-    start_sim(master, spawn, *LOW_RATES)
+    sim = start_sim(master, spawn, *LOW_RATES, "--record", tmp_path / "sim.bag")
     run = tmp_path / "run"
     node = start_node(master, spawn, park, run, "--trials", "2", "--drive", "move_base", "--json")
     assert node.wait(T_RUN) == 0, node.stderr()
+    sim.stop()  # SIGINT: the simulator closes its bag
+    from rosbags.highlevel import AnyReader
+
+    from spikenav.io.bag_types import typestore
+
+    with AnyReader([tmp_path / "sim.bag"], default_typestore=typestore(False)) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert types["/fone_gps/fix"] == "sensor_msgs/msg/NavSatFix" and types["/feedback"] == "jackal_msgs/msg/Feedback"
+    assert types["/gx5/imu/data"] == "sensor_msgs/msg/Imu" and types["/scan"] == "sensor_msgs/msg/LaserScan"
+    assert counts["/gx5/imu/data"] == counts["/scan"] > 0 and counts["/odometry/filtered"] > 0
     rows = store_rows(run)
     assert [r["trial"] for r in rows] == [1, 2] and integrity(run) == "ok"
     visits = store_visits(run)
