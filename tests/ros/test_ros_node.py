@@ -233,6 +233,21 @@ def test_drive_by_move_base_goals(master, spawn, park, tmp_path):
     assert sum(v["reached"] for v in visits) >= 1
 
 
+def test_calibration_drives_on_the_robot(master, spawn, park, tmp_path):
+    """Without --calibration the robot first makes random calibration drives and fits the bands."""
+    import json
+
+    start_sim(master, spawn, *LOW_RATES)
+    run = tmp_path / "run"
+    node = spawn(["ros", "run", "--model", park["model"], "--out", run, "--calibration-drives", "3", "--trials", "1",
+                  "--wait", "20"], master.env(), "node")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    cal = json.loads((run / "config.json").read_text())["calibration"]
+    assert node.stderr().count("calibration drive") == 3
+    assert cal["current"]["sd"] > 0 and cal["slope"]["mean"] > 0 and cal["obstacle"]["mean"] > 0
+    assert [r["trial"] for r in store_rows(run)] == [1]
+
+
 def test_topic_never_publishes_and_wrong_type(master, spawn, park, tmp_path):
     # the simulator publishes its scan on the node's fix topic and its fix elsewhere
     sim_topics = tmp_path / "sim.toml"
