@@ -20,7 +20,10 @@ import math
 import numpy as np
 
 from ..graph import enu_to_geodetic, geodetic_to_enu
-from ..robot.units import quat_from_rpy, rpy_from_quat, rpy_from_quats, yaw_of, yaw_quat  # noqa: F401
+from ..robot.units import rpy_from_quat, rpy_from_quats, yaw_of, yaw_quat
+
+__all__ = ["stamp_ns", "imu_reading", "pose_reading", "fix_xy", "latlon", "feedback_currents", "odom_speed",
+           "scan_ranges", "yaw_of", "yaw_quat"]
 
 
 def stamp_ns(stamp) -> int:

@@ -93,7 +93,7 @@ class RosWorld:
             if role in ("imu", "scan", "fix", "feedback", "odometry", "initialpose"):
                 self.pipe.add(role, stamp, msg, self.mono_ns)
             elif role == "cmd_vel":  # move_base's commands: the control ticks
-                self._passive.append((msg.linear.x, msg.angular.z))
+                self._passive.append((min(stamp + self.pipe.offset_ns, self.mono_ns), msg.linear.x, msg.angular.z))
 
     def _wait_tick(self) -> None:
         """Block until the robot's clock is a tick past the last command, then take in what arrived."""
@@ -186,8 +186,8 @@ class RosWorld:
         stale = self._stale()
         t = self.mono_ns
         if self.mode == "move_base":
-            for v, w in self._passive:
-                self.pipe.passive_tick(t, v, w)
+            for ts, v, w in self._passive:  # at their arrival, in order with the readings
+                self.pipe.passive_tick(ts, v, w)
             self._passive = []
             if not self.pipe.run_until(t):
                 return False
