@@ -211,15 +211,41 @@ def test_nan_fixes_and_time_jumping_back(master, spawn, park, tmp_path):
 def test_drive_by_move_base_goals(master, spawn, park, tmp_path):
     """--drive move_base: the node sends each leg's waypoint as a goal and counts the control
     ticks from the cmd_vel move_base publishes (here the simulator's stand-in)."""
-    start_sim(master, spawn, *LOW_RATES)
+    sim = start_sim(master, spawn, *LOW_RATES, "--record", tmp_path / "sim.bag")
     run = tmp_path / "run"
     node = start_node(master, spawn, park, run, "--trials", "2", "--drive", "move_base", "--json")
     assert node.wait(T_RUN) == 0, node.stderr()
+    sim.stop()  # SIGINT: the simulator closes its bag
+    from rosbags.highlevel import AnyReader
+
+    from spikenav.io.bag_types import typestore
+
+    with AnyReader([tmp_path / "sim.bag"], default_typestore=typestore(False)) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert types["/fone_gps/fix"] == "sensor_msgs/msg/NavSatFix" and types["/feedback"] == "jackal_msgs/msg/Feedback"
+    assert types["/gx5/imu/data"] == "sensor_msgs/msg/Imu" and types["/scan"] == "sensor_msgs/msg/LaserScan"
+    assert counts["/gx5/imu/data"] == counts["/scan"] > 0 and counts["/odometry/filtered"] > 0
     rows = store_rows(run)
     assert [r["trial"] for r in rows] == [1, 2] and integrity(run) == "ok"
     visits = store_visits(run)
     assert visits and all(v["ticks"] > 0 for v in visits)
     assert sum(v["reached"] for v in visits) >= 1
+
+
+def test_calibration_drives_on_the_robot(master, spawn, park, tmp_path):
+    """Without --calibration the robot first makes random calibration drives and fits the bands."""
+    import json
+
+    start_sim(master, spawn, *LOW_RATES)
+    run = tmp_path / "run"
+    node = spawn(["ros", "run", "--model", park["model"], "--out", run, "--calibration-drives", "3", "--trials", "1",
+                  "--wait", "20"], master.env(), "node")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    cal = json.loads((run / "config.json").read_text())["calibration"]
+    assert node.stderr().count("calibration drive") == 3
+    assert cal["current"]["sd"] > 0 and cal["slope"]["mean"] > 0 and cal["obstacle"]["mean"] > 0
+    assert [r["trial"] for r in store_rows(run)] == [1]
 
 
 def test_topic_never_publishes_and_wrong_type(master, spawn, park, tmp_path):
