@@ -210,6 +210,7 @@ class Model:
 
 def load(path: str | Path) -> Model:
     """Read a model file written by :meth:`Model.save`."""
-    from .io.modelfile import load as _load
+    from .io.modelfile import load as read_parts
 
-    return _load(path)
+    graph, layers, meta = read_parts(path)
+    return Model(graph, layers, meta=meta)

@@ -260,6 +260,22 @@ def test_a_bag_recorded_elsewhere_through_a_mapping(tmp_path, ros1, capsys):
     assert np.all(m2.layers["current"][into1] != load(tmp_path / "m.npz").layers["current"][into1])
 
 
+def test_relative_mapping_names_match_the_absolute_names_rosbag_records(tmp_path, capsys):
+    # `rosbag record` writes graph names ("/front/scan"); a mapping (and the defaults: "scan",
+    # "feedback") may give them relative to the root namespace: both name the same topic.
+    graph = _start_model(tmp_path / "m.npz")
+    write_foreign_bag(tmp_path / "f.bag", graph)
+    outputs = []
+    for i, mapping in enumerate([MAPPING, MAPPING.replace('"/', '"')]):
+        (tmp_path / f"map{i}.toml").write_text(mapping)
+        code = main(["learn-bag", str(tmp_path / "f.bag"), "--model", str(tmp_path / "m.npz"),
+                     "-o", str(tmp_path / f"o{i}.npz"), "--topics", str(tmp_path / f"map{i}.toml")])
+        assert code == 0, capsys.readouterr().err
+        outputs.append((tmp_path / f"o{i}.legs.csv").read_text())
+    assert outputs[0] == outputs[1] and outputs[0].count("\n") == 4  # a header and the same three legs
+    assert (tmp_path / "o0.npz").read_bytes() == (tmp_path / "o1.npz").read_bytes()
+
+
 def test_goal_messages_are_intent(tmp_path, capsys):
     graph = _start_model(tmp_path / "m.npz")
     nodes = write_foreign_bag(tmp_path / "g.bag", graph, intent="goal")

@@ -99,14 +99,17 @@ def read_bag(path: str | Path, tmap: TopicMap, graph) -> BagData:
 def _read(reader, path: Path, tmap: TopicMap, graph) -> BagData:
     t = tmap.topics
     in_bag: dict[str, list] = {}
+    # Graph names: a relative mapping name ("scan") is the root namespace's "/scan", which is how
+    # `rosbag record` writes it, so names are compared without their leading slash.
     for c in reader.connections:
-        in_bag.setdefault(c.topic, []).append(c)
+        in_bag.setdefault(c.topic.lstrip("/"), []).append(c)
     data = BagData(path=str(path), streams=Streams())
     conns: dict[str, list] = {}
     for key, types in EXPECTED.items():
         name = getattr(t, key)
         if not name:
             continue
+        name = name.lstrip("/")
         if name not in in_bag:
             if key in tmap.explicit:
                 raise BagError(f"{path}: topic {name!r} ({key}) named in the mapping is not in the bag; "
@@ -117,7 +120,7 @@ def _read(reader, path: Path, tmap: TopicMap, graph) -> BagData:
             if c.msgtype not in types:
                 raise BagError(f"{path}: topic {name!r} ({key}) has type {c.msgtype}, expected {' or '.join(types)}")
         conns[key] = cs
-        data.topics[key] = name
+        data.topics[key] = cs[0].topic  # as the bag names it
     if "fix_local" not in conns and "fix" not in conns:
         raise BagError(f"{path}: no position fixes: neither {t.fix!r} (NavSatFix) nor {t.fix_local!r} (local "
                        f"Odometry) is in the bag (map other names with --topics)")

@@ -326,6 +326,11 @@ def validate_arrays(path, arrays: dict, meta: dict) -> tuple:
 def load(path: str | Path):
     """Read a model file, validated against the schema (see the module notes).
 
+    Returns the parts of a model, ``(graph, layers, meta)`` (a
+    :class:`~spikenav.graph.WaypointGraph`, its :class:`~spikenav.layers.CostLayers` and the
+    user metadata); :func:`spikenav.model.load` builds the :class:`~spikenav.model.Model`, so
+    this format module never imports the model (data flows one way).
+
     Raises
     ------
     ModelFileError
@@ -334,7 +339,6 @@ def load(path: str | Path):
     """
     from ..graph import GraphError, WaypointGraph
     from ..layers import CostLayers, LayerError
-    from ..model import Model
 
     path = Path(path)
     members = read_npy_members(path, MEMBERS, json_members=("meta.json",), required=("meta.json",))
@@ -356,4 +360,4 @@ def load(path: str | Path):
             layers.add(name, row)
     except (GraphError, LayerError, TypeError, ValueError) as exc:
         raise ModelFileError(f"{path}: {one_line(exc)}") from None
-    return Model(graph, layers, meta=meta.get("meta") or {})
+    return graph, layers, meta.get("meta") or {}
