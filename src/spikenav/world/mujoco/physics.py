@@ -9,6 +9,7 @@ from numba import njit
 
 from ...limits import MAX_HFIELD_CELLS
 from ..config import WorldConfig, WorldConfigError, WorldError
+from ..pedestrians import move_pedestrians
 from .sensors import Sensors, _height, heights_at
 from .vehicle import SURFACE_FRICTION, WHEELS, Jackal, scene_xml
 
@@ -92,29 +93,14 @@ def _people_init(n, road_cum, lo, hi, lateral, rng) -> np.ndarray:
 
 
 @njit(cache=True)
-def _people_step(peds, road, road_cum, dt, H, tg, mocap_pos, mocap_ids):
-    """Walk the people ``dt`` along the road (turning at its ends); put their bodies there."""
-    L = road_cum[road_cum.shape[0] - 1]
-    nseg = road.shape[0] - 1
+def _people_step(peds, road, road_cum, dt, H, tg, mocap_pos, mocap_ids, pxy):
+    """Walk the people ``dt`` along the road (the park's own walk, :func:`move_pedestrians`) and
+    put their bodies there, standing on the terrain."""
+    move_pedestrians(peds, road, road_cum, dt, pxy)
     for k in range(peds.shape[0]):
-        s = peds[k, 0] + peds[k, 3] * peds[k, 2] * dt
-        if s < 0.0:
-            s = -s
-            peds[k, 3] = 1.0
-        elif s > L:
-            s = 2.0 * L - s
-            peds[k, 3] = -1.0
-        peds[k, 0] = s
-        j = 0
-        while j < nseg - 1 and road_cum[j + 1] < s:
-            j += 1
-        seg = road_cum[j + 1] - road_cum[j]
-        ux = (road[j + 1, 0] - road[j, 0]) / seg
-        uy = (road[j + 1, 1] - road[j, 1]) / seg
-        t = s - road_cum[j]
-        x = road[j, 0] + t * ux - peds[k, 1] * uy
-        y = road[j, 1] + t * uy + peds[k, 1] * ux
         i = mocap_ids[k]
+        x = pxy[k, 0]
+        y = pxy[k, 1]
         mocap_pos[i, 0] = x
         mocap_pos[i, 1] = y
         mocap_pos[i, 2] = _height(H, tg, x, y) + 0.85
@@ -283,7 +269,7 @@ class Physics:
 
     def _move_people(self, dt: float) -> None:
         _people_step(self.peds, self.layout.road, self.layout.road_cum, dt, self.layout.heights, self.layout.tg,
-                     self.d.mocap_pos, self._people_mocap)
+                     self.d.mocap_pos, self._people_mocap, np.empty((self.peds.shape[0], 2)))
 
     def _place_people(self) -> None:
         self._move_people(0.0)
