@@ -111,24 +111,50 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
         assert r.seconds == v["seconds"] and int(r.reached) == v["reached"]
 
 
-def test_learns_at_least_as_far_as_in_process_training(master, spawn, park, tmp_path):
-    """Same seed, same calibration, same number of trials: the MSE against the world's truth
-    falls as far over ROS as in-process (to within 10 %: the GPS fix goes through latitude and
-    longitude on the wire, and that rounding alone lets the two drives part ways)."""
-    start_sim(master, spawn, "--strict", *LOW_RATES)
-    run = tmp_path / "run"
-    node = start_node(master, spawn, park, run, "--trials", "4", "--json")
-    assert node.wait(T_RUN) == 0, node.stderr()
+def _learning(park, run):
     truth = load_truth(park["inproc"])
     e0 = mse_against_truth(load(park["model"]).layers, truth)
     e_in = mse_against_truth(load(park["inproc"] / "model.npz").layers, truth)
     e_ros = mse_against_truth(load(run / "model.npz").layers, truth)
     assert e0 - e_in > 0
-    assert e0 - e_ros >= 0.9 * (e0 - e_in), (e0, e_in, e_ros)
-    # the same park and robot: the first trial is driven through the same waypoints, tick for tick
+    return e0 - e_in, e0 - e_ros
+
+
+def test_learns_at_least_as_far_as_in_process_training(master, spawn, park, tmp_path):
+    """Same seed, same calibration, same number of trials, one message per tick: the park moves
+    exactly as in-process (fixes travel as latitude/longitude and are read back on the same
+    millimetre grid; every message of a tick is in before the node answers it), so every trial
+    is driven through the same waypoints, tick for tick, and the learned maps are equal."""
+    start_sim(master, spawn, "--strict", *LOW_RATES)
+    run = tmp_path / "run"
+    node = start_node(master, spawn, park, run, "--trials", "4", "--json")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    drop_in, drop_ros = _learning(park, run)
+    assert drop_ros >= drop_in, (drop_in, drop_ros)
+    ours, theirs = store_visits(run), store_visits(park["inproc"])
+    assert [(v["trial"], v["node"], v["ticks"]) for v in ours] == \
+        [(v["trial"], v["node"], v["ticks"]) for v in theirs]
+    np.testing.assert_array_equal(load(run / "model.npz").layers.values,
+                                  load(park["inproc"] / "model.npz").layers.values)
+
+
+def test_learns_as_in_process_at_the_rates_of_ros_md(master, spawn, park, tmp_path):
+    """The default lock-step at ros.md's rates (IMU 100 Hz, feedback and odometry 50 Hz): the
+    same drives as in-process, waypoint for waypoint and tick for tick; readings agree to
+    rounding (a 50 Hz odometry is integrated in five steps), so the error falls as far."""
+    start_sim(master, spawn)
+    run = tmp_path / "run"
+    node = start_node(master, spawn, park, run, "--trials", "4", "--json")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    drop_in, drop_ros = _learning(park, run)
+    assert drop_ros >= 0.95 * drop_in, (drop_in, drop_ros)
     ours, theirs = store_visits(run), store_visits(park["inproc"])
     first = [(v["node"], v["ticks"]) for v in ours if v["trial"] == 1]
     assert first == [(v["node"], v["ticks"]) for v in theirs if v["trial"] == 1]
+    for a, b in zip(ours, theirs):
+        if a["trial"] == 1:
+            assert a["current_mean_A"] == pytest.approx(b["current_mean_A"], rel=1e-4)
+            assert a["slope_mean_rad"] == pytest.approx(b["slope_mean_rad"], rel=1e-4)
 
 
 def test_node_killed_mid_trial_resumes_with_no_trial_lost(master, spawn, park, tmp_path):

@@ -36,8 +36,8 @@ def register(sub) -> None:
     s.add_argument("--realtime", type=_positive_float, default=None, metavar="FACTOR",
                    help="run on a clock FACTOR times real time instead of in lock-step with cmd_vel")
     s.add_argument("--strict", action="store_true",
-                   help="lock-step without the 0.2 s fallback: wait for every command (the park then moves exactly "
-                        "as in-process training)")
+                   help="lock-step without fallbacks: wait for a node however long, then for every command "
+                        "however long (by default a tick waits 5 s for a driving node's command, else 0.2 s)")
     s.add_argument("--faults", default=None, metavar="SPEC", help="sensor faults, as `spikenav train --faults`")
     s.add_argument("--silence", action="append", default=[], metavar="ROLE@T",
                    help="stop publishing a sensor (scan, feedback, imu, fix, odometry) from sim second T on")
@@ -51,7 +51,8 @@ def register(sub) -> None:
     s.add_argument("--duration", type=_positive_float, default=None, metavar="S",
                    help="stop after S simulated seconds (default: until interrupted)")
     s.add_argument("--wait", type=_positive_float, default=15.0, metavar="S",
-                   help="seconds (wall clock) to wait for the master (default 15)")
+                   help="seconds (wall clock) to wait for the master, and in lock-step for a node to "
+                        "subscribe (default 15)")
     s.add_argument("--json", action="store_true", help="machine-readable summary at the end")
     s.set_defaults(func=run_sim)
 

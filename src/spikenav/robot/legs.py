@@ -45,7 +45,8 @@ class LegReading:
     current_mean_A : float
         Mean of ``min(left, right)`` driver current over the driver messages (NaN: none).
     charge_As : float
-        Current sum times the control period (the simulator's charge drawn).
+        Charge drawn over the leg: the mean current times the leg's ticks times the control
+        period (the current sum times the period when there is one reading per tick).
     obstacle_ticks : int
         Ticks with an obstacle (a run of LiDAR hits) in view.
     obstacle_fraction : float
@@ -85,9 +86,12 @@ class LegReading:
         ticks = int(L[L_TICKS])
         nan = float("nan")
         ncur, nslope = int(L[L_NCUR]), int(L[L_NSLOPE])
+        # each current reading stands for its share of the leg's time: one per tick in the
+        # simulators, five per tick from a 50 Hz DriveFeedback
+        charge = L[L_CUR] * dt if ncur == ticks else (L[L_CUR] / ncur * ticks * dt if ncur else 0.0)
         return cls(
             node=int(node), from_node=int(from_node), seconds=ticks * dt if seconds is None else float(seconds),
-            ticks=ticks, current_mean_A=float(L[L_CUR] / ncur) if ncur else nan, charge_As=float(L[L_CUR] * dt),
+            ticks=ticks, current_mean_A=float(L[L_CUR] / ncur) if ncur else nan, charge_As=float(charge),
             obstacle_ticks=int(L[L_OBS]), obstacle_fraction=float(L[L_OBS] / ticks) if ticks else nan,
             slope_mean_rad=float(L[L_SLOPE] / nslope) if nslope else nan, slope_sum_rad=float(L[L_SLOPE]),
             slope_readings=nslope, reached=bool(L[L_REACHED] > 0.5),

@@ -21,6 +21,7 @@ from .legs import L_CUR, L_NCUR, L_NSLOPE, L_SLOPE
 from .params import P_CUR_LIMIT, P_GPS_ALPHA, P_GPS_GATE, P_HEAD_GATE, P_SPEED, P_TILT_LIMIT
 from .state import (EX, EY, H_CURRENT_HELD, H_GPS_HELD, H_GPS_REJECTED, H_IMU_HELD, HPREV, LCUR, LGAGE, LGX, LGY,
                     LPITCH, LROLL, PM, PSIM, RM, WCMD)
+from .units import fix_mm
 
 
 @njit(cache=True)
@@ -60,7 +61,13 @@ def on_imu(R, P, L, hc, dt, pitch, roll, yaw):
 
 @njit(cache=True)
 def on_fix(R, P, hc, fx, fy):
-    """A position fix in local east/north metres (NaN: no fix); blended into the estimate if plausible."""
+    """A position fix in local east/north metres (NaN: no fix); blended into the estimate if plausible.
+
+    The fix is read to the millimetre (:func:`~spikenav.robot.units.fix_mm`), so a fix that
+    came through latitude and longitude reads exactly as one that came in metres.
+    """
+    fx = fix_mm(fx)
+    fy = fix_mm(fy)
     if not (math.isfinite(fx) and math.isfinite(fy)):
         hc[H_GPS_HELD] += 1  # no fix: dead reckoning carries the estimate
     elif math.hypot(fx - R[LGX], fy - R[LGY]) > P[P_GPS_GATE] + 1.5 * P[P_SPEED] * R[LGAGE]:

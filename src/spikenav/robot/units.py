@@ -4,6 +4,11 @@ The simulated IMU reports its orientation as a quaternion and the drivers report
 currents, like the real messages; the robot reads them through these functions in-process and
 from a bag alike, so a recorded drive replays with the very same floats.
 
+GPS fixes are read to the millimetre (:func:`fix_mm`): a fix that travels as latitude and
+longitude (``sensor_msgs/NavSatFix``, a bag) comes back within ~1e-9 m of where it left, and
+the sensors report on the same millimetre grid, so the robot reads the very same float
+whichever way the fix came.
+
 ROS (REP 103) body axes: x forward, y left, z up; pitch about y is positive nose *down*. Robot
 units: pitch positive nose up (:mod:`spikenav.robot.streams`).
 """
@@ -14,6 +19,20 @@ import math
 
 import numpy as np
 from numba import njit
+
+
+#: Resolution of a position fix as the robot reads it (m); far below the 1.2 m GPS error.
+FIX_RESOLUTION_M = 1e-3
+
+
+@njit(cache=True)
+def fix_mm(v):
+    """A fix coordinate (m) on the millimetre grid; NaN stays NaN.
+
+    Idempotent, and a value within 0.5 mm of a grid point maps to that very point, so the
+    sub-nanometre error of a round trip through WGS84 never changes a reading.
+    """
+    return np.floor(v * 1000.0 + 0.5) / 1000.0
 
 
 @njit(cache=True)

@@ -100,10 +100,7 @@ class RosWorld:
         last = self.link.now()
         if self._commanded is not None and last < self._commanded + self.config.dt_s * 0.999:
             last = self.link.wait_until(self._commanded + self.config.dt_s * 0.999, self._commanded)
-        if self.link.sim_time:
-            fresh = [r for r, k in (("imu", K_IMU), ("scan", K_SCAN))
-                     if self.pipe.last_use.get(k, -1) >= self.mono_ns - 2 * self.dt_ns]
-            self.link.settle(fresh, last)
+        self.link.settle(last)  # under sim time: every message due by then
         self._pull()
 
     def _stale(self) -> int | None:

@@ -12,6 +12,7 @@ once per jump and the tick counter follows it; legs count only forward time (see
 
 from __future__ import annotations
 
+import collections
 import threading
 import time
 import xmlrpc.client
@@ -45,6 +46,10 @@ def message_classes() -> dict[str, type]:
             "odometry": Odometry, "initialpose": PoseWithCovarianceStamped, "cmd_vel": Twist, "goal": PoseStamped, "plan": Path, "learned_map": MarkerArray}
 
 
+#: Gaps of a stream remembered to know when its next message is due (more than a tick's burst).
+GAP_HISTORY = 32
+
+
 def stamp_of(msg, fallback_ns: int) -> int:
     """Integer nanoseconds of a message's ``header.stamp`` (``fallback_ns`` for messages without a header)."""
     h = getattr(msg, "header", None)
@@ -73,6 +78,11 @@ class RosLink:
         self._tick = threading.Condition(self._lock)
         self._inbox: list[tuple[str, float, object]] = []
         self._seen: dict[str, int] = {}
+        # per sensor role: the newest stamp (ns), its recent gaps (ns) and whether the last wait
+        # for it ran out (a silent stream is not waited for again until it speaks)
+        self._newest: dict[str, int] = {}
+        self._gaps: dict[str, collections.deque] = {}
+        self._missed: set[str] = set()
         self._clock = None
         self._clock_ns = 0
         self.watch = None
@@ -124,8 +134,19 @@ class RosLink:
     # ------------------------------------------------------------------ callbacks
     def _on_msg(self, msg, role: str) -> None:
         with self._lock:
-            self._inbox.append((role, stamp_of(msg, self._now_ns_locked()), msg))
+            stamp = stamp_of(msg, self._now_ns_locked())
+            self._inbox.append((role, stamp, msg))
             self._seen[role] = self._seen.get(role, 0) + 1
+            if not hasattr(msg, "header"):  # stamped on arrival: no schedule to wait for
+                return
+            last = self._newest.get(role)
+            if last is not None and stamp > last:
+                self._gaps.setdefault(role, collections.deque(maxlen=GAP_HISTORY)).append(stamp - last)
+            elif last is not None:  # the same stamp again, or time went back: the schedule is unknown
+                self._gaps.pop(role, None)
+            self._newest[role] = stamp
+            self._missed.discard(role)
+            self._tick.notify_all()
 
     def _on_clock(self, msg) -> None:
         with self._tick:
@@ -227,17 +248,31 @@ class RosLink:
                                             "is the robot or simulator still running?")
                 self._tick.wait(min(left, 0.5))
 
-    def settle(self, roles, stamp: float, timeout: float = 0.01) -> None:
-        """Wait up to ``timeout`` wall seconds for a message of each of ``roles`` stamped at or
-        after ``stamp`` (messages of one tick travel on separate connections: the clock may
-        arrive first)."""
+    def settle(self, stamp: float, timeout: float = 0.25) -> None:
+        """Wait up to ``timeout`` wall seconds for every message due by robot time ``stamp``.
+
+        Messages of one tick travel on separate connections, so the clock may arrive before
+        them. A stream is due when its newest stamp plus the longest of its recent gaps is at
+        or before ``stamp`` (a stream publishing bursts within a tick is due again only next
+        tick). A stream still silent when the wait runs out is not waited for again until it
+        publishes, so a dead sensor costs one wait, not one per tick. On a real robot's wall
+        clock nothing is waited for.
+        """
+        if not self.sim_time:
+            return
+        due_ns = int(round(stamp * 1e9)) + 1000
         deadline = time.monotonic() + timeout
-        while True:
-            with self._lock:
-                have = {r for r, t, _m in self._inbox if t >= stamp * 1e9 - 1000}
-            if all(r in have for r in roles) or time.monotonic() >= deadline:
-                return
-            time.sleep(0.0005)
+        with self._tick:
+            while True:
+                pending = [r for r, t in self._newest.items()
+                           if r in self._gaps and r not in self._missed and t + max(self._gaps[r]) <= due_ns]
+                if not pending:
+                    return
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    self._missed.update(pending)
+                    return
+                self._tick.wait(min(left, 0.05))
 
     def drain(self) -> list[tuple[str, float, object]]:
         """Every sensor message received since the last drain, in arrival order."""

@@ -9,10 +9,12 @@ Each control tick (``dt``, 10 Hz) the node
 3. publishes the tick's sensor messages stamped inside the tick, at the rates of ``ros.md``,
 4. publishes ``/clock`` at the end of the tick (``/use_sim_time`` is set on the master).
 
-Lock-step (the default): the next tick starts when a ``cmd_vel`` arrives or after 0.2 s of
-wall time without one, so a controller on sim time runs as fast as both processes can go
-and never misses a tick; ``--strict`` waits for every command however long (the park then
-moves exactly as in-process training moves it); ``--realtime F`` instead runs the clock at
+Lock-step (the default) starts when a node subscribes to every stream (at most ``--wait``
+seconds; ``--strict``: however long). The next tick starts when a ``cmd_vel`` arrives; without one it
+starts after 0.2 s of wall time, or after 5 s while a controller is driving (it answered the
+last tick: a node planning and learning between trials loses no tick, so the park moves as
+in-process training moves it). A controller on sim time thus runs as fast as both processes
+can go and never misses a tick. ``--strict`` waits for every command however long; ``--realtime F`` instead runs the clock at
 F times real time. At its start the node publishes where the park put the robot on
 ``initialpose`` (latched), as an operator would in rviz.
 
@@ -33,6 +35,11 @@ from . import master as M
 from .topics import SIM_ROLES, TopicMap, load_topics
 
 LOCKSTEP_WAIT_S = 0.2
+#: How long lock-step waits while a controller is driving (it answered the last tick): a node
+#: planning and learning between trials, as in-process training does with the world paused.
+LOCKSTEP_HOLD_S = 5.0
+#: How long lock-step waits for the rest of a node's subscriptions once it listens to /clock.
+NODE_GRACE_S = 1.0
 
 
 def rospy_shutdown() -> bool:
@@ -169,6 +176,7 @@ class SimNode:
         self._cmd = (0.0, 0.0)
         self._cmd_t = -1e9
         self._cmd_new = False
+        self._answered = False  # the last tick got its command in time
         self._goal = None
         self.commands = 0
         self.cmd_pub = rospy.Publisher(t.name("cmd_vel"), Twist, queue_size=10, tcp_nodelay=True)
@@ -213,7 +221,13 @@ class SimNode:
                     while not self._cmd_new and not rospy_shutdown():
                         self._cmd_lock.wait(0.5)
                 else:
-                    self._cmd_lock.wait(LOCKSTEP_WAIT_S)
+                    deadline = time.monotonic() + (LOCKSTEP_HOLD_S if self._answered else LOCKSTEP_WAIT_S)
+                    while not self._cmd_new and not rospy_shutdown():
+                        left = deadline - time.monotonic()
+                        if left <= 0:
+                            break
+                        self._cmd_lock.wait(min(left, 0.5))
+            self._answered = self._cmd_new
             self._cmd_new = False
             goal, cmd, cmd_t = self._goal, self._cmd, self._cmd_t
         if goal is not None:  # stand in for move_base: the shared controller toward the goal
@@ -251,6 +265,28 @@ class SimNode:
         c.clock = self._clock_t(t_ns)
         self.clock_pub.publish(c)
 
+    def _wait_for_node(self) -> bool:
+        """Lock-step starts with its node: wait until every stream has a subscriber (True); once a
+        node listens to ``/clock``, for at most 1 s more (it may map fewer topics); with no node at
+        all, for at most ``--wait`` seconds (``--strict``: however long)."""
+        import rospy
+
+        strict = self.opts.strict
+        _notice("lock-step: waiting for a node to subscribe" + ("" if strict else f" (at most {self.opts.wait_s:g} s)"))
+        deadline = time.monotonic() + self.opts.wait_s
+        grace = False
+        while not rospy.is_shutdown():
+            if all(p.get_num_connections() > 0 for p in [self.clock_pub, *self.pub.values()]):
+                return True
+            if not strict:
+                if not grace and self.clock_pub.get_num_connections() > 0:
+                    grace = True
+                    deadline = min(deadline, time.monotonic() + NODE_GRACE_S)
+                if time.monotonic() > deadline:
+                    return False
+            time.sleep(0.05)
+        return False
+
     def run(self) -> dict:
         """Tick until shut down or ``duration``: sensors and ``/clock`` at the tick's stamp, wait for
         the command, move, then the tick's driver feedback and odometry (the park's order)."""
@@ -261,15 +297,13 @@ class SimNode:
         wall0 = time.monotonic()
         t_start = self.sim.time_s
         ticks = 0
-        if self.opts.strict:  # nothing may be lost: wait until a node listens to every stream
-            _notice("strict lock-step: waiting for a node to subscribe")
-            while not rospy.is_shutdown() and not all(
-                    p.get_num_connections() > 0 for p in [self.clock_pub, *self.pub.values()]):
-                time.sleep(0.05)
         pose = self.sim.initialpose_message(self.classes)
         pose.header.stamp = self._clock_t(self.sim.time_ns)
         self.pose_pub.publish(pose)
-        self._clock(self.sim.time_ns)
+        self._clock(self.sim.time_ns)  # both latched: a node that comes later still gets them
+        if self.opts.realtime is None:
+            # with its node there, the first tick waits for the node's first command as for any other
+            self._answered = self._wait_for_node()
         while not rospy.is_shutdown():
             if self.opts.duration is not None and self.sim.time_s - t_start >= self.opts.duration:
                 break

@@ -134,7 +134,12 @@ class SimWorld:
 
     # ------------------------------------------------------------------ messages
     def sensor_messages(self, r: dict, stamp: int, classes: dict) -> list[tuple[str, int, object]]:
-        """ROS messages of :meth:`sense`'s readings, stamped ``stamp`` ns (the IMU repeated back over the tick)."""
+        """ROS messages of :meth:`sense`'s readings, stamped ``stamp`` ns (the tick's end).
+
+        The IMU is repeated back over the second half of the tick, after the previous tick's
+        driver feedback and odometry (:meth:`motion_messages`), so a node that uses messages in
+        stamp order reads them in the park's own order: motion, then IMU, scan and fix.
+        """
         out = []
         qx, qy, qz, qw = r["imu_q"]  # what the park's IMU reports
         dt = int(round(self.world.config.dt_s * 1e9))
@@ -144,7 +149,7 @@ class SimWorld:
             m.header.frame_id = "imu_link"
             m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = qx, qy, qz, qw
             m.orientation_covariance = [1e-5, 0, 0, 0, 1e-5, 0, 0, 0, 1e-4]
-            out.append(("imu", stamp - (n - 1 - k) * dt // n, m))
+            out.append(("imu", stamp - (n - 1 - k) * (dt // (2 * n)), m))
         if r["scan"] is not None:
             s = classes["scan"]()
             s.header.frame_id = "front_laser"
@@ -175,7 +180,12 @@ class SimWorld:
 
     def motion_messages(self, il: float, ir: float, wheel: float, w_cmd: float, stamp: int,
                         classes: dict) -> list[tuple[str, int, object]]:
-        """Driver feedback and odometry of :meth:`act`, stamped ``stamp`` ns (repeated back over the tick)."""
+        """Driver feedback and odometry of :meth:`act` after the command of the tick ending ``stamp`` ns.
+
+        They are stamped after ``stamp``, in the first half of the next tick (the feedback, then
+        the odometry), so that they come after the command they answer and before the next
+        tick's sensor messages, whatever the order they arrive in.
+        """
         out = []
         dt = int(round(self.world.config.dt_s * 1e9))
         Fb, Drive = classes["feedback"], classes["drive_feedback"]
@@ -189,7 +199,7 @@ class SimWorld:
                          Drive(current=ir, measured_speed=(wheel + w_cmd * track / 2) / radius)]
             m.pcb_temperature, m.mcu_temperature = 35.0, 40.0
             m.commanded_mode = m.actual_mode = 1
-            out.append(("feedback", stamp - (nf - 1 - k) * dt // nf, m))
+            out.append(("feedback", stamp + (k + 1) * (dt // (4 * nf)), m))
         x, y, psi = self.pose
         no = max(int(self.repeats["odometry"]), 1)
         for k in range(no):
@@ -202,7 +212,7 @@ class SimWorld:
             o.pose.pose.orientation.z, o.pose.pose.orientation.w = qz, qw
             o.twist.twist.linear.x = wheel
             o.twist.twist.angular.z = w_cmd
-            out.append(("odometry", stamp - (no - 1 - k) * dt // no, o))
+            out.append(("odometry", stamp + dt // 4 + (k + 1) * (dt // (4 * no)), o))
         return out
 
     def initialpose_message(self, classes: dict):
@@ -224,9 +234,10 @@ class SimWorld:
         if self.goal_robot is None:
             self.goal_robot = Robot(self.world.robot_config)
             R = self.world._R
-            from ..robot.state import EX, EY, PSIM
+            from ..robot.state import EX, EY
 
-            self.goal_robot.place(R[EX], R[EY], R[PSIM])
+            # placed like the node places itself: the estimate, facing the IMU's heading
+            self.goal_robot.place(R[EX], R[EY], r["imu"][2])
         g = self.goal_robot
         dt = self.world.config.dt_s
         g.imu(*r["imu"], dt=dt)

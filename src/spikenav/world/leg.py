@@ -26,7 +26,7 @@ from ..robot.controller import GOING, control, leg_status, start_leg
 from ..robot.legs import L_CUR, L_OBS, L_SLOPE, L_TICKS, N_LEG
 from ..robot.obstacles import on_scan, on_scan_lost
 from ..robot.sensing import on_current, on_fix, on_imu, on_odom, wrap
-from ..robot.units import quat_from_rpy, rpy_from_quat
+from ..robot.units import fix_mm, quat_from_rpy, rpy_from_quat
 from ..robot.state import DRIVE, EX, EY, MODE, N_HANDLED, N_RSTATE, PSIM, restart_memory
 from .faults import (C_CURRENT_SPIKE, C_GPS_DROPOUT, C_GPS_JUMP, C_IMU_SPIKE, C_LIDAR_MISSING, C_LIDAR_ZERO,
                      F_CURRENT_SPIKE, F_CURRENT_SPIKE_A, F_GPS_DROPOUT, F_GPS_JUMP, F_GPS_JUMP_M, F_IMU_SPIKE,
@@ -146,7 +146,7 @@ def sense_tick(W, P, H, tg, S, surf, circ, peds, road, road_cum, rng, hit, lohi,
             fx += F[F_GPS_JUMP_M] * math.cos(a)
             fy += F[F_GPS_JUMP_M] * math.sin(a)
             fc[C_GPS_JUMP] += 1
-        TV[TV_FIX], TV[TV_FX], TV[TV_FY] = 1.0, fx, fy
+        TV[TV_FIX], TV[TV_FX], TV[TV_FY] = 1.0, fix_mm(fx), fix_mm(fy)  # the receiver reports millimetres
     W[TICK] = tick
 
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from ...robot.units import fix_mm
 from .vehicle import G_GROUND, G_PEOPLE, G_STATIC, Jackal
 
 
@@ -251,8 +252,9 @@ class Sensors:
         n = rng.normal(size=4)
         self.gps_err = self.gps_err * ph + q * n[:2]
         p = self.d.sensordata[self._sadr["pos"]:self._sadr["pos"] + 2]
-        return NavSatFix(float(self.d.time), float(p[0] + self.gps_err[0] + c.gps_white_m * n[2]),
-                         float(p[1] + self.gps_err[1] + c.gps_white_m * n[3]))
+        # the receiver reports millimetres, as in every world (robot.units.fix_mm)
+        return NavSatFix(float(self.d.time), float(fix_mm(p[0] + self.gps_err[0] + c.gps_white_m * n[2])),
+                         float(fix_mm(p[1] + self.gps_err[1] + c.gps_white_m * n[3])))
 
     def scan(self) -> LaserScan:
         """One 270 deg scan: obstacle rays by ``mj_multiRay``, ground returns from the terrain function.
