@@ -25,6 +25,13 @@ Measurement choices (documented here, tested in ``tests/test_agent.py``):
 * a waypoint not reached in 45 s (timeout) gets ``blocked = 10`` on every delay into it, and
   nothing else is learned from that partial leg.
 
+The E-prop rule is the paper's text by default; ``TrainConfig.eprop_trace = "released"`` uses
+the incoming neighbour's trace as the authors' released code did (:func:`spikenav.eprop.update`),
+and ``eprop_legs = "previous"`` pairs each waypoint with the costs of the leg *before* the one
+into it, as the released networks show (the first waypoint entered keeps its own leg's costs;
+``blocked = 1`` always comes from the waypoint's own arrival). docs/modelling.md, "E-prop:
+whose eligibility trace".
+
 Crash safety. Every file is written atomically (:mod:`spikenav.io.atomic`) and each trial is
 one SQLite transaction, so a run killed at any moment (SIGKILL included) leaves whole files.
 After each trial the store row is committed first and the checkpoint written second. The
@@ -64,6 +71,8 @@ from .model import Model
 from .world.faults import SensorFaults
 
 MEASURED = ("current", "obstacle", "slope")
+#: Which leg's costs a waypoint entered learns from: its own, or the one before (released code).
+EPROP_LEGS = ("own", "previous")
 
 
 def _is_int(v) -> bool:
@@ -85,6 +94,10 @@ class TrainConfig:
     world_overrides: dict = field(default_factory=dict)
     #: Sensor faults to inject, as :meth:`spikenav.world.SensorFaults.to_dict` (``{}``: none).
     faults: dict = field(default_factory=dict)
+    #: Whose eligibility trace moves a delay (:data:`spikenav.eprop.TRACES`): ``"text"`` or ``"released"``.
+    eprop_trace: str = "text"
+    #: Which leg's costs a waypoint learns from (:data:`EPROP_LEGS`): ``"own"`` or ``"previous"``.
+    eprop_legs: str = "own"
 
     def validate(self) -> None:
         """Refuse settings no run can use.
@@ -93,7 +106,7 @@ class TrainConfig:
         ------
         RunError
             Negative or absurd counts, a seed numpy rejects, a learning rate outside (0, 1],
-            a non-positive or infinite tau.
+            a non-positive or infinite tau, an unknown E-prop trace or leg pairing.
         FaultConfigError
             Malformed ``faults``.
         """
@@ -107,6 +120,10 @@ class TrainConfig:
             raise RunError(f"the learning rate delta must be in (0, 1], got {self.delta!r}")
         if not (0.0 < float(self.tau) < float("inf")):
             raise RunError(f"the eligibility time constant tau must be positive and finite, got {self.tau!r}")
+        if self.eprop_trace not in eprop.TRACES:
+            raise RunError(f"--eprop-trace must be one of {', '.join(eprop.TRACES)}, got {self.eprop_trace!r}")
+        if self.eprop_legs not in EPROP_LEGS:
+            raise RunError(f"--eprop-legs must be one of {', '.join(EPROP_LEGS)}, got {self.eprop_legs!r}")
         SensorFaults.from_dict(self.faults)
 
 
@@ -165,6 +182,13 @@ class Agent:
         costs["blocked"] = np.ones(len(nodes))
         return nodes, costs
 
+    def paired(self, costs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """The costs each entered waypoint learns from (``eprop_legs``): its own leg's, or with
+        ``"previous"`` the leg before's for the measured layers (the first keeps its own)."""
+        if self.config.eprop_legs != "previous":
+            return costs
+        return {k: (np.concatenate([v[:1], v[:-1]]) if k in MEASURED else v) for k, v in costs.items()}
+
     def run_trial(self, trial: int) -> tuple[TrialOutcome, dict, list[dict]]:
         g = self.model.graph
         start = int(self.world.robot_node)
@@ -180,8 +204,8 @@ class Agent:
             sink.plan(trial, plan)
         drive = self.world.drive(plan.nodes)
         nodes, costs = self.measurements(drive.visits)
-        eprop.update(self.model.layers, g, nodes, costs, elig, delta=self.config.delta,
-                     timeout_node=drive.timeout_node if drive.timed_out else None)
+        eprop.update(self.model.layers, g, nodes, self.paired(costs), elig, delta=self.config.delta,
+                     timeout_node=drive.timeout_node if drive.timed_out else None, trace=self.config.eprop_trace)
         mse = mse_against_truth(self.model.layers, self.truth) if self.truth else float("nan")
         driven = [start] + [int(v.node) for v in drive.visits if v.reached]
         cost_by_node = {n: {k: float(costs[k][i]) for k in MEASURED} for i, n in enumerate(nodes)}

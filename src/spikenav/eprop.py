@@ -20,6 +20,20 @@ non-finite eligibility or learning rate is refused with :class:`EpropError`.
 
 The paper writes the delay as ``D_ij`` with ``i`` the neuron at the measured location; our
 edges are directed source -> target, so the delays updated are those of edges ``j -> i``.
+
+Whose trace (``trace=``, docs/modelling.md "E-prop: whose eligibility trace"):
+
+* ``"text"`` (default): the entered neuron's own trace ``e_i`` for every delay into ``i``, as
+  above; a timeout sets ``blocked`` into the waypoint to 10;
+* ``"released"``: the authors' released code, which uses the trace of the *incoming
+  neighbour* ``j`` of each delay, so each delay into ``i`` moves by its own amount::
+
+      D_ji <- D_ji + delta * e_j * (m - D_ji)
+
+  (a neighbour that did not fire before the goal has ``e_j = 0``: its delay stays); a
+  timeout moves ``blocked`` into the waypoint toward 10 by ``delta * e_i`` (not to 10). This
+  reproduces the released networks exactly: ``adaptive/trial1.pkl`` from ``fixed_wgts.pkl``
+  and ``trial2.pkl`` from ``trial1.pkl``, edge by edge (``tests/test_eprop_released.py``).
 """
 
 from __future__ import annotations
@@ -39,6 +53,9 @@ class EpropError(SpikenavError, ValueError):
 
 TAU = 25.0
 DELTA = 0.5
+#: Whose eligibility trace moves a delay ``j -> i``: the entered neuron's (the paper's text)
+#: or the incoming neighbour's (the authors' released code).
+TRACES = ("text", "released")
 
 
 def eligibility(first_spike: np.ndarray, goal_time: int, tau: float = TAU) -> np.ndarray:
@@ -57,7 +74,7 @@ _OK, _BAD_ELIGIBILITY, _BAD_NODE = 0, 1, 2
 
 
 @njit(cache=True)
-def _update(values, in_indptr, in_edges, nodes, measured, elig, delta, lo, hi):
+def _update(values, in_indptr, in_edges, edge_src, nodes, measured, elig, delta, lo, hi, released):
     # Checks first, all of them, so a refused update changes nothing; compiled, because the
     # same checks in numpy cost more than the update itself.
     for i in range(elig.shape[0]):
@@ -77,6 +94,8 @@ def _update(values, in_indptr, in_edges, nodes, measured, elig, delta, lo, hi):
             m = min(max(m, lo), hi)  # readings are clamped to the cost range first
             for p in range(in_indptr[i], in_indptr[i + 1]):
                 e = in_edges[p]
+                if released:  # the incoming neighbour's trace (the authors' released code)
+                    rate = delta * elig[edge_src[e]]
                 d = values[layer, e] + rate * (m - values[layer, e])
                 values[layer, e] = min(max(d, lo), hi)
 
@@ -89,6 +108,7 @@ def update(
     elig: np.ndarray,
     delta: float = DELTA,
     timeout_node: int | None = None,
+    trace: str = "text",
 ) -> None:
     """Apply Eq. 5 in place for a driven trial.
 
@@ -102,18 +122,24 @@ def update(
         Layers not named are not measured this trial.
     elig : eligibility per neuron (:func:`eligibility`).
     delta : learning rate.
-    timeout_node : waypoint the robot failed to reach; ``blocked`` into it becomes 10.
+    timeout_node : waypoint the robot failed to reach; ``blocked`` into it becomes 10
+        (``trace="text"``) or moves toward 10 by ``delta * e_timeout`` (``"released"``).
+    trace : ``"text"`` (the entered neuron's trace ``e_i`` for every delay into ``i``) or
+        ``"released"`` (the incoming neighbour's ``e_j`` for the delay ``j -> i``).
 
     Raises
     ------
     EpropError
-        Non-finite or negative ``delta`` or eligibility, or a waypoint outside the graph.
+        Non-finite or negative ``delta`` or eligibility, a waypoint outside the graph, or an
+        unknown ``trace``.
     ValueError
         A measurement array of the wrong length.
     """
     nodes = np.ascontiguousarray(entered, dtype=np.int64)
     elig = np.ascontiguousarray(elig, dtype=np.float64)
     delta = float(delta)
+    if trace not in TRACES:
+        raise EpropError(f"unknown eligibility trace {trace!r}; choose one of {', '.join(TRACES)}")
     if not (math.isfinite(delta) and delta >= 0):
         raise EpropError(f"learning rate delta must be finite and >= 0, got {delta!r}")
     if elig.shape != (graph.n_nodes,):
@@ -126,11 +152,17 @@ def update(
         if vals.shape != (len(nodes),):
             raise ValueError(f"layer {name!r}: one measurement per entered waypoint expected")
         measured[:, layers.index(name)] = vals
-    code = _update(layers.values, graph.in_indptr, graph.in_edges, nodes, measured, elig, delta, COST_MIN, COST_MAX)
+    released = trace == "released"
+    code = _update(layers.values, graph.in_indptr, graph.in_edges, np.ascontiguousarray(graph.edge_src, dtype=np.int64),
+                   nodes, measured, elig, delta, COST_MIN, COST_MAX, released)
     if code == _BAD_ELIGIBILITY:
         raise EpropError("eligibility must be one finite, non-negative value per neuron")
     if code == _BAD_NODE:
         raise EpropError("an entered waypoint is not a node of the graph")
     if timeout_node is not None:
         into = graph.in_edges[graph.in_indptr[timeout_node] : graph.in_indptr[timeout_node + 1]]
-        layers.values[layers.index("blocked"), into] = COST_MAX
+        b = layers.values[layers.index("blocked")]
+        if released:  # toward 10 at the timed-out waypoint's own rate, as the released networks show
+            b[into] = np.clip(b[into] + delta * elig[int(timeout_node)] * (COST_MAX - b[into]), COST_MIN, COST_MAX)
+        else:
+            b[into] = COST_MAX

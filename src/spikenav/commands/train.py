@@ -20,6 +20,12 @@ def register(sub) -> None:
                         "comma-separated, e.g. gps_dropout=0.1,imu_spike=0.05; kinds: gps_dropout, gps_jump, "
                         "imu_spike, lidar_missing, lidar_zero, current_spike (rates per reading); magnitudes "
                         "gps_jump_m, imu_spike_rad, current_spike_A")
+    p.add_argument("--eprop-trace", choices=("text", "released"), default=None,
+                   help="whose eligibility trace moves a delay j->i: 'text' (the entered neuron's, the paper's "
+                        "reading; default) or 'released' (the incoming neighbour's, as the authors' released code)")
+    p.add_argument("--eprop-legs", choices=("own", "previous"), default=None,
+                   help="which leg's costs a waypoint learns: 'own' (the leg into it; default) or 'previous' (the "
+                        "leg before it, as the authors' released networks show)")
     p.add_argument("--bag", default=None, metavar="PATH",
                    help="record the robot's messages as a bag (PATH.bag: ROS 1; else a ROS 2 bag directory); "
                         "RUN/start_model.npz is the model it started from (for learn-bag)")
@@ -37,6 +43,11 @@ def run(args) -> int:
     from ..world.faults import SensorFaults
 
     config = TrainConfig(world=args.world)
+    rule = {k: v for k, v in (("eprop_trace", args.eprop_trace), ("eprop_legs", args.eprop_legs)) if v is not None}
+    if rule and args.resume:
+        _check_resumed_rule(args.out, rule)
+    for k, v in rule.items():
+        setattr(config, k, v)
     faults = SensorFaults.parse(args.faults) if args.faults is not None else None  # bad specs fail before any work
     total = args.trials if args.trials is not None else config.trials
     record = None
@@ -80,3 +91,20 @@ def run(args) -> int:
         if record is not None and record.mcap:
             print(f"mcap: {record.mcap}")
     return 0
+
+
+def _check_resumed_rule(out, rule: dict) -> None:
+    """A resumed run keeps its E-prop rule: an explicit flag that differs is refused."""
+    import json
+    from pathlib import Path
+
+    from ..agent import RunError
+
+    try:
+        saved = json.loads((Path(out) / "config.json").read_text())["config"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return  # no readable run there: train() says so
+    for k, v in rule.items():
+        was = saved.get(k, "text" if k == "eprop_trace" else "own")
+        if v != was:
+            raise RunError(f"{out} was trained with --{k.replace('_', '-')} {was}, not {v}")
