@@ -216,3 +216,29 @@ def test_twin_without_the_data_says_how_to_fetch_it(tmp_path):
 def test_evaluate_readout_legacy_refused_for_the_exhaustive_mode():
     p = _cli("evaluate", "--grid", "5", "--readout", "legacy")
     assert p.returncode == 2 and "--readout legacy" in p.stderr and p.stderr.count("\n") == 1
+
+
+def test_report_on_a_twin_run_shows_twin_and_paper_side_by_side(trained, tmp_path):
+    """``spikenav report`` on a twin run: the twin-vs-paper tables with the paper's values and
+    the twin's own, the layers' r; the simulation's own tables show no paper values."""
+    import re
+
+    from spikenav.experiments.pipeline import report_run
+    from spikenav.world.aldrich_check import table2_rows
+    from spikenav import load
+
+    res = report_run(trained, tmp_path / "rep", quick=True)
+    html = (tmp_path / "rep" / "index.html").read_text()
+    text = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", re.sub(r"<(svg|script|style).*?</\1>", "", html, flags=re.S)))
+    assert "Table II: the Aldrich twin beside the paper" in text and "Table II from simulation (Aldrich twin)" in text
+    assert "The twin's learned layers against the authors'" in text
+    want = table2_rows(load(trained / "model.npz"))
+    for key, label in (("swp", "SWP (ours)"), ("astar", "A*"), ("naive", "Naive")):
+        twin, pap = want[key]["normalized_cost"], paper.TABLE2[key]["normalized_cost"]
+        assert f"{label} normalized cost {twin:.2f} {pap:.2f}" in text, label
+    # The simulation's own Table II block says the paper's values are not shown there.
+    own = text.split("Table II from simulation (Aldrich twin)")[1].split("Table II: the Aldrich twin")[0]
+    assert "not shown" in own and f"{paper.TABLE2['swp']['normalized_cost']:.2f}" not in own
+    rows = {(r["table"], r["key"], r["metric"]) for r in res["twin"]["rows"]}
+    assert ("II", "swp", "normalized_cost") in rows and res["twin"]["layers"]["edges_both"] > 1400
+    assert any(p.name.startswith("fig") and "twin-and-paper" in p.name for p in (tmp_path / "rep" / "figures").iterdir())

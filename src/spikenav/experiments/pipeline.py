@@ -178,9 +178,17 @@ def report_run(run: str | Path, out: str | Path, quick: bool = False, log: Calla
             "sources": authors.get("sources", {}),
         }
         full["authors"] = authors
+    extra = None
+    if results["settings"]["world"] == "aldrich":  # the twin: its tables beside the paper's, on one scale
+        from ..report.twin import twin_comparison, twin_extra
+
+        log("Aldrich twin beside the paper: layers, Table II, Table I on the paper's routes")
+        cmp = twin_comparison(run, table1=not quick)
+        results["twin"] = {"layers": cmp["layers"], "rows": cmp["rows"]}
+        extra = twin_extra(cmp)
     log("figures and report")
     t = time.perf_counter()
-    report_path = build_report(Path(out), results, full)
+    report_path = build_report(Path(out), results, full, extra=extra)
     results["settings"]["timings"]["report_s"] = time.perf_counter() - t
     results["report"] = str(report_path)
     write_text_atomic(Path(out) / "results.json", jsonio.dumps(results, indent=1))

@@ -158,6 +158,25 @@ def _settings(results: dict, run: Path, authors: dict | None) -> dict:
     return out
 
 
+#: The source label of a simulated world's blocks.
+SIM_WORLDS = {"park": SIM_PARK, "aldrich": "simulation (Aldrich twin)", "mujoco": "simulation (MuJoCo)"}
+
+
+def sim_source(results: dict) -> str:
+    """``"simulation (park)"``, ``"simulation (Aldrich twin)"``, ... from the run's world."""
+    world = str((results.get("settings") or {}).get("world", "park"))
+    return SIM_WORLDS.get(world, f"simulation ({world})")
+
+
+def _extra_block(report, key: str, source: str, result) -> None:
+    if isinstance(result, dict) and result.get("kind") == "twin-vs-paper":
+        from .twin import twin_block
+
+        twin_block(report, result, source)
+        return
+    {"table1": table1_block, "table2": table2_block, "fig6": fig6_block}[key](report, result, source)
+
+
 def build_report(out: Path, results: dict, full: dict, extra: dict | None = None) -> Path:
     """Figures + HTML for one evaluated run; returns the HTML path.
 
@@ -168,7 +187,8 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
         the authors' data reproduction, optional, with ``full["authors"]["source"]`` its label).
     extra : ``{section: [(source, result), ...]}``, optional
         More blocks per section from other sources, e.g. ``{"table1": [("simulation (twin)", rows)],
-        "table2": [("simulation (twin)", rows)]}`` with rows as the simulation's (planner -> row).
+        "table2": [("simulation (twin)", rows)]}`` with rows as the simulation's (planner -> row), or
+        a twin-vs-paper result (:func:`spikenav.report.twin.twin_extra`), drawn side by side.
     """
     from ..agent import load_truth
 
@@ -180,14 +200,17 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
     grey = never_driven(model.layers)
     authors = full.get("authors")
     a_src = authors_label(authors) if authors else None
+    SIM = sim_source(results)
     report = Report("spikenav: the paper's results, reproduced", settings=_settings(results, run, authors),
                     figdir=out / "figures")
     report.add_text(
         "The robot learned per-edge cost layers (current, obstacle, slope, blocked) online with E-prop while the Spiking "
         "Wavefront Planner planned every trial. Each section below is one result of the paper, in the paper's order; "
-        "within it, one block per source of numbers: a simulation (the simulated park here) or the authors' released "
+        f"within it, one block per source of numbers: a simulation (here: {SIM}) or the authors' released "
         "robot data. The paper's published values appear only beside numbers on the same scale, i.e. computed from the "
-        "authors' own map and logs: a simulated world's costs are rescaled over its own map.", heading="About this report")
+        "authors' own map and logs, or from the Aldrich twin (the authors' waypoints and edges, the paper's settings and "
+        "routes); a simulated world's own tables are rescaled over its own map and show no paper values.",
+        heading="About this report")
     from ..viewer import write_page
 
     write_page(run, out / "view.html")
@@ -199,7 +222,7 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
     for key, title in SECTIONS:
         report.add_section(title)
         if key == "table1":
-            table1_block(report, full["table1"], SIM_PARK,
+            table1_block(report, full["table1"], SIM,
                          routes_note="Charge and mean current are physical (A s, A). A* (correct) is the textbook A* with "
                                      "the paper's Euclidean heuristic; Dijkstra and D* Lite are optimal on the same costs.")
             if authors and authors.get("table1"):
@@ -209,27 +232,27 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
                                          "is time / mean current, as the released analysis computed it; mean current and "
                                          "charge are the physical values. A* is the released code the robot ran.")
         elif key == "table2":
-            table2_block(report, full["table2"], SIM_PARK, reading=table2_reading(results["table2"]))
+            table2_block(report, full["table2"], SIM, reading=table2_reading(results["table2"]))
             if authors:
                 table2_block(report, authors["table2"], a_src,
                              reading="The paper's settings: the SWP with the released (legacy) trace-back, A* and Naive "
                                      "as the released A* ran them; the corrected planners and the optimum below them.")
         elif key == "fig3":
             start, goal = diverse_route(model)
-            fig3_block(report, model, SIM_PARK, start, goal, readout="causal", truth=truth, grey=grey)
+            fig3_block(report, model, SIM, start, goal, readout="causal", truth=truth, grey=grey)
             if authors:
                 from ..reproduce.figures import farthest_pair
 
                 s, t = farthest_pair(authors["model"].graph)
                 fig3_block(report, authors["model"], a_src, s, t, readout="legacy")
         elif key == "fig4":
-            fig4_block(report, results["learning"], SIM_PARK)
+            fig4_block(report, results["learning"], SIM)
             if authors:
                 fig4_block(report, authors.get("learning"), a_src)
         elif key == "fig5":
             ad = full["adaptation"]
             fig5_block(report, g, learned, [[tuple(c) for c in p] for p in ad["paths"]],
-                       [np.asarray(c["per_edge"]) for c in ad["changes"]], SIM_PARK, obstacle=tuple(ad["obstacle"]),
+                       [np.asarray(c["per_edge"]) for c in ad["changes"]], SIM, obstacle=tuple(ad["obstacle"]),
                        grey=grey, what=f"an obstacle placed at {tuple(ad['obstacle'])} on the learned route "
                                        f"{tuple(ad['start'])} -> {tuple(ad['goal'])}, driven and learned twice")
             report.add_table("Adaptation paths (simulation)", [
@@ -244,9 +267,9 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
                            labels=["chkpt.pkl (before)", "trial1.pkl (1 update)", "trial2.pkl (2 updates)"],
                            what=f"route {tuple(aa['start'])} -> {tuple(aa['goal'])} on the three released networks")
         elif key == "fig6":
-            fig6_block(report, full["table2"], SIM_PARK)
+            fig6_block(report, full["table2"], SIM)
             if authors:
                 fig6_block(report, authors["table2"], a_src, keep=("swp", "astar", "rrtstar", "naive", "dijkstra"))
         for source, result in extra.get(key, ()):
-            {"table1": table1_block, "table2": table2_block, "fig6": fig6_block}[key](report, result, source)
+            _extra_block(report, key, source, result)
     return report.write(out / "index.html")
