@@ -70,8 +70,11 @@ CELL_ROUGH, CELL_INOISE, CELL_SPEEDF = 0.008, 0.07, 0.99
 ROOTS = (0.30, 0.060, 0.20, 0.05)
 #: Trees per unit of obstacle cost above 1 at a waypoint (at most MAX_TREES), and where.
 TREES_PER_COST, MAX_TREES, TREE_RING_M, TREE_RADIUS_M = 1.5, 3, 1.8, 0.25
-#: A bench on each waypoint whose blocked cost is at least this, of this radius.
-BENCH_BLOCKED, BENCH_RADIUS_M = 1.5, 0.75
+#: A bench on each waypoint whose blocked cost is at least this, of this radius: the robot
+#: stalls 1.25 m from the waypoint (bench plus robot radius), beyond the 0.9 m reach, so it
+#: arrives only when its GPS estimate errs toward the waypoint (after pushing, at a high
+#: current); a leg leaving the waypoint is driven without its bench (AldrichWorld.drive).
+BENCH_BLOCKED, BENCH_RADIUS_M = 1.5, 1.0
 #: Foot traffic: people on the walkway through the most obstacle-laden waypoints.
 N_PEDESTRIANS = 2
 #: Fitting: Laplacian weight of the terrain, simulator correction rounds, resistance rounds.
@@ -278,10 +281,13 @@ def _fit_figures(sim: dict, slope_t, current_t, driven) -> dict:
 
 
 def _simulate(spec: TwinSpec, bare: bool = True) -> dict:
-    """Per-edge raw readings of the twin without people (``bare``: nor trees and benches)."""
+    """Per-edge raw readings of the twin without people nor benches (``bare``: nor trees).
+
+    Benches are left out: the robot learns a waypoint's costs only on the trials it reaches
+    it, i.e. with no bench there."""
     from .aldrich_world import AldrichWorld, twin_config
 
-    world = AldrichWorld(spec, twin_config(spec, n_pedestrians=0, truth_repeats=1), seed=0, bare=bare)
+    world = AldrichWorld(spec, twin_config(spec, n_pedestrians=0, truth_repeats=1), seed=0, bare=bare, benches=False)
     return world.truth_raw()
 
 

@@ -41,8 +41,9 @@ def twin_config(spec: TwinSpec, **overrides) -> WorldConfig:
     return WorldConfig.from_overrides(**base)
 
 
-def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False) -> Layout:
-    """Height and surface rasters, trees, benches and walkway of the twin for the kernels."""
+def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False, benches: bool = True) -> Layout:
+    """Height and surface rasters, trees, benches and walkway of the twin for the kernels
+    (``bare``: no trees nor benches; ``benches=False``: trees only)."""
     xy = spec.graph.xy
     x0, y0 = xy.min(0) - RASTER_MARGIN_M
     x1, y1 = xy.max(0) + RASTER_MARGIN_M
@@ -56,7 +57,8 @@ def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False) -> Layo
         road = np.ascontiguousarray(np.vstack([xy[0], xy[0] + 1.0]))
     road_cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(road, axis=0), axis=1))])
     trees = np.zeros((0, 3)) if bare else np.ascontiguousarray(spec.trees, dtype=np.float64).reshape(-1, 3)
-    benches = np.zeros((0, 3)) if bare else np.ascontiguousarray(spec.benches, dtype=np.float64).reshape(-1, 3)
+    benches = (np.zeros((0, 3)) if bare or not benches
+               else np.ascontiguousarray(spec.benches, dtype=np.float64).reshape(-1, 3))
     return Layout(heights, surface, np.array([x0, y0, 1.0 / RASTER_M]), trees, benches, road, road_cum)
 
 
@@ -74,10 +76,16 @@ class AldrichWorld(World):
     faults : SensorFaults, optional
     bare : bool
         No trees and benches (used while fitting the terrain and resistance).
+    benches : bool
+        With the benches (``False``: trees only, for fitting the current of arrivals).
+
+    Benches stop arrivals only: a leg *leaving* a bench's waypoint is driven without that
+    bench (the robot that got there backs off it), so a timeout falls on a bench waypoint
+    being driven to, as the authors' did (docs/modelling.md, "Aldrich twin").
     """
 
     def __init__(self, spec: TwinSpec, config: WorldConfig, seed: int = 0, name: str = "aldrich",
-                 faults: SensorFaults | None = None, bare: bool = False):
+                 faults: SensorFaults | None = None, bare: bool = False, benches: bool = True):
         if not isinstance(config, WorldConfig):
             raise WorldConfigError(f"config must be a WorldConfig, got {type(config).__name__}")
         # The park's constructor sets up the robot, sensors and state (its grid has the same
@@ -86,8 +94,11 @@ class AldrichWorld(World):
         self.spec = spec
         self.rng = np.random.default_rng(self.seed)  # the twin's layout draws nothing: noise starts here
         self.frame = spec.frame
-        self.layout = twin_layout(spec, config, bare=bare)
+        self.layout = twin_layout(spec, config, bare=bare, benches=benches)
         self.graph = spec.graph
+        b = self.layout.benches
+        self._bench_node = (np.argmin(np.linalg.norm(self.graph.xy[None, :, :] - b[:, None, :2], axis=-1), axis=1)
+                            if len(b) else np.zeros(0, np.int64))
         self._node_xy = np.ascontiguousarray(self.graph.xy, dtype=np.float64)
         self._surf = spec.surface_table()
         self._truth_cache = {}
@@ -95,6 +106,34 @@ class AldrichWorld(World):
         self._rebuild_scenario()
         self.robot_node = -1
         self.reset()
+
+    def drive(self, nodes):
+        """Drive a path (:meth:`World.drive`, leg by leg), each leg without the bench it leaves."""
+        b = self.layout.benches
+        nodes = [self._check_node(v) for v in nodes]
+        if not len(b) or len(nodes) < 2:
+            return super().drive(nodes)
+        for a, c in zip(nodes[:-1], nodes[1:]):  # the whole path is checked before any leg is driven
+            if c not in self.graph.indices[self.graph.indptr[a]: self.graph.indptr[a + 1]]:
+                return super().drive(nodes)  # World.drive refuses it with its own message
+        all_coll = self._coll  # the benches, then the hidden obstacles an experiment placed
+        res = None
+        try:
+            for a, c in zip(nodes[:-1], nodes[1:]):
+                keep = self._bench_node != a  # the bench of the waypoint being left: passed
+                self._coll = np.ascontiguousarray(np.vstack([b[keep], all_coll[len(b):]]), dtype=np.float64)
+                leg = super().drive([a, c])
+                if res is None:
+                    res = leg
+                else:
+                    res.visits.extend(leg.visits)
+                    res.seconds += leg.seconds
+                    res.timed_out, res.timeout_node, res.end_node = leg.timed_out, leg.timeout_node, leg.end_node
+                if leg.timed_out:
+                    break
+        finally:
+            self._coll = all_coll
+        return res
 
     def calibrate(self, n_drives: int = 40, rng: np.random.Generator | None = None,
                   steps: tuple[int, int] = (3, 5)) -> dict:

@@ -256,15 +256,20 @@ class MujocoWorld(World):
             robot = Robot(self.robot_config)
             ticks = _Ticks(phys, self.config.dt_s)
             result = np.zeros((g.n_edges, reps, 4))
-            for e, (a, b) in enumerate(zip(g.edge_src, g.edge_dst)):
-                pa, pb = self._node_xy[a], self._node_xy[b]
-                for k in range(reps):
-                    phys.place_robot(pa, math.atan2(pb[1] - pa[1], pb[0] - pa[0]))
-                    phys.sensors.reset_gps()
-                    phys.init_people(trng)
-                    self._put_down(phys, robot)
-                    v = drive_path(ticks, robot, [int(a), int(b)], self._node_xy).visits[0]
-                    result[e, k] = (v.current_mean_A, v.obstacle_fraction, v.slope_mean_rad, 0.0 if v.reached else 1.0)
+            from ...commands.progress import progress_bar  # minutes of physics: show them (a TTY only)
+
+            with progress_bar(f"MuJoCo truth ({reps} drive(s) per edge)", g.n_edges) as update:
+                for e, (a, b) in enumerate(zip(g.edge_src, g.edge_dst)):
+                    pa, pb = self._node_xy[a], self._node_xy[b]
+                    for k in range(reps):
+                        phys.place_robot(pa, math.atan2(pb[1] - pa[1], pb[0] - pa[0]))
+                        phys.sensors.reset_gps()
+                        phys.init_people(trng)
+                        self._put_down(phys, robot)
+                        v = drive_path(ticks, robot, [int(a), int(b)], self._node_xy).visits[0]
+                        result[e, k] = (v.current_mean_A, v.obstacle_fraction, v.slope_mean_rad,
+                                        0.0 if v.reached else 1.0)
+                    update()
             m = result.mean(axis=1)
             raw = {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
             for arr in raw.values():
