@@ -286,8 +286,27 @@ def test_report_on_a_twin_run_shows_twin_and_paper_side_by_side(trained, tmp_pat
         twin, pap = want[key]["normalized_cost"], paper.TABLE2[key]["normalized_cost"]
         assert f"{label} normalized cost {twin:.2f} {pap:.2f}" in text, label
     # The simulation's own Table II block says the paper's values are not shown there.
-    own = text.split("Table II from simulation (Aldrich twin)")[1].split("Table II: the Aldrich twin")[0]
+    own = text.split("Table II from simulation (Aldrich twin)")[-1].split("Table II: the Aldrich twin")[0]
     assert "not shown" in own and f"{paper.TABLE2['swp']['normalized_cost']:.2f}" not in own
     rows = {(r["table"], r["key"], r["metric"]) for r in res["twin"]["rows"]}
     assert ("II", "swp", "normalized_cost") in rows and res["twin"]["layers"]["edges_both"] > 1400
     assert any(p.name.startswith("fig") and "twin-and-paper" in p.name for p in (tmp_path / "rep" / "figures").iterdir())
+
+
+def test_ideal_readings_on_fresh_schedules_keep_current_under_0_7(spec):
+    """Ideal readings learned again with fresh trial schedules: the current layer stays well
+    under r = 0.7 with either E-prop rule; the authors' per-edge detail, which per-leg
+    readings fit on the schedules they were fitted on, does not carry to fresh ones; obstacle
+    and slope reach r >= 0.7 with node-constant readings (docs/modelling.md)."""
+    from spikenav import import_legacy
+    from spikenav.world.aldrich_check import schedule_estimate
+
+    real = import_legacy(_network())
+    kw = dict(fit_seeds=range(10, 13), test_seeds=(101, 102))
+    text = schedule_estimate(real, "text", "own", **kw)
+    released = schedule_estimate(real, "released", "previous", **kw)
+    for b in (text, released):
+        c = b["current"]
+        assert max(c["node_r"], c["free_r"]) < 0.6 and c["fit_r"] > c["free_r"] + 0.1
+    assert text["obstacle"]["node_r"] > 0.8 and text["slope"]["node_r"] > 0.7
+    assert released["current"]["node_r"] < text["current"]["node_r"]

@@ -4,7 +4,8 @@ Prints (or ``--json``) the Pearson r of each learned layer against the authors' 
 over the edges both drove, Table II with the paper's settings (``evaluate --readout legacy
 --planners swp,astar_legacy,naive``) and Table I in simulation on the paper's 25 routes, each
 next to the published value and its relative difference. ``--info`` prints the twin itself
-(counts and fit figures) without a run.
+(counts and fit figures) without a run. ``--schedule`` prints how closely a twin with ideal
+readings learns the authors' layers on its own trial schedules, per E-prop rule (no run needed).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ def register(sub) -> None:
                                    "paper's Tables I and II, on the same scale.")
     p.add_argument("run", nargs="?", help="finished training run directory (spikenav train --world aldrich)")
     p.add_argument("--info", action="store_true", help="describe the twin (counts, fit figures) and stop")
+    p.add_argument("--schedule", action="store_true",
+                   help="the r a twin with ideal readings reaches on its own trial schedules, per E-prop rule; stop")
     p.add_argument("--no-table1", action="store_true", help="skip Table I (driving the 25 routes takes longest)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
@@ -34,6 +37,22 @@ def run(args) -> int:
         else:
             for k, v in info.items():
                 print(f"{k}: {v}")
+        return 0
+    if args.schedule:
+        from ..io.legacy import import_legacy
+        from ..world.aldrich import network_path
+        from ..world.aldrich_check import schedule_estimate
+
+        real = import_legacy(network_path())
+        out = {f"{tr}/{lg}": schedule_estimate(real, tr, lg) for tr, lg in
+               (("text", "own"), ("released", "own"), ("released", "previous"))}
+        if args.json:
+            print_json(out)
+        else:
+            for rule, layers in out.items():
+                print(f"{rule}: " + ", ".join(f"{k} r {v['node_r']:.2f} (node-constant), {v['free_r']:.2f} "
+                                              f"(free per leg; {v['fit_r']:.2f} on its own schedules)"
+                                              for k, v in layers.items()))
         return 0
     if not args.run:
         raise RunError("give a run directory (spikenav train --world aldrich --out RUN) or --info")

@@ -198,3 +198,107 @@ def twin_tables(run: str | Path, table1: bool = True) -> list[dict]:
     ``{table, planner, key, metric, twin, paper, diff_pct, source}``; ``source`` says where the
     twin's number comes from (the paper's come from :mod:`spikenav.paper`)."""
     return compare_run(run, table1=table1)["rows"]
+
+
+# ---------------------------------------------------------------------- the schedule bound
+def learning_operator(model, seed: int, trials: int = 350, trace: str = "text", legs: str = "own"):
+    """The learned map as a linear function of per-leg readings, for one trial schedule.
+
+    ``trials`` Levy-flight goals (:func:`spikenav.explore.levy_goal`, the run's generator
+    ``seed``) are planned with the SWP on ``model``'s map (a stand-in for the map being
+    learned) and "driven" as planned; every E-prop update (:func:`spikenav.eprop.update`'s
+    rule ``trace``, each waypoint paired with its own leg or the previous one, ``legs``) is
+    recorded as a weight on the directed edge of the leg whose reading it used. Then, for
+    readings ``m`` (one per directed edge, as cost), the learned value of edge ``e`` is
+    ``w0[e] + (W @ m)[e]`` (``w0``: the weight left on the initial delay 1).
+
+    Returns
+    -------
+    (W, w0) : scipy.sparse.csr_matrix (n_edges, n_edges), ndarray (n_edges,)
+    """
+    import scipy.sparse as sp
+
+    from ..eprop import eligibility
+    from ..explore import levy_goal
+    from ..layers import STANDARD_LAYERS
+
+    g = model.graph
+    planner = model.planner("swp", [k for k in STANDARD_LAYERS if k in model.layers])
+    rng = np.random.default_rng(seed)
+    node = int(rng.integers(g.n_nodes))
+    hist = [[] for _ in range(g.n_edges)]
+    for _ in range(int(trials)):
+        goal = levy_goal(g, node, rng)
+        plan = planner.plan(node, goal)
+        e = eligibility(plan.first_spike, plan.steps)
+        path = plan.nodes
+        leg = [g.edge_id(a, b) for a, b in zip(path[:-1], path[1:])]
+        for k, i in enumerate(path[1:]):
+            used = leg[k - 1] if legs == "previous" and k > 0 else leg[k]
+            for p in range(g.in_indptr[i], g.in_indptr[i + 1]):
+                ed = int(g.in_edges[p])
+                rate = 0.5 * (e[g.edge_src[ed]] if trace == "released" else e[i])
+                if rate > 0:
+                    hist[ed].append((rate, used))
+        node = goal
+    rows, cols, vals = [], [], []
+    w0 = np.ones(g.n_edges)
+    for ed, h in enumerate(hist):
+        keep = 1.0
+        for rate, used in reversed(h):
+            rows.append(ed)
+            cols.append(used)
+            vals.append(rate * keep)
+            keep *= 1.0 - rate
+        w0[ed] = keep
+    return sp.csr_matrix((vals, (rows, cols)), shape=(g.n_edges, g.n_edges)), w0
+
+
+def schedule_estimate(real_model, trace: str = "text", legs: str = "own", fit_seeds=range(10, 16),
+                      test_seeds=(101, 102, 103), damp: float = 0.3, trials: int = 350) -> dict:
+    """How closely a twin with ideal readings learns the authors' layers on its own schedules.
+
+    Two choices of readings (one per directed leg, as cost), each learned through the
+    ``test_seeds`` schedules (:func:`learning_operator`) and correlated with the authors' layer
+    over the edges both drove (covered with weight > 0.3):
+
+    * ``node_r``: the reading of every leg into a waypoint is the authors' node mean there
+      (harmonic fill where silent), the best a node-constant world gives;
+    * ``free_r``: free per-leg readings fitted (least squares, ``damp``-ed about the mean)
+      through the mean operator of the ``fit_seeds`` schedules (``fit_r``: on those), which
+      shows how much of the authors' per-edge detail is their own schedule's.
+
+    Neither is a strict bound (the twin's smooth terrain does a little better than both on
+    slope); see docs/modelling.md, "E-prop: whose eligibility trace". Returns layer ->
+    ``{"node_r", "free_r", "fit_r"}``.
+    """
+    from scipy.sparse.linalg import lsqr
+
+    from .aldrich_fit import harmonic_fill, node_means
+
+    g = real_model.graph
+    ops = [learning_operator(real_model, s, trials, trace, legs) for s in fit_seeds]
+    W = sum(w for w, _ in ops) / len(ops)
+    w0 = sum(v for _, v in ops) / len(ops)
+    tests = [learning_operator(real_model, s, trials, trace, legs) for s in test_seeds]
+    vals = {k: np.asarray(real_model.layers[k], float) for k in COMPARED}
+    drv = driven_edges(vals)
+
+    def fresh(m, y):
+        rs = []
+        for Wt, w0t in tests:
+            f = w0t + Wt @ m
+            cov = drv & (np.asarray(Wt.sum(1)).ravel() > 0.3)
+            rs.append(float(np.corrcoef(f[cov], y[cov])[0, 1]))
+        return float(np.mean(rs))
+
+    out = {}
+    for k in COMPARED:
+        y = vals[k]
+        mu = float(y[drv].mean())
+        A = W[drv]
+        m = mu + lsqr(A, (y - w0)[drv] - A @ np.full(len(y), mu), damp=damp)[0]
+        nm = harmonic_fill(g.edge_src, g.edge_dst, node_means(g.edge_dst, y, drv, g.n_nodes))
+        out[k] = {"node_r": fresh(nm[g.edge_dst], y), "free_r": fresh(m, y),
+                  "fit_r": float(np.corrcoef((w0 + W @ m)[drv], y[drv])[0, 1])}
+    return out
