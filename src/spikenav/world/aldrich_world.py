@@ -79,9 +79,12 @@ class AldrichWorld(World):
     benches : bool
         With the benches (``False``: trees only, for fitting the current of arrivals).
 
-    Benches stop arrivals only: a leg *leaving* a bench's waypoint is driven without that
-    bench (the robot that got there backs off it), so a timeout falls on a bench waypoint
-    being driven to, as the authors' did (docs/modelling.md, "Aldrich twin").
+    A waypoint's obstacles are met on the way in: a leg *leaving* a waypoint is driven without
+    that waypoint's bench and trees (the robot that got there backs off the bench and leaves
+    the way it is facing clear), so a timeout falls on a bench waypoint being driven to, as
+    the authors' did, and a tree's obstacle readings go to the waypoint it stands at, as the
+    authors' map holds them (docs/modelling.md, "Aldrich twin"). :meth:`truth_raw` drives every
+    edge the same way.
     """
 
     def __init__(self, spec: TwinSpec, config: WorldConfig, seed: int = 0, name: str = "aldrich",
@@ -97,6 +100,9 @@ class AldrichWorld(World):
         self.layout = twin_layout(spec, config, bare=bare, benches=benches)
         self.graph = spec.graph
         b = self.layout.benches
+        t = self.layout.trees
+        self._tree_node = (np.argmin(np.linalg.norm(self.graph.xy[None, :, :] - t[:, None, :2], axis=-1), axis=1)
+                           if len(t) else np.zeros(0, np.int64))
         self._bench_node = (np.argmin(np.linalg.norm(self.graph.xy[None, :, :] - b[:, None, :2], axis=-1), axis=1)
                             if len(b) else np.zeros(0, np.int64))
         self._node_xy = np.ascontiguousarray(self.graph.xy, dtype=np.float64)
@@ -107,21 +113,61 @@ class AldrichWorld(World):
         self.robot_node = -1
         self.reset()
 
+    def _leg_obstacles(self, a: int, all_circ: np.ndarray, all_coll: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(circles, collision discs) of a leg leaving waypoint ``a``: without ``a``'s trees and bench."""
+        t, b = self.layout.trees, self.layout.benches
+        circ = np.ascontiguousarray(np.vstack([t[self._tree_node != a], all_circ[len(t):]]), dtype=np.float64)
+        coll = np.ascontiguousarray(np.vstack([b[self._bench_node != a], all_coll[len(b):]]), dtype=np.float64)
+        return circ, coll
+
+    def truth_raw(self) -> dict:
+        """Per-edge expected raw measures (as :meth:`World.truth_raw`), each edge driven without
+        the trees and bench of the waypoint it leaves, as :meth:`drive` does."""
+        from .leg import truth_kernel
+
+        key = self._scenario_version
+        if key not in self._truth_cache:
+            g = self.graph
+            src, dst = g.edge_src, g.edge_dst
+            closed = np.array([(int(a), int(b)) in self._closed_edges for a, b in zip(src, dst)], dtype=np.bool_)
+            reps = int(self.config.truth_repeats)
+            result = np.zeros((g.n_edges, reps, 4))
+            lo, hi = self.config.pedestrian_speed_mps
+            trng = np.random.default_rng([self.seed, 0x7275])
+            for a in range(g.n_nodes):
+                e = np.arange(g.indptr[a], g.indptr[a + 1])
+                if not len(e):
+                    continue
+                circ, coll = self._leg_obstacles(a, self._circ, self._coll)
+                part = np.zeros((len(e), reps, 4))
+                truth_kernel(np.ascontiguousarray(self._node_xy[src[e]]), np.ascontiguousarray(self._node_xy[dst[e]]),
+                             np.ascontiguousarray(closed[e]), np.ascontiguousarray(g.edge_length_m[e], dtype=np.float64),
+                             reps, self._P, self._RP, self.layout.heights, self.layout.tg, self.layout.surface, self._surf,
+                             circ, coll, self.layout.road, self.layout.road_cum, self._closed_xy,
+                             int(self.config.n_pedestrians), float(lo), float(hi), self._ped_lateral(), trng, part)
+                result[e] = part
+            m = result.mean(axis=1)
+            raw = {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
+            for v in raw.values():
+                v.setflags(write=False)
+            self._truth_cache = {key: raw}
+        return self._truth_cache[key]
+
     def drive(self, nodes):
-        """Drive a path (:meth:`World.drive`, leg by leg), each leg without the bench it leaves."""
-        b = self.layout.benches
+        """Drive a path (:meth:`World.drive`, leg by leg), each leg without the obstacles it leaves."""
         nodes = [self._check_node(v) for v in nodes]
-        if not len(b) or len(nodes) < 2:
+        if not (len(self.layout.benches) or len(self.layout.trees)) or len(nodes) < 2:
             return super().drive(nodes)
         for a, c in zip(nodes[:-1], nodes[1:]):  # the whole path is checked before any leg is driven
             if c not in self.graph.indices[self.graph.indptr[a]: self.graph.indptr[a + 1]]:
                 return super().drive(nodes)  # World.drive refuses it with its own message
         all_coll = self._coll  # the benches, then the hidden obstacles an experiment placed
+        all_circ = self._circ  # the trees, then the visible obstacles an experiment placed
         res = None
         try:
             for a, c in zip(nodes[:-1], nodes[1:]):
-                keep = self._bench_node != a  # the bench of the waypoint being left: passed
-                self._coll = np.ascontiguousarray(np.vstack([b[keep], all_coll[len(b):]]), dtype=np.float64)
+                # The bench and the trees of the waypoint being left are passed (see the class notes).
+                self._circ, self._coll = self._leg_obstacles(a, all_circ, all_coll)
                 leg = super().drive([a, c])
                 if res is None:
                     res = leg
@@ -132,7 +178,7 @@ class AldrichWorld(World):
                 if leg.timed_out:
                     break
         finally:
-            self._coll = all_coll
+            self._coll, self._circ = all_coll, all_circ
         return res
 
     def calibrate(self, n_drives: int = 40, rng: np.random.Generator | None = None,
