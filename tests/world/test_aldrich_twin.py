@@ -146,6 +146,20 @@ def test_bench_stops_arrivals_but_not_departures(spec):
     assert "gps" in outcomes, outcomes  # the departure across the bench was driven at least once
 
 
+def test_a_waypoints_trees_are_met_on_the_way_in(spec):
+    """Obstacle readings go to the waypoint the trees stand at: legs into a tree waypoint read
+    more obstacle than legs out of it (which pass its trees), as the authors' map holds them."""
+    from spikenav.world import make_world
+
+    g = spec.graph
+    world = make_world("aldrich", seed=0, n_pedestrians=0, truth_repeats=1)
+    obs = world.truth_raw()["obstacle"]
+    owners = np.unique(np.argmin(np.linalg.norm(g.xy[None, :, :] - spec.trees[:, None, :2], axis=-1), axis=1))
+    into = np.array([obs[g.in_edges[g.in_indptr[i]: g.in_indptr[i + 1]]].mean() for i in owners])
+    out = np.array([obs[g.indptr[i]: g.indptr[i + 1]].mean() for i in owners])
+    assert len(owners) > 30 and into.mean() > 1.5 * out.mean() and np.mean(into > out) > 0.7, np.mean(into > out)
+
+
 def test_twin_same_seed_same_run(tmp_path):
     from spikenav.agent import TrainConfig, train
 
@@ -180,7 +194,7 @@ def test_trained_twin_slope_layer_correlates_with_the_real_one(trained):
     r = layer_correlations(load(trained / "model.npz"), import_legacy(_network()))
     assert r["edges_both"] > 1400
     assert r["slope"]["r"] >= 0.7
-    assert r["obstacle"]["r"] >= 0.35 and r["current"]["r"] >= 0.2
+    assert r["obstacle"]["r"] >= 0.58 and r["current"]["r"] >= 0.25  # seed 0: 0.66 and 0.40
 
 
 def test_current_layer_ceiling_for_a_learner_that_moves_every_delay_into_a_waypoint(spec):
