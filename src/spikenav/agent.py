@@ -25,12 +25,9 @@ Measurement choices (documented here, tested in ``tests/test_agent.py``):
 * a waypoint not reached in 45 s (timeout) gets ``blocked = 10`` on every delay into it, and
   nothing else is learned from that partial leg.
 
-The E-prop rule is the paper's text by default; ``TrainConfig.eprop_trace = "released"`` uses
-the incoming neighbour's trace as the authors' released code did (:func:`spikenav.eprop.update`),
-and ``eprop_legs = "previous"`` pairs each waypoint with the costs of the leg *before* the one
-into it, as the released networks show (the first waypoint entered keeps its own leg's costs;
-``blocked = 1`` always comes from the waypoint's own arrival). docs/modelling.md, "E-prop:
-whose eligibility trace".
+E-prop follows the paper's text unless ``eprop_trace = "released"`` (the incoming neighbour's
+trace, :func:`spikenav.eprop.update`) and ``eprop_legs = "previous"`` (each waypoint learns the
+leg before's costs, the first its own) ask for the released code's rule (docs/modelling.md).
 
 Crash safety. Every file is written atomically (:mod:`spikenav.io.atomic`) and each trial is
 one SQLite transaction, so a run killed at any moment (SIGKILL included) leaves whole files.
