@@ -41,8 +41,9 @@ def twin_config(spec: TwinSpec, **overrides) -> WorldConfig:
     return WorldConfig.from_overrides(**base)
 
 
-def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False) -> Layout:
-    """Height and surface rasters, trees, benches and walkway of the twin for the kernels."""
+def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False, benches: bool = True) -> Layout:
+    """Height and surface rasters, trees, benches and walkway of the twin for the kernels
+    (``bare``: no trees nor benches; ``benches=False``: trees only)."""
     xy = spec.graph.xy
     x0, y0 = xy.min(0) - RASTER_MARGIN_M
     x1, y1 = xy.max(0) + RASTER_MARGIN_M
@@ -56,7 +57,8 @@ def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False) -> Layo
         road = np.ascontiguousarray(np.vstack([xy[0], xy[0] + 1.0]))
     road_cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(road, axis=0), axis=1))])
     trees = np.zeros((0, 3)) if bare else np.ascontiguousarray(spec.trees, dtype=np.float64).reshape(-1, 3)
-    benches = np.zeros((0, 3)) if bare else np.ascontiguousarray(spec.benches, dtype=np.float64).reshape(-1, 3)
+    benches = (np.zeros((0, 3)) if bare or not benches
+               else np.ascontiguousarray(spec.benches, dtype=np.float64).reshape(-1, 3))
     return Layout(heights, surface, np.array([x0, y0, 1.0 / RASTER_M]), trees, benches, road, road_cum)
 
 
@@ -74,10 +76,19 @@ class AldrichWorld(World):
     faults : SensorFaults, optional
     bare : bool
         No trees and benches (used while fitting the terrain and resistance).
+    benches : bool
+        With the benches (``False``: trees only, for fitting the current of arrivals).
+
+    A waypoint's obstacles are met on the way in: a leg *leaving* a waypoint is driven without
+    that waypoint's bench and trees (the robot that got there backs off the bench and leaves
+    the way it is facing clear), so a timeout falls on a bench waypoint being driven to, as
+    the authors' did, and a tree's obstacle readings go to the waypoint it stands at, as the
+    authors' map holds them (docs/modelling.md, "Aldrich twin"). :meth:`truth_raw` drives every
+    edge the same way.
     """
 
     def __init__(self, spec: TwinSpec, config: WorldConfig, seed: int = 0, name: str = "aldrich",
-                 faults: SensorFaults | None = None, bare: bool = False):
+                 faults: SensorFaults | None = None, bare: bool = False, benches: bool = True):
         if not isinstance(config, WorldConfig):
             raise WorldConfigError(f"config must be a WorldConfig, got {type(config).__name__}")
         # The park's constructor sets up the robot, sensors and state (its grid has the same
@@ -86,8 +97,14 @@ class AldrichWorld(World):
         self.spec = spec
         self.rng = np.random.default_rng(self.seed)  # the twin's layout draws nothing: noise starts here
         self.frame = spec.frame
-        self.layout = twin_layout(spec, config, bare=bare)
+        self.layout = twin_layout(spec, config, bare=bare, benches=benches)
         self.graph = spec.graph
+        b = self.layout.benches
+        t = self.layout.trees
+        self._tree_node = (np.argmin(np.linalg.norm(self.graph.xy[None, :, :] - t[:, None, :2], axis=-1), axis=1)
+                           if len(t) else np.zeros(0, np.int64))
+        self._bench_node = (np.argmin(np.linalg.norm(self.graph.xy[None, :, :] - b[:, None, :2], axis=-1), axis=1)
+                            if len(b) else np.zeros(0, np.int64))
         self._node_xy = np.ascontiguousarray(self.graph.xy, dtype=np.float64)
         self._surf = spec.surface_table()
         self._truth_cache = {}
@@ -95,6 +112,74 @@ class AldrichWorld(World):
         self._rebuild_scenario()
         self.robot_node = -1
         self.reset()
+
+    def _leg_obstacles(self, a: int, all_circ: np.ndarray, all_coll: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(circles, collision discs) of a leg leaving waypoint ``a``: without ``a``'s trees and bench."""
+        t, b = self.layout.trees, self.layout.benches
+        circ = np.ascontiguousarray(np.vstack([t[self._tree_node != a], all_circ[len(t):]]), dtype=np.float64)
+        coll = np.ascontiguousarray(np.vstack([b[self._bench_node != a], all_coll[len(b):]]), dtype=np.float64)
+        return circ, coll
+
+    def truth_raw(self) -> dict:
+        """Per-edge expected raw measures (as :meth:`World.truth_raw`), each edge driven without
+        the trees and bench of the waypoint it leaves, as :meth:`drive` does."""
+        from .leg import truth_kernel
+
+        key = self._scenario_version
+        if key not in self._truth_cache:
+            g = self.graph
+            src, dst = g.edge_src, g.edge_dst
+            closed = np.array([(int(a), int(b)) in self._closed_edges for a, b in zip(src, dst)], dtype=np.bool_)
+            reps = int(self.config.truth_repeats)
+            result = np.zeros((g.n_edges, reps, 4))
+            lo, hi = self.config.pedestrian_speed_mps
+            trng = np.random.default_rng([self.seed, 0x7275])
+            for a in range(g.n_nodes):
+                e = np.arange(g.indptr[a], g.indptr[a + 1])
+                if not len(e):
+                    continue
+                circ, coll = self._leg_obstacles(a, self._circ, self._coll)
+                part = np.zeros((len(e), reps, 4))
+                truth_kernel(np.ascontiguousarray(self._node_xy[src[e]]), np.ascontiguousarray(self._node_xy[dst[e]]),
+                             np.ascontiguousarray(closed[e]), np.ascontiguousarray(g.edge_length_m[e], dtype=np.float64),
+                             reps, self._P, self._RP, self.layout.heights, self.layout.tg, self.layout.surface, self._surf,
+                             circ, coll, self.layout.road, self.layout.road_cum, self._closed_xy,
+                             int(self.config.n_pedestrians), float(lo), float(hi), self._ped_lateral(), trng, part)
+                result[e] = part
+            m = result.mean(axis=1)
+            raw = {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
+            for v in raw.values():
+                v.setflags(write=False)
+            self._truth_cache = {key: raw}
+        return self._truth_cache[key]
+
+    def drive(self, nodes):
+        """Drive a path (:meth:`World.drive`, leg by leg), each leg without the obstacles it leaves."""
+        nodes = [self._check_node(v) for v in nodes]
+        if not (len(self.layout.benches) or len(self.layout.trees)) or len(nodes) < 2:
+            return super().drive(nodes)
+        for a, c in zip(nodes[:-1], nodes[1:]):  # the whole path is checked before any leg is driven
+            if c not in self.graph.indices[self.graph.indptr[a]: self.graph.indptr[a + 1]]:
+                return super().drive(nodes)  # World.drive refuses it with its own message
+        all_coll = self._coll  # the benches, then the hidden obstacles an experiment placed
+        all_circ = self._circ  # the trees, then the visible obstacles an experiment placed
+        res = None
+        try:
+            for a, c in zip(nodes[:-1], nodes[1:]):
+                # The bench and the trees of the waypoint being left are passed (see the class notes).
+                self._circ, self._coll = self._leg_obstacles(a, all_circ, all_coll)
+                leg = super().drive([a, c])
+                if res is None:
+                    res = leg
+                else:
+                    res.visits.extend(leg.visits)
+                    res.seconds += leg.seconds
+                    res.timed_out, res.timeout_node, res.end_node = leg.timed_out, leg.timeout_node, leg.end_node
+                if leg.timed_out:
+                    break
+        finally:
+            self._coll, self._circ = all_coll, all_circ
+        return res
 
     def calibrate(self, n_drives: int = 40, rng: np.random.Generator | None = None,
                   steps: tuple[int, int] = (3, 5)) -> dict:
