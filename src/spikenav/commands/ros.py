@@ -60,7 +60,8 @@ def register(sub) -> None:
                       description="Learn cost maps on a ROS robot (or `spikenav ros sim`): plan with SWP, drive "
                                   "waypoint to waypoint by cmd_vel or move_base goals, measure each leg, update with "
                                   "E-prop. The run directory is that of `spikenav train`; --resume continues it.")
-    r.add_argument("--model", required=True, help="the map to start from (its waypoints are where the robot drives)")
+    r.add_argument("--model", required=True, help="the map to start from (its waypoints are where the robot drives): a model file, "
+                        "a run folder, or an authors' network pickle such as fixed_wgts.pkl")
     r.add_argument("--out", required=True, help="run directory (trial store, checkpoints, model.npz)")
     r.add_argument("--topics", default=None, metavar="FILE.toml", help="topic names (default: the authors' Jackal)")
     r.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="number of trials (default 350)")

@@ -97,6 +97,24 @@ def _notice(line: str) -> None:
     print(f"spikenav ros run: {line}", file=sys.stderr, flush=True)
 
 
+def load_start_model(path) -> Model:
+    """The map ``--model`` names: a model file, a run folder (its ``model.npz``), or an authors'
+    network pickle (``.pkl``, read with the restricted loader, as ``spikenav import-legacy``).
+
+    Raises
+    ------
+    ModelFileError, LegacyFormatError
+    """
+    p = Path(path)
+    if p.is_dir():
+        p = p / "model.npz"
+    if p.suffix.lower() == ".pkl":
+        from ..io.legacy import import_legacy
+
+        return import_legacy(p)
+    return load(p)
+
+
 def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
     """Run (or resume) ``spikenav ros run``; see the module notes.
 
@@ -108,7 +126,7 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
     from .link import RosLink
 
     t_wall = time.perf_counter()
-    start_model = load(opts.model)
+    start_model = load_start_model(opts.model)
     if start_model.graph.origin is None and opts.topics.origin is None:
         raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
                        "(give [frame] origin in the --topics file)")
