@@ -5,17 +5,22 @@ image, :meth:`spikenav.model.Model.grid`) needs no CSR for its wave: :func:`grid
 recognises it and keeps the delays in a compact array (one small integer per cell when every
 neuron's in-synapses share one delay, else 8 per cell). :class:`GridQuery` answers the same
 calls as :class:`~spikenav.swp.engine.PathQuery` (``pq(s, g)``, :meth:`~GridQuery.wave`,
-:meth:`~GridQuery.times`) with the same first-spike times, causes and paths (see
-:mod:`spikenav.swp.grid_kernels`), in node ids.
+:meth:`~GridQuery.times`) with the same first-spike times, causes and paths, in node ids.
+
+Per-cell delays run on :mod:`spikenav.swp.cell_kernels` (each neuron queued once, causes read
+afterwards for the goal's tight ancestors only); per-direction delays on the block-queue wave of
+:mod:`spikenav.swp.grid_kernels`. A full grid (every cell a neuron, as
+:meth:`GridLayout.from_cell_costs` makes) stores no node <-> cell tables: they are arithmetic.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..graph import NEIGHBOURS_8
+from . import cell_kernels as C
 from . import grid_kernels as K
 from .bucket_queue import _BLOCK_LOG, _UNREACHED, _bucket_mask, _queue_blocks
 
@@ -36,24 +41,67 @@ class GridLayout:
     Attributes
     ----------
     shape : (rows, cols) of the map; cells are numbered in the grid padded by one ring.
-    cells : int array, per node: its padded cell index (ascending, so node order = cell order).
     off : 8 int offsets of the neighbours (:data:`~spikenav.graph.NEIGHBOURS_8` order).
     dcell : per padded cell delay of entering it (0: no neuron), or empty.
     ddir : per padded cell and direction delay (0: no synapse), or empty (when ``dcell`` is used).
     dlen : 8 step lengths in metres, or empty (no lengths).
+    cells : int array, per node: its padded cell index (ascending, so node order = cell order);
+        made on first use for a full grid (node ``r * cols + c`` at cell ``(r + 1, c + 1)``).
+    deg : per padded cell, the number of neurons among its 8 neighbours (per-cell delays only).
     """
 
     shape: tuple[int, int]
-    cells: np.ndarray
     off: np.ndarray
     dcell: np.ndarray
     ddir: np.ndarray
     dlen: np.ndarray
     max_delay: int
+    _cells: np.ndarray | None = None
+    deg: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
+
+    def __post_init__(self):
+        if len(self.dcell) and len(self.deg) != len(self.dcell):
+            self.deg = C.neighbour_counts(self.dcell, self.off, self.shape[1] + 2)
 
     @property
     def n_cells(self) -> int:
         return (self.shape[0] + 2) * (self.shape[1] + 2)
+
+    @property
+    def full(self) -> bool:
+        """Every cell of the map is a neuron (node <-> cell by arithmetic)."""
+        return self._cells is None
+
+    @property
+    def n_nodes(self) -> int:
+        return self.shape[0] * self.shape[1] if self._cells is None else len(self._cells)
+
+    @property
+    def cells(self) -> np.ndarray:
+        if self._cells is None:
+            return self.cells_of(np.arange(self.n_nodes, dtype=np.int64))
+        return self._cells
+
+    def cells_of(self, nodes: np.ndarray) -> np.ndarray:
+        """Padded cell indices of node ids."""
+        if self._cells is not None:
+            return self._cells[nodes]
+        r, c = np.divmod(np.asarray(nodes, np.int64), self.shape[1])
+        return (r + 1) * (self.shape[1] + 2) + c + 1
+
+    def cell_of(self, node: int) -> int:
+        if self._cells is not None:
+            return int(self._cells[node])
+        r, c = divmod(int(node), self.shape[1])
+        return (r + 1) * (self.shape[1] + 2) + c + 1
+
+    def nodes_of(self, cells: np.ndarray) -> np.ndarray:
+        """Node ids of padded cell indices (which must hold neurons)."""
+        cells = np.asarray(cells, np.int64)
+        if self._cells is None:
+            r, c = np.divmod(cells, self.shape[1] + 2)
+            return (r - 1) * self.shape[1] + c - 1
+        return np.searchsorted(self._cells, cells).astype(np.int64)
 
     @classmethod
     def from_cell_costs(cls, cost: np.ndarray, spacing: float | None = None) -> "GridLayout":
@@ -64,27 +112,25 @@ class GridLayout:
         rows, cols = cost.shape
         if cost.size == 0 or int(cost.min()) < 1:
             raise ValueError("cell costs are integer delays >= 1")
+        top = int(cost.max())
         Wp = cols + 2
-        padded = np.zeros((rows + 2, Wp), cost.dtype)
+        padded = np.zeros((rows + 2, Wp), _small_dtype(top))
         padded[1:-1, 1:-1] = cost
-        r, c = np.divmod(np.arange(rows * cols, dtype=np.int64), cols)
-        cells = (r + 1) * Wp + (c + 1)
         off = np.array([a * Wp + b for a, b in NEIGHBOURS_8], np.int64)
         dlen = np.zeros(0) if spacing is None else np.array(
             [spacing * (np.sqrt(2.0) if a and b else 1.0) for a, b in NEIGHBOURS_8])
-        return cls((rows, cols), cells, off, _small(padded.reshape(-1)), np.zeros(0, np.uint8), dlen, int(cost.max()))
+        return cls((rows, cols), off, padded.reshape(-1), np.zeros(0, np.uint8), dlen, top)
 
-    def nodes_of(self, cells: np.ndarray) -> np.ndarray:
-        """Node ids of padded cell indices (which must hold neurons)."""
-        return np.searchsorted(self.cells, cells).astype(np.int64)
+
+def _small_dtype(top: int):
+    for dt in (np.uint8, np.uint16, np.uint32):
+        if top <= np.iinfo(dt).max:
+            return dt
+    return np.int64
 
 
 def _small(a: np.ndarray) -> np.ndarray:
-    top = int(a.max()) if a.size else 0
-    for dt in (np.uint8, np.uint16, np.uint32):
-        if top <= np.iinfo(dt).max:
-            return a.astype(dt)
-    return a.astype(np.int64)
+    return a.astype(_small_dtype(int(a.max()) if a.size else 0))
 
 
 def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
@@ -140,7 +186,8 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
         full = np.zeros(8 * n_cells, np.int64)
         full[8 * src_cells + d] = delays
         ddir = _small(full)
-    return GridLayout((rows, cols), cells.astype(np.int64), off, dcell, ddir, dlen, max_delay)
+    whole = n == rows * cols  # every cell a neuron: no tables needed
+    return GridLayout((rows, cols), off, dcell, ddir, dlen, max_delay, None if whole else cells.astype(np.int64))
 
 
 def _step_lengths(graph) -> np.ndarray | None:
@@ -164,12 +211,14 @@ class GridQuery:
 
     ``gq(source, goal)`` returns the node path (start first) or raises
     :class:`~spikenav.errors.NoPathError`; :meth:`wave` and :meth:`times` run a wave and leave
-    the per-cell results in place (:meth:`first_spike` gives them per node).
+    the per-cell results in place (:meth:`first_spike` gives them per node, :meth:`trace` the
+    causal path, :meth:`parents` every cause).
     """
 
     def __init__(self, layout: GridLayout):
         self.layout = L = layout
-        self.n = len(L.cells)
+        self.n = L.n_nodes
+        self.per_cell = len(L.dcell) > 0
         self.mask = _bucket_mask(L.max_delay)
         nc = L.n_cells
         big = (self.n + 1) * max(L.max_delay, 1) >= 2**31 - 2
@@ -177,25 +226,52 @@ class GridQuery:
         self._unreached = np.int64(_UNREACHED) if big else np.int32(2**31 - 1)
         self.t_first = np.full(nc, -1, self._tdt)
         self.pdir = np.full(nc, K.NO_DIR, np.uint8)
-        self.length = np.zeros(nc if len(L.dlen) else 1, np.float64)
-        self.tail = np.empty(self.mask + 1, np.int64)
-        self.ring = np.empty(self.mask + 1, np.int64)
-        self.link = np.empty(_queue_blocks(self.n, self.mask), np.int64)
-        self.pool = np.empty(len(self.link) << _BLOCK_LOG, np.int32)
+        self.length = np.empty(nc if len(L.dlen) else 1, np.float64)  # written only where causes are set
         self.path = np.empty(max(self.n, 1), np.int64)
-        self.node_of = np.full(nc, -1, np.int32 if self.n < 2**31 - 1 else np.int64)
-        self.node_of[L.cells] = np.arange(self.n)
-        self.last = None  # (source, goal_time, spikes, events) of the last wave
+        idt = np.int32 if nc < 2**31 - 1 else np.int64
+        self.nxt = np.empty(nc if self.per_cell else 0, idt)  # per-cell wave: bucket lists, goal ancestors
+        self.buf = np.empty(nc if self.per_cell else 0, idt)
+        self.head = np.empty(self.mask + 1, np.int64)
+        self._node_of = None
+        self._cells_arg = np.zeros(0, np.int64) if L.full else L.cells
+        self.last = None  # (source cell, goal_time, spikes, events) of the last wave
+        self._last_goal = -1
+        self._causes = False  # the last wave set every neuron's cause (block-queue wave)
+        self.pool = self.link = self.tail = self.ring = None  # block queue, made when first needed
+        if not self.per_cell:
+            self._make_queue()
         self._bind()
+
+    @property
+    def node_of(self) -> np.ndarray:
+        """Node id of every padded cell (-1: no neuron), made on first use."""
+        if self._node_of is None:
+            L = self.layout
+            self._node_of = np.full(L.n_cells, -1, np.int32 if self.n < 2**31 - 1 else np.int64)
+            self._node_of[L.cells] = np.arange(self.n)
+        return self._node_of
+
+    def _make_queue(self, nblocks: int | None = None) -> None:
+        mask = self.mask
+        self.tail = np.empty(mask + 1, np.int64)
+        self.ring = np.empty(mask + 1, np.int64)
+        self.link = np.empty(nblocks or _queue_blocks(self.n, mask), np.int64)
+        self.pool = np.empty(len(self.link) << _BLOCK_LOG, np.int32)
 
     def _bind(self) -> None:
         L = self.layout
-        self._pre = (L.dcell, L.ddir, L.off, L.dlen, L.cells, self.node_of)
-        self._post = (self.mask, self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
-                      self.tail, self.ring, self.path)
+        if self.per_cell:
+            node_of = np.zeros(0, np.int32) if L.full else self.node_of
+            self._pre = (L.dcell, L.deg, L.off, L.dlen, self._cells_arg, node_of, L.shape[1])
+            self._post = (self.mask, self._unreached, self.t_first, self.nxt, self.head, self.pdir, self.length,
+                          self.buf, self.path)
+        else:
+            self._pre = (L.dcell, L.ddir, L.off, L.dlen, L.cells, self.node_of)
+            self._post = (self.mask, self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
+                          self.tail, self.ring, self.path)
 
     def delays_changed(self) -> None:
-        """Re-size the bucket ring after ``layout``'s delays were changed in place (replanning)."""
+        """Re-size the bucket queue after ``layout``'s delays were changed in place (replanning)."""
         L = self.layout
         mask = _bucket_mask(L.max_delay)
         if (self.n + 1) * max(L.max_delay, 1) >= 2**31 - 2 and self._tdt != np.int64:
@@ -203,15 +279,13 @@ class GridQuery:
             self.t_first = self.t_first.astype(np.int64)
         if mask != self.mask:
             self.mask = mask
-            self.tail = np.empty(mask + 1, np.int64)
-            self.ring = np.empty(mask + 1, np.int64)
-            self.link = np.empty(_queue_blocks(self.n, mask), np.int64)
-            self.pool = np.empty(len(self.link) << _BLOCK_LOG, np.int32)
+            self.head = np.empty(mask + 1, np.int64)
+            if self.pool is not None:
+                self._make_queue()
         self._bind()
 
     def _grow(self) -> None:
-        self.link = np.empty(2 * len(self.link), np.int64)
-        self.pool = np.empty(len(self.link) << _BLOCK_LOG, np.int32)
+        self._make_queue(2 * len(self.link))
         self._bind()
 
     @classmethod
@@ -229,24 +303,36 @@ class GridQuery:
     def _check(self, node: int) -> int:
         if not 0 <= node < self.n:
             raise ValueError("source/goal out of range")
-        return int(self.layout.cells[node])
+        return self.layout.cell_of(node)
 
     def _run(self, source_cell: int, goal_cell: int, causes: bool) -> tuple[int, int, int]:
         L = self.layout
+        self._last_goal = goal_cell
+        if self.per_cell and not causes:
+            gt, spikes, events, _ = C.cwave(L.dcell, L.deg, L.off, source_cell, goal_cell, self.mask,
+                                            self._unreached, self.t_first, self.nxt, self.head)
+            self._causes = False
+            self.last = (source_cell, int(gt), int(spikes), int(events))
+            return int(gt), int(spikes), int(events)
+        if self.pool is None:
+            self._make_queue()
         while True:
             gt, spikes, events = K.gwave(L.dcell, L.ddir, L.off, L.dlen, L.cells, source_cell, goal_cell, self.mask,
                                         self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
                                         self.tail, self.ring, causes)
             if spikes >= 0:
+                self._causes = bool(causes)
                 self.last = (source_cell, int(gt), int(spikes), int(events))
                 return int(gt), int(spikes), int(events)
             self._grow()
 
     def wave(self, source: int, goal: int = -1) -> tuple[int, int]:
-        """Run a wave (full when ``goal < 0``); returns ``(goal_time, spikes)`` like ``PathQuery.wave``."""
+        """Run a wave (full when ``goal < 0``); returns ``(goal_time, spikes)`` like ``PathQuery.wave``.
+
+        Causes are then read by :meth:`trace` (the goal's ancestors only) or :meth:`parents`."""
         s = self._check(source)
         g = -1 if goal < 0 else self._check(goal)
-        gt, spikes, _ = self._run(s, g, True)
+        gt, spikes, _ = self._run(s, g, not self.per_cell)
         return gt, spikes
 
     def times(self, source: int) -> int:
@@ -261,32 +347,51 @@ class GridQuery:
     def first_spike(self) -> np.ndarray:
         """The last wave's first-spike time of every node (-1: did not fire), a new int64 array."""
         out = np.empty(self.n, np.int64)
-        K.gather_times(self.t_first, self.layout.cells, out)
+        L = self.layout
+        if L.full:
+            C.full_times(self.t_first, L.shape[0], L.shape[1], out)
+        else:
+            K.gather_times(self.t_first, L.cells, out)
         return out
 
     def trace(self, source: int, goal: int) -> np.ndarray:
         """Node path from the last wave's causes (the goal must have fired)."""
         L = self.layout
-        k = K.gtrace(self.pdir, L.off, int(L.cells[source]), int(L.cells[goal]), self.path)
-        return self.node_of[self.path[:k]].astype(np.int64)
+        s, g = L.cell_of(source), L.cell_of(goal)
+        if not self._causes:
+            if self.t_first[g] < 0:
+                raise ValueError("the goal did not fire in the last wave")
+            C.goal_causes(L.dcell, L.off, L.dlen, self.t_first, s, g, self.mask, self.nxt, self.head, self.pdir,
+                          self.length, self.buf)
+        k = K.gtrace(self.pdir, L.off, s, g, self.path)
+        return L.nodes_of(self.path[:k])
 
     def parents(self) -> np.ndarray:
         """The last wave's cause of every node (-1: none), a new array."""
         L = self.layout
-        pd = self.pdir[L.cells]
+        if not self._causes and self.last is not None:  # times-only wave: run it again with every cause
+            self._run(self.last[0], self._last_goal, True)
+        cells = L.cells
+        pd = self.pdir[cells]
         out = np.full(self.n, -1, np.int64)
         ok = pd != K.NO_DIR
-        out[ok] = L.nodes_of(L.cells[ok] - L.off[pd[ok]])
+        out[ok] = L.nodes_of(cells[ok] - L.off[pd[ok]])
         return out
 
     def __call__(self, source: int, goal: int) -> np.ndarray:
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
-        k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
-        while k < 0:
-            self._grow()
+        if self.per_cell:
+            k, gt, spikes, events = C.cplan(*self._pre, source, goal, *self._post)
+            self._causes = False
+        else:
             k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
-        self.last = (int(self.layout.cells[source]), int(gt), int(spikes), int(events))
+            while k < 0:
+                self._grow()
+                k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
+            self._causes = True
+        self.last = (self.layout.cell_of(source), int(gt), int(spikes), int(events))
+        self._last_goal = self.layout.cell_of(goal)
         if k == 0:
             from ..errors import NoPathError
 

@@ -1,0 +1,237 @@
+"""Compiled kernels of the grid engine for per-cell delays: a wave in which every neuron is queued once.
+
+When every in-synapse of a neuron has the same delay (``dcell[j]``, the cost of entering cell
+``j``: maps imported from images), the first spike that reaches a neuron is its first-spike
+time: neurons fire in time order, so a later arrival at ``j`` comes from a neuron that fired no
+earlier and carries the same delay. The wave then needs no stale-entry rule, no improvement of a
+queued time and no decrease-key: each neuron is put once on an intrusive list per bucket (``nxt``,
+one int32 per cell, pushed at the head: last in, first out, as the block queue of
+:func:`spikenav.swp.grid_kernels.gwave`), and a neighbour is tested with one load of its time
+(``unreached``; no neuron: -2 during the wave).
+
+:func:`cwave` computes first-spike times only. Causes are read afterwards, and only where a path
+needs them: :func:`goal_causes` walks the goal's tight ancestors (``t[w] + dcell[v] == t[v]``)
+back in time, then sets their causes forward in time with the wave's rule (shortest route in
+metres, then the lowest id), which depends on the times alone. Spike and synaptic-event counts are
+those of :func:`~spikenav.swp.grid_kernels.gwave` (the tests compare all of it).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .bucket_queue import LENGTH_TOL_M
+
+NO_DIR = 255
+#: pdir value of a goal ancestor whose cause is not set yet (causes are 0..7 or NO_DIR).
+_ANCESTOR = 254
+
+
+def neighbour_counts(dcell: np.ndarray, off: np.ndarray, wp: int) -> np.ndarray:
+    """Per padded cell, the number of neurons (``dcell > 0``) among its 8 neighbours."""
+    occ = (dcell > 0).view(np.uint8)
+    deg = np.zeros(len(dcell), np.uint8)
+    lo, hi = wp + 1, len(dcell) - wp - 1
+    if hi > lo:
+        for o in off:
+            deg[lo:hi] += occ[lo + o:hi + o]
+    return deg
+
+
+@njit(cache=True, nogil=True)
+def cwave(dcell, deg, off, source, goal, mask, unreached, t_first, nxt, head):
+    """Wave from padded cell ``source`` until cell ``goal`` fires (``goal < 0``: every reachable neuron).
+
+    ``deg[c]``: number of neurons among the 8 neighbours of cell ``c``. Leaves ``t_first[c]`` the
+    first-spike time of every cell (-1: not fired by the end, or no neuron). Returns ``(goal_time,
+    spikes, events, t_end)``: the goal's time (-1: not reached), the neurons fired in steps
+    ``0..t_end``, and the synaptic events (deliveries arriving by ``t_end``: the goal's step, or the
+    last spike's in a full wave), as the block-queue wave counts them.
+    """
+    nc = t_first.shape[0]
+    for c in range(nc):
+        t_first[c] = unreached if dcell[c] > 0 else -2
+    for b in range(mask + 1):
+        head[b] = -1
+    t_first[source] = 0
+    nxt[source] = -1
+    head[0] = source
+    pending = 1
+    t = 0
+    spikes = 0
+    goal_time = -1
+    while pending > 0:
+        b = t & mask
+        i = head[b]
+        head[b] = -1
+        while i >= 0:
+            ni = nxt[i]
+            pending -= 1
+            spikes += 1
+            if i == goal:
+                goal_time = t
+            if goal_time < 0:
+                for d in range(8):
+                    j = i + off[d]
+                    if t_first[j] != unreached:
+                        continue
+                    tj = t + np.int64(dcell[j])
+                    t_first[j] = tj
+                    bj = tj & mask
+                    nxt[j] = head[bj]
+                    head[bj] = j
+                    pending += 1
+            i = ni
+        if goal_time >= 0 or pending == 0:
+            break
+        t += 1
+    # reset what did not fire by step t; count deliveries arriving by t (a neuron firing at t
+    # delivers only later, one firing by t - mask delivers all its synapses in time)
+    events = 0
+    lim = t - mask
+    for c in range(nc):
+        tc = t_first[c]
+        if tc > t or tc < -1:
+            t_first[c] = -1
+        elif tc >= 0:
+            if tc <= lim:
+                events += deg[c]
+            elif tc < t:
+                for d in range(8):
+                    dj = np.int64(dcell[c + off[d]])
+                    if dj > 0 and tc + dj <= t:
+                        events += 1
+    return goal_time, spikes, events, t
+
+
+@njit(cache=True, nogil=True)
+def goal_causes(dcell, off, dlen, t_first, source, goal, mask, nxt, head, pdir, length, buf):
+    """Causes (``pdir``, and route ``length`` in metres) of the goal's tight ancestors only.
+
+    The ancestors are found back in time from ``goal`` (a bucket queue on ``nxt``/``head``, each
+    cell once, marked in ``pdir``) and listed in ``buf``; then, forward in time, each takes as its
+    cause the tight input with the shortest route (``dlen[d]`` per direction; empty: all equal),
+    then the lowest id, as :func:`~spikenav.swp.grid_kernels.gwave` chooses among ties.
+    Returns the number of ancestors (0: the goal did not fire).
+    """
+    tg = t_first[goal]
+    if tg < 0:
+        return 0
+    has_len = dlen.shape[0] > 0
+    for b in range(mask + 1):
+        head[b] = -1
+    pdir[goal] = _ANCESTOR
+    nxt[goal] = -1
+    head[tg & mask] = goal
+    pending = 1
+    tau = tg
+    k = 0
+    while pending > 0:
+        b = tau & mask
+        v = head[b]
+        head[b] = -1
+        while v >= 0:
+            nv = nxt[v]
+            pending -= 1
+            buf[k] = v
+            k += 1
+            if v != source:
+                tv = t_first[v] - np.int64(dcell[v])
+                for d in range(8):
+                    w = v - off[d]
+                    if t_first[w] == tv and pdir[w] != _ANCESTOR:
+                        pdir[w] = _ANCESTOR
+                        bw = tv & mask
+                        nxt[w] = head[bw]
+                        head[bw] = w
+                        pending += 1
+            v = nv
+        tau -= 1
+    for a in range(k - 1, -1, -1):
+        v = buf[a]
+        if v == source:
+            pdir[v] = NO_DIR
+            if has_len:
+                length[v] = 0.0
+            continue
+        tv = t_first[v] - np.int64(dcell[v])
+        best = -1
+        best_d = 0
+        best_len = 0.0
+        for d in range(8):
+            w = v - off[d]
+            if t_first[w] != tv:
+                continue
+            lw = (length[w] + dlen[d]) if has_len else 0.0
+            if best < 0:
+                best, best_d, best_len = w, d, lw
+            elif has_len:
+                dl = lw - best_len
+                if dl < -LENGTH_TOL_M or (dl <= LENGTH_TOL_M and w < best):
+                    best, best_d, best_len = w, d, lw
+            elif w < best:
+                best, best_d = w, d
+        pdir[v] = best_d
+        if has_len:
+            length[v] = best_len
+    return k
+
+
+@njit(cache=True, inline="always")
+def node_of_cell(c, wp, cols):
+    """Node id of padded cell ``c`` on a full grid (every cell a neuron)."""
+    r = c // wp
+    return (r - 1) * cols + (c - r * wp - 1)
+
+
+@njit(cache=True, nogil=True)
+def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, unreached, t_first, nxt, head, pdir,
+          length, buf, out):
+    """Wave from neuron ``source`` until neuron ``goal`` fires, then its causal path as node ids in ``out``.
+
+    ``cells``/``node_of`` map nodes to padded cells and back; both empty: a full grid of ``cols``
+    columns (node ``r * cols + c`` is cell ``(r + 1, c + 1)``). Returns ``(count, goal_time,
+    spikes, events)``; count 0: no path.
+    """
+    wp = cols + 2
+    if cells.shape[0] > 0:
+        s = cells[source]
+        g = cells[goal]
+    else:
+        s = (source // cols + 1) * wp + source % cols + 1
+        g = (goal // cols + 1) * wp + goal % cols + 1
+    gt, spikes, events, _ = cwave(dcell, deg, off, s, g, mask, unreached, t_first, nxt, head)
+    if gt < 0:
+        return 0, gt, spikes, events
+    goal_causes(dcell, off, dlen, t_first, s, g, mask, nxt, head, pdir, length, buf)
+    k = 0
+    i = g
+    while i != s:
+        out[k] = i
+        k += 1
+        i = i - off[pdir[i]]
+    out[k] = s
+    k += 1
+    for a in range(k // 2):
+        tmp = out[a]
+        out[a] = out[k - 1 - a]
+        out[k - 1 - a] = tmp
+    if cells.shape[0] > 0:
+        for a in range(k):
+            out[a] = node_of[out[a]]
+    else:
+        for a in range(k):
+            out[a] = node_of_cell(out[a], wp, cols)
+    return k, gt, spikes, events
+
+
+@njit(cache=True, nogil=True)
+def full_times(t_first, rows, cols, out):
+    """Per-node first-spike times of a full grid (``out[r * cols + c] = t_first[cell (r+1, c+1)]``)."""
+    wp = cols + 2
+    for r in range(rows):
+        base = (r + 1) * wp + 1
+        o = r * cols
+        for c in range(cols):
+            out[o + c] = t_first[base + c]
