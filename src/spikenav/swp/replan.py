@@ -6,6 +6,14 @@ first-spike time changes fire again (kernels in :mod:`spikenav.swp.replan_kernel
 >>> rp.replan(cells, new_delays)      # doctest: +SKIP  (an obstacle: delay 0 removes a cell)
 >>> rp.path(goal)                     # doctest: +SKIP  (= a fresh wave's path on the new delays)
 
+What is guaranteed: after every :meth:`Replanner.replan`, the first-spike time of *every*
+neuron (:meth:`Replanner.first_spike`) equals that of a fresh full wave from the source on the
+new delays, and :meth:`Replanner.path` equals the causal path of a fresh wave to that goal
+(``GridQuery(s, g)``: the same nodes). A point-to-point wave's own first-spike times are these
+up to the goal's time (-1 after it). A repair costs work in proportion to the neurons that fire
+again and their neighbours, never a pass over the whole map; :meth:`first_spike` (a new array
+of every node's time) is the only call that reads the whole map.
+
 Delays are per cell (the cost of entering it), as in maps imported from images; the
 :class:`~spikenav.swp.grid_engine.GridQuery` shares them, so its later waves see the change.
 Build the query for the replanner (``GridQuery.from_graph(graph, costmap.delays)``) rather
@@ -17,9 +25,10 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import NoPathError, SpikenavError
+from . import cell_kernels as C
 from . import replan_kernels as K
-from .bucket_queue import _bucket_mask
 from .grid_engine import GridQuery
+from .grid_kernels import gtrace
 
 
 class ReplanError(SpikenavError, ValueError):
@@ -41,17 +50,20 @@ class Replanner:
         L = gq.layout
         if len(L.dcell) == 0:
             raise ReplanError("incremental replanning needs per-cell delays (every in-edge of a cell the same)")
+        if not 0 <= int(source) < gq.n:
+            raise ReplanError("source out of range")
         self.gq = gq
         self.source = int(source)
-        self._src = int(L.cells[self.source])
+        self._src = L.cell_of(self.source)
         gq.times(self.source)
-        self.t = gq.t_first.astype(np.int64)
-        self._mark = np.zeros(L.n_cells, np.int32)
-        self._nxt = np.empty(L.n_cells, np.int32 if L.n_cells < 2**31 - 1 else np.int64)
-        self._prv = np.empty_like(self._nxt)
-        self._inq = np.zeros(L.n_cells, np.uint8)
-        self._seen = np.zeros(L.n_cells, np.int32)
-        self._stamp = 1
+        self.t = gq.t_first.copy()  # the repaired state: every cell's first-spike time (-1: none)
+        nc = L.n_cells
+        idt = gq.nxt.dtype
+        self._nxt = np.empty(nc, idt)
+        self._lost = np.empty(nc, idt)  # pages are touched only as far as a repair needs them
+        self._pdir = np.full(nc, C.NO_DIR, np.uint8)
+        self._length = np.empty(nc if len(L.dlen) else 1, np.float64)
+        self._head = np.empty(gq.mask + 1, np.int64)
         self._out = np.empty(max(gq.n, 1), np.int64)
         self.last_refired = 0
 
@@ -66,38 +78,43 @@ class Replanner:
         top = np.iinfo(L.dcell.dtype).max
         if len(delays) and (delays.min() < 0 or delays.max() > top):
             raise ReplanError(f"delays must be in 0..{top} here (0 removes a cell)")
-        cells = L.cells[nodes]
-        _, last = np.unique(cells[::-1], return_index=True)  # the last change of a cell wins
-        keep = np.sort(len(cells) - 1 - last)
-        cells, delays = cells[keep], delays[keep]
+        cells = L.cells_of(nodes)
+        if len(cells) > 1:
+            _, last = np.unique(cells[::-1], return_index=True)  # the last change of a cell wins
+            keep = np.sort(len(cells) - 1 - last)
+            cells, delays = cells[keep], delays[keep]
         if np.any((cells == self._src) & (delays == 0)):
             raise ReplanError("the wave's source cannot be removed")
-        if self._stamp > 2**31 - 8:
-            self._mark[:] = 0
-            self._stamp = 1
-        L.max_delay = max(L.max_delay, int(delays.max()) if len(delays) else 0)
-        mask = _bucket_mask(L.max_delay)
-        n = K.repair(L.dcell, L.off, self.t, self._src, cells, delays.astype(np.int64), self._mark, self._stamp, mask,
-                     self._nxt, self._prv, self._inq, np.int64(1) << 62)
-        self._stamp += 3
-        self.gq.delays_changed()
+        if len(delays) and int(delays.max()) > L.max_delay:
+            L.max_delay = int(delays.max())
+            self.gq.delays_changed()
+        mask = self.gq.mask
+        if len(self._head) != mask + 1:
+            self._head = np.empty(mask + 1, np.int64)
+        n = K.repair(L.dcell, L.deg, L.off, self.t, self._src, cells, np.ascontiguousarray(delays), mask, self._nxt,
+                     self._lost)
         self.last_refired = int(n)
         return int(n)
 
     def first_spike(self) -> np.ndarray:
         """Every node's first-spike time (-1: never fires), a new array."""
-        return self.t[self.gq.layout.cells].copy()
+        L = self.gq.layout
+        out = np.empty(self.gq.n, np.int64)
+        if L.full:
+            C.full_times(self.t, L.shape[0], L.shape[1], out)
+        else:
+            out[:] = self.t[L.cells]
+        return out
 
     def path(self, goal: int) -> np.ndarray:
         """The causal path from the source to ``goal`` on the current delays (the same as a fresh wave's)."""
         L = self.gq.layout
         if not 0 <= goal < self.gq.n:
             raise ReplanError("goal out of range")
-        if self._stamp > 2**31 - 8:
-            self._seen[:] = 0
-        k = K.tree_path(L.dcell, L.off, L.dlen, self.t, self._src, int(L.cells[goal]), self._seen, self._stamp,
-                        self._out)
-        self._stamp += 2
-        if k == 0:
+        g = L.cell_of(goal)
+        if self.t[g] < 0:
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {self.source}")
-        return self.gq.node_of[self._out[:k]].astype(np.int64)
+        C.goal_causes(L.dcell, L.off, L.dlen, self.t, self._src, g, self.gq.mask, self._nxt, self._head, self._pdir,
+                      self._length, self._lost)
+        k = gtrace(self._pdir, L.off, self._src, g, self._out)
+        return L.nodes_of(self._out[:k])
