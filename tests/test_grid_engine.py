@@ -61,6 +61,8 @@ def test_same_as_csr_engine_and_scipy(rows, cols, holes, per_cell, lengths, seed
             np.testing.assert_array_equal(gq.first_spike(), pq.workspace.t_first)
             if gt >= 0:
                 assert gt == ref[t]
+                # causes read after the wave (the goal's ancestors only, per-cell delays) = the CSR engine's
+                np.testing.assert_array_equal(gq.trace(s, t), pq(s, t))
                 assert (spikes, gq.events) == wavefront_counts(g.edge_src, d, gq.first_spike(), gt)
                 np.testing.assert_array_equal(gq(s, t), pq(s, t))
 
@@ -124,3 +126,33 @@ def test_fingerprint_sees_every_in_place_change():
     cm = m.costmap(None)
     assert after.nodes != before.nodes
     assert after.delay_cost == int(dijkstra(m.graph.to_csr_matrix(cm.delays), indices=0)[m.graph.n_nodes - 1])
+
+
+@settings(max_examples=25, deadline=None)
+@given(rows=st.integers(1, 12), cols=st.integers(1, 12), seed=st.integers(0, 2**31), spacing=st.sampled_from([None, 1.0]))
+def test_full_grid_layout_without_tables(rows, cols, seed, spacing):
+    # from_cell_costs keeps no node <-> cell tables; the same answers as the layout read from a graph and the CSR engine
+    from spikenav.swp.grid_engine import GridLayout
+
+    rng = np.random.default_rng(seed)
+    cost = rng.integers(1, 11, (rows, cols))
+    full = GridQuery(GridLayout.from_cell_costs(cost, spacing))
+    assert full.layout.full and full.layout._cells is None and len(full.layout.deg) == full.layout.n_cells
+    g = WaypointGraph.grid(rows, cols, 1.0)
+    d = cost.reshape(-1)[g.indices]
+    elen = None if spacing is None else g.edge_length_m
+    pq = engine.PathQuery(g.indptr, g.indices, d, elen)
+    for s in rng.choice(g.n_nodes, size=min(3, g.n_nodes), replace=False):
+        s = int(s)
+        assert full.times(s) == g.n_nodes
+        np.testing.assert_array_equal(full.first_spike(), _scipy_times(g, d, s))
+        assert full.events == wavefront_counts(g.edge_src, d, full.first_spike(), int(full.first_spike().max()))[1]
+        for t in rng.choice(g.n_nodes, size=min(3, g.n_nodes), replace=False):
+            t = int(t)
+            if t == s:
+                continue
+            path = full(s, t)
+            gt, spikes = pq.wave(s, t)
+            counts = wavefront_counts(g.edge_src, d, pq.workspace.t_first, gt)
+            assert (full.last[1], full.last[2], full.events) == (gt, spikes, counts[1])
+            np.testing.assert_array_equal(path, pq(s, t))

@@ -113,3 +113,46 @@ def test_replan_refuses_bad_changes():
     per_edge = GridQuery.from_graph(g, np.random.default_rng(0).integers(1, 9, g.n_edges))
     with pytest.raises(ReplanError):
         Replanner(per_edge, 0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(rows=st.integers(2, 10), cols=st.integers(2, 10), seed=st.integers(0, 2**31), lengths=st.booleans())
+def test_repair_on_a_map_with_holes_keeps_the_query_exact(rows, cols, seed, lengths):
+    # a graph with missing cells (node <-> cell tables), mixed changes; scipy on the changed graph is the
+    # reference, and the shared GridQuery (whose neighbour counts the repair keeps) counts the same events
+    from spikenav.swp.neurocost import wavefront_counts
+
+    rng = np.random.default_rng(seed)
+    holes = [(r, c) for r in range(rows) for c in range(cols) if rng.random() < 0.2]
+    g = WaypointGraph.grid(rows, cols, 5.0, removed=holes[: rows * cols - 2])
+    n = g.n_nodes
+    cost = rng.integers(1, 11, n)
+    source = int(rng.integers(n))
+    gq = GridQuery.from_graph(g, cost[g.indices], g.edge_length_m if lengths else None)
+    assert gq.layout.full == (n == rows * cols)
+    rp = Replanner(gq, source)
+    for _ in range(3):
+        k = int(rng.integers(1, min(5, n) + 1))
+        nodes = rng.choice(n, k, replace=False)
+        new = rng.integers(0, 11, k)
+        new = np.where(nodes == source, np.maximum(new, 1), new)
+        rp.replan(nodes, new)
+        cost[nodes] = new
+        d = cost[g.indices]
+        alive = (d > 0) & (cost[g.edge_src] > 0)
+        from scipy.sparse import csr_matrix
+
+        M = csr_matrix((d[alive].astype(float), (g.edge_src[alive], g.indices[alive])), shape=(n, n))
+        ref = dijkstra(M, indices=source)
+        ref = np.where(np.isfinite(ref), ref, -1).astype(np.int64)
+        np.testing.assert_array_equal(rp.first_spike(), ref)
+        gq.times(source)  # a fresh wave on the shared, changed delays
+        np.testing.assert_array_equal(gq.first_spike(), ref)
+        src, dd = g.edge_src[alive], d[alive]
+        assert gq.events == wavefront_counts(src, dd, ref, int(ref.max()))[1]
+        for goal in rng.choice(n, min(3, n), replace=False):
+            goal = int(goal)
+            if goal != source and ref[goal] >= 0:
+                path = rp.path(goal)
+                np.testing.assert_array_equal(path, gq(source, goal))
+                assert int(cost[path[1:]].sum()) == ref[goal]

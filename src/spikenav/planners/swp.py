@@ -156,6 +156,6 @@ def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
         # as make_result: the wave's re-fires (paper's beta) are counted from the same delays on first read
         extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, int(nodes[0]),
                                           int(extra.get("steps", 0)), dynamics.DEFAULT_BETA))
-    return PlanResult(nodes=nodes.tolist(), path=[(int(r), int(c)) for r, c in rc],
+    return PlanResult(nodes=nodes.tolist(), path=list(map(tuple, rc.tolist())),
                       delay_cost=int(costmap.delays[edges].sum()), normalized_cost=float(costmap.values[edges].sum()),
                       length_m=length, planner="swp", **extra)

@@ -60,6 +60,7 @@ class GridLayout:
     deg: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
 
     def __post_init__(self):
+        self._made = None  # a full grid's cells, once asked for
         if len(self.dcell) and len(self.deg) != len(self.dcell):
             self.deg = C.neighbour_counts(self.dcell, self.off, self.shape[1] + 2)
 
@@ -79,7 +80,9 @@ class GridLayout:
     @property
     def cells(self) -> np.ndarray:
         if self._cells is None:
-            return self.cells_of(np.arange(self.n_nodes, dtype=np.int64))
+            if self._made is None:
+                self._made = self.cells_of(np.arange(self.n_nodes, dtype=np.int64))
+            return self._made
         return self._cells
 
     def cells_of(self, nodes: np.ndarray) -> np.ndarray:
