@@ -160,7 +160,10 @@ def peak_kb():
 
 
 import numpy as np
+numpy_kb = peak_kb()
 if who == "ours":
+    import numba  # noqa: F401  (llvmlite's LLVM library is mapped here)
+    numba_kb = peak_kb()
     from spikenav.swp.grid_engine import GridLayout, GridQuery
     GridQuery(GridLayout.from_cell_costs(np.ones((4, 4), np.int64)))(0, 15)  # runtime loaded, kernels compiled
     base = peak_kb()
@@ -174,7 +177,8 @@ else:
     base = peak_kb()
     w = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64).astype(np.float32)
     pyastar2d.astar_path(w, (0, 0), (side - 1, side - 1), allow_diagonal=True)
-print(json.dumps({"peak_kb": peak_kb(), "base_kb": base}))
+    numba_kb = numpy_kb
+print(json.dumps({"peak_kb": peak_kb(), "base_kb": base, "numpy_kb": numpy_kb, "numba_kb": numba_kb}))
 """
 
 
@@ -197,19 +201,24 @@ def case_grid_memory(ctx) -> dict:
     notes = [f"{side}x{side} cell costs, corner-to-corner query with path, each side in a fresh subprocess (VmHWM)",
              "ours: GridQuery built from the cell costs (GridLayout.from_cell_costs), no CSR; "
              f"total peak {gb(ours['peak_kb']):.3f} GB, of which {gb(ours['base_kb']):.3f} GB is Python + numpy + "
-             "numba/LLVM with the kernels loaded (before the map exists)"]
+             "numba/LLVM with the kernels loaded (before the map exists): Python + numpy "
+             f"{gb(ours['numpy_kb']):.3f} GB, + import numba {gb(ours['numba_kb'] - ours['numpy_kb']):.3f} GB, + "
+             f"LLVM initialised and our kernels loaded {gb(ours['base_kb'] - ours['numba_kb']):.3f} GB"]
     if peer_mod.load("pyastar2d") is None:
         return {**skipped("grid memory", target, "pyastar2d not installed"), "ours_gb": gb(ours["peak_kb"])}
     peer = _child(side, ctx.seed, "astar")
     mine, theirs = ours["peak_kb"] - ours["base_kb"], peer["peak_kb"] - peer["base_kb"]
     notes.append(f"pyastar2d: total peak {gb(peer['peak_kb']):.3f} GB, {gb(peer['base_kb']):.3f} GB before the map")
-    notes.append(f"total peaks: ours {gb(ours['peak_kb']) / gb(peer['peak_kb']):.2f}x pyastar2d's (numba's runtime "
-                 "is a fixed cost independent of the map)")
+    numba_kb = ours["numba_kb"] - ours["numpy_kb"]
+    notes.append(f"total peaks: ours {gb(ours['peak_kb']) / gb(peer['peak_kb']):.2f}x pyastar2d's; numba's runtime is "
+                 f"a fixed cost independent of the map (import numba alone: {gb(numba_kb):.3f} GB = "
+                 f"{numba_kb / peer['peak_kb']:.2f}x pyastar2d's whole peak)")
     ratio = mine / max(theirs, 1)
     return {"name": "grid memory", "ours_s": None, "ours_gb": gb(mine), "peers": {"pyastar2d": gb(theirs)},
             "ratio": ratio, "target": target, "met": bool(ratio <= 2.0), "repeats": 1, "spread": 0.0, "notes": notes,
             "unit": "GB", "total_peak_gb": gb(ours["peak_kb"]), "peer_total_peak_gb": gb(peer["peak_kb"]),
-            "ratio_total": ours["peak_kb"] / peer["peak_kb"]}
+            "ratio_total": ours["peak_kb"] / peer["peak_kb"], "numba_import_gb": gb(ours["numba_kb"] - ours["numpy_kb"]),
+            "runtime_gb": gb(ours["base_kb"])}
 
 
 # ============================================================================ scaling

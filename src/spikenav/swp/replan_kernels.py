@@ -31,6 +31,7 @@ from numba import njit
 _LOST = -3
 #: ``t = _QUEUED - old time``: a neuron queued for the support check (its old time is the bucket's).
 _QUEUED = -4
+_NEVER = np.int64(1) << 62
 
 
 @njit(cache=True)
@@ -140,7 +141,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
                 for d in range(8):  # its tight successors may lose their support too
                     x = v + off[d]
                     tx = t[x]
-                    if tx > cur and tx == cur + np.int64(dcell[x]):
+                    if tx == cur + np.int64(dcell[x]):  # (no neuron: t = -1; queued, lost: t < -1)
                         t[x] = _QUEUED - tx
                         _push(head, nxt, tx & mask, x)
                         pending += 1
@@ -155,12 +156,11 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
         v = lost[a]
         if t[v] != _LOST:
             continue
-        best = -1
-        for d in range(8):
-            tw = np.int64(t[v - off[d]])
-            if tw >= 0 and (best < 0 or tw < best):
-                best = tw
-        if best >= 0:
+        best = _NEVER
+        for d in range(8):  # branch-free: min over the fired (t >= 0) neighbours
+            tw = np.int64(t[v + off[d]])
+            best = min(best, tw if tw >= 0 else _NEVER)
+        if best < _NEVER:
             keys[ns] = best
             items[ns] = v
             ns += 1
