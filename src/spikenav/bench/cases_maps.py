@@ -71,6 +71,12 @@ def grid_model(cost: np.ndarray):
     return Model(g, layers)
 
 
+def _check_note(model, check_s: float, plan_s: float) -> str:
+    n = model.layers.values.size
+    return (f"of Model.plan, the model's staleness check (a checksum of its {n} layer values, which learning "
+            f"changes in place) takes {check_s * 1e3:.2f} ms ({100 * check_s / plan_s:.0f}%)")
+
+
 def _astar_cost(cost, path) -> int:
     p = np.asarray(path)
     return int(cost[p[1:, 0], p[1:, 1]].sum())
@@ -87,7 +93,7 @@ def case_grid_query(ctx) -> dict:
     gq = model.planner("swp").query
     astar = peer_mod.load("pyastar2d")
     w = cost.astype(np.float32)
-    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t)}
+    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t), "check": model._fingerprint}
     if astar is not None:
         fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
     timed_all = interleaved(fns, repeats=reps)
@@ -101,6 +107,7 @@ def case_grid_query(ctx) -> dict:
                  f"costs, spikes, synaptic events, first-spike times) on the grid engine ({type(gq).__name__})")
     notes.append(f"inner kernel {type(gq).__name__}(s, g) (wave + causal path): {kern.median * 1e3:.2f} ms; "
                  f"model build {build_s:.2f} s, first plan (cost map + layout) {plan_build:.2f} s, untimed")
+    notes.append(_check_note(model, timed_all["check"].median, st.median))
     if astar is None:
         notes.append("pyastar2d not installed: skipped")
     else:
@@ -286,7 +293,7 @@ def case_map_query(ctx) -> dict:
         cm = model.costmap(None)
         w[g.rowcol[g.indices, 0], g.rowcol[g.indices, 1]] = cm.delays  # the same integer delay per cell
         w[0, 0] = 1.0
-    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t)}
+    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t), "check": model._fingerprint}
     if astar is not None:
         fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
     tm = interleaved(fns, repeats=reps)
@@ -294,7 +301,9 @@ def case_map_query(ctx) -> dict:
     notes = [f"Nav2 map {side}x{side} (scale PGM with walls), read by spikenav.maps.model_from_map "
              f"({g.n_nodes} nodes, {build_s:.2f} s untimed); ours: Model.plan corner to corner, grid engine "
              f"({type(gq).__name__}); first plan {first:.2f} s untimed",
-             f"inner kernel {type(gq).__name__}(s, g): {kern.median * 1e3:.2f} ms"]
+             f"inner kernel {type(gq).__name__}(s, g): {kern.median * 1e3:.2f} ms; {res.spikes} neurons fire "
+             f"before the goal ({100 * res.spikes / g.n_nodes:.0f}% of the map)",
+             _check_note(model, tm["check"].median, st.median)]
     peers, ok = {}, True
     if astar is not None:
         peers["pyastar2d"] = tm["pyastar2d"].median
@@ -311,124 +320,7 @@ def case_map_query(ctx) -> dict:
                                             if peers else {}))
 
 
-# ============================================================================ replanning
-def case_replan(ctx) -> dict:
-    from ..graph import WaypointGraph
-    from ..layers import CostMap
-    from ..planners.dstar_lite import DStarLitePlanner
-    from ..swp.grid_engine import GridLayout, GridQuery
-    from ..swp.replan import Replanner
-
-    side = _side(ctx)
-    cost = cell_cost(side, ctx.seed)
-    flat = cost.reshape(-1)
-    gq = GridQuery(GridLayout.from_cell_costs(cost, 1.0))
-    s, t = 0, side * side - 1
-    rp, tree_s = timed(lambda: Replanner(gq, s))
-    path = rp.path(t)
-    mid = path[len(path) // 2]
-    r0, c0 = divmod(int(mid), side)
-    h = 5 if side >= 20 else 2
-    patch = np.array([r * side + c for r in range(r0 - h, r0 + h) for c in range(c0 - h, c0 + h)
-                      if 0 <= r < side and 0 <= c < side and (r, c) != (0, 0)], np.int64)
-    drop = np.array([min(max(r + 3 * h, 0), side - 1) * side + c for r, c in (divmod(int(p), side) for p in patch)],
-                    np.int64)
-    drop = np.unique(drop[(drop != s) & (drop != t)])
-    old_patch, old_drop = flat[patch].copy(), flat[drop].copy()
-    reps = 3 if ctx.quick else 7
-
-    def patch_on():
-        rp.replan(patch, 0)
-        return rp.path(t)
-
-    def patch_off():
-        rp.replan(patch, old_patch)
-
-    def drop_on():
-        rp.replan(drop, 1)
-        return rp.path(t)
-
-    def drop_off():
-        rp.replan(drop, old_drop)
-
-    def fresh_patched():  # a fresh wave on the same changed delays, from scratch
-        gq(s, t)
-
-    tm = interleaved({"ours": patch_on, "fresh": fresh_patched}, repeats=reps,
-                     setups={"ours": patch_off, "fresh": lambda: (patch_off(), rp.replan(patch, 0))})
-    st, fresh = tm["ours"], tm["fresh"]
-    patch_off()
-    patch_on()
-    refired = rp.last_refired
-    new_path = rp.path(t)
-    ok = bool(np.array_equal(new_path, gq(s, t))) and not np.isin(new_path, patch).any()
-    t_goal_patch = int(rp.first_spike()[t])
-    patch_off()
-    tm = interleaved({"ours": drop_on, "fresh": lambda: gq(s, t)}, repeats=reps,
-                     setups={"ours": drop_off, "fresh": lambda: (drop_off(), rp.replan(drop, 1))})
-    sd, fresh_drop = tm["ours"], tm["fresh"]
-    drop_off()
-    drop_on()
-    drop_refired = rp.last_refired
-    ok &= bool(np.array_equal(rp.path(t), gq(s, t)))
-    t_goal_drop = int(rp.first_spike()[t])
-    drop_off()
-    notes = [f"{side}x{side} cell costs, wave from the corner kept up to date (Replanner: full wave once, "
-             f"{tree_s:.2f} s untimed); path to the opposite corner",
-             f"patch: {len(patch)} cells on the current path removed; ours: Replanner.replan + path = "
-             f"{st.median * 1e3:.2f} ms, {refired} neurons fired again ({100 * refired / side**2:.1f}% of the map)",
-             f"fresh wave on the changed map (GridQuery(s, g)): {fresh.median * 1e3:.2f} ms; "
-             f"repair / fresh = {st.median / fresh.median:.3f}",
-             f"cost drop: {len(drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms, {drop_refired} "
-             f"re-fired; fresh {fresh_drop.median * 1e3:.2f} ms; ratio {sd.median / fresh_drop.median:.3f}"]
-    peers = {"fresh wave": fresh.median}
-    if not ctx.quick or side <= 200:
-        g = WaypointGraph.grid(side, side, 1.0)
-        cm = CostMap(flat[g.indices].astype(np.float64), flat[g.indices], ("cost",))
-        ds, ds_build = timed(lambda: DStarLitePlanner(g, cm))
-        _, ds_first = timed(lambda: ds.plan(s, t))
-        into_patch = np.nonzero(np.isin(g.indices, patch))[0]
-        into_drop = np.nonzero(np.isin(g.indices, drop))[0]
-        holder = {}
-
-        def ds_patch():
-            ds.update_costs(into_patch, 1e6)
-            holder["r"] = ds.replan()
-
-        def ds_unpatch():
-            ds.update_costs(into_patch, flat[g.indices[into_patch]].astype(np.float64))
-            ds.replan()
-
-        dsr = measure(ds_patch, repeats=3, warmup=0, setup=ds_unpatch)
-        ok &= abs(holder["r"].normalized_cost - t_goal_patch) < 1e-6
-        ds_unpatch()
-
-        def ds_drop():
-            ds.update_costs(into_drop, 1.0)
-            holder["d"] = ds.replan()
-
-        def ds_undrop():
-            ds.update_costs(into_drop, flat[g.indices[into_drop]].astype(np.float64))
-            ds.replan()
-
-        dsd = measure(ds_drop, repeats=3, warmup=0, setup=ds_undrop)
-        ok &= abs(holder["d"].normalized_cost - t_goal_drop) < 1e-6
-        peers["D* Lite replan"] = dsr.median
-        notes.append(f"D* Lite (planners/dstar_lite): update_costs(edges into the patch -> 1e6) + replan = "
-                     f"{dsr.median * 1e3:.2f} ms (first plan {ds_first:.2f} s untimed); cost drop "
-                     f"{dsd.median * 1e3:.2f} ms; same path costs: {ok}")
-    else:
-        dsd = None
-    ratio = st.median / fresh.median
-    met = bool(ok and ratio <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"]))
-    extra = {"refired": refired, "drop_s": sd.median, "drop_refired": drop_refired, "fresh_drop_s": fresh_drop.median,
-             "ratio_fresh_wave": ratio, "ratio_drop_fresh": sd.median / fresh_drop.median}
-    if "D* Lite replan" in peers:
-        extra["ratio_dstar_lite"] = st.median / peers["D* Lite replan"]
-        extra["dstar_drop_s"] = dsd.median
-    return _result("replan", st, peers, "fresh wave", "patch repair <= 0.1x a fresh wave and < D* Lite's replan", met,
-                   notes, build_s=tree_s, verified=bool(ok), **extra)
-
+from .cases_replan import case_replan  # noqa: E402  (its own module: one idea per module)
 
 MAP_CASES = {
     "grid query": case_grid_query,
