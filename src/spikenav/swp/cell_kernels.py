@@ -54,6 +54,8 @@ def cwave(dcell, deg, off, source, goal, mask, unreached, t_first, nxt, head):
         t_first[c] = unreached if dcell[c] > 0 else -2
     for b in range(mask + 1):
         head[b] = -1
+    # the offsets as scalars: LLVM must otherwise reload off[d] after every store (arrays may alias)
+    offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
     t_first[source] = 0
     nxt[source] = -1
     head[0] = source
@@ -73,7 +75,7 @@ def cwave(dcell, deg, off, source, goal, mask, unreached, t_first, nxt, head):
                 goal_time = t
             if goal_time < 0:
                 for d in range(8):
-                    j = i + off[d]
+                    j = i + offs[d]
                     if t_first[j] != unreached:
                         continue
                     tj = t + np.int64(dcell[j])

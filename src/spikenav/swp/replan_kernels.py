@@ -91,6 +91,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
     """
     nb = mask + 1
     head = np.full(nb, -1, np.int64)
+    offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])  # scalars: arrays may alias
     # ---------------------------------------------------------------- rises (and removals)
     m = changed.shape[0]
     keys = np.empty(m, np.int64)
@@ -131,7 +132,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
             support = 0
             if dv > 0 and tw >= 0:
                 for d in range(8):  # (no early exit: branch-free is faster here)
-                    support += t[v + off[d]] == tw
+                    support += t[v + offs[d]] == tw
             if support > 0:
                 t[v] = cur
             else:
@@ -139,7 +140,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
                 lost[naff] = v
                 naff += 1
                 for d in range(8):  # its tight successors may lose their support too
-                    x = v + off[d]
+                    x = v + offs[d]
                     tx = t[x]
                     if tx == cur + np.int64(dcell[x]):  # (no neuron: t = -1; queued, lost: t < -1)
                         t[x] = _QUEUED - tx
@@ -158,7 +159,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
             continue
         best = _NEVER
         for d in range(8):  # branch-free: min over the fired (t >= 0) neighbours
-            tw = np.int64(t[v + off[d]])
+            tw = np.int64(t[v + offs[d]])
             best = min(best, tw if tw >= 0 else _NEVER)
         if best < _NEVER:
             keys[ns] = best
@@ -186,7 +187,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
             nv = nxt[v]
             pending -= 1
             for d in range(8):
-                x = v + off[d]
+                x = v + offs[d]
                 if t[x] == _LOST:
                     tx = cur + np.int64(dcell[x])
                     t[x] = tx
@@ -211,7 +212,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
             _set_delay(dcell, deg, off, v, new)
             best = -1
             for d in range(8):
-                tw = np.int64(t[v - off[d]])
+                tw = np.int64(t[v - offs[d]])
                 if tw >= 0 and (best < 0 or tw < best):
                     best = tw
             if best >= 0 and (t[v] < 0 or best + new < t[v]):
@@ -241,7 +242,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
             pending -= 1
             refired += 1
             for d in range(8):
-                x = v + off[d]
+                x = v + offs[d]
                 dx = np.int64(dcell[x])
                 if dx == 0:
                     continue
