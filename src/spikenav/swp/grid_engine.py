@@ -190,7 +190,8 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
         full[8 * src_cells + d] = delays
         ddir = _small(full)
     whole = n == rows * cols  # every cell a neuron: no tables needed
-    return GridLayout((rows, cols), off, dcell, ddir, dlen, max_delay, None if whole else cells.astype(np.int64))
+    table = None if whole else cells.astype(np.int32)  # fewer than 2**31 cells (checked above)
+    return GridLayout((rows, cols), off, dcell, ddir, dlen, max_delay, table)
 
 
 def _step_lengths(graph) -> np.ndarray | None:
@@ -236,7 +237,7 @@ class GridQuery:
         self.buf = np.empty(nc if self.per_cell else 0, idt)
         self.head = np.empty(self.mask + 1, np.int64)
         self._node_of = None
-        self._cells_arg = np.zeros(0, np.int64) if L.full else L.cells
+        self._cells_arg = np.zeros(0, np.int32) if L.full else L.cells
         self.last = None  # (source cell, goal_time, spikes, events) of the last wave
         self._last_goal = -1
         self._causes = False  # the last wave set every neuron's cause (block-queue wave)
