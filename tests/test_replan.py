@@ -156,3 +156,20 @@ def test_repair_on_a_map_with_holes_keeps_the_query_exact(rows, cols, seed, leng
                 path = rp.path(goal)
                 np.testing.assert_array_equal(path, gq(source, goal))
                 assert int(cost[path[1:]].sum()) == ref[goal]
+
+
+def test_repair_when_a_new_delay_needs_wider_times():
+    # per-cell delays stored as uint16: a change to a large delay moves the times to int64, exactly
+    g = WaypointGraph.grid(3, 4, 1.0)
+    cost = np.arange(1, g.n_nodes + 1) * 300
+    gq = GridQuery.from_graph(g, cost[g.indices])
+    assert gq.t_first.dtype == np.int32 and gq.layout.dcell.dtype == np.uint16
+    rp = Replanner(gq, 0)
+    gq.n = 2**20  # as if the map were large: (n + 1) * max_delay no longer fits int32
+    rp.replan([5, 6], [60000, 2])
+    gq.n = g.n_nodes
+    assert rp.t.dtype == np.int64
+    cost[[5, 6]] = [60000, 2]
+    ref = dijkstra(g.to_csr_matrix(cost[g.indices]), indices=0)
+    np.testing.assert_array_equal(rp.first_spike(), ref.astype(np.int64))
+    np.testing.assert_array_equal(rp.path(g.n_nodes - 1), gq(0, g.n_nodes - 1))

@@ -88,6 +88,8 @@ class Replanner:
         if len(delays) and int(delays.max()) > L.max_delay:
             L.max_delay = int(delays.max())
             self.gq.delays_changed()
+            if self.t.dtype != self.gq.t_first.dtype:  # times may now pass int32
+                self.t = self.t.astype(self.gq.t_first.dtype)
         mask = self.gq.mask
         if len(self._head) != mask + 1:
             self._head = np.empty(mask + 1, np.int64)
