@@ -235,7 +235,7 @@ def case_grid_scaling(ctx) -> dict:
     sides = (30, 60, 120) if ctx.quick else (100, 200, 500, 1000, 2000, 4000)
     queries = {side: GridQuery(GridLayout.from_cell_costs(cell_cost(side, ctx.seed))) for side in sides}
     # all sizes in turns, so that a change of the machine's load does not tilt the slope
-    tm = interleaved({side: (lambda q=q: q.times(0)) for side, q in queries.items()}, repeats=5)
+    tm = interleaved({side: (lambda q=q: q.times(0)) for side, q in queries.items()}, repeats=3 if ctx.quick else 9)
     rows = [{"side": side, "cells": side * side, "median_s": tm[side].median,
              "ns_per_cell": tm[side].median / side**2 * 1e9} for side in sides]
     del queries
