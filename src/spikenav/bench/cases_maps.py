@@ -148,7 +148,8 @@ def case_grid_wave(ctx) -> dict:
     notes = [f"{side}x{side} cell costs 1..10, every first-spike time from the corner",
              "ours: GridQuery.times(corner) on the grid engine (built from the cell costs, no CSR)",
              "peer: scipy.sparse.csgraph.dijkstra(M, indices=corner), distances only, same integer delays (CSR)",
-             f"GridQuery.wave(corner) (times and causes): {wv.median * 1e3:.2f} ms ({wv.median / sp.median:.3f}x scipy)"]
+             f"GridQuery.wave(corner) (times; causes are read afterwards, for a goal's path): {wv.median * 1e3:.2f} ms "
+             f"({wv.median / sp.median:.3f}x scipy)"]
     return _result("grid wave", st, {"scipy dijkstra": sp.median}, "scipy dijkstra", "<= 0.2x scipy dijkstra",
                    bool(ok and ratio <= 0.2), notes, build_s=build_s, verified=ok, wave_with_causes_s=wv.median)
 
