@@ -62,7 +62,11 @@ def read_legacy_network(path: str | Path) -> dict:
         data = path.read_bytes()
     except OSError as exc:
         raise LegacyFormatError(f"cannot read {path}: {exc.strerror or exc}") from None
-    return parse_legacy_network(safe_load_pickle(data), path.name)
+    try:
+        obj = safe_load_pickle(data)
+    except LegacyFormatError as exc:  # name the file: the pickle reader only sees bytes
+        raise LegacyFormatError(f"{path}: {exc}") from None
+    return parse_legacy_network(obj, path.name)
 
 
 def _int(v, what: str, lo: int = -_INT_LIMIT, hi: int = _INT_LIMIT - 1) -> int:
