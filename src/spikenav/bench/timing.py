@@ -63,8 +63,9 @@ def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int =
 
     With ``chunks`` (a sequence of arguments), each function is called as ``fn(chunk)``; a round
     runs every chunk on every side in turn (side A on chunk 1, side B on chunk 1, ..., then chunk
-    2, ...), and a side's round time is the sum over the chunks: the sides alternate every few
-    milliseconds, so that they meet the same load. The garbage collector is off while a side runs
+    2 from side B on, ...: the order rotates so each side follows each other side as often), and
+    a side's round time is the sum over the chunks: the sides alternate every few milliseconds,
+    so that they meet the same load and the same cache state. The garbage collector is off while a side runs
     (collected before each round), as :mod:`timeit` does.
     """
     import gc
@@ -86,8 +87,12 @@ def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int =
             gc.collect()
             gc.disable()  # as timeit does: a collection triggered by one side would be timed on it
             acc = dict.fromkeys(fns, 0)
-            for c in calls:
-                for k, fn in fns.items():
+            items = list(fns.items())
+            for i, c in enumerate(calls):
+                # the order rotates chunk by chunk, so every side follows every other side as
+                # often (a side run right after a peer that fills the caches starts cold)
+                r = i % len(items)
+                for k, fn in items[r:] + items[:r]:
                     t0 = clock()
                     run(fn, c)
                     acc[k] += clock() - t0
