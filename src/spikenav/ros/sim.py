@@ -25,6 +25,7 @@ and ``--time-jump T:S`` (the clock is set S seconds back at sim second T).
 
 from __future__ import annotations
 
+import math
 import sys
 import threading
 import time
@@ -216,17 +217,14 @@ class SimNode:
 
     def _wait_command(self, readings) -> tuple[float, float]:
         with self._cmd_lock:
-            if self.opts.realtime is None and not self._cmd_new:
-                if self.opts.strict:
-                    while not self._cmd_new and not rospy_shutdown():
-                        self._cmd_lock.wait(0.5)
-                else:
-                    deadline = time.monotonic() + (LOCKSTEP_HOLD_S if self._answered else LOCKSTEP_WAIT_S)
-                    while not self._cmd_new and not rospy_shutdown():
-                        left = deadline - time.monotonic()
-                        if left <= 0:
-                            break
-                        self._cmd_lock.wait(min(left, 0.5))
+            if self.opts.realtime is None:
+                hold = math.inf if self.opts.strict else LOCKSTEP_HOLD_S if self._answered else LOCKSTEP_WAIT_S
+                deadline = time.monotonic() + hold
+                while not self._cmd_new and not rospy_shutdown():
+                    left = deadline - time.monotonic()
+                    if left <= 0:
+                        break
+                    self._cmd_lock.wait(min(left, 0.5))
             self._answered = self._cmd_new
             self._cmd_new = False
             goal, cmd, cmd_t = self._goal, self._cmd, self._cmd_t

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from .bucket_queue import LENGTH_TOL_M
+from .grid_kernels import gtrace
 
 NO_DIR = 255
 #: pdir value of a goal ancestor whose cause is not set yet (causes are 0..7 or NO_DIR).
@@ -207,18 +208,7 @@ def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, unrea
     if gt < 0:
         return 0, gt, spikes, events
     goal_causes(dcell, off, dlen, t_first, s, g, mask, nxt, head, pdir, length, buf)
-    k = 0
-    i = g
-    while i != s:
-        out[k] = i
-        k += 1
-        i = i - off[pdir[i]]
-    out[k] = s
-    k += 1
-    for a in range(k // 2):
-        tmp = out[a]
-        out[a] = out[k - 1 - a]
-        out[k - 1 - a] = tmp
+    k = gtrace(pdir, off, s, g, out)
     if cells.shape[0] > 0:
         for a in range(k):
             out[a] = node_of[out[a]]

@@ -120,38 +120,14 @@ class AldrichWorld(World):
         coll = np.ascontiguousarray(np.vstack([b[self._bench_node != a], all_coll[len(b):]]), dtype=np.float64)
         return circ, coll
 
-    def truth_raw(self) -> dict:
-        """Per-edge expected raw measures (as :meth:`World.truth_raw`), each edge driven without
-        the trees and bench of the waypoint it leaves, as :meth:`drive` does."""
-        from .leg import truth_kernel
-
-        key = self._scenario_version
-        if key not in self._truth_cache:
-            g = self.graph
-            src, dst = g.edge_src, g.edge_dst
-            closed = np.array([(int(a), int(b)) in self._closed_edges for a, b in zip(src, dst)], dtype=np.bool_)
-            reps = int(self.config.truth_repeats)
-            result = np.zeros((g.n_edges, reps, 4))
-            lo, hi = self.config.pedestrian_speed_mps
-            trng = np.random.default_rng([self.seed, 0x7275])
-            for a in range(g.n_nodes):
-                e = np.arange(g.indptr[a], g.indptr[a + 1])
-                if not len(e):
-                    continue
-                circ, coll = self._leg_obstacles(a, self._circ, self._coll)
-                part = np.zeros((len(e), reps, 4))
-                truth_kernel(np.ascontiguousarray(self._node_xy[src[e]]), np.ascontiguousarray(self._node_xy[dst[e]]),
-                             np.ascontiguousarray(closed[e]), np.ascontiguousarray(g.edge_length_m[e], dtype=np.float64),
-                             reps, self._P, self._RP, self.layout.heights, self.layout.tg, self.layout.surface, self._surf,
-                             circ, coll, self.layout.road, self.layout.road_cum, self._closed_xy,
-                             int(self.config.n_pedestrians), float(lo), float(hi), self._ped_lateral(), trng, part)
-                result[e] = part
-            m = result.mean(axis=1)
-            raw = {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
-            for v in raw.values():
-                v.setflags(write=False)
-            self._truth_cache = {key: raw}
-        return self._truth_cache[key]
+    def _truth_groups(self):
+        """:meth:`truth_raw`'s edges by source waypoint, each driven without the trees and bench of
+        the waypoint it leaves, as :meth:`drive` does."""
+        g = self.graph
+        for a in range(g.n_nodes):
+            e = np.arange(g.indptr[a], g.indptr[a + 1])
+            if len(e):
+                yield (e, *self._leg_obstacles(a, self._circ, self._coll))
 
     def drive(self, nodes):
         """Drive a path (:meth:`World.drive`, leg by leg), each leg without the obstacles it leaves."""

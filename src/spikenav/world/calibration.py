@@ -117,17 +117,25 @@ class CalibrationMixin:
             result = np.zeros((g.n_edges, reps, 4))
             lo, hi = self.config.pedestrian_speed_mps
             trng = np.random.default_rng([self.seed, 0x7275])
-            truth_kernel(np.ascontiguousarray(self._node_xy[src]), np.ascontiguousarray(self._node_xy[dst]), closed,
-                         np.ascontiguousarray(g.edge_length_m, dtype=np.float64), reps, self._P, self._RP,
-                           self.layout.heights, self.layout.tg, self.layout.surface, self._surf, self._circ,
-                           self._coll, self.layout.road, self.layout.road_cum, self._closed_xy,
-                           int(self.config.n_pedestrians), float(lo), float(hi), self._ped_lateral(), trng, result)
+            for e, circ, coll in self._truth_groups():
+                part = np.zeros((len(g.edge_src[e]), reps, 4))
+                truth_kernel(np.ascontiguousarray(self._node_xy[src[e]]), np.ascontiguousarray(self._node_xy[dst[e]]),
+                             np.ascontiguousarray(closed[e]), np.ascontiguousarray(g.edge_length_m[e], dtype=np.float64),
+                             reps, self._P, self._RP, self.layout.heights, self.layout.tg, self.layout.surface,
+                             self._surf, circ, coll, self.layout.road, self.layout.road_cum, self._closed_xy,
+                             int(self.config.n_pedestrians), float(lo), float(hi), self._ped_lateral(), trng, part)
+                result[e] = part
             m = result.mean(axis=1)
             raw = {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
             for v in raw.values():
                 v.setflags(write=False)
             self._truth_cache = {key: raw}
         return self._truth_cache[key]
+
+    def _truth_groups(self):
+        """(edges, circles, collision discs) to drive :meth:`truth_raw`'s edges with, in order:
+        here every edge among every obstacle (a world whose legs meet other obstacles overrides it)."""
+        return [(slice(None), self._circ, self._coll)]
 
     def truth(self, calibration: dict[str, Calibration] | None = None) -> dict[str, np.ndarray]:
         """Per-edge expected cost per layer in [1, 10], for scoring learned maps.
