@@ -27,7 +27,7 @@ def random_model(seed: int, max_side: int = 7) -> Model:
     cells = [(r, c) for r in range(rows) for c in range(cols)]
     removed = [cell for cell in cells if rng.random() < 0.15][: len(cells) - 2]
     m = Model.grid(rows, cols, removed=removed)
-    m.layers.values[:] = rng.uniform(1.0, 10.0, m.layers.values.shape)
+    m.layers.values = rng.uniform(1.0, 10.0, m.layers.values.shape)
     return m
 
 

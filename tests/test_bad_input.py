@@ -57,7 +57,8 @@ def _rezip(src: bytes, replace: dict[str, bytes]) -> bytes:
 def _model_with_values(model: Model, index: int, value: float) -> bytes:
     """Model bytes with one layer value forced (bypassing the checks a Model applies)."""
     m = model.copy()
-    m.layers.values[0, index] = value
+    with m.layers.edit() as values:
+        values[0, index] = value
     return dumps(m)
 
 
@@ -66,7 +67,7 @@ def workdir(tmp_path_factory) -> Path:
     """A folder of good and broken inputs; the cases below refer to its files by name."""
     w = tmp_path_factory.mktemp("bad_input")
     good = Model.grid(6, 6, 5.0, removed=[(2, 2)])
-    good.layers.values[:] = np.random.default_rng(1).uniform(1, 10, good.layers.values.shape)
+    good.layers.values = np.random.default_rng(1).uniform(1, 10, good.layers.values.shape)
     good.save(w / "good.npz")
     raw = (w / "good.npz").read_bytes()
     # Two islands: column 2 removed entirely.
@@ -338,7 +339,8 @@ def test_api_raises_typed_errors(workdir):
         assert isinstance(info.value, SpikenavError)
     # Learned values that went bad in memory are caught before they reach a delay.
     broken = m.copy()
-    broken.layers.values[1, 0] = np.nan
+    with broken.layers.edit() as values:
+        values[1, 0] = np.nan
     with pytest.raises(LayerError):
         broken.plan((0, 0), (3, 3))
     for log in sorted((workdir / "bad_routes").iterdir()):

@@ -21,7 +21,7 @@ def _random_model(seed: int) -> Model:
     rows, cols = int(rng.integers(3, 6)), int(rng.integers(3, 6))
     removed = [(r, c) for r in range(rows) for c in range(cols) if rng.random() < 0.1][: rows * cols - 2]
     m = Model.grid(rows, cols, removed=removed)
-    m.layers.values[:] = rng.uniform(1.0, 10.0, m.layers.values.shape)
+    m.layers.values = rng.uniform(1.0, 10.0, m.layers.values.shape)
     return m
 
 

@@ -28,7 +28,7 @@ def test_every_command_has_help(cmd, capsys):
 @pytest.fixture
 def small_model(tmp_path):
     m = Model.grid(6, 6, 5.0, removed=[(2, 2)])
-    m.layers.values[:] = np.random.default_rng(1).uniform(1, 10, m.layers.values.shape)
+    m.layers.values = np.random.default_rng(1).uniform(1, 10, m.layers.values.shape)
     return m.save(tmp_path / "m.npz")
 
 

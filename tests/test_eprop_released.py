@@ -50,7 +50,7 @@ def test_matches_plain_python(trace, seed):
     m = Model.grid(4, 5, 5.0)
     g = m.graph
     for name in m.layers.names:
-        m.layers.values[m.layers.index(name)] = rng.uniform(1, 10, g.n_edges)
+        m.layers[name] = rng.uniform(1, 10, g.n_edges)
     edges = [(int(g.edge_src[e]), int(g.edge_dst[e])) for e in range(g.n_edges)]
     before = {(name, edges[e]): float(m.layers[name][e]) for name in m.layers.names for e in range(g.n_edges)}
     entered = [int(v) for v in rng.choice(g.n_nodes, size=7)]  # repeats allowed: updates apply in order

@@ -25,7 +25,7 @@ def random_model(seed: int, rows=7, cols=8) -> Model:
     cells = [(r, c) for r in range(rows) for c in range(cols)]
     removed = [cell for cell in cells if rng.random() < 0.12][: len(cells) - 2]
     m = Model.grid(rows, cols, removed=removed)
-    m.layers.values[:] = rng.uniform(1.0, 10.0, m.layers.values.shape)
+    m.layers.values = rng.uniform(1.0, 10.0, m.layers.values.shape)
     return m
 
 
@@ -79,7 +79,7 @@ def _connected_pair(m, seed=4):
     raise AssertionError("no connected pair")
 
 
-@pytest.mark.parametrize("change", ["inplace_all", "inplace_one_edge", "setitem", "add_layer", "eprop", "new_layers"])
+@pytest.mark.parametrize("change", ["inplace_all", "inplace_one_edge", "set", "setitem", "add_layer", "eprop", "new_layers"])
 def test_a_changed_model_is_not_served_a_stale_plan(change):
     from spikenav import eprop
 
@@ -89,10 +89,13 @@ def test_a_changed_model_is_not_served_a_stale_plan(change):
     path_edges = m.graph.path_edges(before.nodes)
     rng = np.random.default_rng(9)
     if change == "inplace_all":
-        m.layers.values[:] = rng.uniform(1.0, 10.0, m.layers.values.shape)
+        m.layers.values = rng.uniform(1.0, 10.0, m.layers.values.shape)
     elif change == "inplace_one_edge":  # one edge of the planned path becomes very expensive
-        m.layers.values[m.layers.index("current"), path_edges[len(path_edges) // 2]] = 10.0
-        m.layers.values[m.layers.index("obstacle"), path_edges[len(path_edges) // 2]] = 10.0
+        with m.layers.edit() as values:
+            values[m.layers.index("current"), path_edges[len(path_edges) // 2]] = 10.0
+            values[m.layers.index("obstacle"), path_edges[len(path_edges) // 2]] = 10.0
+    elif change == "set":
+        m.layers.set("current", path_edges, 10.0)
     elif change == "setitem":
         m.layers["slope"] = rng.uniform(1.0, 10.0, m.graph.n_edges)
     elif change == "add_layer":
@@ -105,7 +108,7 @@ def test_a_changed_model_is_not_served_a_stale_plan(change):
         eprop.update(m.layers, m.graph, np.asarray(before.nodes[1:]), meas, elig)
     else:
         m.layers = m.layers.copy()
-        m.layers.values[:] = rng.uniform(1.0, 10.0, m.layers.values.shape)
+        m.layers.values = rng.uniform(1.0, 10.0, m.layers.values.shape)
     want = fresh(m).plan(s, g)
     got = m.plan(s, g)
     same_result(got, want)
@@ -119,7 +122,7 @@ def test_stale_detection_changes_the_path():
     first = m.plan(s, g)
     e = m.graph.path_edges(first.nodes)
     for name in m.layers.names:
-        m.layers.values[m.layers.index(name), e] = 10.0
+        m.layers.set(name, e, 10.0)
     again = m.plan(s, g)
     same_result(again, fresh(m).plan(s, g))
     assert again.nodes != first.nodes

@@ -104,24 +104,13 @@ def test_queue_grows_when_arrivals_improve():
     np.testing.assert_array_equal(gq.first_spike(), _scipy_times(g, d, 0))
 
 
-def test_fingerprint_sees_every_in_place_change():
-    from spikenav.fingerprint import fingerprint
-
-    rng = np.random.default_rng(0)
-    a = rng.uniform(1, 10, (3, 1001))
-    f = fingerprint(a)
-    assert fingerprint(a.copy()) == f
-    b = a.copy()
-    b[2, 1000] = np.nextafter(b[2, 1000], 11)  # one ulp of the last value
-    c = a.copy()
-    c[0, [3, 4]] = c[0, [4, 3]]  # two values trade places
-    assert len({f, fingerprint(b), fingerprint(c), fingerprint(a.reshape(1001, 3))}) == 4
-    # a model re-plans after its layer is changed in place (its cached cost map is stale)
+def test_grid_model_replans_after_a_layer_write():
+    # a model re-plans after its layer is written (its cached cost map and planner are stale)
     side = int(np.ceil(np.sqrt(GRID_ENGINE_MIN_NODES)))
     m = Model.grid(side, side, layers=("current",))
     before = m.plan(0, m.graph.n_nodes - 1)
     wall = np.isin(m.graph.indices, before.nodes[1:-1])
-    m.layers.values[0, wall] = 10.0
+    m.layers.set(m.layers.names[0], wall, 10.0)
     after = m.plan(0, m.graph.n_nodes - 1)
     cm = m.costmap(None)
     assert after.nodes != before.nodes

@@ -56,7 +56,7 @@ def spikenav(*argv, cwd):
 @pytest.fixture()
 def inputs(tmp_path):
     m = Model.grid(14, 14, 5.0)
-    m.layers.values[:] = np.random.default_rng(3).uniform(1, 10, m.layers.values.shape)
+    m.layers.values = np.random.default_rng(3).uniform(1, 10, m.layers.values.shape)
     m.save(tmp_path / "m.npz")
     return tmp_path
 

@@ -150,7 +150,7 @@ def with_bomb(raw: bytes, n: int) -> bytes:
 @pytest.fixture(scope="module")
 def good() -> tuple[Model, bytes]:
     m = Model.grid(5, 5, 5.0, origin=(33.6, -117.8))
-    m.layers.values[:] = np.random.default_rng(2).uniform(1, 10, m.layers.values.shape)
+    m.layers.values = np.random.default_rng(2).uniform(1, 10, m.layers.values.shape)
     return m, dumps(m)
 
 

@@ -114,7 +114,7 @@ def mutate(data: bytes, muts) -> bytes:
 def seeds(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("fuzz_seeds")
     m = Model.grid(5, 5, 5.0, removed=[(2, 2)], origin=(33.6, -117.8))
-    m.layers.values[:] = np.random.default_rng(4).uniform(1, 10, m.layers.values.shape)
+    m.layers.values = np.random.default_rng(4).uniform(1, 10, m.layers.values.shape)
     (d / "model.npz").write_bytes(dumps(m))
     # A 6 x 6 network in the authors' format (numpy float64 scalars, as in theirs).
     points, cells = {}, []

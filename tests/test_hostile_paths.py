@@ -63,7 +63,7 @@ def home(tmp_path) -> Path:
     (tmp_path / "victim" / ".notes.abcd1234.tmp").write_text("looks like ours, is theirs\n")
     (tmp_path / "v" / "data" / "results.csv").write_text("1,2,3\n")
     m = Model.grid(4, 4, 5.0)
-    m.layers.values[:] = np.random.default_rng(0).uniform(1, 10, m.layers.values.shape)
+    m.layers.values = np.random.default_rng(0).uniform(1, 10, m.layers.values.shape)
     m.save(tmp_path / "m.npz")
     return tmp_path
 

@@ -178,7 +178,7 @@ def test_export_round_trip_exact(tmp_path):
     ok = np.isfinite(cells)
     assert np.array_equal(x[ok], 255 - np.rint((cells[ok] - 1) * 11))
     # a learned (changed) cost survives at the PGM's resolution (1/11)
-    m.layers.values[0, m.graph.indices == 5] = 7.3
+    m.layers.set(m.layers.names[0], m.graph.indices == 5, 7.3)
     write_map(m, tmp_path / "f.yaml")
     m3 = model_from_map(tmp_path / "f.yaml")
     got = m3.layers.values[0, m3.graph.indices == 5]
@@ -320,7 +320,7 @@ def test_one_way_graph(tmp_path):
 def test_geojson_learned_costs_exported(tmp_path):
     park = Model.grid(4, 4, layers=("current", "slope"))
     rng = np.random.default_rng(1)
-    park.layers.values[:] = rng.uniform(1, 10, park.layers.values.shape)
+    park.layers.values = rng.uniform(1, 10, park.layers.values.shape)
     write_geojson(park, tmp_path / "p.geojson")
     doc = json.loads((tmp_path / "p.geojson").read_text())
     edges = [f for f in doc["features"] if "startid" in f["properties"]]

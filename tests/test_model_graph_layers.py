@@ -72,7 +72,7 @@ def test_calibration_mean_2sd():
 def test_model_file_roundtrip_exact(tmp_path):
     m = Model.grid(5, 6, 5.0, removed=[(2, 2)], origin=(33.6, -117.8), meta={"trials": 3})
     rng = np.random.default_rng(0)
-    m.layers.values[:] = rng.uniform(1, 10, m.layers.values.shape)
+    m.layers.values = rng.uniform(1, 10, m.layers.values.shape)
     m.layers.add("user", rng.uniform(1, 10, m.graph.n_edges))
     p = m.save(tmp_path / "m.npz")
     m2 = spikenav.load(p)

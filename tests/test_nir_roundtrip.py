@@ -25,7 +25,7 @@ def random_model(seed: int) -> Model:
     removed = [cell for cell in cells if rng.random() < 0.15][: len(cells) - 2]
     origin = (33.64, -117.84) if seed % 2 else None  # geodetic and planar maps
     m = Model.grid(rows, cols, removed=removed, origin=origin)
-    m.layers.values[:] = rng.uniform(1.0, 10.0, m.layers.values.shape)
+    m.layers.values = rng.uniform(1.0, 10.0, m.layers.values.shape)
     return m
 
 
@@ -82,7 +82,7 @@ def test_fire_once_export_on_dense_graphs():
     xy = rng.uniform(0, 10, (14, 2))
     g = WaypointGraph.from_coordinates(np.column_stack([np.arange(14), np.zeros(14, int)]), xy=xy, radius_m=100.0)
     model = Model(g)
-    model.layers.values[:] = rng.uniform(1.0, 10.0, model.layers.values.shape)
+    model.layers.values = rng.uniform(1.0, 10.0, model.layers.values.shape)
     graph = to_nir(model)
     np.testing.assert_array_equal(graph.nodes["neurons"].v_reset, -13.0)
     planner = spikenav.from_nir(graph)

@@ -44,7 +44,7 @@ def random_model(seed: int, rows: int, cols: int) -> Model:
     removed = [cell for cell in cells if rng.random() < 0.15][: len(cells) - 2]  # islands and dead ends
     graph = WaypointGraph.grid(rows, cols, 5.0, removed=removed)
     model = Model(graph)
-    model.layers.values[:] = rng.uniform(COST_MIN, COST_MAX, model.layers.values.shape)
+    model.layers.values = rng.uniform(COST_MIN, COST_MAX, model.layers.values.shape)
     return model
 
 

@@ -153,16 +153,18 @@ def update(
             raise ValueError(f"layer {name!r}: one measurement per entered waypoint expected")
         measured[:, layers.index(name)] = vals
     released = trace == "released"
-    code = _update(layers.values, graph.in_indptr, graph.in_edges, np.ascontiguousarray(graph.edge_src, dtype=np.int64),
-                   nodes, measured, elig, delta, COST_MIN, COST_MAX, released)
+    with layers.edit() as values:
+        code = _update(values, graph.in_indptr, graph.in_edges, np.ascontiguousarray(graph.edge_src, dtype=np.int64),
+                       nodes, measured, elig, delta, COST_MIN, COST_MAX, released)
     if code == _BAD_ELIGIBILITY:
         raise EpropError("eligibility must be one finite, non-negative value per neuron")
     if code == _BAD_NODE:
         raise EpropError("an entered waypoint is not a node of the graph")
     if timeout_node is not None:
         into = graph.in_edges[graph.in_indptr[timeout_node] : graph.in_indptr[timeout_node + 1]]
-        b = layers.values[layers.index("blocked")]
+        b = layers["blocked"]
         if released:  # toward 10 at the timed-out waypoint's own rate, as the released networks show
-            b[into] = np.clip(b[into] + delta * elig[int(timeout_node)] * (COST_MAX - b[into]), COST_MIN, COST_MAX)
+            layers.set("blocked", into, np.clip(b[into] + delta * elig[int(timeout_node)] * (COST_MAX - b[into]),
+                                                COST_MIN, COST_MAX))
         else:
-            b[into] = COST_MAX
+            layers.set("blocked", into, COST_MAX)

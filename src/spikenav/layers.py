@@ -14,8 +14,10 @@ rounds with Python's builtin, and the two agree on every float.
 
 from __future__ import annotations
 
+import itertools
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Iterable, Sequence
+from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -93,8 +95,18 @@ class CostMap:
             a.setflags(write=False)
 
 
+#: Version stamps, unique over every CostLayers of the process (0 is reserved: "being edited").
+_STAMPS = itertools.count(1)
+
+
 class CostLayers:
     """Named per-edge cost layers over one graph's edges.
+
+    The layers own their values (as Nav2's costmap layers do): what :attr:`values` and
+    ``layers[name]`` return is read-only, and every write goes through :attr:`values`'s setter,
+    ``layers[name] = ...``, :meth:`set` or :meth:`edit`. Each write gives the layers a new
+    :attr:`version`, so a model knows in O(1) that its cached cost maps and plans are stale
+    (no read of the values per plan).
 
     Parameters
     ----------
@@ -107,9 +119,28 @@ class CostLayers:
     def __init__(self, n_edges: int, names: Sequence[str] = STANDARD_LAYERS):
         self.n_edges = int(n_edges)
         self._names: list[str] = []
-        self._values = np.ones((0, self.n_edges), dtype=np.float64)
+        self._editing = 0
+        self._adopt(np.ones((0, self.n_edges), dtype=np.float64))
         for name in names:
             self.add(name)
+
+    def _adopt(self, values: np.ndarray) -> None:
+        """Own ``values`` (read-only from outside) under a new version."""
+        values.setflags(write=False)
+        self._values = values
+        self._touch()
+
+    def _touch(self) -> None:
+        self._stamp = 0 if self._editing else next(_STAMPS)
+
+    @property
+    def version(self) -> int:
+        """A stamp that changes with every write, unique over all layers of the process.
+
+        0 while an :meth:`edit` block is open: the values may change at any moment, so nothing
+        may be cached against them.
+        """
+        return self._stamp
 
     # ------------------------------------------------------------------ structure
     @property
@@ -118,8 +149,51 @@ class CostLayers:
 
     @property
     def values(self) -> np.ndarray:
-        """(n_layers, n_edges) array, layer order as ``names``. Writable: learning updates it in place."""
+        """(n_layers, n_edges) array, layer order as ``names``; read-only (see :meth:`edit`).
+
+        Assigning an array of that shape replaces every value (checked like a layer).
+        """
         return self._values
+
+    @values.setter
+    def values(self, new) -> None:
+        v = np.asarray(new, dtype=np.float64)
+        if v.shape != self._values.shape:
+            raise LayerError(f"values have shape {self._values.shape} (layers, edges), got {v.shape}")
+        self._adopt(np.vstack([self._checked(row) for row in v]) if v.shape[0] else v.copy())
+
+    def set(self, name: str, edges, values) -> None:
+        """Write ``values`` into layer ``name`` at ``edges`` (an index, slice or mask).
+
+        Raises
+        ------
+        LayerError
+            On an unknown layer, or a value that is not finite and within [1, 10].
+        """
+        i = self.index(name)
+        v = np.asarray(values, dtype=np.float64)
+        if v.size and (not np.all(np.isfinite(v)) or v.min() < COST_MIN or v.max() > COST_MAX):
+            raise LayerError("layer values must be finite and within [1, 10]")
+        with self.edit() as w:
+            w[i, edges] = v
+
+    @contextmanager
+    def edit(self) -> Iterator[np.ndarray]:
+        """Write in place: ``with layers.edit() as values: values[i, e] = ...``.
+
+        The writable array is for the block only; on leaving it the layers take a new
+        :attr:`version`. Values are not checked (learning writes clipped values in bulk).
+        """
+        self._editing += 1
+        self._touch()
+        self._values.setflags(write=True)
+        try:
+            yield self._values
+        finally:
+            self._editing -= 1
+            if not self._editing:
+                self._values.setflags(write=False)
+            self._touch()
 
     def __contains__(self, name: str) -> bool:
         return name in self._names
@@ -137,17 +211,20 @@ class CostLayers:
         if name in self._names:
             raise LayerError(f"layer {name!r} already exists")
         row = np.ones(self.n_edges) if values is None else self._checked(values)
-        self._values = np.vstack([self._values, row[None, :]])
         self._names.append(name)
+        self._adopt(np.vstack([self._values, row[None, :]]))
 
     def __getitem__(self, name: str) -> np.ndarray:
+        """One layer's values (read-only; write with ``layers[name] = ...`` or :meth:`set`)."""
         return self._values[self.index(name)]
 
     def __setitem__(self, name: str, values: np.ndarray) -> None:
         if name not in self._names:
             self.add(name, values)
         else:
-            self._values[self.index(name)] = self._checked(values)
+            row = self._checked(values)
+            with self.edit() as w:
+                w[self.index(name)] = row
 
     def _checked(self, values) -> np.ndarray:
         v = np.asarray(values, dtype=np.float64).reshape(-1)
@@ -160,7 +237,7 @@ class CostLayers:
     def copy(self) -> "CostLayers":
         other = CostLayers(self.n_edges, ())
         other._names = list(self._names)
-        other._values = self._values.copy()
+        other._adopt(self._values.copy())
         return other
 
     # ------------------------------------------------------------------ queries

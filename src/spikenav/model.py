@@ -63,15 +63,16 @@ class Model:
         return self.graph.node(where)
 
     def _fingerprint(self) -> int:
-        # Layers are mutated in place by learning; a checksum tells when cached maps are stale.
-        from .fingerprint import fingerprint
-
-        return fingerprint(self.layers.values) ^ (len(self.layers.names) << 24)
+        """The layers' version: it changes with every write (0 while they are being edited)."""
+        return self.layers.version
 
     def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1, _fp=None) -> CostMap:
         """The combined cost map for a query (cached until the layers change)."""
         chosen = self.layers.resolve(layers)
-        key = (chosen, int(delay_resolution), self._fingerprint() if _fp is None else _fp)
+        fp = self._fingerprint() if _fp is None else _fp
+        if not fp:  # an edit block is open: nothing is cached against values that may change
+            return self.layers.costmap(chosen, delay_resolution)
+        key = (chosen, int(delay_resolution), fp)
         cm = self._costmaps.get(key)
         if cm is None:
             if len(self._costmaps) > 32:
@@ -82,8 +83,10 @@ class Model:
 
     def planner(self, planner: str = "swp", layers=None, delay_resolution: int = 1, **options):
         """A planner built on this model's cost map (cached like :meth:`costmap`)."""
-        fp = self._fingerprint()  # once per call: a full read of the layers
+        fp = self._fingerprint()
         cm = self.costmap(layers, delay_resolution, _fp=fp)
+        if not fp:
+            return make_planner(planner, self.graph, cm, **options)
         key = (planner, cm.layers, cm.delay_resolution, fp, tuple(sorted(options.items())))
         p = self._planners.get(key)
         if p is None:
@@ -185,7 +188,7 @@ class Model:
         try:  # first plan, or the model changed: prepare the plan for the current layers
             from .swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
 
-            if not 2 <= self.graph.n_nodes < FAST_PLAN_MAX_NODES:
+            if not 2 <= self.graph.n_nodes < FAST_PLAN_MAX_NODES or not self.layers.version:
                 return None
             fp = FastPlan(self, self.costmap(layers, delay_resolution))
         except SpikenavError:  # bad layers or resolution: the general path reports it

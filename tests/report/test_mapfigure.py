@@ -20,7 +20,8 @@ def model_file(tmp_path):
     for name in m.layers.names:
         m.layers[name] = 1 + 9 * rng.random(m.graph.n_edges)
     m.layers["blocked"] = np.ones(m.graph.n_edges)  # "never driven" only where every layer is still 1
-    m.layers["current"][:5] = m.layers["obstacle"][:5] = m.layers["slope"][:5] = 1.0
+    for name in ("current", "obstacle", "slope"):
+        m.layers.set(name, slice(0, 5), 1.0)
     return m.save(tmp_path / "m.npz")
 
 

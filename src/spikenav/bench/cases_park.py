@@ -46,7 +46,7 @@ def _load_park(seed: int) -> dict:
         rng = np.random.default_rng(seed)
         g = WaypointGraph.grid(17, 17, 5.0)
         layers = CostLayers(g.n_edges, STANDARD_LAYERS)
-        layers.values[:] = rng.uniform(1.0, 10.0, size=layers.values.shape)
+        layers.values = rng.uniform(1.0, 10.0, size=layers.values.shape)
         model = Model(g, layers)
         source = f"generated 17x17 map with random costs ({pkl} not found)"
     cm = model.costmap(None)

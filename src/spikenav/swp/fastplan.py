@@ -6,11 +6,12 @@ Everything that depends only on the model is prepared here once: the packed syna
 space of a :class:`~spikenav.swp.engine.PathQuery`, the cost map's delays and float values, edge
 lengths, the cells of the nodes. A call then makes one compiled call that
 
-1. checks that the model's layer values are still those the plan was built from (the layers are
-   mutated in place by learning, so the check compares the used rows with a snapshot; any
-   change makes the call return "stale" and the model rebuilds the plan);
-2. runs the wave until the goal fires and traces the causal path (the engine's own kernels);
-3. sums the path's delays, float costs and lengths, and counts the wave's first spikes.
+1. runs the wave until the goal fires and traces the causal path (the engine's own kernels);
+2. sums the path's delays, float costs and lengths, and counts the wave's first spikes.
+
+Before it, the plan checks in O(1) that the model's layers are those it was built from, at the
+same :attr:`~spikenav.layers.CostLayers.version` (every write to the layers gives a new one);
+otherwise the model rebuilds the plan.
 
 Synaptic events and re-fires are counted from the first-spike times when first read
 (:class:`~spikenav.planners.base.PlanResult`), so a plan that does not read them does not pay.
@@ -28,7 +29,6 @@ from ..planners.base import PlanResult
 from .engine import PathQuery
 from .wave_kernels import _plan
 
-STALE = -2
 #: The fast path is for small maps, where per-call overheads are what a plan costs. From this
 #: size on, Model.plan goes through the SWP planner, which picks its engine for the map (the
 #: grid-native engine on large grid maps) and whose per-call overheads no longer matter.
@@ -110,21 +110,12 @@ def pairwise_sum(a, lo, n):
 
 @njit(cache=True, nogil=True)
 def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent, length, pool, link, tail, out,
-          ed, ef, layer_bits, rows, snapshot, res, scratch):
-    """Returns the path's node count (0: no path, -1: queue too small, STALE: layers changed).
+          ed, ef, res, scratch):
+    """Returns the path's node count (0: no path, -1: queue too small).
 
     ``ed`` is (2, m) int: each edge's target and delay; ``ef`` (2, m) float: its cost-map value
     and length. ``res`` <- (delay cost, normalized cost, length m, goal time, first spikes).
     """
-    # the layer rows this cost map was built from, bit for bit (an OR of XORs vectorises)
-    acc = np.int64(0)
-    for a in range(rows.shape[0]):
-        row = layer_bits[rows[a]]
-        sn = snapshot[a]
-        for e in range(row.shape[0]):
-            acc |= row[e] ^ sn[e]
-    if acc != 0:
-        return STALE
     k = _plan(indptr, syn, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out)
     if k <= 0:
         return k
@@ -171,12 +162,9 @@ class FastPlan:
     def __init__(self, model, costmap):
         g = model.graph
         self.model_layers = model.layers
-        self.source_values = model.layers.values
+        self.version = model.layers.version  # the plan is for these layers at this version only
         self.graph = g
         self.costmap = costmap
-        self.rows = np.array([model.layers.index(n) for n in costmap.layers], np.int64)
-        self.snapshot = np.ascontiguousarray(self.source_values[self.rows]).view(np.int64)
-        self._bits = self.source_values.view(np.int64)  # the live values, seen as bits
         dl = np.ascontiguousarray(costmap.delays, np.int64)
         self.pq = PathQuery(g.indptr, g.indices, dl, g.edge_length_m)
         self.cells = [tuple(int(v) for v in rc) for rc in g.rowcol]
@@ -200,8 +188,7 @@ class FastPlan:
     def _bind(self):
         ws = self.pq.workspace
         # t_first is not in here: each call writes the first-spike times into a new array, the result's
-        self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, self._ed, self._ef, self._bits, self.rows,
-                      self.snapshot, self._res, self._scratch)
+        self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, self._ed, self._ef, self._res, self._scratch)
         self._path = ws.path
         # Compile (or load) the kernel for these argument types with a trivial query, then call its
         # entry point directly: it skips numba's type dispatch, and every array here keeps its dtype
@@ -217,7 +204,7 @@ class FastPlan:
         """The :class:`PlanResult` of ``start -> goal``; ``None``: not for the fast path (the general
         path then plans or reports the error); ``False``: the model changed, build a new plan."""
         layers = model.layers
-        if layers._values is not self.source_values or layers is not self.model_layers:
+        if layers is not self.model_layers or layers._stamp != self.version:
             return False
         s = self.index.get(start)  # (row, col) cells and node ids alike
         g = self.index.get(goal)
@@ -242,8 +229,6 @@ class FastPlan:
             self.pq._grow()
             self._bind()
             k = self._call(s, g, first, *self._rest)
-        if k == STALE:
-            return False
         if k == 0:
             from ..errors import NoPathError
 
