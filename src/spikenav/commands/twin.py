@@ -68,10 +68,10 @@ def run(args) -> int:
 
     con = console()
     t = Table(title=f"Learned layers vs the authors' map ({result['layers']['edges_both']} edges both drove)")
-    for h in ("layer", "Pearson r"):
+    for h in ("layer", "Pearson r", "ceiling (one value per waypoint)"):
         t.add_column(h, justify="right")
     for k in ("current", "obstacle", "slope"):
-        t.add_row(k, f"{result['layers'][k]['r']:.3f}")
+        t.add_row(k, f"{result['layers'][k]['r']:.3f}", f"{result['layers'][k].get('ceiling_r', float('nan')):.3f}")
     con.print(t)
     t = Table(title="Twin beside the paper (difference in %)")
     for h in ("table", "planner", "metric", "twin", "paper", "diff %"):

@@ -88,9 +88,14 @@ def layers_block(report: Report, layers: dict, source: str) -> None:
     report.add_meta({"Source": f"{source}: the run's learned map and the authors' fixed_wgts.pkl, edge by edge",
                      "n": f"{layers.get('edges_both')} edges both runs drove (a value off the initial delay 1)",
                      "Target": "Pearson r >= 0.7 per layer"})
-    rows = [{"layer": k, "Pearson r": v["r"], "edges": v["n_edges"], "r >= 0.7": "yes" if v["r"] >= 0.7 else "no"}
+    rows = [{"layer": k, "Pearson r": v["r"], "edges": v["n_edges"], "r >= 0.7": "yes" if v["r"] >= 0.7 else "no",
+             "ceiling r": v.get("ceiling_r", float("nan"))}
             for k, v in layers.items() if isinstance(v, dict)]
     report.add_table("Learned layers, twin against the authors' map", rows)
+    report.add_text("Ceiling r: the highest r that any map with one value for all edges into a waypoint can reach "
+                    "(the authors' layer against its own mean per waypoint). The text's E-prop rule moves every "
+                    "delay into a waypoint by the same step, so every map it learns is of that kind; where the "
+                    "ceiling is below 0.7, no twin learning by that rule can reach the target.")
 
 
 def plot_twin_vs_paper(rows: list[dict], title: str):

@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import paper
 from ..errors import SpikenavError
-from .aldrich_fit import driven_edges
+from .aldrich_fit import driven_edges, node_means
 
 #: Layers compared with the authors' map (blocked is set by timeouts, not by a reading).
 COMPARED = ("current", "obstacle", "slope")
@@ -41,8 +41,11 @@ def layer_correlations(model, real_model) -> dict:
     Returns
     -------
     dict
-        layer -> ``{"r", "n_edges"}`` over the edges both drove (values off the initial 1),
-        plus ``"edges_both"``.
+        layer -> ``{"r", "n_edges", "ceiling_r"}`` over the edges both drove (values off the
+        initial 1), plus ``"edges_both"``. ``ceiling_r`` is the highest r that any map with one
+        value for all edges into a waypoint can reach: the text's E-prop rule moves every delay
+        into a waypoint by the same step, so that is every map it learns. It is the r of the
+        authors' layer with its own mean per waypoint (the conditional mean maximises r).
     """
     if model.graph.n_edges != real_model.graph.n_edges or not np.array_equal(model.graph.indices, real_model.graph.indices):
         from .config import WorldError
@@ -55,7 +58,11 @@ def layer_correlations(model, real_model) -> dict:
     for k in COMPARED:
         a, b = mine[k][both], real[k][both]
         r = float(np.corrcoef(a, b)[0, 1]) if both.sum() > 2 and a.std() > 0 and b.std() > 0 else float("nan")
-        out[k] = {"r": r, "n_edges": int(both.sum())}
+        g = real_model.graph
+        per_node = node_means(g.edge_dst, real[k], both, g.n_nodes)[g.edge_dst][both]
+        ceiling = (float(np.corrcoef(per_node, b)[0, 1]) if both.sum() > 2 and per_node.std() > 0 and b.std() > 0
+                   else float("nan"))
+        out[k] = {"r": r, "n_edges": int(both.sum()), "ceiling_r": ceiling}
     return out
 
 
