@@ -61,6 +61,8 @@ class Replanner:
         idt = gq.nxt.dtype
         self._nxt = np.empty(nc, idt)
         self._lost = np.empty(nc, idt)  # pages are touched only as far as a repair needs them
+        self._skeys = np.empty(nc, np.int64)  # boundary times of the lost neurons
+        self._sitems = np.empty(nc, idt)
         self._pdir = np.full(nc, C.NO_DIR, np.uint8)
         self._length = np.empty(nc if len(L.dlen) else 1, np.float64)
         self._head = np.empty(gq.mask + 1, np.int64)
@@ -94,7 +96,7 @@ class Replanner:
         if len(self._head) != mask + 1:
             self._head = np.empty(mask + 1, np.int64)
         n = K.repair(L.dcell, L.deg, L.off, self.t, self._src, cells, np.ascontiguousarray(delays), mask, self._nxt,
-                     self._lost)
+                     self._lost, self._skeys, self._sitems)
         self.last_refired = int(n)
         return int(n)
 

@@ -29,7 +29,7 @@ from numba import njit
 
 #: ``t`` of a neuron whose time rose and whose new time is not known yet (during a repair).
 _LOST = -3
-#: ``t = _QUEUED - old time``: a neuron queued for the support check (its old time is the bucket's).
+#: ``t`` of a neuron queued for the support check (its old time is the bucket's).
 _QUEUED = -4
 _NEVER = np.int64(1) << 62
 
@@ -65,7 +65,7 @@ def _sorted_order(keys, n):
 
 @njit(cache=True, inline="always")
 def _push(head, nxt, b, v):
-    nxt[v] = head[b]
+    nxt[np.uint64(v)] = head[b]
     head[b] = v
 
 
@@ -79,19 +79,24 @@ def _set_delay(dcell, deg, off, v, new):
     dcell[v] = new
 
 
+@njit(cache=True, inline="always")
+def _u(i):
+    """An index as unsigned: no negative-index wraparound code (cells are never negative)."""
+    return np.uint64(i)
+
+
 @njit(cache=True)
-def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
+def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skeys, sitems):
     """Apply ``dcell[changed[k]] = new_delay[k]`` and repair the first-spike times ``t`` in place.
 
     ``mask + 1`` buckets, a power of two above every delay (old and new); ``nxt`` (int per cell)
-    holds the bucket lists (a neuron queued for the support check keeps its old time encoded in
-    ``t`` as ``_QUEUED - time``), ``lost`` (int per cell) receives the neurons whose time rose. ``deg`` (neighbour
-    counts, :func:`~spikenav.swp.cell_kernels.cwave`) is kept up to date.
+    holds the bucket lists, ``lost`` (int per cell) receives the neurons whose time rose,
+    ``skeys``/``sitems`` (int per cell) their boundary times. ``deg``
+    (neighbour counts, :func:`~spikenav.swp.cell_kernels.cwave`) is kept up to date.
     Returns the number of neurons that fired again.
     """
     nb = mask + 1
     head = np.full(nb, -1, np.int64)
-    offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])  # scalars: arrays may alias
     # ---------------------------------------------------------------- rises (and removals)
     m = changed.shape[0]
     keys = np.empty(m, np.int64)
@@ -106,103 +111,31 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
             if t[v] >= 0 and v != source:
                 keys[ns] = t[v]
                 items[ns] = v
-                t[v] = _QUEUED - t[v]
+                t[v] = _QUEUED
                 ns += 1
-    order = _sorted_order(keys, ns)
-    naff = 0
-    pending = 0
-    si = 0
-    cur = keys[order[0]] if ns > 0 else 0
-    while si < ns or pending > 0:
-        if pending == 0 and keys[order[si]] > cur:
-            cur = keys[order[si]]
-        while si < ns and keys[order[si]] == cur:  # a changed neuron whose old time is now
-            v = items[order[si]]
-            _push(head, nxt, cur & mask, v)
-            pending += 1
-            si += 1
-        b = cur & mask
-        v = head[b]
-        head[b] = -1
-        while v >= 0:  # neurons of old time cur that may have lost their tight inputs
-            nv = nxt[v]
-            pending -= 1
-            dv = np.int64(dcell[v])
-            tw = cur - dv
-            support = 0
-            if dv > 0 and tw >= 0:
-                for d in range(8):  # (no early exit: branch-free is faster here)
-                    support += t[v + offs[d]] == tw
-            if support > 0:
-                t[v] = cur
-            else:
-                t[v] = _LOST if dv > 0 else -1
-                lost[naff] = v
-                naff += 1
-                for d in range(8):  # its tight successors may lose their support too
-                    x = v + offs[d]
-                    tx = t[x]
-                    if tx == cur + np.int64(dcell[x]):  # (no neuron: t = -1; queued, lost: t < -1)
-                        t[x] = _QUEUED - tx
-                        _push(head, nxt, tx & mask, x)
-                        pending += 1
-            v = nv
-        cur += 1
-    # new times of the lost neurons: their unaffected neighbours fire at their own times (in
-    # time order, from a sorted list), then the wave spreads among the lost neurons
-    keys = np.empty(naff, np.int64)
-    items = np.empty(naff, np.int64)
-    ns = 0
+    naff = _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head)
+    nseed = 0
+    refired = naff
+    # the lost neurons with no earlier boundary neighbour: their boundary (unaffected neighbours,
+    # all later than them) is read now; then the wave spreads among the lost neurons
     for a in range(naff):
         v = lost[a]
-        if t[v] != _LOST:
+        if t[_u(v)] != _LOST:
             continue
         best = _NEVER
         for d in range(8):  # branch-free: min over the fired (t >= 0) neighbours
-            tw = np.int64(t[v + offs[d]])
+            tw = np.int64(t[_u(v + off[d])])
             best = min(best, tw if tw >= 0 else _NEVER)
         if best < _NEVER:
-            keys[ns] = best
-            items[ns] = v
-            ns += 1
-    order = _sorted_order(keys, ns)
-    pending = 0
-    si = 0
-    cur = keys[order[0]] if ns > 0 else 0
-    while si < ns or pending > 0:
-        if pending == 0 and keys[order[si]] > cur:
-            cur = keys[order[si]]
-        while si < ns and keys[order[si]] == cur:
-            v = items[order[si]]
-            if t[v] == _LOST:
-                tv = cur + np.int64(dcell[v])
-                t[v] = tv
-                _push(head, nxt, tv & mask, v)
-                pending += 1
-            si += 1
-        b = cur & mask
-        v = head[b]
-        head[b] = -1
-        while v >= 0:
-            nv = nxt[v]
-            pending -= 1
-            for d in range(8):
-                x = v + offs[d]
-                if t[x] == _LOST:
-                    tx = cur + np.int64(dcell[x])
-                    t[x] = tx
-                    _push(head, nxt, tx & mask, x)
-                    pending += 1
-            v = nv
-        cur += 1
+            skeys[nseed] = best
+            sitems[nseed] = v
+            nseed += 1
+    _refire(dcell, off, t, skeys, sitems, nseed, mask, nxt, head)
     for a in range(naff):
         v = lost[a]
-        if t[v] == _LOST:
-            t[v] = -1
-    refired = naff
+        if t[_u(v)] < -2:
+            t[_u(v)] = -1
     # ---------------------------------------------------------------- falls (and returns)
-    keys = np.empty(m, np.int64)
-    items = np.empty(m, np.int64)
     ns = 0
     for k in range(m):
         v = changed[k]
@@ -212,14 +145,111 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
             _set_delay(dcell, deg, off, v, new)
             best = -1
             for d in range(8):
-                tw = np.int64(t[v - offs[d]])
+                tw = np.int64(t[_u(v - off[d])])
                 if tw >= 0 and (best < 0 or tw < best):
                     best = tw
             if best >= 0 and (t[v] < 0 or best + new < t[v]):
                 keys[ns] = best
                 items[ns] = v
                 ns += 1
+    refired += _improve(dcell, off, t, keys, items, ns, mask, nxt, head)
+    return refired
+
+
+@njit(cache=True)
+def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
+    """Find, in order of their old time, the neurons that lose every tight input (Ramalingam and Reps).
+
+    ``items[:ns]`` (old times ``keys``, ``t`` = ``_QUEUED``) start it. A neuron queued at old time
+    ``cur`` is supported if a neighbour fired at ``cur - delay`` (neurons earlier than ``cur`` are
+    final); if not, it is lost (listed in ``lost``; ``t`` = ``_LOST``, -1 if removed) and its tight
+    successors are queued. Returns the number of lost neurons.
+    """
+    offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])  # scalars: arrays may alias
     order = _sorted_order(keys, ns)
+    naff = 0
+    pending = 0
+    si = 0
+    cur = keys[order[0]] if ns > 0 else 0
+    while si < ns or pending > 0:
+        if pending == 0 and keys[order[si]] > cur:
+            cur = keys[order[si]]
+        while si < ns and keys[order[si]] == cur:  # a changed neuron whose old time is now
+            _push(head, nxt, cur & mask, items[order[si]])
+            pending += 1
+            si += 1
+        b = cur & mask
+        v = head[b]
+        head[b] = -1
+        while v >= 0:  # neurons of old time cur that may have lost their tight inputs
+            nv = nxt[_u(v)]
+            pending -= 1
+            dv = np.int64(dcell[_u(v)])
+            tw = cur - dv
+            support = 0
+            if dv > 0 and tw >= 0:
+                for d in range(8):  # (no early exit: branch-free is faster here)
+                    support += t[_u(v + offs[d])] == tw
+            if support > 0:
+                t[_u(v)] = cur
+            else:
+                t[_u(v)] = _LOST if dv > 0 else -1
+                lost[_u(naff)] = v
+                naff += 1
+                for d in range(8):  # its tight successors may lose their support too
+                    x = v + offs[d]
+                    tx = np.int64(t[_u(x)])
+                    if tx == cur + np.int64(dcell[_u(x)]):  # (no neuron: t = -1; queued, lost: t < -1)
+                        t[_u(x)] = _QUEUED
+                        _push(head, nxt, tx & mask, x)
+                        pending += 1
+            v = nv
+        cur += 1
+    return naff
+
+
+@njit(cache=True)
+def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
+    """New times of the lost neurons (``t < -2``): their boundary neurons fire at their own times
+    (``skeys``, joined in time order), then the wave spreads among the lost neurons."""
+    order = _sorted_order(skeys, ns)
+    pending = 0
+    si = 0
+    cur = skeys[order[0]] if ns > 0 else 0
+    while si < ns or pending > 0:
+        if pending == 0 and skeys[order[si]] > cur:
+            cur = skeys[order[si]]
+        while si < ns and skeys[order[si]] == cur:
+            v = sitems[order[si]]
+            if t[_u(v)] < -2:
+                tv = cur + np.int64(dcell[_u(v)])
+                t[_u(v)] = tv
+                _push(head, nxt, tv & mask, v)
+                pending += 1
+            si += 1
+        b = cur & mask
+        v = head[b]
+        head[b] = -1
+        while v >= 0:
+            nv = nxt[_u(v)]
+            pending -= 1
+            for d in range(8):
+                x = v + off[d]
+                if t[_u(x)] < -2:
+                    tx = cur + np.int64(dcell[_u(x)])
+                    t[_u(x)] = tx
+                    _push(head, nxt, tx & mask, x)
+                    pending += 1
+            v = nv
+        cur += 1
+
+
+@njit(cache=True)
+def _improve(dcell, off, t, keys, items, ns, mask, nxt, head):
+    """Falls: a wave from the changed neurons ``items`` (their earliest neighbour fired at ``keys``),
+    spreading while it improves a first-spike time. Returns the neurons that fired again."""
+    order = _sorted_order(keys, ns)
+    refired = 0
     pending = 0
     si = 0
     cur = keys[order[0]] if ns > 0 else 0
@@ -238,17 +268,18 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost):
         v = head[b]
         head[b] = -1
         while v >= 0:
-            nv = nxt[v]
+            nv = nxt[_u(v)]
             pending -= 1
             refired += 1
             for d in range(8):
-                x = v + offs[d]
-                dx = np.int64(dcell[x])
+                x = v + off[d]
+                dx = np.int64(dcell[_u(x)])
                 if dx == 0:
                     continue
                 tx = cur + dx
-                if t[x] < 0 or tx < t[x]:
-                    t[x] = tx
+                tt = np.int64(t[_u(x)])
+                if tt < 0 or tx < tt:
+                    t[_u(x)] = tx
                     _push(head, nxt, tx & mask, x)
                     pending += 1
             v = nv
