@@ -113,12 +113,12 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skey
                 items[ns] = v
                 t[v] = _QUEUED
                 ns += 1
-    naff = _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head)
+    naff, nlost = _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head)
     nseed = 0
     refired = naff
     # the lost neurons with no earlier boundary neighbour: their boundary (unaffected neighbours,
     # all later than them) is read now; then the wave spreads among the lost neurons
-    for a in range(naff):
+    for a in range(naff - 1, -1, -1):  # (backwards: the wave below starts where this ends, in cache)
         v = lost[a]
         if t[_u(v)] != _LOST:
             continue
@@ -130,11 +130,11 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skey
             skeys[nseed] = best
             sitems[nseed] = v
             nseed += 1
-    _refire(dcell, off, t, skeys, sitems, nseed, mask, nxt, head)
-    for a in range(naff):
-        v = lost[a]
-        if t[_u(v)] < -2:
-            t[_u(v)] = -1
+    if _refire(dcell, off, t, skeys, sitems, nseed, mask, nxt, head) < nlost:  # some never fire again
+        for a in range(naff):
+            v = lost[a]
+            if t[_u(v)] < -2:
+                t[_u(v)] = -1
     # ---------------------------------------------------------------- falls (and returns)
     ns = 0
     for k in range(m):
@@ -163,11 +163,12 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
     ``items[:ns]`` (old times ``keys``, ``t`` = ``_QUEUED``) start it. A neuron queued at old time
     ``cur`` is supported if a neighbour fired at ``cur - delay`` (neurons earlier than ``cur`` are
     final); if not, it is lost (listed in ``lost``; ``t`` = ``_LOST``, -1 if removed) and its tight
-    successors are queued. Returns the number of lost neurons.
+    successors are queued. Returns the number of lost neurons, and of those not removed.
     """
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])  # scalars: arrays may alias
     order = _sorted_order(keys, ns)
     naff = 0
+    nlost = 0  # (not removed)
     pending = 0
     si = 0
     cur = keys[order[0]] if ns > 0 else 0
@@ -194,6 +195,7 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
                 t[_u(v)] = cur
             else:
                 t[_u(v)] = _LOST if dv > 0 else -1
+                nlost += dv > 0
                 lost[_u(naff)] = v
                 naff += 1
                 for d in range(8):  # its tight successors may lose their support too
@@ -205,15 +207,17 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
                         pending += 1
             v = nv
         cur += 1
-    return naff
+    return naff, nlost
 
 
 @njit(cache=True)
 def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
     """New times of the lost neurons (``t < -2``): their boundary neurons fire at their own times
-    (``skeys``, joined in time order), then the wave spreads among the lost neurons."""
+    (``skeys``, joined in time order), then the wave spreads among the lost neurons. Returns the
+    number of lost neurons that fired."""
     order = _sorted_order(skeys, ns)
     pending = 0
+    fired = 0
     si = 0
     cur = skeys[order[0]] if ns > 0 else 0
     while si < ns or pending > 0:
@@ -233,6 +237,7 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
         while v >= 0:
             nv = nxt[_u(v)]
             pending -= 1
+            fired += 1
             for d in range(8):
                 x = v + off[d]
                 if t[_u(x)] < -2:
@@ -242,6 +247,7 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
                     pending += 1
             v = nv
         cur += 1
+    return fired
 
 
 @njit(cache=True)
