@@ -12,6 +12,7 @@ from spikenav.graph import WaypointGraph
 from spikenav.layers import CostMap
 from spikenav.planners.dstar_lite import DStarLitePlanner
 from spikenav.swp.grid_engine import GridQuery
+from spikenav.errors import NoPathError
 from spikenav.swp.replan import ReplanError, Replanner
 
 
@@ -173,3 +174,134 @@ def test_repair_when_a_new_delay_needs_wider_times():
     ref = dijkstra(g.to_csr_matrix(cost[g.indices]), indices=0)
     np.testing.assert_array_equal(rp.first_spike(), ref.astype(np.int64))
     np.testing.assert_array_equal(rp.path(g.n_nodes - 1), gq(0, g.n_nodes - 1))
+
+
+# ---------------------------------------------------------------- targeted cases of the repair's code paths
+def _check_against_fresh(rp, cost, rows, cols, source, goals, lengths=True):
+    """The replanner's times equal scipy's Dijkstra on the current costs (0: no cell), and its
+    paths equal a fresh wave's on a graph built from scratch."""
+    g, d, fresh_q, keep, s, times = _fresh(rows, cols, cost, source, lengths)
+    np.testing.assert_array_equal(rp.first_spike(), times)
+    ref = dijkstra(g.to_csr_matrix(d), indices=s)
+    np.testing.assert_array_equal(times[keep], np.where(np.isfinite(ref), ref, -1))
+    for goal in goals:
+        if times[goal] < 0 or goal == source:
+            continue
+        np.testing.assert_array_equal(rp.path(goal), keep[fresh_q(s, int(np.searchsorted(keep, goal)))])
+    return times
+
+
+@settings(max_examples=25, deadline=None)
+@given(rows=st.integers(3, 12), cols=st.integers(3, 12), seed=st.integers(0, 2**31), top=st.sampled_from([1, 2, 3]))
+def test_repair_with_many_ties(rows, cols, seed, top):
+    # costs 1..top: most neurons have several tight inputs, so a lost input rarely changes a time
+    rng = np.random.default_rng(seed)
+    full = WaypointGraph.grid(rows, cols, 1.0)
+    n = full.n_nodes
+    cost = rng.integers(1, top + 1, n)
+    source = int(rng.integers(n))
+    rp = Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source)
+    for _ in range(4):
+        nodes = rng.choice(n, int(rng.integers(1, min(8, n) + 1)), replace=False)
+        new = rng.integers(0, top + 2, len(nodes))
+        new = np.where(nodes == source, np.maximum(new, 1), new)
+        rp.replan(nodes, new)
+        cost[nodes] = new
+        _check_against_fresh(rp, cost, rows, cols, source, rng.choice(n, 4))
+
+
+def _square(rows, cols, r0, c0, h):
+    return np.array([r * cols + c for r in range(r0 - h, r0 + h + 1) for c in range(c0 - h, c0 + h + 1)
+                     if 0 <= r < rows and 0 <= c < cols], np.int64)
+
+
+def test_patch_at_the_goal_then_lifted():
+    rng = np.random.default_rng(7)
+    rows, cols = 20, 25
+    full = WaypointGraph.grid(rows, cols, 1.0)
+    cost = rng.integers(1, 11, full.n_nodes)
+    base = cost.copy()
+    source, goal = 0, full.n_nodes - 1
+    rp = Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source)
+    first = rp.path(goal)
+    ring = _square(rows, cols, rows - 1, cols - 1, 2)
+    ring = ring[ring != goal]
+    rp.replan([goal], 40)  # the goal itself dearer: its time rises, the path may not change
+    cost[goal] = 40
+    times = _check_against_fresh(rp, cost, rows, cols, source, [goal])
+    assert times[goal] > rp.gq.layout.max_delay
+    rp.replan(ring, 0)  # walled in: the goal never fires, as on a fresh wave
+    cost[ring] = 0
+    times = _check_against_fresh(rp, cost, rows, cols, source, [])
+    assert times[goal] == -1 and rp.last_refired >= 1
+    with pytest.raises(NoPathError):
+        rp.path(goal)
+    rp.replan(np.append(ring, goal), base[np.append(ring, goal)])  # lifted: the first wave's times and path
+    cost[:] = base
+    _check_against_fresh(rp, cost, rows, cols, source, [goal])
+    np.testing.assert_array_equal(rp.path(goal), first)
+
+
+def test_patch_off_the_path_refires_only_what_changes():
+    rng = np.random.default_rng(11)
+    rows, cols = 30, 30
+    full = WaypointGraph.grid(rows, cols, 1.0)
+    cost = rng.integers(1, 11, full.n_nodes)
+    source, goal = 0, full.n_nodes - 1
+    rp = Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source)
+    before = rp.first_spike()
+    path = rp.path(goal)
+    far = _square(rows, cols, rows - 3, 2, 1)  # a corner far from the diagonal path
+    assert not np.isin(far, path).any()
+    rp.replan(far, 0)
+    cost[far] = 0
+    after = _check_against_fresh(rp, cost, rows, cols, source, [goal])
+    np.testing.assert_array_equal(rp.path(goal), path)
+    changed = int(np.count_nonzero(after != before))
+    assert 0 < changed and rp.last_refired == changed  # exactly the neurons whose time changed fired again
+
+
+def test_many_repairs_in_a_row_stay_exact_and_return_to_the_first_wave():
+    rng = np.random.default_rng(5)
+    rows, cols = 24, 28
+    full = WaypointGraph.grid(rows, cols, 1.0)
+    cost = rng.integers(1, 11, full.n_nodes)
+    base = cost.copy()
+    source = int(rng.integers(full.n_nodes))
+    rp = Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source)
+    first = rp.first_spike()
+    for k in range(25):
+        r, c = int(rng.integers(rows)), int(rng.integers(cols))
+        cells = _square(rows, cols, r, c, int(rng.integers(0, 3)))
+        cells = cells[cells != source]
+        if not len(cells):
+            continue
+        new = rng.integers(0, 14, len(cells)) if k % 3 else base[cells]  # rises, falls, removals, returns
+        rp.replan(cells, new)
+        cost[cells] = new
+        if k % 5 == 4:
+            _check_against_fresh(rp, cost, rows, cols, source, rng.choice(full.n_nodes, 3))
+    rp.replan(np.arange(full.n_nodes)[np.arange(full.n_nodes) != source], base[np.arange(full.n_nodes) != source])
+    np.testing.assert_array_equal(rp.first_spike(), first)
+
+
+def test_a_wall_cuts_a_region_off_and_back():
+    # the lost neurons behind a full wall never fire again (-1), as on a fresh wave; lifting it restores them
+    rows, cols = 12, 16
+    full = WaypointGraph.grid(rows, cols, 1.0)
+    cost = np.random.default_rng(2).integers(1, 6, full.n_nodes)
+    base = cost.copy()
+    rp = Replanner(GridQuery.from_graph(full, cost[full.indices]), 0)
+    first = rp.first_spike()
+    wall = np.array([r * cols + 8 for r in range(rows)])
+    rp.replan(wall, 0)
+    cost[wall] = 0
+    times = _check_against_fresh(rp, cost, rows, cols, 0, [5, full.n_nodes - 1], lengths=False)
+    behind = np.arange(full.n_nodes) % cols > 8
+    assert np.all(times[behind] == -1) and rp.last_refired == int(np.count_nonzero(first != times))
+    rp.replan(wall[::2], base[wall[::2]])  # every other cell back: the region fires again, later than at first
+    cost[wall[::2]] = base[wall[::2]]
+    times = _check_against_fresh(rp, cost, rows, cols, 0, [full.n_nodes - 1], lengths=False)
+    assert np.all(times[behind] >= first[behind])
+    rp.replan(wall, base[wall])
+    np.testing.assert_array_equal(rp.first_spike(), first)
