@@ -116,8 +116,8 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skey
     naff, nlost = _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head)
     nseed = 0
     refired = naff
-    # the lost neurons with no earlier boundary neighbour: their boundary (unaffected neighbours,
-    # all later than them) is read now; then the wave spreads among the lost neurons
+    # each lost neuron's boundary time: its earliest unaffected neighbour (which fires at its own,
+    # unchanged time); then the wave spreads among the lost neurons from there
     for a in range(naff - 1, -1, -1):  # (backwards: the wave below starts where this ends, in cache)
         v = lost[a]
         if t[_u(v)] != _LOST:
