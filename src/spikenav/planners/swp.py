@@ -124,13 +124,21 @@ class SWPPlanner:
                            synaptic_events=events)
 
     def _plan_grid(self, start: int, goal: int) -> PlanResult:
-        """:meth:`plan` on the grid engine: one wave, counts from the kernel, scores vectorised."""
+        """:meth:`plan` on the grid engine: one compiled call (wave, per-node times, causal path),
+        counts from the kernel, scores vectorised."""
         gq = self._grid
-        goal_time, spikes = gq.wave(start, goal)
-        if goal_time < 0:
-            raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}")
-        first = gq.first_spike()
-        nodes = gq.trace(start, goal) if self.readout == "causal" else self._read(first, None, start, goal)
+        first = np.empty(self.graph.n_nodes, np.int64)
+        if self.readout == "causal":
+            try:
+                nodes = gq(start, goal, times=first)
+            except NoPathError:
+                raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}") from None
+            goal_time, spikes = gq.last[1], gq.last[2]
+        else:
+            goal_time, spikes = gq.wave(start, goal, out=first)
+            if goal_time < 0:
+                raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}")
+            nodes = self._read(first, None, start, goal)
         return grid_result(self.graph, self.costmap, nodes, spikes=spikes, steps=goal_time, first_spike=first,
                            synaptic_events=gq.events)
 

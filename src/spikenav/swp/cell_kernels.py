@@ -6,8 +6,8 @@ time: neurons fire in time order, so a later arrival at ``j`` comes from a neuro
 earlier and carries the same delay. The wave then needs no stale-entry rule, no improvement of a
 queued time and no decrease-key: each neuron is put once on an intrusive list per bucket (``nxt``,
 one int32 per cell, pushed at the head: last in, first out, as the block queue of
-:func:`spikenav.swp.grid_kernels.gwave`), and a neighbour is tested with one load of its time
-(``unreached``; no neuron: -2 during the wave).
+:func:`spikenav.swp.grid_kernels.gwave`), and a neighbour is tested with one load of its time,
+which also holds its delay while it is unreached (``-2 - dcell``; no neuron: -2).
 
 :func:`cwave` computes first-spike times only. Causes are read afterwards, and only where a path
 needs them: :func:`goal_causes` walks the goal's tight ancestors (``t[w] + dcell[v] == t[v]``)
@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .bucket_queue import LENGTH_TOL_M
+from .bucket_queue import LENGTH_TOL_M, _prefetch
 from .grid_kernels import gtrace
 
 NO_DIR = 255
@@ -41,22 +41,31 @@ def neighbour_counts(dcell: np.ndarray, off: np.ndarray, wp: int) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def cwave(dcell, deg, off, source, goal, mask, unreached, t_first, nxt, head):
+def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head, out):
     """Wave from padded cell ``source`` until cell ``goal`` fires (``goal < 0``: every reachable neuron).
 
     ``deg[c]``: number of neurons among the 8 neighbours of cell ``c``. Leaves ``t_first[c]`` the
     first-spike time of every cell (-1: not fired by the end, or no neuron). Returns ``(goal_time,
     spikes, events, t_end)``: the goal's time (-1: not reached), the neurons fired in steps
     ``0..t_end``, and the synaptic events (deliveries arriving by ``t_end``: the goal's step, or the
-    last spike's in a full wave), as the block-queue wave counts them.
+    last spike's in a full wave), as the block-queue wave counts them. ``out`` (empty: not written)
+    receives the first-spike time of every neuron, in node order (= cell order).
+
+    During the wave a cell that no spike has reached holds ``-2 - dcell[c]`` (``<= -3`` for a
+    neuron, ``-2`` for no neuron), so one load of ``t_first[j]`` tells whether ``j`` is still to be
+    reached and with which delay (``dcell`` is not read in the inner loop). While a cell fires, the
+    rows around the cell two places ahead in its bucket are prefetched (on large maps the wave
+    front's rows do not stay in cache from one step to the next).
     """
     nc = t_first.shape[0]
     for c in range(nc):
-        t_first[c] = unreached if dcell[c] > 0 else -2
+        t_first[c] = -2 - np.int64(dcell[c])
     for b in range(mask + 1):
         head[b] = -1
     # the offsets as scalars: LLVM must otherwise reload off[d] after every store (arrays may alias)
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
+    up = off[1]
+    down = off[6]
     t_first[source] = 0
     nxt[source] = -1
     head[0] = source
@@ -68,8 +77,15 @@ def cwave(dcell, deg, off, source, goal, mask, unreached, t_first, nxt, head):
         b = t & mask
         i = head[b]
         head[b] = -1
+        ni = nxt[i] if i >= 0 else -1
         while i >= 0:
-            ni = nxt[i]
+            nni = -1
+            if ni >= 0:
+                nni = nxt[ni]
+                if nni >= 0:
+                    _prefetch(t_first, nni + up)
+                    _prefetch(t_first, nni + down)
+                    _prefetch(nxt, nni)
             pending -= 1
             spikes += 1
             if i == goal:
@@ -77,15 +93,17 @@ def cwave(dcell, deg, off, source, goal, mask, unreached, t_first, nxt, head):
             if goal_time < 0:
                 for d in range(8):
                     j = i + offs[d]
-                    if t_first[j] != unreached:
+                    v = t_first[j]
+                    if v >= -2:  # reached already, or no neuron
                         continue
-                    tj = t + np.int64(dcell[j])
+                    tj = t - 2 - v  # t + dcell[j]
                     t_first[j] = tj
                     bj = tj & mask
                     nxt[j] = head[bj]
                     head[bj] = j
                     pending += 1
             i = ni
+            ni = nni
         if goal_time >= 0 or pending == 0:
             break
         t += 1
@@ -93,10 +111,13 @@ def cwave(dcell, deg, off, source, goal, mask, unreached, t_first, nxt, head):
     # delivers only later, one firing by t - mask delivers all its synapses in time)
     events = 0
     lim = t - mask
+    write = out.shape[0] > 0
+    k = 0
     for c in range(nc):
         tc = t_first[c]
         if tc > t or tc < -1:
             t_first[c] = -1
+            tc = -1
         elif tc >= 0:
             if tc <= lim:
                 events += deg[c]
@@ -105,6 +126,9 @@ def cwave(dcell, deg, off, source, goal, mask, unreached, t_first, nxt, head):
                     dj = np.int64(dcell[c + off[d]])
                     if dj > 0 and tc + dj <= t:
                         events += 1
+        if write and dcell[c] > 0:  # neurons in cell order = node order
+            out[k] = tc
+            k += 1
     return goal_time, spikes, events, t
 
 
@@ -189,13 +213,14 @@ def node_of_cell(c, wp, cols):
 
 
 @njit(cache=True, nogil=True)
-def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, unreached, t_first, nxt, head, pdir,
-          length, buf, out):
+def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, t_first, nxt, head, pdir,
+          length, buf, out, times):
     """Wave from neuron ``source`` until neuron ``goal`` fires, then its causal path as node ids in ``out``.
 
     ``cells``/``node_of`` map nodes to padded cells and back; both empty: a full grid of ``cols``
-    columns (node ``r * cols + c`` is cell ``(r + 1, c + 1)``). Returns ``(count, goal_time,
-    spikes, events)``; count 0: no path.
+    columns (node ``r * cols + c`` is cell ``(r + 1, c + 1)``). ``times`` (empty: not written)
+    receives every node's first-spike time. Returns ``(count, goal_time, spikes, events)``; count 0:
+    no path.
     """
     wp = cols + 2
     if cells.shape[0] > 0:
@@ -204,7 +229,7 @@ def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, unrea
     else:
         s = (source // cols + 1) * wp + source % cols + 1
         g = (goal // cols + 1) * wp + goal % cols + 1
-    gt, spikes, events, _ = cwave(dcell, deg, off, s, g, mask, unreached, t_first, nxt, head)
+    gt, spikes, events, _ = cwave(dcell, deg, off, s, g, mask, t_first, nxt, head, times)
     if gt < 0:
         return 0, gt, spikes, events
     goal_causes(dcell, off, dlen, t_first, s, g, mask, nxt, head, pdir, length, buf)

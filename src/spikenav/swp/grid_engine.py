@@ -29,6 +29,8 @@ from .bucket_queue import _BLOCK_LOG, _UNREACHED, _bucket_mask, _queue_blocks
 #: and the wave is too short for the grid's savings to matter.
 GRID_ENGINE_MIN_NODES = 4096
 
+_NO_TIMES = np.zeros(0, np.int64)  # cwave's ``out`` when per-node times are not asked for
+
 #: Largest deviation of a node from the affine grid of its (row, col), relative to a step, for the
 #: grid engine (beyond it the CSR engine, whose tie-break uses each edge's own length, is kept).
 LENGTH_RTOL = 1e-6
@@ -104,7 +106,8 @@ class GridLayout:
         if self._cells is None:
             r, c = np.divmod(cells, self.shape[1] + 2)
             return (r - 1) * self.shape[1] + c - 1
-        return np.searchsorted(self._cells, cells).astype(np.int64)
+        # (the query in the table's dtype: numpy would otherwise convert the whole table per call)
+        return np.searchsorted(self._cells, cells.astype(self._cells.dtype)).astype(np.int64)
 
     @classmethod
     def from_cell_costs(cls, cost: np.ndarray, spacing: float | None = None) -> "GridLayout":
@@ -267,8 +270,7 @@ class GridQuery:
         if self.per_cell:
             node_of = np.zeros(0, np.int32) if L.full else self.node_of
             self._pre = (L.dcell, L.deg, L.off, L.dlen, self._cells_arg, node_of, L.shape[1])
-            self._post = (self.mask, self._unreached, self.t_first, self.nxt, self.head, self.pdir, self.length,
-                          self.buf, self.path)
+            self._post = (self.mask, self.t_first, self.nxt, self.head, self.pdir, self.length, self.buf, self.path)
         else:
             self._pre = (L.dcell, L.ddir, L.off, L.dlen, L.cells, self.node_of)
             self._post = (self.mask, self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
@@ -309,12 +311,12 @@ class GridQuery:
             raise ValueError("source/goal out of range")
         return self.layout.cell_of(node)
 
-    def _run(self, source_cell: int, goal_cell: int, causes: bool) -> tuple[int, int, int]:
+    def _run(self, source_cell: int, goal_cell: int, causes: bool, out=None) -> tuple[int, int, int]:
         L = self.layout
         self._last_goal = goal_cell
         if self.per_cell and not causes:
-            gt, spikes, events, _ = C.cwave(L.dcell, L.deg, L.off, source_cell, goal_cell, self.mask,
-                                            self._unreached, self.t_first, self.nxt, self.head)
+            gt, spikes, events, _ = C.cwave(L.dcell, L.deg, L.off, source_cell, goal_cell, self.mask, self.t_first,
+                                            self.nxt, self.head, _NO_TIMES if out is None else out)
             self._causes = False
             self.last = (source_cell, int(gt), int(spikes), int(events))
             return int(gt), int(spikes), int(events)
@@ -327,16 +329,22 @@ class GridQuery:
             if spikes >= 0:
                 self._causes = bool(causes)
                 self.last = (source_cell, int(gt), int(spikes), int(events))
+                if out is not None:
+                    out[:] = self.first_spike()
                 return int(gt), int(spikes), int(events)
             self._grow()
 
-    def wave(self, source: int, goal: int = -1) -> tuple[int, int]:
+    def wave(self, source: int, goal: int = -1, out: np.ndarray | None = None) -> tuple[int, int]:
         """Run a wave (full when ``goal < 0``); returns ``(goal_time, spikes)`` like ``PathQuery.wave``.
 
-        Causes are then read by :meth:`trace` (the goal's ancestors only) or :meth:`parents`."""
+        Causes are then read by :meth:`trace` (the goal's ancestors only) or :meth:`parents`.
+        ``out`` (an int64 array of one entry per node), if given, receives :meth:`first_spike`
+        (per-cell delays: written by the wave's last pass, at no extra pass)."""
         s = self._check(source)
         g = -1 if goal < 0 else self._check(goal)
-        gt, spikes, _ = self._run(s, g, not self.per_cell)
+        if out is not None and (out.shape != (self.n,) or out.dtype != np.int64):
+            raise ValueError("out must be an int64 array with one entry per node")
+        gt, spikes, _ = self._run(s, g, not self.per_cell, out)
         return gt, spikes
 
     def times(self, source: int) -> int:
@@ -382,11 +390,18 @@ class GridQuery:
         out[ok] = L.nodes_of(cells[ok] - L.off[pd[ok]])
         return out
 
-    def __call__(self, source: int, goal: int) -> np.ndarray:
+    def __call__(self, source: int, goal: int, times: np.ndarray | None = None) -> np.ndarray:
+        """The causal node path ``source -> goal`` (one compiled call: wave until the goal fires + trace).
+
+        ``times`` (an int64 array of one entry per node), if given, receives the wave's
+        :meth:`first_spike`. Raises :class:`~spikenav.errors.NoPathError` when the goal never fires."""
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
+        if times is not None and (times.shape != (self.n,) or times.dtype != np.int64):
+            raise ValueError("times must be an int64 array with one entry per node")
         if self.per_cell:
-            k, gt, spikes, events = C.cplan(*self._pre, source, goal, *self._post)
+            k, gt, spikes, events = C.cplan(*self._pre, source, goal, *self._post,
+                                            _NO_TIMES if times is None else times)
             self._causes = False
         else:
             k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
@@ -394,6 +409,8 @@ class GridQuery:
                 self._grow()
                 k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
             self._causes = True
+            if times is not None:
+                times[:] = self.first_spike()
         self.last = (self.layout.cell_of(source), int(gt), int(spikes), int(events))
         self._last_goal = self.layout.cell_of(goal)
         if k == 0:
