@@ -73,10 +73,12 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head, out):
     t = 0
     spikes = 0
     goal_time = -1
+    fired_at = np.empty(mask + 1, np.int64)  # per step (mod mask + 1): the list of neurons that fired
     while pending > 0:
         b = t & mask
         i = head[b]
         head[b] = -1
+        fired_at[b] = i  # each neuron is queued once: its list stays intact after it fired
         ni = nxt[i] if i >= 0 else -1
         while i >= 0:
             nni = -1
@@ -107,28 +109,30 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head, out):
         if goal_time >= 0 or pending == 0:
             break
         t += 1
-    # reset what did not fire by step t; count deliveries arriving by t (a neuron firing at t
-    # delivers only later, one firing by t - mask delivers all its synapses in time)
+    # reset what did not fire by step t; count deliveries arriving by t: a neuron that fired by
+    # t - mask delivers on all its synapses in time (one pass, no branch: vectorised), one that
+    # fired later on those with a short enough delay (its step's list, kept in fired_at)
     events = 0
     lim = t - mask
-    write = out.shape[0] > 0
-    k = 0
     for c in range(nc):
         tc = t_first[c]
-        if tc > t or tc < -1:
-            t_first[c] = -1
-            tc = -1
-        elif tc >= 0:
-            if tc <= lim:
-                events += deg[c]
-            elif tc < t:
-                for d in range(8):
-                    dj = np.int64(dcell[c + off[d]])
-                    if dj > 0 and tc + dj <= t:
-                        events += 1
-        if write and dcell[c] > 0:  # neurons in cell order = node order
-            out[k] = tc
-            k += 1
+        ok = tc >= 0 and tc <= t
+        t_first[c] = tc if ok else -1
+        events += np.int64(deg[c]) if ok and tc <= lim else 0
+    for tc in range(max(lim + 1, 0), t):
+        c = fired_at[tc & mask]
+        while c >= 0:
+            for d in range(8):
+                dj = np.int64(dcell[c + offs[d]])
+                if dj > 0 and tc + dj <= t:
+                    events += 1
+            c = nxt[c]
+    if out.shape[0] > 0:  # neurons in cell order = node order
+        k = 0
+        for c in range(nc):
+            if dcell[c] > 0:
+                out[k] = t_first[c]
+                k += 1
     return goal_time, spikes, events, t
 
 
