@@ -23,11 +23,16 @@ from .cases import _result, skipped
 from .timing import measure, timed
 
 
-def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | None = None) -> dict:
+def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | None = None, clock=None) -> dict:
     """Time several functions in turns (a, b, a, b, ...) so that each sees the same machine load;
-    returns ``{name: Stats}`` (seconds per call, as :func:`~spikenav.bench.timing.measure`)."""
+    returns ``{name: Stats}`` (seconds per call, as :func:`~spikenav.bench.timing.measure`).
+
+    ``clock``: a nanosecond clock (default ``time.perf_counter_ns``, wall time); with
+    ``time.thread_time_ns`` the CPU time of the calling thread, which leaves out the time the
+    shared machine gives other processes (for single-threaded calls)."""
     from .timing import Stats
 
+    clock = clock or time.perf_counter_ns
     setups = setups or {}
     for _ in range(warmup):
         for k, fn in fns.items():
@@ -39,9 +44,9 @@ def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | Non
         for k, fn in fns.items():
             if k in setups:
                 setups[k]()
-            t0 = time.perf_counter_ns()
+            t0 = clock()
             fn()
-            samples[k].append((time.perf_counter_ns() - t0) / 1e9)
+            samples[k].append((clock() - t0) / 1e9)
     out = {}
     for k, v in samples.items():
         a = np.asarray(v)
@@ -230,27 +235,43 @@ def case_grid_memory(ctx) -> dict:
 
 
 # ============================================================================ scaling
+def _slope(cells, seconds) -> float:
+    return float(np.polyfit(np.log(np.asarray(cells, float)), np.log(np.asarray(seconds, float)), 1)[0])
+
+
 def case_grid_scaling(ctx) -> dict:
+    """Full waves on 100² .. 4000²: the least-squares slope of log(time) against log(cells).
+
+    Every size is timed 9 times, the sizes in turns (so a change of the machine's load falls on
+    all of them), and each size's median is fitted. The fit uses the calling thread's CPU time
+    (the wave is one single-threaded compiled call): on the shared 2-core machine, wall time also
+    counts the time other processes are given, which falls mostly on the long waves and tilts the
+    slope. The wall-time slope is reported beside it.
+    """
     from ..swp.grid_engine import GridLayout, GridQuery
 
     sides = (30, 60, 120) if ctx.quick else (100, 200, 500, 1000, 2000, 4000)
     queries = {side: GridQuery(GridLayout.from_cell_costs(cell_cost(side, ctx.seed))) for side in sides}
-    # all sizes in turns, so that a change of the machine's load does not tilt the slope
-    tm = interleaved({side: (lambda q=q: q.times(0)) for side, q in queries.items()}, repeats=3 if ctx.quick else 9)
-    rows = [{"side": side, "cells": side * side, "median_s": tm[side].median,
-             "ns_per_cell": tm[side].median / side**2 * 1e9} for side in sides]
+    reps = 3 if ctx.quick else 9
+    calls = {side: (lambda q=q: q.times(0)) for side, q in queries.items()}
+    cpu = interleaved(calls, repeats=reps, clock=time.thread_time_ns)
+    wall = interleaved(calls, repeats=reps, warmup=0)
     del queries
-    cells = np.array([r["cells"] for r in rows], float)
-    tm = np.array([r["median_s"] for r in rows])
-    slope = float(np.polyfit(np.log(cells), np.log(tm), 1)[0])
+    rows = [{"side": side, "cells": side * side, "median_s": cpu[side].median, "wall_median_s": wall[side].median,
+             "ns_per_cell": cpu[side].median / side**2 * 1e9} for side in sides]
+    cells = [r["cells"] for r in rows]
+    slope = _slope(cells, [r["median_s"] for r in rows])
+    wall_slope = _slope(cells, [r["wall_median_s"] for r in rows])
     largest = measure(lambda: None, repeats=1, warmup=0)
     largest.median = rows[-1]["median_s"]
     per_cell = ", ".join(f"{r['ns_per_cell']:.1f}" for r in rows)
     grids = ", ".join(f"{s}^2" for s in sides)
-    notes = [f"full wave from a corner (GridQuery.times) on {grids} cell-cost grids",
-             f"log-log slope of time vs cells: {slope:.3f} (ns per cell: {per_cell})"]
+    notes = [f"full wave from a corner (GridQuery.times) on {grids} cell-cost grids, {reps} runs per size, sizes in "
+             "turns; fit: least squares of log(median time) on log(cells)",
+             f"log-log slope of thread CPU time vs cells: {slope:.3f} (ns per cell: {per_cell}); "
+             f"of wall time: {wall_slope:.3f}"]
     return _result("grid scaling", largest, {}, None, "log-log slope <= 1.1", bool(slope <= 1.1), notes, slope=slope,
-                   sizes=rows)
+                   wall_slope=wall_slope, sizes=rows)
 
 
 # ============================================================================ imported map
