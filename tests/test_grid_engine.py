@@ -56,15 +56,20 @@ def test_same_as_csr_engine_and_scipy(rows, cols, holes, per_cell, lengths, seed
             t = int(t)
             if t == s:
                 continue
-            gt, spikes = gq.wave(s, t)
+            times = np.full(g.n_nodes, -7, np.int64)
+            gt, spikes = gq.wave(s, t, out=times)  # per-node times written by the wave itself
             assert (gt, spikes) == pq.wave(s, t)
             np.testing.assert_array_equal(gq.first_spike(), pq.workspace.t_first)
+            np.testing.assert_array_equal(times, pq.workspace.t_first)
             if gt >= 0:
                 assert gt == ref[t]
                 # causes read after the wave (the goal's ancestors only, per-cell delays) = the CSR engine's
                 np.testing.assert_array_equal(gq.trace(s, t), pq(s, t))
                 assert (spikes, gq.events) == wavefront_counts(g.edge_src, d, gq.first_spike(), gt)
-                np.testing.assert_array_equal(gq(s, t), pq(s, t))
+                times[:] = -7
+                np.testing.assert_array_equal(gq(s, t, times=times), pq(s, t))
+                np.testing.assert_array_equal(times, pq.workspace.t_first)
+                assert gq.last[1:] == (gt, spikes, wavefront_counts(g.edge_src, d, times, gt)[1])
 
 
 def test_not_a_grid_model_falls_back():
@@ -156,3 +161,39 @@ def test_full_grid_layout_without_tables(rows, cols, seed, spacing):
             counts = wavefront_counts(g.edge_src, d, pq.workspace.t_first, gt)
             assert (full.last[1], full.last[2], full.events) == (gt, spikes, counts[1])
             np.testing.assert_array_equal(path, pq(s, t))
+
+
+@pytest.mark.parametrize("readout", ["causal", "legacy"])
+def test_imported_map_plans_on_grid_engine_like_csr(tmp_path, readout):
+    # a non-square occupancy map with walls, an occupied blob and unknown cells (holes in the grid),
+    # large enough for Model.plan to take the grid engine: every field as the CSR engine's, and least cost
+    from PIL import Image
+
+    from spikenav.maps import model_from_map
+
+    rng = np.random.default_rng(3)
+    img = rng.integers(150, 256, (67, 91)).astype(np.uint8)
+    img[20, :70] = 0
+    img[5:60, 50] = 0
+    img[40:52, 10:30] = 205  # unknown (trinary): removed with --unknown blocked
+    Image.fromarray(img, "L").save(tmp_path / "m.pgm")
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nmode: scale\nresolution: 0.1\norigin: [3.0, -2.0, 0.0]\n"
+                                     "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    m = model_from_map(tmp_path / "m.yaml")
+    g = m.graph
+    assert g.n_nodes >= GRID_ENGINE_MIN_NODES and g.n_nodes < 67 * 91
+    auto, csr = m.planner("swp", readout=readout), m.planner("swp", readout=readout, engine="csr")
+    assert auto.engine == "grid" and not auto.query.layout.full and auto.query.per_cell
+    cm = m.costmap(None)
+    for a, b in [((0, 0), (66, 90)), ((66, 0), (0, 90)), ((30, 45), (10, 60))]:
+        s, t = g.node(a), g.node(b)
+        x, y = auto.plan(s, t), csr.plan(s, t)
+        assert x.nodes == y.nodes and x.delay_cost == y.delay_cost and x.spikes == y.spikes and x.steps == y.steps
+        assert x.synaptic_events == y.synaptic_events and x.normalized_cost == pytest.approx(y.normalized_cost)
+        assert x.length_m == pytest.approx(y.length_m)
+        np.testing.assert_array_equal(x.first_spike, y.first_spike)
+        ref = _scipy_times(g, cm.delays, s)
+        np.testing.assert_array_equal(x.first_spike, np.where(ref <= x.steps, ref, -1))  # every neuron by the goal's step
+        if readout == "causal":
+            assert m.plan(s, t).nodes == x.nodes  # the public call, on the grid engine
+            assert x.delay_cost == int(dijkstra(g.to_csr_matrix(cm.delays), indices=s)[t])
