@@ -197,3 +197,40 @@ def test_imported_map_plans_on_grid_engine_like_csr(tmp_path, readout):
         if readout == "causal":
             assert m.plan(s, t).nodes == x.nodes  # the public call, on the grid engine
             assert x.delay_cost == int(dijkstra(g.to_csr_matrix(cm.delays), indices=s)[t])
+
+
+def test_queries_see_delays_changed_in_place_between_waves():
+    # incremental replanning changes the layout's delays in place (cells removed, returned, re-costed) and
+    # the same query object then plans afresh: every answer is that of a query built on the new delays
+    from spikenav.swp.grid_engine import GridLayout
+
+    rng = np.random.default_rng(11)
+    cost = rng.integers(1, 11, (23, 31))
+    gq = GridQuery(GridLayout.from_cell_costs(cost, 1.0))
+    rp = gq.replanner(0)
+    n = cost.size
+    for step in range(12):
+        nodes = rng.choice(np.arange(1, n), 25, replace=False)
+        new = rng.integers(0, 11, 25)  # 0 removes the cell
+        rp.replan(nodes, new)
+        cost.reshape(-1)[nodes] = new
+        s, t = (int(v) for v in rng.choice(np.flatnonzero(cost.reshape(-1) > 0), 2, replace=False))
+        g = WaypointGraph.grid(*cost.shape, 1.0, removed=[tuple(rc) for rc in np.argwhere(cost == 0)])
+        keep = np.flatnonzero(cost.reshape(-1) > 0)  # node ids of the graph with the removed cells left out
+        d = cost.reshape(-1)[keep][g.indices]
+        pq = engine.PathQuery(g.indptr, g.indices, d, g.edge_length_m)
+        si, ti = int(np.searchsorted(keep, s)), int(np.searchsorted(keep, t))
+        gt, spikes = pq.wave(si, ti)
+        ref = pq.workspace.t_first.copy()
+        times = np.full(n, -7, np.int64)
+        try:
+            path = gq(s, t, times=times)
+        except Exception as exc:  # noqa: BLE001
+            assert gt < 0, exc
+            continue
+        assert gt >= 0 and (gq.last[1], gq.last[2]) == (gt, spikes)
+        np.testing.assert_array_equal(keep[pq(si, ti)], path)
+        np.testing.assert_array_equal(times[keep], ref)
+        assert np.all(times[cost.reshape(-1) == 0] == -1)
+        assert gq.events == wavefront_counts(g.edge_src, d, ref, gt)[1]
+        assert gq.times(s) == int((_scipy_times(g, d, si) >= 0).sum())

@@ -41,15 +41,14 @@ def neighbour_counts(dcell: np.ndarray, off: np.ndarray, wp: int) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head, out):
+def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
     """Wave from padded cell ``source`` until cell ``goal`` fires (``goal < 0``: every reachable neuron).
 
     ``deg[c]``: number of neurons among the 8 neighbours of cell ``c``. Leaves ``t_first[c]`` the
     first-spike time of every cell (-1: not fired by the end, or no neuron). Returns ``(goal_time,
     spikes, events, t_end)``: the goal's time (-1: not reached), the neurons fired in steps
     ``0..t_end``, and the synaptic events (deliveries arriving by ``t_end``: the goal's step, or the
-    last spike's in a full wave), as the block-queue wave counts them. ``out`` (empty: not written)
-    receives the first-spike time of every neuron, in node order (= cell order).
+    last spike's in a full wave), as the block-queue wave counts them.
 
     During the wave a cell that no spike has reached holds ``-2 - dcell[c]`` (``<= -3`` for a
     neuron, ``-2`` for no neuron), so one load of ``t_first[j]`` tells whether ``j`` is still to be
@@ -127,12 +126,6 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head, out):
                 if dj > 0 and tc + dj <= t:
                     events += 1
             c = nxt[c]
-    if out.shape[0] > 0:  # neurons in cell order = node order
-        k = 0
-        for c in range(nc):
-            if dcell[c] > 0:
-                out[k] = t_first[c]
-                k += 1
     return goal_time, spikes, events, t
 
 
@@ -233,7 +226,13 @@ def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, t_fir
     else:
         s = (source // cols + 1) * wp + source % cols + 1
         g = (goal // cols + 1) * wp + goal % cols + 1
-    gt, spikes, events, _ = cwave(dcell, deg, off, s, g, mask, t_first, nxt, head, times)
+    gt, spikes, events, _ = cwave(dcell, deg, off, s, g, mask, t_first, nxt, head)
+    if times.shape[0] > 0:  # (a node whose cell replanning removed in place has no neuron: -1)
+        if cells.shape[0] > 0:
+            for q in range(cells.shape[0]):
+                times[q] = t_first[cells[q]]
+        else:
+            full_times(t_first, times.shape[0] // cols, cols, times)
     if gt < 0:
         return 0, gt, spikes, events
     goal_causes(dcell, off, dlen, t_first, s, g, mask, nxt, head, pdir, length, buf)

@@ -316,9 +316,11 @@ class GridQuery:
         self._last_goal = goal_cell
         if self.per_cell and not causes:
             gt, spikes, events, _ = C.cwave(L.dcell, L.deg, L.off, source_cell, goal_cell, self.mask, self.t_first,
-                                            self.nxt, self.head, _NO_TIMES if out is None else out)
+                                            self.nxt, self.head)
             self._causes = False
             self.last = (source_cell, int(gt), int(spikes), int(events))
+            if out is not None:
+                self._times(out)
             return int(gt), int(spikes), int(events)
         if self.pool is None:
             self._make_queue()
@@ -330,7 +332,7 @@ class GridQuery:
                 self._causes = bool(causes)
                 self.last = (source_cell, int(gt), int(spikes), int(events))
                 if out is not None:
-                    out[:] = self.first_spike()
+                    self._times(out)
                 return int(gt), int(spikes), int(events)
             self._grow()
 
@@ -339,7 +341,7 @@ class GridQuery:
 
         Causes are then read by :meth:`trace` (the goal's ancestors only) or :meth:`parents`.
         ``out`` (an int64 array of one entry per node), if given, receives :meth:`first_spike`
-        (per-cell delays: written by the wave's last pass, at no extra pass)."""
+        (without a new array)."""
         s = self._check(source)
         g = -1 if goal < 0 else self._check(goal)
         if out is not None and (out.shape != (self.n,) or out.dtype != np.int64):
@@ -358,7 +360,9 @@ class GridQuery:
 
     def first_spike(self) -> np.ndarray:
         """The last wave's first-spike time of every node (-1: did not fire), a new int64 array."""
-        out = np.empty(self.n, np.int64)
+        return self._times(np.empty(self.n, np.int64))
+
+    def _times(self, out: np.ndarray) -> np.ndarray:
         L = self.layout
         if L.full:
             C.full_times(self.t_first, L.shape[0], L.shape[1], out)
@@ -410,7 +414,7 @@ class GridQuery:
                 k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
             self._causes = True
             if times is not None:
-                times[:] = self.first_spike()
+                self._times(times)
         self.last = (self.layout.cell_of(source), int(gt), int(spikes), int(events))
         self._last_goal = self.layout.cell_of(goal)
         if k == 0:
