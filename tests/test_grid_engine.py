@@ -234,3 +234,23 @@ def test_queries_see_delays_changed_in_place_between_waves():
         assert np.all(times[cost.reshape(-1) == 0] == -1)
         assert gq.events == wavefront_counts(g.edge_src, d, ref, gt)[1]
         assert gq.times(s) == int((_scipy_times(g, d, si) >= 0).sum())
+
+
+def test_grid_with_one_way_steps_keeps_per_direction_delays():
+    # the cost of entering a cell, but some steps exist one way only: one delay per cell cannot say
+    # which, so the layout keeps 8 per cell; the answers stay the CSR engine's and scipy's
+    rng = np.random.default_rng(5)
+    full = WaypointGraph.grid(9, 13, 5.0, removed=[(4, c) for c in range(2, 11)])
+    keep = rng.random(full.n_edges) > 0.2
+    src, dst = full.edge_src[keep], full.indices[keep]
+    g = WaypointGraph.from_edges(full.rowcol, full.xy, src, dst, shape=full.shape)
+    d = rng.integers(1, 11, g.n_nodes)[g.indices]
+    gq = GridQuery.from_graph(g, d, g.edge_length_m)
+    assert gq is not None and len(gq.layout.dcell) == 0 and len(gq.layout.ddir) > 0
+    pq = engine.PathQuery(g.indptr, g.indices, d, g.edge_length_m)
+    for s in (0, 50, g.n_nodes - 1):
+        gq.times(s)
+        np.testing.assert_array_equal(gq.first_spike(), _scipy_times(g, d, s))
+        for t in (3, 77, g.n_nodes - 2):
+            if t != s and pq.wave(s, t)[0] >= 0:
+                np.testing.assert_array_equal(gq(s, t), pq(s, t))

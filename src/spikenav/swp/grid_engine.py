@@ -158,39 +158,30 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
     if n > 1 and np.any(np.diff(cells) <= 0):
         return None
     off = np.array([a * Wp + b for a, b in NEIGHBOURS_8], np.int64)
-    src_cells = np.repeat(cells, np.diff(graph.indptr))
-    dst_cells = cells[graph.indices]
-    diff = dst_cells - src_cells
-    if len(diff) and (diff.min() < -(Wp + 1) or diff.max() > Wp + 1):
+    delays = np.ascontiguousarray(delays, np.int64)
+    n_cells = (rows + 2) * Wp
+    per_cell = np.zeros(n_cells, np.int64)
+    dirs = np.empty(len(delays), np.int8)
+    grid, uniform = K.scan_grid_edges(np.ascontiguousarray(graph.indptr, np.int64),
+                                      np.ascontiguousarray(graph.indices, np.int64), cells, delays, off, n_cells,
+                                      per_cell, dirs)
+    if not grid:
         return None
-    table = np.full(2 * Wp + 3, -1, np.int64)
-    table[off + Wp + 1] = np.arange(8)
-    d = table[diff + Wp + 1]
-    if len(d) and d.min() < 0:
-        return None
-    del diff
     dlen = np.zeros(0)
     if edge_length is not None:
         dlen = _step_lengths(graph)
         if dlen is None:
             return None
-    delays = np.asarray(delays, np.int64)
-    n_cells = (rows + 2) * Wp
     max_delay = int(delays.max()) if len(delays) else 1
     dcell = np.zeros(0, np.uint8)
     ddir = np.zeros(0, np.uint8)
-    per_cell = np.zeros(n_cells, np.int64)
-    if len(delays):
-        per_cell[dst_cells] = delays
-    occupied = np.zeros(n_cells, bool)
-    occupied[cells] = True
-    pairs = sum(int(np.count_nonzero(occupied & np.roll(occupied, -o))) for o in off)  # neighbour pairs (padded: no wrap)
-    if pairs == len(delays) and (len(delays) == 0 or np.array_equal(per_cell[dst_cells], delays)):
+    if uniform:
         per_cell[cells] = np.maximum(per_cell[cells], 1)  # isolated neurons: never entered
         dcell = _small(per_cell)
     else:
+        del per_cell
         full = np.zeros(8 * n_cells, np.int64)
-        full[8 * src_cells + d] = delays
+        full[8 * np.repeat(cells, np.diff(graph.indptr)) + dirs] = delays
         ddir = _small(full)
     whole = n == rows * cols  # every cell a neuron: no tables needed
     table = None if whole else cells.astype(np.int32)  # fewer than 2**31 cells (checked above)
@@ -199,15 +190,17 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
 
 def _step_lengths(graph) -> np.ndarray | None:
     """Length of a step in each of the 8 directions when ``xy`` is affine in (row, col), else None."""
-    rc = graph.rowcol.astype(np.float64)
-    xy = graph.xy
-    X = np.column_stack([rc, np.ones(len(rc))])
+    rc = graph.rowcol
+    xy = np.ascontiguousarray(graph.xy, np.float64)
+    X = np.ones((len(rc), 3))
+    X[:, :2] = rc
     coef, *_ = np.linalg.lstsq(X, xy, rcond=None)  # xy ~ r * coef[0] + c * coef[1] + coef[2]
+    del X
     steps = np.array([np.hypot(*(a * coef[0] + b * coef[1])) for a, b in NEIGHBOURS_8])
     unit = max(float(np.hypot(*coef[0])), float(np.hypot(*coef[1])))
     if len(rc) > 1 and unit <= 0:
         return None
-    resid = np.abs(X @ coef - xy).max() if len(rc) else 0.0
+    resid = K.affine_residual(np.ascontiguousarray(rc), xy, np.ascontiguousarray(coef)) if len(rc) else 0.0
     if resid > LENGTH_RTOL * unit:
         return None
     return steps

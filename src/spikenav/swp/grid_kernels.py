@@ -205,3 +205,58 @@ def gplan(dcell, ddir, off, dlen, cells, node_of, source, goal, mask, unreached,
     for a in range(k):
         out[a] = node_of[out[a]]
     return k, gt, spikes, events
+
+
+@njit(cache=True, nogil=True)
+def scan_grid_edges(indptr, indices, cells, delays, off, n_cells, per_cell, dirs):
+    """One pass over a CSR graph whose nodes sit at padded ``cells`` (ascending): is it a grid model?
+
+    Writes each edge's direction (index into ``off``) into ``dirs`` and, per target cell, the delay
+    of entering it into ``per_cell`` (int64, zeros on entry). Returns ``(grid, per_cell_delays)``:
+    ``grid`` false when an edge joins two cells that are not 8-neighbours; ``per_cell_delays``
+    true when every in-edge of a cell has the same delay and every pair of 8-neighbouring nodes
+    is joined (both ways), so that one delay per cell describes the graph exactly.
+    """
+    n = cells.shape[0]
+    seen = np.zeros(n_cells, np.uint8)
+    for q in range(n):
+        seen[cells[q]] = 1
+    same = True
+    for u in range(n):
+        cu = cells[u]
+        for e in range(indptr[u], indptr[u + 1]):
+            cv = cells[indices[e]]
+            dc = cv - cu
+            k = -1
+            for kk in range(8):
+                if dc == off[kk]:
+                    k = kk
+            if k < 0:
+                return False, False
+            dirs[e] = k
+            if seen[cv] == 1:
+                per_cell[cv] = delays[e]
+                seen[cv] = 2
+            elif per_cell[cv] != delays[e]:
+                same = False
+    pairs = 0  # ordered pairs of 8-neighbouring nodes (the padded ring has none)
+    for u in range(n):
+        cu = cells[u]
+        for kk in range(8):
+            if seen[cu + off[kk]] > 0:
+                pairs += 1
+    return True, same and pairs == indices.shape[0]
+
+
+@njit(cache=True, nogil=True)
+def affine_residual(rowcol, xy, coef):
+    """Largest deviation of ``xy`` from ``r * coef[0] + c * coef[1] + coef[2]`` (either coordinate)."""
+    worst = 0.0
+    for q in range(rowcol.shape[0]):
+        r = np.float64(rowcol[q, 0])
+        c = np.float64(rowcol[q, 1])
+        for a in range(2):
+            dv = abs(r * coef[0, a] + c * coef[1, a] + coef[2, a] - xy[q, a])
+            if dv > worst:
+                worst = dv
+    return worst
