@@ -194,6 +194,8 @@ def test_imported_map_plans_on_grid_engine_like_csr(tmp_path, readout):
         np.testing.assert_array_equal(x.first_spike, y.first_spike)
         ref = _scipy_times(g, cm.delays, s)
         np.testing.assert_array_equal(x.first_spike, np.where(ref <= x.steps, ref, -1))  # every neuron by the goal's step
+        with pytest.raises(ValueError):
+            auto.query(s, t, times=np.empty(3, np.int64))  # a times array of the wrong size is refused
         if readout == "causal":
             assert m.plan(s, t).nodes == x.nodes  # the public call, on the grid engine
             assert x.delay_cost == int(dijkstra(g.to_csr_matrix(cm.delays), indices=s)[t])
