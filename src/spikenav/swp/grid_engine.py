@@ -29,7 +29,7 @@ from .bucket_queue import _BLOCK_LOG, _UNREACHED, _bucket_mask, _queue_blocks
 #: and the wave is too short for the grid's savings to matter.
 GRID_ENGINE_MIN_NODES = 4096
 
-_NO_TIMES = np.zeros(0, np.int64)  # cwave's ``out`` when per-node times are not asked for
+_NO_TIMES = np.zeros(0, np.int64)  # cplan's ``times`` when per-node times are not asked for
 
 #: Largest deviation of a node from the affine grid of its (row, col), relative to a step, for the
 #: grid engine (beyond it the CSR engine, whose tie-break uses each edge's own length, is kept).
