@@ -193,7 +193,7 @@ def test_imported_map_plans_on_grid_engine_like_csr(tmp_path, readout):
         assert x.length_m == pytest.approx(y.length_m)
         np.testing.assert_array_equal(x.first_spike, y.first_spike)
         ref = _scipy_times(g, cm.delays, s)
-        np.testing.assert_array_equal(x.first_spike, np.where(ref <= x.steps, ref, -1))  # every neuron by the goal's step
+        np.testing.assert_array_equal(x.first_spike, np.where(ref <= x.steps, ref, -1))  # all by the goal step
         with pytest.raises(ValueError):
             auto.query(s, t, times=np.empty(3, np.int64))  # a times array of the wrong size is refused
         if readout == "causal":
