@@ -83,9 +83,8 @@ def _check_fn(model) -> dict:
 
 
 def _check_note(model, check_s: float, plan_s: float) -> str:
-    n = model.layers.values.size
-    return (f"of Model.plan, the model's staleness check (a checksum of its {n} layer values, which learning "
-            f"changes in place) takes {check_s * 1e3:.2f} ms ({100 * check_s / plan_s:.0f}%)")
+    return (f"of Model.plan, the model's staleness check (Model._fingerprint: are the cached cost map and planner "
+            f"still those of the layers' values?) takes {check_s * 1e3:.3f} ms ({100 * check_s / plan_s:.1f}%)")
 
 
 def _astar_cost(cost, path) -> int:
