@@ -23,11 +23,16 @@ from .cases import _result, skipped
 from .timing import measure, timed
 
 
-def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | None = None) -> dict:
+def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | None = None, clock=None) -> dict:
     """Time several functions in turns (a, b, a, b, ...) so that each sees the same machine load;
-    returns ``{name: Stats}`` (seconds per call, as :func:`~spikenav.bench.timing.measure`)."""
+    returns ``{name: Stats}`` (seconds per call, as :func:`~spikenav.bench.timing.measure`).
+
+    ``clock``: a nanosecond clock (default ``time.perf_counter_ns``, wall time); with
+    ``time.thread_time_ns`` the CPU time of the calling thread, which leaves out the time the
+    shared machine gives other processes (for single-threaded calls)."""
     from .timing import Stats
 
+    clock = clock or time.perf_counter_ns
     setups = setups or {}
     for _ in range(warmup):
         for k, fn in fns.items():
@@ -39,9 +44,9 @@ def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | Non
         for k, fn in fns.items():
             if k in setups:
                 setups[k]()
-            t0 = time.perf_counter_ns()
+            t0 = clock()
             fn()
-            samples[k].append((time.perf_counter_ns() - t0) / 1e9)
+            samples[k].append((clock() - t0) / 1e9)
     out = {}
     for k, v in samples.items():
         a = np.asarray(v)
@@ -71,10 +76,15 @@ def grid_model(cost: np.ndarray):
     return Model(g, layers)
 
 
+def _check_fn(model) -> dict:
+    """``{"check": the model's staleness check}`` when it has the layer checksum (timed beside the plan), else empty."""
+    fp = getattr(model, "_fingerprint", None)
+    return {"check": fp} if callable(fp) else {}
+
+
 def _check_note(model, check_s: float, plan_s: float) -> str:
-    n = model.layers.values.size
-    return (f"of Model.plan, the model's staleness check (a checksum of its {n} layer values, which learning "
-            f"changes in place) takes {check_s * 1e3:.2f} ms ({100 * check_s / plan_s:.0f}%)")
+    return (f"of Model.plan, the model's staleness check (Model._fingerprint: are the cached cost map and planner "
+            f"still those of the layers' values?) takes {check_s * 1e3:.3f} ms ({100 * check_s / plan_s:.1f}%)")
 
 
 def _astar_cost(cost, path) -> int:
@@ -93,7 +103,7 @@ def case_grid_query(ctx) -> dict:
     gq = model.planner("swp").query
     astar = peer_mod.load("pyastar2d")
     w = cost.astype(np.float32)
-    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t), "check": model._fingerprint}
+    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t), **_check_fn(model)}
     if astar is not None:
         fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
     timed_all = interleaved(fns, repeats=reps)
@@ -107,7 +117,8 @@ def case_grid_query(ctx) -> dict:
                  f"costs, spikes, synaptic events, first-spike times) on the grid engine ({type(gq).__name__})")
     notes.append(f"inner kernel {type(gq).__name__}(s, g) (wave + causal path): {kern.median * 1e3:.2f} ms; "
                  f"model build {build_s:.2f} s, first plan (cost map + layout) {plan_build:.2f} s, untimed")
-    notes.append(_check_note(model, timed_all["check"].median, st.median))
+    if "check" in timed_all:
+        notes.append(_check_note(model, timed_all["check"].median, st.median))
     if astar is None:
         notes.append("pyastar2d not installed: skipped")
     else:
@@ -230,27 +241,43 @@ def case_grid_memory(ctx) -> dict:
 
 
 # ============================================================================ scaling
+def _slope(cells, seconds) -> float:
+    return float(np.polyfit(np.log(np.asarray(cells, float)), np.log(np.asarray(seconds, float)), 1)[0])
+
+
 def case_grid_scaling(ctx) -> dict:
+    """Full waves on 100² .. 4000²: the least-squares slope of log(time) against log(cells).
+
+    Every size is timed 9 times, the sizes in turns (so a change of the machine's load falls on
+    all of them), and each size's median is fitted. The fit uses the calling thread's CPU time
+    (the wave is one single-threaded compiled call): on the shared 2-core machine, wall time also
+    counts the time other processes are given, which falls mostly on the long waves and tilts the
+    slope. The wall-time slope is reported beside it.
+    """
     from ..swp.grid_engine import GridLayout, GridQuery
 
     sides = (30, 60, 120) if ctx.quick else (100, 200, 500, 1000, 2000, 4000)
     queries = {side: GridQuery(GridLayout.from_cell_costs(cell_cost(side, ctx.seed))) for side in sides}
-    # all sizes in turns, so that a change of the machine's load does not tilt the slope
-    tm = interleaved({side: (lambda q=q: q.times(0)) for side, q in queries.items()}, repeats=3 if ctx.quick else 9)
-    rows = [{"side": side, "cells": side * side, "median_s": tm[side].median,
-             "ns_per_cell": tm[side].median / side**2 * 1e9} for side in sides]
+    reps = 3 if ctx.quick else 9
+    calls = {side: (lambda q=q: q.times(0)) for side, q in queries.items()}
+    cpu = interleaved(calls, repeats=reps, clock=time.thread_time_ns)
+    wall = interleaved(calls, repeats=reps, warmup=0)
     del queries
-    cells = np.array([r["cells"] for r in rows], float)
-    tm = np.array([r["median_s"] for r in rows])
-    slope = float(np.polyfit(np.log(cells), np.log(tm), 1)[0])
+    rows = [{"side": side, "cells": side * side, "median_s": cpu[side].median, "wall_median_s": wall[side].median,
+             "ns_per_cell": cpu[side].median / side**2 * 1e9} for side in sides]
+    cells = [r["cells"] for r in rows]
+    slope = _slope(cells, [r["median_s"] for r in rows])
+    wall_slope = _slope(cells, [r["wall_median_s"] for r in rows])
     largest = measure(lambda: None, repeats=1, warmup=0)
     largest.median = rows[-1]["median_s"]
     per_cell = ", ".join(f"{r['ns_per_cell']:.1f}" for r in rows)
     grids = ", ".join(f"{s}^2" for s in sides)
-    notes = [f"full wave from a corner (GridQuery.times) on {grids} cell-cost grids",
-             f"log-log slope of time vs cells: {slope:.3f} (ns per cell: {per_cell})"]
+    notes = [f"full wave from a corner (GridQuery.times) on {grids} cell-cost grids, {reps} runs per size, sizes in "
+             "turns; fit: least squares of log(median time) on log(cells)",
+             f"log-log slope of thread CPU time vs cells: {slope:.3f} (ns per cell: {per_cell}); "
+             f"of wall time: {wall_slope:.3f}"]
     return _result("grid scaling", largest, {}, None, "log-log slope <= 1.1", bool(slope <= 1.1), notes, slope=slope,
-                   sizes=rows)
+                   wall_slope=wall_slope, sizes=rows)
 
 
 # ============================================================================ imported map
@@ -294,7 +321,7 @@ def case_map_query(ctx) -> dict:
         cm = model.costmap(None)
         w[g.rowcol[g.indices, 0], g.rowcol[g.indices, 1]] = cm.delays  # the same integer delay per cell
         w[0, 0] = 1.0
-    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t), "check": model._fingerprint}
+    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t), **_check_fn(model)}
     if astar is not None:
         fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
     tm = interleaved(fns, repeats=reps)
@@ -304,7 +331,7 @@ def case_map_query(ctx) -> dict:
              f"({type(gq).__name__}); first plan {first:.2f} s untimed",
              f"inner kernel {type(gq).__name__}(s, g): {kern.median * 1e3:.2f} ms; {res.spikes} neurons fire "
              f"before the goal ({100 * res.spikes / g.n_nodes:.0f}% of the map)",
-             _check_note(model, tm["check"].median, st.median)]
+             *([_check_note(model, tm["check"].median, st.median)] if "check" in tm else [])]
     peers, ok = {}, True
     if astar is not None:
         peers["pyastar2d"] = tm["pyastar2d"].median

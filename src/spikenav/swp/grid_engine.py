@@ -29,6 +29,8 @@ from .bucket_queue import _BLOCK_LOG, _UNREACHED, _bucket_mask, _queue_blocks
 #: and the wave is too short for the grid's savings to matter.
 GRID_ENGINE_MIN_NODES = 4096
 
+_NO_TIMES = np.zeros(0, np.int64)  # cplan's ``times`` when per-node times are not asked for
+
 #: Largest deviation of a node from the affine grid of its (row, col), relative to a step, for the
 #: grid engine (beyond it the CSR engine, whose tie-break uses each edge's own length, is kept).
 LENGTH_RTOL = 1e-6
@@ -104,7 +106,8 @@ class GridLayout:
         if self._cells is None:
             r, c = np.divmod(cells, self.shape[1] + 2)
             return (r - 1) * self.shape[1] + c - 1
-        return np.searchsorted(self._cells, cells).astype(np.int64)
+        # (the query in the table's dtype: numpy would otherwise convert the whole table per call)
+        return np.searchsorted(self._cells, cells.astype(self._cells.dtype)).astype(np.int64)
 
     @classmethod
     def from_cell_costs(cls, cost: np.ndarray, spacing: float | None = None) -> "GridLayout":
@@ -155,39 +158,30 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
     if n > 1 and np.any(np.diff(cells) <= 0):
         return None
     off = np.array([a * Wp + b for a, b in NEIGHBOURS_8], np.int64)
-    src_cells = np.repeat(cells, np.diff(graph.indptr))
-    dst_cells = cells[graph.indices]
-    diff = dst_cells - src_cells
-    if len(diff) and (diff.min() < -(Wp + 1) or diff.max() > Wp + 1):
+    delays = np.ascontiguousarray(delays, np.int64)
+    n_cells = (rows + 2) * Wp
+    per_cell = np.zeros(n_cells, np.int64)
+    dirs = np.empty(len(delays), np.int8)
+    grid, uniform = K.scan_grid_edges(np.ascontiguousarray(graph.indptr, np.int64),
+                                      np.ascontiguousarray(graph.indices, np.int64), cells, delays, off, n_cells,
+                                      per_cell, dirs)
+    if not grid:
         return None
-    table = np.full(2 * Wp + 3, -1, np.int64)
-    table[off + Wp + 1] = np.arange(8)
-    d = table[diff + Wp + 1]
-    if len(d) and d.min() < 0:
-        return None
-    del diff
     dlen = np.zeros(0)
     if edge_length is not None:
         dlen = _step_lengths(graph)
         if dlen is None:
             return None
-    delays = np.asarray(delays, np.int64)
-    n_cells = (rows + 2) * Wp
     max_delay = int(delays.max()) if len(delays) else 1
     dcell = np.zeros(0, np.uint8)
     ddir = np.zeros(0, np.uint8)
-    per_cell = np.zeros(n_cells, np.int64)
-    if len(delays):
-        per_cell[dst_cells] = delays
-    occupied = np.zeros(n_cells, bool)
-    occupied[cells] = True
-    pairs = sum(int(np.count_nonzero(occupied & np.roll(occupied, -o))) for o in off)  # neighbour pairs (padded: no wrap)
-    if pairs == len(delays) and (len(delays) == 0 or np.array_equal(per_cell[dst_cells], delays)):
+    if uniform:
         per_cell[cells] = np.maximum(per_cell[cells], 1)  # isolated neurons: never entered
         dcell = _small(per_cell)
     else:
+        del per_cell
         full = np.zeros(8 * n_cells, np.int64)
-        full[8 * src_cells + d] = delays
+        full[8 * np.repeat(cells, np.diff(graph.indptr)) + dirs] = delays
         ddir = _small(full)
     whole = n == rows * cols  # every cell a neuron: no tables needed
     table = None if whole else cells.astype(np.int32)  # fewer than 2**31 cells (checked above)
@@ -196,15 +190,17 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
 
 def _step_lengths(graph) -> np.ndarray | None:
     """Length of a step in each of the 8 directions when ``xy`` is affine in (row, col), else None."""
-    rc = graph.rowcol.astype(np.float64)
-    xy = graph.xy
-    X = np.column_stack([rc, np.ones(len(rc))])
+    rc = graph.rowcol
+    xy = np.ascontiguousarray(graph.xy, np.float64)
+    X = np.ones((len(rc), 3))
+    X[:, :2] = rc
     coef, *_ = np.linalg.lstsq(X, xy, rcond=None)  # xy ~ r * coef[0] + c * coef[1] + coef[2]
+    del X
     steps = np.array([np.hypot(*(a * coef[0] + b * coef[1])) for a, b in NEIGHBOURS_8])
     unit = max(float(np.hypot(*coef[0])), float(np.hypot(*coef[1])))
     if len(rc) > 1 and unit <= 0:
         return None
-    resid = np.abs(X @ coef - xy).max() if len(rc) else 0.0
+    resid = K.affine_residual(np.ascontiguousarray(rc), xy, np.ascontiguousarray(coef)) if len(rc) else 0.0
     if resid > LENGTH_RTOL * unit:
         return None
     return steps
@@ -267,8 +263,7 @@ class GridQuery:
         if self.per_cell:
             node_of = np.zeros(0, np.int32) if L.full else self.node_of
             self._pre = (L.dcell, L.deg, L.off, L.dlen, self._cells_arg, node_of, L.shape[1])
-            self._post = (self.mask, self._unreached, self.t_first, self.nxt, self.head, self.pdir, self.length,
-                          self.buf, self.path)
+            self._post = (self.mask, self.t_first, self.nxt, self.head, self.pdir, self.length, self.buf, self.path)
         else:
             self._pre = (L.dcell, L.ddir, L.off, L.dlen, L.cells, self.node_of)
             self._post = (self.mask, self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
@@ -309,14 +304,16 @@ class GridQuery:
             raise ValueError("source/goal out of range")
         return self.layout.cell_of(node)
 
-    def _run(self, source_cell: int, goal_cell: int, causes: bool) -> tuple[int, int, int]:
+    def _run(self, source_cell: int, goal_cell: int, causes: bool, out=None) -> tuple[int, int, int]:
         L = self.layout
         self._last_goal = goal_cell
         if self.per_cell and not causes:
-            gt, spikes, events, _ = C.cwave(L.dcell, L.deg, L.off, source_cell, goal_cell, self.mask,
-                                            self._unreached, self.t_first, self.nxt, self.head)
+            gt, spikes, events, _ = C.cwave(L.dcell, L.deg, L.off, source_cell, goal_cell, self.mask, self.t_first,
+                                            self.nxt, self.head)
             self._causes = False
             self.last = (source_cell, int(gt), int(spikes), int(events))
+            if out is not None:
+                self._times(out)
             return int(gt), int(spikes), int(events)
         if self.pool is None:
             self._make_queue()
@@ -327,16 +324,22 @@ class GridQuery:
             if spikes >= 0:
                 self._causes = bool(causes)
                 self.last = (source_cell, int(gt), int(spikes), int(events))
+                if out is not None:
+                    self._times(out)
                 return int(gt), int(spikes), int(events)
             self._grow()
 
-    def wave(self, source: int, goal: int = -1) -> tuple[int, int]:
+    def wave(self, source: int, goal: int = -1, out: np.ndarray | None = None) -> tuple[int, int]:
         """Run a wave (full when ``goal < 0``); returns ``(goal_time, spikes)`` like ``PathQuery.wave``.
 
-        Causes are then read by :meth:`trace` (the goal's ancestors only) or :meth:`parents`."""
+        Causes are then read by :meth:`trace` (the goal's ancestors only) or :meth:`parents`.
+        ``out`` (an int64 array of one entry per node), if given, receives :meth:`first_spike`
+        (without a new array)."""
         s = self._check(source)
         g = -1 if goal < 0 else self._check(goal)
-        gt, spikes, _ = self._run(s, g, not self.per_cell)
+        if out is not None and (out.shape != (self.n,) or out.dtype != np.int64):
+            raise ValueError("out must be an int64 array with one entry per node")
+        gt, spikes, _ = self._run(s, g, not self.per_cell, out)
         return gt, spikes
 
     def times(self, source: int) -> int:
@@ -350,7 +353,9 @@ class GridQuery:
 
     def first_spike(self) -> np.ndarray:
         """The last wave's first-spike time of every node (-1: did not fire), a new int64 array."""
-        out = np.empty(self.n, np.int64)
+        return self._times(np.empty(self.n, np.int64))
+
+    def _times(self, out: np.ndarray) -> np.ndarray:
         L = self.layout
         if L.full:
             C.full_times(self.t_first, L.shape[0], L.shape[1], out)
@@ -382,11 +387,18 @@ class GridQuery:
         out[ok] = L.nodes_of(cells[ok] - L.off[pd[ok]])
         return out
 
-    def __call__(self, source: int, goal: int) -> np.ndarray:
+    def __call__(self, source: int, goal: int, times: np.ndarray | None = None) -> np.ndarray:
+        """The causal node path ``source -> goal`` (one compiled call: wave until the goal fires + trace).
+
+        ``times`` (an int64 array of one entry per node), if given, receives the wave's
+        :meth:`first_spike`. Raises :class:`~spikenav.errors.NoPathError` when the goal never fires."""
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
+        if times is not None and (times.shape != (self.n,) or times.dtype != np.int64):
+            raise ValueError("times must be an int64 array with one entry per node")
         if self.per_cell:
-            k, gt, spikes, events = C.cplan(*self._pre, source, goal, *self._post)
+            k, gt, spikes, events = C.cplan(*self._pre, source, goal, *self._post,
+                                            _NO_TIMES if times is None else times)
             self._causes = False
         else:
             k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
@@ -394,6 +406,8 @@ class GridQuery:
                 self._grow()
                 k, gt, spikes, events = K.gplan(*self._pre, source, goal, *self._post)
             self._causes = True
+            if times is not None:
+                self._times(times)
         self.last = (self.layout.cell_of(source), int(gt), int(spikes), int(events))
         self._last_goal = self.layout.cell_of(goal)
         if k == 0:
