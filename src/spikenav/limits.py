@@ -67,3 +67,8 @@ MAX_STORE_TEXT_BYTES = 64 << 20
 #: 25 million is about 1 GiB: safe beside other jobs on a 24 GiB machine, and 400x the park's
 #: 62 500 samples at 0.5 m. Beyond it a world would swap or be killed rather than fail cleanly.
 MAX_HFIELD_CELLS = 25_000_000
+#: Largest map (neurons) on which a plan's summary counts the paper's echo re-fires unasked.
+#: Counting them replays Eqs. 1-4 with recovery: every neuron re-fires about once per |beta|
+#: steps until the goal fires, so the work grows with neurons x goal time (36 s on a
+#: 1000 x 1000 map, against 10 ms for the plan); 100 000 neurons take well under a second.
+REFIRES_AUTO_MAX_NODES = 100_000

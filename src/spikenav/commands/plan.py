@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import argparse
+
 from ..cli import parse_cell, print_json
+from ..limits import REFIRES_AUTO_MAX_NODES
 from ..planners.base import available
 from ..swp import BACKENDS
 
@@ -20,6 +23,9 @@ def register(sub) -> None:
                    help="SWP simulator: event engine (default), literal Eqs. 1-4, or Brian2")
     p.add_argument("--figure", default=None, metavar="OUT.svg|OUT.png",
                    help="also draw the route on the map, edges coloured by the chosen layers' combined cost")
+    p.add_argument("--refires", action=argparse.BooleanOptionalAction, default=None,
+                   help="count the paper's echo re-fires (Eqs. 1-4 with recovery) in the summary; default: on maps "
+                        f"of at most {REFIRES_AUTO_MAX_NODES:,} neurons (beyond, counting takes far longer than the plan)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
 
@@ -37,7 +43,7 @@ def run(args) -> int:
     model = load(args.model)
     res = model.plan(args.start, args.goal, layers=args.layers, planner=args.planner, readout=args.readout,
                      delay_resolution=args.delay_resolution, backend=args.backend)
-    out = res.to_dict()
+    out = res.to_dict(refires=args.refires)
     out["layers"] = list(model.costmap(args.layers, args.delay_resolution).layers)
     if res.planner == "swp":
         out["backend"] = args.backend

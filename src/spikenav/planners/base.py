@@ -98,7 +98,19 @@ class PlanResult:
             self._refires = count_refires(*self._refire_args)[1]
         return self._refires
 
-    def to_dict(self) -> dict:
+    def to_dict(self, refires: bool | None = None) -> dict:
+        """The result as JSON-ready values.
+
+        ``refires``: count the echo re-fires (:attr:`refires`) for ``"refires"``; None (default)
+        counts them on maps of at most :data:`~spikenav.limits.REFIRES_AUTO_MAX_NODES` neurons
+        (or when already counted) and gives None beyond, where counting takes far longer than
+        the plan.
+        """
+        if refires is None:
+            from .. import limits
+
+            refires = (self._refires is not None or self._refire_args is None
+                       or len(self._refire_args[0]) - 1 <= limits.REFIRES_AUTO_MAX_NODES)
         return {
             "planner": self.planner,
             "path": [list(p) for p in self.path],
@@ -109,7 +121,7 @@ class PlanResult:
             "steps": int(self.steps),
             "spikes_emitted": int(self.spikes),
             "first_spikes": int(self.spikes),
-            "refires": int(self.refires),
+            "refires": int(self.refires) if refires else None,
             "synaptic_events": int(self.synaptic_events),
             "edge_relaxations": int(self.edge_relaxations),
         }
