@@ -193,6 +193,14 @@ class SimNode:
         self.published = {role: 0 for role in SIM_ROLES}
         self.clock_offset = 0  # ns: minus the sum of the backward jumps so far
         self._jumps = list(opts.time_jumps)
+        self.stopping = False  # SIGINT/SIGTERM: finish the tick, close the bag, return
+
+    def _on_stop_signal(self, signum, frame) -> None:
+        # A KeyboardInterrupt could land inside a bag write and leave the bag unindexed: the
+        # first signal only asks the loop to stop after its tick; a second one interrupts.
+        if self.stopping:
+            raise KeyboardInterrupt
+        self.stopping = True
 
     def _on_master_event(self, line: str) -> None:
         if "is back" in line:
@@ -220,7 +228,7 @@ class SimNode:
             if self.opts.realtime is None:
                 hold = math.inf if self.opts.strict else LOCKSTEP_HOLD_S if self._answered else LOCKSTEP_WAIT_S
                 deadline = time.monotonic() + hold
-                while not self._cmd_new and not rospy_shutdown():
+                while not self._cmd_new and not rospy_shutdown() and not self.stopping:
                     left = deadline - time.monotonic()
                     if left <= 0:
                         break
@@ -273,7 +281,7 @@ class SimNode:
         _notice("lock-step: waiting for a node to subscribe" + ("" if strict else f" (at most {self.opts.wait_s:g} s)"))
         deadline = time.monotonic() + self.opts.wait_s
         grace = False
-        while not rospy.is_shutdown():
+        while not rospy.is_shutdown() and not self.stopping:
             if all(p.get_num_connections() > 0 for p in [self.clock_pub, *self.pub.values()]):
                 return True
             if not strict:
@@ -286,8 +294,22 @@ class SimNode:
         return False
 
     def run(self) -> dict:
-        """Tick until shut down or ``duration``: sensors and ``/clock`` at the tick's stamp, wait for
-        the command, move, then the tick's driver feedback and odometry (the park's order)."""
+        """Tick until shut down, SIGINT/SIGTERM or ``duration``: sensors and ``/clock`` at the tick's
+        stamp, wait for the command, move, then the tick's driver feedback and odometry (the park's
+        order)."""
+        import signal
+        import threading
+
+        if threading.current_thread() is not threading.main_thread():
+            return self._run()
+        previous = {sig: signal.signal(sig, self._on_stop_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            return self._run()
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+
+    def _run(self) -> dict:
         import rospy
 
         self.sim.start()
@@ -302,7 +324,7 @@ class SimNode:
         if self.opts.realtime is None:
             # with its node there, the first tick waits for the node's first command as for any other
             self._answered = self._wait_for_node()
-        while not rospy.is_shutdown():
+        while not rospy.is_shutdown() and not self.stopping:
             if self.opts.duration is not None and self.sim.time_s - t_start >= self.opts.duration:
                 break
             stamp = self.sim.time_ns + dt  # a tick's messages carry the tick's end, as recordings do
