@@ -210,19 +210,25 @@ def test_repair_with_many_ties(rows, cols, seed, top):
         _check_against_fresh(rp, cost, rows, cols, source, rng.choice(n, 4))
 
 
+def _random_replanner(seed, rows, cols, source=0):
+    """A replanner on a rows x cols grid of random cell costs 1..10; also the graph and the costs."""
+    rng = np.random.default_rng(seed)
+    full = WaypointGraph.grid(rows, cols, 1.0)
+    cost = rng.integers(1, 11, full.n_nodes)
+    source = int(rng.integers(full.n_nodes)) if source is None else source
+    return rng, full, cost, source, Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source)
+
+
 def _square(rows, cols, r0, c0, h):
     return np.array([r * cols + c for r in range(r0 - h, r0 + h + 1) for c in range(c0 - h, c0 + h + 1)
                      if 0 <= r < rows and 0 <= c < cols], np.int64)
 
 
 def test_patch_at_the_goal_then_lifted():
-    rng = np.random.default_rng(7)
     rows, cols = 20, 25
-    full = WaypointGraph.grid(rows, cols, 1.0)
-    cost = rng.integers(1, 11, full.n_nodes)
+    rng, full, cost, source, rp = _random_replanner(7, rows, cols)
     base = cost.copy()
-    source, goal = 0, full.n_nodes - 1
-    rp = Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source)
+    goal = full.n_nodes - 1
     first = rp.path(goal)
     ring = _square(rows, cols, rows - 1, cols - 1, 2)
     ring = ring[ring != goal]
@@ -243,12 +249,9 @@ def test_patch_at_the_goal_then_lifted():
 
 
 def test_patch_off_the_path_refires_only_what_changes():
-    rng = np.random.default_rng(11)
     rows, cols = 30, 30
-    full = WaypointGraph.grid(rows, cols, 1.0)
-    cost = rng.integers(1, 11, full.n_nodes)
-    source, goal = 0, full.n_nodes - 1
-    rp = Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source)
+    rng, full, cost, source, rp = _random_replanner(11, rows, cols)
+    goal = full.n_nodes - 1
     before = rp.first_spike()
     path = rp.path(goal)
     far = _square(rows, cols, rows - 3, 2, 1)  # a corner far from the diagonal path
@@ -262,13 +265,9 @@ def test_patch_off_the_path_refires_only_what_changes():
 
 
 def test_many_repairs_in_a_row_stay_exact_and_return_to_the_first_wave():
-    rng = np.random.default_rng(5)
     rows, cols = 24, 28
-    full = WaypointGraph.grid(rows, cols, 1.0)
-    cost = rng.integers(1, 11, full.n_nodes)
+    rng, full, cost, source, rp = _random_replanner(5, rows, cols, source=None)
     base = cost.copy()
-    source = int(rng.integers(full.n_nodes))
-    rp = Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source)
     first = rp.first_spike()
     for k in range(25):
         r, c = int(rng.integers(rows)), int(rng.integers(cols))
