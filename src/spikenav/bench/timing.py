@@ -56,17 +56,36 @@ def measure(fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: in
                  float(a.max()), len(a))
 
 
+def balanced_orders(n: int) -> list[list[int]]:
+    """Orders of ``n`` sides in which each side comes right after each other side equally often:
+    the rows of a balanced (Williams) Latin square, ``n`` rows for even ``n``, ``2n`` (the rows
+    and their reverses) for odd ``n``; every side is also first equally often."""
+    if n <= 1:
+        return [list(range(n))]
+    first, lo, hi = [0], 1, n - 1
+    while lo <= hi:  # 0, 1, n-1, 2, n-2, ...: every difference between neighbours occurs once
+        first.append(lo)
+        lo += 1
+        if lo <= hi:
+            first.append(hi)
+            hi -= 1
+    rows = [[(v + r) % n for v in first] for r in range(n)]
+    return rows if n % 2 == 0 else rows + [row[::-1] for row in rows]
+
+
 def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int = 1, chunks=None) -> dict:
     """Time several functions in the same rounds, in turn, so that load on a shared machine
     affects every side alike; ``{name: Stats}`` per operation, and the raw per-round times under
     ``"_samples"`` (see :func:`paired_ratio`).
 
     With ``chunks`` (a sequence of arguments), each function is called as ``fn(chunk)``; a round
-    runs every chunk on every side in turn (side A on chunk 1, side B on chunk 1, ..., then chunk
-    2 from side B on, ...: the order rotates so each side follows each other side as often), and
-    a side's round time is the sum over the chunks: the sides alternate every few milliseconds,
-    so that they meet the same load and the same cache state. The garbage collector is off while a side runs
-    (collected before each round), as :mod:`timeit` does.
+    runs every chunk on every side in turn, and a side's round time is the sum over the chunks:
+    the sides alternate every few milliseconds, so that they meet the same load. The order of
+    the sides changes chunk by chunk along a balanced Latin square (:func:`balanced_orders`), so
+    each side runs right after each other side equally often: a side that always followed the
+    same peer would always meet that peer's cache state (a rotation of one order does not do
+    this: it keeps every side behind the same neighbour). The garbage collector is off while a
+    side runs (collected before each round), as :mod:`timeit` does.
     """
     import gc
 
@@ -88,11 +107,10 @@ def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int =
             gc.disable()  # as timeit does: a collection triggered by one side would be timed on it
             acc = dict.fromkeys(fns, 0)
             items = list(fns.items())
+            orders = balanced_orders(len(items))
             for i, c in enumerate(calls):
-                # the order rotates chunk by chunk, so every side follows every other side as
-                # often (a side run right after a peer that fills the caches starts cold)
-                r = i % len(items)
-                for k, fn in items[r:] + items[:r]:
+                for j in orders[i % len(orders)]:
+                    k, fn = items[j]
                     t0 = clock()
                     run(fn, c)
                     acc[k] += clock() - t0

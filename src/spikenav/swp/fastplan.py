@@ -110,30 +110,40 @@ def pairwise_sum(a, lo, n):
 
 @njit(cache=True, nogil=True)
 def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent, length, pool, link, tail, out,
-          ed, ef, res, scratch):
+          ef, res, scratch):
     """Returns the path's node count (0: no path, -1: queue too small).
 
-    ``ed`` is (2, m) int: each edge's target and delay; ``ef`` (2, m) float: its cost-map value
-    and length. ``res`` <- (delay cost, normalized cost, length m, goal time, first spikes).
+    ``ef`` is (m, 2) float: each edge's cost-map value and length (one cache line per edge).
+    Each path edge is found in the wave's own synapse array (hot after the wave; rows are
+    sorted by target, packed or not). ``res`` <- (delay cost, normalized cost, length m, goal
+    time, first spikes).
     """
     k = _plan(indptr, syn, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out)
     if k <= 0:
         return k
+    dmask = (1 << shift) - 1
     dsum = 0
     for i in range(k - 1):
         u = out[i]
         v = out[i + 1]
         lo = indptr[u]
         hi = indptr[u + 1]
-        while lo < hi:  # CSR rows are sorted: binary search for u -> v
+        while lo < hi:  # binary search for u -> v
             mid = (lo + hi) >> 1
-            if ed[0, mid] < v:
+            if delays is None:  # packed synapses: (target << shift) | delay, sorted by target
+                tgt = np.int64(syn[mid] >> shift)
+            else:
+                tgt = np.int64(syn[mid])
+            if tgt < v:
                 lo = mid + 1
             else:
                 hi = mid
-        dsum += ed[1, lo]
-        scratch[0, i] = ef[0, lo]
-        scratch[1, i] = ef[1, lo]
+        if delays is None:
+            dsum += np.int64(syn[lo] & dmask)
+        else:
+            dsum += np.int64(delays[lo])
+        scratch[0, i] = ef[lo, 0]
+        scratch[1, i] = ef[lo, 1]
     csum = pairwise_sum(scratch[0], 0, k - 1)
     lsum = pairwise_sum(scratch[1], 0, k - 1)
     T = t_first[goal]
@@ -175,11 +185,9 @@ class FastPlan:
         self._res = np.zeros(5)
         self._scratch = np.zeros((2, max(self.n, 1)))  # per-edge costs and lengths of a path
         ind = np.ascontiguousarray(g.indices, np.int64)
-        self._ed = np.ascontiguousarray(np.stack([ind, dl]))
         self._ef = np.ascontiguousarray(np.stack([np.asarray(costmap.values, np.float64),
-                                                  np.asarray(g.edge_length_m, np.float64)]))
-        self._tail = (ind, dl)
-        self.refire_csr = (self.pq.indptr, self._tail[0], self._tail[1])
+                                                  np.asarray(g.edge_length_m, np.float64)], axis=1))
+        self.refire_csr = (self.pq.indptr, ind, dl)
         from .dynamics import DEFAULT_BETA
 
         self.beta = DEFAULT_BETA
@@ -188,7 +196,7 @@ class FastPlan:
     def _bind(self):
         ws = self.pq.workspace
         # t_first is not in here: each call writes the first-spike times into a new array, the result's
-        self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, self._ed, self._ef, self._res, self._scratch)
+        self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, self._ef, self._res, self._scratch)
         self._path = ws.path
         # Compile (or load) the kernel for these argument types with a trivial query, then call its
         # entry point directly: it skips numba's type dispatch, and every array here keeps its dtype
