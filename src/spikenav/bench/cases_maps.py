@@ -24,13 +24,13 @@ from .timing import measure, timed
 
 
 def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | None = None, clock=None) -> dict:
-    """Time several functions in turns (a, b, a, b, ...) so that each sees the same machine load;
+    """Time several functions in turns (in balanced orders) so that each sees the same machine load;
     returns ``{name: Stats}`` (seconds per call, as :func:`~spikenav.bench.timing.measure`).
 
     ``clock``: a nanosecond clock (default ``time.perf_counter_ns``, wall time); with
     ``time.thread_time_ns`` the CPU time of the calling thread, which leaves out the time the
     shared machine gives other processes (for single-threaded calls)."""
-    from .timing import Stats
+    from .timing import Stats, balanced_orders
 
     clock = clock or time.perf_counter_ns
     setups = setups or {}
@@ -40,8 +40,11 @@ def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | Non
                 setups[k]()
             fn()
     samples = {k: [] for k in fns}
-    for _ in range(max(1, repeats)):
-        for k, fn in fns.items():
+    items = list(fns.items())
+    orders = balanced_orders(len(items))  # each side after every other side equally often
+    for r in range(max(1, repeats)):
+        for j in orders[r % len(orders)]:
+            k, fn = items[j]
             if k in setups:
                 setups[k]()
             t0 = clock()
