@@ -95,6 +95,12 @@ class CostMap:
             a.setflags(write=False)
 
 
+def _in_range(v: np.ndarray) -> np.ndarray:
+    if v.size and (not np.all(np.isfinite(v)) or v.min() < COST_MIN or v.max() > COST_MAX):
+        raise LayerError("layer values must be finite and within [1, 10]")
+    return v
+
+
 #: Version stamps, unique over every CostLayers of the process (0 is reserved: "being edited").
 _STAMPS = itertools.count(1)
 
@@ -171,9 +177,7 @@ class CostLayers:
             On an unknown layer, or a value that is not finite and within [1, 10].
         """
         i = self.index(name)
-        v = np.asarray(values, dtype=np.float64)
-        if v.size and (not np.all(np.isfinite(v)) or v.min() < COST_MIN or v.max() > COST_MAX):
-            raise LayerError("layer values must be finite and within [1, 10]")
+        v = _in_range(np.asarray(values, dtype=np.float64))
         with self.edit() as w:
             w[i, edges] = v
 
@@ -230,9 +234,7 @@ class CostLayers:
         v = np.asarray(values, dtype=np.float64).reshape(-1)
         if v.shape != (self.n_edges,):
             raise LayerError(f"a layer has one value per edge ({self.n_edges}), got {v.shape[0]}")
-        if v.size and (not np.all(np.isfinite(v)) or v.min() < COST_MIN or v.max() > COST_MAX):
-            raise LayerError("layer values must be finite and within [1, 10]")
-        return v.copy()
+        return _in_range(v).copy()
 
     def copy(self) -> "CostLayers":
         other = CostLayers(self.n_edges, ())

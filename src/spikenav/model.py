@@ -62,14 +62,10 @@ class Model:
             return int(where)
         return self.graph.node(where)
 
-    def _fingerprint(self) -> int:
-        """The layers' version: it changes with every write (0 while they are being edited)."""
-        return self.layers.version
-
     def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1, _fp=None) -> CostMap:
         """The combined cost map for a query (cached until the layers change)."""
         chosen = self.layers.resolve(layers)
-        fp = self._fingerprint() if _fp is None else _fp
+        fp = self.layers.version if _fp is None else _fp
         if not fp:  # an edit block is open: nothing is cached against values that may change
             return self.layers.costmap(chosen, delay_resolution)
         key = (chosen, int(delay_resolution), fp)
@@ -83,7 +79,7 @@ class Model:
 
     def planner(self, planner: str = "swp", layers=None, delay_resolution: int = 1, **options):
         """A planner built on this model's cost map (cached like :meth:`costmap`)."""
-        fp = self._fingerprint()
+        fp = self.layers.version
         cm = self.costmap(layers, delay_resolution, _fp=fp)
         if not fp:
             return make_planner(planner, self.graph, cm, **options)

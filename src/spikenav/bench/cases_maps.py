@@ -79,17 +79,6 @@ def grid_model(cost: np.ndarray):
     return Model(g, layers)
 
 
-def _check_fn(model) -> dict:
-    """``{"check": the model's staleness check}`` when it has the layer checksum (timed beside the plan), else empty."""
-    fp = getattr(model, "_fingerprint", None)
-    return {"check": fp} if callable(fp) else {}
-
-
-def _check_note(model, check_s: float, plan_s: float) -> str:
-    return (f"of Model.plan, the model's staleness check (Model._fingerprint: are the cached cost map and planner "
-            f"still those of the layers' values?) takes {check_s * 1e3:.3f} ms ({100 * check_s / plan_s:.1f}%)")
-
-
 def _astar_cost(cost, path) -> int:
     p = np.asarray(path)
     return int(cost[p[1:, 0], p[1:, 1]].sum())
@@ -106,7 +95,7 @@ def case_grid_query(ctx) -> dict:
     gq = model.planner("swp").query
     astar = peer_mod.load("pyastar2d")
     w = cost.astype(np.float32)
-    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t), **_check_fn(model)}
+    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t)}
     if astar is not None:
         fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
     timed_all = interleaved(fns, repeats=reps)
@@ -120,8 +109,6 @@ def case_grid_query(ctx) -> dict:
                  f"costs, spikes, synaptic events, first-spike times) on the grid engine ({type(gq).__name__})")
     notes.append(f"inner kernel {type(gq).__name__}(s, g) (wave + causal path): {kern.median * 1e3:.2f} ms; "
                  f"model build {build_s:.2f} s, first plan (cost map + layout) {plan_build:.2f} s, untimed")
-    if "check" in timed_all:
-        notes.append(_check_note(model, timed_all["check"].median, st.median))
     if astar is None:
         notes.append("pyastar2d not installed: skipped")
     else:
@@ -324,7 +311,7 @@ def case_map_query(ctx) -> dict:
         cm = model.costmap(None)
         w[g.rowcol[g.indices, 0], g.rowcol[g.indices, 1]] = cm.delays  # the same integer delay per cell
         w[0, 0] = 1.0
-    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t), **_check_fn(model)}
+    fns = {"ours": lambda: model.plan(s, t), "kernel": lambda: gq(s, t)}
     if astar is not None:
         fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
     tm = interleaved(fns, repeats=reps)
@@ -333,8 +320,7 @@ def case_map_query(ctx) -> dict:
              f"({g.n_nodes} nodes, {build_s:.2f} s untimed); ours: Model.plan corner to corner, grid engine "
              f"({type(gq).__name__}); first plan {first:.2f} s untimed",
              f"inner kernel {type(gq).__name__}(s, g): {kern.median * 1e3:.2f} ms; {res.spikes} neurons fire "
-             f"before the goal ({100 * res.spikes / g.n_nodes:.0f}% of the map)",
-             *([_check_note(model, tm["check"].median, st.median)] if "check" in tm else [])]
+             f"before the goal ({100 * res.spikes / g.n_nodes:.0f}% of the map)"]
     peers, ok = {}, True
     if astar is not None:
         peers["pyastar2d"] = tm["pyastar2d"].median
