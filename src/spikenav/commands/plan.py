@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..cli import parse_cell, print_json
+from ..cli import print_json
 from ..limits import REFIRES_AUTO_MAX_NODES
 from ..planners.base import available
 from ..swp import BACKENDS
@@ -13,8 +13,9 @@ from ..swp import BACKENDS
 def register(sub) -> None:
     p = sub.add_parser("plan", help="plan a route on a model", description="Plan a route from START to GOAL on a model file.")
     p.add_argument("--model", required=True, help="model file (.npz, see `spikenav import-legacy`)")
-    p.add_argument("--start", required=True, type=parse_cell, help="start waypoint ROW,COL")
-    p.add_argument("--goal", required=True, type=parse_cell, help="goal waypoint ROW,COL")
+    p.add_argument("--start", required=True, type=_waypoint,
+                   help="start waypoint ROW,COL (on an imported route graph also its node id)")
+    p.add_argument("--goal", required=True, type=_waypoint, help="goal waypoint, as --start")
     p.add_argument("--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)")
     p.add_argument("--planner", default="swp", help="planner name (default swp)")
     p.add_argument("--readout", default="causal", choices=("causal", "legacy"), help="SWP path readout")
@@ -30,6 +31,16 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+def _waypoint(text: str):
+    from ..maps.waypoints import parse_waypoint
+
+    try:
+        return parse_waypoint(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a waypoint is ROW,COL (two integers) or a route graph's node id, "
+                                         f"got {text!r}") from None
+
+
 def run(args) -> int:
     from ..model import load
     from ..planners.base import PlannerError
@@ -40,13 +51,19 @@ def run(args) -> int:
         from ..report.mapfigure import check_output
 
         check_output(args.figure)  # refuse a bad name before planning
+    from ..maps.waypoints import path_ids, resolve_waypoint
+
     model = load(args.model)
-    res = model.plan(args.start, args.goal, layers=args.layers, planner=args.planner, readout=args.readout,
+    start, goal = resolve_waypoint(model, args.start, "start"), resolve_waypoint(model, args.goal, "goal")
+    res = model.plan(start, goal, layers=args.layers, planner=args.planner, readout=args.readout,
                      delay_resolution=args.delay_resolution, backend=args.backend)
     out = res.to_dict(refires=args.refires)
     out["layers"] = list(model.costmap(args.layers, args.delay_resolution).layers)
     if res.planner == "swp":
         out["backend"] = args.backend
+    ids = path_ids(model, res.nodes)
+    if ids is not None:
+        out["path_ids"] = ids  # the route graph's own node ids
     if args.figure is not None:
         from ..report.mapfigure import plan_figure, write
 
@@ -54,7 +71,7 @@ def run(args) -> int:
     if args.json:
         print_json(out)
     else:
-        print(" -> ".join(f"({r},{c})" for r, c in res.path))
+        print(" -> ".join(str(i) for i in ids) if ids is not None else " -> ".join(f"({r},{c})" for r, c in res.path))
         print(f"{len(res.path) - 1} steps, {res.length_m:.2f} m, normalized cost {res.normalized_cost:.2f}, "
               f"delay cost {res.delay_cost}" + (f", {res.spikes} spikes, {res.synaptic_events} synaptic events"
                                                 if res.planner == "swp" else f", {res.edge_relaxations} edge relaxations"))

@@ -39,45 +39,84 @@ def _size(graph) -> tuple[float, float]:
 
 def show_figure(model, layer: str | None = None, title: str | None = None):
     """The map: waypoints, removed cells, the learned cost per edge (one raw layer, or the
-    combined default layers), never-driven edges grey."""
+    combined default layers), never-driven edges grey; an imported Nav2 map as its image, a
+    route graph with its own node ids."""
     import matplotlib.pyplot as plt
 
-    from .mapplot import draw_map, never_driven
+    from .mapimage import draw_map_image, imported_kind, label_nodes
+    from .mapplot import draw_map, never_driven, scale_bar
 
+    kind = imported_kind(model)
     fig, ax = plt.subplots(figsize=_size(model.graph), constrained_layout=True)
-    grey = never_driven(model.layers)
+    if kind == "map":
+        draw_map_image(ax, model, layer)
+        scale_bar(ax)
+        ax.set_title(title or f"{model.graph.n_nodes} waypoints on the imported map")
+        return fig
+    grey = None if kind else never_driven(model.layers)
+    word = "" if kind else "learned "
     if layer is not None:
         values = model.layers[layer]
-        label = f"learned {layer} cost (raw, 1-10)"
+        label = f"{word}{layer} cost (raw, 1-10)"
     else:
         cm = model.costmap(None)
         values = cm.values
-        label = f"learned cost: {' + '.join(cm.layers)}, rescaled to 1-10"
+        label = f"{word}cost: {' + '.join(cm.layers)}, rescaled to 1-10"
     draw_map(ax, model.graph, values, grey=grey, label=label)
-    from .figures import _grey_note
-
-    _grey_note(ax, grey)
+    if kind == "route graph":
+        label_nodes(ax, model)
+    _legend_below(ax, [], grey)
     ax.set_title(title or f"{model.graph.n_nodes} waypoints, {model.graph.n_edges} edges")
     return fig
 
 
 def plan_figure(model, result, layers=None, delay_resolution: int = 1, title: str | None = None):
-    """The route of ``result`` on the map coloured by the combined cost of the chosen layers."""
+    """The route of ``result`` on the map coloured by the combined cost of the chosen layers;
+    an imported Nav2 map is drawn as its image, a route graph with its own node ids."""
     import matplotlib.pyplot as plt
 
-    from .figures import _grey_note
-    from .mapplot import draw_map, draw_paths, never_driven
+    from .mapimage import draw_map_image, imported_kind, label_nodes
+    from .mapplot import draw_map, draw_paths, never_driven, scale_bar
 
     cm = model.costmap(layers, delay_resolution)
+    kind = imported_kind(model)
     fig, ax = plt.subplots(figsize=_size(model.graph), constrained_layout=True)
-    grey = never_driven(model.layers)
-    draw_map(ax, model.graph, cm.values, grey=grey, label=f"cost: {' + '.join(cm.layers)}, rescaled to 1-10")
-    draw_paths(ax, model.graph, [(f"{result.planner}: {result.length_m:.1f} m, cost {result.normalized_cost:.2f}",
-                                  result.nodes, "#e4007c")])
-    _grey_note(ax, grey)
+    label = f"{result.planner}: {result.length_m:.1f} m, cost {result.normalized_cost:.2f}"
     s, g = result.path[0], result.path[-1]
-    ax.set_title(title or f"{result.planner} route {tuple(s)} -> {tuple(g)}")
+    ends = f"{tuple(s)} -> {tuple(g)}"
+    if kind == "map":
+        draw_map_image(ax, model, cm.layers)
+        handles = draw_paths(ax, model.graph, [(label, result.nodes, "#e4007c")], legend=False)
+        scale_bar(ax)
+        grey = None
+    else:
+        grey = None if kind else never_driven(model.layers)
+        draw_map(ax, model.graph, cm.values, grey=grey, label=f"cost: {' + '.join(cm.layers)}, rescaled to 1-10")
+        handles = draw_paths(ax, model.graph, [(label, result.nodes, "#e4007c")], legend=False)
+        if kind == "route graph":
+            label_nodes(ax, model)
+            from ..maps.waypoints import path_ids
+
+            ids = path_ids(model, result.nodes)
+            ends = f"node {ids[0]} -> node {ids[-1]}"
+    _legend_below(ax, handles, grey)
+    ax.set_title(title or f"{result.planner} route {ends}")
     return fig
+
+
+def _legend_below(ax, handles, grey) -> None:
+    """The legend under the axes, where it hides neither the route nor the scale bar."""
+    from matplotlib.lines import Line2D
+
+    from .mapplot import GREY
+
+    handles = list(handles)
+    if grey is not None and np.any(grey):
+        handles.append(Line2D([], [], color=GREY, lw=2, label="never driven (initial cost)"))
+    if not handles:
+        return
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=min(len(handles), 4),
+              fontsize=8, frameon=False)
 
 
 def write(fig, path: str | Path) -> Path:
