@@ -179,3 +179,61 @@ def test_route_graph_figure_labels_its_ids(tmp_path):
         assert not any("never driven" in t for t in texts)
     finally:
         plt.close(fig)
+
+
+# ------------------------------------------------------------------ maps larger than a model
+def _write(tmp_path, img, name="d"):
+    H_, W_ = img.shape
+    (tmp_path / f"{name}.pgm").write_bytes(f"P5\n{W_} {H_}\n255\n".encode() + img.astype(np.uint8).tobytes())
+    (tmp_path / f"{name}.yaml").write_text(f"image: {name}.pgm\nresolution: 0.05\norigin: [2.0, -1.0, 0.0]\n"
+                                           "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n")
+    return tmp_path / f"{name}.yaml"
+
+
+def test_downsample_blocks_against_a_loop(tmp_path):
+    rng = np.random.default_rng(3)
+    H_, W_, K = 7, 10, 3
+    img = rng.choice([254, 254, 254, 200, 150, 0, 205], size=(H_, W_))
+    model = model_from_map(_write(tmp_path, img), downsample=K)
+    full = model_from_map(_write(tmp_path, img, "f"))
+    # per pixel: traversable, and its cost, from the model imported at full resolution
+    pix_keep = full.graph.node_at >= 0
+    pix_cost = np.full((H_, W_), np.nan)
+    g = full.graph
+    pix_cost[g.rowcol[g.indices, 0], g.rowcol[g.indices, 1]] = full.layers["occupancy"]
+    top, right = (-H_) % K, (-W_) % K  # blocks aligned on the lower-left corner (the origin)
+    Hb, Wb = (H_ + top) // K, (W_ + right) // K
+    assert model.graph.shape == (Hb, Wb)
+    for br in range(Hb):
+        for bc in range(Wb):
+            rows = [r - top for r in range(br * K, br * K + K) if 0 <= r - top < H_]
+            cols = [c for c in range(bc * K, bc * K + K) if c < W_]
+            keep = all(pix_keep[r, c] for r in rows for c in cols)
+            node = model.graph.node_at[br, bc]
+            assert (node >= 0) == keep, (br, bc)
+            if keep:
+                into = model.graph.indices == node
+                if into.any():
+                    want = max(pix_cost[r, c] for r in rows for c in cols)
+                    assert np.allclose(model.layers["occupancy"][into], want)
+                # a whole block's centre is the mean of its pixels' centres (the frame is exact)
+                if len(rows) == K and len(cols) == K:
+                    px = np.mean([[2.0 + (c + 0.5) * 0.05, -1.0 + (H_ - r - 0.5) * 0.05] for r in rows for c in cols],
+                                 axis=0)
+                    assert np.allclose(model.graph.xy[node], px)
+    assert model.meta["map"]["resolution"] == pytest.approx(0.05 * K)
+
+
+def test_a_map_over_the_model_limit_is_refused_with_the_downsample_that_fits(tmp_path, capsys):
+    from spikenav.limits import MAX_MODEL_NODES
+
+    side = int(np.ceil(np.sqrt(MAX_MODEL_NODES))) + 1
+    yaml_path = _write(tmp_path, np.full((side, side), 254))
+    out = tmp_path / "big.npz"
+    code = _exit_code(["import-map", str(yaml_path), "-o", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "--downsample 2" in err and len(err.splitlines()) == 1 and not out.exists()
+    assert _exit_code(["import-map", str(yaml_path), "-o", str(out), "--downsample", "2", "--json"]) == 0
+    got = json.loads(capsys.readouterr().out)
+    half = -(-side // 2)
+    assert got["nodes"] == half * half and load(out).graph.shape == (half, half)

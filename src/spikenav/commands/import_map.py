@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..cli import print_json
+from ..cli import int_in_range, print_json
 
 
 def register(sub) -> None:
@@ -21,6 +21,9 @@ def register(sub) -> None:
                    help="a keepout filter mask: its occupied cells are removed, the rest becomes layer NAME")
     p.add_argument("--speed", action="append", default=[], metavar="NAME=FILE.yaml",
                    help="a speed filter mask (percent): layer NAME costs min(10, 100 / percent), 0 = no limit")
+    p.add_argument("--downsample", type=int_in_range(1, 1000), default=1, metavar="K",
+                   help="plan on blocks of K x K pixels: a block is a waypoint only if all its pixels are "
+                        "traversable, and costs its costliest pixel (for maps with over 1,000,000 free cells)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
 
@@ -33,12 +36,13 @@ def run(args) -> int:
              + [_parse_mask(s, "speed") for s in args.speed])
     inputs = [args.map] + [str(m[1]) for m in masks]
     (out,) = check_outputs([args.out], inputs)
-    model = model_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks)
+    model = model_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks,
+                           downsample=args.downsample)
     model.save(out)
     g = model.graph
     info = {"model": str(out), "rows": g.shape[0], "cols": g.shape[1], "nodes": g.n_nodes, "edges": g.n_edges,
             "layers": list(model.layers.names), "resolution": model.meta["map"]["resolution"],
-            "origin": model.meta["map"]["origin"]}
+            "origin": model.meta["map"]["origin"], "downsample": args.downsample}
     if args.json:
         print_json(info)
     else:

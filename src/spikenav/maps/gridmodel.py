@@ -73,7 +73,40 @@ def _parse_mask(spec: str, kind: str) -> tuple[str, Path, str]:
     return name.strip(), Path(path.strip()), kind
 
 
-def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=()):
+def downsample_blocks(keep: np.ndarray, costs: list[np.ndarray], k: int):
+    """``k`` x ``k`` pixel blocks as cells: a block is traversable only if every pixel of it is,
+    and costs the most any of its pixels costs (a robot may cross any part of it).
+
+    Blocks are aligned on the map's lower-left corner (the YAML ``origin``), so the map frame
+    stays exact: missing pixels of the top rows and right columns are padding that neither
+    blocks a cell nor adds cost. Returns ``(keep, costs)`` of shape ``(ceil(H/k), ceil(W/k))``.
+    """
+    H, W = keep.shape
+    top, right = (-H) % k, (-W) % k
+    kp = np.pad(keep, ((top, 0), (0, right)), constant_values=True)
+    Hb, Wb = kp.shape[0] // k, kp.shape[1] // k
+    out_keep = kp.reshape(Hb, k, Wb, k).all(axis=(1, 3))
+    out_costs = [np.pad(c, ((top, 0), (0, right)), constant_values=-np.inf).reshape(Hb, k, Wb, k).max(axis=(1, 3))
+                 for c in costs]
+    return out_keep, out_costs
+
+
+def _check_size(keep: np.ndarray, k: int) -> None:
+    """Refuse, before any graph is built, a map whose model would pass the model limits."""
+    from ..limits import MAX_MODEL_NODES
+
+    n = int(keep.sum())
+    if n > MAX_MODEL_NODES:
+        need = 1
+        while need * need * MAX_MODEL_NODES < n:
+            need += 1
+        hint = f"; give --downsample {need} or more (blocks of K x K pixels as cells)"
+        raise MapError(f"the map has {n:,} traversable cells{'' if k == 1 else f' at --downsample {k}'}, over the "
+                       f"{MAX_MODEL_NODES:,} waypoints a model may have{hint}")
+
+
+def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
+                   downsample: int = 1):
     """Import a map_server map as a grid :class:`~spikenav.model.Model`.
 
     Parameters
@@ -84,11 +117,15 @@ def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occ
     masks : iterable of ``(name, yaml_path, kind)``, kind ``"cost"`` (occupancy as a cost
         layer, occupied = 10), ``"keepout"`` (occupied cells are removed, the rest as ``"cost"``)
         or ``"speed"`` (a speed-limit percent ``s`` costs ``min(10, 100 / s)``, 0 = no limit).
+    downsample : int
+        Plan on blocks of ``downsample`` x ``downsample`` pixels (:func:`downsample_blocks`); the
+        model's resolution is the map's times this.
 
     Raises
     ------
     MapError
-        Bad map or mask, masks of another size, or no traversable cell.
+        Bad map or mask, masks of another size, no traversable cell, or more traversable cells
+        than a model may have (the message gives the ``downsample`` that fits).
     """
     from ..layers import LayerError
     from ..model import Model
@@ -117,7 +154,15 @@ def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occ
                 keep &= mv != OCCUPIED
         extra.append((name, mc))
         mask_meta[name] = {"kind": kind, **m.to_meta()}
-    g = grid_graph(keep, info.resolution, info.origin)
+    k = int(downsample)
+    if isinstance(downsample, bool) or k != downsample or k < 1:
+        raise MapError(f"--downsample is a whole number of pixels >= 1, got {downsample!r}")
+    if k > 1:
+        keep, blocks = downsample_blocks(keep, [cost] + [mc for _, mc in extra], k)
+        cost, extra = blocks[0], [(name, mc) for (name, _), mc in zip(extra, blocks[1:])]
+    _check_size(keep, k)
+    resolution = float(f"{info.resolution * k:.12g}")  # 0.05 x 3 is 0.15 in the YAML, not 0.15000000000000002
+    g = grid_graph(keep, resolution, info.origin)
     rc = g.rowcol[g.indices]
     layers = CostLayers(g.n_edges, ())
     try:
@@ -127,7 +172,8 @@ def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occ
     except LayerError as exc:
         raise MapError(str(exc)) from None
     meta = {"source": "nav2 map", "frame": "map",
-            "map": {**info.to_meta(), "unknown": unknown, "layer": layer, "masks": mask_meta,
+            "map": {**info.to_meta(), "resolution": resolution, "downsample": k,
+                    "image_resolution": info.resolution, "unknown": unknown, "layer": layer, "masks": mask_meta,
                     "cost": "1 + occupancy / 11 of the cell entered; occupied cells are not nodes"}}
     return Model(g, layers, meta=meta)
 

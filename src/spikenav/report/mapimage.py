@@ -58,8 +58,9 @@ def draw_map_image(ax, model, layers=None, colorbar: bool = True):
     corners = np.array([[0, 0], [W * res, 0], [0, H * res], [W * res, H * res]], float)
     c, s = np.cos(yaw), np.sin(yaw)
     xy = corners @ np.array([[c, s], [-s, c]]) + (ox, oy)
-    ax.set_xlim(xy[:, 0].min(), xy[:, 0].max())
-    ax.set_ylim(xy[:, 1].min(), xy[:, 1].max())
+    pad = 0.02 * float(np.ptp(xy, axis=0).max())  # start and goal markers on the border stay whole
+    ax.set_xlim(xy[:, 0].min() - pad, xy[:, 0].max() + pad)
+    ax.set_ylim(xy[:, 1].min() - pad, xy[:, 1].max() + pad)
     ax.set_aspect("equal")
     ax.set_xlabel("x (m, map frame)")
     ax.set_ylabel("y (m, map frame)")
