@@ -121,7 +121,15 @@ def run_exhaustive(args) -> int:
     planners = check_planners(TREE_PLANNERS if not args.planners else
                               [s.strip() for s in args.planners.split(",") if s.strip()])
     model = synthetic_model(args.grid, args.grid_seed) if args.grid is not None else load(args.model)
-    costmap = model.costmap(PAPER_LAYERS, args.delay_resolution)
+    from ..experiments.table2 import is_grid
+
+    if not is_grid(model.graph):
+        from ..errors import QueryError
+
+        raise QueryError("the exhaustive evaluation filters pairs by grid distance, which a route graph does not "
+                         "have: drop --scheduler (the pair-by-pair evaluation counts edges between nodes instead)")
+    layers = PAPER_LAYERS if set(PAPER_LAYERS) <= set(model.layers.names) else None  # e.g. an imported map's
+    costmap = model.costmap(layers, args.delay_resolution)
     chunk = args.chunk_size or DEFAULT_CHUNK
     n_tasks = len(planners) * -(-model.graph.n_nodes // max(1, chunk))
     t0 = time.perf_counter()

@@ -30,15 +30,42 @@ from . import stats
 PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
 
 PAPER_N_PAIRS = paper.TABLE2_N_PAIRS
-#: Largest map whose ordered pairs are all evaluated (the pair table is n x n); larger maps are sampled.
-MAX_ALL_PAIRS_NODES = 20_000
+#: Largest map whose ordered pairs are all evaluated pair by pair (25 million pairs); larger maps are
+#: sampled (``--pairs``) or evaluated from shortest-path trees (``evaluate --scheduler``).
+MAX_ALL_PAIRS_NODES = 5_000
 
 DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "rrtstar_legacy", "naive", "dijkstra",
                     "dstar_lite")
 
 
+def is_grid(graph) -> bool:
+    """Whether every edge joins 8-neighbouring cells (a grid map, where pairs are filtered by
+    Chebyshev distance); a route graph's cells are only its node order."""
+    rc = graph.rowcol
+    return bool(graph.n_edges == 0 or np.all(np.max(np.abs(rc[graph.indices] - rc[graph.edge_src]), axis=1) == 1))
+
+
+def _hops(graph, sources: np.ndarray) -> np.ndarray:
+    """(len(sources), n) fewest edges between nodes, direction ignored (inf: not connected)."""
+    from scipy.sparse.csgraph import shortest_path
+
+    return shortest_path(graph.to_csr_matrix(np.ones(graph.n_edges)), directed=False, unweighted=True,
+                         indices=np.asarray(sources, np.int64))
+
+
+def pair_distance(graph, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The distance the pair filter uses: Chebyshev grid steps on a grid map (the paper's "grid
+    distance"), and on other graphs (route graphs) the fewest edges of a route, direction ignored
+    (inf if none), so that ``>= 2`` means "not joined by an edge" on both."""
+    a, b = np.asarray(a, np.int64), np.asarray(b, np.int64)
+    if is_grid(graph):
+        return np.max(np.abs(graph.rowcol[a] - graph.rowcol[b]), axis=-1)
+    src, inv = np.unique(a, return_inverse=True)
+    return _hops(graph, src)[inv, b]
+
+
 def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """Ordered pairs ``(starts, goals)`` with Chebyshev grid distance ``>= min_grid_distance``.
+    """Ordered pairs ``(starts, goals)`` at distance ``>= min_grid_distance`` (:func:`pair_distance`).
 
     Raises
     ------
@@ -50,25 +77,30 @@ def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray
         raise QueryError(f"the minimum grid distance must be >= 1, got {min_grid_distance}")
     if graph.n_nodes > MAX_ALL_PAIRS_NODES:
         raise QueryError(f"this map has {graph.n_nodes} waypoints: all {graph.n_nodes * (graph.n_nodes - 1)} ordered "
-                         f"pairs are too many to evaluate; sample some (evaluate --pairs N)")
-    rc = graph.rowcol
-    d = np.max(np.abs(rc[:, None, :] - rc[None, :, :]), axis=-1)
-    s, g = np.nonzero(d >= int(min_grid_distance))
+                         f"pairs are too many to evaluate one by one; sample some (evaluate --pairs N), or evaluate "
+                         f"them all from shortest-path trees (evaluate --scheduler serial)")
+    if is_grid(graph):
+        rc = graph.rowcol.astype(np.int32)  # row blocks: no n x n x 2 temporary
+        far = np.empty((graph.n_nodes, graph.n_nodes), bool)
+        for i in range(0, graph.n_nodes, 512):
+            far[i:i + 512] = np.max(np.abs(rc[i:i + 512, None, :] - rc[None, :, :]), axis=-1) >= int(min_grid_distance)
+    else:
+        far = _hops(graph, np.arange(graph.n_nodes)) >= int(min_grid_distance)
+    s, g = np.nonzero(far)
     if s.size == 0:
         raise QueryError(f"no pair of waypoints is at grid distance >= {min_grid_distance} on this map")
     return s.astype(np.int64), g.astype(np.int64)
 
 
 def sample_pairs(graph, n_pairs: int, min_grid_distance: int = 2, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """``n_pairs`` ordered pairs drawn uniformly (seeded) among those at Chebyshev grid distance
-    ``>= min_grid_distance``, for maps too large for :func:`all_pairs`."""
+    """``n_pairs`` ordered pairs drawn uniformly (seeded) among those at distance
+    ``>= min_grid_distance`` (:func:`pair_distance`), for maps too large for :func:`all_pairs`."""
     rng = np.random.default_rng(seed)
-    rc = graph.rowcol
     S, G, got, tries = [], [], 0, 0
     while got < n_pairs and tries < 50:
         a = rng.integers(0, graph.n_nodes, 4 * n_pairs + 16)
         b = rng.integers(0, graph.n_nodes, 4 * n_pairs + 16)
-        ok = np.max(np.abs(rc[a] - rc[b]), axis=1) >= int(min_grid_distance)
+        ok = pair_distance(graph, a, b) >= int(min_grid_distance)
         S.append(a[ok])
         G.append(b[ok])
         got += int(ok.sum())
