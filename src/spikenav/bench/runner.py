@@ -29,6 +29,9 @@ CASES: dict[str, Callable] = {
     "mujoco": case_mujoco,
 }
 CASES.update(MAP_CASES)  # large maps: grid engine, imported Nav2 map, replanning (bench/cases_maps.py)
+from .cases_user import NAME as USER_CASE, case_user_map  # noqa: E402
+
+CASES[USER_CASE] = case_user_map  # only with a map of the user's (bench --model)
 
 
 def _key(name: str) -> str:
@@ -38,7 +41,7 @@ def _key(name: str) -> str:
 def select(names: str | None) -> list[str]:
     """Case names from a comma-separated list (``park-query``, ``park query``, ``table-ii``, ...)."""
     if not names:
-        return list(CASES)
+        return [n for n in CASES if n != USER_CASE]
     by_key = {_key(n): n for n in CASES}
     out = []
     for raw in names.split(","):
@@ -52,12 +55,13 @@ def select(names: str | None) -> list[str]:
 
 
 def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Path | None = None,
-              progress: Callable[[str], None] | None = None, seed: int = 0) -> dict:
+              progress: Callable[[str], None] | None = None, seed: int = 0, model_path=None) -> dict:
     """Run the chosen cases; returns ``{"machine": ..., "cases": [...]}`` (and writes ``out``)."""
     names = names or list(CASES)
     out_path = Path(out) if out else None
     ctx = C.Context(quick=quick, out_dir=out_path.parent if out_path else None,
-                    out_stem=out_path.stem if out_path else "bench", seed=seed)
+                    out_stem=out_path.stem if out_path else "bench", seed=seed,
+                    model_path=Path(model_path) if model_path else None)
     results = []
     t0 = time.perf_counter()
     for name in names:

@@ -15,6 +15,9 @@ def register(sub) -> None:
     p.add_argument("--quick", action="store_true", help="tiny sizes and few repeats (smoke test)")
     p.add_argument("--cases", default=None, help="comma-separated case names, e.g. park-query,big-wave")
     p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of the generated problems")
+    p.add_argument("--model", default=None, metavar="MAP.yaml|M.npz",
+                   help="also time Model.plan on your own map (a Nav2 map YAML or a model file) against igraph, "
+                        "scipy and pyastar2d; alone, only that case runs")
     p.set_defaults(func=run)
 
 
@@ -27,11 +30,16 @@ def run(args) -> int:
         for path in (args.out, f"{args.out}.html", f"{args.out}_scaling.png"):
             check_output(path, kind="file", option="--out")
     try:
-        names = select(args.cases)
+        names = select(args.cases) if args.cases or not args.model else []
     except KeyError as exc:
         raise UsageError(exc.args[0]) from None
+    if args.model:
+        from ..bench.cases_user import USER_CASE_NAME, load_user_model
+
+        load_user_model(args.model)  # a bad map is refused now, in one line, not as a failed case
+        names = [n for n in names if n != USER_CASE_NAME] + [USER_CASE_NAME]
     progress = None if args.json else (lambda name: print(f"running {name} ...", file=sys.stderr, flush=True))
-    report = run_suite(names, quick=args.quick, out=args.out, progress=progress, seed=args.seed)
+    report = run_suite(names, quick=args.quick, out=args.out, progress=progress, seed=args.seed, model_path=args.model)
     if args.json:
         print_json(report)
     else:
