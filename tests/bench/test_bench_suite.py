@@ -20,7 +20,8 @@ def test_quick_json_schema(capsys, tmp_path, monkeypatch):
     assert set(report) >= {"machine", "cases"}
     m = report["machine"]
     assert {"numpy", "numba", "numba_threading_layer", "numpy_config"} <= set(m)
-    assert [c["name"] for c in report["cases"]] == list(CASES)
+    # every case but the one on the user's own map, which needs --model
+    assert [c["name"] for c in report["cases"]] == [n for n in CASES if n != "your map"]
     for c in report["cases"]:
         assert REQUIRED <= set(c), c["name"]
         assert isinstance(c["peers"], dict)
