@@ -240,3 +240,29 @@ def test_rounding_and_formatting_match_python(island_model, open_page):
     assert got[0] == [float(np.rint(x)) for x in halves]
     assert got[1] == [f"{x:.2f}" for x in values]
     assert got[2] == [float(np.asarray(x).sum()) for x in arrays]
+
+
+def test_imported_map_is_not_never_driven(tmp_path, open_page, capsys):
+    """On an imported Nav2 map cost 1 is free floor, not 'never driven': no edge is grey."""
+    img = np.full((10, 12), 254, np.uint8)
+    img[2:8, 6] = 0
+    img[1, 1:4] = 150  # a few costlier cells (scale mode)
+    (tmp_path / "m.pgm").write_bytes(b"P5\n12 10\n255\n" + img.tobytes())
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 0\n"
+                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n")
+    assert main(["import-map", str(tmp_path / "m.yaml"), "-o", str(tmp_path / "m.npz")]) == 0
+    from spikenav.model import load
+
+    plain = load(tmp_path / "m.npz")
+    bare = Model(plain.graph, plain.layers, meta={})  # the same costs, not known to be imported
+    bare.save(tmp_path / "bare.npz")
+    strokes = {}
+    for name in ("m", "bare"):
+        assert main(["view", str(tmp_path / f"{name}.npz"), "-o", str(tmp_path / f"{name}.html")]) == 0
+        page = open_page((tmp_path / f"{name}.html").as_uri()).page
+        strokes[name] = page.evaluate("Array.from(document.querySelectorAll('#map line')).map(l => l.getAttribute('stroke'))")
+        strokes[name + " legend"] = page.evaluate("document.getElementById('legend').textContent")
+    grey = {s for s in strokes["bare"]} - {s for s in strokes["m"]}
+    assert grey, "the bare model greys its cost-1 edges"
+    assert len(strokes["m"]) == plain.graph.n_edges and not (set(strokes["m"]) & grey)
+    assert "never driven" in strokes["bare legend"] and "never driven" not in strokes["m legend"]

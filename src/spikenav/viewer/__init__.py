@@ -82,8 +82,11 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
         kind = "model"
     else:
         raise ViewError(f"{path} does not exist; give a training run directory or a model file")
+    from ..report.mapimage import imported_kind
+
     names = list(model.layers.names)
     data = {"format": "spikenav-viewer/1", "title": f"spikenav view: {path.name}", "source": str(path), "kind": kind,
+            "imported": imported_kind(model),  # a Nav2 map or route graph: every cost is the map's, none "never driven"
             "graph": _graph_data(model.graph), "layers": names,
             "default_layers": [n for n in DEFAULT_QUERY if n in names] or names,
             "learned": [{"trial": int(model.meta.get("trials", 0) or 0), "label": "final", "values": _layer_set(model.layers, names)}],
@@ -130,6 +133,12 @@ input[type=range]{width:100%}.hint{color:#555;font-size:.85em}code{font-size:.85
 """
 
 
+def _grey_hint(data: dict) -> str:
+    if data.get("imported"):
+        return f"every cost comes from the imported {html.escape(str(data['imported']))}."
+    return "grey: never driven (still the initial cost)."
+
+
 def build_page(data: dict) -> str:
     """The page's HTML (no external resources; works from ``file://``)."""
     payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
@@ -154,8 +163,8 @@ click a start, then a goal: the Spiking Wavefront Planner runs in this page</p><
 <section id="trials"><h2>Training</h2><input id="trial" type="range" min="0" max="0" value="0" step="1" aria-label="trial">
 <div id="trial-label"></div></section>
 <section><h2>Legend</h2><svg id="legend" width="310" height="110" viewBox="0 0 310 110" xmlns="http://www.w3.org/2000/svg"></svg>
-<p class="hint">Each half of a segment shows the cost of driving into the waypoint at its end; grey: never driven
-(still the initial cost). White circle: start, gold star: goal, nodes during the wave: first-spike time.</p></section>
+<p class="hint">Each half of a segment shows the cost of driving into the waypoint at its end; {_grey_hint(data)}
+White circle: start, gold star: goal, nodes during the wave: first-spike time.</p></section>
 </aside></main>
 <script id="spikenav-data" type="application/json">{payload}</script>
 <script>{_asset("planner.js")}</script>

@@ -96,8 +96,10 @@
     return r;
   }
   colourbar(14, VIRIDIS, "1", "10", "edge cost (combined, rescaled)");
-  el("rect", {x: 10, y: 94, width: 24, height: 12, fill: GREY}, legend);
-  el("text", {x: 40, y: 104, "font-size": 11}, legend).textContent = "never driven (initial cost)";
+  if (!DATA.imported) {  // an imported map's costs all come from the map: nothing is "never driven"
+    el("rect", {x: 10, y: 94, width: 24, height: 12, fill: GREY}, legend);
+    el("text", {x: 40, y: 104, "font-size": 11}, legend).textContent = "never driven (initial cost)";
+  }
   var waveRight = colourbar(62, PLASMA, "0", "T", "first-spike time (steps)");
 
   // ------------------------------------------------------------------ state -> drawing
@@ -107,7 +109,7 @@
     var chosen = names.filter(function (k) { return state.layers.indexOf(k) >= 0; });
     state.values = SWP.combine(vals, chosen);
     state.delays = SWP.delays(state.values, state.resolution);
-    var untouched = state.kind !== "true";
+    var untouched = state.kind !== "true" && !DATA.imported;
     for (var e = 0; e < m; e++) {
       var never = untouched && names.every(function (k) { return vals[k][e] === 1.0; });
       lines[e].setAttribute("stroke", never ? GREY : ramp(VIRIDIS, (state.values[e] - 1) / 9));
