@@ -12,9 +12,11 @@ from ..errors import SpikenavError
 def register(sub) -> None:
     p = sub.add_parser("report", help="evaluate a training run and write the HTML report",
                        description="Run Tables I/II, adaptation and the learning curve on RUN; write DIR/index.html, "
-                                   "figures and results.json.")
-    p.add_argument("run", help="training run directory (from `spikenav train --out RUN`), or a sweep directory "
-                               "(from `spikenav sweep --out DIR`: the sweep summary across its axes)")
+                                   "figures and results.json. On a map (a Nav2 map YAML or a model file): the planners "
+                                   "on its pairs and example routes drawn on the map image.")
+    p.add_argument("run", help="training run directory (from `spikenav train --out RUN`), a sweep directory "
+                               "(from `spikenav sweep --out DIR`: the sweep summary across its axes), or a map: "
+                               "a Nav2 map YAML or a model file (.npz, e.g. from `spikenav import-map`)")
     p.add_argument("-o", "--out", required=True, help="report directory")
     p.add_argument("--quick", action="store_true", help="fewer routes for Table I")
     p.add_argument("--json", action="store_true", help="print results.json's content")
@@ -31,6 +33,8 @@ def run(args) -> int:
     check_output(args.out, inputs=[args.run], kind="dir", option="-o")
     if is_sweep(Path(args.run)):
         return run_sweep_report(args)
+    if Path(args.run).is_file():
+        return run_map_report(args)
 
     results = report_run(args.run, args.out, quick=args.quick,
                          log=(lambda s: None) if args.json else (lambda s: print(f"[spikenav] {s}", file=sys.stderr)))
@@ -38,6 +42,22 @@ def run(args) -> int:
         print_json(results)
     else:
         print_summary(results)
+        print(f"report: {results['report']}")
+    return 0
+
+
+def run_map_report(args) -> int:
+    """The report of a map (no training run): planners on its pairs, routes on the map image."""
+    from ..report.mapreport import build_map_report
+
+    results = build_map_report(args.run, args.out, quick=args.quick,
+                               log=(lambda s: None) if args.json else (lambda s: print(f"[spikenav] {s}", file=sys.stderr)))
+    if args.json:
+        print_json(results)
+    else:
+        for k, r in results["planners"].items():
+            print(f"{k:18s} n={r.get('n')}  length {r.get('length_m', float('nan')):.2f} m  "
+                  f"normalized cost {r.get('normalized_cost', float('nan')):.2f}")
         print(f"report: {results['report']}")
     return 0
 
