@@ -26,8 +26,9 @@ import numpy as np
 
 from ..errors import NoPathError, SpikenavError
 from . import cell_kernels as C
+from . import replan_goal_kernels as G
 from . import replan_kernels as K
-from .grid_engine import GridQuery
+from .grid_engine import GridLayout, GridQuery
 from .grid_kernels import gtrace
 
 
@@ -44,9 +45,13 @@ class Replanner:
         With per-cell delays (``gq.layout.dcell``); its delays are changed in place by :meth:`replan`.
     source : int
         Node id of the wave's start.
+    goal : int, optional
+        Node id of the goal: repairs are then goal-directed (Lifelong Planning A*, kernels in
+        :mod:`spikenav.swp.replan_goal_kernels`): a second full wave, from the goal, gives the
+        heuristic. Without it every repair keeps every neuron exact.
     """
 
-    def __init__(self, gq: GridQuery, source: int):
+    def __init__(self, gq: GridQuery, source: int, goal: int | None = None):
         L = gq.layout
         if len(L.dcell) == 0:
             raise ReplanError("incremental replanning needs per-cell delays (every in-edge of a cell the same)")
@@ -68,6 +73,53 @@ class Replanner:
         self._head = np.empty(gq.mask + 1, np.int64)
         self._out = np.empty(max(gq.n, 1), np.int64)
         self.last_refired = 0
+        self.last_popped = 0  # goal-directed: neurons taken off the queue by the last call
+        self.goal = None
+        if goal is not None:
+            self._set_goal(goal)
+
+    # ------------------------------------------------------------------ goal-directed state
+    def _set_goal(self, goal) -> None:
+        L = self.gq.layout
+        if not 0 <= int(goal) < self.gq.n:
+            raise ReplanError("goal out of range")
+        self.goal = int(goal)
+        self._gcell = L.cell_of(self.goal)
+        # the heuristic: a wave from the goal on delays hd that never exceed the current ones
+        back = GridLayout(L.shape, L.off, L.dcell.copy(), np.zeros(0, np.uint8), np.zeros(0), L.max_delay, L._cells,
+                          L.deg.copy())
+        self._back = Replanner(GridQuery(back), self.goal)
+        nc = L.n_cells
+        idt = self.gq.nxt.dtype
+        self._qkey = np.full(nc, -1, np.int64)
+        self._qnxt = np.empty(nc, idt)
+        self._qprv = np.empty(nc, idt)
+        self._qk2 = np.empty(nc, np.int64)
+        span = int(self.t.max()) + int(self._back.t.max()) + 1  # keys t + h, mostly below it
+        S = 1 << max(12, int(2 * span).bit_length())
+        self._Q = np.full(2 * S + 2, -1, np.int64)  # buckets by key, overflow, far list, second level
+        self._st = np.array([S], np.int64)  # lowest bucket that may be non-empty
+        self._counts = np.zeros(2, np.int64)
+
+    def _qargs(self, hmode: int, goal_cell: int):
+        L, b = self.gq.layout, self._back
+        return (self.t, L.dcell, L.off, b.t, b.gq.layout.dcell, hmode, goal_cell, self._Q, self._qnxt,
+                self._qprv, self._qkey, self._qk2, self._st, self._src)
+
+    def _run(self, goal_cell: int, hmode: int) -> None:
+        while G.run(*self._qargs(hmode, goal_cell), self._counts) == G.GROW:
+            new = np.empty(4 * ((len(self._Q) - 2) // 2) + 2, np.int64)
+            G.regrow(self._Q, new, self._qnxt, self._qprv, self._qkey, self._qk2, self._st)
+            self._Q = new
+
+    def _complete(self) -> None:
+        """Settle every neuron: the work goal-directed repairs left queued is done (h = 0)."""
+        if self.goal is None:
+            return
+        self._counts[:] = 0
+        if G.rekey_all(*self._qargs(0, self._gcell), self._lost):
+            self._run(-1, 0)
+        self.last_popped = int(self._counts[0])
 
     def replan(self, nodes, delays) -> int:
         """Set the delay of entering each of ``nodes`` (0 removes the cell, as an obstacle) and
@@ -95,13 +147,39 @@ class Replanner:
         mask = self.gq.mask
         if len(self._head) != mask + 1:
             self._head = np.empty(mask + 1, np.int64)
+        if self.goal is not None:
+            return self._replan_goal(cells, np.ascontiguousarray(delays))
         n = K.repair(L.dcell, L.deg, L.off, self.t, self._src, cells, np.ascontiguousarray(delays), mask, self._nxt,
                      self._lost, self._skeys, self._sitems)
         self.last_refired = int(n)
         return int(n)
 
+    def _replan_goal(self, cells, delays) -> int:
+        L = self.gq.layout
+        hd = self._back.gq.layout.dcell
+        drop = (delays > 0) & ((hd[cells] == 0) | (delays < hd[cells])) & (cells != self._gcell)
+        nb = 0
+        if drop.any():  # the heuristic's delays must stay at or below the current ones: repair it
+            b = self._back
+            bc = cells[drop]
+            nb = K.repair(hd, b.gq.layout.deg, L.off, b.t, b._src, bc, delays[drop], b.gq.mask, b._nxt, b._lost,
+                          b._skeys, b._sitems)
+        self._counts[:] = 0
+        G.apply_changes(self.t, L.dcell, L.deg, L.off, *self._qargs(1, self._gcell)[3:], cells, delays)
+        if nb:
+            G.rekey(*self._qargs(1, self._gcell), self._back._lost, min(int(nb), len(self._back._lost)))
+        if L.dcell[self._gcell] > 0:  # (a removed goal never fires: nothing to settle)
+            self._run(self._gcell, 1)
+        self.last_popped = int(self._counts[0])
+        self.last_refired = int(self._counts[1])
+        return self.last_refired
+
     def first_spike(self) -> np.ndarray:
-        """Every node's first-spike time (-1: never fires), a new array."""
+        """Every node's first-spike time (-1: never fires), a new array.
+
+        With a goal, the work the goal-directed repairs left queued is done first (about as
+        long as a repair that keeps every neuron exact)."""
+        self._complete()
         L = self.gq.layout
         out = np.empty(self.gq.n, np.int64)
         if L.full:
@@ -116,6 +194,8 @@ class Replanner:
         if not 0 <= goal < self.gq.n:
             raise ReplanError("goal out of range")
         g = L.cell_of(goal)
+        if goal != self.goal:
+            self._complete()
         if self.t[g] < 0:
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {self.source}")
         C.goal_causes(L.dcell, L.off, L.dlen, self.t, self._src, g, self.gq.mask, self._nxt, self._head, self._pdir,

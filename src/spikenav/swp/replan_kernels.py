@@ -152,7 +152,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skey
                 keys[ns] = best
                 items[ns] = v
                 ns += 1
-    refired += _improve(dcell, off, t, keys, items, ns, mask, nxt, head)
+    refired += _improve(dcell, off, t, keys, items, ns, mask, nxt, head, lost)
     return refired
 
 
@@ -251,9 +251,10 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
 
 
 @njit(cache=True)
-def _improve(dcell, off, t, keys, items, ns, mask, nxt, head):
+def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
     """Falls: a wave from the changed neurons ``items`` (their earliest neighbour fired at ``keys``),
-    spreading while it improves a first-spike time. Returns the neurons that fired again."""
+    spreading while it improves a first-spike time. Returns the neurons that fired again, listed in
+    ``rec`` (as far as it holds them; a repair of falls only leaves there the neurons whose time fell)."""
     order = _sorted_order(keys, ns)
     refired = 0
     pending = 0
@@ -276,6 +277,8 @@ def _improve(dcell, off, t, keys, items, ns, mask, nxt, head):
         while v >= 0:
             nv = nxt[_u(v)]
             pending -= 1
+            if refired < rec.shape[0]:
+                rec[refired] = v
             refired += 1
             for d in range(8):
                 x = v + off[d]
