@@ -1,9 +1,11 @@
 """Benchmark case of incremental replanning: a 10x10 obstacle on the path and a cost drop beside it,
 repaired by :class:`~spikenav.swp.replan.Replanner`, against a fresh wave and D* Lite's replan.
 
-Our side and the fresh wave are timed in turns (:func:`~spikenav.bench.cases_maps.interleaved`),
-each after the same setup; the results are checked outside the timed region (the same path as a
-fresh wave's, the same cost as D* Lite's).
+The replanner is goal-directed (LPA*): a repair leaves work queued that only other questions need.
+No such work is done untimed: the patch and its removal are both timed, each right after a fresh
+wave, and so is ``first_spike()``, which completes the queue. The results are checked outside the
+timed region (the same path as a fresh wave's, the same cost as D* Lite's, every neuron's time equal
+to a fresh full wave's after the timed repairs).
 """
 
 from __future__ import annotations
@@ -15,20 +17,53 @@ from .timing import measure, timed
 
 
 # ============================================================================ replanning
+def _stats(samples):
+    from .timing import Stats
+
+    a = np.asarray(samples, np.float64)
+    return Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
+                 float(a.max()), len(a))
+
+
+def _clock(fn):
+    import time
+
+    t0 = time.perf_counter_ns()
+    out = fn()
+    return out, (time.perf_counter_ns() - t0) / 1e9
+
+
+def _warm_kernels():
+    """Load the compiled kernels (a tiny map, its own objects): the timed calls then measure work only."""
+    from ..swp.grid_engine import GridLayout, GridQuery
+    from ..swp.replan import Replanner
+
+    small = np.random.default_rng(0).integers(1, 11, (12, 12))
+    rp = Replanner(GridQuery(GridLayout.from_cell_costs(small, 1.0)), 0, goal=143)
+    for cells, d in (([30, 31, 42, 43], 0), ([30, 31, 42, 43], small.reshape(-1)[[30, 31, 42, 43]]), ([77], 1)):
+        rp.replan(cells, d)
+        rp.path(143)
+    rp.first_spike()
+    rp.path(77)
+
+
 def case_replan(ctx) -> dict:
     from ..graph import WaypointGraph
     from ..layers import CostMap
     from ..planners.dstar_lite import DStarLitePlanner
     from ..swp.grid_engine import GridLayout, GridQuery
     from ..swp.replan import Replanner
-    from .cases_maps import _side, cell_cost, interleaved
+    from .cases_maps import _side, cell_cost
 
     side = _side(ctx)
     cost = cell_cost(side, ctx.seed)
     flat = cost.reshape(-1)
     gq = GridQuery(GridLayout.from_cell_costs(cost, 1.0))
     s, t = 0, side * side - 1
-    rp, tree_s = timed(lambda: Replanner(gq, s))
+    _warm_kernels()
+    _, wave_s = timed(lambda: gq.times(s))
+    first_times = gq.first_spike()
+    rp, build_s = timed(lambda: Replanner(gq, s, goal=t))  # two full waves: from the robot and from the goal
     path = rp.path(t)
     mid = path[len(path) // 2]
     r0, c0 = divmod(int(mid), side)
@@ -41,52 +76,80 @@ def case_replan(ctx) -> dict:
     old_patch, old_drop = flat[patch].copy(), flat[drop].copy()
     reps = 3 if ctx.quick else 7
 
-    def patch_on():
-        rp.replan(patch, 0)
-        return rp.path(t)
+    def fresh():  # a fresh point-to-point wave on the same (changed) delays, from scratch
+        return gq(s, t)
 
-    def patch_off():
-        rp.replan(patch, old_patch)
+    def cycle(cells, new, old):
+        """Changes on and off, ``reps`` times: every repair timed (the restores too: each one's deferred
+        work stays in the replanner's queue, for whichever later call needs it), each right after a
+        fresh wave (which leaves the caches cold for it); the paths checked outside the timed region."""
+        out = {"on": [], "off": [], "fresh_on": [], "fresh_off": [], "pops": [], "refired": [], "ok": True}
+        for _ in range(reps):
+            out["fresh_off"].append(_clock(fresh)[1])
+            p_on, dt = _clock(lambda: (rp.replan(cells, new), rp.path(t))[1])
+            out["on"].append(dt)
+            out["pops"].append(rp.last_popped)
+            out["refired"].append(rp.last_refired)
+            f_on, dt = _clock(fresh)
+            out["fresh_on"].append(dt)
+            out["ok"] &= bool(np.array_equal(p_on, f_on))
+            p_off, dt = _clock(lambda: (rp.replan(cells, old), rp.path(t))[1])
+            out["off"].append(dt)
+            out["ok"] &= bool(np.array_equal(p_off, fresh()))
+        for k in ("on", "off", "fresh_on", "fresh_off"):
+            out[k] = _stats(out[k])
+        return out
 
-    def drop_on():
-        rp.replan(drop, 1)
-        return rp.path(t)
-
-    def drop_off():
-        rp.replan(drop, old_drop)
-
-    def fresh_patched():  # a fresh wave on the same changed delays, from scratch
-        gq(s, t)
-
-    tm = interleaved({"ours": patch_on, "fresh": fresh_patched}, repeats=reps,
-                     setups={"ours": patch_off, "fresh": lambda: (patch_off(), rp.replan(patch, 0))})
-    st, fresh = tm["ours"], tm["fresh"]
-    patch_off()
-    patch_on()
-    refired = rp.last_refired
-    new_path = rp.path(t)
-    ok = bool(np.array_equal(new_path, gq(s, t))) and not np.isin(new_path, patch).any()
-    t_goal_patch = int(rp.first_spike()[t])
-    patch_off()
-    tm = interleaved({"ours": drop_on, "fresh": lambda: gq(s, t)}, repeats=reps,
-                     setups={"ours": drop_off, "fresh": lambda: (drop_off(), rp.replan(drop, 1))})
-    sd, fresh_drop = tm["ours"], tm["fresh"]
-    drop_off()
-    drop_on()
-    drop_refired = rp.last_refired
-    ok &= bool(np.array_equal(rp.path(t), gq(s, t)))
-    t_goal_drop = int(rp.first_spike()[t])
-    drop_off()
-    notes = [f"{side}x{side} cell costs, wave from the corner kept up to date (Replanner: full wave once, "
-             f"{tree_s:.2f} s untimed; after each repair every neuron's time equals a fresh full wave's); "
-             "path to the opposite corner",
+    P = cycle(patch, 0, old_patch)  # the patch: its cells removed (cost 0 in flat: the path avoids them)
+    ok = P["ok"]
+    st, fresh_s = P["on"], P["fresh_on"].median
+    ratio = st.median / fresh_s
+    ratio_off = P["off"].median / P["fresh_off"].median
+    ratio_cycle = (st.median + P["off"].median) / (fresh_s + P["fresh_off"].median)
+    # the patch once more, then every neuron's time (the queued work done, timed) = a fresh full wave's
+    rp.replan(patch, 0)
+    flat_patched = flat.copy()
+    flat_patched[patch] = 0
+    on_path = rp.path(t)
+    ok &= not np.isin(on_path, patch).any()
+    t_goal_patch = int(flat_patched[on_path[1:]].sum())
+    times, complete_s = _clock(rp.first_spike)
+    complete_pops = rp.last_popped
+    _, full_s = _clock(lambda: gq.times(s))
+    ok &= bool(np.array_equal(times, gq.first_spike()))
+    changed = int(np.count_nonzero(times != first_times))  # what a repair of every neuron re-fires
+    rp.replan(patch, old_patch)
+    # a cost drop beside the path: the first time below the delays the heuristic assumed (its wave is repaired)
+    D = cycle(drop, 1, old_drop)
+    ok &= D["ok"]
+    flat_drop = flat.copy()
+    flat_drop[drop] = 1
+    rp.replan(drop, 1)
+    t_goal_drop = int(flat_drop[rp.path(t)[1:]].sum())
+    rp.replan(drop, old_drop)
+    ok &= bool(np.array_equal(rp.first_spike(), (gq.times(s), gq.first_spike())[1]))
+    sd = D["on"]
+    pct = 100 * np.median(P["refired"]) / side**2
+    notes = [f"{side}x{side} cell costs, path from corner to corner; Replanner(query, start, goal): goal-directed "
+             f"repair (LPA*), built with two full waves (from the robot and from the goal: {build_s:.2f} s untimed; "
+             f"one full wave {wave_s * 1e3:.1f} ms)",
              f"patch: {len(patch)} cells on the current path removed; ours: Replanner.replan + path = "
-             f"{st.median * 1e3:.2f} ms, {refired} neurons fired again ({100 * refired / side**2:.1f}% of the map)",
-             f"fresh wave on the changed map (GridQuery(s, g)): {fresh.median * 1e3:.2f} ms; "
-             f"repair / fresh = {st.median / fresh.median:.3f}",
-             f"cost drop: {len(drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms, {drop_refired} "
-             f"re-fired; fresh {fresh_drop.median * 1e3:.2f} ms; ratio {sd.median / fresh_drop.median:.3f}"]
-    peers = {"fresh wave": fresh.median}
+             f"{st.median * 1e3:.2f} ms (first, on the replanner as built: {P['on'].max * 1e3:.2f} ms max), "
+             f"{int(np.median(P['pops']))} neurons popped, {int(np.median(P['refired']))} fired again "
+             f"({pct:.2f}% of the map; the patch changes {changed} neurons' times, "
+             f"{100 * changed / side**2:.1f}%, all of which a repair of every neuron fires again)",
+             f"fresh wave on the changed map (GridQuery(s, g)): {fresh_s * 1e3:.2f} ms; patch repair / fresh = "
+             f"{ratio:.3f}",
+             f"restore (the patch lifted, timed too): {P['off'].median * 1e3:.2f} ms, / fresh = {ratio_off:.3f}; "
+             f"cycle (patch + restore) / 2 fresh waves = {ratio_cycle:.3f}",
+             f"first_spike() after a repair (completes the queued work: {complete_pops} neurons popped): "
+             f"{complete_s * 1e3:.1f} ms, = {complete_s / full_s:.2f}x a fresh full wave ({full_s * 1e3:.1f} ms); "
+             f"equal to the fresh full wave's times: {ok}",
+             f"cost drop: {len(drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms (max "
+             f"{sd.max * 1e3:.2f} ms: the first, which repairs the heuristic's wave too), "
+             f"{int(np.median(D['pops']))} popped; restore {D['off'].median * 1e3:.2f} ms; fresh "
+             f"{D['fresh_on'].median * 1e3:.2f} ms; ratio {sd.median / D['fresh_on'].median:.3f}"]
+    peers = {"fresh wave": fresh_s}
     if not ctx.quick or side <= 200:
         g = WaypointGraph.grid(side, side, 1.0)
         cm = CostMap(flat[g.indices].astype(np.float64), flat[g.indices], ("cost",))
@@ -124,12 +187,16 @@ def case_replan(ctx) -> dict:
                      f"{dsd.median * 1e3:.2f} ms; same path costs: {ok}")
     else:
         dsd = None
-    ratio = st.median / fresh.median
     met = bool(ok and ratio <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"]))
-    extra = {"refired": refired, "drop_s": sd.median, "drop_refired": drop_refired, "fresh_drop_s": fresh_drop.median,
-             "ratio_fresh_wave": ratio, "ratio_drop_fresh": sd.median / fresh_drop.median}
+    extra = {"refired": int(np.median(P["refired"])), "popped": int(np.median(P["pops"])),
+             "first_s": P["on"].max, "restore_s": P["off"].median, "fresh_restore_s": P["fresh_off"].median,
+             "ratio_restore_fresh": ratio_off, "ratio_cycle": ratio_cycle, "first_spike_complete_s": complete_s,
+             "first_spike_complete_popped": complete_pops, "times_changed": changed, "full_wave_s": full_s, "ratio_complete_full": complete_s / full_s,
+             "drop_s": sd.median, "drop_first_s": sd.max, "drop_popped": int(np.median(D["pops"])),
+             "drop_restore_s": D["off"].median, "fresh_drop_s": D["fresh_on"].median, "ratio_fresh_wave": ratio,
+             "ratio_drop_fresh": sd.median / D["fresh_on"].median}
     if "D* Lite replan" in peers:
         extra["ratio_dstar_lite"] = st.median / peers["D* Lite replan"]
         extra["dstar_drop_s"] = dsd.median
     return _result("replan", st, peers, "fresh wave", "patch repair <= 0.1x a fresh wave and < D* Lite's replan", met,
-                   notes, build_s=tree_s, verified=bool(ok), **extra)
+                   notes, build_s=build_s, verified=bool(ok), **extra)

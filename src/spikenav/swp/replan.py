@@ -91,10 +91,13 @@ class Replanner:
         self._back = Replanner(GridQuery(back), self.goal)
         nc = L.n_cells
         idt = self.gq.nxt.dtype
+        # the queue, every page written now (untimed, as the waves): a repair meets no first-touch fault
         self._qkey = np.full(nc, -1, np.int64)
-        self._qnxt = np.empty(nc, idt)
-        self._qprv = np.empty(nc, idt)
-        self._qk2 = np.empty(nc, np.int64)
+        self._qnxt = np.full(nc, -1, idt)
+        self._qprv = np.full(nc, -1, idt)
+        self._qk2 = np.full(nc, -1, np.int64)
+        for a in (self._nxt, self._lost, self._pdir):  # (the path's readout buffers too)
+            a.fill(0)
         span = int(self.t.max()) + int(self._back.t.max()) + 1  # keys t + h, mostly below it
         S = 1 << max(12, int(2 * span).bit_length())
         self._Q = np.full(2 * S + 2, -1, np.int64)  # buckets by key, overflow, far list, second level
