@@ -245,3 +245,20 @@ def test_goal_out_of_range_is_refused():
         rp.replan([0], 0)  # the source
     with pytest.raises(ReplanError):
         rp.path(16)
+
+
+def test_goal_beside_the_source_dearer_than_its_old_time():
+    # the goal's stale time minus its new delay is below 0 (its key is clipped): still exact
+    rows, cols = 4, 5
+    cost = np.ones(rows * cols, np.int64)
+    rp = Replanner(GridQuery(GridLayout.from_cell_costs(cost.reshape(rows, cols), 1.0)), 0, goal=1)
+    for new in (9, 2, 30, 1, 0, 4):
+        rp.replan([1], new)
+        cost[1] = new
+        times, fresh, keep, s = _reference(rows, cols, cost, 0)
+        _check_path(rp, 1, times, fresh, keep, s)
+        rp.replan([5, 6], [new + 1, 0])
+        cost[[5, 6]] = [new + 1, 0]
+        times, fresh, keep, s = _reference(rows, cols, cost, 0)
+        _check_path(rp, 1, times, fresh, keep, s)
+    np.testing.assert_array_equal(rp.first_spike(), times)

@@ -343,8 +343,15 @@ def run(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source
                     else:
                         x = np.int64(tb[u])
                         k = KINF if x < 0 else r + x - np.int64(hd[u])
-                    b = _bucket(k, S)  # (k > act: h is consistent)
-                    lo = min(lo, k)
+                    k = max(k, 0)
+                    if k == act:  # (only the goal, whose key is clipped at 0; else k > act: h is consistent)
+                        c = min(r, S - 1)
+                        b = S2 + c
+                        n2 += 1
+                        c2 = min(c2, c)
+                    else:
+                        b = _bucket(k, S)
+                        lo = min(lo, k)
                     h = Q[b]
                     qnxt[u] = h
                     qprv[u] = -1
