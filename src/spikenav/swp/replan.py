@@ -1,23 +1,31 @@
 """Incremental replanning for the SWP on grid models: after a change, only neurons whose
-first-spike time changes fire again (kernels in :mod:`spikenav.swp.replan_kernels`).
+first-spike time changes fire again (kernels in :mod:`spikenav.swp.replan_kernels`), or, with a
+goal, only those that can matter for the goal (:mod:`spikenav.swp.replan_goal_kernels`).
 
->>> rp = Replanner(gq, source)        # doctest: +SKIP  (one full wave from the robot's cell)
+>>> rp = Replanner(gq, source, goal=goal)  # doctest: +SKIP  (full waves from the robot and the goal)
 >>> rp.path(goal)                     # doctest: +SKIP
 >>> rp.replan(cells, new_delays)      # doctest: +SKIP  (an obstacle: delay 0 removes a cell)
 >>> rp.path(goal)                     # doctest: +SKIP  (= a fresh wave's path on the new delays)
 
-What is guaranteed: after every :meth:`Replanner.replan`, the first-spike time of *every*
-neuron (:meth:`Replanner.first_spike`) equals that of a fresh full wave from the source on the
-new delays, and :meth:`Replanner.path` equals the causal path of a fresh wave to that goal
-(``GridQuery(s, g)``: the same nodes). A point-to-point wave's own first-spike times are these
-up to the goal's time (-1 after it). A repair costs work in proportion to the neurons that fire
-again and their neighbours, never a pass over the whole map; :meth:`first_spike` (a new array
-of every node's time) is the only call that reads the whole map.
+What is guaranteed, after every :meth:`Replanner.replan`:
 
-Delays are per cell (the cost of entering it), as in maps imported from images; the
-:class:`~spikenav.swp.grid_engine.GridQuery` shares them, so its later waves see the change.
-Build the query for the replanner (``GridQuery.from_graph(graph, costmap.delays)``) rather
-than taking a model's cached planner's, whose delays must keep matching the model's layers.
+* **without a goal**, the first-spike time of *every* neuron (:meth:`Replanner.first_spike`)
+  equals that of a fresh full wave from the source on the new delays, and
+  :meth:`Replanner.path` equals the causal path of a fresh wave to that goal (``GridQuery(s,
+  g)``: the same nodes). A repair works on the neurons that fire again and their neighbours.
+* **with a goal**, the repair is goal-directed (Lifelong Planning A*, with the exact delay to the
+  goal from a second wave, fired from the goal, as heuristic): the goal's time and
+  ``path(goal)`` are exactly a fresh wave's, and the neurons that cannot matter for the goal keep
+  their pending work in a queue that persists across repairs (a patch that is lifted again
+  cancels most of it). Nothing stale is ever returned: :meth:`~Replanner.first_spike` and the
+  path to any other node first complete the queue (as long as a repair of every neuron: about
+  1-2 full waves after a 10x10 patch on a 1000x1000 map), so they too equal a fresh wave's.
+
+No call reads the whole map except :meth:`first_spike` (a new array of every node's time) and
+the construction. Delays are per cell (the cost of entering it), as in maps imported from images;
+the :class:`~spikenav.swp.grid_engine.GridQuery` shares them, so its later waves see the change.
+Build the query for the replanner (``GridQuery.from_graph(graph, costmap.delays)``) rather than
+taking a model's cached planner's, whose delays must keep matching the model's layers.
 """
 
 from __future__ import annotations
@@ -57,6 +65,8 @@ class Replanner:
             raise ReplanError("incremental replanning needs per-cell delays (every in-edge of a cell the same)")
         if not 0 <= int(source) < gq.n:
             raise ReplanError("source out of range")
+        if goal is not None and not 0 <= int(goal) < gq.n:
+            raise ReplanError("goal out of range")
         self.gq = gq
         self.source = int(source)
         self._src = L.cell_of(self.source)
@@ -81,8 +91,6 @@ class Replanner:
     # ------------------------------------------------------------------ goal-directed state
     def _set_goal(self, goal) -> None:
         L = self.gq.layout
-        if not 0 <= int(goal) < self.gq.n:
-            raise ReplanError("goal out of range")
         self.goal = int(goal)
         self._gcell = L.cell_of(self.goal)
         # the heuristic: a wave from the goal on delays hd that never exceed the current ones
@@ -96,7 +104,7 @@ class Replanner:
         self._qnxt = np.full(nc, -1, idt)
         self._qprv = np.full(nc, -1, idt)
         self._qk2 = np.full(nc, -1, np.int64)
-        for a in (self._nxt, self._lost, self._pdir):  # (the path's readout buffers too)
+        for a in (self._nxt, self._lost):  # (the path's readout buffers too)
             a.fill(0)
         span = int(self.t.max()) + int(self._back.t.max()) + 1  # keys t + h, mostly below it
         S = 1 << max(12, int(2 * span).bit_length())
@@ -126,7 +134,8 @@ class Replanner:
 
     def replan(self, nodes, delays) -> int:
         """Set the delay of entering each of ``nodes`` (0 removes the cell, as an obstacle) and
-        repair the first-spike times; returns the number of neurons that fired again."""
+        repair the first-spike times; returns the number of neurons that fired again (with a goal:
+        that fired at a new time, ``last_popped`` counts every neuron the repair took up)."""
         L = self.gq.layout
         nodes = np.atleast_1d(np.asarray(nodes, np.int64))
         delays = np.broadcast_to(np.asarray(delays, np.int64), nodes.shape)
