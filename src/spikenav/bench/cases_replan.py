@@ -38,12 +38,14 @@ def _warm_kernels():
     from ..swp.grid_engine import GridLayout, GridQuery
     from ..swp.replan import Replanner
 
-    small = np.random.default_rng(0).integers(1, 11, (12, 12))
-    rp = Replanner(GridQuery(GridLayout.from_cell_costs(small, 1.0)), 0, goal=143)
-    for cells, d in (([30, 31, 42, 43], 0), ([30, 31, 42, 43], small.reshape(-1)[[30, 31, 42, 43]]), ([77], 1)):
+    small = np.random.default_rng(0).integers(1, 11, (30, 30))
+    rp = Replanner(GridQuery(GridLayout.from_cell_costs(small, 1.0)), 0, goal=899)
+    block = np.array([r * 30 + c for r in range(12, 16) for c in range(12, 16)])
+    for cells, d in ((block, 0), (block, small.reshape(-1)[block]), ([77], 1), (block, 0)):
         rp.replan(cells, d)
-        rp.path(143)
-    rp.first_spike()
+        rp.path(899)
+    rp.first_spike()  # (a full wave completes it: a shadow of more than 1/32 of the map)
+    rp.replan(block, small.reshape(-1)[block])
     rp.path(77)
 
 
@@ -107,7 +109,7 @@ def case_replan(ctx) -> dict:
     ratio_off = P["off"].median / P["fresh_off"].median
     ratio_cycle = (st.median + P["off"].median) / (fresh_s + P["fresh_off"].median)
     # the patch once more, then every neuron's time (the queued work done, timed) = a fresh full wave's
-    rp.replan(patch, 0)
+    _, again_s = _clock(lambda: (rp.replan(patch, 0), rp.path(t)))
     flat_patched = flat.copy()
     flat_patched[patch] = 0
     on_path = rp.path(t)
@@ -118,7 +120,7 @@ def case_replan(ctx) -> dict:
     _, full_s = _clock(lambda: gq.times(s))
     ok &= bool(np.array_equal(times, gq.first_spike()))
     changed = int(np.count_nonzero(times != first_times))  # what a repair of every neuron re-fires
-    rp.replan(patch, old_patch)
+    _, lift_s = _clock(lambda: (rp.replan(patch, old_patch), rp.path(t)))
     # a cost drop beside the path: the first time below the delays the heuristic assumed (its wave is repaired)
     D = cycle(drop, 1, old_drop)
     ok &= D["ok"]
@@ -142,9 +144,10 @@ def case_replan(ctx) -> dict:
              f"{ratio:.3f}",
              f"restore (the patch lifted, timed too): {P['off'].median * 1e3:.2f} ms, / fresh = {ratio_off:.3f}; "
              f"cycle (patch + restore) / 2 fresh waves = {ratio_cycle:.3f}",
-             f"first_spike() after a repair (completes the queued work: {complete_pops} neurons popped): "
-             f"{complete_s * 1e3:.1f} ms, = {complete_s / full_s:.2f}x a fresh full wave ({full_s * 1e3:.1f} ms); "
-             f"equal to the fresh full wave's times: {ok}",
+             f"first_spike() after a repair (the patch again: {again_s * 1e3:.2f} ms; completes the queued work: "
+             f"{complete_pops} neurons popped, then a full wave): {complete_s * 1e3:.1f} ms, = "
+             f"{complete_s / full_s:.2f}x a fresh full wave ({full_s * 1e3:.1f} ms); equal to the fresh full "
+             f"wave's times: {ok}; the patch lifted after it: {lift_s * 1e3:.2f} ms",
              f"cost drop: {len(drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms (max "
              f"{sd.max * 1e3:.2f} ms: the first, which repairs the heuristic's wave too), "
              f"{int(np.median(D['pops']))} popped; restore {D['off'].median * 1e3:.2f} ms; fresh "

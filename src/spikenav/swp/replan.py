@@ -40,6 +40,10 @@ from .grid_engine import GridLayout, GridQuery
 from .grid_kernels import gtrace
 
 
+_NO_HD = np.zeros(0, np.uint8)  # prepare's hd without a goal
+_NO_CELLS = np.zeros(0, np.int32)  # its node -> cell table on a full grid (arithmetic)
+
+
 class ReplanError(SpikenavError, ValueError):
     """A change replanning cannot apply (per-direction delays, a delay out of range, the source removed)."""
 
@@ -84,7 +88,10 @@ class Replanner:
         self._out = np.empty(max(gq.n, 1), np.int64)
         self.last_refired = 0
         self.last_popped = 0  # goal-directed: neurons taken off the queue by the last call
+        self._cbuf = self._dbuf = self._hcbuf = self._hdbuf = np.empty(0, np.int64)
+        self._top = int(np.iinfo(L.dcell.dtype).max)  # largest delay the layout can hold
         self.goal = None
+        self._gcell = -1
         if goal is not None:
             self._set_goal(goal)
 
@@ -117,19 +124,26 @@ class Replanner:
         return (self.t, L.dcell, L.off, b.t, b.gq.layout.dcell, hmode, goal_cell, self._Q, self._qnxt,
                 self._qprv, self._qkey, self._qk2, self._st, self._src)
 
-    def _run(self, goal_cell: int, hmode: int) -> None:
-        while G.run(*self._qargs(hmode, goal_cell), self._counts) == G.GROW:
+    def _run(self, goal_cell: int, hmode: int, budget: int = 2**62) -> int:
+        while (status := G.run(*self._qargs(hmode, goal_cell), self._counts, budget)) == G.GROW:
             new = np.empty(4 * ((len(self._Q) - 2) // 2) + 2, np.int64)
             G.regrow(self._Q, new, self._qnxt, self._qprv, self._qkey, self._qk2, self._st)
             self._Q = new
+        return status
 
     def _complete(self) -> None:
-        """Settle every neuron: the work goal-directed repairs left queued is done (h = 0)."""
+        """Settle every neuron: the work goal-directed repairs left queued is done (h = 0), or, once
+        that took a thirty-second of the map's neurons, a full wave replaces the rest (a neuron
+        popped costs about 8 times a neuron of a full wave: so the cost stays below about 1.25 full
+        waves, and small leftovers cost little)."""
         if self.goal is None:
             return
         self._counts[:] = 0
         if G.rekey_all(*self._qargs(0, self._gcell), self._lost):
-            self._run(-1, 0)
+            if self._run(-1, 0, max(self.gq.n // 32, 16)) == G.BUDGET:
+                self.gq.times(self.source)
+                np.copyto(self.t, self.gq.t_first)
+                G.clear(self._Q, self._qnxt, self._qkey, self._st)
         self.last_popped = int(self._counts[0])
 
     def replan(self, nodes, delays) -> int:
@@ -137,22 +151,24 @@ class Replanner:
         repair the first-spike times; returns the number of neurons that fired again (with a goal:
         that fired at a new time, ``last_popped`` counts every neuron the repair took up)."""
         L = self.gq.layout
-        nodes = np.atleast_1d(np.asarray(nodes, np.int64))
-        delays = np.broadcast_to(np.asarray(delays, np.int64), nodes.shape)
-        if len(nodes) and (nodes.min() < 0 or nodes.max() >= self.gq.n):
-            raise ReplanError("node id out of range")
-        top = np.iinfo(L.dcell.dtype).max
-        if len(delays) and (delays.min() < 0 or delays.max() > top):
-            raise ReplanError(f"delays must be in 0..{top} here (0 removes a cell)")
-        cells = L.cells_of(nodes)
-        if len(cells) > 1:
-            _, last = np.unique(cells[::-1], return_index=True)  # the last change of a cell wins
-            keep = np.sort(len(cells) - 1 - last)
-            cells, delays = cells[keep], delays[keep]
-        if np.any((cells == self._src) & (delays == 0)):
-            raise ReplanError("the wave's source cannot be removed")
-        if len(delays) and int(delays.max()) > L.max_delay:
-            L.max_delay = int(delays.max())
+        nodes = np.ascontiguousarray(np.atleast_1d(np.asarray(nodes, np.int64)).reshape(-1))
+        delays = np.ascontiguousarray(np.atleast_1d(np.asarray(delays, np.int64)).reshape(-1))
+        if len(delays) != len(nodes) and len(delays) != 1:
+            raise ReplanError("delays: one value, or one per node")
+        m = len(nodes)
+        if len(self._cbuf) < m:
+            self._cbuf, self._dbuf = np.empty(m, np.int64), np.empty(m, np.int64)
+            self._hcbuf, self._hdbuf = np.empty(m, np.int64), np.empty(m, np.int64)
+        top = self._top
+        hd = self._back.gq.layout.dcell if self.goal is not None else _NO_HD
+        m, nd, maxd, err = K.prepare(nodes, delays, self.gq.n, _NO_CELLS if L.full else L.cells, L.shape[1], top,
+                                     self._src, hd, self._gcell, self._cbuf, self._dbuf, self._hcbuf, self._hdbuf)
+        if err:
+            raise ReplanError(("node id out of range", f"delays must be in 0..{top} here (0 removes a cell)",
+                               "the wave's source cannot be removed")[err - 1])
+        cells, delays = self._cbuf[:m], self._dbuf[:m]
+        if maxd > L.max_delay:
+            L.max_delay = int(maxd)
             self.gq.delays_changed()
             if self.t.dtype != self.gq.t_first.dtype:  # times may now pass int32
                 self.t = self.t.astype(self.gq.t_first.dtype)
@@ -160,26 +176,24 @@ class Replanner:
         if len(self._head) != mask + 1:
             self._head = np.empty(mask + 1, np.int64)
         if self.goal is not None:
-            return self._replan_goal(cells, np.ascontiguousarray(delays))
-        n = K.repair(L.dcell, L.deg, L.off, self.t, self._src, cells, np.ascontiguousarray(delays), mask, self._nxt,
-                     self._lost, self._skeys, self._sitems)
+            return self._replan_goal(cells, delays, nd)
+        n = K.repair(L.dcell, L.deg, L.off, self.t, self._src, cells, delays, mask, self._nxt, self._lost, self._skeys,
+                     self._sitems)
         self.last_refired = int(n)
         return int(n)
 
-    def _replan_goal(self, cells, delays) -> int:
+    def _replan_goal(self, cells, delays, nd) -> int:
         L = self.gq.layout
-        hd = self._back.gq.layout.dcell
-        drop = (delays > 0) & ((hd[cells] == 0) | (delays < hd[cells])) & (cells != self._gcell)
         nb = 0
-        if drop.any():  # the heuristic's delays must stay at or below the current ones: repair it
+        if nd:  # the heuristic's delays must stay at or below the current ones: repair its wave
             b = self._back
-            bc = cells[drop]
-            nb = K.repair(hd, b.gq.layout.deg, L.off, b.t, b._src, bc, delays[drop], b.gq.mask, b._nxt, b._lost,
-                          b._skeys, b._sitems)
+            nb = K.repair(b.gq.layout.dcell, b.gq.layout.deg, L.off, b.t, b._src, self._hcbuf[:nd], self._hdbuf[:nd],
+                          b.gq.mask, b._nxt, b._lost, b._skeys, b._sitems)
         self._counts[:] = 0
-        G.apply_changes(self.t, L.dcell, L.deg, L.off, *self._qargs(1, self._gcell)[3:], cells, delays)
+        q = self._qargs(1, self._gcell)
+        G.apply_changes(q[0], q[1], L.deg, *q[2:], cells, delays)
         if nb:
-            G.rekey(*self._qargs(1, self._gcell), self._back._lost, min(int(nb), len(self._back._lost)))
+            G.rekey(*q, self._back._lost, min(int(nb), len(self._back._lost)))
         if L.dcell[self._gcell] > 0:  # (a removed goal never fires: nothing to settle)
             self._run(self._gcell, 1)
         self.last_popped = int(self._counts[0])

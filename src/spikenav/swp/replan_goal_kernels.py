@@ -40,8 +40,9 @@ from .replan_kernels import _set_delay
 
 #: Key of a neuron that cannot reach the goal, and "infinite" time.
 KINF = np.int64(1) << 62
-#: :func:`run` status: done, or the buckets must grow (:func:`regrow`) before it goes on.
-DONE, GROW = 0, 1
+#: :func:`run` status: done; the buckets must grow (:func:`regrow`) before it goes on; or it popped
+#: its budget of neurons (the state is valid: call again, or replace it by a full wave and :func:`clear`).
+DONE, GROW, BUDGET = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
@@ -193,6 +194,18 @@ def rekey_all(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, 
 
 
 @njit(cache=True)
+def clear(Q, qnxt, qkey, st):
+    """Empty the queue (every neuron's time was set by a full wave)."""
+    for b in range(Q.shape[0]):
+        v = Q[b]
+        while v >= 0:
+            qkey[v] = -1
+            v = qnxt[v]
+        Q[b] = -1
+    st[0] = (Q.shape[0] - 2) // 2
+
+
+@njit(cache=True)
 def regrow(Q, Q2, qnxt, qprv, qkey, qk2, st):
     """Move the queue to ``Q2`` (more buckets): the overflow's keys that now fit get theirs."""
     S = (Q.shape[0] - 2) // 2
@@ -210,14 +223,15 @@ def regrow(Q, Q2, qnxt, qprv, qkey, qk2, st):
 
 
 @njit(cache=True)
-def run(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, counts):
+def run(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, counts, budget):
     """LPA*'s ComputeShortestPath until cell ``goal`` is settled (``goal < 0``: until every finite key is).
 
     Keys are ``(k, k2)`` in lexicographic order, ``k2 = min(t, rhs)``: a bucket ``k`` is moved to
     a second level of buckets by ``k2`` when its turn comes (without it, a chain of neurons of one
     key, popped last first, is repaired again and again). Returns :data:`DONE`, or :data:`GROW`
     when keys beyond the buckets must be popped (grow them with :func:`regrow`, then call again).
-    ``counts[0]`` += neurons popped, ``counts[1]`` += neurons that fired at a new time.
+    ``counts[0]`` += neurons popped, ``counts[1]`` += neurons that fired at a new time; it stops
+    with :data:`BUDGET` between two buckets once it popped ``budget`` neurons.
 
     The queue operations of the helpers above are written out here: a helper taking arrays, inlined
     in these loops, costs reference counting on every call (several times the work itself).
@@ -242,6 +256,9 @@ def run(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source
                 status = GROW
             break
         if done and cur > kg:
+            break
+        if pops >= budget:
+            status = BUDGET
             break
         # bucket cur goes to the second level, by k2; what is queued with key cur meanwhile joins it
         lo = cur  # lowest first-level bucket that may be non-empty
@@ -365,10 +382,11 @@ def run(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source
                     ds = np.int64(dcell[s])
                     if ds == 0 or s == source:
                         continue
+                    # its input time (or, queued, its second key) changes only if it came from u
                     ks = qkey[s]
-                    gs = np.int64(t[s])
-                    if ks < 0 and gs != g + ds:
+                    if (qk2[s] if ks >= 0 else np.int64(t[s])) != g + ds:
                         continue
+                    gs = np.int64(t[s])
                     m = KINF
                     for e in range(8):
                         tw = np.int64(t[s + offs[e]])
