@@ -109,18 +109,23 @@ def case_replan(ctx) -> dict:
     ratio_off = P["off"].median / P["fresh_off"].median
     ratio_cycle = (st.median + P["off"].median) / (fresh_s + P["fresh_off"].median)
     # the patch once more, then every neuron's time (the queued work done, timed) = a fresh full wave's
-    _, again_s = _clock(lambda: (rp.replan(patch, 0), rp.path(t)))
     flat_patched = flat.copy()
     flat_patched[patch] = 0
-    on_path = rp.path(t)
-    ok &= not np.isin(on_path, patch).any()
+    again, comp, full, lift, comp_pops = [], [], [], [], []
+    for _ in range(max(1, reps // 2)):  # the patch again, then every neuron's time, then the patch lifted
+        on_path, dt = _clock(lambda: (rp.replan(patch, 0), rp.path(t))[1])
+        again.append(dt)
+        ok &= not np.isin(on_path, patch).any()
+        times, dt = _clock(rp.first_spike)  # the queued work done: equal to a fresh full wave's times
+        comp.append(dt)
+        comp_pops.append(rp.last_popped)
+        fresh_times, dt = _clock(lambda: (gq.times(s), gq.first_spike())[1])  # (both return a new array)
+        full.append(dt)
+        ok &= bool(np.array_equal(times, fresh_times))
+        lift.append(_clock(lambda: (rp.replan(patch, old_patch), rp.path(t)))[1])
     t_goal_patch = int(flat_patched[on_path[1:]].sum())
-    times, complete_s = _clock(rp.first_spike)
-    complete_pops = rp.last_popped
-    _, full_s = _clock(lambda: gq.times(s))
-    ok &= bool(np.array_equal(times, gq.first_spike()))
     changed = int(np.count_nonzero(times != first_times))  # what a repair of every neuron re-fires
-    _, lift_s = _clock(lambda: (rp.replan(patch, old_patch), rp.path(t)))
+    again_s, complete_s, full_s, lift_s = (float(np.median(x)) for x in (again, comp, full, lift))
     # a cost drop beside the path: the first time below the delays the heuristic assumed (its wave is repaired)
     D = cycle(drop, 1, old_drop)
     ok &= D["ok"]
@@ -145,8 +150,10 @@ def case_replan(ctx) -> dict:
              f"restore (the patch lifted, timed too): {P['off'].median * 1e3:.2f} ms, / fresh = {ratio_off:.3f}; "
              f"cycle (patch + restore) / 2 fresh waves = {ratio_cycle:.3f}",
              f"first_spike() after a repair (the patch again: {again_s * 1e3:.2f} ms; completes the queued work: "
-             f"{complete_pops} neurons popped, then a full wave): {complete_s * 1e3:.1f} ms, = "
-             f"{complete_s / full_s:.2f}x a fresh full wave ({full_s * 1e3:.1f} ms); equal to the fresh full "
+             f"{'/'.join(str(x) for x in comp_pops)} neurons popped; past 1/32 of the map a full wave does the "
+             f"rest): {complete_s * 1e3:.1f} ms, = "
+             f"{complete_s / full_s:.2f}x a fresh full wave's GridQuery.times + first_spike ({full_s * 1e3:.1f} ms); "
+             f"equal to the fresh full "
              f"wave's times: {ok}; the patch lifted after it: {lift_s * 1e3:.2f} ms",
              f"cost drop: {len(drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms (max "
              f"{sd.max * 1e3:.2f} ms: the first, which repairs the heuristic's wave too), "
@@ -194,7 +201,7 @@ def case_replan(ctx) -> dict:
     extra = {"refired": int(np.median(P["refired"])), "popped": int(np.median(P["pops"])),
              "first_s": P["on"].max, "restore_s": P["off"].median, "fresh_restore_s": P["fresh_off"].median,
              "ratio_restore_fresh": ratio_off, "ratio_cycle": ratio_cycle, "first_spike_complete_s": complete_s,
-             "first_spike_complete_popped": complete_pops, "times_changed": changed, "full_wave_s": full_s, "ratio_complete_full": complete_s / full_s,
+             "first_spike_complete_popped": comp_pops, "times_changed": changed, "full_wave_s": full_s, "ratio_complete_full": complete_s / full_s,
              "drop_s": sd.median, "drop_first_s": sd.max, "drop_popped": int(np.median(D["pops"])),
              "drop_restore_s": D["off"].median, "fresh_drop_s": D["fresh_on"].median, "ratio_fresh_wave": ratio,
              "ratio_drop_fresh": sd.median / D["fresh_on"].median}
