@@ -50,7 +50,7 @@ def _dstar_cost(rows, cols, cost, source, goal):
     return DStarLitePlanner(full, cm).plan(source, goal).normalized_cost
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(rows=st.integers(2, 11), cols=st.integers(2, 11), seed=st.integers(0, 2**31), top=st.sampled_from([2, 3, 10]))
 def test_goal_directed_repairs_equal_a_fresh_wave(rows, cols, seed, top):
     # random sequences of rises, drops (below the heuristic's delays too), removals and returns; the

@@ -35,6 +35,7 @@ import numpy as np
 from ..errors import NoPathError, SpikenavError
 from . import cell_kernels as C
 from . import replan_goal_kernels as G
+from .replan_goal_run import run as _goal_run
 from . import replan_kernels as K
 from .grid_engine import GridLayout, GridQuery
 from .grid_kernels import gtrace
@@ -125,7 +126,7 @@ class Replanner:
                 self._qprv, self._qkey, self._qk2, self._st, self._src)
 
     def _run(self, goal_cell: int, hmode: int, budget: int = 2**62) -> int:
-        while (status := G.run(*self._qargs(hmode, goal_cell), self._counts, budget)) == G.GROW:
+        while (status := _goal_run(*self._qargs(hmode, goal_cell), self._counts, budget)) == G.GROW:
             new = np.empty(4 * ((len(self._Q) - 2) // 2) + 2, np.int64)
             G.regrow(self._Q, new, self._qnxt, self._qprv, self._qkey, self._qk2, self._st)
             self._Q = new
