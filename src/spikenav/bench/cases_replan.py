@@ -99,6 +99,7 @@ def case_replan(ctx) -> dict:
             out["off"].append(dt)
             out["ok"] &= bool(np.array_equal(p_off, fresh()))
         for k in ("on", "off", "fresh_on", "fresh_off"):
+            out[k + "_raw"] = list(out[k])
             out[k] = _stats(out[k])
         return out
 
@@ -141,7 +142,8 @@ def case_replan(ctx) -> dict:
              f"repair (LPA*), built with two full waves (from the robot and from the goal: {build_s:.2f} s untimed; "
              f"one full wave {wave_s * 1e3:.1f} ms)",
              f"patch: {len(patch)} cells on the current path removed; ours: Replanner.replan + path = "
-             f"{st.median * 1e3:.2f} ms (first, on the replanner as built: {P['on'].max * 1e3:.2f} ms max), "
+             f"{st.median * 1e3:.2f} ms (the first, on the replanner as built: {P['on_raw'][0] * 1e3:.2f} ms, "
+             f"{P['pops'][0]} popped), "
              f"{int(np.median(P['pops']))} neurons popped, {int(np.median(P['refired']))} fired again "
              f"({pct:.2f}% of the map; the patch changes {changed} neurons' times, "
              f"{100 * changed / side**2:.1f}%, all of which a repair of every neuron fires again)",
@@ -149,14 +151,14 @@ def case_replan(ctx) -> dict:
              f"{ratio:.3f}",
              f"restore (the patch lifted, timed too): {P['off'].median * 1e3:.2f} ms, / fresh = {ratio_off:.3f}; "
              f"cycle (patch + restore) / 2 fresh waves = {ratio_cycle:.3f}",
-             f"first_spike() after a repair (the patch again: {again_s * 1e3:.2f} ms; completes the queued work: "
-             f"{'/'.join(str(x) for x in comp_pops)} neurons popped; past 1/32 of the map a full wave does the "
-             f"rest): {complete_s * 1e3:.1f} ms, = "
-             f"{complete_s / full_s:.2f}x a fresh full wave's GridQuery.times + first_spike ({full_s * 1e3:.1f} ms); "
-             f"equal to the fresh full "
-             f"wave's times: {ok}; the patch lifted after it: {lift_s * 1e3:.2f} ms",
-             f"cost drop: {len(drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms (max "
-             f"{sd.max * 1e3:.2f} ms: the first, which repairs the heuristic's wave too), "
+             "first_spike() after a repair, the queued work done (past 1/32 of the map a full wave does the rest; "
+             f"the patch again first: {again_s * 1e3:.2f} ms): "
+             + "; ".join(f"{c * 1e3:.1f} ms = {c / f:.2f}x a fresh full wave ({f * 1e3:.1f} ms, GridQuery.times + "
+                         f"first_spike), {p} neurons popped" for c, f, p in zip(comp, full, comp_pops))
+             + f" (the first after the cycles above; then each after a completed one and the patch lifted: "
+             f"{lift_s * 1e3:.2f} ms); equal to the fresh full wave's times: {ok}",
+             f"cost drop: {len(drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms (the "
+             f"first, which repairs the heuristic's wave too: {D['on_raw'][0] * 1e3:.2f} ms), "
              f"{int(np.median(D['pops']))} popped; restore {D['off'].median * 1e3:.2f} ms; fresh "
              f"{D['fresh_on'].median * 1e3:.2f} ms; ratio {sd.median / D['fresh_on'].median:.3f}"]
     peers = {"fresh wave": fresh_s}
@@ -199,10 +201,10 @@ def case_replan(ctx) -> dict:
         dsd = None
     met = bool(ok and ratio <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"]))
     extra = {"refired": int(np.median(P["refired"])), "popped": int(np.median(P["pops"])),
-             "first_s": P["on"].max, "restore_s": P["off"].median, "fresh_restore_s": P["fresh_off"].median,
-             "ratio_restore_fresh": ratio_off, "ratio_cycle": ratio_cycle, "first_spike_complete_s": complete_s,
-             "first_spike_complete_popped": comp_pops, "times_changed": changed, "full_wave_s": full_s, "ratio_complete_full": complete_s / full_s,
-             "drop_s": sd.median, "drop_first_s": sd.max, "drop_popped": int(np.median(D["pops"])),
+             "first_s": P["on_raw"][0], "first_popped": P["pops"][0], "restore_s": P["off"].median, "fresh_restore_s": P["fresh_off"].median,
+             "ratio_restore_fresh": ratio_off, "ratio_cycle": ratio_cycle, "first_spike_complete_s": comp,
+             "first_spike_complete_popped": comp_pops, "times_changed": changed, "full_wave_s": full, "ratio_complete_full": comp[0] / full[0],
+             "drop_s": sd.median, "drop_first_s": D["on_raw"][0], "drop_popped": int(np.median(D["pops"])),
              "drop_restore_s": D["off"].median, "fresh_drop_s": D["fresh_on"].median, "ratio_fresh_wave": ratio,
              "ratio_drop_fresh": sd.median / D["fresh_on"].median}
     if "D* Lite replan" in peers:
