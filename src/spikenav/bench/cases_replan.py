@@ -126,7 +126,7 @@ def case_replan(ctx) -> dict:
         lift.append(_clock(lambda: (rp.replan(patch, old_patch), rp.path(t)))[1])
     t_goal_patch = int(flat_patched[on_path[1:]].sum())
     changed = int(np.count_nonzero(times != first_times))  # what a repair of every neuron re-fires
-    again_s, complete_s, full_s, lift_s = (float(np.median(x)) for x in (again, comp, full, lift))
+    again_s, lift_s = float(np.median(again)), float(np.median(lift))
     # a cost drop beside the path: the first time below the delays the heuristic assumed (its wave is repaired)
     D = cycle(drop, 1, old_drop)
     ok &= D["ok"]
@@ -201,9 +201,10 @@ def case_replan(ctx) -> dict:
         dsd = None
     met = bool(ok and ratio <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"]))
     extra = {"refired": int(np.median(P["refired"])), "popped": int(np.median(P["pops"])),
-             "first_s": P["on_raw"][0], "first_popped": P["pops"][0], "restore_s": P["off"].median, "fresh_restore_s": P["fresh_off"].median,
-             "ratio_restore_fresh": ratio_off, "ratio_cycle": ratio_cycle, "first_spike_complete_s": comp,
-             "first_spike_complete_popped": comp_pops, "times_changed": changed, "full_wave_s": full, "ratio_complete_full": comp[0] / full[0],
+             "first_s": P["on_raw"][0], "first_popped": P["pops"][0], "restore_s": P["off"].median,
+             "fresh_restore_s": P["fresh_off"].median, "ratio_restore_fresh": ratio_off, "ratio_cycle": ratio_cycle,
+             "first_spike_complete_s": comp, "first_spike_complete_popped": comp_pops, "times_changed": changed,
+             "full_wave_s": full, "ratio_complete_full": comp[0] / full[0],
              "drop_s": sd.median, "drop_first_s": D["on_raw"][0], "drop_popped": int(np.median(D["pops"])),
              "drop_restore_s": D["off"].median, "fresh_drop_s": D["fresh_on"].median, "ratio_fresh_wave": ratio,
              "ratio_drop_fresh": sd.median / D["fresh_on"].median}

@@ -14,8 +14,8 @@ the goal (``h[u] <= dcell[v] + h[v]`` for every synapse ``u -> v``):
   kept apart on the far list);
 * ``hmode = 0``: ``h = 0`` (a plain time-ordered repair, used to complete every neuron).
 
-:func:`~spikenav.swp.replan_goal_run.run` pops neurons in key order (a bucket per key value, doubly linked lists so that a key
-can change in place) until the goal is consistent and no queued key is at most the goal's
+:func:`~spikenav.swp.replan_goal_run.run` pops neurons in key order (a bucket per key value,
+doubly linked lists so that a key can change in place) until the goal is consistent and no queued key is at most the goal's
 (``t[goal] + h[goal]``), ties included. Then (LPA*'s invariant, with ``h`` consistent) every
 neuron with ``T + h <= K`` holds its exact time ``T``, and no neuron holds a time below its exact
 one with ``t + h <= K``: the goal's tight ancestors are exact and none of their neighbours looks
@@ -40,8 +40,8 @@ from .replan_kernels import _set_delay
 
 #: Key of a neuron that cannot reach the goal, and "infinite" time.
 KINF = np.int64(1) << 62
-#: :func:`~spikenav.swp.replan_goal_run.run` status: done; the buckets must grow (:func:`regrow`) before it goes on; or it popped
-#: its budget of neurons (the state is valid: call again, or replace it by a full wave and :func:`clear`).
+#: :func:`~spikenav.swp.replan_goal_run.run` status: done; the buckets must grow (:func:`regrow`)
+#: before it goes on; or it popped its budget of neurons (the state is valid: call again, or replace it by a full wave and :func:`clear`).
 DONE, GROW, BUDGET = 0, 1, 2
 
 
