@@ -41,7 +41,8 @@ from .replan_kernels import _set_delay
 #: Key of a neuron that cannot reach the goal, and "infinite" time.
 KINF = np.int64(1) << 62
 #: :func:`~spikenav.swp.replan_goal_run.run` status: done; the buckets must grow (:func:`regrow`)
-#: before it goes on; or it popped its budget of neurons (the state is valid: call again, or replace it by a full wave and :func:`clear`).
+#: before it goes on; or it popped its budget of neurons (the state is valid: call again, or
+#: replace it by a full wave and :func:`clear`).
 DONE, GROW, BUDGET = 0, 1, 2
 
 
