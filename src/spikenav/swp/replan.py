@@ -112,7 +112,7 @@ class Replanner:
         self._qnxt = np.full(nc, -1, idt)
         self._qprv = np.full(nc, -1, idt)
         self._qk2 = np.full(nc, -1, np.int64)
-        for a in (self._nxt, self._lost):  # (the path's readout buffers too)
+        for a in (self._nxt, self._lost, self._length):  # (the path's readout buffers too)
             a.fill(0)
         span = int(self.t.max()) + int(self._back.t.max()) + 1  # keys t + h, mostly below it
         S = 1 << max(12, int(2 * span).bit_length())
