@@ -262,3 +262,15 @@ def test_goal_beside_the_source_dearer_than_its_old_time():
         times, fresh, keep, s = _reference(rows, cols, cost, 0)
         _check_path(rp, 1, times, fresh, keep, s)
     np.testing.assert_array_equal(rp.first_spike(), times)
+
+
+def test_the_replan_benchmark_checks_its_results():
+    # the bench case (quick: a 60x60 map) times every repair and verifies outside the timed region:
+    # paths = a fresh wave's, costs = D* Lite's, first_spike() = a fresh full wave's
+    from spikenav.bench.cases import Context
+    from spikenav.bench.cases_replan import case_replan
+
+    out = case_replan(Context(quick=True))
+    assert out["verified"] is True
+    assert out["times_changed"] > out["refired"] > 0  # fewer fire again than the times that changed
+    assert len(out["first_spike_complete_s"]) == len(out["full_wave_s"]) >= 1
