@@ -72,9 +72,13 @@ def run_evaluate(args) -> int:
         from ..experiments.table2 import sample_pairs
 
         pairs = sample_pairs(model.graph, args.pairs, args.min_grid_distance, args.pairs_seed)
-    res = {k: _strip(v) for k, v in table2_for(model, _with_readout(planners, args.readout), args.min_grid_distance,
-                                               pairs=pairs).items()
-           if not k.startswith("_")}
+    from .progress import progress_bar
+
+    specs = _with_readout(planners, args.readout)
+    n_runs = len(specs) + (0 if any((s[0] if isinstance(s, tuple) else s) == "dijkstra" for s in specs) else 1)
+    with progress_bar("planners", n_runs, enabled=not args.json) as update:
+        table = table2_for(model, specs, args.min_grid_distance, pairs=pairs, progress=lambda key: update(status=key))
+    res = {k: _strip(v) for k, v in table.items() if not k.startswith("_")}
     if args.json:
         print_json(res)
     else:

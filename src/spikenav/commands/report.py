@@ -50,7 +50,7 @@ def run_map_report(args) -> int:
     """The report of a map (no training run): planners on its pairs, routes on the map image."""
     from ..report.mapreport import build_map_report
 
-    results = build_map_report(args.run, args.out, quick=args.quick,
+    results = build_map_report(args.run, args.out, quick=args.quick, bar=not args.json,
                                log=(lambda s: None) if args.json else (lambda s: print(f"[spikenav] {s}", file=sys.stderr)))
     if args.json:
         print_json(results)

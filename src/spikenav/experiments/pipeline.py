@@ -46,12 +46,14 @@ def _strip(row: dict) -> dict:
 EXTRA_TABLE2 = (("swp_res10", "swp", {"delay_resolution": 10}), ("astar_legacy", "astar_legacy", {}))
 
 
-def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2, extra=(), pairs=None) -> dict:
-    """Table II on ``model``: all ordered pairs at grid distance >= ``min_grid_distance`` (or ``pairs``)."""
+def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2, extra=(), pairs=None,
+               progress=None) -> dict:
+    """Table II on ``model``: all ordered pairs at grid distance >= ``min_grid_distance`` (or ``pairs``);
+    ``progress(key)`` is called after each planner."""
     from .table2 import evaluate_pairs
 
     return evaluate_pairs(model, planners=list(planners) + list(extra), min_grid_distance=min_grid_distance,
-                          pairs=pairs)
+                          pairs=pairs, progress=progress)
 
 
 def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | None = None,

@@ -193,6 +193,7 @@ def evaluate_pairs(
     pairs: tuple[np.ndarray, np.ndarray] | None = None,
     keep_per_pair: bool = True,
     options: dict | None = None,
+    progress=None,
 ) -> dict:
     """Run planners on all pairs and compare them with the reference (the SWP).
 
@@ -218,6 +219,8 @@ def evaluate_pairs(
         Keep the per-pair arrays (``row["per_pair"]``) for statistics and figures.
     options : dict, optional
         Extra options per key, merged into the spec's options.
+    progress : callable, optional
+        Called with each planner's key after it has run (e.g. to advance a progress bar).
 
     Returns
     -------
@@ -254,6 +257,8 @@ def evaluate_pairs(
         if opts:
             out[key]["options"] = {k: v for k, v in opts.items()}
         per[key] = out[key]["per_pair"]
+        if progress is not None:
+            progress(key)
     add_pvalues(out, reference)
     if not keep_per_pair:
         for row in out.values():

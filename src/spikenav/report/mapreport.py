@@ -113,7 +113,7 @@ def _planner_table(report, res: dict, path, pairs_note: str) -> None:
                           "(admissible): the same cost, found with a heuristic; Naive: the shortest route in metres.")
 
 
-def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s: None) -> dict:
+def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s: None, bar: bool = False) -> dict:
     """Evaluate the planners on the map at ``path`` and write ``out/index.html`` and ``out/results.json``."""
     from ..experiments.table2 import evaluate_pairs
     from ..io import jsonio
@@ -130,7 +130,11 @@ def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s
     pairs, pairs_note = _pairs(model, quick, seed)
     specs = [(k, name, dict(opts)) for k, name, opts in MAP_PLANNERS]
     log(f"{len(pairs[0])} pairs x {len(specs)} planners")
-    res = evaluate_pairs(model, planners=specs, pairs=pairs, keep_per_pair=False)
+    from ..commands.progress import progress_bar
+
+    with progress_bar("planners on the map's pairs", len(specs), enabled=bar) as update:
+        res = evaluate_pairs(model, planners=specs, pairs=pairs, keep_per_pair=False,
+                             progress=lambda key: update(status=key))
     settings = {"source": str(path), "kind": kind, "waypoints": g.n_nodes, "edges": g.n_edges,
                 "layers": list(model.costmap(None).layers), "pairs": pairs_note, "seed": seed}
     meta = model.meta.get("map") if isinstance(model.meta, dict) else None
