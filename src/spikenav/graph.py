@@ -367,6 +367,12 @@ class WaypointGraph:
         """Edge ids along a node path (raises :class:`GraphError` on a missing step)."""
         return np.array([self.edge_id(a, b) for a, b in zip(nodes[:-1], nodes[1:])], dtype=np.int64)
 
+    def is_grid(self) -> bool:
+        """Whether every edge joins 8-neighbouring cells (a grid map, where :meth:`grid_distance`
+        means steps); a route graph's cells are only its node order."""
+        rc = self.rowcol
+        return bool(self.n_edges == 0 or np.all(np.max(np.abs(rc[self.indices] - rc[self.edge_src]), axis=1) == 1))
+
     def grid_distance(self, a: int | np.ndarray, b: int | np.ndarray) -> np.ndarray:
         """Chebyshev distance on the grid (number of 8-neighbour steps without obstacles)."""
         return np.max(np.abs(self.rowcol[a] - self.rowcol[b]), axis=-1)

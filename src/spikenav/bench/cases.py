@@ -36,7 +36,7 @@ class Context:
     out_dir: Path | None = None
     out_stem: str = "bench"
     seed: int = 0
-    model_path: Path | None = None  # the user's map (spikenav bench --model)
+    user_map: tuple | None = None  # (path, Model, seconds to load) of the user's map (spikenav bench --model)
     _park: dict | None = field(default=None, repr=False)
 
     # sizes

@@ -11,8 +11,6 @@ cost is checked against ours outside the timed region.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
 from . import peers as peer_mod
@@ -22,28 +20,16 @@ from .timing import timed
 NAME = USER_CASE_NAME = "your map"
 
 
-def load_user_model(path):
-    """A model from a map YAML (imported) or a model file; errors are the loaders' typed ones."""
-    p = Path(path)
-    if p.suffix.lower() in (".yaml", ".yml"):
-        from ..maps import model_from_map
-
-        return model_from_map(p)
-    from ..model import load
-
-    return load(p)
-
-
 def case_user_map(ctx) -> dict:
     from scipy.sparse.csgraph import dijkstra
 
-    from ..experiments.table2 import is_grid
     from ..maps.gridmodel import cell_costs
+    from ..report.mapimage import imported_kind
     from .cases_maps import interleaved
 
-    if ctx.model_path is None:
+    if ctx.user_map is None:
         return skipped(NAME, "", "no map given (spikenav bench --model MAP.yaml|M.npz)")
-    model, build_s = timed(lambda: load_user_model(ctx.model_path))
+    path, model, build_s = ctx.user_map
     g = model.graph
     cm = model.costmap(None)
     csr = g.to_csr_matrix(cm.delays.astype(np.float64))
@@ -51,7 +37,7 @@ def case_user_map(ctx) -> dict:
     dist = dijkstra(csr, indices=s)
     reach = np.isfinite(dist)
     if reach.sum() < 2:
-        return skipped(NAME, "", f"{ctx.model_path}: nothing is reachable from the first waypoint")
+        return skipped(NAME, "", f"{path}: nothing is reachable from the first waypoint")
     t = int(np.argmax(np.where(reach, dist, -1)))
     _, first = timed(lambda: model.plan(s, t))
     res = model.plan(s, t)
@@ -64,7 +50,7 @@ def case_user_map(ctx) -> dict:
         checks["igraph"] = lambda: int(cm.delays[g.path_edges(peer_mod.igraph_path(G, s, t))].sum())
     astar = peer_mod.load("pyastar2d")
     grid_per_cell = False
-    if astar is not None and is_grid(g):
+    if astar is not None and g.is_grid():
         _, grid_per_cell = cell_costs(model, cm.layers)
         if grid_per_cell:  # one delay per cell: pyastar2d's weight of entering it (inf: no waypoint)
             w = np.full(g.shape, np.inf, np.float32)
@@ -84,14 +70,13 @@ def case_user_map(ctx) -> dict:
     ok = all(fn() == res.delay_cost for fn in checks.values())
     peers = {k: tm[k].median for k in fns if k != "ours"}
     main = "pyastar2d" if "pyastar2d" in peers else ("igraph" if "igraph" in peers else "scipy dijkstra")
-    kind = "route graph" if isinstance(model.meta, dict) and "route_graph" in model.meta else (
-        "Nav2 map" if isinstance(model.meta, dict) and "map" in model.meta else "model")
-    notes = [f"{ctx.model_path}: {kind}, {g.n_nodes} waypoints, {g.n_edges} edges, layers "
+    kind = {"map": "Nav2 map", "route graph": "route graph"}.get(imported_kind(model), "model")
+    notes = [f"{path}: {kind}, {g.n_nodes} waypoints, {g.n_edges} edges, layers "
              f"{', '.join(cm.layers)} (loaded in {build_s:.2f} s untimed; first plan {first:.3f} s untimed)",
              f"ours: Model.plan from waypoint {s} to the farthest reachable one, {t} (delay cost "
              f"{res.delay_cost}, {res.spikes} neurons fire); peers on the same integer delays: "
              + ", ".join(f"{k} {peers[k] * 1e3:.2f} ms" for k in peers) + f"; same route cost: {ok}"]
-    if astar is not None and is_grid(g) and not grid_per_cell:
+    if astar is not None and g.is_grid() and not grid_per_cell:
         notes.append("pyastar2d skipped: the map's in-edges of a cell differ (pyastar2d takes one cost per cell)")
     return _result(NAME, tm["ours"], peers, main, "", None, notes, build_s=build_s, verified=bool(ok),
                    **{f"ratio_{k.replace(' ', '_')}": tm["ours"].median / v for k, v in peers.items()})

@@ -55,13 +55,14 @@ def select(names: str | None) -> list[str]:
 
 
 def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Path | None = None,
-              progress: Callable[[str], None] | None = None, seed: int = 0, model_path=None) -> dict:
-    """Run the chosen cases; returns ``{"machine": ..., "cases": [...]}`` (and writes ``out``)."""
+              progress: Callable[[str], None] | None = None, seed: int = 0, user_map=None) -> dict:
+    """Run the chosen cases; returns ``{"machine": ..., "cases": [...]}`` (and writes ``out``).
+
+    ``user_map``: ``(path, model, load seconds)`` of the user's own map, for the "your map" case."""
     names = names or list(CASES)
     out_path = Path(out) if out else None
     ctx = C.Context(quick=quick, out_dir=out_path.parent if out_path else None,
-                    out_stem=out_path.stem if out_path else "bench", seed=seed,
-                    model_path=Path(model_path) if model_path else None)
+                    out_stem=out_path.stem if out_path else "bench", seed=seed, user_map=user_map)
     results = []
     t0 = time.perf_counter()
     for name in names:

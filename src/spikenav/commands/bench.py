@@ -33,13 +33,17 @@ def run(args) -> int:
         names = select(args.cases) if args.cases or not args.model else []
     except KeyError as exc:
         raise UsageError(exc.args[0]) from None
-    if args.model:
-        from ..bench.cases_user import USER_CASE_NAME, load_user_model
+    user_map = None
+    if args.model:  # loaded now: a bad map is refused in one line, not reported as a failed case
+        from ..bench.cases_user import USER_CASE_NAME
+        from ..bench.timing import timed
+        from ..maps import load_map
 
-        load_user_model(args.model)  # a bad map is refused now, in one line, not as a failed case
+        model, load_s = timed(lambda: load_map(args.model))
+        user_map = (args.model, model, load_s)
         names = [n for n in names if n != USER_CASE_NAME] + [USER_CASE_NAME]
     progress = None if args.json else (lambda name: print(f"running {name} ...", file=sys.stderr, flush=True))
-    report = run_suite(names, quick=args.quick, out=args.out, progress=progress, seed=args.seed, model_path=args.model)
+    report = run_suite(names, quick=args.quick, out=args.out, progress=progress, seed=args.seed, user_map=user_map)
     if args.json:
         print_json(report)
     else:

@@ -72,11 +72,11 @@ def run_evaluate(args) -> int:
         from ..experiments.table2 import sample_pairs
 
         pairs = sample_pairs(model.graph, args.pairs, args.min_grid_distance, args.pairs_seed)
+    from ..experiments.table2 import run_specs
     from .progress import progress_bar
 
     specs = _with_readout(planners, args.readout)
-    n_runs = len(specs) + (0 if any((s[0] if isinstance(s, tuple) else s) == "dijkstra" for s in specs) else 1)
-    with progress_bar("planners", n_runs, enabled=not args.json) as update:
+    with progress_bar("planners", len(run_specs(specs)), enabled=not args.json) as update:
         table = table2_for(model, specs, args.min_grid_distance, pairs=pairs, progress=lambda key: update(status=key))
     res = {k: _strip(v) for k, v in table.items() if not k.startswith("_")}
     if args.json:
@@ -125,9 +125,7 @@ def run_exhaustive(args) -> int:
     planners = check_planners(TREE_PLANNERS if not args.planners else
                               [s.strip() for s in args.planners.split(",") if s.strip()])
     model = synthetic_model(args.grid, args.grid_seed) if args.grid is not None else load(args.model)
-    from ..experiments.table2 import is_grid
-
-    if not is_grid(model.graph):
+    if not model.graph.is_grid():
         from ..errors import QueryError
 
         raise QueryError("the exhaustive evaluation filters pairs by grid distance, which a route graph does not "

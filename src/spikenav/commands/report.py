@@ -33,8 +33,9 @@ def run(args) -> int:
     check_output(args.out, inputs=[args.run], kind="dir", option="-o")
     if is_sweep(Path(args.run)):
         return run_sweep_report(args)
-    if Path(args.run).is_file():
-        return run_map_report(args)
+    run = Path(args.run)
+    if run.is_file() or (not run.is_dir() and run.suffix.lower() in (".yaml", ".yml", ".npz")):
+        return run_map_report(args)  # a map: a missing one is named by its loader ("no map YAML at ...")
 
     results = report_run(args.run, args.out, quick=args.quick,
                          log=(lambda s: None) if args.json else (lambda s: print(f"[spikenav] {s}", file=sys.stderr)))

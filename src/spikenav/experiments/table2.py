@@ -38,13 +38,6 @@ DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar
                     "dstar_lite")
 
 
-def is_grid(graph) -> bool:
-    """Whether every edge joins 8-neighbouring cells (a grid map, where pairs are filtered by
-    Chebyshev distance); a route graph's cells are only its node order."""
-    rc = graph.rowcol
-    return bool(graph.n_edges == 0 or np.all(np.max(np.abs(rc[graph.indices] - rc[graph.edge_src]), axis=1) == 1))
-
-
 def _hops(graph, sources: np.ndarray) -> np.ndarray:
     """(len(sources), n) fewest edges between nodes, direction ignored (inf: not connected)."""
     from scipy.sparse.csgraph import shortest_path
@@ -58,8 +51,8 @@ def pair_distance(graph, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     distance"), and on other graphs (route graphs) the fewest edges of a route, direction ignored
     (inf if none), so that ``>= 2`` means "not joined by an edge" on both."""
     a, b = np.asarray(a, np.int64), np.asarray(b, np.int64)
-    if is_grid(graph):
-        return np.max(np.abs(graph.rowcol[a] - graph.rowcol[b]), axis=-1)
+    if graph.is_grid():
+        return graph.grid_distance(a, b)
     src, inv = np.unique(a, return_inverse=True)
     return _hops(graph, src)[inv, b]
 
@@ -79,7 +72,7 @@ def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray
         raise QueryError(f"this map has {graph.n_nodes} waypoints: all {graph.n_nodes * (graph.n_nodes - 1)} ordered "
                          f"pairs are too many to evaluate one by one; sample some (evaluate --pairs N), or evaluate "
                          f"them all from shortest-path trees (evaluate --scheduler serial)")
-    if is_grid(graph):
+    if graph.is_grid():
         rc = graph.rowcol.astype(np.int32)  # row blocks: no n x n x 2 temporary
         far = np.empty((graph.n_nodes, graph.n_nodes), bool)
         for i in range(0, graph.n_nodes, 512):
@@ -137,6 +130,15 @@ def _spec(item):
     if len(item) == 2:
         return item[0], item[0], dict(item[1])
     return item[0], item[1], dict(item[2])
+
+
+def run_specs(planners) -> list[tuple[str, str, dict]]:
+    """The ``(key, planner, options)`` that :func:`evaluate_pairs` runs, in order: the given ones
+    and Dijkstra's optimum if not among them."""
+    specs = [_spec(p) for p in planners]
+    if not any(k == "dijkstra" for k, _, _ in specs):
+        specs.append(("dijkstra", "dijkstra", {}))
+    return specs
 
 
 def run_planner(graph, costmap, name: str, starts, goals, **options):
@@ -233,9 +235,7 @@ def evaluate_pairs(
     S, G = pairs if pairs is not None else all_pairs(graph, min_grid_distance)
     S = np.asarray(S, np.int64)
     G = np.asarray(G, np.int64)
-    specs = [_spec(p) for p in planners]
-    if not any(k == "dijkstra" for k, _, _ in specs):
-        specs.append(("dijkstra", "dijkstra", {}))
+    specs = run_specs(planners)
     options = options or {}
     out: dict = {}
     per: dict = {}

@@ -13,3 +13,18 @@ __all__ = ["MapError", "MapInfo", "cell_costs", "map_frame", "map_image", "model
 from .geojson import geojson_doc, model_from_geojson, write_geojson  # noqa: E402
 
 __all__ += ["geojson_doc", "model_from_geojson", "write_geojson"]
+
+
+def load_map(path):
+    """A model from a map YAML (imported as ``import-map`` does, defaults) or a model file
+    (``.npz``: an imported map or route graph, a learned park); errors are the loaders' typed ones."""
+    from pathlib import Path
+
+    if Path(path).suffix.lower() in (".yaml", ".yml"):
+        return model_from_map(path)
+    from ..model import load
+
+    return load(path)
+
+
+__all__ += ["load_map"]

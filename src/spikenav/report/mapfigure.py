@@ -73,6 +73,12 @@ def show_figure(model, layer: str | None = None, title: str | None = None):
 def plan_figure(model, result, layers=None, delay_resolution: int = 1, title: str | None = None):
     """The route of ``result`` on the map coloured by the combined cost of the chosen layers;
     an imported Nav2 map is drawn as its image, a route graph with its own node ids."""
+    return routes_figure(model, [result], ["#e4007c"], layers, delay_resolution,
+                         title or f"{result.planner} route {route_ends(model, result.nodes)}")
+
+
+def routes_figure(model, results, colours, layers=None, delay_resolution: int = 1, title: str | None = None):
+    """Several routes (plan results, each in its colour) on one map, as :func:`plan_figure` draws one."""
     import matplotlib.pyplot as plt
 
     from .mapimage import draw_map_image, imported_kind, label_nodes
@@ -81,27 +87,33 @@ def plan_figure(model, result, layers=None, delay_resolution: int = 1, title: st
     cm = model.costmap(layers, delay_resolution)
     kind = imported_kind(model)
     fig, ax = plt.subplots(figsize=_size(model.graph), constrained_layout=True)
-    label = f"{result.planner}: {result.length_m:.1f} m, cost {result.normalized_cost:.2f}"
-    s, g = result.path[0], result.path[-1]
-    ends = f"{tuple(s)} -> {tuple(g)}"
+    grey = None if kind else never_driven(model.layers)
     if kind == "map":
         draw_map_image(ax, model, cm.layers)
-        handles = draw_paths(ax, model.graph, [(label, result.nodes, "#e4007c")], legend=False)
-        scale_bar(ax)
-        grey = None
     else:
-        grey = None if kind else never_driven(model.layers)
-        draw_map(ax, model.graph, cm.values, grey=grey, label=f"cost: {' + '.join(cm.layers)}, rescaled to 1-10")
-        handles = draw_paths(ax, model.graph, [(label, result.nodes, "#e4007c")], legend=False)
+        draw_map(ax, model.graph, cm.values, grey=grey, label=f"cost: {' + '.join(cm.layers)}, rescaled to 1-10",
+                 bar=False)
         if kind == "route graph":
             label_nodes(ax, model)
-            from ..maps.waypoints import path_ids
-
-            ids = path_ids(model, result.nodes)
-            ends = f"node {ids[0]} -> node {ids[-1]}"
+    items = [(f"{r.planner}: {r.length_m:.1f} m, cost {r.normalized_cost:.2f}", r.nodes, c)
+             for r, c in zip(results, colours)]
+    handles = draw_paths(ax, model.graph, items, legend=False)
+    scale_bar(ax)
     _legend_below(ax, handles, grey)
-    ax.set_title(title or f"{result.planner} route {ends}")
+    ax.set_title(title or f"routes {route_ends(model, results[0].nodes)}")
     return fig
+
+
+def route_ends(model, nodes) -> str:
+    """``"(r, c) -> (r, c)"``, or ``"node ID -> node ID"`` in a route graph's own ids."""
+    from ..maps.waypoints import path_ids
+
+    ends = [int(nodes[0]), int(nodes[-1])]
+    ids = path_ids(model, ends)
+    if ids is not None:
+        return f"node {ids[0]} -> node {ids[1]}"
+    a, b = (tuple(int(v) for v in model.graph.rowcol[k]) for k in ends)
+    return f"{a} -> {b}"
 
 
 def _legend_below(ax, handles, grey) -> None:

@@ -26,13 +26,6 @@ N_ROUTES = 3
 ROUTE_COLOURS = {"swp": "#e4007c", "dijkstra": "#1f77b4", "naive": "#ff7f0e"}
 
 
-def load_map_model(path):
-    """A model from a map YAML (imported as ``import-map`` does) or a model file."""
-    from ..bench.cases_user import load_user_model
-
-    return load_user_model(path)
-
-
 def _pairs(model, quick: bool, seed: int):
     from ..experiments.table2 import all_pairs, sample_pairs
 
@@ -43,52 +36,20 @@ def _pairs(model, quick: bool, seed: int):
     return sample_pairs(g, n, 2, seed), f"{n} ordered pairs drawn with seed {seed} (not joined by one step)"
 
 
-def _example_routes(model, pairs, k: int = N_ROUTES):
-    """The ``k`` reachable pairs whose SWP route is longest in metres (they cross the map)."""
-    s, g = pairs
-    scored = []
-    for a, b in zip(s[:400], g[:400]):
-        try:
-            r = model.plan(int(a), int(b))
-        except Exception:  # an unreachable pair: not an example
-            continue
-        scored.append((r.length_m, int(a), int(b)))
-    return [(a, b) for _, a, b in sorted(scored, reverse=True)[:k]]
+def _example_routes(pairs, swp_row: dict, k: int = N_ROUTES):
+    """The ``k`` pairs whose SWP route is longest in metres (they cross the map), from the
+    evaluation's own per-pair lengths (NaN: unreachable)."""
+    length = np.asarray(swp_row["per_pair"]["length_m"], float)
+    order = [i for i in np.argsort(-np.nan_to_num(length, nan=-1.0), kind="stable") if np.isfinite(length[i])][:k]
+    return [(int(pairs[0][i]), int(pairs[1][i])) for i in order]
 
 
 def route_figure(model, start: int, goal: int):
     """The SWP, Dijkstra and the shortest route from ``start`` to ``goal`` on the map (image)."""
-    import matplotlib.pyplot as plt
+    from .mapfigure import routes_figure
 
-    from ..maps.waypoints import path_ids
-    from .mapfigure import _legend_below, _size
-    from .mapimage import draw_map_image, imported_kind, label_nodes
-    from .mapplot import draw_map, draw_paths, never_driven, scale_bar
-
-    kind = imported_kind(model)
-    fig, ax = plt.subplots(figsize=_size(model.graph), constrained_layout=True)
-    cm = model.costmap(None)
-    if kind == "map":
-        draw_map_image(ax, model, cm.layers)
-        grey = None
-    else:
-        grey = None if kind else never_driven(model.layers)
-        draw_map(ax, model.graph, cm.values, grey=grey, label=f"cost: {' + '.join(cm.layers)}, rescaled to 1-10",
-                 bar=False)
-        if kind == "route graph":
-            label_nodes(ax, model)
-    items = []
-    for key in ("swp", "dijkstra", "naive"):
-        r = model.plan(start, goal, planner=key)
-        items.append((f"{key}: {r.length_m:.1f} m, cost {r.normalized_cost:.2f}", r.nodes, ROUTE_COLOURS[key]))
-    handles = draw_paths(ax, model.graph, items, legend=False)
-    scale_bar(ax)
-    _legend_below(ax, handles, grey)
-    ids = path_ids(model, [start, goal])
-    ends = (f"node {ids[0]} -> node {ids[1]}" if ids else
-            f"{tuple(int(v) for v in model.graph.rowcol[start])} -> {tuple(int(v) for v in model.graph.rowcol[goal])}")
-    ax.set_title(f"routes {ends}")
-    return fig
+    keys = ("swp", "dijkstra", "naive")
+    return routes_figure(model, [model.plan(start, goal, planner=k) for k in keys], [ROUTE_COLOURS[k] for k in keys])
 
 
 def _planner_table(report, res: dict, path, pairs_note: str) -> None:
@@ -123,7 +84,9 @@ def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s
     from .mapimage import imported_kind
 
     t0 = time.perf_counter()
-    model = load_map_model(path)
+    from ..maps import load_map
+
+    model = load_map(path)
     g = model.graph
     kind = imported_kind(model) or "model"
     log(f"{path}: {kind}, {g.n_nodes} waypoints; pairs")
@@ -133,8 +96,10 @@ def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s
     from ..commands.progress import progress_bar
 
     with progress_bar("planners on the map's pairs", len(specs), enabled=bar) as update:
-        res = evaluate_pairs(model, planners=specs, pairs=pairs, keep_per_pair=False,
-                             progress=lambda key: update(status=key))
+        res = evaluate_pairs(model, planners=specs, pairs=pairs, progress=lambda key: update(status=key))
+    examples = _example_routes(pairs, res["swp"])
+    for row in res.values():
+        row.pop("per_pair", None)
     settings = {"source": str(path), "kind": kind, "waypoints": g.n_nodes, "edges": g.n_edges,
                 "layers": list(model.costmap(None).layers), "pairs": pairs_note, "seed": seed}
     meta = model.meta.get("map") if isinstance(model.meta, dict) else None
@@ -151,7 +116,6 @@ def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s
     report.add_section("Planners on this map")
     _planner_table(report, res, path, pairs_note)
     report.add_section("Routes on the map")
-    examples = _example_routes(model, pairs)
     for a, b in examples:
         report.add_figure("The SWP's route (magenta), Dijkstra's least-cost route (blue) and the shortest route "
                           "(orange) between the same waypoints; start: white circle, goal: gold star.",
