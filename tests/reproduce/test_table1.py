@@ -50,19 +50,43 @@ def hand_metrics(path, raw, include_start=False):
 def test_table1_on_released_routes_equals_hand_computation(include_start):
     net, routes = shared("fixed_wgts.pkl"), shared("routes")
     raw = read_legacy_network(net)
-    with pytest.warns(UserWarning, match="incomplete_spike_2-14_7-15.txt"):
-        t = reproduce_table1(import_legacy(net), routes, include_start=include_start)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t = reproduce_table1(import_legacy(net), routes, include_start=include_start, variants=False)
     assert set(t) == {"rrtstar", "astar", "swp", "_meta"}
-    assert [s["file"] for s in t["_meta"]["skipped"]] == ["incomplete_spike_2-14_7-15.txt"]
+    assert t["_meta"]["ignored_dirs"] == ["INCOMPLETE", "too_short"]
+    route = next(r for r in t["_meta"]["routes"] if r["start"] == [0, 0] and r["goal"] == [11, 3])
     for key, prefix in PLANNER_FILES.items():
         want = hand_metrics(routes / f"{prefix}_0-0_11-3.txt", raw, include_start)
-        row = t[key]
-        assert row["n"] == 1
         for m, v in want.items():
-            assert row[m] == pytest.approx(v, rel=1e-12), (key, m)
-        assert row["p_value"] is None
-        assert row["p_values"] is None if key == "swp" else all(p is None for p in row["p_values"].values())
+            assert route[key][m] == pytest.approx(v, rel=1e-12), (key, m)
     assert t["_meta"]["settings"]["include_start_record"] is include_start
+
+
+def test_default_table1_is_the_papers_table_to_two_decimals():
+    """The released analysis (start record kept, ttest_ind, Bonferroni x2) gives the printed Table I.
+
+    The one known exception: RRT* length 60.25 against the printed 60.23.
+    """
+    from spikenav import paper
+    from spikenav.reproduce.table1 import PAPER_COLUMNS
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        t = reproduce_table1(import_legacy(shared("fixed_wgts.pkl")), shared("routes"))
+    for k in PLANNER_FILES:
+        assert t[k]["n"] == paper.TABLE1_N_ROUTES == 25
+        for m in PAPER_COLUMNS:
+            want = 60.25 if (k, m) == ("rrtstar", "length_m") else paper.TABLE1[k][m]
+            assert round(t[k][m], 2) == pytest.approx(want, abs=1e-9), (k, m, t[k][m])
+        marks = sorted(m for m in t[k]["significant"] if m in PAPER_COLUMNS)
+        assert marks == sorted(paper.TABLE1[k]["significant"]), k
+    dropped = t["_meta"]["variants"]["start record dropped"]
+    # The alternatives are the figures the issue quotes: they differ from the paper's.
+    assert [round(dropped["rows"][k]["paper_current"], 2) for k in ("rrtstar", "astar", "swp")] == \
+        [462.01, 359.97, 376.74]
+    paired = t["_meta"]["variants"]["paired tests"]
+    assert any(d["planner"] == "astar" and d["column"] == "significant" for d in paired["differs"])
 
 
 def test_table1_averages_routes_and_tests_with_bonferroni(tmp_path):
@@ -93,7 +117,8 @@ def test_table1_averages_routes_and_tests_with_bonferroni(tmp_path):
     raw = read_legacy_network(net)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        t = reproduce_table1(model, routes)
+        t = reproduce_table1(model, routes, include_start=False)
+        t_paired = reproduce_table1(model, routes, include_start=False, test="paired")
     assert t["_meta"]["incomplete_pairs"] == [{"start": [0, 0], "goal": [1, 1], "planners": ["astar"]}]
     per = {k: [hand_metrics(routes / f"{p}_{s[0]}-{s[1]}_{g[0]}-{g[1]}.txt", raw) for (s, g) in sorted(pairs)]
            for k, p in PLANNER_FILES.items()}
@@ -103,10 +128,11 @@ def test_table1_averages_routes_and_tests_with_bonferroni(tmp_path):
             assert t[k][m] == pytest.approx(np.mean([r[m] for r in per[k]]), rel=1e-12)
     for k in ("rrtstar", "astar"):
         for m in ("length_m", "obstacle_pct", "paper_current"):
-            # Paired over routes: the same start/goal driven by each planner.
-            p = stats.ttest_rel([r[m] for r in per[k]], [r[m] for r in per["swp"]]).pvalue
-            got = t[k]["p_values"][m]
-            if np.isfinite(p):
-                assert got == pytest.approx(min(1.0, 2 * p), rel=1e-9)
-            else:
-                assert got is None
+            # Default: the released analysis' two-sample test; option: paired over the same routes.
+            for table, test in ((t, stats.ttest_ind), (t_paired, stats.ttest_rel)):
+                p = test([r[m] for r in per[k]], [r[m] for r in per["swp"]]).pvalue
+                got = table[k]["p_values"][m]
+                if np.isfinite(p):
+                    assert got == pytest.approx(min(1.0, 2 * p), rel=1e-9)
+                else:
+                    assert got is None

@@ -83,5 +83,9 @@ def test_table1_cli_on_released_data(capsys):
     net, routes = shared("fixed_wgts.pkl"), shared("routes")
     assert main(["reproduce", "table1", "--network", str(net), "--routes", str(routes)]) == 0
     cap = capsys.readouterr()
-    assert "incomplete_spike_2-14_7-15.txt" in cap.err
-    assert "Path length" in cap.out and "46.60" in cap.out
+    assert "ignored 2 subfolder(s)" in cap.err and "INCOMPLETE/" in cap.err
+    assert "Table I: 25 routes" in cap.out and "SWP (authors')" in cap.out and "SWP (ours)" not in cap.out
+    assert "Path length" in cap.out and "46.60" in cap.out and "415.89" in cap.out
+    assert "significant vs SWP, RRT*: length_m, obstacle_pct (paper: length_m, obstacle_pct)" in cap.out
+    assert "significant vs SWP, A*: none (paper: none)" in cap.out
+    assert "with start record dropped:" in cap.out and "376.74 (not 415.89)" in cap.out

@@ -43,11 +43,20 @@ def register(sub) -> None:
     t1 = rs.add_parser("table1", help="Table I from real route logs (RRT* / A* / SWP)",
                        description="Table I: per planner, mean path length, normalized cost, the paper's "
                                    "'current drawn', mean current, charge, obstacles and slope over the routes "
-                                   "driven by all three planners; t-tests SWP vs each (Bonferroni).")
+                                   "driven by all three planners; t-tests SWP vs each (Bonferroni). By default the "
+                                   "released analysis: start record kept, scipy.stats.ttest_ind two-sided, "
+                                   "Bonferroni over the 2 comparisons; the alternatives are shown where they differ.")
     t1.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({_DEFAULT})")
     t1.add_argument("--routes", metavar="DIR", help=f"folder of route logs PLANNER_R-C_R-C.txt ({_DEFAULT})")
-    t1.add_argument("--include-start-record", action="store_true",
-                    help="also count each log's first record (the start waypoint itself; default: excluded)")
+    start = t1.add_mutually_exclusive_group()
+    start.add_argument("--include-start-record", dest="include_start_record", action="store_true", default=True,
+                       help="count each log's first record (the start waypoint itself), as the released analysis "
+                            "did (the default)")
+    start.add_argument("--exclude-start-record", dest="include_start_record", action="store_false",
+                       help="drop each log's first record (the approach drive to the start)")
+    t1.add_argument("--test", choices=("released", "paired"), default="released",
+                    help="released: scipy.stats.ttest_ind as the released analysis (default); paired: ttest_rel "
+                         "over the same routes. Both two-sided, Bonferroni x2")
     _outputs(t1)
     t1.set_defaults(func=run_table1)
 
@@ -172,6 +181,10 @@ T1_COLUMNS = (("length_m", "Path length (m)"), ("paper_current", "Current drawn 
               ("mean_current_A", "Mean current (A)"), ("charge_As", "Charge (A s)"))
 
 
+#: Table I's planner labels: the routes are the authors' drives, so their SWP is theirs, not ours.
+T1_LABELS = {"rrtstar": "RRT*", "astar": "A*", "swp": "SWP (authors')"}
+
+
 def table1_rows(t: dict) -> list[dict]:
     from .. import paper
 
@@ -179,7 +192,7 @@ def table1_rows(t: dict) -> list[dict]:
     for m, label in T1_COLUMNS:
         row = {"measure": label}
         for k in ("rrtstar", "astar", "swp"):
-            name = paper.LABELS[k]
+            name = T1_LABELS[k]
             row[name] = t[k][m]
             row[f"{name} paper"] = paper.TABLE1[k].get(m)
             if k != "swp":
@@ -200,7 +213,7 @@ def run_table1(args) -> int:
     model = _load(args.network)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        t = reproduce_table1(model, args.routes, include_start=args.include_start_record)
+        t = reproduce_table1(model, args.routes, include_start=args.include_start_record, test=args.test)
     _warnings_to_stderr(caught, "table1")
     ignored = t["_meta"].get("ignored_dirs") or []
     if ignored:
@@ -226,13 +239,33 @@ def run_table1(args) -> int:
           "the table uses each route's first drive.")
     if rep["n_logs_with_repeats"]:
         print("Later drives (separately):")
-        _print_rows([{"measure": label, **{f"{paper.LABELS[k]} (n={rep['later_drives'][k]['n_drives']})":
+        _print_rows([{"measure": label, **{f"{T1_LABELS[k]} (n={rep['later_drives'][k]['n_drives']})":
                                            rep["later_drives"][k][m] for k in ("rrtstar", "astar", "swp")}}
                      for m, label in T1_COLUMNS])
     if n < 2:
         print("p-values need at least two routes per planner (shown as -).")
+    _print_table1_marks(t)
     out.finish()
     return 0
+
+
+def _print_table1_marks(t: dict) -> None:
+    """The significance marks beside the paper's, and each named alternative where it differs."""
+    from .. import paper
+    from ..reproduce.table1 import PAPER_COLUMNS
+
+    for k in ("rrtstar", "astar"):
+        ours = [m for m in t[k]["significant"] if m in PAPER_COLUMNS]
+        print(f"significant vs SWP, {T1_LABELS[k]}: {', '.join(ours) or 'none'} "
+              f"(paper: {', '.join(paper.TABLE1[k]['significant']) or 'none'})")
+    for name, v in t["_meta"].get("variants", {}).items():
+        if not v["differs"]:
+            print(f"with {name}: the same to 2 decimals")
+            continue
+        cells = [f"{T1_LABELS[d['planner']]} {d['column']} " + (
+            f"{', '.join(d['variant']) or 'none'} (not {', '.join(d['this']) or 'none'})" if d["column"] == "significant"
+            else f"{d['variant']:.2f} (not {d['this']:.2f})") for d in v["differs"]]
+        print(f"with {name}: " + "; ".join(cells))
 
 
 def _table1_figures(model, t, out, fig3, fig3_paths, wave_gif) -> None:

@@ -77,7 +77,8 @@ def table1_block(report: Report, result: dict, source: str, *, routes_note: str 
         "n": f"{n} start/goal pair(s) driven by every planner (the paper: {paper.TABLE1_N_ROUTES} routes)",
         "Paper's values": "beside ours (the same map and robot logs)" if authors else
                           "not shown: the paper's come from the real park, its costs on another scale",
-        "Statistics": "mean over routes; p: " + _bonferroni(result).format("routes")
+        "Statistics": "mean over routes; p: " + ((result.get("_meta") or {}).get("settings", {}).get("test")
+                                                 or _bonferroni(result).format("routes"))
                       + ("; with n = 1 no test is possible" if n < 2 else ""),
     })
     if authors:
@@ -89,7 +90,8 @@ def table1_block(report: Report, result: dict, source: str, *, routes_note: str 
             for k in ("swp", "astar", "rrtstar"):
                 if k not in rows:
                     continue
-                name = planner_label(k, {"planner": "astar_legacy"} if k == "astar" else rows[k])
+                name = ("SWP (authors')" if k == "swp" else
+                        planner_label(k, {"planner": "astar_legacy"} if k == "astar" else rows[k]))
                 row[name] = rows[k].get(m)
                 row[f"{name}, paper"] = paper.TABLE1.get(k, {}).get(m)
                 if k != "swp":

@@ -28,13 +28,20 @@ Per route (the released analysis' formulas, ``../shared/README.md``), over its r
 
 **The start's record.** The first record of a log belongs to the start waypoint itself: it is
 (near) zero when the robot was already there and otherwise the approach drive to the start
-(``astar_0-0_11-3.txt``: 11.8 s), which is not part of the planned route. It is therefore
-excluded by default (``include_start=False``); ``include_start=True`` sums all records.
+(``astar_0-0_11-3.txt``: 11.8 s), which is not part of the planned route. The released analysis
+(``pathanalysis/realpaths.ipynb``) sums every record, the start's included, and so does the
+default here (``include_start=True``); ``include_start=False`` is the named alternative that drops it.
 
-Then each column is averaged over routes, per planner. p-values: two-sided two-sample
-t-test SWP vs each other planner per column (over routes), Bonferroni-corrected for the
-number of comparisons (2: RRT* and A*), as the paper's Table I. With fewer than two routes
-a p-value is ``None``.
+Then each column is averaged over routes, per planner.
+
+**The test.** By default (``test="released"``) the released analysis' test: SWP against each
+other planner per column with :func:`scipy.stats.ttest_ind` (two-sample, equal variances,
+two-sided), Bonferroni-corrected over the 2 comparisons (RRT* and A*), as ``statsmodels``
+``multipletests(method="bonferroni")`` does. ``test="paired"`` is the named alternative: a
+paired two-sided t-test (:func:`scipy.stats.ttest_rel`) over the same routes, same correction.
+With fewer than two routes a p-value is ``None``. ``_meta.variants`` holds the alternatives
+(start record dropped; paired tests) computed on the same routes, so a caller can show them
+beside the released analysis where they differ.
 """
 
 from __future__ import annotations
@@ -55,7 +62,14 @@ PLANNERS = ("rrtstar", "astar", "swp")
 METRICS = ("length_m", "normalized_cost", "paper_current", "mean_current_A", "charge_As", "obstacle_pct", "slope_deg")
 
 
-def route_metrics(log: RouteLog, model, include_start: bool = False, layers=LEGACY_QUERY) -> dict:
+#: The tests ``reproduce_table1`` runs: name -> description.
+TESTS = {"released": "two-sample two-sided t-test (scipy.stats.ttest_ind) SWP vs each planner, per column; "
+                     "Bonferroni x2 (the released analysis)",
+         "paired": "paired two-sided t-test (scipy.stats.ttest_rel, same routes) SWP vs each planner, per column; "
+                   "Bonferroni x2"}
+
+
+def route_metrics(log: RouteLog, model, include_start: bool = True, layers=LEGACY_QUERY) -> dict:
     """Table I's columns for one driven route (see the module docstring).
 
     Raises
@@ -90,15 +104,26 @@ def route_metrics(log: RouteLog, model, include_start: bool = False, layers=LEGA
     }
 
 
-def ttest_bonferroni(a, b, n_comparisons: int) -> float | None:
-    """Paired two-sided t-test (same routes) of ``b`` against ``a``, Bonferroni-corrected; None if undefined."""
-    from ..experiments.stats import ttest_vs
+def ttest_bonferroni(a, b, n_comparisons: int, test: str = "released") -> float | None:
+    """Two-sided t-test of ``b`` against ``a`` (``test``: see :data:`TESTS`), Bonferroni-corrected; None if undefined."""
+    from scipy import stats
 
-    p = ttest_vs(a, b, n_comparisons, paired=True)["p_value"]
-    return None if p is None or not np.isfinite(p) else float(p)
+    from ..experiments.stats import bonferroni, ttest_vs
+
+    if test == "paired":
+        p = ttest_vs(a, b, n_comparisons, paired=True)["p_value"]
+        return None if p is None or not np.isfinite(p) else float(p)
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if len(a) < 2 or len(b) < 2:
+        return None
+    if np.array_equal(a, b):
+        return 1.0  # identical samples: no difference (scipy would return nan)
+    p = float(stats.ttest_ind(b, a).pvalue)
+    return float(bonferroni(p, n_comparisons)) if np.isfinite(p) else None
 
 
-def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool = False) -> dict:
+def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool = True, test: str = "released",
+                     variants: bool = True) -> dict:
     """Table I from route logs.
 
     Parameters
@@ -107,7 +132,10 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
         The network the routes were planned on (``import_legacy(fixed_wgts.pkl)``).
     routes : folder of route logs, or an already read :class:`~spikenav.io.routes.RouteSet`.
     include_start : bool
-        Also count the start waypoint's own record (default False; see the module docstring).
+        Count the start waypoint's own record (default True, as released; see the module docstring).
+    test : ``"released"`` (ttest_ind) or ``"paired"`` (ttest_rel); see :data:`TESTS`.
+    variants : bool
+        Also compute the named alternatives into ``_meta.variants`` (see :func:`_variants`).
 
     Returns
     -------
@@ -116,12 +144,14 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
         ``{n, length_m, normalized_cost, p_value, p_values, paper_current, mean_current_A, charge_As,
         obstacle_pct, slope_deg, significant}``. ``p_value`` is ``None`` for ``swp`` and
         otherwise the Bonferroni-corrected p of the normalized cost; ``p_values`` maps every
-        column to its corrected p (paired t-test over routes; ``None`` if undefined);
+        column to its corrected p (``test``; ``None`` if undefined);
         ``significant`` lists the columns with corrected p < 0.05. ``_meta`` holds
         ``routes`` (per-pair per-planner metrics), ``skipped`` (``{file, reason}``),
         ``incomplete_pairs`` (pairs not driven by all three planners), ``paper`` (published
         Table I) and ``settings``.
     """
+    if test not in TESTS:
+        raise ValueError(f"test must be one of {', '.join(TESTS)}, not {test!r}")
     source = "the given route set" if isinstance(routes, RouteSet) else str(routes)
     if not isinstance(routes, RouteSet):
         routes = read_route_logs(routes, model.graph, planners=PREFIXES)
@@ -172,7 +202,7 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
             row["p_value"] = row["p_values"] = None
             row["significant"] = []
         else:
-            row["p_values"] = {m: ttest_bonferroni(cols["swp"][m], cols[k][m], len(others)) for m in METRICS}
+            row["p_values"] = {m: ttest_bonferroni(cols["swp"][m], cols[k][m], len(others), test) for m in METRICS}
             row["p_value"] = row["p_values"]["normalized_cost"]
             row["significant"] = [m for m, p in row["p_values"].items() if p is not None and p < 0.05]
         ordered = {key: row[key] for key in ("n", "length_m", "normalized_cost", "p_value", "p_values", "paper_current",
@@ -189,13 +219,50 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
         "settings": {
             "layers": list(LEGACY_QUERY),
             "include_start_record": bool(include_start),
-            "test": "paired two-sided t-test SWP vs each planner (same routes), per column; "
-                    f"Bonferroni x{len(others)}",
+            "test": TESTS[test],
+            "test_name": test,
             "aggregation": "each column computed per route from that route's record sums, then averaged over routes",
             "drives": "Table I uses the first drive of each route; later drives are in repeats",
         },
     }
+    if variants:
+        table["_meta"]["variants"] = _variants(model, routes, include_start, test, table)
     return table
+
+
+#: Table I's columns of the paper (the ones a variant is compared on).
+PAPER_COLUMNS = ("length_m", "paper_current", "obstacle_pct", "slope_deg", "normalized_cost")
+
+
+def _variants(model, routes: RouteSet, include_start: bool, test: str, table: dict) -> dict:
+    """The named alternatives on the same routes, each with the cells where it differs from ``table``.
+
+    ``{name: {"settings": {...}, "rows": {planner: {column: mean, "significant": [...]}},
+    "differs": [{planner, column, this, other}]}}``; a mean differs when it is not equal to 2
+    decimals, a mark when the significant sets differ.
+    """
+    out = {}
+    for name, kw in ((f"start record {'dropped' if include_start else 'kept'}", {"include_start": not include_start,
+                                                                                  "test": test}),
+                     ("paired tests" if test != "paired" else "released test",
+                      {"include_start": include_start, "test": "released" if test == "paired" else "paired"})):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # already reported by the main table
+            alt = reproduce_table1(model, routes, variants=False, **kw)
+        differs = []
+        for k in PLANNERS:
+            for m in PAPER_COLUMNS:
+                a, b = table[k][m], alt[k][m]
+                if a is not None and b is not None and round(a, 2) != round(b, 2):
+                    differs.append({"planner": k, "column": m, "this": a, "variant": b})
+            marks = [sorted(m for m in r[k]["significant"] if m in PAPER_COLUMNS) for r in (table, alt)]
+            if marks[0] != marks[1]:
+                differs.append({"planner": k, "column": "significant", "this": marks[0], "variant": marks[1]})
+        out[name] = {"settings": {"include_start_record": kw["include_start"], "test": TESTS[kw["test"]]},
+                     "rows": {k: {**{m: alt[k][m] for m in PAPER_COLUMNS}, "significant": alt[k]["significant"]}
+                              for k in PLANNERS},
+                     "differs": differs}
+    return out
 
 
 def _repeats(complete, later, files) -> dict:
