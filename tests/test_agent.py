@@ -92,9 +92,11 @@ def test_learned_map_ranks_hill_and_tree_rows_costly(tmp_path):
     s = train(tmp_path / "r", TrainConfig(trials=150, seed=2))
     m = spikenav.load(s.model)
     truth = load_truth(tmp_path / "r")
-    # Edges into a waypoint the robot entered: their slope delay always moved off its initial 1.
+    # Edges driven: their slope delay always moved off its initial 1. (The default rule is now the
+    # authors' training rule, which moves only the driven edges: 481 of 1696 after 150 trials here;
+    # the text rule moved every edge into an entered waypoint, > 500.)
     visited = m.layers["slope"] != 1.0
-    assert visited.sum() > 500, "too few edges learned to judge"
+    assert visited.sum() > 400, "too few edges learned to judge"
     for layer in ("slope", "obstacle"):
         learned, true = m.layers[layer], truth[layer]
         hi = visited & (true >= np.quantile(true[visited], 0.8))

@@ -160,11 +160,15 @@ def test_train_cli_records_the_rule_and_refuses_a_changed_one_on_resume(tmp_path
     from spikenav.cli import main
 
     out = tmp_path / "run"
+    # --eprop-trace is now the deprecated alias of --eprop-rule ('released' was the later rule, 'incoming'):
+    # it still works, with a warning, and the run records the rule it names.
     assert main(["train", "--trials", "2", "--out", str(out), "--eprop-trace", "released", "--json"]) == 0
     cfg = json.loads((out / "config.json").read_text())["config"]
-    assert cfg["eprop_trace"] == "released" and cfg["eprop_legs"] == "own"
-    capsys.readouterr()
+    assert cfg["eprop_rule"] == "incoming" and cfg["eprop_legs"] == "own" and cfg["exploration"] == "released"
+    assert "deprecated" in capsys.readouterr().err
     assert main(["train", "--trials", "3", "--out", str(out), "--resume", "--eprop-trace", "text"]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "--eprop-trace released" in err
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "deprecated" in err[0] and "--eprop-rule incoming" in err[1]
+    assert main(["train", "--trials", "3", "--out", str(out), "--resume", "--eprop-rule", "driven"]) == 2
+    assert "--eprop-rule incoming" in capsys.readouterr().err
     assert main(["train", "--trials", "3", "--out", str(out), "--resume", "--eprop-trace", "released", "--json"]) == 0

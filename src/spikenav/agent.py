@@ -17,17 +17,17 @@ One seed drives everything: it is split (``numpy.random.SeedSequence``) into the
 stream and the agent's (goal selection) stream. The same seed gives the same run, and a run
 resumed from any checkpoint ends with the same bytes in ``model.npz``.
 
-Measurement choices (documented here, tested in ``tests/test_agent.py``):
-
-* a waypoint entered gives ``current``, ``obstacle`` and ``slope`` costs from its raw
-  measures through the calibration, and ``blocked = 1`` (it was traversable), so a blockage
-  that goes away is unlearned by the same rule;
-* a waypoint not reached in 45 s (timeout) gets ``blocked = 10`` on every delay into it, and
-  nothing else is learned from that partial leg.
-
-E-prop follows the paper's text unless ``eprop_trace = "released"`` (the incoming neighbour's
-trace, :func:`spikenav.eprop.update`) and ``eprop_legs = "previous"`` (each waypoint learns the
-leg before's costs, the first its own) ask for the released code's rule (docs/modelling.md).
+Learning is the one step of :mod:`spikenav.learning.step`, with the rule ``eprop_rule``
+(:data:`spikenav.learning.rules.RULES`; default ``"driven"``, the rule of the authors' 350
+training trials: only the driven edges move, each leg with its source waypoint's trace, and
+the blocked layer only on a timeout, toward 10). With the waypoint rules (``"text"``,
+``"incoming"``) a waypoint entered also measures ``blocked = 1`` and a timeout moves the
+blocked delays into the waypoint not reached (docs/modelling.md "E-prop: the three readings").
+``eprop_legs = "previous"`` makes each waypoint learn the leg before's costs. Goals are drawn
+by ``exploration`` (:data:`spikenav.explore.EXPLORATIONS`; default the released per-coordinate
+flight). ``eprop_trace`` is the deprecated former name of the rule (``"released"`` =
+``"incoming"``); a run saved before ``eprop_rule`` existed resumes with the rule and the
+isotropic exploration it was started with.
 
 Crash safety. Every file is written atomically (:mod:`spikenav.io.atomic`) and each trial is
 one SQLite transaction, so a run killed at any moment (SIGKILL included) leaves whole files.
@@ -55,7 +55,7 @@ import numpy as np
 
 from . import eprop
 from .errors import NoPathError, SpikenavError
-from .explore import LEVY_BETA, LEVY_SCALE_WAYPOINTS, levy_goal
+from .explore import EXPLORATIONS, LEVY_BETA, LEVY_SCALE_WAYPOINTS, explore_goal
 from .io.atomic import write_text_atomic
 from .io.runfolder import RunError, latest_checkpoint, load_truth, open_run_folder, read_run_config, run_lock  # noqa: F401
 from .io.runfolder import checkpoint_path as _checkpoint_path
@@ -63,13 +63,17 @@ from .io.runfolder import restore_checkpoint
 from .io.runfolder import save_truth as _save_truth
 from .io.trialstore import TrialStore
 from .layers import STANDARD_LAYERS, Calibration, CostLayers
+from .learning.costs import MEASURED, leg_costs
+from .learning.rules import RULES
+from .learning.step import LEGS, learn_trial, pair_legs
 from .limits import MAX_TRIALS
 from .model import Model
 from .world.faults import SensorFaults
 
-MEASURED = ("current", "obstacle", "slope")
-#: Which leg's costs a waypoint entered learns from: its own, or the one before (released code).
-EPROP_LEGS = ("own", "previous")
+#: Which leg's costs a waypoint entered learns from: its own, or the one before.
+EPROP_LEGS = LEGS
+#: The deprecated ``eprop_trace`` names -> rules.
+TRACE_RULES = {"text": "text", "released": "incoming"}
 
 
 def _is_int(v) -> bool:
@@ -91,10 +95,15 @@ class TrainConfig:
     world_overrides: dict = field(default_factory=dict)
     #: Sensor faults to inject, as :meth:`spikenav.world.SensorFaults.to_dict` (``{}``: none).
     faults: dict = field(default_factory=dict)
-    #: Whose eligibility trace moves a delay (:data:`spikenav.eprop.TRACES`): ``"text"`` or ``"released"``.
-    eprop_trace: str = "text"
+    #: Deprecated name of the rule (``"text"``, ``"released"`` = ``"incoming"``); None: not given.
+    eprop_trace: str | None = None
     #: Which leg's costs a waypoint learns from (:data:`EPROP_LEGS`): ``"own"`` or ``"previous"``.
     eprop_legs: str = "own"
+    #: The E-prop rule (:data:`spikenav.learning.rules.RULES`); None: from ``eprop_trace``, else ``"driven"``.
+    eprop_rule: str | None = None
+    #: Goal selection (:data:`spikenav.explore.EXPLORATIONS`); None: ``"released"`` (``"isotropic"``
+    #: for a run saved before this setting existed, i.e. with ``eprop_trace`` and no ``eprop_rule``).
+    exploration: str | None = None
 
     def validate(self) -> None:
         """Refuse settings no run can use.
@@ -103,7 +112,8 @@ class TrainConfig:
         ------
         RunError
             Negative or absurd counts, a seed numpy rejects, a learning rate outside (0, 1],
-            a non-positive or infinite tau, an unknown E-prop trace or leg pairing.
+            a non-positive or infinite tau, an unknown E-prop rule, trace, leg pairing or exploration.
+            Resolves ``eprop_rule`` and ``exploration`` when they are None.
         FaultConfigError
             Malformed ``faults``.
         """
@@ -117,8 +127,17 @@ class TrainConfig:
             raise RunError(f"the learning rate delta must be in (0, 1], got {self.delta!r}")
         if not (0.0 < float(self.tau) < float("inf")):
             raise RunError(f"the eligibility time constant tau must be positive and finite, got {self.tau!r}")
-        if self.eprop_trace not in eprop.TRACES:
-            raise RunError(f"--eprop-trace must be one of {', '.join(eprop.TRACES)}, got {self.eprop_trace!r}")
+        if self.eprop_trace is not None and self.eprop_trace not in TRACE_RULES:
+            raise RunError(f"--eprop-trace must be one of {', '.join(TRACE_RULES)}, got {self.eprop_trace!r}")
+        saved_before_rules = self.eprop_trace is not None and self.eprop_rule is None
+        if self.eprop_rule is None:
+            self.eprop_rule = TRACE_RULES.get(self.eprop_trace, "driven")
+        if self.exploration is None:
+            self.exploration = "isotropic" if saved_before_rules else "released"
+        if self.eprop_rule not in RULES:
+            raise RunError(f"--eprop-rule must be one of {', '.join(RULES)}, got {self.eprop_rule!r}")
+        if self.exploration not in EXPLORATIONS:
+            raise RunError(f"--exploration must be one of {', '.join(EXPLORATIONS)}, got {self.exploration!r}")
         if self.eprop_legs not in EPROP_LEGS:
             raise RunError(f"--eprop-legs must be one of {', '.join(EPROP_LEGS)}, got {self.eprop_legs!r}")
         SensorFaults.from_dict(self.faults)
@@ -167,42 +186,40 @@ class Agent:
         _, self._component = connected_components(g.to_csr_matrix(np.ones(g.n_edges)), directed=True, connection="strong")
 
     def measurements(self, visits) -> tuple[list[int], dict[str, np.ndarray]]:
-        """Costs in [1, 10] per reached waypoint, from the raw measures of a drive."""
+        """Costs in [1, 10] per reached waypoint with a waypoint rule's ``blocked = 1`` on arrival."""
         reached = [v for v in visits if v.reached]
-        nodes = [int(v.node) for v in reached]
-        raw = {
-            "current": [v.current_mean_A for v in reached],
-            "obstacle": [v.obstacle_fraction for v in reached],
-            "slope": [v.slope_mean_rad for v in reached],
-        }
-        costs = {k: np.asarray(self.calibration[k].to_cost(np.asarray(raw[k], float)), float).reshape(-1) for k in MEASURED}
-        costs["blocked"] = np.ones(len(nodes))
-        return nodes, costs
+        return [int(v.node) for v in reached], leg_costs(reached, self.calibration, "arrival")
 
     def paired(self, costs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """The costs each entered waypoint learns from (``eprop_legs``): its own leg's, or with
-        ``"previous"`` the leg before's for the measured layers (the first keeps its own)."""
-        if self.config.eprop_legs != "previous":
-            return costs
-        return {k: (np.concatenate([v[:1], v[:-1]]) if k in MEASURED else v) for k, v in costs.items()}
+        """The costs each entered waypoint learns from (``eprop_legs``; :func:`~spikenav.learning.step.pair_legs`)."""
+        return pair_legs(costs, self.config.eprop_legs)
+
+    def learn(self, plan, start: int, drive):
+        """The learning step of one drive of ``plan`` from ``start`` (:func:`spikenav.learning.step.learn_trial`)."""
+        reached = [v for v in drive.visits if v.reached]
+        timeout = next((v for v in drive.visits if not v.reached and int(v.node) == drive.timeout_node), None) \
+            if drive.timed_out else None
+        rule = self.config.eprop_rule or TRACE_RULES.get(self.config.eprop_trace, "driven")
+        return learn_trial(self.model, plan, start, reached, self.calibration, rule=rule, delta=self.config.delta,
+                           tau=self.config.tau, timeout=timeout,
+                           timeout_node=drive.timeout_node if drive.timed_out else None, legs=self.config.eprop_legs)
 
     def run_trial(self, trial: int) -> tuple[TrialOutcome, dict, list[dict]]:
         g = self.model.graph
         start = int(self.world.robot_node)
         allowed = self._component == self._component[start]
         planner = self.model.planner("swp", STANDARD_LAYERS)
-        goal = levy_goal(g, start, self.rng, self.config.levy_beta, self.config.levy_scale, allowed=allowed)
+        goal = explore_goal(self.config.exploration or "released", g, start, self.rng, self.config.levy_beta,
+                            self.config.levy_scale, allowed=allowed)
         try:
             plan = planner.plan(start, goal)
         except NoPathError:  # cannot happen within a strongly connected component; kept for safety
             raise SpikenavError(f"trial {trial}: no path {g.cell(start)} -> {g.cell(goal)}") from None
-        elig = eprop.eligibility(plan.first_spike, plan.steps, self.config.tau)
         for sink in self.sinks:
             sink.plan(trial, plan)
         drive = self.world.drive(plan.nodes)
-        nodes, costs = self.measurements(drive.visits)
-        eprop.update(self.model.layers, g, nodes, self.paired(costs), elig, delta=self.config.delta,
-                     timeout_node=drive.timeout_node if drive.timed_out else None, trace=self.config.eprop_trace)
+        learned = self.learn(plan, start, drive)
+        nodes, costs = learned.chain[1:], learned.costs
         mse = mse_against_truth(self.model.layers, self.truth) if self.truth else float("nan")
         driven = [start] + [int(v.node) for v in drive.visits if v.reached]
         cost_by_node = {n: {k: float(costs[k][i]) for k in MEASURED} for i, n in enumerate(nodes)}

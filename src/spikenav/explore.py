@@ -1,5 +1,7 @@
 """Levy-flight goal selection (Mantegna's algorithm), as the paper's exploration strategy.
 
+Two goal selections (:data:`EXPLORATIONS`): the released code's per-coordinate flight
+(:func:`levy_goal_released`, the default for training) and an isotropic flight (:func:`levy_goal`).
 A Levy flight mostly takes short steps with occasional long jumps, which keeps exploration
 local while still visiting distant parts of the map (Yang 2010, cited by the paper).
 """
@@ -69,3 +71,66 @@ def levy_goal(
             continue
         return g
     raise SpikenavError(f"no reachable waypoint found by Levy flight from {graph.cell(current)}")
+
+
+#: Goal selections: the released code's per-coordinate flight, or the isotropic flight above.
+EXPLORATIONS = ("released", "isotropic")
+
+
+def levy_steps_released(rng: np.random.Generator, n: int = 2, beta: float = LEVY_BETA,
+                        scale: float = LEVY_SCALE_WAYPOINTS) -> np.ndarray:
+    """``n`` independent Mantegna steps as the released ``levy_flight(2, 3)`` drew them.
+
+    Each coordinate is ``scale * u / |v| ** (1 / beta)`` with ``v ~ N(0, 1)`` and ``u`` drawn
+    with numpy's *standard deviation* ``sigma ** 2`` (the release passes Mantegna's variance
+    where numpy wants a standard deviation; kept, it widens the steps). ``scale`` is the
+    release's second argument, 3 (read as the step scale in waypoints; docs/modelling.md).
+    """
+    sigma = mantegna_sigma(beta)
+    u = rng.normal(0.0, sigma**2, n)
+    v = rng.normal(0.0, 1.0, n)
+    return scale * u / np.maximum(np.abs(v), 1e-12) ** (1 / beta)
+
+
+def levy_goal_released(
+    graph: WaypointGraph,
+    current: int,
+    rng: np.random.Generator,
+    beta: float = LEVY_BETA,
+    scale: float = LEVY_SCALE_WAYPOINTS,
+    allowed: np.ndarray | None = None,
+    max_tries: int = 10_000,
+) -> int:
+    """The released exploration: per-coordinate Levy steps, rounded and added to the current
+    waypoint, redrawn until they land on an existing waypoint (and, if given, ``allowed``),
+    accepted when its Euclidean grid distance from ``current`` is > 1 (so a diagonal
+    neighbour, 1.41, is accepted).
+
+    Raises
+    ------
+    SpikenavError
+        If no acceptable waypoint is found in ``max_tries`` draws.
+    """
+    r0, c0 = (int(x) for x in graph.rowcol[current])
+    node_at = graph.node_at
+    rows, cols = node_at.shape
+    for _ in range(max_tries):
+        dr, dc = levy_steps_released(rng, 2, beta, scale)
+        r, c = r0 + int(round(dr)), c0 + int(round(dc))
+        if not (0 <= r < rows and 0 <= c < cols) or node_at[r, c] < 0:
+            continue  # not a waypoint: redraw
+        g = int(node_at[r, c])
+        if math.hypot(r - r0, c - c0) <= 1 or (allowed is not None and not allowed[g]):
+            continue
+        return g
+    raise SpikenavError(f"no reachable waypoint found by Levy flight from {graph.cell(current)}")
+
+
+def explore_goal(kind: str, graph: WaypointGraph, current: int, rng: np.random.Generator, beta: float = LEVY_BETA,
+                 scale: float = LEVY_SCALE_WAYPOINTS, allowed: np.ndarray | None = None) -> int:
+    """The next goal by exploration ``kind`` (:data:`EXPLORATIONS`)."""
+    if kind == "released":
+        return levy_goal_released(graph, current, rng, beta, scale, allowed=allowed)
+    if kind == "isotropic":
+        return levy_goal(graph, current, rng, beta, scale, allowed=allowed)
+    raise SpikenavError(f"unknown exploration {kind!r}; choose one of {', '.join(EXPLORATIONS)}")

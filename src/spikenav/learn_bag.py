@@ -38,6 +38,7 @@ from typing import Callable
 import numpy as np
 
 from . import eprop
+from .learning.step import learn_trial
 from .errors import NoPathError, SpikenavError
 from .io.atomic import write_text_atomic
 from .io.bag_read import read_bag
@@ -108,7 +109,7 @@ def _finite(v):
 def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path | None = None,
                     table: str | Path | None = None, calibration: str | Path | None = None,
                     tau: float = eprop.TAU, delta: float = eprop.DELTA, sink=None,
-                    on_trial: Callable[[int], None] | None = None) -> LearnSummary:
+                    on_trial: Callable[[int], None] | None = None, rule: str = "text") -> LearnSummary:
     """Learn a model from bags (see the module notes).
 
     Parameters
@@ -119,6 +120,8 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
     table : the per-leg table (default: ``out`` with ``.legs.csv``)
     calibration : a run's ``config.json`` or a calibration JSON
     tau, delta : E-prop's eligibility time constant and learning rate
+    rule : the learning step's rule (:data:`spikenav.learning.rules.RULES`; default ``"text"``,
+        bag learning's reading so far; ``"driven"`` is the authors' training rule)
     sink : optional object with ``trial(model, plan, driven, legs)`` (e.g. an MCAP log)
     on_trial : progress callback (trials done)
 
@@ -198,15 +201,9 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
                 if recorded is not None and list(plan.nodes) != [int(v) for v in recorded]:
                     notes.append(f"{data.path}: trial {trial}: the recorded plan differs from the model's plan "
                                  f"(the starting model is not the one the robot planned with)")
-                elig = eprop.eligibility(plan.first_spike, plan.steps, tau)
-                ent = [leg.reading.node for leg in learned]
-                raw = {"current": [x.reading.current_mean_A for x in learned],
-                       "obstacle": [x.reading.obstacle_fraction for x in learned],
-                       "slope": [x.reading.slope_mean_rad for x in learned]}
-                costs = {k: np.asarray(cal[k].to_cost(np.asarray(raw[k], float)), float).reshape(-1) for k in MEASURED}
-                costs["blocked"] = np.ones(len(ent))
-                eprop.update(m.layers, g, ent, costs, elig, delta=delta,
-                             timeout_node=timeout.reading.node if timeout is not None else None)
+                step = learn_trial(m, plan, start, [leg.reading for leg in learned], cal, rule=rule, delta=delta,
+                                   tau=tau, timeout=timeout.reading if timeout is not None else None)
+                ent, costs = step.chain[1:], step.costs
                 counter[0] += 1
                 if sink is not None:
                     sink.trial(m, plan, [start] + ent, tl)

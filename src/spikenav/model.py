@@ -11,6 +11,7 @@ from .errors import QueryError, SpikenavError
 from .graph import GraphError, WaypointGraph
 from .layers import STANDARD_LAYERS, CostLayers, CostMap
 from .planners.base import PlanResult, make_planner
+from .learning.fillin import fill_unlearned as _fill_unlearned
 
 Cell = tuple[int, int]
 
@@ -52,6 +53,11 @@ class Model:
 
     def copy(self) -> "Model":
         return Model(self.graph, self.layers.copy(), meta=dict(self.meta))
+
+    def fill_unlearned(self) -> "Model":
+        """A copy with the never-learned delays filled in as the authors' ``fixwgts.py`` did
+        (:func:`spikenav.learning.fillin.fill_unlearned`; the counts are in ``meta["fill_in"]``)."""
+        return _fill_unlearned(self)[0]
 
     # ------------------------------------------------------------------ planning
     def node(self, where: Cell | int) -> int:

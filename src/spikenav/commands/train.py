@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import sys
+
 from ..cli import int_in_range, print_json
+from ..explore import EXPLORATIONS
+from ..learning.rules import RULES
 from ..limits import MAX_TRIALS
 from .progress import progress_bar
 
@@ -20,9 +24,17 @@ def register(sub) -> None:
                         "comma-separated, e.g. gps_dropout=0.1,imu_spike=0.05; kinds: gps_dropout, gps_jump, "
                         "imu_spike, lidar_missing, lidar_zero, current_spike (rates per reading); magnitudes "
                         "gps_jump_m, imu_spike_rad, current_spike_A")
+    p.add_argument("--eprop-rule", choices=tuple(RULES), default=None,
+                   help="the E-prop rule: 'driven' (only the driven edges, each with its source waypoint's trace: "
+                        "the authors' 350 training trials, which gave the paper's results; default), 'incoming' "
+                        "(every delay into the entered waypoint with its source's trace: the authors' later code, "
+                        "their adaptive trials) or 'text' (every delay into it by the same amount)")
     p.add_argument("--eprop-trace", choices=("text", "released"), default=None,
-                   help="whose eligibility trace moves a delay j->i: 'text' (the entered neuron's, the paper's "
-                        "reading; default) or 'released' (the incoming neighbour's, as the authors' released code)")
+                   help="deprecated: --eprop-rule text / incoming ('released' was the later rule, now 'incoming')")
+    p.add_argument("--exploration", choices=EXPLORATIONS, default=None,
+                   help="goal selection: 'released' (per-coordinate Levy steps, any waypoint at Euclidean grid "
+                        "distance > 1, as the authors' robot; default) or 'isotropic' (a Levy jump in a random "
+                        "direction, Chebyshev distance >= 2)")
     p.add_argument("--eprop-legs", choices=("own", "previous"), default=None,
                    help="which leg's costs a waypoint learns: 'own' (the leg into it; default) or 'previous' (the "
                         "leg before it, as the authors' released networks show)")
@@ -43,11 +55,24 @@ def run(args) -> int:
     from ..world.faults import SensorFaults
 
     config = TrainConfig(world=args.world)
-    rule = {k: v for k, v in (("eprop_trace", args.eprop_trace), ("eprop_legs", args.eprop_legs)) if v is not None}
+    eprop_rule = args.eprop_rule
+    if args.eprop_trace is not None:
+        alias = {"text": "text", "released": "incoming"}[args.eprop_trace]
+        print(f"spikenav train: warning: --eprop-trace is deprecated; use --eprop-rule {alias}", file=sys.stderr)
+        if eprop_rule is not None and eprop_rule != alias:
+            from ..errors import SpikenavError
+
+            raise SpikenavError(f"--eprop-trace {args.eprop_trace} is --eprop-rule {alias}, not {eprop_rule}")
+        eprop_rule = alias
+    rule = {k: v for k, v in (("eprop_rule", eprop_rule), ("eprop_legs", args.eprop_legs),
+                              ("exploration", args.exploration)) if v is not None}
     if rule and args.resume:
         _check_resumed_rule(args.out, rule)
     for k, v in rule.items():
         setattr(config, k, v)
+    if not args.resume:  # a new run states its choices; a resumed one keeps its saved ones
+        config.eprop_rule = config.eprop_rule or "driven"
+        config.exploration = config.exploration or "released"
     faults = SensorFaults.parse(args.faults) if args.faults is not None else None  # bad specs fail before any work
     total = args.trials if args.trials is not None else config.trials
     record = None
@@ -104,7 +129,10 @@ def _check_resumed_rule(out, rule: dict) -> None:
         saved = json.loads((Path(out) / "config.json").read_text())["config"]
     except (OSError, ValueError, KeyError, TypeError):
         return  # no readable run there: train() says so
+    legacy = saved.get("eprop_trace") is not None and saved.get("eprop_rule") is None
+    defaults = {"eprop_rule": {"released": "incoming"}.get(saved.get("eprop_trace"), "text") if legacy else "driven",
+                "eprop_legs": "own", "exploration": "isotropic" if legacy else "released"}
     for k, v in rule.items():
-        was = saved.get(k, "text" if k == "eprop_trace" else "own")
+        was = saved.get(k) or defaults[k]
         if v != was:
             raise RunError(f"{out} was trained with --{k.replace('_', '-')} {was}, not {v}")

@@ -3,8 +3,9 @@
 The paper placed an obstacle on the road the robot's learned route followed; after one and
 two traversals the E-prop updates had raised the costs around it and the SWP routed around
 it. Here: plan on the learned model, place a LiDAR-visible obstacle on the route's middle
-waypoint, then ``updates`` times drive the current plan, apply the E-prop update with that
-plan's eligibility traces, and replan. Reported: the path after 0, 1, 2 updates and the
+waypoint, then ``updates`` times drive the current plan, apply the learning step
+(:func:`spikenav.learning.step.learn_trial`; the authors' adaptive trials used the later rule,
+``rule="incoming"``) with that plan's traces, and replan. Reported: the path after 0, 1, 2 updates and the
 per-edge change of the combined cost map after each update.
 """
 
@@ -12,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import eprop
-from ..agent import Agent, TrainConfig
+from ..agent import TrainConfig
+from ..learning.step import learn_trial
 from ..layers import STANDARD_LAYERS
 from ..model import Model
 
@@ -41,8 +42,12 @@ def choose_route(model: Model, rng: np.random.Generator, min_steps: int = 6) -> 
 
 
 def run_adaptation(world, model: Model, calibration, start: int, goal: int, updates: int = 2, seed: int = 0,
-                   obstacle_radius_m: float = 0.6, config: TrainConfig | None = None) -> dict:
-    """Run the experiment on a copy of ``model`` (the world gets the obstacle; clear it after)."""
+                   obstacle_radius_m: float = 0.6, config: TrainConfig | None = None, rule: str = "text") -> dict:
+    """Run the experiment on a copy of ``model`` (the world gets the obstacle; clear it after).
+
+    ``rule`` is the learning step's rule (:data:`spikenav.learning.rules.RULES`; default
+    ``"text"``, this experiment's reading so far; ``"incoming"`` is the authors' adaptive trials').
+    ``config`` gives delta and tau."""
     config = config or TrainConfig()
     model = model.copy()
     g = model.graph
@@ -50,18 +55,15 @@ def run_adaptation(world, model: Model, calibration, start: int, goal: int, upda
     plan = planner().plan(start, goal)
     obstacle_node = plan.nodes[len(plan.nodes) // 2]
     world.place_obstacle(obstacle_node, radius_m=obstacle_radius_m)
-    agent = Agent(world, model, calibration, np.random.default_rng(seed), config)
     paths = [plan.path]
     changes = []
     drives = []
     for k in range(updates):
         before = model.costmap(STANDARD_LAYERS).values.copy()
         world.reset(seed=seed + k, node=start)
-        elig = eprop.eligibility(plan.first_spike, plan.steps, config.tau)
         drive = world.drive(plan.nodes)
-        nodes, costs = agent.measurements(drive.visits)
-        eprop.update(model.layers, g, nodes, costs, elig, delta=config.delta,
-                     timeout_node=drive.timeout_node if drive.timed_out else None)
+        learn_trial(model, plan, start, [v for v in drive.visits if v.reached], calibration, rule=rule,
+                    delta=config.delta, tau=config.tau, timeout_node=drive.timeout_node if drive.timed_out else None)
         after = model.costmap(STANDARD_LAYERS).values
         delta = after - before
         top = np.argsort(-np.abs(delta))[:10]

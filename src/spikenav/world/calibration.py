@@ -160,3 +160,23 @@ class CalibrationMixin:
                for name in ("current", "obstacle", "slope")}
         out["blocked"] = COST_MIN + (COST_MAX - COST_MIN) * raw["timeout"]
         return out
+
+
+#: The released robot code's per-leg bands (``rob_jackal.py``, commit 410f13f): a leg's mean
+#: reading maps linearly onto [1, 10] between them and is clipped. Current in A
+#: (``CURRMIN``/``CURRMAX``), slope as the mean of |roll| + |pitch| in rad (``SLOPEMIN``/``SLOPEMAX``),
+#: obstacle as the blocked fraction of the leg.
+RELEASE_BANDS = {"current": (0.6, 10.0), "obstacle": (0.0, 1.0), "slope": (0.0, 0.5)}
+
+
+def band_calibration(low: float, high: float) -> Calibration:
+    """The :class:`~spikenav.layers.Calibration` mapping ``[low, high]`` linearly onto [1, 10] (clipped)."""
+    if not (np.isfinite(low) and np.isfinite(high) and high > low):
+        raise WorldError(f"a cost band needs finite low < high, got ({low!r}, {high!r})")
+    return Calibration(mean=(low + high) / 2.0, sd=(high - low) / 4.0, n_sd=2.0)
+
+
+def release_calibration(bands: dict | None = None) -> dict[str, Calibration]:
+    """The release's bands (:data:`RELEASE_BANDS`, or ``bands`` overriding some) as calibrations."""
+    use = {**RELEASE_BANDS, **(bands or {})}
+    return {k: band_calibration(*use[k]) for k in ("current", "obstacle", "slope")}

@@ -1,0 +1,50 @@
+"""Readings of a driven leg -> its costs in [1, 10] per layer (NaN: no reading, not learned).
+
+A reading is any object with ``current_mean_A``, ``obstacle_fraction`` and ``slope_mean_rad``
+(a simulated visit, a bag's leg reading). Each goes through its calibration
+(:class:`~spikenav.layers.Calibration`, clipped linear map onto [1, 10]); a non-finite reading
+is no reading. For the paper's robot the calibration is the release's fixed bands
+(:func:`release_calibration`: current 0.6..10 A, slope 0..0.5 rad, obstacle fraction 0..1).
+
+The blocked layer: with the training-time rule (``blocked="timeout"``) a completed leg has no
+blocked reading (the release's -1) and only a timed-out leg gets 10; with the waypoint rules as
+this project had them (``blocked="arrival"``) every arrival measures blocked = 1, so a blockage
+that goes away is unlearned by the same rule.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..layers import COST_MAX, Calibration
+from ..world.calibration import RELEASE_BANDS, release_calibration  # noqa: F401  (re-exported)
+
+MEASURED = ("current", "obstacle", "slope")
+_RAW = {"current": "current_mean_A", "obstacle": "obstacle_fraction", "slope": "slope_mean_rad"}
+#: How a rule learns the blocked layer: on timeouts only, or 1 on every arrival as well.
+BLOCKED = ("timeout", "arrival")
+
+
+def leg_costs(readings, calibration: dict[str, Calibration], blocked: str = "timeout") -> dict[str, np.ndarray]:
+    """Costs per leg of ``readings`` (one per reached waypoint, in order).
+
+    Returns ``{"current", "obstacle", "slope", "blocked"}`` -> array of ``len(readings)``;
+    ``blocked`` is NaN (``"timeout"``) or 1 (``"arrival"``).
+    """
+    if blocked not in BLOCKED:
+        raise ValueError(f"blocked must be one of {', '.join(BLOCKED)}, not {blocked!r}")
+    readings = list(readings)
+    out = {k: np.asarray(calibration[k].to_cost(np.array([getattr(r, _RAW[k]) for r in readings], float)),
+                         float).reshape(-1) for k in MEASURED}
+    out["blocked"] = np.full(len(readings), np.nan if blocked == "timeout" else 1.0)
+    return out
+
+
+def timeout_costs(reading, calibration: dict[str, Calibration]) -> dict[str, float]:
+    """The timed-out leg's costs: blocked 10 and whatever the partial leg read (NaN: nothing)."""
+    out = {"blocked": COST_MAX}
+    if reading is not None:
+        for k, v in leg_costs([reading], calibration).items():
+            if k != "blocked":
+                out[k] = float(v[0])
+    return out
