@@ -54,16 +54,16 @@ def _yaml(path, image, **kw):
 
 
 def _expected_occupancy(x, maxval, mode, negate=0, occ=0.65, free=0.196, alpha=None):
-    """The format note's rules, written independently of the reader."""
+    """map_io.cpp's rules (scale: 100 levels, non-opaque unknown), written independently of the reader."""
     x = x * 255.0 / maxval
     p = x / 255 if negate else (255 - x) / 255
     out = np.full(x.shape, -1, np.int64)
     if mode == "scale":
-        out = np.clip(np.rint(99 * (p - free) / (occ - free)), 0, 99).astype(np.int64)
+        out = np.clip(np.rint(100 * (p - free) / (occ - free)), 0, 100).astype(np.int64)
     out[p > occ] = 100
     out[p < free] = 0
     if mode == "scale" and alpha is not None:
-        out[alpha == 0] = -1
+        out[alpha != 255] = -1
     return out
 
 
@@ -135,9 +135,9 @@ def test_16bit_pgm_and_raw_mode(tmp_path):
     _pgm(tmp_path / "r.pgm", raw)
     r = model_from_map(_yaml(tmp_path / "r.yaml", "r.pgm", mode="raw"), unknown="free")
     cells = {tuple(rc) for rc in r.graph.rowcol}
-    assert cells == {(0, 0), (0, 1), (1, 1), (1, 2)}  # 100 and 101 occupied, 255 unknown -> free
+    assert cells == {(0, 0), (0, 1), (1, 0), (1, 1), (1, 2)}  # 100 occupied; 101 and 255 unknown -> free
     c = _model_cells(r)
-    assert c[0, 1] == occupancy_cost(50) and c[1, 2] == occupancy_cost(7) and c[1, 1] == 1.0
+    assert c[0, 1] == occupancy_cost(50) and c[1, 2] == occupancy_cost(7) and c[1, 1] == 1.0 and c[1, 0] == 1.0
 
 
 def test_colour_png_with_alpha(tmp_path):
@@ -215,7 +215,7 @@ def test_masks(tmp_path):
     assert (1, 1) not in {tuple(rc) for rc in m.graph.rowcol}
     into = m.graph.indices == m.graph.node((2, 2))
     p = (255 - 128) / 255
-    assert np.all(m.layers["keepout"][into] == 1 + np.rint(99 * (p - 0.196) / (0.65 - 0.196)) / 11)
+    assert np.all(m.layers["keepout"][into] == 1 + np.rint(100 * (p - 0.196) / (0.65 - 0.196)) / 11)
     into = m.graph.indices == m.graph.node((3, 4))
     assert np.all(m.layers["speed"][into] == 5.0)
     _pgm(tmp_path / "w.pgm", np.full((4, 6), 254))

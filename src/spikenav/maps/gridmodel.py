@@ -8,7 +8,7 @@ cell centre in the map frame (metres, ``origin`` and ``yaw`` applied). Every pai
 Occupancy ``v`` (0 free .. 99) costs ``1 + v / 11`` (1 .. 10); occupied cells (100) are not
 nodes; unknown cells are removed (``unknown="blocked"``) or free (cost 1). The export writes
 cost ``c`` as ``v = round(11 * (c - 1))`` in a scale-mode PGM whose thresholds make ``v``
-exact (pixel ``255 - v``, ``free_thresh = 0``, ``occupied_thresh = 99 / 255``), so a model
+exact (pixel ``255 - v``, ``free_thresh = 0``, ``occupied_thresh = 100 / 255``), so a model
 imported from a map writes the same cells and costs back.
 """
 
@@ -26,7 +26,7 @@ from .nav2 import OCCUPIED, UNKNOWN, MapError, MapInfo, read_map
 COST_PER_LEVEL = 1.0 / 11.0
 #: Thresholds of an exported scale-mode map: pixel ``255 - v`` reads back as occupancy ``v``.
 EXPORT_FREE_THRESH = 0.0
-EXPORT_OCCUPIED_THRESH = 99.0 / 255.0
+EXPORT_OCCUPIED_THRESH = 100.0 / 255.0
 UNKNOWN_CHOICES = ("blocked", "free")
 MASK_KINDS = ("cost", "keepout", "speed")
 

@@ -1,14 +1,15 @@
 """Nav2 map_server maps: a YAML file and an occupancy image, read into occupancy values and written back.
 
-Reading follows the map_server conventions (``../shared/formats/nav2.md``): the image's first
-row is the top of the map; a pixel value ``x`` in 0..255 (colour channels averaged, 16-bit
-images scaled to 0..255) gives ``p = (255 - x) / 255`` (``negate: 0``) or ``p = x / 255``;
+Reading follows map_server's ``loadMapFromFile`` (``nav2_map_server/src/map_io.cpp``), value for
+value: the image's first row is the top of the map; a pixel's shade is the mean of its colour
+channels in 0..1 (16-bit images over 65535), ``occ = 1 - shade`` (``negate: 0``) or ``shade``;
 
-* ``trinary``: ``p > occupied_thresh`` occupied (100), ``p < free_thresh`` free (0), else unknown (-1);
-* ``scale``: as trinary, but between the thresholds ``round(99 * (p - free) / (occ - free))``,
-  and a transparent pixel (alpha 0) is unknown;
-* ``raw``: the pixel value is the cell value: 0..100 occupancy, 255 unknown, 101..254 occupied
-  (as Nav2's static layer reads values at or above its lethal threshold).
+* ``trinary``: an image with an alpha channel averages the alpha (opaque = 1) in with the colour
+  channels; ``occ > occupied_thresh`` occupied (100), ``occ < free_thresh`` free (0), else unknown (-1);
+* ``scale``: a pixel that is not fully opaque is unknown; else occupied and free as in trinary,
+  between them ``rint(100 * (occ - free) / (occupied - free))`` (0..100);
+* ``raw``: ``round(255 * shade)`` is the cell value when it lies in 0..100, else unknown (-1);
+  ``negate`` does not apply.
 
 The image's header is read first and its size checked against :data:`MAX_MAP_CELLS` and the
 memory a model of that size needs (:func:`check_size`) before any pixel is decoded.
@@ -154,8 +155,9 @@ def _available_memory() -> int | None:
 
 
 def read_pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    """``(value, alpha)``: pixel values as float64 in 0..255 (channels averaged, 16-bit scaled) and
-    the alpha channel (0..255) or None. The header's size is checked before decoding."""
+    """``(value, alpha)``: the colour channels' mean as float64 in 0..255 (16-bit images scaled)
+    and the alpha channel (0..255) or None when the image has none. The header's size is
+    checked before decoding."""
     import warnings
 
     from PIL import Image, UnidentifiedImageError
@@ -200,10 +202,9 @@ def _to_values(im) -> tuple[np.ndarray, np.ndarray | None]:
     if mode == "LA":
         a = np.asarray(im)
         return a[..., 0].astype(np.float64), a[..., 1].astype(np.float64)
-    if mode == "P" or mode == "PA":
-        im = im.convert("RGBA")
-        mode = "RGBA"
-    if mode in ("RGBA", "RGBa"):
+    if mode in ("P", "PA") and (mode == "PA" or "transparency" in im.info):
+        im, mode = im.convert("RGBA"), "RGBA"
+    if mode in ("RGBA", "RGBa", "La"):
         a = np.asarray(im.convert("RGBA"))
         return a[..., :3].astype(np.float64).mean(axis=2), a[..., 3].astype(np.float64)
     a = np.asarray(im.convert("RGB"))
@@ -211,23 +212,23 @@ def _to_values(im) -> tuple[np.ndarray, np.ndarray | None]:
 
 
 def occupancy(value: np.ndarray, alpha: np.ndarray | None, info: MapInfo) -> np.ndarray:
-    """Occupancy values (-1 unknown, 0..100) of decoded pixels under the map's mode and thresholds."""
+    """Occupancy values (-1 unknown, 0..100) of decoded pixels, as map_server's
+    ``loadMapFromFile`` computes them (see the module notes)."""
     if info.mode == "raw":
-        v = np.rint(value).astype(np.int64)
-        out = np.where(v == 255, UNKNOWN, np.minimum(v, OCCUPIED))
-        return out.astype(np.int16)
-    p = value / 255.0 if info.negate else (255.0 - value) / 255.0
+        v = np.floor(value + 0.5)  # std::round of a non-negative value: halves away from zero
+        return np.where(v <= OCCUPIED, v, UNKNOWN).astype(np.int16)
+    shade = value / 255.0
+    if info.mode == "trinary" and alpha is not None:
+        shade = (3.0 * value + alpha) / (4.0 * 255.0)  # alpha is a fourth channel in the average
+    p = shade if info.negate else 1.0 - shade
     occ, free = info.occupied_thresh, info.free_thresh
     out = np.full(value.shape, UNKNOWN, np.int16)
     if info.mode == "scale":
-        mid = np.rint(99.0 * (p - free) / (occ - free))
-        out = np.clip(mid, 0, 99).astype(np.int16)
-        if alpha is not None:
-            out[alpha == 0] = UNKNOWN
+        out = np.rint((p - free) / (occ - free) * 100.0).clip(0, OCCUPIED).astype(np.int16)
     out[p > occ] = OCCUPIED
     out[p < free] = 0
     if info.mode == "scale" and alpha is not None:
-        out[alpha == 0] = UNKNOWN
+        out[alpha != 255] = UNKNOWN
     return out
 
 
