@@ -384,8 +384,6 @@ def test_bad_maps_one_line_exit_2(tmp_path, case, capsys):
 
 BAD_GRAPHS = {
     "dangling": [{"id": 1, "xy": [0, 0]}, {"id": 2, "s": 1, "e": 9}],
-    "duplicate ids": [{"id": 1, "xy": [0, 0]}, {"id": 1, "xy": [1, 0]}],
-    "duplicate node/edge id": [{"id": 1, "xy": [0, 0]}, {"id": 2, "xy": [1, 0]}, {"id": 2, "s": 1, "e": 2}],
     "non-numeric coordinates": [{"id": 1, "xy": ["a", 0]}],
     "nan coordinates": [{"id": 1, "xy": [float("nan"), 0]}],
     "no nodes": [],

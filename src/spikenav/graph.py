@@ -77,6 +77,10 @@ class WaypointGraph:
         Geodetic anchor of the local frame.
     shape : (rows, cols), optional
         Size of the underlying grid.
+    multi : bool
+        A multigraph (a Nav2 route graph): self-loops and parallel edges (several synapses
+        ``i -> j``, each its own edge id, in the order given) are allowed. Without it every
+        edge joins two different nodes and no pair twice.
     """
 
     rowcol: np.ndarray
@@ -86,6 +90,7 @@ class WaypointGraph:
     latlon: np.ndarray | None = None
     origin: tuple[float, float] | None = None
     shape: tuple[int, int] | None = None
+    multi: bool = False
     _cache: dict = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -103,10 +108,12 @@ class WaypointGraph:
         if len(indices) and (indices.min() < 0 or indices.max() >= n):
             raise GraphError("edge target out of range")
         src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
-        if np.any(src == indices):
+        if not self.multi and np.any(src == indices):
             raise GraphError("self-loops are not allowed")
         key = src * n + indices
-        if len(key) > 1 and np.any(np.diff(key) <= 0):
+        if len(key) > 1 and np.any(np.diff(key) < 0):
+            raise GraphError("neighbours must be sorted ascending within each node")
+        if not self.multi and len(key) > 1 and np.any(np.diff(key) == 0):
             raise GraphError("neighbours must be sorted ascending within each node, without duplicates")
         latlon = None if self.latlon is None else np.ascontiguousarray(self.latlon, dtype=np.float64).reshape(-1, 2)
         if latlon is not None and len(latlon) != n:
@@ -212,8 +219,14 @@ class WaypointGraph:
 
     @classmethod
     def from_edges(cls, rowcol, xy, src, dst, **kwargs) -> "WaypointGraph":
-        """Nodes and an explicit list of directed edges ``src[k] -> dst[k]`` (any order)."""
-        indptr, indices = _csr_from_pairs(len(np.asarray(rowcol).reshape(-1, 2)), np.asarray(src), np.asarray(dst))
+        """Nodes and an explicit list of directed edges ``src[k] -> dst[k]`` (any order; with
+        ``multi=True`` every pair is kept, parallel ones in the order given: see :func:`csr_order`)."""
+        n = len(np.asarray(rowcol).reshape(-1, 2))
+        if kwargs.get("multi"):
+            order = csr_order(n, src, dst)
+            indptr = np.concatenate([[0], np.cumsum(np.bincount(np.asarray(src, np.int64), minlength=n))])
+            return cls(rowcol, xy, indptr.astype(np.int64), np.asarray(dst, np.int64)[order], **kwargs)
+        indptr, indices = _csr_from_pairs(n, np.asarray(src), np.asarray(dst))
         return cls(rowcol, xy, indptr, indices, **kwargs)
 
     # ------------------------------------------------------------------ sizes
@@ -363,9 +376,19 @@ class WaypointGraph:
             raise GraphError(f"no edge {self.cell(i)} -> {self.cell(j)}")
         return int(k)
 
-    def path_edges(self, nodes: Sequence[int]) -> np.ndarray:
-        """Edge ids along a node path (raises :class:`GraphError` on a missing step)."""
-        return np.array([self.edge_id(a, b) for a, b in zip(nodes[:-1], nodes[1:])], dtype=np.int64)
+    def path_edges(self, nodes: Sequence[int], weights: np.ndarray | None = None) -> np.ndarray:
+        """Edge ids along a node path (raises :class:`GraphError` on a missing step).
+
+        Of parallel edges (a multigraph) the step takes the one of least ``weights`` (the
+        synapse whose spike arrives first; ties: the lowest edge id), or the first without weights."""
+        edges = np.array([self.edge_id(a, b) for a, b in zip(nodes[:-1], nodes[1:])], dtype=np.int64)
+        if self.multi and weights is not None and len(edges):
+            w = np.asarray(weights)
+            for k, e in enumerate(edges):
+                hi = int(self.indptr[nodes[k] + 1])
+                run = e + int(np.searchsorted(self.indices[e:hi], self.indices[e], side="right"))
+                edges[k] = e + int(np.argmin(w[e:run]))
+        return edges
 
     def is_grid(self) -> bool:
         """Whether every edge joins 8-neighbouring cells (a grid map, where :meth:`grid_distance`
@@ -378,10 +401,28 @@ class WaypointGraph:
         return np.max(np.abs(self.rowcol[a] - self.rowcol[b]), axis=-1)
 
     def to_csr_matrix(self, weights: np.ndarray):
-        """The graph as a :class:`scipy.sparse.csr_matrix` with the given per-edge weights."""
+        """The graph as a :class:`scipy.sparse.csr_matrix` with the given per-edge weights (of a
+        multigraph's parallel edges the least; scipy would add them; self-loops are dropped, as
+        they never shorten a path and a zero self-loop weight would read as no edge)."""
         from scipy.sparse import csr_matrix
 
+        if self.multi:
+            w = np.asarray(weights, dtype=np.float64)
+            src, dst = self.edge_src, self.indices
+            keep = src != dst
+            key = src[keep] * self.n_nodes + dst[keep]
+            uniq, inv = np.unique(key, return_inverse=True)
+            least = np.full(len(uniq), np.inf)
+            np.minimum.at(least, inv, w[keep])
+            return csr_matrix((least, (uniq // self.n_nodes, uniq % self.n_nodes)), shape=(self.n_nodes,) * 2)
         return csr_matrix((np.asarray(weights, dtype=np.float64), self.indices, self.indptr), shape=(self.n_nodes,) * 2)
+
+
+def csr_order(n: int, src, dst) -> np.ndarray:
+    """The CSR order of edges ``src[k] -> dst[k]``: sorted by (source, target), parallel edges
+    in the order given (CSR edge ``e`` is given edge ``order[e]``)."""
+    key = np.asarray(src, np.int64) * n + np.asarray(dst, np.int64)
+    return np.argsort(key, kind="stable")
 
 
 def _csr_from_pairs(n: int, src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

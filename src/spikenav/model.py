@@ -184,7 +184,8 @@ class Model:
         try:  # first plan, or the model changed: prepare the plan for the current layers
             from .swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
 
-            if not 2 <= self.graph.n_nodes < FAST_PLAN_MAX_NODES or not self.layers.version:
+            if not 2 <= self.graph.n_nodes < FAST_PLAN_MAX_NODES or not self.layers.version or self.graph.multi:
+                # (a multigraph's parallel synapses: the general path scores the one that fired first)
                 return None
             fp = FastPlan(self, self.costmap(layers, delay_resolution))
         except SpikenavError:  # bad layers or resolution: the general path reports it

@@ -51,7 +51,7 @@ def run(args) -> int:
         from ..report.mapfigure import check_output
 
         check_output(args.figure)  # refuse a bad name before planning
-    from ..maps.waypoints import path_ids, resolve_waypoint
+    from ..maps.waypoints import path_edge_ids, path_ids, resolve_waypoint
 
     model = load(args.model)
     start, goal = resolve_waypoint(model, args.start, "start"), resolve_waypoint(model, args.goal, "goal")
@@ -64,6 +64,7 @@ def run(args) -> int:
     ids = path_ids(model, res.nodes)
     if ids is not None:
         out["path_ids"] = ids  # the route graph's own node ids
+        out["edge_ids"] = path_edge_ids(model, res.nodes, args.layers, args.delay_resolution)
     if args.figure is not None:
         from ..report.mapfigure import plan_figure, write
 
@@ -75,6 +76,8 @@ def run(args) -> int:
         print(f"{len(res.path) - 1} steps, {res.length_m:.2f} m, normalized cost {res.normalized_cost:.2f}, "
               f"delay cost {res.delay_cost}" + (f", {res.spikes} spikes, {res.synaptic_events} synaptic events"
                                                 if res.planner == "swp" else f", {res.edge_relaxations} edge relaxations"))
+        if ids is not None:
+            print("edge ids: " + ", ".join(str(i) for i in out["edge_ids"]))
         if args.figure is not None:
             print(f"figure: {out['figure']}")
     return 0

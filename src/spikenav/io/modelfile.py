@@ -80,6 +80,8 @@ def dumps(model) -> bytes:
         "origin": list(g.origin) if g.origin is not None else None,
         "meta": model.meta,
     }
+    if g.multi:
+        meta["multigraph"] = True
     members["meta.json"] = json.dumps(meta, sort_keys=True, indent=1).encode("utf-8")
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
@@ -354,7 +356,7 @@ def load(path: str | Path):
     try:
         graph = WaypointGraph(members["rowcol"], members["xy"].astype(np.float64), members["indptr"],
                               members["indices"], latlon=None if "latlon" not in members else members["latlon"].astype(np.float64),
-                              origin=origin, shape=shape)
+                              origin=origin, shape=shape, multi=meta.get("multigraph") is True)
         layers = CostLayers(graph.n_edges, ())
         for name, row in zip(meta["layers"], members["layers"].astype(np.float64)):
             layers.add(name, row)

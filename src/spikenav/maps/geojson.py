@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..graph import csr_order
 from .nav2 import MapError
 
 GEOJSON_LIMIT_BYTES = 1 << 30
@@ -55,86 +56,116 @@ def read_geojson(path: str | Path) -> dict:
     return doc
 
 
+def _features(doc: dict):
+    """Nodes ``(id, x, y, feature)`` and edges ``(id, start, end, cost, layers, feature)`` as
+    GeoJsonGraphFileLoader takes them, with the features' positions (``("n"|"e", k)``)."""
+    nodes, edges, where = [], [], []
+    for k, f in enumerate(doc["features"]):
+        if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
+            raise MapError(f"feature {k} has no geometry")
+        gtype = f["geometry"].get("type")
+        if gtype not in ("Point", "LineString", "MultiLineString"):
+            where.append(("x", f))  # Nav2 skips other geometries; kept to be written back
+            continue
+        props = f.get("properties")
+        if not isinstance(props, dict):
+            raise MapError(f"feature {k} has no properties")
+        fid = _int_id(props.get("id"), f"feature {k}'s properties.id")
+        coords = f["geometry"].get("coordinates")
+        if gtype == "Point":
+            if not isinstance(coords, list) or len(coords) < 2 or not all(_finite(c) for c in coords[:2]):
+                raise MapError(f"node {fid} has non-numeric coordinates {coords!r}")
+            where.append(("n", len(nodes)))
+            nodes.append((fid, float(coords[0]), float(coords[1]), f))
+            continue
+        s = _int_id(props.get("startid"), f"edge {fid}'s startid")
+        e = _int_id(props.get("endid"), f"edge {fid}'s endid")
+        cost = props.get("cost")
+        if cost is not None and (not _finite(cost) or cost < 0):
+            raise MapError(f"edge {fid}: cost must be a number >= 0, got {cost!r}")
+        md = props.get("metadata")
+        lay = md.get("layers") if isinstance(md, dict) else None
+        if lay is not None and (not isinstance(lay, dict) or not all(_finite(v) and v >= 0 for v in lay.values())):
+            raise MapError(f"edge {fid}: metadata.layers must map names to numbers >= 0")
+        where.append(("e", len(edges)))
+        edges.append((fid, s, e, cost, lay or {}, f))
+    return nodes, edges, where
+
+
+def unusual(node_ids, edge_ids, src, dst) -> list[str]:
+    """What Nav2 accepts but a plain graph has not: repeated ids, self-loops, parallel edges."""
+    notes = []
+    for what, ids in (("node", node_ids), ("edge", edge_ids)):
+        _, counts = np.unique(np.asarray(ids, np.int64), return_counts=True)
+        if np.any(counts > 1):
+            notes.append(f"{int((counts - 1).sum())} repeated {what} ids")
+    loops = int(np.sum(src == dst))
+    if loops:
+        notes.append(f"{loops} self-loops")
+    key = src[src != dst] * (max(int(src.max(initial=0)), int(dst.max(initial=0))) + 1) + dst[src != dst]
+    _, counts = np.unique(key, return_counts=True)
+    if np.any(counts > 1):
+        notes.append(f"{int((counts - 1).sum())} parallel edges (same ends, same direction)")
+    return notes
+
+
 def model_from_geojson(path: str | Path, layer: str = "cost"):
     """Import a Route Server graph as a :class:`~spikenav.model.Model` (see the module notes).
+
+    Accepts what Nav2's ``GeoJsonGraphFileLoader`` accepts: node ids key the nodes (of nodes
+    sharing an id, edges join the last, as the loader's id map does), every edge is added as
+    given with its own id (repeated edge ids, self-loops and parallel edges are kept: a
+    multigraph, each edge a synapse); features of other geometries are skipped. What was
+    unusual is listed in ``meta["route_graph"]["notes"]``.
 
     Raises
     ------
     MapError
-        No nodes, duplicate ids, non-numeric coordinates, edges whose ends are not nodes,
-        self-loops, two edges with the same ends, non-positive or non-numeric costs.
+        No nodes, non-numeric coordinates, an edge whose start or end is not a node, negative
+        or non-numeric costs.
     """
     from ..graph import GraphError, WaypointGraph
     from ..layers import CostLayers, LayerError
     from ..model import Model
 
     doc = read_geojson(path)
-    nodes, edges, seen, where = [], [], set(), []
-    for k, f in enumerate(doc["features"]):
-        if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
-            raise MapError(f"feature {k} has no geometry")
-        props = f.get("properties")
-        if not isinstance(props, dict):
-            raise MapError(f"feature {k} has no properties")
-        fid = _int_id(props.get("id"), f"feature {k}'s properties.id")
-        if fid in seen:
-            raise MapError(f"duplicate id {fid} (ids are unique among nodes and edges)")
-        seen.add(fid)
-        gtype = f["geometry"].get("type")
-        coords = f["geometry"].get("coordinates")
-        if gtype == "Point":
-            if not isinstance(coords, list) or len(coords) < 2 or not all(_finite(c) for c in coords[:2]):
-                raise MapError(f"node {fid} has non-numeric coordinates {coords!r}")
-            nodes.append((fid, float(coords[0]), float(coords[1]), f))
-            where.append(("n", fid))
-        elif gtype in ("LineString", "MultiLineString"):
-            s = _int_id(props.get("startid"), f"edge {fid}'s startid")
-            e = _int_id(props.get("endid"), f"edge {fid}'s endid")
-            cost = props.get("cost")
-            if cost is not None and (not _finite(cost) or cost <= 0):
-                raise MapError(f"edge {fid}: cost must be a positive number, got {cost!r}")
-            md = props.get("metadata")
-            lay = md.get("layers") if isinstance(md, dict) else None
-            if lay is not None and (not isinstance(lay, dict) or not all(_finite(v) and v > 0 for v in lay.values())):
-                raise MapError(f"edge {fid}: metadata.layers must map names to positive numbers")
-            edges.append((fid, s, e, cost, lay or {}, f))
-            where.append(("e", len(edges) - 1))
-        else:
-            raise MapError(f"feature {fid}: geometry {gtype!r} is neither a node (Point) nor an edge (LineString)")
+    nodes, edges, where = _features(doc)
     if not nodes:
         raise MapError(f"{path} has no nodes (Point features)")
-    nodes.sort(key=lambda t: t[0])
-    index = {fid: k for k, (fid, *_rest) in enumerate(nodes)}
+    node_order = sorted(range(len(nodes)), key=lambda k: nodes[k][0])
+    rank = np.empty(len(nodes), np.int64)
+    rank[node_order] = np.arange(len(nodes))
+    nodes = [nodes[k] for k in node_order]
+    where = [(kind, int(rank[v])) if kind == "n" else (kind, v) for kind, v in where]
+    index = {}
+    for k, (fid, *_rest) in enumerate(nodes):
+        index[fid] = k  # the last of nodes sharing an id, as Nav2's id map keeps
     xy = np.array([[x, y] for _, x, y, _ in nodes], np.float64)
     src, dst = [], []
     for fid, s, e, *_ in edges:
-        if s not in index or e not in index:
-            raise MapError(f"edge {fid} joins {s} -> {e}, but {s if s not in index else e} is not a node")
-        if s == e:
-            raise MapError(f"edge {fid} is a self-loop on node {s}")
+        for end, what in ((s, "start"), (e, "end")):
+            if end not in index:
+                raise MapError(f"edge {fid} joins {s} -> {e}, but its {what} {end} is not a node")
         src.append(index[s])
         dst.append(index[e])
     src, dst = np.array(src, np.int64), np.array(dst, np.int64)
     n = len(nodes)
-    key = src * n + dst
-    if len(np.unique(key)) != len(key):
-        raise MapError("two edges join the same pair of nodes in the same direction")
-    order = np.argsort(key, kind="stable")  # CSR edge k is GeoJSON edge order[k]
+    order = csr_order(n, src, dst)  # CSR edge k is GeoJSON edge order[k]
     csr_of = np.empty(len(order), np.int64)
     csr_of[order] = np.arange(len(order))
-    # original feature order: node k -> k, CSR edge e -> -(e + 1)
-    feature_order = [index[v] if kind == "n" else -int(csr_of[v]) - 1 for kind, v in where]
+    # original feature order: node k -> k, CSR edge e -> -(e + 1), a skipped feature itself
+    feature_order = [v if kind == "n" else (-int(csr_of[v]) - 1 if kind == "e" else v) for kind, v in where]
+    notes = unusual([t[0] for t in nodes], [t[0] for t in edges], src, dst)
+    multi = bool(np.any(src == dst)) or len(np.unique(src * n + dst)) < len(src)
     try:
         g = WaypointGraph.from_edges(np.column_stack([np.zeros(n, np.int64), np.arange(n)]), xy, src, dst,
-                                     shape=(1, n))
+                                     shape=(1, n), multi=multi)
     except GraphError as exc:
         raise MapError(str(exc)) from None
     length = g.edge_length_m
     raw = {layer: np.array([c if c is not None else np.nan for (_, _, _, c, _, _) in edges], np.float64)[order]}
     has_cost = ~np.isnan(raw[layer])
     raw[layer] = np.where(has_cost, raw[layer], length)
-    if np.any(raw[layer] <= 0):
-        raise MapError("an edge without cost has length 0 (its ends coincide); give it a cost")
     names = sorted({k for (*_, lay, _) in edges for k in lay})
     for name in names:
         if name == layer:
@@ -158,7 +189,7 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
           "nodes": [f for (*_, f) in nodes], "edges": [edges[i][5] for i in order],
           "layer": layer, "ranges": ranges, "original": {k: v.tolist() for k, v in raw.items()},
           "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist(),
-          "feature_order": feature_order}
+          "feature_order": feature_order, "notes": notes}
     meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
     return Model(g, layers, meta=meta)
 
@@ -241,8 +272,9 @@ def geojson_doc(model, layers=None) -> dict:
                 p.setdefault("metadata", {})["layers"] = write
             feats_e.append(f)
         fo = rg.get("feature_order")
-        if isinstance(fo, list) and len(fo) == g.n_nodes + g.n_edges:
-            doc["features"] = [doc["features"][k] if k >= 0 else feats_e[-k - 1] for k in fo]
+        if isinstance(fo, list) and sum(not isinstance(k, dict) for k in fo) == g.n_nodes + g.n_edges:
+            doc["features"] = [k if isinstance(k, dict) else doc["features"][k] if k >= 0 else feats_e[-k - 1]
+                               for k in fo]
         else:
             doc["features"] += feats_e
         return doc

@@ -47,8 +47,8 @@ def resolve_waypoint(model, where, what: str = "waypoint") -> int:
     if ids is None:
         raise MapError(f"{what} {where}: this model's waypoints are ROW,COL (a single number is the node id of "
                        "an imported route graph)")
-    k = int(np.searchsorted(ids, int(where)))
-    if k >= len(ids) or ids[k] != int(where):
+    k = int(np.searchsorted(ids, int(where), side="right")) - 1  # of nodes sharing an id the last, as Nav2
+    if k < 0 or ids[k] != int(where):
         raise MapError(f"{what} {where}: the route graph has no node with that id")
     return k
 
@@ -57,3 +57,16 @@ def path_ids(model, nodes) -> list[int] | None:
     """A path's nodes in the route graph's own ids (None if ``model`` is not a route graph)."""
     ids = route_graph_ids(model)
     return None if ids is None else [int(ids[int(k)]) for k in nodes]
+
+
+def path_edge_ids(model, nodes, layers=None, delay_resolution: int = 1) -> list[int] | None:
+    """The route graph's own edge ids (``properties.id``) along a path: of parallel edges the one
+    of least cost (so of least delay, the delays being the rounded costs: its spike arrives first), as :meth:`~spikenav.graph.WaypointGraph.path_edges`
+    picks. None if ``model`` is not a route graph."""
+    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
+    if route_graph_ids(model) is None or len(rg.get("edges", [])) != model.graph.n_edges:
+        return None
+    if len(nodes) < 2:
+        return []
+    edges = model.graph.path_edges(list(nodes), model.costmap(layers, delay_resolution).values)
+    return [int(rg["edges"][int(e)]["properties"]["id"]) for e in edges]

@@ -166,7 +166,7 @@ PlanResult.path = property(_get_path, _set_path, doc="The path's (row, col) cell
 def make_result(graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int], planner: str, **extra) -> PlanResult:
     """Score a node path on the shared objective."""
     nodes = [int(n) for n in nodes]
-    edges = graph.path_edges(nodes) if len(nodes) > 1 else np.zeros(0, dtype=np.int64)
+    edges = graph.path_edges(nodes, costmap.values) if len(nodes) > 1 else np.zeros(0, dtype=np.int64)
     if planner == "swp" and len(nodes) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
         # an SWP wave: its re-fires (paper's beta) are counted from the same delays on first read
         from ..swp.dynamics import DEFAULT_BETA

@@ -151,6 +151,8 @@ def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
     nodes = np.asarray(nodes, np.int64)
     edges = np.empty(max(len(nodes) - 1, 0), np.int64)
     edge_ids(graph.indptr, graph.indices, nodes, edges)
+    if graph.multi and len(edges):  # of parallel synapses the one whose spike arrived first
+        edges = graph.path_edges(nodes.tolist(), costmap.values)
     if len(edges) and edges.min() < 0:
         from ..graph import GraphError
 
