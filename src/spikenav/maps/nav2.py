@@ -46,7 +46,7 @@ class MapError(SpikenavError, ValueError):
 class MapInfo:
     """A map_server map's YAML fields (paths resolved) and its decoded cells.
 
-    ``cells`` is an (H, W) int16 array of occupancy values: -1 unknown, 0 free .. 100 occupied.
+    ``cells`` is an (H, W) int8 array of occupancy values: -1 unknown, 0 free .. 100 occupied.
     """
 
     yaml_path: Path
@@ -154,10 +154,20 @@ def _available_memory() -> int | None:
         return None
 
 
-def read_pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
-    """``(value, alpha)``: the colour channels' mean as float64 in 0..255 (16-bit images scaled)
-    and the alpha channel (0..255) or None when the image has none. The header's size is
-    checked before decoding."""
+@dataclass
+class Pixels:
+    """Decoded pixels as integers: ``total`` the sum of the ``channels`` colour channels (each
+    0..``top``), ``alpha`` the alpha channel (0..``top``) or None. No float array per pixel: the
+    conversion is a lookup table over the possible sums."""
+
+    total: np.ndarray
+    channels: int
+    top: int
+    alpha: np.ndarray | None = None
+
+
+def read_pixels(path: Path) -> Pixels:
+    """An image's :class:`Pixels`; its header's size is checked before any pixel is decoded."""
     import warnings
 
     from PIL import Image, UnidentifiedImageError
@@ -177,7 +187,7 @@ def read_pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
                     im.load()
                 finally:
                     Image.MAX_IMAGE_PIXELS = old
-                return _to_values(im)
+                return _to_pixels(im)
     except MapError:
         raise
     except UnidentifiedImageError:
@@ -187,49 +197,60 @@ def read_pixels(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
         raise MapError(f"map image {path} cannot be decoded ({type(exc).__name__}: {str(exc)[:80]})") from None
 
 
-def _to_values(im) -> tuple[np.ndarray, np.ndarray | None]:
+def _to_pixels(im) -> Pixels:
     mode = im.mode
     if mode in ("I;16", "I;16B", "I;16L", "I;16N", "I"):
-        a = np.asarray(im).astype(np.float64)
-        top = 65535.0
-        if a.size and (a.min() < 0 or a.max() > top):
+        a = np.asarray(im)
+        if a.size and (a.min() < 0 or a.max() > 65535):
             raise MapError(f"map image has {mode} values outside 0..65535")
-        return a * (255.0 / top), None
+        return Pixels(a.astype(np.uint16, copy=False), 1, 65535)
     if mode == "F":
         raise MapError("map images with floating-point pixels are not supported")
     if mode in ("1", "L"):
-        return np.asarray(im.convert("L")).astype(np.float64), None
+        return Pixels(np.asarray(im if mode == "L" else im.convert("L")), 1, 255)
     if mode == "LA":
         a = np.asarray(im)
-        return a[..., 0].astype(np.float64), a[..., 1].astype(np.float64)
+        return Pixels(a[..., 0].copy(), 1, 255, a[..., 1].copy())
     if mode in ("P", "PA") and (mode == "PA" or "transparency" in im.info):
         im, mode = im.convert("RGBA"), "RGBA"
     if mode in ("RGBA", "RGBa", "La"):
         a = np.asarray(im.convert("RGBA"))
-        return a[..., :3].astype(np.float64).mean(axis=2), a[..., 3].astype(np.float64)
+        return Pixels(a[..., :3].sum(axis=2, dtype=np.uint16), 3, 255, a[..., 3].copy())
     a = np.asarray(im.convert("RGB"))
-    return a.astype(np.float64).mean(axis=2), None
+    return Pixels(a.sum(axis=2, dtype=np.uint16), 3, 255)
 
 
-def occupancy(value: np.ndarray, alpha: np.ndarray | None, info: MapInfo) -> np.ndarray:
-    """Occupancy values (-1 unknown, 0..100) of decoded pixels, as map_server's
-    ``loadMapFromFile`` computes them (see the module notes)."""
+def _table(info: MapInfo, channels: int, top: int, with_alpha: bool) -> np.ndarray:
+    """Occupancy (int8) of every possible channel sum, as map_io.cpp computes it per pixel; with
+    ``with_alpha`` (trinary) the sum includes the alpha channel as one more channel."""
+    n = channels + (1 if with_alpha else 0)
+    total = np.arange(n * top + 1, dtype=np.float64)
     if info.mode == "raw":
-        v = np.floor(value + 0.5)  # std::round of a non-negative value: halves away from zero
-        return np.where(v <= OCCUPIED, v, UNKNOWN).astype(np.int16)
-    shade = value / 255.0
-    if info.mode == "trinary" and alpha is not None:
-        shade = (3.0 * value + alpha) / (4.0 * 255.0)  # alpha is a fourth channel in the average
+        v = np.floor(total / (n * top) * 255 + 0.5)  # std::round of a non-negative value
+        return np.where(v <= OCCUPIED, v, UNKNOWN).astype(np.int8)
+    shade = (total / n) / top
     p = shade if info.negate else 1.0 - shade
     occ, free = info.occupied_thresh, info.free_thresh
-    out = np.full(value.shape, UNKNOWN, np.int16)
+    out = np.full(total.shape, UNKNOWN, np.int8)
     if info.mode == "scale":
-        out = np.rint((p - free) / (occ - free) * 100.0).clip(0, OCCUPIED).astype(np.int16)
+        out = np.rint((p - free) / (occ - free) * 100.0).clip(0, OCCUPIED).astype(np.int8)
     out[p > occ] = OCCUPIED
     out[p < free] = 0
-    if info.mode == "scale" and alpha is not None:
-        out[alpha != 255] = UNKNOWN
     return out
+
+
+def occupancy(px: Pixels, info: MapInfo) -> np.ndarray:
+    """Occupancy values (int8: -1 unknown, 0..100) of decoded pixels, as map_server's
+    ``loadMapFromFile`` computes them (see the module notes)."""
+    with_alpha = info.mode == "trinary" and px.alpha is not None
+    table = _table(info, 3 if with_alpha else px.channels, px.top, with_alpha)
+    if with_alpha:  # alpha (opaque = top) is a fourth channel of the average (grey counts as R = G = B)
+        total = px.total.astype(np.uint32) * (3 // px.channels) + px.alpha
+        return table[total]
+    cells = table[px.total]
+    if info.mode == "scale" and px.alpha is not None:
+        cells[px.alpha != px.top] = UNKNOWN
+    return cells
 
 
 def read_map(path: str | Path) -> MapInfo:
@@ -242,6 +263,5 @@ def read_map(path: str | Path) -> MapInfo:
         order), or an image that is missing, truncated, not an image, or too large.
     """
     info = read_yaml(path)
-    value, alpha = read_pixels(info.image)
-    info.cells = occupancy(value, alpha, info)
+    info.cells = occupancy(read_pixels(info.image), info)
     return info
