@@ -67,15 +67,29 @@ class Model:
         chosen = self.layers.resolve(layers)
         fp = self.layers.version if _fp is None else _fp
         if not fp:  # an edit block is open: nothing is cached against values that may change
-            return self.layers.costmap(chosen, delay_resolution)
+            return self._make_costmap(chosen, delay_resolution)
         key = (chosen, int(delay_resolution), fp)
         cm = self._costmaps.get(key)
         if cm is None:
             if len(self._costmaps) > 32:
                 self._costmaps.clear()
                 self._planners.clear()
-            cm = self._costmaps[key] = self.layers.costmap(chosen, delay_resolution)
+            cm = self._costmaps[key] = self._make_costmap(chosen, delay_resolution)
         return cm
+
+    @property
+    def metric(self) -> bool:
+        """Whether moves cost their length in metres times the cell cost (:mod:`spikenav.maps.metric`)."""
+        from .maps.metric import is_metric
+
+        return is_metric(self)
+
+    def _make_costmap(self, chosen, delay_resolution) -> CostMap:
+        if self.metric:
+            from .maps.metric import metric_costmap
+
+            return metric_costmap(self, chosen, delay_resolution)
+        return self.layers.costmap(chosen, delay_resolution)
 
     def planner(self, planner: str = "swp", layers=None, delay_resolution: int = 1, **options):
         """A planner built on this model's cost map (cached like :meth:`costmap`)."""
@@ -184,9 +198,17 @@ class Model:
         try:  # first plan, or the model changed: prepare the plan for the current layers
             from .swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
 
-            if not 2 <= self.graph.n_nodes < FAST_PLAN_MAX_NODES or not self.layers.version:
+            if not self.layers.version:
                 return None
-            fp = FastPlan(self, self.costmap(layers, delay_resolution))
+            if self.metric and self.graph.n_nodes >= FAST_PLAN_MAX_NODES:
+                from .swp.goal_wave import GoalPlan, NoGoalPlan
+
+                cm = self.costmap(layers, delay_resolution)
+                fp = GoalPlan.build(self, cm) or NoGoalPlan(self)  # not a grid model: the general path
+            elif not 2 <= self.graph.n_nodes < FAST_PLAN_MAX_NODES:
+                return None
+            else:
+                fp = FastPlan(self, self.costmap(layers, delay_resolution))
         except SpikenavError:  # bad layers or resolution: the general path reports it
             return None
         if default:

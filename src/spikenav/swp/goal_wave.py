@@ -1,0 +1,224 @@
+"""The goal-directed spike wave (A* as a first-spike wave) on grid models, and ``Model.plan`` on it.
+
+:class:`GoalLayout` keeps a grid model's delays as two small integers per cell (entering it by a
+straight or by a diagonal step), :class:`GoalQuery` runs :func:`~spikenav.swp.goal_kernels.goal_wave`
+on them (reduced delays ``D - h(u) + h(v)``, exact), and :class:`GoalPlan` is the prepared
+point-to-point plan that :meth:`spikenav.model.Model.plan` uses on metric grid maps.
+
+A goal-directed plan's ``spikes`` and ``synaptic_events`` are the reduced wave's (the neurons
+that fired up to the goal's step, the deliveries arriving by then), ``steps`` the goal's
+first-spike time on the original delays (= the route's delay cost), and ``first_spike`` is None:
+the reduced wave leaves most neurons silent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..graph import NEIGHBOURS_8
+from . import goal_kernels as K
+from .bucket_queue import _bucket_mask
+from .grid_engine import _small_dtype
+from .grid_kernels import edge_ids, gtrace
+
+_DIAG = np.array([a != 0 and b != 0 for a, b in NEIGHBOURS_8])
+
+
+@dataclass
+class GoalLayout:
+    """A grid model's delays per padded cell: ``dstr`` (entered straight) and ``ddia`` (diagonally),
+    0 = no neuron; ``cells`` the padded cell of every node (None: a full grid, node ``r * cols + c``)."""
+
+    shape: tuple[int, int]
+    dstr: np.ndarray
+    ddia: np.ndarray
+    cells: np.ndarray | None
+
+    def __post_init__(self):
+        pos_s, pos_d = self.dstr[self.dstr > 0], self.ddia[self.ddia > 0]
+        self.max_delay = int(max(pos_s.max(initial=1), pos_d.max(initial=1)))
+        s = int(pos_s.min()) if pos_s.size else int(pos_d.min(initial=1))
+        dg = int(pos_d.min()) if pos_d.size else 2 * s
+        self.s, self.dg = s, min(dg, 2 * s)  # the heuristic's straight and diagonal step (consistent)
+
+    @property
+    def wp(self) -> int:
+        return self.shape[1] + 2
+
+    @property
+    def n_nodes(self) -> int:
+        return self.shape[0] * self.shape[1] if self.cells is None else len(self.cells)
+
+    def cells_of(self, nodes) -> np.ndarray:
+        nodes = np.asarray(nodes, np.int64)
+        if self.cells is not None:
+            return self.cells[nodes].astype(np.int64)
+        r, c = np.divmod(nodes, self.shape[1])
+        return (r + 1) * self.wp + c + 1
+
+    def nodes_of(self, cells) -> np.ndarray:
+        cells = np.asarray(cells, np.int64)
+        if self.cells is None:
+            r, c = np.divmod(cells, self.wp)
+            return (r - 1) * self.shape[1] + c - 1
+        return np.searchsorted(self.cells, cells.astype(self.cells.dtype)).astype(np.int64)
+
+    @classmethod
+    def from_cell_costs(cls, cost: np.ndarray, metric_units: int | None = None) -> "GoalLayout":
+        """A full grid whose every cell is a neuron: entering ``(r, c)`` costs ``cost[r, c]``
+        (integer delays >= 1), or with ``metric_units`` ``round(units * cost * f)``, ``f`` = 1 or sqrt(2)."""
+        cost = np.asarray(cost)
+        if cost.size == 0 or float(cost.min()) <= 0:
+            raise ValueError("cell costs are positive")
+        if metric_units is None:
+            straight = diagonal = cost.astype(np.int64)
+        else:
+            straight = np.maximum(np.rint(cost * float(metric_units)), 1).astype(np.int64)
+            diagonal = np.maximum(np.rint(cost * (float(metric_units) * np.sqrt(2.0))), 1).astype(np.int64)
+        return cls(cost.shape, _padded(straight), _padded(diagonal), None)
+
+
+def _padded(a: np.ndarray) -> np.ndarray:
+    out = np.zeros((a.shape[0] + 2, a.shape[1] + 2), _small_dtype(int(a.max())))
+    out[1:-1, 1:-1] = a
+    return out.reshape(-1)
+
+
+def goal_layout(graph, delays) -> GoalLayout | None:
+    """The layout of a grid model whose every pair of 8-neighbouring nodes is joined both ways and
+    whose delays depend only on the cell entered and the step's kind; None for any other graph."""
+    rows, cols = graph.shape
+    n = graph.n_nodes
+    if n < 2 or (rows + 2) * (cols + 2) > 2**31 - 2 or len(delays) != graph.n_edges:
+        return None
+    wp = cols + 2
+    rc = graph.rowcol
+    cells = (rc[:, 0] + 1) * wp + rc[:, 1] + 1
+    if np.any(np.diff(cells) <= 0):
+        return None
+    occ = np.zeros((rows + 2) * wp, bool)
+    occ[cells] = True
+    step = cells[graph.indices] - cells[graph.edge_src]
+    offs = np.array([a * wp + b for a, b in NEIGHBOURS_8])
+    kind = np.searchsorted(offs, step)
+    kind = np.minimum(kind, 7)
+    if not np.array_equal(offs[kind], step):
+        return None
+    pairs = sum(int(np.count_nonzero(occ[cells + o])) for o in offs)
+    if pairs != graph.n_edges or len(np.unique(graph.edge_src * 8 + kind)) != graph.n_edges:
+        return None
+    delays = np.asarray(delays, np.int64)
+    tables = []
+    for diag in (False, True):
+        sel = _DIAG[kind] == diag
+        table = np.zeros(len(occ), np.int64)
+        table[cells[graph.indices[sel]]] = delays[sel]
+        if not np.array_equal(table[cells[graph.indices[sel]]], delays[sel]):
+            return None  # in-edges of one kind into a cell disagree
+        tables.append(table.astype(_small_dtype(int(table.max()))))
+    return GoalLayout((rows, cols), tables[0], tables[1], None if n == rows * cols else cells.astype(np.int32))
+
+
+class GoalQuery:
+    """Point-to-point goal-directed waves on one :class:`GoalLayout`: ``gq(s, g)`` -> node path."""
+
+    def __init__(self, layout: GoalLayout):
+        self.layout = L = layout
+        nc = (L.shape[0] + 2) * L.wp
+        self.mask = _bucket_mask(2 * L.max_delay)  # reduced delays are below twice the largest delay
+        big = (L.n_nodes + 1) * 2 * L.max_delay >= 2**31 - 2
+        dt = np.int64 if big else np.int32
+        self.unreached = dt(np.iinfo(dt).max)
+        self.t_first = np.full(nc, self.unreached, dt)
+        self.pdir = np.empty(nc, np.uint8)
+        self.head = np.empty(self.mask + 1, np.int64)
+        self.ring = np.zeros(self.mask + 1, np.int64)
+        self._entries(max(L.n_nodes // 2, 1024))
+        self.path = np.empty(L.n_nodes + 1, np.int64)
+        self.last = (-1, 0, 0)  # (goal_time, spikes, events) of the last wave
+
+    def _entries(self, cap: int) -> None:
+        self.ent_cell = np.empty(cap, np.int32)
+        self.ent_next = np.empty(cap, np.int32 if cap < 2**31 - 1 else np.int64)
+
+    def __call__(self, source: int, goal: int) -> np.ndarray:
+        """The node path ``source -> goal`` (start first); raises NoPathError when the goal never fires."""
+        L = self.layout
+        if not (0 <= source < L.n_nodes and 0 <= goal < L.n_nodes):
+            raise ValueError("source/goal out of range")
+        s, g = (int(v) for v in L.cells_of([source, goal]))
+        while True:
+            gt, spikes, events, used = K.goal_wave(L.dstr, L.ddia, L.wp, s, g, L.s, L.dg, self.mask, self.unreached,
+                                                   self.t_first, self.pdir, self.ent_cell, self.ent_next, self.head,
+                                                   self.ring)
+            if used >= 0:
+                break
+            self._entries(2 * len(self.ent_cell))
+        self.last = (int(gt), int(spikes), int(events))
+        if gt < 0:
+            from ..errors import NoPathError
+
+            raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
+        k = gtrace(self.pdir, np.array([a * L.wp + b for a, b in NEIGHBOURS_8], np.int64), s, g, self.path)
+        return L.nodes_of(self.path[:k])
+
+
+class GoalPlan:
+    """The prepared goal-directed ``Model.plan`` of a grid model for one cost map.
+
+    ``plan`` returns the :class:`~spikenav.planners.base.PlanResult`, None when the query is not
+    for it (the general path then plans or reports the error), or False when the model's layers
+    changed since it was built.
+    """
+
+    def __init__(self, model, costmap, layout: GoalLayout):
+        self.model_layers = model.layers
+        self.version = model.layers.version
+        self.graph = model.graph
+        self.costmap = costmap
+        self.query = GoalQuery(layout)
+
+    @classmethod
+    def build(cls, model, costmap) -> "GoalPlan | None":
+        layout = goal_layout(model.graph, costmap.delays)
+        return None if layout is None else cls(model, costmap, layout)
+
+    def plan(self, model, start, goal):
+        from ..planners.base import PlanResult
+
+        if model.layers is not self.model_layers or model.layers._stamp != self.version:
+            return False
+        try:
+            s, g = model.node(start), model.node(goal)
+        except Exception:  # a cell with no waypoint, a bad type: the general path reports it
+            return None
+        if s == g:
+            return None
+        from ..errors import NoPathError
+
+        try:
+            nodes = self.query(s, g)
+        except NoPathError:
+            raise NoPathError(f"no path from {self.graph.cell(s)} to {self.graph.cell(g)}") from None
+        gt, spikes, events = self.query.last
+        graph, cm = self.graph, self.costmap
+        edges = np.empty(len(nodes) - 1, np.int64)
+        edge_ids(graph.indptr, graph.indices, nodes, edges)
+        length = float(np.linalg.norm(graph.xy[nodes[1:]] - graph.xy[nodes[:-1]], axis=1).sum())
+        return PlanResult(nodes=nodes.tolist(), path=list(map(tuple, graph.rowcol[nodes].tolist())),
+                          delay_cost=int(cm.delays[edges].sum()), normalized_cost=float(cm.values[edges].sum()),
+                          length_m=length, planner="swp", spikes=spikes, steps=gt, first_spike=None,
+                          synaptic_events=events)
+
+
+class NoGoalPlan:
+    """Stands in for a :class:`GoalPlan` on a metric model that is not a grid model (so that the
+    check is made once per layers' version): every query goes the general path."""
+
+    def __init__(self, model):
+        self.model_layers, self.version = model.layers, model.layers.version
+
+    def plan(self, model, start, goal):
+        return False if model.layers is not self.model_layers or model.layers._stamp != self.version else None
