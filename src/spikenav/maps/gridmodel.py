@@ -106,7 +106,7 @@ def _check_size(keep: np.ndarray, k: int) -> None:
 
 
 def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
-                   downsample: int = 1):
+                   downsample: int = 1, costs: str = "metric", inflation=None):
     """Import a map_server map as a grid :class:`~spikenav.model.Model`.
 
     Parameters
@@ -120,6 +120,10 @@ def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occ
     downsample : int
         Plan on blocks of ``downsample`` x ``downsample`` pixels (:func:`downsample_blocks`); the
         model's resolution is the map's times this.
+    costs : ``"metric"`` (default: a move costs its length in metres times the cell cost,
+        :mod:`spikenav.maps.metric`) or ``"cell"`` (the cost of the cell entered).
+    inflation : :class:`~spikenav.maps.inflation.Inflation` or None
+        Nav2's inflation layer around occupied cells (lethal cells are not nodes).
 
     Raises
     ------
@@ -154,6 +158,8 @@ def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occ
                 keep &= mv != OCCUPIED
         extra.append((name, mc))
         mask_meta[name] = {"kind": kind, **m.to_meta()}
+    if inflation is not None:
+        keep, cost = inflation.apply(cells == OCCUPIED, keep, cost, info.resolution)
     k = int(downsample)
     if isinstance(downsample, bool) or k != downsample or k < 1:
         raise MapError(f"--downsample is a whole number of pixels >= 1, got {downsample!r}")
@@ -171,11 +177,19 @@ def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occ
             layers.add(name, mc[rc[:, 0], rc[:, 1]])
     except LayerError as exc:
         raise MapError(str(exc)) from None
-    meta = {"source": "nav2 map", "frame": "map",
+    meta = {"source": "nav2 map", "frame": "map", **_cost_meta(costs, inflation),
             "map": {**info.to_meta(), "resolution": resolution, "downsample": k,
                     "image_resolution": info.resolution, "unknown": unknown, "layer": layer, "masks": mask_meta,
                     "cost": "1 + occupancy / 11 of the cell entered; occupied cells are not nodes"}}
     return Model(g, layers, meta=meta)
+
+
+def _cost_meta(costs: str, inflation) -> dict:
+    from .metric import COST_MODES
+
+    if costs not in COST_MODES:
+        raise MapError(f"--costs is metric or cell, got {costs!r}")
+    return {"costs": costs, **({"inflation": inflation.to_meta()} if inflation is not None else {})}
 
 
 def map_frame(model) -> tuple[float, tuple[float, float, float]]:
