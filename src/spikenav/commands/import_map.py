@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import int_in_range, print_json
+from .plan import add_inflation_options, inflation_of
 
 
 def register(sub) -> None:
@@ -24,6 +25,9 @@ def register(sub) -> None:
     p.add_argument("--downsample", type=int_in_range(1, 1000), default=1, metavar="K",
                    help="plan on blocks of K x K pixels: a block is a waypoint only if all its pixels are "
                         "traversable, and costs its costliest pixel (for maps with over 1,000,000 free cells)")
+    p.add_argument("--costs", default="metric", choices=("metric", "cell"),
+                   help="metric (default): a move costs its length in metres times the cell cost; cell: the cell's cost")
+    add_inflation_options(p)  # Nav2's inflation layer (commands/plan.py, maps/inflation.py)
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
 
@@ -37,7 +41,7 @@ def run(args) -> int:
     inputs = [args.map] + [str(m[1]) for m in masks]
     (out,) = check_outputs([args.out], inputs)
     model = model_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks,
-                           downsample=args.downsample)
+                           downsample=args.downsample, costs=args.costs, inflation=inflation_of(args))
     model.save(out)
     g = model.graph
     info = {"model": str(out), "rows": g.shape[0], "cols": g.shape[1], "nodes": g.n_nodes, "edges": g.n_edges,
