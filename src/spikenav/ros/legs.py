@@ -58,7 +58,7 @@ class RosWorld:
     def __init__(self, graph, link, config: RobotConfig, drive: str = "cmd_vel", on_event=print, recorder=None):
         self.graph, self.link, self.config, self.mode, self.on_event = graph, link, config, drive, on_event
         self.origin = link.topics.origin or graph.origin
-        self.pipe = LivePipeline(config, graph.xy, self.origin, record=recorder,
+        self.pipe = LivePipeline(config, graph.xy, self.origin, record=recorder, locate=getattr(link, "locate", None),
                                  imu_upside_down=link.topics.imu_upside_down)
         self.dt_ns = int(round(config.dt_s * 1e9))
         self.mono_ns = 0
@@ -143,11 +143,11 @@ class RosWorld:
                 heapq.heapify(self.pipe._heap)
                 self.pipe.run_until(t0, K_POSE + 1)
                 break
-            fixes = [h for h in heap if h[1] == K_FIX and math.isfinite(convert.fix_xy(h[3], self.origin)[0])]
+            fixes = [h for h in heap if h[1] == K_FIX and math.isfinite(self.pipe.locate(h[3])[0])]
             imus = [h for h in heap if h[1] == K_IMU]
             if fixes and imus:
                 t0 = fixes[-1][0]
-                x, y = convert.fix_xy(fixes[-1][3], self.origin)
+                x, y = self.pipe.locate(fixes[-1][3])
                 yaw = convert.imu_reading(imus[-1][3], self.pipe.upside_down)[2]
                 self.pipe._heap = [h for h in heap if (h[0], h[1]) > (t0, K_FIX)]
                 heapq.heapify(self.pipe._heap)
@@ -206,12 +206,8 @@ class RosWorld:
 
     def drive(self, nodes) -> DriveResult:
         """Drive ``nodes`` waypoint to waypoint; stop at the first timeout and return to the previous waypoint."""
-        from .viz import path_msg
-
         nodes = [int(v) for v in nodes]
-        import rospy
-
-        self.link.publish("plan", path_msg(self.graph, nodes, rospy.Time.from_sec(max(self.link.now(), 0.0))))
+        self.link.publish_plan(self.graph, nodes)
         res = DriveResult(start_node=nodes[0], end_node=nodes[0])
         t0 = self.mono_ns
         self.pipe.start_plan(nodes)
@@ -277,9 +273,5 @@ class RosWorld:
         return {"world": "ros", "robot_node": self.robot_node, "estimate": [x, y, h], "robot_time_s": self.sim_time_s}
 
     def publish_map(self, model) -> None:
-        import rospy
-
-        from .viz import map_msg
-
-        self.link.publish("learned_map", map_msg(model, rospy.Time.from_sec(max(self.link.now(), 0.0))))
+        self.link.publish_map(model)
 

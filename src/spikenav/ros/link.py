@@ -18,6 +18,7 @@ import time
 import xmlrpc.client
 
 from ..errors import SpikenavError
+from . import convert
 from . import master as M
 from .topics import SENSOR_ROLES, TopicMap
 
@@ -53,7 +54,7 @@ GAP_HISTORY = 32
 def stamp_of(msg, fallback_ns: int) -> int:
     """Integer nanoseconds of a message's ``header.stamp`` (``fallback_ns`` for messages without a header)."""
     h = getattr(msg, "header", None)
-    return int(h.stamp.to_nsec()) if h is not None else int(fallback_ns)
+    return convert.stamp_ns(h.stamp) if h is not None else int(fallback_ns)
 
 
 class RosLink:
@@ -310,6 +311,22 @@ class RosLink:
 
     def publish(self, role: str, msg) -> None:
         self.pub[role].publish(msg)
+
+    def publish_plan(self, graph, nodes) -> None:
+        """The plan about to be driven as ``nav_msgs/Path`` (frame ``map``)."""
+        import rospy
+
+        from .viz import path_msg
+
+        self.publish("plan", path_msg(graph, nodes, rospy.Time.from_sec(max(self.now(), 0.0))))
+
+    def publish_map(self, model) -> None:
+        """The learned layers as a ``MarkerArray`` (latched)."""
+        import rospy
+
+        from .viz import map_msg
+
+        self.publish("learned_map", map_msg(model, rospy.Time.from_sec(max(self.now(), 0.0))))
 
 
 def _get_param(uri: str, key: str, default):

@@ -115,19 +115,24 @@ def load_start_model(path) -> Model:
     return load(p)
 
 
-def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
-    """Run (or resume) ``spikenav ros run``; see the module notes.
+def run_ros_node(opts: NodeOptions, on_trial=None, link=None) -> TrainSummary:
+    """Run (or resume) ``spikenav ros run``; see the module notes. ``link``: another transport
+    with :class:`~spikenav.ros.link.RosLink`'s methods (ROS 2: :mod:`spikenav.ros2.link`);
+    one whose ``needs_origin`` is false places the robot in the map frame without GPS.
 
     Raises
     ------
     RunError, ModelFileError, TopicConfigError, MasterUnreachableError, TopicError
     """
     from .legs import RosWorld
-    from .link import RosLink
 
+    if link is None:
+        from .link import RosLink
+
+        link = RosLink(opts.topics, opts.wait_s, _notice, listen_cmd=opts.drive == "move_base")
     t_wall = time.perf_counter()
     start_model = load_start_model(opts.model)
-    if start_model.graph.origin is None and opts.topics.origin is None:
+    if start_model.graph.origin is None and opts.topics.origin is None and getattr(link, "needs_origin", True):
         raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
                        "(give [frame] origin in the --topics file)")
     run = Path(opts.out)
@@ -135,7 +140,6 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
         raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
     calibration = read_calibration(opts.calibration) if opts.calibration else None
     robot_config = opts.topics.robot_config()
-    link = RosLink(opts.topics, opts.wait_s, _notice, listen_cmd=opts.drive == "move_base")
     created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
     try:

@@ -62,18 +62,23 @@ class LivePipeline:
         Waypoint positions (local east/north metres).
     origin : (lat, lon)
         Geodetic origin of the local frame (fixes are converted with it).
+    locate : callable, optional
+        ``locate(msg, origin) -> (x, y)`` of a position message (default: the GPS fix at ``origin``).
     record : callable, optional
         ``record(kind, use_ns, msg)`` for every item used, in the order used (``msg`` is the ROS
         message for sensors; for ``cmd`` the (v, w) pair, ``pose`` (x, y, yaw), ``plan`` the nodes).
     """
 
-    def __init__(self, config: RobotConfig, node_xy: np.ndarray, origin, record=None, imu_upside_down: bool = False):
+    def __init__(self, config: RobotConfig, node_xy: np.ndarray, origin, record=None, imu_upside_down: bool = False,
+                 locate=None):
         self.config = config
         self.upside_down = bool(imu_upside_down)
         self.P = config.vector()
         self.xy = np.ascontiguousarray(node_xy, dtype=np.float64)
         self.origin = origin
         self.record = record
+        # position message -> local (x, y): a GPS fix at the origin by default; ROS 2 also gives map-frame poses
+        self.locate = (lambda msg: (locate or convert.fix_xy)(msg, origin))
         self.R = new_state()
         self.L = np.zeros(N_LEG)
         self.scratch = np.zeros(N_LEG)
@@ -149,7 +154,7 @@ class LivePipeline:
             else:
                 on_scan(self.R, self.P, self._hit, lo, hi)
         elif kind == K_FIX:
-            x, y = convert.fix_xy(msg, self.origin)
+            x, y = self.locate(msg)
             on_fix(self.R, self.P, self.hc, x, y)
         elif kind == K_CURRENT:
             il, ir = convert.feedback_currents(msg)

@@ -173,13 +173,23 @@ def load_topics(path: str | Path | None) -> TopicMap:
     """
     if path is None:
         return default_topics()
+    return parse_topics(read_topic_file(path), source=str(path))
+
+
+def read_topic_file(path: str | Path) -> dict:
+    """The parsed TOML of a topic map file.
+
+    Raises
+    ------
+    TopicConfigError
+        Missing or unreadable file, invalid TOML.
+    """
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        return tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise TopicConfigError(f"topic map {p} does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise TopicConfigError(f"cannot read topic map {p}: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise TopicConfigError(f"topic map {p} is not valid TOML: {exc}") from None
-    return parse_topics(data, source=str(p))

@@ -15,17 +15,26 @@ import numpy as np
 FRAME = "map"
 
 
-def _color(cost: float):
+def _ros1_classes():
+    from geometry_msgs.msg import Point, PoseStamped
+    from nav_msgs.msg import Path
     from std_msgs.msg import ColorRGBA
+    from visualization_msgs.msg import Marker, MarkerArray
 
+    return dict(Point=Point, PoseStamped=PoseStamped, Path=Path, ColorRGBA=ColorRGBA, Marker=Marker,
+                MarkerArray=MarkerArray)
+
+
+def _color(cost: float, ColorRGBA):
     u = float(np.clip((cost - 1.0) / 9.0, 0.0, 1.0))
     return ColorRGBA(r=u, g=1.0 - u, b=0.1, a=1.0)
 
 
-def path_msg(graph, nodes, stamp):
-    """``nav_msgs/Path`` through the waypoints ``nodes`` (ids of ``graph``)."""
-    from geometry_msgs.msg import PoseStamped
-    from nav_msgs.msg import Path
+def path_msg(graph, nodes, stamp, classes: dict | None = None):
+    """``nav_msgs/Path`` through the waypoints ``nodes`` (ids of ``graph``); ``classes``: the
+    message classes by name (default rospy's; ROS 2 passes its own)."""
+    c = classes or _ros1_classes()
+    PoseStamped, Path = c["PoseStamped"], c["Path"]
 
     msg = Path()
     msg.header.stamp = stamp
@@ -40,10 +49,10 @@ def path_msg(graph, nodes, stamp):
     return msg
 
 
-def map_msg(model, stamp, line_width: float = 0.4):
+def map_msg(model, stamp, line_width: float = 0.4, classes: dict | None = None):
     """``visualization_msgs/MarkerArray`` of every learned layer, ``combined`` and the waypoints."""
-    from geometry_msgs.msg import Point
-    from visualization_msgs.msg import Marker, MarkerArray
+    c = classes or _ros1_classes()
+    Point, Marker, MarkerArray, ColorRGBA = c["Point"], c["Marker"], c["MarkerArray"], c["ColorRGBA"]
 
     g = model.graph
     src, dst = g.edge_src, g.edge_dst
@@ -60,10 +69,10 @@ def map_msg(model, stamp, line_width: float = 0.4):
         m.pose.orientation.w = 1.0
         z = 0.1 * k  # layers stacked slightly so each can be shown alone or together
         for e in range(g.n_edges):
-            c = _color(values[e])
+            col = _color(values[e], ColorRGBA)
             m.points.append(Point(x=float(a[e, 0]), y=float(a[e, 1]), z=z))
             m.points.append(Point(x=float(mid[e, 0]), y=float(mid[e, 1]), z=z))
-            m.colors.extend((c, c))
+            m.colors.extend((col, col))
         out.markers.append(m)
     w = Marker()
     w.header.stamp, w.header.frame_id = stamp, FRAME

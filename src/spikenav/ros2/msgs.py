@@ -231,6 +231,8 @@ class MeshFile(IdlStruct, typename=dds_name("visualization_msgs/msg/MeshFile")):
 
 @dataclass
 class Marker(IdlStruct, typename=dds_name("visualization_msgs/msg/Marker")):
+    # constants of the .msg (plain class attributes, not fields)
+    LINE_LIST, SPHERE_LIST, ADD, DELETEALL = 5, 7, 0, 3
     header: Header = _of(Header)
     ns: str = ""
     id: t.int32 = 0
@@ -250,10 +252,6 @@ class Marker(IdlStruct, typename=dds_name("visualization_msgs/msg/Marker")):
     mesh_resource: str = ""
     mesh_file: MeshFile = _of(MeshFile)
     mesh_use_embedded_materials: bool = False
-
-
-#: visualization_msgs/Marker constants used here
-LINE_LIST, SPHERE_LIST, ADD, DELETEALL = 5, 7, 0, 3
 
 
 @dataclass
@@ -313,3 +311,8 @@ def stamp(ns: int) -> Time:
     """A ``builtin_interfaces/Time`` of integer nanoseconds (clamped at 0)."""
     ns = max(int(ns), 0)
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+#: The classes :mod:`spikenav.ros.viz` builds the plan and the learned map with.
+VIZ_CLASSES = {"Point": Point, "PoseStamped": PoseStamped, "Path": Path, "ColorRGBA": ColorRGBA, "Marker": Marker,
+               "MarkerArray": MarkerArray}
