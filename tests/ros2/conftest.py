@@ -42,6 +42,8 @@ def fastdds(cyclone):
     gate("libfastrtps-dev", os.path.exists("/usr/include/fastdds/dds/domain/DomainParticipant.hpp"))
 
 
+from .procs import spawn  # noqa: E402,F401  (a fixture)
+
 _next_domain = [int(os.environ.get("SPIKENAV_TEST_DOMAIN_BASE", "60"))]
 
 
