@@ -7,6 +7,7 @@ teardown.
 
 from __future__ import annotations
 
+import json
 import re
 import signal
 import socket
@@ -199,23 +200,59 @@ def test_master_killed_and_restarted(master, spawn, park, tmp_path):
     assert [r["trial"] for r in store_rows(run)] == [1, 2, 3, 4, 5, 6] and integrity(run) == "ok"
 
 
-def test_sensor_falls_silent_leg_times_out_blocked(master, spawn, park, tmp_path):
-    """GPS silent from sim second 12: the robot stops, the leg times out (blocked, cost 10 into
-    its waypoint), the trial is stored, and the run then stops with one line naming the topic."""
+_OUTAGE = re.compile(r"trial (\d+): sensor outage \((.*?)\) on the leg (\d+) -> (\d+); the leg teaches nothing")
+
+
+def _blocked_into(model, node: int) -> np.ndarray:
+    g = model.graph
+    return model.layers["blocked"][g.in_edges[g.in_indptr[node]:g.in_indptr[node + 1]]]
+
+
+def test_gps_outage_teaches_nothing_and_the_leg_is_driven_again(master, spawn, park, tmp_path):
+    """GPS silent from sim second 12 for 8 s: the robot stands still, the leg is reported as a
+    sensor outage (not a timeout), is driven again once fixes come back and is reached; no
+    blocked cost is learned from it and the run completes."""
+    start_sim(master, spawn, "--silence", "fix@12+8", *LOW_RATES)
+    run = tmp_path / "run"
+    node = start_node(master, spawn, park, run, "--trials", "3", "--json")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    outages = _OUTAGE.findall(node.stderr())
+    assert len(outages) == 1 and "/fone_gps/fix" in outages[0][1], node.stderr()
+    trial, frm, to = int(outages[0][0]), int(outages[0][2]), int(outages[0][3])
+    assert "every sensor publishes again" in node.stderr()
+    rows = {r["trial"]: r for r in store_rows(run)}
+    assert sorted(rows) == [1, 2, 3]
+    assert json.loads(rows[trial]["faults"]).get("legs_sensor_lost") == 1
+    assert summary(node)["faults"].get("legs_sensor_lost") == 1
+    visits = [v for v in store_visits(run) if v["trial"] == trial]
+    # the lost leg is not stored; driven again, it is (reached, or a real timeout)
+    again = [v for v in visits if v["from_node"] == frm and v["node"] == to]
+    assert len(again) == 1, visits
+    if not rows[trial]["timed_out"] or rows[trial]["timeout_node"] != to:
+        assert again[0]["reached"] == 1
+        model = load(run / "checkpoints" / f"trial_{trial:04d}.npz")
+        assert np.all(_blocked_into(model, to) == 1.0)
+
+
+def test_sensor_silent_for_good_stops_the_run_and_teaches_nothing(master, spawn, park, tmp_path):
+    """GPS silent from sim second 12 on: the leg is a sensor outage (no blocked = 10 into its
+    waypoint), the robot waits, and after 60 s of silence the run stops with one line naming the
+    topic; the trials before are kept, the run resumable."""
     start_sim(master, spawn, "--silence", "fix@12", *LOW_RATES)
     run = tmp_path / "run"
     node = start_node(master, spawn, park, run, "--trials", "3")
     assert node.wait(T_RUN) == 2
     lines = [ln for ln in node.stderr().splitlines() if "error" in ln]
     assert len(lines) == 1 and "/fone_gps/fix" in lines[0] and "--resume" in lines[0], node.stderr()
-    rows = store_rows(run)
-    assert rows and rows[-1]["timed_out"] == 1 and integrity(run) == "ok"
-    last = [v for v in store_visits(run) if v["trial"] == rows[-1]["trial"]][-1]
-    assert last["reached"] == 0 and last["node"] == rows[-1]["timeout_node"]
-    model = load(run / "checkpoints" / f"trial_{rows[-1]['trial']:04d}.npz")
-    g = model.graph
-    into = g.in_edges[g.in_indptr[last["node"]]:g.in_indptr[last["node"] + 1]]
-    assert model.layers["blocked"][into].max() > 1.0
+    outages = _OUTAGE.findall(node.stderr())
+    assert len(outages) == 1, node.stderr()
+    to = int(outages[0][3])
+    assert integrity(run) == "ok"
+    cks = _checkpoints(run)
+    model = load(run / "checkpoints" / f"trial_{cks[-1]:04d}.npz") if cks else load(park["model"])
+    timeouts = {r["timeout_node"] for r in store_rows(run) if r["timed_out"]}
+    if to not in timeouts:
+        assert np.all(_blocked_into(model, to) == 1.0)
 
 
 def test_nan_fixes_and_time_jumping_back(master, spawn, park, tmp_path):

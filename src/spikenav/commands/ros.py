@@ -39,8 +39,9 @@ def register(sub) -> None:
                    help="lock-step without fallbacks: wait for a node however long, then for every command "
                         "however long (by default a tick waits 5 s for a driving node's command, else 0.2 s)")
     s.add_argument("--faults", default=None, metavar="SPEC", help="sensor faults, as `spikenav train --faults`")
-    s.add_argument("--silence", action="append", default=[], metavar="ROLE@T",
-                   help="stop publishing a sensor (scan, feedback, imu, fix, odometry) from sim second T on")
+    s.add_argument("--silence", action="append", default=[], metavar="ROLE@T[+D]",
+                   help="stop publishing a sensor (scan, feedback, imu, fix, odometry) from sim second T on "
+                        "(for D seconds with +D)")
     s.add_argument("--time-jump", action="append", default=[], metavar="T:S",
                    help="at sim second T, set the clock S seconds back (S > 0)")
     s.add_argument("--rates", default=None, metavar="ROLE=N,...",

@@ -18,9 +18,10 @@ from .params import (P_AVOID_TICKS, P_HEAD_TOL, P_KP, P_REACH, P_SPEED, P_TIMEOU
                      P_W_INPLACE)
 from .sensing import wrap
 from .state import ADIR, AVOID, DRIVE, EX, EY, HBLK, HIN, HSIDE, MODE, PSIM, ROTATE, WASBLK, WCMD
+from .status import LegStatus
 
-#: :func:`leg_status` results.
-GOING, REACHED, TIMED_OUT = 0, 1, -1
+# :func:`leg_status` results, as the compiled kernels' integers
+GOING, REACHED, TIMED_OUT = int(LegStatus.GOING), int(LegStatus.REACHED), int(LegStatus.TIMED_OUT)
 
 
 @njit(cache=True)

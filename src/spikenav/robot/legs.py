@@ -19,6 +19,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from numba import njit
 
+from .status import LegStatus
+
 L_TICKS, L_OBS, L_CUR, L_NCUR, L_SLOPE, L_NSLOPE, L_REACHED = range(7)
 N_LEG = 7
 
@@ -144,6 +146,9 @@ class DriveResult:
         Seconds spent, including the drive back after a timeout.
     start_node : int
         Where the drive began.
+    untaught : list of (LegReading, str)
+        Legs that ended with no evidence about their waypoint (a sensor outage, a plan replaced
+        before the timeout), with their :class:`~.status.LegStatus` label; not learned from.
     """
 
     visits: list = field(default_factory=list)
@@ -152,6 +157,18 @@ class DriveResult:
     end_node: int = -1
     seconds: float = 0.0
     start_node: int = -1
+    untaught: list = field(default_factory=list)
+
+    def add_leg(self, reading: LegReading, status) -> None:
+        """Book a finished leg by how it ended: reached and timed-out legs are visits (a timeout
+        blocks its waypoint), the others are kept apart in ``untaught``."""
+        status = LegStatus(status)
+        if not status.teaches:
+            self.untaught.append((reading, status.label))
+            return
+        self.visits.append(reading)
+        if status is LegStatus.TIMED_OUT:
+            self.timed_out, self.timeout_node = True, int(reading.node)
 
     def to_dict(self) -> dict:
         """Plain dict (visits as dicts)."""
@@ -163,4 +180,7 @@ class DriveResult:
         for v in self.visits:
             for k, n in v.faults.items():
                 total[k] = int(total.get(k, 0)) + int(n)
+        for reading, label in self.untaught:
+            key = "legs_" + label.replace("-", "_")
+            total[key] = total.get(key, 0) + 1
         return total

@@ -33,13 +33,14 @@ from .obstacles import hits_from_ranges, on_scan, on_scan_lost
 from .params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
 from .sensing import on_current, on_fix, on_imu, on_odom
 from .state import EX, EY, HPREV, N_HANDLED, WCMD, new_state, set_pose
+from .status import LegStatus
 from .streams import Streams
 
 # leg table columns (float) of the kernel's output
 C_TRIAL, C_FROM, C_TO, C_STATUS = range(4)
 N_LCOL = 4 + N_LEG + N_HANDLED
-#: leg status values
-ABANDONED, REACHED, TIMED_OUT = 0, 1, -1
+# leg status values (:class:`~.status.LegStatus`) as the kernel's integers
+ABANDONED, REACHED, TIMED_OUT = int(LegStatus.ABANDONED), int(LegStatus.REACHED), int(LegStatus.TIMED_OUT)
 
 
 @njit(cache=True)
@@ -223,7 +224,7 @@ class MeasuredLeg:
     """One leg of a recording: the readings and where it belongs."""
 
     trial: int
-    status: int
+    status: LegStatus
     t0_ns: int
     t1_ns: int
     reading: LegReading
@@ -258,7 +259,7 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
     Returns
     -------
     list of MeasuredLeg
-        In driving order; ``status`` 1 reached, -1 timed out, 0 abandoned before its timeout.
+        In driving order; ``status`` a :class:`~.status.LegStatus`: reached, timed out, or abandoned before its timeout.
 
     Raises
     ------
@@ -296,5 +297,5 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
         reading = LegReading.from_accumulators(int(row[C_TO]), int(row[C_FROM]), L, config.dt_s, seconds=secs)
         handled = {name: int(row[4 + N_LEG + j]) for j, name in enumerate(HANDLED_KINDS)}
         reading.faults = handled
-        legs.append(MeasuredLeg(int(row[C_TRIAL]), int(row[C_STATUS]), int(ts[k, 0]), int(ts[k, 1]), reading, handled))
+        legs.append(MeasuredLeg(int(row[C_TRIAL]), LegStatus(int(row[C_STATUS])), int(ts[k, 0]), int(ts[k, 1]), reading, handled))
     return legs

@@ -9,10 +9,12 @@ Each control tick (10 Hz of robot time) the node uses the messages received so f
 
 A leg ends reached or timed out (``timeout_s``, 45 s: the target is blocked, as in the paper);
 after a timeout the robot drives back to the previous waypoint unmeasured (the paper's
-return). The robot does not drive blind: while a sensor it needs (fix, IMU, scan,
-odometry) has been silent for over :data:`STALE_S` seconds it stands still, so a sensor that
-falls silent makes the leg time out. A sensor silent for over :data:`GIVE_UP_S` when a
-trial is due stops the run with one line (``--resume`` continues it).
+return). The robot does not drive blind: when a sensor it needs (fix, IMU, scan, odometry)
+has been silent for over :data:`STALE_S` seconds, or no usable fix came for as long (the
+localisation is lost), it stands still and the leg ends as ``SENSOR_LOST``: a sensor outage
+says nothing about the waypoint, so the leg teaches nothing (no blocked = 10). It is reported
+and, once every sensor publishes again, driven again from where the robot stands. A sensor
+silent for over :data:`GIVE_UP_S` stops the run with one line (``--resume`` continues it).
 """
 
 from __future__ import annotations
@@ -29,7 +31,8 @@ from ..robot.streams import K_FIX, K_IMU, K_ODOM, K_POSE, K_SCAN
 from ..world.calibration import fit_calibration
 from . import convert
 from .link import TopicError
-from .pipeline import REACHED, LivePipeline
+from ..robot.status import LegStatus
+from .pipeline import LivePipeline
 
 #: A needed sensor silent this long (robot seconds) stops the robot.
 STALE_S = {K_FIX: 3.0, K_IMU: 1.0, K_SCAN: 1.0, K_ODOM: 1.0}
@@ -69,6 +72,7 @@ class RosWorld:
         self.legs_driven = 0
         self.on_leg = None
         self.estimates = None  # a list when a Foxglove log wants the robot's poses
+        self._lost = None  # the sensor kind whose outage ended the last leg
         self._start()
 
     # ------------------------------------------------------------------ time and messages
@@ -104,10 +108,13 @@ class RosWorld:
         self._pull()
 
     def _stale(self) -> int | None:
-        """A needed sensor kind silent past its limit (None: all fresh). A kind never seen is
-        not stale here: the start checks that every sensor publishes."""
+        """A needed sensor kind silent past its limit, or ``K_FIX`` when no usable fix came for
+        as long (None: all fresh). A kind never seen is not stale here: the start checks that
+        every sensor publishes."""
         for kind, limit in STALE_S.items():
             t = self.pipe.last_use.get(kind)
+            if kind == K_FIX and t is not None and self.pipe.last_fix_ok is not None:
+                t = self.pipe.last_fix_ok
             if t is not None and self.mono_ns - t > limit * 1e9:
                 return kind
         return None
@@ -125,6 +132,10 @@ class RosWorld:
             if self.mono_ns - t > GIVE_UP_S * 1e9:
                 raise TopicError(f"no message on {self.link._resolved(role)} (the {role} topic) for "
                                  f"{(self.mono_ns - t) / 1e9:.0f} s of robot time; stopping (continue with --resume)")
+        ok = self.pipe.last_fix_ok
+        if ok is not None and self.mono_ns - ok > GIVE_UP_S * 1e9:
+            raise TopicError(f"no usable fix on {self.link._resolved('fix')} for {(self.mono_ns - ok) / 1e9:.0f} s "
+                             "of robot time (localisation lost); stopping (continue with --resume)")
 
     # ------------------------------------------------------------------ start
     def _start(self) -> None:
@@ -198,14 +209,16 @@ class RosWorld:
                 return False
             self.link.command(*cmd)
             self._commanded = self._clock_ns / 1e9  # the clock this tick answered (not now: it may have moved)
-        if stale == K_ODOM:
-            self.pipe.check_stale_timeout(t)
+        if stale is not None and self.pipe.active:
+            self._lost = stale
+            self.pipe.end_leg(LegStatus.SENSOR_LOST, t)
         if self.estimates is not None:
             self.estimates.append((t, *self.pipe.estimate))
         return True
 
     def drive(self, nodes) -> DriveResult:
-        """Drive ``nodes`` waypoint to waypoint; stop at the first timeout and return to the previous waypoint."""
+        """Drive ``nodes`` waypoint to waypoint; stop at the first timeout and return to the
+        previous waypoint. A leg lost to a sensor outage is driven again once the sensors are back."""
         from .viz import path_msg
 
         nodes = [int(v) for v in nodes]
@@ -214,24 +227,48 @@ class RosWorld:
         self.link.publish("plan", path_msg(self.graph, nodes, rospy.Time.from_sec(max(self.link.now(), 0.0))))
         res = DriveResult(start_node=nodes[0], end_node=nodes[0])
         t0 = self.mono_ns
-        self.pipe.start_plan(nodes)
-        while self.pipe.active:
-            self._tick()
+        todo = nodes
+        while True:
+            self._lost = None
+            self.pipe.start_plan(todo)
+            while self.pipe.active:
+                self._tick()
+                self._collect(res)
+                self._give_up_if_silent()
             self._collect(res)
-            self._give_up_if_silent()
-        self._collect(res)
+            if self._lost is None:
+                break
+            lost = res.untaught[-1][0]
+            self.on_event(f"trial {self.trial}: sensor outage ({self._outage_what(self._lost)}) on the leg "
+                          f"{lost.from_node} -> {lost.node}; the leg teaches nothing and is driven again")
+            self._wait_for_sensors()
+            todo = todo[todo.index(lost.from_node):]
         if res.timed_out:
             self._return_to(nodes[nodes.index(res.timeout_node) - 1] if res.timeout_node in nodes[1:] else nodes[0])
         res.end_node = self.robot_node
         res.seconds = (self.mono_ns - t0) / 1e9
         return res
 
+    def _outage_what(self, kind: int) -> str:
+        role = _ROLE_OF[kind]
+        t = self.pipe.last_use.get(kind)
+        silent = (self.mono_ns - t) / 1e9 if t is not None else float("nan")
+        if kind == K_FIX and self.pipe.last_fix_ok is not None and silent <= STALE_S[K_FIX]:
+            return f"no usable fix on {self.link._resolved(role)} for " \
+                   f"{(self.mono_ns - self.pipe.last_fix_ok) / 1e9:.1f} s: localisation lost"
+        return f"{self.link._resolved(role)} silent for {silent:.1f} s"
+
+    def _wait_for_sensors(self) -> None:
+        """Stand still until every needed sensor is fresh again (stops the run after GIVE_UP_S)."""
+        while self._stale() is not None:
+            self._tick()
+            self._give_up_if_silent()
+        self.on_event(f"trial {self.trial}: every sensor publishes again; driving on")
+
     def _collect(self, res: DriveResult) -> None:
         for end in self.pipe.ended:
-            res.visits.append(end.reading)
+            res.add_leg(end.reading, end.status)
             self.legs_driven += 1
-            if end.status != REACHED:
-                res.timed_out, res.timeout_node = True, int(end.reading.node)
             if self.on_leg is not None:
                 self.on_leg(end)
         self.pipe.ended.clear()

@@ -32,6 +32,7 @@ from ..robot.legs import L_REACHED, N_LEG, LegReading
 from ..robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
 from ..robot.params import P_REACH, RobotConfig
 from ..robot.sensing import on_current, on_fix, on_imu, on_odom
+from ..robot.status import LegStatus
 from ..robot.state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, WCMD, new_state, set_pose
 from ..robot.streams import K_CMD, K_CURRENT, K_FIX, K_IMU, K_ODOM, K_PLAN, K_POSE, K_SCAN
 from . import convert
@@ -39,15 +40,14 @@ from . import convert
 #: topic role -> stream kind
 ROLE_KIND = {"imu": K_IMU, "scan": K_SCAN, "fix": K_FIX, "feedback": K_CURRENT, "odometry": K_ODOM,
              "initialpose": K_POSE}
-GOING, REACHED, TIMED_OUT = 0, 1, -1
 
 
 @dataclass
 class LegEnd:
-    """A finished leg: readings and status (1 reached, -1 timed out)."""
+    """A finished leg: readings and how it ended."""
 
     reading: LegReading
-    status: int
+    status: LegStatus
     t0_ns: int
     t1_ns: int
 
@@ -89,6 +89,7 @@ class LivePipeline:
         self._heap: list = []
         self._seq = 0
         self.last_use: dict[int, int] = {}
+        self.last_fix_ok: int | None = None  # use stamp of the last usable (finite) fix
         # the plan being driven
         self.plan: list[int] = []
         self.pos = 0
@@ -150,6 +151,8 @@ class LivePipeline:
                 on_scan(self.R, self.P, self._hit, lo, hi)
         elif kind == K_FIX:
             x, y = convert.fix_xy(msg, self.origin)
+            if math.isfinite(x) and math.isfinite(y):
+                self.last_fix_ok = t
             on_fix(self.R, self.P, self.hc, x, y)
         elif kind == K_CURRENT:
             il, ir = convert.feedback_currents(msg)
@@ -169,7 +172,7 @@ class LivePipeline:
         tgt = self.plan[self.pos + 1]
         if math.hypot(self.xy[tgt, 0] - self.R[EX], self.xy[tgt, 1] - self.R[EY]) < self.P[P_REACH]:
             self.L[L_REACHED] = 1.0
-            self._close(REACHED, t)
+            self._close(LegStatus.REACHED, t)
             self.pos += 1
             if self.pos + 1 < len(self.plan):
                 self.t_leg = t
@@ -177,10 +180,10 @@ class LivePipeline:
             else:
                 self.active = False
         elif t - self.t_leg >= self.timeout_ns:
-            self._close(TIMED_OUT, t)
+            self._close(LegStatus.TIMED_OUT, t)
             self.active = False
 
-    def _close(self, status: int, t: int) -> None:
+    def _close(self, status: LegStatus, t: int) -> None:
         frm, to = self.plan[self.pos], self.plan[self.pos + 1]
         r = LegReading.from_accumulators(to, frm, self.L, self.config.dt_s, seconds=(t - self.t_leg) / 1e9)
         r.faults = {k: int(self.hc[i]) for i, k in enumerate(HANDLED_KINDS)}
@@ -209,7 +212,7 @@ class LivePipeline:
         if self.record is not None:
             self.record(K_PLAN, t, [int(v) for v in nodes])
         if self.active:
-            self._close(TIMED_OUT if t - self.t_leg >= self.timeout_ns else 0, t)
+            self._close(LegStatus.TIMED_OUT if t - self.t_leg >= self.timeout_ns else LegStatus.ABANDONED, t)
         self.plan = [int(v) for v in nodes]
         self.pos = 0
         self.active = len(self.plan) >= 2
@@ -262,10 +265,10 @@ class LivePipeline:
         self.scan_seen = False
         count_tick(self.R, Lc)
 
-    def check_stale_timeout(self, t_ns: int) -> None:
-        """Time out the active leg on the clock alone (odometry silent: no message would)."""
-        if self.active and t_ns - self.t_leg >= self.timeout_ns:
-            self._close(TIMED_OUT, t_ns)
+    def end_leg(self, status: LegStatus, t_ns: int) -> None:
+        """End the active leg now with ``status`` (a sensor outage); the plan stops there."""
+        if self.active:
+            self._close(status, max(int(t_ns), self.t_leg))
             self.active = False
 
     @property

@@ -19,7 +19,7 @@ F times real time. At its start the node publishes where the park put the robot 
 ``initialpose`` (latched), as an operator would in rviz.
 
 Fault injection for tests and demos: ``--faults`` (the park's sensor faults: NaN fixes,
-GPS jumps, IMU spikes, ...), ``--silence ROLE@T`` (a sensor stops publishing at sim second T)
+GPS jumps, IMU spikes, ...), ``--silence ROLE@T[+D]`` (a sensor stops publishing at sim second T, for D seconds)
 and ``--time-jump T:S`` (the clock is set S seconds back at sim second T).
 """
 
@@ -54,18 +54,23 @@ class SimOptionError(SpikenavError, ValueError):
     """A ``spikenav ros sim`` option that cannot be used."""
 
 
-def _parse_silence(items) -> dict[str, float]:
+def _parse_silence(items) -> dict[str, tuple[float, float]]:
+    """``ROLE@T`` (silent from sim second T on) or ``ROLE@T+D`` (for D seconds): role -> (from, until)."""
     out = {}
     for item in items:
-        role, _, t = item.partition("@")
-        if role not in SIM_ROLES or not t:
-            raise SimOptionError(f"--silence takes ROLE@T with ROLE one of {', '.join(SIM_ROLES)}, got {item!r}")
+        role, _, when = item.partition("@")
+        if role not in SIM_ROLES or not when:
+            raise SimOptionError(f"--silence takes ROLE@T or ROLE@T+D with ROLE one of {', '.join(SIM_ROLES)}, "
+                                 f"got {item!r}")
+        start, plus, dur = when.partition("+")
         try:
-            out[role] = float(t)
+            t0 = float(start)
+            t1 = t0 + float(dur) if plus else math.inf
         except ValueError:
-            raise SimOptionError(f"--silence {item!r}: T must be a number of sim seconds") from None
-        if not out[role] >= 0:
-            raise SimOptionError(f"--silence {item!r}: T must be >= 0")
+            raise SimOptionError(f"--silence {item!r}: T and D must be numbers of sim seconds") from None
+        if not (t0 >= 0 and t1 > t0):
+            raise SimOptionError(f"--silence {item!r}: need T >= 0 and D > 0")
+        out[role] = (t0, t1)
     return out
 
 
@@ -253,8 +258,8 @@ class SimNode:
 
     def _send(self, msgs) -> None:
         for role, stamp, msg in msgs:
-            silent_from = self.opts.silence.get(role)
-            if silent_from is not None and stamp >= silent_from * 1e9:
+            silent = self.opts.silence.get(role)
+            if silent is not None and silent[0] * 1e9 <= stamp < silent[1] * 1e9:
                 continue
             t = self._clock_t(stamp)
             if hasattr(msg, "header"):
