@@ -131,3 +131,16 @@ def wait_until(pred, timeout: float, what: str, period: float = 0.1):
             return v
         time.sleep(period)
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def park(ros_module, tmp_path_factory):
+    """The park's untrained map and an in-process training run of the same seed (its
+    calibration is the node's, its learning the yardstick)."""
+    from spikenav.agent import TrainConfig, train
+    from spikenav.ros.simworld import SimWorld
+
+    d = tmp_path_factory.mktemp("park")
+    SimWorld("park", 0).start_model().save(d / "park.npz")
+    train(d / "inproc", TrainConfig(trials=4, seed=0))
+    return {"model": d / "park.npz", "config": d / "inproc" / "config.json", "inproc": d / "inproc"}

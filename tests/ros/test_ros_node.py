@@ -23,18 +23,6 @@ from .conftest import wait_until
 from .helpers import LOW_RATES, T_RUN, integrity, start_node, start_sim, store_rows, store_visits, summary
 
 
-@pytest.fixture(scope="module")
-def park(ros_module, tmp_path_factory):
-    """The park's untrained map and an in-process training run of the same seed (its
-    calibration is the node's, its learning the yardstick)."""
-    from spikenav.ros.simworld import SimWorld
-
-    d = tmp_path_factory.mktemp("park")
-    SimWorld("park", 0).start_model().save(d / "park.npz")
-    train(d / "inproc", TrainConfig(trials=4, seed=0))
-    return {"model": d / "park.npz", "config": d / "inproc" / "config.json", "inproc": d / "inproc"}
-
-
 def _websocket_handshake(port: int) -> bytes:
     with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
         s.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"

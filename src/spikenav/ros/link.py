@@ -46,6 +46,8 @@ def message_classes() -> dict[str, type]:
             "odometry": Odometry, "initialpose": PoseWithCovarianceStamped, "cmd_vel": Twist, "goal": PoseStamped, "plan": Path, "learned_map": MarkerArray}
 
 
+#: Sensor stamps this far (s) from the node's clock are on another clock (sim time read as wall, or back).
+CLOCK_MISMATCH_S = 86_400.0
 #: Gaps of a stream remembered to know when its next message is due (more than a tick's burst).
 GAP_HISTORY = 32
 
@@ -87,6 +89,7 @@ class RosLink:
         self._clock_ns = 0
         self.watch = None
         self.sim_time = False
+        self._uri = None
 
     # ------------------------------------------------------------------ start / stop
     def start(self) -> "RosLink":
@@ -99,7 +102,7 @@ class RosLink:
         import rospy
         from rosgraph_msgs.msg import Clock
 
-        uri = M.master_uri()
+        uri = self._uri = M.master_uri()
         M.wait_for_master(uri, self.wait_s)
         self.sim_time = bool(_get_param(uri, "/use_sim_time", False))
         rospy.init_node(self.node_name, disable_signals=True, disable_rosout=True)
@@ -110,8 +113,8 @@ class RosLink:
         if self.listen_cmd:  # move_base drives: its cmd_vel are the control ticks
             self._subs.append(rospy.Subscriber(self.topics.name("cmd_vel"), classes["cmd_vel"], self._on_msg,
                                                callback_args="cmd_vel", queue_size=1000, tcp_nodelay=True))
-        if self.sim_time:
-            self._subs.append(rospy.Subscriber("/clock", Clock, self._on_clock, queue_size=100, tcp_nodelay=True))
+        # always: a simulator started with the node may set /use_sim_time only after this start
+        self._subs.append(rospy.Subscriber("/clock", Clock, self._on_clock, queue_size=100, tcp_nodelay=True))
         self.pub = {role: rospy.Publisher(self.topics.name(role), classes[role], queue_size=10,
                                           latch=role in ("plan", "learned_map"), tcp_nodelay=True)
                     for role in ("cmd_vel", "goal", "plan", "learned_map")}
@@ -171,30 +174,60 @@ class RosLink:
 
     # ------------------------------------------------------------------ startup checks
     def wait_for_sensors(self, roles) -> None:
-        """Wait until each of ``roles`` has delivered a message.
+        """Wait for the robot's clock and the first message of each of ``roles``.
+
+        A simulator started together with the node may set ``/use_sim_time`` after the node
+        came up: the parameter is read again while waiting, and once it is set the node runs
+        on ``/clock`` (never on the wall clock read as robot time).
 
         Raises
         ------
         TopicError
-            A topic is published with another message type, or never delivers within ``wait_s``.
+            A topic is published with another message type, never delivers within ``wait_s``,
+            ``/clock`` never publishes under sim time, or the sensors' stamps are on another
+            clock than the node's (days apart).
         """
         deadline = time.monotonic() + self.wait_s
+        next_param = 0.0
         while True:
+            if not self.sim_time and time.monotonic() >= next_param:
+                next_param = time.monotonic() + 0.25
+                if _get_param(self._uri, "/use_sim_time", False):
+                    self._switch_to_sim_time()
             with self._lock:
                 missing = [r for r in roles if not self._seen.get(r)]
                 clock_ok = not self.sim_time or self._clock is not None
             if not missing and clock_ok:
+                self._check_clock_agrees(roles)
                 return
             wrong = self._wrong_types([r for r in SENSOR_ROLES if r != "initialpose"])
             if wrong:
                 raise TopicError(wrong)
             if time.monotonic() >= deadline:
                 if not clock_ok:
-                    raise TopicError(f"/use_sim_time is set but /clock never published within {self.wait_s:g} s")
+                    raise TopicError(f"/use_sim_time is set but /clock never published within {self.wait_s:g} s; "
+                                     "start the simulator or unset /use_sim_time")
                 r = missing[0]
                 raise TopicError(f"no message on {self._resolved(r)} ({self.topics.type_of(r)}, the {r} topic) "
                                  f"within {self.wait_s:g} s; check the robot's drivers or the --topics map")
             time.sleep(0.05)
+
+    def _switch_to_sim_time(self) -> None:
+        """``/use_sim_time`` appeared: robot time is ``/clock``; stamps taken on the wall clock are dropped."""
+        with self._lock:
+            self.sim_time = True
+            self._inbox = [m for m in self._inbox if hasattr(m[2], "header")]
+        self.on_event("/use_sim_time is set: the robot's time is /clock")
+
+    def _check_clock_agrees(self, roles) -> None:
+        with self._lock:
+            now = self._now_ns_locked()
+            newest = {r: self._newest[r] for r in roles if r in self._newest}
+        for r, t in newest.items():
+            if abs(t - now) > CLOCK_MISMATCH_S * 1e9:
+                clock = "/clock" if self.sim_time else "the wall clock (/use_sim_time is not set)"
+                raise TopicError(f"{self._resolved(r)} is stamped {(t - now) / 1e9:+.0f} s from the node's time, "
+                                 f"{clock}; set /use_sim_time as the robot's clock needs")
 
     def _resolved(self, role: str) -> str:
         import rospy
