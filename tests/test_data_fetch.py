@@ -107,13 +107,15 @@ def test_complete_then_resumed_fetch(tmp_path, served):
     # a second run downloads nothing
     res2 = data.fetch(directory=tmp_path / "d", base_url=srv.url, registry=reg)
     assert res2.downloaded == [] and sorted(res2.present) == sorted(FILES) and len(srv.requests) == n
-    # resumed after a partial fetch: only the missing and the damaged files are downloaded
+    # resumed after a partial fetch: only the missing file is downloaded
     (tmp_path / "d" / "wps/wp_1.pkl").unlink()
-    (tmp_path / "d" / "fixed_wgts.pkl").write_bytes(b"half")
     res3 = data.fetch(directory=tmp_path / "d", base_url=srv.url, registry=reg)
-    assert sorted(res3.downloaded) == ["fixed_wgts.pkl", "wps/wp_1.pkl"]
-    assert sorted(srv.requests[n:]) == ["/fixed_wgts.pkl", "/wps/wp_1.pkl"]
-    assert (tmp_path / "d" / "fixed_wgts.pkl").read_bytes() == FILES["fixed_wgts.pkl"]
+    assert res3.downloaded == ["wps/wp_1.pkl"] and srv.requests[n:] == ["/wps/wp_1.pkl"]
+    # a file that is not the registered one is never replaced nor deleted: refused, left as it was
+    (tmp_path / "d" / "fixed_wgts.pkl").write_bytes(b"half")
+    with pytest.raises(data.DataError, match="left as it is"):
+        data.fetch(directory=tmp_path / "d", base_url=srv.url, registry=reg)
+    assert (tmp_path / "d" / "fixed_wgts.pkl").read_bytes() == b"half"
 
 
 def test_only_groups(tmp_path, served):
@@ -126,14 +128,15 @@ def test_only_groups(tmp_path, served):
         data.fetch(["nope"], directory=tmp_path / "d", base_url=srv.url, registry=reg)
 
 
-def test_tampered_file_is_deleted_and_named(tmp_path, served):
+def test_tampered_file_is_not_kept_and_named(tmp_path, served):
     root, srv = served
     reg = _make(root, FILES)
     (root / "wps/wp_1.pkl").write_bytes(b"x" * 5000)  # same size, other bytes
     with pytest.raises(data.DataHashError, match="wps/wp_1.pkl"):
         data.fetch(directory=tmp_path / "d", base_url=srv.url, registry=reg)
     assert not (tmp_path / "d" / "wps/wp_1.pkl").exists()
-    assert not [p for p in (tmp_path / "d" / "wps").iterdir()]  # no temporary left behind
+    wps = tmp_path / "d" / "wps"
+    assert not wps.exists() or not list(wps.iterdir())  # no temporary left behind (the folder it made: removed)
 
 
 def test_missing_file_404(tmp_path, served):
@@ -180,7 +183,7 @@ def test_cli_tampered_exit_2_names_file(tmp_path, served, capsys):
     d = tmp_path / "cache"
     assert main(["data", "fetch", "--only", "network", "--dir", str(d), "--base-url", srv.url]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "sha256" in err and ("chkpt.pkl" in err or "fixed_wgts.pkl" in err)
+    assert err.count("\n") == 1 and "registry" in err and ("chkpt.pkl" in err or "fixed_wgts.pkl" in err)
     assert not any(p.is_file() for p in d.rglob("*"))
 
 

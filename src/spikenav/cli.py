@@ -27,8 +27,11 @@ class UsageError(SpikenavError):
 
 def parse_cell(text: str) -> tuple[int, int]:
     """``"R,C"`` -> (R, C); argparse type for waypoints."""
-    try:
-        r, c = (int(v) for v in text.replace("(", "").replace(")", "").split(","))
+    from .limits import MAX_GRID_SIDE, bounded_int
+
+    try:  # ASCII digits only, bounded: "٣,٤" or a 26-digit row is refused (spikenav.limits)
+        r, c = (bounded_int(v, "a waypoint", -MAX_GRID_SIDE, MAX_GRID_SIDE)
+                for v in text.replace("(", "").replace(")", "").split(","))
     except ValueError:
         raise argparse.ArgumentTypeError(f"a waypoint is ROW,COL (two integers), got {text!r}") from None
     return (r, c)
@@ -38,10 +41,12 @@ def int_in_range(lo: int, hi: int):
     """argparse type: an integer in ``[lo, hi]`` (absurd counts are refused before any work starts)."""
 
     def parse(text: str) -> int:
+        from .limits import bounded_int
+
         try:
-            value = int(text)
+            value = bounded_int(text, "the value")
         except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+            raise argparse.ArgumentTypeError(f"expected an integer in ASCII digits, got {text[:40]!r}") from None
         if not lo <= value <= hi:
             raise argparse.ArgumentTypeError(f"must be between {lo} and {hi}, got {value}")
         return value
@@ -96,6 +101,7 @@ def _quiet_broken_pipe() -> int:
 def main(argv: list[str] | None = None) -> int:
     import warnings
 
+    from .io import outpolicy
     from .io.outpath import clear_protected
 
     parser = build_parser()
@@ -104,14 +110,20 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return EXIT_USAGE
     clear_protected()
+    outpolicy.reset()
+    failed = True
     try:
         with warnings.catch_warnings():
             # numpy's RuntimeWarnings (overflow, invalid value) on hostile numbers must not leak
             # beside the one-line error; the readers refuse those inputs themselves.
             warnings.simplefilter("ignore", RuntimeWarning)
+            if getattr(args, "declare", None) is not None:  # one output policy (spikenav.io.outpolicy)
+                outpolicy.enforce(args.declare(args), force=getattr(args, "force", False))
             code = args.func(args)
         sys.stdout.flush()
+        failed = False
     except BrokenPipeError:  # before OSError, of which it is a subclass
+        failed = False  # the outputs were written; only the reader of stdout left
         return _quiet_broken_pipe()
     except SpikenavError as exc:
         print(f"spikenav {args.command}: error: {one_line(exc)}", file=sys.stderr)
@@ -131,7 +143,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"spikenav {args.command}: interrupted", file=sys.stderr)
         return 130
     finally:
+        if failed:
+            outpolicy.rollback()
         clear_protected()
+        outpolicy.reset()
     return int(code or 0)
 
 

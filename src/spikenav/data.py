@@ -53,7 +53,7 @@ class DataUnreachableError(DataError):
 
 
 class DataHashError(DataError):
-    """A downloaded file did not match its sha256; it was deleted."""
+    """A downloaded file did not match its sha256; it was not kept."""
 
 
 @dataclass(frozen=True)
@@ -206,32 +206,17 @@ class FetchResult:
     bytes_downloaded: int = 0
 
 
-class _Bar:
-    """pooch's progress-bar protocol (total, update, reset, close) onto one overall byte counter."""
-
-    def __init__(self, advance: Callable[[int], None], size: int):
-        self.advance, self.size, self.done, self.total = advance, size, 0, size
-
-    def update(self, n):
-        n = max(0, min(int(n), self.size - self.done))
-        self.done += n
-        if n:
-            self.advance(n)
-
-    def reset(self):
-        pass
-
-    def close(self):
-        self.update(self.size - self.done)
-
-
 def fetch(groups: Iterable[str] | None = None, directory: str | Path | None = None, base_url: str | None = None,
           timeout: float = 30.0, advance: Callable[[int], None] | None = None,
-          on_file: Callable[[Entry, bool], None] | None = None, registry: Registry | None = None) -> FetchResult:
+          on_file: Callable[[Entry, bool], None] | None = None, registry: Registry | None = None,
+          min_rate: float | None = None) -> FetchResult:
     """Download the release files of ``groups`` (all by default) into :func:`data_home`.
 
-    Files already there with the right sha256 are not downloaded again. Every download goes to
-    a temporary file and is moved into place only when its sha256 matches (pooch).
+    Files already there with the right sha256 are not downloaded again; any other file at a
+    target is left alone and refused. Every download is bounded by the registry
+    (:mod:`spikenav.io.download`: the registered size, a deadline, a minimum rate, no redirect
+    to another host), goes to a temporary file and is moved into place only when its sha256
+    matches.
 
     Parameters
     ----------
@@ -243,8 +228,11 @@ def fetch(groups: Iterable[str] | None = None, directory: str | Path | None = No
         Replaces everything before the file's path in
         ``https://raw.githubusercontent.com/bainro/jackal_melodic/<commit>/<path>``.
     timeout : float
-        Seconds to wait for the server (connect and read); the first unreachable server ends
-        the fetch.
+        Seconds to wait for the server (connect and each read; in (0, 3600]); the first
+        unreachable server ends the fetch. Each file must arrive within ``timeout + size /
+        min_rate`` seconds.
+    min_rate : float, optional
+        Lowest average rate in bytes/s (default :data:`spikenav.io.download.MIN_RATE`).
     advance : callable, optional
         Called with the number of bytes downloaded, for a progress bar.
     on_file : callable, optional
@@ -255,48 +243,76 @@ def fetch(groups: Iterable[str] | None = None, directory: str | Path | None = No
     DataUnreachableError
         No connection to the server (nothing more is tried).
     DataHashError
-        A file does not match its sha256 (the file is deleted; the message names it).
+        A file does not match its sha256 (nothing is kept; the message names it).
     DataError
         The server answered with an error for a file (e.g. 404), or a group is unknown.
     """
-    import pooch
-    import requests
+    from .io.download import DownloadError, HashMismatch, Unreachable, download, remove_stale_parts
 
     registry = registry or load_registry()
     entries = registry.select(groups)
     root = data_home(directory)
     base = (base_url or DEFAULT_BASE_URL.format(commit=registry.commit)).rstrip("/") + "/"
-    pooch.get_logger().setLevel("WARNING")  # our own progress bar and summary instead of pooch's lines
-    pup = pooch.create(path=root, base_url=base, registry={e.path: f"sha256:{e.sha256}" for e in entries},
-                       retry_if_failed=0)
+    _check_timeout(timeout)
     result = FetchResult(root)
+    for folder in sorted({(root / e.path).parent for e in entries}):
+        remove_stale_parts(folder, {Path(e.path).name for e in entries})  # left by a killed fetch
     for e in entries:
         target = root / e.path
-        if target.is_file() and target.stat().st_size == e.size and pooch.file_hash(str(target)) == e.sha256:
+        if _already_there(target, e):
             result.present.append(e.path)
             if advance:
                 advance(e.size)
             if on_file:
                 on_file(e, False)
             continue
-        bar = _Bar(advance or (lambda n: None), e.size)
         try:
-            pup.fetch(e.path, downloader=pooch.HTTPDownloader(progressbar=bar, timeout=timeout))
-        except (requests.exceptions.ConnectionError, requests.exceptions.Timeout) as exc:
-            raise DataUnreachableError(f"could not reach {base} ({type(exc).__name__})") from None
-        except requests.exceptions.HTTPError as exc:
-            code = exc.response.status_code if exc.response is not None else "?"
-            raise DataError(f"could not download {e.path}: HTTP {code} from {base}{e.path}") from None
-        except requests.exceptions.RequestException as exc:
-            raise DataError(f"could not download {e.path}: {type(exc).__name__}") from None
-        except ValueError:
-            target.unlink(missing_ok=True)
-            raise DataHashError(f"{e.path} does not match its sha256 in the registry; deleted {target}") from None
+            download(base + e.path, target, e.size, e.sha256, timeout=timeout, advance=advance,
+                     **({"min_rate": min_rate} if min_rate else {}))
+        except Unreachable as exc:
+            raise DataUnreachableError(f"could not reach {base} ({exc})") from None
+        except HashMismatch:
+            raise DataHashError(f"{e.path} does not match its sha256 in the registry; nothing was kept "
+                                f"({target} not written)") from None
+        except DownloadError as exc:
+            raise DataError(f"could not download {e.path}: {exc}") from None
         except OSError as exc:
             raise DataError(f"cannot write {target}: {exc.strerror or exc}") from None
-        bar.close()
         result.downloaded.append(e.path)
         result.bytes_downloaded += e.size
         if on_file:
             on_file(e, True)
     return result
+
+
+#: Longest --timeout accepted (seconds): an hour per socket operation is already no deadline.
+MAX_TIMEOUT_S = 3600.0
+
+
+def _check_timeout(timeout) -> None:
+    import math
+
+    if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and 0 < timeout <= MAX_TIMEOUT_S):
+        raise DataError(f"the timeout must be a number of seconds in (0, {MAX_TIMEOUT_S:.0f}], got {timeout!r}")
+
+
+def _already_there(target: Path, e: Entry) -> bool:
+    """True when ``target`` is the registered file; refused when something else is there (never replaced)."""
+    import hashlib
+    import stat
+
+    try:
+        st = os.lstat(target)
+    except FileNotFoundError:
+        return False
+    if not stat.S_ISREG(st.st_mode):  # a FIFO, device, folder or symlink: stat only, never opened
+        raise DataError(f"{target} exists and is not a regular file; move it away to fetch {e.path}")
+    if st.st_size == e.size:
+        digest = hashlib.sha256()
+        with open(target, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                digest.update(block)
+        if digest.hexdigest() == e.sha256:
+            return True
+    raise DataError(f"{target} exists and is not the registered {e.path} (size or sha256 differ); "
+                    "it is left as it is: move it away to fetch the file again")

@@ -4,6 +4,11 @@ Kept in one light module so the command-line parsers can check arguments before 
 import or any work starts.
 """
 
+import math
+import re
+
+from .errors import SpikenavError
+
 #: Most trials one training run accepts (the paper ran 350; a million is weeks of simulated driving).
 MAX_TRIALS = 1_000_000
 #: Most routes one Table I run drives (the paper drove 25 per planner).
@@ -72,3 +77,84 @@ MAX_HFIELD_CELLS = 25_000_000
 #: steps until the goal fires, so the work grows with neurons x goal time (36 s on a
 #: 1000 x 1000 map, against 10 ms for the plan); 100 000 neurons take well under a second.
 REFIRES_AUTO_MAX_NODES = 100_000
+
+# ---------------------------------------------------------------------- untrusted numbers
+# One bounded reader for every number that comes from outside (YAML, JSON, TOML, GeoJSON,
+# argv): a size limit before conversion, finite floats only, and a documented range per use.
+# Text must be ASCII: ``int("٣")`` is 3 in Python, but a waypoint typed in Arabic-Indic
+# digits is refused (one spelling of a number, the one every other tool reads).
+
+#: Most characters of a number given as text (a float needs 24; a 400-digit integer is refused).
+MAX_NUMBER_CHARS = 40
+#: Largest integer magnitude read from outside (node ids, counts): a signed 64-bit integer.
+MAX_INT_ABS = 2**63 - 1
+#: Largest float magnitude read from outside: beyond it sums and squares overflow to inf.
+MAX_FLOAT_ABS = 1e15
+#: A map's metres per pixel (Nav2 ``resolution``): 1 micrometre .. 10 km.
+RESOLUTION_RANGE = (1e-6, 1e4)
+#: A map origin or a GeoJSON coordinate, in metres (or degrees): within 10 000 km.
+COORDINATE_RANGE = (-1e7, 1e7)
+#: A cost or layer value of an imported edge.
+COST_RANGE = (0.0, 1e9)
+
+_INT_TEXT = re.compile(r"[+-]?[0-9]+\Z")
+# YAML 1.2 core schema floats (and ints): 1e-3, .5, +2.0E+3; no inf/nan, no underscores.
+_FLOAT_TEXT = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
+
+
+class NumberError(SpikenavError, ValueError):
+    """A number from outside that is not a number, too long, not finite, or out of its range."""
+
+
+def _range_check(value, lo, hi, what: str):
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        raise NumberError(f"{what} must be in [{lo:g}, {hi:g}], got {_show(value)}")
+    return value
+
+
+def _show(value) -> str:
+    text = repr(value)
+    return text if len(text) <= MAX_NUMBER_CHARS else f"{text[:12]}... ({len(text)} characters)"
+
+
+def bounded_int(value, what: str, lo: int = -MAX_INT_ABS, hi: int = MAX_INT_ABS) -> int:
+    """An integer from text (ASCII digits only) or from a parsed document (an int, not a bool)."""
+    if isinstance(value, str):
+        text = value.strip()
+        if len(text) > MAX_NUMBER_CHARS or not _INT_TEXT.match(text):
+            raise NumberError(f"{what} must be an integer written in ASCII digits, got {_show(value)}")
+        value = int(text)
+    elif isinstance(value, bool) or not isinstance(value, int):
+        raise NumberError(f"{what} must be an integer, got {_show(value)}")
+    return _range_check(value, lo, hi, what)
+
+
+def bounded_float(value, what: str, lo: float = -MAX_FLOAT_ABS, hi: float = MAX_FLOAT_ABS) -> float:
+    """A finite float in ``[lo, hi]`` from text (YAML 1.2 / JSON spelling, ASCII) or a parsed int/float."""
+    if isinstance(value, str):
+        text = value.strip()
+        if len(text) > MAX_NUMBER_CHARS or not _FLOAT_TEXT.match(text):
+            raise NumberError(f"{what} must be a number, got {_show(value)}")
+        value = float(text)
+    elif isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise NumberError(f"{what} must be a number, got {_show(value)}")
+    elif isinstance(value, int):
+        if abs(value) > MAX_INT_ABS:
+            raise NumberError(f"{what} is too large: {_show(value)}")
+        value = float(value)
+    if not math.isfinite(value):
+        raise NumberError(f"{what} must be finite, got {value!r}")
+    return float(_range_check(value, lo, hi, what))
+
+
+def argparse_float(lo: float, hi: float):
+    """argparse type: a bounded float (``inf``, ``nan``, ``1e999`` refused in one line)."""
+    import argparse
+
+    def parse(text: str) -> float:
+        try:
+            return bounded_float(text, "the value", lo, hi)
+        except NumberError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    return parse

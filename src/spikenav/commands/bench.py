@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 
 from ..cli import UsageError, int_in_range, print_json
+from ..io.outpolicy import Declaration, Output, declare, has_marker
 
 
 def register(sub) -> None:
@@ -19,6 +20,20 @@ def register(sub) -> None:
                    help="also time Model.plan on your own map (a Nav2 map YAML or a model file) against igraph, "
                         "scipy and pyastar2d; alone, only that case runs")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads --model (and a map YAML's image); writes --out, FILE.html and FILE_scaling.png beside it."""
+    from .import_map import map_files
+
+    inputs = map_files(args.model) if args.model and str(args.model).endswith((".yaml", ".yml")) else [args.model]
+    if not args.out:
+        return Declaration(inputs, [])
+    return Declaration(inputs, [Output(args.out, "--out"),
+                                Output(f"{args.out}.html", "--out (its page)", named=False, owned=has_marker(b"spikenav")),
+                                Output(f"{args.out}_scaling.png", "--out (its figure)", named=False,
+                                       owned=has_marker(b"matplotlib"))])
 
 
 def run(args) -> int:

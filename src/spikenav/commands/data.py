@@ -10,6 +10,7 @@ from __future__ import annotations
 import sys
 
 from ..cli import print_json
+from ..limits import argparse_float
 from .progress import progress_bar
 
 
@@ -41,7 +42,9 @@ def register(sub) -> None:
     f.add_argument("--base-url", metavar="URL",
                    help="replaces https://raw.githubusercontent.com/bainro/jackal_melodic/<commit> before each path")
     f.add_argument("--only", type=_groups, metavar="GROUP,...", help="fetch only these groups (default: all)")
-    f.add_argument("--timeout", type=float, default=30.0, metavar="S", help="seconds to wait for the server (default 30)")
+    f.add_argument("--timeout", type=argparse_float(0.001, 3600.0), default=30.0, metavar="S",
+                   help="seconds to wait for the server on each step, at most 3600 (default 30); each file must also "
+                        "arrive within S + size / 16 kB/s")
     f.add_argument("--json", action="store_true", help="print what was fetched as JSON")
     f.set_defaults(func=run_fetch)
     s = ds.add_parser("status", help="where each item of the authors' data is read from",

@@ -5,8 +5,9 @@ from __future__ import annotations
 import sys
 
 from ..cli import int_in_range, print_json
-from ..limits import MAX_TRIALS
+from ..limits import MAX_TRIALS, argparse_float
 from .progress import progress_bar
+from ..io.outpolicy import Declaration, Output, declare, new_or_marked
 
 
 def register(sub) -> None:
@@ -23,9 +24,15 @@ def register(sub) -> None:
     p.add_argument("--json", action="store_true", help="print results.json's content instead of the summary")
     p.add_argument("--no-fetch", action="store_true",
                    help="do not download the authors' data when it is missing (--quick never downloads)")
-    p.add_argument("--fetch-timeout", type=float, default=5.0, metavar="S",
+    p.add_argument("--fetch-timeout", type=argparse_float(0.001, 3600.0), default=5.0, metavar="S",
                    help="seconds to wait for the data server before going on without it (default 5)")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Writes the demo folder (its run is resumable: kept on failure)."""
+    return Declaration([], [Output(args.out, "--out", kind="dir", owned=new_or_marked("index.html", "results.json"))], rollback=False)
 
 
 def _log(msg: str) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import print_json
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -14,6 +15,12 @@ def register(sub) -> None:
     p.add_argument("--layers", default=None, help="comma-separated layers summed into cost (default: as imported / as plan)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the model; writes -o."""
+    return Declaration([args.model], [Output(args.out, "-o")])
 
 
 def run(args) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import print_json
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -15,6 +16,30 @@ def register(sub) -> None:
                    help="comma-separated layers (one: its costs; several: their combination; default as plan)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the model; writes the YAML (-o) and the PGM beside it (a side output: only over our own)."""
+    from pathlib import Path
+
+    out = Path(args.out)
+    pgm = out.with_suffix(".pgm")
+    return Declaration([args.model], [Output(out, "-o"),
+                                      Output(pgm, "-o (its PGM)", named=False, owned=_named_by(out, pgm))])
+
+
+def _named_by(yaml_path, image):
+    """True when the YAML beside the PGM (an earlier export) names it as its image."""
+    from ..maps.nav2 import MapError, read_yaml
+
+    def test(path) -> bool:
+        try:
+            return read_yaml(yaml_path).image.resolve() == image.resolve()
+        except (MapError, OSError, ValueError):
+            return False
+
+    return test
 
 
 def run(args) -> int:

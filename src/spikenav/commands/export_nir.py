@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 from ..cli import print_json
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def add_parser(sub, name: str, help_text: str) -> None:
@@ -23,6 +24,12 @@ def add_parser(sub, name: str, help_text: str) -> None:
     p.add_argument("--dt", type=float, default=1.0, help="NIR time units per SWP step (default 1)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the model; writes -o."""
+    return Declaration([args.model], [Output(args.output, "-o")])
 
 
 def register(sub) -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import print_json
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -15,6 +16,12 @@ def register(sub) -> None:
     p.add_argument("--layer", default="cost", help="name of the edge-cost layer (default cost)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the GeoJSON; writes -o."""
+    return Declaration([args.graph], [Output(args.out, "-o")])
 
 
 def run(args) -> int:

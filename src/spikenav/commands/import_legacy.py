@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import print_json
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -12,6 +13,12 @@ def register(sub) -> None:
     p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the pickle; writes -o."""
+    return Declaration([args.file], [Output(args.out, "-o")])
 
 
 def run(args) -> int:

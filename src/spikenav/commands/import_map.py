@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import int_in_range, print_json
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -26,6 +27,25 @@ def register(sub) -> None:
                         "traversable, and costs its costliest pixel (for maps with over 1,000,000 free cells)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def map_files(yaml_path) -> list:
+    """A map YAML and the image it names (just the YAML when it cannot be read: the import says why)."""
+    from ..maps.nav2 import MapError, read_yaml
+
+    try:
+        return [yaml_path, read_yaml(yaml_path).image]
+    except (MapError, OSError, ValueError):
+        return [yaml_path]
+
+
+def declared(args) -> Declaration:
+    """Reads the YAML, its image, every mask's YAML and image; writes -o."""
+    specs = [*args.mask, *args.keepout, *args.speed]
+    masks = [s.partition("=")[2].strip() for s in specs if s.partition("=")[2].strip()]
+    inputs = [f for y in [args.map, *masks] for f in map_files(y)]
+    return Declaration(inputs, [Output(args.out, "-o")])
 
 
 def run(args) -> int:

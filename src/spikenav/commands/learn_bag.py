@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from ..cli import print_json
+from ..io.outpolicy import Declaration, Output, declare, has_marker
 from .progress import progress_bar
 
 
@@ -24,19 +26,29 @@ def register(sub) -> None:
     p.add_argument("--mcap", default=None, metavar="FILE", help="write a Foxglove MCAP log of the learning")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the bags (folders: every file), the model, --topics, --calibration; writes -o, the table, --mcap."""
+    from ..learn_bag import TABLE_FIELDS
+
+    table = args.table or str(Path(args.out).with_name(Path(args.out).name.removesuffix(".npz") + ".legs.csv"))
+    outputs = [Output(args.out, "-o"),
+               Output(table, "--table", named=args.table is not None, owned=has_marker(TABLE_FIELDS[0].encode()))]
+    if args.mcap:
+        outputs.append(Output(args.mcap, "--mcap"))
+    return Declaration([*args.bags, args.model, args.topics, args.calibration], outputs)
 
 
 def run(args) -> int:
     from ..learn_bag import learn_from_bags
 
     log = None
-    if args.mcap:
-        from pathlib import Path
-
+    if args.mcap and Path(args.mcap).exists():
         from ..errors import SpikenavError
 
-        if Path(args.mcap).exists():
-            raise SpikenavError(f"{args.mcap} exists; choose another --mcap")
+        raise SpikenavError(f"{args.mcap} exists; choose another --mcap")
     with progress_bar("learning", None, enabled=not args.json) as update:
         if args.mcap:
             from ..io.foxglove_log import BagLogSink

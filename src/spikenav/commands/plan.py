@@ -8,6 +8,7 @@ from ..cli import print_json
 from ..limits import REFIRES_AUTO_MAX_NODES
 from ..planners.base import available
 from ..swp import BACKENDS
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -29,6 +30,12 @@ def register(sub) -> None:
                         f"of at most {REFIRES_AUTO_MAX_NODES:,} neurons (beyond, counting takes far longer than the plan)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the model; writes --figure."""
+    return Declaration([args.model], [Output(args.figure, "--figure")] if args.figure else [])
 
 
 def _waypoint(text: str):

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ..cli import print_json
 from ..errors import SpikenavError
+from ..io.outpolicy import Declaration, Output, declare, new_or_marked
 
 
 def register(sub) -> None:
@@ -21,6 +22,12 @@ def register(sub) -> None:
     p.add_argument("--quick", action="store_true", help="fewer routes for Table I")
     p.add_argument("--json", action="store_true", help="print results.json's content")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the run, sweep or map (folders: every file); writes into the report folder."""
+    return Declaration([args.run], [Output(args.out, "-o", kind="dir", files=("index.html", "results.json"), owned=new_or_marked("index.html", "results.json", "report.html"))])
 
 
 def run(args) -> int:

@@ -16,6 +16,7 @@ from pathlib import Path
 from ..cli import int_in_range, parse_cell, print_json
 from ..limits import MAX_DELAY_RESOLUTION
 from ..errors import SpikenavError
+from ..io.outpolicy import Declaration, Output, declare
 
 
 _DEFAULT = "default: the authors' data, fetched (spikenav data fetch) or in ../shared"
@@ -86,6 +87,16 @@ def _outputs(p) -> None:
     p.add_argument("--json", action="store_true", help="print every number as JSON")
     p.add_argument("--figures", metavar="DIR", help="write the figures (PNG/GIF) into DIR")
     p.add_argument("--report", metavar="DIR", help="write a self-contained HTML report DIR/<command>.html")
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the networks, route logs and checkpoints given; writes into --figures and --report."""
+    inputs = [getattr(args, k, None) for k in ("network", "routes", "checkpoints", "before")]
+    inputs += list(getattr(args, "after", None) or [])
+    outputs = [Output(getattr(args, o), f"--{o}", kind="dir", owned=lambda d: True)
+               for o in ("figures", "report") if getattr(args, o, None)]
+    return Declaration(inputs, outputs)
 
 
 # ---------------------------------------------------------------------- plumbing

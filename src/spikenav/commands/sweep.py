@@ -6,6 +6,7 @@ import sys
 
 from ..cli import int_in_range, print_json
 from .progress import progress_bar
+from ..io.outpolicy import Declaration, Output, declare, new_or_marked
 
 
 def register(sub) -> None:
@@ -23,6 +24,12 @@ def register(sub) -> None:
     p.add_argument("--no-report", action="store_true", help="do not write DIR/report.html")
     p.add_argument("--json", action="store_true", help='print {"cells": [{"params", "results"}]} in SPEC order')
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the SPEC; writes the sweep folder (resumable: kept on failure)."""
+    return Declaration([args.spec], [Output(args.out, "--out", kind="dir", owned=new_or_marked("results.sqlite"))], rollback=False)
 
 
 def run(args) -> int:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..cli import int_in_range, print_json
 from ..limits import MAX_TRIALS
+from ..io.outpolicy import Declaration, Output, declare, new_or_marked
 from .progress import progress_bar
 
 
@@ -36,6 +37,25 @@ def register(sub) -> None:
     p.add_argument("--port", type=int_in_range(0, 65535), default=8765, help="WebSocket port for --live (default 8765)")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+#: Files a run writes in its folder (spikenav.agent); checked against --bag and --mcap.
+RUN_OUTPUTS = ("config.json", "truth.npz", "model.npz", "trials.sqlite", "start_model.npz")
+
+
+def declared(args) -> Declaration:
+    """Writes the run folder (a folder of ours: new, empty or holding a run), --bag and --mcap.
+
+    A run is resumable, so a failed train keeps what it established (spikenav.io.runfolder).
+    """
+    outputs = [Output(args.out, "--out", kind="dir", files=RUN_OUTPUTS, owned=new_or_marked("config.json"))]
+    if args.bag:
+        ros1 = (args.bag_format or ("ros1" if str(args.bag).endswith(".bag") else "sqlite3")) == "ros1"
+        outputs.append(Output(args.bag, "--bag", kind="file" if ros1 else "dir"))
+    if args.mcap:
+        outputs.append(Output(args.mcap, "--mcap"))
+    return Declaration([], outputs, rollback=False)
 
 
 def run(args) -> int:

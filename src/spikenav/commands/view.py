@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 from ..cli import int_in_range, print_json
+from ..io.outpolicy import Declaration, Output, declare, has_marker
 
 
 def register(sub) -> None:
@@ -24,18 +25,30 @@ def register(sub) -> None:
                    help="checkpoints on the trial slider of a run (default 24)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def page_path(args) -> Path:
+    """-o, or view.html in RUN, or MODEL with .html."""
+    source = Path(args.source)
+    if args.out is not None:
+        return Path(args.out)
+    return source / "view.html" if source.is_dir() else source.with_suffix(".html")
+
+
+def declared(args) -> Declaration:
+    """Reads the model or every file of the run; writes the page (a default name: only over a page of ours)."""
+    from ..viewer import GENERATOR
+
+    return Declaration([args.source], [Output(page_path(args), "-o", named=args.out is not None,
+                                              owned=has_marker(GENERATOR.encode()))])
 
 
 def run(args) -> int:
     from ..viewer import MAX_CHECKPOINTS, ViewError, serve, write_page
 
     source = Path(args.source)
-    if args.out is not None:
-        out = Path(args.out)
-    elif source.is_dir():
-        out = source / "view.html"
-    else:
-        out = source.with_suffix(".html")
+    out = page_path(args)
     if out.exists() and out.is_dir():
         raise ViewError(f"-o {out} is a directory; give a file name such as {out / 'view.html'}")
     page = write_page(source, out, args.checkpoints or MAX_CHECKPOINTS)

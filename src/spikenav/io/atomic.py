@@ -18,6 +18,7 @@ from fnmatch import fnmatch
 from pathlib import Path
 
 from ..errors import SpikenavError
+from . import outpolicy
 from .outpath import OutputPathError, describe_mode, is_protected, make_dirs, remove_created, resolve
 
 #: errno values that mean "this output cannot be written here" (full disk, quota, read-only).
@@ -45,6 +46,20 @@ def _refuse_target(path: Path) -> None:
         raise OutputPathError(f"{path} is {describe_mode(st.st_mode)}, not a regular file; refusing to replace it")
     if is_protected(path):
         raise OutputPathError(f"{path} is an input of this command; refusing to overwrite it")
+    outpolicy.may_replace(path)
+
+
+#: Longest target name whose temporary file keeps the whole name (``.NAME.XXXXXXXX.tmp``): a
+#: file system allows 255 bytes per name, so a longer target's temp file gets a shortened prefix.
+_FULL_TEMP_NAME = 200
+
+
+def temp_prefix(path: Path) -> str:
+    """Prefix of the temporary file beside ``path``: ``.NAME.`` or, for a long name, ``.NAME[:32]~.``."""
+    name = path.name
+    if len(os.fsencode(name)) <= _FULL_TEMP_NAME:
+        return f".{name}."
+    return f".{name[:32]}~."
 
 
 @contextmanager
@@ -62,17 +77,20 @@ def atomic_path(path: str | Path, suffix: str = ".tmp"):
     path = resolve(path)
     _refuse_target(path)
     created = make_dirs(path.parent)
+    outpolicy.note_made_dirs(created)
     tmp = None
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path), suffix=suffix, dir=path.parent)
         os.close(fd)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
         yield tmp
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         _refuse_target(path)  # it may have changed while we wrote
+        was_new = not os.path.lexists(path)
         os.replace(tmp, path)
         tmp = None
+        outpolicy.note_written(path, was_new)
         _fsync_dir(path.parent)
     except BaseException as exc:
         if tmp is not None:

@@ -21,6 +21,7 @@ from ..robot.streams import (CmdStream, CurrentStream, FixStream, ImuStream, Odo
                              ScanStream, Streams)
 from ..robot.units import rpy_from_quats, yaw_of
 from . import bag_types as BT
+from .bag_check import check_bag
 from .bag_topics import BagError, TopicMap
 
 #: Accepted message types per stream.
@@ -58,8 +59,7 @@ def _stamp(msg, t_bag: int) -> int:
 def _open(path: Path):
     from rosbags.highlevel import AnyReader
 
-    if not path.exists():
-        raise BagError(f"{path}: no such bag")
+    check_bag(path)  # stat before open, SQLite schema, container lengths and CRCs (bag_check)
     try:
         reader = AnyReader([path], default_typestore=BT.typestore(False))
         reader.open()

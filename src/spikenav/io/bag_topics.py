@@ -27,12 +27,13 @@ A TOML mapping may have these tables, each optional; any other table or key is r
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 from ..errors import SpikenavError
+from ..limits import MAX_SPEC_BYTES, NumberError, bounded_float
 from ..robot.params import RobotConfig, RobotConfigError
+from .outpath import regular_input
 
 
 class BagError(SpikenavError, ValueError):
@@ -93,6 +94,7 @@ def load_topic_map(path: str | Path | None) -> TopicMap:
     import tomllib
 
     try:
+        regular_input(path, "topic mapping", MAX_SPEC_BYTES, BagError)  # stat first: a FIFO is never opened
         data = tomllib.loads(Path(path).read_text())
     except (OSError, UnicodeDecodeError) as exc:
         raise BagError(f"cannot read topic mapping {path}: {exc.strerror if hasattr(exc, 'strerror') and exc.strerror else exc}") from None
@@ -124,13 +126,19 @@ def load_topic_map(path: str | Path | None) -> TopicMap:
         raise BagError(f"topic mapping {path}: unknown key(s) in [frame]: {', '.join(sorted(set(frame) - {'origin'}))}")
     origin = frame.get("origin")
     if origin is not None:
-        ok = (isinstance(origin, list) and len(origin) == 2
-              and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in origin)
-              and -90 <= origin[0] <= 90 and -180 <= origin[1] <= 180)
-        if not ok:
-            raise BagError(f"topic mapping {path}: frame.origin must be [lat, lon] in degrees")
-        origin = (float(origin[0]), float(origin[1]))
+        try:  # bounded (spikenav.limits): a 400-digit latitude is refused, not an OverflowError
+            if not isinstance(origin, list) or len(origin) != 2:
+                raise NumberError("not two numbers")
+            origin = (bounded_float(origin[0], "lat", -90, 90), bounded_float(origin[1], "lon", -180, 180))
+        except NumberError:
+            raise BagError(f"topic mapping {path}: frame.origin must be [lat, lon] in degrees") from None
     robot = data.get("robot", {})
+    for k, v in robot.items():
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            try:
+                bounded_float(v, f"robot.{k}")
+            except NumberError as exc:
+                raise BagError(f"topic mapping {path} [robot]: {exc}") from None
     try:
         RobotConfig.from_dict({**RobotConfig().to_dict(), **robot})
     except (RobotConfigError, TypeError) as exc:

@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from . import bag_types as BT
-from .atomic import atomic_path
+from .atomic import atomic_path, temp_prefix
 from .bag_topics import BagError, Topics
 
 #: Added to the recording's clock so stamps look like wall-clock time (2023-11-14).
@@ -54,7 +54,7 @@ def guess_format(path: str | Path, fmt: str | None) -> str:
 def _atomic_dir(path: Path):
     """A temporary directory name beside ``path``, renamed to ``path`` on success."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    parent = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    parent = Path(tempfile.mkdtemp(prefix=temp_prefix(path), suffix=".tmp", dir=path.parent))
     tmp = parent / path.name  # the bag writer creates it; its storage file takes the final name
     try:
         yield tmp

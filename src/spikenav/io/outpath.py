@@ -146,6 +146,23 @@ def describe_mode(mode: int) -> str:
     return "not a regular file"
 
 
+def regular_input(path, what: str, max_bytes: int | None = None, error=OutputPathError) -> os.stat_result:
+    """``stat`` an input (never opened): a regular file of at most ``max_bytes``, else ``error``.
+
+    A FIFO given as an input would block the ``open`` until a writer comes; a device could be
+    read without end. Both are refused by their ``st_mode`` alone.
+    """
+    try:
+        st = os.stat(path)
+    except OSError as exc:
+        raise error(f"{what} {path}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise error(f"{what} {path} is {describe_mode(st.st_mode)}, not a regular file")
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise error(f"{what} {path} is {st.st_size} bytes, over the {max_bytes} a {what} may have")
+    return st
+
+
 def protect_inputs(paths: Iterable[str | os.PathLike]) -> None:
     """Mark files as inputs of the running command: atomic writers will not replace them."""
     for p in paths:

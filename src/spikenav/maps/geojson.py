@@ -20,7 +20,6 @@ so import -> export gives the same collection.
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 import numpy as np
@@ -31,13 +30,23 @@ GEOJSON_LIMIT_BYTES = 1 << 30
 
 
 def _finite(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    """A finite number of bounded size (spikenav.limits: a 400-digit integer is not)."""
+    from ..limits import COORDINATE_RANGE, NumberError, bounded_float
+
+    try:
+        bounded_float(v, "a number", -COORDINATE_RANGE[1] * 100, COORDINATE_RANGE[1] * 100)
+    except NumberError:
+        return False
+    return True
 
 
 def _int_id(v, what: str) -> int:
-    if isinstance(v, bool) or not isinstance(v, int):
-        raise MapError(f"{what} must be an integer id, got {v!r}")
-    return int(v)
+    from ..limits import MAX_INT_ABS, NumberError, bounded_int
+
+    try:  # a signed 64-bit id: the model stores ids as int64
+        return bounded_int(v, what, -MAX_INT_ABS, MAX_INT_ABS)
+    except NumberError as exc:
+        raise MapError(str(exc).replace("an integer", "an integer id")) from None
 
 
 def read_geojson(path: str | Path) -> dict:

@@ -16,7 +16,6 @@ memory a model of that size needs (:func:`check_size`) before any pixel is decod
 
 from __future__ import annotations
 
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -75,10 +74,12 @@ def _number(doc: dict, key: str, default=None) -> float:
         if default is None:
             raise MapError(f"map YAML has no {key!r}")
         return default
-    v = doc[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise MapError(f"map YAML: {key} must be a finite number, got {v!r}")
-    return float(v)
+    from ..limits import MAX_FLOAT_ABS, NumberError, bounded_float
+
+    try:  # YAML 1.2 spellings too (1e-3 is a string to PyYAML); 400-digit integers refused
+        return bounded_float(doc[key], f"map YAML: {key}", -MAX_FLOAT_ABS, MAX_FLOAT_ABS)
+    except NumberError as exc:
+        raise MapError(str(exc)) from None
 
 
 def read_yaml(path: str | Path) -> MapInfo:
@@ -101,14 +102,17 @@ def read_yaml(path: str | Path) -> MapInfo:
     image = doc.get("image")
     if not isinstance(image, str) or not image.strip():
         raise MapError(f"{path}: map YAML has no image")
+    from ..limits import COORDINATE_RANGE, RESOLUTION_RANGE
+
     res = _number(doc, "resolution")
-    if not res > 0:
-        raise MapError(f"{path}: resolution must be positive, got {res}")
+    if not RESOLUTION_RANGE[0] <= res <= RESOLUTION_RANGE[1]:
+        raise MapError(f"{path}: resolution must be in [{RESOLUTION_RANGE[0]:g}, {RESOLUTION_RANGE[1]:g}] m, got {res:g}")
     origin = doc.get("origin", [0.0, 0.0, 0.0])
-    if (not isinstance(origin, list) or len(origin) not in (2, 3)
-            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in origin)):
-        raise MapError(f"{path}: origin must be [x, y, yaw] in metres and radians, got {origin!r}")
-    origin = tuple(float(v) for v in origin) + ((0.0,) if len(origin) == 2 else ())
+    if not isinstance(origin, list) or len(origin) not in (2, 3):
+        raise MapError(f"{path}: origin must be [x, y, yaw] in metres and radians, got {str(origin)[:60]}")
+    origin = tuple(_number({"origin": v}, "origin") for v in origin) + ((0.0,) if len(origin) == 2 else ())
+    if not all(COORDINATE_RANGE[0] <= v <= COORDINATE_RANGE[1] for v in origin):
+        raise MapError(f"{path}: origin must be within {COORDINATE_RANGE[1]:g} m, got {origin}")
     negate = doc.get("negate", 0)
     if negate not in (0, 1) or isinstance(negate, float) and negate not in (0.0, 1.0):
         raise MapError(f"{path}: negate must be 0 or 1, got {negate!r}")

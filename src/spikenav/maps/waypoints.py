@@ -29,7 +29,13 @@ def parse_waypoint(text: str) -> tuple[int, int] | int:
     parts = text.replace("(", "").replace(")", "").split(",")
     if len(parts) not in (1, 2):
         raise ValueError(text)
-    vals = tuple(int(v) for v in parts)
+    from ..limits import MAX_GRID_SIDE, MAX_INT_ABS, NumberError, bounded_int
+
+    try:  # ASCII digits only, bounded (limits.bounded_int): "٣,٤" and 26-digit rows are refused
+        hi = MAX_GRID_SIDE if len(parts) == 2 else MAX_INT_ABS
+        vals = tuple(bounded_int(v, "a waypoint", -hi, hi) for v in parts)
+    except NumberError:
+        raise ValueError(text) from None
     return vals if len(vals) == 2 else vals[0]
 
 

@@ -28,6 +28,8 @@ import numpy as np
 from ..errors import SpikenavError
 from ..io.atomic import write_text_atomic
 
+#: The page's generator tag: ``spikenav view`` replaces a default-named page only when it holds this.
+GENERATOR = '<meta name="generator" content="spikenav view">'
 #: Checkpoints put on the trial slider of a training run (evenly spaced, the last included).
 MAX_CHECKPOINTS = 24
 
@@ -141,11 +143,13 @@ def _grey_hint(data: dict) -> str:
 
 def build_page(data: dict) -> str:
     """The page's HTML (no external resources; works from ``file://``)."""
-    payload = json.dumps(data, separators=(",", ":")).replace("</", "<\\/")
+    # every "<" (and ">", "&") escaped: neither "</script>" nor "<!--" can end or bend the data block
+    payload = (json.dumps(data, separators=(",", ":"))
+               .replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026"))
     title = html.escape(data["title"])
     src = html.escape(data["source"])
     return f"""<!DOCTYPE html>
-<html lang="en"><head><meta charset="utf-8"><meta name="viewport" content="width=device-width,initial-scale=1"><link rel="icon" href="data:,">
+<html lang="en"><head><meta charset="utf-8">{GENERATOR}<meta name="viewport" content="width=device-width,initial-scale=1"><link rel="icon" href="data:,">
 <title>{title}</title><style>{_CSS}</style></head><body>
 <header><h1>{title}</h1><p>{src} &middot; {data['graph']['n']} waypoints, {data['graph']['m']} edges &middot;
 click a start, then a goal: the Spiking Wavefront Planner runs in this page</p></header>
@@ -203,7 +207,19 @@ def serve(page: str | Path, port: int = 0, on_ready=None) -> None:
         def log_message(self, *args):
             pass
 
-    with http.server.ThreadingHTTPServer(("127.0.0.1", int(port)), Handler) as httpd:
+    class Server(http.server.ThreadingHTTPServer):
+        daemon_threads = True
+
+        def handle_error(self, request, client_address):
+            # a client that resets or leaves early is its own business: no traceback on our stderr
+            import sys
+
+            exc = sys.exc_info()[1]
+            if not isinstance(exc, (ConnectionError, TimeoutError)):
+                print(f"spikenav view: error serving {client_address[0]}: {type(exc).__name__}: {exc}",
+                      file=sys.stderr)
+
+    with Server(("127.0.0.1", int(port)), Handler) as httpd:
         if on_ready is not None:
             on_ready(f"http://127.0.0.1:{httpd.server_address[1]}/")
         try:
