@@ -140,3 +140,50 @@ def test_finite_results_only(model, capsys):
     assert math.isfinite(bounded_float("1e15", "x"))
     with pytest.raises(NumberError):
         bounded_float("1e16", "x")
+
+
+# ---------------------------------------------------------------------- imports load checks
+def graph_with(layers=None, nested=None) -> str:
+    nodes = [{"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(k), 0.0]},
+              "properties": {"id": k}} for k in (0, 1)]
+    md = {"layers": layers} if layers else {}
+    if nested is not None:
+        nodes[0]["properties"]["deep"] = nested
+    edge = {"type": "Feature", "geometry": {"type": "MultiLineString", "coordinates": [[[0, 0], [1, 0]]]},
+            "properties": {"id": 10, "startid": 0, "endid": 1, "cost": 1.0, "metadata": md}}
+    return json.dumps({"type": "FeatureCollection", "features": nodes + [edge]})
+
+
+def nested(depth: int):
+    d: dict = {}
+    for _ in range(depth):
+        d = {"a": d}
+    return d
+
+
+@pytest.mark.parametrize("doc", [graph_with(layers={f"l{k}": 1.0 for k in range(70)}), graph_with(nested=nested(70))])
+def test_import_graph_writes_only_what_load_reads(tmp_path, monkeypatch, capsys, doc):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "g.geojson").write_text(doc)
+    code = main(["import-graph", "g.geojson", "-o", "m.npz"])
+    err = capsys.readouterr().err.strip()
+    if code == 0:  # then every command must read it
+        assert main(["plan", "--model", "m.npz", "--start", "0", "--goal", "1"]) == 0
+    else:
+        assert code == 2 and len(err.splitlines()) == 1, err
+        assert not list(tmp_path.glob("m.npz*")) and not list(tmp_path.glob(".m.npz*"))
+
+
+def test_import_map_with_70_masks_is_refused_before_writing(tmp_path, monkeypatch, capsys):
+    from PIL import Image
+
+    monkeypatch.chdir(tmp_path)
+    write_map(tmp_path)
+    masks = []
+    for k in range(70):
+        Image.fromarray(np.full((5, 5), 254, np.uint8)).save(tmp_path / f"k{k}.pgm")
+        (tmp_path / f"k{k}.yaml").write_text(f"image: k{k}.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n")
+        masks += ["--mask", f"m{k}=k{k}.yaml"]
+    err = one_line_2(["import-map", "a.yaml", "-o", "m.npz", *masks], capsys)
+    assert "layers" in err
+    assert not list(tmp_path.glob("*m.npz*"))

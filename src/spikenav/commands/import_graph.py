@@ -25,12 +25,13 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    from ..io.loadcheck import save_loadable
     from ..maps.geojson import model_from_geojson
     from ..maps.outputs import check_outputs
 
     (out,) = check_outputs([args.out], [args.graph])
     model = model_from_geojson(args.graph, layer=args.layer)
-    model.save(out)
+    save_loadable(model, out)  # only what `load` reads back (spikenav.io.loadcheck)
     g = model.graph
     info = {"model": str(out), "nodes": g.n_nodes, "edges": g.n_edges, "layers": list(model.layers.names)}
     if args.json:

@@ -23,11 +23,12 @@ def declared(args) -> Declaration:
 
 def run(args) -> int:
     from .. import import_legacy
+    from ..io.loadcheck import save_loadable
     from ..io.outpath import check_output
 
     out = check_output(args.out, inputs=[args.file], kind="file", option="-o")
     model = import_legacy(args.file)
-    path = model.save(out)
+    path = save_loadable(model, out)  # only what `load` reads back (spikenav.io.loadcheck)
     info = {"model": str(path), "nodes": model.graph.n_nodes, "edges": model.graph.n_edges,
             "layers": list(model.layers.names), "shape": list(model.graph.shape)}
     if args.json:

@@ -49,6 +49,7 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    from ..io.loadcheck import save_loadable
     from ..maps.gridmodel import _parse_mask, model_from_map
     from ..maps.outputs import check_outputs
 
@@ -58,7 +59,7 @@ def run(args) -> int:
     (out,) = check_outputs([args.out], inputs)
     model = model_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks,
                            downsample=args.downsample)
-    model.save(out)
+    save_loadable(model, out)  # only what `load` reads back (spikenav.io.loadcheck)
     g = model.graph
     info = {"model": str(out), "rows": g.shape[0], "cols": g.shape[1], "nodes": g.n_nodes, "edges": g.n_edges,
             "layers": list(model.layers.names), "resolution": model.meta["map"]["resolution"],

@@ -1,0 +1,37 @@
+"""Imports write only models that ``load`` reads back: the same checks, the same limits table.
+
+An import (a Nav2 map, a route graph, an authors' pickle) can build a model that the model
+file's reader then refuses: more than :data:`~spikenav.limits.MAX_LAYERS` layers, metadata
+nested deeper than :data:`~spikenav.limits.MAX_JSON_DEPTH` or larger than
+:data:`~spikenav.limits.MAX_JSON_BYTES`, ... :func:`save_loadable` writes the file to its
+temporary name beside the target, reads it back with :func:`spikenav.io.modelfile.load` (the
+reader every command uses), and moves it into place only when that succeeds; otherwise the
+import ends with the reader's reason and nothing is written.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ..errors import ModelFileError, SpikenavError
+from .atomic import atomic_path
+from .modelfile import dumps, load
+
+
+class UnloadableImportError(SpikenavError):
+    """The imported model would exceed a limit of the model file's reader; nothing was written."""
+
+
+def save_loadable(model, path: str | os.PathLike) -> Path:
+    """Write ``model`` to ``path`` only if :func:`spikenav.io.modelfile.load` reads it back."""
+    path = Path(path)
+    data = dumps(model)
+    with atomic_path(path) as tmp:
+        Path(tmp).write_bytes(data)
+        try:
+            load(tmp)
+        except ModelFileError as exc:
+            why = str(exc).replace(str(tmp), path.name).replace(Path(tmp).name, path.name)
+            raise UnloadableImportError(f"the imported model could not be read back ({why}); nothing written") from None
+    return path
