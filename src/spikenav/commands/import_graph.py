@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import print_json
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -17,15 +18,22 @@ def register(sub) -> None:
     p.add_argument("--layer", default="cost", help="name of the edge-cost layer (default cost)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the GeoJSON; writes -o."""
+    return Declaration([args.graph], [Output(args.out, "-o")])
 
 
 def run(args) -> int:
+    from ..io.loadcheck import save_loadable
     from ..maps.geojson import model_from_geojson
     from ..maps.outputs import check_outputs
 
     (out,) = check_outputs([args.out], [args.graph])
     model = model_from_geojson(args.graph, layer=args.layer)
-    model.save(out)
+    save_loadable(model, out)  # only what `load` reads back (spikenav.io.loadcheck)
     g = model.graph
     notes = model.meta["route_graph"]["notes"]
     info = {"model": str(out), "nodes": g.n_nodes, "edges": g.n_edges, "layers": list(model.layers.names),

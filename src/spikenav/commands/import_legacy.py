@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import print_json
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -12,15 +13,22 @@ def register(sub) -> None:
     p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the pickle; writes -o."""
+    return Declaration([args.file], [Output(args.out, "-o")])
 
 
 def run(args) -> int:
     from .. import import_legacy
+    from ..io.loadcheck import save_loadable
     from ..io.outpath import check_output
 
     out = check_output(args.out, inputs=[args.file], kind="file", option="-o")
     model = import_legacy(args.file)
-    path = model.save(out)
+    path = save_loadable(model, out)  # only what `load` reads back (spikenav.io.loadcheck)
     info = {"model": str(path), "nodes": model.graph.n_nodes, "edges": model.graph.n_edges,
             "layers": list(model.layers.names), "shape": list(model.graph.shape)}
     if args.json:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..cli import int_in_range, print_json
+from ..io.outpolicy import Declaration, Output, declare
 from .plan import add_inflation_options, inflation_of
 
 
@@ -30,9 +31,29 @@ def register(sub) -> None:
     add_inflation_options(p)  # Nav2's inflation layer (commands/plan.py, maps/inflation.py)
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def map_files(yaml_path) -> list:
+    """A map YAML and the image it names (just the YAML when it cannot be read: the import says why)."""
+    from ..maps.nav2 import MapError, read_yaml
+
+    try:
+        return [yaml_path, read_yaml(yaml_path).image]
+    except (MapError, OSError, ValueError):
+        return [yaml_path]
+
+
+def declared(args) -> Declaration:
+    """Reads the YAML, its image, every mask's YAML and image; writes -o."""
+    specs = [*args.mask, *args.keepout, *args.speed]
+    masks = [s.partition("=")[2].strip() for s in specs if s.partition("=")[2].strip()]
+    inputs = [f for y in [args.map, *masks] for f in map_files(y)]
+    return Declaration(inputs, [Output(args.out, "-o")])
 
 
 def run(args) -> int:
+    from ..io.loadcheck import save_loadable
     from ..maps.gridmodel import _parse_mask, model_from_map
     from ..maps.outputs import check_outputs
 
@@ -42,7 +63,7 @@ def run(args) -> int:
     (out,) = check_outputs([args.out], inputs)
     model = model_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks,
                            downsample=args.downsample, costs=args.costs, inflation=inflation_of(args))
-    model.save(out)
+    save_loadable(model, out)  # only what `load` reads back (spikenav.io.loadcheck)
     g = model.graph
     info = {"model": str(out), "rows": g.shape[0], "cols": g.shape[1], "nodes": g.n_nodes, "edges": g.n_edges,
             "layers": list(model.layers.names), "resolution": model.meta["map"]["resolution"],
