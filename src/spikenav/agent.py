@@ -352,7 +352,8 @@ def _train_locked(run, config, resume, trials, seed, on_trial, stop_after, fault
     world, agent_rng = _start_world(config)
     done = 0
     model = Model(world.graph, CostLayers(world.graph.n_edges, STANDARD_LAYERS),
-                  meta={"source": "spikenav train", "world": config.world, "seed": config.seed})
+                  meta={"source": "spikenav train", "world": config.world, "seed": config.seed,
+                        "eprop_rule": config.eprop_rule})
     if saved is None:
         calibration = world.calibrate(n_drives=config.calibration_drives)
         if recording is not None:  # from the robot's placement on, every message is recorded

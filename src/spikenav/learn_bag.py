@@ -38,7 +38,7 @@ from typing import Callable
 import numpy as np
 
 from . import eprop
-from .learning.step import learn_trial
+from .learning.step import learn_trial as learn_step
 from .errors import NoPathError, SpikenavError
 from .io.atomic import write_text_atomic
 from .io.bag_read import read_bag
@@ -109,7 +109,7 @@ def _finite(v):
 def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path | None = None,
                     table: str | Path | None = None, calibration: str | Path | None = None,
                     tau: float = eprop.TAU, delta: float = eprop.DELTA, sink=None,
-                    on_trial: Callable[[int], None] | None = None, rule: str = "text") -> LearnSummary:
+                    on_trial: Callable[[int], None] | None = None, rule: str | None = None) -> LearnSummary:
     """Learn a model from bags (see the module notes).
 
     Parameters
@@ -120,8 +120,9 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
     table : the per-leg table (default: ``out`` with ``.legs.csv``)
     calibration : a run's ``config.json`` or a calibration JSON
     tau, delta : E-prop's eligibility time constant and learning rate
-    rule : the learning step's rule (:data:`spikenav.learning.rules.RULES`; default ``"text"``,
-        bag learning's reading so far; ``"driven"`` is the authors' training rule)
+    rule : the learning step's rule (:data:`spikenav.learning.rules.RULES`); default: the one
+        the starting model's run trained with (``meta["eprop_rule"]``), else ``"text"``, bag
+        learning's reading so far (``"driven"`` is the authors' training rule)
     sink : optional object with ``trial(model, plan, driven, legs)`` (e.g. an MCAP log)
     on_trial : progress callback (trials done)
 
@@ -185,6 +186,7 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
         cal_src = "fitted to the bags' legs"
         notes.append("calibration fitted to the bags' own legs (mean +/- 2 sd)")
     rows, counter = [], [0]
+    rule = rule or str(m.meta.get("eprop_rule") or "text")
 
     def learn_trial(data, trial, tl, start, goal, recorded=None, plan=None):
         """E-prop for one trial's legs (as the agent's run_trial); its table rows."""
@@ -201,7 +203,7 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
                 if recorded is not None and list(plan.nodes) != [int(v) for v in recorded]:
                     notes.append(f"{data.path}: trial {trial}: the recorded plan differs from the model's plan "
                                  f"(the starting model is not the one the robot planned with)")
-                step = learn_trial(m, plan, start, [leg.reading for leg in learned], cal, rule=rule, delta=delta,
+                step = learn_step(m, plan, start, [leg.reading for leg in learned], cal, rule=rule, delta=delta,
                                    tau=tau, timeout=timeout.reading if timeout is not None else None)
                 ent, costs = step.chain[1:], step.costs
                 counter[0] += 1

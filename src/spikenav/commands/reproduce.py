@@ -77,6 +77,10 @@ def register(sub) -> None:
     _outputs(le)
     le.set_defaults(func=run_learning)
 
+    from .reproduce_training import add_parser as add_training
+
+    add_training(rs, _DEFAULT, _located)
+
     ad = rs.add_parser("adaptation", help="Fig. 5: re-planning after updates with an obstacle",
                        description="Fig. 5: the SWP route on the network before and after each update, and the "
                                    "per-edge changes of the combined map between consecutive networks.")
