@@ -9,6 +9,8 @@ from ..explore import EXPLORATIONS
 from ..learning.rules import RULES
 from ..limits import MAX_TRIALS
 from .progress import progress_bar
+from .train_schedule import add_arguments as add_schedule_arguments
+from .train_schedule import run_schedule
 
 
 def register(sub) -> None:
@@ -38,6 +40,7 @@ def register(sub) -> None:
     p.add_argument("--eprop-legs", choices=("own", "previous"), default=None,
                    help="which leg's costs a waypoint learns: 'own' (the leg into it; default) or 'previous' (the "
                         "leg before it, as the authors' released networks show)")
+    add_schedule_arguments(p)
     p.add_argument("--bag", default=None, metavar="PATH",
                    help="record the robot's messages as a bag (PATH.bag: ROS 1; else a ROS 2 bag directory); "
                         "RUN/start_model.npz is the model it started from (for learn-bag)")
@@ -64,6 +67,8 @@ def run(args) -> int:
 
             raise SpikenavError(f"--eprop-trace {args.eprop_trace} is --eprop-rule {alias}, not {eprop_rule}")
         eprop_rule = alias
+    if args.schedule is not None:
+        return run_schedule(args, eprop_rule or "driven")
     rule = {k: v for k, v in (("eprop_rule", eprop_rule), ("eprop_legs", args.eprop_legs),
                               ("exploration", args.exploration)) if v is not None}
     if rule and args.resume:

@@ -163,8 +163,9 @@ def network_path(path: str | Path | None = None) -> Path:
 _CACHE: dict = {}
 
 
-def load_twin(path: str | Path | None = None) -> TwinSpec:
-    """The twin of the network at ``path`` (default: the authors' data), built once per process.
+def load_twin(path: str | Path | None = None, holdout=()) -> TwinSpec:
+    """The twin of the network at ``path`` (default: the authors' data), built once per process
+    (per ``holdout``, the waypoints the fit must not see; see :func:`build_twin`).
 
     Raises
     ------
@@ -174,10 +175,11 @@ def load_twin(path: str | Path | None = None) -> TwinSpec:
     p = network_path(path)
     data = p.read_bytes()
     key = hashlib.sha256(data).hexdigest()
-    if key not in _CACHE:
+    held = tuple(sorted(int(v) for v in holdout))
+    if (key, held) not in _CACHE:
         _CACHE.clear()
-        _CACHE[key] = build_twin(p, key)
-    return _CACHE[key]
+        _CACHE[(key, held)] = build_twin(p, key, held)
+    return _CACHE[(key, held)]
 
 
 def band_reading(cost: np.ndarray, band: tuple[float, float]) -> np.ndarray:
@@ -186,8 +188,12 @@ def band_reading(cost: np.ndarray, band: tuple[float, float]) -> np.ndarray:
     return lo + (np.asarray(cost, float) - 1.0) / 9.0 * (hi - lo)
 
 
-def build_twin(path: Path, sha256: str = "") -> TwinSpec:
-    """Fit the twin to the network at ``path`` (a few seconds; use :func:`load_twin`)."""
+def build_twin(path: Path, sha256: str = "", holdout=()) -> TwinSpec:
+    """Fit the twin to the network at ``path`` (a few seconds; use :func:`load_twin`).
+
+    ``holdout``: waypoints (node ids) whose incoming delays the fit must not see: their edges
+    count as not driven, so their targets are the fill of the other waypoints' (a twin scored
+    on them was not fitted to them; :mod:`spikenav.learning.replay`)."""
     from ..io.legacy import import_legacy
     from .config import WorldConfig
 
@@ -206,6 +212,8 @@ def build_twin(path: Path, sha256: str = "") -> TwinSpec:
     frame = F.AffineFrame.fit(g.rowcol, g.xy)
     src, dst = g.edge_src, g.edge_dst
     driven = F.driven_edges(real)
+    if len(holdout):
+        driven &= ~np.isin(dst, np.asarray(sorted(holdout), dtype=np.int64))
     # Targets: the real value where the robot drove, the harmonic fill of node means elsewhere.
     target = {}
     node_target = {}
