@@ -68,7 +68,8 @@ def replay_schedule(world, model, trials, calibration, rule: str = "driven", rep
         start = t.chain[0]
         goal = t.timeout_node if t.timeout_node is not None else t.chain[-1]
         world.reset(node=start)
-        plan = model.plan(start, goal, planner="swp", layers=list(STANDARD_LAYERS))
+        # The SWP as the authors' robot ran it (legacy trace-back): its spike times give the traces.
+        plan = model.plan(start, goal, planner="swp", layers=list(STANDARD_LAYERS), readout="legacy")
         recovered = t.chain + ([t.timeout_node] if t.timeout_node is not None else [])
         path = list(plan.nodes) if replan else recovered
         replanned_same += list(plan.nodes) == recovered
