@@ -51,7 +51,10 @@ def trained(tmp_path_factory, spec):
     from spikenav.agent import TrainConfig, train
 
     run = tmp_path_factory.mktemp("twin") / "run"
-    train(run, TrainConfig(world="aldrich", trials=350, seed=0))
+    # The figures below (and docs/modelling.md "Aldrich twin") were measured with the text rule and
+    # the isotropic exploration, the former defaults; the default is now the authors' training rule
+    # (driven) and exploration, whose replay of their schedule is tested in tests/learning/.
+    train(run, TrainConfig(world="aldrich", trials=350, seed=0, eprop_rule="text", exploration="isotropic"))
     return run
 
 

@@ -81,4 +81,12 @@ def run(args) -> int:
         t.add_row(row["table"], row["planner"], row["metric"], f"{row['twin']:.2f}", f"{row['paper']:.2f}",
                   "-" if d is None else f"{d:+.1f}")
     con.print(t)
+    t = Table(title="Table II after the fill-in (as the paper's map), the map as learned beside")
+    for h in ("planner", "metric", "filled in", "as learned", "paper", "diff % (filled in)"):
+        t.add_column(h, justify="right")
+    for row in result.get("table2_filled_in", []):
+        d = row["diff_pct"]
+        t.add_row(row["planner"], row["metric"], f"{row['filled_in']:.2f}", f"{row['learned']:.2f}",
+                  f"{row['paper']:.2f}", "-" if d is None else f"{d:+.1f}")
+    con.print(t)
     return 0

@@ -161,7 +161,9 @@ def compare_run(run: str | Path, table1: bool = True) -> dict:
     -------
     dict
         ``layers`` (:func:`~spikenav.world.aldrich_check.layer_correlations`), ``rows`` (one per
-        table, planner and metric: ``twin``, ``paper``, ``diff_pct``, ``source``), ``run``.
+        table, planner and metric: ``twin``, ``paper``, ``diff_pct``, ``source``), ``run``, and
+        ``table2_filled_in``: Table II on the run's map after the authors' fill-in (as the
+        paper's was measured; ``filled_in``, ``diff_pct``) beside the map as learned (``learned``).
 
     Raises
     ------
@@ -191,13 +193,17 @@ def compare_run(run: str | Path, table1: bool = True) -> dict:
             rows.append({"table": "II", "planner": paper.LABELS.get(key, key), "key": key, "metric": m,
                          "twin": row[m], "paper": row["paper"][m], "diff_pct": _pct(row[m], row["paper"][m]),
                          "source": f"{run / 'model.npz'}: {row['n']} ordered pairs, planner {name} {opts or ''}".rstrip()})
+    filled = [{"planner": paper.LABELS.get(key, key), "key": key, "metric": m, "filled_in": row[m],
+               "learned": next(r["twin"] for r in rows if r["key"] == key and r["metric"] == m),
+               "paper": row["paper"][m], "diff_pct": _pct(row[m], row["paper"][m])}
+              for key, row in table2_rows(model.fill_unlearned()).items() for m in ("length_m", "normalized_cost")]
     if table1:
         for key, row in table1_rows(run).items():
             for m in ("length_m", "normalized_cost"):
                 rows.append({"table": "I", "planner": paper.LABELS.get(key, key), "key": key, "metric": m,
                              "twin": row[m], "paper": row["paper"][m], "diff_pct": _pct(row[m], row["paper"][m]),
                              "source": f"{run}: {row['n']} routes driven in the twin ({row['timeouts']} timeouts)"})
-    return {"run": str(run), "layers": layers, "rows": rows}
+    return {"run": str(run), "layers": layers, "rows": rows, "table2_filled_in": filled}
 
 
 def twin_tables(run: str | Path, table1: bool = True) -> list[dict]:
