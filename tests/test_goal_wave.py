@@ -33,10 +33,11 @@ def _scipy(model, s, layers=None):
     return dijkstra(M, indices=s), dijkstra(F, indices=s)
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**32 - 1), rows=st.integers(2, 24), cols=st.integers(2, 24),
-       p_wall=st.sampled_from([0.0, 0.1, 0.3]), varied=st.booleans(), metric=st.booleans())
-def test_goal_wave_route_cost_is_scipys(seed, rows, cols, p_wall, varied, metric):
+       p_wall=st.sampled_from([0.0, 0.1, 0.3]), varied=st.booleans(), metric=st.booleans(),
+       heuristic=st.sampled_from([None, True, False]))
+def test_goal_wave_route_cost_is_scipys(seed, rows, cols, p_wall, varied, metric, heuristic):
     rng = np.random.default_rng(seed)
     keep, cost = _random_map(rng, rows, cols, p_wall, [1.0, 2.5, 4.0, 7.3, 10.0] if varied else [1.0])
     if keep.sum() < 2:
@@ -45,7 +46,7 @@ def test_goal_wave_route_cost_is_scipys(seed, rows, cols, p_wall, varied, metric
     cm = model.costmap(None)
     layout = goal_layout(model.graph, cm.delays)
     assert layout is not None
-    gq = GoalQuery(layout)
+    gq = GoalQuery(layout, heuristic=heuristic)
     n = model.graph.n_nodes
     s = int(rng.integers(n))
     dist, _ = _scipy(model, s)

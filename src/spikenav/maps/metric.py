@@ -47,9 +47,13 @@ def step_factors(graph) -> np.ndarray:
 
 def resolution_of(model) -> float:
     """The model's cell size in metres (the imported map's, else the grid's spacing)."""
-    from .gridmodel import map_frame
-
-    return float(map_frame(model)[0])
+    m = model.meta.get("map") if isinstance(model.meta, dict) else None
+    if isinstance(m, dict) and "resolution" in m:
+        return float(m["resolution"])
+    g = model.graph
+    if g.n_edges == 0:
+        return 1.0
+    return float(np.median(g.edge_length_m / step_factors(g)))  # the spacing, from any steps
 
 
 def metric_costmap(model, chosen: tuple[str, ...], delay_resolution: int = 1) -> CostMap:

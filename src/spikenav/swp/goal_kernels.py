@@ -12,10 +12,10 @@ diagonal delay ``dg`` of the map (``min(dg, 2 s)``): a shortest-path distance on
 move costs at most what the map's moves cost, hence consistent. On metric costs (maps imported
 from Nav2) that is the octile distance times the least cell cost.
 
-Delays are per target cell and step kind: ``dstr[j]`` for a straight step into ``j``, ``ddia[j]``
-for a diagonal one (0: no neuron). Waiting neurons are entries ``(cell, next)`` on per-bucket
-lists; a neuron whose time improves is queued again (the stale entry is skipped when its bucket
-comes). Entries are never reused within a wave, so the entry list is also the list of cells to
+Delays are per target cell and step kind, packed in one 32-bit word per cell (a straight step
+into ``j`` in the low half, a diagonal one in the high half; 0: no neuron). Waiting neurons are entries ``(cell, next)`` on per-window
+lists; a neuron whose time improves into an earlier window is queued again there (the stale
+entry is skipped when its window comes: the neuron has fired). Entries are never reused within a wave, so the entry list is also the list of cells to
 reset afterwards: a query costs what it touches, not the map's size.
 """
 
@@ -24,7 +24,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-NO_DIR = 255
+from .bucket_queue import _prefetch
+
+NO_DIR = 127  # the source's cause (none)
+#: pdir bit of a neuron that fired in this wave (cleared when the wave's cells are reset).
+FIRED = 128
 
 _DR = (-1, -1, -1, 0, 0, 1, 1, 1)
 _DC = (-1, 0, 1, -1, 1, -1, 0, 1)
@@ -40,19 +44,31 @@ def _octile(r, c, gr, gc, s, dg):
 
 
 @njit(cache=True, nogil=True)
-def goal_wave(dstr, ddia, wp, source, goal, s, dg, mask, unreached, t_first, pdir, ent_cell, ent_next, head, ring):
+def goal_wave(dpack, wp, source, goal, s, dg, shift, mask, tmask, unreached, t_first, pdir, ent_cell, ent_next, head,
+              ring):
     """Goal-directed wave from padded cell ``source`` until ``goal`` fires; causes in ``pdir``.
+
+    ``dpack[j]``: the delay of a straight step into cell ``j`` in the low 16 bits, of a diagonal
+    one in the high 16 (0: no neuron). Waiting neurons are kept per window of ``2**shift`` time
+    steps (window ``k`` in list ``head[k & mask]``); ``2**shift`` must not exceed the least
+    reduced delay (or be 1), so that no spike of a window reaches a neuron of the same window
+    before that neuron's own time (its neurons may then fire in any order: their times are
+    final). ``s = dg = 0``: no heuristic. ``ring`` counts deliveries per arrival time
+    (``tmask + 1`` > a window + twice the largest delay).
 
     ``t_first`` holds ``unreached`` everywhere on entry and again on return. Returns
     ``(goal_time, spikes, events, entries)``: the goal's time on the original delays (-1: not
-    reached), the neurons fired in the reduced wave's steps ``0..T'`` (the goal's step), the
-    synaptic deliveries arriving by then, and the entries used (-1: ``ent_cell`` was too small).
+    reached), the neurons fired at reduced times up to the goal's, the synaptic deliveries
+    arriving by then, and the entries used (-1: the entry arrays were too small).
     """
     cap = ent_cell.shape[0]
     for b in range(mask + 1):
         head[b] = -1
+    for b in range(tmask + 1):
         ring[b] = 0
     offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
+    kind = (16, 0, 16, 0, 0, 16, 0, 16)  # the diagonal delay is dpack's high half
+    use_h = s > 0 or dg > 0
     gr = goal // wp
     gc = goal - gr * wp
     sr = source // wp
@@ -64,57 +80,79 @@ def goal_wave(dstr, ddia, wp, source, goal, s, dg, mask, unreached, t_first, pdi
     head[0] = 0
     used = 1
     pending = 1
-    t = 0
+    k = 0
     spikes = 0
     events = 0
     goal_time = -1
     full = False
+    width = 1 << shift
     while pending > 0 and not full:
-        b = t & mask
-        while head[b] >= 0:
-            e = head[b]
-            head[b] = ent_next[e]
+        b = k & mask
+        e = -1
+        while True:
+            if e < 0:  # the window's list, then what was queued into it meanwhile (reduced delay 0)
+                e = head[b]
+                head[b] = -1
+                if e < 0:
+                    break
+            ne = ent_next[e]
+            if ne >= 0:  # the next entry is at a random place: fetch it while this one fires
+                _prefetch(ent_cell, ne)
             pending -= 1
             i = ent_cell[e]
-            if t_first[i] != t:
-                continue  # stale: the neuron fired earlier
+            e = ne
+            t = np.int64(t_first[i])
+            if pdir[i] >= FIRED or (t >> shift) != k:
+                continue  # stale: the neuron fired already (its time improved into an earlier window)
+            pdir[i] |= FIRED
+            if goal_time >= 0:
+                spikes += t <= goal_time
+                continue
             spikes += 1
             if i == goal:
                 goal_time = t
-            if goal_time >= 0:
                 continue
-            ri = i // wp
-            ci = i - ri * wp
-            hi = _octile(ri, ci, gr, gc, s, dg)
+            if used + 8 > cap:
+                full = True
+                break
+            if use_h:
+                ri = i // wp
+                ci = i - ri * wp
+                hi = _octile(ri, ci, gr, gc, s, dg)
             for d in range(8):
                 j = i + offs[d]
-                dd = np.int64(ddia[j]) if _DR[d] != 0 and _DC[d] != 0 else np.int64(dstr[j])
+                dd = np.int64((dpack[j] >> kind[d]) & 0xFFFF)
                 if dd == 0:
                     continue
-                tj = t + dd - hi + _octile(ri + _DR[d], ci + _DC[d], gr, gc, s, dg)
-                ring[tj & mask] += 1
-                if tj >= t_first[j]:
+                tj = t + dd
+                if use_h:
+                    tj += _octile(ri + _DR[d], ci + _DC[d], gr, gc, s, dg) - hi
+                ring[tj & tmask] += 1
+                tt = np.int64(t_first[j])
+                if tj >= tt:
                     continue
-                if used == cap:
-                    full = True
-                    break
                 t_first[j] = tj
                 pdir[j] = d
-                bj = tj & mask
+                if tt != unreached and (tt >> shift) == (tj >> shift):
+                    continue  # queued in this window already: it fires at its new time there
+                bj = (tj >> shift) & mask
                 ent_cell[used] = j
                 ent_next[used] = head[bj]
                 head[bj] = used
                 used += 1
                 pending += 1
-            if full:
-                break
-        events += ring[b]
-        ring[b] = 0
+        lo = k * width
+        hi_t = lo + width if goal_time < 0 else min(lo + width, goal_time + 1)
+        for tt in range(lo, hi_t):
+            events += ring[tt & tmask]
+            ring[tt & tmask] = 0
         if goal_time >= 0:
             break
-        t += 1
+        k += 1
     for e in range(used):
-        t_first[ent_cell[e]] = unreached
+        c = ent_cell[e]
+        t_first[c] = unreached
+        pdir[c] &= FIRED - 1
     if full:
         return -1, 0, 0, -1
     return (goal_time + h_source if goal_time >= 0 else -1), spikes, events, used

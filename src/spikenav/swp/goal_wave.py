@@ -24,12 +24,14 @@ from .grid_engine import _small_dtype
 from .grid_kernels import edge_ids, gtrace
 
 _DIAG = np.array([a != 0 and b != 0 for a, b in NEIGHBOURS_8])
+#: The heuristic is used when at least this share of the neurons are entered at the least delay.
+HEURISTIC_MIN_SHARE = 0.5
 
 
 @dataclass
 class GoalLayout:
     """A grid model's delays per padded cell: ``dstr`` (entered straight) and ``ddia`` (diagonally),
-    0 = no neuron; ``cells`` the padded cell of every node (None: a full grid, node ``r * cols + c``)."""
+    0 = no neuron, kept packed in ``dpack``; ``cells`` the padded cell of every node (None: a full grid, node ``r * cols + c``)."""
 
     shape: tuple[int, int]
     dstr: np.ndarray
@@ -37,11 +39,17 @@ class GoalLayout:
     cells: np.ndarray | None
 
     def __post_init__(self):
+        if max(int(self.dstr.max(initial=0)), int(self.ddia.max(initial=0))) > 0xFFFF:
+            raise ValueError("goal-directed delays are below 65536")
+        self.dpack = self.dstr.astype(np.uint32) | (self.ddia.astype(np.uint32) << 16)
         pos_s, pos_d = self.dstr[self.dstr > 0], self.ddia[self.ddia > 0]
         self.max_delay = int(max(pos_s.max(initial=1), pos_d.max(initial=1)))
         s = int(pos_s.min()) if pos_s.size else int(pos_d.min(initial=1))
         dg = int(pos_d.min()) if pos_d.size else 2 * s
         self.s, self.dg = s, min(dg, 2 * s)  # the heuristic's straight and diagonal step (consistent)
+        #: share of the neurons entered straight at the least delay (how nearly exact the heuristic is)
+        self.share_at_min = float(np.count_nonzero(pos_s == s) / pos_s.size) if pos_s.size else 0.0
+        self.dstr = self.ddia = None  # packed into dpack
 
     @property
     def wp(self) -> int:
@@ -118,23 +126,37 @@ def goal_layout(graph, delays) -> GoalLayout | None:
         if not np.array_equal(table[cells[graph.indices[sel]]], delays[sel]):
             return None  # in-edges of one kind into a cell disagree
         tables.append(table.astype(_small_dtype(int(table.max()))))
+    if max(int(t.max()) for t in tables) > 0xFFFF:
+        return None
     return GoalLayout((rows, cols), tables[0], tables[1], None if n == rows * cols else cells.astype(np.int32))
 
 
 class GoalQuery:
-    """Point-to-point goal-directed waves on one :class:`GoalLayout`: ``gq(s, g)`` -> node path."""
+    """Point-to-point goal-directed waves on one :class:`GoalLayout`: ``gq(s, g)`` -> node path.
 
-    def __init__(self, layout: GoalLayout):
+    ``heuristic``: True (A*'s octile heuristic), False (none: the plain wave) or None (default:
+    the heuristic when at least :data:`HEURISTIC_MIN_SHARE` of the neurons are entered at the
+    map's least delay, where it is nearly exact; else none, and the wave's windows are as wide as
+    the least delay, which a weak heuristic would force down to one step).
+    """
+
+    def __init__(self, layout: GoalLayout, heuristic: bool | None = None):
         self.layout = L = layout
         nc = (L.shape[0] + 2) * L.wp
-        self.mask = _bucket_mask(2 * L.max_delay)  # reduced delays are below twice the largest delay
+        if heuristic is None:
+            heuristic = L.share_at_min >= HEURISTIC_MIN_SHARE
+        self.heuristic = heuristic
+        # windows of 2**shift steps: at most the least (reduced) delay
+        self.shift = 0 if heuristic else max(int(min(L.s, L.dg)).bit_length() - 1, 0)
+        self.mask = _bucket_mask((2 * L.max_delay >> self.shift) + 1)
+        self.tmask = _bucket_mask(2 * L.max_delay + (1 << self.shift))
         big = (L.n_nodes + 1) * 2 * L.max_delay >= 2**31 - 2
         dt = np.int64 if big else np.int32
         self.unreached = dt(np.iinfo(dt).max)
         self.t_first = np.full(nc, self.unreached, dt)
         self.pdir = np.empty(nc, np.uint8)
         self.head = np.empty(self.mask + 1, np.int64)
-        self.ring = np.zeros(self.mask + 1, np.int64)
+        self.ring = np.zeros(self.tmask + 1, np.int64)
         self._entries(max(L.n_nodes // 2, 1024))
         self.path = np.empty(L.n_nodes + 1, np.int64)
         self.last = (-1, 0, 0)  # (goal_time, spikes, events) of the last wave
@@ -149,10 +171,11 @@ class GoalQuery:
         if not (0 <= source < L.n_nodes and 0 <= goal < L.n_nodes):
             raise ValueError("source/goal out of range")
         s, g = (int(v) for v in L.cells_of([source, goal]))
+        hs, hd = (L.s, L.dg) if self.heuristic else (0, 0)
         while True:
-            gt, spikes, events, used = K.goal_wave(L.dstr, L.ddia, L.wp, s, g, L.s, L.dg, self.mask, self.unreached,
-                                                   self.t_first, self.pdir, self.ent_cell, self.ent_next, self.head,
-                                                   self.ring)
+            gt, spikes, events, used = K.goal_wave(L.dpack, L.wp, s, g, hs, hd, self.shift, self.mask,
+                                                   self.tmask, self.unreached, self.t_first, self.pdir,
+                                                   self.ent_cell, self.ent_next, self.head, self.ring)
             if used >= 0:
                 break
             self._entries(2 * len(self.ent_cell))
@@ -161,8 +184,12 @@ class GoalQuery:
             from ..errors import NoPathError
 
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
-        k = gtrace(self.pdir, np.array([a * L.wp + b for a, b in NEIGHBOURS_8], np.int64), s, g, self.path)
+        k = gtrace(self.pdir, self._off, s, g, self.path)
         return L.nodes_of(self.path[:k])
+
+    @property
+    def _off(self) -> np.ndarray:
+        return np.array([a * self.layout.wp + b for a, b in NEIGHBOURS_8], np.int64)
 
 
 class GoalPlan:
