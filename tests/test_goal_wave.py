@@ -76,7 +76,7 @@ def test_metric_plan_is_within_one_percent_of_the_float_optimum():
             continue
         res = model.plan((0, 0), (89, 79))
         assert res.delay_cost == int(dist[g])
-        assert fdist[g] <= res.normalized_cost <= 1.01 * fdist[g]
+        assert fdist[g] * (1 - 1e-9) <= res.normalized_cost <= 1.01 * fdist[g]
 
 
 def test_metric_costs_are_length_times_cell_cost():

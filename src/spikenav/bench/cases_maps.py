@@ -337,7 +337,8 @@ def case_map_query(ctx) -> dict:
                                             if peers else {}))
 
 
-from .cases_replan import case_replan  # noqa: E402  (its own module: one idea per module)
+from .cases_goal import GOAL_CASES  # noqa: E402  (its own module: one idea per module)
+from .cases_replan import case_replan  # noqa: E402
 
 MAP_CASES = {
     "grid query": case_grid_query,
@@ -346,4 +347,5 @@ MAP_CASES = {
     "grid scaling": case_grid_scaling,
     "map query": case_map_query,
     "replan": case_replan,
+    **GOAL_CASES,
 }

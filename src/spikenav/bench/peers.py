@@ -9,7 +9,8 @@ from __future__ import annotations
 import importlib
 import os
 
-OPTIONAL = {"pyastar2d": "pyastar2d", "skimage": "scikit-image", "igraph": "igraph", "networkx": "networkx"}
+OPTIONAL = {"pyastar2d": "pyastar2d", "skimage": "scikit-image", "igraph": "igraph", "networkx": "networkx",
+            "tcod": "tcod"}
 DISABLED: set[str] = set()
 
 
@@ -21,6 +22,8 @@ def load(name: str):
     try:
         if name == "skimage":
             return importlib.import_module("skimage.graph")
+        if name == "tcod":
+            return importlib.import_module("tcod.path")
         return importlib.import_module(name)
     except Exception:  # ImportError, or a broken install
         return None

@@ -21,6 +21,7 @@ not from the float edge length, so that every straight (diagonal) step into a ce
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 from ..layers import CostMap, to_delays
 
@@ -38,22 +39,36 @@ def is_metric(model) -> bool:
 def step_factors(graph) -> np.ndarray:
     """Per edge, its length in cells: 1 for a straight step, sqrt(2) for a diagonal one (else the
     Euclidean distance of the two cells)."""
-    def make():
-        d = np.abs(graph.rowcol[graph.indices] - graph.rowcol[graph.edge_src]).astype(np.float64)
-        return np.hypot(d[:, 0], d[:, 1])
+    return graph._cached("step_factors", lambda: _factors(np.ascontiguousarray(graph.indptr, np.int64),
+                                                          np.ascontiguousarray(graph.indices, np.int64),
+                                                          np.ascontiguousarray(graph.rowcol, np.int64)))
 
-    return graph._cached("step_factors", make)
+
+@njit(cache=True, nogil=True)
+def _factors(indptr, indices, rowcol):
+    out = np.empty(indices.shape[0], np.float64)
+    for u in range(indptr.shape[0] - 1):
+        for e in range(indptr[u], indptr[u + 1]):
+            v = indices[e]
+            dr = abs(rowcol[v, 0] - rowcol[u, 0])
+            dc = abs(rowcol[v, 1] - rowcol[u, 1])
+            out[e] = 1.0 if dr + dc == 1 else (SQRT2 if dr == 1 and dc == 1 else np.sqrt(dr * dr + dc * dc))
+    return out
 
 
 def resolution_of(model) -> float:
-    """The model's cell size in metres (the imported map's, else the grid's spacing)."""
+    """The model's cell size in metres: the imported map's, else the grid's spacing (from its first steps)."""
     m = model.meta.get("map") if isinstance(model.meta, dict) else None
     if isinstance(m, dict) and "resolution" in m:
         return float(m["resolution"])
     g = model.graph
     if g.n_edges == 0:
         return 1.0
-    return float(np.median(g.edge_length_m / step_factors(g)))  # the spacing, from any steps
+    e = np.arange(min(g.n_edges, 64))
+    src = np.searchsorted(g.indptr, e, side="right") - 1
+    d = np.abs(g.rowcol[g.indices[e]] - g.rowcol[src]).astype(np.float64)
+    metres = np.linalg.norm(g.xy[g.indices[e]] - g.xy[src], axis=1)
+    return float(np.median(metres / np.hypot(d[:, 0], d[:, 1])))
 
 
 def metric_costmap(model, chosen: tuple[str, ...], delay_resolution: int = 1) -> CostMap:

@@ -156,3 +156,43 @@ def goal_wave(dpack, wp, source, goal, s, dg, shift, mask, tmask, unreached, t_f
     if full:
         return -1, 0, 0, -1
     return (goal_time + h_source if goal_time >= 0 else -1), spikes, events, used
+
+
+@njit(cache=True, nogil=True)
+def scan_edges(indptr, indices, cells, delays, wp, dstr, ddia):
+    """One pass over a CSR graph whose nodes sit at padded ``cells`` (ascending): the delay of
+    entering each cell straight (``dstr``) and diagonally (``ddia``), zeros on entry.
+
+    Returns false unless every edge joins two 8-neighbouring cells, at most once, every pair of
+    8-neighbouring nodes is joined, and the in-edges of one kind into a cell share one delay.
+    """
+    offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
+    n = cells.shape[0]
+    for u in range(n):
+        cu = cells[u]
+        seen = 0
+        for e in range(indptr[u], indptr[u + 1]):
+            dc = cells[indices[e]] - cu
+            k = -1
+            for kk in range(8):
+                if dc == offs[kk]:
+                    k = kk
+            if k < 0 or (seen >> k) & 1:
+                return False
+            seen |= 1 << k
+            tab = ddia if _DR[k] != 0 and _DC[k] != 0 else dstr
+            v = tab[cu + dc]
+            if v == 0:
+                tab[cu + dc] = delays[e]
+            elif v != delays[e]:
+                return False
+    for u in range(n):  # every neighbouring pair joined: out-degree = number of neighbouring nodes
+        cu = cells[u]
+        deg = 0
+        for kk in range(8):
+            c = cu + offs[kk]
+            if dstr[c] > 0 or ddia[c] > 0:
+                deg += 1
+        if deg != indptr[u + 1] - indptr[u]:
+            return False
+    return True

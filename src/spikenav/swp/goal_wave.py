@@ -23,7 +23,6 @@ from .bucket_queue import _bucket_mask
 from .grid_engine import _small_dtype
 from .grid_kernels import edge_ids, gtrace
 
-_DIAG = np.array([a != 0 and b != 0 for a, b in NEIGHBOURS_8])
 #: The heuristic is used when at least this share of the neurons are entered at the least delay.
 HEURISTIC_MIN_SHARE = 0.5
 
@@ -101,34 +100,20 @@ def goal_layout(graph, delays) -> GoalLayout | None:
     n = graph.n_nodes
     if n < 2 or (rows + 2) * (cols + 2) > 2**31 - 2 or len(delays) != graph.n_edges:
         return None
+    delays = np.ascontiguousarray(delays, np.int64)
+    if delays.min() < 1 or delays.max() > 0xFFFF:
+        return None
     wp = cols + 2
     rc = graph.rowcol
     cells = (rc[:, 0] + 1) * wp + rc[:, 1] + 1
     if np.any(np.diff(cells) <= 0):
         return None
-    occ = np.zeros((rows + 2) * wp, bool)
-    occ[cells] = True
-    step = cells[graph.indices] - cells[graph.edge_src]
-    offs = np.array([a * wp + b for a, b in NEIGHBOURS_8])
-    kind = np.searchsorted(offs, step)
-    kind = np.minimum(kind, 7)
-    if not np.array_equal(offs[kind], step):
+    nc = (rows + 2) * wp
+    dstr, ddia = np.zeros(nc, np.uint16), np.zeros(nc, np.uint16)
+    if not K.scan_edges(np.ascontiguousarray(graph.indptr, np.int64), np.ascontiguousarray(graph.indices, np.int64),
+                        cells, delays, wp, dstr, ddia):
         return None
-    pairs = sum(int(np.count_nonzero(occ[cells + o])) for o in offs)
-    if pairs != graph.n_edges or len(np.unique(graph.edge_src * 8 + kind)) != graph.n_edges:
-        return None
-    delays = np.asarray(delays, np.int64)
-    tables = []
-    for diag in (False, True):
-        sel = _DIAG[kind] == diag
-        table = np.zeros(len(occ), np.int64)
-        table[cells[graph.indices[sel]]] = delays[sel]
-        if not np.array_equal(table[cells[graph.indices[sel]]], delays[sel]):
-            return None  # in-edges of one kind into a cell disagree
-        tables.append(table.astype(_small_dtype(int(table.max()))))
-    if max(int(t.max()) for t in tables) > 0xFFFF:
-        return None
-    return GoalLayout((rows, cols), tables[0], tables[1], None if n == rows * cols else cells.astype(np.int32))
+    return GoalLayout((rows, cols), dstr, ddia, None if n == rows * cols else cells.astype(np.int32))
 
 
 class GoalQuery:
@@ -206,6 +191,7 @@ class GoalPlan:
         self.graph = model.graph
         self.costmap = costmap
         self.query = GoalQuery(layout)
+        self._rowcol = _Cells(model.graph.rowcol)
 
     @classmethod
     def build(cls, model, costmap) -> "GoalPlan | None":
@@ -234,10 +220,25 @@ class GoalPlan:
         edges = np.empty(len(nodes) - 1, np.int64)
         edge_ids(graph.indptr, graph.indices, nodes, edges)
         length = float(np.linalg.norm(graph.xy[nodes[1:]] - graph.xy[nodes[:-1]], axis=1).sum())
-        return PlanResult(nodes=nodes.tolist(), path=list(map(tuple, graph.rowcol[nodes].tolist())),
-                          delay_cost=int(cm.delays[edges].sum()), normalized_cost=float(cm.values[edges].sum()),
-                          length_m=length, planner="swp", spikes=spikes, steps=gt, first_spike=None,
-                          synaptic_events=events)
+        r = object.__new__(PlanResult)
+        # as swp.fastplan's results: fields left out take their class defaults; the path's (row, col)
+        # cells are made on first read (PlanResult.path reads them from "_cells")
+        r.__dict__ = {"nodes": nodes.tolist(), "_cells": self._rowcol, "delay_cost": int(cm.delays[edges].sum()),
+                      "normalized_cost": float(cm.values[edges].sum()), "length_m": length, "planner": "swp",
+                      "spikes": spikes, "steps": gt, "first_spike": None, "_events": events}
+        return r
+
+
+class _Cells:
+    """``cells[node]`` -> ``(row, col)``, read on demand (a list of every node's cell would cost a
+    million tuples on a large map)."""
+
+    def __init__(self, rowcol):
+        self.rowcol = rowcol
+
+    def __getitem__(self, node):
+        r, c = self.rowcol[node]
+        return int(r), int(c)
 
 
 class NoGoalPlan:
