@@ -44,9 +44,9 @@ def warehouse_cells(shape=WAREHOUSE_SHAPE, seed: int = 0):
     H, W = shape
     occ = np.zeros(shape, bool)
     occ[:4, :] = occ[-4:, :] = occ[:, :4] = occ[:, -4:] = True
-    for top in range(60, H - 120, 110):  # rows of racks, 18 cells deep, with cross aisles
+    for top in range(60, H - 120, 110):  # rows of racks, 26 cells deep, with cross aisles
         for left in range(80, W - 200, 240):
-            occ[top:top + 18, left:left + 190] = True
+            occ[top:top + 26, left:left + 190] = True
     for r, c in rng.integers(20, min(H, W) - 20, size=(40, 2)):
         occ[r:r + 6, c:c + 6] = True
     keep = ~occ

@@ -170,7 +170,17 @@ def peak_kb():
 
 import numpy as np
 numpy_kb = peak_kb()
-if who == "ours":
+if who == "goal":
+    import numba  # noqa: F401
+    numba_kb = peak_kb()
+    from spikenav.swp.goal_wave import GoalLayout, GoalQuery
+    GoalQuery(GoalLayout.from_cell_costs(np.ones((4, 4)), 100))(0, 15)  # runtime loaded, kernels compiled
+    base = peak_kb()
+    cost = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64)
+    gq = GoalQuery(GoalLayout.from_cell_costs(cost, 100))  # metric delays, as Model.plan's on a metric map
+    del cost
+    gq(0, side * side - 1)
+elif who == "ours":
     import numba  # noqa: F401  (llvmlite's LLVM library is mapped here)
     numba_kb = peak_kb()
     from spikenav.swp.grid_engine import GridLayout, GridQuery
@@ -202,10 +212,10 @@ def _child(side: int, seed: int, who: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def case_grid_memory(ctx) -> dict:
+def case_grid_memory(ctx, who: str = "ours", name: str = "grid memory") -> dict:
     side = _side(ctx)
     target = "map memory (peak RSS above the loaded runtime) <= 2x pyastar2d's"
-    ours = _child(side, ctx.seed, "ours")
+    ours = _child(side, ctx.seed, who)
     gb = lambda kb: kb / 1024**2  # noqa: E731
     notes = [f"{side}x{side} cell costs, corner-to-corner query with path, each side in a fresh subprocess (VmHWM)",
              "ours: GridQuery built from the cell costs (GridLayout.from_cell_costs), no CSR; "
@@ -214,7 +224,7 @@ def case_grid_memory(ctx) -> dict:
              f"{gb(ours['numpy_kb']):.3f} GB, + import numba {gb(ours['numba_kb'] - ours['numpy_kb']):.3f} GB, + "
              f"LLVM initialised and our kernels loaded {gb(ours['base_kb'] - ours['numba_kb']):.3f} GB"]
     if peer_mod.load("pyastar2d") is None:
-        return {**skipped("grid memory", target, "pyastar2d not installed"), "ours_gb": gb(ours["peak_kb"])}
+        return {**skipped(name, target, "pyastar2d not installed"), "ours_gb": gb(ours["peak_kb"])}
     peer = _child(side, ctx.seed, "astar")
     mine, theirs = ours["peak_kb"] - ours["base_kb"], peer["peak_kb"] - peer["base_kb"]
     notes.append(f"pyastar2d: total peak {gb(peer['peak_kb']):.3f} GB, {gb(peer['base_kb']):.3f} GB before the map")
@@ -223,7 +233,12 @@ def case_grid_memory(ctx) -> dict:
                  f"a fixed cost independent of the map (import numba alone: {gb(numba_kb):.3f} GB = "
                  f"{numba_kb / peer['peak_kb']:.2f}x pyastar2d's whole peak)")
     ratio = mine / max(theirs, 1)
-    return {"name": "grid memory", "ours_s": None, "ours_gb": gb(mine), "peers": {"pyastar2d": gb(theirs)},
+    if who == "goal":
+        notes[0] = f"{side}x{side} cell costs 1..10, metric delays, corner-to-corner query with path, each side in " \
+                   "a fresh subprocess (VmHWM)"
+        notes[1] = notes[1].replace("GridQuery built from the cell costs (GridLayout.from_cell_costs)",
+                                    "GoalQuery (goal-directed wave) built from the cell costs (GoalLayout.from_cell_costs)")
+    return {"name": name, "ours_s": None, "ours_gb": gb(mine), "peers": {"pyastar2d": gb(theirs)},
             "ratio": ratio, "target": target, "met": bool(ratio <= 2.0), "repeats": 1, "spread": 0.0, "notes": notes,
             "unit": "GB", "total_peak_gb": gb(ours["peak_kb"]), "peer_total_peak_gb": gb(peer["peak_kb"]),
             "ratio_total": ours["peak_kb"] / peer["peak_kb"], "numba_import_gb": gb(ours["numba_kb"] - ours["numpy_kb"]),
@@ -348,4 +363,5 @@ MAP_CASES = {
     "map query": case_map_query,
     "replan": case_replan,
     **GOAL_CASES,
+    "goal memory": lambda ctx: case_grid_memory(ctx, "goal", "goal memory"),
 }

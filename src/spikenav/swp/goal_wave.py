@@ -20,7 +20,6 @@ import numpy as np
 from ..graph import NEIGHBOURS_8
 from . import goal_kernels as K
 from .bucket_queue import _bucket_mask
-from .grid_engine import _small_dtype
 from .grid_kernels import edge_ids, gtrace
 
 #: The heuristic is used when at least this share of the neurons are entered at the least delay.
@@ -79,18 +78,18 @@ class GoalLayout:
         cost = np.asarray(cost)
         if cost.size == 0 or float(cost.min()) <= 0:
             raise ValueError("cell costs are positive")
-        if metric_units is None:
-            straight = diagonal = cost.astype(np.int64)
-        else:
-            straight = np.maximum(np.rint(cost * float(metric_units)), 1).astype(np.int64)
-            diagonal = np.maximum(np.rint(cost * (float(metric_units) * np.sqrt(2.0))), 1).astype(np.int64)
-        return cls(cost.shape, _padded(straight), _padded(diagonal), None)
-
-
-def _padded(a: np.ndarray) -> np.ndarray:
-    out = np.zeros((a.shape[0] + 2, a.shape[1] + 2), _small_dtype(int(a.max())))
-    out[1:-1, 1:-1] = a
-    return out.reshape(-1)
+        units = (1.0, 1.0) if metric_units is None else (float(metric_units), float(metric_units) * np.sqrt(2.0))
+        top = max(1, int(np.ceil(float(cost.max()) * units[1])))
+        if top > 0xFFFF:
+            raise ValueError("goal-directed delays are below 65536")
+        rows, cols = cost.shape
+        tables = [np.zeros((rows + 2, cols + 2), np.uint16) for _ in units]
+        step = max(1, (1 << 20) // max(cols, 1))  # rows at a time: no full-size float temporaries
+        for r0 in range(0, rows, step):
+            block = cost[r0:r0 + step]
+            for table, u in zip(tables, units):
+                table[1 + r0:1 + r0 + len(block), 1:-1] = np.maximum(np.rint(block * u), 1)
+        return cls(cost.shape, tables[0].reshape(-1), tables[1].reshape(-1), None)
 
 
 def goal_layout(graph, delays) -> GoalLayout | None:
