@@ -12,8 +12,8 @@ diagonal delay ``dg`` of the map (``min(dg, 2 s)``): a shortest-path distance on
 move costs at most what the map's moves cost, hence consistent. On metric costs (maps imported
 from Nav2) that is the octile distance times the least cell cost.
 
-Delays are per target cell and step kind, packed in one 32-bit word per cell (a straight step
-into ``j`` in the low half, a diagonal one in the high half; 0: no neuron). Waiting neurons are entries ``(cell, next)`` on per-window
+Delays are per target cell and step kind, packed with the neuron's tentative time in one 64-bit
+word per cell (one load tests a neighbour). Waiting neurons are entries ``(cell, next)`` on per-window
 lists; a neuron whose time improves into an earlier window is queued again there (the stale
 entry is skipped when its window comes: the neuron has fired). Entries are never reused within a wave, so the entry list is also the list of cells to
 reset afterwards: a query costs what it touches, not the map's size.
@@ -29,6 +29,9 @@ from .bucket_queue import _prefetch
 NO_DIR = 127  # the source's cause (none)
 #: pdir bit of a neuron that fired in this wave (cleared when the wave's cells are reset).
 FIRED = 128
+#: Tentative time (the high word of a cell's state) of a neuron no spike is on its way to.
+UNREACHED = 0x7FFFFFFF
+_LOW = 0xFFFFFFFF
 
 _DR = (-1, -1, -1, 0, 0, 1, 1, 1)
 _DC = (-1, 0, 1, -1, 1, -1, 0, 1)
@@ -44,22 +47,22 @@ def _octile(r, c, gr, gc, s, dg):
 
 
 @njit(cache=True, nogil=True)
-def goal_wave(dpack, wp, source, goal, s, dg, shift, mask, tmask, unreached, t_first, pdir, ent_cell, ent_next, head,
-              ring):
+def goal_wave(state, wp, source, goal, s, dg, shift, mask, tmask, pdir, ent_cell, ent_next, head, ring):
     """Goal-directed wave from padded cell ``source`` until ``goal`` fires; causes in ``pdir``.
 
-    ``dpack[j]``: the delay of a straight step into cell ``j`` in the low 16 bits, of a diagonal
-    one in the high 16 (0: no neuron). Waiting neurons are kept per window of ``2**shift`` time
-    steps (window ``k`` in list ``head[k & mask]``); ``2**shift`` must not exceed the least
-    reduced delay (or be 1), so that no spike of a window reaches a neuron of the same window
-    before that neuron's own time (its neurons may then fire in any order: their times are
-    final). ``s = dg = 0``: no heuristic. ``ring`` counts deliveries per arrival time
-    (``tmask + 1`` > a window + twice the largest delay).
+    ``state[j]``: the neuron's tentative time (reduced) in the high 32 bits (:data:`UNREACHED`:
+    none) and its delays in the low 32: a straight step into ``j`` in the low 16 bits, a diagonal
+    one in the next 16 (0: no neuron), so that testing a neighbour is one load. Waiting neurons
+    are kept per window of ``2**shift`` time steps (window ``k`` in list ``head[k & mask]``);
+    ``2**shift`` must not exceed the least reduced delay (or be 1), so that no spike of a window
+    reaches a neuron of the same window before that neuron's own time (its neurons may then fire
+    in any order: their times are final). ``s = dg = 0``: no heuristic. ``ring`` counts
+    deliveries per arrival time (``tmask + 1`` > a window + twice the largest delay).
 
-    ``t_first`` holds ``unreached`` everywhere on entry and again on return. Returns
-    ``(goal_time, spikes, events, entries)``: the goal's time on the original delays (-1: not
-    reached), the neurons fired at reduced times up to the goal's, the synaptic deliveries
-    arriving by then, and the entries used (-1: the entry arrays were too small).
+    Every time is :data:`UNREACHED` on entry and again on return. Returns ``(goal_time, spikes,
+    events, entries)``: the goal's time on the original delays (-1: not reached), the neurons
+    fired at reduced times up to the goal's, the synaptic deliveries arriving by then, and the
+    entries used (-1: the entry arrays were too small; -2: a time passed 31 bits).
     """
     cap = ent_cell.shape[0]
     for b in range(mask + 1):
@@ -67,13 +70,13 @@ def goal_wave(dpack, wp, source, goal, s, dg, shift, mask, tmask, unreached, t_f
     for b in range(tmask + 1):
         ring[b] = 0
     offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
-    kind = (16, 0, 16, 0, 0, 16, 0, 16)  # the diagonal delay is dpack's high half
+    kind = (16, 0, 16, 0, 0, 16, 0, 16)  # the diagonal delay is the upper half of the low word
     use_h = s > 0 or dg > 0
     gr = goal // wp
     gc = goal - gr * wp
     sr = source // wp
     h_source = _octile(sr, source - sr * wp, gr, gc, s, dg)
-    t_first[source] = 0
+    state[source] = state[source] & _LOW
     pdir[source] = NO_DIR
     ent_cell[0] = source
     ent_next[0] = -1
@@ -84,9 +87,9 @@ def goal_wave(dpack, wp, source, goal, s, dg, shift, mask, tmask, unreached, t_f
     spikes = 0
     events = 0
     goal_time = -1
-    full = False
+    status = 0
     width = 1 << shift
-    while pending > 0 and not full:
+    while pending > 0 and status == 0:
         b = k & mask
         e = -1
         while True:
@@ -101,7 +104,7 @@ def goal_wave(dpack, wp, source, goal, s, dg, shift, mask, tmask, unreached, t_f
             pending -= 1
             i = ent_cell[e]
             e = ne
-            t = np.int64(t_first[i])
+            t = state[i] >> 32
             if pdir[i] >= FIRED or (t >> shift) != k:
                 continue  # stale: the neuron fired already (its time improved into an earlier window)
             pdir[i] |= FIRED
@@ -113,7 +116,7 @@ def goal_wave(dpack, wp, source, goal, s, dg, shift, mask, tmask, unreached, t_f
                 goal_time = t
                 continue
             if used + 8 > cap:
-                full = True
+                status = -1
                 break
             if use_h:
                 ri = i // wp
@@ -121,19 +124,22 @@ def goal_wave(dpack, wp, source, goal, s, dg, shift, mask, tmask, unreached, t_f
                 hi = _octile(ri, ci, gr, gc, s, dg)
             for d in range(8):
                 j = i + offs[d]
-                dd = np.int64((dpack[j] >> kind[d]) & 0xFFFF)
+                sj = state[j]
+                dd = (sj >> kind[d]) & 0xFFFF
                 if dd == 0:
                     continue
                 tj = t + dd
                 if use_h:
                     tj += _octile(ri + _DR[d], ci + _DC[d], gr, gc, s, dg) - hi
                 ring[tj & tmask] += 1
-                tt = np.int64(t_first[j])
+                tt = sj >> 32
                 if tj >= tt:
+                    if tt == UNREACHED:
+                        status = -2
                     continue
-                t_first[j] = tj
+                state[j] = (tj << 32) | (sj & _LOW)
                 pdir[j] = d
-                if tt != unreached and (tt >> shift) == (tj >> shift):
+                if tt != UNREACHED and (tt >> shift) == (tj >> shift):
                     continue  # queued in this window already: it fires at its new time there
                 bj = (tj >> shift) & mask
                 ent_cell[used] = j
@@ -151,10 +157,10 @@ def goal_wave(dpack, wp, source, goal, s, dg, shift, mask, tmask, unreached, t_f
         k += 1
     for e in range(used):
         c = ent_cell[e]
-        t_first[c] = unreached
+        state[c] = (UNREACHED << 32) | (state[c] & _LOW)
         pdir[c] &= FIRED - 1
-    if full:
-        return -1, 0, 0, -1
+    if status < 0:
+        return -1, 0, 0, status
     return (goal_time + h_source if goal_time >= 0 else -1), spikes, events, used
 
 

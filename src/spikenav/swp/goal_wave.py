@@ -134,11 +134,10 @@ class GoalQuery:
         self.shift = 0 if heuristic else max(int(min(L.s, L.dg)).bit_length() - 1, 0)
         self.mask = _bucket_mask((2 * L.max_delay >> self.shift) + 1)
         self.tmask = _bucket_mask(2 * L.max_delay + (1 << self.shift))
-        big = (L.n_nodes + 1) * 2 * L.max_delay >= 2**31 - 2
-        dt = np.int64 if big else np.int32
-        self.unreached = dt(np.iinfo(dt).max)
-        self.t_first = np.full(nc, self.unreached, dt)
-        self.pdir = np.empty(nc, np.uint8)
+        self.state = L.dpack.astype(np.int64)  # per cell: time (high word) | delays (low word)
+        L.dpack = None  # kept in state
+        self.state |= np.int64(K.UNREACHED) << 32
+        self.pdir = np.zeros(nc, np.uint8)
         self.head = np.empty(self.mask + 1, np.int64)
         self.ring = np.zeros(self.tmask + 1, np.int64)
         self._entries(max(L.n_nodes // 2, 1024))
@@ -157,9 +156,10 @@ class GoalQuery:
         s, g = (int(v) for v in L.cells_of([source, goal]))
         hs, hd = (L.s, L.dg) if self.heuristic else (0, 0)
         while True:
-            gt, spikes, events, used = K.goal_wave(L.dpack, L.wp, s, g, hs, hd, self.shift, self.mask,
-                                                   self.tmask, self.unreached, self.t_first, self.pdir,
-                                                   self.ent_cell, self.ent_next, self.head, self.ring)
+            gt, spikes, events, used = K.goal_wave(self.state, L.wp, s, g, hs, hd, self.shift, self.mask, self.tmask,
+                                                   self.pdir, self.ent_cell, self.ent_next, self.head, self.ring)
+            if used == -2:
+                raise OverflowError("a first-spike time passed 31 bits: the goal-directed wave cannot plan this query")
             if used >= 0:
                 break
             self._entries(2 * len(self.ent_cell))
@@ -212,6 +212,8 @@ class GoalPlan:
 
         try:
             nodes = self.query(s, g)
+        except OverflowError:  # a route too long for 31-bit times: the general path plans it
+            return None
         except NoPathError:
             raise NoPathError(f"no path from {self.graph.cell(s)} to {self.graph.cell(g)}") from None
         gt, spikes, events = self.query.last
