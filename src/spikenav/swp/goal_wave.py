@@ -20,16 +20,16 @@ import numpy as np
 from ..graph import NEIGHBOURS_8
 from . import goal_kernels as K
 from .bucket_queue import _bucket_mask
-from .grid_engine import _small_dtype
 from .grid_kernels import edge_ids, gtrace
 
-_DIAG = np.array([a != 0 and b != 0 for a, b in NEIGHBOURS_8])
+#: The heuristic is used when at least this share of the neurons are entered at the least delay.
+HEURISTIC_MIN_SHARE = 0.5
 
 
 @dataclass
 class GoalLayout:
     """A grid model's delays per padded cell: ``dstr`` (entered straight) and ``ddia`` (diagonally),
-    0 = no neuron; ``cells`` the padded cell of every node (None: a full grid, node ``r * cols + c``)."""
+    0 = no neuron, kept packed in ``dpack``; ``cells`` the padded cell of every node (None: a full grid, node ``r * cols + c``)."""
 
     shape: tuple[int, int]
     dstr: np.ndarray
@@ -37,11 +37,17 @@ class GoalLayout:
     cells: np.ndarray | None
 
     def __post_init__(self):
+        if max(int(self.dstr.max(initial=0)), int(self.ddia.max(initial=0))) > 0xFFFF:
+            raise ValueError("goal-directed delays are below 65536")
+        self.dpack = self.dstr.astype(np.uint32) | (self.ddia.astype(np.uint32) << 16)
         pos_s, pos_d = self.dstr[self.dstr > 0], self.ddia[self.ddia > 0]
         self.max_delay = int(max(pos_s.max(initial=1), pos_d.max(initial=1)))
         s = int(pos_s.min()) if pos_s.size else int(pos_d.min(initial=1))
         dg = int(pos_d.min()) if pos_d.size else 2 * s
         self.s, self.dg = s, min(dg, 2 * s)  # the heuristic's straight and diagonal step (consistent)
+        #: share of the neurons entered straight at the least delay (how nearly exact the heuristic is)
+        self.share_at_min = float(np.count_nonzero(pos_s == s) / pos_s.size) if pos_s.size else 0.0
+        self.dstr = self.ddia = None  # packed into dpack
 
     @property
     def wp(self) -> int:
@@ -72,18 +78,18 @@ class GoalLayout:
         cost = np.asarray(cost)
         if cost.size == 0 or float(cost.min()) <= 0:
             raise ValueError("cell costs are positive")
-        if metric_units is None:
-            straight = diagonal = cost.astype(np.int64)
-        else:
-            straight = np.maximum(np.rint(cost * float(metric_units)), 1).astype(np.int64)
-            diagonal = np.maximum(np.rint(cost * (float(metric_units) * np.sqrt(2.0))), 1).astype(np.int64)
-        return cls(cost.shape, _padded(straight), _padded(diagonal), None)
-
-
-def _padded(a: np.ndarray) -> np.ndarray:
-    out = np.zeros((a.shape[0] + 2, a.shape[1] + 2), _small_dtype(int(a.max())))
-    out[1:-1, 1:-1] = a
-    return out.reshape(-1)
+        units = (1.0, 1.0) if metric_units is None else (float(metric_units), float(metric_units) * np.sqrt(2.0))
+        top = max(1, int(np.ceil(float(cost.max()) * units[1])))
+        if top > 0xFFFF:
+            raise ValueError("goal-directed delays are below 65536")
+        rows, cols = cost.shape
+        tables = [np.zeros((rows + 2, cols + 2), np.uint16) for _ in units]
+        step = max(1, (1 << 20) // max(cols, 1))  # rows at a time: no full-size float temporaries
+        for r0 in range(0, rows, step):
+            block = cost[r0:r0 + step]
+            for table, u in zip(tables, units):
+                table[1 + r0:1 + r0 + len(block), 1:-1] = np.maximum(np.rint(block * u), 1)
+        return cls(cost.shape, tables[0].reshape(-1), tables[1].reshape(-1), None)
 
 
 def goal_layout(graph, delays) -> GoalLayout | None:
@@ -93,48 +99,47 @@ def goal_layout(graph, delays) -> GoalLayout | None:
     n = graph.n_nodes
     if n < 2 or (rows + 2) * (cols + 2) > 2**31 - 2 or len(delays) != graph.n_edges:
         return None
+    delays = np.ascontiguousarray(delays, np.int64)
+    if delays.min() < 1 or delays.max() > 0xFFFF:
+        return None
     wp = cols + 2
     rc = graph.rowcol
     cells = (rc[:, 0] + 1) * wp + rc[:, 1] + 1
     if np.any(np.diff(cells) <= 0):
         return None
-    occ = np.zeros((rows + 2) * wp, bool)
-    occ[cells] = True
-    step = cells[graph.indices] - cells[graph.edge_src]
-    offs = np.array([a * wp + b for a, b in NEIGHBOURS_8])
-    kind = np.searchsorted(offs, step)
-    kind = np.minimum(kind, 7)
-    if not np.array_equal(offs[kind], step):
+    nc = (rows + 2) * wp
+    dstr, ddia = np.zeros(nc, np.uint16), np.zeros(nc, np.uint16)
+    if not K.scan_edges(np.ascontiguousarray(graph.indptr, np.int64), np.ascontiguousarray(graph.indices, np.int64),
+                        cells, delays, wp, dstr, ddia):
         return None
-    pairs = sum(int(np.count_nonzero(occ[cells + o])) for o in offs)
-    if pairs != graph.n_edges or len(np.unique(graph.edge_src * 8 + kind)) != graph.n_edges:
-        return None
-    delays = np.asarray(delays, np.int64)
-    tables = []
-    for diag in (False, True):
-        sel = _DIAG[kind] == diag
-        table = np.zeros(len(occ), np.int64)
-        table[cells[graph.indices[sel]]] = delays[sel]
-        if not np.array_equal(table[cells[graph.indices[sel]]], delays[sel]):
-            return None  # in-edges of one kind into a cell disagree
-        tables.append(table.astype(_small_dtype(int(table.max()))))
-    return GoalLayout((rows, cols), tables[0], tables[1], None if n == rows * cols else cells.astype(np.int32))
+    return GoalLayout((rows, cols), dstr, ddia, None if n == rows * cols else cells.astype(np.int32))
 
 
 class GoalQuery:
-    """Point-to-point goal-directed waves on one :class:`GoalLayout`: ``gq(s, g)`` -> node path."""
+    """Point-to-point goal-directed waves on one :class:`GoalLayout`: ``gq(s, g)`` -> node path.
 
-    def __init__(self, layout: GoalLayout):
+    ``heuristic``: True (A*'s octile heuristic), False (none: the plain wave) or None (default:
+    the heuristic when at least :data:`HEURISTIC_MIN_SHARE` of the neurons are entered at the
+    map's least delay, where it is nearly exact; else none, and the wave's windows are as wide as
+    the least delay, which a weak heuristic would force down to one step).
+    """
+
+    def __init__(self, layout: GoalLayout, heuristic: bool | None = None):
         self.layout = L = layout
         nc = (L.shape[0] + 2) * L.wp
-        self.mask = _bucket_mask(2 * L.max_delay)  # reduced delays are below twice the largest delay
-        big = (L.n_nodes + 1) * 2 * L.max_delay >= 2**31 - 2
-        dt = np.int64 if big else np.int32
-        self.unreached = dt(np.iinfo(dt).max)
-        self.t_first = np.full(nc, self.unreached, dt)
-        self.pdir = np.empty(nc, np.uint8)
+        if heuristic is None:
+            heuristic = L.share_at_min >= HEURISTIC_MIN_SHARE
+        self.heuristic = heuristic
+        # windows of 2**shift steps: at most the least (reduced) delay
+        self.shift = 0 if heuristic else max(int(min(L.s, L.dg)).bit_length() - 1, 0)
+        self.mask = _bucket_mask((2 * L.max_delay >> self.shift) + 1)
+        self.tmask = _bucket_mask(2 * L.max_delay + (1 << self.shift))
+        self.state = L.dpack.astype(np.int64)  # per cell: time (high word) | delays (low word)
+        L.dpack = None  # kept in state
+        self.state |= np.int64(K.UNREACHED) << 32
+        self.pdir = np.zeros(nc, np.uint8)
         self.head = np.empty(self.mask + 1, np.int64)
-        self.ring = np.zeros(self.mask + 1, np.int64)
+        self.ring = np.zeros(self.tmask + 1, np.int64)
         self._entries(max(L.n_nodes // 2, 1024))
         self.path = np.empty(L.n_nodes + 1, np.int64)
         self.last = (-1, 0, 0)  # (goal_time, spikes, events) of the last wave
@@ -149,10 +154,12 @@ class GoalQuery:
         if not (0 <= source < L.n_nodes and 0 <= goal < L.n_nodes):
             raise ValueError("source/goal out of range")
         s, g = (int(v) for v in L.cells_of([source, goal]))
+        hs, hd = (L.s, L.dg) if self.heuristic else (0, 0)
         while True:
-            gt, spikes, events, used = K.goal_wave(L.dstr, L.ddia, L.wp, s, g, L.s, L.dg, self.mask, self.unreached,
-                                                   self.t_first, self.pdir, self.ent_cell, self.ent_next, self.head,
-                                                   self.ring)
+            gt, spikes, events, used = K.goal_wave(self.state, L.wp, s, g, hs, hd, self.shift, self.mask, self.tmask,
+                                                   self.pdir, self.ent_cell, self.ent_next, self.head, self.ring)
+            if used == -2:
+                raise OverflowError("a first-spike time passed 31 bits: the goal-directed wave cannot plan this query")
             if used >= 0:
                 break
             self._entries(2 * len(self.ent_cell))
@@ -161,8 +168,12 @@ class GoalQuery:
             from ..errors import NoPathError
 
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
-        k = gtrace(self.pdir, np.array([a * L.wp + b for a, b in NEIGHBOURS_8], np.int64), s, g, self.path)
+        k = gtrace(self.pdir, self._off, s, g, self.path)
         return L.nodes_of(self.path[:k])
+
+    @property
+    def _off(self) -> np.ndarray:
+        return np.array([a * self.layout.wp + b for a, b in NEIGHBOURS_8], np.int64)
 
 
 class GoalPlan:
@@ -179,6 +190,7 @@ class GoalPlan:
         self.graph = model.graph
         self.costmap = costmap
         self.query = GoalQuery(layout)
+        self._rowcol = _Cells(model.graph.rowcol)
 
     @classmethod
     def build(cls, model, costmap) -> "GoalPlan | None":
@@ -200,6 +212,8 @@ class GoalPlan:
 
         try:
             nodes = self.query(s, g)
+        except OverflowError:  # a route too long for 31-bit times: the general path plans it
+            return None
         except NoPathError:
             raise NoPathError(f"no path from {self.graph.cell(s)} to {self.graph.cell(g)}") from None
         gt, spikes, events = self.query.last
@@ -207,10 +221,25 @@ class GoalPlan:
         edges = np.empty(len(nodes) - 1, np.int64)
         edge_ids(graph.indptr, graph.indices, nodes, edges)
         length = float(np.linalg.norm(graph.xy[nodes[1:]] - graph.xy[nodes[:-1]], axis=1).sum())
-        return PlanResult(nodes=nodes.tolist(), path=list(map(tuple, graph.rowcol[nodes].tolist())),
-                          delay_cost=int(cm.delays[edges].sum()), normalized_cost=float(cm.values[edges].sum()),
-                          length_m=length, planner="swp", spikes=spikes, steps=gt, first_spike=None,
-                          synaptic_events=events)
+        r = object.__new__(PlanResult)
+        # as swp.fastplan's results: fields left out take their class defaults; the path's (row, col)
+        # cells are made on first read (PlanResult.path reads them from "_cells")
+        r.__dict__ = {"nodes": nodes.tolist(), "_cells": self._rowcol, "delay_cost": int(cm.delays[edges].sum()),
+                      "normalized_cost": float(cm.values[edges].sum()), "length_m": length, "planner": "swp",
+                      "spikes": spikes, "steps": gt, "first_spike": None, "_events": events}
+        return r
+
+
+class _Cells:
+    """``cells[node]`` -> ``(row, col)``, read on demand (a list of every node's cell would cost a
+    million tuples on a large map)."""
+
+    def __init__(self, rowcol):
+        self.rowcol = rowcol
+
+    def __getitem__(self, node):
+        r, c = self.rowcol[node]
+        return int(r), int(c)
 
 
 class NoGoalPlan:
