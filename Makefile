@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: install test demo bench clean ros browser
+.PHONY: install test demo bench clean ros ros2 browser
 
 $(BIN)/python:
 	$(PYTHON) -c 'import sys; sys.exit("spikenav needs Python >= 3.11") if sys.version_info < (3, 11) else None'
@@ -47,6 +47,16 @@ ros: $(STAMP)
 	  $(APT_GET) update && DEBIAN_FRONTEND=noninteractive $(APT_GET) install --no-install-recommends $(ROS_DEBS); }
 	$(BIN)/python -c 'import pathlib, sysconfig; pathlib.Path(sysconfig.get_paths()["purelib"], "zz_spikenav_ros.pth").write_text("/usr/lib/python3/dist-packages\n")'
 	$(BIN)/python -c 'import numpy, rospy, genpy, rosbag, sensor_msgs.msg; assert "dist-packages" not in numpy.__file__, numpy.__file__; print("ROS 1 importable from $(VENV): rospy", rospy.__file__)'
+
+# ROS 2 over DDS (`spikenav ros2`, tests/ros2): the cyclonedds binding from PyPI (the `ros2` extra, in
+# `test`, so $(STAMP) installs it) and, for the independent peer of the tests, Debian 12's Fast DDS 2.9 and fastddsgen (needs root).
+ROS2_DEBS := libfastrtps-dev libfastcdr-dev fastddsgen g++
+ros2: $(STAMP)
+	@dpkg -s $(ROS2_DEBS) >/dev/null 2>&1 || { \
+	  [ "$$(id -u)" = 0 ] || { echo "make ros2: installing Fast DDS needs root (apt-get install $(ROS2_DEBS))" >&2; exit 2; }; \
+	  $(APT_GET) update && DEBIAN_FRONTEND=noninteractive $(APT_GET) install --no-install-recommends $(ROS2_DEBS); }
+	$(BIN)/python -c 'import cyclonedds.core, rosbags; print("cyclonedds importable from $(VENV), C library", cyclonedds.core.__file__)'
+	@command -v fastddsgen >/dev/null && echo "fastddsgen: $$(command -v fastddsgen)"
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info .pytest_cache

@@ -198,11 +198,14 @@ def build(store, topic_types) -> Path:
     (work / "main.cpp").write_text(main)
     subprocess.run(["fastddsgen", "-replace", "-d", str(work), str(work / "Peer.idl")], check=True, cwd=work,
                    capture_output=True, timeout=120)
-    sources = [str(work / "main.cpp"), str(work / "Peer.cxx"), str(work / "PeerPubSubTypes.cxx")]
-    r = subprocess.run(["g++", "-std=c++14", "-O0", "-o", str(work / "peer"), *sources, "-lfastrtps", "-lfastcdr",
-                        "-lpthread"], cwd=work, capture_output=True, text=True, timeout=600)
-    if r.returncode != 0:
-        raise RuntimeError(f"building the Fast DDS peer failed:\n{r.stderr[-3000:]}")
+    sources = ["main.cpp", "Peer.cxx", "PeerPubSubTypes.cxx"]
+    jobs = [subprocess.Popen(["g++", "-std=c++14", "-O0", "-c", src, "-o", f"{src}.o"], cwd=work, text=True,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for src in sources]  # in parallel
+    errors = [j.communicate(timeout=600)[1] for j in jobs]
+    r = subprocess.run(["g++", "-o", "peer", *[f"{s}.o" for s in sources], "-lfastrtps", "-lfastcdr", "-lpthread"],
+                       cwd=work, capture_output=True, text=True, timeout=600)
+    if r.returncode != 0 or any(j.returncode for j in jobs):
+        raise RuntimeError(f"building the Fast DDS peer failed:\n{(''.join(errors) + r.stderr)[-3000:]}")
     try:
         os.replace(work, out)  # atomic: a concurrent build of the same key leaves one of them
     except OSError:
