@@ -44,7 +44,8 @@ class Listener:
         self.bus = dds.Bus(NS)
         self.readers = {"plan": self.bus.reader("spikenav/plan", msgs.Path, dds.LATCHED),
                         "map": self.bus.reader("spikenav/learned_map", msgs.MarkerArray, dds.LATCHED),
-                        "cmd": self.bus.reader("cmd_vel", msgs.TwistStamped, dds.SENSOR)}
+                        "cmd": self.bus.reader("cmd_vel", msgs.TwistStamped, dds.SENSOR),
+                        "goal": self.bus.reader("goal_pose", msgs.PoseStamped, dds.SENSOR)}
         self.got = {k: [] for k in self.readers}
         self.stop = threading.Event()
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -53,7 +54,7 @@ class Listener:
     def _run(self):
         from spikenav.ros2 import msgs
 
-        want = {"plan": msgs.Path, "map": msgs.MarkerArray, "cmd": msgs.TwistStamped}
+        want = {"plan": msgs.Path, "map": msgs.MarkerArray, "cmd": msgs.TwistStamped, "goal": msgs.PoseStamped}
         while not self.stop.is_set():
             for k, r in self.readers.items():
                 self.got[k] += [m for m in r.take(N=100) if isinstance(m, want[k])]
@@ -65,6 +66,8 @@ class Listener:
 
 
 def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor, dds_env, spawn, tmp_path):
+    """One trial driven by cmd_vel, then the run resumed for a second trial driven by Nav2 goals
+    (the simulator's stand-in answers goal_pose)."""
     from spikenav.model import load
 
     listener = Listener()
@@ -72,10 +75,14 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
         spawn(["ros2", "sim", "--seed", "0", "--namespace", NS, "--topics", indoor["topics"], "--wait", "90"],
               dds_env, "sim")
         run = tmp_path / "run"
-        node = spawn(["ros2", "run", "--model", indoor["model"], "--out", run, "--topics", indoor["topics"],
-                      "--namespace", NS, "--use-sim-time", "--calibration", indoor["calibration"], "--trials", "1",
-                      "--wait", "90", "--json"], dds_env, "node")
+        args = ["ros2", "run", "--model", indoor["model"], "--out", run, "--topics", indoor["topics"], "--namespace", NS,
+                "--use-sim-time", "--calibration", indoor["calibration"], "--wait", "90", "--json"]
+        node = spawn([*args, "--trials", "1"], dds_env, "node")
         assert node.wait(T_RUN) == 0, node.stderr()
+        time.sleep(0.5)
+        cmds, listener.got["cmd"] = listener.got["cmd"], []
+        resumed = spawn([*args, "--trials", "2", "--resume", "--drive", "goal"], dds_env, "resumed")
+        assert resumed.wait(T_RUN) == 0, resumed.stderr()
         time.sleep(0.5)
     finally:
         listener.close()
@@ -100,8 +107,13 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
     dots = next(m for m in markers if m.ns == "waypoints")
     assert np.array_equal(np.array([[p.x, p.y] for p in dots.points]), g.xy)
     assert all(len(m.points) == 2 * g.n_edges for m in markers if m.ns != "waypoints")
-    # the drive: geometry_msgs/TwistStamped on the namespaced cmd_vel, stamped on sim time
-    cmds = listener.got["cmd"]
+    # the resumed run: trial 2 on top of trial 1, its legs sent to Nav2 as goal_pose at waypoints
+    assert resumed.json()["trials"] == 2 and (run / "checkpoints" / "trial_0002.npz").exists()
+    goals = listener.got["goal"]
+    assert goals and {gl.header.frame_id for gl in goals} == {"map"}
+    gxy = np.array([[gl.pose.position.x, gl.pose.position.y] for gl in goals])
+    assert all(np.hypot(*(g.xy - p).T).min() == 0.0 for p in gxy)
+    # the first run's drive: geometry_msgs/TwistStamped on the namespaced cmd_vel, stamped on sim time
     assert len(cmds) > 10 and {c.header.frame_id for c in cmds} == {"base_link"}
     assert any(c.twist.linear.x > 0 for c in cmds)
     stamps = [c.header.stamp.sec + c.header.stamp.nanosec * 1e-9 for c in cmds]
