@@ -19,6 +19,16 @@ def park(cyclone, tmp_path_factory):
     return {"model": d / "park.npz", "calibration": calibration_file(d)}
 
 
+def _in_process(args, capsys) -> str:
+    """Run ``spikenav ARGS`` in this process; its one line of error (exit 2 asserted)."""
+    from spikenav.cli import main
+
+    assert main([str(a) for a in args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("spikenav ros2: error: "), err
+    return err[0]
+
+
 def _one_line_exit_2(proc, timeout: float = 120) -> str:
     assert proc.wait(timeout) == 2, proc.stderr()
     lines = [ln for ln in proc.stderr().splitlines() if ln.startswith("spikenav")]
@@ -54,26 +64,26 @@ def _run_args(park, run, *extra):
             "--trials", "1", *extra]
 
 
-def test_no_participant_on_the_domain(park, dds_env, spawn, tmp_path):
+def test_no_participant_on_the_domain(park, dds_env, capsys, tmp_path):
     run = tmp_path / "run"
-    line = _one_line_exit_2(spawn(_run_args(park, run, "--wait", "2"), dds_env))
+    line = _in_process(_run_args(park, run, "--wait", "2"), capsys)
     assert f"no DDS participant found on domain {dds_env['ROS_DOMAIN_ID']}" in line and "ROS_DOMAIN_ID" in line
     assert not run.exists()  # nothing half-made: the same command starts the run later
 
 
-def test_a_topic_published_with_another_type_names_both_types(park, dds_env, spawn, tmp_path):
+def test_a_topic_published_with_another_type_names_both_types(park, dds_env, capsys, tmp_path):
     from spikenav.ros2 import msgs
 
     pub = Publisher([("sensors/imu_0/data", msgs.LaserScan()), ("sensors/lidar2d_0/scan", msgs.LaserScan())])
     try:
-        line = _one_line_exit_2(spawn(_run_args(park, tmp_path / "run", "--wait", "10"), dds_env))
+        line = _in_process(_run_args(park, tmp_path / "run", "--wait", "10"), capsys)
     finally:
         pub.close()
     assert "/sensors/imu_0/data is published as sensor_msgs/msg/LaserScan" in line
     assert "sensor_msgs::msg::dds_::LaserScan_" in line and "must be sensor_msgs/msg/Imu" in line
 
 
-def test_missing_transform_is_named(park, dds_env, spawn, tmp_path):
+def test_missing_transform_is_named(park, dds_env, capsys, tmp_path):
     from spikenav.ros2 import msgs
 
     (tmp_path / "tf.toml").write_text('[pose]\nsource = "tf"\n')
@@ -81,8 +91,7 @@ def test_missing_transform_is_named(park, dds_env, spawn, tmp_path):
                                                             child_frame_id="base_link")])
     pub = Publisher([("sensors/imu_0/data", msgs.Imu()), ("sensors/lidar2d_0/scan", msgs.LaserScan()), ("tf", odom)])
     try:
-        line = _one_line_exit_2(spawn(_run_args(park, tmp_path / "run", "--wait", "4", "--topics",
-                                                tmp_path / "tf.toml"), dds_env))
+        line = _in_process(_run_args(park, tmp_path / "run", "--wait", "4", "--topics", tmp_path / "tf.toml"), capsys)
     finally:
         pub.close()
     assert "no transform map -> ... -> odom" in line and "parent of frame 'odom'" in line
@@ -106,17 +115,17 @@ def test_no_network_interface(park, dds_env, spawn, tmp_path):
 ])
 def test_bad_options_and_topic_maps(park, dds_env, monkeypatch, capsys, tmp_path, extra, text, env, words):
     """In process (these fail before DDS starts): one line, exit 2, no run directory."""
-    from spikenav.cli import main
-
     for k, v in env.items():
         monkeypatch.setenv(k, v)
     if text is not None:
         (tmp_path / "t.toml").write_text(text)
         extra = [*extra, "--topics", str(tmp_path / "t.toml")]
-    assert main([str(a) for a in _run_args(park, tmp_path / "run", *extra)]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and words in err[0], err
+    assert words in _in_process(_run_args(park, tmp_path / "run", *extra), capsys)
     assert not (tmp_path / "run").exists()
+
+
+def test_sim_bad_namespace(cyclone, dds_env, capsys):
+    assert "namespace '9x' is not a ROS 2 namespace" in _in_process(["ros2", "sim", "--namespace", "9x"], capsys)
 
 
 def test_clearpath_topic_map_is_complete(cyclone):
