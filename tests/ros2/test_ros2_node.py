@@ -77,7 +77,7 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
         run = tmp_path / "run"
         args = ["ros2", "run", "--model", indoor["model"], "--out", run, "--topics", indoor["topics"], "--namespace", NS,
                 "--use-sim-time", "--calibration", indoor["calibration"], "--wait", "90", "--json"]
-        node = spawn([*args, "--trials", "1"], dds_env, "node")
+        node = spawn([*args, "--trials", "1", "--mcap", tmp_path / "run.mcap"], dds_env, "node")
         assert node.wait(T_RUN) == 0, node.stderr()
         time.sleep(0.5)
         cmds, listener.got["cmd"] = listener.got["cmd"], []
@@ -107,6 +107,13 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
     dots = next(m for m in markers if m.ns == "waypoints")
     assert np.array_equal(np.array([[p.x, p.y] for p in dots.points]), g.xy)
     assert all(len(m.points) == 2 * g.n_edges for m in markers if m.ns != "waypoints")
+    # the Foxglove log of the first run (the shared writer, read back with the mcap library)
+    from mcap.reader import make_reader
+
+    with open(tmp_path / "run.mcap", "rb") as fh:
+        summ = make_reader(fh).get_summary()
+    counts = {c.topic: summ.statistics.channel_message_counts.get(i, 0) for i, c in summ.channels.items()}
+    assert counts["/plan/path"] == 1 and counts["/drive/path"] == 1 and counts["/robot/pose"] > 10
     # the resumed run: trial 2 on top of trial 1, its legs sent to Nav2 as goal_pose at waypoints
     assert resumed.json()["trials"] == 2 and (run / "checkpoints" / "trial_0002.npz").exists()
     goals = listener.got["goal"]
