@@ -81,7 +81,8 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
         assert node.wait(T_RUN) == 0, node.stderr()
         time.sleep(0.5)
         cmds, listener.got["cmd"] = listener.got["cmd"], []
-        resumed = spawn([*args, "--trials", "2", "--resume", "--drive", "goal"], dds_env, "resumed")
+        resumed = spawn([*args, "--trials", "2", "--resume", "--drive", "goal", "--route-graph", tmp_path / "g.geojson"],
+                        dds_env, "resumed")
         assert resumed.wait(T_RUN) == 0, resumed.stderr()
         time.sleep(0.5)
     finally:
@@ -120,6 +121,14 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
     assert goals and {gl.header.frame_id for gl in goals} == {"map"}
     gxy = np.array([[gl.pose.position.x, gl.pose.position.y] for gl in goals])
     assert all(np.hypot(*(g.xy - p).T).min() == 0.0 for p in gxy)
+    # the Route Server graph kept up to date: after the last trial, export-graph's document of the final model
+    import json
+
+    from spikenav.maps.geojson import geojson_doc
+
+    doc = json.loads((tmp_path / "g.geojson").read_text())
+    assert doc == json.loads(json.dumps(geojson_doc(learned)))
+    assert any(f["properties"]["cost"] != 4 for f in doc["features"] if "startid" in f["properties"])
     # the first run's drive: geometry_msgs/TwistStamped on the namespaced cmd_vel, stamped on sim time
     assert len(cmds) > 10 and {c.header.frame_id for c in cmds} == {"base_link"}
     assert any(c.twist.linear.x > 0 for c in cmds)

@@ -59,6 +59,9 @@ def register(sub) -> None:
     r.add_argument("--wait", type=_positive_float, default=15.0, metavar="S",
                    help="seconds (wall clock) to wait for each stream's first message (default 15)")
     r.add_argument("--mcap", default=None, metavar="FILE.mcap", help="write the run's Foxglove MCAP log")
+    r.add_argument("--route-graph", default=None, metavar="FILE.geojson",
+                   help="keep a Nav2 Route Server graph of the learned edge costs (as export-graph writes it), "
+                        "rewritten atomically after every trial")
     r.add_argument("--json", action="store_true", help="machine-readable summary")
     r.set_defaults(func=run_node)
 
@@ -88,6 +91,10 @@ def run_node(args) -> int:
     from ..ros2.node import Ros2NodeOptions, run_ros2_node
     from .progress import progress_bar
 
+    if args.route_graph:
+        from ..maps.outputs import check_outputs
+
+        (args.route_graph,) = (str(p) for p in check_outputs([args.route_graph], [args.model], "--route-graph"))
     opts = Ros2NodeOptions.from_args(args)
     with progress_bar("ros2 run", opts.node.trials or 350, enabled=not args.json) as update:
         summary = run_ros2_node(opts, on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts))

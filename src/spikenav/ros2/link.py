@@ -59,13 +59,16 @@ class Ros2Link(RosLink):
         Tick on ``/clock``.
     listen_cmd : bool
         Read ``cmd_vel`` too (``--drive goal``: Nav2's commands are the control ticks).
+    route_graph : path, optional
+        Rewrite this Nav2 Route Server graph (GeoJSON, learned costs) whenever the map is published.
     """
 
     needs_origin = True
 
     def __init__(self, topics: Ros2Topics, wait_s: float, on_event, namespace: str = "", use_sim_time: bool = False,
-                 listen_cmd: bool = False):
+                 listen_cmd: bool = False, route_graph=None):
         super().__init__(topics, wait_s, on_event, listen_cmd=listen_cmd)
+        self.route_graph = route_graph
         self.namespace = dds.check_namespace(namespace)
         self.sim_time = bool(use_sim_time)
         self.needs_origin = topics.pose_source == "gps"
@@ -235,6 +238,10 @@ class Ros2Link(RosLink):
         from ..ros.viz import map_msg
 
         self.publish("learned_map", map_msg(model, msgs.stamp(self.now_ns()), classes=msgs.VIZ_CLASSES))
+        if self.route_graph is not None:  # atomic: a Route Server reloading it never reads half a file
+            from ..maps.geojson import write_geojson
+
+            write_geojson(model, self.route_graph)
 
 
 def _ros_name(dds_type: str) -> str:

@@ -5,7 +5,8 @@ the transport differs (:class:`spikenav.ros2.link.Ros2Link`). With a pose source
 GPS (``[pose] source = "tf"`` or ``"amcl"``) the robot is placed in the map frame, so a model
 without a geographic origin (imported from a Nav2 map) runs. ``--drive goal`` sends each
 waypoint to Nav2 as ``goal_pose`` and reads Nav2's ``cmd_vel`` as the control ticks (the ROS 1
-node's ``move_base`` mode).
+node's ``move_base`` mode). ``--route-graph FILE`` keeps a Nav2 Route Server graph (GeoJSON) of
+the learned costs up to date: rewritten atomically after every trial.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ class Ros2NodeOptions:
     node: NodeOptions
     namespace: str = ""
     use_sim_time: bool = False
+    route_graph: str | None = None
 
     @classmethod
     def from_args(cls, args) -> "Ros2NodeOptions":
@@ -33,7 +35,7 @@ class Ros2NodeOptions:
                            seed=args.seed, resume=args.resume, drive="move_base" if args.drive == "goal" else "cmd_vel",
                            calibration=args.calibration, calibration_drives=args.calibration_drives, wait_s=args.wait,
                            mcap=args.mcap, topics_file=args.topics)
-        return cls(node, args.namespace, args.use_sim_time)
+        return cls(node, args.namespace, args.use_sim_time, args.route_graph)
 
 
 def _notice(line: str) -> None:
@@ -49,5 +51,5 @@ def run_ros2_node(opts: Ros2NodeOptions, on_trial=None) -> TrainSummary:
     """
     n = opts.node
     link = Ros2Link(n.topics, n.wait_s, _notice, namespace=opts.namespace, use_sim_time=opts.use_sim_time,
-                    listen_cmd=n.drive == "move_base")
+                    listen_cmd=n.drive == "move_base", route_graph=opts.route_graph)
     return run_ros_node(n, on_trial=on_trial, link=link)
