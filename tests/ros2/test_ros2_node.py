@@ -32,7 +32,11 @@ def indoor(cyclone, tmp_path_factory):
     text = clearpath_file().read_text().replace('source = "gps"', 'source = "tf"')
     assert 'source = "tf"' in text
     (d / "indoor.toml").write_text(text)
-    return {"model": d / "indoor.npz", "topics": d / "indoor.toml", "calibration": calibration_file(d)}
+    # the ready Clearpath file as shipped (GPS), with the park's origin since the model has none
+    lat, lon = m.graph.origin
+    (d / "gps.toml").write_text(clearpath_file().read_text() + f"\n[frame]\norigin = [{lat!r}, {lon!r}]\n")
+    return {"model": d / "indoor.npz", "topics": d / "indoor.toml", "gps_topics": d / "gps.toml",
+            "calibration": calibration_file(d)}
 
 
 class Listener:
@@ -66,8 +70,8 @@ class Listener:
 
 
 def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor, dds_env, spawn, tmp_path):
-    """One trial driven by cmd_vel, then the run resumed for a second trial driven by Nav2 goals
-    (the simulator's stand-in answers goal_pose)."""
+    """One trial on TF driven by cmd_vel, then the run resumed for a second trial on GPS (the
+    shipped Clearpath file) driven by Nav2 goals (the simulator's stand-in answers goal_pose)."""
     from spikenav.model import load
 
     listener = Listener()
@@ -75,14 +79,15 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
         spawn(["ros2", "sim", "--seed", "0", "--namespace", NS, "--topics", indoor["topics"], "--wait", "90"],
               dds_env, "sim")
         run = tmp_path / "run"
-        args = ["ros2", "run", "--model", indoor["model"], "--out", run, "--topics", indoor["topics"], "--namespace", NS,
-                "--use-sim-time", "--calibration", indoor["calibration"], "--wait", "90", "--json"]
-        node = spawn([*args, "--trials", "1", "--mcap", tmp_path / "run.mcap"], dds_env, "node")
+        args = ["ros2", "run", "--model", indoor["model"], "--out", run, "--namespace", NS, "--use-sim-time",
+                "--calibration", indoor["calibration"], "--wait", "90", "--json"]
+        node = spawn([*args, "--topics", indoor["topics"], "--trials", "1", "--mcap", tmp_path / "run.mcap"], dds_env,
+                     "node")
         assert node.wait(T_RUN) == 0, node.stderr()
         time.sleep(0.5)
         cmds, listener.got["cmd"] = listener.got["cmd"], []
-        resumed = spawn([*args, "--trials", "2", "--resume", "--drive", "goal", "--route-graph", tmp_path / "g.geojson"],
-                        dds_env, "resumed")
+        resumed = spawn([*args, "--topics", indoor["gps_topics"], "--trials", "2", "--resume", "--drive", "goal",
+                         "--route-graph", tmp_path / "g.geojson"], dds_env, "resumed")
         assert resumed.wait(T_RUN) == 0, resumed.stderr()
         time.sleep(0.5)
     finally:
