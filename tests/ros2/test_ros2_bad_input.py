@@ -105,6 +105,18 @@ def test_no_network_interface(park, dds_env, spawn, tmp_path):
     assert "no usable network interface" in line and "CYCLONEDDS_URI" in line
 
 
+def test_silent_amcl_is_named(park, dds_env, capsys, tmp_path):
+    from spikenav.ros2 import msgs
+
+    (tmp_path / "amcl.toml").write_text('[pose]\nsource = "amcl"\n')
+    pub = Publisher([("sensors/imu_0/data", msgs.Imu()), ("sensors/lidar2d_0/scan", msgs.LaserScan())])
+    try:
+        line = _in_process(_run_args(park, tmp_path / "run", "--wait", "4", "--topics", tmp_path / "amcl.toml"), capsys)
+    finally:
+        pub.close()
+    assert "no pose on /amcl_pose (geometry_msgs/msg/PoseWithCovarianceStamped" in line
+
+
 @pytest.mark.parametrize("extra, text, env, words", [
     (["--namespace", "a b"], None, {}, "namespace 'a b' is not a ROS 2 namespace"),
     ([], "[topics]\nodom = \"x\"\n", {}, "unknown topic role(s) odom"),

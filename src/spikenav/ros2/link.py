@@ -209,6 +209,9 @@ class Ros2Link(RosLink):
                     self.tf.chain(f["map"], f["base"])
                 except MissingTransformError as missing:
                     raise TopicError(str(missing)) from None
+            if self.topics.pose_source == "amcl" and not self.seen("fix") and all(self.seen(r) for r in roles):
+                raise TopicError(f"no pose on {self._resolved('fix')} ({self.topics.type_of('amcl_pose')}, the "
+                                 f"amcl_pose topic) within {self.wait_s:g} s; is AMCL running and localised?") from None
             raise exc from None
 
     # ------------------------------------------------------------------ publishing
