@@ -45,7 +45,7 @@ from .io.bag_topics import BagError, load_topic_map
 from .layers import STANDARD_LAYERS, Calibration
 from .model import load
 from .robot.params import RobotConfig, RobotConfigError
-from .robot.replay import ABANDONED, REACHED, TIMED_OUT, ReplayState, measure
+from .robot.replay import ABANDONED, REACHED, TIMED_OUT, ReplayState, handled_note, measure
 
 MEASURED = ("current", "obstacle", "slope")
 TABLE_FIELDS = ("bag", "trial", "from_row", "from_col", "to_row", "to_col", "t0_s", "seconds", "ticks", "status",
@@ -149,11 +149,11 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
         if not intent and len(data.goals[0]):
             intent_any = True
         intent_any |= intent
-        legs = measure(data.streams, rc, g.xy, intent=intent, state=ReplayState())
+        legs = measure(data.streams, rc, g.xy, intent=intent, state=ReplayState(), imu_upside_down=tmap.imu_upside_down)
         if sink is not None and hasattr(sink, "bag"):
             sink.bag(g, data)
         datas.append((data, legs, intent, rc))
-        notes += [f"{bag}: {n}" for n in data.notes]
+        notes += [f"{bag}: {n}" for n in data.notes] + [f"{bag}: {n}" for n in [handled_note(legs)] if n]
         if not intent and not len(data.goals[0]):
             notes.append(f"{bag}: no planned path (intent) in the bag: only reached waypoints are learned, "
                          f"no timeouts")

@@ -93,10 +93,13 @@ def _store(ros1):
 
 
 def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1, blocked_leg=2, fixes_far=False,
-                      intent="path"):
-    """A drive along four waypoints at 0.5 m/s: IMU 100 Hz (roll 0.02, nose up 0.03), currents
-    50 Hz (left 2.0, right 1.25 A), fixes 5 Hz with a 3 s dropout, a 20 Hz scan with an obstacle
-    ahead on one leg, wheel odometry 50 Hz, the plan, extra topics; the last leg never arrives."""
+                      intent="path", imu_upside_down=False, imu_spikes=0):
+    """A drive along four waypoints at 0.5 m/s: IMU 100 Hz (roll 0.02, nose up 0.03, gravity on
+    the accelerometer), currents 50 Hz (left 2.0, right 1.25 A), fixes 5 Hz with a 3 s dropout, a
+    20 Hz scan with an obstacle ahead on one leg, wheel odometry 50 Hz, the plan, extra topics;
+    the last leg never arrives. ``imu_upside_down``: the IMU is turned pi about the forward axis
+    (roll reads pi + 0.02, pitch and yaw mirrored, gravity -g on its z axis); ``imu_spikes``: that
+    many readings roll 1.2 rad (beyond the tilt limit)."""
     import pymap3d
     from rosbags.rosbag1 import Writer as W1
     from rosbags.rosbag2 import StoragePlugin, Writer as W2
@@ -155,9 +158,12 @@ def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1
                          for x, y in xy])))
     origin = graph.origin
     for i, (t, x, y, yaw, v, leg) in enumerate(samples):
+        roll = 1.2 if i < imu_spikes else 0.02
+        q = quat(math.pi + roll, 0.03, -yaw) if imu_upside_down else quat(roll, -0.03, yaw)
         msgs.append(("/jackal/imu", "sensor_msgs/msg/Imu", t, T["sensor_msgs/msg/Imu"](
-            header=hdr(t, "imu"), orientation=quat(0.02, -0.03, yaw), orientation_covariance=np.zeros(9),
-            angular_velocity=v3(), angular_velocity_covariance=np.zeros(9), linear_acceleration=v3(),
+            header=hdr(t, "imu"), orientation=q, orientation_covariance=np.zeros(9),
+            angular_velocity=v3(), angular_velocity_covariance=np.zeros(9),
+            linear_acceleration=v3(z=-9.81 if imu_upside_down else 9.81),
             linear_acceleration_covariance=np.zeros(9))))
         if i % 2 == 0:
             d = T["jackal_msgs/msg/DriveFeedback"]
@@ -381,3 +387,47 @@ def test_train_bag_refuses_resume_and_an_existing_bag(tmp_path, capsys):
     code = main(["train", "--trials", "1", "--out", str(tmp_path / "r2"), "--bag", str(tmp_path / "b.bag")])
     err = capsys.readouterr().err
     assert code == 2 and "exists" in err and not (tmp_path / "r2").exists()
+
+
+def _learn_foreign(tmp_path, mapping, capsys, **bag):
+    graph = _start_model(tmp_path / "m.npz")
+    write_foreign_bag(tmp_path / "foreign.bag", graph, **bag)
+    (tmp_path / "map.toml").write_text(mapping)
+    cal = tmp_path / "cal.json"
+    cal.write_text(json.dumps({"current": {"mean": 1.0, "sd": 0.5}, "obstacle": {"mean": 0.5, "sd": 0.25},
+                               "slope": {"mean": 0.05, "sd": 0.02}}))
+    capsys.readouterr()
+    code = main(["learn-bag", str(tmp_path / "foreign.bag"), "--model", str(tmp_path / "m.npz"), "-o",
+                 str(tmp_path / "m2.npz"), "--topics", str(tmp_path / "map.toml"), "--calibration", str(cal), "--json"])
+    return code, capsys.readouterr()
+
+
+def test_an_upside_down_imu_is_refused_with_the_setting_that_fits(tmp_path, capsys):
+    """Default mounting on an upside-down IMU: every roll reads about pi; refused with one line
+    naming the setting (before: every roll held, the slope half its value, nothing said)."""
+    code, out = _learn_foreign(tmp_path, MAPPING, capsys, imu_upside_down=True)
+    assert code == 2
+    line = out.err.strip()
+    assert len(line.splitlines()) == 1 and "upside_down = true" in line and "-9.8" not in line, line
+    assert not (tmp_path / "m2.npz").exists()
+
+
+def test_an_upside_down_imu_with_the_setting_reads_the_full_slope(tmp_path, capsys):
+    code, out = _learn_foreign(tmp_path, MAPPING + "\n[imu]\nupside_down = true\n", capsys, imu_upside_down=True)
+    assert code == 0, out.err
+    rows = list(csv.DictReader(open(tmp_path / "m2.legs.csv")))
+    for r in rows:  # |roll| + |pitch| of the quaternion: 0.02 + 0.03, not the 0.03 of pitch alone
+        assert float(r["slope_rad"]) == pytest.approx(0.05, abs=1e-9)
+    assert not any("IMU readings held" in n for n in json.loads(out.out)["notes"])
+    # and the right-side-up bag with upside_down = true is refused the other way
+    code, out = _learn_foreign(tmp_path / "b", MAPPING + "\n[imu]\nupside_down = true\n", capsys)
+    assert code == 2 and "upside_down = false" in out.err
+
+
+def test_held_imu_readings_are_counted_with_why(tmp_path, capsys):
+    """40 readings roll 1.2 rad (beyond the 0.7 rad limit): each is held and said so in the notes."""
+    code, out = _learn_foreign(tmp_path, MAPPING, capsys, imu_spikes=40)
+    assert code == 0, out.err
+    notes = json.loads(out.out)["notes"]
+    held = [n for n in notes if "IMU readings held (roll or pitch beyond the tilt limit)" in n]
+    assert len(held) == 1 and "40 IMU readings held (roll or pitch" in held[0], notes

@@ -29,6 +29,7 @@ from numba import njit
 
 from .controller import count_tick, start_leg
 from .legs import L_REACHED, N_LEG, LegReading
+from .mounting import check_mounting
 from .obstacles import hits_from_ranges, on_scan, on_scan_lost
 from .params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
 from .sensing import on_current, on_fix, on_imu, on_odom
@@ -240,7 +241,7 @@ class ReplayState:
 
 
 def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: bool | None = None,
-            state: ReplayState | None = None) -> list[MeasuredLeg]:
+            state: ReplayState | None = None, imu_upside_down: bool | None = None) -> list[MeasuredLeg]:
     """Per-leg readings of a recorded drive.
 
     Parameters
@@ -255,6 +256,8 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
         Use the plans (default: when there are any).
     state : ReplayState, optional
         Carry the robot's memory over from the previous piece of the same drive (updated).
+    imu_upside_down : bool, optional
+        The mounting the IMU readings were converted with (named in the mounting check's line).
 
     Returns
     -------
@@ -265,10 +268,13 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
     ------
     StreamError
         Malformed streams (lengths differ, stamps out of order).
+    ImuMountingError
+        The IMU's roll says it is mounted the other way up (:mod:`.mounting`).
     """
     from .state import HANDLED_KINDS
 
     streams.check()
+    check_mounting(streams.imu.roll, imu_upside_down, "the recording's IMU")
     if intent is None:
         intent = len(streams.plan) > 0
     s = streams
@@ -299,3 +305,14 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
         reading.faults = handled
         legs.append(MeasuredLeg(int(row[C_TRIAL]), LegStatus(int(row[C_STATUS])), int(ts[k, 0]), int(ts[k, 1]), reading, handled))
     return legs
+
+
+def handled_note(legs: list[MeasuredLeg]) -> str | None:
+    """One line of the readings the legs held or rejected, and why (None: none were)."""
+    from .state import describe_handled
+
+    total: dict[str, int] = {}
+    for leg in legs:
+        for k, n in leg.handled.items():
+            total[k] = total.get(k, 0) + int(n)
+    return describe_handled(total)

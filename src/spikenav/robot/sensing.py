@@ -19,7 +19,8 @@ from numba import njit
 
 from .legs import L_CUR, L_NCUR, L_NSLOPE, L_SLOPE
 from .params import P_CUR_LIMIT, P_GPS_ALPHA, P_GPS_GATE, P_HEAD_GATE, P_SPEED, P_TILT_LIMIT
-from .state import (EX, EY, H_CURRENT_HELD, H_GPS_HELD, H_GPS_REJECTED, H_IMU_HELD, HPREV, LCUR, LGAGE, LGX, LGY,
+from .state import (EX, EY, H_CURRENT_HELD, H_GPS_HELD, H_GPS_REJECTED, H_IMU_HEADING_HELD, H_IMU_HELD,
+                    H_IMU_TILT_HELD, HPREV, LCUR, LGAGE, LGX, LGY,
                     LPITCH, LROLL, PM, PSIM, RM, WCMD)
 from .units import fix_mm
 
@@ -42,15 +43,18 @@ def on_imu(R, P, L, hc, dt, pitch, roll, yaw):
     if not (abs(pitch) <= P[P_TILT_LIMIT]):
         pitch = R[LPITCH]
         hc[H_IMU_HELD] += 1
+        hc[H_IMU_TILT_HELD] += 1
     R[LPITCH] = pitch
     if not (abs(roll) <= P[P_TILT_LIMIT]):
         roll = R[LROLL]
         hc[H_IMU_HELD] += 1
+        hc[H_IMU_TILT_HELD] += 1
     R[LROLL] = roll
     predicted = R[HPREV] + R[WCMD] * dt
     if not (abs(wrap(yaw - predicted)) <= P[P_HEAD_GATE]):
         yaw = predicted
         hc[H_IMU_HELD] += 1
+        hc[H_IMU_HEADING_HELD] += 1
     R[HPREV] = yaw
     R[PM] = pitch
     R[RM] = roll

@@ -12,7 +12,9 @@ Indices of the state vector ``R`` (one per robot; :func:`new_state`):
   view), ``HBLK`` (blocked), ``HSIDE`` (which side).
 
 Counters of handled readings (vector ``hc``, :data:`HANDLED_KINDS`): a fix dropped (non-finite)
-or rejected (jump), an IMU or current reading held, a scan held (missing or all zero).
+or rejected (jump), an IMU or current reading held, a scan held (missing or all zero); an IMU
+reading held is counted again by why (``imu_tilt_held``: roll or pitch beyond the tilt limit,
+``imu_heading_held``: heading off the gyro prediction), so no reading is dropped unexplained.
 """
 
 from __future__ import annotations
@@ -26,9 +28,10 @@ N_RSTATE = 20
 ROTATE, DRIVE = 0.0, 1.0
 
 #: What the robot did about bad readings, in the order of the ``hc`` counters.
-HANDLED_KINDS = ("gps_held", "gps_rejected", "imu_held", "lidar_held", "current_held")
-H_GPS_HELD, H_GPS_REJECTED, H_IMU_HELD, H_LIDAR_HELD, H_CURRENT_HELD = range(5)
-N_HANDLED = 5
+HANDLED_KINDS = ("gps_held", "gps_rejected", "imu_held", "lidar_held", "current_held", "imu_tilt_held",
+                 "imu_heading_held")
+H_GPS_HELD, H_GPS_REJECTED, H_IMU_HELD, H_LIDAR_HELD, H_CURRENT_HELD, H_IMU_TILT_HELD, H_IMU_HEADING_HELD = range(7)
+N_HANDLED = 7
 
 
 def new_state() -> np.ndarray:
@@ -63,3 +66,20 @@ def restart_memory(R, heading):
     R[LGAGE] = 0.0
     R[HPREV] = heading
     R[WCMD] = 0.0
+
+
+#: Why each counted reading was held, dropped or rejected (for notes and notices).
+HANDLED_WHY = {
+    "gps_held": "fixes dropped (no fix: NaN or status no-fix)",
+    "gps_rejected": "fixes rejected (farther than the robot could have driven)",
+    "imu_tilt_held": "IMU readings held (roll or pitch beyond the tilt limit)",
+    "imu_heading_held": "IMU readings held (heading off the gyro prediction)",
+    "lidar_held": "scans held (missing or all zero)",
+    "current_held": "current readings held (outside [0, limit])",
+}
+
+
+def describe_handled(counts: dict) -> str | None:
+    """One line of what was held or rejected and why (None: nothing was), from summed counters."""
+    parts = [f"{int(counts[k])} {why}" for k, why in HANDLED_WHY.items() if counts.get(k)]
+    return "readings not used as read: " + "; ".join(parts) if parts else None

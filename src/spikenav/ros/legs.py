@@ -31,6 +31,8 @@ from ..robot.streams import K_FIX, K_IMU, K_ODOM, K_POSE, K_SCAN
 from ..world.calibration import fit_calibration
 from . import convert
 from .link import TopicError
+from ..robot.mounting import check_mounting
+from ..robot.state import describe_handled
 from ..robot.status import LegStatus
 from .pipeline import LivePipeline
 
@@ -156,6 +158,10 @@ class RosWorld:
                 break
             fixes = [h for h in heap if h[1] == K_FIX and math.isfinite(convert.fix_xy(h[3], self.origin)[0])]
             imus = [h for h in heap if h[1] == K_IMU]
+            if imus:
+                check_mounting([convert.imu_reading(h[3], self.pipe.upside_down)[0] for h in imus],
+                               self.pipe.upside_down, self.link._resolved("imu"),
+                               acc_z=[h[3].linear_acceleration.z for h in imus])
             if fixes and imus:
                 t0 = fixes[-1][0]
                 x, y = convert.fix_xy(fixes[-1][3], self.origin)
@@ -247,6 +253,9 @@ class RosWorld:
             self._return_to(nodes[nodes.index(res.timeout_node) - 1] if res.timeout_node in nodes[1:] else nodes[0])
         res.end_node = self.robot_node
         res.seconds = (self.mono_ns - t0) / 1e9
+        held = describe_handled(res.fault_counts())
+        if held:
+            self.on_event(f"trial {self.trial}: {held}")
         return res
 
     def _outage_what(self, kind: int) -> str:
