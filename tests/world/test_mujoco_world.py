@@ -193,3 +193,34 @@ def test_the_aldrich_twin_without_data_says_how_to_fetch_it(tmp_path, monkeypatc
     monkeypatch.setenv("SPIKENAV_SHARED", str(tmp_path))  # an empty shared folder
     with pytest.raises(TwinDataError, match="spikenav data fetch"):
         make_world("mujoco-aldrich")
+
+
+def test_the_truth_is_computed_once_per_world_and_equals_the_uncached_one(tmp_path, monkeypatch):
+    """A second world of the same seed loads the stored truth (no physics drive at all) and it
+    equals the truth computed on the physics; another seed or scenario is computed anew."""
+    from spikenav.world.mujoco import world as mw
+
+    monkeypatch.setenv("SPIKENAV_CACHE_DIR", str(tmp_path / "cache"))
+    first = _world(seed=3).truth_raw()
+    assert len(list((tmp_path / "cache" / "mujoco-truth").glob("*.npz"))) == 1
+    uncached = _world(seed=3).compute_truth_raw()
+    calls = []
+    real = mw.drive_path
+    monkeypatch.setattr(mw, "drive_path", lambda *a, **k: calls.append(1) or real(*a, **k))
+    again = _world(seed=3).truth_raw()
+    assert calls == []  # loaded, not driven
+    for k in ("current", "obstacle", "slope", "timeout"):
+        np.testing.assert_array_equal(again[k], uncached[k])
+        np.testing.assert_array_equal(first[k], uncached[k])
+    other = _world(seed=4)
+    other.truth_raw()
+    assert calls  # another seed: driven
+    n = len(calls)
+    closed = _world(seed=3)
+    closed.close_edge(0, 1)
+    closed.truth_raw()
+    assert len(calls) > n  # another scenario: driven
+    # a damaged file is ignored and written again
+    for p in (tmp_path / "cache" / "mujoco-truth").glob("*.npz"):
+        p.write_bytes(b"not a zip")
+    np.testing.assert_array_equal(_world(seed=3).truth_raw()["slope"], uncached["slope"])

@@ -33,6 +33,7 @@ from ..terrain import GridFrame, build_layout
 from ..world import World
 from .physics import Physics, hfield_shape_for
 from .sensors import DriveFeedback, Imu, LaserScan, NavSatFix, quat_to_rpy
+from .truth_cache import load_truth, save_truth, truth_key
 from .vehicle import SURFACE_FRICTION
 
 _STATE_VERSION = 2
@@ -245,37 +246,46 @@ class MujocoWorld(World):
 
         Like the park world's: ``truth_repeats`` drives per directed edge, fresh GPS errors and
         people, on a separate physics instance and robot with a generator derived from the
-        seed, so the world's own state and stream are untouched.
+        seed, so the world's own state and stream are untouched. Computed once per world and
+        kept on disk (:mod:`.truth_cache`): the same seed, configuration and scenario load it.
         """
         key = self._scenario_version
         if key not in self._truth_cache:
-            g = self.graph
-            reps = int(self.config.truth_repeats)
-            trng = np.random.default_rng([self.seed, 0x7275])
-            phys = self._physics(trng)
-            robot = Robot(self.robot_config)
-            ticks = _Ticks(phys, self.config.dt_s)
-            result = np.zeros((g.n_edges, reps, 4))
-            from ...commands.progress import progress_bar  # minutes of physics: show them (a TTY only)
-
-            with progress_bar(f"MuJoCo truth ({reps} drive(s) per edge)", g.n_edges) as update:
-                for e, (a, b) in enumerate(zip(g.edge_src, g.edge_dst)):
-                    pa, pb = self._node_xy[a], self._node_xy[b]
-                    for k in range(reps):
-                        phys.place_robot(pa, math.atan2(pb[1] - pa[1], pb[0] - pa[0]))
-                        phys.sensors.reset_gps()
-                        phys.init_people(trng)
-                        self._put_down(phys, robot)
-                        v = drive_path(ticks, robot, [int(a), int(b)], self._node_xy).visits[0]
-                        result[e, k] = (v.current_mean_A, v.obstacle_fraction, v.slope_mean_rad,
-                                        0.0 if v.reached else 1.0)
-                    update()
-            m = result.mean(axis=1)
-            raw = {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
+            disk_key = truth_key(self)
+            raw = load_truth(disk_key, self.graph.n_edges)
+            if raw is None:
+                raw = self.compute_truth_raw()
+                save_truth(disk_key, raw)
             for arr in raw.values():
                 arr.setflags(write=False)
             self._truth_cache = {key: raw}
         return self._truth_cache[key]
+
+    def compute_truth_raw(self) -> dict[str, np.ndarray]:
+        """:meth:`truth_raw` computed on the physics, without the disk cache."""
+        g = self.graph
+        reps = int(self.config.truth_repeats)
+        trng = np.random.default_rng([self.seed, 0x7275])
+        phys = self._physics(trng)
+        robot = Robot(self.robot_config)
+        ticks = _Ticks(phys, self.config.dt_s)
+        result = np.zeros((g.n_edges, reps, 4))
+        from ...commands.progress import progress_bar  # minutes of physics: show them (a TTY only)
+
+        with progress_bar(f"MuJoCo truth ({reps} drive(s) per edge)", g.n_edges) as update:
+            for e, (a, b) in enumerate(zip(g.edge_src, g.edge_dst)):
+                pa, pb = self._node_xy[a], self._node_xy[b]
+                for k in range(reps):
+                    phys.place_robot(pa, math.atan2(pb[1] - pa[1], pb[0] - pa[0]))
+                    phys.sensors.reset_gps()
+                    phys.init_people(trng)
+                    self._put_down(phys, robot)
+                    v = drive_path(ticks, robot, [int(a), int(b)], self._node_xy).visits[0]
+                    result[e, k] = (v.current_mean_A, v.obstacle_fraction, v.slope_mean_rad,
+                                    0.0 if v.reached else 1.0)
+                update()
+        m = result.mean(axis=1)
+        return {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
 
     # ------------------------------------------------------------------ checkpointing
     def state_dict(self) -> dict:
