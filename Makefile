@@ -38,7 +38,7 @@ browser:
 # dist-packages AFTER the venv's own packages, so the venv's numpy & co. still win.
 ROS_DEBS := ros-core python3-rospy python3-rosbag python3-genpy python3-genmsg python3-std-msgs \
 	python3-sensor-msgs python3-nav-msgs python3-geometry-msgs python3-visualization-msgs \
-	python3-rosgraph python3-rosgraph-msgs python3-roslaunch python3-rosmaster python3-yaml
+	python3-rosgraph python3-rosgraph-msgs python3-roslaunch python3-rosmaster python3-yaml python3-tf2-msgs
 APT_GET := apt-get -y -qq -o DPkg::Lock::Timeout=600
 
 ros: $(STAMP)

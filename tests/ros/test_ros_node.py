@@ -274,6 +274,11 @@ def test_drive_by_move_base_goals(master, spawn, park, tmp_path):
     with AnyReader([tmp_path / "sim.bag"], default_typestore=typestore(False)) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
         counts = {c.topic: c.msgcount for c in reader.connections}
+        wanted = {"/gx5/imu/data", "/scan", "/tf", "/tf_static", "/odometry/filtered", "/fone_gps/fix", "/feedback"}
+        msgs = {t: [] for t in wanted}
+        for c, t, raw in reader.messages([c for c in reader.connections if c.topic in wanted]):
+            msgs[c.topic].append(reader.deserialize(raw, c.msgtype))
+    _looks_like_a_robot(msgs)
     assert types["/fone_gps/fix"] == "sensor_msgs/msg/NavSatFix" and types["/feedback"] == "jackal_msgs/msg/Feedback"
     assert types["/gx5/imu/data"] == "sensor_msgs/msg/Imu" and types["/scan"] == "sensor_msgs/msg/LaserScan"
     assert counts["/gx5/imu/data"] == counts["/scan"] > 0 and counts["/odometry/filtered"] > 0
@@ -282,6 +287,43 @@ def test_drive_by_move_base_goals(master, spawn, park, tmp_path):
     visits = store_visits(run)
     assert visits and all(v["ticks"] > 0 for v in visits)
     assert sum(v["reached"] for v in visits) >= 1
+
+
+def _looks_like_a_robot(msgs):
+    """The simulator's messages read by rosbags: a gyro that turns with the robot, gravity on the
+    accelerometer, the Jackal LiDAR's range, and a TF tree holding every frame the messages name."""
+    g = 9.80665
+    imu = msgs["/gx5/imu/data"]
+    acc = np.array([[m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z] for m in imu])
+    norm = np.linalg.norm(acc, axis=1)
+    assert np.all(np.abs(norm - g) < 0.2 * g) and np.all(acc[:, 2] > 0.8 * g)  # upright: +g on z
+    # gravity seen at the reported orientation: the x component is -g sin(pitch), up to the motion's
+    q = np.array([[m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w] for m in imu])
+    up_x = 2 * (q[:, 0] * q[:, 2] - q[:, 3] * q[:, 1])
+    assert np.median(np.abs(acc[:, 0] - g * up_x)) < 0.5
+    gyro_z = np.array([m.angular_velocity.z for m in imu])
+    assert np.max(np.abs(gyro_z)) > 0.1  # it turns
+    # the gyro's yaw rate integrates to the heading change of the orientation
+    yaw = np.unwrap(np.arctan2(2 * (q[:, 3] * q[:, 2] + q[:, 0] * q[:, 1]), 1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2)))
+    stamps = np.array([m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 for m in imu])
+    last = np.r_[np.diff(stamps) > 0.02, True]  # one reading per tick (the repeats share a value)
+    yaw_t, gz, ts = yaw[last], gyro_z[last], stamps[last]
+    np.testing.assert_allclose(np.diff(yaw_t), gz[1:] * np.diff(ts), atol=0.02)
+    scans = msgs["/scan"]
+    assert scans and all(m.range_max == 20.0 and m.range_min < 0.5 for m in scans)
+    edges = {(t.header.frame_id, t.child_frame_id) for m in msgs["/tf"] + msgs["/tf_static"] for t in m.transforms}
+    assert {("map", "odom"), ("odom", "base_link")} <= edges
+    tree = {c: p for p, c in edges}
+    named = {m.header.frame_id for topic in wanted_frames(msgs) for m in msgs[topic]}
+    for frame in named:  # every frame a message is in reaches map through /tf
+        f = frame
+        for _ in range(5):
+            f = tree.get(f, f)
+        assert f == "map", (frame, edges)
+
+
+def wanted_frames(msgs):
+    return ["/gx5/imu/data", "/scan", "/odometry/filtered", "/fone_gps/fix", "/feedback"]
 
 
 def test_calibration_drives_on_the_robot(master, spawn, park, tmp_path):

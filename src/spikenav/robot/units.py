@@ -90,3 +90,33 @@ def yaw_quat(yaw: float) -> tuple[float, float, float, float]:
 def yaw_of(q) -> float:
     """Heading of a quaternion (x, y, z, w), as the robot reads a pose message."""
     return float(rpy_from_quat(float(q[0]), float(q[1]), float(q[2]), float(q[3]))[2])
+
+
+def _qmul(a, b):
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+
+
+def body_rates(q0, q1, dt: float) -> tuple[float, float, float]:
+    """Angular velocity (rad/s, body frame x forward, y left, z up) turning orientation ``q0``
+    into ``q1`` (x, y, z, w; body to world) at a constant rate over ``dt`` seconds: a gyro's reading."""
+    dx, dy, dz, dw = _qmul((-q0[0], -q0[1], -q0[2], q0[3]), q1)
+    if dw < 0.0:  # the short way round
+        dx, dy, dz, dw = -dx, -dy, -dz, -dw
+    s = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if s < 1e-12 or dt <= 0.0:
+        return 0.0, 0.0, 0.0
+    k = 2.0 * math.atan2(s, dw) / (s * dt)
+    return dx * k, dy * k, dz * k
+
+
+def specific_force(q, forward_mps2: float = 0.0, left_mps2: float = 0.0, g: float = 9.80665):
+    """What an accelerometer at orientation ``q`` (x, y, z, w; body to world) reads, m/s^2 in
+    the body frame: gravity's reaction (+g up when level, -g on z upside down) plus the motion's
+    forward and sideways (centripetal) acceleration."""
+    x, y, z, w = q
+    # the world's up axis in the body frame: the third row of the rotation matrix
+    ux, uy, uz = 2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)
+    return g * ux + forward_mps2, g * uy + left_mps2, g * uz

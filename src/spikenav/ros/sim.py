@@ -7,7 +7,13 @@ Each control tick (``dt``, 10 Hz) the node
    the Jackal's base controller),
 2. steps the park's physics and sensors one tick (:mod:`spikenav.ros.simworld`),
 3. publishes the tick's sensor messages stamped inside the tick, at the rates of ``ros.md``,
-4. publishes ``/clock`` at the end of the tick (``/use_sim_time`` is set on the master).
+4. publishes ``/tf`` (``map -> odom -> base_link``; the sensor frames on ``/tf_static``, latched)
+   and ``/clock`` at the end of the tick (``/use_sim_time`` is set on the master).
+
+The messages look like a robot's: the IMU's angular velocity is the rate between consecutive
+orientations and its linear acceleration gravity at that orientation plus the wheels' forward
+and centripetal acceleration; the scan's range_max is the Jackal LiDAR's (20 m; the
+park casts to its 2 m obstacle range and reports no return beyond).
 
 Lock-step (the default) starts when a node subscribes to every stream (at most ``--wait``
 seconds; ``--strict``: however long). The next tick starts when a ``cmd_vel`` arrives; without one it
@@ -178,6 +184,12 @@ class SimNode:
                     for role in SIM_ROLES}
         self.pose_pub = rospy.Publisher(t.name("initialpose"), classes["initialpose"], queue_size=1, latch=True)
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True, latch=True)
+        from geometry_msgs.msg import TransformStamped
+        from tf2_msgs.msg import TFMessage
+
+        self._tf_classes = (TFMessage, TransformStamped)
+        self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=100, tcp_nodelay=True)
+        self.tf_static_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
         self._cmd_lock = threading.Condition()
         self._cmd = (0.0, 0.0)
         self._cmd_t = -1e9
@@ -269,6 +281,11 @@ class SimNode:
             if self._bag is not None:
                 self._bag.write(self.pub[role].resolved_name, msg, t=t)
 
+    def _publish_tf(self, msg, pub) -> None:
+        pub.publish(msg)
+        if self._bag is not None:
+            self._bag.write(pub.resolved_name, msg, t=msg.transforms[0].header.stamp)
+
     def _clock(self, t_ns: int) -> None:
         from rosgraph_msgs.msg import Clock
 
@@ -325,7 +342,9 @@ class SimNode:
         pose = self.sim.initialpose_message(self.classes)
         pose.header.stamp = self._clock_t(self.sim.time_ns)
         self.pose_pub.publish(pose)
-        self._clock(self.sim.time_ns)  # both latched: a node that comes later still gets them
+        self._publish_tf(self.sim.static_tf_message(self._clock_t(self.sim.time_ns), *self._tf_classes),
+                         self.tf_static_pub)
+        self._clock(self.sim.time_ns)  # all latched: a node that comes later still gets them
         if self.opts.realtime is None:
             # with its node there, the first tick waits for the node's first command as for any other
             self._answered = self._wait_for_node()
@@ -339,6 +358,7 @@ class SimNode:
                 _notice(f"clock set {back:g} s back at sim second {stamp / 1e9:.1f}")
             readings = self.sim.sense()
             self._send(self.sim.sensor_messages(readings, stamp, self.classes))
+            self._publish_tf(self.sim.tf_message(self._clock_t(stamp), *self._tf_classes), self.tf_pub)
             self._clock(stamp)
             v, w = self._wait_command(readings)
             il, ir, wheel = self.sim.act(v, w)

@@ -23,6 +23,7 @@ from ..agent import TrainConfig, _start_world
 from ..layers import STANDARD_LAYERS, CostLayers
 from ..model import Model
 from ..robot.drive import Robot
+from ..robot.units import body_rates, specific_force
 from ..world.faults import SensorFaults
 from ..world.indices import FOV_MIN, LIDAR_STEP, N_BEAMS, PSI, SCAN_MISSING, SCAN_ZERO, T, X, Y
 from ..world.leg import N_TV, TV_FIX, TV_FX, TV_FY, TV_IL, TV_IR, TV_ODO, TV_PM, TV_PSIM, TV_QW, TV_QX, TV_QY, \
@@ -32,6 +33,10 @@ from . import convert
 #: Messages per 10 Hz tick for each stream (ros.md: IMU 100 Hz, feedback and odometry 50 Hz).
 DEFAULT_REPEATS = {"imu": 10, "feedback": 5, "odometry": 5}
 GPS_ACCURACY_M = 1.2  # the authors' GPS: about 1.2 m
+#: range_max (m) of the Jackal's LiDAR (SICK LMS111) in the scan messages (range_min: the robot's).
+LIDAR_RANGE_M = 20.0
+#: Sensor frames on the Jackal, (x, y, z) m from ``base_link`` (the messages' ``frame_id``).
+SENSOR_FRAMES = {"imu_link": (0.0, 0.0, 0.1), "front_laser": (0.12, 0.0, 0.28), "gps": (-0.1, 0.0, 0.45)}
 
 
 class SimWorld:
@@ -63,6 +68,8 @@ class SimWorld:
         self._tick = 0
         self._cal_done = False
         self.goal_robot: Robot | None = None  # the move_base stand-in's own robot (goal mode)
+        self._q_prev = None  # the IMU's orientation at the last tick (its gyro differences it)
+        self._motion = (0.0, 0.0, 0.0)  # wheel speed now, a tick before, and the turn rate (m/s, rad/s)
 
     def start(self) -> None:
         """Bring the park to where ``spikenav train`` starts its first trial (calibration, reset)."""
@@ -141,14 +148,20 @@ class SimWorld:
         stamp order reads them in the park's own order: motion, then IMU, scan and fix.
         """
         out = []
-        qx, qy, qz, qw = r["imu_q"]  # what the park's IMU reports
+        q = r["imu_q"]  # what the park's IMU reports
+        qx, qy, qz, qw = q
         dt = int(round(self.world.config.dt_s * 1e9))
+        gyro, acc = self._inertial(q, dt / 1e9)
         n = max(int(self.repeats["imu"]), 1)
         for k in range(n):  # the last one at the tick's stamp, so the tick's reading is the newest
             m = classes["imu"]()
             m.header.frame_id = "imu_link"
             m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = qx, qy, qz, qw
             m.orientation_covariance = [1e-5, 0, 0, 0, 1e-5, 0, 0, 0, 1e-4]
+            m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = gyro
+            m.angular_velocity_covariance = [1e-6, 0, 0, 0, 1e-6, 0, 0, 0, 1e-6]
+            m.linear_acceleration.x, m.linear_acceleration.y, m.linear_acceleration.z = acc
+            m.linear_acceleration_covariance = [1e-3, 0, 0, 0, 1e-3, 0, 0, 0, 1e-3]
             out.append(("imu", stamp - (n - 1 - k) * (dt // (2 * n)), m))
         if r["scan"] is not None:
             s = classes["scan"]()
@@ -159,7 +172,9 @@ class SimWorld:
             s.angle_max = float(P[FOV_MIN] + (len(r["scan"]) - 1) * P[LIDAR_STEP])
             s.scan_time = dt / 1e9
             s.time_increment = 0.0
-            s.range_min, s.range_max = 0.0, float(self.world.robot_config.scan_max_m)
+            # the Jackal's LiDAR (SICK LMS111): the park casts to the obstacle range and reports
+            # no return (inf) beyond it
+            s.range_min, s.range_max = float(self.world.robot_config.scan_min_m), LIDAR_RANGE_M
             s.ranges = r["scan"].tolist()
             out.append(("scan", stamp, s))
         if r["fix"] is not None:
@@ -178,6 +193,16 @@ class SimWorld:
             out.append(("fix_accuracy", stamp, a))
         return out
 
+    def _inertial(self, q, dt: float):
+        """(gyro, accelerometer) of the tick: the rates from the last tick's orientation to this
+        one, gravity seen at this orientation plus the wheels' forward and centripetal acceleration."""
+        prev = self._q_prev if self._q_prev is not None else q
+        self._q_prev = tuple(q)
+        gyro = body_rates(prev, q, dt)
+        v, v_prev, w = self._motion
+        acc = specific_force(q, (v - v_prev) / dt, v * w)
+        return gyro, acc
+
     def motion_messages(self, il: float, ir: float, wheel: float, w_cmd: float, stamp: int,
                         classes: dict) -> list[tuple[str, int, object]]:
         """Driver feedback and odometry of :meth:`act` after the command of the tick ending ``stamp`` ns.
@@ -187,6 +212,7 @@ class SimWorld:
         tick's sensor messages, whatever the order they arrive in.
         """
         out = []
+        self._motion = (float(wheel), self._motion[0], float(w_cmd))
         dt = int(round(self.world.config.dt_s * 1e9))
         Fb, Drive = classes["feedback"], classes["drive_feedback"]
         track = self.world.config.track_m
@@ -214,6 +240,21 @@ class SimWorld:
             o.twist.twist.angular.z = w_cmd
             out.append(("odometry", stamp + dt // 4 + (k + 1) * (dt // (4 * no)), o))
         return out
+
+    def tf_message(self, stamp_t, tf_class, transform_class):
+        """``/tf`` of the tick: ``map -> odom`` (the same frame: the odometry is the park's true
+        pose) and ``odom -> base_link`` (the robot's pose, heading and tilt of the park's IMU)."""
+        x, y, psi = self.pose
+        qx, qy, qz, qw = convert.yaw_quat(psi)
+        return tf_class(transforms=[_transform(transform_class, stamp_t, "map", "odom", (0.0, 0.0, 0.0)),
+                                    _transform(transform_class, stamp_t, "odom", "base_link", (x, y, 0.0),
+                                               (qx, qy, qz, qw))])
+
+    @staticmethod
+    def static_tf_message(stamp_t, tf_class, transform_class):
+        """``/tf_static``: each sensor frame on ``base_link`` (:data:`SENSOR_FRAMES`)."""
+        return tf_class(transforms=[_transform(transform_class, stamp_t, "base_link", frame, xyz)
+                                    for frame, xyz in SENSOR_FRAMES.items()])
 
     def initialpose_message(self, classes: dict):
         """Where the park put the robot (its estimate and heading), as ``initialpose``."""
@@ -251,3 +292,12 @@ class SimWorld:
         if self.goal_robot is not None:
             self.goal_robot.currents(il, ir)
             self.goal_robot.odometry(wheel, self.world.config.dt_s)
+
+
+def _transform(cls, stamp_t, parent: str, child: str, xyz, q=(0.0, 0.0, 0.0, 1.0)):
+    t = cls()
+    t.header.stamp, t.header.frame_id, t.child_frame_id = stamp_t, parent, child
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = (float(v) for v in xyz)
+    r = t.transform.rotation
+    r.x, r.y, r.z, r.w = (float(v) for v in q)
+    return t
