@@ -341,6 +341,24 @@ def test_calibration_drives_on_the_robot(master, spawn, park, tmp_path):
     assert [r["trial"] for r in store_rows(run)] == [1]
 
 
+def test_the_paper_robot_starts_on_the_release_bands_without_calibration_drives(master, spawn, park, tmp_path):
+    """No --calibration and the authors' Jackal topic map: the released code's fixed bands, no drives."""
+    import json
+
+    from spikenav.robot.bands import release_calibration
+
+    start_sim(master, spawn, *LOW_RATES)
+    run = tmp_path / "run"
+    node = spawn(["ros", "run", "--model", park["model"], "--out", run, "--trials", "1", "--wait", "20"],
+                 master.env(), "node")
+    assert node.wait(T_RUN) == 0, node.stderr()
+    assert "calibration drive" not in node.stderr()
+    saved = json.loads((run / "config.json").read_text())
+    assert saved["ros"]["calibration"] == "release bands"
+    assert saved["calibration"] == {k: v.to_dict() for k, v in release_calibration().items()}
+    assert [r["trial"] for r in store_rows(run)] == [1]
+
+
 def test_topic_never_publishes_and_wrong_type(master, spawn, park, tmp_path):
     # the simulator publishes its scan on the node's fix topic and its fix elsewhere
     sim_topics = tmp_path / "sim.toml"

@@ -70,10 +70,11 @@ def register(sub) -> None:
     r.add_argument("--resume", action="store_true", help="continue the run in --out (or start it when new)")
     r.add_argument("--drive", choices=("cmd_vel", "move_base"), default="cmd_vel",
                    help="drive by publishing cmd_vel (our waypoint controller) or goals for move_base")
-    r.add_argument("--calibration", default=None, metavar="RUN/config.json",
-                   help="take the sensor -> cost calibration from a training run instead of calibration drives")
+    r.add_argument("--calibration", default=None, metavar="RUN/config.json|release",
+                   help="the sensor -> cost calibration of a training run, or `release` for the released code's "
+                        "fixed bands (the default on the authors' Jackal topic map); no calibration drives")
     r.add_argument("--calibration-drives", type=int_in_range(2, 10_000), default=None,
-                   help="random calibration drives before the first trial (default 40)")
+                   help="calibrate by this many random drives before the first trial (default with --topics: 8)")
     r.add_argument("--wait", type=_positive_float, default=15.0, metavar="S",
                    help="seconds (wall clock) to wait for the master and each sensor's first message (default 15)")
     r.add_argument("--record-inputs", default=None, metavar="FILE.bag",

@@ -14,10 +14,15 @@ on from the newest checkpoint the store covers; an interrupted trial is driven a
 where the robot now is, so no completed trial is lost. The goal sequence's generator is in
 every checkpoint. There is no world state to restore: the robot is where it is.
 
-Calibration: ``--calibration RUN/config.json`` takes the sensor -> cost bands of an earlier
-run; otherwise the robot first makes ``--calibration-drives`` random drives of 3 to 5
-waypoints from where it stands (the paper drove the Jackal between waypoints before
-training) and the bands are fitted as the simulator fits them.
+Calibration (no drives at all when it is known):
+
+* ``--calibration RUN/config.json`` (or a run folder): the sensor -> cost bands of an earlier run;
+* ``--calibration release``, and the default on the paper's robot (the authors' Jackal topic
+  map, no ``--topics``): the released code's fixed bands (:mod:`spikenav.robot.bands`);
+* otherwise (another robot, or ``--calibration-drives N`` asked for): the robot first makes
+  ``--calibration-drives`` random drives of 3 to 5 waypoints from where it stands
+  (:data:`SHORT_CALIBRATION_DRIVES` by default, not the simulator's 40) and the bands are
+  fitted as the simulator fits them.
 """
 
 from __future__ import annotations
@@ -37,11 +42,14 @@ from ..io.atomic import remove_stale_temps, write_text_atomic
 from ..io.trialstore import TrialStore
 from ..layers import Calibration
 from ..model import Model, load
+from ..robot.bands import release_calibration
 from .topics import TopicMap, load_topics
 
 #: Sensors that must have published before the robot is placed; the fix (or an initialpose),
 #: the driver feedback and the odometry must follow within ``--wait`` once it drives.
 REQUIRED_SENSORS = ("imu", "scan")
+#: Calibration drives on a robot other than the paper's when none are asked for.
+SHORT_CALIBRATION_DRIVES = 8
 
 
 @dataclass
@@ -71,6 +79,16 @@ class NodeOptions:
                    resume=args.resume, drive=args.drive, calibration=args.calibration,
                    calibration_drives=args.calibration_drives, wait_s=args.wait, record_inputs=args.record_inputs,
                    mcap=args.mcap, live=args.live, port=args.port, topics_file=args.topics)
+
+
+def chosen_calibration(opts: "NodeOptions") -> tuple[dict[str, Calibration] | None, str]:
+    """The calibration known before driving (None: calibrate by driving) and where it came from."""
+    if opts.calibration == "release" or (opts.calibration is None and opts.topics_file is None
+                                         and opts.calibration_drives is None):
+        return release_calibration(), "release bands"
+    if opts.calibration:
+        return read_calibration(opts.calibration), str(opts.calibration)
+    return None, "calibration drives"
 
 
 def read_calibration(path: str | Path) -> dict[str, Calibration]:
@@ -133,7 +151,8 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
     run = Path(opts.out)
     if (run / "config.json").exists() and not opts.resume:
         raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
-    calibration = read_calibration(opts.calibration) if opts.calibration else None
+    calibration, calibration_source = chosen_calibration(opts)
+    opts.extra["calibration_source"] = calibration_source
     robot_config = opts.topics.robot_config()
     link = RosLink(opts.topics, opts.wait_s, _notice, listen_cmd=opts.drive == "move_base")
     created = not run.exists()
@@ -201,15 +220,16 @@ def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibra
             config.seed = opts.seed
         if opts.trials is not None:
             config.trials = opts.trials
-        if opts.calibration_drives is not None:
-            config.calibration_drives = opts.calibration_drives
+        if calibration is None:
+            config.calibration_drives = opts.calibration_drives or SHORT_CALIBRATION_DRIVES
         config.validate()
         if calibration is None:
             calibration = world.calibrate(config.calibration_drives, np.random.default_rng([config.seed, 0xCA1]))
         write_text_atomic(cfg_path, json.dumps({
             "format": "spikenav-run", "version": 1, "config": asdict(config),
             "calibration": {k: v.to_dict() for k, v in calibration.items()},
-            "ros": {"model": str(opts.model), "topics": opts.topics.to_dict(), "drive": opts.drive},
+            "ros": {"model": str(opts.model), "topics": opts.topics.to_dict(), "drive": opts.drive,
+                    "calibration": opts.extra.get("calibration_source")},
         }, indent=1, sort_keys=True))
     config.validate()
     # The goal stream is split from the seed exactly as in `spikenav train`.
