@@ -1,7 +1,6 @@
 """Foxglove: the MCAP log of a run read back with the mcap reader (channels, schemas, counts, time
 order, contents against the run), and the live WebSocket server answering a Foxglove handshake."""
 
-import base64
 import os
 import socket
 
@@ -19,9 +18,10 @@ from spikenav.model import load  # noqa: E402
 from spikenav.recording import Recording  # noqa: E402
 
 TOPICS = {"/robot/gps": "foxglove.LocationFix", "/robot/pose": "foxglove.PoseInFrame", "/tf": "foxglove.FrameTransforms",
+          "/tf_static": "foxglove.FrameTransforms",
           "/waypoints": "foxglove.SceneUpdate", "/plan/spike_wave": "foxglove.SceneUpdate",
           "/plan/path": "foxglove.PosesInFrame", "/drive/path": "foxglove.PosesInFrame",
-          **{f"/layers/{k}": "foxglove.Grid" for k in ("current", "obstacle", "slope", "blocked")}}
+          **{f"/layers/{k}": "foxglove.SceneUpdate" for k in ("current", "obstacle", "slope", "blocked")}}
 
 
 def _read(path):
@@ -72,12 +72,24 @@ def test_train_mcap_matches_the_run(tmp_path):
     fired = np.flatnonzero(res.first_spike >= 0)
     assert len(wave.spheres) == len(fired)
     assert sorted(int(t.text) for t in wave.texts) == sorted(int(v) for v in res.first_spike[fired])
-    # the last layer grids are the final model's mean delay into each waypoint
-    grid = [m for tp, _, m in msgs if tp == "/layers/current"][-1]
-    vals = np.frombuffer(grid.data, np.float32).reshape(-1, grid.column_count)[::-1]
-    r, c = g.cell(10)
-    into = g.in_edges[g.in_indptr[10]:g.in_indptr[11]]
-    assert vals[r, c] == pytest.approx(float(np.mean(model.layers["current"][into])), rel=1e-6)
+    # the last layers: in frame map, one line per directed edge along it (on its right), the
+    # final model's delays in the metadata, red for high costs
+    ent = [m for tp, _, m in msgs if tp == "/layers/current"][-1].entities[0]
+    assert ent.frame_id == "map" and len(ent.lines) == 1
+    vals = np.array([float(v) for v in ent.metadata[0].value.split(",")])
+    np.testing.assert_allclose(vals, model.layers["current"], rtol=1e-5)
+    pts = np.array([[p.x, p.y] for p in ent.lines[0].points]).reshape(-1, 2, 2)
+    assert len(pts) == g.n_edges
+    mid, edge_mid = pts.mean(axis=1), (g.xy[g.edge_src] + g.xy[g.edge_dst]) / 2
+    assert np.all(np.hypot(*(mid - edge_mid).T) < 0.35)  # along the real (rotated) edge, just beside it
+    d_line, d_edge = pts[:, 1] - pts[:, 0], g.xy[g.edge_dst] - g.xy[g.edge_src]
+    cos = np.sum(d_line * d_edge, axis=1) / np.hypot(*d_line.T) / np.hypot(*d_edge.T)
+    assert np.all(cos > 0.999)  # pointing the edge's way
+    red = np.array([c.r for c in ent.lines[0].colors])[::2]
+    assert red[np.argmax(vals)] >= red[np.argmin(vals)]
+    # every frame named is placed: base_link by /tf, the sensor frames by /tf_static
+    static = {t.child_frame_id for tp, _, m in msgs if tp == "/tf_static" for t in m.transforms}
+    assert {"imu_link", "front_laser", "gps"} <= static
     # pose samples come from the robot's estimate at 2 Hz: no more than the run's seconds * 2 + trials
     span_s = (max(t for _, t, _ in msgs) - min(t for _, t, _ in msgs)) / 1e9
     assert counts["/robot/pose"] <= 2 * span_s + trials + 2
@@ -99,26 +111,47 @@ def test_a_failed_run_leaves_no_mcap(tmp_path, capsys):
     assert [p for p in os.listdir(tmp_path) if p.endswith(".tmp")] == []
 
 
-def test_live_server_speaks_the_foxglove_websocket_protocol():
+@pytest.mark.parametrize("subprotocol", ["foxglove.sdk.v1", "foxglove.websocket.v1"])
+def test_live_server_speaks_both_foxglove_subprotocols(subprotocol):
+    """A client offering either subprotocol (Foxglove's SDK one, or Lichtblick's and older
+    Studio's) gets serverInfo and the advertised channels, subscribes to a layer and receives
+    its message data, logged while it is connected."""
+    import asyncio
+    import json
+    import struct
+    import time
+
+    import websockets
+
+    from spikenav.layers import STANDARD_LAYERS, CostLayers
     from spikenav.world import make_world
 
     g = make_world("park", seed=0).graph
     log = FoxgloveLog(g, live=True, port=0)
+
+    async def session():
+        async with websockets.connect(f"ws://127.0.0.1:{log.port}", subprotocols=[subprotocol], open_timeout=10,
+                                      max_size=None) as ws:
+            assert ws.subprotocol == subprotocol
+            info = json.loads(await asyncio.wait_for(ws.recv(), 10))
+            adv = json.loads(await asyncio.wait_for(ws.recv(), 10))
+            assert info["op"] == "serverInfo" and adv["op"] == "advertise"
+            chans = {c["topic"]: c for c in adv["channels"]}
+            assert chans["/layers/current"]["schemaName"] == "foxglove.SceneUpdate"
+            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
+                {"id": 7, "channelId": chans["/layers/current"]["id"]}]}))
+            await asyncio.sleep(0.5)
+            log.layers(123_456_789, CostLayers(g.n_edges, STANDARD_LAYERS))
+            while True:
+                frame = await asyncio.wait_for(ws.recv(), 10)
+                if isinstance(frame, bytes) and frame[0] == 1:  # message data
+                    return struct.unpack_from("<IQ", frame, 1)
+
     try:
-        assert log.port and log.port > 0
-        key = base64.b64encode(os.urandom(16)).decode()
-        with socket.create_connection(("127.0.0.1", log.port), timeout=10) as s:
-            s.sendall((f"GET / HTTP/1.1\r\nHost: 127.0.0.1:{log.port}\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-                       f"Sec-WebSocket-Key: {key}\r\nSec-WebSocket-Version: 13\r\n"
-                       "Sec-WebSocket-Protocol: foxglove.sdk.v1, foxglove.websocket.v1\r\n\r\n").encode())
-            head = s.recv(4096).decode("latin1")
-            assert head.startswith("HTTP/1.1 101") and "foxglove" in head.lower()
-            log.waypoints(1)  # logging while a client is connected
+        assert asyncio.run(session()) == (7, 123_456_789)
     finally:
         log.close()
-    # the server stops with the log (its shutdown is asynchronous: allow it a moment)
-    import time
-
+    # the server stops with the log
     deadline = time.monotonic() + 10
     while time.monotonic() < deadline:
         try:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from ..cli import int_in_range, print_json
 from ..limits import MAX_TRIALS
@@ -80,7 +81,11 @@ def register(sub) -> None:
     r.add_argument("--record-inputs", default=None, metavar="FILE.bag",
                    help="record every sensor message the node used, in the order used (ROS 1 bag)")
     r.add_argument("--mcap", default=None, metavar="FILE.mcap", help="write the run's Foxglove MCAP log")
-    r.add_argument("--live", action="store_true", help="serve the Foxglove WebSocket on 127.0.0.1")
+    r.add_argument("--live", action="store_true",
+                   help="serve the Foxglove WebSocket on 127.0.0.1 (subprotocols foxglove.sdk.v1 and "
+                        "foxglove.websocket.v1: Foxglove, Lichtblick)")
+    r.add_argument("--keep", action="store_true",
+                   help="with --live: keep the server up after training until interrupted (Ctrl-C)")
     r.add_argument("--port", type=int_in_range(0, 65535), default=8765,
                    help="port of the Foxglove WebSocket (default 8765; 0: any free one, printed)")
     r.add_argument("--json", action="store_true", help="machine-readable summary")
@@ -107,12 +112,21 @@ def run_node(args) -> int:
     from .progress import progress_bar
 
     opts = NodeOptions.from_args(args)
+    printed = []
+
+    def show(summary) -> None:
+        printed.append(summary)
+        if args.json:
+            print_json(summary.to_dict())
+        else:
+            print(f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h of robot time in "
+                  f"{summary.wall_s:.1f} s")
+            print(f"model: {summary.model}")
+        sys.stdout.flush()
+
     with progress_bar("ros run", opts.trials or 350, enabled=not args.json) as update:
-        summary = run_ros_node(opts, on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts))
-    if args.json:
-        print_json(summary.to_dict())
-    else:
-        print(f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h of robot time in "
-              f"{summary.wall_s:.1f} s")
-        print(f"model: {summary.model}")
+        summary = run_ros_node(opts, on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts),
+                               on_summary=show)
+    if not printed:
+        show(summary)
     return 0

@@ -6,15 +6,22 @@ node call it). Channels, all with ``foxglove.*`` schemas, log times in nanosecon
     /robot/gps          foxglove.LocationFix     the robot's position (WGS84, through the map's origin)
     /robot/pose         foxglove.PoseInFrame     the robot's estimate in the local ENU frame "map"
     /tf                 foxglove.FrameTransforms map -> base_link
+    /tf_static          foxglove.FrameTransforms base_link -> each sensor frame (logged once)
     /waypoints          foxglove.SceneUpdate     one sphere per waypoint (logged once)
     /plan/spike_wave    foxglove.SceneUpdate     each plan's wave: a sphere per neuron that fired,
                                                  coloured and labelled by its first-spike time
     /plan/path          foxglove.PosesInFrame    each planned path
     /drive/path         foxglove.PosesInFrame    each driven path (waypoints entered)
-    /layers/NAME        foxglove.Grid            after each trial, each cost layer per waypoint
-                                                 (mean delay into it; NaN where no waypoint), on
-                                                 the rows x cols grid (NAME: current, obstacle,
-                                                 slope, blocked)
+    /layers/NAME        foxglove.SceneUpdate     after each trial, each cost layer in frame "map": one
+                                                 line per directed edge along the real edge (the
+                                                 waypoints' rotated lattice), drawn on its right so
+                                                 both directions show, green (1) to red (10); the
+                                                 edge's value in its entity's metadata (NAME:
+                                                 current, obstacle, slope, blocked)
+    /scan, /imu         foxglove.LaserScan, JSON the raw scan and IMU messages (the live node)
+
+Every frame named (``map``, ``base_link``, the sensor frames of :mod:`spikenav.robot.frames`)
+is placed by ``/tf`` or ``/tf_static``.
 
 The robot pose is logged at most ``pose_hz`` times a second of the run (default 2). The MCAP is
 written to a temporary name and renamed when closed.
@@ -31,7 +38,19 @@ import numpy as np
 from ..errors import SpikenavError
 from .atomic import atomic_path
 
-CHANNELS = ("/robot/gps", "/robot/pose", "/tf", "/waypoints", "/plan/spike_wave", "/plan/path", "/drive/path")
+CHANNELS = ("/robot/gps", "/robot/pose", "/tf", "/tf_static", "/waypoints", "/plan/spike_wave", "/plan/path",
+            "/drive/path")
+#: JSON schema of the ``/imu`` channel (Foxglove has no IMU schema): sensor_msgs/Imu's fields.
+_VEC = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}}
+IMU_SCHEMA = {"type": "object", "properties": {
+    "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
+    "frame_id": {"type": "string"},
+    "orientation": {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}},
+    "angular_velocity": _VEC, "linear_acceleration": _VEC}}
+
+
+#: How far (m) each direction's line is drawn to the right of its edge.
+EDGE_OFFSET_M = 0.3
 
 
 def _ts(t_ns: int):
@@ -76,12 +95,18 @@ class FoxgloveLog:
             tmp = self._atomic.__enter__()
             os.unlink(tmp)
             self.writer = foxglove.open_mcap(tmp, context=self.ctx)
-        self.server = foxglove.start_server(host=host, port=int(port), context=self.ctx) if live else None
+        self.server = None
+        if live:  # the SDK's server on a loopback port, behind a bridge speaking both subprotocols
+            from .foxglove_ws import SubprotocolBridge
+
+            sdk = foxglove.start_server(host="127.0.0.1", port=0, context=self.ctx)
+            self.server = SubprotocolBridge(sdk, host=host, port=int(port))
         self.port = self.server.port if self.server is not None else None
         self.ch = {
             "/robot/gps": C.LocationFixChannel("/robot/gps", context=self.ctx),
             "/robot/pose": C.PoseInFrameChannel("/robot/pose", context=self.ctx),
             "/tf": C.FrameTransformsChannel("/tf", context=self.ctx),
+            "/tf_static": C.FrameTransformsChannel("/tf_static", context=self.ctx),
             "/waypoints": C.SceneUpdateChannel("/waypoints", context=self.ctx),
             "/plan/spike_wave": C.SceneUpdateChannel("/plan/spike_wave", context=self.ctx),
             "/plan/path": C.PosesInFrameChannel("/plan/path", context=self.ctx),
@@ -89,11 +114,12 @@ class FoxgloveLog:
         }
         self.layer_names = tuple(layers)
         for name in self.layer_names:
-            self.ch[f"/layers/{name}"] = C.GridChannel(f"/layers/{name}", context=self.ctx)
+            self.ch[f"/layers/{name}"] = C.SceneUpdateChannel(f"/layers/{name}", context=self.ctx)
         self.counts = {k: 0 for k in self.ch}
         self.pose_period_ns = int(1e9 / pose_hz) if pose_hz > 0 else 0
         self._last_pose = None
         self._xy = np.asarray(graph.xy, float)
+        self._framed: dict = {}  # frames placed on /tf_static so far
 
     # -- helpers
     def _log(self, topic: str, msg, t_ns: int) -> None:
@@ -130,6 +156,25 @@ class FoxgloveLog:
                  for i, (x, y) in enumerate(self._xy)]
         ent = SceneEntity(timestamp=_ts(t_ns), frame_id="map", id="waypoints", spheres=spheres, texts=texts)
         self._log("/waypoints", SceneUpdate(entities=[ent]), t_ns)
+        self._static_frames(t_ns)
+
+    def _static_frames(self, t_ns: int, frames: dict | None = None) -> None:
+        from foxglove.messages import FrameTransform, FrameTransforms, Vector3
+
+        from ..robot.frames import SENSOR_FRAMES
+
+        frames = SENSOR_FRAMES if frames is None else frames
+        self._framed.update(frames)
+        self._log("/tf_static", FrameTransforms(transforms=[FrameTransform(
+            timestamp=_ts(t_ns), parent_frame_id="base_link", child_frame_id=frame,
+            translation=Vector3(x=x, y=y, z=z), rotation=self._quat()) for frame, (x, y, z) in frames.items()]),
+            t_ns)
+
+    def _placed(self, frame_id: str, t_ns: int) -> None:
+        """A raw message's frame gets a transform: an unknown one is put on ``base_link`` (its
+        mounting is not known here), so the viewer can still draw it."""
+        if frame_id not in self._framed and frame_id not in ("map", "base_link"):
+            self._static_frames(t_ns, {frame_id: (0.0, 0.0, 0.0)})
 
     def poses(self, t_ns: np.ndarray, xyh: np.ndarray, force: bool = False) -> None:
         """The robot's estimate over time (local pose, transform, WGS84 fix), thinned to ``pose_hz``."""
@@ -194,29 +239,60 @@ class FoxgloveLog:
                                               poses=[self._pose(*self._xy[n]) for n in nodes]), t_ns)
 
     def layers(self, t_ns: int, layers) -> None:
-        """Each cost layer as a grid: the mean delay into each waypoint (NaN: no waypoint)."""
-        from foxglove.messages import Grid, PackedElementField, PackedElementFieldNumericType, Vector2
+        """Each cost layer in frame ``map``: a line along each directed edge, on its right,
+        coloured green (cost 1) to red (10); the values in the entity's metadata."""
+        from foxglove.messages import Color, KeyValuePair, LinePrimitive, LinePrimitiveLineType, Point3, SceneEntity, \
+            SceneUpdate
 
         g = self.graph
-        rows, cols = g.shape if g.shape is not None else (1, g.n_nodes)
-        rc = np.asarray(g.rowcol) if g.shape is not None else np.column_stack([np.zeros(g.n_nodes, int),
-                                                                                np.arange(g.n_nodes)])
-        spacing = float(np.median(g.edge_length_m)) if g.n_edges else 1.0
-        counts = np.diff(g.in_indptr)
+        a, b = self._xy[g.edge_src], self._xy[g.edge_dst]
+        d = b - a
+        n = np.column_stack([d[:, 1], -d[:, 0]]) / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
+        off = n * EDGE_OFFSET_M  # the right-hand side of each direction
+        p0, p1 = a + off + 0.1 * d, b + off - 0.1 * d  # short of the waypoint spheres
+        points = [Point3(x=float(x), y=float(y), z=0.05) for pair in zip(p0, p1) for x, y in pair]
         for name in self.layer_names:
             if name not in layers.names:
                 continue
-            vals = layers[name][g.in_edges]
-            sums = np.add.reduceat(vals, g.in_indptr[:-1]) if len(vals) else np.zeros(g.n_nodes)
-            node_val = np.where(counts > 0, sums / np.maximum(counts, 1), np.nan)
-            grid = np.full((rows, cols), np.nan, np.float32)
-            grid[rc[:, 0], rc[:, 1]] = node_val
-            grid = grid[::-1]  # row 0 is north: the grid's first row is the southern edge
-            self._log(f"/layers/{name}", Grid(
-                timestamp=_ts(t_ns), frame_id="grid", pose=self._pose(0.0, 0.0), column_count=cols,
-                cell_size=Vector2(x=spacing, y=spacing), row_stride=4 * cols,
-                cell_stride=4, fields=[PackedElementField(name=name, offset=0, type=PackedElementFieldNumericType.Float32)],
-                data=grid.tobytes()), t_ns)
+            vals = np.asarray(layers[name], float)
+            u = np.clip((vals - 1.0) / 9.0, 0.0, 1.0)
+            colors = [Color(r=float(k), g=float(1.0 - k), b=0.1, a=0.9) for k in u for _ in (0, 1)]
+            line = LinePrimitive(type=LinePrimitiveLineType.LineList, pose=self._pose(0.0, 0.0), thickness=0.25,
+                                 scale_invariant=False, points=points, colors=colors)
+            ent = SceneEntity(timestamp=_ts(t_ns), frame_id="map", id=f"layer_{name}", lines=[line],
+                              metadata=[KeyValuePair(key="values", value=",".join(f"{v:.6g}" for v in vals))])
+            self._log(f"/layers/{name}", SceneUpdate(entities=[ent]), t_ns)
+
+    def scan(self, t_ns: int, frame_id: str, start_angle: float, end_angle: float, ranges) -> None:
+        """A raw LiDAR scan in its own frame (no returns as inf, as the scan reads)."""
+        from foxglove.messages import LaserScan
+
+        self._placed(frame_id, t_ns)
+        if "/scan" not in self.ch:
+            from foxglove import channels as C
+
+            self.ch["/scan"] = C.LaserScanChannel("/scan", context=self.ctx)
+            self.counts["/scan"] = 0
+        self._log("/scan", LaserScan(timestamp=_ts(t_ns), frame_id=frame_id, pose=self._pose(0.0, 0.0),
+                                     start_angle=float(start_angle), end_angle=float(end_angle),
+                                     ranges=[float(r) for r in ranges]), t_ns)
+
+    def imu(self, t_ns: int, frame_id: str, q, gyro, acc) -> None:
+        """A raw IMU reading: orientation (x, y, z, w), angular velocity, linear acceleration."""
+        self._placed(frame_id, t_ns)
+        if "/imu" not in self.ch:
+            import json
+
+            import foxglove
+
+            schema = foxglove.Schema(name="spikenav.Imu", encoding="jsonschema", data=json.dumps(IMU_SCHEMA).encode())
+            self.ch["/imu"] = foxglove.Channel("/imu", schema=schema, message_encoding="json", context=self.ctx)
+            self.counts["/imu"] = 0
+        msg = {"timestamp": {"sec": int(t_ns // 1_000_000_000), "nsec": int(t_ns % 1_000_000_000)},
+               "frame_id": frame_id, "orientation": dict(zip("xyzw", map(float, q))),
+               "angular_velocity": dict(zip("xyz", map(float, gyro))),
+               "linear_acceleration": dict(zip("xyz", map(float, acc)))}
+        self._log("/imu", msg, t_ns)
 
     def close(self) -> None:
         """Finish the MCAP (renamed into place) and stop the server."""

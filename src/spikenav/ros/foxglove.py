@@ -2,8 +2,8 @@
 
 The writer is the shared :class:`spikenav.io.foxglove_log.FoxgloveLog` (the same channels and
 Foxglove schemas as training and ``learn-bag``); this sink feeds it from the live node: each
-plan and its spike wave when planned, then after the trial the robot's estimates tick by tick,
-the driven path and the cost layers. Log times are the node's robot time (nanoseconds).
+plan and its spike wave when planned, the raw scan and IMU messages as they arrive, then after
+the trial the robot's estimates tick by tick, the driven path and the cost layers. Log times are the node's robot time (nanoseconds).
 """
 
 from __future__ import annotations
@@ -15,6 +15,16 @@ class RosLogSink:
     def __init__(self, log, world):
         self.log, self.world = log, world
         world.estimates = []  # the world appends (t_ns, x, y, heading) after every tick
+        world.raw_sink = self.raw
+
+    def raw(self, role: str, stamp_ns: int, msg) -> None:
+        """A scan or IMU message as received, at its stamp on the node's clock."""
+        t = max(int(stamp_ns) + self.world.pipe.offset_ns, 0)
+        if role == "scan":
+            self.log.scan(t, msg.header.frame_id, msg.angle_min, msg.angle_max, msg.ranges)
+        elif role == "imu":
+            o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+            self.log.imu(t, msg.header.frame_id, (o.x, o.y, o.z, o.w), (w.x, w.y, w.z), (a.x, a.y, a.z))
 
     def start(self, model) -> None:
         t = self.world.mono_ns

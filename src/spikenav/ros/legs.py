@@ -75,6 +75,7 @@ class RosWorld:
         self.on_leg = None
         self.estimates = None  # a list when a Foxglove log wants the robot's poses
         self._lost = None  # the sensor kind whose outage ended the last leg
+        self.raw_sink = None  # raw_sink(role, stamp_ns, msg) of each scan and IMU message (Foxglove)
         self._start()
 
     # ------------------------------------------------------------------ time and messages
@@ -98,6 +99,8 @@ class RosWorld:
         for role, stamp, msg in self.link.drain():
             if role in ("imu", "scan", "fix", "feedback", "odometry", "initialpose"):
                 self.pipe.add(role, stamp, msg, self.mono_ns)
+                if self.raw_sink is not None and role in ("imu", "scan"):
+                    self.raw_sink(role, stamp, msg)
             elif role == "cmd_vel":  # move_base's commands: the control ticks
                 self._passive.append((min(stamp + self.pipe.offset_ns, self.mono_ns), msg.linear.x, msg.angular.z))
 

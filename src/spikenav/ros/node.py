@@ -69,6 +69,7 @@ class NodeOptions:
     record_inputs: str | None = None
     mcap: str | None = None
     live: bool = False
+    keep: bool = False
     port: int = 8765
     topics_file: str | None = None
     extra: dict = field(default_factory=dict)
@@ -78,7 +79,7 @@ class NodeOptions:
         return cls(model=args.model, out=args.out, topics=load_topics(args.topics), trials=args.trials, seed=args.seed,
                    resume=args.resume, drive=args.drive, calibration=args.calibration,
                    calibration_drives=args.calibration_drives, wait_s=args.wait, record_inputs=args.record_inputs,
-                   mcap=args.mcap, live=args.live, port=args.port, topics_file=args.topics)
+                   mcap=args.mcap, live=args.live, keep=args.keep, port=args.port, topics_file=args.topics)
 
 
 def chosen_calibration(opts: "NodeOptions") -> tuple[dict[str, Calibration] | None, str]:
@@ -133,8 +134,10 @@ def load_start_model(path) -> Model:
     return load(p)
 
 
-def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
-    """Run (or resume) ``spikenav ros run``; see the module notes.
+def run_ros_node(opts: NodeOptions, on_trial=None, on_summary=None) -> TrainSummary:
+    """Run (or resume) ``spikenav ros run``; see the module notes. With ``opts.keep`` and a live
+    server, ``on_summary(summary)`` is called when training is done and the server stays up
+    until interrupted (SIGINT).
 
     Raises
     ------
@@ -184,6 +187,8 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
                         _notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
                     sink = RosLogSink(flog, world)
                 summary = _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall, sink)
+                if opts.keep and flog is not None and flog.port:
+                    _keep_serving(flog.port, summary, on_summary)
                 if flog is not None:
                     flog.close()
                     flog = None
@@ -198,6 +203,18 @@ def run_ros_node(opts: NodeOptions, on_trial=None) -> TrainSummary:
         if created and not (run / "config.json").exists():
             shutil.rmtree(run, ignore_errors=True)
         raise
+
+
+def _keep_serving(port: int, summary, on_summary) -> None:
+    """``--live --keep``: the run is saved; serve its log until SIGINT, so a viewer can connect."""
+    if on_summary is not None:
+        on_summary(summary)
+    _notice(f"training done; the Foxglove WebSocket stays up on ws://127.0.0.1:{port} until interrupted (Ctrl-C)")
+    try:
+        while True:
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        _notice("interrupted; closing the Foxglove WebSocket")
 
 
 def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibration, on_trial, t_wall,

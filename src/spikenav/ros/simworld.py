@@ -23,6 +23,7 @@ from ..agent import TrainConfig, _start_world
 from ..layers import STANDARD_LAYERS, CostLayers
 from ..model import Model
 from ..robot.drive import Robot
+from ..robot.frames import GPS_FRAME, IMU_FRAME, LASER_FRAME, SENSOR_FRAMES
 from ..robot.units import body_rates, specific_force
 from ..world.faults import SensorFaults
 from ..world.indices import FOV_MIN, LIDAR_STEP, N_BEAMS, PSI, SCAN_MISSING, SCAN_ZERO, T, X, Y
@@ -35,8 +36,7 @@ DEFAULT_REPEATS = {"imu": 10, "feedback": 5, "odometry": 5}
 GPS_ACCURACY_M = 1.2  # the authors' GPS: about 1.2 m
 #: range_max (m) of the Jackal's LiDAR (SICK LMS111) in the scan messages (range_min: the robot's).
 LIDAR_RANGE_M = 20.0
-#: Sensor frames on the Jackal, (x, y, z) m from ``base_link`` (the messages' ``frame_id``).
-SENSOR_FRAMES = {"imu_link": (0.0, 0.0, 0.1), "front_laser": (0.12, 0.0, 0.28), "gps": (-0.1, 0.0, 0.45)}
+
 
 
 class SimWorld:
@@ -155,7 +155,7 @@ class SimWorld:
         n = max(int(self.repeats["imu"]), 1)
         for k in range(n):  # the last one at the tick's stamp, so the tick's reading is the newest
             m = classes["imu"]()
-            m.header.frame_id = "imu_link"
+            m.header.frame_id = IMU_FRAME
             m.orientation.x, m.orientation.y, m.orientation.z, m.orientation.w = qx, qy, qz, qw
             m.orientation_covariance = [1e-5, 0, 0, 0, 1e-5, 0, 0, 0, 1e-4]
             m.angular_velocity.x, m.angular_velocity.y, m.angular_velocity.z = gyro
@@ -165,7 +165,7 @@ class SimWorld:
             out.append(("imu", stamp - (n - 1 - k) * (dt // (2 * n)), m))
         if r["scan"] is not None:
             s = classes["scan"]()
-            s.header.frame_id = "front_laser"
+            s.header.frame_id = LASER_FRAME
             P = self.world._P
             s.angle_min = float(P[FOV_MIN])
             s.angle_increment = float(P[LIDAR_STEP])
@@ -180,7 +180,7 @@ class SimWorld:
         if r["fix"] is not None:
             lat, lon = convert.latlon(r["fix"][0], r["fix"][1], self.graph.origin)
             f = classes["fix"]()
-            f.header.frame_id = "gps"
+            f.header.frame_id = GPS_FRAME
             f.status.status = 0 if math.isfinite(lat) else -1
             f.status.service = 1
             f.latitude, f.longitude, f.altitude = lat, lon, 0.0
