@@ -31,6 +31,8 @@ from ..robot.streams import K_FIX, K_IMU, K_ODOM, K_POSE, K_SCAN
 from ..world.calibration import fit_calibration
 from . import convert
 from .link import TopicError
+from ..robot.mounting import check_mounting
+from ..robot.state import describe_handled
 from ..robot.status import LegStatus
 from .pipeline import LivePipeline
 
@@ -73,6 +75,7 @@ class RosWorld:
         self.on_leg = None
         self.estimates = None  # a list when a Foxglove log wants the robot's poses
         self._lost = None  # the sensor kind whose outage ended the last leg
+        self.raw_sink = None  # raw_sink(role, stamp_ns, msg) of each scan and IMU message (Foxglove)
         self._start()
 
     # ------------------------------------------------------------------ time and messages
@@ -96,6 +99,8 @@ class RosWorld:
         for role, stamp, msg in self.link.drain():
             if role in ("imu", "scan", "fix", "feedback", "odometry", "initialpose"):
                 self.pipe.add(role, stamp, msg, self.mono_ns)
+                if self.raw_sink is not None and role in ("imu", "scan"):
+                    self.raw_sink(role, stamp, msg)
             elif role == "cmd_vel":  # move_base's commands: the control ticks
                 self._passive.append((min(stamp + self.pipe.offset_ns, self.mono_ns), msg.linear.x, msg.angular.z))
 
@@ -156,6 +161,10 @@ class RosWorld:
                 break
             fixes = [h for h in heap if h[1] == K_FIX and math.isfinite(self.pipe.locate(h[3])[0])]
             imus = [h for h in heap if h[1] == K_IMU]
+            if imus:
+                check_mounting([convert.imu_reading(h[3], self.pipe.upside_down)[0] for h in imus],
+                               self.pipe.upside_down, self.link._resolved("imu"),
+                               acc_z=[h[3].linear_acceleration.z for h in imus])
             if fixes and imus:
                 t0 = fixes[-1][0]
                 x, y = self.pipe.locate(fixes[-1][3])
@@ -243,6 +252,9 @@ class RosWorld:
             self._return_to(nodes[nodes.index(res.timeout_node) - 1] if res.timeout_node in nodes[1:] else nodes[0])
         res.end_node = self.robot_node
         res.seconds = (self.mono_ns - t0) / 1e9
+        held = describe_handled(res.fault_counts())
+        if held:
+            self.on_event(f"trial {self.trial}: {held}")
         return res
 
     def _outage_what(self, kind: int) -> str:

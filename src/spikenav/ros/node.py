@@ -14,10 +14,15 @@ on from the newest checkpoint the store covers; an interrupted trial is driven a
 where the robot now is, so no completed trial is lost. The goal sequence's generator is in
 every checkpoint. There is no world state to restore: the robot is where it is.
 
-Calibration: ``--calibration RUN/config.json`` takes the sensor -> cost bands of an earlier
-run; otherwise the robot first makes ``--calibration-drives`` random drives of 3 to 5
-waypoints from where it stands (the paper drove the Jackal between waypoints before
-training) and the bands are fitted as the simulator fits them.
+Calibration (no drives at all when it is known):
+
+* ``--calibration RUN/config.json`` (or a run folder): the sensor -> cost bands of an earlier run;
+* ``--calibration release``, and the default on the paper's robot (the authors' Jackal topic
+  map, no ``--topics``): the released code's fixed bands (:mod:`spikenav.robot.bands`);
+* otherwise (another robot, or ``--calibration-drives N`` asked for): the robot first makes
+  ``--calibration-drives`` random drives of 3 to 5 waypoints from where it stands
+  (:data:`SHORT_CALIBRATION_DRIVES` by default, not the simulator's 40) and the bands are
+  fitted as the simulator fits them.
 """
 
 from __future__ import annotations
@@ -37,11 +42,14 @@ from ..io.atomic import remove_stale_temps, write_text_atomic
 from ..io.trialstore import TrialStore
 from ..layers import Calibration
 from ..model import Model, load
+from ..robot.bands import release_calibration
 from .topics import TopicMap, load_topics
 
 #: Sensors that must have published before the robot is placed; the fix (or an initialpose),
 #: the driver feedback and the odometry must follow within ``--wait`` once it drives.
 REQUIRED_SENSORS = ("imu", "scan")
+#: Calibration drives on a robot other than the paper's when none are asked for.
+SHORT_CALIBRATION_DRIVES = 8
 
 
 @dataclass
@@ -61,6 +69,7 @@ class NodeOptions:
     record_inputs: str | None = None
     mcap: str | None = None
     live: bool = False
+    keep: bool = False
     port: int = 8765
     topics_file: str | None = None
     extra: dict = field(default_factory=dict)
@@ -70,7 +79,17 @@ class NodeOptions:
         return cls(model=args.model, out=args.out, topics=load_topics(args.topics), trials=args.trials, seed=args.seed,
                    resume=args.resume, drive=args.drive, calibration=args.calibration,
                    calibration_drives=args.calibration_drives, wait_s=args.wait, record_inputs=args.record_inputs,
-                   mcap=args.mcap, live=args.live, port=args.port, topics_file=args.topics)
+                   mcap=args.mcap, live=args.live, keep=args.keep, port=args.port, topics_file=args.topics)
+
+
+def chosen_calibration(opts: "NodeOptions") -> tuple[dict[str, Calibration] | None, str]:
+    """The calibration known before driving (None: calibrate by driving) and where it came from."""
+    if opts.calibration == "release" or (opts.calibration is None and opts.topics_file is None
+                                         and opts.calibration_drives is None):
+        return release_calibration(), "release bands"
+    if opts.calibration:
+        return read_calibration(opts.calibration), str(opts.calibration)
+    return None, "calibration drives"
 
 
 def read_calibration(path: str | Path) -> dict[str, Calibration]:
@@ -115,10 +134,12 @@ def load_start_model(path) -> Model:
     return load(p)
 
 
-def run_ros_node(opts: NodeOptions, on_trial=None, link=None) -> TrainSummary:
+def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -> TrainSummary:
     """Run (or resume) ``spikenav ros run``; see the module notes. ``link``: another transport
     with :class:`~spikenav.ros.link.RosLink`'s methods (ROS 2: :mod:`spikenav.ros2.link`);
-    one whose ``needs_origin`` is false places the robot in the map frame without GPS.
+    one whose ``needs_origin`` is false places the robot in the map frame without GPS. With
+    ``opts.keep`` and a live server, ``on_summary(summary)`` is called when training is done and
+    the server stays up until interrupted (SIGINT).
 
     Raises
     ------
@@ -138,7 +159,8 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None) -> TrainSummary:
     run = Path(opts.out)
     if (run / "config.json").exists() and not opts.resume:
         raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
-    calibration = read_calibration(opts.calibration) if opts.calibration else None
+    calibration, calibration_source = chosen_calibration(opts)
+    opts.extra["calibration_source"] = calibration_source
     robot_config = opts.topics.robot_config()
     created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
@@ -169,6 +191,8 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None) -> TrainSummary:
                         _notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
                     sink = RosLogSink(flog, world)
                 summary = _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall, sink)
+                if opts.keep and flog is not None and flog.port:
+                    _keep_serving(flog.port, summary, on_summary)
                 if flog is not None:
                     flog.close()
                     flog = None
@@ -183,6 +207,18 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None) -> TrainSummary:
         if created and not (run / "config.json").exists():
             shutil.rmtree(run, ignore_errors=True)
         raise
+
+
+def _keep_serving(port: int, summary, on_summary) -> None:
+    """``--live --keep``: the run is saved; serve its log until SIGINT, so a viewer can connect."""
+    if on_summary is not None:
+        on_summary(summary)
+    _notice(f"training done; the Foxglove WebSocket stays up on ws://127.0.0.1:{port} until interrupted (Ctrl-C)")
+    try:
+        while True:
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        _notice("interrupted; closing the Foxglove WebSocket")
 
 
 def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibration, on_trial, t_wall,
@@ -205,15 +241,16 @@ def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibra
             config.seed = opts.seed
         if opts.trials is not None:
             config.trials = opts.trials
-        if opts.calibration_drives is not None:
-            config.calibration_drives = opts.calibration_drives
+        if calibration is None:
+            config.calibration_drives = opts.calibration_drives or SHORT_CALIBRATION_DRIVES
         config.validate()
         if calibration is None:
             calibration = world.calibrate(config.calibration_drives, np.random.default_rng([config.seed, 0xCA1]))
         write_text_atomic(cfg_path, json.dumps({
             "format": "spikenav-run", "version": 1, "config": asdict(config),
             "calibration": {k: v.to_dict() for k, v in calibration.items()},
-            "ros": {"model": str(opts.model), "topics": opts.topics.to_dict(), "drive": opts.drive},
+            "ros": {"model": str(opts.model), "topics": opts.topics.to_dict(), "drive": opts.drive,
+                    "calibration": opts.extra.get("calibration_source")},
         }, indent=1, sort_keys=True))
     config.validate()
     # The goal stream is split from the seed exactly as in `spikenav train`.
