@@ -168,7 +168,7 @@ def test_imported_map_plans_on_grid_engine_like_csr(tmp_path, readout):
     Image.fromarray(img, "L").save(tmp_path / "m.pgm")
     (tmp_path / "m.yaml").write_text("image: m.pgm\nmode: scale\nresolution: 0.1\norigin: [3.0, -2.0, 0.0]\n"
                                      "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
-    m = model_from_map(tmp_path / "m.yaml")
+    m = model_from_map(tmp_path / "m.yaml", costs="cell")  # one delay per cell (metric delays differ by step)
     g = m.graph
     assert g.n_nodes >= GRID_ENGINE_MIN_NODES and g.n_nodes < 67 * 91
     auto, csr = m.planner("swp", readout=readout), m.planner("swp", readout=readout, engine="csr")

@@ -33,7 +33,8 @@ def _farthest_cost(img):
     occ = np.clip(np.rint(99 * (p - 0.196) / (0.65 - 0.196)), 0, 99)
     free = p <= 0.65
     cost = np.where(p < 0.196, 1.0, 1.0 + occ / 11.0)
-    # one layer: rescaled to [1, 10] over the edges, then rounded (the model's delays)
+    # one layer: rescaled to [1, 10] over the edges, times the step's length in cells, at 100 delay
+    # steps per cell at cost 1 (the metric delays of an imported map, spikenav.maps.metric)
     H, W = img.shape
     ids = -np.ones((H, W), int)
     ids[free] = np.arange(free.sum())
@@ -51,7 +52,8 @@ def _farthest_cost(img):
                     rr, cc = r + dr, c + dc
                     if (dr or dc) and 0 <= rr < H and 0 <= cc < W and free[rr, cc]:
                         v = 1.0 + 9.0 * (cost[rr, cc] - lo) / (hi - lo) if hi > lo else 1.0
-                        A[ids[r, c], ids[rr, cc]] = round(v)
+                        f = np.sqrt(2.0) if dr and dc else 1.0  # imported maps plan on metric costs
+                        A[ids[r, c], ids[rr, cc]] = max(1, round((v * f) * 100))
     d = dijkstra(A.tocsr(), indices=0)
     return int(d[np.isfinite(d)].max())
 

@@ -50,7 +50,7 @@ def case_user_map(ctx) -> dict:
         checks["igraph"] = lambda: int(cm.delays[g.path_edges(peer_mod.igraph_path(G, s, t))].sum())
     astar = peer_mod.load("pyastar2d")
     grid_per_cell = False
-    if astar is not None and g.is_grid():
+    if astar is not None and g.is_grid() and not model.metric:  # metric delays differ by step (maps.metric)
         _, grid_per_cell = cell_costs(model, cm.layers)
         if grid_per_cell:  # one delay per cell: pyastar2d's weight of entering it (inf: no waypoint)
             w = np.full(g.shape, np.inf, np.float32)
@@ -77,6 +77,7 @@ def case_user_map(ctx) -> dict:
              f"{res.delay_cost}, {res.spikes} neurons fire); peers on the same integer delays: "
              + ", ".join(f"{k} {peers[k] * 1e3:.2f} ms" for k in peers) + f"; same route cost: {ok}"]
     if astar is not None and g.is_grid() and not grid_per_cell:
-        notes.append("pyastar2d skipped: the map's in-edges of a cell differ (pyastar2d takes one cost per cell)")
+        notes.append("pyastar2d skipped: the map's in-edges of a cell differ (pyastar2d takes one cost per cell"
+                     + ("; metric costs: a diagonal step costs sqrt 2 times a straight one)" if model.metric else ")"))
     return _result(NAME, tm["ours"], peers, main, "", None, notes, build_s=build_s, verified=bool(ok),
                    **{f"ratio_{k.replace(' ', '_')}": tm["ours"].median / v for k, v in peers.items()})
