@@ -313,7 +313,9 @@ def case_map_query(ctx) -> dict:
     side = _side(ctx)
     with tempfile.TemporaryDirectory(prefix="spikenav-map-") as tmp:
         y = nav2_test_map(Path(tmp), side, ctx.seed)
-        model, build_s = timed(lambda: model_from_map(y))
+        # one delay per cell (the cost of the cell entered), as pyastar2d's weights: the metric default
+        # costs diagonals sqrt 2 (that case is bench goal-*)
+        model, build_s = timed(lambda: model_from_map(y, costs="cell"))
     g = model.graph
     s, t = g.node((0, 0)), g.node((side - 1, side - 1))
     reps = 3 if ctx.quick else 9
