@@ -4,13 +4,15 @@ Three maps, each a metric model (a move costs its length times the cell cost,
 :mod:`spikenav.maps.metric`) planned corner to corner by ``Model.plan`` (the goal-directed
 wave, :mod:`spikenav.swp.goal_wave`): uniform free space, cell costs 1..10, and a Nav2
 warehouse-shaped map at native size (1674 x 1006 cells, about 1.42 million free, racks and
-aisles, Nav2's default inflation). Peers side by side, timed in turns with ours: pyastar2d,
+aisles, Nav2's default inflation). Peers side by side, timed in turns with ours (thread CPU time; wall time beside it): pyastar2d,
 scikit-image's ``MCP_Geometric``, scipy's Dijkstra and python-tcod's ``Pathfinder``. Outside the
 timed region: our route's delay cost equals scipy's Dijkstra on the same delays, and its float
 cost is within 1% of scipy's on the float costs. The peers' own cost models differ (noted).
 """
 
 from __future__ import annotations
+
+import time
 
 import numpy as np
 
@@ -108,8 +110,17 @@ def corner_case(name: str, keep: np.ndarray, cost: np.ndarray, resolution: float
     notes = [f"{what}; {model.graph.n_nodes:,} free cells of {keep.size:,}; corner to corner {s_rc} -> {g_rc}; "
              f"ours: Model.plan ({how}), {res.spikes:,} neurons fired; model build {build_s:.1f} s, first plan "
              f"{first:.1f} s, untimed"]
-    fns = {"ours": lambda: model.plan(s, g), **_peer_fns(cost.astype(np.float32), keep, s_rc, g_rc, Mf, s, notes)}
-    tm = interleaved(fns, repeats=reps)
+    ours = lambda: model.plan(s, g)  # noqa: E731
+    fns = _peer_fns(cost.astype(np.float32), keep, s_rc, g_rc, Mf, s, notes)
+    # Every side is one single-threaded call: timed by the calling thread's CPU time, which leaves
+    # out the time the shared machine gives other processes (a millisecond call preempted once
+    # would otherwise count tens of milliseconds). The pyastar2d pair runs `reps` turns; the slow
+    # whole-map peers (seconds each) three, each with ours in the same turns.
+    head = {"ours": ours, **({"pyastar2d": fns.pop("pyastar2d")} if "pyastar2d" in fns else {})}
+    tm = interleaved(head, repeats=reps, clock=time.thread_time_ns)
+    wall = interleaved(head, repeats=reps)
+    slow = interleaved({"ours": ours, **fns}, repeats=3, clock=time.thread_time_ns) if fns else {}
+    tm.update({k: v for k, v in slow.items() if k != "ours"})
     d_best = dijkstra(Md, indices=s)[g]
     f_best = dijkstra(Mf, indices=s)[g]
     ok = bool(res.delay_cost == int(d_best) and f_best <= res.normalized_cost * (1 + 1e-12) <= 1.01 * f_best + 1e-9)
@@ -122,6 +133,10 @@ def corner_case(name: str, keep: np.ndarray, cost: np.ndarray, resolution: float
     peers = {k: v.median for k, v in tm.items() if k != "ours"}
     ratio = tm["ours"].median / peers["pyastar2d"] if "pyastar2d" in peers else None
     extra = {f"ratio_{k.split()[0]}": tm["ours"].median / v for k, v in peers.items()}
+    if "pyastar2d" in wall:
+        extra["wall_ratio_pyastar2d"] = wall["ours"].median / wall["pyastar2d"].median
+        notes.append(f"wall time (the same turns): ours {wall['ours'].median * 1e3:.2f} ms, pyastar2d "
+                     f"{wall['pyastar2d'].median * 1e3:.2f} ms ({extra['wall_ratio_pyastar2d']:.3f}x)")
     return _result(name, tm["ours"], peers, "pyastar2d" if "pyastar2d" in peers else None,
                    f"Model.plan <= {target_ratio}x pyastar2d; route cost = scipy's",
                    bool(ok and (ratio is None or ratio <= target_ratio)), notes, verified=ok, build_s=build_s,
@@ -132,14 +147,14 @@ def case_goal_uniform(ctx) -> dict:
     side = 60 if ctx.quick else 1000
     keep = np.ones((side, side), bool)
     return corner_case("goal uniform", keep, np.ones((side, side)), 1.0, 0.5, f"{side}x{side} uniform free space",
-                       3 if ctx.quick else 7)
+                       3 if ctx.quick else 31)
 
 
 def case_goal_varied(ctx) -> dict:
     side = 60 if ctx.quick else 1000
     cost = np.random.default_rng(ctx.seed).integers(1, 11, size=(side, side)).astype(np.float64)
     return corner_case("goal varied", np.ones((side, side), bool), cost, 1.0, 0.35,
-                       f"{side}x{side} cell costs 1..10", 3 if ctx.quick else 7)
+                       f"{side}x{side} cell costs 1..10", 3 if ctx.quick else 9)
 
 
 def case_goal_warehouse(ctx) -> dict:
@@ -148,7 +163,7 @@ def case_goal_warehouse(ctx) -> dict:
     return corner_case("goal warehouse", keep, cost, WAREHOUSE_RESOLUTION, 0.5,
                        f"Nav2 warehouse-shaped map {shape[1]}x{shape[0]} at {WAREHOUSE_RESOLUTION} m, racks and aisles, "
                        "inflated as Nav2's defaults (robot radius 0.22 m, inflation radius 0.55 m, scaling 10)",
-                       3 if ctx.quick else 7)
+                       3 if ctx.quick else 9)
 
 
 GOAL_CASES = {"goal uniform": case_goal_uniform, "goal varied": case_goal_varied,
