@@ -4,8 +4,9 @@ Three maps, each a metric model (a move costs its length times the cell cost,
 :mod:`spikenav.maps.metric`) planned corner to corner by ``Model.plan`` (the goal-directed
 wave, :mod:`spikenav.swp.goal_wave`): uniform free space, cell costs 1..10, and a Nav2
 warehouse-shaped map at native size (1674 x 1006 cells, about 1.42 million free, racks and
-aisles, Nav2's default inflation). Peers side by side, timed in turns with ours (thread CPU time; wall time beside it): pyastar2d,
-scikit-image's ``MCP_Geometric``, scipy's Dijkstra and python-tcod's ``Pathfinder``. Outside the
+aisles, Nav2's default inflation). Peers side by side, timed in turns with ours (thread CPU
+time; wall time beside it): pyastar2d, scikit-image's ``MCP_Geometric``, scipy's Dijkstra and
+python-tcod's ``Pathfinder``. Outside the
 timed region: our route's delay cost equals scipy's Dijkstra on the same delays, and its float
 cost is within 1% of scipy's on the float costs. The peers' own cost models differ (noted).
 """
@@ -161,7 +162,8 @@ def case_goal_warehouse(ctx) -> dict:
     shape = (100, 167) if ctx.quick else WAREHOUSE_SHAPE
     _, keep, cost = warehouse_cells(shape, ctx.seed)
     return corner_case("goal warehouse", keep, cost, WAREHOUSE_RESOLUTION, 0.5,
-                       f"Nav2 warehouse-shaped map {shape[1]}x{shape[0]} at {WAREHOUSE_RESOLUTION} m, racks and aisles, "
+                       f"Nav2 warehouse-shaped map {shape[1]}x{shape[0]} at {WAREHOUSE_RESOLUTION} m, racks and "
+                       "aisles, "
                        "inflated as Nav2's defaults (robot radius 0.22 m, inflation radius 0.55 m, scaling 10)",
                        3 if ctx.quick else 9)
 

@@ -26,7 +26,8 @@ def register(sub) -> None:
                    help="plan on blocks of K x K pixels: a block is a waypoint only if all its pixels are "
                         "traversable, and costs its costliest pixel (for maps with over 1,000,000 free cells)")
     p.add_argument("--costs", default="metric", choices=("metric", "cell"),
-                   help="metric (default): a move costs its length in metres times the cell cost; cell: the cell's cost")
+                   help="metric (default): a move costs its length in metres times the cell cost; "
+                        "cell: the cell's cost")
     add_inflation_options(p)  # Nav2's inflation layer (commands/plan.py, maps/inflation.py)
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)

@@ -14,7 +14,8 @@ def register(sub) -> None:
     p = sub.add_parser("plan", help="plan a route on a model", description="Plan a route from START to GOAL on a model file.")
     p.add_argument("--model", required=True, help="model file (.npz, see `spikenav import-legacy`)")
     p.add_argument("--start", required=True, type=_place,
-                   help="start waypoint ROW,COL (on an imported route graph also its node id); X,Y metres with --frame map")
+                   help="start waypoint ROW,COL (on an imported route graph also its node id); X,Y metres with "
+                        "--frame map")
     p.add_argument("--goal", required=True, type=_place, help="goal waypoint, as --start")
     p.add_argument("--frame", default="cells", choices=("cells", "map"),
                    help="cells: --start/--goal are ROW,COL (default); map: X,Y in metres in the map frame "

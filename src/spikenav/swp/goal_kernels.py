@@ -13,10 +13,11 @@ move costs at most what the map's moves cost, hence consistent. On metric costs 
 from Nav2) that is the octile distance times the least cell cost.
 
 Delays are per target cell and step kind, packed with the neuron's tentative time in one 64-bit
-word per cell (one load tests a neighbour). Waiting neurons are entries ``(cell, next)`` on per-window
-lists; a neuron whose time improves into an earlier window is queued again there (the stale
-entry is skipped when its window comes: the neuron has fired). Entries are never reused within a wave, so the entry list is also the list of cells to
-reset afterwards: a query costs what it touches, not the map's size.
+word per cell (one load tests a neighbour). Waiting neurons are entries ``(cell, next)`` on per-
+window lists; a neuron whose time improves into an earlier window is queued again there (the
+stale entry is skipped when its window comes: the neuron has fired). Entries are never reused
+within a wave, so the entry list is also the list of cells to reset afterwards: a query costs
+what it touches, not the map's size.
 """
 
 from __future__ import annotations

@@ -29,7 +29,8 @@ HEURISTIC_MIN_SHARE = 0.5
 @dataclass
 class GoalLayout:
     """A grid model's delays per padded cell: ``dstr`` (entered straight) and ``ddia`` (diagonally),
-    0 = no neuron, kept packed in ``dpack``; ``cells`` the padded cell of every node (None: a full grid, node ``r * cols + c``)."""
+    0 = no neuron, kept packed in ``dpack``; ``cells`` the padded cell of every node (None: a full
+    grid, node ``r * cols + c``)."""
 
     shape: tuple[int, int]
     dstr: np.ndarray
