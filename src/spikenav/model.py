@@ -35,6 +35,8 @@ class Model:
         self.graph = graph
         self.layers = layers
         self.meta = dict(meta or {})
+        #: (H, W) int8 occupancy of the map a grid model was imported from (-1 unknown), or None
+        self.map_cells: np.ndarray | None = None
         self._costmaps: dict = {}
         self._planners: dict = {}
         self._fast: dict = {}  # (layers, delay_resolution) -> swp.fastplan.FastPlan (default SWP plan)
@@ -51,7 +53,9 @@ class Model:
         return save(self, path)
 
     def copy(self) -> "Model":
-        return Model(self.graph, self.layers.copy(), meta=dict(self.meta))
+        out = Model(self.graph, self.layers.copy(), meta=dict(self.meta))
+        out.map_cells = self.map_cells
+        return out
 
     # ------------------------------------------------------------------ planning
     def node(self, where: Cell | int) -> int:
@@ -212,5 +216,7 @@ def load(path: str | Path) -> Model:
     """Read a model file written by :meth:`Model.save`."""
     from .io.modelfile import load as read_parts
 
-    graph, layers, meta = read_parts(path)
-    return Model(graph, layers, meta=meta)
+    graph, layers, meta, cells = read_parts(path)
+    model = Model(graph, layers, meta=meta)
+    model.map_cells = cells
+    return model

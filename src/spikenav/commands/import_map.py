@@ -23,29 +23,29 @@ def register(sub) -> None:
                    help="a speed filter mask (percent): layer NAME costs min(10, 100 / percent), 0 = no limit")
     p.add_argument("--downsample", type=int_in_range(1, 1000), default=1, metavar="K",
                    help="plan on blocks of K x K pixels: a block is a waypoint only if all its pixels are "
-                        "traversable, and costs its costliest pixel (for maps with over 1,000,000 free cells)")
+                        "traversable, and costs its costliest pixel (for maps larger than the memory holds)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from ..maps.gridmodel import _parse_mask, model_from_map
+    from ..io.modelfile import save_grid
+    from ..maps.gridmodel import _parse_mask, grid_from_map
     from ..maps.outputs import check_outputs
 
     masks = ([_parse_mask(s, "cost") for s in args.mask] + [_parse_mask(s, "keepout") for s in args.keepout]
              + [_parse_mask(s, "speed") for s in args.speed])
     inputs = [args.map] + [str(m[1]) for m in masks]
     (out,) = check_outputs([args.out], inputs)
-    model = model_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks,
-                           downsample=args.downsample)
-    model.save(out)
-    g = model.graph
-    info = {"model": str(out), "rows": g.shape[0], "cols": g.shape[1], "nodes": g.n_nodes, "edges": g.n_edges,
-            "layers": list(model.layers.names), "resolution": model.meta["map"]["resolution"],
-            "origin": model.meta["map"]["origin"], "downsample": args.downsample}
+    # the map is stored as a grid (per-cell arrays); the graph is built when the model is loaded to plan
+    gm = grid_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks, downsample=args.downsample)
+    save_grid(gm, out)
+    (rows, cols), nodes, edges = gm.shape, gm.n_nodes, gm.n_edges
+    info = {"model": str(out), "rows": rows, "cols": cols, "nodes": nodes, "edges": edges,
+            "layers": list(gm.layers), "resolution": gm.meta["map"]["resolution"],
+            "origin": gm.meta["map"]["origin"], "downsample": args.downsample, "storage": "grid"}
     if args.json:
         print_json(info)
     else:
-        print(f"{out}: {g.shape[1]}x{g.shape[0]} map, {g.n_nodes} nodes, {g.n_edges} edges, "
-              f"layers {', '.join(model.layers.names)}")
+        print(f"{out}: {cols}x{rows} map, {nodes} nodes, {edges} edges, layers {', '.join(gm.layers)}")
     return 0

@@ -46,11 +46,17 @@ import numpy as np
 from ..errors import ModelFileError, SpikenavError
 from ..limits import (MAX_GRID_CELLS, MAX_GRID_SIDE, MAX_JSON_BYTES, MAX_LAYERS, MAX_MODEL_EDGES,
                       MAX_MODEL_FILE_BYTES, MAX_MODEL_NODES, MAX_MODEL_UNCOMPRESSED_BYTES, MAX_NPY_HEADER_BYTES)
+from ..maps.gridmap import GridMap
+from ..maps.nav2 import MapError
 from .atomic import write_bytes_atomic
+from .gridfile import GRID_MEMBERS, grid_from_members, write_grid
 from .jsonio import loads_bounded
 
 FORMAT = "spikenav-model"
-VERSION = 1
+#: Version 2 adds the grid storage (:mod:`spikenav.io.gridfile`) and the optional ``map_cells``
+#: member of edge-stored grid models; version 1 files (edges only) are read as before.
+VERSION = 2
+VERSIONS = (1, 2)
 _EPOCH = (1980, 1, 1, 0, 0, 0)
 
 
@@ -72,6 +78,9 @@ def dumps(model) -> bytes:
     }
     if g.latlon is not None:
         members["latlon.npy"] = _npy_bytes(g.latlon)
+    cells = getattr(model, "map_cells", None)
+    if cells is not None and cells.shape == g.shape:
+        members["map_cells.npy"] = _npy_bytes(cells.astype(np.int8))
     meta = {
         "format": FORMAT,
         "version": VERSION,
@@ -94,16 +103,25 @@ def dumps(model) -> bytes:
 
 
 def save(model, path: str | Path) -> Path:
-    """Write ``model`` to ``path`` atomically."""
+    """Write ``model`` to ``path`` atomically: as a grid (:mod:`spikenav.io.gridfile`) when it is
+    still an imported map's grid with per-cell costs, else with explicit edges."""
     path = Path(path)
+    gm = GridMap.from_model(model)
+    if gm is not None:
+        return write_grid(gm, path, FORMAT, VERSION)
     write_bytes_atomic(path, dumps(model))
     return path
+
+
+def save_grid(gm, path: str | Path) -> Path:
+    """Write a :class:`~spikenav.maps.gridmap.GridMap` as a grid-stored model file (atomically)."""
+    return write_grid(gm, Path(path), FORMAT, VERSION)
 
 
 #: The members of a model file: name -> (dtype kinds accepted, number of dimensions).
 MEMBERS = {
     "rowcol": ("iu", 2), "xy": ("fiu", 2), "latlon": ("fiu", 2), "indptr": ("iu", 1),
-    "indices": ("iu", 1), "layers": ("fiu", 2),
+    "indices": ("iu", 1), "layers": ("fiu", 2), "map_cells": ("i", 2), **GRID_MEMBERS,
 }
 REQUIRED = ("rowcol", "xy", "indptr", "indices", "layers")
 _METHODS = (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)
@@ -328,9 +346,9 @@ def validate_arrays(path, arrays: dict, meta: dict) -> tuple:
 def load(path: str | Path):
     """Read a model file, validated against the schema (see the module notes).
 
-    Returns the parts of a model, ``(graph, layers, meta)`` (a
-    :class:`~spikenav.graph.WaypointGraph`, its :class:`~spikenav.layers.CostLayers` and the
-    user metadata); :func:`spikenav.model.load` builds the :class:`~spikenav.model.Model`, so
+    Returns the parts of a model, ``(graph, layers, meta, map_cells)`` (a
+    :class:`~spikenav.graph.WaypointGraph`, its :class:`~spikenav.layers.CostLayers`, the
+    user metadata and the imported map's occupancy or None); :func:`spikenav.model.load` builds the :class:`~spikenav.model.Model`, so
     this format module never imports the model (data flows one way).
 
     Raises
@@ -347,8 +365,16 @@ def load(path: str | Path):
     meta = members.pop("meta.json")
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise ModelFileError(f"{path} is not a spikenav model file")
-    if meta.get("version") != VERSION:
-        raise ModelFileError(f"{path} has model format version {meta.get('version')!r}; this spikenav reads version {VERSION}")
+    if meta.get("version") not in VERSIONS:
+        raise ModelFileError(f"{path} has model format version {meta.get('version')!r}; this spikenav reads versions "
+                             f"{', '.join(map(str, VERSIONS))}")
+    if meta.get("storage") == "grid":
+        gm = grid_from_members(path, members, meta)
+        try:
+            graph, layers = gm.to_parts()
+        except MapError as exc:
+            raise ModelFileError(f"{path}: {one_line(exc)}") from None
+        return graph, layers, gm.meta, gm.cells
     missing = [k for k in REQUIRED if k not in members]
     if missing:
         raise ModelFileError(f"{path} lacks {', '.join(missing)}")
@@ -362,4 +388,8 @@ def load(path: str | Path):
             layers.add(name, row)
     except (GraphError, LayerError, TypeError, ValueError) as exc:
         raise ModelFileError(f"{path}: {one_line(exc)}") from None
-    return graph, layers, meta.get("meta") or {}
+    cells = members.get("map_cells")
+    if cells is not None and (cells.shape != graph.shape or cells.dtype != np.int8
+                              or (cells.size and (cells.min() < -1 or cells.max() > 100))):
+        raise ModelFileError(f"{path}: map_cells is not an int8 occupancy (-1..100) of the {graph.shape} grid")
+    return graph, layers, meta.get("meta") or {}, cells

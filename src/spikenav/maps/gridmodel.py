@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..graph import NEIGHBOURS_8, WaypointGraph
 from ..layers import CostLayers
-from .nav2 import OCCUPIED, UNKNOWN, MapError, MapInfo, read_map
+from .gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap, derived_levels, grid_graph, grid_xy  # noqa: F401
+from .nav2 import OCCUPIED, MapError, MapInfo, classify, read_map, read_pixels, read_yaml
 
 #: Occupancy 0..99 -> cost 1..10.
 COST_PER_LEVEL = 1.0 / 11.0
@@ -39,31 +39,6 @@ def occupancy_cost(v: np.ndarray) -> np.ndarray:
 def cost_level(c: np.ndarray) -> np.ndarray:
     """The occupancy level 0..99 a cost 1..10 is written as (nearest level)."""
     return np.clip(np.rint((np.asarray(c, np.float64) - 1.0) * 11.0), 0, 99).astype(np.int64)
-
-
-def grid_graph(keep: np.ndarray, resolution: float, origin=(0.0, 0.0, 0.0)) -> WaypointGraph:
-    """8-connected graph of the ``True`` cells of ``keep`` (row 0 = top of the map), in the map frame."""
-    H, W = keep.shape
-    rr, cc = np.nonzero(keep)
-    n = len(rr)
-    if n == 0:
-        raise MapError("the map has no free cell: nothing to plan on")
-    node_at = np.full((H + 2, W + 2), -1, np.int64)
-    node_at[rr + 1, cc + 1] = np.arange(n)
-    tgt = np.empty((n, 8), np.int64)
-    for k, (dr, dc) in enumerate(NEIGHBOURS_8):
-        tgt[:, k] = node_at[rr + 1 + dr, cc + 1 + dc]
-    ok = tgt >= 0
-    indptr = np.zeros(n + 1, np.int64)
-    np.cumsum(ok.sum(axis=1), out=indptr[1:])
-    indices = tgt[ok]  # per source in direction order = ascending ids (row-major numbering)
-    del tgt, ok, node_at
-    ox, oy, yaw = (float(v) for v in origin)
-    u = (cc + 0.5) * resolution
-    v = (H - rr - 0.5) * resolution
-    cy, sy = np.cos(yaw), np.sin(yaw)
-    xy = np.column_stack([ox + cy * u - sy * v, oy + sy * u + cy * v])
-    return WaypointGraph(np.column_stack([rr, cc]), xy, indptr, indices, shape=(H, W))
 
 
 def _parse_mask(spec: str, kind: str) -> tuple[str, Path, str]:
@@ -86,28 +61,45 @@ def downsample_blocks(keep: np.ndarray, costs: list[np.ndarray], k: int):
     kp = np.pad(keep, ((top, 0), (0, right)), constant_values=True)
     Hb, Wb = kp.shape[0] // k, kp.shape[1] // k
     out_keep = kp.reshape(Hb, k, Wb, k).all(axis=(1, 3))
-    out_costs = [np.pad(c, ((top, 0), (0, right)), constant_values=-np.inf).reshape(Hb, k, Wb, k).max(axis=(1, 3))
-                 for c in costs]
+    out_costs = [np.pad(c, ((top, 0), (0, right)), constant_values=_lowest(c.dtype)).reshape(Hb, k, Wb, k)
+                 .max(axis=(1, 3)) for c in costs]
     return out_keep, out_costs
 
 
-def _check_size(keep: np.ndarray, k: int) -> None:
-    """Refuse, before any graph is built, a map whose model would pass the model limits."""
-    from ..limits import MAX_MODEL_NODES
+def _lowest(dtype):
+    return np.iinfo(dtype).min if np.issubdtype(dtype, np.integer) else -np.inf
 
-    n = int(keep.sum())
-    if n > MAX_MODEL_NODES:
+
+def check_nodes(n: int, k: int = 1) -> None:
+    """Refuse, before any graph is built, a map whose model would not fit the memory available
+    to plan on it (:data:`PLAN_BYTES_PER_NODE`); the message gives the --downsample that fits."""
+    from .nav2 import available_memory
+
+    avail = available_memory()
+    fits = MAX_GRID_NODES if avail is None else min(MAX_GRID_NODES, avail // PLAN_BYTES_PER_NODE)
+    if n > fits:
         need = 1
-        while need * need * MAX_MODEL_NODES < n:
+        while need * need * fits < n:
             need += 1
-        hint = f"; give --downsample {need} or more (blocks of K x K pixels as cells)"
-        raise MapError(f"the map has {n:,} traversable cells{'' if k == 1 else f' at --downsample {k}'}, over the "
-                       f"{MAX_MODEL_NODES:,} waypoints a model may have{hint}")
+        why = (f"the {MAX_GRID_NODES:,} waypoints a grid model may have" if fits == MAX_GRID_NODES else
+               f"the {fits:,} waypoints whose model fits the {avail / 1e9:.1f} GB of memory available "
+               f"(about {PLAN_BYTES_PER_NODE} bytes each to plan)")
+        raise MapError(f"the map has {n:,} traversable cells{'' if k == 1 else f' at --downsample {k}'}, over {why}; "
+                       f"give --downsample {need} or more (blocks of K x K pixels as cells)")
 
 
-def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
-                   downsample: int = 1):
-    """Import a map_server map as a grid :class:`~spikenav.model.Model`.
+def _mask_layer(m, kind: str):
+    """A mask's cells as a layer: levels (uint8) for cost and keepout masks, float costs for speed."""
+    mv = m.cells
+    if kind == "speed":
+        pct = np.where(mv > 0, mv, 0).astype(np.float64)
+        return np.where(pct > 0, np.minimum(10.0, 100.0 / np.maximum(pct, 1e-9)), 1.0)
+    return np.where(mv == OCCUPIED, 99, np.clip(mv, 0, 99)).astype(np.uint8)  # occupied: cost 10
+
+
+def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
+                  downsample: int = 1):
+    """Import a map_server map as a :class:`~spikenav.maps.gridmap.GridMap` (no graph built).
 
     Parameters
     ----------
@@ -125,18 +117,17 @@ def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occ
     ------
     MapError
         Bad map or mask, masks of another size, no traversable cell, or more traversable cells
-        than a model may have (the message gives the ``downsample`` that fits).
+        than fit the memory (the message gives the ``downsample`` that fits).
     """
-    from ..layers import LayerError
-    from ..model import Model
-
     if unknown not in UNKNOWN_CHOICES:
         raise MapError(f"--unknown is free or blocked, got {unknown!r}")
-    info = read_map(path)
-    cells = info.cells
-    keep = (cells != OCCUPIED) & (cells != UNKNOWN if unknown == "blocked" else True)
-    cost = np.where(cells >= 0, occupancy_cost(np.clip(cells, 0, 99)), 1.0)
-    extra, mask_meta = [], {}
+    k = int(downsample)
+    if isinstance(downsample, bool) or k != downsample or k < 1:
+        raise MapError(f"--downsample is a whole number of pixels >= 1, got {downsample!r}")
+    info = read_yaml(path)
+    cells, keep = classify(read_pixels(info.image), info, unknown_free=unknown == "free")
+    info.cells = cells
+    layers, mask_meta = {layer: None}, {}  # None: the occupancy levels, derived from the cells when needed
     for name, mpath, kind in masks:
         if kind not in MASK_KINDS:
             raise MapError(f"unknown mask kind {kind!r}")
@@ -144,38 +135,31 @@ def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occ
         if m.cells.shape != cells.shape:
             raise MapError(f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map "
                            f"{cells.shape[1]}x{cells.shape[0]}")
-        mv = m.cells
-        if kind == "speed":
-            pct = np.where(mv > 0, mv, 0).astype(np.float64)
-            mc = np.where(pct > 0, np.minimum(10.0, 100.0 / np.maximum(pct, 1e-9)), 1.0)
-        else:
-            mc = np.where(mv == OCCUPIED, 10.0, np.where(mv >= 0, occupancy_cost(np.clip(mv, 0, 99)), 1.0))
-            if kind == "keepout":
-                keep &= mv != OCCUPIED
-        extra.append((name, mc))
+        layers[name] = _mask_layer(m, kind)
+        if kind == "keepout":
+            keep = keep & (m.cells != OCCUPIED)
         mask_meta[name] = {"kind": kind, **m.to_meta()}
-    k = int(downsample)
-    if isinstance(downsample, bool) or k != downsample or k < 1:
-        raise MapError(f"--downsample is a whole number of pixels >= 1, got {downsample!r}")
     if k > 1:
-        keep, blocks = downsample_blocks(keep, [cost] + [mc for _, mc in extra], k)
-        cost, extra = blocks[0], [(name, mc) for (name, _), mc in zip(extra, blocks[1:])]
-    _check_size(keep, k)
+        keep, blocks = downsample_blocks(keep, [derived_levels(cells) if a is None else a for a in layers.values()],
+                                         k)
+        layers = dict(zip(layers, blocks))
+        cells = np.where(keep, 0, OCCUPIED).astype(np.int8)  # a block is free or not
+    n = int(np.count_nonzero(keep))
+    if n == 0:
+        raise MapError("the map has no free cell: nothing to plan on")
+    check_nodes(n, k)
     resolution = float(f"{info.resolution * k:.12g}")  # 0.05 x 3 is 0.15 in the YAML, not 0.15000000000000002
-    g = grid_graph(keep, resolution, info.origin)
-    rc = g.rowcol[g.indices]
-    layers = CostLayers(g.n_edges, ())
-    try:
-        layers.add(layer, cost[rc[:, 0], rc[:, 1]])
-        for name, mc in extra:
-            layers.add(name, mc[rc[:, 0], rc[:, 1]])
-    except LayerError as exc:
-        raise MapError(str(exc)) from None
     meta = {"source": "nav2 map", "frame": "map",
             "map": {**info.to_meta(), "resolution": resolution, "downsample": k,
                     "image_resolution": info.resolution, "unknown": unknown, "layer": layer, "masks": mask_meta,
                     "cost": "1 + occupancy / 11 of the cell entered; occupied cells are not nodes"}}
-    return Model(g, layers, meta=meta)
+    return GridMap(keep, cells, layers, resolution, info.origin, meta)
+
+
+def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
+                   downsample: int = 1):
+    """Import a map_server map as a grid :class:`~spikenav.model.Model` (see :func:`grid_from_map`)."""
+    return grid_from_map(path, unknown, layer, masks, downsample).to_model()
 
 
 def map_frame(model) -> tuple[float, tuple[float, float, float]]:

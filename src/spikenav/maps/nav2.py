@@ -31,11 +31,12 @@ DEFAULT_OCCUPIED = 0.65
 DEFAULT_FREE = 0.196
 UNKNOWN = -1
 OCCUPIED = 100
-#: Largest map (cells) that is imported: a model needs about :data:`BYTES_PER_CELL` per cell
-#: (8 synapses with targets, per-layer costs and lengths), so 25 M cells is about 10 GB.
-MAX_MAP_CELLS = 25_000_000
-#: Memory a model needs per map cell (bytes), to refuse maps larger than the machine's memory.
-BYTES_PER_CELL = 400
+#: Largest map (pixels) that is imported: 8000 x 8000.
+MAX_MAP_CELLS = 64_000_000
+#: Memory an import needs per pixel (bytes): the decoded image and its channel sums, the
+#: occupancy, the waypoint mask and the cost levels (the grid is stored as a grid:
+#: :mod:`spikenav.maps.gridmap`), to refuse a map larger than the memory before decoding it.
+BYTES_PER_CELL = 8
 
 
 class MapError(SpikenavError, ValueError):
@@ -134,13 +135,14 @@ def check_size(width: int, height: int, what: str) -> None:
         raise MapError(f"{what} has no pixels")
     if cells > MAX_MAP_CELLS:
         raise MapError(f"{what} is {width}x{height} = {cells} cells; at most {MAX_MAP_CELLS} are imported")
-    avail = _available_memory()
+    avail = available_memory()
     if avail is not None and cells * BYTES_PER_CELL > avail:
-        raise MapError(f"{what} is {width}x{height}: its model needs about {cells * BYTES_PER_CELL / 1e9:.1f} GB, "
-                       f"more than the {avail / 1e9:.1f} GB of memory available")
+        raise MapError(f"{what} is {width}x{height}: importing it needs about {cells * BYTES_PER_CELL / 1e9:.1f} GB, "
+                       f"more than the {avail / 1e9:.1f} GB of memory available (at most "
+                       f"{avail // BYTES_PER_CELL:,} pixels fit)")
 
 
-def _available_memory() -> int | None:
+def available_memory() -> int | None:
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:
@@ -158,12 +160,14 @@ def _available_memory() -> int | None:
 class Pixels:
     """Decoded pixels as integers: ``total`` the sum of the ``channels`` colour channels (each
     0..``top``), ``alpha`` the alpha channel (0..``top``) or None. No float array per pixel: the
-    conversion is a lookup table over the possible sums."""
+    conversion is a lookup table over the possible sums. An 8-bit grey image (Nav2's PGM) keeps
+    its raw bytes in ``raw``, converted with ``bytes.translate`` (one byte per pixel, no index array)."""
 
     total: np.ndarray
     channels: int
     top: int
     alpha: np.ndarray | None = None
+    raw: bytes | None = None
 
 
 def read_pixels(path: Path) -> Pixels:
@@ -207,7 +211,10 @@ def _to_pixels(im) -> Pixels:
     if mode == "F":
         raise MapError("map images with floating-point pixels are not supported")
     if mode in ("1", "L"):
-        return Pixels(np.asarray(im if mode == "L" else im.convert("L")), 1, 255)
+        if mode == "1":
+            im = im.convert("L")
+        raw = im.tobytes()
+        return Pixels(np.frombuffer(raw, np.uint8).reshape(im.size[1], im.size[0]), 1, 255, raw=raw)
     if mode == "LA":
         a = np.asarray(im)
         return Pixels(a[..., 0].copy(), 1, 255, a[..., 1].copy())
@@ -239,18 +246,38 @@ def _table(info: MapInfo, channels: int, top: int, with_alpha: bool) -> np.ndarr
     return out
 
 
+def lookup(px: Pixels, info: MapInfo) -> tuple[np.ndarray, np.ndarray, bool]:
+    """``(total, table, alpha_unknown)``: the per-pixel sums, the occupancy of every sum and
+    whether a non-opaque pixel is unknown (scale mode), as map_io.cpp reads them."""
+    with_alpha = info.mode == "trinary" and px.alpha is not None
+    table = _table(info, 3 if with_alpha else px.channels, px.top, with_alpha)
+    total = px.total
+    if with_alpha:  # alpha (opaque = top) is a fourth channel of the average (grey counts as R = G = B)
+        total = px.total.astype(np.uint32) * (3 // px.channels) + px.alpha
+    return total, table, info.mode == "scale" and px.alpha is not None
+
+
+def classify(px: Pixels, info: MapInfo, unknown_free: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """``(cells, nodes)`` of decoded pixels: occupancy (int8 -1..100) and waypoints (not
+    occupied; unknown cells only with ``unknown_free``)."""
+    total, table, alpha_unknown = lookup(px, info)
+    node_table = (table != OCCUPIED) & ((table != UNKNOWN) | unknown_free)
+    if px.raw is not None and not alpha_unknown:  # one byte per pixel through a 256-byte table
+        shape = px.total.shape
+        cells = np.frombuffer(px.raw.translate(table.view(np.uint8).tobytes()), np.int8).reshape(shape)
+        nodes = np.frombuffer(px.raw.translate(node_table.view(np.uint8).tobytes()), np.bool_).reshape(shape)
+        return cells, nodes
+    cells = table[total]
+    if alpha_unknown:
+        cells[px.alpha != px.top] = UNKNOWN
+        return cells, (cells != OCCUPIED) & ((cells != UNKNOWN) | unknown_free)
+    return cells, node_table[total]
+
+
 def occupancy(px: Pixels, info: MapInfo) -> np.ndarray:
     """Occupancy values (int8: -1 unknown, 0..100) of decoded pixels, as map_server's
     ``loadMapFromFile`` computes them (see the module notes)."""
-    with_alpha = info.mode == "trinary" and px.alpha is not None
-    table = _table(info, 3 if with_alpha else px.channels, px.top, with_alpha)
-    if with_alpha:  # alpha (opaque = top) is a fourth channel of the average (grey counts as R = G = B)
-        total = px.total.astype(np.uint32) * (3 // px.channels) + px.alpha
-        return table[total]
-    cells = table[px.total]
-    if info.mode == "scale" and px.alpha is not None:
-        cells[px.alpha != px.top] = UNKNOWN
-    return cells
+    return classify(px, info)[0]
 
 
 def read_map(path: str | Path) -> MapInfo:
