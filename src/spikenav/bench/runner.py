@@ -10,6 +10,7 @@ from typing import Callable
 
 from . import cases as C
 from . import cases_robot as CR
+from .cases_import import IMPORT_CASES
 from .cases_maps import MAP_CASES
 from .cases_mujoco import case_mujoco
 from .timing import machine_info
@@ -29,6 +30,7 @@ CASES: dict[str, Callable] = {
     "mujoco": case_mujoco,
 }
 CASES.update(MAP_CASES)  # large maps: grid engine, imported Nav2 map, replanning (bench/cases_maps.py)
+CASES.update(IMPORT_CASES)  # import-map on a 4000 x 4000 map vs Pillow + numpy (bench/cases_import.py)
 from .cases_user import NAME as USER_CASE, case_user_map  # noqa: E402
 
 CASES[USER_CASE] = case_user_map  # only with a map of the user's (bench --model)

@@ -265,13 +265,27 @@ def classify(px: Pixels, info: MapInfo, unknown_free: bool = False) -> tuple[np.
     if px.raw is not None and not alpha_unknown:  # one byte per pixel through a 256-byte table
         shape = px.total.shape
         cells = np.frombuffer(px.raw.translate(table.view(np.uint8).tobytes()), np.int8).reshape(shape)
-        nodes = np.frombuffer(px.raw.translate(node_table.view(np.uint8).tobytes()), np.bool_).reshape(shape)
-        return cells, nodes
+        return cells, _interval(px.total, node_table)
     cells = table[total]
     if alpha_unknown:
         cells[px.alpha != px.top] = UNKNOWN
         return cells, (cells != OCCUPIED) & ((cells != UNKNOWN) | unknown_free)
     return cells, node_table[total]
+
+
+def _interval(values: np.ndarray, table: np.ndarray) -> np.ndarray:
+    """``table[values]`` for a boolean table that is True on one run of values (map_server's
+    rules make it so: occupancy is monotone in the shade), as two comparisons."""
+    idx = np.flatnonzero(table)
+    if len(idx) == 0:
+        return np.zeros(values.shape, np.bool_)
+    lo, hi = int(idx[0]), int(idx[-1])
+    if hi - lo + 1 != len(idx):
+        return table[values]
+    out = values >= lo
+    if hi < len(table) - 1:
+        out &= values <= hi
+    return out
 
 
 def occupancy(px: Pixels, info: MapInfo) -> np.ndarray:
