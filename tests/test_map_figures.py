@@ -224,10 +224,13 @@ def test_downsample_blocks_against_a_loop(tmp_path):
     assert model.meta["map"]["resolution"] == pytest.approx(0.05 * K)
 
 
-def test_a_map_over_the_model_limit_is_refused_with_the_downsample_that_fits(tmp_path, capsys):
-    from spikenav.limits import MAX_MODEL_NODES
+def test_a_map_over_the_model_limit_is_refused_with_the_downsample_that_fits(tmp_path, capsys, monkeypatch):
+    from spikenav.maps import gridmap, nav2
 
-    side = int(np.ceil(np.sqrt(MAX_MODEL_NODES))) + 1
+    side = 301
+    # the limit follows the memory: with room for 25,000 waypoints to plan on (a fault faked here,
+    # as no test machine is that small), 301 x 301 free cells need blocks of 2 x 2
+    monkeypatch.setattr(nav2, "available_memory", lambda: 25_000 * gridmap.PLAN_BYTES_PER_NODE)
     yaml_path = _write(tmp_path, np.full((side, side), 254))
     out = tmp_path / "big.npz"
     code = _exit_code(["import-map", str(yaml_path), "-o", str(out)])

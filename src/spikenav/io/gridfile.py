@@ -36,7 +36,7 @@ import numpy as np
 from ..errors import ModelFileError
 from ..limits import MAX_LAYERS
 from ..maps.gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap
-from ..maps.nav2 import available_memory
+from ..maps import nav2
 from .atomic import atomic_write
 
 _EPOCH = (1980, 1, 1, 0, 0, 0)
@@ -117,7 +117,7 @@ def grid_from_members(path, members: dict, meta: dict):
     n = int(np.count_nonzero(nodes))
     if n == 0:
         raise ModelFileError(f"{path}: the waypoint graph is empty (no waypoints)")
-    avail = available_memory()
+    avail = nav2.available_memory()
     if avail is not None and n * PLAN_BYTES_PER_NODE > avail:
         raise ModelFileError(f"{path}: its {n:,} waypoints need about {n * PLAN_BYTES_PER_NODE / 1e9:.1f} GB to plan "
                              f"on, more than the {avail / 1e9:.1f} GB available (at most "

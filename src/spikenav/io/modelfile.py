@@ -89,7 +89,7 @@ def dumps(model) -> bytes:
         "origin": list(g.origin) if g.origin is not None else None,
         "meta": model.meta,
     }
-    if g.multi:
+    if getattr(g, "multi", False):
         meta["multigraph"] = True
     members["meta.json"] = json.dumps(meta, sort_keys=True, indent=1).encode("utf-8")
     buf = io.BytesIO()

@@ -6,10 +6,11 @@
   (:mod:`spikenav.maps.geojson`).
 """
 
-from .gridmodel import cell_costs, map_frame, map_image, model_from_map, write_map
+from .gridmodel import cell_costs, map_frame, map_image, model_from_map
+from .mapexport import write_map, write_mask
 from .nav2 import MapError, MapInfo, read_map
 
-__all__ = ["MapError", "MapInfo", "cell_costs", "map_frame", "map_image", "model_from_map", "read_map", "write_map"]
+__all__ = ["MapError", "MapInfo", "cell_costs", "map_frame", "map_image", "model_from_map", "read_map", "write_map", "write_mask"]
 from .geojson import geojson_doc, model_from_geojson, write_geojson  # noqa: E402
 
 __all__ += ["geojson_doc", "model_from_geojson", "write_geojson"]

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..layers import CostLayers
 from .gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap, derived_levels, grid_graph, grid_xy  # noqa: F401
+from . import nav2
 from .nav2 import OCCUPIED, MapError, MapInfo, classify, read_map, read_pixels, read_yaml
 
 #: Occupancy 0..99 -> cost 1..10.
@@ -73,9 +74,7 @@ def _lowest(dtype):
 def check_nodes(n: int, k: int = 1) -> None:
     """Refuse, before any graph is built, a map whose model would not fit the memory available
     to plan on it (:data:`PLAN_BYTES_PER_NODE`); the message gives the --downsample that fits."""
-    from .nav2 import available_memory
-
-    avail = available_memory()
+    avail = nav2.available_memory()
     fits = MAX_GRID_NODES if avail is None else min(MAX_GRID_NODES, avail // PLAN_BYTES_PER_NODE)
     if n > fits:
         need = 1
@@ -207,36 +206,6 @@ def map_image(model, layers=None) -> np.ndarray:
     ok = np.isfinite(cost)
     img[ok] = (255 - cost_level(cost[ok])).astype(np.uint8)
     return img
-
-
-def write_map(model, out_yaml: str | Path, layers=None) -> dict:
-    """Write ``model``'s per-cell cost as a scale-mode map_server map (PGM beside the YAML).
-
-    Returns a summary (paths, size, resolution, origin, whether in-edge costs agreed per cell).
-    """
-    import io
-
-    import yaml
-    from PIL import Image
-
-    from ..io.atomic import write_bytes_atomic, write_text_atomic
-
-    out_yaml = Path(out_yaml)
-    if out_yaml.suffix.lower() not in (".yaml", ".yml"):
-        raise MapError(f"the output is a map YAML (.yaml), got {out_yaml.name}")
-    res, origin = map_frame(model)
-    cost, exact = cell_costs(model, layers)
-    img = map_image(model, layers)
-    pgm = out_yaml.with_suffix(".pgm")
-    buf = io.BytesIO()
-    Image.fromarray(img, "L").save(buf, format="PPM")
-    doc = {"image": pgm.name, "mode": "scale", "resolution": res, "origin": [float(v) for v in origin],
-           "negate": 0, "occupied_thresh": EXPORT_OCCUPIED_THRESH, "free_thresh": EXPORT_FREE_THRESH}
-    write_bytes_atomic(pgm, buf.getvalue())
-    write_text_atomic(out_yaml, yaml.safe_dump(doc, sort_keys=False))
-    return {"yaml": str(out_yaml), "image": str(pgm), "width": img.shape[1], "height": img.shape[0],
-            "resolution": res, "origin": list(origin), "cells": int(np.isfinite(cost).sum()),
-            "layers": list(model.layers.resolve(layers)), "per_cell_exact": exact}
 
 
 def info_of(model) -> MapInfo | None:
