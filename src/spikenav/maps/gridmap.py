@@ -27,8 +27,9 @@ from ..model import Model
 from .nav2 import UNKNOWN, MapError
 
 #: Memory a grid model takes per waypoint once loaded to plan on (graph arrays, 8 synapses with
-#: per-layer costs, the cost map, the grid engine's layout); measured on a 4000 x 4000 map.
-PLAN_BYTES_PER_NODE = 400
+#: per-layer costs, the cost map, the grid engine's layout): 400 measured on a 4000 x 4000 map
+#: (15.4 M waypoints, load and a corner-to-corner plan), plus a 10% margin.
+PLAN_BYTES_PER_NODE = 440
 #: Most waypoints of a grid model (a 8000 x 8000 map): past the 16 million cells Nav2 users plan on.
 MAX_GRID_NODES = 64_000_000
 #: Occupancy 0..99 -> cost 1..10 (``1 + level / 11``).
