@@ -25,7 +25,7 @@ def register(sub) -> None:
                    help="a speed filter mask (percent): layer NAME costs min(10, 100 / percent), 0 = no limit")
     p.add_argument("--downsample", type=int_in_range(1, 1000), default=1, metavar="K",
                    help="plan on blocks of K x K pixels: a block is a waypoint only if all its pixels are "
-                        "traversable, and costs its costliest pixel (for maps with over 1,000,000 free cells)")
+                        "traversable, and costs its costliest pixel (for maps larger than the memory holds)")
     p.add_argument("--costs", default="metric", choices=("metric", "cell"),
                    help="metric (default): a move costs its length in metres times the cell cost; "
                         "cell: the cell's cost")
@@ -54,24 +54,24 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
-    from ..io.loadcheck import save_loadable
-    from ..maps.gridmodel import _parse_mask, model_from_map
+    from ..io.loadcheck import save_grid_loadable
+    from ..maps.gridmodel import _parse_mask, grid_from_map
     from ..maps.outputs import check_outputs
 
     masks = ([_parse_mask(s, "cost") for s in args.mask] + [_parse_mask(s, "keepout") for s in args.keepout]
              + [_parse_mask(s, "speed") for s in args.speed])
     inputs = [args.map] + [str(m[1]) for m in masks]
     (out,) = check_outputs([args.out], inputs)
-    model = model_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks,
-                           downsample=args.downsample, costs=args.costs, inflation=inflation_of(args))
-    save_loadable(model, out)  # only what `load` reads back (spikenav.io.loadcheck)
-    g = model.graph
-    info = {"model": str(out), "rows": g.shape[0], "cols": g.shape[1], "nodes": g.n_nodes, "edges": g.n_edges,
-            "layers": list(model.layers.names), "resolution": model.meta["map"]["resolution"],
-            "origin": model.meta["map"]["origin"], "downsample": args.downsample}
+    # the map is stored as a grid (per-cell arrays); the graph is built when the model is loaded to plan
+    gm = grid_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks, downsample=args.downsample,
+                       costs=args.costs, inflation=inflation_of(args))
+    save_grid_loadable(gm, out)  # only what `load` reads back (spikenav.io.loadcheck)
+    (rows, cols), nodes, edges = gm.shape, gm.n_nodes, gm.n_edges
+    info = {"model": str(out), "rows": rows, "cols": cols, "nodes": nodes, "edges": edges,
+            "layers": list(gm.layers), "resolution": gm.meta["map"]["resolution"],
+            "origin": gm.meta["map"]["origin"], "downsample": args.downsample, "storage": "grid"}
     if args.json:
         print_json(info)
     else:
-        print(f"{out}: {g.shape[1]}x{g.shape[0]} map, {g.n_nodes} nodes, {g.n_edges} edges, "
-              f"layers {', '.join(model.layers.names)}")
+        print(f"{out}: {cols}x{rows} map, {nodes} nodes, {edges} edges, layers {', '.join(gm.layers)}")
     return 0

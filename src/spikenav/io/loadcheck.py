@@ -16,7 +16,7 @@ from pathlib import Path
 
 from ..errors import ModelFileError, SpikenavError
 from .atomic import atomic_path
-from .modelfile import dumps, load
+from .modelfile import dumps, load, read_grid_members, save_grid
 
 
 class UnloadableImportError(SpikenavError):
@@ -31,6 +31,21 @@ def save_loadable(model, path: str | os.PathLike) -> Path:
         Path(tmp).write_bytes(data)
         try:
             load(tmp)
+        except ModelFileError as exc:
+            why = str(exc).replace(str(tmp), path.name).replace(Path(tmp).name, path.name)
+            raise UnloadableImportError(f"the imported model could not be read back ({why}); nothing written") from None
+    return path
+
+
+def save_grid_loadable(gm, path: str | os.PathLike) -> Path:
+    """Write a :class:`~spikenav.maps.gridmap.GridMap` to ``path`` only if the model file's reader
+    accepts its members and metadata (the same checks as :func:`save_loadable`, without building
+    the waypoint graph of a map of millions of cells)."""
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        save_grid(gm, tmp)
+        try:
+            read_grid_members(tmp)
         except ModelFileError as exc:
             why = str(exc).replace(str(tmp), path.name).replace(Path(tmp).name, path.name)
             raise UnloadableImportError(f"the imported model could not be read back ({why}); nothing written") from None
