@@ -76,7 +76,8 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
 
     listener = Listener()
     try:
-        spawn(["ros2", "sim", "--seed", "0", "--namespace", NS, "--topics", indoor["topics"], "--wait", "90"],
+        spawn(["ros2", "sim", "--seed", "0", "--namespace", NS, "--topics", indoor["topics"], "--wait", "90",
+               "--calibration-drives", "2"],
               dds_env, "sim")
         run = tmp_path / "run"
         args = ["ros2", "run", "--model", indoor["model"], "--out", run, "--namespace", NS, "--use-sim-time",

@@ -33,6 +33,9 @@ def register(sub) -> None:
                    help="stop after S simulated seconds (default: until interrupted)")
     s.add_argument("--wait", type=_positive_float, default=15.0, metavar="S",
                    help="seconds (wall clock) to wait in lock-step for a node to read /clock (default 15)")
+    s.add_argument("--calibration-drives", type=int_in_range(2, 10_000), default=None,
+                   help="the park's calibration drives before the first tick (default 40, as `spikenav train`; "
+                        "fewer start sooner, with the park then not in `train`'s state)")
     s.add_argument("--write-model", default=None, metavar="FILE.npz",
                    help="write the park's waypoint map (untrained) for `ros2 run --model` and exit")
     s.add_argument("--json", action="store_true", help="machine-readable summary at the end")
@@ -79,7 +82,8 @@ def run_sim(args) -> int:
 
     opts = Ros2SimOptions(world=args.world, seed=args.seed, topics=load_ros2_topics(args.topics),
                           namespace=args.namespace, faults=args.faults, duration=args.duration,
-                          realtime=args.realtime, wait_s=args.wait, write_model=args.write_model)
+                          realtime=args.realtime, wait_s=args.wait, write_model=args.write_model,
+                          calibration_drives=args.calibration_drives)
     summary = run_ros2_sim(opts)
     if args.json:
         print_json(summary)

@@ -49,6 +49,7 @@ class Ros2SimOptions:
     realtime: float | None = None
     wait_s: float = 15.0
     write_model: str | None = None
+    calibration_drives: int | None = None  # the park's own drives before the first tick (default train's 40)
 
 
 def _notice(line: str) -> None:
@@ -65,6 +66,8 @@ def run_ros2_sim(opts: Ros2SimOptions) -> dict:
     from ..ros.simworld import SimWorld
 
     sim = SimWorld(opts.world, opts.seed, faults=opts.faults)
+    if opts.calibration_drives is not None:  # fewer: a quicker start, the park then differs from `train`'s
+        sim.config.calibration_drives = int(opts.calibration_drives)
     if opts.write_model:
         sim.start_model().save(opts.write_model)
         return {"model": str(opts.write_model), "waypoints": sim.graph.n_nodes}
