@@ -141,6 +141,10 @@ class Ros2Link(RosLink):
         else:
             self._on_msg(msg, role)
 
+    def _sim_time_param(self) -> bool:
+        """ROS 2 has no parameter server to ask: ``--use-sim-time`` decides."""
+        return self.sim_time
+
     def _on_clock(self, msg) -> None:
         with self._tick:
             self._clock_ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
