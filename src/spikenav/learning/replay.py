@@ -11,8 +11,8 @@ what the authors' robot actually learned, no fill-in), each time without one fol
 waypoints (:func:`spikenav.world.aldrich.build_twin` ``holdout``), replays the schedule in it
 and scores the learned layers against the authors' on the edges they drove (the edges that
 left 1 in ``wp_350``): "held-back" on the edges into the fold's waypoints, "fitted" on the
-others. Table II is measured on each fold's filled-in map (the paper's, after the fill-in)
-and on the map before the fill-in beside it.
+others. Table II is measured on fold 0's filled-in map (the paper's, after the fill-in) and on
+the map before the fill-in beside it.
 """
 
 from __future__ import annotations
@@ -130,7 +130,7 @@ def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = 
             held[k][1].append(real[k][h])
             row["r"][k] = {"fitted": _r(model.layers[k][fit], real[k][fit]), "held_back": _r(model.layers[k][h], real[k][h]),
                            "n_fitted": int(fit.sum()), "n_held_back": int(h.sum())}
-        if table2:
+        if table2 and f == 0:  # one map is enough for Table II (each takes minutes)
             filled = model.fill_unlearned()
             row["table2"] = {"filled_in": table2_rows(filled), "before_fill_in": table2_rows(model)}
         per_fold.append(row)
