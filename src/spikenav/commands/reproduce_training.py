@@ -44,6 +44,7 @@ def run(args) -> int:
     with progress_bar("reading snapshots", n_files, enabled=not args.json) as update:
         res = check_schedule(folder, on_trial=lambda n: update())
     models = res.pop("models")
+    res.pop("recovered")
     problems = list(res["problems"])
     if models:
         refs = {}

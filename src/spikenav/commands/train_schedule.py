@@ -19,6 +19,9 @@ def add_arguments(p) -> None:
                    help="with --schedule: plan each trial's start and goal with the SWP on the network learned so far "
                         "(default: drive the recovered path exactly)")
     p.add_argument("--folds", type=int, default=3, metavar="K", help="with --schedule: waypoint folds (default 3)")
+    p.add_argument("--twin-target", choices=("implied", "learned"), default="implied",
+                   help="with --schedule: fit the twin to the leg costs the snapshots imply (default) or to "
+                        "wp_350's delays")
 
 
 def run_schedule(args, rule: str) -> int:
@@ -39,7 +42,7 @@ def run_schedule(args, rule: str) -> int:
     total = args.folds * len(schedule[0])
     with progress_bar("replaying", total, enabled=not args.json) as update:
         res = cross_validated_replay(schedule, seed=args.seed or 0, folds=args.folds, rule=rule, replan=args.replan,
-                                     keep_models=True, on_step=lambda f, n: update())
+                                     keep_models=True, on_step=lambda f, n: update(), target=args.twin_target)
     models = res.pop("models")
     out.mkdir(parents=True, exist_ok=True)
     models[0].save(out / "learned.npz")
@@ -49,7 +52,7 @@ def run_schedule(args, rule: str) -> int:
         print_json(res)
         return 0
     print(f"replayed {res['trials']} trials x {res['folds']} folds (seed {res['seed']}, rule {rule}, "
-          f"{'replanned' if args.replan else 'recovered paths'}); scored on the {res['authors_driven_edges']} "
+          f"{'replanned' if args.replan else 'recovered paths'}, twin fitted to the {res['target']} costs); scored on the {res['authors_driven_edges']} "
           "edges the authors drove")
     print("layer      fitted r  held-back r  (held-back edges)")
     for k, v in res["r"].items():

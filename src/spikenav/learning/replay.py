@@ -22,26 +22,42 @@ import numpy as np
 from .. import eprop
 from ..errors import SpikenavError
 from ..layers import STANDARD_LAYERS, CostLayers
-from .schedule import RecoveredTrial, ScheduleError, read_snapshots, recover_schedule
+from .schedule import RecoveredTrial, ScheduleError, snapshot_files
 from .step import learn_trial
 
 
-def load_schedule(folder) -> tuple[list[RecoveredTrial], object, str]:
-    """The replayable trials of a ``wps/`` folder, the last snapshot's model and its path.
+def load_schedule(folder) -> tuple[list[RecoveredTrial], object, str, dict]:
+    """The replayable trials of a ``wps/`` folder, the last snapshot's model, its path, and the
+    twin's targets: per edge and layer the mean leg cost the driven rule implies (the costs the
+    robot measured, which its delays only moved toward), blocked as learned.
 
     Raises
     ------
     ScheduleError
         Not a schedule folder, or a snapshot it cannot read (the first problem, file named).
     """
-    models, problems = read_snapshots(folder)
-    if problems:
-        raise ScheduleError(problems[0])
-    trials = [t for t in recover_schedule(models) if t.ok]
+    from ..reproduce.training import check_schedule
+
+    snapshot_files(folder)  # not a schedule folder: said before any work
+    implied: dict = {}
+    res = check_schedule(folder, rules=("driven",), implied=implied)
+    if res["problems"]:
+        raise ScheduleError(res["problems"][0])
+    models = res["models"]
+    explained = {row["snapshot"] for row in res["trials"] if row["rules"].get("driven", "x") is None}
+    trials = [t for t in res["recovered"] if t.ok and t.snapshot in explained]
     if not trials:
         raise ScheduleError(f"{folder}: no transition between its snapshots is one trial")
-    last = max(models)
-    return trials, models[last], str(f"{folder}/wp_{last}.pkl")
+    last = models[max(models)]
+    n = last.graph.n_edges
+    targets = {"blocked": np.asarray(last.layers["blocked"], float).copy(), "driven": np.zeros(n, bool)}
+    for name in ("current", "obstacle", "slope"):
+        v = np.ones(n)
+        for e, ms in implied.get(name, {}).items():
+            v[e] = float(np.mean(ms))
+            targets["driven"][e] = True
+        targets[name] = v
+    return trials, last, str(f"{folder}/wp_{max(models)}.pkl"), targets
 
 
 def check_same_waypoints(world_graph, schedule_graph) -> None:
@@ -98,17 +114,20 @@ def _r(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = "driven", replan: bool = False,
-                           table2: bool = True, on_step=None, keep_models: bool = False) -> dict:
+                           table2: bool = True, on_step=None, keep_models: bool = False,
+                           target: str = "implied") -> dict:
     """Fit on k-1 folds of the waypoints, replay, score on the held-back fold (see the module docstring).
 
     ``schedule``: a ``wps/`` folder or what :func:`load_schedule` returned. With ``keep_models``
-    the result's ``models`` holds each fold's learned model (before the fill-in)."""
+    the result's ``models`` holds each fold's learned model (before the fill-in). ``target``:
+    fit the twin to the leg costs the snapshots imply (``"implied"``) or to ``wp_350``'s delays
+    (``"learned"``, which the replay's delays only move toward)."""
     from ..model import Model
     from ..world.aldrich_check import table2_rows
     from ..world.aldrich_fit import driven_edges
     from ..world.aldrich_world import make_aldrich
 
-    trials, last, last_path = load_schedule(schedule) if not isinstance(schedule, tuple) else schedule
+    trials, last, last_path, targets = load_schedule(schedule) if not isinstance(schedule, tuple) else schedule
     g = last.graph
     real = {k: np.asarray(last.layers[k], float) for k in STANDARD_LAYERS}
     authors_driven = driven_edges(real)
@@ -116,7 +135,8 @@ def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = 
     held = {k: ([], []) for k in ("current", "obstacle", "slope")}
     per_fold, models = [], []
     for f, part in enumerate(parts):
-        world = make_aldrich(seed=seed, network=last_path, holdout=tuple(int(v) for v in part))
+        world = make_aldrich(seed=seed, network=last_path, holdout=tuple(int(v) for v in part),
+                             targets=targets if target == "implied" else None)
         check_same_waypoints(world.graph, g)
         model = Model(world.graph, CostLayers(world.graph.n_edges, STANDARD_LAYERS),
                       meta={"source": "replay", "seed": seed, "fold": f, "eprop_rule": rule})
@@ -139,6 +159,6 @@ def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = 
     pooled = {k: {"held_back": _r(np.concatenate(v[0]), np.concatenate(v[1])),
                   "fitted": float(np.nanmean([r["r"][k]["fitted"] for r in per_fold])),
                   "n_held_back": int(sum(len(x) for x in v[0]))} for k, v in held.items()}
-    return {"seed": seed, "folds": folds, "rule": rule, "replan": replan, "trials": len(trials),
+    return {"seed": seed, "folds": folds, "rule": rule, "replan": replan, "trials": len(trials), "target": target,
             "authors_driven_edges": int(authors_driven.sum()), "r": pooled, "per_fold": per_fold,
             **({"models": models} if keep_models else {})}

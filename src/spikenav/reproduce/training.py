@@ -59,8 +59,10 @@ def trial_traces(before, after, trial: RecoveredTrial, tau: float = TAU,
     return eligibility(plan.first_spike, goal_time, tau), None, same_path
 
 
-def explains(rule: str, before, after, trial: RecoveredTrial, elig: np.ndarray, delta: float = DELTA) -> str | None:
-    """None when ``rule`` explains the trial's change; else why not (one line)."""
+def explains(rule: str, before, after, trial: RecoveredTrial, elig: np.ndarray, delta: float = DELTA,
+             implied: dict | None = None) -> str | None:
+    """None when ``rule`` explains the trial's change; else why not (one line). ``implied``
+    collects the implied leg costs, ``{layer: {edge: [m, ...]}}``, of an explained change."""
     g = before.graph
     entered = trial.chain[1:] + ([trial.timeout_node] if trial.timeout_node is not None else [])
     expected = set(driven_edges_of(rule, g, trial.chain, trial.timeout_node).tolist())
@@ -77,6 +79,7 @@ def explains(rule: str, before, after, trial: RecoveredTrial, elig: np.ndarray, 
         missing = sorted(expected - changed)
         return f"{len(missing)} delay(s) the rule moves did not change (first {cell(missing[0])})"
     per_wp: dict[tuple[int, str], float] = {}
+    seen: list[tuple[str, int, float]] = []
     for e in sorted(changed):
         src, dst = int(g.edge_src[e]), int(g.edge_dst[e])
         rate = delta * (elig[dst] if rule == "text" else elig[src])
@@ -93,15 +96,21 @@ def explains(rule: str, before, after, trial: RecoveredTrial, elig: np.ndarray, 
                 prev = per_wp.setdefault((dst, name), m)
                 if abs(prev - m) > RANGE_TOL:
                     return f"{name} into {g.cell(dst)}: implied costs {prev:.3f} and {m:.3f} differ"
+            seen.append((name, e, m))
+    if implied is not None:
+        for name, e, m in seen:
+            implied.setdefault(name, {}).setdefault(e, []).append(min(max(m, COST_MIN), COST_MAX))
     return None
 
 
-def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = DELTA, on_trial=None) -> dict:
+def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = DELTA, on_trial=None,
+                   implied: dict | None = None) -> dict:
     """Recover and check the schedule in ``folder`` (``wps/``); see the module docstring.
 
     Returns ``{"snapshots", "problems", "trials": [...], "explained": {rule: n}, "unexplained":
-    {rule: [{snapshot, why}]}, "timeouts", "same_path"}``; each trial row holds the snapshot,
-    chain (cells), timeout cell, and per rule None or why not.
+    {rule: [{snapshot, why}]}, "timeouts", "same_path", "models", "recovered"}``; each trial row
+    holds the snapshot, chain (cells), timeout cell, and per rule None or why not. ``implied``
+    collects the first rule's implied leg costs (:func:`explains`).
     """
     models, problems = read_snapshots(folder, on_file=on_trial)
     trials = recover_schedule(models)
@@ -119,7 +128,8 @@ def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = 
             same += bool(same_path)
             row["same_path"] = bool(same_path)
             for r in rules:
-                row["rules"][r] = why if elig is None else explains(r, before, after, t, elig, delta)
+                row["rules"][r] = why if elig is None else explains(r, before, after, t, elig, delta,
+                                                                    implied if r == rules[0] else None)
         for r in rules:
             why = row["rules"].get(r, t.problem)
             if why is None:
@@ -130,7 +140,7 @@ def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = 
     return {"snapshots": len(models), "transitions": len(trials), "problems": problems, "trials": rows,
             "explained": explained, "unexplained": unexplained,
             "timeouts": sum(1 for t in trials if t.ok and t.timeout_node is not None), "same_path": same,
-            "models": models}
+            "models": models, "recovered": trials}
 
 
 def check_fill_in(last, fixed=None, chkpt=None) -> dict:

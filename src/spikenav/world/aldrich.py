@@ -163,7 +163,7 @@ def network_path(path: str | Path | None = None) -> Path:
 _CACHE: dict = {}
 
 
-def load_twin(path: str | Path | None = None, holdout=()) -> TwinSpec:
+def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None = None) -> TwinSpec:
     """The twin of the network at ``path`` (default: the authors' data), built once per process
     (per ``holdout``, the waypoints the fit must not see; see :func:`build_twin`).
 
@@ -176,9 +176,12 @@ def load_twin(path: str | Path | None = None, holdout=()) -> TwinSpec:
     data = p.read_bytes()
     key = hashlib.sha256(data).hexdigest()
     held = tuple(sorted(int(v) for v in holdout))
+    if targets is not None:
+        key += ":" + hashlib.sha256(b"".join(np.ascontiguousarray(targets[k], float).tobytes()
+                                            for k in sorted(targets))).hexdigest()
     if (key, held) not in _CACHE:
         _CACHE.clear()
-        _CACHE[(key, held)] = build_twin(p, key, held)
+        _CACHE[(key, held)] = build_twin(p, key, held, targets)
     return _CACHE[(key, held)]
 
 
@@ -188,7 +191,7 @@ def band_reading(cost: np.ndarray, band: tuple[float, float]) -> np.ndarray:
     return lo + (np.asarray(cost, float) - 1.0) / 9.0 * (hi - lo)
 
 
-def build_twin(path: Path, sha256: str = "", holdout=()) -> TwinSpec:
+def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = None) -> TwinSpec:
     """Fit the twin to the network at ``path`` (a few seconds; use :func:`load_twin`).
 
     ``holdout``: waypoints (node ids) whose incoming delays the fit must not see: their edges
@@ -204,14 +207,14 @@ def build_twin(path: Path, sha256: str = "", holdout=()) -> TwinSpec:
         raise TwinDataError(f"{Path(path).name} has no {missing[0]!r} layer; the twin needs {', '.join(TWIN_LAYERS)}")
     if g.n_nodes > 254:  # one surface id per waypoint cell plus the roots, in the simulator's uint8 map
         raise TwinDataError(f"{Path(path).name} has {g.n_nodes} waypoints; the twin supports at most 254")
-    real = {name: np.asarray(model.layers[name], float).copy() for name in TWIN_LAYERS}
+    real = {name: np.asarray((targets or {}).get(name, model.layers[name]), float).copy() for name in TWIN_LAYERS}
     rows, cols = g.shape if g.shape is not None else (int(g.rowcol[:, 0].max()) + 1, int(g.rowcol[:, 1].max()) + 1)
     node_at = np.full((rows, cols), -1, np.int64)
     node_at[g.rowcol[:, 0], g.rowcol[:, 1]] = np.arange(g.n_nodes)
     removed = tuple((int(r), int(c)) for r, c in zip(*np.nonzero(node_at < 0)))
     frame = F.AffineFrame.fit(g.rowcol, g.xy)
     src, dst = g.edge_src, g.edge_dst
-    driven = F.driven_edges(real)
+    driven = F.driven_edges(real) if targets is None else np.asarray(targets["driven"], bool).copy()
     if len(holdout):
         driven &= ~np.isin(dst, np.asarray(sorted(holdout), dtype=np.int64))
     # Targets: the real value where the robot drove, the harmonic fill of node means elsewhere.

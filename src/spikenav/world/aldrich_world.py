@@ -180,7 +180,7 @@ class AldrichWorld(World):
         return f"cell {r},{c}"
 
 
-def make_aldrich(seed: int = 0, faults: SensorFaults | None = None, network=None, holdout=(),
+def make_aldrich(seed: int = 0, faults: SensorFaults | None = None, network=None, holdout=(), targets=None,
                  **overrides) -> AldrichWorld:
     """The Aldrich Park twin world (``network``: a network pickle instead of the authors' data;
     ``holdout``: waypoints the twin's fit must not see, :func:`~spikenav.world.aldrich.build_twin`).
@@ -190,5 +190,5 @@ def make_aldrich(seed: int = 0, faults: SensorFaults | None = None, network=None
     TwinDataError
         The authors' data is not here (the message says how to fetch it).
     """
-    spec = load_twin(network, holdout)
+    spec = load_twin(network, holdout, targets)
     return AldrichWorld(spec, twin_config(spec, **overrides), seed=seed, name="aldrich", faults=faults)
