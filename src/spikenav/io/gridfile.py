@@ -55,6 +55,14 @@ def _member(zf: zipfile.ZipFile, name: str, arr: np.ndarray) -> None:
 
 def write_grid(gm, path: str | Path, fmt: str, version: int) -> Path:
     """Write :class:`~spikenav.maps.gridmap.GridMap` ``gm`` as a model file (atomically)."""
+    path = Path(path)
+    with atomic_write(path) as raw:
+        write_grid_to(gm, raw, fmt, version)
+    return path
+
+
+def write_grid_to(gm, raw, fmt: str, version: int) -> None:
+    """Write ``gm`` as a model file's zip into the open binary file ``raw``."""
     names = list(gm.layers)
     derived = [name for name in names if gm.layers[name] is None]
     meta = {"format": fmt, "version": version, "storage": "grid", "layers": names, "shape": list(gm.shape),
@@ -65,8 +73,7 @@ def write_grid(gm, path: str | Path, fmt: str, version: int) -> Path:
         a = gm.layers[name]
         if a is not None:
             members[f"grid_layer_{k}.npy"] = a if a.dtype == np.uint8 else np.asarray(a, np.float64)
-    path = Path(path)
-    with atomic_write(path) as raw, zipfile.ZipFile(raw, "w") as zf:
+    with zipfile.ZipFile(raw, "w") as zf:
         for name in sorted(members) + ["meta.json"]:
             if name == "meta.json":
                 info = zipfile.ZipInfo(name, date_time=_EPOCH)
@@ -75,7 +82,6 @@ def write_grid(gm, path: str | Path, fmt: str, version: int) -> Path:
                 zf.writestr(info, json.dumps(meta, sort_keys=True, indent=1).encode("utf-8"))
             else:
                 _member(zf, name, members[name])
-    return path
 
 
 def grid_from_members(path, members: dict, meta: dict):

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from ..errors import ModelFileError, SpikenavError
 from .atomic import atomic_path
-from .modelfile import dumps, load, read_grid_members, save_grid
+from .gridfile import write_grid_to
+from .modelfile import FORMAT, VERSION, dumps, load, read_grid_members
 
 
 class UnloadableImportError(SpikenavError):
@@ -43,7 +44,8 @@ def save_grid_loadable(gm, path: str | os.PathLike) -> Path:
     the waypoint graph of a map of millions of cells)."""
     path = Path(path)
     with atomic_path(path) as tmp:
-        save_grid(gm, tmp)
+        with open(tmp, "wb") as raw:
+            write_grid_to(gm, raw, FORMAT, VERSION)
         try:
             read_grid_members(tmp)
         except ModelFileError as exc:
