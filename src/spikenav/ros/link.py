@@ -193,7 +193,7 @@ class RosLink:
         while True:
             if not self.sim_time and time.monotonic() >= next_param:
                 next_param = time.monotonic() + 0.25
-                if _get_param(self._uri, "/use_sim_time", False):
+                if self._sim_time_param():
                     self._switch_to_sim_time()
             with self._lock:
                 missing = [r for r in roles if not self._seen.get(r)]
@@ -212,6 +212,10 @@ class RosLink:
                 raise TopicError(f"no message on {self._resolved(r)} ({self.topics.type_of(r)}, the {r} topic) "
                                  f"within {self.wait_s:g} s; check the robot's drivers or the --topics map")
             time.sleep(0.05)
+
+    def _sim_time_param(self) -> bool:
+        """Whether the master's ``/use_sim_time`` is set now (a transport without one overrides this)."""
+        return bool(_get_param(self._uri, "/use_sim_time", False))
 
     def _switch_to_sim_time(self) -> None:
         """``/use_sim_time`` appeared: robot time is ``/clock``; stamps taken on the wall clock are dropped."""
