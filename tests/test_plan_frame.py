@@ -87,6 +87,11 @@ def test_inflated_plans_keep_the_inscribed_radius(tmp_path, capsys):
     rc = model.graph.rowcol
     assert clear[rc[:, 0], rc[:, 1]].min() > radius  # no waypoint within the inscribed radius
     assert np.count_nonzero(clear > radius) == model.graph.n_nodes  # and every cell beyond it is one
+    # the layer: Nav2's cost of the cell entered, 1 + 9 * cost / 252 (the free cells' own cost is 1)
+    d = clear[rc[:, 0], rc[:, 1]] / RES
+    nav2 = np.where(d <= math.ceil(0.4 / RES - 1e-9), np.floor(252 * np.exp(-5 * (d * RES - radius))), 0)
+    into = model.graph.indices
+    np.testing.assert_allclose(model.layers["occupancy"], 1 + 9 * nav2[into] / 252)
     for start, goal in (("45,3", "2,66"), ("30,5", "10,50")):
         out = _run(capsys, "plan", "--model", tmp_path / "i.npz", "--start", start, "--goal", goal, "--json")[1]
         p = np.array(json.loads(out)["path"])
