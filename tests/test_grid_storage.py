@@ -12,7 +12,6 @@ import pytest
 import yaml
 from PIL import Image
 
-from spikenav.errors import ModelFileError
 from spikenav.io.modelfile import dumps
 from spikenav.maps import model_from_map, write_map, write_mask
 from spikenav.maps.gridmodel import grid_from_map

@@ -1,7 +1,8 @@
 """Nav2 maps in and out: map_server occupancy maps (YAML + image) and Route Server graphs (GeoJSON).
 
-* :func:`model_from_map` / :func:`write_map`: an occupancy map <-> an 8-connected grid model
-  (:mod:`spikenav.maps.gridmodel`, reading in :mod:`spikenav.maps.nav2`);
+* :func:`model_from_map` / :func:`write_map` / :func:`write_mask`: an occupancy map <-> an
+  8-connected grid model (:mod:`spikenav.maps.gridmodel`, reading in :mod:`spikenav.maps.nav2`,
+  the grid kept as a grid in :mod:`spikenav.maps.gridmap`, writing in :mod:`spikenav.maps.mapexport`);
 * :func:`model_from_geojson` / :func:`write_geojson`: a route graph <-> a model
   (:mod:`spikenav.maps.geojson`).
 """

@@ -43,16 +43,17 @@ def grid_graph(keep: np.ndarray, resolution: float, origin=(0.0, 0.0, 0.0)) -> W
     n = len(rr)
     if n == 0:
         raise MapError("the map has no free cell: nothing to plan on")
-    node_at = np.full((H + 2, W + 2), -1, np.int64)
-    node_at[rr + 1, cc + 1] = np.arange(n)
+    node_at = np.full((H + 2) * (W + 2), -1, np.int64)  # padded by one ring, flat
+    base = (rr + 1) * (W + 2) + (cc + 1)
+    node_at[base] = np.arange(n)
     tgt = np.empty((n, 8), np.int64)
     for k, (dr, dc) in enumerate(NEIGHBOURS_8):
-        tgt[:, k] = node_at[rr + 1 + dr, cc + 1 + dc]
+        np.take(node_at, base + (dr * (W + 2) + dc), out=tgt[:, k])
     ok = tgt >= 0
     indptr = np.zeros(n + 1, np.int64)
     np.cumsum(ok.sum(axis=1), out=indptr[1:])
     indices = tgt[ok]  # per source in direction order = ascending ids (row-major numbering)
-    del tgt, ok, node_at
+    del tgt, ok, node_at, base
     rowcol = np.column_stack([rr, cc])
     return WaypointGraph(rowcol, grid_xy(rowcol, H, resolution, origin), indptr, indices, shape=(H, W))
 
@@ -137,13 +138,11 @@ class GridMap:
     def to_parts(self):
         """``(graph, layers)``: the 8-connected waypoint graph and its per-edge cost layers."""
         g = grid_graph(self.nodes, self.resolution, self.origin)
-        rc = g.rowcol[g.indices]
-        flat = rc[:, 0] * self.shape[1] + rc[:, 1]
-        del rc
+        cell_of_node = g.rowcol[:, 0] * self.shape[1] + g.rowcol[:, 1]
         layers = CostLayers(g.n_edges, ())
         try:
             for name in self.layers:
-                layers.add(name, self.layer_costs(name).ravel()[flat])
+                layers.add(name, self.layer_costs(name).ravel()[cell_of_node][g.indices])  # cost of the cell entered
         except LayerError as exc:
             raise MapError(str(exc)) from None
         return g, layers

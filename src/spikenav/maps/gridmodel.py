@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..layers import CostLayers
 from .gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap, derived_levels, grid_graph, grid_xy  # noqa: F401
 from . import nav2
 from .nav2 import OCCUPIED, MapError, MapInfo, classify, read_map, read_pixels, read_yaml
