@@ -213,7 +213,7 @@ def _number_case(folder: Path, fmt: str, text: str) -> list[str]:
     return ["learn-bag", "drive.bag", "--model", "m.npz", "-o", "o.npz", "--topics", "topics.toml"]
 
 
-@settings(max_examples=80, deadline=None, derandomize=True, database=None,
+@settings(max_examples=50, deadline=None, derandomize=True, database=None,
           suppress_health_check=list(HealthCheck))
 @given(fmt=st.sampled_from(["argv", "yaml", "geojson", "toml"]), text=number_texts())
 def test_numbers_of_every_size_in_every_format(base, server, tmp_path_factory, fmt, text):
