@@ -191,3 +191,35 @@ def test_viewer_json_escapes_every_angle_bracket(tmp_path):
     assert "<" not in block and ">" not in block
     data = json.loads(block)  # the browser's JSON.parse sees the same text
     assert "<!--<script>" in data["source"]
+
+
+def test_view_serve_is_quiet_when_clients_reset(home):
+    import signal
+    import socket
+    import struct
+    import subprocess
+    import sys
+    import urllib.request
+
+    proc = subprocess.Popen([sys.executable, "-m", "spikenav.cli", "view", "m.npz", "-o", "page.html", "--serve",
+                             "--port", "0"], cwd=home, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = None
+        for _ in range(5):
+            line = proc.stdout.readline()
+            if line.startswith("serving "):
+                url = line.split()[1]
+                break
+        assert url, "the server never said where it serves"
+        host, port = url.split("//")[1].rstrip("/").split(":")
+        for partial in (b"", b"GET / HTTP/1.1\r\n", b"GET / HTTP/1.1\r\nHost: x\r\n\r\n"):
+            s = socket.create_connection((host, int(port)))
+            s.sendall(partial)
+            s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))  # close with RST
+            s.close()
+        body = urllib.request.urlopen(url, timeout=30).read()  # still serving, the same page
+        assert body == (home / "page.html").read_bytes()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    assert "Traceback" not in err and "Error" not in err, err
