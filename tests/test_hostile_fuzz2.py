@@ -46,6 +46,9 @@ TEMPLATES = [
     ["sweep", "{spec}", "--out", "o1"], ["report", "{m}", "-o", "o1"],
     ["reproduce", "table2", "--network", "{pkl}", "--figures", "o1"],
     ["bench", "--model", "{m}", "--out", "o1.json"],
+    ["ros", "sim", "--topics", "{toml}", "--record", "o1.bag", "--write-model", "o2.npz"],
+    ["ros", "run", "--model", "{m}", "--out", "o1", "--topics", "{toml}", "--calibration", "{cal}",
+     "--record-inputs", "o2.bag", "--mcap", "o3.mcap"],
 ]
 FILES = {"bag": "drive.bag", "m": "m.npz", "toml": "topics.toml", "cal": "cal.json", "yaml": "base.yaml",
          "mask": "mask.yaml", "geo": "g.geojson", "pkl": "net.pkl", "spec": "spec.toml", "run": "run"}

@@ -6,6 +6,7 @@ import argparse
 
 from ..cli import int_in_range, print_json
 from ..limits import MAX_TRIALS
+from ..io.outpolicy import Declaration, Output, declare, new_or_marked
 
 
 def _positive_float(text: str) -> float:
@@ -55,6 +56,7 @@ def register(sub) -> None:
                         "subscribe (default 15)")
     s.add_argument("--json", action="store_true", help="machine-readable summary at the end")
     s.set_defaults(func=run_sim)
+    declare(s, declared_sim)
 
     r = rs.add_parser("run", help="the paper's loop on a robot: Levy goal, SWP plan, drive, measure, E-prop",
                       description="Learn cost maps on a ROS robot (or `spikenav ros sim`): plan with SWP, drive "
@@ -83,6 +85,22 @@ def register(sub) -> None:
                    help="port of the Foxglove WebSocket (default 8765; 0: any free one, printed)")
     r.add_argument("--json", action="store_true", help="machine-readable summary")
     r.set_defaults(func=run_node)
+    declare(r, declared_run)
+
+
+def declared_sim(args) -> Declaration:
+    """Reads --topics; writes --record and --write-model."""
+    outs = [Output(getattr(args, k), f"--{k.replace('_', '-')}") for k in ("record", "write_model") if getattr(args, k)]
+    return Declaration([args.topics], outs)
+
+
+def declared_run(args) -> Declaration:
+    """Reads --model, --topics, --calibration; writes the run folder (resumable), --record-inputs, --mcap."""
+    from .train import RUN_OUTPUTS
+
+    outs = [Output(args.out, "--out", kind="dir", files=RUN_OUTPUTS, owned=new_or_marked("config.json"))]
+    outs += [Output(getattr(args, k), f"--{k.replace('_', '-')}") for k in ("record_inputs", "mcap") if getattr(args, k)]
+    return Declaration([args.model, args.topics, args.calibration], outs, rollback=False)
 
 
 def run_sim(args) -> int:
