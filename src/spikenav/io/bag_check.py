@@ -58,22 +58,26 @@ def check_bag(path: Path) -> None:
         for p in sorted(Path(path).iterdir()):
             if not p.is_dir():
                 regular_file(p, "a file of the bag")
-            if p.suffix == ".db3":
-                check_sqlite(p)
-            elif p.suffix == ".mcap":
-                check_mcap(p)
+            if p.suffix in _CHECKS:
+                _checked(_CHECKS[p.suffix], p)
             elif p.name == "metadata.yaml":
                 regular_file(p, "bag metadata", MAX_SPEC_BYTES)
         return
     regular_file(path, "bag")
     with open(path, "rb") as fh:
         head = fh.read(16)
-    if head.startswith(_MCAP_MAGIC):
-        check_mcap(path)
-    elif head.startswith(_ROS1_MAGIC):
-        check_ros1(path)
-    elif head.startswith(b"SQLite format 3"):
-        check_sqlite(path)
+    for magic, check in ((_MCAP_MAGIC, check_mcap), (_ROS1_MAGIC, check_ros1), (b"SQLite format 3", check_sqlite)):
+        if head.startswith(magic):
+            _checked(check, path)
+
+
+def _checked(check, path: Path) -> None:
+    """Run one container check; its refusal reads "PATH: not a readable bag (why)"."""
+    try:
+        check(path)
+    except BagError as exc:
+        why = str(exc).removeprefix(f"{path}: ")
+        raise BagError(f"{path}: not a readable bag ({why})") from None
 
 
 # ---------------------------------------------------------------------- SQLite
@@ -209,3 +213,6 @@ def _check_chunk(path: Path, pos: int, fields: dict, dlen: int) -> None:
     if (compression == b"none" and n != dlen) or n > MAX_ROS1_CHUNK_BYTES:
         raise BagError(f"{path}: ROS 1 chunk at byte {pos} claims {n} bytes uncompressed "
                        f"({compression.decode('ascii', 'replace')}, {dlen} stored)")
+
+
+_CHECKS = {".db3": check_sqlite, ".mcap": check_mcap}
