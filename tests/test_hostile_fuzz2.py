@@ -91,9 +91,9 @@ def declared(argv, cwd: Path):
         inputs = [Path(os.path.relpath(p, cwd)) for p in outpolicy._input_files(decl.inputs)]
         outs = []
         for o in decl.outputs:
-            outs.append((str(o.path), o.kind, o.named, None))
+            outs.append((str(o.path), o.kind, o.named, None, o.option))
             # a file that marks a folder as the command's own (a run's config.json) may be replaced
-            outs += [(str(Path(o.path) / f), "file", False, o) for f in o.files]
+            outs += [(str(Path(o.path) / f), "file", False, o, o.option) for f in o.files]
         return inputs, outs
     finally:
         os.chdir(old)
@@ -125,13 +125,13 @@ def cases(base: Path):
     for template in TEMPLATES:
         argv = argv_of(template)
         inputs, outs = declared(argv, base)
-        for path, kind, named, folder_out in outs:
+        for path, kind, named, folder_out, option in outs:
             if kind != "file":
                 continue
-            targets = [str(i) for i in inputs] + [p for p, k, _, _ in outs if k == "file" and p != path]
+            # a side output named after this output (its option "-o (its PGM)") moves with it
+            targets = [str(i) for i in inputs] + [p for p, k, _, _, opt in outs
+                                                  if k == "file" and p != path and not opt.startswith(f"{option} (")]
             for target in targets:
-                if target.startswith(path):  # a side output named after this one moves with it
-                    continue
                 ways = WAYS if named else ("symlink", "hardlink")
                 found.append((argv, path, named, target, ways[turn % len(ways)]))
                 turn += 1

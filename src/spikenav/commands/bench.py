@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from ..cli import UsageError, int_in_range, print_json
 from ..io.outpolicy import Declaration, Output, declare, has_marker
@@ -11,7 +12,7 @@ from ..io.outpolicy import Declaration, Output, declare, has_marker
 def register(sub) -> None:
     p = sub.add_parser("bench", help="run the performance benchmarks",
                        description="Time the SWP against its peers (scipy, pyastar2d, scikit-image) in the same run.")
-    p.add_argument("--out", default=None, metavar="FILE", help="write the JSON report here, with FILE.html and FILE_scaling.png beside it")
+    p.add_argument("--out", default=None, metavar="FILE", help="write the JSON report here, with its page (FILE with .html) and FILE_scaling.png beside it")
     p.add_argument("--json", action="store_true", help="print the JSON report instead of the table")
     p.add_argument("--quick", action="store_true", help="tiny sizes and few repeats (smoke test)")
     p.add_argument("--cases", default=None, help="comma-separated case names, e.g. park-query,big-wave")
@@ -30,20 +31,17 @@ def declared(args) -> Declaration:
     inputs = map_files(args.model) if args.model and str(args.model).endswith((".yaml", ".yml")) else [args.model]
     if not args.out:
         return Declaration(inputs, [])
-    return Declaration(inputs, [Output(args.out, "--out"),
-                                Output(f"{args.out}.html", "--out (its page)", named=False, owned=has_marker(b"spikenav")),
-                                Output(f"{args.out}_scaling.png", "--out (its figure)", named=False,
+    out = Path(args.out)  # the page and the figure as spikenav.bench writes them
+    return Declaration(inputs, [Output(out, "--out"),
+                                Output(out.with_suffix(".html"), "--out (its page)", named=False,
+                                       owned=has_marker(b"spikenav bench", 1 << 16)),
+                                Output(out.parent / f"{out.stem}_scaling.png", "--out (its figure)", named=False,
                                        owned=has_marker(b"matplotlib"))])
 
 
 def run(args) -> int:
     from ..bench.runner import print_table, run_suite, select
 
-    if args.out:  # before the benchmark runs, not after
-        from ..io.outpath import check_output
-
-        for path in (args.out, f"{args.out}.html", f"{args.out}_scaling.png"):
-            check_output(path, kind="file", option="--out")
     try:
         names = select(args.cases) if args.cases or not args.model else []
     except KeyError as exc:

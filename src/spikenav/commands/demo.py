@@ -32,7 +32,15 @@ def register(sub) -> None:
 
 def declared(args) -> Declaration:
     """Writes the demo folder (its run is resumable: kept on failure)."""
-    return Declaration([], [Output(args.out, "--out", kind="dir", owned=new_or_marked("index.html", "results.json"))], rollback=False)
+    return Declaration([], [Output(args.out, "--out", kind="dir", owned=_ours)], rollback=False)
+
+
+def _ours(folder) -> bool:
+    """The demo's own folder: new, empty, a finished demo, or one holding a demo's run (resumed)."""
+    from pathlib import Path
+
+    return (new_or_marked("index.html", "results.json")(folder)
+            or any((run / "config.json").exists() for run in Path(folder).glob("run_*")))
 
 
 def _log(msg: str) -> None:
