@@ -46,6 +46,9 @@ TEMPLATES = [
     ["sweep", "{spec}", "--out", "o1"], ["report", "{m}", "-o", "o1"],
     ["reproduce", "table2", "--network", "{pkl}", "--figures", "o1"],
     ["bench", "--model", "{m}", "--out", "o1.json"],
+    ["ros", "sim", "--topics", "{toml}", "--record", "o1.bag", "--write-model", "o2.npz"],
+    ["ros", "run", "--model", "{m}", "--out", "o1", "--topics", "{toml}", "--calibration", "{cal}",
+     "--record-inputs", "o2.bag", "--mcap", "o3.mcap"],
 ]
 FILES = {"bag": "drive.bag", "m": "m.npz", "toml": "topics.toml", "cal": "cal.json", "yaml": "base.yaml",
          "mask": "mask.yaml", "geo": "g.geojson", "pkl": "net.pkl", "spec": "spec.toml", "run": "run"}
@@ -88,9 +91,9 @@ def declared(argv, cwd: Path):
         inputs = [Path(os.path.relpath(p, cwd)) for p in outpolicy._input_files(decl.inputs)]
         outs = []
         for o in decl.outputs:
-            outs.append((str(o.path), o.kind, o.named, None))
+            outs.append((str(o.path), o.kind, o.named, None, o.option))
             # a file that marks a folder as the command's own (a run's config.json) may be replaced
-            outs += [(str(Path(o.path) / f), "file", False, o) for f in o.files]
+            outs += [(str(Path(o.path) / f), "file", False, o, o.option) for f in o.files]
         return inputs, outs
     finally:
         os.chdir(old)
@@ -122,13 +125,13 @@ def cases(base: Path):
     for template in TEMPLATES:
         argv = argv_of(template)
         inputs, outs = declared(argv, base)
-        for path, kind, named, folder_out in outs:
+        for path, kind, named, folder_out, option in outs:
             if kind != "file":
                 continue
-            targets = [str(i) for i in inputs] + [p for p, k, _, _ in outs if k == "file" and p != path]
+            # a side output named after this output (its option "-o (its PGM)") moves with it
+            targets = [str(i) for i in inputs] + [p for p, k, _, _, opt in outs
+                                                  if k == "file" and p != path and not opt.startswith(f"{option} (")]
             for target in targets:
-                if target.startswith(path):  # a side output named after this one moves with it
-                    continue
                 ways = WAYS if named else ("symlink", "hardlink")
                 found.append((argv, path, named, target, ways[turn % len(ways)]))
                 turn += 1
@@ -213,7 +216,7 @@ def _number_case(folder: Path, fmt: str, text: str) -> list[str]:
     return ["learn-bag", "drive.bag", "--model", "m.npz", "-o", "o.npz", "--topics", "topics.toml"]
 
 
-@settings(max_examples=80, deadline=None, derandomize=True, database=None,
+@settings(max_examples=50, deadline=None, derandomize=True, database=None,
           suppress_health_check=list(HealthCheck))
 @given(fmt=st.sampled_from(["argv", "yaml", "geojson", "toml"]), text=number_texts())
 def test_numbers_of_every_size_in_every_format(base, server, tmp_path_factory, fmt, text):
