@@ -77,7 +77,7 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
         for _schema, channel, message in reader.iter_messages(log_time_order=False):
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
             times.append(message.log_time)
-    assert schemas["/plan/path"] == "foxglove.PosesInFrame" and schemas["/layers/current"] == "foxglove.Grid"
+    assert schemas["/plan/path"] == "foxglove.PosesInFrame" and schemas["/layers/current"] == "foxglove.SceneUpdate"
     assert schemas["/robot/gps"] == "foxglove.LocationFix" and schemas["/plan/spike_wave"] == "foxglove.SceneUpdate"
     assert counts["/plan/path"] == counts["/plan/spike_wave"] == counts["/drive/path"] == 3
     assert counts["/layers/current"] == counts["/layers/blocked"] == 4 and counts["/waypoints"] == 1
