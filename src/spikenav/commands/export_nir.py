@@ -5,7 +5,8 @@
 
 from __future__ import annotations
 
-from ..cli import print_json
+from ..cli import int_in_range, print_json
+from ..limits import MAX_DELAY_RESOLUTION
 from ..io.outpolicy import Declaration, Output, declare
 
 
@@ -20,7 +21,7 @@ def add_parser(sub, name: str, help_text: str) -> None:
     p.add_argument("--model", required=True, help="model file (.npz)")
     p.add_argument("-o", "--output", required=True, metavar="FILE.nir", help="NIR file to write (replaced atomically)")
     p.add_argument("--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)")
-    p.add_argument("--delay-resolution", type=int, default=1, metavar="K", help="SWP delays are round(K * cost)")
+    p.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
     p.add_argument("--dt", type=float, default=1.0, help="NIR time units per SWP step (default 1)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from ..cli import print_json
-from ..limits import REFIRES_AUTO_MAX_NODES
+from ..cli import int_in_range, print_json
+from ..limits import MAX_DELAY_RESOLUTION, REFIRES_AUTO_MAX_NODES
 from ..planners.base import available
 from ..swp import BACKENDS
 from ..io.outpolicy import Declaration, Output, declare
@@ -28,7 +28,7 @@ def register(sub) -> None:
     p.add_argument("--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)")
     p.add_argument("--planner", default="swp", help="planner name (default swp)")
     p.add_argument("--readout", default="causal", choices=("causal", "legacy"), help="SWP path readout")
-    p.add_argument("--delay-resolution", type=int, default=1, metavar="K", help="SWP delays are round(K * cost)")
+    p.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
     p.add_argument("--backend", default="engine", choices=BACKENDS,
                    help="SWP simulator: event engine (default), literal Eqs. 1-4, or Brian2")
     p.add_argument("--figure", default=None, metavar="OUT.svg|OUT.png",
