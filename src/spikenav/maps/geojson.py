@@ -101,6 +101,21 @@ def _features(doc: dict):
     return nodes, edges, where
 
 
+def _check_metadata_fits(path, doc: dict) -> None:
+    """Refuse, before any graph is built, a graph whose model metadata could not be read back:
+    the model keeps every feature to write it back, so their compact JSON is a lower bound of
+    its ``meta.json`` (the model file's reader stops at :data:`~spikenav.limits.MAX_JSON_BYTES`)."""
+    from ..limits import MAX_JSON_BYTES
+
+    try:
+        size = len(json.dumps(doc["features"], separators=(",", ":"), ensure_ascii=False, allow_nan=False))
+    except (TypeError, ValueError, RecursionError):
+        return  # not plain JSON values: the feature checks below say which
+    if size > MAX_JSON_BYTES:
+        raise MapError(f"{path}: its {len(doc['features']):,} features need over {size >> 20} MB of model metadata, "
+                       f"over the {MAX_JSON_BYTES >> 20} MB a model file may hold; split the graph")
+
+
 def unusual(node_ids, edge_ids, src, dst) -> list[str]:
     """What Nav2 accepts but a plain graph has not: repeated ids, self-loops, parallel edges."""
     notes = []
@@ -138,6 +153,7 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
     from ..model import Model
 
     doc = read_geojson(path)
+    _check_metadata_fits(path, doc)
     nodes, edges, where = _features(doc)
     if not nodes:
         raise MapError(f"{path} has no nodes (Point features)")
