@@ -220,6 +220,13 @@ def test_the_truth_is_computed_once_per_world_and_equals_the_uncached_one(tmp_pa
     closed.close_edge(0, 1)
     closed.truth_raw()
     assert len(calls) > n  # another scenario: driven
+    # the key is the same in another process (a run started again finds the file)
+    from spikenav.world.mujoco.truth_cache import truth_key
+
+    code = (f"from spikenav.world import make_world; from spikenav.world.mujoco.truth_cache import truth_key; "
+            f"print(truth_key(make_world('mujoco', seed=3, **{SMALL!r})))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.stdout.strip() == truth_key(_world(seed=3)), out.stderr[-2000:]
     # a damaged file is ignored and written again
     for p in (tmp_path / "cache" / "mujoco-truth").glob("*.npz"):
         p.write_bytes(b"not a zip")

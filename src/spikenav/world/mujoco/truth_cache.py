@@ -57,7 +57,10 @@ def truth_key(world) -> str:
                 "obstacles": [list(o) for o in world._obstacles]}
     h = hashlib.sha256()  # the built world itself: a twin's map data are not in its config
     for arr in (world._node_xy, world.layout.heights, world.layout.surface, world._friction_table()):
-        a = np.ascontiguousarray(arr)
+        if arr is None:  # the park's own surfaces (an object array's bytes would be an address)
+            h.update(b"none")
+            continue
+        a = np.ascontiguousarray(arr, dtype=np.float64)
         h.update(str((a.dtype, a.shape)).encode())
         h.update(a.tobytes())
     spec = {"format": _FORMAT, "layout": h.hexdigest(), "name": world.name, "class": type(world).__name__, "seed": world.seed,
