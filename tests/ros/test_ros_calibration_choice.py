@@ -7,7 +7,7 @@ import json
 import pytest
 
 from spikenav.agent import RunError
-from spikenav.robot.bands import RELEASE_BANDS, release_calibration
+from spikenav.world.calibration import RELEASE_BANDS, release_calibration
 from spikenav.ros.node import NodeOptions, chosen_calibration
 from spikenav.ros.topics import load_topics
 

@@ -345,7 +345,7 @@ def test_the_paper_robot_starts_on_the_release_bands_without_calibration_drives(
     """No --calibration and the authors' Jackal topic map: the released code's fixed bands, no drives."""
     import json
 
-    from spikenav.robot.bands import release_calibration
+    from spikenav.world.calibration import release_calibration
 
     start_sim(master, spawn, *LOW_RATES)
     run = tmp_path / "run"

@@ -18,7 +18,7 @@ Calibration (no drives at all when it is known):
 
 * ``--calibration RUN/config.json`` (or a run folder): the sensor -> cost bands of an earlier run;
 * ``--calibration release``, and the default on the paper's robot (the authors' Jackal topic
-  map, no ``--topics``): the released code's fixed bands (:mod:`spikenav.robot.bands`);
+  map, no ``--topics``): the released code's fixed bands (:data:`spikenav.world.calibration.RELEASE_BANDS`);
 * otherwise (another robot, or ``--calibration-drives N`` asked for): the robot first makes
   ``--calibration-drives`` random drives of 3 to 5 waypoints from where it stands
   (:data:`SHORT_CALIBRATION_DRIVES` by default, not the simulator's 40) and the bands are
@@ -42,7 +42,7 @@ from ..io.atomic import remove_stale_temps, write_text_atomic
 from ..io.trialstore import TrialStore
 from ..layers import Calibration
 from ..model import Model, load
-from ..robot.bands import release_calibration
+from ..world.calibration import release_calibration
 from .topics import TopicMap, load_topics
 
 #: Sensors that must have published before the robot is placed; the fix (or an initialpose),
