@@ -16,6 +16,7 @@ from pathlib import Path
 from ..cli import int_in_range, parse_cell, print_json
 from ..limits import MAX_DELAY_RESOLUTION
 from ..errors import SpikenavError
+from ..reproduce.table1 import T1_COLUMNS, T1_LABELS
 from ..io.outpolicy import Declaration, Output, declare
 
 
@@ -191,13 +192,6 @@ def _load(path):
 
 
 # ---------------------------------------------------------------------- table1
-T1_COLUMNS = (("length_m", "Path length (m)"), ("paper_current", "Current drawn (paper formula)"),
-              ("obstacle_pct", "Obstacles (%)"), ("slope_deg", "Slope (deg)"), ("normalized_cost", "Normalized cost"),
-              ("mean_current_A", "Mean current (A)"), ("charge_As", "Charge (A s)"))
-
-
-#: Table I's planner labels: the routes are the authors' drives, so their SWP is theirs, not ours.
-T1_LABELS = {"rrtstar": "RRT*", "astar": "A*", "swp": "SWP (authors')"}
 
 
 def table1_rows(t: dict) -> list[dict]:

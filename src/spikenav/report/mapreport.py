@@ -93,7 +93,7 @@ def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s
     pairs, pairs_note = _pairs(model, quick, seed)
     specs = [(k, name, dict(opts)) for k, name, opts in MAP_PLANNERS]
     log(f"{len(pairs[0])} pairs x {len(specs)} planners")
-    from ..commands.progress import progress_bar
+    from .._util.progress import progress_bar
 
     with progress_bar("planners on the map's pairs", len(specs), enabled=bar) as update:
         res = evaluate_pairs(model, planners=specs, pairs=pairs, progress=lambda key: update(status=key))

@@ -82,7 +82,7 @@ def table1_block(report: Report, result: dict, source: str, *, routes_note: str 
                       + ("; with n = 1 no test is possible" if n < 2 else ""),
     })
     if authors:
-        from ..commands.reproduce import T1_COLUMNS
+        from ..reproduce.table1 import T1_COLUMNS
 
         out = []
         for m, label in T1_COLUMNS:

@@ -270,7 +270,7 @@ class MujocoWorld(World):
         robot = Robot(self.robot_config)
         ticks = _Ticks(phys, self.config.dt_s)
         result = np.zeros((g.n_edges, reps, 4))
-        from ...commands.progress import progress_bar  # minutes of physics: show them (a TTY only)
+        from ..._util.progress import progress_bar  # minutes of physics: show them (a TTY only)
 
         with progress_bar(f"MuJoCo truth ({reps} drive(s) per edge)", g.n_edges) as update:
             for e, (a, b) in enumerate(zip(g.edge_src, g.edge_dst)):
