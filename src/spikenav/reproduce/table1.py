@@ -56,18 +56,16 @@ from ..io.legacy import LEGACY_QUERY
 from ..io.routes import RouteLog, RouteLogError, RouteLogWarning, RouteSet, check_route_in_graph, read_route_logs
 from .. import paper
 
-#: File-name prefix -> planner key.
 
 #: Table I's columns as printed and reported: (key of a planner's row, label).
 T1_COLUMNS = (("length_m", "Path length (m)"), ("paper_current", "Current drawn (paper formula)"),
               ("obstacle_pct", "Obstacles (%)"), ("slope_deg", "Slope (deg)"), ("normalized_cost", "Normalized cost"),
               ("mean_current_A", "Mean current (A)"), ("charge_As", "Charge (A s)"))
 
-
-
 #: Table I's planner labels: the routes are the authors' drives, so their SWP is theirs, not ours.
 T1_LABELS = {"rrtstar": "RRT*", "astar": "A*", "swp": "SWP (authors')"}
 
+#: File-name prefix -> planner key.
 PREFIXES = {"RRT": "rrtstar", "astar": "astar", "spike": "swp"}
 PLANNERS = ("rrtstar", "astar", "swp")
 METRICS = ("length_m", "normalized_cost", "paper_current", "mean_current_A", "charge_As", "obstacle_pct", "slope_deg")
