@@ -30,8 +30,9 @@ def _map(tmp_path):
 def _farthest_cost(img):
     """The least delay sum from the first free cell to the farthest, from the format's rules."""
     p = (255 - img.astype(float)) / 255
-    occ = np.clip(np.rint(99 * (p - 0.196) / (0.65 - 0.196)), 0, 99)
-    free = p <= 0.65
+    # map_server's scale mode (nav2_map_server map_io.cpp): rint(100 (p - free) / (occupied - free))
+    occ = np.clip(np.rint(100 * (p - 0.196) / (0.65 - 0.196)), 0, 100)
+    free = (p <= 0.65) & (occ < 100)
     cost = np.where(p < 0.196, 1.0, 1.0 + occ / 11.0)
     # one layer: rescaled to [1, 10] over the edges, times the step's length in cells, at 100 delay
     # steps per cell at cost 1 (the metric delays of an imported map, spikenav.maps.metric)

@@ -45,7 +45,7 @@ def test_show_png_one_layer_and_refusals(model_file, tmp_path, capsys):
     a = np.asarray(Image.open(out).convert("RGB"), dtype=int)
     assert a.std() > 20 and ((a.max(axis=2) - a.min(axis=2)) > 60).sum() > 2000
     for bad, msg in ((["--layer", "nope", "-o", str(tmp_path / "x.svg")], "unknown cost layer"),
-                     (["-o", str(tmp_path / "x.pdf")], ".svg or .png"), (["-o", str(tmp_path)], ".svg or .png")):
+                     (["-o", str(tmp_path / "x.pdf")], ".svg or .png"), (["-o", str(tmp_path)], "is a directory")):
         capsys.readouterr()
         assert main(["show", "--model", str(model_file), *bad]) == 2
         err = capsys.readouterr().err

@@ -42,7 +42,9 @@ def trained_run(tmp_path_factory):
     from spikenav.agent import TrainConfig, train
 
     run = tmp_path_factory.mktemp("run") / "run"
-    train(run, TrainConfig(trials=5, seed=3))
+    # the text rule and isotropic goals (this page's figures were set with them): every delay into an
+    # entered waypoint moves, so 5 trials already colour the map (the driven rule moves only driven edges)
+    train(run, TrainConfig(trials=5, seed=3, eprop_rule="text", exploration="isotropic"))
     assert main(["view", str(run), "-o", str(run / "view.html"), "--checkpoints", "5"]) == 0
     return run
 

@@ -117,6 +117,7 @@ def test_live_server_speaks_both_foxglove_subprotocols(subprotocol):
     Studio's) gets serverInfo and the advertised channels, subscribes to a layer and receives
     its message data, logged while it is connected."""
     import asyncio
+    import concurrent.futures
     import json
     import struct
     import time
@@ -148,7 +149,10 @@ def test_live_server_speaks_both_foxglove_subprotocols(subprotocol):
                     return struct.unpack_from("<IQ", frame, 1)
 
     try:
-        assert asyncio.run(session()) == (7, 123_456_789)
+        # in a thread of its own: a session-scoped Playwright (the browser tests) keeps an event loop
+        # running in the main thread, where asyncio.run refuses to start another
+        with concurrent.futures.ThreadPoolExecutor(1) as pool:
+            assert pool.submit(asyncio.run, session()).result() == (7, 123_456_789)
     finally:
         log.close()
     # the server stops with the log

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import concurrent.futures
 import json
 import re
 
@@ -26,7 +27,8 @@ def _hello(port: int, subprotocol: str) -> str:
             assert ws.subprotocol == subprotocol
             return json.loads(await asyncio.wait_for(ws.recv(), 10))["op"]
 
-    return asyncio.run(go())
+    with concurrent.futures.ThreadPoolExecutor(1) as pool:  # not in a thread where another loop may run
+        return pool.submit(asyncio.run, go()).result()
 
 
 def test_live_keep_serves_after_training_and_the_mcap_has_raw_channels_and_frames(master, spawn, park, tmp_path):

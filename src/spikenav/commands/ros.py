@@ -105,7 +105,7 @@ def declared_run(args) -> Declaration:
     """Reads --model, --topics, --calibration; writes the run folder (resumable), --record-inputs, --mcap."""
     from .train import RUN_OUTPUTS
 
-    outs = [Output(args.out, "--out", kind="dir", files=RUN_OUTPUTS, owned=new_or_marked("config.json"))]
+    outs = [Output(args.out, "--out", kind="dir", files=RUN_OUTPUTS, owned=new_or_marked("config.json", ".lock"))]
     outs += [Output(getattr(args, k), f"--{k.replace('_', '-')}") for k in ("record_inputs", "mcap") if getattr(args, k)]
     return Declaration([args.model, args.topics, args.calibration], outs, rollback=False)
 

@@ -60,11 +60,12 @@ RUN_OUTPUTS = ("config.json", "truth.npz", "model.npz", "trials.sqlite", "start_
 
 
 def declared(args) -> Declaration:
-    """Writes the run folder (a folder of ours: new, empty or holding a run), --bag and --mcap.
+    """Writes the run folder (a folder of ours: new, empty, holding a run, or the ``.lock`` of a run
+    killed while it was being set up), --bag and --mcap.
 
     A run is resumable, so a failed train keeps what it established (spikenav.io.runfolder).
     """
-    outputs = [Output(args.out, "--out", kind="dir", files=RUN_OUTPUTS, owned=new_or_marked("config.json"))]
+    outputs = [Output(args.out, "--out", kind="dir", files=RUN_OUTPUTS, owned=new_or_marked("config.json", ".lock"))]
     if args.bag:
         ros1 = (args.bag_format or ("ros1" if str(args.bag).endswith(".bag") else "sqlite3")) == "ros1"
         outputs.append(Output(args.bag, "--bag", kind="file" if ros1 else "dir"))
