@@ -56,6 +56,7 @@ def read_geojson(path: str | Path) -> dict:
         raise MapError(f"no GeoJSON file at {path}")
     if path.stat().st_size > GEOJSON_LIMIT_BYTES:
         raise MapError(f"{path} is larger than {GEOJSON_LIMIT_BYTES >> 20} MB")
+    _check_size_before_parsing(path)
     try:
         doc = json.loads(path.read_bytes().decode("utf-8"))
     except (ValueError, UnicodeDecodeError, RecursionError) as exc:
@@ -99,6 +100,29 @@ def _features(doc: dict):
         where.append(("e", len(edges)))
         edges.append((fid, s, e, cost, lay or {}, f))
     return nodes, edges, where
+
+
+#: A graph file with more than this many non-blank bytes is refused before it is parsed: its
+#: features could not fit a model's metadata (:data:`~spikenav.limits.MAX_JSON_BYTES`) even if
+#: writing them compactly shrank them 4-fold (parsing such a file costs gigabytes and a minute).
+NON_BLANK_FACTOR = 4
+
+
+def _check_size_before_parsing(path: Path) -> None:
+    from ..limits import MAX_JSON_BYTES
+
+    limit = NON_BLANK_FACTOR * MAX_JSON_BYTES
+    if path.stat().st_size <= limit:
+        return
+    blank = np.zeros(256, np.bool_)
+    blank[[0x20, 0x09, 0x0A, 0x0D]] = True
+    non_blank = 0
+    with open(path, "rb") as fh:
+        while chunk := fh.read(16 << 20):
+            non_blank += len(chunk) - int(np.count_nonzero(blank[np.frombuffer(chunk, np.uint8)]))
+    if non_blank > limit:
+        raise MapError(f"{path} holds {non_blank >> 20} MB of JSON, more than a model's metadata can hold "
+                       f"({MAX_JSON_BYTES >> 20} MB); split the graph")
 
 
 def _check_metadata_fits(path, doc: dict) -> None:
