@@ -35,7 +35,7 @@ from .params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
 from .sensing import on_current, on_fix, on_imu, on_odom
 from .state import EX, EY, HPREV, N_HANDLED, WCMD, new_state, set_pose
 from .status import LegStatus
-from .streams import Streams
+from .streams import NO_STAMP, PLACED_STAMP, Streams
 
 # leg table columns (float) of the kernel's output
 C_TRIAL, C_FROM, C_TO, C_STATUS = range(4)
@@ -117,7 +117,7 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
         Lc = L if active else scratch
         check = False
         if kind == 0:  # imu
-            dt = (t - t_imu) / 1e9 if t_imu >= 0 else 0.0
+            dt = P[P_DT] if t_imu == PLACED_STAMP else ((t - t_imu) / 1e9 if t_imu != NO_STAMP else 0.0)
             t_imu = t
             if clk[3] == 0 or dt > 1.0:
                 # not placed yet, or after a gap: the gyro cannot predict, take the heading as read
@@ -150,15 +150,15 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
         elif kind == 4:  # current
             on_current(R, P, Lc, hc, il[i], ir[i])
         elif kind == 5:  # odom
-            dt = (t - t_odom) / 1e9 if t_odom >= 0 else 0.0
+            dt = P[P_DT] if t_odom == PLACED_STAMP else ((t - t_odom) / 1e9 if t_odom != NO_STAMP else 0.0)
             t_odom = t
             on_odom(R, ov[i], dt)
             check = True
         elif kind == 6:  # pose: the robot was placed
             set_pose(R, px[i], py[i], pyaw[i])
             clk[3] = 1
-            t_imu = t - dt_ns
-            t_odom = t - dt_ns
+            t_imu = PLACED_STAMP  # the first IMU and odometry after it count one tick
+            t_odom = PLACED_STAMP
             if not intent:
                 last_node = -1
                 active = False
@@ -237,7 +237,7 @@ class ReplayState:
 
     def __init__(self):
         self.R = new_state()
-        self.clk = np.array([-1, -1, 0, 0], np.int64)  # last IMU, last odometry, scan seen, placed
+        self.clk = np.array([NO_STAMP, NO_STAMP, 0, 0], np.int64)  # last IMU, last odometry, scan seen, placed
 
 
 def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: bool | None = None,

@@ -39,6 +39,14 @@ class StreamError(SpikenavError, ValueError):
 #: Stream kinds in their order within one stamp.
 KINDS = ("imu", "scan", "fix", "cmd", "current", "odom", "pose", "plan")
 K_IMU, K_SCAN, K_FIX, K_CMD, K_CURRENT, K_ODOM, K_POSE, K_PLAN = range(8)
+#: The last IMU / odometry stamp (ns) before any message: the first one integrates nothing.
+NO_STAMP = -(2**62)
+#: The last IMU / odometry stamp right after the robot was placed: the first message after a
+#: placement counts one control tick (``dt_s``), as the simulated robot's first tick does. Not
+#: ``placement - dt`` compared against 0: a robot placed at time 0 then integrated no motion for
+#: its first odometry, and one placed later as much as the stamps' gap (the sim stamps odometry
+#: a quarter tick after the command), so a drive that starts straight ahead diverged.
+PLACED_STAMP = NO_STAMP + 1
 
 
 def _f64(n=0):

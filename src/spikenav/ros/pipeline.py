@@ -34,7 +34,7 @@ from ..robot.params import P_REACH, RobotConfig
 from ..robot.sensing import on_current, on_fix, on_imu, on_odom
 from ..robot.status import LegStatus
 from ..robot.state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, WCMD, new_state, set_pose
-from ..robot.streams import K_CMD, K_CURRENT, K_FIX, K_IMU, K_ODOM, K_PLAN, K_POSE, K_SCAN
+from ..robot.streams import K_CMD, K_CURRENT, K_FIX, K_IMU, K_ODOM, K_PLAN, K_POSE, K_SCAN, NO_STAMP, PLACED_STAMP
 from . import convert
 
 #: topic role -> stream kind
@@ -50,6 +50,14 @@ class LegEnd:
     status: LegStatus
     t0_ns: int
     t1_ns: int
+
+
+def _since(t: int, last: int, dt_s: float) -> float:
+    """Seconds an IMU or odometry message at ``t`` covers after the last one at ``last``
+    (:data:`~spikenav.robot.streams.NO_STAMP`: none yet, 0; ``PLACED_STAMP``: the first after a placement, one tick)."""
+    if last == PLACED_STAMP:
+        return float(dt_s)
+    return (t - last) / 1e9 if last != NO_STAMP else 0.0
 
 
 class LivePipeline:
@@ -86,8 +94,8 @@ class LivePipeline:
         self._hit = np.zeros(int(config.n_beams), np.int8)
         self.dt_ns = int(round(config.dt_s * 1e9))
         self.timeout_ns = int(round(config.timeout_s * 1e9))
-        self.t_imu = -1
-        self.t_odom = -1
+        self.t_imu = NO_STAMP
+        self.t_odom = NO_STAMP
         self.scan_seen = False
         self.cursor = (-(2**62), -1)
         self.offset_ns = 0
@@ -140,7 +148,7 @@ class LivePipeline:
         Lc = self.L if self.active else self.scratch
         if kind == K_IMU:
             roll, pitch, yaw = convert.imu_reading(msg, self.upside_down)
-            dt = (t - self.t_imu) / 1e9 if self.t_imu >= 0 else 0.0
+            dt = _since(t, self.t_imu, self.config.dt_s)
             self.t_imu = t
             on_imu(self.R, self.P, Lc, self.hc, dt, pitch, roll, yaw)
         elif kind == K_SCAN:
@@ -163,7 +171,7 @@ class LivePipeline:
             il, ir = convert.feedback_currents(msg)
             on_current(self.R, self.P, Lc, self.hc, il, ir)
         elif kind == K_ODOM:
-            dt = (t - self.t_odom) / 1e9 if self.t_odom >= 0 else 0.0
+            dt = _since(t, self.t_odom, self.config.dt_s)
             self.t_odom = t
             on_odom(self.R, convert.odom_speed(msg), dt)
             self._check_leg(t)
@@ -207,8 +215,8 @@ class LivePipeline:
 
     def _set_pose(self, x: float, y: float, yaw: float, t: int) -> None:
         set_pose(self.R, float(x), float(y), float(yaw))
-        self.t_imu = t - self.dt_ns
-        self.t_odom = t - self.dt_ns
+        self.t_imu = PLACED_STAMP
+        self.t_odom = PLACED_STAMP
         self.placed = True
 
     def start_plan(self, nodes) -> None:
