@@ -195,7 +195,11 @@ def test_cli_bad_input_exits_2_with_one_line(argv, model_file, tmp_path, capsys,
         pytest.skip(NO_NIR)
     monkeypatch.chdir(tmp_path)
     argv = [str(model_file[0]) if a == "MODEL" else a for a in argv]
-    assert main(argv) == 2
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # refused by the argument parser itself (a count out of range)
+        code = exc.code
+    assert code == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("spikenav export: error:") and "\n" not in err
     assert not (tmp_path / "x.nir").exists()
