@@ -122,6 +122,17 @@ def run_sim(args) -> int:
     return 0
 
 
+def print_summary(summary, as_json: bool) -> None:
+    """A node run's summary (``ros run``, ``ros2 run``): JSON, or two lines."""
+    if as_json:
+        print_json(summary.to_dict())
+    else:
+        print(f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h of robot time in "
+              f"{summary.wall_s:.1f} s")
+        print(f"model: {summary.model}")
+    sys.stdout.flush()
+
+
 def run_node(args) -> int:
     from ..ros.env import require_ros
 
@@ -134,13 +145,7 @@ def run_node(args) -> int:
 
     def show(summary) -> None:
         printed.append(summary)
-        if args.json:
-            print_json(summary.to_dict())
-        else:
-            print(f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h of robot time in "
-                  f"{summary.wall_s:.1f} s")
-            print(f"model: {summary.model}")
-        sys.stdout.flush()
+        print_summary(summary, args.json)
 
     with progress_bar("ros run", opts.trials or 350, enabled=not args.json) as update:
         summary = run_ros_node(opts, on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts),

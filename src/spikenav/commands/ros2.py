@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ..cli import int_in_range, print_json
 from ..limits import MAX_TRIALS
-from .ros import _positive_float
+from .ros import _positive_float, print_summary
 
 _TOPICS_HELP = ("topic map (TOML; default: Clearpath's ROS 2 Jackal, relative to --namespace; "
                 "see spikenav/ros2/clearpath_jackal.toml)")
@@ -102,10 +102,5 @@ def run_node(args) -> int:
     opts = Ros2NodeOptions.from_args(args)
     with progress_bar("ros2 run", opts.node.trials or 350, enabled=not args.json) as update:
         summary = run_ros2_node(opts, on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts))
-    if args.json:
-        print_json(summary.to_dict())
-    else:
-        print(f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h of robot time in "
-              f"{summary.wall_s:.1f} s")
-        print(f"model: {summary.model}")
+    print_summary(summary, args.json)
     return 0

@@ -120,20 +120,28 @@ def check_output(path: str | os.PathLike, inputs: Iterable[str | os.PathLike | N
     for i in ins:
         if resolve(i) == out or (out_id is not None and _identity(i) == out_id):
             raise OutputPathError(f"{option} {path} is also an input of this command ({i}); choose another output")
-    if os.path.islink(out) and not os.path.exists(out):
-        raise OutputPathError(f"{option} {path} is a dangling symlink")
+    check_kind(out, kind, option, path)
+    return out
+
+
+def check_kind(path: Path, kind: str, option: str, shown) -> os.stat_result | None:
+    """The ``stat`` of an output at resolved ``path`` (None when it does not exist yet); refuses a
+    dangling symlink, an unreadable entry, and one that is not a regular file (``kind="file"``)
+    or not a directory (``kind="dir"``). ``shown`` is the path as the user gave it."""
+    if os.path.islink(path) and not os.path.exists(path):
+        raise OutputPathError(f"{option} {shown} is a dangling symlink")
     try:
-        st = os.stat(out)
+        st = os.stat(path)
     except FileNotFoundError:
-        return out
+        return None
     except OSError as exc:
-        raise OutputPathError(f"{option} {path}: {exc.strerror or exc}") from None
+        raise OutputPathError(f"{option} {shown}: {exc.strerror or exc}") from None
     if kind == "file" and not stat.S_ISREG(st.st_mode):
-        raise OutputPathError(f"{option} {path} exists and is {describe_mode(st.st_mode)}, not a regular file; "
+        raise OutputPathError(f"{option} {shown} exists and is {describe_mode(st.st_mode)}, not a regular file; "
                               "refusing to replace it")
     if kind == "dir" and not stat.S_ISDIR(st.st_mode):
-        raise OutputPathError(f"{option} {path} exists and is {describe_mode(st.st_mode)}, not a directory")
-    return out
+        raise OutputPathError(f"{option} {shown} exists and is {describe_mode(st.st_mode)}, not a directory")
+    return st
 
 
 def describe_mode(mode: int) -> str:

@@ -30,12 +30,11 @@ is left as it was found; commands whose partial output is resumable (a training 
 from __future__ import annotations
 
 import os
-import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
-from .outpath import OutputPathError, describe_mode, protect_inputs, resolve
+from .outpath import OutputPathError, check_kind, protect_inputs, resolve
 
 #: Most files read from the input folders of one command (a run has ~350 checkpoints; a ROS 2
 #: bag a handful): past this the folder is not walked further and the command is refused.
@@ -152,23 +151,6 @@ class _Seen:
             self.ids[ident] = what
 
 
-def _check_kind(path: Path, kind: str, option: str, shown) -> os.stat_result | None:
-    if os.path.islink(path) and not os.path.exists(path):
-        raise OutputPathError(f"{option} {shown} is a dangling symlink")
-    try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        return None
-    except OSError as exc:
-        raise OutputPathError(f"{option} {shown}: {exc.strerror or exc}") from None
-    if kind == "file" and not stat.S_ISREG(st.st_mode):
-        raise OutputPathError(f"{option} {shown} exists and is {describe_mode(st.st_mode)}, not a regular file; "
-                              "refusing to replace it")
-    if kind == "dir" and not stat.S_ISDIR(st.st_mode):
-        raise OutputPathError(f"{option} {shown} exists and is {describe_mode(st.st_mode)}, not a directory")
-    return st
-
-
 def _refuse_existing(option: str, shown, why: str) -> None:
     raise OutputPathError(f"{option} {shown} exists and {why}; pass --force to replace it, or choose another output")
 
@@ -196,14 +178,14 @@ def enforce(decl: Declaration, force: bool = False) -> dict[str, Path]:
     resolved: dict[str, Path] = {}
     for o in decl.outputs:
         path = resolve(o.path)
-        _check_kind(path, o.kind, o.option, o.path)
+        check_kind(path, o.kind, o.option, o.path)
         seen.claim(path, f"the output {o.option} ({o.path})", o.option, o.path)
         resolved.setdefault(o.option, path)
         replace_ok = force or _is_ours(o, path)
         if o.kind == "dir":
             for name in o.files:
                 inner = path / name
-                _check_kind(inner, "file", o.option, inner)
+                check_kind(inner, "file", o.option, inner)
                 seen.claim(inner, f"the output {o.option} ({inner})", o.option, inner)
                 if os.path.exists(inner) and not replace_ok:
                     _refuse_existing(o.option, inner, f"is not this command's own (no earlier output in {o.path})")
