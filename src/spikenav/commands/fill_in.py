@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..cli import print_json
+from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -17,6 +18,7 @@ def register(sub) -> None:
     p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
+    declare(p, lambda args: Declaration([args.model], [Output(args.out, "-o")]))
 
 
 def load_any(path) -> object:

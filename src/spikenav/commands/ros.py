@@ -97,17 +97,20 @@ def register(sub) -> None:
 
 def declared_sim(args) -> Declaration:
     """Reads --topics; writes --record and --write-model."""
-    outs = [Output(getattr(args, k), f"--{k.replace('_', '-')}") for k in ("record", "write_model") if getattr(args, k)]
+    outs = [Output(getattr(args, k), f"--{k.replace('_', '-')}") for k in ("record", "write_model")
+            if getattr(args, k, None)]
     return Declaration([args.topics], outs)
 
 
 def declared_run(args) -> Declaration:
-    """Reads --model, --topics, --calibration; writes the run folder (resumable), --record-inputs, --mcap."""
+    """Reads --model, --topics, --calibration; writes the run folder (resumable), --record-inputs,
+    --mcap and (``ros2 run``) --route-graph."""
     from .train import RUN_OUTPUTS
 
     outs = [Output(args.out, "--out", kind="dir", files=RUN_OUTPUTS, owned=new_or_marked("config.json", ".lock"))]
-    outs += [Output(getattr(args, k), f"--{k.replace('_', '-')}") for k in ("record_inputs", "mcap") if getattr(args, k)]
-    return Declaration([args.model, args.topics, args.calibration], outs, rollback=False)
+    outs += [Output(getattr(args, k), f"--{k.replace('_', '-')}") for k in ("record_inputs", "mcap", "route_graph")
+             if getattr(args, k, None)]
+    return Declaration([args.model, args.topics, getattr(args, "calibration", None)], outs, rollback=False)
 
 
 def run_sim(args) -> int:

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from ..cli import int_in_range, print_json
 from ..limits import MAX_TRIALS
-from .ros import _positive_float, print_summary
+from ..io.outpolicy import declare
+from .ros import _positive_float, declared_run, declared_sim, print_summary
 
 _TOPICS_HELP = ("topic map (TOML; default: Clearpath's ROS 2 Jackal, relative to --namespace; "
                 "see spikenav/ros2/clearpath_jackal.toml)")
@@ -40,6 +41,7 @@ def register(sub) -> None:
                    help="write the park's waypoint map (untrained) for `ros2 run --model` and exit")
     s.add_argument("--json", action="store_true", help="machine-readable summary at the end")
     s.set_defaults(func=run_sim)
+    declare(s, declared_sim)
 
     r = rs.add_parser("run", help="the paper's loop on a ROS 2 robot: Levy goal, SWP plan, drive, measure, E-prop",
                       description="Learn cost maps on a ROS 2 robot (or `spikenav ros2 sim`), as `spikenav ros run` "
@@ -67,6 +69,7 @@ def register(sub) -> None:
                         "rewritten atomically after every trial")
     r.add_argument("--json", action="store_true", help="machine-readable summary")
     r.set_defaults(func=run_node)
+    declare(r, declared_run)
 
 
 def _require():
