@@ -128,10 +128,12 @@ def test_learns_at_least_as_far_as_in_process_training(master, spawn, park, tmp_
 
 
 def test_learns_as_in_process_at_the_rates_of_ros_md(master, spawn, park, tmp_path):
-    """The default lock-step at ros.md's rates (IMU 100 Hz, feedback and odometry 50 Hz): the
-    same drives as in-process, waypoint for waypoint and tick for tick; readings agree to
-    rounding (a 50 Hz odometry is integrated in five steps), so the error falls as far."""
-    start_sim(master, spawn)
+    """Lock-step at ros.md's rates (IMU 100 Hz, feedback and odometry 50 Hz): the same drives as
+    in-process, waypoint for waypoint and tick for tick; readings agree to rounding (a 50 Hz
+    odometry is integrated in five steps), so the error falls as far. ``--strict``: the default
+    lock-step gives up on a command after a few wall seconds, and a loaded CI machine can take
+    that long to plan, which would make the comparison a test of the machine's speed."""
+    start_sim(master, spawn, "--strict")
     run = tmp_path / "run"
     node = start_node(master, spawn, park, run, "--trials", "4", "--json")
     assert node.wait(T_RUN) == 0, node.stderr()

@@ -116,6 +116,7 @@ class FoxgloveLog:
         for name in self.layer_names:
             self.ch[f"/layers/{name}"] = C.SceneUpdateChannel(f"/layers/{name}", context=self.ctx)
         self.counts = {k: 0 for k in self.ch}
+        self._log_ns = 0  # the newest log time so far
         self.pose_period_ns = int(1e9 / pose_hz) if pose_hz > 0 else 0
         self._last_pose = None
         self._xy = np.asarray(graph.xy, float)
@@ -123,7 +124,10 @@ class FoxgloveLog:
 
     # -- helpers
     def _log(self, topic: str, msg, t_ns: int) -> None:
-        self.ch[topic].log(msg, log_time=int(t_ns))
+        # The log time is when the message was recorded, so it never goes back: a raw message
+        # that arrives after something later was logged keeps its stamp in the message only.
+        self._log_ns = max(self._log_ns, int(t_ns))
+        self.ch[topic].log(msg, log_time=self._log_ns)
         self.counts[topic] += 1
 
     @staticmethod

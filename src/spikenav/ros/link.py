@@ -286,15 +286,16 @@ class RosLink:
                                             "is the robot or simulator still running?")
                 self._tick.wait(min(left, 0.5))
 
-    def settle(self, stamp: float, timeout: float = 0.25) -> None:
+    def settle(self, stamp: float, timeout: float = 1.0) -> None:
         """Wait up to ``timeout`` wall seconds for every message due by robot time ``stamp``.
 
         Messages of one tick travel on separate connections, so the clock may arrive before
         them. A stream is due when its newest stamp plus the longest of its recent gaps is at
         or before ``stamp`` (a stream publishing bursts within a tick is due again only next
         tick). A stream still silent when the wait runs out is not waited for again until it
-        publishes, so a dead sensor costs one wait, not one per tick. On a real robot's wall
-        clock nothing is waited for.
+        publishes, so a dead sensor costs one wait, not one per tick: the wait can be long enough
+        for a loaded machine (a late message read as a dead stream changes the leg's readings).
+        On a real robot's wall clock nothing is waited for.
         """
         if not self.sim_time:
             return
