@@ -12,6 +12,7 @@ from spikenav.model import Model
 from spikenav.swp import engine
 from spikenav.swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery, grid_layout
 from spikenav.swp.neurocost import wavefront_counts
+from spikenav.swp.replan import Replanner
 
 
 def _problem(rows, cols, holes, per_cell, seed, max_delay=10):
@@ -198,7 +199,7 @@ def test_queries_see_delays_changed_in_place_between_waves():
     rng = np.random.default_rng(11)
     cost = rng.integers(1, 11, (23, 31))
     gq = GridQuery(GridLayout.from_cell_costs(cost, 1.0))
-    rp = gq.replanner(0)
+    rp = Replanner(gq, 0)
     n = cost.size
     for step in range(12):
         nodes = rng.choice(np.arange(1, n), 25, replace=False)

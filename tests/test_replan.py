@@ -104,7 +104,7 @@ def test_dstar_lite_replan_agrees_after_a_patch():
 def test_replan_refuses_bad_changes():
     g = WaypointGraph.grid(4, 4, 1.0)
     gq = GridQuery.from_graph(g, np.arange(1, g.n_nodes + 1)[g.indices])
-    rp = gq.replanner(0)
+    rp = Replanner(gq, 0)
     with pytest.raises(ReplanError):
         rp.replan([0], 0)  # the source
     with pytest.raises(ReplanError):

@@ -14,7 +14,7 @@ from .layers import Calibration, CostLayers, CostMap
 from .model import Model, load
 from .planners.base import PlanResult
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 from ._gym_registration import install as _install_gym
 

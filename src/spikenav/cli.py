@@ -72,7 +72,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__, commands
+    from . import commands
+    from ._version import __version__
 
     parser = _Parser(prog="spikenav", description="Spiking Wavefront Planner with E-prop delay learning.")
     parser.add_argument("--version", action="version", version=f"spikenav {__version__}")

@@ -1,7 +1,7 @@
 """Recording a training run: a bag of the robot's messages, an MCAP log for Foxglove, a live server.
 
 :class:`Recording` is handed to :func:`spikenav.agent.train` (``record=``): it attaches a
-:class:`~spikenav.robot.record.StreamRecorder` to the world before the robot is first placed,
+:class:`~spikenav.world.recorder.StreamRecorder` to the world before the robot is first placed,
 saves the starting model (``RUN/start_model.npz``, so ``learn-bag`` can start where the run
 started), observes each trial, and at the end writes the bag (:mod:`spikenav.io.bag_write`).
 The MCAP log and the live server (:mod:`spikenav.io.foxglove_log`) receive each trial as it ends.
@@ -42,7 +42,7 @@ class Recording:
 
     def start(self, run: Path, world, model, calibration) -> None:
         """Attach to a fresh run's world (before its first reset)."""
-        from .robot.record import StreamRecorder
+        from .world.recorder import StreamRecorder
 
         self.world, self.calibration = world, calibration
         self.start_model = model.save(Path(run) / "start_model.npz")

@@ -8,6 +8,7 @@ import pytest
 from scipy.sparse.csgraph import dijkstra
 
 from spikenav.bench import cases, peers
+from spikenav.bench.context import load_park
 from spikenav.bench.grids import cost_grid, grid_csr
 from spikenav.bench.kernels import all_pairs_metrics
 from spikenav.graph import WaypointGraph
@@ -76,7 +77,7 @@ def test_mcp_counts_target_cells_and_start():
 def _park(tmp_path, monkeypatch):
     monkeypatch.setenv("SPIKENAV_SHARED", str(tmp_path / "absent"))
     monkeypatch.setenv("SPIKENAV_DATA", str(tmp_path / "absent-fetched"))
-    park = cases._load_park(seed=3)
+    park = load_park(seed=3)
     assert "generated" in park["source"]
     return park
 

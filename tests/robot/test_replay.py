@@ -7,7 +7,7 @@ import pytest
 
 from spikenav.robot import RobotConfig
 from spikenav.robot.drive import Readings, Robot, drive_path
-from spikenav.robot.record import StreamRecorder
+from spikenav.world.recorder import StreamRecorder
 from spikenav.robot.replay import ABANDONED, REACHED, TIMED_OUT, measure
 from spikenav.robot.streams import ImuStream, StreamError, Streams
 from spikenav.world import SensorFaults, make_world

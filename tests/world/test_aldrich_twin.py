@@ -40,7 +40,7 @@ def _cli(*args, env=None, cwd=None):
 
 @pytest.fixture(scope="module")
 def spec():
-    from spikenav.world.aldrich import load_twin
+    from spikenav.world.aldrich_build import load_twin
 
     return load_twin(_network())
 

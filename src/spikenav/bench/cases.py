@@ -13,67 +13,14 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import peers as peer_mod
 from .grids import cost_grid
+from .context import Context, _result, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
 from .timing import measure, timed
-
-#: Where the authors' data sits: ``<repo>/../shared`` (override: SPIKENAV_SHARED).
-def shared_dir() -> Path:
-    env = os.environ.get("SPIKENAV_SHARED")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[3].parent / "shared"
-
-
-@dataclass
-class Context:
-    quick: bool = False
-    out_dir: Path | None = None
-    out_stem: str = "bench"
-    seed: int = 0
-    user_map: tuple | None = None  # (path, Model, seconds to load) of the user's map (spikenav bench --model)
-    _park: dict | None = field(default=None, repr=False)
-
-    # sizes
-    @property
-    def big_side(self) -> int:
-        return 60 if self.quick else 1000
-
-    @property
-    def scaling_sides(self) -> tuple[int, ...]:
-        return (30, 60, 120) if self.quick else (100, 200, 500, 1000, 2000)
-
-    def park(self) -> dict:
-        """The park map (authors' fixed_wgts.pkl, or a generated 17x17 map) and its query pairs."""
-        if self._park is None:
-            from .cases_park import _load_park
-
-            self._park = _load_park(self.seed)
-        return self._park
-
-
-def _result(name, ours, peers, main_peer, target, met, notes, **extra) -> dict:
-    ratio = None
-    if main_peer and peers.get(main_peer):
-        ratio = ours.median / peers[main_peer]
-    out = {"name": name, "ours_s": ours.median if ours else None, "peers": peers, "ratio": ratio, "target": target,
-           "met": met, "spread": ours.spread if ours else None, "repeats": ours.repeats if ours else 0,
-           "notes": notes}
-    if ours:
-        out["ours_stats"] = ours.to_dict()
-    out.update(extra)
-    return out
-
-
-def skipped(name: str, target: str, reason: str) -> dict:
-    return {"name": name, "ours_s": None, "peers": {}, "ratio": None, "target": target, "met": None,
-            "skipped": reason, "notes": [reason], "repeats": 0}
-
 
 # ============================================================================ big grid
 def case_big_wave(ctx: Context) -> dict:
@@ -370,6 +317,3 @@ def case_training(ctx: Context) -> dict:
         notes.append("--quick: fewer trials, target not assessed")
     return _result("training", st, {}, None, target, met, notes, trials=n)
 
-
-# The park cases live in their own module; re-exported here, where the runner finds every case.
-from .cases_park import _load_park, case_park_query, case_park_reference, case_plan_command, case_table2  # noqa: E402,F401

@@ -352,18 +352,3 @@ def case_map_query(ctx) -> dict:
                    bool(ok and (ratio is None or ratio <= 0.35)), notes, build_s=build_s, verified=bool(ok),
                    kernel_s=kern.median, **({"ratio_pyastar2d": ratio, "ratio_kernel": kern.median / peers["pyastar2d"]}
                                             if peers else {}))
-
-
-from .cases_goal import GOAL_CASES  # noqa: E402  (its own module: one idea per module)
-from .cases_replan import case_replan  # noqa: E402
-
-MAP_CASES = {
-    "grid query": case_grid_query,
-    "grid wave": case_grid_wave,
-    "grid memory": case_grid_memory,
-    "grid scaling": case_grid_scaling,
-    "map query": case_map_query,
-    "replan": case_replan,
-    **GOAL_CASES,
-    "goal memory": lambda ctx: case_grid_memory(ctx, "goal", "goal memory"),
-}

@@ -10,54 +10,13 @@ import os
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 from . import peers as peer_mod
-from .cases import Context, _result, shared_dir
+from .context import Context, _result, load_park as _load_park, shared_dir  # noqa: F401
 from .timing import measure, measure_interleaved, paired_ratio, timed
-
-
-def _park_pickle() -> Path | None:
-    """The authors' learned network: fetched (``spikenav data fetch``) first, then ``../shared``."""
-    from ..data import locate
-
-    loc = locate("network")
-    return loc.path if loc is not None else None
-
-
-# ============================================================================ park map
-def _load_park(seed: int) -> dict:
-    from ..model import Model
-
-    t0 = time.perf_counter()
-    pkl = _park_pickle() or shared_dir() / "data" / "aldrich" / "fixed_wgts.pkl"
-    if pkl.exists():
-        from .. import import_legacy
-
-        model = import_legacy(pkl)
-        source = f"authors' map {pkl.name} (layers current,obstacle,slope,blocked)"
-    else:
-        from ..graph import WaypointGraph
-        from ..layers import STANDARD_LAYERS, CostLayers
-
-        rng = np.random.default_rng(seed)
-        g = WaypointGraph.grid(17, 17, 5.0)
-        layers = CostLayers(g.n_edges, STANDARD_LAYERS)
-        layers.values = rng.uniform(1.0, 10.0, size=layers.values.shape)
-        model = Model(g, layers)
-        source = f"generated 17x17 map with random costs ({pkl} not found)"
-    cm = model.costmap(None)
-    g = model.graph
-    rng = np.random.default_rng(seed)
-    a = rng.integers(0, g.n_nodes, 4000)
-    b = rng.integers(0, g.n_nodes, 4000)
-    keep = g.grid_distance(a, b) >= 2
-    pairs = [(int(x), int(y)) for x, y in zip(a[keep], b[keep])][:1000]
-    return {"model": model, "graph": g, "costmap": cm, "pairs": pairs, "source": source,
-            "build_s": time.perf_counter() - t0}
 
 
 def case_park_query(ctx: Context) -> dict:

@@ -11,15 +11,18 @@ from typing import Callable
 from . import cases as C
 from . import cases_robot as CR
 from .cases_import import IMPORT_CASES
-from .cases_maps import MAP_CASES
+from . import cases_maps as CM
+from . import cases_park as CP
+from .cases_goal import GOAL_CASES
 from .cases_mujoco import case_mujoco
+from .cases_replan import case_replan
 from .timing import machine_info
 
 CASES: dict[str, Callable] = {
-    "park query": C.case_park_query,
-    "plan command": C.case_plan_command,
-    "park reference": C.case_park_reference,
-    "Table II": C.case_table2,
+    "park query": CP.case_park_query,
+    "plan command": CP.case_plan_command,
+    "park reference": CP.case_park_reference,
+    "Table II": CP.case_table2,
     "big wave": C.case_big_wave,
     "big query": C.case_big_query,
     "memory": C.case_memory,
@@ -29,7 +32,17 @@ CASES: dict[str, Callable] = {
     "learn-bag": CR.case_learn_bag,
     "mujoco": case_mujoco,
 }
-CASES.update(MAP_CASES)  # large maps: grid engine, imported Nav2 map, replanning (bench/cases_maps.py)
+# large maps: grid engine, imported Nav2 map, replanning, the goal-directed wave (bench/cases_maps.py, ...)
+CASES.update({
+    "grid query": CM.case_grid_query,
+    "grid wave": CM.case_grid_wave,
+    "grid memory": CM.case_grid_memory,
+    "grid scaling": CM.case_grid_scaling,
+    "map query": CM.case_map_query,
+    "replan": case_replan,
+    **GOAL_CASES,
+    "goal memory": lambda ctx: CM.case_grid_memory(ctx, "goal", "goal memory"),
+})
 CASES.update(IMPORT_CASES)  # import-map on a 4000 x 4000 map vs Pillow + numpy (bench/cases_import.py)
 from .cases_user import NAME as USER_CASE, case_user_map  # noqa: E402
 

@@ -23,7 +23,7 @@ def register(sub) -> None:
 
 def load_any(path) -> object:
     """A model file, or an authors' network pickle (by its ``.pkl`` suffix)."""
-    from .. import import_legacy
+    from ..io.legacy import import_legacy
     from ..maps import load_map
 
     return import_legacy(path) if Path(path).suffix.lower() == ".pkl" else load_map(path)

@@ -22,7 +22,7 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
-    from .. import import_legacy
+    from ..io.legacy import import_legacy
     from ..io.loadcheck import save_loadable
     from ..io.outpath import check_output
 

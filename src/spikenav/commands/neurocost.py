@@ -22,7 +22,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from .. import import_legacy
+    from ..io.legacy import import_legacy
     from ..experiments.neurocost import survey
     from ..model import load
 

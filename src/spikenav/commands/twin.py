@@ -28,7 +28,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from ..agent import RunError
-    from ..world.aldrich import load_twin
+    from ..world.aldrich_build import load_twin
 
     if args.info:
         info = load_twin().summary()

@@ -163,7 +163,7 @@ class DriveBag:
         return {"format": self.w.fmt, "path": str(self.w.path), "messages": dict(self.counts), "duration_s": span}
 
     def write(self, chunk) -> None:
-        """Write a :class:`~spikenav.robot.record.Chunk` (everything since the previous one)."""
+        """Write a :class:`~spikenav.world.recorder.Chunk` (everything since the previous one)."""
         from ..graph import enu_to_geodetic
         from ..robot.units import yaw_quat
 
@@ -220,7 +220,7 @@ class DriveBag:
 
 def write_drive(path: str | Path, recorder, graph, world_config, calibration: dict | None = None,
                 fmt: str | None = None, topics: Topics = Topics(), robot_config=None) -> dict:
-    """Write everything a :class:`~spikenav.robot.record.StreamRecorder` holds as one bag (see :class:`DriveBag`).
+    """Write everything a :class:`~spikenav.world.recorder.StreamRecorder` holds as one bag (see :class:`DriveBag`).
 
     Returns
     -------

@@ -163,7 +163,7 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
         On an unknown layer or a bad delay resolution.
     """
     nir = require_nir()
-    from .. import __version__
+    from .._version import __version__
 
     dt = float(dt)
     if not (np.isfinite(dt) and dt > 0):

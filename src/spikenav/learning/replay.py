@@ -8,7 +8,7 @@ its traces from the SWP plan of that start and goal on the network learned so fa
 
 :func:`cross_validated_replay` fits the twin k times to the last snapshot (``wp_350.pkl``,
 what the authors' robot actually learned, no fill-in), each time without one fold of the
-waypoints (:func:`spikenav.world.aldrich.build_twin` ``holdout``), replays the schedule in it
+waypoints (:func:`spikenav.world.aldrich_build.build_twin` ``holdout``), replays the schedule in it
 and scores the learned layers against the authors' on the edges they drove (the edges that
 left 1 in ``wp_350``): "held-back" on the edges into the fold's waypoints, "fitted" on the
 others. Table II is measured on fold 0's filled-in map (the paper's, after the fill-in) and on
@@ -125,7 +125,7 @@ def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = 
     from ..model import Model
     from ..world.aldrich_check import table2_rows
     from ..world.aldrich_fit import driven_edges
-    from ..world.aldrich_world import make_aldrich
+    from ..world.aldrich_build import make_aldrich
 
     trials, last, last_path, targets = load_schedule(schedule) if not isinstance(schedule, tuple) else schedule
     g = last.graph

@@ -23,7 +23,6 @@ import numpy as np
 
 from ..graph import NEIGHBOURS_8, WaypointGraph
 from ..layers import CostLayers, LayerError
-from ..model import Model
 from .nav2 import UNKNOWN, MapError
 
 #: Memory a grid model takes per waypoint once loaded to plan on (graph arrays, 8 synapses with
@@ -146,13 +145,6 @@ class GridMap:
         except LayerError as exc:
             raise MapError(str(exc)) from None
         return g, layers
-
-    def to_model(self):
-        """The :class:`~spikenav.model.Model` (waypoint graph and per-edge layers) of this grid."""
-        g, layers = self.to_parts()
-        model = Model(g, layers, meta=self.meta)
-        model.map_cells = self.cells
-        return model
 
     @classmethod
     def from_model(cls, model) -> "GridMap | None":

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap, derived_levels, grid_graph, grid_xy, level_cost  # noqa: F401
+from ..model import Model
 from . import nav2
 from .nav2 import OCCUPIED, MapError, MapInfo, classify, read_map, read_pixels, read_yaml
 
@@ -164,7 +165,15 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
 def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
                    downsample: int = 1, costs: str = "metric", inflation=None):
     """Import a map_server map as a grid :class:`~spikenav.model.Model` (see :func:`grid_from_map`)."""
-    return grid_from_map(path, unknown, layer, masks, downsample, costs, inflation).to_model()
+    return model_of_grid(grid_from_map(path, unknown, layer, masks, downsample, costs, inflation))
+
+
+def model_of_grid(gm: GridMap) -> Model:
+    """The :class:`~spikenav.model.Model` (waypoint graph and per-edge layers) of a grid map."""
+    g, layers = gm.to_parts()
+    model = Model(g, layers, meta=gm.meta)
+    model.map_cells = gm.cells
+    return model
 
 
 def _cost_meta(costs: str, inflation) -> dict:

@@ -10,6 +10,7 @@ float values of the path's edges, ``delay_cost`` the sum of its integer SWP dela
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Callable, Protocol, Sequence
 
 import numpy as np
@@ -233,8 +234,7 @@ def _load_builtin() -> None:
     import importlib
     import pkgutil
 
-    from .. import planners as pkg
-
-    for mod in pkgutil.iter_modules(pkg.__path__):
+    package = __name__.rpartition(".")[0]  # this module's package, found without importing it
+    for mod in pkgutil.iter_modules([str(Path(__file__).parent)]):
         if mod.name != "base":
-            importlib.import_module(f"{pkg.__name__}.{mod.name}")
+            importlib.import_module(f"{package}.{mod.name}")

@@ -137,7 +137,7 @@ def _g(v):
 
 
 def _settings(results: dict, run: Path, authors: dict | None) -> dict:
-    from .. import __version__
+    from .._version import __version__
 
     s = results["settings"]
     cfg = {}

@@ -4,7 +4,7 @@ Every stream holds ``t`` (int64 ns, non-decreasing) and its fields in robot unit
 arrays of one length; the compiled replay (:mod:`spikenav.robot.replay`) consumes them without
 building a Python object per message. Adapters turn ROS messages into these
 (:mod:`spikenav.io.bags`); the simulated park writes them from its tick tape
-(:mod:`spikenav.robot.record`).
+(:mod:`spikenav.world.recorder`).
 
 =========  ======================================  =========================================
 stream     fields                                  ROS message it comes from

@@ -293,13 +293,6 @@ class GridQuery:
         layout = grid_layout(graph, delays, edge_length)
         return None if layout is None else cls(layout)
 
-    def replanner(self, source: int, goal: int | None = None):
-        """A :class:`~spikenav.swp.replan.Replanner` on this query's delays (one full wave from
-        ``source``; with ``goal``, goal-directed, a second from the goal)."""
-        from .replan import Replanner
-
-        return Replanner(self, source, goal)
-
     def _check(self, node: int) -> int:
         if not 0 <= node < self.n:
             raise ValueError("source/goal out of range")

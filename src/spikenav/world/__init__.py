@@ -28,7 +28,7 @@ WORLDS = {"park": _park}
 
 
 def _aldrich(seed: int, faults, **overrides):
-    from .aldrich_world import make_aldrich  # the twin of Aldrich Park (needs the authors' data)
+    from .aldrich_build import make_aldrich  # the twin of Aldrich Park (needs the authors' data)
 
     return make_aldrich(seed=seed, faults=faults, **overrides)
 

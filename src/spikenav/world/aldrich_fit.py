@@ -1,6 +1,6 @@
 """Fitting the Aldrich Park twin to the authors' learned map: frame, fill, terrain, resistance.
 
-Pure numpy/scipy building blocks used by :func:`spikenav.world.aldrich.build_twin`:
+Pure numpy/scipy building blocks used by :func:`spikenav.world.aldrich_build.build_twin`:
 
 * :class:`AffineFrame` - the least-squares affine map between grid ``(row, col)`` and local
   east/north metres of the 243 GPS waypoints;

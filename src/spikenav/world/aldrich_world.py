@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .aldrich import TwinSpec, load_twin
+from .aldrich import TwinSpec
 from .config import WorldConfig, WorldConfigError
 from .faults import SensorFaults
 from .terrain import Layout
@@ -178,17 +178,3 @@ class AldrichWorld(World):
             return "roots"
         r, c = self.graph.rowcol[k]
         return f"cell {r},{c}"
-
-
-def make_aldrich(seed: int = 0, faults: SensorFaults | None = None, network=None, holdout=(), targets=None,
-                 **overrides) -> AldrichWorld:
-    """The Aldrich Park twin world (``network``: a network pickle instead of the authors' data;
-    ``holdout``: waypoints the twin's fit must not see, :func:`~spikenav.world.aldrich.build_twin`).
-
-    Raises
-    ------
-    TwinDataError
-        The authors' data is not here (the message says how to fetch it).
-    """
-    spec = load_twin(network, holdout, targets)
-    return AldrichWorld(spec, twin_config(spec, **overrides), seed=seed, name="aldrich", faults=faults)

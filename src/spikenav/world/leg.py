@@ -12,7 +12,7 @@ The sensors report what the real messages carry: the IMU an orientation quaterni
 through :mod:`spikenav.robot.units`), the drivers float32 currents, so a recorded drive replays
 bit for bit. When ``tape`` has rows, every tick's raw sensor outputs, command, estimate and true pose are
 written to it (and each beam's nearest return to ``ranges``) so the leg can be recorded as
-messages (:mod:`spikenav.robot.record`).
+messages (:mod:`spikenav.world.recorder`).
 """
 
 from __future__ import annotations

@@ -101,7 +101,7 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         self._truth_cache: dict = {}
         self._calibration: dict[str, Calibration] | None = None
         #: Called with (event, data) as the robot is placed and as each leg is driven; see
-        #: :class:`spikenav.robot.record.LegTape` (None: nothing is recorded).
+        #: :class:`spikenav.world.recorder.LegTape` (None: nothing is recorded).
         self.recorder = None
         self.pose_quat = (0.0, 0.0, 0.0, 1.0)
         self._rebuild_scenario()

@@ -55,7 +55,7 @@ def build_aldrich(seed: int = 0, faults=None, network=None, **overrides):
     MujocoMissingError, WorldConfigError
         As :func:`build`.
     """
-    from ..aldrich import load_twin
+    from ..aldrich_build import load_twin
     from ..aldrich_world import twin_config
     from ..config import WorldConfigError
     from ..faults import SensorFaults

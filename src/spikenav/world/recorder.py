@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..world import indices as K
-from .state import EX, EY, HPREV
-from .units import rpy_from_quats
-from .streams import (CmdStream, CurrentStream, FixStream, ImuStream, OdomStream, PlanStream, PoseStream, ScanStream,
+from . import indices as K
+from ..robot.state import EX, EY, HPREV
+from ..robot.units import rpy_from_quats
+from ..robot.streams import (CmdStream, CurrentStream, FixStream, ImuStream, OdomStream, PlanStream, PoseStream, ScanStream,
                       Streams)
 
 

@@ -1,0 +1,106 @@
+"""What every benchmark case shares: the :class:`Context` of a run, the result record, and the park map.
+
+Each case takes a :class:`Context` and returns one JSON-able result dict (:func:`_result`):
+``name, ours_s, peers {name: seconds}, ratio (ours / main peer, or None), target, met`` plus
+``spread, repeats, notes, build_s`` and case-specific extras.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: Where the authors' data sits: ``<repo>/../shared`` (override: SPIKENAV_SHARED).
+def shared_dir() -> Path:
+    env = os.environ.get("SPIKENAV_SHARED")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[3].parent / "shared"
+
+
+@dataclass
+class Context:
+    quick: bool = False
+    out_dir: Path | None = None
+    out_stem: str = "bench"
+    seed: int = 0
+    user_map: tuple | None = None  # (path, Model, seconds to load) of the user's map (spikenav bench --model)
+    _park: dict | None = field(default=None, repr=False)
+
+    # sizes
+    @property
+    def big_side(self) -> int:
+        return 60 if self.quick else 1000
+
+    @property
+    def scaling_sides(self) -> tuple[int, ...]:
+        return (30, 60, 120) if self.quick else (100, 200, 500, 1000, 2000)
+
+    def park(self) -> dict:
+        """The park map (authors' fixed_wgts.pkl, or a generated 17x17 map) and its query pairs."""
+        if self._park is None:
+            self._park = load_park(self.seed)
+        return self._park
+
+
+def _result(name, ours, peers, main_peer, target, met, notes, **extra) -> dict:
+    ratio = None
+    if main_peer and peers.get(main_peer):
+        ratio = ours.median / peers[main_peer]
+    out = {"name": name, "ours_s": ours.median if ours else None, "peers": peers, "ratio": ratio, "target": target,
+           "met": met, "spread": ours.spread if ours else None, "repeats": ours.repeats if ours else 0,
+           "notes": notes}
+    if ours:
+        out["ours_stats"] = ours.to_dict()
+    out.update(extra)
+    return out
+
+
+def skipped(name: str, target: str, reason: str) -> dict:
+    return {"name": name, "ours_s": None, "peers": {}, "ratio": None, "target": target, "met": None,
+            "skipped": reason, "notes": [reason], "repeats": 0}
+
+
+def park_pickle() -> Path | None:
+    """The authors' learned network: fetched (``spikenav data fetch``) first, then ``../shared``."""
+    from ..data import locate
+
+    loc = locate("network")
+    return loc.path if loc is not None else None
+
+
+# ============================================================================ park map
+def load_park(seed: int) -> dict:
+    """The park map (the authors' learned network, else a generated 17 x 17 map) and 1000 query pairs."""
+    from ..model import Model
+
+    t0 = time.perf_counter()
+    pkl = park_pickle() or shared_dir() / "data" / "aldrich" / "fixed_wgts.pkl"
+    if pkl.exists():
+        from ..io.legacy import import_legacy
+
+        model = import_legacy(pkl)
+        source = f"authors' map {pkl.name} (layers current,obstacle,slope,blocked)"
+    else:
+        from ..graph import WaypointGraph
+        from ..layers import STANDARD_LAYERS, CostLayers
+
+        rng = np.random.default_rng(seed)
+        g = WaypointGraph.grid(17, 17, 5.0)
+        layers = CostLayers(g.n_edges, STANDARD_LAYERS)
+        layers.values = rng.uniform(1.0, 10.0, size=layers.values.shape)
+        model = Model(g, layers)
+        source = f"generated 17x17 map with random costs ({pkl} not found)"
+    cm = model.costmap(None)
+    g = model.graph
+    rng = np.random.default_rng(seed)
+    a = rng.integers(0, g.n_nodes, 4000)
+    b = rng.integers(0, g.n_nodes, 4000)
+    keep = g.grid_distance(a, b) >= 2
+    pairs = [(int(x), int(y)) for x, y in zip(a[keep], b[keep])][:1000]
+    return {"model": model, "graph": g, "costmap": cm, "pairs": pairs, "source": source,
+            "build_s": time.perf_counter() - t0}

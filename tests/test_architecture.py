@@ -1,0 +1,110 @@
+"""The layout holds: no import cycles, library code never imports the CLI, layers import downward.
+
+The import graph is grimp's (every ``import`` statement of every module, function-level
+imports included), built from the source without importing it. The layers are those of
+``docs/architecture.md``, bottom first; a module may import its own layer and those below.
+"""
+
+from __future__ import annotations
+
+import networkx as nx
+import pytest
+
+grimp = pytest.importorskip("grimp", reason="grimp (the `test` extra) builds the import graph")
+
+#: Bottom to top. A module belongs to the layer of its longest matching prefix.
+LAYERS: list[tuple[str, tuple[str, ...]]] = [
+    ("util", ("spikenav._util", "spikenav._version", "spikenav.io.atomic", "spikenav.io.outpath",
+              "spikenav.io.jsonio", "spikenav.io.download", "spikenav.io.outpolicy", "spikenav.errors",
+              "spikenav.limits")),
+    ("core", ("spikenav.graph", "spikenav.layers")),
+    ("planning", ("spikenav.swp", "spikenav.planners")),
+    ("robot", ("spikenav.robot",)),
+    ("learning, worlds, codecs", ("spikenav.learning", "spikenav.eprop", "spikenav.explore", "spikenav.world",
+                                  "spikenav.io", "spikenav.maps", "spikenav.data")),
+    ("model", ("spikenav.model",)),
+    ("runs, ros", ("spikenav.recording", "spikenav.agent", "spikenav.learn_bag", "spikenav.io.runfolder",
+                   "spikenav.io.trialstore", "spikenav.ros", "spikenav.ros2")),
+    ("paper, bench, report", ("spikenav.experiments", "spikenav.reproduce", "spikenav.paper", "spikenav.bench",
+                              "spikenav.sweep", "spikenav.report", "spikenav.viewer", "spikenav.gym",
+                              "spikenav._gym_registration")),
+    ("cli", ("spikenav.cli", "spikenav.commands")),
+]
+#: The package's own ``__init__`` is its public face: above every layer.
+TOP = "spikenav"
+CLI = ("spikenav.cli", "spikenav.commands")
+
+#: Upward imports still in the tree, each to be removed (the test fails when one is gone, so
+#: this list only shrinks). Most are importers that build a Model (the legacy pickle, Nav2
+#: maps, GeoJSON graphs) sitting with the codecs the model's file format needs.
+KNOWN_UPWARD = {
+    ("spikenav.io.legacy", "spikenav.model"),
+    ("spikenav.learning.replay", "spikenav.model"),
+    ("spikenav.learning.replay", "spikenav.reproduce.training"),
+    ("spikenav.maps", "spikenav.model"),
+    ("spikenav.maps.geojson", "spikenav.model"),
+    ("spikenav.maps.gridmodel", "spikenav.model"),
+    ("spikenav.maps.inflation", "spikenav.model"),
+    ("spikenav.world.aldrich_check", "spikenav.agent"),
+    ("spikenav.world.aldrich_check", "spikenav.experiments.simroutes"),
+    ("spikenav.world.aldrich_check", "spikenav.experiments.table2"),
+    ("spikenav.world.aldrich_check", "spikenav.model"),
+    ("spikenav.world.aldrich_check", "spikenav.paper"),
+}
+
+
+@pytest.fixture(scope="module")
+def graph():
+    return grimp.build_graph("spikenav", cache_dir=None)
+
+
+def _edges(graph):
+    return [(m, i) for m in sorted(graph.modules) for i in sorted(graph.find_modules_directly_imported_by(m))]
+
+
+def layer_of(module: str) -> int | None:
+    """Index of ``module``'s layer in :data:`LAYERS` (longest prefix), None if unassigned."""
+    best = None
+    for k, (_name, prefixes) in enumerate(LAYERS):
+        for p in prefixes:
+            if (module == p or module.startswith(p + ".")) and (best is None or len(p) > best[1]):
+                best = (k, len(p))
+    return None if best is None else best[0]
+
+
+def test_every_module_has_a_layer(graph):
+    assert sorted(m for m in graph.modules if m != TOP and layer_of(m) is None) == []
+
+
+def test_no_import_cycles(graph):
+    g = nx.DiGraph(_edges(graph))
+    cycles = [sorted(c) for c in nx.strongly_connected_components(g) if len(c) > 1]
+    assert cycles == []
+
+
+def test_library_code_never_imports_the_cli(graph):
+    def is_cli(m):
+        return any(m == p or m.startswith(p + ".") for p in CLI)
+
+    assert [(m, i) for m, i in _edges(graph) if not is_cli(m) and m != TOP and is_cli(i)] == []
+
+
+def test_layers_import_downward_only(graph):
+    upward = set()
+    for m, i in _edges(graph):
+        if m == TOP:
+            continue
+        if i == TOP:
+            upward.add((m, i))
+            continue
+        lm, li = layer_of(m), layer_of(i)
+        if lm is not None and li is not None and li > lm:
+            upward.add((m, i))
+    assert sorted(upward - KNOWN_UPWARD) == [], "new imports from a lower layer to a higher one"
+    assert sorted(KNOWN_UPWARD - upward) == [], "gone from the tree: remove them from KNOWN_UPWARD"
+
+
+def test_the_checker_sees_an_upward_import():
+    """The layer rule on a made-up edge: a core noun importing the CLI is upward; the reverse is not."""
+    assert layer_of("spikenav.graph") < layer_of("spikenav.commands.plan")
+    assert layer_of("spikenav.io.runfolder") > layer_of("spikenav.io.modelfile")  # longest prefix wins
