@@ -127,3 +127,47 @@ def test_non_grid_graph_has_no_goal_layout():
     model = Model.grid(5, 5)
     g = model.graph
     assert goal_layout(g, np.ones(g.n_edges - 1, np.int64)) is None
+
+
+def _octile(model, layout, a, b):
+    (r0, c0), (r1, c1) = model.graph.rowcol[a], model.graph.rowcol[b]
+    dr, dc = abs(int(r0) - int(r1)), abs(int(c0) - int(c1))
+    return layout.s * (max(dr, dc) - min(dr, dc)) + layout.dg * min(dr, dc)
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1), rows=st.integers(2, 20), cols=st.integers(2, 20),
+       p_wall=st.sampled_from([0.0, 0.2]), heuristic=st.booleans())
+def test_goal_wave_spikes_and_events_follow_scipys_times(seed, rows, cols, p_wall, heuristic):
+    """Spikes and synaptic events from first-spike times computed by scipy on the reduced delays:
+    the neurons before the goal's (reduced) time fire and deliver, and the deliveries arriving
+    by then count; the neurons at the goal's own time may or may not fire first (a window's order
+    is free), which bounds the count from both sides (exact without heuristic: delays >= 1)."""
+    rng = np.random.default_rng(seed)
+    keep, cost = _random_map(rng, rows, cols, p_wall, [1.0, 2.0, 3.0, 7.0])
+    if keep.sum() < 2:
+        return
+    model = _model(keep, cost, metric=False)  # integer cell costs: least delay 1, windows of one step
+    cm = model.costmap(None)
+    layout = goal_layout(model.graph, cm.delays)
+    gq = GoalQuery(layout, heuristic=heuristic)
+    assert gq.shift == 0
+    g = model.graph
+    n = g.n_nodes
+    s, goal = (int(v) for v in rng.integers(0, n, size=2))
+    dist, _ = _scipy(model, s)
+    if s == goal or not np.isfinite(dist[goal]):
+        return
+    gq(s, goal)
+    h = np.array([_octile(model, layout, v, goal) if heuristic else 0 for v in range(n)])
+    reduced = dist + h - h[s]  # first-spike times of the reduced wave
+    G = reduced[goal]
+    src, dst = g.edge_src, g.indices
+    arrive = reduced[src] + cm.delays + h[dst] - h[src]
+    before = (reduced[src] < G) & (arrive <= G)
+    at_goal_time = (reduced[src] == G) & (arrive == G) & (src != goal)
+    _, spikes, events = gq.last
+    assert np.count_nonzero(reduced < G) + 1 <= spikes <= np.count_nonzero(reduced <= G)
+    assert int(before.sum()) <= events <= int(before.sum() + at_goal_time.sum())
+    if not heuristic:
+        assert spikes == np.count_nonzero(reduced <= G) and events == int(before.sum())

@@ -28,8 +28,6 @@ from numba import njit
 from .bucket_queue import _prefetch
 
 NO_DIR = 127  # the source's cause (none)
-#: pdir bit of a neuron that fired in this wave (cleared when the wave's cells are reset).
-FIRED = 128
 #: Tentative time (the high word of a cell's state) of a neuron no spike is on its way to.
 UNREACHED = 0x7FFFFFFF
 _LOW = 0xFFFFFFFF
@@ -47,8 +45,33 @@ def _octile(r, c, gr, gc, s, dg):
     return s * (dr - dc) + dg * dc
 
 
+@njit(cache=True, inline="always")
+def _arrival(t, dd, ri, ci, d, gr, gc, s, dg, hi, use_h):
+    """Reduced arrival time of a spike fired at ``t`` by the neuron at ``(ri, ci)`` (heuristic ``hi``)
+    along direction ``d`` with delay ``dd``."""
+    if use_h:
+        return t + dd + _octile(ri + _DR[d], ci + _DC[d], gr, gc, s, dg) - hi
+    return t + dd
+
+
+@njit(cache=True, inline="always")
+def _late_deliveries(state, i, t, goal_time, wp, gr, gc, s, dg, use_h):
+    """How many of the spikes neuron ``i`` fired at reduced time ``t`` arrive after ``goal_time``."""
+    offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
+    kind = (16, 0, 16, 0, 0, 16, 0, 16)
+    ri = i // wp
+    ci = i - ri * wp
+    hi = _octile(ri, ci, gr, gc, s, dg) if use_h else 0
+    n = 0
+    for d in range(8):
+        dd = (state[i + offs[d]] >> kind[d]) & 0xFFFF
+        if dd != 0:
+            n += _arrival(t, dd, ri, ci, d, gr, gc, s, dg, hi, use_h) > goal_time
+    return n
+
+
 @njit(cache=True, nogil=True)
-def goal_wave(state, wp, source, goal, s, dg, shift, mask, tmask, pdir, ent_cell, ent_next, head, ring):
+def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_next, head):
     """Goal-directed wave from padded cell ``source`` until ``goal`` fires; causes in ``pdir``.
 
     ``state[j]``: the neuron's tentative time (reduced) in the high 32 bits (:data:`UNREACHED`:
@@ -57,8 +80,14 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, tmask, pdir, ent_cell
     are kept per window of ``2**shift`` time steps (window ``k`` in list ``head[k & mask]``);
     ``2**shift`` must not exceed the least reduced delay (or be 1), so that no spike of a window
     reaches a neuron of the same window before that neuron's own time (its neurons may then fire
-    in any order: their times are final). ``s = dg = 0``: no heuristic. ``ring`` counts
-    deliveries per arrival time (``tmask + 1`` > a window + twice the largest delay).
+    in any order: their times are final, and a neuron has at most one entry per window, so an
+    entry is stale exactly when its neuron's window is no longer the entry's). ``s = dg = 0``:
+    no heuristic.
+
+    Synaptic events: every delivery made is counted; a neuron that fires stores the latest
+    arrival of its spikes in its entry's ``next`` field (as ``-2 - time``), and afterwards the
+    entries whose latest arrival is after the goal's time have their late deliveries taken off
+    (only the wave's front: no per-delivery histogram).
 
     Every time is :data:`UNREACHED` on entry and again on return. Returns ``(goal_time, spikes,
     events, entries)``: the goal's time on the original delays (-1: not reached), the neurons
@@ -68,8 +97,6 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, tmask, pdir, ent_cell
     cap = ent_cell.shape[0]
     for b in range(mask + 1):
         head[b] = -1
-    for b in range(tmask + 1):
-        ring[b] = 0
     offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
     kind = (16, 0, 16, 0, 0, 16, 0, 16)  # the diagonal delay is the upper half of the low word
     use_h = s > 0 or dg > 0
@@ -86,10 +113,10 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, tmask, pdir, ent_cell
     pending = 1
     k = 0
     spikes = 0
-    events = 0
+    made = 0
     goal_time = -1
     status = 0
-    width = 1 << shift
+    ri = ci = hi = 0
     while pending > 0 and status == 0:
         b = k & mask
         e = -1
@@ -104,11 +131,11 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, tmask, pdir, ent_cell
                 _prefetch(ent_cell, ne)
             pending -= 1
             i = ent_cell[e]
+            fired = e
             e = ne
             t = state[i] >> 32
-            if pdir[i] >= FIRED or (t >> shift) != k:
+            if (t >> shift) != k:
                 continue  # stale: the neuron fired already (its time improved into an earlier window)
-            pdir[i] |= FIRED
             if goal_time >= 0:
                 spikes += t <= goal_time
                 continue
@@ -123,20 +150,18 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, tmask, pdir, ent_cell
                 ri = i // wp
                 ci = i - ri * wp
                 hi = _octile(ri, ci, gr, gc, s, dg)
+            latest = t
             for d in range(8):
                 j = i + offs[d]
                 sj = state[j]
                 dd = (sj >> kind[d]) & 0xFFFF
                 if dd == 0:
                     continue
-                tj = t + dd
-                if use_h:
-                    tj += _octile(ri + _DR[d], ci + _DC[d], gr, gc, s, dg) - hi
-                ring[tj & tmask] += 1
+                tj = _arrival(t, dd, ri, ci, d, gr, gc, s, dg, hi, use_h)
+                made += 1
+                latest = max(latest, tj)
                 tt = sj >> 32
                 if tj >= tt:
-                    if tt == UNREACHED:
-                        status = -2
                     continue
                 state[j] = (tj << 32) | (sj & _LOW)
                 pdir[j] = d
@@ -148,21 +173,23 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, tmask, pdir, ent_cell
                 head[bj] = used
                 used += 1
                 pending += 1
-        lo = k * width
-        hi_t = lo + width if goal_time < 0 else min(lo + width, goal_time + 1)
-        for tt in range(lo, hi_t):
-            events += ring[tt & tmask]
-            ring[tt & tmask] = 0
+            if latest >= UNREACHED:
+                status = -2
+                break
+            ent_next[fired] = -2 - latest  # read back after the wave (the entry's list is done with it)
         if goal_time >= 0:
             break
         k += 1
-    for e in range(used):
+    late = 0
+    for e in range(used - 1, -1, -1):  # a neuron's fired entry is its last: read before its reset
         c = ent_cell[e]
-        state[c] = (UNREACHED << 32) | (state[c] & _LOW)
-        pdir[c] &= FIRED - 1
+        sc = state[c]
+        if goal_time >= 0 and status == 0 and ent_next[e] < -2 - goal_time:
+            late += _late_deliveries(state, c, sc >> 32, goal_time, wp, gr, gc, s, dg, use_h)
+        state[c] = (UNREACHED << 32) | (sc & _LOW)
     if status < 0:
         return -1, 0, 0, status
-    return (goal_time + h_source if goal_time >= 0 else -1), spikes, events, used
+    return (goal_time + h_source if goal_time >= 0 else -1), spikes, made - late, used
 
 
 @njit(cache=True, nogil=True)

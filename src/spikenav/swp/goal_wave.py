@@ -134,13 +134,11 @@ class GoalQuery:
         # windows of 2**shift steps: at most the least (reduced) delay
         self.shift = 0 if heuristic else max(int(min(L.s, L.dg)).bit_length() - 1, 0)
         self.mask = _bucket_mask((2 * L.max_delay >> self.shift) + 1)
-        self.tmask = _bucket_mask(2 * L.max_delay + (1 << self.shift))
         self.state = L.dpack.astype(np.int64)  # per cell: time (high word) | delays (low word)
         L.dpack = None  # kept in state
         self.state |= np.int64(K.UNREACHED) << 32
         self.pdir = np.zeros(nc, np.uint8)
         self.head = np.empty(self.mask + 1, np.int64)
-        self.ring = np.zeros(self.tmask + 1, np.int64)
         self._entries(max(L.n_nodes // 2, 1024))
         self.path = np.empty(L.n_nodes + 1, np.int64)
         self.last = (-1, 0, 0)  # (goal_time, spikes, events) of the last wave
@@ -157,8 +155,8 @@ class GoalQuery:
         s, g = (int(v) for v in L.cells_of([source, goal]))
         hs, hd = (L.s, L.dg) if self.heuristic else (0, 0)
         while True:
-            gt, spikes, events, used = K.goal_wave(self.state, L.wp, s, g, hs, hd, self.shift, self.mask, self.tmask,
-                                                   self.pdir, self.ent_cell, self.ent_next, self.head, self.ring)
+            gt, spikes, events, used = K.goal_wave(self.state, L.wp, s, g, hs, hd, self.shift, self.mask, self.pdir,
+                                                   self.ent_cell, self.ent_next, self.head)
             if used == -2:
                 raise OverflowError("a first-spike time passed 31 bits: the goal-directed wave cannot plan this query")
             if used >= 0:
