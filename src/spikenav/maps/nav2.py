@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import SpikenavError
+from .pgm import read_pgm
 
 MODES = ("trinary", "scale", "raw")
 DEFAULT_OCCUPIED = 0.65
@@ -96,7 +97,7 @@ def read_yaml(path: str | Path) -> MapInfo:
             raw = fh.read((1 << 20) + 1)
         if len(raw) > 1 << 20:
             raise MapError(f"{path}: a map YAML over 1 MB is not a map YAML")
-        doc = yaml.safe_load(raw.decode("utf-8"))
+        doc = yaml.load(raw.decode("utf-8"), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))  # C: ~10x faster
     except (yaml.YAMLError, UnicodeDecodeError, OSError) as exc:
         raise MapError(f"{path} is not a readable YAML file ({type(exc).__name__})") from None
     if not isinstance(doc, dict):
@@ -183,6 +184,10 @@ def read_pixels(path: Path) -> Pixels:
     if not path.is_file():
         raise MapError(f"map image {path} does not exist")
     try:
+        pgm = read_pgm(path, lambda w, h: check_size(w, h, f"map image {path.name}"))
+        if pgm is not None:  # map_saver's 8-bit PGM: its bytes are the pixels (what Pillow gives, mode L)
+            w, h, raw = pgm
+            return Pixels(np.frombuffer(raw, np.uint8).reshape(h, w), 1, 255, raw=raw)
         with warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
             im = Image.open(path)
