@@ -185,3 +185,43 @@ def test_memory_limits_name_the_size_that_fits(tmp_path, monkeypatch):
     monkeypatch.setattr(nav2, "available_memory", lambda: 100_000)  # a fault impossible otherwise: 100 kB free
     with pytest.raises(MapError, match=r"at most 12,500 pixels fit"):
         model_from_map(y)
+
+
+def test_trinary_cells_are_stored_as_bit_planes_and_version_2_files_still_load(tmp_path, monkeypatch):
+    from spikenav.errors import ModelFileError
+    from spikenav.io import gridfile
+
+    rng = np.random.default_rng(8)
+    img = _office(rng, h=37, w=29)  # 37 x 29: not a whole number of bytes per plane
+    img[rng.random(img.shape) < 0.1] = 205  # unknown
+    y = _map(tmp_path, img, "trinary")
+    m = model_from_map(y)
+    expect = np.array([[reference_cell(int(v), False, 8, "trinary", 0, 0.65, 0.196) for v in row] for row in img], np.int8)
+    assert set(np.unique(expect)) == {-1, 0, 100}
+    m.save(tmp_path / "v3.npz")
+    with zipfile.ZipFile(tmp_path / "v3.npz") as zf:
+        names, meta = set(zf.namelist()), json.loads(zf.read("meta.json"))
+    assert meta["version"] == 3 and "grid_cell_planes.npy" in names and "grid_cells.npy" not in names
+    back = load(tmp_path / "v3.npz")
+    _same_model(m, back)
+    np.testing.assert_array_equal(back.map_cells, expect)
+    monkeypatch.setattr(gridfile, "cell_planes", lambda cells: None)  # as spikenav wrote grid files before
+    m.save(tmp_path / "v2.npz")
+    monkeypatch.undo()
+    with zipfile.ZipFile(tmp_path / "v2.npz") as zf:
+        assert json.loads(zf.read("meta.json"))["version"] == 2 and "grid_cells.npy" in zf.namelist()
+    old = load(tmp_path / "v2.npz")
+    _same_model(m, old)
+    np.testing.assert_array_equal(old.map_cells, expect)
+    with zipfile.ZipFile(tmp_path / "v3.npz") as zf:  # a cell both free and occupied is refused
+        parts = {n: zf.read(n) for n in zf.namelist()}
+    planes = np.load(__import__("io").BytesIO(parts["grid_cell_planes.npy"]))
+    planes[1] |= planes[0]
+    buf = __import__("io").BytesIO()
+    np.save(buf, planes)
+    parts["grid_cell_planes.npy"] = buf.getvalue()
+    with zipfile.ZipFile(tmp_path / "bad.npz", "w") as zf:
+        for n, b in parts.items():
+            zf.writestr(n, b)
+    with pytest.raises(ModelFileError, match="both free and occupied"):
+        load(tmp_path / "bad.npz")

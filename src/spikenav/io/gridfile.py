@@ -9,6 +9,10 @@ member                      dtype / shape          meaning
 ``grid_nodes.npy``          uint8 (ceil(H W / 8),) the waypoint mask, ``numpy.packbits`` of
                                                    the row-major (H, W) booleans
 ``grid_cells.npy``          int8 (H, W)            the map's occupancy (-1 unknown, 0..100)
+``grid_cell_planes.npy``    uint8 (2, ceil(H W/8)) instead of ``grid_cells`` (version 3) when
+                                                   every cell is -1, 0 or 100 (trinary maps):
+                                                   ``packbits`` of the free and the occupied
+                                                   cells, the rest unknown
 ``grid_layer_K.npy``        uint8 or float64 (H,W) layer K (``meta.json`` ``layers`` order):
                                                    levels L (cost 1 + L / 11) or costs
 ``meta.json``               JSON                   ``version`` 2, ``storage`` ``"grid"``,
@@ -16,6 +20,9 @@ member                      dtype / shape          meaning
                                                    ``{"resolution", "origin": [x, y, yaw],
                                                    "derived": [...]}``
 ==========================  =====================  =========================================
+
+Version 3 files differ from version 2 only by ``grid_cell_planes`` (a trinary map's 16 million
+cells take 4 MB instead of 16 MB, less to checksum, write and fsync); both are read.
 
 A layer named in ``derived`` (an import's occupancy layer) has no member: its levels are the
 occupancy of ``grid_cells`` (:func:`~spikenav.maps.gridmap.derived_levels`). The members are stored uncompressed and streamed to the file (no copy of the whole file in
@@ -40,8 +47,10 @@ from ..maps import nav2
 from .atomic import atomic_write
 
 _EPOCH = (1980, 1, 1, 0, 0, 0)
+#: The model file version of a grid file whose cells are stored as ``grid_cell_planes``.
+PLANES_VERSION = 3
 #: The grid members a reader accepts: name -> (dtype kinds, ndim).
-GRID_MEMBERS = {"grid_nodes": ("u", 1), "grid_cells": ("i", 2),
+GRID_MEMBERS = {"grid_nodes": ("u", 1), "grid_cells": ("i", 2), "grid_cell_planes": ("u", 2),
                 **{f"grid_layer_{k}": ("uf", 2) for k in range(MAX_LAYERS)}}
 
 
@@ -51,6 +60,28 @@ def _member(zf: zipfile.ZipFile, name: str, arr: np.ndarray) -> None:
     info.external_attr = 0o644 << 16
     with zf.open(info, "w", force_zip64=arr.nbytes > (1 << 30)) as fh:
         np.lib.format.write_array(fh, np.ascontiguousarray(arr), allow_pickle=False)
+
+
+def cell_planes(cells: np.ndarray) -> np.ndarray | None:
+    """``grid_cell_planes`` of occupancy values that are all -1, 0 or 100, else None."""
+    flat = cells.reshape(-1)
+    free, occupied = flat == 0, flat == nav2.OCCUPIED
+    if np.count_nonzero(free) + np.count_nonzero(occupied) + np.count_nonzero(flat == nav2.UNKNOWN) != flat.size:
+        return None
+    return np.stack([np.packbits(free), np.packbits(occupied)])
+
+
+def _cells_of_planes(path, planes: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    n = shape[0] * shape[1]
+    if planes.dtype != np.uint8 or planes.shape != (2, (n + 7) // 8):
+        raise ModelFileError(f"{path}: grid_cell_planes does not match the {shape[0]}x{shape[1]} grid")
+    free, occupied = (np.unpackbits(p, count=n).view(np.int8) for p in planes)
+    if np.any(free & occupied):
+        raise ModelFileError(f"{path}: grid_cell_planes marks cells both free and occupied")
+    cells = occupied * np.int8(nav2.OCCUPIED + 1)  # 101 occupied, then free 1, unknown 0; minus 1
+    cells += free
+    cells -= 1
+    return cells.reshape(shape)
 
 
 def write_grid(gm, path: str | Path, fmt: str, version: int) -> Path:
@@ -65,10 +96,15 @@ def write_grid_to(gm, raw, fmt: str, version: int) -> None:
     """Write ``gm`` as a model file's zip into the open binary file ``raw``."""
     names = list(gm.layers)
     derived = [name for name in names if gm.layers[name] is None]
-    meta = {"format": fmt, "version": version, "storage": "grid", "layers": names, "shape": list(gm.shape),
+    planes = cell_planes(gm.cells)
+    meta = {"format": fmt, "version": version if planes is None else max(version, PLANES_VERSION), "storage": "grid", "layers": names, "shape": list(gm.shape),
             "origin": None, "grid": {"resolution": float(gm.resolution), "origin": [float(v) for v in gm.origin],
                                      "derived": derived}, "meta": gm.meta}
-    members = {"grid_nodes.npy": np.packbits(gm.nodes.ravel()), "grid_cells.npy": gm.cells.astype(np.int8, copy=False)}
+    members = {"grid_nodes.npy": np.packbits(gm.nodes.ravel())}
+    if planes is None:
+        members["grid_cells.npy"] = gm.cells.astype(np.int8, copy=False)
+    else:
+        members["grid_cell_planes.npy"] = planes
     for k, name in enumerate(names):
         a = gm.layers[name]
         if a is not None:
@@ -111,10 +147,13 @@ def grid_from_members(path, members: dict, meta: dict):
     if not isinstance(derived, list) or not set(derived) <= set(names):
         raise ModelFileError(f"{path}: meta.json grid.derived must list some of the layers")
     stored = [k for k, name in enumerate(names) if name not in derived]
-    for key in ["grid_nodes", "grid_cells"] + [f"grid_layer_{k}" for k in stored]:
+    cells_key = "grid_cell_planes" if "grid_cell_planes" in members else "grid_cells"
+    for key in ["grid_nodes", cells_key] + [f"grid_layer_{k}" for k in stored]:
         if key not in members:
             raise ModelFileError(f"{path} lacks {key}.npy")
-    packed, cells = members["grid_nodes"], members["grid_cells"]
+    packed, cells = members["grid_nodes"], members[cells_key]
+    if cells_key == "grid_cell_planes":
+        cells = _cells_of_planes(path, cells, (H, W))
     if packed.dtype != np.uint8 or packed.shape != ((H * W + 7) // 8,) or cells.dtype != np.int8 or cells.shape != (H, W):
         raise ModelFileError(f"{path}: grid_nodes and grid_cells do not match the {H}x{W} grid")
     if cells.size and (cells.min() < -1 or cells.max() > 100):

@@ -56,7 +56,7 @@ FORMAT = "spikenav-model"
 #: Version 2 adds the grid storage (:mod:`spikenav.io.gridfile`) and the optional ``map_cells``
 #: member of edge-stored grid models; version 1 files (edges only) are read as before.
 VERSION = 2
-VERSIONS = (1, 2)
+VERSIONS = (1, 2, 3)  # 3: grid files with grid_cell_planes (io/gridfile.py)
 _EPOCH = (1980, 1, 1, 0, 0, 0)
 
 
