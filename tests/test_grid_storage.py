@@ -225,3 +225,9 @@ def test_trinary_cells_are_stored_as_bit_planes_and_version_2_files_still_load(t
             zf.writestr(n, b)
     with pytest.raises(ModelFileError, match="both free and occupied"):
         load(tmp_path / "bad.npz")
+
+
+def test_import_checks_the_cost_modes_of_the_metric_module():
+    from spikenav.maps import gridmodel, metric
+
+    assert gridmodel.COST_MODES == metric.COST_MODES

@@ -63,12 +63,19 @@ def _member(zf: zipfile.ZipFile, name: str, arr: np.ndarray) -> None:
 
 
 def cell_planes(cells: np.ndarray) -> np.ndarray | None:
-    """``grid_cell_planes`` of occupancy values that are all -1, 0 or 100, else None."""
+    """``grid_cell_planes`` of occupancy values that are all -1, 0 or 100, else None (made block
+    by block: no full-size temporaries)."""
     flat = cells.reshape(-1)
-    free, occupied = flat == 0, flat == nav2.OCCUPIED
-    if np.count_nonzero(free) + np.count_nonzero(occupied) + np.count_nonzero(flat == nav2.UNKNOWN) != flat.size:
-        return None
-    return np.stack([np.packbits(free), np.packbits(occupied)])
+    planes = np.empty((2, (flat.size + 7) // 8), np.uint8)
+    step = 1 << 18  # pixels per block, a multiple of 8 (whole bytes of the planes)
+    for a in range(0, flat.size, step):
+        block = flat[a:a + step]
+        free, occupied = block == 0, block == nav2.OCCUPIED
+        if np.count_nonzero(free) + np.count_nonzero(occupied) + np.count_nonzero(block == nav2.UNKNOWN) != block.size:
+            return None
+        planes[0, a // 8:(a + step) // 8] = np.packbits(free)
+        planes[1, a // 8:(a + step) // 8] = np.packbits(occupied)
+    return planes
 
 
 def _cells_of_planes(path, planes: np.ndarray, shape: tuple[int, int]) -> np.ndarray:

@@ -29,6 +29,9 @@ EXPORT_FREE_THRESH = 0.0
 EXPORT_OCCUPIED_THRESH = 100.0 / 255.0
 UNKNOWN_CHOICES = ("blocked", "free")
 MASK_KINDS = ("cost", "keepout", "speed")
+#: :data:`spikenav.maps.metric.COST_MODES`, named here: importing that module loads numba, which
+#: an import (no planning) does not need.
+COST_MODES = ("metric", "cell")
 
 
 def occupancy_cost(v: np.ndarray) -> np.ndarray:
@@ -168,8 +171,6 @@ def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occ
 
 
 def _cost_meta(costs: str, inflation) -> dict:
-    from .metric import COST_MODES
-
     if costs not in COST_MODES:
         raise MapError(f"--costs is metric or cell, got {costs!r}")
     return {"costs": costs, **({"inflation": inflation.to_meta()} if inflation is not None else {})}

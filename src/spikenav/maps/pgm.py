@@ -1,7 +1,7 @@
 """Binary 8-bit PGM (``P5``, maxval 255), the format map_saver writes, read straight into a buffer.
 
 Such a file is a short text header and then one byte per pixel, row by row: reading it is one
-``readinto``, without Pillow's decoder and its copy of the image (what Pillow returns for it is
+``read``, without Pillow's decoder and its copy of the image (what Pillow returns for it is
 these bytes, mode ``L``). Anything else (other maxvals, ``P2`` text, other formats) returns
 None and is left to Pillow.
 """
@@ -42,7 +42,7 @@ def _header(head: bytes) -> tuple[int, int, int, int] | None:
     return fields[0], fields[1], fields[2], i + 1
 
 
-def read_pgm(path: Path, check_size: Callable[[int, int], None]) -> tuple[int, int, bytearray] | None:
+def read_pgm(path: Path, check_size: Callable[[int, int], None]) -> tuple[int, int, bytes] | None:
     """``(width, height, pixels)`` of an 8-bit P5 file (``width * height`` bytes, row-major),
     None for any other file; ``check_size(width, height)`` is called before the pixels are read.
     Raises EOFError when the pixels are cut short."""
@@ -53,7 +53,7 @@ def read_pgm(path: Path, check_size: Callable[[int, int], None]) -> tuple[int, i
         w, hgt, _, offset = h
         check_size(w, hgt)
         fh.seek(offset)
-        buf = bytearray(w * hgt)
-        if fh.readinto(buf) != len(buf):
+        buf = fh.read(w * hgt)  # one copy from the page cache (a bytearray would be zero-filled first)
+        if len(buf) != w * hgt:
             raise EOFError(f"the image holds fewer than its {w}x{hgt} pixels")
     return w, hgt, buf
