@@ -6,6 +6,8 @@ the work alone (imports done), memory the peak RSS (VmHWM) above the RSS after t
 import is checked: its waypoints are the free pixels (map_io's trinary rule, counted in the
 Pillow child) and the model file stores that many. Nav2's own maps are PGMs (raw bytes: decoding
 is a copy, so writing the model file is most of the import); the same map as a PNG is measured too.
+The import's time waiting in ``os.fsync`` (the atomic write's durability, which depends on the disk,
+not on the work) is measured in the child and reported beside: the time without it, and its ratio.
 """
 
 from __future__ import annotations
@@ -37,6 +39,16 @@ if who == "ours":
     import yaml  # noqa: F401  (an import, like Pillow's: not the work)
     from spikenav.io.modelfile import save_grid
     from spikenav.maps.gridmodel import grid_from_map
+if who == "ours":  # the time spent waiting in fsync (the durability of the atomic write), reported beside
+    import os
+    _fsync, waited = os.fsync, [0.0]
+
+    def _timed_fsync(fd):
+        t0 = time.perf_counter()
+        _fsync(fd)
+        waited[0] += time.perf_counter() - t0
+
+    os.fsync = _timed_fsync
 base = kb("VmRSS:")
 t = time.perf_counter()
 if who == "ours":
@@ -50,7 +62,8 @@ seconds = time.perf_counter() - t
 peak = kb("VmHWM:")
 if count is None:
     count = int(np.count_nonzero(1.0 - a / 255.0 < 0.196))  # map_io trinary: occ < free_thresh is free
-print(json.dumps({"seconds": seconds, "peak_mb": (peak - base) / 1024, "free": count}))
+print(json.dumps({"seconds": seconds, "peak_mb": (peak - base) / 1024, "free": count,
+                  "fsync_s": waited[0] if who == "ours" else 0.0}))
 """
 
 
@@ -94,9 +107,11 @@ def _measure(tmp: Path, side: int, seed: int, fmt: str, repeats: int) -> dict:
     packed = read_npy_members(out, {"grid_nodes": ("u", 1)})["grid_nodes"]  # the file's waypoints (no graph)
     stored = int(np.unpackbits(packed).sum())
     t = {who: min(r["seconds"] for r in rs) for who, rs in runs.items()}
+    no_sync = min(r["seconds"] - r["fsync_s"] for r in runs["ours"])
     mem = {who: min(r["peak_mb"] for r in rs) for who, rs in runs.items()}
     free = {runs["pillow"][0]["free"], *(r["free"] for r in runs["ours"])}
-    return {"time": t, "mem": mem, "time_ratio": t["ours"] / t["pillow"], "mem_ratio": mem["ours"] / max(mem["pillow"], 1e-9),
+    return {"time": t, "mem": mem, "time_ratio": t["ours"] / t["pillow"], "no_fsync_s": no_sync,
+            "no_fsync_ratio": no_sync / t["pillow"], "mem_ratio": mem["ours"] / max(mem["pillow"], 1e-9),
             "verified": len(free) == 1 and stored in free, "waypoints": stored,
             "spread": max(r["seconds"] for r in runs["ours"]) / t["ours"] - 1.0}
 
@@ -115,14 +130,16 @@ def case_map_import(ctx) -> dict:
     for fmt, r in res.items():
         t, m = r["time"], r["mem"]
         notes.append(f"{fmt.upper()}: time {t['ours']:.3f} s vs {t['pillow']:.3f} s = {r['time_ratio']:.2f}x; peak "
-                     f"memory above the imports {m['ours']:.1f} MB vs {m['pillow']:.1f} MB = {r['mem_ratio']:.2f}x"
+                     f"memory above the imports {m['ours']:.1f} MB vs {m['pillow']:.1f} MB = {r['mem_ratio']:.2f}x; "
+                     f"ours without the fsync wait {r['no_fsync_s']:.3f} s = {r['no_fsync_ratio']:.2f}x"
                      + ("" if r["verified"] else " (NOT verified)"))
     notes.append("verified: waypoints = free pixels counted by map_io's trinary rule, stored in the file"
                  if all(r["verified"] for r in res.values()) else "NOT verified")
     met = all(r["verified"] and r["time_ratio"] <= 2.0 and r["mem_ratio"] <= 2.0 for r in res.values())
     return {"name": "map import", "ours_s": pgm["time"]["ours"], "peers": {"pillow+numpy": pgm["time"]["pillow"]},
             "ratio": pgm["time_ratio"], "memory_ratio": pgm["mem_ratio"], "png_ratio": res["png"]["time_ratio"],
-            "png_memory_ratio": res["png"]["mem_ratio"], "target": target, "met": bool(met), "repeats": repeats,
+            "png_memory_ratio": res["png"]["mem_ratio"], "no_fsync_ratio": pgm["no_fsync_ratio"],
+            "png_no_fsync_ratio": res["png"]["no_fsync_ratio"], "target": target, "met": bool(met), "repeats": repeats,
             "spread": pgm["spread"], "notes": notes, "verified": all(r["verified"] for r in res.values())}
 
 
