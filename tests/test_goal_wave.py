@@ -104,6 +104,10 @@ def test_model_plan_uses_the_goal_directed_wave_on_large_metric_maps():
     assert res.first_spike is None and res.spikes > 0 and res.synaptic_events > 0
     dist, _ = _scipy(model, model.node((0, 0)))
     assert res.delay_cost == res.steps == int(dist[model.node((99, 99))])
+    edges = model.graph.path_edges(res.nodes)  # the route's own delays and costs sum to what it reports
+    cm = model.costmap(None)
+    assert int(cm.delays[edges].sum()) == res.delay_cost and float(cm.values[edges].sum()) == res.normalized_cost
+    assert res.length_m == pytest.approx(float(np.linalg.norm(np.diff(model.graph.xy[res.nodes], axis=0), axis=1).sum()))
     # the full wave on the same delays (the SWP planner) finds the same optimum and fires more neurons
     full = model.planner("swp").plan(model.node((0, 0)), model.node((99, 99)))
     assert full.delay_cost == res.delay_cost and full.spikes >= res.spikes

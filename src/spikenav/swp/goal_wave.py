@@ -141,6 +141,7 @@ class GoalQuery:
         self.head = np.empty(self.mask + 1, np.int64)
         self._entries(max(L.n_nodes // 2, 1024))
         self.path = np.empty(L.n_nodes + 1, np.int64)
+        self._off = np.array([a * L.wp + b for a, b in NEIGHBOURS_8], np.int64)
         self.last = (-1, 0, 0)  # (goal_time, spikes, events) of the last wave
 
     def _entries(self, cap: int) -> None:
@@ -152,7 +153,7 @@ class GoalQuery:
         L = self.layout
         if not (0 <= source < L.n_nodes and 0 <= goal < L.n_nodes):
             raise ValueError("source/goal out of range")
-        s, g = (int(v) for v in L.cells_of([source, goal]))
+        s, g = (_padded_cell(L, v) for v in (source, goal))
         hs, hd = (L.s, L.dg) if self.heuristic else (0, 0)
         while True:
             gt, spikes, events, used = K.goal_wave(self.state, L.wp, s, g, hs, hd, self.shift, self.mask, self.pdir,
@@ -170,9 +171,14 @@ class GoalQuery:
         k = gtrace(self.pdir, self._off, s, g, self.path)
         return L.nodes_of(self.path[:k])
 
-    @property
-    def _off(self) -> np.ndarray:
-        return np.array([a * self.layout.wp + b for a, b in NEIGHBOURS_8], np.int64)
+
+
+def _padded_cell(layout: GoalLayout, node: int) -> int:
+    """:meth:`GoalLayout.cells_of` of one node, in Python integers (a query's two ends)."""
+    if layout.cells is not None:
+        return int(layout.cells[node])
+    r, c = divmod(int(node), layout.shape[1])
+    return (r + 1) * layout.wp + c + 1
 
 
 class GoalPlan:
@@ -219,11 +225,13 @@ class GoalPlan:
         graph, cm = self.graph, self.costmap
         edges = np.empty(len(nodes) - 1, np.int64)
         edge_ids(graph.indptr, graph.indices, nodes, edges)
-        length = float(np.linalg.norm(graph.xy[nodes[1:]] - graph.xy[nodes[:-1]], axis=1).sum())
+        step = np.diff(graph.xy[nodes], axis=0)
+        length = float(np.sqrt((step * step).sum(axis=1)).sum())  # numpy.linalg.norm's sum, without its overhead
         r = object.__new__(PlanResult)
         # as swp.fastplan's results: fields left out take their class defaults; the path's (row, col)
-        # cells are made on first read (PlanResult.path reads them from "_cells")
-        r.__dict__ = {"nodes": nodes.tolist(), "_cells": self._rowcol, "delay_cost": int(cm.delays[edges].sum()),
+        # cells are made on first read (PlanResult.path reads them from "_cells"); the goal's first
+        # spike on the original delays is the route's delay cost (the kernel's exact sum)
+        r.__dict__ = {"nodes": nodes.tolist(), "_cells": self._rowcol, "delay_cost": gt,
                       "normalized_cost": float(cm.values[edges].sum()), "length_m": length, "planner": "swp",
                       "spikes": spikes, "steps": gt, "first_spike": None, "_events": events}
         return r
