@@ -178,8 +178,7 @@ def test_warehouse_sized_map_imports_at_native_resolution(tmp_path):
 
 
 def test_memory_limits_name_the_size_that_fits(tmp_path, monkeypatch):
-    from spikenav.maps import MapError
-    from spikenav.maps import nav2
+    from spikenav.maps import MapError, nav2
 
     y = _map(tmp_path, np.full((200, 300), 254, np.uint8))
     monkeypatch.setattr(nav2, "available_memory", lambda: 100_000)  # a fault impossible otherwise: 100 kB free

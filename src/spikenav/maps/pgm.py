@@ -8,8 +8,8 @@ None and is left to Pillow.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 _WHITESPACE = b" \t\n\r\v\f"
 _HEADER_MAX = 4096

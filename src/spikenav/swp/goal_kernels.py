@@ -22,7 +22,6 @@ what it touches, not the map's size.
 
 from __future__ import annotations
 
-import numpy as np
 from numba import njit
 
 from .bucket_queue import _prefetch
