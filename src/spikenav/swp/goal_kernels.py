@@ -18,6 +18,16 @@ window lists; a neuron whose time improves into an earlier window is queued agai
 stale entry is skipped when its window comes: the neuron has fired). Entries are never reused
 within a wave, so the entry list is also the list of cells to reset afterwards: a query costs
 what it touches, not the map's size.
+
+A window is at most the least reduced delay wide, so no spike of a window reaches a neuron of
+the same window before that neuron's own time: its neurons' times are final and they may fire in
+any order. A neuron has at most one entry per window, so an entry is stale exactly when its
+neuron's window is no longer the entry's (no fired flag).
+
+Synaptic events: every delivery made is counted; a neuron that fires stores the latest arrival
+of its spikes in its entry's ``next`` field (as ``-2 - time``; the list is done with it), and
+afterwards the neurons whose latest arrival is after the goal's time have their late deliveries
+taken off: only the wave's front is looked at again, with no per-delivery histogram.
 """
 
 from __future__ import annotations
@@ -69,35 +79,64 @@ def _late_deliveries(state, i, t, goal_time, wp, gr, gc, s, dg, use_h):
     return n
 
 
+@njit(cache=True, inline="always")
+def _fire(state, pdir, ent_cell, ent_next, head, used, i, t, wp, gr, gc, s, dg, shift, mask, use_h):
+    """Neuron ``i`` fires at reduced time ``t``: each neighbour whose time improves takes ``i`` as
+    its cause and, unless it waits in that window already, a new entry (from ``used`` on).
+    Returns ``(latest arrival, entries added, deliveries)``."""
+    offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
+    kind = (16, 0, 16, 0, 0, 16, 0, 16)  # the diagonal delay is the upper half of the low word
+    ri = ci = hi = 0
+    if use_h:
+        ri = i // wp
+        ci = i - ri * wp
+        hi = _octile(ri, ci, gr, gc, s, dg)
+    latest = t
+    added = 0
+    delivered = 0
+    for d in range(8):
+        j = i + offs[d]
+        sj = state[j]
+        dd = (sj >> kind[d]) & 0xFFFF
+        if dd == 0:
+            continue
+        tj = _arrival(t, dd, ri, ci, d, gr, gc, s, dg, hi, use_h)
+        delivered += 1
+        latest = max(latest, tj)
+        tt = sj >> 32
+        if tj >= tt:
+            continue
+        state[j] = (tj << 32) | (sj & _LOW)
+        pdir[j] = d
+        if tt != UNREACHED and (tt >> shift) == (tj >> shift):
+            continue  # queued in this window already: it fires at its new time there
+        bj = (tj >> shift) & mask
+        n = used + added
+        ent_cell[n] = j
+        ent_next[n] = head[bj]
+        head[bj] = n
+        added += 1
+    return latest, added, delivered
+
+
 @njit(cache=True, nogil=True)
 def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_next, head):
     """Goal-directed wave from padded cell ``source`` until ``goal`` fires; causes in ``pdir``.
 
-    ``state[j]``: the neuron's tentative time (reduced) in the high 32 bits (:data:`UNREACHED`:
-    none) and its delays in the low 32: a straight step into ``j`` in the low 16 bits, a diagonal
-    one in the next 16 (0: no neuron), so that testing a neighbour is one load. Waiting neurons
-    are kept per window of ``2**shift`` time steps (window ``k`` in list ``head[k & mask]``);
-    ``2**shift`` must not exceed the least reduced delay (or be 1), so that no spike of a window
-    reaches a neuron of the same window before that neuron's own time (its neurons may then fire
-    in any order: their times are final, and a neuron has at most one entry per window, so an
-    entry is stale exactly when its neuron's window is no longer the entry's). ``s = dg = 0``:
-    no heuristic.
+    ``state[j]``: the neuron's reduced tentative time in the high 32 bits (:data:`UNREACHED`:
+    none), its straight and diagonal delays in the low 16 + 16 (0: no neuron). Waiting neurons
+    are kept per window of ``2**shift`` steps (window ``k`` in list ``head[k & mask]``), at most
+    the least reduced delay, so that a window's neurons may fire in any order (see the module
+    notes). ``s = dg = 0``: no heuristic. Every time is :data:`UNREACHED` on entry and on return.
 
-    Synaptic events: every delivery made is counted; a neuron that fires stores the latest
-    arrival of its spikes in its entry's ``next`` field (as ``-2 - time``), and afterwards the
-    entries whose latest arrival is after the goal's time have their late deliveries taken off
-    (only the wave's front: no per-delivery histogram).
-
-    Every time is :data:`UNREACHED` on entry and again on return. Returns ``(goal_time, spikes,
-    events, entries)``: the goal's time on the original delays (-1: not reached), the neurons
-    fired at reduced times up to the goal's, the synaptic deliveries arriving by then, and the
-    entries used (-1: the entry arrays were too small; -2: a time passed 31 bits).
+    Returns ``(goal_time, spikes, events, entries)``: the goal's time on the original delays
+    (-1: not reached), the neurons fired at reduced times up to the goal's, the synaptic
+    deliveries arriving by then, and the entries used (-1: the entry arrays were too small;
+    -2: a time passed 31 bits).
     """
     cap = ent_cell.shape[0]
     for b in range(mask + 1):
         head[b] = -1
-    offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
-    kind = (16, 0, 16, 0, 0, 16, 0, 16)  # the diagonal delay is the upper half of the low word
     use_h = s > 0 or dg > 0
     gr = goal // wp
     gc = goal - gr * wp
@@ -115,7 +154,6 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_n
     made = 0
     goal_time = -1
     status = 0
-    ri = ci = hi = 0
     while pending > 0 and status == 0:
         b = k & mask
         e = -1
@@ -145,33 +183,11 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_n
             if used + 8 > cap:
                 status = -1
                 break
-            if use_h:
-                ri = i // wp
-                ci = i - ri * wp
-                hi = _octile(ri, ci, gr, gc, s, dg)
-            latest = t
-            for d in range(8):
-                j = i + offs[d]
-                sj = state[j]
-                dd = (sj >> kind[d]) & 0xFFFF
-                if dd == 0:
-                    continue
-                tj = _arrival(t, dd, ri, ci, d, gr, gc, s, dg, hi, use_h)
-                made += 1
-                latest = max(latest, tj)
-                tt = sj >> 32
-                if tj >= tt:
-                    continue
-                state[j] = (tj << 32) | (sj & _LOW)
-                pdir[j] = d
-                if tt != UNREACHED and (tt >> shift) == (tj >> shift):
-                    continue  # queued in this window already: it fires at its new time there
-                bj = (tj >> shift) & mask
-                ent_cell[used] = j
-                ent_next[used] = head[bj]
-                head[bj] = used
-                used += 1
-                pending += 1
+            latest, queued, delivered = _fire(state, pdir, ent_cell, ent_next, head, used, i, t, wp, gr, gc, s, dg,
+                                              shift, mask, use_h)
+            used += queued
+            pending += queued
+            made += delivered
             if latest >= UNREACHED:
                 status = -2
                 break
@@ -179,16 +195,24 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_n
         if goal_time >= 0:
             break
         k += 1
+    late = _reset(state, ent_cell, ent_next, used, goal_time if status == 0 else -1, wp, gr, gc, s, dg, use_h)
+    if status < 0:
+        return -1, 0, 0, status
+    return (goal_time + h_source if goal_time >= 0 else -1), spikes, made - late, used
+
+
+@njit(cache=True, inline="always")
+def _reset(state, ent_cell, ent_next, used, goal_time, wp, gr, gc, s, dg, use_h):
+    """Make every touched neuron unreached again; returns the deliveries arriving after
+    ``goal_time`` (>= 0) of the neurons whose entries say their spikes arrive that late."""
     late = 0
     for e in range(used - 1, -1, -1):  # a neuron's fired entry is its last: read before its reset
         c = ent_cell[e]
         sc = state[c]
-        if goal_time >= 0 and status == 0 and ent_next[e] < -2 - goal_time:
+        if goal_time >= 0 and ent_next[e] < -2 - goal_time:
             late += _late_deliveries(state, c, sc >> 32, goal_time, wp, gr, gc, s, dg, use_h)
         state[c] = (UNREACHED << 32) | (sc & _LOW)
-    if status < 0:
-        return -1, 0, 0, status
-    return (goal_time + h_source if goal_time >= 0 else -1), spikes, made - late, used
+    return late
 
 
 @njit(cache=True, nogil=True)
