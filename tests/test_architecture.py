@@ -7,6 +7,9 @@ imports included), built from the source without importing it. The layers are th
 
 from __future__ import annotations
 
+import ast
+from pathlib import Path
+
 import networkx as nx
 import pytest
 
@@ -108,3 +111,47 @@ def test_the_checker_sees_an_upward_import():
     """The layer rule on a made-up edge: a core noun importing the CLI is upward; the reverse is not."""
     assert layer_of("spikenav.graph") < layer_of("spikenav.commands.plan")
     assert layer_of("spikenav.io.runfolder") > layer_of("spikenav.io.modelfile")  # longest prefix wins
+
+
+# ---------------------------------------------------------------------------- size limits
+#: Modules over MAX_MODULE_LINES still to be split (the test fails when one is split, so the list
+#: only shrinks), by path below src/spikenav.
+MAX_MODULE_LINES = 400
+KNOWN_LONG_MODULES: set[str] = set()
+#: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
+#: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
+MAX_FUNCTION_LINES = 80
+KNOWN_LONG_FUNCTIONS: set[str] = set()
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "spikenav"
+
+
+def _sources():
+    return sorted(p for p in SRC.rglob("*.py") if "__pycache__" not in p.parts)
+
+
+def _is_kernel(fn: ast.FunctionDef) -> bool:
+    return any("jit" in ast.unparse(d) for d in fn.decorator_list)
+
+
+def test_modules_stay_under_the_line_limit():
+    long = {str(p.relative_to(SRC)) for p in _sources() if len(p.read_text().splitlines()) > MAX_MODULE_LINES}
+    assert sorted(long - KNOWN_LONG_MODULES) == [], f"modules over {MAX_MODULE_LINES} lines"
+    assert sorted(KNOWN_LONG_MODULES - long) == [], "split: remove them from KNOWN_LONG_MODULES"
+
+
+def test_functions_stay_under_the_line_limit():
+    long, unexplained_kernels = set(), []
+    for p in _sources():
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and \
+                    node.end_lineno - node.lineno + 1 > MAX_FUNCTION_LINES:
+                name = f"{p.relative_to(SRC)}:{node.name}"
+                if _is_kernel(node):
+                    if not ast.get_docstring(node):
+                        unexplained_kernels.append(name)
+                else:
+                    long.add(name)
+    assert unexplained_kernels == [], "a long compiled kernel says in its docstring why it is one function"
+    assert sorted(long - KNOWN_LONG_FUNCTIONS) == [], f"functions over {MAX_FUNCTION_LINES} lines"
+    assert sorted(KNOWN_LONG_FUNCTIONS - long) == [], "split: remove them from KNOWN_LONG_FUNCTIONS"
