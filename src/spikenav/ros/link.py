@@ -69,8 +69,6 @@ class RosLink:
         Wall seconds to wait for the master and for each sensor's first message.
     on_event : callable
         Receives one-line notices (master lost / back, clock jumps).
-    record_inputs : str, optional
-        ROS 1 bag receiving every drained sensor message, in drain order.
     """
 
     def __init__(self, topics: TopicMap, wait_s: float, on_event, listen_cmd: bool = False,

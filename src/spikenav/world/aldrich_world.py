@@ -79,6 +79,8 @@ class AldrichWorld(World):
     benches : bool
         With the benches (``False``: trees only, for fitting the current of arrivals).
 
+    Notes
+    -----
     A waypoint's obstacles are met on the way in: a leg *leaving* a waypoint is driven without
     that waypoint's bench and trees (the robot that got there backs off the bench and leaves
     the way it is facing clear), so a timeout falls on a bench waypoint being driven to, as

@@ -1,0 +1,41 @@
+"""Write the API reference at build time: one page per public module found under src/spikenav.
+
+Run by the mkdocs-gen-files plugin (mkdocs.yml). The pages follow the package tree as it is, so
+a module that moves or appears needs no edit here. Private modules (any part of the dotted name
+starting with ``_``) and ``__main__`` are left out; mkdocstrings' griffe reads the source
+statically, so modules whose optional extras are missing still get their page.
+"""
+
+from pathlib import Path
+
+import mkdocs_gen_files
+
+SRC = Path(__file__).resolve().parents[2] / "src"
+PACKAGE = "spikenav"
+
+
+def public_modules(src: Path, package: str) -> list[tuple[str, ...]]:
+    """Dotted names (as tuples) of every public module and package under ``src/package``."""
+    names = []
+    for path in sorted((src / package).rglob("*.py")):
+        parts = path.relative_to(src).with_suffix("").parts
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        if any(p.startswith("_") for p in parts):
+            continue
+        names.append(parts)
+    return sorted(names)
+
+
+def main() -> None:
+    nav = mkdocs_gen_files.Nav()
+    for parts in public_modules(SRC, PACKAGE):
+        page = Path(*parts, "index.md")
+        nav[parts] = page.as_posix()
+        with mkdocs_gen_files.open(Path("reference", page), "w") as fd:
+            fd.write(f"::: {'.'.join(parts)}\n")
+    with mkdocs_gen_files.open("reference/SUMMARY.md", "w") as nav_file:
+        nav_file.writelines(nav.build_literate_nav())
+
+
+main()
