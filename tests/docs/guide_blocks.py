@@ -4,7 +4,7 @@ Convention (docs/index.md, "Writing guides"): a fenced block whose language is `
 ``python`` runs; any other language (``console``, ``text``, ``yaml``, ...) is shown only. An HTML
 comment ``<!-- needs: NAME -->`` on the line before a block names what it needs (see
 :data:`NEEDS`); without it the block is skipped with the reason. ``spikenav`` in a ``bash`` block
-is this checkout's CLI (``python -m spikenav.cli``).
+is this checkout's CLI (``python -m spikenav.cli``) and ``python`` the interpreter running the tests.
 """
 
 import importlib.util
@@ -84,11 +84,12 @@ def blocks(path: Path) -> list[Block]:
 
 
 def guide_env(bindir: Path) -> dict[str, str]:
-    """The environment the blocks run in: ``spikenav`` on PATH is this checkout's CLI."""
+    """The environment the blocks run in: ``spikenav`` and ``python`` on PATH are this checkout's."""
     bindir.mkdir(parents=True, exist_ok=True)
-    shim = bindir / "spikenav"
-    shim.write_text(f'#!/bin/sh\nexec "{sys.executable}" -m spikenav.cli "$@"\n')
-    shim.chmod(0o755)
+    for name, command in (("spikenav", f'"{sys.executable}" -m spikenav.cli'), ("python", f'"{sys.executable}"')):
+        shim = bindir / name
+        shim.write_text(f'#!/bin/sh\nexec {command} "$@"\n')
+        shim.chmod(0o755)
     env = dict(os.environ, MPLBACKEND="Agg")
     env["PATH"] = f"{bindir}{os.pathsep}{env.get('PATH', '')}"
     env["PYTHONPATH"] = os.pathsep.join(p for p in (str(REPO / "src"), env.get("PYTHONPATH")) if p)
