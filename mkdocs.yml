@@ -11,6 +11,7 @@ exclude_docs: |
 
 theme:
   name: material
+  font: false        # no Google Fonts: the site works offline, and the browser test sees no failed request
   features:
     - navigation.sections
     - navigation.indexes

@@ -12,6 +12,9 @@ import mkdocs_gen_files
 
 SRC = Path(__file__).resolve().parents[2] / "src"
 PACKAGE = "spikenav"
+# The API pages stay out of the search index: with them it is ten times larger, and every page
+# a reader opens loads and indexes it again. The guides and design pages name the API.
+SEARCH_EXCLUDED = "---\nsearch:\n  exclude: true\n---\n\n"
 
 
 def public_modules(src: Path, package: str) -> list[tuple[str, ...]]:
@@ -33,7 +36,7 @@ def main() -> None:
         page = Path(*parts, "index.md")
         nav[parts] = page.as_posix()
         with mkdocs_gen_files.open(Path("reference", page), "w") as fd:
-            fd.write(f"::: {'.'.join(parts)}\n")
+            fd.write(SEARCH_EXCLUDED + f"::: {'.'.join(parts)}\n")
     with mkdocs_gen_files.open("reference/SUMMARY.md", "w") as nav_file:
         nav_file.writelines(nav.build_literate_nav())
 
