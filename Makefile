@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: install test demo bench clean ros ros2 browser
+.PHONY: install test demo bench clean ros ros2 browser docs
 
 $(BIN)/python:
 	$(PYTHON) -c 'import sys; sys.exit("spikenav needs Python >= 3.11") if sys.version_info < (3, 11) else None'
@@ -25,6 +25,12 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/spikenav bench --out bench.json
+
+# The docs site (mkdocs.yml): guides, design pages and the API reference generated from src/,
+# built strictly (a broken link or docstring warning fails) into build/site. tests/docs checks it.
+docs: $(STAMP)
+	DISABLE_MKDOCS_2_WARNING=true NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict --site-dir build/site
+	@echo "docs: build/site/index.html"
 
 # Debian's chromium for the browser tests of the report and the viewer (tests/report/test_browser*.py),
 # driven by Playwright at /usr/bin/chromium. Needs root (CI runs as root); skipped when present.
