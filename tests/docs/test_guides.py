@@ -36,6 +36,7 @@ def test_a_failing_block_is_seen(tmp_path):
     assert done.returncode == 2 and done.stderr.strip().count("\n") == 0, done.stderr
 
 
+@pytest.mark.slow  # each guide trains, imports or exports for real: tens of seconds
 @pytest.mark.parametrize("guide", GUIDE_FILES, ids=lambda p: p.stem)
 def test_guide_blocks_run(guide, tmp_path):
     env, work = guide_env(tmp_path / "bin"), tmp_path / "work"

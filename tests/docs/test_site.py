@@ -22,6 +22,9 @@ from urllib.request import urlopen
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
+# One worker builds the site once and shares Chromium with the report's browser tests (the
+# "browser" group of tests/conftest.py under pytest-xdist's loadgroup); minutes: slow.
+pytestmark = [pytest.mark.xdist_group("browser"), pytest.mark.slow]
 for _name in ("mkdocs", "material", "mkdocstrings_handlers.python", "mkdocs_gen_files", "mkdocs_literate_nav"):
     pytest.importorskip(_name, reason=f"{_name} is not installed (pip install spikenav[docs])")
 
