@@ -15,7 +15,9 @@ import re
 
 import griffe
 
-ROLE = re.compile(r":(?:py:)?(?P<role>class|func|meth|mod|attr|data|obj|exc|const):`(?P<target>[^`]+)`")
+ROLE = re.compile(
+    r":(?:py:)?(?P<role>class|func|meth|mod|attr|data|obj|exc|const):`(?P<target>[^`]+)`"
+)
 
 
 def _reference(match: re.Match, module: str) -> str:

@@ -4,7 +4,7 @@ Convention (docs/index.md, "Writing guides"): a fenced block whose language is `
 ``python`` runs; any other language (``console``, ``text``, ``yaml``, ...) is shown only. An HTML
 comment ``<!-- needs: NAME -->`` on the line before a block names what it needs (see
 :data:`NEEDS`); without it the block is skipped with the reason. ``spikenav`` in a ``bash`` block
-is this checkout's CLI (``python -m spikenav.cli``) and ``python`` the interpreter running the tests.
+is this checkout's CLI (``python -m spikenav.cli``), ``python`` the tests' interpreter.
 """
 
 import importlib.util
@@ -34,7 +34,10 @@ def _shared() -> bool:
 #: What a block may need -> (is it here?, the reason it is skipped without it).
 NEEDS = {
     "shared": (_shared, "the authors' data in ../shared/data/aldrich is absent"),
-    "ros1": (lambda: _module("rospy") and shutil.which("roscore") is not None, "ROS 1 is not installed (make ros)"),
+    "ros1": (
+        lambda: _module("rospy") and shutil.which("roscore") is not None,
+        "ROS 1 is not installed (make ros)",
+    ),
     "ros2": (lambda: _module("cyclonedds"), "cyclonedds is not installed (make ros2)"),
     "bags": (lambda: _module("rosbags"), "rosbags is not installed (pip install spikenav[bags])"),
     "nir": (lambda: _module("nir"), "nir is not installed (pip install spikenav[nir])"),
@@ -53,7 +56,9 @@ class Block:
         """Why this block cannot run here, or None."""
         for name in self.needs:
             if name not in NEEDS:
-                raise ValueError(f"{self.guide}:{self.line}: unknown need {name!r} (known: {sorted(NEEDS)})")
+                raise ValueError(
+                    f"{self.guide}:{self.line}: unknown need {name!r} (known: {sorted(NEEDS)})"
+                )
             here, why = NEEDS[name]
             if not here():
                 return why
@@ -84,9 +89,12 @@ def blocks(path: Path) -> list[Block]:
 
 
 def guide_env(bindir: Path) -> dict[str, str]:
-    """The environment the blocks run in: ``spikenav`` and ``python`` on PATH are this checkout's."""
+    """The blocks' environment: ``spikenav`` and ``python`` on PATH are this checkout's."""
     bindir.mkdir(parents=True, exist_ok=True)
-    for name, command in (("spikenav", f'"{sys.executable}" -m spikenav.cli'), ("python", f'"{sys.executable}"')):
+    for name, command in (
+        ("spikenav", f'"{sys.executable}" -m spikenav.cli'),
+        ("python", f'"{sys.executable}"'),
+    ):
         shim = bindir / name
         shim.write_text(f'#!/bin/sh\nexec {command} "$@"\n')
         shim.chmod(0o755)
@@ -96,12 +104,20 @@ def guide_env(bindir: Path) -> dict[str, str]:
     return env
 
 
-def run_block(block: Block, cwd: Path, env: dict[str, str], timeout: float = 600) -> subprocess.CompletedProcess:
+def run_block(
+    block: Block, cwd: Path, env: dict[str, str], timeout: float = 600
+) -> subprocess.CompletedProcess:
     """Run one block in ``cwd`` (bash with -euo pipefail; python with this interpreter)."""
     script = cwd / f".block_{block.line}.{'sh' if block.lang == 'bash' else 'py'}"
     script.write_text(block.code, encoding="utf-8")
-    cmd = ["bash", "-euo", "pipefail", str(script)] if block.lang == "bash" else [sys.executable, str(script)]
+    cmd = (
+        ["bash", "-euo", "pipefail", str(script)]
+        if block.lang == "bash"
+        else [sys.executable, str(script)]
+    )
     try:
-        return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+        return subprocess.run(
+            cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
+        )
     finally:
         script.unlink(missing_ok=True)

@@ -5,7 +5,6 @@ The extraction itself is checked on a small guide written here.
 """
 
 import pytest
-
 from guide_blocks import GUIDES, blocks, guide_env, run_block
 
 GUIDE_FILES = sorted(GUIDES.glob("*.md"))
@@ -20,11 +19,16 @@ def test_guides_exist_and_have_runnable_blocks():
 
 def test_extraction_follows_the_convention(tmp_path):
     md = tmp_path / "g.md"
-    md.write_text("# G\n\n```bash\necho one\n```\n\n```console\nrm -rf /\n```\n\n<!-- needs: shared -->\n"
-                  "```python\nprint(2)\n```\n\n- item\n\n    ```bash\n    echo indented\n    ```\n")
+    md.write_text(
+        "# G\n\n```bash\necho one\n```\n\n```console\nrm -rf /\n```\n\n<!-- needs: shared -->\n"
+        "```python\nprint(2)\n```\n\n- item\n\n    ```bash\n    echo indented\n    ```\n"
+    )
     found = blocks(md)
     assert [(b.lang, b.code, b.needs) for b in found] == [
-        ("bash", "echo one\n", ()), ("python", "print(2)\n", ("shared",)), ("bash", "echo indented\n", ())]
+        ("bash", "echo one\n", ()),
+        ("python", "print(2)\n", ("shared",)),
+        ("bash", "echo indented\n", ()),
+    ]
     assert found[0].line == 3
 
 
@@ -49,8 +53,10 @@ def test_guide_blocks_run(guide, tmp_path):
             continue
         done = run_block(block, work, env)
         assert done.returncode == 0, (
-            f"{guide.name}:{block.line} ({block.lang}) exited {done.returncode}\n--- code\n{block.code}"
-            f"--- stdout\n{done.stdout[-3000:]}\n--- stderr\n{done.stderr[-3000:]}")
+            f"{guide.name}:{block.line} ({block.lang}) exited {done.returncode}\n"
+            f"--- code\n{block.code}"
+            f"--- stdout\n{done.stdout[-3000:]}\n--- stderr\n{done.stderr[-3000:]}"
+        )
         ran += 1
     if skipped:
         pytest.skip(f"{guide.name}: {ran} block(s) ran and passed; skipped {'; '.join(skipped)}")

@@ -25,11 +25,19 @@ REPO = Path(__file__).resolve().parents[2]
 # One worker builds the site once and shares Chromium with the report's browser tests (the
 # "browser" group of tests/conftest.py under pytest-xdist's loadgroup); minutes: slow.
 pytestmark = [pytest.mark.xdist_group("browser"), pytest.mark.slow]
-for _name in ("mkdocs", "material", "mkdocstrings_handlers.python", "mkdocs_gen_files", "mkdocs_literate_nav"):
+for _name in (
+    "mkdocs",
+    "material",
+    "mkdocstrings_handlers.python",
+    "mkdocs_gen_files",
+    "mkdocs_literate_nav",
+):
     pytest.importorskip(_name, reason=f"{_name} is not installed (pip install spikenav[docs])")
 
 # The report's browser fixture (Debian's chromium through Playwright, SPIKENAV_REQUIRE_BROWSER).
-_spec = importlib.util.spec_from_file_location("_report_browser", REPO / "tests" / "report" / "conftest.py")
+_spec = importlib.util.spec_from_file_location(
+    "_report_browser", REPO / "tests" / "report" / "conftest.py"
+)
 _report_browser = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_report_browser)
 browser = _report_browser.browser
@@ -38,12 +46,30 @@ Watched = _report_browser.Watched
 
 @pytest.fixture(scope="session")
 def site(tmp_path_factory) -> Path:
-    """The site built from this checkout with ``mkdocs build --strict`` (what ``make docs`` runs)."""
+    """The site built from this checkout by ``mkdocs build --strict`` (as ``make docs``)."""
     out = tmp_path_factory.mktemp("site")
-    done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "-q", "-f", str(REPO / "mkdocs.yml"),
-                           "-d", str(out)], cwd=REPO, capture_output=True, text=True,
-                          env=_report_browser.os.environ | {"DISABLE_MKDOCS_2_WARNING": "true", "NO_MKDOCS_2_WARNING": "1"})
-    assert done.returncode == 0, f"mkdocs build --strict failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}"
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "mkdocs",
+            "build",
+            "--strict",
+            "-q",
+            "-f",
+            str(REPO / "mkdocs.yml"),
+            "-d",
+            str(out),
+        ],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        env=_report_browser.os.environ
+        | {"DISABLE_MKDOCS_2_WARNING": "true", "NO_MKDOCS_2_WARNING": "1"},
+    )
+    assert done.returncode == 0, (
+        f"mkdocs build --strict failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}"
+    )
     return out
 
 
@@ -79,7 +105,10 @@ def _public_modules() -> set[str]:
 def test_api_reference_has_a_page_per_public_module(site):
     modules = _public_modules()
     assert {"spikenav", "spikenav.swp", "spikenav.planners"} <= modules
-    pages = {".".join(p.parent.relative_to(site / "reference").parts) for p in (site / "reference").rglob("index.html")}
+    pages = {
+        ".".join(p.parent.relative_to(site / "reference").parts)
+        for p in (site / "reference").rglob("index.html")
+    }
     assert pages - {"SUMMARY"} == modules  # SUMMARY: the generated navigation, a page of its own
     page = (site / "reference" / "spikenav" / "index.html").read_text(encoding="utf-8")
     assert 'id="spikenav.Model"' in page or 'id="spikenav.load"' in page
@@ -87,7 +116,12 @@ def test_api_reference_has_a_page_per_public_module(site):
 
 def test_no_raw_sphinx_roles(site):
     roles = (":class:`", ":func:`", ":meth:`", ":mod:`", ":attr:`", ":data:`")
-    raw = [f"{p.relative_to(site)}: {r}" for p in site.rglob("*.html") for r in roles if r in p.read_text(encoding="utf-8")]
+    raw = [
+        f"{p.relative_to(site)}: {r}"
+        for p in site.rglob("*.html")
+        for r in roles
+        if r in p.read_text(encoding="utf-8")
+    ]
     assert not raw, raw[:10]
 
 
@@ -107,7 +141,7 @@ class _Page(HTMLParser):
 
 
 def _crawl(base: str):
-    """Fetch every page reachable from ``base`` over http: status, ids and absolute links of each."""
+    """Fetch every page reachable from ``base`` over http: status, ids and links of each."""
     status, ids, links, todo = {}, {}, {}, [base]
     while todo:
         url = todo.pop()
@@ -124,7 +158,11 @@ def _crawl(base: str):
         parsed = _Page()
         parsed.feed(body.decode("utf-8"))
         ids[url], links[url] = parsed.ids, [urljoin(url, href) for href in parsed.links]
-        todo.extend(u for u in (urldefrag(link).url for link in links[url]) if u.startswith(base) and u not in status)
+        todo.extend(
+            u
+            for u in (urldefrag(link).url for link in links[url])
+            if u.startswith(base) and u not in status
+        )
     return status, ids, links
 
 
@@ -139,8 +177,10 @@ def test_every_internal_link_resolves_and_every_page_is_reached(served, site):
             if target.startswith(served) and anchor and anchor not in ids.get(target, set()):
                 missing_anchor.append(f"{page_url} -> {href}")
     assert not missing_anchor, missing_anchor[:20]
-    built = {urljoin(served, p.parent.relative_to(site).as_posix() + "/").replace("/./", "/")
-             for p in site.rglob("index.html")}
+    built = {
+        urljoin(served, p.parent.relative_to(site).as_posix() + "/").replace("/./", "/")
+        for p in site.rglob("index.html")
+    }
     assert sorted(built - set(ids) - {urljoin(served, "reference/SUMMARY/")}) == []
     assert any(urlsplit(u).path.startswith("/reference/spikenav/swp/") for u in ids)
 
@@ -152,7 +192,11 @@ def _browser_pages(site: Path, base: str) -> list[str]:
     for index in sorted(site.rglob("index.html")):
         rel = index.parent.relative_to(site)
         in_api = rel.parts[:1] == ("reference",)
-        if not in_api or rel.parts[-1] == "SUMMARY" or (REPO / "src" / Path(*rel.parts[1:]) / "__init__.py").is_file():
+        if (
+            not in_api
+            or rel.parts[-1] == "SUMMARY"
+            or (REPO / "src" / Path(*rel.parts[1:]) / "__init__.py").is_file()
+        ):
             pages.append(urljoin(base, rel.as_posix() + "/").replace("/./", "/"))
     return pages
 
