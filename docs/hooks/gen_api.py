@@ -17,6 +17,16 @@ PACKAGE = "spikenav"
 SEARCH_EXCLUDED = "---\nsearch:\n  exclude: true\n---\n\n"
 
 
+def _in_regular_packages(path: Path, src: Path) -> bool:
+    """Whether every folder from ``src`` down to ``path`` is a package (has ``__init__.py``)."""
+    folder = path.parent
+    while folder != src:
+        if not (folder / "__init__.py").is_file():
+            return False  # a namespace folder: griffe does not descend into it from the package
+        folder = folder.parent
+    return True
+
+
 def public_modules(src: Path, package: str) -> list[tuple[str, ...]]:
     """Dotted names (as tuples) of every public module and package under ``src/package``."""
     names = []
@@ -25,6 +35,8 @@ def public_modules(src: Path, package: str) -> list[tuple[str, ...]]:
         if parts[-1] == "__init__":
             parts = parts[:-1]
         if any(p.startswith("_") for p in parts):
+            continue
+        if not _in_regular_packages(path, src):
             continue
         names.append(parts)
     return sorted(names)
