@@ -75,6 +75,11 @@ def _nearest(xy, x, y, reach):
 @njit(cache=True)
 def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, cv, cw, tcur, il, ir, to_, ov,
              tp, px, py, pyaw, tpl, offs, pnodes, out, ts, R, clk):
+    """Merge every stream by time and feed each message to the shared robot, leg by leg.
+
+    One compiled loop on purpose: the merge keeps a cursor per stream and the robot's state in
+    local arrays, so the messages of a long bag go through without a Python call each.
+    """
     L = np.zeros(N_LEG)
     scratch = np.zeros(N_LEG)
     hc = np.zeros(N_HANDLED, np.int64)
