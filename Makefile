@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: install test demo bench clean ros ros2 browser
+.PHONY: install test check demo bench clean ros ros2 browser
 
 $(BIN)/python:
 	$(PYTHON) -c 'import sys; sys.exit("spikenav needs Python >= 3.11") if sys.version_info < (3, 11) else None'
@@ -17,8 +17,27 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 install: $(STAMP)
 
+# The full suite (CI's contract) on every core: pytest-xdist, tests that share a fixture or must
+# not run beside each other grouped by tests/conftest.py (loadgroup; the long groups first).
+TEST_WORKERS ?= auto
+XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(XDIST) --durations=25
+
+# Quick iteration (~2 min): lint and types when the project configures them, then the fast tests
+# (not `slow`: no ROS, DDS, browser or sweep stack, none of the tests that take seconds).
+check: $(STAMP)
+	@if grep -q '^\[tool\.ruff' pyproject.toml; then \
+	  $(BIN)/python -m ruff --version >/dev/null 2>&1 || $(BIN)/python -m pip install --quiet ruff; \
+	  echo "ruff check"; $(BIN)/python -m ruff check .; \
+	else echo "make check: no [tool.ruff] in pyproject.toml, lint skipped"; fi
+	@if grep -q '^\[tool\.mypy' pyproject.toml; then \
+	  $(BIN)/python -m mypy --version >/dev/null 2>&1 || $(BIN)/python -m pip install --quiet mypy; \
+	  echo "mypy"; $(BIN)/python -m mypy; \
+	elif grep -q '^\[tool\.pyright' pyproject.toml; then \
+	  echo "pyright"; $(BIN)/python -m pyright; \
+	else echo "make check: no [tool.mypy] or [tool.pyright] in pyproject.toml, type check skipped"; fi
+	$(BIN)/python -m pytest $(XDIST) -m "not slow"
 
 demo: $(STAMP)
 	$(BIN)/spikenav demo

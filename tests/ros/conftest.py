@@ -45,6 +45,12 @@ def ros_module():
     _ros_gate()
 
 
+@pytest.fixture(scope="session")
+def ros_session():
+    """:func:`ros` for session-scoped fixtures (checked before their work starts)."""
+    _ros_gate()
+
+
 class Proc:
     """A spikenav command run in its own process group, output to files."""
 
@@ -133,10 +139,11 @@ def wait_until(pred, timeout: float, what: str, period: float = 0.1):
     raise AssertionError(f"timed out after {timeout} s waiting for {what}")
 
 
-@pytest.fixture(scope="module")
-def park(ros_module, tmp_path_factory):
+@pytest.fixture(scope="session")
+def park(ros_session, tmp_path_factory):
     """The park's untrained map and an in-process training run of the same seed (its
-    calibration is the node's, its learning the yardstick)."""
+    calibration is the node's, its learning the yardstick). Built once per session (per
+    worker); the tests only read it."""
     from spikenav.agent import TrainConfig, train
     from spikenav.ros.simworld import SimWorld
 

@@ -4,7 +4,7 @@ for the peer tests, Debian's Fast DDS (``libfastrtps-dev``, ``fastddsgen``).
 Without them the tests skip with the install command as the reason; with
 ``SPIKENAV_REQUIRE_ROS2=1`` (set by ``.ci/run``) they fail instead. DDS stays on the loopback
 interface: every test process gets ``CYCLONEDDS_URI`` (127.0.0.1, no multicast) and its own
-``ROS_DOMAIN_ID``.
+``ROS_DOMAIN_ID`` (from a range of its own per pytest-xdist worker).
 """
 
 from __future__ import annotations
@@ -47,13 +47,21 @@ from .procs import spawn  # noqa: E402,F401  (a fixture)
 _next_domain = [int(os.environ.get("SPIKENAV_TEST_DOMAIN_BASE", "60"))]
 
 
+def _domain(n: int) -> int:
+    """Domain 20..219; under pytest-xdist each worker draws from a range of its own."""
+    workers = max(1, int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+    worker = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0")[2:] or 0) % workers
+    span = 200 // workers
+    return 20 + worker * span + n % span
+
+
 @pytest.fixture
 def dds_env(cyclone, monkeypatch):
     """Loopback DDS on a domain of its own (for in-process participants and child processes)."""
     from spikenav.ros2.dds import loopback_uri
 
     _next_domain[0] += 1
-    env = {"CYCLONEDDS_URI": loopback_uri(), "ROS_DOMAIN_ID": str(_next_domain[0] % 200 + 20)}
+    env = {"CYCLONEDDS_URI": loopback_uri(), "ROS_DOMAIN_ID": str(_domain(_next_domain[0]))}
     for k, v in env.items():
         monkeypatch.setenv(k, v)
     return env
