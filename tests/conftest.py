@@ -59,9 +59,50 @@ DIR_GROUPS = {"tests/ros/": "ros1", "tests/ros2/": "ros2", "tests/sweep/": "swee
 FIXTURE_GROUPS = {"browser": "browser"}
 #: Groups that take minutes of wall clock: they go first, so no worker waits for them at the end.
 LONG_GROUPS = ("ros1", "ros2", "browser", "sweep")
-#: Tests (a node id, or its prefix before ``[``) that take seconds each on an idle 2-core machine;
-#: ``make check`` leaves them out. Measured with ``--durations``.
-SLOW: frozenset[str] = frozenset()
+#: Tests (a file, a node id, or a node id's part before ``[``) that take seconds on an idle
+#: 2-core machine (a module's fixture included); ``make check`` leaves them out. From
+#: ``--durations``.
+SLOW = frozenset({
+    # whole files: a dear module fixture, or every test drives a whole stack
+    "tests/test_demo.py", "tests/world/test_aldrich_twin.py", "tests/test_hostile_fuzz.py",
+    "tests/test_hostile_fuzz2.py", "tests/test_hostile_containers.py", "tests/test_crash_safety.py",
+    "tests/world/test_mujoco_world.py", "tests/world/test_mujoco_render.py", "tests/bench/test_bench_suite.py",
+    "tests/bench/test_bench_goal.py", "tests/bench/test_bench_import.py", "tests/bench/test_bench_user_map.py",
+    "tests/reproduce/test_table2_cli.py", "tests/experiments/test_table2.py",
+    # single tests
+    "tests/bench/test_bench_correctness.py::test_big_wave_equals_scipy",
+    "tests/bench/test_bench_correctness.py::test_memory_child_does_not_count_the_parent",
+    "tests/bench/test_bench_correctness.py::test_path_query_no_path_and_trivial",
+    "tests/bench/test_bench_correctness.py::test_table2_kernel_equals_per_pair_queries",
+    "tests/experiments/test_exhaustive.py::test_totals_do_not_depend_on_chunking_or_order",
+    "tests/learning/test_rules_fillin.py::test_fill_in_cli",
+    "tests/learning/test_rules_fillin.py::test_fill_in_of_wp_350_is_fixed_wgts",
+    "tests/learning/test_rules_fillin.py::test_released_exploration_accepts_diagonals_and_draws_per_coordinate",
+    "tests/learning/test_schedule.py::test_the_authors_first_trials",
+    "tests/planners/test_planners.py::test_dstar_lite_incremental_matches_dijkstra",
+    "tests/planners/test_planners.py::test_optimal_planners_equal_scipy",
+    "tests/planners/test_rrtstar_legacy.py::test_same_as_plain_python_on_the_authors_map",
+    "tests/report/test_map_report.py::test_map_report_numbers_and_figures",
+    "tests/report/test_mapfigure.py::test_large_maps_draw_with_one_collection_per_kind",
+    "tests/report/test_report.py::test_cli_reports_on_released_data",
+    "tests/report/test_report.py::test_report_with_all_figures",
+    "tests/report/test_report.py::test_wave_gif_spreads",
+    "tests/robot/test_bags.py::test_round_trip_gives_the_in_process_model",
+    "tests/test_agent.py::test_same_seed_same_run",
+    "tests/test_agent.py::test_resume_after_interruption_gives_identical_model",
+    "tests/test_agent.py::test_error_against_truth_decreases_over_100_trials",
+    "tests/test_agent.py::test_learned_map_ranks_hill_and_tree_rows_costly",
+    "tests/test_agent.py::test_train_cli_json",
+    "tests/test_brian2_crosscheck.py::test_brian2_backend_agrees_with_the_engine",
+    "tests/test_brian2_crosscheck.py::test_brian2_full_wave_matches_engine_and_reference_with_long_delays",
+    "tests/test_faults_training.py::test_a_trial_under_each_fault",
+    "tests/test_faults_training.py::test_faulted_run_is_reproducible_and_resumes_identically",
+    "tests/test_gym.py::test_mujoco_env_waypoint_mode_passes_gymnasiums_checker",
+    "tests/test_gym.py::test_mujoco_env_velocity_mode_passes_the_checker_and_moves_the_robot",
+    "tests/test_grid_engine.py::test_same_as_csr_engine_and_scipy",
+    "tests/test_hostile_formats.py::test_crafted_model_files",
+    "tests/test_replan.py::test_repair_when_a_new_delay_needs_wider_times",
+})
 
 
 def _rel(item) -> str:
@@ -101,7 +142,7 @@ def pytest_collection_modifyitems(config, items):
             group = _group(it, rel, module_grouped)
             if group is not None:
                 it.add_marker(pytest.mark.xdist_group(group))
-        if group in LONG_GROUPS or it.nodeid.split("[")[0] in SLOW or it.nodeid in SLOW:
+        if group in LONG_GROUPS or {rel, it.nodeid, it.nodeid.split("[")[0]} & SLOW:
             it.add_marker(pytest.mark.slow)
         r = LONG_GROUPS.index(group) if group in LONG_GROUPS \
             else len(LONG_GROUPS) + (0 if it.get_closest_marker("slow") else 1)
