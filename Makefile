@@ -29,13 +29,13 @@ test: $(STAMP)
 check: $(STAMP)
 	@if grep -q '^\[tool\.ruff' pyproject.toml; then \
 	  $(BIN)/python -m ruff --version >/dev/null 2>&1 || $(BIN)/python -m pip install --quiet ruff; \
-	  echo "ruff check"; $(BIN)/python -m ruff check .; \
+	  echo "ruff check"; $(BIN)/python -m ruff check . && $(BIN)/python -m ruff format --check . || exit 1; \
 	else echo "make check: no [tool.ruff] in pyproject.toml, lint skipped"; fi
 	@if grep -q '^\[tool\.mypy' pyproject.toml; then \
 	  $(BIN)/python -m mypy --version >/dev/null 2>&1 || $(BIN)/python -m pip install --quiet mypy; \
-	  echo "mypy"; $(BIN)/python -m mypy; \
+	  echo "mypy"; $(BIN)/python -m mypy $$(grep -q '^files *=' pyproject.toml || echo src/spikenav) || exit 1; \
 	elif grep -q '^\[tool\.pyright' pyproject.toml; then \
-	  echo "pyright"; $(BIN)/python -m pyright; \
+	  echo "pyright"; $(BIN)/python -m pyright || exit 1; \
 	else echo "make check: no [tool.mypy] or [tool.pyright] in pyproject.toml, type check skipped"; fi
 	$(BIN)/python -m pytest $(XDIST) -m "not slow"
 
