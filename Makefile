@@ -17,9 +17,10 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 install: $(STAMP)
 
-# The full suite (CI's contract) on every core: pytest-xdist, tests that share a fixture or must
-# not run beside each other grouped by tests/conftest.py (loadgroup; the long groups first).
-TEST_WORKERS ?= auto
+# The full suite (CI's contract) on every logical CPU (TEST_WORKERS=N to choose) with pytest-xdist;
+# tests that share a fixture or must not run beside each other are grouped by tests/conftest.py
+# (loadgroup; the long groups first).
+TEST_WORKERS ?= logical
 XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 test: $(STAMP)
 	$(BIN)/python -m pytest $(XDIST) --durations=25
