@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: install test demo bench clean ros ros2 browser docs
+.PHONY: install test check lint demo bench clean ros ros2 browser docs
 
 $(BIN)/python:
 	$(PYTHON) -c 'import sys; sys.exit("spikenav needs Python >= 3.11") if sys.version_info < (3, 11) else None'
@@ -17,8 +17,26 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 install: $(STAMP)
 
+# The full suite (CI's contract) on every logical CPU (TEST_WORKERS=N to choose) with pytest-xdist;
+# tests that share a fixture or must not run beside each other are grouped by tests/conftest.py
+# (loadgroup; the long groups first).
+TEST_WORKERS ?= logical
+XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest $(XDIST) --durations=25
+
+# Lint (ruff, configured in pyproject.toml). `ruff format` is not applied yet: at 120 columns it
+# would take 11 more modules past the 400-line limit, so modules are split first (issue 28).
+lint: $(STAMP)
+	$(BIN)/python -m ruff check src tests
+
+# Quick iteration (~2 min): lint, types when the project configures them, then the fast tests
+# (not `slow`: no ROS, DDS, browser or sweep stack, none of the tests that take seconds).
+check: lint
+	@if grep -q '^\[tool\.mypy' pyproject.toml; then \
+	  echo "mypy"; $(BIN)/python -m mypy $$(grep -q '^files *=' pyproject.toml || echo src/spikenav) || exit 1; \
+	else echo "make check: no [tool.mypy] in pyproject.toml, type check skipped"; fi
+	$(BIN)/python -m pytest $(XDIST) -m "not slow"
 
 demo: $(STAMP)
 	$(BIN)/spikenav demo
