@@ -22,16 +22,16 @@ import time
 
 
 def _warm_up() -> None:
-    import spikenav.cli  # noqa: F401
+    import spikenav.cli
     from spikenav.cli import build_parser
 
     build_parser()  # imports every command module
     import scipy.sparse.csgraph  # noqa: F401
 
-    import spikenav.io.legacy  # noqa: F401
-    import spikenav.io.modelfile  # noqa: F401
-    import spikenav.io.routes  # noqa: F401
-    import spikenav.model  # noqa: F401
+    import spikenav.io.legacy
+    import spikenav.io.modelfile
+    import spikenav.io.routes
+    import spikenav.model
     import spikenav.sweep  # noqa: F401
 
 

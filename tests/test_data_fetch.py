@@ -15,11 +15,10 @@ import threading
 from pathlib import Path
 
 import pytest
+from tests.conftest import ALDRICH
 
 from spikenav import data
 from spikenav.cli import main
-
-from tests.conftest import ALDRICH
 
 
 class _Server:

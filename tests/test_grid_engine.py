@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
 from spikenav.graph import WaypointGraph
@@ -217,7 +218,7 @@ def test_queries_see_delays_changed_in_place_between_waves():
         times = np.full(n, -7, np.int64)
         try:
             path = gq(s, t, times=times)
-        except Exception as exc:  # noqa: BLE001
+        except Exception as exc:
             assert gt < 0, exc
             continue
         assert gt >= 0 and (gq.last[1], gq.last[2]) == (gt, spikes)

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 import yaml
 from PIL import Image
+from tests.test_nav2_read import reference_cell
 
 from spikenav.io.modelfile import dumps
 from spikenav.maps import model_from_map, write_map, write_mask
 from spikenav.maps.gridmodel import grid_from_map
 from spikenav.model import load
-from tests.test_nav2_read import reference_cell
 
 
 def _map(tmp_path, img: np.ndarray, mode="trinary", name="m", alpha=None, **extra):

@@ -11,8 +11,9 @@ import pytest
 
 gymnasium = pytest.importorskip("gymnasium", reason="the gym extra is not installed (pip install spikenav[gym])")
 
-import spikenav  # noqa: E402,F401  (registers the environment)
 from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+import spikenav  # noqa: E402,F401  (registers the environment)
 
 SMALL = dict(rows=4, cols=4, root_zones=(), n_pedestrians=1)
 

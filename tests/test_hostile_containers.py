@@ -18,10 +18,9 @@ import pytest
 
 pytest.importorskip("rosbags")
 
-from spikenav.agent import TrainConfig, train  # noqa: E402
-from spikenav.recording import Recording  # noqa: E402
-
-from test_hostile_outputs import snapshot  # noqa: E402
+from spikenav.agent import TrainConfig, train
+from spikenav.recording import Recording
+from test_hostile_outputs import snapshot
 
 
 @pytest.fixture(scope="module")

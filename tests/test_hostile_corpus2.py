@@ -8,8 +8,6 @@ import importlib.util
 import json
 from pathlib import Path
 
-import pytest
-
 from fuzz_server import ForkServer
 from test_hostile_outputs import snapshot
 

@@ -32,7 +32,7 @@ class Misbehaving(http.server.BaseHTTPRequestHandler):
     mode = "ok"
     sent = 0
 
-    def do_GET(self):  # noqa: N802
+    def do_GET(self):
         mode = type(self).mode
         if mode == "redirect":
             port = self.server.server_address[1]

@@ -15,7 +15,6 @@ five formats; examples are derandomised in CI (same inputs every run) unless
 from __future__ import annotations
 
 import io
-import json
 import os
 import pickle
 import shutil

@@ -22,8 +22,7 @@ import pytest
 from spikenav import Model
 from spikenav.cli import main
 from spikenav.io.atomic import atomic_write, remove_stale_temps, write_bytes_atomic
-from spikenav.io.outpath import (OutputPathError, check_output, clear_protected, make_dirs, remove_created,
-                                 resolve)
+from spikenav.io.outpath import OutputPathError, check_output, clear_protected, make_dirs, remove_created, resolve
 
 
 def snapshot(root: Path) -> dict[str, str]:

@@ -12,15 +12,15 @@ import json
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import networkx as nx  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
+import matplotlib.pyplot as plt
+import networkx as nx
+import numpy as np
+import pytest
 
-from spikenav.cli import main  # noqa: E402
-from spikenav.maps import model_from_geojson, model_from_map  # noqa: E402
-from spikenav.model import load  # noqa: E402
-from spikenav.report.mapfigure import plan_figure, show_figure  # noqa: E402
+from spikenav.cli import main
+from spikenav.maps import model_from_geojson, model_from_map
+from spikenav.model import load
+from spikenav.report.mapfigure import plan_figure, show_figure
 
 RES = 0.1
 H, W = 40, 60

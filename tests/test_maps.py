@@ -8,6 +8,7 @@ nothing written).
 from __future__ import annotations
 
 import json
+
 import numpy as np
 import pytest
 from PIL import Image

@@ -21,11 +21,10 @@ from scipy.sparse.csgraph import shortest_path
 
 from spikenav import Model, eprop
 from spikenav.errors import NoPathError
+from spikenav.graph import WaypointGraph
 from spikenav.io.modelfile import dumps
 from spikenav.layers import COST_MAX, COST_MIN, STANDARD_LAYERS, to_delays
 from spikenav.planners.base import available
-
-from spikenav.graph import WaypointGraph
 
 # 40 examples per run by default; SPIKENAV_PROPERTY_EXAMPLES=2000 for a deeper search.
 PROPERTY_SETTINGS = settings(max_examples=int(os.environ.get("SPIKENAV_PROPERTY_EXAMPLES", "40")), deadline=None,

@@ -5,14 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
+from spikenav.errors import NoPathError
 from spikenav.graph import WaypointGraph
 from spikenav.layers import CostMap
 from spikenav.planners.dstar_lite import DStarLitePlanner
 from spikenav.swp.grid_engine import GridQuery
-from spikenav.errors import NoPathError
 from spikenav.swp.replan import ReplanError, Replanner
 
 

@@ -8,15 +8,13 @@ A robot learns traversal-cost maps online and plans with them (Espino, Bain, Kri
 (4, 4)
 """
 
+from ._gym_registration import install as _install_gym
+from ._version import __version__
 from .errors import LegacyFormatError, ModelFileError, NoPathError, SpikenavError
 from .graph import WaypointGraph
 from .layers import Calibration, CostLayers, CostMap
 from .model import Model, load
 from .planners.base import PlanResult
-
-from ._version import __version__
-
-from ._gym_registration import install as _install_gym
 
 _install_gym()  # gymnasium.make("spikenav/Park-v0", ...) without importing Gymnasium here
 

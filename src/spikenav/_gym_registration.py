@@ -16,7 +16,8 @@ ENV_ID = "spikenav/Park-v0"
 
 def register() -> None:
     """Register the environment with Gymnasium (idempotent)."""
-    from gymnasium.envs.registration import register as _register, registry
+    from gymnasium.envs.registration import register as _register
+    from gymnasium.envs.registration import registry
 
     if ENV_ID not in registry:
         _register(id=ENV_ID, entry_point="spikenav.gym:ParkEnv", disable_env_checker=False)
@@ -33,7 +34,7 @@ class _Loader(importlib.abc.Loader):
         self.inner.exec_module(module)
         try:
             register()
-        except Exception:  # a broken Gymnasium is Gymnasium's error, not at our import  # noqa: BLE001
+        except Exception:  # a broken Gymnasium is Gymnasium's error, not at our import
             pass
 
 
@@ -53,7 +54,7 @@ def install() -> None:
     if "gymnasium" in sys.modules:
         try:
             register()
-        except Exception:  # noqa: BLE001
+        except Exception:
             pass
         return
     if not any(isinstance(f, _Finder) for f in sys.meta_path):

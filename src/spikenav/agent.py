@@ -47,9 +47,9 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
@@ -57,9 +57,16 @@ from . import eprop
 from .errors import NoPathError, SpikenavError
 from .explore import EXPLORATIONS, LEVY_BETA, LEVY_SCALE_WAYPOINTS, explore_goal
 from .io.atomic import write_text_atomic
-from .io.runfolder import RunError, latest_checkpoint, load_truth, open_run_folder, read_run_config, run_lock  # noqa: F401
+from .io.runfolder import (  # noqa: F401
+    RunError,
+    latest_checkpoint,
+    load_truth,
+    open_run_folder,
+    read_run_config,
+    restore_checkpoint,
+    run_lock,
+)
 from .io.runfolder import checkpoint_path as _checkpoint_path
-from .io.runfolder import restore_checkpoint
 from .io.runfolder import save_truth as _save_truth
 from .io.trialstore import TrialStore
 from .layers import STANDARD_LAYERS, Calibration, CostLayers

@@ -38,7 +38,7 @@ def parse_cell(text: str) -> tuple[int, int]:
 
 
 def int_in_range(lo: int, hi: int):
-    """argparse type: an integer in ``[lo, hi]`` (absurd counts are refused before any work starts)."""
+    """Argparse type: an integer in ``[lo, hi]`` (absurd counts are refused before any work starts)."""
 
     def parse(text: str) -> int:
         from .limits import bounded_int

@@ -22,9 +22,9 @@ the repository, its size and its sha256. It was generated once from the release'
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
 
 from .errors import SpikenavError
 

@@ -15,8 +15,8 @@ Conversions between local metres and geodetic coordinates use :mod:`pymap3d` (EN
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Iterable, Sequence
 
 import numpy as np
 
@@ -139,7 +139,7 @@ class WaypointGraph:
         removed: Iterable[tuple[int, int]] = (),
         origin: tuple[float, float] | None = None,
         rotation_deg: float = 0.0,
-    ) -> "WaypointGraph":
+    ) -> WaypointGraph:
         """A ``rows x cols`` grid with 8-neighbour connections, minus ``removed`` cells.
 
         Row 0 is the northern edge and column 0 the western edge; ``rotation_deg`` turns the
@@ -187,7 +187,7 @@ class WaypointGraph:
         radius_m: float = DEFAULT_CONNECT_RADIUS_M,
         origin: tuple[float, float] | None = None,
         shape: tuple[int, int] | None = None,
-    ) -> "WaypointGraph":
+    ) -> WaypointGraph:
         """Nodes at given positions, connected both ways when closer than ``radius_m``.
 
         Give either ``latlon`` (degrees; local metres are computed with pymap3d around
@@ -218,9 +218,10 @@ class WaypointGraph:
         return cls(rowcol, xy, indptr, indices, latlon=latlon, origin=origin, shape=shape)
 
     @classmethod
-    def from_edges(cls, rowcol, xy, src, dst, **kwargs) -> "WaypointGraph":
+    def from_edges(cls, rowcol, xy, src, dst, **kwargs) -> WaypointGraph:
         """Nodes and an explicit list of directed edges ``src[k] -> dst[k]`` (any order; with
-        ``multi=True`` every pair is kept, parallel ones in the order given: see :func:`csr_order`)."""
+        ``multi=True`` every pair is kept, parallel ones in the order given: see :func:`csr_order`).
+        """
         n = len(np.asarray(rowcol).reshape(-1, 2))
         if kwargs.get("multi"):
             order = csr_order(n, src, dst)
@@ -380,7 +381,8 @@ class WaypointGraph:
         """Edge ids along a node path (raises :class:`GraphError` on a missing step).
 
         Of parallel edges (a multigraph) the step takes the one of least ``weights`` (the
-        synapse whose spike arrives first; ties: the lowest edge id), or the first without weights."""
+        synapse whose spike arrives first; ties: the lowest edge id), or the first without weights.
+        """
         edges = np.array([self.edge_id(a, b) for a, b in zip(nodes[:-1], nodes[1:])], dtype=np.int64)
         if self.multi and weights is not None and len(edges):
             w = np.asarray(weights)
@@ -392,7 +394,8 @@ class WaypointGraph:
 
     def is_grid(self) -> bool:
         """Whether every edge joins 8-neighbouring cells (a grid map, where :meth:`grid_distance`
-        means steps); a route graph's cells are only its node order."""
+        means steps); a route graph's cells are only its node order.
+        """
         rc = self.rowcol
         return bool(self.n_edges == 0 or np.all(np.max(np.abs(rc[self.indices] - rc[self.edge_src]), axis=1) == 1))
 
@@ -403,7 +406,8 @@ class WaypointGraph:
     def to_csr_matrix(self, weights: np.ndarray):
         """The graph as a :class:`scipy.sparse.csr_matrix` with the given per-edge weights (of a
         multigraph's parallel edges the least; scipy would add them; self-loops are dropped, as
-        they never shorten a path and a zero self-loop weight would read as no edge)."""
+        they never shorten a path and a zero self-loop weight would read as no edge).
+        """
         from scipy.sparse import csr_matrix
 
         if self.multi:
@@ -420,7 +424,8 @@ class WaypointGraph:
 
 def csr_order(n: int, src, dst) -> np.ndarray:
     """The CSR order of edges ``src[k] -> dst[k]``: sorted by (source, target), parallel edges
-    in the order given (CSR edge ``e`` is given edge ``order[e]``)."""
+    in the order given (CSR edge ``e`` is given edge ``order[e]``).
+    """
     key = np.asarray(src, np.int64) * n + np.asarray(dst, np.int64)
     return np.argsort(key, kind="stable")
 

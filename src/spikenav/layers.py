@@ -15,9 +15,9 @@ rounds with Python's builtin, and the two agree on every float.
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -236,7 +236,7 @@ class CostLayers:
             raise LayerError(f"a layer has one value per edge ({self.n_edges}), got {v.shape[0]}")
         return _in_range(v).copy()
 
-    def copy(self) -> "CostLayers":
+    def copy(self) -> CostLayers:
         other = CostLayers(self.n_edges, ())
         other._names = list(self._names)
         other._adopt(self._values.copy())
@@ -296,7 +296,7 @@ class Calibration:
                              f"mean={self.mean!r} sd={self.sd!r} n_sd={self.n_sd!r}")
 
     @classmethod
-    def fit(cls, samples: Sequence[float] | np.ndarray, n_sd: float = 2.0) -> "Calibration":
+    def fit(cls, samples: Sequence[float] | np.ndarray, n_sd: float = 2.0) -> Calibration:
         s = np.asarray(samples, dtype=np.float64)
         s = s[np.isfinite(s)]
         if s.size < 2:

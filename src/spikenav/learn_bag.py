@@ -31,19 +31,19 @@ import io
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from . import eprop
-from .learning.step import learn_trial as learn_step
 from .errors import NoPathError, SpikenavError
 from .io.atomic import write_text_atomic
 from .io.bag_read import read_bag
 from .io.bag_topics import BagError, load_topic_map
 from .layers import STANDARD_LAYERS, Calibration
+from .learning.step import learn_trial as learn_step
 from .model import load
 from .robot.params import RobotConfig, RobotConfigError
 from .robot.replay import ABANDONED, REACHED, TIMED_OUT, ReplayState, handled_note, measure
@@ -265,7 +265,8 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
 
 def _goal_trials(data, rc, g, m, learn_trial, notes) -> list:
     """Goals as intent: each goal message starts a trial planned on the current model from the
-    waypoint nearest the robot's estimate; its legs are measured with that plan, then learned."""
+    waypoint nearest the robot's estimate; its legs are measured with that plan, then learned.
+    """
     from .robot.state import EX, EY
     from .robot.streams import PlanStream
 

@@ -148,7 +148,7 @@ def bounded_float(value, what: str, lo: float = -MAX_FLOAT_ABS, hi: float = MAX_
 
 
 def argparse_float(lo: float, hi: float):
-    """argparse type: a bounded float (``inf``, ``nan``, ``1e999`` refused in one line)."""
+    """Argparse type: a bounded float (``inf``, ``nan``, ``1e999`` refused in one line)."""
     import argparse
 
     def parse(text: str) -> float:

@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 from pathlib import Path
-from typing import Iterable, Sequence
 
 import numpy as np
 
 from .errors import QueryError, SpikenavError
 from .graph import GraphError, WaypointGraph
 from .layers import STANDARD_LAYERS, CostLayers, CostMap
-from .planners.base import PlanResult, make_planner
 from .learning.fillin import fill_unlearned as _fill_unlearned
+from .planners.base import PlanResult, make_planner
 
 Cell = tuple[int, int]
 
@@ -53,14 +53,15 @@ class Model:
 
         return save(self, path)
 
-    def copy(self) -> "Model":
+    def copy(self) -> Model:
         out = Model(self.graph, self.layers.copy(), meta=dict(self.meta))
         out.map_cells = self.map_cells
         return out
 
-    def fill_unlearned(self) -> "Model":
+    def fill_unlearned(self) -> Model:
         """A copy with the never-learned delays filled in as the authors' ``fixwgts.py`` did
-        (:func:`spikenav.learning.fillin.fill_unlearned`; the counts are in ``meta["fill_in"]``)."""
+        (:func:`spikenav.learning.fillin.fill_unlearned`; the counts are in ``meta["fill_in"]``).
+        """
         return _fill_unlearned(self)[0]
 
     # ------------------------------------------------------------------ planning
@@ -191,7 +192,8 @@ class Model:
 
     def _plan_fast(self, start, goal, layers, delay_resolution) -> PlanResult | None:
         """The default SWP plan as one compiled call (:mod:`spikenav.swp.fastplan`); None: use
-        the general path (unusual arguments, or an error to report)."""
+        the general path (unusual arguments, or an error to report).
+        """
         default = layers is None and delay_resolution == 1
         if default:
             fp = self._fast_default
@@ -234,7 +236,7 @@ class Model:
     # ------------------------------------------------------------------ construction
     @classmethod
     def grid(cls, rows: int, cols: int, spacing_m: float = 5.0, removed=(), origin=None, rotation_deg: float = 0.0,
-             layers: Sequence[str] = STANDARD_LAYERS, meta: dict | None = None) -> "Model":
+             layers: Sequence[str] = STANDARD_LAYERS, meta: dict | None = None) -> Model:
         """An untrained model (every layer 1) on a grid."""
         graph = WaypointGraph.grid(rows, cols, spacing_m, removed=removed, origin=origin, rotation_deg=rotation_deg)
         return cls(graph, CostLayers(graph.n_edges, layers), meta=meta)

@@ -95,7 +95,8 @@ class Recording:
 
     def close(self, ok: bool = True) -> None:
         """Stop the live server and close the MCAP log; after an error (``ok`` false) drop the
-        unfinished bag and log (their temporary files are removed)."""
+        unfinished bag and log (their temporary files are removed).
+        """
         if getattr(self, "drive_bag", None) is not None:
             err = SpikenavError("recording aborted")
             self.drive_bag.__exit__(SpikenavError, err, None)

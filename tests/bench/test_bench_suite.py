@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import sys
 
-
 from spikenav.bench import peers
 from spikenav.bench.runner import CASES, run_suite, select
 from spikenav.cli import main

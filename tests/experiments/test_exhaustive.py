@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from spikenav.experiments.exhaustive import (
-    TREE_PLANNERS, ExhaustiveError, evaluate_exhaustive, merge_rows, chunk_rows, map_arrays, synthetic_model,
+    TREE_PLANNERS,
+    ExhaustiveError,
+    chunk_rows,
+    evaluate_exhaustive,
+    map_arrays,
+    merge_rows,
+    synthetic_model,
 )
 from spikenav.experiments.table2 import PAPER_LAYERS, all_pairs, run_planner
 from spikenav.graph import WaypointGraph

@@ -17,7 +17,7 @@ from spikenav.learning.rules import apply_rule
 from spikenav.world.calibration import RELEASE_BANDS, release_calibration
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
-from repro_helpers import shared  # noqa: E402
+from repro_helpers import shared
 
 
 def reference_driven(values, chain, costs, elig, delta, timeout=None, timeout_costs=None):

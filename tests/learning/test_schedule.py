@@ -23,7 +23,7 @@ from spikenav.learning.schedule import read_snapshots, recover_schedule
 from spikenav.reproduce.training import check_schedule, match_log, read_log
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
-from repro_helpers import shared, write_network_pickle  # noqa: E402
+from repro_helpers import shared, write_network_pickle
 
 BLOCKED = 5
 

@@ -14,7 +14,7 @@ from spikenav.learning.replay import check_same_waypoints, waypoint_folds
 from spikenav.learning.schedule import ScheduleError
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
-from repro_helpers import write_network_pickle  # noqa: E402
+from repro_helpers import write_network_pickle
 
 
 def test_folds_partition_the_waypoints_and_follow_the_seed():

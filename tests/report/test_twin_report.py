@@ -40,8 +40,9 @@ def test_figure_bar_follows_the_twin_value():
     a = png_bytes(plot_twin_vs_paper(rows_of(20.93), "Table II"))
     b = png_bytes(plot_twin_vs_paper(rows_of(12.0), "Table II"))
     assert a != b
-    import matplotlib.image as mpimg
     import io
+
+    import matplotlib.image as mpimg
 
     pa, pb = (mpimg.imread(io.BytesIO(x)) for x in (a, b))
     assert pa.shape == pb.shape and np.abs(pa - pb).sum() > 100  # the bar and its label moved, not one pixel

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import math
-import pickle
 import os
+import pickle
 from pathlib import Path
 
 import pytest

@@ -8,8 +8,7 @@ import pytest
 from repro_helpers import record, write_log, write_network_pickle
 
 from spikenav.io.legacy import import_legacy
-from spikenav.io.routes import (RouteLogError, RouteLogWarning, parse_route_name, read_route_log,
-                                read_route_logs)
+from spikenav.io.routes import RouteLogError, RouteLogWarning, parse_route_name, read_route_log, read_route_logs
 
 GOOD = [(0, 0), (1, 1), (2, 2)]
 

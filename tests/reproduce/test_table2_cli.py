@@ -12,7 +12,6 @@ from spikenav.io.legacy import import_legacy
 from spikenav.reproduce import table2 as t2
 
 
-
 @pytest.fixture(scope="module")
 def aldrich():
     return import_legacy(shared("fixed_wgts.pkl"))

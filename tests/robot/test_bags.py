@@ -102,7 +102,8 @@ def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1
     many readings roll 1.2 rad (beyond the tilt limit)."""
     import pymap3d
     from rosbags.rosbag1 import Writer as W1
-    from rosbags.rosbag2 import StoragePlugin, Writer as W2
+    from rosbags.rosbag2 import StoragePlugin
+    from rosbags.rosbag2 import Writer as W2
 
     ts = _store(ros1)
     T = ts.types

@@ -8,14 +8,14 @@ import numpy as np
 import pytest
 
 pytest.importorskip("foxglove")
-from mcap.reader import make_reader  # noqa: E402
-from mcap_protobuf.decoder import DecoderFactory  # noqa: E402
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
 
-from spikenav.agent import TrainConfig, train  # noqa: E402
-from spikenav.cli import main  # noqa: E402
-from spikenav.io.foxglove_log import FoxgloveLog  # noqa: E402
-from spikenav.model import load  # noqa: E402
-from spikenav.recording import Recording  # noqa: E402
+from spikenav.agent import TrainConfig, train
+from spikenav.cli import main
+from spikenav.io.foxglove_log import FoxgloveLog
+from spikenav.model import load
+from spikenav.recording import Recording
 
 TOPICS = {"/robot/gps": "foxglove.LocationFix", "/robot/pose": "foxglove.PoseInFrame", "/tf": "foxglove.FrameTransforms",
           "/tf_static": "foxglove.FrameTransforms",

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from spikenav.ros.env import missing_module, INSTALL_HINT
+from spikenav.ros.env import INSTALL_HINT, missing_module
 
 REPO = Path(__file__).resolve().parents[2]
 SPIKENAV = [sys.executable, "-m", "spikenav.cli"]

@@ -7,9 +7,9 @@ import json
 import pytest
 
 from spikenav.agent import RunError
-from spikenav.world.calibration import RELEASE_BANDS, release_calibration
 from spikenav.ros.node import NodeOptions, chosen_calibration
 from spikenav.ros.topics import load_topics
+from spikenav.world.calibration import RELEASE_BANDS, release_calibration
 
 
 def _opts(**kw):

@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from spikenav.agent import TrainConfig, load_truth, mse_against_truth, train
+from spikenav.agent import load_truth, mse_against_truth
 from spikenav.model import load
 
 from .conftest import wait_until

@@ -56,10 +56,10 @@ def _wait(pred, timeout: float) -> bool:
 
 
 def test_every_type_round_trips_through_fast_dds(peer_exe, dds_env):
+    import os
+
     from spikenav.ros2.dds import Bus, typestore
     from spikenav.ros2.msgs import TOPIC_TYPES, TYPES
-
-    import os
 
     proc = subprocess.Popen([str(peer_exe), dds_env["ROS_DOMAIN_ID"]], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env={**os.environ, **dds_env}, start_new_session=True)
@@ -78,8 +78,14 @@ def test_every_type_round_trips_through_fast_dds(peer_exe, dds_env):
             sent[n] = theirs
             pairs[n][0].write(TYPES[t].deserialize(bytes(store.serialize_cdr(theirs, t))))
         got = {}
-        assert _wait(lambda: [got.setdefault(n, s) for n, (_w, r) in enumerate(pairs) if n not in got
-                              for s in r.take(N=1)] is not None and len(got) == len(pairs), 30), \
+        def all_echoed() -> bool:
+            for n, (_w, r) in enumerate(pairs):
+                if n not in got:
+                    for s in r.take(N=1):
+                        got.setdefault(n, s)
+            return len(got) == len(pairs)
+
+        assert _wait(all_echoed, 30), \
             f"no echo for {[TOPIC_TYPES[n] for n in range(len(pairs)) if n not in got]}"
         for n, t in enumerate(TOPIC_TYPES):
             assert same_fields(sent[n], got[n]) == [], t

@@ -289,9 +289,9 @@ def test_report_on_a_twin_run_shows_twin_and_paper_side_by_side(trained, tmp_pat
     import html as htmllib
     import re
 
+    from spikenav import load
     from spikenav.experiments.pipeline import report_run
     from spikenav.world.aldrich_check import table2_rows
-    from spikenav import load
 
     res = report_run(trained, tmp_path / "rep", quick=True)
     html = (tmp_path / "rep" / "index.html").read_text()

@@ -9,10 +9,9 @@ import pytest
 
 pytest.importorskip("mujoco", reason="the mujoco extra is not installed (pip install spikenav[mujoco])")
 
-from spikenav.world.mujoco.scenes import drive_open_loop, physics, ramp_layout  # noqa: E402
-
-from spikenav.world.config import GRASS, PAVED  # noqa: E402
-from spikenav.world.mujoco.vehicle import Jackal  # noqa: E402
+from spikenav.world.config import GRASS, PAVED
+from spikenav.world.mujoco.scenes import drive_open_loop, physics, ramp_layout
+from spikenav.world.mujoco.vehicle import Jackal
 
 G = 9.81
 
@@ -103,9 +102,10 @@ def test_scan_sees_a_tree_at_its_distance_and_not_a_bench_behind_it():
 
 
 def test_ground_returns_from_the_terrain_function_match_mujoco_rays_on_the_heightfield():
+    import mujoco
+
     from spikenav.world import make_world
     from spikenav.world.mujoco.sensors import ground_ranges
-    import mujoco
 
     w = make_world("mujoco", seed=3, n_pedestrians=0)
     ph = w.physics

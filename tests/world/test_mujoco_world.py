@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("mujoco", reason="the mujoco extra is not installed (pip install spikenav[mujoco])")
 
-from spikenav.world import WorldConfigError, make_world  # noqa: E402
+from spikenav.world import WorldConfigError, make_world
 
 #: A 3 x 3 park with no hill, trees, root zones or benches unless a test adds them.
 SMALL = dict(rows=3, cols=3, root_zones=(), tree_rows=(), n_extra_trees=0, benches=(), hill_height_m=0.0,

@@ -9,8 +9,16 @@ import pytest
 from spikenav.errors import SpikenavError
 from spikenav.graph import GraphError
 from spikenav.layers import Calibration
-from spikenav.world import DriveResult, WaypointVisit, World, WorldConfig, WorldConfigError, WorldError, make_world
-from spikenav.world import summarize_visits
+from spikenav.world import (
+    DriveResult,
+    WaypointVisit,
+    World,
+    WorldConfig,
+    WorldConfigError,
+    WorldError,
+    make_world,
+    summarize_visits,
+)
 
 
 @pytest.fixture(scope="module")

@@ -5,7 +5,6 @@ from __future__ import annotations
 import sys
 from contextlib import contextmanager
 
-
 #: The rich Progress on screen now: rich shows one live display at a time, so a bar opened
 #: while another is shown (e.g. the MuJoCo truth inside ``train``'s bar) becomes a second line of it.
 _ACTIVE: list = []

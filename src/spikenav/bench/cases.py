@@ -1,6 +1,6 @@
-"""The benchmark cases. Each takes a :class:`Context` and returns one JSON-able result dict:
+"""The benchmark cases; each takes a :class:`Context` and returns one JSON-able result dict.
 
-``name, ours_s, peers {name: seconds}, ratio (ours / main peer, or None), target, met`` plus
+The dict holds ``name, ours_s, peers {name: seconds}, ratio (ours / main peer, or None), target, met`` plus
 ``spread, repeats, notes, build_s`` and case-specific extras. Every case checks, outside the
 timed region, that our timed result equals the peers' optimum on the same graph.
 """
@@ -18,9 +18,10 @@ from pathlib import Path
 import numpy as np
 
 from . import peers as peer_mod
-from .grids import cost_grid
 from .context import Context, _result, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
+from .grids import cost_grid
 from .timing import measure, timed
+
 
 # ============================================================================ big grid
 def case_big_wave(ctx: Context) -> dict:

@@ -40,7 +40,8 @@ def metric_model(keep: np.ndarray, cost: np.ndarray, resolution: float = 1.0):
 
 def warehouse_cells(shape=WAREHOUSE_SHAPE, seed: int = 0):
     """``(occupied, keep, cost)`` of a warehouse-shaped map: walls, rows of racks with aisles, a
-    few pillars; inflated as Nav2 does by default (robot radius 0.22 m, inflation 0.55 m, scaling 10)."""
+    few pillars; inflated as Nav2 does by default (robot radius 0.22 m, inflation 0.55 m, scaling 10).
+    """
     from ..maps.inflation import Inflation
 
     rng = np.random.default_rng(seed)

@@ -29,7 +29,8 @@ def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | Non
 
     ``clock``: a nanosecond clock (default ``time.perf_counter_ns``, wall time); with
     ``time.thread_time_ns`` the CPU time of the calling thread, which leaves out the time the
-    shared machine gives other processes (for single-threaded calls)."""
+    shared machine gives other processes (for single-threaded calls).
+    """
     from .timing import Stats, balanced_orders
 
     clock = clock or time.perf_counter_ns

@@ -15,13 +15,14 @@ from pathlib import Path
 import numpy as np
 
 from . import peers as peer_mod
-from .context import Context, _result, load_park as _load_park, shared_dir  # noqa: F401
+from .context import Context, _result, shared_dir  # noqa: F401
 from .timing import measure, measure_interleaved, paired_ratio, timed
 
 
 def case_park_query(ctx: Context) -> dict:
     """The public call ``Model.plan(start, goal)`` on the park: the headline, with the inner
-    ``PathQuery`` beside it and point-to-point and single-source peers on the same delays."""
+    ``PathQuery`` beside it and point-to-point and single-source peers on the same delays.
+    """
     from scipy.sparse.csgraph import dijkstra
 
     from ..swp import engine
@@ -120,7 +121,7 @@ def case_plan_command(ctx: Context) -> dict:
     with tempfile.TemporaryDirectory(prefix="spikenav-bench-") as tmp:
         path = model.save(Path(tmp) / "park.npz")
         s, t = pairs[0]
-        argv = ["plan", "--model", str(path), "--start", "%d,%d" % g.cell(s), "--goal", "%d,%d" % g.cell(t), "--json"]
+        argv = ["plan", "--model", str(path), "--start", "{},{}".format(*g.cell(s)), "--goal", "{},{}".format(*g.cell(t)), "--json"]
 
         def run(args):
             out = subprocess.run([sys.executable, "-c", *args], capture_output=True, text=True, env=env, timeout=300)

@@ -84,7 +84,8 @@ def case_replan(ctx) -> dict:
     def cycle(cells, new, old):
         """Changes on and off, ``reps`` times: every repair timed (the restores too: each one's deferred
         work stays in the replanner's queue, for whichever later call needs it), each right after a
-        fresh wave (which leaves the caches cold for it); the paths checked outside the timed region."""
+        fresh wave (which leaves the caches cold for it); the paths checked outside the timed region.
+        """
         out = {"on": [], "off": [], "fresh_on": [], "fresh_off": [], "pops": [], "refired": [], "ok": True}
         for _ in range(reps):
             out["fresh_off"].append(_clock(fresh)[1])

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+
 #: Where the authors' data sits: ``<repo>/../shared`` (override: SPIKENAV_SHARED).
 def shared_dir() -> Path:
     env = os.environ.get("SPIKENAV_SHARED")

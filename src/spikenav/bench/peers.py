@@ -47,14 +47,16 @@ def versions() -> dict:
 # --------------------------------------------------------------------------- problem mappings
 def astar_path(pyastar2d, weights, start, goal):
     """pyastar2d on float32 cell costs, 8-connected: a move costs the weight of the cell entered
-    (diagonals are not scaled by sqrt(2) in pyastar2d 1.x; checked by the tests)."""
+    (diagonals are not scaled by sqrt(2) in pyastar2d 1.x; checked by the tests).
+    """
     return pyastar2d.astar_path(weights, start, goal, allow_diagonal=True)
 
 
 def mcp_solver(skgraph, cost):
     """scikit-image ``MCP`` (not ``MCP_Geometric``), fully connected: a move costs the cell
     entered, and the start cell's cost is counted once too, so MCP's cumulative cost is ours
-    plus ``cost[start]``."""
+    plus ``cost[start]``.
+    """
     return skgraph.MCP(cost, fully_connected=True)
 
 
@@ -72,7 +74,7 @@ def igraph_graph(igraph, edge_src, edge_dst, n: int, weights):
 
 
 def igraph_path(g, s: int, t: int) -> list[int]:
-    """igraph's ``get_shortest_path`` with weights: Dijkstra in C that stops once ``t`` is settled."""
+    """Igraph's ``get_shortest_path`` with weights: Dijkstra in C that stops once ``t`` is settled."""
     return g.get_shortest_path(s, t, weights="weight", output="vpath")
 
 

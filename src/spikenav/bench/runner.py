@@ -5,17 +5,19 @@ from __future__ import annotations
 import json
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 from . import cases as C
-from . import cases_robot as CR
-from .cases_import import IMPORT_CASES
 from . import cases_maps as CM
 from . import cases_park as CP
+from . import cases_robot as CR
 from .cases_goal import GOAL_CASES
+from .cases_import import IMPORT_CASES
 from .cases_mujoco import case_mujoco
 from .cases_replan import case_replan
+from .cases_user import NAME as USER_CASE
+from .cases_user import case_user_map
 from .timing import machine_info
 
 CASES: dict[str, Callable] = {
@@ -44,7 +46,6 @@ CASES.update({
     "goal memory": lambda ctx: CM.case_grid_memory(ctx, "goal", "goal memory"),
 })
 CASES.update(IMPORT_CASES)  # import-map on a 4000 x 4000 map vs Pillow + numpy (bench/cases_import.py)
-from .cases_user import NAME as USER_CASE, case_user_map  # noqa: E402
 
 CASES[USER_CASE] = case_user_map  # only with a map of the user's (bench --model)
 
@@ -73,7 +74,8 @@ def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Pa
               progress: Callable[[str], None] | None = None, seed: int = 0, user_map=None) -> dict:
     """Run the chosen cases; returns ``{"machine": ..., "cases": [...]}`` (and writes ``out``).
 
-    ``user_map``: ``(path, model, load seconds)`` of the user's own map, for the "your map" case."""
+    ``user_map``: ``(path, model, load seconds)`` of the user's own map, for the "your map" case.
+    """
     names = names or list(CASES)
     out_path = Path(out) if out else None
     ctx = C.Context(quick=quick, out_dir=out_path.parent if out_path else None,

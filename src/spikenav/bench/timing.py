@@ -6,8 +6,8 @@ import os
 import platform
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -59,7 +59,8 @@ def measure(fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: in
 def balanced_orders(n: int) -> list[list[int]]:
     """Orders of ``n`` sides in which each side comes right after each other side equally often:
     the rows of a balanced (Williams) Latin square, ``n`` rows for even ``n``, ``2n`` (the rows
-    and their reverses) for odd ``n``; every side is also first equally often."""
+    and their reverses) for odd ``n``; every side is also first equally often.
+    """
     if n <= 1:
         return [list(range(n))]
     first, lo, hi = [0], 1, n - 1
@@ -132,7 +133,8 @@ def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int =
 
 def paired_ratio(stats: dict, a: str, b: str) -> float:
     """Median over rounds of ``a``'s time / ``b``'s time in the *same* round (from
-    :func:`measure_interleaved`): a drift of the machine's load between rounds cancels."""
+    :func:`measure_interleaved`): a drift of the machine's load between rounds cancels.
+    """
     s = stats["_samples"]
     return float(np.median(s[a] / s[b]))
 

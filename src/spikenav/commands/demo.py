@@ -5,9 +5,9 @@ from __future__ import annotations
 import sys
 
 from ..cli import int_in_range, print_json
+from ..io.outpolicy import Declaration, Output, declare, new_or_marked
 from ..limits import MAX_TRIALS, argparse_float
 from .progress import progress_bar
-from ..io.outpolicy import Declaration, Output, declare, new_or_marked
 
 
 def register(sub) -> None:
@@ -49,7 +49,8 @@ def _log(msg: str) -> None:
 
 def fetch_if_missing(timeout: float, quiet: bool = False, base_url: str | None = None) -> str | None:
     """Download the authors' data when some of it is missing; returns a one-line note of what is
-    left out, or None when everything is there. Gives up after ``timeout`` s without a server."""
+    left out, or None when everything is there. Gives up after ``timeout`` s without a server.
+    """
     from ..data import DataError, DataUnreachableError, fetch, missing
 
     todo = missing()
@@ -68,9 +69,8 @@ def fetch_if_missing(timeout: float, quiet: bool = False, base_url: str | None =
 
 def run(args) -> int:
     from ..experiments.pipeline import run_demo
-    from .summary import print_summary
-
     from ..io.outpath import check_output
+    from .summary import print_summary
 
     check_output(args.out, kind="dir", option="--out")
     if not (args.quick or args.no_fetch):

@@ -92,7 +92,8 @@ def run_evaluate(args) -> int:
 def _with_readout(planners, readout: str) -> list:
     """Planner specs for ``evaluate_pairs``: with ``legacy``, the SWP uses the released trace-back
     and ``naive`` is the paper's Naive (the released A* on the untrained map), as in
-    ``reproduce table2``; with ``causal`` the planners run with their defaults."""
+    ``reproduce table2``; with ``causal`` the planners run with their defaults.
+    """
     if readout != "legacy":
         return list(planners)
     specs = []
@@ -110,7 +111,13 @@ def run_exhaustive(args) -> int:
     """Every ordered pair for the tree planners, chunked by source, on the chosen scheduler."""
     import time
 
-    from ..experiments.exhaustive import DEFAULT_CHUNK, TREE_PLANNERS, check_planners, evaluate_exhaustive, synthetic_model
+    from ..experiments.exhaustive import (
+        DEFAULT_CHUNK,
+        TREE_PLANNERS,
+        check_planners,
+        evaluate_exhaustive,
+        synthetic_model,
+    )
     from ..experiments.table2 import PAPER_LAYERS
     from ..model import load
     from ..sweep.scheduler import check_scheduler, open_client

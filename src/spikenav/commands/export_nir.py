@@ -6,8 +6,8 @@
 from __future__ import annotations
 
 from ..cli import int_in_range, print_json
-from ..limits import MAX_DELAY_RESOLUTION
 from ..io.outpolicy import Declaration, Output, declare
+from ..limits import MAX_DELAY_RESOLUTION
 
 
 def add_parser(sub, name: str, help_text: str) -> None:
@@ -39,9 +39,8 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from ..io.nir_export import export_nir, require_nir
-    from ..model import load
-
     from ..io.outpath import check_output
+    from ..model import load
 
     nir = require_nir()  # fail early, with the install hint, when nir is missing
     output = check_output(args.output, inputs=[args.model], kind="file", option="-o")

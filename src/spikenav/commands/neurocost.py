@@ -22,8 +22,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from ..io.legacy import import_legacy
     from ..experiments.neurocost import survey
+    from ..io.legacy import import_legacy
     from ..model import load
 
     model = import_legacy(args.model) if str(args.model).endswith(".pkl") else load(args.model)

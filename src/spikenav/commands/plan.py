@@ -5,10 +5,10 @@ from __future__ import annotations
 import argparse
 
 from ..cli import int_in_range, print_json
+from ..io.outpolicy import Declaration, Output, declare
 from ..limits import MAX_DELAY_RESOLUTION, REFIRES_AUTO_MAX_NODES
 from ..planners.base import available
 from ..swp import BACKENDS
-from ..io.outpolicy import Declaration, Output, declare
 
 
 def register(sub) -> None:
@@ -112,9 +112,8 @@ def run(args) -> int:
         from ..report.mapfigure import check_output
 
         check_output(args.figure)  # refuse a bad name before planning
-    from ..maps.waypoints import path_edge_ids, path_ids, resolve_waypoint
-
     from ..maps import frame
+    from ..maps.waypoints import path_edge_ids, path_ids, resolve_waypoint
 
     infl = inflation_of(args)
     model = load(args.model)

@@ -32,9 +32,8 @@ def declared(args) -> Declaration:
 
 def run(args) -> int:
     from ..experiments.pipeline import report_run
-    from .summary import print_summary
-
     from ..io.outpath import check_output
+    from .summary import print_summary
 
     # Say so before minutes of evaluation, not after: a file, a device, or the run itself.
     check_output(args.out, inputs=[args.run], kind="dir", option="-o")

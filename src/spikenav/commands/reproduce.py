@@ -14,11 +14,10 @@ import warnings
 from pathlib import Path
 
 from ..cli import int_in_range, parse_cell, print_json
-from ..limits import MAX_DELAY_RESOLUTION
 from ..errors import SpikenavError
-from ..reproduce.table1 import T1_COLUMNS, T1_LABELS
 from ..io.outpolicy import Declaration, Output, declare
-
+from ..limits import MAX_DELAY_RESOLUTION
+from ..reproduce.table1 import T1_COLUMNS, T1_LABELS
 
 _DEFAULT = "default: the authors' data, fetched (spikenav data fetch) or in ../shared"
 
@@ -212,7 +211,6 @@ def table1_rows(t: dict) -> list[dict]:
 
 def run_table1(args) -> int:
     _check_outputs(args)
-    from .. import paper
     from ..reproduce.figures import fig3, fig3_paths, wave_gif
     from ..reproduce.table1 import reproduce_table1
 
@@ -290,7 +288,7 @@ def _table1_figures(model, t, out, fig3, fig3_paths, wave_gif) -> None:
                "blocked); nodes coloured by mean incoming cost; SWP paths minimising current (green), obstacle (red), "
                f"slope (blue) from {tuple(info['start'])} to {tuple(info['goal'])}.")
     values = model.costmap(list(LEGACY_QUERY)).values
-    for k, r in enumerate(t["_meta"]["routes"][:8]):
+    for r in t["_meta"]["routes"][:8]:
         paths = []
         for key, label in (("rrtstar", "RRT*"), ("astar", "A*"), ("swp", "SWP")):
             from ..io.routes import read_route_log
@@ -332,8 +330,8 @@ def run_table2(args) -> int:
                 "RRT* seeds": args.rrt_seeds})
     curves = None
     if out.wanted:
-        from ..reproduce.figures import fig3, fig3_paths, wave_gif
         from ..report.figures import plot_cost_vs_distance
+        from ..reproduce.figures import fig3, fig3_paths, wave_gif
 
         if out.report is not None:
             out.report.add_table("Table II (ours beside the paper's)", rows)

@@ -36,8 +36,8 @@ def _beside(value, folder: Path, name: str) -> Path | None:
 
 def run(args) -> int:
     from ..io.legacy import import_legacy
-    from ..reproduce.training import check_fill_in, check_schedule, match_log, read_log
     from ..learning.schedule import snapshot_files
+    from ..reproduce.training import check_fill_in, check_schedule, match_log, read_log
 
     folder = Path(args.locate(args.checkpoints, "checkpoints", "--checkpoints"))
     n_files = len(snapshot_files(folder))  # not a schedule folder: one line, before any work

@@ -6,8 +6,8 @@ import argparse
 import sys
 
 from ..cli import int_in_range, print_json
-from ..limits import MAX_TRIALS
 from ..io.outpolicy import Declaration, Output, declare, new_or_marked
+from ..limits import MAX_TRIALS
 
 
 def _positive_float(text: str) -> float:
@@ -104,7 +104,8 @@ def declared_sim(args) -> Declaration:
 
 def declared_run(args) -> Declaration:
     """Reads --model, --topics, --calibration; writes the run folder (resumable), --record-inputs,
-    --mcap and (``ros2 run``) --route-graph."""
+    --mcap and (``ros2 run``) --route-graph.
+    """
     from .train import RUN_OUTPUTS
 
     outs = [Output(args.out, "--out", kind="dir", files=RUN_OUTPUTS, owned=new_or_marked("config.json", ".lock"))]

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from ..cli import int_in_range, print_json
-from ..limits import MAX_TRIALS
 from ..io.outpolicy import declare
+from ..limits import MAX_TRIALS
 from .ros import _positive_float, declared_run, declared_sim, print_summary
 
 _TOPICS_HELP = ("topic map (TOML; default: Clearpath's ROS 2 Jackal, relative to --namespace; "

@@ -8,7 +8,6 @@ from rich.table import Table
 from ..paper import LABELS
 
 
-
 def _f(v, d=2):
     if v is None:
         return "-"

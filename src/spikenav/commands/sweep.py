@@ -5,8 +5,8 @@ from __future__ import annotations
 import sys
 
 from ..cli import int_in_range, print_json
-from .progress import progress_bar
 from ..io.outpolicy import Declaration, Output, declare, new_or_marked
+from .progress import progress_bar
 
 
 def register(sub) -> None:
@@ -33,10 +33,9 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    from ..io.outpath import check_output
     from ..sweep import load_spec, run_sweep
     from ..sweep.scheduler import check_scheduler
-
-    from ..io.outpath import check_output
 
     check_output(args.out, inputs=[args.spec], kind="dir", option="--out")  # before the SPEC is even read
     check_scheduler(args.scheduler, args.workers)

@@ -6,9 +6,9 @@ import sys
 
 from ..cli import int_in_range, print_json
 from ..explore import EXPLORATIONS
+from ..io.outpolicy import Declaration, Output, declare, new_or_marked
 from ..learning.rules import RULES
 from ..limits import MAX_TRIALS
-from ..io.outpolicy import Declaration, Output, declare, new_or_marked
 from .progress import progress_bar
 from .train_schedule import add_arguments as add_schedule_arguments
 from .train_schedule import run_schedule

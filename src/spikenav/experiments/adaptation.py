@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..agent import TrainConfig
-from ..learning.step import learn_trial
 from ..layers import STANDARD_LAYERS
+from ..learning.step import learn_trial
 from ..model import Model
 
 
@@ -47,7 +47,8 @@ def run_adaptation(world, model: Model, calibration, start: int, goal: int, upda
 
     ``rule`` is the learning step's rule (:data:`spikenav.learning.rules.RULES`; default
     ``"text"``, this experiment's reading so far; ``"incoming"`` is the authors' adaptive trials').
-    ``config`` gives delta and tau."""
+    ``config`` gives delta and tau.
+    """
     config = config or TrainConfig()
     model = model.copy()
     g = model.graph

@@ -20,7 +20,7 @@ bit-identical numbers.
 from __future__ import annotations
 
 import math
-from typing import Callable, Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numba import njit, prange

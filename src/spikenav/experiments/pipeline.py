@@ -8,13 +8,13 @@ learning curve (Fig. 4) -> figures and the HTML report with ``results.json``.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
-from ..agent import TrainConfig, _start_world, train
 from .. import paper
+from ..agent import TrainConfig, _start_world, train
 from ..io import jsonio
 from ..io.atomic import write_text_atomic
 from ..layers import STANDARD_LAYERS
@@ -49,7 +49,8 @@ EXTRA_TABLE2 = (("swp_res10", "swp", {"delay_resolution": 10}), ("astar_legacy",
 def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2, extra=(), pairs=None,
                progress=None) -> dict:
     """Table II on ``model``: all ordered pairs at grid distance >= ``min_grid_distance`` (or ``pairs``);
-    ``progress(key)`` is called after each planner."""
+    ``progress(key)`` is called after each planner.
+    """
     from .table2 import evaluate_pairs
 
     return evaluate_pairs(model, planners=list(planners) + list(extra), min_grid_distance=min_grid_distance,

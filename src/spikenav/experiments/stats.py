@@ -11,7 +11,7 @@ correction multiplies each p-value by the number of comparisons made (capped at 
 from __future__ import annotations
 
 import math
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from scipy import stats as _st

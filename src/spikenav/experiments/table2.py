@@ -16,14 +16,14 @@ from __future__ import annotations
 
 import math
 import time
-from typing import Iterable, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from .. import paper
 from ..errors import QueryError
 from ..layers import CostMap, to_delays
 from ..planners.base import make_planner
-from .. import paper
 from . import stats
 
 #: Layers the paper planned and evaluated with (legacy indices 0, 1, 4, 5).
@@ -49,7 +49,8 @@ def _hops(graph, sources: np.ndarray) -> np.ndarray:
 def pair_distance(graph, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The distance the pair filter uses: Chebyshev grid steps on a grid map (the paper's "grid
     distance"), and on other graphs (route graphs) the fewest edges of a route, direction ignored
-    (inf if none), so that ``>= 2`` means "not joined by an edge" on both."""
+    (inf if none), so that ``>= 2`` means "not joined by an edge" on both.
+    """
     a, b = np.asarray(a, np.int64), np.asarray(b, np.int64)
     if graph.is_grid():
         return graph.grid_distance(a, b)
@@ -87,7 +88,8 @@ def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray
 
 def sample_pairs(graph, n_pairs: int, min_grid_distance: int = 2, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """``n_pairs`` ordered pairs drawn uniformly (seeded) among those at distance
-    ``>= min_grid_distance`` (:func:`pair_distance`), for maps too large for :func:`all_pairs`."""
+    ``>= min_grid_distance`` (:func:`pair_distance`), for maps too large for :func:`all_pairs`.
+    """
     rng = np.random.default_rng(seed)
     S, G, got, tries = [], [], 0, 0
     while got < n_pairs and tries < 50:
@@ -134,7 +136,8 @@ def _spec(item):
 
 def run_specs(planners) -> list[tuple[str, str, dict]]:
     """The ``(key, planner, options)`` that :func:`evaluate_pairs` runs, in order: the given ones
-    and Dijkstra's optimum if not among them."""
+    and Dijkstra's optimum if not among them.
+    """
     specs = [_spec(p) for p in planners]
     if not any(k == "dijkstra" for k, _, _ in specs):
         specs.append(("dijkstra", "dijkstra", {}))

@@ -138,9 +138,8 @@ def check_mcap(path: Path) -> None:
 
 def _mcap_crcs(path: Path) -> None:
     from mcap.exceptions import McapError
-    from mcap.stream_reader import StreamReader
-
     from mcap.records import Message, Statistics
+    from mcap.stream_reader import StreamReader
 
     counts: dict[int, int] = {}
     stats = None

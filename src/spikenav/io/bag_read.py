@@ -17,8 +17,17 @@ from pathlib import Path
 import numpy as np
 
 from ..layers import Calibration
-from ..robot.streams import (CmdStream, CurrentStream, FixStream, ImuStream, OdomStream, PlanStream, PoseStream,
-                             ScanStream, Streams)
+from ..robot.streams import (
+    CmdStream,
+    CurrentStream,
+    FixStream,
+    ImuStream,
+    OdomStream,
+    PlanStream,
+    PoseStream,
+    ScanStream,
+    Streams,
+)
 from ..robot.units import rpy_from_quats, yaw_of
 from . import bag_types as BT
 from .bag_check import check_bag

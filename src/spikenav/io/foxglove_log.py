@@ -176,7 +176,8 @@ class FoxgloveLog:
 
     def _placed(self, frame_id: str, t_ns: int) -> None:
         """A raw message's frame gets a transform: an unknown one is put on ``base_link`` (its
-        mounting is not known here), so the viewer can still draw it."""
+        mounting is not known here), so the viewer can still draw it.
+        """
         if frame_id not in self._framed and frame_id not in ("map", "base_link"):
             self._static_frames(t_ns, {frame_id: (0.0, 0.0, 0.0)})
 
@@ -215,8 +216,15 @@ class FoxgloveLog:
 
     def plan(self, t_ns: int, nodes, first_spike: np.ndarray) -> None:
         """A plan: its path and its spike wave (first-spike time of every neuron that fired)."""
-        from foxglove.messages import Color, PosesInFrame, SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, \
-            Vector3
+        from foxglove.messages import (
+            Color,
+            PosesInFrame,
+            SceneEntity,
+            SceneUpdate,
+            SpherePrimitive,
+            TextPrimitive,
+            Vector3,
+        )
 
         ts = _ts(t_ns)
         self._log("/plan/path", PosesInFrame(timestamp=ts, frame_id="map",
@@ -244,9 +252,17 @@ class FoxgloveLog:
 
     def layers(self, t_ns: int, layers) -> None:
         """Each cost layer in frame ``map``: a line along each directed edge, on its right,
-        coloured green (cost 1) to red (10); the values in the entity's metadata."""
-        from foxglove.messages import Color, KeyValuePair, LinePrimitive, LinePrimitiveLineType, Point3, SceneEntity, \
-            SceneUpdate
+        coloured green (cost 1) to red (10); the values in the entity's metadata.
+        """
+        from foxglove.messages import (
+            Color,
+            KeyValuePair,
+            LinePrimitive,
+            LinePrimitiveLineType,
+            Point3,
+            SceneEntity,
+            SceneUpdate,
+        )
 
         g = self.graph
         a, b = self._xy[g.edge_src], self._xy[g.edge_dst]
@@ -343,7 +359,8 @@ class TrainLogSink:
 
 class BagLogSink:
     """Feeds a :class:`FoxgloveLog` from ``learn-bag``: the bag's fixes as poses, each trial's plan,
-    wave, driven path and the layers after it."""
+    wave, driven path and the layers after it.
+    """
 
     def __init__(self, path):
         self.path = path

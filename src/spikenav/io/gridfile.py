@@ -42,8 +42,8 @@ import numpy as np
 
 from ..errors import ModelFileError
 from ..limits import MAX_LAYERS
-from ..maps.gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap
 from ..maps import nav2
+from ..maps.gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap
 from .atomic import atomic_write
 
 _EPOCH = (1980, 1, 1, 0, 0, 0)
@@ -64,7 +64,8 @@ def _member(zf: zipfile.ZipFile, name: str, arr: np.ndarray) -> None:
 
 def cell_planes(cells: np.ndarray) -> np.ndarray | None:
     """``grid_cell_planes`` of occupancy values that are all -1, 0 or 100, else None (made block
-    by block: no full-size temporaries)."""
+    by block: no full-size temporaries).
+    """
     flat = cells.reshape(-1)
     planes = np.empty((2, (flat.size + 7) // 8), np.uint8)
     step = 1 << 18  # pixels per block, a multiple of 8 (whole bytes of the planes)

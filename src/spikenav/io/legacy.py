@@ -22,7 +22,7 @@ import numpy as np
 from ..errors import LegacyFormatError
 from ..graph import WaypointGraph, geodetic_to_enu
 from ..limits import MAX_GRID_CELLS, MAX_GRID_SIDE, MAX_LAYERS, MAX_PICKLE_BYTES
-from .plainpickle import safe_load_pickle  # noqa: F401  (re-exported: the unpickler of this format)
+from .plainpickle import safe_load_pickle
 
 #: Layer order in the authors' files, mapped to our layer names (None = not used for planning).
 LEGACY_LAYERS = ("current", "obstacle", "gps_accuracy", "wifi", "slope", "blocked")

@@ -41,7 +41,8 @@ def save_loadable(model, path: str | os.PathLike) -> Path:
 def save_grid_loadable(gm, path: str | os.PathLike) -> Path:
     """Write a :class:`~spikenav.maps.gridmap.GridMap` to ``path`` only if the model file's reader
     accepts its members and metadata (the same checks as :func:`save_loadable`, without building
-    the waypoint graph of a map of millions of cells)."""
+    the waypoint graph of a map of millions of cells).
+    """
     path = Path(path)
     with atomic_path(path) as tmp:
         with open(tmp, "wb") as raw:

@@ -44,8 +44,17 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ModelFileError, SpikenavError
-from ..limits import (MAX_GRID_CELLS, MAX_GRID_SIDE, MAX_JSON_BYTES, MAX_LAYERS, MAX_MODEL_EDGES,
-                      MAX_MODEL_FILE_BYTES, MAX_MODEL_NODES, MAX_MODEL_UNCOMPRESSED_BYTES, MAX_NPY_HEADER_BYTES)
+from ..limits import (
+    MAX_GRID_CELLS,
+    MAX_GRID_SIDE,
+    MAX_JSON_BYTES,
+    MAX_LAYERS,
+    MAX_MODEL_EDGES,
+    MAX_MODEL_FILE_BYTES,
+    MAX_MODEL_NODES,
+    MAX_MODEL_UNCOMPRESSED_BYTES,
+    MAX_NPY_HEADER_BYTES,
+)
 from ..maps.gridmap import GridMap
 from ..maps.nav2 import MapError
 from .atomic import write_bytes_atomic
@@ -104,7 +113,8 @@ def dumps(model) -> bytes:
 
 def save(model, path: str | Path) -> Path:
     """Write ``model`` to ``path`` atomically: as a grid (:mod:`spikenav.io.gridfile`) when it is
-    still an imported map's grid with per-cell costs, else with explicit edges."""
+    still an imported map's grid with per-cell costs, else with explicit edges.
+    """
     path = Path(path)
     gm = GridMap.from_model(model)
     if gm is not None:

@@ -98,8 +98,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SpikenavError
-from .atomic import write_bytes_atomic
 from ..swp.dynamics import DEFAULT_BETA
+from .atomic import write_bytes_atomic
 
 #: NIR has no sparse Linear: the two one-hot matrices are dense ``n × m``. Refuse beyond this
 #: many entries per matrix (float32: 4 bytes each) instead of exhausting memory.

@@ -36,8 +36,8 @@ from __future__ import annotations
 
 import os
 import stat
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable
 
 from ..errors import SpikenavError
 
@@ -127,7 +127,8 @@ def check_output(path: str | os.PathLike, inputs: Iterable[str | os.PathLike | N
 def check_kind(path: Path, kind: str, option: str, shown) -> os.stat_result | None:
     """The ``stat`` of an output at resolved ``path`` (None when it does not exist yet); refuses a
     dangling symlink, an unreadable entry, and one that is not a regular file (``kind="file"``)
-    or not a directory (``kind="dir"``). ``shown`` is the path as the user gave it."""
+    or not a directory (``kind="dir"``). ``shown`` is the path as the user gave it.
+    """
     if os.path.islink(path) and not os.path.exists(path):
         raise OutputPathError(f"{option} {shown} is a dangling symlink")
     try:

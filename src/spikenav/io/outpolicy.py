@@ -30,9 +30,9 @@ is left as it was found; commands whose partial output is resumable (a training 
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Iterable
 
 from .outpath import OutputPathError, check_kind, protect_inputs, resolve
 

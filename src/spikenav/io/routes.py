@@ -35,9 +35,9 @@ import ast
 import math
 import re
 import warnings
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable
 
 import numpy as np
 
@@ -100,7 +100,7 @@ class RouteLog:
     later: tuple = field(default=(), repr=False)
 
     @property
-    def drives(self) -> tuple["RouteLog", ...]:
+    def drives(self) -> tuple[RouteLog, ...]:
         """Every drive of the file, oldest first (this one, then :attr:`later`)."""
         return (self, *self.later)
 
@@ -265,7 +265,8 @@ def check_route_in_graph(log: RouteLog, graph) -> list[int]:
 @dataclass
 class RouteSet:
     """Usable logs of a folder, the files that were skipped (``(file name, reason)``) and the
-    subfolders that were not read (their names; subfolders are not routes)."""
+    subfolders that were not read (their names; subfolders are not routes).
+    """
 
     logs: list[RouteLog]
     skipped: list[tuple[str, str]]

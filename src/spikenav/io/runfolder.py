@@ -112,7 +112,7 @@ def run_lock(run: Path, created: list[Path] | None = None):
             raise RunError(f"cannot open the run lock {lock}: {exc.strerror or exc}") from None
         if not stat.S_ISREG(os.fstat(fd).st_mode):
             os.close(fd)
-            raise RunError(f"the run lock {lock} is not a regular file")
+            raise RunError(f"the run lock {lock} is not a regular file") from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)

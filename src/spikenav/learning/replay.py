@@ -121,11 +121,12 @@ def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = 
     ``schedule``: a ``wps/`` folder or what :func:`load_schedule` returned. With ``keep_models``
     the result's ``models`` holds each fold's learned model (before the fill-in). ``target``:
     fit the twin to the leg costs the snapshots imply (``"implied"``) or to ``wp_350``'s delays
-    (``"learned"``, which the replay's delays only move toward)."""
+    (``"learned"``, which the replay's delays only move toward).
+    """
     from ..model import Model
+    from ..world.aldrich_build import make_aldrich
     from ..world.aldrich_check import table2_rows
     from ..world.aldrich_fit import driven_edges
-    from ..world.aldrich_build import make_aldrich
 
     trials, last, last_path, targets = load_schedule(schedule) if not isinstance(schedule, tuple) else schedule
     g = last.graph

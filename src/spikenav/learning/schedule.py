@@ -34,7 +34,8 @@ class ScheduleError(SpikenavError, ValueError):
 @dataclass
 class RecoveredTrial:
     """One transition ``wp_{snapshot-1} -> wp_snapshot``: the driven chain (node ids, start first),
-    the waypoint not reached (or None), the changed edges and visits, or why it is not one trial."""
+    the waypoint not reached (or None), the changed edges and visits, or why it is not one trial.
+    """
 
     snapshot: int
     chain: list[int] = field(default_factory=list)

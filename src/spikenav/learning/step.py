@@ -31,7 +31,8 @@ class LearnedTrial:
 
 def pair_legs(costs: dict[str, np.ndarray], legs: str = "own") -> dict[str, np.ndarray]:
     """The costs each entered waypoint learns from: its own leg's, or with ``"previous"`` the
-    leg before's for the measured layers (the first keeps its own)."""
+    leg before's for the measured layers (the first keeps its own).
+    """
     if legs not in LEGS:
         raise eprop.EpropError(f"legs must be one of {', '.join(LEGS)}, not {legs!r}")
     if legs == "own":

@@ -12,14 +12,15 @@ from .mapexport import write_map, write_mask
 from .nav2 import MapError, MapInfo, read_map
 
 __all__ = ["MapError", "MapInfo", "cell_costs", "map_frame", "map_image", "model_from_map", "read_map", "write_map", "write_mask"]
-from .geojson import geojson_doc, model_from_geojson, write_geojson  # noqa: E402
+from .geojson import geojson_doc, model_from_geojson, write_geojson
 
 __all__ += ["geojson_doc", "model_from_geojson", "write_geojson"]
 
 
 def load_map(path):
     """A model from a map YAML (imported as ``import-map`` does, defaults) or a model file
-    (``.npz``: an imported map or route graph, a learned park); errors are the loaders' typed ones."""
+    (``.npz``: an imported map or route graph, a learned park); errors are the loaders' typed ones.
+    """
     from pathlib import Path
 
     if Path(path).suffix.lower() in (".yaml", ".yml"):

@@ -46,7 +46,8 @@ def pose_cell(model, x: float, y: float) -> tuple[int, int]:
 
 def node_at_pose(model, x: float, y: float, what: str) -> int:
     """The waypoint of the map-frame point ``(x, y)``; off the map, or in a cell that is no waypoint
-    (occupied, unknown or inflated-lethal), a MapError naming the nearest free pose."""
+    (occupied, unknown or inflated-lethal), a MapError naming the nearest free pose.
+    """
     g = model.graph
     r, c = pose_cell(model, x, y)
     H, W = g.shape

@@ -68,7 +68,8 @@ def read_geojson(path: str | Path) -> dict:
 
 def _features(doc: dict):
     """Nodes ``(id, x, y, feature)`` and edges ``(id, start, end, cost, layers, feature)`` as
-    GeoJsonGraphFileLoader takes them, with the features' positions (``("n"|"e", k)``)."""
+    GeoJsonGraphFileLoader takes them, with the features' positions (``("n"|"e", k)``).
+    """
     nodes, edges, where = [], [], []
     for k, f in enumerate(doc["features"]):
         if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
@@ -128,7 +129,8 @@ def _check_size_before_parsing(path: Path) -> None:
 def _check_metadata_fits(path, doc: dict) -> None:
     """Refuse, before any graph is built, a graph whose model metadata could not be read back:
     the model keeps every feature to write it back, so their compact JSON is a lower bound of
-    its ``meta.json`` (the model file's reader stops at :data:`~spikenav.limits.MAX_JSON_BYTES`)."""
+    its ``meta.json`` (the model file's reader stops at :data:`~spikenav.limits.MAX_JSON_BYTES`).
+    """
     from ..limits import MAX_JSON_BYTES
 
     try:
@@ -350,7 +352,8 @@ def geojson_doc(model, layers=None) -> dict:
 
 def write_geojson(model, out: str | Path, layers=None) -> dict:
     """Write ``model`` as a Route Server graph: edge ``cost`` = the chosen layers' sum (each in
-    its own units), ``metadata.layers`` every layer's cost. Returns a summary."""
+    its own units), ``metadata.layers`` every layer's cost. Returns a summary.
+    """
     from ..io.atomic import write_text_atomic
 
     doc = geojson_doc(model, layers)

@@ -74,7 +74,8 @@ def level_cost(level: np.ndarray) -> np.ndarray:
 def derived_levels(cells: np.ndarray) -> np.ndarray:
     """The cost levels of an imported map's occupancy: the occupancy 0..99 itself (cost
     ``1 + occupancy / 11``), 0 (cost 1) for unknown cells (free only with ``--unknown free``) and
-    for occupied ones (never entered)."""
+    for occupied ones (never entered).
+    """
     return np.where((cells >= 0) & (cells <= 99), cells, 0).astype(np.uint8)
 
 
@@ -90,7 +91,8 @@ def as_levels(cost: np.ndarray) -> np.ndarray | None:
 
 def edge_count(nodes: np.ndarray) -> int:
     """Directed edges of the 8-connected grid graph of ``nodes`` (twice the neighbour pairs:
-    right, down-left, down, down-right), counted in one reused buffer."""
+    right, down-left, down, down-right), counted in one reused buffer.
+    """
     H, W = nodes.shape
     buf = np.empty(H * W, np.bool_)
     pairs = 0
@@ -106,7 +108,8 @@ def edge_count(nodes: np.ndarray) -> int:
 @dataclass
 class GridMap:
     """See the module notes. ``layers`` maps each name to its (H, W) levels or costs, or to None:
-    the occupancy levels :func:`derived_levels` of ``cells`` (an import's own layer, not stored)."""
+    the occupancy levels :func:`derived_levels` of ``cells`` (an import's own layer, not stored).
+    """
 
     nodes: np.ndarray
     cells: np.ndarray
@@ -147,9 +150,10 @@ class GridMap:
         return g, layers
 
     @classmethod
-    def from_model(cls, model) -> "GridMap | None":
+    def from_model(cls, model) -> GridMap | None:
         """The grid of a model that is still an imported map's 8-connected grid with per-cell
-        costs (every synapse into a cell the same in every layer); None otherwise."""
+        costs (every synapse into a cell the same in every layer); None otherwise.
+        """
         m = model.meta.get("map") if isinstance(model.meta, dict) else None
         g = model.graph
         if not isinstance(m, dict) or g.multi or g.latlon is not None or "resolution" not in m or "origin" not in m:

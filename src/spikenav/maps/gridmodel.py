@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap, derived_levels, grid_graph, grid_xy, level_cost  # noqa: F401
 from ..model import Model
 from . import nav2
+from .gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap, derived_levels, grid_graph, grid_xy, level_cost  # noqa: F401
 from .nav2 import OCCUPIED, MapError, MapInfo, classify, read_map, read_pixels, read_yaml
 
 #: Occupancy 0..99 -> cost 1..10.
@@ -76,7 +76,8 @@ def _lowest(dtype):
 
 def check_nodes(n: int, k: int = 1) -> None:
     """Refuse, before any graph is built, a map whose model would not fit the memory available
-    to plan on it (:data:`PLAN_BYTES_PER_NODE`); the message gives the --downsample that fits."""
+    to plan on it (:data:`PLAN_BYTES_PER_NODE`); the message gives the --downsample that fits.
+    """
     avail = nav2.available_memory()
     fits = MAX_GRID_NODES if avail is None else min(MAX_GRID_NODES, avail // PLAN_BYTES_PER_NODE)
     if n > fits:
@@ -187,7 +188,8 @@ def _cost_meta(costs: str, inflation) -> dict:
 
 def map_frame(model) -> tuple[float, tuple[float, float, float]]:
     """``(resolution, origin)`` of the map a model is drawn on: the imported map's, else the
-    grid spacing and the lower-left corner of the cells (unrotated models)."""
+    grid spacing and the lower-left corner of the cells (unrotated models).
+    """
     m = model.meta.get("map") if isinstance(model.meta, dict) else None
     if isinstance(m, dict) and "resolution" in m and "origin" in m:
         return float(m["resolution"]), tuple(float(v) for v in m["origin"])
@@ -208,7 +210,8 @@ def cell_costs(model, layers=None) -> tuple[np.ndarray, bool]:
     """Per-cell cost (H, W) of entering each cell (NaN: no node), and whether every cell's
     in-edges agree (if not, the mean is written).
 
-    One chosen layer: its values; several: the query's combination (sum, rescaled to [1, 10])."""
+    One chosen layer: its values; several: the query's combination (sum, rescaled to [1, 10]).
+    """
     g = model.graph
     chosen = model.layers.resolve(layers)
     vals = model.layers[chosen[0]] if len(chosen) == 1 else model.costmap(chosen).values

@@ -60,7 +60,7 @@ class Inflation:
 
     @classmethod
     def from_options(cls, robot_radius=None, inscribed_radius=None, circumscribed_radius=None,
-                     inflation_radius=None, cost_scaling_factor=None) -> "Inflation | None":
+                     inflation_radius=None, cost_scaling_factor=None) -> Inflation | None:
         """The inflation of command-line options (None when no footprint is given)."""
         if robot_radius is not None and (inscribed_radius is not None or circumscribed_radius is not None):
             raise MapError("give --robot-radius or --inscribed-radius/--circumscribed-radius, not both")
@@ -96,7 +96,8 @@ class Inflation:
 
     def apply(self, occupied: np.ndarray, keep: np.ndarray, cost: np.ndarray, resolution: float):
         """``(keep, cost)`` of a map after inflation: lethal cells dropped, costs raised to
-        :func:`cell_cost` of the inflated cost. Raises MapError when no free cell is left."""
+        :func:`cell_cost` of the inflated cost. Raises MapError when no free cell is left.
+        """
         nav2 = self.nav2_costs(occupied, resolution)
         lethal = nav2 >= INSCRIBED_INFLATED_OBSTACLE
         out_keep = keep & ~lethal
@@ -149,7 +150,8 @@ def _stamp(occ, radius, d2):
 def inflate_model(model, inflation: Inflation):
     """A grid model with ``inflation`` applied: every cell of its grid without a waypoint counts as
     occupied; lethal waypoints are dropped and every layer's value of a step is raised to at least
-    the inflated cost of the cell it enters (per edge, so learned per-edge costs are kept)."""
+    the inflated cost of the cell it enters (per edge, so learned per-edge costs are kept).
+    """
     from ..layers import CostLayers
     from ..model import Model
     from .gridmodel import grid_graph, map_frame

@@ -122,7 +122,8 @@ def filter_info_path(out_yaml) -> Path:
 
 def write_mask(model, out_yaml: str | Path, kind: str, layers=None) -> dict:
     """Write a layer (or the query's combination) as a Nav2 costmap filter mask: the map_server
-    YAML + PGM and ``<stem>_filter_info.yaml`` (``costmap_filter_info_server`` parameters)."""
+    YAML + PGM and ``<stem>_filter_info.yaml`` (``costmap_filter_info_server`` parameters).
+    """
     import yaml
 
     out_yaml = _check_yaml(out_yaml)

@@ -166,7 +166,8 @@ class Pixels:
     """Decoded pixels as integers: ``total`` the sum of the ``channels`` colour channels (each
     0..``top``), ``alpha`` the alpha channel (0..``top``) or None. No float array per pixel: the
     conversion is a lookup table over the possible sums. An 8-bit grey image (Nav2's PGM) keeps
-    its raw bytes in ``raw``, converted with ``bytes.translate`` (one byte per pixel, no index array)."""
+    its raw bytes in ``raw``, converted with ``bytes.translate`` (one byte per pixel, no index array).
+    """
 
     total: np.ndarray
     channels: int
@@ -238,7 +239,8 @@ def _to_pixels(im) -> Pixels:
 
 def _table(info: MapInfo, channels: int, top: int, with_alpha: bool) -> np.ndarray:
     """Occupancy (int8) of every possible channel sum, as map_io.cpp computes it per pixel; with
-    ``with_alpha`` (trinary) the sum includes the alpha channel as one more channel."""
+    ``with_alpha`` (trinary) the sum includes the alpha channel as one more channel.
+    """
     n = channels + (1 if with_alpha else 0)
     total = np.arange(n * top + 1, dtype=np.float64)
     if info.mode == "raw":
@@ -257,7 +259,8 @@ def _table(info: MapInfo, channels: int, top: int, with_alpha: bool) -> np.ndarr
 
 def lookup(px: Pixels, info: MapInfo) -> tuple[np.ndarray, np.ndarray, bool]:
     """``(total, table, alpha_unknown)``: the per-pixel sums, the occupancy of every sum and
-    whether a non-opaque pixel is unknown (scale mode), as map_io.cpp reads them."""
+    whether a non-opaque pixel is unknown (scale mode), as map_io.cpp reads them.
+    """
     with_alpha = info.mode == "trinary" and px.alpha is not None
     table = _table(info, 3 if with_alpha else px.channels, px.top, with_alpha)
     total = px.total
@@ -268,7 +271,8 @@ def lookup(px: Pixels, info: MapInfo) -> tuple[np.ndarray, np.ndarray, bool]:
 
 def classify(px: Pixels, info: MapInfo, unknown_free: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """``(cells, nodes)`` of decoded pixels: occupancy (int8 -1..100) and waypoints (not
-    occupied; unknown cells only with ``unknown_free``)."""
+    occupied; unknown cells only with ``unknown_free``).
+    """
     total, table, alpha_unknown = lookup(px, info)
     node_table = (table != OCCUPIED) & ((table != UNKNOWN) | unknown_free)
     if px.raw is not None and not alpha_unknown:  # one byte per pixel through a 256-byte table
@@ -284,7 +288,8 @@ def classify(px: Pixels, info: MapInfo, unknown_free: bool = False) -> tuple[np.
 
 def _interval(values: np.ndarray, table: np.ndarray) -> np.ndarray:
     """``table[values]`` for a boolean table that is True on one run of values (map_server's
-    rules make it so: occupancy is monotone in the shade), as two comparisons."""
+    rules make it so: occupancy is monotone in the shade), as two comparisons.
+    """
     idx = np.flatnonzero(table)
     if len(idx) == 0:
         return np.zeros(values.shape, np.bool_)
@@ -299,7 +304,8 @@ def _interval(values: np.ndarray, table: np.ndarray) -> np.ndarray:
 
 def occupancy(px: Pixels, info: MapInfo) -> np.ndarray:
     """Occupancy values (int8: -1 unknown, 0..100) of decoded pixels, as map_server's
-    ``loadMapFromFile`` computes them (see the module notes)."""
+    ``loadMapFromFile`` computes them (see the module notes).
+    """
     return classify(px, info)[0]
 
 

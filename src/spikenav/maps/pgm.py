@@ -45,7 +45,8 @@ def _header(head: bytes) -> tuple[int, int, int, int] | None:
 def read_pgm(path: Path, check_size: Callable[[int, int], None]) -> tuple[int, int, bytes] | None:
     """``(width, height, pixels)`` of an 8-bit P5 file (``width * height`` bytes, row-major),
     None for any other file; ``check_size(width, height)`` is called before the pixels are read.
-    Raises EOFError when the pixels are cut short."""
+    Raises EOFError when the pixels are cut short.
+    """
     with open(path, "rb") as fh:
         h = _header(fh.read(_HEADER_MAX))
         if h is None or h[2] != 255 or h[0] < 1 or h[1] < 1:

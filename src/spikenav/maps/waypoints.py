@@ -68,7 +68,8 @@ def path_ids(model, nodes) -> list[int] | None:
 def path_edge_ids(model, nodes, layers=None, delay_resolution: int = 1) -> list[int] | None:
     """The route graph's own edge ids (``properties.id``) along a path: of parallel edges the one
     of least cost (so of least delay, the delays being the rounded costs: its spike arrives first), as :meth:`~spikenav.graph.WaypointGraph.path_edges`
-    picks. None if ``model`` is not a route graph."""
+    picks. None if ``model`` is not a route graph.
+    """
     rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
     if route_graph_ids(model) is None or len(rg.get("edges", [])) != model.graph.n_edges:
         return None

@@ -74,7 +74,8 @@ def heap_pop(hk, ht, hn, size):
 @njit(cache=True, inline="always")
 def emit_path(flat, offsets, lens, q, out, k, write):
     """Two-pass batch output: the count pass stores pair ``q``'s path length, the write pass copies
-    its ``k`` nodes from ``out`` into ``flat`` at ``offsets[q]``."""
+    its ``k`` nodes from ``out`` into ``flat`` at ``offsets[q]``.
+    """
     if write:
         a = offsets[q]
         for i in range(k):
@@ -181,7 +182,7 @@ class PathBatch:
         return {"length_m": out_len, "normalized_cost": out_cost, "delay_cost": out_delay}
 
     @classmethod
-    def from_paths(cls, paths) -> "PathBatch":
+    def from_paths(cls, paths) -> PathBatch:
         lens = np.array([len(p) for p in paths], dtype=np.int64)
         offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
         flat = np.concatenate([np.asarray(p, np.int64) for p in paths]) if len(paths) and lens.sum() else np.zeros(0, np.int64)

@@ -9,9 +9,10 @@ float values of the path's edges, ``delay_cost`` the sum of its integer SWP dela
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 

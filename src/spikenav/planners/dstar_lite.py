@@ -391,7 +391,8 @@ class DStarLitePlanner:
 
     def plan_many(self, starts, goals=None) -> PathBatch:
         """Paths for many pairs: one D* Lite per distinct goal (in parallel), the start moving between
-        its pairs so the search state is reused. Uses the planner's current costs."""
+        its pairs so the search state is reused. Uses the planner's current costs.
+        """
         S, G = as_pairs(starts, goals)
         if not len(S):
             return PathBatch(np.zeros(0, np.int64), np.zeros(1, np.int64))

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import NoPathError
-from ..swp import dynamics, neurocost, readout as readouts
+from ..swp import dynamics, neurocost
 from ..swp import engine as swp_engine
+from ..swp import readout as readouts
 from ..swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery
 from .base import PlannerError, PlanResult, register
 
@@ -125,7 +126,8 @@ class SWPPlanner:
 
     def _plan_grid(self, start: int, goal: int) -> PlanResult:
         """:meth:`plan` on the grid engine: one compiled call (wave, per-node times, causal path),
-        counts from the kernel, scores vectorised."""
+        counts from the kernel, scores vectorised.
+        """
         gq = self._grid
         first = np.empty(self.graph.n_nodes, np.int64)
         if self.readout == "causal":
@@ -145,7 +147,8 @@ class SWPPlanner:
 
 def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
     """:func:`~spikenav.planners.base.make_result` with the path's edges found in one compiled loop
-    (any graph; named for the large grid maps where the per-step Python lookups showed)."""
+    (any graph; named for the large grid maps where the per-step Python lookups showed).
+    """
     from ..swp.grid_kernels import edge_ids
 
     nodes = np.asarray(nodes, np.int64)

@@ -23,21 +23,21 @@ from __future__ import annotations
 
 import io
 import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Mapping, Sequence
 
 import matplotlib
 
 matplotlib.use("Agg")
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
-from ..io.atomic import atomic_path, write_bytes_atomic, write_text_atomic  # noqa: E402
-from .mapplot import GREY, as_nodes, draw_map, draw_paths, half_segments, positions, scale_bar  # noqa: E402
+from ..io.atomic import atomic_path, write_bytes_atomic, write_text_atomic
+from .mapplot import GREY, as_nodes, draw_map, draw_paths, half_segments, positions, scale_bar
 
 #: Default path colours (the paper's Fig. 3: current green, obstacle red, slope blue).
 PATH_COLORS = {"current": "tab:green", "obstacle": "tab:red", "slope": "tab:blue"}
@@ -130,7 +130,8 @@ def plot_adaptation(graph, values: np.ndarray, paths: Sequence[Sequence], deltas
                     grey: np.ndarray | None = None) -> Figure:
     """Fig. 5: planned paths after 0, 1, 2 ... updates over the first cost map with the obstacle
     marked (top), and one panel per update with the per-edge change of the combined map (bottom).
-    A path identical to a later one says so in the legend (it is drawn wider, under it)."""
+    A path identical to a later one says so in the legend (it is drawn wider, under it).
+    """
     n_d = max(len(deltas), 1)
     fig = plt.figure(figsize=(max(5.2 * n_d, 7.5), 11.0), constrained_layout=True)
     gs = fig.add_gridspec(2, n_d, height_ratios=[1.25, 1.0])
@@ -253,7 +254,8 @@ def animate_wave(graph, first_spike_times: np.ndarray, path: Sequence | None, ou
                  max_frames: int = 40, fps: int = 8, dpi: int = 90) -> Path:
     """GIF of the spike wave: nodes light up (coloured by first-spike time) as the wave reaches
     them (-1 = never); the read-out ``path`` appears in the last frame. At most ``max_frames``
-    frames (time is subsampled). Written atomically; returns ``out_gif``."""
+    frames (time is subsampled). Written atomically; returns ``out_gif``.
+    """
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     out_gif = Path(out_gif)

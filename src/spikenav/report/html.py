@@ -19,8 +19,9 @@ import datetime as _dt
 import html
 import math
 import re
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 from ..errors import SpikenavError
 from ..io.atomic import write_text_atomic
@@ -181,17 +182,17 @@ class Report:
     def add_subsection(self, text: str) -> str:
         return self.add_section(text, level=3)
 
-    def add_heading(self, text: str) -> "Report":
+    def add_heading(self, text: str) -> Report:
         self.add_section(text)
         return self
 
-    def add_text(self, text: str, heading: str | None = None) -> "Report":
+    def add_text(self, text: str, heading: str | None = None) -> Report:
         if heading:
             self.add_section(heading)
         self._parts.append(f'<p class="note">{html.escape(str(text))}</p>')
         return self
 
-    def add_meta(self, items: Mapping[str, Any]) -> "Report":
+    def add_meta(self, items: Mapping[str, Any]) -> Report:
         """A box of ``label: value`` lines (source, n, the paper's value, statistics)."""
         body = "<br>".join(f"<b>{html.escape(str(k))}:</b> {html.escape(format_value(v, 6))}" for k, v in items.items()
                            if v is not None)
@@ -199,14 +200,14 @@ class Report:
         return self
 
     def add_table(self, caption: str, rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None,
-                  digits: int = 2, note: str | None = None) -> "Report":
+                  digits: int = 2, note: str | None = None) -> Report:
         """A table of dict rows (e.g. our numbers beside the published ones)."""
         self._parts.append(render_table(rows, columns, caption, digits))
         if note:
             self._parts.append(f'<p class="note">{html.escape(note)}</p>')
         return self
 
-    def add_figure(self, caption: str, image, alt: str | None = None) -> "Report":
+    def add_figure(self, caption: str, image, alt: str | None = None) -> Report:
         """Embed a figure: a matplotlib Figure (inline SVG), PNG/GIF bytes or a path to such a file."""
         self._n_fig += 1
         alt = html.escape(alt if alt is not None else caption, quote=True)
@@ -235,7 +236,7 @@ class Report:
         name = f"fig{self._n_fig:02d}_{slug(caption)[:40].rstrip('-')}.svg"
         write_text_atomic(self.figdir / name, '<?xml version="1.0" encoding="utf-8"?>\n' + standalone)
 
-    def add_raw(self, markup: str, script_name: str | None = None, script: str | None = None) -> "Report":
+    def add_raw(self, markup: str, script_name: str | None = None, script: str | None = None) -> Report:
         """Trusted markup made by spikenav itself (the wave player), with an optional script added once."""
         self._parts.append(markup)
         if script_name and script:
@@ -263,7 +264,7 @@ class Report:
         return "".join(out)
 
     def to_html(self) -> str:
-        stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+        stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
         head = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
                 f'<meta name="viewport" content="width=device-width,initial-scale=1"><link rel="icon" href="data:,">'
                 f"<title>{html.escape(self.title)}</title><style>{_CSS}</style></head><body><main>"

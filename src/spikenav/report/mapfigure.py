@@ -40,7 +40,8 @@ def _size(graph) -> tuple[float, float]:
 def show_figure(model, layer: str | None = None, title: str | None = None):
     """The map: waypoints, removed cells, the learned cost per edge (one raw layer, or the
     combined default layers), never-driven edges grey; an imported Nav2 map as its image, a
-    route graph with its own node ids."""
+    route graph with its own node ids.
+    """
     import matplotlib.pyplot as plt
 
     from .mapimage import draw_map_image, imported_kind, label_nodes
@@ -72,7 +73,8 @@ def show_figure(model, layer: str | None = None, title: str | None = None):
 
 def plan_figure(model, result, layers=None, delay_resolution: int = 1, title: str | None = None):
     """The route of ``result`` on the map coloured by the combined cost of the chosen layers;
-    an imported Nav2 map is drawn as its image, a route graph with its own node ids."""
+    an imported Nav2 map is drawn as its image, a route graph with its own node ids.
+    """
     return routes_figure(model, [result], ["#e4007c"], layers, delay_resolution,
                          title or f"{result.planner} route {route_ends(model, result.nodes)}")
 

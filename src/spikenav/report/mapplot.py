@@ -19,7 +19,7 @@ scale_bar       a metre scale bar on map axes
 
 from __future__ import annotations
 
-from typing import Mapping, Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 from matplotlib.collections import LineCollection

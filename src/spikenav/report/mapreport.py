@@ -38,7 +38,8 @@ def _pairs(model, quick: bool, seed: int):
 
 def _example_routes(pairs, swp_row: dict, k: int = N_ROUTES):
     """The ``k`` pairs whose SWP route is longest in metres (they cross the map), from the
-    evaluation's own per-pair lengths (NaN: unreachable)."""
+    evaluation's own per-pair lengths (NaN: unreachable).
+    """
     length = np.asarray(swp_row["per_pair"]["length_m"], float)
     order = [i for i in np.argsort(-np.nan_to_num(length, nan=-1.0), kind="stable") if np.isfinite(length[i])][:k]
     return [(int(pairs[0][i]), int(pairs[1][i])) for i in order]

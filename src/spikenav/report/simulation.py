@@ -18,7 +18,16 @@ import numpy as np
 from ..layers import STANDARD_LAYERS
 from .html import Report
 from .mapplot import never_driven
-from .sections import SIM_PARK, fig3_block, fig4_block, fig5_block, fig6_block, planner_label, table1_block, table2_block
+from .sections import (
+    SIM_PARK,
+    fig3_block,
+    fig4_block,
+    fig5_block,
+    fig6_block,
+    planner_label,
+    table1_block,
+    table2_block,
+)
 
 #: Order of the sections (the paper's).
 SECTIONS = (("table1", "Table I: routes driven by each planner"),

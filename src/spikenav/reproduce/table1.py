@@ -52,10 +52,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import paper
 from ..io.legacy import LEGACY_QUERY
 from ..io.routes import RouteLog, RouteLogError, RouteLogWarning, RouteSet, check_route_in_graph, read_route_logs
-from .. import paper
-
 
 #: Table I's columns as printed and reported: (key of a planner's row, label).
 T1_COLUMNS = (("length_m", "Path length (m)"), ("paper_current", "Current drawn (paper formula)"),

@@ -40,7 +40,8 @@ RANGE_TOL = 1e-6
 def trial_traces(before, after, trial: RecoveredTrial, tau: float = TAU,
                  delta: float = DELTA) -> tuple[np.ndarray | None, str | None, bool]:
     """Eligibility per neuron for ``trial`` on the network ``before`` (or why not), and whether the
-    SWP's path is the chain driven."""
+    SWP's path is the chain driven.
+    """
     g = before.graph
     target = trial.timeout_node if trial.timeout_node is not None else trial.chain[-1]
     plan = before.plan(trial.chain[0], target, planner="swp", layers=list(LEGACY_QUERY), readout="legacy")
@@ -62,7 +63,8 @@ def trial_traces(before, after, trial: RecoveredTrial, tau: float = TAU,
 def explains(rule: str, before, after, trial: RecoveredTrial, elig: np.ndarray, delta: float = DELTA,
              implied: dict | None = None) -> str | None:
     """None when ``rule`` explains the trial's change; else why not (one line). ``implied``
-    collects the implied leg costs, ``{layer: {edge: [m, ...]}}``, of an explained change."""
+    collects the implied leg costs, ``{layer: {edge: [m, ...]}}``, of an explained change.
+    """
     g = before.graph
     entered = trial.chain[1:] + ([trial.timeout_node] if trial.timeout_node is not None else [])
     expected = set(driven_edges_of(rule, g, trial.chain, trial.timeout_node).tolist())

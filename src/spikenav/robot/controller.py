@@ -14,8 +14,7 @@ import math
 from numba import njit
 
 from .legs import L_OBS, L_REACHED, L_TICKS, clear_leg
-from .params import (P_AVOID_TICKS, P_HEAD_TOL, P_KP, P_REACH, P_SPEED, P_TIMEOUT_TICKS, P_W_DRIVE,
-                     P_W_INPLACE)
+from .params import P_AVOID_TICKS, P_HEAD_TOL, P_KP, P_REACH, P_SPEED, P_TIMEOUT_TICKS, P_W_DRIVE, P_W_INPLACE
 from .sensing import wrap
 from .state import ADIR, AVOID, DRIVE, EX, EY, HBLK, HIN, HSIDE, MODE, PSIM, ROTATE, WASBLK, WCMD
 from .status import LegStatus

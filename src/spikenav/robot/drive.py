@@ -15,8 +15,9 @@ returns the driver currents and the wheel speed.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 
@@ -45,7 +46,7 @@ class TickWorld(Protocol):
     """What a world provides to :func:`drive_path`."""
 
     def sense(self) -> Readings:
-        """This tick's readings."""
+        """Read the sensors once for this tick."""
 
     def act(self, v: float, w: float) -> tuple[float, float, float]:
         """Apply (v m/s, w rad/s) for one control period; return (left A, right A, wheel speed m/s)."""

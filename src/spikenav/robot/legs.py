@@ -83,7 +83,7 @@ class LegReading:
 
     @classmethod
     def from_accumulators(cls, node: int, from_node: int, L: np.ndarray, dt: float,
-                          seconds: float | None = None) -> "LegReading":
+                          seconds: float | None = None) -> LegReading:
         """The readings of a finished leg from its accumulators (``seconds`` defaults to ``ticks * dt``)."""
         ticks = int(L[L_TICKS])
         nan = float("nan")
@@ -161,7 +161,8 @@ class DriveResult:
 
     def add_leg(self, reading: LegReading, status) -> None:
         """Book a finished leg by how it ended: reached and timed-out legs are visits (a timeout
-        blocks its waypoint), the others are kept apart in ``untaught``."""
+        blocks its waypoint), the others are kept apart in ``untaught``.
+        """
         status = LegStatus(status)
         if not status.teaches:
             self.untaught.append((reading, status.label))
@@ -180,7 +181,7 @@ class DriveResult:
         for v in self.visits:
             for k, n in v.faults.items():
                 total[k] = int(total.get(k, 0)) + int(n)
-        for reading, label in self.untaught:
+        for _reading, label in self.untaught:
             key = "legs_" + label.replace("-", "_")
             total[key] = total.get(key, 0) + 1
         return total

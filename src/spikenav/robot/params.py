@@ -99,7 +99,7 @@ class RobotConfig:
             raise RobotConfigError("scan_min_m must be below scan_max_m")
 
     @classmethod
-    def from_world_config(cls, c) -> "RobotConfig":
+    def from_world_config(cls, c) -> RobotConfig:
         """The robot of a simulated world (its controller, guards and LiDAR geometry)."""
         step = math.radians(c.lidar_step_deg)
         fov_min = -math.radians(c.lidar_fov_deg) / 2
@@ -118,7 +118,7 @@ class RobotConfig:
         )
 
     @classmethod
-    def from_dict(cls, d: dict | None) -> "RobotConfig":
+    def from_dict(cls, d: dict | None) -> RobotConfig:
         """Settings from a dict (e.g. a TOML table); unknown names raise :class:`RobotConfigError`."""
         d = dict(d or {})
         known = {f.name: f for f in fields(cls)}

@@ -88,7 +88,6 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
     n_k = np.array([ti.shape[0], tsc.shape[0], tf.shape[0], tc.shape[0], tcur.shape[0], to_.shape[0], tp.shape[0],
                     tpl.shape[0]])
     ptr = np.zeros(8, np.int64)
-    dt_ns = int(round(P[P_DT] * 1e9))
     timeout_ns = int(round(P[P_TIMEOUT_S] * 1e9))
     has_odom = to_.shape[0] > 0
     has_scan = tsc.shape[0] > 0

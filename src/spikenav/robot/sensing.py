@@ -19,9 +19,27 @@ from numba import njit
 
 from .legs import L_CUR, L_NCUR, L_NSLOPE, L_SLOPE
 from .params import P_CUR_LIMIT, P_GPS_ALPHA, P_GPS_GATE, P_HEAD_GATE, P_SPEED, P_TILT_LIMIT
-from .state import (EX, EY, H_CURRENT_HELD, H_GPS_HELD, H_GPS_REJECTED, H_IMU_HEADING_HELD, H_IMU_HELD,
-                    H_IMU_TILT_HELD, HPREV, LCUR, LGAGE, LGX, LGY,
-                    LPITCH, LROLL, PM, PSIM, RM, WCMD)
+from .state import (
+    EX,
+    EY,
+    H_CURRENT_HELD,
+    H_GPS_HELD,
+    H_GPS_REJECTED,
+    H_IMU_HEADING_HELD,
+    H_IMU_HELD,
+    H_IMU_TILT_HELD,
+    HPREV,
+    LCUR,
+    LGAGE,
+    LGX,
+    LGY,
+    LPITCH,
+    LROLL,
+    PM,
+    PSIM,
+    RM,
+    WCMD,
+)
 from .units import fix_mm
 
 

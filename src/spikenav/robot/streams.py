@@ -192,7 +192,7 @@ class Streams:
             return 0.0
         return (max(int(t[-1]) for t in ts) - min(int(t[0]) for t in ts)) / 1e9
 
-    def window(self, t0: int | None, t1: int | None) -> "Streams":
+    def window(self, t0: int | None, t1: int | None) -> Streams:
         """The messages with ``t0 <= t < t1`` (None: unbounded), plans included."""
         out = Streams()
         for name in KINDS:
@@ -208,7 +208,7 @@ class Streams:
         return out
 
     @staticmethod
-    def concat(parts: list["Streams"]) -> "Streams":
+    def concat(parts: list[Streams]) -> Streams:
         """Streams of several drives one after the other (stamps kept)."""
         out = Streams()
         for name in KINDS:

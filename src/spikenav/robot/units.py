@@ -20,7 +20,6 @@ import math
 import numpy as np
 from numba import njit
 
-
 #: Resolution of a position fix as the robot reads it (m); far below the 1.2 m GPS error.
 FIX_RESOLUTION_M = 1e-3
 
@@ -101,7 +100,8 @@ def _qmul(a, b):
 
 def body_rates(q0, q1, dt: float) -> tuple[float, float, float]:
     """Angular velocity (rad/s, body frame x forward, y left, z up) turning orientation ``q0``
-    into ``q1`` (x, y, z, w; body to world) at a constant rate over ``dt`` seconds: a gyro's reading."""
+    into ``q1`` (x, y, z, w; body to world) at a constant rate over ``dt`` seconds: a gyro's reading.
+    """
     dx, dy, dz, dw = _qmul((-q0[0], -q0[1], -q0[2], q0[3]), q1)
     if dw < 0.0:  # the short way round
         dx, dy, dz, dw = -dx, -dy, -dz, -dw
@@ -115,7 +115,8 @@ def body_rates(q0, q1, dt: float) -> tuple[float, float, float]:
 def specific_force(q, forward_mps2: float = 0.0, left_mps2: float = 0.0, g: float = 9.80665):
     """What an accelerometer at orientation ``q`` (x, y, z, w; body to world) reads, m/s^2 in
     the body frame: gravity's reaction (+g up when level, -g on z upside down) plus the motion's
-    forward and sideways (centripetal) acceleration."""
+    forward and sideways (centripetal) acceleration.
+    """
     x, y, z, w = q
     # the world's up axis in the body frame: the third row of the rotation matrix
     ux, uy, uz = 2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)

@@ -26,14 +26,14 @@ import time
 import numpy as np
 
 from ..robot.legs import DriveResult
+from ..robot.mounting import check_mounting
 from ..robot.params import RobotConfig
+from ..robot.state import describe_handled
+from ..robot.status import LegStatus
 from ..robot.streams import K_FIX, K_IMU, K_ODOM, K_POSE, K_SCAN
 from ..world.calibration import fit_calibration
 from . import convert
 from .link import TopicError
-from ..robot.mounting import check_mounting
-from ..robot.state import describe_handled
-from ..robot.status import LegStatus
 from .pipeline import LivePipeline
 
 #: A needed sensor silent this long (robot seconds) stops the robot.
@@ -115,7 +115,8 @@ class RosWorld:
     def _stale(self) -> int | None:
         """A needed sensor kind silent past its limit, or ``K_FIX`` when no usable fix came for
         as long (None: all fresh). A kind never seen is not stale here: the start checks that
-        every sensor publishes."""
+        every sensor publishes.
+        """
         for kind, limit in STALE_S.items():
             t = self.pipe.last_use.get(kind)
             if kind == K_FIX and t is not None and self.pipe.last_fix_ok is not None:
@@ -145,7 +146,8 @@ class RosWorld:
     # ------------------------------------------------------------------ start
     def _start(self) -> None:
         """Place the estimate: a recent ``initialpose`` (within 1 s), else the first fix facing
-        the IMU's heading; messages before it are dropped."""
+        the IMU's heading; messages before it are dropped.
+        """
         self._passive = []
         self._wall0 = time.monotonic()
         deadline = self._wall0 + self.link.wait_s
@@ -198,7 +200,8 @@ class RosWorld:
     # ------------------------------------------------------------------ driving
     def _tick(self, target=None) -> bool:
         """One control tick (toward the active leg's waypoint, or ``target`` when no plan is
-        driven); False when the plan ended before the command (no command sent)."""
+        driven); False when the plan ended before the command (no command sent).
+        """
         self._wait_tick()
         stale = self._stale()
         t = self.mono_ns
@@ -227,7 +230,8 @@ class RosWorld:
 
     def drive(self, nodes) -> DriveResult:
         """Drive ``nodes`` waypoint to waypoint; stop at the first timeout and return to the
-        previous waypoint. A leg lost to a sensor outage is driven again once the sensors are back."""
+        previous waypoint. A leg lost to a sensor outage is driven again once the sensors are back.
+        """
         nodes = [int(v) for v in nodes]
         self.link.publish_plan(self.graph, nodes)
         res = DriveResult(start_node=nodes[0], end_node=nodes[0])

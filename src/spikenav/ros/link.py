@@ -91,7 +91,7 @@ class RosLink:
         self._uri = None
 
     # ------------------------------------------------------------------ start / stop
-    def start(self) -> "RosLink":
+    def start(self) -> RosLink:
         """Check the master (one line naming the URI when absent), init the node, subscribe.
 
         Raises

@@ -108,7 +108,7 @@ class Master:
         env.pop("ROS_HOSTNAME", None)
         return env
 
-    def start(self, timeout: float = 20.0) -> "Master":
+    def start(self, timeout: float = 20.0) -> Master:
         """Start the master and wait until it answers.
 
         Raises
@@ -146,7 +146,7 @@ class Master:
                 pass
             p.wait(timeout=timeout)
 
-    def __enter__(self) -> "Master":
+    def __enter__(self) -> Master:
         return self.start()
 
     def __exit__(self, *exc) -> None:

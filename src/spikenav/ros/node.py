@@ -36,8 +36,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ..agent import (Agent, RunError, TrainConfig, TrainSummary, _checkpoint_path, _count_timeouts, latest_checkpoint,
-                     run_lock)
+from ..agent import (
+    Agent,
+    RunError,
+    TrainConfig,
+    TrainSummary,
+    _checkpoint_path,
+    _count_timeouts,
+    latest_checkpoint,
+    run_lock,
+)
 from ..io.atomic import remove_stale_temps, write_text_atomic
 from ..io.trialstore import TrialStore
 from ..layers import Calibration
@@ -75,14 +83,14 @@ class NodeOptions:
     extra: dict = field(default_factory=dict)
 
     @classmethod
-    def from_args(cls, args) -> "NodeOptions":
+    def from_args(cls, args) -> NodeOptions:
         return cls(model=args.model, out=args.out, topics=load_topics(args.topics), trials=args.trials, seed=args.seed,
                    resume=args.resume, drive=args.drive, calibration=args.calibration,
                    calibration_drives=args.calibration_drives, wait_s=args.wait, record_inputs=args.record_inputs,
                    mcap=args.mcap, live=args.live, keep=args.keep, port=args.port, topics_file=args.topics)
 
 
-def chosen_calibration(opts: "NodeOptions") -> tuple[dict[str, Calibration] | None, str]:
+def chosen_calibration(opts: NodeOptions) -> tuple[dict[str, Calibration] | None, str]:
     """The calibration known before driving (None: calibrate by driving) and where it came from."""
     if opts.calibration == "release" or (opts.calibration is None and opts.topics_file is None
                                          and opts.calibration_drives is None):
@@ -175,9 +183,9 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
             try:
                 link.wait_for_sensors(REQUIRED_SENSORS)
                 if opts.record_inputs:
-                    from .record import InputRecorder
-
                     import rospy
+
+                    from .record import InputRecorder
 
                     recorder = InputRecorder(opts.record_inputs, opts.topics, start_model.graph, rospy.resolve_name)
                 world = RosWorld(start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice,

@@ -32,8 +32,8 @@ from ..robot.legs import L_REACHED, N_LEG, LegReading
 from ..robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
 from ..robot.params import P_REACH, RobotConfig
 from ..robot.sensing import on_current, on_fix, on_imu, on_odom
-from ..robot.status import LegStatus
 from ..robot.state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, WCMD, new_state, set_pose
+from ..robot.status import LegStatus
 from ..robot.streams import K_CMD, K_CURRENT, K_FIX, K_IMU, K_ODOM, K_PLAN, K_POSE, K_SCAN, NO_STAMP, PLACED_STAMP
 from . import convert
 
@@ -54,7 +54,8 @@ class LegEnd:
 
 def _since(t: int, last: int, dt_s: float) -> float:
     """Seconds an IMU or odometry message at ``t`` covers after the last one at ``last``
-    (:data:`~spikenav.robot.streams.NO_STAMP`: none yet, 0; ``PLACED_STAMP``: the first after a placement, one tick)."""
+    (:data:`~spikenav.robot.streams.NO_STAMP`: none yet, 0; ``PLACED_STAMP``: the first after a placement, one tick).
+    """
     if last == PLACED_STAMP:
         return float(dt_s)
     return (t - last) / 1e9 if last != NO_STAMP else 0.0
@@ -132,7 +133,8 @@ class LivePipeline:
     # ------------------------------------------------------------------ processing
     def run_until(self, t_ns: int, kind: int = K_CMD) -> bool:
         """Use every queued message that comes before ``(t_ns, kind)``; stop early (False) right
-        after the message that ends the plan (its last leg reached or timed out)."""
+        after the message that ends the plan (its last leg reached or timed out).
+        """
         while self._heap and (self._heap[0][0], self._heap[0][1]) < (t_ns, kind):
             use, k, _s, msg = heapq.heappop(self._heap)
             was = self.active

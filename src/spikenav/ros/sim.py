@@ -129,7 +129,7 @@ class SimOptions:
     rates: dict = field(default_factory=dict)
 
     @classmethod
-    def from_args(cls, args) -> "SimOptions":
+    def from_args(cls, args) -> SimOptions:
         return cls(world=args.world, seed=args.seed, topics=load_topics(args.topics), record=args.record,
                    realtime=args.realtime, faults=args.faults, silence=_parse_silence(args.silence),
                    time_jumps=_parse_jumps(args.time_jump), write_model=args.write_model, duration=args.duration,
@@ -296,7 +296,8 @@ class SimNode:
     def _wait_for_node(self) -> bool:
         """Lock-step starts with its node: wait until every stream has a subscriber (True); once a
         node listens to ``/clock``, for at most 1 s more (it may map fewer topics); with no node at
-        all, for at most ``--wait`` seconds (``--strict``: however long)."""
+        all, for at most ``--wait`` seconds (``--strict``: however long).
+        """
         import rospy
 
         strict = self.opts.strict
@@ -318,7 +319,8 @@ class SimNode:
     def run(self) -> dict:
         """Tick until shut down, SIGINT/SIGTERM or ``duration``: sensors and ``/clock`` at the tick's
         stamp, wait for the command, move, then the tick's driver feedback and odometry (the park's
-        order)."""
+        order).
+        """
         import signal
         import threading
 

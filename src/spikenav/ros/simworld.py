@@ -27,8 +27,25 @@ from ..robot.frames import GPS_FRAME, IMU_FRAME, LASER_FRAME, SENSOR_FRAMES
 from ..robot.units import body_rates, specific_force
 from ..world.faults import SensorFaults
 from ..world.indices import FOV_MIN, LIDAR_STEP, N_BEAMS, PSI, SCAN_MISSING, SCAN_ZERO, T, X, Y
-from ..world.leg import N_TV, TV_FIX, TV_FX, TV_FY, TV_IL, TV_IR, TV_ODO, TV_PM, TV_PSIM, TV_QW, TV_QX, TV_QY, \
-    TV_QZ, TV_RM, TV_SCAN, act_tick, sense_tick
+from ..world.leg import (
+    N_TV,
+    TV_FIX,
+    TV_FX,
+    TV_FY,
+    TV_IL,
+    TV_IR,
+    TV_ODO,
+    TV_PM,
+    TV_PSIM,
+    TV_QW,
+    TV_QX,
+    TV_QY,
+    TV_QZ,
+    TV_RM,
+    TV_SCAN,
+    act_tick,
+    sense_tick,
+)
 from . import convert
 
 #: Messages per 10 Hz tick for each stream (ros.md: IMU 100 Hz, feedback and odometry 50 Hz).
@@ -103,7 +120,8 @@ class SimWorld:
     # ------------------------------------------------------------------ one tick
     def sense(self) -> dict:
         """The park's readings at the start of a tick: ``imu`` (roll, pitch, yaw), ``scan`` (ranges
-        or None when missing), ``fix`` ((x, y) possibly NaN, or None between fixes)."""
+        or None when missing), ``fix`` ((x, y) possibly NaN, or None between fixes).
+        """
         w = self.world
         hit = w._hit
         sense_tick(w._W, w._P, w.layout.heights, w.layout.tg, w.layout.surface, w._surf, w._circ, w._peds,
@@ -195,7 +213,8 @@ class SimWorld:
 
     def _inertial(self, q, dt: float):
         """(gyro, accelerometer) of the tick: the rates from the last tick's orientation to this
-        one, gravity seen at this orientation plus the wheels' forward and centripetal acceleration."""
+        one, gravity seen at this orientation plus the wheels' forward and centripetal acceleration.
+        """
         prev = self._q_prev if self._q_prev is not None else q
         self._q_prev = tuple(q)
         gyro = body_rates(prev, q, dt)
@@ -243,7 +262,8 @@ class SimWorld:
 
     def tf_message(self, stamp_t, tf_class, transform_class):
         """``/tf`` of the tick: ``map -> odom`` (the same frame: the odometry is the park's true
-        pose) and ``odom -> base_link`` (the robot's pose, heading and tilt of the park's IMU)."""
+        pose) and ``odom -> base_link`` (the robot's pose, heading and tilt of the park's IMU).
+        """
         x, y, psi = self.pose
         qx, qy, qz, qw = convert.yaw_quat(psi)
         return tf_class(transforms=[_transform(transform_class, stamp_t, "map", "odom", (0.0, 0.0, 0.0)),

@@ -32,7 +32,8 @@ def _color(cost: float, ColorRGBA):
 
 def path_msg(graph, nodes, stamp, classes: dict | None = None):
     """``nav_msgs/Path`` through the waypoints ``nodes`` (ids of ``graph``); ``classes``: the
-    message classes by name (default rospy's; ROS 2 passes its own)."""
+    message classes by name (default rospy's; ROS 2 passes its own).
+    """
     c = classes or _ros1_classes()
     PoseStamped, Path = c["PoseStamped"], c["Path"]
 

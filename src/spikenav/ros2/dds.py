@@ -99,7 +99,7 @@ def profile_of(name: str) -> str:
     return DEFAULT
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _typestore():
     from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -111,7 +111,7 @@ def _typestore():
     return store
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def type_hash(ros_type: str) -> str:
     """REP 2011's ``RIHS01_<64 hex>`` of a ROS 2 type (``pkg/msg/Type``)."""
     return _typestore().hash_rihs01(ros_type)
@@ -157,7 +157,8 @@ def participant():
 
 def loopback_uri() -> str:
     """A ``CYCLONEDDS_URI`` keeping DDS on 127.0.0.1 (tests; one machine): no multicast, a
-    unicast peer list on loopback."""
+    unicast peer list on loopback.
+    """
     return ("<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/>"
             "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
             "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"

@@ -79,7 +79,7 @@ class Ros2Link(RosLink):
         self._thread = None
 
     # ------------------------------------------------------------------ start / stop
-    def start(self) -> "Ros2Link":
+    def start(self) -> Ros2Link:
         """Create the participant, the readers and writers, and the reading thread.
 
         Raises
@@ -116,7 +116,7 @@ class Ros2Link(RosLink):
 
     # ------------------------------------------------------------------ reading
     def _read_loop(self) -> None:
-        from cyclonedds.core import ReadCondition, SampleState, ViewState, InstanceState, WaitSet
+        from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
         from cyclonedds.util import duration
 
         ws = WaitSet(self.bus.dp)

@@ -30,7 +30,7 @@ class Ros2NodeOptions:
     route_graph: str | None = None
 
     @classmethod
-    def from_args(cls, args) -> "Ros2NodeOptions":
+    def from_args(cls, args) -> Ros2NodeOptions:
         node = NodeOptions(model=args.model, out=args.out, topics=load_ros2_topics(args.topics), trials=args.trials,
                            seed=args.seed, resume=args.resume, drive="move_base" if args.drive == "goal" else "cmd_vel",
                            calibration=args.calibration, calibration_drives=args.calibration_drives, wait_s=args.wait,

@@ -1,7 +1,7 @@
-"""Parameter sweeps: a TOML SPEC of axes and experiments, one task per cell, serial or on Dask.
+r"""Parameter sweeps: a TOML SPEC of axes and experiments, one task per cell, serial or on Dask.
 
 >>> from spikenav.sweep import parse_spec
->>> spec = parse_spec('[sweep]\\nexperiments = ["table2"]\\nseed = [0, 1]\\ntau = [10, 25]')
+>>> spec = parse_spec('[sweep]\nexperiments = ["table2"]\nseed = [0, 1]\ntau = [10, 25]')
 >>> [c.params for c in spec.cells()][:2]
 [{'seed': 0, 'tau': 10.0}, {'seed': 0, 'tau': 25.0}]
 """

@@ -15,9 +15,9 @@ A sweep directory holds::
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 from ..errors import SpikenavError
 from ..io.atomic import write_text_atomic

@@ -302,7 +302,8 @@ _TOML_BRACKET = re.compile(r"[\[\]{}]")
 def toml_depth(text: str) -> int:
     """Deepest nesting in TOML ``text``, in linear time, strings and comments ignored: arrays
     and inline tables (``tomllib`` recurses into them) and dotted keys or table headers
-    (``a.b.c = 1``; ``tomllib`` is quadratic in their length: a 50 000-part key took 3 GB)."""
+    (``a.b.c = 1``; ``tomllib`` is quadratic in their length: a 50 000-part key took 3 GB).
+    """
     stripped = _TOML_STRING.sub('""', text)
     depth = deepest = 0
     for m in _TOML_BRACKET.finditer(stripped):

@@ -18,11 +18,14 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import NoPathError
-from . import dynamics, neurocost, readout as readouts
+from . import (
+    BACKENDS,
+    dynamics,
+    neurocost,
+)
 from . import engine as swp_engine
-from .wave import Wave  # noqa: F401  (re-exported)
-
-from . import BACKENDS  # noqa: E402  (re-exported)
+from . import readout as readouts
+from .wave import Wave
 
 #: Recovery value of the fire-once network: far below any input count a plan can bring
 #: (u recovers by 1 per step, so a neuron stays refractory for 2**40 steps).

@@ -54,7 +54,8 @@ def _bucket_mask(max_delay: int) -> int:
 
 def _queue_blocks(n: int, mask: int) -> int:
     """Blocks that always suffice while no neuron's arrival time improves after it is queued
-    (each neuron waits in at most one bucket, each bucket has one partly filled block)."""
+    (each neuron waits in at most one bucket, each bucket has one partly filled block).
+    """
     return n // _BLOCK + min(mask + 1, max(n, 1)) + 2
 
 

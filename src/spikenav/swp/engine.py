@@ -93,7 +93,8 @@ def _compact_delays(delays: np.ndarray) -> np.ndarray:
 def _pack_synapses(indices: np.ndarray, delays: np.ndarray, n: int):
     """``(syn, delays_or_None, shift)`` for the kernels: ``(target << shift) | delay`` in one
     uint32 per synapse when that fits (one array to stream per neuron instead of two), else the
-    narrowest separate arrays (``shift`` unused)."""
+    narrowest separate arrays (``shift`` unused).
+    """
     top = int(delays.max()) if len(delays) else 1
     shift = max(top, 1).bit_length()
     if max(n - 1, 1).bit_length() + shift <= 32:

@@ -37,7 +37,7 @@ FAST_PLAN_MAX_NODES = 4096
 
 @njit(cache=True, nogil=True)
 def _pairwise_block(a, lo, n):
-    """numpy's pairwise summation of a block of ``n <= 128`` values (eight accumulators)."""
+    """Numpy's pairwise summation of a block of ``n <= 128`` values (eight accumulators)."""
     if n < 8:
         res = 0.0
         for i in range(n):
@@ -65,7 +65,7 @@ def _pairwise_block(a, lo, n):
 
 @njit(cache=True, nogil=True)
 def pairwise_sum(a, lo, n):
-    """numpy's pairwise summation of ``a[lo:lo + n]`` (as ``np.sum`` does it), so that the fast
+    """Numpy's pairwise summation of ``a[lo:lo + n]`` (as ``np.sum`` does it), so that the fast
     path's sums equal :func:`spikenav.planners.base.make_result`'s to the last bit.
 
     numpy splits a range of over 128 values in two halves (the first a multiple of 8) and adds
@@ -210,7 +210,8 @@ class FastPlan:
 
     def plan(self, model, start, goal):
         """The :class:`PlanResult` of ``start -> goal``; ``None``: not for the fast path (the general
-        path then plans or reports the error); ``False``: the model changed, build a new plan."""
+        path then plans or reports the error); ``False``: the model changed, build a new plan.
+        """
         layers = model.layers
         if layers is not self.model_layers or layers._stamp != self.version:
             return False

@@ -57,7 +57,8 @@ def _octile(r, c, gr, gc, s, dg):
 @njit(cache=True, inline="always")
 def _arrival(t, dd, ri, ci, d, gr, gc, s, dg, hi, use_h):
     """Reduced arrival time of a spike fired at ``t`` by the neuron at ``(ri, ci)`` (heuristic ``hi``)
-    along direction ``d`` with delay ``dd``."""
+    along direction ``d`` with delay ``dd``.
+    """
     if use_h:
         return t + dd + _octile(ri + _DR[d], ci + _DC[d], gr, gc, s, dg) - hi
     return t + dd
@@ -83,7 +84,8 @@ def _late_deliveries(state, i, t, goal_time, wp, gr, gc, s, dg, use_h):
 def _fire(state, pdir, ent_cell, ent_next, head, used, i, t, wp, gr, gc, s, dg, shift, mask, use_h):
     """Neuron ``i`` fires at reduced time ``t``: each neighbour whose time improves takes ``i`` as
     its cause and, unless it waits in that window already, a new entry (from ``used`` on).
-    Returns ``(latest arrival, entries added, deliveries)``."""
+    Returns ``(latest arrival, entries added, deliveries)``.
+    """
     offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
     kind = (16, 0, 16, 0, 0, 16, 0, 16)  # the diagonal delay is the upper half of the low word
     ri = ci = hi = 0
@@ -204,7 +206,8 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_n
 @njit(cache=True, inline="always")
 def _reset(state, ent_cell, ent_next, used, goal_time, wp, gr, gc, s, dg, use_h):
     """Make every touched neuron unreached again; returns the deliveries arriving after
-    ``goal_time`` (>= 0) of the neurons whose entries say their spikes arrive that late."""
+    ``goal_time`` (>= 0) of the neurons whose entries say their spikes arrive that late.
+    """
     late = 0
     for e in range(used - 1, -1, -1):  # a neuron's fired entry is its last: read before its reset
         c = ent_cell[e]

@@ -30,7 +30,8 @@ HEURISTIC_MIN_SHARE = 0.5
 class GoalLayout:
     """A grid model's delays per padded cell: ``dstr`` (entered straight) and ``ddia`` (diagonally),
     0 = no neuron, kept packed in ``dpack``; ``cells`` the padded cell of every node (None: a full
-    grid, node ``r * cols + c``)."""
+    grid, node ``r * cols + c``).
+    """
 
     shape: tuple[int, int]
     dstr: np.ndarray
@@ -73,9 +74,10 @@ class GoalLayout:
         return np.searchsorted(self.cells, cells.astype(self.cells.dtype)).astype(np.int64)
 
     @classmethod
-    def from_cell_costs(cls, cost: np.ndarray, metric_units: int | None = None) -> "GoalLayout":
+    def from_cell_costs(cls, cost: np.ndarray, metric_units: int | None = None) -> GoalLayout:
         """A full grid whose every cell is a neuron: entering ``(r, c)`` costs ``cost[r, c]``
-        (integer delays >= 1), or with ``metric_units`` ``round(units * cost * f)``, ``f`` = 1 or sqrt(2)."""
+        (integer delays >= 1), or with ``metric_units`` ``round(units * cost * f)``, ``f`` = 1 or sqrt(2).
+        """
         cost = np.asarray(cost)
         if cost.size == 0 or float(cost.min()) <= 0:
             raise ValueError("cell costs are positive")
@@ -95,7 +97,8 @@ class GoalLayout:
 
 def goal_layout(graph, delays) -> GoalLayout | None:
     """The layout of a grid model whose every pair of 8-neighbouring nodes is joined both ways and
-    whose delays depend only on the cell entered and the step's kind; None for any other graph."""
+    whose delays depend only on the cell entered and the step's kind; None for any other graph.
+    """
     rows, cols = graph.shape
     n = graph.n_nodes
     if n < 2 or (rows + 2) * (cols + 2) > 2**31 - 2 or len(delays) != graph.n_edges:
@@ -198,7 +201,7 @@ class GoalPlan:
         self._rowcol = _Cells(model.graph.rowcol)
 
     @classmethod
-    def build(cls, model, costmap) -> "GoalPlan | None":
+    def build(cls, model, costmap) -> GoalPlan | None:
         layout = goal_layout(model.graph, costmap.delays)
         return None if layout is None else cls(model, costmap, layout)
 
@@ -239,7 +242,8 @@ class GoalPlan:
 
 class _Cells:
     """``cells[node]`` -> ``(row, col)``, read on demand (a list of every node's cell would cost a
-    million tuples on a large map)."""
+    million tuples on a large map).
+    """
 
     def __init__(self, rowcol):
         self.rowcol = rowcol
@@ -251,7 +255,8 @@ class _Cells:
 
 class NoGoalPlan:
     """Stands in for a :class:`GoalPlan` on a metric model that is not a grid model (so that the
-    check is made once per layers' version): every query goes the general path."""
+    check is made once per layers' version): every query goes the general path.
+    """
 
     def __init__(self, model):
         self.model_layers, self.version = model.layers, model.layers.version

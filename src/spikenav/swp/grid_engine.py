@@ -110,10 +110,11 @@ class GridLayout:
         return np.searchsorted(self._cells, cells.astype(self._cells.dtype)).astype(np.int64)
 
     @classmethod
-    def from_cell_costs(cls, cost: np.ndarray, spacing: float | None = None) -> "GridLayout":
+    def from_cell_costs(cls, cost: np.ndarray, spacing: float | None = None) -> GridLayout:
         """The layout of a full ``rows x cols`` grid whose delay of entering cell ``(r, c)`` is
         ``cost[r, c]`` (integers >= 1), built without any CSR; node ``r * cols + c``.
-        ``spacing``: step length (diagonals ``sqrt(2)`` times) for the causal tie-break, None = none."""
+        ``spacing``: step length (diagonals ``sqrt(2)`` times) for the causal tie-break, None = none.
+        """
         cost = np.asarray(cost)
         rows, cols = cost.shape
         if cost.size == 0 or int(cost.min()) < 1:
@@ -288,7 +289,7 @@ class GridQuery:
         self._bind()
 
     @classmethod
-    def from_graph(cls, graph, delays, edge_length=None) -> "GridQuery | None":
+    def from_graph(cls, graph, delays, edge_length=None) -> GridQuery | None:
         """A query object for ``graph`` with per-edge ``delays``, or None if it is not a grid model."""
         layout = grid_layout(graph, delays, edge_length)
         return None if layout is None else cls(layout)
@@ -328,7 +329,8 @@ class GridQuery:
 
         Causes are then read by :meth:`trace` (the goal's ancestors only) or :meth:`parents`.
         ``out`` (an int64 array of one entry per node), if given, receives :meth:`first_spike`
-        (without a new array)."""
+        (without a new array).
+        """
         s = self._check(source)
         g = -1 if goal < 0 else self._check(goal)
         if out is not None and (out.shape != (self.n,) or out.dtype != np.int64):
@@ -385,7 +387,8 @@ class GridQuery:
         """The causal node path ``source -> goal`` (one compiled call: wave until the goal fires + trace).
 
         ``times`` (an int64 array of one entry per node), if given, receives the wave's
-        :meth:`first_spike`. Raises :class:`~spikenav.errors.NoPathError` when the goal never fires."""
+        :meth:`first_spike`. Raises :class:`~spikenav.errors.NoPathError` when the goal never fires.
+        """
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
         if times is not None and (times.shape != (self.n,) or times.dtype != np.int64):

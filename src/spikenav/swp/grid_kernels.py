@@ -209,7 +209,7 @@ def gplan(dcell, ddir, off, dlen, cells, node_of, source, goal, mask, unreached,
 
 @njit(cache=True, nogil=True)
 def scan_grid_edges(indptr, indices, cells, delays, off, n_cells, per_cell, dirs):
-    """One pass over a CSR graph whose nodes sit at padded ``cells`` (ascending): is it a grid model?
+    """Tell, in one pass over a CSR graph whose nodes sit at padded ``cells`` (ascending), whether it is a grid model.
 
     Writes each edge's direction (index into ``off``) into ``dirs`` and, per target cell, the delay
     of entering it into ``per_cell`` (int64, zeros on entry). Returns ``(grid, per_cell_delays)``:

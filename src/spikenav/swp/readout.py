@@ -102,7 +102,8 @@ def _legacy_trace(indptr, indices, rowcol, first_spike, source, goal, out):
 def legacy_path(indptr, indices, rowcol, first_spike, source: int, goal: int) -> np.ndarray:
     """The authors' trace-back, reconstructed (see the module docstring): earliest-firing
     connected neighbour; ties to the nearer grid neighbour (cardinal before diagonal), then the
-    higher id (the one listed last in the spike table), chosen to reproduce Table II."""
+    higher id (the one listed last in the spike table), chosen to reproduce Table II.
+    """
     out = np.empty(len(first_spike), dtype=np.int64)
     k = _legacy_trace(
         np.asarray(indptr, np.int64), np.asarray(indices, np.int64), np.asarray(rowcol, np.int64),

@@ -35,11 +35,10 @@ import numpy as np
 from ..errors import NoPathError, SpikenavError
 from . import cell_kernels as C
 from . import replan_goal_kernels as G
-from .replan_goal_run import run as _goal_run
 from . import replan_kernels as K
 from .grid_engine import GridLayout, GridQuery
 from .grid_kernels import gtrace
-
+from .replan_goal_run import run as _goal_run
 
 _NO_HD = np.zeros(0, np.uint8)  # prepare's hd without a goal
 _NO_CELLS = np.zeros(0, np.int32)  # its node -> cell table on a full grid (arithmetic)
@@ -136,7 +135,8 @@ class Replanner:
         """Settle every neuron: the work goal-directed repairs left queued is done (h = 0), or, once
         that took a thirty-second of the map's neurons, a full wave replaces the rest (a neuron
         popped costs about 8 times a neuron of a full wave: so the cost stays below about 1.25 full
-        waves, and small leftovers cost little)."""
+        waves, and small leftovers cost little).
+        """
         if self.goal is None:
             return
         self._counts[:] = 0
@@ -150,7 +150,8 @@ class Replanner:
     def replan(self, nodes, delays) -> int:
         """Set the delay of entering each of ``nodes`` (0 removes the cell, as an obstacle) and
         repair the first-spike times; returns the number of neurons that fired again (with a goal:
-        that fired at a new time, ``last_popped`` counts every neuron the repair took up)."""
+        that fired at a new time, ``last_popped`` counts every neuron the repair took up).
+        """
         L = self.gq.layout
         nodes = np.ascontiguousarray(np.atleast_1d(np.asarray(nodes, np.int64)).reshape(-1))
         delays = np.ascontiguousarray(np.atleast_1d(np.asarray(delays, np.int64)).reshape(-1))
@@ -205,7 +206,8 @@ class Replanner:
         """Every node's first-spike time (-1: never fires), a new array.
 
         With a goal, the work the goal-directed repairs left queued is done first (about as
-        long as a repair that keeps every neuron exact)."""
+        long as a repair that keeps every neuron exact).
+        """
         self._complete()
         L = self.gq.layout
         out = np.empty(self.gq.n, np.int64)

@@ -145,7 +145,8 @@ def _lose(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, 
 @njit(cache=True)
 def apply_changes(t, dcell, deg, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, changed, new_delay):
     """Set ``dcell[changed[k]] = new_delay[k]`` and queue what became inconsistent. A removed cell
-    (delay 0) loses its time at once (no neuron has a time), so no input is ever read from one."""
+    (delay 0) loses its time at once (no neuron has a time), so no input is ever read from one.
+    """
     S = (Q.shape[0] - 2) // 2
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
     for k in range(changed.shape[0]):

@@ -1,5 +1,6 @@
 """The popping loop of the goal-directed repair (LPA*'s ComputeShortestPath), compiled: the state,
-keys and queue layout are described in :mod:`spikenav.swp.replan_goal_kernels`."""
+keys and queue layout are described in :mod:`spikenav.swp.replan_goal_kernels`.
+"""
 
 from __future__ import annotations
 

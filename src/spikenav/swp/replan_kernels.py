@@ -214,7 +214,8 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
 def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
     """New times of the lost neurons (``t < -2``): their boundary neurons fire at their own times
     (``skeys``, joined in time order), then the wave spreads among the lost neurons. Returns the
-    number of lost neurons that fired."""
+    number of lost neurons that fired.
+    """
     order = _sorted_order(skeys, ns)
     pending = 0
     fired = 0
@@ -254,7 +255,8 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
 def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
     """Falls: a wave from the changed neurons ``items`` (their earliest neighbour fired at ``keys``),
     spreading while it improves a first-spike time. Returns the neurons that fired again, listed in
-    ``rec`` (as far as it holds them; a repair of falls only leaves there the neurons whose time fell)."""
+    ``rec`` (as far as it holds them; a repair of falls only leaves there the neurons whose time fell).
+    """
     order = _sorted_order(keys, ns)
     refired = 0
     pending = 0

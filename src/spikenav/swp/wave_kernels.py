@@ -135,7 +135,7 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
                         if tj > tt:
                             continue
                         if tj == tt:
-                            if i < parent[j]:  # noqa: PLR1730  (write only when it changes)
+                            if i < parent[j]:
                                 parent[j] = i
                             continue
                         if tt == _UNREACHED:

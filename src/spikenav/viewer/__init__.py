@@ -194,7 +194,7 @@ def serve(page: str | Path, port: int = 0, on_ready=None) -> None:
     body = Path(page).read_bytes()
 
     class Handler(http.server.BaseHTTPRequestHandler):
-        def do_GET(self):  # noqa: N802 (http.server's name)
+        def do_GET(self):
             if self.path.split("?")[0] not in ("/", "/index.html"):
                 self.send_error(404)
                 return

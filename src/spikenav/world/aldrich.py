@@ -124,7 +124,8 @@ class TwinSpec:
 
     def calibration(self) -> dict:
         """The twin's calibration: ``{"current", "obstacle", "slope"}`` -> Calibration whose
-        mean -/+ 2 sd are the band ends (costs 1 and 10)."""
+        mean -/+ 2 sd are the band ends (costs 1 and 10).
+        """
         from ..layers import Calibration
 
         return {k: Calibration(mean=(lo + hi) / 2.0, sd=(hi - lo) / 4.0) for k, (lo, hi) in self.bands.items()}

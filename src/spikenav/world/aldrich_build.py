@@ -16,13 +16,31 @@ from pathlib import Path
 import numpy as np
 
 from . import aldrich_fit as F
-from .aldrich import (BENCH_BLOCKED, BENCH_RADIUS_M, CELL_ROUGH, CURRENT_BAND, MAX_TREES, N_PEDESTRIANS,
-                      RESISTANCE_ROUNDS, RESISTANCE_SMOOTH, ROOTS, SLOPE_BAND, TERRAIN_NODE_MEANS, TERRAIN_ROUNDS,
-                      TERRAIN_SMOOTH, TREE_RADIUS_M, TREE_RING_M, TREES_PER_COST, TWIN_LAYERS, TwinDataError,
-                      TwinSpec, band_reading, network_path)
+from .aldrich import (
+    BENCH_BLOCKED,
+    BENCH_RADIUS_M,
+    CELL_ROUGH,
+    CURRENT_BAND,
+    MAX_TREES,
+    N_PEDESTRIANS,
+    RESISTANCE_ROUNDS,
+    RESISTANCE_SMOOTH,
+    ROOTS,
+    SLOPE_BAND,
+    TERRAIN_NODE_MEANS,
+    TERRAIN_ROUNDS,
+    TERRAIN_SMOOTH,
+    TREE_RADIUS_M,
+    TREE_RING_M,
+    TREES_PER_COST,
+    TWIN_LAYERS,
+    TwinDataError,
+    TwinSpec,
+    band_reading,
+    network_path,
+)
 from .aldrich_world import AldrichWorld, twin_config
 from .faults import SensorFaults
-
 
 _CACHE: dict = {}
 
@@ -54,7 +72,8 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
 
     ``holdout``: waypoints (node ids) whose incoming delays the fit must not see: their edges
     count as not driven, so their targets are the fill of the other waypoints' (a twin scored
-    on them was not fitted to them; :mod:`spikenav.learning.replay`)."""
+    on them was not fitted to them; :mod:`spikenav.learning.replay`).
+    """
     from ..io.legacy import import_legacy
     from .config import WorldConfig
 
@@ -153,7 +172,8 @@ def _simulate(spec: TwinSpec, bare: bool = True) -> dict:
     """Per-edge raw readings of the twin without people nor benches (``bare``: nor trees).
 
     Benches are left out: the robot learns a waypoint's costs only on the trials it reaches
-    it, i.e. with no bench there."""
+    it, i.e. with no bench there.
+    """
     world = AldrichWorld(spec, twin_config(spec, n_pedestrians=0, truth_repeats=1), seed=0, bare=bare, benches=False)
     return world.truth_raw()
 
@@ -174,7 +194,8 @@ def _place_trees(spec: TwinSpec, obstacle_node: np.ndarray) -> np.ndarray:
 
 def _walkway(g, obstacle_node: np.ndarray) -> np.ndarray:
     """The least-cost route (length x (11 - obstacle cost)) between the two farthest of the
-    ten most obstacle-laden waypoints: where people walk."""
+    ten most obstacle-laden waypoints: where people walk.
+    """
     from scipy.sparse.csgraph import dijkstra
 
     top = np.argsort(-obstacle_node, kind="stable")[:10]

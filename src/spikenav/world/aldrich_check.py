@@ -209,7 +209,8 @@ def compare_run(run: str | Path, table1: bool = True) -> dict:
 def twin_tables(run: str | Path, table1: bool = True) -> list[dict]:
     """Twin and paper side by side for a report: the ``rows`` of :func:`compare_run`, each
     ``{table, planner, key, metric, twin, paper, diff_pct, source}``; ``source`` says where the
-    twin's number comes from (the paper's come from :mod:`spikenav.paper`)."""
+    twin's number comes from (the paper's come from :mod:`spikenav.paper`).
+    """
     return compare_run(run, table1=table1)["rows"]
 
 

@@ -47,7 +47,7 @@ class AffineFrame:
         self.t = self.A[:, 2]
 
     @classmethod
-    def fit(cls, rowcol: np.ndarray, xy: np.ndarray) -> "AffineFrame":
+    def fit(cls, rowcol: np.ndarray, xy: np.ndarray) -> AffineFrame:
         """Least-squares affine fit of ``xy`` on ``rowcol``."""
         X = np.column_stack([np.asarray(rowcol, float), np.ones(len(rowcol))])
         coef, *_ = np.linalg.lstsq(X, np.asarray(xy, float), rcond=None)
@@ -332,7 +332,8 @@ def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndar
 # ---------------------------------------------------------------------- cells and resistance
 def cell_of(frame: AffineFrame, node_at: np.ndarray, xy: np.ndarray, outside: int) -> np.ndarray:
     """Waypoint id of the grid cell (nearest grid point) under each point; ``outside`` where
-    that cell is a removed one. Points beyond the grid take the nearest border cell."""
+    that cell is a removed one. Points beyond the grid take the nearest border cell.
+    """
     rc = np.rint(frame.to_rc(np.asarray(xy, float))).astype(np.int64)
     rows, cols = node_at.shape
     r = np.clip(rc[..., 0], 0, rows - 1)

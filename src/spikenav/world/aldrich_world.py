@@ -43,7 +43,8 @@ def twin_config(spec: TwinSpec, **overrides) -> WorldConfig:
 
 def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False, benches: bool = True) -> Layout:
     """Height and surface rasters, trees, benches and walkway of the twin for the kernels
-    (``bare``: no trees nor benches; ``benches=False``: trees only)."""
+    (``bare``: no trees nor benches; ``benches=False``: trees only).
+    """
     xy = spec.graph.xy
     x0, y0 = xy.min(0) - RASTER_MARGIN_M
     x1, y1 = xy.max(0) + RASTER_MARGIN_M
@@ -124,7 +125,8 @@ class AldrichWorld(World):
 
     def _truth_groups(self):
         """:meth:`truth_raw`'s edges by source waypoint, each driven without the trees and bench of
-        the waypoint it leaves, as :meth:`drive` does."""
+        the waypoint it leaves, as :meth:`drive` does.
+        """
         g = self.graph
         for a in range(g.n_nodes):
             e = np.arange(g.indptr[a], g.indptr[a + 1])

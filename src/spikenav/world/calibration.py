@@ -134,7 +134,8 @@ class CalibrationMixin:
 
     def _truth_groups(self):
         """(edges, circles, collision discs) to drive :meth:`truth_raw`'s edges with, in order:
-        here every edge among every obstacle (a world whose legs meet other obstacles overrides it)."""
+        here every edge among every obstacle (a world whose legs meet other obstacles overrides it).
+        """
         return [(slice(None), self._circ, self._coll)]
 
     def truth(self, calibration: dict[str, Calibration] | None = None) -> dict[str, np.ndarray]:

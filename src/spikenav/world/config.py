@@ -172,7 +172,7 @@ class WorldConfig:
         need(len(self.hill_ridge) == 2, "hill_ridge must be two (row, col) points")
 
     @classmethod
-    def from_overrides(cls, **overrides) -> "WorldConfig":
+    def from_overrides(cls, **overrides) -> WorldConfig:
         """A config with defaults replaced by ``overrides``; unknown names raise a clear error."""
         known = {f.name for f in fields(cls)}
         for k in overrides:

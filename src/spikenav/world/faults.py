@@ -130,7 +130,7 @@ class SensorFaults:
         return {k: v for k, v in asdict(self).items() if v != getattr(default, k)}
 
     @classmethod
-    def from_dict(cls, d: dict | None) -> "SensorFaults":
+    def from_dict(cls, d: dict | None) -> SensorFaults:
         """Inverse of :meth:`to_dict`; unknown names raise :class:`FaultConfigError`."""
         d = dict(d or {})
         known = {f.name for f in fields(cls)}
@@ -140,7 +140,7 @@ class SensorFaults:
         return cls(**d)
 
     @classmethod
-    def parse(cls, text: str | None) -> "SensorFaults":
+    def parse(cls, text: str | None) -> SensorFaults:
         """Parse ``"gps_dropout=0.1,imu_spike=0.05"``, a preset name, or both (``"mild,gps_jump=0.2"``).
 
         Parameters
@@ -192,7 +192,8 @@ PRESETS = {
 
 def counts_dict(faults: np.ndarray, handled: np.ndarray) -> dict[str, int]:
     """Injected-fault counters (indices ``C_*``) and the robot's handled-reading counters as
-    ``{name: count}`` over :data:`COUNTERS`."""
+    ``{name: count}`` over :data:`COUNTERS`.
+    """
     out = {name: int(faults[i]) for i, name in enumerate(FAULT_KINDS)}
     out.update({name: int(handled[i]) for i, name in enumerate(HANDLED_KINDS)})
     return out

@@ -15,11 +15,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import indices as K
 from ..robot.state import EX, EY, HPREV
+from ..robot.streams import (
+    CmdStream,
+    CurrentStream,
+    FixStream,
+    ImuStream,
+    OdomStream,
+    PlanStream,
+    PoseStream,
+    ScanStream,
+    Streams,
+)
 from ..robot.units import rpy_from_quats
-from ..robot.streams import (CmdStream, CurrentStream, FixStream, ImuStream, OdomStream, PlanStream, PoseStream, ScanStream,
-                      Streams)
+from . import indices as K
 
 
 @dataclass
@@ -125,9 +134,10 @@ class StreamRecorder:
                             nodes=np.asarray([v for n in plan_nodes for v in n], np.int64)),
         )
 
-    def drain(self) -> "Chunk":
+    def drain(self) -> Chunk:
         """Everything recorded since the last drain, as a :class:`Chunk`; the recorder forgets it
-        (so a long run is written out trial by trial instead of held in memory)."""
+        (so a long run is written out trial by trial instead of held in memory).
+        """
         s = self.streams()
         chunk = Chunk(s, self.imu_quats(), self.pose_quats(), *self.estimates())
         self._parts, self._poses, self._plans = [], [], []

@@ -13,7 +13,7 @@ from ..layers import Calibration
 from ..robot import state as RS
 from .config import WorldConfig, WorldError
 from .faults import SensorFaults
-from .indices import GEX, GEY, N_STATE, N_STATE_V1, N_WSTATE, PSI, TICK, T, VPREV, X, Y
+from .indices import GEX, GEY, N_STATE, N_STATE_V1, N_WSTATE, PSI, TICK, VPREV, T, X, Y
 
 #: Version 2 added the robot's reading memory to the robot state and the fault settings;
 #: version 1 states still load (the memory starts from the pose, as after a reset).

@@ -95,7 +95,8 @@ def _people_init(n, road_cum, lo, hi, lateral, rng) -> np.ndarray:
 @njit(cache=True)
 def _people_step(peds, road, road_cum, dt, H, tg, mocap_pos, mocap_ids, pxy):
     """Walk the people ``dt`` along the road (the park's own walk, :func:`move_pedestrians`) and
-    put their bodies there, standing on the terrain."""
+    put their bodies there, standing on the terrain.
+    """
     move_pedestrians(peds, road, road_cum, dt, pxy)
     for k in range(peds.shape[0]):
         i = mocap_ids[k]
@@ -132,7 +133,9 @@ class Physics:
         hmin, hmax = float(H.min()), float(H.max())
         ez = max(hmax - hmin, 1e-3)
         rx, ry = 0.5 * (nx - 1) * res, 0.5 * (ny - 1) * res
-        z = lambda xy: heights_at(H, tg, xy)
+        def z(xy):
+            return heights_at(H, tg, xy)
+
         trees = [(x, y, r) for x, y, r in layout.trees] + [(x, y, r) for x, y, r, v in obstacles if v]
         trees = np.asarray(trees, float).reshape(-1, 3)
         boxes = []
@@ -228,7 +231,8 @@ class Physics:
 
     def _clear_of_obstacles(self, x: float, y: float) -> tuple[float, float]:
         """The nearest spot to (x, y) where the robot's footprint overlaps no obstacle's (as a person
-        carrying it would put it down beside a bench that stands on a waypoint)."""
+        carrying it would put it down beside a bench that stands on a waypoint).
+        """
         reach = math.hypot(0.5 * self.jackal.length_m, 0.5 * self.jackal.width_m) + 0.05
         for _ in range(20):
             moved = False
@@ -276,7 +280,7 @@ class Physics:
 
     # ------------------------------------------------------------------ one control tick
     def sense(self, dt: float) -> list:
-        """This tick's messages: drive feedback, IMU, a GPS fix every ``gps_period_ticks``, a scan."""
+        """Give this tick's messages: drive feedback, IMU, a GPS fix every ``gps_period_ticks``, a scan."""
         if self.n_people:
             self._move_people(dt)
         self.mj.mj_forward(self.m, self.d)  # messages from the state as it is now (also after a resume)

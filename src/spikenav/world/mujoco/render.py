@@ -87,7 +87,7 @@ def render_clip(world, nodes, out: str | Path, width: int = 320, height: int = 2
                                      "MUJOCO_GL=osmesa (libosmesa6) before starting")
     try:
         renderer = mj.Renderer(phys.m, int(height), int(width))
-    except Exception as exc:  # noqa: BLE001 - any GL failure means no rendering here
+    except Exception as exc:
         raise RenderUnavailableError(f"no offscreen GL for MuJoCo ({type(exc).__name__}: {exc})") from None
     frames: list[np.ndarray] = []
     tick = [0]

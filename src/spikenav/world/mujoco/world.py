@@ -17,7 +17,7 @@ the drive-back time is added to the clock.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -26,9 +26,9 @@ from ...robot import state as RS
 from ...robot.drive import Readings, Robot, drive_path
 from ...robot.legs import DriveResult
 from ...robot.params import RobotConfig
+from .. import indices as K
 from ..config import WorldConfig, WorldConfigError, WorldError
 from ..faults import SensorFaults
-from .. import indices as K
 from ..terrain import GridFrame, build_layout
 from ..world import World
 from .physics import Physics, hfield_shape_for
