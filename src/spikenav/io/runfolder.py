@@ -21,7 +21,9 @@ from __future__ import annotations
 import json
 import math
 import os
+import signal
 import stat
+import threading
 import zipfile
 from contextlib import contextmanager
 from dataclasses import fields
@@ -80,6 +82,23 @@ def latest_checkpoint(run: Path, at_most: int | None = None) -> tuple[int, Path]
 
 
 @contextmanager
+def _interrupts_held():
+    """Hold SIGINT and SIGTERM until the block is done (main thread; elsewhere a no-op).
+
+    Making a folder or the lock and recording that we made it must happen together: an
+    interrupt between the two would leave a file the cleanup does not know it may remove.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+@contextmanager
 def run_lock(run: Path, created: list[Path] | None = None):
     """Hold ``RUN/.lock`` (an exclusive ``flock``) for the duration; the kernel drops it if the
     process dies, so a killed run never leaves a stale lock.
@@ -102,9 +121,10 @@ def run_lock(run: Path, created: list[Path] | None = None):
         return
     lock = Path(run) / ".lock"
     try:
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
-        if created is not None:
-            created.append(lock)
+        with _interrupts_held():
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o644)
+            if created is not None:
+                created.append(lock)
     except FileExistsError:
         try:  # O_NONBLOCK: a FIFO planted as .lock must not hang the open
             fd = os.open(lock, os.O_RDWR | os.O_NOFOLLOW | os.O_NONBLOCK)
@@ -147,29 +167,24 @@ def open_run_folder(out: str | Path, established=lambda run: (run / "config.json
         The folder cannot be made or is locked by another process.
     """
     run = check_output(out, kind="dir", option="--out")
-    dirs = make_dirs(run)
     files: list[Path] = []
+    dirs: list[Path] = []
     try:
+        with _interrupts_held():  # the folders made and their list, together
+            dirs = make_dirs(run)
         with run_lock(run, files):
             if established(run) or dirs:
                 # A writer killed mid-write left its temporary file; nobody else writes here (we hold the lock).
                 remove_stale_temps(run, names=RUN_FILES)
                 remove_stale_temps(run / "checkpoints", names=CHECKPOINT_FILES)
-            try:
-                yield run, files
-            finally:
-                if not established(run):
-                    for f in reversed(files):
-                        try:
-                            os.unlink(f)
-                        except OSError:
-                            pass
-    except BaseException:
+            yield run, files
+    finally:  # refused, interrupted or done without a run worth keeping: undo what this call made
         if not established(run):
-            remove_created(dirs)
-        raise
-    else:
-        if not established(run):
+            for f in reversed(files):
+                try:
+                    os.unlink(f)
+                except OSError:
+                    pass
             remove_created(dirs)
 
 
