@@ -33,7 +33,7 @@ def aldrich_model(fixed_wgts_path):
 
 
 def random_grid_graph(rng: np.random.Generator, rows: int, cols: int, p_remove: float = 0.1):
-    from spikenav.graph import WaypointGraph
+    from spikenav.core.graph import WaypointGraph
 
     cells = [(r, c) for r in range(rows) for c in range(cols)]
     removed = [cell for cell in cells if rng.random() < p_remove][: len(cells) - 2]

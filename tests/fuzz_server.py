@@ -3,7 +3,7 @@
 Started as ``python tests/fuzz_server.py``; imports the CLI and its heavy modules once, then
 reads one JSON request per line on stdin (``{"argv": [...], "cwd": DIR, "as_bytes": N}``).
 For each it forks a child that caps its address space (``RLIMIT_AS``), points stderr at a
-file, runs :func:`spikenav.cli.main` and exits with its code. The parent waits with
+file, runs :func:`spikenav.cli.main.main` and exits with its code. The parent waits with
 ``os.wait4`` and answers one JSON line: exit code (a negative number is the signal that
 killed the child, -11 a segfault), the child's peak RSS in bytes, its wall time, its stderr.
 Forking keeps an example at tens of milliseconds instead of a second of imports, while each
@@ -22,15 +22,15 @@ import time
 
 
 def _warm_up() -> None:
-    import spikenav.cli
-    from spikenav.cli import build_parser
+    import spikenav.cli.main
+    from spikenav.cli.main import build_parser
 
     build_parser()  # imports every command module
     import scipy.sparse.csgraph  # noqa: F401
 
-    import spikenav.io.legacy
-    import spikenav.io.modelfile
-    import spikenav.io.routes
+    import spikenav.formats.authors.legacy
+    import spikenav.formats.modelfile
+    import spikenav.formats.authors.routes
     import spikenav.model
     import spikenav.sweep  # noqa: F401
 
@@ -46,7 +46,7 @@ def _child(argv, cwd, as_bytes, err_path, timeout) -> None:
         os.dup2(devnull, 1)
         sys.stdout = open(1, "w", closefd=False)
         sys.stderr = open(2, "w", closefd=False)
-        from spikenav.cli import main
+        from spikenav.cli.main import main
 
         try:
             code = main(argv)

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 import spikenav
-from spikenav.agent import RunError, TrainConfig, train
-from spikenav.explore import levy_goal, levy_step, mantegna_sigma
-from spikenav.graph import WaypointGraph
-from spikenav.io.trialstore import TrialStore
+from spikenav.learning.agent import RunError, TrainConfig, train
+from spikenav.learning.explore import levy_goal, levy_step, mantegna_sigma
+from spikenav.core.graph import WaypointGraph
+from spikenav.runs.trialstore import TrialStore
 
 
 def test_mantegna_sigma_beta_1_5():
@@ -87,7 +87,7 @@ def test_train_cli_json(tmp_path):
 
 def test_learned_map_ranks_hill_and_tree_rows_costly(tmp_path):
     """After training, edges the world says are steep / near trees are learned as costlier."""
-    from spikenav.agent import load_truth
+    from spikenav.learning.agent import load_truth
 
     s = train(tmp_path / "r", TrainConfig(trials=150, seed=2))
     m = spikenav.load(s.model)

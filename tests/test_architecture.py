@@ -17,42 +17,42 @@ grimp = pytest.importorskip("grimp", reason="grimp (the `test` extra) builds the
 
 #: Bottom to top. A module belongs to the layer of its longest matching prefix.
 LAYERS: list[tuple[str, tuple[str, ...]]] = [
-    ("util", ("spikenav._util", "spikenav._version", "spikenav.io.atomic", "spikenav.io.outpath",
-              "spikenav.io.jsonio", "spikenav.io.download", "spikenav.io.outpolicy", "spikenav.errors",
-              "spikenav.limits")),
-    ("core", ("spikenav.graph", "spikenav.layers")),
+    ("util", ("spikenav._util", "spikenav._version", "spikenav._util.atomic", "spikenav._util.outpath",
+              "spikenav._util.jsonio", "spikenav._util.download", "spikenav._util.outpolicy", "spikenav.core.errors",
+              "spikenav.core.limits")),
+    ("core", ("spikenav.core.graph", "spikenav.core.layers")),
     ("planning", ("spikenav.swp", "spikenav.planners")),
     ("robot", ("spikenav.robot",)),
-    ("learning, worlds, codecs", ("spikenav.learning", "spikenav.eprop", "spikenav.explore", "spikenav.world",
-                                  "spikenav.io", "spikenav.maps", "spikenav.data")),
+    ("learning, worlds, codecs", ("spikenav.learning", "spikenav.learning.eprop", "spikenav.learning.explore", "spikenav.worlds",
+                                  "spikenav.formats", "spikenav.formats.nav2", "spikenav.formats.authors.data")),
     ("model", ("spikenav.model",)),
-    ("runs, ros", ("spikenav.recording", "spikenav.agent", "spikenav.learn_bag", "spikenav.io.runfolder",
-                   "spikenav.io.trialstore", "spikenav.ros", "spikenav.ros2")),
-    ("paper, bench, report", ("spikenav.experiments", "spikenav.reproduce", "spikenav.paper", "spikenav.bench",
-                              "spikenav.sweep", "spikenav.report", "spikenav.viewer", "spikenav.gym",
-                              "spikenav._gym_registration")),
-    ("cli", ("spikenav.cli", "spikenav.commands")),
+    ("runs, ros", ("spikenav.runs.recording", "spikenav.learning.agent", "spikenav.learning.bags", "spikenav.runs.folder",
+                   "spikenav.runs.trialstore", "spikenav.ros.ros1", "spikenav.ros.ros2")),
+    ("paper, bench, report", ("spikenav.paper", "spikenav.paper", "spikenav.paper.published", "spikenav.bench",
+                              "spikenav.sweep", "spikenav.report", "spikenav.viewer", "spikenav.gym.env",
+                              "spikenav.gym.registration")),
+    ("cli", ("spikenav.cli", "spikenav.cli")),
 ]
 #: The package's own ``__init__`` is its public face: above every layer.
 TOP = "spikenav"
-CLI = ("spikenav.cli", "spikenav.commands")
+CLI = ("spikenav.cli", "spikenav.cli")
 
 #: Upward imports still in the tree, each to be removed (the test fails when one is gone, so
 #: this list only shrinks). Most are importers that build a Model (the legacy pickle, Nav2
 #: maps, GeoJSON graphs) sitting with the codecs the model's file format needs.
 KNOWN_UPWARD = {
-    ("spikenav.io.legacy", "spikenav.model"),
-    ("spikenav.learning.replay", "spikenav.model"),
-    ("spikenav.learning.replay", "spikenav.reproduce.training"),
-    ("spikenav.maps", "spikenav.model"),
-    ("spikenav.maps.geojson", "spikenav.model"),
-    ("spikenav.maps.gridmodel", "spikenav.model"),
-    ("spikenav.maps.inflation", "spikenav.model"),
-    ("spikenav.world.aldrich_check", "spikenav.agent"),
-    ("spikenav.world.aldrich_check", "spikenav.experiments.simroutes"),
-    ("spikenav.world.aldrich_check", "spikenav.experiments.table2"),
-    ("spikenav.world.aldrich_check", "spikenav.model"),
-    ("spikenav.world.aldrich_check", "spikenav.paper"),
+    ("spikenav.formats.authors.legacy", "spikenav.model"),
+    ("spikenav.paper.training_replay", "spikenav.model"),
+    ("spikenav.paper.training_replay", "spikenav.paper.training_authors"),
+    ("spikenav.formats.nav2", "spikenav.model"),
+    ("spikenav.formats.nav2.geojson", "spikenav.model"),
+    ("spikenav.formats.nav2.gridmodel", "spikenav.model"),
+    ("spikenav.formats.nav2.inflation", "spikenav.model"),
+    ("spikenav.paper.twin_check", "spikenav.learning.agent"),
+    ("spikenav.paper.twin_check", "spikenav.paper.table1_sim"),
+    ("spikenav.paper.twin_check", "spikenav.paper.evaluation"),
+    ("spikenav.paper.twin_check", "spikenav.model"),
+    ("spikenav.paper.twin_check", "spikenav.paper.published"),
 }
 
 
@@ -109,8 +109,8 @@ def test_layers_import_downward_only(graph):
 
 def test_the_checker_sees_an_upward_import():
     """The layer rule on a made-up edge: a core noun importing the CLI is upward; the reverse is not."""
-    assert layer_of("spikenav.graph") < layer_of("spikenav.commands.plan")
-    assert layer_of("spikenav.io.runfolder") > layer_of("spikenav.io.modelfile")  # longest prefix wins
+    assert layer_of("spikenav.core.graph") < layer_of("spikenav.cli.plan")
+    assert layer_of("spikenav.runs.folder") > layer_of("spikenav.formats.modelfile")  # longest prefix wins
 
 
 # ---------------------------------------------------------------------------- size limits

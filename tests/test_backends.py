@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
 from spikenav import Model, NoPathError
-from spikenav.cli import main
+from spikenav.cli.main import main
 from spikenav.planners.base import PlannerError
 from spikenav.swp import backends, dynamics
 
@@ -81,7 +81,7 @@ def test_reference_counts_deliveries_literally():
 
 def test_start_equals_goal():
     # The API refuses the query; the wave itself, asked directly, is the start's lone spike.
-    from spikenav.errors import QueryError
+    from spikenav.core.errors import QueryError
     from spikenav.swp.backends import run_wave
 
     m = random_model(1)

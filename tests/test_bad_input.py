@@ -30,8 +30,8 @@ import pytest
 
 import spikenav
 from spikenav import Model
-from spikenav.cli import main
-from spikenav.io.modelfile import dumps
+from spikenav.cli.main import main
+from spikenav.formats.modelfile import dumps
 
 ALDRICH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "aldrich"
 
@@ -299,7 +299,7 @@ def test_inputs_that_could_block_never_hang(argv, workdir):
 def test_api_never_blocks_on_a_fifo(workdir):
     # In a subprocess under a timeout: a regression must fail the test, not stall the suite.
     code = ("import sys, spikenav\n"
-            "from spikenav.errors import SpikenavError\n"
+            "from spikenav.core.errors import SpikenavError\n"
             "for f, call in ((sys.argv[1], spikenav.load), (sys.argv[2], spikenav.import_legacy)):\n"
             "    try:\n"
             "        call(f)\n"
@@ -312,10 +312,10 @@ def test_api_never_blocks_on_a_fifo(workdir):
 
 
 def test_api_raises_typed_errors(workdir):
-    from spikenav.errors import LegacyFormatError, ModelFileError, NoPathError, QueryError, SpikenavError
-    from spikenav.graph import GraphError
-    from spikenav.io.routes import RouteLogError, read_route_log
-    from spikenav.layers import LayerError
+    from spikenav.core.errors import LegacyFormatError, ModelFileError, NoPathError, QueryError, SpikenavError
+    from spikenav.core.graph import GraphError
+    from spikenav.formats.authors.routes import RouteLogError, read_route_log
+    from spikenav.core.layers import LayerError
 
     for name in BROKEN_MODELS:
         with pytest.raises(ModelFileError):
@@ -352,7 +352,7 @@ def test_api_raises_typed_errors(workdir):
 
 
 def test_train_config_refuses_absurd_settings(tmp_path):
-    from spikenav.agent import RunError, TrainConfig, train
+    from spikenav.learning.agent import RunError, TrainConfig, train
 
     for bad in (dict(trials=0), dict(trials=10**9), dict(trials=2.5), dict(seed=-1), dict(delta=0.0),
                 dict(delta=1.5), dict(tau=float("inf")), dict(tau=0.0), dict(calibration_drives=1)):

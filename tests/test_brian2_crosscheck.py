@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from spikenav import Model, NoPathError
-from spikenav.cli import main
-from spikenav.graph import WaypointGraph
+from spikenav.cli.main import main
+from spikenav.core.graph import WaypointGraph
 from spikenav.swp import dynamics, engine
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from spikenav import Model
-from spikenav.cli import build_parser, main
+from spikenav.cli.main import build_parser, main
 
 
 def all_commands():

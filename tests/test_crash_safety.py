@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spikenav.agent import TrainConfig, train
+from spikenav.learning.agent import TrainConfig, train
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL") or sys.platform == "win32", reason="needs POSIX SIGKILL")
 
@@ -52,7 +52,7 @@ if phase in TARGET:
         return real_replace(src, dst, *a, **k)
     os.replace = replace
 elif phase == "store":
-    from spikenav.io import trialstore
+    from spikenav.runs import trialstore
     real_init = trialstore.TrialStore.__init__
     def init(self, *a, **k):
         real_init(self, *a, **k)
@@ -62,7 +62,7 @@ elif phase == "store":
         self.db.set_trace_callback(trace)
     trialstore.TrialStore.__init__ = init
 
-from spikenav.cli import main
+from spikenav.cli.main import main
 sys.exit(main(argv))
 """
 
@@ -146,8 +146,8 @@ def test_sigkill_at_random_moments_loses_no_trial_and_ends_byte_identical(tmp_pa
 
 
 def test_one_trainer_per_run_directory_and_stale_temps_removed(tmp_path):
-    from spikenav.agent import RunError, run_lock
-    from spikenav.io.atomic import atomic_write, remove_stale_temps
+    from spikenav.learning.agent import RunError, run_lock
+    from spikenav._util.atomic import atomic_write, remove_stale_temps
 
     run = tmp_path / "run"
     run.mkdir()

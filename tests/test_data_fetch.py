@@ -17,8 +17,8 @@ from pathlib import Path
 import pytest
 from tests.conftest import ALDRICH
 
-from spikenav import data
-from spikenav.cli import main
+from spikenav.formats.authors import data
+from spikenav.cli.main import main
 
 
 class _Server:
@@ -207,7 +207,7 @@ def test_cli_bad_group(capsys):
 def test_demo_gives_up_quickly_without_a_server(tmp_path, monkeypatch):
     """A server that accepts the connection and never answers: the demo's fetch times out and says
     in one line what it leaves out (it never hangs)."""
-    from spikenav.commands.demo import fetch_if_missing
+    from spikenav.cli.demo import fetch_if_missing
 
     monkeypatch.setenv("SPIKENAV_DATA", str(tmp_path / "cache"))
     silent = socket.socket()

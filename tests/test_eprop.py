@@ -7,7 +7,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spikenav import Model
-from spikenav.eprop import eligibility, update
+from spikenav.learning.eprop import eligibility, update
 
 
 def line_model():

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from spikenav import Model
-from spikenav.eprop import EpropError, eligibility, update
+from spikenav.learning.eprop import EpropError, eligibility, update
 
 
 def reference_update(values: dict, edges: list, entered: list, meas: dict, elig: list, delta: float, trace: str,
@@ -86,7 +86,7 @@ def test_unknown_trace_refused():
 
 # ------------------------------------------------------------------ the authors' networks
 def _aldrich():
-    from spikenav.data import aldrich_dir
+    from spikenav.formats.authors.data import aldrich_dir
 
     d = aldrich_dir()
     if d is None or not (Path(d) / "adaptive" / "trial2.pkl").is_file():
@@ -112,7 +112,7 @@ def _fit_measurements(before, after, g, nodes, elig, trace):
 
 @pytest.mark.parametrize("trial", [1, 2])
 def test_released_rule_reproduces_the_authors_update(trial):
-    from spikenav.io.legacy import LEGACY_QUERY, import_legacy
+    from spikenav.formats.authors.legacy import LEGACY_QUERY, import_legacy
 
     d = _aldrich()
     before = import_legacy(d / ("fixed_wgts.pkl" if trial == 1 else "adaptive/trial1.pkl"))
@@ -137,7 +137,7 @@ def test_released_rule_reproduces_the_authors_update(trial):
 
 
 def test_previous_leg_pairing_and_config():
-    from spikenav.agent import Agent, RunError, TrainConfig
+    from spikenav.learning.agent import Agent, RunError, TrainConfig
 
     costs = {"current": np.array([2.0, 3.0, 4.0]), "obstacle": np.array([1.0, 5.0, 1.0]),
              "slope": np.array([6.0, 7.0, 8.0]), "blocked": np.ones(3)}
@@ -157,7 +157,7 @@ def test_previous_leg_pairing_and_config():
 def test_train_cli_records_the_rule_and_refuses_a_changed_one_on_resume(tmp_path, capsys):
     import json
 
-    from spikenav.cli import main
+    from spikenav.cli.main import main
 
     out = tmp_path / "run"
     # --eprop-trace is now the deprecated alias of --eprop-rule ('released' was the later rule, 'incoming'):

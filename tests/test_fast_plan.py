@@ -81,7 +81,7 @@ def _connected_pair(m, seed=4):
 
 @pytest.mark.parametrize("change", ["inplace_all", "inplace_one_edge", "set", "setitem", "add_layer", "eprop", "new_layers"])
 def test_a_changed_model_is_not_served_a_stale_plan(change):
-    from spikenav import eprop
+    from spikenav.learning import eprop
 
     m = random_model(5)
     s, g = _connected_pair(m)
@@ -155,7 +155,7 @@ def test_counts_are_the_same_on_every_backend(tmp_path):
     pytest.importorskip("brian2")
     pytest.importorskip("nir")
     from spikenav import from_nir
-    from spikenav.io.nir_export import export_nir
+    from spikenav.formats.nir.exporter import export_nir
 
     m = random_model(11, 5, 6)
     nirp = from_nir(export_nir(m, tmp_path / "m.nir"))
@@ -203,7 +203,7 @@ def test_large_maps_take_the_planner_path():
 
 
 def test_fast_path_refuses_what_the_general_path_refuses():
-    from spikenav.errors import QueryError, SpikenavError
+    from spikenav.core.errors import QueryError, SpikenavError
 
     m = random_model(2)
     s, g = _connected_pair(m)

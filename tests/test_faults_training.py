@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 import spikenav
-from spikenav.agent import RunError, TrainConfig, train
-from spikenav.eprop import EpropError, eligibility, update
-from spikenav.io.trialstore import TrialStore
-from spikenav.layers import Calibration, LayerError
+from spikenav.learning.agent import RunError, TrainConfig, train
+from spikenav.learning.eprop import EpropError, eligibility, update
+from spikenav.runs.trialstore import TrialStore
+from spikenav.core.layers import Calibration, LayerError
 from spikenav.model import Model
-from spikenav.world import FAULT_KINDS, SensorFaults
+from spikenav.worlds import FAULT_KINDS, SensorFaults
 
 #: A small open park keeps the per-run truth computation short.
 SMALL = {"rows": 7, "cols": 7, "root_zones": [], "n_pedestrians": 2}

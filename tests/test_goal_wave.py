@@ -6,10 +6,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
-from spikenav.errors import NoPathError
-from spikenav.layers import CostLayers
-from spikenav.maps.gridmodel import grid_graph
-from spikenav.maps.metric import METRIC_DELAY_UNITS
+from spikenav.core.errors import NoPathError
+from spikenav.core.layers import CostLayers
+from spikenav.formats.nav2.gridmodel import grid_graph
+from spikenav.formats.nav2.metric import METRIC_DELAY_UNITS
 from spikenav.model import Model
 from spikenav.swp.goal_wave import GoalLayout, GoalPlan, GoalQuery, goal_layout
 

@@ -13,9 +13,10 @@ import json
 
 import pytest
 
-from spikenav import limits
-from spikenav.cli import main
-from spikenav.io import jsonio, modelfile  # noqa: F401  (they bind the limit at import: loaded before it is lowered)
+from spikenav.core import limits
+from spikenav.cli.main import main
+from spikenav._util import jsonio
+from spikenav.formats import modelfile  # noqa: F401  (they bind the limit at import: loaded before it is lowered)
 
 
 def _chain(path, n: int) -> None:

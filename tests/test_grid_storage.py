@@ -13,9 +13,9 @@ import yaml
 from PIL import Image
 from tests.test_nav2_read import reference_cell
 
-from spikenav.io.modelfile import dumps
-from spikenav.maps import model_from_map, write_map, write_mask
-from spikenav.maps.gridmodel import grid_from_map
+from spikenav.formats.modelfile import dumps
+from spikenav.formats.nav2 import model_from_map, write_map, write_mask
+from spikenav.formats.nav2.gridmodel import grid_from_map
 from spikenav.model import load
 
 
@@ -170,7 +170,7 @@ def test_warehouse_sized_map_imports_at_native_resolution(tmp_path):
     assert int((img == 254).sum()) == 1_422_292
     gm = grid_from_map(_map(tmp_path, img))
     assert gm.n_nodes == 1_422_292 and gm.meta["map"]["downsample"] == 1
-    from spikenav.io.modelfile import save_grid
+    from spikenav.formats.modelfile import save_grid
 
     save_grid(gm, tmp_path / "w.npz")
     with zipfile.ZipFile(tmp_path / "w.npz") as zf:
@@ -178,7 +178,7 @@ def test_warehouse_sized_map_imports_at_native_resolution(tmp_path):
 
 
 def test_memory_limits_name_the_size_that_fits(tmp_path, monkeypatch):
-    from spikenav.maps import MapError, nav2
+    from spikenav.formats.nav2 import MapError, map_server as nav2
 
     y = _map(tmp_path, np.full((200, 300), 254, np.uint8))
     monkeypatch.setattr(nav2, "available_memory", lambda: 100_000)  # a fault impossible otherwise: 100 kB free
@@ -187,8 +187,8 @@ def test_memory_limits_name_the_size_that_fits(tmp_path, monkeypatch):
 
 
 def test_trinary_cells_are_stored_as_bit_planes_and_version_2_files_still_load(tmp_path, monkeypatch):
-    from spikenav.errors import ModelFileError
-    from spikenav.io import gridfile
+    from spikenav.core.errors import ModelFileError
+    from spikenav.formats import gridfile
 
     rng = np.random.default_rng(8)
     img = _office(rng, h=37, w=29)  # 37 x 29: not a whole number of bytes per plane
@@ -227,6 +227,6 @@ def test_trinary_cells_are_stored_as_bit_planes_and_version_2_files_still_load(t
 
 
 def test_import_checks_the_cost_modes_of_the_metric_module():
-    from spikenav.maps import gridmodel, metric
+    from spikenav.formats.nav2 import gridmodel, metric
 
     assert gridmodel.COST_MODES == metric.COST_MODES

@@ -36,7 +36,7 @@ def test_park_env_passes_gymnasiums_checker():
 
 def test_park_episode_reaches_the_goal_by_walking_toward_it():
     env = gymnasium.make("spikenav/Park-v0", world="park", **SMALL)
-    from spikenav.gym import DIRECTIONS
+    from spikenav.gym.env import DIRECTIONS
 
     obs, info = env.reset(seed=3)
     g = env.unwrapped.world.graph
@@ -92,7 +92,7 @@ def test_mujoco_env_velocity_mode_passes_the_checker_and_moves_the_robot():
 
 
 def test_velocity_mode_needs_a_physics_world():
-    from spikenav.gym import GymEnvError
+    from spikenav.gym.env import GymEnvError
 
     with pytest.raises(GymEnvError, match="physics world"):
         gymnasium.make("spikenav/Park-v0", world="park", action="velocity")

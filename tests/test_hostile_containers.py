@@ -1,4 +1,4 @@
-"""Bags from outside (spikenav.io.bag_check): real bags written by rosbags (``train --bag``), then
+"""Bags from outside (spikenav.formats.bags.check): real bags written by rosbags (``train --bag``), then
 damaged the way an attacker would: a recursive SQLite VIEW, huge MCAP/ROS 1 lengths, flipped
 bytes, FIFOs. Each ``learn-bag`` runs in a subprocess with a timeout and must end with one line
 and exit 2 (or succeed), leaving every file it did not create unchanged."""
@@ -18,8 +18,8 @@ import pytest
 
 pytest.importorskip("rosbags")
 
-from spikenav.agent import TrainConfig, train
-from spikenav.recording import Recording
+from spikenav.learning.agent import TrainConfig, train
+from spikenav.runs.recording import Recording
 from test_hostile_outputs import snapshot
 
 

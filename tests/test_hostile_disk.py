@@ -112,7 +112,7 @@ def test_read_only_file_system(tmpfs, inputs):
 
 
 def test_atomic_writer_full_disk_api(tmpfs):
-    from spikenav.io.atomic import OutputWriteError, write_bytes_atomic
+    from spikenav._util.atomic import OutputWriteError, write_bytes_atomic
 
     (tmpfs / "keep.bin").write_bytes(b"old")
     with pytest.raises(OutputWriteError, match="No space left"):

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from spikenav import data
-from spikenav.cli import main
+from spikenav.formats.authors import data
+from spikenav.cli.main import main
 
 BODY = os.urandom(100_000)
 ENTRY = data.Entry("network", "fixed_wgts.pkl", len(BODY), hashlib.sha256(BODY).hexdigest())
@@ -143,7 +143,7 @@ def test_sigterm_mid_download_leaves_no_temporary(tmp_path, server):
     Misbehaving.mode = "drip"
     d = tmp_path / "d"
     script = textwrap.dedent(f"""
-        from spikenav import data
+        from spikenav.formats.authors import data
         reg = data.Registry("c", (data.Entry("network", "fixed_wgts.pkl", {len(BODY)}, "{ENTRY.sha256}"),))
         data.fetch(directory={str(d)!r}, base_url={server!r}, registry=reg, timeout=30, min_rate=1)
     """)

@@ -26,7 +26,7 @@ import pytest
 
 from fuzz_server import ForkServer
 from spikenav import Model
-from spikenav.io.modelfile import dumps
+from spikenav.formats.modelfile import dumps
 
 MB = 1 << 20
 #: Peak RSS a refused input may add to a forked child (over the modules already imported).
@@ -399,7 +399,7 @@ def test_crafted_run_folders(finished_run, tmp_path, name):
 
 def test_nan_in_the_store_reads_back_and_resume_works(finished_run, tmp_path):
     """A NaN robot reading (a broken sensor) is stored so that resume and report still work."""
-    from spikenav.io.trialstore import TrialStore
+    from spikenav.runs.trialstore import TrialStore
 
     run = tmp_path / "run"
     shutil.copytree(finished_run, run)
@@ -420,7 +420,7 @@ def test_nan_in_the_store_reads_back_and_resume_works(finished_run, tmp_path):
 
 
 def test_version_2_store_with_null_reads_as_nan(tmp_path):
-    from spikenav.io.trialstore import TrialStore
+    from spikenav.runs.trialstore import TrialStore
 
     path = tmp_path / "trials.sqlite"
     with TrialStore(path) as st:

@@ -32,7 +32,7 @@ from hypothesis import strategies as st
 
 from fuzz_server import ForkServer
 from spikenav import Model
-from spikenav.io.modelfile import dumps
+from spikenav.formats.modelfile import dumps
 
 TOTAL = int(os.environ.get("SPIKENAV_FUZZ_EXAMPLES", "100"))
 SHARE = {"model": 0.25, "pickle": 0.25, "routes": 0.15, "toml": 0.2, "store": 0.15}

@@ -1,6 +1,6 @@
 """Round two fuzz: the classes, not the instances.
 
-* **Output aliasing**, derived from the commands' own declarations (spikenav.io.outpolicy):
+* **Output aliasing**, derived from the commands' own declarations (spikenav._util.outpolicy):
   for every command, every output (side outputs and a folder's files included) is pointed at
   every input and every other output, by the same path, a ``..`` detour, a symlink and a hard
   link; and every side output is pre-created as a user's file. Each must end with one line and
@@ -27,8 +27,8 @@ from hypothesis import strategies as st
 
 from fuzz_server import ForkServer
 from spikenav import Model
-from spikenav.cli import build_parser
-from spikenav.io import outpolicy
+from spikenav.cli.main import build_parser
+from spikenav._util import outpolicy
 from test_hostile_outputs import snapshot
 
 #: Every command that writes, with every path it takes given (tokens in braces are files of BASE).

@@ -1,4 +1,4 @@
-"""Round two: one bounded reader for every number from outside (spikenav.limits).
+"""Round two: one bounded reader for every number from outside (spikenav.core.limits).
 
 Checked against Python's own parsers (``float``, ``int``, PyYAML, json): every ASCII number in
 range reads as they read it; everything else (400 digits, inf, nan, other scripts' digits,
@@ -16,8 +16,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spikenav import Model
-from spikenav.cli import main
-from spikenav.limits import MAX_INT_ABS, NumberError, bounded_float, bounded_int
+from spikenav.cli.main import main
+from spikenav.core.limits import MAX_INT_ABS, NumberError, bounded_float, bounded_int
 
 
 @settings(max_examples=300, deadline=None, derandomize=True)
@@ -129,7 +129,7 @@ def test_geojson_numbers_are_bounded(tmp_path, monkeypatch, capsys, kw):
                                   "[robot]\ntimeout_s = " + "9" * 400 + "\n",
                                   "[frame]\norigin = [inf, 0]\n"])
 def test_topic_toml_numbers_are_bounded(tmp_path, toml):
-    from spikenav.io.bag_topics import BagError, load_topic_map
+    from spikenav.formats.bags.topics import BagError, load_topic_map
 
     (tmp_path / "t.toml").write_text(toml)
     with pytest.raises(BagError):

@@ -1,4 +1,4 @@
-"""Round two: one output policy for every command (spikenav.io.outpolicy).
+"""Round two: one output policy for every command (spikenav._util.outpolicy).
 
 Each case builds a user's folder, runs a real command line that must refuse before writing
 (one line, exit 2), and checks by hash that no file the command did not create changed.
@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from spikenav import Model
-from spikenav.cli import main
+from spikenav.cli.main import main
 
 
 def snapshot(root: Path) -> dict[str, str]:

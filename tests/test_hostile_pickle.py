@@ -1,6 +1,6 @@
 """Crafted network pickles: none may run code, fabricate an object, segfault, or allocate much.
 
-The unpickler (:func:`spikenav.io.legacy.safe_load_pickle`) never calls :mod:`pickle`; these
+The unpickler (:func:`spikenav.formats.authors.legacy.safe_load_pickle`) never calls :mod:`pickle`; these
 cases throw at it what a hostile file could: numpy dtypes with a forged ``__setstate__``
 (the segfault of issue 19), scalars of foreign dtypes or wrong byte counts, ``bytearray(4e9)``,
 object-building opcodes, allocation amplifiers, and schema violations. Each runs the real
@@ -20,8 +20,8 @@ import numpy as np
 import pytest
 
 from fuzz_server import ForkServer
-from spikenav.errors import LegacyFormatError
-from spikenav.io.legacy import safe_load_pickle
+from spikenav.core.errors import LegacyFormatError
+from spikenav.formats.authors.legacy import safe_load_pickle
 
 ALDRICH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "aldrich"
 MB = 1 << 20

@@ -13,9 +13,9 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from spikenav.cli import main
-from spikenav.experiments.table2 import all_pairs, sample_pairs
-from spikenav.maps import model_from_geojson
+from spikenav.cli.main import main
+from spikenav.paper.evaluation import all_pairs, sample_pairs
+from spikenav.formats.nav2 import model_from_geojson
 
 
 def _exit_code(argv) -> int:

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.ndimage import distance_transform_edt
 
-from spikenav.layers import CostLayers
-from spikenav.maps.gridmodel import grid_graph
-from spikenav.maps.inflation import Inflation, inflate_model
-from spikenav.maps.nav2 import MapError
+from spikenav.core.layers import CostLayers
+from spikenav.formats.nav2.gridmodel import grid_graph
+from spikenav.formats.nav2.inflation import Inflation, inflate_model
+from spikenav.formats.nav2.map_server import MapError
 from spikenav.model import Model
 
 

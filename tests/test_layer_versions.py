@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.sparse.csgraph import dijkstra
 
-from spikenav.layers import CostLayers, LayerError
+from spikenav.core.layers import CostLayers, LayerError
 from spikenav.model import Model
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import spikenav
-from spikenav.errors import LegacyFormatError
-from spikenav.io.legacy import LEGACY_LAYERS, safe_load_pickle
+from spikenav.core.errors import LegacyFormatError
+from spikenav.formats.authors.legacy import LEGACY_LAYERS, safe_load_pickle
 
 
 def test_fixed_wgts_structure(aldrich_model):

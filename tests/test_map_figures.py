@@ -17,8 +17,8 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from spikenav.cli import main
-from spikenav.maps import model_from_geojson, model_from_map
+from spikenav.cli.main import main
+from spikenav.formats.nav2 import model_from_geojson, model_from_map
 from spikenav.model import load
 from spikenav.report.mapfigure import plan_figure, show_figure
 
@@ -225,7 +225,7 @@ def test_downsample_blocks_against_a_loop(tmp_path):
 
 
 def test_a_map_over_the_model_limit_is_refused_with_the_downsample_that_fits(tmp_path, capsys, monkeypatch):
-    from spikenav.maps import gridmap, nav2
+    from spikenav.formats.nav2 import gridmap, map_server as nav2
 
     side = 301
     # the limit follows the memory: with room for 25,000 waypoints to plan on (a fault faked here,

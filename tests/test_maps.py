@@ -15,9 +15,9 @@ from PIL import Image
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from spikenav.cli import main
-from spikenav.maps import MapError, model_from_geojson, model_from_map, write_geojson, write_map
-from spikenav.maps.gridmodel import occupancy_cost
+from spikenav.cli.main import main
+from spikenav.formats.nav2 import MapError, model_from_geojson, model_from_map, write_geojson, write_map
+from spikenav.formats.nav2.gridmodel import occupancy_cost
 from spikenav.model import Model, load
 
 
@@ -306,7 +306,7 @@ def test_geojson_round_trip_and_dijkstra(tmp_path):
 
 
 def test_one_way_graph(tmp_path):
-    from spikenav.errors import NoPathError
+    from spikenav.core.errors import NoPathError
 
     doc = {"type": "FeatureCollection", "features": [
         _feat({"id": 7, "xy": [0.0, 0.0]}), _feat({"id": 3, "xy": [3.0, 4.0]}), _feat({"id": 9, "s": 7, "e": 3})]}
@@ -419,7 +419,7 @@ def test_output_that_is_an_input_is_refused(tmp_path, capsys):
 
 
 def test_evaluate_on_imported_maps(tmp_path, capsys, monkeypatch):
-    from spikenav.experiments import table2
+    from spikenav.paper import evaluation as table2
 
     rng = np.random.default_rng(8)
     _pgm(tmp_path / "m.pgm", rng.integers(150, 256, (9, 11)))

@@ -11,9 +11,9 @@ import pytest
 
 import spikenav
 from spikenav import Model
-from spikenav.errors import ModelFileError, NoPathError
-from spikenav.graph import GraphError, WaypointGraph, geodetic_to_enu
-from spikenav.layers import Calibration, CostLayers, LayerError
+from spikenav.core.errors import ModelFileError, NoPathError
+from spikenav.core.graph import GraphError, WaypointGraph, geodetic_to_enu
+from spikenav.core.layers import Calibration, CostLayers, LayerError
 
 
 def test_grid_8_neighbours_and_removed_cells():

@@ -2,7 +2,7 @@
 
 The reference below is written from ``nav2_map_server/src/map_io.cpp`` (``loadMapFromFile``)
 pixel by pixel with Pillow's ``getpixel`` and plain Python arithmetic; it shares no code with
-:mod:`spikenav.maps.nav2`.
+:mod:`spikenav.formats.nav2.map_server`.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import pytest
 import yaml
 from PIL import Image
 
-from spikenav.maps.nav2 import read_map
+from spikenav.formats.nav2.map_server import read_map
 
 
 def reference_cell(px, has_alpha: bool, bits: int, mode: str, negate: int, occ_t: float, free_t: float) -> int:

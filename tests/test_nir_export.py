@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from spikenav import Model
-from spikenav.cli import main
+from spikenav.cli.main import main
 
 
 def _has_nir() -> bool:
@@ -64,7 +64,7 @@ def expected_first_spikes(model: Model, delays: np.ndarray, source: int) -> np.n
 def test_nir_file_reproduces_the_wavefront(seed, tmp_path):
     import nir
 
-    from spikenav.io.nir_export import export_nir, simulate_nir
+    from spikenav.formats.nir.exporter import export_nir, simulate_nir
 
     model, rng = random_model(seed)
     names = list(model.layers.names)
@@ -85,7 +85,7 @@ def test_nir_file_reproduces_the_wavefront(seed, tmp_path):
 
 @needs_nir
 def test_unreachable_neurons_never_spike(tmp_path):
-    from spikenav.io.nir_export import simulate_nir, to_nir
+    from spikenav.formats.nir.exporter import simulate_nir, to_nir
 
     # Two components: (0,0)-(0,1) and (0,3) (column 2 removed).
     model = Model.grid(1, 4, removed=[(0, 2)])
@@ -99,7 +99,7 @@ def test_round_trip_and_structure(tmp_path):
     import nir
 
     import spikenav
-    from spikenav.io.nir_export import NIR_THRESHOLD, export_nir
+    from spikenav.formats.nir.exporter import NIR_THRESHOLD, export_nir
 
     model, _ = random_model(11)
     g, cm = model.graph, model.costmap("current,slope", 2)
@@ -137,7 +137,7 @@ def test_round_trip_and_structure(tmp_path):
 def test_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
     import nir
 
-    from spikenav.io.nir_export import export_nir
+    from spikenav.formats.nir.exporter import export_nir
 
     model, _ = random_model(3)
     path = tmp_path / "m.nir"
@@ -147,7 +147,7 @@ def test_failed_write_keeps_the_old_file(tmp_path, monkeypatch):
         raise RuntimeError("disk on fire")
 
     monkeypatch.setattr(nir, "write", boom)
-    from spikenav.io.nir_export import NirExportError
+    from spikenav.formats.nir.exporter import NirExportError
 
     with pytest.raises(NirExportError, match="disk on fire"):  # a typed error: one line in the CLI
         export_nir(model, path)
@@ -165,7 +165,7 @@ def model_file(tmp_path):
 def test_cli_writes_a_readable_file(model_file, tmp_path, capsys):
     import nir
 
-    from spikenav.io.nir_export import simulate_nir
+    from spikenav.formats.nir.exporter import simulate_nir
 
     path, model = model_file
     out = tmp_path / "out" / "swp.nir"

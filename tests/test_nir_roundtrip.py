@@ -11,9 +11,9 @@ import pytest
 
 import spikenav
 from spikenav import Model, NoPathError
-from spikenav.cli import main
-from spikenav.graph import WaypointGraph
-from spikenav.io.nir_export import export_nir, run_nir, to_nir
+from spikenav.cli.main import main
+from spikenav.core.graph import WaypointGraph
+from spikenav.formats.nir.exporter import export_nir, run_nir, to_nir
 
 nir = pytest.importorskip("nir", reason="the `nir` package is not installed (pip install 'nir>=1.0')")
 
@@ -124,7 +124,7 @@ def test_cli_bad_input_exits_2_without_output(command, bad, tmp_path, capsys, mo
 
 
 def test_from_nir_refuses_what_it_cannot_plan_on(tmp_path):
-    from spikenav.io.nir_export import NirExportError, to_nir
+    from spikenav.formats.nir.exporter import NirExportError, to_nir
 
     with pytest.raises(NirExportError, match="no such NIR file"):
         spikenav.from_nir(tmp_path / "none.nir")

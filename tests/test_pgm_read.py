@@ -1,11 +1,11 @@
-"""map_saver's 8-bit PGM read straight into a buffer (spikenav.maps.pgm): the same pixels as Pillow."""
+"""map_saver's 8-bit PGM read straight into a buffer (spikenav.formats.nav2.pgm): the same pixels as Pillow."""
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from spikenav.maps import nav2
-from spikenav.maps.pgm import read_pgm
+from spikenav.formats.nav2 import map_server as nav2
+from spikenav.formats.nav2.pgm import read_pgm
 
 
 def _no_check(w, h):

@@ -10,7 +10,7 @@ import pytest
 from scipy.ndimage import distance_transform_edt
 from scipy.sparse.csgraph import dijkstra
 
-from spikenav.cli import main
+from spikenav.cli.main import main
 from spikenav.model import load
 
 RES, OX, OY, YAW = 0.05, -3.0, 2.0, 0.4
@@ -27,7 +27,7 @@ def _map(tmp_path, rows=50, cols=70):
 
 
 def _centre(r, c, rows):
-    """Cell centre in the map frame, from the YAML's definition (independent of spikenav.maps.frame)."""
+    """Cell centre in the map frame, from the YAML's definition (independent of spikenav.formats.nav2.frame)."""
     u, v = (c + 0.5) * RES, (rows - r - 0.5) * RES
     return OX + math.cos(YAW) * u - math.sin(YAW) * v, OY + math.sin(YAW) * u + math.cos(YAW) * v
 

@@ -9,7 +9,7 @@ import subprocess
 import sys
 
 CODE = r"""
-from spikenav.commands.progress import progress_bar
+from spikenav.cli.progress import progress_bar
 with progress_bar("outer-training", 2) as up:
     with progress_bar("inner-truth", 3) as inner:
         import time

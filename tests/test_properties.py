@@ -19,11 +19,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import shortest_path
 
-from spikenav import Model, eprop
-from spikenav.errors import NoPathError
-from spikenav.graph import WaypointGraph
-from spikenav.io.modelfile import dumps
-from spikenav.layers import COST_MAX, COST_MIN, STANDARD_LAYERS, to_delays
+from spikenav import Model
+from spikenav.learning import eprop
+from spikenav.core.errors import NoPathError
+from spikenav.core.graph import WaypointGraph
+from spikenav.formats.modelfile import dumps
+from spikenav.core.layers import COST_MAX, COST_MIN, STANDARD_LAYERS, to_delays
 from spikenav.planners.base import available
 
 # 40 examples per run by default; SPIKENAV_PROPERTY_EXAMPLES=2000 for a deeper search.

@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
-from spikenav.errors import NoPathError
-from spikenav.graph import WaypointGraph
-from spikenav.layers import CostMap
+from spikenav.core.errors import NoPathError
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
 from spikenav.planners.dstar_lite import DStarLitePlanner
 from spikenav.swp.grid_engine import GridLayout, GridQuery
 from spikenav.swp.replan import ReplanError, Replanner

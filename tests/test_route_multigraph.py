@@ -11,8 +11,8 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from spikenav.maps import MapError, model_from_geojson, write_geojson
-from spikenav.maps.waypoints import path_edge_ids, resolve_waypoint
+from spikenav.formats.nav2 import MapError, model_from_geojson, write_geojson
+from spikenav.formats.nav2.waypoints import path_edge_ids, resolve_waypoint
 from spikenav.model import load
 
 

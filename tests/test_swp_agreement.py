@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra
 
-from spikenav.errors import NoPathError
-from spikenav.graph import WaypointGraph
-from spikenav.layers import CostMap, rescale, to_delays
+from spikenav.core.errors import NoPathError
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap, rescale, to_delays
 from spikenav.planners.swp import SWPPlanner
 from spikenav.swp import dynamics, engine, readout
 

@@ -8,26 +8,26 @@ A robot learns traversal-cost maps online and plans with them (Espino, Bain, Kri
 (4, 4)
 """
 
-from ._gym_registration import install as _install_gym
-from ._version import __version__
-from .errors import LegacyFormatError, ModelFileError, NoPathError, SpikenavError
-from .graph import WaypointGraph
-from .layers import Calibration, CostLayers, CostMap
-from .model import Model, load
-from .planners.base import PlanResult
+from spikenav.gym.registration import install as _install_gym
+from spikenav._version import __version__
+from spikenav.core.errors import LegacyFormatError, ModelFileError, NoPathError, SpikenavError
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import Calibration, CostLayers, CostMap
+from spikenav.model import Model, load
+from spikenav.planners.base import PlanResult
 
 _install_gym()  # gymnasium.make("spikenav/Park-v0", ...) without importing Gymnasium here
 
 
 def import_legacy(path) -> Model:
-    """Read one of the authors' network pickles safely (see :mod:`spikenav.io.legacy`)."""
-    from .io.legacy import import_legacy as _imp
+    """Read one of the authors' network pickles safely (see :mod:`spikenav.formats.authors.legacy`)."""
+    from spikenav.formats.authors.legacy import import_legacy as _imp
 
     return _imp(path)
 
 
 def from_nir(path_or_graph):
-    """Rebuild the SWP planner from a NIR file or graph (see :mod:`spikenav.io.nir_import`).
+    """Rebuild the SWP planner from a NIR file or graph (see :mod:`spikenav.formats.nir.importer`).
 
     Parameters
     ----------
@@ -36,7 +36,7 @@ def from_nir(path_or_graph):
 
     Returns
     -------
-    spikenav.io.nir_import.NirPlanner
+    spikenav.formats.nir.importer.NirPlanner
         ``.plan(start, goal, backend="nir")`` gives the same spike times and path as the model.
 
     Raises
@@ -44,7 +44,7 @@ def from_nir(path_or_graph):
     NirExportError
         If nir is missing or the input is not an exported SWP network.
     """
-    from .io.nir_import import from_nir as _from_nir
+    from spikenav.formats.nir.importer import from_nir as _from_nir
 
     return _from_nir(path_or_graph)
 

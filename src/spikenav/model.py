@@ -7,11 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import QueryError, SpikenavError
-from .graph import GraphError, WaypointGraph
-from .layers import STANDARD_LAYERS, CostLayers, CostMap
-from .learning.fillin import fill_unlearned as _fill_unlearned
-from .planners.base import PlanResult, make_planner
+from spikenav.core.errors import QueryError, SpikenavError
+from spikenav.core.graph import GraphError, WaypointGraph
+from spikenav.core.layers import STANDARD_LAYERS, CostLayers, CostMap
+from spikenav.learning.fillin import fill_unlearned as _fill_unlearned
+from spikenav.planners.base import PlanResult, make_planner
 
 Cell = tuple[int, int]
 
@@ -48,8 +48,8 @@ class Model:
 
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path) -> Path:
-        """Write the model file (NPZ + JSON metadata, atomic; see :mod:`spikenav.io.modelfile`)."""
-        from .io.modelfile import save
+        """Write the model file (NPZ + JSON metadata, atomic; see :mod:`spikenav.formats.modelfile`)."""
+        from spikenav.formats.modelfile import save
 
         return save(self, path)
 
@@ -90,14 +90,14 @@ class Model:
 
     @property
     def metric(self) -> bool:
-        """Whether moves cost their length in metres times the cell cost (:mod:`spikenav.maps.metric`)."""
-        from .maps.metric import is_metric
+        """Whether moves cost their length in metres times the cell cost (:mod:`spikenav.formats.nav2.metric`)."""
+        from spikenav.formats.nav2.metric import is_metric
 
         return is_metric(self)
 
     def _make_costmap(self, chosen, delay_resolution) -> CostMap:
         if self.metric:
-            from .maps.metric import metric_costmap
+            from spikenav.formats.nav2.metric import metric_costmap
 
             return metric_costmap(self, chosen, delay_resolution)
         return self.layers.costmap(chosen, delay_resolution)
@@ -172,8 +172,8 @@ class Model:
             res = self._plan_fast(start, goal, layers, delay_resolution)
             if res is not None:
                 return res
-        from .planners.base import PlannerError
-        from .swp import backends
+        from spikenav.planners.base import PlannerError
+        from spikenav.swp import backends
 
         backends.check_backend(backend)
         s, g = self.node(start), self.node(goal)
@@ -208,13 +208,13 @@ class Model:
         if res is not False:
             return res
         try:  # first plan, or the model changed: prepare the plan for the current layers
-            from .swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
+            from spikenav.swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
 
             if not self.layers.version or self.graph.multi:
                 # (a multigraph's parallel synapses: the general path scores the one that fired first)
                 return None
             if self.metric and self.graph.n_nodes >= FAST_PLAN_MAX_NODES:
-                from .swp.goal_wave import GoalPlan, NoGoalPlan
+                from spikenav.swp.goal_wave import GoalPlan, NoGoalPlan
 
                 cm = self.costmap(layers, delay_resolution)
                 fp = GoalPlan.build(self, cm) or NoGoalPlan(self)  # not a grid model: the general path
@@ -244,7 +244,7 @@ class Model:
 
 def load(path: str | Path) -> Model:
     """Read a model file written by :meth:`Model.save`."""
-    from .io.modelfile import load as read_parts
+    from spikenav.formats.modelfile import load as read_parts
 
     graph, layers, meta, cells = read_parts(path)
     model = Model(graph, layers, meta=meta)

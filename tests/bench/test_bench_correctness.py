@@ -11,7 +11,7 @@ from spikenav.bench import cases, peers
 from spikenav.bench.context import load_park
 from spikenav.bench.grids import cost_grid, grid_csr
 from spikenav.bench.kernels import all_pairs_metrics
-from spikenav.graph import WaypointGraph
+from spikenav.core.graph import WaypointGraph
 from spikenav.swp import engine
 
 
@@ -129,7 +129,7 @@ def test_reference_dynamics_on_park_equal_scipy(tmp_path, monkeypatch):
 
 
 def test_path_query_no_path_and_trivial():
-    from spikenav.errors import NoPathError
+    from spikenav.core.errors import NoPathError
 
     g = WaypointGraph.grid(1, 5, 5.0, removed=[(0, 2)])
     pq = engine.PathQuery(g.indptr, g.indices, np.full(g.n_edges, 3))

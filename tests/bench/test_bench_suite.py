@@ -7,7 +7,7 @@ import sys
 
 from spikenav.bench import peers
 from spikenav.bench.runner import CASES, run_suite, select
-from spikenav.cli import main
+from spikenav.cli.main import main
 
 REQUIRED = {"name", "ours_s", "peers", "ratio", "target", "met"}
 

@@ -12,7 +12,7 @@ import numpy as np
 from scipy.sparse import lil_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from spikenav.cli import main
+from spikenav.cli.main import main
 
 
 def _map(tmp_path):
@@ -34,7 +34,7 @@ def _farthest_cost(img):
     free = (p <= 0.65) & (occ < 100)
     cost = np.where(p < 0.196, 1.0, 1.0 + occ / 11.0)
     # one layer: rescaled to [1, 10] over the edges, times the step's length in cells, at 100 delay
-    # steps per cell at cost 1 (the metric delays of an imported map, spikenav.maps.metric)
+    # steps per cell at cost 1 (the metric delays of an imported map, spikenav.formats.nav2.metric)
     H, W = img.shape
     ids = -np.ones((H, W), int)
     ids[free] = np.arange(free.sum())

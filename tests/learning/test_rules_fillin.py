@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from spikenav import Model
-from spikenav.eprop import EpropError
+from spikenav.learning.eprop import EpropError
 from spikenav.learning.fillin import fill_unlearned
 from spikenav.learning.rules import apply_rule
-from spikenav.world.calibration import RELEASE_BANDS, release_calibration
+from spikenav.worlds.park.calibration import RELEASE_BANDS, release_calibration
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
 from repro_helpers import shared
@@ -121,7 +121,7 @@ def test_fill_in_matches_fixwgts_semantics():
 
 
 def test_fill_in_of_wp_350_is_fixed_wgts():
-    from spikenav.io.legacy import import_legacy
+    from spikenav.formats.authors.legacy import import_legacy
 
     filled, counts = fill_unlearned(import_legacy(shared("wps/wp_350.pkl")))
     fixed = import_legacy(shared("fixed_wgts.pkl"))
@@ -131,7 +131,7 @@ def test_fill_in_of_wp_350_is_fixed_wgts():
 
 
 def test_fill_in_cli(tmp_path, capsys):
-    from spikenav.cli import main
+    from spikenav.cli.main import main
 
     out = tmp_path / "f.npz"
     assert main(["fill-in", str(shared("wps/wp_350.pkl")), "-o", str(out), "--json"]) == 0
@@ -149,7 +149,7 @@ def test_release_bands_are_linear_and_clipped():
 
 
 def test_released_exploration_accepts_diagonals_and_draws_per_coordinate():
-    from spikenav.explore import levy_goal, levy_goal_released, levy_steps_released, mantegna_sigma
+    from spikenav.learning.explore import levy_goal, levy_goal_released, levy_steps_released, mantegna_sigma
 
     m = Model.grid(17, 17, 5.0)
     g = m.graph

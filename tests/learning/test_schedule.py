@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spikenav.cli import main
-from spikenav.eprop import eligibility
-from spikenav.io.legacy import LEGACY_QUERY, import_legacy
+from spikenav.cli.main import main
+from spikenav.learning.eprop import eligibility
+from spikenav.formats.authors.legacy import LEGACY_QUERY, import_legacy
 from spikenav.learning.schedule import read_snapshots, recover_schedule
-from spikenav.reproduce.training import check_schedule, match_log, read_log
+from spikenav.paper.training_authors import check_schedule, match_log, read_log
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
 from repro_helpers import shared, write_network_pickle

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from spikenav import Model
-from spikenav.cli import main
-from spikenav.learning.replay import check_same_waypoints, waypoint_folds
+from spikenav.cli.main import main
+from spikenav.paper.training_replay import check_same_waypoints, waypoint_folds
 from spikenav.learning.schedule import ScheduleError
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))

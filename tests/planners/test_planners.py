@@ -8,9 +8,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.sparse.csgraph import dijkstra as sp_dijkstra
 
-from spikenav.errors import NoPathError
-from spikenav.graph import WaypointGraph
-from spikenav.layers import CostMap, to_delays
+from spikenav.core.errors import NoPathError
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap, to_delays
 from spikenav.planners import available, make_planner
 from spikenav.planners._swp_batch import swp_plan_many
 

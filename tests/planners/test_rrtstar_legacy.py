@@ -13,8 +13,8 @@ import math
 import numpy as np
 import pytest
 
-from spikenav.errors import NoPathError
-from spikenav.layers import CostLayers
+from spikenav.core.errors import NoPathError
+from spikenav.core.layers import CostLayers
 from spikenav.model import Model
 from spikenav.planners import make_planner
 
@@ -132,7 +132,7 @@ def test_seeded_and_seed_dependent():
 
 
 def test_unreachable_goal_raises():
-    from spikenav.graph import WaypointGraph
+    from spikenav.core.graph import WaypointGraph
 
     graph = WaypointGraph.grid(3, 5, 5.0, removed=[(0, 2), (1, 2), (2, 2)])
     model = Model(graph)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from scipy.sparse.csgraph import dijkstra
 
-from spikenav.cli import main
+from spikenav.cli.main import main
 from spikenav.model import load
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from spikenav.cli import main
+from spikenav.cli.main import main
 from spikenav.model import Model
 
 

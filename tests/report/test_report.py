@@ -12,8 +12,8 @@ import pytest
 from PIL import Image
 from repro_helpers import shared, write_network_pickle
 
-from spikenav.cli import main
-from spikenav.io.legacy import import_legacy
+from spikenav.cli.main import main
+from spikenav.formats.authors.legacy import import_legacy
 from spikenav.report import figures as F
 from spikenav.report.html import Report, ReportError
 

@@ -17,7 +17,7 @@ from PIL import Image
 
 @pytest.fixture(scope="module")
 def report_page(tmp_path_factory):
-    from spikenav.experiments.pipeline import run_demo
+    from spikenav.paper.pipeline import run_demo
 
     out = tmp_path_factory.mktemp("demo_report")
     with pytest.MonkeyPatch.context() as mp:

@@ -7,7 +7,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from spikenav import paper
+from spikenav.paper import published as paper
 from spikenav.report.figures import png_bytes, svg_text
 from spikenav.report.html import Report
 from spikenav.report.twin import plot_twin_vs_paper, twin_block, twin_extra

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from spikenav.cli import main
+from spikenav.cli.main import main
 from spikenav.model import Model
 
 ISLAND = [(6, 7), (6, 8), (7, 7), (7, 8)]  # cut off by the ring below: unreachable from the rest
@@ -39,7 +39,7 @@ def island_model(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def trained_run(tmp_path_factory):
-    from spikenav.agent import TrainConfig, train
+    from spikenav.learning.agent import TrainConfig, train
 
     run = tmp_path_factory.mktemp("run") / "run"
     # the text rule and isotropic goals (this page's figures were set with them): every delay into an

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from repro_helpers import shared, write_network_pickle
 
-from spikenav.cli import main
-from spikenav.reproduce.adaptation import adaptation
-from spikenav.reproduce.learning import CheckpointError, learning_curve
+from spikenav.cli.main import main
+from spikenav.paper.adaptation_authors import adaptation
+from spikenav.paper.learning_authors import CheckpointError, learning_curve
 
 
 def _checkpoints(tmp_path, trials=(1, 2, 5, 10)):
@@ -35,7 +35,7 @@ def _checkpoints(tmp_path, trials=(1, 2, 5, 10)):
 
 
 def _hand_mse(d, trials):
-    from spikenav.io.legacy import read_legacy_network
+    from spikenav.formats.authors.legacy import read_legacy_network
 
     def comb(n):
         w = read_legacy_network(d / f"wp_{n}.pkl")["weights"][:, [0, 1, 4, 5]].sum(axis=1)

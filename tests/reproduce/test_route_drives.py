@@ -14,10 +14,10 @@ import pytest
 from repro_helpers import record, write_log, write_network_pickle
 from test_table1 import hand_metrics
 
-from spikenav.cli import main
-from spikenav.io.legacy import import_legacy, read_legacy_network
-from spikenav.io.routes import RouteLogWarning, read_route_log, read_route_logs
-from spikenav.reproduce.table1 import reproduce_table1
+from spikenav.cli.main import main
+from spikenav.formats.authors.legacy import import_legacy, read_legacy_network
+from spikenav.formats.authors.routes import RouteLogWarning, read_route_log, read_route_logs
+from spikenav.paper.table1_authors import reproduce_table1
 
 FIRST = {"RRT": [(0, 0), (0, 1), (1, 2), (2, 2)], "astar": [(0, 0), (1, 1), (2, 2)], "spike": [(0, 0), (1, 0), (2, 1), (2, 2)]}
 SECOND = [(0, 0), (0, 1), (1, 1), (2, 2)]

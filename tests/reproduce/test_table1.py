@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from repro_helpers import record, shared, write_log, write_network_pickle
 
-from spikenav.io.legacy import import_legacy, read_legacy_network
-from spikenav.reproduce.table1 import reproduce_table1
+from spikenav.formats.authors.legacy import import_legacy, read_legacy_network
+from spikenav.paper.table1_authors import reproduce_table1
 
 PLANNER_FILES = {"rrtstar": "RRT", "astar": "astar", "swp": "spike"}
 
@@ -68,8 +68,8 @@ def test_default_table1_is_the_papers_table_to_two_decimals():
 
     The one known exception: RRT* length 60.25 against the printed 60.23.
     """
-    from spikenav import paper
-    from spikenav.reproduce.table1 import PAPER_COLUMNS
+    from spikenav.paper import published as paper
+    from spikenav.paper.table1_authors import PAPER_COLUMNS
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

@@ -7,9 +7,9 @@ import json
 import pytest
 from repro_helpers import shared, write_log, write_network_pickle
 
-from spikenav.cli import main
-from spikenav.io.legacy import import_legacy
-from spikenav.reproduce import table2 as t2
+from spikenav.cli.main import main
+from spikenav.formats.authors.legacy import import_legacy
+from spikenav.paper import table2_authors as t2
 
 
 @pytest.fixture(scope="module")

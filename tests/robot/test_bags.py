@@ -13,12 +13,12 @@ import pytest
 
 rosbags = pytest.importorskip("rosbags")
 
-from spikenav.agent import TrainConfig, train  # noqa: E402
-from spikenav.cli import main  # noqa: E402
-from spikenav.layers import STANDARD_LAYERS, CostLayers  # noqa: E402
+from spikenav.learning.agent import TrainConfig, train  # noqa: E402
+from spikenav.cli.main import main  # noqa: E402
+from spikenav.core.layers import STANDARD_LAYERS, CostLayers  # noqa: E402
 from spikenav.model import Model, load  # noqa: E402
-from spikenav.recording import Recording  # noqa: E402
-from spikenav.world import make_world  # noqa: E402
+from spikenav.runs.recording import Recording  # noqa: E402
+from spikenav.worlds import make_world  # noqa: E402
 
 
 def sha(p):

@@ -11,11 +11,11 @@ pytest.importorskip("foxglove")
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-from spikenav.agent import TrainConfig, train
-from spikenav.cli import main
-from spikenav.io.foxglove_log import FoxgloveLog
+from spikenav.learning.agent import TrainConfig, train
+from spikenav.cli.main import main
+from spikenav.formats.foxglove.log import FoxgloveLog
 from spikenav.model import load
-from spikenav.recording import Recording
+from spikenav.runs.recording import Recording
 
 TOPICS = {"/robot/gps": "foxglove.LocationFix", "/robot/pose": "foxglove.PoseInFrame", "/tf": "foxglove.FrameTransforms",
           "/tf_static": "foxglove.FrameTransforms",
@@ -124,8 +124,8 @@ def test_live_server_speaks_both_foxglove_subprotocols(subprotocol):
 
     import websockets
 
-    from spikenav.layers import STANDARD_LAYERS, CostLayers
-    from spikenav.world import make_world
+    from spikenav.core.layers import STANDARD_LAYERS, CostLayers
+    from spikenav.worlds import make_world
 
     g = make_world("park", seed=0).graph
     log = FoxgloveLog(g, live=True, port=0)

@@ -15,7 +15,7 @@ from spikenav.robot.params import RobotConfig
 from spikenav.robot.replay import measure
 from spikenav.robot.status import LegStatus
 from spikenav.robot.streams import K_CMD, K_PLAN, K_POSE, CmdStream, PlanStream, PoseStream, Streams
-from spikenav.ros.pipeline import LivePipeline
+from spikenav.ros.ros1.pipeline import LivePipeline
 
 XY = np.array([[0.0, 0.0], [6.0, 0.0], [12.0, 0.0]])
 

@@ -9,9 +9,9 @@ from spikenav.robot import RobotConfig
 from spikenav.robot.drive import Readings, Robot, drive_path
 from spikenav.robot.replay import ABANDONED, REACHED, TIMED_OUT, measure
 from spikenav.robot.streams import ImuStream, StreamError, Streams
-from spikenav.world import SensorFaults, make_world
-from spikenav.world.bench import random_walk
-from spikenav.world.recorder import StreamRecorder
+from spikenav.worlds import SensorFaults, make_world
+from spikenav.bench.simulator import random_walk
+from spikenav.worlds.park.recorder import StreamRecorder
 
 
 def _drive(faults, trials=12, seed=2, **over):

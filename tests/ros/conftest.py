@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from spikenav.ros.env import INSTALL_HINT, missing_module
+from spikenav.ros.ros1.env import INSTALL_HINT, missing_module
 
 REPO = Path(__file__).resolve().parents[2]
 SPIKENAV = [sys.executable, "-m", "spikenav.cli"]
@@ -103,7 +103,7 @@ class Proc:
 @pytest.fixture
 def master(ros, tmp_path):
     """A real ``rosmaster --core`` on a free loopback port; stopped (process group) at teardown."""
-    from spikenav.ros.master import Master
+    from spikenav.ros.ros1.master import Master
 
     m = Master(tmp_path / "master")
     m.start(timeout=30)
@@ -144,8 +144,8 @@ def park(ros_session, tmp_path_factory):
     """The park's untrained map and an in-process training run of the same seed (its
     calibration is the node's, its learning the yardstick). Built once per session (per
     worker); the tests only read it."""
-    from spikenav.agent import TrainConfig, train
-    from spikenav.ros.simworld import SimWorld
+    from spikenav.learning.agent import TrainConfig, train
+    from spikenav.ros.ros1.simworld import SimWorld
 
     d = tmp_path_factory.mktemp("park")
     SimWorld("park", 0).start_model().save(d / "park.npz")

@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from spikenav.ros.topics import ROLES, TopicConfigError, default_topics, load_topics, parse_topics
+from spikenav.ros.ros1.topics import ROLES, TopicConfigError, default_topics, load_topics, parse_topics
 
 from .conftest import SPIKENAV
 
@@ -99,7 +99,7 @@ def test_without_ros_says_how_to_install(tmp_path):
 
 
 def test_no_master_reachable(ros, tmp_path):
-    from spikenav.ros.master import free_port
+    from spikenav.ros.ros1.master import free_port
 
     uri = f"http://127.0.0.1:{free_port()}"
     env = dict(os.environ, ROS_MASTER_URI=uri, ROS_HOME=str(tmp_path / "h"), ROS_LOG_DIR=str(tmp_path / "l"))

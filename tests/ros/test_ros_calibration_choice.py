@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from spikenav.agent import RunError
-from spikenav.ros.node import NodeOptions, chosen_calibration
-from spikenav.ros.topics import load_topics
-from spikenav.world.calibration import RELEASE_BANDS, release_calibration
+from spikenav.learning.agent import RunError
+from spikenav.ros.ros1.node import NodeOptions, chosen_calibration
+from spikenav.ros.ros1.topics import load_topics
+from spikenav.worlds.park.calibration import RELEASE_BANDS, release_calibration
 
 
 def _opts(**kw):

@@ -16,7 +16,7 @@ import time
 import numpy as np
 import pytest
 
-from spikenav.agent import load_truth, mse_against_truth
+from spikenav.learning.agent import load_truth, mse_against_truth
 from spikenav.model import load
 
 from .conftest import wait_until
@@ -39,10 +39,10 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
     """Three trials at the rates of ros.md; the recorded inputs, read back with rosbags (the
     bag reader of learn-bag) and replayed through the shared robot (robot.replay.measure), give
     exactly the node's per-leg readings."""
-    from spikenav.io.bag_read import read_bag
-    from spikenav.io.bag_topics import TopicMap, Topics
+    from spikenav.formats.bags.read import read_bag
+    from spikenav.formats.bags.topics import TopicMap, Topics
     from spikenav.robot.replay import measure
-    from spikenav.ros.topics import default_topics
+    from spikenav.ros.ros1.topics import default_topics
 
     from .listen import Listener
 
@@ -271,7 +271,7 @@ def test_drive_by_move_base_goals(master, spawn, park, tmp_path):
     sim.stop()  # SIGINT: the simulator closes its bag
     from rosbags.highlevel import AnyReader
 
-    from spikenav.io.bag_types import typestore
+    from spikenav.formats.bags.msgtypes import typestore
 
     with AnyReader([tmp_path / "sim.bag"], default_typestore=typestore(False)) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
@@ -347,7 +347,7 @@ def test_the_paper_robot_starts_on_the_release_bands_without_calibration_drives(
     """No --calibration and the authors' Jackal topic map: the released code's fixed bands, no drives."""
     import json
 
-    from spikenav.world.calibration import release_calibration
+    from spikenav.worlds.park.calibration import release_calibration
 
     start_sim(master, spawn, *LOW_RATES)
     run = tmp_path / "run"

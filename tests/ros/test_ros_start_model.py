@@ -9,7 +9,7 @@ import subprocess
 
 import numpy as np
 
-from spikenav.ros.node import load_start_model
+from spikenav.ros.ros1.node import load_start_model
 
 from .conftest import SPIKENAV
 

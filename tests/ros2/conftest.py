@@ -58,7 +58,7 @@ def _domain(n: int) -> int:
 @pytest.fixture
 def dds_env(cyclone, monkeypatch):
     """Loopback DDS on a domain of its own (for in-process participants and child processes)."""
-    from spikenav.ros2.dds import loopback_uri
+    from spikenav.ros.ros2.dds import loopback_uri
 
     _next_domain[0] += 1
     env = {"CYCLONEDDS_URI": loopback_uri(), "ROS_DOMAIN_ID": str(_domain(_next_domain[0]))}

@@ -12,7 +12,7 @@ from .procs import calibration_file
 
 @pytest.fixture(scope="module")
 def park(cyclone, tmp_path_factory):
-    from spikenav.ros.simworld import SimWorld
+    from spikenav.ros.ros1.simworld import SimWorld
 
     d = tmp_path_factory.mktemp("park")
     SimWorld("park", 0).start_model().save(d / "park.npz")
@@ -21,7 +21,7 @@ def park(cyclone, tmp_path_factory):
 
 def _in_process(args, capsys) -> str:
     """Run ``spikenav ARGS`` in this process; its one line of error (exit 2 asserted)."""
-    from spikenav.cli import main
+    from spikenav.cli.main import main
 
     assert main([str(a) for a in args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -40,7 +40,7 @@ class Publisher:
     """A participant publishing ``(name, message)`` pairs at 20 Hz until closed."""
 
     def __init__(self, items, namespace: str = ""):
-        from spikenav.ros2 import dds
+        from spikenav.ros.ros2 import dds
 
         self.bus = dds.Bus(namespace)
         self.items = [(self.bus.writer(name, type(msg), dds.SENSOR), msg) for name, msg in items]
@@ -72,7 +72,7 @@ def test_no_participant_on_the_domain(park, dds_env, capsys, tmp_path):
 
 
 def test_a_topic_published_with_another_type_names_both_types(park, dds_env, capsys, tmp_path):
-    from spikenav.ros2 import msgs
+    from spikenav.ros.ros2 import msgs
 
     pub = Publisher([("sensors/imu_0/data", msgs.LaserScan()), ("sensors/lidar2d_0/scan", msgs.LaserScan())])
     try:
@@ -84,7 +84,7 @@ def test_a_topic_published_with_another_type_names_both_types(park, dds_env, cap
 
 
 def test_missing_transform_is_named(park, dds_env, capsys, tmp_path):
-    from spikenav.ros2 import msgs
+    from spikenav.ros.ros2 import msgs
 
     (tmp_path / "tf.toml").write_text('[pose]\nsource = "tf"\n')
     odom = msgs.TFMessage(transforms=[msgs.TransformStamped(header=msgs.Header(frame_id="odom"),
@@ -106,7 +106,7 @@ def test_no_network_interface(park, dds_env, spawn, tmp_path):
 
 
 def test_silent_amcl_is_named(park, dds_env, capsys, tmp_path):
-    from spikenav.ros2 import msgs
+    from spikenav.ros.ros2 import msgs
 
     (tmp_path / "amcl.toml").write_text('[pose]\nsource = "amcl"\n')
     pub = Publisher([("sensors/imu_0/data", msgs.Imu()), ("sensors/lidar2d_0/scan", msgs.LaserScan())])
@@ -141,7 +141,7 @@ def test_sim_bad_namespace(cyclone, dds_env, capsys):
 
 
 def test_clearpath_topic_map_is_complete(cyclone):
-    from spikenav.ros2.topics import ROLES, clearpath_file, load_ros2_topics, parse_ros2_topics
+    from spikenav.ros.ros2.topics import ROLES, clearpath_file, load_ros2_topics, parse_ros2_topics
 
     t = load_ros2_topics(clearpath_file())
     assert t.to_dict() == parse_ros2_topics({}).to_dict()  # the file spells out the defaults

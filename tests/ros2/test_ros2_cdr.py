@@ -8,21 +8,21 @@ from .fill import Counter, fill, same_fields
 
 
 def _types():
-    from spikenav.ros2.msgs import TYPES
+    from spikenav.ros.ros2.msgs import TYPES
 
     return sorted(TYPES)
 
 
 @pytest.fixture(scope="module")
 def store(cyclone):
-    from spikenav.ros2.dds import typestore
+    from spikenav.ros.ros2.dds import typestore
 
     return typestore()
 
 
 @pytest.mark.parametrize("seq_len", [0, 3])
 def test_every_type_serializes_as_rosbags_does(store, seq_len):
-    from spikenav.ros2.msgs import TYPES
+    from spikenav.ros.ros2.msgs import TYPES
 
     checked = 0
     for ros_type in _types():
@@ -38,7 +38,7 @@ def test_every_type_serializes_as_rosbags_does(store, seq_len):
 
 def test_defaults_are_ros2_defaults(store):
     """A default-made message is the bytes of rosbags' all-defaults message (Quaternion w = 1)."""
-    from spikenav.ros2.msgs import TYPES
+    from spikenav.ros.ros2.msgs import TYPES
 
     q = store.types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)
     assert bytes(TYPES["geometry_msgs/msg/Quaternion"]().serialize()) == bytes(
@@ -46,7 +46,7 @@ def test_defaults_are_ros2_defaults(store):
 
 
 def test_dds_type_names_follow_ros2(cyclone):
-    from spikenav.ros2.msgs import TYPES, dds_name
+    from spikenav.ros.ros2.msgs import TYPES, dds_name
 
     assert dds_name("sensor_msgs/msg/NavSatFix") == "sensor_msgs::msg::dds_::NavSatFix_"
     for ros_type, cls in TYPES.items():

@@ -19,8 +19,8 @@ from .fill import Counter, fill, same_fields
 
 @pytest.fixture(scope="session")
 def peer_exe(fastdds):
-    from spikenav.ros2.dds import typestore
-    from spikenav.ros2.msgs import TOPIC_TYPES
+    from spikenav.ros.ros2.dds import typestore
+    from spikenav.ros.ros2.msgs import TOPIC_TYPES
 
     from .peer import build
 
@@ -58,8 +58,8 @@ def _wait(pred, timeout: float) -> bool:
 def test_every_type_round_trips_through_fast_dds(peer_exe, dds_env):
     import os
 
-    from spikenav.ros2.dds import Bus, typestore
-    from spikenav.ros2.msgs import TOPIC_TYPES, TYPES
+    from spikenav.ros.ros2.dds import Bus, typestore
+    from spikenav.ros.ros2.msgs import TOPIC_TYPES, TYPES
 
     proc = subprocess.Popen([str(peer_exe), dds_env["ROS_DOMAIN_ID"]], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, env={**os.environ, **dds_env}, start_new_session=True)

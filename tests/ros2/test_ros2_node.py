@@ -23,8 +23,8 @@ T_RUN = 240
 @pytest.fixture(scope="module")
 def indoor(cyclone, tmp_path_factory):
     from spikenav.model import Model
-    from spikenav.ros.simworld import SimWorld
-    from spikenav.ros2.topics import clearpath_file
+    from spikenav.ros.ros1.simworld import SimWorld
+    from spikenav.ros.ros2.topics import clearpath_file
 
     d = tmp_path_factory.mktemp("indoor")
     m = SimWorld("park", 0).start_model()
@@ -43,7 +43,7 @@ class Listener:
     """What the node publishes, read by a third participant."""
 
     def __init__(self):
-        from spikenav.ros2 import dds, msgs
+        from spikenav.ros.ros2 import dds, msgs
 
         self.bus = dds.Bus(NS)
         self.readers = {"plan": self.bus.reader("spikenav/plan", msgs.Path, dds.LATCHED),
@@ -56,7 +56,7 @@ class Listener:
         self.thread.start()
 
     def _run(self):
-        from spikenav.ros2 import msgs
+        from spikenav.ros.ros2 import msgs
 
         want = {"plan": msgs.Path, "map": msgs.MarkerArray, "cmd": msgs.TwistStamped, "goal": msgs.PoseStamped}
         while not self.stop.is_set():
@@ -130,7 +130,7 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
     # the Route Server graph kept up to date: after the last trial, export-graph's document of the final model
     import json
 
-    from spikenav.maps.geojson import geojson_doc
+    from spikenav.formats.nav2.geojson import geojson_doc
 
     doc = json.loads((tmp_path / "g.geojson").read_text())
     assert doc == json.loads(json.dumps(geojson_doc(learned)))

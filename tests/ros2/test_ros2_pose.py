@@ -9,7 +9,7 @@ import pytest
 
 
 def _tf(parent, child, t, q, static=False, sec=0):
-    from spikenav.ros2 import msgs
+    from spikenav.ros.ros2 import msgs
 
     return msgs.TFMessage(transforms=[msgs.TransformStamped(
         header=msgs.Header(stamp=msgs.Time(sec=sec), frame_id=parent), child_frame_id=child,
@@ -19,7 +19,7 @@ def _tf(parent, child, t, q, static=False, sec=0):
 def test_chain_equals_scipy_composition(cyclone):
     from scipy.spatial.transform import Rotation as R
 
-    from spikenav.ros2.tf import TfBuffer
+    from spikenav.ros.ros2.tf import TfBuffer
 
     rng = np.random.default_rng(5)
     buf = TfBuffer()
@@ -39,7 +39,7 @@ def test_chain_equals_scipy_composition(cyclone):
 
 
 def test_missing_and_looping_transforms_are_named(cyclone):
-    from spikenav.ros2.tf import MissingTransformError, TfBuffer
+    from spikenav.ros.ros2.tf import MissingTransformError, TfBuffer
 
     buf = TfBuffer()
     with pytest.raises(MissingTransformError, match="no transform map -> base_link.*no transform received"):
@@ -53,7 +53,7 @@ def test_missing_and_looping_transforms_are_named(cyclone):
 
 
 def test_unusable_transforms_are_ignored(cyclone):
-    from spikenav.ros2.tf import TfBuffer
+    from spikenav.ros.ros2.tf import TfBuffer
 
     buf = TfBuffer()
     assert buf.add(_tf("map", "odom", (math.nan, 0, 0), (0, 0, 0, 1)), static=True) == set()
@@ -63,10 +63,10 @@ def test_unusable_transforms_are_ignored(cyclone):
 
 
 def test_locate_reads_each_pose_source(cyclone):
-    from spikenav.graph import enu_to_geodetic
-    from spikenav.ros2 import msgs
-    from spikenav.ros2.link import MapPose, Ros2Link
-    from spikenav.ros2.topics import parse_ros2_topics
+    from spikenav.core.graph import enu_to_geodetic
+    from spikenav.ros.ros2 import msgs
+    from spikenav.ros.ros2.link import MapPose, Ros2Link
+    from spikenav.ros.ros2.topics import parse_ros2_topics
 
     link = Ros2Link(parse_ros2_topics({"pose": {"source": "amcl"}}), 1.0, print)
     assert link.needs_origin is False

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spikenav import eprop
+from spikenav.learning import eprop
 from spikenav.sweep.cells import clean, run_cell, train_config
 
 
 def test_cell_equals_training_and_table2_by_hand(tmp_path):
-    from spikenav.agent import train
-    from spikenav.experiments.table2 import evaluate_pairs
+    from spikenav.learning.agent import train
+    from spikenav.paper.evaluation import evaluate_pairs
     from spikenav.model import load
 
     params = {"grid": 5, "trials": 3, "seed": 7, "tau": 12.0, "delta": 0.8, "delay_resolution": 10,

@@ -8,9 +8,9 @@ import signal
 
 import pytest
 
-from spikenav.cli import main
-from spikenav.experiments.exhaustive import TREE_PLANNERS, evaluate_exhaustive, synthetic_model
-from spikenav.experiments.table2 import PAPER_LAYERS
+from spikenav.cli.main import main
+from spikenav.paper.exhaustive import TREE_PLANNERS, evaluate_exhaustive, synthetic_model
+from spikenav.paper.evaluation import PAPER_LAYERS
 from spikenav.sweep import SweepStore, run_sweep
 
 pytest.importorskip("distributed")

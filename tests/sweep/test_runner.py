@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from spikenav.cli import main
+from spikenav.cli.main import main
 from spikenav.sweep import SweepError, SweepStore, SweepStoreError, parse_spec, run_sweep
 
 from .conftest import SMALL_SPEC

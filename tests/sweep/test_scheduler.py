@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from spikenav.cli import main
+from spikenav.cli.main import main
 from spikenav.sweep.scheduler import SchedulerError, check_scheduler, open_client, require_distributed
 
 

@@ -1,8 +1,8 @@
 """The Aldrich Park twin (``--world aldrich``) against the authors' released network and the paper.
 
-Needs the authors' data (``spikenav.data.aldrich_dir()``: ``../shared`` or a fetched copy);
+Needs the authors' data (``spikenav.formats.authors.data.aldrich_dir()``: ``../shared`` or a fetched copy);
 every test that reads it skips with a reason otherwise. The references are independent of the
-twin: the network pickle read by :func:`spikenav.io.legacy.read_legacy_network`, pymap3d for
+twin: the network pickle read by :func:`spikenav.formats.authors.legacy.read_legacy_network`, pymap3d for
 the GPS positions, and the published Tables I and II.
 """
 
@@ -17,13 +17,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spikenav import paper
+from spikenav.paper import published as paper
 
 REPO = Path(__file__).resolve().parents[2]
 
 
 def _network() -> Path:
-    from spikenav.data import aldrich_dir
+    from spikenav.formats.authors.data import aldrich_dir
 
     d = aldrich_dir()
     if d is None or not (Path(d) / "fixed_wgts.pkl").is_file():
@@ -33,14 +33,14 @@ def _network() -> Path:
 
 def _cli(*args, env=None, cwd=None):
     e = dict(os.environ, **(env or {}))
-    code = "import sys; from spikenav.cli import main; sys.exit(main(sys.argv[1:]))"
+    code = "import sys; from spikenav.cli.main import main; sys.exit(main(sys.argv[1:]))"
     return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=e,
                           cwd=cwd, timeout=900)
 
 
 @pytest.fixture(scope="module")
 def spec():
-    from spikenav.world.aldrich_build import load_twin
+    from spikenav.worlds.aldrich.build import load_twin
 
     return load_twin(_network())
 
@@ -48,7 +48,7 @@ def spec():
 @pytest.fixture(scope="module")
 def trained(tmp_path_factory, spec):
     """A full 350-trial run in the twin (seed 0), as ``spikenav train --world aldrich``."""
-    from spikenav.agent import TrainConfig, train
+    from spikenav.learning.agent import TrainConfig, train
 
     run = tmp_path_factory.mktemp("twin") / "run"
     # The figures below (and docs/modelling.md "Aldrich twin") were measured with the text rule and
@@ -62,7 +62,7 @@ def trained(tmp_path_factory, spec):
 def test_twin_waypoints_at_their_gps_positions_and_the_real_removed_cells(spec):
     import pymap3d
 
-    from spikenav.io.legacy import read_legacy_network
+    from spikenav.formats.authors.legacy import read_legacy_network
 
     raw = read_legacy_network(_network())
     g = spec.graph
@@ -80,7 +80,7 @@ def test_twin_waypoints_at_their_gps_positions_and_the_real_removed_cells(spec):
 
 
 def test_twin_driven_edges_are_those_that_left_the_initial_delay(spec):
-    from spikenav.io.legacy import read_legacy_network
+    from spikenav.formats.authors.legacy import read_legacy_network
 
     raw = read_legacy_network(_network())
     w = raw["weights"]
@@ -91,8 +91,8 @@ def test_twin_driven_edges_are_those_that_left_the_initial_delay(spec):
 def test_twin_simulated_slope_follows_the_learned_slope_layer(spec):
     """The fitted terrain: the simulator's |pitch|+|roll| per waypoint entered, through the
     twin's calibration, against the authors' learned slope layer (node means, driven edges)."""
-    from spikenav.world import make_world
-    from spikenav.world.aldrich_fit import node_means
+    from spikenav.worlds import make_world
+    from spikenav.worlds.aldrich.fit import node_means
 
     world = make_world("aldrich", seed=3, n_pedestrians=0)
     cal = world.spec.calibration()
@@ -106,7 +106,7 @@ def test_twin_simulated_slope_follows_the_learned_slope_layer(spec):
 
 
 def test_twin_obstacles_where_the_obstacle_and_blocked_layers_are_high(spec):
-    from spikenav.world.aldrich_fit import node_means
+    from spikenav.worlds.aldrich.fit import node_means
 
     g = spec.graph
     obs = node_means(g.edge_dst, spec.real["obstacle"], spec.driven, g.n_nodes)
@@ -120,7 +120,7 @@ def test_twin_obstacles_where_the_obstacle_and_blocked_layers_are_high(spec):
 def test_bench_stops_arrivals_but_not_departures(spec):
     """A bench stalls the robot short of its waypoint (never physically there: it arrives only
     by a GPS error, or times out); leaving the waypoint across the bench is free."""
-    from spikenav.world import make_world
+    from spikenav.worlds import make_world
 
     g = spec.graph
     grid = g.node_at
@@ -152,7 +152,7 @@ def test_bench_stops_arrivals_but_not_departures(spec):
 def test_a_waypoints_trees_are_met_on_the_way_in(spec):
     """Obstacle readings go to the waypoint the trees stand at: legs into a tree waypoint read
     more obstacle than legs out of it (which pass its trees), as the authors' map holds them."""
-    from spikenav.world import make_world
+    from spikenav.worlds import make_world
 
     g = spec.graph
     world = make_world("aldrich", seed=0, n_pedestrians=0, truth_repeats=1)
@@ -164,7 +164,7 @@ def test_a_waypoints_trees_are_met_on_the_way_in(spec):
 
 
 def test_twin_same_seed_same_run(tmp_path):
-    from spikenav.agent import TrainConfig, train
+    from spikenav.learning.agent import TrainConfig, train
 
     _network()
     for k in range(2):
@@ -192,7 +192,7 @@ def test_evaluate_readout_legacy_gives_the_papers_table2_on_the_real_map(tmp_pat
 
 def test_trained_twin_slope_layer_correlates_with_the_real_one(trained):
     from spikenav import import_legacy, load
-    from spikenav.world.aldrich_check import layer_correlations
+    from spikenav.paper.twin_check import layer_correlations
 
     r = layer_correlations(load(trained / "model.npz"), import_legacy(_network()))
     assert r["edges_both"] > 1400
@@ -206,7 +206,7 @@ def test_current_layer_ceiling_for_a_learner_that_moves_every_delay_into_a_waypo
     node; the best such map (the node means) correlates with the authors' current layer at
     only r ~ 0.67, while slope and obstacle allow r ~ 0.9. (The released rule varies per edge,
     but by the trial schedule: docs/modelling.md, "E-prop: whose eligibility trace".)"""
-    from spikenav.world.aldrich_fit import node_means
+    from spikenav.worlds.aldrich.fit import node_means
 
     dst, n, d = spec.graph.edge_dst, spec.graph.n_nodes, spec.driven
     ceiling = {k: np.corrcoef(spec.real[k][d], node_means(dst, spec.real[k], d, n)[dst][d])[0, 1]
@@ -219,7 +219,7 @@ def test_trained_twin_table2_beside_the_paper(trained):
     15 %: they follow the map's single largest layer sum, 16-19.1 over seeds against the
     authors' 19.09, see docs/modelling.md) and in the paper's order."""
     from spikenav import load
-    from spikenav.world.aldrich_check import table2_rows
+    from spikenav.paper.twin_check import table2_rows
 
     rows = table2_rows(load(trained / "model.npz"))
     for key, row in rows.items():
@@ -236,8 +236,8 @@ def test_trained_twin_table1_on_the_papers_routes(trained):
     for A* and the SWP; normalized costs within 15 % of it (they follow the map's single largest
     layer sum, as in Table II above: 16-19.1 over seeds against the authors' 19.09)."""
     from spikenav import import_legacy, load
-    from spikenav.io.legacy import LEGACY_QUERY
-    from spikenav.world.aldrich_check import paper_routes, table1_rows
+    from spikenav.formats.authors.legacy import LEGACY_QUERY
+    from spikenav.paper.twin_check import paper_routes, table1_rows
 
     routes = paper_routes(load(trained / "model.npz"))
     rows = table1_rows(trained)
@@ -290,8 +290,8 @@ def test_report_on_a_twin_run_shows_twin_and_paper_side_by_side(trained, tmp_pat
     import re
 
     from spikenav import load
-    from spikenav.experiments.pipeline import report_run
-    from spikenav.world.aldrich_check import table2_rows
+    from spikenav.paper.pipeline import report_run
+    from spikenav.paper.twin_check import table2_rows
 
     res = report_run(trained, tmp_path / "rep", quick=True)
     html = (tmp_path / "rep" / "index.html").read_text()
@@ -317,7 +317,7 @@ def test_ideal_readings_on_fresh_schedules_keep_current_under_0_7(spec):
     readings fit on the schedules they were fitted on, does not carry to fresh ones; obstacle
     and slope reach r >= 0.7 with node-constant readings (docs/modelling.md)."""
     from spikenav import import_legacy
-    from spikenav.world.aldrich_check import schedule_estimate
+    from spikenav.paper.twin_check import schedule_estimate
 
     real = import_legacy(_network())
     kw = dict(fit_seeds=range(10, 13), test_seeds=(101, 102))

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from spikenav.errors import SpikenavError
-from spikenav.world import COUNTERS, FAULT_KINDS, FaultConfigError, SensorFaults, make_world
-from spikenav.world import kernels as K
+from spikenav.core.errors import SpikenavError
+from spikenav.worlds import COUNTERS, FAULT_KINDS, FaultConfigError, SensorFaults, make_world
+from spikenav.worlds.park import kernels as K
 
 #: Which guard answers which fault kind.
 HANDLER = {"gps_dropout": "gps_held", "gps_jump": "gps_rejected", "imu_spike": "imu_held",

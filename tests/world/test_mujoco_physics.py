@@ -9,9 +9,9 @@ import pytest
 
 pytest.importorskip("mujoco", reason="the mujoco extra is not installed (pip install spikenav[mujoco])")
 
-from spikenav.world.config import GRASS, PAVED
-from spikenav.world.mujoco.scenes import drive_open_loop, physics, ramp_layout
-from spikenav.world.mujoco.vehicle import Jackal
+from spikenav.worlds.park.config import GRASS, PAVED
+from spikenav.worlds.mujoco.scenes import drive_open_loop, physics, ramp_layout
+from spikenav.worlds.mujoco.vehicle import Jackal
 
 G = 9.81
 
@@ -70,7 +70,7 @@ def test_the_robot_slows_on_a_steep_climb():
 def test_imu_reads_the_ramp_grade():
     ph = physics(ramp_layout(15.0, PAVED))
     ph.place_robot((10.0, 0.0), 0.0)
-    from spikenav.world.mujoco.sensors import quat_to_rpy
+    from spikenav.worlds.mujoco.sensors import quat_to_rpy
 
     pitches = []
     for _ in range(10):
@@ -104,8 +104,8 @@ def test_scan_sees_a_tree_at_its_distance_and_not_a_bench_behind_it():
 def test_ground_returns_from_the_terrain_function_match_mujoco_rays_on_the_heightfield():
     import mujoco
 
-    from spikenav.world import make_world
-    from spikenav.world.mujoco.sensors import ground_ranges
+    from spikenav.worlds import make_world
+    from spikenav.worlds.mujoco.sensors import ground_ranges
 
     w = make_world("mujoco", seed=3, n_pedestrians=0)
     ph = w.physics
@@ -134,7 +134,7 @@ def test_ground_returns_from_the_terrain_function_match_mujoco_rays_on_the_heigh
 def test_heightfield_matches_the_park_terrain():
     import mujoco
 
-    from spikenav.world import make_world
+    from spikenav.worlds import make_world
 
     w = make_world("mujoco", seed=1, n_pedestrians=0)
     ph = w.physics

@@ -16,8 +16,8 @@ SCRIPT = r"""
 import json, sys
 import numpy as np
 from PIL import Image
-from spikenav.world import make_world
-from spikenav.world.mujoco.render import render_clip
+from spikenav.worlds import make_world
+from spikenav.worlds.mujoco.render import render_clip
 w = make_world("mujoco", seed=0, rows=3, cols=3, root_zones=(), tree_rows=(((0.0, 0.0), (0.0, 2.0)),), n_extra_trees=0,
                benches=(), hill_height_m=0.0, n_pedestrians=0)
 g = w.graph
@@ -39,7 +39,7 @@ print(json.dumps({"frames": r["frames"], "n_frames": int(im.n_frames), "size": [
 
 
 def test_clip_shows_the_robot_driving(tmp_path):
-    from spikenav.world.mujoco.render import gl_available
+    from spikenav.worlds.mujoco.render import gl_available
 
     backend = gl_available()
     if backend is None:
@@ -56,8 +56,8 @@ def test_clip_shows_the_robot_driving(tmp_path):
 
 
 def test_render_without_offscreen_gl_is_a_clear_error(monkeypatch):
-    from spikenav.world import make_world
-    from spikenav.world.mujoco.render import RenderUnavailableError, render_clip
+    from spikenav.worlds import make_world
+    from spikenav.worlds.mujoco.render import RenderUnavailableError, render_clip
 
     monkeypatch.delenv("MUJOCO_GL", raising=False)
     w = make_world("mujoco", seed=0, rows=3, cols=3, root_zones=(), n_pedestrians=0)

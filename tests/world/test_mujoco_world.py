@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("mujoco", reason="the mujoco extra is not installed (pip install spikenav[mujoco])")
 
-from spikenav.world import WorldConfigError, make_world
+from spikenav.worlds import WorldConfigError, make_world
 
 #: A 3 x 3 park with no hill, trees, root zones or benches unless a test adds them.
 SMALL = dict(rows=3, cols=3, root_zones=(), tree_rows=(), n_extra_trees=0, benches=(), hill_height_m=0.0,
@@ -91,7 +91,7 @@ def test_resume_from_a_state_dict_gives_the_same_drive():
 
 
 def test_train_on_mujoco_learns_from_physics(tmp_path):
-    from spikenav.agent import TrainConfig, train
+    from spikenav.learning.agent import TrainConfig, train
 
     cfg = TrainConfig(world="mujoco", trials=3, seed=1, calibration_drives=3, world_overrides=dict(SMALL, rows=4, cols=4))
     s = train(tmp_path / "run", cfg)
@@ -107,7 +107,7 @@ def test_train_on_mujoco_learns_from_physics(tmp_path):
 
 
 def test_an_interrupted_mujoco_run_resumes_to_the_same_bytes(tmp_path):
-    from spikenav.agent import TrainConfig, train
+    from spikenav.learning.agent import TrainConfig, train
 
     def cfg():
         return TrainConfig(world="mujoco", trials=3, seed=2, calibration_drives=2,
@@ -134,14 +134,14 @@ def test_a_heightfield_too_large_is_refused_before_allocating():
 
 
 def test_faults_are_refused_on_mujoco():
-    from spikenav.world import SensorFaults
+    from spikenav.worlds import SensorFaults
 
     with pytest.raises(WorldConfigError, match="faults"):
         make_world("mujoco", faults=SensorFaults.parse("mild"), **SMALL)
 
 
 def test_mujoco_missing_says_how_to_install(monkeypatch):
-    from spikenav.world.mujoco.physics import MujocoMissingError
+    from spikenav.worlds.mujoco.physics import MujocoMissingError
 
     monkeypatch.setitem(sys.modules, "mujoco", None)  # the one fault that cannot be produced otherwise here
     with pytest.raises(MujocoMissingError, match=r"pip install 'spikenav\[mujoco\]'"):
@@ -150,7 +150,7 @@ def test_mujoco_missing_says_how_to_install(monkeypatch):
 
 def test_cli_without_mujoco_is_one_line_exit_2_saying_how_to_install(tmp_path):
     # a Python where `import mujoco` fails: the one fault that cannot be produced otherwise here
-    code = ("import sys; sys.modules['mujoco'] = None; from spikenav.cli import main; "
+    code = ("import sys; sys.modules['mujoco'] = None; from spikenav.cli.main import main; "
             f"sys.exit(main(['train', '--world', 'mujoco', '--trials', '1', '--out', {str(tmp_path / 'r')!r}]))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2, r.stderr
@@ -166,7 +166,7 @@ def test_demo_refuses_an_unknown_world_before_any_work(tmp_path):
 
 
 def _aldrich_data():
-    from spikenav.data import aldrich_dir
+    from spikenav.formats.authors.data import aldrich_dir
 
     return aldrich_dir()
 
@@ -176,7 +176,7 @@ def test_the_aldrich_twin_runs_on_mujoco():
     w = make_world("mujoco-aldrich", seed=0, n_pedestrians=0)
     assert w.graph.n_nodes == 243 and w.physics.m.nhfield == 1
     rng = np.random.default_rng(0)
-    from spikenav.world.bench import random_walk
+    from spikenav.bench.simulator import random_walk
 
     res = w.drive(random_walk(w.graph, w.robot_node, 3, rng))
     assert len(res.visits) >= 1
@@ -188,7 +188,7 @@ def test_the_aldrich_twin_runs_on_mujoco():
 
 
 def test_the_aldrich_twin_without_data_says_how_to_fetch_it(tmp_path, monkeypatch):
-    from spikenav.world.aldrich import TwinDataError
+    from spikenav.worlds.aldrich.twin import TwinDataError
 
     monkeypatch.setenv("SPIKENAV_SHARED", str(tmp_path))  # an empty shared folder
     with pytest.raises(TwinDataError, match="spikenav data fetch"):
@@ -198,7 +198,7 @@ def test_the_aldrich_twin_without_data_says_how_to_fetch_it(tmp_path, monkeypatc
 def test_the_truth_is_computed_once_per_world_and_equals_the_uncached_one(tmp_path, monkeypatch):
     """A second world of the same seed loads the stored truth (no physics drive at all) and it
     equals the truth computed on the physics; another seed or scenario is computed anew."""
-    from spikenav.world.mujoco import world as mw
+    from spikenav.worlds.mujoco import world as mw
 
     monkeypatch.setenv("SPIKENAV_CACHE_DIR", str(tmp_path / "cache"))
     first = _world(seed=3).truth_raw()
@@ -221,9 +221,9 @@ def test_the_truth_is_computed_once_per_world_and_equals_the_uncached_one(tmp_pa
     closed.truth_raw()
     assert len(calls) > n  # another scenario: driven
     # the key is the same in another process (a run started again finds the file)
-    from spikenav.world.mujoco.truth_cache import truth_key
+    from spikenav.worlds.mujoco.truth_cache import truth_key
 
-    code = (f"from spikenav.world import make_world; from spikenav.world.mujoco.truth_cache import truth_key; "
+    code = (f"from spikenav.worlds import make_world; from spikenav.worlds.mujoco.truth_cache import truth_key; "
             f"print(truth_key(make_world('mujoco', seed=3, **{SMALL!r})))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.stdout.strip() == truth_key(_world(seed=3)), out.stderr[-2000:]

@@ -5,7 +5,7 @@ means of the authors' layer reach it. Synthetic maps: no data needed."""
 import numpy as np
 
 from spikenav.model import Model
-from spikenav.world.aldrich_check import layer_correlations
+from spikenav.paper.twin_check import layer_correlations
 
 
 def _maps(seed):

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from spikenav.errors import SpikenavError
-from spikenav.graph import GraphError
-from spikenav.layers import Calibration
-from spikenav.world import (
+from spikenav.core.errors import SpikenavError
+from spikenav.core.graph import GraphError
+from spikenav.core.layers import Calibration
+from spikenav.worlds import (
     DriveResult,
     WaypointVisit,
     World,

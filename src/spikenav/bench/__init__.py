@@ -6,6 +6,6 @@ third-party planners, each may be missing), :mod:`.kernels` (compiled all-pairs 
 :mod:`.cases` (one function per case) and :mod:`.runner` (table, JSON, figure).
 """
 
-from .runner import CASES, run_suite
+from spikenav.bench.runner import CASES, run_suite
 
 __all__ = ["CASES", "run_suite"]

@@ -17,17 +17,17 @@ from pathlib import Path
 
 import numpy as np
 
-from . import peers as peer_mod
-from .context import Context, _result, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
-from .grids import cost_grid
-from .timing import measure, timed
+from spikenav.bench import peers as peer_mod
+from spikenav.bench.context import Context, _result, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
+from spikenav.bench.grids import cost_grid
+from spikenav.bench.timing import measure, timed
 
 
 # ============================================================================ big grid
 def case_big_wave(ctx: Context) -> dict:
     from scipy.sparse.csgraph import dijkstra
 
-    from ..swp import engine
+    from spikenav.swp import engine
 
     side = ctx.big_side
     G, build_grid = timed(lambda: cost_grid(side, side, 10, ctx.seed))
@@ -61,7 +61,7 @@ def case_big_wave(ctx: Context) -> dict:
 
 def big_query_problem(side: int, seed: int = 0):
     """Grid, our prepared query object and the corner-to-corner query."""
-    from ..swp import engine
+    from spikenav.swp import engine
 
     G = cost_grid(side, side, 10, seed)
     diag = np.where(G.elen > 1.0, np.sqrt(2.0), 1.0)
@@ -189,7 +189,7 @@ def case_memory(ctx: Context) -> dict:
 
 
 def case_scaling(ctx: Context) -> dict:
-    from ..swp import engine
+    from spikenav.swp import engine
 
     rows = []
     for side in ctx.scaling_sides:
@@ -237,7 +237,7 @@ def _scaling_figure(rows, slope, path: Path) -> Path:
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    from ..io.atomic import atomic_path
+    from spikenav._util.atomic import atomic_path
 
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
@@ -247,8 +247,8 @@ def _scaling_figure(rows, slope, path: Path) -> Path:
 
 # ============================================================================ learning
 def case_learning(ctx: Context) -> dict:
-    from .. import eprop
-    from ..swp import engine
+    from spikenav.learning import eprop
+    from spikenav.swp import engine
 
     park = ctx.park()
     model, g, cm = park["model"], park["graph"], park["costmap"]
@@ -281,11 +281,11 @@ def case_training(ctx: Context) -> dict:
 
     target = "350 simulated trials <= 60 s"
     try:
-        agent = importlib.import_module("spikenav.agent")
+        agent = importlib.import_module("spikenav.learning.agent")
     except Exception as exc:
-        return skipped("training", target, f"spikenav.agent not available ({type(exc).__name__}: {exc})")
+        return skipped("training", target, f"spikenav.learning.agent not available ({type(exc).__name__}: {exc})")
     if not hasattr(agent, "train") or not hasattr(agent, "TrainConfig"):
-        return skipped("training", target, "spikenav.agent has no train()/TrainConfig")
+        return skipped("training", target, "spikenav.learning.agent has no train()/TrainConfig")
     n = 10 if ctx.quick else 350
     limit = 300.0
 
@@ -306,11 +306,11 @@ def case_training(ctx: Context) -> dict:
         except _Abort:
             return {**skipped("training", target, f"aborted after {limit:.0f} s"), "met": False}
         except Exception as exc:
-            return skipped("training", target, f"spikenav.agent.train failed ({type(exc).__name__}: {exc})")
+            return skipped("training", target, f"spikenav.learning.agent.train failed ({type(exc).__name__}: {exc})")
         secs = time.perf_counter() - t0
     st = measure(lambda: None, repeats=1, warmup=0)
     st.median = st.q1 = st.q3 = st.min = st.max = secs
-    notes = [f"spikenav.agent.train(TrainConfig(trials={n}, seed={ctx.seed})) in a temporary run directory "
+    notes = [f"spikenav.learning.agent.train(TrainConfig(trials={n}, seed={ctx.seed})) in a temporary run directory "
              "(world, calibration drives, planning, driving, E-prop, per-trial checkpoints and trial store)",
              f"{summary.trials} trials, {summary.timeouts} timeouts"]
     met = bool(secs <= 60.0) if n == 350 else None

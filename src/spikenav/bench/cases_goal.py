@@ -1,7 +1,7 @@
 """Benchmark cases of the goal-directed wave: corner-to-corner ``Model.plan`` on metric grid maps.
 
 Three maps, each a metric model (a move costs its length times the cell cost,
-:mod:`spikenav.maps.metric`) planned corner to corner by ``Model.plan`` (the goal-directed
+:mod:`spikenav.formats.nav2.metric`) planned corner to corner by ``Model.plan`` (the goal-directed
 wave, :mod:`spikenav.swp.goal_wave`): uniform free space, cell costs 1..10, and a Nav2
 warehouse-shaped map at native size (1674 x 1006 cells, about 1.42 million free, racks and
 aisles, Nav2's default inflation). Peers side by side, timed in turns with ours (thread CPU
@@ -17,10 +17,10 @@ import time
 
 import numpy as np
 
-from . import peers as peer_mod
-from .cases import _result
-from .cases_maps import interleaved
-from .timing import timed
+from spikenav.bench import peers as peer_mod
+from spikenav.bench.cases import _result
+from spikenav.bench.cases_maps import interleaved
+from spikenav.bench.timing import timed
 
 WAREHOUSE_SHAPE = (1006, 1674)  # rows, cols of Nav2's sample warehouse map
 WAREHOUSE_RESOLUTION = 0.05
@@ -28,9 +28,9 @@ WAREHOUSE_RESOLUTION = 0.05
 
 def metric_model(keep: np.ndarray, cost: np.ndarray, resolution: float = 1.0):
     """A metric grid model of the ``keep`` cells, entering a cell costing ``cost`` (per metre)."""
-    from ..layers import CostLayers
-    from ..maps.gridmodel import grid_graph
-    from ..model import Model
+    from spikenav.core.layers import CostLayers
+    from spikenav.formats.nav2.gridmodel import grid_graph
+    from spikenav.model import Model
 
     g = grid_graph(keep, resolution)
     layers = CostLayers(g.n_edges, ())
@@ -42,7 +42,7 @@ def warehouse_cells(shape=WAREHOUSE_SHAPE, seed: int = 0):
     """``(occupied, keep, cost)`` of a warehouse-shaped map: walls, rows of racks with aisles, a
     few pillars; inflated as Nav2 does by default (robot radius 0.22 m, inflation 0.55 m, scaling 10).
     """
-    from ..maps.inflation import Inflation
+    from spikenav.formats.nav2.inflation import Inflation
 
     rng = np.random.default_rng(seed)
     H, W = shape

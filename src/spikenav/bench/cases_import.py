@@ -37,8 +37,8 @@ import numpy as np
 from PIL import Image
 if who == "ours":
     import yaml  # noqa: F401  (an import, like Pillow's: not the work)
-    from spikenav.io.modelfile import save_grid
-    from spikenav.maps.gridmodel import grid_from_map
+    from spikenav.formats.modelfile import save_grid
+    from spikenav.formats.nav2.gridmodel import grid_from_map
 if who == "ours":  # the time spent waiting in fsync (the durability of the atomic write), reported beside
     import os
     _fsync, waited = os.fsync, [0.0]
@@ -94,7 +94,7 @@ def _run(who: str, yaml_path: Path, image: Path, out: Path) -> dict:
 
 
 def _measure(tmp: Path, side: int, seed: int, fmt: str, repeats: int) -> dict:
-    from ..io.modelfile import read_npy_members
+    from spikenav.formats.modelfile import read_npy_members
 
     d = tmp / fmt
     d.mkdir()

@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import peers as peer_mod
-from .cases import _result, skipped
-from .timing import measure, timed
+from spikenav.bench import peers as peer_mod
+from spikenav.bench.cases import _result, skipped
+from spikenav.bench.timing import measure, timed
 
 
 def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | None = None, clock=None) -> dict:
@@ -31,7 +31,7 @@ def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | Non
     ``time.thread_time_ns`` the CPU time of the calling thread, which leaves out the time the
     shared machine gives other processes (for single-threaded calls).
     """
-    from .timing import Stats, balanced_orders
+    from spikenav.bench.timing import Stats, balanced_orders
 
     clock = clock or time.perf_counter_ns
     setups = setups or {}
@@ -70,9 +70,9 @@ def cell_cost(side: int, seed: int) -> np.ndarray:
 
 def grid_model(cost: np.ndarray):
     """A model whose single layer ``cost`` is the cost of the cell each edge enters."""
-    from ..layers import CostLayers
-    from ..maps.gridmodel import grid_graph
-    from ..model import Model
+    from spikenav.core.layers import CostLayers
+    from spikenav.formats.nav2.gridmodel import grid_graph
+    from spikenav.model import Model
 
     g = grid_graph(np.ones(cost.shape, bool), 1.0)
     layers = CostLayers(g.n_edges, ())
@@ -129,7 +129,7 @@ def case_grid_query(ctx) -> dict:
 def case_grid_wave(ctx) -> dict:
     from scipy.sparse.csgraph import dijkstra
 
-    from ..swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.grid_engine import GridLayout, GridQuery
 
     side = _side(ctx)
     cost = cell_cost(side, ctx.seed)
@@ -260,7 +260,7 @@ def case_grid_scaling(ctx) -> dict:
     counts the time other processes are given, which falls mostly on the long waves and tilts the
     slope. The wall-time slope is reported beside it.
     """
-    from ..swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.grid_engine import GridLayout, GridQuery
 
     sides = (30, 60, 120) if ctx.quick else (100, 200, 500, 1000, 2000, 4000)
     queries = {side: GridQuery(GridLayout.from_cell_costs(cell_cost(side, ctx.seed))) for side in sides}
@@ -309,7 +309,7 @@ def nav2_test_map(directory: Path, side: int, seed: int) -> Path:
 
 
 def case_map_query(ctx) -> dict:
-    from ..maps import model_from_map
+    from spikenav.formats.nav2 import model_from_map
 
     side = _side(ctx)
     with tempfile.TemporaryDirectory(prefix="spikenav-map-") as tmp:
@@ -334,7 +334,7 @@ def case_map_query(ctx) -> dict:
         fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
     tm = interleaved(fns, repeats=reps)
     st, kern = tm["ours"], tm["kernel"]
-    notes = [f"Nav2 map {side}x{side} (scale PGM with walls), read by spikenav.maps.model_from_map "
+    notes = [f"Nav2 map {side}x{side} (scale PGM with walls), read by spikenav.formats.nav2.model_from_map "
              f"({g.n_nodes} nodes, {build_s:.2f} s untimed); ours: Model.plan corner to corner, grid engine "
              f"({type(gq).__name__}); first plan {first:.2f} s untimed",
              f"inner kernel {type(gq).__name__}(s, g): {kern.median * 1e3:.2f} ms; {res.spikes} neurons fire "

@@ -12,8 +12,8 @@ import time
 
 import numpy as np
 
-from .cases import Context, _result, skipped
-from .timing import measure
+from spikenav.bench.cases import Context, _result, skipped
+from spikenav.bench.timing import measure
 
 TARGET = 40.0
 
@@ -65,7 +65,7 @@ def _truth_speedup(seed: int) -> tuple[float, float]:
     import os
     import tempfile
 
-    from ..world import make_world
+    from spikenav.worlds import make_world
 
     small = dict(rows=3, cols=3, root_zones=(), tree_rows=(), n_extra_trees=0, benches=(), n_pedestrians=0,
                  truth_repeats=1)
@@ -93,8 +93,8 @@ def case_mujoco(ctx: Context) -> dict:
     name, target = "mujoco", f"simulated / wall time >= {TARGET:.0f}x with the LiDAR on, one core"
     if importlib.util.find_spec("mujoco") is None:
         return skipped(name, target, "MuJoCo is not installed (pip install spikenav[mujoco])")
-    from ..world import make_world
-    from ..world.bench import random_walk
+    from spikenav.worlds import make_world
+    from spikenav.bench.simulator import random_walk
 
     t0 = time.perf_counter()
     world = make_world("mujoco", seed=ctx.seed)

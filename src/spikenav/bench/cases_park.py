@@ -14,9 +14,9 @@ from pathlib import Path
 
 import numpy as np
 
-from . import peers as peer_mod
-from .context import Context, _result, shared_dir  # noqa: F401
-from .timing import measure, measure_interleaved, paired_ratio, timed
+from spikenav.bench import peers as peer_mod
+from spikenav.bench.context import Context, _result, shared_dir  # noqa: F401
+from spikenav.bench.timing import measure, measure_interleaved, paired_ratio, timed
 
 
 def case_park_query(ctx: Context) -> dict:
@@ -25,7 +25,7 @@ def case_park_query(ctx: Context) -> dict:
     """
     from scipy.sparse.csgraph import dijkstra
 
-    from ..swp import engine
+    from spikenav.swp import engine
 
     park = ctx.park()
     model, g, cm, pairs = park["model"], park["graph"], park["costmap"], park["pairs"]
@@ -108,7 +108,7 @@ def case_park_query(ctx: Context) -> dict:
     return out
 
 
-_PLAN_CHILD = "import sys; from spikenav.cli import main; sys.exit(main(sys.argv[1:]))"
+_PLAN_CHILD = "import sys; from spikenav.cli.main import main; sys.exit(main(sys.argv[1:]))"
 
 
 def case_plan_command(ctx: Context) -> dict:
@@ -144,7 +144,7 @@ def case_plan_command(ctx: Context) -> dict:
 def case_park_reference(ctx: Context) -> dict:
     from scipy.sparse.csgraph import dijkstra
 
-    from ..swp import dynamics
+    from spikenav.swp import dynamics
 
     park = ctx.park()
     g, cm = park["graph"], park["costmap"]
@@ -166,7 +166,7 @@ def case_park_reference(ctx: Context) -> dict:
 def case_table2(ctx: Context) -> dict:
     from scipy.sparse.csgraph import dijkstra
 
-    from .kernels import all_pairs_metrics
+    from spikenav.bench.kernels import all_pairs_metrics
 
     park = ctx.park()
     g, cm = park["graph"], park["costmap"]

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cases import _result
-from .timing import measure, timed
+from spikenav.bench.cases import _result
+from spikenav.bench.timing import measure, timed
 
 
 # ============================================================================ replanning
 def _stats(samples):
-    from .timing import Stats
+    from spikenav.bench.timing import Stats
 
     a = np.asarray(samples, np.float64)
     return Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
@@ -35,8 +35,8 @@ def _clock(fn):
 
 def _warm_kernels():
     """Load the compiled kernels (a tiny map, its own objects): the timed calls then measure work only."""
-    from ..swp.grid_engine import GridLayout, GridQuery
-    from ..swp.replan import Replanner
+    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.replan import Replanner
 
     small = np.random.default_rng(0).integers(1, 11, (30, 30))
     rp = Replanner(GridQuery(GridLayout.from_cell_costs(small, 1.0)), 0, goal=899)
@@ -50,12 +50,12 @@ def _warm_kernels():
 
 
 def case_replan(ctx) -> dict:
-    from ..graph import WaypointGraph
-    from ..layers import CostMap
-    from ..planners.dstar_lite import DStarLitePlanner
-    from ..swp.grid_engine import GridLayout, GridQuery
-    from ..swp.replan import Replanner
-    from .cases_maps import _side, cell_cost
+    from spikenav.core.graph import WaypointGraph
+    from spikenav.core.layers import CostMap
+    from spikenav.planners.dstar_lite import DStarLitePlanner
+    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.replan import Replanner
+    from spikenav.bench.cases_maps import _side, cell_cost
 
     side = _side(ctx)
     cost = cell_cost(side, ctx.seed)

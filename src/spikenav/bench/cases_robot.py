@@ -5,8 +5,8 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from .cases import Context, _result, skipped
-from .timing import measure
+from spikenav.bench.cases import Context, _result, skipped
+from spikenav.bench.timing import measure
 
 
 def case_learn_bag(ctx: Context) -> dict:
@@ -21,9 +21,9 @@ def case_learn_bag(ctx: Context) -> dict:
         import rosbags  # noqa: F401
     except ImportError:
         return skipped("learn-bag", target, "rosbags not installed (pip install spikenav[bags])")
-    from ..agent import TrainConfig, train
-    from ..learn_bag import learn_from_bags
-    from ..recording import Recording
+    from spikenav.learning.agent import TrainConfig, train
+    from spikenav.learning.bags import learn_from_bags
+    from spikenav.runs.recording import Recording
 
     with tempfile.TemporaryDirectory(prefix="spikenav-bench-bag-") as tmp:
         tmp = Path(tmp)
@@ -40,7 +40,7 @@ def case_learn_bag(ctx: Context) -> dict:
 
         st = measure(learn, repeats=1 if ctx.quick else 3, warmup=1)
     speed = duration / st.median
-    notes = [f"spikenav.learn_bag.learn_from_bags on a ROS 1 bag from train --trials {trials} --seed {ctx.seed} --bag: "
+    notes = [f"spikenav.learning.bags.learn_from_bags on a ROS 1 bag from train --trials {trials} --seed {ctx.seed} --bag: "
              f"{duration / 3600:.2f} h of driving, {n_msgs} messages, {trials} trials",
              f"{speed:.0f}x real time"]
     met = bool(speed >= 120.0) if duration >= 3600.0 else None

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import peers as peer_mod
-from .cases import _result, skipped
-from .timing import timed
+from spikenav.bench import peers as peer_mod
+from spikenav.bench.cases import _result, skipped
+from spikenav.bench.timing import timed
 
 NAME = USER_CASE_NAME = "your map"
 
@@ -23,9 +23,9 @@ NAME = USER_CASE_NAME = "your map"
 def case_user_map(ctx) -> dict:
     from scipy.sparse.csgraph import dijkstra
 
-    from ..maps.gridmodel import cell_costs
-    from ..report.mapimage import imported_kind
-    from .cases_maps import interleaved
+    from spikenav.formats.nav2.gridmodel import cell_costs
+    from spikenav.report.mapimage import imported_kind
+    from spikenav.bench.cases_maps import interleaved
 
     if ctx.user_map is None:
         return skipped(NAME, "", "no map given (spikenav bench --model MAP.yaml|M.npz)")

@@ -68,7 +68,7 @@ def skipped(name: str, target: str, reason: str) -> dict:
 
 def park_pickle() -> Path | None:
     """The authors' learned network: fetched (``spikenav data fetch``) first, then ``../shared``."""
-    from ..data import locate
+    from spikenav.formats.authors.data import locate
 
     loc = locate("network")
     return loc.path if loc is not None else None
@@ -77,18 +77,18 @@ def park_pickle() -> Path | None:
 # ============================================================================ park map
 def load_park(seed: int) -> dict:
     """The park map (the authors' learned network, else a generated 17 x 17 map) and 1000 query pairs."""
-    from ..model import Model
+    from spikenav.model import Model
 
     t0 = time.perf_counter()
     pkl = park_pickle() or shared_dir() / "data" / "aldrich" / "fixed_wgts.pkl"
     if pkl.exists():
-        from ..io.legacy import import_legacy
+        from spikenav.formats.authors.legacy import import_legacy
 
         model = import_legacy(pkl)
         source = f"authors' map {pkl.name} (layers current,obstacle,slope,blocked)"
     else:
-        from ..graph import WaypointGraph
-        from ..layers import STANDARD_LAYERS, CostLayers
+        from spikenav.core.graph import WaypointGraph
+        from spikenav.core.layers import STANDARD_LAYERS, CostLayers
 
         rng = np.random.default_rng(seed)
         g = WaypointGraph.grid(17, 17, 5.0)

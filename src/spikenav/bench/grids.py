@@ -7,7 +7,7 @@ That is exactly the problem pyastar2d (``allow_diagonal=True``: a move costs the
 cell entered, diagonals not scaled) and scikit-image ``MCP(fully_connected=True)`` solve (MCP
 also counts the start cell's own cost, so its cumulative costs are ours plus ``cost[start]``).
 
-Neighbours are listed in ascending id order, as :class:`~spikenav.graph.WaypointGraph` does.
+Neighbours are listed in ascending id order, as :class:`~spikenav.core.graph.WaypointGraph` does.
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..swp.engine import _bucket_mask, _full_wave_alloc
+from spikenav.swp.engine import _bucket_mask, _full_wave_alloc
 
 
 @njit(cache=True, parallel=True)

@@ -8,17 +8,17 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from . import cases as C
-from . import cases_maps as CM
-from . import cases_park as CP
-from . import cases_robot as CR
-from .cases_goal import GOAL_CASES
-from .cases_import import IMPORT_CASES
-from .cases_mujoco import case_mujoco
-from .cases_replan import case_replan
-from .cases_user import NAME as USER_CASE
-from .cases_user import case_user_map
-from .timing import machine_info
+from spikenav.bench import cases as C
+from spikenav.bench import cases_maps as CM
+from spikenav.bench import cases_park as CP
+from spikenav.bench import cases_robot as CR
+from spikenav.bench.cases_goal import GOAL_CASES
+from spikenav.bench.cases_import import IMPORT_CASES
+from spikenav.bench.cases_mujoco import case_mujoco
+from spikenav.bench.cases_replan import case_replan
+from spikenav.bench.cases_user import NAME as USER_CASE
+from spikenav.bench.cases_user import case_user_map
+from spikenav.bench.timing import machine_info
 
 CASES: dict[str, Callable] = {
     "park query": CP.case_park_query,
@@ -95,7 +95,7 @@ def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Pa
     report = {"machine": machine_info(), "quick": bool(quick), "wall_s": time.perf_counter() - t0,
               "skipped_peers": skipped_peers, "cases": results}
     if out_path:
-        from ..io.atomic import write_text_atomic
+        from spikenav._util.atomic import write_text_atomic
 
         write_text_atomic(out_path, json.dumps(report, indent=2, default=_default))
         write_html(report, out_path.with_suffix(".html"))
@@ -103,7 +103,7 @@ def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Pa
 
 
 def _default(o):
-    from ..io.jsonio import json_default
+    from spikenav._util.jsonio import json_default
 
     return str(o) if isinstance(o, Path) else json_default(o)
 
@@ -122,7 +122,7 @@ def table_rows(report: dict) -> list[dict]:
 
 def write_html(report: dict, path: Path) -> Path:
     """A self-contained HTML page: the table, the notes and the scaling figure (log-log)."""
-    from ..report.html import Report
+    from spikenav.report.html import Report
 
     m = report["machine"]
     page = Report("spikenav bench", settings={

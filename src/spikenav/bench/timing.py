@@ -196,7 +196,7 @@ def machine_info() -> dict:
                     break
     except OSError:
         pass
-    from . import peers
+    from spikenav.bench import peers
 
     info["peers"] = peers.versions()
     return info
@@ -208,7 +208,7 @@ def _threading_layer() -> str:
     try:
         return numba.threading_layer()
     except ValueError:  # no parallel kernel has run yet
-        from ..swp import engine
+        from spikenav.swp import engine
 
         engine.batch_waves(np.array([0, 1, 2]), np.array([1, 0]), np.array([1, 1]), np.array([0, 1]))
         try:

@@ -2,7 +2,7 @@
 
 A reading is any object with ``current_mean_A``, ``obstacle_fraction`` and ``slope_mean_rad``
 (a simulated visit, a bag's leg reading). Each goes through its calibration
-(:class:`~spikenav.layers.Calibration`, clipped linear map onto [1, 10]); a non-finite reading
+(:class:`~spikenav.core.layers.Calibration`, clipped linear map onto [1, 10]); a non-finite reading
 is no reading. For the paper's robot the calibration is the release's fixed bands
 (:func:`release_calibration`: current 0.6..10 A, slope 0..0.5 rad, obstacle fraction 0..1).
 
@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..layers import COST_MAX, Calibration
-from ..world.calibration import RELEASE_BANDS, release_calibration  # noqa: F401  (re-exported)
+from spikenav.core.layers import COST_MAX, Calibration
+from spikenav.worlds.park.calibration import RELEASE_BANDS, release_calibration  # noqa: F401  (re-exported)
 
 MEASURED = ("current", "obstacle", "slope")
 _RAW = {"current": "current_mean_A", "obstacle": "obstacle_fraction", "slope": "slope_mean_rad"}

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..layers import COST_MIN
+from spikenav.core.layers import COST_MIN
 
 #: The layers the released fill-in touches (the ones the paper plans with).
 FILL_LAYERS = ("current", "obstacle", "slope", "blocked")

@@ -14,7 +14,7 @@ path". Three readings of it exist, each with a name here:
   partial leg's readings), at the same rate ``delta * e_a``. A completed leg leaves it alone.
 * ``"incoming"`` - the later rule (commit 016a44c, the HEAD code; the adaptive trials of
   Fig. 5): every delay ``j -> b`` into the entered waypoint moves with its own source neuron's
-  trace ``e_j`` (:func:`spikenav.eprop.update` with ``trace="released"``).
+  trace ``e_j`` (:func:`spikenav.learning.eprop.update` with ``trace="released"``).
 * ``"text"`` - the paper's text read as a waypoint rule: every delay into the entered waypoint
   moves by the same amount, with the entered neuron's trace (``trace="text"``).
 
@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from .. import eprop
-from ..layers import COST_MAX, COST_MIN, CostLayers
+from spikenav.learning import eprop
+from spikenav.core.layers import COST_MAX, COST_MIN, CostLayers
 
 #: Rule name -> what it is.
 RULES = {
@@ -43,7 +43,7 @@ _TRACE = {"incoming": "released", "text": "text"}
 
 
 def check_rule(rule: str) -> str:
-    """``rule`` if it is one of :data:`RULES`; else :class:`~spikenav.eprop.EpropError`."""
+    """``rule`` if it is one of :data:`RULES`; else :class:`~spikenav.learning.eprop.EpropError`."""
     if rule not in RULES:
         raise eprop.EpropError(f"unknown E-prop rule {rule!r}; choose one of {', '.join(RULES)}")
     return rule
@@ -59,7 +59,7 @@ def apply_rule(rule: str, layers: CostLayers, graph, chain, costs: dict[str, np.
     rule : one of :data:`RULES`.
     chain : node ids driven, the start first, then every waypoint reached in order.
     costs : layer name -> cost per leg (``len(chain) - 1``; NaN: no reading on that leg).
-    elig : eligibility per neuron (:func:`spikenav.eprop.eligibility`).
+    elig : eligibility per neuron (:func:`spikenav.learning.eprop.eligibility`).
     timeout_node : the waypoint not reached (the leg ``chain[-1] -> timeout_node`` timed out).
     timeout_costs : ``driven`` only: the timed-out leg's costs (``blocked``: 10, and any
         partial-leg readings); default ``{"blocked": 10}``.

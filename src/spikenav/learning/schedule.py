@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SpikenavError
+from spikenav.core.errors import SpikenavError
 
 _NAME = re.compile(r"^wp_(\d+)\.pkl$")
 #: Two delays differ when they differ by more than this (the files hold float64 values).
@@ -66,7 +66,7 @@ def read_snapshots(folder, on_file=None) -> tuple[dict[int, object], list[str]]:
     A gap in 1..max, a file that is not a network pickle, or a map unlike ``wp_1``'s (the
     first readable one) is a problem; such snapshots are left out and the rest are read.
     """
-    from ..io.legacy import LegacyFormatError, import_legacy
+    from spikenav.formats.authors.legacy import LegacyFormatError, import_legacy
 
     files = snapshot_files(folder)
     problems = [f"{Path(folder) / f'wp_{n}.pkl'}: missing (the snapshots jump from wp_{n - 1} to a later one)"

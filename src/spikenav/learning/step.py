@@ -1,6 +1,6 @@
 """The one learning step of a driven trial: readings -> per-leg costs -> delay update.
 
-Used by the simulated agent (:mod:`spikenav.agent`), bag learning (:mod:`spikenav.learn_bag`),
+Used by the simulated agent (:mod:`spikenav.learning.agent`), bag learning (:mod:`spikenav.learning.bags`),
 the adaptation experiment and the ROS nodes, so they all learn alike.
 """
 
@@ -10,10 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import eprop
-from ..layers import Calibration
-from .costs import MEASURED, leg_costs, timeout_costs
-from .rules import apply_rule, check_rule
+from spikenav.learning import eprop
+from spikenav.core.layers import Calibration
+from spikenav.learning.costs import MEASURED, leg_costs, timeout_costs
+from spikenav.learning.rules import apply_rule, check_rule
 
 #: Which leg's costs a waypoint entered learns from: its own, or the one before's.
 LEGS = ("own", "previous")

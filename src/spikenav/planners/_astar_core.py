@@ -19,8 +19,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._common import PathBatch, as_pairs, check_nodes, emit_path, heap_pop, heap_push, no_path, run_two_pass, trace_to
-from .base import make_result
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, heap_pop, heap_push, no_path, run_two_pass, trace_to
+from spikenav.planners.base import make_result
 
 
 @njit(cache=True, inline="always")
@@ -133,7 +133,7 @@ class AStarBase:
         return self.hscale * (float(np.hypot(dr, dc)) if self._hmode == 0 else float(max(dr, dc)))
 
     def plan_nodes(self, start: int, goal: int) -> np.ndarray:
-        """Node path only (raises :class:`~spikenav.errors.NoPathError`)."""
+        """Node path only (raises :class:`~spikenav.core.errors.NoPathError`)."""
         check_nodes(self.graph, start, goal)
         start, goal = int(start), int(goal)
         if start == goal:

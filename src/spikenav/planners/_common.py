@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..errors import NoPathError
+from spikenav.core.errors import NoPathError
 
 
 # ---------------------------------------------------------------------------- heap
@@ -202,7 +202,7 @@ def as_pairs(starts, goals=None):
 
 
 def check_nodes(graph, *nodes) -> None:
-    from ..graph import GraphError
+    from spikenav.core.graph import GraphError
 
     for v in nodes:
         if not 0 <= int(v) < graph.n_nodes:

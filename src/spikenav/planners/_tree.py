@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._common import PathBatch, as_pairs, check_nodes, emit_path, heap_pop, heap_push, no_path, trace_to
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, heap_pop, heap_push, no_path, trace_to
 
 #: Relative tolerance under which two primary sums count as equal (float rounding of equal sums).
 TIE_TOL = 1e-9
@@ -140,7 +140,7 @@ class TreePlanner:
         return out[: trace_to(parent, start, goal, out)].copy()
 
     def plan(self, start: int, goal: int):
-        from .base import make_result
+        from spikenav.planners.base import make_result
 
         nodes = self.plan_nodes(start, goal)
         return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_settled)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ._astar_core import AStarBase
-from .base import register
+from spikenav.planners._astar_core import AStarBase
+from spikenav.planners.base import register
 
 
 @register("astar")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._astar_core import AStarBase
-from .base import register
+from spikenav.planners._astar_core import AStarBase
+from spikenav.planners.base import register
 
 
 def chebyshev_scale(graph, cost) -> float:

@@ -30,10 +30,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..layers import CostMap
-from ..planners.base import PlannerError
-from ._astar_core import AStarBase
-from .base import register
+from spikenav.core.layers import CostMap
+from spikenav.planners.base import PlannerError
+from spikenav.planners._astar_core import AStarBase
+from spikenav.planners.base import register
 
 
 @register("astar_legacy")

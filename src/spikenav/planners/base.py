@@ -1,7 +1,7 @@
 """The planning problem, the result every planner returns, and the planner registry.
 
 As in OMPL, the planner, the problem (graph, start, goal) and the objective (a
-:class:`~spikenav.layers.CostMap`) are kept apart, so every planner is compared on the same
+:class:`~spikenav.core.layers.CostMap`) are kept apart, so every planner is compared on the same
 problem and scored with the same cost: ``normalized_cost`` is always the sum of the combined
 float values of the path's edges, ``delay_cost`` the sum of its integer SWP delays and
 ``length_m`` the sum of its edge lengths, whatever planner produced the path.
@@ -16,9 +16,9 @@ from typing import Protocol
 
 import numpy as np
 
-from ..errors import SpikenavError
-from ..graph import WaypointGraph
-from ..layers import CostMap
+from spikenav.core.errors import SpikenavError
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
 
 
 class PlannerError(SpikenavError, ValueError):
@@ -95,7 +95,7 @@ class PlanResult:
         if self._refires is None:
             if self._refire_args is None:
                 return 0
-            from ..swp.dynamics import count_refires
+            from spikenav.swp.dynamics import count_refires
 
             self._refires = count_refires(*self._refire_args)[1]
         return self._refires
@@ -104,12 +104,12 @@ class PlanResult:
         """The result as JSON-ready values.
 
         ``refires``: count the echo re-fires (:attr:`refires`) for ``"refires"``; None (default)
-        counts them on maps of at most :data:`~spikenav.limits.REFIRES_AUTO_MAX_NODES` neurons
+        counts them on maps of at most :data:`~spikenav.core.limits.REFIRES_AUTO_MAX_NODES` neurons
         (or when already counted) and gives None beyond, where counting takes far longer than
         the plan.
         """
         if refires is None:
-            from .. import limits
+            from spikenav.core import limits
 
             refires = (self._refires is not None or self._refire_args is None
                        or len(self._refire_args[0]) - 1 <= limits.REFIRES_AUTO_MAX_NODES)
@@ -134,7 +134,7 @@ def _get_events(self) -> int:
     if v is None:
         if self._refire_args is None or self.first_spike is None:
             return 0
-        from ..swp.neurocost import wavefront_counts
+        from spikenav.swp.neurocost import wavefront_counts
 
         indptr, _, delays = self._refire_args[:3]
         src = np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))
@@ -171,7 +171,7 @@ def make_result(graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int], pl
     edges = graph.path_edges(nodes, costmap.values) if len(nodes) > 1 else np.zeros(0, dtype=np.int64)
     if planner == "swp" and len(nodes) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
         # an SWP wave: its re-fires (paper's beta) are counted from the same delays on first read
-        from ..swp.dynamics import DEFAULT_BETA
+        from spikenav.swp.dynamics import DEFAULT_BETA
 
         extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, nodes[0],
                                           int(extra.get("steps", 0)), DEFAULT_BETA))
@@ -190,7 +190,7 @@ class Planner(Protocol):
     """What every planner provides.
 
     A planner is built once per (graph, cost map), doing any precomputation there, and then
-    answers queries between node ids. It raises :class:`~spikenav.errors.NoPathError` when the
+    answers queries between node ids. It raises :class:`~spikenav.core.errors.NoPathError` when the
     goal is unreachable.
     """
 

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ._tree import TreePlanner
-from .base import register
+from spikenav.planners._tree import TreePlanner
+from spikenav.planners.base import register
 
 
 @register("dijkstra")
@@ -24,7 +24,7 @@ class DijkstraPlanner(TreePlanner):
     name = "dijkstra"
 
     def __init__(self, graph, costmap, weight: str = "values"):
-        from .base import PlannerError
+        from spikenav.planners.base import PlannerError
 
         if weight not in ("values", "delays"):
             raise PlannerError(f"dijkstra weight must be 'values' or 'delays', got {weight!r}")

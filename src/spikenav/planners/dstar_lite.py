@@ -20,10 +20,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ..layers import CostMap, to_delays
-from ._common import PathBatch, as_pairs, check_nodes, emit_path, no_path
-from .astar_admissible import chebyshev_scale
-from .base import PlannerError, make_result, register
+from spikenav.core.layers import CostMap, to_delays
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, no_path
+from spikenav.planners.astar_admissible import chebyshev_scale
+from spikenav.planners.base import PlannerError, make_result, register
 
 _INF = np.inf
 

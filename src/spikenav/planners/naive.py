@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._tree import TreePlanner
-from .base import register
+from spikenav.planners._tree import TreePlanner
+from spikenav.planners.base import register
 
 
 @register("naive")
@@ -42,7 +42,7 @@ class NaivePlanner(TreePlanner):
         self.legacy = bool(legacy)
         self._setup(graph, costmap, graph.edge_length_m, costmap.values)
         if self.legacy:
-            from .astar_legacy import LegacyAStarPlanner
+            from spikenav.planners.astar_legacy import LegacyAStarPlanner
 
             self._inner = LegacyAStarPlanner(graph, costmap, uniform=True)
 
@@ -54,7 +54,7 @@ class NaivePlanner(TreePlanner):
     def plan(self, start: int, goal: int):
         if not self.legacy:
             return super().plan(start, goal)
-        from .base import make_result
+        from spikenav.planners.base import make_result
 
         nodes = self._inner.plan_nodes(start, goal)
         return make_result(self.graph, self.costmap, nodes, self.name, steps=self._inner.last_expanded)

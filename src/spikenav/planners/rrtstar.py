@@ -31,8 +31,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._common import PathBatch, as_pairs, check_nodes, emit_path, no_path, trace_to
-from .base import PlannerError, make_result, register
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, no_path, trace_to
+from spikenav.planners.base import PlannerError, make_result, register
 
 _MASK = (1 << 64) - 1
 

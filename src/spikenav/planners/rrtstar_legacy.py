@@ -28,7 +28,7 @@ Choices where the write-up leaves room (see ``docs/modelling.md``):
 * in *choose* and *rewire* the comparisons are strict and run over the neighbours in order
   against the best found so far (the cheapest wins; on equal cost the earlier one);
 * with no candidate left next to the tree, or after ``max_draws`` draws, the goal is
-  unreachable (:class:`~spikenav.errors.NoPathError`; the released code would loop).
+  unreachable (:class:`~spikenav.core.errors.NoPathError`; the released code would loop).
 
 Randomness: the same per-pair splitmix64 stream as ``rrtstar`` (keyed by ``seed`` through
 :class:`numpy.random.Generator` and the (start, goal) pair), so ``plan`` and ``plan_many``
@@ -40,9 +40,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from ._common import PathBatch, as_pairs, check_nodes, find_edge, no_path, trace_to
-from .base import PlannerError, make_result, register
-from .rrtstar import _pair_key, _splitmix
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, find_edge, no_path, trace_to
+from spikenav.planners.base import PlannerError, make_result, register
+from spikenav.planners.rrtstar import _pair_key, _splitmix
 
 
 @njit(cache=True, inline="always")

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import NoPathError
-from ..swp import dynamics, neurocost
-from ..swp import engine as swp_engine
-from ..swp import readout as readouts
-from ..swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery
-from .base import PlannerError, PlanResult, register
+from spikenav.core.errors import NoPathError
+from spikenav.swp import dynamics, neurocost
+from spikenav.swp import engine as swp_engine
+from spikenav.swp import readout as readouts
+from spikenav.swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery
+from spikenav.planners.base import PlannerError, PlanResult, register
 
 
 @register("swp")
@@ -149,7 +149,7 @@ def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
     """:func:`~spikenav.planners.base.make_result` with the path's edges found in one compiled loop
     (any graph; named for the large grid maps where the per-step Python lookups showed).
     """
-    from ..swp.grid_kernels import edge_ids
+    from spikenav.swp.grid_kernels import edge_ids
 
     nodes = np.asarray(nodes, np.int64)
     edges = np.empty(max(len(nodes) - 1, 0), np.int64)
@@ -157,7 +157,7 @@ def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
     if graph.multi and len(edges):  # of parallel synapses the one whose spike arrived first
         edges = graph.path_edges(nodes.tolist(), costmap.values)
     if len(edges) and edges.min() < 0:
-        from ..graph import GraphError
+        from spikenav.core.graph import GraphError
 
         raise GraphError("the path takes a step along no edge")
     rc = graph.rowcol[nodes]

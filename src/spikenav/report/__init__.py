@@ -7,6 +7,6 @@
   figures embedded as data URIs (no external resources), written atomically.
 """
 
-from .html import Report, render_table
+from spikenav.report.html import Report, render_table
 
 __all__ = ["Report", "render_table"]

@@ -1,6 +1,6 @@
 """Matplotlib (Agg) figures for the paper's results and the simulation experiments.
 
-Every function takes plain arrays and a :class:`~spikenav.graph.WaypointGraph` (paths as
+Every function takes plain arrays and a :class:`~spikenav.core.graph.WaypointGraph` (paths as
 node ids or ``(row, col)`` cells), returns a :class:`matplotlib.figure.Figure` and never
 shows it. :func:`svg_text` gives the vector SVG the report inlines (text kept as text);
 :func:`save_figure` writes SVG or PNG by suffix, :func:`save_png` / :func:`png_bytes` PNG
@@ -36,8 +36,8 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..io.atomic import atomic_path, write_bytes_atomic, write_text_atomic
-from .mapplot import GREY, as_nodes, draw_map, draw_paths, half_segments, positions, scale_bar
+from spikenav._util.atomic import atomic_path, write_bytes_atomic, write_text_atomic
+from spikenav.report.mapplot import GREY, as_nodes, draw_map, draw_paths, half_segments, positions, scale_bar
 
 #: Default path colours (the paper's Fig. 3: current green, obstacle red, slope blue).
 PATH_COLORS = {"current": "tab:green", "obstacle": "tab:red", "slope": "tab:blue"}

@@ -23,8 +23,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..errors import SpikenavError
-from ..io.atomic import write_text_atomic
+from spikenav.core.errors import SpikenavError
+from spikenav._util.atomic import write_text_atomic
 
 _CSS = """
 *{box-sizing:border-box}
@@ -216,7 +216,7 @@ class Report:
         elif isinstance(image, (str, Path)):
             body = f'<img src="{data_uri(Path(image).read_bytes())}" alt="{alt}">'
         elif hasattr(image, "savefig"):
-            from .figures import svg_text
+            from spikenav.report.figures import svg_text
 
             raw = svg_text(image)
             self.save_svg(raw, caption)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SpikenavError
+from spikenav.core.errors import SpikenavError
 
 #: Figure formats ``show`` and ``plan --figure`` write.
 FORMATS = (".svg", ".png")
@@ -44,8 +44,8 @@ def show_figure(model, layer: str | None = None, title: str | None = None):
     """
     import matplotlib.pyplot as plt
 
-    from .mapimage import draw_map_image, imported_kind, label_nodes
-    from .mapplot import draw_map, never_driven, scale_bar
+    from spikenav.report.mapimage import draw_map_image, imported_kind, label_nodes
+    from spikenav.report.mapplot import draw_map, never_driven, scale_bar
 
     kind = imported_kind(model)
     fig, ax = plt.subplots(figsize=_size(model.graph), constrained_layout=True)
@@ -83,8 +83,8 @@ def routes_figure(model, results, colours, layers=None, delay_resolution: int = 
     """Several routes (plan results, each in its colour) on one map, as :func:`plan_figure` draws one."""
     import matplotlib.pyplot as plt
 
-    from .mapimage import draw_map_image, imported_kind, label_nodes
-    from .mapplot import draw_map, draw_paths, never_driven, scale_bar
+    from spikenav.report.mapimage import draw_map_image, imported_kind, label_nodes
+    from spikenav.report.mapplot import draw_map, draw_paths, never_driven, scale_bar
 
     cm = model.costmap(layers, delay_resolution)
     kind = imported_kind(model)
@@ -108,7 +108,7 @@ def routes_figure(model, results, colours, layers=None, delay_resolution: int = 
 
 def route_ends(model, nodes) -> str:
     """``"(r, c) -> (r, c)"``, or ``"node ID -> node ID"`` in a route graph's own ids."""
-    from ..maps.waypoints import path_ids
+    from spikenav.formats.nav2.waypoints import path_ids
 
     ends = [int(nodes[0]), int(nodes[-1])]
     ids = path_ids(model, ends)
@@ -122,7 +122,7 @@ def _legend_below(ax, handles, grey) -> None:
     """The legend under the axes, where it hides neither the route nor the scale bar."""
     from matplotlib.lines import Line2D
 
-    from .mapplot import GREY
+    from spikenav.report.mapplot import GREY
 
     handles = list(handles)
     if grey is not None and np.any(grey):
@@ -134,6 +134,6 @@ def _legend_below(ax, handles, grey) -> None:
 
 
 def write(fig, path: str | Path) -> Path:
-    from .figures import save_figure
+    from spikenav.report.figures import save_figure
 
     return save_figure(fig, check_output(path))

@@ -37,14 +37,14 @@ def draw_map_image(ax, model, layers=None, colorbar: bool = True):
     Parameters
     ----------
     model : Model
-        A grid model with a map frame (:func:`spikenav.maps.map_frame`).
+        A grid model with a map frame (:func:`spikenav.formats.nav2.map_frame`).
     layers : str or list, optional
         The layers whose cost of entry shades each cell (one raw layer, or the query's combination).
     """
     import matplotlib.pyplot as plt
     from matplotlib.transforms import Affine2D
 
-    from ..maps.gridmodel import cell_costs, map_frame
+    from spikenav.formats.nav2.gridmodel import cell_costs, map_frame
 
     res, (ox, oy, yaw) = map_frame(model)
     cost, _ = cell_costs(model, layers)
@@ -73,7 +73,7 @@ def draw_map_image(ax, model, layers=None, colorbar: bool = True):
 
 def label_nodes(ax, model) -> int:
     """Write a small route graph's own node ids beside its nodes; returns how many were written."""
-    from ..maps.waypoints import route_graph_ids
+    from spikenav.formats.nav2.waypoints import route_graph_ids
 
     ids = route_graph_ids(model)
     if ids is None or len(ids) > MAX_LABELLED_NODES:

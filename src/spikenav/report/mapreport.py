@@ -27,7 +27,7 @@ ROUTE_COLOURS = {"swp": "#e4007c", "dijkstra": "#1f77b4", "naive": "#ff7f0e"}
 
 
 def _pairs(model, quick: bool, seed: int):
-    from ..experiments.table2 import all_pairs, sample_pairs
+    from spikenav.paper.evaluation import all_pairs, sample_pairs
 
     g = model.graph
     if g.n_nodes <= ALL_PAIRS_MAX_NODES:
@@ -47,15 +47,15 @@ def _example_routes(pairs, swp_row: dict, k: int = N_ROUTES):
 
 def route_figure(model, start: int, goal: int):
     """The SWP, Dijkstra and the shortest route from ``start`` to ``goal`` on the map (image)."""
-    from .mapfigure import routes_figure
+    from spikenav.report.mapfigure import routes_figure
 
     keys = ("swp", "dijkstra", "naive")
     return routes_figure(model, [model.plan(start, goal, planner=k) for k in keys], [ROUTE_COLOURS[k] for k in keys])
 
 
 def _planner_table(report, res: dict, path, pairs_note: str) -> None:
-    from .html import PValue
-    from .sections import _bonferroni, _rows, planner_label
+    from spikenav.report.html import PValue
+    from spikenav.report.sections import _bonferroni, _rows, planner_label
 
     rows = _rows(res)
     n = max((r.get("n", 0) or 0 for r in rows.values()), default=0)
@@ -77,15 +77,15 @@ def _planner_table(report, res: dict, path, pairs_note: str) -> None:
 
 def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s: None, bar: bool = False) -> dict:
     """Evaluate the planners on the map at ``path`` and write ``out/index.html`` and ``out/results.json``."""
-    from ..experiments.table2 import evaluate_pairs
-    from ..io import jsonio
-    from ..io.atomic import write_text_atomic
-    from .html import Report
-    from .mapfigure import show_figure
-    from .mapimage import imported_kind
+    from spikenav.paper.evaluation import evaluate_pairs
+    from spikenav._util import jsonio
+    from spikenav._util.atomic import write_text_atomic
+    from spikenav.report.html import Report
+    from spikenav.report.mapfigure import show_figure
+    from spikenav.report.mapimage import imported_kind
 
     t0 = time.perf_counter()
-    from ..maps import load_map
+    from spikenav.formats.nav2 import load_map
 
     model = load_map(path)
     g = model.graph
@@ -94,7 +94,7 @@ def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s
     pairs, pairs_note = _pairs(model, quick, seed)
     specs = [(k, name, dict(opts)) for k, name, opts in MAP_PLANNERS]
     log(f"{len(pairs[0])} pairs x {len(specs)} planners")
-    from .._util.progress import progress_bar
+    from spikenav._util.progress import progress_bar
 
     with progress_bar("planners on the map's pairs", len(specs), enabled=bar) as update:
         res = evaluate_pairs(model, planners=specs, pairs=pairs, progress=lambda key: update(status=key))

@@ -9,8 +9,8 @@ meant: ``A* (released code)`` (the paper's, which adds the parent's priority to 
 cost) or ``A* (correct)``.
 
 Blocks: :func:`table1_block` (rows ``{planner: row}`` as from
-:func:`spikenav.experiments.simroutes.drive_routes`, or the authors' reproduction),
-:func:`table2_block` (rows as from :func:`spikenav.experiments.table2.evaluate_pairs`),
+:func:`spikenav.paper.table1_sim.drive_routes`, or the authors' reproduction),
+:func:`table2_block` (rows as from :func:`spikenav.paper.evaluation.evaluate_pairs`),
 :func:`fig3_block`, :func:`fig4_block`, :func:`fig5_block`, :func:`fig6_block`.
 """
 
@@ -20,8 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import paper
-from .figures import (
+from spikenav.paper import published as paper
+from spikenav.report.figures import (
     PATH_COLORS,
     plot_adaptation,
     plot_cost_vs_distance,
@@ -30,7 +30,7 @@ from .figures import (
     plot_learning_curve,
     same_paths_note,
 )
-from .html import PValue, Report
+from spikenav.report.html import PValue, Report
 
 SIM_PARK = "simulation (park)"
 
@@ -82,7 +82,7 @@ def table1_block(report: Report, result: dict, source: str, *, routes_note: str 
                       + ("; with n = 1 no test is possible" if n < 2 else ""),
     })
     if authors:
-        from ..reproduce.table1 import T1_COLUMNS
+        from spikenav.paper.table1_authors import T1_COLUMNS
 
         out = []
         for m, label in T1_COLUMNS:
@@ -146,9 +146,9 @@ def table2_block(report: Report, result: dict, source: str, *, reading: str | No
 def fig3_block(report: Report, model, source: str, start, goal, readout: str = "causal", truth: dict | None = None,
                grey=None, figdir: Path | None = None) -> None:
     """Fig. 3: the combined cost map with the paths minimising each single cost, the wave of one plan."""
-    from ..layers import STANDARD_LAYERS
-    from ..reproduce.figures import fig3_paths
-    from .wave import add_wave
+    from spikenav.core.layers import STANDARD_LAYERS
+    from spikenav.paper.figures import fig3_paths
+    from spikenav.report.wave import add_wave
 
     g = model.graph
     chosen = [n for n in STANDARD_LAYERS if n in model.layers] or list(model.layers.names)
@@ -218,7 +218,7 @@ def fig5_block(report: Report, graph, values, paths, deltas, source: str, labels
 # ---------------------------------------------------------------------- Fig. 6
 def fig6_block(report: Report, result: dict, source: str, keep=None) -> None:
     """Fig. 6: mean cost of the pairs at least x apart, 99% CI bands."""
-    from ..reproduce.table2 import fig6_curves
+    from spikenav.paper.table2_authors import fig6_curves
 
     report.add_subsection(f"Fig. 6 from {source}")
     curves = fig6_curves(result)

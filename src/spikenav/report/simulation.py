@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..layers import STANDARD_LAYERS
-from .html import Report
-from .mapplot import never_driven
-from .sections import (
+from spikenav.core.layers import STANDARD_LAYERS
+from spikenav.report.html import Report
+from spikenav.report.mapplot import never_driven
+from spikenav.report.sections import (
     SIM_PARK,
     fig3_block,
     fig4_block,
@@ -55,7 +55,7 @@ def git_commit() -> str:
 
 def authors_source(path) -> str:
     """``"authors' data (../shared)"`` for the shared folder beside the checkout, else ``"authors' data (fetched)"``."""
-    from ..data import shared_dir
+    from spikenav.formats.authors.data import shared_dir
 
     try:
         Path(path).resolve().relative_to(shared_dir().resolve())
@@ -68,9 +68,9 @@ def authors_label(authors: dict) -> str:
     """The source label of the authors' data blocks.
 
     ``authors["source"]`` when given; else from ``authors["sources"]`` (``{item: {path, source:
-    "fetched"|"shared"}}``, as :func:`spikenav.data.sources` reports them): any fetched item
+    "fetched"|"shared"}}``, as :func:`spikenav.formats.authors.data.sources` reports them): any fetched item
     makes it ``"authors' data (fetched)"``; else from ``authors["path"]`` or, failing that,
-    :func:`spikenav.data.aldrich_dir`.
+    :func:`spikenav.formats.authors.data.aldrich_dir`.
     """
     if authors.get("source"):
         return str(authors["source"])
@@ -82,7 +82,7 @@ def authors_label(authors: dict) -> str:
     path = authors.get("path")
     if not path:
         try:
-            from ..data import aldrich_dir
+            from spikenav.formats.authors.data import aldrich_dir
 
             path = aldrich_dir() or ""
         except ImportError:
@@ -113,7 +113,7 @@ def diverse_route(model, n_candidates: int = 300, min_grid_distance: int = 8, se
         if score > best_score:
             best, best_score = (g.cell(s), g.cell(t)), score
     if best is None:
-        from ..reproduce.figures import farthest_pair
+        from spikenav.paper.figures import farthest_pair
 
         return farthest_pair(g)
     return best
@@ -146,7 +146,7 @@ def _g(v):
 
 
 def _settings(results: dict, run: Path, authors: dict | None) -> dict:
-    from .._version import __version__
+    from spikenav._version import __version__
 
     s = results["settings"]
     cfg = {}
@@ -179,7 +179,7 @@ def sim_source(results: dict) -> str:
 
 def _extra_block(report, key: str, source: str, result) -> None:
     if isinstance(result, dict) and result.get("kind") == "twin-vs-paper":
-        from .twin import twin_block
+        from spikenav.report.twin import twin_block
 
         twin_block(report, result, source)
         return
@@ -192,14 +192,14 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
     Parameters
     ----------
     out : report directory (``index.html`` is written there).
-    results, full : from :func:`spikenav.experiments.pipeline.evaluate_run` (``full["authors"]``:
+    results, full : from :func:`spikenav.paper.pipeline.evaluate_run` (``full["authors"]``:
         the authors' data reproduction, optional, with ``full["authors"]["source"]`` its label).
     extra : ``{section: [(source, result), ...]}``, optional
         More blocks per section from other sources, e.g. ``{"table1": [("simulation (twin)", rows)],
         "table2": [("simulation (twin)", rows)]}`` with rows as the simulation's (planner -> row), or
         a twin-vs-paper result (:func:`spikenav.report.twin.twin_extra`), drawn side by side.
     """
-    from ..agent import load_truth
+    from spikenav.learning.agent import load_truth
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -220,7 +220,7 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
         "authors' own map and logs, or from the Aldrich twin (the authors' waypoints and edges, the paper's settings and "
         "routes); a simulated world's own tables are rescaled over its own map and show no paper values.",
         heading="About this report")
-    from ..viewer import write_page
+    from spikenav.viewer import write_page
 
     write_page(run, out / "view.html")
     report.add_raw('<p class="note">To plan routes yourself on the learned map (and on the checkpoints of the run), '
@@ -250,7 +250,7 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
             start, goal = diverse_route(model)
             fig3_block(report, model, SIM, start, goal, readout="causal", truth=truth, grey=grey)
             if authors:
-                from ..reproduce.figures import farthest_pair
+                from spikenav.paper.figures import farthest_pair
 
                 s, t = farthest_pair(authors["model"].graph)
                 fig3_block(report, authors["model"], a_src, s, t, readout="legacy")

@@ -1,7 +1,7 @@
 """Sweep summary: each metric across each axis, with Student-t 95% confidence intervals over seeds.
 
 The table has one row per combination of the non-seed axes; each metric cell is the mean over
-the seeds of that combination with its 95% t interval (:func:`spikenav.experiments.stats.
+the seeds of that combination with its 95% t interval (:func:`spikenav.paper.stats.
 confidence_interval`). Each figure shows one metric against one axis: for every axis value, the
 mean and 95% interval over the cells with that value (pooled over the other non-seed axes when
 there are several), one line per planner. Written as ``DIR/report.html`` plus one PNG per figure
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..experiments.stats import confidence_interval
+from spikenav.paper.stats import confidence_interval
 
 #: Confidence level of every interval in the sweep summary.
 LEVEL = 0.95
@@ -37,7 +37,7 @@ AXIS_NAMES = {"seed": "seed", "trials": "trials", "tau": "tau", "delta": "delta"
 
 def metric_label(name: str) -> tuple[str, str]:
     """``"table2/swp/normalized_cost"`` -> ``("Table II mean normalized cost", "SWP")`` (planner "" for scalars)."""
-    from .sections import planner_label
+    from spikenav.report.sections import planner_label
 
     parts = name.split("/")
     labels = {(e, m): lab for e, m, lab in PLANNER_METRICS + SCALAR_METRICS}
@@ -130,8 +130,8 @@ def plot_axis(axis: str, values: list, series: dict, title: str):
     """Mean with 95% CI error bars against the axis values, one line per series."""
     import matplotlib.pyplot as plt
 
-    from .figures import PLANNER_COLORS
-    from .sections import planner_label
+    from spikenav.report.figures import PLANNER_COLORS
+    from spikenav.report.sections import planner_label
 
     numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
     x = np.asarray(values, float) if numeric else np.arange(len(values), dtype=float)
@@ -168,9 +168,9 @@ def build_sweep_report(out: str | Path, cells: list[dict], axes: Sequence[str], 
     Path
         The report file.
     """
-    from ..io.atomic import write_bytes_atomic
-    from .figures import png_bytes
-    from .html import Report
+    from spikenav._util.atomic import write_bytes_atomic
+    from spikenav.report.figures import png_bytes
+    from spikenav.report.html import Report
 
     out = Path(out)
     report = Report("Sweep summary", settings={"cells": len(cells), "axes": ", ".join(axes), **(settings or {})})

@@ -7,7 +7,7 @@ to [1, 10]), and its Table I drives the paper's own 25 start/goal pairs. So thes
 twin and paper side by side, with the difference in percent and the issue's tolerance
 (Table II 5 %, Table I 10 %); the other simulated tables of the report show no paper values.
 
-:func:`twin_comparison` computes it (:func:`spikenav.world.aldrich_check.compare_run`),
+:func:`twin_comparison` computes it (:func:`spikenav.paper.twin_check.compare_run`),
 :func:`twin_extra` turns it into ``build_report(..., extra=...)`` blocks, and
 :func:`twin_block` / :func:`layers_block` draw them; :func:`plot_twin_vs_paper` is the figure.
 """
@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .html import Report
+from spikenav.report.html import Report
 
 #: ``extra`` results of this kind are drawn by :func:`twin_block`, not by the simulation's blocks.
 KIND = "twin-vs-paper"
@@ -30,7 +30,7 @@ METRICS = {"length_m": "length (m)", "normalized_cost": "normalized cost"}
 
 def twin_comparison(run: str | Path, table1: bool = True) -> dict:
     """Layers, Table II and Table I of a twin run beside the paper (``compare_run``'s dict)."""
-    from ..world.aldrich_check import compare_run
+    from spikenav.paper.twin_check import compare_run
 
     return compare_run(run, table1=table1)
 
@@ -100,7 +100,7 @@ def layers_block(report: Report, layers: dict, source: str) -> None:
 
 def plot_twin_vs_paper(rows: list[dict], title: str):
     """Grouped bars, twin and paper, one panel per measure, each bar labelled with its value."""
-    from .figures import plt
+    from spikenav.report.figures import plt
 
     metrics = [m for m in METRICS if any(r["metric"] == m for r in rows)]
     fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.4), squeeze=False)

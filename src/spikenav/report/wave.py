@@ -15,8 +15,8 @@ import json
 
 import numpy as np
 
-from .figures import GREY, plot_wave, svg_text, wave_colors
-from .html import Report, unique_svg_ids
+from spikenav.report.figures import GREY, plot_wave, svg_text, wave_colors
+from spikenav.report.html import Report, unique_svg_ids
 
 SCRIPT = r"""
 (function(){

@@ -21,12 +21,12 @@ from typing import Protocol
 
 import numpy as np
 
-from .controller import GOING, REACHED, control, leg_status, start_leg
-from .legs import N_LEG, DriveResult, LegReading
-from .obstacles import hits_from_ranges, on_scan, on_scan_lost
-from .params import RobotConfig
-from .sensing import on_current, on_fix, on_imu, on_odom
-from .state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, new_state, set_pose
+from spikenav.robot.controller import GOING, REACHED, control, leg_status, start_leg
+from spikenav.robot.legs import N_LEG, DriveResult, LegReading
+from spikenav.robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
+from spikenav.robot.params import RobotConfig
+from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
+from spikenav.robot.state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, new_state, set_pose
 
 
 @dataclass

@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from numba import njit
 
-from .status import LegStatus
+from spikenav.robot.status import LegStatus
 
 L_TICKS, L_OBS, L_CUR, L_NCUR, L_SLOPE, L_NSLOPE, L_REACHED = range(7)
 N_LEG = 7

@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ..errors import SpikenavError
+from spikenav.core.errors import SpikenavError
 
 #: Share of readings with ``|roll| > pi/2`` that says the mounting is the other way up.
 FLIPPED_SHARE = 0.5

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from numba import njit
 
-from .params import P_MIN_RUN, P_SCAN_HI, P_SCAN_LO, P_WIN_HI, P_WIN_LO
-from .state import H_LIDAR_HELD, HBLK, HIN, HSIDE
+from spikenav.robot.params import P_MIN_RUN, P_SCAN_HI, P_SCAN_LO, P_WIN_HI, P_WIN_LO
+from spikenav.robot.state import H_LIDAR_HELD, HBLK, HIN, HSIDE
 
 
 @njit(cache=True)

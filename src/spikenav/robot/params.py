@@ -1,7 +1,7 @@
 """The robot's settings: controller gains, sensor guards, leg rules, LiDAR geometry.
 
 :class:`RobotConfig` is what every world and every recording shares: the simulated park builds
-it from its :class:`~spikenav.world.WorldConfig` (:meth:`RobotConfig.from_world_config`), a bag
+it from its :class:`~spikenav.worlds.WorldConfig` (:meth:`RobotConfig.from_world_config`), a bag
 from its TOML mapping. The compiled kernels read it as a float vector (:meth:`RobotConfig.vector`,
 indices ``R_*`` below).
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
-from ..errors import SpikenavError
+from spikenav.core.errors import SpikenavError
 
 
 class RobotConfigError(SpikenavError, ValueError):

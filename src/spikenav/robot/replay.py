@@ -27,15 +27,15 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .controller import count_tick, start_leg
-from .legs import L_REACHED, N_LEG, LegReading
-from .mounting import check_mounting
-from .obstacles import hits_from_ranges, on_scan, on_scan_lost
-from .params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
-from .sensing import on_current, on_fix, on_imu, on_odom
-from .state import EX, EY, HPREV, N_HANDLED, WCMD, new_state, set_pose
-from .status import LegStatus
-from .streams import NO_STAMP, PLACED_STAMP, Streams
+from spikenav.robot.controller import count_tick, start_leg
+from spikenav.robot.legs import L_REACHED, N_LEG, LegReading
+from spikenav.robot.mounting import check_mounting
+from spikenav.robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
+from spikenav.robot.params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
+from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
+from spikenav.robot.state import EX, EY, HPREV, N_HANDLED, WCMD, new_state, set_pose
+from spikenav.robot.status import LegStatus
+from spikenav.robot.streams import NO_STAMP, PLACED_STAMP, Streams
 
 # leg table columns (float) of the kernel's output
 C_TRIAL, C_FROM, C_TO, C_STATUS = range(4)
@@ -275,7 +275,7 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
     ImuMountingError
         The IMU's roll says it is mounted the other way up (:mod:`.mounting`).
     """
-    from .state import HANDLED_KINDS
+    from spikenav.robot.state import HANDLED_KINDS
 
     streams.check()
     check_mounting(streams.imu.roll, imu_upside_down, "the recording's IMU")
@@ -284,7 +284,7 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
     s = streams
     xy = np.ascontiguousarray(node_xy, dtype=np.float64).reshape(-1, 2)
     if intent and len(s.plan) and (s.plan.nodes.min(initial=0) < 0 or s.plan.nodes.max(initial=0) >= len(xy)):
-        from .streams import StreamError
+        from spikenav.robot.streams import StreamError
 
         raise StreamError("a plan names a waypoint the map does not have")
     cap = (int(s.plan.nodes.shape[0]) + len(s.plan) + 1) if intent else (len(s.odom) + len(s.fix) + 1)
@@ -313,7 +313,7 @@ def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: 
 
 def handled_note(legs: list[MeasuredLeg]) -> str | None:
     """One line of the readings the legs held or rejected, and why (None: none were)."""
-    from .state import describe_handled
+    from spikenav.robot.state import describe_handled
 
     total: dict[str, int] = {}
     for leg in legs:

@@ -5,7 +5,7 @@ Each handler takes the robot state ``R`` (:mod:`spikenav.robot.state`), the para
 (:mod:`spikenav.robot.legs`), the handled-reading counters ``hc`` and the message's fields in
 robot units (metres, radians, amperes, seconds since the previous message of the same stream).
 
-The guards (documented in :mod:`spikenav.world.faults`): a non-finite fix is dropped and a fix
+The guards (documented in :mod:`spikenav.worlds.park.faults`): a non-finite fix is dropped and a fix
 farther than the robot could have driven from the last good one is rejected; a tilt beyond the
 limit or a heading off the gyro prediction is replaced by the last good / predicted one; a
 current outside ``[0, limit]`` by the last good one.
@@ -17,9 +17,9 @@ import math
 
 from numba import njit
 
-from .legs import L_CUR, L_NCUR, L_NSLOPE, L_SLOPE
-from .params import P_CUR_LIMIT, P_GPS_ALPHA, P_GPS_GATE, P_HEAD_GATE, P_SPEED, P_TILT_LIMIT
-from .state import (
+from spikenav.robot.legs import L_CUR, L_NCUR, L_NSLOPE, L_SLOPE
+from spikenav.robot.params import P_CUR_LIMIT, P_GPS_ALPHA, P_GPS_GATE, P_HEAD_GATE, P_SPEED, P_TILT_LIMIT
+from spikenav.robot.state import (
     EX,
     EY,
     H_CURRENT_HELD,
@@ -40,7 +40,7 @@ from .state import (
     RM,
     WCMD,
 )
-from .units import fix_mm
+from spikenav.robot.units import fix_mm
 
 
 @njit(cache=True)

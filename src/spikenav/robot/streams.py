@@ -3,8 +3,8 @@
 Every stream holds ``t`` (int64 ns, non-decreasing) and its fields in robot units, as numpy
 arrays of one length; the compiled replay (:mod:`spikenav.robot.replay`) consumes them without
 building a Python object per message. Adapters turn ROS messages into these
-(:mod:`spikenav.io.bags`); the simulated park writes them from its tick tape
-(:mod:`spikenav.world.recorder`).
+(:mod:`spikenav.formats.bags`); the simulated park writes them from its tick tape
+(:mod:`spikenav.worlds.park.recorder`).
 
 =========  ======================================  =========================================
 stream     fields                                  ROS message it comes from
@@ -29,7 +29,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from ..errors import SpikenavError
+from spikenav.core.errors import SpikenavError
 
 
 class StreamError(SpikenavError, ValueError):

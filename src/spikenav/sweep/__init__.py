@@ -6,10 +6,10 @@ r"""Parameter sweeps: a TOML SPEC of axes and experiments, one task per cell, se
 [{'seed': 0, 'tau': 10.0}, {'seed': 0, 'tau': 25.0}]
 """
 
-from .runner import SweepError, SweepOutcome, run_sweep
-from .scheduler import SchedulerError, open_client
-from .spec import Cell, SpecError, SweepSpec, load_spec, parse_spec
-from .store import SweepStore, SweepStoreError
+from spikenav.sweep.runner import SweepError, SweepOutcome, run_sweep
+from spikenav.sweep.scheduler import SchedulerError, open_client
+from spikenav.sweep.spec import Cell, SpecError, SweepSpec, load_spec, parse_spec
+from spikenav.sweep.store import SweepStore, SweepStoreError
 
 __all__ = ["Cell", "SchedulerError", "SpecError", "SweepError", "SweepOutcome", "SweepSpec", "SweepStore",
            "SweepStoreError", "load_spec", "open_client", "parse_spec", "run_sweep"]

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .spec import DEFAULTS, world_overrides
+from spikenav.sweep.spec import DEFAULTS, world_overrides
 
 #: Keys dropped from result rows: wall times and bulky per-pair/per-route arrays.
 _DROP = {"seconds", "seconds_per_seed", "per_pair", "per_route", "paths", "per_edge", "wall_s", "model", "run"}
@@ -56,7 +56,7 @@ def train_config(params: dict):
     TrainConfig
         Axes the cell does not set keep :data:`~spikenav.sweep.spec.DEFAULTS` / the E-prop defaults.
     """
-    from ..agent import TrainConfig
+    from spikenav.learning.agent import TrainConfig
 
     config = TrainConfig(trials=int(_param(params, "trials")), seed=int(_param(params, "seed")),
                          world_overrides=world_overrides(int(_param(params, "grid"))))
@@ -87,10 +87,10 @@ def run_cell(params: dict, experiments, settings: dict) -> dict:
     """
     import json
 
-    from ..agent import _start_world, train
-    from ..experiments.table2 import evaluate_pairs
-    from ..layers import Calibration
-    from ..model import load
+    from spikenav.learning.agent import _start_world, train
+    from spikenav.paper.evaluation import evaluate_pairs
+    from spikenav.core.layers import Calibration
+    from spikenav.model import load
 
     config = train_config(params)
     layers = list(_param(params, "layers"))
@@ -114,13 +114,13 @@ def run_cell(params: dict, experiments, settings: dict) -> dict:
     if "table1" in experiments or "adaptation" in experiments:
         world, _ = _start_world(config)
         if "table1" in experiments:
-            from ..experiments.simroutes import drive_routes, random_routes
+            from spikenav.paper.table1_sim import drive_routes, random_routes
 
             routes = random_routes(model, int(settings["routes"]), rng, min_grid_distance=3)
             options = {p: {"delay_resolution": resolution} for p in planners} if resolution != 1 else None
             out["table1"] = drive_routes(world, model, routes, planners=planners, layers=layers, planner_options=options)
         if "adaptation" in experiments:
-            from ..experiments.adaptation import choose_route, run_adaptation
+            from spikenav.paper.adaptation_sim import choose_route, run_adaptation
 
             start, goal = choose_route(model, rng)
             res = run_adaptation(world, model, calibration, start, goal, updates=2, seed=config.seed, config=config)

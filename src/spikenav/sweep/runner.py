@@ -19,12 +19,12 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import SpikenavError
-from ..io.atomic import write_text_atomic
-from .cells import timed_cell
-from .scheduler import SERIAL, check_scheduler, open_client
-from .spec import Cell, SpecError, SweepSpec, parse_spec
-from .store import SweepStore
+from spikenav.core.errors import SpikenavError
+from spikenav._util.atomic import write_text_atomic
+from spikenav.sweep.cells import timed_cell
+from spikenav.sweep.scheduler import SERIAL, check_scheduler, open_client
+from spikenav.sweep.spec import Cell, SpecError, SweepSpec, parse_spec
+from spikenav.sweep.store import SweepStore
 
 SPEC_FILE = "spec.toml"
 STORE_FILE = "results.sqlite"

@@ -10,7 +10,7 @@ import os
 import re
 from contextlib import contextmanager
 
-from ..errors import SpikenavError
+from spikenav.core.errors import SpikenavError
 
 SERIAL = "serial"
 LOCAL = "local"

@@ -32,8 +32,8 @@ import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import SpikenavError
-from ..limits import MAX_DELAY_RESOLUTION, MAX_ROUTES, MAX_SPEC_BYTES, MAX_SWEEP_CELLS, MAX_TOML_DEPTH, MAX_TRIALS
+from spikenav.core.errors import SpikenavError
+from spikenav.core.limits import MAX_DELAY_RESOLUTION, MAX_ROUTES, MAX_SPEC_BYTES, MAX_SWEEP_CELLS, MAX_TOML_DEPTH, MAX_TRIALS
 
 #: Largest park a sweep cell simulates (grid x grid waypoints; the paper's park is 17 x 17).
 MAX_PARK_GRID = 101
@@ -42,7 +42,7 @@ EXPERIMENTS = ("table2", "table1", "adaptation")
 AXES = ("seed", "trials", "tau", "delta", "delay_resolution", "layers", "planners", "grid")
 SETTINGS = {"experiments": None, "routes": 5, "min_grid_distance": 2}
 #: Value of an axis a SPEC leaves out (tau, delta: None = the E-prop defaults of
-#: :mod:`spikenav.eprop`).
+#: :mod:`spikenav.learning.eprop`).
 DEFAULTS = {"seed": 0, "trials": 20, "tau": None, "delta": None, "delay_resolution": 1, "layers": ("current", "obstacle", "slope", "blocked"),
             "planners": ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite"), "grid": 17}
 
@@ -83,7 +83,7 @@ def _names(axis, v, known):
 
 
 def _grid(v):
-    from ..world.config import WorldConfigError
+    from spikenav.worlds.park.config import WorldConfigError
 
     n = _int("grid", v, 3, MAX_PARK_GRID)
     try:
@@ -111,7 +111,7 @@ def world_overrides(grid: int) -> dict:
     WorldConfigError
         The grid gives an invalid world.
     """
-    from ..world.config import WorldConfig
+    from spikenav.worlds.park.config import WorldConfig
 
     if int(grid) == WorldConfig.rows == WorldConfig.cols:
         return {}
@@ -122,8 +122,8 @@ def world_overrides(grid: int) -> dict:
 
 
 def _check_value(axis: str, v):
-    from ..layers import STANDARD_LAYERS
-    from ..planners.base import available
+    from spikenav.core.layers import STANDARD_LAYERS
+    from spikenav.planners.base import available
 
     if axis == "seed":
         return _int(axis, v, 0)

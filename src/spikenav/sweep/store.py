@@ -25,9 +25,9 @@ import json
 import sqlite3
 from pathlib import Path
 
-from ..errors import SpikenavError
-from ..io.jsonio import loads_bounded
-from ..limits import MAX_STORE_TEXT_BYTES
+from spikenav.core.errors import SpikenavError
+from spikenav._util.jsonio import loads_bounded
+from spikenav.core.limits import MAX_STORE_TEXT_BYTES
 
 FORMAT = "spikenav-sweep"
 SCHEMA_VERSION = 1

@@ -17,15 +17,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import NoPathError
-from . import (
+from spikenav.core.errors import NoPathError
+from spikenav.swp import (
     BACKENDS,
     dynamics,
     neurocost,
 )
-from . import engine as swp_engine
-from . import readout as readouts
-from .wave import Wave
+from spikenav.swp import engine as swp_engine
+from spikenav.swp import readout as readouts
+from spikenav.swp.wave import Wave
 
 #: Recovery value of the fire-once network: far below any input count a plan can bring
 #: (u recovers by 1 per step, so a neuron stays refractory for 2**40 steps).
@@ -34,7 +34,7 @@ FIRE_ONCE_BETA = -(1 << 40)
 
 def check_backend(backend: str) -> str:
     """Return ``backend`` if it is known, else raise :class:`~spikenav.planners.base.PlannerError`."""
-    from ..planners.base import PlannerError
+    from spikenav.planners.base import PlannerError
 
     if backend not in BACKENDS:
         raise PlannerError(f"unknown SWP backend {backend!r}; choose from {', '.join(BACKENDS)}")
@@ -87,7 +87,7 @@ def run_wave(backend: str, indptr, indices, delays, source: int, goal: int) -> W
     if backend == "reference":
         table = dynamics.simulate(indptr, indices, delays, source, goal, beta=FIRE_ONCE_BETA)
         return Wave(table.first_spike, table.goal_time, table.n_spikes, table.synaptic_events)
-    from .brian2_backend import brian2_wave
+    from spikenav.swp.brian2_backend import brian2_wave
 
     return brian2_wave(indptr, indices, delays, source, goal)
 
@@ -136,7 +136,7 @@ def plan(graph, costmap, start: int, goal: int, backend: str = "engine", readout
     NoPathError
         If the goal is unreachable.
     """
-    from ..planners.base import PlannerError, make_result
+    from spikenav.planners.base import PlannerError, make_result
 
     if readout not in readouts.READOUTS:
         raise PlannerError(f"unknown readout {readout!r}; choose causal or legacy")

@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import NoPathError, SpikenavError
-from .wave import Wave
+from spikenav.core.errors import NoPathError, SpikenavError
+from spikenav.swp.wave import Wave
 
 
 class Brian2MissingError(SpikenavError, ImportError):

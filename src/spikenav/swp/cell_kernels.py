@@ -21,8 +21,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .bucket_queue import LENGTH_TOL_M, _prefetch
-from .grid_kernels import gtrace
+from spikenav.swp.bucket_queue import LENGTH_TOL_M, _prefetch
+from spikenav.swp.grid_kernels import gtrace
 
 NO_DIR = 255
 #: pdir value of a goal ancestor whose cause is not set yet (causes are 0..7 or NO_DIR).

@@ -39,7 +39,7 @@ Dijkstra, the event engine and Brian2, including delays above ``|beta|``).
 
 Termination. The wave stops at the end of the step in which the goal fires. If no spike is in
 flight toward a neuron that has not fired yet and the goal has not fired, no later step can
-change that: :class:`~spikenav.errors.NoPathError` is raised at once (the released code loops
+change that: :class:`~spikenav.core.errors.NoPathError` is raised at once (the released code loops
 forever in this case).
 """
 
@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from ..errors import NoPathError
+from spikenav.core.errors import NoPathError
 
 DEFAULT_BETA = -10
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .bucket_queue import (  # noqa: F401  (re-exported: the engine's public and kernel-level names)
+from spikenav.swp.bucket_queue import (  # noqa: F401  (re-exported: the engine's public and kernel-level names)
     _BLOCK,
     _BLOCK_LOG,
     _BLOCK_MASK,
@@ -40,7 +40,7 @@ from .bucket_queue import (  # noqa: F401  (re-exported: the engine's public and
     _prefetch,
     _queue_blocks,
 )
-from .wave_kernels import _full_wave_alloc, _plan, _trace, _wave, _wave_times, reverse_prefix  # noqa: F401
+from spikenav.swp.wave_kernels import _full_wave_alloc, _plan, _trace, _wave, _wave_times, reverse_prefix  # noqa: F401
 
 __all__ = ["LENGTH_TOL_M", "PathQuery", "Workspace", "batch_waves", "full_wave", "query", "reverse_prefix"]
 
@@ -109,7 +109,7 @@ class PathQuery:
     hold them: less memory traffic on large graphs; the results are the same; a synapse's
     target and delay share one 32-bit word when they fit); each call then
     costs one compiled function call. Calling ``pq(source, goal)`` returns the node path,
-    start first, as a new array, or raises :class:`~spikenav.errors.NoPathError`;
+    start first, as a new array, or raises :class:`~spikenav.core.errors.NoPathError`;
     :meth:`wave` runs a full wave, :meth:`times` a full wave that records first-spike times
     only. After a call, ``workspace`` holds that wave's first-spike times (``t_first``) and
     causes (``parent``; not after :meth:`times`).
@@ -170,7 +170,7 @@ class PathQuery:
             self._grow()
             k = _plan(*self._pre, source, goal, *self._args)
         if k == 0:
-            from ..errors import NoPathError
+            from spikenav.core.errors import NoPathError
 
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
         return self._out[:k].copy()

@@ -10,7 +10,7 @@ lengths, the cells of the nodes. A call then makes one compiled call that
 2. sums the path's delays, float costs and lengths, and counts the wave's first spikes.
 
 Before it, the plan checks in O(1) that the model's layers are those it was built from, at the
-same :attr:`~spikenav.layers.CostLayers.version` (every write to the layers gives a new one);
+same :attr:`~spikenav.core.layers.CostLayers.version` (every write to the layers gives a new one);
 otherwise the model rebuilds the plan.
 
 Synaptic events and re-fires are counted from the first-spike times when first read
@@ -25,9 +25,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..planners.base import PlanResult
-from .engine import PathQuery
-from .wave_kernels import _plan
+from spikenav.planners.base import PlanResult
+from spikenav.swp.engine import PathQuery
+from spikenav.swp.wave_kernels import _plan
 
 #: The fast path is for small maps, where per-call overheads are what a plan costs. From this
 #: size on, Model.plan goes through the SWP planner, which picks its engine for the map (the
@@ -188,7 +188,7 @@ class FastPlan:
         self._ef = np.ascontiguousarray(np.stack([np.asarray(costmap.values, np.float64),
                                                   np.asarray(g.edge_length_m, np.float64)], axis=1))
         self.refire_csr = (self.pq.indptr, ind, dl)
-        from .dynamics import DEFAULT_BETA
+        from spikenav.swp.dynamics import DEFAULT_BETA
 
         self.beta = DEFAULT_BETA
         self._bind()
@@ -239,7 +239,7 @@ class FastPlan:
             self._bind()
             k = self._call(s, g, first, *self._rest)
         if k == 0:
-            from ..errors import NoPathError
+            from spikenav.core.errors import NoPathError
 
             raise NoPathError(f"no path from {self.cells[s]} to {self.cells[g]}")
         return self._result(s, first, k)

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from .bucket_queue import _prefetch
+from spikenav.swp.bucket_queue import _prefetch
 
 NO_DIR = 127  # the source's cause (none)
 #: Tentative time (the high word of a cell's state) of a neuron no spike is on its way to.

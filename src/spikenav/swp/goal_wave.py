@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..graph import NEIGHBOURS_8
-from . import goal_kernels as K
-from .bucket_queue import _bucket_mask
-from .grid_kernels import edge_ids, gtrace
+from spikenav.core.graph import NEIGHBOURS_8
+from spikenav.swp import goal_kernels as K
+from spikenav.swp.bucket_queue import _bucket_mask
+from spikenav.swp.grid_kernels import edge_ids, gtrace
 
 #: The heuristic is used when at least this share of the neurons are entered at the least delay.
 HEURISTIC_MIN_SHARE = 0.5
@@ -168,7 +168,7 @@ class GoalQuery:
             self._entries(2 * len(self.ent_cell))
         self.last = (int(gt), int(spikes), int(events))
         if gt < 0:
-            from ..errors import NoPathError
+            from spikenav.core.errors import NoPathError
 
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
         k = gtrace(self.pdir, self._off, s, g, self.path)
@@ -206,7 +206,7 @@ class GoalPlan:
         return None if layout is None else cls(model, costmap, layout)
 
     def plan(self, model, start, goal):
-        from ..planners.base import PlanResult
+        from spikenav.planners.base import PlanResult
 
         if model.layers is not self.model_layers or model.layers._stamp != self.version:
             return False
@@ -216,7 +216,7 @@ class GoalPlan:
             return None
         if s == g:
             return None
-        from ..errors import NoPathError
+        from spikenav.core.errors import NoPathError
 
         try:
             nodes = self.query(s, g)

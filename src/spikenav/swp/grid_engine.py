@@ -19,10 +19,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..graph import NEIGHBOURS_8
-from . import cell_kernels as C
-from . import grid_kernels as K
-from .bucket_queue import _BLOCK_LOG, _UNREACHED, _bucket_mask, _queue_blocks
+from spikenav.core.graph import NEIGHBOURS_8
+from spikenav.swp import cell_kernels as C
+from spikenav.swp import grid_kernels as K
+from spikenav.swp.bucket_queue import _BLOCK_LOG, _UNREACHED, _bucket_mask, _queue_blocks
 
 #: Grid models of at least this many nodes plan on the grid engine by default (``engine="event"``).
 #: Below it the CSR engine's single compiled call has less per-call overhead (a few microseconds)
@@ -43,7 +43,7 @@ class GridLayout:
     Attributes
     ----------
     shape : (rows, cols) of the map; cells are numbered in the grid padded by one ring.
-    off : 8 int offsets of the neighbours (:data:`~spikenav.graph.NEIGHBOURS_8` order).
+    off : 8 int offsets of the neighbours (:data:`~spikenav.core.graph.NEIGHBOURS_8` order).
     dcell : per padded cell delay of entering it (0: no neuron), or empty.
     ddir : per padded cell and direction delay (0: no synapse), or empty (when ``dcell`` is used).
     dlen : 8 step lengths in metres, or empty (no lengths).
@@ -211,7 +211,7 @@ class GridQuery:
     """Repeated SWP queries on one grid model, on the grid engine (drop-in for ``PathQuery``).
 
     ``gq(source, goal)`` returns the node path (start first) or raises
-    :class:`~spikenav.errors.NoPathError`; :meth:`wave` and :meth:`times` run a wave and leave
+    :class:`~spikenav.core.errors.NoPathError`; :meth:`wave` and :meth:`times` run a wave and leave
     the per-cell results in place (:meth:`first_spike` gives them per node, :meth:`trace` the
     causal path, :meth:`parents` every cause).
     """
@@ -387,7 +387,7 @@ class GridQuery:
         """The causal node path ``source -> goal`` (one compiled call: wave until the goal fires + trace).
 
         ``times`` (an int64 array of one entry per node), if given, receives the wave's
-        :meth:`first_spike`. Raises :class:`~spikenav.errors.NoPathError` when the goal never fires.
+        :meth:`first_spike`. Raises :class:`~spikenav.core.errors.NoPathError` when the goal never fires.
         """
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
@@ -408,7 +408,7 @@ class GridQuery:
         self.last = (self.layout.cell_of(source), int(gt), int(spikes), int(events))
         self._last_goal = self.layout.cell_of(goal)
         if k == 0:
-            from ..errors import NoPathError
+            from spikenav.core.errors import NoPathError
 
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
         return self.path[:k].copy()

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .bucket_queue import _BLOCK_LOG, _BLOCK_MASK, LENGTH_TOL_M
+from spikenav.swp.bucket_queue import _BLOCK_LOG, _BLOCK_MASK, LENGTH_TOL_M
 
 NO_DIR = 255
 

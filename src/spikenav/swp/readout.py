@@ -26,8 +26,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .bucket_queue import LENGTH_TOL_M
-from .wave_kernels import _trace, reverse_prefix
+from spikenav.swp.bucket_queue import LENGTH_TOL_M
+from spikenav.swp.wave_kernels import _trace, reverse_prefix
 
 READOUTS = ("causal", "legacy")
 

@@ -32,13 +32,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import NoPathError, SpikenavError
-from . import cell_kernels as C
-from . import replan_goal_kernels as G
-from . import replan_kernels as K
-from .grid_engine import GridLayout, GridQuery
-from .grid_kernels import gtrace
-from .replan_goal_run import run as _goal_run
+from spikenav.core.errors import NoPathError, SpikenavError
+from spikenav.swp import cell_kernels as C
+from spikenav.swp import replan_goal_kernels as G
+from spikenav.swp import replan_kernels as K
+from spikenav.swp.grid_engine import GridLayout, GridQuery
+from spikenav.swp.grid_kernels import gtrace
+from spikenav.swp.replan_goal_run import run as _goal_run
 
 _NO_HD = np.zeros(0, np.uint8)  # prepare's hd without a goal
 _NO_CELLS = np.zeros(0, np.int32)  # its node -> cell table on a full grid (arithmetic)

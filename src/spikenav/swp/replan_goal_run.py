@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .replan_goal_kernels import BUDGET, DONE, GROW, KINF, _bucket
+from spikenav.swp.replan_goal_kernels import BUDGET, DONE, GROW, KINF, _bucket
 
 
 @njit(cache=True)

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .bucket_queue import _BLOCK, _BLOCK_LOG, _BLOCK_MASK, _NO_TIME, _UNREACHED, LENGTH_TOL_M, _prefetch
+from spikenav.swp.bucket_queue import _BLOCK, _BLOCK_LOG, _BLOCK_MASK, _NO_TIME, _UNREACHED, LENGTH_TOL_M, _prefetch
 
 
 @njit(cache=True, nogil=True)

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SpikenavError
-from ..io.atomic import write_text_atomic
+from spikenav.core.errors import SpikenavError
+from spikenav._util.atomic import write_text_atomic
 
 #: The page's generator tag: ``spikenav view`` replaces a default-named page only when it holds this.
 GENERATOR = '<meta name="generator" content="spikenav view">'
@@ -47,7 +47,7 @@ def _layer_set(layers, names) -> dict:
 
 
 def _graph_data(graph) -> dict:
-    from ..report.mapplot import removed_positions
+    from spikenav.report.mapplot import removed_positions
 
     xy = np.asarray(graph.xy, float)
     return {"n": int(graph.n_nodes), "m": int(graph.n_edges), "shape": list(map(int, graph.shape)),
@@ -70,8 +70,8 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
     ModelFileError
         If a model file is unreadable.
     """
-    from ..layers import DEFAULT_QUERY
-    from ..model import load
+    from spikenav.core.layers import DEFAULT_QUERY
+    from spikenav.model import load
 
     path = Path(path)
     if path.is_dir():
@@ -84,7 +84,7 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
         kind = "model"
     else:
         raise ViewError(f"{path} does not exist; give a training run directory or a model file")
-    from ..report.mapimage import imported_kind
+    from spikenav.report.mapimage import imported_kind
 
     names = list(model.layers.names)
     data = {"format": "spikenav-viewer/1", "title": f"spikenav view: {path.name}", "source": str(path), "kind": kind,
@@ -94,7 +94,7 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
             "learned": [{"trial": int(model.meta.get("trials", 0) or 0), "label": "final", "values": _layer_set(model.layers, names)}],
             "truth": None}
     if kind == "run":
-        from ..agent import load_truth
+        from spikenav.learning.agent import load_truth
 
         if (path / "truth.npz").is_file():
             truth = load_truth(path)

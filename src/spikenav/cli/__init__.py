@@ -1,0 +1,3 @@
+"""``spikenav <command>``: the command-line interface.
+
+:mod:`.main` builds the parser and runs a command; every other module is one command and provides ``register(subparsers)``. ``python -m spikenav.cli`` runs :mod:`.__main__`."""

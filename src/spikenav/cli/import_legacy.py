@@ -1,0 +1,38 @@
+"""``spikenav import-legacy``: convert an authors' network pickle to a model file."""
+
+from __future__ import annotations
+
+from spikenav.cli.main import print_json
+from spikenav._util.outpolicy import Declaration, Output, declare
+
+
+def register(sub) -> None:
+    p = sub.add_parser("import-legacy", help="import an authors' network pickle",
+                       description="Read an authors' network pickle safely (restricted unpickler) and write a model file.")
+    p.add_argument("file", help="network pickle, e.g. ../shared/data/aldrich/fixed_wgts.pkl")
+    p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the pickle; writes -o."""
+    return Declaration([args.file], [Output(args.out, "-o")])
+
+
+def run(args) -> int:
+    from spikenav.formats.authors.legacy import import_legacy
+    from spikenav.formats.loadcheck import save_loadable
+    from spikenav._util.outpath import check_output
+
+    out = check_output(args.out, inputs=[args.file], kind="file", option="-o")
+    model = import_legacy(args.file)
+    path = save_loadable(model, out)  # only what `load` reads back (spikenav.formats.loadcheck)
+    info = {"model": str(path), "nodes": model.graph.n_nodes, "edges": model.graph.n_edges,
+            "layers": list(model.layers.names), "shape": list(model.graph.shape)}
+    if args.json:
+        print_json(info)
+    else:
+        print(f"wrote {path}: {info['nodes']} waypoints, {info['edges']} directed edges, layers {', '.join(info['layers'])}")
+    return 0

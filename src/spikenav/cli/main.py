@@ -1,0 +1,155 @@
+"""``spikenav <command>``: the command-line interface.
+
+Each command lives in its own module under :mod:`spikenav.cli` and provides
+``register(subparsers)``, which adds its parser and sets ``func`` (called with the parsed
+arguments; returns an exit code or None). Errors spikenav raises on purpose, and bad input,
+end as one line on stderr and exit code 2; never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import pkgutil
+import sqlite3
+import sys
+
+from spikenav.core.errors import SpikenavError
+
+EXIT_USAGE = 2
+
+
+class UsageError(SpikenavError):
+    """Bad command-line input."""
+
+
+def parse_cell(text: str) -> tuple[int, int]:
+    """``"R,C"`` -> (R, C); argparse type for waypoints."""
+    from spikenav.core.limits import MAX_GRID_SIDE, bounded_int
+
+    try:  # ASCII digits only, bounded: "٣,٤" or a 26-digit row is refused (spikenav.core.limits)
+        r, c = (bounded_int(v, "a waypoint", -MAX_GRID_SIDE, MAX_GRID_SIDE)
+                for v in text.replace("(", "").replace(")", "").split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"a waypoint is ROW,COL (two integers), got {text!r}") from None
+    return (r, c)
+
+
+def int_in_range(lo: int, hi: int):
+    """Argparse type: an integer in ``[lo, hi]`` (absurd counts are refused before any work starts)."""
+
+    def parse(text: str) -> int:
+        from spikenav.core.limits import bounded_int
+
+        try:
+            value = bounded_int(text, "the value")
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer in ASCII digits, got {text[:40]!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"must be between {lo} and {hi}, got {value}")
+        return value
+
+    return parse
+
+
+def one_line(message: object) -> str:
+    """``message`` with every run of whitespace (newlines included) folded to one space."""
+    return " ".join(str(message).split())
+
+
+def print_json(obj) -> None:
+    from spikenav._util.jsonio import json_default
+
+    json.dump(obj, sys.stdout, indent=2, sort_keys=False, default=json_default)
+    sys.stdout.write("\n")
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2 (argparse's default prints usage too)
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from spikenav import cli as commands
+    from spikenav._version import __version__
+
+    parser = _Parser(prog="spikenav", description="Spiking Wavefront Planner with E-prop delay learning.")
+    parser.add_argument("--version", action="version", version=f"spikenav {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for mod in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
+        module = importlib.import_module(f"{commands.__name__}.{mod.name}")
+        if hasattr(module, "register"):
+            module.register(sub)
+    return parser
+
+
+def _quiet_broken_pipe() -> int:
+    """The reader of our stdout went away (``spikenav plan ... | head``): exit quietly.
+
+    Python would complain again when it flushes stdout at exit, so stdout is pointed at
+    ``/dev/null`` first (the recipe of the Python docs, "Note on SIGPIPE").
+    """
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    import warnings
+
+    from spikenav._util import outpolicy
+    from spikenav._util.outpath import clear_protected
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return EXIT_USAGE
+    clear_protected()
+    outpolicy.reset()
+    failed = True
+    try:
+        with warnings.catch_warnings():
+            # numpy's RuntimeWarnings (overflow, invalid value) on hostile numbers must not leak
+            # beside the one-line error; the readers refuse those inputs themselves.
+            warnings.simplefilter("ignore", RuntimeWarning)
+            if getattr(args, "declare", None) is not None:  # one output policy (spikenav._util.outpolicy)
+                outpolicy.enforce(args.declare(args), force=getattr(args, "force", False))
+            code = args.func(args)
+        sys.stdout.flush()
+        failed = False
+    except BrokenPipeError:  # before OSError, of which it is a subclass
+        failed = False  # the outputs were written; only the reader of stdout left
+        return _quiet_broken_pipe()
+    except SpikenavError as exc:
+        print(f"spikenav {args.command}: error: {one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:  # unreadable input, unwritable output, full disk: say which file
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"spikenav {args.command}: error: {one_line(exc.strerror or exc)}{where}", file=sys.stderr)
+        return EXIT_USAGE
+    except sqlite3.Error as exc:
+        print(f"spikenav {args.command}: error: trial store: {one_line(exc)}", file=sys.stderr)
+        return EXIT_USAGE
+    except (MemoryError, RecursionError) as exc:  # a limit missed somewhere: still one line, never a traceback
+        print(f"spikenav {args.command}: error: input too large or too deeply nested ({type(exc).__name__})",
+              file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"spikenav {args.command}: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        if failed:
+            outpolicy.rollback()
+        clear_protected()
+        outpolicy.reset()
+    return int(code or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

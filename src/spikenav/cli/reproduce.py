@@ -1,0 +1,451 @@
+"""``spikenav reproduce {table1,table2,learning,adaptation}``: the paper's results from the
+authors' released data (see :mod:`spikenav.paper`).
+
+Every sub-command prints a table beside the published numbers, ``--json`` prints every number,
+``--figures DIR`` writes the figures as PNG (and GIF) files and ``--report DIR`` writes one
+self-contained HTML report ``DIR/<sub-command>.html``. Skipped inputs are reported as one
+``warning:`` line each on stderr, naming the file.
+"""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from pathlib import Path
+
+from spikenav.cli.main import int_in_range, parse_cell, print_json
+from spikenav.core.errors import SpikenavError
+from spikenav._util.outpolicy import Declaration, Output, declare
+from spikenav.core.limits import MAX_DELAY_RESOLUTION
+from spikenav.paper.table1_authors import T1_COLUMNS, T1_LABELS
+
+_DEFAULT = "default: the authors' data, fetched (spikenav data fetch) or in ../shared"
+
+
+def _located(value, item: str, flag: str, sub: str = "") -> str:
+    """The given path, or the authors' data item (fetched first, then ../shared)."""
+    if value:
+        return value
+    from spikenav.formats.authors.data import locate
+
+    loc = locate(item)
+    if loc is None:
+        raise SpikenavError(f"give {flag}, or run `spikenav data fetch` to get the authors' data")
+    return str(loc.path / sub) if sub else str(loc.path)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures from the released data",
+                       description="Reproduce Tables I/II and Figs. 3-6 of Espino, Bain, Krichmar 2024 "
+                                   "from the authors' released robot data.")
+    rs = p.add_subparsers(dest="what", metavar="WHAT", parser_class=type(p))
+    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+
+    t1 = rs.add_parser("table1", help="Table I from real route logs (RRT* / A* / SWP)",
+                       description="Table I: per planner, mean path length, normalized cost, the paper's "
+                                   "'current drawn', mean current, charge, obstacles and slope over the routes "
+                                   "driven by all three planners; t-tests SWP vs each (Bonferroni). By default the "
+                                   "released analysis: start record kept, scipy.stats.ttest_ind two-sided, "
+                                   "Bonferroni over the 2 comparisons; the alternatives are shown where they differ.")
+    t1.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({_DEFAULT})")
+    t1.add_argument("--routes", metavar="DIR", help=f"folder of route logs PLANNER_R-C_R-C.txt ({_DEFAULT})")
+    start = t1.add_mutually_exclusive_group()
+    start.add_argument("--include-start-record", dest="include_start_record", action="store_true", default=True,
+                       help="count each log's first record (the start waypoint itself), as the released analysis "
+                            "did (the default)")
+    start.add_argument("--exclude-start-record", dest="include_start_record", action="store_false",
+                       help="drop each log's first record (the approach drive to the start)")
+    t1.add_argument("--test", choices=("released", "paired"), default="released",
+                    help="released: scipy.stats.ttest_ind as the released analysis (default); paired: ttest_rel "
+                         "over the same routes. Both two-sided, Bonferroni x2")
+    _outputs(t1)
+    t1.set_defaults(func=run_table1)
+
+    t2 = rs.add_parser("table2", help="Table II: all pairs at grid distance >= 2 on a network",
+                       description="Table II and Fig. 6: every ordered pair at grid distance >= 2 planned by each planner.")
+    t2.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({_DEFAULT})")
+    t2.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
+    t2.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
+    t2.add_argument("--rrt-seeds", type=int_in_range(1, 1000), default=3, metavar="N",
+                    help="seeds of the released RRT* (the paper's RRT* row: mean over seeds; default 3)")
+    _outputs(t2)
+    t2.set_defaults(func=run_table2)
+
+    le = rs.add_parser("learning", help="Fig. 4: learning curve from per-trial pickles wp_N.pkl",
+                       description="Fig. 4: MSE of each trial's combined map (layers 0,1,4,5) against the last trial's.")
+    le.add_argument("--checkpoints", metavar="DIR", help=f"folder of wp_N.pkl network pickles ({_DEFAULT})")
+    le.add_argument("--rounded", action="store_true", help="compare the integer delays round(w), not the float map")
+    _outputs(le)
+    le.set_defaults(func=run_learning)
+
+    from spikenav.cli.reproduce_training import add_parser as add_training
+
+    add_training(rs, _DEFAULT, _located)
+
+    ad = rs.add_parser("adaptation", help="Fig. 5: re-planning after updates with an obstacle",
+                       description="Fig. 5: the SWP route on the network before and after each update, and the "
+                                   "per-edge changes of the combined map between consecutive networks.")
+    ad.add_argument("--before", metavar="PKL", help=f"network before the obstacle (chkpt.pkl; {_DEFAULT})")
+    ad.add_argument("--after", nargs="+", metavar="PKL",
+                    help=f"networks after each update, in order (adaptive/trial1.pkl trial2.pkl; {_DEFAULT})")
+    ad.add_argument("--start", type=parse_cell, default=(12, 11), help="start ROW,COL (default 12,11)")
+    ad.add_argument("--goal", type=parse_cell, default=(5, 11), help="goal ROW,COL (default 5,11)")
+    ad.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
+    ad.add_argument("--top", type=int_in_range(1, 10**6), default=10, metavar="N", help="largest edge changes to list (default 10)")
+    _outputs(ad)
+    ad.set_defaults(func=run_adaptation)
+
+
+def _outputs(p) -> None:
+    p.add_argument("--json", action="store_true", help="print every number as JSON")
+    p.add_argument("--figures", metavar="DIR", help="write the figures (PNG/GIF) into DIR")
+    p.add_argument("--report", metavar="DIR", help="write a self-contained HTML report DIR/<command>.html")
+    declare(p, declared)
+
+
+def declared(args) -> Declaration:
+    """Reads the networks, route logs and checkpoints given; writes into --figures and --report."""
+    inputs = [getattr(args, k, None) for k in ("network", "routes", "checkpoints", "before")]
+    inputs += list(getattr(args, "after", None) or [])
+    outputs = [Output(getattr(args, o), f"--{o}", kind="dir", owned=lambda d: True)
+               for o in ("figures", "report") if getattr(args, o, None)]
+    return Declaration(inputs, outputs)
+
+
+# ---------------------------------------------------------------------- plumbing
+def _check_outputs(args) -> None:
+    """Refuse --figures/--report that are inputs or not folders, before any work (spikenav._util.outpath)."""
+    from spikenav._util.outpath import check_output
+
+    inputs = [getattr(args, k, None) for k in ("network", "routes", "checkpoints", "before")]
+    inputs += list(getattr(args, "after", None) or [])
+    for option in ("figures", "report"):
+        if getattr(args, option, None):
+            check_output(getattr(args, option), inputs=inputs, kind="dir", option=f"--{option}")
+
+
+class _Out:
+    """Collects figures into --figures DIR and an HTML report for --report DIR."""
+
+    def __init__(self, args, name: str, title: str, settings: dict):
+        from spikenav.report.html import Report
+
+        self.name, self.args = name, args
+        self.fig_dir = Path(args.figures) if args.figures else None
+        self.report = Report(title, settings) if args.report else None
+        self.written: list[str] = []
+
+    @property
+    def wanted(self) -> bool:
+        return self.fig_dir is not None or self.report is not None
+
+    def figure(self, filename: str, fig, caption: str) -> None:
+        from spikenav.report.figures import png_bytes
+
+        data = png_bytes(fig)
+        self.image(filename, data, caption)
+
+    def image(self, filename: str, data: bytes, caption: str) -> None:
+        from spikenav._util.atomic import write_bytes_atomic
+
+        if self.fig_dir is not None:
+            write_bytes_atomic(self.fig_dir / filename, data)
+            self.written.append(str(self.fig_dir / filename))
+        if self.report is not None:
+            self.report.add_figure(caption, data)
+
+    def gif(self, filename: str, make) -> None:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            path = make(Path(tmp) / filename)
+            self.image(filename, Path(path).read_bytes(), "spike wave (first-spike times) and the read-out path")
+
+    def finish(self) -> list[str]:
+        if self.report is not None:
+            path = self.report.write(Path(self.args.report) / f"{self.name}.html")
+            self.written.append(str(path))
+        if self.written and not self.args.json:
+            for w in self.written:
+                print(f"wrote {w}")
+        return self.written
+
+
+def _warnings_to_stderr(caught, command: str) -> None:
+    for w in caught:
+        print(f"spikenav reproduce {command}: warning: {w.message}", file=sys.stderr)
+
+
+def _fmt(v, digits=2) -> str:
+    from spikenav.report.html import format_value
+
+    return format_value(v, digits)
+
+
+def _load(path):
+    from spikenav.formats.authors.legacy import import_legacy
+
+    if not Path(path).is_file():
+        raise SpikenavError(f"network pickle {path} does not exist")
+    return import_legacy(path)
+
+
+# ---------------------------------------------------------------------- table1
+
+
+def table1_rows(t: dict) -> list[dict]:
+    from spikenav.paper import published as paper
+
+    rows = []
+    for m, label in T1_COLUMNS:
+        row = {"measure": label}
+        for k in ("rrtstar", "astar", "swp"):
+            name = T1_LABELS[k]
+            row[name] = t[k][m]
+            row[f"{name} paper"] = paper.TABLE1[k].get(m)
+            if k != "swp":
+                row[f"p {name}"] = t[k]["p_values"][m]
+        rows.append(row)
+    return rows
+
+
+def run_table1(args) -> int:
+    _check_outputs(args)
+    from spikenav.paper.figures import fig3, fig3_paths, wave_gif
+    from spikenav.paper.table1_authors import reproduce_table1
+
+    args.network = _located(args.network, "network", "--network")
+    args.routes = _located(args.routes, "routes", "--routes")
+
+    model = _load(args.network)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        t = reproduce_table1(model, args.routes, include_start=args.include_start_record, test=args.test)
+    _warnings_to_stderr(caught, "table1")
+    ignored = t["_meta"].get("ignored_dirs") or []
+    if ignored:
+        print(f"spikenav reproduce table1: note: ignored {len(ignored)} subfolder(s) of {args.routes}, which are not "
+              f"routes: {', '.join(d + '/' for d in ignored)}", file=sys.stderr)
+    t["_meta"]["settings"].update({"network": str(args.network), "routes_dir": str(args.routes)})
+    out = _Out(args, "table1", "Table I: planners on routes driven by the robot",
+               {"network": args.network, "routes": args.routes, "routes used": t["swp"]["n"],
+                "skipped logs": len(t["_meta"]["skipped"]), "include start record": args.include_start_record,
+                "layers": ", ".join(t["_meta"]["settings"]["layers"]), "test": t["_meta"]["settings"]["test"]})
+    if out.wanted:
+        _table1_figures(model, t, out, fig3, fig3_paths, wave_gif)
+    if args.json:
+        out.finish()
+        print_json(t)
+        return 0
+    n = t["swp"]["n"]
+    print(f"Table I: {n} route{'s' if n != 1 else ''} driven by RRT*, A* and SWP "
+          f"(paper: 25); {len(t['_meta']['skipped'])} log(s) skipped")
+    _print_rows(table1_rows(t))
+    rep = t["_meta"]["repeats"]
+    print(f"{rep['n_routes_with_repeats']} route(s) had repeated drives ({rep['n_logs_with_repeats']} log(s)); "
+          "the table uses each route's first drive.")
+    if rep["n_logs_with_repeats"]:
+        print("Later drives (separately):")
+        _print_rows([{"measure": label, **{f"{T1_LABELS[k]} (n={rep['later_drives'][k]['n_drives']})":
+                                           rep["later_drives"][k][m] for k in ("rrtstar", "astar", "swp")}}
+                     for m, label in T1_COLUMNS])
+    if n < 2:
+        print("p-values need at least two routes per planner (shown as -).")
+    _print_table1_marks(t)
+    out.finish()
+    return 0
+
+
+def _print_table1_marks(t: dict) -> None:
+    """The significance marks beside the paper's, and each named alternative where it differs."""
+    from spikenav.paper import published as paper
+    from spikenav.paper.table1_authors import PAPER_COLUMNS
+
+    for k in ("rrtstar", "astar"):
+        ours = [m for m in t[k]["significant"] if m in PAPER_COLUMNS]
+        print(f"significant vs SWP, {T1_LABELS[k]}: {', '.join(ours) or 'none'} "
+              f"(paper: {', '.join(paper.TABLE1[k]['significant']) or 'none'})")
+    for name, v in t["_meta"].get("variants", {}).items():
+        if not v["differs"]:
+            print(f"with {name}: the same to 2 decimals")
+            continue
+        cells = [f"{T1_LABELS[d['planner']]} {d['column']} " + (
+            f"{', '.join(d['variant']) or 'none'} (not {', '.join(d['this']) or 'none'})" if d["column"] == "significant"
+            else f"{d['variant']:.2f} (not {d['this']:.2f})") for d in v["differs"]]
+        print(f"with {name}: " + "; ".join(cells))
+
+
+def _table1_figures(model, t, out, fig3, fig3_paths, wave_gif) -> None:
+    from spikenav.formats.authors.legacy import LEGACY_QUERY
+    from spikenav.report.figures import PLANNER_COLORS, plot_costmap
+
+    info = fig3_paths(model)
+    t["_meta"]["fig3"] = info
+    if out.report is not None:
+        out.report.add_table("Table I (ours beside the paper's)", table1_rows(t))
+        out.report.add_table("Skipped route logs", t["_meta"]["skipped"] or [{"file": "none", "reason": ""}])
+    out.figure("fig3_costmap.png", fig3(model, info), "Fig. 3: combined cost map (layers current, obstacle, slope, "
+               "blocked); nodes coloured by mean incoming cost; SWP paths minimising current (green), obstacle (red), "
+               f"slope (blue) from {tuple(info['start'])} to {tuple(info['goal'])}.")
+    values = model.costmap(list(LEGACY_QUERY)).values
+    for r in t["_meta"]["routes"][:8]:
+        paths = []
+        for key, label in (("rrtstar", "RRT*"), ("astar", "A*"), ("swp", "SWP")):
+            from spikenav.formats.authors.routes import read_route_log
+
+            log = read_route_log(Path(out.args.routes) / r["files"][key])
+            paths.append((label, log.waypoints, PLANNER_COLORS[key]))
+        s, g = tuple(r["start"]), tuple(r["goal"])
+        out.figure(f"table1_route_{s[0]}-{s[1]}_{g[0]}-{g[1]}.png",
+                   plot_costmap(model.graph, values, paths, f"driven routes {s} -> {g}"),
+                   f"Routes driven from {s} to {g} by RRT*, A* and the SWP.")
+    out.gif("swp_wave.gif", lambda p: wave_gif(model, info["start"], info["goal"], p))
+
+
+def _print_rows(rows: list[dict]) -> None:
+    cols = list(rows[0])
+    text = [[_fmt(r.get(c), 3 if c.startswith("p ") else 2).replace("\u2014", "-") for c in cols] for r in rows]
+    width = [max(len(c), *(len(t[k]) for t in text)) for k, c in enumerate(cols)]
+    print("  ".join(c.ljust(width[k]) if k == 0 else c.rjust(width[k]) for k, c in enumerate(cols)))
+    for t in text:
+        print("  ".join(v.ljust(width[k]) if k == 0 else v.rjust(width[k]) for k, v in enumerate(t)))
+
+
+# ---------------------------------------------------------------------- table2
+def run_table2(args) -> int:
+    _check_outputs(args)
+    from spikenav.paper import table2_authors as t2
+
+    args.network = _located(args.network, "network", "--network")
+
+    model = _load(args.network)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = t2.run_table2(model, readout=args.readout, delay_resolution=args.delay_resolution,
+                            rrt_seeds=args.rrt_seeds)
+    _warnings_to_stderr(caught, "table2")
+    rows = t2.rows_beside_paper(res)
+    out = _Out(args, "table2", "Table II: planners on every pair of the learned map",
+               {"network": args.network, "readout": args.readout, "delay resolution": args.delay_resolution,
+                "RRT* seeds": args.rrt_seeds})
+    curves = None
+    if out.wanted:
+        from spikenav.report.figures import plot_cost_vs_distance
+        from spikenav.paper.figures import fig3, fig3_paths, wave_gif
+
+        if out.report is not None:
+            out.report.add_table("Table II (ours beside the paper's)", rows)
+        curves = t2.fig6_curves(res)
+        if curves:
+            from spikenav.paper.published import LABELS
+
+            out.figure("fig6_cost_vs_distance.png", plot_cost_vs_distance(curves, "Fig. 6", labels=LABELS),
+                       "Fig. 6: mean normalized cost of the pairs whose minimum path length is at least x, per "
+                       "planner; bands are 99% confidence intervals.")
+        info = fig3_paths(model, readout=args.readout)
+        out.figure("fig3_costmap.png", fig3(model, info), "Fig. 3: combined cost map and single-cost SWP paths.")
+        out.gif("swp_wave.gif", lambda p: wave_gif(model, info["start"], info["goal"], p, args.readout))
+    if args.json:
+        out.finish()
+        doc = {k: ({kk: vv for kk, vv in v.items() if kk != "per_pair"} if isinstance(v, dict) else v)
+               for k, v in res.items()}
+        if curves is not None:
+            doc.setdefault("_meta", {})
+            doc["_meta"] = {**doc["_meta"], "fig6": curves}
+        print_json(doc)
+        return 0
+    print(f"Table II ({args.readout} readout, delay resolution {args.delay_resolution})")
+    _print_rows([{k: v for k, v in r.items()} for r in rows])
+    rr = res.get("rrtstar")
+    if rr and "per_seed" in rr:
+        ps = rr["per_seed"]
+        print("RRT* row = the released RRT* (rrtstar_legacy), per seed: " + "; ".join(
+            f"seed {s}: {L:.2f} m / {C:.2f} ({t:.1f} s)"
+            for s, L, C, t in zip(rr["seeds"], ps["length_m"], ps["normalized_cost"], ps["seconds"])))
+    out.finish()
+    return 0
+
+
+# ---------------------------------------------------------------------- learning
+def run_learning(args) -> int:
+    _check_outputs(args)
+    from spikenav.paper.learning_authors import learning_curve
+
+    args.checkpoints = _located(args.checkpoints, "checkpoints", "--checkpoints")
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        res = learning_curve(args.checkpoints, rounded=args.rounded)
+    _warnings_to_stderr(caught, "learning")
+    out = _Out(args, "learning", "Fig. 4: learning curve",
+               {"checkpoints": args.checkpoints, "reference": res["reference"], "layers": ", ".join(res["layers"])})
+    if out.wanted:
+        from spikenav.report.figures import plot_learning_curve
+
+        if out.report is not None:
+            out.report.add_table("MSE per trial", [{"trial": n, "mse": m} for n, m in zip(res["trials"], res["mse"])],
+                                 digits=5)
+        out.figure("fig4_learning_curve.png", plot_learning_curve(res["trials"], res["mse"], "Fig. 4"),
+                   f"Fig. 4: MSE of each trial's combined delays against {res['reference']}.")
+    if args.json:
+        out.finish()
+        print_json(res)
+        return 0
+    print(f"learning curve: {len(res['trials'])} trials, reference {res['reference']}")
+    for n, m in zip(res["trials"], res["mse"]):
+        print(f"  trial {n:5d}  mse {m:.5f}")
+    out.finish()
+    return 0
+
+
+# ---------------------------------------------------------------------- adaptation
+def run_adaptation(args) -> int:
+    _check_outputs(args)
+    import numpy as np
+
+    from spikenav.paper.adaptation_authors import adaptation
+
+    args.before = _located(args.before, "chkpt", "--before")
+    args.after = args.after or [_located(None, "adaptive", "--after", f"trial{k}.pkl") for k in (1, 2)]
+    files = [args.before, *args.after]
+    models = [_load(f) for f in files]
+    res = adaptation(files, args.start, args.goal, readout=args.readout, top=args.top, models=models)
+    out = _Out(args, "adaptation", "Fig. 5: adaptation to a placed obstacle",
+               {"networks": ", ".join(map(str, files)), "start": args.start, "goal": args.goal,
+                "readout": args.readout})
+    if out.wanted:
+        from spikenav.formats.authors.legacy import LEGACY_QUERY
+        from spikenav.report.figures import plot_adaptation
+
+        if out.report is not None:
+            out.report.add_table("Planned paths", [{"network": n["file"], "path": " ".join(f"({r},{c})" for r, c in n["path"]),
+                                                    "normalized cost": n["normalized_cost"], "length (m)": n["length_m"]}
+                                                   for n in res["networks"]])
+            for c in res["changes"]:
+                out.report.add_table(f"Largest changes {c['from']} -> {c['to']}",
+                                     [{"edge": f"{tuple(x['edge'][0])}->{tuple(x['edge'][1])}", "before": x["before"],
+                                       "after": x["after"], "change": x["change"], **x["layer_changes"]}
+                                      for x in c["largest"]] or [{"edge": "none"}])
+        g = models[0].graph
+        fig = plot_adaptation(g, models[0].costmap(list(LEGACY_QUERY)).values,
+                              [[tuple(p) for p in n["path"]] for n in res["networks"]],
+                              [np.asarray(c["delta"]) for c in res["changes"]],
+                              labels=[f"{k} update{'s' if k != 1 else ''} ({n['file']})" for k, n in enumerate(res["networks"])])
+        out.figure("fig5_adaptation.png", fig, "Fig. 5: SWP paths after 0 (red), 1 (blue), 2 (green) updates over the "
+                   "first network's cost map (top); per-edge change of the combined map after each update (bottom).")
+    if args.json:
+        out.finish()
+        print_json(res)
+        return 0
+    print(f"route {tuple(args.start)} -> {tuple(args.goal)} (SWP, {args.readout} readout)")
+    for k, n in enumerate(res["networks"]):
+        path = " ".join(f"({r},{c})" for r, c in n["path"])
+        print(f"  after {k} update(s) [{n['file']}]: {path}  cost {n['normalized_cost']:.2f}, {n['length_m']:.2f} m")
+    for c in res["changes"]:
+        print(f"  {c['from']} -> {c['to']}: {c['n_changed']} edges changed, max |change| {c['max_abs_change']:.3f}")
+        for x in c["largest"][: min(5, len(c["largest"]))]:
+            lay = ", ".join(f"{k} {v:+.2f}" for k, v in x["layer_changes"].items() if v)
+            print(f"    {tuple(x['edge'][0])}->{tuple(x['edge'][1])}: {x['before']:.2f} -> {x['after']:.2f} ({lay})")
+    print(f"  paths differ: {'yes' if res['paths_differ'] else 'no'}; all distinct: {'yes' if res['all_distinct'] else 'no'}")
+    out.finish()
+    return 0

@@ -1,9 +1,0 @@
-"""``spikenav export``: the earlier name of ``spikenav export-nir`` (one implementation, :mod:`.export_nir`)."""
-
-from __future__ import annotations
-
-from .export_nir import add_parser
-
-
-def register(sub) -> None:
-    add_parser(sub, "export", "alias of export-nir: export a model's SWP network to NIR")

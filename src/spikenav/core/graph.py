@@ -1,0 +1,439 @@
+"""Waypoint graph: nodes on a grid (or at arbitrary positions) and directed edges as CSR arrays.
+
+One node per waypoint (one SWP neuron per node), one directed edge per synapse. Nothing here
+keeps a Python object per node: every attribute is a numpy array indexed by node id or edge id,
+in the style of :mod:`scipy.sparse.csgraph`.
+
+Coordinates
+-----------
+* ``rowcol``  (n, 2) int   grid row and column (row grows southwards, as the authors' grid).
+* ``xy``      (n, 2) float local east/north metres in a tangent plane at ``origin``.
+* ``latlon``  (n, 2) float geodetic degrees, or ``None`` when the graph has no geodetic anchor.
+
+Conversions between local metres and geodetic coordinates use :mod:`pymap3d` (ENU on WGS84).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from spikenav.core.errors import SpikenavError
+
+#: The authors connect waypoints that are closer than this (metres).
+DEFAULT_CONNECT_RADIUS_M = 7.75
+
+#: The 8-neighbourhood (cardinal and diagonal) in (drow, dcol).
+NEIGHBOURS_8 = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+
+
+class GraphError(SpikenavError, ValueError):
+    """The graph cannot be built from the given input, or a node does not exist."""
+
+
+def enu_to_geodetic(xy: np.ndarray, origin: tuple[float, float]) -> np.ndarray:
+    """Local east/north metres -> (lat, lon) degrees, on WGS84 at ``origin`` (height 0)."""
+    import pymap3d
+
+    xy = np.asarray(xy, dtype=np.float64)
+    lat, lon, _ = pymap3d.enu2geodetic(xy[:, 0], xy[:, 1], np.zeros(len(xy)), origin[0], origin[1], 0.0)
+    return np.column_stack([lat, lon])
+
+
+def geodetic_to_enu(latlon: np.ndarray, origin: tuple[float, float]) -> np.ndarray:
+    """(lat, lon) degrees -> local east/north metres, on WGS84 at ``origin`` (height 0)."""
+    import pymap3d
+
+    latlon = np.asarray(latlon, dtype=np.float64)
+    e, n, _ = pymap3d.geodetic2enu(latlon[:, 0], latlon[:, 1], np.zeros(len(latlon)), origin[0], origin[1], 0.0)
+    return np.column_stack([e, n])
+
+
+def haversine_m(lat1, lon1, lat2, lon2) -> np.ndarray:
+    """Great-circle distance in metres (mean Earth radius 6371 km), as the released analysis uses."""
+    lat1, lon1, lat2, lon2 = (np.radians(np.asarray(a, dtype=np.float64)) for a in (lat1, lon1, lat2, lon2))
+    a = np.sin((lat2 - lat1) / 2) ** 2 + np.cos(lat1) * np.cos(lat2) * np.sin((lon2 - lon1) / 2) ** 2
+    return 2 * 6371000.0 * np.arcsin(np.sqrt(a))
+
+
+@dataclass(frozen=True, eq=False)
+class WaypointGraph:
+    """Waypoints and the directed connections between them.
+
+    Parameters
+    ----------
+    rowcol : (n, 2) int array
+        Grid coordinates of each node. Node ids are positions in this array.
+    xy : (n, 2) float array
+        Local east/north metres.
+    indptr, indices : int arrays
+        CSR adjacency: the out-neighbours of node ``i`` are ``indices[indptr[i]:indptr[i+1]]``,
+        sorted ascending. Edge ``e`` is the ``e``-th entry of ``indices``.
+    latlon : (n, 2) float array, optional
+        Geodetic coordinates in degrees.
+    origin : (lat, lon), optional
+        Geodetic anchor of the local frame.
+    shape : (rows, cols), optional
+        Size of the underlying grid.
+    multi : bool
+        A multigraph (a Nav2 route graph): self-loops and parallel edges (several synapses
+        ``i -> j``, each its own edge id, in the order given) are allowed. Without it every
+        edge joins two different nodes and no pair twice.
+    """
+
+    rowcol: np.ndarray
+    xy: np.ndarray
+    indptr: np.ndarray
+    indices: np.ndarray
+    latlon: np.ndarray | None = None
+    origin: tuple[float, float] | None = None
+    shape: tuple[int, int] | None = None
+    multi: bool = False
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        rowcol = np.ascontiguousarray(self.rowcol, dtype=np.int64).reshape(-1, 2)
+        n = len(rowcol)
+        xy = np.ascontiguousarray(self.xy, dtype=np.float64).reshape(-1, 2)
+        indptr = np.ascontiguousarray(self.indptr, dtype=np.int64)
+        indices = np.ascontiguousarray(self.indices, dtype=np.int64)
+        if len(xy) != n:
+            raise GraphError(f"xy has {len(xy)} rows, rowcol has {n}")
+        if n == 0:
+            raise GraphError("the waypoint graph is empty (no waypoints)")
+        if len(indptr) != n + 1 or indptr[0] != 0 or indptr[-1] != len(indices) or np.any(np.diff(indptr) < 0):
+            raise GraphError("indptr is not a valid CSR row pointer for this graph")
+        if len(indices) and (indices.min() < 0 or indices.max() >= n):
+            raise GraphError("edge target out of range")
+        src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+        if not self.multi and np.any(src == indices):
+            raise GraphError("self-loops are not allowed")
+        key = src * n + indices
+        if len(key) > 1 and np.any(np.diff(key) < 0):
+            raise GraphError("neighbours must be sorted ascending within each node")
+        if not self.multi and len(key) > 1 and np.any(np.diff(key) == 0):
+            raise GraphError("neighbours must be sorted ascending within each node, without duplicates")
+        latlon = None if self.latlon is None else np.ascontiguousarray(self.latlon, dtype=np.float64).reshape(-1, 2)
+        if latlon is not None and len(latlon) != n:
+            raise GraphError(f"latlon has {len(latlon)} rows, rowcol has {n}")
+        for name, arr in (("rowcol", rowcol), ("xy", xy), ("indptr", indptr), ("indices", indices), ("latlon", latlon)):
+            if arr is not None:
+                arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        if self.origin is not None:
+            object.__setattr__(self, "origin", (float(self.origin[0]), float(self.origin[1])))
+        if self.shape is not None:
+            object.__setattr__(self, "shape", (int(self.shape[0]), int(self.shape[1])))
+        elif n:
+            object.__setattr__(self, "shape", (int(rowcol[:, 0].max()) + 1, int(rowcol[:, 1].max()) + 1))
+
+    # ------------------------------------------------------------------ construction
+    @classmethod
+    def grid(
+        cls,
+        rows: int,
+        cols: int,
+        spacing_m: float = 5.0,
+        removed: Iterable[tuple[int, int]] = (),
+        origin: tuple[float, float] | None = None,
+        rotation_deg: float = 0.0,
+    ) -> WaypointGraph:
+        """A ``rows x cols`` grid with 8-neighbour connections, minus ``removed`` cells.
+
+        Row 0 is the northern edge and column 0 the western edge; ``rotation_deg`` turns the
+        grid counter-clockwise about node (0, 0). With an ``origin`` the nodes get (lat, lon).
+        """
+        if rows < 1 or cols < 1:
+            raise GraphError(f"grid must have at least one row and column, got {rows}x{cols}")
+        if not spacing_m > 0:
+            raise GraphError(f"spacing must be positive, got {spacing_m}")
+        removed_set = {(int(r), int(c)) for r, c in removed}
+        keep = np.ones((rows, cols), dtype=bool)
+        for r, c in removed_set:
+            if not (0 <= r < rows and 0 <= c < cols):
+                raise GraphError(f"removed cell {(r, c)} is outside the {rows}x{cols} grid")
+            keep[r, c] = False
+        rr, cc = np.nonzero(keep)
+        rowcol = np.column_stack([rr, cc])
+        theta = np.radians(rotation_deg)
+        east0, north0 = cc * spacing_m, -rr * spacing_m
+        xy = np.column_stack(
+            [east0 * np.cos(theta) - north0 * np.sin(theta), east0 * np.sin(theta) + north0 * np.cos(theta)]
+        )
+        node_at = -np.ones((rows, cols), dtype=np.int64)
+        node_at[rr, cc] = np.arange(len(rr))
+        srcs, dsts = [], []
+        for dr, dc in NEIGHBOURS_8:
+            r2, c2 = rr + dr, cc + dc
+            ok = (r2 >= 0) & (r2 < rows) & (c2 >= 0) & (c2 < cols)
+            tgt = np.full(len(rr), -1, dtype=np.int64)
+            tgt[ok] = node_at[r2[ok], c2[ok]]
+            ok = tgt >= 0
+            srcs.append(np.nonzero(ok)[0])
+            dsts.append(tgt[ok])
+        latlon = enu_to_geodetic(xy, origin) if origin is not None else None
+        indptr, indices = _csr_from_pairs(len(rr), np.concatenate(srcs), np.concatenate(dsts))
+        return cls(rowcol, xy, indptr, indices, latlon=latlon, origin=origin, shape=(rows, cols))
+
+    @classmethod
+    def from_coordinates(
+        cls,
+        rowcol: Sequence[tuple[int, int]] | np.ndarray,
+        *,
+        latlon: np.ndarray | None = None,
+        xy: np.ndarray | None = None,
+        radius_m: float = DEFAULT_CONNECT_RADIUS_M,
+        origin: tuple[float, float] | None = None,
+        shape: tuple[int, int] | None = None,
+    ) -> WaypointGraph:
+        """Nodes at given positions, connected both ways when closer than ``radius_m``.
+
+        Give either ``latlon`` (degrees; local metres are computed with pymap3d around
+        ``origin``, by default the first node) or ``xy`` (local metres).
+        """
+        from scipy.spatial import cKDTree
+
+        rowcol = np.asarray(rowcol, dtype=np.int64).reshape(-1, 2)
+        if (latlon is None) == (xy is None):
+            raise GraphError("give exactly one of latlon or xy")
+        if latlon is not None:
+            latlon = np.asarray(latlon, dtype=np.float64).reshape(-1, 2)
+            if origin is None:
+                origin = (float(latlon[0, 0]), float(latlon[0, 1]))
+            xy = geodetic_to_enu(latlon, origin)
+        else:
+            xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+            if origin is not None:
+                latlon = enu_to_geodetic(xy, origin)
+        if len(xy) != len(rowcol):
+            raise GraphError("rowcol and coordinates differ in length")
+        pairs = cKDTree(xy).query_pairs(r=radius_m, output_type="ndarray")
+        if len(pairs) and np.any(np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1) >= radius_m):
+            pairs = pairs[np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1) < radius_m]
+        src = np.concatenate([pairs[:, 0], pairs[:, 1]]) if len(pairs) else np.zeros(0, np.int64)
+        dst = np.concatenate([pairs[:, 1], pairs[:, 0]]) if len(pairs) else np.zeros(0, np.int64)
+        indptr, indices = _csr_from_pairs(len(rowcol), src, dst)
+        return cls(rowcol, xy, indptr, indices, latlon=latlon, origin=origin, shape=shape)
+
+    @classmethod
+    def from_edges(cls, rowcol, xy, src, dst, **kwargs) -> WaypointGraph:
+        """Nodes and an explicit list of directed edges ``src[k] -> dst[k]`` (any order; with
+        ``multi=True`` every pair is kept, parallel ones in the order given: see :func:`csr_order`).
+        """
+        n = len(np.asarray(rowcol).reshape(-1, 2))
+        if kwargs.get("multi"):
+            order = csr_order(n, src, dst)
+            indptr = np.concatenate([[0], np.cumsum(np.bincount(np.asarray(src, np.int64), minlength=n))])
+            return cls(rowcol, xy, indptr.astype(np.int64), np.asarray(dst, np.int64)[order], **kwargs)
+        indptr, indices = _csr_from_pairs(n, np.asarray(src), np.asarray(dst))
+        return cls(rowcol, xy, indptr, indices, **kwargs)
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_nodes(self) -> int:
+        return len(self.rowcol)
+
+    @property
+    def n_edges(self) -> int:
+        return len(self.indices)
+
+    def __len__(self) -> int:
+        return self.n_nodes
+
+    def __repr__(self) -> str:
+        return f"WaypointGraph(n_nodes={self.n_nodes}, n_edges={self.n_edges}, shape={self.shape})"
+
+    # ------------------------------------------------------------------ derived arrays (cached)
+    def _cached(self, key, make):
+        if key not in self._cache:
+            value = make()
+            if isinstance(value, np.ndarray):
+                value.setflags(write=False)
+            self._cache[key] = value
+        return self._cache[key]
+
+    @property
+    def edge_src(self) -> np.ndarray:
+        """Source node of each edge."""
+        return self._cached("edge_src", lambda: np.repeat(np.arange(self.n_nodes, dtype=np.int64), np.diff(self.indptr)))
+
+    @property
+    def edge_dst(self) -> np.ndarray:
+        """Target node of each edge (same as ``indices``)."""
+        return self.indices
+
+    @property
+    def edge_length_m(self) -> np.ndarray:
+        """Length of each edge in metres: haversine when the graph is geodetic, else planar."""
+
+        def make():
+            s, d = self.edge_src, self.indices
+            if self.latlon is not None:
+                ll = self.latlon
+                return haversine_m(ll[s, 0], ll[s, 1], ll[d, 0], ll[d, 1])
+            return np.linalg.norm(self.xy[d] - self.xy[s], axis=1)
+
+        return self._cached("edge_length_m", make)
+
+    @property
+    def in_indptr(self) -> np.ndarray:
+        """CSC row pointer: the edges into node ``i`` are ``in_edges[in_indptr[i]:in_indptr[i+1]]``."""
+        return self._in()[0]
+
+    @property
+    def in_edges(self) -> np.ndarray:
+        """Edge ids grouped by target node, sources ascending within a target."""
+        return self._in()[1]
+
+    def _in(self):
+        def make():
+            order = np.lexsort((self.edge_src, self.indices)).astype(np.int64)
+            counts = np.bincount(self.indices, minlength=self.n_nodes)
+            ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+            order.setflags(write=False)
+            ptr.setflags(write=False)
+            return ptr, order
+
+        return self._cached("in", make)
+
+    @property
+    def reverse_edge(self) -> np.ndarray:
+        """For edge ``i -> j`` the id of ``j -> i``, or -1 when the graph has no such edge."""
+
+        def make():
+            n = self.n_nodes
+            key = self.edge_src * n + self.indices
+            rkey = self.indices * n + self.edge_src
+            pos = np.searchsorted(key, rkey)
+            pos = np.minimum(pos, max(len(key) - 1, 0))
+            found = key[pos] == rkey if len(key) else np.zeros(0, bool)
+            return np.where(found, pos, -1).astype(np.int64)
+
+        return self._cached("reverse_edge", make)
+
+    @property
+    def node_at(self) -> np.ndarray:
+        """(rows, cols) array of node ids, -1 where a grid cell has no node."""
+
+        def make():
+            rows, cols = self.shape
+            grid = -np.ones((rows, cols), dtype=np.int64)
+            grid[self.rowcol[:, 0], self.rowcol[:, 1]] = np.arange(self.n_nodes)
+            return grid
+
+        return self._cached("node_at", make)
+
+    # ------------------------------------------------------------------ lookups
+    def node(self, rc: tuple[int, int] | Sequence[int]) -> int:
+        """Node id of grid cell ``(row, col)``.
+
+        Raises
+        ------
+        GraphError
+            If there is no waypoint at that cell.
+        """
+        try:
+            r, c = (int(v) for v in rc)
+        except (TypeError, ValueError):
+            raise GraphError(f"a waypoint is given as (row, col), got {rc!r}") from None
+        rows, cols = self.shape
+        if not (0 <= r < rows and 0 <= c < cols) or self.node_at[r, c] < 0:
+            where = "a removed cell" if 0 <= r < rows and 0 <= c < cols else "outside the grid"
+            near = ", ".join(f"({a}, {b})" for a, b in self.nearest_cells((r, c)))
+            raise GraphError(f"no waypoint at ({r}, {c}) in this {rows}x{cols} map ({where})"
+                             + (f"; nearest waypoints: {near}" if near else ""))
+        return int(self.node_at[r, c])
+
+    def nearest_cells(self, rc: tuple[int, int], k: int = 3) -> list[tuple[int, int]]:
+        """The ``k`` waypoints nearest to grid cell ``rc`` (row/column distance, ties: lower id)."""
+        if self.n_nodes == 0:
+            return []
+        d = np.hypot(self.rowcol[:, 0] - int(rc[0]), self.rowcol[:, 1] - int(rc[1]))
+        order = np.lexsort((np.arange(self.n_nodes), d))[:k]
+        return [self.cell(int(i)) for i in order]
+
+    def cell(self, node: int) -> tuple[int, int]:
+        """``(row, col)`` of a node id."""
+        r, c = self.rowcol[int(node)]
+        return (int(r), int(c))
+
+    def neighbours(self, node: int) -> np.ndarray:
+        """Out-neighbours of ``node``."""
+        return self.indices[self.indptr[node] : self.indptr[node + 1]]
+
+    def edge_id(self, i: int, j: int) -> int:
+        """Id of the edge ``i -> j``.
+
+        Raises
+        ------
+        GraphError
+            If the nodes are not connected.
+        """
+        lo, hi = self.indptr[i], self.indptr[i + 1]
+        k = lo + int(np.searchsorted(self.indices[lo:hi], j))
+        if k >= hi or self.indices[k] != j:
+            raise GraphError(f"no edge {self.cell(i)} -> {self.cell(j)}")
+        return int(k)
+
+    def path_edges(self, nodes: Sequence[int], weights: np.ndarray | None = None) -> np.ndarray:
+        """Edge ids along a node path (raises :class:`GraphError` on a missing step).
+
+        Of parallel edges (a multigraph) the step takes the one of least ``weights`` (the
+        synapse whose spike arrives first; ties: the lowest edge id), or the first without weights.
+        """
+        edges = np.array([self.edge_id(a, b) for a, b in zip(nodes[:-1], nodes[1:])], dtype=np.int64)
+        if self.multi and weights is not None and len(edges):
+            w = np.asarray(weights)
+            for k, e in enumerate(edges):
+                hi = int(self.indptr[nodes[k] + 1])
+                run = e + int(np.searchsorted(self.indices[e:hi], self.indices[e], side="right"))
+                edges[k] = e + int(np.argmin(w[e:run]))
+        return edges
+
+    def is_grid(self) -> bool:
+        """Whether every edge joins 8-neighbouring cells (a grid map, where :meth:`grid_distance`
+        means steps); a route graph's cells are only its node order.
+        """
+        rc = self.rowcol
+        return bool(self.n_edges == 0 or np.all(np.max(np.abs(rc[self.indices] - rc[self.edge_src]), axis=1) == 1))
+
+    def grid_distance(self, a: int | np.ndarray, b: int | np.ndarray) -> np.ndarray:
+        """Chebyshev distance on the grid (number of 8-neighbour steps without obstacles)."""
+        return np.max(np.abs(self.rowcol[a] - self.rowcol[b]), axis=-1)
+
+    def to_csr_matrix(self, weights: np.ndarray):
+        """The graph as a :class:`scipy.sparse.csr_matrix` with the given per-edge weights (of a
+        multigraph's parallel edges the least; scipy would add them; self-loops are dropped, as
+        they never shorten a path and a zero self-loop weight would read as no edge).
+        """
+        from scipy.sparse import csr_matrix
+
+        if self.multi:
+            w = np.asarray(weights, dtype=np.float64)
+            src, dst = self.edge_src, self.indices
+            keep = src != dst
+            key = src[keep] * self.n_nodes + dst[keep]
+            uniq, inv = np.unique(key, return_inverse=True)
+            least = np.full(len(uniq), np.inf)
+            np.minimum.at(least, inv, w[keep])
+            return csr_matrix((least, (uniq // self.n_nodes, uniq % self.n_nodes)), shape=(self.n_nodes,) * 2)
+        return csr_matrix((np.asarray(weights, dtype=np.float64), self.indices, self.indptr), shape=(self.n_nodes,) * 2)
+
+
+def csr_order(n: int, src, dst) -> np.ndarray:
+    """The CSR order of edges ``src[k] -> dst[k]``: sorted by (source, target), parallel edges
+    in the order given (CSR edge ``e`` is given edge ``order[e]``).
+    """
+    key = np.asarray(src, np.int64) * n + np.asarray(dst, np.int64)
+    return np.argsort(key, kind="stable")
+
+
+def _csr_from_pairs(n: int, src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    src = np.asarray(src, dtype=np.int64)
+    dst = np.asarray(dst, dtype=np.int64)
+    key = np.unique(src * n + dst)
+    src, dst = key // n, key % n
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=n))]).astype(np.int64)
+    return indptr, dst.astype(np.int64)

@@ -1,1 +1,0 @@
-"""Experiments: reproductions of the paper's tables and figures (see the submodules)."""

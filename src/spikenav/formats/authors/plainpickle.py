@@ -1,0 +1,299 @@
+"""A pickle interpreter that can build plain data and nothing else (for the authors' networks).
+
+:func:`safe_load_pickle` never calls :mod:`pickle`. :func:`pickletools.genops` only parses the
+opcode stream; the stack machine below executes the opcodes of plain data (lists, tuples,
+dicts, numbers, strings, bytes) and refuses every other one. numpy's ``scalar`` and ``dtype``
+are known only by name and never called: dtypes come from a fixed table built here, may only
+receive the exact state numpy writes for them, and scalars are rebuilt as Python numbers from
+raw bytes of the dtype's size. Objects built are counted against a budget proportional to the
+input's size (:data:`~spikenav.core.limits.MAX_PICKLE_ALLOC_FACTOR`).
+"""
+
+from __future__ import annotations
+
+import pickletools
+
+import numpy as np
+
+from spikenav.core.errors import LegacyFormatError
+from spikenav.core.limits import MAX_PICKLE_ALLOC_FACTOR
+
+#: numpy's scalar reconstructor under both of its module names (numpy 1.x and 2.x pickles).
+_SCALAR_GLOBALS = frozenset({("numpy.core.multiarray", "scalar"), ("numpy._core.multiarray", "scalar")})
+_DTYPE_GLOBALS = frozenset({("numpy", "dtype")})
+#: The only dtypes a pickle may name, built here (never from the pickle's state).
+_DTYPES = {code: np.dtype(spec) for code, spec in {
+    "f8": "<f8", "f4": "<f4", "i8": "<i8", "i4": "<i4", "b1": "?", "float64": "<f8", "float32": "<f4",
+    "int64": "<i8", "int32": "<i4", "bool": "?"}.items()}
+
+#: Opcodes of plain data (protocols 0-4) the interpreter below executes; every other opcode
+#: (objects, persistent ids, extension registry, out-of-band buffers, bytearray) is refused.
+_DATA_OPCODES = frozenset({
+    "PROTO", "FRAME", "STOP", "MARK", "POP", "POP_MARK", "DUP",
+    "NONE", "NEWTRUE", "NEWFALSE", "INT", "BININT", "BININT1", "BININT2", "LONG", "LONG1", "FLOAT", "BINFLOAT",
+    "STRING", "BINSTRING", "SHORT_BINSTRING", "UNICODE", "BINUNICODE", "SHORT_BINUNICODE", "BINBYTES",
+    "SHORT_BINBYTES", "EMPTY_LIST", "APPEND", "APPENDS", "LIST", "EMPTY_TUPLE", "TUPLE", "TUPLE1", "TUPLE2", "TUPLE3",
+    "EMPTY_DICT", "DICT", "SETITEM", "SETITEMS", "PUT", "BINPUT", "LONG_BINPUT", "GET", "BINGET", "LONG_BINGET",
+    "MEMOIZE", "GLOBAL", "STACK_GLOBAL", "REDUCE", "BUILD",
+})
+_INTS = frozenset({"INT", "BININT", "BININT1", "BININT2", "LONG", "LONG1"})
+_FLOATS = frozenset({"FLOAT", "BINFLOAT"})
+_LITERALS = _INTS | _FLOATS | frozenset({"STRING", "BINSTRING", "SHORT_BINSTRING", "UNICODE", "BINUNICODE",
+                                         "SHORT_BINUNICODE", "BINBYTES", "SHORT_BINBYTES"})
+#: Largest integer a network pickle may hold (int64): ids, sizes and counts beyond are nonsense.
+_INT_LIMIT = 2**63
+
+
+class _Callable:
+    """A constructor the interpreter implements itself (the pickle names it, we decide what it does)."""
+
+    def __init__(self, name: str):
+        self.name = name
+
+
+class _DType:
+    """A dtype as the pickle names it: one of :data:`_DTYPES`, whose state may only be numpy's own."""
+
+    def __init__(self, dtype: np.dtype):
+        self.dtype = dtype
+        self.state_checked = False
+
+
+_SCALAR, _DTYPE = _Callable("numpy scalar"), _Callable("numpy.dtype")
+
+
+class _Tainted(tuple):
+    """A tuple holding a global or dtype: fine as REDUCE arguments, never as data."""
+
+
+def _internal(o) -> bool:
+    return isinstance(o, (_Callable, _DType, _Tainted))
+
+
+def _cost(obj) -> int:
+    """Bytes of Python object an opcode result takes (CPython 3.11 sizes): the allocation budget."""
+    if isinstance(obj, str):
+        return 49 + len(obj)
+    if isinstance(obj, bytes):
+        return 33 + len(obj)
+    if isinstance(obj, list):
+        return 88 + 8 * len(obj)
+    if isinstance(obj, dict):
+        return 224
+    if isinstance(obj, tuple):
+        return 40 + 8 * len(obj)
+    return 32
+
+
+def _plain_items(items) -> list:
+    for o in items:
+        if _internal(o):
+            raise LegacyFormatError("refusing a pickle that puts a numpy global or dtype into its data")
+    return items
+
+
+def _reduce(func, args):
+    if not isinstance(args, tuple):
+        raise LegacyFormatError("REDUCE arguments are not a tuple")
+    if func is _DTYPE:
+        if not (1 <= len(args) <= 3) or not isinstance(args[0], str) or args[0] not in _DTYPES \
+                or not all(isinstance(a, bool) for a in args[1:]):
+            raise LegacyFormatError(f"refusing numpy.dtype{args!r}: only {', '.join(sorted(set(_DTYPES)))}")
+        return _DType(_DTYPES[args[0]])
+    if func is _SCALAR:
+        if len(args) != 2 or not isinstance(args[0], _DType) or not isinstance(args[1], bytes):
+            raise LegacyFormatError("refusing a numpy scalar that is not (dtype, raw bytes)")
+        dtype = args[0].dtype
+        if len(args[1]) != dtype.itemsize:
+            raise LegacyFormatError(f"a numpy {dtype} scalar needs {dtype.itemsize} bytes, got {len(args[1])}")
+        return np.frombuffer(args[1], dtype=dtype)[0].item()  # a plain Python number from validated bytes
+    raise LegacyFormatError("refusing to call anything but numpy's scalar and dtype reconstructors")
+
+
+def _build(obj, state):
+    """BUILD is only accepted on a dtype, with exactly the state numpy itself writes for it."""
+    if not isinstance(obj, _DType) or obj.state_checked:
+        raise LegacyFormatError("refusing to set the state of an object (BUILD)")
+    if state != obj.dtype.__reduce__()[2]:
+        raise LegacyFormatError(f"refusing a numpy.dtype state {state!r} (only numpy's own for {obj.dtype})")
+    obj.state_checked = True
+    return obj
+
+
+def safe_load_pickle(data: bytes, alloc_factor: int = MAX_PICKLE_ALLOC_FACTOR):
+    """Evaluate a pickle of plain data without :mod:`pickle`: nothing in it can run or fabricate objects.
+
+    The stream is decoded by :func:`pickletools.genops` (which only parses) and executed by a
+    small stack machine here that builds lists, tuples, dicts, numbers, strings and bytes, and
+    nothing else. The only globals are numpy's ``scalar`` and ``dtype``, and they are not
+    called: a dtype must be one of a fixed table built here (``<f8``, ``<f4``, ``<i8``, ``<i4``,
+    bool) and may only receive the exact state numpy writes for it; a scalar is rebuilt as a
+    plain Python number from raw bytes of exactly that dtype's size. The objects built are
+    counted against a budget of ``alloc_factor`` bytes per byte of pickle.
+
+    Parameters
+    ----------
+    data : bytes
+    alloc_factor : int
+        Allocation budget per byte of input (:data:`~spikenav.core.limits.MAX_PICKLE_ALLOC_FACTOR`).
+
+    Returns
+    -------
+    The unpickled plain data (numpy scalars as Python numbers).
+
+    Raises
+    ------
+    LegacyFormatError
+        A forbidden opcode, global or call, a malformed stream, or an exceeded budget.
+    """
+    budget = alloc_factor * len(data) + (1 << 16)
+    stack: list = []
+    marks: list = []
+    memo: dict = {}
+    spent = 0
+
+    def pop_mark():
+        if not marks:
+            raise LegacyFormatError("malformed pickle: no MARK")
+        k = marks.pop()
+        items = stack[k:]
+        del stack[k:]
+        return items
+
+    try:
+        for op, arg, pos in pickletools.genops(data):
+            name = op.name
+            if name in _LITERALS:  # the bulk of a network: numbers, short strings and bytes
+                if name in _INTS and not -_INT_LIMIT <= arg < _INT_LIMIT:
+                    raise LegacyFormatError(f"integer at byte {pos} does not fit 64 bits")
+                obj = float(arg) if name in _FLOATS else arg
+                spent += _cost(obj)
+                stack.append(obj)
+                continue
+            if name == "MEMOIZE":
+                memo[len(memo)] = stack[-1]
+                spent += 48
+                continue
+            if name == "LONG_BINGET" or name == "BINGET":
+                stack.append(memo[arg])
+                continue
+            if name not in _DATA_OPCODES:
+                raise LegacyFormatError(f"refusing pickle opcode {name} at byte {pos}: not plain data")
+            if name in ("PROTO", "FRAME"):
+                continue
+            if name == "STOP":
+                if len(stack) != 1 or marks:
+                    raise LegacyFormatError("malformed pickle: STOP with a stack of the wrong size")
+                return _plain_items(stack)[0]
+            if name == "MARK":
+                marks.append(len(stack))
+                continue
+            if name == "POP":
+                stack.pop()
+                continue
+            if name == "POP_MARK":
+                pop_mark()
+                continue
+            if name == "DUP":
+                stack.append(stack[-1])
+                spent += 8
+                continue
+            if name in ("PUT", "BINPUT", "LONG_BINPUT"):
+                memo[arg] = stack[-1]
+                spent += 48
+                continue
+            if name == "MEMOIZE":
+                memo[len(memo)] = stack[-1]
+                spent += 48
+                continue
+            if name in ("GET", "BINGET", "LONG_BINGET"):
+                stack.append(memo[arg])
+                continue
+            if name in ("GLOBAL", "STACK_GLOBAL"):
+                if name == "GLOBAL":
+                    module, _, gname = arg.partition(" ")
+                else:
+                    gname, module = stack.pop(), stack.pop()
+                    if not isinstance(module, str) or not isinstance(gname, str):
+                        raise LegacyFormatError("malformed pickle: STACK_GLOBAL of non-strings")
+                if (module, gname) in _SCALAR_GLOBALS:
+                    stack.append(_SCALAR)
+                elif (module, gname) in _DTYPE_GLOBALS:
+                    stack.append(_DTYPE)
+                else:
+                    raise LegacyFormatError(f"refusing to unpickle global {module}.{gname}: not a plain data type")
+                continue
+            if name == "REDUCE":
+                args = stack.pop()
+                obj = _reduce(stack.pop(), args)
+            elif name == "BUILD":
+                state = stack.pop()
+                obj = _build(stack.pop(), state)
+            elif name == "NONE":
+                obj = None
+            elif name in ("NEWTRUE", "NEWFALSE"):
+                obj = name == "NEWTRUE"
+            elif name in ("INT", "BININT", "BININT1", "BININT2", "LONG", "LONG1"):
+                if isinstance(arg, int) and not isinstance(arg, bool) and not -_INT_LIMIT <= arg < _INT_LIMIT:
+                    raise LegacyFormatError(f"integer at byte {pos} does not fit 64 bits")
+                obj = arg
+            elif name in ("FLOAT", "BINFLOAT"):
+                obj = float(arg)
+            elif name in ("STRING", "BINSTRING", "SHORT_BINSTRING", "UNICODE", "BINUNICODE", "SHORT_BINUNICODE",
+                          "BINBYTES", "SHORT_BINBYTES"):
+                obj = arg
+            elif name in ("EMPTY_LIST", "EMPTY_DICT", "EMPTY_TUPLE"):
+                obj = {"EMPTY_LIST": list, "EMPTY_DICT": dict, "EMPTY_TUPLE": tuple}[name]()
+            elif name in ("APPEND", "APPENDS"):
+                items = [stack.pop()] if name == "APPEND" else pop_mark()
+                if not isinstance(stack[-1], list):
+                    raise LegacyFormatError("malformed pickle: APPEND to a non-list")
+                stack[-1].extend(_plain_items(items))
+                spent += 12 * len(items)
+                continue
+            elif name == "LIST":
+                obj = _plain_items(pop_mark())
+            elif name in ("TUPLE", "TUPLE1", "TUPLE2", "TUPLE3"):
+                n = {"TUPLE1": 1, "TUPLE2": 2, "TUPLE3": 3}.get(name)
+                if n is None:
+                    items = pop_mark()
+                else:
+                    if len(stack) - (marks[-1] if marks else 0) < n:
+                        raise LegacyFormatError("malformed pickle: tuple of missing items")
+                    items = stack[-n:]
+                    del stack[-n:]
+                obj = _Tainted(items) if any(_internal(o) for o in items) else tuple(items)
+            elif name in ("DICT", "SETITEM", "SETITEMS"):
+                items = [stack.pop(-2), stack.pop()] if name == "SETITEM" else pop_mark()
+                if len(items) % 2:
+                    raise LegacyFormatError("malformed pickle: odd number of dict items")
+                if name == "DICT":
+                    obj = {}
+                    target = obj
+                else:
+                    target = stack[-1]
+                    if not isinstance(target, dict):
+                        raise LegacyFormatError("malformed pickle: SETITEM on a non-dict")
+                for k in range(0, len(_plain_items(items)), 2):
+                    target[items[k]] = items[k + 1]  # unhashable keys raise TypeError below
+                spent += 56 * (len(items) // 2)
+                if name != "DICT":
+                    if spent > budget:
+                        raise LegacyFormatError(f"refusing a pickle that builds over {alloc_factor}x its size in objects")
+                    continue
+            else:  # pragma: no cover - every opcode of _DATA_OPCODES is handled above
+                raise LegacyFormatError(f"unhandled pickle opcode {name}")
+            spent += _cost(obj)
+            if spent > budget:
+                raise LegacyFormatError(f"refusing a pickle that builds over {alloc_factor}x its size in objects")
+            stack.append(obj)
+    except LegacyFormatError:
+        raise
+    except (ValueError, TypeError, IndexError, KeyError, EOFError, OverflowError, UnicodeDecodeError,
+            AttributeError, RecursionError) as exc:  # truncated or corrupt stream
+        raise LegacyFormatError(f"not a readable network pickle ({type(exc).__name__}: {one_line(exc)})") from None
+    raise LegacyFormatError("not a readable network pickle (no STOP)")
+
+
+def one_line(exc) -> str:
+    return " ".join(str(exc).split())[:200]

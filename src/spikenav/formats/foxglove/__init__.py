@@ -1,0 +1,1 @@
+"""Foxglove: MCAP logs of a run and the live WebSocket server."""

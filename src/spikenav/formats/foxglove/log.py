@@ -1,0 +1,387 @@
+"""A Foxglove log of the robot: an MCAP file and/or a live WebSocket, with the Foxglove schemas.
+
+:class:`FoxgloveLog` is the reusable writer (the training loop, ``learn-bag`` and the live ROS
+node call it). Channels, all with ``foxglove.*`` schemas, log times in nanoseconds::
+
+    /robot/gps          foxglove.LocationFix     the robot's position (WGS84, through the map's origin)
+    /robot/pose         foxglove.PoseInFrame     the robot's estimate in the local ENU frame "map"
+    /tf                 foxglove.FrameTransforms map -> base_link
+    /tf_static          foxglove.FrameTransforms base_link -> each sensor frame (logged once)
+    /waypoints          foxglove.SceneUpdate     one sphere per waypoint (logged once)
+    /plan/spike_wave    foxglove.SceneUpdate     each plan's wave: a sphere per neuron that fired,
+                                                 coloured and labelled by its first-spike time
+    /plan/path          foxglove.PosesInFrame    each planned path
+    /drive/path         foxglove.PosesInFrame    each driven path (waypoints entered)
+    /layers/NAME        foxglove.SceneUpdate     after each trial, each cost layer in frame "map": one
+                                                 line per directed edge along the real edge (the
+                                                 waypoints' rotated lattice), drawn on its right so
+                                                 both directions show, green (1) to red (10); the
+                                                 edge's value in its entity's metadata (NAME:
+                                                 current, obstacle, slope, blocked)
+    /scan, /imu         foxglove.LaserScan, JSON the raw scan and IMU messages (the live node)
+
+Every frame named (``map``, ``base_link``, the sensor frames of :mod:`spikenav.robot.frames`)
+is placed by ``/tf`` or ``/tf_static``.
+
+The robot pose is logged at most ``pose_hz`` times a second of the run (default 2). The MCAP is
+written to a temporary name and renamed when closed.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from spikenav.core.errors import SpikenavError
+from spikenav._util.atomic import atomic_path
+
+CHANNELS = ("/robot/gps", "/robot/pose", "/tf", "/tf_static", "/waypoints", "/plan/spike_wave", "/plan/path",
+            "/drive/path")
+#: JSON schema of the ``/imu`` channel (Foxglove has no IMU schema): sensor_msgs/Imu's fields.
+_VEC = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}}
+IMU_SCHEMA = {"type": "object", "properties": {
+    "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
+    "frame_id": {"type": "string"},
+    "orientation": {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}},
+    "angular_velocity": _VEC, "linear_acceleration": _VEC}}
+
+
+#: How far (m) each direction's line is drawn to the right of its edge.
+EDGE_OFFSET_M = 0.3
+
+
+def _ts(t_ns: int):
+    from foxglove.messages import Timestamp
+
+    return Timestamp(int(t_ns // 1_000_000_000), int(t_ns % 1_000_000_000))
+
+
+class FoxgloveLog:
+    """Log robot runs for Foxglove.
+
+    Parameters
+    ----------
+    graph : WaypointGraph (waypoint positions; ``origin`` for WGS84; ``shape`` for layer grids)
+    mcap : path of the MCAP file to write (None: none)
+    live : also serve the log on a Foxglove WebSocket
+    host, port : where the WebSocket listens (port 0: any free one; see :attr:`port`)
+    pose_hz : most robot poses logged per second of the run
+
+    Raises
+    ------
+    SpikenavError
+        ``mcap`` exists, or foxglove-sdk is not installed.
+    """
+
+    def __init__(self, graph, mcap=None, live: bool = False, host: str = "127.0.0.1", port: int = 8765,
+                 pose_hz: float = 2.0, layers=("current", "obstacle", "slope", "blocked")):
+        try:
+            import foxglove
+            from foxglove import channels as C
+        except ImportError:  # pragma: no cover - the bags extra brings it
+            raise SpikenavError("--mcap and --live need foxglove-sdk (pip install spikenav[bags])") from None
+        self.graph = graph
+        self.ctx = foxglove.Context()
+        self.mcap = Path(mcap) if mcap else None
+        if self.mcap is not None and self.mcap.exists():
+            raise SpikenavError(f"{self.mcap} exists; choose another MCAP file")
+        self._atomic = None
+        self.writer = None
+        if self.mcap is not None:
+            self._atomic = atomic_path(self.mcap)
+            tmp = self._atomic.__enter__()
+            os.unlink(tmp)
+            self.writer = foxglove.open_mcap(tmp, context=self.ctx)
+        self.server = None
+        if live:  # the SDK's server on a loopback port, behind a bridge speaking both subprotocols
+            from spikenav.formats.foxglove.websocket import SubprotocolBridge
+
+            sdk = foxglove.start_server(host="127.0.0.1", port=0, context=self.ctx)
+            self.server = SubprotocolBridge(sdk, host=host, port=int(port))
+        self.port = self.server.port if self.server is not None else None
+        self.ch = {
+            "/robot/gps": C.LocationFixChannel("/robot/gps", context=self.ctx),
+            "/robot/pose": C.PoseInFrameChannel("/robot/pose", context=self.ctx),
+            "/tf": C.FrameTransformsChannel("/tf", context=self.ctx),
+            "/tf_static": C.FrameTransformsChannel("/tf_static", context=self.ctx),
+            "/waypoints": C.SceneUpdateChannel("/waypoints", context=self.ctx),
+            "/plan/spike_wave": C.SceneUpdateChannel("/plan/spike_wave", context=self.ctx),
+            "/plan/path": C.PosesInFrameChannel("/plan/path", context=self.ctx),
+            "/drive/path": C.PosesInFrameChannel("/drive/path", context=self.ctx),
+        }
+        self.layer_names = tuple(layers)
+        for name in self.layer_names:
+            self.ch[f"/layers/{name}"] = C.SceneUpdateChannel(f"/layers/{name}", context=self.ctx)
+        self.counts = {k: 0 for k in self.ch}
+        self._log_ns = 0  # the newest log time so far
+        self.pose_period_ns = int(1e9 / pose_hz) if pose_hz > 0 else 0
+        self._last_pose = None
+        self._xy = np.asarray(graph.xy, float)
+        self._framed: dict = {}  # frames placed on /tf_static so far
+
+    # -- helpers
+    def _log(self, topic: str, msg, t_ns: int) -> None:
+        # The log time is when the message was recorded, so it never goes back: a raw message
+        # that arrives after something later was logged keeps its stamp in the message only.
+        self._log_ns = max(self._log_ns, int(t_ns))
+        self.ch[topic].log(msg, log_time=self._log_ns)
+        self.counts[topic] += 1
+
+    @staticmethod
+    def _quat(yaw=0.0):
+        from foxglove.messages import Quaternion
+
+        return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+
+    def _pose(self, x, y, yaw=0.0):
+        from foxglove.messages import Pose, Vector3
+
+        return Pose(position=Vector3(x=float(x), y=float(y), z=0.0), orientation=self._quat(yaw))
+
+    def _latlon(self, xy: np.ndarray) -> np.ndarray | None:
+        if self.graph.origin is None:
+            return None
+        from spikenav.core.graph import enu_to_geodetic
+
+        return enu_to_geodetic(np.asarray(xy, float).reshape(-1, 2), self.graph.origin)
+
+    # -- what is logged
+    def waypoints(self, t_ns: int) -> None:
+        """One sphere per waypoint, labelled (row, col)."""
+        from foxglove.messages import Color, SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Vector3
+
+        spheres = [SpherePrimitive(pose=self._pose(x, y), size=Vector3(x=0.6, y=0.6, z=0.6),
+                                   color=Color(r=0.2, g=0.5, b=1.0, a=0.8)) for x, y in self._xy]
+        texts = [TextPrimitive(pose=self._pose(x, y), billboard=True, font_size=12.0, scale_invariant=True,
+                               color=Color(r=1, g=1, b=1, a=1), text=f"{tuple(self.graph.cell(i))}")
+                 for i, (x, y) in enumerate(self._xy)]
+        ent = SceneEntity(timestamp=_ts(t_ns), frame_id="map", id="waypoints", spheres=spheres, texts=texts)
+        self._log("/waypoints", SceneUpdate(entities=[ent]), t_ns)
+        self._static_frames(t_ns)
+
+    def _static_frames(self, t_ns: int, frames: dict | None = None) -> None:
+        from foxglove.messages import FrameTransform, FrameTransforms, Vector3
+
+        from spikenav.robot.frames import SENSOR_FRAMES
+
+        frames = SENSOR_FRAMES if frames is None else frames
+        self._framed.update(frames)
+        self._log("/tf_static", FrameTransforms(transforms=[FrameTransform(
+            timestamp=_ts(t_ns), parent_frame_id="base_link", child_frame_id=frame,
+            translation=Vector3(x=x, y=y, z=z), rotation=self._quat()) for frame, (x, y, z) in frames.items()]),
+            t_ns)
+
+    def _placed(self, frame_id: str, t_ns: int) -> None:
+        """A raw message's frame gets a transform: an unknown one is put on ``base_link`` (its
+        mounting is not known here), so the viewer can still draw it.
+        """
+        if frame_id not in self._framed and frame_id not in ("map", "base_link"):
+            self._static_frames(t_ns, {frame_id: (0.0, 0.0, 0.0)})
+
+    def poses(self, t_ns: np.ndarray, xyh: np.ndarray, force: bool = False) -> None:
+        """The robot's estimate over time (local pose, transform, WGS84 fix), thinned to ``pose_hz``."""
+        from foxglove.messages import FrameTransform, FrameTransforms, LocationFix, PoseInFrame, Vector3
+
+        t_ns = np.asarray(t_ns, np.int64)
+        if len(t_ns) == 0:
+            return
+        keep = []
+        last = self._last_pose
+        for k, t in enumerate(t_ns):
+            if force or last is None or t - last >= self.pose_period_ns:
+                keep.append(k)
+                last = int(t)
+        self._last_pose = last
+        if not keep:
+            return
+        sel = np.asarray(xyh, float)[keep]
+        ll = self._latlon(sel[:, :2])
+        for j, k in enumerate(keep):
+            t = int(t_ns[k])
+            x, y, h = sel[j]
+            if not (math.isfinite(x) and math.isfinite(y)):
+                continue
+            ts = _ts(t)
+            h = h if math.isfinite(h) else 0.0
+            self._log("/robot/pose", PoseInFrame(timestamp=ts, frame_id="map", pose=self._pose(x, y, h)), t)
+            self._log("/tf", FrameTransforms(transforms=[FrameTransform(
+                timestamp=ts, parent_frame_id="map", child_frame_id="base_link",
+                translation=Vector3(x=float(x), y=float(y), z=0.0), rotation=self._quat(h))]), t)
+            if ll is not None:
+                self._log("/robot/gps", LocationFix(timestamp=ts, frame_id="gps", latitude=float(ll[j, 0]),
+                                                    longitude=float(ll[j, 1]), altitude=0.0), t)
+
+    def plan(self, t_ns: int, nodes, first_spike: np.ndarray) -> None:
+        """A plan: its path and its spike wave (first-spike time of every neuron that fired)."""
+        from foxglove.messages import (
+            Color,
+            PosesInFrame,
+            SceneEntity,
+            SceneUpdate,
+            SpherePrimitive,
+            TextPrimitive,
+            Vector3,
+        )
+
+        ts = _ts(t_ns)
+        self._log("/plan/path", PosesInFrame(timestamp=ts, frame_id="map",
+                                             poses=[self._pose(*self._xy[n]) for n in nodes]), t_ns)
+        fs = np.asarray(first_spike)
+        fired = np.flatnonzero(fs >= 0)
+        top = max(int(fs.max(initial=0)), 1)
+        spheres, texts = [], []
+        for i in fired:
+            u = float(fs[i]) / top  # early spikes red, late ones blue
+            x, y = self._xy[i]
+            spheres.append(SpherePrimitive(pose=self._pose(x, y), size=Vector3(x=1.0, y=1.0, z=1.0),
+                                           color=Color(r=1.0 - u, g=0.2, b=u, a=0.7)))
+            texts.append(TextPrimitive(pose=self._pose(x, y), billboard=True, font_size=11.0, scale_invariant=True,
+                                       color=Color(r=1, g=1, b=1, a=1), text=str(int(fs[i]))))
+        ent = SceneEntity(timestamp=ts, frame_id="map", id="spike_wave", spheres=spheres, texts=texts)
+        self._log("/plan/spike_wave", SceneUpdate(entities=[ent]), t_ns)
+
+    def driven(self, t_ns: int, nodes) -> None:
+        """The waypoints a drive entered."""
+        from foxglove.messages import PosesInFrame
+
+        self._log("/drive/path", PosesInFrame(timestamp=_ts(t_ns), frame_id="map",
+                                              poses=[self._pose(*self._xy[n]) for n in nodes]), t_ns)
+
+    def layers(self, t_ns: int, layers) -> None:
+        """Each cost layer in frame ``map``: a line along each directed edge, on its right,
+        coloured green (cost 1) to red (10); the values in the entity's metadata.
+        """
+        from foxglove.messages import (
+            Color,
+            KeyValuePair,
+            LinePrimitive,
+            LinePrimitiveLineType,
+            Point3,
+            SceneEntity,
+            SceneUpdate,
+        )
+
+        g = self.graph
+        a, b = self._xy[g.edge_src], self._xy[g.edge_dst]
+        d = b - a
+        n = np.column_stack([d[:, 1], -d[:, 0]]) / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
+        off = n * EDGE_OFFSET_M  # the right-hand side of each direction
+        p0, p1 = a + off + 0.1 * d, b + off - 0.1 * d  # short of the waypoint spheres
+        points = [Point3(x=float(x), y=float(y), z=0.05) for pair in zip(p0, p1) for x, y in pair]
+        for name in self.layer_names:
+            if name not in layers.names:
+                continue
+            vals = np.asarray(layers[name], float)
+            u = np.clip((vals - 1.0) / 9.0, 0.0, 1.0)
+            colors = [Color(r=float(k), g=float(1.0 - k), b=0.1, a=0.9) for k in u for _ in (0, 1)]
+            line = LinePrimitive(type=LinePrimitiveLineType.LineList, pose=self._pose(0.0, 0.0), thickness=0.25,
+                                 scale_invariant=False, points=points, colors=colors)
+            ent = SceneEntity(timestamp=_ts(t_ns), frame_id="map", id=f"layer_{name}", lines=[line],
+                              metadata=[KeyValuePair(key="values", value=",".join(f"{v:.6g}" for v in vals))])
+            self._log(f"/layers/{name}", SceneUpdate(entities=[ent]), t_ns)
+
+    def scan(self, t_ns: int, frame_id: str, start_angle: float, end_angle: float, ranges) -> None:
+        """A raw LiDAR scan in its own frame (no returns as inf, as the scan reads)."""
+        from foxglove.messages import LaserScan
+
+        self._placed(frame_id, t_ns)
+        if "/scan" not in self.ch:
+            from foxglove import channels as C
+
+            self.ch["/scan"] = C.LaserScanChannel("/scan", context=self.ctx)
+            self.counts["/scan"] = 0
+        self._log("/scan", LaserScan(timestamp=_ts(t_ns), frame_id=frame_id, pose=self._pose(0.0, 0.0),
+                                     start_angle=float(start_angle), end_angle=float(end_angle),
+                                     ranges=[float(r) for r in ranges]), t_ns)
+
+    def imu(self, t_ns: int, frame_id: str, q, gyro, acc) -> None:
+        """A raw IMU reading: orientation (x, y, z, w), angular velocity, linear acceleration."""
+        self._placed(frame_id, t_ns)
+        if "/imu" not in self.ch:
+            import json
+
+            import foxglove
+
+            schema = foxglove.Schema(name="spikenav.Imu", encoding="jsonschema", data=json.dumps(IMU_SCHEMA).encode())
+            self.ch["/imu"] = foxglove.Channel("/imu", schema=schema, message_encoding="json", context=self.ctx)
+            self.counts["/imu"] = 0
+        msg = {"timestamp": {"sec": int(t_ns // 1_000_000_000), "nsec": int(t_ns % 1_000_000_000)},
+               "frame_id": frame_id, "orientation": dict(zip("xyzw", map(float, q))),
+               "angular_velocity": dict(zip("xyz", map(float, gyro))),
+               "linear_acceleration": dict(zip("xyz", map(float, acc)))}
+        self._log("/imu", msg, t_ns)
+
+    def close(self) -> None:
+        """Finish the MCAP (renamed into place) and stop the server."""
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+            self._atomic.__exit__(None, None, None)
+
+    def abort(self) -> None:
+        """Stop without keeping the MCAP (an error ended the run)."""
+        if self.server is not None:
+            self.server.stop()
+            self.server = None
+        if self.writer is not None:
+            self.writer.close()
+            self.writer = None
+            err = SpikenavError("aborted")
+            self._atomic.__exit__(SpikenavError, err, None)
+
+
+class TrainLogSink:
+    """Feeds a :class:`FoxgloveLog` from a training run (used by :class:`spikenav.runs.recording.Recording`)."""
+
+    def __init__(self, log: FoxgloveLog, epoch_ns: int):
+        self.log, self.e0 = log, int(epoch_ns)
+
+    def start(self, model) -> None:
+        self.log.waypoints(self.e0)
+        self.log.layers(self.e0, model.layers)
+
+    def plan(self, clock_ns: int, plan) -> None:
+        self.log.plan(self.e0 + clock_ns, plan.nodes, plan.first_spike)
+
+    def trial(self, chunk, model, plan, driven) -> None:
+        t, est = chunk.est_t, chunk.est
+        self.log.poses(self.e0 + t, est)
+        end = self.e0 + (int(t[-1]) if len(t) else int(chunk.streams.span_s() * 1e9))
+        self.log.driven(end, driven)
+        self.log.layers(end, model.layers)
+
+
+class BagLogSink:
+    """Feeds a :class:`FoxgloveLog` from ``learn-bag``: the bag's fixes as poses, each trial's plan,
+    wave, driven path and the layers after it.
+    """
+
+    def __init__(self, path):
+        self.path = path
+        self.log = None
+
+    def bag(self, graph, data) -> None:
+        if self.log is None:
+            self.log = FoxgloveLog(graph, mcap=self.path)
+        f = data.streams.fix
+        ok = np.isfinite(f.x) & np.isfinite(f.y)
+        if len(f):
+            self.log.waypoints(int(f.t[0]))
+        yaw = np.zeros(int(ok.sum()))
+        self.log.poses(f.t[ok], np.column_stack([f.x[ok], f.y[ok], yaw]))
+
+    def trial(self, model, plan, driven, legs) -> None:
+        t0, t1 = legs[0].t0_ns, legs[-1].t1_ns
+        self.log.plan(t0, plan.nodes, plan.first_spike)
+        self.log.driven(t1, driven)
+        self.log.layers(t1, model.layers)
+
+    def close(self, ok: bool = True) -> None:
+        if self.log is not None:
+            self.log.close() if ok else self.log.abort()

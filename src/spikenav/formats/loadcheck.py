@@ -1,0 +1,55 @@
+"""Imports write only models that ``load`` reads back: the same checks, the same limits table.
+
+An import (a Nav2 map, a route graph, an authors' pickle) can build a model that the model
+file's reader then refuses: more than :data:`~spikenav.core.limits.MAX_LAYERS` layers, metadata
+nested deeper than :data:`~spikenav.core.limits.MAX_JSON_DEPTH` or larger than
+:data:`~spikenav.core.limits.MAX_JSON_BYTES`, ... :func:`save_loadable` writes the file to its
+temporary name beside the target, reads it back with :func:`spikenav.formats.modelfile.load` (the
+reader every command uses), and moves it into place only when that succeeds; otherwise the
+import ends with the reader's reason and nothing is written.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from spikenav.core.errors import ModelFileError, SpikenavError
+from spikenav._util.atomic import atomic_path
+from spikenav.formats.gridfile import write_grid_to
+from spikenav.formats.modelfile import FORMAT, VERSION, dumps, load, read_grid_members
+
+
+class UnloadableImportError(SpikenavError):
+    """The imported model would exceed a limit of the model file's reader; nothing was written."""
+
+
+def save_loadable(model, path: str | os.PathLike) -> Path:
+    """Write ``model`` to ``path`` only if :func:`spikenav.formats.modelfile.load` reads it back."""
+    path = Path(path)
+    data = dumps(model)
+    with atomic_path(path) as tmp:
+        Path(tmp).write_bytes(data)
+        try:
+            load(tmp)
+        except ModelFileError as exc:
+            why = str(exc).replace(str(tmp), path.name).replace(Path(tmp).name, path.name)
+            raise UnloadableImportError(f"the imported model could not be read back ({why}); nothing written") from None
+    return path
+
+
+def save_grid_loadable(gm, path: str | os.PathLike) -> Path:
+    """Write a :class:`~spikenav.formats.nav2.gridmap.GridMap` to ``path`` only if the model file's reader
+    accepts its members and metadata (the same checks as :func:`save_loadable`, without building
+    the waypoint graph of a map of millions of cells).
+    """
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as raw:
+            write_grid_to(gm, raw, FORMAT, VERSION)
+        try:
+            read_grid_members(tmp)
+        except ModelFileError as exc:
+            why = str(exc).replace(str(tmp), path.name).replace(Path(tmp).name, path.name)
+            raise UnloadableImportError(f"the imported model could not be read back ({why}); nothing written") from None
+    return path

@@ -1,0 +1,365 @@
+"""Nav2 Route Server graphs (GeoJSON) <-> models.
+
+Reading: ``Point`` features are nodes (``properties.id``, coordinates ``[x, y]`` in metres),
+``LineString``/``MultiLineString`` features are directed edges (``id``, ``startid``,
+``endid``, optional ``cost`` and ``metadata``). Node ``k`` in ascending id order becomes the
+model's node ``k`` at cell ``(0, k)``. Layers:
+
+* ``cost`` (the name given by ``layer``): the edge's ``cost``, or its length in metres when it
+  has none (Nav2's default distance scorer);
+* one layer per key of an edge's ``metadata.layers`` (the per-layer costs export writes).
+
+A layer's costs are kept as they are when they all lie in the model's [1, 10] (a graph that
+spikenav exported), else mapped affinely onto [1, 10] (lowest -> 1, highest -> 10; all equal ->
+1); the range and every original value are kept in the model's metadata, so an
+unchanged edge is written back with its original numbers and a changed one in the original
+units. Every property of the collection, the nodes and the edges is kept and written back,
+so import -> export gives the same collection.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from spikenav.core.graph import csr_order
+from spikenav.formats.nav2.map_server import MapError
+
+GEOJSON_LIMIT_BYTES = 1 << 30
+
+
+def _finite(v) -> bool:
+    """A finite number of bounded size (spikenav.core.limits: a 400-digit integer is not)."""
+    from spikenav.core.limits import COORDINATE_RANGE, NumberError, bounded_float
+
+    try:
+        bounded_float(v, "a number", -COORDINATE_RANGE[1] * 100, COORDINATE_RANGE[1] * 100)
+    except NumberError:
+        return False
+    return True
+
+
+def _int_id(v, what: str) -> int:
+    from spikenav.core.limits import MAX_INT_ABS, NumberError, bounded_int
+
+    try:  # a signed 64-bit id: the model stores ids as int64
+        return bounded_int(v, what, -MAX_INT_ABS, MAX_INT_ABS)
+    except NumberError as exc:
+        raise MapError(str(exc).replace("an integer", "an integer id")) from None
+
+
+def read_geojson(path: str | Path) -> dict:
+    path = Path(path)
+    if not path.is_file():
+        raise MapError(f"no GeoJSON file at {path}")
+    if path.stat().st_size > GEOJSON_LIMIT_BYTES:
+        raise MapError(f"{path} is larger than {GEOJSON_LIMIT_BYTES >> 20} MB")
+    _check_size_before_parsing(path)
+    try:
+        doc = json.loads(path.read_bytes().decode("utf-8"))
+    except (ValueError, UnicodeDecodeError, RecursionError) as exc:
+        raise MapError(f"{path} is not JSON ({type(exc).__name__})") from None
+    if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection" or not isinstance(doc.get("features"), list):
+        raise MapError(f"{path} is not a GeoJSON FeatureCollection")
+    return doc
+
+
+def _features(doc: dict):
+    """Nodes ``(id, x, y, feature)`` and edges ``(id, start, end, cost, layers, feature)`` as
+    GeoJsonGraphFileLoader takes them, with the features' positions (``("n"|"e", k)``).
+    """
+    nodes, edges, where = [], [], []
+    for k, f in enumerate(doc["features"]):
+        if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
+            raise MapError(f"feature {k} has no geometry")
+        gtype = f["geometry"].get("type")
+        if gtype not in ("Point", "LineString", "MultiLineString"):
+            where.append(("x", f))  # Nav2 skips other geometries; kept to be written back
+            continue
+        props = f.get("properties")
+        if not isinstance(props, dict):
+            raise MapError(f"feature {k} has no properties")
+        fid = _int_id(props.get("id"), f"feature {k}'s properties.id")
+        coords = f["geometry"].get("coordinates")
+        if gtype == "Point":
+            if not isinstance(coords, list) or len(coords) < 2 or not all(_finite(c) for c in coords[:2]):
+                raise MapError(f"node {fid} has non-numeric coordinates {coords!r}")
+            where.append(("n", len(nodes)))
+            nodes.append((fid, float(coords[0]), float(coords[1]), f))
+            continue
+        s = _int_id(props.get("startid"), f"edge {fid}'s startid")
+        e = _int_id(props.get("endid"), f"edge {fid}'s endid")
+        cost = props.get("cost")
+        if cost is not None and (not _finite(cost) or cost < 0):
+            raise MapError(f"edge {fid}: cost must be a number >= 0, got {cost!r}")
+        md = props.get("metadata")
+        lay = md.get("layers") if isinstance(md, dict) else None
+        if lay is not None and (not isinstance(lay, dict) or not all(_finite(v) and v >= 0 for v in lay.values())):
+            raise MapError(f"edge {fid}: metadata.layers must map names to numbers >= 0")
+        where.append(("e", len(edges)))
+        edges.append((fid, s, e, cost, lay or {}, f))
+    return nodes, edges, where
+
+
+#: A graph file with more than this many non-blank bytes is refused before it is parsed: its
+#: features could not fit a model's metadata (:data:`~spikenav.core.limits.MAX_JSON_BYTES`) even if
+#: writing them compactly shrank them 4-fold (parsing such a file costs gigabytes and a minute).
+NON_BLANK_FACTOR = 4
+
+
+def _check_size_before_parsing(path: Path) -> None:
+    from spikenav.core.limits import MAX_JSON_BYTES
+
+    limit = NON_BLANK_FACTOR * MAX_JSON_BYTES
+    if path.stat().st_size <= limit:
+        return
+    blank = np.zeros(256, np.bool_)
+    blank[[0x20, 0x09, 0x0A, 0x0D]] = True
+    non_blank = 0
+    with open(path, "rb") as fh:
+        while chunk := fh.read(16 << 20):
+            non_blank += len(chunk) - int(np.count_nonzero(blank[np.frombuffer(chunk, np.uint8)]))
+    if non_blank > limit:
+        raise MapError(f"{path} holds {non_blank >> 20} MB of JSON, more than a model's metadata can hold "
+                       f"({MAX_JSON_BYTES >> 20} MB); split the graph")
+
+
+def _check_metadata_fits(path, doc: dict) -> None:
+    """Refuse, before any graph is built, a graph whose model metadata could not be read back:
+    the model keeps every feature to write it back, so their compact JSON is a lower bound of
+    its ``meta.json`` (the model file's reader stops at :data:`~spikenav.core.limits.MAX_JSON_BYTES`).
+    """
+    from spikenav.core.limits import MAX_JSON_BYTES
+
+    try:
+        size = len(json.dumps(doc["features"], separators=(",", ":"), ensure_ascii=False, allow_nan=False))
+    except (TypeError, ValueError, RecursionError):
+        return  # not plain JSON values: the feature checks below say which
+    if size > MAX_JSON_BYTES:
+        raise MapError(f"{path}: its {len(doc['features']):,} features need over {size >> 20} MB of model metadata, "
+                       f"over the {MAX_JSON_BYTES >> 20} MB a model file may hold; split the graph")
+
+
+def unusual(node_ids, edge_ids, src, dst) -> list[str]:
+    """What Nav2 accepts but a plain graph has not: repeated ids, self-loops, parallel edges."""
+    notes = []
+    for what, ids in (("node", node_ids), ("edge", edge_ids)):
+        _, counts = np.unique(np.asarray(ids, np.int64), return_counts=True)
+        if np.any(counts > 1):
+            notes.append(f"{int((counts - 1).sum())} repeated {what} ids")
+    loops = int(np.sum(src == dst))
+    if loops:
+        notes.append(f"{loops} self-loops")
+    key = src[src != dst] * (max(int(src.max(initial=0)), int(dst.max(initial=0))) + 1) + dst[src != dst]
+    _, counts = np.unique(key, return_counts=True)
+    if np.any(counts > 1):
+        notes.append(f"{int((counts - 1).sum())} parallel edges (same ends, same direction)")
+    return notes
+
+
+def model_from_geojson(path: str | Path, layer: str = "cost"):
+    """Import a Route Server graph as a :class:`~spikenav.model.Model` (see the module notes).
+
+    Accepts what Nav2's ``GeoJsonGraphFileLoader`` accepts: node ids key the nodes (of nodes
+    sharing an id, edges join the last, as the loader's id map does), every edge is added as
+    given with its own id (repeated edge ids, self-loops and parallel edges are kept: a
+    multigraph, each edge a synapse); features of other geometries are skipped. What was
+    unusual is listed in ``meta["route_graph"]["notes"]``.
+
+    Raises
+    ------
+    MapError
+        No nodes, non-numeric coordinates, an edge whose start or end is not a node, negative
+        or non-numeric costs.
+    """
+    from spikenav.core.graph import GraphError, WaypointGraph
+    from spikenav.core.layers import CostLayers, LayerError
+    from spikenav.model import Model
+
+    doc = read_geojson(path)
+    _check_metadata_fits(path, doc)
+    nodes, edges, where = _features(doc)
+    if not nodes:
+        raise MapError(f"{path} has no nodes (Point features)")
+    node_order = sorted(range(len(nodes)), key=lambda k: nodes[k][0])
+    rank = np.empty(len(nodes), np.int64)
+    rank[node_order] = np.arange(len(nodes))
+    nodes = [nodes[k] for k in node_order]
+    where = [(kind, int(rank[v])) if kind == "n" else (kind, v) for kind, v in where]
+    index = {}
+    for k, (fid, *_rest) in enumerate(nodes):
+        index[fid] = k  # the last of nodes sharing an id, as Nav2's id map keeps
+    xy = np.array([[x, y] for _, x, y, _ in nodes], np.float64)
+    src, dst = [], []
+    for fid, s, e, *_ in edges:
+        for end, what in ((s, "start"), (e, "end")):
+            if end not in index:
+                raise MapError(f"edge {fid} joins {s} -> {e}, but its {what} {end} is not a node")
+        src.append(index[s])
+        dst.append(index[e])
+    src, dst = np.array(src, np.int64), np.array(dst, np.int64)
+    n = len(nodes)
+    order = csr_order(n, src, dst)  # CSR edge k is GeoJSON edge order[k]
+    csr_of = np.empty(len(order), np.int64)
+    csr_of[order] = np.arange(len(order))
+    # original feature order: node k -> k, CSR edge e -> -(e + 1), a skipped feature itself
+    feature_order = [v if kind == "n" else (-int(csr_of[v]) - 1 if kind == "e" else v) for kind, v in where]
+    notes = unusual([t[0] for t in nodes], [t[0] for t in edges], src, dst)
+    multi = bool(np.any(src == dst)) or len(np.unique(src * n + dst)) < len(src)
+    try:
+        g = WaypointGraph.from_edges(np.column_stack([np.zeros(n, np.int64), np.arange(n)]), xy, src, dst,
+                                     shape=(1, n), multi=multi)
+    except GraphError as exc:
+        raise MapError(str(exc)) from None
+    length = g.edge_length_m
+    raw = {layer: np.array([c if c is not None else np.nan for (_, _, _, c, _, _) in edges], np.float64)[order]}
+    has_cost = ~np.isnan(raw[layer])
+    raw[layer] = np.where(has_cost, raw[layer], length)
+    names = sorted({k for (*_, lay, _) in edges for k in lay})
+    for name in names:
+        if name == layer:
+            continue
+        col = np.array([lay.get(name, np.nan) for (*_, lay, _) in edges], np.float64)[order]
+        raw[name] = np.where(np.isnan(col), raw[layer], col)
+    layers = CostLayers(g.n_edges, ())
+    ranges = {}
+    try:
+        for name, vals in raw.items():
+            lo, hi = (float(vals.min()), float(vals.max())) if len(vals) else (1.0, 1.0)
+            if lo >= 1.0 and hi <= 10.0:  # already model costs (e.g. an exported learned map): kept as they are
+                ranges[name] = None
+                layers.add(name, vals)
+            else:
+                ranges[name] = [lo, hi]
+                layers.add(name, to_unit(vals, lo, hi))
+    except LayerError as exc:
+        raise MapError(str(exc)) from None
+    rg = {"collection": {k: v for k, v in doc.items() if k != "features"},
+          "nodes": [f for (*_, f) in nodes], "edges": [edges[i][5] for i in order],
+          "layer": layer, "ranges": ranges, "original": {k: v.tolist() for k, v in raw.items()},
+          "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist(),
+          "feature_order": feature_order, "notes": notes}
+    meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
+    return Model(g, layers, meta=meta)
+
+
+def _frame(nodes) -> str:
+    for *_, f in nodes:
+        fr = f.get("properties", {}).get("frame")
+        if isinstance(fr, str):
+            return fr
+    return "map"
+
+
+def to_unit(vals: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Costs in ``[lo, hi]`` -> the model's [1, 10] (affine; a constant layer -> 1)."""
+    if hi <= lo:
+        return np.ones_like(vals)
+    return np.clip(1.0 + 9.0 * (vals - lo) / (hi - lo), 1.0, 10.0)
+
+
+def from_unit(vals: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """Inverse of :func:`to_unit`."""
+    return lo + (np.asarray(vals, np.float64) - 1.0) * (hi - lo) / 9.0
+
+
+def layer_costs(model, name: str) -> np.ndarray:
+    """One layer's per-edge costs in its original units (unchanged edges: the imported numbers)."""
+    v = model.layers[name]
+    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
+    if not isinstance(rg, dict) or rg.get("ranges", {}).get(name) is None:
+        return v.copy()
+    lo, hi = rg["ranges"][name]
+    out = from_unit(v, lo, hi)
+    orig = np.asarray(rg["original"][name], np.float64)
+    unit = np.asarray(rg["unit_values"][name], np.float64)
+    if len(orig) == len(v):
+        same = unit == v
+        out[same] = orig[same]
+    return out
+
+
+def _num(x: float):
+    return int(x) if float(x).is_integer() and abs(x) < 2**53 else float(x)
+
+
+def geojson_doc(model, layers=None) -> dict:
+    """The Route Server FeatureCollection of a model (see :func:`write_geojson`)."""
+    g = model.graph
+    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
+    if layers is None and isinstance(rg, dict) and rg.get("layer") in model.layers:
+        layers = [rg["layer"]]
+    chosen = model.layers.resolve(layers)
+    per = {name: layer_costs(model, name) for name in model.layers.names}
+    cost = np.sum([per[name] for name in chosen], axis=0) if g.n_edges else np.zeros(0)
+    if rg is not None and len(rg.get("nodes", [])) == g.n_nodes and len(rg.get("edges", [])) == g.n_edges:
+        doc = {**rg["collection"], "features": []}
+        for k, f in enumerate(rg["nodes"]):
+            f = json.loads(json.dumps(f))
+            c = f["geometry"]["coordinates"]
+            if float(c[0]) != g.xy[k, 0] or float(c[1]) != g.xy[k, 1]:  # moved: write the model's position
+                c[:2] = [float(g.xy[k, 0]), float(g.xy[k, 1])]
+            doc["features"].append(f)
+        single = list(chosen) == [rg["layer"]]
+        unit = rg["unit_values"]
+        feats_e = []
+        for k, f in enumerate(rg["edges"]):
+            f = json.loads(json.dumps(f))
+            p = f["properties"]
+            changed = {name for name in model.layers.names
+                       if name not in unit or unit[name][k] != model.layers[name][k]}
+            if not single or rg["layer"] in changed:
+                p["cost"] = float(cost[k])
+            md = p.get("metadata") if isinstance(p.get("metadata"), dict) else None
+            had = set((md or {}).get("layers", {}) or {})
+            write = {name: float(per[name][k]) for name in model.layers.names
+                     if name != rg["layer"] and (name in changed or name in had)}
+            for name in had & set(write):
+                if name not in changed:
+                    write[name] = md["layers"][name]  # unchanged: the original number as it was
+            if write:
+                p.setdefault("metadata", {})["layers"] = write
+            feats_e.append(f)
+        fo = rg.get("feature_order")
+        if isinstance(fo, list) and sum(not isinstance(k, dict) for k in fo) == g.n_nodes + g.n_edges:
+            doc["features"] = [k if isinstance(k, dict) else doc["features"][k] if k >= 0 else feats_e[-k - 1]
+                               for k in fo]
+        else:
+            doc["features"] += feats_e
+        return doc
+    # a native model (e.g. the learned park): ids 0..n-1 for nodes, n.. for edges
+    n = g.n_nodes
+    feats = []
+    for k in range(n):
+        props = {"id": k, "frame": model.meta.get("frame", "map") if isinstance(model.meta, dict) else "map",
+                 "metadata": {"row": int(g.rowcol[k, 0]), "col": int(g.rowcol[k, 1])}}
+        if g.latlon is not None:
+            props["metadata"].update(lat=float(g.latlon[k, 0]), lon=float(g.latlon[k, 1]))
+        feats.append({"type": "Feature", "properties": props,
+                      "geometry": {"type": "Point", "coordinates": [float(g.xy[k, 0]), float(g.xy[k, 1])]}})
+    src, dst = g.edge_src, g.indices
+    for e in range(g.n_edges):
+        a, b = int(src[e]), int(dst[e])
+        feats.append({"type": "Feature", "properties": {
+            "id": n + e, "startid": a, "endid": b, "cost": _num(cost[e]),
+            "metadata": {"layers": {name: _num(per[name][e]) for name in model.layers.names}}},
+            "geometry": {"type": "MultiLineString", "coordinates": [[[float(g.xy[a, 0]), float(g.xy[a, 1])],
+                                                                      [float(g.xy[b, 0]), float(g.xy[b, 1])]]]}})
+    return {"type": "FeatureCollection", "name": "spikenav", "features": feats}
+
+
+def write_geojson(model, out: str | Path, layers=None) -> dict:
+    """Write ``model`` as a Route Server graph: edge ``cost`` = the chosen layers' sum (each in
+    its own units), ``metadata.layers`` every layer's cost. Returns a summary.
+    """
+    from spikenav._util.atomic import write_text_atomic
+
+    doc = geojson_doc(model, layers)
+    write_text_atomic(Path(out), json.dumps(doc, indent=1))
+    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
+    if layers is None and isinstance(rg, dict) and rg.get("layer") in model.layers:
+        layers = [rg["layer"]]
+    return {"path": str(out), "nodes": model.graph.n_nodes, "edges": model.graph.n_edges,
+            "layers": list(model.layers.resolve(layers))}

@@ -1,1 +1,0 @@
-"""File formats: our model files, the authors' data (read safely), the trial store."""

@@ -1,0 +1,377 @@
+"""Table II: every planner on all ordered (start, goal) pairs of a map.
+
+The paper simulated "all possible paths" on the learned map: the 57086 ordered pairs of
+``fixed_wgts.pkl`` whose Chebyshev grid distance is at least 2, planning with layers current,
+obstacle, slope and blocked. Each path is scored on the shared objective: ``length_m`` = sum of
+haversine edge lengths, ``normalized_cost`` = sum of the rescaled float values of its edges
+(always on the trained map, whatever map the planner searched).
+
+Every planner runs as one batch (``plan_many``; the SWP as a batch of full waves), so a full
+table takes seconds. Statistics: paired two-sided t-tests of each planner against the SWP on
+the same pairs, Bonferroni-corrected by the number of planners compared (see
+:mod:`spikenav.paper.stats`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Iterable, Sequence
+
+import numpy as np
+
+from spikenav.paper import published as paper
+from spikenav.core.errors import QueryError
+from spikenav.core.layers import CostMap, to_delays
+from spikenav.planners.base import make_planner
+from spikenav.paper import stats
+
+#: Layers the paper planned and evaluated with (legacy indices 0, 1, 4, 5).
+PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
+
+PAPER_N_PAIRS = paper.TABLE2_N_PAIRS
+#: Largest map whose ordered pairs are all evaluated pair by pair (25 million pairs); larger maps are
+#: sampled (``--pairs``) or evaluated from shortest-path trees (``evaluate --scheduler``).
+MAX_ALL_PAIRS_NODES = 5_000
+
+DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "rrtstar_legacy", "naive", "dijkstra",
+                    "dstar_lite")
+
+
+def _hops(graph, sources: np.ndarray) -> np.ndarray:
+    """(len(sources), n) fewest edges between nodes, direction ignored (inf: not connected)."""
+    from scipy.sparse.csgraph import shortest_path
+
+    return shortest_path(graph.to_csr_matrix(np.ones(graph.n_edges)), directed=False, unweighted=True,
+                         indices=np.asarray(sources, np.int64))
+
+
+def pair_distance(graph, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The distance the pair filter uses: Chebyshev grid steps on a grid map (the paper's "grid
+    distance"), and on other graphs (route graphs) the fewest edges of a route, direction ignored
+    (inf if none), so that ``>= 2`` means "not joined by an edge" on both.
+    """
+    a, b = np.asarray(a, np.int64), np.asarray(b, np.int64)
+    if graph.is_grid():
+        return graph.grid_distance(a, b)
+    src, inv = np.unique(a, return_inverse=True)
+    return _hops(graph, src)[inv, b]
+
+
+def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """Ordered pairs ``(starts, goals)`` at distance ``>= min_grid_distance`` (:func:`pair_distance`).
+
+    Raises
+    ------
+    QueryError
+        If ``min_grid_distance`` is below 1 (a pair would be a waypoint and itself) or no pair
+        is that far apart.
+    """
+    if int(min_grid_distance) < 1:
+        raise QueryError(f"the minimum grid distance must be >= 1, got {min_grid_distance}")
+    if graph.n_nodes > MAX_ALL_PAIRS_NODES:
+        raise QueryError(f"this map has {graph.n_nodes} waypoints: all {graph.n_nodes * (graph.n_nodes - 1)} ordered "
+                         f"pairs are too many to evaluate one by one; sample some (evaluate --pairs N), or evaluate "
+                         f"them all from shortest-path trees (evaluate --scheduler serial)")
+    if graph.is_grid():
+        rc = graph.rowcol.astype(np.int32)  # row blocks: no n x n x 2 temporary
+        far = np.empty((graph.n_nodes, graph.n_nodes), bool)
+        for i in range(0, graph.n_nodes, 512):
+            far[i:i + 512] = np.max(np.abs(rc[i:i + 512, None, :] - rc[None, :, :]), axis=-1) >= int(min_grid_distance)
+    else:
+        far = _hops(graph, np.arange(graph.n_nodes)) >= int(min_grid_distance)
+    s, g = np.nonzero(far)
+    if s.size == 0:
+        raise QueryError(f"no pair of waypoints is at grid distance >= {min_grid_distance} on this map")
+    return s.astype(np.int64), g.astype(np.int64)
+
+
+def sample_pairs(graph, n_pairs: int, min_grid_distance: int = 2, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """``n_pairs`` ordered pairs drawn uniformly (seeded) among those at distance
+    ``>= min_grid_distance`` (:func:`pair_distance`), for maps too large for :func:`all_pairs`.
+    """
+    rng = np.random.default_rng(seed)
+    S, G, got, tries = [], [], 0, 0
+    while got < n_pairs and tries < 50:
+        a = rng.integers(0, graph.n_nodes, 4 * n_pairs + 16)
+        b = rng.integers(0, graph.n_nodes, 4 * n_pairs + 16)
+        ok = pair_distance(graph, a, b) >= int(min_grid_distance)
+        S.append(a[ok])
+        G.append(b[ok])
+        got += int(ok.sum())
+        tries += 1
+    if got == 0:
+        raise QueryError(f"no pair of waypoints is at grid distance >= {min_grid_distance} on this map")
+    return np.concatenate(S)[:n_pairs].astype(np.int64), np.concatenate(G)[:n_pairs].astype(np.int64)
+
+
+def uniform_costmap(costmap: CostMap) -> CostMap:
+    """The untrained map: every value 1 (an all-constant map rescales to 1), every delay equal."""
+    v = np.ones_like(np.asarray(costmap.values, np.float64))
+    return CostMap(v, to_delays(v, costmap.delay_resolution), costmap.layers, costmap.delay_resolution)
+
+
+def _resolve(model_or_graph, costmap, layers, delay_resolution):
+    if hasattr(model_or_graph, "layers") and hasattr(model_or_graph, "graph"):
+        model = model_or_graph
+        graph = model.graph
+        if costmap is None:
+            if layers is None and not set(PAPER_LAYERS) <= set(model.layers.names):
+                layers = model.layers.resolve(None)  # e.g. an imported map's occupancy layer
+            costmap = model.costmap(layers if layers is not None else PAPER_LAYERS, delay_resolution)
+        return graph, costmap, model
+    if costmap is None:
+        raise ValueError("give a Model, or a WaypointGraph together with its CostMap")
+    return model_or_graph, costmap, None
+
+
+def _spec(item):
+    """Planner spec -> (key, planner name, options)."""
+    if isinstance(item, str):
+        return item, item, {}
+    if len(item) == 2:
+        return item[0], item[0], dict(item[1])
+    return item[0], item[1], dict(item[2])
+
+
+def run_specs(planners) -> list[tuple[str, str, dict]]:
+    """The ``(key, planner, options)`` that :func:`evaluate_pairs` runs, in order: the given ones
+    and Dijkstra's optimum if not among them.
+    """
+    specs = [_spec(p) for p in planners]
+    if not any(k == "dijkstra" for k, _, _ in specs):
+        specs.append(("dijkstra", "dijkstra", {}))
+    return specs
+
+
+def run_planner(graph, costmap, name: str, starts, goals, **options):
+    """Paths of one planner for all pairs (a :class:`~spikenav.planners._common.PathBatch`).
+
+    ``name`` is a registered planner; ``"swp"`` takes ``readout`` and runs as batch waves. A
+    planner without ``plan_many`` is run pair by pair (unreachable pairs get an empty path).
+    """
+    from spikenav.core.errors import NoPathError
+    from spikenav.planners._common import PathBatch
+    from spikenav.planners._swp_batch import swp_plan_many
+
+    if name == "swp":
+        readout = options.pop("readout", "causal")
+        options.pop("engine", None)
+        return swp_plan_many(graph, costmap, starts, goals, readout=readout)
+    planner = make_planner(name, graph, costmap, **options)
+    if hasattr(planner, "plan_many"):
+        return planner.plan_many(starts, goals)
+    paths = []
+    for s, g in zip(starts, goals):
+        try:
+            paths.append(np.asarray(planner.plan(int(s), int(g)).nodes, np.int64))
+        except NoPathError:
+            paths.append(np.zeros(0, np.int64))
+    return PathBatch.from_paths(paths)
+
+
+def _row(scores, seconds, keep_per_pair, found):
+    L, C, D = scores["length_m"], scores["normalized_cost"], scores["delay_cost"]
+    row = {
+        "n": int(np.sum(found)),
+        "length_m": float(np.nanmean(L)) if np.any(found) else math.nan,
+        "normalized_cost": float(np.nanmean(C)) if np.any(found) else math.nan,
+        "delay_cost": float(np.mean(D[found])) if np.any(found) else math.nan,
+        "length_m_sd": float(np.nanstd(L, ddof=1)) if np.sum(found) > 1 else math.nan,
+        "normalized_cost_sd": float(np.nanstd(C, ddof=1)) if np.sum(found) > 1 else math.nan,
+        "unreachable": int(np.sum(~found)),
+        "seconds": float(seconds),
+    }
+    if keep_per_pair:
+        row["per_pair"] = {"length_m": L, "normalized_cost": C, "delay_cost": D}
+    return row
+
+
+def evaluate_pairs(
+    model_or_graph,
+    costmap: CostMap | None = None,
+    planners: Sequence = DEFAULT_PLANNERS,
+    min_grid_distance: int = 2,
+    layers: Iterable[str] | None = None,
+    delay_resolution: int = 1,
+    reference: str = "swp",
+    pairs: tuple[np.ndarray, np.ndarray] | None = None,
+    keep_per_pair: bool = True,
+    options: dict | None = None,
+    progress=None,
+) -> dict:
+    """Run planners on all pairs and compare them with the reference (the SWP).
+
+    Parameters
+    ----------
+    model_or_graph : Model or WaypointGraph
+        With a Model the cost map is ``model.costmap(layers or PAPER_LAYERS, delay_resolution)``.
+    costmap : CostMap, optional
+        Required with a bare graph; it is also the map every path is scored on.
+    planners : sequence
+        Planner keys (registered names, e.g. ``"swp"``, ``"astar"``), or ``(key, options)`` /
+        ``(key, planner_name, options)`` tuples, e.g. ``("swp_causal", "swp", {"readout": "causal"})``
+        or ``("naive_paper", "naive", {"legacy": True})``; the option ``delay_resolution`` makes a
+        planner search on finer delays (scored on the same map). ``dijkstra`` (the optimum) is
+        always added.
+    min_grid_distance : int
+        Keep ordered pairs whose Chebyshev distance is at least this (paper: 2 -> 57086 pairs).
+    reference : str
+        Key every other planner is t-tested against.
+    pairs : (starts, goals), optional
+        Explicit pairs instead of all pairs.
+    keep_per_pair : bool
+        Keep the per-pair arrays (``row["per_pair"]``) for statistics and figures.
+    options : dict, optional
+        Extra options per key, merged into the spec's options.
+    progress : callable, optional
+        Called with each planner's key after it has run (e.g. to advance a progress bar).
+
+    Returns
+    -------
+    dict
+        key -> ``{n, length_m, normalized_cost, delay_cost, ..._sd, unreachable, seconds,
+        p_value: {length_m, normalized_cost} (None for the reference), ttest: {...}, per_pair}``,
+        plus ``"_meta"`` with the pair count and settings.
+    """
+    graph, costmap, model = _resolve(model_or_graph, costmap, layers, delay_resolution)
+    S, G = pairs if pairs is not None else all_pairs(graph, min_grid_distance)
+    S = np.asarray(S, np.int64)
+    G = np.asarray(G, np.int64)
+    specs = run_specs(planners)
+    options = options or {}
+    out: dict = {}
+    per: dict = {}
+    for key, name, opts in specs:
+        opts = {**opts, **options.get(key, {})}
+        t0 = time.perf_counter()
+        # A planner may search with finer delays (e.g. the SWP at resolution 10); every path
+        # is still scored on the same cost map.
+        res = opts.pop("delay_resolution", None)
+        if res is not None and model is None:
+            raise ValueError("a per-planner delay_resolution needs a Model")
+        search = costmap if res is None else model.costmap(costmap.layers, int(res))
+        batch = run_planner(graph, search, name, S, G, **opts)
+        scores = batch.score(graph, costmap)
+        out[key] = _row(scores, time.perf_counter() - t0, True, batch.found)
+        if res is not None:
+            opts["delay_resolution"] = int(res)
+        out[key]["planner"] = name
+        if opts:
+            out[key]["options"] = {k: v for k, v in opts.items()}
+        per[key] = out[key]["per_pair"]
+        if progress is not None:
+            progress(key)
+    add_pvalues(out, reference)
+    if not keep_per_pair:
+        for row in out.values():
+            row.pop("per_pair", None)
+    out["_meta"] = {
+        "n_pairs": int(len(S)),
+        "min_grid_distance": int(min_grid_distance),
+        "layers": list(costmap.layers),
+        "delay_resolution": int(costmap.delay_resolution),
+        "reference": reference,
+        "test": "paired two-sided t-test (scipy.stats.ttest_rel), Bonferroni over the compared planners",
+    }
+    return out
+
+
+def add_pvalues(rows: dict, reference: str = "swp", metrics=("length_m", "normalized_cost")) -> None:
+    """Fill ``p_value``/``p_values``/``ttest`` of every row with ``per_pair`` (in place).
+
+    ``p_values[metric]`` is the Bonferroni-corrected p of the paired test against
+    ``rows[reference]``; ``p_value`` is the headline one, on ``normalized_cost`` (None for the
+    reference itself).
+    """
+    keys = [k for k, r in rows.items() if not k.startswith("_") and "per_pair" in r]
+    if reference not in rows:
+        for k in keys:
+            rows[k]["p_value"] = rows[k]["p_values"] = None
+        return
+    others = [k for k in keys if k != reference]
+    ncomp = max(1, len(others))
+    ref = rows[reference]["per_pair"]
+    rows[reference]["p_value"] = rows[reference]["p_values"] = None
+    for k in others:
+        tests = {m: stats.ttest_vs(ref[m], rows[k]["per_pair"][m], ncomp, paired=True) for m in metrics}
+        rows[k]["p_values"] = {m: tests[m]["p_value"] for m in metrics}
+        rows[k]["p_value"] = rows[k]["p_values"].get("normalized_cost")
+        rows[k]["ttest"] = {m: {kk: tests[m][kk] for kk in ("t", "p", "n", "n_comparisons")} for m in metrics}
+
+
+def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, rrt_seeds: int = 3,
+                     layers: Iterable[str] | None = None, min_grid_distance: int = 2, keep_per_pair: bool = False) -> dict:
+    """The paper's Table II settings plus the corrected planners, as a JSON-serialisable dict.
+
+    Rows (keys) follow the paper's columns: ``swp`` (readout ``readout``, delays at
+    ``delay_resolution``), ``astar`` (the paper's "A*": planner ``astar_legacy``, the released
+    A* on the trained map), ``naive`` (the paper's "Naive": the
+    released A* on the untrained map, all delays equal, scored on the trained map),
+    ``rrtstar`` (the paper's "RRT*": planner ``rrtstar_legacy``, the released RRT*; mean and
+    sd over ``rrt_seeds`` seeds, each seed's figures and time in ``per_seed``), and for
+    comparison ``rrtstar_textbook`` (planner ``rrtstar``, seed 0), ``swp_causal``,
+    ``swp_res10`` (delay resolution 10, causal readout), ``astar_textbook`` (planner ``astar``,
+    the correctly implemented A* with the same Euclidean heuristic),
+    ``astar_admissible``, ``dstar_lite``, ``naive_shortest`` (true shortest route) and
+    ``dijkstra`` (the optimum). Rows the paper published carry ``paper``; p-values are paired
+    t-tests against ``swp``, Bonferroni-corrected over all compared rows (RRT*: seed 0's paths).
+    """
+    graph, costmap, _ = _resolve(model, None, layers if layers is not None else PAPER_LAYERS, delay_resolution)
+    cm10 = model.costmap(costmap.layers, 10)
+    S, G = all_pairs(graph, min_grid_distance)
+    rows: dict = {}
+
+    def run(key, name, cm_search, **opts):
+        t0 = time.perf_counter()
+        batch = run_planner(graph, cm_search, name, S, G, **opts)
+        scores = batch.score(graph, costmap)  # always scored on the trained map
+        rows[key] = _row(scores, time.perf_counter() - t0, True, batch.found)
+        rows[key]["planner"] = name
+        if opts:
+            rows[key]["options"] = dict(opts)
+
+    run("swp", "swp", costmap, readout=readout)
+    run("astar", "astar_legacy", costmap)
+    run("naive", "astar_legacy", uniform_costmap(costmap))
+    rows["naive"]["options"] = {"untrained_map": True}
+    seeds = []
+    t0 = time.perf_counter()
+    for seed in range(int(rrt_seeds)):
+        run(f"_rrt{seed}", "rrtstar_legacy", costmap, seed=seed)
+        seeds.append(rows.pop(f"_rrt{seed}"))
+    if seeds:
+        rr = dict(seeds[0])
+        Ls = [s["length_m"] for s in seeds]
+        Cs = [s["normalized_cost"] for s in seeds]
+        rr.update({
+            "length_m": float(np.mean(Ls)), "normalized_cost": float(np.mean(Cs)),
+            "length_m_seed_sd": float(np.std(Ls, ddof=1)) if len(Ls) > 1 else 0.0,
+            "normalized_cost_seed_sd": float(np.std(Cs, ddof=1)) if len(Cs) > 1 else 0.0,
+            "seeds": list(range(int(rrt_seeds))),
+            "per_seed": {"length_m": Ls, "normalized_cost": Cs, "seconds": [s["seconds"] for s in seeds]},
+            "seconds": float(time.perf_counter() - t0), "seconds_per_seed": float((time.perf_counter() - t0) / len(seeds)),
+        })
+        rows["rrtstar"] = rr
+    run("rrtstar_textbook", "rrtstar", costmap, seed=0)
+    run("swp_causal", "swp", costmap, readout="causal")
+    run("swp_res10", "swp", cm10, readout="causal")
+    run("astar_textbook", "astar", costmap)
+    run("astar_admissible", "astar_admissible", costmap)
+    run("dstar_lite", "dstar_lite", costmap)
+    run("naive_shortest", "naive", costmap)
+    run("dijkstra", "dijkstra", costmap)
+    add_pvalues(rows, "swp")
+    for key, pub in paper.TABLE2.items():
+        if key in rows:
+            rows[key]["paper"] = dict(pub)
+    if not keep_per_pair:
+        for r in rows.values():
+            r.pop("per_pair", None)
+    rows["_meta"] = {
+        "n_pairs": int(len(S)), "paper_n_pairs": PAPER_N_PAIRS, "min_grid_distance": int(min_grid_distance),
+        "layers": list(costmap.layers), "delay_resolution": int(delay_resolution), "readout": readout,
+        "rrt_seeds": int(rrt_seeds),
+        "test": "paired two-sided t-test vs swp (scipy.stats.ttest_rel), Bonferroni over the compared rows",
+    }
+    return rows

@@ -1,0 +1,20 @@
+"""spikenav on ROS 1: the paper's learning loop as a rospy node, and the simulated park as one.
+
+Modules
+-------
+env
+    Is ROS 1 importable here (and how to install it when not).
+master
+    The ROS master: reachability with a timeout, starting one, watching it restart.
+topics
+    The topic map (names and types) from a TOML file; defaults are the authors' Jackal.
+jackal
+    ``jackal_msgs/Feedback`` and ``DriveFeedback`` generated at run time with genpy.
+sim
+    ``spikenav ros sim``: the park and its robot publishing the Jackal's topics on sim time.
+node
+    ``spikenav ros run``: Levy goal, SWP plan, drive, measure, E-prop, over real topics.
+
+Nothing here imports rospy at import time: :func:`spikenav.ros.ros1.env.require_ros` does, and
+fails with one line saying how to install ROS 1 when it is missing.
+"""

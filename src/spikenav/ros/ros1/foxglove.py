@@ -1,0 +1,64 @@
+"""``ros run --mcap FILE`` / ``--live``: the node's run in the Foxglove log of ``spikenav train``.
+
+The writer is the shared :class:`spikenav.formats.foxglove.log.FoxgloveLog` (the same channels and
+Foxglove schemas as training and ``learn-bag``); this sink feeds it from the live node: each
+plan and its spike wave when planned, the raw scan and IMU messages as they arrive, then after
+the trial the robot's estimates tick by tick, the driven path and the cost layers. Log times are the node's robot time (nanoseconds).
+"""
+
+from __future__ import annotations
+
+
+class RosLogSink:
+    """An :class:`~spikenav.learning.agent.Agent` sink writing a :class:`FoxgloveLog` from a :class:`RosWorld`.
+
+    Raw messages are held until the next thing logged and then written in time order with the
+    robot's estimates, so the log's times never go back.
+    """
+
+    def __init__(self, log, world):
+        self.log, self.world = log, world
+        world.estimates = []  # the world appends (t_ns, x, y, heading) after every tick
+        world.raw_sink = self.raw
+        self._raw: list = []  # (t_ns, role, msg) not logged yet
+
+    def raw(self, role: str, stamp_ns: int, msg) -> None:
+        """A scan or IMU message as received, at its stamp on the node's clock."""
+        self._raw.append((min(max(int(stamp_ns) + self.world.pipe.offset_ns, 0), self.world.mono_ns), role, msg))
+
+    def _log_raw(self, t: int, role: str, msg) -> None:
+        if role == "scan":
+            self.log.scan(t, msg.header.frame_id, msg.angle_min, msg.angle_max, msg.ranges)
+        else:
+            o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+            self.log.imu(t, msg.header.frame_id, (o.x, o.y, o.z, o.w), (w.x, w.y, w.z), (a.x, a.y, a.z))
+
+    def _flush(self, estimates=()) -> None:
+        """Every held raw message and ``estimates`` (t, x, y, heading), merged by time."""
+        import numpy as np
+
+        raw, self._raw = sorted(self._raw, key=lambda e: e[0]), []
+        events = [(t, 0, (role, msg)) for t, role, msg in raw] + [(int(e[0]), 1, e[1:4]) for e in estimates]
+        events.sort(key=lambda e: (e[0], e[1]))
+        for t, kind, item in events:
+            if kind == 0:
+                self._log_raw(t, *item)
+            else:
+                self.log.poses(np.array([t], np.int64), np.asarray([item], np.float64))
+
+    def start(self, model) -> None:
+        t = self.world.mono_ns
+        self._flush()
+        self.log.waypoints(t)
+        self.log.layers(t, model.layers)
+
+    def plan(self, trial: int, plan) -> None:
+        self._flush()
+        self.log.plan(self.world.mono_ns, plan.nodes, plan.first_spike)
+
+    def trial(self, model, plan, driven, drive) -> None:
+        est, self.world.estimates = self.world.estimates, []
+        self._flush(est)
+        t = self.world.mono_ns
+        self.log.driven(t, driven)
+        self.log.layers(t, model.layers)

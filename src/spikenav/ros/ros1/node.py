@@ -1,0 +1,301 @@
+"""``spikenav ros run``: the paper's loop on a ROS robot, in a run directory like ``train``'s.
+
+Each trial is :meth:`spikenav.learning.agent.Agent.run_trial` (Levy goal, SWP plan, drive, measure,
+E-prop) with a :class:`RosWorld` in place of the simulator: its ``drive`` sends the robot
+waypoint to waypoint over ROS (``cmd_vel`` from the shared waypoint controller, or goals
+for move_base) and measures each leg with the shared measurement pipeline
+(:mod:`spikenav.ros.ros1.legs`).
+
+The run directory is that of ``spikenav train`` (``config.json`` with the calibration,
+``trials.sqlite``, ``checkpoints/trial_NNNN.npz``, ``model.npz``) and is written the same
+crash-safe way: the trial's store row first, its checkpoint second, both atomic. After a
+crash or a restart (``--resume``, also fine for a run that does not exist yet) the run goes
+on from the newest checkpoint the store covers; an interrupted trial is driven again from
+where the robot now is, so no completed trial is lost. The goal sequence's generator is in
+every checkpoint. There is no world state to restore: the robot is where it is.
+
+Calibration (no drives at all when it is known):
+
+* ``--calibration RUN/config.json`` (or a run folder): the sensor -> cost bands of an earlier run;
+* ``--calibration release``, and the default on the paper's robot (the authors' Jackal topic
+  map, no ``--topics``): the released code's fixed bands (:data:`spikenav.worlds.park.calibration.RELEASE_BANDS`);
+* otherwise (another robot, or ``--calibration-drives N`` asked for): the robot first makes
+  ``--calibration-drives`` random drives of 3 to 5 waypoints from where it stands
+  (:data:`SHORT_CALIBRATION_DRIVES` by default, not the simulator's 40) and the bands are
+  fitted as the simulator fits them.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from spikenav.learning.agent import (
+    Agent,
+    RunError,
+    TrainConfig,
+    TrainSummary,
+    _checkpoint_path,
+    _count_timeouts,
+    latest_checkpoint,
+    run_lock,
+)
+from spikenav._util.atomic import remove_stale_temps, write_text_atomic
+from spikenav.runs.trialstore import TrialStore
+from spikenav.core.layers import Calibration
+from spikenav.model import Model, load
+from spikenav.worlds.park.calibration import release_calibration
+from spikenav.ros.ros1.topics import TopicMap, load_topics
+
+#: Sensors that must have published before the robot is placed; the fix (or an initialpose),
+#: the driver feedback and the odometry must follow within ``--wait`` once it drives.
+REQUIRED_SENSORS = ("imu", "scan")
+#: Calibration drives on a robot other than the paper's when none are asked for.
+SHORT_CALIBRATION_DRIVES = 8
+
+
+@dataclass
+class NodeOptions:
+    """Settings of ``spikenav ros run`` (see its ``--help``)."""
+
+    model: str
+    out: str
+    topics: TopicMap
+    trials: int | None = None
+    seed: int | None = None
+    resume: bool = False
+    drive: str = "cmd_vel"
+    calibration: str | None = None
+    calibration_drives: int | None = None
+    wait_s: float = 15.0
+    record_inputs: str | None = None
+    mcap: str | None = None
+    live: bool = False
+    keep: bool = False
+    port: int = 8765
+    topics_file: str | None = None
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def from_args(cls, args) -> NodeOptions:
+        return cls(model=args.model, out=args.out, topics=load_topics(args.topics), trials=args.trials, seed=args.seed,
+                   resume=args.resume, drive=args.drive, calibration=args.calibration,
+                   calibration_drives=args.calibration_drives, wait_s=args.wait, record_inputs=args.record_inputs,
+                   mcap=args.mcap, live=args.live, keep=args.keep, port=args.port, topics_file=args.topics)
+
+
+def chosen_calibration(opts: NodeOptions) -> tuple[dict[str, Calibration] | None, str]:
+    """The calibration known before driving (None: calibrate by driving) and where it came from."""
+    if opts.calibration == "release" or (opts.calibration is None and opts.topics_file is None
+                                         and opts.calibration_drives is None):
+        return release_calibration(), "release bands"
+    if opts.calibration:
+        return read_calibration(opts.calibration), str(opts.calibration)
+    return None, "calibration drives"
+
+
+def read_calibration(path: str | Path) -> dict[str, Calibration]:
+    """The calibration of a training run's ``config.json`` (or of the run directory holding it).
+
+    Raises
+    ------
+    RunError
+        Not a readable run configuration.
+    """
+    p = Path(path)
+    if p.is_dir():
+        p = p / "config.json"
+    try:
+        saved = json.loads(p.read_text())
+        return {k: Calibration(**saved["calibration"][k]) for k in ("current", "obstacle", "slope")}
+    except FileNotFoundError:
+        raise RunError(f"calibration file {p} does not exist") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise RunError(f"{p} holds no usable calibration ({exc})") from None
+
+
+def _notice(line: str) -> None:
+    print(f"spikenav ros run: {line}", file=sys.stderr, flush=True)
+
+
+def load_start_model(path) -> Model:
+    """The map ``--model`` names: a model file, a run folder (its ``model.npz``), or an authors'
+    network pickle (``.pkl``, read with the restricted loader, as ``spikenav import-legacy``).
+
+    Raises
+    ------
+    ModelFileError, LegacyFormatError
+    """
+    p = Path(path)
+    if p.is_dir():
+        p = p / "model.npz"
+    if p.suffix.lower() == ".pkl":
+        from spikenav.formats.authors.legacy import import_legacy
+
+        return import_legacy(p)
+    return load(p)
+
+
+def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -> TrainSummary:
+    """Run (or resume) ``spikenav ros run``; see the module notes. ``link``: another transport
+    with :class:`~spikenav.ros.ros1.link.RosLink`'s methods (ROS 2: :mod:`spikenav.ros.ros2.link`);
+    one whose ``needs_origin`` is false places the robot in the map frame without GPS. With
+    ``opts.keep`` and a live server, ``on_summary(summary)`` is called when training is done and
+    the server stays up until interrupted (SIGINT).
+
+    Raises
+    ------
+    RunError, ModelFileError, TopicConfigError, MasterUnreachableError, TopicError
+    """
+    from spikenav.ros.ros1.legs import RosWorld
+
+    if link is None:
+        from spikenav.ros.ros1.link import RosLink
+
+        link = RosLink(opts.topics, opts.wait_s, _notice, listen_cmd=opts.drive == "move_base")
+    t_wall = time.perf_counter()
+    start_model = load_start_model(opts.model)
+    if start_model.graph.origin is None and opts.topics.origin is None and getattr(link, "needs_origin", True):
+        raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
+                       "(give [frame] origin in the --topics file)")
+    run = Path(opts.out)
+    if (run / "config.json").exists() and not opts.resume:
+        raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
+    calibration, calibration_source = chosen_calibration(opts)
+    opts.extra["calibration_source"] = calibration_source
+    robot_config = opts.topics.robot_config()
+    created = not run.exists()
+    run.mkdir(parents=True, exist_ok=True)
+    try:
+        with run_lock(run):
+            remove_stale_temps(run)
+            remove_stale_temps(run / "checkpoints")
+            if opts.mcap and Path(opts.mcap).exists():
+                raise RunError(f"{opts.mcap} exists; choose another MCAP file")
+            link.start()
+            recorder = flog = sink = None
+            try:
+                link.wait_for_sensors(REQUIRED_SENSORS)
+                if opts.record_inputs:
+                    import rospy
+
+                    from spikenav.ros.ros1.record import InputRecorder
+
+                    recorder = InputRecorder(opts.record_inputs, opts.topics, start_model.graph, rospy.resolve_name)
+                world = RosWorld(start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice,
+                                 recorder=recorder)
+                if opts.mcap or opts.live:
+                    from spikenav.formats.foxglove.log import FoxgloveLog
+                    from spikenav.ros.ros1.foxglove import RosLogSink
+
+                    flog = FoxgloveLog(start_model.graph, mcap=opts.mcap, live=opts.live, port=opts.port)
+                    if flog.port:
+                        _notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
+                    sink = RosLogSink(flog, world)
+                summary = _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall, sink)
+                if opts.keep and flog is not None and flog.port:
+                    _keep_serving(flog.port, summary, on_summary)
+                if flog is not None:
+                    flog.close()
+                    flog = None
+                return summary
+            finally:
+                if flog is not None:
+                    flog.abort()
+                if recorder is not None:
+                    recorder.close()
+                link.close()
+    except BaseException:
+        if created and not (run / "config.json").exists():
+            shutil.rmtree(run, ignore_errors=True)
+        raise
+
+
+def _keep_serving(port: int, summary, on_summary) -> None:
+    """``--live --keep``: the run is saved; serve its log until SIGINT, so a viewer can connect."""
+    if on_summary is not None:
+        on_summary(summary)
+    _notice(f"training done; the Foxglove WebSocket stays up on ws://127.0.0.1:{port} until interrupted (Ctrl-C)")
+    try:
+        while True:
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        _notice("interrupted; closing the Foxglove WebSocket")
+
+
+def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibration, on_trial, t_wall,
+                sink=None) -> TrainSummary:
+    cfg_path = run / "config.json"
+    if cfg_path.exists():
+        try:
+            saved = json.loads(cfg_path.read_text())
+            config = TrainConfig(**saved["config"])
+            calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
+        except (ValueError, KeyError, TypeError) as exc:
+            raise RunError(f"{cfg_path} is not a readable run configuration ({exc})") from None
+        if opts.seed is not None and opts.seed != config.seed:
+            raise RunError(f"{run} was started with seed {config.seed}, not {opts.seed}")
+        if opts.trials is not None:
+            config.trials = opts.trials
+    else:
+        config = TrainConfig(world="ros")
+        if opts.seed is not None:
+            config.seed = opts.seed
+        if opts.trials is not None:
+            config.trials = opts.trials
+        if calibration is None:
+            config.calibration_drives = opts.calibration_drives or SHORT_CALIBRATION_DRIVES
+        config.validate()
+        if calibration is None:
+            calibration = world.calibrate(config.calibration_drives, np.random.default_rng([config.seed, 0xCA1]))
+        write_text_atomic(cfg_path, json.dumps({
+            "format": "spikenav-run", "version": 1, "config": asdict(config),
+            "calibration": {k: v.to_dict() for k, v in calibration.items()},
+            "ros": {"model": str(opts.model), "topics": opts.topics.to_dict(), "drive": opts.drive,
+                    "calibration": opts.extra.get("calibration_source")},
+        }, indent=1, sort_keys=True))
+    config.validate()
+    # The goal stream is split from the seed exactly as in `spikenav train`.
+    _world_ss, agent_ss = np.random.SeedSequence(config.seed).spawn(2)
+    agent_rng = np.random.default_rng(agent_ss)
+    model = Model(start_model.graph, start_model.layers.copy(),
+                  meta={**start_model.meta, "source": "spikenav ros run", "seed": config.seed})
+    done = 0
+    store = TrialStore(run / "trials.sqlite")
+    try:
+        ck = latest_checkpoint(run, at_most=store.last_trial())
+        if ck is not None:
+            done, path = ck
+            model = load(path)
+            state = model.meta.pop("checkpoint")
+            agent_rng.bit_generator.state = state["agent_rng"]
+        if done > config.trials:
+            raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
+        store.truncate_after(done)
+        store.set_meta("config", asdict(config))
+        world.publish_map(model)
+        if sink is not None:
+            sink.start(model)
+        agent = Agent(world, model, calibration, agent_rng, config, truth=None, sinks=[sink] if sink else None)
+        for trial in range(done + 1, config.trials + 1):
+            world.begin_trial(trial)
+            outcome, record, visits = agent.run_trial(trial)
+            store.add_trial(trial, record, visits)
+            ck_model = Model(model.graph, model.layers, meta={**model.meta, "trials": trial, "checkpoint": {
+                "trial": trial, "agent_rng": agent_rng.bit_generator.state, "world": world.state_dict()}})
+            ck_model.save(_checkpoint_path(run, trial))
+            world.publish_map(model)
+            if on_trial:
+                on_trial(outcome, _count_timeouts(store))
+        summary = store.summary()
+    finally:
+        store.close()
+    model.meta["trials"] = config.trials
+    final = model.save(run / "model.npz")
+    return TrainSummary(**summary, wall_s=time.perf_counter() - t_wall, model=str(final), run=str(run))

@@ -1,0 +1,224 @@
+"""Building the Aldrich Park twin: fitting a :class:`~spikenav.worlds.aldrich.twin.TwinSpec` to the
+authors' network by simulating it, and the twin world made from it.
+
+The spec (:mod:`spikenav.worlds.aldrich.twin`) is plain data; the world
+(:mod:`spikenav.worlds.aldrich.world`) drives on a spec; this module sits above both, because
+the fit runs the world on trial specs (the simulator corrects the analytic terrain and
+resistance models).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+
+from spikenav.worlds.aldrich import fit as F
+from spikenav.worlds.aldrich.twin import (
+    BENCH_BLOCKED,
+    BENCH_RADIUS_M,
+    CELL_ROUGH,
+    CURRENT_BAND,
+    MAX_TREES,
+    N_PEDESTRIANS,
+    RESISTANCE_ROUNDS,
+    RESISTANCE_SMOOTH,
+    ROOTS,
+    SLOPE_BAND,
+    TERRAIN_NODE_MEANS,
+    TERRAIN_ROUNDS,
+    TERRAIN_SMOOTH,
+    TREE_RADIUS_M,
+    TREE_RING_M,
+    TREES_PER_COST,
+    TWIN_LAYERS,
+    TwinDataError,
+    TwinSpec,
+    band_reading,
+    network_path,
+)
+from spikenav.worlds.aldrich.world import AldrichWorld, twin_config
+from spikenav.worlds.park.faults import SensorFaults
+
+_CACHE: dict = {}
+
+
+def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None = None) -> TwinSpec:
+    """The twin of the network at ``path`` (default: the authors' data), built once per process
+    (per ``holdout``, the waypoints the fit must not see; see :func:`build_twin`).
+
+    Raises
+    ------
+    TwinDataError
+        Missing data; :class:`~spikenav.core.errors.LegacyFormatError` for a malformed file.
+    """
+    p = network_path(path)
+    data = p.read_bytes()
+    key = hashlib.sha256(data).hexdigest()
+    held = tuple(sorted(int(v) for v in holdout))
+    if targets is not None:
+        key += ":" + hashlib.sha256(b"".join(np.ascontiguousarray(targets[k], float).tobytes()
+                                            for k in sorted(targets))).hexdigest()
+    if (key, held) not in _CACHE:
+        _CACHE.clear()
+        _CACHE[(key, held)] = build_twin(p, key, held, targets)
+    return _CACHE[(key, held)]
+
+
+def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = None) -> TwinSpec:
+    """Fit the twin to the network at ``path`` (a few seconds; use :func:`load_twin`).
+
+    ``holdout``: waypoints (node ids) whose incoming delays the fit must not see: their edges
+    count as not driven, so their targets are the fill of the other waypoints' (a twin scored
+    on them was not fitted to them; :mod:`spikenav.paper.training_replay`).
+    """
+    from spikenav.formats.authors.legacy import import_legacy
+    from spikenav.worlds.park.config import WorldConfig
+
+    model = import_legacy(path)
+    g = model.graph
+    missing = [name for name in TWIN_LAYERS if name not in model.layers]
+    if missing:
+        raise TwinDataError(f"{Path(path).name} has no {missing[0]!r} layer; the twin needs {', '.join(TWIN_LAYERS)}")
+    if g.n_nodes > 254:  # one surface id per waypoint cell plus the roots, in the simulator's uint8 map
+        raise TwinDataError(f"{Path(path).name} has {g.n_nodes} waypoints; the twin supports at most 254")
+    real = {name: np.asarray((targets or {}).get(name, model.layers[name]), float).copy() for name in TWIN_LAYERS}
+    rows, cols = g.shape if g.shape is not None else (int(g.rowcol[:, 0].max()) + 1, int(g.rowcol[:, 1].max()) + 1)
+    node_at = np.full((rows, cols), -1, np.int64)
+    node_at[g.rowcol[:, 0], g.rowcol[:, 1]] = np.arange(g.n_nodes)
+    removed = tuple((int(r), int(c)) for r, c in zip(*np.nonzero(node_at < 0)))
+    frame = F.AffineFrame.fit(g.rowcol, g.xy)
+    src, dst = g.edge_src, g.edge_dst
+    driven = F.driven_edges(real) if targets is None else np.asarray(targets["driven"], bool).copy()
+    if len(holdout):
+        driven &= ~np.isin(dst, np.asarray(sorted(holdout), dtype=np.int64))
+    # Targets: the real value where the robot drove, the harmonic fill of node means elsewhere.
+    target = {}
+    node_target = {}
+    for name in TWIN_LAYERS:
+        nm = F.node_means(dst, real[name], driven, g.n_nodes)
+        # Silent data: current and slope vary smoothly (harmonic fill); no evidence of an
+        # obstacle or a blockage means none (the minimum cost 1).
+        nm = F.harmonic_fill(src, dst, nm) if name in ("current", "slope") else np.where(np.isfinite(nm), nm, 1.0)
+        node_target[name] = nm
+        target[name] = np.where(driven, real[name], nm[dst])
+    cfg = WorldConfig()
+    reach, tilt = cfg.reach_m, cfg.imu_tilt_sd_rad
+    xs, xd = g.xy[src], g.xy[dst]
+
+    slope_t = band_reading(target["slope"], SLOPE_BAND)
+    current_t = band_reading(target["current"], CURRENT_BAND)
+    noise = math.hypot(CELL_ROUGH, tilt)
+    heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, slope_t, driven, noise, reach, smooth=TERRAIN_SMOOTH,
+                                  dst=dst if TERRAIN_NODE_MEANS else None)
+    n = g.n_nodes
+    crr = np.full(n + 1, 0.1)
+    crr[n] = ROOTS[0]
+    spec = TwinSpec(network=Path(path).name, sha256=sha256, graph=g, removed_cells=removed, frame=frame, real=real,
+                    driven=driven, target=target, height=F.Heightfield(frame, heights), cell_crr=crr, node_at=node_at,
+                    trees=np.zeros((0, 3)), benches=np.zeros((0, 3)), walkway=g.xy[[0, 1]].copy(), n_pedestrians=0,
+                    bands={"current": CURRENT_BAND, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)})
+    fit = {"terrain_model_r": info["r"]}
+    # Correct the analytic slope model with the simulator: refit toward target + (target - simulated).
+    goal = slope_t.copy()
+    for _ in range(TERRAIN_ROUNDS):
+        sim = _simulate(spec)["slope"]
+        goal = goal + (slope_t - sim) * driven
+        heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, np.maximum(goal, 1e-3), driven, noise, reach,
+                                      smooth=TERRAIN_SMOOTH, init=spec.height.heights,
+                                      dst=dst if TERRAIN_NODE_MEANS else None)
+        spec.height = F.Heightfield(frame, heights)
+    # Obstacles: trees where the obstacle layer is high, benches where the blocked layer is.
+    spec.trees = _place_trees(spec, node_target["obstacle"])
+    spec.benches = np.array([(g.xy[i, 0], g.xy[i, 1], BENCH_RADIUS_M) for i in range(n)
+                             if node_target["blocked"][i] >= BENCH_BLOCKED]).reshape(-1, 3)
+    spec.walkway = _walkway(g, node_target["obstacle"])
+    spec.n_pedestrians = N_PEDESTRIANS
+    # Rolling resistance per cell, toward the current target, with the terrain final and the
+    # trees and benches in place (avoiding a tree turns the robot; a bench stalls it).
+    W = F.leg_cell_fractions(frame, node_at, xs, xd, n, reach)
+    gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
+    for _ in range(RESISTANCE_ROUNDS):
+        sim = _simulate(spec, bare=False)
+        use = driven & (sim["timeout"] < 0.5)  # a leg that times out teaches nothing but "blocked"
+        spec.cell_crr = F.fit_resistance_step(W, sim["current"], current_t, use, spec.cell_crr, gain, src, dst,
+                                              smooth=RESISTANCE_SMOOTH)
+    sim = _simulate(spec, bare=False)
+    fit.update(_fit_figures(sim, slope_t, current_t, driven))
+    # The obstacle band: the fraction of ticks with an obstacle in view that reads cost 10,
+    # fitted (least squares through cost 1 at no obstacle) to the node means of the layer.
+    f = F.node_means(dst, sim["obstacle"], driven, n)
+    c = F.node_means(dst, target["obstacle"], driven, n) - 1.0
+    ok = np.isfinite(f) & np.isfinite(c)
+    scale = float(np.dot(f[ok], c[ok]) / max(np.dot(f[ok], f[ok]), 1e-12))  # cost - 1 per unit fraction
+    spec.bands["obstacle"] = (0.0, 9.0 / scale if scale > 0 else 0.5)
+    fit["obstacle_node_r"] = float(np.corrcoef(f[ok], c[ok])[0, 1])
+    spec.fit = fit
+    return spec
+
+
+def _fit_figures(sim: dict, slope_t, current_t, driven) -> dict:
+    out = {}
+    for name, t in (("slope", slope_t), ("current", current_t)):
+        s = sim[name][driven]
+        out[f"{name}_r"] = float(np.corrcoef(s, t[driven])[0, 1])
+        out[f"{name}_rmse"] = float(np.sqrt(np.mean((s - t[driven]) ** 2)))
+    return out
+
+
+def _simulate(spec: TwinSpec, bare: bool = True) -> dict:
+    """Per-edge raw readings of the twin without people nor benches (``bare``: nor trees).
+
+    Benches are left out: the robot learns a waypoint's costs only on the trials it reaches
+    it, i.e. with no bench there.
+    """
+    world = AldrichWorld(spec, twin_config(spec, n_pedestrians=0, truth_repeats=1), seed=0, bare=bare, benches=False)
+    return world.truth_raw()
+
+
+def _place_trees(spec: TwinSpec, obstacle_node: np.ndarray) -> np.ndarray:
+    """Up to MAX_TREES trees on a ring around each waypoint, between the edge directions."""
+    g, frame = spec.graph, spec.frame
+    trees = []
+    for i in range(g.n_nodes):
+        k = int(min(MAX_TREES, round((obstacle_node[i] - 1.0) * TREES_PER_COST)))
+        for m in range(k):
+            ang = math.radians((22.5, 202.5, 112.5, 292.5)[m])
+            d = frame.L @ np.array([-math.sin(ang), math.cos(ang)])  # grid direction -> metres
+            p = g.xy[i] + TREE_RING_M * d / np.linalg.norm(d)
+            trees.append((p[0], p[1], TREE_RADIUS_M))
+    return np.asarray(trees, float).reshape(-1, 3)
+
+
+def _walkway(g, obstacle_node: np.ndarray) -> np.ndarray:
+    """The least-cost route (length x (11 - obstacle cost)) between the two farthest of the
+    ten most obstacle-laden waypoints: where people walk.
+    """
+    from scipy.sparse.csgraph import dijkstra
+
+    top = np.argsort(-obstacle_node, kind="stable")[:10]
+    d = np.linalg.norm(g.xy[top][:, None] - g.xy[top][None], axis=-1)
+    a, b = np.unravel_index(np.argmax(d), d.shape)
+    s, t = int(top[a]), int(top[b])
+    w = g.edge_length_m * (11.0 - np.clip(obstacle_node[g.edge_dst], 1, 10))
+    _, pred = dijkstra(g.to_csr_matrix(w), indices=s, return_predecessors=True)
+    path = [t]
+    while path[-1] != s and pred[path[-1]] >= 0:
+        path.append(int(pred[path[-1]]))
+    return np.ascontiguousarray(g.xy[path[::-1]], dtype=np.float64)
+
+
+def make_aldrich(seed: int = 0, faults: SensorFaults | None = None, network=None, holdout=(), targets=None,
+                 **overrides) -> AldrichWorld:
+    """The Aldrich Park twin world (``network``: a network pickle instead of the authors' data;
+    ``holdout``: waypoints the twin's fit must not see, :func:`build_twin`).
+
+    Raises
+    ------
+    TwinDataError
+        The authors' data is not here (the message says how to fetch it).
+    """
+    spec = load_twin(network, holdout, targets)
+    return AldrichWorld(spec, twin_config(spec, **overrides), seed=seed, name="aldrich", faults=faults)

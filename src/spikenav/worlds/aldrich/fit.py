@@ -1,0 +1,390 @@
+"""Fitting the Aldrich Park twin to the authors' learned map: frame, fill, terrain, resistance.
+
+Pure numpy/scipy building blocks used by :func:`spikenav.worlds.aldrich.build.build_twin`:
+
+* :class:`AffineFrame` - the least-squares affine map between grid ``(row, col)`` and local
+  east/north metres of the 243 GPS waypoints;
+* :func:`driven_edges` and :func:`harmonic_fill` - which edges the robot drove (a learned
+  value that left the initial delay 1) and a smooth fill of the others;
+* :class:`Heightfield` and :func:`fit_terrain` - node heights on the (margin-padded) grid,
+  bilinear in grid coordinates, fitted by sparse nonlinear least squares
+  (:func:`scipy.optimize.least_squares`, trust region on the dense Jacobian) so that the mean ``|pitch| +
+  |roll|`` along each driven edge matches a target, with a Laplacian smoothness term that
+  alone shapes the terrain where the robot never drove;
+* :func:`cell_of` and :func:`leg_cell_fractions` - the waypoint cell (nearest grid cell) under
+  a point, and the share of each leg spent in each cell;
+* :func:`fit_resistance_step` - one damped Gauss-Newton step (:func:`scipy.sparse.linalg.lsqr`)
+  of the per-cell rolling resistance toward a per-edge current target, smoothed over the
+  waypoint graph.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sp
+
+#: Grid cells of margin around the 17 x 17 grid in the height grid (terrain beyond the park).
+MARGIN = 2
+#: Samples per leg in the analytic slope model.
+N_SAMPLES = 16
+
+
+class AffineFrame:
+    """Affine map grid ``(row, col)`` <-> local east/north metres, fitted to the waypoints.
+
+    Parameters
+    ----------
+    A : (2, 3) array
+        ``xy = A @ [row, col, 1]``.
+    """
+
+    def __init__(self, A: np.ndarray):
+        self.A = np.asarray(A, dtype=np.float64).reshape(2, 3)
+        self.L = self.A[:, :2]
+        self.Linv = np.linalg.inv(self.L)
+        self.t = self.A[:, 2]
+
+    @classmethod
+    def fit(cls, rowcol: np.ndarray, xy: np.ndarray) -> AffineFrame:
+        """Least-squares affine fit of ``xy`` on ``rowcol``."""
+        X = np.column_stack([np.asarray(rowcol, float), np.ones(len(rowcol))])
+        coef, *_ = np.linalg.lstsq(X, np.asarray(xy, float), rcond=None)
+        return cls(coef.T)
+
+    @property
+    def spacing_m(self) -> float:
+        """Mean grid spacing (metres): the mean length of the row and column unit vectors."""
+        return float(0.5 * (np.linalg.norm(self.L[:, 0]) + np.linalg.norm(self.L[:, 1])))
+
+    @property
+    def rotation_deg(self) -> float:
+        """Counter-clockwise rotation of the grid's column axis from east (degrees)."""
+        return float(math.degrees(math.atan2(self.L[1, 1], self.L[0, 1])))
+
+    def to_xy(self, rc) -> np.ndarray:
+        """(..., 2) grid (row, col), floats allowed -> (..., 2) east/north metres."""
+        rc = np.asarray(rc, dtype=np.float64)
+        return rc @ self.L.T + self.t
+
+    def to_rc(self, xy) -> np.ndarray:
+        """(..., 2) east/north metres -> (..., 2) grid (row, col)."""
+        xy = np.asarray(xy, dtype=np.float64)
+        return (xy - self.t) @ self.Linv.T
+
+
+def driven_edges(values: dict[str, np.ndarray], initial: float = 1.0) -> np.ndarray:
+    """Edges whose learned value left the initial delay in the current or the slope layer.
+
+    Every waypoint entered gives a current and a slope reading, and a cost exactly equal to the
+    initial delay (1.0) after a float update is practically impossible, so an edge still at 1.0
+    in both layers was never updated: the robot never drove into it (or never with enough
+    eligibility to move it). The authors' map has 1608 such driven edges of 1720.
+    """
+    cur = np.asarray(values["current"], float)
+    slo = np.asarray(values["slope"], float)
+    return ~(np.isclose(cur, initial, rtol=0, atol=1e-9) & np.isclose(slo, initial, rtol=0, atol=1e-9))
+
+
+def node_means(dst: np.ndarray, values: np.ndarray, mask: np.ndarray, n_nodes: int) -> np.ndarray:
+    """Per node, the mean of ``values`` over the masked edges into it (NaN where none)."""
+    s = np.bincount(dst[mask], weights=values[mask], minlength=n_nodes)
+    c = np.bincount(dst[mask], minlength=n_nodes)
+    out = np.full(n_nodes, np.nan)
+    out[c > 0] = s[c > 0] / c[c > 0]
+    return out
+
+
+def harmonic_fill(src: np.ndarray, dst: np.ndarray, node_values: np.ndarray) -> np.ndarray:
+    """Fill the NaN entries of per-node values by harmonic interpolation over the graph.
+
+    Each unknown node takes the mean of its neighbours (the discrete Laplace equation with the
+    known nodes as boundary values), solved as one sparse linear system. A component with no
+    known node gets the mean of the known values.
+    """
+    v = np.asarray(node_values, float).copy()
+    n = len(v)
+    known = np.isfinite(v)
+    if known.all():
+        return v
+    if not known.any():
+        return np.ones(n)
+    W = sp.coo_matrix((np.ones(len(src)), (src, dst)), shape=(n, n)).tocsr()
+    W = ((W + W.T) > 0).astype(float)
+    deg = np.asarray(W.sum(1)).ravel()
+    Lap = sp.diags(deg) - W
+    u = np.where(~known)[0]
+    k = np.where(known)[0]
+    A = Lap[u][:, u].tocsc()
+    b = -Lap[u][:, k] @ v[k]
+    # A node without neighbours keeps the mean (regularise the diagonal a little).
+    A = A + sp.identity(len(u), format="csc") * 1e-9
+    rhs = b + 1e-9 * np.nanmean(v[k])
+    from scipy.sparse.linalg import spsolve
+
+    v[u] = spsolve(A, rhs)
+    return v
+
+
+# ---------------------------------------------------------------------- terrain
+class Heightfield:
+    """Terrain heights on the grid nodes (with a margin), bilinear in grid coordinates.
+
+    Parameters
+    ----------
+    frame : AffineFrame
+    heights : (rows + 2 * margin, cols + 2 * margin) array
+        ``heights[r + margin, c + margin]`` is the height (m) at grid point ``(r, c)``.
+    margin : int
+    """
+
+    def __init__(self, frame: AffineFrame, heights: np.ndarray, margin: int = MARGIN):
+        self.frame = frame
+        self.heights = np.asarray(heights, dtype=np.float64)
+        self.margin = int(margin)
+
+    def __call__(self, x, y) -> np.ndarray:
+        """Height (m) at east/north positions (arrays broadcast; clamped at the grid border)."""
+        xy = np.stack(np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float)), axis=-1)
+        return _bilinear(self.heights, self.frame.to_rc(xy) + self.margin)
+
+
+def _bilinear(H: np.ndarray, u: np.ndarray) -> np.ndarray:
+    ny, nx = H.shape
+    r = np.clip(u[..., 0], 0.0, ny - 1.0)
+    c = np.clip(u[..., 1], 0.0, nx - 1.0)
+    i = np.minimum(np.floor(r).astype(np.int64), ny - 2)
+    j = np.minimum(np.floor(c).astype(np.int64), nx - 2)
+    tr, tc = r - i, c - j
+    return ((H[i, j] * (1 - tc) + H[i, j + 1] * tc) * (1 - tr) + (H[i + 1, j] * (1 - tc) + H[i + 1, j + 1] * tc) * tr)
+
+
+def leg_samples(xy_src: np.ndarray, xy_dst: np.ndarray, reach_m: float, k: int = N_SAMPLES) -> np.ndarray:
+    """(E, k, 2) points along each leg, from the start to ``reach_m`` before the waypoint."""
+    d = xy_dst - xy_src
+    L = np.linalg.norm(d, axis=1)
+    t_end = np.clip(1.0 - reach_m / np.maximum(L, 1e-9), 0.05, 1.0)
+    t = (np.arange(k) + 0.5) / k
+    return xy_src[:, None, :] + (t[None, :] * t_end[:, None])[..., None] * d[:, None, :]
+
+
+def _slope_operators(frame: AffineFrame, shape: tuple[int, int], samples: np.ndarray, headings: np.ndarray):
+    """Sparse (E*k, n_h) matrices giving pitch and roll (rad, small-angle) at every sample."""
+    ny, nx = shape
+    E, k, _ = samples.shape
+    u = frame.to_rc(samples.reshape(-1, 2)) + MARGIN
+    r = np.clip(u[:, 0], 0.0, ny - 1.0 - 1e-9)
+    c = np.clip(u[:, 1], 0.0, nx - 1.0 - 1e-9)
+    i = np.floor(r).astype(np.int64)
+    j = np.floor(c).astype(np.int64)
+    tr, tc = r - i, c - j
+    idx = lambda a, b: a * nx + b  # noqa: E731
+    n00, n01, n10, n11 = idx(i, j), idx(i, j + 1), idx(i + 1, j), idx(i + 1, j + 1)
+    # d h / d row and d h / d col as weights on the four corners
+    dr = np.stack([-(1 - tc), -tc, (1 - tc), tc], 1)
+    dc = np.stack([-(1 - tr), (1 - tr), -tr, tr], 1)
+    cols = np.stack([n00, n01, n10, n11], 1)
+    # chain rule: grad_xy = Linv^T grad_rc
+    Li = frame.Linv  # rows (r, c), columns (x, y)
+    gx = dr * Li[0, 0] + dc * Li[1, 0]
+    gy = dr * Li[0, 1] + dc * Li[1, 1]
+    hx = np.repeat(headings[:, 0], k)[:, None]
+    hy = np.repeat(headings[:, 1], k)[:, None]
+    pitch_w = gx * hx + gy * hy
+    roll_w = -gx * hy + gy * hx
+    rows = np.repeat(np.arange(E * k), 4)
+    n_h = ny * nx
+    P = sp.csr_matrix((pitch_w.ravel(), (rows, cols.ravel())), shape=(E * k, n_h))
+    R = sp.csr_matrix((roll_w.ravel(), (rows, cols.ravel())), shape=(E * k, n_h))
+    return P, R
+
+
+def levenberg_marquardt(fun, jac, x0: np.ndarray, max_iter: int = 60, tol: float = 1e-9):
+    """Minimise ``0.5 * |fun(x)|**2`` by Levenberg-Marquardt with a sparse Jacobian.
+
+    Each step solves ``(J^T J + mu diag(J^T J)) dx = -J^T f`` with a sparse direct solver
+    (:func:`scipy.sparse.linalg.spsolve`); ``mu`` shrinks after a step that lowers the cost
+    and grows after one that does not. Returns ``(x, cost, evaluations)``.
+    """
+    from scipy.sparse.linalg import spsolve
+
+    x = np.asarray(x0, float).copy()
+    f = fun(x)
+    cost = 0.5 * float(f @ f)
+    mu, nfev = 1e-3, 1
+    for _ in range(int(max_iter)):
+        J = jac(x)
+        JtJ = (J.T @ J).tocsc()
+        g = J.T @ f
+        d = JtJ.diagonal()
+        step_ok = False
+        for _ in range(12):
+            A = JtJ + sp.diags(mu * np.maximum(d, 1e-12)).tocsc()
+            dx = -spsolve(A, g)
+            f_new = fun(x + dx)
+            nfev += 1
+            c_new = 0.5 * float(f_new @ f_new)
+            if c_new < cost:
+                step_ok = True
+                break
+            mu *= 10.0
+        if not step_ok:
+            break
+        x, f = x + dx, f_new
+        done = cost - c_new <= tol * max(cost, 1e-300)
+        cost = c_new
+        mu = max(mu / 3.0, 1e-9)
+        if done:
+            break
+    return x, cost, nfev
+
+
+def _laplacian_grid(ny: int, nx: int) -> sp.csr_matrix:
+    """5-point Laplacian (free boundary) of an ny x nx grid, as a sparse operator."""
+    def lap1(n):
+        D = sp.diags([np.ones(n - 1), -np.ones(n - 1)], [0, 1], shape=(n - 1, n))
+        return D.T @ D
+
+    return (sp.kron(lap1(ny), sp.identity(nx)) + sp.kron(sp.identity(ny), lap1(nx))).tocsr()
+
+
+def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndarray, xy_dst: np.ndarray,
+                target_rad: np.ndarray, use: np.ndarray, noise_rad: float, reach_m: float,
+                smooth: float = 0.05, init: np.ndarray | None = None, seed: int = 2024,
+                dst: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+    """Node heights whose mean ``|pitch| + |roll|`` along each used leg matches ``target_rad``.
+
+    Parameters
+    ----------
+    frame : AffineFrame
+    grid_shape : (rows, cols) of the waypoint grid (the height grid adds :data:`MARGIN`).
+    xy_src, xy_dst : (E, 2) leg ends (metres).
+    target_rad : (E,) target mean ``|pitch| + |roll|`` (rad), as the IMU reads it.
+    use : (E,) bool, the legs with data (others only feel the smoothness term).
+    noise_rad : sd of the tilt noise on each axis; ``E|x + noise|`` is modelled as
+        ``sqrt(x**2 + (2/pi) noise**2)``.
+    reach_m : the leg ends this far before the waypoint.
+    smooth : weight of the Laplacian term (rad per metre of curvature).
+    init : optional starting heights (warm start).
+    seed : seeds the smooth random starting terrain (the fit is deterministic).
+    dst : optional (E,) target node of each leg: fit the means over the used legs into each
+        node instead of each leg (what a learner that moves every delay into a waypoint by
+        the same amount can represent).
+
+    Returns
+    -------
+    heights : (rows + 2 MARGIN, cols + 2 MARGIN) array
+    info : dict with the final cost, the fitted readings and their Pearson r with the target.
+    """
+    ny, nx = grid_shape[0] + 2 * MARGIN, grid_shape[1] + 2 * MARGIN
+    d = xy_dst - xy_src
+    head = d / np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-9)
+    samples = leg_samples(xy_src[use], xy_dst[use], reach_m)
+    P, R = _slope_operators(frame, (ny, nx), samples, head[use])
+    E = int(use.sum())
+    k = samples.shape[1]
+    avg = sp.kron(sp.identity(E), np.full((1, k), 1.0 / k)).tocsr()
+    Lap = _laplacian_grid(ny, nx)
+    n_h = ny * nx
+    eps2 = (2.0 / math.pi) * noise_rad**2
+    tgt = np.asarray(target_rad, float)[use]
+    if dst is None:
+        G = sp.identity(E, format="csr")
+    else:
+        M = in_mean_operator(np.asarray(dst), use, int(np.max(dst)) + 1)[:, np.where(use)[0]]
+        G = M[np.asarray(M.sum(1)).ravel() > 0].tocsr()
+    ridge = 1e-3
+
+    def model(z):
+        p = P @ z
+        q = R @ z
+        sp_, sq = np.sqrt(p * p + eps2), np.sqrt(q * q + eps2)
+        return avg @ (sp_ + sq), p / sp_, q / sq
+
+    def fun(z):
+        m, _, _ = model(z)
+        return np.concatenate([G @ (m - tgt), smooth * (Lap @ z), ridge * z])
+
+    def jac(z):
+        _, dp, dq = model(z)
+        J = G @ (avg @ (sp.diags(dp) @ P + sp.diags(dq) @ R))
+        return sp.vstack([J, smooth * Lap, ridge * sp.identity(n_h)]).tocsr()
+
+    if init is None:
+        rng = np.random.default_rng(seed)
+        rr, cc = np.meshgrid(np.arange(ny, dtype=float), np.arange(nx, dtype=float), indexing="ij")
+        z0 = np.zeros((ny, nx))
+        amp = float(np.mean(tgt)) * frame.spacing_m * 0.6
+        for _ in range(4):
+            ang = rng.uniform(0, 2 * math.pi)
+            lam = rng.uniform(5.0, 9.0)
+            z0 += amp * np.sin(2 * math.pi * (rr * math.cos(ang) + cc * math.sin(ang)) / lam + rng.uniform(0, 2 * math.pi))
+        init = z0
+    x, cost, nfev = levenberg_marquardt(fun, jac, np.asarray(init, float).ravel())
+    z = x.reshape(ny, nx)
+    fitted = model(x)[0]
+    r = float(np.corrcoef(fitted, tgt)[0, 1]) if E > 2 else float("nan")
+    return z, {"cost": float(cost), "r": r, "nfev": int(nfev),
+               "rmse_rad": float(np.sqrt(np.mean((fitted - tgt) ** 2)))}
+
+
+# ---------------------------------------------------------------------- cells and resistance
+def cell_of(frame: AffineFrame, node_at: np.ndarray, xy: np.ndarray, outside: int) -> np.ndarray:
+    """Waypoint id of the grid cell (nearest grid point) under each point; ``outside`` where
+    that cell is a removed one. Points beyond the grid take the nearest border cell.
+    """
+    rc = np.rint(frame.to_rc(np.asarray(xy, float))).astype(np.int64)
+    rows, cols = node_at.shape
+    r = np.clip(rc[..., 0], 0, rows - 1)
+    c = np.clip(rc[..., 1], 0, cols - 1)
+    ids = node_at[r, c]
+    return np.where(ids >= 0, ids, outside)
+
+
+def leg_cell_fractions(frame: AffineFrame, node_at: np.ndarray, xy_src: np.ndarray, xy_dst: np.ndarray,
+                       n_cells: int, reach_m: float) -> sp.csr_matrix:
+    """(E, n_cells + 1) share of each leg's samples in each cell (last column: removed cells)."""
+    samples = leg_samples(xy_src, xy_dst, reach_m, k=32)
+    E, k, _ = samples.shape
+    ids = cell_of(frame, node_at, samples.reshape(-1, 2), n_cells)
+    rows = np.repeat(np.arange(E), k)
+    return sp.csr_matrix((np.full(E * k, 1.0 / k), (rows, ids)), shape=(E, n_cells + 1))
+
+
+def in_mean_operator(dst: np.ndarray, use: np.ndarray, n_nodes: int) -> sp.csr_matrix:
+    """(n_nodes, E) averaging over the used edges into each node (zero rows where none)."""
+    e = np.where(use)[0]
+    cnt = np.bincount(dst[e], minlength=n_nodes).astype(float)
+    return sp.csr_matrix((1.0 / cnt[dst[e]], (dst[e], e)), shape=(n_nodes, len(dst)))
+
+
+def fit_resistance_step(W: sp.csr_matrix, simulated: np.ndarray, target: np.ndarray, use: np.ndarray,
+                        crr: np.ndarray, gain_A: float, src: np.ndarray, dst: np.ndarray,
+                        smooth: float = 0.05, bounds: tuple[float, float] = (0.01, 0.6)) -> np.ndarray:
+    """One Gauss-Newton step of the per-cell rolling resistance toward the node-level current.
+
+    The mean current of a leg is modelled as ``simulated + gain_A * W @ (crr_new - crr)``
+    (``gain_A`` = amperes per unit rolling coefficient: weight / 2 / force-per-ampere). The
+    equations are the means over the used legs *into* each waypoint (what a learner that
+    updates every delay into the waypoint it entered can represent), solved by LSQR together
+    with ``smooth`` times the graph Laplacian of ``crr_new`` (which alone sets the cells no
+    used leg reaches). Returns the new coefficients, clipped to ``bounds``; the last entry
+    (the removed cells' surface) is kept.
+    """
+    from scipy.sparse.linalg import lsqr
+
+    n = len(crr) - 1
+    M = in_mean_operator(dst, use, n)
+    keep = np.asarray(M.sum(1)).ravel() > 0
+    Wu = (M @ W[:, :n])[keep] * gain_A
+    resid = (M @ (np.asarray(target, float) - np.asarray(simulated, float)))[keep]
+    A_adj = sp.coo_matrix((np.ones(len(src)), (src, dst)), shape=(n, n)).tocsr()
+    A_adj = ((A_adj + A_adj.T) > 0).astype(float)
+    Lap = (sp.diags(np.asarray(A_adj.sum(1)).ravel()) - A_adj).tocsr()
+    A = sp.vstack([Wu, smooth * Lap]).tocsr()
+    b = np.concatenate([resid, -smooth * (Lap @ crr[:n])])
+    delta = lsqr(A, b, damp=1e-3, atol=1e-12, btol=1e-12, iter_lim=20000)[0]
+    out = crr.copy()
+    out[:n] = np.clip(crr[:n] + delta, *bounds)
+    return out

@@ -1,0 +1,339 @@
+"""One MuJoCo instance of the park: model from the layout, robot placement, people, stepping."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from spikenav.core.limits import MAX_HFIELD_CELLS
+from spikenav.worlds.park.config import WorldConfig, WorldConfigError, WorldError
+from spikenav.worlds.park.pedestrians import move_pedestrians
+from spikenav.worlds.mujoco.sensors import Sensors, _height, heights_at
+from spikenav.worlds.mujoco.vehicle import SURFACE_FRICTION, WHEELS, Jackal, scene_xml
+
+#: Height of benches, barriers and hidden obstacles: under the 0.38 m scan plane, above the
+#: 0.25 m chassis top, so the robot pushes against them unseen.
+LOW_BOX_HEIGHT_M = 0.28
+#: Settling time after the robot is put down on the terrain (not on the clock).
+SETTLE_S = 0.4
+
+
+class MujocoMissingError(WorldError):
+    """The ``mujoco`` package is not installed."""
+
+
+def import_mujoco():
+    """``import mujoco``, or a one-line error saying how to install it."""
+    try:
+        import mujoco
+    except ImportError:
+        raise MujocoMissingError("the mujoco world needs MuJoCo: pip install 'spikenav[mujoco]'") from None
+    return mujoco
+
+
+def hfield_shape_for(config: WorldConfig) -> tuple[int, int]:
+    """(rows, cols) of the terrain grid the park's layout builds for ``config``, computed before it exists.
+
+    Raises
+    ------
+    WorldConfigError
+        More than :data:`spikenav.core.limits.MAX_HFIELD_CELLS` samples.
+    """
+    from spikenav.worlds.park.terrain import GridFrame
+
+    frame = GridFrame(config.spacing_m, config.rotation_deg)
+    corners = frame.to_xy([[0, 0], [0, config.cols - 1], [config.rows - 1, 0], [config.rows - 1, config.cols - 1]])
+    margin = 2.0 * config.spacing_m
+    lo, hi = corners.min(0) - margin, corners.max(0) + margin
+    res = float(config.terrain_res_m)
+    nx = int(math.ceil((hi[0] - lo[0]) / res)) + 1
+    ny = int(math.ceil((hi[1] - lo[1]) / res)) + 1
+    if nx * ny > MAX_HFIELD_CELLS:
+        raise WorldConfigError(
+            f"a {ny} x {nx} heightfield ({ny * nx:,} samples, {ny * nx * 40 / 2**30:.1f} GiB with MuJoCo's copies) "
+            f"is more than the {MAX_HFIELD_CELLS:,} this machine's memory allows; use a coarser terrain_res_m or a smaller grid")
+    return ny, nx
+
+
+@njit(cache=True)
+def _wheel_setup(S, tg, xpos, bodies, geoms, dofs, friction, rr_torque, stall, no_load, min_frac, qvel,
+                 geom_friction, dof_frictionloss, forcerange):
+    """Friction and rolling resistance of the surface under each wheel; the motors' torque limits."""
+    ny, nx = S.shape
+    for k in range(bodies.shape[0]):
+        x, y = xpos[bodies[k], 0], xpos[bodies[k], 1]
+        i = min(max(int(math.floor((x - tg[0]) * tg[2] + 0.5)), 0), nx - 1)
+        j = min(max(int(math.floor((y - tg[1]) * tg[2] + 0.5)), 0), ny - 1)
+        sid = S[j, i]
+        geom_friction[geoms[k], 0] = friction[sid, 0]
+        dof_frictionloss[dofs[k]] = friction[sid, 1] * rr_torque
+        lim = stall * max(1.0 - abs(qvel[dofs[k]]) / no_load, min_frac)  # DC motor: less torque at speed
+        forcerange[k, 0] = -lim
+        forcerange[k, 1] = lim
+
+
+@njit(cache=True)
+def _accumulate(tau, qvel, dofs, mot, brk):
+    for k in range(tau.shape[0]):
+        if tau[k] * qvel[dofs[k]] >= 0.0:
+            mot[k] += abs(tau[k])
+        else:
+            brk[k] += abs(tau[k])
+
+
+def _people_init(n, road_cum, lo, hi, lateral, rng) -> np.ndarray:
+    L = road_cum[-1]
+    p = np.zeros((n, 4))
+    for k in range(n):
+        p[k] = (rng.random() * L, (2 * rng.random() - 1) * lateral, lo + (hi - lo) * rng.random(),
+                1.0 if rng.random() < 0.5 else -1.0)
+    return p
+
+
+@njit(cache=True)
+def _people_step(peds, road, road_cum, dt, H, tg, mocap_pos, mocap_ids, pxy):
+    """Walk the people ``dt`` along the road (the park's own walk, :func:`move_pedestrians`) and
+    put their bodies there, standing on the terrain.
+    """
+    move_pedestrians(peds, road, road_cum, dt, pxy)
+    for k in range(peds.shape[0]):
+        i = mocap_ids[k]
+        x = pxy[k, 0]
+        y = pxy[k, 1]
+        mocap_pos[i, 0] = x
+        mocap_pos[i, 1] = y
+        mocap_pos[i, 2] = _height(H, tg, x, y) + 0.85
+
+
+class Physics:
+    """MuJoCo model + data of the park and the Jackal, its sensors and people.
+
+    Parameters
+    ----------
+    config, frame, layout
+        The park world's configuration, grid frame and layout.
+    rng : numpy.random.Generator
+        Sensor noise and people.
+    obstacles, closed_edges, closed_nodes, node_xy
+        The scenario: placed obstacles ``(x, y, r, visible)``, closed legs, closed waypoints.
+    lidar : bool
+        Publish scans.
+    """
+
+    def __init__(self, config: WorldConfig, frame, layout, rng, obstacles=(), closed_edges=(), closed_nodes=(),
+                 node_xy=None, lidar: bool = True, jackal: Jackal | None = None, friction=None):
+        mujoco = import_mujoco()
+        self.mj = mujoco
+        self.c, self.layout, self.jackal = config, layout, jackal or Jackal()
+        H, tg = layout.heights, layout.tg
+        res = 1.0 / tg[2]
+        ny, nx = H.shape
+        hmin, hmax = float(H.min()), float(H.max())
+        ez = max(hmax - hmin, 1e-3)
+        rx, ry = 0.5 * (nx - 1) * res, 0.5 * (ny - 1) * res
+        def z(xy):
+            return heights_at(H, tg, xy)
+
+        trees = [(x, y, r) for x, y, r in layout.trees] + [(x, y, r) for x, y, r, v in obstacles if v]
+        trees = np.asarray(trees, float).reshape(-1, 3)
+        boxes = []
+        if not config.benches:  # benches given only as circles (the twin's): square low boxes
+            for x, y, rad in np.asarray(layout.benches, float).reshape(-1, 3):
+                boxes.append((x, y, rad, rad, 0.0))
+        for r, cc, ang in config.benches:
+            centre = frame.to_xy([r, cc])
+            t = math.radians(ang)
+            axis = frame.to_xy([r + math.sin(t), cc + math.cos(t)]) - centre
+            boxes.append((*centre, 0.5 * config.bench_length_m, 0.5 * config.bench_depth_m, math.atan2(axis[1], axis[0])))
+        for x, y, rad, vis in obstacles:
+            if not vis:
+                boxes.append((x, y, rad, rad, 0.0))
+        for a, b in closed_edges:
+            if a < b or (b, a) not in closed_edges:
+                pa, pb = node_xy[a], node_xy[b]
+                mid = 0.5 * (pa + pb)
+                yaw = math.atan2(pb[1] - pa[1], pb[0] - pa[0]) + math.pi / 2
+                boxes.append((*mid, 0.3 * config.spacing_m, 0.1, yaw))
+        for n in closed_nodes:
+            half = 0.5 * config.spacing_m - config.robot_radius_m
+            boxes.append((*node_xy[n], half, half, 0.0))
+        boxes = np.asarray(boxes, float).reshape(-1, 5)
+        tree_rows = np.column_stack([trees[:, :2], z(trees[:, :2]) if len(trees) else np.zeros(0), trees[:, 2]])
+        box_rows = np.column_stack([boxes[:, :2], z(boxes[:, :2]) if len(boxes) else np.zeros(0), boxes[:, 2:4],
+                                    np.full(len(boxes), LOW_BOX_HEIGHT_M), boxes[:, 4], np.zeros(len(boxes))])
+        # footprints of the static obstacles (x, y, bounding radius), to put the robot down beside them
+        self._footprints = np.vstack([tree_rows[:, [0, 1, 3]].reshape(-1, 3),
+                                      np.column_stack([box_rows[:, :2], np.hypot(box_rows[:, 3], box_rows[:, 4])]).reshape(-1, 3)])
+        self.n_people = int(config.n_pedestrians)
+        xml = scene_xml(self.jackal, hfield_shape=(ny, nx), hfield_size=(rx, ry, ez, 1.0),
+                        hfield_pos=(float(tg[0]) + rx, float(tg[1]) + ry, hmin), trees=tree_rows, boxes=box_rows,
+                        n_people=self.n_people, lidar_height_m=config.lidar_height_m)
+        self.xml = xml
+        m = mujoco.MjModel.from_xml_string(xml)
+        m.hfield_data[:] = ((H - hmin) / ez).astype(np.float32).ravel()
+        self.m, self.d = m, mujoco.MjData(m)
+        self.n_sub = max(int(round(config.dt_s / m.opt.timestep)), 1)
+        self._free = int(m.jnt_qposadr[m.joint("base").id])
+        self._wheel_geoms = np.array([m.geom(n).id for n in WHEELS])
+        self._wheel_bodies = np.array([m.body(n).id for n in WHEELS])
+        self._wheel_dofs = np.array([m.jnt_dofadr[m.joint(n).id] for n in WHEELS])
+        self._people_mocap = np.array([m.body_mocapid[m.body(f"person{k}").id] for k in range(self.n_people)], int)
+        self.peds = np.zeros((self.n_people, 4))
+        self.lidar = bool(lidar)
+        self.sensors = Sensors(m, self.d, self.jackal, config, H, tg, rng)
+        #: (sliding friction, rolling resistance coefficient) per surface id of the layout
+        self._friction = np.ascontiguousarray(SURFACE_FRICTION if friction is None else friction, dtype=float)
+        if self._friction.ndim != 2 or len(self._friction) <= int(layout.surface.max()):
+            raise WorldConfigError("the friction table has no row for some surface of the layout")
+        self._rr_torque = self.jackal.mass_kg * 9.81 / 4 * self.jackal.wheel_radius_m
+        self.tick = 0
+        self.tau_motoring = np.zeros(4)
+        self.tau_braking = np.zeros(4)
+        self._ped_lateral = max(config.road_width_m / 2 - 0.3, 0.0)
+
+    # ------------------------------------------------------------------ robot
+    def pose(self) -> tuple[float, float, float]:
+        """True (x, y, heading)."""
+        q = self.d.qpos[self._free:self._free + 7]
+        w, x, y, z = q[3:7]
+        return float(q[0]), float(q[1]), math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+    def speed(self) -> float:
+        """Horizontal speed of the body [m/s]."""
+        return float(np.hypot(*self.d.qvel[0:2]))
+
+    def place_robot(self, xy, psi: float) -> None:
+        """Put the robot down at ``xy`` heading ``psi``, level with the terrain there, and let it settle."""
+        mj, m, d = self.mj, self.m, self.d
+        x, y = self._clear_of_obstacles(float(xy[0]), float(xy[1]))
+        H, tg = self.layout.heights, self.layout.tg
+        a, b = 0.5 * self.jackal.wheelbase_m, 0.5 * self.jackal.track_m
+        c, s = math.cos(psi), math.sin(psi)
+        hf, hb, hl, hr, h0 = heights_at(H, tg, [(x + c * a, y + s * a), (x - c * a, y - s * a), (x - s * b, y + c * b),
+                                                 (x + s * b, y - c * b), (x, y)])
+        pitch = -math.atan2(hf - hb, 2 * a)  # MuJoCo: rotation about +y, nose-down positive
+        roll = math.atan2(hl - hr, 2 * b)
+        quat = np.zeros(4)
+        mj.mju_euler2Quat(quat, np.array([psi, pitch, roll]), "zyx")
+        d.qpos[:] = 0.0
+        d.qvel[:] = 0.0
+        d.qacc_warmstart[:] = 0.0
+        d.ctrl[:] = 0.0
+        d.qpos[self._free:self._free + 3] = (x, y, h0 + self.jackal.wheel_radius_m + 0.01)
+        d.qpos[self._free + 3:self._free + 7] = quat
+        mj.mj_forward(m, d)
+        mj.mj_step(m, d, int(round(SETTLE_S / m.opt.timestep)))
+        self.tick = 0
+        self.tau_motoring = np.abs(d.actuator_force).copy()
+        self.tau_braking = np.zeros(4)
+
+    def _clear_of_obstacles(self, x: float, y: float) -> tuple[float, float]:
+        """The nearest spot to (x, y) where the robot's footprint overlaps no obstacle's (as a person
+        carrying it would put it down beside a bench that stands on a waypoint).
+        """
+        reach = math.hypot(0.5 * self.jackal.length_m, 0.5 * self.jackal.width_m) + 0.05
+        for _ in range(20):
+            moved = False
+            for cx, cy, r in self._footprints:
+                dx, dy = x - cx, y - cy
+                dist = math.hypot(dx, dy)
+                if dist < r + reach:
+                    if dist < 1e-9:
+                        dx, dy, dist = 1.0, 0.0, 1.0
+                    x, y = cx + dx / dist * (r + reach), cy + dy / dist * (r + reach)
+                    moved = True
+            if not moved:
+                break
+        return x, y
+
+    def copy_robot_from(self, other: Physics) -> None:
+        """Take over the robot and people of another instance (after the scenario was rebuilt)."""
+        self.d.qpos[:] = other.d.qpos
+        self.d.qvel[:] = other.d.qvel
+        self.d.time = other.d.time
+        self.peds = other.peds.copy()
+        self.sensors.gps_err = other.sensors.gps_err.copy()
+        self.tick = other.tick
+        self.tau_motoring, self.tau_braking = other.tau_motoring.copy(), other.tau_braking.copy()
+        self.mj.mj_forward(self.m, self.d)
+
+    # ------------------------------------------------------------------ people
+    def init_people(self, rng) -> None:
+        """Random people on the road (arc position, lateral offset, speed, direction)."""
+        if self.n_people:
+            lo, hi = self.c.pedestrian_speed_mps
+            self.peds = _people_init(self.n_people, self.layout.road_cum, float(lo), float(hi), self._ped_lateral, rng)
+            self._place_people()
+
+    def people_xy(self) -> np.ndarray:
+        """(p, 2) positions of the people."""
+        return self.d.mocap_pos[self._people_mocap, :2].copy()
+
+    def _move_people(self, dt: float) -> None:
+        _people_step(self.peds, self.layout.road, self.layout.road_cum, dt, self.layout.heights, self.layout.tg,
+                     self.d.mocap_pos, self._people_mocap, np.empty((self.peds.shape[0], 2)))
+
+    def _place_people(self) -> None:
+        self._move_people(0.0)
+
+    # ------------------------------------------------------------------ one control tick
+    def sense(self, dt: float) -> list:
+        """Give this tick's messages: drive feedback, IMU, a GPS fix every ``gps_period_ticks``, a scan."""
+        if self.n_people:
+            self._move_people(dt)
+        self.mj.mj_forward(self.m, self.d)  # messages from the state as it is now (also after a resume)
+        s = self.sensors
+        msgs = [s.drive_feedback(self.tau_motoring, self.tau_braking, self.d.qvel), s.imu()]
+        self.tick += 1
+        period = int(self.c.gps_period_ticks)
+        if self.tick % period == 0:
+            msgs.append(s.gps(period * dt))
+        if self.lidar:
+            msgs.append(s.scan())
+        return msgs
+
+    def act(self, v: float, w: float, dt: float) -> None:
+        """Wheel speeds for (v, w), friction of the surface under each wheel, ``dt`` of physics."""
+        j, m, d = self.jackal, self.m, self.d
+        half = 0.5 * j.track_m * j.slip_track_factor
+        top = j.max_wheel_speed
+        wl = min(max((v - w * half) / j.wheel_radius_m, -top), top)
+        wr = min(max((v + w * half) / j.wheel_radius_m, -top), top)
+        d.ctrl[:] = (wl, wl, wr, wr)
+        _wheel_setup(self.layout.surface, self.layout.tg, d.xpos, self._wheel_bodies, self._wheel_geoms,
+                     self._wheel_dofs, self._friction, self._rr_torque, j.stall_torque_Nm, j.no_load_speed,
+                     j.min_torque_fraction, d.qvel, m.geom_friction, m.dof_frictionloss, m.actuator_forcerange)
+        # the drivers' current readings average the torque over the tick
+        mot, brk = self.tau_motoring, self.tau_braking
+        mot[:] = 0.0
+        brk[:] = 0.0
+        for _ in range(self.n_sub):
+            self.mj.mj_step(m, d)
+            _accumulate(d.actuator_force, d.qvel, self._wheel_dofs, mot, brk)
+        mot /= self.n_sub
+        brk /= self.n_sub
+
+    # ------------------------------------------------------------------ state
+    def state(self) -> dict:
+        """JSON-friendly full integration state, people and sensor state."""
+        mj = self.mj
+        sig = mj.mjtState.mjSTATE_INTEGRATION
+        buf = np.zeros(mj.mj_stateSize(self.m, sig))
+        mj.mj_getState(self.m, self.d, buf, sig)
+        return {"integration": buf.tolist(), "people": self.peds.tolist(), "gps_err": self.sensors.gps_err.tolist(),
+                "tick": int(self.tick), "tau": [self.tau_motoring.tolist(), self.tau_braking.tolist()]}
+
+    def load_state(self, st: dict) -> None:
+        mj = self.mj
+        sig = mj.mjtState.mjSTATE_INTEGRATION
+        buf = np.asarray(st["integration"], float)
+        if buf.shape != (mj.mj_stateSize(self.m, sig),):
+            raise WorldConfigError("mujoco state has the wrong size for this world")
+        mj.mj_setState(self.m, self.d, buf, sig)
+        self.peds = np.asarray(st["people"], float).reshape(self.n_people, 4)
+        self.sensors.gps_err = np.asarray(st["gps_err"], float).reshape(2)
+        self.tick = int(st["tick"])
+        self.tau_motoring, self.tau_braking = (np.asarray(t, float).reshape(4) for t in st["tau"])
+        mj.mj_forward(self.m, self.d)
