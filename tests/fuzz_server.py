@@ -29,8 +29,8 @@ def _warm_up() -> None:
     import scipy.sparse.csgraph  # noqa: F401
 
     import spikenav.formats.authors.legacy
-    import spikenav.formats.modelfile
     import spikenav.formats.authors.routes
+    import spikenav.formats.modelfile
     import spikenav.model
     import spikenav.sweep  # noqa: F401
 

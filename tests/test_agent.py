@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import spikenav
+from spikenav.core.graph import WaypointGraph
 from spikenav.learning.agent import RunError, TrainConfig, train
 from spikenav.learning.explore import levy_goal, levy_step, mantegna_sigma
-from spikenav.core.graph import WaypointGraph
 from spikenav.runs.trialstore import TrialStore
 
 

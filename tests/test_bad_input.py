@@ -314,8 +314,8 @@ def test_api_never_blocks_on_a_fifo(workdir):
 def test_api_raises_typed_errors(workdir):
     from spikenav.core.errors import LegacyFormatError, ModelFileError, NoPathError, QueryError, SpikenavError
     from spikenav.core.graph import GraphError
-    from spikenav.formats.authors.routes import RouteLogError, read_route_log
     from spikenav.core.layers import LayerError
+    from spikenav.formats.authors.routes import RouteLogError, read_route_log
 
     for name in BROKEN_MODELS:
         with pytest.raises(ModelFileError):

@@ -146,8 +146,8 @@ def test_sigkill_at_random_moments_loses_no_trial_and_ends_byte_identical(tmp_pa
 
 
 def test_one_trainer_per_run_directory_and_stale_temps_removed(tmp_path):
-    from spikenav.learning.agent import RunError, run_lock
     from spikenav._util.atomic import atomic_write, remove_stale_temps
+    from spikenav.learning.agent import RunError, run_lock
 
     run = tmp_path / "run"
     run.mkdir()

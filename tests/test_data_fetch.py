@@ -17,8 +17,8 @@ from pathlib import Path
 import pytest
 from tests.conftest import ALDRICH
 
-from spikenav.formats.authors import data
 from spikenav.cli.main import main
+from spikenav.formats.authors import data
 
 
 class _Server:

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 import spikenav
+from spikenav.core.layers import Calibration, LayerError
 from spikenav.learning.agent import RunError, TrainConfig, train
 from spikenav.learning.eprop import EpropError, eligibility, update
-from spikenav.runs.trialstore import TrialStore
-from spikenav.core.layers import Calibration, LayerError
 from spikenav.model import Model
+from spikenav.runs.trialstore import TrialStore
 from spikenav.worlds import FAULT_KINDS, SensorFaults
 
 #: A small open park keeps the per-run truth computation short.

@@ -13,9 +13,8 @@ import json
 
 import pytest
 
-from spikenav.core import limits
 from spikenav.cli.main import main
-from spikenav._util import jsonio
+from spikenav.core import limits
 from spikenav.formats import modelfile  # noqa: F401  (they bind the limit at import: loaded before it is lowered)
 
 

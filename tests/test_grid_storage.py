@@ -178,7 +178,8 @@ def test_warehouse_sized_map_imports_at_native_resolution(tmp_path):
 
 
 def test_memory_limits_name_the_size_that_fits(tmp_path, monkeypatch):
-    from spikenav.formats.nav2 import MapError, map_server as nav2
+    from spikenav.formats.nav2 import MapError
+    from spikenav.formats.nav2 import map_server as nav2
 
     y = _map(tmp_path, np.full((200, 300), 254, np.uint8))
     monkeypatch.setattr(nav2, "available_memory", lambda: 100_000)  # a fault impossible otherwise: 100 kB free

@@ -20,8 +20,8 @@ from pathlib import Path
 
 import pytest
 
-from spikenav.formats.authors import data
 from spikenav.cli.main import main
+from spikenav.formats.authors import data
 
 BODY = os.urandom(100_000)
 ENTRY = data.Entry("network", "fixed_wgts.pkl", len(BODY), hashlib.sha256(BODY).hexdigest())

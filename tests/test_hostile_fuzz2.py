@@ -27,8 +27,8 @@ from hypothesis import strategies as st
 
 from fuzz_server import ForkServer
 from spikenav import Model
-from spikenav.cli.main import build_parser
 from spikenav._util import outpolicy
+from spikenav.cli.main import build_parser
 from test_hostile_outputs import snapshot
 
 #: Every command that writes, with every path it takes given (tokens in braces are files of BASE).

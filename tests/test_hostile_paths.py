@@ -20,9 +20,9 @@ import numpy as np
 import pytest
 
 from spikenav import Model
-from spikenav.cli.main import main
 from spikenav._util.atomic import atomic_write, remove_stale_temps, write_bytes_atomic
 from spikenav._util.outpath import OutputPathError, check_output, clear_protected, make_dirs, remove_created, resolve
+from spikenav.cli.main import main
 
 
 def snapshot(root: Path) -> dict[str, str]:

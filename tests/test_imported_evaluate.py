@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from spikenav.cli.main import main
-from spikenav.paper.evaluation import all_pairs, sample_pairs
 from spikenav.formats.nav2 import model_from_geojson
+from spikenav.paper.evaluation import all_pairs, sample_pairs
 
 
 def _exit_code(argv) -> int:

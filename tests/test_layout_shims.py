@@ -35,4 +35,4 @@ def test_old_path_reexports_the_new_module_and_warns(old, new):
     for name in public:
         assert getattr(shim, name) is getattr(target, name)
     with pytest.raises(AttributeError):
-        getattr(shim, "no_such_name_here")
+        _ = shim.no_such_name_here

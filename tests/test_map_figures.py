@@ -225,7 +225,8 @@ def test_downsample_blocks_against_a_loop(tmp_path):
 
 
 def test_a_map_over_the_model_limit_is_refused_with_the_downsample_that_fits(tmp_path, capsys, monkeypatch):
-    from spikenav.formats.nav2 import gridmap, map_server as nav2
+    from spikenav.formats.nav2 import gridmap
+    from spikenav.formats.nav2 import map_server as nav2
 
     side = 301
     # the limit follows the memory: with room for 25,000 waypoints to plan on (a fault faked here,

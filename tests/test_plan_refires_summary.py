@@ -6,8 +6,8 @@ import json
 
 import numpy as np
 
-from spikenav.core import limits
 from spikenav.cli.main import main
+from spikenav.core import limits
 from spikenav.model import Model
 from spikenav.swp.dynamics import DEFAULT_BETA, simulate
 

@@ -20,11 +20,11 @@ from hypothesis import strategies as st
 from scipy.sparse.csgraph import shortest_path
 
 from spikenav import Model
-from spikenav.learning import eprop
 from spikenav.core.errors import NoPathError
 from spikenav.core.graph import WaypointGraph
-from spikenav.formats.modelfile import dumps
 from spikenav.core.layers import COST_MAX, COST_MIN, STANDARD_LAYERS, to_delays
+from spikenav.formats.modelfile import dumps
+from spikenav.learning import eprop
 from spikenav.planners.base import available
 
 # 40 examples per run by default; SPIKENAV_PROPERTY_EXAMPLES=2000 for a deeper search.

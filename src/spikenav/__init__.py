@@ -8,11 +8,11 @@ A robot learns traversal-cost maps online and plans with them (Espino, Bain, Kri
 (4, 4)
 """
 
-from spikenav.gym.registration import install as _install_gym
 from spikenav._version import __version__
 from spikenav.core.errors import LegacyFormatError, ModelFileError, NoPathError, SpikenavError
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import Calibration, CostLayers, CostMap
+from spikenav.gym.registration import install as _install_gym
 from spikenav.model import Model, load
 from spikenav.planners.base import PlanResult
 

@@ -5,6 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap, to_delays
+from spikenav.paper.evaluation import PAPER_LAYERS, all_pairs, run_planner
 from spikenav.paper.exhaustive import (
     TREE_PLANNERS,
     ExhaustiveError,
@@ -14,9 +17,6 @@ from spikenav.paper.exhaustive import (
     merge_rows,
     synthetic_model,
 )
-from spikenav.paper.evaluation import PAPER_LAYERS, all_pairs, run_planner
-from spikenav.core.graph import WaypointGraph
-from spikenav.core.layers import CostMap, to_delays
 
 KEYS = ("n", "length_m", "normalized_cost", "delay_cost", "length_m_sd", "normalized_cost_sd", "unreachable")
 

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from scipy import stats as sps
 
-from spikenav.paper import stats
-from spikenav.paper.evaluation import all_pairs, evaluate_pairs, reproduce_table2
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap, to_delays
+from spikenav.paper import stats
+from spikenav.paper.evaluation import all_pairs, evaluate_pairs, reproduce_table2
 
 SHARED = Path(__file__).resolve().parents[2].parent / "shared"
 FIXED = SHARED / "data" / "aldrich" / "fixed_wgts.pkl"

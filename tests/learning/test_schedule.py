@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 from spikenav.cli.main import main
-from spikenav.learning.eprop import eligibility
 from spikenav.formats.authors.legacy import LEGACY_QUERY, import_legacy
+from spikenav.learning.eprop import eligibility
 from spikenav.learning.schedule import read_snapshots, recover_schedule
 from spikenav.paper.training_authors import check_schedule, match_log, read_log
 

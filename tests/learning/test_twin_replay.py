@@ -10,8 +10,8 @@ import pytest
 
 from spikenav import Model
 from spikenav.cli.main import main
-from spikenav.paper.training_replay import check_same_waypoints, waypoint_folds
 from spikenav.learning.schedule import ScheduleError
+from spikenav.paper.training_replay import check_same_waypoints, waypoint_folds
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
 from repro_helpers import write_network_pickle

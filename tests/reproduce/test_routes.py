@@ -8,7 +8,13 @@ import pytest
 from repro_helpers import record, write_log, write_network_pickle
 
 from spikenav.formats.authors.legacy import import_legacy
-from spikenav.formats.authors.routes import RouteLogError, RouteLogWarning, parse_route_name, read_route_log, read_route_logs
+from spikenav.formats.authors.routes import (
+    RouteLogError,
+    RouteLogWarning,
+    parse_route_name,
+    read_route_log,
+    read_route_logs,
+)
 
 GOOD = [(0, 0), (1, 1), (2, 2)]
 

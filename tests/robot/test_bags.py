@@ -13,9 +13,9 @@ import pytest
 
 rosbags = pytest.importorskip("rosbags")
 
-from spikenav.learning.agent import TrainConfig, train  # noqa: E402
 from spikenav.cli.main import main  # noqa: E402
 from spikenav.core.layers import STANDARD_LAYERS, CostLayers  # noqa: E402
+from spikenav.learning.agent import TrainConfig, train  # noqa: E402
 from spikenav.model import Model, load  # noqa: E402
 from spikenav.runs.recording import Recording  # noqa: E402
 from spikenav.worlds import make_world  # noqa: E402

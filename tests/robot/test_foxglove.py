@@ -11,9 +11,9 @@ pytest.importorskip("foxglove")
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-from spikenav.learning.agent import TrainConfig, train
 from spikenav.cli.main import main
 from spikenav.formats.foxglove.log import FoxgloveLog
+from spikenav.learning.agent import TrainConfig, train
 from spikenav.model import load
 from spikenav.runs.recording import Recording
 

@@ -5,12 +5,12 @@ import math
 import numpy as np
 import pytest
 
+from spikenav.bench.simulator import random_walk
 from spikenav.robot import RobotConfig
 from spikenav.robot.drive import Readings, Robot, drive_path
 from spikenav.robot.replay import ABANDONED, REACHED, TIMED_OUT, measure
 from spikenav.robot.streams import ImuStream, StreamError, Streams
 from spikenav.worlds import SensorFaults, make_world
-from spikenav.bench.simulator import random_walk
 from spikenav.worlds.park.recorder import StreamRecorder
 
 

@@ -11,8 +11,8 @@ from spikenav.sweep.cells import clean, run_cell, train_config
 
 def test_cell_equals_training_and_table2_by_hand(tmp_path):
     from spikenav.learning.agent import train
-    from spikenav.paper.evaluation import evaluate_pairs
     from spikenav.model import load
+    from spikenav.paper.evaluation import evaluate_pairs
 
     params = {"grid": 5, "trials": 3, "seed": 7, "tau": 12.0, "delta": 0.8, "delay_resolution": 10,
               "layers": ["current", "blocked"], "planners": ["swp", "naive"]}

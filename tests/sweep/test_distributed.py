@@ -9,8 +9,8 @@ import signal
 import pytest
 
 from spikenav.cli.main import main
-from spikenav.paper.exhaustive import TREE_PLANNERS, evaluate_exhaustive, synthetic_model
 from spikenav.paper.evaluation import PAPER_LAYERS
+from spikenav.paper.exhaustive import TREE_PLANNERS, evaluate_exhaustive, synthetic_model
 from spikenav.sweep import SweepStore, run_sweep
 
 pytest.importorskip("distributed")

@@ -9,9 +9,9 @@ import pytest
 
 pytest.importorskip("mujoco", reason="the mujoco extra is not installed (pip install spikenav[mujoco])")
 
-from spikenav.worlds.park.config import GRASS, PAVED
 from spikenav.worlds.mujoco.scenes import drive_open_loop, physics, ramp_layout
 from spikenav.worlds.mujoco.vehicle import Jackal
+from spikenav.worlds.park.config import GRASS, PAVED
 
 G = 9.81
 

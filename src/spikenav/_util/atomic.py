@@ -17,9 +17,9 @@ from contextlib import contextmanager
 from fnmatch import fnmatch
 from pathlib import Path
 
-from spikenav.core.errors import SpikenavError
 from spikenav._util import outpolicy
 from spikenav._util.outpath import OutputPathError, describe_mode, is_protected, make_dirs, remove_created, resolve
+from spikenav.core.errors import SpikenavError
 
 #: errno values that mean "this output cannot be written here" (full disk, quota, read-only).
 _NO_ROOM = {errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EFBIG}

@@ -30,8 +30,8 @@ from contextlib import contextmanager
 from pathlib import Path
 from urllib.parse import urljoin, urlsplit
 
-from spikenav.core.errors import SpikenavError
 from spikenav._util.outpath import make_dirs, remove_created
+from spikenav.core.errors import SpikenavError
 
 #: Lowest average rate a download may keep after its first ``timeout`` seconds (bytes/s).
 MIN_RATE = 16 * 1024

@@ -93,8 +93,8 @@ def case_mujoco(ctx: Context) -> dict:
     name, target = "mujoco", f"simulated / wall time >= {TARGET:.0f}x with the LiDAR on, one core"
     if importlib.util.find_spec("mujoco") is None:
         return skipped(name, target, "MuJoCo is not installed (pip install spikenav[mujoco])")
-    from spikenav.worlds import make_world
     from spikenav.bench.simulator import random_walk
+    from spikenav.worlds import make_world
 
     t0 = time.perf_counter()
     world = make_world("mujoco", seed=ctx.seed)

@@ -50,12 +50,12 @@ def _warm_kernels():
 
 
 def case_replan(ctx) -> dict:
+    from spikenav.bench.cases_maps import _side, cell_cost
     from spikenav.core.graph import WaypointGraph
     from spikenav.core.layers import CostMap
     from spikenav.planners.dstar_lite import DStarLitePlanner
     from spikenav.swp.grid_engine import GridLayout, GridQuery
     from spikenav.swp.replan import Replanner
-    from spikenav.bench.cases_maps import _side, cell_cost
 
     side = _side(ctx)
     cost = cell_cost(side, ctx.seed)

@@ -23,9 +23,9 @@ NAME = USER_CASE_NAME = "your map"
 def case_user_map(ctx) -> dict:
     from scipy.sparse.csgraph import dijkstra
 
+    from spikenav.bench.cases_maps import interleaved
     from spikenav.formats.nav2.gridmodel import cell_costs
     from spikenav.report.mapimage import imported_kind
-    from spikenav.bench.cases_maps import interleaved
 
     if ctx.user_map is None:
         return skipped(NAME, "", "no map given (spikenav bench --model MAP.yaml|M.npz)")

@@ -1,3 +1,4 @@
 """``spikenav <command>``: the command-line interface.
 
-:mod:`.main` builds the parser and runs a command; every other module is one command and provides ``register(subparsers)``. ``python -m spikenav.cli`` runs :mod:`.__main__`."""
+:mod:`.main` builds the parser and runs a command; every other module is one command and provides ``register(subparsers)``. ``python -m spikenav.cli`` runs :mod:`.__main__`.
+"""

@@ -10,8 +10,8 @@ from __future__ import annotations
 import sys
 
 from spikenav.cli.main import print_json
-from spikenav.core.limits import argparse_float
 from spikenav.cli.progress import progress_bar
+from spikenav.core.limits import argparse_float
 
 
 def _groups(text: str) -> list[str]:

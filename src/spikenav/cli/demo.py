@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import sys
 
-from spikenav.cli.main import int_in_range, print_json
 from spikenav._util.outpolicy import Declaration, Output, declare, new_or_marked
-from spikenav.core.limits import MAX_TRIALS, argparse_float
+from spikenav.cli.main import int_in_range, print_json
 from spikenav.cli.progress import progress_bar
+from spikenav.core.limits import MAX_TRIALS, argparse_float
 
 
 def register(sub) -> None:
@@ -68,9 +68,9 @@ def fetch_if_missing(timeout: float, quiet: bool = False, base_url: str | None =
 
 
 def run(args) -> int:
-    from spikenav.paper.pipeline import run_demo
     from spikenav._util.outpath import check_output
     from spikenav.cli.summary import print_summary
+    from spikenav.paper.pipeline import run_demo
 
     check_output(args.out, kind="dir", option="--out")
     if not (args.quick or args.no_fetch):

@@ -55,10 +55,10 @@ def register(sub) -> None:
 
 
 def run_evaluate(args) -> int:
-    from spikenav.paper.pipeline import TABLE_PLANNERS, _strip, table2_for
-    from spikenav.model import load
-    from spikenav.planners.base import PlannerError, available
     from spikenav.cli.summary import planner_table
+    from spikenav.model import load
+    from spikenav.paper.pipeline import TABLE_PLANNERS, _strip, table2_for
+    from spikenav.planners.base import PlannerError, available
 
     if args.scheduler is not None or args.grid is not None:
         return run_exhaustive(args)
@@ -72,8 +72,8 @@ def run_evaluate(args) -> int:
         from spikenav.paper.evaluation import sample_pairs
 
         pairs = sample_pairs(model.graph, args.pairs, args.min_grid_distance, args.pairs_seed)
-    from spikenav.paper.evaluation import run_specs
     from spikenav.cli.progress import progress_bar
+    from spikenav.paper.evaluation import run_specs
 
     specs = _with_readout(planners, args.readout)
     with progress_bar("planners", len(run_specs(specs)), enabled=not args.json) as update:
@@ -111,6 +111,9 @@ def run_exhaustive(args) -> int:
     """Every ordered pair for the tree planners, chunked by source, on the chosen scheduler."""
     import time
 
+    from spikenav.cli.progress import progress_bar
+    from spikenav.model import load
+    from spikenav.paper.evaluation import PAPER_LAYERS
     from spikenav.paper.exhaustive import (
         DEFAULT_CHUNK,
         TREE_PLANNERS,
@@ -118,10 +121,7 @@ def run_exhaustive(args) -> int:
         evaluate_exhaustive,
         synthetic_model,
     )
-    from spikenav.paper.evaluation import PAPER_LAYERS
-    from spikenav.model import load
     from spikenav.sweep.scheduler import check_scheduler, open_client
-    from spikenav.cli.progress import progress_bar
 
     if getattr(args, "readout", "causal") == "legacy":
         from spikenav.core.errors import QueryError
@@ -166,11 +166,11 @@ def run_exhaustive(args) -> int:
 def run_routes(args) -> int:
     import numpy as np
 
+    from spikenav.cli.summary import planner_table
     from spikenav.learning.agent import RunError, TrainConfig, _start_world
+    from spikenav.model import load
     from spikenav.paper.pipeline import TABLE_PLANNERS, _strip
     from spikenav.paper.table1_sim import drive_routes, random_routes
-    from spikenav.model import load
-    from spikenav.cli.summary import planner_table
 
     run = Path(args.run)
     if not (run / "model.npz").exists() or not (run / "config.json").exists():
@@ -191,8 +191,8 @@ def run_routes(args) -> int:
                                            ("obstacle_pct", "obstacle %"), ("slope_deg", "slope deg"),
                                            ("timeouts", "timeouts")], {k: v["paper"] for k, v in res.items()}))
         return 0
-    from spikenav.runs.folder import read_run_config
     from spikenav.core.layers import Calibration
+    from spikenav.runs.folder import read_run_config
 
     _, config, _ = read_run_config(run, TrainConfig, Calibration)  # checked: one-line errors
     model = load(run / "model.npz")

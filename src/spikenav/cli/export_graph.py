@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from spikenav.cli.main import print_json
 from spikenav._util.outpolicy import Declaration, Output, declare
+from spikenav.cli.main import print_json
 
 
 def register(sub) -> None:

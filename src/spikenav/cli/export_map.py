@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from spikenav.cli.main import print_json
 from spikenav._util.outpolicy import Declaration, Output, declare
+from spikenav.cli.main import print_json
 
 
 def register(sub) -> None:
@@ -52,8 +52,8 @@ def _named_by(yaml_path, image):
 def run(args) -> int:
     from pathlib import Path
 
-    from spikenav.formats.nav2.mapexport import filter_info_path, image_path, write_map, write_mask
     from spikenav.formats.nav2.map_server import MapError
+    from spikenav.formats.nav2.mapexport import filter_info_path, image_path, write_map, write_mask
     from spikenav.formats.nav2.outputs import check_outputs
     from spikenav.model import load
 

@@ -5,8 +5,8 @@
 
 from __future__ import annotations
 
-from spikenav.cli.main import int_in_range, print_json
 from spikenav._util.outpolicy import Declaration, Output, declare
+from spikenav.cli.main import int_in_range, print_json
 from spikenav.core.limits import MAX_DELAY_RESOLUTION
 
 
@@ -38,8 +38,8 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from spikenav.formats.nir.exporter import export_nir, require_nir
     from spikenav._util.outpath import check_output
+    from spikenav.formats.nir.exporter import export_nir, require_nir
     from spikenav.model import load
 
     nir = require_nir()  # fail early, with the install hint, when nir is missing

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from spikenav.cli.main import print_json
 from spikenav._util.outpolicy import Declaration, Output, declare
+from spikenav.cli.main import print_json
 
 
 def register(sub) -> None:
@@ -22,9 +22,9 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    from spikenav._util.outpath import check_output
     from spikenav.formats.authors.legacy import import_legacy
     from spikenav.formats.loadcheck import save_loadable
-    from spikenav._util.outpath import check_output
 
     out = check_output(args.out, inputs=[args.file], kind="file", option="-o")
     model = import_legacy(args.file)

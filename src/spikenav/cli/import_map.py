@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from spikenav.cli.main import int_in_range, print_json
 from spikenav._util.outpolicy import Declaration, Output, declare
+from spikenav.cli.main import int_in_range, print_json
 from spikenav.cli.plan import add_inflation_options, inflation_of
 
 

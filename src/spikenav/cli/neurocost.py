@@ -22,9 +22,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from spikenav.paper.neurocost import survey
     from spikenav.formats.authors.legacy import import_legacy
     from spikenav.model import load
+    from spikenav.paper.neurocost import survey
 
     model = import_legacy(args.model) if str(args.model).endswith(".pkl") else load(args.model)
     with progress_bar("neurocost", model.graph.n_nodes, enabled=not args.json) as update:

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 
-from spikenav.cli.main import int_in_range, print_json
 from spikenav._util.outpolicy import Declaration, Output, declare
+from spikenav.cli.main import int_in_range, print_json
 from spikenav.core.limits import MAX_DELAY_RESOLUTION, REFIRES_AUTO_MAX_NODES
 from spikenav.planners.base import available
 from spikenav.swp import BACKENDS

@@ -5,9 +5,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from spikenav._util.outpolicy import Declaration, Output, declare, new_or_marked
 from spikenav.cli.main import print_json
 from spikenav.core.errors import SpikenavError
-from spikenav._util.outpolicy import Declaration, Output, declare, new_or_marked
 
 
 def register(sub) -> None:
@@ -31,9 +31,9 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
-    from spikenav.paper.pipeline import report_run
     from spikenav._util.outpath import check_output
     from spikenav.cli.summary import print_summary
+    from spikenav.paper.pipeline import report_run
 
     # Say so before minutes of evaluation, not after: a file, a device, or the run itself.
     check_output(args.out, inputs=[args.run], kind="dir", option="-o")

@@ -13,9 +13,9 @@ import sys
 import warnings
 from pathlib import Path
 
+from spikenav._util.outpolicy import Declaration, Output, declare
 from spikenav.cli.main import int_in_range, parse_cell, print_json
 from spikenav.core.errors import SpikenavError
-from spikenav._util.outpolicy import Declaration, Output, declare
 from spikenav.core.limits import MAX_DELAY_RESOLUTION
 from spikenav.paper.table1_authors import T1_COLUMNS, T1_LABELS
 
@@ -330,8 +330,8 @@ def run_table2(args) -> int:
                 "RRT* seeds": args.rrt_seeds})
     curves = None
     if out.wanted:
-        from spikenav.report.figures import plot_cost_vs_distance
         from spikenav.paper.figures import fig3, fig3_paths, wave_gif
+        from spikenav.report.figures import plot_cost_vs_distance
 
         if out.report is not None:
             out.report.add_table("Table II (ours beside the paper's)", rows)

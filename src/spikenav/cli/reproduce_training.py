@@ -6,8 +6,8 @@ import sys
 from pathlib import Path
 
 from spikenav.cli.main import print_json
-from spikenav.core.errors import SpikenavError
 from spikenav.cli.progress import progress_bar
+from spikenav.core.errors import SpikenavError
 
 
 def add_parser(rs, default_note: str, located) -> None:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from spikenav.cli.main import int_in_range, print_json
 from spikenav._util.outpolicy import Declaration, Output, declare, new_or_marked
+from spikenav.cli.main import int_in_range, print_json
 from spikenav.core.limits import MAX_TRIALS
 
 
@@ -141,8 +141,8 @@ def run_node(args) -> int:
     from spikenav.ros.ros1.env import require_ros
 
     require_ros()
-    from spikenav.ros.ros1.node import NodeOptions, run_ros_node
     from spikenav.cli.progress import progress_bar
+    from spikenav.ros.ros1.node import NodeOptions, run_ros_node
 
     opts = NodeOptions.from_args(args)
     printed = []

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from spikenav.cli.main import int_in_range, print_json
 from spikenav._util.outpolicy import declare
-from spikenav.core.limits import MAX_TRIALS
+from spikenav.cli.main import int_in_range, print_json
 from spikenav.cli.ros import _positive_float, declared_run, declared_sim, print_summary
+from spikenav.core.limits import MAX_TRIALS
 
 _TOPICS_HELP = ("topic map (TOML; default: Clearpath's ROS 2 Jackal, relative to --namespace; "
                 "see spikenav/ros2/clearpath_jackal.toml)")
@@ -95,8 +95,8 @@ def run_sim(args) -> int:
 
 def run_node(args) -> int:
     _require()
-    from spikenav.ros.ros2.node import Ros2NodeOptions, run_ros2_node
     from spikenav.cli.progress import progress_bar
+    from spikenav.ros.ros2.node import Ros2NodeOptions, run_ros2_node
 
     if args.route_graph:
         from spikenav.formats.nav2.outputs import check_outputs

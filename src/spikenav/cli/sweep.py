@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from spikenav.cli.main import int_in_range, print_json
 from spikenav._util.outpolicy import Declaration, Output, declare, new_or_marked
+from spikenav.cli.main import int_in_range, print_json
 from spikenav.cli.progress import progress_bar
 
 

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import sys
 
-from spikenav.cli.main import int_in_range, print_json
-from spikenav.learning.explore import EXPLORATIONS
 from spikenav._util.outpolicy import Declaration, Output, declare, new_or_marked
-from spikenav.learning.rules import RULES
-from spikenav.core.limits import MAX_TRIALS
+from spikenav.cli.main import int_in_range, print_json
 from spikenav.cli.progress import progress_bar
 from spikenav.cli.train_schedule import add_arguments as add_schedule_arguments
 from spikenav.cli.train_schedule import run_schedule
+from spikenav.core.limits import MAX_TRIALS
+from spikenav.learning.explore import EXPLORATIONS
+from spikenav.learning.rules import RULES
 
 
 def register(sub) -> None:

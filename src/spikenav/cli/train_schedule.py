@@ -5,8 +5,8 @@ from __future__ import annotations
 import json
 
 from spikenav.cli.main import print_json
-from spikenav.core.errors import SpikenavError
 from spikenav.cli.progress import progress_bar
+from spikenav.core.errors import SpikenavError
 
 
 def add_arguments(p) -> None:

@@ -40,8 +40,8 @@ def run(args) -> int:
         return 0
     if args.schedule:
         from spikenav.formats.authors.legacy import import_legacy
-        from spikenav.worlds.aldrich.twin import network_path
         from spikenav.paper.twin_check import schedule_estimate
+        from spikenav.worlds.aldrich.twin import network_path
 
         real = import_legacy(network_path())
         out = {f"{tr}/{lg}": schedule_estimate(real, tr, lg) for tr, lg in

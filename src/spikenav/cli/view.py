@@ -5,8 +5,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from spikenav.cli.main import int_in_range, print_json
 from spikenav._util.outpolicy import Declaration, Output, declare, has_marker
+from spikenav.cli.main import int_in_range, print_json
 
 
 def register(sub) -> None:

@@ -40,11 +40,11 @@ from pathlib import Path
 
 import numpy as np
 
+from spikenav._util.atomic import atomic_write
 from spikenav.core.errors import ModelFileError
 from spikenav.core.limits import MAX_LAYERS
 from spikenav.formats.nav2 import map_server as nav2
 from spikenav.formats.nav2.gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap
-from spikenav._util.atomic import atomic_write
 
 _EPOCH = (1980, 1, 1, 0, 0, 0)
 #: The model file version of a grid file whose cells are stored as ``grid_cell_planes``.

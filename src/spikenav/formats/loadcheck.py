@@ -14,8 +14,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from spikenav.core.errors import ModelFileError, SpikenavError
 from spikenav._util.atomic import atomic_path
+from spikenav.core.errors import ModelFileError, SpikenavError
 from spikenav.formats.gridfile import write_grid_to
 from spikenav.formats.modelfile import FORMAT, VERSION, dumps, load, read_grid_members
 

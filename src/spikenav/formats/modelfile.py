@@ -43,6 +43,8 @@ from pathlib import Path
 
 import numpy as np
 
+from spikenav._util.atomic import write_bytes_atomic
+from spikenav._util.jsonio import loads_bounded
 from spikenav.core.errors import ModelFileError, SpikenavError
 from spikenav.core.limits import (
     MAX_GRID_CELLS,
@@ -55,11 +57,9 @@ from spikenav.core.limits import (
     MAX_MODEL_UNCOMPRESSED_BYTES,
     MAX_NPY_HEADER_BYTES,
 )
+from spikenav.formats.gridfile import GRID_MEMBERS, grid_from_members, write_grid
 from spikenav.formats.nav2.gridmap import GridMap
 from spikenav.formats.nav2.map_server import MapError
-from spikenav._util.atomic import write_bytes_atomic
-from spikenav.formats.gridfile import GRID_MEMBERS, grid_from_members, write_grid
-from spikenav._util.jsonio import loads_bounded
 
 FORMAT = "spikenav-model"
 #: Version 2 adds the grid storage (:mod:`spikenav.formats.gridfile`) and the optional ``map_cells``

@@ -53,10 +53,16 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.learning import eprop
-from spikenav.core.errors import NoPathError, SpikenavError
-from spikenav.learning.explore import EXPLORATIONS, LEVY_BETA, LEVY_SCALE_WAYPOINTS, explore_goal
 from spikenav._util.atomic import write_text_atomic
+from spikenav.core.errors import NoPathError, SpikenavError
+from spikenav.core.layers import STANDARD_LAYERS, Calibration, CostLayers
+from spikenav.core.limits import MAX_TRIALS
+from spikenav.learning import eprop
+from spikenav.learning.costs import MEASURED, leg_costs
+from spikenav.learning.explore import EXPLORATIONS, LEVY_BETA, LEVY_SCALE_WAYPOINTS, explore_goal
+from spikenav.learning.rules import RULES
+from spikenav.learning.step import LEGS, learn_trial, pair_legs
+from spikenav.model import Model
 from spikenav.runs.folder import (  # noqa: F401
     RunError,
     latest_checkpoint,
@@ -69,12 +75,6 @@ from spikenav.runs.folder import (  # noqa: F401
 from spikenav.runs.folder import checkpoint_path as _checkpoint_path
 from spikenav.runs.folder import save_truth as _save_truth
 from spikenav.runs.trialstore import TrialStore
-from spikenav.core.layers import STANDARD_LAYERS, Calibration, CostLayers
-from spikenav.learning.costs import MEASURED, leg_costs
-from spikenav.learning.rules import RULES
-from spikenav.learning.step import LEGS, learn_trial, pair_legs
-from spikenav.core.limits import MAX_TRIALS
-from spikenav.model import Model
 from spikenav.worlds.park.faults import SensorFaults
 
 #: Which leg's costs a waypoint entered learns from: its own, or the one before.

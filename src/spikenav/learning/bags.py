@@ -37,12 +37,12 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.learning import eprop
-from spikenav.core.errors import NoPathError, SpikenavError
 from spikenav._util.atomic import write_text_atomic
+from spikenav.core.errors import NoPathError, SpikenavError
+from spikenav.core.layers import STANDARD_LAYERS, Calibration
 from spikenav.formats.bags.read import read_bag
 from spikenav.formats.bags.topics import BagError, load_topic_map
-from spikenav.core.layers import STANDARD_LAYERS, Calibration
+from spikenav.learning import eprop
 from spikenav.learning.step import learn_trial as learn_step
 from spikenav.model import load
 from spikenav.robot.params import RobotConfig, RobotConfigError

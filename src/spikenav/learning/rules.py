@@ -27,8 +27,8 @@ import math
 
 import numpy as np
 
-from spikenav.learning import eprop
 from spikenav.core.layers import COST_MAX, COST_MIN, CostLayers
+from spikenav.learning import eprop
 
 #: Rule name -> what it is.
 RULES = {

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from spikenav.learning import eprop
 from spikenav.core.layers import Calibration
+from spikenav.learning import eprop
 from spikenav.learning.costs import MEASURED, leg_costs, timeout_costs
 from spikenav.learning.rules import apply_rule, check_rule
 

@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from spikenav.learning.agent import TrainConfig
 from spikenav.core.layers import STANDARD_LAYERS
+from spikenav.learning.agent import TrainConfig
 from spikenav.learning.step import learn_trial
 from spikenav.model import Model
 

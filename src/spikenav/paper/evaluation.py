@@ -20,11 +20,11 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from spikenav.paper import published as paper
 from spikenav.core.errors import QueryError
 from spikenav.core.layers import CostMap, to_delays
-from spikenav.planners.base import make_planner
+from spikenav.paper import published as paper
 from spikenav.paper import stats
+from spikenav.planners.base import make_planner
 
 #: Layers the paper planned and evaluated with (legacy indices 0, 1, 4, 5).
 PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")

@@ -13,12 +13,12 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.paper import published as paper
-from spikenav.learning.agent import TrainConfig, _start_world, train
 from spikenav._util import jsonio
 from spikenav._util.atomic import write_text_atomic
 from spikenav.core.layers import STANDARD_LAYERS
+from spikenav.learning.agent import TrainConfig, _start_world, train
 from spikenav.model import load
+from spikenav.paper import published as paper
 
 TABLE_PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite")
 
@@ -103,8 +103,8 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
     Returns ``(results, full)``: ``results`` is what ``results.json`` holds (planner rows
     without per-pair arrays), ``full`` the same with the arrays the figures need.
     """
-    from spikenav.learning.agent import RunError
     from spikenav.core.layers import Calibration
+    from spikenav.learning.agent import RunError
     from spikenav.paper.adaptation_sim import choose_route, run_adaptation
     from spikenav.paper.learning_sim import learning_curve
     from spikenav.paper.table1_sim import drive_routes, random_routes

@@ -52,9 +52,16 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.paper import published as paper
 from spikenav.formats.authors.legacy import LEGACY_QUERY
-from spikenav.formats.authors.routes import RouteLog, RouteLogError, RouteLogWarning, RouteSet, check_route_in_graph, read_route_logs
+from spikenav.formats.authors.routes import (
+    RouteLog,
+    RouteLogError,
+    RouteLogWarning,
+    RouteSet,
+    check_route_in_graph,
+    read_route_logs,
+)
+from spikenav.paper import published as paper
 
 #: Table I's columns as printed and reported: (key of a planner's row, label).
 T1_COLUMNS = (("length_m", "Path length (m)"), ("paper_current", "Current drawn (paper formula)"),

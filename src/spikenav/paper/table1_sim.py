@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from spikenav.model import Model
-from spikenav.worlds import summarize_visits
 from spikenav.paper.stats import ttest_vs
+from spikenav.worlds import summarize_visits
 
 METRICS = ("length_m", "normalized_cost", "charge_As", "mean_current_A", "obstacle_pct", "slope_deg")
 DEFAULT_PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite")

@@ -26,9 +26,9 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.learning.eprop import DELTA, TAU, eligibility
-from spikenav.formats.authors.legacy import LEGACY_QUERY
 from spikenav.core.layers import COST_MAX, COST_MIN
+from spikenav.formats.authors.legacy import LEGACY_QUERY
+from spikenav.learning.eprop import DELTA, TAU, eligibility
 from spikenav.learning.fillin import fill_unlearned
 from spikenav.learning.rules import RULES, driven_edges_of
 from spikenav.learning.schedule import TOL, RecoveredTrial, read_snapshots, recover_schedule, untrained

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from spikenav.learning import eprop
 from spikenav.core.errors import SpikenavError
 from spikenav.core.layers import STANDARD_LAYERS, CostLayers
+from spikenav.learning import eprop
 from spikenav.learning.schedule import RecoveredTrial, ScheduleError, snapshot_files
 from spikenav.learning.step import learn_trial
 
@@ -124,8 +124,8 @@ def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = 
     (``"learned"``, which the replay's delays only move toward).
     """
     from spikenav.model import Model
-    from spikenav.worlds.aldrich.build import make_aldrich
     from spikenav.paper.twin_check import table2_rows
+    from spikenav.worlds.aldrich.build import make_aldrich
     from spikenav.worlds.aldrich.fit import driven_edges
 
     trials, last, last_path, targets = load_schedule(schedule) if not isinstance(schedule, tuple) else schedule

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.paper import published as paper
 from spikenav.core.errors import SpikenavError
+from spikenav.paper import published as paper
 from spikenav.worlds.aldrich.fit import driven_edges, node_means
 
 #: Layers compared with the authors' map (blocked is set by timeouts, not by a reading).
@@ -117,8 +117,8 @@ def table1_rows(run: str | Path, n_routes: int = 25, routes: str = "paper") -> d
     the run's seed, as ``spikenav routes`` does.
     """
     from spikenav.learning.agent import TrainConfig, _start_world
-    from spikenav.paper.table1_sim import RouteSpec, random_routes
     from spikenav.model import load
+    from spikenav.paper.table1_sim import RouteSpec, random_routes
 
     run = Path(run)
     config = TrainConfig(**json.loads((run / "config.json").read_text())["config"])
@@ -170,8 +170,8 @@ def compare_run(run: str | Path, table1: bool = True) -> dict:
     RunError
         ``run`` is not a finished run, or was not trained in the twin.
     """
-    from spikenav.learning.agent import RunError
     from spikenav.formats.authors.legacy import import_legacy
+    from spikenav.learning.agent import RunError
     from spikenav.model import load
     from spikenav.worlds.aldrich.twin import network_path
 
@@ -232,9 +232,9 @@ def learning_operator(model, seed: int, trials: int = 350, trace: str = "text", 
     """
     import scipy.sparse as sp
 
+    from spikenav.core.layers import STANDARD_LAYERS
     from spikenav.learning.eprop import eligibility
     from spikenav.learning.explore import levy_goal
-    from spikenav.core.layers import STANDARD_LAYERS
 
     g = model.graph
     planner = model.planner("swp", [k for k in STANDARD_LAYERS if k in model.layers])

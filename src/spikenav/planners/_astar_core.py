@@ -19,7 +19,17 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, heap_pop, heap_push, no_path, run_two_pass, trace_to
+from spikenav.planners._common import (
+    PathBatch,
+    as_pairs,
+    check_nodes,
+    emit_path,
+    heap_pop,
+    heap_push,
+    no_path,
+    run_two_pass,
+    trace_to,
+)
 from spikenav.planners.base import make_result
 
 

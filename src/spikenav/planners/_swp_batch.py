@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from spikenav.swp import engine as swp_engine
-from spikenav.swp.readout import _legacy_trace
 from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path
 from spikenav.planners._tree import batch_from_parents
+from spikenav.swp import engine as swp_engine
+from spikenav.swp.readout import _legacy_trace
 
 
 @njit(cache=True, parallel=True)

@@ -10,7 +10,16 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, heap_pop, heap_push, no_path, trace_to
+from spikenav.planners._common import (
+    PathBatch,
+    as_pairs,
+    check_nodes,
+    emit_path,
+    heap_pop,
+    heap_push,
+    no_path,
+    trace_to,
+)
 
 #: Relative tolerance under which two primary sums count as equal (float rounding of equal sums).
 TIE_TOL = 1e-9

@@ -31,9 +31,8 @@ from __future__ import annotations
 import numpy as np
 
 from spikenav.core.layers import CostMap
-from spikenav.planners.base import PlannerError
 from spikenav.planners._astar_core import AStarBase
-from spikenav.planners.base import register
+from spikenav.planners.base import PlannerError, register
 
 
 @register("astar_legacy")

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from spikenav.core.errors import NoPathError
+from spikenav.planners.base import PlannerError, PlanResult, register
 from spikenav.swp import dynamics, neurocost
 from spikenav.swp import engine as swp_engine
 from spikenav.swp import readout as readouts
 from spikenav.swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery
-from spikenav.planners.base import PlannerError, PlanResult, register
 
 
 @register("swp")

@@ -23,8 +23,8 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from spikenav.core.errors import SpikenavError
 from spikenav._util.atomic import write_text_atomic
+from spikenav.core.errors import SpikenavError
 
 _CSS = """
 *{box-sizing:border-box}

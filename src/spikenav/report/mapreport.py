@@ -77,9 +77,9 @@ def _planner_table(report, res: dict, path, pairs_note: str) -> None:
 
 def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s: None, bar: bool = False) -> dict:
     """Evaluate the planners on the map at ``path`` and write ``out/index.html`` and ``out/results.json``."""
-    from spikenav.paper.evaluation import evaluate_pairs
     from spikenav._util import jsonio
     from spikenav._util.atomic import write_text_atomic
+    from spikenav.paper.evaluation import evaluate_pairs
     from spikenav.report.html import Report
     from spikenav.report.mapfigure import show_figure
     from spikenav.report.mapimage import imported_kind

@@ -14,7 +14,16 @@ import math
 from numba import njit
 
 from spikenav.robot.legs import L_OBS, L_REACHED, L_TICKS, clear_leg
-from spikenav.robot.params import P_AVOID_TICKS, P_HEAD_TOL, P_KP, P_REACH, P_SPEED, P_TIMEOUT_TICKS, P_W_DRIVE, P_W_INPLACE
+from spikenav.robot.params import (
+    P_AVOID_TICKS,
+    P_HEAD_TOL,
+    P_KP,
+    P_REACH,
+    P_SPEED,
+    P_TIMEOUT_TICKS,
+    P_W_DRIVE,
+    P_W_INPLACE,
+)
 from spikenav.robot.sensing import wrap
 from spikenav.robot.state import ADIR, AVOID, DRIVE, EX, EY, HBLK, HIN, HSIDE, MODE, PSIM, ROTATE, WASBLK, WCMD
 from spikenav.robot.status import LegStatus

@@ -87,10 +87,10 @@ def run_cell(params: dict, experiments, settings: dict) -> dict:
     """
     import json
 
-    from spikenav.learning.agent import _start_world, train
-    from spikenav.paper.evaluation import evaluate_pairs
     from spikenav.core.layers import Calibration
+    from spikenav.learning.agent import _start_world, train
     from spikenav.model import load
+    from spikenav.paper.evaluation import evaluate_pairs
 
     config = train_config(params)
     layers = list(_param(params, "layers"))

@@ -19,8 +19,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from spikenav.core.errors import SpikenavError
 from spikenav._util.atomic import write_text_atomic
+from spikenav.core.errors import SpikenavError
 from spikenav.sweep.cells import timed_cell
 from spikenav.sweep.scheduler import SERIAL, check_scheduler, open_client
 from spikenav.sweep.spec import Cell, SpecError, SweepSpec, parse_spec

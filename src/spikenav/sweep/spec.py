@@ -33,7 +33,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from spikenav.core.errors import SpikenavError
-from spikenav.core.limits import MAX_DELAY_RESOLUTION, MAX_ROUTES, MAX_SPEC_BYTES, MAX_SWEEP_CELLS, MAX_TOML_DEPTH, MAX_TRIALS
+from spikenav.core.limits import (
+    MAX_DELAY_RESOLUTION,
+    MAX_ROUTES,
+    MAX_SPEC_BYTES,
+    MAX_SWEEP_CELLS,
+    MAX_TOML_DEPTH,
+    MAX_TRIALS,
+)
 
 #: Largest park a sweep cell simulates (grid x grid waypoints; the paper's park is 17 x 17).
 MAX_PARK_GRID = 101

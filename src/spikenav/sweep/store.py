@@ -25,8 +25,8 @@ import json
 import sqlite3
 from pathlib import Path
 
-from spikenav.core.errors import SpikenavError
 from spikenav._util.jsonio import loads_bounded
+from spikenav.core.errors import SpikenavError
 from spikenav.core.limits import MAX_STORE_TEXT_BYTES
 
 FORMAT = "spikenav-sweep"

@@ -25,8 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.core.errors import SpikenavError
 from spikenav._util.atomic import write_text_atomic
+from spikenav.core.errors import SpikenavError
 
 #: The page's generator tag: ``spikenav view`` replaces a default-named page only when it holds this.
 GENERATOR = '<meta name="generator" content="spikenav view">'

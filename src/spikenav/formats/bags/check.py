@@ -29,9 +29,9 @@ import struct
 import time
 from pathlib import Path
 
+from spikenav._util.outpath import regular_input
 from spikenav.core.limits import MAX_SPEC_BYTES
 from spikenav.formats.bags.topics import BagError
-from spikenav._util.outpath import regular_input
 
 #: Most messages one ROS 2 SQLite bag may hold (a 350-trial run records ~2 million).
 MAX_BAG_MESSAGES = 50_000_000

@@ -17,6 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from spikenav.core.layers import Calibration
+from spikenav.formats.bags import msgtypes as BT
+from spikenav.formats.bags.check import check_bag
+from spikenav.formats.bags.topics import BagError, TopicMap
 from spikenav.robot.streams import (
     CmdStream,
     CurrentStream,
@@ -29,9 +32,6 @@ from spikenav.robot.streams import (
     Streams,
 )
 from spikenav.robot.units import rpy_from_quats, yaw_of
-from spikenav.formats.bags import msgtypes as BT
-from spikenav.formats.bags.check import check_bag
-from spikenav.formats.bags.topics import BagError, TopicMap
 
 #: Accepted message types per stream.
 EXPECTED = {

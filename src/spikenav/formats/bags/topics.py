@@ -30,10 +30,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
+from spikenav._util.outpath import regular_input
 from spikenav.core.errors import SpikenavError
 from spikenav.core.limits import MAX_SPEC_BYTES, NumberError, bounded_float
 from spikenav.robot.params import RobotConfig, RobotConfigError
-from spikenav._util.outpath import regular_input
 
 
 class BagError(SpikenavError, ValueError):

@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.formats.bags import msgtypes as BT
 from spikenav._util.atomic import atomic_path, temp_prefix
+from spikenav.formats.bags import msgtypes as BT
 from spikenav.formats.bags.topics import BagError, Topics
 
 #: Added to the recording's clock so stamps look like wall-clock time (2023-11-14).

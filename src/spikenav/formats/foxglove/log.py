@@ -35,8 +35,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.core.errors import SpikenavError
 from spikenav._util.atomic import atomic_path
+from spikenav.core.errors import SpikenavError
 
 CHANNELS = ("/robot/gps", "/robot/pose", "/tf", "/tf_static", "/waypoints", "/plan/spike_wave", "/plan/path",
             "/drive/path")

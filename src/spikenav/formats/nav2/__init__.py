@@ -8,8 +8,8 @@
 """
 
 from spikenav.formats.nav2.gridmodel import cell_costs, map_frame, map_image, model_from_map
-from spikenav.formats.nav2.mapexport import write_map, write_mask
 from spikenav.formats.nav2.map_server import MapError, MapInfo, read_map
+from spikenav.formats.nav2.mapexport import write_map, write_mask
 
 __all__ = ["MapError", "MapInfo", "cell_costs", "map_frame", "map_image", "model_from_map", "read_map", "write_map", "write_mask"]
 from spikenav.formats.nav2.geojson import geojson_doc, model_from_geojson, write_geojson

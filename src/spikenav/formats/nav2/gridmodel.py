@@ -18,10 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.model import Model
 from spikenav.formats.nav2 import map_server as nav2
-from spikenav.formats.nav2.gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap, derived_levels, grid_graph, grid_xy, level_cost  # noqa: F401
+from spikenav.formats.nav2.gridmap import (  # noqa: F401
+    MAX_GRID_NODES,
+    PLAN_BYTES_PER_NODE,
+    GridMap,
+    derived_levels,
+    grid_graph,
+    grid_xy,
+    level_cost,
+)
 from spikenav.formats.nav2.map_server import OCCUPIED, MapError, MapInfo, classify, read_map, read_pixels, read_yaml
+from spikenav.model import Model
 
 #: Occupancy 0..99 -> cost 1..10.
 COST_PER_LEVEL = 1.0 / 11.0

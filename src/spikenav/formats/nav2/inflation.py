@@ -153,8 +153,8 @@ def inflate_model(model, inflation: Inflation):
     the inflated cost of the cell it enters (per edge, so learned per-edge costs are kept).
     """
     from spikenav.core.layers import CostLayers
-    from spikenav.model import Model
     from spikenav.formats.nav2.gridmodel import grid_graph, map_frame
+    from spikenav.model import Model
 
     g = model.graph
     H, W = g.shape

@@ -28,7 +28,13 @@ from pathlib import Path
 import numpy as np
 
 from spikenav._util.atomic import write_bytes_atomic, write_text_atomic
-from spikenav.formats.nav2.gridmodel import EXPORT_FREE_THRESH, EXPORT_OCCUPIED_THRESH, cell_costs, cost_level, map_frame
+from spikenav.formats.nav2.gridmodel import (
+    EXPORT_FREE_THRESH,
+    EXPORT_OCCUPIED_THRESH,
+    cell_costs,
+    cost_level,
+    map_frame,
+)
 from spikenav.formats.nav2.map_server import UNKNOWN, MapError
 
 EXPORT_MODES = ("trinary", "scale")

@@ -97,9 +97,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spikenav._util.atomic import write_bytes_atomic
 from spikenav.core.errors import SpikenavError
 from spikenav.swp.dynamics import DEFAULT_BETA
-from spikenav._util.atomic import write_bytes_atomic
 
 #: NIR has no sparse Linear: the two one-hot matrices are dense ``n × m``. Refuse beyond this
 #: many entries per matrix (float32: 4 bytes each) instead of exhausting memory.

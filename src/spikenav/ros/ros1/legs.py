@@ -31,10 +31,10 @@ from spikenav.robot.params import RobotConfig
 from spikenav.robot.state import describe_handled
 from spikenav.robot.status import LegStatus
 from spikenav.robot.streams import K_FIX, K_IMU, K_ODOM, K_POSE, K_SCAN
-from spikenav.worlds.park.calibration import fit_calibration
 from spikenav.ros.ros1 import convert
 from spikenav.ros.ros1.link import TopicError
 from spikenav.ros.ros1.pipeline import LivePipeline
+from spikenav.worlds.park.calibration import fit_calibration
 
 #: A needed sensor silent this long (robot seconds) stops the robot.
 STALE_S = {K_FIX: 3.0, K_IMU: 1.0, K_SCAN: 1.0, K_ODOM: 1.0}

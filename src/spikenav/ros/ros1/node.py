@@ -36,6 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
+from spikenav._util.atomic import remove_stale_temps, write_text_atomic
+from spikenav.core.layers import Calibration
 from spikenav.learning.agent import (
     Agent,
     RunError,
@@ -46,12 +48,10 @@ from spikenav.learning.agent import (
     latest_checkpoint,
     run_lock,
 )
-from spikenav._util.atomic import remove_stale_temps, write_text_atomic
-from spikenav.runs.trialstore import TrialStore
-from spikenav.core.layers import Calibration
 from spikenav.model import Model, load
-from spikenav.worlds.park.calibration import release_calibration
 from spikenav.ros.ros1.topics import TopicMap, load_topics
+from spikenav.runs.trialstore import TrialStore
+from spikenav.worlds.park.calibration import release_calibration
 
 #: Sensors that must have published before the robot is placed; the fix (or an initialpose),
 #: the driver feedback and the odometry must follow within ``--wait`` once it drives.

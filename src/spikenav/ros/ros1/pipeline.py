@@ -34,7 +34,18 @@ from spikenav.robot.params import P_REACH, RobotConfig
 from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
 from spikenav.robot.state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, WCMD, new_state, set_pose
 from spikenav.robot.status import LegStatus
-from spikenav.robot.streams import K_CMD, K_CURRENT, K_FIX, K_IMU, K_ODOM, K_PLAN, K_POSE, K_SCAN, NO_STAMP, PLACED_STAMP
+from spikenav.robot.streams import (
+    K_CMD,
+    K_CURRENT,
+    K_FIX,
+    K_IMU,
+    K_ODOM,
+    K_PLAN,
+    K_POSE,
+    K_SCAN,
+    NO_STAMP,
+    PLACED_STAMP,
+)
 from spikenav.ros.ros1 import convert
 
 #: topic role -> stream kind

@@ -19,12 +19,13 @@ import math
 
 import numpy as np
 
-from spikenav.learning.agent import TrainConfig, _start_world
 from spikenav.core.layers import STANDARD_LAYERS, CostLayers
+from spikenav.learning.agent import TrainConfig, _start_world
 from spikenav.model import Model
 from spikenav.robot.drive import Robot
 from spikenav.robot.frames import GPS_FRAME, IMU_FRAME, LASER_FRAME, SENSOR_FRAMES
 from spikenav.robot.units import body_rates, specific_force
+from spikenav.ros.ros1 import convert
 from spikenav.worlds.park.faults import SensorFaults
 from spikenav.worlds.park.indices import FOV_MIN, LIDAR_STEP, N_BEAMS, PSI, SCAN_MISSING, SCAN_ZERO, T, X, Y
 from spikenav.worlds.park.leg import (
@@ -46,7 +47,6 @@ from spikenav.worlds.park.leg import (
     act_tick,
     sense_tick,
 )
-from spikenav.ros.ros1 import convert
 
 #: Messages per 10 Hz tick for each stream (ros.md: IMU 100 Hz, feedback and odometry 50 Hz).
 DEFAULT_REPEATS = {"imu": 10, "feedback": 5, "odometry": 5}

@@ -33,8 +33,8 @@ def build(seed: int = 0, faults=None, **overrides):
     WorldConfigError
         A bad field, a heightfield too large for memory, or faults asked for.
     """
-    from spikenav.worlds.park.config import WorldConfig
     from spikenav.worlds.mujoco.physics import import_mujoco
+    from spikenav.worlds.park.config import WorldConfig
 
     opts = {k: overrides.pop(k) for k in OPTIONS if k in overrides}
     overrides.setdefault("truth_repeats", TRUTH_REPEATS)
@@ -57,9 +57,9 @@ def build_aldrich(seed: int = 0, faults=None, network=None, **overrides):
     """
     from spikenav.worlds.aldrich.build import load_twin
     from spikenav.worlds.aldrich.world import twin_config
+    from spikenav.worlds.mujoco.physics import import_mujoco
     from spikenav.worlds.park.config import WorldConfigError
     from spikenav.worlds.park.faults import SensorFaults
-    from spikenav.worlds.mujoco.physics import import_mujoco
 
     if faults is not None and faults != SensorFaults():
         raise WorldConfigError("the mujoco world injects no sensor faults; run without --faults")

@@ -8,10 +8,10 @@ import numpy as np
 from numba import njit
 
 from spikenav.core.limits import MAX_HFIELD_CELLS
-from spikenav.worlds.park.config import WorldConfig, WorldConfigError, WorldError
-from spikenav.worlds.park.pedestrians import move_pedestrians
 from spikenav.worlds.mujoco.sensors import Sensors, _height, heights_at
 from spikenav.worlds.mujoco.vehicle import SURFACE_FRICTION, WHEELS, Jackal, scene_xml
+from spikenav.worlds.park.config import WorldConfig, WorldConfigError, WorldError
+from spikenav.worlds.park.pedestrians import move_pedestrians
 
 #: Height of benches, barriers and hidden obstacles: under the 0.38 m scan plane, above the
 #: 0.25 m chassis top, so the robot pushes against them unseen.

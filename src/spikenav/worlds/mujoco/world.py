@@ -26,15 +26,15 @@ from spikenav.robot import state as RS
 from spikenav.robot.drive import Readings, Robot, drive_path
 from spikenav.robot.legs import DriveResult
 from spikenav.robot.params import RobotConfig
+from spikenav.worlds.mujoco.physics import Physics, hfield_shape_for
+from spikenav.worlds.mujoco.sensors import DriveFeedback, Imu, LaserScan, NavSatFix, quat_to_rpy
+from spikenav.worlds.mujoco.truth_cache import load_truth, save_truth, truth_key
+from spikenav.worlds.mujoco.vehicle import SURFACE_FRICTION
 from spikenav.worlds.park import indices as K
 from spikenav.worlds.park.config import WorldConfig, WorldConfigError, WorldError
 from spikenav.worlds.park.faults import SensorFaults
 from spikenav.worlds.park.terrain import GridFrame, build_layout
 from spikenav.worlds.park.world import World
-from spikenav.worlds.mujoco.physics import Physics, hfield_shape_for
-from spikenav.worlds.mujoco.sensors import DriveFeedback, Imu, LaserScan, NavSatFix, quat_to_rpy
-from spikenav.worlds.mujoco.truth_cache import load_truth, save_truth, truth_key
-from spikenav.worlds.mujoco.vehicle import SURFACE_FRICTION
 
 _STATE_VERSION = 2
 #: The twin's one sliding friction (grass-like); its rolling resistance is per cell.
