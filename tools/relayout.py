@@ -45,7 +45,6 @@ MODULE_MOVES: dict[str, str] = {
     # core: the nouns
     "spikenav.graph": "spikenav.core.graph",
     "spikenav.layers": "spikenav.core.layers",
-    "spikenav.model": "spikenav.core.model",
     "spikenav.errors": "spikenav.core.errors",
     "spikenav.limits": "spikenav.core.limits",
     # learning
@@ -58,6 +57,8 @@ MODULE_MOVES: dict[str, str] = {
     "spikenav.world.aldrich": "spikenav.worlds.aldrich.twin",
     "spikenav.world.aldrich_world": "spikenav.worlds.aldrich.world",
     "spikenav.world.aldrich_fit": "spikenav.worlds.aldrich.fit",
+    "spikenav.world.aldrich_build": "spikenav.worlds.aldrich.build",
+    "spikenav.learning.replay": "spikenav.paper.training_replay",
     "spikenav.world.aldrich_check": "spikenav.paper.twin_check",
     "spikenav.world.bench": "spikenav.bench.simulator",
     # formats: what we read and write
@@ -138,10 +139,10 @@ EXPLICIT_EDITS = {
 }
 
 #: Old paths that keep a deprecation shim although README.md does not name them.
-EXTRA_SHIMS = ("spikenav.errors", "spikenav.model", "spikenav.limits", "spikenav.io.atomic")
+EXTRA_SHIMS = ("spikenav.errors", "spikenav.limits", "spikenav.io.atomic")
 
 PACKAGE_DOCS: dict[str, str] = {
-    "spikenav.core": "The nouns every layer shares: the waypoint graph, the cost layers, the model, "
+    "spikenav.core": "The nouns every layer shares: the waypoint graph, the cost layers, "
                      "the errors and the input limits.\n\nNothing here imports another spikenav package "
                      "except :mod:`spikenav._util`.",
     "spikenav.worlds": None,  # keeps the old spikenav.world docstring (the registry)
@@ -199,7 +200,8 @@ _util -> core -> swp / planners -> robot -> learning / worlds / formats -> runs 
 | package | holds | came from |
 |---|---|---|
 | `_util/` | atomic writes, output paths and the one output policy, JSON, downloads, the progress bar | `io/atomic`, `io/outpath`, `io/outpolicy`, `io/jsonio`, `io/download` |
-| `core/` | the nouns: `graph`, `layers`, `model`, `errors`, `limits` | top-level modules |
+| `core/` | the nouns: `graph`, `layers`, `errors`, `limits` | top-level modules |
+| `model` | `Model`, the learned map: planned on (planning) and saved (formats) | stays at the top level (see below) |
 | `swp/`, `planners/` | the SWP engines and the peer planners | unchanged (the engine split is kernel surgery, a later step) |
 | `robot/` | controller, measurement pipeline, units | unchanged |
 | `learning/` | `eprop`, `explore` (Lévy), the learning `step`, `agent`, `bags` (learning from bags) | `eprop.py`, `explore.py`, `agent.py`, `learn_bag.py` joined what `learning/` had |
@@ -215,17 +217,24 @@ _util -> core -> swp / planners -> robot -> learning / worlds / formats -> runs 
 | layer (bottom up) | packages | holds |
 |---|---|---|
 | utilities | `_util/` | atomic writes, output guards and policy, JSON, downloads, progress |
-| core | `core/` | the nouns: waypoint graph, cost layers, the model, errors, limits |
+| core | `core/` | the nouns: waypoint graph, cost layers (errors and limits sit with the utilities) |
 | planning | `swp/`, `planners/` | the SWP engines and the peer planners |
 | robot | `robot/` | controller and measurement pipeline |
-| learning, worlds, formats | `learning/`, `worlds/`, `formats/` | the loop, the simulated worlds, files |
-| runs, middleware | `runs/`, `ros/` | run state; ROS 1 and ROS 2 |
+| learning, worlds, formats | `learning/`, `worlds/`, `formats/` | the learning step, the simulated worlds, files |
+| model | `model` | `Model`: planned on and saved through the layers below |
+| runs, middleware | `runs/`, `learning/agent`, `learning/bags`, `ros/` | the loop, run state; ROS 1 and ROS 2 |
 | evaluation | `paper/`, `bench/`, `sweep/`, `report/`, `viewer/`, `gym/` | tables, figures, benchmarks |
 | interface | `cli/` | the command line; nothing below imports it |
 
 A module may import only from its own layer or below. The move kept every import's meaning
-(relative imports were made absolute first); the function-level imports that still cross layers
-and the import-graph test that will hold the rule are the next step of issue 28.
+(relative imports were made absolute first). `tests/test_architecture.py` holds the rule with
+grimp's import graph (function-level imports included): no cycles between modules, nothing
+below the CLI imports it, no module imports a deprecated path, and no import goes up a layer
+except the five it lists, which may only be removed: the importers that build a `Model` (the
+authors' pickle, Nav2 maps, Route Server graphs) sit in `formats/` beside the codecs the
+model's own file format needs. `Model` stays at the top level, not in `core/`, because
+`Model.plan` runs the planners and `Model.save` the model file format: a noun in `core/` could
+do neither without importing upward.
 
 Heavy optional dependencies (mujoco, brian2, rosbags, mcap, foxglove-sdk, dask, playwright)
 are imported lazily, where they are used, so that `import spikenav` and the core commands need
@@ -543,34 +552,13 @@ def fix_parents(source: str, old_rel: str, new_rel: str) -> str:
 
 # --------------------------------------------------------------------------------------------
 def shim_source(old: str, new: str, is_pkg: bool) -> str:
+    # The forwarding itself is spikenav._util.moved.forward (python -m old.path runs the new module).
     return f'''"""Deprecated: moved to :mod:`{new}` (see docs/architecture.md, "Layout")."""
 
+from spikenav._util.moved import forward
+
 {MARK}"{new}"
-
-if __name__ == "__main__":  # python -m {old} keeps working
-    import runpy
-
-    runpy.run_module(_MOVED_TO, run_name="__main__", alter_sys=True)
-else:
-    import importlib as _importlib
-    import warnings as _warnings
-
-    _target = _importlib.import_module(_MOVED_TO)
-    _warnings.warn(f"{{__name__}} is deprecated; import {{_MOVED_TO}} instead", DeprecationWarning, stacklevel=2)
-    __all__ = list(getattr(_target, "__all__", [n for n in dir(_target) if not n.startswith("_")]))
-
-    def __getattr__(name: str):
-        try:
-            return getattr(_target, name)
-        except AttributeError:
-            pass
-        try:
-            return _importlib.import_module(f"{{_MOVED_TO}}.{{name}}")
-        except ModuleNotFoundError:
-            raise AttributeError(f"module {{__name__!r}} has no attribute {{name!r}}") from None
-
-    def __dir__():
-        return sorted(set(dir(_target)) | set(globals()))
+forward(globals(), _MOVED_TO)
 '''
 
 
@@ -618,7 +606,7 @@ def test_old_path_reexports_the_new_module_and_warns(old, new):
     for name in public:
         assert getattr(shim, name) is getattr(target, name)
     with pytest.raises(AttributeError):
-        getattr(shim, "no_such_name_here")
+        _ = shim.no_such_name_here
 '''
 
 
