@@ -34,13 +34,12 @@ for _name in (
 ):
     pytest.importorskip(_name, reason=f"{_name} is not installed (pip install spikenav[docs])")
 
-# The report's browser fixture (Debian's chromium through Playwright, SPIKENAV_REQUIRE_BROWSER).
+# The report's page watcher; the `browser` fixture itself is tests/conftest.py's (one per process).
 _spec = importlib.util.spec_from_file_location(
     "_report_browser", REPO / "tests" / "report" / "conftest.py"
 )
 _report_browser = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_report_browser)
-browser = _report_browser.browser
 Watched = _report_browser.Watched
 
 

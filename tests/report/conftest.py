@@ -1,52 +1,12 @@
 import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
 
-#: Debian's chromium (`make browser`); Playwright drives it, it never downloads a browser of its own.
-CHROMIUM = os.environ.get("SPIKENAV_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-
-
-def _unavailable() -> str | None:
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        return "playwright is not installed (pip install spikenav[viewer])"
-    if not (Path(CHROMIUM).is_file() and os.access(CHROMIUM, os.X_OK)):
-        return f"no chromium at {CHROMIUM} (run `make browser` as root: apt-get install chromium)"
-    return None
-
-
-@pytest.fixture(scope="session")
-def browser():
-    """A real headless Chromium (Debian's) with an empty profile, driven by Playwright.
-
-    Skips with the reason when the browser cannot be had; with SPIKENAV_REQUIRE_BROWSER=1
-    (set by .ci/run) that is a failure instead.
-    """
-    why = _unavailable()
-    if why:
-        if os.environ.get("SPIKENAV_REQUIRE_BROWSER") == "1":
-            pytest.fail(f"SPIKENAV_REQUIRE_BROWSER=1 but {why}")
-        pytest.skip(why)
-    from playwright.sync_api import sync_playwright
-
-    profile = tempfile.mkdtemp(prefix="spikenav-chromium-")
-    with sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
-                                                  viewport={"width": 1280, "height": 800})
-        try:
-            yield ctx
-        finally:
-            ctx.close()
-            shutil.rmtree(profile, ignore_errors=True)
+# The `browser` fixture (one Chromium per test process) is in tests/conftest.py.
 
 
 class Watched:
