@@ -1,0 +1,4 @@
+"""spikenav on ROS: :mod:`.ros1` (rospy, a real roscore) and :mod:`.ros2` (DDS without rclpy).
+
+Both run the same node loop (:mod:`spikenav.ros.ros1.node`) over a link per middleware.
+"""
