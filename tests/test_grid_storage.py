@@ -231,3 +231,26 @@ def test_import_checks_the_cost_modes_of_the_metric_module():
     from spikenav.formats.nav2 import gridmodel, metric
 
     assert gridmodel.COST_MODES == metric.COST_MODES
+
+
+@pytest.mark.parametrize("negate,occ_t,free_t,unknown", [(0, 0.65, 0.196, "blocked"), (1, 0.65, 0.196, "free"),
+                                                          (0, 0.9, 0.05, "free"), (1, 0.3, 0.1, "blocked")])
+def test_a_plain_import_stores_the_planes_of_every_pixel_value_without_making_the_cells(
+        tmp_path, negate, occ_t, free_t, unknown):
+    """Every 8-bit value, through the import's one-comparison planes, against map_io's reading."""
+    from spikenav.formats.modelfile import save_grid
+
+    rng = np.random.default_rng(3)
+    img = np.concatenate([np.arange(256), rng.integers(0, 256, 37 * 11 - 256)]).reshape(37, 11).astype(np.uint8)
+    y = _map(tmp_path, img, "trinary", negate=negate, occupied_thresh=occ_t, free_thresh=free_t)
+    expect = np.array([[reference_cell(int(v), False, 8, "trinary", negate, occ_t, free_t) for v in row] for row in img],
+                      np.int8)
+    gm = grid_from_map(y, unknown=unknown)
+    assert gm.planes is not None and gm._cells is None  # the cells were not made by the import
+    np.testing.assert_array_equal(gm.nodes, (expect == 0) | ((expect == -1) & (unknown == "free")))
+    np.testing.assert_array_equal(gm.cells, expect)  # made from the planes when read
+    assert not gm.cells.flags.writeable
+    save_grid(gm, tmp_path / "m.npz")
+    np.testing.assert_array_equal(load(tmp_path / "m.npz").map_cells, expect)
+    gm.cells = np.zeros_like(expect)  # new cells: the import's planes no longer describe them
+    assert gm.planes is None and gm.stored_planes() is None

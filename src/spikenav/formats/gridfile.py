@@ -44,7 +44,7 @@ from spikenav._util.atomic import atomic_write
 from spikenav.core.errors import ModelFileError
 from spikenav.core.limits import MAX_LAYERS
 from spikenav.formats.nav2 import map_server as nav2
-from spikenav.formats.nav2.gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap
+from spikenav.formats.nav2.gridmap import MAX_GRID_NODES, PLAN_BYTES_PER_NODE, GridMap, cells_of_planes
 
 _EPOCH = (1980, 1, 1, 0, 0, 0)
 #: The model file version of a grid file whose cells are stored as ``grid_cell_planes``.
@@ -83,13 +83,9 @@ def _cells_of_planes(path, planes: np.ndarray, shape: tuple[int, int]) -> np.nda
     n = shape[0] * shape[1]
     if planes.dtype != np.uint8 or planes.shape != (2, (n + 7) // 8):
         raise ModelFileError(f"{path}: grid_cell_planes does not match the {shape[0]}x{shape[1]} grid")
-    free, occupied = (np.unpackbits(p, count=n).view(np.int8) for p in planes)
-    if np.any(free & occupied):
+    if np.any(planes[0] & planes[1]):
         raise ModelFileError(f"{path}: grid_cell_planes marks cells both free and occupied")
-    cells = occupied * np.int8(nav2.OCCUPIED + 1)  # 101 occupied, then free 1, unknown 0; minus 1
-    cells += free
-    cells -= 1
-    return cells.reshape(shape)
+    return cells_of_planes(planes, shape)
 
 
 def write_grid(gm, path: str | Path, fmt: str, version: int) -> Path:
@@ -104,7 +100,9 @@ def write_grid_to(gm, raw, fmt: str, version: int) -> None:
     """Write ``gm`` as a model file's zip into the open binary file ``raw``."""
     names = list(gm.layers)
     derived = [name for name in names if gm.layers[name] is None]
-    planes = cell_planes(gm.cells)
+    planes = gm.stored_planes()  # the import's own, while its cells are unchanged; else made here
+    if planes is None:
+        planes = cell_planes(gm.cells)
     meta = {"format": fmt, "version": version if planes is None else max(version, PLANES_VERSION), "storage": "grid", "layers": names, "shape": list(gm.shape),
             "origin": None, "grid": {"resolution": float(gm.resolution), "origin": [float(v) for v in gm.origin],
                                      "derived": derived}, "meta": gm.meta}

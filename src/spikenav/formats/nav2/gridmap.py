@@ -17,13 +17,11 @@ The model file stores it as these arrays (:mod:`spikenav.formats.modelfile`, ``s
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import numpy as np
 
 from spikenav.core.graph import NEIGHBOURS_8, WaypointGraph
 from spikenav.core.layers import CostLayers, LayerError
-from spikenav.formats.nav2.map_server import UNKNOWN, MapError
+from spikenav.formats.nav2.map_server import OCCUPIED, UNKNOWN, MapError
 
 #: Memory a grid model takes per waypoint once loaded to plan on (graph arrays, 8 synapses with
 #: per-layer costs, the cost map, the grid engine's layout): 400 measured on a 4000 x 4000 map
@@ -89,6 +87,16 @@ def as_levels(cost: np.ndarray) -> np.ndarray | None:
     return lv if np.array_equal(level_cost(lv), c) else None
 
 
+def cells_of_planes(planes: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The int8 occupancy (-1, 0, 100) of free and occupied bit planes (``numpy.packbits`` order)."""
+    n = shape[0] * shape[1]
+    free, occupied = (np.unpackbits(p, count=n).view(np.int8) for p in planes)
+    cells = occupied * np.int8(OCCUPIED + 1)  # 101 occupied, then free 1, unknown 0; minus 1
+    cells += free
+    cells -= 1
+    return cells.reshape(shape)
+
+
 def edge_count(nodes: np.ndarray) -> int:
     """Directed edges of the 8-connected grid graph of ``nodes`` (twice the neighbour pairs:
     right, down-left, down, down-right), counted in one reused buffer.
@@ -105,18 +113,41 @@ def edge_count(nodes: np.ndarray) -> int:
     return 2 * pairs
 
 
-@dataclass
 class GridMap:
     """See the module notes. ``layers`` maps each name to its (H, W) levels or costs, or to None:
     the occupancy levels :func:`derived_levels` of ``cells`` (an import's own layer, not stored).
+
+    ``planes`` are the free and occupied bit planes of a trinary map's cells (``grid_cell_planes``),
+    when an import made them in its pass over the pixels. The cells may then be left out
+    (``cells=None``): they are made from the planes when first read, read-only, so that the two
+    cannot disagree; assigning ``cells`` drops the planes.
     """
 
-    nodes: np.ndarray
-    cells: np.ndarray
-    layers: dict
-    resolution: float
-    origin: tuple
-    meta: dict = field(default_factory=dict)
+    def __init__(self, nodes: np.ndarray, cells: np.ndarray | None, layers: dict, resolution: float, origin: tuple,
+                 meta: dict | None = None, planes: np.ndarray | None = None) -> None:
+        if cells is None and planes is None:
+            raise ValueError("a GridMap needs its cells or their planes")
+        self.nodes, self.layers, self.resolution, self.origin = nodes, layers, resolution, origin
+        self.meta = {} if meta is None else meta
+        self._cells, self.planes = cells, planes
+
+    @property
+    def cells(self) -> np.ndarray:
+        """The (H, W) int8 occupancy: -1 unknown, 0..100."""
+        if self._cells is None:
+            self._cells = cells_of_planes(self.planes, self.shape)
+            self._cells.flags.writeable = False
+        return self._cells
+
+    @cells.setter
+    def cells(self, value: np.ndarray) -> None:
+        self._cells, self.planes = value, None
+
+    def stored_planes(self) -> np.ndarray | None:
+        """The planes the import made, while its cells are unchanged (read-only); else None."""
+        if self.planes is not None and (self._cells is None or not self._cells.flags.writeable):
+            return self.planes
+        return None
 
     @property
     def shape(self) -> tuple[int, int]:

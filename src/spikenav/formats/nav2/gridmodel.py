@@ -28,7 +28,16 @@ from spikenav.formats.nav2.gridmap import (  # noqa: F401
     grid_xy,
     level_cost,
 )
-from spikenav.formats.nav2.map_server import OCCUPIED, MapError, MapInfo, classify, read_map, read_pixels, read_yaml
+from spikenav.formats.nav2.map_server import (
+    OCCUPIED,
+    MapError,
+    MapInfo,
+    classify,
+    classify_planes,
+    read_map,
+    read_pixels,
+    read_yaml,
+)
 from spikenav.model import Model
 
 #: Occupancy 0..99 -> cost 1..10.
@@ -140,7 +149,13 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
     if isinstance(downsample, bool) or k != downsample or k < 1:
         raise MapError(f"--downsample is a whole number of pixels >= 1, got {downsample!r}")
     info = read_yaml(path)
-    cells, keep = classify(read_pixels(info.image), info, unknown_free=unknown == "free")
+    px, unknown_free = read_pixels(info.image), unknown == "free"
+    if masks or inflation is not None or k > 1:  # they read the cells
+        (cells, keep), planes = classify(px, info, unknown_free), None
+    else:  # a plain import: a trinary map's cells are only stored, as bit planes made from the pixels
+        cells, keep, planes = classify_planes(px, info, unknown_free)
+    del px
+    image_shape = keep.shape
     info.cells = cells
     layers, mask_meta = {layer: None}, {}  # None: the occupancy levels, derived from the cells when needed
     for name, mpath, kind in masks:
@@ -161,17 +176,17 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
         keep, blocks = downsample_blocks(keep, [derived_levels(cells) if a is None else a for a in layers.values()],
                                          k)
         layers = dict(zip(layers, blocks))
-        cells = np.where(keep, 0, OCCUPIED).astype(np.int8)  # a block is free or not
+        cells, planes = np.where(keep, 0, OCCUPIED).astype(np.int8), None  # a block is free or not
     n = int(np.count_nonzero(keep))
     if n == 0:
         raise MapError("the map has no free cell: nothing to plan on")
     check_nodes(n, k)
     resolution = float(f"{info.resolution * k:.12g}")  # 0.05 x 3 is 0.15 in the YAML, not 0.15000000000000002
     meta = {"source": "nav2 map", "frame": "map", **_cost_meta(costs, inflation),
-            "map": {**info.to_meta(), "resolution": resolution, "downsample": k,
+            "map": {**info.to_meta(image_shape), "resolution": resolution, "downsample": k,
                     "image_resolution": info.resolution, "unknown": unknown, "layer": layer, "masks": mask_meta,
                     "cost": "1 + occupancy / 11 of the cell entered; occupied cells are not nodes"}}
-    return GridMap(keep, cells, layers, resolution, info.origin, meta)
+    return GridMap(keep, cells, layers, resolution, info.origin, meta, planes)
 
 
 def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),

@@ -64,12 +64,15 @@ class MapInfo:
     def shape(self) -> tuple[int, int]:
         return tuple(self.cells.shape)
 
-    def to_meta(self) -> dict:
-        """JSON-able description (stored in an imported model's metadata)."""
+    def to_meta(self, shape: tuple[int, int] | None = None) -> dict:
+        """JSON-able description (stored in an imported model's metadata); ``shape`` when the
+        cells were not made (:func:`classify_planes`).
+        """
         return {"yaml": str(Path(self.yaml_path).resolve()), "image": str(Path(self.image).resolve()),
                 "resolution": self.resolution,
                 "origin": list(self.origin), "negate": self.negate, "occupied_thresh": self.occupied_thresh,
-                "free_thresh": self.free_thresh, "mode": self.mode, "shape": list(self.shape)}
+                "free_thresh": self.free_thresh, "mode": self.mode,
+                "shape": list(self.shape if shape is None else shape)}
 
 
 def _number(doc: dict, key: str, default=None) -> float:
@@ -274,7 +277,7 @@ def classify(px: Pixels, info: MapInfo, unknown_free: bool = False) -> tuple[np.
     occupied; unknown cells only with ``unknown_free``).
     """
     total, table, alpha_unknown = lookup(px, info)
-    node_table = (table != OCCUPIED) & ((table != UNKNOWN) | unknown_free)
+    node_table = _node_table(table, unknown_free)
     if px.raw is not None and not alpha_unknown:  # one byte per pixel through a 256-byte table
         shape = px.total.shape
         cells = np.frombuffer(px.raw.translate(table.view(np.uint8).tobytes()), np.int8).reshape(shape)
@@ -284,6 +287,27 @@ def classify(px: Pixels, info: MapInfo, unknown_free: bool = False) -> tuple[np.
         cells[px.alpha != px.top] = UNKNOWN
         return cells, (cells != OCCUPIED) & ((cells != UNKNOWN) | unknown_free)
     return cells, node_table[total]
+
+
+def classify_planes(px: Pixels, info: MapInfo, unknown_free: bool = False):
+    """``(cells, nodes, planes)``. For an 8-bit image whose cells are all -1, 0 or 100 (trinary,
+    opaque) ``cells`` is None and ``planes`` holds the free and the occupied cells as
+    ``numpy.packbits`` bit planes (what the model file stores), each from one comparison of the
+    pixel values: the cells are not made at all. Otherwise :func:`classify` and None.
+    """
+    total, table, alpha_unknown = lookup(px, info)
+    if px.raw is None or alpha_unknown or not np.isin(table, (UNKNOWN, 0, OCCUPIED)).all():
+        return (*classify(px, info, unknown_free), None)
+    node_table, free_table = _node_table(table, unknown_free), table == 0
+    nodes = _interval(px.total, node_table)
+    planes = np.empty((2, (nodes.size + 7) // 8), np.uint8)
+    planes[0] = np.packbits(nodes if np.array_equal(free_table, node_table) else _interval(px.total, free_table))
+    planes[1] = np.packbits(_interval(px.total, table == OCCUPIED))
+    return None, nodes, planes
+
+
+def _node_table(table: np.ndarray, unknown_free: bool) -> np.ndarray:
+    return (table != OCCUPIED) & ((table != UNKNOWN) | unknown_free)
 
 
 def _interval(values: np.ndarray, table: np.ndarray) -> np.ndarray:
@@ -296,6 +320,8 @@ def _interval(values: np.ndarray, table: np.ndarray) -> np.ndarray:
     lo, hi = int(idx[0]), int(idx[-1])
     if hi - lo + 1 != len(idx):
         return table[values]
+    if lo == 0:
+        return values <= hi
     out = values >= lo
     if hi < len(table) - 1:
         out &= values <= hi
