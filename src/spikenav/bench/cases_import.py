@@ -100,7 +100,7 @@ def _measure(tmp: Path, side: int, seed: int, fmt: str, repeats: int) -> dict:
     d.mkdir()
     y = write_test_map(d, side, seed, fmt)
     out = d / "model.npz"
-    runs = {"ours": [], "pillow": []}
+    runs: dict[str, list[dict]] = {"ours": [], "pillow": []}
     for _ in range(repeats):
         for who in runs:
             runs[who].append(_run(who, y, d / f"map.{fmt}", out))

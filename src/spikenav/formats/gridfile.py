@@ -147,7 +147,8 @@ def grid_from_members(path, members: dict, meta: dict):
         raise ModelFileError(f"{path}: a {H}x{W} grid is over the {MAX_GRID_NODES:,} cells a grid model may have")
     res = grid.get("resolution") if isinstance(grid, dict) else None
     origin = grid.get("origin") if isinstance(grid, dict) else None
-    if not (_number(res) and res > 0 and isinstance(origin, list) and len(origin) == 3 and all(map(_number, origin))):
+    if not (isinstance(grid, dict) and isinstance(res, (int, float)) and _number(res) and res > 0
+            and isinstance(origin, list) and len(origin) == 3 and all(map(_number, origin))):
         raise ModelFileError(f"{path}: meta.json grid needs a positive resolution and an origin [x, y, yaw]")
     derived = grid.get("derived", [])
     if not isinstance(derived, list) or not set(derived) <= set(names):
@@ -173,7 +174,7 @@ def grid_from_members(path, members: dict, meta: dict):
         raise ModelFileError(f"{path}: its {n:,} waypoints need about {n * PLAN_BYTES_PER_NODE / 1e9:.1f} GB to plan "
                              f"on, more than the {avail / 1e9:.1f} GB available (at most "
                              f"{avail // PLAN_BYTES_PER_NODE:,} waypoints fit)")
-    layers = {}
+    layers: dict[str, np.ndarray | None] = {}
     for k, name in enumerate(names):
         if name in derived:
             layers[name] = None

@@ -135,6 +135,7 @@ class GridMap:
     def cells(self) -> np.ndarray:
         """The (H, W) int8 occupancy: -1 unknown, 0..100."""
         if self._cells is None:
+            assert self.planes is not None  # the constructor asks for one of the two
             self._cells = cells_of_planes(self.planes, self.shape)
             self._cells.flags.writeable = False
         return self._cells

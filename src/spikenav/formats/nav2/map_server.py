@@ -62,7 +62,10 @@ class MapInfo:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return tuple(self.cells.shape)
+        if self.cells is None:
+            raise MapError(f"{self.image}: the map's cells have not been read")
+        rows, cols = self.cells.shape
+        return rows, cols
 
     def to_meta(self, shape: tuple[int, int] | None = None) -> dict:
         """JSON-able description (stored in an imported model's metadata); ``shape`` when the
@@ -133,7 +136,8 @@ def read_yaml(path: str | Path) -> MapInfo:
     img = Path(image)
     if not img.is_absolute():
         img = path.parent / img
-    return MapInfo(path, img, res, origin, int(negate), occ, free, mode)
+    x, y, yaw = origin
+    return MapInfo(path, img, res, (x, y, yaw), int(negate), occ, free, mode)
 
 
 def check_size(width: int, height: int, what: str) -> None:
@@ -252,7 +256,7 @@ def _table(info: MapInfo, channels: int, top: int, with_alpha: bool) -> np.ndarr
     shade = (total / n) / top
     p = shade if info.negate else 1.0 - shade
     occ, free = info.occupied_thresh, info.free_thresh
-    out = np.full(total.shape, UNKNOWN, np.int8)
+    out: np.ndarray = np.full(total.shape, UNKNOWN, np.int8)
     if info.mode == "scale":
         out = np.rint((p - free) / (occ - free) * 100.0).clip(0, OCCUPIED).astype(np.int8)
     out[p > occ] = OCCUPIED

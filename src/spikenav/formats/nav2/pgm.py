@@ -19,7 +19,8 @@ def _header(head: bytes) -> tuple[int, int, int, int] | None:
     """``(width, height, maxval, offset of the first pixel)`` of a P5 header, None if it is not one."""
     if not head.startswith(b"P5"):
         return None
-    fields, i, n = [], 2, len(head)
+    fields: list[int] = []
+    i, n = 2, len(head)
     while len(fields) < 3:
         if i >= n:
             return None
