@@ -69,11 +69,11 @@ def test_an_abandoned_or_sensor_lost_leg_is_not_a_timeout():
 
 
 def test_status_values_are_the_kernels_integers():
-    from spikenav.robot import controller, replay
+    from spikenav.robot import status
 
-    assert (controller.GOING, controller.REACHED, controller.TIMED_OUT) == (LegStatus.GOING, LegStatus.REACHED,
-                                                                          LegStatus.TIMED_OUT)
-    assert (replay.ABANDONED, replay.REACHED, replay.TIMED_OUT) == (LegStatus.ABANDONED, LegStatus.REACHED,
-                                                                    LegStatus.TIMED_OUT)
+    assert (status.KERNEL_TIMED_OUT, status.KERNEL_GOING, status.KERNEL_REACHED, status.KERNEL_ABANDONED) == (
+        LegStatus.TIMED_OUT, LegStatus.GOING, LegStatus.REACHED, LegStatus.ABANDONED)
+    assert all(type(v) is int for v in (status.KERNEL_TIMED_OUT, status.KERNEL_GOING, status.KERNEL_REACHED,
+                                        status.KERNEL_ABANDONED))  # what numba can store and return
     assert len({s.value for s in LegStatus}) == len(LegStatus)  # no value means two things
     assert [s for s in LegStatus if s.teaches] == [LegStatus.TIMED_OUT, LegStatus.REACHED]

@@ -8,7 +8,8 @@ import pytest
 from spikenav.bench.simulator import random_walk
 from spikenav.robot import RobotConfig
 from spikenav.robot.drive import Readings, Robot, drive_path
-from spikenav.robot.replay import ABANDONED, REACHED, TIMED_OUT, measure
+from spikenav.robot.replay import measure
+from spikenav.robot.status import LegStatus
 from spikenav.robot.streams import ImuStream, StreamError, Streams
 from spikenav.worlds import SensorFaults, make_world
 from spikenav.worlds.park.recorder import StreamRecorder
@@ -36,7 +37,7 @@ def test_replay_gives_the_drives_readings_bit_for_bit(faults):
     for leg, v in zip(legs, visits):
         r = leg.reading
         assert (r.node, r.from_node, r.ticks, r.reached) == (v.node, v.from_node, v.ticks, v.reached)
-        assert leg.status == (REACHED if v.reached else TIMED_OUT)
+        assert leg.status == (LegStatus.REACHED if v.reached else LegStatus.TIMED_OUT)
         # the same floats, not merely close ones
         assert r.obstacle_ticks == v.obstacle_ticks
         assert (r.current_mean_A == v.current_mean_A) or (math.isnan(r.current_mean_A) and math.isnan(v.current_mean_A))
@@ -56,7 +57,7 @@ def test_timeouts_are_recorded_and_replayed():
     d = w.drive([start, nxt])
     assert d.timed_out and d.visits[0].ticks == w.robot_config.timeout_ticks
     legs = measure(rec.streams(), w.robot_config, w.graph.xy)
-    assert [leg.status for leg in legs] == [TIMED_OUT]
+    assert [leg.status for leg in legs] == [LegStatus.TIMED_OUT]
     assert legs[0].t1_ns - legs[0].t0_ns == 45 * 10**9
 
 
@@ -65,7 +66,7 @@ def test_without_intent_only_reached_waypoints_count():
     s = rec.streams()
     s.plan = type(s.plan)()
     legs = measure(s, w.robot_config, w.graph.xy)
-    assert legs and all(leg.status == REACHED for leg in legs)
+    assert legs and all(leg.status == LegStatus.REACHED for leg in legs)
     reached = [v.node for v in visits if v.reached]
     # every waypoint the drive reached is reached in the replay too, in order
     got = [leg.reading.node for leg in legs]
@@ -80,7 +81,7 @@ def test_a_plan_cut_short_abandons_the_leg():
     s.plan.t[1] = s.plan.t[0] + 10**9
     s.plan.t.sort()
     legs = measure(s, w.robot_config, w.graph.xy)
-    assert legs[0].status == ABANDONED
+    assert legs[0].status == LegStatus.ABANDONED
 
 
 def test_streams_out_of_order_are_refused():

@@ -167,7 +167,7 @@ def run_routes(args) -> int:
     import numpy as np
 
     from spikenav.cli.summary import planner_table
-    from spikenav.learning.agent import RunError, TrainConfig, _start_world
+    from spikenav.learning.agent import RunError, TrainConfig, start_world
     from spikenav.model import load
     from spikenav.paper.pipeline import TABLE_PLANNERS, _strip
     from spikenav.paper.table1_sim import drive_routes, random_routes
@@ -196,7 +196,7 @@ def run_routes(args) -> int:
 
     _, config, _ = read_run_config(run, TrainConfig, Calibration)  # checked: one-line errors
     model = load(run / "model.npz")
-    world, _ = _start_world(config)
+    world, _ = start_world(config)
     rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])
     res = {k: _strip(v) for k, v in drive_routes(world, model, random_routes(model, args.routes, rng), TABLE_PLANNERS).items()}
     if args.json:

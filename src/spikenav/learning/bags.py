@@ -17,47 +17,58 @@ train --bag`` wrote, starting from the run's starting model, ends with the run's
   the bag's calibration message, else the model's metadata, else fitted from the bag's own legs
   (mean +/- 2 sd, as the simulator calibrates).
 
-The per-leg table (CSV, or JSON when the name ends in ``.json``) has one row per leg::
-
-    bag, trial, from_row, from_col, to_row, to_col, t0_s, seconds, ticks, status (reached /
-    timeout / abandoned), timeout (0/1), current_A, obstacle_fraction, slope_rad,
-    cost_current, cost_obstacle, cost_slope, learned (0/1)
+The per-leg table (CSV, or JSON when the name ends in ``.json``) has one row per leg
+(:mod:`spikenav.learning.legtable`).
 """
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any, Protocol
 
 import numpy as np
 
 from spikenav._util.atomic import write_text_atomic
 from spikenav.core.errors import NoPathError, SpikenavError
+from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import STANDARD_LAYERS, Calibration
-from spikenav.formats.bags.read import read_bag
-from spikenav.formats.bags.topics import BagError, load_topic_map
+from spikenav.formats.bags.read import BagData, read_bag
+from spikenav.formats.bags.topics import BagError, TopicMap, load_topic_map
 from spikenav.learning import eprop
-from spikenav.learning.step import learn_trial as learn_step
-from spikenav.model import load
+from spikenav.learning.costs import MEASURED, Costs
+from spikenav.learning.legtable import TABLE_FIELDS, LegRow, leg_row, table_rows
+from spikenav.learning.step import learn_trial
+from spikenav.model import Model, load
+from spikenav.planners.base import PlanResult
 from spikenav.robot.params import RobotConfig, RobotConfigError
-from spikenav.robot.replay import ABANDONED, REACHED, TIMED_OUT, ReplayState, handled_note, measure
+from spikenav.robot.replay import MeasuredLeg, ReplayState, handled_note, measure
+from spikenav.robot.state import EX, EY
+from spikenav.robot.status import LegStatus
+from spikenav.robot.streams import PlanStream
+from spikenav.worlds.park.calibration import fit_calibration
 
-MEASURED = ("current", "obstacle", "slope")
-TABLE_FIELDS = ("bag", "trial", "from_row", "from_col", "to_row", "to_col", "t0_s", "seconds", "ticks", "status",
-                "timeout", "current_A", "obstacle_fraction", "slope_rad", "cost_current", "cost_obstacle",
-                "cost_slope", "learned")
-_STATUS = {REACHED: "reached", TIMED_OUT: "timeout", ABANDONED: "abandoned"}
+
+class BagSink(Protocol):
+    """An observer of bag learning (e.g. an MCAP log): each trial learned (``bag(graph, data)`` optional)."""
+
+    def trial(self, model: Model, plan: PlanResult, driven: list[int], legs: list[MeasuredLeg]) -> None: ...
 
 
 @dataclass
 class LearnSummary:
-    """What ``learn-bag`` did."""
+    """What ``learn-bag`` did.
+
+    Examples
+    --------
+    >>> s = LearnSummary(["a.bag"], 2, 5, 4, 1, 0, 60.0, 0.5, "m.npz", "m.legs.csv", "model metadata", True)
+    >>> s.to_dict()["reached"]
+    4
+    """
 
     bags: list[str]
     trials: int
@@ -72,13 +83,29 @@ class LearnSummary:
     calibration: str
     intent: bool
     notes: list[str] = field(default_factory=list)
-    messages: dict = field(default_factory=dict)
+    messages: dict[str, int] = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict of the fields."""
         return asdict(self)
 
 
-def _load_calibration(path) -> dict[str, Calibration]:
+@dataclass
+class _BagDrive:
+    """One bag read and measured: its data, its legs, whether it holds plans, the robot's settings."""
+
+    data: BagData
+    legs: list[MeasuredLeg]
+    intent: bool
+    robot: RobotConfig
+
+    @property
+    def goals_as_intent(self) -> bool:
+        """No plans, but goals: each goal is a trial planned on the current model."""
+        return not self.intent and len(self.data.goals[0]) > 0
+
+
+def _load_calibration(path: str | Path) -> dict[str, Calibration]:
     try:
         raw = json.loads(Path(path).read_text())
         raw = raw.get("calibration", raw)
@@ -89,47 +116,191 @@ def _load_calibration(path) -> dict[str, Calibration]:
         raise BagError(f"{path} holds no calibration of current, obstacle and slope ({exc})") from None
 
 
-def table_rows(rows: list[dict], path: Path) -> str:
-    """The per-leg table as CSV or JSON text (by ``path``'s suffix)."""
-    if path.suffix.lower() == ".json":
-        return json.dumps({"format": "spikenav-legs", "version": 1, "fields": list(TABLE_FIELDS), "legs": rows},
-                          indent=1, allow_nan=False, default=lambda v: None) + "\n"
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=TABLE_FIELDS, lineterminator="\n")
-    w.writeheader()
-    for r in rows:
-        w.writerow({k: ("" if v is None else v) for k, v in r.items()})
-    return buf.getvalue()
+def _read_bags(bags: Sequence[str | Path], tmap: TopicMap, graph: WaypointGraph, sink: BagSink | None,
+               notes: list[str]) -> list[_BagDrive]:
+    """Read and measure every bag (the legs as the robot would have ended them); notes on what each lacks."""
+    drives = []
+    for bag in bags:
+        data = read_bag(bag, tmap, graph)
+        try:
+            rc = tmap.robot_config(RobotConfig.from_dict({**RobotConfig().to_dict(), **data.robot}))
+        except RobotConfigError as exc:
+            raise BagError(f"{bag}: its robot settings are not usable ({exc})") from None
+        intent = len(data.streams.plan) > 0
+        legs = measure(data.streams, rc, graph.xy, intent=intent, state=ReplayState(),
+                       imu_upside_down=tmap.imu_upside_down)
+        if sink is not None and hasattr(sink, "bag"):
+            sink.bag(graph, data)
+        drives.append(_BagDrive(data, legs, intent, rc))
+        notes += [f"{bag}: {n}" for n in data.notes] + [f"{bag}: {n}" for n in [handled_note(legs)] if n]
+        if not intent and not len(data.goals[0]):
+            notes.append(f"{bag}: no planned path (intent) in the bag: only reached waypoints are learned, "
+                         f"no timeouts")
+    return drives
 
 
-def _finite(v):
-    return None if v is None or not math.isfinite(v) else float(v)
+def _choose_calibration(given: dict[str, Calibration] | None, drives: list[_BagDrive], model: Model,
+                        notes: list[str]) -> tuple[dict[str, Calibration], str]:
+    """The calibration and where it came from: given, a bag's message, the model's metadata, or fitted."""
+    if given is not None:
+        return given, "--calibration"
+    for d in drives:
+        if d.data.calibration is not None:
+            return d.data.calibration, f"{d.data.path} (calibration message)"
+    if isinstance(model.meta.get("calibration"), dict):
+        try:
+            return {k: Calibration(**model.meta["calibration"][k]) for k in MEASURED}, "model metadata"
+        except (KeyError, TypeError):
+            pass
+    r = [leg.reading for d in drives for leg in d.legs if leg.status == LegStatus.REACHED and leg.reading.ticks]
+    cur = [x.current_mean_A for x in r if math.isfinite(x.current_mean_A)]
+    slo = [x.slope_mean_rad for x in r if math.isfinite(x.slope_mean_rad)]
+    obs = [x.obstacle_fraction for x in r if math.isfinite(x.obstacle_fraction)]
+    if min(len(cur), len(slo), len(obs)) < 2:
+        raise BagError("no calibration given and fewer than two measured legs to fit one (--calibration)")
+    notes.append("calibration fitted to the bags' own legs (mean +/- 2 sd)")
+    return fit_calibration(cur, obs, slo), "fitted to the bags' legs"
 
 
-def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path | None = None,
-                    table: str | Path | None = None, calibration: str | Path | None = None,
-                    tau: float = eprop.TAU, delta: float = eprop.DELTA, sink=None,
-                    on_trial: Callable[[int], None] | None = None, rule: str | None = None) -> LearnSummary:
+class _BagLearner:
+    """The learning step trial by trial on one model, and the per-leg table it writes."""
+
+    def __init__(self, model: Model, calibration: dict[str, Calibration], rule: str, tau: float, delta: float,
+                 sink: BagSink | None, on_trial: Callable[[int], None] | None, notes: list[str]) -> None:
+        self.model, self.calibration, self.rule, self.tau, self.delta = model, calibration, rule, tau, delta
+        self.sink, self.on_trial, self.notes = sink, on_trial, notes
+        self.rows: list[LegRow] = []
+        self.trials = 0
+
+    def plan(self, start: int, goal: int, where: str) -> PlanResult | None:
+        """A planner per trial, as the agent makes one: it reads the delays learned so far (None: no path)."""
+        g = self.model.graph
+        try:
+            return self.model.planner("swp", STANDARD_LAYERS).plan(start, goal)
+        except NoPathError:
+            self.notes.append(f"{where}: no path {g.cell(start)} -> {g.cell(goal)} on the model")
+            return None
+
+    def learn(self, data: BagData, trial: int, legs: list[MeasuredLeg], start: int, goal: int,
+              recorded: Sequence[int] | None = None, plan: PlanResult | None = None) -> None:
+        """E-prop for one trial's legs (as the agent's run_trial); its table rows."""
+        learned = [leg for leg in legs if leg.status == LegStatus.REACHED]
+        timeout = next((leg for leg in legs if leg.status == LegStatus.TIMED_OUT), None)
+        costs: Costs = {}
+        if start != goal and (learned or timeout is not None):
+            if plan is None:
+                plan = self.plan(start, goal, f"{data.path}: trial {trial}")
+            if plan is not None:
+                if recorded is not None and list(plan.nodes) != [int(v) for v in recorded]:
+                    self.notes.append(f"{data.path}: trial {trial}: the recorded plan differs from the model's plan "
+                                      f"(the starting model is not the one the robot planned with)")
+                step = learn_trial(self.model, plan, start, [leg.reading for leg in learned], self.calibration,
+                                   rule=self.rule, delta=self.delta, tau=self.tau,
+                                   timeout=timeout.reading if timeout is not None else None)
+                costs = step.costs
+                self.trials += 1
+                if self.sink is not None:
+                    self.sink.trial(self.model, plan, step.chain, legs)
+        self._add_rows(data, trial, legs, learned, costs)
+        if self.on_trial:
+            self.on_trial(self.trials)
+
+    def _add_rows(self, data: BagData, trial: int, legs: list[MeasuredLeg], learned: list[MeasuredLeg],
+                  costs: Costs) -> None:
+        pos = {id(leg): k for k, leg in enumerate(learned)}
+        for leg in legs:
+            i = pos.get(id(leg)) if costs else None
+            self.rows.append(leg_row(str(data.path), trial, leg, self.model.graph, costs, i))
+
+    def learn_recorded(self, drive: _BagDrive) -> list[MeasuredLeg]:
+        """The trials of a bag measured as recorded: each plan, or each stretch between estimate resets."""
+        by_trial: dict[int, list[MeasuredLeg]] = {}
+        for leg in drive.legs:
+            by_trial.setdefault(leg.trial, []).append(leg)
+        for trial in sorted(by_trial):
+            legs = by_trial[trial]
+            if drive.intent:
+                nodes = drive.data.streams.plan.plan(trial)
+                self.learn(drive.data, trial, legs, int(nodes[0]), int(nodes[-1]), recorded=nodes)
+            else:
+                self.learn(drive.data, trial, legs, legs[0].reading.from_node, legs[-1].reading.node)
+        return drive.legs
+
+    def learn_goals(self, drive: _BagDrive) -> list[MeasuredLeg]:
+        """Goals as intent: each goal message starts a trial planned on the current model from the
+        waypoint nearest the robot's estimate; its legs are measured with that plan, then learned.
+        """
+        data, g = drive.data, self.model.graph
+        times, goals = data.goals
+        state = ReplayState()
+        measure(data.streams.window(None, int(times[0])), drive.robot, g.xy, intent=True, state=state)
+        out = []
+        for k in range(len(times)):
+            t1 = int(times[k + 1]) if k + 1 < len(times) else None
+            w = data.streams.window(int(times[k]), t1)
+            x, y = state.R[EX], state.R[EY]
+            if state.clk[3] == 0:  # not placed yet: the goal's first fix says where the robot is
+                ok = np.flatnonzero(np.isfinite(w.fix.x) & np.isfinite(w.fix.y))
+                if len(ok):
+                    x, y = w.fix.x[ok[0]], w.fix.y[ok[0]]
+            start = int(np.argmin(np.hypot(g.xy[:, 0] - x, g.xy[:, 1] - y)))
+            goal = int(goals[k])
+            plan = self.plan(start, goal, f"{data.path}: goal {k}") if start != goal else None
+            if plan is not None:
+                w.plan = PlanStream(t=[int(times[k])], offsets=[0, len(plan.nodes)], nodes=plan.nodes)
+            legs = measure(w, drive.robot, g.xy, intent=True, state=state)
+            for leg in legs:
+                leg.trial = k
+            if plan is not None:
+                self.learn(data, k, legs, start, goal, plan=plan)
+            out += legs
+        return out
+
+
+def learn_from_bags(bags: Sequence[str | Path], model: str | Path, out: str | Path,
+                    topics: str | Path | None = None, table: str | Path | None = None,
+                    calibration: str | Path | None = None, tau: float = eprop.TAU, delta: float = eprop.DELTA,
+                    sink: BagSink | None = None, on_trial: Callable[[int], None] | None = None,
+                    rule: str | None = None) -> LearnSummary:
     """Learn a model from bags (see the module notes).
 
     Parameters
     ----------
-    bags : sequence of paths (``.bag`` files, ROS 2 bag directories)
-    model : the starting model file; out : the learned model file (written atomically)
-    topics : TOML topic mapping (:mod:`spikenav.formats.bags.topics`); None: the defaults
-    table : the per-leg table (default: ``out`` with ``.legs.csv``)
-    calibration : a run's ``config.json`` or a calibration JSON
-    tau, delta : E-prop's eligibility time constant and learning rate
-    rule : the learning step's rule (:data:`spikenav.learning.rules.RULES`); default: the one
+    bags : sequence of str or Path
+        ``.bag`` files, ROS 2 bag directories.
+    model : str or Path
+        The starting model file.
+    out : str or Path
+        The learned model file (written atomically).
+    topics : str or Path, optional
+        TOML topic mapping (:mod:`spikenav.formats.bags.topics`); None: the defaults.
+    table : str or Path, optional
+        The per-leg table (default: ``out`` with ``.legs.csv``).
+    calibration : str or Path, optional
+        A run's ``config.json`` or a calibration JSON.
+    tau, delta : float
+        E-prop's eligibility time constant and learning rate.
+    sink : BagSink, optional
+        An object with ``trial(model, plan, driven, legs)`` (e.g. an MCAP log).
+    on_trial : callable, optional
+        Progress callback (trials done).
+    rule : str, optional
+        The learning step's rule (:data:`spikenav.learning.rules.RULES`); default: the one
         the starting model's run trained with (``meta["eprop_rule"]``), else ``"text"``, bag
-        learning's reading so far (``"driven"`` is the authors' training rule)
-    sink : optional object with ``trial(model, plan, driven, legs)`` (e.g. an MCAP log)
-    on_trial : progress callback (trials done)
+        learning's reading so far (``"driven"`` is the authors' training rule).
+
+    Returns
+    -------
+    LearnSummary
 
     Raises
     ------
     BagError
         A bag or mapping that cannot be used, or no leg that reached a waypoint.
+
+    Examples
+    --------
+    >>> learn_from_bags(["run.bag"], "start.npz", "learned.npz")  # doctest: +SKIP (needs a recorded bag)
     """
     t_wall = time.perf_counter()
     out = Path(out)
@@ -138,167 +309,30 @@ def learn_from_bags(bags, model: str | Path, out: str | Path, topics: str | Path
     if not bags:
         raise BagError("give at least one bag")
     m = load(model)
-    g = m.graph
-    cal = _load_calibration(calibration) if calibration is not None else None
-    cal_src = "--calibration" if cal is not None else ""
-    datas, all_legs, notes = [], [], []
-    intent_any = False
-    for bag in bags:
-        data = read_bag(bag, tmap, g)
-        try:
-            rc = tmap.robot_config(RobotConfig.from_dict({**RobotConfig().to_dict(), **data.robot}))
-        except RobotConfigError as exc:
-            raise BagError(f"{bag}: its robot settings are not usable ({exc})") from None
-        intent = len(data.streams.plan) > 0
-        if not intent and len(data.goals[0]):
-            intent_any = True
-        intent_any |= intent
-        legs = measure(data.streams, rc, g.xy, intent=intent, state=ReplayState(), imu_upside_down=tmap.imu_upside_down)
-        if sink is not None and hasattr(sink, "bag"):
-            sink.bag(g, data)
-        datas.append((data, legs, intent, rc))
-        notes += [f"{bag}: {n}" for n in data.notes] + [f"{bag}: {n}" for n in [handled_note(legs)] if n]
-        if not intent and not len(data.goals[0]):
-            notes.append(f"{bag}: no planned path (intent) in the bag: only reached waypoints are learned, "
-                         f"no timeouts")
-        if cal is None and data.calibration is not None:
-            cal, cal_src = data.calibration, f"{bag} (calibration message)"
-        all_legs += legs
-    if not any(leg.status == REACHED for leg in all_legs):
+    given = _load_calibration(calibration) if calibration is not None else None
+    notes: list[str] = []
+    drives = _read_bags(bags, tmap, m.graph, sink, notes)
+    if not any(leg.status == LegStatus.REACHED for d in drives for leg in d.legs):
         raise BagError("no fix came within reach of any waypoint of the model: the bag does not drive on this map "
                        "(check the topic mapping and [frame] origin)")
-    if cal is None and isinstance(m.meta.get("calibration"), dict):
-        try:
-            cal = {k: Calibration(**m.meta["calibration"][k]) for k in MEASURED}
-            cal_src = "model metadata"
-        except (KeyError, TypeError):
-            cal = None
-    if cal is None:
-        from spikenav.worlds.park.calibration import fit_calibration
-
-        r = [leg.reading for leg in all_legs if leg.status == REACHED and leg.reading.ticks]
-        cur = [x.current_mean_A for x in r if math.isfinite(x.current_mean_A)]
-        slo = [x.slope_mean_rad for x in r if math.isfinite(x.slope_mean_rad)]
-        obs = [x.obstacle_fraction for x in r if math.isfinite(x.obstacle_fraction)]
-        if min(len(cur), len(slo), len(obs)) < 2:
-            raise BagError("no calibration given and fewer than two measured legs to fit one (--calibration)")
-        cal = fit_calibration(cur, obs, slo)
-        cal_src = "fitted to the bags' legs"
-        notes.append("calibration fitted to the bags' own legs (mean +/- 2 sd)")
-    rows, counter = [], [0]
-    rule = rule or str(m.meta.get("eprop_rule") or "text")
-
-    def learn_trial(data, trial, tl, start, goal, recorded=None, plan=None):
-        """E-prop for one trial's legs (as the agent's run_trial); its table rows."""
-        learned = [leg for leg in tl if leg.status == REACHED]
-        timeout = next((leg for leg in tl if leg.status == TIMED_OUT), None)
-        costs = {}
-        if start != goal and (learned or timeout is not None):
-            if plan is None:
-                try:  # a planner per trial, as the agent makes one: it reads the delays learned so far
-                    plan = m.planner("swp", STANDARD_LAYERS).plan(start, goal)
-                except NoPathError:
-                    notes.append(f"{data.path}: trial {trial}: no path {g.cell(start)} -> {g.cell(goal)} on the model")
-            if plan is not None:
-                if recorded is not None and list(plan.nodes) != [int(v) for v in recorded]:
-                    notes.append(f"{data.path}: trial {trial}: the recorded plan differs from the model's plan "
-                                 f"(the starting model is not the one the robot planned with)")
-                step = learn_step(m, plan, start, [leg.reading for leg in learned], cal, rule=rule, delta=delta,
-                                   tau=tau, timeout=timeout.reading if timeout is not None else None)
-                ent, costs = step.chain[1:], step.costs
-                counter[0] += 1
-                if sink is not None:
-                    sink.trial(m, plan, [start] + ent, tl)
-        pos = {id(leg): k for k, leg in enumerate(learned)}
-        for leg in tl:
-            r = leg.reading
-            i = pos.get(id(leg)) if costs else None
-            fr, fc_ = g.cell(r.from_node)
-            tr, tc = g.cell(r.node)
-            rows.append({
-                "bag": str(data.path), "trial": int(trial), "from_row": fr, "from_col": fc_, "to_row": tr,
-                "to_col": tc, "t0_s": leg.t0_ns / 1e9, "seconds": r.seconds, "ticks": r.ticks,
-                "status": _STATUS[leg.status], "timeout": int(leg.status == TIMED_OUT),
-                "current_A": _finite(r.current_mean_A), "obstacle_fraction": _finite(r.obstacle_fraction),
-                "slope_rad": _finite(r.slope_mean_rad),
-                "cost_current": _finite(costs["current"][i]) if i is not None else None,
-                "cost_obstacle": _finite(costs["obstacle"][i]) if i is not None else None,
-                "cost_slope": _finite(costs["slope"][i]) if i is not None else None,
-                "learned": int(bool(costs) and leg.status != ABANDONED),
-            })
-        if on_trial:
-            on_trial(counter[0])
-
-    final_legs = []
-    for data, legs, intent, rc in datas:
-        if not intent and len(data.goals[0]):
-            legs = _goal_trials(data, rc, g, m, learn_trial, notes)
-            final_legs += legs
-            continue
-        final_legs += legs
-        by_trial: dict[int, list] = {}
-        for leg in legs:
-            by_trial.setdefault(leg.trial, []).append(leg)
-        for trial in sorted(by_trial):
-            tl = by_trial[trial]
-            if intent:
-                nodes = data.streams.plan.plan(trial)
-                learn_trial(data, trial, tl, int(nodes[0]), int(nodes[-1]), recorded=nodes)
-            else:
-                learn_trial(data, trial, tl, tl[0].reading.from_node, tl[-1].reading.node)
-    all_legs = final_legs
-    n_trials = counter[0]
-    m.meta["trials"] = int(m.meta.get("trials", 0)) + n_trials
-    write_text_atomic(table, table_rows(rows, table))
+    cal, cal_src = _choose_calibration(given, drives, m, notes)
+    learner = _BagLearner(m, cal, rule or str(m.meta.get("eprop_rule") or "text"), tau, delta, sink, on_trial, notes)
+    all_legs = [leg for d in drives for leg in (learner.learn_goals(d) if d.goals_as_intent else learner.learn_recorded(d))]
+    m.meta["trials"] = int(m.meta.get("trials", 0)) + learner.trials
+    write_text_atomic(table, table_rows(learner.rows, table))
     saved = m.save(out)
-    msgs: dict = {}
-    for data, *_ in datas:
-        for k, v in data.messages.items():
+    msgs: dict[str, int] = {}
+    for d in drives:
+        for k, v in d.data.messages.items():
             msgs[k] = msgs.get(k, 0) + v
     return LearnSummary(
-        bags=[str(b) for b in bags], trials=n_trials, legs=len(all_legs),
-        reached=sum(leg.status == REACHED for leg in all_legs), timeouts=sum(leg.status == TIMED_OUT for leg in all_legs),
-        abandoned=sum(leg.status == ABANDONED for leg in all_legs),
-        duration_s=float(sum(d.duration_s for d, *_ in datas)), wall_s=time.perf_counter() - t_wall, model=str(saved),
-        table=str(table), calibration=cal_src, intent=intent_any, notes=notes, messages=msgs)
+        bags=[str(b) for b in bags], trials=learner.trials, legs=len(all_legs),
+        reached=sum(leg.status == LegStatus.REACHED for leg in all_legs),
+        timeouts=sum(leg.status == LegStatus.TIMED_OUT for leg in all_legs),
+        abandoned=sum(leg.status == LegStatus.ABANDONED for leg in all_legs),
+        duration_s=float(sum(d.data.duration_s for d in drives)), wall_s=time.perf_counter() - t_wall,
+        model=str(saved), table=str(table), calibration=cal_src, intent=any(d.intent or d.goals_as_intent for d in drives),
+        notes=notes, messages=msgs)
 
 
-def _goal_trials(data, rc, g, m, learn_trial, notes) -> list:
-    """Goals as intent: each goal message starts a trial planned on the current model from the
-    waypoint nearest the robot's estimate; its legs are measured with that plan, then learned.
-    """
-    from spikenav.robot.state import EX, EY
-    from spikenav.robot.streams import PlanStream
-
-    times, goals = data.goals
-    state = ReplayState()
-    measure(data.streams.window(None, int(times[0])), rc, g.xy, intent=True, state=state)
-    out = []
-    for k in range(len(times)):
-        t1 = int(times[k + 1]) if k + 1 < len(times) else None
-        w = data.streams.window(int(times[k]), t1)
-        x, y = state.R[EX], state.R[EY]
-        if state.clk[3] == 0:  # not placed yet: the goal's first fix says where the robot is
-            ok = np.flatnonzero(np.isfinite(w.fix.x) & np.isfinite(w.fix.y))
-            if len(ok):
-                x, y = w.fix.x[ok[0]], w.fix.y[ok[0]]
-        start = int(np.argmin(np.hypot(g.xy[:, 0] - x, g.xy[:, 1] - y)))
-        goal = int(goals[k])
-        plan = None
-        if start != goal:
-            try:
-                plan = m.planner("swp", STANDARD_LAYERS).plan(start, goal)
-            except NoPathError:
-                notes.append(f"{data.path}: goal {k}: no path {g.cell(start)} -> {g.cell(goal)} on the model")
-        if plan is not None:
-            w.plan = PlanStream(t=[int(times[k])], offsets=[0, len(plan.nodes)], nodes=plan.nodes)
-        legs = measure(w, rc, g.xy, intent=True, state=state)
-        for leg in legs:
-            leg.trial = k
-        if plan is not None:
-            learn_trial(data, k, legs, start, goal, plan=plan)
-        out += legs
-    return out
-
-
-__all__ = ["LearnSummary", "learn_from_bags", "BagError", "SpikenavError"]
+__all__ = ["BagError", "LearnSummary", "SpikenavError", "TABLE_FIELDS", "learn_from_bags", "table_rows"]

@@ -4,7 +4,7 @@ A reading is any object with ``current_mean_A``, ``obstacle_fraction`` and ``slo
 (a simulated visit, a bag's leg reading). Each goes through its calibration
 (:class:`~spikenav.core.layers.Calibration`, clipped linear map onto [1, 10]); a non-finite reading
 is no reading. For the paper's robot the calibration is the release's fixed bands
-(:func:`release_calibration`: current 0.6..10 A, slope 0..0.5 rad, obstacle fraction 0..1).
+(:func:`spikenav.worlds.park.calibration.release_calibration`: current 0.6..10 A, slope 0..0.5 rad, obstacle fraction 0..1).
 
 The blocked layer: with the training-time rule (``blocked="timeout"``) a completed leg has no
 blocked reading (the release's -1) and only a timed-out leg gets 10; with the waypoint rules as
@@ -14,22 +14,67 @@ that goes away is unlearned by the same rule.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import Protocol
+
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.core.layers import COST_MAX, Calibration
-from spikenav.worlds.park.calibration import RELEASE_BANDS, release_calibration  # noqa: F401  (re-exported)
 
+#: The layers a leg's readings measure (the blocked layer is learned from how a leg ends).
 MEASURED = ("current", "obstacle", "slope")
+#: Layer name -> one cost per leg.
+Costs = dict[str, npt.NDArray[np.float64]]
+
+
+class Reading(Protocol):
+    """A leg's raw readings (a :class:`~spikenav.robot.legs.LegReading`, a bag's leg reading)."""
+
+    @property
+    def current_mean_A(self) -> float: ...
+
+    @property
+    def obstacle_fraction(self) -> float: ...
+
+    @property
+    def slope_mean_rad(self) -> float: ...
+
 _RAW = {"current": "current_mean_A", "obstacle": "obstacle_fraction", "slope": "slope_mean_rad"}
 #: How a rule learns the blocked layer: on timeouts only, or 1 on every arrival as well.
 BLOCKED = ("timeout", "arrival")
 
 
-def leg_costs(readings, calibration: dict[str, Calibration], blocked: str = "timeout") -> dict[str, np.ndarray]:
+def leg_costs(readings: Iterable[Reading], calibration: dict[str, Calibration], blocked: str = "timeout") -> Costs:
     """Costs per leg of ``readings`` (one per reached waypoint, in order).
 
-    Returns ``{"current", "obstacle", "slope", "blocked"}`` -> array of ``len(readings)``;
-    ``blocked`` is NaN (``"timeout"``) or 1 (``"arrival"``).
+    Parameters
+    ----------
+    readings : iterable of readings
+        Each with ``current_mean_A``, ``obstacle_fraction`` and ``slope_mean_rad``.
+    calibration : dict of str to Calibration
+        ``{"current", "obstacle", "slope"}`` -> Calibration.
+    blocked : {"timeout", "arrival"}
+        How the rule learns the blocked layer (:data:`BLOCKED`).
+
+    Returns
+    -------
+    dict of str to ndarray
+        ``{"current", "obstacle", "slope", "blocked"}`` -> array of ``len(readings)``;
+        ``blocked`` is NaN (``"timeout"``) or 1 (``"arrival"``).
+
+    Raises
+    ------
+    ValueError
+        ``blocked`` is neither.
+
+    Examples
+    --------
+    >>> from spikenav.robot import LegReading
+    >>> from spikenav.worlds.park.calibration import release_calibration
+    >>> leg = LegReading(1, 0, 3.0, 30, 10.0, 30.0, 15, 0.5, 0.0, 0.0, 30, True)
+    >>> {k: float(v[0]) for k, v in leg_costs([leg], release_calibration(), "arrival").items()}
+    {'current': 10.0, 'obstacle': 5.5, 'slope': 1.0, 'blocked': 1.0}
     """
     if blocked not in BLOCKED:
         raise ValueError(f"blocked must be one of {', '.join(BLOCKED)}, not {blocked!r}")
@@ -40,7 +85,7 @@ def leg_costs(readings, calibration: dict[str, Calibration], blocked: str = "tim
     return out
 
 
-def timeout_costs(reading, calibration: dict[str, Calibration]) -> dict[str, float]:
+def timeout_costs(reading: Reading | None, calibration: dict[str, Calibration]) -> dict[str, float]:
     """The timed-out leg's costs: blocked 10 and whatever the partial leg read (NaN: nothing)."""
     out = {"blocked": COST_MAX}
     if reading is not None:

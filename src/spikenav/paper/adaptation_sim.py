@@ -4,7 +4,7 @@ The paper placed an obstacle on the road the robot's learned route followed; aft
 two traversals the E-prop updates had raised the costs around it and the SWP routed around
 it. Here: plan on the learned model, place a LiDAR-visible obstacle on the route's middle
 waypoint, then ``updates`` times drive the current plan, apply the learning step
-(:func:`spikenav.learning.step.learn_trial`; the authors' adaptive trials used the later rule,
+(:func:`spikenav.learning.step.learn_drive`; the authors' adaptive trials used the later rule,
 ``rule="incoming"``) with that plan's traces, and replan. Reported: the path after 0, 1, 2 updates and the
 per-edge change of the combined cost map after each update.
 """
@@ -15,7 +15,7 @@ import numpy as np
 
 from spikenav.core.layers import STANDARD_LAYERS
 from spikenav.learning.agent import TrainConfig
-from spikenav.learning.step import learn_trial
+from spikenav.learning.step import learn_drive
 from spikenav.model import Model
 
 
@@ -63,8 +63,7 @@ def run_adaptation(world, model: Model, calibration, start: int, goal: int, upda
         before = model.costmap(STANDARD_LAYERS).values.copy()
         world.reset(seed=seed + k, node=start)
         drive = world.drive(plan.nodes)
-        learn_trial(model, plan, start, [v for v in drive.visits if v.reached], calibration, rule=rule,
-                    delta=config.delta, tau=config.tau, timeout_node=drive.timeout_node if drive.timed_out else None)
+        learn_drive(model, plan, start, drive, calibration, rule=rule, delta=config.delta, tau=config.tau)
         after = model.costmap(STANDARD_LAYERS).values
         delta = after - before
         top = np.argsort(-np.abs(delta))[:10]

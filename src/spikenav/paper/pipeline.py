@@ -16,7 +16,7 @@ import numpy as np
 from spikenav._util import jsonio
 from spikenav._util.atomic import write_text_atomic
 from spikenav.core.layers import STANDARD_LAYERS
-from spikenav.learning.agent import TrainConfig, _start_world, train
+from spikenav.learning.agent import TrainConfig, start_world, train
 from spikenav.model import load
 from spikenav.paper import published as paper
 
@@ -120,7 +120,7 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
 
     with TrialStore(run / "trials.sqlite") as store:  # a broken store fails here, before minutes of work
         training = store.summary()
-    world, _ = _start_world(config)
+    world, _ = start_world(config)
     rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])
     timings = {}
 

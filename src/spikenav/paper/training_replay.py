@@ -23,7 +23,7 @@ from spikenav.core.errors import SpikenavError
 from spikenav.core.layers import STANDARD_LAYERS, CostLayers
 from spikenav.learning import eprop
 from spikenav.learning.schedule import RecoveredTrial, ScheduleError, snapshot_files
-from spikenav.learning.step import learn_trial
+from spikenav.learning.step import learn_drive
 
 
 def load_schedule(folder) -> tuple[list[RecoveredTrial], object, str, dict]:
@@ -90,12 +90,8 @@ def replay_schedule(world, model, trials, calibration, rule: str = "driven", rep
         path = list(plan.nodes) if replan else recovered
         replanned_same += list(plan.nodes) == recovered
         drive = world.drive(path)
-        reached = [v for v in drive.visits if v.reached]
-        timeout = next((v for v in drive.visits if not v.reached and int(v.node) == drive.timeout_node), None) \
-            if drive.timed_out else None
         timeouts += bool(drive.timed_out)
-        learn_trial(model, plan, start, reached, calibration, rule=rule, delta=delta, tau=tau, timeout=timeout,
-                    timeout_node=drive.timeout_node if drive.timed_out else None)
+        learn_drive(model, plan, start, drive, calibration, rule=rule, delta=delta, tau=tau)
         if on_trial:
             on_trial(k + 1)
     return {"trials": len(trials), "timeouts": timeouts, "plan_is_recovered_path": replanned_same}

@@ -116,14 +116,14 @@ def table1_rows(run: str | Path, n_routes: int = 25, routes: str = "paper") -> d
     there (else random ones); ``"random"`` draws ``n_routes`` pairs at grid distance >= 3 from
     the run's seed, as ``spikenav routes`` does.
     """
-    from spikenav.learning.agent import TrainConfig, _start_world
+    from spikenav.learning.agent import TrainConfig, start_world
     from spikenav.model import load
     from spikenav.paper.table1_sim import RouteSpec, random_routes
 
     run = Path(run)
     config = TrainConfig(**json.loads((run / "config.json").read_text())["config"])
     model = load(run / "model.npz")
-    world, _ = _start_world(config)
+    world, _ = start_world(config)
     rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])
     pairs = paper_routes(model) if routes == "paper" else None
     if pairs:

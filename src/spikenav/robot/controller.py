@@ -26,10 +26,7 @@ from spikenav.robot.params import (
 )
 from spikenav.robot.sensing import wrap
 from spikenav.robot.state import ADIR, AVOID, DRIVE, EX, EY, HBLK, HIN, HSIDE, MODE, PSIM, ROTATE, WASBLK, WCMD
-from spikenav.robot.status import LegStatus
-
-# :func:`leg_status` results, as the compiled kernels' integers
-GOING, REACHED, TIMED_OUT = int(LegStatus.GOING), int(LegStatus.REACHED), int(LegStatus.TIMED_OUT)
+from spikenav.robot.status import KERNEL_GOING, KERNEL_REACHED, KERNEL_TIMED_OUT
 
 
 @njit(cache=True)
@@ -88,7 +85,7 @@ def leg_status(R, P, L, tx, ty):
     """After a tick's motion: REACHED when the estimate is within reach, TIMED_OUT after the timeout's ticks."""
     if math.hypot(tx - R[EX], ty - R[EY]) < P[P_REACH]:
         L[L_REACHED] = 1.0
-        return REACHED
+        return KERNEL_REACHED
     if L[L_TICKS] >= P[P_TIMEOUT_TICKS]:
-        return TIMED_OUT
-    return GOING
+        return KERNEL_TIMED_OUT
+    return KERNEL_GOING

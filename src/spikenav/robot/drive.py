@@ -21,12 +21,13 @@ from typing import Protocol
 
 import numpy as np
 
-from spikenav.robot.controller import GOING, REACHED, control, leg_status, start_leg
+from spikenav.robot.controller import control, leg_status, start_leg
 from spikenav.robot.legs import N_LEG, DriveResult, LegReading
 from spikenav.robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
 from spikenav.robot.params import RobotConfig
 from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
 from spikenav.robot.state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, new_state, set_pose
+from spikenav.robot.status import LegStatus
 
 
 @dataclass
@@ -144,8 +145,8 @@ def drive_path(world: TickWorld, robot: Robot, nodes: Sequence[int], node_xy: np
     for a, b in zip(nodes[:-1], nodes[1:]):
         tx, ty = float(node_xy[b][0]), float(node_xy[b][1])
         robot.start_leg()
-        status = GOING
-        while status == GOING:
+        status = LegStatus.GOING
+        while status == LegStatus.GOING:
             r = world.sense()
             if r.imu is not None:
                 robot.imu(*r.imu, dt=dt)
@@ -160,7 +161,7 @@ def drive_path(world: TickWorld, robot: Robot, nodes: Sequence[int], node_xy: np
         reading = robot.reading(b, a)
         res.visits.append(reading)
         res.seconds += reading.seconds
-        if status != REACHED:
+        if status != LegStatus.REACHED:
             res.timed_out, res.timeout_node = True, int(b)
             break
         res.end_node = int(b)

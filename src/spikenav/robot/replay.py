@@ -34,14 +34,12 @@ from spikenav.robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
 from spikenav.robot.params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
 from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
 from spikenav.robot.state import EX, EY, HPREV, N_HANDLED, WCMD, new_state, set_pose
-from spikenav.robot.status import LegStatus
+from spikenav.robot.status import KERNEL_ABANDONED, KERNEL_REACHED, KERNEL_TIMED_OUT, LegStatus
 from spikenav.robot.streams import NO_STAMP, PLACED_STAMP, Streams
 
 # leg table columns (float) of the kernel's output
 C_TRIAL, C_FROM, C_TO, C_STATUS = range(4)
 N_LCOL = 4 + N_LEG + N_HANDLED
-# leg status values (:class:`~.status.LegStatus`) as the kernel's integers
-ABANDONED, REACHED, TIMED_OUT = int(LegStatus.ABANDONED), int(LegStatus.REACHED), int(LegStatus.TIMED_OUT)
 
 
 @njit(cache=True)
@@ -169,7 +167,7 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
                 trial += 1
         else:  # plan
             if active:
-                st = TIMED_OUT if t - t_leg >= timeout_ns else ABANDONED
+                st = KERNEL_TIMED_OUT if t - t_leg >= timeout_ns else KERNEL_ABANDONED
                 n = _close(out, ts, n, trial, frm, tgt, st, L, hc, t_leg, t)
                 active = False
             plan_k = i
@@ -189,7 +187,7 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
                 continue
             if math.hypot(xy[tgt, 0] - R[EX], xy[tgt, 1] - R[EY]) < P[P_REACH]:
                 L[L_REACHED] = 1.0
-                n = _close(out, ts, n, trial, frm, tgt, REACHED, L, hc, t_leg, t)
+                n = _close(out, ts, n, trial, frm, tgt, KERNEL_REACHED, L, hc, t_leg, t)
                 pos += 1
                 a, b = offs[plan_k], offs[plan_k + 1]
                 if a + pos + 1 < b:
@@ -200,14 +198,14 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
                 else:
                     active = False
             elif t - t_leg >= timeout_ns:
-                n = _close(out, ts, n, trial, frm, tgt, TIMED_OUT, L, hc, t_leg, t)
+                n = _close(out, ts, n, trial, frm, tgt, KERNEL_TIMED_OUT, L, hc, t_leg, t)
                 active = False
         else:
             node = _nearest(xy, R[EX], R[EY], P[P_REACH])
             if node >= 0 and node != last_node:
                 if last_node >= 0:
                     L[L_REACHED] = 1.0
-                    n = _close(out, ts, n, trial, last_node, node, REACHED, L, hc, t_leg, t)
+                    n = _close(out, ts, n, trial, last_node, node, KERNEL_REACHED, L, hc, t_leg, t)
                 elif trial < 0:
                     trial = 0
                 last_node = node
@@ -215,7 +213,7 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
                 start_leg(R, L)
                 active = True
     if active and intent:
-        st = TIMED_OUT if best - t_leg >= timeout_ns else ABANDONED
+        st = KERNEL_TIMED_OUT if best - t_leg >= timeout_ns else KERNEL_ABANDONED
         n = _close(out, ts, n, trial, frm, tgt, st, L, hc, t_leg, best)
     clk[0] = t_imu
     clk[1] = t_odom

@@ -1,7 +1,9 @@
 """How a waypoint leg ends: one :class:`LegStatus` for every world, recording and live node.
 
 The compiled kernels (:mod:`.controller`, :mod:`.replay`) return and store these values as
-plain integers; :class:`~enum.IntEnum` keeps them comparable to those integers.
+plain integers (:data:`KERNEL_GOING` and its siblings, taken from the enum here, once);
+:class:`~enum.IntEnum` keeps them comparable to those integers. Python code compares with
+the :class:`LegStatus` members.
 """
 
 from __future__ import annotations
@@ -35,3 +37,11 @@ class LegStatus(IntEnum):
     def label(self) -> str:
         """Lower-case name for tables and JSON (``timeout`` for TIMED_OUT, as learn-bag writes)."""
         return "timeout" if self is LegStatus.TIMED_OUT else self.name.lower().replace("_", "-")
+
+
+# numba types an IntEnum member as its own type, which it can neither store in a float array
+# nor convert with int(): the kernels use these plain integers, each defined by the enum.
+KERNEL_TIMED_OUT = int(LegStatus.TIMED_OUT)
+KERNEL_GOING = int(LegStatus.GOING)
+KERNEL_REACHED = int(LegStatus.REACHED)
+KERNEL_ABANDONED = int(LegStatus.ABANDONED)

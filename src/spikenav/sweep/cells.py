@@ -88,7 +88,7 @@ def run_cell(params: dict, experiments, settings: dict) -> dict:
     import json
 
     from spikenav.core.layers import Calibration
-    from spikenav.learning.agent import _start_world, train
+    from spikenav.learning.agent import start_world, train
     from spikenav.model import load
     from spikenav.paper.evaluation import evaluate_pairs
 
@@ -112,7 +112,7 @@ def run_cell(params: dict, experiments, settings: dict) -> dict:
                               min_grid_distance=int(settings["min_grid_distance"]), keep_per_pair=False)
         out["table2"] = rows  # planner rows plus "_meta" (pairs, layers, delay resolution)
     if "table1" in experiments or "adaptation" in experiments:
-        world, _ = _start_world(config)
+        world, _ = start_world(config)
         if "table1" in experiments:
             from spikenav.paper.table1_sim import drive_routes, random_routes
 

@@ -43,10 +43,10 @@ from spikenav.learning.agent import (
     RunError,
     TrainConfig,
     TrainSummary,
-    _checkpoint_path,
-    _count_timeouts,
+    count_timeouts,
     latest_checkpoint,
     run_lock,
+    save_checkpoint,
 )
 from spikenav.model import Model, load
 from spikenav.ros.ros1.topics import TopicMap, load_topics
@@ -287,12 +287,10 @@ def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibra
             world.begin_trial(trial)
             outcome, record, visits = agent.run_trial(trial)
             store.add_trial(trial, record, visits)
-            ck_model = Model(model.graph, model.layers, meta={**model.meta, "trials": trial, "checkpoint": {
-                "trial": trial, "agent_rng": agent_rng.bit_generator.state, "world": world.state_dict()}})
-            ck_model.save(_checkpoint_path(run, trial))
+            save_checkpoint(run, model, trial, agent_rng, world)
             world.publish_map(model)
             if on_trial:
-                on_trial(outcome, _count_timeouts(store))
+                on_trial(outcome, count_timeouts(store))
         summary = store.summary()
     finally:
         store.close()

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from spikenav.core.layers import STANDARD_LAYERS, CostLayers
-from spikenav.learning.agent import TrainConfig, _start_world
+from spikenav.learning.agent import TrainConfig, start_world
 from spikenav.model import Model
 from spikenav.robot.drive import Robot
 from spikenav.robot.frames import GPS_FRAME, IMU_FRAME, LASER_FRAME, SENSOR_FRAMES
@@ -75,7 +75,7 @@ class SimWorld:
         f = SensorFaults.parse(faults) if faults else SensorFaults()
         self.config = TrainConfig(world=name, seed=int(seed), faults=f.to_dict())
         self.config.validate()
-        self.world, _agent_rng = _start_world(self.config)
+        self.world, _agent_rng = start_world(self.config)
         self.graph = self.world.graph
         self.repeats = {**DEFAULT_REPEATS, **(repeats or {})}
         self._tv = np.zeros(N_TV)

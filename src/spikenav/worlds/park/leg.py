@@ -22,11 +22,12 @@ import math
 import numpy as np
 from numba import njit
 
-from spikenav.robot.controller import GOING, control, leg_status, start_leg
+from spikenav.robot.controller import control, leg_status, start_leg
 from spikenav.robot.legs import L_CUR, L_OBS, L_SLOPE, L_TICKS, N_LEG
 from spikenav.robot.obstacles import on_scan, on_scan_lost
 from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom, wrap
 from spikenav.robot.state import DRIVE, EX, EY, MODE, N_HANDLED, N_RSTATE, PSIM, restart_memory
+from spikenav.robot.status import KERNEL_GOING
 from spikenav.robot.units import fix_mm, quat_from_rpy, rpy_from_quat
 from spikenav.worlds.park.faults import (
     C_CURRENT_SPIKE,
@@ -330,9 +331,9 @@ def run_leg(W, P, R, RP, L, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, c
     start_leg(R, L)
     lohi = np.empty(2, np.int64)
     TV = np.zeros(N_TV)
-    status = GOING
+    status = KERNEL_GOING
     k_tick = 0
-    while status == GOING:
+    while status == KERNEL_GOING:
         rrow = ranges[k_tick] if rec else ranges[0]
         sense_tick(W, P, H, tg, S, surf, circ, peds, road, road_cum, rng, hit, lohi, pxy, F, fc, rec, rrow, TV)
         if rec:

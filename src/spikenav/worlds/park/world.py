@@ -28,9 +28,9 @@ import numpy as np
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import Calibration
 from spikenav.robot import state as RS
-from spikenav.robot.controller import REACHED
 from spikenav.robot.legs import N_LEG, DriveResult, LegReading
 from spikenav.robot.params import RobotConfig
+from spikenav.robot.status import LegStatus
 from spikenav.robot.units import yaw_of, yaw_quat
 from spikenav.worlds.park import indices as K
 from spikenav.worlds.park.calibration import CalibrationMixin
@@ -298,7 +298,7 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
             res.visits.append(visit)
             if rec is not None:
                 rec("leg", (self, a, b, t_leg, visit))
-            if status != REACHED:
+            if status != LegStatus.REACHED:
                 res.timed_out, res.timeout_node = True, b
                 self._teleport(a)
                 break
