@@ -85,6 +85,7 @@ class TrainSummary:
 
     Examples
     --------
+    >>> from spikenav.learning.agent import TrainSummary
     >>> s = TrainSummary(3, 1, 0.1, 2.0, 4.0, 3.0, "RUN/model.npz", "RUN")
     >>> s.to_dict()["timeouts"]
     1
@@ -123,6 +124,7 @@ def start_world(config: TrainConfig) -> tuple[TrainingWorld, np.random.Generator
 
     Examples
     --------
+    >>> from spikenav.learning.agent import TrainConfig, start_world
     >>> world, rng = start_world(TrainConfig(seed=7))
     >>> world.graph.n_nodes > 0, type(rng).__name__
     (True, 'Generator')
@@ -138,6 +140,7 @@ def count_timeouts(store: TrialStore) -> int:
 
     Examples
     --------
+    >>> from spikenav.learning.agent import count_timeouts
     >>> import tempfile, pathlib
     >>> from spikenav.runs.trialstore import TrialStore
     >>> with tempfile.TemporaryDirectory() as d:
@@ -196,8 +199,11 @@ def train(
 
     Examples
     --------
+    Not run here: calibration drives take a minute.
+
     >>> import tempfile, pathlib
-    >>> with tempfile.TemporaryDirectory() as d:  # doctest: +SKIP (calibration drives take a minute)
+    >>> from spikenav.learning.agent import TrainConfig, train
+    >>> with tempfile.TemporaryDirectory() as d:  # doctest: +SKIP
     ...     summary = train(pathlib.Path(d) / "run", TrainConfig(trials=2, calibration_drives=4))
     """
     t_wall = time.perf_counter()
@@ -288,6 +294,7 @@ def save_checkpoint(run: Path, model: Model, trial: int, agent_rng: np.random.Ge
 
     Examples
     --------
+    >>> from spikenav.learning.agent import save_checkpoint
     >>> import tempfile, pathlib
     >>> import numpy as np
     >>> from spikenav import Model, WaypointGraph

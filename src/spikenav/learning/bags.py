@@ -65,6 +65,7 @@ class LearnSummary:
 
     Examples
     --------
+    >>> from spikenav.learning.bags import LearnSummary
     >>> s = LearnSummary(["a.bag"], 2, 5, 4, 1, 0, 60.0, 0.5, "m.npz", "m.legs.csv", "model metadata", True)
     >>> s.to_dict()["reached"]
     4
@@ -300,7 +301,9 @@ def learn_from_bags(bags: Sequence[str | Path], model: str | Path, out: str | Pa
 
     Examples
     --------
-    >>> learn_from_bags(["run.bag"], "start.npz", "learned.npz")  # doctest: +SKIP (needs a recorded bag)
+    Not run here: needs a recorded bag.
+
+    >>> learn_from_bags(["run.bag"], "start.npz", "learned.npz")  # doctest: +SKIP
     """
     t_wall = time.perf_counter()
     out = Path(out)

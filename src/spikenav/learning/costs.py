@@ -70,6 +70,7 @@ def leg_costs(readings: Iterable[Reading], calibration: dict[str, Calibration], 
 
     Examples
     --------
+    >>> from spikenav.learning import leg_costs
     >>> from spikenav.robot import LegReading
     >>> from spikenav.worlds.park.calibration import release_calibration
     >>> leg = LegReading(1, 0, 3.0, 30, 10.0, 30.0, 15, 0.5, 0.0, 0.0, 30, True)

@@ -59,7 +59,33 @@ TRACES = ("text", "released")
 
 
 def eligibility(first_spike: np.ndarray, goal_time: int, tau: float = TAU) -> np.ndarray:
-    """Eligibility of every neuron when the goal fires at ``goal_time`` (Eq. 6)."""
+    """Eligibility of every neuron when the goal fires at ``goal_time`` (Eq. 6).
+
+    Parameters
+    ----------
+    first_spike : int array
+        Each neuron's first-spike step (-1: never fired), as an SWP plan's ``first_spike``.
+    goal_time : int
+        The goal's first-spike step (the plan's ``steps``).
+    tau : float
+        The trace's time constant.
+
+    Returns
+    -------
+    ndarray of float64
+        ``(1 - 1/tau) ** (goal_time - t_i)`` for neurons that fired by ``goal_time``, else 0.
+
+    Raises
+    ------
+    ValueError
+        A non-positive ``tau``.
+
+    Examples
+    --------
+    >>> from spikenav.learning import eligibility
+    >>> eligibility([0, 2, -1, 5], goal_time=2, tau=2.0)
+    array([0.25, 1.  , 0.  , 0.  ])
+    """
     if not tau > 0:
         raise ValueError("tau must be positive")
     t = np.asarray(first_spike, dtype=np.int64)

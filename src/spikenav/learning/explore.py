@@ -128,7 +128,43 @@ def levy_goal_released(
 
 def explore_goal(kind: str, graph: WaypointGraph, current: int, rng: np.random.Generator, beta: float = LEVY_BETA,
                  scale: float = LEVY_SCALE_WAYPOINTS, allowed: np.ndarray | None = None) -> int:
-    """The next goal by exploration ``kind`` (:data:`EXPLORATIONS`)."""
+    """The next goal by exploration ``kind`` (:data:`EXPLORATIONS`).
+
+    Parameters
+    ----------
+    kind : str
+        ``"released"`` (:func:`levy_goal_released`) or ``"isotropic"`` (:func:`levy_goal`).
+    graph : WaypointGraph
+        The map.
+    current : int
+        Where the robot is.
+    rng : numpy.random.Generator
+        The agent's stream.
+    beta, scale : float
+        The flight's exponent and its step scale in waypoints.
+    allowed : bool array, optional
+        The waypoints a goal may be (e.g. those reachable from ``current``).
+
+    Returns
+    -------
+    int
+        The goal waypoint.
+
+    Raises
+    ------
+    SpikenavError
+        An unknown ``kind``, or no acceptable waypoint found.
+
+    Examples
+    --------
+    >>> from spikenav.learning import explore_goal
+    >>> import numpy as np
+    >>> from spikenav.core.graph import WaypointGraph
+    >>> g = WaypointGraph.grid(6, 6)
+    >>> goal = explore_goal("released", g, 0, np.random.default_rng(0))
+    >>> 0 <= goal < g.n_nodes and goal != 0
+    True
+    """
     if kind == "released":
         return levy_goal_released(graph, current, rng, beta, scale, allowed=allowed)
     if kind == "isotropic":

@@ -11,15 +11,34 @@ not change the result).
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Sequence
+from typing import Any, Protocol, TypeVar
 
-from spikenav.core.layers import COST_MIN
+import numpy as np
+import numpy.typing as npt
+
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import COST_MIN, CostLayers
 
 #: The layers the released fill-in touches (the ones the paper plans with).
 FILL_LAYERS = ("current", "obstacle", "slope", "blocked")
 
 
-def fill_values(values: np.ndarray, in_indptr: np.ndarray, in_edges: np.ndarray) -> tuple[np.ndarray, int]:
+class FillableModel(Protocol):
+    """What the fill-in reads and copies: a :class:`spikenav.Model`."""
+
+    graph: WaypointGraph
+    layers: CostLayers
+    meta: dict[str, Any]
+
+    def copy(self: _M) -> _M: ...
+
+
+_M = TypeVar("_M", bound=FillableModel)
+
+
+def fill_values(values: npt.NDArray[np.float64], in_indptr: npt.NDArray[np.int64],
+                in_edges: npt.NDArray[np.int64]) -> tuple[npt.NDArray[np.float64], int]:
     """One layer filled in (a new array) and how many delays changed."""
     out = np.array(values, dtype=np.float64, copy=True)
     changed = 0
@@ -37,10 +56,33 @@ def fill_values(values: np.ndarray, in_indptr: np.ndarray, in_edges: np.ndarray)
     return out, changed
 
 
-def fill_unlearned(model, layers=FILL_LAYERS):
+def fill_unlearned(model: _M, layers: Sequence[str] = FILL_LAYERS) -> tuple[_M, dict[str, int]]:
     """A copy of ``model`` with the never-learned delays filled in, and the count per layer.
 
-    Returns ``(model, {"edges": n edges with any change, layer: n delays changed})``.
+    Parameters
+    ----------
+    model : Model
+        The learned model (not changed).
+    layers : sequence of str
+        The layers to fill (those ``model`` lacks are skipped).
+
+    Returns
+    -------
+    model : Model
+        The copy, its ``meta["fill_in"]`` saying what changed.
+    counts : dict of str to int
+        ``{"edges": edges with any change, layer: delays changed}``.
+
+    Examples
+    --------
+    >>> from spikenav.learning import fill_unlearned
+    >>> from spikenav import Model, WaypointGraph
+    >>> model = Model(WaypointGraph.grid(1, 3))
+    >>> g = model.graph
+    >>> model.layers.set("current", [g.edge_id(0, 1)], 6.0)  # one delay into waypoint 1 learned
+    >>> filled, counts = fill_unlearned(model)
+    >>> float(filled.layers["current"][g.edge_id(2, 1)]), counts["current"]
+    (6.0, 1)
     """
     out = model.copy()
     g = out.graph

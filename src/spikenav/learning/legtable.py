@@ -34,6 +34,7 @@ class LegRow(TypedDict):
 
     Examples
     --------
+    >>> from spikenav.learning.legtable import TABLE_FIELDS, LegRow
     >>> sorted(LegRow.__annotations__) == sorted(TABLE_FIELDS)
     True
     """
@@ -74,6 +75,7 @@ def table_rows(rows: Sequence[LegRow], path: Path) -> str:
 
     Examples
     --------
+    >>> from spikenav.learning.legtable import table_rows
     >>> from pathlib import Path
     >>> table_rows([], Path("legs.csv")).split(",")[:3]
     ['bag', 'trial', 'from_row']
@@ -122,6 +124,7 @@ def leg_row(bag: str, trial: int, leg: MeasuredLeg, graph: WaypointGraph, costs:
 
     Examples
     --------
+    >>> from spikenav.learning.legtable import leg_row
     >>> from spikenav.core.graph import WaypointGraph
     >>> from spikenav.robot import LegReading
     >>> from spikenav.robot.replay import MeasuredLeg

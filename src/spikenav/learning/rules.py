@@ -63,6 +63,23 @@ def apply_rule(rule: str, layers: CostLayers, graph, chain, costs: dict[str, np.
     timeout_node : the waypoint not reached (the leg ``chain[-1] -> timeout_node`` timed out).
     timeout_costs : ``driven`` only: the timed-out leg's costs (``blocked``: 10, and any
         partial-leg readings); default ``{"blocked": 10}``.
+
+    Raises
+    ------
+    EpropError
+        An unknown rule, a non-finite or negative rate, an eligibility not one finite value per neuron.
+
+    Examples
+    --------
+    >>> from spikenav.learning import apply_rule
+    >>> import numpy as np
+    >>> from spikenav.core.graph import WaypointGraph
+    >>> from spikenav.core.layers import CostLayers
+    >>> g = WaypointGraph.grid(1, 3)
+    >>> layers = CostLayers(g.n_edges, ["current"])
+    >>> apply_rule("driven", layers, g, [0, 1], {"current": np.array([9.0])}, np.array([1.0, 1.0, 0.0]))
+    >>> float(layers["current"][g.edge_id(0, 1)])  # halfway (delta 0.5) from 1 to 9
+    5.0
     """
     check_rule(rule)
     chain = [int(v) for v in chain]

@@ -60,6 +60,7 @@ class LearnedTrial:
 
     Examples
     --------
+    >>> from spikenav.learning import LearnedTrial
     >>> import numpy as np
     >>> t = LearnedTrial([0, 1], {"current": np.array([2.0])}, np.ones(2), None)
     >>> t.chain[1:]
@@ -94,6 +95,7 @@ def pair_legs(costs: Costs, legs: str = "own") -> Costs:
 
     Examples
     --------
+    >>> from spikenav.learning import pair_legs
     >>> import numpy as np
     >>> pair_legs({"current": np.array([2.0, 5.0, 7.0])}, "previous")["current"]
     array([2., 2., 5.])
@@ -146,6 +148,7 @@ def learn_trial(model: LearningModel, plan: PlanResult, start: int, reached: Ite
 
     Examples
     --------
+    >>> from spikenav.learning import learn_trial
     >>> from spikenav import Model, WaypointGraph
     >>> from spikenav.core.layers import STANDARD_LAYERS
     >>> from spikenav.robot import LegReading
@@ -190,6 +193,7 @@ def learn_drive(model: LearningModel, plan: PlanResult, start: int, drive: Drive
 
     Examples
     --------
+    >>> from spikenav.learning import learn_drive
     >>> from spikenav import Model, WaypointGraph
     >>> from spikenav.core.layers import STANDARD_LAYERS
     >>> from spikenav.robot import DriveResult, LegReading

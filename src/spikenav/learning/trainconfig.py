@@ -36,6 +36,7 @@ class TrainConfig:
 
     Examples
     --------
+    >>> from spikenav.learning.trainconfig import TrainConfig
     >>> config = TrainConfig(trials=5, seed=3)
     >>> config.validate()
     >>> config.eprop_rule, config.exploration

@@ -56,6 +56,7 @@ class TrialOutcome:
 
     Examples
     --------
+    >>> from spikenav.learning.trial import TrialOutcome
     >>> TrialOutcome(1, 0, 5, [0, 2, 5], [0, 2], True, 3.5, 90.0).timed_out
     True
     """
@@ -88,6 +89,7 @@ def mse_against_truth(layers: CostLayers, truth: Truth) -> float:
 
     Examples
     --------
+    >>> from spikenav.learning.trial import mse_against_truth
     >>> import numpy as np
     >>> from spikenav.core.layers import CostLayers
     >>> layers = CostLayers(3, ["current"])
@@ -146,7 +148,10 @@ class Agent:
     >>> config = TrainConfig(trials=1)
     >>> config.validate()
     >>> agent = Agent(world, Model(world.graph), calibration, np.random.default_rng(0), config)
-    >>> outcome, record, rows = agent.run_trial(1)  # doctest: +SKIP (a drive across the park takes seconds)
+
+    Not run here: a drive across the park takes seconds.
+
+    >>> outcome, record, rows = agent.run_trial(1)  # doctest: +SKIP
     """
 
     def __init__(self, world: TrainingWorld, model: Model, calibration: dict[str, Calibration],

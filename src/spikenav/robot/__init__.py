@@ -9,5 +9,6 @@ See ``docs/robot.md``.
 
 from spikenav.robot.legs import DriveResult, LegReading, summarize_legs
 from spikenav.robot.params import RobotConfig, RobotConfigError
+from spikenav.robot.status import LegStatus
 
-__all__ = ["DriveResult", "LegReading", "RobotConfig", "RobotConfigError", "summarize_legs"]
+__all__ = ["DriveResult", "LegReading", "LegStatus", "RobotConfig", "RobotConfigError", "summarize_legs"]

@@ -61,6 +61,15 @@ class LegReading:
         False when the leg timed out (the measures cover the time spent).
     faults : dict
         Sensor faults injected on this leg (simulator) and readings the robot held or rejected.
+
+    Examples
+    --------
+    >>> from spikenav.robot import LegReading
+    >>> import numpy as np
+    >>> accumulators = np.array([30, 6, 60.0, 30, 3.0, 30, 1])  # L_TICKS ... L_REACHED
+    >>> leg = LegReading.from_accumulators(node=4, from_node=3, L=accumulators, dt=0.1)
+    >>> leg.seconds, leg.current_mean_A, leg.obstacle_fraction, leg.reached
+    (3.0, 2.0, 0.2, True)
     """
 
     node: int
@@ -113,6 +122,15 @@ def summarize_legs(legs) -> dict:
         ``charge_As`` (total), ``mean_current_A`` (charge / time), ``obstacle_pct`` (obstacle
         ticks / ticks * 100), ``slope_deg`` (mean |pitch|+|roll| over all readings, degrees),
         ``seconds`` and ``ticks``.
+
+    Examples
+    --------
+    >>> from spikenav.robot import LegReading, summarize_legs
+    >>> legs = [LegReading(1, 0, 3.0, 30, 2.0, 6.0, 3, 0.1, 0.1, 3.0, 30, True),
+    ...         LegReading(2, 1, 1.0, 10, 4.0, 4.0, 0, 0.0, 0.0, 0.0, 10, True)]
+    >>> totals = summarize_legs(legs)
+    >>> totals["charge_As"], totals["mean_current_A"], totals["obstacle_pct"]
+    (10.0, 2.5, 7.5)
     """
     ticks = sum(v.ticks for v in legs)
     secs = sum(v.seconds for v in legs)
@@ -149,6 +167,16 @@ class DriveResult:
     untaught : list of (LegReading, str)
         Legs that ended with no evidence about their waypoint (a sensor outage, a plan replaced
         before the timeout), with their :class:`~.status.LegStatus` label; not learned from.
+
+    Examples
+    --------
+    >>> from spikenav.robot import DriveResult, LegReading
+    >>> from spikenav.robot.status import LegStatus
+    >>> drive = DriveResult(start_node=0)
+    >>> drive.add_leg(LegReading(1, 0, 3.0, 30, 2.0, 6.0, 0, 0.0, 0.1, 3.0, 30, True), LegStatus.REACHED)
+    >>> drive.add_leg(LegReading(2, 1, 45.0, 450, 2.0, 90.0, 0, 0.0, 0.1, 45.0, 450, False), LegStatus.TIMED_OUT)
+    >>> drive.timed_out, drive.timeout_node, len(drive.visits)
+    (True, 2, 2)
     """
 
     visits: list = field(default_factory=list)

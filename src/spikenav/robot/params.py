@@ -56,6 +56,22 @@ class RobotConfig:
     scan_min_m, scan_max_m : float
         A beam is a hit when ``scan_min_m < range < scan_max_m`` (recordings; the simulator
         hands the hits over directly).
+
+    Raises
+    ------
+    RobotConfigError
+        A setting that is not a finite number, out of range, or unknown (:meth:`from_dict`).
+
+    Examples
+    --------
+    >>> from spikenav.robot import RobotConfig
+    >>> config = RobotConfig.from_dict({"reach_m": 1.2})
+    >>> config.reach_m, config.timeout_ticks
+    (1.2, 450)
+    >>> RobotConfig(speed_mps=0)
+    Traceback (most recent call last):
+    ...
+    spikenav.robot.params.RobotConfigError: robot setting speed_mps must be positive, got 0
     """
 
     dt_s: float = 0.1

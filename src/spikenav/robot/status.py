@@ -20,6 +20,12 @@ class LegStatus(IntEnum):
     * ``ABANDONED``: a new plan replaced the leg before its timeout: teaches nothing;
     * ``SENSOR_LOST``: a needed sensor fell silent (or the localisation was lost) during the
       leg: teaches nothing, reported and driven again.
+
+    Examples
+    --------
+    >>> from spikenav.robot import LegStatus
+    >>> LegStatus(-1), LegStatus.TIMED_OUT.label, LegStatus.ABANDONED.teaches
+    (<LegStatus.TIMED_OUT: -1>, 'timeout', False)
     """
 
     TIMED_OUT = -1
