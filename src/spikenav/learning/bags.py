@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav._util.atomic import write_text_atomic
 from spikenav.core.errors import NoPathError, SpikenavError
@@ -177,13 +178,14 @@ class _BagLearner:
         """A planner per trial, as the agent makes one: it reads the delays learned so far (None: no path)."""
         g = self.model.graph
         try:
-            return self.model.planner("swp", STANDARD_LAYERS).plan(start, goal)
+            plan: PlanResult = self.model.planner("swp", STANDARD_LAYERS).plan(start, goal)
+            return plan
         except NoPathError:
             self.notes.append(f"{where}: no path {g.cell(start)} -> {g.cell(goal)} on the model")
             return None
 
     def learn(self, data: BagData, trial: int, legs: list[MeasuredLeg], start: int, goal: int,
-              recorded: Sequence[int] | None = None, plan: PlanResult | None = None) -> None:
+              recorded: npt.NDArray[np.int64] | None = None, plan: PlanResult | None = None) -> None:
         """E-prop for one trial's legs (as the agent's run_trial); its table rows."""
         learned = [leg for leg in legs if leg.status == LegStatus.REACHED]
         timeout = next((leg for leg in legs if leg.status == LegStatus.TIMED_OUT), None)
@@ -248,7 +250,8 @@ class _BagLearner:
             goal = int(goals[k])
             plan = self.plan(start, goal, f"{data.path}: goal {k}") if start != goal else None
             if plan is not None:
-                w.plan = PlanStream(t=[int(times[k])], offsets=[0, len(plan.nodes)], nodes=plan.nodes)
+                w.plan = PlanStream(t=np.array([int(times[k])], np.int64), offsets=np.array([0, len(plan.nodes)], np.int64),
+                                    nodes=np.asarray(plan.nodes, np.int64))
             legs = measure(w, drive.robot, g.xy, intent=True, state=state)
             for leg in legs:
                 leg.trial = k

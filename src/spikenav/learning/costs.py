@@ -80,8 +80,8 @@ def leg_costs(readings: Iterable[Reading], calibration: dict[str, Calibration], 
     if blocked not in BLOCKED:
         raise ValueError(f"blocked must be one of {', '.join(BLOCKED)}, not {blocked!r}")
     readings = list(readings)
-    out = {k: np.asarray(calibration[k].to_cost(np.array([getattr(r, _RAW[k]) for r in readings], float)),
-                         float).reshape(-1) for k in MEASURED}
+    out: Costs = {k: np.asarray(calibration[k].to_cost(np.array([getattr(r, _RAW[k]) for r in readings], np.float64)),
+                         dtype=np.float64).reshape(-1) for k in MEASURED}
     out["blocked"] = np.full(len(readings), np.nan if blocked == "timeout" else 1.0)
     return out
 

@@ -39,11 +39,14 @@ Whose trace (``trace=``, docs/modelling.md "E-prop: whose eligibility trace"):
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
 from spikenav.core.errors import SpikenavError
+from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import COST_MAX, COST_MIN, CostLayers
 
 
@@ -58,7 +61,7 @@ DELTA = 0.5
 TRACES = ("text", "released")
 
 
-def eligibility(first_spike: np.ndarray, goal_time: int, tau: float = TAU) -> np.ndarray:
+def eligibility(first_spike: npt.ArrayLike, goal_time: int, tau: float = TAU) -> npt.NDArray[np.float64]:
     """Eligibility of every neuron when the goal fires at ``goal_time`` (Eq. 6).
 
     Parameters
@@ -100,7 +103,9 @@ _OK, _BAD_ELIGIBILITY, _BAD_NODE = 0, 1, 2
 
 
 @njit(cache=True)
-def _update(values, in_indptr, in_edges, edge_src, nodes, measured, elig, delta, lo, hi, released):
+def _update(values: npt.NDArray[np.float64], in_indptr: npt.NDArray[np.int64], in_edges: npt.NDArray[np.int64],
+            edge_src: npt.NDArray[np.int64], nodes: npt.NDArray[np.int64], measured: npt.NDArray[np.float64],
+            elig: npt.NDArray[np.float64], delta: float, lo: float, hi: float, released: bool) -> int:
     # Checks first, all of them, so a refused update changes nothing; compiled, because the
     # same checks in numpy cost more than the update itself.
     for i in range(elig.shape[0]):
@@ -124,14 +129,15 @@ def _update(values, in_indptr, in_edges, edge_src, nodes, measured, elig, delta,
                     rate = delta * elig[edge_src[e]]
                 d = values[layer, e] + rate * (m - values[layer, e])
                 values[layer, e] = min(max(d, lo), hi)
+    return _OK
 
 
 def update(
     layers: CostLayers,
-    graph,
-    entered: np.ndarray | list[int],
-    measurements: dict[str, np.ndarray],
-    elig: np.ndarray,
+    graph: WaypointGraph,
+    entered: npt.ArrayLike,
+    measurements: Mapping[str, npt.ArrayLike],
+    elig: npt.ArrayLike,
     delta: float = DELTA,
     timeout_node: int | None = None,
     trace: str = "text",

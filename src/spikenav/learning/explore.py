@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.core.errors import SpikenavError
 from spikenav.core.graph import WaypointGraph
@@ -23,14 +24,14 @@ def mantegna_sigma(beta: float = LEVY_BETA) -> float:
     """Scale of the numerator normal in Mantegna's algorithm."""
     num = math.gamma(1 + beta) * math.sin(math.pi * beta / 2)
     den = math.gamma((1 + beta) / 2) * beta * 2 ** ((beta - 1) / 2)
-    return (num / den) ** (1 / beta)
+    return float((num / den) ** (1 / beta))
 
 
 def levy_step(rng: np.random.Generator, beta: float = LEVY_BETA) -> float:
     """One Levy-distributed step length ``|u| / |v|^(1/beta)``, u ~ N(0, sigma^2), v ~ N(0, 1)."""
     u = rng.normal(0.0, mantegna_sigma(beta))
     v = rng.normal(0.0, 1.0)
-    return abs(u) / max(abs(v), 1e-12) ** (1 / beta)
+    return float(abs(u) / max(abs(v), 1e-12) ** (1 / beta))
 
 
 def levy_goal(
@@ -40,7 +41,7 @@ def levy_goal(
     beta: float = LEVY_BETA,
     scale: float = LEVY_SCALE_WAYPOINTS,
     min_grid_distance: int = 2,
-    allowed: np.ndarray | None = None,
+    allowed: npt.NDArray[np.bool_] | None = None,
     max_tries: int = 10_000,
 ) -> int:
     """Draw a goal waypoint by a Levy flight from ``current``.
@@ -78,7 +79,7 @@ EXPLORATIONS = ("released", "isotropic")
 
 
 def levy_steps_released(rng: np.random.Generator, n: int = 2, beta: float = LEVY_BETA,
-                        scale: float = LEVY_SCALE_WAYPOINTS) -> np.ndarray:
+                        scale: float = LEVY_SCALE_WAYPOINTS) -> npt.NDArray[np.float64]:
     """``n`` independent Mantegna steps as the released ``levy_flight(2, 3)`` drew them.
 
     Each coordinate is ``scale * u / |v| ** (1 / beta)`` with ``v ~ N(0, 1)`` and ``u`` drawn
@@ -89,16 +90,18 @@ def levy_steps_released(rng: np.random.Generator, n: int = 2, beta: float = LEVY
     sigma = mantegna_sigma(beta)
     u = rng.normal(0.0, sigma**2, n)
     v = rng.normal(0.0, 1.0, n)
-    return scale * u / np.maximum(np.abs(v), 1e-12) ** (1 / beta)
+    steps: npt.NDArray[np.float64] = scale * u / np.maximum(np.abs(v), 1e-12) ** (1 / beta)
+    return steps
 
 
+# The same parameters as levy_goal (the two are alternatives behind explore_goal), less min_grid_distance.
 def levy_goal_released(
     graph: WaypointGraph,
     current: int,
     rng: np.random.Generator,
     beta: float = LEVY_BETA,
     scale: float = LEVY_SCALE_WAYPOINTS,
-    allowed: np.ndarray | None = None,
+    allowed: npt.NDArray[np.bool_] | None = None,
     max_tries: int = 10_000,
 ) -> int:
     """The released exploration: per-coordinate Levy steps, rounded and added to the current
@@ -127,7 +130,7 @@ def levy_goal_released(
 
 
 def explore_goal(kind: str, graph: WaypointGraph, current: int, rng: np.random.Generator, beta: float = LEVY_BETA,
-                 scale: float = LEVY_SCALE_WAYPOINTS, allowed: np.ndarray | None = None) -> int:
+                 scale: float = LEVY_SCALE_WAYPOINTS, allowed: npt.NDArray[np.bool_] | None = None) -> int:
     """The next goal by exploration ``kind`` (:data:`EXPLORATIONS`).
 
     Parameters

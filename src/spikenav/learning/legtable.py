@@ -95,10 +95,6 @@ def _finite(v: float | None) -> float | None:
     return None if v is None or not math.isfinite(v) else float(v)
 
 
-def _finite(v: float | None) -> float | None:
-    return None if v is None or not math.isfinite(v) else float(v)
-
-
 def leg_row(bag: str, trial: int, leg: MeasuredLeg, graph: WaypointGraph, costs: Costs,
             index: int | None) -> LegRow:
     """The table row of one leg.

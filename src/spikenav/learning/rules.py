@@ -24,9 +24,12 @@ Updates apply leg by leg in driving order; results stay within [1, 10].
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
+from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import COST_MAX, COST_MIN, CostLayers
 from spikenav.learning import eprop
 
@@ -49,7 +52,8 @@ def check_rule(rule: str) -> str:
     return rule
 
 
-def apply_rule(rule: str, layers: CostLayers, graph, chain, costs: dict[str, np.ndarray], elig: np.ndarray,
+def apply_rule(rule: str, layers: CostLayers, graph: WaypointGraph, chain: Sequence[int],
+               costs: Mapping[str, npt.ArrayLike], elig: npt.ArrayLike,
                delta: float = eprop.DELTA, timeout_node: int | None = None,
                timeout_costs: dict[str, float] | None = None) -> None:
     """Move the delays of ``layers`` in place for one trial.
@@ -107,7 +111,8 @@ def apply_rule(rule: str, layers: CostLayers, graph, chain, costs: dict[str, np.
             layers.set(name, np.array([edge]), min(max(d + rate * (m - d), COST_MIN), COST_MAX))
 
 
-def driven_edges_of(rule: str, graph, chain, timeout_node: int | None = None) -> np.ndarray:
+def driven_edges_of(rule: str, graph: WaypointGraph, chain: Sequence[int],
+                    timeout_node: int | None = None) -> npt.NDArray[np.int64]:
     """The edges ``rule`` may move for this chain (for checks): driven legs, or every edge into an entered waypoint."""
     check_rule(rule)
     chain = [int(v) for v in chain]

@@ -15,16 +15,24 @@ goes on with the snapshots it can read (:func:`read_snapshots` returns the probl
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.core.errors import SpikenavError
+from spikenav.core.graph import WaypointGraph
+from spikenav.learning.fillin import FillableModel
 
 _NAME = re.compile(r"^wp_(\d+)\.pkl$")
 #: Two delays differ when they differ by more than this (the files hold float64 values).
 TOL = 1e-12
+
+
+_M = TypeVar("_M", bound=FillableModel)
 
 
 class ScheduleError(SpikenavError, ValueError):
@@ -40,7 +48,7 @@ class RecoveredTrial:
     snapshot: int
     chain: list[int] = field(default_factory=list)
     timeout_node: int | None = None
-    changed: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    changed: npt.NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     visits: dict[int, int] = field(default_factory=dict)
     problem: str | None = None
 
@@ -49,7 +57,7 @@ class RecoveredTrial:
         return self.problem is None
 
 
-def snapshot_files(folder) -> dict[int, Path]:
+def snapshot_files(folder: str | Path) -> dict[int, Path]:
     """``{N: path}`` of the ``wp_N.pkl`` files in ``folder``; ScheduleError if there are none."""
     folder = Path(folder)
     if not folder.is_dir():
@@ -60,7 +68,8 @@ def snapshot_files(folder) -> dict[int, Path]:
     return dict(sorted(found.items()))
 
 
-def read_snapshots(folder, on_file=None) -> tuple[dict[int, object], list[str]]:
+def read_snapshots(folder: str | Path,
+                   on_file: Callable[[int], None] | None = None) -> tuple[dict[int, FillableModel], list[str]]:
     """The readable snapshots as models, ``{N: Model}``, and one line per problem (file named).
 
     A gap in 1..max, a file that is not a network pickle, or a map unlike ``wp_1``'s (the
@@ -71,8 +80,8 @@ def read_snapshots(folder, on_file=None) -> tuple[dict[int, object], list[str]]:
     files = snapshot_files(folder)
     problems = [f"{Path(folder) / f'wp_{n}.pkl'}: missing (the snapshots jump from wp_{n - 1} to a later one)"
                 for n in range(1, max(files) + 1) if n not in files]
-    models: dict[int, object] = {}
-    ref = None
+    models: dict[int, FillableModel] = {}
+    ref: tuple[int, WaypointGraph] | None = None
     for n, path in files.items():
         if on_file:
             on_file(n)
@@ -92,12 +101,12 @@ def read_snapshots(folder, on_file=None) -> tuple[dict[int, object], list[str]]:
     return models, problems
 
 
-def _same_map(a, b) -> bool:
-    return (a.n_nodes == b.n_nodes and a.n_edges == b.n_edges and tuple(a.shape) == tuple(b.shape)
+def _same_map(a: WaypointGraph, b: WaypointGraph) -> bool:
+    return (a.n_nodes == b.n_nodes and a.n_edges == b.n_edges and a.shape == b.shape
             and np.array_equal(a.rowcol, b.rowcol) and np.array_equal(a.indices, b.indices))
 
 
-def untrained(model):
+def untrained(model: _M) -> _M:
     """The network before the first trial: the same map, every delay 1, no visits."""
     out = model.copy()
     for name in out.layers.names:
@@ -106,7 +115,7 @@ def untrained(model):
     return out
 
 
-def changed_edges(before, after) -> np.ndarray:
+def changed_edges(before: FillableModel, after: FillableModel) -> npt.NDArray[np.int64]:
     """Edges whose delay changed in any layer."""
     diff = np.zeros(before.graph.n_edges, dtype=bool)
     for name in before.layers.names:
@@ -114,7 +123,7 @@ def changed_edges(before, after) -> np.ndarray:
     return np.flatnonzero(diff)
 
 
-def recover_trial(snapshot: int, before, after) -> RecoveredTrial:
+def recover_trial(snapshot: int, before: FillableModel, after: FillableModel) -> RecoveredTrial:
     """The trial between two snapshots (see the module docstring)."""
     g = before.graph
     changed = changed_edges(before, after)
@@ -139,7 +148,7 @@ def recover_trial(snapshot: int, before, after) -> RecoveredTrial:
         chain = chain or [timeouts[0][0]]
         trial.timeout_node = timeouts[0][1]
     if why is None:
-        want = {}
+        want: dict[int, int] = {}
         for n in chain[1:]:
             want[n] = want.get(n, 0) + 1
         if want != visits:
@@ -176,7 +185,7 @@ def _walk(legs: list[tuple[int, int]]) -> tuple[list[int], str | None]:
     return chain, None
 
 
-def recover_schedule(models: dict[int, object]) -> list[RecoveredTrial]:
+def recover_schedule(models: dict[int, FillableModel]) -> list[RecoveredTrial]:
     """Every transition between consecutive readable snapshots (``wp_0``: :func:`untrained`)."""
     if not models:
         return []

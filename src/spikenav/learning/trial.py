@@ -210,16 +210,17 @@ class Agent:
         learned = self.learn(plan, start, drive)
         mse = mse_against_truth(self.model.layers, self.truth) if self.truth else float("nan")
         driven = [start] + [int(v.node) for v in drive.visits if v.reached]
-        record = {
+        faults = drive.fault_counts()
+        record: dict[str, Any] = {
             "start": start, "goal": goal, "planned_path": plan.path, "driven_path": [g.cell(n) for n in driven],
             "timed_out": int(bool(drive.timed_out)),
             "timeout_node": None if drive.timeout_node is None else int(drive.timeout_node),
             "delay_cost": int(plan.delay_cost), "normalized_cost": float(plan.normalized_cost),
             "spikes": int(plan.spikes), "sim_seconds": float(drive.seconds),
-            "sim_time_s": float(self.world.sim_time_s), "mse_truth": mse, "faults": drive.fault_counts(),
+            "sim_time_s": float(self.world.sim_time_s), "mse_truth": mse, "faults": faults,
         }
         outcome = TrialOutcome(trial, start, goal, plan.nodes, driven, bool(drive.timed_out), mse,
-                               float(drive.seconds), record["faults"])
+                               float(drive.seconds), faults)
         visit_rows = _visit_rows(g, drive, learned)
         for sink in self.sinks:
             sink.trial(self.model, plan, driven, drive)

@@ -13,6 +13,7 @@ import math
 
 from numba import njit
 
+from spikenav.robot.arrays import FloatArray
 from spikenav.robot.legs import L_OBS, L_REACHED, L_TICKS, clear_leg
 from spikenav.robot.params import (
     P_AVOID_TICKS,
@@ -30,7 +31,7 @@ from spikenav.robot.status import KERNEL_GOING, KERNEL_REACHED, KERNEL_TIMED_OUT
 
 
 @njit(cache=True)
-def start_leg(R, L):
+def start_leg(R: FloatArray, L: FloatArray) -> None:
     """A new leg: clear the accumulators and any avoidance manoeuvre left from the last one."""
     R[AVOID] = 0.0
     R[WASBLK] = 0.0
@@ -38,7 +39,7 @@ def start_leg(R, L):
 
 
 @njit(cache=True)
-def control(R, P, L, tx, ty):
+def control(R: FloatArray, P: FloatArray, L: FloatArray, tx: float, ty: float) -> tuple[float, float]:
     """One control tick toward (tx, ty): the command (v m/s, w rad/s); counts the tick and its obstacle."""
     err = wrap(math.atan2(ty - R[EY], tx - R[EX]) - R[PSIM])
     v = 0.0
@@ -73,7 +74,7 @@ def control(R, P, L, tx, ty):
 
 
 @njit(cache=True)
-def count_tick(R, L):
+def count_tick(R: FloatArray, L: FloatArray) -> None:
     """Count one control tick of the leg, and its obstacle if one is in view (recordings call this on cmd_vel)."""
     L[L_TICKS] += 1.0
     if R[HIN] > 0.5:
@@ -81,7 +82,7 @@ def count_tick(R, L):
 
 
 @njit(cache=True)
-def leg_status(R, P, L, tx, ty):
+def leg_status(R: FloatArray, P: FloatArray, L: FloatArray, tx: float, ty: float) -> int:
     """After a tick's motion: REACHED when the estimate is within reach, TIMED_OUT after the timeout's ticks."""
     if math.hypot(tx - R[EX], ty - R[EY]) < P[P_REACH]:
         L[L_REACHED] = 1.0

@@ -17,10 +17,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
+from spikenav.robot.arrays import FloatArray
 from spikenav.robot.controller import control, leg_status, start_leg
 from spikenav.robot.legs import N_LEG, DriveResult, LegReading
 from spikenav.robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
@@ -39,7 +41,7 @@ class Readings:
     """
 
     imu: tuple[float, float, float] | None = None
-    ranges: np.ndarray | None = None
+    ranges: npt.NDArray[np.floating[Any]] | None = None
     fix: tuple[float, float] | None = None
 
 
@@ -83,7 +85,7 @@ class Robot:
     def imu(self, roll: float, pitch: float, yaw: float, dt: float) -> None:
         on_imu(self.R, self.P, self.L, self.hc, float(dt), float(pitch), float(roll), float(yaw))
 
-    def scan(self, ranges) -> None:
+    def scan(self, ranges: npt.ArrayLike | None) -> None:
         """A LiDAR scan (None or all zero: no reading, the last verdict is held)."""
         if ranges is None:
             on_scan_lost(self.hc)
@@ -117,9 +119,9 @@ class Robot:
         """One control tick toward (tx, ty): (v, w)."""
         return control(self.R, self.P, self.L, float(tx), float(ty))
 
-    def status(self, tx: float, ty: float) -> int:
-        """0 going, 1 reached, -1 timed out (after this tick's odometry)."""
-        return int(leg_status(self.R, self.P, self.L, float(tx), float(ty)))
+    def status(self, tx: float, ty: float) -> LegStatus:
+        """Going, reached or timed out (after this tick's odometry)."""
+        return LegStatus(leg_status(self.R, self.P, self.L, float(tx), float(ty)))
 
     def reading(self, node: int, from_node: int) -> LegReading:
         """The finished leg's readings."""
@@ -128,7 +130,7 @@ class Robot:
         return r
 
 
-def drive_path(world: TickWorld, robot: Robot, nodes: Sequence[int], node_xy: np.ndarray) -> DriveResult:
+def drive_path(world: TickWorld, robot: Robot, nodes: Sequence[int], node_xy: FloatArray) -> DriveResult:
     """Drive ``nodes`` waypoint to waypoint in a :class:`TickWorld`; stop at the first timeout.
 
     Each tick: IMU, scan and fix from ``world.sense()``, the controller's command into

@@ -14,11 +14,13 @@ share of control ticks with an obstacle in view), see :class:`LegReading`.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
-import numpy as np
 from numba import njit
 
+from spikenav.robot.arrays import FloatArray
 from spikenav.robot.status import LegStatus
 
 L_TICKS, L_OBS, L_CUR, L_NCUR, L_SLOPE, L_NSLOPE, L_REACHED = range(7)
@@ -26,7 +28,7 @@ N_LEG = 7
 
 
 @njit(cache=True)
-def clear_leg(L):
+def clear_leg(L: FloatArray) -> None:
     """Zero the accumulators."""
     for k in range(L.shape[0]):
         L[k] = 0.0
@@ -84,14 +86,14 @@ class LegReading:
     slope_sum_rad: float
     slope_readings: int
     reached: bool
-    faults: dict = field(default_factory=dict)
+    faults: dict[str, int] = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain dict of the fields."""
         return asdict(self)
 
     @classmethod
-    def from_accumulators(cls, node: int, from_node: int, L: np.ndarray, dt: float,
+    def from_accumulators(cls, node: int, from_node: int, L: FloatArray, dt: float,
                           seconds: float | None = None) -> LegReading:
         """The readings of a finished leg from its accumulators (``seconds`` defaults to ``ticks * dt``)."""
         ticks = int(L[L_TICKS])
@@ -109,7 +111,7 @@ class LegReading:
         )
 
 
-def summarize_legs(legs) -> dict:
+def summarize_legs(legs: Sequence[LegReading]) -> dict[str, float]:
     """Table I style totals of a path: charge, mean current, obstacle percentage, slope.
 
     Parameters
@@ -179,15 +181,15 @@ class DriveResult:
     (True, 2, 2)
     """
 
-    visits: list = field(default_factory=list)
+    visits: list[LegReading] = field(default_factory=list)
     timed_out: bool = False
     timeout_node: int | None = None
     end_node: int = -1
     seconds: float = 0.0
     start_node: int = -1
-    untaught: list = field(default_factory=list)
+    untaught: list[tuple[LegReading, str]] = field(default_factory=list)
 
-    def add_leg(self, reading: LegReading, status) -> None:
+    def add_leg(self, reading: LegReading, status: int) -> None:
         """Book a finished leg by how it ended: reached and timed-out legs are visits (a timeout
         blocks its waypoint), the others are kept apart in ``untaught``.
         """
@@ -199,7 +201,7 @@ class DriveResult:
         if status is LegStatus.TIMED_OUT:
             self.timed_out, self.timeout_node = True, int(reading.node)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain dict (visits as dicts)."""
         return asdict(self)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.core.errors import SpikenavError
 
@@ -26,14 +27,14 @@ class ImuMountingError(SpikenavError, ValueError):
     """The IMU's readings say it is mounted the other way up than configured."""
 
 
-def flipped_share(roll) -> float:
+def flipped_share(roll: npt.ArrayLike) -> float:
     """Share of finite roll readings (as converted with the configured mounting) beyond +/-pi/2."""
     r = np.asarray(roll, dtype=np.float64)
     r = r[np.isfinite(r)]
     return float(np.mean(np.abs(r) > math.pi / 2)) if r.size else 0.0
 
 
-def gravity_z(acc_z) -> float | None:
+def gravity_z(acc_z: npt.ArrayLike) -> float | None:
     """Median accelerometer z (m/s^2) when it reads about one g (None: no usable acceleration)."""
     a = np.asarray(acc_z, dtype=np.float64)
     a = a[np.isfinite(a)]
@@ -43,7 +44,8 @@ def gravity_z(acc_z) -> float | None:
     return m if abs(abs(m) - STANDARD_GRAVITY) < 0.3 * STANDARD_GRAVITY else None
 
 
-def check_mounting(roll, upside_down: bool | None, where: str, acc_z=None) -> None:
+def check_mounting(roll: npt.ArrayLike, upside_down: bool | None, where: str,
+                   acc_z: npt.ArrayLike | None = None) -> None:
     """Refuse readings whose roll says the IMU is the other way up.
 
     Parameters

@@ -9,14 +9,19 @@ is no reading: the last scan's verdict is held.
 
 from __future__ import annotations
 
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
 from numba import njit
 
+from spikenav.robot.arrays import FloatArray, HitArray, IntArray
 from spikenav.robot.params import P_MIN_RUN, P_SCAN_HI, P_SCAN_LO, P_WIN_HI, P_WIN_LO
 from spikenav.robot.state import H_LIDAR_HELD, HBLK, HIN, HSIDE
 
 
 @njit(cache=True)
-def runs(hit, lo, hi, P):
+def runs(hit: HitArray, lo: int, hi: int, P: FloatArray) -> tuple[bool, bool, float]:
     """(in_view, blocked, side) from the beam hits ``hit[lo..hi]``; resets those hits on the way."""
     min_run = int(P[P_MIN_RUN])
     wlo = int(P[P_WIN_LO])
@@ -47,7 +52,7 @@ def runs(hit, lo, hi, P):
 
 
 @njit(cache=True)
-def on_scan(R, P, hit, lo, hi):
+def on_scan(R: FloatArray, P: FloatArray, hit: HitArray, lo: int, hi: int) -> None:
     """A scan's hits (beams ``lo..hi`` may be set; ``lo > hi``: none): the verdict the robot uses now."""
     in_view = False
     blocked = False
@@ -60,13 +65,13 @@ def on_scan(R, P, hit, lo, hi):
 
 
 @njit(cache=True)
-def on_scan_lost(hc):
+def on_scan_lost(hc: IntArray) -> None:
     """No usable scan this tick (missing, or every range 0): the last verdict stays in use."""
     hc[H_LIDAR_HELD] += 1
 
 
 @njit(cache=True)
-def hits_from_ranges(ranges, P, hit):
+def hits_from_ranges(ranges: npt.NDArray[np.floating[Any]], P: FloatArray, hit: HitArray) -> tuple[int, int, bool]:
     """Mark ``hit[i]`` for beams with ``scan_min_m < range < scan_max_m``.
 
     Returns

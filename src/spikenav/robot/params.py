@@ -9,9 +9,14 @@ indices ``R_*`` below).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
 
 from spikenav.core.errors import SpikenavError
+from spikenav.robot.arrays import FloatArray
 
 
 class RobotConfigError(SpikenavError, ValueError):
@@ -115,7 +120,7 @@ class RobotConfig:
             raise RobotConfigError("scan_min_m must be below scan_max_m")
 
     @classmethod
-    def from_world_config(cls, c) -> RobotConfig:
+    def from_world_config(cls, c: Any) -> RobotConfig:
         """The robot of a simulated world (its controller, guards and LiDAR geometry)."""
         step = math.radians(c.lidar_step_deg)
         fov_min = -math.radians(c.lidar_fov_deg) / 2
@@ -134,7 +139,7 @@ class RobotConfig:
         )
 
     @classmethod
-    def from_dict(cls, d: dict | None) -> RobotConfig:
+    def from_dict(cls, d: Mapping[str, Any] | None) -> RobotConfig:
         """Settings from a dict (e.g. a TOML table); unknown names raise :class:`RobotConfigError`."""
         d = dict(d or {})
         known = {f.name: f for f in fields(cls)}
@@ -143,7 +148,7 @@ class RobotConfig:
                 raise RobotConfigError(f"unknown robot setting {k!r}; known: {', '.join(sorted(known))}")
         return cls(**d)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain dict of the fields."""
         return asdict(self)
 
@@ -152,10 +157,8 @@ class RobotConfig:
         """Control ticks in a timeout (the simulated robot counts ticks)."""
         return int(round(self.timeout_s / self.dt_s))
 
-    def vector(self):
+    def vector(self) -> FloatArray:
         """The parameter vector the kernels read (indices ``P_*``)."""
-        import numpy as np
-
         P = np.zeros(N_RPARAMS)
         P[P_DT], P[P_SPEED], P[P_W_DRIVE], P[P_W_INPLACE] = self.dt_s, self.speed_mps, self.turn_drive_radps, \
             self.turn_inplace_radps

@@ -25,8 +25,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
+from spikenav.robot.arrays import FloatArray, IntArray
 from spikenav.robot.controller import count_tick, start_leg
 from spikenav.robot.legs import L_REACHED, N_LEG, LegReading
 from spikenav.robot.mounting import check_mounting
@@ -43,7 +45,8 @@ N_LCOL = 4 + N_LEG + N_HANDLED
 
 
 @njit(cache=True)
-def _close(out, ts, n, trial, frm, to, status, L, hc, t0, t1):
+def _close(out: FloatArray, ts: IntArray, n: int, trial: int, frm: int, to: int, status: int, L: FloatArray,
+           hc: IntArray, t0: int, t1: int) -> int:
     out[n, C_TRIAL] = trial
     out[n, C_FROM] = frm
     out[n, C_TO] = to
@@ -59,7 +62,7 @@ def _close(out, ts, n, trial, frm, to, status, L, hc, t0, t1):
 
 
 @njit(cache=True)
-def _nearest(xy, x, y, reach):
+def _nearest(xy: FloatArray, x: float, y: float, reach: float) -> int:
     best = -1
     bd = reach
     for i in range(xy.shape[0]):
@@ -71,8 +74,12 @@ def _nearest(xy, x, y, reach):
 
 
 @njit(cache=True)
-def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, cv, cw, tcur, il, ir, to_, ov,
-             tp, px, py, pyaw, tpl, offs, pnodes, out, ts, R, clk):
+def _measure(P: FloatArray, xy: FloatArray, intent: bool, ti: IntArray, roll: FloatArray, pitch: FloatArray,
+             yaw: FloatArray, tsc: IntArray, ranges: npt.NDArray[np.float32], tf: IntArray, fx: FloatArray,
+             fy: FloatArray, tc: IntArray, cv: FloatArray, cw: FloatArray, tcur: IntArray, il: FloatArray,
+             ir: FloatArray, to_: IntArray, ov: FloatArray, tp: IntArray, px: FloatArray, py: FloatArray,
+             pyaw: FloatArray, tpl: IntArray, offs: IntArray, pnodes: IntArray, out: FloatArray, ts: IntArray,
+             R: FloatArray, clk: IntArray) -> int:
     """Merge every stream by time and feed each message to the shared robot, leg by leg.
 
     One compiled loop on purpose: the merge keeps a cursor per stream and the robot's state in
@@ -231,18 +238,18 @@ class MeasuredLeg:
     t0_ns: int
     t1_ns: int
     reading: LegReading
-    handled: dict
+    handled: dict[str, int]
 
 
 class ReplayState:
     """The robot's memory between calls of :func:`measure` on consecutive pieces of one drive."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.R = new_state()
         self.clk = np.array([NO_STAMP, NO_STAMP, 0, 0], np.int64)  # last IMU, last odometry, scan seen, placed
 
 
-def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: bool | None = None,
+def measure(streams: Streams, config: RobotConfig, node_xy: npt.ArrayLike, intent: bool | None = None,
             state: ReplayState | None = None, imu_upside_down: bool | None = None) -> list[MeasuredLeg]:
     """Per-leg readings of a recorded drive.
 

@@ -17,6 +17,7 @@ import math
 
 from numba import njit
 
+from spikenav.robot.arrays import FloatArray, IntArray
 from spikenav.robot.legs import L_CUR, L_NCUR, L_NSLOPE, L_SLOPE
 from spikenav.robot.params import P_CUR_LIMIT, P_GPS_ALPHA, P_GPS_GATE, P_HEAD_GATE, P_SPEED, P_TILT_LIMIT
 from spikenav.robot.state import (
@@ -44,13 +45,14 @@ from spikenav.robot.units import fix_mm
 
 
 @njit(cache=True)
-def wrap(a):
+def wrap(a: float) -> float:
     """Angle wrapped to [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @njit(cache=True)
-def on_imu(R, P, L, hc, dt, pitch, roll, yaw):
+def on_imu(R: FloatArray, P: FloatArray, L: FloatArray, hc: IntArray, dt: float, pitch: float, roll: float,
+           yaw: float) -> None:
     """An IMU reading (pitch nose-up, roll left-side-up, yaw CCW from east), ``dt`` after the last one.
 
     Guards the reading, keeps it as the heading and tilt in use, adds ``|pitch| + |roll|`` to
@@ -82,7 +84,7 @@ def on_imu(R, P, L, hc, dt, pitch, roll, yaw):
 
 
 @njit(cache=True)
-def on_fix(R, P, hc, fx, fy):
+def on_fix(R: FloatArray, P: FloatArray, hc: IntArray, fx: float, fy: float) -> None:
     """A position fix in local east/north metres (NaN: no fix); blended into the estimate if plausible.
 
     The fix is read to the millimetre (:func:`~spikenav.robot.units.fix_mm`), so a fix that
@@ -103,7 +105,7 @@ def on_fix(R, P, hc, fx, fy):
 
 
 @njit(cache=True)
-def on_current(R, P, L, hc, left, right):
+def on_current(R: FloatArray, P: FloatArray, L: FloatArray, hc: IntArray, left: float, right: float) -> None:
     """Driver currents (A): the reading is ``min(left, right)``; added to the leg's current."""
     i = left if left <= right else right
     if not (0.0 <= i <= P[P_CUR_LIMIT]):
@@ -115,7 +117,7 @@ def on_current(R, P, L, hc, left, right):
 
 
 @njit(cache=True)
-def on_odom(R, v, dt):
+def on_odom(R: FloatArray, v: float, dt: float) -> None:
     """Wheel odometry: forward speed ``v`` (m/s) over ``dt`` seconds, dead reckoned along the heading in use."""
     odo = v * dt
     R[EX] += odo * math.cos(R[PSIM])

@@ -19,8 +19,12 @@ reading held is counted again by why (``imu_tilt_held``: roll or pitch beyond th
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 from numba import njit
+
+from spikenav.robot.arrays import FloatArray
 
 EX, EY, PSIM, PM, RM, MODE, AVOID, ADIR, WASBLK, LGX, LGY, LGAGE, HPREV, WCMD, LPITCH, LROLL, LCUR, HIN, HBLK, \
     HSIDE = range(20)
@@ -34,13 +38,13 @@ H_GPS_HELD, H_GPS_REJECTED, H_IMU_HELD, H_LIDAR_HELD, H_CURRENT_HELD, H_IMU_TILT
 N_HANDLED = 7
 
 
-def new_state() -> np.ndarray:
+def new_state() -> FloatArray:
     """A zeroed robot state (estimate at the origin, rotate mode, empty memory)."""
     return np.zeros(N_RSTATE)
 
 
 @njit(cache=True)
-def set_pose(R, ex, ey, heading):
+def set_pose(R: FloatArray, ex: float, ey: float, heading: float) -> None:
     """Put the robot's estimate at (ex, ey) facing ``heading`` (a reset, a carry, ROS ``initialpose``).
 
     The reading memory restarts from this pose (last good fix here, age 0, no turn command) and
@@ -59,7 +63,7 @@ def set_pose(R, ex, ey, heading):
 
 
 @njit(cache=True)
-def restart_memory(R, heading):
+def restart_memory(R: FloatArray, heading: float) -> None:
     """Restart only the reading memory from the current estimate (old states without one)."""
     R[LGX] = R[EX]
     R[LGY] = R[EY]
@@ -79,7 +83,7 @@ HANDLED_WHY = {
 }
 
 
-def describe_handled(counts: dict) -> str | None:
+def describe_handled(counts: Mapping[str, int]) -> str | None:
     """One line of what was held or rejected and why (None: nothing was), from summed counters."""
     parts = [f"{int(counts[k])} {why}" for k, why in HANDLED_WHY.items() if counts.get(k)]
     return "readings not used as read: " + "; ".join(parts) if parts else None

@@ -28,8 +28,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.core.errors import SpikenavError
+from spikenav.robot.arrays import FloatArray, IntArray
 
 
 class StreamError(SpikenavError, ValueError):
@@ -49,17 +51,17 @@ NO_STAMP = -(2**62)
 PLACED_STAMP = NO_STAMP + 1
 
 
-def _f64(n=0):
+def _f64(n: int = 0) -> FloatArray:
     return field(default_factory=lambda: np.zeros(n))
 
 
-def _i64(n=0):
+def _i64(n: int = 0) -> IntArray:
     return field(default_factory=lambda: np.zeros(n, np.int64))
 
 
 @dataclass
 class _Stream:
-    t: np.ndarray = _i64()
+    t: IntArray = _i64()
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -90,70 +92,72 @@ class _Stream:
                               f"({self.t[k - 1]} ns then {self.t[k]} ns)")
 
 
+# One dataclass per message kind: their field lists share a shape (arrays with defaults), each
+# names its own readings, so they are not folded into one.
 @dataclass
 class ImuStream(_Stream):
     """Orientation readings: roll (left side up), pitch (nose up), yaw (CCW from east), radians."""
 
-    roll: np.ndarray = _f64()
-    pitch: np.ndarray = _f64()
-    yaw: np.ndarray = _f64()
+    roll: FloatArray = _f64()
+    pitch: FloatArray = _f64()
+    yaw: FloatArray = _f64()
 
 
 @dataclass
 class ScanStream(_Stream):
     """LiDAR scans: ``ranges`` (n, beams), metres; 0 or NaN is no return, +inf nothing in range."""
 
-    ranges: np.ndarray = field(default_factory=lambda: np.zeros((0, 1), np.float32))
+    ranges: npt.NDArray[np.float32] = field(default_factory=lambda: np.zeros((0, 1), np.float32))
 
 
 @dataclass
 class FixStream(_Stream):
     """Position fixes in local east/north metres (NaN: no fix)."""
 
-    x: np.ndarray = _f64()
-    y: np.ndarray = _f64()
+    x: FloatArray = _f64()
+    y: FloatArray = _f64()
 
 
 @dataclass
 class CurrentStream(_Stream):
     """Driver currents (A), left and right."""
 
-    left: np.ndarray = _f64()
-    right: np.ndarray = _f64()
+    left: FloatArray = _f64()
+    right: FloatArray = _f64()
 
 
 @dataclass
 class OdomStream(_Stream):
     """Wheel odometry: forward speed (m/s)."""
 
-    v: np.ndarray = _f64()
+    v: FloatArray = _f64()
 
 
 @dataclass
 class CmdStream(_Stream):
     """The robot's commands, one per control tick: v (m/s), w (rad/s)."""
 
-    v: np.ndarray = _f64()
-    w: np.ndarray = _f64()
+    v: FloatArray = _f64()
+    w: FloatArray = _f64()
 
 
 @dataclass
 class PoseStream(_Stream):
     """Estimate resets (the robot was placed or carried): x, y (m), yaw (rad)."""
 
-    x: np.ndarray = _f64()
-    y: np.ndarray = _f64()
-    yaw: np.ndarray = _f64()
+    x: FloatArray = _f64()
+    y: FloatArray = _f64()
+    yaw: FloatArray = _f64()
 
 
 @dataclass
 class PlanStream(_Stream):
     """Intent: plan ``k`` is ``nodes[offsets[k]:offsets[k + 1]]`` (waypoint ids, start first)."""
 
-    offsets: np.ndarray = field(default_factory=lambda: np.zeros(1, np.int64))
-    nodes: np.ndarray = _i64()
+    offsets: IntArray = field(default_factory=lambda: np.zeros(1, np.int64))
+    nodes: IntArray = _i64()
 
-    def plan(self, k: int) -> np.ndarray:
+    def plan(self, k: int) -> IntArray:
         """Waypoints of plan ``k``."""
         return self.nodes[self.offsets[k]:self.offsets[k + 1]]
 

@@ -16,26 +16,32 @@ units: pitch positive nose up (:mod:`spikenav.robot.streams`).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from numba import njit
+
+from spikenav.robot.arrays import FloatArray
+
+#: A quaternion (x, y, z, w).
+Quat = tuple[float, float, float, float]
 
 #: Resolution of a position fix as the robot reads it (m); far below the 1.2 m GPS error.
 FIX_RESOLUTION_M = 1e-3
 
 
 @njit(cache=True)
-def fix_mm(v):
+def fix_mm(v: float) -> float:
     """A fix coordinate (m) on the millimetre grid; NaN stays NaN.
 
     Idempotent, and a value within 0.5 mm of a grid point maps to that very point, so the
     sub-nanometre error of a round trip through WGS84 never changes a reading.
     """
-    return np.floor(v * 1000.0 + 0.5) / 1000.0
+    return float(np.floor(v * 1000.0 + 0.5) / 1000.0)
 
 
 @njit(cache=True)
-def quat_from_rpy(roll, pitch_ros, yaw):
+def quat_from_rpy(roll: float, pitch_ros: float, yaw: float) -> Quat:
     """(x, y, z, w) of the ZYX rotation roll, pitch (REP 103), yaw."""
     cr = math.cos(0.5 * roll)
     sr = math.sin(0.5 * roll)
@@ -48,7 +54,7 @@ def quat_from_rpy(roll, pitch_ros, yaw):
 
 
 @njit(cache=True)
-def rpy_from_quat(x, y, z, w):
+def rpy_from_quat(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
     """(roll, pitch nose-up, yaw) in robot units from an orientation quaternion."""
     roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
     s = 2.0 * (w * y - z * x)
@@ -62,7 +68,7 @@ def rpy_from_quat(x, y, z, w):
 
 
 @njit(cache=True)
-def rpy_from_quats(q, upside_down):
+def rpy_from_quats(q: FloatArray, upside_down: bool) -> FloatArray:
     """(n, 3) roll, pitch (nose up), yaw from (n, 4) quaternions x, y, z, w.
 
     ``upside_down``: the IMU is mounted upside down (the paper's Jackal): roll reads about
@@ -86,19 +92,19 @@ def yaw_quat(yaw: float) -> tuple[float, float, float, float]:
     return quat_from_rpy(0.0, 0.0, float(yaw))
 
 
-def yaw_of(q) -> float:
+def yaw_of(q: Sequence[float] | FloatArray) -> float:
     """Heading of a quaternion (x, y, z, w), as the robot reads a pose message."""
     return float(rpy_from_quat(float(q[0]), float(q[1]), float(q[2]), float(q[3]))[2])
 
 
-def _qmul(a, b):
+def _qmul(a: Quat, b: Quat) -> Quat:
     ax, ay, az, aw = a
     bx, by, bz, bw = b
     return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
             aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
 
 
-def body_rates(q0, q1, dt: float) -> tuple[float, float, float]:
+def body_rates(q0: Quat, q1: Quat, dt: float) -> tuple[float, float, float]:
     """Angular velocity (rad/s, body frame x forward, y left, z up) turning orientation ``q0``
     into ``q1`` (x, y, z, w; body to world) at a constant rate over ``dt`` seconds: a gyro's reading.
     """
@@ -112,7 +118,8 @@ def body_rates(q0, q1, dt: float) -> tuple[float, float, float]:
     return dx * k, dy * k, dz * k
 
 
-def specific_force(q, forward_mps2: float = 0.0, left_mps2: float = 0.0, g: float = 9.80665):
+def specific_force(q: Quat, forward_mps2: float = 0.0, left_mps2: float = 0.0,
+                   g: float = 9.80665) -> tuple[float, float, float]:
     """What an accelerometer at orientation ``q`` (x, y, z, w; body to world) reads, m/s^2 in
     the body frame: gravity's reaction (+g up when level, -g on z upside down) plus the motion's
     forward and sideways (centripetal) acceleration.
