@@ -39,11 +39,14 @@ Whose trace (``trace=``, docs/modelling.md "E-prop: whose eligibility trace"):
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
 from spikenav.core.errors import SpikenavError
+from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import COST_MAX, COST_MIN, CostLayers
 
 
@@ -58,8 +61,34 @@ DELTA = 0.5
 TRACES = ("text", "released")
 
 
-def eligibility(first_spike: np.ndarray, goal_time: int, tau: float = TAU) -> np.ndarray:
-    """Eligibility of every neuron when the goal fires at ``goal_time`` (Eq. 6)."""
+def eligibility(first_spike: npt.ArrayLike, goal_time: int, tau: float = TAU) -> npt.NDArray[np.float64]:
+    """Eligibility of every neuron when the goal fires at ``goal_time`` (Eq. 6).
+
+    Parameters
+    ----------
+    first_spike : int array
+        Each neuron's first-spike step (-1: never fired), as an SWP plan's ``first_spike``.
+    goal_time : int
+        The goal's first-spike step (the plan's ``steps``).
+    tau : float
+        The trace's time constant.
+
+    Returns
+    -------
+    ndarray of float64
+        ``(1 - 1/tau) ** (goal_time - t_i)`` for neurons that fired by ``goal_time``, else 0.
+
+    Raises
+    ------
+    ValueError
+        A non-positive ``tau``.
+
+    Examples
+    --------
+    >>> from spikenav.learning import eligibility
+    >>> eligibility([0, 2, -1, 5], goal_time=2, tau=2.0)
+    array([0.25, 1.  , 0.  , 0.  ])
+    """
     if not tau > 0:
         raise ValueError("tau must be positive")
     t = np.asarray(first_spike, dtype=np.int64)
@@ -74,7 +103,9 @@ _OK, _BAD_ELIGIBILITY, _BAD_NODE = 0, 1, 2
 
 
 @njit(cache=True)
-def _update(values, in_indptr, in_edges, edge_src, nodes, measured, elig, delta, lo, hi, released):
+def _update(values: npt.NDArray[np.float64], in_indptr: npt.NDArray[np.int64], in_edges: npt.NDArray[np.int64],
+            edge_src: npt.NDArray[np.int64], nodes: npt.NDArray[np.int64], measured: npt.NDArray[np.float64],
+            elig: npt.NDArray[np.float64], delta: float, lo: float, hi: float, released: bool) -> int:
     # Checks first, all of them, so a refused update changes nothing; compiled, because the
     # same checks in numpy cost more than the update itself.
     for i in range(elig.shape[0]):
@@ -98,14 +129,15 @@ def _update(values, in_indptr, in_edges, edge_src, nodes, measured, elig, delta,
                     rate = delta * elig[edge_src[e]]
                 d = values[layer, e] + rate * (m - values[layer, e])
                 values[layer, e] = min(max(d, lo), hi)
+    return _OK
 
 
 def update(
     layers: CostLayers,
-    graph,
-    entered: np.ndarray | list[int],
-    measurements: dict[str, np.ndarray],
-    elig: np.ndarray,
+    graph: WaypointGraph,
+    entered: npt.ArrayLike,
+    measurements: Mapping[str, npt.ArrayLike],
+    elig: npt.ArrayLike,
     delta: float = DELTA,
     timeout_node: int | None = None,
     trace: str = "text",

@@ -17,16 +17,19 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
+import numpy.typing as npt
 
-from spikenav.robot.controller import GOING, REACHED, control, leg_status, start_leg
+from spikenav.robot.arrays import FloatArray
+from spikenav.robot.controller import control, leg_status, start_leg
 from spikenav.robot.legs import N_LEG, DriveResult, LegReading
 from spikenav.robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
 from spikenav.robot.params import RobotConfig
 from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
 from spikenav.robot.state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, new_state, set_pose
+from spikenav.robot.status import LegStatus
 
 
 @dataclass
@@ -38,7 +41,7 @@ class Readings:
     """
 
     imu: tuple[float, float, float] | None = None
-    ranges: np.ndarray | None = None
+    ranges: npt.NDArray[np.floating[Any]] | None = None
     fix: tuple[float, float] | None = None
 
 
@@ -82,7 +85,7 @@ class Robot:
     def imu(self, roll: float, pitch: float, yaw: float, dt: float) -> None:
         on_imu(self.R, self.P, self.L, self.hc, float(dt), float(pitch), float(roll), float(yaw))
 
-    def scan(self, ranges) -> None:
+    def scan(self, ranges: npt.ArrayLike | None) -> None:
         """A LiDAR scan (None or all zero: no reading, the last verdict is held)."""
         if ranges is None:
             on_scan_lost(self.hc)
@@ -116,9 +119,9 @@ class Robot:
         """One control tick toward (tx, ty): (v, w)."""
         return control(self.R, self.P, self.L, float(tx), float(ty))
 
-    def status(self, tx: float, ty: float) -> int:
-        """0 going, 1 reached, -1 timed out (after this tick's odometry)."""
-        return int(leg_status(self.R, self.P, self.L, float(tx), float(ty)))
+    def status(self, tx: float, ty: float) -> LegStatus:
+        """Going, reached or timed out (after this tick's odometry)."""
+        return LegStatus(leg_status(self.R, self.P, self.L, float(tx), float(ty)))
 
     def reading(self, node: int, from_node: int) -> LegReading:
         """The finished leg's readings."""
@@ -127,7 +130,7 @@ class Robot:
         return r
 
 
-def drive_path(world: TickWorld, robot: Robot, nodes: Sequence[int], node_xy: np.ndarray) -> DriveResult:
+def drive_path(world: TickWorld, robot: Robot, nodes: Sequence[int], node_xy: FloatArray) -> DriveResult:
     """Drive ``nodes`` waypoint to waypoint in a :class:`TickWorld`; stop at the first timeout.
 
     Each tick: IMU, scan and fix from ``world.sense()``, the controller's command into
@@ -144,8 +147,8 @@ def drive_path(world: TickWorld, robot: Robot, nodes: Sequence[int], node_xy: np
     for a, b in zip(nodes[:-1], nodes[1:]):
         tx, ty = float(node_xy[b][0]), float(node_xy[b][1])
         robot.start_leg()
-        status = GOING
-        while status == GOING:
+        status = LegStatus.GOING
+        while status == LegStatus.GOING:
             r = world.sense()
             if r.imu is not None:
                 robot.imu(*r.imu, dt=dt)
@@ -160,7 +163,7 @@ def drive_path(world: TickWorld, robot: Robot, nodes: Sequence[int], node_xy: np
         reading = robot.reading(b, a)
         res.visits.append(reading)
         res.seconds += reading.seconds
-        if status != REACHED:
+        if status != LegStatus.REACHED:
             res.timed_out, res.timeout_node = True, int(b)
             break
         res.end_node = int(b)

@@ -14,11 +14,13 @@ share of control ticks with an obstacle in view), see :class:`LegReading`.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
+from typing import Any
 
-import numpy as np
 from numba import njit
 
+from spikenav.robot.arrays import FloatArray
 from spikenav.robot.status import LegStatus
 
 L_TICKS, L_OBS, L_CUR, L_NCUR, L_SLOPE, L_NSLOPE, L_REACHED = range(7)
@@ -26,7 +28,7 @@ N_LEG = 7
 
 
 @njit(cache=True)
-def clear_leg(L):
+def clear_leg(L: FloatArray) -> None:
     """Zero the accumulators."""
     for k in range(L.shape[0]):
         L[k] = 0.0
@@ -61,6 +63,15 @@ class LegReading:
         False when the leg timed out (the measures cover the time spent).
     faults : dict
         Sensor faults injected on this leg (simulator) and readings the robot held or rejected.
+
+    Examples
+    --------
+    >>> from spikenav.robot import LegReading
+    >>> import numpy as np
+    >>> accumulators = np.array([30, 6, 60.0, 30, 3.0, 30, 1])  # L_TICKS ... L_REACHED
+    >>> leg = LegReading.from_accumulators(node=4, from_node=3, L=accumulators, dt=0.1)
+    >>> leg.seconds, leg.current_mean_A, leg.obstacle_fraction, leg.reached
+    (3.0, 2.0, 0.2, True)
     """
 
     node: int
@@ -75,14 +86,14 @@ class LegReading:
     slope_sum_rad: float
     slope_readings: int
     reached: bool
-    faults: dict = field(default_factory=dict)
+    faults: dict[str, int] = field(default_factory=dict)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain dict of the fields."""
         return asdict(self)
 
     @classmethod
-    def from_accumulators(cls, node: int, from_node: int, L: np.ndarray, dt: float,
+    def from_accumulators(cls, node: int, from_node: int, L: FloatArray, dt: float,
                           seconds: float | None = None) -> LegReading:
         """The readings of a finished leg from its accumulators (``seconds`` defaults to ``ticks * dt``)."""
         ticks = int(L[L_TICKS])
@@ -100,7 +111,7 @@ class LegReading:
         )
 
 
-def summarize_legs(legs) -> dict:
+def summarize_legs(legs: Sequence[LegReading]) -> dict[str, float]:
     """Table I style totals of a path: charge, mean current, obstacle percentage, slope.
 
     Parameters
@@ -113,6 +124,15 @@ def summarize_legs(legs) -> dict:
         ``charge_As`` (total), ``mean_current_A`` (charge / time), ``obstacle_pct`` (obstacle
         ticks / ticks * 100), ``slope_deg`` (mean |pitch|+|roll| over all readings, degrees),
         ``seconds`` and ``ticks``.
+
+    Examples
+    --------
+    >>> from spikenav.robot import LegReading, summarize_legs
+    >>> legs = [LegReading(1, 0, 3.0, 30, 2.0, 6.0, 3, 0.1, 0.1, 3.0, 30, True),
+    ...         LegReading(2, 1, 1.0, 10, 4.0, 4.0, 0, 0.0, 0.0, 0.0, 10, True)]
+    >>> totals = summarize_legs(legs)
+    >>> totals["charge_As"], totals["mean_current_A"], totals["obstacle_pct"]
+    (10.0, 2.5, 7.5)
     """
     ticks = sum(v.ticks for v in legs)
     secs = sum(v.seconds for v in legs)
@@ -149,17 +169,27 @@ class DriveResult:
     untaught : list of (LegReading, str)
         Legs that ended with no evidence about their waypoint (a sensor outage, a plan replaced
         before the timeout), with their :class:`~.status.LegStatus` label; not learned from.
+
+    Examples
+    --------
+    >>> from spikenav.robot import DriveResult, LegReading
+    >>> from spikenav.robot.status import LegStatus
+    >>> drive = DriveResult(start_node=0)
+    >>> drive.add_leg(LegReading(1, 0, 3.0, 30, 2.0, 6.0, 0, 0.0, 0.1, 3.0, 30, True), LegStatus.REACHED)
+    >>> drive.add_leg(LegReading(2, 1, 45.0, 450, 2.0, 90.0, 0, 0.0, 0.1, 45.0, 450, False), LegStatus.TIMED_OUT)
+    >>> drive.timed_out, drive.timeout_node, len(drive.visits)
+    (True, 2, 2)
     """
 
-    visits: list = field(default_factory=list)
+    visits: list[LegReading] = field(default_factory=list)
     timed_out: bool = False
     timeout_node: int | None = None
     end_node: int = -1
     seconds: float = 0.0
     start_node: int = -1
-    untaught: list = field(default_factory=list)
+    untaught: list[tuple[LegReading, str]] = field(default_factory=list)
 
-    def add_leg(self, reading: LegReading, status) -> None:
+    def add_leg(self, reading: LegReading, status: int) -> None:
         """Book a finished leg by how it ended: reached and timed-out legs are visits (a timeout
         blocks its waypoint), the others are kept apart in ``untaught``.
         """
@@ -171,7 +201,7 @@ class DriveResult:
         if status is LegStatus.TIMED_OUT:
             self.timed_out, self.timeout_node = True, int(reading.node)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain dict (visits as dicts)."""
         return asdict(self)
 

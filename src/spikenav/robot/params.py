@@ -9,9 +9,14 @@ indices ``R_*`` below).
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import numpy as np
 
 from spikenav.core.errors import SpikenavError
+from spikenav.robot.arrays import FloatArray
 
 
 class RobotConfigError(SpikenavError, ValueError):
@@ -56,6 +61,22 @@ class RobotConfig:
     scan_min_m, scan_max_m : float
         A beam is a hit when ``scan_min_m < range < scan_max_m`` (recordings; the simulator
         hands the hits over directly).
+
+    Raises
+    ------
+    RobotConfigError
+        A setting that is not a finite number, out of range, or unknown (:meth:`from_dict`).
+
+    Examples
+    --------
+    >>> from spikenav.robot import RobotConfig
+    >>> config = RobotConfig.from_dict({"reach_m": 1.2})
+    >>> config.reach_m, config.timeout_ticks
+    (1.2, 450)
+    >>> RobotConfig(speed_mps=0)
+    Traceback (most recent call last):
+    ...
+    spikenav.robot.params.RobotConfigError: robot setting speed_mps must be positive, got 0
     """
 
     dt_s: float = 0.1
@@ -99,7 +120,7 @@ class RobotConfig:
             raise RobotConfigError("scan_min_m must be below scan_max_m")
 
     @classmethod
-    def from_world_config(cls, c) -> RobotConfig:
+    def from_world_config(cls, c: Any) -> RobotConfig:
         """The robot of a simulated world (its controller, guards and LiDAR geometry)."""
         step = math.radians(c.lidar_step_deg)
         fov_min = -math.radians(c.lidar_fov_deg) / 2
@@ -118,7 +139,7 @@ class RobotConfig:
         )
 
     @classmethod
-    def from_dict(cls, d: dict | None) -> RobotConfig:
+    def from_dict(cls, d: Mapping[str, Any] | None) -> RobotConfig:
         """Settings from a dict (e.g. a TOML table); unknown names raise :class:`RobotConfigError`."""
         d = dict(d or {})
         known = {f.name: f for f in fields(cls)}
@@ -127,7 +148,7 @@ class RobotConfig:
                 raise RobotConfigError(f"unknown robot setting {k!r}; known: {', '.join(sorted(known))}")
         return cls(**d)
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """Plain dict of the fields."""
         return asdict(self)
 
@@ -136,10 +157,8 @@ class RobotConfig:
         """Control ticks in a timeout (the simulated robot counts ticks)."""
         return int(round(self.timeout_s / self.dt_s))
 
-    def vector(self):
+    def vector(self) -> FloatArray:
         """The parameter vector the kernels read (indices ``P_*``)."""
-        import numpy as np
-
         P = np.zeros(N_RPARAMS)
         P[P_DT], P[P_SPEED], P[P_W_DRIVE], P[P_W_INPLACE] = self.dt_s, self.speed_mps, self.turn_drive_radps, \
             self.turn_inplace_radps

@@ -25,8 +25,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
+from spikenav.robot.arrays import FloatArray, IntArray
 from spikenav.robot.controller import count_tick, start_leg
 from spikenav.robot.legs import L_REACHED, N_LEG, LegReading
 from spikenav.robot.mounting import check_mounting
@@ -34,18 +36,17 @@ from spikenav.robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
 from spikenav.robot.params import P_DT, P_N_BEAMS, P_REACH, P_TIMEOUT_S, RobotConfig
 from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
 from spikenav.robot.state import EX, EY, HPREV, N_HANDLED, WCMD, new_state, set_pose
-from spikenav.robot.status import LegStatus
+from spikenav.robot.status import KERNEL_ABANDONED, KERNEL_REACHED, KERNEL_TIMED_OUT, LegStatus
 from spikenav.robot.streams import NO_STAMP, PLACED_STAMP, Streams
 
 # leg table columns (float) of the kernel's output
 C_TRIAL, C_FROM, C_TO, C_STATUS = range(4)
 N_LCOL = 4 + N_LEG + N_HANDLED
-# leg status values (:class:`~.status.LegStatus`) as the kernel's integers
-ABANDONED, REACHED, TIMED_OUT = int(LegStatus.ABANDONED), int(LegStatus.REACHED), int(LegStatus.TIMED_OUT)
 
 
 @njit(cache=True)
-def _close(out, ts, n, trial, frm, to, status, L, hc, t0, t1):
+def _close(out: FloatArray, ts: IntArray, n: int, trial: int, frm: int, to: int, status: int, L: FloatArray,
+           hc: IntArray, t0: int, t1: int) -> int:
     out[n, C_TRIAL] = trial
     out[n, C_FROM] = frm
     out[n, C_TO] = to
@@ -61,7 +62,7 @@ def _close(out, ts, n, trial, frm, to, status, L, hc, t0, t1):
 
 
 @njit(cache=True)
-def _nearest(xy, x, y, reach):
+def _nearest(xy: FloatArray, x: float, y: float, reach: float) -> int:
     best = -1
     bd = reach
     for i in range(xy.shape[0]):
@@ -73,8 +74,12 @@ def _nearest(xy, x, y, reach):
 
 
 @njit(cache=True)
-def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, cv, cw, tcur, il, ir, to_, ov,
-             tp, px, py, pyaw, tpl, offs, pnodes, out, ts, R, clk):
+def _measure(P: FloatArray, xy: FloatArray, intent: bool, ti: IntArray, roll: FloatArray, pitch: FloatArray,
+             yaw: FloatArray, tsc: IntArray, ranges: npt.NDArray[np.float32], tf: IntArray, fx: FloatArray,
+             fy: FloatArray, tc: IntArray, cv: FloatArray, cw: FloatArray, tcur: IntArray, il: FloatArray,
+             ir: FloatArray, to_: IntArray, ov: FloatArray, tp: IntArray, px: FloatArray, py: FloatArray,
+             pyaw: FloatArray, tpl: IntArray, offs: IntArray, pnodes: IntArray, out: FloatArray, ts: IntArray,
+             R: FloatArray, clk: IntArray) -> int:
     """Merge every stream by time and feed each message to the shared robot, leg by leg.
 
     One compiled loop on purpose: the merge keeps a cursor per stream and the robot's state in
@@ -169,7 +174,7 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
                 trial += 1
         else:  # plan
             if active:
-                st = TIMED_OUT if t - t_leg >= timeout_ns else ABANDONED
+                st = KERNEL_TIMED_OUT if t - t_leg >= timeout_ns else KERNEL_ABANDONED
                 n = _close(out, ts, n, trial, frm, tgt, st, L, hc, t_leg, t)
                 active = False
             plan_k = i
@@ -189,7 +194,7 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
                 continue
             if math.hypot(xy[tgt, 0] - R[EX], xy[tgt, 1] - R[EY]) < P[P_REACH]:
                 L[L_REACHED] = 1.0
-                n = _close(out, ts, n, trial, frm, tgt, REACHED, L, hc, t_leg, t)
+                n = _close(out, ts, n, trial, frm, tgt, KERNEL_REACHED, L, hc, t_leg, t)
                 pos += 1
                 a, b = offs[plan_k], offs[plan_k + 1]
                 if a + pos + 1 < b:
@@ -200,14 +205,14 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
                 else:
                     active = False
             elif t - t_leg >= timeout_ns:
-                n = _close(out, ts, n, trial, frm, tgt, TIMED_OUT, L, hc, t_leg, t)
+                n = _close(out, ts, n, trial, frm, tgt, KERNEL_TIMED_OUT, L, hc, t_leg, t)
                 active = False
         else:
             node = _nearest(xy, R[EX], R[EY], P[P_REACH])
             if node >= 0 and node != last_node:
                 if last_node >= 0:
                     L[L_REACHED] = 1.0
-                    n = _close(out, ts, n, trial, last_node, node, REACHED, L, hc, t_leg, t)
+                    n = _close(out, ts, n, trial, last_node, node, KERNEL_REACHED, L, hc, t_leg, t)
                 elif trial < 0:
                     trial = 0
                 last_node = node
@@ -215,7 +220,7 @@ def _measure(P, xy, intent, ti, roll, pitch, yaw, tsc, ranges, tf, fx, fy, tc, c
                 start_leg(R, L)
                 active = True
     if active and intent:
-        st = TIMED_OUT if best - t_leg >= timeout_ns else ABANDONED
+        st = KERNEL_TIMED_OUT if best - t_leg >= timeout_ns else KERNEL_ABANDONED
         n = _close(out, ts, n, trial, frm, tgt, st, L, hc, t_leg, best)
     clk[0] = t_imu
     clk[1] = t_odom
@@ -233,18 +238,18 @@ class MeasuredLeg:
     t0_ns: int
     t1_ns: int
     reading: LegReading
-    handled: dict
+    handled: dict[str, int]
 
 
 class ReplayState:
     """The robot's memory between calls of :func:`measure` on consecutive pieces of one drive."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.R = new_state()
         self.clk = np.array([NO_STAMP, NO_STAMP, 0, 0], np.int64)  # last IMU, last odometry, scan seen, placed
 
 
-def measure(streams: Streams, config: RobotConfig, node_xy: np.ndarray, intent: bool | None = None,
+def measure(streams: Streams, config: RobotConfig, node_xy: npt.ArrayLike, intent: bool | None = None,
             state: ReplayState | None = None, imu_upside_down: bool | None = None) -> list[MeasuredLeg]:
     """Per-leg readings of a recorded drive.
 
