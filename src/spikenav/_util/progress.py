@@ -11,7 +11,7 @@ _ACTIVE: list = []
 
 
 @contextmanager
-def progress_bar(description: str, total: int, enabled: bool = True):
+def progress_bar(description: str, total: int | None, enabled: bool = True):
     """Yield ``update(advance=1, **fields)``; a rich bar on a TTY (stderr), a no-op otherwise.
 
     Nested calls add a line to the bar already shown, removed again when the inner one ends.

@@ -7,6 +7,7 @@ timed region, that our timed result equals the peers' optimum on the same graph.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import subprocess
@@ -14,6 +15,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -99,7 +101,7 @@ def case_big_query(ctx: Context) -> dict:
         notes.append("scikit-image not installed: skipped")
     else:
         costf = G.cost.astype(np.float64)
-        holder = {}
+        holder: dict[str, Any] = {}
         setup = lambda: holder.__setitem__("m", peer_mod.mcp_solver(sk, costf))  # noqa: E731
         peers["skimage MCP"] = measure(lambda: peer_mod.mcp_query(holder["m"], (0, 0), goal), repeats=reps, warmup=1,
                                        setup=setup).median
@@ -196,8 +198,8 @@ def case_scaling(ctx: Context) -> dict:
         G = cost_grid(side, side, 10, ctx.seed)
         pq = engine.PathQuery(G.indptr, G.indices, G.delays)
         # the big-wave operation (every first-spike time), and for context the wave with causes
-        st = measure(lambda pq=pq: pq.times(0), repeats=7, warmup=1)
-        sw = measure(lambda pq=pq: pq.wave(0), repeats=3 if side >= 1000 else 5, warmup=1)
+        st = measure(functools.partial(pq.times, 0), repeats=7, warmup=1)
+        sw = measure(functools.partial(pq.wave, 0), repeats=3 if side >= 1000 else 5, warmup=1)
         rows.append({"side": side, "nodes": G.n_nodes, "edges": G.n_edges, "median_s": st.median,
                      "ns_per_edge": st.median / G.n_edges * 1e9, "wave_median_s": sw.median,
                      "wave_ns_per_edge": sw.median / G.n_edges * 1e9})

@@ -106,7 +106,7 @@ def corner_case(name: str, keep: np.ndarray, cost: np.ndarray, resolution: float
     Md = model.graph.to_csr_matrix(cm.delays)
     Mf = model.graph.to_csr_matrix(cm.values)
     q = getattr(model._fast_default, "query", None)
-    how = ("the CSR engine (a small map)" if not hasattr(q, "heuristic") else
+    how = ("the CSR engine (a small map)" if q is None or not hasattr(q, "heuristic") else
            "goal-directed wave, octile heuristic" if q.heuristic else
            "goal-directed wave without heuristic, windows as wide as the least delay")
     notes = [f"{what}; {model.graph.n_nodes:,} free cells of {keep.size:,}; corner to corner {s_rc} -> {g_rc}; "

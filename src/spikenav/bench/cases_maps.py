@@ -40,7 +40,7 @@ def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | Non
             if k in setups:
                 setups[k]()
             fn()
-    samples = {k: [] for k in fns}
+    samples: dict[str, list[float]] = {k: [] for k in fns}
     items = list(fns.items())
     orders = balanced_orders(len(items))  # each side after every other side equally often
     for r in range(max(1, repeats)):

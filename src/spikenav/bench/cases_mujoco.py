@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib.util
 import time
+from typing import Any
 
 import numpy as np
 
@@ -67,7 +68,7 @@ def _truth_speedup(seed: int) -> tuple[float, float]:
 
     from spikenav.worlds import make_world
 
-    small = dict(rows=3, cols=3, root_zones=(), tree_rows=(), n_extra_trees=0, benches=(), n_pedestrians=0,
+    small: dict[str, Any] = dict(rows=3, cols=3, root_zones=(), tree_rows=(), n_extra_trees=0, benches=(), n_pedestrians=0,
                  truth_repeats=1)
     old = os.environ.get("SPIKENAV_CACHE_DIR")
     with tempfile.TemporaryDirectory() as d:

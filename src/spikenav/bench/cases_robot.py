@@ -25,8 +25,8 @@ def case_learn_bag(ctx: Context) -> dict:
     from spikenav.learning.bags import learn_from_bags
     from spikenav.runs.recording import Recording
 
-    with tempfile.TemporaryDirectory(prefix="spikenav-bench-bag-") as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory(prefix="spikenav-bench-bag-") as tmp_name:
+        tmp = Path(tmp_name)
         trials = 20 if ctx.quick else 110  # about 40 s of driving per trial in the park
         rec = Recording(bag=tmp / "drive.bag")
         train(tmp / "run", TrainConfig(trials=trials, seed=ctx.seed), record=rec)

@@ -70,7 +70,7 @@ def case_user_map(ctx) -> dict:
     ok = all(fn() == res.delay_cost for fn in checks.values())
     peers = {k: tm[k].median for k in fns if k != "ours"}
     main = "pyastar2d" if "pyastar2d" in peers else ("igraph" if "igraph" in peers else "scipy dijkstra")
-    kind = {"map": "Nav2 map", "route graph": "route graph"}.get(imported_kind(model), "model")
+    kind = {"map": "Nav2 map", "route graph": "route graph"}.get(imported_kind(model) or "", "model")
     notes = [f"{path}: {kind}, {g.n_nodes} waypoints, {g.n_edges} edges, layers "
              f"{', '.join(cm.layers)} (loaded in {build_s:.2f} s untimed; first plan {first:.3f} s untimed)",
              f"ours: Model.plan from waypoint {s} to the farthest reachable one, {t} (delay cost "

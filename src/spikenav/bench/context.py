@@ -11,8 +11,27 @@ import os
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypedDict
 
 import numpy as np
+
+from spikenav.bench.timing import Stats
+
+if TYPE_CHECKING:  # the model is imported when the park is first built (a case that needs no map stays light)
+    from spikenav.core.graph import WaypointGraph
+    from spikenav.core.layers import CostMap
+    from spikenav.model import Model
+
+
+class Park(TypedDict):
+    """The park map a run shares: the model, its graph and combined cost map, and the query pairs."""
+
+    model: Model
+    graph: WaypointGraph
+    costmap: CostMap
+    pairs: list[tuple[int, int]]
+    source: str
+    build_s: float
 
 
 #: Where the authors' data sits: ``<repo>/../shared`` (override: SPIKENAV_SHARED).
@@ -29,8 +48,8 @@ class Context:
     out_dir: Path | None = None
     out_stem: str = "bench"
     seed: int = 0
-    user_map: tuple | None = None  # (path, Model, seconds to load) of the user's map (spikenav bench --model)
-    _park: dict | None = field(default=None, repr=False)
+    user_map: tuple[str | Path, Model, float] | None = None  # the user's map (spikenav bench --model): path, Model, load s
+    _park: Park | None = field(default=None, repr=False)
 
     # sizes
     @property
@@ -41,16 +60,17 @@ class Context:
     def scaling_sides(self) -> tuple[int, ...]:
         return (30, 60, 120) if self.quick else (100, 200, 500, 1000, 2000)
 
-    def park(self) -> dict:
+    def park(self) -> Park:
         """The park map (authors' fixed_wgts.pkl, or a generated 17x17 map) and its query pairs."""
         if self._park is None:
             self._park = load_park(self.seed)
         return self._park
 
 
-def _result(name, ours, peers, main_peer, target, met, notes, **extra) -> dict:
-    ratio = None
-    if main_peer and peers.get(main_peer):
+def _result(name: str, ours: Stats | None, peers: dict[str, float], main_peer: str | None, target: str,
+            met: bool | None, notes: list[str], **extra: Any) -> dict[str, Any]:
+    ratio: float | None = None
+    if ours is not None and main_peer and peers.get(main_peer):
         ratio = ours.median / peers[main_peer]
     out = {"name": name, "ours_s": ours.median if ours else None, "peers": peers, "ratio": ratio, "target": target,
            "met": met, "spread": ours.spread if ours else None, "repeats": ours.repeats if ours else 0,
@@ -75,7 +95,7 @@ def park_pickle() -> Path | None:
 
 
 # ============================================================================ park map
-def load_park(seed: int) -> dict:
+def load_park(seed: int) -> Park:
     """The park map (the authors' learned network, else a generated 17 x 17 map) and 1000 query pairs."""
     from spikenav.model import Model
 

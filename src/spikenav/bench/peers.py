@@ -29,10 +29,10 @@ def load(name: str):
         return None
 
 
-def versions() -> dict:
+def versions() -> dict[str, str | None]:
     from importlib.metadata import PackageNotFoundError, version
 
-    out = {}
+    out: dict[str, str | None] = {}
     for mod, dist in OPTIONAL.items():
         if load(mod) is None:
             out[dist] = None

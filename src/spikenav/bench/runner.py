@@ -72,9 +72,41 @@ def select(names: str | None) -> list[str]:
 
 def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Path | None = None,
               progress: Callable[[str], None] | None = None, seed: int = 0, user_map=None) -> dict:
-    """Run the chosen cases; returns ``{"machine": ..., "cases": [...]}`` (and writes ``out``).
+    """Run the chosen benchmark cases, each against its peers in the same run.
 
-    ``user_map``: ``(path, model, load seconds)`` of the user's own map, for the "your map" case.
+    Parameters
+    ----------
+    names : list of str, optional
+        Keys of :data:`CASES` (default: every case).
+    quick : bool
+        Smaller maps and fewer repeats (seconds instead of minutes).
+    out : path, optional
+        Also write the report as JSON there (and each case's figure beside it).
+    progress : callable, optional
+        Called with each case's name before it runs.
+    seed : int
+        Drives every generated map and query.
+    user_map : (path, Model, float), optional
+        The user's own map and its load time in seconds, for the ``"your map"`` case.
+
+    Returns
+    -------
+    dict
+        ``{"machine", "quick", "wall_s", "skipped_peers", "cases"}``: one result per case with
+        ``name, ours_s, peers, ratio, target, met, notes`` (a case that fails is reported as
+        skipped with ``met`` False, so one broken case does not hide the others).
+
+    Examples
+    --------
+    >>> from spikenav.bench import CASES, run_suite
+    >>> "park query" in CASES and "replan" in CASES
+    True
+
+    A run times real work (seconds even with ``quick``), so it is not run here:
+
+    >>> report = run_suite(["park reference"], quick=True)  # doctest: +SKIP
+    >>> report["cases"][0]["verified"]  # doctest: +SKIP
+    True
     """
     names = names or list(CASES)
     out_path = Path(out) if out else None

@@ -2,14 +2,19 @@
 
 from __future__ import annotations
 
+import importlib
 import os
 import platform
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
+import numpy.typing as npt
+
+T = TypeVar("T")
 
 
 @dataclass
@@ -44,14 +49,19 @@ def measure(fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: in
         if setup:
             setup()
         fn()
-    samples = []
+    samples: list[float] = []
     for _ in range(max(1, repeats)):
         if setup:
             setup()
         t0 = time.perf_counter_ns()
         fn()
         samples.append((time.perf_counter_ns() - t0) / 1e9 / per)
-    a = np.asarray(samples)
+    return stats_of(samples)
+
+
+def stats_of(samples: Iterable[float]) -> Stats:
+    """The :class:`Stats` of per-call times in seconds."""
+    a = np.asarray(list(samples), np.float64)
     return Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
                  float(a.max()), len(a))
 
@@ -74,10 +84,21 @@ def balanced_orders(n: int) -> list[list[int]]:
     return rows if n % 2 == 0 else rows + [row[::-1] for row in rows]
 
 
-def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int = 1, chunks=None) -> dict:
+class Interleaved(dict[str, Stats]):
+    """``{side: Stats}`` of :func:`measure_interleaved`, with each side's raw per-round times in
+    :attr:`samples` (for :func:`paired_ratio`).
+    """
+
+    def __init__(self, stats: dict[str, Stats], samples: dict[str, npt.NDArray[np.float64]]):
+        super().__init__(stats)
+        self.samples = samples
+
+
+def measure_interleaved(fns: dict[str, Callable[..., object]], repeats: int = 7, warmup: int = 1, per: int = 1,
+                        chunks: Iterable[object] | None = None) -> Interleaved:
     """Time several functions in the same rounds, in turn, so that load on a shared machine
-    affects every side alike; ``{name: Stats}`` per operation, and the raw per-round times under
-    ``"_samples"`` (see :func:`paired_ratio`).
+    affects every side alike; ``{name: Stats}`` per operation, and the raw per-round times in
+    ``.samples`` (see :func:`paired_ratio`).
 
     With ``chunks`` (a sequence of arguments), each function is called as ``fn(chunk)``; a round
     runs every chunk on every side in turn, and a side's round time is the sum over the chunks:
@@ -90,16 +111,16 @@ def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int =
     """
     import gc
 
-    calls = [None] if chunks is None else list(chunks)
+    calls: list[object] = [None] if chunks is None else list(chunks)
 
-    def run(fn, c):
+    def run(fn: Callable[..., object], c: object) -> object:
         return fn() if chunks is None else fn(c)
 
     for _ in range(warmup):
         for fn in fns.values():
             for c in calls:
                 run(fn, c)
-    samples = {k: [] for k in fns}
+    samples: dict[str, list[float]] = {k: [] for k in fns}
     enabled = gc.isenabled()
     clock = time.perf_counter_ns
     try:
@@ -122,37 +143,31 @@ def measure_interleaved(fns: dict, repeats: int = 7, warmup: int = 1, per: int =
     finally:
         if enabled:
             gc.enable()
-    out = {}
-    for k, v in samples.items():
-        a = np.asarray(v)
-        out[k] = Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
-                       float(a.max()), len(a))
-    out["_samples"] = {k: np.asarray(v) for k, v in samples.items()}
-    return out
+    return Interleaved({k: stats_of(v) for k, v in samples.items()}, {k: np.asarray(v) for k, v in samples.items()})
 
 
-def paired_ratio(stats: dict, a: str, b: str) -> float:
+def paired_ratio(stats: Interleaved, a: str, b: str) -> float:
     """Median over rounds of ``a``'s time / ``b``'s time in the *same* round (from
     :func:`measure_interleaved`): a drift of the machine's load between rounds cancels.
     """
-    s = stats["_samples"]
+    s = stats.samples
     return float(np.median(s[a] / s[b]))
 
 
-def timed(fn: Callable[[], object]) -> tuple[object, float]:
+def timed(fn: Callable[[], T]) -> tuple[T, float]:
     """Run once; returns ``(result, seconds)``."""
     t0 = time.perf_counter_ns()
     out = fn()
     return out, (time.perf_counter_ns() - t0) / 1e9
 
 
-def _numpy_config() -> dict:
+def _numpy_config() -> dict[str, str | list[str]]:
     try:
         cfg = np.show_config(mode="dicts")
     except TypeError:  # numpy < 1.25
         return {}
-    out = {}
-    deps = cfg.get("Build Dependencies", {})
+    out: dict[str, str | list[str]] = {}
+    deps: Mapping[str, Any] = cfg.get("Build Dependencies", {})
     for key in ("blas", "lapack"):
         d = deps.get(key, {})
         if d:
@@ -169,7 +184,7 @@ def machine_info() -> dict:
     import numba
     import scipy
 
-    info = {
+    info: dict[str, Any] = {
         "python": sys.version.split()[0],
         "platform": platform.platform(),
         "processor": platform.processor() or platform.machine(),
@@ -183,7 +198,7 @@ def machine_info() -> dict:
         "numba_cpu": numba.config.CPU_NAME or "host",
     }
     try:
-        import llvmlite.binding as llvm
+        llvm = importlib.import_module("llvmlite.binding")  # numba's compiler; it ships no type information
 
         info["llvm"] = ".".join(map(str, llvm.llvm_version_info))
     except Exception:  # pragma: no cover

@@ -8,9 +8,13 @@ split by source nodes into tasks, with the same numbers whatever the scheduler.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from spikenav.cli.main import int_in_range, print_json
 from spikenav.core.limits import MAX_DELAY_RESOLUTION, MAX_ROUTES
+
+if TYPE_CHECKING:  # the evaluation engine is imported when a command runs (the CLI starts fast)
+    from spikenav.paper.evaluation import PlannerSpec
 
 
 def register(sub) -> None:
@@ -96,7 +100,7 @@ def _with_readout(planners, readout: str) -> list:
     """
     if readout != "legacy":
         return list(planners)
-    specs = []
+    specs: list[PlannerSpec] = []
     for name in planners:
         if name == "swp":
             specs.append(("swp", {"readout": "legacy"}))
@@ -167,10 +171,11 @@ def run_routes(args) -> int:
     import numpy as np
 
     from spikenav.cli.summary import planner_table
-    from spikenav.learning.agent import RunError, TrainConfig, _start_world
+    from spikenav.learning.agent import TrainConfig, _start_world
     from spikenav.model import load
     from spikenav.paper.pipeline import TABLE_PLANNERS, _strip
     from spikenav.paper.table1_sim import drive_routes, random_routes
+    from spikenav.runs.folder import RunError
 
     run = Path(args.run)
     if not (run / "model.npz").exists() or not (run / "config.json").exists():
@@ -195,6 +200,7 @@ def run_routes(args) -> int:
     from spikenav.runs.folder import read_run_config
 
     _, config, _ = read_run_config(run, TrainConfig, Calibration)  # checked: one-line errors
+    assert isinstance(config, TrainConfig)  # read_run_config builds the class it is given
     model = load(run / "model.npz")
     world, _ = _start_world(config)
     rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])

@@ -12,26 +12,21 @@ from __future__ import annotations
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
-from spikenav._util.outpolicy import Declaration, Output, declare
 from spikenav.cli.main import int_in_range, parse_cell, print_json
-from spikenav.core.errors import SpikenavError
+from spikenav.cli.reproduce_common import (
+    DEFAULT_NOTE,
+    Outputs,
+    add_outputs,
+    check_outputs,
+    load_network,
+    located,
+    print_rows,
+    warnings_to_stderr,
+)
 from spikenav.core.limits import MAX_DELAY_RESOLUTION
 from spikenav.paper.table1_authors import T1_COLUMNS, T1_LABELS
-
-_DEFAULT = "default: the authors' data, fetched (spikenav data fetch) or in ../shared"
-
-
-def _located(value, item: str, flag: str, sub: str = "") -> str:
-    """The given path, or the authors' data item (fetched first, then ../shared)."""
-    if value:
-        return value
-    from spikenav.formats.authors.data import locate
-
-    loc = locate(item)
-    if loc is None:
-        raise SpikenavError(f"give {flag}, or run `spikenav data fetch` to get the authors' data")
-    return str(loc.path / sub) if sub else str(loc.path)
 
 
 def register(sub) -> None:
@@ -47,8 +42,8 @@ def register(sub) -> None:
                                    "driven by all three planners; t-tests SWP vs each (Bonferroni). By default the "
                                    "released analysis: start record kept, scipy.stats.ttest_ind two-sided, "
                                    "Bonferroni over the 2 comparisons; the alternatives are shown where they differ.")
-    t1.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({_DEFAULT})")
-    t1.add_argument("--routes", metavar="DIR", help=f"folder of route logs PLANNER_R-C_R-C.txt ({_DEFAULT})")
+    t1.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({DEFAULT_NOTE})")
+    t1.add_argument("--routes", metavar="DIR", help=f"folder of route logs PLANNER_R-C_R-C.txt ({DEFAULT_NOTE})")
     start = t1.add_mutually_exclusive_group()
     start.add_argument("--include-start-record", dest="include_start_record", action="store_true", default=True,
                        help="count each log's first record (the start waypoint itself), as the released analysis "
@@ -58,136 +53,42 @@ def register(sub) -> None:
     t1.add_argument("--test", choices=("released", "paired"), default="released",
                     help="released: scipy.stats.ttest_ind as the released analysis (default); paired: ttest_rel "
                          "over the same routes. Both two-sided, Bonferroni x2")
-    _outputs(t1)
+    add_outputs(t1)
     t1.set_defaults(func=run_table1)
 
     t2 = rs.add_parser("table2", help="Table II: all pairs at grid distance >= 2 on a network",
                        description="Table II and Fig. 6: every ordered pair at grid distance >= 2 planned by each planner.")
-    t2.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({_DEFAULT})")
+    t2.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({DEFAULT_NOTE})")
     t2.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
     t2.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
     t2.add_argument("--rrt-seeds", type=int_in_range(1, 1000), default=3, metavar="N",
                     help="seeds of the released RRT* (the paper's RRT* row: mean over seeds; default 3)")
-    _outputs(t2)
+    add_outputs(t2)
     t2.set_defaults(func=run_table2)
 
     le = rs.add_parser("learning", help="Fig. 4: learning curve from per-trial pickles wp_N.pkl",
                        description="Fig. 4: MSE of each trial's combined map (layers 0,1,4,5) against the last trial's.")
-    le.add_argument("--checkpoints", metavar="DIR", help=f"folder of wp_N.pkl network pickles ({_DEFAULT})")
+    le.add_argument("--checkpoints", metavar="DIR", help=f"folder of wp_N.pkl network pickles ({DEFAULT_NOTE})")
     le.add_argument("--rounded", action="store_true", help="compare the integer delays round(w), not the float map")
-    _outputs(le)
+    add_outputs(le)
     le.set_defaults(func=run_learning)
 
     from spikenav.cli.reproduce_training import add_parser as add_training
 
-    add_training(rs, _DEFAULT, _located)
+    add_training(rs, DEFAULT_NOTE, located)
 
     ad = rs.add_parser("adaptation", help="Fig. 5: re-planning after updates with an obstacle",
                        description="Fig. 5: the SWP route on the network before and after each update, and the "
                                    "per-edge changes of the combined map between consecutive networks.")
-    ad.add_argument("--before", metavar="PKL", help=f"network before the obstacle (chkpt.pkl; {_DEFAULT})")
+    ad.add_argument("--before", metavar="PKL", help=f"network before the obstacle (chkpt.pkl; {DEFAULT_NOTE})")
     ad.add_argument("--after", nargs="+", metavar="PKL",
-                    help=f"networks after each update, in order (adaptive/trial1.pkl trial2.pkl; {_DEFAULT})")
+                    help=f"networks after each update, in order (adaptive/trial1.pkl trial2.pkl; {DEFAULT_NOTE})")
     ad.add_argument("--start", type=parse_cell, default=(12, 11), help="start ROW,COL (default 12,11)")
     ad.add_argument("--goal", type=parse_cell, default=(5, 11), help="goal ROW,COL (default 5,11)")
     ad.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
     ad.add_argument("--top", type=int_in_range(1, 10**6), default=10, metavar="N", help="largest edge changes to list (default 10)")
-    _outputs(ad)
+    add_outputs(ad)
     ad.set_defaults(func=run_adaptation)
-
-
-def _outputs(p) -> None:
-    p.add_argument("--json", action="store_true", help="print every number as JSON")
-    p.add_argument("--figures", metavar="DIR", help="write the figures (PNG/GIF) into DIR")
-    p.add_argument("--report", metavar="DIR", help="write a self-contained HTML report DIR/<command>.html")
-    declare(p, declared)
-
-
-def declared(args) -> Declaration:
-    """Reads the networks, route logs and checkpoints given; writes into --figures and --report."""
-    inputs = [getattr(args, k, None) for k in ("network", "routes", "checkpoints", "before")]
-    inputs += list(getattr(args, "after", None) or [])
-    outputs = [Output(getattr(args, o), f"--{o}", kind="dir", owned=lambda d: True)
-               for o in ("figures", "report") if getattr(args, o, None)]
-    return Declaration(inputs, outputs)
-
-
-# ---------------------------------------------------------------------- plumbing
-def _check_outputs(args) -> None:
-    """Refuse --figures/--report that are inputs or not folders, before any work (spikenav._util.outpath)."""
-    from spikenav._util.outpath import check_output
-
-    inputs = [getattr(args, k, None) for k in ("network", "routes", "checkpoints", "before")]
-    inputs += list(getattr(args, "after", None) or [])
-    for option in ("figures", "report"):
-        if getattr(args, option, None):
-            check_output(getattr(args, option), inputs=inputs, kind="dir", option=f"--{option}")
-
-
-class _Out:
-    """Collects figures into --figures DIR and an HTML report for --report DIR."""
-
-    def __init__(self, args, name: str, title: str, settings: dict):
-        from spikenav.report.html import Report
-
-        self.name, self.args = name, args
-        self.fig_dir = Path(args.figures) if args.figures else None
-        self.report = Report(title, settings) if args.report else None
-        self.written: list[str] = []
-
-    @property
-    def wanted(self) -> bool:
-        return self.fig_dir is not None or self.report is not None
-
-    def figure(self, filename: str, fig, caption: str) -> None:
-        from spikenav.report.figures import png_bytes
-
-        data = png_bytes(fig)
-        self.image(filename, data, caption)
-
-    def image(self, filename: str, data: bytes, caption: str) -> None:
-        from spikenav._util.atomic import write_bytes_atomic
-
-        if self.fig_dir is not None:
-            write_bytes_atomic(self.fig_dir / filename, data)
-            self.written.append(str(self.fig_dir / filename))
-        if self.report is not None:
-            self.report.add_figure(caption, data)
-
-    def gif(self, filename: str, make) -> None:
-        import tempfile
-
-        with tempfile.TemporaryDirectory() as tmp:
-            path = make(Path(tmp) / filename)
-            self.image(filename, Path(path).read_bytes(), "spike wave (first-spike times) and the read-out path")
-
-    def finish(self) -> list[str]:
-        if self.report is not None:
-            path = self.report.write(Path(self.args.report) / f"{self.name}.html")
-            self.written.append(str(path))
-        if self.written and not self.args.json:
-            for w in self.written:
-                print(f"wrote {w}")
-        return self.written
-
-
-def _warnings_to_stderr(caught, command: str) -> None:
-    for w in caught:
-        print(f"spikenav reproduce {command}: warning: {w.message}", file=sys.stderr)
-
-
-def _fmt(v, digits=2) -> str:
-    from spikenav.report.html import format_value
-
-    return format_value(v, digits)
-
-
-def _load(path):
-    from spikenav.formats.authors.legacy import import_legacy
-
-    if not Path(path).is_file():
-        raise SpikenavError(f"network pickle {path} does not exist")
-    return import_legacy(path)
 
 
 # ---------------------------------------------------------------------- table1
@@ -198,7 +99,7 @@ def table1_rows(t: dict) -> list[dict]:
 
     rows = []
     for m, label in T1_COLUMNS:
-        row = {"measure": label}
+        row: dict[str, Any] = {"measure": label}
         for k in ("rrtstar", "astar", "swp"):
             name = T1_LABELS[k]
             row[name] = t[k][m]
@@ -210,24 +111,24 @@ def table1_rows(t: dict) -> list[dict]:
 
 
 def run_table1(args) -> int:
-    _check_outputs(args)
+    check_outputs(args)
     from spikenav.paper.figures import fig3, fig3_paths, wave_gif
     from spikenav.paper.table1_authors import reproduce_table1
 
-    args.network = _located(args.network, "network", "--network")
-    args.routes = _located(args.routes, "routes", "--routes")
+    args.network = located(args.network, "network", "--network")
+    args.routes = located(args.routes, "routes", "--routes")
 
-    model = _load(args.network)
+    model = load_network(args.network)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         t = reproduce_table1(model, args.routes, include_start=args.include_start_record, test=args.test)
-    _warnings_to_stderr(caught, "table1")
+    warnings_to_stderr(caught, "table1")
     ignored = t["_meta"].get("ignored_dirs") or []
     if ignored:
         print(f"spikenav reproduce table1: note: ignored {len(ignored)} subfolder(s) of {args.routes}, which are not "
               f"routes: {', '.join(d + '/' for d in ignored)}", file=sys.stderr)
     t["_meta"]["settings"].update({"network": str(args.network), "routes_dir": str(args.routes)})
-    out = _Out(args, "table1", "Table I: planners on routes driven by the robot",
+    out = Outputs(args, "table1", "Table I: planners on routes driven by the robot",
                {"network": args.network, "routes": args.routes, "routes used": t["swp"]["n"],
                 "skipped logs": len(t["_meta"]["skipped"]), "include start record": args.include_start_record,
                 "layers": ", ".join(t["_meta"]["settings"]["layers"]), "test": t["_meta"]["settings"]["test"]})
@@ -240,13 +141,13 @@ def run_table1(args) -> int:
     n = t["swp"]["n"]
     print(f"Table I: {n} route{'s' if n != 1 else ''} driven by RRT*, A* and SWP "
           f"(paper: 25); {len(t['_meta']['skipped'])} log(s) skipped")
-    _print_rows(table1_rows(t))
+    print_rows(table1_rows(t))
     rep = t["_meta"]["repeats"]
     print(f"{rep['n_routes_with_repeats']} route(s) had repeated drives ({rep['n_logs_with_repeats']} log(s)); "
           "the table uses each route's first drive.")
     if rep["n_logs_with_repeats"]:
         print("Later drives (separately):")
-        _print_rows([{"measure": label, **{f"{T1_LABELS[k]} (n={rep['later_drives'][k]['n_drives']})":
+        print_rows([{"measure": label, **{f"{T1_LABELS[k]} (n={rep['later_drives'][k]['n_drives']})":
                                            rep["later_drives"][k][m] for k in ("rrtstar", "astar", "swp")}}
                      for m, label in T1_COLUMNS])
     if n < 2:
@@ -302,30 +203,21 @@ def _table1_figures(model, t, out, fig3, fig3_paths, wave_gif) -> None:
     out.gif("swp_wave.gif", lambda p: wave_gif(model, info["start"], info["goal"], p))
 
 
-def _print_rows(rows: list[dict]) -> None:
-    cols = list(rows[0])
-    text = [[_fmt(r.get(c), 3 if c.startswith("p ") else 2).replace("\u2014", "-") for c in cols] for r in rows]
-    width = [max(len(c), *(len(t[k]) for t in text)) for k, c in enumerate(cols)]
-    print("  ".join(c.ljust(width[k]) if k == 0 else c.rjust(width[k]) for k, c in enumerate(cols)))
-    for t in text:
-        print("  ".join(v.ljust(width[k]) if k == 0 else v.rjust(width[k]) for k, v in enumerate(t)))
-
-
 # ---------------------------------------------------------------------- table2
 def run_table2(args) -> int:
-    _check_outputs(args)
+    check_outputs(args)
     from spikenav.paper import table2_authors as t2
 
-    args.network = _located(args.network, "network", "--network")
+    args.network = located(args.network, "network", "--network")
 
-    model = _load(args.network)
+    model = load_network(args.network)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = t2.run_table2(model, readout=args.readout, delay_resolution=args.delay_resolution,
                             rrt_seeds=args.rrt_seeds)
-    _warnings_to_stderr(caught, "table2")
+    warnings_to_stderr(caught, "table2")
     rows = t2.rows_beside_paper(res)
-    out = _Out(args, "table2", "Table II: planners on every pair of the learned map",
+    out = Outputs(args, "table2", "Table II: planners on every pair of the learned map",
                {"network": args.network, "readout": args.readout, "delay resolution": args.delay_resolution,
                 "RRT* seeds": args.rrt_seeds})
     curves = None
@@ -355,7 +247,7 @@ def run_table2(args) -> int:
         print_json(doc)
         return 0
     print(f"Table II ({args.readout} readout, delay resolution {args.delay_resolution})")
-    _print_rows([{k: v for k, v in r.items()} for r in rows])
+    print_rows([{k: v for k, v in r.items()} for r in rows])
     rr = res.get("rrtstar")
     if rr and "per_seed" in rr:
         ps = rr["per_seed"]
@@ -368,16 +260,16 @@ def run_table2(args) -> int:
 
 # ---------------------------------------------------------------------- learning
 def run_learning(args) -> int:
-    _check_outputs(args)
+    check_outputs(args)
     from spikenav.paper.learning_authors import learning_curve
 
-    args.checkpoints = _located(args.checkpoints, "checkpoints", "--checkpoints")
+    args.checkpoints = located(args.checkpoints, "checkpoints", "--checkpoints")
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = learning_curve(args.checkpoints, rounded=args.rounded)
-    _warnings_to_stderr(caught, "learning")
-    out = _Out(args, "learning", "Fig. 4: learning curve",
+    warnings_to_stderr(caught, "learning")
+    out = Outputs(args, "learning", "Fig. 4: learning curve",
                {"checkpoints": args.checkpoints, "reference": res["reference"], "layers": ", ".join(res["layers"])})
     if out.wanted:
         from spikenav.report.figures import plot_learning_curve
@@ -400,17 +292,17 @@ def run_learning(args) -> int:
 
 # ---------------------------------------------------------------------- adaptation
 def run_adaptation(args) -> int:
-    _check_outputs(args)
+    check_outputs(args)
     import numpy as np
 
     from spikenav.paper.adaptation_authors import adaptation
 
-    args.before = _located(args.before, "chkpt", "--before")
-    args.after = args.after or [_located(None, "adaptive", "--after", f"trial{k}.pkl") for k in (1, 2)]
+    args.before = located(args.before, "chkpt", "--before")
+    args.after = args.after or [located(None, "adaptive", "--after", f"trial{k}.pkl") for k in (1, 2)]
     files = [args.before, *args.after]
-    models = [_load(f) for f in files]
+    models = [load_network(f) for f in files]
     res = adaptation(files, args.start, args.goal, readout=args.readout, top=args.top, models=models)
-    out = _Out(args, "adaptation", "Fig. 5: adaptation to a placed obstacle",
+    out = Outputs(args, "adaptation", "Fig. 5: adaptation to a placed obstacle",
                {"networks": ", ".join(map(str, files)), "start": args.start, "goal": args.goal,
                 "readout": args.readout})
     if out.wanted:

@@ -149,7 +149,7 @@ def _check_resumed_rule(out, rule: dict) -> None:
     import json
     from pathlib import Path
 
-    from spikenav.learning.agent import RunError
+    from spikenav.runs.folder import RunError
 
     try:
         saved = json.loads((Path(out) / "config.json").read_text())["config"]

@@ -27,7 +27,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from spikenav.learning.agent import RunError
+    from spikenav.runs.folder import RunError
     from spikenav.worlds.aldrich.build import load_twin
 
     if args.info:

@@ -12,6 +12,7 @@ rescaled, float) is reported, with the largest changes and, for each, the change
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -31,7 +32,7 @@ def edge_cells(graph, e: int) -> list[list[int]]:
     return [list(graph.cell(int(graph.edge_src[e]))), list(graph.cell(int(graph.indices[e])))]
 
 
-def adaptation(paths: list[str | Path], start=ROUTE[0], goal=ROUTE[1], readout: str = "legacy",
+def adaptation(paths: Sequence[str | Path], start=ROUTE[0], goal=ROUTE[1], readout: str = "legacy",
                top: int = 10, layers=LEGACY_QUERY, models=None) -> dict:
     """Plan ``start -> goal`` on each network and diff consecutive combined maps.
 

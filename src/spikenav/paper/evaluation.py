@@ -17,14 +17,25 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.core.errors import QueryError
 from spikenav.core.layers import CostMap, to_delays
 from spikenav.paper import published as paper
 from spikenav.paper import stats
 from spikenav.planners.base import make_planner
+
+if TYPE_CHECKING:
+    from spikenav.core.graph import WaypointGraph
+    from spikenav.model import Model
+
+#: A planner to evaluate in full: ``(key, planner name, options)``.
+NamedSpec = tuple[str, str, dict[str, Any]]
+#: A planner to evaluate: its key, ``(key, options)`` or ``(key, planner name, options)``.
+PlannerSpec = str | tuple[str, dict[str, Any]] | NamedSpec
 
 #: Layers the paper planned and evaluated with (legacy indices 0, 1, 4, 5).
 PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
@@ -170,9 +181,9 @@ def run_planner(graph, costmap, name: str, starts, goals, **options):
     return PathBatch.from_paths(paths)
 
 
-def _row(scores, seconds, keep_per_pair, found):
+def _row(scores, seconds, keep_per_pair, found) -> dict[str, Any]:
     L, C, D = scores["length_m"], scores["normalized_cost"], scores["delay_cost"]
-    row = {
+    row: dict[str, Any] = {
         "n": int(np.sum(found)),
         "length_m": float(np.nanmean(L)) if np.any(found) else math.nan,
         "normalized_cost": float(np.nanmean(C)) if np.any(found) else math.nan,
@@ -238,28 +249,10 @@ def evaluate_pairs(
     S, G = pairs if pairs is not None else all_pairs(graph, min_grid_distance)
     S = np.asarray(S, np.int64)
     G = np.asarray(G, np.int64)
-    specs = run_specs(planners)
     options = options or {}
-    out: dict = {}
-    per: dict = {}
-    for key, name, opts in specs:
-        opts = {**opts, **options.get(key, {})}
-        t0 = time.perf_counter()
-        # A planner may search with finer delays (e.g. the SWP at resolution 10); every path
-        # is still scored on the same cost map.
-        res = opts.pop("delay_resolution", None)
-        if res is not None and model is None:
-            raise ValueError("a per-planner delay_resolution needs a Model")
-        search = costmap if res is None else model.costmap(costmap.layers, int(res))
-        batch = run_planner(graph, search, name, S, G, **opts)
-        scores = batch.score(graph, costmap)
-        out[key] = _row(scores, time.perf_counter() - t0, True, batch.found)
-        if res is not None:
-            opts["delay_resolution"] = int(res)
-        out[key]["planner"] = name
-        if opts:
-            out[key]["options"] = {k: v for k, v in opts.items()}
-        per[key] = out[key]["per_pair"]
+    out: dict[str, Any] = {}
+    for key, name, opts in run_specs(planners):
+        out[key] = _evaluate_one(graph, costmap, model, name, {**opts, **options.get(key, {})}, S, G)
         if progress is not None:
             progress(key)
     add_pvalues(out, reference)
@@ -275,6 +268,27 @@ def evaluate_pairs(
         "test": "paired two-sided t-test (scipy.stats.ttest_rel), Bonferroni over the compared planners",
     }
     return out
+
+
+def _evaluate_one(graph: WaypointGraph, costmap: CostMap, model: Model | None, name: str, opts: dict[str, Any],
+                  S: npt.NDArray[np.int64], G: npt.NDArray[np.int64]) -> dict[str, Any]:
+    """One planner's row of :func:`evaluate_pairs`: its paths for all pairs, scored on ``costmap``."""
+    t0 = time.perf_counter()
+    # A planner may search with finer delays (e.g. the SWP at resolution 10); every path
+    # is still scored on the same cost map.
+    res = opts.pop("delay_resolution", None)
+    if res is not None and model is None:
+        raise ValueError("a per-planner delay_resolution needs a Model")
+    search = costmap if res is None or model is None else model.costmap(costmap.layers, int(res))
+    batch = run_planner(graph, search, name, S, G, **opts)
+    scores = batch.score(graph, costmap)
+    row = _row(scores, time.perf_counter() - t0, True, batch.found)
+    if res is not None:
+        opts["delay_resolution"] = int(res)
+    row["planner"] = name
+    if opts:
+        row["options"] = {k: v for k, v in opts.items()}
+    return row
 
 
 def add_pvalues(rows: dict, reference: str = "swp", metrics=("length_m", "normalized_cost")) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from spikenav.formats.authors.legacy import LEGACY_QUERY
@@ -28,7 +30,7 @@ def fig3_paths(model, start=None, goal=None, readout: str = "legacy") -> dict:
     """
     if start is None or goal is None:
         start, goal = farthest_pair(model.graph)
-    out = {"start": list(start), "goal": list(goal), "readout": readout, "paths": {}}
+    out: dict[str, Any] = {"start": list(start), "goal": list(goal), "readout": readout, "paths": {}}
     for layer in ("current", "obstacle", "slope"):
         if layer not in model.layers:
             continue

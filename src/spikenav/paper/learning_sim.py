@@ -18,7 +18,7 @@ def learning_curve(run: str | Path) -> dict:
     is the mean over layers of the per-edge squared error of the raw layers against the
     world's expected costs (as stored per trial by ``train``).
     """
-    from spikenav.learning.agent import latest_checkpoint, load_truth
+    from spikenav.runs.folder import latest_checkpoint, load_truth
 
     run = Path(run)
     ck = latest_checkpoint(run)
@@ -27,7 +27,7 @@ def learning_curve(run: str | Path) -> dict:
     final = load(ck[1])
     final_map = final.layers.combine(STANDARD_LAYERS)
     truth = load_truth(run)
-    truth_map = rescale(sum(truth[k] for k in STANDARD_LAYERS if k in truth))
+    truth_map = rescale(sum((truth[k] for k in STANDARD_LAYERS if k in truth), np.zeros(final.graph.n_edges)))
     trials, mse_final, mse_truth, mse_truth_combined = [0], [], [], []
     untrained = np.ones_like(final_map)
     mse_final.append(float(np.mean((untrained - final_map) ** 2)))

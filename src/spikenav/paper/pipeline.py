@@ -19,6 +19,7 @@ from spikenav.core.layers import STANDARD_LAYERS
 from spikenav.learning.agent import TrainConfig, _start_world, train
 from spikenav.model import load
 from spikenav.paper import published as paper
+from spikenav.paper.evaluation import NamedSpec, evaluate_pairs
 
 TABLE_PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite")
 
@@ -43,7 +44,7 @@ def _strip(row: dict) -> dict:
 
 #: Extra Table II rows the demo shows: the SWP at delay resolution 10 (closer to the float
 #: optimum) and the released A* that produced the paper's A* row.
-EXTRA_TABLE2 = (("swp_res10", "swp", {"delay_resolution": 10}), ("astar_legacy", "astar_legacy", {}))
+EXTRA_TABLE2: tuple[NamedSpec, ...] = (("swp_res10", "swp", {"delay_resolution": 10}), ("astar_legacy", "astar_legacy", {}))
 
 
 def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2, extra=(), pairs=None,
@@ -51,8 +52,6 @@ def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2, extra
     """Table II on ``model``: all ordered pairs at grid distance >= ``min_grid_distance`` (or ``pairs``);
     ``progress(key)`` is called after each planner.
     """
-    from spikenav.paper.evaluation import evaluate_pairs
-
     return evaluate_pairs(model, planners=list(planners) + list(extra), min_grid_distance=min_grid_distance,
                           pairs=pairs, progress=progress)
 
@@ -104,10 +103,10 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
     without per-pair arrays), ``full`` the same with the arrays the figures need.
     """
     from spikenav.core.layers import Calibration
-    from spikenav.learning.agent import RunError
     from spikenav.paper.adaptation_sim import choose_route, run_adaptation
     from spikenav.paper.learning_sim import learning_curve
     from spikenav.paper.table1_sim import drive_routes, random_routes
+    from spikenav.runs.folder import RunError
 
     run = Path(run)
     if not (run / "model.npz").exists() or not (run / "config.json").exists():
@@ -115,6 +114,7 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
     from spikenav.runs.folder import read_run_config
 
     saved, config, calibration = read_run_config(run, TrainConfig, Calibration)  # checked, one-line errors
+    assert isinstance(config, TrainConfig)  # read_run_config builds the class it is given
     model = load(run / "model.npz")
     from spikenav.runs.trialstore import TrialStore
 

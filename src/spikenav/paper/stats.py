@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from scipy import stats as _st
@@ -59,7 +60,7 @@ def ttest_vs(reference, other, n_comparisons: int = 1, paired: bool = True) -> d
         else:
             res = _st.ttest_rel(b, a)
             t, p = float(res.statistic), float(res.pvalue)
-        out = {"n": int(len(a))}
+        out: dict[str, Any] = {"n": int(len(a))}
     else:
         a, b = a[np.isfinite(a)], b[np.isfinite(b)]
         if len(a) < 2 or len(b) < 2:

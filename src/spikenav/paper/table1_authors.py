@@ -49,8 +49,10 @@ from __future__ import annotations
 import math
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.formats.authors.legacy import LEGACY_QUERY
 from spikenav.formats.authors.routes import (
@@ -175,54 +177,12 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
         raise RouteLogError(f"no usable route logs in {source}: "
                             f"{len(routes.skipped)} skipped{first}")
     skipped = [{"file": f, "reason": r} for f, r in routes.skipped]
-    by_pair: dict[tuple, dict[str, dict]] = {}
-    files: dict[tuple, dict[str, str]] = {}
-    later: dict[tuple, dict[str, list[dict]]] = {}
-    for log in routes.logs:
-        key = PREFIXES.get(log.planner)
-        if key is None:
-            reason = f"planner prefix {log.planner!r} is not one of {', '.join(PREFIXES)}"
-            skipped.append({"file": log.path.name, "reason": reason})
-            warnings.warn(f"skipped route log {log.path.name}: {reason}", RouteLogWarning, stacklevel=2)
-            continue
-        try:
-            m = route_metrics(log, model, include_start)
-        except RouteLogError as exc:
-            reason = str(exc).removeprefix(log.path.name + ": ")
-            skipped.append({"file": log.path.name, "reason": reason})
-            warnings.warn(f"skipped route log {log.path.name}: {reason}", RouteLogWarning, stacklevel=2)
-            continue
-        try:
-            later_m = [route_metrics(d, model, include_start) for d in log.later]
-        except RouteLogError as exc:
-            reason = str(exc).removeprefix(log.path.name + ": ")
-            skipped.append({"file": log.path.name, "reason": f"a later drive: {reason}"})
-            warnings.warn(f"skipped route log {log.path.name}: a later drive: {reason}", RouteLogWarning, stacklevel=2)
-            continue
-        pair = (log.start, log.goal)
-        by_pair.setdefault(pair, {})[key] = m
-        files.setdefault(pair, {})[key] = log.path.name
-        later.setdefault(pair, {})[key] = later_m
+    by_pair, files, later = _drives(routes, model, include_start, skipped)
     complete = sorted(p for p, d in by_pair.items() if all(k in d for k in PLANNERS))
     incomplete = [{"start": list(p[0]), "goal": list(p[1]), "planners": sorted(by_pair[p])}
                   for p in sorted(by_pair) if p not in complete]
-    table: dict = {}
     cols = {k: {m: np.array([by_pair[p][k][m] for p in complete], float) for m in METRICS} for k in PLANNERS}
-    others = [k for k in PLANNERS if k != "swp"]
-    for k in PLANNERS:
-        row: dict = {"n": len(complete)}
-        for m in METRICS:
-            row[m] = float(cols[k][m].mean()) if len(complete) else None
-        if k == "swp":
-            row["p_value"] = row["p_values"] = None
-            row["significant"] = []
-        else:
-            row["p_values"] = {m: ttest_bonferroni(cols["swp"][m], cols[k][m], len(others), test) for m in METRICS}
-            row["p_value"] = row["p_values"]["normalized_cost"]
-            row["significant"] = [m for m, p in row["p_values"].items() if p is not None and p < 0.05]
-        ordered = {key: row[key] for key in ("n", "length_m", "normalized_cost", "p_value", "p_values", "paper_current",
-                                              "mean_current_A", "charge_As", "obstacle_pct", "slope_deg", "significant")}
-        table[k] = ordered
+    table: dict[str, Any] = {k: _planner_row(k, cols, len(complete), test) for k in PLANNERS}
     table["_meta"] = {
         "repeats": _repeats(complete, later, files),
         "ignored_dirs": list(getattr(routes, "ignored_dirs", [])),
@@ -245,22 +205,78 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
     return table
 
 
+Pair = tuple[tuple[int, int], tuple[int, int]]
+_ROW_KEYS = ("n", "length_m", "normalized_cost", "p_value", "p_values", "paper_current", "mean_current_A", "charge_As",
+             "obstacle_pct", "slope_deg", "significant")
+
+
+def _skip(skipped: list[dict[str, str]], log: RouteLog, reason: str) -> None:
+    """Record and warn about an unusable log (the warning points at reproduce_table1's caller)."""
+    skipped.append({"file": log.path.name, "reason": reason})
+    warnings.warn(f"skipped route log {log.path.name}: {reason}", RouteLogWarning, stacklevel=4)
+
+
+def _drives(routes: RouteSet, model: Any, include_start: bool, skipped: list[dict[str, str]]) -> tuple[
+        dict[Pair, dict[str, dict[str, Any]]], dict[Pair, dict[str, str]], dict[Pair, dict[str, list[dict[str, Any]]]]]:
+    """Each usable log's metrics by (start, goal) and planner: the first drive, its file, the later drives."""
+    by_pair: dict[Pair, dict[str, dict[str, Any]]] = {}
+    files: dict[Pair, dict[str, str]] = {}
+    later: dict[Pair, dict[str, list[dict[str, Any]]]] = {}
+    for log in routes.logs:
+        key = PREFIXES.get(log.planner)
+        if key is None:
+            _skip(skipped, log, f"planner prefix {log.planner!r} is not one of {', '.join(PREFIXES)}")
+            continue
+        try:
+            m = route_metrics(log, model, include_start)
+        except RouteLogError as exc:
+            _skip(skipped, log, str(exc).removeprefix(log.path.name + ": "))
+            continue
+        try:
+            later_m = [route_metrics(d, model, include_start) for d in log.later]
+        except RouteLogError as exc:
+            _skip(skipped, log, f"a later drive: {str(exc).removeprefix(log.path.name + ': ')}")
+            continue
+        pair = (log.start, log.goal)
+        by_pair.setdefault(pair, {})[key] = m
+        files.setdefault(pair, {})[key] = log.path.name
+        later.setdefault(pair, {})[key] = later_m
+    return by_pair, files, later
+
+
+def _planner_row(k: str, cols: dict[str, dict[str, npt.NDArray[np.float64]]], n: int, test: str) -> dict[str, Any]:
+    """One planner's row: the column means, and its tests against the SWP (none for the SWP)."""
+    others = [p for p in PLANNERS if p != "swp"]
+    row: dict[str, Any] = {"n": n}
+    for m in METRICS:
+        row[m] = float(cols[k][m].mean()) if n else None
+    if k == "swp":
+        row["p_value"] = row["p_values"] = None
+        row["significant"] = []
+    else:
+        row["p_values"] = {m: ttest_bonferroni(cols["swp"][m], cols[k][m], len(others), test) for m in METRICS}
+        row["p_value"] = row["p_values"]["normalized_cost"]
+        row["significant"] = [m for m, p in row["p_values"].items() if p is not None and p < 0.05]
+    return {key: row[key] for key in _ROW_KEYS}
+
+
 #: Table I's columns of the paper (the ones a variant is compared on).
 PAPER_COLUMNS = ("length_m", "paper_current", "obstacle_pct", "slope_deg", "normalized_cost")
 
 
-def _variants(model, routes: RouteSet, include_start: bool, test: str, table: dict) -> dict:
+def _variants(model, routes: RouteSet, include_start: bool, test: str, table: dict[str, Any]) -> dict[str, Any]:
     """The named alternatives on the same routes, each with the cells where it differs from ``table``.
 
     ``{name: {"settings": {...}, "rows": {planner: {column: mean, "significant": [...]}},
     "differs": [{planner, column, this, other}]}}``; a mean differs when it is not equal to 2
     decimals, a mark when the significant sets differ.
     """
-    out = {}
-    for name, kw in ((f"start record {'dropped' if include_start else 'kept'}", {"include_start": not include_start,
-                                                                                  "test": test}),
-                     ("paired tests" if test != "paired" else "released test",
-                      {"include_start": include_start, "test": "released" if test == "paired" else "paired"})):
+    out: dict[str, Any] = {}
+    variants: tuple[tuple[str, dict[str, Any]], ...] = (
+        (f"start record {'dropped' if include_start else 'kept'}", {"include_start": not include_start, "test": test}),
+        ("paired tests" if test != "paired" else "released test",
+         {"include_start": include_start, "test": "released" if test == "paired" else "paired"}))
+    for name, kw in variants:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # already reported by the main table
             alt = reproduce_table1(model, routes, variants=False, **kw)

@@ -14,6 +14,7 @@ normalized cost on the learned map. No learning happens during evaluation.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -64,7 +65,7 @@ def drive_routes(world, model: Model, routes: list[RouteSpec], planners=DEFAULT_
 
     planner_options = planner_options or {}
     names = [p for p in planners if p in available()]
-    per = {p: {m: [] for m in METRICS} | {"timeouts": 0, "paths": []} for p in names}
+    per: dict[str, dict[str, Any]] = {p: {m: [] for m in METRICS} | {"timeouts": 0, "paths": []} for p in names}
     for route in routes:
         for name in names:
             opts = dict(planner_options.get(name, {}))
@@ -83,7 +84,7 @@ def drive_routes(world, model: Model, routes: list[RouteSpec], planners=DEFAULT_
     n_comp = max(len(names) - 1, 1)
     for name in names:
         row = per[name]
-        entry = {"n": len(routes), "timeouts": row["timeouts"]}
+        entry: dict[str, Any] = {"n": len(routes), "timeouts": row["timeouts"]}
         for m in METRICS:
             entry[m] = float(np.nanmean(row[m])) if row[m] else float("nan")
         entry["p_values"] = {}

@@ -23,6 +23,7 @@ import ast
 import math
 import re
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -32,6 +33,7 @@ from spikenav.learning.eprop import DELTA, TAU, eligibility
 from spikenav.learning.fillin import fill_unlearned
 from spikenav.learning.rules import RULES, driven_edges_of
 from spikenav.learning.schedule import TOL, RecoveredTrial, read_snapshots, recover_schedule, untrained
+from spikenav.model import Model
 
 #: Implied costs may leave 1..10 by this much (float64 round-off of the stored values).
 RANGE_TOL = 1e-6
@@ -116,13 +118,16 @@ def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = 
     """
     models, problems = read_snapshots(folder, on_file=on_trial)
     trials = recover_schedule(models)
-    rows, explained, unexplained = [], {r: 0 for r in rules}, {r: [] for r in rules}
+    rows: list[dict[str, Any]] = []
+    explained: dict[str, int] = {r: 0 for r in rules}
+    unexplained: dict[str, list[Any]] = {r: [] for r in rules}
     same = 0
     for t in trials:
-        row = {"snapshot": t.snapshot, "chain": [], "timeout": None, "problem": t.problem, "rules": {}}
+        row: dict[str, Any] = {"snapshot": t.snapshot, "chain": [], "timeout": None, "problem": t.problem, "rules": {}}
         if t.ok:
             before = models.get(t.snapshot - 1) or untrained(models[t.snapshot])  # wp_0: untrained
             after = models[t.snapshot]
+            assert isinstance(before, Model)  # read_snapshots reads models (typed object there)
             g = before.graph
             row["chain"] = [list(g.cell(n)) for n in t.chain]
             row["timeout"] = list(g.cell(t.timeout_node)) if t.timeout_node is not None else None

@@ -17,6 +17,8 @@ the map before the fill-in beside it.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from spikenav.core.errors import SpikenavError
@@ -133,7 +135,7 @@ def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = 
     real = {k: np.asarray(last.layers[k], float) for k in STANDARD_LAYERS}
     authors_driven = driven_edges(real)
     parts = waypoint_folds(g.n_nodes, folds, seed)
-    held = {k: ([], []) for k in ("current", "obstacle", "slope")}
+    held: dict[str, tuple[list[Any], list[Any]]] = {k: ([], []) for k in ("current", "obstacle", "slope")}
     per_fold, models = [], []
     for f, part in enumerate(parts):
         world = make_aldrich(seed=seed, network=last_path, holdout=tuple(int(v) for v in part),

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -23,9 +24,9 @@ from spikenav.worlds.aldrich.fit import driven_edges, node_means
 #: Layers compared with the authors' map (blocked is set by timeouts, not by a reading).
 COMPARED = ("current", "obstacle", "slope")
 #: Table II with the paper's settings: planner key -> (planner, options) as evaluate runs them.
-PAPER_TABLE2 = {"swp": ("swp", {"readout": "legacy"}), "astar": ("astar_legacy", {}), "naive": ("naive", {"legacy": True})}
+PAPER_TABLE2: dict[str, tuple[str, dict[str, Any]]] = {"swp": ("swp", {"readout": "legacy"}), "astar": ("astar_legacy", {}), "naive": ("naive", {"legacy": True})}
 #: Table I planners: the paper's RRT*, A* and SWP as the released code ran them.
-PAPER_TABLE1 = {"rrtstar": ("rrtstar", {}), "astar": ("astar_legacy", {}), "swp": ("swp", {"readout": "legacy"})}
+PAPER_TABLE1: dict[str, tuple[str, dict[str, Any]]] = {"rrtstar": ("rrtstar", {}), "astar": ("astar_legacy", {}), "swp": ("swp", {"readout": "legacy"})}
 
 
 def layer_correlations(model, real_model) -> dict:
@@ -54,7 +55,7 @@ def layer_correlations(model, real_model) -> dict:
     mine = {k: np.asarray(model.layers[k]) for k in COMPARED}
     real = {k: np.asarray(real_model.layers[k]) for k in COMPARED}
     both = driven_edges(mine) & driven_edges(real)
-    out = {"edges_both": int(both.sum())}
+    out: dict[str, Any] = {"edges_both": int(both.sum())}
     for k in COMPARED:
         a, b = mine[k][both], real[k][both]
         r = float(np.corrcoef(a, b)[0, 1]) if both.sum() > 2 and a.std() > 0 and b.std() > 0 else float("nan")
@@ -171,8 +172,8 @@ def compare_run(run: str | Path, table1: bool = True) -> dict:
         ``run`` is not a finished run, or was not trained in the twin.
     """
     from spikenav.formats.authors.legacy import import_legacy
-    from spikenav.learning.agent import RunError
     from spikenav.model import load
+    from spikenav.runs.folder import RunError
     from spikenav.worlds.aldrich.twin import network_path
 
     run = Path(run)
@@ -240,7 +241,7 @@ def learning_operator(model, seed: int, trials: int = 350, trace: str = "text", 
     planner = model.planner("swp", [k for k in STANDARD_LAYERS if k in model.layers])
     rng = np.random.default_rng(seed)
     node = int(rng.integers(g.n_nodes))
-    hist = [[] for _ in range(g.n_edges)]
+    hist: list[list[Any]] = [[] for _ in range(g.n_edges)]
     for _ in range(int(trials)):
         goal = levy_goal(g, node, rng)
         plan = planner.plan(node, goal)
@@ -292,8 +293,8 @@ def schedule_estimate(real_model, trace: str = "text", legs: str = "own", fit_se
 
     g = real_model.graph
     ops = [learning_operator(real_model, s, trials, trace, legs) for s in fit_seeds]
-    W = sum(w for w, _ in ops) / len(ops)
-    w0 = sum(v for _, v in ops) / len(ops)
+    W = sum((w for w, _ in ops[1:]), ops[0][0]) / len(ops)  # (summed from the first: a sparse matrix, not 0)
+    w0 = sum((v for _, v in ops[1:]), ops[0][1]) / len(ops)
     tests = [learning_operator(real_model, s, trials, trace, legs) for s in test_seeds]
     vals = {k: np.asarray(real_model.layers[k], float) for k in COMPARED}
     drv = driven_edges(vals)

@@ -25,12 +25,14 @@ import io
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+import matplotlib.style
 import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
@@ -44,9 +46,9 @@ PATH_COLORS = {"current": "tab:green", "obstacle": "tab:red", "slope": "tab:blue
 PLANNER_COLORS = {"swp": "tab:green", "astar": "tab:blue", "rrtstar": "tab:red", "naive": "tab:orange",
                   "dijkstra": "tab:purple", "astar_legacy": "tab:cyan", "dstar_lite": "tab:brown"}
 #: Readable type in every figure (the report shows them at about their natural size).
-STYLE = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "xtick.labelsize": 9, "ytick.labelsize": 9,
+STYLE: dict[str, Any] = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "xtick.labelsize": 9, "ytick.labelsize": 9,
          "legend.fontsize": 8, "svg.fonttype": "none", "svg.hashsalt": "spikenav"}
-matplotlib.rcParams.update(STYLE)
+matplotlib.style.use(STYLE)  # (rcParams.update, typed for a dict of any keys)
 
 __all__ = ["PATH_COLORS", "PLANNER_COLORS", "as_nodes", "plot_costmap", "plot_edge_changes", "plot_adaptation",
            "plot_learning_curve", "plot_cost_vs_distance", "plot_learned_vs_true", "plot_wave", "animate_wave",
@@ -87,7 +89,7 @@ def _edge_change_axes(ax, graph, delta, title=None, vmax=None, colorbar=True):
     ax.add_collection(LineCollection(seg[unchanged], colors="0.88", linewidths=0.8, zorder=1))
     nz = np.flatnonzero(~unchanged)
     order = nz[np.argsort(np.abs(delta[nz]))]
-    lc = LineCollection(seg[order], cmap="coolwarm", linewidths=2.4, zorder=2)
+    lc = LineCollection(seg[order], cmap="coolwarm", linewidths=2.4, zorder=2)  # type: ignore[arg-type]  # (m, 2, 2) array: documented, not in the stubs
     lc.set_array(delta[order])
     lc.set_clim(-vmax, vmax)
     ax.add_collection(lc)
@@ -275,7 +277,7 @@ def animate_wave(graph, first_spike_times: np.ndarray, path: Sequence | None, ou
         now = times[k]
         c = colors.copy()
         c[(t < 0) | (t > now)] = grey
-        sc.set_facecolors(c)  # no colour array on the scatter: nothing resets these at draw time
+        sc.set_facecolor(c)  # type: ignore[arg-type]  # (n, 4) RGBA array: documented, not in the stubs; no colour array on the scatter: nothing resets these at draw time
         if line is not None:
             line.set_visible(k == len(times) - 1)
         title.set_text(f"spike wave, t = {now} of {t_end} steps")

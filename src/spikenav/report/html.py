@@ -107,7 +107,35 @@ def format_value(v: Any, digits: int = 2) -> str:
 
 def render_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None, caption: str | None = None,
                  digits: int = 2) -> str:
-    """An escaped HTML ``<table>`` (in a horizontally scrolling box) from dict rows."""
+    """An escaped HTML ``<table>`` (in a horizontally scrolling box) from dict rows.
+
+    Parameters
+    ----------
+    rows : sequence of mappings
+        One mapping of column -> value per row.
+    columns : sequence of str, optional
+        The columns in order (default: every key, in the order first seen).
+    caption : str, optional
+    digits : int
+        Decimals of floats (p-values, :class:`PValue`, keep their own format).
+
+    Returns
+    -------
+    str
+        The HTML, every value escaped; None is shown as an em dash.
+
+    Raises
+    ------
+    ReportError
+        If a row is not a mapping.
+
+    Examples
+    --------
+    >>> from spikenav.report import render_table
+    >>> html = render_table([{"planner": "SWP", "cost": 19.364}, {"planner": "A*", "cost": None}])
+    >>> "<td>19.36</td>" in html and "\u2014" in html
+    True
+    """
     if columns is None:
         columns = []
         for r in rows:
@@ -145,6 +173,9 @@ def unique_svg_ids(svg: str, prefix: str) -> str:
 class Report:
     """Build a report section by section, then :meth:`write` it.
 
+    One self-contained HTML file: settings, tables and figures embedded (no network), written
+    atomically.
+
     Parameters
     ----------
     title : str
@@ -152,6 +183,20 @@ class Report:
         Shown as a two-column table at the top (command, files, options, ...).
     figdir : path, optional
         Also write every matplotlib figure there as a standalone SVG file (``figNN_<caption>.svg``).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from spikenav.report import Report
+    >>> report = Report("Table II", settings={"map": "a 3 x 3 grid"})
+    >>> report.add_section("Planners")
+    'planners'
+    >>> _ = report.add_table("Means", [{"planner": "SWP", "normalized cost": 4.0}])
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = report.write(Path(tmp) / "index.html")
+    ...     "<td>4.00</td>" in path.read_text()
+    True
     """
 
     def __init__(self, title: str, settings: Mapping[str, Any] | None = None, figdir: str | Path | None = None):

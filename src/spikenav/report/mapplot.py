@@ -64,7 +64,9 @@ def _nice(x: float) -> float:
 
 def scale_bar(ax, length_m: float | None = None, loc: str = "lower left") -> None:
     """A metre scale bar (about a fifth of the map's width unless ``length_m`` is given)."""
-    from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+    from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-untyped]  # matplotlib's toolkit ships no types
+        AnchoredSizeBar,
+    )
 
     x0, x1 = ax.get_xlim()
     length = length_m or _nice(abs(x1 - x0) / 5.0)
@@ -122,7 +124,7 @@ def draw_map(ax, graph, values: np.ndarray | None = None, *, cmap: str = COST_CM
     width = lw if lw is not None else (1.6 if n_e < 5000 else 0.8)
     order = np.arange(n_e)
     if values is None:
-        lc = LineCollection(seg, colors=GREY, linewidths=width, zorder=1)
+        lc = LineCollection(seg, colors=GREY, linewidths=width, zorder=1)  # type: ignore[arg-type]  # (m, 2, 2) array: documented, not in the stubs
         ax.add_collection(lc)
     else:
         values = np.asarray(values, dtype=float)

@@ -11,11 +11,15 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+if TYPE_CHECKING:
+    from spikenav.paper.evaluation import NamedSpec
+
 #: Planners compared on a map: (row key, registered planner, options).
-MAP_PLANNERS = (("swp", "swp", {}), ("dijkstra", "dijkstra", {}), ("astar_admissible", "astar_admissible", {}),
+MAP_PLANNERS: tuple[NamedSpec, ...] = (("swp", "swp", {}), ("dijkstra", "dijkstra", {}), ("astar_admissible", "astar_admissible", {}),
                 ("naive", "naive", {}))
 #: Maps up to this many waypoints are evaluated on every pair (at most ~90,000 pairs).
 ALL_PAIRS_MAX_NODES = 300
@@ -54,8 +58,7 @@ def route_figure(model, start: int, goal: int):
 
 
 def _planner_table(report, res: dict, path, pairs_note: str) -> None:
-    from spikenav.report.html import PValue
-    from spikenav.report.sections import _bonferroni, _rows, planner_label
+    from spikenav.report.sections import _bonferroni, _rows, cost_pvalue, planner_label
 
     rows = _rows(res)
     n = max((r.get("n", 0) or 0 for r in rows.values()), default=0)
@@ -64,11 +67,9 @@ def _planner_table(report, res: dict, path, pairs_note: str) -> None:
                      "Statistics": "means over pairs; p: " + _bonferroni(res).format("pairs")})
     out = []
     for k, r in rows.items():
-        p = r.get("p_value")
         out.append({"planner": planner_label(k, r), "pairs": r.get("n"), "unreachable": r.get("unreachable"),
                     "length (m)": r.get("length_m"), "normalized cost": r.get("normalized_cost"),
-                    "p (cost vs SWP)": None if p is None else PValue(p if not isinstance(p, dict)
-                                                                     else p.get("normalized_cost"))})
+                    "p (cost vs SWP)": cost_pvalue(r)})
     report.add_table(f"The planners on {n} pairs of this map: means", out,
                      note="Length: metres along the route. Normalized cost: the sum of the rescaled (1-10) costs of "
                           "the edges driven, as in the paper's Table II. Dijkstra: the least-cost route; A* "

@@ -17,6 +17,7 @@ Blocks: :func:`table1_block` (rows ``{planner: row}`` as from
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -86,7 +87,7 @@ def table1_block(report: Report, result: dict, source: str, *, routes_note: str 
 
         out = []
         for m, label in T1_COLUMNS:
-            row = {"measure": label}
+            row: dict[str, Any] = {"measure": label}
             for k in ("swp", "astar", "rrtstar"):
                 if k not in rows:
                     continue
@@ -112,6 +113,16 @@ def table1_block(report: Report, result: dict, source: str, *, routes_note: str 
 
 
 # ---------------------------------------------------------------------- Table II
+def cost_pvalue(row: dict[str, Any]) -> PValue | None:
+    """A planner row's p-value of the normalized cost against the SWP (``p_value`` is that p, or
+    per column), None when there is none.
+    """
+    p = row.get("p_value")
+    if isinstance(p, dict):
+        p = p.get("normalized_cost")
+    return None if p is None else PValue(p)
+
+
 def table2_block(report: Report, result: dict, source: str, *, reading: str | None = None) -> None:
     """Table II (every ordered pair at grid distance >= 2) from ``source``."""
     rows = _rows(result)
@@ -128,14 +139,13 @@ def table2_block(report: Report, result: dict, source: str, *, reading: str | No
     })
     out = []
     for k, r in rows.items():
-        row = {"planner": planner_label(k, r), "pairs": r.get("n"), "length (m)": r.get("length_m")}
+        row: dict[str, Any] = {"planner": planner_label(k, r), "pairs": r.get("n"), "length (m)": r.get("length_m")}
         if authors:
             row["length (m), paper"] = paper.TABLE2.get(k, {}).get("length_m")
         row["normalized cost"] = r.get("normalized_cost")
         if authors:
             row["normalized cost, paper"] = paper.TABLE2.get(k, {}).get("normalized_cost")
-        row["p (cost vs SWP)"] = None if r.get("p_value") is None else PValue(r["p_value"] if not isinstance(
-            r["p_value"], dict) else r["p_value"].get("normalized_cost"))
+        row["p (cost vs SWP)"] = cost_pvalue(r)
         out.append(row)
     report.add_table(f"Table II, {source}: means over {n} pairs", out)
     if reading:

@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import json
 import subprocess
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -28,6 +31,7 @@ from spikenav.report.sections import (
     table1_block,
     table2_block,
 )
+from spikenav.runs.folder import load_truth
 
 #: Order of the sections (the paper's).
 SECTIONS = (("table1", "Table I: routes driven by each planner"),
@@ -177,13 +181,97 @@ def sim_source(results: dict) -> str:
     return SIM_WORLDS.get(world, f"simulation ({world})")
 
 
-def _extra_block(report, key: str, source: str, result) -> None:
+_BLOCKS: dict[str, Callable[..., None]] = {"table1": table1_block, "table2": table2_block, "fig6": fig6_block}
+
+
+def _extra_block(report: Report, key: str, source: str, result: Any) -> None:
     if isinstance(result, dict) and result.get("kind") == "twin-vs-paper":
         from spikenav.report.twin import twin_block
 
         twin_block(report, result, source)
         return
-    {"table1": table1_block, "table2": table2_block, "fig6": fig6_block}[key](report, result, source)
+    _BLOCKS[key](report, result, source)
+
+
+@dataclass
+class _Sections:
+    """What the sections draw from: the run's results and model, and the authors' data when given."""
+
+    report: Report
+    results: dict[str, Any]
+    full: dict[str, Any]
+    sim: str
+    authors: dict[str, Any] | None
+    a_src: str
+    truth: Any
+    grey: Any
+
+    def table1(self) -> None:
+        table1_block(self.report, self.full["table1"], self.sim,
+                     routes_note="Charge and mean current are physical (A s, A). A* (correct) is the textbook A* with "
+                                 "the paper's Euclidean heuristic; Dijkstra and D* Lite are optimal on the same costs.")
+        if self.authors and self.authors.get("table1"):
+            meta = self.authors["table1"].get("_meta", {})
+            table1_block(self.report, self.authors["table1"], self.a_src,
+                         routes_note=f"{len(meta.get('skipped', []))} log(s) skipped. 'Current drawn (paper formula)' "
+                                     "is time / mean current, as the released analysis computed it; mean current and "
+                                     "charge are the physical values. A* is the released code the robot ran.")
+
+    def table2(self) -> None:
+        table2_block(self.report, self.full["table2"], self.sim, reading=table2_reading(self.results["table2"]))
+        if self.authors:
+            table2_block(self.report, self.authors["table2"], self.a_src,
+                         reading="The paper's settings: the SWP with the released (legacy) trace-back, A* and Naive "
+                                 "as the released A* ran them; the corrected planners and the optimum below them.")
+
+    def fig3(self) -> None:
+        model = self.full["model"]
+        start, goal = diverse_route(model)
+        fig3_block(self.report, model, self.sim, start, goal, readout="causal", truth=self.truth, grey=self.grey)
+        if self.authors:
+            from spikenav.paper.figures import farthest_pair
+
+            s, t = farthest_pair(self.authors["model"].graph)
+            fig3_block(self.report, self.authors["model"], self.a_src, s, t, readout="legacy")
+
+    def fig4(self) -> None:
+        fig4_block(self.report, self.results["learning"], self.sim)
+        if self.authors:
+            fig4_block(self.report, self.authors.get("learning"), self.a_src)
+
+    def fig5(self) -> None:
+        ad, model = self.full["adaptation"], self.full["model"]
+        fig5_block(self.report, model.graph, model.costmap(STANDARD_LAYERS).values,
+                   [[tuple(c) for c in p] for p in ad["paths"]],
+                   [np.asarray(c["per_edge"]) for c in ad["changes"]], self.sim, obstacle=tuple(ad["obstacle"]),
+                   grey=self.grey, what=f"an obstacle placed at {tuple(ad['obstacle'])} on the learned route "
+                                        f"{tuple(ad['start'])} -> {tuple(ad['goal'])}, driven and learned twice")
+        self.report.add_table("Adaptation paths (simulation)", [
+            {"updates": k, "path": " ".join(f"({r},{c})" for r, c in p), "avoids obstacle": av}
+            for k, (p, av) in enumerate(zip(ad["paths"], ad["avoids_obstacle"]))])
+        if self.authors and self.authors.get("adaptation"):
+            aa = self.authors["adaptation"]
+            am = self.authors["model"]
+            fig5_block(self.report, am.graph, am.costmap(aa["layers"]).values,
+                       [[tuple(c) for c in n["path"]] for n in aa["networks"]],
+                       [np.asarray(c["delta"]) for c in aa["changes"]], self.a_src,
+                       labels=["chkpt.pkl (before)", "trial1.pkl (1 update)", "trial2.pkl (2 updates)"],
+                       what=f"route {tuple(aa['start'])} -> {tuple(aa['goal'])} on the three released networks")
+
+    def fig6(self) -> None:
+        fig6_block(self.report, self.full["table2"], self.sim)
+        if self.authors:
+            fig6_block(self.report, self.authors["table2"], self.a_src,
+                       keep=("swp", "astar", "rrtstar", "naive", "dijkstra"))
+
+
+_ABOUT = ("The robot learned per-edge cost layers (current, obstacle, slope, blocked) online with E-prop while the "
+          "Spiking Wavefront Planner planned every trial. Each section below is one result of the paper, in the "
+          "paper's order; within it, one block per source of numbers: a simulation (here: {sim}) or the authors' "
+          "released robot data. The paper's published values appear only beside numbers on the same scale, i.e. "
+          "computed from the authors' own map and logs, or from the Aldrich twin (the authors' waypoints and edges, "
+          "the paper's settings and routes); a simulated world's own tables are rescaled over its own map and show "
+          "no paper values.")
 
 
 def build_report(out: Path, results: dict, full: dict, extra: dict | None = None) -> Path:
@@ -199,86 +287,24 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
         "table2": [("simulation (twin)", rows)]}`` with rows as the simulation's (planner -> row), or
         a twin-vs-paper result (:func:`spikenav.report.twin.twin_extra`), drawn side by side.
     """
-    from spikenav.learning.agent import load_truth
+    from spikenav.viewer import write_page
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     model, run = full["model"], Path(full["run"])
-    g = model.graph
-    truth = load_truth(run)
-    grey = never_driven(model.layers)
     authors = full.get("authors")
-    a_src = authors_label(authors) if authors else None
-    SIM = sim_source(results)
+    sim = sim_source(results)
     report = Report("spikenav: the paper's results, reproduced", settings=_settings(results, run, authors),
                     figdir=out / "figures")
-    report.add_text(
-        "The robot learned per-edge cost layers (current, obstacle, slope, blocked) online with E-prop while the Spiking "
-        "Wavefront Planner planned every trial. Each section below is one result of the paper, in the paper's order; "
-        f"within it, one block per source of numbers: a simulation (here: {SIM}) or the authors' released "
-        "robot data. The paper's published values appear only beside numbers on the same scale, i.e. computed from the "
-        "authors' own map and logs, or from the Aldrich twin (the authors' waypoints and edges, the paper's settings and "
-        "routes); a simulated world's own tables are rescaled over its own map and show no paper values.",
-        heading="About this report")
-    from spikenav.viewer import write_page
-
+    report.add_text(_ABOUT.format(sim=sim), heading="About this report")
     write_page(run, out / "view.html")
     report.add_raw('<p class="note">To plan routes yourself on the learned map (and on the checkpoints of the run), '
                    'open <a href="view.html">view.html</a>: click a start and a goal; the planner runs in the page.</p>')
-    extra = extra or {}
-    learned = model.costmap(STANDARD_LAYERS).values
-
+    sections = _Sections(report, results, full, sim, authors, authors_label(authors) if authors else "",
+                         load_truth(run), never_driven(model.layers))
     for key, title in SECTIONS:
         report.add_section(title)
-        if key == "table1":
-            table1_block(report, full["table1"], SIM,
-                         routes_note="Charge and mean current are physical (A s, A). A* (correct) is the textbook A* with "
-                                     "the paper's Euclidean heuristic; Dijkstra and D* Lite are optimal on the same costs.")
-            if authors and authors.get("table1"):
-                meta = authors["table1"].get("_meta", {})
-                table1_block(report, authors["table1"], a_src,
-                             routes_note=f"{len(meta.get('skipped', []))} log(s) skipped. 'Current drawn (paper formula)' "
-                                         "is time / mean current, as the released analysis computed it; mean current and "
-                                         "charge are the physical values. A* is the released code the robot ran.")
-        elif key == "table2":
-            table2_block(report, full["table2"], SIM, reading=table2_reading(results["table2"]))
-            if authors:
-                table2_block(report, authors["table2"], a_src,
-                             reading="The paper's settings: the SWP with the released (legacy) trace-back, A* and Naive "
-                                     "as the released A* ran them; the corrected planners and the optimum below them.")
-        elif key == "fig3":
-            start, goal = diverse_route(model)
-            fig3_block(report, model, SIM, start, goal, readout="causal", truth=truth, grey=grey)
-            if authors:
-                from spikenav.paper.figures import farthest_pair
-
-                s, t = farthest_pair(authors["model"].graph)
-                fig3_block(report, authors["model"], a_src, s, t, readout="legacy")
-        elif key == "fig4":
-            fig4_block(report, results["learning"], SIM)
-            if authors:
-                fig4_block(report, authors.get("learning"), a_src)
-        elif key == "fig5":
-            ad = full["adaptation"]
-            fig5_block(report, g, learned, [[tuple(c) for c in p] for p in ad["paths"]],
-                       [np.asarray(c["per_edge"]) for c in ad["changes"]], SIM, obstacle=tuple(ad["obstacle"]),
-                       grey=grey, what=f"an obstacle placed at {tuple(ad['obstacle'])} on the learned route "
-                                       f"{tuple(ad['start'])} -> {tuple(ad['goal'])}, driven and learned twice")
-            report.add_table("Adaptation paths (simulation)", [
-                {"updates": k, "path": " ".join(f"({r},{c})" for r, c in p), "avoids obstacle": av}
-                for k, (p, av) in enumerate(zip(ad["paths"], ad["avoids_obstacle"]))])
-            if authors and authors.get("adaptation"):
-                aa = authors["adaptation"]
-                am = authors["model"]
-                fig5_block(report, am.graph, am.costmap(aa["layers"]).values,
-                           [[tuple(c) for c in n["path"]] for n in aa["networks"]],
-                           [np.asarray(c["delta"]) for c in aa["changes"]], a_src,
-                           labels=["chkpt.pkl (before)", "trial1.pkl (1 update)", "trial2.pkl (2 updates)"],
-                           what=f"route {tuple(aa['start'])} -> {tuple(aa['goal'])} on the three released networks")
-        elif key == "fig6":
-            fig6_block(report, full["table2"], SIM)
-            if authors:
-                fig6_block(report, authors["table2"], a_src, keep=("swp", "astar", "rrtstar", "naive", "dijkstra"))
-        for source, result in extra.get(key, ()):
+        getattr(sections, key)()
+        for source, result in (extra or {}).get(key, ()):
             _extra_block(report, key, source, result)
     return report.write(out / "index.html")

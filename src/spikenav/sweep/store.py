@@ -120,6 +120,7 @@ class SweepStore:
         with self.db:
             cur = self.db.execute("INSERT INTO runs(started_at, scheduler, workers, planned) VALUES (?, ?, ?, ?)",
                                   (_now(), scheduler, workers, int(planned)))
+        assert cur.lastrowid is not None  # set by the INSERT
         return int(cur.lastrowid)
 
     def finish_run(self, run_id: int) -> None:

@@ -22,11 +22,14 @@ import html
 import json
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from spikenav._util.atomic import write_text_atomic
 from spikenav.core.errors import SpikenavError
+
+__all__ = ["ViewError", "build_page", "export_data", "serve", "write_page"]
 
 #: The page's generator tag: ``spikenav view`` replaces a default-named page only when it holds this.
 GENERATOR = '<meta name="generator" content="spikenav view">'
@@ -63,12 +66,38 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
     A run adds its world's true layers (``truth.npz``) and evenly spaced checkpoints for the
     trial slider (trial 0 = the untrained map, every layer 1).
 
+    Parameters
+    ----------
+    path : path
+        A model file or a training run directory.
+    max_checkpoints : int
+        At most this many checkpoints of a run on the trial slider.
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``format, title, source, kind ("model" or "run"), imported, graph, layers,
+        default_layers, learned (one layer set per trial shown), truth``; arrays as base64.
+
     Raises
     ------
     ViewError
         If ``path`` is neither.
     ModelFileError
         If a model file is unreadable.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from spikenav import CostLayers, Model, WaypointGraph
+    >>> from spikenav.core.layers import STANDARD_LAYERS
+    >>> from spikenav.viewer import export_data
+    >>> g = WaypointGraph.grid(3, 3, 5.0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     data = export_data(Model(g, CostLayers(g.n_edges, STANDARD_LAYERS)).save(Path(tmp) / "park.npz"))
+    >>> data["kind"], data["graph"]["n"], data["layers"]
+    ('model', 9, ['current', 'obstacle', 'slope', 'blocked'])
     """
     from spikenav.core.layers import DEFAULT_QUERY
     from spikenav.model import load
@@ -87,14 +116,14 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
     from spikenav.report.mapimage import imported_kind
 
     names = list(model.layers.names)
-    data = {"format": "spikenav-viewer/1", "title": f"spikenav view: {path.name}", "source": str(path), "kind": kind,
+    data: dict[str, Any] = {"format": "spikenav-viewer/1", "title": f"spikenav view: {path.name}", "source": str(path), "kind": kind,
             "imported": imported_kind(model),  # a Nav2 map or route graph: every cost is the map's, none "never driven"
             "graph": _graph_data(model.graph), "layers": names,
             "default_layers": [n for n in DEFAULT_QUERY if n in names] or names,
             "learned": [{"trial": int(model.meta.get("trials", 0) or 0), "label": "final", "values": _layer_set(model.layers, names)}],
             "truth": None}
     if kind == "run":
-        from spikenav.learning.agent import load_truth
+        from spikenav.runs.folder import load_truth
 
         if (path / "truth.npz").is_file():
             truth = load_truth(path)
@@ -104,7 +133,7 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
                      if p.stem.split("_")[1].isdigit())
         if cks:
             keep = np.unique(np.linspace(0, len(cks) - 1, min(max_checkpoints, len(cks))).round().astype(int))
-            steps = [{"trial": 0, "label": "untrained", "values": None}]
+            steps: list[dict[str, Any]] = [{"trial": 0, "label": "untrained", "values": None}]
             for k in keep:
                 trial, p = cks[int(k)]
                 m = load(p)
@@ -142,7 +171,33 @@ def _grey_hint(data: dict) -> str:
 
 
 def build_page(data: dict) -> str:
-    """The page's HTML (no external resources; works from ``file://``)."""
+    """The page's HTML (no external resources; works from ``file://``).
+
+    Parameters
+    ----------
+    data : dict
+        From :func:`export_data`.
+
+    Returns
+    -------
+    str
+        The whole page: the data block (every ``<``, ``>`` and ``&`` escaped) and the scripts.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from spikenav import CostLayers, Model, WaypointGraph
+    >>> from spikenav.core.layers import STANDARD_LAYERS
+    >>> g = WaypointGraph.grid(3, 3, 5.0)
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = Model(g, CostLayers(g.n_edges, STANDARD_LAYERS)).save(Path(tmp.name) / "park.npz")
+    >>> from spikenav.viewer import build_page, export_data
+    >>> page = build_page(export_data(path))
+    >>> page.startswith("<!DOCTYPE html>") and "9 waypoints, 40 edges" in page
+    True
+    >>> tmp.cleanup()
+    """
     # every "<" (and ">", "&") escaped: neither "</script>" nor "<!--" can end or bend the data block
     payload = (json.dumps(data, separators=(",", ":"))
                .replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026"))
@@ -178,7 +233,36 @@ White circle: start, gold star: goal, nodes during the wave: first-spike time.</
 
 
 def write_page(source: str | Path, out: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> Path:
-    """Export ``source`` (model file or run) and write the page atomically; returns ``out``."""
+    """Export ``source`` (model file or run) and write the page atomically.
+
+    Parameters
+    ----------
+    source : path
+        A model file or a training run directory (:func:`export_data`).
+    out : path
+        The HTML file to write.
+    max_checkpoints : int
+        At most this many checkpoints of a run on the trial slider.
+
+    Returns
+    -------
+    Path
+        ``out``.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from spikenav import CostLayers, Model, WaypointGraph
+    >>> from spikenav.core.layers import STANDARD_LAYERS
+    >>> g = WaypointGraph.grid(3, 3, 5.0)
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = Model(g, CostLayers(g.n_edges, STANDARD_LAYERS)).save(Path(tmp.name) / "park.npz")
+    >>> from spikenav.viewer import write_page
+    >>> write_page(path, Path(tmp.name) / "view.html").name
+    'view.html'
+    >>> tmp.cleanup()
+    """
     out = Path(out)
     write_text_atomic(out, build_page(export_data(source, max_checkpoints)))
     return out
@@ -187,7 +271,22 @@ def write_page(source: str | Path, out: str | Path, max_checkpoints: int = MAX_C
 def serve(page: str | Path, port: int = 0, on_ready=None) -> None:
     """Serve ``page`` (and only it) on ``http://127.0.0.1:PORT/`` until interrupted.
 
-    ``on_ready(url)`` is called once the socket listens (``port=0``: a free port).
+    Parameters
+    ----------
+    page : path
+        An HTML file (:func:`write_page`).
+    port : int
+        The port (0: a free one).
+    on_ready : callable, optional
+        Called with the URL once the socket listens.
+
+    Examples
+    --------
+    It blocks until interrupted (Ctrl-C), so it is not run here:
+
+    >>> from spikenav.viewer import serve
+    >>> serve("view.html", on_ready=print)  # doctest: +SKIP
+    http://127.0.0.1:...
     """
     import http.server
 
