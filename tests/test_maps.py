@@ -419,7 +419,7 @@ def test_output_that_is_an_input_is_refused(tmp_path, capsys):
 
 
 def test_evaluate_on_imported_maps(tmp_path, capsys, monkeypatch):
-    from spikenav.paper import evaluation as table2
+    from spikenav.paper import pairs as table2  # (where the all-pairs limit lives)
 
     rng = np.random.default_rng(8)
     _pgm(tmp_path / "m.pgm", rng.integers(150, 256, (9, 11)))

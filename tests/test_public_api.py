@@ -31,7 +31,6 @@ PACKAGES = _packages()
 
 #: Packages whose ``__init__`` has no ``__all__`` yet.
 KNOWN_WITHOUT_ALL = {
-    "spikenav.cli",
     "spikenav.core",
     "spikenav.formats",
     "spikenav.formats.authors",
@@ -40,12 +39,10 @@ KNOWN_WITHOUT_ALL = {
     "spikenav.formats.nir",
     "spikenav.gym",
     "spikenav.learning",
-    "spikenav.paper",
     "spikenav.ros",
     "spikenav.ros.ros1",
     "spikenav.ros.ros2",
     "spikenav.swp",
-    "spikenav.viewer",
     "spikenav.worlds.aldrich",
     "spikenav.worlds.mujoco",
     "spikenav.worlds.park",
@@ -96,7 +93,6 @@ def _has_examples(obj) -> bool:
 
 #: Exported functions and classes still without an Examples section, ``package:name``.
 KNOWN_WITHOUT_EXAMPLES = {
-    "spikenav.bench:run_suite",
     "spikenav.formats.nav2:MapInfo",
     "spikenav.formats.nav2:cell_costs",
     "spikenav.formats.nav2:geojson_doc",
@@ -115,20 +111,10 @@ KNOWN_WITHOUT_EXAMPLES = {
     "spikenav.planners:make_planner",
     "spikenav.planners:make_result",
     "spikenav.planners:register",
-    "spikenav.report:Report",
-    "spikenav.report:render_table",
     "spikenav.robot:DriveResult",
     "spikenav.robot:LegReading",
     "spikenav.robot:RobotConfig",
     "spikenav.robot:summarize_legs",
-    "spikenav.sweep:Cell",
-    "spikenav.sweep:SweepOutcome",
-    "spikenav.sweep:SweepSpec",
-    "spikenav.sweep:SweepStore",
-    "spikenav.sweep:load_spec",
-    "spikenav.sweep:open_client",
-    "spikenav.sweep:parse_spec",
-    "spikenav.sweep:run_sweep",
     "spikenav.worlds:DriveResult",
     "spikenav.worlds:LegReading",
     "spikenav.worlds:SensorFaults",

@@ -72,14 +72,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from spikenav import cli as commands
     from spikenav._version import __version__
 
     parser = _Parser(prog="spikenav", description="Spiking Wavefront Planner with E-prop delay learning.")
     parser.add_argument("--version", action="version", version=f"spikenav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for mod in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"{commands.__name__}.{mod.name}")
+    # every module beside this one is a command (found by path: this module is the package's own import)
+    for mod in sorted(pkgutil.iter_modules([os.path.dirname(__file__)]), key=lambda m: m.name):
+        module = importlib.import_module(f"{__package__}.{mod.name}")
         if hasattr(module, "register"):
             module.register(sub)
     return parser
@@ -100,6 +100,36 @@ def _quiet_broken_pipe() -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one ``spikenav`` command, as the console script does.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``spikenav`` (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success, 2 on bad input (one ``spikenav COMMAND: error: ...`` line
+        on stderr, never a traceback). ``--help`` and argparse's own usage errors exit through
+        :class:`SystemExit`, as argparse does.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from spikenav import CostLayers, Model, WaypointGraph
+    >>> from spikenav.cli import main
+    >>> g = WaypointGraph.grid(3, 3, 5.0)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = Model(g, CostLayers(g.n_edges, ["cost"])).save(Path(tmp) / "m.npz")
+    ...     main(["plan", "--model", str(path), "--start", "0,0", "--goal", "2,2"])
+    (0,0) -> (1,1) -> (2,2)
+    2 steps, 14.14 m, normalized cost 2.00, delay cost 2, 9 spikes, 21 synaptic events
+    0
+    >>> main(["plan", "--model", "missing.npz", "--start", "0,0", "--goal", "1,1"])  # error line on stderr
+    2
+    """
     import warnings
 
     from spikenav._util import outpolicy

@@ -22,10 +22,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from spikenav.core.errors import QueryError
 from spikenav.core.layers import CostMap, to_delays
 from spikenav.paper import published as paper
 from spikenav.paper import stats
+from spikenav.paper.pairs import MAX_ALL_PAIRS_NODES, all_pairs, pair_distance, sample_pairs  # noqa: F401  (here too)
 from spikenav.planners.base import make_planner
 
 if TYPE_CHECKING:
@@ -41,79 +41,8 @@ PlannerSpec = str | tuple[str, dict[str, Any]] | NamedSpec
 PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
 
 PAPER_N_PAIRS = paper.TABLE2_N_PAIRS
-#: Largest map whose ordered pairs are all evaluated pair by pair (25 million pairs); larger maps are
-#: sampled (``--pairs``) or evaluated from shortest-path trees (``evaluate --scheduler``).
-MAX_ALL_PAIRS_NODES = 5_000
-
 DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "rrtstar_legacy", "naive", "dijkstra",
                     "dstar_lite")
-
-
-def _hops(graph, sources: np.ndarray) -> np.ndarray:
-    """(len(sources), n) fewest edges between nodes, direction ignored (inf: not connected)."""
-    from scipy.sparse.csgraph import shortest_path
-
-    return shortest_path(graph.to_csr_matrix(np.ones(graph.n_edges)), directed=False, unweighted=True,
-                         indices=np.asarray(sources, np.int64))
-
-
-def pair_distance(graph, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The distance the pair filter uses: Chebyshev grid steps on a grid map (the paper's "grid
-    distance"), and on other graphs (route graphs) the fewest edges of a route, direction ignored
-    (inf if none), so that ``>= 2`` means "not joined by an edge" on both.
-    """
-    a, b = np.asarray(a, np.int64), np.asarray(b, np.int64)
-    if graph.is_grid():
-        return graph.grid_distance(a, b)
-    src, inv = np.unique(a, return_inverse=True)
-    return _hops(graph, src)[inv, b]
-
-
-def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """Ordered pairs ``(starts, goals)`` at distance ``>= min_grid_distance`` (:func:`pair_distance`).
-
-    Raises
-    ------
-    QueryError
-        If ``min_grid_distance`` is below 1 (a pair would be a waypoint and itself) or no pair
-        is that far apart.
-    """
-    if int(min_grid_distance) < 1:
-        raise QueryError(f"the minimum grid distance must be >= 1, got {min_grid_distance}")
-    if graph.n_nodes > MAX_ALL_PAIRS_NODES:
-        raise QueryError(f"this map has {graph.n_nodes} waypoints: all {graph.n_nodes * (graph.n_nodes - 1)} ordered "
-                         f"pairs are too many to evaluate one by one; sample some (evaluate --pairs N), or evaluate "
-                         f"them all from shortest-path trees (evaluate --scheduler serial)")
-    if graph.is_grid():
-        rc = graph.rowcol.astype(np.int32)  # row blocks: no n x n x 2 temporary
-        far = np.empty((graph.n_nodes, graph.n_nodes), bool)
-        for i in range(0, graph.n_nodes, 512):
-            far[i:i + 512] = np.max(np.abs(rc[i:i + 512, None, :] - rc[None, :, :]), axis=-1) >= int(min_grid_distance)
-    else:
-        far = _hops(graph, np.arange(graph.n_nodes)) >= int(min_grid_distance)
-    s, g = np.nonzero(far)
-    if s.size == 0:
-        raise QueryError(f"no pair of waypoints is at grid distance >= {min_grid_distance} on this map")
-    return s.astype(np.int64), g.astype(np.int64)
-
-
-def sample_pairs(graph, n_pairs: int, min_grid_distance: int = 2, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """``n_pairs`` ordered pairs drawn uniformly (seeded) among those at distance
-    ``>= min_grid_distance`` (:func:`pair_distance`), for maps too large for :func:`all_pairs`.
-    """
-    rng = np.random.default_rng(seed)
-    S, G, got, tries = [], [], 0, 0
-    while got < n_pairs and tries < 50:
-        a = rng.integers(0, graph.n_nodes, 4 * n_pairs + 16)
-        b = rng.integers(0, graph.n_nodes, 4 * n_pairs + 16)
-        ok = pair_distance(graph, a, b) >= int(min_grid_distance)
-        S.append(a[ok])
-        G.append(b[ok])
-        got += int(ok.sum())
-        tries += 1
-    if got == 0:
-        raise QueryError(f"no pair of waypoints is at grid distance >= {min_grid_distance} on this map")
-    return np.concatenate(S)[:n_pairs].astype(np.int64), np.concatenate(G)[:n_pairs].astype(np.int64)
 
 
 def uniform_costmap(costmap: CostMap) -> CostMap:
@@ -244,11 +173,24 @@ def evaluate_pairs(
         key -> ``{n, length_m, normalized_cost, delay_cost, ..._sd, unreachable, seconds,
         p_value: {length_m, normalized_cost} (None for the reference), ttest: {...}, per_pair}``,
         plus ``"_meta"`` with the pair count and settings.
+
+    Raises
+    ------
+    ValueError
+        A bare graph without its cost map, or a per-planner ``delay_resolution`` without a Model.
+
+    Examples
+    --------
+    >>> from spikenav import CostLayers, Model, WaypointGraph
+    >>> g = WaypointGraph.grid(4, 4, 5.0)
+    >>> model = Model(g, CostLayers(g.n_edges, ["current", "obstacle", "slope", "blocked"]))
+    >>> from spikenav.paper import evaluate_pairs
+    >>> res = evaluate_pairs(model, planners=["swp", "astar"], keep_per_pair=False)
+    >>> [k for k in res], res["_meta"]["n_pairs"], res["swp"]["normalized_cost"] >= res["dijkstra"]["normalized_cost"]
+    (['swp', 'astar', 'dijkstra', '_meta'], 156, True)
     """
     graph, costmap, model = _resolve(model_or_graph, costmap, layers, delay_resolution)
-    S, G = pairs if pairs is not None else all_pairs(graph, min_grid_distance)
-    S = np.asarray(S, np.int64)
-    G = np.asarray(G, np.int64)
+    S, G = (np.asarray(a, np.int64) for a in (pairs if pairs is not None else all_pairs(graph, min_grid_distance)))
     options = options or {}
     out: dict[str, Any] = {}
     for key, name, opts in run_specs(planners):
@@ -259,14 +201,9 @@ def evaluate_pairs(
     if not keep_per_pair:
         for row in out.values():
             row.pop("per_pair", None)
-    out["_meta"] = {
-        "n_pairs": int(len(S)),
-        "min_grid_distance": int(min_grid_distance),
-        "layers": list(costmap.layers),
-        "delay_resolution": int(costmap.delay_resolution),
-        "reference": reference,
-        "test": "paired two-sided t-test (scipy.stats.ttest_rel), Bonferroni over the compared planners",
-    }
+    out["_meta"] = {"n_pairs": int(len(S)), "min_grid_distance": int(min_grid_distance), "layers": list(costmap.layers),
+                    "delay_resolution": int(costmap.delay_resolution), "reference": reference,
+                    "test": "paired two-sided t-test (scipy.stats.ttest_rel), Bonferroni over the compared planners"}
     return out
 
 
@@ -280,14 +217,21 @@ def _evaluate_one(graph: WaypointGraph, costmap: CostMap, model: Model | None, n
     if res is not None and model is None:
         raise ValueError("a per-planner delay_resolution needs a Model")
     search = costmap if res is None or model is None else model.costmap(costmap.layers, int(res))
+    row = _scored_row(graph, search, costmap, name, opts, S, G, t0)
+    if res is not None:
+        opts["delay_resolution"] = int(res)
+    if opts:
+        row["options"] = {k: v for k, v in opts.items()}
+    return row
+
+
+def _scored_row(graph: WaypointGraph, search: CostMap, costmap: CostMap, name: str, opts: dict[str, Any],
+                S: npt.NDArray[np.int64], G: npt.NDArray[np.int64], t0: float) -> dict[str, Any]:
+    """One planner's paths searched on ``search``, scored on ``costmap`` (seconds since ``t0``)."""
     batch = run_planner(graph, search, name, S, G, **opts)
     scores = batch.score(graph, costmap)
     row = _row(scores, time.perf_counter() - t0, True, batch.found)
-    if res is not None:
-        opts["delay_resolution"] = int(res)
     row["planner"] = name
-    if opts:
-        row["options"] = {k: v for k, v in opts.items()}
     return row
 
 
@@ -330,18 +274,63 @@ def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, 
     ``astar_admissible``, ``dstar_lite``, ``naive_shortest`` (true shortest route) and
     ``dijkstra`` (the optimum). Rows the paper published carry ``paper``; p-values are paired
     t-tests against ``swp``, Bonferroni-corrected over all compared rows (RRT*: seed 0's paths).
+
+    Parameters
+    ----------
+    model : Model
+        The learned map (the paper's: ``import_legacy("fixed_wgts.pkl")``).
+    readout : ``"legacy"`` (the released trace-back) or ``"causal"``
+    delay_resolution : int
+        The SWP's delays are ``round(K * cost)``.
+    rrt_seeds : int
+        Seeds of the released RRT* (its row is the mean over them).
+    layers : iterable of str, optional
+        Default: the paper's (current, obstacle, slope, blocked).
+    min_grid_distance : int
+    keep_per_pair : bool
+        Keep each row's per-pair arrays (for Fig. 6).
+
+    Returns
+    -------
+    dict
+        Planner key -> row (as :func:`evaluate_pairs`), plus ``"_meta"``.
+
+    Examples
+    --------
+    >>> from spikenav import CostLayers, Model, WaypointGraph
+    >>> g = WaypointGraph.grid(4, 4, 5.0)
+    >>> model = Model(g, CostLayers(g.n_edges, ["current", "obstacle", "slope", "blocked"]))
+    >>> from spikenav.paper import reproduce_table2
+    >>> res = reproduce_table2(model, rrt_seeds=1)
+    >>> res["swp"]["n"], "paper" in res["swp"], "paper" in res["dijkstra"]
+    (156, True, False)
     """
     graph, costmap, _ = _resolve(model, None, layers if layers is not None else PAPER_LAYERS, delay_resolution)
-    cm10 = model.costmap(costmap.layers, 10)
     S, G = all_pairs(graph, min_grid_distance)
-    rows: dict = {}
+    rows = _table2_rows(graph, costmap, model.costmap(costmap.layers, 10), S, G, readout, rrt_seeds)
+    add_pvalues(rows, "swp")
+    for key, pub in paper.TABLE2.items():
+        if key in rows:
+            rows[key]["paper"] = dict(pub)
+    if not keep_per_pair:
+        for r in rows.values():
+            r.pop("per_pair", None)
+    rows["_meta"] = {
+        "n_pairs": int(len(S)), "paper_n_pairs": PAPER_N_PAIRS, "min_grid_distance": int(min_grid_distance),
+        "layers": list(costmap.layers), "delay_resolution": int(delay_resolution), "readout": readout,
+        "rrt_seeds": int(rrt_seeds),
+        "test": "paired two-sided t-test vs swp (scipy.stats.ttest_rel), Bonferroni over the compared rows",
+    }
+    return rows
 
-    def run(key, name, cm_search, **opts):
-        t0 = time.perf_counter()
-        batch = run_planner(graph, cm_search, name, S, G, **opts)
-        scores = batch.score(graph, costmap)  # always scored on the trained map
-        rows[key] = _row(scores, time.perf_counter() - t0, True, batch.found)
-        rows[key]["planner"] = name
+
+def _table2_rows(graph: WaypointGraph, costmap: CostMap, cm10: CostMap, S: npt.NDArray[np.int64],
+                 G: npt.NDArray[np.int64], readout: str, rrt_seeds: int) -> dict[str, Any]:
+    """Every row of :func:`reproduce_table2`, each planner's paths scored on the trained map."""
+    rows: dict[str, Any] = {}
+
+    def run(key: str, name: str, cm_search: CostMap, **opts: Any) -> None:
+        rows[key] = _scored_row(graph, cm_search, costmap, name, opts, S, G, time.perf_counter())
         if opts:
             rows[key]["options"] = dict(opts)
 
@@ -375,17 +364,4 @@ def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, 
     run("dstar_lite", "dstar_lite", costmap)
     run("naive_shortest", "naive", costmap)
     run("dijkstra", "dijkstra", costmap)
-    add_pvalues(rows, "swp")
-    for key, pub in paper.TABLE2.items():
-        if key in rows:
-            rows[key]["paper"] = dict(pub)
-    if not keep_per_pair:
-        for r in rows.values():
-            r.pop("per_pair", None)
-    rows["_meta"] = {
-        "n_pairs": int(len(S)), "paper_n_pairs": PAPER_N_PAIRS, "min_grid_distance": int(min_grid_distance),
-        "layers": list(costmap.layers), "delay_resolution": int(delay_resolution), "readout": readout,
-        "rrt_seeds": int(rrt_seeds),
-        "test": "paired two-sided t-test vs swp (scipy.stats.ttest_rel), Bonferroni over the compared rows",
-    }
     return rows

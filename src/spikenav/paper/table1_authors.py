@@ -166,6 +166,22 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
         ``routes`` (per-pair per-planner metrics), ``skipped`` (``{file, reason}``),
         ``incomplete_pairs`` (pairs not driven by all three planners), ``paper`` (published
         Table I) and ``settings``.
+
+    Raises
+    ------
+    ValueError
+        An unknown ``test``.
+    RouteLogError
+        No usable route log in ``routes``.
+
+    Examples
+    --------
+    The route logs are the authors' (``spikenav data fetch``), so this is not run here:
+
+    >>> from spikenav import import_legacy
+    >>> from spikenav.paper import reproduce_table1
+    >>> reproduce_table1(import_legacy("fixed_wgts.pkl"), "routes/")["swp"]["n"]  # doctest: +SKIP
+    25
     """
     if test not in TESTS:
         raise ValueError(f"test must be one of {', '.join(TESTS)}, not {test!r}")

@@ -36,7 +36,34 @@ class SweepError(SpikenavError):
 
 @dataclass
 class SweepOutcome:
-    """What one invocation did: ``cells`` = every finished cell (SPEC order) as ``{params, results}``."""
+    """What one invocation of :func:`run_sweep` did.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's directory.
+    cells : list of dict
+        Every finished cell (SPEC order), this call's and earlier ones', as stored.
+    total : int
+        The SPEC's number of cells.
+    ran : list
+        The cells this call ran.
+    skipped : int
+        Cells already stored (resumed).
+    interrupted : bool
+        Whether the call stopped before every cell was done.
+    wall_s : float
+    run_id : int
+        This call's row in the store's ``runs`` table.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from spikenav.sweep import SweepOutcome
+    >>> outcome = SweepOutcome(Path("sweep"), [{"params": {"seed": 0}, "results": {}, "key": "k"}], total=2)
+    >>> outcome.to_dict()
+    {'cells': [{'params': {'seed': 0}, 'results': {}}]}
+    """
 
     out: Path
     cells: list
@@ -76,7 +103,7 @@ def _prepare(spec: SweepSpec, out: Path, resume: bool) -> None:
 def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str = "local", workers: int | None = None,
               resume: bool = False, client=None, on_cell: Callable[[int, int, dict], None] | None = None,
               stop_after: int | None = None, retries: int = 2) -> SweepOutcome:
-    """Run the cells of ``spec`` not yet in ``out/results.sqlite``.
+    r"""Run the cells of ``spec`` not yet in ``out/results.sqlite``.
 
     Parameters
     ----------
@@ -100,6 +127,16 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str = "local", worker
         ``out`` holds a sweep and ``resume`` is false, holds a different SPEC, or a cell failed.
     SchedulerError
         Bad scheduler, Dask missing, cluster unreachable.
+
+    Examples
+    --------
+    Every cell trains in the park (minutes), so this is not run here:
+
+    >>> from spikenav.sweep import parse_spec, run_sweep
+    >>> spec = parse_spec('[sweep]\nexperiments = ["table2"]\nseed = [0, 1]')
+    >>> outcome = run_sweep(spec, "sweep-out", scheduler="serial")  # doctest: +SKIP
+    >>> len(outcome.cells), outcome.total  # doctest: +SKIP
+    (2, 2)
     """
     t0 = time.perf_counter()
     out = Path(out)

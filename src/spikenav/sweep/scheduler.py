@@ -68,6 +68,13 @@ def open_client(scheduler: str = LOCAL, workers: int | None = None, timeout_s: f
     ------
     SchedulerError
         Bad scheduler, Dask missing, or no scheduler answering at the address.
+
+    Examples
+    --------
+    >>> from spikenav.sweep import open_client
+    >>> with open_client("serial") as client:  # serial: cells run in this process, no Dask
+    ...     print(client)
+    None
     """
     scheduler = check_scheduler(scheduler, workers)
     if scheduler == SERIAL:

@@ -149,7 +149,22 @@ def _check_value(axis: str, v):
 
 @dataclass(frozen=True)
 class Cell:
-    """One point of the sweep: ``params`` (axis -> value, in the SPEC's axis order)."""
+    """One point of the sweep: ``params`` (axis -> value, in the SPEC's axis order).
+
+    Parameters
+    ----------
+    position : int
+        Its number in the SPEC's order (last axis varying fastest), from 0.
+    params : dict
+        Axis -> value.
+
+    Examples
+    --------
+    >>> from spikenav.sweep import Cell
+    >>> cell = Cell(0, {"tau": 10.0, "seed": 0})
+    >>> cell.key  # its identity in the store: the parameters' canonical JSON
+    '{"seed":0,"tau":10.0}'
+    """
 
     position: int
     params: dict
@@ -167,7 +182,30 @@ def cell_key(params: dict) -> str:
 
 @dataclass(frozen=True)
 class SweepSpec:
-    """A parsed, validated SPEC: ``axes`` (name -> values, in file order) and ``settings``."""
+    r"""A parsed, validated SPEC: ``axes`` (name -> values, in file order) and ``settings``.
+
+    Built by :func:`parse_spec` or :func:`load_spec`, which check every axis and value.
+
+    Parameters
+    ----------
+    axes : dict
+        Axis name -> list of values, in file order.
+    experiments : tuple of str
+        What each cell runs after training.
+    settings : dict
+        The SPEC's other keys (trial counts, world options).
+    text : str
+        The SPEC as read.
+
+    Examples
+    --------
+    >>> from spikenav.sweep import parse_spec
+    >>> spec = parse_spec('[sweep]\nexperiments = ["table2"]\nseed = [0, 1]\ntau = [10, 25]')
+    >>> spec.n_cells, spec.experiments
+    (4, ('table2',))
+    >>> spec.cells()[1]
+    Cell(position=1, params={'seed': 0, 'tau': 25.0})
+    """
 
     axes: dict
     experiments: tuple
@@ -191,7 +229,7 @@ class SweepSpec:
 
 
 def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
-    """Parse and validate SPEC text.
+    r"""Parse and validate SPEC text.
 
     Parameters
     ----------
@@ -209,6 +247,12 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
     SpecError
         Bad TOML, a missing ``[sweep]`` table, unknown keys, wrong types, empty axes, unknown
         experiments, planners or layers.
+
+    Examples
+    --------
+    >>> from spikenav.sweep import parse_spec
+    >>> parse_spec('[sweep]\nexperiments = ["table2"]\ntau = [10, 25]').axes
+    {'tau': [10.0, 25.0]}
     """
     if len(text) > MAX_SPEC_BYTES:
         raise SpecError(f"{source} is {len(text)} characters, over the limit of {MAX_SPEC_BYTES}")
@@ -267,7 +311,7 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
 
 
 def load_spec(path: str | Path) -> SweepSpec:
-    """Read and validate a SPEC file.
+    r"""Read and validate a SPEC file.
 
     Parameters
     ----------
@@ -281,6 +325,17 @@ def load_spec(path: str | Path) -> SweepSpec:
     ------
     SpecError
         Missing or non-UTF-8 file, or an invalid SPEC (see :func:`parse_spec`).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from spikenav.sweep import load_spec
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = Path(tmp) / "spec.toml"
+    ...     _ = path.write_text('[sweep]\nexperiments = ["table1"]\nseed = [0, 1, 2]\n')
+    ...     load_spec(path).n_cells
+    3
     """
     path = Path(path)
     try:

@@ -55,11 +55,24 @@ class SweepStore:
     Parameters
     ----------
     path : path of ``results.sqlite``.
+    readonly : bool
+        Open an existing store for reading only (a report never writes into it, nor creates it).
 
     Raises
     ------
     SweepStoreError
         The file holds something else or a newer schema.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from spikenav.sweep import SweepStore
+    >>> with tempfile.TemporaryDirectory() as tmp, SweepStore(Path(tmp) / "results.sqlite") as store:
+    ...     run = store.begin_run("serial", None, planned=1)
+    ...     store.add_cell('{"seed":0}', 0, {"seed": 0}, {"table2": {"n": 4}}, run, wall_s=1.5, worker="local")
+    ...     [(c["params"], c["results"]) for c in store.cells()]
+    [({'seed': 0}, {'table2': {'n': 4}})]
     """
 
     def __init__(self, path: str | Path, readonly: bool = False):

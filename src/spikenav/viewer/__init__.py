@@ -91,13 +91,12 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
     >>> import tempfile
     >>> from pathlib import Path
     >>> from spikenav import CostLayers, Model, WaypointGraph
-    >>> from spikenav.core.layers import STANDARD_LAYERS
     >>> from spikenav.viewer import export_data
     >>> g = WaypointGraph.grid(3, 3, 5.0)
     >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     data = export_data(Model(g, CostLayers(g.n_edges, STANDARD_LAYERS)).save(Path(tmp) / "park.npz"))
+    ...     data = export_data(Model(g, CostLayers(g.n_edges, ["current", "slope"])).save(Path(tmp) / "m.npz"))
     >>> data["kind"], data["graph"]["n"], data["layers"]
-    ('model', 9, ['current', 'obstacle', 'slope', 'blocked'])
+    ('model', 9, ['current', 'slope'])
     """
     from spikenav.core.layers import DEFAULT_QUERY
     from spikenav.model import load
@@ -123,25 +122,7 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
             "learned": [{"trial": int(model.meta.get("trials", 0) or 0), "label": "final", "values": _layer_set(model.layers, names)}],
             "truth": None}
     if kind == "run":
-        from spikenav.runs.folder import load_truth
-
-        if (path / "truth.npz").is_file():
-            truth = load_truth(path)
-            if all(n in truth for n in names):
-                data["truth"] = {n: _b64(np.asarray(truth[n], float), "f8") for n in names}
-        cks = sorted((int(p.stem.split("_")[1]), p) for p in (path / "checkpoints").glob("trial_*.npz")
-                     if p.stem.split("_")[1].isdigit())
-        if cks:
-            keep = np.unique(np.linspace(0, len(cks) - 1, min(max_checkpoints, len(cks))).round().astype(int))
-            steps: list[dict[str, Any]] = [{"trial": 0, "label": "untrained", "values": None}]
-            for k in keep:
-                trial, p = cks[int(k)]
-                m = load(p)
-                if m.graph.n_edges != model.graph.n_edges or list(m.layers.names) != names:
-                    continue
-                steps.append({"trial": trial, "label": f"after trial {trial}", "values": _layer_set(m.layers, names)})
-            last = steps[-1]
-            data["learned"] = steps if last["trial"] == data["learned"][0]["trial"] else steps + data["learned"]
+        _add_run(data, path, model, names, max_checkpoints)
     return data
 
 
@@ -168,6 +149,30 @@ def _grey_hint(data: dict) -> str:
     if data.get("imported"):
         return f"every cost comes from the imported {html.escape(str(data['imported']))}."
     return "grey: never driven (still the initial cost)."
+
+
+def _add_run(data: dict[str, Any], path: Path, model: Any, names: list[str], max_checkpoints: int) -> None:
+    """A run's true layers and evenly spaced checkpoints (the trial slider), into ``data``."""
+    from spikenav.model import load
+    from spikenav.runs.folder import load_truth
+
+    if (path / "truth.npz").is_file():
+        truth = load_truth(path)
+        if all(n in truth for n in names):
+            data["truth"] = {n: _b64(np.asarray(truth[n], float), "f8") for n in names}
+    cks = sorted((int(p.stem.split("_")[1]), p) for p in (path / "checkpoints").glob("trial_*.npz")
+                 if p.stem.split("_")[1].isdigit())
+    if cks:
+        keep = np.unique(np.linspace(0, len(cks) - 1, min(max_checkpoints, len(cks))).round().astype(int))
+        steps: list[dict[str, Any]] = [{"trial": 0, "label": "untrained", "values": None}]
+        for k in keep:
+            trial, p = cks[int(k)]
+            m = load(p)
+            if m.graph.n_edges != model.graph.n_edges or list(m.layers.names) != names:
+                continue
+            steps.append({"trial": trial, "label": f"after trial {trial}", "values": _layer_set(m.layers, names)})
+        last = steps[-1]
+        data["learned"] = steps if last["trial"] == data["learned"][0]["trial"] else steps + data["learned"]
 
 
 def build_page(data: dict) -> str:
