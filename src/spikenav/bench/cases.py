@@ -8,10 +8,6 @@ timed region, that our timed result equals the peers' optimum on the same graph.
 from __future__ import annotations
 
 import functools
-import json
-import os
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -20,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from spikenav.bench import peers as peer_mod
-from spikenav.bench.context import Context, _result, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
+from spikenav.bench.context import Context, _result, child_json, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
 from spikenav.bench.grids import cost_grid
 from spikenav.bench.timing import measure, timed
 
@@ -157,14 +153,7 @@ print(json.dumps({"peak_kb": peak, "before_query_kb": base, "measure": how}))
 
 
 def _child_rss(side: int, seed: int, who: str) -> dict:
-    env = dict(os.environ)
-    src = str(Path(__file__).resolve().parents[2])
-    env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-    out = subprocess.run([sys.executable, "-c", _MEM_CHILD, str(side), str(seed), who], capture_output=True, text=True,
-                         env=env, timeout=600)
-    if out.returncode != 0:
-        raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "child failed")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return child_json(_MEM_CHILD, side, seed, who)
 
 
 def case_memory(ctx: Context) -> dict:

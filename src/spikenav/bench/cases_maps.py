@@ -8,10 +8,6 @@ found the same optimum. Sizes shrink with ``--quick``.
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -20,6 +16,7 @@ import numpy as np
 
 from spikenav.bench import peers as peer_mod
 from spikenav.bench.cases import _result, skipped
+from spikenav.bench.context import child_json
 from spikenav.bench.timing import measure, timed
 
 
@@ -203,14 +200,7 @@ print(json.dumps({"peak_kb": peak_kb(), "base_kb": base, "numpy_kb": numpy_kb, "
 
 
 def _child(side: int, seed: int, who: str) -> dict:
-    env = dict(os.environ)
-    src = str(Path(__file__).resolve().parents[2])
-    env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-    out = subprocess.run([sys.executable, "-c", _MEM_CHILD, str(side), str(seed), who], capture_output=True, text=True,
-                         env=env, timeout=600)
-    if out.returncode != 0:
-        raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "child failed")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return child_json(_MEM_CHILD, side, seed, who)
 
 
 def case_grid_memory(ctx, who: str = "ours", name: str = "grid memory") -> dict:

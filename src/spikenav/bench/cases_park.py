@@ -6,7 +6,6 @@ here, fetched or in ``../shared``, else a generated 17 x 17 map). See :mod:`spik
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -19,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from spikenav.bench import peers as peer_mod
-from spikenav.bench.context import Context, Park, _result, shared_dir  # noqa: F401
+from spikenav.bench.context import Context, Park, _result, child_env, shared_dir  # noqa: F401
 from spikenav.bench.timing import measure, measure_interleaved, paired_ratio, timed
 
 _PARK_TARGET = "Model.plan <= 1.5x inner PathQuery, <= 0.25x scipy single-source, <= 0.5x igraph point-to-point"
@@ -151,8 +150,7 @@ def case_plan_command(ctx: Context) -> dict:
     park = ctx.park()
     model, g, pairs = park["model"], park["graph"], park["pairs"]
     reps = 3 if ctx.quick else 7
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2]) + os.pathsep + env.get("PYTHONPATH", "")
+    env = child_env()
     with tempfile.TemporaryDirectory(prefix="spikenav-bench-") as tmp:
         path = model.save(Path(tmp) / "park.npz")
         s, t = pairs[0]

@@ -10,6 +10,7 @@ to a fresh full wave's after the timed repairs).
 
 from __future__ import annotations
 
+from collections import defaultdict
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -71,16 +72,13 @@ class _Problem:
 class _Cycle:
     """A change switched on and off ``reps`` times: the times of each repair and of a fresh wave after each."""
 
-    on: list[float] = field(default_factory=list)
-    off: list[float] = field(default_factory=list)
-    fresh_on: list[float] = field(default_factory=list)
-    fresh_off: list[float] = field(default_factory=list)
+    seconds: dict[str, list[float]] = field(default_factory=lambda: defaultdict(list))  # on, off, fresh_on, fresh_off
     pops: list[int] = field(default_factory=list)
     refired: list[int] = field(default_factory=list)
     ok: bool = True
 
     def stats(self, which: str) -> Stats:
-        return stats_of(getattr(self, which))
+        return stats_of(self.seconds[which])
 
 
 def _cycle(pb: _Problem, cells: Cells, new: Any, old: Any) -> _Cycle:
@@ -90,16 +88,16 @@ def _cycle(pb: _Problem, cells: Cells, new: Any, old: Any) -> _Cycle:
     """
     out = _Cycle()
     for _ in range(pb.reps):
-        out.fresh_off.append(timed(pb.fresh)[1])
+        out.seconds["fresh_off"].append(timed(pb.fresh)[1])
         p_on, dt = timed(lambda: pb.repair(cells, new))
-        out.on.append(dt)
+        out.seconds["on"].append(dt)
         out.pops.append(pb.rp.last_popped)
         out.refired.append(pb.rp.last_refired)
         f_on, dt = timed(pb.fresh)
-        out.fresh_on.append(dt)
+        out.seconds["fresh_on"].append(dt)
         out.ok &= bool(np.array_equal(p_on, f_on))
         p_off, dt = timed(lambda: pb.repair(cells, old))
-        out.off.append(dt)
+        out.seconds["off"].append(dt)
         out.ok &= bool(np.array_equal(p_off, pb.fresh()))
     return out
 
@@ -108,10 +106,7 @@ def _cycle(pb: _Problem, cells: Cells, new: Any, old: Any) -> _Cycle:
 class _Completion:
     """The patch again, then every neuron's time (the queued work done), then the patch lifted."""
 
-    again: list[float] = field(default_factory=list)
-    comp: list[float] = field(default_factory=list)
-    full: list[float] = field(default_factory=list)
-    lift: list[float] = field(default_factory=list)
+    seconds: dict[str, list[float]] = field(default_factory=lambda: defaultdict(list))  # again, comp, full, lift
     comp_pops: list[int] = field(default_factory=list)
     on_path: Any = None
     times: Any = None
@@ -123,15 +118,15 @@ def _complete(pb: _Problem, old_patch: npt.NDArray[np.int64]) -> _Completion:
     out = _Completion()
     for _ in range(max(1, pb.reps // 2)):
         out.on_path, dt = timed(lambda: pb.repair(pb.patch, 0))
-        out.again.append(dt)
+        out.seconds["again"].append(dt)
         out.ok &= not np.isin(out.on_path, pb.patch).any()
         out.times, dt = timed(pb.rp.first_spike)  # the queued work done: equal to a fresh full wave's times
-        out.comp.append(dt)
+        out.seconds["comp"].append(dt)
         out.comp_pops.append(pb.rp.last_popped)
         fresh_times, dt = timed(lambda: (pb.gq.times(pb.s), pb.gq.first_spike())[1])  # (both return a new array)
-        out.full.append(dt)
+        out.seconds["full"].append(dt)
         out.ok &= bool(np.array_equal(out.times, fresh_times))
-        out.lift.append(timed(lambda: (pb.rp.replan(pb.patch, old_patch), pb.rp.path(pb.t)))[1])
+        out.seconds["lift"].append(timed(lambda: (pb.rp.replan(pb.patch, old_patch), pb.rp.path(pb.t)))[1])
     return out
 
 
@@ -190,7 +185,7 @@ def _notes(pb: _Problem, P: _Cycle, D: _Cycle, C: _Completion, build_s: float, w
             f"repair (LPA*), built with two full waves (from the robot and from the goal: {build_s:.2f} s untimed; "
             f"one full wave {wave_s * 1e3:.1f} ms)",
             f"patch: {len(pb.patch)} cells on the current path removed; ours: Replanner.replan + path = "
-            f"{st.median * 1e3:.2f} ms (the first, on the replanner as built: {P.on[0] * 1e3:.2f} ms, "
+            f"{st.median * 1e3:.2f} ms (the first, on the replanner as built: {P.seconds['on'][0] * 1e3:.2f} ms, "
             f"{P.pops[0]} popped), "
             f"{int(np.median(P.pops))} neurons popped, {int(np.median(P.refired))} fired again "
             f"({pct:.2f}% of the map; the patch changes {changed} neurons' times, "
@@ -200,13 +195,13 @@ def _notes(pb: _Problem, P: _Cycle, D: _Cycle, C: _Completion, build_s: float, w
             f"restore (the patch lifted, timed too): {off * 1e3:.2f} ms, / fresh = {off / fresh_off:.3f}; "
             f"cycle (patch + restore) / 2 fresh waves = {(st.median + off) / (fresh_s + fresh_off):.3f}",
             "first_spike() after a repair, the queued work done (past 1/32 of the map a full wave does the rest; "
-            f"the patch again first: {float(np.median(C.again)) * 1e3:.2f} ms): "
+            f"the patch again first: {float(np.median(C.seconds['again'])) * 1e3:.2f} ms): "
             + "; ".join(f"{c * 1e3:.1f} ms = {c / f:.2f}x a fresh full wave ({f * 1e3:.1f} ms, GridQuery.times + "
-                        f"first_spike), {p} neurons popped" for c, f, p in zip(C.comp, C.full, C.comp_pops))
+                        f"first_spike), {p} neurons popped" for c, f, p in zip(C.seconds['comp'], C.seconds['full'], C.comp_pops))
             + f" (the first after the cycles above; then each after a completed one and the patch lifted: "
-            f"{float(np.median(C.lift)) * 1e3:.2f} ms); equal to the fresh full wave's times: {ok}",
+            f"{float(np.median(C.seconds['lift'])) * 1e3:.2f} ms); equal to the fresh full wave's times: {ok}",
             f"cost drop: {len(pb.drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms (the "
-            f"first, which repairs the heuristic's wave too: {D.on[0] * 1e3:.2f} ms), "
+            f"first, which repairs the heuristic's wave too: {D.seconds['on'][0] * 1e3:.2f} ms), "
             f"{int(np.median(D.pops))} popped; restore {D.stats('off').median * 1e3:.2f} ms; fresh "
             f"{D.stats('fresh_on').median * 1e3:.2f} ms; ratio {sd.median / D.stats('fresh_on').median:.3f}"]
 
@@ -269,12 +264,12 @@ def _extra(P: _Cycle, D: _Cycle, C: _Completion, changed: int,
     st, fresh_s, off, fresh_off = P.stats("on"), P.stats("fresh_on").median, P.stats("off"), P.stats("fresh_off")
     sd, fresh_drop = D.stats("on"), D.stats("fresh_on").median
     extra = {"refired": int(np.median(P.refired)), "popped": int(np.median(P.pops)),
-             "first_s": P.on[0], "first_popped": P.pops[0], "restore_s": off.median,
+             "first_s": P.seconds["on"][0], "first_popped": P.pops[0], "restore_s": off.median,
              "fresh_restore_s": fresh_off.median, "ratio_restore_fresh": off.median / fresh_off.median,
              "ratio_cycle": (st.median + off.median) / (fresh_s + fresh_off.median),
-             "first_spike_complete_s": C.comp, "first_spike_complete_popped": C.comp_pops, "times_changed": changed,
-             "full_wave_s": C.full, "ratio_complete_full": C.comp[0] / C.full[0],
-             "drop_s": sd.median, "drop_first_s": D.on[0], "drop_popped": int(np.median(D.pops)),
+             "first_spike_complete_s": C.seconds["comp"], "first_spike_complete_popped": C.comp_pops, "times_changed": changed,
+             "full_wave_s": C.seconds["full"], "ratio_complete_full": C.seconds["comp"][0] / C.seconds["full"][0],
+             "drop_s": sd.median, "drop_first_s": D.seconds["on"][0], "drop_popped": int(np.median(D.pops)),
              "drop_restore_s": D.stats("off").median, "fresh_drop_s": fresh_drop, "ratio_fresh_wave": st.median / fresh_s,
              "ratio_drop_fresh": sd.median / fresh_drop}
     if dstar is not None:

@@ -7,7 +7,10 @@ Each case takes a :class:`Context` and returns one JSON-able result dict (:func:
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -79,6 +82,25 @@ def _result(name: str, ours: Stats | None, peers: dict[str, float], main_peer: s
         out["ours_stats"] = ours.to_dict()
     out.update(extra)
     return out
+
+
+def child_env() -> dict[str, str]:
+    """The environment of a child Python that imports this spikenav (its ``src`` first on the path)."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2]) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def child_json(script: str, *args: object) -> Any:
+    """Run ``python -c script args...`` in a fresh process; its last stdout line, parsed as JSON.
+
+    A fresh process measures what one run costs (peak memory, start-up) without this one's state.
+    """
+    out = subprocess.run([sys.executable, "-c", script, *map(str, args)], capture_output=True, text=True,
+                         env=child_env(), timeout=600)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "child failed")
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def skipped(name: str, target: str, reason: str) -> dict:

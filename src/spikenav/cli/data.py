@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sys
 
-from spikenav.cli.main import print_json
+from spikenav.cli.main import print_json, sub_commands
 from spikenav.cli.progress import progress_bar
 from spikenav.core.limits import argparse_float
 
@@ -29,8 +29,7 @@ def _groups(text: str) -> list[str]:
 def register(sub) -> None:
     p = sub.add_parser("data", help="fetch the authors' released robot data, or show where it is",
                        description="The authors' released data (bainro/jackal_melodic at a pinned commit).")
-    ds = p.add_subparsers(dest="what", metavar="WHAT", parser_class=type(p))
-    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+    ds = sub_commands(p)
     f = ds.add_parser("fetch", help="download the release files (sha256-checked) into the user cache",
                       description="Download the release files the project uses, check each against its sha256 and "
                                   "store them in the user cache (SPIKENAV_DATA or pooch's OS cache; --dir). Files "

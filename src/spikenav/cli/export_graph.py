@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from spikenav._util.outpolicy import Declaration, Output, declare
-from spikenav.cli.main import print_json
+from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
@@ -13,14 +12,7 @@ def register(sub) -> None:
     p.add_argument("--model", required=True, help="model file (.npz)")
     p.add_argument("-o", "--out", required=True, help="GeoJSON file to write")
     p.add_argument("--layers", default=None, help="comma-separated layers summed into cost (default: as imported / as plan)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=run)
-    declare(p, declared)
-
-
-def declared(args) -> Declaration:
-    """Reads the model; writes -o."""
-    return Declaration([args.model], [Output(args.out, "-o")])
+    finish_parser(p, run, reads_writes_o("model"))
 
 
 def run(args) -> int:

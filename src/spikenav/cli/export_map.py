@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from spikenav._util.outpolicy import Declaration, Output, declare
-from spikenav.cli.main import print_json
+from spikenav._util.outpolicy import Declaration, Output
+from spikenav.cli.main import finish_parser, print_json
 
 
 def register(sub) -> None:
@@ -21,9 +21,7 @@ def register(sub) -> None:
     p.add_argument("--mode", default="scale", choices=("scale", "trinary"), help="map_server mode (default scale)")
     p.add_argument("--mask", default=None, choices=("keepout", "speed"),
                    help="write a Nav2 costmap filter mask instead of a map")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=run)
-    declare(p, declared)
+    finish_parser(p, run, declared)
 
 
 def declared(args) -> Declaration:

@@ -5,8 +5,7 @@
 
 from __future__ import annotations
 
-from spikenav._util.outpolicy import Declaration, Output, declare
-from spikenav.cli.main import int_in_range, print_json
+from spikenav.cli.main import finish_parser, int_in_range, print_json, reads_writes_o
 from spikenav.core.limits import MAX_DELAY_RESOLUTION
 
 
@@ -23,14 +22,7 @@ def add_parser(sub, name: str, help_text: str) -> None:
     p.add_argument("--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)")
     p.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
     p.add_argument("--dt", type=float, default=1.0, help="NIR time units per SWP step (default 1)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=run)
-    declare(p, declared)
-
-
-def declared(args) -> Declaration:
-    """Reads the model; writes -o."""
-    return Declaration([args.model], [Output(args.output, "-o")])
+    finish_parser(p, run, reads_writes_o("model", "output"))
 
 
 def register(sub) -> None:

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from spikenav._util.outpolicy import Declaration, Output, declare
-from spikenav.cli.main import print_json
+from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
@@ -16,14 +15,7 @@ def register(sub) -> None:
     p.add_argument("graph", metavar="GRAPH.geojson", help="route graph")
     p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
     p.add_argument("--layer", default="cost", help="name of the edge-cost layer (default cost)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=run)
-    declare(p, declared)
-
-
-def declared(args) -> Declaration:
-    """Reads the GeoJSON; writes -o."""
-    return Declaration([args.graph], [Output(args.out, "-o")])
+    finish_parser(p, run, reads_writes_o("graph"))
 
 
 def run(args) -> int:

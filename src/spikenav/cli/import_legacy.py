@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from spikenav._util.outpolicy import Declaration, Output, declare
-from spikenav.cli.main import print_json
+from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
@@ -11,14 +10,7 @@ def register(sub) -> None:
                        description="Read an authors' network pickle safely (restricted unpickler) and write a model file.")
     p.add_argument("file", help="network pickle, e.g. ../shared/data/aldrich/fixed_wgts.pkl")
     p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=run)
-    declare(p, declared)
-
-
-def declared(args) -> Declaration:
-    """Reads the pickle; writes -o."""
-    return Declaration([args.file], [Output(args.out, "-o")])
+    finish_parser(p, run, reads_writes_o("file"))
 
 
 def run(args) -> int:

@@ -15,7 +15,9 @@ import os
 import pkgutil
 import sqlite3
 import sys
+from collections.abc import Callable
 
+from spikenav._util.outpolicy import Declaration, Output, declare
 from spikenav.core.errors import SpikenavError
 
 EXIT_USAGE = 2
@@ -52,6 +54,42 @@ def int_in_range(lo: int, hi: int):
         return value
 
     return parse
+
+
+def finish_parser(p: argparse.ArgumentParser, run: Callable[[argparse.Namespace], int | None],
+                  declared: Callable[[argparse.Namespace], Declaration]) -> None:
+    """What a command's parser ends with: ``--json``, the function it runs, and what it reads
+    and writes (``declared(args)``, which also gives it ``--force``).
+    """
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def sub_commands(p: argparse.ArgumentParser, dest: str = "what", metavar: str = "WHAT",
+                 missing: str | None = None) -> argparse._SubParsersAction:
+    """The sub-commands of a command (``spikenav data fetch``): without one, the command prints its
+    help and exits 2, or with ``missing`` says that as a usage error.
+    """
+    group = p.add_subparsers(dest=dest, metavar=metavar, parser_class=type(p))
+
+    def without_one(args: argparse.Namespace) -> int:
+        if missing is not None:
+            p.error(missing)
+        p.print_help()
+        return EXIT_USAGE
+
+    p.set_defaults(func=without_one)
+    return group
+
+
+def reads_writes_o(source: str, out: str = "out") -> Callable[[argparse.Namespace], Declaration]:
+    """The declaration of a command that reads the file ``args.<source>`` and writes ``-o`` (``args.<out>``)."""
+
+    def declared(args: argparse.Namespace) -> Declaration:
+        return Declaration([getattr(args, source)], [Output(getattr(args, out), "-o")])
+
+    return declared
 
 
 def one_line(message: object) -> str:
@@ -117,12 +155,10 @@ def main(argv: list[str] | None = None) -> int:
     Examples
     --------
     >>> import tempfile
-    >>> from pathlib import Path
-    >>> from spikenav import CostLayers, Model, WaypointGraph
     >>> from spikenav.cli import main
-    >>> g = WaypointGraph.grid(3, 3, 5.0)
+    >>> from spikenav.model import Model
     >>> with tempfile.TemporaryDirectory() as tmp:
-    ...     path = Model(g, CostLayers(g.n_edges, ["cost"])).save(Path(tmp) / "m.npz")
+    ...     path = Model.grid(3, 3, layers=["cost"]).save(f"{tmp}/m.npz")
     ...     main(["plan", "--model", str(path), "--start", "0,0", "--goal", "2,2"])
     (0,0) -> (1,1) -> (2,2)
     2 steps, 14.14 m, normalized cost 2.00, delay cost 2, 9 spikes, 21 synaptic events

@@ -14,7 +14,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from spikenav.cli.main import int_in_range, parse_cell, print_json
+from spikenav.cli.main import int_in_range, parse_cell, print_json, sub_commands
 from spikenav.cli.reproduce_common import (
     DEFAULT_NOTE,
     Outputs,
@@ -33,8 +33,7 @@ def register(sub) -> None:
     p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures from the released data",
                        description="Reproduce Tables I/II and Figs. 3-6 of Espino, Bain, Krichmar 2024 "
                                    "from the authors' released robot data.")
-    rs = p.add_subparsers(dest="what", metavar="WHAT", parser_class=type(p))
-    p.set_defaults(func=lambda args: (p.print_help(), 2)[1])
+    rs = sub_commands(p)
 
     t1 = rs.add_parser("table1", help="Table I from real route logs (RRT* / A* / SWP)",
                        description="Table I: per planner, mean path length, normalized cost, the paper's "

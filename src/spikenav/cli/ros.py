@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from spikenav._util.outpolicy import Declaration, Output, declare, new_or_marked
-from spikenav.cli.main import int_in_range, print_json
+from spikenav.cli.main import int_in_range, print_json, sub_commands
 from spikenav.core.limits import MAX_TRIALS
 
 
@@ -23,8 +23,7 @@ def _positive_float(text: str) -> float:
 def register(sub) -> None:
     p = sub.add_parser("ros", help="ROS 1 nodes: the simulated park (sim) and the learning loop on a robot (run)",
                        description="ROS 1 (rospy) nodes. Needs ROS 1 from Debian packages: `make ros`.")
-    rs = p.add_subparsers(dest="ros_command", metavar="{sim,run}", parser_class=type(p))
-    p.set_defaults(func=lambda args: p.error("choose a ROS command: sim or run"))
+    rs = sub_commands(p, "ros_command", "{sim,run}", missing="choose a ROS command: sim or run")
 
     s = rs.add_parser("sim", help="the simulated park and robot as a ROS node, on simulated time",
                       description="Publish the Jackal's topics (scan, feedback, imu, fix, odometry) from the "

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from spikenav._util.outpolicy import declare
-from spikenav.cli.main import int_in_range, print_json
+from spikenav.cli.main import int_in_range, print_json, sub_commands
 from spikenav.cli.ros import _positive_float, declared_run, declared_sim, print_summary
 from spikenav.core.limits import MAX_TRIALS
 
@@ -16,8 +16,7 @@ def register(sub) -> None:
                        description="ROS 2 (Jazzy) participants speaking DDS directly (Cyclone DDS, no rclpy): "
                                    "`make ros2` or the `ros2` extra. The domain is ROS_DOMAIN_ID; DDS settings "
                                    "(interfaces, peers) come from CYCLONEDDS_URI.")
-    rs = p.add_subparsers(dest="ros2_command", metavar="{sim,run}", parser_class=type(p))
-    p.set_defaults(func=lambda args: p.error("choose a ROS 2 command: sim or run"))
+    rs = sub_commands(p, "ros2_command", "{sim,run}", missing="choose a ROS 2 command: sim or run")
 
     s = rs.add_parser("sim", help="the simulated park and robot as a ROS 2 participant, on /clock time",
                       description="Publish a ROS 2 Jackal's topics (scan, motor feedback, IMU, GPS fix, odometry, "

@@ -2,8 +2,7 @@
 
 from __future__ import annotations
 
-from spikenav._util.outpolicy import Declaration, Output, declare
-from spikenav.cli.main import print_json
+from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
@@ -15,14 +14,7 @@ def register(sub) -> None:
     p.add_argument("--layer", default=None, help="colour by this raw layer (default: current+obstacle+slope+blocked combined)")
     p.add_argument("-o", "--out", required=True, metavar="OUT.svg|OUT.png", help="figure to write (replaced atomically)")
     p.add_argument("--title", default=None, help="figure title")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=run)
-    declare(p, declared)
-
-
-def declared(args) -> Declaration:
-    """Reads the model; writes -o."""
-    return Declaration([args.model], [Output(args.out, "-o")])
+    finish_parser(p, run, reads_writes_o("model"))
 
 
 def run(args) -> int:

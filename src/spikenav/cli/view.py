@@ -5,8 +5,8 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from spikenav._util.outpolicy import Declaration, Output, declare, has_marker
-from spikenav.cli.main import int_in_range, print_json
+from spikenav._util.outpolicy import Declaration, Output, has_marker
+from spikenav.cli.main import finish_parser, int_in_range, print_json
 
 
 def register(sub) -> None:
@@ -23,9 +23,7 @@ def register(sub) -> None:
     p.add_argument("--port", type=int_in_range(0, 65535), default=8765, help="port for --serve (0: any free port)")
     p.add_argument("--checkpoints", type=int_in_range(1, 1000), default=None, metavar="N",
                    help="checkpoints on the trial slider of a run (default 24)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=run)
-    declare(p, declared)
+    finish_parser(p, run, declared)
 
 
 def page_path(args) -> Path:

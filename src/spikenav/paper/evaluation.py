@@ -298,10 +298,10 @@ def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, 
     Examples
     --------
     >>> from spikenav import CostLayers, Model, WaypointGraph
-    >>> g = WaypointGraph.grid(4, 4, 5.0)
-    >>> model = Model(g, CostLayers(g.n_edges, ["current", "obstacle", "slope", "blocked"]))
     >>> from spikenav.paper import reproduce_table2
-    >>> res = reproduce_table2(model, rrt_seeds=1)
+    >>> grid = WaypointGraph.grid(4, 4, 5.0)
+    >>> res = reproduce_table2(Model(grid, CostLayers(grid.n_edges, ["current", "obstacle", "slope", "blocked"])),
+    ...                        rrt_seeds=1)
     >>> res["swp"]["n"], "paper" in res["swp"], "paper" in res["dijkstra"]
     (156, True, False)
     """

@@ -241,6 +241,7 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
     Returns
     -------
     SweepSpec
+        Axes in file order, each value checked.
 
     Raises
     ------

@@ -190,18 +190,13 @@ def build_page(data: dict) -> str:
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> from spikenav import CostLayers, Model, WaypointGraph
-    >>> from spikenav.core.layers import STANDARD_LAYERS
-    >>> g = WaypointGraph.grid(3, 3, 5.0)
-    >>> tmp = tempfile.TemporaryDirectory()
-    >>> path = Model(g, CostLayers(g.n_edges, STANDARD_LAYERS)).save(Path(tmp.name) / "park.npz")
+    >>> from tempfile import TemporaryDirectory
+    >>> from spikenav.model import Model
     >>> from spikenav.viewer import build_page, export_data
-    >>> page = build_page(export_data(path))
+    >>> with TemporaryDirectory() as tmp:
+    ...     page = build_page(export_data(Model.grid(3, 3).save(f"{tmp}/park.npz")))
     >>> page.startswith("<!DOCTYPE html>") and "9 waypoints, 40 edges" in page
     True
-    >>> tmp.cleanup()
     """
     # every "<" (and ">", "&") escaped: neither "</script>" nor "<!--" can end or bend the data block
     payload = (json.dumps(data, separators=(",", ":"))
@@ -257,16 +252,11 @@ def write_page(source: str | Path, out: str | Path, max_checkpoints: int = MAX_C
     Examples
     --------
     >>> import tempfile
-    >>> from pathlib import Path
-    >>> from spikenav import CostLayers, Model, WaypointGraph
-    >>> from spikenav.core.layers import STANDARD_LAYERS
-    >>> g = WaypointGraph.grid(3, 3, 5.0)
-    >>> tmp = tempfile.TemporaryDirectory()
-    >>> path = Model(g, CostLayers(g.n_edges, STANDARD_LAYERS)).save(Path(tmp.name) / "park.npz")
+    >>> from spikenav.model import Model
     >>> from spikenav.viewer import write_page
-    >>> write_page(path, Path(tmp.name) / "view.html").name
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     write_page(Model.grid(2, 4, layers=["cost"]).save(f"{tmp}/m.npz"), f"{tmp}/view.html").name
     'view.html'
-    >>> tmp.cleanup()
     """
     out = Path(out)
     write_text_atomic(out, build_page(export_data(source, max_checkpoints)))
