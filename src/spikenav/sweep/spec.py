@@ -240,8 +240,7 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
 
     Returns
     -------
-    SweepSpec
-        Axes in file order, each value checked.
+    SweepSpec (axes in file order, each value checked)
 
     Raises
     ------
