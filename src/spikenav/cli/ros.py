@@ -20,6 +20,13 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def add_run_options(r: argparse.ArgumentParser) -> None:
+    """The options of a learning run on a robot that ``ros run`` and ``ros2 run`` share."""
+    r.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="number of trials (default 350)")
+    r.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=None, help="seed of the goal sequence (default 0)")
+    r.add_argument("--resume", action="store_true", help="continue the run in --out (or start it when new)")
+
+
 def register(sub) -> None:
     p = sub.add_parser("ros", help="ROS 1 nodes: the simulated park (sim) and the learning loop on a robot (run)",
                        description="ROS 1 (rospy) nodes. Needs ROS 1 from Debian packages: `make ros`.")
@@ -67,9 +74,7 @@ def register(sub) -> None:
                         "a run folder, or an authors' network pickle such as fixed_wgts.pkl")
     r.add_argument("--out", required=True, help="run directory (trial store, checkpoints, model.npz)")
     r.add_argument("--topics", default=None, metavar="FILE.toml", help="topic names (default: the authors' Jackal)")
-    r.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="number of trials (default 350)")
-    r.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=None, help="seed of the goal sequence (default 0)")
-    r.add_argument("--resume", action="store_true", help="continue the run in --out (or start it when new)")
+    add_run_options(r)
     r.add_argument("--drive", choices=("cmd_vel", "move_base"), default="cmd_vel",
                    help="drive by publishing cmd_vel (our waypoint controller) or goals for move_base")
     r.add_argument("--calibration", default=None, metavar="RUN/config.json|release",

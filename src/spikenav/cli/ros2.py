@@ -4,8 +4,7 @@ from __future__ import annotations
 
 from spikenav._util.outpolicy import declare
 from spikenav.cli.main import int_in_range, print_json, sub_commands
-from spikenav.cli.ros import _positive_float, declared_run, declared_sim, print_summary
-from spikenav.core.limits import MAX_TRIALS
+from spikenav.cli.ros import _positive_float, add_run_options, declared_run, declared_sim, print_summary
 
 _TOPICS_HELP = ("topic map (TOML; default: Clearpath's ROS 2 Jackal, relative to --namespace; "
                 "see spikenav/ros2/clearpath_jackal.toml)")
@@ -51,9 +50,7 @@ def register(sub) -> None:
     r.add_argument("--topics", default=None, metavar="FILE.toml", help=_TOPICS_HELP)
     r.add_argument("--namespace", default="", help="ROS 2 namespace of the robot's topics (e.g. /j100_0000)")
     r.add_argument("--use-sim-time", action="store_true", help="tick on /clock (a simulator), as ROS 2's use_sim_time")
-    r.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="number of trials (default 350)")
-    r.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=None, help="seed of the goal sequence (default 0)")
-    r.add_argument("--resume", action="store_true", help="continue the run in --out (or start it when new)")
+    add_run_options(r)
     r.add_argument("--drive", choices=("cmd_vel", "goal"), default="cmd_vel",
                    help="drive by cmd_vel (our waypoint controller) or by Nav2 goals on goal_pose")
     r.add_argument("--calibration", default=None, metavar="RUN/config.json",
