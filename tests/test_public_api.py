@@ -31,7 +31,6 @@ PACKAGES = _packages()
 
 #: Packages whose ``__init__`` has no ``__all__`` yet.
 KNOWN_WITHOUT_ALL = {
-    "spikenav.cli",
     "spikenav.core",
     "spikenav.formats",
     "spikenav.formats.authors",
@@ -39,12 +38,10 @@ KNOWN_WITHOUT_ALL = {
     "spikenav.formats.foxglove",
     "spikenav.formats.nir",
     "spikenav.gym",
-    "spikenav.paper",
     "spikenav.ros",
     "spikenav.ros.ros1",
     "spikenav.ros.ros2",
     "spikenav.swp",
-    "spikenav.viewer",
     "spikenav.worlds.aldrich",
     "spikenav.worlds.mujoco",
     "spikenav.worlds.park",
@@ -95,7 +92,6 @@ def _has_examples(obj) -> bool:
 
 #: Exported functions and classes still without an Examples section, ``package:name``.
 KNOWN_WITHOUT_EXAMPLES = {
-    "spikenav.bench:run_suite",
     "spikenav.formats.nav2:MapInfo",
     "spikenav.formats.nav2:cell_costs",
     "spikenav.formats.nav2:geojson_doc",
@@ -114,16 +110,6 @@ KNOWN_WITHOUT_EXAMPLES = {
     "spikenav.planners:make_planner",
     "spikenav.planners:make_result",
     "spikenav.planners:register",
-    "spikenav.report:Report",
-    "spikenav.report:render_table",
-    "spikenav.sweep:Cell",
-    "spikenav.sweep:SweepOutcome",
-    "spikenav.sweep:SweepSpec",
-    "spikenav.sweep:SweepStore",
-    "spikenav.sweep:load_spec",
-    "spikenav.sweep:open_client",
-    "spikenav.sweep:parse_spec",
-    "spikenav.sweep:run_sweep",
     "spikenav.worlds:SensorFaults",
     "spikenav.worlds:World",
     "spikenav.worlds:WorldConfig",

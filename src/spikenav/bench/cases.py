@@ -7,18 +7,16 @@ timed region, that our timed result equals the peers' optimum on the same graph.
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
+import functools
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from spikenav.bench import peers as peer_mod
-from spikenav.bench.context import Context, _result, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
+from spikenav.bench.context import Context, _result, child_json, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
 from spikenav.bench.grids import cost_grid
 from spikenav.bench.timing import measure, timed
 
@@ -99,7 +97,7 @@ def case_big_query(ctx: Context) -> dict:
         notes.append("scikit-image not installed: skipped")
     else:
         costf = G.cost.astype(np.float64)
-        holder = {}
+        holder: dict[str, Any] = {}
         setup = lambda: holder.__setitem__("m", peer_mod.mcp_solver(sk, costf))  # noqa: E731
         peers["skimage MCP"] = measure(lambda: peer_mod.mcp_query(holder["m"], (0, 0), goal), repeats=reps, warmup=1,
                                        setup=setup).median
@@ -155,14 +153,7 @@ print(json.dumps({"peak_kb": peak, "before_query_kb": base, "measure": how}))
 
 
 def _child_rss(side: int, seed: int, who: str) -> dict:
-    env = dict(os.environ)
-    src = str(Path(__file__).resolve().parents[2])
-    env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-    out = subprocess.run([sys.executable, "-c", _MEM_CHILD, str(side), str(seed), who], capture_output=True, text=True,
-                         env=env, timeout=600)
-    if out.returncode != 0:
-        raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "child failed")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return child_json(_MEM_CHILD, side, seed, who)
 
 
 def case_memory(ctx: Context) -> dict:
@@ -196,8 +187,8 @@ def case_scaling(ctx: Context) -> dict:
         G = cost_grid(side, side, 10, ctx.seed)
         pq = engine.PathQuery(G.indptr, G.indices, G.delays)
         # the big-wave operation (every first-spike time), and for context the wave with causes
-        st = measure(lambda pq=pq: pq.times(0), repeats=7, warmup=1)
-        sw = measure(lambda pq=pq: pq.wave(0), repeats=3 if side >= 1000 else 5, warmup=1)
+        st = measure(functools.partial(pq.times, 0), repeats=7, warmup=1)
+        sw = measure(functools.partial(pq.wave, 0), repeats=3 if side >= 1000 else 5, warmup=1)
         rows.append({"side": side, "nodes": G.n_nodes, "edges": G.n_edges, "median_s": st.median,
                      "ns_per_edge": st.median / G.n_edges * 1e9, "wave_median_s": sw.median,
                      "wave_ns_per_edge": sw.median / G.n_edges * 1e9})

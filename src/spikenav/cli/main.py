@@ -15,7 +15,9 @@ import os
 import pkgutil
 import sqlite3
 import sys
+from collections.abc import Callable
 
+from spikenav._util.outpolicy import Declaration, Output, declare
 from spikenav.core.errors import SpikenavError
 
 EXIT_USAGE = 2
@@ -54,6 +56,42 @@ def int_in_range(lo: int, hi: int):
     return parse
 
 
+def finish_parser(p: argparse.ArgumentParser, run: Callable[[argparse.Namespace], int | None],
+                  declared: Callable[[argparse.Namespace], Declaration]) -> None:
+    """What a command's parser ends with: ``--json``, the function it runs, and what it reads
+    and writes (``declared(args)``, which also gives it ``--force``).
+    """
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run)
+    declare(p, declared)
+
+
+def sub_commands(p: argparse.ArgumentParser, dest: str = "what", metavar: str = "WHAT",
+                 missing: str | None = None) -> argparse._SubParsersAction:
+    """The sub-commands of a command (``spikenav data fetch``): without one, the command prints its
+    help and exits 2, or with ``missing`` says that as a usage error.
+    """
+    group = p.add_subparsers(dest=dest, metavar=metavar, parser_class=type(p))
+
+    def without_one(args: argparse.Namespace) -> int:
+        if missing is not None:
+            p.error(missing)
+        p.print_help()
+        return EXIT_USAGE
+
+    p.set_defaults(func=without_one)
+    return group
+
+
+def reads_writes_o(source: str, out: str = "out") -> Callable[[argparse.Namespace], Declaration]:
+    """The declaration of a command that reads the file ``args.<source>`` and writes ``-o`` (``args.<out>``)."""
+
+    def declared(args: argparse.Namespace) -> Declaration:
+        return Declaration([getattr(args, source)], [Output(getattr(args, out), "-o")])
+
+    return declared
+
+
 def one_line(message: object) -> str:
     """``message`` with every run of whitespace (newlines included) folded to one space."""
     return " ".join(str(message).split())
@@ -72,14 +110,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from spikenav import cli as commands
     from spikenav._version import __version__
 
     parser = _Parser(prog="spikenav", description="Spiking Wavefront Planner with E-prop delay learning.")
     parser.add_argument("--version", action="version", version=f"spikenav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for mod in sorted(pkgutil.iter_modules(commands.__path__), key=lambda m: m.name):
-        module = importlib.import_module(f"{commands.__name__}.{mod.name}")
+    # every module beside this one is a command (found by path: this module is the package's own import)
+    for mod in sorted(pkgutil.iter_modules([os.path.dirname(__file__)]), key=lambda m: m.name):
+        module = importlib.import_module(f"{__package__}.{mod.name}")
         if hasattr(module, "register"):
             module.register(sub)
     return parser
@@ -100,6 +138,34 @@ def _quiet_broken_pipe() -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one ``spikenav`` command, as the console script does.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after ``spikenav`` (default: ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success, 2 on bad input (one ``spikenav COMMAND: error: ...`` line
+        on stderr, never a traceback). ``--help`` and argparse's own usage errors exit through
+        :class:`SystemExit`, as argparse does.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from spikenav.cli import main
+    >>> from spikenav.model import Model
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     path = Model.grid(3, 3, layers=["cost"]).save(f"{tmp}/m.npz")
+    ...     main(["plan", "--model", str(path), "--start", "0,0", "--goal", "2,2"])
+    (0,0) -> (1,1) -> (2,2)
+    2 steps, 14.14 m, normalized cost 2.00, delay cost 2, 9 spikes, 21 synaptic events
+    0
+    >>> main(["plan", "--model", "missing.npz", "--start", "0,0", "--goal", "1,1"])  # error line on stderr
+    2
+    """
     import warnings
 
     from spikenav._util import outpolicy

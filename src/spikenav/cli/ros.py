@@ -6,7 +6,7 @@ import argparse
 import sys
 
 from spikenav._util.outpolicy import Declaration, Output, declare, new_or_marked
-from spikenav.cli.main import int_in_range, print_json
+from spikenav.cli.main import int_in_range, print_json, sub_commands
 from spikenav.core.limits import MAX_TRIALS
 
 
@@ -20,11 +20,17 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def add_run_options(r: argparse.ArgumentParser) -> None:
+    """The options of a learning run on a robot that ``ros run`` and ``ros2 run`` share."""
+    r.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="number of trials (default 350)")
+    r.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=None, help="seed of the goal sequence (default 0)")
+    r.add_argument("--resume", action="store_true", help="continue the run in --out (or start it when new)")
+
+
 def register(sub) -> None:
     p = sub.add_parser("ros", help="ROS 1 nodes: the simulated park (sim) and the learning loop on a robot (run)",
                        description="ROS 1 (rospy) nodes. Needs ROS 1 from Debian packages: `make ros`.")
-    rs = p.add_subparsers(dest="ros_command", metavar="{sim,run}", parser_class=type(p))
-    p.set_defaults(func=lambda args: p.error("choose a ROS command: sim or run"))
+    rs = sub_commands(p, "ros_command", "{sim,run}", missing="choose a ROS command: sim or run")
 
     s = rs.add_parser("sim", help="the simulated park and robot as a ROS node, on simulated time",
                       description="Publish the Jackal's topics (scan, feedback, imu, fix, odometry) from the "
@@ -68,9 +74,7 @@ def register(sub) -> None:
                         "a run folder, or an authors' network pickle such as fixed_wgts.pkl")
     r.add_argument("--out", required=True, help="run directory (trial store, checkpoints, model.npz)")
     r.add_argument("--topics", default=None, metavar="FILE.toml", help="topic names (default: the authors' Jackal)")
-    r.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="number of trials (default 350)")
-    r.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=None, help="seed of the goal sequence (default 0)")
-    r.add_argument("--resume", action="store_true", help="continue the run in --out (or start it when new)")
+    add_run_options(r)
     r.add_argument("--drive", choices=("cmd_vel", "move_base"), default="cmd_vel",
                    help="drive by publishing cmd_vel (our waypoint controller) or goals for move_base")
     r.add_argument("--calibration", default=None, metavar="RUN/config.json|release",
