@@ -24,12 +24,11 @@ from spikenav.planners._common import (
     as_pairs,
     check_nodes,
     emit_path,
-    heap_pop,
-    heap_push,
     no_path,
     run_two_pass,
     trace_to,
 )
+from spikenav.planners._heap import heap_pop, heap_push
 from spikenav.planners.base import make_result
 
 
@@ -58,7 +57,7 @@ def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, 
         closed[i] = False
     g[s] = 0.0
     f[s] = _h(rowcol, hmode, hscale, s, goal)
-    size = heap_push(hk, ht, hn, 0, f[s], s, s)
+    size = heap_push(hk, ht, hn, 0, f[s], 0.0, s)
     expanded = 0
     relaxed = 0
     while size > 0:
@@ -81,7 +80,7 @@ def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, 
                 g[v] = ng
                 f[v] = ng + _h(rowcol, hmode, hscale, v, goal)
                 parent[v] = u
-                size = heap_push(hk, ht, hn, size, f[v], v, v)
+                size = heap_push(hk, ht, hn, size, f[v], 0.0, v)
     stats[0] = relaxed
     return -1
 
@@ -98,7 +97,7 @@ def _astar_many(indptr, indices, cost, rowcol, hmode, hscale, legacy, S, G, lens
         parent = np.empty(n, np.int64)
         closed = np.empty(n, np.bool_)
         hk = np.empty(m + 2)
-        ht = np.empty(m + 2, np.int64)
+        ht = np.empty(m + 2)
         hn = np.empty(m + 2, np.int64)
         out = np.empty(n, np.int64)
         stats = np.zeros(1, np.int64)
@@ -132,7 +131,7 @@ class AStarBase:
         self.hscale = float(hscale)
         n, m = graph.n_nodes, graph.n_edges
         self._work = (np.empty(n), np.empty(n), np.empty(n, np.int64), np.empty(n, np.bool_),
-                      np.empty(m + 2), np.empty(m + 2, np.int64), np.empty(m + 2, np.int64))
+                      np.empty(m + 2), np.empty(m + 2), np.empty(m + 2, np.int64))
         self._stats = np.zeros(1, np.int64)
         self.last_expanded = 0
         self.last_relaxations = 0

@@ -1,11 +1,8 @@
-"""Shared numba kernels for the search planners: a binary heap, path batches and scoring.
+"""Shared pieces of the planners: path batches, path tracing and scoring (numba).
 
 Nothing here is a planner; the module name starts with an underscore so that it is clearly
-internal (the registry imports it like any other module, which is harmless).
-
-Heap entries are ``(key, tie, node)`` triples ordered by ``key``, then ``tie``: with
-``tie = node`` this is exactly Python's ``heapq`` on ``(priority, node)`` tuples, so ties go
-to the lower node id.
+internal (the registry imports it like any other module, which is harmless). The heap is
+:mod:`spikenav.planners._heap`.
 """
 
 from __future__ import annotations
@@ -16,59 +13,6 @@ import numpy as np
 from numba import njit
 
 from spikenav.core.errors import NoPathError
-
-
-# ---------------------------------------------------------------------------- heap
-@njit(cache=True, inline="always")
-def _less(k1, t1, k2, t2):
-    return k1 < k2 or (k1 == k2 and t1 < t2)
-
-
-@njit(cache=True)
-def heap_push(hk, ht, hn, size, key, tie, node):
-    """Push ``(key, tie, node)``; returns the new size (arrays must have room)."""
-    i = size
-    hk[i] = key
-    ht[i] = tie
-    hn[i] = node
-    while i > 0:
-        par = (i - 1) >> 1
-        if _less(hk[i], ht[i], hk[par], ht[par]):
-            hk[i], hk[par] = hk[par], hk[i]
-            ht[i], ht[par] = ht[par], ht[i]
-            hn[i], hn[par] = hn[par], hn[i]
-            i = par
-        else:
-            break
-    return size + 1
-
-
-@njit(cache=True)
-def heap_pop(hk, ht, hn, size):
-    """Pop the least entry; returns ``(key, tie, node, new_size)``."""
-    key = hk[0]
-    tie = ht[0]
-    node = hn[0]
-    size -= 1
-    hk[0] = hk[size]
-    ht[0] = ht[size]
-    hn[0] = hn[size]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= size:
-            break
-        r = c + 1
-        if r < size and _less(hk[r], ht[r], hk[c], ht[c]):
-            c = r
-        if _less(hk[c], ht[c], hk[i], ht[i]):
-            hk[i], hk[c] = hk[c], hk[i]
-            ht[i], ht[c] = ht[c], ht[i]
-            hn[i], hn[c] = hn[c], hn[i]
-            i = c
-        else:
-            break
-    return key, tie, node, size
 
 
 @njit(cache=True, inline="always")

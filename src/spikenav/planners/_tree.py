@@ -15,11 +15,10 @@ from spikenav.planners._common import (
     as_pairs,
     check_nodes,
     emit_path,
-    heap_pop,
-    heap_push,
     no_path,
     trace_to,
 )
+from spikenav.planners._heap import heap_pop, heap_push
 
 #: Relative tolerance under which two primary sums count as equal (float rounding of equal sums).
 TIE_TOL = 1e-9
@@ -48,7 +47,7 @@ def dijkstra_tree(indptr, indices, w1, w2, s, goal, d1, d2, parent, closed, hk, 
         closed[i] = False
     d1[s] = 0.0
     d2[s] = 0.0
-    size = heap_push(hk, ht, hn, 0, 0.0, s, s)
+    size = heap_push(hk, ht, hn, 0, 0.0, 0.0, s)
     settled = 0
     while size > 0:
         _, _, u, size = heap_pop(hk, ht, hn, size)
@@ -68,7 +67,7 @@ def dijkstra_tree(indptr, indices, w1, w2, s, goal, d1, d2, parent, closed, hk, 
                 d1[v] = a1
                 d2[v] = a2
                 parent[v] = u
-                size = heap_push(hk, ht, hn, size, a1, v, v)
+                size = heap_push(hk, ht, hn, size, a1, 0.0, v)
     return settled
 
 
@@ -83,7 +82,7 @@ def _trees(indptr, indices, w1, w2, sources, out_parent, out_d1):
         closed = np.empty(n, np.bool_)
         cap = 2 * m + 2
         hk = np.empty(cap)
-        ht = np.empty(cap, np.int64)
+        ht = np.empty(cap)
         hn = np.empty(cap, np.int64)
         dijkstra_tree(indptr, indices, w1, w2, sources[q], -1, d1, d2, parent, closed, hk, ht, hn)
         out_parent[q, :] = parent
@@ -134,7 +133,7 @@ class TreePlanner:
         self._w2 = np.ascontiguousarray(w2, np.float64)
         n, m = graph.n_nodes, graph.n_edges
         self._work = (np.empty(n), np.empty(n), np.empty(n, np.int64), np.empty(n, np.bool_),
-                      np.empty(2 * m + 2), np.empty(2 * m + 2, np.int64), np.empty(2 * m + 2, np.int64))
+                      np.empty(2 * m + 2), np.empty(2 * m + 2), np.empty(2 * m + 2, np.int64))
         self.last_settled = 0
 
     def plan_nodes(self, start: int, goal: int) -> np.ndarray:

@@ -18,249 +18,18 @@ the state is rebuilt so that the heuristic stays consistent. Results equal Dijks
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
 
 from spikenav.core.layers import CostMap, to_delays
-from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, no_path
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, no_path
+from spikenav.planners._dstar_kernels import (
+    compute_shortest_path,
+    extract_path,
+    init_search,
+    plan_pairs,
+    update_edge,
+)
 from spikenav.planners.astar_admissible import chebyshev_scale
 from spikenav.planners.base import PlannerError, make_result, register
-
-_INF = np.inf
-
-
-# ---------------------------------------------------------------------------- 2-key lazy heap
-@njit(cache=True, inline="always")
-def _kless(a1, a2, b1, b2):
-    return a1 < b1 or (a1 == b1 and a2 < b2)
-
-
-@njit(cache=True)
-def _hpush(h1, h2, hn, size, k1, k2, node):
-    i = size
-    h1[i] = k1
-    h2[i] = k2
-    hn[i] = node
-    while i > 0:
-        p = (i - 1) >> 1
-        if _kless(h1[i], h2[i], h1[p], h2[p]) or (h1[i] == h1[p] and h2[i] == h2[p] and hn[i] < hn[p]):
-            h1[i], h1[p] = h1[p], h1[i]
-            h2[i], h2[p] = h2[p], h2[i]
-            hn[i], hn[p] = hn[p], hn[i]
-            i = p
-        else:
-            break
-    return size + 1
-
-
-@njit(cache=True)
-def _hpop(h1, h2, hn, size):
-    size -= 1
-    h1[0] = h1[size]
-    h2[0] = h2[size]
-    hn[0] = hn[size]
-    i = 0
-    while True:
-        c = 2 * i + 1
-        if c >= size:
-            break
-        r = c + 1
-        if r < size and (_kless(h1[r], h2[r], h1[c], h2[c]) or (h1[r] == h1[c] and h2[r] == h2[c] and hn[r] < hn[c])):
-            c = r
-        if _kless(h1[c], h2[c], h1[i], h2[i]) or (h1[c] == h1[i] and h2[c] == h2[i] and hn[c] < hn[i]):
-            h1[i], h1[c] = h1[c], h1[i]
-            h2[i], h2[c] = h2[c], h2[i]
-            hn[i], hn[c] = hn[c], hn[i]
-            i = c
-        else:
-            break
-    return size
-
-
-@njit(cache=True)
-def _clean_top(h1, h2, hn, size, inU, key1, key2):
-    while size > 0:
-        u = hn[0]
-        if inU[u] and key1[u] == h1[0] and key2[u] == h2[0]:
-            break
-        size = _hpop(h1, h2, hn, size)
-    return size
-
-
-@njit(cache=True)
-def _insert(h1, h2, hn, size, inU, key1, key2, u, k1, k2):
-    if size >= h1.shape[0]:
-        # compact: keep only the valid entries (at most one per vertex)
-        size = 0
-        for v in range(inU.shape[0]):
-            if inU[v]:
-                size = _hpush(h1, h2, hn, size, key1[v], key2[v], v)
-    inU[u] = True
-    key1[u] = k1
-    key2[u] = k2
-    return _hpush(h1, h2, hn, size, k1, k2, u)
-
-
-# ---------------------------------------------------------------------------- D* Lite core
-@njit(cache=True, inline="always")
-def _h(rowcol, hscale, a, b):
-    return hscale * max(abs(rowcol[a, 0] - rowcol[b, 0]), abs(rowcol[a, 1] - rowcol[b, 1]))
-
-
-@njit(cache=True)
-def _update_vertex(u, g, rhs, inU, key1, key2, h1, h2, hn, size, rowcol, hscale, start, km):
-    if g[u] != rhs[u]:
-        m = min(g[u], rhs[u])
-        k1 = m + _h(rowcol, hscale, start, u) + km
-        if not (inU[u] and key1[u] == k1 and key2[u] == m):
-            size = _insert(h1, h2, hn, size, inU, key1, key2, u, k1, m)
-    else:
-        inU[u] = False
-    return size
-
-
-@njit(cache=True)
-def _best_succ(indptr, indices, cost, g, s):
-    best = _INF
-    for k in range(indptr[s], indptr[s + 1]):
-        c = cost[k] + g[indices[k]]
-        if c < best:
-            best = c
-    return best
-
-
-@njit(cache=True)
-def _init(n, goal, start, g, rhs, inU, key1, key2, h1, h2, hn, rowcol, hscale):
-    for i in range(n):
-        g[i] = _INF
-        rhs[i] = _INF
-        inU[i] = False
-    rhs[goal] = 0.0
-    return _insert(h1, h2, hn, 0, inU, key1, key2, goal, _h(rowcol, hscale, start, goal), 0.0)
-
-
-@njit(cache=True)
-def _compute(indptr, indices, in_indptr, in_edges, edge_src, cost, rowcol, hscale, start, goal, km,
-             g, rhs, inU, key1, key2, h1, h2, hn, size):
-    """ComputeShortestPath; returns ``(size, expansions)``."""
-    expanded = 0
-    while True:
-        size = _clean_top(h1, h2, hn, size, inU, key1, key2)
-        ms = min(g[start], rhs[start])
-        s1 = ms + _h(rowcol, hscale, start, start) + km
-        if size == 0:
-            if rhs[start] > g[start]:
-                pass  # cannot happen: an inconsistent vertex is always queued
-            break
-        t1 = h1[0]
-        t2 = h2[0]
-        if not (_kless(t1, t2, s1, ms) or rhs[start] > g[start]):
-            break
-        u = hn[0]
-        m = min(g[u], rhs[u])
-        n1 = m + _h(rowcol, hscale, start, u) + km
-        expanded += 1
-        if _kless(t1, t2, n1, m):
-            size = _insert(h1, h2, hn, size, inU, key1, key2, u, n1, m)
-        elif g[u] > rhs[u]:
-            g[u] = rhs[u]
-            inU[u] = False
-            for a in range(in_indptr[u], in_indptr[u + 1]):
-                e = in_edges[a]
-                s = edge_src[e]
-                if s != goal:
-                    c = cost[e] + g[u]
-                    if c < rhs[s]:
-                        rhs[s] = c
-                size = _update_vertex(s, g, rhs, inU, key1, key2, h1, h2, hn, size, rowcol, hscale, start, km)
-        else:
-            g_old = g[u]
-            g[u] = _INF
-            if u != goal and rhs[u] == g_old:  # u itself (no self-loops: its own edge term is absent)
-                rhs[u] = _best_succ(indptr, indices, cost, g, u)
-            size = _update_vertex(u, g, rhs, inU, key1, key2, h1, h2, hn, size, rowcol, hscale, start, km)
-            for a in range(in_indptr[u], in_indptr[u + 1]):
-                e = in_edges[a]
-                s = edge_src[e]
-                if s != goal and rhs[s] == cost[e] + g_old:
-                    rhs[s] = _best_succ(indptr, indices, cost, g, s)
-                size = _update_vertex(s, g, rhs, inU, key1, key2, h1, h2, hn, size, rowcol, hscale, start, km)
-    return size, expanded
-
-
-@njit(cache=True)
-def _extract(indptr, indices, cost, g, rhs_start, start, goal, out):
-    """Greedy descent on ``cost + g`` from ``start``; returns the node count (0: no path)."""
-    n = g.shape[0]
-    if min(g[start], rhs_start) == _INF:
-        return 0
-    k = 0
-    s = start
-    out[k] = s
-    k += 1
-    while s != goal:
-        if k >= n:
-            return 0
-        best = -1
-        bc = _INF
-        for a in range(indptr[s], indptr[s + 1]):
-            v = indices[a]
-            c = cost[a] + g[v]
-            if c < bc:
-                bc = c
-                best = v
-        if best < 0 or bc == _INF:
-            return 0
-        s = best
-        out[k] = s
-        k += 1
-    return k
-
-
-@njit(cache=True)
-def _update_edge(e, new_cost, indptr, indices, edge_src, cost, g, rhs, inU, key1, key2, h1, h2, hn, size,
-                 rowcol, hscale, start, goal, km):
-    u = edge_src[e]
-    v = indices[e]
-    c_old = cost[e]
-    cost[e] = new_cost
-    if u != goal:
-        if c_old > new_cost:
-            c = new_cost + g[v]
-            if c < rhs[u]:
-                rhs[u] = c
-        elif rhs[u] == c_old + g[v]:
-            rhs[u] = _best_succ(indptr, indices, cost, g, u)
-    return _update_vertex(u, g, rhs, inU, key1, key2, h1, h2, hn, size, rowcol, hscale, start, km)
-
-
-@njit(cache=True, parallel=True)
-def _many(indptr, indices, in_indptr, in_edges, edge_src, cost, rowcol, hscale, goals, gstart, gorder, S, lens, flat, offsets, write):
-    """Pairs grouped by goal (``gorder[gstart[i]:gstart[i+1]]`` share ``goals[i]``); starts move, state is reused."""
-    n = indptr.shape[0] - 1
-    for i in prange(goals.shape[0]):
-        goal = goals[i]
-        g = np.empty(n)
-        rhs = np.empty(n)
-        inU = np.zeros(n, np.bool_)
-        key1 = np.empty(n)
-        key2 = np.empty(n)
-        cap = 4 * n + 16
-        h1 = np.empty(cap)
-        h2 = np.empty(cap)
-        hn = np.empty(cap, np.int64)
-        out = np.empty(n, np.int64)
-        km = 0.0
-        last = S[gorder[gstart[i]]]
-        size = _init(n, goal, last, g, rhs, inU, key1, key2, h1, h2, hn, rowcol, hscale)
-        for a in range(gstart[i], gstart[i + 1]):
-            q = gorder[a]
-            s = S[q]
-            km += _h(rowcol, hscale, last, s)
-            last = s
-            size, _ = _compute(indptr, indices, in_indptr, in_edges, edge_src, cost, rowcol, hscale, s, goal, km,
-                               g, rhs, inU, key1, key2, h1, h2, hn, size)
-            k = _extract(indptr, indices, cost, g, rhs[s], s, goal, out)
-            emit_path(flat, offsets, lens, q, out, k, write)
 
 
 @register("dstar_lite")
@@ -310,11 +79,11 @@ class DStarLitePlanner:
     # -------------------------------------------------------------- state
     def _reset(self, start: int, goal: int) -> None:
         self.start, self.goal, self._km = start, goal, 0.0
-        self._size = _init(self.graph.n_nodes, goal, start, self._g, self._rhs, self._inU, self._key1, self._key2,
+        self._size = init_search(self.graph.n_nodes, goal, start, self._g, self._rhs, self._inU, self._key1, self._key2,
                            self._h1, self._h2, self._hn, self._rowcol, self.hscale)
 
     def _compute(self) -> None:
-        self._size, self.last_expanded = _compute(
+        self._size, self.last_expanded = compute_shortest_path(
             self._indptr, self._indices, self._in_indptr, self._in_edges, self._edge_src, self._cost, self._rowcol,
             self.hscale, self.start, self.goal, self._km, self._g, self._rhs, self._inU, self._key1, self._key2,
             self._h1, self._h2, self._hn, self._size)
@@ -341,7 +110,7 @@ class DStarLitePlanner:
             self.start = start
         self._compute()
         out = np.empty(self.graph.n_nodes, np.int64)
-        k = _extract(self._indptr, self._indices, self._cost, self._g, self._rhs[start], start, goal, out)
+        k = extract_path(self._indptr, self._indices, self._cost, self._g, self._rhs[start], start, goal, out)
         if k == 0:
             raise no_path(self.graph, start, goal)
         return out[:k].copy()
@@ -370,7 +139,7 @@ class DStarLitePlanner:
             if self.start is None:
                 self._cost[e[k]] = v[k]
             else:
-                self._size = _update_edge(int(e[k]), float(v[k]), self._indptr, self._indices, self._edge_src, self._cost,
+                self._size = update_edge(int(e[k]), float(v[k]), self._indptr, self._indices, self._edge_src, self._cost,
                                           self._g, self._rhs, self._inU, self._key1, self._key2, self._h1, self._h2, self._hn,
                                           self._size, self._rowcol, self.hscale, self.start, self.goal, self._km)
         new_scale = chebyshev_scale(self.graph, self._cost)
@@ -404,8 +173,8 @@ class DStarLitePlanner:
                 self.hscale, ug.astype(np.int64), gstart, gorder, S)
         lens = np.zeros(len(S), np.int64)
         dummy = np.zeros(1, np.int64)
-        _many(*args, lens, dummy, dummy, False)
+        plan_pairs(*args, lens, dummy, dummy, False)
         offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
         flat = np.empty(int(offsets[-1]), np.int64)
-        _many(*args, dummy, flat, offsets, True)
+        plan_pairs(*args, dummy, flat, offsets, True)
         return PathBatch(flat, offsets)

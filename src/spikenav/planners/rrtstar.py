@@ -21,9 +21,7 @@ The search stops after ``max_iter`` iterations, or once the goal is in the tree 
 further iterations have been spent (default 100; ``budget=0`` stops as soon as the goal is
 connected).
 
-Randomness: a splitmix64 stream per query, keyed by ``seed`` (through
-:class:`numpy.random.Generator`) and the (start, goal) pair, so ``plan`` and ``plan_many`` give
-the same path for a pair and the result does not depend on thread scheduling.
+Randomness: the per-pair stream of :mod:`spikenav.planners._rrt_base`.
 """
 
 from __future__ import annotations
@@ -31,20 +29,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, no_path, trace_to
-from spikenav.planners.base import PlannerError, make_result, register
-
-_MASK = (1 << 64) - 1
-
-
-@njit(cache=True, inline="always")
-def _splitmix(state):
-    state = (state + np.uint64(0x9E3779B97F4A7C15)) & np.uint64(0xFFFFFFFFFFFFFFFF)
-    z = state
-    z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)
-    z = (z ^ (z >> np.uint64(27))) * np.uint64(0x94D049BB133111EB)
-    z = z ^ (z >> np.uint64(31))
-    return state, z
+from spikenav.core.arrays import BoolArray, FloatArray, IntArray
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
+from spikenav.planners._rrt_base import Int32Array, RRTStarBase, pair_key, splitmix, store_path, uniform
+from spikenav.planners.base import PlannerError, register
 
 
 @njit(cache=True)
@@ -65,12 +54,11 @@ def _rrt_query(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_or
         it += 1
         if goal_it >= 0 and it - goal_it > budget:
             break
-        state, r = _splitmix(state)
-        u01 = (r >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+        state, u01 = uniform(state)
         if u01 < goal_bias:
             smp = goal
         else:
-            state, r = _splitmix(state)
+            state, r = splitmix(state)
             smp = np.int64(r % np.uint64(n))
         if in_tree[smp]:
             continue
@@ -145,43 +133,27 @@ def _rrt_query(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_or
     return it
 
 
-@njit(cache=True)
-def _pair_key(base, start, goal, n):
-    s = np.uint64(base) ^ (np.uint64(start * n + goal) * np.uint64(0x9E3779B97F4A7C15))
-    s, z = _splitmix(s)
-    return z
-
-
 @njit(cache=True, parallel=True)
 def _rrt_many(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_order, S, G, base, max_iter, budget,
-              goal_bias, lens, flat, offsets, write):
+              goal_bias, lens, buf):
     n = indptr.shape[0] - 1
-    npairs = S.shape[0]
-    nchunk = min(npairs, 256)
+    nchunk = min(S.shape[0], 256)
     for c in prange(nchunk):
         in_tree = np.empty(n, np.bool_)
         parent = np.empty(n, np.int64)
         gcost = np.empty(n)
         stack = np.empty(n + 1, np.int64)
         out = np.empty(n, np.int64)
-        for q in range(c, npairs, nchunk):
-            s = S[q]
-            t = G[q]
-            if s == t:
-                k = 1
-                out[0] = s
-            else:
-                key = _pair_key(base, s, t, n)
-                it = _rrt_query(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_order, s, t, key,
-                                max_iter, budget, goal_bias, in_tree, parent, gcost, stack)
-                k = 0 if it < 0 else trace_to(parent, s, t, out)
-                if k < 0:
-                    k = 0
-            emit_path(flat, offsets, lens, q, out, k, write)
+        for q in range(c, S.shape[0], nchunk):
+            s, t = S[q], G[q]
+            it = 0 if s == t else _rrt_query(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_order, s, t,
+                                             pair_key(base, s, t, n), max_iter, budget, goal_bias, in_tree, parent,
+                                             gcost, stack)
+            lens[q] = store_path(parent, s, t, it >= 0, out, buf, q)
 
 
 @register("rrtstar")
-class RRTStarPlanner:
+class RRTStarPlanner(RRTStarBase):
     """RRT* (textbook) on the waypoint graph (see the module docstring for the exact loop).
 
     Parameters
@@ -202,61 +174,34 @@ class RRTStarPlanner:
     name = "rrtstar"
     label = "RRT* (textbook)"
 
-    def __init__(self, graph, costmap, seed: int = 0, max_iter: int | None = None, budget: int = 100, goal_bias: float = 0.05):
+    def __init__(self, graph: WaypointGraph, costmap: CostMap, seed: int = 0, max_iter: int | None = None,
+                 budget: int = 100, goal_bias: float = 0.05) -> None:
         if not 0.0 <= goal_bias <= 1.0:
             raise PlannerError("goal_bias must be within [0, 1]")
         if budget < 0:
             raise PlannerError("budget must be >= 0")
-        self.graph, self.costmap = graph, costmap
-        self.seed = int(seed)
+        self._setup(graph, costmap, seed)
         self.max_iter = int(max_iter) if max_iter is not None else 50 * max(graph.n_nodes, 1)
         self.budget, self.goal_bias = int(budget), float(goal_bias)
-        self._base = int(np.random.default_rng(self.seed).integers(0, 2**63 - 1))
-        self._indptr = np.ascontiguousarray(graph.indptr, np.int64)
-        self._indices = np.ascontiguousarray(graph.indices, np.int64)
-        self._in_indptr = np.ascontiguousarray(graph.in_indptr, np.int64)
-        self._in_edges = np.ascontiguousarray(graph.in_edges, np.int64)
-        self._edge_src = np.ascontiguousarray(graph.edge_src, np.int64)
-        self._cost = np.ascontiguousarray(costmap.values, np.float64)
-        self._xy = np.ascontiguousarray(graph.xy, np.float64)
+        self._in_indptr: IntArray = np.ascontiguousarray(graph.in_indptr, np.int64)
+        self._in_edges: IntArray = np.ascontiguousarray(graph.in_edges, np.int64)
+        self._edge_src: IntArray = np.ascontiguousarray(graph.edge_src, np.int64)
+        self._xy: FloatArray = np.ascontiguousarray(graph.xy, np.float64)
         d = np.linalg.norm(self._xy[:, None, :] - self._xy[None, :, :], axis=-1)
-        self._near = np.ascontiguousarray(np.argsort(d, axis=1, kind="stable"), np.int64)
+        self._near: IntArray = np.ascontiguousarray(np.argsort(d, axis=1, kind="stable"), np.int64)
         n = graph.n_nodes
-        self._work = (np.empty(n, np.bool_), np.empty(n, np.int64), np.empty(n), np.empty(n + 1, np.int64))
-        self.last_iterations = 0
+        self._in_tree: BoolArray = np.empty(n, np.bool_)
+        self._gcost: FloatArray = np.empty(n)
+        self._stack: IntArray = np.empty(n + 1, np.int64)
 
-    def _args(self):
-        return (self._indptr, self._indices, self._in_indptr, self._in_edges, self._edge_src, self._cost, self._xy, self._near)
+    def _graph_args(self) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray, FloatArray, FloatArray, IntArray]:
+        return (self._indptr, self._indices, self._in_indptr, self._in_edges, self._edge_src, self._cost, self._xy,
+                self._near)
 
-    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
-        check_nodes(self.graph, start, goal)
-        start, goal = int(start), int(goal)
-        if start == goal:
-            return np.array([start], np.int64)
-        in_tree, parent, gcost, stack = self._work
-        key = np.uint64(_pair_key(np.uint64(self._base), start, goal, self.graph.n_nodes))
-        it = _rrt_query(*self._args(), start, goal, key, self.max_iter, self.budget, self.goal_bias, in_tree, parent, gcost, stack)
-        if it < 0:
-            raise no_path(self.graph, start, goal)
-        self.last_iterations = it
-        out = np.empty(self.graph.n_nodes, np.int64)
-        return out[: trace_to(parent, start, goal, out)].copy()
+    def _query(self, start: int, goal: int, key: np.uint64) -> int:
+        return _rrt_query(*self._graph_args(), start, goal, key, self.max_iter, self.budget, self.goal_bias,
+                          self._in_tree, self._parent, self._gcost, self._stack)
 
-    def plan(self, start: int, goal: int):
-        nodes = self.plan_nodes(start, goal)
-        return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_iterations if len(nodes) > 1 else 0)
-
-    def plan_many(self, starts, goals=None) -> PathBatch:
-        """Paths for many pairs in one parallel numba call (same paths as :meth:`plan`)."""
-        S, G = as_pairs(starts, goals)
-        if not len(S):
-            return PathBatch(np.zeros(0, np.int64), np.zeros(1, np.int64))
-        check_nodes(self.graph, S.min(), S.max(), G.min(), G.max())
-        args = (*self._args(), S, G, np.uint64(self._base), self.max_iter, self.budget, self.goal_bias)
-        lens = np.zeros(len(S), np.int64)
-        dummy = np.zeros(1, np.int64)
-        _rrt_many(*args, lens, dummy, dummy, False)
-        offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
-        flat = np.empty(int(offsets[-1]), np.int64)
-        _rrt_many(*args, dummy, flat, offsets, True)
-        return PathBatch(flat, offsets)
+    def _batch(self, starts: IntArray, goals: IntArray, lens: IntArray, buf: Int32Array) -> None:
+        _rrt_many(*self._graph_args(), starts, goals, np.uint64(self._base), self.max_iter, self.budget,
+                  self.goal_bias, lens, buf)

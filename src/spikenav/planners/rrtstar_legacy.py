@@ -30,9 +30,8 @@ Choices where the write-up leaves room (see ``docs/modelling.md``):
 * with no candidate left next to the tree, or after ``max_draws`` draws, the goal is
   unreachable (:class:`~spikenav.core.errors.NoPathError`; the released code would loop).
 
-Randomness: the same per-pair splitmix64 stream as ``rrtstar`` (keyed by ``seed`` through
-:class:`numpy.random.Generator` and the (start, goal) pair), so ``plan`` and ``plan_many``
-give the same path for a pair, independent of thread scheduling.
+Randomness: the same per-pair stream as ``rrtstar`` (:mod:`spikenav.planners._rrt_base`), so
+``plan`` and ``plan_many`` give the same path for a pair, independent of thread scheduling.
 """
 
 from __future__ import annotations
@@ -40,9 +39,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from spikenav.planners._common import PathBatch, as_pairs, check_nodes, find_edge, no_path, trace_to
-from spikenav.planners.base import PlannerError, make_result, register
-from spikenav.planners.rrtstar import _pair_key, _splitmix
+from spikenav.core.arrays import BoolArray, FloatArray, IntArray
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
+from spikenav.planners._common import find_edge
+from spikenav.planners._rrt_base import Int32Array, RRTStarBase, pair_key, store_path, uniform
+from spikenav.planners.base import PlannerError, register
 
 
 @njit(cache=True, inline="always")
@@ -72,8 +74,7 @@ def _legacy_query(indptr, indices, cost, rc, start, goal, key, max_draws, cand, 
     fails = 0
     while nc > 0 and draws < max_draws:
         draws += 1
-        state, r = _splitmix(state)
-        u = (r >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+        state, u = uniform(state)
         smp = cand[int(u * nc)]
         # nearest tree node (earliest added on ties)
         near = order[0]
@@ -151,10 +152,8 @@ def _legacy_query(indptr, indices, cost, rc, start, goal, key, max_draws, cand, 
 
 @njit(cache=True, parallel=True)
 def _legacy_many(indptr, indices, cost, rc, S, G, base, max_draws, lens, buf):
-    """Pair ``q``'s path into ``buf[q, :lens[q]]`` (``lens[q] = 0``: no path); one pass, parallel."""
     n = indptr.shape[0] - 1
-    npairs = S.shape[0]
-    nchunk = min(npairs, 256)
+    nchunk = min(S.shape[0], 256)
     for c in prange(nchunk):
         cand = np.empty(n, np.int64)
         is_cand = np.empty(n, np.bool_)
@@ -162,25 +161,15 @@ def _legacy_many(indptr, indices, cost, rc, S, G, base, max_draws, lens, buf):
         parent = np.empty(n, np.int64)
         gcost = np.empty(n)
         out = np.empty(n, np.int64)
-        for q in range(c, npairs, nchunk):
-            s = S[q]
-            t = G[q]
-            if s == t:
-                k = 1
-                out[0] = s
-            else:
-                key = _pair_key(base, s, t, n)
-                it = _legacy_query(indptr, indices, cost, rc, s, t, key, max_draws, cand, is_cand, order, parent, gcost)
-                k = 0 if it < 0 else trace_to(parent, s, t, out)
-                if k < 0:
-                    k = 0
-            lens[q] = k
-            for i in range(k):
-                buf[q, i] = out[i]
+        for q in range(c, S.shape[0], nchunk):
+            s, t = S[q], G[q]
+            it = 0 if s == t else _legacy_query(indptr, indices, cost, rc, s, t, pair_key(base, s, t, n), max_draws,
+                                                cand, is_cand, order, parent, gcost)
+            lens[q] = store_path(parent, s, t, it >= 0, out, buf, q)
 
 
 @register("rrtstar_legacy")
-class LegacyRRTStarPlanner:
+class LegacyRRTStarPlanner(RRTStarBase):
     """The released RRT* (the paper's RRT* rows); see the module docstring for the exact loop.
 
     Parameters
@@ -198,63 +187,27 @@ class LegacyRRTStarPlanner:
     name = "rrtstar_legacy"
     label = "RRT* (released code)"
 
-    def __init__(self, graph, costmap, seed: int = 0, max_draws: int | None = None):
+    def __init__(self, graph: WaypointGraph, costmap: CostMap, seed: int = 0, max_draws: int | None = None) -> None:
         if max_draws is not None and int(max_draws) < 1:
             raise PlannerError("max_draws must be >= 1")
-        self.graph, self.costmap = graph, costmap
-        self.seed = int(seed)
+        self._setup(graph, costmap, seed)
         self.max_draws = int(max_draws) if max_draws is not None else 1000 * max(graph.n_nodes, 1)
-        self._base = int(np.random.default_rng(self.seed).integers(0, 2**63 - 1))
-        self._indptr = np.ascontiguousarray(graph.indptr, np.int64)
-        self._indices = np.ascontiguousarray(graph.indices, np.int64)
-        self._cost = np.ascontiguousarray(costmap.values, np.float64)
-        self._rc = np.ascontiguousarray(graph.rowcol, np.float64)
+        self._rc: FloatArray = np.ascontiguousarray(graph.rowcol, np.float64)
         n = graph.n_nodes
-        self._work = (np.empty(n, np.int64), np.empty(n, np.bool_), np.empty(n, np.int64), np.empty(n, np.int64),
-                      np.empty(n))
-        self.last_draws = 0
+        self._cand: IntArray = np.empty(n, np.int64)
+        self._is_cand: BoolArray = np.empty(n, np.bool_)
+        self._order: IntArray = np.empty(n, np.int64)
+        self._gcost: FloatArray = np.empty(n)
 
-    def pair_key(self, start: int, goal: int) -> int:
-        """The random stream's initial state for a pair (as a Python int)."""
-        return int(_pair_key(np.uint64(self._base), int(start), int(goal), self.graph.n_nodes))
+    @property
+    def last_draws(self) -> int:
+        """Draws the last successful query took (= ``last_iterations``)."""
+        return self.last_iterations
 
-    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
-        check_nodes(self.graph, start, goal)
-        start, goal = int(start), int(goal)
-        if start == goal:
-            return np.array([start], np.int64)
-        cand, is_cand, order, parent, gcost = self._work
-        key = np.uint64(self.pair_key(start, goal))
-        it = _legacy_query(self._indptr, self._indices, self._cost, self._rc, start, goal, key, self.max_draws,
-                           cand, is_cand, order, parent, gcost)
-        if it < 0:
-            raise no_path(self.graph, start, goal)
-        self.last_draws = it
-        out = np.empty(self.graph.n_nodes, np.int64)
-        return out[: trace_to(parent, start, goal, out)].copy()
+    def _query(self, start: int, goal: int, key: np.uint64) -> int:
+        return _legacy_query(self._indptr, self._indices, self._cost, self._rc, start, goal, key, self.max_draws,
+                             self._cand, self._is_cand, self._order, self._parent, self._gcost)
 
-    def plan(self, start: int, goal: int):
-        nodes = self.plan_nodes(start, goal)
-        return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_draws if len(nodes) > 1 else 0)
-
-    def plan_many(self, starts, goals=None) -> PathBatch:
-        """Paths for many pairs in one parallel numba call (same paths as :meth:`plan`)."""
-        S, G = as_pairs(starts, goals)
-        if not len(S):
-            return PathBatch(np.zeros(0, np.int64), np.zeros(1, np.int64))
-        check_nodes(self.graph, S.min(), S.max(), G.min(), G.max())
-        n = self.graph.n_nodes
-        chunk = max(1, min(len(S), (8 << 20) // (4 * max(n, 1))))  # about 8 MB of path buffer at a time
-        paths_flat, all_lens = [], []
-        buf = np.empty((chunk, n), np.int32)
-        for a in range(0, len(S), chunk):
-            s, g = S[a:a + chunk], G[a:a + chunk]
-            lens = np.zeros(len(s), np.int64)
-            _legacy_many(self._indptr, self._indices, self._cost, self._rc, s, g, np.uint64(self._base),
-                         self.max_draws, lens, buf)
-            mask = np.arange(n)[None, :] < lens[:, None]
-            paths_flat.append(buf[: len(s)][mask].astype(np.int64))
-            all_lens.append(lens)
-        lens = np.concatenate(all_lens)
-        offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
-        return PathBatch(np.concatenate(paths_flat), offsets)
+    def _batch(self, starts: IntArray, goals: IntArray, lens: IntArray, buf: Int32Array) -> None:
+        _legacy_many(self._indptr, self._indices, self._cost, self._rc, starts, goals, np.uint64(self._base),
+                     self.max_draws, lens, buf)
