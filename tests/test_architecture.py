@@ -124,8 +124,8 @@ def test_the_checker_sees_an_upward_import():
 #: only shrinks), by path below src/spikenav.
 MAX_MODULE_LINES = 400
 KNOWN_LONG_MODULES = {
-    "cli/reproduce.py", "core/graph.py", "formats/modelfile.py", "formats/nir/exporter.py", "learning/agent.py",
-    "planners/dstar_lite.py", "swp/grid_engine.py", "worlds/park/leg.py",
+    "cli/reproduce.py", "formats/modelfile.py", "formats/nir/exporter.py", "learning/agent.py",
+    "swp/grid_engine.py", "worlds/park/leg.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).

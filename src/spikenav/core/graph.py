@@ -10,7 +10,8 @@ Coordinates
 * ``xy``      (n, 2) float local east/north metres in a tangent plane at ``origin``.
 * ``latlon``  (n, 2) float geodetic degrees, or ``None`` when the graph has no geodetic anchor.
 
-Conversions between local metres and geodetic coordinates use :mod:`pymap3d` (ENU on WGS84).
+Conversions between local metres and geodetic coordinates are :mod:`spikenav.core.geodesy`;
+the layouts the constructors build from are :mod:`spikenav.core.layout`.
 """
 
 from __future__ import annotations
@@ -21,41 +22,26 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from spikenav.core.errors import SpikenavError
+from spikenav.core.geodesy import enu_to_geodetic, geodetic_to_enu, haversine_m
+from spikenav.core.layout import (
+    DEFAULT_CONNECT_RADIUS_M,
+    NEIGHBOURS_8,
+    csr_from_pairs,
+    csr_order,
+    grid_layout,
+    radius_pairs,
+)
 
-#: The authors connect waypoints that are closer than this (metres).
-DEFAULT_CONNECT_RADIUS_M = 7.75
-
-#: The 8-neighbourhood (cardinal and diagonal) in (drow, dcol).
-NEIGHBOURS_8 = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+# The coordinate conversions, the grid constants and csr_order were defined here first; they
+# stay importable from this module.
+__all__ = [
+    "DEFAULT_CONNECT_RADIUS_M", "NEIGHBOURS_8", "GraphError", "WaypointGraph", "csr_order", "enu_to_geodetic",
+    "geodetic_to_enu", "haversine_m",
+]
 
 
 class GraphError(SpikenavError, ValueError):
     """The graph cannot be built from the given input, or a node does not exist."""
-
-
-def enu_to_geodetic(xy: np.ndarray, origin: tuple[float, float]) -> np.ndarray:
-    """Local east/north metres -> (lat, lon) degrees, on WGS84 at ``origin`` (height 0)."""
-    import pymap3d
-
-    xy = np.asarray(xy, dtype=np.float64)
-    lat, lon, _ = pymap3d.enu2geodetic(xy[:, 0], xy[:, 1], np.zeros(len(xy)), origin[0], origin[1], 0.0)
-    return np.column_stack([lat, lon])
-
-
-def geodetic_to_enu(latlon: np.ndarray, origin: tuple[float, float]) -> np.ndarray:
-    """(lat, lon) degrees -> local east/north metres, on WGS84 at ``origin`` (height 0)."""
-    import pymap3d
-
-    latlon = np.asarray(latlon, dtype=np.float64)
-    e, n, _ = pymap3d.geodetic2enu(latlon[:, 0], latlon[:, 1], np.zeros(len(latlon)), origin[0], origin[1], 0.0)
-    return np.column_stack([e, n])
-
-
-def haversine_m(lat1, lon1, lat2, lon2) -> np.ndarray:
-    """Great-circle distance in metres (mean Earth radius 6371 km), as the released analysis uses."""
-    lat1, lon1, lat2, lon2 = (np.radians(np.asarray(a, dtype=np.float64)) for a in (lat1, lon1, lat2, lon2))
-    a = np.sin((lat2 - lat1) / 2) ** 2 + np.cos(lat1) * np.cos(lat2) * np.sin((lon2 - lon1) / 2) ** 2
-    return 2 * 6371000.0 * np.arcsin(np.sqrt(a))
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,32 +135,14 @@ class WaypointGraph:
             raise GraphError(f"grid must have at least one row and column, got {rows}x{cols}")
         if not spacing_m > 0:
             raise GraphError(f"spacing must be positive, got {spacing_m}")
-        removed_set = {(int(r), int(c)) for r, c in removed}
         keep = np.ones((rows, cols), dtype=bool)
-        for r, c in removed_set:
+        for r, c in {(int(r), int(c)) for r, c in removed}:
             if not (0 <= r < rows and 0 <= c < cols):
                 raise GraphError(f"removed cell {(r, c)} is outside the {rows}x{cols} grid")
             keep[r, c] = False
-        rr, cc = np.nonzero(keep)
-        rowcol = np.column_stack([rr, cc])
-        theta = np.radians(rotation_deg)
-        east0, north0 = cc * spacing_m, -rr * spacing_m
-        xy = np.column_stack(
-            [east0 * np.cos(theta) - north0 * np.sin(theta), east0 * np.sin(theta) + north0 * np.cos(theta)]
-        )
-        node_at = -np.ones((rows, cols), dtype=np.int64)
-        node_at[rr, cc] = np.arange(len(rr))
-        srcs, dsts = [], []
-        for dr, dc in NEIGHBOURS_8:
-            r2, c2 = rr + dr, cc + dc
-            ok = (r2 >= 0) & (r2 < rows) & (c2 >= 0) & (c2 < cols)
-            tgt = np.full(len(rr), -1, dtype=np.int64)
-            tgt[ok] = node_at[r2[ok], c2[ok]]
-            ok = tgt >= 0
-            srcs.append(np.nonzero(ok)[0])
-            dsts.append(tgt[ok])
+        rowcol, xy, src, dst = grid_layout(keep, spacing_m, rotation_deg)
         latlon = enu_to_geodetic(xy, origin) if origin is not None else None
-        indptr, indices = _csr_from_pairs(len(rr), np.concatenate(srcs), np.concatenate(dsts))
+        indptr, indices = csr_from_pairs(len(rowcol), src, dst)
         return cls(rowcol, xy, indptr, indices, latlon=latlon, origin=origin, shape=(rows, cols))
 
     @classmethod
@@ -193,8 +161,6 @@ class WaypointGraph:
         Give either ``latlon`` (degrees; local metres are computed with pymap3d around
         ``origin``, by default the first node) or ``xy`` (local metres).
         """
-        from scipy.spatial import cKDTree
-
         rowcol = np.asarray(rowcol, dtype=np.int64).reshape(-1, 2)
         if (latlon is None) == (xy is None):
             raise GraphError("give exactly one of latlon or xy")
@@ -209,12 +175,8 @@ class WaypointGraph:
                 latlon = enu_to_geodetic(xy, origin)
         if len(xy) != len(rowcol):
             raise GraphError("rowcol and coordinates differ in length")
-        pairs = cKDTree(xy).query_pairs(r=radius_m, output_type="ndarray")
-        if len(pairs) and np.any(np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1) >= radius_m):
-            pairs = pairs[np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1) < radius_m]
-        src = np.concatenate([pairs[:, 0], pairs[:, 1]]) if len(pairs) else np.zeros(0, np.int64)
-        dst = np.concatenate([pairs[:, 1], pairs[:, 0]]) if len(pairs) else np.zeros(0, np.int64)
-        indptr, indices = _csr_from_pairs(len(rowcol), src, dst)
+        src, dst = radius_pairs(xy, radius_m)
+        indptr, indices = csr_from_pairs(len(rowcol), src, dst)
         return cls(rowcol, xy, indptr, indices, latlon=latlon, origin=origin, shape=shape)
 
     @classmethod
@@ -227,7 +189,7 @@ class WaypointGraph:
             order = csr_order(n, src, dst)
             indptr = np.concatenate([[0], np.cumsum(np.bincount(np.asarray(src, np.int64), minlength=n))])
             return cls(rowcol, xy, indptr.astype(np.int64), np.asarray(dst, np.int64)[order], **kwargs)
-        indptr, indices = _csr_from_pairs(n, np.asarray(src), np.asarray(dst))
+        indptr, indices = csr_from_pairs(n, np.asarray(src), np.asarray(dst))
         return cls(rowcol, xy, indptr, indices, **kwargs)
 
     # ------------------------------------------------------------------ sizes
@@ -420,20 +382,3 @@ class WaypointGraph:
             np.minimum.at(least, inv, w[keep])
             return csr_matrix((least, (uniq // self.n_nodes, uniq % self.n_nodes)), shape=(self.n_nodes,) * 2)
         return csr_matrix((np.asarray(weights, dtype=np.float64), self.indices, self.indptr), shape=(self.n_nodes,) * 2)
-
-
-def csr_order(n: int, src, dst) -> np.ndarray:
-    """The CSR order of edges ``src[k] -> dst[k]``: sorted by (source, target), parallel edges
-    in the order given (CSR edge ``e`` is given edge ``order[e]``).
-    """
-    key = np.asarray(src, np.int64) * n + np.asarray(dst, np.int64)
-    return np.argsort(key, kind="stable")
-
-
-def _csr_from_pairs(n: int, src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    src = np.asarray(src, dtype=np.int64)
-    dst = np.asarray(dst, dtype=np.int64)
-    key = np.unique(src * n + dst)
-    src, dst = key // n, key % n
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=n))]).astype(np.int64)
-    return indptr, dst.astype(np.int64)

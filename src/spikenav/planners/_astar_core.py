@@ -28,7 +28,7 @@ from spikenav.planners._common import (
     run_two_pass,
     trace_to,
 )
-from spikenav.planners._heap import heap_pop, heap_push
+from spikenav.planners._heap import heap_push, pop_open, reset_search
 from spikenav.planners.base import make_result
 
 
@@ -49,22 +49,16 @@ def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, 
     target is not closed, for which a tentative ``g`` is computed (the work the SWP's synaptic
     events are compared with).
     """
-    n = indptr.shape[0] - 1
-    for i in range(n):
-        g[i] = np.inf
-        f[i] = np.inf
-        parent[i] = -1
-        closed[i] = False
+    reset_search(g, f, parent, closed)
     g[s] = 0.0
     f[s] = _h(rowcol, hmode, hscale, s, goal)
     size = heap_push(hk, ht, hn, 0, f[s], 0.0, s)
     expanded = 0
     relaxed = 0
-    while size > 0:
-        _, _, u, size = heap_pop(hk, ht, hn, size)
-        if closed[u]:
-            continue
-        closed[u] = True
+    while True:
+        u, size = pop_open(hk, ht, hn, size, closed)
+        if u < 0:
+            break
         expanded += 1
         if u == goal:
             stats[0] = relaxed

@@ -74,3 +74,27 @@ def heap_pop(k1: Keys, k2: Keys, nodes: Nodes, size: int) -> tuple[float, float,
         _swap(k1, k2, nodes, i, c)
         i = c
     return key1, key2, node, size
+
+
+@njit(cache=True, inline="always")
+def pop_open(k1: Keys, k2: Keys, nodes: Nodes, size: int, closed: npt.NDArray[np.bool_]) -> tuple[int, int]:
+    """Pop until an entry whose node is not ``closed`` (stale entries of the lazy heap), close it.
+
+    Returns ``(node, new_size)``; ``node`` is -1 when the heap ran empty.
+    """
+    while size > 0:
+        _, _, u, size = heap_pop(k1, k2, nodes, size)
+        if not closed[u]:
+            closed[u] = True
+            return u, size
+    return -1, size
+
+
+@njit(cache=True, inline="always")
+def reset_search(dist1: Keys, dist2: Keys, parent: Nodes, closed: npt.NDArray[np.bool_]) -> None:
+    """Every node unreached: both distances infinite, no parent, not closed."""
+    for i in range(parent.shape[0]):
+        dist1[i] = np.inf
+        dist2[i] = np.inf
+        parent[i] = -1
+        closed[i] = False

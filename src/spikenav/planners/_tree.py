@@ -18,7 +18,7 @@ from spikenav.planners._common import (
     no_path,
     trace_to,
 )
-from spikenav.planners._heap import heap_pop, heap_push
+from spikenav.planners._heap import heap_push, pop_open, reset_search
 
 #: Relative tolerance under which two primary sums count as equal (float rounding of equal sums).
 TIE_TOL = 1e-9
@@ -39,21 +39,16 @@ def _better(a1, a2, b1, b2):
 @njit(cache=True)
 def dijkstra_tree(indptr, indices, w1, w2, s, goal, d1, d2, parent, closed, hk, ht, hn):
     """Tree from ``s`` (stops early once ``goal >= 0`` is settled). Returns settled count."""
-    n = indptr.shape[0] - 1
-    for i in range(n):
-        d1[i] = np.inf
-        d2[i] = np.inf
-        parent[i] = -1
-        closed[i] = False
+    reset_search(d1, d2, parent, closed)
     d1[s] = 0.0
     d2[s] = 0.0
     size = heap_push(hk, ht, hn, 0, 0.0, 0.0, s)
     settled = 0
-    while size > 0:
-        _, _, u, size = heap_pop(hk, ht, hn, size)
-        if closed[u]:
-            continue
-        closed[u] = True
+    # the loop's head is astar_search's: the two searches share the lazy heap, not their order
+    while True:
+        u, size = pop_open(hk, ht, hn, size, closed)
+        if u < 0:
+            break
         settled += 1
         if u == goal:
             break

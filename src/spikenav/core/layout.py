@@ -1,0 +1,86 @@
+"""Where a waypoint graph's nodes and edges come from: grid layouts, radius links and CSR arrays.
+
+These are the building blocks of :class:`~spikenav.core.graph.WaypointGraph`'s constructors:
+each returns plain arrays (node coordinates, edge pairs, CSR pointers), and the graph checks
+and freezes them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from spikenav.core.arrays import FloatArray, IntArray
+
+#: The authors connect waypoints that are closer than this (metres).
+DEFAULT_CONNECT_RADIUS_M = 7.75
+
+#: The 8-neighbourhood (cardinal and diagonal) in (drow, dcol).
+NEIGHBOURS_8 = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+
+
+def grid_layout(keep: npt.NDArray[np.bool_], spacing_m: float, rotation_deg: float
+                ) -> tuple[IntArray, FloatArray, IntArray, IntArray]:
+    """Nodes at the kept cells of a grid, linked to their 8 neighbours.
+
+    Node ids run row by row over the ``True`` cells of ``keep``. Row 0 is the northern edge and
+    column 0 the western edge; the plane is turned counter-clockwise by ``rotation_deg`` about
+    cell (0, 0). Returns ``(rowcol, xy, src, dst)``, the edges in no particular order.
+    """
+    rows, cols = keep.shape
+    rr, cc = np.nonzero(keep)
+    rowcol = np.column_stack([rr, cc]).astype(np.int64)
+    theta = np.radians(rotation_deg)
+    east0, north0 = cc * spacing_m, -rr * spacing_m
+    xy = np.column_stack(
+        [east0 * np.cos(theta) - north0 * np.sin(theta), east0 * np.sin(theta) + north0 * np.cos(theta)]
+    )
+    node_at = -np.ones((rows, cols), dtype=np.int64)
+    node_at[rr, cc] = np.arange(len(rr))
+    srcs, dsts = [], []
+    for dr, dc in NEIGHBOURS_8:
+        r2, c2 = rr + dr, cc + dc
+        ok = (r2 >= 0) & (r2 < rows) & (c2 >= 0) & (c2 < cols)
+        tgt = np.full(len(rr), -1, dtype=np.int64)
+        tgt[ok] = node_at[r2[ok], c2[ok]]
+        ok = tgt >= 0
+        srcs.append(np.nonzero(ok)[0])
+        dsts.append(tgt[ok])
+    return rowcol, xy.astype(np.float64), np.concatenate(srcs).astype(np.int64), np.concatenate(dsts)
+
+
+def radius_pairs(xy: FloatArray, radius_m: float) -> tuple[IntArray, IntArray]:
+    """Both directions of every pair of points closer than ``radius_m``: ``(src, dst)``."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(xy).query_pairs(r=radius_m, output_type="ndarray")
+    if len(pairs) and np.any(np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1) >= radius_m):
+        pairs = pairs[np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1) < radius_m]
+    if not len(pairs):
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    src = np.concatenate([pairs[:, 0], pairs[:, 1]]).astype(np.int64)
+    dst = np.concatenate([pairs[:, 1], pairs[:, 0]]).astype(np.int64)
+    return src, dst
+
+
+def csr_order(n: int, src: npt.ArrayLike, dst: npt.ArrayLike) -> IntArray:
+    """The CSR order of edges ``src[k] -> dst[k]``: sorted by (source, target), parallel edges
+    in the order given (CSR edge ``e`` is given edge ``order[e]``).
+
+    Examples
+    --------
+    >>> csr_order(3, [2, 0, 0], [0, 2, 1]).tolist()
+    [2, 1, 0]
+    """
+    key = np.asarray(src, np.int64) * n + np.asarray(dst, np.int64)
+    return np.argsort(key, kind="stable")
+
+
+def csr_from_pairs(n: int, src: npt.ArrayLike, dst: npt.ArrayLike) -> tuple[IntArray, IntArray]:
+    """CSR ``(indptr, indices)`` of the edges ``src[k] -> dst[k]``, duplicates merged."""
+    s = np.asarray(src, dtype=np.int64)
+    d = np.asarray(dst, dtype=np.int64)
+    key = np.unique(s * n + d)
+    s, d = key // n, key % n
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(s, minlength=n))]).astype(np.int64)
+    return indptr, d.astype(np.int64)
