@@ -35,4 +35,5 @@ def haversine_m(lat1: npt.ArrayLike, lon1: npt.ArrayLike, lat2: npt.ArrayLike, l
     """Great-circle distance in metres (mean Earth radius 6371 km), as the released analysis uses."""
     p1, l1, p2, l2 = (np.radians(np.asarray(a, dtype=np.float64)) for a in (lat1, lon1, lat2, lon2))
     a = np.sin((p2 - p1) / 2) ** 2 + np.cos(p1) * np.cos(p2) * np.sin((l2 - l1) / 2) ** 2
-    return 2 * 6371000.0 * np.arcsin(np.sqrt(a))
+    distance: FloatArray = 2 * 6371000.0 * np.arcsin(np.sqrt(a))
+    return distance

@@ -16,11 +16,14 @@ the layouts the constructors build from are :mod:`spikenav.core.layout`.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
+from spikenav.core.arrays import FloatArray, IntArray
 from spikenav.core.errors import SpikenavError
 from spikenav.core.geodesy import enu_to_geodetic, geodetic_to_enu, haversine_m
 from spikenav.core.layout import (
@@ -38,6 +41,8 @@ __all__ = [
     "DEFAULT_CONNECT_RADIUS_M", "NEIGHBOURS_8", "GraphError", "WaypointGraph", "csr_order", "enu_to_geodetic",
     "geodetic_to_enu", "haversine_m",
 ]
+
+_T = TypeVar("_T")
 
 
 class GraphError(SpikenavError, ValueError):
@@ -69,15 +74,15 @@ class WaypointGraph:
         edge joins two different nodes and no pair twice.
     """
 
-    rowcol: np.ndarray
-    xy: np.ndarray
-    indptr: np.ndarray
-    indices: np.ndarray
-    latlon: np.ndarray | None = None
+    rowcol: IntArray
+    xy: FloatArray
+    indptr: IntArray
+    indices: IntArray
+    latlon: FloatArray | None = None
     origin: tuple[float, float] | None = None
     shape: tuple[int, int] | None = None
     multi: bool = False
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         rowcol = np.ascontiguousarray(self.rowcol, dtype=np.int64).reshape(-1, 2)
@@ -148,10 +153,10 @@ class WaypointGraph:
     @classmethod
     def from_coordinates(
         cls,
-        rowcol: Sequence[tuple[int, int]] | np.ndarray,
+        rowcol: Sequence[tuple[int, int]] | npt.ArrayLike,
         *,
-        latlon: np.ndarray | None = None,
-        xy: np.ndarray | None = None,
+        latlon: npt.ArrayLike | None = None,
+        xy: npt.ArrayLike | None = None,
         radius_m: float = DEFAULT_CONNECT_RADIUS_M,
         origin: tuple[float, float] | None = None,
         shape: tuple[int, int] | None = None,
@@ -180,17 +185,19 @@ class WaypointGraph:
         return cls(rowcol, xy, indptr, indices, latlon=latlon, origin=origin, shape=shape)
 
     @classmethod
-    def from_edges(cls, rowcol, xy, src, dst, **kwargs) -> WaypointGraph:
+    def from_edges(cls, rowcol: npt.ArrayLike, xy: npt.ArrayLike, src: npt.ArrayLike, dst: npt.ArrayLike,
+                   **kwargs: Any) -> WaypointGraph:
         """Nodes and an explicit list of directed edges ``src[k] -> dst[k]`` (any order; with
         ``multi=True`` every pair is kept, parallel ones in the order given: see :func:`csr_order`).
         """
-        n = len(np.asarray(rowcol).reshape(-1, 2))
+        nodes, coords = np.asarray(rowcol, np.int64), np.asarray(xy, np.float64)
+        n = len(nodes.reshape(-1, 2))
         if kwargs.get("multi"):
             order = csr_order(n, src, dst)
             indptr = np.concatenate([[0], np.cumsum(np.bincount(np.asarray(src, np.int64), minlength=n))])
-            return cls(rowcol, xy, indptr.astype(np.int64), np.asarray(dst, np.int64)[order], **kwargs)
+            return cls(nodes, coords, indptr.astype(np.int64), np.asarray(dst, np.int64)[order], **kwargs)
         indptr, indices = csr_from_pairs(n, np.asarray(src), np.asarray(dst))
-        return cls(rowcol, xy, indptr, indices, **kwargs)
+        return cls(nodes, coords, indptr, indices, **kwargs)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -208,49 +215,55 @@ class WaypointGraph:
         return f"WaypointGraph(n_nodes={self.n_nodes}, n_edges={self.n_edges}, shape={self.shape})"
 
     # ------------------------------------------------------------------ derived arrays (cached)
-    def _cached(self, key, make):
+    def _cached(self, key: str, make: Callable[[], _T]) -> _T:
         if key not in self._cache:
             value = make()
             if isinstance(value, np.ndarray):
                 value.setflags(write=False)
             self._cache[key] = value
-        return self._cache[key]
+        cached: _T = self._cache[key]
+        return cached
+
+    def _grid_shape(self) -> tuple[int, int]:
+        assert self.shape is not None  # __post_init__ sets it from rowcol when not given
+        return self.shape
 
     @property
-    def edge_src(self) -> np.ndarray:
+    def edge_src(self) -> IntArray:
         """Source node of each edge."""
         return self._cached("edge_src", lambda: np.repeat(np.arange(self.n_nodes, dtype=np.int64), np.diff(self.indptr)))
 
     @property
-    def edge_dst(self) -> np.ndarray:
+    def edge_dst(self) -> IntArray:
         """Target node of each edge (same as ``indices``)."""
         return self.indices
 
     @property
-    def edge_length_m(self) -> np.ndarray:
+    def edge_length_m(self) -> FloatArray:
         """Length of each edge in metres: haversine when the graph is geodetic, else planar."""
 
-        def make():
+        def make() -> FloatArray:
             s, d = self.edge_src, self.indices
             if self.latlon is not None:
                 ll = self.latlon
                 return haversine_m(ll[s, 0], ll[s, 1], ll[d, 0], ll[d, 1])
-            return np.linalg.norm(self.xy[d] - self.xy[s], axis=1)
+            planar: FloatArray = np.linalg.norm(self.xy[d] - self.xy[s], axis=1)
+            return planar
 
         return self._cached("edge_length_m", make)
 
     @property
-    def in_indptr(self) -> np.ndarray:
+    def in_indptr(self) -> IntArray:
         """CSC row pointer: the edges into node ``i`` are ``in_edges[in_indptr[i]:in_indptr[i+1]]``."""
         return self._in()[0]
 
     @property
-    def in_edges(self) -> np.ndarray:
+    def in_edges(self) -> IntArray:
         """Edge ids grouped by target node, sources ascending within a target."""
         return self._in()[1]
 
-    def _in(self):
-        def make():
+    def _in(self) -> tuple[IntArray, IntArray]:
+        def make() -> tuple[IntArray, IntArray]:
             order = np.lexsort((self.edge_src, self.indices)).astype(np.int64)
             counts = np.bincount(self.indices, minlength=self.n_nodes)
             ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
@@ -261,10 +274,10 @@ class WaypointGraph:
         return self._cached("in", make)
 
     @property
-    def reverse_edge(self) -> np.ndarray:
+    def reverse_edge(self) -> IntArray:
         """For edge ``i -> j`` the id of ``j -> i``, or -1 when the graph has no such edge."""
 
-        def make():
+        def make() -> IntArray:
             n = self.n_nodes
             key = self.edge_src * n + self.indices
             rkey = self.indices * n + self.edge_src
@@ -276,11 +289,11 @@ class WaypointGraph:
         return self._cached("reverse_edge", make)
 
     @property
-    def node_at(self) -> np.ndarray:
+    def node_at(self) -> IntArray:
         """(rows, cols) array of node ids, -1 where a grid cell has no node."""
 
-        def make():
-            rows, cols = self.shape
+        def make() -> IntArray:
+            rows, cols = self._grid_shape()
             grid = -np.ones((rows, cols), dtype=np.int64)
             grid[self.rowcol[:, 0], self.rowcol[:, 1]] = np.arange(self.n_nodes)
             return grid
@@ -300,7 +313,7 @@ class WaypointGraph:
             r, c = (int(v) for v in rc)
         except (TypeError, ValueError):
             raise GraphError(f"a waypoint is given as (row, col), got {rc!r}") from None
-        rows, cols = self.shape
+        rows, cols = self._grid_shape()
         if not (0 <= r < rows and 0 <= c < cols) or self.node_at[r, c] < 0:
             where = "a removed cell" if 0 <= r < rows and 0 <= c < cols else "outside the grid"
             near = ", ".join(f"({a}, {b})" for a, b in self.nearest_cells((r, c)))
@@ -321,7 +334,7 @@ class WaypointGraph:
         r, c = self.rowcol[int(node)]
         return (int(r), int(c))
 
-    def neighbours(self, node: int) -> np.ndarray:
+    def neighbours(self, node: int) -> IntArray:
         """Out-neighbours of ``node``."""
         return self.indices[self.indptr[node] : self.indptr[node + 1]]
 
@@ -339,7 +352,7 @@ class WaypointGraph:
             raise GraphError(f"no edge {self.cell(i)} -> {self.cell(j)}")
         return int(k)
 
-    def path_edges(self, nodes: Sequence[int], weights: np.ndarray | None = None) -> np.ndarray:
+    def path_edges(self, nodes: Sequence[int], weights: npt.ArrayLike | None = None) -> IntArray:
         """Edge ids along a node path (raises :class:`GraphError` on a missing step).
 
         Of parallel edges (a multigraph) the step takes the one of least ``weights`` (the
@@ -361,11 +374,12 @@ class WaypointGraph:
         rc = self.rowcol
         return bool(self.n_edges == 0 or np.all(np.max(np.abs(rc[self.indices] - rc[self.edge_src]), axis=1) == 1))
 
-    def grid_distance(self, a: int | np.ndarray, b: int | np.ndarray) -> np.ndarray:
+    def grid_distance(self, a: int | npt.NDArray[np.integer[Any]], b: int | npt.NDArray[np.integer[Any]]) -> IntArray:
         """Chebyshev distance on the grid (number of 8-neighbour steps without obstacles)."""
-        return np.max(np.abs(self.rowcol[a] - self.rowcol[b]), axis=-1)
+        steps: IntArray = np.max(np.abs(self.rowcol[a] - self.rowcol[b]), axis=-1)
+        return steps
 
-    def to_csr_matrix(self, weights: np.ndarray):
+    def to_csr_matrix(self, weights: npt.ArrayLike) -> Any:
         """The graph as a :class:`scipy.sparse.csr_matrix` with the given per-edge weights (of a
         multigraph's parallel edges the least; scipy would add them; self-loops are dropped, as
         they never shorten a path and a zero self-loop weight would read as no edge).

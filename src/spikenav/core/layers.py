@@ -18,9 +18,12 @@ import itertools
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+from typing import Any, overload
 
 import numpy as np
+import numpy.typing as npt
 
+from spikenav.core.arrays import FloatArray, IntArray
 from spikenav.core.errors import SpikenavError
 from spikenav.core.limits import MAX_DELAY_RESOLUTION
 
@@ -37,25 +40,26 @@ class LayerError(SpikenavError, ValueError):
     """Unknown layer name, wrong shape, or a value outside [1, 10]."""
 
 
-def rescale(total: np.ndarray, lo: float = COST_MIN, hi: float = COST_MAX) -> np.ndarray:
+def rescale(total: npt.ArrayLike, lo: float = COST_MIN, hi: float = COST_MAX) -> FloatArray:
     """Min-max rescale to ``[lo, hi]`` over all entries; a constant map becomes all ``lo``.
 
     A constant map carries no preference, so every edge gets the least cost: planning on it
     is planning by hop count, which is what an untrained network does.
     """
-    total = np.asarray(total, dtype=np.float64)
-    if total.size == 0:
-        return total.copy()
-    tmin, tmax = float(total.min()), float(total.max())
+    t: FloatArray = np.asarray(total, dtype=np.float64)
+    if t.size == 0:
+        return t.copy()
+    tmin, tmax = float(t.min()), float(t.max())
     if not np.isfinite(tmin) or not np.isfinite(tmax):
         raise LayerError("cost layers contain non-finite values")
     if tmax - tmin <= 0.0:
-        return np.full_like(total, lo)
+        return np.full_like(t, lo)
     # Clipped because the affine map can round past the ends (10.000000000000002).
-    return np.clip(lo + (hi - lo) * (total - tmin) / (tmax - tmin), lo, hi)
+    out: FloatArray = np.clip(lo + (hi - lo) * (t - tmin) / (tmax - tmin), lo, hi)
+    return out
 
 
-def to_delays(values: np.ndarray, resolution: int = 1) -> np.ndarray:
+def to_delays(values: npt.ArrayLike, resolution: int = 1) -> IntArray:
     """Integer SWP delays ``round(resolution * values)`` (half to even), at least 1.
 
     Raises
@@ -85,17 +89,17 @@ class CostMap:
     delay_resolution : int
     """
 
-    values: np.ndarray
-    delays: np.ndarray
+    values: FloatArray
+    delays: IntArray
     layers: tuple[str, ...]
     delay_resolution: int = 1
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for a in (self.values, self.delays):
             a.setflags(write=False)
 
 
-def _in_range(v: np.ndarray) -> np.ndarray:
+def _in_range(v: FloatArray) -> FloatArray:
     if v.size and (not np.all(np.isfinite(v)) or v.min() < COST_MIN or v.max() > COST_MAX):
         raise LayerError("layer values must be finite and within [1, 10]")
     return v
@@ -122,7 +126,7 @@ class CostLayers:
         Layer names; each starts at 1 everywhere (the paper initialises every delay to 1).
     """
 
-    def __init__(self, n_edges: int, names: Sequence[str] = STANDARD_LAYERS):
+    def __init__(self, n_edges: int, names: Sequence[str] = STANDARD_LAYERS) -> None:
         self.n_edges = int(n_edges)
         self._names: list[str] = []
         self._editing = 0
@@ -130,7 +134,7 @@ class CostLayers:
         for name in names:
             self.add(name)
 
-    def _adopt(self, values: np.ndarray) -> None:
+    def _adopt(self, values: FloatArray) -> None:
         """Own ``values`` (read-only from outside) under a new version."""
         values.setflags(write=False)
         self._values = values
@@ -154,7 +158,7 @@ class CostLayers:
         return tuple(self._names)
 
     @property
-    def values(self) -> np.ndarray:
+    def values(self) -> FloatArray:
         """(n_layers, n_edges) array, layer order as ``names``; read-only (see :meth:`edit`).
 
         Assigning an array of that shape replaces every value (checked like a layer).
@@ -162,13 +166,13 @@ class CostLayers:
         return self._values
 
     @values.setter
-    def values(self, new) -> None:
+    def values(self, new: npt.ArrayLike) -> None:
         v = np.asarray(new, dtype=np.float64)
         if v.shape != self._values.shape:
             raise LayerError(f"values have shape {self._values.shape} (layers, edges), got {v.shape}")
         self._adopt(np.vstack([self._checked(row) for row in v]) if v.shape[0] else v.copy())
 
-    def set(self, name: str, edges, values) -> None:
+    def set(self, name: str, edges: Any, values: npt.ArrayLike) -> None:
         """Write ``values`` into layer ``name`` at ``edges`` (an index, slice or mask).
 
         Raises
@@ -182,7 +186,7 @@ class CostLayers:
             w[i, edges] = v
 
     @contextmanager
-    def edit(self) -> Iterator[np.ndarray]:
+    def edit(self) -> Iterator[FloatArray]:
         """Write in place: ``with layers.edit() as values: values[i, e] = ...``.
 
         The writable array is for the block only; on leaving it the layers take a new
@@ -208,7 +212,7 @@ class CostLayers:
         except ValueError:
             raise LayerError(f"unknown cost layer {name!r}; this model has {', '.join(self._names) or 'none'}") from None
 
-    def add(self, name: str, values: np.ndarray | None = None) -> None:
+    def add(self, name: str, values: npt.ArrayLike | None = None) -> None:
         """Add a layer (a user layer is as good as a standard one)."""
         if not isinstance(name, str) or not name or not name.replace("_", "").isalnum():
             raise LayerError(f"layer names are non-empty identifiers, got {name!r}")
@@ -218,11 +222,12 @@ class CostLayers:
         self._names.append(name)
         self._adopt(np.vstack([self._values, row[None, :]]))
 
-    def __getitem__(self, name: str) -> np.ndarray:
+    def __getitem__(self, name: str) -> FloatArray:
         """One layer's values (read-only; write with ``layers[name] = ...`` or :meth:`set`)."""
-        return self._values[self.index(name)]
+        row: FloatArray = self._values[self.index(name)]
+        return row
 
-    def __setitem__(self, name: str, values: np.ndarray) -> None:
+    def __setitem__(self, name: str, values: npt.ArrayLike) -> None:
         if name not in self._names:
             self.add(name, values)
         else:
@@ -230,7 +235,7 @@ class CostLayers:
             with self.edit() as w:
                 w[self.index(name)] = row
 
-    def _checked(self, values) -> np.ndarray:
+    def _checked(self, values: npt.ArrayLike) -> FloatArray:
         v = np.asarray(values, dtype=np.float64).reshape(-1)
         if v.shape != (self.n_edges,):
             raise LayerError(f"a layer has one value per edge ({self.n_edges}), got {v.shape[0]}")
@@ -259,7 +264,7 @@ class CostLayers:
             raise LayerError(f"a layer is chosen twice in {','.join(chosen)}")
         return chosen
 
-    def combine(self, layers: Iterable[str] | str | None = None) -> np.ndarray:
+    def combine(self, layers: Iterable[str] | str | None = None) -> FloatArray:
         """Sum the chosen layers per edge and rescale over all edges to [1, 10]."""
         idx = [self.index(n) for n in self.resolve(layers)]
         return rescale(self._values[idx].sum(axis=0))
@@ -289,14 +294,14 @@ class Calibration:
     sd: float
     n_sd: float = 2.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if not (np.isfinite(self.mean) and np.isfinite(self.sd) and self.sd >= 0
                 and np.isfinite(self.n_sd) and self.n_sd >= 0):
             raise LayerError(f"calibration needs a finite mean and finite sd, n_sd >= 0, got "
                              f"mean={self.mean!r} sd={self.sd!r} n_sd={self.n_sd!r}")
 
     @classmethod
-    def fit(cls, samples: Sequence[float] | np.ndarray, n_sd: float = 2.0) -> Calibration:
+    def fit(cls, samples: npt.ArrayLike, n_sd: float = 2.0) -> Calibration:
         s = np.asarray(samples, dtype=np.float64)
         s = s[np.isfinite(s)]
         if s.size < 2:
@@ -311,7 +316,12 @@ class Calibration:
     def high(self) -> float:
         return self.mean + self.n_sd * self.sd
 
-    def to_cost(self, reading):
+    @overload
+    def to_cost(self, reading: float) -> float: ...
+    @overload
+    def to_cost(self, reading: npt.ArrayLike) -> float | FloatArray: ...
+
+    def to_cost(self, reading: npt.ArrayLike) -> float | FloatArray:
         """Map readings to costs in [1, 10]; a non-finite reading gives NaN (no measurement)."""
         x = np.asarray(reading, dtype=np.float64)
         span = self.high - self.low
@@ -323,5 +333,5 @@ class Calibration:
             out = np.where(np.isfinite(x), out, np.nan)
         return float(out) if out.ndim == 0 else out
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, float]:
         return {"mean": self.mean, "sd": self.sd, "n_sd": self.n_sd}

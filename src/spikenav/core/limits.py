@@ -6,6 +6,8 @@ import or any work starts.
 
 import math
 import re
+from collections.abc import Callable
+from typing import TypeVar
 
 from spikenav.core.errors import SpikenavError
 
@@ -102,22 +104,25 @@ _INT_TEXT = re.compile(r"[+-]?[0-9]+\Z")
 _FLOAT_TEXT = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?\Z")
 
 
+_N = TypeVar("_N", int, float)
+
+
 class NumberError(SpikenavError, ValueError):
     """A number from outside that is not a number, too long, not finite, or out of its range."""
 
 
-def _range_check(value, lo, hi, what: str):
-    if (lo is not None and value < lo) or (hi is not None and value > hi):
+def _range_check(value: _N, lo: float, hi: float, what: str) -> _N:
+    if value < lo or value > hi:
         raise NumberError(f"{what} must be in [{lo:g}, {hi:g}], got {_show(value)}")
     return value
 
 
-def _show(value) -> str:
+def _show(value: object) -> str:
     text = repr(value)
     return text if len(text) <= MAX_NUMBER_CHARS else f"{text[:12]}... ({len(text)} characters)"
 
 
-def bounded_int(value, what: str, lo: int = -MAX_INT_ABS, hi: int = MAX_INT_ABS) -> int:
+def bounded_int(value: object, what: str, lo: int = -MAX_INT_ABS, hi: int = MAX_INT_ABS) -> int:
     """An integer from text (ASCII digits only) or from a parsed document (an int, not a bool)."""
     if isinstance(value, str):
         text = value.strip()
@@ -129,7 +134,7 @@ def bounded_int(value, what: str, lo: int = -MAX_INT_ABS, hi: int = MAX_INT_ABS)
     return _range_check(value, lo, hi, what)
 
 
-def bounded_float(value, what: str, lo: float = -MAX_FLOAT_ABS, hi: float = MAX_FLOAT_ABS) -> float:
+def bounded_float(value: object, what: str, lo: float = -MAX_FLOAT_ABS, hi: float = MAX_FLOAT_ABS) -> float:
     """A finite float in ``[lo, hi]`` from text (YAML 1.2 / JSON spelling, ASCII) or a parsed int/float."""
     if isinstance(value, str):
         text = value.strip()
@@ -147,7 +152,7 @@ def bounded_float(value, what: str, lo: float = -MAX_FLOAT_ABS, hi: float = MAX_
     return float(_range_check(value, lo, hi, what))
 
 
-def argparse_float(lo: float, hi: float):
+def argparse_float(lo: float, hi: float) -> Callable[[str], float]:
     """Argparse type: a bounded float (``inf``, ``nan``, ``1e999`` refused in one line)."""
     import argparse
 

@@ -17,8 +17,12 @@ neighbours are not relaxed again). The search stops when the goal is popped.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit, prange
 
+from spikenav.core.arrays import BoolArray, FloatArray, IntArray
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
 from spikenav.planners._common import (
     PathBatch,
     as_pairs,
@@ -29,20 +33,23 @@ from spikenav.planners._common import (
     trace_to,
 )
 from spikenav.planners._heap import heap_push, pop_open, reset_search
-from spikenav.planners.base import make_result
+from spikenav.planners.base import PlanResult, make_result
 
 
 @njit(cache=True, inline="always")
-def _h(rowcol, hmode, hscale, v, goal):
-    dr = abs(rowcol[v, 0] - rowcol[goal, 0])
-    dc = abs(rowcol[v, 1] - rowcol[goal, 1])
+def _h(rowcol: IntArray, hmode: int, hscale: float, v: int, goal: int) -> float:
+    dr: int = abs(rowcol[v, 0] - rowcol[goal, 0])
+    dc: int = abs(rowcol[v, 1] - rowcol[goal, 1])
     if hmode == 0:
-        return hscale * np.sqrt(dr * dr + dc * dc)
+        euclid: float = hscale * np.sqrt(dr * dr + dc * dc)
+        return euclid
     return hscale * max(dr, dc)
 
 
 @njit(cache=True)
-def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, g, f, parent, closed, hk, ht, hn, stats):
+def astar_search(indptr: IntArray, indices: IntArray, cost: FloatArray, rowcol: IntArray, hmode: int, hscale: float,
+                 legacy: bool, s: int, goal: int, g: FloatArray, f: FloatArray, parent: IntArray, closed: BoolArray,
+                 hk: FloatArray, ht: FloatArray, hn: IntArray, stats: IntArray) -> int:
     """One query; fills ``parent``. Returns the number of expansions, or -1 if the goal is unreachable.
 
     ``stats[0]`` receives the number of edge relaxations: out-edges of expanded nodes whose
@@ -80,7 +87,9 @@ def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, 
 
 
 @njit(cache=True, parallel=True)
-def _astar_many(indptr, indices, cost, rowcol, hmode, hscale, legacy, S, G, lens, flat, offsets, write):
+def _astar_many(indptr: IntArray, indices: IntArray, cost: FloatArray, rowcol: IntArray, hmode: int, hscale: float,
+                legacy: bool, S: IntArray, G: IntArray, lens: IntArray, flat: IntArray, offsets: IntArray,
+                write: bool) -> None:
     n = indptr.shape[0] - 1
     m = indices.shape[0]
     npairs = S.shape[0]
@@ -116,7 +125,7 @@ class AStarBase:
     _hmode = 0
     _legacy = False
 
-    def _setup(self, graph, costmap, cost: np.ndarray, hscale: float) -> None:
+    def _setup(self, graph: WaypointGraph, costmap: CostMap, cost: npt.ArrayLike, hscale: float) -> None:
         self.graph, self.costmap = graph, costmap
         self._indptr = np.ascontiguousarray(graph.indptr, np.int64)
         self._indices = np.ascontiguousarray(graph.indices, np.int64)
@@ -135,7 +144,7 @@ class AStarBase:
         dr, dc = np.abs(self._rowcol[node] - self._rowcol[goal])
         return self.hscale * (float(np.hypot(dr, dc)) if self._hmode == 0 else float(max(dr, dc)))
 
-    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
+    def plan_nodes(self, start: int, goal: int) -> IntArray:
         """Node path only (raises :class:`~spikenav.core.errors.NoPathError`)."""
         check_nodes(self.graph, start, goal)
         start, goal = int(start), int(goal)
@@ -152,12 +161,12 @@ class AStarBase:
         out = np.empty(self.graph.n_nodes, np.int64)
         return out[: trace_to(parent, start, goal, out)].copy()
 
-    def plan(self, start: int, goal: int):
+    def plan(self, start: int, goal: int) -> PlanResult:
         nodes = self.plan_nodes(start, goal)
         return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_expanded,
                            edge_relaxations=self.last_relaxations)
 
-    def plan_many(self, starts, goals=None) -> PathBatch:
+    def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
         """Paths for many ``(start, goal)`` pairs in one parallel numba call (empty path = unreachable)."""
         S, G = as_pairs(starts, goals)
         if len(S):

@@ -7,16 +7,22 @@ internal (the registry imports it like any other module, which is harmless). The
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
+from spikenav.core.arrays import BoolArray, FloatArray, IntArray
 from spikenav.core.errors import NoPathError
+from spikenav.core.graph import GraphError, WaypointGraph
+from spikenav.core.layers import CostMap
 
 
 @njit(cache=True, inline="always")
-def emit_path(flat, offsets, lens, q, out, k, write):
+def emit_path(flat: IntArray, offsets: IntArray, lens: IntArray, q: int, out: IntArray, k: int, write: bool) -> None:
     """Two-pass batch output: the count pass stores pair ``q``'s path length, the write pass copies
     its ``k`` nodes from ``out`` into ``flat`` at ``offsets[q]``.
     """
@@ -29,7 +35,7 @@ def emit_path(flat, offsets, lens, q, out, k, write):
 
 
 @njit(cache=True)
-def trace_to(parent, source, goal, out):
+def trace_to(parent: IntArray, source: int, goal: int, out: IntArray) -> int:
     """Follow ``parent`` from ``goal`` to ``source`` into ``out`` (start first).
 
     Returns the number of nodes, or -1 when the chain breaks (goal not reached).
@@ -53,9 +59,10 @@ def trace_to(parent, source, goal, out):
 
 
 @njit(cache=True)
-def find_edge(indptr, indices, u, v):
-    lo = indptr[u]
-    hi = indptr[u + 1]
+def find_edge(indptr: IntArray, indices: IntArray, u: int, v: int) -> int:
+    """Id of the edge ``u -> v`` (binary search in ``u``'s sorted row), or -1 if there is none."""
+    lo: int = indptr[u]
+    hi: int = indptr[u + 1]
     while lo < hi:
         mid = (lo + hi) >> 1
         if indices[mid] < v:
@@ -68,7 +75,9 @@ def find_edge(indptr, indices, u, v):
 
 
 @njit(cache=True)
-def score_batch(indptr, indices, flat, offsets, elen, values, delays, out_len, out_cost, out_delay):
+def score_batch(indptr: IntArray, indices: IntArray, flat: IntArray, offsets: IntArray, elen: FloatArray,
+                values: FloatArray, delays: IntArray, out_len: FloatArray, out_cost: FloatArray,
+                out_delay: IntArray) -> None:
     for q in range(offsets.shape[0] - 1):
         a = offsets[q]
         b = offsets[q + 1]
@@ -98,23 +107,24 @@ class PathBatch:
     An empty path (``offsets[q] == offsets[q+1]``) means no path was found.
     """
 
-    flat: np.ndarray
-    offsets: np.ndarray
+    flat: IntArray
+    offsets: IntArray
 
     def __len__(self) -> int:
         return len(self.offsets) - 1
 
-    def __getitem__(self, q: int) -> np.ndarray:
+    def __getitem__(self, q: int) -> IntArray:
         return self.flat[self.offsets[q] : self.offsets[q + 1]]
 
-    def paths(self) -> list[np.ndarray]:
+    def paths(self) -> list[IntArray]:
         return [self[q] for q in range(len(self))]
 
     @property
-    def found(self) -> np.ndarray:
-        return np.diff(self.offsets) > 0
+    def found(self) -> BoolArray:
+        mask: BoolArray = np.diff(self.offsets) > 0
+        return mask
 
-    def score(self, graph, costmap) -> dict:
+    def score(self, graph: WaypointGraph, costmap: CostMap) -> dict[str, FloatArray | IntArray]:
         """Per-path ``length_m``, ``normalized_cost`` (float values) and ``delay_cost`` (NaN/-1: no path)."""
         m = len(self)
         out_len, out_cost, out_delay = np.empty(m), np.empty(m), np.empty(m, np.int64)
@@ -126,14 +136,14 @@ class PathBatch:
         return {"length_m": out_len, "normalized_cost": out_cost, "delay_cost": out_delay}
 
     @classmethod
-    def from_paths(cls, paths) -> PathBatch:
+    def from_paths(cls, paths: Sequence[Sequence[int] | IntArray]) -> PathBatch:
         lens = np.array([len(p) for p in paths], dtype=np.int64)
         offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
         flat = np.concatenate([np.asarray(p, np.int64) for p in paths]) if len(paths) and lens.sum() else np.zeros(0, np.int64)
         return cls(flat, offsets)
 
 
-def as_pairs(starts, goals=None):
+def as_pairs(starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> tuple[IntArray, IntArray]:
     """``(starts, goals)`` int64 arrays from two sequences or one ``(m, 2)`` array of pairs."""
     if goals is None:
         pairs = np.asarray(starts, dtype=np.int64).reshape(-1, 2)
@@ -145,19 +155,18 @@ def as_pairs(starts, goals=None):
     return s, g
 
 
-def check_nodes(graph, *nodes) -> None:
-    from spikenav.core.graph import GraphError
-
+def check_nodes(graph: WaypointGraph, *nodes: int | np.integer[Any]) -> None:
     for v in nodes:
         if not 0 <= int(v) < graph.n_nodes:
             raise GraphError(f"node id {v} out of range (graph has {graph.n_nodes} nodes)")
 
 
-def no_path(graph, start, goal) -> NoPathError:
+def no_path(graph: WaypointGraph, start: int, goal: int) -> NoPathError:
     return NoPathError(f"no path from {graph.cell(start)} to {graph.cell(goal)}")
 
 
-def run_two_pass(kernel_lengths, kernel_write, npairs):
+def run_two_pass(kernel_lengths: Callable[[IntArray], object], kernel_write: Callable[[IntArray, IntArray], object],
+                 npairs: int) -> PathBatch:
     """Run a path kernel twice: once for the path sizes, once writing into the exact buffer."""
     lens = np.zeros(npairs, np.int64)
     kernel_lengths(lens)
@@ -167,7 +176,7 @@ def run_two_pass(kernel_lengths, kernel_write, npairs):
     return PathBatch(flat, offsets)
 
 
-def group_by_start(starts):
+def group_by_start(starts: npt.ArrayLike) -> tuple[IntArray, IntArray]:
     """Unique starts and, for each pair, the index of its start in that array."""
     uniq, inv = np.unique(starts, return_inverse=True)
     return uniq.astype(np.int64), inv.astype(np.int64)

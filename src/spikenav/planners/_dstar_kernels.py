@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from spikenav.core.arrays import BoolArray, FloatArray, IntArray
 from spikenav.planners._common import emit_path
 from spikenav.planners._heap import heap_pop, heap_push
 
@@ -16,12 +17,13 @@ _INF = np.inf
 
 
 @njit(cache=True, inline="always")
-def _kless(a1, a2, b1, b2):
+def _kless(a1: float, a2: float, b1: float, b2: float) -> bool:
     return a1 < b1 or (a1 == b1 and a2 < b2)
 
 
 @njit(cache=True)
-def _clean_top(h1, h2, hn, size, inU, key1, key2):
+def _clean_top(h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, inU: BoolArray, key1: FloatArray,
+               key2: FloatArray) -> int:
     while size > 0:
         u = hn[0]
         if inU[u] and key1[u] == h1[0] and key2[u] == h2[0]:
@@ -31,7 +33,8 @@ def _clean_top(h1, h2, hn, size, inU, key1, key2):
 
 
 @njit(cache=True)
-def _insert(h1, h2, hn, size, inU, key1, key2, u, k1, k2):
+def _insert(h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, inU: BoolArray, key1: FloatArray, key2: FloatArray,
+            u: int, k1: float, k2: float) -> int:
     if size >= h1.shape[0]:
         # compact: keep only the valid entries (at most one per vertex)
         size = 0
@@ -46,12 +49,15 @@ def _insert(h1, h2, hn, size, inU, key1, key2, u, k1, k2):
 
 # ---------------------------------------------------------------------------- D* Lite core
 @njit(cache=True, inline="always")
-def _h(rowcol, hscale, a, b):
-    return hscale * max(abs(rowcol[a, 0] - rowcol[b, 0]), abs(rowcol[a, 1] - rowcol[b, 1]))
+def _h(rowcol: IntArray, hscale: float, a: int, b: int) -> float:
+    h: float = hscale * max(abs(rowcol[a, 0] - rowcol[b, 0]), abs(rowcol[a, 1] - rowcol[b, 1]))
+    return h
 
 
 @njit(cache=True)
-def _update_vertex(u, g, rhs, inU, key1, key2, h1, h2, hn, size, rowcol, hscale, start, km):
+def _update_vertex(u: int, g: FloatArray, rhs: FloatArray, inU: BoolArray, key1: FloatArray, key2: FloatArray,
+                   h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, rowcol: IntArray, hscale: float, start: int,
+                   km: float) -> int:
     if g[u] != rhs[u]:
         m = min(g[u], rhs[u])
         k1 = m + _h(rowcol, hscale, start, u) + km
@@ -63,7 +69,7 @@ def _update_vertex(u, g, rhs, inU, key1, key2, h1, h2, hn, size, rowcol, hscale,
 
 
 @njit(cache=True)
-def _best_succ(indptr, indices, cost, g, s):
+def _best_succ(indptr: IntArray, indices: IntArray, cost: FloatArray, g: FloatArray, s: int) -> float:
     best = _INF
     for k in range(indptr[s], indptr[s + 1]):
         c = cost[k] + g[indices[k]]
@@ -73,7 +79,9 @@ def _best_succ(indptr, indices, cost, g, s):
 
 
 @njit(cache=True)
-def init_search(n, goal, start, g, rhs, inU, key1, key2, h1, h2, hn, rowcol, hscale):
+def init_search(n: int, goal: int, start: int, g: FloatArray, rhs: FloatArray, inU: BoolArray, key1: FloatArray,
+                key2: FloatArray, h1: FloatArray, h2: FloatArray, hn: IntArray, rowcol: IntArray, hscale: float) -> int:
+    """Fresh search state for ``goal``: every vertex unknown, the goal queued; returns the heap size."""
     for i in range(n):
         g[i] = _INF
         rhs[i] = _INF
@@ -83,8 +91,10 @@ def init_search(n, goal, start, g, rhs, inU, key1, key2, h1, h2, hn, rowcol, hsc
 
 
 @njit(cache=True)
-def compute_shortest_path(indptr, indices, in_indptr, in_edges, edge_src, cost, rowcol, hscale, start, goal, km,
-             g, rhs, inU, key1, key2, h1, h2, hn, size):
+def compute_shortest_path(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edges: IntArray,
+                          edge_src: IntArray, cost: FloatArray, rowcol: IntArray, hscale: float, start: int, goal: int,
+                          km: float, g: FloatArray, rhs: FloatArray, inU: BoolArray, key1: FloatArray,
+                          key2: FloatArray, h1: FloatArray, h2: FloatArray, hn: IntArray, size: int) -> tuple[int, int]:
     """ComputeShortestPath; returns ``(size, expansions)``."""
     expanded = 0
     while True:
@@ -132,7 +142,8 @@ def compute_shortest_path(indptr, indices, in_indptr, in_edges, edge_src, cost, 
 
 
 @njit(cache=True)
-def extract_path(indptr, indices, cost, g, rhs_start, start, goal, out):
+def extract_path(indptr: IntArray, indices: IntArray, cost: FloatArray, g: FloatArray, rhs_start: float, start: int,
+                 goal: int, out: IntArray) -> int:
     """Greedy descent on ``cost + g`` from ``start``; returns the node count (0: no path)."""
     n = g.shape[0]
     if min(g[start], rhs_start) == _INF:
@@ -161,8 +172,11 @@ def extract_path(indptr, indices, cost, g, rhs_start, start, goal, out):
 
 
 @njit(cache=True)
-def update_edge(e, new_cost, indptr, indices, edge_src, cost, g, rhs, inU, key1, key2, h1, h2, hn, size,
-                 rowcol, hscale, start, goal, km):
+def update_edge(e: int, new_cost: float, indptr: IntArray, indices: IntArray, edge_src: IntArray, cost: FloatArray,
+                g: FloatArray, rhs: FloatArray, inU: BoolArray, key1: FloatArray, key2: FloatArray,
+                h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, rowcol: IntArray, hscale: float, start: int, goal: int,
+                km: float) -> int:
+    """Set edge ``e``'s cost and repair its source vertex; returns the heap size."""
     u = edge_src[e]
     v = indices[e]
     c_old = cost[e]
@@ -178,7 +192,9 @@ def update_edge(e, new_cost, indptr, indices, edge_src, cost, g, rhs, inU, key1,
 
 
 @njit(cache=True, parallel=True)
-def plan_pairs(indptr, indices, in_indptr, in_edges, edge_src, cost, rowcol, hscale, goals, gstart, gorder, S, lens, flat, offsets, write):
+def plan_pairs(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edges: IntArray, edge_src: IntArray,
+               cost: FloatArray, rowcol: IntArray, hscale: float, goals: IntArray, gstart: IntArray, gorder: IntArray,
+               S: IntArray, lens: IntArray, flat: IntArray, offsets: IntArray, write: bool) -> None:
     """Pairs grouped by goal (``gorder[gstart[i]:gstart[i+1]]`` share ``goals[i]``); starts move, state is reused."""
     n = indptr.shape[0] - 1
     for i in prange(goals.shape[0]):

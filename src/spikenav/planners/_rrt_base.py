@@ -115,7 +115,7 @@ class RRTStarBase:
         nodes = self.plan_nodes(start, goal)
         return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_iterations if len(nodes) > 1 else 0)
 
-    def plan_many(self, starts: object, goals: object = None) -> PathBatch:
+    def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
         """Paths for many pairs, in parallel numba calls (the same paths as :meth:`plan`)."""
         S, G = as_pairs(starts, goals)
         if not len(S):

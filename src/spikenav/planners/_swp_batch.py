@@ -10,16 +10,21 @@ fired by the goal's time step, and both readouts only look at those).
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit, prange
 
-from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path
+from spikenav.core.arrays import IntArray
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, run_two_pass
 from spikenav.planners._tree import batch_from_parents
 from spikenav.swp import engine as swp_engine
 from spikenav.swp.readout import _legacy_trace
 
 
 @njit(cache=True, parallel=True)
-def _legacy_many(indptr, indices, rowcol, T, row_of_pair, S, G, lens, flat, offsets, write):
+def _legacy_many(indptr: IntArray, indices: IntArray, rowcol: IntArray, T: IntArray, row_of_pair: IntArray, S: IntArray,
+                 G: IntArray, lens: IntArray, flat: IntArray, offsets: IntArray, write: bool) -> None:
     n = T.shape[1]
     npairs = S.shape[0]
     nchunk = min(npairs, 256)
@@ -38,7 +43,8 @@ def _legacy_many(indptr, indices, rowcol, T, row_of_pair, S, G, lens, flat, offs
             emit_path(flat, offsets, lens, q, out, k, write)
 
 
-def swp_plan_many(graph, costmap, starts, goals=None, readout: str = "causal") -> PathBatch:
+def swp_plan_many(graph: WaypointGraph, costmap: CostMap, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None,
+                  readout: str = "causal") -> PathBatch:
     """SWP paths for many pairs (empty path: the goal never fires).
 
     Parameters
@@ -69,10 +75,7 @@ def swp_plan_many(graph, costmap, starts, goals=None, readout: str = "causal") -
     indptr = np.ascontiguousarray(graph.indptr, np.int64)
     indices = np.ascontiguousarray(graph.indices, np.int64)
     rowcol = np.ascontiguousarray(graph.rowcol, np.int64)
-    lens = np.zeros(len(S), np.int64)
     dummy = np.zeros(1, np.int64)
-    _legacy_many(indptr, indices, rowcol, T, inv, S, G, lens, dummy, dummy, False)
-    offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
-    flat = np.empty(int(offsets[-1]), np.int64)
-    _legacy_many(indptr, indices, rowcol, T, inv, S, G, dummy, flat, offsets, True)
-    return PathBatch(flat, offsets)
+    return run_two_pass(lambda lens: _legacy_many(indptr, indices, rowcol, T, inv, S, G, lens, dummy, dummy, False),
+                        lambda flat, offsets: _legacy_many(indptr, indices, rowcol, T, inv, S, G, dummy, flat, offsets, True),
+                        len(S))

@@ -8,24 +8,30 @@ parent id. Batches compute one tree per distinct start (in parallel) and trace e
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit, prange
 
+from spikenav.core.arrays import BoolArray, FloatArray, IntArray
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
 from spikenav.planners._common import (
     PathBatch,
     as_pairs,
     check_nodes,
     emit_path,
     no_path,
+    run_two_pass,
     trace_to,
 )
 from spikenav.planners._heap import heap_push, pop_open, reset_search
+from spikenav.planners.base import PlanResult, make_result
 
 #: Relative tolerance under which two primary sums count as equal (float rounding of equal sums).
 TIE_TOL = 1e-9
 
 
 @njit(cache=True, inline="always")
-def _better(a1, a2, b1, b2):
+def _better(a1: float, a2: float, b1: float, b2: float) -> bool:
     if b1 == np.inf:
         return a1 < np.inf
     tol = TIE_TOL * max(1.0, abs(b1))
@@ -37,7 +43,9 @@ def _better(a1, a2, b1, b2):
 
 
 @njit(cache=True)
-def dijkstra_tree(indptr, indices, w1, w2, s, goal, d1, d2, parent, closed, hk, ht, hn):
+def dijkstra_tree(indptr: IntArray, indices: IntArray, w1: FloatArray, w2: FloatArray, s: int, goal: int,
+                  d1: FloatArray, d2: FloatArray, parent: IntArray, closed: BoolArray, hk: FloatArray, ht: FloatArray,
+                  hn: IntArray) -> int:
     """Tree from ``s`` (stops early once ``goal >= 0`` is settled). Returns settled count."""
     reset_search(d1, d2, parent, closed)
     d1[s] = 0.0
@@ -67,7 +75,8 @@ def dijkstra_tree(indptr, indices, w1, w2, s, goal, d1, d2, parent, closed, hk, 
 
 
 @njit(cache=True, parallel=True)
-def _trees(indptr, indices, w1, w2, sources, out_parent, out_d1):
+def _trees(indptr: IntArray, indices: IntArray, w1: FloatArray, w2: FloatArray, sources: IntArray,
+           out_parent: IntArray, out_d1: FloatArray) -> None:
     n = indptr.shape[0] - 1
     m = indices.shape[0]
     for q in prange(sources.shape[0]):
@@ -85,7 +94,8 @@ def _trees(indptr, indices, w1, w2, sources, out_parent, out_d1):
 
 
 @njit(cache=True, parallel=True)
-def trace_pairs(parents, row_of_pair, S, G, lens, flat, offsets, write):
+def trace_pairs(parents: IntArray, row_of_pair: IntArray, S: IntArray, G: IntArray, lens: IntArray, flat: IntArray,
+                offsets: IntArray, write: bool) -> None:
     """Trace pair ``q`` through ``parents[row_of_pair[q]]``; two-pass (sizes, then writing)."""
     n = parents.shape[1]
     npairs = S.shape[0]
@@ -99,20 +109,15 @@ def trace_pairs(parents, row_of_pair, S, G, lens, flat, offsets, write):
             emit_path(flat, offsets, lens, q, out, k, write)
 
 
-def batch_from_parents(parents, row_of_pair, S, G) -> PathBatch:
+def batch_from_parents(parents: npt.ArrayLike, row_of_pair: npt.ArrayLike, S: IntArray, G: IntArray) -> PathBatch:
     """Paths of many pairs from per-source parent arrays."""
-    parents = np.ascontiguousarray(parents, np.int64)
-    row_of_pair = np.ascontiguousarray(row_of_pair, np.int64)
-    npairs = len(S)
-    lens = np.zeros(npairs, np.int64)
+    if not len(S):
+        return PathBatch(np.zeros(0, np.int64), np.zeros(1, np.int64))
+    P = np.ascontiguousarray(parents, np.int64)
+    rows = np.ascontiguousarray(row_of_pair, np.int64)
     dummy = np.zeros(1, np.int64)
-    if npairs:
-        trace_pairs(parents, row_of_pair, S, G, lens, dummy, dummy, False)
-    offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
-    flat = np.empty(int(offsets[-1]), np.int64)
-    if npairs:
-        trace_pairs(parents, row_of_pair, S, G, dummy, flat, offsets, True)
-    return PathBatch(flat, offsets)
+    return run_two_pass(lambda lens: trace_pairs(P, rows, S, G, lens, dummy, dummy, False),
+                        lambda flat, offsets: trace_pairs(P, rows, S, G, dummy, flat, offsets, True), len(S))
 
 
 class TreePlanner:
@@ -120,7 +125,7 @@ class TreePlanner:
 
     name = "tree"
 
-    def _setup(self, graph, costmap, w1, w2):
+    def _setup(self, graph: WaypointGraph, costmap: CostMap, w1: npt.ArrayLike, w2: npt.ArrayLike) -> None:
         self.graph, self.costmap = graph, costmap
         self._indptr = np.ascontiguousarray(graph.indptr, np.int64)
         self._indices = np.ascontiguousarray(graph.indices, np.int64)
@@ -131,7 +136,7 @@ class TreePlanner:
                       np.empty(2 * m + 2), np.empty(2 * m + 2), np.empty(2 * m + 2, np.int64))
         self.last_settled = 0
 
-    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
+    def plan_nodes(self, start: int, goal: int) -> IntArray:
         check_nodes(self.graph, start, goal)
         start, goal = int(start), int(goal)
         d1, d2, parent, closed, hk, ht, hn = self._work
@@ -142,23 +147,21 @@ class TreePlanner:
         out = np.empty(self.graph.n_nodes, np.int64)
         return out[: trace_to(parent, start, goal, out)].copy()
 
-    def plan(self, start: int, goal: int):
-        from spikenav.planners.base import make_result
-
+    def plan(self, start: int, goal: int) -> PlanResult:
         nodes = self.plan_nodes(start, goal)
         return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_settled)
 
-    def trees(self, sources):
+    def trees(self, sources: npt.ArrayLike) -> tuple[IntArray, FloatArray]:
         """``(parent, dist)`` arrays ``(len(sources), n)`` of full trees (dist on the primary weight)."""
-        sources = np.ascontiguousarray(np.asarray(sources, np.int64).reshape(-1))
+        src = np.ascontiguousarray(np.asarray(sources, np.int64).reshape(-1))
         n = self.graph.n_nodes
-        parent = np.empty((len(sources), n), np.int64)
-        dist = np.empty((len(sources), n))
-        if len(sources):
-            _trees(self._indptr, self._indices, self._w1, self._w2, sources, parent, dist)
+        parent = np.empty((len(src), n), np.int64)
+        dist = np.empty((len(src), n))
+        if len(src):
+            _trees(self._indptr, self._indices, self._w1, self._w2, src, parent, dist)
         return parent, dist
 
-    def plan_many(self, starts, goals=None) -> PathBatch:
+    def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
         """Paths for many pairs: one tree per distinct start, in parallel (empty path = unreachable)."""
         S, G = as_pairs(starts, goals)
         if not len(S):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
 from spikenav.planners._astar_core import AStarBase
 from spikenav.planners.base import register
 
@@ -31,5 +33,5 @@ class AStarPlanner(AStarBase):
     _hmode = 0
     _legacy = False
 
-    def __init__(self, graph, costmap, heuristic_scale: float = 1.0):
+    def __init__(self, graph: WaypointGraph, costmap: CostMap, heuristic_scale: float = 1.0) -> None:
         self._setup(graph, costmap, costmap.values, heuristic_scale)

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
 from spikenav.planners._astar_core import AStarBase
 from spikenav.planners.base import register
 
 
-def chebyshev_scale(graph, cost) -> float:
+def chebyshev_scale(graph: WaypointGraph, cost: npt.ArrayLike) -> float:
     """Largest ``k`` with ``cost(e) >= k * chebyshev_steps(e)`` for every edge.
 
     On an 8-connected grid every edge spans one Chebyshev step, so ``k`` is the least edge
@@ -19,12 +22,12 @@ def chebyshev_scale(graph, cost) -> float:
         return 0.0
     rc = graph.rowcol
     steps = np.max(np.abs(rc[graph.indices] - rc[graph.edge_src]), axis=1).astype(np.float64)
-    cost = np.asarray(cost, np.float64)
+    c = np.asarray(cost, np.float64)
     ok = steps > 0
     if not np.any(ok) or np.any(~ok):
         # an edge between nodes on the same cell: no positive lower bound per cell
-        return 0.0 if np.any(~ok) else float(cost.min())
-    return float(max(0.0, np.min(cost[ok] / steps[ok])))
+        return 0.0 if np.any(~ok) else float(c.min())
+    return float(max(0.0, np.min(c[ok] / steps[ok])))
 
 
 @register("astar_admissible")
@@ -44,5 +47,5 @@ class AdmissibleAStarPlanner(AStarBase):
     _hmode = 1
     _legacy = False
 
-    def __init__(self, graph, costmap):
+    def __init__(self, graph: WaypointGraph, costmap: CostMap) -> None:
         self._setup(graph, costmap, costmap.values, chebyshev_scale(graph, costmap.values))

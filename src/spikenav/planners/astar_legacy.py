@@ -30,6 +30,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from spikenav.core.arrays import FloatArray
+from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap
 from spikenav.planners._astar_core import AStarBase
 from spikenav.planners.base import PlannerError, register
@@ -55,11 +57,11 @@ class LegacyAStarPlanner(AStarBase):
     _hmode = 0
     _legacy = True
 
-    def __init__(self, graph, costmap: CostMap, cost: str = "delays", uniform: bool = False):
+    def __init__(self, graph: WaypointGraph, costmap: CostMap, cost: str = "delays", uniform: bool = False) -> None:
         if cost not in ("delays", "values"):
             raise PlannerError(f"astar_legacy cost must be 'delays' or 'values', got {cost!r}")
         if uniform:
-            c = np.ones(graph.n_edges)
+            c: FloatArray = np.ones(graph.n_edges)
         else:
             c = np.asarray(costmap.delays if cost == "delays" else costmap.values, np.float64)
         self.cost_kind, self.uniform = cost, bool(uniform)

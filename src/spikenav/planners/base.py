@@ -12,13 +12,16 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Protocol
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
+from spikenav.core.arrays import IntArray
 from spikenav.core.errors import SpikenavError
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap
+
+
 
 
 class PlannerError(SpikenavError, ValueError):
@@ -67,11 +70,11 @@ class PlanResult:
     planner: str
     spikes: int = 0
     steps: int = 0
-    first_spike: np.ndarray | None = field(default=None, repr=False)
+    first_spike: IntArray | None = field(default=None, repr=False)
     synaptic_events: int = 0
     edge_relaxations: int = 0
     _refires: int | None = field(default=None, repr=False, compare=False)
-    _refire_args: tuple | None = field(default=None, repr=False, compare=False)
+    _refire_args: tuple[Any, ...] | None = field(default=None, repr=False, compare=False)
 
     @property
     def spikes_emitted(self) -> int:
@@ -100,7 +103,7 @@ class PlanResult:
             self._refires = count_refires(*self._refire_args)[1]
         return self._refires
 
-    def to_dict(self, refires: bool | None = None) -> dict:
+    def to_dict(self, refires: bool | None = None) -> dict[str, Any]:
         """The result as JSON-ready values.
 
         ``refires``: count the echo re-fires (:attr:`refires`) for ``"refires"``; None (default)
@@ -129,7 +132,7 @@ class PlanResult:
         }
 
 
-def _get_events(self) -> int:
+def _get_events(self: PlanResult) -> int:
     v = self.__dict__.get("_events")
     if v is None:
         if self._refire_args is None or self.first_spike is None:
@@ -139,45 +142,49 @@ def _get_events(self) -> int:
         indptr, _, delays = self._refire_args[:3]
         src = np.repeat(np.arange(len(indptr) - 1), np.diff(indptr))
         v = self.__dict__["_events"] = wavefront_counts(src, delays, self.first_spike, self._refire_args[4])[1]
-    return v
+    events: int = v
+    return events
 
 
-def _set_events(self, value) -> None:
+def _set_events(self: PlanResult, value: int) -> None:
     self.__dict__["_events"] = value
 
 
-def _get_path(self) -> list:
+def _get_path(self: PlanResult) -> list[tuple[int, int]]:
     d = self.__dict__
     p = d.get("_path")
     if p is None:
         cells = d.get("_cells")
         p = d["_path"] = list(map(cells.__getitem__, self.nodes)) if cells is not None else []
-    return p
+    path: list[tuple[int, int]] = p
+    return path
 
 
-def _set_path(self, value) -> None:
+def _set_path(self: PlanResult, value: list[tuple[int, int]]) -> None:
     self.__dict__["_path"] = value
 
 
 # synaptic_events and path stay dataclass fields (constructor, repr, eq) read through these
 # properties, so that the fast default plan (swp.fastplan) can leave them to be made on first read.
-PlanResult.synaptic_events = property(_get_events, _set_events, doc="Synaptic events (see the class docstring).")
-PlanResult.path = property(_get_path, _set_path, doc="The path's (row, col) cells, start first.")
+# (mypy sees the fields' types; the properties keep them, so the two ignores hide no type change.)
+PlanResult.synaptic_events = property(_get_events, _set_events, doc="Synaptic events (see the class docstring).")  # type: ignore[assignment]
+PlanResult.path = property(_get_path, _set_path, doc="The path's (row, col) cells, start first.")  # type: ignore[assignment]
 
 
-def make_result(graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int], planner: str, **extra) -> PlanResult:
+def make_result(graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int] | IntArray, planner: str,
+                **extra: Any) -> PlanResult:
     """Score a node path on the shared objective."""
-    nodes = [int(n) for n in nodes]
-    edges = graph.path_edges(nodes, costmap.values) if len(nodes) > 1 else np.zeros(0, dtype=np.int64)
-    if planner == "swp" and len(nodes) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
+    ids = [int(n) for n in nodes]
+    edges = graph.path_edges(ids, costmap.values) if len(ids) > 1 else np.zeros(0, dtype=np.int64)
+    if planner == "swp" and len(ids) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
         # an SWP wave: its re-fires (paper's beta) are counted from the same delays on first read
         from spikenav.swp.dynamics import DEFAULT_BETA
 
-        extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, nodes[0],
+        extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, ids[0],
                                           int(extra.get("steps", 0)), DEFAULT_BETA))
     return PlanResult(
-        nodes=nodes,
-        path=[graph.cell(n) for n in nodes],
+        nodes=ids,
+        path=[graph.cell(n) for n in ids],
         delay_cost=int(costmap.delays[edges].sum()),
         normalized_cost=float(costmap.values[edges].sum()),
         length_m=float(graph.edge_length_m[edges].sum()),
@@ -196,7 +203,7 @@ class Planner(Protocol):
 
     name: str
 
-    def __init__(self, graph: WaypointGraph, costmap: CostMap, **options) -> None: ...
+    def __init__(self, graph: WaypointGraph, costmap: CostMap, **options: Any) -> None: ...
 
     def plan(self, start: int, goal: int) -> PlanResult: ...
 
@@ -204,10 +211,13 @@ class Planner(Protocol):
 _REGISTRY: dict[str, Callable[..., Planner]] = {}
 
 
-def register(name: str):
+_P = TypeVar("_P", bound=Planner)
+
+
+def register(name: str) -> Callable[[type[_P]], type[_P]]:
     """Class decorator: make a planner available as ``name``."""
 
-    def deco(cls):
+    def deco(cls: type[_P]) -> type[_P]:
         _REGISTRY[name] = cls
         cls.name = name
         return cls
@@ -220,7 +230,7 @@ def available() -> tuple[str, ...]:
     return tuple(sorted(_REGISTRY))
 
 
-def make_planner(name: str, graph: WaypointGraph, costmap: CostMap, **options) -> Planner:
+def make_planner(name: str, graph: WaypointGraph, costmap: CostMap, **options: Any) -> Planner:
     """Build the planner registered as ``name``."""
     _load_builtin()
     try:

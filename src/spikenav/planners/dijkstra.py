@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
 from spikenav.planners._tree import TreePlanner
-from spikenav.planners.base import register
+from spikenav.planners.base import PlannerError, register
 
 
 @register("dijkstra")
@@ -23,9 +25,7 @@ class DijkstraPlanner(TreePlanner):
 
     name = "dijkstra"
 
-    def __init__(self, graph, costmap, weight: str = "values"):
-        from spikenav.planners.base import PlannerError
-
+    def __init__(self, graph: WaypointGraph, costmap: CostMap, weight: str = "values") -> None:
         if weight not in ("values", "delays"):
             raise PlannerError(f"dijkstra weight must be 'values' or 'delays', got {weight!r}")
         w1 = costmap.values if weight == "values" else costmap.delays

@@ -18,9 +18,12 @@ the state is rebuilt so that the heuristic stays consistent. Results equal Dijks
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
+from spikenav.core.arrays import FloatArray, IntArray
+from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap, to_delays
-from spikenav.planners._common import PathBatch, as_pairs, check_nodes, no_path
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, no_path, run_two_pass
 from spikenav.planners._dstar_kernels import (
     compute_shortest_path,
     extract_path,
@@ -29,7 +32,7 @@ from spikenav.planners._dstar_kernels import (
     update_edge,
 )
 from spikenav.planners.astar_admissible import chebyshev_scale
-from spikenav.planners.base import PlannerError, make_result, register
+from spikenav.planners.base import PlannerError, PlanResult, make_result, register
 
 
 @register("dstar_lite")
@@ -52,7 +55,7 @@ class DStarLitePlanner:
 
     name = "dstar_lite"
 
-    def __init__(self, graph, costmap):
+    def __init__(self, graph: WaypointGraph, costmap: CostMap) -> None:
         self.graph, self.costmap = graph, costmap
         self._indptr = np.ascontiguousarray(graph.indptr, np.int64)
         self._indices = np.ascontiguousarray(graph.indices, np.int64)
@@ -72,7 +75,8 @@ class DStarLitePlanner:
         self._h1, self._h2, self._hn = np.empty(cap), np.empty(cap), np.empty(cap, np.int64)
         self._size = 0
         self._km = 0.0
-        self.start = self.goal = None
+        self.start: int | None = None
+        self.goal: int | None = None
         self.last_expanded = 0
         self._scoring = costmap
 
@@ -80,18 +84,18 @@ class DStarLitePlanner:
     def _reset(self, start: int, goal: int) -> None:
         self.start, self.goal, self._km = start, goal, 0.0
         self._size = init_search(self.graph.n_nodes, goal, start, self._g, self._rhs, self._inU, self._key1, self._key2,
-                           self._h1, self._h2, self._hn, self._rowcol, self.hscale)
+                                 self._h1, self._h2, self._hn, self._rowcol, self.hscale)
 
-    def _compute(self) -> None:
+    def _compute(self, start: int, goal: int) -> None:
         self._size, self.last_expanded = compute_shortest_path(
             self._indptr, self._indices, self._in_indptr, self._in_edges, self._edge_src, self._cost, self._rowcol,
-            self.hscale, self.start, self.goal, self._km, self._g, self._rhs, self._inU, self._key1, self._key2,
+            self.hscale, start, goal, self._km, self._g, self._rhs, self._inU, self._key1, self._key2,
             self._h1, self._h2, self._hn, self._size)
 
     @property
-    def costs(self) -> np.ndarray:
+    def costs(self) -> FloatArray:
         """The planner's current edge costs (read-only view)."""
-        v = self._cost.view()
+        v: FloatArray = self._cost.view()
         v.setflags(write=False)
         return v
 
@@ -100,7 +104,7 @@ class DStarLitePlanner:
         return float(min(self._g[int(node)], self._rhs[int(node)]))
 
     # -------------------------------------------------------------- queries
-    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
+    def plan_nodes(self, start: int, goal: int) -> IntArray:
         check_nodes(self.graph, start, goal)
         start, goal = int(start), int(goal)
         if self.goal != goal or self.start is None:
@@ -108,18 +112,18 @@ class DStarLitePlanner:
         elif start != self.start:
             self._km += self.hscale * float(np.max(np.abs(self._rowcol[self.start] - self._rowcol[start])))
             self.start = start
-        self._compute()
+        self._compute(start, goal)
         out = np.empty(self.graph.n_nodes, np.int64)
         k = extract_path(self._indptr, self._indices, self._cost, self._g, self._rhs[start], start, goal, out)
         if k == 0:
             raise no_path(self.graph, start, goal)
         return out[:k].copy()
 
-    def plan(self, start: int, goal: int):
+    def plan(self, start: int, goal: int) -> PlanResult:
         nodes = self.plan_nodes(start, goal)
         return make_result(self.graph, self._scoring, nodes, self.name, steps=self.last_expanded)
 
-    def update_costs(self, edge_ids, new_values) -> None:
+    def update_costs(self, edge_ids: npt.ArrayLike, new_values: npt.ArrayLike) -> None:
         """Change the cost of some edges; the next :meth:`replan`/:meth:`plan` repairs the search.
 
         Parameters
@@ -135,30 +139,38 @@ class DStarLitePlanner:
             raise PlannerError("D* Lite needs finite positive edge costs")
         if len(e) == 0:
             return
+        active = self._active()
         for k in range(len(e)):
-            if self.start is None:
+            if active is None:
                 self._cost[e[k]] = v[k]
             else:
                 self._size = update_edge(int(e[k]), float(v[k]), self._indptr, self._indices, self._edge_src, self._cost,
-                                          self._g, self._rhs, self._inU, self._key1, self._key2, self._h1, self._h2, self._hn,
-                                          self._size, self._rowcol, self.hscale, self.start, self.goal, self._km)
+                                         self._g, self._rhs, self._inU, self._key1, self._key2, self._h1, self._h2,
+                                         self._hn, self._size, self._rowcol, self.hscale, *active, self._km)
         new_scale = chebyshev_scale(self.graph, self._cost)
         if new_scale < self.hscale:
             # the heuristic would overestimate: rebuild the search with the new bound
             self.hscale = new_scale
-            if self.start is not None:
-                self._reset(self.start, self.goal)
+            if active is not None:
+                self._reset(*active)
         cm = self.costmap
         self._scoring = CostMap(self._cost.copy(), to_delays(np.maximum(self._cost, 1e-12), cm.delay_resolution),
                                 cm.layers, cm.delay_resolution)
 
-    def replan(self):
-        """Plan again from the current start to the current goal after :meth:`update_costs`."""
-        if self.start is None:
-            raise PlannerError("replan() needs a previous plan(start, goal)")
-        return self.plan(self.start, self.goal)
+    def _active(self) -> tuple[int, int] | None:
+        """The ``(start, goal)`` of the search state, None before the first plan."""
+        if self.start is None or self.goal is None:
+            return None
+        return self.start, self.goal
 
-    def plan_many(self, starts, goals=None) -> PathBatch:
+    def replan(self) -> PlanResult:
+        """Plan again from the current start to the current goal after :meth:`update_costs`."""
+        active = self._active()
+        if active is None:
+            raise PlannerError("replan() needs a previous plan(start, goal)")
+        return self.plan(*active)
+
+    def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
         """Paths for many pairs: one D* Lite per distinct goal (in parallel), the start moving between
         its pairs so the search state is reused. Uses the planner's current costs.
         """
@@ -171,10 +183,6 @@ class DStarLitePlanner:
         gstart = np.concatenate([first, [len(S)]]).astype(np.int64)
         args = (self._indptr, self._indices, self._in_indptr, self._in_edges, self._edge_src, self._cost, self._rowcol,
                 self.hscale, ug.astype(np.int64), gstart, gorder, S)
-        lens = np.zeros(len(S), np.int64)
         dummy = np.zeros(1, np.int64)
-        plan_pairs(*args, lens, dummy, dummy, False)
-        offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
-        flat = np.empty(int(offsets[-1]), np.int64)
-        plan_pairs(*args, dummy, flat, offsets, True)
-        return PathBatch(flat, offsets)
+        return run_two_pass(lambda lens: plan_pairs(*args, lens, dummy, dummy, False),
+                            lambda flat, offsets: plan_pairs(*args, dummy, flat, offsets, True), len(S))

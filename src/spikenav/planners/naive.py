@@ -11,10 +11,15 @@ improvement (see :mod:`spikenav.planners.astar_legacy`).
 
 from __future__ import annotations
 
-import numpy as np
+import numpy.typing as npt
 
+from spikenav.core.arrays import IntArray
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
+from spikenav.planners._common import PathBatch
 from spikenav.planners._tree import TreePlanner
-from spikenav.planners.base import register
+from spikenav.planners.astar_legacy import LegacyAStarPlanner
+from spikenav.planners.base import PlanResult, make_result, register
 
 
 @register("naive")
@@ -38,28 +43,23 @@ class NaivePlanner(TreePlanner):
 
     name = "naive"
 
-    def __init__(self, graph, costmap, legacy: bool = False):
+    def __init__(self, graph: WaypointGraph, costmap: CostMap, legacy: bool = False) -> None:
         self.legacy = bool(legacy)
         self._setup(graph, costmap, graph.edge_length_m, costmap.values)
-        if self.legacy:
-            from spikenav.planners.astar_legacy import LegacyAStarPlanner
+        self._inner = LegacyAStarPlanner(graph, costmap, uniform=True) if self.legacy else None
 
-            self._inner = LegacyAStarPlanner(graph, costmap, uniform=True)
-
-    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
-        if self.legacy:
+    def plan_nodes(self, start: int, goal: int) -> IntArray:
+        if self._inner is not None:
             return self._inner.plan_nodes(start, goal)
         return super().plan_nodes(start, goal)
 
-    def plan(self, start: int, goal: int):
-        if not self.legacy:
+    def plan(self, start: int, goal: int) -> PlanResult:
+        if self._inner is None:
             return super().plan(start, goal)
-        from spikenav.planners.base import make_result
-
         nodes = self._inner.plan_nodes(start, goal)
         return make_result(self.graph, self.costmap, nodes, self.name, steps=self._inner.last_expanded)
 
-    def plan_many(self, starts, goals=None):
-        if self.legacy:
+    def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
+        if self._inner is not None:
             return self._inner.plan_many(starts, goals)
         return super().plan_many(starts, goals)

@@ -37,8 +37,10 @@ from spikenav.planners.base import PlannerError, register
 
 
 @njit(cache=True)
-def _rrt_query(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_order, start, goal, key,
-               max_iter, budget, goal_bias, in_tree, parent, gcost, stack):
+def _rrt_query(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edges: IntArray, edge_src: IntArray,
+               cost: FloatArray, xy: FloatArray, near_order: IntArray, start: int, goal: int, key: np.uint64,
+               max_iter: int, budget: int, goal_bias: float, in_tree: BoolArray, parent: IntArray, gcost: FloatArray,
+               stack: IntArray) -> int:
     """One RRT* query; fills ``parent``. Returns iterations used, or -1 if the goal never joined."""
     n = indptr.shape[0] - 1
     for i in range(n):
@@ -56,7 +58,7 @@ def _rrt_query(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_or
             break
         state, u01 = uniform(state)
         if u01 < goal_bias:
-            smp = goal
+            smp = np.int64(goal)
         else:
             state, r = splitmix(state)
             smp = np.int64(r % np.uint64(n))
@@ -134,8 +136,9 @@ def _rrt_query(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_or
 
 
 @njit(cache=True, parallel=True)
-def _rrt_many(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_order, S, G, base, max_iter, budget,
-              goal_bias, lens, buf):
+def _rrt_many(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edges: IntArray, edge_src: IntArray,
+              cost: FloatArray, xy: FloatArray, near_order: IntArray, S: IntArray, G: IntArray, base: np.uint64,
+              max_iter: int, budget: int, goal_bias: float, lens: IntArray, buf: Int32Array) -> None:
     n = indptr.shape[0] - 1
     nchunk = min(S.shape[0], 256)
     for c in prange(nchunk):

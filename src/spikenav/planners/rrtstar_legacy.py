@@ -48,14 +48,16 @@ from spikenav.planners.base import PlannerError, register
 
 
 @njit(cache=True, inline="always")
-def _d2(rc, a, b):
-    dr = rc[a, 0] - rc[b, 0]
-    dc = rc[a, 1] - rc[b, 1]
+def _d2(rc: FloatArray, a: int, b: int) -> float:
+    dr: float = rc[a, 0] - rc[b, 0]
+    dc: float = rc[a, 1] - rc[b, 1]
     return dr * dr + dc * dc
 
 
 @njit(cache=True)
-def _legacy_query(indptr, indices, cost, rc, start, goal, key, max_draws, cand, is_cand, order, parent, gcost):
+def _legacy_query(indptr: IntArray, indices: IntArray, cost: FloatArray, rc: FloatArray, start: int, goal: int,
+                  key: np.uint64, max_draws: int, cand: IntArray, is_cand: BoolArray, order: IntArray, parent: IntArray,
+                  gcost: FloatArray) -> int:
     """One query; fills ``parent``. Returns the number of draws, or -1 if the goal never joined."""
     n = indptr.shape[0] - 1
     nc = 0
@@ -151,7 +153,8 @@ def _legacy_query(indptr, indices, cost, rc, start, goal, key, max_draws, cand, 
 
 
 @njit(cache=True, parallel=True)
-def _legacy_many(indptr, indices, cost, rc, S, G, base, max_draws, lens, buf):
+def _legacy_many(indptr: IntArray, indices: IntArray, cost: FloatArray, rc: FloatArray, S: IntArray, G: IntArray,
+                 base: np.uint64, max_draws: int, lens: IntArray, buf: Int32Array) -> None:
     n = indptr.shape[0] - 1
     nchunk = min(S.shape[0], 256)
     for c in prange(nchunk):

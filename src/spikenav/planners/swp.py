@@ -2,9 +2,15 @@
 
 from __future__ import annotations
 
-import numpy as np
+from typing import Any
 
+import numpy as np
+import numpy.typing as npt
+
+from spikenav.core.arrays import FloatArray, IntArray
 from spikenav.core.errors import NoPathError
+from spikenav.core.graph import GraphError, WaypointGraph
+from spikenav.core.layers import CostMap
 from spikenav.planners.base import PlannerError, PlanResult, register
 from spikenav.swp import dynamics, neurocost
 from spikenav.swp import engine as swp_engine
@@ -35,7 +41,8 @@ class SWPPlanner:
 
     name = "swp"
 
-    def __init__(self, graph, costmap, readout: str = "causal", engine: str = "event", beta: int = dynamics.DEFAULT_BETA):
+    def __init__(self, graph: WaypointGraph, costmap: CostMap, readout: str = "causal", engine: str = "event",
+                 beta: int = dynamics.DEFAULT_BETA) -> None:
         if readout not in readouts.READOUTS:
             raise PlannerError(f"unknown readout {readout!r}; choose causal or legacy")
         if engine not in ("event", "grid", "csr", "reference"):
@@ -44,10 +51,10 @@ class SWPPlanner:
         self._indptr = graph.indptr
         self._indices = graph.indices
         self._delays = np.ascontiguousarray(costmap.delays, dtype=np.int64)
-        self._elen_cache = None
+        self._elen_cache: FloatArray | None = None
         # The event engine: one prepared query object (checked, compact arrays and work space),
         # so that a causal plan is a single compiled call (wave + trace).
-        self._grid = None
+        self._grid: GridQuery | None = None
         if engine == "grid" or (engine == "event" and graph.n_nodes >= GRID_ENGINE_MIN_NODES):
             self._grid = GridQuery.from_graph(graph, self._delays, edge_length=True)
             if self._grid is None and engine == "grid":
@@ -61,18 +68,18 @@ class SWPPlanner:
             self.engine = "event"
 
     @property
-    def _elen(self) -> np.ndarray:
+    def _elen(self) -> FloatArray:
         """Edge lengths (metres), computed when first needed (the grid engine does not need them)."""
         if self._elen_cache is None:
             self._elen_cache = np.ascontiguousarray(self.graph.edge_length_m, dtype=np.float64)
         return self._elen_cache
 
     @property
-    def query(self):
+    def query(self) -> GridQuery | swp_engine.PathQuery | None:
         """The prepared engine query object (:class:`GridQuery` or ``PathQuery``), None for the reference."""
         return self._grid if self._grid is not None else self._pq
 
-    def spike_wave(self, start: int, goal: int):
+    def spike_wave(self, start: int, goal: int) -> tuple[IntArray, int, int, IntArray | None]:
         """Run the wave; returns ``(first_spike, goal_time, spikes, parent_or_None)``."""
         if start == goal:
             t = np.full(self.graph.n_nodes, -1, np.int64)
@@ -83,7 +90,7 @@ class SWPPlanner:
             if goal_time < 0:
                 raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}")
             return self._grid.first_spike(), goal_time, spikes, self._grid.parents()
-        if self.engine == "event":
+        if self._pq is not None and self._ws is not None:  # the event engine on the CSR
             goal_time, spikes = self._pq.wave(start, goal)
             if goal_time < 0:
                 raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}")
@@ -94,29 +101,33 @@ class SWPPlanner:
         first = int(np.count_nonzero((table.first_spike >= 0) & (table.first_spike <= table.goal_time)))
         return table.first_spike, table.goal_time, first, None
 
-    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
+    def plan_nodes(self, start: int, goal: int) -> IntArray:
         """Node path only (the fast path used by batch evaluation and benchmarks)."""
         q = self.query
         if q is not None and self.readout == "causal" and start != goal:
             try:
-                return q(start, goal)  # one compiled call: wave until the goal fires + causal trace
+                nodes: IntArray = q(start, goal)  # one compiled call: wave until the goal fires + causal trace
+                return nodes
             except NoPathError:
                 raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}") from None
         first, _, _, parent = self.spike_wave(start, goal)
         return self._read(first, parent, start, goal)
 
-    def _read(self, first, parent, start, goal):
+    def _read(self, first: IntArray, parent: IntArray | None, start: int, goal: int) -> IntArray:
         if start == goal:
             return np.array([start], dtype=np.int64)
+        nodes: IntArray
         if self.readout == "legacy":
-            return readouts.legacy_path(self._indptr, self._indices, self.graph.rowcol, first, start, goal)
+            nodes = readouts.legacy_path(self._indptr, self._indices, self.graph.rowcol, first, start, goal)
+            return nodes
         if parent is None:
             parent, _ = readouts.causal_parents(self._indptr, self._indices, self._delays, self._elen, first, start)
-        return readouts.trace_parents(parent, start, goal)
+        nodes = readouts.trace_parents(parent, start, goal)
+        return nodes
 
     def plan(self, start: int, goal: int) -> PlanResult:
         if self._grid is not None and start != goal:
-            return self._plan_grid(start, goal)
+            return self._plan_grid(self._grid, start, goal)
         first, goal_time, spikes, parent = self.spike_wave(start, goal)
         nodes = self._read(first, parent, start, goal)
         # Synaptic events of the fire-once wave (swp.neurocost), from the first-spike times.
@@ -124,18 +135,19 @@ class SWPPlanner:
         return grid_result(self.graph, self.costmap, nodes, spikes=spikes, steps=goal_time, first_spike=first.copy(),
                            synaptic_events=events)
 
-    def _plan_grid(self, start: int, goal: int) -> PlanResult:
+    def _plan_grid(self, gq: GridQuery, start: int, goal: int) -> PlanResult:
         """:meth:`plan` on the grid engine: one compiled call (wave, per-node times, causal path),
         counts from the kernel, scores vectorised.
         """
-        gq = self._grid
         first = np.empty(self.graph.n_nodes, np.int64)
         if self.readout == "causal":
             try:
                 nodes = gq(start, goal, times=first)
             except NoPathError:
                 raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}") from None
-            goal_time, spikes = gq.last[1], gq.last[2]
+            last = gq.last
+            assert last is not None  # the call above set it
+            goal_time, spikes = last[1], last[2]
         else:
             goal_time, spikes = gq.wave(start, goal, out=first)
             if goal_time < 0:
@@ -145,30 +157,28 @@ class SWPPlanner:
                            synaptic_events=gq.events)
 
 
-def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
+def grid_result(graph: WaypointGraph, costmap: CostMap, nodes: npt.ArrayLike, **extra: Any) -> PlanResult:
     """:func:`~spikenav.planners.base.make_result` with the path's edges found in one compiled loop
     (any graph; named for the large grid maps where the per-step Python lookups showed).
     """
     from spikenav.swp.grid_kernels import edge_ids
 
-    nodes = np.asarray(nodes, np.int64)
-    edges = np.empty(max(len(nodes) - 1, 0), np.int64)
-    edge_ids(graph.indptr, graph.indices, nodes, edges)
+    ids = np.asarray(nodes, np.int64)
+    edges: IntArray = np.empty(max(len(ids) - 1, 0), np.int64)
+    edge_ids(graph.indptr, graph.indices, ids, edges)
     if graph.multi and len(edges):  # of parallel synapses the one whose spike arrived first
-        edges = graph.path_edges(nodes.tolist(), costmap.values)
+        edges = graph.path_edges(ids.tolist(), costmap.values)
     if len(edges) and edges.min() < 0:
-        from spikenav.core.graph import GraphError
-
         raise GraphError("the path takes a step along no edge")
-    rc = graph.rowcol[nodes]
+    rc = graph.rowcol[ids]
     if "edge_length_m" in graph._cache or graph.latlon is not None:
         length = float(graph.edge_length_m[edges].sum())
     else:  # the same per-edge lengths as graph.edge_length_m (planar), without computing them for every edge
-        length = float(np.linalg.norm(graph.xy[nodes[1:]] - graph.xy[nodes[:-1]], axis=1).sum())
-    if len(nodes) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
+        length = float(np.linalg.norm(graph.xy[ids[1:]] - graph.xy[ids[:-1]], axis=1).sum())
+    if len(ids) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
         # as make_result: the wave's re-fires (paper's beta) are counted from the same delays on first read
-        extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, int(nodes[0]),
+        extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, int(ids[0]),
                                           int(extra.get("steps", 0)), dynamics.DEFAULT_BETA))
-    return PlanResult(nodes=nodes.tolist(), path=list(map(tuple, rc.tolist())),
+    return PlanResult(nodes=ids.tolist(), path=list(map(tuple, rc.tolist())),
                       delay_cost=int(costmap.delays[edges].sum()), normalized_cost=float(costmap.values[edges].sum()),
                       length_m=length, planner="swp", **extra)
