@@ -72,6 +72,30 @@ class WaypointGraph:
         A multigraph (a Nav2 route graph): self-loops and parallel edges (several synapses
         ``i -> j``, each its own edge id, in the order given) are allowed. Without it every
         edge joins two different nodes and no pair twice.
+
+    Raises
+    ------
+    GraphError
+        If the arrays do not make a graph (sizes, CSR order, self-loops, no nodes).
+
+    Examples
+    --------
+    A 3 x 4 grid, 5 m apart, without the cell (1, 1):
+
+    >>> from spikenav.core import WaypointGraph
+    >>> g = WaypointGraph.grid(3, 4, spacing_m=5.0, removed=[(1, 1)])
+    >>> g
+    WaypointGraph(n_nodes=11, n_edges=42, shape=(3, 4))
+    >>> g.node((2, 3)), g.cell(10)
+    (10, (2, 3))
+    >>> g.neighbours(g.node((0, 0))).tolist()
+    [1, 4]
+    >>> float(g.edge_length_m[g.edge_id(0, 1)])
+    5.0
+    >>> g.node((1, 1))
+    Traceback (most recent call last):
+    ...
+    spikenav.core.graph.GraphError: no waypoint at (1, 1) in this 3x4 map (a removed cell); nearest waypoints: ...
     """
 
     rowcol: IntArray

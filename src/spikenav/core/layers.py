@@ -87,6 +87,19 @@ class CostMap:
     layers : tuple of str
         The layers that were combined.
     delay_resolution : int
+
+    Examples
+    --------
+    One query's map, from the layers (:meth:`CostLayers.costmap`):
+
+    >>> from spikenav.core import CostLayers
+    >>> layers = CostLayers(4, names=("slope",))
+    >>> layers.set("slope", [0, 1], [10.0, 5.5])
+    >>> cm = layers.costmap()
+    >>> cm.values.tolist(), cm.delays.tolist(), cm.layers
+    ([10.0, 5.5, 1.0, 1.0], [10, 6, 1, 1], ('slope',))
+    >>> layers.costmap(delay_resolution=2).delays.tolist()
+    [20, 11, 2, 2]
     """
 
     values: FloatArray
@@ -124,6 +137,28 @@ class CostLayers:
         Number of directed edges of the graph the layers belong to.
     names : sequence of str
         Layer names; each starts at 1 everywhere (the paper initialises every delay to 1).
+
+    Raises
+    ------
+    LayerError
+        On a bad layer name, a value outside [1, 10] or of the wrong shape.
+
+    Examples
+    --------
+    >>> from spikenav.core import CostLayers
+    >>> layers = CostLayers(n_edges=3)
+    >>> layers.names
+    ('current', 'obstacle', 'slope', 'blocked')
+    >>> before = layers.version
+    >>> layers.set("slope", [2], [7.0])
+    >>> layers["slope"].tolist(), layers.version != before
+    ([1.0, 1.0, 7.0], True)
+    >>> layers.combine(["slope", "obstacle"]).tolist()
+    [1.0, 1.0, 10.0]
+    >>> layers.set("slope", [0], [11.0])
+    Traceback (most recent call last):
+    ...
+    spikenav.core.layers.LayerError: layer values must be finite and within [1, 10]
     """
 
     def __init__(self, n_edges: int, names: Sequence[str] = STANDARD_LAYERS) -> None:
@@ -288,6 +323,19 @@ class Calibration:
     ------
     LayerError
         A non-finite mean, or a negative or non-finite sd or n_sd.
+
+    Examples
+    --------
+    >>> from spikenav.core import Calibration
+    >>> c = Calibration(mean=2.0, sd=0.5)
+    >>> c.low, c.high
+    (1.0, 3.0)
+    >>> c.to_cost(2.5), c.to_cost(100.0)
+    (7.75, 10.0)
+    >>> c.to_cost([1.0, 2.0, float("nan")]).tolist()
+    [1.0, 5.5, nan]
+    >>> Calibration.fit([1.0, 2.0, 3.0])
+    Calibration(mean=2.0, sd=1.0, n_sd=2.0)
     """
 
     mean: float

@@ -22,8 +22,6 @@ from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap
 
 
-
-
 class PlannerError(SpikenavError, ValueError):
     """Unknown planner or invalid planner option."""
 
@@ -60,6 +58,21 @@ class PlanResult:
         for search planners.
     first_spike : int array or None
         SWP first-spike time of every neuron (-1 if it never fired); None for other planners.
+
+    Examples
+    --------
+    Every planner returns one, scored on the same cost map:
+
+    >>> from spikenav.core import CostLayers, WaypointGraph
+    >>> from spikenav.planners import make_planner
+    >>> g = WaypointGraph.grid(3, 3)
+    >>> r = make_planner("dijkstra", g, CostLayers(g.n_edges).costmap()).plan(0, 8)
+    >>> r.path, r.nodes
+    ([(0, 0), (1, 1), (2, 2)], [0, 4, 8])
+    >>> r.delay_cost, r.normalized_cost, round(r.length_m, 2)
+    (2, 2.0, 14.14)
+    >>> r.to_dict()["planner"]
+    'dijkstra'
     """
 
     nodes: list[int]
@@ -173,7 +186,38 @@ PlanResult.path = property(_get_path, _set_path, doc="The path's (row, col) cell
 
 def make_result(graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int] | IntArray, planner: str,
                 **extra: Any) -> PlanResult:
-    """Score a node path on the shared objective."""
+    """Score a node path on the shared objective.
+
+    Parameters
+    ----------
+    graph : WaypointGraph
+    costmap : CostMap
+        The objective: ``normalized_cost`` sums its ``values``, ``delay_cost`` its ``delays``.
+    nodes : sequence of int
+        Node ids, start first; consecutive nodes must be joined by an edge.
+    planner : str
+        Name recorded in the result.
+    **extra
+        Further :class:`PlanResult` fields (``steps``, ``spikes``, ...).
+
+    Returns
+    -------
+    PlanResult
+
+    Raises
+    ------
+    GraphError
+        If two consecutive nodes are not connected.
+
+    Examples
+    --------
+    >>> from spikenav.core import CostLayers, WaypointGraph
+    >>> from spikenav.planners import make_result
+    >>> g = WaypointGraph.grid(1, 3)
+    >>> r = make_result(g, CostLayers(g.n_edges).costmap(), [0, 1, 2], "by hand", steps=2)
+    >>> r.path, r.delay_cost, r.length_m, r.steps
+    ([(0, 0), (0, 1), (0, 2)], 2, 10.0, 2)
+    """
     ids = [int(n) for n in nodes]
     edges = graph.path_edges(ids, costmap.values) if len(ids) > 1 else np.zeros(0, dtype=np.int64)
     if planner == "swp" and len(ids) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
@@ -199,6 +243,17 @@ class Planner(Protocol):
     A planner is built once per (graph, cost map), doing any precomputation there, and then
     answers queries between node ids. It raises :class:`~spikenav.core.errors.NoPathError` when the
     goal is unreachable.
+
+    Examples
+    --------
+    Every registered planner satisfies it:
+
+    >>> from spikenav.core import CostLayers, WaypointGraph
+    >>> from spikenav.planners import Planner, make_planner
+    >>> g = WaypointGraph.grid(3, 3)
+    >>> p: Planner = make_planner("astar_admissible", g, CostLayers(g.n_edges).costmap())
+    >>> p.name, p.plan(0, 8).nodes
+    ('astar_admissible', [0, 4, 8])
     """
 
     name: str
@@ -215,7 +270,36 @@ _P = TypeVar("_P", bound=Planner)
 
 
 def register(name: str) -> Callable[[type[_P]], type[_P]]:
-    """Class decorator: make a planner available as ``name``."""
+    """Class decorator: make a planner available as ``name`` (and set its ``name``).
+
+    Parameters
+    ----------
+    name : str
+        The name :func:`make_planner` and the command line know it by.
+
+    Returns
+    -------
+    callable
+        The decorator; it returns the class unchanged but for ``name``.
+
+    Examples
+    --------
+    A planner that walks the first out-edge until it reaches the goal (skipped here: it would
+    stay registered in this process):
+
+    >>> from spikenav.planners import available, make_result, register
+    >>> @register("first_edge")                          # doctest: +SKIP
+    ... class FirstEdge:
+    ...     def __init__(self, graph, costmap):
+    ...         self.graph, self.costmap = graph, costmap
+    ...     def plan(self, start, goal):
+    ...         nodes = [start]
+    ...         while nodes[-1] != goal:
+    ...             nodes.append(int(self.graph.neighbours(nodes[-1])[0]))
+    ...         return make_result(self.graph, self.costmap, nodes, self.name)
+    >>> "first_edge" in available()                      # doctest: +SKIP
+    True
+    """
 
     def deco(cls: type[_P]) -> type[_P]:
         _REGISTRY[name] = cls
@@ -226,12 +310,53 @@ def register(name: str) -> Callable[[type[_P]], type[_P]]:
 
 
 def available() -> tuple[str, ...]:
+    """The names of every registered planner, sorted.
+
+    Examples
+    --------
+    >>> from spikenav.planners import available
+    >>> "swp" in available() and "dijkstra" in available()
+    True
+    """
     _load_builtin()
     return tuple(sorted(_REGISTRY))
 
 
 def make_planner(name: str, graph: WaypointGraph, costmap: CostMap, **options: Any) -> Planner:
-    """Build the planner registered as ``name``."""
+    """Build the planner registered as ``name``.
+
+    Parameters
+    ----------
+    name : str
+        One of :func:`available`.
+    graph : WaypointGraph
+    costmap : CostMap
+        The objective every planner is scored on.
+    **options
+        The planner's own options (for example ``seed`` for ``rrtstar``).
+
+    Returns
+    -------
+    Planner
+
+    Raises
+    ------
+    PlannerError
+        On an unknown name or an invalid option.
+
+    Examples
+    --------
+    >>> from spikenav.core import CostLayers, WaypointGraph
+    >>> from spikenav.planners import make_planner
+    >>> g = WaypointGraph.grid(4, 4)
+    >>> planner = make_planner("rrtstar", g, CostLayers(g.n_edges).costmap(), seed=1)
+    >>> planner.plan(0, 15).nodes[-1]
+    15
+    >>> make_planner("nope", g, CostLayers(g.n_edges).costmap())
+    Traceback (most recent call last):
+    ...
+    spikenav.planners.base.PlannerError: unknown planner 'nope'; choose from ...
+    """
     _load_builtin()
     try:
         cls = _REGISTRY[name]
