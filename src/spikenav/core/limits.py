@@ -122,13 +122,18 @@ def _show(value: object) -> str:
     return text if len(text) <= MAX_NUMBER_CHARS else f"{text[:12]}... ({len(text)} characters)"
 
 
+def _checked_text(value: str, spelling: re.Pattern[str], what: str, expected: str) -> str:
+    """``value`` stripped, when it is short and spelled as ``spelling`` says; else NumberError."""
+    text = value.strip()
+    if len(text) > MAX_NUMBER_CHARS or not spelling.match(text):
+        raise NumberError(f"{what} must be {expected}, got {_show(value)}")
+    return text
+
+
 def bounded_int(value: object, what: str, lo: int = -MAX_INT_ABS, hi: int = MAX_INT_ABS) -> int:
     """An integer from text (ASCII digits only) or from a parsed document (an int, not a bool)."""
     if isinstance(value, str):
-        text = value.strip()
-        if len(text) > MAX_NUMBER_CHARS or not _INT_TEXT.match(text):
-            raise NumberError(f"{what} must be an integer written in ASCII digits, got {_show(value)}")
-        value = int(text)
+        value = int(_checked_text(value, _INT_TEXT, what, "an integer written in ASCII digits"))
     elif isinstance(value, bool) or not isinstance(value, int):
         raise NumberError(f"{what} must be an integer, got {_show(value)}")
     return _range_check(value, lo, hi, what)
@@ -137,10 +142,7 @@ def bounded_int(value: object, what: str, lo: int = -MAX_INT_ABS, hi: int = MAX_
 def bounded_float(value: object, what: str, lo: float = -MAX_FLOAT_ABS, hi: float = MAX_FLOAT_ABS) -> float:
     """A finite float in ``[lo, hi]`` from text (YAML 1.2 / JSON spelling, ASCII) or a parsed int/float."""
     if isinstance(value, str):
-        text = value.strip()
-        if len(text) > MAX_NUMBER_CHARS or not _FLOAT_TEXT.match(text):
-            raise NumberError(f"{what} must be a number, got {_show(value)}")
-        value = float(text)
+        value = float(_checked_text(value, _FLOAT_TEXT, what, "a number"))
     elif isinstance(value, bool) or not isinstance(value, (int, float)):
         raise NumberError(f"{what} must be a number, got {_show(value)}")
     elif isinstance(value, int):

@@ -14,15 +14,7 @@ from numba import njit, prange
 from spikenav.core.arrays import BoolArray, FloatArray, IntArray
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap
-from spikenav.planners._common import (
-    PathBatch,
-    as_pairs,
-    check_nodes,
-    emit_path,
-    no_path,
-    run_two_pass,
-    trace_to,
-)
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, no_path, run_two_pass, trace_to
 from spikenav.planners._heap import heap_push, pop_open, reset_search
 from spikenav.planners.base import PlanResult, make_result
 
