@@ -29,10 +29,14 @@ from spikenav.core.geodesy import enu_to_geodetic, geodetic_to_enu, haversine_m
 from spikenav.core.layout import (
     DEFAULT_CONNECT_RADIUS_M,
     NEIGHBOURS_8,
+    csc_of,
     csr_from_pairs,
     csr_order,
+    csr_problem,
     grid_layout,
+    least_parallel,
     radius_pairs,
+    reverse_edges,
 )
 
 # The coordinate conversions, the grid constants and csr_order were defined here first; they
@@ -118,18 +122,9 @@ class WaypointGraph:
             raise GraphError(f"xy has {len(xy)} rows, rowcol has {n}")
         if n == 0:
             raise GraphError("the waypoint graph is empty (no waypoints)")
-        if len(indptr) != n + 1 or indptr[0] != 0 or indptr[-1] != len(indices) or np.any(np.diff(indptr) < 0):
-            raise GraphError("indptr is not a valid CSR row pointer for this graph")
-        if len(indices) and (indices.min() < 0 or indices.max() >= n):
-            raise GraphError("edge target out of range")
-        src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
-        if not self.multi and np.any(src == indices):
-            raise GraphError("self-loops are not allowed")
-        key = src * n + indices
-        if len(key) > 1 and np.any(np.diff(key) < 0):
-            raise GraphError("neighbours must be sorted ascending within each node")
-        if not self.multi and len(key) > 1 and np.any(np.diff(key) == 0):
-            raise GraphError("neighbours must be sorted ascending within each node, without duplicates")
+        problem = csr_problem(n, indptr, indices, self.multi)
+        if problem:
+            raise GraphError(problem)
         latlon = None if self.latlon is None else np.ascontiguousarray(self.latlon, dtype=np.float64).reshape(-1, 2)
         if latlon is not None and len(latlon) != n:
             raise GraphError(f"latlon has {len(latlon)} rows, rowcol has {n}")
@@ -288,9 +283,7 @@ class WaypointGraph:
 
     def _in(self) -> tuple[IntArray, IntArray]:
         def make() -> tuple[IntArray, IntArray]:
-            order = np.lexsort((self.edge_src, self.indices)).astype(np.int64)
-            counts = np.bincount(self.indices, minlength=self.n_nodes)
-            ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+            ptr, order = csc_of(self.n_nodes, self.edge_src, self.indices)
             order.setflags(write=False)
             ptr.setflags(write=False)
             return ptr, order
@@ -300,17 +293,7 @@ class WaypointGraph:
     @property
     def reverse_edge(self) -> IntArray:
         """For edge ``i -> j`` the id of ``j -> i``, or -1 when the graph has no such edge."""
-
-        def make() -> IntArray:
-            n = self.n_nodes
-            key = self.edge_src * n + self.indices
-            rkey = self.indices * n + self.edge_src
-            pos = np.searchsorted(key, rkey)
-            pos = np.minimum(pos, max(len(key) - 1, 0))
-            found = key[pos] == rkey if len(key) else np.zeros(0, bool)
-            return np.where(found, pos, -1).astype(np.int64)
-
-        return self._cached("reverse_edge", make)
+        return self._cached("reverse_edge", lambda: reverse_edges(self.n_nodes, self.edge_src, self.indices))
 
     @property
     def node_at(self) -> IntArray:
@@ -411,12 +394,6 @@ class WaypointGraph:
         from scipy.sparse import csr_matrix
 
         if self.multi:
-            w = np.asarray(weights, dtype=np.float64)
-            src, dst = self.edge_src, self.indices
-            keep = src != dst
-            key = src[keep] * self.n_nodes + dst[keep]
-            uniq, inv = np.unique(key, return_inverse=True)
-            least = np.full(len(uniq), np.inf)
-            np.minimum.at(least, inv, w[keep])
-            return csr_matrix((least, (uniq // self.n_nodes, uniq % self.n_nodes)), shape=(self.n_nodes,) * 2)
+            rows, cols, least = least_parallel(self.n_nodes, self.edge_src, self.indices, weights)
+            return csr_matrix((least, (rows, cols)), shape=(self.n_nodes,) * 2)
         return csr_matrix((np.asarray(weights, dtype=np.float64), self.indices, self.indptr), shape=(self.n_nodes,) * 2)

@@ -84,3 +84,52 @@ def csr_from_pairs(n: int, src: npt.ArrayLike, dst: npt.ArrayLike) -> tuple[IntA
     s, d = key // n, key % n
     indptr = np.concatenate([[0], np.cumsum(np.bincount(s, minlength=n))]).astype(np.int64)
     return indptr, d.astype(np.int64)
+
+
+def csr_problem(n: int, indptr: IntArray, indices: IntArray, multi: bool) -> str | None:
+    """Why ``(indptr, indices)`` is no CSR graph of ``n`` nodes (sorted rows; without ``multi``
+    no self-loops and no parallel edges), or None when it is one.
+    """
+    if len(indptr) != n + 1 or indptr[0] != 0 or indptr[-1] != len(indices) or np.any(np.diff(indptr) < 0):
+        return "indptr is not a valid CSR row pointer for this graph"
+    if len(indices) and (indices.min() < 0 or indices.max() >= n):
+        return "edge target out of range"
+    src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    if not multi and np.any(src == indices):
+        return "self-loops are not allowed"
+    key = src * n + indices
+    if len(key) > 1 and np.any(np.diff(key) < 0):
+        return "neighbours must be sorted ascending within each node"
+    if not multi and len(key) > 1 and np.any(np.diff(key) == 0):
+        return "neighbours must be sorted ascending within each node, without duplicates"
+    return None
+
+
+def csc_of(n: int, src: IntArray, dst: IntArray) -> tuple[IntArray, IntArray]:
+    """The edges grouped by target: ``(in_indptr, in_edges)``, sources ascending within a target."""
+    order = np.lexsort((src, dst)).astype(np.int64)
+    ptr = np.concatenate([[0], np.cumsum(np.bincount(dst, minlength=n))]).astype(np.int64)
+    return ptr, order
+
+
+def reverse_edges(n: int, src: IntArray, dst: IntArray) -> IntArray:
+    """For CSR edge ``i -> j`` the id of ``j -> i``, or -1 when there is none."""
+    key = src * n + dst
+    rkey = dst * n + src
+    pos = np.searchsorted(key, rkey)
+    pos = np.minimum(pos, max(len(key) - 1, 0))
+    found = key[pos] == rkey if len(key) else np.zeros(0, bool)
+    return np.where(found, pos, -1).astype(np.int64)
+
+
+def least_parallel(n: int, src: IntArray, dst: IntArray, weights: npt.ArrayLike) -> tuple[IntArray, IntArray, FloatArray]:
+    """A multigraph's edges as ``(rows, cols, weight)`` with one entry per node pair: of parallel
+    edges the least weight, self-loops dropped.
+    """
+    w = np.asarray(weights, dtype=np.float64)
+    keep = src != dst
+    key = src[keep] * n + dst[keep]
+    uniq, inv = np.unique(key, return_inverse=True)
+    least = np.full(len(uniq), np.inf)
+    np.minimum.at(least, inv, w[keep])
+    return uniq // n, uniq % n, least
