@@ -10,52 +10,47 @@ Coordinates
 * ``xy``      (n, 2) float local east/north metres in a tangent plane at ``origin``.
 * ``latlon``  (n, 2) float geodetic degrees, or ``None`` when the graph has no geodetic anchor.
 
-Conversions between local metres and geodetic coordinates use :mod:`pymap3d` (ENU on WGS84).
+Conversions between local metres and geodetic coordinates are :mod:`spikenav.core.geodesy`;
+the layouts the constructors build from are :mod:`spikenav.core.layout`.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 import numpy as np
+import numpy.typing as npt
 
+from spikenav.core.arrays import FloatArray, IntArray
 from spikenav.core.errors import SpikenavError
+from spikenav.core.geodesy import enu_to_geodetic, geodetic_to_enu, haversine_m
+from spikenav.core.layout import (
+    DEFAULT_CONNECT_RADIUS_M,
+    NEIGHBOURS_8,
+    csc_of,
+    csr_from_pairs,
+    csr_order,
+    csr_problem,
+    grid_layout,
+    least_parallel,
+    radius_pairs,
+    reverse_edges,
+)
 
-#: The authors connect waypoints that are closer than this (metres).
-DEFAULT_CONNECT_RADIUS_M = 7.75
+# The coordinate conversions, the grid constants and csr_order were defined here first; they
+# stay importable from this module.
+__all__ = [
+    "DEFAULT_CONNECT_RADIUS_M", "NEIGHBOURS_8", "GraphError", "WaypointGraph", "csr_order", "enu_to_geodetic",
+    "geodetic_to_enu", "haversine_m",
+]
 
-#: The 8-neighbourhood (cardinal and diagonal) in (drow, dcol).
-NEIGHBOURS_8 = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
+_T = TypeVar("_T")
 
 
 class GraphError(SpikenavError, ValueError):
     """The graph cannot be built from the given input, or a node does not exist."""
-
-
-def enu_to_geodetic(xy: np.ndarray, origin: tuple[float, float]) -> np.ndarray:
-    """Local east/north metres -> (lat, lon) degrees, on WGS84 at ``origin`` (height 0)."""
-    import pymap3d
-
-    xy = np.asarray(xy, dtype=np.float64)
-    lat, lon, _ = pymap3d.enu2geodetic(xy[:, 0], xy[:, 1], np.zeros(len(xy)), origin[0], origin[1], 0.0)
-    return np.column_stack([lat, lon])
-
-
-def geodetic_to_enu(latlon: np.ndarray, origin: tuple[float, float]) -> np.ndarray:
-    """(lat, lon) degrees -> local east/north metres, on WGS84 at ``origin`` (height 0)."""
-    import pymap3d
-
-    latlon = np.asarray(latlon, dtype=np.float64)
-    e, n, _ = pymap3d.geodetic2enu(latlon[:, 0], latlon[:, 1], np.zeros(len(latlon)), origin[0], origin[1], 0.0)
-    return np.column_stack([e, n])
-
-
-def haversine_m(lat1, lon1, lat2, lon2) -> np.ndarray:
-    """Great-circle distance in metres (mean Earth radius 6371 km), as the released analysis uses."""
-    lat1, lon1, lat2, lon2 = (np.radians(np.asarray(a, dtype=np.float64)) for a in (lat1, lon1, lat2, lon2))
-    a = np.sin((lat2 - lat1) / 2) ** 2 + np.cos(lat1) * np.cos(lat2) * np.sin((lon2 - lon1) / 2) ** 2
-    return 2 * 6371000.0 * np.arcsin(np.sqrt(a))
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,17 +76,41 @@ class WaypointGraph:
         A multigraph (a Nav2 route graph): self-loops and parallel edges (several synapses
         ``i -> j``, each its own edge id, in the order given) are allowed. Without it every
         edge joins two different nodes and no pair twice.
+
+    Raises
+    ------
+    GraphError
+        If the arrays do not make a graph (sizes, CSR order, self-loops, no nodes).
+
+    Examples
+    --------
+    A 3 x 4 grid, 5 m apart, without the cell (1, 1):
+
+    >>> from spikenav.core import WaypointGraph
+    >>> g = WaypointGraph.grid(3, 4, spacing_m=5.0, removed=[(1, 1)])
+    >>> g
+    WaypointGraph(n_nodes=11, n_edges=42, shape=(3, 4))
+    >>> g.node((2, 3)), g.cell(10)
+    (10, (2, 3))
+    >>> g.neighbours(g.node((0, 0))).tolist()
+    [1, 4]
+    >>> float(g.edge_length_m[g.edge_id(0, 1)])
+    5.0
+    >>> g.node((1, 1))
+    Traceback (most recent call last):
+    ...
+    spikenav.core.graph.GraphError: no waypoint at (1, 1) in this 3x4 map (a removed cell); nearest waypoints: ...
     """
 
-    rowcol: np.ndarray
-    xy: np.ndarray
-    indptr: np.ndarray
-    indices: np.ndarray
-    latlon: np.ndarray | None = None
+    rowcol: IntArray
+    xy: FloatArray
+    indptr: IntArray
+    indices: IntArray
+    latlon: FloatArray | None = None
     origin: tuple[float, float] | None = None
     shape: tuple[int, int] | None = None
     multi: bool = False
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+    _cache: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         rowcol = np.ascontiguousarray(self.rowcol, dtype=np.int64).reshape(-1, 2)
@@ -103,18 +122,9 @@ class WaypointGraph:
             raise GraphError(f"xy has {len(xy)} rows, rowcol has {n}")
         if n == 0:
             raise GraphError("the waypoint graph is empty (no waypoints)")
-        if len(indptr) != n + 1 or indptr[0] != 0 or indptr[-1] != len(indices) or np.any(np.diff(indptr) < 0):
-            raise GraphError("indptr is not a valid CSR row pointer for this graph")
-        if len(indices) and (indices.min() < 0 or indices.max() >= n):
-            raise GraphError("edge target out of range")
-        src = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
-        if not self.multi and np.any(src == indices):
-            raise GraphError("self-loops are not allowed")
-        key = src * n + indices
-        if len(key) > 1 and np.any(np.diff(key) < 0):
-            raise GraphError("neighbours must be sorted ascending within each node")
-        if not self.multi and len(key) > 1 and np.any(np.diff(key) == 0):
-            raise GraphError("neighbours must be sorted ascending within each node, without duplicates")
+        problem = csr_problem(n, indptr, indices, self.multi)
+        if problem:
+            raise GraphError(problem)
         latlon = None if self.latlon is None else np.ascontiguousarray(self.latlon, dtype=np.float64).reshape(-1, 2)
         if latlon is not None and len(latlon) != n:
             raise GraphError(f"latlon has {len(latlon)} rows, rowcol has {n}")
@@ -149,41 +159,23 @@ class WaypointGraph:
             raise GraphError(f"grid must have at least one row and column, got {rows}x{cols}")
         if not spacing_m > 0:
             raise GraphError(f"spacing must be positive, got {spacing_m}")
-        removed_set = {(int(r), int(c)) for r, c in removed}
         keep = np.ones((rows, cols), dtype=bool)
-        for r, c in removed_set:
+        for r, c in {(int(r), int(c)) for r, c in removed}:
             if not (0 <= r < rows and 0 <= c < cols):
                 raise GraphError(f"removed cell {(r, c)} is outside the {rows}x{cols} grid")
             keep[r, c] = False
-        rr, cc = np.nonzero(keep)
-        rowcol = np.column_stack([rr, cc])
-        theta = np.radians(rotation_deg)
-        east0, north0 = cc * spacing_m, -rr * spacing_m
-        xy = np.column_stack(
-            [east0 * np.cos(theta) - north0 * np.sin(theta), east0 * np.sin(theta) + north0 * np.cos(theta)]
-        )
-        node_at = -np.ones((rows, cols), dtype=np.int64)
-        node_at[rr, cc] = np.arange(len(rr))
-        srcs, dsts = [], []
-        for dr, dc in NEIGHBOURS_8:
-            r2, c2 = rr + dr, cc + dc
-            ok = (r2 >= 0) & (r2 < rows) & (c2 >= 0) & (c2 < cols)
-            tgt = np.full(len(rr), -1, dtype=np.int64)
-            tgt[ok] = node_at[r2[ok], c2[ok]]
-            ok = tgt >= 0
-            srcs.append(np.nonzero(ok)[0])
-            dsts.append(tgt[ok])
+        rowcol, xy, src, dst = grid_layout(keep, spacing_m, rotation_deg)
         latlon = enu_to_geodetic(xy, origin) if origin is not None else None
-        indptr, indices = _csr_from_pairs(len(rr), np.concatenate(srcs), np.concatenate(dsts))
+        indptr, indices = csr_from_pairs(len(rowcol), src, dst)
         return cls(rowcol, xy, indptr, indices, latlon=latlon, origin=origin, shape=(rows, cols))
 
     @classmethod
     def from_coordinates(
         cls,
-        rowcol: Sequence[tuple[int, int]] | np.ndarray,
+        rowcol: Sequence[tuple[int, int]] | npt.ArrayLike,
         *,
-        latlon: np.ndarray | None = None,
-        xy: np.ndarray | None = None,
+        latlon: npt.ArrayLike | None = None,
+        xy: npt.ArrayLike | None = None,
         radius_m: float = DEFAULT_CONNECT_RADIUS_M,
         origin: tuple[float, float] | None = None,
         shape: tuple[int, int] | None = None,
@@ -193,8 +185,6 @@ class WaypointGraph:
         Give either ``latlon`` (degrees; local metres are computed with pymap3d around
         ``origin``, by default the first node) or ``xy`` (local metres).
         """
-        from scipy.spatial import cKDTree
-
         rowcol = np.asarray(rowcol, dtype=np.int64).reshape(-1, 2)
         if (latlon is None) == (xy is None):
             raise GraphError("give exactly one of latlon or xy")
@@ -209,26 +199,24 @@ class WaypointGraph:
                 latlon = enu_to_geodetic(xy, origin)
         if len(xy) != len(rowcol):
             raise GraphError("rowcol and coordinates differ in length")
-        pairs = cKDTree(xy).query_pairs(r=radius_m, output_type="ndarray")
-        if len(pairs) and np.any(np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1) >= radius_m):
-            pairs = pairs[np.linalg.norm(xy[pairs[:, 0]] - xy[pairs[:, 1]], axis=1) < radius_m]
-        src = np.concatenate([pairs[:, 0], pairs[:, 1]]) if len(pairs) else np.zeros(0, np.int64)
-        dst = np.concatenate([pairs[:, 1], pairs[:, 0]]) if len(pairs) else np.zeros(0, np.int64)
-        indptr, indices = _csr_from_pairs(len(rowcol), src, dst)
+        src, dst = radius_pairs(xy, radius_m)
+        indptr, indices = csr_from_pairs(len(rowcol), src, dst)
         return cls(rowcol, xy, indptr, indices, latlon=latlon, origin=origin, shape=shape)
 
     @classmethod
-    def from_edges(cls, rowcol, xy, src, dst, **kwargs) -> WaypointGraph:
+    def from_edges(cls, rowcol: npt.ArrayLike, xy: npt.ArrayLike, src: npt.ArrayLike, dst: npt.ArrayLike,
+                   **kwargs: Any) -> WaypointGraph:
         """Nodes and an explicit list of directed edges ``src[k] -> dst[k]`` (any order; with
         ``multi=True`` every pair is kept, parallel ones in the order given: see :func:`csr_order`).
         """
-        n = len(np.asarray(rowcol).reshape(-1, 2))
+        nodes, coords = np.asarray(rowcol, np.int64), np.asarray(xy, np.float64)
+        n = len(nodes.reshape(-1, 2))
         if kwargs.get("multi"):
             order = csr_order(n, src, dst)
             indptr = np.concatenate([[0], np.cumsum(np.bincount(np.asarray(src, np.int64), minlength=n))])
-            return cls(rowcol, xy, indptr.astype(np.int64), np.asarray(dst, np.int64)[order], **kwargs)
-        indptr, indices = _csr_from_pairs(n, np.asarray(src), np.asarray(dst))
-        return cls(rowcol, xy, indptr, indices, **kwargs)
+            return cls(nodes, coords, indptr.astype(np.int64), np.asarray(dst, np.int64)[order], **kwargs)
+        indptr, indices = csr_from_pairs(n, np.asarray(src), np.asarray(dst))
+        return cls(nodes, coords, indptr, indices, **kwargs)
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -246,52 +234,56 @@ class WaypointGraph:
         return f"WaypointGraph(n_nodes={self.n_nodes}, n_edges={self.n_edges}, shape={self.shape})"
 
     # ------------------------------------------------------------------ derived arrays (cached)
-    def _cached(self, key, make):
+    def _cached(self, key: str, make: Callable[[], _T]) -> _T:
         if key not in self._cache:
             value = make()
             if isinstance(value, np.ndarray):
                 value.setflags(write=False)
             self._cache[key] = value
-        return self._cache[key]
+        cached: _T = self._cache[key]
+        return cached
+
+    def _grid_shape(self) -> tuple[int, int]:
+        assert self.shape is not None  # __post_init__ sets it from rowcol when not given
+        return self.shape
 
     @property
-    def edge_src(self) -> np.ndarray:
+    def edge_src(self) -> IntArray:
         """Source node of each edge."""
         return self._cached("edge_src", lambda: np.repeat(np.arange(self.n_nodes, dtype=np.int64), np.diff(self.indptr)))
 
     @property
-    def edge_dst(self) -> np.ndarray:
+    def edge_dst(self) -> IntArray:
         """Target node of each edge (same as ``indices``)."""
         return self.indices
 
     @property
-    def edge_length_m(self) -> np.ndarray:
+    def edge_length_m(self) -> FloatArray:
         """Length of each edge in metres: haversine when the graph is geodetic, else planar."""
 
-        def make():
+        def make() -> FloatArray:
             s, d = self.edge_src, self.indices
             if self.latlon is not None:
                 ll = self.latlon
                 return haversine_m(ll[s, 0], ll[s, 1], ll[d, 0], ll[d, 1])
-            return np.linalg.norm(self.xy[d] - self.xy[s], axis=1)
+            planar: FloatArray = np.linalg.norm(self.xy[d] - self.xy[s], axis=1)
+            return planar
 
         return self._cached("edge_length_m", make)
 
     @property
-    def in_indptr(self) -> np.ndarray:
+    def in_indptr(self) -> IntArray:
         """CSC row pointer: the edges into node ``i`` are ``in_edges[in_indptr[i]:in_indptr[i+1]]``."""
         return self._in()[0]
 
     @property
-    def in_edges(self) -> np.ndarray:
+    def in_edges(self) -> IntArray:
         """Edge ids grouped by target node, sources ascending within a target."""
         return self._in()[1]
 
-    def _in(self):
-        def make():
-            order = np.lexsort((self.edge_src, self.indices)).astype(np.int64)
-            counts = np.bincount(self.indices, minlength=self.n_nodes)
-            ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    def _in(self) -> tuple[IntArray, IntArray]:
+        def make() -> tuple[IntArray, IntArray]:
+            ptr, order = csc_of(self.n_nodes, self.edge_src, self.indices)
             order.setflags(write=False)
             ptr.setflags(write=False)
             return ptr, order
@@ -299,26 +291,16 @@ class WaypointGraph:
         return self._cached("in", make)
 
     @property
-    def reverse_edge(self) -> np.ndarray:
+    def reverse_edge(self) -> IntArray:
         """For edge ``i -> j`` the id of ``j -> i``, or -1 when the graph has no such edge."""
-
-        def make():
-            n = self.n_nodes
-            key = self.edge_src * n + self.indices
-            rkey = self.indices * n + self.edge_src
-            pos = np.searchsorted(key, rkey)
-            pos = np.minimum(pos, max(len(key) - 1, 0))
-            found = key[pos] == rkey if len(key) else np.zeros(0, bool)
-            return np.where(found, pos, -1).astype(np.int64)
-
-        return self._cached("reverse_edge", make)
+        return self._cached("reverse_edge", lambda: reverse_edges(self.n_nodes, self.edge_src, self.indices))
 
     @property
-    def node_at(self) -> np.ndarray:
+    def node_at(self) -> IntArray:
         """(rows, cols) array of node ids, -1 where a grid cell has no node."""
 
-        def make():
-            rows, cols = self.shape
+        def make() -> IntArray:
+            rows, cols = self._grid_shape()
             grid = -np.ones((rows, cols), dtype=np.int64)
             grid[self.rowcol[:, 0], self.rowcol[:, 1]] = np.arange(self.n_nodes)
             return grid
@@ -338,7 +320,7 @@ class WaypointGraph:
             r, c = (int(v) for v in rc)
         except (TypeError, ValueError):
             raise GraphError(f"a waypoint is given as (row, col), got {rc!r}") from None
-        rows, cols = self.shape
+        rows, cols = self._grid_shape()
         if not (0 <= r < rows and 0 <= c < cols) or self.node_at[r, c] < 0:
             where = "a removed cell" if 0 <= r < rows and 0 <= c < cols else "outside the grid"
             near = ", ".join(f"({a}, {b})" for a, b in self.nearest_cells((r, c)))
@@ -359,7 +341,7 @@ class WaypointGraph:
         r, c = self.rowcol[int(node)]
         return (int(r), int(c))
 
-    def neighbours(self, node: int) -> np.ndarray:
+    def neighbours(self, node: int) -> IntArray:
         """Out-neighbours of ``node``."""
         return self.indices[self.indptr[node] : self.indptr[node + 1]]
 
@@ -377,7 +359,7 @@ class WaypointGraph:
             raise GraphError(f"no edge {self.cell(i)} -> {self.cell(j)}")
         return int(k)
 
-    def path_edges(self, nodes: Sequence[int], weights: np.ndarray | None = None) -> np.ndarray:
+    def path_edges(self, nodes: Sequence[int], weights: npt.ArrayLike | None = None) -> IntArray:
         """Edge ids along a node path (raises :class:`GraphError` on a missing step).
 
         Of parallel edges (a multigraph) the step takes the one of least ``weights`` (the
@@ -399,11 +381,12 @@ class WaypointGraph:
         rc = self.rowcol
         return bool(self.n_edges == 0 or np.all(np.max(np.abs(rc[self.indices] - rc[self.edge_src]), axis=1) == 1))
 
-    def grid_distance(self, a: int | np.ndarray, b: int | np.ndarray) -> np.ndarray:
+    def grid_distance(self, a: int | npt.NDArray[np.integer[Any]], b: int | npt.NDArray[np.integer[Any]]) -> IntArray:
         """Chebyshev distance on the grid (number of 8-neighbour steps without obstacles)."""
-        return np.max(np.abs(self.rowcol[a] - self.rowcol[b]), axis=-1)
+        steps: IntArray = np.max(np.abs(self.rowcol[a] - self.rowcol[b]), axis=-1)
+        return steps
 
-    def to_csr_matrix(self, weights: np.ndarray):
+    def to_csr_matrix(self, weights: npt.ArrayLike) -> Any:
         """The graph as a :class:`scipy.sparse.csr_matrix` with the given per-edge weights (of a
         multigraph's parallel edges the least; scipy would add them; self-loops are dropped, as
         they never shorten a path and a zero self-loop weight would read as no edge).
@@ -411,29 +394,6 @@ class WaypointGraph:
         from scipy.sparse import csr_matrix
 
         if self.multi:
-            w = np.asarray(weights, dtype=np.float64)
-            src, dst = self.edge_src, self.indices
-            keep = src != dst
-            key = src[keep] * self.n_nodes + dst[keep]
-            uniq, inv = np.unique(key, return_inverse=True)
-            least = np.full(len(uniq), np.inf)
-            np.minimum.at(least, inv, w[keep])
-            return csr_matrix((least, (uniq // self.n_nodes, uniq % self.n_nodes)), shape=(self.n_nodes,) * 2)
+            rows, cols, least = least_parallel(self.n_nodes, self.edge_src, self.indices, weights)
+            return csr_matrix((least, (rows, cols)), shape=(self.n_nodes,) * 2)
         return csr_matrix((np.asarray(weights, dtype=np.float64), self.indices, self.indptr), shape=(self.n_nodes,) * 2)
-
-
-def csr_order(n: int, src, dst) -> np.ndarray:
-    """The CSR order of edges ``src[k] -> dst[k]``: sorted by (source, target), parallel edges
-    in the order given (CSR edge ``e`` is given edge ``order[e]``).
-    """
-    key = np.asarray(src, np.int64) * n + np.asarray(dst, np.int64)
-    return np.argsort(key, kind="stable")
-
-
-def _csr_from_pairs(n: int, src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    src = np.asarray(src, dtype=np.int64)
-    dst = np.asarray(dst, dtype=np.int64)
-    key = np.unique(src * n + dst)
-    src, dst = key // n, key % n
-    indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=n))]).astype(np.int64)
-    return indptr, dst.astype(np.int64)

@@ -17,55 +17,55 @@ neighbours are not relaxed again). The search stops when the goal is popped.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit, prange
 
+from spikenav.core.arrays import BoolArray, FloatArray, IntArray
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
 from spikenav.planners._common import (
     PathBatch,
     as_pairs,
     check_nodes,
     emit_path,
-    heap_pop,
-    heap_push,
     no_path,
     run_two_pass,
     trace_to,
 )
-from spikenav.planners.base import make_result
+from spikenav.planners._heap import heap_push, pop_open, reset_search
+from spikenav.planners.base import PlanResult, make_result
 
 
 @njit(cache=True, inline="always")
-def _h(rowcol, hmode, hscale, v, goal):
-    dr = abs(rowcol[v, 0] - rowcol[goal, 0])
-    dc = abs(rowcol[v, 1] - rowcol[goal, 1])
+def _h(rowcol: IntArray, hmode: int, hscale: float, v: int, goal: int) -> float:
+    dr: int = abs(rowcol[v, 0] - rowcol[goal, 0])
+    dc: int = abs(rowcol[v, 1] - rowcol[goal, 1])
     if hmode == 0:
-        return hscale * np.sqrt(dr * dr + dc * dc)
+        euclid: float = hscale * np.sqrt(dr * dr + dc * dc)
+        return euclid
     return hscale * max(dr, dc)
 
 
 @njit(cache=True)
-def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, g, f, parent, closed, hk, ht, hn, stats):
+def astar_search(indptr: IntArray, indices: IntArray, cost: FloatArray, rowcol: IntArray, hmode: int, hscale: float,
+                 legacy: bool, s: int, goal: int, g: FloatArray, f: FloatArray, parent: IntArray, closed: BoolArray,
+                 hk: FloatArray, ht: FloatArray, hn: IntArray, stats: IntArray) -> int:
     """One query; fills ``parent``. Returns the number of expansions, or -1 if the goal is unreachable.
 
     ``stats[0]`` receives the number of edge relaxations: out-edges of expanded nodes whose
     target is not closed, for which a tentative ``g`` is computed (the work the SWP's synaptic
     events are compared with).
     """
-    n = indptr.shape[0] - 1
-    for i in range(n):
-        g[i] = np.inf
-        f[i] = np.inf
-        parent[i] = -1
-        closed[i] = False
+    reset_search(g, f, parent, closed)
     g[s] = 0.0
     f[s] = _h(rowcol, hmode, hscale, s, goal)
-    size = heap_push(hk, ht, hn, 0, f[s], s, s)
+    size = heap_push(hk, ht, hn, 0, f[s], 0.0, s)
     expanded = 0
     relaxed = 0
-    while size > 0:
-        _, _, u, size = heap_pop(hk, ht, hn, size)
-        if closed[u]:
-            continue
-        closed[u] = True
+    while True:
+        u, size = pop_open(hk, ht, hn, size, closed)
+        if u < 0:
+            break
         expanded += 1
         if u == goal:
             stats[0] = relaxed
@@ -81,13 +81,15 @@ def astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, goal, 
                 g[v] = ng
                 f[v] = ng + _h(rowcol, hmode, hscale, v, goal)
                 parent[v] = u
-                size = heap_push(hk, ht, hn, size, f[v], v, v)
+                size = heap_push(hk, ht, hn, size, f[v], 0.0, v)
     stats[0] = relaxed
     return -1
 
 
 @njit(cache=True, parallel=True)
-def _astar_many(indptr, indices, cost, rowcol, hmode, hscale, legacy, S, G, lens, flat, offsets, write):
+def _astar_many(indptr: IntArray, indices: IntArray, cost: FloatArray, rowcol: IntArray, hmode: int, hscale: float,
+                legacy: bool, S: IntArray, G: IntArray, lens: IntArray, flat: IntArray, offsets: IntArray,
+                write: bool) -> None:
     n = indptr.shape[0] - 1
     m = indices.shape[0]
     npairs = S.shape[0]
@@ -98,7 +100,7 @@ def _astar_many(indptr, indices, cost, rowcol, hmode, hscale, legacy, S, G, lens
         parent = np.empty(n, np.int64)
         closed = np.empty(n, np.bool_)
         hk = np.empty(m + 2)
-        ht = np.empty(m + 2, np.int64)
+        ht = np.empty(m + 2)
         hn = np.empty(m + 2, np.int64)
         out = np.empty(n, np.int64)
         stats = np.zeros(1, np.int64)
@@ -123,7 +125,7 @@ class AStarBase:
     _hmode = 0
     _legacy = False
 
-    def _setup(self, graph, costmap, cost: np.ndarray, hscale: float) -> None:
+    def _setup(self, graph: WaypointGraph, costmap: CostMap, cost: npt.ArrayLike, hscale: float) -> None:
         self.graph, self.costmap = graph, costmap
         self._indptr = np.ascontiguousarray(graph.indptr, np.int64)
         self._indices = np.ascontiguousarray(graph.indices, np.int64)
@@ -132,7 +134,7 @@ class AStarBase:
         self.hscale = float(hscale)
         n, m = graph.n_nodes, graph.n_edges
         self._work = (np.empty(n), np.empty(n), np.empty(n, np.int64), np.empty(n, np.bool_),
-                      np.empty(m + 2), np.empty(m + 2, np.int64), np.empty(m + 2, np.int64))
+                      np.empty(m + 2), np.empty(m + 2), np.empty(m + 2, np.int64))
         self._stats = np.zeros(1, np.int64)
         self.last_expanded = 0
         self.last_relaxations = 0
@@ -142,7 +144,7 @@ class AStarBase:
         dr, dc = np.abs(self._rowcol[node] - self._rowcol[goal])
         return self.hscale * (float(np.hypot(dr, dc)) if self._hmode == 0 else float(max(dr, dc)))
 
-    def plan_nodes(self, start: int, goal: int) -> np.ndarray:
+    def plan_nodes(self, start: int, goal: int) -> IntArray:
         """Node path only (raises :class:`~spikenav.core.errors.NoPathError`)."""
         check_nodes(self.graph, start, goal)
         start, goal = int(start), int(goal)
@@ -159,12 +161,12 @@ class AStarBase:
         out = np.empty(self.graph.n_nodes, np.int64)
         return out[: trace_to(parent, start, goal, out)].copy()
 
-    def plan(self, start: int, goal: int):
+    def plan(self, start: int, goal: int) -> PlanResult:
         nodes = self.plan_nodes(start, goal)
         return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_expanded,
                            edge_relaxations=self.last_relaxations)
 
-    def plan_many(self, starts, goals=None) -> PathBatch:
+    def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
         """Paths for many ``(start, goal)`` pairs in one parallel numba call (empty path = unreachable)."""
         S, G = as_pairs(starts, goals)
         if len(S):
