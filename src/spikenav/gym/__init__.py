@@ -1,1 +1,10 @@
-"""``spikenav/Park-v0``, a Gymnasium environment over any world (:mod:`.env`), registered by ``import spikenav`` without importing Gymnasium (:mod:`.registration`)."""
+"""``spikenav/Park-v0``: the spikenav worlds as a Gymnasium environment.
+
+The environment is :class:`spikenav.gym.env.ParkEnv` (needs ``pip install spikenav[gym]``).
+``import spikenav`` registers its id without importing Gymnasium (:mod:`.registration`), so
+``gymnasium.make(ENV_ID, world="park")`` works once Gymnasium is imported.
+"""
+
+from spikenav.gym.registration import ENV_ID, register
+
+__all__ = ["ENV_ID", "register"]

@@ -34,6 +34,7 @@ waypoint, the true distance to the goal and the surface under the robot.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, TypedDict
 
 import numpy as np
 
@@ -46,12 +47,23 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from spikenav.core.errors import SpikenavError
 from spikenav.core.graph import NEIGHBOURS_8
 
+if TYPE_CHECKING:  # the sensor messages exist only on the mujoco world, imported when one is built
+    from spikenav.worlds.mujoco.sensors import DriveFeedback, Imu, LaserScan, NavSatFix
+
 #: Waypoint-mode directions, clockwise from north: (drow, dcol).
 DIRECTIONS = ((-1, 0), (-1, 1), (0, 1), (1, 1), (1, 0), (1, -1), (0, -1), (-1, -1))
 assert set(DIRECTIONS) == set(NEIGHBOURS_8)
 TIMEOUT_PENALTY = 50.0
 #: Velocity mode: an action of (1, 1) is (2 m/s, 2 rad/s), the Jackal's top speed.
 VELOCITY_SCALE = np.array([2.0, 2.0])
+
+
+class _Messages(TypedDict, total=False):
+    """The latest message of each kind the velocity mode observes (the fix is kept apart)."""
+
+    feedback: DriveFeedback
+    imu: Imu
+    scan: LaserScan
 
 
 class GymEnvError(SpikenavError, ValueError):
@@ -94,15 +106,18 @@ class ParkEnv(gymnasium.Env):
         lo = np.array([lay.tg[0], lay.tg[1]]) - 100.0
         hi = np.array([lay.tg[0] + nx / lay.tg[2], lay.tg[1] + ny / lay.tg[2]]) + 100.0
         xy = spaces.Box(lo.astype(np.float32), hi.astype(np.float32), (2,), np.float32)
+        # The boxes observations are clipped to, kept typed (a spaces.Dict's items are plain Spaces).
+        self._xy_box = xy
+        self._leg_box = spaces.Box(np.zeros(4, np.float32),
+                                   np.array([c.current_limit_A * 4, 1.0, math.pi, c.timeout_s + 1], np.float32),
+                                   (4,), np.float32)
+        self._n_beams = 0
         if action == "waypoint":
             self.action_space = spaces.Discrete(len(DIRECTIONS))
-            self.observation_space = spaces.Dict({
-                "position": xy, "goal": xy,
-                "leg": spaces.Box(np.zeros(4, np.float32), np.array([c.current_limit_A * 4, 1.0, math.pi, c.timeout_s + 1],
-                                                                     np.float32), (4,), np.float32)})
+            self.observation_space = spaces.Dict({"position": xy, "goal": xy, "leg": self._leg_box})
         else:
             s = self.world.physics.sensors
-            n = len(s._local)
+            n = self._n_beams = len(s._local)
             self.range_max = float(s.range_max)
             self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
             big = np.array([4.0, 4.0, 4.0, 50.0, 50.0, 50.0, 500.0, 500.0, 500.0], np.float32)
@@ -128,10 +143,10 @@ class ParkEnv(gymnasium.Env):
         self.goal = int(same[rng.integers(len(same))])
         self.world.reset(seed=int(rng.integers(2**31)), node=start)
         self._steps = 0
-        self._leg = np.zeros(4, np.float32)
+        self._leg: np.ndarray = np.zeros(4, np.float32)
         if self.mode == "velocity":
-            self._msgs = {}
-            self._fix = None
+            self._msgs: _Messages = {}
+            self._fix: NavSatFix | None = None
             self._read(self.world.physics.sense(self.world.config.dt_s))
             if self._fix is None:
                 self._fix = self.world.physics.sensors.gps(self.world.config.dt_s)
@@ -163,7 +178,7 @@ class ParkEnv(gymnasium.Env):
         res = w.drive([w.robot_node, target])
         v = res.visits[0]
         leg = np.nan_to_num(np.array([v.current_mean_A, v.obstacle_fraction, v.slope_mean_rad, v.seconds]), nan=0.0)
-        self._leg = np.clip(leg, self.observation_space["leg"].low, self.observation_space["leg"].high).astype(np.float32)
+        self._leg = np.clip(leg, self._leg_box.low, self._leg_box.high).astype(np.float32)
         reward = -float(v.charge_As) - (TIMEOUT_PENALTY if res.timed_out else 0.0)
         return reward, w.robot_node == self.goal
 
@@ -207,7 +222,8 @@ class ParkEnv(gymnasium.Env):
 
         imu, fb = self._msgs["imu"], self._msgs["feedback"]
         scan = self._msgs.get("scan")
-        n = self.observation_space["scan"].shape[0]
+        n = self._n_beams
+        assert self._fix is not None  # reset() reads a fix or takes one
         ranges = np.full(n, self.range_max) if scan is None else np.clip(np.nan_to_num(scan.ranges, posinf=self.range_max),
                                                                            0.0, self.range_max)
         return {
@@ -219,7 +235,7 @@ class ParkEnv(gymnasium.Env):
         }
 
     def _xy(self, xy) -> np.ndarray:
-        box = self.observation_space["goal"]
+        box = self._xy_box
         return np.clip(np.nan_to_num(np.asarray(xy, np.float64)), box.low, box.high).astype(np.float32)
 
     def _info(self) -> dict:

@@ -15,7 +15,19 @@ ENV_ID = "spikenav/Park-v0"
 
 
 def register() -> None:
-    """Register the environment with Gymnasium (idempotent)."""
+    """Register the environment with Gymnasium (idempotent).
+
+    ``import spikenav`` already arranges this (:func:`install`); call it after replacing
+    Gymnasium's registry.
+
+    Examples
+    --------
+    >>> import gymnasium
+    >>> from spikenav.gym import ENV_ID, register
+    >>> register()
+    >>> ENV_ID in gymnasium.registry
+    True
+    """
     from gymnasium.envs.registration import register as _register
     from gymnasium.envs.registration import registry
 

@@ -1,5 +1,10 @@
 """Seeded worlds for the robot: the simulated park (terrain, obstacles, sensors) and its registry.
 
+A world owns one random generator, so one seed gives one run. :func:`make_world` builds a
+registered world by name: ``park`` (the synthetic park, :mod:`.park`), ``aldrich`` (the twin of
+the authors' Aldrich Park, :mod:`.aldrich`), ``mujoco`` and ``mujoco-aldrich`` (the Jackal on
+MuJoCo, :mod:`.mujoco`). The ROS 1 and ROS 2 worlds live with :mod:`spikenav.ros`.
+
 >>> from spikenav.worlds import make_world
 >>> world = make_world("park", seed=0)
 >>> start = world.reset()
@@ -7,10 +12,10 @@
 New worlds register a factory in :data:`WORLDS` (see ``docs/robot.md``).
 """
 
-from spikenav.robot.legs import DriveResult, LegReading, summarize_legs
+from spikenav.robot.legs import DriveResult, LegReading, summarize_legs  # noqa: F401  (old import path, see __all__)
 from spikenav.worlds.park.config import SURFACES, WorldConfig, WorldConfigError, WorldError
 from spikenav.worlds.park.faults import COUNTERS, FAULT_KINDS, PRESETS, FaultConfigError, SensorFaults
-from spikenav.worlds.park.world import WaypointVisit, World
+from spikenav.worlds.park.world import WaypointVisit, World  # noqa: F401  (old import path, see __all__)
 
 #: The per-path totals (kept under the simulator's old name).
 summarize_visits = summarize_legs
@@ -73,6 +78,18 @@ def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = 
     ------
     WorldConfigError
         Unknown world, unknown field or a bad value.
+
+    Examples
+    --------
+    A 4 x 4 park without people; the robot starts on a waypoint and drives one leg:
+
+    >>> from spikenav.worlds import make_world
+    >>> world = make_world("park", seed=0, rows=4, cols=4, root_zones=(), n_pedestrians=0)
+    >>> world.graph.n_nodes
+    16
+    >>> start = world.reset(node=0)
+    >>> world.drive([0, 1]).end_node
+    1
     """
     if name not in WORLDS:
         raise WorldConfigError(f"unknown world {name!r}; known: {', '.join(sorted(WORLDS))}")
@@ -83,6 +100,8 @@ def make_world(name: str = "park", seed: int = 0, faults: SensorFaults | None = 
     return WORLDS[name](seed, faults, **overrides)
 
 
+# DriveResult, LegReading (WaypointVisit) and summarize_visits (summarize_legs) stay importable
+# from here under their old names, but are spikenav.robot's API, documented and exported there.
 __all__ = [
     "COUNTERS",
     "FAULT_KINDS",
@@ -91,13 +110,9 @@ __all__ = [
     "WORLDS",
     "FaultConfigError",
     "SensorFaults",
-    "DriveResult",
-    "LegReading",
-    "WaypointVisit",
     "World",
     "WorldConfig",
     "WorldConfigError",
     "WorldError",
     "make_world",
-    "summarize_visits",
 ]

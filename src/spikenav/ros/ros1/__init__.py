@@ -18,3 +18,10 @@ node
 Nothing here imports rospy at import time: :func:`spikenav.ros.ros1.env.require_ros` does, and
 fails with one line saying how to install ROS 1 when it is missing.
 """
+
+from spikenav.ros.ros1.env import require_ros
+from spikenav.ros.ros1.node import NodeOptions, run_ros_node
+from spikenav.ros.ros1.sim import SimOptions, run_sim_node
+from spikenav.ros.ros1.topics import TopicMap, load_topics
+
+__all__ = ["NodeOptions", "SimOptions", "TopicMap", "load_topics", "require_ros", "run_ros_node", "run_sim_node"]

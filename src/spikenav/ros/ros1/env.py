@@ -52,6 +52,13 @@ def require_ros() -> None:
     ------
     RosUnavailableError
         A required module is missing.
+
+    Examples
+    --------
+    Skipped here: it raises on a machine without ROS 1.
+
+    >>> from spikenav.ros.ros1 import require_ros
+    >>> require_ros()  # doctest: +SKIP
     """
     name = missing_module()
     if name is not None:

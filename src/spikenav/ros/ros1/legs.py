@@ -67,14 +67,14 @@ class RosWorld:
                                  imu_upside_down=link.topics.imu_upside_down)
         self.dt_ns = int(round(config.dt_s * 1e9))
         self.mono_ns = 0
-        self._clock_ns = None
-        self._commanded = None  # robot time (s) of the last command
+        self._clock_ns: int | None = None
+        self._commanded: float | None = None  # robot time (s) of the last command
         self.jumps = 0
         self.trial = 0
         self.legs_driven = 0
         self.on_leg = None
         self.estimates = None  # a list when a Foxglove log wants the robot's poses
-        self._lost = None  # the sensor kind whose outage ended the last leg
+        self._lost: int | None = None  # the sensor kind whose outage ended the last leg
         self.raw_sink = None  # raw_sink(role, stamp_ns, msg) of each scan and IMU message (Foxglove)
         self._start()
 
@@ -93,6 +93,11 @@ class RosWorld:
             self.mono_ns += step
         self._clock_ns = c
         self.pipe.set_clock(c, self.mono_ns)
+
+    def _mark_commanded(self) -> None:
+        """Remember the clock this tick answered (not now: it may have moved)."""
+        assert self._clock_ns is not None  # every tick first waits for, and so reads, the clock
+        self._commanded = self._clock_ns / 1e9
 
     def _pull(self) -> None:
         self._advance_clock()
@@ -148,7 +153,7 @@ class RosWorld:
         """Place the estimate: a recent ``initialpose`` (within 1 s), else the first fix facing
         the IMU's heading; messages before it are dropped.
         """
-        self._passive = []
+        self._passive: list[tuple[int, float, float]] = []
         self._wall0 = time.monotonic()
         deadline = self._wall0 + self.link.wait_s
         while True:
@@ -214,13 +219,13 @@ class RosWorld:
             goal = self.pipe.target() if self.pipe.active else target
             if goal is not None and stale is None:
                 self.link.goal(goal[0], goal[1], self.link.now())
-            self._commanded = self._clock_ns / 1e9  # the clock this tick answered (not now: it may have moved)
+            self._mark_commanded()
         else:
             cmd = self.pipe.tick(t, target, drive=stale is None)
             if cmd is None:
                 return False
             self.link.command(*cmd)
-            self._commanded = self._clock_ns / 1e9  # the clock this tick answered (not now: it may have moved)
+            self._mark_commanded()
         if stale is not None and self.pipe.active:
             self._lost = stale
             self.pipe.end_leg(LegStatus.SENSOR_LOST, t)

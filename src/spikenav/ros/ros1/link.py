@@ -20,7 +20,7 @@ import xmlrpc.client
 from spikenav.core.errors import SpikenavError
 from spikenav.ros.ros1 import convert
 from spikenav.ros.ros1 import master as M
-from spikenav.ros.ros1.topics import SENSOR_ROLES, TopicMap
+from spikenav.ros.ros1.topics import SENSOR_ROLES, RobotTopics
 
 NODE_NAME = "spikenav"
 
@@ -39,7 +39,7 @@ def message_classes() -> dict[str, type]:
     from nav_msgs.msg import Odometry, Path
     from sensor_msgs.msg import Imu, LaserScan, NavSatFix
     from std_msgs.msg import Float32
-    from visualization_msgs.msg import MarkerArray
+    from visualization_msgs.msg import MarkerArray  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
     from spikenav.ros.ros1.jackal import classes
 
@@ -64,14 +64,14 @@ class RosLink:
 
     Parameters
     ----------
-    topics : TopicMap
+    topics : RobotTopics
     wait_s : float
         Wall seconds to wait for the master and for each sensor's first message.
     on_event : callable
         Receives one-line notices (master lost / back, clock jumps).
     """
 
-    def __init__(self, topics: TopicMap, wait_s: float, on_event, listen_cmd: bool = False,
+    def __init__(self, topics: RobotTopics, wait_s: float, on_event, listen_cmd: bool = False,
                  node_name: str = NODE_NAME):
         self.topics, self.wait_s, self.on_event = topics, float(wait_s), on_event
         self.listen_cmd, self.node_name = listen_cmd, node_name
@@ -84,11 +84,11 @@ class RosLink:
         self._newest: dict[str, int] = {}
         self._gaps: dict[str, collections.deque] = {}
         self._missed: set[str] = set()
-        self._clock = None
+        self._clock: float | None = None
         self._clock_ns = 0
-        self.watch = None
+        self.watch: M.MasterWatch | None = None
         self.sim_time = False
-        self._uri = None
+        self._uri: str | None = None
 
     # ------------------------------------------------------------------ start / stop
     def start(self) -> RosLink:
@@ -99,7 +99,7 @@ class RosLink:
         MasterUnreachableError, TopicError
         """
         import rospy
-        from rosgraph_msgs.msg import Clock
+        from rosgraph_msgs.msg import Clock  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
         uri = self._uri = M.master_uri()
         M.wait_for_master(uri, self.wait_s)
@@ -213,6 +213,8 @@ class RosLink:
 
     def _sim_time_param(self) -> bool:
         """Whether the master's ``/use_sim_time`` is set now (a transport without one overrides this)."""
+        if self._uri is None:  # not started: no master asked yet
+            return False
         return bool(_get_param(self._uri, "/use_sim_time", False))
 
     def _switch_to_sim_time(self) -> None:
@@ -240,8 +242,8 @@ class RosLink:
     def _wrong_types(self, roles) -> str | None:
         try:
             proxy = xmlrpc.client.ServerProxy(M.master_uri(), transport=M._TimeoutTransport(1.0))
-            code, _m, published = proxy.getPublishedTopics("/" + self.node_name, "")
-        except (OSError, xmlrpc.client.Error):
+            code, _m, published = M.rpc_reply(proxy.getPublishedTopics("/" + self.node_name, ""))
+        except (OSError, xmlrpc.client.Error, ValueError):
             return None
         if code != 1:
             return None
@@ -368,7 +370,7 @@ class RosLink:
 def _get_param(uri: str, key: str, default):
     proxy = xmlrpc.client.ServerProxy(uri, transport=M._TimeoutTransport(2.0))
     try:
-        code, _m, value = proxy.getParam("/" + NODE_NAME, key)
-    except (OSError, xmlrpc.client.Error):
+        code, _m, value = M.rpc_reply(proxy.getParam("/" + NODE_NAME, key))
+    except (OSError, xmlrpc.client.Error, ValueError):
         return default
     return value if code == 1 else default

@@ -17,6 +17,7 @@ import threading
 import time
 import xmlrpc.client
 from pathlib import Path
+from typing import Any
 
 from spikenav.core.errors import SpikenavError
 
@@ -36,17 +37,33 @@ class _TimeoutTransport(xmlrpc.client.Transport):
         return conn
 
 
+def rpc_reply(reply: object) -> tuple[int, str, Any]:
+    """``(code, status message, value)`` of a ROS master or slave API call.
+
+    The value is whatever the call returns over XML-RPC (a pid, a parameter, a list of topics).
+
+    Raises
+    ------
+    ValueError
+        The reply is not such a triple.
+    """
+    if not (isinstance(reply, (list, tuple)) and len(reply) == 3):
+        raise ValueError(f"not a ROS API reply: {reply!r}")
+    code, msg, value = reply
+    return int(code), str(msg), value
+
+
 def master_uri(env: dict | None = None) -> str:
     """``ROS_MASTER_URI`` from ``env`` (default the process environment), or ROS's default."""
-    env = os.environ if env is None else env
-    return env.get("ROS_MASTER_URI") or "http://localhost:11311"
+    found = (os.environ if env is None else env).get("ROS_MASTER_URI")
+    return found or "http://localhost:11311"
 
 
 def master_pid(uri: str, timeout: float = 1.0) -> int | None:
     """The master's process id, or None when nothing answers at ``uri`` within ``timeout`` s."""
     proxy = xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(timeout))
     try:
-        code, _msg, pid = proxy.getPid("/spikenav_probe")
+        code, _msg, pid = rpc_reply(proxy.getPid("/spikenav_probe"))
     except (OSError, xmlrpc.client.Error, ValueError):
         return None
     return int(pid) if code == 1 else None
@@ -218,7 +235,7 @@ def reregister(uri: str) -> int:
             proxy.registerPublisher(caller, name, type_, node_uri)
             n += 1
         for name, type_ in tm.get_subscriptions():
-            code, _msg, pubs = proxy.registerSubscriber(caller, name, type_, node_uri)
+            code, _msg, pubs = rpc_reply(proxy.registerSubscriber(caller, name, type_, node_uri))
             n += 1
             if code == 1 and pubs:
                 _connect_publishers(node_uri, name, pubs)

@@ -38,18 +38,10 @@ import numpy as np
 
 from spikenav._util.atomic import remove_stale_temps, write_text_atomic
 from spikenav.core.layers import Calibration
-from spikenav.learning.agent import (
-    Agent,
-    RunError,
-    TrainConfig,
-    TrainSummary,
-    _checkpoint_path,
-    _count_timeouts,
-    latest_checkpoint,
-    run_lock,
-)
+from spikenav.learning.agent import Agent, TrainConfig, TrainSummary, _count_timeouts
 from spikenav.model import Model, load
-from spikenav.ros.ros1.topics import TopicMap, load_topics
+from spikenav.ros.ros1.topics import RobotTopics, load_topics
+from spikenav.runs.folder import RunError, checkpoint_path, latest_checkpoint, run_lock
 from spikenav.runs.trialstore import TrialStore
 from spikenav.worlds.park.calibration import release_calibration
 
@@ -62,11 +54,19 @@ SHORT_CALIBRATION_DRIVES = 8
 
 @dataclass
 class NodeOptions:
-    """Settings of ``spikenav ros run`` (see its ``--help``)."""
+    """Settings of ``spikenav ros run`` (see its ``--help``).
+
+    Examples
+    --------
+    >>> from spikenav.ros.ros1 import NodeOptions, load_topics
+    >>> opts = NodeOptions(model="park.npz", out="run", topics=load_topics(None), trials=3, seed=1)
+    >>> opts.drive, opts.wait_s
+    ('cmd_vel', 15.0)
+    """
 
     model: str
     out: str
-    topics: TopicMap
+    topics: RobotTopics
     trials: int | None = None
     seed: int | None = None
     resume: bool = False
@@ -149,9 +149,32 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
     ``opts.keep`` and a live server, ``on_summary(summary)`` is called when training is done and
     the server stays up until interrupted (SIGINT).
 
+    Parameters
+    ----------
+    opts : NodeOptions
+    on_trial : callable, optional
+        Called after each trial with its outcome and the run's timeouts so far.
+    link : RosLink, optional
+        The transport (default: ROS 1 through rospy).
+    on_summary : callable, optional
+        With ``opts.keep``: called with the summary once training is done.
+
+    Returns
+    -------
+    TrainSummary
+
     Raises
     ------
     RunError, ModelFileError, TopicConfigError, MasterUnreachableError, TopicError
+
+    Examples
+    --------
+    Three trials against a robot (or ``spikenav ros sim``) on the ROS master of ``ROS_MASTER_URI``
+    (skipped here: it needs the master and a robot publishing):
+
+    >>> from spikenav.ros.ros1 import NodeOptions, load_topics, run_ros_node
+    >>> opts = NodeOptions(model="park.npz", out="run", topics=load_topics(None), trials=3)
+    >>> summary = run_ros_node(opts)  # doctest: +SKIP
     """
     from spikenav.ros.ros1.legs import RosWorld
 
@@ -289,7 +312,7 @@ def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibra
             store.add_trial(trial, record, visits)
             ck_model = Model(model.graph, model.layers, meta={**model.meta, "trials": trial, "checkpoint": {
                 "trial": trial, "agent_rng": agent_rng.bit_generator.state, "world": world.state_dict()}})
-            ck_model.save(_checkpoint_path(run, trial))
+            ck_model.save(checkpoint_path(run, trial))
             world.publish_map(model)
             if on_trial:
                 on_trial(outcome, _count_timeouts(store))

@@ -31,7 +31,7 @@ class InputRecorder:
     """
 
     def __init__(self, path: str, topics, graph, resolve):
-        import rosbag
+        import rosbag  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
         self.bag = rosbag.Bag(str(path), "w")
         self.topics, self.graph, self.resolve = topics, graph, resolve

@@ -81,7 +81,7 @@ def _parse_silence(items) -> dict[str, tuple[float, float]]:
 
 
 def _parse_rates(text) -> dict[str, int]:
-    out = {}
+    out: dict[str, int] = {}
     if not text:
         return out
     for item in text.split(","):
@@ -112,7 +112,15 @@ def _parse_jumps(items) -> list[tuple[float, float]]:
 
 @dataclass
 class SimOptions:
-    """Settings of ``spikenav ros sim`` (see its ``--help``)."""
+    """Settings of ``spikenav ros sim`` (see its ``--help``).
+
+    Examples
+    --------
+    >>> from spikenav.ros.ros1 import SimOptions
+    >>> opts = SimOptions(world="park", seed=3, duration=60.0)
+    >>> opts.topics.name("cmd_vel")
+    'cmd_vel'
+    """
 
     world: str = "park"
     seed: int = 0
@@ -143,9 +151,25 @@ def _notice(line: str) -> None:
 def run_sim_node(opts: SimOptions) -> dict | None:
     """Run the simulator node until interrupted (or ``opts.duration``); a summary dict.
 
+    Parameters
+    ----------
+    opts : SimOptions
+
+    Returns
+    -------
+    dict or None
+        What was published (or, with ``opts.write_model``, the model file written).
+
     Raises
     ------
     MasterUnreachableError, SimOptionError, WorldConfigError, FaultConfigError
+
+    Examples
+    --------
+    A minute of simulated park on the ROS master of ``ROS_MASTER_URI`` (skipped here: it needs one):
+
+    >>> from spikenav.ros.ros1 import SimOptions, run_sim_node
+    >>> summary = run_sim_node(SimOptions(duration=60.0))  # doctest: +SKIP
     """
     from spikenav.ros.ros1.simworld import SimWorld
 
@@ -170,7 +194,7 @@ class SimNode:
     def __init__(self, sim, opts: SimOptions, uri: str):
         import rospy
         from geometry_msgs.msg import PoseStamped, Twist
-        from rosgraph_msgs.msg import Clock
+        from rosgraph_msgs.msg import Clock  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
         from spikenav.ros.ros1.link import message_classes
 
@@ -185,7 +209,7 @@ class SimNode:
         self.pose_pub = rospy.Publisher(t.name("initialpose"), classes["initialpose"], queue_size=1, latch=True)
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True, latch=True)
         from geometry_msgs.msg import TransformStamped
-        from tf2_msgs.msg import TFMessage
+        from tf2_msgs.msg import TFMessage  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
         self._tf_classes = (TFMessage, TransformStamped)
         self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=100, tcp_nodelay=True)
@@ -195,14 +219,14 @@ class SimNode:
         self._cmd_t = -1e9
         self._cmd_new = False
         self._answered = False  # the last tick got its command in time
-        self._goal = None
+        self._goal: tuple[float, float] | None = None
         self.commands = 0
         self.cmd_pub = rospy.Publisher(t.name("cmd_vel"), Twist, queue_size=10, tcp_nodelay=True)
         rospy.Subscriber(t.name("cmd_vel"), Twist, self._on_cmd, queue_size=10, tcp_nodelay=True)
         rospy.Subscriber(t.name("goal"), PoseStamped, self._on_goal, queue_size=10, tcp_nodelay=True)
         self._bag = None
         if opts.record:
-            import rosbag
+            import rosbag  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
             self._bag = rosbag.Bag(opts.record, "w")
         self.watch = M.MasterWatch(uri, self._on_master_event)

@@ -3,8 +3,8 @@
 The world is built exactly as ``spikenav train --seed S`` builds it (the same split of the
 one seed, the same calibration drives, the same reset), so the waypoints, the terrain, the
 world's truth and the robot's first waypoint are the training run's. Each tick is the park's
-own two halves (:func:`spikenav.worlds.park.leg.sense_tick` before the command,
-:func:`~spikenav.worlds.park.leg.act_tick` after it), with the command coming from ROS.
+own two halves (:func:`spikenav.worlds.park.sense.sense_tick` before the command,
+:func:`~spikenav.worlds.park.act.act_tick` after it), with the command coming from ROS.
 
 Rates: the park simulates its sensors once per 10 Hz tick. The IMU (100 Hz), the driver
 feedback and the odometry (50 Hz) are published at ``ros.md``'s rates by repeating the tick's
@@ -26,9 +26,11 @@ from spikenav.robot.drive import Robot
 from spikenav.robot.frames import GPS_FRAME, IMU_FRAME, LASER_FRAME, SENSOR_FRAMES
 from spikenav.robot.units import body_rates, specific_force
 from spikenav.ros.ros1 import convert
+from spikenav.worlds.park.act import act_tick
 from spikenav.worlds.park.faults import SensorFaults
 from spikenav.worlds.park.indices import FOV_MIN, LIDAR_STEP, N_BEAMS, PSI, SCAN_MISSING, SCAN_ZERO, T, X, Y
-from spikenav.worlds.park.leg import (
+from spikenav.worlds.park.sense import sense_tick
+from spikenav.worlds.park.tick import (
     N_TV,
     TV_FIX,
     TV_FX,
@@ -44,8 +46,6 @@ from spikenav.worlds.park.leg import (
     TV_QZ,
     TV_RM,
     TV_SCAN,
-    act_tick,
-    sense_tick,
 )
 
 #: Messages per 10 Hz tick for each stream (ros.md: IMU 100 Hz, feedback and odometry 50 Hz).
@@ -85,7 +85,7 @@ class SimWorld:
         self._tick = 0
         self._cal_done = False
         self.goal_robot: Robot | None = None  # the move_base stand-in's own robot (goal mode)
-        self._q_prev = None  # the IMU's orientation at the last tick (its gyro differences it)
+        self._q_prev: tuple[float, ...] | None = None  # the IMU's orientation at the last tick (its gyro differences it)
         self._motion = (0.0, 0.0, 0.0)  # wheel speed now, a tick before, and the turn rate (m/s, rad/s)
 
     def start(self) -> None:
@@ -301,7 +301,8 @@ class SimWorld:
             self.goal_robot.place(R[EX], R[EY], r["imu"][2])
         g = self.goal_robot
         dt = self.world.config.dt_s
-        g.imu(*r["imu"], dt=dt)
+        roll, pitch, yaw = r["imu"]
+        g.imu(roll, pitch, yaw, dt=dt)
         g.scan(r["scan"])
         if r["fix"] is not None:
             g.fix(*r["fix"])

@@ -26,8 +26,10 @@ from __future__ import annotations
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Protocol
 
 from spikenav.core.errors import SpikenavError
+from spikenav.robot.params import RobotConfig
 
 
 class TopicConfigError(SpikenavError, ValueError):
@@ -60,20 +62,45 @@ _ENTRY_KEYS = {"name", "type"}
 _BAG_ONLY = {"fix_local", "calibration"}
 
 
+class RobotTopics(Protocol):
+    """What the node and its link read of a topic map: ROS 1's :class:`TopicMap` or ROS 2's ``Ros2Topics``."""
+
+    @property
+    def imu_upside_down(self) -> bool: ...
+
+    @property
+    def origin(self) -> tuple | None: ...
+
+    def name(self, role: str) -> str: ...
+
+    def type_of(self, role: str) -> str: ...
+
+    def robot_config(self) -> RobotConfig: ...
+
+    def to_dict(self) -> dict: ...
+
+
 @dataclass(frozen=True)
 class TopicMap:
-    """Resolved topic names by role; ``types`` are the message types (fixed per role)."""
+    """Resolved topic names by role; the message types are fixed per role (:data:`ROLES`).
+
+    Examples
+    --------
+    >>> from spikenav.ros.ros1 import TopicMap, load_topics
+    >>> topics = load_topics(None)
+    >>> isinstance(topics, TopicMap), topics.name("fix")
+    (True, '/fone_gps/fix')
+    """
 
     names: dict
-    robot: dict = None  # RobotConfig fields given in [robot]
+    robot: dict | None = None  # RobotConfig fields given in [robot]
     imu_upside_down: bool = False
     origin: tuple | None = None  # [frame] origin (lat, lon); None: the model's
 
-    def robot_config(self):
+    def robot_config(self) -> RobotConfig:
         """The shared robot's settings: the park's robot with the ``[robot]`` table applied."""
         from dataclasses import replace
 
-        from spikenav.robot.params import RobotConfig
         from spikenav.worlds.park.config import WorldConfig
 
         base = RobotConfig.from_world_config(WorldConfig())
@@ -170,6 +197,13 @@ def load_topics(path: str | Path | None) -> TopicMap:
     ------
     TopicConfigError
         Missing or unreadable file, invalid TOML, unknown keys, wrong types.
+
+    Examples
+    --------
+    >>> from spikenav.ros.ros1 import load_topics
+    >>> topics = load_topics(None)
+    >>> topics.name("imu"), topics.type_of("imu")
+    ('/gx5/imu/data', 'sensor_msgs/Imu')
     """
     if path is None:
         return default_topics()

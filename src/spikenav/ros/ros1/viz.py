@@ -19,7 +19,7 @@ def _ros1_classes():
     from geometry_msgs.msg import Point, PoseStamped
     from nav_msgs.msg import Path
     from std_msgs.msg import ColorRGBA
-    from visualization_msgs.msg import Marker, MarkerArray
+    from visualization_msgs.msg import Marker, MarkerArray  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
     return dict(Point=Point, PoseStamped=PoseStamped, Path=Path, ColorRGBA=ColorRGBA, Marker=Marker,
                 MarkerArray=MarkerArray)

@@ -18,8 +18,13 @@ from __future__ import annotations
 
 import functools
 import os
+from typing import TYPE_CHECKING
 
 from spikenav.core.errors import SpikenavError
+
+if TYPE_CHECKING:  # cyclonedds is imported where a participant is made
+    from cyclonedds.builtin import BuiltinDataReader
+    from cyclonedds.topic import Topic
 
 SENSOR, DEFAULT, LATCHED = "sensor", "default", "latched"
 #: ROS 2's largest usable domain id on Linux (the RTPS port formula runs out above it).
@@ -177,8 +182,8 @@ class Bus:
     def __init__(self, namespace: str = ""):
         self.namespace = check_namespace(namespace)
         self.dp = participant()
-        self._topics: dict[str, object] = {}
-        self._pubs = None
+        self._topics: dict[str, tuple[Topic, str]] = {}  # DDS name -> (topic, ROS type)
+        self._pubs: BuiltinDataReader | None = None
 
     def _topic(self, name: str, cls, q):
         from cyclonedds.topic import Topic

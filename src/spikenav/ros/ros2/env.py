@@ -20,6 +20,13 @@ def require_ros2() -> None:
     Raises
     ------
     Ros2UnavailableError
+
+    Examples
+    --------
+    Skipped here: it raises on a machine without Cyclone DDS.
+
+    >>> from spikenav.ros.ros2 import require_ros2
+    >>> require_ros2()  # doctest: +SKIP
     """
     for name in ("cyclonedds", "rosbags"):
         if importlib.util.find_spec(name) is None:

@@ -64,6 +64,7 @@ class Ros2Link(RosLink):
     """
 
     needs_origin = True
+    topics: Ros2Topics
 
     def __init__(self, topics: Ros2Topics, wait_s: float, on_event, namespace: str = "", use_sim_time: bool = False,
                  listen_cmd: bool = False, route_graph=None):
@@ -74,9 +75,9 @@ class Ros2Link(RosLink):
         self.needs_origin = topics.pose_source == "gps"
         self.tf = TfBuffer()
         self._tf_error = None
-        self.bus = None
+        self.bus: dds.Bus | None = None
         self._stop = threading.Event()
-        self._thread = None
+        self._thread: threading.Thread | None = None
 
     # ------------------------------------------------------------------ start / stop
     def start(self) -> Ros2Link:
@@ -114,12 +115,18 @@ class Ros2Link(RosLink):
         if self.bus is not None:
             self.bus.close()
 
+    def _started_bus(self) -> dds.Bus:
+        """The participant :meth:`start` made (reading, checking types and peers need it)."""
+        if self.bus is None:
+            raise TopicError("the ROS 2 link is used before start()")
+        return self.bus
+
     # ------------------------------------------------------------------ reading
     def _read_loop(self) -> None:
         from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
         from cyclonedds.util import duration
 
-        ws = WaitSet(self.bus.dp)
+        ws = WaitSet(self._started_bus().dp)
         for reader in self.readers.values():
             ws.attach(ReadCondition(reader, SampleState.NotRead | ViewState.Any | InstanceState.Any))
         while not self._stop.is_set():
@@ -178,7 +185,7 @@ class Ros2Link(RosLink):
         return dds.resolve(self.topics.name(role), self.namespace)
 
     def _wrong_types(self, roles) -> str | None:
-        published = self.bus.published_types()
+        published = self._started_bus().published_types()
         for r in roles:
             if r == "fix":
                 r = self.topics.position_role()
@@ -203,7 +210,7 @@ class Ros2Link(RosLink):
         try:
             super().wait_for_sensors([*roles, "fix"])
         except TopicError as exc:
-            if self.bus.peers() == 0:
+            if self._started_bus().peers() == 0:
                 raise TopicError(f"no DDS participant found on domain {dds.domain_id()} (ROS_DOMAIN_ID) within "
                                  f"{self.wait_s:g} s, so nothing publishes {self._resolved(roles[0])}: is the robot "
                                  "up, on this domain, and reachable on this network interface (CYCLONEDDS_URI)?") from None

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 from spikenav.learning.agent import TrainSummary
 from spikenav.ros.ros1.node import NodeOptions, run_ros_node
+from spikenav.ros.ros1.topics import TopicConfigError
 from spikenav.ros.ros2.link import Ros2Link
-from spikenav.ros.ros2.topics import load_ros2_topics
+from spikenav.ros.ros2.topics import Ros2Topics, load_ros2_topics
 
 
 @dataclass
@@ -50,6 +51,9 @@ def run_ros2_node(opts: Ros2NodeOptions, on_trial=None) -> TrainSummary:
     RunError, ModelFileError, TopicConfigError, TopicError, DdsError
     """
     n = opts.node
+    if not isinstance(n.topics, Ros2Topics):
+        raise TopicConfigError("spikenav ros2 run needs a ROS 2 topic map (spikenav.ros.ros2.topics.load_ros2_topics), "
+                               f"got {type(n.topics).__name__}")
     link = Ros2Link(n.topics, n.wait_s, _notice, namespace=opts.namespace, use_sim_time=opts.use_sim_time,
                     listen_cmd=n.drive == "move_base", route_graph=opts.route_graph)
     return run_ros_node(n, on_trial=on_trial, link=link)

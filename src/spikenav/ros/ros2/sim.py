@@ -94,7 +94,8 @@ class Ros2SimNode:
         self.cmd_pub = self.bus.writer(t.name("cmd_vel"), self.cmd_type, dds.DEFAULT)
         self.cmd_reader = self.bus.reader(t.name("cmd_vel"), self.cmd_type, dds.SENSOR)
         self.goal_reader = self.bus.reader(t.name("goal"), msgs.PoseStamped, dds.SENSOR)
-        self._cmd, self._cmd_t, self._goal = (0.0, 0.0), -1e9, None
+        self._cmd, self._cmd_t = (0.0, 0.0), -1e9
+        self._goal: tuple[float, float] | None = None
         self.commands = 0
         self.published = {r: 0 for r in SIM_ROLES}
         self.stopping = False
@@ -108,7 +109,9 @@ class Ros2SimNode:
         for m in self.cmd_reader.take(N=100):
             if self._goal is not None or not isinstance(m, self.cmd_type):
                 continue  # our own stand-in's commands
-            tw = m.twist if hasattr(m, "twist") else m
+            tw = m.twist if isinstance(m, msgs.TwistStamped) else m
+            if not isinstance(tw, msgs.Twist):  # cmd_type is one of the two
+                continue
             self._cmd, self._cmd_t, new = (tw.linear.x, tw.angular.z), self.sim.time_s, True
             self.commands += 1
         return new
@@ -133,9 +136,10 @@ class Ros2SimNode:
     def _publish_cmd(self, v: float, w: float) -> None:
         tw = msgs.Twist(linear=msgs.Vector3(x=v), angular=msgs.Vector3(z=w))
         if self.cmd_type is msgs.TwistStamped:
-            tw = msgs.TwistStamped(header=msgs.Header(stamp=msgs.stamp(self.sim.time_ns), frame_id="base_link"),
-                                   twist=tw)
-        self.cmd_pub.write(tw)
+            self.cmd_pub.write(msgs.TwistStamped(header=msgs.Header(stamp=msgs.stamp(self.sim.time_ns),
+                                                                    frame_id="base_link"), twist=tw))
+        else:
+            self.cmd_pub.write(tw)
 
     def _send(self, items) -> None:
         f = self.opts.topics.frames

@@ -24,6 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from spikenav.robot.params import RobotConfig
 from spikenav.ros.ros1.topics import TopicConfigError, parse_topics, read_topic_file
 
 #: role -> (default name, ROS 2 type, what for)
@@ -60,7 +61,15 @@ def full_type(name: str) -> str:
 
 @dataclass(frozen=True)
 class Ros2Topics:
-    """Resolved names (relative ones go under the namespace), types and the pose source."""
+    """Resolved names (relative ones go under the namespace), types and the pose source.
+
+    Examples
+    --------
+    >>> from spikenav.ros.ros2 import load_ros2_topics
+    >>> topics = load_ros2_topics(None)
+    >>> topics.position_role(), topics.frames["base"]
+    ('fix', 'base_link')
+    """
 
     names: dict
     types: dict
@@ -84,10 +93,9 @@ class Ros2Topics:
         """Roles read: the four sensors, the pose source's topics and ``initialpose``."""
         return ("scan", "feedback", "imu", "odometry", *POSE_SOURCES[self.pose_source], "initialpose")
 
-    def robot_config(self):
+    def robot_config(self) -> RobotConfig:
         from dataclasses import replace
 
-        from spikenav.robot.params import RobotConfig
         from spikenav.worlds.park.config import WorldConfig
 
         return replace(RobotConfig.from_world_config(WorldConfig()), **(self.robot or {}))
@@ -165,6 +173,13 @@ def load_ros2_topics(path: str | Path | None) -> Ros2Topics:
     Raises
     ------
     TopicConfigError
+
+    Examples
+    --------
+    >>> from spikenav.ros.ros2 import load_ros2_topics
+    >>> topics = load_ros2_topics(None)
+    >>> topics.type_of("imu"), topics.pose_source
+    ('sensor_msgs/msg/Imu', 'gps')
     """
     if path is None:
         return parse_ros2_topics({})

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from spikenav.core.graph import WaypointGraph
 from spikenav.worlds.aldrich import fit as F
 from spikenav.worlds.aldrich.twin import (
     BENCH_BLOCKED,
@@ -40,6 +41,7 @@ from spikenav.worlds.aldrich.twin import (
     network_path,
 )
 from spikenav.worlds.aldrich.world import AldrichWorld, twin_config
+from spikenav.worlds.park.config import WorldConfig
 from spikenav.worlds.park.faults import SensorFaults
 
 _CACHE: dict = {}
@@ -53,6 +55,15 @@ def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None =
     ------
     TwinDataError
         Missing data; :class:`~spikenav.core.errors.LegacyFormatError` for a malformed file.
+
+    Examples
+    --------
+    Skipped here: the fit needs the authors' ``fixed_wgts.pkl`` (``spikenav data fetch``) and takes seconds.
+
+    >>> from spikenav.worlds.aldrich import load_twin
+    >>> spec = load_twin()  # doctest: +SKIP
+    >>> spec.graph.n_nodes, len(spec.removed_cells)  # doctest: +SKIP
+    (243, 46)
     """
     p = network_path(path)
     data = p.read_bytes()
@@ -73,9 +84,47 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
     ``holdout``: waypoints (node ids) whose incoming delays the fit must not see: their edges
     count as not driven, so their targets are the fill of the other waypoints' (a twin scored
     on them was not fitted to them; :mod:`spikenav.paper.training_replay`).
+
+    The steps, in order: the terrain toward the slope targets (corrected with the simulator),
+    the trees, benches and walkway from the obstacle and blocked layers, the rolling resistance
+    per cell toward the current targets, and the obstacle band.
     """
+    g, real = _read_network(path, targets)
+    rows, cols, node_at, removed = _grid_cells(g)
+    frame = F.AffineFrame.fit(g.rowcol, g.xy)
+    driven = F.driven_edges(real) if targets is None else np.asarray(targets["driven"], bool).copy()
+    if len(holdout):
+        driven &= ~np.isin(g.edge_dst, np.asarray(sorted(holdout), dtype=np.int64))
+    target, node_target = _targets(g, real, driven)
+    slope_t = band_reading(target["slope"], SLOPE_BAND)
+    current_t = band_reading(target["current"], CURRENT_BAND)
+    heights, info = _fit_terrain(g, frame, (rows, cols), slope_t, driven)
+    n = g.n_nodes
+    crr = np.full(n + 1, 0.1)
+    crr[n] = ROOTS[0]
+    spec = TwinSpec(network=Path(path).name, sha256=sha256, graph=g, removed_cells=removed, frame=frame, real=real,
+                    driven=driven, target=target, height=F.Heightfield(frame, heights), cell_crr=crr, node_at=node_at,
+                    trees=np.zeros((0, 3)), benches=np.zeros((0, 3)), walkway=g.xy[[0, 1]].copy(), n_pedestrians=0,
+                    bands={"current": CURRENT_BAND, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)})
+    fit = {"terrain_model_r": info["r"]}
+    _correct_terrain(spec, slope_t)
+    # Obstacles: trees where the obstacle layer is high, benches where the blocked layer is.
+    spec.trees = _place_trees(spec, node_target["obstacle"])
+    spec.benches = np.array([(g.xy[i, 0], g.xy[i, 1], BENCH_RADIUS_M) for i in range(n)
+                             if node_target["blocked"][i] >= BENCH_BLOCKED]).reshape(-1, 3)
+    spec.walkway = _walkway(g, node_target["obstacle"])
+    spec.n_pedestrians = N_PEDESTRIANS
+    _fit_resistance(spec, current_t)
+    sim = _simulate(spec, bare=False)
+    fit.update(_fit_figures(sim, slope_t, current_t, driven))
+    fit["obstacle_node_r"] = _fit_obstacle_band(spec, sim["obstacle"], target["obstacle"])
+    spec.fit = fit
+    return spec
+
+
+def _read_network(path: Path, targets: dict | None) -> tuple[WaypointGraph, dict[str, np.ndarray]]:
+    """The network's waypoint graph and the layers the twin reproduces (``targets`` replacing them)."""
     from spikenav.formats.authors.legacy import import_legacy
-    from spikenav.worlds.park.config import WorldConfig
 
     model = import_legacy(path)
     g = model.graph
@@ -85,18 +134,23 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
     if g.n_nodes > 254:  # one surface id per waypoint cell plus the roots, in the simulator's uint8 map
         raise TwinDataError(f"{Path(path).name} has {g.n_nodes} waypoints; the twin supports at most 254")
     real = {name: np.asarray((targets or {}).get(name, model.layers[name]), float).copy() for name in TWIN_LAYERS}
+    return g, real
+
+
+def _grid_cells(g: WaypointGraph) -> tuple[int, int, np.ndarray, tuple[tuple[int, int], ...]]:
+    """Rows, columns, the node id per grid cell (-1: none) and the removed cells."""
     rows, cols = g.shape if g.shape is not None else (int(g.rowcol[:, 0].max()) + 1, int(g.rowcol[:, 1].max()) + 1)
     node_at = np.full((rows, cols), -1, np.int64)
     node_at[g.rowcol[:, 0], g.rowcol[:, 1]] = np.arange(g.n_nodes)
     removed = tuple((int(r), int(c)) for r, c in zip(*np.nonzero(node_at < 0)))
-    frame = F.AffineFrame.fit(g.rowcol, g.xy)
+    return rows, cols, node_at, removed
+
+
+def _targets(g: WaypointGraph, real: dict[str, np.ndarray],
+             driven: np.ndarray) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """Per-edge and per-node targets: the real value where the robot drove, the harmonic fill of node means elsewhere."""
     src, dst = g.edge_src, g.edge_dst
-    driven = F.driven_edges(real) if targets is None else np.asarray(targets["driven"], bool).copy()
-    if len(holdout):
-        driven &= ~np.isin(dst, np.asarray(sorted(holdout), dtype=np.int64))
-    # Targets: the real value where the robot drove, the harmonic fill of node means elsewhere.
-    target = {}
-    node_target = {}
+    target, node_target = {}, {}
     for name in TWIN_LAYERS:
         nm = F.node_means(dst, real[name], driven, g.n_nodes)
         # Silent data: current and slope vary smoothly (harmonic fill); no evidence of an
@@ -104,59 +158,56 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
         nm = F.harmonic_fill(src, dst, nm) if name in ("current", "slope") else np.where(np.isfinite(nm), nm, 1.0)
         node_target[name] = nm
         target[name] = np.where(driven, real[name], nm[dst])
-    cfg = WorldConfig()
-    reach, tilt = cfg.reach_m, cfg.imu_tilt_sd_rad
-    xs, xd = g.xy[src], g.xy[dst]
+    return target, node_target
 
-    slope_t = band_reading(target["slope"], SLOPE_BAND)
-    current_t = band_reading(target["current"], CURRENT_BAND)
-    noise = math.hypot(CELL_ROUGH, tilt)
-    heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, slope_t, driven, noise, reach, smooth=TERRAIN_SMOOTH,
-                                  dst=dst if TERRAIN_NODE_MEANS else None)
-    n = g.n_nodes
-    crr = np.full(n + 1, 0.1)
-    crr[n] = ROOTS[0]
-    spec = TwinSpec(network=Path(path).name, sha256=sha256, graph=g, removed_cells=removed, frame=frame, real=real,
-                    driven=driven, target=target, height=F.Heightfield(frame, heights), cell_crr=crr, node_at=node_at,
-                    trees=np.zeros((0, 3)), benches=np.zeros((0, 3)), walkway=g.xy[[0, 1]].copy(), n_pedestrians=0,
-                    bands={"current": CURRENT_BAND, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)})
-    fit = {"terrain_model_r": info["r"]}
-    # Correct the analytic slope model with the simulator: refit toward target + (target - simulated).
+
+def _fit_terrain(g: WaypointGraph, frame: F.AffineFrame, shape: tuple[int, int], goal: np.ndarray,
+                 driven: np.ndarray, init: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+    """Grid heights whose legs read the slope readings ``goal`` (the analytic slope model)."""
+    cfg = WorldConfig()
+    noise = math.hypot(CELL_ROUGH, cfg.imu_tilt_sd_rad)
+    return F.fit_terrain(frame, shape, g.xy[g.edge_src], g.xy[g.edge_dst], goal, driven, noise, cfg.reach_m,
+                         smooth=TERRAIN_SMOOTH, init=init, dst=g.edge_dst if TERRAIN_NODE_MEANS else None)
+
+
+def _correct_terrain(spec: TwinSpec, slope_t: np.ndarray) -> None:
+    """Correct the analytic slope model with the simulator: refit toward target + (target - simulated)."""
     goal = slope_t.copy()
     for _ in range(TERRAIN_ROUNDS):
         sim = _simulate(spec)["slope"]
-        goal = goal + (slope_t - sim) * driven
-        heights, info = F.fit_terrain(frame, (rows, cols), xs, xd, np.maximum(goal, 1e-3), driven, noise, reach,
-                                      smooth=TERRAIN_SMOOTH, init=spec.height.heights,
-                                      dst=dst if TERRAIN_NODE_MEANS else None)
-        spec.height = F.Heightfield(frame, heights)
-    # Obstacles: trees where the obstacle layer is high, benches where the blocked layer is.
-    spec.trees = _place_trees(spec, node_target["obstacle"])
-    spec.benches = np.array([(g.xy[i, 0], g.xy[i, 1], BENCH_RADIUS_M) for i in range(n)
-                             if node_target["blocked"][i] >= BENCH_BLOCKED]).reshape(-1, 3)
-    spec.walkway = _walkway(g, node_target["obstacle"])
-    spec.n_pedestrians = N_PEDESTRIANS
-    # Rolling resistance per cell, toward the current target, with the terrain final and the
-    # trees and benches in place (avoiding a tree turns the robot; a bench stalls it).
-    W = F.leg_cell_fractions(frame, node_at, xs, xd, n, reach)
+        goal = goal + (slope_t - sim) * spec.driven
+        heights, _ = _fit_terrain(spec.graph, spec.frame, spec.node_at.shape, np.maximum(goal, 1e-3), spec.driven,
+                                  init=spec.height.heights)
+        spec.height = F.Heightfield(spec.frame, heights)
+
+
+def _fit_resistance(spec: TwinSpec, current_t: np.ndarray) -> None:
+    """Rolling resistance per cell, toward the current target, with the terrain final and the
+    trees and benches in place (avoiding a tree turns the robot; a bench stalls it).
+    """
+    g, cfg = spec.graph, WorldConfig()
+    W = F.leg_cell_fractions(spec.frame, spec.node_at, g.xy[g.edge_src], g.xy[g.edge_dst], g.n_nodes, cfg.reach_m)
     gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
     for _ in range(RESISTANCE_ROUNDS):
         sim = _simulate(spec, bare=False)
-        use = driven & (sim["timeout"] < 0.5)  # a leg that times out teaches nothing but "blocked"
-        spec.cell_crr = F.fit_resistance_step(W, sim["current"], current_t, use, spec.cell_crr, gain, src, dst,
-                                              smooth=RESISTANCE_SMOOTH)
-    sim = _simulate(spec, bare=False)
-    fit.update(_fit_figures(sim, slope_t, current_t, driven))
-    # The obstacle band: the fraction of ticks with an obstacle in view that reads cost 10,
-    # fitted (least squares through cost 1 at no obstacle) to the node means of the layer.
-    f = F.node_means(dst, sim["obstacle"], driven, n)
-    c = F.node_means(dst, target["obstacle"], driven, n) - 1.0
+        use = spec.driven & (sim["timeout"] < 0.5)  # a leg that times out teaches nothing but "blocked"
+        spec.cell_crr = F.fit_resistance_step(W, sim["current"], current_t, use, spec.cell_crr, gain, g.edge_src,
+                                              g.edge_dst, smooth=RESISTANCE_SMOOTH)
+
+
+def _fit_obstacle_band(spec: TwinSpec, simulated: np.ndarray, target: np.ndarray) -> float:
+    """Set the obstacle band and return how well it fits (Pearson r over the node means).
+
+    The band is the fraction of ticks with an obstacle in view that reads cost 10, fitted (least
+    squares through cost 1 at no obstacle) to the node means of the layer.
+    """
+    dst, driven, n = spec.graph.edge_dst, spec.driven, spec.graph.n_nodes
+    f = F.node_means(dst, simulated, driven, n)
+    c = F.node_means(dst, target, driven, n) - 1.0
     ok = np.isfinite(f) & np.isfinite(c)
     scale = float(np.dot(f[ok], c[ok]) / max(np.dot(f[ok], f[ok]), 1e-12))  # cost - 1 per unit fraction
     spec.bands["obstacle"] = (0.0, 9.0 / scale if scale > 0 else 0.5)
-    fit["obstacle_node_r"] = float(np.corrcoef(f[ok], c[ok])[0, 1])
-    spec.fit = fit
-    return spec
+    return float(np.corrcoef(f[ok], c[ok])[0, 1])
 
 
 def _fit_figures(sim: dict, slope_t, current_t, driven) -> dict:
@@ -219,6 +270,15 @@ def make_aldrich(seed: int = 0, faults: SensorFaults | None = None, network=None
     ------
     TwinDataError
         The authors' data is not here (the message says how to fetch it).
+
+    Examples
+    --------
+    Skipped here: the fit needs the authors' ``fixed_wgts.pkl`` (``spikenav data fetch``) and takes seconds.
+
+    >>> from spikenav.worlds.aldrich import make_aldrich
+    >>> world = make_aldrich(seed=0, n_pedestrians=0)  # doctest: +SKIP
+    >>> world.graph.n_nodes  # doctest: +SKIP
+    243
     """
     spec = load_twin(network, holdout, targets)
     return AldrichWorld(spec, twin_config(spec, **overrides), seed=seed, name="aldrich", faults=faults)

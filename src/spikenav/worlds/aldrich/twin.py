@@ -52,6 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
+from spikenav.core.graph import WaypointGraph
 from spikenav.worlds.aldrich import fit as F
 from spikenav.worlds.park.config import WorldError
 
@@ -88,11 +89,21 @@ class TwinDataError(WorldError):
 
 @dataclass
 class TwinSpec:
-    """The Aldrich Park twin as data (see the module docstring for every field)."""
+    """The Aldrich Park twin as data (see the module docstring for every field).
+
+    Examples
+    --------
+    Skipped here: the fit needs the authors' ``fixed_wgts.pkl`` (``spikenav data fetch``) and takes seconds.
+
+    >>> from spikenav.worlds.aldrich import load_twin
+    >>> spec = load_twin()  # doctest: +SKIP
+    >>> sorted(spec.bands)  # doctest: +SKIP
+    ['current', 'obstacle', 'slope']
+    """
 
     network: str
     sha256: str
-    graph: object
+    graph: WaypointGraph
     removed_cells: tuple
     frame: F.AffineFrame
     real: dict

@@ -30,6 +30,8 @@ def twin_config(spec: TwinSpec, **overrides) -> WorldConfig:
     grid coordinates; the terrain and layout fields of the synthetic park are unused.
     """
     g, frame = spec.graph, spec.frame
+    if g.origin is None:  # the twin's graph is built from GPS positions, so it has one
+        raise WorldConfigError("the twin's waypoint graph has no GPS origin")
     rows, cols = spec.node_at.shape
     walk_rc = frame.to_rc(spec.walkway)
     base = dict(rows=int(rows), cols=int(cols), spacing_m=round(frame.spacing_m, 6),
@@ -58,9 +60,9 @@ def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False, benches
         road = np.ascontiguousarray(np.vstack([xy[0], xy[0] + 1.0]))
     road_cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(road, axis=0), axis=1))])
     trees = np.zeros((0, 3)) if bare else np.ascontiguousarray(spec.trees, dtype=np.float64).reshape(-1, 3)
-    benches = (np.zeros((0, 3)) if bare or not benches
-               else np.ascontiguousarray(spec.benches, dtype=np.float64).reshape(-1, 3))
-    return Layout(heights, surface, np.array([x0, y0, 1.0 / RASTER_M]), trees, benches, road, road_cum)
+    bench_circles = (np.zeros((0, 3)) if bare or not benches
+                     else np.ascontiguousarray(spec.benches, dtype=np.float64).reshape(-1, 3))
+    return Layout(heights, surface, np.array([x0, y0, 1.0 / RASTER_M]), trees, bench_circles, road, road_cum)
 
 
 class AldrichWorld(World):
@@ -88,6 +90,17 @@ class AldrichWorld(World):
     the authors' did, and a tree's obstacle readings go to the waypoint it stands at, as the
     authors' map holds them (docs/modelling.md, "Aldrich twin"). :meth:`truth_raw` drives every
     edge the same way.
+
+    Examples
+    --------
+    Skipped here: the fit needs the authors' ``fixed_wgts.pkl`` (``spikenav data fetch``) and takes seconds.
+
+    >>> from spikenav.worlds.aldrich import AldrichWorld, load_twin
+    >>> from spikenav.worlds.aldrich.world import twin_config
+    >>> spec = load_twin()  # doctest: +SKIP
+    >>> world = AldrichWorld(spec, twin_config(spec, n_pedestrians=0), seed=0)  # doctest: +SKIP
+    >>> world.surface(*world.graph.xy[0])  # doctest: +SKIP
+    'cell 0,0'
     """
 
     def __init__(self, spec: TwinSpec, config: WorldConfig, seed: int = 0, name: str = "aldrich",

@@ -1,12 +1,16 @@
 """``--world mujoco``: the park with the Jackal on the MuJoCo physics engine (``pip install spikenav[mujoco]``).
 
-Importing this package is cheap: MuJoCo is imported only when a world is built.
+Importing this package is cheap: MuJoCo is imported only when a world is built (:func:`build`,
+:func:`build_aldrich` for the Aldrich twin); the world is :mod:`.world`, its physics, sensors and
+vehicle :mod:`.physics`, :mod:`.sensors` and :mod:`.vehicle`.
 
 >>> from spikenav.worlds import make_world
 >>> world = make_world("mujoco", seed=0, rows=4, cols=4, root_zones=(), n_pedestrians=0)  # doctest: +SKIP
 """
 
 from __future__ import annotations
+
+__all__ = ["build", "build_aldrich"]
 
 #: Options of the mujoco world that are not WorldConfig fields.
 OPTIONS = ("lidar",)
@@ -32,6 +36,15 @@ def build(seed: int = 0, faults=None, **overrides):
         MuJoCo is not installed.
     WorldConfigError
         A bad field, a heightfield too large for memory, or faults asked for.
+
+    Examples
+    --------
+    Skipped here: building MuJoCo physics and driving on it take seconds.
+
+    >>> from spikenav.worlds.mujoco import build
+    >>> world = build(seed=0, rows=3, cols=3, root_zones=(), n_pedestrians=0)  # doctest: +SKIP
+    >>> world.reset(node=0), world.drive([0, 1]).end_node  # doctest: +SKIP
+    (0, 1)
     """
     from spikenav.worlds.mujoco.physics import import_mujoco
     from spikenav.worlds.park.config import WorldConfig
@@ -54,6 +67,15 @@ def build_aldrich(seed: int = 0, faults=None, network=None, **overrides):
         The authors' data is not here (the message says how to fetch it).
     MujocoMissingError, WorldConfigError
         As :func:`build`.
+
+    Examples
+    --------
+    Skipped here: it needs the authors' ``fixed_wgts.pkl`` and MuJoCo takes seconds to build it.
+
+    >>> from spikenav.worlds.mujoco import build_aldrich
+    >>> world = build_aldrich(seed=0, n_pedestrians=0)  # doctest: +SKIP
+    >>> world.graph.n_nodes  # doctest: +SKIP
+    243
     """
     from spikenav.worlds.aldrich.build import load_twin
     from spikenav.worlds.aldrich.world import twin_config

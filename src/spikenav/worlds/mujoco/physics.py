@@ -136,30 +136,30 @@ class Physics:
         def z(xy):
             return heights_at(H, tg, xy)
 
-        trees = [(x, y, r) for x, y, r in layout.trees] + [(x, y, r) for x, y, r, v in obstacles if v]
-        trees = np.asarray(trees, float).reshape(-1, 3)
-        boxes = []
+        tree_list = [(x, y, r) for x, y, r in layout.trees] + [(x, y, r) for x, y, r, v in obstacles if v]
+        trees = np.asarray(tree_list, float).reshape(-1, 3)
+        box_list: list[tuple[float, ...]] = []  # (x, y, half length, half width, yaw)
         if not config.benches:  # benches given only as circles (the twin's): square low boxes
             for x, y, rad in np.asarray(layout.benches, float).reshape(-1, 3):
-                boxes.append((x, y, rad, rad, 0.0))
+                box_list.append((x, y, rad, rad, 0.0))
         for r, cc, ang in config.benches:
             centre = frame.to_xy([r, cc])
             t = math.radians(ang)
             axis = frame.to_xy([r + math.sin(t), cc + math.cos(t)]) - centre
-            boxes.append((*centre, 0.5 * config.bench_length_m, 0.5 * config.bench_depth_m, math.atan2(axis[1], axis[0])))
+            box_list.append((*centre, 0.5 * config.bench_length_m, 0.5 * config.bench_depth_m, math.atan2(axis[1], axis[0])))
         for x, y, rad, vis in obstacles:
             if not vis:
-                boxes.append((x, y, rad, rad, 0.0))
+                box_list.append((x, y, rad, rad, 0.0))
         for a, b in closed_edges:
             if a < b or (b, a) not in closed_edges:
                 pa, pb = node_xy[a], node_xy[b]
                 mid = 0.5 * (pa + pb)
                 yaw = math.atan2(pb[1] - pa[1], pb[0] - pa[0]) + math.pi / 2
-                boxes.append((*mid, 0.3 * config.spacing_m, 0.1, yaw))
+                box_list.append((*mid, 0.3 * config.spacing_m, 0.1, yaw))
         for n in closed_nodes:
             half = 0.5 * config.spacing_m - config.robot_radius_m
-            boxes.append((*node_xy[n], half, half, 0.0))
-        boxes = np.asarray(boxes, float).reshape(-1, 5)
+            box_list.append((*node_xy[n], half, half, 0.0))
+        boxes = np.asarray(box_list, float).reshape(-1, 5)
         tree_rows = np.column_stack([trees[:, :2], z(trees[:, :2]) if len(trees) else np.zeros(0), trees[:, 2]])
         box_rows = np.column_stack([boxes[:, :2], z(boxes[:, :2]) if len(boxes) else np.zeros(0), boxes[:, 2:4],
                                     np.full(len(boxes), LOW_BOX_HEIGHT_M), boxes[:, 4], np.zeros(len(boxes))])

@@ -49,8 +49,8 @@ def drive_open_loop(phys, v: float, w: float, seconds: float, start=(4.0, 0.0), 
             speed.append(phys.speed())
             yaw.append(imu.angular_velocity[2])
         phys.act(v, w, dt)
-    cur = np.asarray(cur)
-    return {"left": float(cur[:, 0].mean()), "right": float(cur[:, 1].mean()), "min": float(cur.min(axis=1).mean()),
+    sides = np.asarray(cur)
+    return {"left": float(sides[:, 0].mean()), "right": float(sides[:, 1].mean()), "min": float(sides.min(axis=1).mean()),
             "speed": float(np.mean(speed)), "yaw_rate": float(np.mean(yaw)), "pose": phys.pose()}
 
 

@@ -19,6 +19,7 @@ import json
 import os
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -90,7 +91,9 @@ def save_truth(key: str, raw: dict[str, np.ndarray]) -> None:
     if d is None:
         return
     buf = io.BytesIO()
-    np.savez(buf, **{k: np.asarray(raw[k], dtype=np.float64) for k in FIELDS})
+    # Any: numpy's stub lets a ** mapping fill savez's allow_pickle (a bool); the keys here are FIELDS.
+    arrays: dict[str, Any] = {k: np.asarray(raw[k], dtype=np.float64) for k in FIELDS}
+    np.savez(buf, **arrays)
     try:
         d.mkdir(parents=True, exist_ok=True)
         write_bytes_atomic(d / f"{key}.npz", buf.getvalue())

@@ -100,7 +100,7 @@ class MujocoWorld(World):
         frame = GridFrame(config.spacing_m, config.rotation_deg)
         layout = build_layout(config, frame, rng)
         graph = WaypointGraph.grid(config.rows, config.cols, config.spacing_m, removed=config.removed_cells(),
-                                   origin=tuple(config.origin), rotation_deg=config.rotation_deg)
+                                   origin=(config.origin[0], config.origin[1]), rotation_deg=config.rotation_deg)
         self._setup(config, seed, name, rng, frame, layout, graph, lidar)
 
     def _setup(self, config, seed, name, rng, frame, layout, graph, lidar) -> None:
@@ -165,16 +165,20 @@ class MujocoWorld(World):
     @property
     def physics(self) -> Physics:
         """The MuJoCo model, data and sensors."""
+        if self._phys is None:  # only inside __init__, before the first scenario build
+            raise WorldError("the mujoco world's physics is not built yet")
         return self._phys
 
     @property
     def robot(self) -> Robot:
         """The shared robot (:class:`spikenav.robot.drive.Robot`) driving here."""
+        if self._robot is None:  # only inside __init__, before the first scenario build
+            raise WorldError("the mujoco world's robot is not built yet")
         return self._robot
 
     @property
     def position_estimate(self) -> tuple[float, float]:
-        x, y, _ = self._robot.estimate
+        x, y, _ = self.robot.estimate
         return x, y
 
     @property
@@ -183,10 +187,10 @@ class MujocoWorld(World):
 
     @property
     def robot_pose(self) -> tuple[float, float, float]:
-        return self._phys.pose()
+        return self.physics.pose()
 
     def pedestrian_xy(self) -> np.ndarray:
-        return self._phys.people_xy()
+        return self.physics.people_xy()
 
     def _tick(self, dt: float) -> None:
         self._clock += dt
@@ -195,15 +199,15 @@ class MujocoWorld(World):
     def reset(self, seed: int | None = None, node: int | None = None) -> int:
         if seed is not None:
             self.rng = np.random.default_rng(int(seed))
-        self._phys.sensors.rng = self.rng
+        self.physics.sensors.rng = self.rng
         if node is None:
             node = int(self.rng.integers(self.graph.n_nodes))
         node = self._check_node(node)
         psi = self.rng.uniform(-math.pi, math.pi)
-        self._phys.place_robot(self._node_xy[node], psi)
-        self._phys.sensors.reset_gps()
-        self._phys.init_people(self.rng)
-        self._put_down(self._phys, self._robot)
+        self.physics.place_robot(self._node_xy[node], psi)
+        self.physics.sensors.reset_gps()
+        self.physics.init_people(self.rng)
+        self._put_down(self.physics, self.robot)
         self._clock = 0.0
         self.robot_node = node
         return node
@@ -223,7 +227,7 @@ class MujocoWorld(World):
             if b not in self.graph.indices[lo:hi]:
                 raise WorldError(f"no edge {self.graph.cell(a)} -> {self.graph.cell(b)} in the world graph")
         t0 = self._clock
-        res = drive_path(_Ticks(self._phys, self.config.dt_s, self._tick), self._robot, nodes, self._node_xy)
+        res = drive_path(_Ticks(self.physics, self.config.dt_s, self._tick), self.robot, nodes, self._node_xy)
         if res.timed_out:
             self._teleport(nodes[len(res.visits) - 1])
         else:
@@ -233,11 +237,11 @@ class MujocoWorld(World):
         return res
 
     def _teleport(self, node: int, add_time: bool = True) -> None:
-        x, y, psi = self._phys.pose()
+        x, y, psi = self.physics.pose()
         if add_time:
             self._clock += math.hypot(x - self._node_xy[node, 0], y - self._node_xy[node, 1]) / self.config.speed_mps
-        self._phys.place_robot(self._node_xy[node], psi)
-        self._put_down(self._phys, self._robot)
+        self.physics.place_robot(self._node_xy[node], psi)
+        self._put_down(self.physics, self.robot)
         self.robot_node = node
 
     # ------------------------------------------------------------------ truth
@@ -290,8 +294,8 @@ class MujocoWorld(World):
     # ------------------------------------------------------------------ checkpointing
     def state_dict(self) -> dict:
         d = super().state_dict()
-        r = self._robot
-        d["mujoco"] = {"version": _STATE_VERSION, "clock": self._clock, "physics": self._phys.state(),
+        r = self.robot
+        d["mujoco"] = {"version": _STATE_VERSION, "clock": self._clock, "physics": self.physics.state(),
                        "robot": {"R": r.R.tolist(), "L": r.L.tolist(), "hc": r.hc.tolist()}}
         return d
 
@@ -303,10 +307,10 @@ class MujocoWorld(World):
         except (KeyError, TypeError):
             raise WorldError("malformed world state: no mujoco section") from None
         super().load_state_dict(d)  # rng, scenario (rebuilds the physics), calibration
-        self._phys.sensors.rng = self.rng
+        self.physics.sensors.rng = self.rng
         try:
-            self._phys.load_state(mj["physics"])
-            r = self._robot
+            self.physics.load_state(mj["physics"])
+            r = self.robot
             for name in ("R", "L", "hc"):
                 arr = getattr(r, name)
                 val = np.asarray(mj["robot"][name], dtype=arr.dtype)

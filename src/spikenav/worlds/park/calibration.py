@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import numpy as np
 
 from spikenav.core.layers import COST_MAX, COST_MIN, Calibration
 from spikenav.worlds.park.config import WorldError
+from spikenav.worlds.park.host import ParkHost, TruthGroup
 from spikenav.worlds.park.leg import truth_kernel
 
 
@@ -36,7 +39,9 @@ def fit_calibration(current, obstacle, slope) -> dict[str, Calibration]:
 class CalibrationMixin:
     """:meth:`calibrate`, :meth:`truth_raw` and :meth:`truth` of :class:`~spikenav.worlds.World`."""
 
-    def calibrate(self, n_drives: int = 40, rng: np.random.Generator | None = None,
+    _calibration: dict[str, Calibration] | None
+
+    def calibrate(self: ParkHost, n_drives: int = 40, rng: np.random.Generator | None = None,
                   steps: tuple[int, int] = (3, 5)) -> dict[str, Calibration]:
         """Drive random short routes and fit the sensor -> cost calibrations (mean +/- 2 sd).
 
@@ -94,7 +99,7 @@ class CalibrationMixin:
         self._calibration = cal
         return cal
 
-    def truth_raw(self) -> dict[str, np.ndarray]:
+    def truth_raw(self: ParkHost) -> dict[str, np.ndarray]:
         """Per-edge expected raw measures by the world's own model (cached per scenario).
 
         Every directed edge is driven ``truth_repeats`` times from its source waypoint, heading
@@ -132,13 +137,13 @@ class CalibrationMixin:
             self._truth_cache = {key: raw}
         return self._truth_cache[key]
 
-    def _truth_groups(self):
+    def _truth_groups(self: ParkHost) -> Iterable[TruthGroup]:
         """(edges, circles, collision discs) to drive :meth:`truth_raw`'s edges with, in order:
         here every edge among every obstacle (a world whose legs meet other obstacles overrides it).
         """
         return [(slice(None), self._circ, self._coll)]
 
-    def truth(self, calibration: dict[str, Calibration] | None = None) -> dict[str, np.ndarray]:
+    def truth(self: ParkHost, calibration: dict[str, Calibration] | None = None) -> dict[str, np.ndarray]:
         """Per-edge expected cost per layer in [1, 10], for scoring learned maps.
 
         Parameters

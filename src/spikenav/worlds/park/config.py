@@ -52,6 +52,20 @@ class WorldConfig:
 
     Attributes are grouped as grid, terrain, obstacles, robot, sensors and controller. Lengths
     are metres, angles radians unless named ``_deg``, times seconds, currents amperes.
+
+    Raises
+    ------
+    WorldConfigError
+        A value out of range (:meth:`from_overrides`: also an unknown field).
+
+    Examples
+    --------
+    >>> from spikenav.worlds import WorldConfig
+    >>> config = WorldConfig.from_overrides(rows=5, cols=5, root_zones=(), n_pedestrians=0)
+    >>> config.rows, config.spacing_m
+    (5, 5.0)
+    >>> config.to_dict()["rows"]
+    5
     """
 
     # -- grid

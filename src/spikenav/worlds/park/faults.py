@@ -86,6 +86,16 @@ class SensorFaults:
     ------
     FaultConfigError
         A rate outside [0, 1], a non-positive or non-finite magnitude.
+
+    Examples
+    --------
+    >>> from spikenav.worlds import SensorFaults, make_world
+    >>> faults = SensorFaults(gps_dropout=0.1, lidar_missing=0.05)
+    >>> SensorFaults.from_dict(faults.to_dict()) == faults
+    True
+    >>> world = make_world("park", seed=0, faults=faults, rows=4, cols=4, root_zones=())
+    >>> world.faults.gps_dropout
+    0.1
     """
 
     gps_dropout: float = 0.0

@@ -25,59 +25,23 @@ from numba import njit
 from spikenav.robot.controller import GOING, control, leg_status, start_leg
 from spikenav.robot.legs import L_CUR, L_OBS, L_SLOPE, L_TICKS, N_LEG
 from spikenav.robot.obstacles import on_scan, on_scan_lost
-from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom, wrap
+from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
 from spikenav.robot.state import DRIVE, EX, EY, MODE, N_HANDLED, N_RSTATE, PSIM, restart_memory
-from spikenav.robot.units import fix_mm, quat_from_rpy, rpy_from_quat
+from spikenav.worlds.park.act import act_tick
 from spikenav.worlds.park.faults import (
-    C_CURRENT_SPIKE,
-    C_GPS_DROPOUT,
-    C_GPS_JUMP,
-    C_IMU_SPIKE,
-    C_LIDAR_MISSING,
-    C_LIDAR_ZERO,
-    F_CURRENT_SPIKE,
-    F_CURRENT_SPIKE_A,
-    F_GPS_DROPOUT,
-    F_GPS_JUMP,
-    F_GPS_JUMP_M,
-    F_IMU_SPIKE,
-    F_IMU_SPIKE_RAD,
-    F_LIDAR_MISSING,
-    F_LIDAR_ZERO,
     N_FAULT_COUNTERS,
     N_FAULT_PARAMS,
 )
 from spikenav.worlds.park.indices import (
-    CLOSE_R,
     DT,
     GEX,
     GEY,
-    GPS_PERIOD,
     GPS_SIG,
-    GPS_TAU,
-    GPS_WHITE,
-    I_IDLE,
-    I_SPEED,
-    IMU_HEAD,
-    IMU_TILT,
-    K_F,
-    MG2,
     N_BEAMS,
     N_WSTATE,
     NOISE,
-    PED_R,
     PSI,
-    R_ROBOT,
-    REGEN,
-    S_CRR,
-    S_INOISE,
-    S_ROUGH,
-    S_SPEEDF,
-    SCAN_MISSING,
-    SCAN_ZERO,
-    SCRUB,
     SPEED,
-    TICK,
     TP_EX,
     TP_EY,
     TP_FIX,
@@ -97,216 +61,30 @@ from spikenav.worlds.park.indices import (
     TP_W,
     TP_X,
     TP_Y,
-    TRACK,
     VPREV,
-    W_INPLACE,
-    WHEELBASE,
     T,
     X,
     Y,
 )
-from spikenav.worlds.park.lidar import cast_circle, cast_ground
 from spikenav.worlds.park.pedestrians import init_pedestrians, move_pedestrians
-from spikenav.worlds.park.terrain_kernels import height, surface_at
-
-
-@njit(cache=True)
-def _sign(rng):
-    return 1.0 if rng.random() < 0.5 else -1.0
-
-
-# ---- per-tick values the world's two halves share (vector ``TV`` of sense_tick / act_tick)
-(TV_C, TV_S, TV_SID, TV_PITCH_T, TV_PM, TV_RM, TV_PSIM, TV_SCAN, TV_FIX, TV_FX, TV_FY, TV_IL, TV_IR,
- TV_ODO, TV_QX, TV_QY, TV_QZ, TV_QW) = range(18)
-N_TV = 18
-
-
-@njit(cache=True)
-def sense_tick(W, P, H, tg, S, surf, circ, peds, road, road_cum, rng, hit, lohi, pxy, F, fc, rec, rrow, TV):
-    """The world's half of a tick before the command: pedestrians, terrain, IMU, LiDAR, GPS.
-
-    Writes the IMU's orientation quaternion (``TV_QX .. TV_QW``, what the driver reports) and
-    the reading the robot takes from it (``TV_PM, TV_RM, TV_PSIM``), the scan state (``TV_SCAN``; when 0 the
-    hits are in ``hit[lohi[0]..lohi[1]]`` and, with ``rec``, each beam's nearest return in
-    ``rrow``) and the fix (``TV_FIX`` 1 with ``TV_FX, TV_FY``, possibly NaN) into ``TV``, and
-    what :func:`act_tick` needs (heading, surface, grade) too. Advances the GPS tick in ``W``.
-    """
-    dt = P[DT]
-    noise = P[NOISE]
-    speed = P[SPEED]
-    a2 = 0.5 * P[WHEELBASE]
-    b2 = 0.5 * P[TRACK]
-    gps_period = int(P[GPS_PERIOD])
-    nped = peds.shape[0]
-    x, y, psi = W[X], W[Y], W[PSI]
-    if nped:
-        move_pedestrians(peds, road, road_cum, dt, pxy)
-    # -- terrain under the wheels, surface vibration, the IMU reading
-    c = math.cos(psi)
-    s = math.sin(psi)
-    hf = height(H, tg, x + c * a2, y + s * a2)
-    hb = height(H, tg, x - c * a2, y - s * a2)
-    hl = height(H, tg, x - s * b2, y + c * b2)
-    hr = height(H, tg, x + s * b2, y - c * b2)
-    pitch_t = math.atan2(hf - hb, 2.0 * a2)
-    roll_t = math.atan2(hl - hr, 2.0 * b2)
-    sid = surface_at(S, tg, x, y)
-    rough = surf[sid, S_ROUGH]
-    vib = rough * (0.3 + 0.7 * min(W[VPREV] / speed, 1.0)) * noise
-    pitch = pitch_t + vib * rng.normal()
-    roll = roll_t + vib * rng.normal()
-    pm = pitch + P[IMU_TILT] * noise * rng.normal()
-    rm = roll + P[IMU_TILT] * noise * rng.normal()
-    psim = psi + P[IMU_HEAD] * noise * rng.normal()
-    if F[F_IMU_SPIKE] > 0.0 and rng.random() < F[F_IMU_SPIKE]:
-        fc[C_IMU_SPIKE] += 1
-        axis = rng.random()
-        spike = F[F_IMU_SPIKE_RAD] * _sign(rng)
-        if axis < 1.0 / 3.0:
-            pm += spike
-        elif axis < 2.0 / 3.0:
-            rm += spike
-        else:
-            psim += spike
-    TV[TV_C], TV[TV_S], TV[TV_SID], TV[TV_PITCH_T] = c, s, sid, pitch_t
-    # the IMU driver reports an orientation quaternion; the robot reads it back (robot.units)
-    qx, qy, qz, qw = quat_from_rpy(rm, -pm, psim)
-    TV[TV_QX], TV[TV_QY], TV[TV_QZ], TV[TV_QW] = qx, qy, qz, qw
-    rm, pm, psim = rpy_from_quat(qx, qy, qz, qw)
-    TV[TV_PM], TV[TV_RM], TV[TV_PSIM] = pm, rm, psim
-    # -- LiDAR
-    scan_state = 0
-    if F[F_LIDAR_MISSING] + F[F_LIDAR_ZERO] > 0.0:
-        u = rng.random()
-        if u < F[F_LIDAR_MISSING]:
-            scan_state = SCAN_MISSING
-            fc[C_LIDAR_MISSING] += 1
-        elif u < F[F_LIDAR_MISSING] + F[F_LIDAR_ZERO]:
-            scan_state = SCAN_ZERO  # every range 0: the driver's "no return", so no beam is usable
-            fc[C_LIDAR_ZERO] += 1
-    if scan_state == 0:
-        if rec:
-            rrow[:] = np.inf
-        lohi[0] = hit.shape[0]
-        lohi[1] = -1
-        for k in range(circ.shape[0]):
-            cast_circle(x, y, psi, circ[k, 0], circ[k, 1], circ[k, 2], P, hit, rng, noise, lohi, rec, rrow)
-        for k in range(nped):
-            cast_circle(x, y, psi, pxy[k, 0], pxy[k, 1], P[PED_R], P, hit, rng, noise, lohi, rec, rrow)
-        cast_ground(x, y, psi, pitch, roll, H, tg, P, hit, lohi, rec, rrow)
-    TV[TV_SCAN] = scan_state
-    # -- GPS fix
-    TV[TV_FIX] = 0.0
-    tick = int(W[TICK]) + 1
-    if tick >= gps_period:
-        tick = 0
-        ph = math.exp(-dt * gps_period / P[GPS_TAU])
-        q_gps = P[GPS_SIG] * math.sqrt(1.0 - ph * ph)
-        W[GEX] = W[GEX] * ph + q_gps * noise * rng.normal()
-        W[GEY] = W[GEY] * ph + q_gps * noise * rng.normal()
-        fx = x + W[GEX] + P[GPS_WHITE] * noise * rng.normal()
-        fy = y + W[GEY] + P[GPS_WHITE] * noise * rng.normal()
-        if F[F_GPS_DROPOUT] > 0.0 and rng.random() < F[F_GPS_DROPOUT]:
-            fx = math.nan
-            fy = math.nan
-            fc[C_GPS_DROPOUT] += 1
-        elif F[F_GPS_JUMP] > 0.0 and rng.random() < F[F_GPS_JUMP]:
-            a = 2.0 * math.pi * rng.random()
-            fx += F[F_GPS_JUMP_M] * math.cos(a)
-            fy += F[F_GPS_JUMP_M] * math.sin(a)
-            fc[C_GPS_JUMP] += 1
-        TV[TV_FIX], TV[TV_FX], TV[TV_FY] = 1.0, fix_mm(fx), fix_mm(fy)  # the receiver reports millimetres
-    W[TICK] = tick
-
-
-@njit(cache=True)
-def act_tick(W, P, v, w, surf, circ, coll, closed_xy, leg_closed, leg_len, tx, ty, rng, F, fc, TV):
-    """The world's half of a tick after the command (v, w): motion, collisions, currents, odometry.
-
-    Moves the true pose in ``W``; writes the driver currents (``TV_IL, TV_IR``) and the wheel
-    speed (``TV_ODO``) into ``TV``. ``leg_closed`` (a barrier halfway to (tx, ty), ``leg_len``
-    from the leg's start) stops the robot before the target.
-    """
-    dt = P[DT]
-    noise = P[NOISE]
-    b2 = 0.5 * P[TRACK]
-    mg2 = P[MG2]
-    rr_robot = P[R_ROBOT]
-    x, y, psi = W[X], W[Y], W[PSI]
-    c, s = TV[TV_C], TV[TV_S]
-    sid = int(TV[TV_SID])
-    pitch_t = TV[TV_PITCH_T]
-    crr = surf[sid, S_CRR]
-    rough = surf[sid, S_ROUGH]
-    sf = surf[sid, S_SPEEDF]
-    va = v * sf * (1.0 + 0.02 * noise * rng.normal()) if v > 0.0 else 0.0
-    wa = w * (1.0 + 0.03 * noise * rng.normal())
-    if v > 0.0:
-        wa += 0.5 * rough * noise * rng.normal()
-    nx = x + va * dt * c
-    ny = y + va * dt * s
-    stall = False
-    if va > 0.0:
-        for k in range(coll.shape[0] + circ.shape[0]):
-            if k < coll.shape[0]:
-                cx, cy, cr = coll[k, 0], coll[k, 1], coll[k, 2]
-            else:
-                kk = k - coll.shape[0]
-                cx, cy, cr = circ[kk, 0], circ[kk, 1], circ[kk, 2]
-            dn = math.hypot(nx - cx, ny - cy)
-            if dn < cr + rr_robot and dn < math.hypot(x - cx, y - cy):
-                stall = True
-                break
-        if not stall:
-            for k in range(closed_xy.shape[0]):
-                dn = math.hypot(nx - closed_xy[k, 0], ny - closed_xy[k, 1])
-                if dn < P[CLOSE_R] and dn < math.hypot(x - closed_xy[k, 0], y - closed_xy[k, 1]):
-                    stall = True
-                    break
-        if not stall and leg_closed:
-            dn = math.hypot(nx - tx, ny - ty)
-            if dn < 0.5 * leg_len and dn < math.hypot(x - tx, y - ty):
-                stall = True
-    if stall:
-        va = 0.0
-    else:
-        W[X] = nx
-        W[Y] = ny
-    W[PSI] = wrap(psi + wa * dt)
-    # -- driver currents (skid steer): grade + rolling + scrub, regeneration when braking
-    if stall:
-        f_long = 0.6 * mg2  # pushing against a bench: wheels at the traction limit
-    elif v > 0.0:
-        f_long = mg2 * (crr * math.cos(pitch_t) + math.sin(pitch_t))
-    else:
-        f_long = mg2 * math.sin(pitch_t)  # holding on the slope while turning in place
-    f_s = P[SCRUB] * mg2 * min(abs(wa) / P[W_INPLACE], 1.0)
-    sgn = 1.0 if wa > 0.0 else -1.0
-    i_l = 0.0
-    i_r = 0.0
-    for side_k in range(2):
-        ks = -1.0 if side_k == 0 else 1.0  # left, right
-        vs = (v if stall else va) + ks * wa * b2
-        fs = f_long + ks * sgn * f_s
-        motoring = fs * vs >= 0.0
-        i_side = P[I_IDLE] + P[I_SPEED] * abs(vs) + (abs(fs) if motoring else P[REGEN] * abs(fs)) / P[K_F]
-        i_side += surf[sid, S_INOISE] * noise * rng.normal()
-        if i_side < 0.0:
-            i_side = 0.0
-        if side_k == 0:
-            i_l = i_side
-        else:
-            i_r = i_side
-    if F[F_CURRENT_SPIKE] > 0.0 and rng.random() < F[F_CURRENT_SPIKE]:
-        spike = F[F_CURRENT_SPIKE_A] * _sign(rng)
-        i_l += spike  # a spike on the bridge's reading: both drivers' values move
-        i_r += spike
-        fc[C_CURRENT_SPIKE] += 1
-    # -- wheel odometry (the wheels stall against a bench, spin in roots)
-    TV[TV_IL] = float(np.float32(i_l))  # jackal_msgs/DriveFeedback.current is a float32
-    TV[TV_IR] = float(np.float32(i_r))
-    TV[TV_ODO] = 0.0 if stall else v
-    W[VPREV] = va
+from spikenav.worlds.park.sense import sense_tick
+from spikenav.worlds.park.tick import (
+    N_TV,
+    TV_FIX,
+    TV_FX,
+    TV_FY,
+    TV_IL,
+    TV_IR,
+    TV_ODO,
+    TV_PM,
+    TV_PSIM,
+    TV_QW,
+    TV_QX,
+    TV_QY,
+    TV_QZ,
+    TV_RM,
+    TV_SCAN,
+)
 
 
 @njit(cache=True)

@@ -49,6 +49,18 @@ class StreamRecorder:
     ----------
     world : World
         The park (its tick period, beam count and timeout size the tape).
+
+    Examples
+    --------
+    >>> from spikenav.worlds import make_world
+    >>> from spikenav.worlds.park import StreamRecorder
+    >>> world = make_world("park", seed=0, rows=4, cols=4, root_zones=(), n_pedestrians=0)
+    >>> world.recorder = StreamRecorder(world)
+    >>> start = world.reset(node=0)
+    >>> result = world.drive([0, 1])
+    >>> streams = world.recorder.streams()
+    >>> len(streams.imu.t) == result.visits[0].ticks
+    True
     """
 
     def __init__(self, world):

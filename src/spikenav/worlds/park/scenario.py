@@ -5,13 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 from spikenav.worlds.park.config import WorldError
+from spikenav.worlds.park.host import ParkHost
 
 
 class ScenarioMixin:
     """Scenario methods of :class:`~spikenav.worlds.World` (they rebuild the kernels' arrays)."""
 
     # ------------------------------------------------------------------ scenario changes
-    def place_obstacle(self, at=None, *, cell=None, radius_m: float = 0.4, lidar_visible: bool = True) -> int:
+    def place_obstacle(self: ParkHost, at=None, *, cell=None, radius_m: float = 0.4, lidar_visible: bool = True) -> int:
         """Put an obstacle into the park (the paper's adaptation experiment).
 
         Parameters
@@ -44,7 +45,7 @@ class ScenarioMixin:
         self._rebuild_scenario()
         return len(self._obstacles) - 1
 
-    def close_edge(self, i: int, j: int, both: bool = True) -> None:
+    def close_edge(self: ParkHost, i: int, j: int, both: bool = True) -> None:
         """Make the leg ``i -> j`` impassable (a barrier halfway); ``both`` closes ``j -> i`` too."""
         i, j = self._check_node(i), self._check_node(j)
         self._closed_edges.add((i, j))
@@ -52,12 +53,12 @@ class ScenarioMixin:
             self._closed_edges.add((j, i))
         self._rebuild_scenario()
 
-    def close_waypoint(self, node: int) -> None:
+    def close_waypoint(self: ParkHost, node: int) -> None:
         """Make a waypoint unreachable: the robot cannot get within half a grid spacing of it."""
         self._closed_nodes.add(self._check_node(node))
         self._rebuild_scenario()
 
-    def clear_scenario(self) -> None:
+    def clear_scenario(self: ParkHost) -> None:
         """Remove every placed obstacle and closure."""
         self._obstacles.clear()
         self._closed_edges.clear()

@@ -13,6 +13,7 @@ from spikenav.core.layers import Calibration
 from spikenav.robot import state as RS
 from spikenav.worlds.park.config import WorldConfig, WorldError
 from spikenav.worlds.park.faults import SensorFaults
+from spikenav.worlds.park.host import ParkHost
 from spikenav.worlds.park.indices import GEX, GEY, N_STATE, N_STATE_V1, N_WSTATE, PSI, TICK, VPREV, T, X, Y
 
 #: Version 2 added the robot's reading memory to the robot state and the fault settings;
@@ -48,7 +49,7 @@ class StateMixin:
     """:meth:`state_dict` and :meth:`load_state_dict` of :class:`~spikenav.worlds.World`."""
 
     # ------------------------------------------------------------------ checkpointing
-    def state_dict(self) -> dict:
+    def state_dict(self: ParkHost) -> dict:
         """JSON-serialisable state: rng, robot, pedestrians, clock and scenario changes."""
         return {
             "version": STATE_VERSION,
@@ -69,7 +70,7 @@ class StateMixin:
             "faults": self.faults.to_dict(),
         }
 
-    def load_state_dict(self, d: dict) -> None:
+    def load_state_dict(self: ParkHost, d: dict) -> None:
         """Restore :meth:`state_dict` output into a world built with the same name, seed and config."""
         try:
             version = d["version"]

@@ -4,10 +4,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.worlds.park.config import DIRT, GRASS, PAVED, ROOTS, WorldConfig
+
+
+class Frame(Protocol):
+    """Grid coordinates ``(row, col)`` <-> local east/north metres (a park's grid, or the twin's fitted one)."""
+
+    def to_xy(self, rc: npt.ArrayLike) -> np.ndarray: ...
+
+    def to_rc(self, xy: npt.ArrayLike) -> np.ndarray: ...
 
 
 class GridFrame:
@@ -22,13 +32,13 @@ class GridFrame:
         th = math.radians(rotation_deg)
         self.cos, self.sin = math.cos(th), math.sin(th)
 
-    def to_xy(self, rc) -> np.ndarray:
+    def to_xy(self, rc: npt.ArrayLike) -> np.ndarray:
         """(..., 2) grid (row, col) -> (..., 2) east/north metres."""
         rc = np.asarray(rc, dtype=np.float64)
         e, n = rc[..., 1] * self.spacing, -rc[..., 0] * self.spacing
         return np.stack([e * self.cos - n * self.sin, e * self.sin + n * self.cos], axis=-1)
 
-    def to_rc(self, xy) -> np.ndarray:
+    def to_rc(self, xy: npt.ArrayLike) -> np.ndarray:
         """(..., 2) east/north metres -> (..., 2) grid (row, col)."""
         xy = np.asarray(xy, dtype=np.float64)
         e = xy[..., 0] * self.cos + xy[..., 1] * self.sin
@@ -59,8 +69,10 @@ class Layout:
     road_cum: np.ndarray  # (q,) arc length along it
 
 
-def build_layout(cfg: WorldConfig, frame: GridFrame, rng: np.random.Generator) -> Layout:
-    """Terrain, surfaces and obstacles of the park, drawn from ``rng`` (same rng -> same park)."""
+def _raster(cfg: WorldConfig, frame: Frame) -> tuple[tuple[int, ...], np.ndarray, np.ndarray, np.ndarray]:
+    """The map raster around the grid (a two-spacing margin): its shape, its points (x, y) row by row,
+    their grid (row, col), and ``tg`` (x0, y0, 1 / resolution).
+    """
     corners = frame.to_xy([[0, 0], [0, cfg.cols - 1], [cfg.rows - 1, 0], [cfg.rows - 1, cfg.cols - 1]])
     margin = 2.0 * cfg.spacing_m
     res = float(cfg.terrain_res_m)
@@ -70,10 +82,11 @@ def build_layout(cfg: WorldConfig, frame: GridFrame, rng: np.random.Generator) -
     ys = y0 + res * np.arange(int(math.ceil((y1 - y0) / res)) + 1)
     gx, gy = np.meshgrid(xs, ys)
     pts = np.column_stack([gx.ravel(), gy.ravel()])
-    rc = frame.to_rc(pts)
-    rc_m = rc * cfg.spacing_m  # grid coords in metres: distances are rotation-free
+    return gx.shape, pts, frame.to_rc(pts), np.array([x0, y0, 1.0 / res])
 
-    # -- height: a hill whose top is a flat ridge (cosine flanks), plus gentle rolls
+
+def _heights(cfg: WorldConfig, pts: np.ndarray, rc_m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """A hill whose top is a flat ridge (cosine flanks), plus three gentle rolls drawn from ``rng``."""
     ridge = np.asarray(cfg.hill_ridge, dtype=np.float64) * cfg.spacing_m
     d = _dist_to_polyline(rc_m, ridge)
     a, b = cfg.hill_top_halfwidth_m, cfg.hill_side_m
@@ -84,10 +97,13 @@ def build_layout(cfg: WorldConfig, frame: GridFrame, rng: np.random.Generator) -
         lam = rng.uniform(25.0, 45.0)
         ph = rng.uniform(0, 2 * np.pi)
         h = h + (cfg.undulation_m / 3.0) * np.sin(2 * np.pi * (pts @ [math.cos(ang), math.sin(ang)]) / lam + ph)
-    heights = np.ascontiguousarray(h.reshape(gx.shape))
+    return h
 
-    # -- surfaces: grass, a dirt path, a paved road over it, root zones on removed cells
-    surf = np.full(len(pts), GRASS, dtype=np.uint8)
+
+def _surfaces(cfg: WorldConfig, rc: np.ndarray) -> np.ndarray:
+    """Grass, a dirt path, a paved road over it, root zones on the removed cells (a surface id per point)."""
+    rc_m = rc * cfg.spacing_m
+    surf = np.full(len(rc), GRASS, dtype=np.uint8)
     surf[_dist_to_polyline(rc_m, np.asarray(cfg.dirt_path, float) * cfg.spacing_m) <= cfg.dirt_width_m / 2] = DIRT
     surf[_dist_to_polyline(rc_m, np.asarray(cfg.road, float) * cfg.spacing_m) <= cfg.road_width_m / 2] = PAVED
     removed = cfg.removed_cells()
@@ -96,9 +112,11 @@ def build_layout(cfg: WorldConfig, frame: GridFrame, rng: np.random.Generator) -
         for r, c in cells:
             inside = (np.abs(rc[:, 0] - r) <= 0.4) & (np.abs(rc[:, 1] - c) <= 0.4)
             surf[inside] = ROOTS
-    surface = np.ascontiguousarray(surf.reshape(gx.shape))
+    return surf
 
-    # -- trees: rows along segments (with jitter) plus a few scattered ones on open grass
+
+def _trees(cfg: WorldConfig, frame: Frame, surface: np.ndarray, tg: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """(n, 3) trees: rows along segments (with jitter) plus a few scattered ones on open grass."""
     trees = []
     for (r0, c0), (r1, c1) in cfg.tree_rows:
         p0, p1 = frame.to_xy([r0, c0]), frame.to_xy([r1, c1])
@@ -117,14 +135,16 @@ def build_layout(cfg: WorldConfig, frame: GridFrame, rng: np.random.Generator) -
         # keep waypoints reachable and roads clear: at least 1.8 m from any waypoint, on grass
         if np.min(np.linalg.norm(nodes_xy - p, axis=1)) < 1.8:
             continue
-        ij = np.round((p - [x0, y0]) / res).astype(int)
+        ij = np.round((p - tg[:2]) / float(cfg.terrain_res_m)).astype(int)
         if surface[ij[1], ij[0]] != GRASS:
             continue
         trees.append((p[0], p[1], cfg.tree_radius_m))
         placed += 1
-    trees_a = np.ascontiguousarray(np.asarray(trees, dtype=np.float64).reshape(-1, 3))
+    return np.ascontiguousarray(np.asarray(trees, dtype=np.float64).reshape(-1, 3))
 
-    # -- benches: a row of circles along the bench axis, collision only
+
+def _benches(cfg: WorldConfig, frame: Frame) -> np.ndarray:
+    """(m, 3) benches: a row of circles along each bench's axis (collision only)."""
     benches = []
     rr = cfg.bench_depth_m / 2
     for r, c, ang in cfg.benches:
@@ -137,8 +157,19 @@ def build_layout(cfg: WorldConfig, frame: GridFrame, rng: np.random.Generator) -
             off = (k - (n - 1) / 2) * (cfg.bench_length_m - 2 * rr) / max(n - 1, 1)
             p = centre + off * axis
             benches.append((p[0], p[1], rr))
-    benches_a = np.ascontiguousarray(np.asarray(benches, dtype=np.float64).reshape(-1, 3))
+    return np.ascontiguousarray(np.asarray(benches, dtype=np.float64).reshape(-1, 3))
 
+
+def build_layout(cfg: WorldConfig, frame: Frame, rng: np.random.Generator) -> Layout:
+    """Terrain, surfaces and obstacles of the park, drawn from ``rng`` (same rng -> same park).
+
+    The draws come in a fixed order: the terrain's rolls, then the trees.
+    """
+    shape, pts, rc, tg = _raster(cfg, frame)
+    heights = np.ascontiguousarray(_heights(cfg, pts, rc * cfg.spacing_m, rng).reshape(shape))
+    surface = np.ascontiguousarray(_surfaces(cfg, rc).reshape(shape))
+    trees = _trees(cfg, frame, surface, tg, rng)
+    benches = _benches(cfg, frame)
     road = np.ascontiguousarray(frame.to_xy(np.asarray(cfg.road, dtype=np.float64)))
     road_cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(road, axis=0), axis=1))])
-    return Layout(heights, surface, np.array([x0, y0, 1.0 / res]), trees_a, benches_a, road, road_cum)
+    return Layout(heights, surface, tg, trees, benches, road, road_cum)

@@ -24,6 +24,7 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import Calibration
@@ -38,9 +39,10 @@ from spikenav.worlds.park.config import SURFACES, WorldConfig, WorldConfigError,
 from spikenav.worlds.park.faults import N_FAULT_COUNTERS, SensorFaults, counts_dict
 from spikenav.worlds.park.leg import run_leg
 from spikenav.worlds.park.pedestrians import init_pedestrians, move_pedestrians
+from spikenav.worlds.park.recorder import StreamRecorder
 from spikenav.worlds.park.scenario import ScenarioMixin
 from spikenav.worlds.park.state import StateMixin
-from spikenav.worlds.park.terrain import GridFrame, build_layout
+from spikenav.worlds.park.terrain import Frame, GridFrame, build_layout
 from spikenav.worlds.park.terrain_kernels import heights_at, surface_at
 
 #: The per-leg readings (kept under the simulator's old name).
@@ -60,10 +62,28 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
     faults : SensorFaults, optional
         Sensor faults to inject (default none).
 
+    Raises
+    ------
+    WorldConfigError
+        ``config`` is not a :class:`WorldConfig` (or ``faults`` not a :class:`SensorFaults`), or
+        the root zones leave fewer than two waypoints.
+
     Notes
     -----
     Build worlds with :func:`spikenav.worlds.make_world`. After construction the robot stands
     on a random waypoint (as after :meth:`reset`).
+
+    Examples
+    --------
+    >>> from spikenav.worlds import World, WorldConfig
+    >>> world = World(WorldConfig.from_overrides(rows=4, cols=4, root_zones=(), n_pedestrians=0), seed=0)
+    >>> world.reset(node=5)
+    5
+    >>> result = world.drive([5, 6, 10])
+    >>> [v.node for v in result.visits], result.timed_out
+    ([6, 10], False)
+    >>> world.state_dict()["seed"]
+    0
     """
 
     def __init__(self, config: WorldConfig, seed: int = 0, name: str = "park", faults: SensorFaults | None = None):
@@ -74,11 +94,11 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         self.name = name
         self.seed = int(seed)
         self.rng = np.random.default_rng(self.seed)
-        self.frame = GridFrame(config.spacing_m, config.rotation_deg)
+        self.frame: Frame = GridFrame(config.spacing_m, config.rotation_deg)
         self.layout = build_layout(config, self.frame, self.rng)
         self.graph = WaypointGraph.grid(
             config.rows, config.cols, config.spacing_m, removed=config.removed_cells(),
-            origin=tuple(config.origin), rotation_deg=config.rotation_deg,
+            origin=(config.origin[0], config.origin[1]), rotation_deg=config.rotation_deg,
         )
         if self.graph.n_nodes < 2:
             raise WorldConfigError("bad WorldConfig: root zones leave fewer than two waypoints")
@@ -98,11 +118,11 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         self._closed_edges: set[tuple[int, int]] = set()
         self._closed_nodes: set[int] = set()
         self._scenario_version = 0
-        self._truth_cache: dict = {}
+        self._truth_cache: dict[int, dict[str, np.ndarray]] = {}
         self._calibration: dict[str, Calibration] | None = None
         #: Called with (event, data) as the robot is placed and as each leg is driven; see
         #: :class:`spikenav.worlds.park.recorder.LegTape` (None: nothing is recorded).
-        self.recorder = None
+        self.recorder: StreamRecorder | None = None
         self.pose_quat = (0.0, 0.0, 0.0, 1.0)
         self._rebuild_scenario()
         self.robot_node = -1
@@ -190,7 +210,7 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
             move_pedestrians(tmp, self.layout.road, self.layout.road_cum, 0.0, out)
         return out
 
-    def height(self, x, y) -> np.ndarray:
+    def height(self, x: npt.ArrayLike, y: npt.ArrayLike) -> float | np.ndarray:
         """Terrain height (metres) at east/north positions, bilinear in the height map.
 
         Parameters
