@@ -32,14 +32,20 @@ and ``--time-jump T:S`` (the clock is set S seconds back at sim second T).
 from __future__ import annotations
 
 import math
+import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from types import FrameType
+from typing import TypeVar
 
 from spikenav.core.errors import SpikenavError
 from spikenav.ros.ros1 import master as M
 from spikenav.ros.ros1.topics import SIM_ROLES, TopicMap, load_topics
+
+T = TypeVar("T")
 
 LOCKSTEP_WAIT_S = 0.2
 #: How long lock-step waits while a controller is driving (it answered the last tick): a node
@@ -54,6 +60,20 @@ def rospy_shutdown() -> bool:
 
     return rospy.is_shutdown()
 CMD_TIMEOUT_S = 0.5
+
+
+def run_stopping_on_signals(body: Callable[[], T], on_stop: Callable[[int, FrameType | None], None]) -> T:
+    """``body()`` with ``on_stop`` handling SIGINT and SIGTERM meanwhile (the main thread only;
+    Python delivers signals there), the previous handlers restored afterwards.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return body()
+    previous = {sig: signal.signal(sig, on_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return body()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 class SimOptionError(SpikenavError, ValueError):
@@ -345,17 +365,7 @@ class SimNode:
         stamp, wait for the command, move, then the tick's driver feedback and odometry (the park's
         order).
         """
-        import signal
-        import threading
-
-        if threading.current_thread() is not threading.main_thread():
-            return self._run()
-        previous = {sig: signal.signal(sig, self._on_stop_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-        try:
-            return self._run()
-        finally:
-            for sig, handler in previous.items():
-                signal.signal(sig, handler)
+        return run_stopping_on_signals(self._run, self._on_stop_signal)
 
     def _run(self) -> dict:
         import rospy

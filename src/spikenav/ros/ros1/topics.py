@@ -129,6 +129,24 @@ def _check_name(role: str, name) -> str:
     return name
 
 
+def topics_table(data: dict, tables: set[str], source: str) -> dict:
+    """The ``[topics]`` table of a topic map's parsed TOML, which may hold only ``tables``.
+
+    Raises
+    ------
+    TopicConfigError
+        Another table, or ``topics`` not a table.
+    """
+    unknown = sorted(set(data) - tables)
+    if unknown:
+        raise TopicConfigError(f"{source}: unknown key(s) {', '.join(unknown)}; expected the tables "
+                               f"{', '.join(sorted(tables))}")
+    table = data.get("topics", {})
+    if not isinstance(table, dict):
+        raise TopicConfigError(f"{source}: [topics] must be a table")
+    return table
+
+
 def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
     """A :class:`TopicMap` from already-parsed TOML data.
 
@@ -137,13 +155,7 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
     TopicConfigError
         Unknown tables, roles or keys; a type other than the role's; a bad name.
     """
-    unknown = sorted(set(data) - _TABLES)
-    if unknown:
-        raise TopicConfigError(f"{source}: unknown key(s) {', '.join(unknown)}; expected the tables "
-                               f"{', '.join(sorted(_TABLES))}")
-    table = data.get("topics", {})
-    if not isinstance(table, dict):
-        raise TopicConfigError(f"{source}: [topics] must be a table")
+    table = topics_table(data, _TABLES, source)
     unknown = sorted(set(table) - set(ROLES) - _BAG_ONLY)
     if unknown:
         raise TopicConfigError(f"{source}: unknown topic role(s) {', '.join(unknown)}; known: {', '.join(ROLES)}")

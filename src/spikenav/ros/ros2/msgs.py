@@ -36,6 +36,11 @@ def _of(cls):
     return field(default_factory=cls)
 
 
+# Each ROS 2 message below is its own IDL struct, field by field as in its .msg file: cyclonedds
+# derives the wire format from these declarations, so messages of the same shape (stamped and
+# unstamped twins, poses with and without covariance) repeat their lines rather than share them.
+
+
 @dataclass
 class Time(IdlStruct, typename=dds_name("builtin_interfaces/msg/Time")):
     sec: t.int32 = 0

@@ -16,11 +16,10 @@ of ``/clock``; a tick waits 0.2 s for a command, 5 s while a controller is drivi
 from __future__ import annotations
 
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 
-from spikenav.ros.ros1.sim import CMD_TIMEOUT_S, LOCKSTEP_HOLD_S, LOCKSTEP_WAIT_S
+from spikenav.ros.ros1.sim import CMD_TIMEOUT_S, LOCKSTEP_HOLD_S, LOCKSTEP_WAIT_S, run_stopping_on_signals
 from spikenav.ros.ros2 import dds, msgs
 from spikenav.ros.ros2.topics import Ros2Topics, parse_ros2_topics
 
@@ -168,16 +167,7 @@ class Ros2SimNode:
         return False
 
     def run(self) -> dict:
-        import signal
-
-        if threading.current_thread() is threading.main_thread():
-            previous = {s: signal.signal(s, self._on_stop) for s in (signal.SIGINT, signal.SIGTERM)}
-            try:
-                return self._run()
-            finally:
-                for s, h in previous.items():
-                    signal.signal(s, h)
-        return self._run()
+        return run_stopping_on_signals(self._run, self._on_stop)
 
     def _on_stop(self, signum, frame) -> None:
         self.stopping = True

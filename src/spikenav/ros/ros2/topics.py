@@ -25,9 +25,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from spikenav.robot.params import RobotConfig
-from spikenav.ros.ros1.topics import TopicConfigError, parse_topics, read_topic_file
+from spikenav.ros.ros1.topics import TopicConfigError, parse_topics, read_topic_file, topics_table
 
-#: role -> (default name, ROS 2 type, what for)
+#: role -> (default name, ROS 2 type, what for). Shaped like ROS 1's table (ros1/topics.py) on purpose:
+#: the same roles, with a Clearpath ROS 2 Jackal's names and ROS 2's types.
 ROLES: dict[str, tuple[str, str, str]] = {
     "scan": ("sensors/lidar2d_0/scan", "sensor_msgs/msg/LaserScan", "obstacles and blocking"),
     "feedback": ("platform/motors/feedback", "clearpath_platform_msgs/msg/Feedback", "current drawn"),
@@ -146,13 +147,7 @@ def parse_ros2_topics(data: dict, source: str = "topic map") -> Ros2Topics:
     ------
     TopicConfigError
     """
-    unknown = sorted(set(data) - _TABLES)
-    if unknown:
-        raise TopicConfigError(f"{source}: unknown key(s) {', '.join(unknown)}; expected the tables "
-                               f"{', '.join(sorted(_TABLES))}")
-    table = data.get("topics", {})
-    if not isinstance(table, dict):
-        raise TopicConfigError(f"{source}: [topics] must be a table")
+    table = topics_table(data, _TABLES, source)
     bad = sorted(set(table) - set(ROLES))
     if bad:
         raise TopicConfigError(f"{source}: unknown topic role(s) {', '.join(bad)}; known: {', '.join(ROLES)}")

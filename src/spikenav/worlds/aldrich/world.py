@@ -65,6 +65,15 @@ def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False, benches
     return Layout(heights, surface, np.array([x0, y0, 1.0 / RASTER_M]), trees, bench_circles, road, road_cum)
 
 
+def cell_name(spec: TwinSpec, x: float, y: float) -> str:
+    """``"cell R,C"`` of the twin's waypoint cell under a point, or ``"roots"`` on a removed cell."""
+    k = int(spec.cell_id(float(x), float(y)))
+    if k >= spec.graph.n_nodes:
+        return "roots"
+    r, c = spec.graph.rowcol[k]
+    return f"cell {r},{c}"
+
+
 class AldrichWorld(World):
     """The park simulator on the Aldrich Park twin (build it with ``make_world("aldrich")``).
 
@@ -190,8 +199,4 @@ class AldrichWorld(World):
 
     def surface(self, x: float, y: float) -> str:
         """``"cell R,C"`` of the waypoint cell under a point, or ``"roots"`` on a removed cell."""
-        k = int(self.spec.cell_id(float(x), float(y)))
-        if k >= self.graph.n_nodes:
-            return "roots"
-        r, c = self.graph.rowcol[k]
-        return f"cell {r},{c}"
+        return cell_name(self.spec, x, y)

@@ -26,6 +26,7 @@ from spikenav.robot import state as RS
 from spikenav.robot.drive import Readings, Robot, drive_path
 from spikenav.robot.legs import DriveResult
 from spikenav.robot.params import RobotConfig
+from spikenav.worlds.aldrich.world import cell_name, twin_layout
 from spikenav.worlds.mujoco.physics import Physics, hfield_shape_for
 from spikenav.worlds.mujoco.sensors import DriveFeedback, Imu, LaserScan, NavSatFix, quat_to_rpy
 from spikenav.worlds.mujoco.truth_cache import load_truth, save_truth, truth_key
@@ -219,13 +220,7 @@ class MujocoWorld(World):
         robot.place(x + phys.sensors.gps_err[0], y + phys.sensors.gps_err[1], psi)
 
     def drive(self, nodes: Sequence[int]) -> DriveResult:
-        nodes = [self._check_node(v) for v in nodes]
-        if not nodes or nodes[0] != self.robot_node:
-            raise WorldError(f"a drive starts where the robot is (node {self.robot_node}), got {nodes[:1]}")
-        for a, b in zip(nodes[:-1], nodes[1:]):
-            lo, hi = self.graph.indptr[a], self.graph.indptr[a + 1]
-            if b not in self.graph.indices[lo:hi]:
-                raise WorldError(f"no edge {self.graph.cell(a)} -> {self.graph.cell(b)} in the world graph")
+        nodes = self._check_path(nodes)
         t0 = self._clock
         res = drive_path(_Ticks(self.physics, self.config.dt_s, self._tick), self.robot, nodes, self._node_xy)
         if res.timed_out:
@@ -332,8 +327,6 @@ class MujocoAldrichWorld(MujocoWorld):
     """
 
     def __init__(self, spec, config: WorldConfig, seed: int = 0, name: str = "mujoco-aldrich", lidar: bool = True):
-        from spikenav.worlds.aldrich.world import twin_layout
-
         self.spec = spec
         self._setup(config, seed, name, np.random.default_rng(int(seed)), spec.frame, twin_layout(spec, config),
                     spec.graph, lidar)
@@ -352,11 +345,7 @@ class MujocoAldrichWorld(MujocoWorld):
 
     def surface(self, x: float, y: float) -> str:
         """``"cell R,C"`` of the waypoint cell under a point, or ``"roots"`` on a removed cell."""
-        k = int(self.spec.cell_id(float(x), float(y)))
-        if k >= self.graph.n_nodes:
-            return "roots"
-        r, c = self.graph.rowcol[k]
-        return f"cell {r},{c}"
+        return cell_name(self.spec, x, y)
 
 
 def _refuse_faults(faults) -> None:

@@ -68,6 +68,8 @@ from spikenav.worlds.park.indices import (
 )
 from spikenav.worlds.park.pedestrians import init_pedestrians, move_pedestrians
 from spikenav.worlds.park.sense import sense_tick
+
+# The tick vector's slots run_leg passes on (sense.py imports the ones it writes: a list of names, not logic).
 from spikenav.worlds.park.tick import (
     N_TV,
     TV_FIX,

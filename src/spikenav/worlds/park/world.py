@@ -280,6 +280,17 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
             raise WorldError(f"no waypoint {node} (the graph has {self.graph.n_nodes})")
         return node
 
+    def _check_path(self, nodes: Sequence[int]) -> list[int]:
+        """The path's node ids, checked: it starts at the robot and follows edges of the graph."""
+        nodes = [self._check_node(v) for v in nodes]
+        if not nodes or nodes[0] != self.robot_node:
+            raise WorldError(f"a drive starts where the robot is (node {self.robot_node}), got {nodes[:1]}")
+        for a, b in zip(nodes[:-1], nodes[1:]):
+            lo, hi = self.graph.indptr[a], self.graph.indptr[a + 1]
+            if b not in self.graph.indices[lo:hi]:
+                raise WorldError(f"no edge {self.graph.cell(a)} -> {self.graph.cell(b)} in the world graph")
+        return nodes
+
     def drive(self, nodes: Sequence[int]) -> DriveResult:
         """Drive a path waypoint to waypoint; stop at the first timeout.
 
@@ -292,13 +303,7 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         -------
         DriveResult
         """
-        nodes = [self._check_node(v) for v in nodes]
-        if not nodes or nodes[0] != self.robot_node:
-            raise WorldError(f"a drive starts where the robot is (node {self.robot_node}), got {nodes[:1]}")
-        for a, b in zip(nodes[:-1], nodes[1:]):
-            lo, hi = self.graph.indptr[a], self.graph.indptr[a + 1]
-            if b not in self.graph.indices[lo:hi]:
-                raise WorldError(f"no edge {self.graph.cell(a)} -> {self.graph.cell(b)} in the world graph")
+        nodes = self._check_path(nodes)
         res = DriveResult(start_node=nodes[0], end_node=nodes[0])
         t0 = self.sim_time_s
         dt = self.config.dt_s
