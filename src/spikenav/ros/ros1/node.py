@@ -154,10 +154,8 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
     opts : NodeOptions
     on_trial : callable, optional
         Called after each trial with its outcome and the run's timeouts so far.
-    link : RosLink, optional
-        The transport (default: ROS 1 through rospy).
-    on_summary : callable, optional
-        With ``opts.keep``: called with the summary once training is done.
+    link, on_summary : optional
+        As above (the default link: ROS 1 through rospy).
 
     Returns
     -------
@@ -183,15 +181,7 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
 
         link = RosLink(opts.topics, opts.wait_s, _notice, listen_cmd=opts.drive == "move_base")
     t_wall = time.perf_counter()
-    start_model = load_start_model(opts.model)
-    if start_model.graph.origin is None and opts.topics.origin is None and getattr(link, "needs_origin", True):
-        raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
-                       "(give [frame] origin in the --topics file)")
-    run = Path(opts.out)
-    if (run / "config.json").exists() and not opts.resume:
-        raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
-    calibration, calibration_source = chosen_calibration(opts)
-    opts.extra["calibration_source"] = calibration_source
+    start_model, run, calibration = _checked_start(opts, link)
     robot_config = opts.topics.robot_config()
     created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
@@ -214,13 +204,7 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
                 world = RosWorld(start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice,
                                  recorder=recorder)
                 if opts.mcap or opts.live:
-                    from spikenav.formats.foxglove.log import FoxgloveLog
-                    from spikenav.ros.ros1.foxglove import RosLogSink
-
-                    flog = FoxgloveLog(start_model.graph, mcap=opts.mcap, live=opts.live, port=opts.port)
-                    if flog.port:
-                        _notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
-                    sink = RosLogSink(flog, world)
+                    flog, sink = _open_foxglove(opts, start_model.graph, world)
                 summary = _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall, sink)
                 if opts.keep and flog is not None and flog.port:
                     _keep_serving(flog.port, summary, on_summary)
@@ -238,6 +222,31 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
         if created and not (run / "config.json").exists():
             shutil.rmtree(run, ignore_errors=True)
         raise
+
+
+def _checked_start(opts: NodeOptions, link) -> tuple[Model, Path, dict[str, Calibration] | None]:
+    """The start model, the run folder and the calibration, each checked before anything is written."""
+    start_model = load_start_model(opts.model)
+    if start_model.graph.origin is None and opts.topics.origin is None and getattr(link, "needs_origin", True):
+        raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
+                       "(give [frame] origin in the --topics file)")
+    run = Path(opts.out)
+    if (run / "config.json").exists() and not opts.resume:
+        raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
+    calibration, calibration_source = chosen_calibration(opts)
+    opts.extra["calibration_source"] = calibration_source
+    return start_model, run, calibration
+
+
+def _open_foxglove(opts: NodeOptions, graph, world):
+    """The Foxglove log (``--mcap``, ``--live``) and the sink that feeds it the robot's messages."""
+    from spikenav.formats.foxglove.log import FoxgloveLog  # the MCAP / WebSocket writers: only when asked for
+    from spikenav.ros.ros1.foxglove import RosLogSink
+
+    flog = FoxgloveLog(graph, mcap=opts.mcap, live=opts.live, port=opts.port)
+    if flog.port:
+        _notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
+    return flog, RosLogSink(flog, world)
 
 
 def _keep_serving(port: int, summary, on_summary) -> None:
