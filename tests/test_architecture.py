@@ -128,7 +128,6 @@ KNOWN_LONG_MODULES = {
     "formats/modelfile.py",
     "formats/nir/exporter.py",
     "swp/grid_engine.py",
-    "worlds/park/leg.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
@@ -137,7 +136,6 @@ KNOWN_LONG_FUNCTIONS = {
     "formats/authors/legacy.py:parse_legacy_network", "formats/authors/plainpickle.py:safe_load_pickle",
     "formats/nav2/geojson.py:model_from_geojson", "formats/nir/exporter.py:to_nir", "formats/nir/exporter.py:run_nir",
     "swp/dynamics.py:simulate",
-    "worlds/aldrich/build.py:build_twin", "worlds/park/terrain.py:build_layout",
 }
 
 

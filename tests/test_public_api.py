@@ -36,14 +36,7 @@ KNOWN_WITHOUT_ALL = {
     "spikenav.formats.bags",
     "spikenav.formats.foxglove",
     "spikenav.formats.nir",
-    "spikenav.gym",
-    "spikenav.ros",
-    "spikenav.ros.ros1",
-    "spikenav.ros.ros2",
     "spikenav.swp",
-    "spikenav.worlds.aldrich",
-    "spikenav.worlds.mujoco",
-    "spikenav.worlds.park",
 }
 
 
@@ -103,10 +96,6 @@ KNOWN_WITHOUT_EXAMPLES = {
     "spikenav.formats.nav2:write_geojson",
     "spikenav.formats.nav2:write_map",
     "spikenav.formats.nav2:write_mask",
-    "spikenav.worlds:SensorFaults",
-    "spikenav.worlds:World",
-    "spikenav.worlds:WorldConfig",
-    "spikenav.worlds:make_world",
     "spikenav:Model",
     "spikenav:from_nir",
     "spikenav:import_legacy",

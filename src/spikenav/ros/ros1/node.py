@@ -38,18 +38,10 @@ import numpy as np
 
 from spikenav._util.atomic import remove_stale_temps, write_text_atomic
 from spikenav.core.layers import Calibration
-from spikenav.learning.agent import (
-    Agent,
-    RunError,
-    TrainConfig,
-    TrainSummary,
-    count_timeouts,
-    latest_checkpoint,
-    run_lock,
-    save_checkpoint,
-)
+from spikenav.learning.agent import Agent, TrainConfig, TrainSummary, count_timeouts, save_checkpoint
 from spikenav.model import Model, load
-from spikenav.ros.ros1.topics import TopicMap, load_topics
+from spikenav.ros.ros1.topics import RobotTopics, load_topics
+from spikenav.runs.folder import RunError, latest_checkpoint, run_lock
 from spikenav.runs.trialstore import TrialStore
 from spikenav.worlds.park.calibration import release_calibration
 
@@ -62,11 +54,19 @@ SHORT_CALIBRATION_DRIVES = 8
 
 @dataclass
 class NodeOptions:
-    """Settings of ``spikenav ros run`` (see its ``--help``)."""
+    """Settings of ``spikenav ros run`` (see its ``--help``).
+
+    Examples
+    --------
+    >>> from spikenav.ros.ros1 import NodeOptions, load_topics
+    >>> opts = NodeOptions(model="park.npz", out="run", topics=load_topics(None), trials=3, seed=1)
+    >>> opts.drive, opts.wait_s
+    ('cmd_vel', 15.0)
+    """
 
     model: str
     out: str
-    topics: TopicMap
+    topics: RobotTopics
     trials: int | None = None
     seed: int | None = None
     resume: bool = False
@@ -149,9 +149,30 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
     ``opts.keep`` and a live server, ``on_summary(summary)`` is called when training is done and
     the server stays up until interrupted (SIGINT).
 
+    Parameters
+    ----------
+    opts : NodeOptions
+    on_trial : callable, optional
+        Called after each trial with its outcome and the run's timeouts so far.
+    link, on_summary : optional
+        As above (the default link: ROS 1 through rospy).
+
+    Returns
+    -------
+    TrainSummary
+
     Raises
     ------
     RunError, ModelFileError, TopicConfigError, MasterUnreachableError, TopicError
+
+    Examples
+    --------
+    Three trials against a robot (or ``spikenav ros sim``) on the ROS master of ``ROS_MASTER_URI``
+    (skipped here: it needs the master and a robot publishing):
+
+    >>> from spikenav.ros.ros1 import NodeOptions, load_topics, run_ros_node
+    >>> opts = NodeOptions(model="park.npz", out="run", topics=load_topics(None), trials=3)
+    >>> summary = run_ros_node(opts)  # doctest: +SKIP
     """
     from spikenav.ros.ros1.legs import RosWorld
 
@@ -160,15 +181,7 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
 
         link = RosLink(opts.topics, opts.wait_s, _notice, listen_cmd=opts.drive == "move_base")
     t_wall = time.perf_counter()
-    start_model = load_start_model(opts.model)
-    if start_model.graph.origin is None and opts.topics.origin is None and getattr(link, "needs_origin", True):
-        raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
-                       "(give [frame] origin in the --topics file)")
-    run = Path(opts.out)
-    if (run / "config.json").exists() and not opts.resume:
-        raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
-    calibration, calibration_source = chosen_calibration(opts)
-    opts.extra["calibration_source"] = calibration_source
+    start_model, run, calibration = _checked_start(opts, link)
     robot_config = opts.topics.robot_config()
     created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
@@ -191,13 +204,7 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
                 world = RosWorld(start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice,
                                  recorder=recorder)
                 if opts.mcap or opts.live:
-                    from spikenav.formats.foxglove.log import FoxgloveLog
-                    from spikenav.ros.ros1.foxglove import RosLogSink
-
-                    flog = FoxgloveLog(start_model.graph, mcap=opts.mcap, live=opts.live, port=opts.port)
-                    if flog.port:
-                        _notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
-                    sink = RosLogSink(flog, world)
+                    flog, sink = _open_foxglove(opts, start_model.graph, world)
                 summary = _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall, sink)
                 if opts.keep and flog is not None and flog.port:
                     _keep_serving(flog.port, summary, on_summary)
@@ -215,6 +222,31 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
         if created and not (run / "config.json").exists():
             shutil.rmtree(run, ignore_errors=True)
         raise
+
+
+def _checked_start(opts: NodeOptions, link) -> tuple[Model, Path, dict[str, Calibration] | None]:
+    """The start model, the run folder and the calibration, each checked before anything is written."""
+    start_model = load_start_model(opts.model)
+    if start_model.graph.origin is None and opts.topics.origin is None and getattr(link, "needs_origin", True):
+        raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
+                       "(give [frame] origin in the --topics file)")
+    run = Path(opts.out)
+    if (run / "config.json").exists() and not opts.resume:
+        raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
+    calibration, calibration_source = chosen_calibration(opts)
+    opts.extra["calibration_source"] = calibration_source
+    return start_model, run, calibration
+
+
+def _open_foxglove(opts: NodeOptions, graph, world):
+    """The Foxglove log (``--mcap``, ``--live``) and the sink that feeds it the robot's messages."""
+    from spikenav.formats.foxglove.log import FoxgloveLog  # the MCAP / WebSocket writers: only when asked for
+    from spikenav.ros.ros1.foxglove import RosLogSink
+
+    flog = FoxgloveLog(graph, mcap=opts.mcap, live=opts.live, port=opts.port)
+    if flog.port:
+        _notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
+    return flog, RosLogSink(flog, world)
 
 
 def _keep_serving(port: int, summary, on_summary) -> None:

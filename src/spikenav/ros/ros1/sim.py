@@ -32,14 +32,19 @@ and ``--time-jump T:S`` (the clock is set S seconds back at sim second T).
 from __future__ import annotations
 
 import math
+import signal
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
+from collections.abc import Callable
+from types import FrameType
+from typing import TypeVar
 
-from spikenav.core.errors import SpikenavError
 from spikenav.ros.ros1 import master as M
-from spikenav.ros.ros1.topics import SIM_ROLES, TopicMap, load_topics
+from spikenav.ros.ros1.sim_options import SimOptions
+from spikenav.ros.ros1.topics import SIM_ROLES
+
+T = TypeVar("T")
 
 LOCKSTEP_WAIT_S = 0.2
 #: How long lock-step waits while a controller is driving (it answered the last tick): a node
@@ -56,84 +61,18 @@ def rospy_shutdown() -> bool:
 CMD_TIMEOUT_S = 0.5
 
 
-class SimOptionError(SpikenavError, ValueError):
-    """A ``spikenav ros sim`` option that cannot be used."""
-
-
-def _parse_silence(items) -> dict[str, tuple[float, float]]:
-    """``ROLE@T`` (silent from sim second T on) or ``ROLE@T+D`` (for D seconds): role -> (from, until)."""
-    out = {}
-    for item in items:
-        role, _, when = item.partition("@")
-        if role not in SIM_ROLES or not when:
-            raise SimOptionError(f"--silence takes ROLE@T or ROLE@T+D with ROLE one of {', '.join(SIM_ROLES)}, "
-                                 f"got {item!r}")
-        start, plus, dur = when.partition("+")
-        try:
-            t0 = float(start)
-            t1 = t0 + float(dur) if plus else math.inf
-        except ValueError:
-            raise SimOptionError(f"--silence {item!r}: T and D must be numbers of sim seconds") from None
-        if not (t0 >= 0 and t1 > t0):
-            raise SimOptionError(f"--silence {item!r}: need T >= 0 and D > 0")
-        out[role] = (t0, t1)
-    return out
-
-
-def _parse_rates(text) -> dict[str, int]:
-    out = {}
-    if not text:
-        return out
-    for item in text.split(","):
-        role, _, n = item.partition("=")
-        if role not in ("imu", "feedback", "odometry"):
-            raise SimOptionError(f"--rates takes imu, feedback, odometry, got {role!r}")
-        try:
-            out[role] = int(n)
-        except ValueError:
-            raise SimOptionError(f"--rates {item!r}: N must be an integer") from None
-        if not 1 <= out[role] <= 100:
-            raise SimOptionError(f"--rates {item!r}: N must be between 1 and 100 messages per tick")
-    return out
-
-
-def _parse_jumps(items) -> list[tuple[float, float]]:
-    out = []
-    for item in items:
-        try:
-            t, s = (float(v) for v in item.split(":"))
-        except ValueError:
-            raise SimOptionError(f"--time-jump takes T:S (sim seconds), got {item!r}") from None
-        if not (t >= 0 and s > 0):
-            raise SimOptionError(f"--time-jump {item!r}: need T >= 0 and S > 0")
-        out.append((t, s))
-    return sorted(out)
-
-
-@dataclass
-class SimOptions:
-    """Settings of ``spikenav ros sim`` (see its ``--help``)."""
-
-    world: str = "park"
-    seed: int = 0
-    topics: TopicMap = field(default_factory=lambda: load_topics(None))
-    record: str | None = None
-    realtime: float | None = None
-    faults: str | None = None
-    silence: dict = field(default_factory=dict)
-    time_jumps: list = field(default_factory=list)
-    write_model: str | None = None
-    duration: float | None = None
-    strict: bool = False
-    wait_s: float = 15.0
-    rates: dict = field(default_factory=dict)
-
-    @classmethod
-    def from_args(cls, args) -> SimOptions:
-        return cls(world=args.world, seed=args.seed, topics=load_topics(args.topics), record=args.record,
-                   realtime=args.realtime, faults=args.faults, silence=_parse_silence(args.silence),
-                   time_jumps=_parse_jumps(args.time_jump), write_model=args.write_model, duration=args.duration,
-                   rates=_parse_rates(args.rates), wait_s=args.wait, strict=args.strict)
+def run_stopping_on_signals(body: Callable[[], T], on_stop: Callable[[int, FrameType | None], None]) -> T:
+    """``body()`` with ``on_stop`` handling SIGINT and SIGTERM meanwhile (the main thread only;
+    Python delivers signals there), the previous handlers restored afterwards.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return body()
+    previous = {sig: signal.signal(sig, on_stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return body()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 def _notice(line: str) -> None:
@@ -143,9 +82,25 @@ def _notice(line: str) -> None:
 def run_sim_node(opts: SimOptions) -> dict | None:
     """Run the simulator node until interrupted (or ``opts.duration``); a summary dict.
 
+    Parameters
+    ----------
+    opts : SimOptions
+
+    Returns
+    -------
+    dict or None
+        What was published (or, with ``opts.write_model``, the model file written).
+
     Raises
     ------
     MasterUnreachableError, SimOptionError, WorldConfigError, FaultConfigError
+
+    Examples
+    --------
+    A minute of simulated park on the ROS master of ``ROS_MASTER_URI`` (skipped here: it needs one):
+
+    >>> from spikenav.ros.ros1 import SimOptions, run_sim_node
+    >>> summary = run_sim_node(SimOptions(duration=60.0))  # doctest: +SKIP
     """
     from spikenav.ros.ros1.simworld import SimWorld
 
@@ -170,7 +125,7 @@ class SimNode:
     def __init__(self, sim, opts: SimOptions, uri: str):
         import rospy
         from geometry_msgs.msg import PoseStamped, Twist
-        from rosgraph_msgs.msg import Clock
+        from rosgraph_msgs.msg import Clock  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
         from spikenav.ros.ros1.link import message_classes
 
@@ -185,7 +140,7 @@ class SimNode:
         self.pose_pub = rospy.Publisher(t.name("initialpose"), classes["initialpose"], queue_size=1, latch=True)
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True, latch=True)
         from geometry_msgs.msg import TransformStamped
-        from tf2_msgs.msg import TFMessage
+        from tf2_msgs.msg import TFMessage  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
         self._tf_classes = (TFMessage, TransformStamped)
         self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=100, tcp_nodelay=True)
@@ -195,14 +150,14 @@ class SimNode:
         self._cmd_t = -1e9
         self._cmd_new = False
         self._answered = False  # the last tick got its command in time
-        self._goal = None
+        self._goal: tuple[float, float] | None = None
         self.commands = 0
         self.cmd_pub = rospy.Publisher(t.name("cmd_vel"), Twist, queue_size=10, tcp_nodelay=True)
         rospy.Subscriber(t.name("cmd_vel"), Twist, self._on_cmd, queue_size=10, tcp_nodelay=True)
         rospy.Subscriber(t.name("goal"), PoseStamped, self._on_goal, queue_size=10, tcp_nodelay=True)
         self._bag = None
         if opts.record:
-            import rosbag
+            import rosbag  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
             self._bag = rosbag.Bag(opts.record, "w")
         self.watch = M.MasterWatch(uri, self._on_master_event)
@@ -321,17 +276,7 @@ class SimNode:
         stamp, wait for the command, move, then the tick's driver feedback and odometry (the park's
         order).
         """
-        import signal
-        import threading
-
-        if threading.current_thread() is not threading.main_thread():
-            return self._run()
-        previous = {sig: signal.signal(sig, self._on_stop_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-        try:
-            return self._run()
-        finally:
-            for sig, handler in previous.items():
-                signal.signal(sig, handler)
+        return run_stopping_on_signals(self._run, self._on_stop_signal)
 
     def _run(self) -> dict:
         import rospy

@@ -16,11 +16,10 @@ of ``/clock``; a tick waits 0.2 s for a command, 5 s while a controller is drivi
 from __future__ import annotations
 
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 
-from spikenav.ros.ros1.sim import CMD_TIMEOUT_S, LOCKSTEP_HOLD_S, LOCKSTEP_WAIT_S
+from spikenav.ros.ros1.sim import CMD_TIMEOUT_S, LOCKSTEP_HOLD_S, LOCKSTEP_WAIT_S, run_stopping_on_signals
 from spikenav.ros.ros2 import dds, msgs
 from spikenav.ros.ros2.topics import Ros2Topics, parse_ros2_topics
 
@@ -94,7 +93,8 @@ class Ros2SimNode:
         self.cmd_pub = self.bus.writer(t.name("cmd_vel"), self.cmd_type, dds.DEFAULT)
         self.cmd_reader = self.bus.reader(t.name("cmd_vel"), self.cmd_type, dds.SENSOR)
         self.goal_reader = self.bus.reader(t.name("goal"), msgs.PoseStamped, dds.SENSOR)
-        self._cmd, self._cmd_t, self._goal = (0.0, 0.0), -1e9, None
+        self._cmd, self._cmd_t = (0.0, 0.0), -1e9
+        self._goal: tuple[float, float] | None = None
         self.commands = 0
         self.published = {r: 0 for r in SIM_ROLES}
         self.stopping = False
@@ -108,7 +108,9 @@ class Ros2SimNode:
         for m in self.cmd_reader.take(N=100):
             if self._goal is not None or not isinstance(m, self.cmd_type):
                 continue  # our own stand-in's commands
-            tw = m.twist if hasattr(m, "twist") else m
+            tw = m.twist if isinstance(m, msgs.TwistStamped) else m
+            if not isinstance(tw, msgs.Twist):  # cmd_type is one of the two
+                continue
             self._cmd, self._cmd_t, new = (tw.linear.x, tw.angular.z), self.sim.time_s, True
             self.commands += 1
         return new
@@ -133,9 +135,10 @@ class Ros2SimNode:
     def _publish_cmd(self, v: float, w: float) -> None:
         tw = msgs.Twist(linear=msgs.Vector3(x=v), angular=msgs.Vector3(z=w))
         if self.cmd_type is msgs.TwistStamped:
-            tw = msgs.TwistStamped(header=msgs.Header(stamp=msgs.stamp(self.sim.time_ns), frame_id="base_link"),
-                                   twist=tw)
-        self.cmd_pub.write(tw)
+            self.cmd_pub.write(msgs.TwistStamped(header=msgs.Header(stamp=msgs.stamp(self.sim.time_ns),
+                                                                    frame_id="base_link"), twist=tw))
+        else:
+            self.cmd_pub.write(tw)
 
     def _send(self, items) -> None:
         f = self.opts.topics.frames
@@ -164,16 +167,7 @@ class Ros2SimNode:
         return False
 
     def run(self) -> dict:
-        import signal
-
-        if threading.current_thread() is threading.main_thread():
-            previous = {s: signal.signal(s, self._on_stop) for s in (signal.SIGINT, signal.SIGTERM)}
-            try:
-                return self._run()
-            finally:
-                for s, h in previous.items():
-                    signal.signal(s, h)
-        return self._run()
+        return run_stopping_on_signals(self._run, self._on_stop)
 
     def _on_stop(self, signum, frame) -> None:
         self.stopping = True

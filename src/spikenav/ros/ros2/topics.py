@@ -24,9 +24,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from spikenav.ros.ros1.topics import TopicConfigError, parse_topics, read_topic_file
+from spikenav.robot.params import RobotConfig
+from spikenav.ros.ros1.topics import TopicConfigError, parse_topics, read_topic_file, topics_table
 
-#: role -> (default name, ROS 2 type, what for)
+#: role -> (default name, ROS 2 type, what for). Shaped like ROS 1's table (ros1/topics.py) on purpose:
+#: the same roles, with a Clearpath ROS 2 Jackal's names and ROS 2's types.
 ROLES: dict[str, tuple[str, str, str]] = {
     "scan": ("sensors/lidar2d_0/scan", "sensor_msgs/msg/LaserScan", "obstacles and blocking"),
     "feedback": ("platform/motors/feedback", "clearpath_platform_msgs/msg/Feedback", "current drawn"),
@@ -60,7 +62,15 @@ def full_type(name: str) -> str:
 
 @dataclass(frozen=True)
 class Ros2Topics:
-    """Resolved names (relative ones go under the namespace), types and the pose source."""
+    """Resolved names (relative ones go under the namespace), types and the pose source.
+
+    Examples
+    --------
+    >>> from spikenav.ros.ros2 import load_ros2_topics
+    >>> topics = load_ros2_topics(None)
+    >>> topics.position_role(), topics.frames["base"]
+    ('fix', 'base_link')
+    """
 
     names: dict
     types: dict
@@ -84,10 +94,9 @@ class Ros2Topics:
         """Roles read: the four sensors, the pose source's topics and ``initialpose``."""
         return ("scan", "feedback", "imu", "odometry", *POSE_SOURCES[self.pose_source], "initialpose")
 
-    def robot_config(self):
+    def robot_config(self) -> RobotConfig:
         from dataclasses import replace
 
-        from spikenav.robot.params import RobotConfig
         from spikenav.worlds.park.config import WorldConfig
 
         return replace(RobotConfig.from_world_config(WorldConfig()), **(self.robot or {}))
@@ -138,13 +147,7 @@ def parse_ros2_topics(data: dict, source: str = "topic map") -> Ros2Topics:
     ------
     TopicConfigError
     """
-    unknown = sorted(set(data) - _TABLES)
-    if unknown:
-        raise TopicConfigError(f"{source}: unknown key(s) {', '.join(unknown)}; expected the tables "
-                               f"{', '.join(sorted(_TABLES))}")
-    table = data.get("topics", {})
-    if not isinstance(table, dict):
-        raise TopicConfigError(f"{source}: [topics] must be a table")
+    table = topics_table(data, _TABLES, source)
     bad = sorted(set(table) - set(ROLES))
     if bad:
         raise TopicConfigError(f"{source}: unknown topic role(s) {', '.join(bad)}; known: {', '.join(ROLES)}")
@@ -165,6 +168,13 @@ def load_ros2_topics(path: str | Path | None) -> Ros2Topics:
     Raises
     ------
     TopicConfigError
+
+    Examples
+    --------
+    >>> from spikenav.ros.ros2 import load_ros2_topics
+    >>> topics = load_ros2_topics(None)
+    >>> topics.type_of("imu"), topics.pose_source
+    ('sensor_msgs/msg/Imu', 'gps')
     """
     if path is None:
         return parse_ros2_topics({})

@@ -26,6 +26,7 @@ from spikenav.robot import state as RS
 from spikenav.robot.drive import Readings, Robot, drive_path
 from spikenav.robot.legs import DriveResult
 from spikenav.robot.params import RobotConfig
+from spikenav.worlds.aldrich.world import cell_name, twin_layout
 from spikenav.worlds.mujoco.physics import Physics, hfield_shape_for
 from spikenav.worlds.mujoco.sensors import DriveFeedback, Imu, LaserScan, NavSatFix, quat_to_rpy
 from spikenav.worlds.mujoco.truth_cache import load_truth, save_truth, truth_key
@@ -100,7 +101,7 @@ class MujocoWorld(World):
         frame = GridFrame(config.spacing_m, config.rotation_deg)
         layout = build_layout(config, frame, rng)
         graph = WaypointGraph.grid(config.rows, config.cols, config.spacing_m, removed=config.removed_cells(),
-                                   origin=tuple(config.origin), rotation_deg=config.rotation_deg)
+                                   origin=(config.origin[0], config.origin[1]), rotation_deg=config.rotation_deg)
         self._setup(config, seed, name, rng, frame, layout, graph, lidar)
 
     def _setup(self, config, seed, name, rng, frame, layout, graph, lidar) -> None:
@@ -165,16 +166,20 @@ class MujocoWorld(World):
     @property
     def physics(self) -> Physics:
         """The MuJoCo model, data and sensors."""
+        if self._phys is None:  # only inside __init__, before the first scenario build
+            raise WorldError("the mujoco world's physics is not built yet")
         return self._phys
 
     @property
     def robot(self) -> Robot:
         """The shared robot (:class:`spikenav.robot.drive.Robot`) driving here."""
+        if self._robot is None:  # only inside __init__, before the first scenario build
+            raise WorldError("the mujoco world's robot is not built yet")
         return self._robot
 
     @property
     def position_estimate(self) -> tuple[float, float]:
-        x, y, _ = self._robot.estimate
+        x, y, _ = self.robot.estimate
         return x, y
 
     @property
@@ -183,10 +188,10 @@ class MujocoWorld(World):
 
     @property
     def robot_pose(self) -> tuple[float, float, float]:
-        return self._phys.pose()
+        return self.physics.pose()
 
     def pedestrian_xy(self) -> np.ndarray:
-        return self._phys.people_xy()
+        return self.physics.people_xy()
 
     def _tick(self, dt: float) -> None:
         self._clock += dt
@@ -195,15 +200,15 @@ class MujocoWorld(World):
     def reset(self, seed: int | None = None, node: int | None = None) -> int:
         if seed is not None:
             self.rng = np.random.default_rng(int(seed))
-        self._phys.sensors.rng = self.rng
+        self.physics.sensors.rng = self.rng
         if node is None:
             node = int(self.rng.integers(self.graph.n_nodes))
         node = self._check_node(node)
         psi = self.rng.uniform(-math.pi, math.pi)
-        self._phys.place_robot(self._node_xy[node], psi)
-        self._phys.sensors.reset_gps()
-        self._phys.init_people(self.rng)
-        self._put_down(self._phys, self._robot)
+        self.physics.place_robot(self._node_xy[node], psi)
+        self.physics.sensors.reset_gps()
+        self.physics.init_people(self.rng)
+        self._put_down(self.physics, self.robot)
         self._clock = 0.0
         self.robot_node = node
         return node
@@ -215,15 +220,9 @@ class MujocoWorld(World):
         robot.place(x + phys.sensors.gps_err[0], y + phys.sensors.gps_err[1], psi)
 
     def drive(self, nodes: Sequence[int]) -> DriveResult:
-        nodes = [self._check_node(v) for v in nodes]
-        if not nodes or nodes[0] != self.robot_node:
-            raise WorldError(f"a drive starts where the robot is (node {self.robot_node}), got {nodes[:1]}")
-        for a, b in zip(nodes[:-1], nodes[1:]):
-            lo, hi = self.graph.indptr[a], self.graph.indptr[a + 1]
-            if b not in self.graph.indices[lo:hi]:
-                raise WorldError(f"no edge {self.graph.cell(a)} -> {self.graph.cell(b)} in the world graph")
+        nodes = self._check_path(nodes)
         t0 = self._clock
-        res = drive_path(_Ticks(self._phys, self.config.dt_s, self._tick), self._robot, nodes, self._node_xy)
+        res = drive_path(_Ticks(self.physics, self.config.dt_s, self._tick), self.robot, nodes, self._node_xy)
         if res.timed_out:
             self._teleport(nodes[len(res.visits) - 1])
         else:
@@ -233,11 +232,11 @@ class MujocoWorld(World):
         return res
 
     def _teleport(self, node: int, add_time: bool = True) -> None:
-        x, y, psi = self._phys.pose()
+        x, y, psi = self.physics.pose()
         if add_time:
             self._clock += math.hypot(x - self._node_xy[node, 0], y - self._node_xy[node, 1]) / self.config.speed_mps
-        self._phys.place_robot(self._node_xy[node], psi)
-        self._put_down(self._phys, self._robot)
+        self.physics.place_robot(self._node_xy[node], psi)
+        self._put_down(self.physics, self.robot)
         self.robot_node = node
 
     # ------------------------------------------------------------------ truth
@@ -290,8 +289,8 @@ class MujocoWorld(World):
     # ------------------------------------------------------------------ checkpointing
     def state_dict(self) -> dict:
         d = super().state_dict()
-        r = self._robot
-        d["mujoco"] = {"version": _STATE_VERSION, "clock": self._clock, "physics": self._phys.state(),
+        r = self.robot
+        d["mujoco"] = {"version": _STATE_VERSION, "clock": self._clock, "physics": self.physics.state(),
                        "robot": {"R": r.R.tolist(), "L": r.L.tolist(), "hc": r.hc.tolist()}}
         return d
 
@@ -303,10 +302,10 @@ class MujocoWorld(World):
         except (KeyError, TypeError):
             raise WorldError("malformed world state: no mujoco section") from None
         super().load_state_dict(d)  # rng, scenario (rebuilds the physics), calibration
-        self._phys.sensors.rng = self.rng
+        self.physics.sensors.rng = self.rng
         try:
-            self._phys.load_state(mj["physics"])
-            r = self._robot
+            self.physics.load_state(mj["physics"])
+            r = self.robot
             for name in ("R", "L", "hc"):
                 arr = getattr(r, name)
                 val = np.asarray(mj["robot"][name], dtype=arr.dtype)
@@ -328,8 +327,6 @@ class MujocoAldrichWorld(MujocoWorld):
     """
 
     def __init__(self, spec, config: WorldConfig, seed: int = 0, name: str = "mujoco-aldrich", lidar: bool = True):
-        from spikenav.worlds.aldrich.world import twin_layout
-
         self.spec = spec
         self._setup(config, seed, name, np.random.default_rng(int(seed)), spec.frame, twin_layout(spec, config),
                     spec.graph, lidar)
@@ -348,11 +345,7 @@ class MujocoAldrichWorld(MujocoWorld):
 
     def surface(self, x: float, y: float) -> str:
         """``"cell R,C"`` of the waypoint cell under a point, or ``"roots"`` on a removed cell."""
-        k = int(self.spec.cell_id(float(x), float(y)))
-        if k >= self.graph.n_nodes:
-            return "roots"
-        r, c = self.graph.rowcol[k]
-        return f"cell {r},{c}"
+        return cell_name(self.spec, x, y)
 
 
 def _refuse_faults(faults) -> None:
