@@ -124,7 +124,7 @@ def test_the_checker_sees_an_upward_import():
 #: only shrinks), by path below src/spikenav.
 MAX_MODULE_LINES = 400
 KNOWN_LONG_MODULES = {
-    "cli/reproduce.py", "core/graph.py", "formats/modelfile.py", "formats/nir/exporter.py", "learning/agent.py",
+    "cli/reproduce.py", "core/graph.py", "learning/agent.py",
     "planners/dstar_lite.py", "swp/grid_engine.py", "worlds/park/leg.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
@@ -132,8 +132,6 @@ KNOWN_LONG_MODULES = {
 MAX_FUNCTION_LINES = 80
 KNOWN_LONG_FUNCTIONS = {
     "bench/cases_park.py:case_park_query", "bench/cases_replan.py:case_replan",
-    "formats/authors/legacy.py:parse_legacy_network", "formats/authors/plainpickle.py:safe_load_pickle",
-    "formats/nav2/geojson.py:model_from_geojson", "formats/nir/exporter.py:to_nir", "formats/nir/exporter.py:run_nir",
     "learning/agent.py:_train_locked", "learning/bags.py:learn_from_bags", "paper/evaluation.py:evaluate_pairs",
     "paper/table1_authors.py:reproduce_table1", "report/simulation.py:build_report", "swp/dynamics.py:simulate",
     "worlds/aldrich/build.py:build_twin", "worlds/park/terrain.py:build_layout",

@@ -64,7 +64,8 @@ def expected_first_spikes(model: Model, delays: np.ndarray, source: int) -> np.n
 def test_nir_file_reproduces_the_wavefront(seed, tmp_path):
     import nir
 
-    from spikenav.formats.nir.exporter import export_nir, simulate_nir
+    from spikenav.formats.nir.exporter import export_nir
+    from spikenav.formats.nir.interpreter import simulate_nir
 
     model, rng = random_model(seed)
     names = list(model.layers.names)
@@ -85,7 +86,8 @@ def test_nir_file_reproduces_the_wavefront(seed, tmp_path):
 
 @needs_nir
 def test_unreachable_neurons_never_spike(tmp_path):
-    from spikenav.formats.nir.exporter import simulate_nir, to_nir
+    from spikenav.formats.nir.exporter import to_nir
+    from spikenav.formats.nir.interpreter import simulate_nir
 
     # Two components: (0,0)-(0,1) and (0,3) (column 2 removed).
     model = Model.grid(1, 4, removed=[(0, 2)])
@@ -165,7 +167,7 @@ def model_file(tmp_path):
 def test_cli_writes_a_readable_file(model_file, tmp_path, capsys):
     import nir
 
-    from spikenav.formats.nir.exporter import simulate_nir
+    from spikenav.formats.nir.interpreter import simulate_nir
 
     path, model = model_file
     out = tmp_path / "out" / "swp.nir"

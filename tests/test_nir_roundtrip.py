@@ -13,7 +13,8 @@ import spikenav
 from spikenav import Model, NoPathError
 from spikenav.cli.main import main
 from spikenav.core.graph import WaypointGraph
-from spikenav.formats.nir.exporter import export_nir, run_nir, to_nir
+from spikenav.formats.nir.exporter import export_nir, to_nir
+from spikenav.formats.nir.interpreter import run_nir
 
 nir = pytest.importorskip("nir", reason="the `nir` package is not installed (pip install 'nir>=1.0')")
 

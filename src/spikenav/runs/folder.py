@@ -278,7 +278,7 @@ def load_truth(run: Path, n_edges: int | None = None) -> dict[str, np.ndarray]:
     RunError
         Missing, not an NPZ of 1-D float arrays, too large, or of the wrong length.
     """
-    from spikenav.formats.modelfile import read_npy_members
+    from spikenav.formats.npzread import read_npy_members
 
     path = Path(run) / "truth.npz"
     try:

@@ -96,6 +96,34 @@ def parse_legacy_network(obj, where: str = "network") -> dict:
     LegacyFormatError
         Anything that does not fit, with the first offending item named.
     """
+    rows, cols, n_layers, points, cells = _header(obj, where)
+    id_to_rc = _points(points, rows, cols, where)
+    by_id = _cells(cells, id_to_rc, where)
+    ids = sorted(by_id)
+    rowcol = np.array([id_to_rc[c] for c in ids], dtype=np.int64).reshape(-1, 2)
+    if len(np.unique(rowcol[:, 0] * cols + rowcol[:, 1])) != len(ids):
+        raise LegacyFormatError(f"{where}: two cells share a (row, col)")
+    latlon = np.array([[by_id[c][1], by_id[c][2]] for c in ids], dtype=np.float64).reshape(-1, 2)
+    src, dst, weights = _edges(by_id, ids, n_layers, where)
+    visits = []
+    for c in ids:
+        cell = by_id[c][0]
+        v = cell[4] if len(cell) > 4 else 0
+        visits.append(v if isinstance(v, int) and not isinstance(v, bool) and 0 <= v < _INT_LIMIT else 0)
+    return {
+        "shape": (rows, cols),
+        "ids": np.array(ids, dtype=np.int64),
+        "rowcol": rowcol,
+        "latlon": latlon,
+        "src": np.array(src, dtype=np.int64),
+        "dst": np.array(dst, dtype=np.int64),
+        "weights": np.array(weights, dtype=np.float64).reshape(-1, n_layers),
+        "visits": np.array(visits, dtype=np.int64),
+    }
+
+
+def _header(obj, where: str) -> tuple[int, int, int, dict, list]:
+    """``(rows, cols, n_layers, points, cells)`` of ``[map_size, n_layers, points, cells]``, checked."""
     if not isinstance(obj, list) or len(obj) < 4:
         raise LegacyFormatError(f"{where}: expected [map_size, n_layers, points, cells]")
     map_size, n_layers, points, cells = obj[:4]
@@ -110,9 +138,14 @@ def parse_legacy_network(obj, where: str = "network") -> dict:
         raise LegacyFormatError(f"{where}: points must be a dict and cells a list")
     if len(cells) > rows * cols:
         raise LegacyFormatError(f"{where}: {len(cells)} cells do not fit a {rows}x{cols} map")
+    return rows, cols, n_layers, points, cells
+
+
+def _points(points: dict, rows: int, cols: int, where: str) -> dict[int, tuple[int, int]]:
+    """``id -> (row, col)`` from ``points`` (whose ``(row, col) -> id`` entries are the inverse)."""
     id_to_rc = {}
     for k, v in points.items():
-        if isinstance(k, int) and not isinstance(k, bool):  # id -> (row, col); (row, col) -> id is the inverse
+        if isinstance(k, int) and not isinstance(k, bool):
             if not isinstance(v, (tuple, list)) or len(v) != 2:
                 raise LegacyFormatError(f"{where}: points[{k!r}] is {v!r}, expected (row, col)")
             r = _int(v[0], f"{where}: row of point {k}", 0, rows - 1)
@@ -120,6 +153,11 @@ def parse_legacy_network(obj, where: str = "network") -> dict:
             id_to_rc[k] = (r, c)
         elif not isinstance(k, tuple):
             raise LegacyFormatError(f"{where}: a points key is {type(k).__name__} {k!r}, expected an id or (row, col)")
+    return id_to_rc
+
+
+def _cells(cells: list, id_to_rc: dict, where: str) -> dict[int, tuple[list, float, float]]:
+    """``id -> (cell, lat, lon)``, each cell's id and position checked."""
     by_id = {}
     for cell in cells:
         if not isinstance(cell, (list, tuple)) or len(cell) < 3 or not isinstance(cell[2], dict):
@@ -138,12 +176,12 @@ def parse_legacy_network(obj, where: str = "network") -> dict:
         by_id[cid] = (cell, lat, lon)
     if not by_id:
         raise LegacyFormatError(f"{where}: the network has no cells")
-    ids = sorted(by_id)
+    return by_id
+
+
+def _edges(by_id: dict, ids: list[int], n_layers: int, where: str) -> tuple[list[int], list[int], list[list[float]]]:
+    """The directed edges cell by cell, as node indices (ids' order), with their layer values."""
     index = {cid: k for k, cid in enumerate(ids)}
-    rowcol = np.array([id_to_rc[c] for c in ids], dtype=np.int64).reshape(-1, 2)
-    if len(np.unique(rowcol[:, 0] * cols + rowcol[:, 1])) != len(ids):
-        raise LegacyFormatError(f"{where}: two cells share a (row, col)")
-    latlon = np.array([[by_id[c][1], by_id[c][2]] for c in ids], dtype=np.float64).reshape(-1, 2)
     src, dst, weights = [], [], []
     for cid in ids:
         for nb, w in by_id[cid][0][2].items():
@@ -160,21 +198,7 @@ def parse_legacy_network(obj, where: str = "network") -> dict:
             src.append(index[cid])
             dst.append(index[nb])
             weights.append(w)
-    visits = []
-    for c in ids:
-        cell = by_id[c][0]
-        v = cell[4] if len(cell) > 4 else 0
-        visits.append(v if isinstance(v, int) and not isinstance(v, bool) and 0 <= v < _INT_LIMIT else 0)
-    return {
-        "shape": (rows, cols),
-        "ids": np.array(ids, dtype=np.int64),
-        "rowcol": rowcol,
-        "latlon": latlon,
-        "src": np.array(src, dtype=np.int64),
-        "dst": np.array(dst, dtype=np.int64),
-        "weights": np.array(weights, dtype=np.float64).reshape(-1, n_layers),
-        "visits": np.array(visits, dtype=np.int64),
-    }
+    return src, dst, weights
 
 
 def import_legacy(path: str | Path):

@@ -15,6 +15,7 @@ import pickletools
 
 import numpy as np
 
+from spikenav._util.text import one_line
 from spikenav.core.errors import LegacyFormatError
 from spikenav.core.limits import MAX_PICKLE_ALLOC_FACTOR
 
@@ -146,147 +147,11 @@ def safe_load_pickle(data: bytes, alloc_factor: int = MAX_PICKLE_ALLOC_FACTOR):
     LegacyFormatError
         A forbidden opcode, global or call, a malformed stream, or an exceeded budget.
     """
-    budget = alloc_factor * len(data) + (1 << 16)
-    stack: list = []
-    marks: list = []
-    memo: dict = {}
-    spent = 0
-
-    def pop_mark():
-        if not marks:
-            raise LegacyFormatError("malformed pickle: no MARK")
-        k = marks.pop()
-        items = stack[k:]
-        del stack[k:]
-        return items
-
+    vm = _Machine(alloc_factor * len(data) + (1 << 16), alloc_factor)
     try:
         for op, arg, pos in pickletools.genops(data):
-            name = op.name
-            if name in _LITERALS:  # the bulk of a network: numbers, short strings and bytes
-                if name in _INTS and not -_INT_LIMIT <= arg < _INT_LIMIT:
-                    raise LegacyFormatError(f"integer at byte {pos} does not fit 64 bits")
-                obj = float(arg) if name in _FLOATS else arg
-                spent += _cost(obj)
-                stack.append(obj)
-                continue
-            if name == "MEMOIZE":
-                memo[len(memo)] = stack[-1]
-                spent += 48
-                continue
-            if name == "LONG_BINGET" or name == "BINGET":
-                stack.append(memo[arg])
-                continue
-            if name not in _DATA_OPCODES:
-                raise LegacyFormatError(f"refusing pickle opcode {name} at byte {pos}: not plain data")
-            if name in ("PROTO", "FRAME"):
-                continue
-            if name == "STOP":
-                if len(stack) != 1 or marks:
-                    raise LegacyFormatError("malformed pickle: STOP with a stack of the wrong size")
-                return _plain_items(stack)[0]
-            if name == "MARK":
-                marks.append(len(stack))
-                continue
-            if name == "POP":
-                stack.pop()
-                continue
-            if name == "POP_MARK":
-                pop_mark()
-                continue
-            if name == "DUP":
-                stack.append(stack[-1])
-                spent += 8
-                continue
-            if name in ("PUT", "BINPUT", "LONG_BINPUT"):
-                memo[arg] = stack[-1]
-                spent += 48
-                continue
-            if name == "MEMOIZE":
-                memo[len(memo)] = stack[-1]
-                spent += 48
-                continue
-            if name in ("GET", "BINGET", "LONG_BINGET"):
-                stack.append(memo[arg])
-                continue
-            if name in ("GLOBAL", "STACK_GLOBAL"):
-                if name == "GLOBAL":
-                    module, _, gname = arg.partition(" ")
-                else:
-                    gname, module = stack.pop(), stack.pop()
-                    if not isinstance(module, str) or not isinstance(gname, str):
-                        raise LegacyFormatError("malformed pickle: STACK_GLOBAL of non-strings")
-                if (module, gname) in _SCALAR_GLOBALS:
-                    stack.append(_SCALAR)
-                elif (module, gname) in _DTYPE_GLOBALS:
-                    stack.append(_DTYPE)
-                else:
-                    raise LegacyFormatError(f"refusing to unpickle global {module}.{gname}: not a plain data type")
-                continue
-            if name == "REDUCE":
-                args = stack.pop()
-                obj = _reduce(stack.pop(), args)
-            elif name == "BUILD":
-                state = stack.pop()
-                obj = _build(stack.pop(), state)
-            elif name == "NONE":
-                obj = None
-            elif name in ("NEWTRUE", "NEWFALSE"):
-                obj = name == "NEWTRUE"
-            elif name in ("INT", "BININT", "BININT1", "BININT2", "LONG", "LONG1"):
-                if isinstance(arg, int) and not isinstance(arg, bool) and not -_INT_LIMIT <= arg < _INT_LIMIT:
-                    raise LegacyFormatError(f"integer at byte {pos} does not fit 64 bits")
-                obj = arg
-            elif name in ("FLOAT", "BINFLOAT"):
-                obj = float(arg)
-            elif name in ("STRING", "BINSTRING", "SHORT_BINSTRING", "UNICODE", "BINUNICODE", "SHORT_BINUNICODE",
-                          "BINBYTES", "SHORT_BINBYTES"):
-                obj = arg
-            elif name in ("EMPTY_LIST", "EMPTY_DICT", "EMPTY_TUPLE"):
-                obj = {"EMPTY_LIST": list, "EMPTY_DICT": dict, "EMPTY_TUPLE": tuple}[name]()
-            elif name in ("APPEND", "APPENDS"):
-                items = [stack.pop()] if name == "APPEND" else pop_mark()
-                if not isinstance(stack[-1], list):
-                    raise LegacyFormatError("malformed pickle: APPEND to a non-list")
-                stack[-1].extend(_plain_items(items))
-                spent += 12 * len(items)
-                continue
-            elif name == "LIST":
-                obj = _plain_items(pop_mark())
-            elif name in ("TUPLE", "TUPLE1", "TUPLE2", "TUPLE3"):
-                n = {"TUPLE1": 1, "TUPLE2": 2, "TUPLE3": 3}.get(name)
-                if n is None:
-                    items = pop_mark()
-                else:
-                    if len(stack) - (marks[-1] if marks else 0) < n:
-                        raise LegacyFormatError("malformed pickle: tuple of missing items")
-                    items = stack[-n:]
-                    del stack[-n:]
-                obj = _Tainted(items) if any(_internal(o) for o in items) else tuple(items)
-            elif name in ("DICT", "SETITEM", "SETITEMS"):
-                items = [stack.pop(-2), stack.pop()] if name == "SETITEM" else pop_mark()
-                if len(items) % 2:
-                    raise LegacyFormatError("malformed pickle: odd number of dict items")
-                if name == "DICT":
-                    obj = {}
-                    target = obj
-                else:
-                    target = stack[-1]
-                    if not isinstance(target, dict):
-                        raise LegacyFormatError("malformed pickle: SETITEM on a non-dict")
-                for k in range(0, len(_plain_items(items)), 2):
-                    target[items[k]] = items[k + 1]  # unhashable keys raise TypeError below
-                spent += 56 * (len(items) // 2)
-                if name != "DICT":
-                    if spent > budget:
-                        raise LegacyFormatError(f"refusing a pickle that builds over {alloc_factor}x its size in objects")
-                    continue
-            else:  # pragma: no cover - every opcode of _DATA_OPCODES is handled above
-                raise LegacyFormatError(f"unhandled pickle opcode {name}")
-            spent += _cost(obj)
-            if spent > budget:
-                raise LegacyFormatError(f"refusing a pickle that builds over {alloc_factor}x its size in objects")
-            stack.append(obj)
+            if vm.execute(op.name, arg, pos):
+                return vm.result
     except LegacyFormatError:
         raise
     except (ValueError, TypeError, IndexError, KeyError, EOFError, OverflowError, UnicodeDecodeError,
@@ -295,5 +160,151 @@ def safe_load_pickle(data: bytes, alloc_factor: int = MAX_PICKLE_ALLOC_FACTOR):
     raise LegacyFormatError("not a readable network pickle (no STOP)")
 
 
-def one_line(exc) -> str:
-    return " ".join(str(exc).split())[:200]
+_STACK_OPS = frozenset({"PROTO", "FRAME", "MARK", "POP", "POP_MARK", "DUP", "PUT", "BINPUT", "LONG_BINPUT", "GET"})
+_TUPLE_SIZES = {"TUPLE": None, "TUPLE1": 1, "TUPLE2": 2, "TUPLE3": 3}
+_EMPTY = {"EMPTY_LIST": list, "EMPTY_DICT": dict, "EMPTY_TUPLE": tuple}
+
+
+class _Machine:
+    """The stack machine of :func:`safe_load_pickle`: stack, marks, memo and the bytes spent."""
+
+    def __init__(self, budget: int, alloc_factor: int):
+        self.budget, self.alloc_factor = budget, alloc_factor
+        self.stack: list = []
+        self.marks: list[int] = []
+        self.memo: dict = {}
+        self.spent = 0
+        self.result: object = None
+
+    def check_budget(self) -> None:
+        if self.spent > self.budget:
+            raise LegacyFormatError(f"refusing a pickle that builds over {self.alloc_factor}x its size in objects")
+
+    def pop_mark(self) -> list:
+        if not self.marks:
+            raise LegacyFormatError("malformed pickle: no MARK")
+        k = self.marks.pop()
+        items = self.stack[k:]
+        del self.stack[k:]
+        return items
+
+    def execute(self, name: str, arg, pos: int) -> bool:
+        """Run one opcode; True at ``STOP`` (the value is :attr:`result`)."""
+        stack = self.stack
+        if name in _LITERALS:  # the bulk of a network: numbers, short strings and bytes
+            if name in _INTS and not -_INT_LIMIT <= arg < _INT_LIMIT:
+                raise LegacyFormatError(f"integer at byte {pos} does not fit 64 bits")
+            obj = float(arg) if name in _FLOATS else arg
+            self.spent += _cost(obj)
+            stack.append(obj)
+            return False
+        if name == "MEMOIZE":
+            self.memo[len(self.memo)] = stack[-1]
+            self.spent += 48
+            return False
+        if name == "LONG_BINGET" or name == "BINGET":
+            stack.append(self.memo[arg])
+            return False
+        if name not in _DATA_OPCODES:
+            raise LegacyFormatError(f"refusing pickle opcode {name} at byte {pos}: not plain data")
+        if name == "STOP":
+            if len(stack) != 1 or self.marks:
+                raise LegacyFormatError("malformed pickle: STOP with a stack of the wrong size")
+            self.result = _plain_items(stack)[0]
+            return True
+        if name in _STACK_OPS:
+            self._stack_op(name, arg)
+        elif name in ("GLOBAL", "STACK_GLOBAL"):
+            stack.append(self._global(name, arg))
+        elif name in ("APPEND", "APPENDS"):
+            items = [stack.pop()] if name == "APPEND" else self.pop_mark()
+            if not isinstance(stack[-1], list):
+                raise LegacyFormatError("malformed pickle: APPEND to a non-list")
+            stack[-1].extend(_plain_items(items))
+            self.spent += 12 * len(items)
+        elif name in ("SETITEM", "SETITEMS"):
+            items = [stack.pop(-2), stack.pop()] if name == "SETITEM" else self.pop_mark()
+            if len(items) % 2:
+                raise LegacyFormatError("malformed pickle: odd number of dict items")
+            target = stack[-1]
+            if not isinstance(target, dict):
+                raise LegacyFormatError("malformed pickle: SETITEM on a non-dict")
+            self._set_items(target, items)
+            self.check_budget()
+        else:
+            obj = self._value(name)
+            self.spent += _cost(obj)
+            self.check_budget()
+            stack.append(obj)
+        return False
+
+    def _stack_op(self, name: str, arg) -> None:
+        stack = self.stack
+        if name == "MARK":
+            self.marks.append(len(stack))
+        elif name == "POP":
+            stack.pop()
+        elif name == "POP_MARK":
+            self.pop_mark()
+        elif name == "DUP":
+            stack.append(stack[-1])
+            self.spent += 8
+        elif name in ("PUT", "BINPUT", "LONG_BINPUT"):
+            self.memo[arg] = stack[-1]
+            self.spent += 48
+        elif name == "GET":
+            stack.append(self.memo[arg])
+        # PROTO, FRAME: nothing to do
+
+    def _global(self, name: str, arg):
+        if name == "GLOBAL":
+            module, _, gname = arg.partition(" ")
+        else:
+            gname, module = self.stack.pop(), self.stack.pop()
+            if not isinstance(module, str) or not isinstance(gname, str):
+                raise LegacyFormatError("malformed pickle: STACK_GLOBAL of non-strings")
+        if (module, gname) in _SCALAR_GLOBALS:
+            return _SCALAR
+        if (module, gname) in _DTYPE_GLOBALS:
+            return _DTYPE
+        raise LegacyFormatError(f"refusing to unpickle global {module}.{gname}: not a plain data type")
+
+    def _set_items(self, target: dict, items: list) -> None:
+        if len(items) % 2:
+            raise LegacyFormatError("malformed pickle: odd number of dict items")
+        for k in range(0, len(_plain_items(items)), 2):
+            target[items[k]] = items[k + 1]  # unhashable keys raise TypeError (a corrupt stream)
+        self.spent += 56 * (len(items) // 2)
+
+    def _value(self, name: str):
+        """The object that a value-building opcode pushes."""
+        stack = self.stack
+        if name == "REDUCE":
+            args = stack.pop()
+            return _reduce(stack.pop(), args)
+        if name == "BUILD":
+            state = stack.pop()
+            return _build(stack.pop(), state)
+        if name == "NONE":
+            return None
+        if name in ("NEWTRUE", "NEWFALSE"):
+            return name == "NEWTRUE"
+        if name in _EMPTY:
+            return _EMPTY[name]()
+        if name == "LIST":
+            return _plain_items(self.pop_mark())
+        if name in _TUPLE_SIZES:
+            n = _TUPLE_SIZES[name]
+            if n is None:
+                items = self.pop_mark()
+            else:
+                if len(stack) - (self.marks[-1] if self.marks else 0) < n:
+                    raise LegacyFormatError("malformed pickle: tuple of missing items")
+                items = stack[-n:]
+                del stack[-n:]
+            return _Tainted(items) if any(_internal(o) for o in items) else tuple(items)
+        if name == "DICT":
+            obj: dict = {}
+            self._set_items(obj, self.pop_mark())
+            return obj
+        raise LegacyFormatError(f"unhandled pickle opcode {name}")  # pragma: no cover - _DATA_OPCODES are handled

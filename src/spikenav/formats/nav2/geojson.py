@@ -24,7 +24,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.core.graph import csr_order
+from spikenav.core.graph import GraphError, WaypointGraph, csr_order
+from spikenav.core.layers import CostLayers, LayerError
 from spikenav.formats.nav2.map_server import MapError
 
 GEOJSON_LIMIT_BYTES = 1 << 30
@@ -174,8 +175,6 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
         No nodes, non-numeric coordinates, an edge whose start or end is not a node, negative
         or non-numeric costs.
     """
-    from spikenav.core.graph import GraphError, WaypointGraph
-    from spikenav.core.layers import CostLayers, LayerError
     from spikenav.model import Model
 
     doc = read_geojson(path)
@@ -183,23 +182,8 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
     nodes, edges, where = _features(doc)
     if not nodes:
         raise MapError(f"{path} has no nodes (Point features)")
-    node_order = sorted(range(len(nodes)), key=lambda k: nodes[k][0])
-    rank = np.empty(len(nodes), np.int64)
-    rank[node_order] = np.arange(len(nodes))
-    nodes = [nodes[k] for k in node_order]
-    where = [(kind, int(rank[v])) if kind == "n" else (kind, v) for kind, v in where]
-    index = {}
-    for k, (fid, *_rest) in enumerate(nodes):
-        index[fid] = k  # the last of nodes sharing an id, as Nav2's id map keeps
-    xy = np.array([[x, y] for _, x, y, _ in nodes], np.float64)
-    src, dst = [], []
-    for fid, s, e, *_ in edges:
-        for end, what in ((s, "start"), (e, "end")):
-            if end not in index:
-                raise MapError(f"edge {fid} joins {s} -> {e}, but its {what} {end} is not a node")
-        src.append(index[s])
-        dst.append(index[e])
-    src, dst = np.array(src, np.int64), np.array(dst, np.int64)
+    nodes, where = _nodes_by_id(nodes, where)
+    src, dst = _edge_ends(nodes, edges)
     n = len(nodes)
     order = csr_order(n, src, dst)  # CSR edge k is GeoJSON edge order[k]
     csr_of = np.empty(len(order), np.int64)
@@ -208,12 +192,50 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
     feature_order = [v if kind == "n" else (-int(csr_of[v]) - 1 if kind == "e" else v) for kind, v in where]
     notes = unusual([t[0] for t in nodes], [t[0] for t in edges], src, dst)
     multi = bool(np.any(src == dst)) or len(np.unique(src * n + dst)) < len(src)
+    xy = np.array([[x, y] for _, x, y, _ in nodes], np.float64)
     try:
         g = WaypointGraph.from_edges(np.column_stack([np.zeros(n, np.int64), np.arange(n)]), xy, src, dst,
                                      shape=(1, n), multi=multi)
     except GraphError as exc:
         raise MapError(str(exc)) from None
-    length = g.edge_length_m
+    raw, has_cost = _raw_layers(edges, order, layer, g.edge_length_m)
+    layers, ranges = _unit_layers(raw, g.n_edges)
+    rg = {"collection": {k: v for k, v in doc.items() if k != "features"},
+          "nodes": [f for (*_, f) in nodes], "edges": [edges[i][5] for i in order],
+          "layer": layer, "ranges": ranges, "original": {k: v.tolist() for k, v in raw.items()},
+          "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist(),
+          "feature_order": feature_order, "notes": notes}
+    meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
+    return Model(g, layers, meta=meta)
+
+
+def _nodes_by_id(nodes: list, where: list) -> tuple[list, list]:
+    """The nodes in ascending id order, and the feature positions renumbered to match."""
+    node_order = sorted(range(len(nodes)), key=lambda k: nodes[k][0])
+    rank = np.empty(len(nodes), np.int64)
+    rank[node_order] = np.arange(len(nodes))
+    return [nodes[k] for k in node_order], [(kind, int(rank[v])) if kind == "n" else (kind, v) for kind, v in where]
+
+
+def _edge_ends(nodes: list, edges: list) -> tuple[np.ndarray, np.ndarray]:
+    """Source and target node index of each edge (in the file's order)."""
+    index = {}
+    for k, (fid, *_rest) in enumerate(nodes):
+        index[fid] = k  # the last of nodes sharing an id, as Nav2's id map keeps
+    src, dst = [], []
+    for fid, s, e, *_ in edges:
+        for end, what in ((s, "start"), (e, "end")):
+            if end not in index:
+                raise MapError(f"edge {fid} joins {s} -> {e}, but its {what} {end} is not a node")
+        src.append(index[s])
+        dst.append(index[e])
+    return np.array(src, np.int64), np.array(dst, np.int64)
+
+
+def _raw_layers(edges: list, order: np.ndarray, layer: str, length: np.ndarray) -> tuple[dict, np.ndarray]:
+    """Each layer's costs in the file's units, CSR order (``layer``: ``cost`` or the length), and
+    which edges had a ``cost``.
+    """
     raw = {layer: np.array([c if c is not None else np.nan for (_, _, _, c, _, _) in edges], np.float64)[order]}
     has_cost = ~np.isnan(raw[layer])
     raw[layer] = np.where(has_cost, raw[layer], length)
@@ -223,8 +245,13 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
             continue
         col = np.array([lay.get(name, np.nan) for (*_, lay, _) in edges], np.float64)[order]
         raw[name] = np.where(np.isnan(col), raw[layer], col)
-    layers = CostLayers(g.n_edges, ())
-    ranges = {}
+    return raw, has_cost
+
+
+def _unit_layers(raw: dict, n_edges: int) -> tuple[CostLayers, dict]:
+    """The layers on the model's [1, 10] and each one's original range (None: kept as it was)."""
+    layers = CostLayers(n_edges, ())
+    ranges: dict[str, list[float] | None] = {}
     try:
         for name, vals in raw.items():
             lo, hi = (float(vals.min()), float(vals.max())) if len(vals) else (1.0, 1.0)
@@ -236,13 +263,7 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
                 layers.add(name, to_unit(vals, lo, hi))
     except LayerError as exc:
         raise MapError(str(exc)) from None
-    rg = {"collection": {k: v for k, v in doc.items() if k != "features"},
-          "nodes": [f for (*_, f) in nodes], "edges": [edges[i][5] for i in order],
-          "layer": layer, "ranges": ranges, "original": {k: v.tolist() for k, v in raw.items()},
-          "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist(),
-          "feature_order": feature_order, "notes": notes}
-    meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
-    return Model(g, layers, meta=meta)
+    return layers, ranges
 
 
 def _frame(nodes) -> str:

@@ -86,18 +86,19 @@ above, ``graph_shape`` and ``graph_origin`` (``[]`` if none). ``neurons``: ``way
 ``edge_dst`` and ``cost_values`` (the combined float costs, for scoring paths).
 :func:`spikenav.from_nir` rebuilds a planner from the weights, delays and this metadata.
 
-:func:`simulate_nir` is an independent time-stepped interpreter of such a graph; it reads
-everything (weights, delays, thresholds, resets, ``dt``) from the ``NIRGraph`` object.
+:func:`~spikenav.formats.nir.interpreter.simulate_nir` is an independent time-stepped interpreter
+of such a graph; it reads everything (weights, delays, thresholds, resets, ``dt``) from the
+``NIRGraph`` object.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 
 import numpy as np
 
 from spikenav._util.atomic import write_bytes_atomic
+from spikenav._version import __version__
 from spikenav.core.errors import SpikenavError
 from spikenav.swp.dynamics import DEFAULT_BETA
 
@@ -163,8 +164,6 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
         On an unknown layer or a bad delay resolution.
     """
     nir = require_nir()
-    from spikenav._version import __version__
-
     dt = float(dt)
     if not (np.isfinite(dt) and dt > 0):
         raise NirExportError(f"dt must be a positive number, got {dt!r}")
@@ -184,19 +183,14 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
     fanout[e, src] = 1.0
     fanin = np.zeros((n, m), np.float32)
     fanin[dst, e] = 1.0
-
-    neuron_meta = {"waypoint_rowcol": np.asarray(g.rowcol, np.int64), "xy_m": np.asarray(g.xy, np.float64),
-                   "beta": DEFAULT_BETA, "paper_threshold": 1.0}
     # Fire-once (module docstring, *Refractoriness*): no neuron can collect enough inputs after its spike.
     in_degree = np.bincount(dst, minlength=n)
     v_reset = np.minimum(float(DEFAULT_BETA), -in_degree.astype(np.float64))
-    if g.latlon is not None:
-        neuron_meta["latlon_deg"] = np.asarray(g.latlon, np.float64)
     nodes = {
         "input": nir.Input(input_type={"input": np.array([n])},
                            metadata={"description": "start stimulus: one spike on the start neuron's channel at t=0"}),
         "neurons": nir.IF(r=np.ones(n), v_threshold=np.full(n, NIR_THRESHOLD), v_reset=v_reset,
-                          metadata=neuron_meta),
+                          metadata=_neuron_meta(g)),
         "fanout": nir.Linear(weight=fanout, metadata={"description": "one-hot: channel e = spikes of edge_src[e]"}),
         "delays": nir.Delay(delay=steps.astype(np.float64) * dt,
                             metadata={"delay_steps": steps, "edge_src": src, "edge_dst": dst, "dt": dt,
@@ -207,21 +201,35 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
     }
     edges = [("input", "neurons"), ("neurons", "fanout"), ("fanout", "delays"), ("delays", "fanin"),
              ("fanin", "neurons"), ("neurons", "output")]
+    return nir.NIRGraph(nodes=nodes, edges=edges, metadata=_graph_meta(model, cm, dt))
+
+
+def _neuron_meta(g) -> dict:
+    """The waypoint geometry the causal readout needs, kept on the ``neurons`` node."""
+    meta = {"waypoint_rowcol": np.asarray(g.rowcol, np.int64), "xy_m": np.asarray(g.xy, np.float64),
+            "beta": DEFAULT_BETA, "paper_threshold": 1.0}
+    if g.latlon is not None:
+        meta["latlon_deg"] = np.asarray(g.latlon, np.float64)
+    return meta
+
+
+def _graph_meta(model, cm, dt: float) -> dict:
+    """The graph's metadata: the conventions of the mapping and what a planner is rebuilt from."""
+    g = model.graph
     try:
         model_meta = json.dumps(model.meta, default=str)
     except (TypeError, ValueError):
         model_meta = "{}"
-    meta = {
+    return {
         "generator": "spikenav", "spikenav_version": __version__,
         "network": "Spiking Wavefront Planner (Espino, Bain, Krichmar 2024, Eqs. 1-4)",
         "layers": ",".join(cm.layers), "delay_resolution": int(cm.delay_resolution), "dt": dt,
-        "n_neurons": int(n), "n_synapses": int(m), "beta": DEFAULT_BETA, "paper_threshold": 1.0,
+        "n_neurons": int(g.n_nodes), "n_synapses": int(g.n_edges), "beta": DEFAULT_BETA, "paper_threshold": 1.0,
         "nir_threshold": NIR_THRESHOLD, "delay_convention": DELAY_CONVENTION, "recovery": RECOVERY_NOTE,
         "model_meta_json": model_meta,
         "graph_shape": np.asarray(g.shape if g.shape is not None else (), np.int64),
         "graph_origin": np.asarray(g.origin if g.origin is not None else (), np.float64),
     }
-    return nir.NIRGraph(nodes=nodes, edges=edges, metadata=meta)
 
 
 def export_nir(model, path, layers=None, delay_resolution: int = 1, dt: float = 1.0):
@@ -259,205 +267,3 @@ def export_nir(model, path, layers=None, delay_resolution: int = 1, dt: float = 
     except OSError as exc:
         raise NirExportError(f"cannot write {path}: {exc.strerror or exc}") from None
     return graph
-
-
-@dataclass
-class NirRun:
-    """Result of :func:`run_nir`.
-
-    Attributes
-    ----------
-    first_spike : int array
-        First step at which each channel of the ``Output`` node spiked; -1 if none.
-    goal_time : int
-        Step at which the goal channel first spiked (the last simulated step of a full run).
-    spikes_emitted : int
-        Spikes of every ``IF`` neuron in steps ``0..goal_time``.
-    synaptic_events : int
-        Spikes leaving every ``Delay`` channel (arriving at their targets) in steps ``0..goal_time``.
-    """
-
-    first_spike: np.ndarray
-    goal_time: int
-    spikes_emitted: int
-    synaptic_events: int
-
-
-def simulate_nir(graph, source: int, steps: int, dt: float | None = None) -> np.ndarray:
-    """First spike step of each output channel of a NIR graph (:func:`run_nir` without a goal).
-
-    Parameters
-    ----------
-    graph : nir.NIRGraph
-    source : int
-        Input channel (neuron) receiving the stimulus.
-    steps : int
-        Number of steps simulated at most.
-    dt : float, optional
-        Step length in NIR time units; default ``graph.metadata["dt"]``, else 1.
-
-    Returns
-    -------
-    int array
-        First step at which each channel of the (single) ``Output`` node spiked; -1 if none.
-
-    Raises
-    ------
-    NirExportError
-        As :func:`run_nir`.
-    """
-    return run_nir(graph, source, goal=None, steps=steps, dt=dt).first_spike
-
-
-def run_nir(graph, source: int, goal: int | None = None, steps: int | None = None, dt: float | None = None) -> NirRun:
-    """Interpret a NIR graph in discrete time from a stimulus on ``source`` until ``goal`` spikes.
-
-    Independent of the model: every parameter is read from ``graph``. Supported nodes: ``Input``,
-    ``Output``, ``Linear``, ``Delay`` and ``IF``. Semantics per step ``t`` (NIR's, discretised
-    with step ``dt``): edges and ``Linear`` are instantaneous, inputs into a node are summed;
-    ``Delay`` outputs at ``t`` its input from step ``t - round(delay / dt)``; ``IF`` does
-    ``v += r * input``, spikes where ``v > v_threshold`` and sets ``v = v_reset`` there. The
-    stimulus is a single spike on channel ``source`` of the (single) ``Input`` node at ``t = 0``.
-    Delays of at least one step break the recurrent loop; any other cycle is rejected. The run
-    stops at the end of the step in which output channel ``goal`` first spikes, after ``steps``
-    steps, or when no spike is left in any delay line (then nothing can change any more: IF
-    neurons only move on input).
-
-    Parameters
-    ----------
-    graph : nir.NIRGraph
-    source : int
-        Input channel (neuron) receiving the stimulus.
-    goal : int, optional
-        Output channel whose first spike ends the run.
-    steps : int, optional
-        Bound on the number of steps, ``t = 0 .. steps - 1``; default
-        ``(outputs + 1) * (max delay steps + 1) + 1``, beyond any first-spike time of a
-        fire-once network (a network that keeps re-firing would otherwise never stop).
-    dt : float, optional
-        Step length in NIR time units; default ``graph.metadata["dt"]``, else 1.
-
-    Returns
-    -------
-    NirRun
-        First-spike steps of the output channels and the spike / synaptic event counts.
-
-    Raises
-    ------
-    NirExportError
-        On unsupported nodes, non-integer delays, algebraic loops or bad arguments.
-    """
-    import scipy.sparse as sp
-
-    nir = require_nir()
-    nodes, edges = graph.nodes, [tuple(e) for e in graph.edges]
-    if dt is None:
-        dt = float((graph.metadata or {}).get("dt", 1.0))
-    inputs = [k for k, v in nodes.items() if isinstance(v, nir.Input)]
-    outputs = [k for k, v in nodes.items() if isinstance(v, nir.Output)]
-    if len(inputs) != 1 or len(outputs) != 1:
-        raise NirExportError(f"expected one Input and one Output node, got {len(inputs)} and {len(outputs)}")
-    (inp,), (out,) = inputs, outputs
-    n_in = int(np.prod(nodes[inp].input_type["input"]))
-    if not 0 <= int(source) < n_in:
-        raise NirExportError(f"source {source} out of range for an input of {n_in} channels")
-    n_out = int(np.prod(nodes[out].output_type["output"]))
-    if goal is not None and not 0 <= int(goal) < n_out:
-        raise NirExportError(f"goal {goal} out of range for an output of {n_out} channels")
-
-    preds = {k: [] for k in nodes}
-    for a, b in edges:
-        preds[b].append(a)
-    lin, dly, neur = {}, {}, {}
-    for k, node in nodes.items():
-        if isinstance(node, nir.Linear):
-            lin[k] = sp.csr_matrix(np.asarray(node.weight, np.float64))
-        elif isinstance(node, nir.Delay):
-            ks = np.asarray(node.delay, np.float64).ravel() / dt
-            kk = np.rint(ks).astype(np.int64)
-            if not np.allclose(ks, kk, atol=1e-6) or (kk.size and kk.min() < 0):
-                raise NirExportError(f"delays of {k!r} are not non-negative multiples of dt={dt}")
-            dly[k] = kk
-        elif isinstance(node, nir.IF):
-            neur[k] = (np.asarray(node.r, np.float64).ravel(), np.asarray(node.v_threshold, np.float64).ravel(),
-                       np.asarray(node.v_reset, np.float64).ravel())
-        elif not isinstance(node, (nir.Input, nir.Output)):
-            raise NirExportError(f"simulate_nir does not interpret {type(node).__name__} nodes ({k!r})")
-
-    # Delays of >= 1 step are read from their buffers at the start of a step: cut their outgoing
-    # edges; the rest must be acyclic (topological order, Kahn).
-    cut = {k for k, kk in dly.items() if kk.size == 0 or kk.min() >= 1}
-    deps = {k: [p for p in preds[k] if p not in cut] for k in nodes}
-    order, done = [], set(cut)
-    pending = [k for k in nodes if k not in cut]
-    while pending:
-        ready = [k for k in pending if all(p in done for p in deps[k])]
-        if not ready:
-            raise NirExportError(f"algebraic loop (a cycle without delay) through {sorted(pending)}")
-        order += ready
-        done.update(ready)
-        pending = [k for k in pending if k not in done]
-
-    def summed(k, vals):
-        ps = preds[k]
-        if not ps:
-            raise NirExportError(f"node {k!r} has no input")
-        total = vals[ps[0]]
-        for p in ps[1:]:
-            total = total + vals[p]
-        return total
-
-    hist = {k: np.zeros((int(kk.max(initial=0)) + 1, kk.size)) for k, kk in dly.items()}
-    v = {k: np.zeros(prm[0].size) for k, prm in neur.items()}
-    stim = np.zeros(n_in)
-    stim[int(source)] = 1.0
-    first = np.full(n_out, -1, np.int64)
-    spikes = events = 0
-    in_flight = 0.0  # spikes written into delay lines and not yet delivered
-    t = -1
-    if steps is None:
-        # Bounds every first-spike time of a fire-once network; stops networks that keep re-firing.
-        steps = (n_out + 1) * (1 + max((int(kk.max(initial=0)) for kk in dly.values()), default=0)) + 1
-    limit = int(steps)
-    while t + 1 < limit:
-        t += 1
-        vals = {}
-        for k in cut:
-            h, kk = hist[k], dly[k]
-            vals[k] = h[(t - kk) % len(h), np.arange(kk.size)]
-            delivered = float(vals[k].sum())
-            events += int(round(delivered))
-            in_flight -= delivered
-        for k in order:
-            if k == inp:
-                vals[k] = stim if t == 0 else np.zeros(n_in)
-                continue
-            x = summed(k, vals)
-            if k in lin:
-                vals[k] = lin[k] @ x
-            elif k in neur:
-                r, thr, reset = neur[k]
-                v[k] += r * x
-                z = v[k] > thr
-                v[k][z] = reset[z]
-                vals[k] = z.astype(np.float64)
-                spikes += int(np.count_nonzero(z))
-            elif k in dly:  # a zero-step delay somewhere (not produced by to_nir)
-                h, kk = hist[k], dly[k]
-                h[t % len(h)] = x
-                vals[k] = h[(t - kk) % len(h), np.arange(kk.size)]
-                events += int(round(float(vals[k].sum())))
-            else:  # Output
-                vals[k] = x
-        for k in cut:
-            x = summed(k, vals)
-            hist[k][t % len(hist[k])] = x
-            in_flight += float(np.sum(x))
-        y = np.asarray(vals[out]).ravel()
-        first[(y > 0) & (first < 0)] = t
-        if goal is not None and first[int(goal)] >= 0:
-            break
-        if in_flight <= 0:
-            break
-    goal_time = int(first[int(goal)]) if goal is not None and first[int(goal)] >= 0 else t
-    return NirRun(first, goal_time, spikes, events)

@@ -10,7 +10,7 @@ refused rather than planned on.
 
 The result, a :class:`NirPlanner`, plans on the imported network with any SWP backend and, by
 default, with ``backend="nir"``: the NIR graph itself interpreted step by step
-(:func:`~spikenav.formats.nir.exporter.run_nir`).
+(:func:`~spikenav.formats.nir.interpreter.run_nir`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ import numpy as np
 
 from spikenav.core.graph import GraphError, WaypointGraph
 from spikenav.core.layers import CostMap
-from spikenav.formats.nir.exporter import NirExportError, require_nir, run_nir
+from spikenav.formats.nir.exporter import NirExportError, require_nir
+from spikenav.formats.nir.interpreter import run_nir
 
 #: Backends of :meth:`NirPlanner.plan`: the NIR interpreter plus those of :mod:`spikenav.swp.backends`.
 NIR_BACKENDS = ("nir", "engine", "reference", "brian2")
@@ -144,7 +145,7 @@ class NirPlanner:
         ----------
         start, goal : (row, col) or int
         backend : {"nir", "engine", "reference", "brian2"}
-            ``"nir"`` interprets the NIR graph itself (:func:`~spikenav.formats.nir.exporter.run_nir`);
+            ``"nir"`` interprets the NIR graph itself (:func:`~spikenav.formats.nir.interpreter.run_nir`);
             the others simulate the rebuilt network (:mod:`spikenav.swp.backends`).
         readout : {"causal", "legacy"}
 
