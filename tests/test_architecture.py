@@ -48,15 +48,8 @@ def _deprecated_paths() -> set[str]:
 SHIMS = _deprecated_paths()
 
 #: Upward imports still in the tree, each to be removed (the test fails when one is gone, so
-#: this list only shrinks): the importers that build a Model (the authors' pickle, Nav2 maps,
-#: Route Server graphs) sit with the codecs that the model's own file format needs.
-KNOWN_UPWARD = {
-    ("spikenav.formats.authors.legacy", "spikenav.model"),
-    ("spikenav.formats.nav2", "spikenav.model"),
-    ("spikenav.formats.nav2.geojson", "spikenav.model"),
-    ("spikenav.formats.nav2.gridmodel", "spikenav.model"),
-    ("spikenav.formats.nav2.inflation", "spikenav.model"),
-}
+#: this list only shrinks).
+KNOWN_UPWARD: set[tuple[str, str]] = set()
 
 
 @pytest.fixture(scope="module")

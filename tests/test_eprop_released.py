@@ -112,7 +112,8 @@ def _fit_measurements(before, after, g, nodes, elig, trace):
 
 @pytest.mark.parametrize("trial", [1, 2])
 def test_released_rule_reproduces_the_authors_update(trial):
-    from spikenav.formats.authors.legacy import LEGACY_QUERY, import_legacy
+    from spikenav.formats.authors.legacy import LEGACY_QUERY
+    from spikenav.model import import_legacy
 
     d = _aldrich()
     before = import_legacy(d / ("fixed_wgts.pkl" if trial == 1 else "adaptive/trial1.pkl"))

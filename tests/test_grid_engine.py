@@ -160,7 +160,7 @@ def test_imported_map_plans_on_grid_engine_like_csr(tmp_path, readout):
     # large enough for Model.plan to take the grid engine: every field as the CSR engine's, and least cost
     from PIL import Image
 
-    from spikenav.formats.nav2 import model_from_map
+    from spikenav.model import model_from_map
 
     rng = np.random.default_rng(3)
     img = rng.integers(150, 256, (67, 91)).astype(np.uint8)

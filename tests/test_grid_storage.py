@@ -14,9 +14,9 @@ from PIL import Image
 from tests.test_nav2_read import reference_cell
 
 from spikenav.formats.modelfile import dumps
-from spikenav.formats.nav2 import model_from_map, write_map, write_mask
+from spikenav.formats.nav2 import write_map, write_mask
 from spikenav.formats.nav2.gridmodel import grid_from_map
-from spikenav.model import load
+from spikenav.model import load, model_from_map
 
 
 def _map(tmp_path, img: np.ndarray, mode="trinary", name="m", alpha=None, **extra):

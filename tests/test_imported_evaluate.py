@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from spikenav.cli.main import main
-from spikenav.formats.nav2 import model_from_geojson
+from spikenav.model import model_from_geojson
 from spikenav.paper.evaluation import all_pairs, sample_pairs
 
 

@@ -8,9 +8,9 @@ from scipy.ndimage import distance_transform_edt
 
 from spikenav.core.layers import CostLayers
 from spikenav.formats.nav2.gridmodel import grid_graph
-from spikenav.formats.nav2.inflation import Inflation, inflate_model
+from spikenav.formats.nav2.inflation import Inflation
 from spikenav.formats.nav2.map_server import MapError
-from spikenav.model import Model
+from spikenav.model import Model, inflate_model
 
 
 def _expected(occupied, res, inscribed, radius, csf):

@@ -18,8 +18,7 @@ import numpy as np
 import pytest
 
 from spikenav.cli.main import main
-from spikenav.formats.nav2 import model_from_geojson, model_from_map
-from spikenav.model import load
+from spikenav.model import load, model_from_geojson, model_from_map
 from spikenav.report.mapfigure import plan_figure, show_figure
 
 RES = 0.1

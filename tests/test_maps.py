@@ -16,9 +16,9 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from spikenav.cli.main import main
-from spikenav.formats.nav2 import MapError, model_from_geojson, model_from_map, write_geojson, write_map
+from spikenav.formats.nav2 import MapError, write_geojson, write_map
 from spikenav.formats.nav2.gridmodel import occupancy_cost
-from spikenav.model import Model, load
+from spikenav.model import Model, load, model_from_geojson, model_from_map
 
 
 def _pgm(path, arr, maxval=255):

@@ -100,11 +100,8 @@ KNOWN_WITHOUT_EXAMPLES = {
     "spikenav.formats.nav2:MapInfo",
     "spikenav.formats.nav2:cell_costs",
     "spikenav.formats.nav2:geojson_doc",
-    "spikenav.formats.nav2:load_map",
     "spikenav.formats.nav2:map_frame",
     "spikenav.formats.nav2:map_image",
-    "spikenav.formats.nav2:model_from_geojson",
-    "spikenav.formats.nav2:model_from_map",
     "spikenav.formats.nav2:read_map",
     "spikenav.formats.nav2:write_geojson",
     "spikenav.formats.nav2:write_map",
@@ -140,12 +137,9 @@ KNOWN_WITHOUT_EXAMPLES = {
     "spikenav:Calibration",
     "spikenav:CostLayers",
     "spikenav:CostMap",
-    "spikenav:Model",
     "spikenav:PlanResult",
     "spikenav:WaypointGraph",
     "spikenav:from_nir",
-    "spikenav:import_legacy",
-    "spikenav:load",
 }
 
 

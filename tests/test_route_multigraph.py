@@ -11,9 +11,9 @@ import networkx as nx
 import numpy as np
 import pytest
 
-from spikenav.formats.nav2 import MapError, model_from_geojson, write_geojson
+from spikenav.formats.nav2 import MapError, write_geojson
 from spikenav.formats.nav2.waypoints import path_edge_ids, resolve_waypoint
-from spikenav.model import load
+from spikenav.model import load, model_from_geojson
 
 
 def _node(i, x, y, **props):

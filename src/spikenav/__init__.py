@@ -14,16 +14,46 @@ from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import Calibration, CostLayers, CostMap
 from spikenav.gym.registration import install as _install_gym
 from spikenav.model import Model, load
+from spikenav.model import import_legacy as _import_legacy
 from spikenav.planners.base import PlanResult
 
 _install_gym()  # gymnasium.make("spikenav/Park-v0", ...) without importing Gymnasium here
 
 
 def import_legacy(path) -> Model:
-    """Read one of the authors' network pickles safely (see :mod:`spikenav.formats.authors.legacy`)."""
-    from spikenav.formats.authors.legacy import import_legacy as _imp
+    """Read one of the authors' network pickles safely (see :mod:`spikenav.formats.authors.legacy`).
 
-    return _imp(path)
+    The pickle never reaches :mod:`pickle`: a small interpreter builds plain data only, and the
+    result is checked against the format's schema (:func:`spikenav.model.import_legacy`).
+
+    Parameters
+    ----------
+    path : str or Path
+        A network pickle of the authors' release (``fixed_wgts.pkl``, ``wps/wp_N.pkl``).
+
+    Returns
+    -------
+    Model
+        Layers ``current``, ``obstacle``, ``gps_accuracy``, ``wifi``, ``slope``, ``blocked``.
+
+    Raises
+    ------
+    LegacyFormatError
+        On any structural problem or forbidden pickle content.
+
+    Examples
+    --------
+    >>> import pickle, tempfile, pathlib
+    >>> from spikenav import import_legacy
+    >>> net = [(1, 2), 1, {0: (0, 0), 1: (0, 1)},
+    ...        [[0, (33.6, -117.8), {1: [2.0]}, [], 0], [1, (33.6, -117.79995), {0: [4.0]}, [], 0]]]
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "net.pkl"
+    >>> _ = path.write_bytes(pickle.dumps(net))
+    >>> model = import_legacy(path)
+    >>> model.graph.n_nodes, list(model.layers.names)
+    (2, ['current'])
+    """
+    return _import_legacy(path)
 
 
 def from_nir(path_or_graph):

@@ -121,7 +121,7 @@ def test_fill_in_matches_fixwgts_semantics():
 
 
 def test_fill_in_of_wp_350_is_fixed_wgts():
-    from spikenav.formats.authors.legacy import import_legacy
+    from spikenav.model import import_legacy
 
     filled, counts = fill_unlearned(import_legacy(shared("wps/wp_350.pkl")))
     fixed = import_legacy(shared("fixed_wgts.pkl"))

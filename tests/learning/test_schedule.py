@@ -17,9 +17,10 @@ import numpy as np
 import pytest
 
 from spikenav.cli.main import main
-from spikenav.formats.authors.legacy import LEGACY_QUERY, import_legacy
+from spikenav.formats.authors.legacy import LEGACY_QUERY
 from spikenav.learning.eprop import eligibility
 from spikenav.learning.schedule import read_snapshots, recover_schedule
+from spikenav.model import import_legacy
 from spikenav.paper.training_authors import check_schedule, match_log, read_log
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))

@@ -13,7 +13,7 @@ from PIL import Image
 from repro_helpers import shared, write_network_pickle
 
 from spikenav.cli.main import main
-from spikenav.formats.authors.legacy import import_legacy
+from spikenav.model import import_legacy
 from spikenav.report import figures as F
 from spikenav.report.html import Report, ReportError
 

@@ -15,8 +15,9 @@ from repro_helpers import record, write_log, write_network_pickle
 from test_table1 import hand_metrics
 
 from spikenav.cli.main import main
-from spikenav.formats.authors.legacy import import_legacy, read_legacy_network
+from spikenav.formats.authors.legacy import read_legacy_network
 from spikenav.formats.authors.routes import RouteLogWarning, read_route_log, read_route_logs
+from spikenav.model import import_legacy
 from spikenav.paper.table1_authors import reproduce_table1
 
 FIRST = {"RRT": [(0, 0), (0, 1), (1, 2), (2, 2)], "astar": [(0, 0), (1, 1), (2, 2)], "spike": [(0, 0), (1, 0), (2, 1), (2, 2)]}

@@ -7,7 +7,6 @@ import warnings
 import pytest
 from repro_helpers import record, write_log, write_network_pickle
 
-from spikenav.formats.authors.legacy import import_legacy
 from spikenav.formats.authors.routes import (
     RouteLogError,
     RouteLogWarning,
@@ -15,6 +14,7 @@ from spikenav.formats.authors.routes import (
     read_route_log,
     read_route_logs,
 )
+from spikenav.model import import_legacy
 
 GOOD = [(0, 0), (1, 1), (2, 2)]
 

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 from repro_helpers import record, shared, write_log, write_network_pickle
 
-from spikenav.formats.authors.legacy import import_legacy, read_legacy_network
+from spikenav.formats.authors.legacy import read_legacy_network
+from spikenav.model import import_legacy
 from spikenav.paper.table1_authors import reproduce_table1
 
 PLANNER_FILES = {"rrtstar": "RRT", "astar": "astar", "swp": "spike"}

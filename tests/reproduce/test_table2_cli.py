@@ -8,7 +8,7 @@ import pytest
 from repro_helpers import shared, write_log, write_network_pickle
 
 from spikenav.cli.main import main
-from spikenav.formats.authors.legacy import import_legacy
+from spikenav.model import import_legacy
 from spikenav.paper import table2_authors as t2
 
 

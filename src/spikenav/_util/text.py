@@ -21,6 +21,7 @@ def one_line(exc: object, limit: int = 200) -> str:
 
     Examples
     --------
+    >>> from spikenav._util.text import one_line
     >>> one_line(ValueError("bad\n   header"))
     'bad header'
     """

@@ -309,7 +309,7 @@ def nav2_test_map(directory: Path, side: int, seed: int) -> Path:
 
 
 def case_map_query(ctx) -> dict:
-    from spikenav.formats.nav2 import model_from_map
+    from spikenav.model import model_from_map
 
     side = _side(ctx)
     with tempfile.TemporaryDirectory(prefix="spikenav-map-") as tmp:

@@ -82,7 +82,7 @@ def load_park(seed: int) -> dict:
     t0 = time.perf_counter()
     pkl = park_pickle() or shared_dir() / "data" / "aldrich" / "fixed_wgts.pkl"
     if pkl.exists():
-        from spikenav.formats.authors.legacy import import_legacy
+        from spikenav.model import import_legacy
 
         model = import_legacy(pkl)
         source = f"authors' map {pkl.name} (layers current,obstacle,slope,blocked)"

@@ -50,7 +50,7 @@ def run(args) -> int:
     if args.model:  # loaded now: a bad map is refused in one line, not reported as a failed case
         from spikenav.bench.cases_user import USER_CASE_NAME
         from spikenav.bench.timing import timed
-        from spikenav.formats.nav2 import load_map
+        from spikenav.model import load_map
 
         model, load_s = timed(lambda: load_map(args.model))
         user_map = (args.model, model, load_s)

@@ -23,8 +23,7 @@ def register(sub) -> None:
 
 def load_any(path) -> object:
     """A model file, or an authors' network pickle (by its ``.pkl`` suffix)."""
-    from spikenav.formats.authors.legacy import import_legacy
-    from spikenav.formats.nav2 import load_map
+    from spikenav.model import import_legacy, load_map
 
     return import_legacy(path) if Path(path).suffix.lower() == ".pkl" else load_map(path)
 

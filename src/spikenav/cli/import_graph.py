@@ -28,8 +28,8 @@ def declared(args) -> Declaration:
 
 def run(args) -> int:
     from spikenav.formats.loadcheck import save_loadable
-    from spikenav.formats.nav2.geojson import model_from_geojson
     from spikenav.formats.nav2.outputs import check_outputs
+    from spikenav.model import model_from_geojson
 
     (out,) = check_outputs([args.out], [args.graph])
     model = model_from_geojson(args.graph, layer=args.layer)

@@ -23,8 +23,8 @@ def declared(args) -> Declaration:
 
 def run(args) -> int:
     from spikenav._util.outpath import check_output
-    from spikenav.formats.authors.legacy import import_legacy
     from spikenav.formats.loadcheck import save_loadable
+    from spikenav.model import import_legacy
 
     out = check_output(args.out, inputs=[args.file], kind="file", option="-o")
     model = import_legacy(args.file)

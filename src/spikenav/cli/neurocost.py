@@ -22,8 +22,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from spikenav.formats.authors.legacy import import_legacy
-    from spikenav.model import load
+    from spikenav.model import import_legacy, load
     from spikenav.paper.neurocost import survey
 
     model = import_legacy(args.model) if str(args.model).endswith(".pkl") else load(args.model)

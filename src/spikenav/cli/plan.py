@@ -120,7 +120,7 @@ def run(args) -> int:
     if args.costs is not None:
         model.meta["costs"] = args.costs
     if infl is not None:
-        from spikenav.formats.nav2.inflation import inflate_model
+        from spikenav.model import inflate_model
 
         model = inflate_model(model, infl)
     if args.frame == "map":

@@ -183,7 +183,7 @@ def _fmt(v, digits=2) -> str:
 
 
 def _load(path):
-    from spikenav.formats.authors.legacy import import_legacy
+    from spikenav.model import import_legacy
 
     if not Path(path).is_file():
         raise SpikenavError(f"network pickle {path} does not exist")

@@ -35,8 +35,8 @@ def _beside(value, folder: Path, name: str) -> Path | None:
 
 
 def run(args) -> int:
-    from spikenav.formats.authors.legacy import import_legacy
     from spikenav.learning.schedule import snapshot_files
+    from spikenav.model import import_legacy
     from spikenav.paper.training_authors import check_fill_in, check_schedule, match_log, read_log
 
     folder = Path(args.locate(args.checkpoints, "checkpoints", "--checkpoints"))

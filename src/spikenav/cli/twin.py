@@ -39,7 +39,7 @@ def run(args) -> int:
                 print(f"{k}: {v}")
         return 0
     if args.schedule:
-        from spikenav.formats.authors.legacy import import_legacy
+        from spikenav.model import import_legacy
         from spikenav.paper.twin_check import schedule_estimate
         from spikenav.worlds.aldrich.twin import network_path
 

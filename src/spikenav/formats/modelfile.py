@@ -52,6 +52,7 @@ from spikenav.formats.gridfile import GRID_MEMBERS, grid_from_members, write_gri
 from spikenav.formats.nav2.gridmap import GridMap
 from spikenav.formats.nav2.map_server import MapError
 from spikenav.formats.npzread import read_npy_members
+from spikenav.formats.parts import ModelParts
 
 FORMAT = "spikenav-model"
 #: Version 2 adds the grid storage (:mod:`spikenav.formats.gridfile`) and the optional ``map_cells``
@@ -257,7 +258,7 @@ def load(path: str | Path):
             graph, layers = gm.to_parts()
         except MapError as exc:
             raise ModelFileError(f"{path}: {one_line(exc)}") from None
-        return graph, layers, gm.meta, gm.cells
+        return ModelParts(graph, layers, gm.meta, gm.cells)
     missing = [k for k in REQUIRED if k not in members]
     if missing:
         raise ModelFileError(f"{path} lacks {', '.join(missing)}")
@@ -275,4 +276,4 @@ def load(path: str | Path):
     if cells is not None and (cells.shape != graph.shape or cells.dtype != np.int8
                               or (cells.size and (cells.min() < -1 or cells.max() > 100))):
         raise ModelFileError(f"{path}: map_cells is not an int8 occupancy (-1..100) of the {graph.shape} grid")
-    return graph, layers, meta.get("meta") or {}, cells
+    return ModelParts(graph, layers, meta.get("meta") or {}, cells)

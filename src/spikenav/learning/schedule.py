@@ -61,12 +61,12 @@ def snapshot_files(folder) -> dict[int, Path]:
 
 
 def read_snapshots(folder, on_file=None) -> tuple[dict[int, object], list[str]]:
-    """The readable snapshots as models, ``{N: Model}``, and one line per problem (file named).
+    """The readable snapshots as model parts, ``{N: ModelParts}``, and one line per problem (file named).
 
     A gap in 1..max, a file that is not a network pickle, or a map unlike ``wp_1``'s (the
     first readable one) is a problem; such snapshots are left out and the rest are read.
     """
-    from spikenav.formats.authors.legacy import LegacyFormatError, import_legacy
+    from spikenav.formats.authors.legacy import LegacyFormatError, legacy_parts
 
     files = snapshot_files(folder)
     problems = [f"{Path(folder) / f'wp_{n}.pkl'}: missing (the snapshots jump from wp_{n - 1} to a later one)"
@@ -77,7 +77,7 @@ def read_snapshots(folder, on_file=None) -> tuple[dict[int, object], list[str]]:
         if on_file:
             on_file(n)
         try:
-            m = import_legacy(path)
+            m = legacy_parts(path)
         except LegacyFormatError as exc:
             problems.append(f"{path}: not a network pickle ({str(exc).removeprefix(str(path) + ': ')})")
             continue

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 from spikenav.core.errors import SpikenavError
-from spikenav.formats.authors.legacy import LEGACY_QUERY, import_legacy
+from spikenav.formats.authors.legacy import LEGACY_QUERY
+from spikenav.model import import_legacy
 from spikenav.paper.learning_authors import same_graph
 
 ROUTE = ((12, 11), (5, 11))

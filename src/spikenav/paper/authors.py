@@ -19,7 +19,7 @@ def reproduce_all(aldrich: Path | None = None, rrt_seeds: int = 3) -> dict:
     ``sources`` says which (``{item: {"path", "source"}}``). Per-pair arrays are kept.
     """
     from spikenav.formats.authors.data import Located, locate
-    from spikenav.formats.authors.legacy import import_legacy
+    from spikenav.model import import_legacy
     from spikenav.paper.adaptation_authors import adaptation
     from spikenav.paper.table1_authors import reproduce_table1
     from spikenav.paper.table2_authors import run_table2

@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from spikenav.core.errors import LegacyFormatError, SpikenavError
-from spikenav.formats.authors.legacy import LEGACY_QUERY, import_legacy
+from spikenav.formats.authors.legacy import LEGACY_QUERY
+from spikenav.model import import_legacy
 
 _NAME = re.compile(r"^wp_(\d+)\.pkl$")
 

@@ -32,6 +32,7 @@ from spikenav.learning.eprop import DELTA, TAU, eligibility
 from spikenav.learning.fillin import fill_unlearned
 from spikenav.learning.rules import RULES, driven_edges_of
 from spikenav.learning.schedule import TOL, RecoveredTrial, read_snapshots, recover_schedule, untrained
+from spikenav.model import Model
 
 #: Implied costs may leave 1..10 by this much (float64 round-off of the stored values).
 RANGE_TOL = 1e-6
@@ -114,7 +115,8 @@ def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = 
     holds the snapshot, chain (cells), timeout cell, and per rule None or why not. ``implied``
     collects the first rule's implied leg costs (:func:`explains`).
     """
-    models, problems = read_snapshots(folder, on_file=on_trial)
+    parts, problems = read_snapshots(folder, on_file=on_trial)
+    models = {n: Model.from_parts(p) for n, p in parts.items()}  # planned on below
     trials = recover_schedule(models)
     rows, explained, unexplained = [], {r: 0 for r in rules}, {r: [] for r in rules}
     same = 0

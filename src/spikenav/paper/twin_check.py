@@ -170,9 +170,8 @@ def compare_run(run: str | Path, table1: bool = True) -> dict:
     RunError
         ``run`` is not a finished run, or was not trained in the twin.
     """
-    from spikenav.formats.authors.legacy import import_legacy
     from spikenav.learning.agent import RunError
-    from spikenav.model import load
+    from spikenav.model import import_legacy, load
     from spikenav.worlds.aldrich.twin import network_path
 
     run = Path(run)

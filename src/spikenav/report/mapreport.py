@@ -85,7 +85,7 @@ def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s
     from spikenav.report.mapimage import imported_kind
 
     t0 = time.perf_counter()
-    from spikenav.formats.nav2 import load_map
+    from spikenav.model import load_map
 
     model = load_map(path)
     g = model.graph

@@ -19,10 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
+from spikenav._util.deprecated import moved_names
 from spikenav.core.errors import LegacyFormatError
 from spikenav.core.graph import WaypointGraph, geodetic_to_enu
+from spikenav.core.layers import CostLayers
 from spikenav.core.limits import MAX_GRID_CELLS, MAX_GRID_SIDE, MAX_LAYERS, MAX_PICKLE_BYTES
 from spikenav.formats.authors.plainpickle import safe_load_pickle
+from spikenav.formats.parts import ModelParts
 
 #: Layer order in the authors' files, mapped to our layer names (None = not used for planning).
 LEGACY_LAYERS = ("current", "obstacle", "gps_accuracy", "wifi", "slope", "blocked")
@@ -201,15 +204,41 @@ def _edges(by_id: dict, ids: list[int], n_layers: int, where: str) -> tuple[list
     return src, dst, weights
 
 
-def import_legacy(path: str | Path):
-    """Read an authors' network pickle as a :class:`~spikenav.model.Model`.
+def legacy_parts(path: str | Path) -> ModelParts:
+    """Read an authors' network pickle as the parts of a model (:class:`~spikenav.formats.parts.ModelParts`).
 
     Node ids follow the legacy ids' order (ascending), so tie-breaks that depend on ids match
     the released code. Layer values are clipped to [1, 10] (the released files stay within it).
-    """
-    from spikenav.core.layers import CostLayers
-    from spikenav.model import Model
+    :func:`spikenav.import_legacy` builds the :class:`~spikenav.model.Model` from them.
 
+    Parameters
+    ----------
+    path : str or Path
+        A network pickle (``fixed_wgts.pkl``, ``wp_N.pkl``).
+
+    Returns
+    -------
+    ModelParts
+        The graph (geodetic positions, local metres about their mean), the layers named
+        :data:`LEGACY_LAYERS`, and ``meta`` with the source, the legacy ids and the visit counts.
+
+    Raises
+    ------
+    LegacyFormatError
+        As :func:`read_legacy_network`.
+
+    Examples
+    --------
+    >>> import pickle, tempfile, pathlib
+    >>> from spikenav.formats.authors.legacy import legacy_parts
+    >>> net = [(1, 2), 1, {0: (0, 0), 1: (0, 1)},
+    ...        [[0, (33.6, -117.8), {1: [2.0]}, [], 3], [1, (33.6, -117.79995), {0: [4.0]}, [], 0]]]
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "net.pkl"
+    >>> _ = path.write_bytes(pickle.dumps(net))
+    >>> parts = legacy_parts(path)
+    >>> parts.graph.n_edges, parts.layers["current"].tolist(), parts.meta["visits"]
+    (2, [2.0, 4.0], [3, 0])
+    """
     raw = read_legacy_network(path)
     latlon = raw["latlon"]
     origin = (float(latlon[:, 0].mean()), float(latlon[:, 1].mean())) if len(latlon) else None
@@ -229,4 +258,8 @@ def import_legacy(path: str | Path):
         "legacy_ids": raw["ids"].tolist(),
         "visits": raw["visits"].tolist(),
     }
-    return Model(graph, layers, meta=meta)
+    return ModelParts(graph, layers, meta)
+
+
+#: Names that build a Model moved up to :mod:`spikenav.model`; the old ones warn and forward.
+__getattr__ = moved_names(__name__, {"import_legacy": "spikenav.model"})

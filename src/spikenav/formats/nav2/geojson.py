@@ -1,4 +1,4 @@
-"""Nav2 Route Server graphs (GeoJSON) <-> models.
+"""Nav2 Route Server graphs (GeoJSON) <-> models (read as :class:`~spikenav.formats.parts.ModelParts`).
 
 Reading: ``Point`` features are nodes (``properties.id``, coordinates ``[x, y]`` in metres),
 ``LineString``/``MultiLineString`` features are directed edges (``id``, ``startid``,
@@ -27,6 +27,8 @@ import numpy as np
 from spikenav.core.graph import GraphError, WaypointGraph, csr_order
 from spikenav.core.layers import CostLayers, LayerError
 from spikenav.formats.nav2.map_server import MapError
+from spikenav.formats.nav2.route_costs import layer_costs, to_unit
+from spikenav.formats.parts import ModelParts
 
 GEOJSON_LIMIT_BYTES = 1 << 30
 
@@ -160,8 +162,8 @@ def unusual(node_ids, edge_ids, src, dst) -> list[str]:
     return notes
 
 
-def model_from_geojson(path: str | Path, layer: str = "cost"):
-    """Import a Route Server graph as a :class:`~spikenav.model.Model` (see the module notes).
+def geojson_parts(path: str | Path, layer: str = "cost") -> ModelParts:
+    """Import a Route Server graph as a model's parts (see the module notes).
 
     Accepts what Nav2's ``GeoJsonGraphFileLoader`` accepts: node ids key the nodes (of nodes
     sharing an id, edges join the last, as the loader's id map does), every edge is added as
@@ -169,14 +171,31 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
     multigraph, each edge a synapse); features of other geometries are skipped. What was
     unusual is listed in ``meta["route_graph"]["notes"]``.
 
+    Returns
+    -------
+    ModelParts
+        Node ``k`` (ascending id) at cell ``(0, k)``; ``meta["route_graph"]`` keeps every feature.
+
     Raises
     ------
     MapError
         No nodes, non-numeric coordinates, an edge whose start or end is not a node, negative
         or non-numeric costs.
-    """
-    from spikenav.model import Model
 
+    Examples
+    --------
+    >>> import json, tempfile, pathlib
+    >>> from spikenav.formats.nav2 import geojson_parts
+    >>> point = lambda i, x: {"type": "Feature", "properties": {"id": i},
+    ...                       "geometry": {"type": "Point", "coordinates": [x, 0.0]}}
+    >>> edge = {"type": "Feature", "properties": {"id": 9, "startid": 1, "endid": 2, "cost": 30.0},
+    ...         "geometry": {"type": "LineString", "coordinates": [[0, 0], [1, 0]]}}
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "graph.geojson"
+    >>> _ = path.write_text(json.dumps({"type": "FeatureCollection", "features": [point(1, 0.0), point(2, 1.0), edge]}))
+    >>> parts = geojson_parts(path)
+    >>> parts.graph.n_edges, parts.meta["route_graph"]["ranges"]  # 30 is outside [1, 10]: rescaled, range kept
+    (1, {'cost': [30.0, 30.0]})
+    """
     doc = read_geojson(path)
     _check_metadata_fits(path, doc)
     nodes, edges, where = _features(doc)
@@ -206,7 +225,7 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
           "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist(),
           "feature_order": feature_order, "notes": notes}
     meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
-    return Model(g, layers, meta=meta)
+    return ModelParts(g, layers, meta)
 
 
 def _nodes_by_id(nodes: list, where: list) -> tuple[list, list]:
@@ -272,34 +291,6 @@ def _frame(nodes) -> str:
         if isinstance(fr, str):
             return fr
     return "map"
-
-
-def to_unit(vals: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """Costs in ``[lo, hi]`` -> the model's [1, 10] (affine; a constant layer -> 1)."""
-    if hi <= lo:
-        return np.ones_like(vals)
-    return np.clip(1.0 + 9.0 * (vals - lo) / (hi - lo), 1.0, 10.0)
-
-
-def from_unit(vals: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """Inverse of :func:`to_unit`."""
-    return lo + (np.asarray(vals, np.float64) - 1.0) * (hi - lo) / 9.0
-
-
-def layer_costs(model, name: str) -> np.ndarray:
-    """One layer's per-edge costs in its original units (unchanged edges: the imported numbers)."""
-    v = model.layers[name]
-    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
-    if not isinstance(rg, dict) or rg.get("ranges", {}).get(name) is None:
-        return v.copy()
-    lo, hi = rg["ranges"][name]
-    out = from_unit(v, lo, hi)
-    orig = np.asarray(rg["original"][name], np.float64)
-    unit = np.asarray(rg["unit_values"][name], np.float64)
-    if len(orig) == len(v):
-        same = unit == v
-        out[same] = orig[same]
-    return out
 
 
 def _num(x: float):

@@ -29,7 +29,7 @@ from spikenav.formats.nav2.gridmap import (  # noqa: F401
     level_cost,
 )
 from spikenav.formats.nav2.map_server import OCCUPIED, MapError, MapInfo, classify, read_map, read_pixels, read_yaml
-from spikenav.model import Model
+from spikenav.formats.parts import ModelParts
 
 #: Occupancy 0..99 -> cost 1..10.
 COST_PER_LEVEL = 1.0 / 11.0
@@ -174,18 +174,29 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
     return GridMap(keep, cells, layers, resolution, info.origin, meta)
 
 
-def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
-                   downsample: int = 1, costs: str = "metric", inflation=None):
-    """Import a map_server map as a grid :class:`~spikenav.model.Model` (see :func:`grid_from_map`)."""
-    return model_of_grid(grid_from_map(path, unknown, layer, masks, downsample, costs, inflation))
+def map_parts(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
+              downsample: int = 1, costs: str = "metric", inflation=None) -> ModelParts:
+    r"""Import a map_server map as a grid model's parts (see :func:`grid_from_map`).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from spikenav.formats.nav2 import map_parts
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "map.pgm").write_bytes(b"P5 3 2 255 " + bytes([254, 254, 254, 254, 0, 254]))
+    >>> _ = (d / "map.yaml").write_text("image: map.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n"
+    ...                                 "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    >>> parts = map_parts(d / "map.yaml")
+    >>> parts.graph.n_nodes, parts.map_cells.shape
+    (5, (2, 3))
+    """
+    return grid_parts(grid_from_map(path, unknown, layer, masks, downsample, costs, inflation))
 
 
-def model_of_grid(gm: GridMap) -> Model:
-    """The :class:`~spikenav.model.Model` (waypoint graph and per-edge layers) of a grid map."""
+def grid_parts(gm: GridMap) -> ModelParts:
+    """The parts of a grid map's model: waypoint graph, per-edge layers, metadata and map cells."""
     g, layers = gm.to_parts()
-    model = Model(g, layers, meta=gm.meta)
-    model.map_cells = gm.cells
-    return model
+    return ModelParts(g, layers, gm.meta, gm.cells)
 
 
 def _cost_meta(costs: str, inflation) -> dict:

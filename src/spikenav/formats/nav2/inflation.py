@@ -28,7 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from spikenav.core.layers import CostLayers
+from spikenav.formats.nav2.gridmodel import grid_graph, map_frame
 from spikenav.formats.nav2.map_server import MapError
+from spikenav.formats.parts import ModelParts
 
 LETHAL_OBSTACLE = 254
 INSCRIBED_INFLATED_OBSTACLE = 253
@@ -147,15 +150,11 @@ def _stamp(occ, radius, d2):
                         d2[rr, cc] = q
 
 
-def inflate_model(model, inflation: Inflation):
-    """A grid model with ``inflation`` applied: every cell of its grid without a waypoint counts as
+def inflated_parts(model, inflation: Inflation) -> ModelParts:
+    """The parts of a grid model with ``inflation`` applied: every cell of its grid without a waypoint counts as
     occupied; lethal waypoints are dropped and every layer's value of a step is raised to at least
     the inflated cost of the cell it enters (per edge, so learned per-edge costs are kept).
     """
-    from spikenav.core.layers import CostLayers
-    from spikenav.formats.nav2.gridmodel import grid_graph, map_frame
-    from spikenav.model import Model
-
     g = model.graph
     H, W = g.shape
     keep = np.zeros((H, W), bool)
@@ -173,7 +172,7 @@ def inflate_model(model, inflation: Inflation):
     for name in model.layers.names:
         layers.add(name, np.maximum(model.layers[name][old_edge], floor))
     meta = {**model.meta, "inflation": inflation.to_meta()}
-    return Model(ng, layers, meta=meta)
+    return ModelParts(ng, layers, meta)
 
 
 def _edge_lookup(graph, src, dst) -> np.ndarray:

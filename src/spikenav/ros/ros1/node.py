@@ -136,7 +136,7 @@ def load_start_model(path) -> Model:
     if p.is_dir():
         p = p / "model.npz"
     if p.suffix.lower() == ".pkl":
-        from spikenav.formats.authors.legacy import import_legacy
+        from spikenav.model import import_legacy
 
         return import_legacy(p)
     return load(p)

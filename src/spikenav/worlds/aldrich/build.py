@@ -74,10 +74,10 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
     count as not driven, so their targets are the fill of the other waypoints' (a twin scored
     on them was not fitted to them; :mod:`spikenav.paper.training_replay`).
     """
-    from spikenav.formats.authors.legacy import import_legacy
+    from spikenav.formats.authors.legacy import legacy_parts
     from spikenav.worlds.park.config import WorldConfig
 
-    model = import_legacy(path)
+    model = legacy_parts(path)  # the graph and layers (the Model is built a layer up)
     g = model.graph
     missing = [name for name in TWIN_LAYERS if name not in model.layers]
     if missing:

@@ -10,6 +10,7 @@ import numpy as np
 from spikenav.core.errors import QueryError, SpikenavError
 from spikenav.core.graph import GraphError, WaypointGraph
 from spikenav.core.layers import STANDARD_LAYERS, CostLayers, CostMap
+from spikenav.formats.parts import ModelParts
 from spikenav.learning.fillin import fill_unlearned as _fill_unlearned
 from spikenav.planners.base import PlanResult, make_planner
 
@@ -22,10 +23,25 @@ class Model:
     Parameters
     ----------
     graph : WaypointGraph
-    layers : CostLayers
-        One value per edge of ``graph`` in each layer.
+    layers : CostLayers, optional
+        One value per edge of ``graph`` in each layer; default the standard layers, all 1.
     meta : dict, optional
         JSON-serialisable provenance (source, trials, seed, ...), saved with the model.
+
+    Raises
+    ------
+    GraphError
+        If ``layers`` do not have one value per edge of ``graph``.
+
+    Examples
+    --------
+    >>> from spikenav.core.graph import WaypointGraph
+    >>> from spikenav.model import Model
+    >>> model = Model(WaypointGraph.grid(3, 3))
+    >>> model.layers["obstacle"] = [5.0] * model.graph.n_edges  # ignored below: only "current" is planned on
+    >>> result = model.plan((0, 0), (2, 2), layers=["current"])
+    >>> result.path[0], result.path[-1], len(result.path)
+    ((0, 0), (2, 2), 3)
     """
 
     def __init__(self, graph: WaypointGraph, layers: CostLayers | None = None, meta: dict | None = None):
@@ -53,7 +69,15 @@ class Model:
 
         return save(self, path)
 
+    @classmethod
+    def from_parts(cls, parts: ModelParts) -> Model:
+        """The model of a reader's parts (:class:`~spikenav.formats.parts.ModelParts`)."""
+        model = cls(parts.graph, parts.layers, meta=parts.meta)
+        model.map_cells = parts.map_cells
+        return model
+
     def copy(self) -> Model:
+        """A copy with its own layers and metadata (the graph, which never changes, is shared)."""
         out = Model(self.graph, self.layers.copy(), meta=dict(self.meta))
         out.map_cells = self.map_cells
         return out
@@ -240,13 +264,3 @@ class Model:
         """An untrained model (every layer 1) on a grid."""
         graph = WaypointGraph.grid(rows, cols, spacing_m, removed=removed, origin=origin, rotation_deg=rotation_deg)
         return cls(graph, CostLayers(graph.n_edges, layers), meta=meta)
-
-
-def load(path: str | Path) -> Model:
-    """Read a model file written by :meth:`Model.save`."""
-    from spikenav.formats.modelfile import load as read_parts
-
-    graph, layers, meta, cells = read_parts(path)
-    model = Model(graph, layers, meta=meta)
-    model.map_cells = cells
-    return model
