@@ -33,11 +33,8 @@ PACKAGES = _packages()
 KNOWN_WITHOUT_ALL = {
     "spikenav.cli",
     "spikenav.core",
-    "spikenav.formats",
-    "spikenav.formats.authors",
     "spikenav.formats.bags",
     "spikenav.formats.foxglove",
-    "spikenav.formats.nir",
     "spikenav.gym",
     "spikenav.learning",
     "spikenav.paper",

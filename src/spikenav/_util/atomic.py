@@ -149,7 +149,7 @@ def remove_stale_temps(directory: str | Path, suffix: str = ".tmp", names: tuple
     list of Path
         The files removed.
     """
-    removed = []
+    removed: list[Path] = []
     d = Path(directory)
     if not d.is_dir():
         return removed

@@ -77,7 +77,7 @@ def _part_prefix(target: Path) -> str:
 
 def remove_stale_parts(folder: Path, names: set[str]) -> list[Path]:
     """Remove ``.NAME.XXXXXXXX.part`` files a killed download of one of ``names`` left in ``folder``."""
-    removed = []
+    removed: list[Path] = []
     if not folder.is_dir():
         return removed
     for p in folder.glob(".*.part"):

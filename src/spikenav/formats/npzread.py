@@ -63,10 +63,13 @@ def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, kinds: str
     with zf.open(info) as fh:
         try:
             version = np.lib.format.read_magic(fh)
+            # type ignores: numpy's stubs lack max_header_size, which numpy has had since 1.24
             if version == (1, 0):
-                shape, fortran, dtype = np.lib.format.read_array_header_1_0(fh, max_header_size=MAX_NPY_HEADER_BYTES)
+                shape, fortran, dtype = np.lib.format.read_array_header_1_0(
+                    fh, max_header_size=MAX_NPY_HEADER_BYTES)  # type: ignore[call-arg]
             elif version in ((2, 0), (3, 0)):
-                shape, fortran, dtype = np.lib.format.read_array_header_2_0(fh, max_header_size=MAX_NPY_HEADER_BYTES)
+                shape, fortran, dtype = np.lib.format.read_array_header_2_0(
+                    fh, max_header_size=MAX_NPY_HEADER_BYTES)  # type: ignore[call-arg]
             else:
                 raise ValueError(f"unsupported .npy version {version}")
         except ModelFileError:

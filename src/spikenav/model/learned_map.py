@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -13,6 +14,10 @@ from spikenav.core.layers import STANDARD_LAYERS, CostLayers, CostMap
 from spikenav.formats.parts import ModelParts
 from spikenav.learning.fillin import fill_unlearned as _fill_unlearned
 from spikenav.planners.base import PlanResult, make_planner
+
+if TYPE_CHECKING:  # the compiled plans load numba: imported when a model first plans
+    from spikenav.swp.fastplan import FastPlan
+    from spikenav.swp.goal_wave import GoalPlan, NoGoalPlan
 
 Cell = tuple[int, int]
 
@@ -57,7 +62,7 @@ class Model:
         self._costmaps: dict = {}
         self._planners: dict = {}
         self._fast: dict = {}  # (layers, delay_resolution) -> swp.fastplan.FastPlan (default SWP plan)
-        self._fast_default = None  # the same for layers=None, delay_resolution=1
+        self._fast_default: FastPlan | GoalPlan | NoGoalPlan | None = None  # the same for layers=None, delay_resolution=1
 
     def __repr__(self) -> str:
         return f"Model({self.graph!r}, layers={list(self.layers.names)})"
@@ -95,6 +100,8 @@ class Model:
             if not 0 <= int(where) < self.graph.n_nodes:
                 raise GraphError(f"node id {where} out of range")
             return int(where)
+        if isinstance(where, bool):  # as the graph says of anything that is not a (row, col)
+            raise GraphError(f"a waypoint is given as (row, col), got {where!r}")
         return self.graph.node(where)
 
     def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1, _fp=None) -> CostMap:
@@ -228,8 +235,8 @@ class Model:
             except (TypeError, ValueError):
                 return None
             fp = self._fast.get(key)
-        res = fp.plan(self, start, goal) if fp is not None else False
-        if res is not False:
+        res: PlanResult | None | bool = fp.plan(self, start, goal) if fp is not None else False
+        if res is not False and not isinstance(res, bool):
             return res
         try:  # first plan, or the model changed: prepare the plan for the current layers
             from spikenav.swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
@@ -255,7 +262,7 @@ class Model:
                 self._fast.clear()
             self._fast[key] = fp
         res = fp.plan(self, start, goal)
-        return res if res is not False else None
+        return res if res is not False and not isinstance(res, bool) else None
 
     # ------------------------------------------------------------------ construction
     @classmethod

@@ -28,14 +28,16 @@ import zipfile
 from contextlib import contextmanager
 from dataclasses import fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from spikenav.core.errors import SpikenavError
-from spikenav.core.limits import MAX_JSON_BYTES, MAX_MODEL_EDGES, MAX_NPZ_MEMBERS
 from spikenav._util.atomic import atomic_write, remove_stale_temps
 from spikenav._util.jsonio import loads_bounded
 from spikenav._util.outpath import check_output, make_dirs, remove_created
+from spikenav.core.errors import SpikenavError
+from spikenav.core.limits import MAX_JSON_BYTES, MAX_MODEL_EDGES, MAX_NPZ_MEMBERS
+from spikenav.formats.npzread import read_npy_members
 
 #: Files a run writes (glob patterns), per folder: the only temporary files cleaned up.
 RUN_FILES = ("config.json", "truth.npz", "model.npz")
@@ -260,8 +262,10 @@ def _check_type(key: str, value, default) -> None:
 
 def save_truth(path: Path, truth: dict[str, np.ndarray]) -> None:
     """Write ``RUN/truth.npz`` atomically (one float64 array per layer)."""
+    # Any: numpy's stub types **kwds beside savez's own keyword allow_pickle (a layer is never so named)
+    arrays: dict[str, Any] = {k: np.asarray(v, float) for k, v in truth.items()}
     with atomic_write(path) as fh:
-        np.savez(fh, **{k: np.asarray(v, float) for k, v in truth.items()})
+        np.savez(fh, **arrays)
 
 
 def load_truth(run: Path, n_edges: int | None = None) -> dict[str, np.ndarray]:
@@ -278,8 +282,6 @@ def load_truth(run: Path, n_edges: int | None = None) -> dict[str, np.ndarray]:
     RunError
         Missing, not an NPZ of 1-D float arrays, too large, or of the wrong length.
     """
-    from spikenav.formats.npzread import read_npy_members
-
     path = Path(run) / "truth.npz"
     try:
         members = read_npy_members(path, allowed=None, max_members=MAX_NPZ_MEMBERS, max_elements=MAX_MODEL_EDGES)

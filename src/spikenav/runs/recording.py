@@ -10,8 +10,14 @@ The MCAP log and the live server (:mod:`spikenav.formats.foxglove.log`) receive 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from spikenav.core.errors import SpikenavError
+
+if TYPE_CHECKING:  # imported where they are used: rosbags and the Foxglove SDK are optional
+    from spikenav.formats.bags.write import DriveBag
+    from spikenav.formats.foxglove.log import FoxgloveLog, TrainLogSink
+    from spikenav.worlds.park.recorder import StreamRecorder
 
 
 class Recording:
@@ -35,8 +41,10 @@ class Recording:
         for p in (self.bag, self.mcap):
             if p is not None and p.exists():
                 raise SpikenavError(f"{p} exists; choose another file name")
-        self.recorder = None
-        self.log = None
+        self.recorder: StreamRecorder | None = None
+        self.log: TrainLogSink | None = None
+        self.foxglove: FoxgloveLog | None = None
+        self.drive_bag: DriveBag | None = None
         self.bag_info: dict = {}
         self.start_model = None
 
@@ -70,14 +78,20 @@ class Recording:
         """Observers for the agent's trials."""
         return [self]
 
+    def _recorder(self) -> StreamRecorder:
+        if self.recorder is None:
+            raise SpikenavError("the recording was not started (Recording.start attaches it to the world)")
+        return self.recorder
+
     def plan(self, trial: int, plan) -> None:
-        self.recorder.plan(plan.nodes)
+        recorder = self._recorder()
+        recorder.plan(plan.nodes)
         if self.log is not None:
-            self.log.plan(self.recorder.clock_ns, plan)
+            self.log.plan(recorder.clock_ns, plan)
 
     def trial(self, model, plan, driven, drive) -> None:
         # trial by trial into the bag and the log, so a long run is not held in memory
-        chunk = self.recorder.drain()
+        chunk = self._recorder().drain()
         if self.drive_bag is not None:
             self.drive_bag.write(chunk)
         if self.log is not None:
@@ -87,7 +101,7 @@ class Recording:
         """Complete the bag (renamed into place) and close the log."""
         world.recorder = None
         if self.drive_bag is not None:
-            self.drive_bag.write(self.recorder.drain())
+            self.drive_bag.write(self._recorder().drain())
             self.drive_bag.__exit__(None, None, None)
             self.bag_info = self.drive_bag.info()
             self.drive_bag = None
@@ -97,10 +111,10 @@ class Recording:
         """Stop the live server and close the MCAP log; after an error (``ok`` false) drop the
         unfinished bag and log (their temporary files are removed).
         """
-        if getattr(self, "drive_bag", None) is not None:
+        if self.drive_bag is not None:
             err = SpikenavError("recording aborted")
             self.drive_bag.__exit__(SpikenavError, err, None)
             self.drive_bag = None
-        if self.log is not None:
+        if self.log is not None and self.foxglove is not None:
             self.foxglove.close() if ok else self.foxglove.abort()
             self.log = None

@@ -48,6 +48,18 @@ def read_legacy_network(path: str | Path) -> dict:
     ------
     LegacyFormatError
         On any structural problem or forbidden pickle global.
+
+    Examples
+    --------
+    >>> import pickle, tempfile, pathlib
+    >>> from spikenav.formats.authors import read_legacy_network
+    >>> net = [(1, 2), 1, {0: (0, 0), 1: (0, 1)},
+    ...        [[0, (33.6, -117.8), {1: [2.0]}, [], 3], [1, (33.6, -117.79995), {0: [4.0]}, [], 0]]]
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "net.pkl"
+    >>> _ = path.write_bytes(pickle.dumps(net))
+    >>> raw = read_legacy_network(path)
+    >>> raw["shape"], raw["src"].tolist(), raw["dst"].tolist(), raw["weights"].tolist()
+    ((1, 2), [0, 1], [1, 0], [[2.0], [4.0]])
     """
     path = Path(path)
     # Only regular files, and only of a plausible size: a FIFO or device would block the
@@ -159,7 +171,7 @@ def _points(points: dict, rows: int, cols: int, where: str) -> dict[int, tuple[i
     return id_to_rc
 
 
-def _cells(cells: list, id_to_rc: dict, where: str) -> dict[int, tuple[list, float, float]]:
+def _cells(cells: list, id_to_rc: dict, where: str) -> dict[int, tuple[list | tuple, float, float]]:
     """``id -> (cell, lat, lon)``, each cell's id and position checked."""
     by_id = {}
     for cell in cells:

@@ -146,6 +146,17 @@ def safe_load_pickle(data: bytes, alloc_factor: int = MAX_PICKLE_ALLOC_FACTOR):
     ------
     LegacyFormatError
         A forbidden opcode, global or call, a malformed stream, or an exceeded budget.
+
+    Examples
+    --------
+    >>> import os, pickle
+    >>> from spikenav.formats.authors import safe_load_pickle
+    >>> safe_load_pickle(pickle.dumps([1, (2.5, "a"), {3: b"x"}]))
+    [1, (2.5, 'a'), {3: b'x'}]
+    >>> safe_load_pickle(pickle.dumps(os.getcwd))
+    Traceback (most recent call last):
+    ...
+    spikenav.core.errors.LegacyFormatError: refusing to unpickle global posix.getcwd: not a plain data type
     """
     vm = _Machine(alloc_factor * len(data) + (1 << 16), alloc_factor)
     try:
@@ -188,7 +199,7 @@ class _Machine:
         del self.stack[k:]
         return items
 
-    def execute(self, name: str, arg, pos: int) -> bool:
+    def execute(self, name: str, arg, pos: int | None) -> bool:
         """Run one opcode; True at ``STOP`` (the value is :attr:`result`)."""
         stack = self.stack
         if name in _LITERALS:  # the bulk of a network: numbers, short strings and bytes

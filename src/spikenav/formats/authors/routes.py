@@ -130,8 +130,8 @@ def parse_route_name(name: str) -> tuple[str, Cell, Cell]:
     m = _NAME.match(name)
     if not m:
         raise RouteLogError(f"{name}: file name is not PLANNER_R-C_R-C.txt")
-    g = {k: (v if k == "planner" else int(v)) for k, v in m.groupdict().items()}
-    return g["planner"], (g["r0"], g["c0"]), (g["r1"], g["c1"])
+    r0, c0, r1, c1 = (int(m.group(k)) for k in ("r0", "c0", "r1", "c1"))
+    return m.group("planner"), (r0, c0), (r1, c1)
 
 
 def _literal(text: str, what: str, name: str):

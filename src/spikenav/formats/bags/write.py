@@ -29,12 +29,17 @@ import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from spikenav._util.atomic import atomic_path, temp_prefix
 from spikenav.formats.bags import msgtypes as BT
 from spikenav.formats.bags.topics import BagError, Topics
+
+if TYPE_CHECKING:  # rosbags (the `bags` extra) is imported where a bag is opened
+    from rosbags.rosbag1 import Writer as Writer1
+    from rosbags.rosbag2 import Writer as Writer2
 
 #: Added to the recording's clock so stamps look like wall-clock time (2023-11-14).
 EPOCH_NS = 1_700_000_000 * 10**9
@@ -74,36 +79,43 @@ class BagWriter:
         self.ts = BT.typestore(self.ros1)
         self.msgs = BT.Messages(self.ts, self.ros1)
         self._conns: dict = {}
+        self._w: Writer1 | Writer2 | None = None
 
     def __enter__(self):
         if self.path.exists():
             raise BagError(f"{self.path} exists; choose another --bag")
         if self.ros1:
-            from rosbags.rosbag1 import Writer
-
             self._ctx = atomic_path(self.path)
             tmp = self._ctx.__enter__()
             os.unlink(tmp)
         else:
-            from rosbags.rosbag2 import StoragePlugin, Writer
-
             self._ctx = _atomic_dir(self.path)
             tmp = self._ctx.__enter__()
         try:
             if self.ros1:
-                self._w = Writer(tmp)
+                from rosbags.rosbag1 import Writer as Writer1
+
+                self._w = Writer1(tmp)
             else:
+                from rosbags.rosbag2 import StoragePlugin
+                from rosbags.rosbag2 import Writer as Writer2
+
                 plugin = StoragePlugin.MCAP if self.fmt == "mcap" else StoragePlugin.SQLITE3
-                self._w = Writer(tmp, version=9, storage_plugin=plugin)
+                self._w = Writer2(tmp, version=9, storage_plugin=plugin)
             self._w.open()
         except BaseException as exc:
             self._ctx.__exit__(type(exc), exc, exc.__traceback__)
             raise
         return self
 
+    def _writer(self) -> Writer1 | Writer2:
+        if self._w is None:
+            raise BagError(f"{self.path} is not open: write inside `with BagWriter(...)`")
+        return self._w
+
     def __exit__(self, et, ev, tb):
         try:
-            self._w.close()
+            self._writer().close()
         finally:
             self._ctx.__exit__(et, ev, tb)
         return False
@@ -111,11 +123,12 @@ class BagWriter:
     def write(self, topic: str, msg, t_ns: int) -> None:
         if not topic:
             return
+        writer = self._writer()
         conn = self._conns.get(topic)
         if conn is None:
-            conn = self._w.add_connection(topic, msg.__msgtype__, typestore=self.ts)
+            conn = writer.add_connection(topic, msg.__msgtype__, typestore=self.ts)
             self._conns[topic] = conn
-        self._w.write(conn, int(t_ns), self.msgs.serialize(msg))
+        writer.write(conn, int(t_ns), self.msgs.serialize(msg))
 
 
 class DriveBag:
@@ -138,7 +151,8 @@ class DriveBag:
         self.graph, self.c, self.tp = graph, world_config, topics
         self.calibration, self.robot_config = calibration, robot_config
         self.counts: dict[str, int] = {}
-        self.t_first = self.t_last = None
+        self.t_first: int | None = None
+        self.t_last: int | None = None
 
     def __enter__(self):
         self.w.__enter__()
@@ -159,7 +173,7 @@ class DriveBag:
 
     def info(self) -> dict:
         """Messages per topic, the format, the path and the duration in seconds."""
-        span = 0.0 if self.t_first is None else (self.t_last - self.t_first) / 1e9
+        span = 0.0 if self.t_first is None or self.t_last is None else (self.t_last - self.t_first) / 1e9
         return {"format": self.w.fmt, "path": str(self.w.path), "messages": dict(self.counts), "duration_s": span}
 
     def write(self, chunk) -> None:

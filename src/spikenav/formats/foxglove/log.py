@@ -31,7 +31,9 @@ from __future__ import annotations
 
 import math
 import os
+from contextlib import AbstractContextManager
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -88,7 +90,7 @@ class FoxgloveLog:
         self.mcap = Path(mcap) if mcap else None
         if self.mcap is not None and self.mcap.exists():
             raise SpikenavError(f"{self.mcap} exists; choose another MCAP file")
-        self._atomic = None
+        self._atomic: AbstractContextManager[str] | None = None
         self.writer = None
         if self.mcap is not None:
             self._atomic = atomic_path(self.mcap)
@@ -102,7 +104,7 @@ class FoxgloveLog:
             sdk = foxglove.start_server(host="127.0.0.1", port=0, context=self.ctx)
             self.server = SubprotocolBridge(sdk, host=host, port=int(port))
         self.port = self.server.port if self.server is not None else None
-        self.ch = {
+        self.ch: dict[str, Any] = {  # the SDK's typed channels, one class per message type
             "/robot/gps": C.LocationFixChannel("/robot/gps", context=self.ctx),
             "/robot/pose": C.PoseInFrameChannel("/robot/pose", context=self.ctx),
             "/tf": C.FrameTransformsChannel("/tf", context=self.ctx),
@@ -118,7 +120,7 @@ class FoxgloveLog:
         self.counts = {k: 0 for k in self.ch}
         self._log_ns = 0  # the newest log time so far
         self.pose_period_ns = int(1e9 / pose_hz) if pose_hz > 0 else 0
-        self._last_pose = None
+        self._last_pose: int | None = None
         self._xy = np.asarray(graph.xy, float)
         self._framed: dict = {}  # frames placed on /tf_static so far
 
@@ -322,7 +324,9 @@ class FoxgloveLog:
         if self.writer is not None:
             self.writer.close()
             self.writer = None
+        if self._atomic is not None:  # set with the writer: the MCAP is renamed into place
             self._atomic.__exit__(None, None, None)
+            self._atomic = None
 
     def abort(self) -> None:
         """Stop without keeping the MCAP (an error ended the run)."""
@@ -332,8 +336,9 @@ class FoxgloveLog:
         if self.writer is not None:
             self.writer.close()
             self.writer = None
-            err = SpikenavError("aborted")
-            self._atomic.__exit__(SpikenavError, err, None)
+        if self._atomic is not None:  # an exception into the atomic path: the temporary file goes
+            self._atomic.__exit__(SpikenavError, SpikenavError("aborted"), None)
+            self._atomic = None
 
 
 class TrainLogSink:
@@ -364,7 +369,7 @@ class BagLogSink:
 
     def __init__(self, path):
         self.path = path
-        self.log = None
+        self.log: FoxgloveLog | None = None
 
     def bag(self, graph, data) -> None:
         if self.log is None:
@@ -377,6 +382,8 @@ class BagLogSink:
         self.log.poses(f.t[ok], np.column_stack([f.x[ok], f.y[ok], yaw]))
 
     def trial(self, model, plan, driven, legs) -> None:
+        if self.log is None:
+            raise SpikenavError("a trial was logged before its bag (BagLogSink.bag opens the log)")
         t0, t1 = legs[0].t0_ns, legs[-1].t1_ns
         self.log.plan(t0, plan.nodes, plan.first_spike)
         self.log.driven(t1, driven)

@@ -60,16 +60,18 @@ class SubprotocolBridge:
 
     async def _serve(self, host: str, port: int):
         from websockets.asyncio.server import serve
+        from websockets.typing import Subprotocol
 
-        return await serve(self._client, host, port, subprotocols=list(SUBPROTOCOLS), max_size=None,
+        return await serve(self._client, host, port, subprotocols=[Subprotocol(p) for p in SUBPROTOCOLS], max_size=None,
                            compression=None)
 
     async def _client(self, ws) -> None:
         from websockets.asyncio.client import connect
         from websockets.exceptions import ConnectionClosed
+        from websockets.typing import Subprotocol
 
         try:
-            async with connect(f"ws://127.0.0.1:{self.sdk.port}", subprotocols=[SUBPROTOCOLS[0]], max_size=None,
+            async with connect(f"ws://127.0.0.1:{self.sdk.port}", subprotocols=[Subprotocol(SUBPROTOCOLS[0])], max_size=None,
                                compression=None) as sdk:
                 async def pump(src, dst):
                     async for frame in src:

@@ -73,7 +73,9 @@ def _features(doc: dict):
     """Nodes ``(id, x, y, feature)`` and edges ``(id, start, end, cost, layers, feature)`` as
     GeoJsonGraphFileLoader takes them, with the features' positions (``("n"|"e", k)``).
     """
-    nodes, edges, where = [], [], []
+    nodes: list[tuple[int, float, float, dict]] = []
+    edges: list[tuple[int, int, int, object, dict, dict]] = []
+    where: list[tuple[str, int | dict]] = []  # ("n", node), ("e", edge) or ("x", a skipped feature)
     for k, f in enumerate(doc["features"]):
         if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
             raise MapError(f"feature {k} has no geometry")
@@ -329,7 +331,7 @@ def geojson_doc(model, layers=None) -> dict:
             write = {name: float(per[name][k]) for name in model.layers.names
                      if name != rg["layer"] and (name in changed or name in had)}
             for name in had & set(write):
-                if name not in changed:
+                if name not in changed and md is not None:
                     write[name] = md["layers"][name]  # unchanged: the original number as it was
             if write:
                 p.setdefault("metadata", {})["layers"] = write
@@ -345,10 +347,11 @@ def geojson_doc(model, layers=None) -> dict:
     n = g.n_nodes
     feats = []
     for k in range(n):
-        props = {"id": k, "frame": model.meta.get("frame", "map") if isinstance(model.meta, dict) else "map",
-                 "metadata": {"row": int(g.rowcol[k, 0]), "col": int(g.rowcol[k, 1])}}
+        node_meta: dict[str, float] = {"row": int(g.rowcol[k, 0]), "col": int(g.rowcol[k, 1])}
         if g.latlon is not None:
-            props["metadata"].update(lat=float(g.latlon[k, 0]), lon=float(g.latlon[k, 1]))
+            node_meta.update(lat=float(g.latlon[k, 0]), lon=float(g.latlon[k, 1]))
+        props = {"id": k, "frame": model.meta.get("frame", "map") if isinstance(model.meta, dict) else "map",
+                 "metadata": node_meta}
         feats.append({"type": "Feature", "properties": props,
                       "geometry": {"type": "Point", "coordinates": [float(g.xy[k, 0]), float(g.xy[k, 1])]}})
     src, dst = g.edge_src, g.indices

@@ -92,7 +92,7 @@ def check_nodes(n: int, k: int = 1) -> None:
         need = 1
         while need * need * fits < n:
             need += 1
-        why = (f"the {MAX_GRID_NODES:,} waypoints a grid model may have" if fits == MAX_GRID_NODES else
+        why = (f"the {MAX_GRID_NODES:,} waypoints a grid model may have" if avail is None or fits == MAX_GRID_NODES else
                f"the {fits:,} waypoints whose model fits the {avail / 1e9:.1f} GB of memory available "
                f"(about {PLAN_BYTES_PER_NODE} bytes each to plan)")
         raise MapError(f"the map has {n:,} traversable cells{'' if k == 1 else f' at --downsample {k}'}, over {why}; "
@@ -147,6 +147,7 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
         if kind not in MASK_KINDS:
             raise MapError(f"unknown mask kind {kind!r}")
         m = read_map(mpath)
+        assert m.cells is not None  # read_map always reads the cells (MapInfo.cells is None only for a YAML alone)
         if m.cells.shape != cells.shape:
             raise MapError(f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map "
                            f"{cells.shape[1]}x{cells.shape[0]}")
@@ -211,7 +212,8 @@ def map_frame(model) -> tuple[float, tuple[float, float, float]]:
     """
     m = model.meta.get("map") if isinstance(model.meta, dict) else None
     if isinstance(m, dict) and "resolution" in m and "origin" in m:
-        return float(m["resolution"]), tuple(float(v) for v in m["origin"])
+        ox, oy, yaw = (float(v) for v in m["origin"])
+        return float(m["resolution"]), (ox, oy, yaw)
     g = model.graph
     rc, xy = g.rowcol, g.xy
     card = (np.abs(rc[g.indices] - rc[g.edge_src]).sum(axis=1) == 1)

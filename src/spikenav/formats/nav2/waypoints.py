@@ -71,7 +71,7 @@ def path_edge_ids(model, nodes, layers=None, delay_resolution: int = 1) -> list[
     picks. None if ``model`` is not a route graph.
     """
     rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
-    if route_graph_ids(model) is None or len(rg.get("edges", [])) != model.graph.n_edges:
+    if route_graph_ids(model) is None or not isinstance(rg, dict) or len(rg.get("edges", [])) != model.graph.n_edges:
         return None
     if len(nodes) < 2:
         return []

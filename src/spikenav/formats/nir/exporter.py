@@ -162,6 +162,14 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
         one-hot matrices would exceed :data:`MAX_DENSE_ENTRIES`.
     LayerError
         On an unknown layer or a bad delay resolution.
+
+    Examples
+    --------
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nir import to_nir
+    >>> graph = to_nir(Model.grid(2, 2))
+    >>> sorted(graph.nodes), graph.nodes["delays"].delay.tolist()
+    (['delays', 'fanin', 'fanout', 'input', 'neurons', 'output'], [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0])
     """
     nir = require_nir()
     dt = float(dt)
@@ -247,6 +255,16 @@ def export_nir(model, path, layers=None, delay_resolution: int = 1, dt: float = 
     ------
     NirExportError
         As :func:`to_nir`, or when the file cannot be written.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nir import export_nir, from_nir
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "swp.nir"
+    >>> _ = export_nir(Model.grid(2, 2), path)
+    >>> from_nir(path).plan((0, 0), (1, 1)).path[-1]
+    (1, 1)
     """
     import io
 

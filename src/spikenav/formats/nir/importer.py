@@ -23,6 +23,7 @@ from spikenav.core.graph import GraphError, WaypointGraph
 from spikenav.core.layers import CostMap
 from spikenav.formats.nir.exporter import NirExportError, require_nir
 from spikenav.formats.nir.interpreter import run_nir
+from spikenav.swp.wave import Wave
 
 #: Backends of :meth:`NirPlanner.plan`: the NIR interpreter plus those of :mod:`spikenav.swp.backends`.
 NIR_BACKENDS = ("nir", "engine", "reference", "brian2")
@@ -115,8 +116,8 @@ class NirPlanner:
         indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=n))]).astype(np.int64)
         try:
             self.graph = WaypointGraph(rowcol, xy, indptr, dst, latlon=latlon,
-                                       origin=tuple(origin) if origin.size == 2 else None,
-                                       shape=tuple(shape) if shape.size == 2 else None)
+                                       origin=(float(origin[0]), float(origin[1])) if origin.size == 2 else None,
+                                       shape=(int(shape[0]), int(shape[1])) if shape.size == 2 else None)
         except GraphError as exc:
             raise NirExportError(f"the NIR network is not a waypoint graph: {exc}") from None
         values = dmeta.get("cost_values")
@@ -181,9 +182,9 @@ class NirPlanner:
         run = run_nir(self.nir_graph, s, goal=g)
         if run.first_spike[g] < 0:
             raise NoPathError(f"no path from {self.graph.cell(s)} to {self.graph.cell(g)}")
-        wave = backends.Wave(run.first_spike, run.goal_time, run.spikes_emitted, run.synaptic_events)
+        wave = Wave(run.first_spike, run.goal_time, run.spikes_emitted, run.synaptic_events)
         nodes = backends.read_path(self.graph, self.costmap.delays, wave, s, g, readout)
-        return make_result(self.graph, self.costmap, nodes, "swp", spikes=wave.spikes_emitted,
+        return make_result(self.graph, self.costmap, [int(v) for v in nodes], "swp", spikes=wave.spikes_emitted,
                            synaptic_events=wave.synaptic_events, steps=wave.goal_time, first_spike=wave.first_spike)
 
 
@@ -203,6 +204,15 @@ def from_nir(path_or_graph) -> NirPlanner:
     ------
     NirExportError
         If ``nir`` is missing, the file cannot be read, or it is not an exported SWP network.
+
+    Examples
+    --------
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nir import from_nir, to_nir
+    >>> model = Model.grid(2, 3)
+    >>> planner = from_nir(to_nir(model))
+    >>> planner.plan((0, 0), (1, 2)).path == model.plan((0, 0), (1, 2)).path
+    True
     """
     nir = require_nir()
     if isinstance(path_or_graph, (str, Path)):

@@ -235,6 +235,14 @@ def run_nir(graph, source: int, goal: int | None = None, steps: int | None = Non
     ------
     NirExportError
         On unsupported nodes, non-integer delays, algebraic loops or bad arguments.
+
+    Examples
+    --------
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nir import run_nir, to_nir
+    >>> run = run_nir(to_nir(Model.grid(1, 3)), source=0, goal=2)
+    >>> run.first_spike.tolist(), run.goal_time  # one step per unit delay along the row
+    ([0, 1, 2], 2)
     """
     nir = require_nir()
     if dt is None:
