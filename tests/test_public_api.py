@@ -33,8 +33,6 @@ PACKAGES = _packages()
 KNOWN_WITHOUT_ALL = {
     "spikenav.cli",
     "spikenav.core",
-    "spikenav.formats.bags",
-    "spikenav.formats.foxglove",
     "spikenav.gym",
     "spikenav.learning",
     "spikenav.paper",

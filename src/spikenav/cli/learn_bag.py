@@ -51,7 +51,7 @@ def run(args) -> int:
         raise SpikenavError(f"{args.mcap} exists; choose another --mcap")
     with progress_bar("learning", None, enabled=not args.json) as update:
         if args.mcap:
-            from spikenav.formats.foxglove.log import BagLogSink
+            from spikenav.formats.foxglove.sinks import BagLogSink
 
             log = BagLogSink(args.mcap)
         try:

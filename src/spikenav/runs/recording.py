@@ -16,7 +16,8 @@ from spikenav.core.errors import SpikenavError
 
 if TYPE_CHECKING:  # imported where they are used: rosbags and the Foxglove SDK are optional
     from spikenav.formats.bags.write import DriveBag
-    from spikenav.formats.foxglove.log import FoxgloveLog, TrainLogSink
+    from spikenav.formats.foxglove.log import FoxgloveLog
+    from spikenav.formats.foxglove.sinks import TrainLogSink
     from spikenav.worlds.park.recorder import StreamRecorder
 
 
@@ -30,6 +31,19 @@ class Recording:
     mcap : path of a Foxglove MCAP log
     live : serve the Foxglove WebSocket on 127.0.0.1 while training
     port : the WebSocket port (0: any free one)
+
+    Raises
+    ------
+    SpikenavError
+        A bag or MCAP file that exists already.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from spikenav.runs import Recording
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> Recording(bag=d / "drive.bag").bag_format, Recording(bag=d / "drive_ros2", bag_format="mcap").bag_format
+    ('ros1', 'mcap')
     """
 
     def __init__(self, bag=None, bag_format=None, mcap=None, live: bool = False, port: int = 8765):
@@ -64,7 +78,8 @@ class Recording:
                                       robot_config=world.robot_config).__enter__()
         if self.mcap is not None or self.live:
             from spikenav.formats.bags.write import EPOCH_NS
-            from spikenav.formats.foxglove.log import FoxgloveLog, TrainLogSink
+            from spikenav.formats.foxglove.log import FoxgloveLog
+            from spikenav.formats.foxglove.sinks import TrainLogSink
 
             self.foxglove = FoxgloveLog(world.graph, mcap=self.mcap, live=self.live, port=self.port)
             self.log = TrainLogSink(self.foxglove, EPOCH_NS)

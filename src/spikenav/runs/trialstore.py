@@ -146,7 +146,28 @@ class _Decoder:
 
 
 class TrialStore:
-    """Append-only store of trials (see module docstring)."""
+    """Append-only store of trials (see module docstring).
+
+    Parameters
+    ----------
+    path : str or Path
+        The SQLite file (created if missing; an existing store is checked, and upgraded on its first write).
+
+    Raises
+    ------
+    TrialStoreError
+        Not a trial store, of a newer version, or damaged.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from spikenav.runs import TrialStore
+    >>> store = TrialStore(pathlib.Path(tempfile.mkdtemp()) / "trials.sqlite")
+    >>> store.set_meta("seed", 7)
+    >>> store.get_meta("seed"), store.last_trial(), store.trials()
+    (7, 0, [])
+    >>> store.close()
+    """
 
     def __init__(self, path: str | Path):
         self.path = Path(path)

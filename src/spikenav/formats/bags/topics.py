@@ -42,7 +42,14 @@ class BagError(SpikenavError, ValueError):
 
 @dataclass(frozen=True)
 class Topics:
-    """Bag topic names of each stream (empty: not used)."""
+    """Bag topic names of each stream (empty: not used).
+
+    Examples
+    --------
+    >>> from spikenav.formats.bags import Topics
+    >>> Topics(fix="/gps/fix").fix, Topics().imu
+    ('/gps/fix', '/gx5/imu/data')
+    """
 
     imu: str = "/gx5/imu/data"
     scan: str = "scan"
@@ -82,12 +89,21 @@ _TABLES = {"topics", "imu", "frame", "robot"}
 
 
 def load_topic_map(path: str | Path | None) -> TopicMap:
-    """Read a TOML topic mapping (None: the defaults, which :mod:`spikenav.formats.bags.write` writes).
+    r"""Read a TOML topic mapping (None: the defaults, which :mod:`spikenav.formats.bags.write` writes).
 
     Raises
     ------
     BagError
         Unreadable TOML, an unknown table or key, a value of the wrong type.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from spikenav.formats.bags import load_topic_map
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "topics.toml"
+    >>> _ = path.write_text('[topics]\nfix = "/gps/fix"\n')
+    >>> load_topic_map(path).topics.fix, load_topic_map(None).topics.fix
+    ('/gps/fix', '/fone_gps/fix')
     """
     if path is None:
         return TopicMap()

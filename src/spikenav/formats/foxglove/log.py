@@ -76,6 +76,18 @@ class FoxgloveLog:
     ------
     SpikenavError
         ``mcap`` exists, or foxglove-sdk is not installed.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from spikenav.core.graph import WaypointGraph
+    >>> from spikenav.formats.foxglove import FoxgloveLog
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "run.mcap"
+    >>> log = FoxgloveLog(WaypointGraph.grid(2, 2), mcap=path)
+    >>> log.waypoints(0)
+    >>> log.close()
+    >>> path.stat().st_size > 0, log.counts["/waypoints"]
+    (True, 1)
     """
 
     def __init__(self, graph, mcap=None, live: bool = False, host: str = "127.0.0.1", port: int = 8765,
@@ -339,56 +351,3 @@ class FoxgloveLog:
         if self._atomic is not None:  # an exception into the atomic path: the temporary file goes
             self._atomic.__exit__(SpikenavError, SpikenavError("aborted"), None)
             self._atomic = None
-
-
-class TrainLogSink:
-    """Feeds a :class:`FoxgloveLog` from a training run (used by :class:`spikenav.runs.recording.Recording`)."""
-
-    def __init__(self, log: FoxgloveLog, epoch_ns: int):
-        self.log, self.e0 = log, int(epoch_ns)
-
-    def start(self, model) -> None:
-        self.log.waypoints(self.e0)
-        self.log.layers(self.e0, model.layers)
-
-    def plan(self, clock_ns: int, plan) -> None:
-        self.log.plan(self.e0 + clock_ns, plan.nodes, plan.first_spike)
-
-    def trial(self, chunk, model, plan, driven) -> None:
-        t, est = chunk.est_t, chunk.est
-        self.log.poses(self.e0 + t, est)
-        end = self.e0 + (int(t[-1]) if len(t) else int(chunk.streams.span_s() * 1e9))
-        self.log.driven(end, driven)
-        self.log.layers(end, model.layers)
-
-
-class BagLogSink:
-    """Feeds a :class:`FoxgloveLog` from ``learn-bag``: the bag's fixes as poses, each trial's plan,
-    wave, driven path and the layers after it.
-    """
-
-    def __init__(self, path):
-        self.path = path
-        self.log: FoxgloveLog | None = None
-
-    def bag(self, graph, data) -> None:
-        if self.log is None:
-            self.log = FoxgloveLog(graph, mcap=self.path)
-        f = data.streams.fix
-        ok = np.isfinite(f.x) & np.isfinite(f.y)
-        if len(f):
-            self.log.waypoints(int(f.t[0]))
-        yaw = np.zeros(int(ok.sum()))
-        self.log.poses(f.t[ok], np.column_stack([f.x[ok], f.y[ok], yaw]))
-
-    def trial(self, model, plan, driven, legs) -> None:
-        if self.log is None:
-            raise SpikenavError("a trial was logged before its bag (BagLogSink.bag opens the log)")
-        t0, t1 = legs[0].t0_ns, legs[-1].t1_ns
-        self.log.plan(t0, plan.nodes, plan.first_spike)
-        self.log.driven(t1, driven)
-        self.log.layers(t1, model.layers)
-
-    def close(self, ok: bool = True) -> None:
-        if self.log is not None:
-            self.log.close() if ok else self.log.abort()
