@@ -49,15 +49,8 @@ def _deprecated_paths() -> set[str]:
 SHIMS = _deprecated_paths()
 
 #: Upward imports still in the tree, each to be removed (the test fails when one is gone, so
-#: this list only shrinks): the importers that build a Model (the authors' pickle, Nav2 maps,
-#: Route Server graphs) sit with the codecs that the model's own file format needs.
-KNOWN_UPWARD = {
-    ("spikenav.formats.authors.legacy", "spikenav.model"),
-    ("spikenav.formats.nav2", "spikenav.model"),
-    ("spikenav.formats.nav2.geojson", "spikenav.model"),
-    ("spikenav.formats.nav2.gridmodel", "spikenav.model"),
-    ("spikenav.formats.nav2.inflation", "spikenav.model"),
-}
+#: this list only shrinks).
+KNOWN_UPWARD: set[tuple[str, str]] = set()
 
 
 @pytest.fixture(scope="module")
@@ -125,16 +118,12 @@ def test_the_checker_sees_an_upward_import():
 #: only shrinks), by path below src/spikenav.
 MAX_MODULE_LINES = 400
 KNOWN_LONG_MODULES = {
-    "formats/modelfile.py",
-    "formats/nir/exporter.py",
     "swp/grid_engine.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
 MAX_FUNCTION_LINES = 80
 KNOWN_LONG_FUNCTIONS = {
-    "formats/authors/legacy.py:parse_legacy_network", "formats/authors/plainpickle.py:safe_load_pickle",
-    "formats/nav2/geojson.py:model_from_geojson", "formats/nir/exporter.py:to_nir", "formats/nir/exporter.py:run_nir",
     "swp/dynamics.py:simulate",
 }
 

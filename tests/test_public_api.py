@@ -31,11 +31,6 @@ PACKAGES = _packages()
 
 #: Packages whose ``__init__`` has no ``__all__`` yet.
 KNOWN_WITHOUT_ALL = {
-    "spikenav.formats",
-    "spikenav.formats.authors",
-    "spikenav.formats.bags",
-    "spikenav.formats.foxglove",
-    "spikenav.formats.nir",
     "spikenav.swp",
 }
 
@@ -87,19 +82,13 @@ KNOWN_WITHOUT_EXAMPLES = {
     "spikenav.formats.nav2:MapInfo",
     "spikenav.formats.nav2:cell_costs",
     "spikenav.formats.nav2:geojson_doc",
-    "spikenav.formats.nav2:load_map",
     "spikenav.formats.nav2:map_frame",
     "spikenav.formats.nav2:map_image",
-    "spikenav.formats.nav2:model_from_geojson",
-    "spikenav.formats.nav2:model_from_map",
     "spikenav.formats.nav2:read_map",
     "spikenav.formats.nav2:write_geojson",
     "spikenav.formats.nav2:write_map",
     "spikenav.formats.nav2:write_mask",
-    "spikenav:Model",
     "spikenav:from_nir",
-    "spikenav:import_legacy",
-    "spikenav:load",
 }
 
 

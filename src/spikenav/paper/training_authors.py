@@ -116,7 +116,8 @@ def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = 
     holds the snapshot, chain (cells), timeout cell, and per rule None or why not. ``implied``
     collects the first rule's implied leg costs (:func:`explains`).
     """
-    models, problems = read_snapshots(folder, on_file=on_trial)
+    parts, problems = read_snapshots(folder, on_file=on_trial)
+    models = {n: Model.from_parts(p) for n, p in parts.items()}  # planned on below
     trials = recover_schedule(models)
     rows: list[dict[str, Any]] = []
     explained: dict[str, int] = {r: 0 for r in rules}

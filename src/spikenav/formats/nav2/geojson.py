@@ -1,4 +1,4 @@
-"""Nav2 Route Server graphs (GeoJSON) <-> models.
+"""Nav2 Route Server graphs (GeoJSON) <-> models (read as :class:`~spikenav.formats.parts.ModelParts`).
 
 Reading: ``Point`` features are nodes (``properties.id``, coordinates ``[x, y]`` in metres),
 ``LineString``/``MultiLineString`` features are directed edges (``id``, ``startid``,
@@ -24,8 +24,11 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav.core.graph import csr_order
+from spikenav.core.graph import GraphError, WaypointGraph, csr_order
+from spikenav.core.layers import CostLayers, LayerError
 from spikenav.formats.nav2.map_server import MapError
+from spikenav.formats.nav2.route_costs import layer_costs, to_unit
+from spikenav.formats.parts import ModelParts
 
 GEOJSON_LIMIT_BYTES = 1 << 30
 
@@ -70,7 +73,9 @@ def _features(doc: dict):
     """Nodes ``(id, x, y, feature)`` and edges ``(id, start, end, cost, layers, feature)`` as
     GeoJsonGraphFileLoader takes them, with the features' positions (``("n"|"e", k)``).
     """
-    nodes, edges, where = [], [], []
+    nodes: list[tuple[int, float, float, dict]] = []
+    edges: list[tuple[int, int, int, object, dict, dict]] = []
+    where: list[tuple[str, int | dict]] = []  # ("n", node), ("e", edge) or ("x", a skipped feature)
     for k, f in enumerate(doc["features"]):
         if not isinstance(f, dict) or not isinstance(f.get("geometry"), dict):
             raise MapError(f"feature {k} has no geometry")
@@ -159,8 +164,8 @@ def unusual(node_ids, edge_ids, src, dst) -> list[str]:
     return notes
 
 
-def model_from_geojson(path: str | Path, layer: str = "cost"):
-    """Import a Route Server graph as a :class:`~spikenav.model.Model` (see the module notes).
+def geojson_parts(path: str | Path, layer: str = "cost") -> ModelParts:
+    """Import a Route Server graph as a model's parts (see the module notes).
 
     Accepts what Nav2's ``GeoJsonGraphFileLoader`` accepts: node ids key the nodes (of nodes
     sharing an id, edges join the last, as the loader's id map does), every edge is added as
@@ -168,38 +173,38 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
     multigraph, each edge a synapse); features of other geometries are skipped. What was
     unusual is listed in ``meta["route_graph"]["notes"]``.
 
+    Returns
+    -------
+    ModelParts
+        Node ``k`` (ascending id) at cell ``(0, k)``; ``meta["route_graph"]`` keeps every feature.
+
     Raises
     ------
     MapError
         No nodes, non-numeric coordinates, an edge whose start or end is not a node, negative
         or non-numeric costs.
-    """
-    from spikenav.core.graph import GraphError, WaypointGraph
-    from spikenav.core.layers import CostLayers, LayerError
-    from spikenav.model import Model
 
+    Examples
+    --------
+    >>> import json, tempfile, pathlib
+    >>> from spikenav.formats.nav2 import geojson_parts
+    >>> point = lambda i, x: {"type": "Feature", "properties": {"id": i},
+    ...                       "geometry": {"type": "Point", "coordinates": [x, 0.0]}}
+    >>> edge = {"type": "Feature", "properties": {"id": 9, "startid": 1, "endid": 2, "cost": 30.0},
+    ...         "geometry": {"type": "LineString", "coordinates": [[0, 0], [1, 0]]}}
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "graph.geojson"
+    >>> _ = path.write_text(json.dumps({"type": "FeatureCollection", "features": [point(1, 0.0), point(2, 1.0), edge]}))
+    >>> parts = geojson_parts(path)
+    >>> parts.graph.n_edges, parts.meta["route_graph"]["ranges"]  # 30 is outside [1, 10]: rescaled, range kept
+    (1, {'cost': [30.0, 30.0]})
+    """
     doc = read_geojson(path)
     _check_metadata_fits(path, doc)
     nodes, edges, where = _features(doc)
     if not nodes:
         raise MapError(f"{path} has no nodes (Point features)")
-    node_order = sorted(range(len(nodes)), key=lambda k: nodes[k][0])
-    rank = np.empty(len(nodes), np.int64)
-    rank[node_order] = np.arange(len(nodes))
-    nodes = [nodes[k] for k in node_order]
-    where = [(kind, int(rank[v])) if kind == "n" else (kind, v) for kind, v in where]
-    index = {}
-    for k, (fid, *_rest) in enumerate(nodes):
-        index[fid] = k  # the last of nodes sharing an id, as Nav2's id map keeps
-    xy = np.array([[x, y] for _, x, y, _ in nodes], np.float64)
-    src, dst = [], []
-    for fid, s, e, *_ in edges:
-        for end, what in ((s, "start"), (e, "end")):
-            if end not in index:
-                raise MapError(f"edge {fid} joins {s} -> {e}, but its {what} {end} is not a node")
-        src.append(index[s])
-        dst.append(index[e])
-    src, dst = np.array(src, np.int64), np.array(dst, np.int64)
+    nodes, where = _nodes_by_id(nodes, where)
+    src, dst = _edge_ends(nodes, edges)
     n = len(nodes)
     order = csr_order(n, src, dst)  # CSR edge k is GeoJSON edge order[k]
     csr_of = np.empty(len(order), np.int64)
@@ -208,12 +213,50 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
     feature_order = [v if kind == "n" else (-int(csr_of[v]) - 1 if kind == "e" else v) for kind, v in where]
     notes = unusual([t[0] for t in nodes], [t[0] for t in edges], src, dst)
     multi = bool(np.any(src == dst)) or len(np.unique(src * n + dst)) < len(src)
+    xy = np.array([[x, y] for _, x, y, _ in nodes], np.float64)
     try:
         g = WaypointGraph.from_edges(np.column_stack([np.zeros(n, np.int64), np.arange(n)]), xy, src, dst,
                                      shape=(1, n), multi=multi)
     except GraphError as exc:
         raise MapError(str(exc)) from None
-    length = g.edge_length_m
+    raw, has_cost = _raw_layers(edges, order, layer, g.edge_length_m)
+    layers, ranges = _unit_layers(raw, g.n_edges)
+    rg = {"collection": {k: v for k, v in doc.items() if k != "features"},
+          "nodes": [f for (*_, f) in nodes], "edges": [edges[i][5] for i in order],
+          "layer": layer, "ranges": ranges, "original": {k: v.tolist() for k, v in raw.items()},
+          "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist(),
+          "feature_order": feature_order, "notes": notes}
+    meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
+    return ModelParts(g, layers, meta)
+
+
+def _nodes_by_id(nodes: list, where: list) -> tuple[list, list]:
+    """The nodes in ascending id order, and the feature positions renumbered to match."""
+    node_order = sorted(range(len(nodes)), key=lambda k: nodes[k][0])
+    rank = np.empty(len(nodes), np.int64)
+    rank[node_order] = np.arange(len(nodes))
+    return [nodes[k] for k in node_order], [(kind, int(rank[v])) if kind == "n" else (kind, v) for kind, v in where]
+
+
+def _edge_ends(nodes: list, edges: list) -> tuple[np.ndarray, np.ndarray]:
+    """Source and target node index of each edge (in the file's order)."""
+    index = {}
+    for k, (fid, *_rest) in enumerate(nodes):
+        index[fid] = k  # the last of nodes sharing an id, as Nav2's id map keeps
+    src, dst = [], []
+    for fid, s, e, *_ in edges:
+        for end, what in ((s, "start"), (e, "end")):
+            if end not in index:
+                raise MapError(f"edge {fid} joins {s} -> {e}, but its {what} {end} is not a node")
+        src.append(index[s])
+        dst.append(index[e])
+    return np.array(src, np.int64), np.array(dst, np.int64)
+
+
+def _raw_layers(edges: list, order: np.ndarray, layer: str, length: np.ndarray) -> tuple[dict, np.ndarray]:
+    """Each layer's costs in the file's units, CSR order (``layer``: ``cost`` or the length), and
+    which edges had a ``cost``.
+    """
     raw = {layer: np.array([c if c is not None else np.nan for (_, _, _, c, _, _) in edges], np.float64)[order]}
     has_cost = ~np.isnan(raw[layer])
     raw[layer] = np.where(has_cost, raw[layer], length)
@@ -223,8 +266,13 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
             continue
         col = np.array([lay.get(name, np.nan) for (*_, lay, _) in edges], np.float64)[order]
         raw[name] = np.where(np.isnan(col), raw[layer], col)
-    layers = CostLayers(g.n_edges, ())
-    ranges = {}
+    return raw, has_cost
+
+
+def _unit_layers(raw: dict, n_edges: int) -> tuple[CostLayers, dict]:
+    """The layers on the model's [1, 10] and each one's original range (None: kept as it was)."""
+    layers = CostLayers(n_edges, ())
+    ranges: dict[str, list[float] | None] = {}
     try:
         for name, vals in raw.items():
             lo, hi = (float(vals.min()), float(vals.max())) if len(vals) else (1.0, 1.0)
@@ -236,13 +284,7 @@ def model_from_geojson(path: str | Path, layer: str = "cost"):
                 layers.add(name, to_unit(vals, lo, hi))
     except LayerError as exc:
         raise MapError(str(exc)) from None
-    rg = {"collection": {k: v for k, v in doc.items() if k != "features"},
-          "nodes": [f for (*_, f) in nodes], "edges": [edges[i][5] for i in order],
-          "layer": layer, "ranges": ranges, "original": {k: v.tolist() for k, v in raw.items()},
-          "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist(),
-          "feature_order": feature_order, "notes": notes}
-    meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
-    return Model(g, layers, meta=meta)
+    return layers, ranges
 
 
 def _frame(nodes) -> str:
@@ -251,34 +293,6 @@ def _frame(nodes) -> str:
         if isinstance(fr, str):
             return fr
     return "map"
-
-
-def to_unit(vals: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """Costs in ``[lo, hi]`` -> the model's [1, 10] (affine; a constant layer -> 1)."""
-    if hi <= lo:
-        return np.ones_like(vals)
-    return np.clip(1.0 + 9.0 * (vals - lo) / (hi - lo), 1.0, 10.0)
-
-
-def from_unit(vals: np.ndarray, lo: float, hi: float) -> np.ndarray:
-    """Inverse of :func:`to_unit`."""
-    return lo + (np.asarray(vals, np.float64) - 1.0) * (hi - lo) / 9.0
-
-
-def layer_costs(model, name: str) -> np.ndarray:
-    """One layer's per-edge costs in its original units (unchanged edges: the imported numbers)."""
-    v = model.layers[name]
-    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
-    if not isinstance(rg, dict) or rg.get("ranges", {}).get(name) is None:
-        return v.copy()
-    lo, hi = rg["ranges"][name]
-    out = from_unit(v, lo, hi)
-    orig = np.asarray(rg["original"][name], np.float64)
-    unit = np.asarray(rg["unit_values"][name], np.float64)
-    if len(orig) == len(v):
-        same = unit == v
-        out[same] = orig[same]
-    return out
 
 
 def _num(x: float):
@@ -317,7 +331,7 @@ def geojson_doc(model, layers=None) -> dict:
             write = {name: float(per[name][k]) for name in model.layers.names
                      if name != rg["layer"] and (name in changed or name in had)}
             for name in had & set(write):
-                if name not in changed:
+                if name not in changed and md is not None:
                     write[name] = md["layers"][name]  # unchanged: the original number as it was
             if write:
                 p.setdefault("metadata", {})["layers"] = write
@@ -333,10 +347,11 @@ def geojson_doc(model, layers=None) -> dict:
     n = g.n_nodes
     feats = []
     for k in range(n):
-        props = {"id": k, "frame": model.meta.get("frame", "map") if isinstance(model.meta, dict) else "map",
-                 "metadata": {"row": int(g.rowcol[k, 0]), "col": int(g.rowcol[k, 1])}}
+        node_meta: dict[str, float] = {"row": int(g.rowcol[k, 0]), "col": int(g.rowcol[k, 1])}
         if g.latlon is not None:
-            props["metadata"].update(lat=float(g.latlon[k, 0]), lon=float(g.latlon[k, 1]))
+            node_meta.update(lat=float(g.latlon[k, 0]), lon=float(g.latlon[k, 1]))
+        props = {"id": k, "frame": model.meta.get("frame", "map") if isinstance(model.meta, dict) else "map",
+                 "metadata": node_meta}
         feats.append({"type": "Feature", "properties": props,
                       "geometry": {"type": "Point", "coordinates": [float(g.xy[k, 0]), float(g.xy[k, 1])]}})
     src, dst = g.edge_src, g.indices

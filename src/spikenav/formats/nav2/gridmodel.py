@@ -38,7 +38,7 @@ from spikenav.formats.nav2.map_server import (
     read_pixels,
     read_yaml,
 )
-from spikenav.model import Model
+from spikenav.formats.parts import ModelParts
 
 #: Occupancy 0..99 -> cost 1..10.
 COST_PER_LEVEL = 1.0 / 11.0
@@ -101,7 +101,7 @@ def check_nodes(n: int, k: int = 1) -> None:
         need = 1
         while need * need * fits < n:
             need += 1
-        why = (f"the {MAX_GRID_NODES:,} waypoints a grid model may have" if fits == MAX_GRID_NODES else
+        why = (f"the {MAX_GRID_NODES:,} waypoints a grid model may have" if avail is None or fits == MAX_GRID_NODES else
                f"the {fits:,} waypoints whose model fits the {avail / 1e9:.1f} GB of memory available "
                f"(about {PLAN_BYTES_PER_NODE} bytes each to plan)")
         raise MapError(f"the map has {n:,} traversable cells{'' if k == 1 else f' at --downsample {k}'}, over {why}; "
@@ -162,6 +162,7 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
         if kind not in MASK_KINDS:
             raise MapError(f"unknown mask kind {kind!r}")
         m = read_map(mpath)
+        assert m.cells is not None  # read_map always reads the cells (MapInfo.cells is None only for a YAML alone)
         if m.cells.shape != cells.shape:
             raise MapError(f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map "
                            f"{cells.shape[1]}x{cells.shape[0]}")
@@ -189,18 +190,29 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
     return GridMap(keep, cells, layers, resolution, info.origin, meta, planes)
 
 
-def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
-                   downsample: int = 1, costs: str = "metric", inflation=None):
-    """Import a map_server map as a grid :class:`~spikenav.model.Model` (see :func:`grid_from_map`)."""
-    return model_of_grid(grid_from_map(path, unknown, layer, masks, downsample, costs, inflation))
+def map_parts(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
+              downsample: int = 1, costs: str = "metric", inflation=None) -> ModelParts:
+    r"""Import a map_server map as a grid model's parts (see :func:`grid_from_map`).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from spikenav.formats.nav2 import map_parts
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "map.pgm").write_bytes(b"P5 3 2 255 " + bytes([254, 254, 254, 254, 0, 254]))
+    >>> _ = (d / "map.yaml").write_text("image: map.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n"
+    ...                                 "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    >>> parts = map_parts(d / "map.yaml")
+    >>> parts.graph.n_nodes, parts.map_cells.shape
+    (5, (2, 3))
+    """
+    return grid_parts(grid_from_map(path, unknown, layer, masks, downsample, costs, inflation))
 
 
-def model_of_grid(gm: GridMap) -> Model:
-    """The :class:`~spikenav.model.Model` (waypoint graph and per-edge layers) of a grid map."""
+def grid_parts(gm: GridMap) -> ModelParts:
+    """The parts of a grid map's model: waypoint graph, per-edge layers, metadata and map cells."""
     g, layers = gm.to_parts()
-    model = Model(g, layers, meta=gm.meta)
-    model.map_cells = gm.cells
-    return model
+    return ModelParts(g, layers, gm.meta, gm.cells)
 
 
 def _cost_meta(costs: str, inflation) -> dict:
@@ -215,7 +227,8 @@ def map_frame(model) -> tuple[float, tuple[float, float, float]]:
     """
     m = model.meta.get("map") if isinstance(model.meta, dict) else None
     if isinstance(m, dict) and "resolution" in m and "origin" in m:
-        return float(m["resolution"]), tuple(float(v) for v in m["origin"])
+        ox, oy, yaw = (float(v) for v in m["origin"])
+        return float(m["resolution"]), (ox, oy, yaw)
     g = model.graph
     rc, xy = g.rowcol, g.xy
     card = (np.abs(rc[g.indices] - rc[g.edge_src]).sum(axis=1) == 1)

@@ -124,9 +124,9 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
 
 def _read_network(path: Path, targets: dict | None) -> tuple[WaypointGraph, dict[str, np.ndarray]]:
     """The network's waypoint graph and the layers the twin reproduces (``targets`` replacing them)."""
-    from spikenav.formats.authors.legacy import import_legacy
+    from spikenav.formats.authors.legacy import legacy_parts
 
-    model = import_legacy(path)
+    model = legacy_parts(path)  # the graph and layers (the Model is built a layer up)
     g = model.graph
     missing = [name for name in TWIN_LAYERS if name not in model.layers]
     if missing:

@@ -4,14 +4,20 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from spikenav.core.errors import QueryError, SpikenavError
 from spikenav.core.graph import GraphError, WaypointGraph
 from spikenav.core.layers import STANDARD_LAYERS, CostLayers, CostMap
+from spikenav.formats.parts import ModelParts
 from spikenav.learning.fillin import fill_unlearned as _fill_unlearned
 from spikenav.planners.base import PlanResult, make_planner
+
+if TYPE_CHECKING:  # the compiled plans load numba: imported when a model first plans
+    from spikenav.swp.fastplan import FastPlan
+    from spikenav.swp.goal_wave import GoalPlan, NoGoalPlan
 
 Cell = tuple[int, int]
 
@@ -22,10 +28,25 @@ class Model:
     Parameters
     ----------
     graph : WaypointGraph
-    layers : CostLayers
-        One value per edge of ``graph`` in each layer.
+    layers : CostLayers, optional
+        One value per edge of ``graph`` in each layer; default the standard layers, all 1.
     meta : dict, optional
         JSON-serialisable provenance (source, trials, seed, ...), saved with the model.
+
+    Raises
+    ------
+    GraphError
+        If ``layers`` do not have one value per edge of ``graph``.
+
+    Examples
+    --------
+    >>> from spikenav.core.graph import WaypointGraph
+    >>> from spikenav.model import Model
+    >>> model = Model(WaypointGraph.grid(3, 3))
+    >>> model.layers["obstacle"] = [5.0] * model.graph.n_edges  # ignored below: only "current" is planned on
+    >>> result = model.plan((0, 0), (2, 2), layers=["current"])
+    >>> result.path[0], result.path[-1], len(result.path)
+    ((0, 0), (2, 2), 3)
     """
 
     def __init__(self, graph: WaypointGraph, layers: CostLayers | None = None, meta: dict | None = None):
@@ -41,7 +62,7 @@ class Model:
         self._costmaps: dict = {}
         self._planners: dict = {}
         self._fast: dict = {}  # (layers, delay_resolution) -> swp.fastplan.FastPlan (default SWP plan)
-        self._fast_default = None  # the same for layers=None, delay_resolution=1
+        self._fast_default: FastPlan | GoalPlan | NoGoalPlan | None = None  # the same for layers=None, delay_resolution=1
 
     def __repr__(self) -> str:
         return f"Model({self.graph!r}, layers={list(self.layers.names)})"
@@ -53,7 +74,15 @@ class Model:
 
         return save(self, path)
 
+    @classmethod
+    def from_parts(cls, parts: ModelParts) -> Model:
+        """The model of a reader's parts (:class:`~spikenav.formats.parts.ModelParts`)."""
+        model = cls(parts.graph, parts.layers, meta=parts.meta)
+        model.map_cells = parts.map_cells
+        return model
+
     def copy(self) -> Model:
+        """A copy with its own layers and metadata (the graph, which never changes, is shared)."""
         out = Model(self.graph, self.layers.copy(), meta=dict(self.meta))
         out.map_cells = self.map_cells
         return out
@@ -71,6 +100,8 @@ class Model:
             if not 0 <= int(where) < self.graph.n_nodes:
                 raise GraphError(f"node id {where} out of range")
             return int(where)
+        if isinstance(where, bool):  # as the graph says of anything that is not a (row, col)
+            raise GraphError(f"a waypoint is given as (row, col), got {where!r}")
         return self.graph.node(where)
 
     def costmap(self, layers: Iterable[str] | str | None = None, delay_resolution: int = 1, _fp=None) -> CostMap:
@@ -204,8 +235,8 @@ class Model:
             except (TypeError, ValueError):
                 return None
             fp = self._fast.get(key)
-        res = fp.plan(self, start, goal) if fp is not None else False
-        if res is not False:
+        res: PlanResult | None | bool = fp.plan(self, start, goal) if fp is not None else False
+        if res is not False and not isinstance(res, bool):
             return res
         try:  # first plan, or the model changed: prepare the plan for the current layers
             from spikenav.swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
@@ -231,7 +262,7 @@ class Model:
                 self._fast.clear()
             self._fast[key] = fp
         res = fp.plan(self, start, goal)
-        return res if res is not False else None
+        return res if res is not False and not isinstance(res, bool) else None
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -240,13 +271,3 @@ class Model:
         """An untrained model (every layer 1) on a grid."""
         graph = WaypointGraph.grid(rows, cols, spacing_m, removed=removed, origin=origin, rotation_deg=rotation_deg)
         return cls(graph, CostLayers(graph.n_edges, layers), meta=meta)
-
-
-def load(path: str | Path) -> Model:
-    """Read a model file written by :meth:`Model.save`."""
-    from spikenav.formats.modelfile import load as read_parts
-
-    graph, layers, meta, cells = read_parts(path)
-    model = Model(graph, layers, meta=meta)
-    model.map_cells = cells
-    return model
