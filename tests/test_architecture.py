@@ -125,7 +125,7 @@ def test_the_checker_sees_an_upward_import():
 MAX_MODULE_LINES = 400
 KNOWN_LONG_MODULES = {
     "cli/reproduce.py", "core/graph.py", "formats/modelfile.py", "formats/nir/exporter.py", "learning/agent.py",
-    "planners/dstar_lite.py", "swp/grid_engine.py", "worlds/park/leg.py",
+    "planners/dstar_lite.py", "worlds/park/leg.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
@@ -135,7 +135,7 @@ KNOWN_LONG_FUNCTIONS = {
     "formats/authors/legacy.py:parse_legacy_network", "formats/authors/plainpickle.py:safe_load_pickle",
     "formats/nav2/geojson.py:model_from_geojson", "formats/nir/exporter.py:to_nir", "formats/nir/exporter.py:run_nir",
     "learning/agent.py:_train_locked", "learning/bags.py:learn_from_bags", "paper/evaluation.py:evaluate_pairs",
-    "paper/table1_authors.py:reproduce_table1", "report/simulation.py:build_report", "swp/dynamics.py:simulate",
+    "paper/table1_authors.py:reproduce_table1", "report/simulation.py:build_report",
     "worlds/aldrich/build.py:build_twin", "worlds/park/terrain.py:build_layout",
 }
 

@@ -193,7 +193,7 @@ def test_park_query_counts_first_spikes_and_refires_apart(aldrich_model):
 
 def test_large_maps_take_the_planner_path():
     """From FAST_PLAN_MAX_NODES on, Model.plan goes through the SWP planner (its engine choice)."""
-    from spikenav.swp.fastplan import FAST_PLAN_MAX_NODES
+    from spikenav.swp.event.fastplan import FAST_PLAN_MAX_NODES
 
     m = Model.grid(64, 64)
     assert m.graph.n_nodes >= FAST_PLAN_MAX_NODES
@@ -219,7 +219,7 @@ def test_fast_path_refuses_what_the_general_path_refuses():
 def test_pairwise_sum_is_numpys_sum_to_the_last_bit():
     # The fast path's costs and lengths must equal make_result's np.sum (and the viewer's) exactly,
     # also past numpy's 128-value blocks, where it splits the range in halves.
-    from spikenav.swp.fastplan import pairwise_sum
+    from spikenav.swp.event.fastplan import pairwise_sum
 
     rng = np.random.default_rng(7)
     for n in [*range(0, 300), 1000, 4097, 50_001]:

@@ -11,7 +11,7 @@ from spikenav.core.layers import CostLayers
 from spikenav.formats.nav2.gridmodel import grid_graph
 from spikenav.formats.nav2.metric import METRIC_DELAY_UNITS
 from spikenav.model import Model
-from spikenav.swp.goal_wave import GoalLayout, GoalPlan, GoalQuery, goal_layout
+from spikenav.swp.grid.goal import GoalLayout, GoalPlan, GoalQuery, goal_layout
 
 
 def _model(keep, cost, resolution=0.05, metric=True):

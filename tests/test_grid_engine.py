@@ -10,8 +10,8 @@ from scipy.sparse.csgraph import dijkstra
 
 from spikenav.core.graph import WaypointGraph
 from spikenav.model import Model
-from spikenav.swp import engine
-from spikenav.swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery, grid_layout
+from spikenav.swp.event import engine
+from spikenav.swp.grid import GRID_ENGINE_MIN_NODES, GridQuery, grid_layout
 from spikenav.swp.neurocost import wavefront_counts
 from spikenav.swp.replan import Replanner
 
@@ -128,7 +128,7 @@ def test_grid_model_replans_after_a_layer_write():
 @given(rows=st.integers(1, 12), cols=st.integers(1, 12), seed=st.integers(0, 2**31), spacing=st.sampled_from([None, 1.0]))
 def test_full_grid_layout_without_tables(rows, cols, seed, spacing):
     # from_cell_costs keeps no node <-> cell tables; the same answers as the layout read from a graph and the CSR engine
-    from spikenav.swp.grid_engine import GridLayout
+    from spikenav.swp.grid import GridLayout
 
     rng = np.random.default_rng(seed)
     cost = rng.integers(1, 11, (rows, cols))
@@ -195,7 +195,7 @@ def test_imported_map_plans_on_grid_engine_like_csr(tmp_path, readout):
 def test_queries_see_delays_changed_in_place_between_waves():
     # incremental replanning changes the layout's delays in place (cells removed, returned, re-costed) and
     # the same query object then plans afresh: every answer is that of a query built on the new delays
-    from spikenav.swp.grid_engine import GridLayout
+    from spikenav.swp.grid import GridLayout
 
     rng = np.random.default_rng(11)
     cost = rng.integers(1, 11, (23, 31))

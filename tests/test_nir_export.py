@@ -43,7 +43,7 @@ def expected_first_spikes(model: Model, delays: np.ndarray, source: int) -> np.n
     from scipy.sparse.csgraph import dijkstra
 
     from spikenav.swp.dynamics import DEFAULT_BETA, simulate
-    from spikenav.swp.engine import full_wave
+    from spikenav.swp.event.engine import full_wave
 
     g = model.graph
     t_engine, _ = full_wave(g.indptr, g.indices, delays, source)

@@ -44,7 +44,6 @@ KNOWN_WITHOUT_ALL = {
     "spikenav.ros",
     "spikenav.ros.ros1",
     "spikenav.ros.ros2",
-    "spikenav.swp",
     "spikenav.viewer",
     "spikenav.worlds.aldrich",
     "spikenav.worlds.mujoco",

@@ -15,7 +15,7 @@ from spikenav.core.errors import NoPathError
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap
 from spikenav.planners.dstar_lite import DStarLitePlanner
-from spikenav.swp.grid_engine import GridLayout, GridQuery
+from spikenav.swp.grid import GridLayout, GridQuery
 from spikenav.swp.replan import ReplanError, Replanner
 
 

@@ -12,7 +12,8 @@ from spikenav.core.errors import NoPathError
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap, rescale, to_delays
 from spikenav.planners.swp import SWPPlanner
-from spikenav.swp import dynamics, engine, readout
+from spikenav.swp import dynamics, readout
+from spikenav.swp.event import engine
 
 
 @st.composite

@@ -208,13 +208,13 @@ class Model:
         if res is not False:
             return res
         try:  # first plan, or the model changed: prepare the plan for the current layers
-            from spikenav.swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
+            from spikenav.swp.event.fastplan import FAST_PLAN_MAX_NODES, FastPlan
 
             if not self.layers.version or self.graph.multi:
                 # (a multigraph's parallel synapses: the general path scores the one that fired first)
                 return None
             if self.metric and self.graph.n_nodes >= FAST_PLAN_MAX_NODES:
-                from spikenav.swp.goal_wave import GoalPlan, NoGoalPlan
+                from spikenav.swp.grid.goal import GoalPlan, NoGoalPlan
 
                 cm = self.costmap(layers, delay_resolution)
                 fp = GoalPlan.build(self, cm) or NoGoalPlan(self)  # not a grid model: the general path

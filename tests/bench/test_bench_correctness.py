@@ -12,7 +12,7 @@ from spikenav.bench.context import load_park
 from spikenav.bench.grids import cost_grid, grid_csr
 from spikenav.bench.kernels import all_pairs_metrics
 from spikenav.core.graph import WaypointGraph
-from spikenav.swp import engine
+from spikenav.swp.event import engine
 
 
 @pytest.fixture(scope="module")

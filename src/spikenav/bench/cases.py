@@ -27,7 +27,7 @@ from spikenav.bench.timing import measure, timed
 def case_big_wave(ctx: Context) -> dict:
     from scipy.sparse.csgraph import dijkstra
 
-    from spikenav.swp import engine
+    from spikenav.swp.event import engine
 
     side = ctx.big_side
     G, build_grid = timed(lambda: cost_grid(side, side, 10, ctx.seed))
@@ -61,7 +61,7 @@ def case_big_wave(ctx: Context) -> dict:
 
 def big_query_problem(side: int, seed: int = 0):
     """Grid, our prepared query object and the corner-to-corner query."""
-    from spikenav.swp import engine
+    from spikenav.swp.event import engine
 
     G = cost_grid(side, side, 10, seed)
     diag = np.where(G.elen > 1.0, np.sqrt(2.0), 1.0)
@@ -189,7 +189,7 @@ def case_memory(ctx: Context) -> dict:
 
 
 def case_scaling(ctx: Context) -> dict:
-    from spikenav.swp import engine
+    from spikenav.swp.event import engine
 
     rows = []
     for side in ctx.scaling_sides:
@@ -248,7 +248,7 @@ def _scaling_figure(rows, slope, path: Path) -> Path:
 # ============================================================================ learning
 def case_learning(ctx: Context) -> dict:
     from spikenav.learning import eprop
-    from spikenav.swp import engine
+    from spikenav.swp.event import engine
 
     park = ctx.park()
     model, g, cm = park["model"], park["graph"], park["costmap"]

@@ -129,7 +129,7 @@ def case_grid_query(ctx) -> dict:
 def case_grid_wave(ctx) -> dict:
     from scipy.sparse.csgraph import dijkstra
 
-    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.grid import GridLayout, GridQuery
 
     side = _side(ctx)
     cost = cell_cost(side, ctx.seed)
@@ -174,7 +174,7 @@ numpy_kb = peak_kb()
 if who == "goal":
     import numba  # noqa: F401
     numba_kb = peak_kb()
-    from spikenav.swp.goal_wave import GoalLayout, GoalQuery
+    from spikenav.swp.grid import GoalLayout, GoalQuery
     GoalQuery(GoalLayout.from_cell_costs(np.ones((4, 4)), 100))(0, 15)  # runtime loaded, kernels compiled
     base = peak_kb()
     cost = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64)
@@ -184,7 +184,7 @@ if who == "goal":
 elif who == "ours":
     import numba  # noqa: F401  (llvmlite's LLVM library is mapped here)
     numba_kb = peak_kb()
-    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.grid import GridLayout, GridQuery
     GridQuery(GridLayout.from_cell_costs(np.ones((4, 4), np.int64)))(0, 15)  # runtime loaded, kernels compiled
     base = peak_kb()
     cost = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64)
@@ -260,7 +260,7 @@ def case_grid_scaling(ctx) -> dict:
     counts the time other processes are given, which falls mostly on the long waves and tilts the
     slope. The wall-time slope is reported beside it.
     """
-    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.grid import GridLayout, GridQuery
 
     sides = (30, 60, 120) if ctx.quick else (100, 200, 500, 1000, 2000, 4000)
     queries = {side: GridQuery(GridLayout.from_cell_costs(cell_cost(side, ctx.seed))) for side in sides}

@@ -25,7 +25,7 @@ def case_park_query(ctx: Context) -> dict:
     """
     from scipy.sparse.csgraph import dijkstra
 
-    from spikenav.swp import engine
+    from spikenav.swp.event import engine
 
     park = ctx.park()
     model, g, cm, pairs = park["model"], park["graph"], park["costmap"], park["pairs"]

@@ -35,7 +35,7 @@ def _clock(fn):
 
 def _warm_kernels():
     """Load the compiled kernels (a tiny map, its own objects): the timed calls then measure work only."""
-    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.grid import GridLayout, GridQuery
     from spikenav.swp.replan import Replanner
 
     small = np.random.default_rng(0).integers(1, 11, (30, 30))
@@ -54,7 +54,7 @@ def case_replan(ctx) -> dict:
     from spikenav.core.graph import WaypointGraph
     from spikenav.core.layers import CostMap
     from spikenav.planners.dstar_lite import DStarLitePlanner
-    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.grid import GridLayout, GridQuery
     from spikenav.swp.replan import Replanner
 
     side = _side(ctx)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from spikenav.swp.engine import _bucket_mask, _full_wave_alloc
+from spikenav.swp._queue import bucket_mask as _bucket_mask
+from spikenav.swp.event._kernels import _full_wave_alloc
 
 
 @njit(cache=True, parallel=True)

@@ -208,7 +208,7 @@ def _threading_layer() -> str:
     try:
         return numba.threading_layer()
     except ValueError:  # no parallel kernel has run yet
-        from spikenav.swp import engine
+        from spikenav.swp.event import engine
 
         engine.batch_waves(np.array([0, 1, 2]), np.array([1, 0]), np.array([1, 1]), np.array([0, 1]))
         try:

@@ -187,7 +187,7 @@ def chunk_rows(arrays: dict, planner: str, sources: np.ndarray, min_grid_distanc
         ``planner`` has no per-source tree.
     """
     from spikenav.planners._tree import _trees
-    from spikenav.swp import engine
+    from spikenav.swp.event import engine
 
     check_planners([planner])
     a = arrays

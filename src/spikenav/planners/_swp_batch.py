@@ -14,7 +14,7 @@ from numba import njit, prange
 
 from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path
 from spikenav.planners._tree import batch_from_parents
-from spikenav.swp import engine as swp_engine
+from spikenav.swp.event import engine as swp_engine
 from spikenav.swp.readout import _legacy_trace
 
 

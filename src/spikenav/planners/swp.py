@@ -7,9 +7,9 @@ import numpy as np
 from spikenav.core.errors import NoPathError
 from spikenav.planners.base import PlannerError, PlanResult, register
 from spikenav.swp import dynamics, neurocost
-from spikenav.swp import engine as swp_engine
 from spikenav.swp import readout as readouts
-from spikenav.swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery
+from spikenav.swp.event import engine as swp_engine
+from spikenav.swp.grid import GRID_ENGINE_MIN_NODES, GridQuery
 
 
 @register("swp")
@@ -149,7 +149,7 @@ def grid_result(graph, costmap, nodes, **extra) -> PlanResult:
     """:func:`~spikenav.planners.base.make_result` with the path's edges found in one compiled loop
     (any graph; named for the large grid maps where the per-step Python lookups showed).
     """
-    from spikenav.swp.grid_kernels import edge_ids
+    from spikenav.swp.grid._kernels import edge_ids
 
     nodes = np.asarray(nodes, np.int64)
     edges = np.empty(max(len(nodes) - 1, 0), np.int64)

@@ -23,8 +23,8 @@ from spikenav.swp import (
     dynamics,
     neurocost,
 )
-from spikenav.swp import engine as swp_engine
 from spikenav.swp import readout as readouts
+from spikenav.swp.event import engine as swp_engine
 from spikenav.swp.wave import Wave
 
 #: Recovery value of the fire-once network: far below any input count a plan can bring

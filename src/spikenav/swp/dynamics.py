@@ -48,6 +48,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
 from spikenav.core.errors import NoPathError
@@ -113,83 +114,107 @@ def simulate(
     NoPathError
         If ``goal`` can never fire.
     """
-    indptr = np.asarray(indptr, dtype=np.int64)
-    indices = np.asarray(indices, dtype=np.int64)
-    delays = np.asarray(delays, dtype=np.int64)
-    n = len(indptr) - 1
-    m = len(indices)
-    if len(delays) != m:
-        raise ValueError(f"one delay per edge expected ({m}), got {len(delays)}")
-    if m and delays.min() < 1:
-        raise ValueError("SWP delays are integers >= 1")
-    if beta >= 0:
-        raise ValueError("beta must be negative")
-    if not (0 <= source < n) or (goal is not None and not (0 <= goal < n)):
-        raise ValueError("source/goal out of range")
-
-    # Preallocated state and scratch arrays: every step below is the same whole-array update
-    # of Eqs. (1)-(4), done in place (no per-step allocation except the spike records).
-    src_of_edge = np.repeat(np.arange(n), np.diff(indptr))
-    countdown = np.zeros(m, dtype=np.int64)  # d_ij per synapse
-    first = np.full(n, -1, dtype=np.int64)
-    times, neurons = [], []
-    in_flight = np.empty(m, dtype=bool)
-    arrived = np.empty(m, dtype=bool)
-    scratch = np.empty(m, dtype=bool)
-    restart = np.empty(m, dtype=bool)
-    # toward_new[e]: the target of synapse e has not fired yet (first[indices] < 0), kept up to
-    # date as neurons first fire instead of being recomputed every step.
-    unfired = np.ones(n, dtype=bool)
-    toward_new = np.ones(m, dtype=bool)
-    v = np.empty(n, dtype=np.int64)
-    fired = np.zeros(n, dtype=bool)
-    beta = int(beta)
-
-    # Step 0: the start neuron is driven to v = 1; u(-1) = 0 everywhere.
+    net = _Network(indptr, indices, delays, source, goal, beta)
     t = 0
-    fired[source] = True
-    u = np.zeros(n, dtype=np.int64)
-    u[source] = beta  # Eq. 2 at t = 0
-    ids = np.array([source], dtype=np.int64)
-    events = 0
+    ids = np.array([source], dtype=np.int64)  # step 0: the start neuron is driven to v = 1
     while True:
-        if ids.size:
-            times.append(np.full(ids.size, t, dtype=np.int64))
-            neurons.append(ids)
-            new = ids[unfired[ids]]
-            if new.size:
-                first[new] = t
-                unfired[new] = False
-                np.take(unfired, indices, out=toward_new)
-            # Eq. 4: a spike starts the countdown of each outgoing synapse; a synapse still
-            # carrying a spike keeps it (see "One spike per synapse" in the module docstring).
-            np.take(fired, src_of_edge, out=restart)
-            np.logical_and(restart, countdown == 0, out=restart)
-            np.copyto(countdown, delays, where=restart)
-        if goal is not None and first[goal] >= 0:
+        net.fire(ids, t)
+        if goal is not None and net.first[goal] >= 0:
             break
-        np.greater(countdown, 0, out=in_flight)
-        # Only a spike travelling toward a neuron that never fired can change the outcome.
-        np.logical_and(in_flight, toward_new, out=scratch)
-        if not scratch.any():
+        if not net.can_reach_new():
             if goal is not None:
                 raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
             break
         if max_steps is not None and t >= max_steps:
             raise NoPathError(f"goal did not fire within {max_steps} steps")
         t += 1
-        np.subtract(countdown, in_flight, out=countdown)
-        np.equal(countdown, 0, out=arrived)
+        ids = net.step()
+    return SpikeTable(np.concatenate(net.times), np.concatenate(net.neurons), net.first, t, net.events)
+
+
+class _Network:
+    """The state of Eqs. (1)-(4) on one network, updated in place step by step.
+
+    Every array is preallocated: each step is the same whole-array update, done in place (no
+    per-step allocation except the spike records).
+    """
+
+    def __init__(self, indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, source: int,
+                 goal: int | None, beta: int) -> None:
+        self.indptr = np.asarray(indptr, dtype=np.int64)
+        self.indices = np.asarray(indices, dtype=np.int64)
+        self.delays = np.asarray(delays, dtype=np.int64)
+        n = len(self.indptr) - 1
+        m = len(self.indices)
+        if len(self.delays) != m:
+            raise ValueError(f"one delay per edge expected ({m}), got {len(self.delays)}")
+        if m and self.delays.min() < 1:
+            raise ValueError("SWP delays are integers >= 1")
+        if beta >= 0:
+            raise ValueError("beta must be negative")
+        if not (0 <= source < n) or (goal is not None and not (0 <= goal < n)):
+            raise ValueError("source/goal out of range")
+        self.n = n
+        self.beta = int(beta)
+        self.src_of_edge = np.repeat(np.arange(n), np.diff(self.indptr))
+        self.countdown = np.zeros(m, dtype=np.int64)  # d_ij per synapse
+        self.first = np.full(n, -1, dtype=np.int64)
+        self.times: list[npt.NDArray[np.int64]] = []
+        self.neurons: list[npt.NDArray[np.int64]] = []
+        self.in_flight = np.empty(m, dtype=bool)
+        self.arrived = np.empty(m, dtype=bool)
+        self.scratch = np.empty(m, dtype=bool)
+        self.restart = np.empty(m, dtype=bool)
+        # toward_new[e]: the target of synapse e has not fired yet (first[indices] < 0), kept up to
+        # date as neurons first fire instead of being recomputed every step.
+        self.unfired = np.ones(n, dtype=bool)
+        self.toward_new = np.ones(m, dtype=bool)
+        self.v = np.empty(n, dtype=np.int64)
+        self.fired = np.zeros(n, dtype=bool)
+        self.fired[source] = True
+        self.u = np.zeros(n, dtype=np.int64)  # u(-1) = 0 everywhere
+        self.u[source] = self.beta  # Eq. 2 at t = 0
+        self.events = 0
+
+    def fire(self, ids: npt.NDArray[np.int64], t: int) -> None:
+        """Record the spikes of neurons ``ids`` at step ``t`` and start their synapses (Eq. 4)."""
+        if not ids.size:
+            return
+        self.times.append(np.full(ids.size, t, dtype=np.int64))
+        self.neurons.append(ids)
+        new = ids[self.unfired[ids]]
+        if new.size:
+            self.first[new] = t
+            self.unfired[new] = False
+            np.take(self.unfired, self.indices, out=self.toward_new)
+        # Eq. 4: a spike starts the countdown of each outgoing synapse; a synapse still
+        # carrying a spike keeps it (see "One spike per synapse" in the module docstring).
+        np.take(self.fired, self.src_of_edge, out=self.restart)
+        np.logical_and(self.restart, self.countdown == 0, out=self.restart)
+        np.copyto(self.countdown, self.delays, where=self.restart)
+
+    def can_reach_new(self) -> bool:
+        """Whether a spike is in flight toward a neuron that never fired (only such a spike can
+        change the outcome); also marks the synapses in flight for :meth:`step`.
+        """
+        np.greater(self.countdown, 0, out=self.in_flight)
+        np.logical_and(self.in_flight, self.toward_new, out=self.scratch)
+        return bool(self.scratch.any())
+
+    def step(self) -> npt.NDArray[np.int64]:
+        """One step of Eqs. (1)-(3); returns the neurons that fire in it."""
+        in_flight, arrived, u = self.in_flight, self.arrived, self.u
+        np.subtract(self.countdown, in_flight, out=self.countdown)
+        np.equal(self.countdown, 0, out=arrived)
         np.logical_and(arrived, in_flight, out=arrived)
-        events += int(np.count_nonzero(arrived))
-        current = np.bincount(indices[arrived], minlength=n)  # Eq. 3: I_i(t)
-        np.add(u, current, out=v)  # Eq. 1: v_i(t) = u_i(t-1) + I_i(t)
-        np.greater_equal(v, 1, out=fired)
+        self.events += int(np.count_nonzero(arrived))
+        current = np.bincount(self.indices[arrived], minlength=self.n)  # Eq. 3: I_i(t)
+        np.add(u, current, out=self.v)  # Eq. 1: v_i(t) = u_i(t-1) + I_i(t)
+        np.greater_equal(self.v, 1, out=self.fired)
         np.add(u, 1, out=u)  # Eq. 2: u_i(t) = beta if fired, else min(u_i(t-1) + 1, 0)
         np.minimum(u, 0, out=u)
-        np.copyto(u, beta, where=fired)
-        ids = np.flatnonzero(fired)
-    return SpikeTable(np.concatenate(times), np.concatenate(neurons), first, t, events)
+        np.copyto(u, self.beta, where=self.fired)
+        return np.flatnonzero(self.fired)
 
 
 @njit(cache=True)

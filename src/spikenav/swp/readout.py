@@ -26,8 +26,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp.bucket_queue import LENGTH_TOL_M
-from spikenav.swp.wave_kernels import _trace, reverse_prefix
+from spikenav.swp._trace import LENGTH_TOL_M, follow_parents, reverse_prefix
 
 READOUTS = ("causal", "legacy")
 
@@ -63,7 +62,7 @@ def causal_parents(indptr, indices, delays, elen, first_spike, source):
 def trace_parents(parent: np.ndarray, source: int, goal: int) -> np.ndarray:
     """Node path from ``source`` to ``goal`` following ``parent`` links."""
     out = np.empty(len(parent), dtype=np.int64)
-    k = _trace(parent, int(source), int(goal), out)
+    k = follow_parents(parent, int(source), int(goal), out)
     return out[:k].copy()
 
 

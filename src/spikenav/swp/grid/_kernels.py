@@ -10,7 +10,7 @@ of cell ``i`` are ``i + off[d]`` without bounds checks. A synapse's delay is eit
   one neuron differ (``dcell`` is then empty).
 
 The queue, the stale-entry rule, the LIFO order inside a bucket and the causal tie-break are
-those of :func:`spikenav.swp.wave_kernels._wave`, and neighbours are visited in ascending cell
+those of :func:`spikenav.swp.event._kernels._wave`, and neighbours are visited in ascending cell
 order (= ascending node id), so first-spike times, causes and spike counts are the same as the
 CSR engine's. A cause is stored as the direction it came from (one byte per cell, 255: none).
 Synaptic events (deliveries up to the goal's step, see :mod:`spikenav.swp.neurocost`) are
@@ -22,7 +22,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp.bucket_queue import _BLOCK_LOG, _BLOCK_MASK, LENGTH_TOL_M
+from spikenav.swp._queue import block_free, block_push, block_span, block_start, block_take
+from spikenav.swp._trace import LENGTH_TOL_M, follow_dirs
 
 NO_DIR = 255
 
@@ -36,27 +37,23 @@ def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first,
     a step in direction ``d`` (empty: no lengths, ties go to the lowest id). With
     ``causes=False`` neither ``pdir`` nor ``length`` is touched (first-spike times only).
     Returns ``(goal_time, spikes, events)``; ``spikes < 0``: the block pool was too small.
+
+    One function, over 80 lines: the wave is one loop whose state (time, queue scalars, counts)
+    the compiler keeps in registers.
     """
     n = t_first.shape[0]
-    nb = mask + 1
-    nblocks = link.shape[0]
     has_len = dlen.shape[0] > 0 and causes
     percell = dcell.shape[0] > 0
     for q in range(cells.shape[0]):
         t_first[cells[q]] = unreached
-    for b in range(nb):
-        tail[b] = 0
+    for b in range(mask + 1):
         ring[b] = 0
     t_first[source] = 0
     if causes:
         pdir[source] = NO_DIR
     if has_len:
         length[source] = 0.0
-    link[0] = -1
-    pool[0] = source
-    tail[0] = 1
-    nused = 1
-    free_head = -1
+    free_head, nused = block_start(pool, link, tail, source)
     pending = 1
     t = 0
     spikes = 0
@@ -66,75 +63,58 @@ def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first,
         b = t & mask
         events += ring[b]
         ring[b] = 0
-        p = tail[b]
-        if p > 0:
-            tail[b] = 0
-            while p > 0:
-                blk = (p - 1) >> _BLOCK_LOG
-                first = blk << _BLOCK_LOG
-                prev = link[blk]
-                pending -= p - first
-                for q in range(p - 1, first - 1, -1):
-                    i = pool[q]
-                    if t_first[i] != t:
+        p = block_take(tail, b)
+        while p > 0:
+            blk, first, rest = block_span(link, p)
+            pending -= p - first
+            for q in range(p - 1, first - 1, -1):
+                i = pool[q]
+                if t_first[i] != t:
+                    continue
+                spikes += 1
+                if i == goal:
+                    goal_time = t
+                if goal_time >= 0:
+                    continue
+                li = length[i] if has_len else 0.0
+                for d in range(8):
+                    j = i + off[d]
+                    if percell:
+                        dd = np.int64(dcell[j])
+                    else:
+                        dd = np.int64(ddir[8 * i + d])
+                    if dd == 0:
                         continue
-                    spikes += 1
-                    if i == goal:
-                        goal_time = t
-                    if goal_time >= 0:
+                    tj = t + dd
+                    ring[tj & mask] += 1
+                    tt = t_first[j]
+                    if tj > tt:
                         continue
-                    li = length[i] if has_len else 0.0
-                    for d in range(8):
-                        j = i + off[d]
-                        if percell:
-                            dd = np.int64(dcell[j])
-                        else:
-                            dd = np.int64(ddir[8 * i + d])
-                        if dd == 0:
+                    if not causes:
+                        if tj == tt:
                             continue
-                        tj = t + dd
-                        ring[tj & mask] += 1
-                        tt = t_first[j]
-                        if tj > tt:
-                            continue
-                        if not causes:
-                            if tj == tt:
-                                continue
-                        elif tj == tt:
-                            par = j - off[pdir[j]]
-                            if has_len:
-                                lj = li + dlen[d]
-                                dl = lj - length[j]
-                                if dl < -LENGTH_TOL_M or (dl <= LENGTH_TOL_M and i < par):
-                                    pdir[j] = d
-                                    length[j] = lj
-                            elif i < par:
+                    elif tj == tt:
+                        par = j - off[pdir[j]]
+                        if has_len:
+                            lj = li + dlen[d]
+                            dl = lj - length[j]
+                            if dl < -LENGTH_TOL_M or (dl <= LENGTH_TOL_M and i < par):
                                 pdir[j] = d
-                            continue
-                        t_first[j] = tj
-                        if causes:
+                                length[j] = lj
+                        elif i < par:
                             pdir[j] = d
-                            if has_len:
-                                length[j] = li + dlen[d]
-                        bj = tj & mask
-                        pj = tail[bj]
-                        if (pj & _BLOCK_MASK) == 0:
-                            if free_head >= 0:
-                                nbk = free_head
-                                free_head = link[nbk]
-                            elif nused < nblocks:
-                                nbk = nused
-                                nused += 1
-                            else:
-                                return goal_time, -1, 0
-                            link[nbk] = ((pj - 1) >> _BLOCK_LOG) if pj > 0 else -1
-                            pj = nbk << _BLOCK_LOG
-                        pool[pj] = j
-                        tail[bj] = pj + 1
-                        pending += 1
-                link[blk] = free_head
-                free_head = blk
-                p = ((prev + 1) << _BLOCK_LOG) if prev >= 0 else 0
+                        continue
+                    t_first[j] = tj
+                    if causes:
+                        pdir[j] = d
+                        if has_len:
+                            length[j] = li + dlen[d]
+                    free_head, nused = block_push(pool, link, tail, tj & mask, j, free_head, nused)
+                    if nused < 0:
+                        return goal_time, -1, 0
+                    pending += 1
+            free_head = block_free(link, blk, free_head)
+            p = rest
         if goal_time >= 0:
             break
         t += 1
@@ -148,24 +128,6 @@ def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first,
     if n == 0:
         return -1, 0, 0
     return goal_time, spikes, events
-
-
-@njit(cache=True)
-def gtrace(pdir, off, source, goal, out):
-    """Follow causes (directions) from ``goal`` back to ``source`` into ``out``, start first; returns the count."""
-    k = 0
-    i = goal
-    while i != source:
-        out[k] = i
-        k += 1
-        i = i - off[pdir[i]]
-    out[k] = source
-    k += 1
-    for a in range(k // 2):
-        tmp = out[a]
-        out[a] = out[k - 1 - a]
-        out[k - 1 - a] = tmp
-    return k
 
 
 @njit(cache=True)
@@ -201,7 +163,7 @@ def gplan(dcell, ddir, off, dlen, cells, node_of, source, goal, mask, unreached,
         return -1, gt, spikes, events
     if gt < 0:
         return 0, gt, spikes, events
-    k = gtrace(pdir, off, cells[source], cells[goal], out)
+    k = follow_dirs(pdir, off, cells[source], cells[goal], out)
     for a in range(k):
         out[a] = node_of[out[a]]
     return k, gt, spikes, events

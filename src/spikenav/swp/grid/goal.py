@@ -1,7 +1,7 @@
 """The goal-directed spike wave (A* as a first-spike wave) on grid models, and ``Model.plan`` on it.
 
 :class:`GoalLayout` keeps a grid model's delays as two small integers per cell (entering it by a
-straight or by a diagonal step), :class:`GoalQuery` runs :func:`~spikenav.swp.goal_kernels.goal_wave`
+straight or by a diagonal step), :class:`GoalQuery` runs :func:`~spikenav.swp.grid._goal_kernels.goal_wave`
 on them (reduced delays ``D - h(u) + h(v)``, exact), and :class:`GoalPlan` is the prepared
 point-to-point plan that :meth:`spikenav.model.Model.plan` uses on metric grid maps.
 
@@ -18,9 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from spikenav.core.graph import NEIGHBOURS_8
-from spikenav.swp import goal_kernels as K
-from spikenav.swp.bucket_queue import _bucket_mask
-from spikenav.swp.grid_kernels import edge_ids, gtrace
+from spikenav.swp._queue import bucket_mask
+from spikenav.swp._trace import follow_dirs
+from spikenav.swp.grid import _goal_kernels as goal_kernels
+from spikenav.swp.grid._kernels import edge_ids
 
 #: The heuristic is used when at least this share of the neurons are entered at the least delay.
 HEURISTIC_MIN_SHARE = 0.5
@@ -31,6 +32,14 @@ class GoalLayout:
     """A grid model's delays per padded cell: ``dstr`` (entered straight) and ``ddia`` (diagonally),
     0 = no neuron, kept packed in ``dpack``; ``cells`` the padded cell of every node (None: a full
     grid, node ``r * cols + c``).
+
+    Examples
+    --------
+    >>> from spikenav.swp.grid import GoalLayout
+    >>> import numpy as np
+    >>> L = GoalLayout.from_cell_costs(np.array([[1, 1, 1], [1, 9, 1]]))
+    >>> L.shape, L.n_nodes
+    ((2, 3), 6)
     """
 
     shape: tuple[int, int]
@@ -98,6 +107,25 @@ class GoalLayout:
 def goal_layout(graph, delays) -> GoalLayout | None:
     """The layout of a grid model whose every pair of 8-neighbouring nodes is joined both ways and
     whose delays depend only on the cell entered and the step's kind; None for any other graph.
+
+    Parameters
+    ----------
+    graph : spikenav.core.graph.WaypointGraph
+        The model's graph.
+    delays : numpy.ndarray
+        Integer delay of each edge (1..65535).
+
+    Returns
+    -------
+    GoalLayout or None
+
+    Examples
+    --------
+    >>> from spikenav.swp.grid import goal_layout
+    >>> import spikenav
+    >>> m = spikenav.Model.grid(3, 4)
+    >>> goal_layout(m.graph, m.costmap().delays).shape
+    (3, 4)
     """
     rows, cols = graph.shape
     n = graph.n_nodes
@@ -113,7 +141,7 @@ def goal_layout(graph, delays) -> GoalLayout | None:
         return None
     nc = (rows + 2) * wp
     dstr, ddia = np.zeros(nc, np.uint16), np.zeros(nc, np.uint16)
-    if not K.scan_edges(np.ascontiguousarray(graph.indptr, np.int64), np.ascontiguousarray(graph.indices, np.int64),
+    if not goal_kernels.scan_edges(np.ascontiguousarray(graph.indptr, np.int64), np.ascontiguousarray(graph.indices, np.int64),
                         cells, delays, wp, dstr, ddia):
         return None
     return GoalLayout((rows, cols), dstr, ddia, None if n == rows * cols else cells.astype(np.int32))
@@ -126,6 +154,21 @@ class GoalQuery:
     the heuristic when at least :data:`HEURISTIC_MIN_SHARE` of the neurons are entered at the
     map's least delay, where it is nearly exact; else none, and the wave's windows are as wide as
     the least delay, which a weak heuristic would force down to one step).
+
+    Parameters
+    ----------
+    layout : GoalLayout
+        The grid model's delays.
+    heuristic : bool or None
+        As above.
+
+    Examples
+    --------
+    >>> from spikenav.swp.grid import GoalLayout, GoalQuery
+    >>> import numpy as np
+    >>> gq = GoalQuery(GoalLayout.from_cell_costs(np.array([[1, 1, 1], [1, 9, 1]])))
+    >>> gq(0, 5).tolist()  # the same path as the plain wave's
+    [0, 1, 5]
     """
 
     def __init__(self, layout: GoalLayout, heuristic: bool | None = None):
@@ -136,10 +179,10 @@ class GoalQuery:
         self.heuristic = heuristic
         # windows of 2**shift steps: at most the least (reduced) delay
         self.shift = 0 if heuristic else max(int(min(L.s, L.dg)).bit_length() - 1, 0)
-        self.mask = _bucket_mask((2 * L.max_delay >> self.shift) + 1)
+        self.mask = bucket_mask((2 * L.max_delay >> self.shift) + 1)
         self.state = L.dpack.astype(np.int64)  # per cell: time (high word) | delays (low word)
         L.dpack = None  # kept in state
-        self.state |= np.int64(K.UNREACHED) << 32
+        self.state |= np.int64(goal_kernels.UNREACHED) << 32
         self.pdir = np.zeros(nc, np.uint8)
         self.head = np.empty(self.mask + 1, np.int64)
         self._entries(max(L.n_nodes // 2, 1024))
@@ -159,7 +202,7 @@ class GoalQuery:
         s, g = (_padded_cell(L, v) for v in (source, goal))
         hs, hd = (L.s, L.dg) if self.heuristic else (0, 0)
         while True:
-            gt, spikes, events, used = K.goal_wave(self.state, L.wp, s, g, hs, hd, self.shift, self.mask, self.pdir,
+            gt, spikes, events, used = goal_kernels.goal_wave(self.state, L.wp, s, g, hs, hd, self.shift, self.mask, self.pdir,
                                                    self.ent_cell, self.ent_next, self.head)
             if used == -2:
                 raise OverflowError("a first-spike time passed 31 bits: the goal-directed wave cannot plan this query")
@@ -171,7 +214,7 @@ class GoalQuery:
             from spikenav.core.errors import NoPathError
 
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
-        k = gtrace(self.pdir, self._off, s, g, self.path)
+        k = follow_dirs(self.pdir, self._off, s, g, self.path)
         return L.nodes_of(self.path[:k])
 
 

@@ -26,8 +26,8 @@ import numpy as np
 from numba import njit
 
 from spikenav.planners.base import PlanResult
-from spikenav.swp.engine import PathQuery
-from spikenav.swp.wave_kernels import _plan
+from spikenav.swp.event._kernels import _plan
+from spikenav.swp.event.engine import PathQuery
 
 #: The fast path is for small maps, where per-call overheads are what a plan costs. From this
 #: size on, Model.plan goes through the SWP planner, which picks its engine for the map (the

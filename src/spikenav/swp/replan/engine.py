@@ -1,6 +1,6 @@
 """Incremental replanning for the SWP on grid models: after a change, only neurons whose
-first-spike time changes fire again (kernels in :mod:`spikenav.swp.replan_kernels`), or, with a
-goal, only those that can matter for the goal (:mod:`spikenav.swp.replan_goal_kernels`).
+first-spike time changes fire again (kernels in :mod:`spikenav.swp.replan._kernels`), or, with a
+goal, only those that can matter for the goal (:mod:`spikenav.swp.replan._goal_kernels`).
 
 >>> rp = Replanner(gq, source, goal=goal)  # doctest: +SKIP  (full waves from the robot and the goal)
 >>> rp.path(goal)                     # doctest: +SKIP
@@ -23,7 +23,7 @@ What is guaranteed, after every :meth:`Replanner.replan`:
 
 No call reads the whole map except :meth:`first_spike` (a new array of every node's time) and
 the construction. Delays are per cell (the cost of entering it), as in maps imported from images;
-the :class:`~spikenav.swp.grid_engine.GridQuery` shares them, so its later waves see the change.
+the :class:`~spikenav.swp.grid.engine.GridQuery` shares them, so its later waves see the change.
 Build the query for the replanner (``GridQuery.from_graph(graph, costmap.delays)``) rather than
 taking a model's cached planner's, whose delays must keep matching the model's layers.
 """
@@ -33,12 +33,13 @@ from __future__ import annotations
 import numpy as np
 
 from spikenav.core.errors import NoPathError, SpikenavError
-from spikenav.swp import cell_kernels as C
-from spikenav.swp import replan_goal_kernels as G
-from spikenav.swp import replan_kernels as K
-from spikenav.swp.grid_engine import GridLayout, GridQuery
-from spikenav.swp.grid_kernels import gtrace
-from spikenav.swp.replan_goal_run import run as _goal_run
+from spikenav.swp._trace import follow_dirs
+from spikenav.swp.grid import _cells as cell_kernels
+from spikenav.swp.grid.engine import GridQuery
+from spikenav.swp.grid.layout import GridLayout
+from spikenav.swp.replan import _goal_kernels as lpa
+from spikenav.swp.replan import _kernels as repair_kernels
+from spikenav.swp.replan._goal_run import run as _goal_run
 
 _NO_HD = np.zeros(0, np.uint8)  # prepare's hd without a goal
 _NO_CELLS = np.zeros(0, np.int32)  # its node -> cell table on a full grid (arithmetic)
@@ -59,8 +60,26 @@ class Replanner:
         Node id of the wave's start.
     goal : int, optional
         Node id of the goal: repairs are then goal-directed (Lifelong Planning A*, kernels in
-        :mod:`spikenav.swp.replan_goal_kernels`): a second full wave, from the goal, gives the
+        :mod:`spikenav.swp.replan._goal_kernels`): a second full wave, from the goal, gives the
         heuristic. Without it every repair keeps every neuron exact.
+
+    Raises
+    ------
+    ReplanError
+        If the query has no per-cell delays, or a change is out of range.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from spikenav.swp.grid import GridLayout, GridQuery
+    >>> from spikenav.swp.replan import Replanner
+    >>> gq = GridQuery(GridLayout.from_cell_costs(np.ones((3, 3), np.int64)))
+    >>> rp = Replanner(gq, 0, goal=8)
+    >>> rp.path(8).tolist()
+    [0, 4, 8]
+    >>> _ = rp.replan([4], [0])  # an obstacle in the middle: delay 0 removes the cell
+    >>> rp.path(8).tolist()
+    [0, 1, 5, 8]
     """
 
     def __init__(self, gq: GridQuery, source: int, goal: int | None = None):
@@ -82,7 +101,7 @@ class Replanner:
         self._lost = np.empty(nc, idt)  # pages are touched only as far as a repair needs them
         self._skeys = np.empty(nc, np.int64)  # boundary times of the lost neurons
         self._sitems = np.empty(nc, idt)
-        self._pdir = np.full(nc, C.NO_DIR, np.uint8)
+        self._pdir = np.full(nc, cell_kernels.NO_DIR, np.uint8)
         self._length = np.empty(nc if len(L.dlen) else 1, np.float64)
         self._head = np.empty(gq.mask + 1, np.int64)
         self._out = np.empty(max(gq.n, 1), np.int64)
@@ -125,9 +144,9 @@ class Replanner:
                 self._qprv, self._qkey, self._qk2, self._st, self._src)
 
     def _run(self, goal_cell: int, hmode: int, budget: int = 2**62) -> int:
-        while (status := _goal_run(*self._qargs(hmode, goal_cell), self._counts, budget)) == G.GROW:
+        while (status := _goal_run(*self._qargs(hmode, goal_cell), self._counts, budget)) == lpa.GROW:
             new = np.empty(4 * ((len(self._Q) - 2) // 2) + 2, np.int64)
-            G.regrow(self._Q, new, self._qnxt, self._qprv, self._qkey, self._qk2, self._st)
+            lpa.regrow(self._Q, new, self._qnxt, self._qprv, self._qkey, self._qk2, self._st)
             self._Q = new
         return status
 
@@ -140,11 +159,11 @@ class Replanner:
         if self.goal is None:
             return
         self._counts[:] = 0
-        if G.rekey_all(*self._qargs(0, self._gcell), self._lost):
-            if self._run(-1, 0, max(self.gq.n // 32, 16)) == G.BUDGET:
+        if lpa.rekey_all(*self._qargs(0, self._gcell), self._lost):
+            if self._run(-1, 0, max(self.gq.n // 32, 16)) == lpa.BUDGET:
                 self.gq.times(self.source)
                 np.copyto(self.t, self.gq.t_first)
-                G.clear(self._Q, self._qnxt, self._qkey, self._st)
+                lpa.clear(self._Q, self._qnxt, self._qkey, self._st)
         self.last_popped = int(self._counts[0])
 
     def replan(self, nodes, delays) -> int:
@@ -163,7 +182,7 @@ class Replanner:
             self._hcbuf, self._hdbuf = np.empty(m, np.int64), np.empty(m, np.int64)
         top = self._top
         hd = self._back.gq.layout.dcell if self.goal is not None else _NO_HD
-        m, nd, maxd, err = K.prepare(nodes, delays, self.gq.n, _NO_CELLS if L.full else L.cells, L.shape[1], top,
+        m, nd, maxd, err = repair_kernels.prepare(nodes, delays, self.gq.n, _NO_CELLS if L.full else L.cells, L.shape[1], top,
                                      self._src, hd, self._gcell, self._cbuf, self._dbuf, self._hcbuf, self._hdbuf)
         if err:
             raise ReplanError(("node id out of range", f"delays must be in 0..{top} here (0 removes a cell)",
@@ -179,7 +198,7 @@ class Replanner:
             self._head = np.empty(mask + 1, np.int64)
         if self.goal is not None:
             return self._replan_goal(cells, delays, nd)
-        n = K.repair(L.dcell, L.deg, L.off, self.t, self._src, cells, delays, mask, self._nxt, self._lost, self._skeys,
+        n = repair_kernels.repair(L.dcell, L.deg, L.off, self.t, self._src, cells, delays, mask, self._nxt, self._lost, self._skeys,
                      self._sitems)
         self.last_refired = int(n)
         return int(n)
@@ -189,13 +208,13 @@ class Replanner:
         nb = 0
         if nd:  # the heuristic's delays must stay at or below the current ones: repair its wave
             b = self._back
-            nb = K.repair(b.gq.layout.dcell, b.gq.layout.deg, L.off, b.t, b._src, self._hcbuf[:nd], self._hdbuf[:nd],
+            nb = repair_kernels.repair(b.gq.layout.dcell, b.gq.layout.deg, L.off, b.t, b._src, self._hcbuf[:nd], self._hdbuf[:nd],
                           b.gq.mask, b._nxt, b._lost, b._skeys, b._sitems)
         self._counts[:] = 0
         q = self._qargs(1, self._gcell)
-        G.apply_changes(q[0], q[1], L.deg, *q[2:], cells, delays)
+        lpa.apply_changes(q[0], q[1], L.deg, *q[2:], cells, delays)
         if nb:
-            G.rekey(*q, self._back._lost, min(int(nb), len(self._back._lost)))
+            lpa.rekey(*q, self._back._lost, min(int(nb), len(self._back._lost)))
         if L.dcell[self._gcell] > 0:  # (a removed goal never fires: nothing to settle)
             self._run(self._gcell, 1)
         self.last_popped = int(self._counts[0])
@@ -212,7 +231,7 @@ class Replanner:
         L = self.gq.layout
         out = np.empty(self.gq.n, np.int64)
         if L.full:
-            C.full_times(self.t, L.shape[0], L.shape[1], out)
+            cell_kernels.full_times(self.t, L.shape[0], L.shape[1], out)
         else:
             out[:] = self.t[L.cells]
         return out
@@ -227,7 +246,7 @@ class Replanner:
             self._complete()
         if self.t[g] < 0:
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {self.source}")
-        C.goal_causes(L.dcell, L.off, L.dlen, self.t, self._src, g, self.gq.mask, self._nxt, self._head, self._pdir,
+        cell_kernels.goal_causes(L.dcell, L.off, L.dlen, self.t, self._src, g, self.gq.mask, self._nxt, self._head, self._pdir,
                       self._length, self._lost)
-        k = gtrace(self._pdir, L.off, self._src, g, self._out)
+        k = follow_dirs(self._pdir, L.off, self._src, g, self._out)
         return L.nodes_of(self._out[:k])

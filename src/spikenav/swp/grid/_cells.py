@@ -6,14 +6,14 @@ time: neurons fire in time order, so a later arrival at ``j`` comes from a neuro
 earlier and carries the same delay. The wave then needs no stale-entry rule, no improvement of a
 queued time and no decrease-key: each neuron is put once on an intrusive list per bucket (``nxt``,
 one int32 per cell, pushed at the head: last in, first out, as the block queue of
-:func:`spikenav.swp.grid_kernels.gwave`), and a neighbour is tested with one load of its time,
+:func:`spikenav.swp.grid._kernels.gwave`), and a neighbour is tested with one load of its time,
 which also holds its delay while it is unreached (``-2 - dcell``; no neuron: -2).
 
 :func:`cwave` computes first-spike times only. Causes are read afterwards, and only where a path
 needs them: :func:`goal_causes` walks the goal's tight ancestors (``t[w] + dcell[v] == t[v]``)
 back in time, then sets their causes forward in time with the wave's rule (shortest route in
 metres, then the lowest id), which depends on the times alone. Spike and synaptic-event counts are
-those of :func:`~spikenav.swp.grid_kernels.gwave` (the tests compare all of it).
+those of :func:`~spikenav.swp.grid._kernels.gwave` (the tests compare all of it).
 """
 
 from __future__ import annotations
@@ -21,10 +21,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp.bucket_queue import LENGTH_TOL_M, _prefetch
-from spikenav.swp.grid_kernels import gtrace
+from spikenav.swp._queue import list_clear, list_push, list_take, prefetch
+from spikenav.swp._trace import LENGTH_TOL_M, follow_dirs
+from spikenav.swp.grid._kernels import NO_DIR
 
-NO_DIR = 255
 #: pdir value of a goal ancestor whose cause is not set yet (causes are 0..7 or NO_DIR).
 _ANCESTOR = 254
 
@@ -55,19 +55,20 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
     reached and with which delay (``dcell`` is not read in the inner loop). While a cell fires, the
     rows around the cell two places ahead in its bucket are prefetched (on large maps the wave
     front's rows do not stay in cache from one step to the next).
+
+    One function, over 80 lines: the wave is one loop whose state (time, list heads, counts) the
+    compiler keeps in registers, and the event count after it reads the wave's own lists.
     """
     nc = t_first.shape[0]
     for c in range(nc):
         t_first[c] = -2 - np.int64(dcell[c])
-    for b in range(mask + 1):
-        head[b] = -1
+    list_clear(head)
     # the offsets as scalars: LLVM must otherwise reload off[d] after every store (arrays may alias)
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
     up = off[1]
     down = off[6]
     t_first[source] = 0
-    nxt[source] = -1
-    head[0] = source
+    list_push(head, nxt, 0, source)
     pending = 1
     t = 0
     spikes = 0
@@ -75,8 +76,7 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
     fired_at = np.empty(mask + 1, np.int64)  # per step (mod mask + 1): the list of neurons that fired
     while pending > 0:
         b = t & mask
-        i = head[b]
-        head[b] = -1
+        i = list_take(head, b)
         fired_at[b] = i  # each neuron is queued once: its list stays intact after it fired
         ni = nxt[i] if i >= 0 else -1
         while i >= 0:
@@ -84,9 +84,9 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
             if ni >= 0:
                 nni = nxt[ni]
                 if nni >= 0:
-                    _prefetch(t_first, nni + up)
-                    _prefetch(t_first, nni + down)
-                    _prefetch(nxt, nni)
+                    prefetch(t_first, nni + up)
+                    prefetch(t_first, nni + down)
+                    prefetch(nxt, nni)
             pending -= 1
             spikes += 1
             if i == goal:
@@ -99,9 +99,7 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
                         continue
                     tj = t - 2 - v  # t + dcell[j]
                     t_first[j] = tj
-                    bj = tj & mask
-                    nxt[j] = head[bj]
-                    head[bj] = j
+                    list_push(head, nxt, tj & mask, j)
                     pending += 1
             i = ni
             ni = nni
@@ -136,25 +134,22 @@ def goal_causes(dcell, off, dlen, t_first, source, goal, mask, nxt, head, pdir, 
     The ancestors are found back in time from ``goal`` (a bucket queue on ``nxt``/``head``, each
     cell once, marked in ``pdir``) and listed in ``buf``; then, forward in time, each takes as its
     cause the tight input with the shortest route (``dlen[d]`` per direction; empty: all equal),
-    then the lowest id, as :func:`~spikenav.swp.grid_kernels.gwave` chooses among ties.
+    then the lowest id, as :func:`~spikenav.swp.grid._kernels.gwave` chooses among ties.
     Returns the number of ancestors (0: the goal did not fire).
     """
     tg = t_first[goal]
     if tg < 0:
         return 0
     has_len = dlen.shape[0] > 0
-    for b in range(mask + 1):
-        head[b] = -1
+    list_clear(head)
     pdir[goal] = _ANCESTOR
-    nxt[goal] = -1
-    head[tg & mask] = goal
+    list_push(head, nxt, tg & mask, goal)
     pending = 1
     tau = tg
     k = 0
     while pending > 0:
         b = tau & mask
-        v = head[b]
-        head[b] = -1
+        v = list_take(head, b)
         while v >= 0:
             nv = nxt[v]
             pending -= 1
@@ -166,9 +161,7 @@ def goal_causes(dcell, off, dlen, t_first, source, goal, mask, nxt, head, pdir, 
                     w = v - off[d]
                     if t_first[w] == tv and pdir[w] != _ANCESTOR:
                         pdir[w] = _ANCESTOR
-                        bw = tv & mask
-                        nxt[w] = head[bw]
-                        head[bw] = w
+                        list_push(head, nxt, tv & mask, w)
                         pending += 1
             v = nv
         tau -= 1
@@ -236,7 +229,7 @@ def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, t_fir
     if gt < 0:
         return 0, gt, spikes, events
     goal_causes(dcell, off, dlen, t_first, s, g, mask, nxt, head, pdir, length, buf)
-    k = gtrace(pdir, off, s, g, out)
+    k = follow_dirs(pdir, off, s, g, out)
     if cells.shape[0] > 0:
         for a in range(k):
             out[a] = node_of[out[a]]

@@ -1,7 +1,7 @@
 """Compiled kernels of incremental replanning on the grid engine (per-cell delays).
 
 The state is a full wave's first-spike times ``t`` from one source (cells padded as in
-:mod:`spikenav.swp.grid_kernels`; ``dcell[j]`` is the delay of entering cell ``j``, 0 = no
+:mod:`spikenav.swp.grid._kernels`; ``dcell[j]`` is the delay of entering cell ``j``, 0 = no
 neuron; ``t`` is -1 for a neuron that never fires and for a cell with no neuron). After delays
 change, only neurons whose first-spike time changes fire again:
 
@@ -13,19 +13,21 @@ change, only neurons whose first-spike time changes fire again:
   fire earlier, spreading while it improves a first-spike time.
 
 Every delay into a neuron is the same, so in each wave the first arrival at a neuron is final
-(as in :mod:`spikenav.swp.cell_kernels`): each neuron is queued at most once per phase, on an
+(as in :mod:`spikenav.swp.grid._cells`): each neuron is queued at most once per phase, on an
 intrusive list per bucket (``nxt``), with no decrease-key; the boundary's firings and the
 changed neurons join the bucket queue in time order from a sorted list. The work is
 proportional to the neurons that fire again and their neighbours, plus a sort of their boundary
 times (a counting sort over the time range they span). Times equal a fresh wave's exactly (the
 tests compare); the causal path to a goal is then read by
-:func:`spikenav.swp.cell_kernels.goal_causes` from the times alone.
+:func:`spikenav.swp.grid._cells.goal_causes` from the times alone.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from spikenav.swp._queue import list_push, list_take
 
 #: ``t`` of a neuron whose time rose and whose new time is not known yet (during a repair).
 _LOST = -3
@@ -64,12 +66,6 @@ def _sorted_order(keys, n):
 
 
 @njit(cache=True, inline="always")
-def _push(head, nxt, b, v):
-    nxt[np.uint64(v)] = head[b]
-    head[b] = v
-
-
-@njit(cache=True, inline="always")
 def _set_delay(dcell, deg, off, v, new):
     """``dcell[v] = new``, keeping the neighbour counts when a neuron appears or disappears."""
     if (dcell[v] > 0) != (new > 0):
@@ -92,7 +88,7 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skey
     ``mask + 1`` buckets, a power of two above every delay (old and new); ``nxt`` (int per cell)
     holds the bucket lists, ``lost`` (int per cell) receives the neurons whose time rose,
     ``skeys``/``sitems`` (int per cell) their boundary times. ``deg``
-    (neighbour counts, :func:`~spikenav.swp.cell_kernels.cwave`) is kept up to date.
+    (neighbour counts, :func:`~spikenav.swp.grid._cells.cwave`) is kept up to date.
     Returns the number of neurons that fired again.
     """
     nb = mask + 1
@@ -176,12 +172,10 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
         if pending == 0 and keys[order[si]] > cur:
             cur = keys[order[si]]
         while si < ns and keys[order[si]] == cur:  # a changed neuron whose old time is now
-            _push(head, nxt, cur & mask, items[order[si]])
+            list_push(head, nxt, cur & mask, items[order[si]])
             pending += 1
             si += 1
-        b = cur & mask
-        v = head[b]
-        head[b] = -1
+        v = list_take(head, cur & mask)
         while v >= 0:  # neurons of old time cur that may have lost their tight inputs
             nv = nxt[_u(v)]
             pending -= 1
@@ -203,7 +197,7 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
                     tx = np.int64(t[_u(x)])
                     if tx == cur + np.int64(dcell[_u(x)]):  # (no neuron: t = -1; queued, lost: t < -1)
                         t[_u(x)] = _QUEUED
-                        _push(head, nxt, tx & mask, x)
+                        list_push(head, nxt, tx & mask, x)
                         pending += 1
             v = nv
         cur += 1
@@ -229,12 +223,10 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
             if t[_u(v)] < -2:
                 tv = cur + np.int64(dcell[_u(v)])
                 t[_u(v)] = tv
-                _push(head, nxt, tv & mask, v)
+                list_push(head, nxt, tv & mask, v)
                 pending += 1
             si += 1
-        b = cur & mask
-        v = head[b]
-        head[b] = -1
+        v = list_take(head, cur & mask)
         while v >= 0:
             nv = nxt[_u(v)]
             pending -= 1
@@ -244,7 +236,7 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
                 if t[_u(x)] < -2:
                     tx = cur + np.int64(dcell[_u(x)])
                     t[_u(x)] = tx
-                    _push(head, nxt, tx & mask, x)
+                    list_push(head, nxt, tx & mask, x)
                     pending += 1
             v = nv
         cur += 1
@@ -270,12 +262,10 @@ def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
             tv = cur + np.int64(dcell[v])
             if t[v] < 0 or tv < t[v]:
                 t[v] = tv
-                _push(head, nxt, tv & mask, v)
+                list_push(head, nxt, tv & mask, v)
                 pending += 1
             si += 1
-        b = cur & mask
-        v = head[b]
-        head[b] = -1
+        v = list_take(head, cur & mask)
         while v >= 0:
             nv = nxt[_u(v)]
             pending -= 1
@@ -291,7 +281,7 @@ def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
                 tt = np.int64(t[_u(x)])
                 if tt < 0 or tx < tt:
                     t[_u(x)] = tx
-                    _push(head, nxt, tx & mask, x)
+                    list_push(head, nxt, tx & mask, x)
                     pending += 1
             v = nv
         cur += 1

@@ -14,12 +14,12 @@ the goal (``h[u] <= dcell[v] + h[v]`` for every synapse ``u -> v``):
   kept apart on the far list);
 * ``hmode = 0``: ``h = 0`` (a plain time-ordered repair, used to complete every neuron).
 
-:func:`~spikenav.swp.replan_goal_run.run` pops neurons in key order (a bucket per key value,
+:func:`~spikenav.swp.replan._goal_run.run` pops neurons in key order (a bucket per key value,
 doubly linked lists so that a key can change in place) until the goal is consistent and no queued key is at most the goal's
 (``t[goal] + h[goal]``), ties included. Then (LPA*'s invariant, with ``h`` consistent) every
 neuron with ``T + h <= K`` holds its exact time ``T``, and no neuron holds a time below its exact
 one with ``t + h <= K``: the goal's tight ancestors are exact and none of their neighbours looks
-tight falsely, so the causal readout (:func:`~spikenav.swp.cell_kernels.goal_causes`) equals a fresh
+tight falsely, so the causal readout (:func:`~spikenav.swp.grid._cells.goal_causes`) equals a fresh
 wave's. (Both follow from the final state alone: a neuron with ``t`` too high on its exact route,
 or too low, leads by consistency of ``h`` to a queued neuron of key ``<= K``.) Neurons not popped
 keep their inconsistency in the queue, which persists across repairs.
@@ -36,11 +36,12 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp.replan_kernels import _set_delay
+from spikenav.swp._queue import dlist_push, dlist_unlink
+from spikenav.swp.replan._kernels import _set_delay
 
 #: Key of a neuron that cannot reach the goal, and "infinite" time.
 KINF = np.int64(1) << 62
-#: :func:`~spikenav.swp.replan_goal_run.run` status: done; the buckets must grow (:func:`regrow`)
+#: :func:`~spikenav.swp.replan._goal_run.run` status: done; the buckets must grow (:func:`regrow`)
 #: before it goes on; or it popped its budget of neurons (the state is valid: call again, or
 #: replace it by a full wave and :func:`clear`).
 DONE, GROW, BUDGET = 0, 1, 2
@@ -60,26 +61,14 @@ def _link(Q, qnxt, qprv, qkey, qk2, st, S, v, k, k2):
     b = _bucket(k, S)
     if k < st[0]:
         st[0] = k
-    h = Q[b]
-    qnxt[v] = h
-    qprv[v] = -1
-    if h >= 0:
-        qprv[h] = v
-    Q[b] = v
+    dlist_push(Q, qnxt, qprv, b, v)
     qkey[v] = k
     qk2[v] = max(k2, 0)
 
 
 @njit(cache=True, inline="always")
 def _unlink(Q, qnxt, qprv, qkey, S, v):
-    p = qprv[v]
-    n = qnxt[v]
-    if p >= 0:
-        qnxt[p] = n
-    else:
-        Q[_bucket(qkey[v], S)] = n
-    if n >= 0:
-        qprv[n] = p
+    dlist_unlink(Q, qnxt, qprv, _bucket(qkey[v], S), v)
     qkey[v] = -1
 
 
@@ -93,6 +82,16 @@ def _h(tb, hd, dcell, hmode, goal, v):
     if x < 0:
         return KINF
     return x - np.int64(hd[v])
+
+
+@njit(cache=True, inline="always")
+def _key(tb, hd, dcell, hmode, goal, v, k2):
+    """The first key of ``v`` whose second key is ``k2``: ``k2 + h``, at least 0 (only the goal's
+    can be below: a stale time below its new delay; earlier is safe), :data:`KINF` if it cannot
+    reach the goal.
+    """
+    h = _h(tb, hd, dcell, hmode, goal, v)
+    return KINF if h >= KINF else max(k2 + h, 0)
 
 
 @njit(cache=True, inline="always")

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 from numba import njit
 
-from spikenav.swp.bucket_queue import _prefetch
+from spikenav.swp._queue import list_clear, list_push, list_take, prefetch
 
 NO_DIR = 127  # the source's cause (none)
 #: Tentative time (the high word of a cell's state) of a neuron no spike is on its way to.
@@ -115,8 +115,7 @@ def _fire(state, pdir, ent_cell, ent_next, head, used, i, t, wp, gr, gc, s, dg, 
         bj = (tj >> shift) & mask
         n = used + added
         ent_cell[n] = j
-        ent_next[n] = head[bj]
-        head[bj] = n
+        list_push(head, ent_next, bj, n)
         added += 1
     return latest, added, delivered
 
@@ -137,8 +136,7 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_n
     -2: a time passed 31 bits).
     """
     cap = ent_cell.shape[0]
-    for b in range(mask + 1):
-        head[b] = -1
+    list_clear(head)
     use_h = s > 0 or dg > 0
     gr = goal // wp
     gc = goal - gr * wp
@@ -147,8 +145,7 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_n
     state[source] = state[source] & _LOW
     pdir[source] = NO_DIR
     ent_cell[0] = source
-    ent_next[0] = -1
-    head[0] = 0
+    list_push(head, ent_next, 0, 0)
     used = 1
     pending = 1
     k = 0
@@ -161,13 +158,12 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_n
         e = -1
         while True:
             if e < 0:  # the window's list, then what was queued into it meanwhile (reduced delay 0)
-                e = head[b]
-                head[b] = -1
+                e = list_take(head, b)
                 if e < 0:
                     break
             ne = ent_next[e]
             if ne >= 0:  # the next entry is at a random place: fetch it while this one fires
-                _prefetch(ent_cell, ne)
+                prefetch(ent_cell, ne)
             pending -= 1
             i = ent_cell[e]
             fired = e

@@ -1,0 +1,249 @@
+"""Compiled (numba) kernels of the event-driven SWP engine: the bucket-queue wave on a CSR network.
+
+See :mod:`spikenav.swp.event.engine` for the model and the public entry points; the queue is
+the block queue of :mod:`spikenav.swp._queue`, its work arrays a
+:class:`~spikenav.swp.event.engine.Workspace`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from spikenav.swp._queue import (
+    BLOCK_LOG,
+    UNREACHED,
+    block_free,
+    block_push,
+    block_span,
+    block_start,
+    block_take,
+    prefetch,
+    queue_blocks,
+)
+from spikenav.swp._trace import LENGTH_TOL_M, follow_parents
+
+#: First-spike time of a neuron that never fired.
+NO_TIME = -1
+
+
+@njit(cache=True, nogil=True)
+def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail):
+    """Core bucket-queue wave. ``goal < 0`` runs a full wave. Returns (goal_time, spikes, last_time).
+
+    Synapse ``k`` goes to ``indices[k]`` with delay ``delays[k]``; with ``delays=None`` the
+    synapses are packed, ``indices[k] = (target << shift) | delay`` (one array to stream
+    instead of two: see :class:`PathQuery`). ``shift`` is ignored when ``delays`` is given.
+
+    ``spikes < 0`` means the queue's block pool (``link``) was too small: the results are
+    invalid; run again with a larger pool (:meth:`~spikenav.swp.event.engine.Workspace.grow`).
+
+    Work arrays are overwritten; they are passed in so repeated queries allocate nothing.
+    ``t_first`` doubles as the tentative arrival time while a neuron waits in a bucket
+    (:data:`UNREACHED`: no spike on its way). There are ``mask + 1`` buckets (a power of two
+    above the largest delay, so a bucket only ever holds one arrival time: ``t & mask``). Each
+    bucket is a stack of contiguous blocks of :data:`~spikenav.swp._queue.BLOCK` neuron ids in ``pool``; ``tail[b]``
+    is one past its last entry (0: empty), ``link`` chains a bucket's blocks (and the free
+    blocks). A neuron whose arrival time improves is pushed again and its old entry is skipped
+    when popped (its time no longer matches). Buckets are popped last in, first out: the same
+    order as a linked-list bucket whose neurons are moved on improvement, so the causes chosen
+    among equally good candidates are those of that queue.
+
+    One function, over 80 lines: the wave is one loop whose state (time, queue scalars, counts)
+    the compiler keeps in registers; the two synapse loops (with and without route lengths) are
+    written out each because a test inside the innermost loop costs more than the duplication.
+    """
+    n = t_first.shape[0]
+    has_len = elen.shape[0] > 0  # no lengths: every route counts as equally long
+    dmask = (1 << shift) - 1
+    for i in range(n):
+        t_first[i] = UNREACHED
+    t_first[source] = 0
+    parent[source] = -1
+    length[source] = 0.0
+    free_head, nused = block_start(pool, link, tail, source)
+    pending = 1  # entries waiting in buckets (stale ones included)
+    t = 0
+    spikes = 0
+    goal_time = -1
+    while pending > 0:
+        b = t & mask
+        p = block_take(tail, b)
+        while p > 0:
+            blk, first, rest = block_span(link, p)
+            pending -= p - first
+            for q in range(p - 1, first - 1, -1):
+                i = pool[q]
+                if t_first[i] != t:
+                    continue  # stale entry: i was queued again for an earlier time
+                spikes += 1
+                if i == goal:
+                    goal_time = t
+                if goal_time >= 0:
+                    continue
+                if has_len:
+                    li = length[i]
+                    for k in range(indptr[i], indptr[i + 1]):
+                        if delays is None:  # packed synapses: (target << shift) | delay
+                            e = np.int64(indices[k])
+                            j = e >> shift
+                            tj = t + (e & dmask)
+                        else:
+                            j = indices[k]
+                            tj = t + delays[k]
+                        tt = t_first[j]
+                        if tj > tt:
+                            continue  # includes every neuron that already fired (tt <= t)
+                        lj = li + elen[k]
+                        if tj == tt:
+                            d = lj - length[j]
+                            if d < -LENGTH_TOL_M or (d <= LENGTH_TOL_M and i < parent[j]):
+                                parent[j] = i
+                                length[j] = lj
+                            continue
+                        if tt == UNREACHED:
+                            # j fires in a few steps: start fetching its synapses now.
+                            kj = indptr[j]
+                            prefetch(indices, kj)
+                            if delays is not None:
+                                prefetch(delays, kj)
+                            prefetch(elen, kj)
+                        t_first[j] = tj
+                        parent[j] = i
+                        length[j] = lj
+                        free_head, nused = block_push(pool, link, tail, tj & mask, j, free_head, nused)
+                        if nused < 0:
+                            return goal_time, -1, t
+                        pending += 1
+                    continue
+                # No lengths: every route is equally long (0 m), ties go to the lowest id;
+                # ``length`` is not touched here (zeroed once at the end).
+                for k in range(indptr[i], indptr[i + 1]):
+                    if delays is None:  # packed synapses: (target << shift) | delay
+                        e = np.int64(indices[k])
+                        j = e >> shift
+                        tj = t + (e & dmask)
+                    else:
+                        j = indices[k]
+                        tj = t + delays[k]
+                    tt = t_first[j]
+                    if tj > tt:
+                        continue
+                    if tj == tt:
+                        if i < parent[j]:
+                            parent[j] = i
+                        continue
+                    if tt == UNREACHED:
+                        kj = indptr[j]
+                        prefetch(indices, kj)
+                        if delays is not None:
+                            prefetch(delays, kj)
+                    t_first[j] = tj
+                    parent[j] = i
+                    free_head, nused = block_push(pool, link, tail, tj & mask, j, free_head, nused)
+                    if nused < 0:
+                        return goal_time, -1, t
+                    pending += 1
+            free_head = block_free(link, blk, free_head)
+            p = rest
+        if goal_time >= 0:
+            break
+        t += 1
+    # Neurons that never fired: no first-spike time; those never reached: no cause.
+    for i in range(n):
+        ti = t_first[i]
+        if ti > t:
+            if ti == UNREACHED:
+                parent[i] = -1
+            t_first[i] = NO_TIME
+        if not has_len:
+            length[i] = 0.0
+    return goal_time, spikes, t
+
+
+@njit(cache=True, nogil=True)
+def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, link, tail):
+    """Full wave that records first-spike times only (no causes, no route lengths).
+
+    Synapses (``indices``, ``delays``, ``shift``) and queue as in :func:`_wave`.
+    Returns (spikes, last_time); ``spikes < 0``: pool too small.
+    """
+    n = t_first.shape[0]
+    dmask = (1 << shift) - 1
+    for i in range(n):
+        t_first[i] = UNREACHED
+    t_first[source] = 0
+    free_head, nused = block_start(pool, link, tail, source)
+    pending = 1
+    t = 0
+    spikes = 0
+    while pending > 0:
+        b = t & mask
+        p = block_take(tail, b)
+        while p > 0:
+            blk, first, rest = block_span(link, p)
+            pending -= p - first
+            for q in range(p - 1, first - 1, -1):
+                i = pool[q]
+                if t_first[i] != t:
+                    continue
+                spikes += 1
+                for k in range(indptr[i], indptr[i + 1]):
+                    if delays is None:  # packed synapses: (target << shift) | delay
+                        e = np.int64(indices[k])
+                        j = e >> shift
+                        tj = t + (e & dmask)
+                    else:
+                        j = indices[k]
+                        tj = t + delays[k]
+                    tt = t_first[j]
+                    if tj >= tt:
+                        continue
+                    if tt == UNREACHED:
+                        kj = indptr[j]
+                        prefetch(indices, kj)
+                        if delays is not None:
+                            prefetch(delays, kj)
+                    t_first[j] = tj
+                    free_head, nused = block_push(pool, link, tail, tj & mask, j, free_head, nused)
+                    if nused < 0:
+                        return -1, t
+                    pending += 1
+            free_head = block_free(link, blk, free_head)
+            p = rest
+        t += 1
+    for i in range(n):
+        if t_first[i] == UNREACHED:
+            t_first[i] = NO_TIME
+    return spikes, t
+
+
+@njit(cache=True, nogil=True)
+def _full_wave_alloc(indptr, indices, delays, shift, elen, source, mask, t_first, parent, length):
+    """:func:`_wave` (full) with its own queue, enlarged until it suffices (for parallel kernels)."""
+    n = t_first.shape[0]
+    nblocks = queue_blocks(n, mask)
+    tail = np.empty(mask + 1, np.int64)
+    while True:
+        pool = np.empty(nblocks << BLOCK_LOG, indices.dtype)
+        link = np.empty(nblocks, np.int64)
+        _, spikes, _ = _wave(indptr, indices, delays, shift, elen, source, -1, mask, t_first, parent, length, pool, link,
+                             tail)
+        if spikes >= 0:
+            return spikes
+        nblocks *= 2
+
+
+@njit(cache=True, nogil=True)
+def _plan(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out):
+    """Wave until ``goal`` fires, then trace its causes into ``out``; returns the path's node count (0: no path).
+
+    -1: the queue was too small (see :func:`_wave`); enlarge it and call again.
+    """
+    goal_time, spikes, _ = _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool,
+                                 link, tail)
+    if spikes < 0:
+        return -1
+    if goal_time < 0:
+        return 0
+    return follow_parents(parent, source, goal, out)
