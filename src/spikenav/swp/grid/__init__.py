@@ -7,7 +7,7 @@ goal-directed wave, A* as a first-spike wave on reduced delays (:mod:`spikenav.s
 """
 
 from spikenav.swp.grid.engine import GRID_ENGINE_MIN_NODES, GridQuery
-from spikenav.swp.grid.layout import GridLayout, grid_layout
 from spikenav.swp.grid.goal import GoalLayout, GoalQuery, goal_layout
+from spikenav.swp.grid.layout import GridLayout, grid_layout
 
 __all__ = ["GRID_ENGINE_MIN_NODES", "GoalLayout", "GoalQuery", "GridLayout", "GridQuery", "goal_layout", "grid_layout"]
