@@ -22,13 +22,16 @@ neuron about to fire will read.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from llvmlite import ir
+from llvmlite import ir  # type: ignore[import-untyped]  # (llvmlite ships no types)
 from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
+
+from spikenav.swp._types import Int, IntArray, NumArray
 
 #: The block queue stores waiting neurons in blocks of this many entries (a power of two).
 BLOCK_LOG = 6
@@ -38,23 +41,27 @@ BLOCK_MASK = BLOCK - 1
 UNREACHED = 1 << 62
 
 
-@intrinsic
-def prefetch(typingctx: Any, arr: Any, idx: Any) -> Any:
+def _prefetch(typingctx: Any, arr: Any, idx: Any) -> Any:
     """Hint the CPU to fetch ``arr[idx]`` into cache (LLVM ``prefetch``; no effect on results)."""
     sig = types.void(arr, idx)
+    cg: Any = cgutils  # (numba's code generation has no types)
 
     def codegen(context: Any, builder: Any, signature: Any, args: Any) -> Any:
         aryty = signature.args[0]
         ary = context.make_array(aryty)(context, builder, args[0])
-        ptr = cgutils.get_item_pointer(context, builder, aryty, ary, [args[1]])
+        ptr = cg.get_item_pointer(context, builder, aryty, ary, [args[1]])
         i8p = ir.IntType(8).as_pointer()
         i32 = ir.IntType(32)
         fnty = ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32])
-        fn = cgutils.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
+        fn = cg.get_or_insert_function(builder.module, fnty, "llvm.prefetch.p0")
         builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])  # read, high locality, data
         return context.get_dummy_value()
 
     return sig, codegen
+
+
+#: ``prefetch(arr, idx)`` in compiled code: :func:`_prefetch` as a numba intrinsic.
+prefetch: Callable[[NumArray, Int], None] = intrinsic(_prefetch)
 
 
 def bucket_mask(max_delay: int) -> int:
@@ -73,7 +80,7 @@ def queue_blocks(n: int, mask: int) -> int:
 
 # ------------------------------------------------------------------------------- block queue
 @njit(cache=True, inline="always")
-def block_start(pool, link, tail, source):
+def block_start(pool: IntArray, link: IntArray, tail: IntArray, source: Int) -> tuple[Int, Int]:
     """Empty every bucket and queue ``source`` in bucket 0. Returns ``(free_head, nused)``:
     no free block yet, one block handed out.
     """
@@ -86,7 +93,8 @@ def block_start(pool, link, tail, source):
 
 
 @njit(cache=True, inline="always")
-def block_push(pool, link, tail, b, j, free_head, nused):
+def block_push(pool: IntArray, link: IntArray, tail: IntArray, b: Int, j: Int, free_head: Int,
+               nused: Int) -> tuple[Int, Int]:
     """Queue neuron ``j`` in bucket ``b``, taking a block (a freed one first) when the bucket is
     empty or its block full. Returns ``(free_head, nused)``; ``nused < 0``: the pool ran out.
     """
@@ -108,18 +116,18 @@ def block_push(pool, link, tail, b, j, free_head, nused):
 
 
 @njit(cache=True, inline="always")
-def block_take(tail, b):
+def block_take(tail: IntArray, b: Int) -> Int:
     """Take bucket ``b`` off the queue: returns its tail (0: empty) for :func:`block_span`.
 
     Delays are >= 1, so nothing is pushed into the bucket being popped.
     """
-    p = tail[b]
+    p: Int = tail[b]
     tail[b] = 0
     return p
 
 
 @njit(cache=True, inline="always")
-def block_span(link, p):
+def block_span(link: IntArray, p: Int) -> tuple[Int, Int, Int]:
     """The block of a taken bucket whose last entry is at ``p - 1``: returns ``(blk, first, rest)``,
     its entries ``pool[first:p]`` (pop them from ``p - 1`` down) and the tail of the bucket's
     remaining blocks (0: none).
@@ -130,7 +138,7 @@ def block_span(link, p):
 
 
 @njit(cache=True, inline="always")
-def block_free(link, blk, free_head):
+def block_free(link: IntArray, blk: Int, free_head: Int) -> Int:
     """Put popped block ``blk`` on the free list; returns the new ``free_head``."""
     link[blk] = free_head
     return blk
@@ -138,22 +146,22 @@ def block_free(link, blk, free_head):
 
 # -------------------------------------------------------------------------------- list queue
 @njit(cache=True, inline="always")
-def list_push(head, nxt, b, v):
+def list_push(head: IntArray, nxt: IntArray, b: Int, v: Int) -> None:
     """Queue neuron ``v`` at the head of bucket ``b``'s list."""
     nxt[np.uint64(v)] = head[b]  # (unsigned: cells are never negative, no wraparound check)
     head[b] = v
 
 
 @njit(cache=True, inline="always")
-def list_take(head, b):
+def list_take(head: IntArray, b: Int) -> Int:
     """Take bucket ``b``'s list off the queue: returns its first neuron (-1: empty)."""
-    v = head[b]
+    v: Int = head[b]
     head[b] = -1
     return v
 
 
 @njit(cache=True, inline="always")
-def list_clear(head):
+def list_clear(head: IntArray) -> None:
     """Empty every bucket's list."""
     for b in range(head.shape[0]):
         head[b] = -1
@@ -162,7 +170,7 @@ def list_clear(head):
 # ----------------------------------------------------------------------- doubly linked lists
 # (the goal-directed repair: a queued neuron's key changes in place, so it must leave its list)
 @njit(cache=True, inline="always")
-def dlist_push(head, nxt, prv, b, v):
+def dlist_push(head: IntArray, nxt: IntArray, prv: IntArray, b: Int, v: Int) -> None:
     """Queue neuron ``v`` at the head of bucket ``b``'s doubly linked list."""
     h = head[b]
     nxt[v] = h
@@ -173,7 +181,7 @@ def dlist_push(head, nxt, prv, b, v):
 
 
 @njit(cache=True, inline="always")
-def dlist_unlink(head, nxt, prv, b, v):
+def dlist_unlink(head: IntArray, nxt: IntArray, prv: IntArray, b: Int, v: Int) -> None:
     """Take neuron ``v`` off bucket ``b``'s doubly linked list."""
     p = prv[v]
     n = nxt[v]
@@ -186,9 +194,9 @@ def dlist_unlink(head, nxt, prv, b, v):
 
 
 @njit(cache=True, inline="always")
-def dlist_pop(head, nxt, prv, b):
+def dlist_pop(head: IntArray, nxt: IntArray, prv: IntArray, b: Int) -> Int:
     """Take the first neuron off bucket ``b``'s doubly linked list (it must not be empty)."""
-    u = head[b]
+    u: int = head[b]
     n = nxt[u]
     head[b] = n
     if n >= 0:

@@ -9,13 +9,15 @@ from __future__ import annotations
 
 from numba import njit
 
+from spikenav.swp._types import Int, IntArray
+
 #: Two route lengths closer than this (metres) count as equal when choosing a spike's cause,
 #: so that float rounding of equal sums cannot decide between equally long routes.
 LENGTH_TOL_M = 1e-9
 
 
 @njit(cache=True, inline="always")
-def reverse_prefix(out, k):
+def reverse_prefix(out: IntArray, k: Int) -> None:
     """Reverse ``out[:k]`` in place (trace-backs run goal to start)."""
     for a in range(k // 2):
         tmp = out[a]
@@ -24,7 +26,7 @@ def reverse_prefix(out, k):
 
 
 @njit(cache=True)
-def follow_parents(parent, source, goal, out):
+def follow_parents(parent: IntArray, source: Int, goal: Int, out: IntArray) -> int:
     """Follow causes (``parent`` ids) from goal to source into ``out``, start first; returns the count."""
     k = 0
     i = goal
@@ -39,7 +41,7 @@ def follow_parents(parent, source, goal, out):
 
 
 @njit(cache=True)
-def follow_dirs(pdir, off, source, goal, out):
+def follow_dirs(pdir: IntArray, off: IntArray, source: Int, goal: Int, out: IntArray) -> int:
     """Follow causes stored as directions (cell ``i`` came from ``i - off[pdir[i]]``) from
     ``goal`` back to ``source`` into ``out``, start first; returns the count.
     """

@@ -15,17 +15,25 @@ count spikes and deliveries while they simulate. :func:`plan` turns a wave into 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from spikenav.core.errors import NoPathError
+from spikenav.core.graph import WaypointGraph
+from spikenav.core.layers import CostMap
 from spikenav.swp import (
     BACKENDS,
     dynamics,
     neurocost,
 )
 from spikenav.swp import readout as readouts
+from spikenav.swp._types import I64Array, IntArray
 from spikenav.swp.event import engine as swp_engine
 from spikenav.swp.wave import Wave
+
+if TYPE_CHECKING:
+    from spikenav.planners.base import PlanResult
 
 #: Recovery value of the fire-once network: far below any input count a plan can bring
 #: (u recovers by 1 per step, so a neuron stays refractory for 2**40 steps).
@@ -41,7 +49,7 @@ def check_backend(backend: str) -> str:
     return backend
 
 
-def run_wave(backend: str, indptr, indices, delays, source: int, goal: int) -> Wave:
+def run_wave(backend: str, indptr: IntArray, indices: IntArray, delays: IntArray, source: int, goal: int) -> Wave:
     """Spread the wave from ``source`` until ``goal`` fires on the chosen backend.
 
     Parameters
@@ -92,7 +100,8 @@ def run_wave(backend: str, indptr, indices, delays, source: int, goal: int) -> W
     return brian2_wave(indptr, indices, delays, source, goal)
 
 
-def read_path(graph, delays, wave: Wave, start: int, goal: int, readout: str = "causal") -> np.ndarray:
+def read_path(graph: WaypointGraph, delays: IntArray, wave: Wave, start: int, goal: int,
+              readout: str = "causal") -> I64Array:
     """Node path from a wave's first-spike times with the chosen readout (:mod:`spikenav.swp.readout`).
 
     The causal readout's causes are recomputed from first-spike times and edge lengths
@@ -107,7 +116,8 @@ def read_path(graph, delays, wave: Wave, start: int, goal: int, readout: str = "
     return readouts.trace_parents(parent, start, goal)
 
 
-def plan(graph, costmap, start: int, goal: int, backend: str = "engine", readout: str = "causal"):
+def plan(graph: WaypointGraph, costmap: CostMap, start: int, goal: int, backend: str = "engine",
+         readout: str = "causal") -> PlanResult:
     """Plan ``start -> goal`` with the SWP simulated on ``backend``.
 
     Parameters
@@ -145,7 +155,7 @@ def plan(graph, costmap, start: int, goal: int, backend: str = "engine", readout
     except NoPathError:
         raise NoPathError(f"no path from {graph.cell(start)} to {graph.cell(goal)}") from None
     nodes = read_path(graph, costmap.delays, wave, start, goal, readout)
-    extra = {}
+    extra: dict[str, Any] = {}
     if start != goal:
         if backend == "reference":  # step the paper's dynamics (beta = -10) too: re-fires measured
             table = dynamics.simulate(graph.indptr, graph.indices, np.asarray(costmap.delays, np.int64), start, goal,
@@ -155,5 +165,5 @@ def plan(graph, costmap, start: int, goal: int, backend: str = "engine", readout
         else:
             extra["_refire_args"] = (graph.indptr, graph.indices, np.asarray(costmap.delays, np.int64), start,
                                      wave.goal_time, dynamics.DEFAULT_BETA)
-    return make_result(graph, costmap, nodes, "swp", spikes=wave.spikes_emitted, synaptic_events=wave.synaptic_events,
+    return make_result(graph, costmap, nodes.tolist(), "swp", spikes=wave.spikes_emitted, synaptic_events=wave.synaptic_events,
                        steps=wave.goal_time, first_spike=wave.first_spike, **extra)

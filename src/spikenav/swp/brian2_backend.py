@@ -20,9 +20,12 @@ counter incremented in ``on_pre`` together with the delivery time.
 
 from __future__ import annotations
 
+from types import ModuleType
+
 import numpy as np
 
 from spikenav.core.errors import NoPathError, SpikenavError
+from spikenav.swp._types import IntArray
 from spikenav.swp.wave import Wave
 
 
@@ -30,16 +33,18 @@ class Brian2MissingError(SpikenavError, ImportError):
     """The Brian2 backend was requested but brian2 is not installed."""
 
 
-def require_brian2():
+def require_brian2() -> ModuleType:
     """Import :mod:`brian2`, or raise :class:`Brian2MissingError` with the install hint."""
     try:
         import brian2
     except ImportError:
         raise Brian2MissingError("the brian2 backend needs Brian2: pip install spikenav[brian2]") from None
-    return brian2
+    module: ModuleType = brian2
+    return module
 
 
-def brian2_wave(indptr, indices, delays, source: int, goal: int, max_steps: int | None = None) -> Wave:
+def brian2_wave(indptr: IntArray, indices: IntArray, delays: IntArray, source: int, goal: int,
+                max_steps: int | None = None) -> Wave:
     """Run the fire-once SWP in Brian2 from ``source`` until ``goal`` fires.
 
     Parameters
@@ -94,10 +99,11 @@ def brian2_wave(indptr, indices, delays, source: int, goal: int, max_steps: int 
     objects.append(mon)
     net = Network(*objects)
 
-    @network_operation(clock=clock, when="end")
-    def _stop_at_goal():
+    def stop_at_goal() -> None:
         if mon.count[goal] > 0:
             net.stop()
+
+    _stop_at_goal = network_operation(clock=clock, when="end")(stop_at_goal)
 
     net.add(_stop_at_goal)
     net.run((int(max_steps) + 1) * ms)

@@ -52,6 +52,7 @@ import numpy.typing as npt
 from numba import njit
 
 from spikenav.core.errors import NoPathError
+from spikenav.swp._types import I64Array
 
 DEFAULT_BETA = -10
 
@@ -73,9 +74,9 @@ class SpikeTable:
         (see :mod:`spikenav.swp.neurocost`).
     """
 
-    times: np.ndarray
-    neurons: np.ndarray
-    first_spike: np.ndarray
+    times: npt.NDArray[np.int64]
+    neurons: npt.NDArray[np.int64]
+    first_spike: npt.NDArray[np.int64]
     goal_time: int
     synaptic_events: int = 0
 
@@ -85,9 +86,9 @@ class SpikeTable:
 
 
 def simulate(
-    indptr: np.ndarray,
-    indices: np.ndarray,
-    delays: np.ndarray,
+    indptr: npt.ArrayLike,
+    indices: npt.ArrayLike,
+    delays: npt.ArrayLike,
     source: int,
     goal: int | None = None,
     beta: int = DEFAULT_BETA,
@@ -218,7 +219,8 @@ class _Network:
 
 
 @njit(cache=True)
-def _count_refires(indptr, indices, delays, source, goal_time, beta):
+def _count_refires(indptr: I64Array, indices: I64Array, delays: I64Array, source: int, goal_time: int,
+                   beta: int) -> tuple[int, int]:
     n = indptr.shape[0] - 1
     m = indices.shape[0]
     R = 1
@@ -278,7 +280,8 @@ def _count_refires(indptr, indices, delays, source, goal_time, beta):
     return first, refires
 
 
-def count_refires(indptr, indices, delays, source: int, goal_time: int, beta: int = DEFAULT_BETA) -> tuple[int, int]:
+def count_refires(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, source: int, goal_time: int,
+                  beta: int = DEFAULT_BETA) -> tuple[int, int]:
     """``(first_spikes, refires)`` of Eqs. (1)-(4) with ``beta`` in steps ``0..goal_time``.
 
     An event-driven count of the same dynamics :func:`simulate` steps (same timing, recovery
@@ -289,7 +292,6 @@ def count_refires(indptr, indices, delays, source: int, goal_time: int, beta: in
     """
     if beta >= 0:
         raise ValueError("beta must be negative")
-    return tuple(int(v) for v in _count_refires(np.ascontiguousarray(indptr, np.int64),
-                                                np.ascontiguousarray(indices, np.int64),
-                                                np.ascontiguousarray(delays, np.int64), int(source), int(goal_time),
-                                                int(beta)))
+    first, refires = _count_refires(np.ascontiguousarray(indptr, np.int64), np.ascontiguousarray(indices, np.int64),
+                                    np.ascontiguousarray(delays, np.int64), int(source), int(goal_time), int(beta))
+    return int(first), int(refires)

@@ -24,14 +24,17 @@ Both readouts use each neuron's first spike (see :mod:`spikenav.swp.dynamics` on
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
 from spikenav.swp._trace import LENGTH_TOL_M, follow_parents, reverse_prefix
+from spikenav.swp._types import F64Array, I64Array, IntArray
 
 READOUTS = ("causal", "legacy")
 
 
-def causal_parents(indptr, indices, delays, elen, first_spike, source):
+def causal_parents(indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Array,
+                   first_spike: IntArray, source: int) -> tuple[I64Array, F64Array]:
     """Causes of every first spike, from first-spike times (reference implementation).
 
     Returns ``(parent, length)``; ``parent[source] = -1``, ``-1`` for neurons that did not fire.
@@ -59,7 +62,7 @@ def causal_parents(indptr, indices, delays, elen, first_spike, source):
     return parent, length
 
 
-def trace_parents(parent: np.ndarray, source: int, goal: int) -> np.ndarray:
+def trace_parents(parent: IntArray, source: int, goal: int) -> I64Array:
     """Node path from ``source`` to ``goal`` following ``parent`` links."""
     out = np.empty(len(parent), dtype=np.int64)
     k = follow_parents(parent, int(source), int(goal), out)
@@ -67,7 +70,8 @@ def trace_parents(parent: np.ndarray, source: int, goal: int) -> np.ndarray:
 
 
 @njit(cache=True)
-def _legacy_trace(indptr, indices, rowcol, first_spike, source, goal, out):
+def _legacy_trace(indptr: IntArray, indices: IntArray, rowcol: IntArray, first_spike: IntArray, source: int, goal: int,
+                  out: IntArray) -> int:
     # In the released code the spike table lists neurons by time, then by id within a step, and
     # the search keeps the last of equally good candidates: hence ">=" on the id below.
     k = 0
@@ -98,11 +102,13 @@ def _legacy_trace(indptr, indices, rowcol, first_spike, source, goal, out):
     return k
 
 
-def legacy_path(indptr, indices, rowcol, first_spike, source: int, goal: int) -> np.ndarray:
+def legacy_path(indptr: npt.ArrayLike, indices: npt.ArrayLike, rowcol: npt.ArrayLike, first_spike: npt.ArrayLike,
+                source: int, goal: int) -> I64Array:
     """The authors' trace-back, reconstructed (see the module docstring): earliest-firing
     connected neighbour; ties to the nearer grid neighbour (cardinal before diagonal), then the
     higher id (the one listed last in the spike table), chosen to reproduce Table II.
     """
+    first_spike = np.asarray(first_spike, np.int64)
     out = np.empty(len(first_spike), dtype=np.int64)
     k = _legacy_trace(
         np.asarray(indptr, np.int64), np.asarray(indices, np.int64), np.asarray(rowcol, np.int64),

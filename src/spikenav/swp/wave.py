@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 
 
 @dataclass
@@ -27,8 +28,8 @@ class Wave:
         Causes of the first spikes when the backend records them (the event engine), else None.
     """
 
-    first_spike: np.ndarray
+    first_spike: npt.NDArray[np.int64]
     goal_time: int
     spikes_emitted: int
     synaptic_events: int
-    parent: np.ndarray | None = None
+    parent: npt.NDArray[np.int64] | None = None

@@ -22,13 +22,16 @@ from spikenav.swp._queue import (
     queue_blocks,
 )
 from spikenav.swp._trace import LENGTH_TOL_M, follow_parents
+from spikenav.swp._types import F64Array, I64Array, IntArray
 
 #: First-spike time of a neuron that never fired.
 NO_TIME = -1
 
 
 @njit(cache=True, nogil=True)
-def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail):
+def _wave(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, elen: F64Array, source: int, goal: int,
+          mask: int, t_first: I64Array, parent: I64Array, length: F64Array, pool: IntArray, link: IntArray,
+          tail: IntArray) -> tuple[int, int, int]:
     """Core bucket-queue wave. ``goal < 0`` runs a full wave. Returns (goal_time, spikes, last_time).
 
     Synapse ``k`` goes to ``indices[k]`` with delay ``delays[k]``; with ``delays=None`` the
@@ -68,7 +71,7 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
     goal_time = -1
     while pending > 0:
         b = t & mask
-        p = block_take(tail, b)
+        p = block_take(tail, b)  # the block queue's pop (spikenav.swp._queue), its body the wave's own
         while p > 0:
             blk, first, rest = block_span(link, p)
             pending -= p - first
@@ -117,7 +120,8 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
                         pending += 1
                     continue
                 # No lengths: every route is equally long (0 m), ties go to the lowest id;
-                # ``length`` is not touched here (zeroed once at the end).
+                # ``length`` is not touched here (zeroed once at the end). The loop above, written
+                # out again without the length test (see the docstring: the innermost loop's cost).
                 for k in range(indptr[i], indptr[i + 1]):
                     if delays is None:  # packed synapses: (target << shift) | delay
                         e = np.int64(indices[k])
@@ -162,7 +166,8 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
 
 
 @njit(cache=True, nogil=True)
-def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, link, tail):
+def _wave_times(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, source: int, mask: int,
+                t_first: I64Array, pool: IntArray, link: IntArray, tail: IntArray) -> tuple[int, int]:
     """Full wave that records first-spike times only (no causes, no route lengths).
 
     Synapses (``indices``, ``delays``, ``shift``) and queue as in :func:`_wave`.
@@ -179,7 +184,7 @@ def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, lin
     spikes = 0
     while pending > 0:
         b = t & mask
-        p = block_take(tail, b)
+        p = block_take(tail, b)  # the block queue's pop (spikenav.swp._queue), its body the wave's own
         while p > 0:
             blk, first, rest = block_span(link, p)
             pending -= p - first
@@ -219,7 +224,8 @@ def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, lin
 
 
 @njit(cache=True, nogil=True)
-def _full_wave_alloc(indptr, indices, delays, shift, elen, source, mask, t_first, parent, length):
+def _full_wave_alloc(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, elen: F64Array, source: int,
+                     mask: int, t_first: I64Array, parent: I64Array, length: F64Array) -> int:
     """:func:`_wave` (full) with its own queue, enlarged until it suffices (for parallel kernels)."""
     n = t_first.shape[0]
     nblocks = queue_blocks(n, mask)
@@ -235,7 +241,9 @@ def _full_wave_alloc(indptr, indices, delays, shift, elen, source, mask, t_first
 
 
 @njit(cache=True, nogil=True)
-def _plan(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out):
+def _plan(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, elen: F64Array, source: int, goal: int,
+          mask: int, t_first: I64Array, parent: I64Array, length: F64Array, pool: IntArray, link: IntArray,
+          tail: IntArray, out: I64Array) -> int:
     """Wave until ``goal`` fires, then trace its causes into ``out``; returns the path's node count (0: no path).
 
     -1: the queue was too small (see :func:`_wave`); enlarge it and call again.

@@ -26,9 +26,11 @@ a first-spike time, so the engine does not simulate them.
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit, prange
 
 from spikenav.swp._queue import BLOCK_LOG, bucket_mask, queue_blocks
+from spikenav.swp._types import F64Array, I64Array, IntArray
 from spikenav.swp.event._kernels import _full_wave_alloc, _plan, _wave, _wave_times
 
 __all__ = ["PathQuery", "Workspace", "batch_waves", "full_wave", "query"]
@@ -54,7 +56,7 @@ class Workspace:
     Examples
     --------
     >>> import numpy as np
-    >>> from spikenav.swp.event import PathQuery, Workspace, batch_waves, full_wave, query
+    >>> from spikenav.swp.event import Workspace, query
     >>> indptr, indices = np.array([0, 2, 3, 4, 4]), np.array([1, 2, 3, 3])
     >>> delays = np.array([2, 1, 1, 3])  # 0 -> 1 (2), 0 -> 2 (1), 1 -> 3 (1), 2 -> 3 (3)
     >>> ws = Workspace(4, 4, max_delay=3)
@@ -65,7 +67,7 @@ class Workspace:
 
     __slots__ = ("t_first", "parent", "length", "pool", "link", "tail", "path", "_max_delay")
 
-    def __init__(self, n: int, m: int, max_delay: int):
+    def __init__(self, n: int, m: int, max_delay: int) -> None:
         self._max_delay = max(int(max_delay), 1)
         mask = bucket_mask(self._max_delay)
         self.t_first = np.empty(n, np.int64)
@@ -75,7 +77,7 @@ class Workspace:
         self._alloc_queue(queue_blocks(n, mask), np.int32 if n < 2**31 - 1 else np.int64)
         self.path = np.empty(max(n, 1), np.int64)
 
-    def _alloc_queue(self, nblocks: int, dtype) -> None:
+    def _alloc_queue(self, nblocks: int, dtype: npt.DTypeLike) -> None:
         self.pool = np.empty(nblocks << BLOCK_LOG, dtype)
         self.link = np.empty(nblocks, np.int64)
 
@@ -95,19 +97,29 @@ class Workspace:
         """Double the queue's block pool (after a wave reported it too small)."""
         self._alloc_queue(2 * len(self.link), self.pool.dtype)
 
-    def arrays(self) -> tuple:
+    def arrays(self) -> tuple[I64Array, I64Array, F64Array, IntArray, IntArray, IntArray]:
         """The work arrays in :func:`_wave`'s argument order (after ``mask``)."""
         return (self.t_first, self.parent, self.length, self.pool, self.link, self.tail)
 
 
-def _check(indptr, indices, delays):
+def _csr(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike) -> tuple[I64Array, I64Array, I64Array]:
+    """The network as contiguous int64 arrays, checked (:func:`_check`)."""
+    indptr = np.ascontiguousarray(indptr, dtype=np.int64)
+    indices = np.ascontiguousarray(indices, dtype=np.int64)
+    delays = np.ascontiguousarray(delays, dtype=np.int64)
+    _check(indptr, indices, delays)
+    return indptr, indices, delays
+
+
+def _check(indptr: I64Array, indices: I64Array, delays: I64Array) -> None:
     if len(delays) != len(indices):
         raise ValueError(f"one delay per edge expected ({len(indices)}), got {len(delays)}")
     if len(delays) and int(np.min(delays)) < 1:
         raise ValueError("SWP delays are integers >= 1")
 
 
-def _run_wave(indptr, indices, delays, elen, source: int, goal: int, ws: Workspace) -> tuple[int, int]:
+def _run_wave(indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Array, source: int, goal: int,
+              ws: Workspace) -> tuple[int, int]:
     """:func:`_wave` on ``ws``, enlarging its queue until it suffices; returns (goal_time, spikes)."""
     while True:
         goal_time, spikes, _ = _wave(indptr, indices, delays, 0, elen, source, goal, ws.mask, *ws.arrays())
@@ -116,7 +128,8 @@ def _run_wave(indptr, indices, delays, elen, source: int, goal: int, ws: Workspa
         ws.grow()
 
 
-def query(indptr, indices, delays, elen, source: int, goal: int, workspace: Workspace | None = None):
+def query(indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Array | None, source: int, goal: int,
+          workspace: Workspace | None = None) -> tuple[int, int, Workspace]:
     """Run a wave from ``source`` until ``goal`` fires.
 
     Parameters
@@ -145,7 +158,7 @@ def query(indptr, indices, delays, elen, source: int, goal: int, workspace: Work
     Examples
     --------
     >>> import numpy as np
-    >>> from spikenav.swp.event import PathQuery, Workspace, batch_waves, full_wave, query
+    >>> from spikenav.swp.event import query
     >>> indptr, indices = np.array([0, 2, 3, 4, 4]), np.array([1, 2, 3, 3])
     >>> delays = np.array([2, 1, 1, 3])  # 0 -> 1 (2), 0 -> 2 (1), 1 -> 3 (1), 2 -> 3 (3)
     >>> goal_time, spikes, ws = query(indptr, indices, delays, None, 0, 3)
@@ -163,7 +176,7 @@ def query(indptr, indices, delays, elen, source: int, goal: int, workspace: Work
     return goal_time, spikes, ws
 
 
-def _compact_delays(delays: np.ndarray) -> np.ndarray:
+def _compact_delays(delays: IntArray) -> IntArray:
     top = int(delays.max()) if len(delays) else 1
     for dt in (np.uint8, np.uint16, np.uint32):
         if top <= np.iinfo(dt).max:
@@ -171,7 +184,7 @@ def _compact_delays(delays: np.ndarray) -> np.ndarray:
     return delays
 
 
-def _pack_synapses(indices: np.ndarray, delays: np.ndarray, n: int):
+def _pack_synapses(indices: IntArray, delays: IntArray, n: int) -> tuple[IntArray, IntArray | None, int]:
     """``(syn, delays_or_None, shift)`` for the kernels: ``(target << shift) | delay`` in one
     uint32 per synapse when that fits (one array to stream per neuron instead of two), else the
     narrowest separate arrays (``shift`` unused).
@@ -203,24 +216,24 @@ class PathQuery:
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from spikenav.swp.event import PathQuery, Workspace, batch_waves, full_wave, query
-    >>> indptr, indices = np.array([0, 2, 3, 4, 4]), np.array([1, 2, 3, 3])
-    >>> delays = np.array([2, 1, 1, 3])  # 0 -> 1 (2), 0 -> 2 (1), 1 -> 3 (1), 2 -> 3 (3)
-    >>> pq = PathQuery(indptr, indices, delays)
+    On a 2 x 2 grid model (every delay 1 here):
+
+    >>> import spikenav
+    >>> from spikenav.swp.event import PathQuery
+    >>> m = spikenav.Model.grid(2, 2)
+    >>> g = m.graph
+    >>> pq = PathQuery(g.indptr, g.indices, m.costmap().delays)
     >>> pq(0, 3).tolist()
-    [0, 1, 3]
+    [0, 3]
     >>> pq.times(0), pq.workspace.t_first.tolist()
-    (4, [0, 2, 1, 3])
+    (4, [0, 1, 1, 1])
     """
 
     __slots__ = ("indptr", "elen", "n", "workspace", "_syn", "_delays", "_shift", "_pre", "_args", "_out")
 
-    def __init__(self, indptr, indices, delays, elen=None):
-        indptr = np.ascontiguousarray(indptr, dtype=np.int64)
-        indices = np.ascontiguousarray(indices, dtype=np.int64)
-        delays = np.ascontiguousarray(delays, dtype=np.int64)
-        _check(indptr, indices, delays)
+    def __init__(self, indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike,
+                 elen: npt.ArrayLike | None = None) -> None:
+        indptr, indices, delays = _csr(indptr, indices, delays)
         self.n = n = len(indptr) - 1
         self.indptr = indptr
         self._syn, self._delays, self._shift = _pack_synapses(indices, delays, n)
@@ -229,18 +242,18 @@ class PathQuery:
             raise ValueError(f"one edge length per edge expected ({len(indices)}), got {len(self.elen)}")
         max_delay = int(delays.max()) if len(delays) else 1
         self.workspace = Workspace(n, len(indices), max_delay)
-        self._pre = (self.indptr, self._syn, self._delays, self._shift, self.elen)
+        self._pre: tuple[IntArray, IntArray, IntArray | None, int, F64Array] = (self.indptr, self._syn, self._delays, self._shift, self.elen)
         self._bind()
 
     @property
-    def indices(self) -> np.ndarray:
+    def indices(self) -> IntArray:
         """Each synapse's target (a decoded copy when the synapses are packed)."""
         if self._delays is None:
             return (self._syn >> np.uint32(self._shift)).astype(np.int32)
         return self._syn
 
     @property
-    def delays(self) -> np.ndarray:
+    def delays(self) -> IntArray:
         """Each synapse's delay (a decoded copy when the synapses are packed)."""
         if self._delays is None:
             return _compact_delays((self._syn & np.uint32((1 << self._shift) - 1)).astype(np.int64))
@@ -249,13 +262,14 @@ class PathQuery:
     def _bind(self) -> None:
         ws = self.workspace
         self._out = ws.path
-        self._args = (ws.mask, *ws.arrays(), ws.path)
+        self._args: tuple[int, I64Array, I64Array, F64Array, IntArray, IntArray, IntArray, I64Array] = (
+            ws.mask, *ws.arrays(), ws.path)
 
     def _grow(self) -> None:
         self.workspace.grow()
         self._bind()
 
-    def __call__(self, source: int, goal: int) -> np.ndarray:
+    def __call__(self, source: int, goal: int) -> I64Array:
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
         k = _plan(*self._pre, source, goal, *self._args)
@@ -298,7 +312,8 @@ class PathQuery:
             self._grow()
 
 
-def full_wave(indptr, indices, delays, source: int, elen=None):
+def full_wave(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, source: int,
+              elen: npt.ArrayLike | None = None) -> tuple[I64Array, I64Array]:
     """Every neuron's first-spike time for a wave started at ``source`` (-1: never fires).
 
     Parameters
@@ -322,18 +337,14 @@ def full_wave(indptr, indices, delays, source: int, elen=None):
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from spikenav.swp.event import PathQuery, Workspace, batch_waves, full_wave, query
-    >>> indptr, indices = np.array([0, 2, 3, 4, 4]), np.array([1, 2, 3, 3])
-    >>> delays = np.array([2, 1, 1, 3])  # 0 -> 1 (2), 0 -> 2 (1), 1 -> 3 (1), 2 -> 3 (3)
-    >>> t_first, parent = full_wave(indptr, indices, delays, 0)
+    A chain ``0 -> 1 -> 2`` (delays 4 and 1) and a neuron 3 nothing reaches:
+
+    >>> from spikenav.swp.event import full_wave
+    >>> t_first, parent = full_wave([0, 1, 2, 2, 2], [1, 2], [4, 1], 0)
     >>> t_first.tolist(), parent.tolist()
-    ([0, 2, 1, 3], [-1, 0, 0, 1])
+    ([0, 4, 5, -1], [-1, 0, 1, -1])
     """
-    indptr = np.ascontiguousarray(indptr, dtype=np.int64)
-    indices = np.ascontiguousarray(indices, dtype=np.int64)
-    delays = np.ascontiguousarray(delays, dtype=np.int64)
-    _check(indptr, indices, delays)
+    indptr, indices, delays = _csr(indptr, indices, delays)
     if elen is None:
         elen = np.zeros(0)  # no lengths: ties go to the lowest id, as with all-zero lengths
     n = len(indptr) - 1
@@ -343,14 +354,16 @@ def full_wave(indptr, indices, delays, source: int, elen=None):
 
 
 @njit(cache=True, parallel=True)
-def _batch(indptr, indices, delays, elen, sources, mask, out_t, out_parent):
+def _batch(indptr: I64Array, indices: I64Array, delays: I64Array, elen: F64Array, sources: I64Array, mask: int,
+           out_t: I64Array, out_parent: I64Array) -> None:
     n = indptr.shape[0] - 1
     for s in prange(sources.shape[0]):
         length = np.empty(n, np.float64)
         _full_wave_alloc(indptr, indices, delays, 0, elen, sources[s], mask, out_t[s], out_parent[s], length)
 
 
-def batch_waves(indptr, indices, delays, sources, elen=None):
+def batch_waves(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, sources: npt.ArrayLike,
+                elen: npt.ArrayLike | None = None) -> tuple[I64Array, I64Array]:
     """Full waves from each of ``sources`` (parallel over sources).
 
     Parameters
@@ -370,22 +383,18 @@ def batch_waves(indptr, indices, delays, sources, elen=None):
     Raises
     ------
     ValueError
-        If there is not one delay >= 1 per synapse.
+        As :func:`full_wave`.
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from spikenav.swp.event import PathQuery, Workspace, batch_waves, full_wave, query
-    >>> indptr, indices = np.array([0, 2, 3, 4, 4]), np.array([1, 2, 3, 3])
-    >>> delays = np.array([2, 1, 1, 3])  # 0 -> 1 (2), 0 -> 2 (1), 1 -> 3 (1), 2 -> 3 (3)
-    >>> t_first, parent = batch_waves(indptr, indices, delays, [0, 2])
-    >>> t_first.tolist()
-    [[0, 2, 1, 3], [-1, -1, 0, 3]]
+    Two neurons joined both ways (delays 2 and 3), a wave from each:
+
+    >>> from spikenav.swp.event import batch_waves
+    >>> t_first, parent = batch_waves([0, 1, 2], [1, 0], [2, 3], [0, 1])
+    >>> t_first.tolist(), parent.tolist()
+    ([[0, 2], [3, 0]], [[-1, 0], [1, -1]])
     """
-    indptr = np.ascontiguousarray(indptr, dtype=np.int64)
-    indices = np.ascontiguousarray(indices, dtype=np.int64)
-    delays = np.ascontiguousarray(delays, dtype=np.int64)
-    _check(indptr, indices, delays)
+    indptr, indices, delays = _csr(indptr, indices, delays)
     sources = np.ascontiguousarray(sources, dtype=np.int64)
     n = len(indptr) - 1
     elen = np.zeros(0) if elen is None else np.ascontiguousarray(elen, np.float64)

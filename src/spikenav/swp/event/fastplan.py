@@ -223,15 +223,7 @@ class FastPlan:
         k = self._call(s, g, first, *self._rest)
         if k < 1:
             return self._unusual(k, s, g, first)
-        nodes = self._path[:k].tolist()
-        d, c, length, T, spikes = self._res.tolist()
-        r = _new(PlanResult)
-        # fields left out take their class defaults (edge_relaxations 0, _refires None); path and
-        # synaptic_events are made on first read (PlanResult's properties)
-        r.__dict__ = {"nodes": nodes, "_cells": self.cells, "delay_cost": int(d), "normalized_cost": c,
-                      "length_m": length, "planner": "swp", "spikes": int(spikes), "steps": int(T),
-                      "first_spike": first, "_refire_args": (*self.refire_csr, s, int(T), self.beta)}
-        return r
+        return self._result(s, first, k)
 
     def _unusual(self, k, s, g, first):
         while k == -1:  # the queue's block pool was too small: enlarge it and run again
@@ -248,6 +240,8 @@ class FastPlan:
         nodes = self._path[:k].tolist()
         d, c, length, T, spikes = self._res.tolist()
         r = _new(PlanResult)
+        # fields left out take their class defaults (edge_relaxations 0, _refires None); path and
+        # synaptic_events are made on first read (PlanResult's properties)
         r.__dict__ = {"nodes": nodes, "_cells": self.cells, "delay_cost": int(d), "normalized_cost": c,
                       "length_m": length, "planner": "swp", "spikes": int(spikes), "steps": int(T),
                       "first_spike": first, "_refire_args": (*self.refire_csr, s, int(T), self.beta)}

@@ -63,7 +63,7 @@ def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first,
         b = t & mask
         events += ring[b]
         ring[b] = 0
-        p = block_take(tail, b)
+        p = block_take(tail, b)  # the block queue's pop (spikenav.swp._queue), its body the wave's own
         while p > 0:
             blk, first, rest = block_span(link, p)
             pending -= p - first

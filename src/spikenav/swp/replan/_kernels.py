@@ -66,6 +66,21 @@ def _sorted_order(keys, n):
 
 
 @njit(cache=True, inline="always")
+def _seed_order(keys, ns):
+    """Order of the seeds ``keys[:ns]`` (each joins the queue at its time) and the first step."""
+    order = _sorted_order(keys, ns)
+    return order, keys[order[0]] if ns > 0 else 0
+
+
+@njit(cache=True, inline="always")
+def _step_time(keys, order, si, pending, cur):
+    """The step to run: ``cur``, or, with nothing queued, the next seed's time."""
+    if pending == 0 and keys[order[si]] > cur:
+        return keys[order[si]]
+    return cur
+
+
+@njit(cache=True, inline="always")
 def _set_delay(dcell, deg, off, v, new):
     """``dcell[v] = new``, keeping the neighbour counts when a neuron appears or disappears."""
     if (dcell[v] > 0) != (new > 0):
@@ -79,6 +94,13 @@ def _set_delay(dcell, deg, off, v, new):
 def _u(i):
     """An index as unsigned: no negative-index wraparound code (cells are never negative)."""
     return np.uint64(i)
+
+
+@njit(cache=True, inline="always")
+def _set_time(t, head, nxt, mask, v, tv):
+    """Neuron ``v`` fires at ``tv``: its time, and its place in that step's bucket."""
+    t[_u(v)] = tv
+    list_push(head, nxt, tv & mask, v)
 
 
 @njit(cache=True)
@@ -162,15 +184,13 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
     successors are queued. Returns the number of lost neurons, and of those not removed.
     """
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])  # scalars: arrays may alias
-    order = _sorted_order(keys, ns)
+    order, cur = _seed_order(keys, ns)
     naff = 0
     nlost = 0  # (not removed)
     pending = 0
     si = 0
-    cur = keys[order[0]] if ns > 0 else 0
-    while si < ns or pending > 0:
-        if pending == 0 and keys[order[si]] > cur:
-            cur = keys[order[si]]
+    while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)
+        cur = _step_time(keys, order, si, pending, cur)
         while si < ns and keys[order[si]] == cur:  # a changed neuron whose old time is now
             list_push(head, nxt, cur & mask, items[order[si]])
             pending += 1
@@ -210,20 +230,17 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
     (``skeys``, joined in time order), then the wave spreads among the lost neurons. Returns the
     number of lost neurons that fired.
     """
-    order = _sorted_order(skeys, ns)
+    order, cur = _seed_order(skeys, ns)
     pending = 0
     fired = 0
     si = 0
-    cur = skeys[order[0]] if ns > 0 else 0
-    while si < ns or pending > 0:
-        if pending == 0 and skeys[order[si]] > cur:
-            cur = skeys[order[si]]
+    while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)
+        cur = _step_time(skeys, order, si, pending, cur)
         while si < ns and skeys[order[si]] == cur:
             v = sitems[order[si]]
             if t[_u(v)] < -2:
                 tv = cur + np.int64(dcell[_u(v)])
-                t[_u(v)] = tv
-                list_push(head, nxt, tv & mask, v)
+                _set_time(t, head, nxt, mask, v, tv)
                 pending += 1
             si += 1
         v = list_take(head, cur & mask)
@@ -235,8 +252,7 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
                 x = v + off[d]
                 if t[_u(x)] < -2:
                     tx = cur + np.int64(dcell[_u(x)])
-                    t[_u(x)] = tx
-                    list_push(head, nxt, tx & mask, x)
+                    _set_time(t, head, nxt, mask, x, tx)
                     pending += 1
             v = nv
         cur += 1
@@ -249,20 +265,17 @@ def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
     spreading while it improves a first-spike time. Returns the neurons that fired again, listed in
     ``rec`` (as far as it holds them; a repair of falls only leaves there the neurons whose time fell).
     """
-    order = _sorted_order(keys, ns)
+    order, cur = _seed_order(keys, ns)
     refired = 0
     pending = 0
     si = 0
-    cur = keys[order[0]] if ns > 0 else 0
-    while si < ns or pending > 0:
-        if pending == 0 and keys[order[si]] > cur:
-            cur = keys[order[si]]
+    while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)
+        cur = _step_time(keys, order, si, pending, cur)
         while si < ns and keys[order[si]] == cur:
             v = items[order[si]]
             tv = cur + np.int64(dcell[v])
             if t[v] < 0 or tv < t[v]:
-                t[v] = tv
-                list_push(head, nxt, tv & mask, v)
+                _set_time(t, head, nxt, mask, v, tv)
                 pending += 1
             si += 1
         v = list_take(head, cur & mask)
@@ -280,8 +293,7 @@ def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
                 tx = cur + dx
                 tt = np.int64(t[_u(x)])
                 if tt < 0 or tx < tt:
-                    t[_u(x)] = tx
-                    list_push(head, nxt, tx & mask, x)
+                    _set_time(t, head, nxt, mask, x, tx)
                     pending += 1
             v = nv
         cur += 1
