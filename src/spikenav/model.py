@@ -191,7 +191,7 @@ class Model:
         return self.planner(planner, layers, delay_resolution, **options).plan(s, g)
 
     def _plan_fast(self, start, goal, layers, delay_resolution) -> PlanResult | None:
-        """The default SWP plan as one compiled call (:mod:`spikenav.swp.fastplan`); None: use
+        """The default SWP plan as one compiled call (:mod:`spikenav.swp.event.fastplan`); None: use
         the general path (unusual arguments, or an error to report).
         """
         default = layers is None and delay_resolution == 1

@@ -2,7 +2,7 @@
 
 Three maps, each a metric model (a move costs its length times the cell cost,
 :mod:`spikenav.formats.nav2.metric`) planned corner to corner by ``Model.plan`` (the goal-directed
-wave, :mod:`spikenav.swp.goal_wave`): uniform free space, cell costs 1..10, and a Nav2
+wave, :mod:`spikenav.swp.grid.goal`): uniform free space, cell costs 1..10, and a Nav2
 warehouse-shaped map at native size (1674 x 1006 cells, about 1.42 million free, racks and
 aisles, Nav2's default inflation). Peers side by side, timed in turns with ours (thread CPU
 time; wall time beside it): pyastar2d, scikit-image's ``MCP_Geometric``, scipy's Dijkstra and

@@ -1,6 +1,6 @@
 """All-pairs SWP paths from one batch of full waves (for Table II and benchmarks).
 
-A full wave from each distinct start (:func:`spikenav.swp.engine.batch_waves`, parallel over
+A full wave from each distinct start (:func:`spikenav.swp.event.engine.batch_waves`, parallel over
 starts) gives every first-spike time and causal parent; each pair's path is then read out with
 the causal or the legacy trace-back, exactly as :class:`~spikenav.planners.swp.SWPPlanner`
 does for a single query (a full wave and a wave stopped at the goal agree on every neuron that

@@ -25,7 +25,7 @@ class SWPPlanner:
         Path trace-back (see :mod:`spikenav.swp.readout`).
     engine : {"event", "grid", "csr", "reference"}
         ``"event"`` (default): the numba event engine, on the grid-native kernels
-        (:mod:`spikenav.swp.grid_engine`) when the graph is a grid model of at least
+        (:mod:`spikenav.swp.grid.engine`) when the graph is a grid model of at least
         ``GRID_ENGINE_MIN_NODES`` nodes, else on the CSR;
         ``"grid"`` / ``"csr"`` force one of them (``"grid"`` raises on a non-grid graph);
         ``"reference"``: the literal time-stepped Eqs. 1-4 (slow; for checking).

@@ -1,6 +1,6 @@
 """SWP simulation backends: one wave, three independent simulators, the same answer.
 
-* ``"engine"`` (default): the event-driven numba engine (:mod:`spikenav.swp.engine`);
+* ``"engine"`` (default): the event-driven numba engine (:mod:`spikenav.swp.event.engine`);
 * ``"reference"``: Eqs. 1-4 stepped literally (:func:`spikenav.swp.dynamics.simulate`), with
   ``beta`` = :data:`FIRE_ONCE_BETA` so that the network is the fire-once SWP whose cost is
   counted (:mod:`spikenav.swp.neurocost`); first-spike times do not depend on ``beta``;

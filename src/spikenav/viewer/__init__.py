@@ -3,7 +3,7 @@
 The page holds the model's graph and cost layers (base64 little-endian arrays in a JSON
 block, exact to the bit) and two small dependency-free scripts: ``planner.js`` (the SWP:
 the same layer combination, rounding, event-queue order, causal tie rule and legacy
-trace-back as :mod:`spikenav.swp.engine` / :mod:`spikenav.swp.readout`, and numpy's pairwise
+trace-back as :mod:`spikenav.swp.event.engine` / :mod:`spikenav.swp.readout`, and numpy's pairwise
 summation for path sums, so a route clicked in the page equals ``spikenav plan``'s) and
 ``ui.js`` (the map, clicks, layer toggles, the wave animation, the trial slider).
 

@@ -34,7 +34,7 @@ metadata records the convention (``delay_convention``) and the integer delays
 (``delays.metadata["delay_steps"]``).
 
 A NIR ``Delay`` is a delay line: every spike is delayed independently, as in the event engine
-(:func:`spikenav.swp.engine.full_wave`). Eq. 4 instead keeps one countdown per synapse; the
+(:func:`spikenav.swp.event.engine.full_wave`). Eq. 4 instead keeps one countdown per synapse; the
 reference dynamics let a synapse that still carries a spike keep it when its neuron re-fires
 (see :mod:`spikenav.swp.dynamics`), so all three agree on every first-spike time, whatever the
 delays.

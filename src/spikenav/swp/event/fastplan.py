@@ -3,7 +3,7 @@
 :meth:`spikenav.model.Model.plan` with the default SWP (causal readout, event engine) goes
 through a :class:`FastPlan` built once per (layers, delay resolution) and cached on the model.
 Everything that depends only on the model is prepared here once: the packed synapses and work
-space of a :class:`~spikenav.swp.engine.PathQuery`, the cost map's delays and float values, edge
+space of a :class:`~spikenav.swp.event.engine.PathQuery`, the cost map's delays and float values, edge
 lengths, the cells of the nodes. A call then makes one compiled call that
 
 1. runs the wave until the goal fires and traces the causal path (the engine's own kernels);
@@ -26,6 +26,7 @@ import numpy as np
 from numba import njit
 
 from spikenav.planners.base import PlanResult
+from spikenav.swp._types import F64Array, Int, IntArray
 from spikenav.swp.event._kernels import _plan
 from spikenav.swp.event.engine import PathQuery
 
@@ -36,7 +37,7 @@ FAST_PLAN_MAX_NODES = 4096
 
 
 @njit(cache=True, nogil=True)
-def _pairwise_block(a, lo, n):
+def _pairwise_block(a: F64Array, lo: Int, n: Int) -> float:
     """Numpy's pairwise summation of a block of ``n <= 128`` values (eight accumulators)."""
     if n < 8:
         res = 0.0
@@ -64,7 +65,7 @@ def _pairwise_block(a, lo, n):
 
 
 @njit(cache=True, nogil=True)
-def pairwise_sum(a, lo, n):
+def pairwise_sum(a: F64Array, lo: Int, n: Int) -> float:
     """Numpy's pairwise summation of ``a[lo:lo + n]`` (as ``np.sum`` does it), so that the fast
     path's sums equal :func:`spikenav.planners.base.make_result`'s to the last bit.
 
@@ -109,8 +110,9 @@ def pairwise_sum(a, lo, n):
 
 
 @njit(cache=True, nogil=True)
-def _fast(source, goal, t_first, indptr, syn, delays, shift, elen, mask, parent, length, pool, link, tail, out,
-          ef, res, scratch):
+def _fast(source: Int, goal: Int, t_first: IntArray, indptr: IntArray, syn: IntArray, delays: IntArray | None,
+          shift: Int, elen: F64Array, mask: Int, parent: IntArray, length: F64Array, pool: IntArray, link: IntArray,
+          tail: IntArray, out: IntArray, ef: F64Array, res: F64Array, scratch: F64Array) -> Int:
     """Returns the path's node count (0: no path, -1: queue too small).
 
     ``ef`` is (m, 2) float: each edge's cost-map value and length (one cache line per edge).

@@ -23,6 +23,7 @@ from numba import njit
 
 from spikenav.swp._queue import list_clear, list_push, list_take, prefetch
 from spikenav.swp._trace import LENGTH_TOL_M, follow_dirs
+from spikenav.swp._types import F64Array, Int, IntArray
 from spikenav.swp.grid._kernels import NO_DIR
 
 #: pdir value of a goal ancestor whose cause is not set yet (causes are 0..7 or NO_DIR).
@@ -41,7 +42,8 @@ def neighbour_counts(dcell: np.ndarray, off: np.ndarray, wp: int) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
+def cwave(dcell: IntArray, deg: IntArray, off: IntArray, source: Int, goal: Int, mask: Int, t_first: IntArray,
+          nxt: IntArray, head: IntArray) -> tuple[Int, Int, Int, Int]:
     """Wave from padded cell ``source`` until cell ``goal`` fires (``goal < 0``: every reachable neuron).
 
     ``deg[c]``: number of neurons among the 8 neighbours of cell ``c``. Leaves ``t_first[c]`` the
@@ -128,7 +130,8 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
 
 
 @njit(cache=True, nogil=True)
-def goal_causes(dcell, off, dlen, t_first, source, goal, mask, nxt, head, pdir, length, buf):
+def goal_causes(dcell: IntArray, off: IntArray, dlen: F64Array, t_first: IntArray, source: Int, goal: Int, mask: Int,
+                nxt: IntArray, head: IntArray, pdir: IntArray, length: F64Array, buf: IntArray) -> Int:
     """Causes (``pdir``, and route ``length`` in metres) of the goal's tight ancestors only.
 
     The ancestors are found back in time from ``goal`` (a bucket queue on ``nxt``/``head``, each
@@ -196,15 +199,16 @@ def goal_causes(dcell, off, dlen, t_first, source, goal, mask, nxt, head, pdir, 
 
 
 @njit(cache=True, inline="always")
-def node_of_cell(c, wp, cols):
+def node_of_cell(c: Int, wp: Int, cols: Int) -> Int:
     """Node id of padded cell ``c`` on a full grid (every cell a neuron)."""
     r = c // wp
     return (r - 1) * cols + (c - r * wp - 1)
 
 
 @njit(cache=True, nogil=True)
-def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, t_first, nxt, head, pdir,
-          length, buf, out, times):
+def cplan(dcell: IntArray, deg: IntArray, off: IntArray, dlen: F64Array, cells: IntArray, node_of: IntArray,
+          cols: Int, source: Int, goal: Int, mask: Int, t_first: IntArray, nxt: IntArray, head: IntArray,
+          pdir: IntArray, length: F64Array, buf: IntArray, out: IntArray, times: IntArray) -> tuple[Int, Int, Int, Int]:
     """Wave from neuron ``source`` until neuron ``goal`` fires, then its causal path as node ids in ``out``.
 
     ``cells``/``node_of`` map nodes to padded cells and back; both empty: a full grid of ``cols``
@@ -240,7 +244,7 @@ def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, t_fir
 
 
 @njit(cache=True, nogil=True)
-def full_times(t_first, rows, cols, out):
+def full_times(t_first: IntArray, rows: Int, cols: Int, out: IntArray) -> None:
     """Per-node first-spike times of a full grid (``out[r * cols + c] = t_first[cell (r+1, c+1)]``)."""
     wp = cols + 2
     for r in range(rows):

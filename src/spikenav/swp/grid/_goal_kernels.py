@@ -35,6 +35,7 @@ from __future__ import annotations
 from numba import njit
 
 from spikenav.swp._queue import list_clear, list_push, list_take, prefetch
+from spikenav.swp._types import Int, IntArray
 
 NO_DIR = 127  # the source's cause (none)
 #: Tentative time (the high word of a cell's state) of a neuron no spike is on its way to.
@@ -46,7 +47,7 @@ _DC = (-1, 0, 1, -1, 1, -1, 0, 1)
 
 
 @njit(cache=True, inline="always")
-def _octile(r, c, gr, gc, s, dg):
+def _octile(r: Int, c: Int, gr: Int, gc: Int, s: Int, dg: Int) -> Int:
     dr = abs(r - gr)
     dc = abs(c - gc)
     if dr < dc:
@@ -55,7 +56,7 @@ def _octile(r, c, gr, gc, s, dg):
 
 
 @njit(cache=True, inline="always")
-def _arrival(t, dd, ri, ci, d, gr, gc, s, dg, hi, use_h):
+def _arrival(t: Int, dd: Int, ri: Int, ci: Int, d: Int, gr: Int, gc: Int, s: Int, dg: Int, hi: Int, use_h: bool) -> Int:
     """Reduced arrival time of a spike fired at ``t`` by the neuron at ``(ri, ci)`` (heuristic ``hi``)
     along direction ``d`` with delay ``dd``.
     """
@@ -65,7 +66,8 @@ def _arrival(t, dd, ri, ci, d, gr, gc, s, dg, hi, use_h):
 
 
 @njit(cache=True, inline="always")
-def _late_deliveries(state, i, t, goal_time, wp, gr, gc, s, dg, use_h):
+def _late_deliveries(state: IntArray, i: Int, t: Int, goal_time: Int, wp: Int, gr: Int, gc: Int, s: Int, dg: Int,
+                     use_h: bool) -> Int:
     """How many of the spikes neuron ``i`` fired at reduced time ``t`` arrive after ``goal_time``."""
     offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
     kind = (16, 0, 16, 0, 0, 16, 0, 16)
@@ -81,7 +83,9 @@ def _late_deliveries(state, i, t, goal_time, wp, gr, gc, s, dg, use_h):
 
 
 @njit(cache=True, inline="always")
-def _fire(state, pdir, ent_cell, ent_next, head, used, i, t, wp, gr, gc, s, dg, shift, mask, use_h):
+def _fire(state: IntArray, pdir: IntArray, ent_cell: IntArray, ent_next: IntArray, head: IntArray, used: Int, i: Int,
+          t: Int, wp: Int, gr: Int, gc: Int, s: Int, dg: Int, shift: Int, mask: Int, use_h: bool
+          ) -> tuple[Int, Int, Int]:
     """Neuron ``i`` fires at reduced time ``t``: each neighbour whose time improves takes ``i`` as
     its cause and, unless it waits in that window already, a new entry (from ``used`` on).
     Returns ``(latest arrival, entries added, deliveries)``.
@@ -121,7 +125,8 @@ def _fire(state, pdir, ent_cell, ent_next, head, used, i, t, wp, gr, gc, s, dg, 
 
 
 @njit(cache=True, nogil=True)
-def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_next, head):
+def goal_wave(state: IntArray, wp: Int, source: Int, goal: Int, s: Int, dg: Int, shift: Int, mask: Int,
+              pdir: IntArray, ent_cell: IntArray, ent_next: IntArray, head: IntArray) -> tuple[Int, Int, Int, Int]:
     """Goal-directed wave from padded cell ``source`` until ``goal`` fires; causes in ``pdir``.
 
     ``state[j]``: the neuron's reduced tentative time in the high 32 bits (:data:`UNREACHED`:
@@ -200,7 +205,8 @@ def goal_wave(state, wp, source, goal, s, dg, shift, mask, pdir, ent_cell, ent_n
 
 
 @njit(cache=True, inline="always")
-def _reset(state, ent_cell, ent_next, used, goal_time, wp, gr, gc, s, dg, use_h):
+def _reset(state: IntArray, ent_cell: IntArray, ent_next: IntArray, used: Int, goal_time: Int, wp: Int, gr: Int,
+           gc: Int, s: Int, dg: Int, use_h: bool) -> Int:
     """Make every touched neuron unreached again; returns the deliveries arriving after
     ``goal_time`` (>= 0) of the neurons whose entries say their spikes arrive that late.
     """
@@ -215,7 +221,8 @@ def _reset(state, ent_cell, ent_next, used, goal_time, wp, gr, gc, s, dg, use_h)
 
 
 @njit(cache=True, nogil=True)
-def scan_edges(indptr, indices, cells, delays, wp, dstr, ddia):
+def scan_edges(indptr: IntArray, indices: IntArray, cells: IntArray, delays: IntArray, wp: Int, dstr: IntArray,
+               ddia: IntArray) -> bool:
     """One pass over a CSR graph whose nodes sit at padded ``cells`` (ascending): the delay of
     entering each cell straight (``dstr``) and diagonally (``ddia``), zeros on entry.
 

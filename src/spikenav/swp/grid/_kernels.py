@@ -24,13 +24,15 @@ from numba import njit
 
 from spikenav.swp._queue import block_free, block_push, block_span, block_start, block_take
 from spikenav.swp._trace import LENGTH_TOL_M, follow_dirs
+from spikenav.swp._types import F64Array, Int, IntArray
 
 NO_DIR = 255
 
 
 @njit(cache=True, nogil=True)
-def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first, pdir, length, pool, link, tail,
-          ring, causes):
+def gwave(dcell: IntArray, ddir: IntArray, off: IntArray, dlen: F64Array, cells: IntArray, source: Int, goal: Int,
+          mask: Int, unreached: Int, t_first: IntArray, pdir: IntArray, length: F64Array, pool: IntArray,
+          link: IntArray, tail: IntArray, ring: IntArray, causes: bool) -> tuple[Int, Int, Int]:
     """Bucket-queue wave on the padded grid. ``goal < 0``: full wave.
 
     ``cells`` lists the padded index of every neuron (ascending); ``dlen[d]`` is the length of
@@ -131,14 +133,14 @@ def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first,
 
 
 @njit(cache=True)
-def gather_times(t_first, cells, out):
+def gather_times(t_first: IntArray, cells: IntArray, out: IntArray) -> None:
     """Per-neuron first-spike times (``out[q] = t_first[cells[q]]``)."""
     for q in range(cells.shape[0]):
         out[q] = t_first[cells[q]]
 
 
 @njit(cache=True)
-def edge_ids(indptr, indices, nodes, out):
+def edge_ids(indptr: IntArray, indices: IntArray, nodes: IntArray, out: IntArray) -> None:
     """CSR edge id of each step ``nodes[k] -> nodes[k + 1]`` (-1 when there is no such edge)."""
     for k in range(nodes.shape[0] - 1):
         a = nodes[k]
@@ -151,8 +153,9 @@ def edge_ids(indptr, indices, nodes, out):
 
 
 @njit(cache=True, nogil=True)
-def gplan(dcell, ddir, off, dlen, cells, node_of, source, goal, mask, unreached, t_first, pdir, length, pool, link,
-          tail, ring, out):
+def gplan(dcell: IntArray, ddir: IntArray, off: IntArray, dlen: F64Array, cells: IntArray, node_of: IntArray,
+          source: Int, goal: Int, mask: Int, unreached: Int, t_first: IntArray, pdir: IntArray, length: F64Array,
+          pool: IntArray, link: IntArray, tail: IntArray, ring: IntArray, out: IntArray) -> tuple[Int, Int, Int, Int]:
     """Wave from neuron ``source`` until neuron ``goal`` fires, then its causal path as node ids in ``out``.
 
     Returns ``(count, goal_time, spikes, events)``; count 0: no path, -1: the pool was too small.
@@ -170,7 +173,8 @@ def gplan(dcell, ddir, off, dlen, cells, node_of, source, goal, mask, unreached,
 
 
 @njit(cache=True, nogil=True)
-def scan_grid_edges(indptr, indices, cells, delays, off, n_cells, per_cell, dirs):
+def scan_grid_edges(indptr: IntArray, indices: IntArray, cells: IntArray, delays: IntArray, off: IntArray,
+                    n_cells: Int, per_cell: IntArray, dirs: IntArray) -> tuple[bool, bool]:
     """Tell, in one pass over a CSR graph whose nodes sit at padded ``cells`` (ascending), whether it is a grid model.
 
     Writes each edge's direction (index into ``off``) into ``dirs`` and, per target cell, the delay
@@ -211,7 +215,7 @@ def scan_grid_edges(indptr, indices, cells, delays, off, n_cells, per_cell, dirs
 
 
 @njit(cache=True, nogil=True)
-def affine_residual(rowcol, xy, coef):
+def affine_residual(rowcol: IntArray, xy: F64Array, coef: F64Array) -> float:
     """Largest deviation of ``xy`` from ``r * coef[0] + c * coef[1] + coef[2]`` (either coordinate)."""
     worst = 0.0
     for q in range(rowcol.shape[0]):

@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit
 
 from spikenav.swp._queue import dlist_push, dlist_unlink
+from spikenav.swp._types import Int, IntArray
 from spikenav.swp.replan._kernels import _set_delay
 
 #: Key of a neuron that cannot reach the goal, and "infinite" time.
@@ -48,14 +49,15 @@ DONE, GROW, BUDGET = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
-def _bucket(k, S):
+def _bucket(k: Int, S: Int) -> Int:
     if k < S:
         return k
     return S + 1 if k >= KINF else S
 
 
 @njit(cache=True, inline="always")
-def _link(Q, qnxt, qprv, qkey, qk2, st, S, v, k, k2):
+def _link(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, S: Int, v: Int,
+          k: Int, k2: Int) -> None:
     """Queue ``v`` with key ``(k, k2)`` on the first level (outside the popping loop)."""
     k = max(k, 0)  # (only the goal's key can be below 0: a stale time below its new delay; earlier is safe)
     b = _bucket(k, S)
@@ -67,13 +69,13 @@ def _link(Q, qnxt, qprv, qkey, qk2, st, S, v, k, k2):
 
 
 @njit(cache=True, inline="always")
-def _unlink(Q, qnxt, qprv, qkey, S, v):
+def _unlink(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, S: Int, v: Int) -> None:
     dlist_unlink(Q, qnxt, qprv, _bucket(qkey[v], S), v)
     qkey[v] = -1
 
 
 @njit(cache=True, inline="always")
-def _h(tb, hd, dcell, hmode, goal, v):
+def _h(tb: IntArray, hd: IntArray, dcell: IntArray, hmode: Int, goal: Int, v: Int) -> Int:
     if hmode == 0:
         return np.int64(0)
     if v == goal:  # (the tightest consistent value: a key is then the time of the goal's input)
@@ -85,7 +87,7 @@ def _h(tb, hd, dcell, hmode, goal, v):
 
 
 @njit(cache=True, inline="always")
-def _key(tb, hd, dcell, hmode, goal, v, k2):
+def _key(tb: IntArray, hd: IntArray, dcell: IntArray, hmode: Int, goal: Int, v: Int, k2: Int) -> Int:
     """The first key of ``v`` whose second key is ``k2``: ``k2 + h``, at least 0 (only the goal's
     can be below: a stale time below its new delay; earlier is safe), :data:`KINF` if it cannot
     reach the goal.
@@ -95,7 +97,7 @@ def _key(tb, hd, dcell, hmode, goal, v, k2):
 
 
 @njit(cache=True, inline="always")
-def _rhs(t, dcell, offs, v):
+def _rhs(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], v: Int) -> Int:
     dv = np.int64(dcell[v])
     if dv == 0:
         return KINF
@@ -107,7 +109,9 @@ def _rhs(t, dcell, offs, v):
 
 
 @njit(cache=True, inline="always")
-def _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, v):
+def _update(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], tb: IntArray, hd: IntArray, hmode: Int, goal: Int,
+            Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, S: Int,
+            source: Int, v: Int) -> None:
     """LPA*'s UpdateVertex: queue ``v`` with its key if inconsistent, else take it off the queue."""
     if v == source:
         return
@@ -129,7 +133,9 @@ def _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S
 
 
 @njit(cache=True, inline="always")
-def _lose(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, u, g):
+def _lose(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], tb: IntArray, hd: IntArray, hmode: Int, goal: Int,
+          Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, S: Int,
+          source: Int, u: Int, g: Int) -> None:
     """``t[u]`` (was ``g``) becomes infinite: update the neighbours that may have depended on it."""
     t[u] = -1
     for d in range(8):
@@ -142,7 +148,9 @@ def _lose(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, 
 
 
 @njit(cache=True)
-def apply_changes(t, dcell, deg, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, changed, new_delay):
+def apply_changes(t: IntArray, dcell: IntArray, deg: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int,
+                  goal: Int, Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray,
+                  source: Int, changed: IntArray, new_delay: IntArray) -> None:
     """Set ``dcell[changed[k]] = new_delay[k]`` and queue what became inconsistent. A removed cell
     (delay 0) loses its time at once (no neuron has a time), so no input is ever read from one.
     """
@@ -163,7 +171,9 @@ def apply_changes(t, dcell, deg, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, 
 
 
 @njit(cache=True)
-def rekey(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, cells, n):
+def rekey(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int, goal: Int, Q: IntArray,
+          qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, source: Int, cells: IntArray,
+          n: Int) -> None:
     """New keys for the queued neurons among ``cells[:n]`` (their ``h`` changed)."""
     S = (Q.shape[0] - 2) // 2
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
@@ -174,7 +184,9 @@ def rekey(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, sour
 
 
 @njit(cache=True)
-def rekey_all(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, buf):
+def rekey_all(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int, goal: Int, Q: IntArray,
+              qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, source: Int, buf: IntArray
+              ) -> Int:
     """Every queued neuron keyed again with heuristic mode ``hmode``; returns the queue's size."""
     S = (Q.shape[0] - 2) // 2
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
@@ -195,7 +207,7 @@ def rekey_all(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, 
 
 
 @njit(cache=True)
-def clear(Q, qnxt, qkey, st):
+def clear(Q: IntArray, qnxt: IntArray, qkey: IntArray, st: IntArray) -> None:
     """Empty the queue (every neuron's time was set by a full wave)."""
     for b in range(Q.shape[0]):
         v = Q[b]
@@ -207,7 +219,8 @@ def clear(Q, qnxt, qkey, st):
 
 
 @njit(cache=True)
-def regrow(Q, Q2, qnxt, qprv, qkey, qk2, st):
+def regrow(Q: IntArray, Q2: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray
+           ) -> None:
     """Move the queue to ``Q2`` (more buckets): the overflow's keys that now fit get theirs."""
     S = (Q.shape[0] - 2) // 2
     S2 = (Q2.shape[0] - 2) // 2

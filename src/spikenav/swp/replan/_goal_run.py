@@ -8,11 +8,13 @@ import numpy as np
 from numba import njit
 
 from spikenav.swp._queue import dlist_pop, dlist_push, dlist_unlink, list_take
+from spikenav.swp._types import Int, IntArray
 from spikenav.swp.replan._goal_kernels import BUDGET, DONE, GROW, KINF, _bucket, _key, _rhs
 
 
 @njit(cache=True, inline="always")
-def _queue_at(Q, qnxt, qprv, qkey, qk2, S, act, v, k, k2, n2, c2, lo):
+def _queue_at(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, S: Int, act: Int, v: Int,
+              k: Int, k2: Int, n2: Int, c2: Int, lo: Int) -> tuple[Int, Int, Int]:
     """Queue ``v`` with key ``(k, k2)`` while :func:`run` pops key ``act``: on the second level if
     ``k`` is ``act``, else on the first. Returns the loop's new ``(n2, c2, lo)``.
     """
@@ -31,7 +33,8 @@ def _queue_at(Q, qnxt, qprv, qkey, qk2, S, act, v, k, k2, n2, c2, lo):
 
 
 @njit(cache=True, inline="always")
-def _dequeue(Q, qnxt, qprv, qkey, qk2, S, act, v):
+def _dequeue(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, S: Int, act: Int, v: Int
+             ) -> Int:
     """Take queued ``v`` off its list while :func:`run` pops key ``act``; returns 1 if it was on the
     second level (one fewer neuron left there), else 0.
     """
@@ -42,7 +45,9 @@ def _dequeue(Q, qnxt, qprv, qkey, qk2, S, act, v):
 
 
 @njit(cache=True)
-def run(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, counts, budget):
+def run(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int, goal: Int, Q: IntArray,
+        qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, source: Int, counts: IntArray,
+        budget: Int) -> Int:
     """LPA*'s ComputeShortestPath until cell ``goal`` is settled (``goal < 0``: until every finite key is).
 
     Keys are ``(k, k2)`` in lexicographic order, ``k2 = min(t, rhs)``: a bucket ``k`` is moved to

@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from spikenav.swp._queue import list_push, list_take
+from spikenav.swp._types import I64Array, Int, IntArray
 
 #: ``t`` of a neuron whose time rose and whose new time is not known yet (during a repair).
 _LOST = -3
@@ -37,7 +38,7 @@ _NEVER = np.int64(1) << 62
 
 
 @njit(cache=True)
-def _sorted_order(keys, n):
+def _sorted_order(keys: IntArray, n: Int) -> I64Array:
     """Indices ``0..n-1`` ordered by ``keys[:n]`` (counting sort when the key range is small)."""
     if n == 0:
         return np.empty(0, np.int64)
@@ -66,14 +67,14 @@ def _sorted_order(keys, n):
 
 
 @njit(cache=True, inline="always")
-def _seed_order(keys, ns):
+def _seed_order(keys: IntArray, ns: Int) -> tuple[I64Array, Int]:
     """Order of the seeds ``keys[:ns]`` (each joins the queue at its time) and the first step."""
     order = _sorted_order(keys, ns)
     return order, keys[order[0]] if ns > 0 else 0
 
 
 @njit(cache=True, inline="always")
-def _step_time(keys, order, si, pending, cur):
+def _step_time(keys: IntArray, order: IntArray, si: Int, pending: Int, cur: Int) -> Int:
     """The step to run: ``cur``, or, with nothing queued, the next seed's time."""
     if pending == 0 and keys[order[si]] > cur:
         return keys[order[si]]
@@ -81,7 +82,7 @@ def _step_time(keys, order, si, pending, cur):
 
 
 @njit(cache=True, inline="always")
-def _set_delay(dcell, deg, off, v, new):
+def _set_delay(dcell: IntArray, deg: IntArray, off: IntArray, v: Int, new: Int) -> None:
     """``dcell[v] = new``, keeping the neighbour counts when a neuron appears or disappears."""
     if (dcell[v] > 0) != (new > 0):
         step = 1 if new > 0 else -1
@@ -91,20 +92,21 @@ def _set_delay(dcell, deg, off, v, new):
 
 
 @njit(cache=True, inline="always")
-def _u(i):
+def _u(i: Int) -> Int:
     """An index as unsigned: no negative-index wraparound code (cells are never negative)."""
     return np.uint64(i)
 
 
 @njit(cache=True, inline="always")
-def _set_time(t, head, nxt, mask, v, tv):
+def _set_time(t: IntArray, head: IntArray, nxt: IntArray, mask: Int, v: Int, tv: Int) -> None:
     """Neuron ``v`` fires at ``tv``: its time, and its place in that step's bucket."""
     t[_u(v)] = tv
     list_push(head, nxt, tv & mask, v)
 
 
 @njit(cache=True)
-def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skeys, sitems):
+def repair(dcell: IntArray, deg: IntArray, off: IntArray, t: IntArray, source: Int, changed: IntArray, new_delay: IntArray,
+           mask: Int, nxt: IntArray, lost: IntArray, skeys: IntArray, sitems: IntArray) -> Int:
     """Apply ``dcell[changed[k]] = new_delay[k]`` and repair the first-spike times ``t`` in place.
 
     ``mask + 1`` buckets, a power of two above every delay (old and new); ``nxt`` (int per cell)
@@ -175,7 +177,8 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skey
 
 
 @njit(cache=True)
-def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
+def _invalidate(dcell: IntArray, off: IntArray, t: IntArray, keys: IntArray, items: IntArray, ns: Int, mask: Int,
+                nxt: IntArray, lost: IntArray, head: IntArray) -> tuple[Int, Int]:
     """Find, in order of their old time, the neurons that lose every tight input (Ramalingam and Reps).
 
     ``items[:ns]`` (old times ``keys``, ``t`` = ``_QUEUED``) start it. A neuron queued at old time
@@ -225,7 +228,8 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
 
 
 @njit(cache=True)
-def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
+def _refire(dcell: IntArray, off: IntArray, t: IntArray, skeys: IntArray, sitems: IntArray, ns: Int, mask: Int,
+            nxt: IntArray, head: IntArray) -> Int:
     """New times of the lost neurons (``t < -2``): their boundary neurons fire at their own times
     (``skeys``, joined in time order), then the wave spreads among the lost neurons. Returns the
     number of lost neurons that fired.
@@ -260,7 +264,8 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
 
 
 @njit(cache=True)
-def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
+def _improve(dcell: IntArray, off: IntArray, t: IntArray, keys: IntArray, items: IntArray, ns: Int, mask: Int,
+             nxt: IntArray, head: IntArray, rec: IntArray) -> Int:
     """Falls: a wave from the changed neurons ``items`` (their earliest neighbour fired at ``keys``),
     spreading while it improves a first-spike time. Returns the neurons that fired again, listed in
     ``rec`` (as far as it holds them; a repair of falls only leaves there the neurons whose time fell).
@@ -301,8 +306,9 @@ def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
 
 
 @njit(cache=True)
-def prepare(nodes, delays, n_nodes, cells, cols, top, source, hd, hgoal, out_cells, out_delays, drop_cells,
-            drop_delays):
+def prepare(nodes: IntArray, delays: IntArray, n_nodes: Int, cells: IntArray, cols: Int, top: Int, source: Int,
+            hd: IntArray, hgoal: Int, out_cells: IntArray, out_delays: IntArray, drop_cells: IntArray,
+            drop_delays: IntArray) -> tuple[Int, Int, Int, Int]:
     """Check and translate a change in one compiled call (a dozen numpy calls cost more than a repair).
 
     ``nodes`` (node ids) get ``delays`` (one each, or one for all): their padded cells (``cells``
