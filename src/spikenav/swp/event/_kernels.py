@@ -10,17 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp._queue import (
-    BLOCK_LOG,
-    UNREACHED,
-    block_free,
-    block_push,
-    block_span,
-    block_start,
-    block_take,
-    prefetch,
-    queue_blocks,
-)
+from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK, UNREACHED, prefetch, queue_blocks
 from spikenav.swp._trace import LENGTH_TOL_M, follow_parents
 from spikenav.swp._types import F64Array, I64Array, IntArray
 
@@ -39,13 +29,13 @@ def _wave(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: i
     instead of two: see :class:`PathQuery`). ``shift`` is ignored when ``delays`` is given.
 
     ``spikes < 0`` means the queue's block pool (``link``) was too small: the results are
-    invalid; run again with a larger pool (:meth:`~spikenav.swp.event.engine.Workspace.grow`).
+    invalid; run again with a larger pool (:meth:`Workspace.grow`).
 
     Work arrays are overwritten; they are passed in so repeated queries allocate nothing.
     ``t_first`` doubles as the tentative arrival time while a neuron waits in a bucket
     (:data:`UNREACHED`: no spike on its way). There are ``mask + 1`` buckets (a power of two
     above the largest delay, so a bucket only ever holds one arrival time: ``t & mask``). Each
-    bucket is a stack of contiguous blocks of :data:`~spikenav.swp._queue.BLOCK` neuron ids in ``pool``; ``tail[b]``
+    bucket is a stack of contiguous blocks of :data:`_BLOCK` neuron ids in ``pool``; ``tail[b]``
     is one past its last entry (0: empty), ``link`` chains a bucket's blocks (and the free
     blocks). A neuron whose arrival time improves is pushed again and its old entry is skipped
     when popped (its time no longer matches). Buckets are popped last in, first out: the same
@@ -53,39 +43,101 @@ def _wave(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: i
     among equally good candidates are those of that queue.
 
     One function, over 80 lines: the wave is one loop whose state (time, queue scalars, counts)
-    the compiler keeps in registers; the two synapse loops (with and without route lengths) are
-    written out each because a test inside the innermost loop costs more than the duplication.
+    the compiler keeps in registers. The queue's push and pop are written out here, not the
+    inlined operations of :mod:`spikenav.swp._queue`: in this loop those cost reference counting
+    of the queue's arrays on every push (measured: 100 queries on a 60 x 60 grid took 2.5-3x as
+    long). The two synapse loops (with and without route lengths) are written out each because a
+    test inside the innermost loop costs more than the duplication.
     """
     n = t_first.shape[0]
+    nb = mask + 1
+    nblocks = link.shape[0]
     has_len = elen.shape[0] > 0  # no lengths: every route counts as equally long
     dmask = (1 << shift) - 1
     for i in range(n):
         t_first[i] = UNREACHED
+    for b in range(nb):
+        tail[b] = 0
     t_first[source] = 0
     parent[source] = -1
     length[source] = 0.0
-    free_head, nused = block_start(pool, link, tail, source)
+    link[0] = -1
+    pool[0] = source
+    tail[0] = 1
+    nused = 1  # blocks ever handed out
+    free_head = -1  # freed blocks, chained through link
     pending = 1  # entries waiting in buckets (stale ones included)
     t = 0
     spikes = 0
     goal_time = -1
     while pending > 0:
         b = t & mask
-        p = block_take(tail, b)  # the block queue's pop (spikenav.swp._queue), its body the wave's own
-        while p > 0:
-            blk, first, rest = block_span(link, p)
-            pending -= p - first
-            for q in range(p - 1, first - 1, -1):
-                i = pool[q]
-                if t_first[i] != t:
-                    continue  # stale entry: i was queued again for an earlier time
-                spikes += 1
-                if i == goal:
-                    goal_time = t
-                if goal_time >= 0:
-                    continue
-                if has_len:
-                    li = length[i]
+        p = tail[b]
+        if p > 0:
+            tail[b] = 0  # delays >= 1: nothing is pushed into the bucket being popped
+            while p > 0:
+                blk = (p - 1) >> BLOCK_LOG
+                first = blk << BLOCK_LOG
+                prev = link[blk]
+                pending -= p - first
+                for q in range(p - 1, first - 1, -1):
+                    i = pool[q]
+                    if t_first[i] != t:
+                        continue  # stale entry: i was queued again for an earlier time
+                    spikes += 1
+                    if i == goal:
+                        goal_time = t
+                    if goal_time >= 0:
+                        continue
+                    if has_len:
+                        li = length[i]
+                        for k in range(indptr[i], indptr[i + 1]):
+                            if delays is None:  # packed synapses: (target << shift) | delay
+                                e = np.int64(indices[k])
+                                j = e >> shift
+                                tj = t + (e & dmask)
+                            else:
+                                j = indices[k]
+                                tj = t + delays[k]
+                            tt = t_first[j]
+                            if tj > tt:
+                                continue  # includes every neuron that already fired (tt <= t)
+                            lj = li + elen[k]
+                            if tj == tt:
+                                d = lj - length[j]
+                                if d < -LENGTH_TOL_M or (d <= LENGTH_TOL_M and i < parent[j]):
+                                    parent[j] = i
+                                    length[j] = lj
+                                continue
+                            if tt == UNREACHED:
+                                # j fires in a few steps: start fetching its synapses now.
+                                kj = indptr[j]
+                                prefetch(indices, kj)
+                                if delays is not None:
+                                    prefetch(delays, kj)
+                                prefetch(elen, kj)
+                            t_first[j] = tj
+                            parent[j] = i
+                            length[j] = lj
+                            bj = tj & mask
+                            pj = tail[bj]
+                            if (pj & BLOCK_MASK) == 0:  # empty bucket or full block: take a block
+                                if free_head >= 0:
+                                    nbk = free_head
+                                    free_head = link[nbk]
+                                elif nused < nblocks:
+                                    nbk = nused
+                                    nused += 1
+                                else:
+                                    return goal_time, -1, t
+                                link[nbk] = ((pj - 1) >> BLOCK_LOG) if pj > 0 else -1
+                                pj = nbk << BLOCK_LOG
+                            pool[pj] = j
+                            tail[bj] = pj + 1
+                            pending += 1
+                        continue
+                    # No lengths: every route is equally long (0 m), ties go to the lowest id;
+                    # ``length`` is not touched here (zeroed once at the end).
                     for k in range(indptr[i], indptr[i + 1]):
                         if delays is None:  # packed synapses: (target << shift) | delay
                             e = np.int64(indices[k])
@@ -96,60 +148,37 @@ def _wave(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: i
                             tj = t + delays[k]
                         tt = t_first[j]
                         if tj > tt:
-                            continue  # includes every neuron that already fired (tt <= t)
-                        lj = li + elen[k]
+                            continue
                         if tj == tt:
-                            d = lj - length[j]
-                            if d < -LENGTH_TOL_M or (d <= LENGTH_TOL_M and i < parent[j]):
+                            if i < parent[j]:
                                 parent[j] = i
-                                length[j] = lj
                             continue
                         if tt == UNREACHED:
-                            # j fires in a few steps: start fetching its synapses now.
                             kj = indptr[j]
                             prefetch(indices, kj)
                             if delays is not None:
                                 prefetch(delays, kj)
-                            prefetch(elen, kj)
                         t_first[j] = tj
                         parent[j] = i
-                        length[j] = lj
-                        free_head, nused = block_push(pool, link, tail, tj & mask, j, free_head, nused)
-                        if nused < 0:
-                            return goal_time, -1, t
+                        bj = tj & mask
+                        pj = tail[bj]
+                        if (pj & BLOCK_MASK) == 0:  # empty bucket or full block: take a block
+                            if free_head >= 0:
+                                nbk = free_head
+                                free_head = link[nbk]
+                            elif nused < nblocks:
+                                nbk = nused
+                                nused += 1
+                            else:
+                                return goal_time, -1, t
+                            link[nbk] = ((pj - 1) >> BLOCK_LOG) if pj > 0 else -1
+                            pj = nbk << BLOCK_LOG
+                        pool[pj] = j
+                        tail[bj] = pj + 1
                         pending += 1
-                    continue
-                # No lengths: every route is equally long (0 m), ties go to the lowest id;
-                # ``length`` is not touched here (zeroed once at the end). The loop above, written
-                # out again without the length test (see the docstring: the innermost loop's cost).
-                for k in range(indptr[i], indptr[i + 1]):
-                    if delays is None:  # packed synapses: (target << shift) | delay
-                        e = np.int64(indices[k])
-                        j = e >> shift
-                        tj = t + (e & dmask)
-                    else:
-                        j = indices[k]
-                        tj = t + delays[k]
-                    tt = t_first[j]
-                    if tj > tt:
-                        continue
-                    if tj == tt:
-                        if i < parent[j]:
-                            parent[j] = i
-                        continue
-                    if tt == UNREACHED:
-                        kj = indptr[j]
-                        prefetch(indices, kj)
-                        if delays is not None:
-                            prefetch(delays, kj)
-                    t_first[j] = tj
-                    parent[j] = i
-                    free_head, nused = block_push(pool, link, tail, tj & mask, j, free_head, nused)
-                    if nused < 0:
-                        return goal_time, -1, t
-                    pending += 1
-            free_head = block_free(link, blk, free_head)
-            p = rest
+                link[blk] = free_head
+                free_head = blk
+                p = ((prev + 1) << BLOCK_LOG) if prev >= 0 else 0
         if goal_time >= 0:
             break
         t += 1
@@ -174,48 +203,73 @@ def _wave_times(indptr: IntArray, indices: IntArray, delays: IntArray | None, sh
     Returns (spikes, last_time); ``spikes < 0``: pool too small.
     """
     n = t_first.shape[0]
+    nb = mask + 1
+    nblocks = link.shape[0]
     dmask = (1 << shift) - 1
     for i in range(n):
         t_first[i] = UNREACHED
+    for b in range(nb):
+        tail[b] = 0
     t_first[source] = 0
-    free_head, nused = block_start(pool, link, tail, source)
+    link[0] = -1
+    pool[0] = source
+    tail[0] = 1
+    nused = 1
+    free_head = -1
     pending = 1
     t = 0
     spikes = 0
     while pending > 0:
         b = t & mask
-        p = block_take(tail, b)  # the block queue's pop (spikenav.swp._queue), its body the wave's own
-        while p > 0:
-            blk, first, rest = block_span(link, p)
-            pending -= p - first
-            for q in range(p - 1, first - 1, -1):
-                i = pool[q]
-                if t_first[i] != t:
-                    continue
-                spikes += 1
-                for k in range(indptr[i], indptr[i + 1]):
-                    if delays is None:  # packed synapses: (target << shift) | delay
-                        e = np.int64(indices[k])
-                        j = e >> shift
-                        tj = t + (e & dmask)
-                    else:
-                        j = indices[k]
-                        tj = t + delays[k]
-                    tt = t_first[j]
-                    if tj >= tt:
+        p = tail[b]
+        if p > 0:
+            tail[b] = 0
+            while p > 0:
+                blk = (p - 1) >> BLOCK_LOG
+                first = blk << BLOCK_LOG
+                prev = link[blk]
+                pending -= p - first
+                for q in range(p - 1, first - 1, -1):
+                    i = pool[q]
+                    if t_first[i] != t:
                         continue
-                    if tt == UNREACHED:
-                        kj = indptr[j]
-                        prefetch(indices, kj)
-                        if delays is not None:
-                            prefetch(delays, kj)
-                    t_first[j] = tj
-                    free_head, nused = block_push(pool, link, tail, tj & mask, j, free_head, nused)
-                    if nused < 0:
-                        return -1, t
-                    pending += 1
-            free_head = block_free(link, blk, free_head)
-            p = rest
+                    spikes += 1
+                    for k in range(indptr[i], indptr[i + 1]):
+                        if delays is None:  # packed synapses: (target << shift) | delay
+                            e = np.int64(indices[k])
+                            j = e >> shift
+                            tj = t + (e & dmask)
+                        else:
+                            j = indices[k]
+                            tj = t + delays[k]
+                        tt = t_first[j]
+                        if tj >= tt:
+                            continue
+                        if tt == UNREACHED:
+                            kj = indptr[j]
+                            prefetch(indices, kj)
+                            if delays is not None:
+                                prefetch(delays, kj)
+                        t_first[j] = tj
+                        bj = tj & mask
+                        pj = tail[bj]
+                        if (pj & BLOCK_MASK) == 0:
+                            if free_head >= 0:
+                                nbk = free_head
+                                free_head = link[nbk]
+                            elif nused < nblocks:
+                                nbk = nused
+                                nused += 1
+                            else:
+                                return -1, t
+                            link[nbk] = ((pj - 1) >> BLOCK_LOG) if pj > 0 else -1
+                            pj = nbk << BLOCK_LOG
+                        pool[pj] = j
+                        tail[bj] = pj + 1
+                        pending += 1
+                link[blk] = free_head
+                free_head = blk
+                p = ((prev + 1) << BLOCK_LOG) if prev >= 0 else 0
         t += 1
     for i in range(n):
         if t_first[i] == UNREACHED:

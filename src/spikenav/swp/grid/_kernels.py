@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp._queue import block_free, block_push, block_span, block_start, block_take
+from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK
 from spikenav.swp._trace import LENGTH_TOL_M, follow_dirs
 from spikenav.swp._types import F64Array, Int, IntArray
 
@@ -41,21 +41,30 @@ def gwave(dcell: IntArray, ddir: IntArray, off: IntArray, dlen: F64Array, cells:
     Returns ``(goal_time, spikes, events)``; ``spikes < 0``: the block pool was too small.
 
     One function, over 80 lines: the wave is one loop whose state (time, queue scalars, counts)
-    the compiler keeps in registers.
+    the compiler keeps in registers. The block queue's push and pop are written out, as in
+    :func:`spikenav.swp.event._kernels._wave` and for the same reason (inlined helpers taking the
+    queue's arrays cost reference counting on every push).
     """
     n = t_first.shape[0]
+    nb = mask + 1
+    nblocks = link.shape[0]
     has_len = dlen.shape[0] > 0 and causes
     percell = dcell.shape[0] > 0
     for q in range(cells.shape[0]):
         t_first[cells[q]] = unreached
-    for b in range(mask + 1):
+    for b in range(nb):
+        tail[b] = 0
         ring[b] = 0
     t_first[source] = 0
     if causes:
         pdir[source] = NO_DIR
     if has_len:
         length[source] = 0.0
-    free_head, nused = block_start(pool, link, tail, source)
+    link[0] = -1
+    pool[0] = source
+    tail[0] = 1
+    nused = 1
+    free_head = -1
     pending = 1
     t = 0
     spikes = 0
@@ -65,58 +74,75 @@ def gwave(dcell: IntArray, ddir: IntArray, off: IntArray, dlen: F64Array, cells:
         b = t & mask
         events += ring[b]
         ring[b] = 0
-        p = block_take(tail, b)  # the block queue's pop (spikenav.swp._queue), its body the wave's own
-        while p > 0:
-            blk, first, rest = block_span(link, p)
-            pending -= p - first
-            for q in range(p - 1, first - 1, -1):
-                i = pool[q]
-                if t_first[i] != t:
-                    continue
-                spikes += 1
-                if i == goal:
-                    goal_time = t
-                if goal_time >= 0:
-                    continue
-                li = length[i] if has_len else 0.0
-                for d in range(8):
-                    j = i + off[d]
-                    if percell:
-                        dd = np.int64(dcell[j])
-                    else:
-                        dd = np.int64(ddir[8 * i + d])
-                    if dd == 0:
+        p = tail[b]
+        if p > 0:
+            tail[b] = 0
+            while p > 0:
+                blk = (p - 1) >> BLOCK_LOG
+                first = blk << BLOCK_LOG
+                prev = link[blk]
+                pending -= p - first
+                for q in range(p - 1, first - 1, -1):
+                    i = pool[q]
+                    if t_first[i] != t:
                         continue
-                    tj = t + dd
-                    ring[tj & mask] += 1
-                    tt = t_first[j]
-                    if tj > tt:
+                    spikes += 1
+                    if i == goal:
+                        goal_time = t
+                    if goal_time >= 0:
                         continue
-                    if not causes:
-                        if tj == tt:
+                    li = length[i] if has_len else 0.0
+                    for d in range(8):
+                        j = i + off[d]
+                        if percell:
+                            dd = np.int64(dcell[j])
+                        else:
+                            dd = np.int64(ddir[8 * i + d])
+                        if dd == 0:
                             continue
-                    elif tj == tt:
-                        par = j - off[pdir[j]]
-                        if has_len:
-                            lj = li + dlen[d]
-                            dl = lj - length[j]
-                            if dl < -LENGTH_TOL_M or (dl <= LENGTH_TOL_M and i < par):
+                        tj = t + dd
+                        ring[tj & mask] += 1
+                        tt = t_first[j]
+                        if tj > tt:
+                            continue
+                        if not causes:
+                            if tj == tt:
+                                continue
+                        elif tj == tt:
+                            par = j - off[pdir[j]]
+                            if has_len:
+                                lj = li + dlen[d]
+                                dl = lj - length[j]
+                                if dl < -LENGTH_TOL_M or (dl <= LENGTH_TOL_M and i < par):
+                                    pdir[j] = d
+                                    length[j] = lj
+                            elif i < par:
                                 pdir[j] = d
-                                length[j] = lj
-                        elif i < par:
+                            continue
+                        t_first[j] = tj
+                        if causes:
                             pdir[j] = d
-                        continue
-                    t_first[j] = tj
-                    if causes:
-                        pdir[j] = d
-                        if has_len:
-                            length[j] = li + dlen[d]
-                    free_head, nused = block_push(pool, link, tail, tj & mask, j, free_head, nused)
-                    if nused < 0:
-                        return goal_time, -1, 0
-                    pending += 1
-            free_head = block_free(link, blk, free_head)
-            p = rest
+                            if has_len:
+                                length[j] = li + dlen[d]
+                        bj = tj & mask
+                        pj = tail[bj]
+                        if (pj & BLOCK_MASK) == 0:
+                            if free_head >= 0:
+                                nbk = free_head
+                                free_head = link[nbk]
+                            elif nused < nblocks:
+                                nbk = nused
+                                nused += 1
+                            else:
+                                return goal_time, -1, 0
+                            link[nbk] = ((pj - 1) >> BLOCK_LOG) if pj > 0 else -1
+                            pj = nbk << BLOCK_LOG
+                        pool[pj] = j
+                        tail[bj] = pj + 1
+                        pending += 1
+                link[blk] = free_head
+                free_head = blk
+                p = ((prev + 1) << BLOCK_LOG) if prev >= 0 else 0
         if goal_time >= 0:
             break
         t += 1

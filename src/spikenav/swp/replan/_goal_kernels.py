@@ -36,7 +36,6 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp._queue import dlist_push, dlist_unlink
 from spikenav.swp._types import Int, IntArray
 from spikenav.swp.replan._kernels import _set_delay
 
@@ -63,14 +62,26 @@ def _link(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntA
     b = _bucket(k, S)
     if k < st[0]:
         st[0] = k
-    dlist_push(Q, qnxt, qprv, b, v)
+    h = Q[b]  # (written out, not a helper: see _goal_run.run on inlined helpers)
+    qnxt[v] = h
+    qprv[v] = -1
+    if h >= 0:
+        qprv[h] = v
+    Q[b] = v
     qkey[v] = k
     qk2[v] = max(k2, 0)
 
 
 @njit(cache=True, inline="always")
 def _unlink(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, S: Int, v: Int) -> None:
-    dlist_unlink(Q, qnxt, qprv, _bucket(qkey[v], S), v)
+    p = qprv[v]  # (written out, not a helper: see _goal_run.run on inlined helpers)
+    n = qnxt[v]
+    if p >= 0:
+        qnxt[p] = n
+    else:
+        Q[_bucket(qkey[v], S)] = n
+    if n >= 0:
+        qprv[n] = p
     qkey[v] = -1
 
 
@@ -84,16 +95,6 @@ def _h(tb: IntArray, hd: IntArray, dcell: IntArray, hmode: Int, goal: Int, v: In
     if x < 0:
         return KINF
     return x - np.int64(hd[v])
-
-
-@njit(cache=True, inline="always")
-def _key(tb: IntArray, hd: IntArray, dcell: IntArray, hmode: Int, goal: Int, v: Int, k2: Int) -> Int:
-    """The first key of ``v`` whose second key is ``k2``: ``k2 + h``, at least 0 (only the goal's
-    can be below: a stale time below its new delay; earlier is safe), :data:`KINF` if it cannot
-    reach the goal.
-    """
-    h = _h(tb, hd, dcell, hmode, goal, v)
-    return KINF if h >= KINF else max(k2 + h, 0)
 
 
 @njit(cache=True, inline="always")

@@ -7,41 +7,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp._queue import dlist_pop, dlist_push, dlist_unlink, list_take
 from spikenav.swp._types import Int, IntArray
-from spikenav.swp.replan._goal_kernels import BUDGET, DONE, GROW, KINF, _bucket, _key, _rhs
-
-
-@njit(cache=True, inline="always")
-def _queue_at(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, S: Int, act: Int, v: Int,
-              k: Int, k2: Int, n2: Int, c2: Int, lo: Int) -> tuple[Int, Int, Int]:
-    """Queue ``v`` with key ``(k, k2)`` while :func:`run` pops key ``act``: on the second level if
-    ``k`` is ``act``, else on the first. Returns the loop's new ``(n2, c2, lo)``.
-    """
-    if k == act:
-        c = min(k2, S - 1)
-        b = S + 2 + c
-        n2 += 1
-        c2 = min(c2, c)
-    else:
-        b = _bucket(k, S)
-        lo = min(lo, k)
-    dlist_push(Q, qnxt, qprv, b, v)
-    qkey[v] = k
-    qk2[v] = k2
-    return n2, c2, lo
-
-
-@njit(cache=True, inline="always")
-def _dequeue(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, S: Int, act: Int, v: Int
-             ) -> Int:
-    """Take queued ``v`` off its list while :func:`run` pops key ``act``; returns 1 if it was on the
-    second level (one fewer neuron left there), else 0.
-    """
-    second = qkey[v] == act
-    dlist_unlink(Q, qnxt, qprv, S + 2 + min(qk2[v], S - 1) if second else _bucket(qkey[v], S), v)
-    qkey[v] = -1
-    return 1 if second else 0
+from spikenav.swp.replan._goal_kernels import BUDGET, DONE, GROW, KINF, _bucket
 
 
 @njit(cache=True)
@@ -57,8 +24,11 @@ def run(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray,
     ``counts[0]`` += neurons popped, ``counts[1]`` += neurons that fired at a new time; it stops
     with :data:`BUDGET` between two buckets once it popped ``budget`` neurons.
 
-    One loop over the buckets, kept whole so that its state (``cur``, ``act``, ``n2``, ``c2``,
-    ``lo``) stays in registers: hence its length.
+    One function, over 80 lines, and the queue operations of :mod:`spikenav.swp._queue` and
+    :mod:`~spikenav.swp.replan._goal_kernels` written out here, not called: a helper taking arrays,
+    inlined in these loops, costs reference counting on every call (measured: the repair of a
+    100-cell patch on a 600 x 600 map takes 2-3x as long with the helpers inlined). The repeated
+    link/unlink blocks below are those operations.
     """
     S = (Q.shape[0] - 2) // 2
     S2 = S + 2  # the second level's first bucket
@@ -89,22 +59,38 @@ def run(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray,
         act = cur
         n2 = 0
         c2 = S
-        v = list_take(Q, cur)
+        v = Q[cur]
+        Q[cur] = -1
         while v >= 0:
             nv = qnxt[v]
             k2 = min(qk2[v], S - 1)  # (second-level buckets: k2 clipped; only the order suffers)
-            dlist_push(Q, qnxt, qprv, S2 + k2, v)
+            b = S2 + k2
+            h = Q[b]
+            qnxt[v] = h
+            qprv[v] = -1
+            if h >= 0:
+                qprv[h] = v
+            Q[b] = v
             n2 += 1
             c2 = min(c2, k2)
             v = nv
         while n2 > 0:
             while Q[S2 + c2] < 0:
                 c2 += 1
-            u = dlist_pop(Q, qnxt, qprv, S2 + c2)
+            u = Q[S2 + c2]
+            nu = qnxt[u]  # (u heads its list)
+            Q[S2 + c2] = nu
+            if nu >= 0:
+                qprv[nu] = -1
             qkey[u] = -1
             n2 -= 1
             pops += 1
-            r = _rhs(t, dcell, offs, u)
+            du = np.int64(dcell[u])
+            m = KINF
+            for d in range(8):
+                tw = np.int64(t[u + offs[d]])
+                m = min(m, tw if tw >= 0 else KINF)
+            r = m + du if (m < KINF and du > 0) else KINF
             g = np.int64(t[u])
             g = g if g >= 0 else KINF
             if r < g:  # over-consistent: it fires earlier (or again); its successors may follow
@@ -116,22 +102,75 @@ def run(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray,
                     if ds == 0 or s == source:
                         continue
                     cand = r + ds
-                    if qkey[s] >= 0:
+                    ks = qkey[s]
+                    if ks >= 0:
                         if cand >= qk2[s]:
                             continue
-                        n2 -= _dequeue(Q, qnxt, qprv, qkey, qk2, S, act, s)  # its k2 falls to cand: queued again
+                        # its k2 = min(t, rhs) falls to cand: unlink, then link again below
+                        p = qprv[s]
+                        n = qnxt[s]
+                        if ks == act:
+                            n2 -= 1
+                        if p >= 0:
+                            qnxt[p] = n
+                        else:
+                            Q[S2 + min(qk2[s], S - 1) if ks == act else _bucket(ks, S)] = n
+                        if n >= 0:
+                            qprv[n] = p
                     else:
                         ts = np.int64(t[s])
                         if ts >= 0 and cand >= ts:
                             continue
-                    k = _key(tb, hd, dcell, hmode, goal, s, cand)
-                    n2, c2, lo = _queue_at(Q, qnxt, qprv, qkey, qk2, S, act, s, k, cand, n2, c2, lo)
+                    if hmode == 0:
+                        k = cand
+                    elif s == goal:
+                        k = max(cand - ds, 0)
+                    else:
+                        x = np.int64(tb[s])
+                        k = KINF if x < 0 else cand + x - np.int64(hd[s])
+                    if k == act:
+                        c = min(cand, S - 1)
+                        b = S2 + c
+                        n2 += 1
+                        c2 = min(c2, c)
+                    else:
+                        b = _bucket(k, S)
+                        lo = min(lo, k)
+                    h = Q[b]
+                    qnxt[s] = h
+                    qprv[s] = -1
+                    if h >= 0:
+                        qprv[h] = s
+                    Q[b] = s
+                    qkey[s] = k
+                    qk2[s] = cand
             elif r > g:  # under-consistent: its time is lost; it is queued again at its inputs' time
                 t[u] = -1
                 if r < KINF:
-                    # (k is act only for the goal, whose key is clipped at 0; else k > act: h is consistent)
-                    k = _key(tb, hd, dcell, hmode, goal, u, r)
-                    n2, c2, lo = _queue_at(Q, qnxt, qprv, qkey, qk2, S, act, u, k, r, n2, c2, lo)
+                    if hmode == 0:
+                        k = r
+                    elif u == goal:
+                        k = r - du
+                    else:
+                        x = np.int64(tb[u])
+                        k = KINF if x < 0 else r + x - np.int64(hd[u])
+                    k = max(k, 0)
+                    if k == act:  # (only the goal, whose key is clipped at 0; else k > act: h is consistent)
+                        c = min(r, S - 1)
+                        b = S2 + c
+                        n2 += 1
+                        c2 = min(c2, c)
+                    else:
+                        b = _bucket(k, S)
+                        lo = min(lo, k)
+                    h = Q[b]
+                    qnxt[u] = h
+                    qprv[u] = -1
+                    if h >= 0:
+                        qprv[h] = u
+                    Q[b] = u
+                    qkey[u] = k
+                    qk2[u] = r
                 for d in range(8):  # the neighbours that may have depended on it: UpdateVertex
                     s = u + offs[d]
                     ds = np.int64(dcell[s])
@@ -141,19 +180,55 @@ def run(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray,
                     ks = qkey[s]
                     if (qk2[s] if ks >= 0 else np.int64(t[s])) != g + ds:
                         continue
-                    rs = _rhs(t, dcell, offs, s)
                     gs = np.int64(t[s])
+                    m = KINF
+                    for e in range(8):
+                        tw = np.int64(t[s + offs[e]])
+                        m = min(m, tw if tw >= 0 else KINF)
+                    rs = m + ds if m < KINF else KINF
                     gs = gs if gs >= 0 else KINF
                     k2 = min(gs, rs)
                     k = -1
                     if gs != rs:
-                        k = _key(tb, hd, dcell, hmode, goal, s, k2)
+                        if hmode == 0:
+                            k = k2
+                        elif s == goal:
+                            k = max(k2 - ds, 0)
+                        else:
+                            x = np.int64(tb[s])
+                            k = KINF if x < 0 else k2 + x - np.int64(hd[s])
                         if ks == k and qk2[s] == k2:
                             continue
                     if ks >= 0:
-                        n2 -= _dequeue(Q, qnxt, qprv, qkey, qk2, S, act, s)
-                    if k >= 0:
-                        n2, c2, lo = _queue_at(Q, qnxt, qprv, qkey, qk2, S, act, s, k, k2, n2, c2, lo)
+                        p = qprv[s]
+                        n = qnxt[s]
+                        if ks == act:
+                            n2 -= 1
+                        if p >= 0:
+                            qnxt[p] = n
+                        else:
+                            Q[S2 + min(qk2[s], S - 1) if ks == act else _bucket(ks, S)] = n
+                        if n >= 0:
+                            qprv[n] = p
+                        qkey[s] = -1
+                    if k < 0:
+                        continue
+                    if k == act:
+                        c = min(k2, S - 1)
+                        b = S2 + c
+                        n2 += 1
+                        c2 = min(c2, c)
+                    else:
+                        b = _bucket(k, S)
+                        lo = min(lo, k)
+                    h = Q[b]
+                    qnxt[s] = h
+                    qprv[s] = -1
+                    if h >= 0:
+                        qprv[h] = s
+                    Q[b] = s
+                    qkey[s] = k
+                    qk2[s] = k2
         cur = min(cur, lo)
     st[0] = cur
     counts[0] += pops
