@@ -118,13 +118,11 @@ def test_the_checker_sees_an_upward_import():
 #: only shrinks), by path below src/spikenav.
 MAX_MODULE_LINES = 400
 KNOWN_LONG_MODULES = {
-    "swp/grid_engine.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
 MAX_FUNCTION_LINES = 80
 KNOWN_LONG_FUNCTIONS = {
-    "swp/dynamics.py:simulate",
 }
 
 

@@ -31,7 +31,6 @@ PACKAGES = _packages()
 
 #: Packages whose ``__init__`` has no ``__all__`` yet.
 KNOWN_WITHOUT_ALL = {
-    "spikenav.swp",
 }
 
 

@@ -100,7 +100,7 @@ def case_park_query(ctx: Context) -> dict[str, Any]:
     """The public call ``Model.plan(start, goal)`` on the park: the headline, with the inner
     ``PathQuery`` beside it and point-to-point and single-source peers on the same delays.
     """
-    from spikenav.swp import engine
+    from spikenav.swp.event import engine
 
     park = ctx.park()
     g, cm, pairs = park["graph"], park["costmap"], park["pairs"]

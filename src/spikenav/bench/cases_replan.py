@@ -22,7 +22,7 @@ from spikenav.bench.context import Context, _result
 from spikenav.bench.timing import Stats, measure, stats_of, timed
 
 if TYPE_CHECKING:
-    from spikenav.swp.grid_engine import GridQuery
+    from spikenav.swp.grid import GridQuery
     from spikenav.swp.replan import Replanner
 
 Cells = npt.NDArray[np.int64]
@@ -31,7 +31,7 @@ Cells = npt.NDArray[np.int64]
 # ============================================================================ replanning
 def _warm_kernels() -> None:
     """Load the compiled kernels (a tiny map, its own objects): the timed calls then measure work only."""
-    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.grid import GridLayout, GridQuery
     from spikenav.swp.replan import Replanner
 
     small = np.random.default_rng(0).integers(1, 11, (30, 30))
@@ -211,7 +211,7 @@ def case_replan(ctx: Context) -> dict[str, Any]:
     and D* Lite's replan (see the module docstring).
     """
     from spikenav.bench.cases_maps import _side, cell_cost
-    from spikenav.swp.grid_engine import GridLayout, GridQuery
+    from spikenav.swp.grid import GridLayout, GridQuery
     from spikenav.swp.replan import Replanner
 
     side = _side(ctx)

@@ -16,8 +16,8 @@ from spikenav.learning.fillin import fill_unlearned as _fill_unlearned
 from spikenav.planners.base import PlanResult, make_planner
 
 if TYPE_CHECKING:  # the compiled plans load numba: imported when a model first plans
-    from spikenav.swp.fastplan import FastPlan
-    from spikenav.swp.goal_wave import GoalPlan, NoGoalPlan
+    from spikenav.swp.event.fastplan import FastPlan
+    from spikenav.swp.grid.goal import GoalPlan, NoGoalPlan
 
 Cell = tuple[int, int]
 
@@ -61,7 +61,7 @@ class Model:
         self.map_cells: np.ndarray | None = None
         self._costmaps: dict = {}
         self._planners: dict = {}
-        self._fast: dict = {}  # (layers, delay_resolution) -> swp.fastplan.FastPlan (default SWP plan)
+        self._fast: dict = {}  # (layers, delay_resolution) -> swp.event.fastplan.FastPlan (default SWP plan)
         self._fast_default: FastPlan | GoalPlan | NoGoalPlan | None = None  # the same for layers=None, delay_resolution=1
 
     def __repr__(self) -> str:
@@ -194,7 +194,7 @@ class Model:
             If the start is the goal.
         """
         if planner == "swp" and backend == "engine" and readout == "causal" and not options:
-            # the default SWP plan: one compiled call (swp.fastplan), prepared once per cost map
+            # the default SWP plan: one compiled call (swp.event.fastplan), prepared once per cost map
             fp = self._fast_default
             if fp is not None and layers is None and delay_resolution == 1:
                 res = fp.plan(self, start, goal)
@@ -222,7 +222,7 @@ class Model:
         return self.planner(planner, layers, delay_resolution, **options).plan(s, g)
 
     def _plan_fast(self, start, goal, layers, delay_resolution) -> PlanResult | None:
-        """The default SWP plan as one compiled call (:mod:`spikenav.swp.fastplan`); None: use
+        """The default SWP plan as one compiled call (:mod:`spikenav.swp.event.fastplan`); None: use
         the general path (unusual arguments, or an error to report).
         """
         default = layers is None and delay_resolution == 1
@@ -239,13 +239,13 @@ class Model:
         if res is not False and not isinstance(res, bool):
             return res
         try:  # first plan, or the model changed: prepare the plan for the current layers
-            from spikenav.swp.fastplan import FAST_PLAN_MAX_NODES, FastPlan
+            from spikenav.swp.event.fastplan import FAST_PLAN_MAX_NODES, FastPlan
 
             if not self.layers.version or self.graph.multi:
                 # (a multigraph's parallel synapses: the general path scores the one that fired first)
                 return None
             if self.metric and self.graph.n_nodes >= FAST_PLAN_MAX_NODES:
-                from spikenav.swp.goal_wave import GoalPlan, NoGoalPlan
+                from spikenav.swp.grid.goal import GoalPlan, NoGoalPlan
 
                 cm = self.costmap(layers, delay_resolution)
                 fp = GoalPlan.build(self, cm) or NoGoalPlan(self)  # not a grid model: the general path

@@ -178,7 +178,7 @@ def _set_path(self: PlanResult, value: list[tuple[int, int]]) -> None:
 
 
 # synaptic_events and path stay dataclass fields (constructor, repr, eq) read through these
-# properties, so that the fast default plan (swp.fastplan) can leave them to be made on first read.
+# properties, so that the fast default plan (swp.event.fastplan) can leave them to be made on first read.
 # (mypy sees the fields' types; the properties keep them, so the two ignores hide no type change.)
 PlanResult.synaptic_events = property(_get_events, _set_events, doc="Synaptic events (see the class docstring).")  # type: ignore[assignment]
 PlanResult.path = property(_get_path, _set_path, doc="The path's (row, col) cells, start first.")  # type: ignore[assignment]

@@ -13,9 +13,9 @@ from spikenav.core.graph import GraphError, WaypointGraph
 from spikenav.core.layers import CostMap
 from spikenav.planners.base import PlannerError, PlanResult, register
 from spikenav.swp import dynamics, neurocost
-from spikenav.swp import engine as swp_engine
 from spikenav.swp import readout as readouts
-from spikenav.swp.grid_engine import GRID_ENGINE_MIN_NODES, GridQuery
+from spikenav.swp.event import engine as swp_engine
+from spikenav.swp.grid import GRID_ENGINE_MIN_NODES, GridQuery
 
 
 @register("swp")
@@ -31,7 +31,7 @@ class SWPPlanner:
         Path trace-back (see :mod:`spikenav.swp.readout`).
     engine : {"event", "grid", "csr", "reference"}
         ``"event"`` (default): the numba event engine, on the grid-native kernels
-        (:mod:`spikenav.swp.grid_engine`) when the graph is a grid model of at least
+        (:mod:`spikenav.swp.grid.engine`) when the graph is a grid model of at least
         ``GRID_ENGINE_MIN_NODES`` nodes, else on the CSR;
         ``"grid"`` / ``"csr"`` force one of them (``"grid"`` raises on a non-grid graph);
         ``"reference"``: the literal time-stepped Eqs. 1-4 (slow; for checking).
@@ -161,7 +161,7 @@ def grid_result(graph: WaypointGraph, costmap: CostMap, nodes: npt.ArrayLike, **
     """:func:`~spikenav.planners.base.make_result` with the path's edges found in one compiled loop
     (any graph; named for the large grid maps where the per-step Python lookups showed).
     """
-    from spikenav.swp.grid_kernels import edge_ids
+    from spikenav.swp.grid._kernels import edge_ids
 
     ids = np.asarray(nodes, np.int64)
     edges: IntArray = np.empty(max(len(ids) - 1, 0), np.int64)

@@ -1,7 +1,7 @@
 """Compiled kernels of incremental replanning on the grid engine (per-cell delays).
 
 The state is a full wave's first-spike times ``t`` from one source (cells padded as in
-:mod:`spikenav.swp.grid_kernels`; ``dcell[j]`` is the delay of entering cell ``j``, 0 = no
+:mod:`spikenav.swp.grid._kernels`; ``dcell[j]`` is the delay of entering cell ``j``, 0 = no
 neuron; ``t`` is -1 for a neuron that never fires and for a cell with no neuron). After delays
 change, only neurons whose first-spike time changes fire again:
 
@@ -13,19 +13,22 @@ change, only neurons whose first-spike time changes fire again:
   fire earlier, spreading while it improves a first-spike time.
 
 Every delay into a neuron is the same, so in each wave the first arrival at a neuron is final
-(as in :mod:`spikenav.swp.cell_kernels`): each neuron is queued at most once per phase, on an
+(as in :mod:`spikenav.swp.grid._cells`): each neuron is queued at most once per phase, on an
 intrusive list per bucket (``nxt``), with no decrease-key; the boundary's firings and the
 changed neurons join the bucket queue in time order from a sorted list. The work is
 proportional to the neurons that fire again and their neighbours, plus a sort of their boundary
 times (a counting sort over the time range they span). Times equal a fresh wave's exactly (the
 tests compare); the causal path to a goal is then read by
-:func:`spikenav.swp.cell_kernels.goal_causes` from the times alone.
+:func:`spikenav.swp.grid._cells.goal_causes` from the times alone.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from spikenav.swp._queue import list_push, list_take
+from spikenav.swp._types import I64Array, Int, IntArray
 
 #: ``t`` of a neuron whose time rose and whose new time is not known yet (during a repair).
 _LOST = -3
@@ -35,7 +38,7 @@ _NEVER = np.int64(1) << 62
 
 
 @njit(cache=True)
-def _sorted_order(keys, n):
+def _sorted_order(keys: IntArray, n: Int) -> I64Array:
     """Indices ``0..n-1`` ordered by ``keys[:n]`` (counting sort when the key range is small)."""
     if n == 0:
         return np.empty(0, np.int64)
@@ -64,13 +67,22 @@ def _sorted_order(keys, n):
 
 
 @njit(cache=True, inline="always")
-def _push(head, nxt, b, v):
-    nxt[np.uint64(v)] = head[b]
-    head[b] = v
+def _seed_order(keys: IntArray, ns: Int) -> tuple[I64Array, Int]:
+    """Order of the seeds ``keys[:ns]`` (each joins the queue at its time) and the first step."""
+    order = _sorted_order(keys, ns)
+    return order, keys[order[0]] if ns > 0 else 0
 
 
 @njit(cache=True, inline="always")
-def _set_delay(dcell, deg, off, v, new):
+def _step_time(keys: IntArray, order: IntArray, si: Int, pending: Int, cur: Int) -> Int:
+    """The step to run: ``cur``, or, with nothing queued, the next seed's time."""
+    if pending == 0 and keys[order[si]] > cur:
+        return keys[order[si]]
+    return cur
+
+
+@njit(cache=True, inline="always")
+def _set_delay(dcell: IntArray, deg: IntArray, off: IntArray, v: Int, new: Int) -> None:
     """``dcell[v] = new``, keeping the neighbour counts when a neuron appears or disappears."""
     if (dcell[v] > 0) != (new > 0):
         step = 1 if new > 0 else -1
@@ -80,19 +92,27 @@ def _set_delay(dcell, deg, off, v, new):
 
 
 @njit(cache=True, inline="always")
-def _u(i):
+def _u(i: Int) -> Int:
     """An index as unsigned: no negative-index wraparound code (cells are never negative)."""
     return np.uint64(i)
 
 
+@njit(cache=True, inline="always")
+def _set_time(t: IntArray, head: IntArray, nxt: IntArray, mask: Int, v: Int, tv: Int) -> None:
+    """Neuron ``v`` fires at ``tv``: its time, and its place in that step's bucket."""
+    t[_u(v)] = tv
+    list_push(head, nxt, tv & mask, v)
+
+
 @njit(cache=True)
-def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skeys, sitems):
+def repair(dcell: IntArray, deg: IntArray, off: IntArray, t: IntArray, source: Int, changed: IntArray, new_delay: IntArray,
+           mask: Int, nxt: IntArray, lost: IntArray, skeys: IntArray, sitems: IntArray) -> Int:
     """Apply ``dcell[changed[k]] = new_delay[k]`` and repair the first-spike times ``t`` in place.
 
     ``mask + 1`` buckets, a power of two above every delay (old and new); ``nxt`` (int per cell)
     holds the bucket lists, ``lost`` (int per cell) receives the neurons whose time rose,
     ``skeys``/``sitems`` (int per cell) their boundary times. ``deg``
-    (neighbour counts, :func:`~spikenav.swp.cell_kernels.cwave`) is kept up to date.
+    (neighbour counts, :func:`~spikenav.swp.grid._cells.cwave`) is kept up to date.
     Returns the number of neurons that fired again.
     """
     nb = mask + 1
@@ -157,7 +177,8 @@ def repair(dcell, deg, off, t, source, changed, new_delay, mask, nxt, lost, skey
 
 
 @njit(cache=True)
-def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
+def _invalidate(dcell: IntArray, off: IntArray, t: IntArray, keys: IntArray, items: IntArray, ns: Int, mask: Int,
+                nxt: IntArray, lost: IntArray, head: IntArray) -> tuple[Int, Int]:
     """Find, in order of their old time, the neurons that lose every tight input (Ramalingam and Reps).
 
     ``items[:ns]`` (old times ``keys``, ``t`` = ``_QUEUED``) start it. A neuron queued at old time
@@ -166,22 +187,18 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
     successors are queued. Returns the number of lost neurons, and of those not removed.
     """
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])  # scalars: arrays may alias
-    order = _sorted_order(keys, ns)
+    order, cur = _seed_order(keys, ns)
     naff = 0
     nlost = 0  # (not removed)
     pending = 0
     si = 0
-    cur = keys[order[0]] if ns > 0 else 0
-    while si < ns or pending > 0:
-        if pending == 0 and keys[order[si]] > cur:
-            cur = keys[order[si]]
+    while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)
+        cur = _step_time(keys, order, si, pending, cur)
         while si < ns and keys[order[si]] == cur:  # a changed neuron whose old time is now
-            _push(head, nxt, cur & mask, items[order[si]])
+            list_push(head, nxt, cur & mask, items[order[si]])
             pending += 1
             si += 1
-        b = cur & mask
-        v = head[b]
-        head[b] = -1
+        v = list_take(head, cur & mask)
         while v >= 0:  # neurons of old time cur that may have lost their tight inputs
             nv = nxt[_u(v)]
             pending -= 1
@@ -203,7 +220,7 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
                     tx = np.int64(t[_u(x)])
                     if tx == cur + np.int64(dcell[_u(x)]):  # (no neuron: t = -1; queued, lost: t < -1)
                         t[_u(x)] = _QUEUED
-                        _push(head, nxt, tx & mask, x)
+                        list_push(head, nxt, tx & mask, x)
                         pending += 1
             v = nv
         cur += 1
@@ -211,30 +228,26 @@ def _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head):
 
 
 @njit(cache=True)
-def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
+def _refire(dcell: IntArray, off: IntArray, t: IntArray, skeys: IntArray, sitems: IntArray, ns: Int, mask: Int,
+            nxt: IntArray, head: IntArray) -> Int:
     """New times of the lost neurons (``t < -2``): their boundary neurons fire at their own times
     (``skeys``, joined in time order), then the wave spreads among the lost neurons. Returns the
     number of lost neurons that fired.
     """
-    order = _sorted_order(skeys, ns)
+    order, cur = _seed_order(skeys, ns)
     pending = 0
     fired = 0
     si = 0
-    cur = skeys[order[0]] if ns > 0 else 0
-    while si < ns or pending > 0:
-        if pending == 0 and skeys[order[si]] > cur:
-            cur = skeys[order[si]]
+    while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)
+        cur = _step_time(skeys, order, si, pending, cur)
         while si < ns and skeys[order[si]] == cur:
             v = sitems[order[si]]
             if t[_u(v)] < -2:
                 tv = cur + np.int64(dcell[_u(v)])
-                t[_u(v)] = tv
-                _push(head, nxt, tv & mask, v)
+                _set_time(t, head, nxt, mask, v, tv)
                 pending += 1
             si += 1
-        b = cur & mask
-        v = head[b]
-        head[b] = -1
+        v = list_take(head, cur & mask)
         while v >= 0:
             nv = nxt[_u(v)]
             pending -= 1
@@ -243,8 +256,7 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
                 x = v + off[d]
                 if t[_u(x)] < -2:
                     tx = cur + np.int64(dcell[_u(x)])
-                    t[_u(x)] = tx
-                    _push(head, nxt, tx & mask, x)
+                    _set_time(t, head, nxt, mask, x, tx)
                     pending += 1
             v = nv
         cur += 1
@@ -252,30 +264,26 @@ def _refire(dcell, off, t, skeys, sitems, ns, mask, nxt, head):
 
 
 @njit(cache=True)
-def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
+def _improve(dcell: IntArray, off: IntArray, t: IntArray, keys: IntArray, items: IntArray, ns: Int, mask: Int,
+             nxt: IntArray, head: IntArray, rec: IntArray) -> Int:
     """Falls: a wave from the changed neurons ``items`` (their earliest neighbour fired at ``keys``),
     spreading while it improves a first-spike time. Returns the neurons that fired again, listed in
     ``rec`` (as far as it holds them; a repair of falls only leaves there the neurons whose time fell).
     """
-    order = _sorted_order(keys, ns)
+    order, cur = _seed_order(keys, ns)
     refired = 0
     pending = 0
     si = 0
-    cur = keys[order[0]] if ns > 0 else 0
-    while si < ns or pending > 0:
-        if pending == 0 and keys[order[si]] > cur:
-            cur = keys[order[si]]
+    while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)
+        cur = _step_time(keys, order, si, pending, cur)
         while si < ns and keys[order[si]] == cur:
             v = items[order[si]]
             tv = cur + np.int64(dcell[v])
             if t[v] < 0 or tv < t[v]:
-                t[v] = tv
-                _push(head, nxt, tv & mask, v)
+                _set_time(t, head, nxt, mask, v, tv)
                 pending += 1
             si += 1
-        b = cur & mask
-        v = head[b]
-        head[b] = -1
+        v = list_take(head, cur & mask)
         while v >= 0:
             nv = nxt[_u(v)]
             pending -= 1
@@ -290,8 +298,7 @@ def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
                 tx = cur + dx
                 tt = np.int64(t[_u(x)])
                 if tt < 0 or tx < tt:
-                    t[_u(x)] = tx
-                    _push(head, nxt, tx & mask, x)
+                    _set_time(t, head, nxt, mask, x, tx)
                     pending += 1
             v = nv
         cur += 1
@@ -299,8 +306,9 @@ def _improve(dcell, off, t, keys, items, ns, mask, nxt, head, rec):
 
 
 @njit(cache=True)
-def prepare(nodes, delays, n_nodes, cells, cols, top, source, hd, hgoal, out_cells, out_delays, drop_cells,
-            drop_delays):
+def prepare(nodes: IntArray, delays: IntArray, n_nodes: Int, cells: IntArray, cols: Int, top: Int, source: Int,
+            hd: IntArray, hgoal: Int, out_cells: IntArray, out_delays: IntArray, drop_cells: IntArray,
+            drop_delays: IntArray) -> tuple[Int, Int, Int, Int]:
     """Check and translate a change in one compiled call (a dozen numpy calls cost more than a repair).
 
     ``nodes`` (node ids) get ``delays`` (one each, or one for all): their padded cells (``cells``

@@ -1,5 +1,5 @@
 """The popping loop of the goal-directed repair (LPA*'s ComputeShortestPath), compiled: the state,
-keys and queue layout are described in :mod:`spikenav.swp.replan_goal_kernels`.
+keys and queue layout are described in :mod:`spikenav.swp.replan._goal_kernels`.
 """
 
 from __future__ import annotations
@@ -7,11 +7,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp.replan_goal_kernels import BUDGET, DONE, GROW, KINF, _bucket
+from spikenav.swp._types import Int, IntArray
+from spikenav.swp.replan._goal_kernels import BUDGET, DONE, GROW, KINF, _bucket
 
 
 @njit(cache=True)
-def run(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, counts, budget):
+def run(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int, goal: Int, Q: IntArray,
+        qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, source: Int, counts: IntArray,
+        budget: Int) -> Int:
     """LPA*'s ComputeShortestPath until cell ``goal`` is settled (``goal < 0``: until every finite key is).
 
     Keys are ``(k, k2)`` in lexicographic order, ``k2 = min(t, rhs)``: a bucket ``k`` is moved to
@@ -21,8 +24,11 @@ def run(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source
     ``counts[0]`` += neurons popped, ``counts[1]`` += neurons that fired at a new time; it stops
     with :data:`BUDGET` between two buckets once it popped ``budget`` neurons.
 
-    The queue operations of the helpers above are written out here: a helper taking arrays, inlined
-    in these loops, costs reference counting on every call (several times the work itself).
+    One function, over 80 lines, and the queue operations of :mod:`spikenav.swp._queue` and
+    :mod:`~spikenav.swp.replan._goal_kernels` written out here, not called: a helper taking arrays,
+    inlined in these loops, costs reference counting on every call (measured: the repair of a
+    100-cell patch on a 600 x 600 map takes 2-3x as long with the helpers inlined). The repeated
+    link/unlink blocks below are those operations.
     """
     S = (Q.shape[0] - 2) // 2
     S2 = S + 2  # the second level's first bucket

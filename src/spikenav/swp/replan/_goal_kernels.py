@@ -14,12 +14,12 @@ the goal (``h[u] <= dcell[v] + h[v]`` for every synapse ``u -> v``):
   kept apart on the far list);
 * ``hmode = 0``: ``h = 0`` (a plain time-ordered repair, used to complete every neuron).
 
-:func:`~spikenav.swp.replan_goal_run.run` pops neurons in key order (a bucket per key value,
+:func:`~spikenav.swp.replan._goal_run.run` pops neurons in key order (a bucket per key value,
 doubly linked lists so that a key can change in place) until the goal is consistent and no queued key is at most the goal's
 (``t[goal] + h[goal]``), ties included. Then (LPA*'s invariant, with ``h`` consistent) every
 neuron with ``T + h <= K`` holds its exact time ``T``, and no neuron holds a time below its exact
 one with ``t + h <= K``: the goal's tight ancestors are exact and none of their neighbours looks
-tight falsely, so the causal readout (:func:`~spikenav.swp.cell_kernels.goal_causes`) equals a fresh
+tight falsely, so the causal readout (:func:`~spikenav.swp.grid._cells.goal_causes`) equals a fresh
 wave's. (Both follow from the final state alone: a neuron with ``t`` too high on its exact route,
 or too low, leads by consistency of ``h`` to a queued neuron of key ``<= K``.) Neurons not popped
 keep their inconsistency in the queue, which persists across repairs.
@@ -36,31 +36,33 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp.replan_kernels import _set_delay
+from spikenav.swp._types import Int, IntArray
+from spikenav.swp.replan._kernels import _set_delay
 
 #: Key of a neuron that cannot reach the goal, and "infinite" time.
 KINF = np.int64(1) << 62
-#: :func:`~spikenav.swp.replan_goal_run.run` status: done; the buckets must grow (:func:`regrow`)
+#: :func:`~spikenav.swp.replan._goal_run.run` status: done; the buckets must grow (:func:`regrow`)
 #: before it goes on; or it popped its budget of neurons (the state is valid: call again, or
 #: replace it by a full wave and :func:`clear`).
 DONE, GROW, BUDGET = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
-def _bucket(k, S):
+def _bucket(k: Int, S: Int) -> Int:
     if k < S:
         return k
     return S + 1 if k >= KINF else S
 
 
 @njit(cache=True, inline="always")
-def _link(Q, qnxt, qprv, qkey, qk2, st, S, v, k, k2):
+def _link(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, S: Int, v: Int,
+          k: Int, k2: Int) -> None:
     """Queue ``v`` with key ``(k, k2)`` on the first level (outside the popping loop)."""
     k = max(k, 0)  # (only the goal's key can be below 0: a stale time below its new delay; earlier is safe)
     b = _bucket(k, S)
     if k < st[0]:
         st[0] = k
-    h = Q[b]
+    h = Q[b]  # (written out, not a helper: see _goal_run.run on inlined helpers)
     qnxt[v] = h
     qprv[v] = -1
     if h >= 0:
@@ -71,8 +73,8 @@ def _link(Q, qnxt, qprv, qkey, qk2, st, S, v, k, k2):
 
 
 @njit(cache=True, inline="always")
-def _unlink(Q, qnxt, qprv, qkey, S, v):
-    p = qprv[v]
+def _unlink(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, S: Int, v: Int) -> None:
+    p = qprv[v]  # (written out, not a helper: see _goal_run.run on inlined helpers)
     n = qnxt[v]
     if p >= 0:
         qnxt[p] = n
@@ -84,7 +86,7 @@ def _unlink(Q, qnxt, qprv, qkey, S, v):
 
 
 @njit(cache=True, inline="always")
-def _h(tb, hd, dcell, hmode, goal, v):
+def _h(tb: IntArray, hd: IntArray, dcell: IntArray, hmode: Int, goal: Int, v: Int) -> Int:
     if hmode == 0:
         return np.int64(0)
     if v == goal:  # (the tightest consistent value: a key is then the time of the goal's input)
@@ -96,7 +98,7 @@ def _h(tb, hd, dcell, hmode, goal, v):
 
 
 @njit(cache=True, inline="always")
-def _rhs(t, dcell, offs, v):
+def _rhs(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], v: Int) -> Int:
     dv = np.int64(dcell[v])
     if dv == 0:
         return KINF
@@ -108,7 +110,9 @@ def _rhs(t, dcell, offs, v):
 
 
 @njit(cache=True, inline="always")
-def _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, v):
+def _update(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], tb: IntArray, hd: IntArray, hmode: Int, goal: Int,
+            Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, S: Int,
+            source: Int, v: Int) -> None:
     """LPA*'s UpdateVertex: queue ``v`` with its key if inconsistent, else take it off the queue."""
     if v == source:
         return
@@ -130,7 +134,9 @@ def _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S
 
 
 @njit(cache=True, inline="always")
-def _lose(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, u, g):
+def _lose(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], tb: IntArray, hd: IntArray, hmode: Int, goal: Int,
+          Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, S: Int,
+          source: Int, u: Int, g: Int) -> None:
     """``t[u]`` (was ``g``) becomes infinite: update the neighbours that may have depended on it."""
     t[u] = -1
     for d in range(8):
@@ -143,7 +149,9 @@ def _lose(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, 
 
 
 @njit(cache=True)
-def apply_changes(t, dcell, deg, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, changed, new_delay):
+def apply_changes(t: IntArray, dcell: IntArray, deg: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int,
+                  goal: Int, Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray,
+                  source: Int, changed: IntArray, new_delay: IntArray) -> None:
     """Set ``dcell[changed[k]] = new_delay[k]`` and queue what became inconsistent. A removed cell
     (delay 0) loses its time at once (no neuron has a time), so no input is ever read from one.
     """
@@ -164,7 +172,9 @@ def apply_changes(t, dcell, deg, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, 
 
 
 @njit(cache=True)
-def rekey(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, cells, n):
+def rekey(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int, goal: Int, Q: IntArray,
+          qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, source: Int, cells: IntArray,
+          n: Int) -> None:
     """New keys for the queued neurons among ``cells[:n]`` (their ``h`` changed)."""
     S = (Q.shape[0] - 2) // 2
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
@@ -175,7 +185,9 @@ def rekey(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, sour
 
 
 @njit(cache=True)
-def rekey_all(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, source, buf):
+def rekey_all(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int, goal: Int, Q: IntArray,
+              qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, source: Int, buf: IntArray
+              ) -> Int:
     """Every queued neuron keyed again with heuristic mode ``hmode``; returns the queue's size."""
     S = (Q.shape[0] - 2) // 2
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
@@ -196,7 +208,7 @@ def rekey_all(t, dcell, off, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, 
 
 
 @njit(cache=True)
-def clear(Q, qnxt, qkey, st):
+def clear(Q: IntArray, qnxt: IntArray, qkey: IntArray, st: IntArray) -> None:
     """Empty the queue (every neuron's time was set by a full wave)."""
     for b in range(Q.shape[0]):
         v = Q[b]
@@ -208,7 +220,8 @@ def clear(Q, qnxt, qkey, st):
 
 
 @njit(cache=True)
-def regrow(Q, Q2, qnxt, qprv, qkey, qk2, st):
+def regrow(Q: IntArray, Q2: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray
+           ) -> None:
     """Move the queue to ``Q2`` (more buckets): the overflow's keys that now fit get theirs."""
     S = (Q.shape[0] - 2) // 2
     S2 = (Q2.shape[0] - 2) // 2

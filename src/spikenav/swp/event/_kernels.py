@@ -1,7 +1,8 @@
-"""Compiled (numba) kernels of the event-driven SWP engine: the bucket-queue wave and the causal trace.
+"""Compiled (numba) kernels of the event-driven SWP engine: the bucket-queue wave on a CSR network.
 
-See :mod:`spikenav.swp.engine` for the model and the public entry points; the queue's layout
-and work arrays are in :mod:`spikenav.swp.bucket_queue`.
+See :mod:`spikenav.swp.event.engine` for the model and the public entry points; the queue is
+the block queue of :mod:`spikenav.swp._queue`, its work arrays a
+:class:`~spikenav.swp.event.engine.Workspace`.
 """
 
 from __future__ import annotations
@@ -9,11 +10,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp.bucket_queue import _BLOCK, _BLOCK_LOG, _BLOCK_MASK, _NO_TIME, _UNREACHED, LENGTH_TOL_M, _prefetch
+from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK, UNREACHED, prefetch, queue_blocks
+from spikenav.swp._trace import LENGTH_TOL_M, follow_parents
+from spikenav.swp._types import F64Array, I64Array, IntArray
+
+#: First-spike time of a neuron that never fired.
+NO_TIME = -1
 
 
 @njit(cache=True, nogil=True)
-def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail):
+def _wave(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, elen: F64Array, source: int, goal: int,
+          mask: int, t_first: I64Array, parent: I64Array, length: F64Array, pool: IntArray, link: IntArray,
+          tail: IntArray) -> tuple[int, int, int]:
     """Core bucket-queue wave. ``goal < 0`` runs a full wave. Returns (goal_time, spikes, last_time).
 
     Synapse ``k`` goes to ``indices[k]`` with delay ``delays[k]``; with ``delays=None`` the
@@ -25,7 +33,7 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
 
     Work arrays are overwritten; they are passed in so repeated queries allocate nothing.
     ``t_first`` doubles as the tentative arrival time while a neuron waits in a bucket
-    (:data:`_UNREACHED`: no spike on its way). There are ``mask + 1`` buckets (a power of two
+    (:data:`UNREACHED`: no spike on its way). There are ``mask + 1`` buckets (a power of two
     above the largest delay, so a bucket only ever holds one arrival time: ``t & mask``). Each
     bucket is a stack of contiguous blocks of :data:`_BLOCK` neuron ids in ``pool``; ``tail[b]``
     is one past its last entry (0: empty), ``link`` chains a bucket's blocks (and the free
@@ -33,6 +41,13 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
     when popped (its time no longer matches). Buckets are popped last in, first out: the same
     order as a linked-list bucket whose neurons are moved on improvement, so the causes chosen
     among equally good candidates are those of that queue.
+
+    One function, over 80 lines: the wave is one loop whose state (time, queue scalars, counts)
+    the compiler keeps in registers. The queue's push and pop are written out here, not the
+    inlined operations of :mod:`spikenav.swp._queue`: in this loop those cost reference counting
+    of the queue's arrays on every push (measured: 100 queries on a 60 x 60 grid took 2.5-3x as
+    long). The two synapse loops (with and without route lengths) are written out each because a
+    test inside the innermost loop costs more than the duplication.
     """
     n = t_first.shape[0]
     nb = mask + 1
@@ -40,7 +55,7 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
     has_len = elen.shape[0] > 0  # no lengths: every route counts as equally long
     dmask = (1 << shift) - 1
     for i in range(n):
-        t_first[i] = _UNREACHED
+        t_first[i] = UNREACHED
     for b in range(nb):
         tail[b] = 0
     t_first[source] = 0
@@ -61,8 +76,8 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
         if p > 0:
             tail[b] = 0  # delays >= 1: nothing is pushed into the bucket being popped
             while p > 0:
-                blk = (p - 1) >> _BLOCK_LOG
-                first = blk << _BLOCK_LOG
+                blk = (p - 1) >> BLOCK_LOG
+                first = blk << BLOCK_LOG
                 prev = link[blk]
                 pending -= p - first
                 for q in range(p - 1, first - 1, -1):
@@ -94,19 +109,19 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
                                     parent[j] = i
                                     length[j] = lj
                                 continue
-                            if tt == _UNREACHED:
+                            if tt == UNREACHED:
                                 # j fires in a few steps: start fetching its synapses now.
                                 kj = indptr[j]
-                                _prefetch(indices, kj)
+                                prefetch(indices, kj)
                                 if delays is not None:
-                                    _prefetch(delays, kj)
-                                _prefetch(elen, kj)
+                                    prefetch(delays, kj)
+                                prefetch(elen, kj)
                             t_first[j] = tj
                             parent[j] = i
                             length[j] = lj
                             bj = tj & mask
                             pj = tail[bj]
-                            if (pj & _BLOCK_MASK) == 0:  # empty bucket or full block: take a block
+                            if (pj & BLOCK_MASK) == 0:  # empty bucket or full block: take a block
                                 if free_head >= 0:
                                     nbk = free_head
                                     free_head = link[nbk]
@@ -115,8 +130,8 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
                                     nused += 1
                                 else:
                                     return goal_time, -1, t
-                                link[nbk] = ((pj - 1) >> _BLOCK_LOG) if pj > 0 else -1
-                                pj = nbk << _BLOCK_LOG
+                                link[nbk] = ((pj - 1) >> BLOCK_LOG) if pj > 0 else -1
+                                pj = nbk << BLOCK_LOG
                             pool[pj] = j
                             tail[bj] = pj + 1
                             pending += 1
@@ -138,16 +153,16 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
                             if i < parent[j]:
                                 parent[j] = i
                             continue
-                        if tt == _UNREACHED:
+                        if tt == UNREACHED:
                             kj = indptr[j]
-                            _prefetch(indices, kj)
+                            prefetch(indices, kj)
                             if delays is not None:
-                                _prefetch(delays, kj)
+                                prefetch(delays, kj)
                         t_first[j] = tj
                         parent[j] = i
                         bj = tj & mask
                         pj = tail[bj]
-                        if (pj & _BLOCK_MASK) == 0:  # empty bucket or full block: take a block
+                        if (pj & BLOCK_MASK) == 0:  # empty bucket or full block: take a block
                             if free_head >= 0:
                                 nbk = free_head
                                 free_head = link[nbk]
@@ -156,14 +171,14 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
                                 nused += 1
                             else:
                                 return goal_time, -1, t
-                            link[nbk] = ((pj - 1) >> _BLOCK_LOG) if pj > 0 else -1
-                            pj = nbk << _BLOCK_LOG
+                            link[nbk] = ((pj - 1) >> BLOCK_LOG) if pj > 0 else -1
+                            pj = nbk << BLOCK_LOG
                         pool[pj] = j
                         tail[bj] = pj + 1
                         pending += 1
                 link[blk] = free_head
                 free_head = blk
-                p = ((prev + 1) << _BLOCK_LOG) if prev >= 0 else 0
+                p = ((prev + 1) << BLOCK_LOG) if prev >= 0 else 0
         if goal_time >= 0:
             break
         t += 1
@@ -171,16 +186,17 @@ def _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
     for i in range(n):
         ti = t_first[i]
         if ti > t:
-            if ti == _UNREACHED:
+            if ti == UNREACHED:
                 parent[i] = -1
-            t_first[i] = _NO_TIME
+            t_first[i] = NO_TIME
         if not has_len:
             length[i] = 0.0
     return goal_time, spikes, t
 
 
 @njit(cache=True, nogil=True)
-def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, link, tail):
+def _wave_times(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, source: int, mask: int,
+                t_first: I64Array, pool: IntArray, link: IntArray, tail: IntArray) -> tuple[int, int]:
     """Full wave that records first-spike times only (no causes, no route lengths).
 
     Synapses (``indices``, ``delays``, ``shift``) and queue as in :func:`_wave`.
@@ -191,7 +207,7 @@ def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, lin
     nblocks = link.shape[0]
     dmask = (1 << shift) - 1
     for i in range(n):
-        t_first[i] = _UNREACHED
+        t_first[i] = UNREACHED
     for b in range(nb):
         tail[b] = 0
     t_first[source] = 0
@@ -209,8 +225,8 @@ def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, lin
         if p > 0:
             tail[b] = 0
             while p > 0:
-                blk = (p - 1) >> _BLOCK_LOG
-                first = blk << _BLOCK_LOG
+                blk = (p - 1) >> BLOCK_LOG
+                first = blk << BLOCK_LOG
                 prev = link[blk]
                 pending -= p - first
                 for q in range(p - 1, first - 1, -1):
@@ -229,15 +245,15 @@ def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, lin
                         tt = t_first[j]
                         if tj >= tt:
                             continue
-                        if tt == _UNREACHED:
+                        if tt == UNREACHED:
                             kj = indptr[j]
-                            _prefetch(indices, kj)
+                            prefetch(indices, kj)
                             if delays is not None:
-                                _prefetch(delays, kj)
+                                prefetch(delays, kj)
                         t_first[j] = tj
                         bj = tj & mask
                         pj = tail[bj]
-                        if (pj & _BLOCK_MASK) == 0:
+                        if (pj & BLOCK_MASK) == 0:
                             if free_head >= 0:
                                 nbk = free_head
                                 free_head = link[nbk]
@@ -246,29 +262,30 @@ def _wave_times(indptr, indices, delays, shift, source, mask, t_first, pool, lin
                                 nused += 1
                             else:
                                 return -1, t
-                            link[nbk] = ((pj - 1) >> _BLOCK_LOG) if pj > 0 else -1
-                            pj = nbk << _BLOCK_LOG
+                            link[nbk] = ((pj - 1) >> BLOCK_LOG) if pj > 0 else -1
+                            pj = nbk << BLOCK_LOG
                         pool[pj] = j
                         tail[bj] = pj + 1
                         pending += 1
                 link[blk] = free_head
                 free_head = blk
-                p = ((prev + 1) << _BLOCK_LOG) if prev >= 0 else 0
+                p = ((prev + 1) << BLOCK_LOG) if prev >= 0 else 0
         t += 1
     for i in range(n):
-        if t_first[i] == _UNREACHED:
-            t_first[i] = _NO_TIME
+        if t_first[i] == UNREACHED:
+            t_first[i] = NO_TIME
     return spikes, t
 
 
 @njit(cache=True, nogil=True)
-def _full_wave_alloc(indptr, indices, delays, shift, elen, source, mask, t_first, parent, length):
+def _full_wave_alloc(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, elen: F64Array, source: int,
+                     mask: int, t_first: I64Array, parent: I64Array, length: F64Array) -> int:
     """:func:`_wave` (full) with its own queue, enlarged until it suffices (for parallel kernels)."""
     n = t_first.shape[0]
-    nblocks = n // _BLOCK + min(mask + 1, max(n, 1)) + 2
+    nblocks = queue_blocks(n, mask)
     tail = np.empty(mask + 1, np.int64)
     while True:
-        pool = np.empty(nblocks << _BLOCK_LOG, indices.dtype)
+        pool = np.empty(nblocks << BLOCK_LOG, indices.dtype)
         link = np.empty(nblocks, np.int64)
         _, spikes, _ = _wave(indptr, indices, delays, shift, elen, source, -1, mask, t_first, parent, length, pool, link,
                              tail)
@@ -277,32 +294,10 @@ def _full_wave_alloc(indptr, indices, delays, shift, elen, source, mask, t_first
         nblocks *= 2
 
 
-@njit(cache=True)
-def _trace(parent, source, goal, out):
-    """Follow causes from goal to source into ``out``; returns the path length in nodes."""
-    k = 0
-    i = goal
-    while i != source:
-        out[k] = i
-        k += 1
-        i = parent[i]
-    out[k] = source
-    k += 1
-    reverse_prefix(out, k)  # start first
-    return k
-
-
-@njit(cache=True, inline="always")
-def reverse_prefix(out, k):
-    """Reverse ``out[:k]`` in place (trace-backs run goal to start)."""
-    for a in range(k // 2):
-        tmp = out[a]
-        out[a] = out[k - 1 - a]
-        out[k - 1 - a] = tmp
-
-
 @njit(cache=True, nogil=True)
-def _plan(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out):
+def _plan(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, elen: F64Array, source: int, goal: int,
+          mask: int, t_first: I64Array, parent: I64Array, length: F64Array, pool: IntArray, link: IntArray,
+          tail: IntArray, out: I64Array) -> int:
     """Wave until ``goal`` fires, then trace its causes into ``out``; returns the path's node count (0: no path).
 
     -1: the queue was too small (see :func:`_wave`); enlarge it and call again.
@@ -313,4 +308,4 @@ def _plan(indptr, indices, delays, shift, elen, source, goal, mask, t_first, par
         return -1
     if goal_time < 0:
         return 0
-    return _trace(parent, source, goal, out)
+    return follow_parents(parent, source, goal, out)

@@ -10,7 +10,7 @@ of cell ``i`` are ``i + off[d]`` without bounds checks. A synapse's delay is eit
   one neuron differ (``dcell`` is then empty).
 
 The queue, the stale-entry rule, the LIFO order inside a bucket and the causal tie-break are
-those of :func:`spikenav.swp.wave_kernels._wave`, and neighbours are visited in ascending cell
+those of :func:`spikenav.swp.event._kernels._wave`, and neighbours are visited in ascending cell
 order (= ascending node id), so first-spike times, causes and spike counts are the same as the
 CSR engine's. A cause is stored as the direction it came from (one byte per cell, 255: none).
 Synaptic events (deliveries up to the goal's step, see :mod:`spikenav.swp.neurocost`) are
@@ -22,20 +22,28 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp.bucket_queue import _BLOCK_LOG, _BLOCK_MASK, LENGTH_TOL_M
+from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK
+from spikenav.swp._trace import LENGTH_TOL_M, follow_dirs
+from spikenav.swp._types import F64Array, Int, IntArray
 
 NO_DIR = 255
 
 
 @njit(cache=True, nogil=True)
-def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first, pdir, length, pool, link, tail,
-          ring, causes):
+def gwave(dcell: IntArray, ddir: IntArray, off: IntArray, dlen: F64Array, cells: IntArray, source: Int, goal: Int,
+          mask: Int, unreached: Int, t_first: IntArray, pdir: IntArray, length: F64Array, pool: IntArray,
+          link: IntArray, tail: IntArray, ring: IntArray, causes: bool) -> tuple[Int, Int, Int]:
     """Bucket-queue wave on the padded grid. ``goal < 0``: full wave.
 
     ``cells`` lists the padded index of every neuron (ascending); ``dlen[d]`` is the length of
     a step in direction ``d`` (empty: no lengths, ties go to the lowest id). With
     ``causes=False`` neither ``pdir`` nor ``length`` is touched (first-spike times only).
     Returns ``(goal_time, spikes, events)``; ``spikes < 0``: the block pool was too small.
+
+    One function, over 80 lines: the wave is one loop whose state (time, queue scalars, counts)
+    the compiler keeps in registers. The block queue's push and pop are written out, as in
+    :func:`spikenav.swp.event._kernels._wave` and for the same reason (inlined helpers taking the
+    queue's arrays cost reference counting on every push).
     """
     n = t_first.shape[0]
     nb = mask + 1
@@ -70,8 +78,8 @@ def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first,
         if p > 0:
             tail[b] = 0
             while p > 0:
-                blk = (p - 1) >> _BLOCK_LOG
-                first = blk << _BLOCK_LOG
+                blk = (p - 1) >> BLOCK_LOG
+                first = blk << BLOCK_LOG
                 prev = link[blk]
                 pending -= p - first
                 for q in range(p - 1, first - 1, -1):
@@ -118,7 +126,7 @@ def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first,
                                 length[j] = li + dlen[d]
                         bj = tj & mask
                         pj = tail[bj]
-                        if (pj & _BLOCK_MASK) == 0:
+                        if (pj & BLOCK_MASK) == 0:
                             if free_head >= 0:
                                 nbk = free_head
                                 free_head = link[nbk]
@@ -127,14 +135,14 @@ def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first,
                                 nused += 1
                             else:
                                 return goal_time, -1, 0
-                            link[nbk] = ((pj - 1) >> _BLOCK_LOG) if pj > 0 else -1
-                            pj = nbk << _BLOCK_LOG
+                            link[nbk] = ((pj - 1) >> BLOCK_LOG) if pj > 0 else -1
+                            pj = nbk << BLOCK_LOG
                         pool[pj] = j
                         tail[bj] = pj + 1
                         pending += 1
                 link[blk] = free_head
                 free_head = blk
-                p = ((prev + 1) << _BLOCK_LOG) if prev >= 0 else 0
+                p = ((prev + 1) << BLOCK_LOG) if prev >= 0 else 0
         if goal_time >= 0:
             break
         t += 1
@@ -151,32 +159,14 @@ def gwave(dcell, ddir, off, dlen, cells, source, goal, mask, unreached, t_first,
 
 
 @njit(cache=True)
-def gtrace(pdir, off, source, goal, out):
-    """Follow causes (directions) from ``goal`` back to ``source`` into ``out``, start first; returns the count."""
-    k = 0
-    i = goal
-    while i != source:
-        out[k] = i
-        k += 1
-        i = i - off[pdir[i]]
-    out[k] = source
-    k += 1
-    for a in range(k // 2):
-        tmp = out[a]
-        out[a] = out[k - 1 - a]
-        out[k - 1 - a] = tmp
-    return k
-
-
-@njit(cache=True)
-def gather_times(t_first, cells, out):
+def gather_times(t_first: IntArray, cells: IntArray, out: IntArray) -> None:
     """Per-neuron first-spike times (``out[q] = t_first[cells[q]]``)."""
     for q in range(cells.shape[0]):
         out[q] = t_first[cells[q]]
 
 
 @njit(cache=True)
-def edge_ids(indptr, indices, nodes, out):
+def edge_ids(indptr: IntArray, indices: IntArray, nodes: IntArray, out: IntArray) -> None:
     """CSR edge id of each step ``nodes[k] -> nodes[k + 1]`` (-1 when there is no such edge)."""
     for k in range(nodes.shape[0] - 1):
         a = nodes[k]
@@ -189,8 +179,9 @@ def edge_ids(indptr, indices, nodes, out):
 
 
 @njit(cache=True, nogil=True)
-def gplan(dcell, ddir, off, dlen, cells, node_of, source, goal, mask, unreached, t_first, pdir, length, pool, link,
-          tail, ring, out):
+def gplan(dcell: IntArray, ddir: IntArray, off: IntArray, dlen: F64Array, cells: IntArray, node_of: IntArray,
+          source: Int, goal: Int, mask: Int, unreached: Int, t_first: IntArray, pdir: IntArray, length: F64Array,
+          pool: IntArray, link: IntArray, tail: IntArray, ring: IntArray, out: IntArray) -> tuple[Int, Int, Int, Int]:
     """Wave from neuron ``source`` until neuron ``goal`` fires, then its causal path as node ids in ``out``.
 
     Returns ``(count, goal_time, spikes, events)``; count 0: no path, -1: the pool was too small.
@@ -201,14 +192,15 @@ def gplan(dcell, ddir, off, dlen, cells, node_of, source, goal, mask, unreached,
         return -1, gt, spikes, events
     if gt < 0:
         return 0, gt, spikes, events
-    k = gtrace(pdir, off, cells[source], cells[goal], out)
+    k = follow_dirs(pdir, off, cells[source], cells[goal], out)
     for a in range(k):
         out[a] = node_of[out[a]]
     return k, gt, spikes, events
 
 
 @njit(cache=True, nogil=True)
-def scan_grid_edges(indptr, indices, cells, delays, off, n_cells, per_cell, dirs):
+def scan_grid_edges(indptr: IntArray, indices: IntArray, cells: IntArray, delays: IntArray, off: IntArray,
+                    n_cells: Int, per_cell: IntArray, dirs: IntArray) -> tuple[bool, bool]:
     """Tell, in one pass over a CSR graph whose nodes sit at padded ``cells`` (ascending), whether it is a grid model.
 
     Writes each edge's direction (index into ``off``) into ``dirs`` and, per target cell, the delay
@@ -249,7 +241,7 @@ def scan_grid_edges(indptr, indices, cells, delays, off, n_cells, per_cell, dirs
 
 
 @njit(cache=True, nogil=True)
-def affine_residual(rowcol, xy, coef):
+def affine_residual(rowcol: IntArray, xy: F64Array, coef: F64Array) -> float:
     """Largest deviation of ``xy`` from ``r * coef[0] + c * coef[1] + coef[2]`` (either coordinate)."""
     worst = 0.0
     for q in range(rowcol.shape[0]):

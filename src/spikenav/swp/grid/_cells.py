@@ -6,14 +6,14 @@ time: neurons fire in time order, so a later arrival at ``j`` comes from a neuro
 earlier and carries the same delay. The wave then needs no stale-entry rule, no improvement of a
 queued time and no decrease-key: each neuron is put once on an intrusive list per bucket (``nxt``,
 one int32 per cell, pushed at the head: last in, first out, as the block queue of
-:func:`spikenav.swp.grid_kernels.gwave`), and a neighbour is tested with one load of its time,
+:func:`spikenav.swp.grid._kernels.gwave`), and a neighbour is tested with one load of its time,
 which also holds its delay while it is unreached (``-2 - dcell``; no neuron: -2).
 
 :func:`cwave` computes first-spike times only. Causes are read afterwards, and only where a path
 needs them: :func:`goal_causes` walks the goal's tight ancestors (``t[w] + dcell[v] == t[v]``)
 back in time, then sets their causes forward in time with the wave's rule (shortest route in
 metres, then the lowest id), which depends on the times alone. Spike and synaptic-event counts are
-those of :func:`~spikenav.swp.grid_kernels.gwave` (the tests compare all of it).
+those of :func:`~spikenav.swp.grid._kernels.gwave` (the tests compare all of it).
 """
 
 from __future__ import annotations
@@ -21,10 +21,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp.bucket_queue import LENGTH_TOL_M, _prefetch
-from spikenav.swp.grid_kernels import gtrace
+from spikenav.swp._queue import list_clear, list_push, list_take, prefetch
+from spikenav.swp._trace import LENGTH_TOL_M, follow_dirs
+from spikenav.swp._types import F64Array, Int, IntArray
+from spikenav.swp.grid._kernels import NO_DIR
 
-NO_DIR = 255
 #: pdir value of a goal ancestor whose cause is not set yet (causes are 0..7 or NO_DIR).
 _ANCESTOR = 254
 
@@ -41,7 +42,8 @@ def neighbour_counts(dcell: np.ndarray, off: np.ndarray, wp: int) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True)
-def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
+def cwave(dcell: IntArray, deg: IntArray, off: IntArray, source: Int, goal: Int, mask: Int, t_first: IntArray,
+          nxt: IntArray, head: IntArray) -> tuple[Int, Int, Int, Int]:
     """Wave from padded cell ``source`` until cell ``goal`` fires (``goal < 0``: every reachable neuron).
 
     ``deg[c]``: number of neurons among the 8 neighbours of cell ``c``. Leaves ``t_first[c]`` the
@@ -55,19 +57,20 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
     reached and with which delay (``dcell`` is not read in the inner loop). While a cell fires, the
     rows around the cell two places ahead in its bucket are prefetched (on large maps the wave
     front's rows do not stay in cache from one step to the next).
+
+    One function, over 80 lines: the wave is one loop whose state (time, list heads, counts) the
+    compiler keeps in registers, and the event count after it reads the wave's own lists.
     """
     nc = t_first.shape[0]
     for c in range(nc):
         t_first[c] = -2 - np.int64(dcell[c])
-    for b in range(mask + 1):
-        head[b] = -1
+    list_clear(head)
     # the offsets as scalars: LLVM must otherwise reload off[d] after every store (arrays may alias)
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
     up = off[1]
     down = off[6]
     t_first[source] = 0
-    nxt[source] = -1
-    head[0] = source
+    list_push(head, nxt, 0, source)
     pending = 1
     t = 0
     spikes = 0
@@ -75,8 +78,7 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
     fired_at = np.empty(mask + 1, np.int64)  # per step (mod mask + 1): the list of neurons that fired
     while pending > 0:
         b = t & mask
-        i = head[b]
-        head[b] = -1
+        i = list_take(head, b)
         fired_at[b] = i  # each neuron is queued once: its list stays intact after it fired
         ni = nxt[i] if i >= 0 else -1
         while i >= 0:
@@ -84,9 +86,9 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
             if ni >= 0:
                 nni = nxt[ni]
                 if nni >= 0:
-                    _prefetch(t_first, nni + up)
-                    _prefetch(t_first, nni + down)
-                    _prefetch(nxt, nni)
+                    prefetch(t_first, nni + up)
+                    prefetch(t_first, nni + down)
+                    prefetch(nxt, nni)
             pending -= 1
             spikes += 1
             if i == goal:
@@ -99,9 +101,7 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
                         continue
                     tj = t - 2 - v  # t + dcell[j]
                     t_first[j] = tj
-                    bj = tj & mask
-                    nxt[j] = head[bj]
-                    head[bj] = j
+                    list_push(head, nxt, tj & mask, j)
                     pending += 1
             i = ni
             ni = nni
@@ -130,31 +130,29 @@ def cwave(dcell, deg, off, source, goal, mask, t_first, nxt, head):
 
 
 @njit(cache=True, nogil=True)
-def goal_causes(dcell, off, dlen, t_first, source, goal, mask, nxt, head, pdir, length, buf):
+def goal_causes(dcell: IntArray, off: IntArray, dlen: F64Array, t_first: IntArray, source: Int, goal: Int, mask: Int,
+                nxt: IntArray, head: IntArray, pdir: IntArray, length: F64Array, buf: IntArray) -> Int:
     """Causes (``pdir``, and route ``length`` in metres) of the goal's tight ancestors only.
 
     The ancestors are found back in time from ``goal`` (a bucket queue on ``nxt``/``head``, each
     cell once, marked in ``pdir``) and listed in ``buf``; then, forward in time, each takes as its
     cause the tight input with the shortest route (``dlen[d]`` per direction; empty: all equal),
-    then the lowest id, as :func:`~spikenav.swp.grid_kernels.gwave` chooses among ties.
+    then the lowest id, as :func:`~spikenav.swp.grid._kernels.gwave` chooses among ties.
     Returns the number of ancestors (0: the goal did not fire).
     """
     tg = t_first[goal]
     if tg < 0:
         return 0
     has_len = dlen.shape[0] > 0
-    for b in range(mask + 1):
-        head[b] = -1
+    list_clear(head)
     pdir[goal] = _ANCESTOR
-    nxt[goal] = -1
-    head[tg & mask] = goal
+    list_push(head, nxt, tg & mask, goal)
     pending = 1
     tau = tg
     k = 0
     while pending > 0:
         b = tau & mask
-        v = head[b]
-        head[b] = -1
+        v = list_take(head, b)
         while v >= 0:
             nv = nxt[v]
             pending -= 1
@@ -166,9 +164,7 @@ def goal_causes(dcell, off, dlen, t_first, source, goal, mask, nxt, head, pdir, 
                     w = v - off[d]
                     if t_first[w] == tv and pdir[w] != _ANCESTOR:
                         pdir[w] = _ANCESTOR
-                        bw = tv & mask
-                        nxt[w] = head[bw]
-                        head[bw] = w
+                        list_push(head, nxt, tv & mask, w)
                         pending += 1
             v = nv
         tau -= 1
@@ -203,15 +199,16 @@ def goal_causes(dcell, off, dlen, t_first, source, goal, mask, nxt, head, pdir, 
 
 
 @njit(cache=True, inline="always")
-def node_of_cell(c, wp, cols):
+def node_of_cell(c: Int, wp: Int, cols: Int) -> Int:
     """Node id of padded cell ``c`` on a full grid (every cell a neuron)."""
     r = c // wp
     return (r - 1) * cols + (c - r * wp - 1)
 
 
 @njit(cache=True, nogil=True)
-def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, t_first, nxt, head, pdir,
-          length, buf, out, times):
+def cplan(dcell: IntArray, deg: IntArray, off: IntArray, dlen: F64Array, cells: IntArray, node_of: IntArray,
+          cols: Int, source: Int, goal: Int, mask: Int, t_first: IntArray, nxt: IntArray, head: IntArray,
+          pdir: IntArray, length: F64Array, buf: IntArray, out: IntArray, times: IntArray) -> tuple[Int, Int, Int, Int]:
     """Wave from neuron ``source`` until neuron ``goal`` fires, then its causal path as node ids in ``out``.
 
     ``cells``/``node_of`` map nodes to padded cells and back; both empty: a full grid of ``cols``
@@ -236,7 +233,7 @@ def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, t_fir
     if gt < 0:
         return 0, gt, spikes, events
     goal_causes(dcell, off, dlen, t_first, s, g, mask, nxt, head, pdir, length, buf)
-    k = gtrace(pdir, off, s, g, out)
+    k = follow_dirs(pdir, off, s, g, out)
     if cells.shape[0] > 0:
         for a in range(k):
             out[a] = node_of[out[a]]
@@ -247,7 +244,7 @@ def cplan(dcell, deg, off, dlen, cells, node_of, cols, source, goal, mask, t_fir
 
 
 @njit(cache=True, nogil=True)
-def full_times(t_first, rows, cols, out):
+def full_times(t_first: IntArray, rows: Int, cols: Int, out: IntArray) -> None:
     """Per-node first-spike times of a full grid (``out[r * cols + c] = t_first[cell (r+1, c+1)]``)."""
     wp = cols + 2
     for r in range(rows):
