@@ -13,7 +13,8 @@ import pytest
 from spikenav import Model, NoPathError
 from spikenav.cli.main import main
 from spikenav.core.graph import WaypointGraph
-from spikenav.swp import dynamics, engine
+from spikenav.swp import dynamics
+from spikenav.swp.event import engine
 
 
 def _random_model(seed: int) -> Model:

@@ -30,8 +30,7 @@ def _packages() -> list[str]:
 PACKAGES = _packages()
 
 #: Packages whose ``__init__`` has no ``__all__`` yet.
-KNOWN_WITHOUT_ALL = {
-}
+KNOWN_WITHOUT_ALL: set[str] = set()
 
 
 def _init_tree(package: str) -> ast.Module:

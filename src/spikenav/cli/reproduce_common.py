@@ -117,7 +117,7 @@ def fmt(v, digits=2) -> str:
 
 
 def load_network(path):
-    from spikenav.formats.authors.legacy import import_legacy
+    from spikenav.model import import_legacy
 
     if not Path(path).is_file():
         raise SpikenavError(f"network pickle {path} does not exist")

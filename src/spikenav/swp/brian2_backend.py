@@ -21,11 +21,12 @@ counter incremented in ``on_pre`` together with the delivery time.
 from __future__ import annotations
 
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
 from spikenav.core.errors import NoPathError, SpikenavError
-from spikenav.swp._types import IntArray
+from spikenav.swp._types import I64Array, IntArray
 from spikenav.swp.wave import Wave
 
 
@@ -71,9 +72,8 @@ def brian2_wave(indptr: IntArray, indices: IntArray, delays: IntArray, source: i
         If the goal does not fire within ``max_steps``.
     """
     require_brian2()
-    from brian2 import Clock, Network, NeuronGroup, SpikeMonitor, Synapses, ms, network_operation, prefs
+    from brian2 import ms
 
-    prefs.codegen.target = "numpy"  # no compiler needed, deterministic
     indptr = np.asarray(indptr, np.int64)
     indices = np.asarray(indices, np.int64)
     delays = np.asarray(delays, np.int64)
@@ -81,6 +81,19 @@ def brian2_wave(indptr: IntArray, indices: IntArray, delays: IntArray, source: i
     source, goal = int(source), int(goal)
     if max_steps is None:
         max_steps = (n - 1) * (int(delays.max()) if len(delays) else 1) + 1
+    net, mon, syn = _network(indptr, indices, delays, source, goal)
+    net.run((int(max_steps) + 1) * ms)
+    if mon.count[goal] == 0:
+        raise NoPathError(f"no spike reached neuron {goal} from neuron {source} within {max_steps} steps")
+    return _read_wave(mon, syn, n, goal)
+
+
+def _network(indptr: I64Array, indices: I64Array, delays: I64Array, source: int, goal: int) -> tuple[Any, Any, Any]:
+    """The fire-once network, its spike monitor and synapses (None without edges); it stops when the goal fires."""
+    from brian2 import Clock, Network, NeuronGroup, SpikeMonitor, Synapses, ms, network_operation, prefs
+
+    prefs.codegen.target = "numpy"  # no compiler needed, deterministic
+    n = len(indptr) - 1
     clock = Clock(dt=1 * ms)
     neurons = NeuronGroup(n, "v : 1", threshold="v >= 1", reset="v = -1e9", method="exact", clock=clock,
                           name="swp_neurons")
@@ -103,12 +116,14 @@ def brian2_wave(indptr: IntArray, indices: IntArray, delays: IntArray, source: i
         if mon.count[goal] > 0:
             net.stop()
 
-    _stop_at_goal = network_operation(clock=clock, when="end")(stop_at_goal)
+    net.add(network_operation(clock=clock, when="end")(stop_at_goal))
+    return net, mon, syn
 
-    net.add(_stop_at_goal)
-    net.run((int(max_steps) + 1) * ms)
-    if mon.count[goal] == 0:
-        raise NoPathError(f"no spike reached neuron {goal} from neuron {source} within {max_steps} steps")
+
+def _read_wave(mon: Any, syn: Any, n: int, goal: int) -> Wave:
+    """First-spike times up to the goal's, spikes and synaptic events, from the monitors."""
+    from brian2 import ms
+
     steps = np.rint(np.asarray(mon.t / ms)).astype(np.int64)
     who = np.asarray(mon.i, np.int64)
     first = np.full(n, -1, np.int64)
