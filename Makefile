@@ -25,10 +25,10 @@ XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
 test: $(STAMP)
 	$(BIN)/python -m pytest $(XDIST) --durations=25
 
-# Lint (ruff, configured in pyproject.toml). `ruff format` is not applied yet: at 120 columns it
-# would take 11 more modules past the 400-line limit, so modules are split first (issue 28).
+# Lint and format (ruff, configured in pyproject.toml): the rules, and the formatter's layout checked.
 lint: $(STAMP)
-	$(BIN)/python -m ruff check src tests
+	$(BIN)/python -m ruff check src tests tools
+	$(BIN)/python -m ruff format --check src tests tools typings
 
 # Quick iteration (~2 min): lint, types when the project configures them, then the fast tests
 # (not `slow`: no ROS, DDS, browser or sweep stack, none of the tests that take seconds).

@@ -17,8 +17,16 @@ ALDRICH = SHARED / "data" / "aldrich"
 
 #: Debian's chromium (`make browser`); Playwright drives it, it never downloads a browser of its own.
 CHROMIUM = os.environ.get("SPIKENAV_CHROMIUM", "/usr/bin/chromium")
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 def _unavailable() -> str | None:
@@ -49,8 +57,13 @@ def browser():
 
     profile = tempfile.mkdtemp(prefix="spikenav-chromium-")
     with sync_playwright() as p:
-        ctx = p.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True,
-                                                  viewport={"width": 1280, "height": 800})
+        ctx = p.chromium.launch_persistent_context(
+            profile,
+            executable_path=CHROMIUM,
+            args=CHROMIUM_ARGS,
+            headless=True,
+            viewport={"width": 1280, "height": 800},
+        )
         try:
             yield ctx
         finally:
@@ -107,74 +120,86 @@ LONG_GROUPS = ("ros1", "ros2", "browser", "sweep")
 #: Tests (a file, a node id, or a node id's part before ``[``) that take seconds on an idle
 #: 2-core machine (a module's fixture included); ``make check`` leaves them out. From
 #: ``--durations``.
-SLOW = frozenset({
-    # whole files: a dear module fixture, or every test drives a whole stack
-    "tests/test_demo.py", "tests/world/test_aldrich_twin.py", "tests/test_hostile_fuzz.py",
-    "tests/test_hostile_fuzz2.py", "tests/test_hostile_containers.py", "tests/test_crash_safety.py",
-    "tests/world/test_mujoco_world.py", "tests/world/test_mujoco_render.py", "tests/bench/test_bench_suite.py",
-    "tests/bench/test_bench_goal.py", "tests/bench/test_bench_import.py", "tests/bench/test_bench_user_map.py",
-    "tests/reproduce/test_table2_cli.py", "tests/experiments/test_table2.py", "tests/robot/test_bags.py",
-    # single tests
-    "tests/bench/test_bench_correctness.py::test_big_wave_equals_scipy",
-    "tests/bench/test_bench_correctness.py::test_memory_child_does_not_count_the_parent",
-    "tests/bench/test_bench_correctness.py::test_path_query_no_path_and_trivial",
-    "tests/bench/test_bench_correctness.py::test_table2_kernel_equals_per_pair_queries",
-    "tests/experiments/test_exhaustive.py::test_totals_do_not_depend_on_chunking_or_order",
-    "tests/learning/test_rules_fillin.py::test_fill_in_cli",
-    "tests/learning/test_rules_fillin.py::test_fill_in_of_wp_350_is_fixed_wgts",
-    "tests/learning/test_rules_fillin.py::test_released_exploration_accepts_diagonals_and_draws_per_coordinate",
-    "tests/learning/test_schedule.py::test_the_authors_first_trials",
-    "tests/planners/test_planners.py::test_dstar_lite_incremental_matches_dijkstra",
-    "tests/planners/test_planners.py::test_optimal_planners_equal_scipy",
-    "tests/planners/test_planners.py::test_single_queries_match_batches",
-    "tests/planners/test_rrtstar_legacy.py::test_same_as_plain_python_on_the_authors_map",
-    "tests/report/test_map_report.py::test_map_report_numbers_and_figures",
-    "tests/report/test_map_report.py::test_map_report_on_a_route_graph_names_its_ids",
-    "tests/report/test_mapfigure.py::test_large_maps_draw_with_one_collection_per_kind",
-    "tests/report/test_mapfigure.py::test_plan_figure_draws_the_route",
-    "tests/report/test_mapfigure.py::test_show_png_one_layer_and_refusals",
-    "tests/report/test_mapfigure.py::test_show_svg_has_scale_bar_units_legend_and_coloured_edges",
-    "tests/report/test_report.py::test_cli_reports_on_released_data",
-    "tests/report/test_report.py::test_report_with_all_figures",
-    "tests/report/test_report.py::test_svg_ids_unique_across_figures",
-    "tests/report/test_report.py::test_wave_gif_spreads",
-    "tests/report/test_twin_report.py::test_block_table_has_side_by_side_values_and_tolerance_verdicts",
-    "tests/report/test_twin_report.py::test_figure_bar_follows_the_twin_value",
-    "tests/report/test_twin_report.py::test_figure_labels_every_bar_with_its_value_and_names_planners_and_sources",
-    "tests/reproduce/test_learning_adaptation.py::test_adaptation_routes_differ_between_the_three_networks",
-    "tests/reproduce/test_table1.py::test_default_table1_is_the_papers_table_to_two_decimals",
-    "tests/reproduce/test_table1.py::test_table1_on_released_routes_equals_hand_computation",
-    "tests/robot/test_foxglove.py::test_learn_bag_mcap",
-    "tests/robot/test_foxglove.py::test_train_mcap_matches_the_run",
-    "tests/robot/test_leg_status.py::test_a_replaced_plan_abandons_its_leg_live_and_in_the_replay_alike",
-    "tests/test_agent.py::test_error_against_truth_decreases_over_100_trials",
-    "tests/test_agent.py::test_learned_map_ranks_hill_and_tree_rows_costly",
-    "tests/test_agent.py::test_resume_after_interruption_gives_identical_model",
-    "tests/test_agent.py::test_same_seed_same_run",
-    "tests/test_agent.py::test_train_cli_json",
-    "tests/test_bad_input.py::test_inputs_that_could_block_never_hang",
-    "tests/test_brian2_crosscheck.py::test_brian2_backend_agrees_with_the_engine",
-    "tests/test_brian2_crosscheck.py::test_brian2_full_wave_matches_engine_and_reference_with_long_delays",
-    "tests/test_eprop.py::test_delays_never_leave_range",
-    "tests/test_eprop_released.py::test_train_cli_records_the_rule_and_refuses_a_changed_one_on_resume",
-    "tests/test_fast_plan.py::test_counts_are_the_same_on_every_backend",
-    "tests/test_fast_plan.py::test_large_maps_take_the_planner_path",
-    "tests/test_fast_plan.py::test_pairwise_sum_is_numpys_sum_to_the_last_bit",
-    "tests/test_fast_plan.py::test_refire_counter_equals_the_stepped_equations",
-    "tests/test_faults_training.py::test_a_trial_under_each_fault",
-    "tests/test_faults_training.py::test_fault_free_runs_record_no_faults",
-    "tests/test_faults_training.py::test_faulted_run_is_reproducible_and_resumes_identically",
-    "tests/test_faults_training.py::test_train_cli_faults",
-    "tests/test_goal_wave.py::test_model_plan_uses_the_goal_directed_wave_on_large_metric_maps",
-    "tests/test_grid_engine.py::test_grid_with_one_way_steps_keeps_per_direction_delays",
-    "tests/test_grid_engine.py::test_queue_grows_when_arrivals_improve",
-    "tests/test_grid_engine.py::test_same_as_csr_engine_and_scipy",
-    "tests/test_gym.py::test_import_spikenav_imports_neither_gymnasium_nor_mujoco_and_still_registers",
-    "tests/test_gym.py::test_mujoco_env_velocity_mode_passes_the_checker_and_moves_the_robot",
-    "tests/test_gym.py::test_mujoco_env_waypoint_mode_passes_gymnasiums_checker",
-    "tests/test_hostile_formats.py::test_crafted_model_files",
-    "tests/test_replan.py::test_repair_when_a_new_delay_needs_wider_times",
-})
+SLOW = frozenset(
+    {
+        # whole files: a dear module fixture, or every test drives a whole stack
+        "tests/test_demo.py",
+        "tests/world/test_aldrich_twin.py",
+        "tests/test_hostile_fuzz.py",
+        "tests/test_hostile_fuzz2.py",
+        "tests/test_hostile_containers.py",
+        "tests/test_crash_safety.py",
+        "tests/world/test_mujoco_world.py",
+        "tests/world/test_mujoco_render.py",
+        "tests/bench/test_bench_suite.py",
+        "tests/bench/test_bench_goal.py",
+        "tests/bench/test_bench_import.py",
+        "tests/bench/test_bench_user_map.py",
+        "tests/reproduce/test_table2_cli.py",
+        "tests/experiments/test_table2.py",
+        "tests/robot/test_bags.py",
+        # single tests
+        "tests/bench/test_bench_correctness.py::test_big_wave_equals_scipy",
+        "tests/bench/test_bench_correctness.py::test_memory_child_does_not_count_the_parent",
+        "tests/bench/test_bench_correctness.py::test_path_query_no_path_and_trivial",
+        "tests/bench/test_bench_correctness.py::test_table2_kernel_equals_per_pair_queries",
+        "tests/experiments/test_exhaustive.py::test_totals_do_not_depend_on_chunking_or_order",
+        "tests/learning/test_rules_fillin.py::test_fill_in_cli",
+        "tests/learning/test_rules_fillin.py::test_fill_in_of_wp_350_is_fixed_wgts",
+        "tests/learning/test_rules_fillin.py::test_released_exploration_accepts_diagonals_and_draws_per_coordinate",
+        "tests/learning/test_schedule.py::test_the_authors_first_trials",
+        "tests/planners/test_planners.py::test_dstar_lite_incremental_matches_dijkstra",
+        "tests/planners/test_planners.py::test_optimal_planners_equal_scipy",
+        "tests/planners/test_planners.py::test_single_queries_match_batches",
+        "tests/planners/test_rrtstar_legacy.py::test_same_as_plain_python_on_the_authors_map",
+        "tests/report/test_map_report.py::test_map_report_numbers_and_figures",
+        "tests/report/test_map_report.py::test_map_report_on_a_route_graph_names_its_ids",
+        "tests/report/test_mapfigure.py::test_large_maps_draw_with_one_collection_per_kind",
+        "tests/report/test_mapfigure.py::test_plan_figure_draws_the_route",
+        "tests/report/test_mapfigure.py::test_show_png_one_layer_and_refusals",
+        "tests/report/test_mapfigure.py::test_show_svg_has_scale_bar_units_legend_and_coloured_edges",
+        "tests/report/test_report.py::test_cli_reports_on_released_data",
+        "tests/report/test_report.py::test_report_with_all_figures",
+        "tests/report/test_report.py::test_svg_ids_unique_across_figures",
+        "tests/report/test_report.py::test_wave_gif_spreads",
+        "tests/report/test_twin_report.py::test_block_table_has_side_by_side_values_and_tolerance_verdicts",
+        "tests/report/test_twin_report.py::test_figure_bar_follows_the_twin_value",
+        "tests/report/test_twin_report.py::test_figure_labels_every_bar_with_its_value_and_names_planners_and_sources",
+        "tests/reproduce/test_learning_adaptation.py::test_adaptation_routes_differ_between_the_three_networks",
+        "tests/reproduce/test_table1.py::test_default_table1_is_the_papers_table_to_two_decimals",
+        "tests/reproduce/test_table1.py::test_table1_on_released_routes_equals_hand_computation",
+        "tests/robot/test_foxglove.py::test_learn_bag_mcap",
+        "tests/robot/test_foxglove.py::test_train_mcap_matches_the_run",
+        "tests/robot/test_leg_status.py::test_a_replaced_plan_abandons_its_leg_live_and_in_the_replay_alike",
+        "tests/test_agent.py::test_error_against_truth_decreases_over_100_trials",
+        "tests/test_agent.py::test_learned_map_ranks_hill_and_tree_rows_costly",
+        "tests/test_agent.py::test_resume_after_interruption_gives_identical_model",
+        "tests/test_agent.py::test_same_seed_same_run",
+        "tests/test_agent.py::test_train_cli_json",
+        "tests/test_bad_input.py::test_inputs_that_could_block_never_hang",
+        "tests/test_brian2_crosscheck.py::test_brian2_backend_agrees_with_the_engine",
+        "tests/test_brian2_crosscheck.py::test_brian2_full_wave_matches_engine_and_reference_with_long_delays",
+        "tests/test_eprop.py::test_delays_never_leave_range",
+        "tests/test_eprop_released.py::test_train_cli_records_the_rule_and_refuses_a_changed_one_on_resume",
+        "tests/test_fast_plan.py::test_counts_are_the_same_on_every_backend",
+        "tests/test_fast_plan.py::test_large_maps_take_the_planner_path",
+        "tests/test_fast_plan.py::test_pairwise_sum_is_numpys_sum_to_the_last_bit",
+        "tests/test_fast_plan.py::test_refire_counter_equals_the_stepped_equations",
+        "tests/test_faults_training.py::test_a_trial_under_each_fault",
+        "tests/test_faults_training.py::test_fault_free_runs_record_no_faults",
+        "tests/test_faults_training.py::test_faulted_run_is_reproducible_and_resumes_identically",
+        "tests/test_faults_training.py::test_train_cli_faults",
+        "tests/test_goal_wave.py::test_model_plan_uses_the_goal_directed_wave_on_large_metric_maps",
+        "tests/test_grid_engine.py::test_grid_with_one_way_steps_keeps_per_direction_delays",
+        "tests/test_grid_engine.py::test_queue_grows_when_arrivals_improve",
+        "tests/test_grid_engine.py::test_same_as_csr_engine_and_scipy",
+        "tests/test_gym.py::test_import_spikenav_imports_neither_gymnasium_nor_mujoco_and_still_registers",
+        "tests/test_gym.py::test_mujoco_env_velocity_mode_passes_the_checker_and_moves_the_robot",
+        "tests/test_gym.py::test_mujoco_env_waypoint_mode_passes_gymnasiums_checker",
+        "tests/test_hostile_formats.py::test_crafted_model_files",
+        "tests/test_replan.py::test_repair_when_a_new_delay_needs_wider_times",
+    }
+)
 
 
 def _rel(item) -> str:
@@ -216,8 +241,11 @@ def pytest_collection_modifyitems(config, items):
                 it.add_marker(pytest.mark.xdist_group(group))
         if group in LONG_GROUPS or {rel, it.nodeid, it.nodeid.split("[")[0]} & SLOW:
             it.add_marker(pytest.mark.slow)
-        r = LONG_GROUPS.index(group) if group in LONG_GROUPS \
+        r = (
+            LONG_GROUPS.index(group)
+            if group in LONG_GROUPS
             else len(LONG_GROUPS) + (0 if it.get_closest_marker("slow") else 1)
+        )
         rank[it.nodeid] = (group, r)
         if group is not None:
             group_rank[group] = min(r, group_rank.get(group, r))

@@ -80,8 +80,17 @@ def main() -> None:
         with open(err_path, errors="replace") as fh:
             err = fh.read()
         os.unlink(err_path)
-        print(json.dumps({"code": os.waitstatus_to_exitcode(status), "rss": usage.ru_maxrss * 1024,
-                          "wall": wall, "stderr": err[-4000:]}), flush=True)
+        print(
+            json.dumps(
+                {
+                    "code": os.waitstatus_to_exitcode(status),
+                    "rss": usage.ru_maxrss * 1024,
+                    "wall": wall,
+                    "stderr": err[-4000:],
+                }
+            ),
+            flush=True,
+        )
 
 
 class ForkServer:
@@ -96,13 +105,22 @@ class ForkServer:
 
         self.as_bytes, self.timeout = as_bytes, timeout
         env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-        self.proc = subprocess.Popen([sys.executable, os.path.abspath(__file__)], env=env, stdin=subprocess.PIPE,
-                                     stdout=subprocess.PIPE, text=True)
+        self.proc = subprocess.Popen(
+            [sys.executable, os.path.abspath(__file__)],
+            env=env,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+        )
         self.base = json.loads(self.proc.stdout.readline())["parent_rss"]
 
     def run(self, argv, cwd) -> dict:
-        self.proc.stdin.write(json.dumps({"argv": [str(a) for a in argv], "cwd": str(cwd), "as_bytes": self.as_bytes,
-                                          "timeout": self.timeout}) + "\n")
+        self.proc.stdin.write(
+            json.dumps(
+                {"argv": [str(a) for a in argv], "cwd": str(cwd), "as_bytes": self.as_bytes, "timeout": self.timeout}
+            )
+            + "\n"
+        )
         self.proc.stdin.flush()
         result = json.loads(self.proc.stdout.readline())
         result["rss"] = max(0, result["rss"] - self.base)

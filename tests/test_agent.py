@@ -73,15 +73,21 @@ def test_error_against_truth_decreases_over_100_trials(tmp_path):
 
 def test_train_cli_json(tmp_path):
     out = tmp_path / "run"
-    r = subprocess.run([sys.executable, "-m", "spikenav.cli", "train", "--trials", "3", "--seed", "1", "--out", str(out), "--json"],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "spikenav.cli", "train", "--trials", "3", "--seed", "1", "--out", str(out), "--json"],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     for key in ("trials", "timeouts", "sim_hours", "wall_s", "mse_truth_first", "mse_truth_last", "model"):
         assert key in d
     assert spikenav.load(d["model"]).graph.n_nodes > 0
-    r = subprocess.run([sys.executable, "-m", "spikenav.cli", "train", "--trials", "3", "--out", str(out)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "spikenav.cli", "train", "--trials", "3", "--out", str(out)],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and "--resume" in r.stderr and "Traceback" not in r.stderr
 
 

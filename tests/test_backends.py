@@ -72,8 +72,9 @@ def test_engine_and_reference_agree_with_the_definition(seed, data):
 def test_reference_counts_deliveries_literally():
     # A line 0-1-2 with delays 1: spikes at 0,1,2; deliveries 0->1 (t=1), 1->0 and 1->2 (t=2).
     m = Model.grid(1, 3)
-    table = dynamics.simulate(m.graph.indptr, m.graph.indices, np.ones(m.graph.n_edges, np.int64), 0, 2,
-                              beta=backends.FIRE_ONCE_BETA)
+    table = dynamics.simulate(
+        m.graph.indptr, m.graph.indices, np.ones(m.graph.n_edges, np.int64), 0, 2, beta=backends.FIRE_ONCE_BETA
+    )
     assert (table.goal_time, table.n_spikes, table.synaptic_events) == (2, 3, 3)
     r = m.plan((0, 0), (0, 2), backend="reference")
     assert (r.spikes, r.synaptic_events) == (3, 3)
@@ -165,8 +166,18 @@ def test_plan_json_reports_counts_and_backend(tmp_path, capsys):
     start, goal = m.graph.cell(0), m.graph.cell(n - 1)
     outs = {}
     for b in ("engine", "reference"):
-        argv = ["plan", "--model", str(path), "--start", "%d,%d" % start, "--goal", "%d,%d" % goal,
-                "--backend", b, "--json"]
+        argv = [
+            "plan",
+            "--model",
+            str(path),
+            "--start",
+            "%d,%d" % start,
+            "--goal",
+            "%d,%d" % goal,
+            "--backend",
+            b,
+            "--json",
+        ]
         try:
             assert main(argv) == 0
         except NoPathError:
@@ -178,8 +189,23 @@ def test_plan_json_reports_counts_and_backend(tmp_path, capsys):
         assert out["spikes_emitted"] == out["spikes"] == want.spikes
         assert out["synaptic_events"] == want.synaptic_events > 0
         assert out["path"] == [list(p) for p in want.path]
-    assert main(["plan", "--model", str(path), "--start", "%d,%d" % start, "--goal", "%d,%d" % goal, "--planner",
-                 "astar", "--json"]) == 0
+    assert (
+        main(
+            [
+                "plan",
+                "--model",
+                str(path),
+                "--start",
+                "%d,%d" % start,
+                "--goal",
+                "%d,%d" % goal,
+                "--planner",
+                "astar",
+                "--json",
+            ]
+        )
+        == 0
+    )
     assert json.loads(capsys.readouterr().out)["edge_relaxations"] > 0
     with pytest.raises(SystemExit) as exc:
         main(["plan", "--model", str(path), "--start", "%d,%d" % start, "--goal", "%d,%d" % goal, "--backend", "nope"])

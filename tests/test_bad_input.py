@@ -74,9 +74,18 @@ def workdir(tmp_path_factory) -> Path:
     Model.grid(5, 5, 5.0, removed=[(r, 2) for r in range(5)]).save(w / "disconnected.npz")
     # An empty graph, written without the checks a WaypointGraph applies.
     empty = SimpleNamespace(
-        graph=SimpleNamespace(rowcol=np.zeros((0, 2), np.int64), xy=np.zeros((0, 2)), indptr=np.zeros(1, np.int64),
-                              indices=np.zeros(0, np.int64), latlon=None, shape=(0, 0), origin=None),
-        layers=SimpleNamespace(values=np.zeros((4, 0)), names=("current", "obstacle", "slope", "blocked")), meta={})
+        graph=SimpleNamespace(
+            rowcol=np.zeros((0, 2), np.int64),
+            xy=np.zeros((0, 2)),
+            indptr=np.zeros(1, np.int64),
+            indices=np.zeros(0, np.int64),
+            latlon=None,
+            shape=(0, 0),
+            origin=None,
+        ),
+        layers=SimpleNamespace(values=np.zeros((4, 0)), names=("current", "obstacle", "slope", "blocked")),
+        meta={},
+    )
     (w / "empty.npz").write_bytes(dumps(empty))
     for name, value in {"nan": np.nan, "inf": np.inf, "above": 11.0, "below": 0.0, "negative": -5.0}.items():
         (w / f"{name}.npz").write_bytes(_model_with_values(good, 3, value))
@@ -125,7 +134,7 @@ def workdir(tmp_path_factory) -> Path:
     (w / "unknown_axis.toml").write_text(ok + "colour = [1]\n")
     (w / "empty_axis.toml").write_text('[sweep]\nexperiments = ["table2"]\nseed = []\n')
     (w / "absurd.toml").write_text('[sweep]\nexperiments = ["table2"]\ntrials = [1000000000000]\n')
-    (w / "not_utf8.toml").write_bytes(b"[sweep]\nexperiments = [\"\xff\xfe\"]\n")
+    (w / "not_utf8.toml").write_bytes(b'[sweep]\nexperiments = ["\xff\xfe"]\n')
     (w / "a_file").write_text("a file, not a folder\n")
     # A finished one-trial run, for the commands that read or extend runs.
     assert main(["train", "--out", str(w / "run"), "--trials", "1", "--seed", "0", "--json"]) == 0
@@ -164,28 +173,82 @@ def need(w: Path, argv: list[str]) -> list[str]:
 
 
 PLAN = ["plan", "--start", "0,0", "--goal", "3,3", "--model"]
-BROKEN_MODELS = ["truncated", "corrupt", "version", "format", "meta_not_utf8", "meta_list", "layer_shape",
-                 "object_array", "pickle", "text", "zero_bytes", "a_directory", "nan", "inf", "above", "below",
-                 "negative", "empty", "missing"]
+BROKEN_MODELS = [
+    "truncated",
+    "corrupt",
+    "version",
+    "format",
+    "meta_not_utf8",
+    "meta_list",
+    "layer_shape",
+    "object_array",
+    "pickle",
+    "text",
+    "zero_bytes",
+    "a_directory",
+    "nan",
+    "inf",
+    "above",
+    "below",
+    "negative",
+    "empty",
+    "missing",
+]
 
 # (id, argv, a word the message must contain)
 CASES = [
     *[(f"plan-model-{name}", PLAN + [f"{{w}}/{name}.npz"], "") for name in BROKEN_MODELS],
-    ("plan-unknown-layer", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--layers", "current,nope"], "nope"),
-    ("plan-no-layers", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--layers", ","], "layer"),
-    ("plan-layer-twice", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--layers", "slope,slope"], "twice"),
+    (
+        "plan-unknown-layer",
+        ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--layers", "current,nope"],
+        "nope",
+    ),
+    (
+        "plan-no-layers",
+        ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--layers", ","],
+        "layer",
+    ),
+    (
+        "plan-layer-twice",
+        ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--layers", "slope,slope"],
+        "twice",
+    ),
     ("plan-start-outside", ["plan", "--model", "{w}/good.npz", "--start", "9,9", "--goal", "3,3"], "(9, 9)"),
     ("plan-start-negative", ["plan", "--model", "{w}/good.npz", "--start=-1,0", "--goal", "3,3"], "waypoint"),
     ("plan-goal-removed", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "2,2"], "(2, 2)"),
     ("plan-start-is-goal", ["plan", "--model", "{w}/good.npz", "--start", "3,3", "--goal", "3,3"], "same"),
     ("plan-unreachable", ["plan", "--model", "{w}/disconnected.npz", "--start", "0,0", "--goal", "4,4"], "no path"),
-    ("plan-unreachable-rrt", ["plan", "--model", "{w}/disconnected.npz", "--start", "0,0", "--goal", "4,4", "--planner", "rrtstar"], "no path"),
-    ("plan-unreachable-astar", ["plan", "--model", "{w}/disconnected.npz", "--start", "0,0", "--goal", "4,4", "--planner", "astar"], "no path"),
+    (
+        "plan-unreachable-rrt",
+        ["plan", "--model", "{w}/disconnected.npz", "--start", "0,0", "--goal", "4,4", "--planner", "rrtstar"],
+        "no path",
+    ),
+    (
+        "plan-unreachable-astar",
+        ["plan", "--model", "{w}/disconnected.npz", "--start", "0,0", "--goal", "4,4", "--planner", "astar"],
+        "no path",
+    ),
     ("plan-bad-cell", ["plan", "--model", "{w}/good.npz", "--start", "a,b", "--goal", "3,3"], "ROW,COL"),
-    ("plan-delay-resolution-0", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--delay-resolution", "0"], "resolution"),
-    ("plan-delay-resolution-absurd", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--delay-resolution", "1000000000"], "resolution"),
-    ("plan-unknown-planner", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--planner", "teleport"], "teleport"),
-    ("plan-unknown-readout", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--readout", "psychic"], "psychic"),
+    (
+        "plan-delay-resolution-0",
+        ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--delay-resolution", "0"],
+        "resolution",
+    ),
+    (
+        "plan-delay-resolution-absurd",
+        ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--delay-resolution", "1000000000"],
+        "resolution",
+    ),
+    (
+        "plan-unknown-planner",
+        ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--planner", "teleport"],
+        "teleport",
+    ),
+    (
+        "plan-unknown-readout",
+        ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--readout", "psychic"],
+        "psychic",
+    ),
     ("evaluate-missing", ["evaluate", "--model", "{w}/missing.npz"], "missing.npz"),
     ("evaluate-empty-graph", ["evaluate", "--model", "{w}/empty.npz"], "empty"),
     ("evaluate-nan", ["evaluate", "--model", "{w}/nan.npz"], "finite"),
@@ -228,29 +291,73 @@ CASES = [
     ("demo-negative-seed", ["demo", "--out", "{w}/new_demo", "--seed=-3"], "seed"),
     ("reproduce-table2-missing", ["reproduce", "table2", "--network", "{w}/missing.pkl"], "missing.pkl"),
     ("reproduce-table2-evil", ["reproduce", "table2", "--network", "{w}/evil.pkl"], "refusing"),
-    ("reproduce-table2-resolution", ["reproduce", "table2", "--network", "{w}/evil.pkl", "--delay-resolution", "0"], "resolution"),
+    (
+        "reproduce-table2-resolution",
+        ["reproduce", "table2", "--network", "{w}/evil.pkl", "--delay-resolution", "0"],
+        "resolution",
+    ),
     ("reproduce-table2-rrt-seeds", ["reproduce", "table2", "--network", "{w}/evil.pkl", "--rrt-seeds", "0"], "seeds"),
-    ("reproduce-table1-missing-routes", ["reproduce", "table1", "--network", "{shared}/fixed_wgts.pkl", "--routes", "{w}/missing_dir"], "missing_dir"),
-    ("reproduce-table1-hostile-logs", ["reproduce", "table1", "--network", "{shared}/fixed_wgts.pkl", "--routes", "{w}/bad_routes"], "route"),
-    ("reproduce-table1-empty-dir", ["reproduce", "table1", "--network", "{shared}/fixed_wgts.pkl", "--routes", "{w}/empty_dir"], "route"),
+    (
+        "reproduce-table1-missing-routes",
+        ["reproduce", "table1", "--network", "{shared}/fixed_wgts.pkl", "--routes", "{w}/missing_dir"],
+        "missing_dir",
+    ),
+    (
+        "reproduce-table1-hostile-logs",
+        ["reproduce", "table1", "--network", "{shared}/fixed_wgts.pkl", "--routes", "{w}/bad_routes"],
+        "route",
+    ),
+    (
+        "reproduce-table1-empty-dir",
+        ["reproduce", "table1", "--network", "{shared}/fixed_wgts.pkl", "--routes", "{w}/empty_dir"],
+        "route",
+    ),
     ("reproduce-learning-missing", ["reproduce", "learning", "--checkpoints", "{w}/missing_dir"], "missing_dir"),
     ("reproduce-learning-empty", ["reproduce", "learning", "--checkpoints", "{w}/empty_dir"], ""),
-    ("reproduce-adaptation-evil", ["reproduce", "adaptation", "--before", "{w}/evil.pkl", "--after", "{w}/evil.pkl"], "refusing"),
-    ("plan-unknown-backend", ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--backend", "abacus"], "abacus"),
+    (
+        "reproduce-adaptation-evil",
+        ["reproduce", "adaptation", "--before", "{w}/evil.pkl", "--after", "{w}/evil.pkl"],
+        "refusing",
+    ),
+    (
+        "plan-unknown-backend",
+        ["plan", "--model", "{w}/good.npz", "--start", "0,0", "--goal", "3,3", "--backend", "abacus"],
+        "abacus",
+    ),
     ("export-nir-bad-model", ["export-nir", "--model", "{w}/version.npz", "-o", "{w}/new.nir"], "version"),
-    ("export-nir-unknown-layer", ["export-nir", "--model", "{w}/good.npz", "--layers", "nope", "-o", "{w}/new.nir"], "nope"),
+    (
+        "export-nir-unknown-layer",
+        ["export-nir", "--model", "{w}/good.npz", "--layers", "nope", "-o", "{w}/new.nir"],
+        "nope",
+    ),
     ("neurocost-missing", ["neurocost", "--model", "{w}/missing.npz"], "missing"),
     ("neurocost-empty", ["neurocost", "--model", "{w}/empty.npz"], "empty"),
-    ("train-bad-faults", ["train", "--out", "{w}/new_run", "--trials", "1", "--faults", "gps_dropout=lots"], "gps_dropout"),
+    (
+        "train-bad-faults",
+        ["train", "--out", "{w}/new_run", "--trials", "1", "--faults", "gps_dropout=lots"],
+        "gps_dropout",
+    ),
     ("train-unknown-fault", ["train", "--out", "{w}/new_run", "--trials", "1", "--faults", "gremlins=0.5"], "gremlins"),
     ("evaluate-grid-tiny", ["evaluate", "--grid", "1", "--scheduler", "serial"], "grid"),
     ("evaluate-grid-absurd", ["evaluate", "--grid", "100000", "--scheduler", "serial"], "grid"),
     ("evaluate-exhaustive-bad-model", ["evaluate", "--model", "{w}/nan.npz", "--scheduler", "serial"], "finite"),
-    ("evaluate-exhaustive-astar", ["evaluate", "--model", "{w}/good.npz", "--scheduler", "serial", "--planners", "astar"], "astar"),
+    (
+        "evaluate-exhaustive-astar",
+        ["evaluate", "--model", "{w}/good.npz", "--scheduler", "serial", "--planners", "astar"],
+        "astar",
+    ),
     ("evaluate-workers-0", ["evaluate", "--grid", "10", "--scheduler", "local", "--workers", "0"], "workers"),
-    ("sweep-missing-spec", ["sweep", "{w}/missing.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "missing.toml"),
+    (
+        "sweep-missing-spec",
+        ["sweep", "{w}/missing.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"],
+        "missing.toml",
+    ),
     ("sweep-bad-toml", ["sweep", "{w}/bad.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "bad.toml"),
-    ("sweep-unknown-axis", ["sweep", "{w}/unknown_axis.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "colour"),
+    (
+        "sweep-unknown-axis",
+        ["sweep", "{w}/unknown_axis.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"],
+        "colour",
+    ),
     ("sweep-empty-axis", ["sweep", "{w}/empty_axis.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "seed"),
     ("sweep-absurd-trials", ["sweep", "{w}/absurd.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], "trials"),
     ("sweep-not-utf8", ["sweep", "{w}/not_utf8.toml", "--scheduler", "serial", "--out", "{w}/new_sweep"], ""),
@@ -279,13 +386,18 @@ def test_bad_input_one_line_exit_2_nothing_written(argv, needle, workdir, capsys
     assert not MARKER.exists(), "a hostile input ran code"
 
 
-@pytest.mark.parametrize("argv", [
-    pytest.param(PLAN + ["{w}/fifo.npz"], id="plan-model-fifo"),
-    pytest.param(["import-legacy", "{w}/fifo.pkl", "-o", "{w}/new.npz"], id="import-fifo"),
-    pytest.param(["reproduce", "table2", "--network", "{w}/fifo.pkl"], id="reproduce-fifo"),
-    pytest.param(["reproduce", "table1", "--network", "{shared}/fixed_wgts.pkl", "--routes", "{w}/bad_routes"],
-                 id="routes-with-fifo-log"),
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        pytest.param(PLAN + ["{w}/fifo.npz"], id="plan-model-fifo"),
+        pytest.param(["import-legacy", "{w}/fifo.pkl", "-o", "{w}/new.npz"], id="import-fifo"),
+        pytest.param(["reproduce", "table2", "--network", "{w}/fifo.pkl"], id="reproduce-fifo"),
+        pytest.param(
+            ["reproduce", "table1", "--network", "{shared}/fixed_wgts.pkl", "--routes", "{w}/bad_routes"],
+            id="routes-with-fifo-log",
+        ),
+    ],
+)
 def test_inputs_that_could_block_never_hang(argv, workdir):
     argv = need(workdir, argv)
     before = snapshot(workdir)
@@ -298,15 +410,21 @@ def test_inputs_that_could_block_never_hang(argv, workdir):
 
 def test_api_never_blocks_on_a_fifo(workdir):
     # In a subprocess under a timeout: a regression must fail the test, not stall the suite.
-    code = ("import sys, spikenav\n"
-            "from spikenav.core.errors import SpikenavError\n"
-            "for f, call in ((sys.argv[1], spikenav.load), (sys.argv[2], spikenav.import_legacy)):\n"
-            "    try:\n"
-            "        call(f)\n"
-            "    except SpikenavError as exc:\n"
-            "        print(type(exc).__name__)\n")
-    proc = subprocess.run([sys.executable, "-c", code, str(workdir / "fifo.npz"), str(workdir / "fifo.pkl")],
-                          capture_output=True, text=True, timeout=120)
+    code = (
+        "import sys, spikenav\n"
+        "from spikenav.core.errors import SpikenavError\n"
+        "for f, call in ((sys.argv[1], spikenav.load), (sys.argv[2], spikenav.import_legacy)):\n"
+        "    try:\n"
+        "        call(f)\n"
+        "    except SpikenavError as exc:\n"
+        "        print(type(exc).__name__)\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(workdir / "fifo.npz"), str(workdir / "fifo.pkl")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["ModelFileError", "LegacyFormatError"]
 
@@ -354,8 +472,17 @@ def test_api_raises_typed_errors(workdir):
 def test_train_config_refuses_absurd_settings(tmp_path):
     from spikenav.learning.agent import RunError, TrainConfig, train
 
-    for bad in (dict(trials=0), dict(trials=10**9), dict(trials=2.5), dict(seed=-1), dict(delta=0.0),
-                dict(delta=1.5), dict(tau=float("inf")), dict(tau=0.0), dict(calibration_drives=1)):
+    for bad in (
+        dict(trials=0),
+        dict(trials=10**9),
+        dict(trials=2.5),
+        dict(seed=-1),
+        dict(delta=0.0),
+        dict(delta=1.5),
+        dict(tau=float("inf")),
+        dict(tau=0.0),
+        dict(calibration_drives=1),
+    ):
         with pytest.raises(RunError):
             train(tmp_path / "run", TrainConfig(**{**dict(trials=1), **bad}))
         assert not (tmp_path / "run").exists()

@@ -70,6 +70,8 @@ def test_missing_brian2_names_the_extra(tmp_path, capsys, monkeypatch):
         m.plan(0, 1, backend="brian2")
     path = m.save(tmp_path / "m.npz")
     a, b = m.graph.cell(0), m.graph.cell(1)
-    assert main(["plan", "--model", str(path), "--start", "%d,%d" % a, "--goal", "%d,%d" % b, "--backend", "brian2"]) == 2
+    assert (
+        main(["plan", "--model", str(path), "--start", "%d,%d" % a, "--goal", "%d,%d" % b, "--backend", "brian2"]) == 2
+    )
     err = capsys.readouterr().err.strip()
     assert "pip install spikenav[brian2]" in err and "\n" not in err

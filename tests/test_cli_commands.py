@@ -49,21 +49,28 @@ def test_evaluate_json_matches_brute_force_optimum(small_model, capsys):
     G = nx.DiGraph()
     for e, (a, b) in enumerate(zip(g.edge_src, g.indices)):
         G.add_edge(int(a), int(b), w=float(v[e]))
-    costs = [nx.dijkstra_path_length(G, s, t, weight="w") for s in range(g.n_nodes) for t in range(g.n_nodes)
-             if g.grid_distance(s, t) >= 2]
+    costs = [
+        nx.dijkstra_path_length(G, s, t, weight="w")
+        for s in range(g.n_nodes)
+        for t in range(g.n_nodes)
+        if g.grid_distance(s, t) >= 2
+    ]
     assert out["dijkstra"]["n"] == len(costs)
     assert out["dijkstra"]["normalized_cost"] == pytest.approx(np.mean(costs), rel=1e-9)
 
 
-@pytest.mark.parametrize("argv", [
-    ["evaluate", "--model", "/nonexistent.npz"],
-    ["evaluate", "--model", "MODEL", "--planners", "nope"],
-    ["routes", "--run", "/nonexistent"],
-    ["report", "/nonexistent", "-o", "/tmp/x"],
-    ["train", "--out", "OUT", "--trials", "-1"],
-    ["plan", "--model", "MODEL", "--start", "0,0", "--goal", "0,0,0"],
-    ["train", "--out", "/proc/spikenav-cannot-write-here/run", "--trials", "1"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["evaluate", "--model", "/nonexistent.npz"],
+        ["evaluate", "--model", "MODEL", "--planners", "nope"],
+        ["routes", "--run", "/nonexistent"],
+        ["report", "/nonexistent", "-o", "/tmp/x"],
+        ["train", "--out", "OUT", "--trials", "-1"],
+        ["plan", "--model", "MODEL", "--start", "0,0", "--goal", "0,0,0"],
+        ["train", "--out", "/proc/spikenav-cannot-write-here/run", "--trials", "1"],
+    ],
+)
 def test_bad_input_exits_2_with_one_line(argv, small_model, tmp_path, capsys):
     argv = [str(small_model) if a == "MODEL" else str(tmp_path / "run") if a == "OUT" else a for a in argv]
     try:

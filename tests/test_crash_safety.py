@@ -109,8 +109,9 @@ def test_sigkill_at_random_moments_loses_no_trial_and_ends_byte_identical(tmp_pa
             # the kind (which trial, which visit, how long a wait) is random.
             phase = ("store", "ckpt_before", "timer", "ckpt_after")[(launches - 2) % 4]
             n = int(rng.integers(1, 4)) if phase != "store" else int(rng.integers(1, 20))
-        child = subprocess.Popen([sys.executable, "-c", CHILD, phase, str(n), *cli],
-                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        child = subprocess.Popen(
+            [sys.executable, "-c", CHILD, phase, str(n), *cli], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+        )
         if phase == "timer":
             time.sleep(float(rng.uniform(0.3, 1.5)))
             child.send_signal(signal.SIGKILL)  # by the child's pid (a no-op if it already exited)
@@ -141,8 +142,10 @@ def test_sigkill_at_random_moments_loses_no_trial_and_ends_byte_identical(tmp_pa
     assert final == ref_trials
     assert (run / "model.npz").read_bytes() == (reference / "model.npz").read_bytes()
     assert [p.name for p in run.rglob(".*.tmp")] == []  # a killed writer's temporary files are cleaned up
-    print(f"\ncrash safety: {kills} SIGKILLs survived over {launches} launches, phases {dict(phases)}, "
-          f"trials lost: {len(lost)}, trials {len(final)}")
+    print(
+        f"\ncrash safety: {kills} SIGKILLs survived over {launches} launches, phases {dict(phases)}, "
+        f"trials lost: {len(lost)}, trials {len(final)}"
+    )
 
 
 def test_one_trainer_per_run_directory_and_stale_temps_removed(tmp_path):

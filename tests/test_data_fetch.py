@@ -63,8 +63,12 @@ def _make(root: Path, files: dict[str, bytes]) -> data.Registry:
     return data.Registry("testcommit", tuple(entries))
 
 
-FILES = {"fixed_wgts.pkl": b"network" * 1000, "adaptive/trial1.txt": b"[(0, 0)]\n",
-         "pathanalysis/paths/RRT_0-0_1-1.txt": b"route\n", "wps/wp_1.pkl": b"w" * 5000}
+FILES = {
+    "fixed_wgts.pkl": b"network" * 1000,
+    "adaptive/trial1.txt": b"[(0, 0)]\n",
+    "pathanalysis/paths/RRT_0-0_1-1.txt": b"route\n",
+    "wps/wp_1.pkl": b"w" * 5000,
+}
 
 
 def _closed_port() -> int:

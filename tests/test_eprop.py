@@ -39,8 +39,9 @@ def test_missing_measurement_leaves_layer_and_timeout_blocks():
     m = line_model()
     g = m.graph
     e = np.ones(3)
-    update(m.layers, g, [1, 2], {"current": np.array([np.nan, 3.0]), "slope": np.array([2.0, np.nan])}, e,
-           timeout_node=2)
+    update(
+        m.layers, g, [1, 2], {"current": np.array([np.nan, 3.0]), "slope": np.array([2.0, np.nan])}, e, timeout_node=2
+    )
     cur, slope, blocked = m.layers["current"], m.layers["slope"], m.layers["blocked"]
     assert cur[g.edge_id(0, 1)] == 1.0 and cur[g.edge_id(1, 2)] == 2.0
     assert slope[g.edge_id(0, 1)] == 1.5 and slope[g.edge_id(1, 2)] == 1.0
@@ -64,7 +65,14 @@ def test_repeated_updates_converge_to_the_measurement():
 def test_delays_never_leave_range(meas, elig, delta):
     m = Model.grid(3, 3, 5.0)
     nodes = [4, 5, 8, 7]
-    update(m.layers, m.graph, nodes, {"current": np.array(meas), "slope": np.array(meas[::-1])}, np.array(elig), delta=delta)
+    update(
+        m.layers,
+        m.graph,
+        nodes,
+        {"current": np.array(meas), "slope": np.array(meas[::-1])},
+        np.array(elig),
+        delta=delta,
+    )
     v = m.layers.values
     assert np.all(np.isfinite(v)) and v.min() >= 1.0 and v.max() <= 10.0
 

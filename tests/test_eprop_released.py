@@ -19,8 +19,9 @@ from spikenav import Model
 from spikenav.learning.eprop import EpropError, eligibility, update
 
 
-def reference_update(values: dict, edges: list, entered: list, meas: dict, elig: list, delta: float, trace: str,
-                     timeout=None) -> dict:
+def reference_update(
+    values: dict, edges: list, entered: list, meas: dict, elig: list, delta: float, trace: str, timeout=None
+) -> dict:
     """Eq. 5 in plain Python on ``{(layer, (j, i)): value}``; ``edges`` the directed ``(j, i)`` pairs."""
     out = dict(values)
     for k, i in enumerate(entered):
@@ -59,8 +60,9 @@ def test_matches_plain_python(trace, seed):
     elig = rng.uniform(0, 1, g.n_nodes)
     elig[rng.choice(g.n_nodes, size=4, replace=False)] = 0.0  # neurons that never fired
     timeout = int(rng.integers(g.n_nodes))
-    want = reference_update(before, edges, entered, {k: list(v) for k, v in meas.items()}, list(elig), 0.5, trace,
-                            timeout=timeout)
+    want = reference_update(
+        before, edges, entered, {k: list(v) for k, v in meas.items()}, list(elig), 0.5, trace, timeout=timeout
+    )
     update(m.layers, g, entered, meas, elig, delta=0.5, timeout_node=timeout, trace=trace)
     for (name, (j, i)), v in want.items():
         assert m.layers[name][g.edge_id(j, i)] == pytest.approx(v, abs=1e-12), (name, j, i)
@@ -101,7 +103,7 @@ def _fit_measurements(before, after, g, nodes, elig, trace):
     """One measurement per entered waypoint and layer, least squares on the delays into it."""
     meas = {k: [] for k in LAYERS}
     for i in nodes:
-        into = g.in_edges[g.in_indptr[i]: g.in_indptr[i + 1]]
+        into = g.in_edges[g.in_indptr[i] : g.in_indptr[i + 1]]
         rate = 0.5 * (elig[g.edge_src[into]] if trace == "released" else np.full(len(into), elig[i]))
         for k in LAYERS:
             o, n = before.layers[k][into], after.layers[k][into]
@@ -140,8 +142,12 @@ def test_released_rule_reproduces_the_authors_update(trial):
 def test_previous_leg_pairing_and_config():
     from spikenav.learning.agent import Agent, RunError, TrainConfig
 
-    costs = {"current": np.array([2.0, 3.0, 4.0]), "obstacle": np.array([1.0, 5.0, 1.0]),
-             "slope": np.array([6.0, 7.0, 8.0]), "blocked": np.ones(3)}
+    costs = {
+        "current": np.array([2.0, 3.0, 4.0]),
+        "obstacle": np.array([1.0, 5.0, 1.0]),
+        "slope": np.array([6.0, 7.0, 8.0]),
+        "blocked": np.ones(3),
+    }
     agent = Agent.__new__(Agent)  # only the pairing is exercised: no world needed
     agent.config = TrainConfig(eprop_legs="previous")
     got = agent.paired(costs)

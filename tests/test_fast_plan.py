@@ -79,7 +79,9 @@ def _connected_pair(m, seed=4):
     raise AssertionError("no connected pair")
 
 
-@pytest.mark.parametrize("change", ["inplace_all", "inplace_one_edge", "set", "setitem", "add_layer", "eprop", "new_layers"])
+@pytest.mark.parametrize(
+    "change", ["inplace_all", "inplace_one_edge", "set", "setitem", "add_layer", "eprop", "new_layers"]
+)
 def test_a_changed_model_is_not_served_a_stale_plan(change):
     from spikenav.learning import eprop
 
@@ -166,10 +168,16 @@ def test_counts_are_the_same_on_every_backend(tmp_path):
         except NoPathError:
             continue
         old = make_planner("swp", m.graph, m.costmap(), engine="reference").plan(s, g)  # beta = -10 stepped
-        rows = {"engine": m.plan(s, g), "reference": ref, "reference planner": old,
-                "brian2": m.plan(s, g, backend="brian2"), "nir": nirp.plan(s, g)}
-        counts = {k: (r.spikes, r.refires, r.synaptic_events, r.first_spikes, r.to_dict()["refires"])
-                  for k, r in rows.items()}
+        rows = {
+            "engine": m.plan(s, g),
+            "reference": ref,
+            "reference planner": old,
+            "brian2": m.plan(s, g, backend="brian2"),
+            "nir": nirp.plan(s, g),
+        }
+        counts = {
+            k: (r.spikes, r.refires, r.synaptic_events, r.first_spikes, r.to_dict()["refires"]) for k, r in rows.items()
+        }
         assert len(set(counts.values())) == 1, counts
         total_refires += ref.refires
     assert total_refires > 0

@@ -77,7 +77,7 @@ def test_non_finite_measurements_never_reach_a_delay():
     update(m.layers, m.graph, nodes, {"current": np.array([np.nan, np.inf, -np.inf])}, elig)
     assert np.array_equal(m.layers.values, before)  # skipped, not clamped to 1 or 10
     update(m.layers, m.graph, nodes, {"current": np.array([np.inf, 7.0, np.nan])}, elig)
-    into2 = m.graph.in_edges[m.graph.in_indptr[2]:m.graph.in_indptr[3]]
+    into2 = m.graph.in_edges[m.graph.in_indptr[2] : m.graph.in_indptr[3]]
     assert np.allclose(m.layers["current"][into2], 4.0)  # 1 + 0.5 * (7 - 1)
     for bad_elig in (np.full(9, np.nan), np.full(9, np.inf), -np.ones(9), np.ones(4)):
         with pytest.raises(EpropError):
@@ -130,7 +130,9 @@ def test_version_1_trial_store_is_upgraded(tmp_path):
 def test_train_cli_faults(tmp_path):
     out = tmp_path / "run"
     cmd = [sys.executable, "-m", "spikenav.cli", "train", "--trials", "2", "--seed", "1", "--out", str(out)]
-    r = subprocess.run(cmd + ["--faults", "gps_dropout=0.2,current_spike=0.1", "--json"], capture_output=True, text=True)
+    r = subprocess.run(
+        cmd + ["--faults", "gps_dropout=0.2,current_spike=0.1", "--json"], capture_output=True, text=True
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["faults"]["gps_dropout"] > 0 and d["faults"]["gps_held"] == d["faults"]["gps_dropout"]

@@ -35,9 +35,15 @@ def _scipy(model, s, layers=None):
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**32 - 1), rows=st.integers(2, 24), cols=st.integers(2, 24),
-       p_wall=st.sampled_from([0.0, 0.1, 0.3]), varied=st.booleans(), metric=st.booleans(),
-       heuristic=st.sampled_from([None, True, False]))
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    rows=st.integers(2, 24),
+    cols=st.integers(2, 24),
+    p_wall=st.sampled_from([0.0, 0.1, 0.3]),
+    varied=st.booleans(),
+    metric=st.booleans(),
+    heuristic=st.sampled_from([None, True, False]),
+)
 def test_goal_wave_route_cost_is_scipys(seed, rows, cols, p_wall, varied, metric, heuristic):
     rng = np.random.default_rng(seed)
     keep, cost = _random_map(rng, rows, cols, p_wall, [1.0, 2.5, 4.0, 7.3, 10.0] if varied else [1.0])
@@ -108,7 +114,9 @@ def test_model_plan_uses_the_goal_directed_wave_on_large_metric_maps():
     edges = model.graph.path_edges(res.nodes)  # the route's own delays and costs sum to what it reports
     cm = model.costmap(None)
     assert int(cm.delays[edges].sum()) == res.delay_cost and float(cm.values[edges].sum()) == res.normalized_cost
-    assert res.length_m == pytest.approx(float(np.linalg.norm(np.diff(model.graph.xy[res.nodes], axis=0), axis=1).sum()))
+    assert res.length_m == pytest.approx(
+        float(np.linalg.norm(np.diff(model.graph.xy[res.nodes], axis=0), axis=1).sum())
+    )
     # the full wave on the same delays (the SWP planner) finds the same optimum and fires more neurons
     full = model.planner("swp").plan(model.node((0, 0)), model.node((99, 99)))
     assert full.delay_cost == res.delay_cost and full.spikes >= res.spikes
@@ -141,8 +149,13 @@ def _octile(model, layout, a, b):
 
 
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(seed=st.integers(0, 2**32 - 1), rows=st.integers(2, 20), cols=st.integers(2, 20),
-       p_wall=st.sampled_from([0.0, 0.2]), heuristic=st.booleans())
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    rows=st.integers(2, 20),
+    cols=st.integers(2, 20),
+    p_wall=st.sampled_from([0.0, 0.2]),
+    heuristic=st.booleans(),
+)
 def test_goal_wave_spikes_and_events_follow_scipys_times(seed, rows, cols, p_wall, heuristic):
     """Spikes and synaptic events from first-spike times computed by scipy on the reduced delays:
     the neurons before the goal's (reduced) time fire and deliver, and the deliveries arriving

@@ -19,11 +19,18 @@ from spikenav.formats import modelfile  # noqa: F401  (they bind the limit at im
 
 
 def _chain(path, n: int) -> None:
-    feats = [{"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(i), 0.0]},
-              "properties": {"id": i}} for i in range(n)]
-    feats += [{"type": "Feature", "geometry": {"type": "MultiLineString",
-                                               "coordinates": [[[float(i), 0.0], [float(i + 1), 0.0]]]},
-               "properties": {"id": n + i, "startid": i, "endid": i + 1}} for i in range(n - 1)]
+    feats = [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(i), 0.0]}, "properties": {"id": i}}
+        for i in range(n)
+    ]
+    feats += [
+        {
+            "type": "Feature",
+            "geometry": {"type": "MultiLineString", "coordinates": [[[float(i), 0.0], [float(i + 1), 0.0]]]},
+            "properties": {"id": n + i, "startid": i, "endid": i + 1},
+        }
+        for i in range(n - 1)
+    ]
     path.write_text(json.dumps({"type": "FeatureCollection", "features": feats}, separators=(",", ":")))
 
 

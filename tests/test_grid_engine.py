@@ -35,8 +35,15 @@ def _scipy_times(g, d, s):
 
 
 @settings(max_examples=60, deadline=None)
-@given(rows=st.integers(1, 9), cols=st.integers(1, 9), holes=st.sampled_from([0.0, 0.15, 0.4]),
-       per_cell=st.booleans(), lengths=st.booleans(), seed=st.integers(0, 2**31), max_delay=st.sampled_from([1, 10, 300]))
+@given(
+    rows=st.integers(1, 9),
+    cols=st.integers(1, 9),
+    holes=st.sampled_from([0.0, 0.15, 0.4]),
+    per_cell=st.booleans(),
+    lengths=st.booleans(),
+    seed=st.integers(0, 2**31),
+    max_delay=st.sampled_from([1, 10, 300]),
+)
 def test_same_as_csr_engine_and_scipy(rows, cols, holes, per_cell, lengths, seed, max_delay):
     g, d = _problem(rows, cols, holes, per_cell, seed, max_delay)
     elen = g.edge_length_m if lengths else None
@@ -125,7 +132,9 @@ def test_grid_model_replans_after_a_layer_write():
 
 
 @settings(max_examples=25, deadline=None)
-@given(rows=st.integers(1, 12), cols=st.integers(1, 12), seed=st.integers(0, 2**31), spacing=st.sampled_from([None, 1.0]))
+@given(
+    rows=st.integers(1, 12), cols=st.integers(1, 12), seed=st.integers(0, 2**31), spacing=st.sampled_from([None, 1.0])
+)
 def test_full_grid_layout_without_tables(rows, cols, seed, spacing):
     # from_cell_costs keeps no node <-> cell tables; the same answers as the layout read from a graph and the CSR engine
     from spikenav.swp.grid import GridLayout
@@ -168,8 +177,10 @@ def test_imported_map_plans_on_grid_engine_like_csr(tmp_path, readout):
     img[5:60, 50] = 0
     img[40:52, 10:30] = 205  # unknown (trinary): removed with --unknown blocked
     Image.fromarray(img, "L").save(tmp_path / "m.pgm")
-    (tmp_path / "m.yaml").write_text("image: m.pgm\nmode: scale\nresolution: 0.1\norigin: [3.0, -2.0, 0.0]\n"
-                                     "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nmode: scale\nresolution: 0.1\norigin: [3.0, -2.0, 0.0]\n"
+        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
     m = model_from_map(tmp_path / "m.yaml", costs="cell")  # one delay per cell (metric delays differ by step)
     g = m.graph
     assert g.n_nodes >= GRID_ENGINE_MIN_NODES and g.n_nodes < 67 * 91

@@ -23,8 +23,16 @@ def _map(tmp_path, img: np.ndarray, mode="trinary", name="m", alpha=None, **extr
     ext = "pgm" if alpha is None else "png"
     im = Image.fromarray(img.astype(np.uint8), "L") if alpha is None else Image.fromarray(np.dstack([img, alpha]), "LA")
     im.save(tmp_path / f"{name}.{ext}")
-    doc = {"image": f"{name}.{ext}", "resolution": 0.05, "origin": [-3.0, 2.5, 0.0], "negate": 0,
-           "occupied_thresh": 0.65, "free_thresh": 0.196, "mode": mode, **extra}
+    doc = {
+        "image": f"{name}.{ext}",
+        "resolution": 0.05,
+        "origin": [-3.0, 2.5, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+        "mode": mode,
+        **extra,
+    }
     (tmp_path / f"{name}.yaml").write_text(yaml.safe_dump(doc))
     return tmp_path / f"{name}.yaml"
 
@@ -46,8 +54,23 @@ def _reference_image(yaml_path):
     im = Image.open(yaml_path.parent / doc["image"])
     has_alpha = im.mode in ("LA", "RGBA")
     w, h = im.size
-    return np.array([[reference_cell(im.getpixel((x, r)), has_alpha, 8, doc["mode"], doc["negate"],
-                                     doc["occupied_thresh"], doc["free_thresh"]) for x in range(w)] for r in range(h)])
+    return np.array(
+        [
+            [
+                reference_cell(
+                    im.getpixel((x, r)),
+                    has_alpha,
+                    8,
+                    doc["mode"],
+                    doc["negate"],
+                    doc["occupied_thresh"],
+                    doc["free_thresh"],
+                )
+                for x in range(w)
+            ]
+            for r in range(h)
+        ]
+    )
 
 
 def _same_model(a, b):
@@ -101,7 +124,9 @@ def test_costmap_filter_mask_round_trip(tmp_path, kind):
     cost[rng.random(g.n_nodes) < 0.3] = 1.0
     m.layers.add("learned", cost[g.indices])
     info = write_mask(m, tmp_path / "mask.yaml", kind, layers="learned")
-    fi = yaml.safe_load((tmp_path / "mask_filter_info.yaml").read_text())["costmap_filter_info_server"]["ros__parameters"]
+    fi = yaml.safe_load((tmp_path / "mask_filter_info.yaml").read_text())["costmap_filter_info_server"][
+        "ros__parameters"
+    ]
     assert (fi["type"], fi["base"], fi["multiplier"]) == ({"keepout": 0, "speed": 1}[kind], 0.0, 1.0)
     vals = _reference_image(tmp_path / "mask.yaml")  # what map_server serves, by the independent reader
     r, c = g.rowcol[:, 0], g.rowcol[:, 1]
@@ -196,7 +221,9 @@ def test_trinary_cells_are_stored_as_bit_planes_and_version_2_files_still_load(t
     img[rng.random(img.shape) < 0.1] = 205  # unknown
     y = _map(tmp_path, img, "trinary")
     m = model_from_map(y)
-    expect = np.array([[reference_cell(int(v), False, 8, "trinary", 0, 0.65, 0.196) for v in row] for row in img], np.int8)
+    expect = np.array(
+        [[reference_cell(int(v), False, 8, "trinary", 0, 0.65, 0.196) for v in row] for row in img], np.int8
+    )
     assert set(np.unique(expect)) == {-1, 0, 100}
     m.save(tmp_path / "v3.npz")
     with zipfile.ZipFile(tmp_path / "v3.npz") as zf:
@@ -233,18 +260,22 @@ def test_import_checks_the_cost_modes_of_the_metric_module():
     assert gridmodel.COST_MODES == metric.COST_MODES
 
 
-@pytest.mark.parametrize("negate,occ_t,free_t,unknown", [(0, 0.65, 0.196, "blocked"), (1, 0.65, 0.196, "free"),
-                                                          (0, 0.9, 0.05, "free"), (1, 0.3, 0.1, "blocked")])
+@pytest.mark.parametrize(
+    "negate,occ_t,free_t,unknown",
+    [(0, 0.65, 0.196, "blocked"), (1, 0.65, 0.196, "free"), (0, 0.9, 0.05, "free"), (1, 0.3, 0.1, "blocked")],
+)
 def test_a_plain_import_stores_the_planes_of_every_pixel_value_without_making_the_cells(
-        tmp_path, negate, occ_t, free_t, unknown):
+    tmp_path, negate, occ_t, free_t, unknown
+):
     """Every 8-bit value, through the import's one-comparison planes, against map_io's reading."""
     from spikenav.formats.modelfile import save_grid
 
     rng = np.random.default_rng(3)
     img = np.concatenate([np.arange(256), rng.integers(0, 256, 37 * 11 - 256)]).reshape(37, 11).astype(np.uint8)
     y = _map(tmp_path, img, "trinary", negate=negate, occupied_thresh=occ_t, free_thresh=free_t)
-    expect = np.array([[reference_cell(int(v), False, 8, "trinary", negate, occ_t, free_t) for v in row] for row in img],
-                      np.int8)
+    expect = np.array(
+        [[reference_cell(int(v), False, 8, "trinary", negate, occ_t, free_t) for v in row] for row in img], np.int8
+    )
     gm = grid_from_map(y, unknown=unknown)
     assert gm.planes is not None and gm._cells is None  # the cells were not made by the import
     np.testing.assert_array_equal(gm.nodes, (expect == 0) | ((expect == -1) & (unknown == "free")))

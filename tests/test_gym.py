@@ -19,8 +19,10 @@ SMALL = dict(rows=4, cols=4, root_zones=(), n_pedestrians=1)
 
 
 def test_import_spikenav_imports_neither_gymnasium_nor_mujoco_and_still_registers():
-    code = ("import sys, spikenav; assert 'gymnasium' not in sys.modules and 'mujoco' not in sys.modules; "
-            "import gymnasium; assert 'spikenav/Park-v0' in gymnasium.registry; print('ok')")
+    code = (
+        "import sys, spikenav; assert 'gymnasium' not in sys.modules and 'mujoco' not in sys.modules; "
+        "import gymnasium; assert 'spikenav/Park-v0' in gymnasium.registry; print('ok')"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr
     # and the other order: Gymnasium first
@@ -43,7 +45,9 @@ def test_park_episode_reaches_the_goal_by_walking_toward_it():
     total, terminated = 0.0, False
     for _ in range(30):
         (r, c), (gr, gc) = g.cell(info["node"]), g.cell(info["goal"])
-        obs, reward, terminated, truncated, info = env.step(DIRECTIONS.index((int(np.sign(gr - r)), int(np.sign(gc - c)))))
+        obs, reward, terminated, truncated, info = env.step(
+            DIRECTIONS.index((int(np.sign(gr - r)), int(np.sign(gc - c))))
+        )
         total += reward
         assert reward < 0  # every leg costs charge
         if terminated or truncated:
@@ -67,8 +71,10 @@ def test_same_seed_same_episode():
     assert episode(7) != episode(8)
 
 
-needs_mujoco = pytest.mark.skipif(importlib.util.find_spec("mujoco") is None,
-                                  reason="the mujoco extra is not installed (pip install spikenav[mujoco])")
+needs_mujoco = pytest.mark.skipif(
+    importlib.util.find_spec("mujoco") is None,
+    reason="the mujoco extra is not installed (pip install spikenav[mujoco])",
+)
 
 
 @needs_mujoco

@@ -37,8 +37,13 @@ def bags(tmp_path_factory):
 
 
 def learn(bag, model, cwd, extra=(), timeout=120):
-    proc = subprocess.run([sys.executable, "-m", "spikenav.cli", "learn-bag", str(bag), "--model", str(model),
-                           "-o", "m2.npz", *extra], capture_output=True, text=True, cwd=cwd, timeout=timeout)
+    proc = subprocess.run(
+        [sys.executable, "-m", "spikenav.cli", "learn-bag", str(bag), "--model", str(model), "-o", "m2.npz", *extra],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+    )
     err = proc.stderr.strip()
     assert "Traceback" not in err and len(err.splitlines()) <= 1, err
     return proc.returncode, err
@@ -47,9 +52,11 @@ def learn(bag, model, cwd, extra=(), timeout=120):
 def recursive_view(db3: Path) -> None:
     db = sqlite3.connect(db3)
     db.execute("DROP TABLE IF EXISTS message_definitions")
-    db.execute("CREATE VIEW message_definitions AS WITH RECURSIVE r(n, s) AS (SELECT 1, 'x' UNION ALL "
-               "SELECT n + 1, s || s FROM r) SELECT n AS id, 'a' AS topic_type, 'ros2msg' AS encoding, "
-               "s AS encoded_message_definition, '' AS type_description_hash FROM r")
+    db.execute(
+        "CREATE VIEW message_definitions AS WITH RECURSIVE r(n, s) AS (SELECT 1, 'x' UNION ALL "
+        "SELECT n + 1, s || s FROM r) SELECT n AS id, 'a' AS topic_type, 'ros2msg' AS encoding, "
+        "s AS encoded_message_definition, '' AS type_description_hash FROM r"
+    )
     db.commit()
     db.close()
 
@@ -82,11 +89,14 @@ def copy_bag(src: Path, dst: Path) -> Path:
     return dst
 
 
-@pytest.mark.parametrize("fmt,damage,word", [
-    ("sqlite3", lambda d: recursive_view(next(d.glob("*.db3"))), "view"),
-    ("mcap", lambda d: huge_mcap_chunk(next(d.glob("*.mcap"))), "claims"),
-    ("ros1", huge_ros1_chunk, "claims"),
-])
+@pytest.mark.parametrize(
+    "fmt,damage,word",
+    [
+        ("sqlite3", lambda d: recursive_view(next(d.glob("*.db3"))), "view"),
+        ("mcap", lambda d: huge_mcap_chunk(next(d.glob("*.mcap"))), "claims"),
+        ("ros1", huge_ros1_chunk, "claims"),
+    ],
+)
 def test_damaged_containers_exit_2_fast(bags, tmp_path, fmt, damage, word):
     bag = copy_bag(bags[fmt], tmp_path / bags[fmt].name)
     damage(bag)
@@ -121,6 +131,7 @@ def test_fifos_as_bag_and_topics_are_refused_without_opening(bags, tmp_path):
     os.mkfifo(tmp_path / "pipe.toml")
     code, err = learn(tmp_path / "pipe.bag", bags["model"], tmp_path, timeout=60)
     assert code == 2 and "FIFO" in err, err
-    code, err = learn(bags["ros1"], bags["model"], tmp_path, extra=["--topics", str(tmp_path / "pipe.toml")],
-                      timeout=60)
+    code, err = learn(
+        bags["ros1"], bags["model"], tmp_path, extra=["--topics", str(tmp_path / "pipe.toml")], timeout=60
+    )
     assert code == 2 and "FIFO" in err, err

@@ -34,8 +34,12 @@ def test_second_corpus(tmp_path):
             err = res["stderr"].strip()
             after = snapshot(d)
             changed = [k for k, v in before.items() if after.get(k) != v]
-            if (res["code"] not in case["expect"] or "Traceback" in err or changed
-                    or (res["code"] == 2 and len(err.splitlines()) != 1)):
+            if (
+                res["code"] not in case["expect"]
+                or "Traceback" in err
+                or changed
+                or (res["code"] == 2 and len(err.splitlines()) != 1)
+            ):
                 failures.append(f"{d.name}: exit {res['code']}, changed {changed}, stderr {err[-300:]!r}")
     finally:
         server.close()

@@ -49,8 +49,9 @@ def fill(mnt: Path, leave: int) -> None:
 
 
 def spikenav(*argv, cwd):
-    return subprocess.run([sys.executable, "-m", "spikenav.cli", *map(str, argv)], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "spikenav.cli", *map(str, argv)], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
 
 
 @pytest.fixture()
@@ -102,8 +103,10 @@ def test_full_disk_is_one_line_exit_2_and_leaves_no_temp(tmpfs, inputs, leave, c
 
 def test_read_only_file_system(tmpfs, inputs):
     subprocess.run(["mount", "-o", "remount,ro", str(tmpfs)], check=True)
-    for argv in (["export-nir", "--model", inputs / "m.npz", "-o", tmpfs / "m.nir"],
-                 ["train", "--trials", "1", "--out", tmpfs / "run"]):
+    for argv in (
+        ["export-nir", "--model", inputs / "m.npz", "-o", tmpfs / "m.nir"],
+        ["train", "--trials", "1", "--out", tmpfs / "run"],
+    ):
         r = spikenav(*argv, cwd=inputs)
         err = r.stderr.strip()
         assert r.returncode == 2 and len(err.splitlines()) == 1 and "Traceback" not in err, err

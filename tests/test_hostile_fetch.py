@@ -87,8 +87,9 @@ def test_a_well_behaved_server_still_works(tmp_path, server):
     assert (tmp_path / "d" / "fixed_wgts.pkl").read_bytes() == BODY
 
 
-@pytest.mark.parametrize("mode,word", [("endless", "more than"), ("huge-length", "announces"),
-                                       ("redirect", "another host")])
+@pytest.mark.parametrize(
+    "mode,word", [("endless", "more than"), ("huge-length", "announces"), ("redirect", "another host")]
+)
 def test_body_bounded_by_the_registry(tmp_path, server, mode, word):
     Misbehaving.mode = mode
     with pytest.raises(data.DataError, match=word):

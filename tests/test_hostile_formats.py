@@ -54,8 +54,10 @@ def _close_server():
 
 
 def snapshot(root: Path) -> dict:
-    return {str(p.relative_to(root)): (hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "dir")
-            for p in sorted(root.rglob("*"))}
+    return {
+        str(p.relative_to(root)): (hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else "dir")
+        for p in sorted(root.rglob("*"))
+    }
 
 
 # ---------------------------------------------------------------------- crafting model files
@@ -72,8 +74,9 @@ def rezip(parts: dict[str, bytes], method=zipfile.ZIP_DEFLATED) -> bytes:
     return out.getvalue()
 
 
-def patch(raw: bytes, name: str, *, flags: int | None = None, method: int | None = None,
-          size: int | None = None) -> bytes:
+def patch(
+    raw: bytes, name: str, *, flags: int | None = None, method: int | None = None, size: int | None = None
+) -> bytes:
     """Rewrite a member's flag bits, method or declared size in both of its zip headers."""
     buf = bytearray(raw)
     with zipfile.ZipFile(io.BytesIO(raw)) as zf:
@@ -81,9 +84,9 @@ def patch(raw: bytes, name: str, *, flags: int | None = None, method: int | None
         start_dir = zf.start_dir
     local = info.header_offset
     pos = start_dir
-    while buf[pos:pos + 4] == b"PK\x01\x02":
+    while buf[pos : pos + 4] == b"PK\x01\x02":
         n, e, c = struct.unpack_from("<HHH", buf, pos + 28)
-        if buf[pos + 46:pos + 46 + n].decode() == name:
+        if buf[pos + 46 : pos + 46 + n].decode() == name:
             central = pos
             break
         pos += 46 + n + e + c
@@ -107,8 +110,11 @@ def npy_header(shape, descr="<f8", pad=0) -> bytes:
     """A .npy header declaring ``shape`` (no data after it)."""
     header = repr({"descr": descr, "fortran_order": False, "shape": tuple(shape)}) + " " * pad
     header += " " * ((64 - (10 + len(header) + 1) % 64) % 64) + "\n"
-    return b"\x93NUMPY\x01\x00" + struct.pack("<H", len(header)) + header.encode() if len(header) < 65536 else \
-        b"\x93NUMPY\x02\x00" + struct.pack("<I", len(header)) + header.encode()
+    return (
+        b"\x93NUMPY\x01\x00" + struct.pack("<H", len(header)) + header.encode()
+        if len(header) < 65536
+        else b"\x93NUMPY\x02\x00" + struct.pack("<I", len(header)) + header.encode()
+    )
 
 
 def deflated_zeros(n: int) -> bytes:
@@ -123,8 +129,12 @@ def deflated_zeros(n: int) -> bytes:
         crc = zlib.crc32(chunk, crc)
     name = b"junk.npy"
     local = struct.pack("<4sHHHHHIIIHH", b"PK\x03\x04", 20, 0, 8, 0, 0x21, crc, len(body), n, len(name), 0) + name
-    central = struct.pack("<4sHHHHHHIIIHHHHHII", b"PK\x01\x02", 20, 20, 0, 8, 0, 0x21, crc, len(body), n,
-                          len(name), 0, 0, 0, 0, 0, 0) + name
+    central = (
+        struct.pack(
+            "<4sHHHHHHIIIHHHHHII", b"PK\x01\x02", 20, 20, 0, 8, 0, 0x21, crc, len(body), n, len(name), 0, 0, 0, 0, 0, 0
+        )
+        + name
+    )
     return local + body, central
 
 
@@ -141,9 +151,10 @@ def with_bomb(raw: bytes, n: int) -> bytes:
     local, central = deflated_zeros(n)
     central = bytearray(central)
     struct.pack_into("<I", central, 42, start)  # the bomb's local header sits where the directory was
-    cd = base[start:base.index(b"PK\x05\x06")]
-    eocd = struct.pack("<4sHHHHIIH", b"PK\x05\x06", 0, 0, entries + 1, entries + 1, len(cd) + len(central),
-                       start + len(local), 0)
+    cd = base[start : base.index(b"PK\x05\x06")]
+    eocd = struct.pack(
+        "<4sHHHHIIH", b"PK\x05\x06", 0, 0, entries + 1, entries + 1, len(cd) + len(central), start + len(local), 0
+    )
     return base[:start] + local + cd + bytes(central) + eocd
 
 
@@ -181,7 +192,9 @@ def _model_cases(good) -> dict[str, bytes]:
     return {
         "shape-16000": with_meta(shape=[16000, 16000]),
         "shape-negative": with_meta(shape=[-5, 5]),
-        "shape-missing": rezip({**parts, "meta.json": json.dumps({k: v for k, v in meta.items() if k != "shape"}).encode()}),
+        "shape-missing": rezip(
+            {**parts, "meta.json": json.dumps({k: v for k, v in meta.items() if k != "shape"}).encode()}
+        ),
         "shape-strings": with_meta(shape=["5", "5"]),
         "shape-three": with_meta(shape=[5, 5, 5]),
         "shape-float": with_meta(shape=[5.5, 5]),
@@ -195,7 +208,17 @@ def _model_cases(good) -> dict[str, bytes]:
         "layers-3000": with_meta(layers=[f"l{i}" for i in range(3000)]),
         "layers-3000-rows": with_member("layers.npy", npy(np.ones((3000, e)))),
         "meta-deep": rezip({**parts, "meta.json": b"[" * 100_000 + b"]" * 100_000}),
-        "meta-deep-object": rezip({**parts, "meta.json": json.dumps({**meta, "meta": {}}).encode()[:-2] + b'"x": ' + b'{"a":' * 50_000 + b"1" + b"}" * 50_001 + b"}"}),
+        "meta-deep-object": rezip(
+            {
+                **parts,
+                "meta.json": json.dumps({**meta, "meta": {}}).encode()[:-2]
+                + b'"x": '
+                + b'{"a":' * 50_000
+                + b"1"
+                + b"}" * 50_001
+                + b"}",
+            }
+        ),
         "meta-huge-declared": patch(raw, "meta.json", size=1_500_000_000),
         "meta-1.5GB-of-spaces": rezip({**parts, "meta.json": parts["meta.json"][:-1] + b" " * (40 * MB) + b"}"}),
         "member-encrypted": patch(raw, "layers.npy", flags=0x1),
@@ -245,9 +268,12 @@ def model_valid(good) -> dict[str, bytes]:
     if "valid" in _CACHE:
         return _CACHE["valid"]
     one = Model.grid(1, 1, 5.0)
-    _CACHE["valid"] = {"one-node-zero-edges": dumps(one), "extra-unknown-member": rezip({**members(good[1]), "notes.txt": b"hi"}),
-            # An unused member that would inflate to 2 GB: never decompressed, since only the model's members are read.
-            "unused-2GB-member": with_bomb(good[1], 2048 * MB)}
+    _CACHE["valid"] = {
+        "one-node-zero-edges": dumps(one),
+        "extra-unknown-member": rezip({**members(good[1]), "notes.txt": b"hi"}),
+        # An unused member that would inflate to 2 GB: never decompressed, since only the model's members are read.
+        "unused-2GB-member": with_bomb(good[1], 2048 * MB),
+    }
     return _CACHE["valid"]
 
 
@@ -290,7 +316,9 @@ def test_crafted_valid_model_files(model_dir, good):
         code, err, _ = run_limited(["plan", "--start", "0,0", "--goal", "0,1", "--model", f"{name}.npz"], cwd=model_dir)
         assert code in (0, 2) and "Traceback" not in err and len(err.strip().splitlines()) <= 1, (name, err)
     for name in ("extra-unknown-member", "unused-2GB-member"):
-        code, err, rss = run_limited(["plan", "--start", "0,0", "--goal", "2,2", "--model", f"{name}.npz"], cwd=model_dir)
+        code, err, rss = run_limited(
+            ["plan", "--start", "0,0", "--goal", "2,2", "--model", f"{name}.npz"], cwd=model_dir
+        )
         assert code == 0, err
         assert rss < RSS_LIMIT, f"{name}: {rss / MB:.0f} MB"
 
@@ -299,8 +327,12 @@ def test_crafted_valid_model_files(model_dir, good):
 @pytest.fixture(scope="module")
 def finished_run(tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("runs")
-    r = subprocess.run([sys.executable, "-m", "spikenav.cli", "train", "--out", str(d / "run"), "--trials", "2",
-                        "--json"], capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [sys.executable, "-m", "spikenav.cli", "train", "--out", str(d / "run"), "--trials", "2", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     return d / "run"
 
@@ -336,7 +368,9 @@ RUN_CASES = {
     "config-seed-float": lambda r: _config(r, seed=1.5),
     "config-world-number": lambda r: _config(r, world=3),
     "config-unknown-key": lambda r: _config(r, colour="red"),
-    "config-tau-nan": lambda r: (r / "config.json").write_text((r / "config.json").read_text().replace('"tau": 25.0', '"tau": NaN')),
+    "config-tau-nan": lambda r: (r / "config.json").write_text(
+        (r / "config.json").read_text().replace('"tau": 25.0', '"tau": NaN')
+    ),
     "config-faults-list": lambda r: _config(r, faults=[1]),
     "config-overrides-list": lambda r: _config(r, world_overrides=[1]),
     "config-calibration-garbage": lambda r: _config(r, calibration={"current": {"mean": "x"}}),
@@ -351,8 +385,12 @@ RUN_CASES = {
     "checkpoint-no-state": lambda r: _checkpoint(r, lambda m: m.pop("checkpoint")),
     "checkpoint-state-not-dict": lambda r: _checkpoint(r, lambda m: m.update(checkpoint=[1])),
     "checkpoint-rng-garbage": lambda r: _checkpoint(r, lambda m: m["checkpoint"].update(agent_rng={"state": 1})),
-    "checkpoint-rng-other-generator": lambda r: _checkpoint(r, lambda m: m["checkpoint"]["agent_rng"].update(bit_generator="MT19937")),
-    "checkpoint-rng-bad-state": lambda r: _checkpoint(r, lambda m: m["checkpoint"]["agent_rng"].update(state={"state": "x", "inc": -1})),
+    "checkpoint-rng-other-generator": lambda r: _checkpoint(
+        r, lambda m: m["checkpoint"]["agent_rng"].update(bit_generator="MT19937")
+    ),
+    "checkpoint-rng-bad-state": lambda r: _checkpoint(
+        r, lambda m: m["checkpoint"]["agent_rng"].update(state={"state": "x", "inc": -1})
+    ),
     "checkpoint-world-garbage": lambda r: _checkpoint(r, lambda m: m["checkpoint"].update(world={"robot": "x"})),
     "checkpoint-world-missing": lambda r: _checkpoint(r, lambda m: m["checkpoint"].pop("world")),
     "checkpoint-garbage-bytes": lambda r: sorted((r / "checkpoints").glob("*.npz"))[-1].write_bytes(b"garbage"),
@@ -360,7 +398,7 @@ RUN_CASES = {
     "store-text-sim-seconds": lambda r: _sql(r / "trials.sqlite", "UPDATE trials SET sim_seconds = 'soon'"),
     "store-text-mse": lambda r: _sql(r / "trials.sqlite", "UPDATE trials SET mse_truth = 'bad'"),
     "store-bad-faults-json": lambda r: _sql(r / "trials.sqlite", "UPDATE trials SET faults = '{nope'"),
-    "store-faults-not-counts": lambda r: _sql(r / "trials.sqlite", "UPDATE trials SET faults = '{\"a\": \"b\"}'"),
+    "store-faults-not-counts": lambda r: _sql(r / "trials.sqlite", 'UPDATE trials SET faults = \'{"a": "b"}\''),
     "store-bad-path-json": lambda r: _sql(r / "trials.sqlite", "UPDATE trials SET planned_path = '[[1'"),
     "store-other-format": lambda r: _sql(r / "trials.sqlite", "UPDATE meta SET value = 'other' WHERE key = 'format'"),
     "store-newer-version": lambda r: _sql(r / "trials.sqlite", "UPDATE meta SET value = '99' WHERE key = 'version'"),
@@ -394,7 +432,9 @@ def test_crafted_run_folders(finished_run, tmp_path, name):
     after = snapshot(run)
     assert after == before, "a failed resume changed the run"  # the store's meta table included
     if meta_before is not None:
-        assert sqlite3.connect(run / "trials.sqlite").execute("SELECT * FROM meta ORDER BY key").fetchall() == meta_before
+        assert (
+            sqlite3.connect(run / "trials.sqlite").execute("SELECT * FROM meta ORDER BY key").fetchall() == meta_before
+        )
 
 
 def test_nan_in_the_store_reads_back_and_resume_works(finished_run, tmp_path):
@@ -424,9 +464,25 @@ def test_version_2_store_with_null_reads_as_nan(tmp_path):
 
     path = tmp_path / "trials.sqlite"
     with TrialStore(path) as st:
-        st.add_trial(1, {"start": 0, "goal": 3, "planned_path": [[0, 0]], "driven_path": [[0, 0]], "timed_out": 0,
-                         "timeout_node": None, "delay_cost": 3, "normalized_cost": 3.0, "spikes": 5,
-                         "sim_seconds": 1.0, "sim_time_s": 1.0, "mse_truth": 1.0, "faults": {}}, [])
+        st.add_trial(
+            1,
+            {
+                "start": 0,
+                "goal": 3,
+                "planned_path": [[0, 0]],
+                "driven_path": [[0, 0]],
+                "timed_out": 0,
+                "timeout_node": None,
+                "delay_cost": 3,
+                "normalized_cost": 3.0,
+                "spikes": 5,
+                "sim_seconds": 1.0,
+                "sim_time_s": 1.0,
+                "mse_truth": 1.0,
+                "faults": {},
+            },
+            [],
+        )
     _sql(path, "UPDATE trials SET mse_truth = NULL", "UPDATE meta SET value = '2' WHERE key = 'version'")
     with TrialStore(path) as st:
         assert np.isnan(st.summary()["mse_truth_last"]) and st.get_meta("version") == 2
@@ -435,14 +491,23 @@ def test_version_2_store_with_null_reads_as_nan(tmp_path):
 # ---------------------------------------------------------------------- sweep specs and stores
 SPEC_OK = '[sweep]\nexperiments = ["table2"]\ntrials = [2]\nseed = [0]\n'
 SPEC_CASES = {
-    "toml-deep-arrays": "[sweep]\nexperiments = [\"table2\"]\nseed = " + "[" * 100_000 + "]" * 100_000 + "\n",
+    "toml-deep-arrays": '[sweep]\nexperiments = ["table2"]\nseed = ' + "[" * 100_000 + "]" * 100_000 + "\n",
     "toml-deep-inline-tables": "[sweep]\nx = " + "{a = " * 50_000 + "1" + "}" * 50_000 + "\n",
     "toml-deep-dotted-key": "[sweep]\n" + ".".join(["a"] * 50_000) + " = 1\n",
-    "cells-10^7": "[sweep]\nexperiments = [\"table2\"]\n" + "".join(
-        f"{axis} = [{', '.join(str(v) for v in vals)}]\n" for axis, vals in (
-            ("seed", range(100)), ("trials", range(1, 101)), ("delay_resolution", range(1, 11)),
-            ("tau", [float(i) for i in range(1, 11)]), ("delta", [0.1 * i for i in range(1, 11)]))),
-    "axis-10^6-values": "[sweep]\nexperiments = [\"table2\"]\nseed = [" + ",".join(str(i) for i in range(200_000)) + "]\n",
+    "cells-10^7": '[sweep]\nexperiments = ["table2"]\n'
+    + "".join(
+        f"{axis} = [{', '.join(str(v) for v in vals)}]\n"
+        for axis, vals in (
+            ("seed", range(100)),
+            ("trials", range(1, 101)),
+            ("delay_resolution", range(1, 11)),
+            ("tau", [float(i) for i in range(1, 11)]),
+            ("delta", [0.1 * i for i in range(1, 11)]),
+        )
+    ),
+    "axis-10^6-values": '[sweep]\nexperiments = ["table2"]\nseed = ['
+    + ",".join(str(i) for i in range(200_000))
+    + "]\n",
     "spec-too-big": SPEC_OK + "# " + "x" * (2 * MB) + "\n",
     "spec-binary": "\x00\x01\x02",
 }
@@ -477,6 +542,8 @@ def test_sweep_store_with_bad_json(tmp_path):
     code, err, _ = run_limited(["report", d, "-o", tmp_path / "rep"], cwd=tmp_path)
     assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
     assert "results" in err
-    code, err, _ = run_limited(["sweep", d / "spec.toml", "--scheduler", "serial", "--out", d, "--resume"], cwd=tmp_path)
+    code, err, _ = run_limited(
+        ["sweep", d / "spec.toml", "--scheduler", "serial", "--out", d, "--resume"], cwd=tmp_path
+    )
     assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
     assert snapshot(d) == before  # the reader (report) did not write into the store

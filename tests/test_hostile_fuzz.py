@@ -48,8 +48,13 @@ WORST = {"rss": 0, "wall": 0.0}
 def _settings(kind: str):
     n = max(1, round(TOTAL * SHARE[kind]))
     fuzz_seed = os.environ.get("SPIKENAV_FUZZ_SEED")
-    s = settings(max_examples=n, deadline=None, derandomize=fuzz_seed is None, database=None,
-                 suppress_health_check=list(HealthCheck))
+    s = settings(
+        max_examples=n,
+        deadline=None,
+        derandomize=fuzz_seed is None,
+        database=None,
+        suppress_health_check=list(HealthCheck),
+    )
     return (lambda f: seed(int(fuzz_seed))(s(f))) if fuzz_seed is not None else s
 
 
@@ -58,8 +63,10 @@ def server():
     s = ForkServer(AS_LIMIT, WALL_BOUND)
     yield s
     s.close()
-    print(f"\nfuzz: {sum(STATS.values())} examples, exit codes {dict(STATS)}, worst peak RSS "
-          f"{WORST['rss'] / MB:.0f} MB over the server's, worst wall {WORST['wall']:.2f} s")
+    print(
+        f"\nfuzz: {sum(STATS.values())} examples, exit codes {dict(STATS)}, worst peak RSS "
+        f"{WORST['rss'] / MB:.0f} MB over the server's, worst wall {WORST['wall']:.2f} s"
+    )
 
 
 def check(result: dict, what: str) -> None:
@@ -76,12 +83,39 @@ def check(result: dict, what: str) -> None:
 
 
 # ---------------------------------------------------------------------- mutations
-TOKENS = [b"[", b"]", b"{", b"}", b"(", b")", b",", b"=", b".", b'"', b"'", b"\n", b"nan", b"inf", b"-1", b"1e308",
-          b"9" * 30, b"\x00", b"\xff", b"[[[[[[[[", b"a.b.c.d.e.f", b"True", b"None"]
+TOKENS = [
+    b"[",
+    b"]",
+    b"{",
+    b"}",
+    b"(",
+    b")",
+    b",",
+    b"=",
+    b".",
+    b'"',
+    b"'",
+    b"\n",
+    b"nan",
+    b"inf",
+    b"-1",
+    b"1e308",
+    b"9" * 30,
+    b"\x00",
+    b"\xff",
+    b"[[[[[[[[",
+    b"a.b.c.d.e.f",
+    b"True",
+    b"None",
+]
 
 mutation = st.one_of(
     st.tuples(st.just("flip"), st.integers(0, 1 << 30), st.integers(1, 255)),
-    st.tuples(st.just("insert"), st.integers(0, 1 << 30), st.one_of(st.binary(min_size=1, max_size=12), st.sampled_from(TOKENS))),
+    st.tuples(
+        st.just("insert"),
+        st.integers(0, 1 << 30),
+        st.one_of(st.binary(min_size=1, max_size=12), st.sampled_from(TOKENS)),
+    ),
     st.tuples(st.just("delete"), st.integers(0, 1 << 30), st.integers(1, 64)),
     st.tuples(st.just("truncate"), st.integers(0, 1 << 30), st.just(0)),
     st.tuples(st.just("repeat"), st.integers(0, 1 << 30), st.integers(2, 2000)),
@@ -99,11 +133,11 @@ def mutate(data: bytes, muts) -> bytes:
         elif op == "insert":
             b[i:i] = arg
         elif op == "delete":
-            del b[i:i + arg]
+            del b[i : i + arg]
         elif op == "truncate":
             del b[i:]
         elif op == "repeat":  # a short slice repeated: deep nesting, long runs, amplification
-            piece = bytes(b[i:i + 4]) or b"["
+            piece = bytes(b[i : i + 4]) or b"["
             b[i:i] = piece * arg
     return bytes(b)
 
@@ -132,8 +166,10 @@ def seeds(tmp_path_factory) -> Path:
     rec = "[[0.0, 0, 0.0, 0, 1, 0.0, 0], [10.5, 20, 31.2, 1, 40, 0.3, 5], [9.8, 18, 29.0, 0, 38, 0.1, 4]]"
     for planner in ("spike", "astar", "RRT"):
         (d / f"{planner}_0-0_2-2.txt").write_text(f"[(0, 0), (1, 1), (2, 2)]\n{rec}\n")
-    (d / "spec.toml").write_text('[sweep]\nexperiments = ["table2", "table1"]\nseed = [0, 1]\ntrials = [2]\n'
-                                 'tau = [10, 25.5]\nlayers = ["current,obstacle,slope,blocked"]\ngrid = [9]\nroutes = 3\n')
+    (d / "spec.toml").write_text(
+        '[sweep]\nexperiments = ["table2", "table1"]\nseed = [0, 1]\ntrials = [2]\n'
+        'tau = [10, 25.5]\nlayers = ["current,obstacle,slope,blocked"]\ngrid = [9]\nroutes = 3\n'
+    )
     # A sweep folder holding another SPEC: a valid mutated SPEC is refused after full validation
     # ("already holds a sweep"), so no example trains anything.
     other = d / "other_sweep"
@@ -142,8 +178,12 @@ def seeds(tmp_path_factory) -> Path:
     from spikenav.sweep.store import SweepStore
 
     SweepStore(other / "results.sqlite").close()
-    r = subprocess.run([sys.executable, "-m", "spikenav.cli", "train", "--out", str(d / "run"), "--trials", "2", "--json"],
-                       capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [sys.executable, "-m", "spikenav.cli", "train", "--out", str(d / "run"), "--trials", "2", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     return d
 
@@ -199,8 +239,10 @@ def test_fuzz_route_logs(server, seeds, tmp_path_factory, muts, which):
         shutil.copy(p, d / "routes" / p.name)
     log = d / "routes" / f"{which}_0-0_2-2.txt"
     log.write_bytes(mutate(log.read_bytes(), muts))
-    check(server.run(["reproduce", "table1", "--network", seeds / "net.pkl", "--routes", "routes", "--json"], d),
-          "route log")
+    check(
+        server.run(["reproduce", "table1", "--network", seeds / "net.pkl", "--routes", "routes", "--json"], d),
+        "route log",
+    )
 
 
 @_settings("toml")
@@ -211,20 +253,43 @@ def test_fuzz_sweep_specs(server, seeds, tmp_path_factory, muts):
     check(server.run(["sweep", "spec.toml", "--scheduler", "serial", "--out", seeds / "other_sweep"], d), "spec")
 
 
-STORE_VALUES = st.one_of(st.none(), st.text(max_size=20), st.sampled_from(["nan", "inf", "[[1", "{}", "[]", '{"a": "b"}']),
-                         st.integers(-(2**63), 2**63 - 1), st.floats(allow_nan=True, allow_infinity=True),
-                         st.binary(max_size=16))
+STORE_VALUES = st.one_of(
+    st.none(),
+    st.text(max_size=20),
+    st.sampled_from(["nan", "inf", "[[1", "{}", "[]", '{"a": "b"}']),
+    st.integers(-(2**63), 2**63 - 1),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.binary(max_size=16),
+)
 STORE_COLUMNS = {
-    "trials": ["start", "goal", "planned_path", "driven_path", "timed_out", "timeout_node", "delay_cost",
-               "normalized_cost", "spikes", "sim_seconds", "sim_time_s", "mse_truth", "faults"],
+    "trials": [
+        "start",
+        "goal",
+        "planned_path",
+        "driven_path",
+        "timed_out",
+        "timeout_node",
+        "delay_cost",
+        "normalized_cost",
+        "spikes",
+        "sim_seconds",
+        "sim_time_s",
+        "mse_truth",
+        "faults",
+    ],
     "visits": ["node", "row", "col", "reached", "seconds", "current_mean_A", "cost_current", "slope_readings"],
     "meta": ["value"],
 }
 
 
 @_settings("store")
-@given(edits=st.lists(st.tuples(st.sampled_from(sorted(STORE_COLUMNS)), st.integers(0, 50), STORE_VALUES, st.integers(0, 1)),
-                      min_size=1, max_size=4))
+@given(
+    edits=st.lists(
+        st.tuples(st.sampled_from(sorted(STORE_COLUMNS)), st.integers(0, 50), STORE_VALUES, st.integers(0, 1)),
+        min_size=1,
+        max_size=4,
+    )
+)
 def test_fuzz_trial_stores(server, seeds, tmp_path_factory, edits):
     d = tmp_path_factory.mktemp("fs")
     run = d / "run"

@@ -33,25 +33,65 @@ from test_hostile_outputs import snapshot
 
 #: Every command that writes, with every path it takes given (tokens in braces are files of BASE).
 TEMPLATES = [
-    ["learn-bag", "{bag}", "--model", "{m}", "-o", "o1.npz", "--topics", "{toml}", "--calibration", "{cal}",
-     "--mcap", "o2.mcap"],
-    ["view", "{m}"], ["view", "{run}", "-o", "o1.html"],
+    [
+        "learn-bag",
+        "{bag}",
+        "--model",
+        "{m}",
+        "-o",
+        "o1.npz",
+        "--topics",
+        "{toml}",
+        "--calibration",
+        "{cal}",
+        "--mcap",
+        "o2.mcap",
+    ],
+    ["view", "{m}"],
+    ["view", "{run}", "-o", "o1.html"],
     ["import-map", "{yaml}", "--mask", "k={mask}", "-o", "o1.npz"],
     ["export-map", "--model", "{m}", "-o", "o1.yaml"],
-    ["import-graph", "{geo}", "-o", "o1.npz"], ["export-graph", "--model", "{m}", "-o", "o1.geojson"],
-    ["export-nir", "--model", "{m}", "-o", "o1.nir"], ["import-legacy", "{pkl}", "-o", "o1.npz"],
+    ["import-graph", "{geo}", "-o", "o1.npz"],
+    ["export-graph", "--model", "{m}", "-o", "o1.geojson"],
+    ["export-nir", "--model", "{m}", "-o", "o1.nir"],
+    ["import-legacy", "{pkl}", "-o", "o1.npz"],
     ["show", "--model", "{m}", "-o", "o1.svg"],
     ["plan", "--model", "{m}", "--start", "0,0", "--goal", "1,1", "--figure", "o1.svg"],
     ["train", "--trials", "1", "--out", "o1", "--bag", "o2.bag", "--mcap", "o3.mcap"],
-    ["sweep", "{spec}", "--out", "o1"], ["report", "{m}", "-o", "o1"],
+    ["sweep", "{spec}", "--out", "o1"],
+    ["report", "{m}", "-o", "o1"],
     ["reproduce", "table2", "--network", "{pkl}", "--figures", "o1"],
     ["bench", "--model", "{m}", "--out", "o1.json"],
     ["ros", "sim", "--topics", "{toml}", "--record", "o1.bag", "--write-model", "o2.npz"],
-    ["ros", "run", "--model", "{m}", "--out", "o1", "--topics", "{toml}", "--calibration", "{cal}",
-     "--record-inputs", "o2.bag", "--mcap", "o3.mcap"],
+    [
+        "ros",
+        "run",
+        "--model",
+        "{m}",
+        "--out",
+        "o1",
+        "--topics",
+        "{toml}",
+        "--calibration",
+        "{cal}",
+        "--record-inputs",
+        "o2.bag",
+        "--mcap",
+        "o3.mcap",
+    ],
 ]
-FILES = {"bag": "drive.bag", "m": "m.npz", "toml": "topics.toml", "cal": "cal.json", "yaml": "base.yaml",
-         "mask": "mask.yaml", "geo": "g.geojson", "pkl": "net.pkl", "spec": "spec.toml", "run": "run"}
+FILES = {
+    "bag": "drive.bag",
+    "m": "m.npz",
+    "toml": "topics.toml",
+    "cal": "cal.json",
+    "yaml": "base.yaml",
+    "mask": "mask.yaml",
+    "geo": "g.geojson",
+    "pkl": "net.pkl",
+    "spec": "spec.toml",
+    "run": "run",
+}
 
 
 @pytest.fixture(scope="module")
@@ -129,8 +169,9 @@ def cases(base: Path):
             if kind != "file":
                 continue
             # a side output named after this output (its option "-o (its PGM)") moves with it
-            targets = [str(i) for i in inputs] + [p for p, k, _, _, opt in outs
-                                                  if k == "file" and p != path and not opt.startswith(f"{option} (")]
+            targets = [str(i) for i in inputs] + [
+                p for p, k, _, _, opt in outs if k == "file" and p != path and not opt.startswith(f"{option} (")
+            ]
             for target in targets:
                 ways = WAYS if named else ("symlink", "hardlink")
                 found.append((argv, path, named, target, ways[turn % len(ways)]))
@@ -195,8 +236,26 @@ def test_every_declared_alias_is_refused_and_nothing_changes(base, server, tmp_p
 def number_texts():
     ints = st.integers(min_value=-(10**400), max_value=10**400).map(str)
     floats = st.floats(allow_nan=True, allow_infinity=True).map(repr)
-    odd = st.sampled_from(["inf", "-inf", "nan", ".inf", "1e999", "-1e-999", "1.0e+300", "1e-3", "٣", "１２",
-                           "1_0", "0x1f", "+.5", "9" * 400, "1e" + "9" * 30, ""])
+    odd = st.sampled_from(
+        [
+            "inf",
+            "-inf",
+            "nan",
+            ".inf",
+            "1e999",
+            "-1e-999",
+            "1.0e+300",
+            "1e-3",
+            "٣",
+            "１２",
+            "1_0",
+            "0x1f",
+            "+.5",
+            "9" * 400,
+            "1e" + "9" * 30,
+            "",
+        ]
+    )
     exps = st.tuples(st.integers(-9999, 9999), st.integers(-400, 400)).map(lambda t: f"{t[0]}e{t[1]}")
     return st.one_of(ints, floats, odd, exps)
 
@@ -208,16 +267,17 @@ def _number_case(folder: Path, fmt: str, text: str) -> list[str]:
         (folder / "base.yaml").write_text(f"image: base.pgm\nresolution: {text}\norigin: [{text}, 0, 0]\n")
         return ["import-map", "base.yaml", "-o", "o.npz"]
     if fmt == "geojson":
-        doc = ('{"type": "FeatureCollection", "features": [{"type": "Feature", "geometry": {"type": "Point", '
-               f'"coordinates": [{text}, 0]}}, "properties": {{"id": {text}}}}}]}}')
+        doc = (
+            '{"type": "FeatureCollection", "features": [{"type": "Feature", "geometry": {"type": "Point", '
+            f'"coordinates": [{text}, 0]}}, "properties": {{"id": {text}}}}}]}}'
+        )
         (folder / "g.geojson").write_text(doc)
         return ["import-graph", "g.geojson", "-o", "o.npz"]
     (folder / "topics.toml").write_text(f"[frame]\norigin = [{text}, 0]\n[robot]\ntimeout_s = {text}\n")
     return ["learn-bag", "drive.bag", "--model", "m.npz", "-o", "o.npz", "--topics", "topics.toml"]
 
 
-@settings(max_examples=50, deadline=None, derandomize=True, database=None,
-          suppress_health_check=list(HealthCheck))
+@settings(max_examples=50, deadline=None, derandomize=True, database=None, suppress_health_check=list(HealthCheck))
 @given(fmt=st.sampled_from(["argv", "yaml", "geojson", "toml"]), text=number_texts())
 def test_numbers_of_every_size_in_every_format(base, server, tmp_path_factory, fmt, text):
     folder = tmp_path_factory.mktemp("num")

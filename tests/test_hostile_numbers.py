@@ -38,8 +38,9 @@ def test_bounded_int_accepts_exactly_the_64_bit_range(n):
             bounded_int(n, "n")
 
 
-@pytest.mark.parametrize("text", ["inf", "nan", "-inf", "1e999", "9" * 400, "٣", "１２", "1_000", "0x10", "", "1e",
-                                  "--1", "1.0e+300"])
+@pytest.mark.parametrize(
+    "text", ["inf", "nan", "-inf", "1e999", "9" * 400, "٣", "１２", "1_000", "0x10", "", "1e", "--1", "1.0e+300"]
+)
 def test_refused_spellings(text):
     with pytest.raises(NumberError):
         bounded_float(text, "x")
@@ -83,15 +84,30 @@ def write_map(tmp_path, **fields):
     from PIL import Image
 
     Image.fromarray(np.full((5, 5), 254, np.uint8)).save(tmp_path / "a.pgm")
-    doc = {"image": "a.pgm", "resolution": "0.5", "origin": "[0, 0, 0]", "occupied_thresh": "0.65",
-           "free_thresh": "0.25", "negate": "0", **fields}
+    doc = {
+        "image": "a.pgm",
+        "resolution": "0.5",
+        "origin": "[0, 0, 0]",
+        "occupied_thresh": "0.65",
+        "free_thresh": "0.25",
+        "negate": "0",
+        **fields,
+    }
     (tmp_path / "a.yaml").write_text("".join(f"{k}: {v}\n" for k, v in doc.items()))
     return tmp_path / "a.yaml"
 
 
-@pytest.mark.parametrize("field,value", [("resolution", "9" * 400), ("resolution", "1.0e+300"),
-                                         ("resolution", ".inf"), ("origin", f"[{'9' * 400}, 0, 0]"),
-                                         ("occupied_thresh", "9" * 400), ("resolution", "0")])
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("resolution", "9" * 400),
+        ("resolution", "1.0e+300"),
+        ("resolution", ".inf"),
+        ("origin", f"[{'9' * 400}, 0, 0]"),
+        ("occupied_thresh", "9" * 400),
+        ("resolution", "0"),
+    ],
+)
 def test_map_yaml_numbers_are_bounded(tmp_path, monkeypatch, capsys, field, value):
     monkeypatch.chdir(tmp_path)
     write_map(tmp_path, **{field: value})
@@ -107,27 +123,39 @@ def test_map_yaml_1_2_resolution_is_accepted(tmp_path, monkeypatch, capsys):
 
 
 def geojson(node_id=1, coord=0.0, cost=1.0) -> str:
-    nodes = [{"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(k), 0.0]},
-              "properties": {"id": k}} for k in (0, 1)]
+    nodes = [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(k), 0.0]}, "properties": {"id": k}}
+        for k in (0, 1)
+    ]
     nodes[1]["properties"]["id"] = node_id
     nodes[1]["geometry"]["coordinates"][0] = coord
-    edge = {"type": "Feature", "geometry": {"type": "MultiLineString", "coordinates": [[[0, 0], [1, 0]]]},
-            "properties": {"id": 10, "startid": 0, "endid": node_id, "cost": cost}}
+    edge = {
+        "type": "Feature",
+        "geometry": {"type": "MultiLineString", "coordinates": [[[0, 0], [1, 0]]]},
+        "properties": {"id": 10, "startid": 0, "endid": node_id, "cost": cost},
+    }
     text = json.dumps({"type": "FeatureCollection", "features": nodes + [edge]})
     return text.replace('"__BIG__"', "9" * 400)
 
 
-@pytest.mark.parametrize("kw", [{"node_id": 2**63}, {"node_id": 2**64 + 5}, {"coord": "__BIG__"},
-                                {"cost": "__BIG__"}, {"node_id": "__BIG__"}])
+@pytest.mark.parametrize(
+    "kw",
+    [{"node_id": 2**63}, {"node_id": 2**64 + 5}, {"coord": "__BIG__"}, {"cost": "__BIG__"}, {"node_id": "__BIG__"}],
+)
 def test_geojson_numbers_are_bounded(tmp_path, monkeypatch, capsys, kw):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "g.geojson").write_text(geojson(**kw))
     one_line_2(["import-graph", "g.geojson", "-o", "m.npz"], capsys)
 
 
-@pytest.mark.parametrize("toml", ["[frame]\norigin = [" + "9" * 400 + ", 0]\n",
-                                  "[robot]\ntimeout_s = " + "9" * 400 + "\n",
-                                  "[frame]\norigin = [inf, 0]\n"])
+@pytest.mark.parametrize(
+    "toml",
+    [
+        "[frame]\norigin = [" + "9" * 400 + ", 0]\n",
+        "[robot]\ntimeout_s = " + "9" * 400 + "\n",
+        "[frame]\norigin = [inf, 0]\n",
+    ],
+)
 def test_topic_toml_numbers_are_bounded(tmp_path, toml):
     from spikenav.formats.bags.topics import BagError, load_topic_map
 
@@ -144,13 +172,18 @@ def test_finite_results_only(model, capsys):
 
 # ---------------------------------------------------------------------- imports load checks
 def graph_with(layers=None, nested=None) -> str:
-    nodes = [{"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(k), 0.0]},
-              "properties": {"id": k}} for k in (0, 1)]
+    nodes = [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(k), 0.0]}, "properties": {"id": k}}
+        for k in (0, 1)
+    ]
     md = {"layers": layers} if layers else {}
     if nested is not None:
         nodes[0]["properties"]["deep"] = nested
-    edge = {"type": "Feature", "geometry": {"type": "MultiLineString", "coordinates": [[[0, 0], [1, 0]]]},
-            "properties": {"id": 10, "startid": 0, "endid": 1, "cost": 1.0, "metadata": md}}
+    edge = {
+        "type": "Feature",
+        "geometry": {"type": "MultiLineString", "coordinates": [[[0, 0], [1, 0]]]},
+        "properties": {"id": 10, "startid": 0, "endid": 1, "cost": 1.0, "metadata": md},
+    }
     return json.dumps({"type": "FeatureCollection", "features": nodes + [edge]})
 
 

@@ -58,11 +58,17 @@ def home(tmp_path, monkeypatch) -> Path:
 LEARN = ["learn-bag", "drive.bag", "--model", "m.npz", "-o", "m2.npz"]
 
 
-@pytest.mark.parametrize("extra,word", [
-    (["--table", "drive.bag"], "input"), (["--table", "m.npz"], "input"), (["--mcap", "m2.npz"], "-o"),
-    (["--topics", "topics.toml", "--table", "topics.toml"], "input"),
-    (["--calibration", "cal.json", "--table", "cal.json"], "input"), (["--table", "m2.npz"], "-o"),
-])
+@pytest.mark.parametrize(
+    "extra,word",
+    [
+        (["--table", "drive.bag"], "input"),
+        (["--table", "m.npz"], "input"),
+        (["--mcap", "m2.npz"], "-o"),
+        (["--topics", "topics.toml", "--table", "topics.toml"], "input"),
+        (["--calibration", "cal.json", "--table", "cal.json"], "input"),
+        (["--table", "m2.npz"], "-o"),
+    ],
+)
 def test_learn_bag_outputs_never_alias_inputs_or_each_other(home, capsys, extra, word):
     before = snapshot(home)
     refused(LEARN + extra, capsys, word)
@@ -120,8 +126,9 @@ def _write_map(home: Path, name: str, pixels: np.ndarray) -> Path:
     from PIL import Image
 
     Image.fromarray(pixels).save(home / f"{name}.pgm")
-    (home / f"{name}.yaml").write_text(f"image: {name}.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n"
-                                       "occupied_thresh: 0.65\nfree_thresh: 0.25\nnegate: 0\n")
+    (home / f"{name}.yaml").write_text(
+        f"image: {name}.pgm\nresolution: 0.5\norigin: [0, 0, 0]\noccupied_thresh: 0.65\nfree_thresh: 0.25\nnegate: 0\n"
+    )
     return home / f"{name}.yaml"
 
 
@@ -151,8 +158,14 @@ def test_train_into_a_users_folder_never_replaces_their_files(home, capsys):
     assert snapshot(home) == before
 
 
-@pytest.mark.parametrize("extra", [["--mcap", "run/model.npz"], ["--bag", "x.bag", "--mcap", "x.bag"],
-                                   ["--bag", "run/model.npz", "--bag-format", "sqlite3"]])
+@pytest.mark.parametrize(
+    "extra",
+    [
+        ["--mcap", "run/model.npz"],
+        ["--bag", "x.bag", "--mcap", "x.bag"],
+        ["--bag", "run/model.npz", "--bag-format", "sqlite3"],
+    ],
+)
 def test_train_recordings_never_alias_the_run(home, capsys, extra):
     before = snapshot(home)
     refused(["train", "--trials", "1", "--out", "run", *extra], capsys, "also")
@@ -201,8 +214,13 @@ def test_view_serve_is_quiet_when_clients_reset(home):
     import sys
     import urllib.request
 
-    proc = subprocess.Popen([sys.executable, "-m", "spikenav.cli", "view", "m.npz", "-o", "page.html", "--serve",
-                             "--port", "0"], cwd=home, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "spikenav.cli", "view", "m.npz", "-o", "page.html", "--serve", "--port", "0"],
+        cwd=home,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         url = None
         for _ in range(5):

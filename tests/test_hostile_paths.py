@@ -41,8 +41,13 @@ def snapshot(root: Path) -> dict[str, str]:
 
 
 def run_cli(argv, cwd=None, timeout=300):
-    return subprocess.run([sys.executable, "-m", "spikenav.cli", *map(str, argv)], capture_output=True, text=True,
-                          cwd=cwd, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "spikenav.cli", *map(str, argv)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=timeout,
+    )
 
 
 def one_line_exit_2(proc):
@@ -67,8 +72,18 @@ def home(tmp_path) -> Path:
     return tmp_path
 
 
-@pytest.mark.parametrize("out", ["victim/ghost/..", "victim", "victim/ghost/../", "./victim/./ghost/../.",
-                                 "v/typo/../data", "link_to_victim", "link_to_victim/ghost/.."])
+@pytest.mark.parametrize(
+    "out",
+    [
+        "victim/ghost/..",
+        "victim",
+        "victim/ghost/../",
+        "./victim/./ghost/../.",
+        "v/typo/../data",
+        "link_to_victim",
+        "link_to_victim/ghost/..",
+    ],
+)
 def test_refused_train_leaves_existing_folders_alone(home, out):
     (home / "link_to_victim").symlink_to(home / "victim")
     before = snapshot(home)
@@ -87,8 +102,13 @@ def test_refused_train_removes_exactly_the_folders_it_made(home):
 @pytest.mark.parametrize("out,existing", [("v/typo/../data", True), ("v/fresh/run", False)])
 def test_interrupted_train_keeps_what_was_there(home, out, existing):
     before = snapshot(home)
-    proc = subprocess.Popen([sys.executable, "-m", "spikenav.cli", "train", "--trials", "50", "--out", out],
-                            cwd=home, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "spikenav.cli", "train", "--trials", "50", "--out", out],
+        cwd=home,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     run = resolve(home / out)
     deadline = time.monotonic() + 60
     while not (run / ".lock").exists() and time.monotonic() < deadline:  # the run has started
@@ -198,8 +218,12 @@ def test_stale_temp_cleanup_spares_the_users_files(tmp_path):
 
 def test_broken_pipe_is_quiet(home):
     # The reader is gone before the command prints (``spikenav plan ... | true``).
-    proc = subprocess.Popen([sys.executable, "-m", "spikenav.cli", "plan", "--model", "m.npz", "--start", "0,0",
-                             "--goal", "3,3", "--json"], cwd=home, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "spikenav.cli", "plan", "--model", "m.npz", "--start", "0,0", "--goal", "3,3", "--json"],
+        cwd=home,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
     proc.stdout.close()
     err = proc.stderr.read().decode()
     proc.wait(timeout=120)

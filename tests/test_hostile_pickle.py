@@ -94,14 +94,23 @@ DTYPE_G = U("numpy") + U("dtype") + b"\x93"
 # The segfault of issue 19: a dtype whose forged state declares an object field, then a scalar
 # of that dtype over 8 attacker bytes (numpy would read them as a PyObject pointer).
 OBJ_FIELD_STATE = (3, "|", None, ("f0",), {"f0": (np.dtype("O"), 0)}, 8, 8, 0x3F)
-SEGFAULT = pickle.dumps(Reduce(_scalar(), (Reduce(np.dtype, ("V8", False, True), OBJ_FIELD_STATE), b"A" * 8)), protocol=4)
-SEGFAULT_F8 = pickle.dumps(Reduce(_scalar(), (Reduce(np.dtype, ("f8", False, True), OBJ_FIELD_STATE), b"A" * 8)), protocol=4)
+SEGFAULT = pickle.dumps(
+    Reduce(_scalar(), (Reduce(np.dtype, ("V8", False, True), OBJ_FIELD_STATE), b"A" * 8)), protocol=4
+)
+SEGFAULT_F8 = pickle.dumps(
+    Reduce(_scalar(), (Reduce(np.dtype, ("f8", False, True), OBJ_FIELD_STATE), b"A" * 8)), protocol=4
+)
 
 CRAFTED = {
     "segfault-objfield-V8": SEGFAULT,
     "segfault-objfield-on-f8": SEGFAULT_F8,
-    "forged-state-on-f8": pickle.dumps(Reduce(_scalar(), (Reduce(np.dtype, ("f8", False, True),
-                                         (3, "<", None, ("f0",), {"f0": (1, 0)}, 8, 8, 0x3F)), b"A" * 8)), protocol=4),
+    "forged-state-on-f8": pickle.dumps(
+        Reduce(
+            _scalar(),
+            (Reduce(np.dtype, ("f8", False, True), (3, "<", None, ("f0",), {"f0": (1, 0)}, 8, 8, 0x3F)), b"A" * 8),
+        ),
+        protocol=4,
+    ),
     "dtype-object": pickle.dumps(Reduce(_scalar(), (np.dtype("O"), b"A" * 8)), protocol=4),
     "dtype-structured": pickle.dumps(Reduce(_scalar(), (np.dtype([("a", "O")]), b"A" * 8)), protocol=4),
     "dtype-unicode": pickle.dumps(Reduce(_scalar(), (np.dtype("U2"), b"A" * 8)), protocol=4),
@@ -112,10 +121,26 @@ CRAFTED = {
     "scalar-three-args": pickle.dumps(Reduce(_scalar(), (np.dtype("f8"), b"A" * 8, 1)), protocol=4),
     "dtype-left-in-data": pickle.dumps([np.dtype("f8")], protocol=4),
     "global-left-in-data": P(b"]", SCALAR_G, b"a"),
-    "dtype-forged-build-raw": P(SCALAR_G, DTYPE_G, U("f8"), b"\x89\x88\x87R", b"K\x03", U("<"), b"NNNJ\xff\xff\xff\xffJ\xff\xff\xff\xffK\x00t",
-                           b"\x94b", b"h\x00", b"(K\x03", U("|"), b"NNNK\x08K\x08K\x3ftb", b"C\x08" + b"A" * 8, b"\x86R"),
+    "dtype-forged-build-raw": P(
+        SCALAR_G,
+        DTYPE_G,
+        U("f8"),
+        b"\x89\x88\x87R",
+        b"K\x03",
+        U("<"),
+        b"NNNJ\xff\xff\xff\xffJ\xff\xff\xff\xffK\x00t",
+        b"\x94b",
+        b"h\x00",
+        b"(K\x03",
+        U("|"),
+        b"NNNK\x08K\x08K\x3ftb",
+        b"C\x08" + b"A" * 8,
+        b"\x86R",
+    ),
     "build-on-list": P(b"](K\x01tb"),
-    "bytearray-4e9": P(U("builtins"), U("bytearray"), b"\x93", b"\x8a\x05" + (4 * 10**9).to_bytes(5, "little"), b"\x85R"),
+    "bytearray-4e9": P(
+        U("builtins"), U("bytearray"), b"\x93", b"\x8a\x05" + (4 * 10**9).to_bytes(5, "little"), b"\x85R"
+    ),
     "bytearray8-opcode": P(b"\x96" + struct.pack("<Q", 8) + b"A" * 8),
     "bytes8-huge-length": P(b"\x8e" + struct.pack("<Q", 2**62) + b"A" * 8),
     "unicode8-huge-length": P(b"\x8d" + struct.pack("<Q", 2**62) + b"A" * 8),
@@ -160,8 +185,12 @@ CRAFTED = {
     "rowcol-outside": pickle.dumps(network(points={0: (0, 0), 1: (0, 1), 2: (9, 9), 3: (1, 0)}), protocol=4),
     "negative-rowcol": pickle.dumps(network(points={0: (0, 0), 1: (0, 1), 2: (-1, 1), 3: (1, 0)}), protocol=4),
     "huge-id": pickle.dumps(network(cells=[[10**40, (33.6, -117.8), {}, [], 0]]), protocol=4),
-    "wrong-layer-count": pickle.dumps(network(cells=[[0, (33.6, -117.8), {1: [1.0]}, [], 0], [1, (33.6, -117.8), {}, [], 0]]), protocol=4),
-    "string-weight": pickle.dumps(network(cells=[[0, (33.6, -117.8), {1: ["x"] * 6}, [], 0], [1, (33.6, -117.8), {}, [], 0]]), protocol=4),
+    "wrong-layer-count": pickle.dumps(
+        network(cells=[[0, (33.6, -117.8), {1: [1.0]}, [], 0], [1, (33.6, -117.8), {}, [], 0]]), protocol=4
+    ),
+    "string-weight": pickle.dumps(
+        network(cells=[[0, (33.6, -117.8), {1: ["x"] * 6}, [], 0], [1, (33.6, -117.8), {}, [], 0]]), protocol=4
+    ),
     "more-cells-than-map": pickle.dumps(network(map_size=(1, 1)), protocol=4),
     "cells-not-list": pickle.dumps(network(cells={"a": 1}), protocol=4),
     "top-level-dict": pickle.dumps({"not": "a network"}, protocol=4),
@@ -171,7 +200,9 @@ VALID = {
     "valid-proto4": pickle.dumps(network(), protocol=4),
     "valid-proto2": pickle.dumps(network(), protocol=2),
     "valid-proto0": pickle.dumps(network(), protocol=0),
-    "valid-numpy-scalars": pickle.dumps(network(cells=[[np.int64(0), (np.float64(33.6), np.float64(-117.8)), {}, [], np.int64(3)]]), protocol=4),
+    "valid-numpy-scalars": pickle.dumps(
+        network(cells=[[np.int64(0), (np.float64(33.6), np.float64(-117.8)), {}, [], np.int64(3)]]), protocol=4
+    ),
     "valid-one-node": pickle.dumps(network(cells=[[0, (33.6, -117.8), {}, [], 0]]), protocol=4),
     "valid-int-latlon": pickle.dumps(network(cells=[[0, (33, -117), {}, [], 0]]), protocol=4),
 }

@@ -33,10 +33,18 @@ def _graph(tmp_path, n=9, seed=0):
     for _ in range(n):
         a, b = rng.choice(ids, 2, replace=False)
         links |= {(int(a), int(b)), (int(b), int(a))}
-    feats = [{"type": "Feature", "properties": {"id": i}, "geometry": {"type": "Point", "coordinates": p}}
-             for i, p in pts.items()]
-    feats += [{"type": "Feature", "properties": {"id": 5000 + k, "startid": a, "endid": b},
-               "geometry": {"type": "LineString", "coordinates": [pts[a], pts[b]]}} for k, (a, b) in enumerate(sorted(links))]
+    feats = [
+        {"type": "Feature", "properties": {"id": i}, "geometry": {"type": "Point", "coordinates": p}}
+        for i, p in pts.items()
+    ]
+    feats += [
+        {
+            "type": "Feature",
+            "properties": {"id": 5000 + k, "startid": a, "endid": b},
+            "geometry": {"type": "LineString", "coordinates": [pts[a], pts[b]]},
+        }
+        for k, (a, b) in enumerate(sorted(links))
+    ]
     path = tmp_path / "g.geojson"
     path.write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
     U = nx.Graph()
@@ -77,15 +85,16 @@ def test_exhaustive_evaluate_on_an_imported_map(tmp_path, capsys):
     img[3:9, 7] = 0
     img[2, 2:6] = 128  # costlier cells (scale mode)
     (tmp_path / "m.pgm").write_bytes(b"P5\n15 12\n255\n" + img.tobytes())
-    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 0\n"
-                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n")
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n"
+    )
     out = tmp_path / "m.npz"
     assert main(["import-map", str(tmp_path / "m.yaml"), "-o", str(out)]) == 0
     capsys.readouterr()
     assert main(["evaluate", "--model", str(out), "--planners", "swp,dijkstra", "--json"]) == 0
     pairwise = json.loads(capsys.readouterr().out)
-    assert main(["evaluate", "--model", str(out), "--planners", "swp,dijkstra", "--scheduler", "serial",
-                 "--json"]) == 0
+    assert main(["evaluate", "--model", str(out), "--planners", "swp,dijkstra", "--scheduler", "serial", "--json"]) == 0
     tree = json.loads(capsys.readouterr().out)
     tree = tree.get("planners", tree)
     for p in ("swp", "dijkstra"):

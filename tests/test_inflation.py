@@ -30,8 +30,10 @@ def _expected(occupied, res, inscribed, radius, csf):
     return out
 
 
-@pytest.mark.parametrize("seed,res,inscribed,radius,csf", [(0, 0.05, 0.22, 0.55, 10.0), (1, 0.05, 0.0, 0.3, 3.0),
-                                                           (2, 0.1, 0.35, 1.0, 2.5), (3, 0.025, 0.1, 0.2, 20.0)])
+@pytest.mark.parametrize(
+    "seed,res,inscribed,radius,csf",
+    [(0, 0.05, 0.22, 0.55, 10.0), (1, 0.05, 0.0, 0.3, 3.0), (2, 0.1, 0.35, 1.0, 2.5), (3, 0.025, 0.1, 0.2, 20.0)],
+)
 def test_inflated_costs_match_the_distance_transform(seed, res, inscribed, radius, csf):
     rng = np.random.default_rng(seed)
     occ = rng.random((60, 70)) < 0.02
@@ -80,10 +82,16 @@ def test_inflation_that_makes_every_cell_lethal_is_refused():
         inflate_model(model, Inflation(1.0, 1.0))
 
 
-@pytest.mark.parametrize("kw,msg", [(dict(robot_radius=-1.0), ">= 0"), (dict(inflation_radius=0.5), "footprint"),
-                                    (dict(robot_radius=0.3, inflation_radius=0.1), "below the inscribed"),
-                                    (dict(robot_radius=0.3, inscribed_radius=0.2), "not both"),
-                                    (dict(robot_radius=float("nan")), ">= 0")])
+@pytest.mark.parametrize(
+    "kw,msg",
+    [
+        (dict(robot_radius=-1.0), ">= 0"),
+        (dict(inflation_radius=0.5), "footprint"),
+        (dict(robot_radius=0.3, inflation_radius=0.1), "below the inscribed"),
+        (dict(robot_radius=0.3, inscribed_radius=0.2), "not both"),
+        (dict(robot_radius=float("nan")), ">= 0"),
+    ],
+)
 def test_bad_inflation_options(kw, msg):
     with pytest.raises(MapError, match=msg):
         Inflation.from_options(**kw)

@@ -17,7 +17,7 @@ def _shims():
             if line.startswith(MARK) and line != MARK + "None":
                 rel = path.relative_to(SRC).with_suffix("")
                 parts = rel.parts[:-1] if rel.name == "__init__" else rel.parts
-                yield ".".join(parts), line[len(MARK):].strip('"')
+                yield ".".join(parts), line[len(MARK) :].strip('"')
 
 
 SHIMS = list(_shims())

@@ -30,8 +30,10 @@ def _map(tmp_path, origin=(3.0, -2.0, 0.0)):
     img = np.full((H, W), 254, np.uint8)
     img[WALL] = 0
     (tmp_path / "m.pgm").write_bytes(f"P5\n{W} {H}\n255\n".encode() + img.tobytes())
-    (tmp_path / "m.yaml").write_text(f"image: m.pgm\nresolution: {RES}\norigin: {list(origin)}\nnegate: 0\n"
-                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    (tmp_path / "m.yaml").write_text(
+        f"image: m.pgm\nresolution: {RES}\norigin: {list(origin)}\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
     return tmp_path / "m.yaml"
 
 
@@ -99,16 +101,35 @@ def test_show_imported_map_changes_with_the_map(tmp_path):
 def _graph(tmp_path):
     """Ids that are not 0..n-1, one-way edges, costs on some edges only."""
     pts = {10: (0.0, 0.0), 20: (10.0, 0.0), 35: (10.0, 10.0), 41: (0.0, 10.0), 7: (5.0, 5.0)}
-    feats = [{"type": "Feature", "properties": {"id": i, "frame": "map"},
-              "geometry": {"type": "Point", "coordinates": list(p)}} for i, p in pts.items()]
-    links = [(10, 20, None), (20, 35, None), (35, 41, 2.0), (41, 10, None), (10, 7, 30.0), (7, 35, 30.0),
-             (20, 10, None), (41, 35, 40.0)]
+    feats = [
+        {
+            "type": "Feature",
+            "properties": {"id": i, "frame": "map"},
+            "geometry": {"type": "Point", "coordinates": list(p)},
+        }
+        for i, p in pts.items()
+    ]
+    links = [
+        (10, 20, None),
+        (20, 35, None),
+        (35, 41, 2.0),
+        (41, 10, None),
+        (10, 7, 30.0),
+        (7, 35, 30.0),
+        (20, 10, None),
+        (41, 35, 40.0),
+    ]
     for k, (a, b, cost) in enumerate(links):
         props = {"id": 100 + k, "startid": a, "endid": b, "metadata": {"speed_limit": 0.5}}
         if cost is not None:
             props["cost"] = cost
-        feats.append({"type": "Feature", "properties": props,
-                      "geometry": {"type": "LineString", "coordinates": [list(pts[a]), list(pts[b])]}})
+        feats.append(
+            {
+                "type": "Feature",
+                "properties": props,
+                "geometry": {"type": "LineString", "coordinates": [list(pts[a]), list(pts[b])]},
+            }
+        )
     path = tmp_path / "g.geojson"
     path.write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
     G = nx.DiGraph()
@@ -132,19 +153,23 @@ def test_route_graph_plans_by_its_own_ids(tmp_path, capsys):
     capsys.readouterr()
     model = load(out)
     for s, g in [(10, 41), (41, 20), (7, 10), (20, 7)]:
-        assert main(["plan", "--model", str(out), "--start", str(s), "--goal", str(g), "--planner", "dijkstra",
-                     "--json"]) == 0
+        assert (
+            main(["plan", "--model", str(out), "--start", str(s), "--goal", str(g), "--planner", "dijkstra", "--json"])
+            == 0
+        )
         got = json.loads(capsys.readouterr().out)
         assert got["path_ids"] == nx.shortest_path(G, s, g, weight="w"), (s, g)
         # the same route as cells (0, k) of the model's own order
         assert [model.graph.node(tuple(rc)) for rc in got["path"]] == [
-            sorted(G.nodes).index(i) for i in got["path_ids"]]
+            sorted(G.nodes).index(i) for i in got["path_ids"]
+        ]
     assert main(["plan", "--model", str(out), "--start", "10", "--goal", "35"]) == 0
     assert capsys.readouterr().out.splitlines()[0] == " -> ".join(map(str, nx.shortest_path(G, 10, 35, weight="w")))
 
 
-@pytest.mark.parametrize("start, goal, needle", [("10", "99", "no node with that id"), ("1,2,3", "10", "ROW,COL"),
-                                                  ("x", "10", "ROW,COL")])
+@pytest.mark.parametrize(
+    "start, goal, needle", [("10", "99", "no node with that id"), ("1,2,3", "10", "ROW,COL"), ("x", "10", "ROW,COL")]
+)
 def test_route_graph_bad_waypoints(tmp_path, capsys, start, goal, needle):
     path, _ = _graph(tmp_path)
     out = tmp_path / "g.npz"
@@ -184,8 +209,10 @@ def test_route_graph_figure_labels_its_ids(tmp_path):
 def _write(tmp_path, img, name="d"):
     H_, W_ = img.shape
     (tmp_path / f"{name}.pgm").write_bytes(f"P5\n{W_} {H_}\n255\n".encode() + img.astype(np.uint8).tobytes())
-    (tmp_path / f"{name}.yaml").write_text(f"image: {name}.pgm\nresolution: 0.05\norigin: [2.0, -1.0, 0.0]\n"
-                                           "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n")
+    (tmp_path / f"{name}.yaml").write_text(
+        f"image: {name}.pgm\nresolution: 0.05\norigin: [2.0, -1.0, 0.0]\n"
+        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n"
+    )
     return tmp_path / f"{name}.yaml"
 
 
@@ -217,8 +244,9 @@ def test_downsample_blocks_against_a_loop(tmp_path):
                     assert np.allclose(model.layers["occupancy"][into], want)
                 # a whole block's centre is the mean of its pixels' centres (the frame is exact)
                 if len(rows) == K and len(cols) == K:
-                    px = np.mean([[2.0 + (c + 0.5) * 0.05, -1.0 + (H_ - r - 0.5) * 0.05] for r in rows for c in cols],
-                                 axis=0)
+                    px = np.mean(
+                        [[2.0 + (c + 0.5) * 0.05, -1.0 + (H_ - r - 0.5) * 0.05] for r in rows for c in cols], axis=0
+                    )
                     assert np.allclose(model.graph.xy[node], px)
     assert model.meta["map"]["resolution"] == pytest.approx(0.05 * K)
 

@@ -33,10 +33,10 @@ def _read_pgm_numpy(path):
     raw = path.read_bytes()
     fields, pos = [], 2
     while len(fields) < 3:
-        while raw[pos:pos + 1].isspace():
+        while raw[pos : pos + 1].isspace():
             pos += 1
         end = pos
-        while not raw[end:end + 1].isspace():
+        while not raw[end : end + 1].isspace():
             end += 1
         fields.append(int(raw[pos:end]))
         pos = end
@@ -47,8 +47,16 @@ def _read_pgm_numpy(path):
 
 
 def _yaml(path, image, **kw):
-    doc = {"image": image, "resolution": 0.05, "origin": [0.0, 0.0, 0.0], "negate": 0, "occupied_thresh": 0.65,
-           "free_thresh": 0.196, "mode": "trinary", **kw}
+    doc = {
+        "image": image,
+        "resolution": 0.05,
+        "origin": [0.0, 0.0, 0.0],
+        "negate": 0,
+        "occupied_thresh": 0.65,
+        "free_thresh": 0.196,
+        "mode": "trinary",
+        **kw,
+    }
     lines = [f"{k}: {json.dumps(v)}" for k, v in doc.items() if v is not None]
     path.write_text("\n".join(lines) + "\n")
     return path
@@ -101,10 +109,19 @@ def test_pgm_nonsquare_far_origin(tmp_path, mode, negate):
     entered = np.isfinite(cells)
     np.testing.assert_array_equal(cells[entered], exp[entered])
     # every 8-neighbour pair of kept cells is joined both ways
-    pairs = sum(int((keep[max(0, -dr):keep.shape[0] - max(0, dr), max(0, -dc):keep.shape[1] - max(0, dc)]
-                     & keep[max(0, dr):keep.shape[0] - max(0, -dr) or None,
-                            max(0, dc):keep.shape[1] - max(0, -dc) or None]).sum())
-                for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr, dc) != (0, 0))
+    pairs = sum(
+        int(
+            (
+                keep[max(0, -dr) : keep.shape[0] - max(0, dr), max(0, -dc) : keep.shape[1] - max(0, dc)]
+                & keep[
+                    max(0, dr) : keep.shape[0] - max(0, -dr) or None, max(0, dc) : keep.shape[1] - max(0, -dc) or None
+                ]
+            ).sum()
+        )
+        for dr in (-1, 0, 1)
+        for dc in (-1, 0, 1)
+        if (dr, dc) != (0, 0)
+    )
     assert g.n_edges == pairs
 
 
@@ -250,8 +267,13 @@ def _graph_doc(rng, n=30):
     ids = rng.permutation(np.arange(1000, 1000 + 3 * n))[:n]
     xy = rng.uniform(-50, 50, (n, 2))
     for i, nid in enumerate(ids):
-        feats.append({"type": "Feature", "properties": {"id": int(nid), "frame": "map"},
-                      "geometry": {"type": "Point", "coordinates": [float(xy[i, 0]), float(xy[i, 1])]}})
+        feats.append(
+            {
+                "type": "Feature",
+                "properties": {"id": int(nid), "frame": "map"},
+                "geometry": {"type": "Point", "coordinates": [float(xy[i, 0]), float(xy[i, 1])]},
+            }
+        )
     eid = 5000
     pairs = set()
     for _ in range(4 * n):
@@ -264,8 +286,16 @@ def _graph_doc(rng, n=30):
             props["cost"] = float(rng.uniform(0.5, 40))
         if rng.random() < 0.3:
             props["metadata"] = {"layers": {"slope": float(rng.uniform(1, 30))}}
-        feats.append({"type": "Feature", "properties": props, "geometry": {
-            "type": "LineString", "coordinates": [[float(xy[a, 0]), float(xy[a, 1])], [float(xy[b, 0]), float(xy[b, 1])]]}})
+        feats.append(
+            {
+                "type": "Feature",
+                "properties": props,
+                "geometry": {
+                    "type": "LineString",
+                    "coordinates": [[float(xy[a, 0]), float(xy[a, 1])], [float(xy[b, 0]), float(xy[b, 1])]],
+                },
+            }
+        )
         eid += 1
     return {"type": "FeatureCollection", "name": "test", "date_generated": "today", "features": feats}, ids, xy
 
@@ -308,8 +338,14 @@ def test_geojson_round_trip_and_dijkstra(tmp_path):
 def test_one_way_graph(tmp_path):
     from spikenav.core.errors import NoPathError
 
-    doc = {"type": "FeatureCollection", "features": [
-        _feat({"id": 7, "xy": [0.0, 0.0]}), _feat({"id": 3, "xy": [3.0, 4.0]}), _feat({"id": 9, "s": 7, "e": 3})]}
+    doc = {
+        "type": "FeatureCollection",
+        "features": [
+            _feat({"id": 7, "xy": [0.0, 0.0]}),
+            _feat({"id": 3, "xy": [3.0, 4.0]}),
+            _feat({"id": 9, "s": 7, "e": 3}),
+        ],
+    }
     (tmp_path / "g.geojson").write_text(json.dumps(doc))
     m = model_from_geojson(tmp_path / "g.geojson")
     assert m.graph.n_edges == 1 and m.graph.cell(m.graph.edge_src[0]) == (0, 1)  # node 7 is the second id
@@ -348,7 +384,7 @@ def test_cli_import_plan_export(tmp_path, capsys):
     assert _cli("import-map", tmp_path / "m.yaml", "-o", tmp_path / "m.npz") == 0
     assert _cli("plan", "--model", tmp_path / "m.npz", "--start", "0,0", "--goal", "14,24", "--json") == 0
     out = capsys.readouterr().out
-    res = json.loads(out[out.index("{"):])
+    res = json.loads(out[out.index("{") :])
     assert res["path"][0] == [0, 0] and res["path"][-1] == [14, 24]
     assert _cli("export-map", "--model", tmp_path / "m.npz", "-o", tmp_path / "e.yaml") == 0
     assert (tmp_path / "e.pgm").is_file()
@@ -394,8 +430,11 @@ BAD_GRAPHS = {
 def _feat(d):
     if "xy" in d:
         return {"type": "Feature", "properties": {"id": d["id"]}, "geometry": {"type": "Point", "coordinates": d["xy"]}}
-    return {"type": "Feature", "properties": {"id": d["id"], "startid": d["s"], "endid": d["e"]},
-            "geometry": {"type": "LineString", "coordinates": [[0, 0], [1, 1]]}}
+    return {
+        "type": "Feature",
+        "properties": {"id": d["id"], "startid": d["s"], "endid": d["e"]},
+        "geometry": {"type": "LineString", "coordinates": [[0, 0], [1, 1]]},
+    }
 
 
 @pytest.mark.parametrize("case", sorted(BAD_GRAPHS))
@@ -429,8 +468,9 @@ def test_evaluate_on_imported_maps(tmp_path, capsys, monkeypatch):
     assert _cli("evaluate", "--model", tmp_path / "m.npz", "--planners", "swp,dijkstra", "--json") == 0
     res = json.loads(capsys.readouterr().out)
     n = 9 * 11
-    assert res["swp"]["n"] == sum(1 for a in range(n) for b in range(n)
-                                  if max(abs(a // 11 - b // 11), abs(a % 11 - b % 11)) >= 2)
+    assert res["swp"]["n"] == sum(
+        1 for a in range(n) for b in range(n) if max(abs(a // 11 - b // 11), abs(a % 11 - b % 11)) >= 2
+    )
     assert res["swp"]["normalized_cost"] >= res["dijkstra"]["normalized_cost"] - 1e-9
     assert _cli("evaluate", "--model", tmp_path / "m.npz", "--planners", "swp,dijkstra", "--pairs", "25", "--json") == 0
     assert json.loads(capsys.readouterr().out)["swp"]["n"] == 25

@@ -37,8 +37,9 @@ def test_the_old_name_gives_the_same_model(tmp_path):
     import spikenav.formats.nav2 as nav2
 
     (tmp_path / "map.pgm").write_bytes(b"P5 3 2 255 " + bytes([254, 254, 254, 254, 0, 254]))
-    (tmp_path / "map.yaml").write_text("image: map.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 0\n"
-                                       "occupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    (tmp_path / "map.yaml").write_text(
+        "image: map.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
     with pytest.warns(DeprecationWarning):
         old = nav2.model_from_map(tmp_path / "map.yaml")
     new = model_layer.model_from_map(tmp_path / "map.yaml")
@@ -52,6 +53,9 @@ def test_nothing_inside_spikenav_uses_an_old_name():
     for path in sorted(SRC.rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module in MOVED:
-                used += [f"{path.relative_to(SRC)}: {node.module}.{a.name}" for a in node.names
-                         if a.name in MOVED[node.module]]
+                used += [
+                    f"{path.relative_to(SRC)}: {node.module}.{a.name}"
+                    for a in node.names
+                    if a.name in MOVED[node.module]
+                ]
     assert used == []

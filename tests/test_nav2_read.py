@@ -48,8 +48,15 @@ def reference_cell(px, has_alpha: bool, bits: int, mode: str, negate: int, occ_t
 
 def _write(tmp_path, img: Image.Image, name: str, mode: str, negate: int, occ_t: float, free_t: float):
     img.save(tmp_path / name)
-    doc = {"image": name, "resolution": 0.05, "origin": [0.0, 0.0, 0.0], "negate": negate,
-           "occupied_thresh": occ_t, "free_thresh": free_t, "mode": mode}
+    doc = {
+        "image": name,
+        "resolution": 0.05,
+        "origin": [0.0, 0.0, 0.0],
+        "negate": negate,
+        "occupied_thresh": occ_t,
+        "free_thresh": free_t,
+        "mode": mode,
+    }
     y = tmp_path / (name + ".yaml")
     y.write_text(yaml.safe_dump(doc))
     return y
@@ -82,8 +89,12 @@ def test_conversion_matches_map_io_pixel_by_pixel(tmp_path, mode, negate, thresh
         got = read_map(y).cells
         back = Image.open(tmp_path / name)
         w, h = back.size
-        want = np.array([[reference_cell(back.getpixel((x, r)), has_alpha, bits, mode, negate, occ_t, free_t)
-                          for x in range(w)] for r in range(h)])
+        want = np.array(
+            [
+                [reference_cell(back.getpixel((x, r)), has_alpha, bits, mode, negate, occ_t, free_t) for x in range(w)]
+                for r in range(h)
+            ]
+        )
         assert got.shape == (h, w)
         np.testing.assert_array_equal(got, want, err_msg=f"{name} mode={mode} negate={negate}")
 

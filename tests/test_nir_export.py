@@ -171,8 +171,23 @@ def test_cli_writes_a_readable_file(model_file, tmp_path, capsys):
 
     path, model = model_file
     out = tmp_path / "out" / "swp.nir"
-    assert main(["export", "--model", str(path), "-o", str(out), "--layers", "current,obstacle",
-                 "--delay-resolution", "2", "--json"]) == 0
+    assert (
+        main(
+            [
+                "export",
+                "--model",
+                str(path),
+                "-o",
+                str(out),
+                "--layers",
+                "current,obstacle",
+                "--delay-resolution",
+                "2",
+                "--json",
+            ]
+        )
+        == 0
+    )
     info = json.loads(capsys.readouterr().out)
     g = model.graph
     assert info["nodes"] == 6 and info["edges"] == 6
@@ -186,12 +201,15 @@ def test_cli_writes_a_readable_file(model_file, tmp_path, capsys):
     assert "synapses" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("argv", [
-    ["export", "--model", "/nonexistent.npz", "-o", "x.nir"],
-    ["export", "--model", "MODEL", "-o", "x.nir", "--layers", "nope"],
-    ["export", "--model", "MODEL", "-o", "x.nir", "--delay-resolution", "0"],
-    ["export", "--model", "MODEL", "-o", "x.nir", "--dt", "-1"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["export", "--model", "/nonexistent.npz", "-o", "x.nir"],
+        ["export", "--model", "MODEL", "-o", "x.nir", "--layers", "nope"],
+        ["export", "--model", "MODEL", "-o", "x.nir", "--delay-resolution", "0"],
+        ["export", "--model", "MODEL", "-o", "x.nir", "--dt", "-1"],
+    ],
+)
 def test_cli_bad_input_exits_2_with_one_line(argv, model_file, tmp_path, capsys, monkeypatch):
     if not _has_nir():
         pytest.skip(NO_NIR)

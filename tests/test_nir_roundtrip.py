@@ -62,8 +62,9 @@ def test_round_trip_on_random_maps(seed, tmp_path):
             continue
         assert_same_plan(planner.plan(s, g), want)  # the NIR graph interpreted
         assert_same_plan(planner.plan(s, g, backend="engine"), want)  # the rebuilt network on the engine
-        assert_same_plan(planner.plan(s, g, readout="legacy"), model.plan(s, g, layers=layers, delay_resolution=k,
-                                                                            readout="legacy"))
+        assert_same_plan(
+            planner.plan(s, g, readout="legacy"), model.plan(s, g, layers=layers, delay_resolution=k, readout="legacy")
+        )
 
 
 def test_round_trip_on_the_authors_map(aldrich_model, tmp_path):
@@ -102,8 +103,18 @@ def test_exported_file_names_the_expected_nodes(tmp_path, capsys):
     info = json.loads(capsys.readouterr().out)
     graph = nir.read(path)
     types = {name: type(node).__name__ for name, node in graph.nodes.items()}
-    assert types == info["node_types"] == {"input": "Input", "neurons": "IF", "fanout": "Linear", "delays": "Delay",
-                                           "fanin": "Linear", "output": "Output"}
+    assert (
+        types
+        == info["node_types"]
+        == {
+            "input": "Input",
+            "neurons": "IF",
+            "fanout": "Linear",
+            "delays": "Delay",
+            "fanin": "Linear",
+            "output": "Output",
+        }
+    )
     n, m = model.graph.n_nodes, model.graph.n_edges
     assert graph.nodes["neurons"].v_threshold.shape == (n,) and graph.nodes["delays"].delay.shape == (m,)
     assert len(graph.edges) == 6 and info["neurons"] == n and info["synapses"] == m

@@ -12,8 +12,10 @@ def _no_check(w, h):
     return None
 
 
-@pytest.mark.parametrize("header", [b"P5\n7 5\n255\n", b"P5 7 5 255 ", b"P5\n# map_saver\n7\t5\n# two\n255\r",
-                                    b"P5\n7 5\n# before maxval\n255\n"])
+@pytest.mark.parametrize(
+    "header",
+    [b"P5\n7 5\n255\n", b"P5 7 5 255 ", b"P5\n# map_saver\n7\t5\n# two\n255\r", b"P5\n7 5\n# before maxval\n255\n"],
+)
 def test_p5_pixels_are_pillows(tmp_path, header):
     px = np.random.default_rng(1).integers(0, 256, (5, 7)).astype(np.uint8)
     p = tmp_path / "m.pgm"

@@ -21,8 +21,10 @@ def _map(tmp_path, rows=50, cols=70):
     img[20:24, 10:55] = 0  # a wall
     img[5, 60] = 0  # a post
     (tmp_path / "m.pgm").write_bytes(f"P5\n{cols} {rows}\n255\n".encode() + img.tobytes())
-    (tmp_path / "m.yaml").write_text(f"image: m.pgm\nresolution: {RES}\norigin: [{OX}, {OY}, {YAW}]\nnegate: 0\n"
-                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n")
+    (tmp_path / "m.yaml").write_text(
+        f"image: m.pgm\nresolution: {RES}\norigin: [{OX}, {OY}, {YAW}]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n"
+    )
     return tmp_path / "m.yaml", img == 0
 
 
@@ -43,8 +45,17 @@ def test_plan_in_the_map_frame(tmp_path, capsys):
     assert _run(capsys, "import-map", y, "-o", tmp_path / "m.npz")[0] == 0
     sx, sy = _centre(45, 3, 50)
     gx, gy = _centre(2, 66, 50)
-    rc, out, err = _run(capsys, "plan", "--model", tmp_path / "m.npz", f"--start={sx + 0.01},{sy - 0.01}",
-                        f"--goal={gx},{gy}", "--frame", "map", "--json")
+    rc, out, err = _run(
+        capsys,
+        "plan",
+        "--model",
+        tmp_path / "m.npz",
+        f"--start={sx + 0.01},{sy - 0.01}",
+        f"--goal={gx},{gy}",
+        "--frame",
+        "map",
+        "--json",
+    )
     assert rc == 0, err
     d = json.loads(out)
     assert d["path"][0] == [45, 3] and d["path"][-1] == [2, 66] and d["costs"] == "metric"
@@ -68,8 +79,9 @@ def test_bad_map_frame_points_name_the_nearest_free_pose(tmp_path, capsys, where
     _run(capsys, "import-map", y, "-o", tmp_path / "m.npz")
     x, yy = where if where is not None else _centre(21, 30, 50)  # inside the wall
     gx, gy = _centre(2, 66, 50)
-    rc, out, err = _run(capsys, "plan", "--model", tmp_path / "m.npz", f"--start={x},{yy}", f"--goal={gx},{gy}",
-                        "--frame", "map")
+    rc, out, err = _run(
+        capsys, "plan", "--model", tmp_path / "m.npz", f"--start={x},{yy}", f"--goal={gx},{gy}", "--frame", "map"
+    )
     assert rc == 2 and what in err and "nearest free pose" in err and len(err.strip().splitlines()) == 1
     nx, ny = (float(v) for v in err.strip().rsplit(" ", 1)[1].split(","))
     model = load(tmp_path / "m.npz")
@@ -80,8 +92,22 @@ def test_bad_map_frame_points_name_the_nearest_free_pose(tmp_path, capsys, where
 def test_inflated_plans_keep_the_inscribed_radius(tmp_path, capsys):
     y, occupied = _map(tmp_path)
     radius = 0.12
-    assert _run(capsys, "import-map", y, "-o", tmp_path / "i.npz", "--robot-radius", radius,
-                "--inflation-radius", 0.4, "--cost-scaling-factor", 5)[0] == 0
+    assert (
+        _run(
+            capsys,
+            "import-map",
+            y,
+            "-o",
+            tmp_path / "i.npz",
+            "--robot-radius",
+            radius,
+            "--inflation-radius",
+            0.4,
+            "--cost-scaling-factor",
+            5,
+        )[0]
+        == 0
+    )
     model = load(tmp_path / "i.npz")
     clear = distance_transform_edt(~occupied) * RES
     rc = model.graph.rowcol
@@ -98,15 +124,31 @@ def test_inflated_plans_keep_the_inscribed_radius(tmp_path, capsys):
         assert clear[p[:, 0], p[:, 1]].min() > radius
     # the same inflation at plan time on the plain import
     _run(capsys, "import-map", y, "-o", tmp_path / "m.npz")
-    out = _run(capsys, "plan", "--model", tmp_path / "m.npz", "--start", "45,3", "--goal", "2,66", "--json",
-               "--robot-radius", radius, "--inflation-radius", 0.4, "--cost-scaling-factor", 5)[1]
+    out = _run(
+        capsys,
+        "plan",
+        "--model",
+        tmp_path / "m.npz",
+        "--start",
+        "45,3",
+        "--goal",
+        "2,66",
+        "--json",
+        "--robot-radius",
+        radius,
+        "--inflation-radius",
+        0.4,
+        "--cost-scaling-factor",
+        5,
+    )[1]
     p = np.array(json.loads(out)["path"])
     assert clear[p[:, 0], p[:, 1]].min() > radius
 
 
 def test_inflation_that_leaves_no_free_cell_exits_2(tmp_path, capsys):
     y, _ = _map(tmp_path)
-    rc, out, err = _run(capsys, "import-map", y, "-o", tmp_path / "m.npz", "--robot-radius", 2.0,
-                        "--inflation-radius", 2.0)
+    rc, out, err = _run(
+        capsys, "import-map", y, "-o", tmp_path / "m.npz", "--robot-radius", 2.0, "--inflation-radius", 2.0
+    )
     assert rc == 2 and "every free cell lethal" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "m.npz").exists()

@@ -28,8 +28,11 @@ from spikenav.learning import eprop
 from spikenav.planners.base import available
 
 # 40 examples per run by default; SPIKENAV_PROPERTY_EXAMPLES=2000 for a deeper search.
-PROPERTY_SETTINGS = settings(max_examples=int(os.environ.get("SPIKENAV_PROPERTY_EXAMPLES", "40")), deadline=None,
-                             suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+PROPERTY_SETTINGS = settings(
+    max_examples=int(os.environ.get("SPIKENAV_PROPERTY_EXAMPLES", "40")),
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
 
 # Readings a faulty sensor could produce, beside ordinary ones.
 READING = st.one_of(
@@ -53,7 +56,7 @@ def random_walk(model: Model, rng: np.random.Generator, length: int) -> list[int
     node = int(rng.integers(g.n_nodes))
     walk = []
     for _ in range(length):
-        nbrs = g.indices[g.indptr[node]:g.indptr[node + 1]]
+        nbrs = g.indices[g.indptr[node] : g.indptr[node + 1]]
         if nbrs.size == 0:
             break
         node = int(rng.choice(nbrs))
@@ -70,14 +73,24 @@ def test_learned_values_and_delays_stay_in_range(seed, rows, cols, data):
     for _ in range(data.draw(st.integers(1, 6), label="updates")):
         entered = random_walk(model, rng, data.draw(st.integers(0, 8), label="walk length"))
         measured_layers = data.draw(st.lists(st.sampled_from(STANDARD_LAYERS), unique=True), label="layers measured")
-        measurements = {name: np.array(data.draw(st.lists(READING, min_size=len(entered), max_size=len(entered))))
-                        for name in measured_layers}
+        measurements = {
+            name: np.array(data.draw(st.lists(READING, min_size=len(entered), max_size=len(entered))))
+            for name in measured_layers
+        }
         first_spike = rng.integers(-1, 30, size=n)
-        elig = eprop.eligibility(first_spike, int(data.draw(st.integers(0, 40))),
-                                 tau=data.draw(st.floats(1.0, 100.0), label="tau"))
+        elig = eprop.eligibility(
+            first_spike, int(data.draw(st.integers(0, 40))), tau=data.draw(st.floats(1.0, 100.0), label="tau")
+        )
         timeout = data.draw(st.one_of(st.none(), st.integers(0, n - 1)), label="timeout node")
-        eprop.update(model.layers, model.graph, entered, measurements, elig,
-                     delta=data.draw(st.floats(0.0, 1.0), label="delta"), timeout_node=timeout)
+        eprop.update(
+            model.layers,
+            model.graph,
+            entered,
+            measurements,
+            elig,
+            delta=data.draw(st.floats(0.0, 1.0), label="delta"),
+            timeout_node=timeout,
+        )
         values = model.layers.values
         assert np.all(np.isfinite(values))
         assert values.min() >= COST_MIN and values.max() <= COST_MAX
@@ -110,9 +123,13 @@ def test_every_plan_is_a_connected_correctly_scored_path_and_leaves_the_model_al
         extra["readout"] = data.draw(st.sampled_from(["causal", "legacy"]), label="readout")
         extra["backend"] = data.draw(st.sampled_from(["engine", "reference"]), label="backend")
     # Independent facts from the graph's own arrays.
-    edge_of = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(np.repeat(np.arange(g.n_nodes), np.diff(g.indptr)),
-                                                                   g.indices))}
-    reachable = np.isfinite(shortest_path(g.to_csr_matrix(np.ones(g.n_edges)), indices=[start], unweighted=True)[0, goal])
+    edge_of = {
+        (int(a), int(b)): e
+        for e, (a, b) in enumerate(zip(np.repeat(np.arange(g.n_nodes), np.diff(g.indptr)), g.indices))
+    }
+    reachable = np.isfinite(
+        shortest_path(g.to_csr_matrix(np.ones(g.n_edges)), indices=[start], unweighted=True)[0, goal]
+    )
     try:
         res = model.plan(start, goal, layers=chosen, planner=planner, delay_resolution=k, **extra)
     except NoPathError:
@@ -126,8 +143,11 @@ def test_every_plan_is_a_connected_correctly_scored_path_and_leaves_the_model_al
     assert res.path == [tuple(int(v) for v in g.rowcol[n]) for n in nodes]
     combined = model.layers.values[[model.layers.names.index(n) for n in chosen]].sum(axis=0)
     span = combined.max() - combined.min()
-    values = (np.full_like(combined, COST_MIN) if span == 0
-              else COST_MIN + (COST_MAX - COST_MIN) * (combined - combined.min()) / span)
+    values = (
+        np.full_like(combined, COST_MIN)
+        if span == 0
+        else COST_MIN + (COST_MAX - COST_MIN) * (combined - combined.min()) / span
+    )
     assert res.normalized_cost == pytest.approx(float(values[edges].sum()), rel=1e-12, abs=1e-12)
     assert res.delay_cost == int(np.maximum(np.rint(values[edges] * k), 1).sum())
     steps = g.xy[nodes[1:]] - g.xy[nodes[:-1]]

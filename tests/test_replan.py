@@ -33,8 +33,13 @@ def _fresh(rows, cols, cost, source, lengths):
 
 
 @settings(max_examples=40, deadline=None)
-@given(rows=st.integers(2, 9), cols=st.integers(2, 9), seed=st.integers(0, 2**31), lengths=st.booleans(),
-       kind=st.sampled_from(["rise", "fall", "mixed", "remove", "return"]))
+@given(
+    rows=st.integers(2, 9),
+    cols=st.integers(2, 9),
+    seed=st.integers(0, 2**31),
+    lengths=st.booleans(),
+    kind=st.sampled_from(["rise", "fall", "mixed", "remove", "return"]),
+)
 def test_repair_equals_fresh_wave_and_dstar(rows, cols, seed, lengths, kind):
     rng = np.random.default_rng(seed)
     full = WaypointGraph.grid(rows, cols, 5.0)
@@ -69,8 +74,11 @@ def test_repair_equals_fresh_wave_and_dstar(rows, cols, seed, lengths, kind):
             path = rp.path(goal)
             np.testing.assert_array_equal(path, keep[fresh_q(s, int(np.searchsorted(keep, goal)))])
             # D* Lite on the same map (a dear edge for a removed cell) finds a path of the same cost
-            cm = CostMap(cost[full.indices].astype(np.float64) + np.where(cost[full.indices] == 0, 1e6, 0),
-                         np.maximum(cost[full.indices], 1), ("x",))
+            cm = CostMap(
+                cost[full.indices].astype(np.float64) + np.where(cost[full.indices] == 0, 1e6, 0),
+                np.maximum(cost[full.indices], 1),
+                ("x",),
+            )
             ds = DStarLitePlanner(full, cm).plan(source, goal)
             assert ds.normalized_cost == pytest.approx(float(times[goal]))
 
@@ -88,8 +96,14 @@ def test_dstar_lite_replan_agrees_after_a_patch():
     ds.plan(s, goal)
     path = rp.path(goal)
     mid = full.rowcol[path[len(path) // 2]]
-    patch = np.array([full.node((r, c)) for r in range(max(mid[0] - 2, 0), min(mid[0] + 3, rows))
-                      for c in range(max(mid[1] - 2, 0), min(mid[1] + 3, cols)) if (r, c) not in ((0, 0),)])
+    patch = np.array(
+        [
+            full.node((r, c))
+            for r in range(max(mid[0] - 2, 0), min(mid[0] + 3, rows))
+            for c in range(max(mid[1] - 2, 0), min(mid[1] + 3, cols))
+            if (r, c) not in ((0, 0),)
+        ]
+    )
     refired = rp.replan(patch, 0)
     assert 0 < refired < full.n_nodes
     into = np.isin(full.indices, patch)
@@ -217,12 +231,25 @@ def _random_replanner(seed, rows, cols, source=0):
     full = WaypointGraph.grid(rows, cols, 1.0)
     cost = rng.integers(1, 11, full.n_nodes)
     source = int(rng.integers(full.n_nodes)) if source is None else source
-    return rng, full, cost, source, Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source)
+    return (
+        rng,
+        full,
+        cost,
+        source,
+        Replanner(GridQuery.from_graph(full, cost[full.indices], full.edge_length_m), source),
+    )
 
 
 def _square(rows, cols, r0, c0, h):
-    return np.array([r * cols + c for r in range(r0 - h, r0 + h + 1) for c in range(c0 - h, c0 + h + 1)
-                     if 0 <= r < rows and 0 <= c < cols], np.int64)
+    return np.array(
+        [
+            r * cols + c
+            for r in range(r0 - h, r0 + h + 1)
+            for c in range(c0 - h, c0 + h + 1)
+            if 0 <= r < rows and 0 <= c < cols
+        ],
+        np.int64,
+    )
 
 
 def test_patch_at_the_goal_then_lifted():

@@ -95,8 +95,15 @@ def _map(seed, rows, cols, top=10):
 
 
 def _square(rows, cols, r0, c0, h):
-    return np.array([r * cols + c for r in range(r0 - h, r0 + h + 1) for c in range(c0 - h, c0 + h + 1)
-                     if 0 <= r < rows and 0 <= c < cols], np.int64)
+    return np.array(
+        [
+            r * cols + c
+            for r in range(r0 - h, r0 + h + 1)
+            for c in range(c0 - h, c0 + h + 1)
+            if 0 <= r < rows and 0 <= c < cols
+        ],
+        np.int64,
+    )
 
 
 def test_a_patch_on_the_path_and_back_with_the_queue_kept():

@@ -17,16 +17,22 @@ from spikenav.model import load, model_from_geojson
 
 
 def _node(i, x, y, **props):
-    return {"type": "Feature", "geometry": {"type": "Point", "coordinates": [x, y]},
-            "properties": {"id": i, "frame": "map", **props}}
+    return {
+        "type": "Feature",
+        "geometry": {"type": "Point", "coordinates": [x, y]},
+        "properties": {"id": i, "frame": "map", **props},
+    }
 
 
 def _edge(i, s, e, xy, cost=None, **props):
     p = {"id": i, "startid": s, "endid": e, "overridable": False, **props}
     if cost is not None:
         p["cost"] = cost
-    return {"type": "Feature", "properties": p,
-            "geometry": {"type": "MultiLineString", "coordinates": [[list(xy[s]), list(xy[e])]]}}
+    return {
+        "type": "Feature",
+        "properties": p,
+        "geometry": {"type": "MultiLineString", "coordinates": [[list(xy[s]), list(xy[e])]]},
+    }
 
 
 def nav2_like_graph(seed: int, n: int = 14):
@@ -35,9 +41,15 @@ def nav2_like_graph(seed: int, n: int = 14):
     rng = np.random.default_rng(seed)
     ids = rng.choice(np.arange(100, 400), n, replace=False)
     xy = {int(i): (float(rng.uniform(-20, 20)), float(rng.uniform(-20, 20))) for i in ids}
-    feats = [_node(int(i), *xy[int(i)], metadata={"region": {"class_type": "aisle"}},
-                   operations={"stop": {"type": "stop", "trigger": "NODE", "metadata": {"wait_for": 5.0}}})
-             for i in ids]
+    feats = [
+        _node(
+            int(i),
+            *xy[int(i)],
+            metadata={"region": {"class_type": "aisle"}},
+            operations={"stop": {"type": "stop", "trigger": "NODE", "metadata": {"wait_for": 5.0}}},
+        )
+        for i in ids
+    ]
     eid = 1000
     edges = []
     for k in range(n):  # a ring both ways keeps every node reachable
@@ -51,8 +63,12 @@ def nav2_like_graph(seed: int, n: int = 14):
         feats.append(_edge(eid if k % 9 else 1000, a, b, xy, cost, metadata={"speed_limit": 0.8}))  # repeated ids
         eid += 1
     rng.shuffle(feats)
-    return {"crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::3857"}}, "name": "graph",
-            "type": "FeatureCollection", "features": feats}
+    return {
+        "crs": {"type": "name", "properties": {"name": "urn:ogc:def:crs:EPSG::3857"}},
+        "name": "graph",
+        "type": "FeatureCollection",
+        "features": feats,
+    }
 
 
 def _write(tmp_path, doc, name="g.geojson"):
@@ -114,9 +130,17 @@ def test_every_plan_matches_networkx_multidigraph(tmp_path, seed):
 
 def test_parallel_edge_cheaper_one_wins_and_is_named(tmp_path):
     xy = {1: (0.0, 0.0), 2: (10.0, 0.0)}
-    doc = {"type": "FeatureCollection", "features": [
-        _node(1, *xy[1]), _node(2, *xy[2]),
-        _edge(7, 1, 2, xy, 9.0), _edge(7, 1, 2, xy, 2.0), _edge(8, 1, 1, xy, 1.0), _edge(9, 2, 1, xy, 5.0)]}
+    doc = {
+        "type": "FeatureCollection",
+        "features": [
+            _node(1, *xy[1]),
+            _node(2, *xy[2]),
+            _edge(7, 1, 2, xy, 9.0),
+            _edge(7, 1, 2, xy, 2.0),
+            _edge(8, 1, 1, xy, 1.0),
+            _edge(9, 2, 1, xy, 5.0),
+        ],
+    }
     m = model_from_geojson(_write(tmp_path, doc))
     res = m.plan(0, 1)
     assert res.nodes == [0, 1]
@@ -145,24 +169,57 @@ def test_model_file_keeps_the_multigraph(tmp_path):
 
 def test_edge_to_a_missing_node_is_one_line_exit_2(tmp_path):
     xy = {1: (0.0, 0.0), 2: (1.0, 0.0), 3: (2.0, 0.0)}
-    doc = {"type": "FeatureCollection", "features": [_node(1, *xy[1]), _node(2, *xy[2]), _edge(40, 1, 2, xy),
-                                                      _edge(41, 2, 3, xy)]}
+    doc = {
+        "type": "FeatureCollection",
+        "features": [_node(1, *xy[1]), _node(2, *xy[2]), _edge(40, 1, 2, xy), _edge(41, 2, 3, xy)],
+    }
     with pytest.raises(MapError, match=r"edge 41 joins 2 -> 3, but its end 3 is not a node"):
         model_from_geojson(_write(tmp_path, doc))
-    p = subprocess.run([sys.executable, "-m", "spikenav.cli", "import-graph", str(tmp_path / "g.geojson"),
-                        "-o", str(tmp_path / "m.npz")], capture_output=True, text=True)
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "spikenav.cli",
+            "import-graph",
+            str(tmp_path / "g.geojson"),
+            "-o",
+            str(tmp_path / "m.npz"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert p.returncode == 2 and p.stderr.strip().count("\n") == 0 and "edge 41" in p.stderr
     assert not (tmp_path / "m.npz").exists()
 
 
 def test_import_graph_says_what_was_unusual(tmp_path):
     p = _write(tmp_path, nav2_like_graph(4))
-    r = subprocess.run([sys.executable, "-m", "spikenav.cli", "import-graph", str(p), "-o", str(tmp_path / "m.npz")],
-                       capture_output=True, text=True, check=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "spikenav.cli", "import-graph", str(p), "-o", str(tmp_path / "m.npz")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     notes = [line for line in r.stdout.splitlines() if line.startswith("note:")]
     assert len(notes) == 1 and "self-loops" in notes[0] and "parallel edges" in notes[0]
-    r = subprocess.run([sys.executable, "-m", "spikenav.cli", "plan", "--model", str(tmp_path / "m.npz"), "--start", "0,0", "--goal", "0,6",
-                        "--json"], capture_output=True, text=True, check=True)
+    r = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "spikenav.cli",
+            "plan",
+            "--model",
+            str(tmp_path / "m.npz"),
+            "--start",
+            "0,0",
+            "--goal",
+            "0,6",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     out = json.loads(r.stdout)
     assert len(out["edge_ids"]) == len(out["path_ids"]) - 1
 
@@ -171,8 +228,10 @@ def test_shared_ids_are_keyed_as_nav2_keys_them(tmp_path):
     """Nav2's id map keeps the last node of an id; an edge may share a node's id."""
     xy = {1: (0.0, 0.0), 2: (3.0, 4.0)}
     first = _node(2, 100.0, 100.0)
-    doc = {"type": "FeatureCollection", "features": [first, _node(1, *xy[1]), _node(2, *xy[2]),
-                                                      _edge(2, 1, 2, xy), _edge(1, 2, 1, xy)]}
+    doc = {
+        "type": "FeatureCollection",
+        "features": [first, _node(1, *xy[1]), _node(2, *xy[2]), _edge(2, 1, 2, xy), _edge(1, 2, 1, xy)],
+    }
     m = model_from_geojson(_write(tmp_path, doc))
     assert m.graph.n_nodes == 3 and any("repeated node ids" in s for s in m.meta["route_graph"]["notes"])
     res = m.plan(resolve_waypoint(m, 1), resolve_waypoint(m, 2))

@@ -121,8 +121,12 @@ PACKAGE_MOVES: dict[str, str] = {
 
 #: Package __init__ files of packages that are split or merged: they hold only a docstring and
 #: give way to the new package's generated one. Any code in them stops the script.
-DROP_INITS = {"spikenav.io": "spikenav.formats", "spikenav.experiments": "spikenav.paper",
-              "spikenav.reproduce": "spikenav.paper", "spikenav.commands": "spikenav.cli"}
+DROP_INITS = {
+    "spikenav.io": "spikenav.formats",
+    "spikenav.experiments": "spikenav.paper",
+    "spikenav.reproduce": "spikenav.paper",
+    "spikenav.commands": "spikenav.cli",
+}
 
 #: Package data that moves with the module reading it (path below src/spikenav).
 DATA_MOVES = {"data_registry.tsv": "formats/authors/data_registry.tsv"}
@@ -143,39 +147,37 @@ EXTRA_SHIMS = ("spikenav.errors", "spikenav.limits", "spikenav.io.atomic")
 
 PACKAGE_DOCS: dict[str, str] = {
     "spikenav.core": "The nouns every layer shares: the waypoint graph, the cost layers, "
-                     "the errors and the input limits.\n\nNothing here imports another spikenav package "
-                     "except :mod:`spikenav._util`.",
+    "the errors and the input limits.\n\nNothing here imports another spikenav package "
+    "except :mod:`spikenav._util`.",
     "spikenav.worlds": None,  # keeps the old spikenav.world docstring (the registry)
     "spikenav.worlds.park": "The synthetic park: the kinematic simulator the agent trains in (config, "
-                            "terrain, faults, lidar, legs and its compiled kernels).",
+    "terrain, faults, lidar, legs and its compiled kernels).",
     "spikenav.worlds.aldrich": "The Aldrich Park twin: the park rebuilt from the authors' learned network "
-                               "(:mod:`.twin`), fitted (:mod:`.fit`) and driven (:mod:`.world`).",
+    "(:mod:`.twin`), fitted (:mod:`.fit`) and driven (:mod:`.world`).",
     "spikenav.formats": "File formats: our model files, the authors' files, Nav2 maps, bags, Foxglove "
-                        "logs and NIR.\n\nEvery reader checks its input and raises a "
-                        ":class:`~spikenav.core.errors.SpikenavError` subclass; every writer is atomic.",
+    "logs and NIR.\n\nEvery reader checks its input and raises a "
+    ":class:`~spikenav.core.errors.SpikenavError` subclass; every writer is atomic.",
     "spikenav.formats.authors": "The authors' released data, read safely: network pickles (never through "
-                                "``pickle``), route logs, and where the data is (``spikenav data fetch``).",
+    "``pickle``), route logs, and where the data is (``spikenav data fetch``).",
     "spikenav.formats.bags": "ROS bags (ROS 1 and ROS 2, through rosbags): topic mapping, reading into "
-                             "typed streams, writing, and checking a damaged file.",
+    "typed streams, writing, and checking a damaged file.",
     "spikenav.formats.foxglove": "Foxglove: MCAP logs of a run and the live WebSocket server.",
     "spikenav.formats.nir": "The SWP network in NIR (Neuromorphic Intermediate Representation): export, "
-                            "and the planner rebuilt from a NIR file.",
-    "spikenav.runs": "The state of a run on disk: the run folder, the trial store and the recording of "
-                     "a training run.",
+    "and the planner rebuilt from a NIR file.",
+    "spikenav.runs": "The state of a run on disk: the run folder, the trial store and the recording of a training run.",
     "spikenav.paper": "The paper's tables and figures: the evaluation engine, the statistics, and each "
-                      "result from simulation (``*_sim``) next to the same result from the authors' "
-                      "data (``*_authors``).\n\nEvery function returns plain dicts of builtins "
-                      "(JSON-ready); figures are drawn by :mod:`spikenav.report.figures`.",
+    "result from simulation (``*_sim``) next to the same result from the authors' "
+    "data (``*_authors``).\n\nEvery function returns plain dicts of builtins "
+    "(JSON-ready); figures are drawn by :mod:`spikenav.report.figures`.",
     "spikenav.gym": "``spikenav/Park-v0``, a Gymnasium environment over any world "
-                    "(:mod:`.env`), registered by ``import spikenav`` without importing Gymnasium "
-                    "(:mod:`.registration`).",
-    "spikenav.ros": "spikenav on ROS: :mod:`.ros1` (rospy, a real roscore) and :mod:`.ros2` (DDS "
-                    "without rclpy).",
+    "(:mod:`.env`), registered by ``import spikenav`` without importing Gymnasium "
+    "(:mod:`.registration`).",
+    "spikenav.ros": "spikenav on ROS: :mod:`.ros1` (rospy, a real roscore) and :mod:`.ros2` (DDS without rclpy).",
     "spikenav.ros.ros2": "spikenav on ROS 2 over DDS (Cyclone DDS), without rclpy: messages, topics, "
-                         "tf, the node and the simulated park.",
+    "tf, the node and the simulated park.",
     "spikenav.cli": "``spikenav <command>``: the command-line interface.\n\n:mod:`.main` builds the "
-                    "parser and runs a command; every other module is one command and provides "
-                    "``register(subparsers)``. ``python -m spikenav.cli`` runs :mod:`.__main__`.",
+    "parser and runs a command; every other module is one command and provides "
+    "``register(subparsers)``. ``python -m spikenav.cli`` runs :mod:`.__main__`.",
     "spikenav._util": None,  # keeps its own
 }
 
@@ -261,15 +263,18 @@ Why these names:
 """
 
 
-ARCH_EDITS = [(
-    "Around the loop: file formats (`io/`, `maps/`), runs and their trial store (`io/runfolder.py`,\n"
-    "`io/trialstore.py`), the evaluation of the paper's tables and figures (`experiments/`,\n"
-    "`reproduce/`), the report and viewer (`report/`, `viewer/`), benchmarks (`bench/`), sweeps\n"
-    "(`sweep/`), and the command line (`cli.py`, `commands/`, one module per command).",
-    "Around the loop: file formats (`formats/`), runs and their trial store (`runs/`), the\n"
-    "evaluation of the paper's tables and figures (`paper/`), the report and viewer (`report/`,\n"
-    "`viewer/`), benchmarks (`bench/`), sweeps (`sweep/`), and the command line (`cli/`, one module\n"
-    "per command). The layout below says where each piece lives.")]
+ARCH_EDITS = [
+    (
+        "Around the loop: file formats (`io/`, `maps/`), runs and their trial store (`io/runfolder.py`,\n"
+        "`io/trialstore.py`), the evaluation of the paper's tables and figures (`experiments/`,\n"
+        "`reproduce/`), the report and viewer (`report/`, `viewer/`), benchmarks (`bench/`), sweeps\n"
+        "(`sweep/`), and the command line (`cli.py`, `commands/`, one module per command).",
+        "Around the loop: file formats (`formats/`), runs and their trial store (`runs/`), the\n"
+        "evaluation of the paper's tables and figures (`paper/`), the report and viewer (`report/`,\n"
+        "`viewer/`), benchmarks (`bench/`), sweeps (`sweep/`), and the command line (`cli/`, one module\n"
+        "per command). The layout below says where each piece lives.",
+    )
+]
 
 
 # --------------------------------------------------------------------------------------------
@@ -304,7 +309,7 @@ def is_generated_init(path: Path) -> bool:
     """A package __init__ this script wrote (``spikenav/ros/__init__.py`` after the move)."""
     if path.name != "__init__.py":
         return False
-    dotted = ".".join(path.parent.parts[path.parent.parts.index("spikenav"):])
+    dotted = ".".join(path.parent.parts[path.parent.parts.index("spikenav") :])
     return path.read_text(encoding="utf-8") == generated_init(dotted)
 
 
@@ -327,8 +332,9 @@ def new_place(rel: str) -> str | None:
     for old in sorted(PACKAGE_MOVES, key=len, reverse=True):
         new = PACKAGE_MOVES[old]
         if (dotted_dir == old or dotted_dir.startswith(old + ".")) and not (
-                dotted_dir == new or dotted_dir.startswith(new + ".")):
-            return new.replace(".", "/") + rel[len(old.replace(".", "/")):]
+            dotted_dir == new or dotted_dir.startswith(new + ".")
+        ):
+            return new.replace(".", "/") + rel[len(old.replace(".", "/")) :]
     return None
 
 
@@ -381,9 +387,11 @@ def dotted_map(moves: dict[str, str], drops: list[str]) -> dict[str, str]:
 TOKEN = re.compile(r"(?<![\w./-])spikenav(?:\.[A-Za-z_]\w*)+")
 SRC_PATH = re.compile(r"(?<![\w.])((?:src/)?)(spikenav/(?:\w+/)*\w+\.py)\b")
 #: ``from spikenav.x import a, b as c`` anywhere (a code string), else a dotted name.
-TEXT_REF = re.compile(r"(?<![\w.])from[ \t]+(?P<fmod>spikenav[\w.]*)[ \t]+import[ \t]+"
-                      r"(?P<fnames>\w+(?:[ \t]+as[ \t]+\w+)?(?:[ \t]*,[ \t]*\w+(?:[ \t]+as[ \t]+\w+)?)*)"
-                      r"|" + TOKEN.pattern)
+TEXT_REF = re.compile(
+    r"(?<![\w.])from[ \t]+(?P<fmod>spikenav[\w.]*)[ \t]+import[ \t]+"
+    r"(?P<fnames>\w+(?:[ \t]+as[ \t]+\w+)?(?:[ \t]*,[ \t]*\w+(?:[ \t]+as[ \t]+\w+)?)*)"
+    r"|" + TOKEN.pattern
+)
 #: A whole ``from spikenav.x import a, b as c`` on one line (docs, doctests); others are plain text.
 FROM_LINE = re.compile(r"^([ \t>]*)from\s+(spikenav[\w.]*)\s+import\s+([\w ,]+?)([ \t]*(?:#.*)?)$", re.M)
 PARENTS = re.compile(r"(Path\(__file__\)(?:\.resolve\(\))?\.parents\[)(\d+)(\])")
@@ -391,9 +399,9 @@ PARENTS = re.compile(r"(Path\(__file__\)(?:\.resolve\(\))?\.parents\[)(\d+)(\])"
 
 class Rewriter:
     def __init__(self, names: dict[str, str], files: dict[str, str], modules: dict[str, bool]):
-        self.names = names          # old dotted -> new dotted (moved this run)
-        self.files = files          # old path below src -> new path below src
-        self.modules = modules      # every module name of the old tree -> is it a package
+        self.names = names  # old dotted -> new dotted (moved this run)
+        self.files = files  # old path below src -> new path below src
+        self.modules = modules  # every module name of the old tree -> is it a package
 
     def dotted(self, name: str, exact_ok: bool = False) -> str:
         """Longest moved prefix of dotted ``name`` replaced."""
@@ -409,10 +417,14 @@ class Rewriter:
     def text(self, s: str) -> str:
         def tok(m: re.Match) -> str:
             if m.group("fmod"):  # ``from spikenav.x import y`` inside a string or prose: one line
-                items = [(b[0], b[2] if len(b) == 3 else None) for b in (p.split() for p in m.group("fnames").split(","))]
-                return "; ".join(f"from {mod} import " + ", ".join(f"{n} as {a}" if a else n for n, a in its)
-                                 for mod, its in self.from_import(m.group("fmod"), items))
-            following = s[m.end():m.end() + 1]
+                items = [
+                    (b[0], b[2] if len(b) == 3 else None) for b in (p.split() for p in m.group("fnames").split(","))
+                ]
+                return "; ".join(
+                    f"from {mod} import " + ", ".join(f"{n} as {a}" if a else n for n, a in its)
+                    for mod, its in self.from_import(m.group("fmod"), items)
+                )
+            following = s[m.end() : m.end() + 1]
             return self.dotted(m.group(0), exact_ok=following == ":")
 
         s = TEXT_REF.sub(tok, s)
@@ -477,7 +489,7 @@ class Rewriter:
             if old_module is None:
                 return None
             base = old_module.split(".") if is_pkg else old_module.split(".")[:-1]
-            base = base[:len(base) - node.level + 1]
+            base = base[: len(base) - node.level + 1]
             module = ".".join(base + ([module] if module else []))
         if not module.startswith("spikenav"):
             return None
@@ -500,6 +512,7 @@ class Rewriter:
 
     def short_paths(self, s: str) -> str:
         """Docs: backticked paths below spikenav/ (```world/leg.py```, ```io/```) to their new place."""
+
         def sub(m: re.Match) -> str:
             short = m.group(1)
             if short.endswith("/"):
@@ -513,6 +526,7 @@ class Rewriter:
 
     def markdown(self, s: str) -> str:
         """Text files: ``from x import y`` lines through the import rules, the rest as text."""
+
         def line(m: re.Match) -> str:
             indent, module, names = m.group(1), m.group(2), m.group(3)
             items = []
@@ -525,8 +539,10 @@ class Rewriter:
                 else:
                     return self.text(m.group(0))
             groups = self.from_import(module, items)
-            return "\n".join(indent + f"from {mod} import " + ", ".join(f"{n} as {a}" if a else n for n, a in its)
-                             for mod, its in groups) + m.group(4)
+            return "\n".join(
+                indent + f"from {mod} import " + ", ".join(f"{n} as {a}" if a else n for n, a in its)
+                for mod, its in groups
+            ) + m.group(4)
 
         return FROM_LINE.sub(line, self.text_keep(s))
 
@@ -643,8 +659,9 @@ def changelog_edit(text: str) -> str:
 def architecture_edits(text: str) -> str:
     """The old layer table and the plan for this move give way to the layout block (it holds both)."""
     for heading in ("## Layers of the code", "## Where this is going"):
-        text = re.sub(re.escape(heading) + r"\n.*?(?=^## |^" + re.escape(ARCH_BEGIN) + r"|\Z)", "", text,
-                      flags=re.S | re.M)
+        text = re.sub(
+            re.escape(heading) + r"\n.*?(?=^## |^" + re.escape(ARCH_BEGIN) + r"|\Z)", "", text, flags=re.S | re.M
+        )
     for before, after in ARCH_EDITS:
         text = text.replace(before, after)
     return text
@@ -652,7 +669,9 @@ def architecture_edits(text: str) -> str:
 
 def git_commit(root: Path, message: str) -> None:
     """Commit the result (two commits: the moves stay renames in git's eyes, the shims come after)."""
-    subprocess.run(["find", "src", "-name", "__pycache__", "-prune", "-exec", "rm", "-rf", "{}", "+"], cwd=root, check=True)
+    subprocess.run(
+        ["find", "src", "-name", "__pycache__", "-prune", "-exec", "rm", "-rf", "{}", "+"], cwd=root, check=True
+    )
     run(["git", "add", "-A", *(p for p in (*TEXT_DIRS, *TEXT_FILES, "CHANGELOG.md") if (root / p).exists())], root)
     run(["git", "commit", "-q", "--no-verify", "-m", message], root)
 
@@ -750,10 +769,12 @@ def main(argv: list[str]) -> int:
             write(init, generated_init(dotted))
         elif doc and not init.read_text(encoding="utf-8").lstrip().startswith(('"""', "'''", 'r"""')):
             write(init, f'"""{doc}"""\n' + init.read_text(encoding="utf-8"))
-    write(src / "spikenav/cli/__main__.py",
-          '"""``python -m spikenav.cli``: the same as the ``spikenav`` command."""\n\n'
-          "from spikenav.cli.main import main\n\n"
-          'if __name__ == "__main__":\n    raise SystemExit(main())\n')
+    write(
+        src / "spikenav/cli/__main__.py",
+        '"""``python -m spikenav.cli``: the same as the ``spikenav`` command."""\n\n'
+        "from spikenav.cli.main import main\n\n"
+        'if __name__ == "__main__":\n    raise SystemExit(main())\n',
+    )
 
     # 6: the layout section of docs/architecture.md
     arch = root / "docs/architecture.md"
@@ -771,9 +792,12 @@ def main(argv: list[str]) -> int:
         write(changelog, changelog_edit(changelog.read_text(encoding="utf-8")))
 
     if commit and moves:
-        git_commit(root, "relayout: the package in the layout of issue 28 (moves and rewrites by relayout.py)\n\n"
-                   "Relative imports made absolute, modules moved with git mv, references rewritten; see\n"
-                   "docs/architecture.md, Layout. Nothing else changes.")
+        git_commit(
+            root,
+            "relayout: the package in the layout of issue 28 (moves and rewrites by relayout.py)\n\n"
+            "Relative imports made absolute, modules moved with git mv, references rewritten; see\n"
+            "docs/architecture.md, Layout. Nothing else changes.",
+        )
 
     # 5: shims at the old README-named paths (their parent packages become stubs)
     for old, new in shims.items():
@@ -786,7 +810,9 @@ def main(argv: list[str]) -> int:
             parent = ".".join(parts[:k])
             if not parent_init.exists():
                 forwards = parent in names and parent not in DROP_INITS
-                write(parent_init, shim_source(parent, names[parent], True) if forwards else stub_package_source(parent))
+                write(
+                    parent_init, shim_source(parent, names[parent], True) if forwards else stub_package_source(parent)
+                )
     if shims or (root / "tests/test_layout_shims.py").exists():
         write(root / "tests/test_layout_shims.py", SHIM_TEST)
 
@@ -794,13 +820,19 @@ def main(argv: list[str]) -> int:
         git_commit(root, "relayout: old import paths README.md documented keep working, with a DeprecationWarning")
 
     run(["git", "add", "-A", "src", "tests", "docs"], root)
-    subprocess.run(["find", "src", "-name", "__pycache__", "-prune", "-exec", "rm", "-rf", "{}", "+"], cwd=root, check=True)
+    subprocess.run(
+        ["find", "src", "-name", "__pycache__", "-prune", "-exec", "rm", "-rf", "{}", "+"], cwd=root, check=True
+    )
     subprocess.run(["find", "src", "-mindepth", "1", "-type", "d", "-empty", "-delete"], cwd=root, check=True)
-    unmapped = sorted(f for f in run(["git", "ls-files", "src/spikenav"], root).split("\n")
-                      if f.count("/") == 2 and f.endswith(".py") and not is_stub(root / f)
-                      and f.rsplit("/", 1)[1] != "__init__.py")
-    print(f"relayout: {len(moves)} files moved, {len(drops)} removed, {changed} files rewritten, "
-          f"{len(shims)} shims; top-level modules left: {', '.join(unmapped) or 'none'}")
+    unmapped = sorted(
+        f
+        for f in run(["git", "ls-files", "src/spikenav"], root).split("\n")
+        if f.count("/") == 2 and f.endswith(".py") and not is_stub(root / f) and f.rsplit("/", 1)[1] != "__init__.py"
+    )
+    print(
+        f"relayout: {len(moves)} files moved, {len(drops)} removed, {changed} files rewritten, "
+        f"{len(shims)} shims; top-level modules left: {', '.join(unmapped) or 'none'}"
+    )
     return 0
 
 

@@ -80,6 +80,18 @@ def from_nir(path_or_graph):
 
 
 __all__ = [
-    "Calibration", "CostLayers", "CostMap", "LegacyFormatError", "Model", "ModelFileError", "NoPathError",
-    "PlanResult", "SpikenavError", "WaypointGraph", "from_nir", "import_legacy", "load", "__version__",
+    "Calibration",
+    "CostLayers",
+    "CostMap",
+    "LegacyFormatError",
+    "Model",
+    "ModelFileError",
+    "NoPathError",
+    "PlanResult",
+    "SpikenavError",
+    "WaypointGraph",
+    "from_nir",
+    "import_legacy",
+    "load",
+    "__version__",
 ]

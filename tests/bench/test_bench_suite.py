@@ -70,7 +70,13 @@ def test_park_query_names_what_each_side_computes():
     report = run_suite(select("park-query"), quick=True)
     c = report["cases"][0]
     assert c["verified"] and c["inner_s"] > 0 and c["ratio_inner"] > 0
-    assert set(c["computes"]) >= {"Model.plan", "PathQuery", "scipy dijkstra", "igraph", "networkx astar",
-                                  "networkx bidirectional"}
+    assert set(c["computes"]) >= {
+        "Model.plan",
+        "PathQuery",
+        "scipy dijkstra",
+        "igraph",
+        "networkx astar",
+        "networkx bidirectional",
+    }
     assert "point to point" in c["computes"]["igraph"] and "single-source" in c["computes"]["scipy dijkstra"]
     assert not any("not run" in n for case in report["cases"] for n in case["notes"])

@@ -21,8 +21,10 @@ def _map(tmp_path):
     img = rng.choice(np.array([254, 254, 230, 200, 150], np.uint8), size=(H, W))
     img[5:25, 20] = 0  # a wall
     (tmp_path / "m.pgm").write_bytes(f"P5\n{W} {H}\n255\n".encode() + img.tobytes())
-    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.05\norigin: [1, 2, 0]\nnegate: 0\n"
-                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n")
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nresolution: 0.05\norigin: [1, 2, 0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n"
+    )
     return tmp_path / "m.yaml", img
 
 
@@ -38,9 +40,15 @@ def _farthest_cost(img):
     H, W = img.shape
     ids = -np.ones((H, W), int)
     ids[free] = np.arange(free.sum())
-    into = [cost[r, c] for r in range(H) for c in range(W) if free[r, c]
-            for dr in (-1, 0, 1) for dc in (-1, 0, 1) if (dr or dc) and 0 <= r - dr < H and 0 <= c - dc < W
-            and free[r - dr, c - dc]]
+    into = [
+        cost[r, c]
+        for r in range(H)
+        for c in range(W)
+        if free[r, c]
+        for dr in (-1, 0, 1)
+        for dc in (-1, 0, 1)
+        if (dr or dc) and 0 <= r - dr < H and 0 <= c - dc < W and free[r - dr, c - dc]
+    ]
     lo, hi = min(into), max(into)
     A = lil_matrix((free.sum(),) * 2)
     for r in range(H):

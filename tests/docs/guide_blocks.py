@@ -56,9 +56,7 @@ class Block:
         """Why this block cannot run here, or None."""
         for name in self.needs:
             if name not in NEEDS:
-                raise ValueError(
-                    f"{self.guide}:{self.line}: unknown need {name!r} (known: {sorted(NEEDS)})"
-                )
+                raise ValueError(f"{self.guide}:{self.line}: unknown need {name!r} (known: {sorted(NEEDS)})")
             here, why = NEEDS[name]
             if not here():
                 return why
@@ -104,20 +102,12 @@ def guide_env(bindir: Path) -> dict[str, str]:
     return env
 
 
-def run_block(
-    block: Block, cwd: Path, env: dict[str, str], timeout: float = 600
-) -> subprocess.CompletedProcess:
+def run_block(block: Block, cwd: Path, env: dict[str, str], timeout: float = 600) -> subprocess.CompletedProcess:
     """Run one block in ``cwd`` (bash with -euo pipefail; python with this interpreter)."""
     script = cwd / f".block_{block.line}.{'sh' if block.lang == 'bash' else 'py'}"
     script.write_text(block.code, encoding="utf-8")
-    cmd = (
-        ["bash", "-euo", "pipefail", str(script)]
-        if block.lang == "bash"
-        else [sys.executable, str(script)]
-    )
+    cmd = ["bash", "-euo", "pipefail", str(script)] if block.lang == "bash" else [sys.executable, str(script)]
     try:
-        return subprocess.run(
-            cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout
-        )
+        return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
     finally:
         script.unlink(missing_ok=True)

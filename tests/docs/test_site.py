@@ -35,9 +35,7 @@ for _name in (
     pytest.importorskip(_name, reason=f"{_name} is not installed (pip install spikenav[docs])")
 
 # The report's page watcher; the `browser` fixture itself is tests/conftest.py's (one per process).
-_spec = importlib.util.spec_from_file_location(
-    "_report_browser", REPO / "tests" / "report" / "conftest.py"
-)
+_spec = importlib.util.spec_from_file_location("_report_browser", REPO / "tests" / "report" / "conftest.py")
 _report_browser = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(_report_browser)
 Watched = _report_browser.Watched
@@ -63,12 +61,9 @@ def site(tmp_path_factory) -> Path:
         cwd=REPO,
         capture_output=True,
         text=True,
-        env=_report_browser.os.environ
-        | {"DISABLE_MKDOCS_2_WARNING": "true", "NO_MKDOCS_2_WARNING": "1"},
+        env=_report_browser.os.environ | {"DISABLE_MKDOCS_2_WARNING": "true", "NO_MKDOCS_2_WARNING": "1"},
     )
-    assert done.returncode == 0, (
-        f"mkdocs build --strict failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}"
-    )
+    assert done.returncode == 0, f"mkdocs build --strict failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}"
     return out
 
 
@@ -104,10 +99,7 @@ def _public_modules() -> set[str]:
 def test_api_reference_has_a_page_per_public_module(site):
     modules = _public_modules()
     assert {"spikenav", "spikenav.swp", "spikenav.planners"} <= modules
-    pages = {
-        ".".join(p.parent.relative_to(site / "reference").parts)
-        for p in (site / "reference").rglob("index.html")
-    }
+    pages = {".".join(p.parent.relative_to(site / "reference").parts) for p in (site / "reference").rglob("index.html")}
     assert pages - {"SUMMARY"} == modules  # SUMMARY: the generated navigation, a page of its own
     page = (site / "reference" / "spikenav" / "index.html").read_text(encoding="utf-8")
     assert 'id="spikenav.Model"' in page or 'id="spikenav.load"' in page
@@ -116,10 +108,7 @@ def test_api_reference_has_a_page_per_public_module(site):
 def test_no_raw_sphinx_roles(site):
     roles = (":class:`", ":func:`", ":meth:`", ":mod:`", ":attr:`", ":data:`")
     raw = [
-        f"{p.relative_to(site)}: {r}"
-        for p in site.rglob("*.html")
-        for r in roles
-        if r in p.read_text(encoding="utf-8")
+        f"{p.relative_to(site)}: {r}" for p in site.rglob("*.html") for r in roles if r in p.read_text(encoding="utf-8")
     ]
     assert not raw, raw[:10]
 
@@ -157,11 +146,7 @@ def _crawl(base: str):
         parsed = _Page()
         parsed.feed(body.decode("utf-8"))
         ids[url], links[url] = parsed.ids, [urljoin(url, href) for href in parsed.links]
-        todo.extend(
-            u
-            for u in (urldefrag(link).url for link in links[url])
-            if u.startswith(base) and u not in status
-        )
+        todo.extend(u for u in (urldefrag(link).url for link in links[url]) if u.startswith(base) and u not in status)
     return status, ids, links
 
 
@@ -191,11 +176,7 @@ def _browser_pages(site: Path, base: str) -> list[str]:
     for index in sorted(site.rglob("index.html")):
         rel = index.parent.relative_to(site)
         in_api = rel.parts[:1] == ("reference",)
-        if (
-            not in_api
-            or rel.parts[-1] == "SUMMARY"
-            or (REPO / "src" / Path(*rel.parts[1:]) / "__init__.py").is_file()
-        ):
+        if not in_api or rel.parts[-1] == "SUMMARY" or (REPO / "src" / Path(*rel.parts[1:]) / "__init__.py").is_file():
             pages.append(urljoin(base, rel.as_posix() + "/").replace("/./", "/"))
     return pages
 

@@ -35,11 +35,19 @@ def reference(graph, costmap, planner, min_grid_distance):
     batch = run_planner(graph, costmap, planner, S, G)
     sc = batch.score(graph, costmap)
     f = batch.found
-    return sc, f, {
-        "n": int(f.sum()), "length_m": float(np.mean(sc["length_m"][f])), "normalized_cost": float(np.mean(sc["normalized_cost"][f])),
-        "delay_cost": float(np.mean(sc["delay_cost"][f])), "length_m_sd": float(np.std(sc["length_m"][f], ddof=1)),
-        "normalized_cost_sd": float(np.std(sc["normalized_cost"][f], ddof=1)), "unreachable": int((~f).sum()),
-    }
+    return (
+        sc,
+        f,
+        {
+            "n": int(f.sum()),
+            "length_m": float(np.mean(sc["length_m"][f])),
+            "normalized_cost": float(np.mean(sc["normalized_cost"][f])),
+            "delay_cost": float(np.mean(sc["delay_cost"][f])),
+            "length_m_sd": float(np.std(sc["length_m"][f], ddof=1)),
+            "normalized_cost_sd": float(np.std(sc["normalized_cost"][f], ddof=1)),
+            "unreachable": int((~f).sum()),
+        },
+    )
 
 
 @pytest.mark.parametrize("planner", TREE_PLANNERS)
@@ -88,12 +96,15 @@ def test_synthetic_model_is_seeded():
     assert a.graph.n_nodes == 64 and a.layers.values.min() >= 1 and a.layers.values.max() <= 10
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"planners": ["astar"]}, "tree planners"),
-    ({"planners": []}, "at least one"),
-    ({"chunk_size": 0}, "chunk size"),
-    ({"min_grid_distance": -1}, "distance"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"planners": ["astar"]}, "tree planners"),
+        ({"planners": []}, "at least one"),
+        ({"chunk_size": 0}, "chunk size"),
+        ({"min_grid_distance": -1}, "distance"),
+    ],
+)
 def test_bad_settings_raise_typed_errors(kwargs, match):
     graph, costmap = disconnected_map()
     with pytest.raises(ExhaustiveError, match=match):

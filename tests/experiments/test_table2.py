@@ -42,7 +42,9 @@ def test_table2_small_map_equals_brute_force():
             bd = min(bd, sum(G.edges[e]["d"] for e in es))
         best_v.append(bv)
         best_d.append(bd)
-    res = evaluate_pairs(graph, cm, planners=["swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "naive", "dstar_lite"])
+    res = evaluate_pairs(
+        graph, cm, planners=["swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "naive", "dstar_lite"]
+    )
     assert res["_meta"]["n_pairs"] == len(S_)
     assert res["dijkstra"]["normalized_cost"] == pytest.approx(np.mean(best_v), rel=1e-12)
     assert res["astar_admissible"]["normalized_cost"] == pytest.approx(np.mean(best_v), rel=1e-12)

@@ -33,11 +33,21 @@ def _map(d: Path, name: str, **fields) -> None:
 
 
 def _graph(ids=(0, 1), layers=None) -> str:
-    nodes = [{"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(k), 0.0]},
-              "properties": {"id": i}} for k, i in enumerate(ids)]
-    edge = {"type": "Feature", "geometry": {"type": "MultiLineString", "coordinates": [[[0, 0], [1, 0]]]},
-            "properties": {"id": 99, "startid": ids[0], "endid": ids[1], "cost": 1.0,
-                           "metadata": {"layers": layers} if layers else {}}}
+    nodes = [
+        {"type": "Feature", "geometry": {"type": "Point", "coordinates": [float(k), 0.0]}, "properties": {"id": i}}
+        for k, i in enumerate(ids)
+    ]
+    edge = {
+        "type": "Feature",
+        "geometry": {"type": "MultiLineString", "coordinates": [[[0, 0], [1, 0]]]},
+        "properties": {
+            "id": 99,
+            "startid": ids[0],
+            "endid": ids[1],
+            "cost": 1.0,
+            "metadata": {"layers": layers} if layers else {},
+        },
+    }
     return json.dumps({"type": "FeatureCollection", "features": nodes + [edge]})
 
 
@@ -58,6 +68,7 @@ LEARN = ["learn-bag", "drive.bag", "--model", "m.npz", "-o", "m2.npz"]
 
 def _cases():
     """(name, argv, expect, setup) of every finding; setup(d) adds the case's own files."""
+
     def fifo(name):
         return lambda d: os.mkfifo(d / name)
 
@@ -86,42 +97,96 @@ def _cases():
     for f in ("model.npz", "config.json", "trials.sqlite"):
         yield f"view-over-run-{f}", ["view", "run", "-o", f"run/{f}"], [2], None
     yield "import-map-over-image", ["import-map", "base.yaml", "-o", "base_img.pgm"], [2], lambda d: _map(d, "base")
-    yield "import-map-over-mask-image", ["import-map", "base.yaml", "--mask", "k=mask.yaml", "-o", "mask_img.pgm"], [2], \
-        lambda d: (_map(d, "base"), _map(d, "mask"))
+    yield (
+        "import-map-over-mask-image",
+        ["import-map", "base.yaml", "--mask", "k=mask.yaml", "-o", "mask_img.pgm"],
+        [2],
+        lambda d: (_map(d, "base"), _map(d, "mask")),
+    )
     yield "train-into-users-folder", ["train", "--trials", "1", "--out", "mine"], [2], user_folder
     yield "train-mcap-is-run-model", ["train", "--trials", "1", "--out", "run2", "--mcap", "run2/model.npz"], [2], None
-    yield "train-bag-is-mcap", ["train", "--trials", "1", "--out", "run2", "--bag", "x.bag", "--mcap", "x.bag"], [2], None
-    yield "train-bag-is-run-model", ["train", "--trials", "1", "--out", "run2", "--bag", "run2/model.npz",
-                                     "--bag-format", "sqlite3"], [2], None
+    yield (
+        "train-bag-is-mcap",
+        ["train", "--trials", "1", "--out", "run2", "--bag", "x.bag", "--mcap", "x.bag"],
+        [2],
+        None,
+    )
+    yield (
+        "train-bag-is-run-model",
+        ["train", "--trials", "1", "--out", "run2", "--bag", "run2/model.npz", "--bag-format", "sqlite3"],
+        [2],
+        None,
+    )
     yield "out-through-symlink", ["show", "--model", "m.npz", "-o", "fig.svg"], [2], link_out
     yield "view-default-page-users", ["view", "m.npz"], [2], users("m.html")
     yield "legs-table-users", LEARN, [2], users("m2.legs.csv")
     yield "export-map-pgm-users", ["export-map", "--model", "m.npz", "-o", "out.yaml"], [2], users("out.pgm")
     yield "fetch-timeout-inf", ["data", "fetch", "--timeout", "inf", "--dir", "cache"], [2], None
-    yield "fetch-target-fifo", ["data", "fetch", "--only", "network", "--dir", "cache", "--base-url",
-                                "http://127.0.0.1:9", "--timeout", "2"], [2], \
-        lambda d: ((d / "cache").mkdir(), os.mkfifo(d / "cache" / "fixed_wgts.pkl"))
+    yield (
+        "fetch-target-fifo",
+        ["data", "fetch", "--only", "network", "--dir", "cache", "--base-url", "http://127.0.0.1:9", "--timeout", "2"],
+        [2],
+        lambda d: ((d / "cache").mkdir(), os.mkfifo(d / "cache" / "fixed_wgts.pkl")),
+    )
     yield "bag-is-fifo", ["learn-bag", "pipe.bag", "--model", "m.npz", "-o", "m2.npz"], [2], fifo("pipe.bag")
     yield "topics-is-fifo", LEARN + ["--topics", "pipe.toml"], [2], fifo("pipe.toml")
     yield "plan-start-26-digits", ["plan", "--model", "m.npz", "--start", "9" * 26 + ",0", "--goal", "1,1"], [2], None
     yield "plan-start-arabic-indic", ["plan", "--model", "m.npz", "--start", "٣,٤", "--goal", "1,1"], [2], None
-    yield "resolution-400-digits", ["import-map", "base.yaml", "-o", "o.npz"], [2], lambda d: _map(d, "base", resolution="9" * 400)
-    yield "resolution-1e300", ["import-map", "base.yaml", "-o", "o.npz"], [2], lambda d: _map(d, "base", resolution="1.0e+300")
-    yield "origin-400-digits", ["import-map", "base.yaml", "-o", "o.npz"], [2], \
-        lambda d: _map(d, "base", origin=f"[{'9' * 400}, 0, 0]")
-    yield "threshold-400-digits", ["import-map", "base.yaml", "-o", "o.npz"], [2], \
-        lambda d: _map(d, "base", occupied_thresh="9" * 400)
-    yield "graph-id-over-2-63", ["import-graph", "g.geojson", "-o", "o.npz"], [2], \
-        lambda d: (d / "g.geojson").write_text(_graph(ids=(0, 2**64)))
-    yield "graph-70-layers", ["import-graph", "g.geojson", "-o", "o.npz"], [2], \
-        lambda d: (d / "g.geojson").write_text(_graph(layers={f"l{k}": 1.0 for k in range(70)}))
-    yield "import-map-70-masks", ["import-map", "k0.yaml", "-o", "o.npz"] + [a for k in range(1, 70) for a in
-                                                                             ("--mask", f"m{k}=k{k}.yaml")], [2], masks70
-    yield "toml-origin-400-digits", LEARN + ["--topics", "t.toml"], [2], \
-        lambda d: (d / "t.toml").write_text(f"[frame]\norigin = [{'9' * 400}, 0]\n")
+    yield (
+        "resolution-400-digits",
+        ["import-map", "base.yaml", "-o", "o.npz"],
+        [2],
+        lambda d: _map(d, "base", resolution="9" * 400),
+    )
+    yield (
+        "resolution-1e300",
+        ["import-map", "base.yaml", "-o", "o.npz"],
+        [2],
+        lambda d: _map(d, "base", resolution="1.0e+300"),
+    )
+    yield (
+        "origin-400-digits",
+        ["import-map", "base.yaml", "-o", "o.npz"],
+        [2],
+        lambda d: _map(d, "base", origin=f"[{'9' * 400}, 0, 0]"),
+    )
+    yield (
+        "threshold-400-digits",
+        ["import-map", "base.yaml", "-o", "o.npz"],
+        [2],
+        lambda d: _map(d, "base", occupied_thresh="9" * 400),
+    )
+    yield (
+        "graph-id-over-2-63",
+        ["import-graph", "g.geojson", "-o", "o.npz"],
+        [2],
+        lambda d: (d / "g.geojson").write_text(_graph(ids=(0, 2**64))),
+    )
+    yield (
+        "graph-70-layers",
+        ["import-graph", "g.geojson", "-o", "o.npz"],
+        [2],
+        lambda d: (d / "g.geojson").write_text(_graph(layers={f"l{k}": 1.0 for k in range(70)})),
+    )
+    yield (
+        "import-map-70-masks",
+        ["import-map", "k0.yaml", "-o", "o.npz"] + [a for k in range(1, 70) for a in ("--mask", f"m{k}=k{k}.yaml")],
+        [2],
+        masks70,
+    )
+    yield (
+        "toml-origin-400-digits",
+        LEARN + ["--topics", "t.toml"],
+        [2],
+        lambda d: (d / "t.toml").write_text(f"[frame]\norigin = [{'9' * 400}, 0]\n"),
+    )
     yield "long-output-name", ["show", "--model", "m.npz", "-o", "a" * 250 + ".svg"], [0], None
-    yield "comment-in-model-name", ["view", "<!--<script>.npz", "-o", "page.html"], [0], \
-        lambda d: _model(d / "<!--<script>.npz")
+    yield (
+        "comment-in-model-name",
+        ["view", "<!--<script>.npz", "-o", "page.html"],
+        [0],
+        lambda d: _model(d / "<!--<script>.npz"),
+    )
 
 
 def build(root: Path) -> list[Path]:

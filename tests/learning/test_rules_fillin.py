@@ -51,8 +51,10 @@ def test_driven_rule_matches_the_released_eprop(seed):
     elig = rng.uniform(0, 1, g.n_nodes)
     nb = g.neighbours(chain[-1])
     timeout = int(nb[0])
-    values = {n: {(int(g.edge_src[e]), int(g.edge_dst[e])): float(m.layers[n][e]) for e in range(g.n_edges)}
-              for n in m.layers.names}
+    values = {
+        n: {(int(g.edge_src[e]), int(g.edge_dst[e])): float(m.layers[n][e]) for e in range(g.n_edges)}
+        for n in m.layers.names
+    }
     want = reference_driven(values, chain, costs, elig, 0.5, timeout, {"current": 4.0})
     before = {n: m.layers[n].copy() for n in m.layers.names}
     apply_rule("driven", m.layers, g, chain, costs, elig, 0.5, timeout_node=timeout, timeout_costs={"current": 4.0})
@@ -110,7 +112,7 @@ def test_fill_in_matches_fixwgts_semantics():
         v[pick] = rng.uniform(1.01, 10, pick.sum())
         m.layers[name] = v
     filled, counts = fill_unlearned(m)
-    into = {i: [int(g.edge_src[e]) for e in g.in_edges[g.in_indptr[i]: g.in_indptr[i + 1]]] for i in range(g.n_nodes)}
+    into = {i: [int(g.edge_src[e]) for e in g.in_edges[g.in_indptr[i] : g.in_indptr[i + 1]]] for i in range(g.n_nodes)}
     for name in ("current", "obstacle", "slope", "blocked"):
         vals = {(int(g.edge_src[e]), int(g.edge_dst[e])): float(m.layers[name][e]) for e in range(g.n_edges)}
         want = reference_fixwgts(vals, into)
@@ -163,6 +165,9 @@ def test_released_exploration_accepts_diagonals_and_draws_per_coordinate():
     # Each coordinate: 3 * u / |v|^(2/3), u ~ N(0, sd = sigma**2): the median of |u| is sd * 0.6745.
     steps = levy_steps_released(np.random.default_rng(2), 200_000)
     u_sd = mantegna_sigma(1.5) ** 2
-    ref = 3 * np.abs(np.random.default_rng(3).normal(0, u_sd, 200_000)) / np.abs(
-        np.random.default_rng(4).normal(0, 1, 200_000)) ** (1 / 1.5)
+    ref = (
+        3
+        * np.abs(np.random.default_rng(3).normal(0, u_sd, 200_000))
+        / np.abs(np.random.default_rng(4).normal(0, 1, 200_000)) ** (1 / 1.5)
+    )
     assert np.median(np.abs(steps)) == pytest.approx(np.median(ref), rel=0.02)

@@ -52,7 +52,7 @@ def generate(folder: Path, rng_seed: int = 0):
         plan = model.plan(at, goal, planner="swp", layers=list(LEGACY_QUERY), readout="legacy")
         e = eligibility(plan.first_spike, plan.steps)
         path = list(plan.nodes)
-        reached = path if cut is None else path[:cut + 1]
+        reached = path if cut is None else path[: cut + 1]
         w = _edge_weights(net)
         for a, b in zip(reached[:-1], reached[1:]):  # the release's eProp: the driven edge, the source's trace
             costs = [float(rng.uniform(1, 10)), float(rng.uniform(1, 10)), -1, -1, float(rng.uniform(1, 10)), -1]
@@ -155,6 +155,7 @@ def test_the_authors_first_trials(tmp_path):
     res = check_schedule(sub)
     assert res["explained"] == {"driven": 44, "incoming": 0, "text": 0}
     assert res["unexplained"]["driven"] == [
-        {"snapshot": 21, "why": "the snapshot equals its predecessor (no delay changed)"}]
+        {"snapshot": 21, "why": "the snapshot equals its predecessor (no delay changed)"}
+    ]
     log = match_log(res["trials"], read_log(shared("log.txt")))
     assert log == {"log_trials": 40, "matched": 40, "first_mismatch": None}

@@ -32,32 +32,32 @@ def splitmix(state: int) -> tuple[int, int]:
 def reference_rrt(graph, cost, start, goal, key):
     """The README's six rules, literally, with Python containers."""
     rc = [tuple(map(float, graph.rowcol[i])) for i in range(graph.n_nodes)]
-    nbrs = {u: [int(v) for v in graph.indices[graph.indptr[u]:graph.indptr[u + 1]]] for u in range(graph.n_nodes)}
+    nbrs = {u: [int(v) for v in graph.indices[graph.indptr[u] : graph.indptr[u + 1]]] for u in range(graph.n_nodes)}
     edge = {}
     for u in range(graph.n_nodes):
         for k in range(graph.indptr[u], graph.indptr[u + 1]):
             edge[(u, int(graph.indices[k]))] = float(cost[k])
     dist = lambda a, b: math.hypot(rc[a][0] - rc[b][0], rc[a][1] - rc[b][1])  # noqa: E731
-    tree = [start]                      # in order of addition
+    tree = [start]  # in order of addition
     parent = {start: None}
     g = {start: 0.0}
     candidates = [v for v in range(graph.n_nodes) if v != start]
     state = key
     for _ in range(100_000):
         state, r = splitmix(state)
-        u = (r >> 11) * 2.0 ** -53
+        u = (r >> 11) * 2.0**-53
         smp = candidates[int(u * len(candidates))]
         near = min(tree, key=lambda t: dist(smp, t))  # min keeps the first (earliest added) on ties
         options = [w for w in nbrs[near] if w in candidates]
         if not options:
             continue
         new = min(options, key=lambda w: dist(smp, w))  # first in neighbour order on ties
-        for w in nbrs[new]:                               # choose
+        for w in nbrs[new]:  # choose
             if w in candidates and w != new and (near, w) in edge and edge[(near, w)] < edge[(near, new)]:
                 new = w
         parent[new] = near
         g[new] = g[near] + edge[(near, new)]
-        for w in nbrs[new]:                               # rewire (only the new node moves)
+        for w in nbrs[new]:  # rewire (only the new node moves)
             if w in g and w != new and (w, new) in edge and g[w] + edge[(w, new)] < g[new]:
                 g[new] = g[w] + edge[(w, new)]
                 parent[new] = w
@@ -111,8 +111,9 @@ def test_same_as_plain_python_on_the_authors_map(aldrich_model):
     cm = aldrich_model.costmap(["current", "obstacle", "slope", "blocked"])
     planner = make_planner("rrtstar_legacy", aldrich_model.graph, cm, seed=1)
     for s, t in _connected_pairs(aldrich_model.graph, 25, np.random.default_rng(1)):
-        assert planner.plan_nodes(s, t).tolist() == reference_rrt(aldrich_model.graph, cm.values, s, t,
-                                                                  planner.pair_key(s, t))
+        assert planner.plan_nodes(s, t).tolist() == reference_rrt(
+            aldrich_model.graph, cm.values, s, t, planner.pair_key(s, t)
+        )
 
 
 def test_seeded_and_seed_dependent():

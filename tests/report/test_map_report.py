@@ -28,8 +28,10 @@ def small_map(tmp_path):
     img[2:10, 8] = 0
     img[3, 2:6] = 128  # costlier cells (scale mode)
     (tmp_path / "m.pgm").write_bytes(b"P5\n16 12\n255\n" + img.tobytes())
-    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.5\norigin: [4, -3, 0]\nnegate: 0\n"
-                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n")
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nresolution: 0.5\norigin: [4, -3, 0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n"
+    )
     assert main(["import-map", str(tmp_path / "m.yaml"), "-o", str(tmp_path / "m.npz")]) == 0
     return tmp_path
 
@@ -62,11 +64,18 @@ def test_map_report_numbers_and_figures(small_map, capsys):
 
 def test_map_report_on_a_route_graph_names_its_ids(tmp_path, capsys):
     pts = {3: (0.0, 0.0), 9: (10.0, 0.0), 27: (10.0, 10.0), 81: (0.0, 10.0)}
-    feats = [{"type": "Feature", "properties": {"id": i}, "geometry": {"type": "Point", "coordinates": list(p)}}
-             for i, p in pts.items()]
+    feats = [
+        {"type": "Feature", "properties": {"id": i}, "geometry": {"type": "Point", "coordinates": list(p)}}
+        for i, p in pts.items()
+    ]
     for k, (a, b) in enumerate([(3, 9), (9, 27), (27, 81), (81, 3), (9, 3), (27, 9)]):
-        feats.append({"type": "Feature", "properties": {"id": 100 + k, "startid": a, "endid": b},
-                      "geometry": {"type": "LineString", "coordinates": [list(pts[a]), list(pts[b])]}})
+        feats.append(
+            {
+                "type": "Feature",
+                "properties": {"id": 100 + k, "startid": a, "endid": b},
+                "geometry": {"type": "LineString", "coordinates": [list(pts[a]), list(pts[b])]},
+            }
+        )
     (tmp_path / "g.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
     assert main(["import-graph", str(tmp_path / "g.geojson"), "-o", str(tmp_path / "g.npz")]) == 0
     capsys.readouterr()
@@ -76,8 +85,10 @@ def test_map_report_on_a_route_graph_names_its_ids(tmp_path, capsys):
     assert titles and all({int(v) for v in t if v} <= set(pts) for t in titles)
 
 
-@pytest.mark.parametrize("name, content", [("missing.yaml", None), ("junk.npz", b"not a zip"),
-                                           ("noimage.yaml", b"resolution: 0.05\norigin: [0, 0, 0]\n")])
+@pytest.mark.parametrize(
+    "name, content",
+    [("missing.yaml", None), ("junk.npz", b"not a zip"), ("noimage.yaml", b"resolution: 0.05\norigin: [0, 0, 0]\n")],
+)
 def test_map_report_bad_input(tmp_path, capsys, name, content):
     if content is not None:
         (tmp_path / name).write_bytes(content)

@@ -44,8 +44,11 @@ def test_show_png_one_layer_and_refusals(model_file, tmp_path, capsys):
     assert main(["show", "--model", str(model_file), "--layer", "slope", "-o", str(out)]) == 0
     a = np.asarray(Image.open(out).convert("RGB"), dtype=int)
     assert a.std() > 20 and ((a.max(axis=2) - a.min(axis=2)) > 60).sum() > 2000
-    for bad, msg in ((["--layer", "nope", "-o", str(tmp_path / "x.svg")], "unknown cost layer"),
-                     (["-o", str(tmp_path / "x.pdf")], ".svg or .png"), (["-o", str(tmp_path)], "is a directory")):
+    for bad, msg in (
+        (["--layer", "nope", "-o", str(tmp_path / "x.svg")], "unknown cost layer"),
+        (["-o", str(tmp_path / "x.pdf")], ".svg or .png"),
+        (["-o", str(tmp_path)], "is a directory"),
+    ):
         capsys.readouterr()
         assert main(["show", "--model", str(model_file), *bad]) == 2
         err = capsys.readouterr().err
@@ -55,8 +58,24 @@ def test_show_png_one_layer_and_refusals(model_file, tmp_path, capsys):
 
 def test_plan_figure_draws_the_route(model_file, tmp_path, capsys):
     out = tmp_path / "route.svg"
-    assert main(["plan", "--model", str(model_file), "--start", "0,0", "--goal", "6,7", "--layers", "slope",
-                 "--figure", str(out)]) == 0
+    assert (
+        main(
+            [
+                "plan",
+                "--model",
+                str(model_file),
+                "--start",
+                "0,0",
+                "--goal",
+                "6,7",
+                "--layers",
+                "slope",
+                "--figure",
+                str(out),
+            ]
+        )
+        == 0
+    )
     printed = capsys.readouterr().out
     assert f"figure: {out}" in printed
     svg = out.read_text()
@@ -72,8 +91,12 @@ def test_plan_figure_draws_the_route(model_file, tmp_path, capsys):
 
 
 def test_start_or_goal_on_a_removed_cell_names_the_nearest_waypoints(model_file, tmp_path, capsys):
-    assert main(["plan", "--model", str(model_file), "--start", "3,3", "--goal", "0,0", "--figure",
-                 str(tmp_path / "f.svg")]) == 2
+    assert (
+        main(
+            ["plan", "--model", str(model_file), "--start", "3,3", "--goal", "0,0", "--figure", str(tmp_path / "f.svg")]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert err.count("\n") == 1
     assert "no waypoint at (3, 3)" in err and "removed cell" in err

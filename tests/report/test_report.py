@@ -69,7 +69,9 @@ def check_html(text: str) -> _Collect:
 @pytest.fixture
 def model(tmp_path):
     rng = np.random.default_rng(0)
-    return import_legacy(write_network_pickle(tmp_path / "net.pkl", 5, 6, weight=lambda *a: list(1 + 9 * rng.random(6))))
+    return import_legacy(
+        write_network_pickle(tmp_path / "net.pkl", 5, 6, weight=lambda *a: list(1 + 9 * rng.random(6)))
+    )
 
 
 def test_report_with_all_figures(tmp_path, model):
@@ -81,14 +83,18 @@ def test_report_with_all_figures(tmp_path, model):
         "learning": F.plot_learning_curve([1, 2, 3], [0.5, 0.2, 0.0]),
         "adaptation": F.plot_adaptation(g, v, [r.path, r.nodes], [v - 1.0], obstacle=(2, 2)),
         "edges": F.plot_edge_changes(g, np.where(np.arange(len(v)) % 7 == 0, 1.0, 0.0)),
-        "cvd": F.plot_cost_vs_distance({"swp": {"x": [1, 2, 3], "mean": [3, 4, 5], "lo": [2, 3, 4], "hi": [4, 5, 6]},
-                                        "astar": {"x": [1, 2, 3], "mean": [3.5, 4.5, 5.5]}}),
+        "cvd": F.plot_cost_vs_distance(
+            {
+                "swp": {"x": [1, 2, 3], "mean": [3, 4, 5], "lo": [2, 3, 4], "hi": [4, 5, 6]},
+                "astar": {"x": [1, 2, 3], "mean": [3.5, 4.5, 5.5]},
+            }
+        ),
         "lvt": F.plot_learned_vs_true(g, v, np.ones_like(v), paths=[("p", r.path, "k")]),
     }
     gif = F.animate_wave(g, r.first_spike, r.nodes, tmp_path / "wave.gif", max_frames=12)
     with Image.open(gif) as im:
         assert im.format == "GIF" and im.n_frames >= 2
-    rep = Report("Test <report> & \"quotes\"", settings={"network": "<b>x</b>", "n": 3})
+    rep = Report('Test <report> & "quotes"', settings={"network": "<b>x</b>", "n": 3})
     rep.add_table("Table <I>", [{"planner": "<script>alert(1)</script>", "ours": 1.23456, "paper": None}])
     rep.add_text("note with <tags> & ampersands", heading="Notes")
     for name, fig in figs.items():
@@ -163,10 +169,39 @@ def test_save_png_atomic(tmp_path):
 
 def test_cli_reports_on_released_data(tmp_path, capsys):
     d = shared()
-    assert main(["reproduce", "table1", "--network", str(d / "fixed_wgts.pkl"), "--routes", str(d / "routes"),
-                 "--report", str(tmp_path / "rep"), "--figures", str(tmp_path / "fig")]) == 0
-    assert main(["reproduce", "adaptation", "--before", str(d / "chkpt.pkl"), "--after", str(d / "adaptive/trial1.pkl"),
-                 str(d / "adaptive/trial2.pkl"), "--report", str(tmp_path / "rep")]) == 0
+    assert (
+        main(
+            [
+                "reproduce",
+                "table1",
+                "--network",
+                str(d / "fixed_wgts.pkl"),
+                "--routes",
+                str(d / "routes"),
+                "--report",
+                str(tmp_path / "rep"),
+                "--figures",
+                str(tmp_path / "fig"),
+            ]
+        )
+        == 0
+    )
+    assert (
+        main(
+            [
+                "reproduce",
+                "adaptation",
+                "--before",
+                str(d / "chkpt.pkl"),
+                "--after",
+                str(d / "adaptive/trial1.pkl"),
+                str(d / "adaptive/trial2.pkl"),
+                "--report",
+                str(tmp_path / "rep"),
+            ]
+        )
+        == 0
+    )
     for name in ("table1", "adaptation"):
         check_html((tmp_path / "rep" / f"{name}.html").read_text())
     names = {p.name for p in (tmp_path / "fig").iterdir()}
@@ -178,8 +213,21 @@ def test_cli_learning_report(tmp_path):
     d.mkdir()
     for n in (1, 4):
         write_network_pickle(d / f"wp_{n}.pkl", 3, 3, weight=lambda r, c, r2, c2, n=n: [1.0 + (n * (r + c2)) % 9] * 6)
-    assert main(["reproduce", "learning", "--checkpoints", str(d), "--report", str(tmp_path / "rep"),
-                 "--figures", str(tmp_path / "fig")]) == 0
+    assert (
+        main(
+            [
+                "reproduce",
+                "learning",
+                "--checkpoints",
+                str(d),
+                "--report",
+                str(tmp_path / "rep"),
+                "--figures",
+                str(tmp_path / "fig"),
+            ]
+        )
+        == 0
+    )
     check_html((tmp_path / "rep" / "learning.html").read_text())
     assert (tmp_path / "fig" / "fig4_learning_curve.png").exists()
 
@@ -199,7 +247,18 @@ def test_authors_source_labels():
     from spikenav.report.simulation import authors_label
 
     assert authors_label({"source": "authors' data (fetched)"}) == "authors' data (fetched)"
-    assert authors_label({"sources": {"network": {"path": "/x/a.pkl", "source": "fetched"},
-                                      "routes": {"path": "/y", "source": "shared"}}}) == "authors' data (fetched)"
-    assert authors_label({"sources": {"network": {"path": "/y/a.pkl", "source": "shared"}}}) == "authors' data (../shared)"
+    assert (
+        authors_label(
+            {
+                "sources": {
+                    "network": {"path": "/x/a.pkl", "source": "fetched"},
+                    "routes": {"path": "/y", "source": "shared"},
+                }
+            }
+        )
+        == "authors' data (fetched)"
+    )
+    assert (
+        authors_label({"sources": {"network": {"path": "/y/a.pkl", "source": "shared"}}}) == "authors' data (../shared)"
+    )
     assert authors_label({"path": "/somewhere/else"}) == "authors' data (fetched)"

@@ -53,8 +53,10 @@ def test_report_loads_clean_and_every_figure_is_drawn(report_page, open_page, sh
         assert a.std() > 15 and len(np.unique(a.reshape(-1, 3), axis=0)) > 50, k  # a picture, not a blank box
         assert fig.locator("figcaption").inner_text().strip()
     headings = page.eval_on_selector_all("h2", "hs => hs.map(h => h.textContent)")
-    order = [next(i for i, h in enumerate(headings) if h.startswith(t)) for t in
-             ("Table I:", "Table II:", "Fig. 3:", "Fig. 4:", "Fig. 5:", "Fig. 6:")]
+    order = [
+        next(i for i, h in enumerate(headings) if h.startswith(t))
+        for t in ("Table I:", "Table II:", "Fig. 3:", "Fig. 4:", "Fig. 5:", "Fig. 6:")
+    ]
     assert order == sorted(order)  # the paper's order
     toc = page.eval_on_selector_all("nav.toc a", "as => as.map(a => a.getAttribute('href'))")
     assert len(toc) >= 12 and all(page.locator(h).count() == 1 for h in toc)

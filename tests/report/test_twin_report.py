@@ -18,8 +18,18 @@ def rows_of(twin_swp_cost: float) -> list[dict]:
     for key, label, twin in (("swp", "SWP (ours)", twin_swp_cost), ("astar", "A*", 21.43), ("naive", "Naive", 24.2)):
         for m, v in (("length_m", round(1.01 * paper.TABLE2[key]["length_m"], 2)), ("normalized_cost", twin)):
             p = paper.TABLE2[key][m]
-            out.append({"table": "II", "planner": label, "key": key, "metric": m, "twin": v, "paper": p,
-                        "diff_pct": 100 * (v - p) / p, "source": "run: 57086 ordered pairs"})
+            out.append(
+                {
+                    "table": "II",
+                    "planner": label,
+                    "key": key,
+                    "metric": m,
+                    "twin": v,
+                    "paper": p,
+                    "diff_pct": 100 * (v - p) / p,
+                    "source": "run: 57086 ordered pairs",
+                }
+            )
     return out
 
 
@@ -51,7 +61,7 @@ def test_figure_bar_follows_the_twin_value():
 def test_block_table_has_side_by_side_values_and_tolerance_verdicts(tmp_path):
     rows = rows_of(20.93)
     rep = Report("t", figdir=tmp_path / "f")
-    (source, result), = twin_extra({"rows": rows, "layers": {}})["table2"]
+    ((source, result),) = twin_extra({"rows": rows, "layers": {}})["table2"]
     twin_block(rep, result, source)
     html = rep.write(tmp_path / "index.html").read_text()
     text = re.sub(r"<[^>]+>", " ", re.sub(r"<svg.*?</svg>", "", html, flags=re.S))
@@ -68,7 +78,7 @@ def test_block_table_has_side_by_side_values_and_tolerance_verdicts(tmp_path):
 def test_layers_block_reports_r_against_the_target(tmp_path):
     rep = Report("t")
     layers = {"edges_both": 1500, "current": {"r": 0.39, "n_edges": 1500}, "slope": {"r": 0.74, "n_edges": 1500}}
-    (source, result), = twin_extra({"rows": [], "layers": layers})["fig3"]
+    ((source, result),) = twin_extra({"rows": [], "layers": layers})["fig3"]
     twin_block(rep, result, source)
     html = rep.write(tmp_path / "i.html").read_text()
     cur = next(c for c in re.findall(r"<tr>(.*?)</tr>", html, flags=re.S) if "current" in c)

@@ -30,7 +30,11 @@ def island_model(tmp_path_factory):
     rng = np.random.default_rng(7)
     m = Model.grid(8, 9, spacing_m=5.0, removed=RING + [(2, 3), (3, 3)], origin=(33.6459, -117.8427), rotation_deg=20)
     for name in m.layers.names:
-        m.layers[name] = rng.choice([1.0, 2.5, 4.0, 7.0, 10.0], m.graph.n_edges) if name != "slope" else 1 + 9 * rng.random(m.graph.n_edges)
+        m.layers[name] = (
+            rng.choice([1.0, 2.5, 4.0, 7.0, 10.0], m.graph.n_edges)
+            if name != "slope"
+            else 1 + 9 * rng.random(m.graph.n_edges)
+        )
     d = tmp_path_factory.mktemp("island")
     path = m.save(d / "island.npz")
     assert main(["view", str(path), "-o", str(d / "view.html")]) == 0
@@ -110,8 +114,11 @@ def test_in_page_planner_equals_engine_on_many_pairs(trained_run, open_page):
         page.select_option("#readout", readout)
         page.fill("#resolution", str(res))
         page.dispatch_event("#resolution", "change")
-        got = page.evaluate("""(pairs) => pairs.map(([a, b]) => { const r = window.spikenavViewer.planNodes(a, b);
-            return r.error ? null : [r.path, r.delayCost, r.normalizedCost, r.lengthM, r.order.length]; })""", pairs)
+        got = page.evaluate(
+            """(pairs) => pairs.map(([a, b]) => { const r = window.spikenavViewer.planNodes(a, b);
+            return r.error ? null : [r.path, r.delayCost, r.normalizedCost, r.lengthM, r.order.length]; })""",
+            pairs,
+        )
         for (a, b), js in zip(pairs, got):
             r = model.plan(a, b, readout=readout, delay_resolution=res)
             assert js is not None
@@ -146,8 +153,12 @@ def test_trial_slider_and_true_layers(trained_run, open_page, shots, capsys):
     page.locator(f'circle.wp[data-rc="{t}"]').click()
     command = page.inner_text("#command")
     assert f"checkpoints/trial_{trial:04d}.npz" in command
-    code, out, _ = _plan_cli(capsys, trained_run / "checkpoints" / f"trial_{trial:04d}.npz",
-                             tuple(map(int, s.split(","))), tuple(map(int, t.split(","))))
+    code, out, _ = _plan_cli(
+        capsys,
+        trained_run / "checkpoints" / f"trial_{trial:04d}.npz",
+        tuple(map(int, s.split(","))),
+        tuple(map(int, t.split(","))),
+    )
     assert code == 0 and page.inner_text("#result").splitlines()[0] == out.splitlines()[0]
     page.check("#kind-true")  # the world's true layers
     assert page.evaluate("document.getElementById('trial').disabled")
@@ -175,8 +186,12 @@ def test_viewer_fits_desktop_and_phone(island_model, open_page, shots, width, he
 def test_serve_on_loopback(island_model, open_page):
     model_path, _ = island_model
     out = model_path.parent / "served.html"
-    proc = subprocess.Popen([sys.executable, "-m", "spikenav.cli", "view", str(model_path), "-o", str(out), "--serve",
-                             "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "spikenav.cli", "view", str(model_path), "-o", str(out), "--serve", "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         url = None
         for _ in range(5):
@@ -237,8 +252,11 @@ def test_rounding_and_formatting_match_python(island_model, open_page):
     halves = [0.5, 1.5, 2.5, 3.5, 9.5, 10.5, 4.4999999999999991, 4.5000000000000009]
     values = [0.125, 0.375, 2.675, 1.005, 12.345, 0.0, 5.0] + list(1 + 99 * rng.random(200))
     arrays = [list(1 + 9 * rng.random(n)) for n in (1, 7, 8, 9, 15, 16, 17, 130, 300)]
-    got = w.page.evaluate("""([h, v, a]) => [h.map(SWP.rint), v.map(x => SWP.fixed(x, 2)),
-                             a.map(x => SWP.pairwiseSum(Float64Array.from(x), 0, x.length))]""", [halves, values, arrays])
+    got = w.page.evaluate(
+        """([h, v, a]) => [h.map(SWP.rint), v.map(x => SWP.fixed(x, 2)),
+                             a.map(x => SWP.pairwiseSum(Float64Array.from(x), 0, x.length))]""",
+        [halves, values, arrays],
+    )
     assert got[0] == [float(np.rint(x)) for x in halves]
     assert got[1] == [f"{x:.2f}" for x in values]
     assert got[2] == [float(np.asarray(x).sum()) for x in arrays]
@@ -250,8 +268,10 @@ def test_imported_map_is_not_never_driven(tmp_path, open_page, capsys):
     img[2:8, 6] = 0
     img[1, 1:4] = 150  # a few costlier cells (scale mode)
     (tmp_path / "m.pgm").write_bytes(b"P5\n12 10\n255\n" + img.tobytes())
-    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 0\n"
-                                     "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n")
+    (tmp_path / "m.yaml").write_text(
+        "image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 0\n"
+        "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n"
+    )
     assert main(["import-map", str(tmp_path / "m.yaml"), "-o", str(tmp_path / "m.npz")]) == 0
     from spikenav.model import load
 
@@ -262,7 +282,9 @@ def test_imported_map_is_not_never_driven(tmp_path, open_page, capsys):
     for name in ("m", "bare"):
         assert main(["view", str(tmp_path / f"{name}.npz"), "-o", str(tmp_path / f"{name}.html")]) == 0
         page = open_page((tmp_path / f"{name}.html").as_uri()).page
-        strokes[name] = page.evaluate("Array.from(document.querySelectorAll('#map line')).map(l => l.getAttribute('stroke'))")
+        strokes[name] = page.evaluate(
+            "Array.from(document.querySelectorAll('#map line')).map(l => l.getAttribute('stroke'))"
+        )
         strokes[name + " legend"] = page.evaluate("document.getElementById('legend').textContent")
     grey = {s for s in strokes["bare"]} - {s for s in strokes["m"]}
     assert grey, "the bare model greys its cost-1 edges"

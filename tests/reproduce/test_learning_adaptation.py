@@ -20,14 +20,17 @@ def _checkpoints(tmp_path, trials=(1, 2, 5, 10)):
     final = {}
 
     def w_final(r, c, r2, c2):
-        return final.setdefault((r, c, r2, c2), [1.0 + (3 * r + 5 * c + 7 * r2 + 11 * c2) % 9, 1.0, 1.0, 1.0,
-                                                 1.0 + (r * c2) % 4, 1.0])
+        return final.setdefault(
+            (r, c, r2, c2), [1.0 + (3 * r + 5 * c + 7 * r2 + 11 * c2) % 9, 1.0, 1.0, 1.0, 1.0 + (r * c2) % 4, 1.0]
+        )
 
     for n in trials:
         a = n / max(trials)
 
         def w(r, c, r2, c2, a=a):
-            return [1.0 + a * (x - 1.0) if k != 5 else 1.0 + a * ((r + c2) % 2) for k, x in enumerate(w_final(r, c, r2, c2))]
+            return [
+                1.0 + a * (x - 1.0) if k != 5 else 1.0 + a * ((r + c2) % 2) for k, x in enumerate(w_final(r, c, r2, c2))
+            ]
 
         write_network_pickle(d / f"wp_{n}.pkl", 3, 4, weight=w)
     (d / "notes.txt").write_text("ignored")

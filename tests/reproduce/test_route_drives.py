@@ -20,15 +20,27 @@ from spikenav.formats.authors.routes import RouteLogWarning, read_route_log, rea
 from spikenav.model import import_legacy
 from spikenav.paper.table1_authors import reproduce_table1
 
-FIRST = {"RRT": [(0, 0), (0, 1), (1, 2), (2, 2)], "astar": [(0, 0), (1, 1), (2, 2)], "spike": [(0, 0), (1, 0), (2, 1), (2, 2)]}
+FIRST = {
+    "RRT": [(0, 0), (0, 1), (1, 2), (2, 2)],
+    "astar": [(0, 0), (1, 1), (2, 2)],
+    "spike": [(0, 0), (1, 0), (2, 1), (2, 2)],
+}
 SECOND = [(0, 0), (0, 1), (1, 1), (2, 2)]
 
 
 def _records(wps, rng):
     return [record(0.0, 0, 0.0, 0, 0, 0.0, 0)] + [
-        record(float(rng.uniform(5, 20)), int(rng.integers(100, 400)), float(rng.uniform(20, 90)),
-               int(rng.integers(0, 10)), int(rng.integers(50, 200)), float(rng.uniform(50, 300)),
-               int(rng.integers(500, 2000))) for _ in wps[1:]]
+        record(
+            float(rng.uniform(5, 20)),
+            int(rng.integers(100, 400)),
+            float(rng.uniform(20, 90)),
+            int(rng.integers(0, 10)),
+            int(rng.integers(50, 200)),
+            float(rng.uniform(50, 300)),
+            int(rng.integers(500, 2000)),
+        )
+        for _ in wps[1:]
+    ]
 
 
 def _drive_lines(wps, recs) -> str:
@@ -86,17 +98,25 @@ def test_two_drives_first_in_table_later_separately(tmp_path, net):
     assert main(["reproduce", "table1", "--network", str(net), "--routes", str(routes)]) == 0
 
 
-@pytest.mark.parametrize("case, text, reason", [
-    ("odd", _drive_lines(FIRST["spike"], [[0.0] * 7] * 4) + repr(SECOND) + "\n", "odd"),
-    ("empty", "", "empty"),
-    ("blank", "\n \n", "empty"),
-    ("drive_not_a_list", _drive_lines(FIRST["spike"], [[0.0] * 7] * 4) + repr(SECOND) + "\n{'x': 1}\n",
-     "drive 2"),
-    ("second_other_goal", _drive_lines(FIRST["spike"], [[0.0] * 7] * 4) + _drive_lines([(0, 0), (1, 1)], [[0.0] * 7] * 2),
-     "file name says (2, 2)"),
-    ("second_other_start", _drive_lines(FIRST["spike"], [[0.0] * 7] * 4) + _drive_lines([(1, 1), (2, 2)], [[0.0] * 7] * 2),
-     "file name says (0, 0)"),
-])
+@pytest.mark.parametrize(
+    "case, text, reason",
+    [
+        ("odd", _drive_lines(FIRST["spike"], [[0.0] * 7] * 4) + repr(SECOND) + "\n", "odd"),
+        ("empty", "", "empty"),
+        ("blank", "\n \n", "empty"),
+        ("drive_not_a_list", _drive_lines(FIRST["spike"], [[0.0] * 7] * 4) + repr(SECOND) + "\n{'x': 1}\n", "drive 2"),
+        (
+            "second_other_goal",
+            _drive_lines(FIRST["spike"], [[0.0] * 7] * 4) + _drive_lines([(0, 0), (1, 1)], [[0.0] * 7] * 2),
+            "file name says (2, 2)",
+        ),
+        (
+            "second_other_start",
+            _drive_lines(FIRST["spike"], [[0.0] * 7] * 4) + _drive_lines([(1, 1), (2, 2)], [[0.0] * 7] * 2),
+            "file name says (0, 0)",
+        ),
+    ],
+)
 def test_bad_drive_structure_is_one_warning_and_skipped(tmp_path, net, case, text, reason):
     (tmp_path / "spike_0-0_2-2.txt").write_text(text)
     ok = write_log(tmp_path, "astar_0-0_2-2.txt", FIRST["astar"])

@@ -84,8 +84,11 @@ def test_default_table1_is_the_papers_table_to_two_decimals():
         assert marks == sorted(paper.TABLE1[k]["significant"]), k
     dropped = t["_meta"]["variants"]["start record dropped"]
     # The alternatives are the figures the issue quotes: they differ from the paper's.
-    assert [round(dropped["rows"][k]["paper_current"], 2) for k in ("rrtstar", "astar", "swp")] == \
-        [462.01, 359.97, 376.74]
+    assert [round(dropped["rows"][k]["paper_current"], 2) for k in ("rrtstar", "astar", "swp")] == [
+        462.01,
+        359.97,
+        376.74,
+    ]
     paired = t["_meta"]["variants"]["paired tests"]
     assert any(d["planner"] == "astar" and d["column"] == "significant" for d in paired["differs"])
 
@@ -98,21 +101,37 @@ def test_table1_averages_routes_and_tests_with_bonferroni(tmp_path):
     model = import_legacy(net)
     routes = tmp_path / "routes"
     routes.mkdir()
-    pairs = {((0, 0), (4, 4)): {"RRT": [(0, 0), (0, 1), (1, 2), (2, 3), (3, 4), (4, 4)],
-                                "astar": [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4)],
-                                "spike": [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4)]},
-             ((0, 4), (4, 0)): {"RRT": [(0, 4), (1, 4), (2, 3), (3, 2), (3, 1), (4, 0)],
-                                "astar": [(0, 4), (1, 3), (2, 2), (3, 1), (4, 0)],
-                                "spike": [(0, 4), (1, 3), (2, 3), (3, 2), (4, 1), (4, 0)]},
-             ((2, 0), (2, 4)): {"RRT": [(2, 0), (1, 1), (1, 2), (2, 3), (2, 4)],
-                                "astar": [(2, 0), (2, 1), (2, 2), (2, 3), (2, 4)],
-                                "spike": [(2, 0), (3, 1), (2, 2), (2, 3), (2, 4)]}}
+    pairs = {
+        ((0, 0), (4, 4)): {
+            "RRT": [(0, 0), (0, 1), (1, 2), (2, 3), (3, 4), (4, 4)],
+            "astar": [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4)],
+            "spike": [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4)],
+        },
+        ((0, 4), (4, 0)): {
+            "RRT": [(0, 4), (1, 4), (2, 3), (3, 2), (3, 1), (4, 0)],
+            "astar": [(0, 4), (1, 3), (2, 2), (3, 1), (4, 0)],
+            "spike": [(0, 4), (1, 3), (2, 3), (3, 2), (4, 1), (4, 0)],
+        },
+        ((2, 0), (2, 4)): {
+            "RRT": [(2, 0), (1, 1), (1, 2), (2, 3), (2, 4)],
+            "astar": [(2, 0), (2, 1), (2, 2), (2, 3), (2, 4)],
+            "spike": [(2, 0), (3, 1), (2, 2), (2, 3), (2, 4)],
+        },
+    }
     for (s, g), by in pairs.items():
         for prefix, wps in by.items():
             recs = [record(0.0, 0, 0.0, 0, 0, 0.0, 0)] + [
-                record(float(rng.uniform(5, 20)), int(rng.integers(100, 400)), float(rng.uniform(20, 90)),
-                       int(rng.integers(0, 10)), int(rng.integers(50, 200)), float(rng.uniform(50, 300)),
-                       int(rng.integers(500, 2000))) for _ in wps[1:]]
+                record(
+                    float(rng.uniform(5, 20)),
+                    int(rng.integers(100, 400)),
+                    float(rng.uniform(20, 90)),
+                    int(rng.integers(0, 10)),
+                    int(rng.integers(50, 200)),
+                    float(rng.uniform(50, 300)),
+                    int(rng.integers(500, 2000)),
+                )
+                for _ in wps[1:]
+            ]
             write_log(routes, f"{prefix}_{s[0]}-{s[1]}_{g[0]}-{g[1]}.txt", wps, recs)
     write_log(routes, "astar_0-0_1-1.txt", [(0, 0), (1, 1)])  # pair without the other planners: not counted
     raw = read_legacy_network(net)
@@ -121,8 +140,10 @@ def test_table1_averages_routes_and_tests_with_bonferroni(tmp_path):
         t = reproduce_table1(model, routes, include_start=False)
         t_paired = reproduce_table1(model, routes, include_start=False, test="paired")
     assert t["_meta"]["incomplete_pairs"] == [{"start": [0, 0], "goal": [1, 1], "planners": ["astar"]}]
-    per = {k: [hand_metrics(routes / f"{p}_{s[0]}-{s[1]}_{g[0]}-{g[1]}.txt", raw) for (s, g) in sorted(pairs)]
-           for k, p in PLANNER_FILES.items()}
+    per = {
+        k: [hand_metrics(routes / f"{p}_{s[0]}-{s[1]}_{g[0]}-{g[1]}.txt", raw) for (s, g) in sorted(pairs)]
+        for k, p in PLANNER_FILES.items()
+    }
     for k in PLANNER_FILES:
         assert t[k]["n"] == 3
         for m in per[k][0]:

@@ -33,12 +33,15 @@ def test_table2_module_rows(aldrich):
     assert {"swp", "astar", "naive"} <= set(curves)
 
 
-@pytest.mark.parametrize("argv", [
-    ["reproduce", "table1", "--network", "/nonexistent/net.pkl", "--routes", "/nonexistent"],
-    ["reproduce", "table2", "--network", "/nonexistent/net.pkl"],
-    ["reproduce", "learning", "--checkpoints", "/nonexistent/ckpt"],
-    ["reproduce", "adaptation", "--before", "/nonexistent/a.pkl", "--after", "/nonexistent/b.pkl"],
-])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["reproduce", "table1", "--network", "/nonexistent/net.pkl", "--routes", "/nonexistent"],
+        ["reproduce", "table2", "--network", "/nonexistent/net.pkl"],
+        ["reproduce", "learning", "--checkpoints", "/nonexistent/ckpt"],
+        ["reproduce", "adaptation", "--before", "/nonexistent/a.pkl", "--after", "/nonexistent/b.pkl"],
+    ],
+)
 def test_missing_file_exits_2_with_one_line(argv, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
@@ -71,8 +74,17 @@ def test_table1_cli_json_shape_and_warning(tmp_path, capsys):
     out = json.loads(cap.out)
     assert set(out) == {"rrtstar", "astar", "swp", "_meta"}
     for k in ("rrtstar", "astar", "swp"):
-        assert {"n", "length_m", "normalized_cost", "p_value", "paper_current", "mean_current_A", "charge_As",
-                "obstacle_pct", "slope_deg"} <= set(out[k])
+        assert {
+            "n",
+            "length_m",
+            "normalized_cost",
+            "p_value",
+            "paper_current",
+            "mean_current_A",
+            "charge_As",
+            "obstacle_pct",
+            "slope_deg",
+        } <= set(out[k])
     assert out["swp"]["p_value"] is None
     assert out["_meta"]["skipped"][0]["file"] == "spike_0-0_1-1.txt"
     assert "spike_0-0_1-1.txt" in cap.err and cap.err.count("\n") == 1

@@ -35,15 +35,29 @@ def test_round_trip_gives_the_in_process_model(tmp_path, fmt, faults):
     plain = train(tmp_path / "plain", TrainConfig(trials=5, seed=11), faults=faults or None)
     assert sha(summary.model) == sha(plain.model)
     assert rec.bag_info["format"] == fmt and rec.bag_info["messages"]["plan"] == 5
-    code = main([("learn-bag"), str(bag), "--model", str(run / "start_model.npz"), "-o", str(tmp_path / "m2.npz"),
-                 "--table", str(tmp_path / "legs.json"), "--json"])
+    code = main(
+        [
+            ("learn-bag"),
+            str(bag),
+            "--model",
+            str(run / "start_model.npz"),
+            "-o",
+            str(tmp_path / "m2.npz"),
+            "--table",
+            str(tmp_path / "legs.json"),
+            "--json",
+        ]
+    )
     assert code == 0
     assert sha(tmp_path / "m2.npz") == sha(summary.model)
     # the per-leg table holds the readings the run stored
     import sqlite3
 
-    visits = sqlite3.connect(run / "trials.sqlite").execute(
-        "SELECT ticks, current_mean_A, slope_mean_rad, reached FROM visits ORDER BY trial, seq").fetchall()
+    visits = (
+        sqlite3.connect(run / "trials.sqlite")
+        .execute("SELECT ticks, current_mean_A, slope_mean_rad, reached FROM visits ORDER BY trial, seq")
+        .fetchall()
+    )
     legs = json.loads((tmp_path / "legs.json").read_text())["legs"]
     assert [(r["ticks"], r["current_A"], r["slope_rad"], int(r["status"] == "reached")) for r in legs] == visits
 
@@ -75,9 +89,9 @@ def test_bag_has_real_types_headers_and_stamps(tmp_path):
 # ---------------------------------------------------------------- a bag recorded elsewhere
 JACKAL = {
     "jackal_msgs/msg/DriveFeedback": "float32 current\nfloat32 bridge_temperature\nfloat32 motor_temperature\n"
-                                     "float32 measured_speed\nfloat32 measured_travel\nbool driver_fault\n",
+    "float32 measured_speed\nfloat32 measured_travel\nbool driver_fault\n",
     "jackal_msgs/msg/Feedback": "std_msgs/Header header\njackal_msgs/DriveFeedback[2] drivers\nfloat32 pcb_temperature\n"
-                                "float32 mcu_temperature\nuint8 commanded_mode\nuint8 actual_mode\n",
+    "float32 mcu_temperature\nuint8 commanded_mode\nuint8 actual_mode\n",
 }
 
 
@@ -92,8 +106,18 @@ def _store(ros1):
     return ts
 
 
-def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1, blocked_leg=2, fixes_far=False,
-                      intent="path", imu_upside_down=False, imu_spikes=0):
+def write_foreign_bag(
+    path,
+    graph,
+    ros1=True,
+    out_of_order=False,
+    obstacle_leg=1,
+    blocked_leg=2,
+    fixes_far=False,
+    intent="path",
+    imu_upside_down=False,
+    imu_spikes=0,
+):
     """A drive along four waypoints at 0.5 m/s: IMU 100 Hz (roll 0.02, nose up 0.03, gravity on
     the accelerometer), currents 50 Hz (left 2.0, right 1.25 A), fixes 5 Hz with a 3 s dropout, a
     20 Hz scan with an obstacle ahead on one leg, wheel odometry 50 Hz, the plan, extra topics;
@@ -115,21 +139,36 @@ def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1
     def hdr(t, frame="base"):
         st = T["builtin_interfaces/msg/Time"](sec=t // 10**9, nanosec=t % 10**9)
         seq[0] += 1
-        return T["std_msgs/msg/Header"](seq=seq[0], stamp=st, frame_id=frame) if ros1 else \
-            T["std_msgs/msg/Header"](stamp=st, frame_id=frame)
+        return (
+            T["std_msgs/msg/Header"](seq=seq[0], stamp=st, frame_id=frame)
+            if ros1
+            else T["std_msgs/msg/Header"](stamp=st, frame_id=frame)
+        )
 
     def v3(x=0.0, y=0.0, z=0.0):
         return T["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)
 
     def quat(roll, pitch, yaw):
-        cr, sr, cp, sp, cy, sy = (math.cos(roll / 2), math.sin(roll / 2), math.cos(pitch / 2), math.sin(pitch / 2),
-                                  math.cos(yaw / 2), math.sin(yaw / 2))
-        return T["geometry_msgs/msg/Quaternion"](x=sr * cp * cy - cr * sp * sy, y=cr * sp * cy + sr * cp * sy,
-                                                 z=cr * cp * sy - sr * sp * cy, w=cr * cp * cy + sr * sp * sy)
+        cr, sr, cp, sp, cy, sy = (
+            math.cos(roll / 2),
+            math.sin(roll / 2),
+            math.cos(pitch / 2),
+            math.sin(pitch / 2),
+            math.cos(yaw / 2),
+            math.sin(yaw / 2),
+        )
+        return T["geometry_msgs/msg/Quaternion"](
+            x=sr * cp * cy - cr * sp * sy,
+            y=cr * sp * cy + sr * cp * sy,
+            z=cr * cp * sy - sr * sp * cy,
+            w=cr * cp * cy + sr * sp * sy,
+        )
 
     def pose(x, y, q=None):
-        return T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
-                                           orientation=q or T["geometry_msgs/msg/Quaternion"](x=0, y=0, z=0, w=1))
+        return T["geometry_msgs/msg/Pose"](
+            position=T["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
+            orientation=q or T["geometry_msgs/msg/Quaternion"](x=0, y=0, z=0, w=1),
+        )
 
     # the trajectory: straight legs at 0.5 m/s; the last leg stops halfway (blocked) for 60 s
     samples = []  # (t_ns, x, y, yaw, v, leg)
@@ -149,50 +188,144 @@ def write_foreign_bag(path, graph, ros1=True, out_of_order=False, obstacle_leg=1
     if intent == "goal":  # a goal per leg, sent as the robot arrives at the previous waypoint
         starts = [t0] + [samples[i][0] for i in range(1, len(samples)) if samples[i][5] != samples[i - 1][5]]
         for k, tg in enumerate(starts):
-            msgs.append(("/move_base_simple/goal", "geometry_msgs/msg/PoseStamped", tg - 10**6,
-                         T["geometry_msgs/msg/PoseStamped"](header=hdr(tg - 10**6, "map"),
-                                                            pose=pose(float(xy[k + 1][0]), float(xy[k + 1][1])))))
+            msgs.append(
+                (
+                    "/move_base_simple/goal",
+                    "geometry_msgs/msg/PoseStamped",
+                    tg - 10**6,
+                    T["geometry_msgs/msg/PoseStamped"](
+                        header=hdr(tg - 10**6, "map"), pose=pose(float(xy[k + 1][0]), float(xy[k + 1][1]))
+                    ),
+                )
+            )
     if intent == "path":
-        msgs.append(("/nav/global_plan", "nav_msgs/msg/Path", t0 - 10**8,
-                     T["nav_msgs/msg/Path"](header=hdr(t0 - 10**8, "map"), poses=[
-                         T["geometry_msgs/msg/PoseStamped"](header=hdr(t0 - 10**8, "map"), pose=pose(float(x), float(y)))
-                         for x, y in xy])))
+        msgs.append(
+            (
+                "/nav/global_plan",
+                "nav_msgs/msg/Path",
+                t0 - 10**8,
+                T["nav_msgs/msg/Path"](
+                    header=hdr(t0 - 10**8, "map"),
+                    poses=[
+                        T["geometry_msgs/msg/PoseStamped"](header=hdr(t0 - 10**8, "map"), pose=pose(float(x), float(y)))
+                        for x, y in xy
+                    ],
+                ),
+            )
+        )
     origin = graph.origin
     for i, (t, x, y, yaw, v, leg) in enumerate(samples):
         roll = 1.2 if i < imu_spikes else 0.02
         q = quat(math.pi + roll, 0.03, -yaw) if imu_upside_down else quat(roll, -0.03, yaw)
-        msgs.append(("/jackal/imu", "sensor_msgs/msg/Imu", t, T["sensor_msgs/msg/Imu"](
-            header=hdr(t, "imu"), orientation=q, orientation_covariance=np.zeros(9),
-            angular_velocity=v3(), angular_velocity_covariance=np.zeros(9),
-            linear_acceleration=v3(z=-9.81 if imu_upside_down else 9.81),
-            linear_acceleration_covariance=np.zeros(9))))
+        msgs.append(
+            (
+                "/jackal/imu",
+                "sensor_msgs/msg/Imu",
+                t,
+                T["sensor_msgs/msg/Imu"](
+                    header=hdr(t, "imu"),
+                    orientation=q,
+                    orientation_covariance=np.zeros(9),
+                    angular_velocity=v3(),
+                    angular_velocity_covariance=np.zeros(9),
+                    linear_acceleration=v3(z=-9.81 if imu_upside_down else 9.81),
+                    linear_acceleration_covariance=np.zeros(9),
+                ),
+            )
+        )
         if i % 2 == 0:
             d = T["jackal_msgs/msg/DriveFeedback"]
-            drv = [d(current=2.0, bridge_temperature=0, motor_temperature=0, measured_speed=0, measured_travel=0,
-                     driver_fault=False), d(current=1.25, bridge_temperature=0, motor_temperature=0, measured_speed=0,
-                                            measured_travel=0, driver_fault=False)]
-            msgs.append(("/jackal/status/feedback", "jackal_msgs/msg/Feedback", t, T["jackal_msgs/msg/Feedback"](
-                header=hdr(t), drivers=drv, pcb_temperature=30, mcu_temperature=30, commanded_mode=1, actual_mode=1)))
-            tw = T["geometry_msgs/msg/TwistWithCovariance"](twist=T["geometry_msgs/msg/Twist"](
-                linear=v3(v), angular=v3()), covariance=np.zeros(36))
-            msgs.append(("/wheel_odom", "nav_msgs/msg/Odometry", t, T["nav_msgs/msg/Odometry"](
-                header=hdr(t, "odom"), child_frame_id="base", pose=T["geometry_msgs/msg/PoseWithCovariance"](
-                    pose=pose(0.0, 0.0), covariance=np.zeros(36)), twist=tw)))
+            drv = [
+                d(
+                    current=2.0,
+                    bridge_temperature=0,
+                    motor_temperature=0,
+                    measured_speed=0,
+                    measured_travel=0,
+                    driver_fault=False,
+                ),
+                d(
+                    current=1.25,
+                    bridge_temperature=0,
+                    motor_temperature=0,
+                    measured_speed=0,
+                    measured_travel=0,
+                    driver_fault=False,
+                ),
+            ]
+            msgs.append(
+                (
+                    "/jackal/status/feedback",
+                    "jackal_msgs/msg/Feedback",
+                    t,
+                    T["jackal_msgs/msg/Feedback"](
+                        header=hdr(t),
+                        drivers=drv,
+                        pcb_temperature=30,
+                        mcu_temperature=30,
+                        commanded_mode=1,
+                        actual_mode=1,
+                    ),
+                )
+            )
+            tw = T["geometry_msgs/msg/TwistWithCovariance"](
+                twist=T["geometry_msgs/msg/Twist"](linear=v3(v), angular=v3()), covariance=np.zeros(36)
+            )
+            msgs.append(
+                (
+                    "/wheel_odom",
+                    "nav_msgs/msg/Odometry",
+                    t,
+                    T["nav_msgs/msg/Odometry"](
+                        header=hdr(t, "odom"),
+                        child_frame_id="base",
+                        pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose(0.0, 0.0), covariance=np.zeros(36)),
+                        twist=tw,
+                    ),
+                )
+            )
         if i % 5 == 0:
             ranges = np.full(541, np.inf, np.float32)
             if leg == obstacle_leg:
                 ranges[262:280] = 1.5  # a run of 18 beams, 1.5 m ahead
-            msgs.append(("/front/scan", "sensor_msgs/msg/LaserScan", t, T["sensor_msgs/msg/LaserScan"](
-                header=hdr(t, "laser"), angle_min=-2.356, angle_max=2.356, angle_increment=math.radians(0.5),
-                time_increment=0.0, scan_time=0.05, range_min=0.05, range_max=30.0, ranges=ranges,
-                intensities=np.zeros(0, np.float32))))
+            msgs.append(
+                (
+                    "/front/scan",
+                    "sensor_msgs/msg/LaserScan",
+                    t,
+                    T["sensor_msgs/msg/LaserScan"](
+                        header=hdr(t, "laser"),
+                        angle_min=-2.356,
+                        angle_max=2.356,
+                        angle_increment=math.radians(0.5),
+                        time_increment=0.0,
+                        scan_time=0.05,
+                        range_min=0.05,
+                        range_max=30.0,
+                        ranges=ranges,
+                        intensities=np.zeros(0, np.float32),
+                    ),
+                )
+            )
         if i % 20 == 0 and not (1_000 <= i < 1_300):  # 5 Hz, a 3 s dropout
             fx, fy = (x + 100.0, y + 100.0) if fixes_far else (x, y)
             lat, lon, _ = pymap3d.enu2geodetic(fx, fy, 0.0, origin[0], origin[1], 0.0)
-            msgs.append(("/gps/fix", "sensor_msgs/msg/NavSatFix", t, T["sensor_msgs/msg/NavSatFix"](
-                header=hdr(t, "gps"), status=T["sensor_msgs/msg/NavSatStatus"](status=0, service=1),
-                latitude=float(lat), longitude=float(lon), altitude=0.0, position_covariance=np.zeros(9),
-                position_covariance_type=0)))
+            msgs.append(
+                (
+                    "/gps/fix",
+                    "sensor_msgs/msg/NavSatFix",
+                    t,
+                    T["sensor_msgs/msg/NavSatFix"](
+                        header=hdr(t, "gps"),
+                        status=T["sensor_msgs/msg/NavSatStatus"](status=0, service=1),
+                        latitude=float(lat),
+                        longitude=float(lon),
+                        altitude=0.0,
+                        position_covariance=np.zeros(9),
+                        position_covariance_type=0,
+                    ),
+                )
+            )
         if i % 100 == 0:
             msgs.append(("/rosout_agg", "std_msgs/msg/String", t, T["std_msgs/msg/String"](data="hello")))
     msgs.sort(key=lambda m: m[2])
@@ -242,10 +375,30 @@ def test_a_bag_recorded_elsewhere_through_a_mapping(tmp_path, ros1, capsys):
     nodes = write_foreign_bag(bag, graph, ros1=ros1)
     (tmp_path / "map.toml").write_text(MAPPING)
     cal = tmp_path / "cal.json"
-    cal.write_text(json.dumps({"current": {"mean": 1.0, "sd": 0.5}, "obstacle": {"mean": 0.5, "sd": 0.25},
-                               "slope": {"mean": 0.05, "sd": 0.02}}))
-    code = main(["learn-bag", str(bag), "--model", str(tmp_path / "m.npz"), "-o", str(tmp_path / "m2.npz"),
-                 "--topics", str(tmp_path / "map.toml"), "--calibration", str(cal), "--json"])
+    cal.write_text(
+        json.dumps(
+            {
+                "current": {"mean": 1.0, "sd": 0.5},
+                "obstacle": {"mean": 0.5, "sd": 0.25},
+                "slope": {"mean": 0.05, "sd": 0.02},
+            }
+        )
+    )
+    code = main(
+        [
+            "learn-bag",
+            str(bag),
+            "--model",
+            str(tmp_path / "m.npz"),
+            "-o",
+            str(tmp_path / "m2.npz"),
+            "--topics",
+            str(tmp_path / "map.toml"),
+            "--calibration",
+            str(cal),
+            "--json",
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     rows = list(csv.DictReader(open(tmp_path / "m2.legs.csv")))
     assert [(int(r["to_row"]), int(r["to_col"])) for r in rows] == [graph.cell(n) for n in nodes[1:]]
@@ -261,9 +414,9 @@ def test_a_bag_recorded_elsewhere_through_a_mapping(tmp_path, ros1, capsys):
     assert 7.0 < float(rows[0]["seconds"]) < 10.5 and float(rows[2]["seconds"]) == pytest.approx(45.0, abs=0.02)
     m2 = load(tmp_path / "m2.npz")
     g = m2.graph
-    into = g.in_edges[g.in_indptr[nodes[3]]:g.in_indptr[nodes[3] + 1]]
+    into = g.in_edges[g.in_indptr[nodes[3]] : g.in_indptr[nodes[3] + 1]]
     assert np.all(m2.layers["blocked"][into] == 10.0)  # the timeout marks the waypoint blocked
-    into1 = g.in_edges[g.in_indptr[nodes[1]]:g.in_indptr[nodes[1] + 1]]
+    into1 = g.in_edges[g.in_indptr[nodes[1]] : g.in_indptr[nodes[1] + 1]]
     assert np.all(m2.layers["current"][into1] != load(tmp_path / "m.npz").layers["current"][into1])
 
 
@@ -275,8 +428,18 @@ def test_relative_mapping_names_match_the_absolute_names_rosbag_records(tmp_path
     outputs = []
     for i, mapping in enumerate([MAPPING, MAPPING.replace('"/', '"')]):
         (tmp_path / f"map{i}.toml").write_text(mapping)
-        code = main(["learn-bag", str(tmp_path / "f.bag"), "--model", str(tmp_path / "m.npz"),
-                     "-o", str(tmp_path / f"o{i}.npz"), "--topics", str(tmp_path / f"map{i}.toml")])
+        code = main(
+            [
+                "learn-bag",
+                str(tmp_path / "f.bag"),
+                "--model",
+                str(tmp_path / "m.npz"),
+                "-o",
+                str(tmp_path / f"o{i}.npz"),
+                "--topics",
+                str(tmp_path / f"map{i}.toml"),
+            ]
+        )
         assert code == 0, capsys.readouterr().err
         outputs.append((tmp_path / f"o{i}.legs.csv").read_text())
     assert outputs[0] == outputs[1] and outputs[0].count("\n") == 4  # a header and the same three legs
@@ -287,15 +450,27 @@ def test_goal_messages_are_intent(tmp_path, capsys):
     graph = _start_model(tmp_path / "m.npz")
     nodes = write_foreign_bag(tmp_path / "g.bag", graph, intent="goal")
     (tmp_path / "map.toml").write_text(MAPPING.replace('plan = "/nav/global_plan"', 'goal = "/move_base_simple/goal"'))
-    code = main(["learn-bag", str(tmp_path / "g.bag"), "--model", str(tmp_path / "m.npz"), "-o", str(tmp_path / "o.npz"),
-                 "--topics", str(tmp_path / "map.toml"), "--table", str(tmp_path / "legs.json")])
+    code = main(
+        [
+            "learn-bag",
+            str(tmp_path / "g.bag"),
+            "--model",
+            str(tmp_path / "m.npz"),
+            "-o",
+            str(tmp_path / "o.npz"),
+            "--topics",
+            str(tmp_path / "map.toml"),
+            "--table",
+            str(tmp_path / "legs.json"),
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     legs = json.loads((tmp_path / "legs.json").read_text())["legs"]
     assert [(r["to_row"], r["to_col"]) for r in legs] == [graph.cell(n) for n in nodes[1:]]
     assert [r["status"] for r in legs] == ["reached", "reached", "timeout"]
     assert legs[1]["obstacle_fraction"] == 1.0  # this leg starts where the obstacle's stretch does
     m2 = load(tmp_path / "o.npz")
-    into = m2.graph.in_edges[m2.graph.in_indptr[nodes[3]]:m2.graph.in_indptr[nodes[3] + 1]]
+    into = m2.graph.in_edges[m2.graph.in_indptr[nodes[3]] : m2.graph.in_indptr[nodes[3] + 1]]
     assert np.all(m2.layers["blocked"][into] == 10.0)
 
 
@@ -303,8 +478,18 @@ def test_without_intent_only_reached_waypoints_count(tmp_path, capsys):
     graph = _start_model(tmp_path / "m.npz")
     nodes = write_foreign_bag(tmp_path / "f.bag", graph)
     (tmp_path / "map.toml").write_text(MAPPING.replace('plan = "/nav/global_plan"', 'plan = ""'))
-    code = main(["learn-bag", str(tmp_path / "f.bag"), "--model", str(tmp_path / "m.npz"), "-o", str(tmp_path / "o.npz"),
-                 "--topics", str(tmp_path / "map.toml")])
+    code = main(
+        [
+            "learn-bag",
+            str(tmp_path / "f.bag"),
+            "--model",
+            str(tmp_path / "m.npz"),
+            "-o",
+            str(tmp_path / "o.npz"),
+            "--topics",
+            str(tmp_path / "map.toml"),
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 0, err
     assert "no planned path (intent)" in err and "only reached waypoints" in err
@@ -331,31 +516,36 @@ def bad(tmp_path_factory):
     (d / "missing.toml").write_text(MAPPING.replace("/jackal/imu", "/no/such/imu"))
     (d / "wrongtype.toml").write_text(MAPPING.replace('imu = "/jackal/imu"', 'imu = "/wheel_odom"'))
     (d / "nofix.toml").write_text(MAPPING.replace('fix = "/gps/fix"', 'fix = ""'))
-    (d / "unknown_type.toml").write_text(MAPPING.replace('feedback = "/jackal/status/feedback"',
-                                                         'feedback = "/rosout_agg"'))
+    (d / "unknown_type.toml").write_text(
+        MAPPING.replace('feedback = "/jackal/status/feedback"', 'feedback = "/rosout_agg"')
+    )
     (d / "broken.toml").write_text("[topics\nimu = ")
     return d
 
 
-@pytest.mark.parametrize("bag,mapping,needle", [
-    ("truncated.bag", "map.toml", "not a readable bag"),
-    ("corrupt.bag", "map.toml", "bag"),
-    ("garbage.bag", "map.toml", "not a readable bag"),
-    ("nothere.bag", "map.toml", "no such bag"),
-    ("good.bag", "missing.toml", "not in the bag"),
-    ("good.bag", "wrongtype.toml", "has type nav_msgs/msg/Odometry, expected sensor_msgs/msg/Imu"),
-    ("good.bag", "nofix.toml", "no position fixes"),
-    ("good.bag", "unknown_type.toml", "has type std_msgs/msg/String"),
-    ("order.bag", "map.toml", "out of order"),
-    ("far.bag", "map.toml", "no fix came within reach"),
-    ("good.bag", "unknown_keys.toml", "unknown key(s) in [imu]: mount"),
-    ("good.bag", "unknown_table.toml", "unknown table(s) lidar"),
-    ("good.bag", "broken.toml", "not valid TOML"),
-])
+@pytest.mark.parametrize(
+    "bag,mapping,needle",
+    [
+        ("truncated.bag", "map.toml", "not a readable bag"),
+        ("corrupt.bag", "map.toml", "bag"),
+        ("garbage.bag", "map.toml", "not a readable bag"),
+        ("nothere.bag", "map.toml", "no such bag"),
+        ("good.bag", "missing.toml", "not in the bag"),
+        ("good.bag", "wrongtype.toml", "has type nav_msgs/msg/Odometry, expected sensor_msgs/msg/Imu"),
+        ("good.bag", "nofix.toml", "no position fixes"),
+        ("good.bag", "unknown_type.toml", "has type std_msgs/msg/String"),
+        ("order.bag", "map.toml", "out of order"),
+        ("far.bag", "map.toml", "no fix came within reach"),
+        ("good.bag", "unknown_keys.toml", "unknown key(s) in [imu]: mount"),
+        ("good.bag", "unknown_table.toml", "unknown table(s) lidar"),
+        ("good.bag", "broken.toml", "not valid TOML"),
+    ],
+)
 def test_bad_bags_and_mappings_fail_with_one_line(bad, bag, mapping, needle, capsys, tmp_path):
     out = tmp_path / "o.npz"
-    code = main(["learn-bag", str(bad / bag), "--model", str(bad / "m.npz"), "-o", str(out),
-                 "--topics", str(bad / mapping)])
+    code = main(
+        ["learn-bag", str(bad / bag), "--model", str(bad / "m.npz"), "-o", str(out), "--topics", str(bad / mapping)]
+    )
     err = capsys.readouterr().err
     assert code == 2, err
     assert len(err.strip().splitlines()) == 1 and needle in err and "Traceback" not in err, err
@@ -371,8 +561,18 @@ def test_unknown_message_type_in_a_bag(tmp_path, capsys):
         c = w.add_connection("/gps/fix", "acme_msgs/msg/Fix", msgdef="float64 x\n", rihs01="RIHS01_" + "0" * 64)
         w.write(c, 1, b"\x00\x01\x00\x00" + bytes(8))
     (tmp_path / "map.toml").write_text('[topics]\nfix = "/gps/fix"\n')
-    code = main(["learn-bag", str(tmp_path / "odd"), "--model", str(tmp_path / "m.npz"), "-o", str(tmp_path / "o.npz"),
-                 "--topics", str(tmp_path / "map.toml")])
+    code = main(
+        [
+            "learn-bag",
+            str(tmp_path / "odd"),
+            "--model",
+            str(tmp_path / "m.npz"),
+            "-o",
+            str(tmp_path / "o.npz"),
+            "--topics",
+            str(tmp_path / "map.toml"),
+        ]
+    )
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1, err
     assert "acme_msgs/msg/Fix" in err
@@ -395,11 +595,31 @@ def _learn_foreign(tmp_path, mapping, capsys, **bag):
     write_foreign_bag(tmp_path / "foreign.bag", graph, **bag)
     (tmp_path / "map.toml").write_text(mapping)
     cal = tmp_path / "cal.json"
-    cal.write_text(json.dumps({"current": {"mean": 1.0, "sd": 0.5}, "obstacle": {"mean": 0.5, "sd": 0.25},
-                               "slope": {"mean": 0.05, "sd": 0.02}}))
+    cal.write_text(
+        json.dumps(
+            {
+                "current": {"mean": 1.0, "sd": 0.5},
+                "obstacle": {"mean": 0.5, "sd": 0.25},
+                "slope": {"mean": 0.05, "sd": 0.02},
+            }
+        )
+    )
     capsys.readouterr()
-    code = main(["learn-bag", str(tmp_path / "foreign.bag"), "--model", str(tmp_path / "m.npz"), "-o",
-                 str(tmp_path / "m2.npz"), "--topics", str(tmp_path / "map.toml"), "--calibration", str(cal), "--json"])
+    code = main(
+        [
+            "learn-bag",
+            str(tmp_path / "foreign.bag"),
+            "--model",
+            str(tmp_path / "m.npz"),
+            "-o",
+            str(tmp_path / "m2.npz"),
+            "--topics",
+            str(tmp_path / "map.toml"),
+            "--calibration",
+            str(cal),
+            "--json",
+        ]
+    )
     return code, capsys.readouterr()
 
 

@@ -17,11 +17,17 @@ from spikenav.learning.agent import TrainConfig, train
 from spikenav.model import load
 from spikenav.runs.recording import Recording
 
-TOPICS = {"/robot/gps": "foxglove.LocationFix", "/robot/pose": "foxglove.PoseInFrame", "/tf": "foxglove.FrameTransforms",
-          "/tf_static": "foxglove.FrameTransforms",
-          "/waypoints": "foxglove.SceneUpdate", "/plan/spike_wave": "foxglove.SceneUpdate",
-          "/plan/path": "foxglove.PosesInFrame", "/drive/path": "foxglove.PosesInFrame",
-          **{f"/layers/{k}": "foxglove.SceneUpdate" for k in ("current", "obstacle", "slope", "blocked")}}
+TOPICS = {
+    "/robot/gps": "foxglove.LocationFix",
+    "/robot/pose": "foxglove.PoseInFrame",
+    "/tf": "foxglove.FrameTransforms",
+    "/tf_static": "foxglove.FrameTransforms",
+    "/waypoints": "foxglove.SceneUpdate",
+    "/plan/spike_wave": "foxglove.SceneUpdate",
+    "/plan/path": "foxglove.PosesInFrame",
+    "/drive/path": "foxglove.PosesInFrame",
+    **{f"/layers/{k}": "foxglove.SceneUpdate" for k in ("current", "obstacle", "slope", "blocked")},
+}
 
 
 def _read(path):
@@ -97,16 +103,39 @@ def test_train_mcap_matches_the_run(tmp_path):
 
 def test_learn_bag_mcap(tmp_path, capsys):
     train(tmp_path / "run", TrainConfig(trials=3, seed=2), record=Recording(bag=tmp_path / "d.bag"))
-    code = main(["learn-bag", str(tmp_path / "d.bag"), "--model", str(tmp_path / "run" / "start_model.npz"),
-                 "-o", str(tmp_path / "m2.npz"), "--mcap", str(tmp_path / "lb.mcap")])
+    code = main(
+        [
+            "learn-bag",
+            str(tmp_path / "d.bag"),
+            "--model",
+            str(tmp_path / "run" / "start_model.npz"),
+            "-o",
+            str(tmp_path / "m2.npz"),
+            "--mcap",
+            str(tmp_path / "lb.mcap"),
+        ]
+    )
     assert code == 0, capsys.readouterr().err
     chans, counts, _ = _read(tmp_path / "lb.mcap")
     assert chans == TOPICS and counts["/plan/path"] == 3 and counts["/layers/blocked"] == 3
 
 
 def test_a_failed_run_leaves_no_mcap(tmp_path, capsys):
-    code = main(["train", "--trials", "2", "--seed", "1", "--out", str(tmp_path / "r"), "--mcap", str(tmp_path / "x.mcap"),
-                 "--faults", "gps_dropout=7"])
+    code = main(
+        [
+            "train",
+            "--trials",
+            "2",
+            "--seed",
+            "1",
+            "--out",
+            str(tmp_path / "r"),
+            "--mcap",
+            str(tmp_path / "x.mcap"),
+            "--faults",
+            "gps_dropout=7",
+        ]
+    )
     assert code == 2 and not (tmp_path / "x.mcap").exists()
     assert [p for p in os.listdir(tmp_path) if p.endswith(".tmp")] == []
 
@@ -131,16 +160,20 @@ def test_live_server_speaks_both_foxglove_subprotocols(subprotocol):
     log = FoxgloveLog(g, live=True, port=0)
 
     async def session():
-        async with websockets.connect(f"ws://127.0.0.1:{log.port}", subprotocols=[subprotocol], open_timeout=10,
-                                      max_size=None) as ws:
+        async with websockets.connect(
+            f"ws://127.0.0.1:{log.port}", subprotocols=[subprotocol], open_timeout=10, max_size=None
+        ) as ws:
             assert ws.subprotocol == subprotocol
             info = json.loads(await asyncio.wait_for(ws.recv(), 10))
             adv = json.loads(await asyncio.wait_for(ws.recv(), 10))
             assert info["op"] == "serverInfo" and adv["op"] == "advertise"
             chans = {c["topic"]: c for c in adv["channels"]}
             assert chans["/layers/current"]["schemaName"] == "foxglove.SceneUpdate"
-            await ws.send(json.dumps({"op": "subscribe", "subscriptions": [
-                {"id": 7, "channelId": chans["/layers/current"]["id"]}]}))
+            await ws.send(
+                json.dumps(
+                    {"op": "subscribe", "subscriptions": [{"id": 7, "channelId": chans["/layers/current"]["id"]}]}
+                )
+            )
             await asyncio.sleep(0.5)
             log.layers(123_456_789, CostLayers(g.n_edges, STANDARD_LAYERS))
             while True:

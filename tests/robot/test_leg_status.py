@@ -39,10 +39,13 @@ def _streams(items) -> Streams:
     cmd = [(t, *it) for kind, t, it in items if kind == K_CMD]
     plans = [(t, it) for kind, t, it in items if kind == K_PLAN]
     offsets = np.cumsum([0] + [len(p) for _t, p in plans])
-    return Streams(pose=PoseStream(t=[p[0] for p in pose], x=[p[1] for p in pose], y=[p[2] for p in pose],
-                                   yaw=[p[3] for p in pose]),
-                   cmd=CmdStream(t=[c[0] for c in cmd], v=[c[1] for c in cmd], w=[c[2] for c in cmd]),
-                   plan=PlanStream(t=[t for t, _p in plans], offsets=offsets, nodes=[n for _t, p in plans for n in p]))
+    return Streams(
+        pose=PoseStream(
+            t=[p[0] for p in pose], x=[p[1] for p in pose], y=[p[2] for p in pose], yaw=[p[3] for p in pose]
+        ),
+        cmd=CmdStream(t=[c[0] for c in cmd], v=[c[1] for c in cmd], w=[c[2] for c in cmd]),
+        plan=PlanStream(t=[t for t, _p in plans], offsets=offsets, nodes=[n for _t, p in plans for n in p]),
+    )
 
 
 def test_a_replaced_plan_abandons_its_leg_live_and_in_the_replay_alike():
@@ -72,8 +75,14 @@ def test_status_values_are_the_kernels_integers():
     from spikenav.robot import status
 
     assert (status.KERNEL_TIMED_OUT, status.KERNEL_GOING, status.KERNEL_REACHED, status.KERNEL_ABANDONED) == (
-        LegStatus.TIMED_OUT, LegStatus.GOING, LegStatus.REACHED, LegStatus.ABANDONED)
-    assert all(type(v) is int for v in (status.KERNEL_TIMED_OUT, status.KERNEL_GOING, status.KERNEL_REACHED,
-                                        status.KERNEL_ABANDONED))  # what numba can store and return
+        LegStatus.TIMED_OUT,
+        LegStatus.GOING,
+        LegStatus.REACHED,
+        LegStatus.ABANDONED,
+    )
+    assert all(
+        type(v) is int
+        for v in (status.KERNEL_TIMED_OUT, status.KERNEL_GOING, status.KERNEL_REACHED, status.KERNEL_ABANDONED)
+    )  # what numba can store and return
     assert len({s.value for s in LegStatus}) == len(LegStatus)  # no value means two things
     assert [s for s in LegStatus if s.teaches] == [LegStatus.TIMED_OUT, LegStatus.REACHED]

@@ -58,8 +58,15 @@ class Proc:
         self.out_path = cwd / f"{name}.out"
         self.err_path = cwd / f"{name}.err"
         with open(self.out_path, "wb") as out, open(self.err_path, "wb") as err:
-            self.p = subprocess.Popen(SPIKENAV + [str(a) for a in args], env=env, cwd=cwd, stdin=subprocess.DEVNULL,
-                                      stdout=out, stderr=err, start_new_session=True)
+            self.p = subprocess.Popen(
+                SPIKENAV + [str(a) for a in args],
+                env=env,
+                cwd=cwd,
+                stdin=subprocess.DEVNULL,
+                stdout=out,
+                stderr=err,
+                start_new_session=True,
+            )
 
     @property
     def pid(self) -> int:
@@ -70,7 +77,9 @@ class Proc:
             return self.p.wait(timeout=timeout)
         except subprocess.TimeoutExpired:
             self.kill()
-            raise AssertionError(f"process did not finish within {timeout} s; stderr: {self.stderr()[-2000:]}") from None
+            raise AssertionError(
+                f"process did not finish within {timeout} s; stderr: {self.stderr()[-2000:]}"
+            ) from None
 
     def kill(self, sig=signal.SIGKILL) -> None:
         if self.p.poll() is None:

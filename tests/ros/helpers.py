@@ -32,8 +32,11 @@ def start_sim(master, spawn, *args, name="sim"):
 
 
 def start_node(master, spawn, park, out: Path, *args, name="node"):
-    return spawn(["ros", "run", "--model", park["model"], "--out", out, "--calibration", park["config"],
-                  "--wait", "20", *args], master.env(), name)
+    return spawn(
+        ["ros", "run", "--model", park["model"], "--out", out, "--calibration", park["config"], "--wait", "20", *args],
+        master.env(),
+        name,
+    )
 
 
 def store_rows(run: Path) -> list[dict]:

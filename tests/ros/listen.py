@@ -40,9 +40,16 @@ class Listener:
 
     def __init__(self, master, topics, cwd):
         self.topics = list(topics)
-        self.p = subprocess.Popen([sys.executable, "-c", SCRIPT, *self.topics], env=master.env(), cwd=cwd,
-                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                  start_new_session=True)
+        self.p = subprocess.Popen(
+            [sys.executable, "-c", SCRIPT, *self.topics],
+            env=master.env(),
+            cwd=cwd,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
 
     def result(self, timeout: float) -> dict:
         try:

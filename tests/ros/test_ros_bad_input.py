@@ -18,8 +18,14 @@ T_CMD = 60  # seconds any bad-input command may take at most (they take ~1 s)
 def _run(args, env=None, timeout=T_CMD):
     env = dict(os.environ if env is None else env)
     t0 = time.monotonic()
-    p = subprocess.run(SPIKENAV + [str(a) for a in args], env=env, capture_output=True, text=True, timeout=timeout,
-                       stdin=subprocess.DEVNULL)
+    p = subprocess.run(
+        SPIKENAV + [str(a) for a in args],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )
     return p, time.monotonic() - t0
 
 
@@ -43,26 +49,31 @@ def test_default_topics_are_the_jackals():
 
 def test_topic_map_names_and_tables(tmp_path):
     f = tmp_path / "t.toml"
-    f.write_text('[topics]\nfix = "/gps/fix"\nscan = { name = "/front/scan", type = "sensor_msgs/LaserScan" }\n'
-                 'fix_local = "odometry/gps"\n[imu]\nupside_down = true\n[frame]\norigin = [33.6, -117.8]\n'
-                 '[robot]\ntimeout_s = 30.0\n')
+    f.write_text(
+        '[topics]\nfix = "/gps/fix"\nscan = { name = "/front/scan", type = "sensor_msgs/LaserScan" }\n'
+        'fix_local = "odometry/gps"\n[imu]\nupside_down = true\n[frame]\norigin = [33.6, -117.8]\n'
+        "[robot]\ntimeout_s = 30.0\n"
+    )
     t = load_topics(f)
     assert t.name("fix") == "/gps/fix" and t.name("scan") == "/front/scan" and t.name("imu") == "/gx5/imu/data"
     assert t.imu_upside_down and t.origin == (33.6, -117.8) and t.robot_config().timeout_s == 30.0
 
 
-@pytest.mark.parametrize("text, words", [
-    ('[topics]\nfixx = "/gps/fix"\n', ["fixx"]),
-    ('[topic]\nfix = "/gps/fix"\n', ["topic"]),
-    ('[topics]\nscan = { name = "/s", typ = "x" }\n', ["typ"]),
-    ('[topics]\nscan = { name = "/s", type = "sensor_msgs/PointCloud2" }\n', ["sensor_msgs/LaserScan"]),
-    ('[topics]\nfix = ""\n', ["fix"]),
-    ('[topics]\nfix = 3\n', ["fix"]),
-    ('[imu]\nupside = true\n', ["imu"]),
-    ('[frame]\norigin = [100, 0]\n', ["origin"]),
-    ('[robot]\nreach = 2.0\n', ["reach"]),
-    ('[topics\nfix = "/gps/fix"\n', ["TOML"]),
-])
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ('[topics]\nfixx = "/gps/fix"\n', ["fixx"]),
+        ('[topic]\nfix = "/gps/fix"\n', ["topic"]),
+        ('[topics]\nscan = { name = "/s", typ = "x" }\n', ["typ"]),
+        ('[topics]\nscan = { name = "/s", type = "sensor_msgs/PointCloud2" }\n', ["sensor_msgs/LaserScan"]),
+        ('[topics]\nfix = ""\n', ["fix"]),
+        ("[topics]\nfix = 3\n", ["fix"]),
+        ("[imu]\nupside = true\n", ["imu"]),
+        ("[frame]\norigin = [100, 0]\n", ["origin"]),
+        ("[robot]\nreach = 2.0\n", ["reach"]),
+        ('[topics\nfix = "/gps/fix"\n', ["TOML"]),
+    ],
+)
 def test_topic_map_refuses(tmp_path, text, words):
     f = tmp_path / "t.toml"
     f.write_text(text)
@@ -104,8 +115,10 @@ def test_no_master_reachable(ros, tmp_path):
     uri = f"http://127.0.0.1:{free_port()}"
     env = dict(os.environ, ROS_MASTER_URI=uri, ROS_HOME=str(tmp_path / "h"), ROS_LOG_DIR=str(tmp_path / "l"))
     model = _park_model(tmp_path)
-    for args in (["ros", "run", "--model", model, "--out", tmp_path / "run", "--wait", "2"],
-                 ["ros", "sim", "--duration", "5", "--wait", "2"]):
+    for args in (
+        ["ros", "run", "--model", model, "--out", tmp_path / "run", "--wait", "2"],
+        ["ros", "sim", "--duration", "5", "--wait", "2"],
+    ):
         p, secs = _run(args, env=env)
         _one_line_error(p, uri)
         assert secs < 30

@@ -37,10 +37,26 @@ def test_live_keep_serves_after_training_and_the_mcap_has_raw_channels_and_frame
 
     start_sim(master, spawn, *LOW_RATES)
     run = tmp_path / "run"
-    node = start_node(master, spawn, park, run, "--trials", "1", "--json", "--live", "--port", "0", "--keep",
-                      "--mcap", tmp_path / "run.mcap")
-    m = wait_until(lambda: re.search(r"stays up on ws://127.0.0.1:(\d+)", node.stderr()) or node.p.poll() is not None,
-                   T_RUN, "training to end")
+    node = start_node(
+        master,
+        spawn,
+        park,
+        run,
+        "--trials",
+        "1",
+        "--json",
+        "--live",
+        "--port",
+        "0",
+        "--keep",
+        "--mcap",
+        tmp_path / "run.mcap",
+    )
+    m = wait_until(
+        lambda: re.search(r"stays up on ws://127.0.0.1:(\d+)", node.stderr()) or node.p.poll() is not None,
+        T_RUN,
+        "training to end",
+    )
     assert node.p.poll() is None, node.stderr()
     port = int(m.group(1))
     assert summary(node)["trials"] == 1 and [r["trial"] for r in store_rows(run)] == [1]  # printed, saved

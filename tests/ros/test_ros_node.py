@@ -25,9 +25,11 @@ from .helpers import LOW_RATES, T_RUN, integrity, start_node, start_sim, store_r
 
 def _websocket_handshake(port: int) -> bytes:
     with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
-        s.sendall(b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
-                  b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
-                  b"Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n")
+        s.sendall(
+            b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n"
+            b"Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\nSec-WebSocket-Version: 13\r\n"
+            b"Sec-WebSocket-Protocol: foxglove.sdk.v1\r\n\r\n"
+        )
         return s.recv(4096)
 
 
@@ -49,8 +51,19 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
     start_sim(master, spawn)
     run = tmp_path / "run"
     listener = Listener(master, ["/plan", "/spikenav/map"], tmp_path)
-    node = start_node(master, spawn, park, run, "--trials", "3", "--json", "--record-inputs", tmp_path / "in.bag",
-                      "--mcap", tmp_path / "run.mcap")
+    node = start_node(
+        master,
+        spawn,
+        park,
+        run,
+        "--trials",
+        "3",
+        "--json",
+        "--record-inputs",
+        tmp_path / "in.bag",
+        "--mcap",
+        tmp_path / "run.mcap",
+    )
     seen = listener.result(timeout=T_RUN)
     assert node.wait(T_RUN) == 0, node.stderr()
     s = summary(node)
@@ -72,7 +85,9 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
 
     with open(tmp_path / "run.mcap", "rb") as fh:
         reader = make_reader(fh)
-        schemas = {c.topic: reader.get_summary().schemas[c.schema_id].name for c in reader.get_summary().channels.values()}
+        schemas = {
+            c.topic: reader.get_summary().schemas[c.schema_id].name for c in reader.get_summary().channels.values()
+        }
         counts, times = {}, []
         for _schema, channel, message in reader.iter_messages(log_time_order=False):
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
@@ -85,17 +100,32 @@ def test_full_run_publishes_path_and_map_and_replays_to_the_same_readings(master
     assert times == sorted(times)
     # replay
     graph = load(park["model"]).graph
-    names = Topics(imu="/gx5/imu/data", scan="/scan", fix="/fone_gps/fix", fix_local="", feedback="/feedback",
-                   odometry="/odometry/filtered", cmd_vel="/cmd_vel", initialpose="/initialpose", plan="/plan",
-                   goal="", calibration="")
+    names = Topics(
+        imu="/gx5/imu/data",
+        scan="/scan",
+        fix="/fone_gps/fix",
+        fix_local="",
+        feedback="/feedback",
+        odometry="/odometry/filtered",
+        cmd_vel="/cmd_vel",
+        initialpose="/initialpose",
+        plan="/plan",
+        goal="",
+        calibration="",
+    )
     data = read_bag(tmp_path / "in.bag", TopicMap(topics=names), graph)
     legs = measure(data.streams, default_topics().robot_config(), graph.xy, intent=True)
     visits = store_visits(run)
     assert len(legs) == len(visits) > 0
     for leg, v in zip(legs, visits):
         r = leg.reading
-        assert (r.node, r.from_node, r.ticks, r.slope_readings, r.obstacle_ticks) == \
-            (v["node"], v["from_node"], v["ticks"], v["slope_readings"], v["obstacle_ticks"])
+        assert (r.node, r.from_node, r.ticks, r.slope_readings, r.obstacle_ticks) == (
+            v["node"],
+            v["from_node"],
+            v["ticks"],
+            v["slope_readings"],
+            v["obstacle_ticks"],
+        )
         assert r.current_mean_A == v["current_mean_A"] and r.slope_mean_rad == v["slope_mean_rad"]
         assert r.seconds == v["seconds"] and int(r.reached) == v["reached"]
 
@@ -121,10 +151,10 @@ def test_learns_at_least_as_far_as_in_process_training(master, spawn, park, tmp_
     drop_in, drop_ros = _learning(park, run)
     assert drop_ros >= drop_in, (drop_in, drop_ros)
     ours, theirs = store_visits(run), store_visits(park["inproc"])
-    assert [(v["trial"], v["node"], v["ticks"]) for v in ours] == \
-        [(v["trial"], v["node"], v["ticks"]) for v in theirs]
-    np.testing.assert_array_equal(load(run / "model.npz").layers.values,
-                                  load(park["inproc"] / "model.npz").layers.values)
+    assert [(v["trial"], v["node"], v["ticks"]) for v in ours] == [(v["trial"], v["node"], v["ticks"]) for v in theirs]
+    np.testing.assert_array_equal(
+        load(run / "model.npz").layers.values, load(park["inproc"] / "model.npz").layers.values
+    )
 
 
 def test_learns_as_in_process_at_the_rates_of_ros_md(master, spawn, park, tmp_path):
@@ -155,8 +185,11 @@ def test_node_killed_mid_trial_resumes_with_no_trial_lost(master, spawn, park, t
     node = start_node(master, spawn, park, run, *args, "--live", "--port", "0", name="node_a")
     port = int(wait_until(lambda: re.search(r"ws://127.0.0.1:(\d+)", node.stderr()), 120, "the live server").group(1))
     assert _websocket_handshake(port).startswith(b"HTTP/1.1 101")  # a Foxglove client gets in
-    wait_until(lambda: (run / "checkpoints").is_dir() and len(_checkpoints(run)) >= 2 or node.p.poll() is not None,
-               T_RUN, "two trials")
+    wait_until(
+        lambda: (run / "checkpoints").is_dir() and len(_checkpoints(run)) >= 2 or node.p.poll() is not None,
+        T_RUN,
+        "two trials",
+    )
     time.sleep(1.0)  # into the next trial
     node.kill(signal.SIGKILL)
     before = store_rows(run)
@@ -178,8 +211,11 @@ def test_master_killed_and_restarted(master, spawn, park, tmp_path):
     start_sim(master, spawn, *LOW_RATES)
     run = tmp_path / "run"
     node = start_node(master, spawn, park, run, "--trials", "6", "--json")
-    wait_until(lambda: (run / "checkpoints").is_dir() and len(_checkpoints(run)) >= 1 or node.p.poll() is not None,
-               T_RUN, "a trial")
+    wait_until(
+        lambda: (run / "checkpoints").is_dir() and len(_checkpoints(run)) >= 1 or node.p.poll() is not None,
+        T_RUN,
+        "a trial",
+    )
     master.stop(signal.SIGKILL)
     wait_until(lambda: "is not answering" in node.stderr(), 30, "the node to notice")
     master.start(timeout=30)  # a new master on the same port knows nothing ...
@@ -195,7 +231,7 @@ _OUTAGE = re.compile(r"trial (\d+): sensor outage \((.*?)\) on the leg (\d+) -> 
 
 def _blocked_into(model, node: int) -> np.ndarray:
     g = model.graph
-    return model.layers["blocked"][g.in_edges[g.in_indptr[node]:g.in_indptr[node + 1]]]
+    return model.layers["blocked"][g.in_edges[g.in_indptr[node] : g.in_indptr[node + 1]]]
 
 
 def test_gps_outage_teaches_nothing_and_the_leg_is_driven_again(master, spawn, park, tmp_path):
@@ -334,8 +370,24 @@ def test_calibration_drives_on_the_robot(master, spawn, park, tmp_path):
 
     start_sim(master, spawn, *LOW_RATES)
     run = tmp_path / "run"
-    node = spawn(["ros", "run", "--model", park["model"], "--out", run, "--calibration-drives", "3", "--trials", "1",
-                  "--wait", "20"], master.env(), "node")
+    node = spawn(
+        [
+            "ros",
+            "run",
+            "--model",
+            park["model"],
+            "--out",
+            run,
+            "--calibration-drives",
+            "3",
+            "--trials",
+            "1",
+            "--wait",
+            "20",
+        ],
+        master.env(),
+        "node",
+    )
     assert node.wait(T_RUN) == 0, node.stderr()
     cal = json.loads((run / "config.json").read_text())["calibration"]
     assert node.stderr().count("calibration drive") == 3
@@ -351,8 +403,9 @@ def test_the_paper_robot_starts_on_the_release_bands_without_calibration_drives(
 
     start_sim(master, spawn, *LOW_RATES)
     run = tmp_path / "run"
-    node = spawn(["ros", "run", "--model", park["model"], "--out", run, "--trials", "1", "--wait", "20"],
-                 master.env(), "node")
+    node = spawn(
+        ["ros", "run", "--model", park["model"], "--out", run, "--trials", "1", "--wait", "20"], master.env(), "node"
+    )
     assert node.wait(T_RUN) == 0, node.stderr()
     assert "calibration drive" not in node.stderr()
     saved = json.loads((run / "config.json").read_text())
@@ -373,8 +426,7 @@ def test_topic_never_publishes_and_wrong_type(master, spawn, park, tmp_path):
     assert not (tmp_path / "a").exists()
     node_topics = tmp_path / "node.toml"
     node_topics.write_text('[topics]\nscan = "/nothing"\nfix = "/gps/fix"\n')
-    node = start_node(master, spawn, park, tmp_path / "b", "--trials", "1", "--topics", node_topics,
-                      "--wait", "3")
+    node = start_node(master, spawn, park, tmp_path / "b", "--trials", "1", "--topics", node_topics, "--wait", "3")
     assert node.wait(60) == 2
     line = node.stderr().strip()
     assert len(line.splitlines()) == 1 and "/nothing" in line and "no message" in line, line

@@ -30,8 +30,12 @@ def test_model_file_run_folder_and_the_authors_pickle(fixed_wgts_path, aldrich_m
 def test_a_bad_pickle_is_one_line_and_exit_2(ros, tmp_path):
     bad = tmp_path / "net.pkl"
     bad.write_bytes(b"\x80\x04not a network")
-    p = subprocess.run([*SPIKENAV, "ros", "run", "--model", str(bad), "--out", str(tmp_path / "r")],
-                       capture_output=True, text=True, timeout=120)
+    p = subprocess.run(
+        [*SPIKENAV, "ros", "run", "--model", str(bad), "--out", str(tmp_path / "r")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert p.returncode == 2, p.stderr
     assert len(p.stderr.strip().splitlines()) == 1 and "net.pkl" in p.stderr, p.stderr
     assert not (tmp_path / "r").exists()

@@ -14,8 +14,9 @@ from .helpers import LOW_RATES, T_RUN, integrity, start_node, store_rows
 
 def _together(master, spawn, park, tmp_path, k: int, *node_args):
     sim = spawn(["ros", "sim", "--seed", "0", "--realtime", "4", *LOW_RATES], master.env(), f"sim{k}_")
-    node = start_node(master, spawn, park, tmp_path / f"run{k}", "--trials", "1", "--json", *node_args,
-                      name=f"node{k}_")
+    node = start_node(
+        master, spawn, park, tmp_path / f"run{k}", "--trials", "1", "--json", *node_args, name=f"node{k}_"
+    )
     return sim, node
 
 

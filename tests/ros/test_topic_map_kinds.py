@@ -20,8 +20,9 @@ from spikenav.ros.ros2.node import Ros2NodeOptions, run_ros2_node  # after the s
 
 
 def test_the_ros2_node_refuses_a_ros1_topic_map(tmp_path):
-    opts = Ros2NodeOptions(NodeOptions(model=str(tmp_path / "m.npz"), out=str(tmp_path / "run"),
-                                       topics=load_topics(None), trials=1))
+    opts = Ros2NodeOptions(
+        NodeOptions(model=str(tmp_path / "m.npz"), out=str(tmp_path / "run"), topics=load_topics(None), trials=1)
+    )
     with pytest.raises(TopicConfigError, match="needs a ROS 2 topic map.*got TopicMap"):
         run_ros2_node(opts)
     assert not (tmp_path / "run").exists()  # refused before anything was written

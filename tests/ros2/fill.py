@@ -6,9 +6,19 @@ import dataclasses
 
 import numpy as np
 
-_NP = {"bool": np.bool_, "int8": np.int8, "uint8": np.uint8, "int16": np.int16, "uint16": np.uint16,
-       "int32": np.int32, "uint32": np.uint32, "int64": np.int64, "uint64": np.uint64,
-       "float32": np.float32, "float64": np.float64}
+_NP = {
+    "bool": np.bool_,
+    "int8": np.int8,
+    "uint8": np.uint8,
+    "int16": np.int16,
+    "uint16": np.uint16,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "int64": np.int64,
+    "uint64": np.uint64,
+    "float32": np.float32,
+    "float64": np.float64,
+}
 
 
 class Counter:
@@ -55,7 +65,9 @@ def _value(store, kind, detail, c, seq_len, Nodetype):
 def same_fields(theirs, ours, path: str = "msg") -> list[str]:
     """Field paths where a rosbags message and one of ours differ (by field name)."""
     diffs = []
-    for name in (f.name for f in dataclasses.fields(theirs) if f.name != "__msgtype__" and not f.name.isupper()):  # constants are upper case
+    for name in (
+        f.name for f in dataclasses.fields(theirs) if f.name != "__msgtype__" and not f.name.isupper()
+    ):  # constants are upper case
         a, b = getattr(theirs, name), getattr(ours, name, "<missing>")
         if hasattr(a, "__dataclass_fields__"):
             diffs += same_fields(a, b, f"{path}.{name}")
@@ -67,8 +79,11 @@ def same_fields(theirs, ours, path: str = "msg") -> list[str]:
                 diffs.append(f"{path}.{name}")
             else:
                 for i, (x, y) in enumerate(zip(a, b)):
-                    diffs += same_fields(x, y, f"{path}.{name}[{i}]") if hasattr(x, "__dataclass_fields__") \
+                    diffs += (
+                        same_fields(x, y, f"{path}.{name}[{i}]")
+                        if hasattr(x, "__dataclass_fields__")
                         else ([] if x == y else [f"{path}.{name}[{i}]"])
+                    )
         elif a != b:
             diffs.append(f"{path}.{name}")
     return diffs

@@ -17,9 +17,20 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-_IDL_BASE = {"bool": "boolean", "int8": "char", "uint8": "octet", "int16": "short", "uint16": "unsigned short",
-             "int32": "long", "uint32": "unsigned long", "int64": "long long", "uint64": "unsigned long long",
-             "float32": "float", "float64": "double", "string": "string"}
+_IDL_BASE = {
+    "bool": "boolean",
+    "int8": "char",
+    "uint8": "octet",
+    "int16": "short",
+    "uint16": "unsigned short",
+    "int32": "long",
+    "uint32": "unsigned long",
+    "int64": "long long",
+    "uint64": "unsigned long long",
+    "float32": "float",
+    "float64": "double",
+    "string": "string",
+}
 
 
 def _scoped(ros_type: str) -> str:
@@ -67,8 +78,11 @@ def idl_text(store, topic_types) -> str:
             members.append(f"  {typ} {fname}{suffix};")
         if not members:
             members = ["  octet structure_needs_at_least_one_member;"]
-        lines.append(f"module {pkg} {{ module {kind} {{ module dds_ {{\nstruct {name}_ {{\n" + "\n".join(members)
-                     + "\n};\n}; }; };\n")
+        lines.append(
+            f"module {pkg} {{ module {kind} {{ module dds_ {{\nstruct {name}_ {{\n"
+            + "\n".join(members)
+            + "\n};\n}; }; };\n"
+        )
     return "\n".join(lines)
 
 
@@ -196,14 +210,32 @@ def build(store, topic_types) -> Path:
     work = Path(tempfile.mkdtemp(prefix="peer-build-", dir=tempfile.gettempdir()))
     (work / "Peer.idl").write_text(idl)
     (work / "main.cpp").write_text(main)
-    subprocess.run(["fastddsgen", "-replace", "-d", str(work), str(work / "Peer.idl")], check=True, cwd=work,
-                   capture_output=True, timeout=120)
+    subprocess.run(
+        ["fastddsgen", "-replace", "-d", str(work), str(work / "Peer.idl")],
+        check=True,
+        cwd=work,
+        capture_output=True,
+        timeout=120,
+    )
     sources = ["main.cpp", "Peer.cxx", "PeerPubSubTypes.cxx"]
-    jobs = [subprocess.Popen(["g++", "-std=c++14", "-O0", "-c", src, "-o", f"{src}.o"], cwd=work, text=True,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE) for src in sources]  # in parallel
+    jobs = [
+        subprocess.Popen(
+            ["g++", "-std=c++14", "-O0", "-c", src, "-o", f"{src}.o"],
+            cwd=work,
+            text=True,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+        )
+        for src in sources
+    ]  # in parallel
     errors = [j.communicate(timeout=600)[1] for j in jobs]
-    r = subprocess.run(["g++", "-o", "peer", *[f"{s}.o" for s in sources], "-lfastrtps", "-lfastcdr", "-lpthread"],
-                       cwd=work, capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        ["g++", "-o", "peer", *[f"{s}.o" for s in sources], "-lfastrtps", "-lfastcdr", "-lpthread"],
+        cwd=work,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     if r.returncode != 0 or any(j.returncode for j in jobs):
         raise RuntimeError(f"building the Fast DDS peer failed:\n{(''.join(errors) + r.stderr)[-3000:]}")
     try:

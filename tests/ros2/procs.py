@@ -13,9 +13,11 @@ import pytest
 
 SPIKENAV = [sys.executable, "-m", "spikenav.cli"]
 #: The park's seed-0 calibration bands (an input of the node, so the tests need no calibration drives).
-CALIBRATION = {"current": {"mean": 1.087083673762287, "n_sd": 2.0, "sd": 0.2865382209225746},
-               "obstacle": {"mean": 0.24488787654494526, "n_sd": 2.0, "sd": 0.12244393827247263},
-               "slope": {"mean": 0.06493328418669583, "n_sd": 2.0, "sd": 0.10033158320055797}}
+CALIBRATION = {
+    "current": {"mean": 1.087083673762287, "n_sd": 2.0, "sd": 0.2865382209225746},
+    "obstacle": {"mean": 0.24488787654494526, "n_sd": 2.0, "sd": 0.12244393827247263},
+    "slope": {"mean": 0.06493328418669583, "n_sd": 2.0, "sd": 0.10033158320055797},
+}
 
 
 class Proc:
@@ -23,8 +25,15 @@ class Proc:
         self.out, self.err = cwd / f"{name}.out", cwd / f"{name}.err"
         full = {**os.environ, **env, "PYTHONPATH": os.pathsep.join(sys.path)}
         with open(self.out, "wb") as o, open(self.err, "wb") as e:
-            self.p = subprocess.Popen(SPIKENAV + [str(a) for a in args], env=full, cwd=cwd, stdin=subprocess.DEVNULL,
-                                      stdout=o, stderr=e, start_new_session=True)
+            self.p = subprocess.Popen(
+                SPIKENAV + [str(a) for a in args],
+                env=full,
+                cwd=cwd,
+                stdin=subprocess.DEVNULL,
+                stdout=o,
+                stderr=e,
+                start_new_session=True,
+            )
 
     def wait(self, timeout: float) -> int:
         return self.p.wait(timeout)

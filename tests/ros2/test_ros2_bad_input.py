@@ -60,8 +60,19 @@ class Publisher:
 
 
 def _run_args(park, run, *extra):
-    return ["ros2", "run", "--model", park["model"], "--out", run, "--calibration", park["calibration"],
-            "--trials", "1", *extra]
+    return [
+        "ros2",
+        "run",
+        "--model",
+        park["model"],
+        "--out",
+        run,
+        "--calibration",
+        park["calibration"],
+        "--trials",
+        "1",
+        *extra,
+    ]
 
 
 def test_no_participant_on_the_domain(park, dds_env, capsys, tmp_path):
@@ -87,8 +98,9 @@ def test_missing_transform_is_named(park, dds_env, capsys, tmp_path):
     from spikenav.ros.ros2 import msgs
 
     (tmp_path / "tf.toml").write_text('[pose]\nsource = "tf"\n')
-    odom = msgs.TFMessage(transforms=[msgs.TransformStamped(header=msgs.Header(frame_id="odom"),
-                                                            child_frame_id="base_link")])
+    odom = msgs.TFMessage(
+        transforms=[msgs.TransformStamped(header=msgs.Header(frame_id="odom"), child_frame_id="base_link")]
+    )
     pub = Publisher([("sensors/imu_0/data", msgs.Imu()), ("sensors/lidar2d_0/scan", msgs.LaserScan()), ("tf", odom)])
     try:
         line = _in_process(_run_args(park, tmp_path / "run", "--wait", "4", "--topics", tmp_path / "tf.toml"), capsys)
@@ -99,8 +111,10 @@ def test_missing_transform_is_named(park, dds_env, capsys, tmp_path):
 
 
 def test_no_network_interface(park, dds_env, spawn, tmp_path):
-    uri = ("<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"10.254.254.254\"/>"
-           "</Interfaces></General></Domain></CycloneDDS>")
+    uri = (
+        '<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface address="10.254.254.254"/>'
+        "</Interfaces></General></Domain></CycloneDDS>"
+    )
     line = _one_line_exit_2(spawn(_run_args(park, tmp_path / "run", "--wait", "2"), {**dds_env, "CYCLONEDDS_URI": uri}))
     assert "no usable network interface" in line and "CYCLONEDDS_URI" in line
 
@@ -117,14 +131,21 @@ def test_silent_amcl_is_named(park, dds_env, capsys, tmp_path):
     assert "no pose on /amcl_pose (geometry_msgs/msg/PoseWithCovarianceStamped" in line
 
 
-@pytest.mark.parametrize("extra, text, env, words", [
-    (["--namespace", "a b"], None, {}, "namespace 'a b' is not a ROS 2 namespace"),
-    ([], "[topics]\nodom = \"x\"\n", {}, "unknown topic role(s) odom"),
-    ([], "[topics]\ncmd_vel = { name = \"cmd_vel\", type = \"geometry_msgs/Pose\" }\n", {},
-     "cmd_vel must be of type geometry_msgs/msg/TwistStamped or geometry_msgs/msg/Twist"),
-    ([], "[pose]\nsource = \"wifi\"\n", {}, "pose.source must be one of gps, tf, amcl"),
-    ([], None, {"ROS_DOMAIN_ID": "500"}, "ROS_DOMAIN_ID='500' is not a domain id"),
-])
+@pytest.mark.parametrize(
+    "extra, text, env, words",
+    [
+        (["--namespace", "a b"], None, {}, "namespace 'a b' is not a ROS 2 namespace"),
+        ([], '[topics]\nodom = "x"\n', {}, "unknown topic role(s) odom"),
+        (
+            [],
+            '[topics]\ncmd_vel = { name = "cmd_vel", type = "geometry_msgs/Pose" }\n',
+            {},
+            "cmd_vel must be of type geometry_msgs/msg/TwistStamped or geometry_msgs/msg/Twist",
+        ),
+        ([], '[pose]\nsource = "wifi"\n', {}, "pose.source must be one of gps, tf, amcl"),
+        ([], None, {"ROS_DOMAIN_ID": "500"}, "ROS_DOMAIN_ID='500' is not a domain id"),
+    ],
+)
 def test_bad_options_and_topic_maps(park, dds_env, monkeypatch, capsys, tmp_path, extra, text, env, words):
     """In process (these fail before DDS starts): one line, exit 2, no run directory."""
     for k, v in env.items():

@@ -42,7 +42,8 @@ def test_defaults_are_ros2_defaults(store):
 
     q = store.types["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0)
     assert bytes(TYPES["geometry_msgs/msg/Quaternion"]().serialize()) == bytes(
-        store.serialize_cdr(q, "geometry_msgs/msg/Quaternion"))
+        store.serialize_cdr(q, "geometry_msgs/msg/Quaternion")
+    )
 
 
 def test_dds_type_names_follow_ros2(cyclone):

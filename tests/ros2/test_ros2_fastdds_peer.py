@@ -61,23 +61,34 @@ def test_every_type_round_trips_through_fast_dds(peer_exe, dds_env):
     from spikenav.ros.ros2.dds import Bus, typestore
     from spikenav.ros.ros2.msgs import TOPIC_TYPES, TYPES
 
-    proc = subprocess.Popen([str(peer_exe), dds_env["ROS_DOMAIN_ID"]], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env={**os.environ, **dds_env}, start_new_session=True)
+    proc = subprocess.Popen(
+        [str(peer_exe), dds_env["ROS_DOMAIN_ID"]],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, **dds_env},
+        start_new_session=True,
+    )
     try:
         out = Lines(proc)
         assert out.wait_for("ready", 30), proc.stderr.read() if proc.poll() is not None else "peer not ready"
         store = typestore()
         bus = Bus()
-        pairs = [(bus.writer(f"/spikenav_peer/in/{n}", TYPES[t]), bus.reader(f"/spikenav_peer/out/{n}", TYPES[t]))
-                 for n, t in enumerate(TOPIC_TYPES)]
-        assert _wait(lambda: all(w.get_matched_subscriptions() and r.get_matched_publications() for w, r in pairs),
-                     30), "the Fast DDS peer's readers and writers were not discovered on 127.0.0.1"
+        pairs = [
+            (bus.writer(f"/spikenav_peer/in/{n}", TYPES[t]), bus.reader(f"/spikenav_peer/out/{n}", TYPES[t]))
+            for n, t in enumerate(TOPIC_TYPES)
+        ]
+        assert _wait(
+            lambda: all(w.get_matched_subscriptions() and r.get_matched_publications() for w, r in pairs), 30
+        ), "the Fast DDS peer's readers and writers were not discovered on 127.0.0.1"
         sent = {}
         for n, t in enumerate(TOPIC_TYPES):
             theirs = fill(store, t, Counter(100 + n), seq_len=3)
             sent[n] = theirs
             pairs[n][0].write(TYPES[t].deserialize(bytes(store.serialize_cdr(theirs, t))))
         got = {}
+
         def all_echoed() -> bool:
             for n, (_w, r) in enumerate(pairs):
                 if n not in got:
@@ -85,13 +96,13 @@ def test_every_type_round_trips_through_fast_dds(peer_exe, dds_env):
                         got.setdefault(n, s)
             return len(got) == len(pairs)
 
-        assert _wait(all_echoed, 30), \
-            f"no echo for {[TOPIC_TYPES[n] for n in range(len(pairs)) if n not in got]}"
+        assert _wait(all_echoed, 30), f"no echo for {[TOPIC_TYPES[n] for n in range(len(pairs)) if n not in got]}"
         for n, t in enumerate(TOPIC_TYPES):
             assert same_fields(sent[n], got[n]) == [], t
         k = TOPIC_TYPES.index("sensor_msgs/msg/NavSatFix")
-        assert out.wait_for(f"lat {k} {sent[k].latitude!r}", 5) or \
-            any(line.startswith(f"lat {k} ") and float(line.split()[2]) == sent[k].latitude for line in out.lines)
+        assert out.wait_for(f"lat {k} {sent[k].latitude!r}", 5) or any(
+            line.startswith(f"lat {k} ") and float(line.split()[2]) == sent[k].latitude for line in out.lines
+        )
     finally:
         proc.stdin.close()
         try:

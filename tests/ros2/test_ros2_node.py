@@ -35,8 +35,12 @@ def indoor(cyclone, tmp_path_factory):
     # the ready Clearpath file as shipped (GPS), with the park's origin since the model has none
     lat, lon = m.graph.origin
     (d / "gps.toml").write_text(clearpath_file().read_text() + f"\n[frame]\norigin = [{lat!r}, {lon!r}]\n")
-    return {"model": d / "indoor.npz", "topics": d / "indoor.toml", "gps_topics": d / "gps.toml",
-            "calibration": calibration_file(d)}
+    return {
+        "model": d / "indoor.npz",
+        "topics": d / "indoor.toml",
+        "gps_topics": d / "gps.toml",
+        "calibration": calibration_file(d),
+    }
 
 
 class Listener:
@@ -46,10 +50,12 @@ class Listener:
         from spikenav.ros.ros2 import dds, msgs
 
         self.bus = dds.Bus(NS)
-        self.readers = {"plan": self.bus.reader("spikenav/plan", msgs.Path, dds.LATCHED),
-                        "map": self.bus.reader("spikenav/learned_map", msgs.MarkerArray, dds.LATCHED),
-                        "cmd": self.bus.reader("cmd_vel", msgs.TwistStamped, dds.SENSOR),
-                        "goal": self.bus.reader("goal_pose", msgs.PoseStamped, dds.SENSOR)}
+        self.readers = {
+            "plan": self.bus.reader("spikenav/plan", msgs.Path, dds.LATCHED),
+            "map": self.bus.reader("spikenav/learned_map", msgs.MarkerArray, dds.LATCHED),
+            "cmd": self.bus.reader("cmd_vel", msgs.TwistStamped, dds.SENSOR),
+            "goal": self.bus.reader("goal_pose", msgs.PoseStamped, dds.SENSOR),
+        }
         self.got = {k: [] for k in self.readers}
         self.stop = threading.Event()
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -76,19 +82,63 @@ def test_indoor_run_on_tf_without_origin_publishes_plan_map_and_commands(indoor,
 
     listener = Listener()
     try:
-        spawn(["ros2", "sim", "--seed", "0", "--namespace", NS, "--topics", indoor["topics"], "--wait", "90",
-               "--calibration-drives", "2"],
-              dds_env, "sim")
+        spawn(
+            [
+                "ros2",
+                "sim",
+                "--seed",
+                "0",
+                "--namespace",
+                NS,
+                "--topics",
+                indoor["topics"],
+                "--wait",
+                "90",
+                "--calibration-drives",
+                "2",
+            ],
+            dds_env,
+            "sim",
+        )
         run = tmp_path / "run"
-        args = ["ros2", "run", "--model", indoor["model"], "--out", run, "--namespace", NS, "--use-sim-time",
-                "--calibration", indoor["calibration"], "--wait", "90", "--json"]
-        node = spawn([*args, "--topics", indoor["topics"], "--trials", "1", "--mcap", tmp_path / "run.mcap"], dds_env,
-                     "node")
+        args = [
+            "ros2",
+            "run",
+            "--model",
+            indoor["model"],
+            "--out",
+            run,
+            "--namespace",
+            NS,
+            "--use-sim-time",
+            "--calibration",
+            indoor["calibration"],
+            "--wait",
+            "90",
+            "--json",
+        ]
+        node = spawn(
+            [*args, "--topics", indoor["topics"], "--trials", "1", "--mcap", tmp_path / "run.mcap"], dds_env, "node"
+        )
         assert node.wait(T_RUN) == 0, node.stderr()
         time.sleep(0.5)
         cmds, listener.got["cmd"] = listener.got["cmd"], []
-        resumed = spawn([*args, "--topics", indoor["gps_topics"], "--trials", "2", "--resume", "--drive", "goal",
-                         "--route-graph", tmp_path / "g.geojson"], dds_env, "resumed")
+        resumed = spawn(
+            [
+                *args,
+                "--topics",
+                indoor["gps_topics"],
+                "--trials",
+                "2",
+                "--resume",
+                "--drive",
+                "goal",
+                "--route-graph",
+                tmp_path / "g.geojson",
+            ],
+            dds_env,
+            "resumed",
+        )
         assert resumed.wait(T_RUN) == 0, resumed.stderr()
         time.sleep(0.5)
     finally:

@@ -11,9 +11,15 @@ import pytest
 def _tf(parent, child, t, q, static=False, sec=0):
     from spikenav.ros.ros2 import msgs
 
-    return msgs.TFMessage(transforms=[msgs.TransformStamped(
-        header=msgs.Header(stamp=msgs.Time(sec=sec), frame_id=parent), child_frame_id=child,
-        transform=msgs.Transform(translation=msgs.Vector3(*t), rotation=msgs.Quaternion(*q)))])
+    return msgs.TFMessage(
+        transforms=[
+            msgs.TransformStamped(
+                header=msgs.Header(stamp=msgs.Time(sec=sec), frame_id=parent),
+                child_frame_id=child,
+                transform=msgs.Transform(translation=msgs.Vector3(*t), rotation=msgs.Quaternion(*q)),
+            )
+        ]
+    )
 
 
 def test_chain_equals_scipy_composition(cyclone):

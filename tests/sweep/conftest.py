@@ -38,8 +38,9 @@ def serial_reference(small_spec, tmp_path_factory):
 def cluster_client():
     """A real LocalCluster: 2 worker processes (with nannies), one thread each."""
     distributed = pytest.importorskip("distributed")
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                       env={"NUMBA_NUM_THREADS": "1"})
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0", env={"NUMBA_NUM_THREADS": "1"}
+    )
     client = distributed.Client(cluster)
     try:
         yield client

@@ -14,17 +14,32 @@ def test_cell_equals_training_and_table2_by_hand(tmp_path):
     from spikenav.model import load
     from spikenav.paper.evaluation import evaluate_pairs
 
-    params = {"grid": 5, "trials": 3, "seed": 7, "tau": 12.0, "delta": 0.8, "delay_resolution": 10,
-              "layers": ["current", "blocked"], "planners": ["swp", "naive"]}
+    params = {
+        "grid": 5,
+        "trials": 3,
+        "seed": 7,
+        "tau": 12.0,
+        "delta": 0.8,
+        "delay_resolution": 10,
+        "layers": ["current", "blocked"],
+        "planners": ["swp", "naive"],
+    }
     got = run_cell(params, ["table2"], {"routes": 1, "min_grid_distance": 2})
     config = train_config(params)
     assert (config.tau, config.delta, config.seed, config.trials) == (12.0, 0.8, 7, 3)
     assert config.world_overrides["rows"] == config.world_overrides["cols"] == 5
     summary = train(tmp_path / "run", config)
-    rows = evaluate_pairs(load(tmp_path / "run" / "model.npz"), planners=["swp", "naive"], layers=["current", "blocked"],
-                          delay_resolution=10, keep_per_pair=False)
+    rows = evaluate_pairs(
+        load(tmp_path / "run" / "model.npz"),
+        planners=["swp", "naive"],
+        layers=["current", "blocked"],
+        delay_resolution=10,
+        keep_per_pair=False,
+    )
     assert got["table2"] == clean(rows)
-    assert got["table2"]["_meta"]["layers"] == ["current", "blocked"] and got["table2"]["_meta"]["delay_resolution"] == 10
+    assert (
+        got["table2"]["_meta"]["layers"] == ["current", "blocked"] and got["table2"]["_meta"]["delay_resolution"] == 10
+    )
     assert got["training"]["mse_truth_last"] == pytest.approx(summary.mse_truth_last, rel=0, abs=0)
 
 
@@ -34,5 +49,12 @@ def test_defaults_are_the_training_defaults():
 
 
 def test_clean_makes_plain_json():
-    out = clean({"a": np.float64("nan"), "b": (np.int64(3), np.inf), "seconds": 1.0, "c": {"per_pair": [1], "d": np.bool_(True)}})
+    out = clean(
+        {
+            "a": np.float64("nan"),
+            "b": (np.int64(3), np.inf),
+            "seconds": 1.0,
+            "c": {"per_pair": [1], "d": np.bool_(True)},
+        }
+    )
     assert out == {"a": None, "b": [3, None], "c": {"d": True}}

@@ -29,8 +29,9 @@ def test_two_workers_give_exactly_the_serial_results(cluster_client, small_spec,
     assert len(workers) == 2  # both workers computed cells
 
 
-def test_killing_a_worker_mid_sweep_still_gives_the_serial_results(cluster_client, small_spec, serial_reference,
-                                                                   tmp_path):
+def test_killing_a_worker_mid_sweep_still_gives_the_serial_results(
+    cluster_client, small_spec, serial_reference, tmp_path
+):
     before = worker_pids(cluster_client)
     killed = {}
 
@@ -50,13 +51,25 @@ def test_killing_a_worker_mid_sweep_still_gives_the_serial_results(cluster_clien
     assert killed["pid"] not in worker_pids(cluster_client).values()
 
 
-def test_interrupted_distributed_sweep_resumes_serially_running_only_missing_cells(cluster_client, small_spec,
-                                                                                   serial_reference, tmp_path, capsys):
+def test_interrupted_distributed_sweep_resumes_serially_running_only_missing_cells(
+    cluster_client, small_spec, serial_reference, tmp_path, capsys
+):
     out = tmp_path / "sweep"
     first = run_sweep(small_spec, out, client=cluster_client, stop_after=2)
     assert first.interrupted and len(first.cells) == 2
-    code = main(["sweep", str(out / "spec.toml"), "--scheduler", "serial", "--out", str(out), "--resume", "--json",
-                 "--no-report"])
+    code = main(
+        [
+            "sweep",
+            str(out / "spec.toml"),
+            "--scheduler",
+            "serial",
+            "--out",
+            str(out),
+            "--resume",
+            "--json",
+            "--no-report",
+        ]
+    )
     assert code == 0
     assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(serial_reference))
     with SweepStore(out / "results.sqlite") as store:
@@ -73,8 +86,9 @@ def test_exhaustive_evaluation_on_workers_is_bit_identical_to_serial(cluster_cli
     cm = model.costmap(PAPER_LAYERS)
     serial = evaluate_exhaustive(model.graph, cm, chunk_size=16)
     done = []
-    distributed = evaluate_exhaustive(model.graph, cm, chunk_size=16, client=cluster_client,
-                                      on_chunk=lambda k, n: done.append((k, n)))
+    distributed = evaluate_exhaustive(
+        model.graph, cm, chunk_size=16, client=cluster_client, on_chunk=lambda k, n: done.append((k, n))
+    )
     assert done[-1] == (3 * 25, 3 * 25)
     for p in TREE_PLANNERS:
         assert distributed[p] == serial[p]

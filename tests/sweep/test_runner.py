@@ -62,7 +62,9 @@ def test_out_must_be_a_new_or_sweep_directory(small_spec, tmp_path):
 
 def test_store_refuses_foreign_files(tmp_path):
     db = sqlite3.connect(tmp_path / "x.sqlite")
-    db.executescript("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT); INSERT INTO meta VALUES ('format', 'other');")
+    db.executescript(
+        "CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT); INSERT INTO meta VALUES ('format', 'other');"
+    )
     db.commit()
     db.close()
     with pytest.raises(SweepStoreError, match="not spikenav-sweep"):
@@ -81,7 +83,10 @@ def test_cell_parameters_reach_the_experiments(serial_reference):
         assert set(r["table1"]) == {"swp", "astar", "naive"} and r["table1"]["swp"]["n"] == 2
         assert len(r["adaptation"]["avoids_obstacle"]) == 3
         # the optimum is never beaten on the map it optimises
-        assert r["table2"]["dijkstra"]["normalized_cost"] <= min(r["table2"][p]["normalized_cost"] for p in ("swp", "astar", "naive")) + 1e-9
+        assert (
+            r["table2"]["dijkstra"]["normalized_cost"]
+            <= min(r["table2"][p]["normalized_cost"] for p in ("swp", "astar", "naive")) + 1e-9
+        )
     # tau changes learning, the seed changes the world: all four cells differ
     assert len({json.dumps(c["results"]["training"]) for c in cells}) == 4
     # no wall times in results: they would differ between runs
@@ -119,11 +124,13 @@ def test_cli_errors_exit_2_with_one_line(tmp_path, capsys):
     good.write_text(SMALL_SPEC)
     (tmp_path / "taken").mkdir()
     (tmp_path / "taken" / "spec.toml").write_text(SMALL_SPEC)
-    for argv in (["sweep", str(bad), "--scheduler", "serial", "--out", str(tmp_path / "o")],
-                 ["sweep", str(tmp_path / "nope.toml"), "--scheduler", "serial"],
-                 ["sweep", str(good), "--scheduler", "smoke signals", "--out", str(tmp_path / "o")],
-                 ["sweep", str(good), "--scheduler", "serial", "--workers", "0", "--out", str(tmp_path / "o")],
-                 ["sweep", str(good), "--scheduler", "serial", "--out", str(tmp_path / "taken")]):
+    for argv in (
+        ["sweep", str(bad), "--scheduler", "serial", "--out", str(tmp_path / "o")],
+        ["sweep", str(tmp_path / "nope.toml"), "--scheduler", "serial"],
+        ["sweep", str(good), "--scheduler", "smoke signals", "--out", str(tmp_path / "o")],
+        ["sweep", str(good), "--scheduler", "serial", "--workers", "0", "--out", str(tmp_path / "o")],
+        ["sweep", str(good), "--scheduler", "serial", "--out", str(tmp_path / "taken")],
+    ):
         try:
             code = main(argv)
         except SystemExit as exc:  # argparse refuses --workers 0 itself
@@ -142,7 +149,9 @@ def test_summary_intervals_are_student_t_over_seeds(serial_reference):
     groups = summarize(cells, ["trials", "seed", "tau", "grid", "planners"])
     assert len(groups) == 2  # tau 10 and tau 25; seeds are the replicates
     for g in groups:
-        vals = [c["results"]["table2"]["swp"]["normalized_cost"] for c in cells if c["params"]["tau"] == g["params"]["tau"]]
+        vals = [
+            c["results"]["table2"]["swp"]["normalized_cost"] for c in cells if c["params"]["tau"] == g["params"]["tau"]
+        ]
         lo, hi = sps.t.interval(0.95, len(vals) - 1, loc=np.mean(vals), scale=sps.sem(vals))
         ci = g["metrics"]["table2/swp/normalized_cost"]
         assert ci["n"] == 2 and ci["mean"] == pytest.approx(np.mean(vals))

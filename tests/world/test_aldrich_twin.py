@@ -34,8 +34,9 @@ def _network() -> Path:
 def _cli(*args, env=None, cwd=None):
     e = dict(os.environ, **(env or {}))
     code = "import sys; from spikenav.cli.main import main; sys.exit(main(sys.argv[1:]))"
-    return subprocess.run([sys.executable, "-c", code, *args], capture_output=True, text=True, env=e,
-                          cwd=cwd, timeout=900)
+    return subprocess.run(
+        [sys.executable, "-c", code, *args], capture_output=True, text=True, env=e, cwd=cwd, timeout=900
+    )
 
 
 @pytest.fixture(scope="module")
@@ -158,8 +159,8 @@ def test_a_waypoints_trees_are_met_on_the_way_in(spec):
     world = make_world("aldrich", seed=0, n_pedestrians=0, truth_repeats=1)
     obs = world.truth_raw()["obstacle"]
     owners = np.unique(np.argmin(np.linalg.norm(g.xy[None, :, :] - spec.trees[:, None, :2], axis=-1), axis=1))
-    into = np.array([obs[g.in_edges[g.in_indptr[i]: g.in_indptr[i + 1]]].mean() for i in owners])
-    out = np.array([obs[g.indptr[i]: g.indptr[i + 1]].mean() for i in owners])
+    into = np.array([obs[g.in_edges[g.in_indptr[i] : g.in_indptr[i + 1]]].mean() for i in owners])
+    out = np.array([obs[g.indptr[i] : g.indptr[i + 1]].mean() for i in owners])
     assert len(owners) > 30 and into.mean() > 1.5 * out.mean() and np.mean(into > out) > 0.7, np.mean(into > out)
 
 
@@ -168,8 +169,10 @@ def test_twin_same_seed_same_run(tmp_path):
 
     _network()
     for k in range(2):
-        train(tmp_path / f"r{k}", TrainConfig(world="aldrich", trials=4, seed=5, calibration_drives=4,
-                                              world_overrides={"truth_repeats": 1}))
+        train(
+            tmp_path / f"r{k}",
+            TrainConfig(world="aldrich", trials=4, seed=5, calibration_drives=4, world_overrides={"truth_repeats": 1}),
+        )
     assert (tmp_path / "r0" / "model.npz").read_bytes() == (tmp_path / "r1" / "model.npz").read_bytes()
 
 
@@ -209,8 +212,10 @@ def test_current_layer_ceiling_for_a_learner_that_moves_every_delay_into_a_waypo
     from spikenav.worlds.aldrich.fit import node_means
 
     dst, n, d = spec.graph.edge_dst, spec.graph.n_nodes, spec.driven
-    ceiling = {k: np.corrcoef(spec.real[k][d], node_means(dst, spec.real[k], d, n)[dst][d])[0, 1]
-               for k in ("current", "obstacle", "slope")}
+    ceiling = {
+        k: np.corrcoef(spec.real[k][d], node_means(dst, spec.real[k], d, n)[dst][d])[0, 1]
+        for k in ("current", "obstacle", "slope")
+    }
     assert ceiling["current"] < 0.7 < ceiling["slope"] and ceiling["obstacle"] > 0.9
 
 
@@ -224,7 +229,9 @@ def test_trained_twin_table2_beside_the_paper(trained):
     rows = table2_rows(load(trained / "model.npz"))
     for key, row in rows.items():
         assert abs(row["length_m"] - row["paper"]["length_m"]) <= 0.05 * row["paper"]["length_m"], key
-        assert abs(row["normalized_cost"] - row["paper"]["normalized_cost"]) <= 0.15 * row["paper"]["normalized_cost"], key
+        assert (
+            abs(row["normalized_cost"] - row["paper"]["normalized_cost"]) <= 0.15 * row["paper"]["normalized_cost"]
+        ), key
     assert rows["swp"]["normalized_cost"] < rows["astar"]["normalized_cost"] < rows["naive"]["normalized_cost"]
 
 
@@ -249,8 +256,10 @@ def test_trained_twin_table1_on_the_papers_routes(trained):
         if routes:
             opts = {"readout": "legacy"} if planner == "swp" else {}
             ref = [real.plan(s, g, planner=planner, layers=list(LEGACY_QUERY), **opts) for s, g in routes]
-            for m, want, tol in (("length_m", np.mean([p.length_m for p in ref]), 0.10),
-                                 ("normalized_cost", np.mean([p.normalized_cost for p in ref]), 0.15)):
+            for m, want, tol in (
+                ("length_m", np.mean([p.length_m for p in ref]), 0.10),
+                ("normalized_cost", np.mean([p.normalized_cost for p in ref]), 0.15),
+            ):
                 assert abs(row[m] - want) <= tol * want, (key, m, row[m], want)
 
 
@@ -271,8 +280,11 @@ def test_unknown_world_is_one_line_and_exit_2(tmp_path):
 
 
 def test_twin_without_the_data_says_how_to_fetch_it(tmp_path):
-    env = {"SPIKENAV_SHARED": str(tmp_path / "none"), "SPIKENAV_DATA": str(tmp_path / "nodata"),
-           "XDG_CACHE_HOME": str(tmp_path / "cache")}
+    env = {
+        "SPIKENAV_SHARED": str(tmp_path / "none"),
+        "SPIKENAV_DATA": str(tmp_path / "nodata"),
+        "XDG_CACHE_HOME": str(tmp_path / "cache"),
+    }
     p = _cli("train", "--world", "aldrich", "--trials", "2", "--out", str(tmp_path / "r"), env=env)
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
     assert "spikenav data fetch" in p.stderr and not (tmp_path / "r").exists()
@@ -295,8 +307,9 @@ def test_report_on_a_twin_run_shows_twin_and_paper_side_by_side(trained, tmp_pat
 
     res = report_run(trained, tmp_path / "rep", quick=True)
     html = (tmp_path / "rep" / "index.html").read_text()
-    text = htmllib.unescape(re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ",
-                                                        re.sub(r"<(svg|script|style).*?</\1>", "", html, flags=re.S))))
+    text = htmllib.unescape(
+        re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", re.sub(r"<(svg|script|style).*?</\1>", "", html, flags=re.S)))
+    )
     assert "Table II: the Aldrich twin beside the paper" in text and "Table II from simulation (Aldrich twin)" in text
     assert "The twin's learned layers against the authors'" in text
     want = table2_rows(load(trained / "model.npz"))
@@ -308,7 +321,9 @@ def test_report_on_a_twin_run_shows_twin_and_paper_side_by_side(trained, tmp_pat
     assert "not shown" in own and f"{paper.TABLE2['swp']['normalized_cost']:.2f}" not in own
     rows = {(r["table"], r["key"], r["metric"]) for r in res["twin"]["rows"]}
     assert ("II", "swp", "normalized_cost") in rows and res["twin"]["layers"]["edges_both"] > 1400
-    assert any(p.name.startswith("fig") and "twin-and-paper" in p.name for p in (tmp_path / "rep" / "figures").iterdir())
+    assert any(
+        p.name.startswith("fig") and "twin-and-paper" in p.name for p in (tmp_path / "rep" / "figures").iterdir()
+    )
 
 
 def test_ideal_readings_on_fresh_schedules_keep_current_under_0_7(spec):

@@ -10,8 +10,14 @@ from spikenav.worlds import COUNTERS, FAULT_KINDS, FaultConfigError, SensorFault
 from spikenav.worlds.park import kernels as K
 
 #: Which guard answers which fault kind.
-HANDLER = {"gps_dropout": "gps_held", "gps_jump": "gps_rejected", "imu_spike": "imu_held",
-           "lidar_missing": "lidar_held", "lidar_zero": "lidar_held", "current_spike": "current_held"}
+HANDLER = {
+    "gps_dropout": "gps_held",
+    "gps_jump": "gps_rejected",
+    "imu_spike": "imu_held",
+    "lidar_missing": "lidar_held",
+    "lidar_zero": "lidar_held",
+    "current_spike": "current_held",
+}
 
 
 def random_drives(world, n_routes=12, steps=6, seed=1):
@@ -50,8 +56,16 @@ def test_parse_presets_items_and_errors():
     mild = SensorFaults.parse("mild,gps_jump=0.3")
     assert mild.gps_jump == 0.3 and mild.imu_spike == 0.02
     assert all(getattr(SensorFaults.parse("all=0.2"), k) == 0.2 for k in FAULT_KINDS)
-    for bad in ("gps_dropout=1.5", "gps_dropout=-0.1", "nope=0.1", "gps_jump=x", "stormy", "gps_jump_m=0",
-                "gps_dropout=nan", "all=0.6"):
+    for bad in (
+        "gps_dropout=1.5",
+        "gps_dropout=-0.1",
+        "nope=0.1",
+        "gps_jump=x",
+        "stormy",
+        "gps_jump_m=0",
+        "gps_dropout=nan",
+        "all=0.6",
+    ):
         with pytest.raises(FaultConfigError):
             SensorFaults.parse(bad)
     assert issubclass(FaultConfigError, SpikenavError)
@@ -139,7 +153,7 @@ def test_version_1_world_states_still_load():
     a = make_world("park", seed=4)
     random_drives(a, n_routes=2)
     state = a.state_dict()
-    old = dict(state, version=1, robot=state["robot"][:K.N_STATE_V1])
+    old = dict(state, version=1, robot=state["robot"][: K.N_STATE_V1])
     old.pop("faults")
     new_fields = ("gps_gate_m", "imu_tilt_limit_rad", "imu_heading_gate_rad", "current_limit_A")
     old["config"] = {k: v for k, v in state["config"].items() if k not in new_fields}

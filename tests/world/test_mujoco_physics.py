@@ -141,6 +141,14 @@ def test_heightfield_matches_the_park_terrain():
     rng = np.random.default_rng(1)
     xy = w.graph.xy[rng.choice(w.graph.n_nodes, 20, replace=False)] + rng.normal(0, 1.0, (20, 2))
     for x, y in xy:
-        d = mujoco.mj_ray(ph.m, ph.d, np.array([x, y, 50.0]), np.array([0, 0, -1.0]),
-                          np.array([1, 0, 0, 0, 0, 0], np.uint8), 1, ph.m.body("base").id, np.zeros(1, np.int32))
+        d = mujoco.mj_ray(
+            ph.m,
+            ph.d,
+            np.array([x, y, 50.0]),
+            np.array([0, 0, -1.0]),
+            np.array([1, 0, 0, 0, 0, 0], np.uint8),
+            1,
+            ph.m.body("base").id,
+            np.zeros(1, np.int32),
+        )
         assert 50.0 - d == pytest.approx(w.height(x, y), abs=0.03)

@@ -14,8 +14,17 @@ pytest.importorskip("mujoco", reason="the mujoco extra is not installed (pip ins
 from spikenav.worlds import WorldConfigError, make_world
 
 #: A 3 x 3 park with no hill, trees, root zones or benches unless a test adds them.
-SMALL = dict(rows=3, cols=3, root_zones=(), tree_rows=(), n_extra_trees=0, benches=(), hill_height_m=0.0,
-             n_pedestrians=0, truth_repeats=1)
+SMALL = dict(
+    rows=3,
+    cols=3,
+    root_zones=(),
+    tree_rows=(),
+    n_extra_trees=0,
+    benches=(),
+    hill_height_m=0.0,
+    n_pedestrians=0,
+    truth_repeats=1,
+)
 
 
 def _world(seed=0, **kw):
@@ -93,7 +102,9 @@ def test_resume_from_a_state_dict_gives_the_same_drive():
 def test_train_on_mujoco_learns_from_physics(tmp_path):
     from spikenav.learning.agent import TrainConfig, train
 
-    cfg = TrainConfig(world="mujoco", trials=3, seed=1, calibration_drives=3, world_overrides=dict(SMALL, rows=4, cols=4))
+    cfg = TrainConfig(
+        world="mujoco", trials=3, seed=1, calibration_drives=3, world_overrides=dict(SMALL, rows=4, cols=4)
+    )
     s = train(tmp_path / "run", cfg)
     assert s.trials == 3 and (tmp_path / "run" / "model.npz").exists()
     with np.load(tmp_path / "run" / "truth.npz") as z:
@@ -110,8 +121,13 @@ def test_an_interrupted_mujoco_run_resumes_to_the_same_bytes(tmp_path):
     from spikenav.learning.agent import TrainConfig, train
 
     def cfg():
-        return TrainConfig(world="mujoco", trials=3, seed=2, calibration_drives=2,
-                           world_overrides=dict(SMALL, rows=4, cols=4, n_pedestrians=1))
+        return TrainConfig(
+            world="mujoco",
+            trials=3,
+            seed=2,
+            calibration_drives=2,
+            world_overrides=dict(SMALL, rows=4, cols=4, n_pedestrians=1),
+        )
 
     train(tmp_path / "a", cfg())
     train(tmp_path / "b", cfg(), stop_after=1)
@@ -121,7 +137,9 @@ def test_an_interrupted_mujoco_run_resumes_to_the_same_bytes(tmp_path):
 
 def test_unknown_world_and_bad_input_are_one_line_exit_2(tmp_path):
     def cli(*args):
-        return subprocess.run([sys.executable, "-m", "spikenav.cli", *args], capture_output=True, text=True, timeout=120)
+        return subprocess.run(
+            [sys.executable, "-m", "spikenav.cli", *args], capture_output=True, text=True, timeout=120
+        )
 
     r = cli("train", "--world", "nosuch", "--trials", "1", "--out", str(tmp_path / "r"))
     assert r.returncode == 2 and "unknown world 'nosuch'" in r.stderr and "mujoco" in r.stderr
@@ -150,8 +168,10 @@ def test_mujoco_missing_says_how_to_install(monkeypatch):
 
 def test_cli_without_mujoco_is_one_line_exit_2_saying_how_to_install(tmp_path):
     # a Python where `import mujoco` fails: the one fault that cannot be produced otherwise here
-    code = ("import sys; sys.modules['mujoco'] = None; from spikenav.cli.main import main; "
-            f"sys.exit(main(['train', '--world', 'mujoco', '--trials', '1', '--out', {str(tmp_path / 'r')!r}]))")
+    code = (
+        "import sys; sys.modules['mujoco'] = None; from spikenav.cli.main import main; "
+        f"sys.exit(main(['train', '--world', 'mujoco', '--trials', '1', '--out', {str(tmp_path / 'r')!r}]))"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2, r.stderr
     assert r.stderr.strip() == "spikenav train: error: the mujoco world needs MuJoCo: pip install 'spikenav[mujoco]'"
@@ -159,8 +179,12 @@ def test_cli_without_mujoco_is_one_line_exit_2_saying_how_to_install(tmp_path):
 
 
 def test_demo_refuses_an_unknown_world_before_any_work(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "spikenav.cli", "demo", "--world", "mujoko", "--quick", "--out",
-                        str(tmp_path / "d")], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        [sys.executable, "-m", "spikenav.cli", "demo", "--world", "mujoko", "--quick", "--out", str(tmp_path / "d")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 2 and "unknown world 'mujoko'" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "d").exists()
 
@@ -223,8 +247,10 @@ def test_the_truth_is_computed_once_per_world_and_equals_the_uncached_one(tmp_pa
     # the key is the same in another process (a run started again finds the file)
     from spikenav.worlds.mujoco.truth_cache import truth_key
 
-    code = (f"from spikenav.worlds import make_world; from spikenav.worlds.mujoco.truth_cache import truth_key; "
-            f"print(truth_key(make_world('mujoco', seed=3, **{SMALL!r})))")
+    code = (
+        f"from spikenav.worlds import make_world; from spikenav.worlds.mujoco.truth_cache import truth_key; "
+        f"print(truth_key(make_world('mujoco', seed=3, **{SMALL!r})))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert out.stdout.strip() == truth_key(_world(seed=3)), out.stderr[-2000:]
     # a damaged file is ignored and written again

@@ -286,8 +286,9 @@ def test_truth_ranks_hill_and_tree_rows(park):
 
 
 def small_world(**kw):
-    return make_world("park", seed=1, rows=5, cols=6, root_zones=(), n_pedestrians=0, tree_rows=(),
-                      n_extra_trees=0, benches=(), **kw)
+    return make_world(
+        "park", seed=1, rows=5, cols=6, root_zones=(), n_pedestrians=0, tree_rows=(), n_extra_trees=0, benches=(), **kw
+    )
 
 
 def test_scenario_changes_are_reflected_in_truth():

@@ -141,8 +141,10 @@ def _receive(resp, fh, size: int, timeout: float, min_rate: float, advance) -> s
                 advance(len(chunk))
             now = time.monotonic()
             if now > deadline or (now - start > timeout and got / (now - start) < min_rate):
-                raise DownloadError(f"too slow: {got} of {size} bytes in {now - start:.0f} s "
-                                    f"(at least {min_rate / 1024:.0f} kB/s, all within {deadline - start:.0f} s)")
+                raise DownloadError(
+                    f"too slow: {got} of {size} bytes in {now - start:.0f} s "
+                    f"(at least {min_rate / 1024:.0f} kB/s, all within {deadline - start:.0f} s)"
+                )
     except (requests.exceptions.ConnectionError, requests.exceptions.Timeout) as exc:
         raise Unreachable(f"the connection failed after {got} of {size} bytes ({type(exc).__name__})") from None
     except requests.exceptions.RequestException as exc:
@@ -152,8 +154,16 @@ def _receive(resp, fh, size: int, timeout: float, min_rate: float, advance) -> s
     return digest.hexdigest()
 
 
-def download(url: str, target: Path, size: int, sha256: str, timeout: float = 30.0,
-             min_rate: float = MIN_RATE, advance=None, session=None) -> None:
+def download(
+    url: str,
+    target: Path,
+    size: int,
+    sha256: str,
+    timeout: float = 30.0,
+    min_rate: float = MIN_RATE,
+    advance=None,
+    session=None,
+) -> None:
     """Download ``url`` to ``target`` (which must not exist) within the bounds of the module notes.
 
     Raises

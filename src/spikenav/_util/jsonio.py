@@ -52,7 +52,9 @@ def json_depth(text: str) -> int:
     return deepest
 
 
-def loads_bounded(data: bytes | str, max_bytes: int = MAX_JSON_BYTES, max_depth: int = MAX_JSON_DEPTH, what: str = "JSON"):
+def loads_bounded(
+    data: bytes | str, max_bytes: int = MAX_JSON_BYTES, max_depth: int = MAX_JSON_DEPTH, what: str = "JSON"
+):
     """Parse JSON after checking its size and nesting depth.
 
     Parameters

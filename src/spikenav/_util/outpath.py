@@ -86,8 +86,13 @@ def _identity(path: Path) -> tuple[int, int] | None:
     return (st.st_dev, st.st_ino)
 
 
-def check_output(path: str | os.PathLike, inputs: Iterable[str | os.PathLike | None] = (), *, kind: str = "file",
-                 option: str = "--out") -> Path:
+def check_output(
+    path: str | os.PathLike,
+    inputs: Iterable[str | os.PathLike | None] = (),
+    *,
+    kind: str = "file",
+    option: str = "--out",
+) -> Path:
     """Refuse an output path that would destroy an input or something not a plain file/folder.
 
     Parameters
@@ -138,8 +143,9 @@ def check_kind(path: Path, kind: str, option: str, shown) -> os.stat_result | No
     except OSError as exc:
         raise OutputPathError(f"{option} {shown}: {exc.strerror or exc}") from None
     if kind == "file" and not stat.S_ISREG(st.st_mode):
-        raise OutputPathError(f"{option} {shown} exists and is {describe_mode(st.st_mode)}, not a regular file; "
-                              "refusing to replace it")
+        raise OutputPathError(
+            f"{option} {shown} exists and is {describe_mode(st.st_mode)}, not a regular file; refusing to replace it"
+        )
     if kind == "dir" and not stat.S_ISDIR(st.st_mode):
         raise OutputPathError(f"{option} {shown} exists and is {describe_mode(st.st_mode)}, not a directory")
     return st
@@ -147,9 +153,14 @@ def check_kind(path: Path, kind: str, option: str, shown) -> os.stat_result | No
 
 def describe_mode(mode: int) -> str:
     """``"a directory"``, ``"a FIFO"``, ... for an ``st_mode``."""
-    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISCHR, "a character device"),
-                       (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"),
-                       (stat.S_ISREG, "a regular file")):
+    for test, name in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISFIFO, "a FIFO"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISREG, "a regular file"),
+    ):
         if test(mode):
             return name
     return "not a regular file"

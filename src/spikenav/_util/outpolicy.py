@@ -87,8 +87,9 @@ _STATE = _State()
 
 def declare(parser, declaration: Callable) -> None:
     """Give a sub-command's parser ``--force`` and its declaration (``declaration(args)``)."""
-    parser.add_argument("--force", action="store_true",
-                        help="replace existing files this command did not create (never an input)")
+    parser.add_argument(
+        "--force", action="store_true", help="replace existing files this command did not create (never an input)"
+    )
     parser.set_defaults(declare=declaration)
 
 

@@ -45,16 +45,27 @@ def case_big_wave(ctx: Context) -> dict:
     pq.wave(0)
     ok &= bool(np.array_equal(pq.workspace.t_first, expected))
     ratio = st.median / sp.median
-    notes = [f"{side}x{side} grid, 8 neighbours, delay = cost 1..10 of the cell entered; "
-             f"{G.n_nodes} nodes, {G.n_edges} edges",
-             "ours: PathQuery.times(corner) = every first-spike time (no causes), as scipy's distances",
-             "peer: scipy.sparse.csgraph.dijkstra(M, indices=corner), distances only, same integer delays",
-             (f"PathQuery.wave(corner) (times and causes): {wv.median * 1e3:.2f} ms "
-              f"({wv.median / sp.median:.3f}x scipy)"),
-             f"engine.full_wave (public function, times and causes, converts/allocates per call): {fw.median:.4f} s"]
-    return _result("big wave", st, {"scipy dijkstra": sp.median}, "scipy dijkstra", "<= 0.5x scipy dijkstra",
-                   bool(ok and ratio <= 0.5), notes, build_s=build_s + build_grid, verified=ok,
-                   wave_with_causes_s=wv.median, full_wave_s=fw.median)
+    notes = [
+        f"{side}x{side} grid, 8 neighbours, delay = cost 1..10 of the cell entered; "
+        f"{G.n_nodes} nodes, {G.n_edges} edges",
+        "ours: PathQuery.times(corner) = every first-spike time (no causes), as scipy's distances",
+        "peer: scipy.sparse.csgraph.dijkstra(M, indices=corner), distances only, same integer delays",
+        (f"PathQuery.wave(corner) (times and causes): {wv.median * 1e3:.2f} ms ({wv.median / sp.median:.3f}x scipy)"),
+        f"engine.full_wave (public function, times and causes, converts/allocates per call): {fw.median:.4f} s",
+    ]
+    return _result(
+        "big wave",
+        st,
+        {"scipy dijkstra": sp.median},
+        "scipy dijkstra",
+        "<= 0.5x scipy dijkstra",
+        bool(ok and ratio <= 0.5),
+        notes,
+        build_s=build_s + build_grid,
+        verified=ok,
+        wave_with_causes_s=wv.median,
+        full_wave_s=fw.median,
+    )
 
 
 def big_query_problem(side: int, seed: int = 0):
@@ -80,8 +91,14 @@ def case_big_query(ctx: Context) -> dict:
     st = measure(lambda: pq(s, t), repeats=reps, warmup=1)
     path = pq(s, t)
     ours_cost = int(G.cost.reshape(-1)[path[1:]].sum())  # the cells entered = our delays along the path
-    peers, notes, ok = {}, [f"{side}x{side} grid as in big wave, corner (0,0) to ({side - 1},{side - 1}), path returned",
-                            "ours: PathQuery(s, g), causal readout (ties: shortest in cells, then lowest id)"], True
+    peers, notes, ok = (
+        {},
+        [
+            f"{side}x{side} grid as in big wave, corner (0,0) to ({side - 1},{side - 1}), path returned",
+            "ours: PathQuery(s, g), causal readout (ties: shortest in cells, then lowest id)",
+        ],
+        True,
+    )
     goal = (side - 1, side - 1)
     astar = peer_mod.load("pyastar2d")
     if astar is None:
@@ -99,13 +116,16 @@ def case_big_query(ctx: Context) -> dict:
         costf = G.cost.astype(np.float64)
         holder: dict[str, Any] = {}
         setup = lambda: holder.__setitem__("m", peer_mod.mcp_solver(sk, costf))  # noqa: E731
-        peers["skimage MCP"] = measure(lambda: peer_mod.mcp_query(holder["m"], (0, 0), goal), repeats=reps, warmup=1,
-                                       setup=setup).median
+        peers["skimage MCP"] = measure(
+            lambda: peer_mod.mcp_query(holder["m"], (0, 0), goal), repeats=reps, warmup=1, setup=setup
+        ).median
         setup()
         cum, tb = peer_mod.mcp_query(holder["m"], (0, 0), goal)
         ok &= int(round(cum - G.cost[0, 0])) == ours_cost == path_cost_cells(G.cost, np.array(tb))
-        notes.append("MCP: fully_connected=True, not geometric; its cumulative cost counts the start cell too "
-                     f"(minus cost[start]: {int(round(cum - G.cost[0, 0]))}); MCP construction untimed")
+        notes.append(
+            "MCP: fully_connected=True, not geometric; its cumulative cost counts the start cell too "
+            f"(minus cost[start]: {int(round(cum - G.cost[0, 0]))}); MCP construction untimed"
+        )
     met = ok
     if "pyastar2d" in peers:
         met &= st.median <= 1.0 * peers["pyastar2d"]
@@ -113,8 +133,18 @@ def case_big_query(ctx: Context) -> dict:
         met &= st.median <= 0.5 * peers["skimage MCP"]
     main = "pyastar2d" if "pyastar2d" in peers else ("skimage MCP" if peers else None)
     extra = {f"ratio_{k.replace(' ', '_')}": st.median / v for k, v in peers.items()}
-    return _result("big query", st, peers, main, "<= 1.0x pyastar2d and <= 0.5x skimage MCP", bool(met), notes,
-                   build_s=build_s, verified=bool(ok), **extra)
+    return _result(
+        "big query",
+        st,
+        peers,
+        main,
+        "<= 1.0x pyastar2d and <= 0.5x skimage MCP",
+        bool(met),
+        notes,
+        build_s=build_s,
+        verified=bool(ok),
+        **extra,
+    )
 
 
 _MEM_CHILD = r"""
@@ -161,21 +191,36 @@ def case_memory(ctx: Context) -> dict:
     r, secs = timed(lambda: _child_rss(side, ctx.seed, "ours"))
     peak_gb = r["peak_kb"] / 1024**2
     peers = {}
-    notes = [f"peak RSS ({r['measure']}) of a fresh process that builds the {side}x{side} grid and runs the big query; "
-             f"values in GB, not seconds", f"before the query: {r['before_query_kb'] / 1024**2:.3f} GB",
-             "peer: a fresh process with only pyastar2d's own problem (the same cell costs as float32)",
-             ("each side measured in its own subprocess; the peak is that process's own (VmHWM), "
-              "not ru_maxrss, which on Linux includes the benchmark process's RSS inherited over fork/exec")]
+    notes = [
+        f"peak RSS ({r['measure']}) of a fresh process that builds the {side}x{side} grid and runs the big query; "
+        f"values in GB, not seconds",
+        f"before the query: {r['before_query_kb'] / 1024**2:.3f} GB",
+        "peer: a fresh process with only pyastar2d's own problem (the same cell costs as float32)",
+        (
+            "each side measured in its own subprocess; the peak is that process's own (VmHWM), "
+            "not ru_maxrss, which on Linux includes the benchmark process's RSS inherited over fork/exec"
+        ),
+    ]
     if peer_mod.load("pyastar2d") is not None:
         try:
             rp = _child_rss(side, ctx.seed, "astar")
             peers["pyastar2d"] = rp["peak_kb"] / 1024**2
         except Exception as exc:  # pragma: no cover
             notes.append(f"pyastar2d child failed: {exc}")
-    out = {"name": "memory", "ours_s": None, "ours_gb": peak_gb, "peers": peers,
-           "ratio": peak_gb / peers["pyastar2d"] if peers else None, "target": "peak RSS <= 1.5 GB",
-           "met": bool(peak_gb <= 1.5), "repeats": 1, "spread": 0.0, "notes": notes, "unit": "GB",
-           "wall_s": secs}
+    out = {
+        "name": "memory",
+        "ours_s": None,
+        "ours_gb": peak_gb,
+        "peers": peers,
+        "ratio": peak_gb / peers["pyastar2d"] if peers else None,
+        "target": "peak RSS <= 1.5 GB",
+        "met": bool(peak_gb <= 1.5),
+        "repeats": 1,
+        "spread": 0.0,
+        "notes": notes,
+        "unit": "GB",
+        "wall_s": secs,
+    }
     return out
 
 
@@ -189,9 +234,17 @@ def case_scaling(ctx: Context) -> dict:
         # the big-wave operation (every first-spike time), and for context the wave with causes
         st = measure(functools.partial(pq.times, 0), repeats=7, warmup=1)
         sw = measure(functools.partial(pq.wave, 0), repeats=3 if side >= 1000 else 5, warmup=1)
-        rows.append({"side": side, "nodes": G.n_nodes, "edges": G.n_edges, "median_s": st.median,
-                     "ns_per_edge": st.median / G.n_edges * 1e9, "wave_median_s": sw.median,
-                     "wave_ns_per_edge": sw.median / G.n_edges * 1e9})
+        rows.append(
+            {
+                "side": side,
+                "nodes": G.n_nodes,
+                "edges": G.n_edges,
+                "median_s": st.median,
+                "ns_per_edge": st.median / G.n_edges * 1e9,
+                "wave_median_s": sw.median,
+                "wave_ns_per_edge": sw.median / G.n_edges * 1e9,
+            }
+        )
         del pq, G
     e = np.array([r["edges"] for r in rows], float)
     tm = np.array([r["median_s"] for r in rows])
@@ -204,12 +257,24 @@ def case_scaling(ctx: Context) -> dict:
     largest.median = rows[-1]["median_s"]
     sides = ", ".join(f"{r['side']}^2" for r in rows)
     per_edge = ", ".join(f"{r['ns_per_edge']:.2f}" for r in rows)
-    notes = [f"full wave from a corner, grids {sides}: PathQuery.times (every first-spike time, as in big wave)",
-             f"log-log slope of time vs edges: {slope:.3f} (ns per edge: {per_edge})",
-             f"PathQuery.wave (times and causes), context only: slope {wave_slope:.3f}"] + (
-                 [f"figure: {fig}"] if fig else ["no --out: figure not written"])
-    return _result("scaling", largest, {}, None, "log-log slope <= 1.15", bool(slope <= 1.15), notes, slope=slope,
-                   wave_slope=wave_slope, sizes=rows, figure=fig)
+    notes = [
+        f"full wave from a corner, grids {sides}: PathQuery.times (every first-spike time, as in big wave)",
+        f"log-log slope of time vs edges: {slope:.3f} (ns per edge: {per_edge})",
+        f"PathQuery.wave (times and causes), context only: slope {wave_slope:.3f}",
+    ] + ([f"figure: {fig}"] if fig else ["no --out: figure not written"])
+    return _result(
+        "scaling",
+        largest,
+        {},
+        None,
+        "log-log slope <= 1.15",
+        bool(slope <= 1.15),
+        notes,
+        slope=slope,
+        wave_slope=wave_slope,
+        sizes=rows,
+        figure=fig,
+    )
 
 
 def _scaling_figure(rows, slope, path: Path) -> Path:
@@ -249,8 +314,9 @@ def case_learning(ctx: Context) -> dict:
     best = max(park["pairs"][:300], key=lambda p: len(pq(*p)))
     path = pq(*best)
     entered = np.resize(path[1:], 12)  # (repeats nodes if the longest path is shorter)
-    goal_time, _, ws = engine.query(g.indptr, g.indices, np.ascontiguousarray(cm.delays, np.int64),
-                                    g.edge_length_m, best[0], best[1], ws)
+    goal_time, _, ws = engine.query(
+        g.indptr, g.indices, np.ascontiguousarray(cm.delays, np.int64), g.edge_length_m, best[0], best[1], ws
+    )
     first = ws.t_first.copy()
     layers = model.layers.copy()
     rng = np.random.default_rng(ctx.seed)
@@ -301,11 +367,12 @@ def case_training(ctx: Context) -> dict:
         secs = time.perf_counter() - t0
     st = measure(lambda: None, repeats=1, warmup=0)
     st.median = st.q1 = st.q3 = st.min = st.max = secs
-    notes = [f"spikenav.learning.agent.train(TrainConfig(trials={n}, seed={ctx.seed})) in a temporary run directory "
-             "(world, calibration drives, planning, driving, E-prop, per-trial checkpoints and trial store)",
-             f"{summary.trials} trials, {summary.timeouts} timeouts"]
+    notes = [
+        f"spikenav.learning.agent.train(TrainConfig(trials={n}, seed={ctx.seed})) in a temporary run directory "
+        "(world, calibration drives, planning, driving, E-prop, per-trial checkpoints and trial store)",
+        f"{summary.trials} trials, {summary.timeouts} timeouts",
+    ]
     met = bool(secs <= 60.0) if n == 350 else None
     if n != 350:
         notes.append("--quick: fewer trials, target not assessed")
     return _result("training", st, {}, None, target, met, notes, trials=n)
-

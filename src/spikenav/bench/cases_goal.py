@@ -50,9 +50,9 @@ def warehouse_cells(shape=WAREHOUSE_SHAPE, seed: int = 0):
     occ[:4, :] = occ[-4:, :] = occ[:, :4] = occ[:, -4:] = True
     for top in range(60, H - 120, 110):  # rows of racks, 26 cells deep, with cross aisles
         for left in range(80, W - 200, 240):
-            occ[top:top + 26, left:left + 190] = True
+            occ[top : top + 26, left : left + 190] = True
     for r, c in rng.integers(20, min(H, W) - 20, size=(40, 2)):
-        occ[r:r + 6, c:c + 6] = True
+        occ[r : r + 6, c : c + 6] = True
     keep = ~occ
     keep, cost = Inflation(0.22, 0.55, 10.0).apply(occ, keep, np.ones(shape), WAREHOUSE_RESOLUTION)
     return occ, keep, cost
@@ -92,8 +92,9 @@ def _peer_fns(cost_f32, keep, s_rc, g_rc, M, s_node, notes):
     return fns
 
 
-def corner_case(name: str, keep: np.ndarray, cost: np.ndarray, resolution: float, target_ratio: float,
-                what: str, reps: int) -> dict:
+def corner_case(
+    name: str, keep: np.ndarray, cost: np.ndarray, resolution: float, target_ratio: float, what: str, reps: int
+) -> dict:
     """Time corner-to-corner ``Model.plan`` on a metric model against the peers, in turns."""
     from scipy.sparse.csgraph import dijkstra
 
@@ -106,12 +107,18 @@ def corner_case(name: str, keep: np.ndarray, cost: np.ndarray, resolution: float
     Md = model.graph.to_csr_matrix(cm.delays)
     Mf = model.graph.to_csr_matrix(cm.values)
     q = getattr(model._fast_default, "query", None)
-    how = ("the CSR engine (a small map)" if q is None or not hasattr(q, "heuristic") else
-           "goal-directed wave, octile heuristic" if q.heuristic else
-           "goal-directed wave without heuristic, windows as wide as the least delay")
-    notes = [f"{what}; {model.graph.n_nodes:,} free cells of {keep.size:,}; corner to corner {s_rc} -> {g_rc}; "
-             f"ours: Model.plan ({how}), {res.spikes:,} neurons fired; model build {build_s:.1f} s, first plan "
-             f"{first:.1f} s, untimed"]
+    how = (
+        "the CSR engine (a small map)"
+        if q is None or not hasattr(q, "heuristic")
+        else "goal-directed wave, octile heuristic"
+        if q.heuristic
+        else "goal-directed wave without heuristic, windows as wide as the least delay"
+    )
+    notes = [
+        f"{what}; {model.graph.n_nodes:,} free cells of {keep.size:,}; corner to corner {s_rc} -> {g_rc}; "
+        f"ours: Model.plan ({how}), {res.spikes:,} neurons fired; model build {build_s:.1f} s, first plan "
+        f"{first:.1f} s, untimed"
+    ]
     ours = lambda: model.plan(s, g)  # noqa: E731
     fns = _peer_fns(cost.astype(np.float32), keep, s_rc, g_rc, Mf, s, notes)
     # Every side is one single-threaded call: timed by the calling thread's CPU time, which leaves
@@ -126,48 +133,82 @@ def corner_case(name: str, keep: np.ndarray, cost: np.ndarray, resolution: float
     d_best = dijkstra(Md, indices=s)[g]
     f_best = dijkstra(Mf, indices=s)[g]
     ok = bool(res.delay_cost == int(d_best) and f_best <= res.normalized_cost * (1 + 1e-12) <= 1.01 * f_best + 1e-9)
-    notes.append(f"route cost: ours {res.delay_cost} delay units = scipy Dijkstra on the same delays {int(d_best)}; "
-                 f"float cost {res.normalized_cost:.4f} vs scipy's float optimum {f_best:.4f} "
-                 f"({100 * (res.normalized_cost / f_best - 1):+.3f}%)")
-    notes.append("peers' cost models: pyastar2d the cell entered (no sqrt 2 on diagonals), MCP_Geometric "
-                 "length x mean of the two cells, tcod 100 / 141 x the cell entered (integer), scipy the same "
-                 "float metric costs as ours (single-source, the whole map)")
+    notes.append(
+        f"route cost: ours {res.delay_cost} delay units = scipy Dijkstra on the same delays {int(d_best)}; "
+        f"float cost {res.normalized_cost:.4f} vs scipy's float optimum {f_best:.4f} "
+        f"({100 * (res.normalized_cost / f_best - 1):+.3f}%)"
+    )
+    notes.append(
+        "peers' cost models: pyastar2d the cell entered (no sqrt 2 on diagonals), MCP_Geometric "
+        "length x mean of the two cells, tcod 100 / 141 x the cell entered (integer), scipy the same "
+        "float metric costs as ours (single-source, the whole map)"
+    )
     peers = {k: v.median for k, v in tm.items() if k != "ours"}
     ratio = tm["ours"].median / peers["pyastar2d"] if "pyastar2d" in peers else None
     extra = {f"ratio_{k.split()[0]}": tm["ours"].median / v for k, v in peers.items()}
     if "pyastar2d" in wall:
         extra["wall_ratio_pyastar2d"] = wall["ours"].median / wall["pyastar2d"].median
-        notes.append(f"wall time (the same turns): ours {wall['ours'].median * 1e3:.2f} ms, pyastar2d "
-                     f"{wall['pyastar2d'].median * 1e3:.2f} ms ({extra['wall_ratio_pyastar2d']:.3f}x)")
-    return _result(name, tm["ours"], peers, "pyastar2d" if "pyastar2d" in peers else None,
-                   f"Model.plan <= {target_ratio}x pyastar2d; route cost = scipy's",
-                   bool(ok and (ratio is None or ratio <= target_ratio)), notes, verified=ok, build_s=build_s,
-                   spikes=res.spikes, **extra)
+        notes.append(
+            f"wall time (the same turns): ours {wall['ours'].median * 1e3:.2f} ms, pyastar2d "
+            f"{wall['pyastar2d'].median * 1e3:.2f} ms ({extra['wall_ratio_pyastar2d']:.3f}x)"
+        )
+    return _result(
+        name,
+        tm["ours"],
+        peers,
+        "pyastar2d" if "pyastar2d" in peers else None,
+        f"Model.plan <= {target_ratio}x pyastar2d; route cost = scipy's",
+        bool(ok and (ratio is None or ratio <= target_ratio)),
+        notes,
+        verified=ok,
+        build_s=build_s,
+        spikes=res.spikes,
+        **extra,
+    )
 
 
 def case_goal_uniform(ctx) -> dict:
     side = 60 if ctx.quick else 1000
     keep = np.ones((side, side), bool)
-    return corner_case("goal uniform", keep, np.ones((side, side)), 1.0, 0.5, f"{side}x{side} uniform free space",
-                       3 if ctx.quick else 31)
+    return corner_case(
+        "goal uniform",
+        keep,
+        np.ones((side, side)),
+        1.0,
+        0.5,
+        f"{side}x{side} uniform free space",
+        3 if ctx.quick else 31,
+    )
 
 
 def case_goal_varied(ctx) -> dict:
     side = 60 if ctx.quick else 1000
     cost = np.random.default_rng(ctx.seed).integers(1, 11, size=(side, side)).astype(np.float64)
-    return corner_case("goal varied", np.ones((side, side), bool), cost, 1.0, 0.35,
-                       f"{side}x{side} cell costs 1..10", 3 if ctx.quick else 9)
+    return corner_case(
+        "goal varied",
+        np.ones((side, side), bool),
+        cost,
+        1.0,
+        0.35,
+        f"{side}x{side} cell costs 1..10",
+        3 if ctx.quick else 9,
+    )
 
 
 def case_goal_warehouse(ctx) -> dict:
     shape = (100, 167) if ctx.quick else WAREHOUSE_SHAPE
     _, keep, cost = warehouse_cells(shape, ctx.seed)
-    return corner_case("goal warehouse", keep, cost, WAREHOUSE_RESOLUTION, 0.5,
-                       f"Nav2 warehouse-shaped map {shape[1]}x{shape[0]} at {WAREHOUSE_RESOLUTION} m, racks and "
-                       "aisles, "
-                       "inflated as Nav2's defaults (robot radius 0.22 m, inflation radius 0.55 m, scaling 10)",
-                       3 if ctx.quick else 9)
+    return corner_case(
+        "goal warehouse",
+        keep,
+        cost,
+        WAREHOUSE_RESOLUTION,
+        0.5,
+        f"Nav2 warehouse-shaped map {shape[1]}x{shape[0]} at {WAREHOUSE_RESOLUTION} m, racks and "
+        "aisles, "
+        "inflated as Nav2's defaults (robot radius 0.22 m, inflation radius 0.55 m, scaling 10)",
+        3 if ctx.quick else 9,
+    )
 
 
-GOAL_CASES = {"goal uniform": case_goal_uniform, "goal varied": case_goal_varied,
-              "goal warehouse": case_goal_warehouse}
+GOAL_CASES = {"goal uniform": case_goal_uniform, "goal varied": case_goal_varied, "goal warehouse": case_goal_warehouse}

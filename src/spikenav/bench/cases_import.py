@@ -76,18 +76,26 @@ def write_test_map(directory: Path, side: int, seed: int, fmt: str = "pgm") -> P
     img[:, :3] = img[:, -3:] = img[:3] = img[-3:] = 0
     for _ in range(side * side // 20000):
         r, c = rng.integers(0, side - 40, 2)
-        img[r:r + rng.integers(3, 30), c:c + rng.integers(3, 30)] = 0
+        img[r : r + rng.integers(3, 30), c : c + rng.integers(3, 30)] = 0
     img[rng.random((side, side)) < 0.02] = 205
     Image.fromarray(img, "L").save(directory / f"map.{fmt}")
-    (directory / "map.yaml").write_text(f"image: map.{fmt}\nmode: trinary\nresolution: 0.05\norigin: [-100.0, -100.0, 0.0]\n"
-                                        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    (directory / "map.yaml").write_text(
+        f"image: map.{fmt}\nmode: trinary\nresolution: 0.05\norigin: [-100.0, -100.0, 0.0]\n"
+        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
     return directory / "map.yaml"
 
 
 def _run(who: str, yaml_path: Path, image: Path, out: Path) -> dict:
     env = dict(os.environ)
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2]) + os.pathsep + env.get("PYTHONPATH", "")
-    p = subprocess.run([sys.executable, "-c", _CHILD, who, str(yaml_path), str(image), str(out)], capture_output=True, text=True, env=env, timeout=600)
+    p = subprocess.run(
+        [sys.executable, "-c", _CHILD, who, str(yaml_path), str(image), str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
     if p.returncode != 0:
         raise RuntimeError(p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"{who} child failed")
     return json.loads(p.stdout.strip().splitlines()[-1])
@@ -110,10 +118,17 @@ def _measure(tmp: Path, side: int, seed: int, fmt: str, repeats: int) -> dict:
     no_sync = min(r["seconds"] - r["fsync_s"] for r in runs["ours"])
     mem = {who: min(r["peak_mb"] for r in rs) for who, rs in runs.items()}
     free = {runs["pillow"][0]["free"], *(r["free"] for r in runs["ours"])}
-    return {"time": t, "mem": mem, "time_ratio": t["ours"] / t["pillow"], "no_fsync_s": no_sync,
-            "no_fsync_ratio": no_sync / t["pillow"], "mem_ratio": mem["ours"] / max(mem["pillow"], 1e-9),
-            "verified": len(free) == 1 and stored in free, "waypoints": stored,
-            "spread": max(r["seconds"] for r in runs["ours"]) / t["ours"] - 1.0}
+    return {
+        "time": t,
+        "mem": mem,
+        "time_ratio": t["ours"] / t["pillow"],
+        "no_fsync_s": no_sync,
+        "no_fsync_ratio": no_sync / t["pillow"],
+        "mem_ratio": mem["ours"] / max(mem["pillow"], 1e-9),
+        "verified": len(free) == 1 and stored in free,
+        "waypoints": stored,
+        "spread": max(r["seconds"] for r in runs["ours"]) / t["ours"] - 1.0,
+    }
 
 
 def case_map_import(ctx) -> dict:
@@ -123,24 +138,43 @@ def case_map_import(ctx) -> dict:
     with tempfile.TemporaryDirectory(prefix="spikenav-import-") as tmp:
         res = {fmt: _measure(Path(tmp), side, ctx.seed, fmt, repeats) for fmt in ("pgm", "png")}
     pgm = res["pgm"]
-    notes = [f"{side}x{side} trinary map (254 free, 0 occupied, 205 unknown), {pgm['waypoints']:,} waypoints; each "
-             f"side in a fresh subprocess, {repeats} alternating runs, fastest time and least peak memory",
-             "ours: grid_from_map + save_grid (the work of spikenav import-map: YAML, decode, map_server's conversion, "
-             "waypoint mask, the model file written as a grid and fsynced); Pillow: numpy.asarray(Image.open(image))"]
+    notes = [
+        f"{side}x{side} trinary map (254 free, 0 occupied, 205 unknown), {pgm['waypoints']:,} waypoints; each "
+        f"side in a fresh subprocess, {repeats} alternating runs, fastest time and least peak memory",
+        "ours: grid_from_map + save_grid (the work of spikenav import-map: YAML, decode, map_server's conversion, "
+        "waypoint mask, the model file written as a grid and fsynced); Pillow: numpy.asarray(Image.open(image))",
+    ]
     for fmt, r in res.items():
         t, m = r["time"], r["mem"]
-        notes.append(f"{fmt.upper()}: time {t['ours']:.3f} s vs {t['pillow']:.3f} s = {r['time_ratio']:.2f}x; peak "
-                     f"memory above the imports {m['ours']:.1f} MB vs {m['pillow']:.1f} MB = {r['mem_ratio']:.2f}x; "
-                     f"ours without the fsync wait {r['no_fsync_s']:.3f} s = {r['no_fsync_ratio']:.2f}x"
-                     + ("" if r["verified"] else " (NOT verified)"))
-    notes.append("verified: waypoints = free pixels counted by map_io's trinary rule, stored in the file"
-                 if all(r["verified"] for r in res.values()) else "NOT verified")
+        notes.append(
+            f"{fmt.upper()}: time {t['ours']:.3f} s vs {t['pillow']:.3f} s = {r['time_ratio']:.2f}x; peak "
+            f"memory above the imports {m['ours']:.1f} MB vs {m['pillow']:.1f} MB = {r['mem_ratio']:.2f}x; "
+            f"ours without the fsync wait {r['no_fsync_s']:.3f} s = {r['no_fsync_ratio']:.2f}x"
+            + ("" if r["verified"] else " (NOT verified)")
+        )
+    notes.append(
+        "verified: waypoints = free pixels counted by map_io's trinary rule, stored in the file"
+        if all(r["verified"] for r in res.values())
+        else "NOT verified"
+    )
     met = all(r["verified"] and r["time_ratio"] <= 2.0 and r["mem_ratio"] <= 2.0 for r in res.values())
-    return {"name": "map import", "ours_s": pgm["time"]["ours"], "peers": {"pillow+numpy": pgm["time"]["pillow"]},
-            "ratio": pgm["time_ratio"], "memory_ratio": pgm["mem_ratio"], "png_ratio": res["png"]["time_ratio"],
-            "png_memory_ratio": res["png"]["mem_ratio"], "no_fsync_ratio": pgm["no_fsync_ratio"],
-            "png_no_fsync_ratio": res["png"]["no_fsync_ratio"], "target": target, "met": bool(met), "repeats": repeats,
-            "spread": pgm["spread"], "notes": notes, "verified": all(r["verified"] for r in res.values())}
+    return {
+        "name": "map import",
+        "ours_s": pgm["time"]["ours"],
+        "peers": {"pillow+numpy": pgm["time"]["pillow"]},
+        "ratio": pgm["time_ratio"],
+        "memory_ratio": pgm["mem_ratio"],
+        "png_ratio": res["png"]["time_ratio"],
+        "png_memory_ratio": res["png"]["mem_ratio"],
+        "no_fsync_ratio": pgm["no_fsync_ratio"],
+        "png_no_fsync_ratio": res["png"]["no_fsync_ratio"],
+        "target": target,
+        "met": bool(met),
+        "repeats": repeats,
+        "spread": pgm["spread"],
+        "notes": notes,
+        "verified": all(r["verified"] for r in res.values()),
+    }
 
 
 IMPORT_CASES = {"map import": case_map_import}

@@ -51,8 +51,14 @@ def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | Non
     out = {}
     for k, v in samples.items():
         a = np.asarray(v)
-        out[k] = Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
-                       float(a.max()), len(a))
+        out[k] = Stats(
+            float(np.median(a)),
+            float(np.percentile(a, 25)),
+            float(np.percentile(a, 75)),
+            float(a.min()),
+            float(a.max()),
+            len(a),
+        )
     return out
 
 
@@ -103,10 +109,14 @@ def case_grid_query(ctx) -> dict:
 
     best = dijkstra(model.graph.to_csr_matrix(model.costmap(None).delays), indices=s)[t]
     peers, notes, ok = {}, [], res.delay_cost == int(best) and res.nodes[0] == s and res.nodes[-1] == t
-    notes.append(f"{side}x{side} cell costs 1..10, corner to corner; ours: Model.plan(s, g) (PlanResult with path, "
-                 f"costs, spikes, synaptic events, first-spike times) on the grid engine ({type(gq).__name__})")
-    notes.append(f"inner kernel {type(gq).__name__}(s, g) (wave + causal path): {kern.median * 1e3:.2f} ms; "
-                 f"model build {build_s:.2f} s, first plan (cost map + layout) {plan_build:.2f} s, untimed")
+    notes.append(
+        f"{side}x{side} cell costs 1..10, corner to corner; ours: Model.plan(s, g) (PlanResult with path, "
+        f"costs, spikes, synaptic events, first-spike times) on the grid engine ({type(gq).__name__})"
+    )
+    notes.append(
+        f"inner kernel {type(gq).__name__}(s, g) (wave + causal path): {kern.median * 1e3:.2f} ms; "
+        f"model build {build_s:.2f} s, first plan (cost map + layout) {plan_build:.2f} s, untimed"
+    )
     if astar is None:
         notes.append("pyastar2d not installed: skipped")
     else:
@@ -118,8 +128,18 @@ def case_grid_query(ctx) -> dict:
     extra = {"kernel_s": kern.median}
     if peers:
         extra.update(ratio_pyastar2d=ratio, ratio_kernel=kern.median / peers["pyastar2d"])
-    return _result("grid query", st, peers, "pyastar2d" if peers else None, "Model.plan <= 0.35x pyastar2d",
-                   bool(ok and (ratio is None or ratio <= 0.35)), notes, build_s=build_s, verified=bool(ok), **extra)
+    return _result(
+        "grid query",
+        st,
+        peers,
+        "pyastar2d" if peers else None,
+        "Model.plan <= 0.35x pyastar2d",
+        bool(ok and (ratio is None or ratio <= 0.35)),
+        notes,
+        build_s=build_s,
+        verified=bool(ok),
+        **extra,
+    )
 
 
 # ============================================================================ full wave
@@ -134,8 +154,9 @@ def case_grid_wave(ctx) -> dict:
     model = grid_model(cost)
     M = model.graph.to_csr_matrix(model.costmap("cost").delays)
     reps = 3 if ctx.quick else 9
-    tm = interleaved({"ours": lambda: gq.times(0), "scipy": lambda: dijkstra(M, indices=0),
-                      "wave": lambda: gq.wave(0)}, repeats=reps)
+    tm = interleaved(
+        {"ours": lambda: gq.times(0), "scipy": lambda: dijkstra(M, indices=0), "wave": lambda: gq.wave(0)}, repeats=reps
+    )
     st, sp, wv = tm["ours"], tm["scipy"], tm["wave"]
     expected = dijkstra(M, indices=0)
     expected = np.where(np.isfinite(expected), expected, -1).astype(np.int64)
@@ -144,13 +165,25 @@ def case_grid_wave(ctx) -> dict:
     gq.wave(0)
     ok &= bool(np.array_equal(gq.first_spike(), expected))
     ratio = st.median / sp.median
-    notes = [f"{side}x{side} cell costs 1..10, every first-spike time from the corner",
-             "ours: GridQuery.times(corner) on the grid engine (built from the cell costs, no CSR)",
-             "peer: scipy.sparse.csgraph.dijkstra(M, indices=corner), distances only, same integer delays (CSR)",
-             f"GridQuery.wave(corner) (times; causes are read afterwards, for a goal's path): {wv.median * 1e3:.2f} ms "
-             f"({wv.median / sp.median:.3f}x scipy)"]
-    return _result("grid wave", st, {"scipy dijkstra": sp.median}, "scipy dijkstra", "<= 0.2x scipy dijkstra",
-                   bool(ok and ratio <= 0.2), notes, build_s=build_s, verified=ok, wave_with_causes_s=wv.median)
+    notes = [
+        f"{side}x{side} cell costs 1..10, every first-spike time from the corner",
+        "ours: GridQuery.times(corner) on the grid engine (built from the cell costs, no CSR)",
+        "peer: scipy.sparse.csgraph.dijkstra(M, indices=corner), distances only, same integer delays (CSR)",
+        f"GridQuery.wave(corner) (times; causes are read afterwards, for a goal's path): {wv.median * 1e3:.2f} ms "
+        f"({wv.median / sp.median:.3f}x scipy)",
+    ]
+    return _result(
+        "grid wave",
+        st,
+        {"scipy dijkstra": sp.median},
+        "scipy dijkstra",
+        "<= 0.2x scipy dijkstra",
+        bool(ok and ratio <= 0.2),
+        notes,
+        build_s=build_s,
+        verified=ok,
+        wave_with_causes_s=wv.median,
+    )
 
 
 # ============================================================================ memory
@@ -208,32 +241,53 @@ def case_grid_memory(ctx, who: str = "ours", name: str = "grid memory") -> dict:
     target = "map memory (peak RSS above the loaded runtime) <= 2x pyastar2d's"
     ours = _child(side, ctx.seed, who)
     gb = lambda kb: kb / 1024**2  # noqa: E731
-    notes = [f"{side}x{side} cell costs, corner-to-corner query with path, each side in a fresh subprocess (VmHWM)",
-             "ours: GridQuery built from the cell costs (GridLayout.from_cell_costs), no CSR; "
-             f"total peak {gb(ours['peak_kb']):.3f} GB, of which {gb(ours['base_kb']):.3f} GB is Python + numpy + "
-             "numba/LLVM with the kernels loaded (before the map exists): Python + numpy "
-             f"{gb(ours['numpy_kb']):.3f} GB, + import numba {gb(ours['numba_kb'] - ours['numpy_kb']):.3f} GB, + "
-             f"LLVM initialised and our kernels loaded {gb(ours['base_kb'] - ours['numba_kb']):.3f} GB"]
+    notes = [
+        f"{side}x{side} cell costs, corner-to-corner query with path, each side in a fresh subprocess (VmHWM)",
+        "ours: GridQuery built from the cell costs (GridLayout.from_cell_costs), no CSR; "
+        f"total peak {gb(ours['peak_kb']):.3f} GB, of which {gb(ours['base_kb']):.3f} GB is Python + numpy + "
+        "numba/LLVM with the kernels loaded (before the map exists): Python + numpy "
+        f"{gb(ours['numpy_kb']):.3f} GB, + import numba {gb(ours['numba_kb'] - ours['numpy_kb']):.3f} GB, + "
+        f"LLVM initialised and our kernels loaded {gb(ours['base_kb'] - ours['numba_kb']):.3f} GB",
+    ]
     if peer_mod.load("pyastar2d") is None:
         return {**skipped(name, target, "pyastar2d not installed"), "ours_gb": gb(ours["peak_kb"])}
     peer = _child(side, ctx.seed, "astar")
     mine, theirs = ours["peak_kb"] - ours["base_kb"], peer["peak_kb"] - peer["base_kb"]
     notes.append(f"pyastar2d: total peak {gb(peer['peak_kb']):.3f} GB, {gb(peer['base_kb']):.3f} GB before the map")
     numba_kb = ours["numba_kb"] - ours["numpy_kb"]
-    notes.append(f"total peaks: ours {gb(ours['peak_kb']) / gb(peer['peak_kb']):.2f}x pyastar2d's; numba's runtime is "
-                 f"a fixed cost independent of the map (import numba alone: {gb(numba_kb):.3f} GB = "
-                 f"{numba_kb / peer['peak_kb']:.2f}x pyastar2d's whole peak)")
+    notes.append(
+        f"total peaks: ours {gb(ours['peak_kb']) / gb(peer['peak_kb']):.2f}x pyastar2d's; numba's runtime is "
+        f"a fixed cost independent of the map (import numba alone: {gb(numba_kb):.3f} GB = "
+        f"{numba_kb / peer['peak_kb']:.2f}x pyastar2d's whole peak)"
+    )
     ratio = mine / max(theirs, 1)
     if who == "goal":
-        notes[0] = f"{side}x{side} cell costs 1..10, metric delays, corner-to-corner query with path, each side in " \
-                   "a fresh subprocess (VmHWM)"
-        notes[1] = notes[1].replace("GridQuery built from the cell costs (GridLayout.from_cell_costs)",
-                                    "GoalQuery (goal-directed wave) built from the cell costs (GoalLayout.from_cell_costs)")
-    return {"name": name, "ours_s": None, "ours_gb": gb(mine), "peers": {"pyastar2d": gb(theirs)},
-            "ratio": ratio, "target": target, "met": bool(ratio <= 2.0), "repeats": 1, "spread": 0.0, "notes": notes,
-            "unit": "GB", "total_peak_gb": gb(ours["peak_kb"]), "peer_total_peak_gb": gb(peer["peak_kb"]),
-            "ratio_total": ours["peak_kb"] / peer["peak_kb"], "numba_import_gb": gb(ours["numba_kb"] - ours["numpy_kb"]),
-            "runtime_gb": gb(ours["base_kb"])}
+        notes[0] = (
+            f"{side}x{side} cell costs 1..10, metric delays, corner-to-corner query with path, each side in "
+            "a fresh subprocess (VmHWM)"
+        )
+        notes[1] = notes[1].replace(
+            "GridQuery built from the cell costs (GridLayout.from_cell_costs)",
+            "GoalQuery (goal-directed wave) built from the cell costs (GoalLayout.from_cell_costs)",
+        )
+    return {
+        "name": name,
+        "ours_s": None,
+        "ours_gb": gb(mine),
+        "peers": {"pyastar2d": gb(theirs)},
+        "ratio": ratio,
+        "target": target,
+        "met": bool(ratio <= 2.0),
+        "repeats": 1,
+        "spread": 0.0,
+        "notes": notes,
+        "unit": "GB",
+        "total_peak_gb": gb(ours["peak_kb"]),
+        "peer_total_peak_gb": gb(peer["peak_kb"]),
+        "ratio_total": ours["peak_kb"] / peer["peak_kb"],
+        "numba_import_gb": gb(ours["numba_kb"] - ours["numpy_kb"]),
+        "runtime_gb": gb(ours["base_kb"]),
+    }
 
 
 # ============================================================================ scaling
@@ -259,8 +313,16 @@ def case_grid_scaling(ctx) -> dict:
     cpu = interleaved(calls, repeats=reps, clock=time.thread_time_ns)
     wall = interleaved(calls, repeats=reps, warmup=0)
     del queries
-    rows = [{"side": side, "cells": side * side, "median_s": cpu[side].median, "wall_median_s": wall[side].median,
-             "ns_per_cell": cpu[side].median / side**2 * 1e9} for side in sides]
+    rows = [
+        {
+            "side": side,
+            "cells": side * side,
+            "median_s": cpu[side].median,
+            "wall_median_s": wall[side].median,
+            "ns_per_cell": cpu[side].median / side**2 * 1e9,
+        }
+        for side in sides
+    ]
     cells = [r["cells"] for r in rows]
     slope = _slope(cells, [r["median_s"] for r in rows])
     wall_slope = _slope(cells, [r["wall_median_s"] for r in rows])
@@ -268,12 +330,24 @@ def case_grid_scaling(ctx) -> dict:
     largest.median = rows[-1]["median_s"]
     per_cell = ", ".join(f"{r['ns_per_cell']:.1f}" for r in rows)
     grids = ", ".join(f"{s}^2" for s in sides)
-    notes = [f"full wave from a corner (GridQuery.times) on {grids} cell-cost grids, {reps} runs per size, sizes in "
-             "turns; fit: least squares of log(median time) on log(cells)",
-             f"log-log slope of thread CPU time vs cells: {slope:.3f} (ns per cell: {per_cell}); "
-             f"of wall time: {wall_slope:.3f}"]
-    return _result("grid scaling", largest, {}, None, "log-log slope <= 1.1", bool(slope <= 1.1), notes, slope=slope,
-                   wall_slope=wall_slope, sizes=rows)
+    notes = [
+        f"full wave from a corner (GridQuery.times) on {grids} cell-cost grids, {reps} runs per size, sizes in "
+        "turns; fit: least squares of log(median time) on log(cells)",
+        f"log-log slope of thread CPU time vs cells: {slope:.3f} (ns per cell: {per_cell}); "
+        f"of wall time: {wall_slope:.3f}",
+    ]
+    return _result(
+        "grid scaling",
+        largest,
+        {},
+        None,
+        "log-log slope <= 1.1",
+        bool(slope <= 1.1),
+        notes,
+        slope=slope,
+        wall_slope=wall_slope,
+        sizes=rows,
+    )
 
 
 # ============================================================================ imported map
@@ -287,14 +361,16 @@ def nav2_test_map(directory: Path, side: int, seed: int) -> Path:
         r = int(rng.integers(side // 10, side - side // 10))
         x[r, : side - side // 5] = 0
         c = int(rng.integers(side // 10, side - side // 10))
-        x[side // 5:, c] = 0
+        x[side // 5 :, c] = 0
     x[0, :] = 255
     x[:, 0] = 255
     x[-1, :] = 255
     x[:, -1] = 255
     Image.fromarray(x, "L").save(directory / "map.pgm")
-    (directory / "map.yaml").write_text("image: map.pgm\nmode: scale\nresolution: 0.05\norigin: [-25.0, -25.0, 0.0]\n"
-                                        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    (directory / "map.yaml").write_text(
+        "image: map.pgm\nmode: scale\nresolution: 0.05\norigin: [-25.0, -25.0, 0.0]\n"
+        "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"
+    )
     return directory / "map.yaml"
 
 
@@ -324,11 +400,13 @@ def case_map_query(ctx) -> dict:
         fns["pyastar2d"] = lambda: peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1))
     tm = interleaved(fns, repeats=reps)
     st, kern = tm["ours"], tm["kernel"]
-    notes = [f"Nav2 map {side}x{side} (scale PGM with walls), read by spikenav.formats.nav2.model_from_map "
-             f"({g.n_nodes} nodes, {build_s:.2f} s untimed); ours: Model.plan corner to corner, grid engine "
-             f"({type(gq).__name__}); first plan {first:.2f} s untimed",
-             f"inner kernel {type(gq).__name__}(s, g): {kern.median * 1e3:.2f} ms; {res.spikes} neurons fire "
-             f"before the goal ({100 * res.spikes / g.n_nodes:.0f}% of the map)"]
+    notes = [
+        f"Nav2 map {side}x{side} (scale PGM with walls), read by spikenav.formats.nav2.model_from_map "
+        f"({g.n_nodes} nodes, {build_s:.2f} s untimed); ours: Model.plan corner to corner, grid engine "
+        f"({type(gq).__name__}); first plan {first:.2f} s untimed",
+        f"inner kernel {type(gq).__name__}(s, g): {kern.median * 1e3:.2f} ms; {res.spikes} neurons fire "
+        f"before the goal ({100 * res.spikes / g.n_nodes:.0f}% of the map)",
+    ]
     peers, ok = {}, True
     if astar is not None:
         peers["pyastar2d"] = tm["pyastar2d"].median
@@ -339,7 +417,16 @@ def case_map_query(ctx) -> dict:
     else:
         notes.append("pyastar2d not installed: skipped")
     ratio = st.median / peers["pyastar2d"] if peers else None
-    return _result("map query", st, peers, "pyastar2d" if peers else None, "Model.plan <= 0.35x pyastar2d",
-                   bool(ok and (ratio is None or ratio <= 0.35)), notes, build_s=build_s, verified=bool(ok),
-                   kernel_s=kern.median, **({"ratio_pyastar2d": ratio, "ratio_kernel": kern.median / peers["pyastar2d"]}
-                                            if peers else {}))
+    return _result(
+        "map query",
+        st,
+        peers,
+        "pyastar2d" if peers else None,
+        "Model.plan <= 0.35x pyastar2d",
+        bool(ok and (ratio is None or ratio <= 0.35)),
+        notes,
+        build_s=build_s,
+        verified=bool(ok),
+        kernel_s=kern.median,
+        **({"ratio_pyastar2d": ratio, "ratio_kernel": kern.median / peers["pyastar2d"]} if peers else {}),
+    )

@@ -68,8 +68,9 @@ def _truth_speedup(seed: int) -> tuple[float, float]:
 
     from spikenav.worlds import make_world
 
-    small: dict[str, Any] = dict(rows=3, cols=3, root_zones=(), tree_rows=(), n_extra_trees=0, benches=(), n_pedestrians=0,
-                 truth_repeats=1)
+    small: dict[str, Any] = dict(
+        rows=3, cols=3, root_zones=(), tree_rows=(), n_extra_trees=0, benches=(), n_pedestrians=0, truth_repeats=1
+    )
     old = os.environ.get("SPIKENAV_CACHE_DIR")
     with tempfile.TemporaryDirectory() as d:
         os.environ["SPIKENAV_CACHE_DIR"] = d
@@ -122,18 +123,37 @@ def case_mujoco(ctx: Context) -> dict:
     truth_computed_s, truth_loaded_s = _truth_speedup(ctx.seed)
     st = measure(lambda: None, repeats=1, warmup=0)
     st.median = st.q1 = st.q3 = st.min = st.max = cpu / sim
-    notes = [f"{n_routes} random walks of {steps} legs: {sim:.0f} s simulated in {cpu:.1f} s of one core = "
-             f"{rt_cpu:.0f}x real time ({wall:.1f} s wall = {rt:.0f}x on this machine's load)",
-             f"LiDAR off: {s_off / c_off:.0f}x; every ray also against the heightfield: {s_slow / c_slow:.1f}x",
-             "ours_s and peers are CPU seconds of the one core per simulated second (the process is single-threaded)",
-             f"{100 * outside:.0f}% of the drive's wall time is outside mj_step (sensors, LiDAR, people, robot)",
-             f"scoring truth of a 3 x 3 world: {truth_computed_s:.1f} s on the physics, {truth_loaded_s:.2f} s from "
-             f"the cache ({truth_computed_s / max(truth_loaded_s, 1e-9):.0f}x)"]
+    notes = [
+        f"{n_routes} random walks of {steps} legs: {sim:.0f} s simulated in {cpu:.1f} s of one core = "
+        f"{rt_cpu:.0f}x real time ({wall:.1f} s wall = {rt:.0f}x on this machine's load)",
+        f"LiDAR off: {s_off / c_off:.0f}x; every ray also against the heightfield: {s_slow / c_slow:.1f}x",
+        "ours_s and peers are CPU seconds of the one core per simulated second (the process is single-threaded)",
+        f"{100 * outside:.0f}% of the drive's wall time is outside mj_step (sensors, LiDAR, people, robot)",
+        f"scoring truth of a 3 x 3 world: {truth_computed_s:.1f} s on the physics, {truth_loaded_s:.2f} s from "
+        f"the cache ({truth_computed_s / max(truth_loaded_s, 1e-9):.0f}x)",
+    ]
     # checked outside the timed region: every leg was driven by the physics (ticks, a current
     # above the no-load floor) and the clock holds their time
-    verified = bool(legs) and all(v.ticks > 0 and v.current_mean_A > 0.4 for v in legs) and \
-        sim >= sum(v.seconds for v in legs) - 1e-6
-    return _result(name, st, peers, "lidar off", target, bool(rt_cpu >= TARGET), notes, build_s=build_s, verified=verified,
-                   realtime_factor=rt_cpu, realtime_factor_wall=rt, realtime_factor_lidar_off=s_off / c_off,
-                   realtime_factor_rays_on_heightfield=s_slow / c_slow, simulated_s=sim,
-                   share_outside_physics=outside, truth_cache_speedup=truth_computed_s / max(truth_loaded_s, 1e-9))
+    verified = (
+        bool(legs)
+        and all(v.ticks > 0 and v.current_mean_A > 0.4 for v in legs)
+        and sim >= sum(v.seconds for v in legs) - 1e-6
+    )
+    return _result(
+        name,
+        st,
+        peers,
+        "lidar off",
+        target,
+        bool(rt_cpu >= TARGET),
+        notes,
+        build_s=build_s,
+        verified=verified,
+        realtime_factor=rt_cpu,
+        realtime_factor_wall=rt,
+        realtime_factor_lidar_off=s_off / c_off,
+        realtime_factor_rays_on_heightfield=s_slow / c_slow,
+        simulated_s=sim,
+        share_outside_physics=outside,
+        truth_cache_speedup=truth_computed_s / max(truth_loaded_s, 1e-9),
+    )

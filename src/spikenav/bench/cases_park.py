@@ -34,8 +34,13 @@ class _QuerySides:
     nx_graph: Any = None  # the networkx peer's graph, None without networkx
 
 
-def _query_sides(park: Park, pairs: list[tuple[int, int]], cells: list[tuple[Any, Any]],
-                 pq: Callable[[int, int], npt.NDArray[np.int64]], M: Any) -> _QuerySides:
+def _query_sides(
+    park: Park,
+    pairs: list[tuple[int, int]],
+    cells: list[tuple[Any, Any]],
+    pq: Callable[[int, int], npt.NDArray[np.int64]],
+    M: Any,
+) -> _QuerySides:
     from scipy.sparse.csgraph import dijkstra
 
     model, g, cm = park["model"], park["graph"], park["costmap"]
@@ -47,32 +52,43 @@ def _query_sides(park: Park, pairs: list[tuple[int, int]], cells: list[tuple[Any
         },
         computes={
             "Model.plan": "ours, the public call: Model.plan((r, c), (r, c)) = wave until the goal fires, causal "
-                          "path, PlanResult (delay cost, normalized cost, length, first spikes)",
+            "path, PlanResult (delay cost, normalized cost, length, first spikes)",
             "PathQuery": "ours, inner kernel: engine.PathQuery(s, g) = wave until the goal fires + causal path "
-                         "(node ids)",
+            "(node ids)",
             "scipy dijkstra": "peer, whole single-source wave: scipy.sparse.csgraph.dijkstra(M, indices=s), every "
-                              "distance, no path",
-        })
+            "distance, no path",
+        },
+    )
     ig = peer_mod.load("igraph")
     if ig is not None:
         G = sides.ig_graph = peer_mod.igraph_graph(ig, g.edge_src, g.edge_dst, g.n_nodes, cm.delays)
         sides.fns["igraph"] = lambda r: [peer_mod.igraph_path(G, *pairs[i]) for i in r]
-        sides.computes["igraph"] = ("peer, point to point: igraph Graph.get_shortest_path(s, t, weights) (C core), "
-                                    "Dijkstra stopping at the goal, node path")
+        sides.computes["igraph"] = (
+            "peer, point to point: igraph Graph.get_shortest_path(s, t, weights) (C core), "
+            "Dijkstra stopping at the goal, node path"
+        )
     nx = peer_mod.load("networkx")
     if nx is not None:
         NX = sides.nx_graph = peer_mod.networkx_graph(nx, g.edge_src, g.edge_dst, cm.delays)
         sides.fns["networkx astar"] = lambda r: [nx.astar_path(NX, *pairs[i], weight="weight") for i in r]
-        sides.fns["networkx bidirectional"] = lambda r: [nx.bidirectional_dijkstra(NX, *pairs[i], weight="weight")
-                                                         for i in r]
+        sides.fns["networkx bidirectional"] = lambda r: [
+            nx.bidirectional_dijkstra(NX, *pairs[i], weight="weight") for i in r
+        ]
         sides.computes["networkx astar"] = "peer, point to point: networkx.astar_path (no heuristic), stops at the goal"
-        sides.computes["networkx bidirectional"] = ("peer, point to point: networkx.bidirectional_dijkstra, two "
-                                                    "searches until they meet")
+        sides.computes["networkx bidirectional"] = (
+            "peer, point to point: networkx.bidirectional_dijkstra, two searches until they meet"
+        )
     return sides
 
 
-def _query_verified(park: Park, pairs: list[tuple[int, int]], cells: list[tuple[Any, Any]],
-                    pq: Callable[[int, int], npt.NDArray[np.int64]], M: Any, sides: _QuerySides) -> bool:
+def _query_verified(
+    park: Park,
+    pairs: list[tuple[int, int]],
+    cells: list[tuple[Any, Any]],
+    pq: Callable[[int, int], npt.NDArray[np.int64]],
+    M: Any,
+    sides: _QuerySides,
+) -> bool:
     """Untimed: every side's path has the least total delay (scipy's distance), and the public call
     returns the inner query's path with its scores.
     """
@@ -120,14 +136,17 @@ def case_park_query(ctx: Context) -> dict[str, Any]:
     ratio_scipy = paired_ratio(st, "Model.plan", "scipy dijkstra")
     ratio_igraph = paired_ratio(st, "Model.plan", "igraph") if "igraph" in peers else None
     met = bool(ok and ratio_inner <= 1.5 and ratio_scipy <= 0.25 and (ratio_igraph is None or ratio_igraph <= 0.5))
-    notes = [park["source"], f"{len(pairs)} random pairs at grid distance >= 2, integer delays of layers "
-             "current,obstacle,slope,blocked; the sides take turns every 25 pairs (interleaved) and a round "
-             "is all the pairs; ratios are the median over rounds of the two sides' times in the same round",
-             *[f"{k}: {v}" for k, v in sides.computes.items()],
-             f"inner PathQuery {inner.median * 1e6:.2f} us; public call / inner = {ratio_inner:.2f} "
-             f"(best round of each: {ours.min / inner.min:.2f}, {ours.min * 1e6:.2f} us / {inner.min * 1e6:.2f} us)",
-             f"public call / scipy single-source = {ratio_scipy:.3f}"
-             + (f"; public call / igraph point-to-point = {ratio_igraph:.3f}" if ratio_igraph is not None else "")]
+    notes = [
+        park["source"],
+        f"{len(pairs)} random pairs at grid distance >= 2, integer delays of layers "
+        "current,obstacle,slope,blocked; the sides take turns every 25 pairs (interleaved) and a round "
+        "is all the pairs; ratios are the median over rounds of the two sides' times in the same round",
+        *[f"{k}: {v}" for k, v in sides.computes.items()],
+        f"inner PathQuery {inner.median * 1e6:.2f} us; public call / inner = {ratio_inner:.2f} "
+        f"(best round of each: {ours.min / inner.min:.2f}, {ours.min * 1e6:.2f} us / {inner.min * 1e6:.2f} us)",
+        f"public call / scipy single-source = {ratio_scipy:.3f}"
+        + (f"; public call / igraph point-to-point = {ratio_igraph:.3f}" if ratio_igraph is not None else ""),
+    ]
     if sides.ig_graph is None:
         notes.append("igraph not installed: skipped")
     if sides.nx_graph is None:
@@ -135,9 +154,23 @@ def case_park_query(ctx: Context) -> dict[str, Any]:
     if not ok:
         notes.append("MISMATCH between our paths and the optimum")
     main = "igraph" if "igraph" in peers else "scipy dijkstra"
-    out = _result("park query", ours, peers, main, _PARK_TARGET, met, notes, build_s=build_s + park["build_s"],
-                  verified=ok, inner_s=inner.median, ratio_inner=ratio_inner, ratio_scipy=ratio_scipy,
-                  ratio_igraph=ratio_igraph, computes=sides.computes, inner_stats=inner.to_dict())
+    out = _result(
+        "park query",
+        ours,
+        peers,
+        main,
+        _PARK_TARGET,
+        met,
+        notes,
+        build_s=build_s + park["build_s"],
+        verified=ok,
+        inner_s=inner.median,
+        ratio_inner=ratio_inner,
+        ratio_scipy=ratio_scipy,
+        ratio_igraph=ratio_igraph,
+        computes=sides.computes,
+        inner_stats=inner.to_dict(),
+    )
     out["ratio"] = ratio_igraph if ratio_igraph is not None else ratio_scipy  # paired, as the target
     return out
 
@@ -154,7 +187,16 @@ def case_plan_command(ctx: Context) -> dict:
     with tempfile.TemporaryDirectory(prefix="spikenav-bench-") as tmp:
         path = model.save(Path(tmp) / "park.npz")
         s, t = pairs[0]
-        argv = ["plan", "--model", str(path), "--start", "{},{}".format(*g.cell(s)), "--goal", "{},{}".format(*g.cell(t)), "--json"]
+        argv = [
+            "plan",
+            "--model",
+            str(path),
+            "--start",
+            "{},{}".format(*g.cell(s)),
+            "--goal",
+            "{},{}".format(*g.cell(t)),
+            "--json",
+        ]
 
         def run(args):
             out = subprocess.run([sys.executable, "-c", *args], capture_output=True, text=True, env=env, timeout=300)
@@ -166,12 +208,23 @@ def case_plan_command(ctx: Context) -> dict:
         st = measure(lambda: run([_PLAN_CHILD, *argv]), repeats=reps, warmup=0)
         bare = measure(lambda: run(["import numpy, scipy"]), repeats=reps, warmup=1)
     ok = doc["path"][0] == list(g.cell(s)) and doc["delay_cost"] == model.plan(s, t).delay_cost
-    notes = [park["source"], f"ours: a new process running `spikenav plan --model park.npz --start "
-             f"{g.cell(s)} --goal {g.cell(t)} --json` (interpreter start, imports, model file, plan, JSON)",
-             "context: a new process that only imports numpy and scipy",
-             "the plan call itself is the park query case's headline"]
-    return _result("plan command", st, {"python -c 'import numpy, scipy'": bare.median}, None,
-                   "context only (process start dominates)", None, notes, verified=bool(ok))
+    notes = [
+        park["source"],
+        f"ours: a new process running `spikenav plan --model park.npz --start "
+        f"{g.cell(s)} --goal {g.cell(t)} --json` (interpreter start, imports, model file, plan, JSON)",
+        "context: a new process that only imports numpy and scipy",
+        "the plan call itself is the park query case's headline",
+    ]
+    return _result(
+        "plan command",
+        st,
+        {"python -c 'import numpy, scipy'": bare.median},
+        None,
+        "context only (process start dominates)",
+        None,
+        notes,
+        verified=bool(ok),
+    )
 
 
 def case_park_reference(ctx: Context) -> dict:
@@ -192,8 +245,17 @@ def case_park_reference(ctx: Context) -> dict:
     M = g.to_csr_matrix(cm.delays)
     ok = all(dynamics.simulate(ip, ind, dl, s, t).first_spike[t] == dijkstra(M, indices=s)[t] for s, t in pairs[:50])
     notes = [park["source"], "literal time-stepped Eqs. 1-4 (swp.dynamics.simulate), goal first-spike ends the run"]
-    return _result("park reference", st, {}, None, "median <= 1 ms", bool(ok and st.median <= 1e-3), notes,
-                   build_s=park["build_s"], verified=bool(ok))
+    return _result(
+        "park reference",
+        st,
+        {},
+        None,
+        "median <= 1 ms",
+        bool(ok and st.median <= 1e-3),
+        notes,
+        build_s=park["build_s"],
+        verified=bool(ok),
+    )
 
 
 def case_table2(ctx: Context) -> dict:
@@ -214,12 +276,24 @@ def case_table2(ctx: Context) -> dict:
     dist = dijkstra(M)
     okm = res["hops"] >= 0
     ok = bool(np.array_equal(res["delay"][okm], dist[okm].astype(np.int64)))
-    notes = [park["source"], f"{res['pairs']} ordered pairs at grid distance >= 2, causal readout",
-             f"mean length {res['mean_length_m']:.2f} m, mean normalized cost {res['mean_normalized_cost']:.2f}",
-             "ours: batch of full waves (parallel over sources) + trace + metrics in one numba kernel",
-             "peer (context only): scipy all-pairs dijkstra with predecessors, no paths or metrics"]
-    return _result("Table II", st, {"scipy dijkstra all-pairs": sp.median}, None, "<= 1 s end to end",
-                   bool(ok and st.median <= 1.0), notes, build_s=park["build_s"], verified=ok, pairs=res["pairs"],
-                   mean_length_m=res["mean_length_m"], mean_normalized_cost=res["mean_normalized_cost"])
-
-
+    notes = [
+        park["source"],
+        f"{res['pairs']} ordered pairs at grid distance >= 2, causal readout",
+        f"mean length {res['mean_length_m']:.2f} m, mean normalized cost {res['mean_normalized_cost']:.2f}",
+        "ours: batch of full waves (parallel over sources) + trace + metrics in one numba kernel",
+        "peer (context only): scipy all-pairs dijkstra with predecessors, no paths or metrics",
+    ]
+    return _result(
+        "Table II",
+        st,
+        {"scipy dijkstra all-pairs": sp.median},
+        None,
+        "<= 1 s end to end",
+        bool(ok and st.median <= 1.0),
+        notes,
+        build_s=park["build_s"],
+        verified=ok,
+        pairs=res["pairs"],
+        mean_length_m=res["mean_length_m"],
+        mean_normalized_cost=res["mean_normalized_cost"],
+    )

@@ -143,7 +143,9 @@ def _dstar_lite(pb: _Problem, goal_cost_patch: int, goal_cost_drop: int) -> tupl
     _, ds_first = timed(lambda: ds.plan(pb.s, pb.t))
     results: dict[str, Any] = {}
 
-    def change_and_undo(into: npt.NDArray[np.intp], cost: float, key: str) -> tuple[Callable[[], None], Callable[[], None]]:
+    def change_and_undo(
+        into: npt.NDArray[np.intp], cost: float, key: str
+    ) -> tuple[Callable[[], None], Callable[[], None]]:
         def change() -> None:
             ds.update_costs(into, cost)
             results[key] = ds.replan()
@@ -169,41 +171,55 @@ def _changes(path: Any, side: int, s: int, t: int) -> tuple[Cells, Cells]:
     mid = path[len(path) // 2]
     r0, c0 = divmod(int(mid), side)
     h = 5 if side >= 20 else 2
-    patch = np.array([r * side + c for r in range(r0 - h, r0 + h) for c in range(c0 - h, c0 + h)
-                      if 0 <= r < side and 0 <= c < side and (r, c) != (0, 0)], np.int64)
-    drop = np.array([min(max(r + 3 * h, 0), side - 1) * side + c for r, c in (divmod(int(p), side) for p in patch)],
-                    np.int64)
+    patch = np.array(
+        [
+            r * side + c
+            for r in range(r0 - h, r0 + h)
+            for c in range(c0 - h, c0 + h)
+            if 0 <= r < side and 0 <= c < side and (r, c) != (0, 0)
+        ],
+        np.int64,
+    )
+    drop = np.array(
+        [min(max(r + 3 * h, 0), side - 1) * side + c for r, c in (divmod(int(p), side) for p in patch)], np.int64
+    )
     return patch, np.unique(drop[(drop != s) & (drop != t)])
 
 
-def _notes(pb: _Problem, P: _Cycle, D: _Cycle, C: _Completion, build_s: float, wave_s: float, changed: int,
-           ok: bool) -> list[str]:
+def _notes(
+    pb: _Problem, P: _Cycle, D: _Cycle, C: _Completion, build_s: float, wave_s: float, changed: int, ok: bool
+) -> list[str]:
     side, st, sd = pb.side, P.stats("on"), D.stats("on")
     fresh_s, off, fresh_off = P.stats("fresh_on").median, P.stats("off").median, P.stats("fresh_off").median
     pct = 100 * np.median(P.refired) / side**2
-    return [f"{side}x{side} cell costs, path from corner to corner; Replanner(query, start, goal): goal-directed "
-            f"repair (LPA*), built with two full waves (from the robot and from the goal: {build_s:.2f} s untimed; "
-            f"one full wave {wave_s * 1e3:.1f} ms)",
-            f"patch: {len(pb.patch)} cells on the current path removed; ours: Replanner.replan + path = "
-            f"{st.median * 1e3:.2f} ms (the first, on the replanner as built: {P.seconds['on'][0] * 1e3:.2f} ms, "
-            f"{P.pops[0]} popped), "
-            f"{int(np.median(P.pops))} neurons popped, {int(np.median(P.refired))} fired again "
-            f"({pct:.2f}% of the map; the patch changes {changed} neurons' times, "
-            f"{100 * changed / side**2:.1f}%, all of which a repair of every neuron fires again)",
-            f"fresh wave on the changed map (GridQuery(s, g)): {fresh_s * 1e3:.2f} ms; patch repair / fresh = "
-            f"{st.median / fresh_s:.3f}",
-            f"restore (the patch lifted, timed too): {off * 1e3:.2f} ms, / fresh = {off / fresh_off:.3f}; "
-            f"cycle (patch + restore) / 2 fresh waves = {(st.median + off) / (fresh_s + fresh_off):.3f}",
-            "first_spike() after a repair, the queued work done (past 1/32 of the map a full wave does the rest; "
-            f"the patch again first: {float(np.median(C.seconds['again'])) * 1e3:.2f} ms): "
-            + "; ".join(f"{c * 1e3:.1f} ms = {c / f:.2f}x a fresh full wave ({f * 1e3:.1f} ms, GridQuery.times + "
-                        f"first_spike), {p} neurons popped" for c, f, p in zip(C.seconds['comp'], C.seconds['full'], C.comp_pops))
-            + f" (the first after the cycles above; then each after a completed one and the patch lifted: "
-            f"{float(np.median(C.seconds['lift'])) * 1e3:.2f} ms); equal to the fresh full wave's times: {ok}",
-            f"cost drop: {len(pb.drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms (the "
-            f"first, which repairs the heuristic's wave too: {D.seconds['on'][0] * 1e3:.2f} ms), "
-            f"{int(np.median(D.pops))} popped; restore {D.stats('off').median * 1e3:.2f} ms; fresh "
-            f"{D.stats('fresh_on').median * 1e3:.2f} ms; ratio {sd.median / D.stats('fresh_on').median:.3f}"]
+    return [
+        f"{side}x{side} cell costs, path from corner to corner; Replanner(query, start, goal): goal-directed "
+        f"repair (LPA*), built with two full waves (from the robot and from the goal: {build_s:.2f} s untimed; "
+        f"one full wave {wave_s * 1e3:.1f} ms)",
+        f"patch: {len(pb.patch)} cells on the current path removed; ours: Replanner.replan + path = "
+        f"{st.median * 1e3:.2f} ms (the first, on the replanner as built: {P.seconds['on'][0] * 1e3:.2f} ms, "
+        f"{P.pops[0]} popped), "
+        f"{int(np.median(P.pops))} neurons popped, {int(np.median(P.refired))} fired again "
+        f"({pct:.2f}% of the map; the patch changes {changed} neurons' times, "
+        f"{100 * changed / side**2:.1f}%, all of which a repair of every neuron fires again)",
+        f"fresh wave on the changed map (GridQuery(s, g)): {fresh_s * 1e3:.2f} ms; patch repair / fresh = "
+        f"{st.median / fresh_s:.3f}",
+        f"restore (the patch lifted, timed too): {off * 1e3:.2f} ms, / fresh = {off / fresh_off:.3f}; "
+        f"cycle (patch + restore) / 2 fresh waves = {(st.median + off) / (fresh_s + fresh_off):.3f}",
+        "first_spike() after a repair, the queued work done (past 1/32 of the map a full wave does the rest; "
+        f"the patch again first: {float(np.median(C.seconds['again'])) * 1e3:.2f} ms): "
+        + "; ".join(
+            f"{c * 1e3:.1f} ms = {c / f:.2f}x a fresh full wave ({f * 1e3:.1f} ms, GridQuery.times + "
+            f"first_spike), {p} neurons popped"
+            for c, f, p in zip(C.seconds["comp"], C.seconds["full"], C.comp_pops)
+        )
+        + f" (the first after the cycles above; then each after a completed one and the patch lifted: "
+        f"{float(np.median(C.seconds['lift'])) * 1e3:.2f} ms); equal to the fresh full wave's times: {ok}",
+        f"cost drop: {len(pb.drop)} cells beside the path to cost 1: repair {sd.median * 1e3:.2f} ms (the "
+        f"first, which repairs the heuristic's wave too: {D.seconds['on'][0] * 1e3:.2f} ms), "
+        f"{int(np.median(D.pops))} popped; restore {D.stats('off').median * 1e3:.2f} ms; fresh "
+        f"{D.stats('fresh_on').median * 1e3:.2f} ms; ratio {sd.median / D.stats('fresh_on').median:.3f}",
+    ]
 
 
 def case_replan(ctx: Context) -> dict[str, Any]:
@@ -251,27 +267,55 @@ def case_replan(ctx: Context) -> dict[str, Any]:
         dsr, dsd, ds_first, same_costs = dstar
         ok &= same_costs
         peers["D* Lite replan"] = dsr.median
-        notes.append(f"D* Lite (planners/dstar_lite): update_costs(edges into the patch -> 1e6) + replan = "
-                     f"{dsr.median * 1e3:.2f} ms (first plan {ds_first:.2f} s untimed); cost drop "
-                     f"{dsd.median * 1e3:.2f} ms; same path costs: {ok}")
-    met = bool(ok and st.median / fresh_s <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"]))
-    return _result("replan", st, peers, "fresh wave", "patch repair <= 0.1x a fresh wave and < D* Lite's replan", met,
-                   notes, build_s=build_s, verified=bool(ok), **_extra(P, D, C, changed, dstar))
+        notes.append(
+            f"D* Lite (planners/dstar_lite): update_costs(edges into the patch -> 1e6) + replan = "
+            f"{dsr.median * 1e3:.2f} ms (first plan {ds_first:.2f} s untimed); cost drop "
+            f"{dsd.median * 1e3:.2f} ms; same path costs: {ok}"
+        )
+    met = bool(
+        ok and st.median / fresh_s <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"])
+    )
+    return _result(
+        "replan",
+        st,
+        peers,
+        "fresh wave",
+        "patch repair <= 0.1x a fresh wave and < D* Lite's replan",
+        met,
+        notes,
+        build_s=build_s,
+        verified=bool(ok),
+        **_extra(P, D, C, changed, dstar),
+    )
 
 
-def _extra(P: _Cycle, D: _Cycle, C: _Completion, changed: int,
-           dstar: tuple[Stats, Stats, float, bool] | None) -> dict[str, Any]:
+def _extra(
+    P: _Cycle, D: _Cycle, C: _Completion, changed: int, dstar: tuple[Stats, Stats, float, bool] | None
+) -> dict[str, Any]:
     st, fresh_s, off, fresh_off = P.stats("on"), P.stats("fresh_on").median, P.stats("off"), P.stats("fresh_off")
     sd, fresh_drop = D.stats("on"), D.stats("fresh_on").median
-    extra = {"refired": int(np.median(P.refired)), "popped": int(np.median(P.pops)),
-             "first_s": P.seconds["on"][0], "first_popped": P.pops[0], "restore_s": off.median,
-             "fresh_restore_s": fresh_off.median, "ratio_restore_fresh": off.median / fresh_off.median,
-             "ratio_cycle": (st.median + off.median) / (fresh_s + fresh_off.median),
-             "first_spike_complete_s": C.seconds["comp"], "first_spike_complete_popped": C.comp_pops, "times_changed": changed,
-             "full_wave_s": C.seconds["full"], "ratio_complete_full": C.seconds["comp"][0] / C.seconds["full"][0],
-             "drop_s": sd.median, "drop_first_s": D.seconds["on"][0], "drop_popped": int(np.median(D.pops)),
-             "drop_restore_s": D.stats("off").median, "fresh_drop_s": fresh_drop, "ratio_fresh_wave": st.median / fresh_s,
-             "ratio_drop_fresh": sd.median / fresh_drop}
+    extra = {
+        "refired": int(np.median(P.refired)),
+        "popped": int(np.median(P.pops)),
+        "first_s": P.seconds["on"][0],
+        "first_popped": P.pops[0],
+        "restore_s": off.median,
+        "fresh_restore_s": fresh_off.median,
+        "ratio_restore_fresh": off.median / fresh_off.median,
+        "ratio_cycle": (st.median + off.median) / (fresh_s + fresh_off.median),
+        "first_spike_complete_s": C.seconds["comp"],
+        "first_spike_complete_popped": C.comp_pops,
+        "times_changed": changed,
+        "full_wave_s": C.seconds["full"],
+        "ratio_complete_full": C.seconds["comp"][0] / C.seconds["full"][0],
+        "drop_s": sd.median,
+        "drop_first_s": D.seconds["on"][0],
+        "drop_popped": int(np.median(D.pops)),
+        "drop_restore_s": D.stats("off").median,
+        "fresh_drop_s": fresh_drop,
+        "ratio_fresh_wave": st.median / fresh_s,
+        "ratio_drop_fresh": sd.median / fresh_drop,
+    }
     if dstar is not None:
         extra["ratio_dstar_lite"] = st.median / dstar[0].median
         extra["dstar_drop_s"] = dstar[1].median

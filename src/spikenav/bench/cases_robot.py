@@ -40,11 +40,14 @@ def case_learn_bag(ctx: Context) -> dict:
 
         st = measure(learn, repeats=1 if ctx.quick else 3, warmup=1)
     speed = duration / st.median
-    notes = [f"spikenav.learning.bags.learn_from_bags on a ROS 1 bag from train --trials {trials} --seed {ctx.seed} --bag: "
-             f"{duration / 3600:.2f} h of driving, {n_msgs} messages, {trials} trials",
-             f"{speed:.0f}x real time"]
+    notes = [
+        f"spikenav.learning.bags.learn_from_bags on a ROS 1 bag from train --trials {trials} --seed {ctx.seed} --bag: "
+        f"{duration / 3600:.2f} h of driving, {n_msgs} messages, {trials} trials",
+        f"{speed:.0f}x real time",
+    ]
     met = bool(speed >= 120.0) if duration >= 3600.0 else None
     if duration < 3600.0:
         notes.append("less than an hour of driving (--quick): target not assessed")
-    return _result("learn-bag", st, {}, None, target, met, notes, realtime_factor=speed, bag_duration_s=duration,
-                   messages=n_msgs)
+    return _result(
+        "learn-bag", st, {}, None, target, met, notes, realtime_factor=speed, bag_duration_s=duration, messages=n_msgs
+    )

@@ -71,13 +71,28 @@ def case_user_map(ctx) -> dict:
     peers = {k: tm[k].median for k in fns if k != "ours"}
     main = "pyastar2d" if "pyastar2d" in peers else ("igraph" if "igraph" in peers else "scipy dijkstra")
     kind = {"map": "Nav2 map", "route graph": "route graph"}.get(imported_kind(model) or "", "model")
-    notes = [f"{path}: {kind}, {g.n_nodes} waypoints, {g.n_edges} edges, layers "
-             f"{', '.join(cm.layers)} (loaded in {build_s:.2f} s untimed; first plan {first:.3f} s untimed)",
-             f"ours: Model.plan from waypoint {s} to the farthest reachable one, {t} (delay cost "
-             f"{res.delay_cost}, {res.spikes} neurons fire); peers on the same integer delays: "
-             + ", ".join(f"{k} {peers[k] * 1e3:.2f} ms" for k in peers) + f"; same route cost: {ok}"]
+    notes = [
+        f"{path}: {kind}, {g.n_nodes} waypoints, {g.n_edges} edges, layers "
+        f"{', '.join(cm.layers)} (loaded in {build_s:.2f} s untimed; first plan {first:.3f} s untimed)",
+        f"ours: Model.plan from waypoint {s} to the farthest reachable one, {t} (delay cost "
+        f"{res.delay_cost}, {res.spikes} neurons fire); peers on the same integer delays: "
+        + ", ".join(f"{k} {peers[k] * 1e3:.2f} ms" for k in peers)
+        + f"; same route cost: {ok}",
+    ]
     if astar is not None and g.is_grid() and not grid_per_cell:
-        notes.append("pyastar2d skipped: the map's in-edges of a cell differ (pyastar2d takes one cost per cell"
-                     + ("; metric costs: a diagonal step costs sqrt 2 times a straight one)" if model.metric else ")"))
-    return _result(NAME, tm["ours"], peers, main, "", None, notes, build_s=build_s, verified=bool(ok),
-                   **{f"ratio_{k.replace(' ', '_')}": tm["ours"].median / v for k, v in peers.items()})
+        notes.append(
+            "pyastar2d skipped: the map's in-edges of a cell differ (pyastar2d takes one cost per cell"
+            + ("; metric costs: a diagonal step costs sqrt 2 times a straight one)" if model.metric else ")")
+        )
+    return _result(
+        NAME,
+        tm["ours"],
+        peers,
+        main,
+        "",
+        None,
+        notes,
+        build_s=build_s,
+        verified=bool(ok),
+        **{f"ratio_{k.replace(' ', '_')}": tm["ours"].median / v for k, v in peers.items()},
+    )

@@ -51,7 +51,9 @@ class Context:
     out_dir: Path | None = None
     out_stem: str = "bench"
     seed: int = 0
-    user_map: tuple[str | Path, Model, float] | None = None  # the user's map (spikenav bench --model): path, Model, load s
+    user_map: tuple[str | Path, Model, float] | None = (
+        None  # the user's map (spikenav bench --model): path, Model, load s
+    )
     _park: Park | None = field(default=None, repr=False)
 
     # sizes
@@ -70,14 +72,30 @@ class Context:
         return self._park
 
 
-def _result(name: str, ours: Stats | None, peers: dict[str, float], main_peer: str | None, target: str,
-            met: bool | None, notes: list[str], **extra: Any) -> dict[str, Any]:
+def _result(
+    name: str,
+    ours: Stats | None,
+    peers: dict[str, float],
+    main_peer: str | None,
+    target: str,
+    met: bool | None,
+    notes: list[str],
+    **extra: Any,
+) -> dict[str, Any]:
     ratio: float | None = None
     if ours is not None and main_peer and peers.get(main_peer):
         ratio = ours.median / peers[main_peer]
-    out = {"name": name, "ours_s": ours.median if ours else None, "peers": peers, "ratio": ratio, "target": target,
-           "met": met, "spread": ours.spread if ours else None, "repeats": ours.repeats if ours else 0,
-           "notes": notes}
+    out = {
+        "name": name,
+        "ours_s": ours.median if ours else None,
+        "peers": peers,
+        "ratio": ratio,
+        "target": target,
+        "met": met,
+        "spread": ours.spread if ours else None,
+        "repeats": ours.repeats if ours else 0,
+        "notes": notes,
+    }
     if ours:
         out["ours_stats"] = ours.to_dict()
     out.update(extra)
@@ -96,16 +114,26 @@ def child_json(script: str, *args: object) -> Any:
 
     A fresh process measures what one run costs (peak memory, start-up) without this one's state.
     """
-    out = subprocess.run([sys.executable, "-c", script, *map(str, args)], capture_output=True, text=True,
-                         env=child_env(), timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-c", script, *map(str, args)], capture_output=True, text=True, env=child_env(), timeout=600
+    )
     if out.returncode != 0:
         raise RuntimeError(out.stderr.strip().splitlines()[-1] if out.stderr.strip() else "child failed")
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def skipped(name: str, target: str, reason: str) -> dict:
-    return {"name": name, "ours_s": None, "peers": {}, "ratio": None, "target": target, "met": None,
-            "skipped": reason, "notes": [reason], "repeats": 0}
+    return {
+        "name": name,
+        "ours_s": None,
+        "peers": {},
+        "ratio": None,
+        "target": target,
+        "met": None,
+        "skipped": reason,
+        "notes": [reason],
+        "repeats": 0,
+    }
 
 
 def park_pickle() -> Path | None:
@@ -145,5 +173,11 @@ def load_park(seed: int) -> Park:
     b = rng.integers(0, g.n_nodes, 4000)
     keep = g.grid_distance(a, b) >= 2
     pairs = [(int(x), int(y)) for x, y in zip(a[keep], b[keep])][:1000]
-    return {"model": model, "graph": g, "costmap": cm, "pairs": pairs, "source": source,
-            "build_s": time.perf_counter() - t0}
+    return {
+        "model": model,
+        "graph": g,
+        "costmap": cm,
+        "pairs": pairs,
+        "source": source,
+        "build_s": time.perf_counter() - t0,
+    }

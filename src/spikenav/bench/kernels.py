@@ -10,8 +10,7 @@ from spikenav.swp.event._kernels import _full_wave_alloc
 
 
 @njit(cache=True, parallel=True)
-def _all_pairs(indptr, indices, delays, elen, values, rowcol, min_grid, mask,
-               out_len, out_cost, out_delay, out_hops):
+def _all_pairs(indptr, indices, delays, elen, values, rowcol, min_grid, mask, out_len, out_cost, out_delay, out_hops):
     n = indptr.shape[0] - 1
     for s in prange(n):
         t_first = np.empty(n, np.int64)
@@ -58,13 +57,27 @@ def all_pairs_metrics(indptr, indices, delays, elen, values, rowcol, min_grid: i
     out_cost = np.zeros((n, n))
     out_delay = np.zeros((n, n), np.int64)
     out_hops = np.zeros((n, n), np.int64)
-    _all_pairs(indptr, indices, delays, np.ascontiguousarray(elen, np.float64), np.ascontiguousarray(values, np.float64),
-               np.ascontiguousarray(rowcol, np.int64), int(min_grid), _bucket_mask(int(delays.max()) if len(delays) else 1),
-               out_len, out_cost, out_delay, out_hops)
+    _all_pairs(
+        indptr,
+        indices,
+        delays,
+        np.ascontiguousarray(elen, np.float64),
+        np.ascontiguousarray(values, np.float64),
+        np.ascontiguousarray(rowcol, np.int64),
+        int(min_grid),
+        _bucket_mask(int(delays.max()) if len(delays) else 1),
+        out_len,
+        out_cost,
+        out_delay,
+        out_hops,
+    )
     ok = out_hops >= 0
     return {
         "pairs": int(ok.sum()),
         "mean_length_m": float(out_len[ok].mean()) if ok.any() else float("nan"),
         "mean_normalized_cost": float(out_cost[ok].mean()) if ok.any() else float("nan"),
-        "length": out_len, "cost": out_cost, "delay": out_delay, "hops": out_hops,
+        "length": out_len,
+        "cost": out_cost,
+        "delay": out_delay,
+        "hops": out_hops,
     }

@@ -9,8 +9,13 @@ from __future__ import annotations
 import importlib
 import os
 
-OPTIONAL = {"pyastar2d": "pyastar2d", "skimage": "scikit-image", "igraph": "igraph", "networkx": "networkx",
-            "tcod": "tcod"}
+OPTIONAL = {
+    "pyastar2d": "pyastar2d",
+    "skimage": "scikit-image",
+    "igraph": "igraph",
+    "networkx": "networkx",
+    "tcod": "tcod",
+}
 DISABLED: set[str] = set()
 
 

@@ -35,16 +35,18 @@ CASES: dict[str, Callable] = {
     "mujoco": case_mujoco,
 }
 # large maps: grid engine, imported Nav2 map, replanning, the goal-directed wave (bench/cases_maps.py, ...)
-CASES.update({
-    "grid query": CM.case_grid_query,
-    "grid wave": CM.case_grid_wave,
-    "grid memory": CM.case_grid_memory,
-    "grid scaling": CM.case_grid_scaling,
-    "map query": CM.case_map_query,
-    "replan": case_replan,
-    **GOAL_CASES,
-    "goal memory": lambda ctx: CM.case_grid_memory(ctx, "goal", "goal memory"),
-})
+CASES.update(
+    {
+        "grid query": CM.case_grid_query,
+        "grid wave": CM.case_grid_wave,
+        "grid memory": CM.case_grid_memory,
+        "grid scaling": CM.case_grid_scaling,
+        "map query": CM.case_map_query,
+        "replan": case_replan,
+        **GOAL_CASES,
+        "goal memory": lambda ctx: CM.case_grid_memory(ctx, "goal", "goal memory"),
+    }
+)
 CASES.update(IMPORT_CASES)  # import-map on a 4000 x 4000 map vs Pillow + numpy (bench/cases_import.py)
 
 CASES[USER_CASE] = case_user_map  # only with a map of the user's (bench --model)
@@ -70,8 +72,14 @@ def select(names: str | None) -> list[str]:
     return out
 
 
-def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Path | None = None,
-              progress: Callable[[str], None] | None = None, seed: int = 0, user_map=None) -> dict:
+def run_suite(
+    names: list[str] | None = None,
+    quick: bool = False,
+    out: str | Path | None = None,
+    progress: Callable[[str], None] | None = None,
+    seed: int = 0,
+    user_map=None,
+) -> dict:
     """Run the chosen benchmark cases, each against its peers in the same run.
 
     Parameters
@@ -110,8 +118,13 @@ def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Pa
     """
     names = names or list(CASES)
     out_path = Path(out) if out else None
-    ctx = C.Context(quick=quick, out_dir=out_path.parent if out_path else None,
-                    out_stem=out_path.stem if out_path else "bench", seed=seed, user_map=user_map)
+    ctx = C.Context(
+        quick=quick,
+        out_dir=out_path.parent if out_path else None,
+        out_stem=out_path.stem if out_path else "bench",
+        seed=seed,
+        user_map=user_map,
+    )
     results = []
     t0 = time.perf_counter()
     for name in names:
@@ -124,8 +137,13 @@ def run_suite(names: list[str] | None = None, quick: bool = False, out: str | Pa
             r["met"] = False
         results.append(r)
     skipped_peers = sorted(k for k, v in machine_info()["peers"].items() if v is None)
-    report = {"machine": machine_info(), "quick": bool(quick), "wall_s": time.perf_counter() - t0,
-              "skipped_peers": skipped_peers, "cases": results}
+    report = {
+        "machine": machine_info(),
+        "quick": bool(quick),
+        "wall_s": time.perf_counter() - t0,
+        "skipped_peers": skipped_peers,
+        "cases": results,
+    }
     if out_path:
         from spikenav._util.atomic import write_text_atomic
 
@@ -145,10 +163,19 @@ def table_rows(report: dict) -> list[dict]:
     rows = []
     for r in report["cases"]:
         met = r.get("met")
-        rows.append({"case": r["name"], "ours (median)": _ours(r),
-                     "spread": "-" if not r.get("spread") else f"±{100 * r['spread'] / 2:.1f}% ({r.get('repeats', 0)}x)",
-                     "peers (median)": _peers(r), "ratio": _ratios(r), "target": r.get("target", ""),
-                     "met": "skipped" if r.get("skipped") and met is None else ("yes" if met else ("-" if met is None else "NO"))})
+        rows.append(
+            {
+                "case": r["name"],
+                "ours (median)": _ours(r),
+                "spread": "-" if not r.get("spread") else f"±{100 * r['spread'] / 2:.1f}% ({r.get('repeats', 0)}x)",
+                "peers (median)": _peers(r),
+                "ratio": _ratios(r),
+                "target": r.get("target", ""),
+                "met": "skipped"
+                if r.get("skipped") and met is None
+                else ("yes" if met else ("-" if met is None else "NO")),
+            }
+        )
     return rows
 
 
@@ -157,11 +184,17 @@ def write_html(report: dict, path: Path) -> Path:
     from spikenav.report.html import Report
 
     m = report["machine"]
-    page = Report("spikenav bench", settings={
-        "numpy": f"{m['numpy']} ({m['numpy_config'].get('blas', '?')})", "numba": f"{m['numba']} "
-        f"(threading {m['numba_threading_layer']}, {m['numba_threads']} threads)", "scipy": m["scipy"],
-        "cpu": f"{m.get('cpu_model', m['processor'])}, {m['cpu_count']} CPUs", "quick": report.get("quick"),
-        "peers skipped": ", ".join(report.get("skipped_peers", [])) or "none"})
+    page = Report(
+        "spikenav bench",
+        settings={
+            "numpy": f"{m['numpy']} ({m['numpy_config'].get('blas', '?')})",
+            "numba": f"{m['numba']} (threading {m['numba_threading_layer']}, {m['numba_threads']} threads)",
+            "scipy": m["scipy"],
+            "cpu": f"{m.get('cpu_model', m['processor'])}, {m['cpu_count']} CPUs",
+            "quick": report.get("quick"),
+            "peers skipped": ", ".join(report.get("skipped_peers", [])) or "none",
+        },
+    )
     page.add_table("Benchmarks (each case against its peers in the same run)", table_rows(report))
     notes = [f"[{r['name']}] {n}" for r in report["cases"] for n in r.get("notes", [])]
     if notes:
@@ -216,9 +249,11 @@ def print_table(report: dict, file=None) -> None:
         t.add_row(*row.values())
     console.print(t)
     m = report["machine"]
-    console.print(f"numpy {m['numpy']} ({m['numpy_config'].get('blas', '?')}), numba {m['numba']} "
-                  f"(threading {m['numba_threading_layer']}, {m['numba_threads']} threads), scipy {m['scipy']}, "
-                  f"{m.get('cpu_model', m['processor'])}, {m['cpu_count']} CPUs")
+    console.print(
+        f"numpy {m['numpy']} ({m['numpy_config'].get('blas', '?')}), numba {m['numba']} "
+        f"(threading {m['numba_threading_layer']}, {m['numba_threads']} threads), scipy {m['scipy']}, "
+        f"{m.get('cpu_model', m['processor'])}, {m['cpu_count']} CPUs"
+    )
     if report.get("skipped_peers"):
         console.print(f"peers not installed (skipped): {', '.join(report['skipped_peers'])}")
     for r in report["cases"]:

@@ -57,9 +57,15 @@ def benchmark(n_trials: int = 350, waypoints: int = 12, seed: int = 0, **overrid
     world.truth_raw()
     truth = time.perf_counter() - t
     return {
-        "build_s": build, "first_drive_s": first, "trials_s": el, "per_trial_ms": 1000 * el / max(n_trials, 1),
-        "ticks": ticks, "ticks_per_s": ticks / el if el else float("nan"), "sim_s": world.sim_time_s - sim0,
-        "timeouts": timeouts, "truth_s": truth,
+        "build_s": build,
+        "first_drive_s": first,
+        "trials_s": el,
+        "per_trial_ms": 1000 * el / max(n_trials, 1),
+        "ticks": ticks,
+        "ticks_per_s": ticks / el if el else float("nan"),
+        "sim_s": world.sim_time_s - sim0,
+        "timeouts": timeouts,
+        "truth_s": truth,
     }
 
 

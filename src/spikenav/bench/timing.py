@@ -29,8 +29,14 @@ class Stats:
     repeats: int
 
     def to_dict(self) -> dict:
-        return {"median_s": self.median, "q1_s": self.q1, "q3_s": self.q3, "min_s": self.min, "max_s": self.max,
-                "repeats": self.repeats}
+        return {
+            "median_s": self.median,
+            "q1_s": self.q1,
+            "q3_s": self.q3,
+            "min_s": self.min,
+            "max_s": self.max,
+            "repeats": self.repeats,
+        }
 
     @property
     def spread(self) -> float:
@@ -38,8 +44,9 @@ class Stats:
         return (self.q3 - self.q1) / self.median if self.median > 0 else 0.0
 
 
-def measure(fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: int = 1,
-            setup: Callable[[], object] | None = None) -> Stats:
+def measure(
+    fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: int = 1, setup: Callable[[], object] | None = None
+) -> Stats:
     """Time ``fn()`` ``repeats`` times after ``warmup`` untimed calls.
 
     ``per``: ``fn`` performs this many operations; times are reported per operation.
@@ -62,8 +69,14 @@ def measure(fn: Callable[[], object], repeats: int = 7, warmup: int = 1, per: in
 def stats_of(samples: Iterable[float]) -> Stats:
     """The :class:`Stats` of per-call times in seconds."""
     a = np.asarray(list(samples), np.float64)
-    return Stats(float(np.median(a)), float(np.percentile(a, 25)), float(np.percentile(a, 75)), float(a.min()),
-                 float(a.max()), len(a))
+    return Stats(
+        float(np.median(a)),
+        float(np.percentile(a, 25)),
+        float(np.percentile(a, 75)),
+        float(a.min()),
+        float(a.max()),
+        len(a),
+    )
 
 
 def balanced_orders(n: int) -> list[list[int]]:
@@ -94,8 +107,13 @@ class Interleaved(dict[str, Stats]):
         self.samples = samples
 
 
-def measure_interleaved(fns: dict[str, Callable[..., object]], repeats: int = 7, warmup: int = 1, per: int = 1,
-                        chunks: Iterable[object] | None = None) -> Interleaved:
+def measure_interleaved(
+    fns: dict[str, Callable[..., object]],
+    repeats: int = 7,
+    warmup: int = 1,
+    per: int = 1,
+    chunks: Iterable[object] | None = None,
+) -> Interleaved:
     """Time several functions in the same rounds, in turn, so that load on a shared machine
     affects every side alike; ``{name: Stats}`` per operation, and the raw per-round times in
     ``.samples`` (see :func:`paired_ratio`).

@@ -10,16 +10,28 @@ from spikenav.cli.main import UsageError, int_in_range, print_json
 
 
 def register(sub) -> None:
-    p = sub.add_parser("bench", help="run the performance benchmarks",
-                       description="Time the SWP against its peers (scipy, pyastar2d, scikit-image) in the same run.")
-    p.add_argument("--out", default=None, metavar="FILE", help="write the JSON report here, with its page (FILE with .html) and FILE_scaling.png beside it")
+    p = sub.add_parser(
+        "bench",
+        help="run the performance benchmarks",
+        description="Time the SWP against its peers (scipy, pyastar2d, scikit-image) in the same run.",
+    )
+    p.add_argument(
+        "--out",
+        default=None,
+        metavar="FILE",
+        help="write the JSON report here, with its page (FILE with .html) and FILE_scaling.png beside it",
+    )
     p.add_argument("--json", action="store_true", help="print the JSON report instead of the table")
     p.add_argument("--quick", action="store_true", help="tiny sizes and few repeats (smoke test)")
     p.add_argument("--cases", default=None, help="comma-separated case names, e.g. park-query,big-wave")
     p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of the generated problems")
-    p.add_argument("--model", default=None, metavar="MAP.yaml|M.npz",
-                   help="also time Model.plan on your own map (a Nav2 map YAML or a model file) against igraph, "
-                        "scipy and pyastar2d; alone, only that case runs")
+    p.add_argument(
+        "--model",
+        default=None,
+        metavar="MAP.yaml|M.npz",
+        help="also time Model.plan on your own map (a Nav2 map YAML or a model file) against igraph, "
+        "scipy and pyastar2d; alone, only that case runs",
+    )
     p.set_defaults(func=run)
     declare(p, declared)
 
@@ -32,11 +44,21 @@ def declared(args) -> Declaration:
     if not args.out:
         return Declaration(inputs, [])
     out = Path(args.out)  # the page and the figure as spikenav.bench writes them
-    return Declaration(inputs, [Output(out, "--out"),
-                                Output(out.with_suffix(".html"), "--out (its page)", named=False,
-                                       owned=has_marker(b"spikenav bench", 1 << 16)),
-                                Output(out.parent / f"{out.stem}_scaling.png", "--out (its figure)", named=False,
-                                       owned=has_marker(b"matplotlib"))])
+    return Declaration(
+        inputs,
+        [
+            Output(out, "--out"),
+            Output(
+                out.with_suffix(".html"), "--out (its page)", named=False, owned=has_marker(b"spikenav bench", 1 << 16)
+            ),
+            Output(
+                out.parent / f"{out.stem}_scaling.png",
+                "--out (its figure)",
+                named=False,
+                owned=has_marker(b"matplotlib"),
+            ),
+        ],
+    )
 
 
 def run(args) -> int:

@@ -11,21 +11,35 @@ from spikenav.core.limits import MAX_TRIALS, argparse_float
 
 
 def register(sub) -> None:
-    p = sub.add_parser("demo", help="learn the park, run every experiment, write the report",
-                       description="Train 350 trials in the simulated park, run Tables I/II, adaptation and the learning "
-                                   "curve, write an HTML report and results.json, print a summary.")
+    p = sub.add_parser(
+        "demo",
+        help="learn the park, run every experiment, write the report",
+        description="Train 350 trials in the simulated park, run Tables I/II, adaptation and the learning "
+        "curve, write an HTML report and results.json, print a summary.",
+    )
     p.add_argument("--out", default="out/demo", help="output directory (default out/demo); an existing run is resumed")
     p.add_argument("--quick", action="store_true", help="a handful of trials and routes (for tests)")
     p.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of the whole run")
     p.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="override the number of trials")
-    p.add_argument("--world", default="park",
-                   help="world to learn and run the experiments in: park (default, the fast kinematic one), mujoco "
-                        "(the Jackal on MuJoCo; pip install spikenav[mujoco]), aldrich, mujoco-aldrich")
+    p.add_argument(
+        "--world",
+        default="park",
+        help="world to learn and run the experiments in: park (default, the fast kinematic one), mujoco "
+        "(the Jackal on MuJoCo; pip install spikenav[mujoco]), aldrich, mujoco-aldrich",
+    )
     p.add_argument("--json", action="store_true", help="print results.json's content instead of the summary")
-    p.add_argument("--no-fetch", action="store_true",
-                   help="do not download the authors' data when it is missing (--quick never downloads)")
-    p.add_argument("--fetch-timeout", type=argparse_float(0.001, 3600.0), default=5.0, metavar="S",
-                   help="seconds to wait for the data server before going on without it (default 5)")
+    p.add_argument(
+        "--no-fetch",
+        action="store_true",
+        help="do not download the authors' data when it is missing (--quick never downloads)",
+    )
+    p.add_argument(
+        "--fetch-timeout",
+        type=argparse_float(0.001, 3600.0),
+        default=5.0,
+        metavar="S",
+        help="seconds to wait for the data server before going on without it (default 5)",
+    )
     p.set_defaults(func=run)
     declare(p, declared)
 
@@ -39,8 +53,9 @@ def _ours(folder) -> bool:
     """The demo's own folder: new, empty, a finished demo, or one holding a demo's run (resumed)."""
     from pathlib import Path
 
-    return (new_or_marked("index.html", "results.json")(folder)
-            or any((run / "config.json").exists() for run in Path(folder).glob("run_*")))
+    return new_or_marked("index.html", "results.json")(folder) or any(
+        (run / "config.json").exists() for run in Path(folder).glob("run_*")
+    )
 
 
 def _log(msg: str) -> None:
@@ -60,8 +75,10 @@ def fetch_if_missing(timeout: float, quiet: bool = False, base_url: str | None =
         try:
             fetch(base_url=base_url, timeout=timeout, advance=lambda n: update(advance=n))
         except DataUnreachableError:
-            return ("the authors' data could not be fetched (no network?): left out the reproduction from the complete "
-                    "release (75 route logs, 350 checkpoints); run `spikenav data fetch` later")
+            return (
+                "the authors' data could not be fetched (no network?): left out the reproduction from the complete "
+                "release (75 route logs, 350 checkpoints); run `spikenav data fetch` later"
+            )
         except DataError as exc:
             return f"the authors' data could not be fetched ({exc}): left out the complete release; retry `spikenav data fetch`"
     return None
@@ -87,9 +104,15 @@ def run(args) -> int:
         raise WorldConfigError(f"unknown world {args.world!r}; known: {', '.join(sorted(WORLDS))}")
     n = args.trials if args.trials is not None else (8 if args.quick else 350)
     with progress_bar("training", n, enabled=not args.json) as update:
-        results = run_demo(args.out, quick=args.quick, seed=args.seed, trials=args.trials, world=args.world,
-                           log=_log if not args.json else (lambda s: None),
-                           on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts, mse_truth=f"{o.mse_truth:.3f}"))
+        results = run_demo(
+            args.out,
+            quick=args.quick,
+            seed=args.seed,
+            trials=args.trials,
+            world=args.world,
+            log=_log if not args.json else (lambda s: None),
+            on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts, mse_truth=f"{o.mse_truth:.3f}"),
+        )
     if args.json:
         print_json(results)
         return 0

@@ -6,12 +6,17 @@ from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
-    p = sub.add_parser("export-graph", help="write a model as a Nav2 route graph (GeoJSON)",
-                       description="Write the model's waypoints and directed edges as a Route Server graph: edge cost "
-                                   "= the chosen layers' sum (learned costs), metadata.layers = every layer's cost.")
+    p = sub.add_parser(
+        "export-graph",
+        help="write a model as a Nav2 route graph (GeoJSON)",
+        description="Write the model's waypoints and directed edges as a Route Server graph: edge cost "
+        "= the chosen layers' sum (learned costs), metadata.layers = every layer's cost.",
+    )
     p.add_argument("--model", required=True, help="model file (.npz)")
     p.add_argument("-o", "--out", required=True, help="GeoJSON file to write")
-    p.add_argument("--layers", default=None, help="comma-separated layers summed into cost (default: as imported / as plan)")
+    p.add_argument(
+        "--layers", default=None, help="comma-separated layers summed into cost (default: as imported / as plan)"
+    )
     finish_parser(p, run, reads_writes_o("model"))
 
 

@@ -7,20 +7,27 @@ from spikenav.cli.main import finish_parser, print_json
 
 
 def register(sub) -> None:
-    p = sub.add_parser("export-map", help="write a model as a Nav2 map or a costmap filter mask (image + YAML)",
-                       description="Write the learned or combined cost of entering each cell as a map_server map in "
-                                   "the model's frame: scale mode (default; the cost as occupancy levels) or trinary "
-                                   "(map_saver's 254 free / 0 occupied / 205 unknown); cells without a node are "
-                                   "occupied, unknown cells of the imported map stay unknown. With --mask, write a "
-                                   "keepout or speed filter mask and the costmap_filter_info_server parameters "
-                                   "(OUT_filter_info.yaml).")
+    p = sub.add_parser(
+        "export-map",
+        help="write a model as a Nav2 map or a costmap filter mask (image + YAML)",
+        description="Write the learned or combined cost of entering each cell as a map_server map in "
+        "the model's frame: scale mode (default; the cost as occupancy levels) or trinary "
+        "(map_saver's 254 free / 0 occupied / 205 unknown); cells without a node are "
+        "occupied, unknown cells of the imported map stay unknown. With --mask, write a "
+        "keepout or speed filter mask and the costmap_filter_info_server parameters "
+        "(OUT_filter_info.yaml).",
+    )
     p.add_argument("--model", required=True, help="model file (.npz)")
     p.add_argument("-o", "--out", required=True, help="map YAML to write (the image is written beside it)")
-    p.add_argument("--layers", default=None,
-                   help="comma-separated layers (one: its costs; several: their combination; default as plan)")
+    p.add_argument(
+        "--layers",
+        default=None,
+        help="comma-separated layers (one: its costs; several: their combination; default as plan)",
+    )
     p.add_argument("--mode", default="scale", choices=("scale", "trinary"), help="map_server mode (default scale)")
-    p.add_argument("--mask", default=None, choices=("keepout", "speed"),
-                   help="write a Nav2 costmap filter mask instead of a map")
+    p.add_argument(
+        "--mask", default=None, choices=("keepout", "speed"), help="write a Nav2 costmap filter mask instead of a map"
+    )
     finish_parser(p, run, declared)
 
 
@@ -30,8 +37,9 @@ def declared(args) -> Declaration:
 
     out = Path(args.out)
     pgm = out.with_suffix(".pgm")
-    return Declaration([args.model], [Output(out, "-o"),
-                                      Output(pgm, "-o (its PGM)", named=False, owned=_named_by(out, pgm))])
+    return Declaration(
+        [args.model], [Output(out, "-o"), Output(pgm, "-o (its PGM)", named=False, owned=_named_by(out, pgm))]
+    )
 
 
 def _named_by(yaml_path, image):
@@ -63,7 +71,9 @@ def run(args) -> int:
     model = load(args.model)
     src = model.meta.get("map") if isinstance(model.meta, dict) else None
     sources = [src.get(k) for k in ("yaml", "image")] if isinstance(src, dict) else []
-    sources += [m.get(k) for m in (src or {}).get("masks", {}).values() if isinstance(m, dict) for k in ("yaml", "image")]
+    sources += [
+        m.get(k) for m in (src or {}).get("masks", {}).values() if isinstance(m, dict) for k in ("yaml", "image")
+    ]
     outs = [out, out.with_suffix(".pgm") if args.mask else image_path(out, model, args.mode)]
     outs += [filter_info_path(out)] if args.mask else []
     # the map the model was imported from is never overwritten (the image is written beside the YAML)
@@ -75,9 +85,14 @@ def run(args) -> int:
     if args.json:
         print_json(info)
     else:
-        what = f"{args.mask} mask (filter type {info['filter_type']}, {info['marked']} cells marked)" if args.mask \
+        what = (
+            f"{args.mask} mask (filter type {info['filter_type']}, {info['marked']} cells marked)"
+            if args.mask
             else f"{info['mode']} map"
-        print(f"{info['yaml']} + {Path(info['image']).name}: {what}, {info['width']}x{info['height']}, "
-              f"layers {', '.join(info['layers'])}"
-              + ("" if info["per_cell_exact"] else " (cells whose in-edges differ: their mean cost)"))
+        )
+        print(
+            f"{info['yaml']} + {Path(info['image']).name}: {what}, {info['width']}x{info['height']}, "
+            f"layers {', '.join(info['layers'])}"
+            + ("" if info["per_cell_exact"] else " (cells whose in-edges differ: their mean cost)")
+        )
     return 0

@@ -12,15 +12,25 @@ from spikenav.core.limits import MAX_DELAY_RESOLUTION
 def add_parser(sub, name: str, help_text: str) -> None:
     """Add the NIR export parser to ``sub`` as command ``name``."""
     p = sub.add_parser(
-        name, help=help_text,
+        name,
+        help=help_text,
         description="Write the Spiking Wavefront Planner network of a model file as a NIR graph "
-                    "(HDF5, readable with nir.read): fire-once IF neurons, one-hot Linear fan-out/fan-in and "
-                    "one NIR Delay channel per synapse (delay = D * dt), the start stimulus as the Input node. "
-                    "Read it back with spikenav.from_nir. Modelling choices: docs/nir.md.")
+        "(HDF5, readable with nir.read): fire-once IF neurons, one-hot Linear fan-out/fan-in and "
+        "one NIR Delay channel per synapse (delay = D * dt), the start stimulus as the Input node. "
+        "Read it back with spikenav.from_nir. Modelling choices: docs/nir.md.",
+    )
     p.add_argument("--model", required=True, help="model file (.npz)")
     p.add_argument("-o", "--output", required=True, metavar="FILE.nir", help="NIR file to write (replaced atomically)")
-    p.add_argument("--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)")
-    p.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
+    p.add_argument(
+        "--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)"
+    )
+    p.add_argument(
+        "--delay-resolution",
+        type=int_in_range(1, MAX_DELAY_RESOLUTION),
+        default=1,
+        metavar="K",
+        help="SWP delays are round(K * cost)",
+    )
     p.add_argument("--dt", type=float, default=1.0, help="NIR time units per SWP step (default 1)")
     finish_parser(p, run, reads_writes_o("model", "output"))
 
@@ -56,7 +66,9 @@ def run(args) -> int:
     if args.json:
         print_json(out)
     else:
-        print(f"wrote {out['path']}: {out['nodes']} NIR nodes, {out['edges']} NIR edges, {out['neurons']} neurons, "
-              f"{out['synapses']} synapses (delays {out['delay_steps_min']}..{out['delay_steps_max']} steps x dt={out['dt']:g}; "
-              f"layers {','.join(out['layers'])})")
+        print(
+            f"wrote {out['path']}: {out['nodes']} NIR nodes, {out['edges']} NIR edges, {out['neurons']} neurons, "
+            f"{out['synapses']} synapses (delays {out['delay_steps_min']}..{out['delay_steps_max']} steps x dt={out['dt']:g}; "
+            f"layers {','.join(out['layers'])})"
+        )
     return 0

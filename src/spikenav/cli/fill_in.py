@@ -9,11 +9,14 @@ from spikenav.cli.main import print_json
 
 
 def register(sub) -> None:
-    p = sub.add_parser("fill-in", help="fill in the never-learned delays of a model as the authors did",
-                       description="For layers current, obstacle, slope and blocked and each waypoint: if exactly "
-                                   "one incoming delay is above 1, the ones still at 1 are set to it; if several "
-                                   "but not all, to their mean (the authors' fixwgts.py, which turned wps/wp_350.pkl "
-                                   "into Table II's fixed_wgts.pkl).")
+    p = sub.add_parser(
+        "fill-in",
+        help="fill in the never-learned delays of a model as the authors did",
+        description="For layers current, obstacle, slope and blocked and each waypoint: if exactly "
+        "one incoming delay is above 1, the ones still at 1 are set to it; if several "
+        "but not all, to their mean (the authors' fixwgts.py, which turned wps/wp_350.pkl "
+        "into Table II's fixed_wgts.pkl).",
+    )
     p.add_argument("model", help="model file (.npz) or an authors' network pickle (.pkl)")
     p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
@@ -35,11 +38,17 @@ def run(args) -> int:
     out = check_output(args.out, inputs=[args.model], kind="file", option="-o")
     filled, counts = fill_unlearned(load_any(args.model))
     path = filled.save(out)
-    info = {"model": str(path), "edges_changed": counts["edges"],
-            "changed": {k: v for k, v in counts.items() if k != "edges"}}
+    info = {
+        "model": str(path),
+        "edges_changed": counts["edges"],
+        "changed": {k: v for k, v in counts.items() if k != "edges"},
+    }
     if args.json:
         print_json(info)
     else:
-        print(f"wrote {path}: {info['edges_changed']} edges filled in ("
-              + ", ".join(f"{k} {v}" for k, v in info["changed"].items()) + ")")
+        print(
+            f"wrote {path}: {info['edges_changed']} edges filled in ("
+            + ", ".join(f"{k} {v}" for k, v in info["changed"].items())
+            + ")"
+        )
     return 0

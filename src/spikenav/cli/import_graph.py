@@ -6,12 +6,15 @@ from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
-    p = sub.add_parser("import-graph", help="read a Nav2 route graph (GeoJSON) into a model",
-                       description="Read a Route Server graph: Point nodes, directed LineString edges with optional "
-                                   "cost (default: length in metres) and per-layer costs in metadata.layers. Node k "
-                                   "(in ascending id order) is waypoint 0,k. Accepts what Nav2's GeoJsonGraphFileLoader "
-                                   "accepts: repeated edge ids, self-loops and parallel edges are kept, each edge its "
-                                   "own synapse; a note line says which were found.")
+    p = sub.add_parser(
+        "import-graph",
+        help="read a Nav2 route graph (GeoJSON) into a model",
+        description="Read a Route Server graph: Point nodes, directed LineString edges with optional "
+        "cost (default: length in metres) and per-layer costs in metadata.layers. Node k "
+        "(in ascending id order) is waypoint 0,k. Accepts what Nav2's GeoJsonGraphFileLoader "
+        "accepts: repeated edge ids, self-loops and parallel edges are kept, each edge its "
+        "own synapse; a note line says which were found.",
+    )
     p.add_argument("graph", metavar="GRAPH.geojson", help="route graph")
     p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
     p.add_argument("--layer", default="cost", help="name of the edge-cost layer (default cost)")
@@ -28,8 +31,13 @@ def run(args) -> int:
     save_loadable(model, out)  # only what `load` reads back (spikenav.formats.loadcheck)
     g = model.graph
     notes = model.meta["route_graph"]["notes"]
-    info = {"model": str(out), "nodes": g.n_nodes, "edges": g.n_edges, "layers": list(model.layers.names),
-            "notes": notes}
+    info = {
+        "model": str(out),
+        "nodes": g.n_nodes,
+        "edges": g.n_edges,
+        "layers": list(model.layers.names),
+        "notes": notes,
+    }
     if args.json:
         print_json(info)
     else:

@@ -6,8 +6,11 @@ from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
-    p = sub.add_parser("import-legacy", help="import an authors' network pickle",
-                       description="Read an authors' network pickle safely (restricted unpickler) and write a model file.")
+    p = sub.add_parser(
+        "import-legacy",
+        help="import an authors' network pickle",
+        description="Read an authors' network pickle safely (restricted unpickler) and write a model file.",
+    )
     p.add_argument("file", help="network pickle, e.g. ../shared/data/aldrich/fixed_wgts.pkl")
     p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
     finish_parser(p, run, reads_writes_o("file"))
@@ -21,10 +24,17 @@ def run(args) -> int:
     out = check_output(args.out, inputs=[args.file], kind="file", option="-o")
     model = import_legacy(args.file)
     path = save_loadable(model, out)  # only what `load` reads back (spikenav.formats.loadcheck)
-    info = {"model": str(path), "nodes": model.graph.n_nodes, "edges": model.graph.n_edges,
-            "layers": list(model.layers.names), "shape": list(model.graph.shape)}
+    info = {
+        "model": str(path),
+        "nodes": model.graph.n_nodes,
+        "edges": model.graph.n_edges,
+        "layers": list(model.layers.names),
+        "shape": list(model.graph.shape),
+    }
     if args.json:
         print_json(info)
     else:
-        print(f"wrote {path}: {info['nodes']} waypoints, {info['edges']} directed edges, layers {', '.join(info['layers'])}")
+        print(
+            f"wrote {path}: {info['nodes']} waypoints, {info['edges']} directed edges, layers {', '.join(info['layers'])}"
+        )
     return 0

@@ -8,27 +8,57 @@ from spikenav.cli.plan import add_inflation_options, inflation_of
 
 
 def register(sub) -> None:
-    p = sub.add_parser("import-map", help="read a Nav2 map (YAML + PGM/PNG) into a grid model",
-                       description="Read a Nav2 map_server map (any mode: trinary, scale, raw) into an 8-connected "
-                                   "grid model: occupied cells are removed, occupancy between free and occupied "
-                                   "becomes a cost layer (1 + occupancy / 11 of the cell entered).")
+    p = sub.add_parser(
+        "import-map",
+        help="read a Nav2 map (YAML + PGM/PNG) into a grid model",
+        description="Read a Nav2 map_server map (any mode: trinary, scale, raw) into an 8-connected "
+        "grid model: occupied cells are removed, occupancy between free and occupied "
+        "becomes a cost layer (1 + occupancy / 11 of the cell entered).",
+    )
     p.add_argument("map", metavar="MAP.yaml", help="map_server YAML")
     p.add_argument("-o", "--out", required=True, help="model file to write (.npz)")
-    p.add_argument("--unknown", default="blocked", choices=("blocked", "free"),
-                   help="unknown cells: removed (default) or free (cost 1)")
+    p.add_argument(
+        "--unknown",
+        default="blocked",
+        choices=("blocked", "free"),
+        help="unknown cells: removed (default) or free (cost 1)",
+    )
     p.add_argument("--layer", default="occupancy", help="name of the occupancy cost layer (default occupancy)")
-    p.add_argument("--mask", action="append", default=[], metavar="NAME=FILE.yaml",
-                   help="a further cost layer from a map of the same size (occupied = cost 10)")
-    p.add_argument("--keepout", action="append", default=[], metavar="NAME=FILE.yaml",
-                   help="a keepout filter mask: its occupied cells are removed, the rest becomes layer NAME")
-    p.add_argument("--speed", action="append", default=[], metavar="NAME=FILE.yaml",
-                   help="a speed filter mask (percent): layer NAME costs min(10, 100 / percent), 0 = no limit")
-    p.add_argument("--downsample", type=int_in_range(1, 1000), default=1, metavar="K",
-                   help="plan on blocks of K x K pixels: a block is a waypoint only if all its pixels are "
-                        "traversable, and costs its costliest pixel (for maps larger than the memory holds)")
-    p.add_argument("--costs", default="metric", choices=("metric", "cell"),
-                   help="metric (default): a move costs its length in metres times the cell cost; "
-                        "cell: the cell's cost")
+    p.add_argument(
+        "--mask",
+        action="append",
+        default=[],
+        metavar="NAME=FILE.yaml",
+        help="a further cost layer from a map of the same size (occupied = cost 10)",
+    )
+    p.add_argument(
+        "--keepout",
+        action="append",
+        default=[],
+        metavar="NAME=FILE.yaml",
+        help="a keepout filter mask: its occupied cells are removed, the rest becomes layer NAME",
+    )
+    p.add_argument(
+        "--speed",
+        action="append",
+        default=[],
+        metavar="NAME=FILE.yaml",
+        help="a speed filter mask (percent): layer NAME costs min(10, 100 / percent), 0 = no limit",
+    )
+    p.add_argument(
+        "--downsample",
+        type=int_in_range(1, 1000),
+        default=1,
+        metavar="K",
+        help="plan on blocks of K x K pixels: a block is a waypoint only if all its pixels are "
+        "traversable, and costs its costliest pixel (for maps larger than the memory holds)",
+    )
+    p.add_argument(
+        "--costs",
+        default="metric",
+        choices=("metric", "cell"),
+        help="metric (default): a move costs its length in metres times the cell cost; cell: the cell's cost",
+    )
     add_inflation_options(p)  # Nav2's inflation layer (commands/plan.py, maps/inflation.py)
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
@@ -58,18 +88,37 @@ def run(args) -> int:
     from spikenav.formats.nav2.gridmodel import _parse_mask, grid_from_map
     from spikenav.formats.nav2.outputs import check_outputs
 
-    masks = ([_parse_mask(s, "cost") for s in args.mask] + [_parse_mask(s, "keepout") for s in args.keepout]
-             + [_parse_mask(s, "speed") for s in args.speed])
+    masks = (
+        [_parse_mask(s, "cost") for s in args.mask]
+        + [_parse_mask(s, "keepout") for s in args.keepout]
+        + [_parse_mask(s, "speed") for s in args.speed]
+    )
     inputs = [args.map] + [str(m[1]) for m in masks]
     (out,) = check_outputs([args.out], inputs)
     # the map is stored as a grid (per-cell arrays); the graph is built when the model is loaded to plan
-    gm = grid_from_map(args.map, unknown=args.unknown, layer=args.layer, masks=masks, downsample=args.downsample,
-                       costs=args.costs, inflation=inflation_of(args))
+    gm = grid_from_map(
+        args.map,
+        unknown=args.unknown,
+        layer=args.layer,
+        masks=masks,
+        downsample=args.downsample,
+        costs=args.costs,
+        inflation=inflation_of(args),
+    )
     save_grid_loadable(gm, out)  # only what `load` reads back (spikenav.formats.loadcheck)
     (rows, cols), nodes, edges = gm.shape, gm.n_nodes, gm.n_edges
-    info = {"model": str(out), "rows": rows, "cols": cols, "nodes": nodes, "edges": edges,
-            "layers": list(gm.layers), "resolution": gm.meta["map"]["resolution"],
-            "origin": gm.meta["map"]["origin"], "downsample": args.downsample, "storage": "grid"}
+    info = {
+        "model": str(out),
+        "rows": rows,
+        "cols": cols,
+        "nodes": nodes,
+        "edges": edges,
+        "layers": list(gm.layers),
+        "resolution": gm.meta["map"]["resolution"],
+        "origin": gm.meta["map"]["origin"],
+        "downsample": args.downsample,
+        "storage": "grid",
+    }
     if args.json:
         print_json(info)
     else:

@@ -12,17 +12,23 @@ from spikenav.cli.progress import progress_bar
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "learn-bag", help="learn cost maps from recorded drives (ROS 1 .bag, ROS 2 SQLite or MCAP bags)",
+        "learn-bag",
+        help="learn cost maps from recorded drives (ROS 1 .bag, ROS 2 SQLite or MCAP bags)",
         description="Split the recorded drives into waypoint legs, measure each with the shared robot pipeline, "
-                    "apply E-prop from --model and write the learned model and a per-leg table.")
+        "apply E-prop from --model and write the learned model and a per-leg table.",
+    )
     p.add_argument("bags", nargs="+", metavar="BAG", help="bag files (.bag) or ROS 2 bag directories, in driving order")
     p.add_argument("--model", required=True, metavar="M", help="starting model (e.g. RUN/start_model.npz)")
     p.add_argument("-o", "--out", required=True, metavar="M2", help="learned model to write")
     p.add_argument("--topics", default=None, metavar="FILE.toml", help="topic mapping for bags recorded elsewhere")
     p.add_argument("--table", default=None, metavar="FILE", help="per-leg table, CSV or .json (default M2.legs.csv)")
-    p.add_argument("--calibration", default=None, metavar="FILE",
-                   help="sensor calibration: a run's config.json or a calibration JSON (default: the bag's, "
-                        "the model's, or fitted to the bag)")
+    p.add_argument(
+        "--calibration",
+        default=None,
+        metavar="FILE",
+        help="sensor calibration: a run's config.json or a calibration JSON (default: the bag's, "
+        "the model's, or fitted to the bag)",
+    )
     p.add_argument("--mcap", default=None, metavar="FILE", help="write a Foxglove MCAP log of the learning")
     p.add_argument("--json", action="store_true", help="machine-readable summary")
     p.set_defaults(func=run)
@@ -34,8 +40,10 @@ def declared(args) -> Declaration:
     from spikenav.learning.bags import TABLE_FIELDS
 
     table = args.table or str(Path(args.out).with_name(Path(args.out).name.removesuffix(".npz") + ".legs.csv"))
-    outputs = [Output(args.out, "-o"),
-               Output(table, "--table", named=args.table is not None, owned=has_marker(TABLE_FIELDS[0].encode()))]
+    outputs = [
+        Output(args.out, "-o"),
+        Output(table, "--table", named=args.table is not None, owned=has_marker(TABLE_FIELDS[0].encode())),
+    ]
     if args.mcap:
         outputs.append(Output(args.mcap, "--mcap"))
     return Declaration([*args.bags, args.model, args.topics, args.calibration], outputs)
@@ -55,8 +63,16 @@ def run(args) -> int:
 
             log = BagLogSink(args.mcap)
         try:
-            s = learn_from_bags(args.bags, args.model, args.out, topics=args.topics, table=args.table,
-                                calibration=args.calibration, sink=log, on_trial=lambda n: update(trials=n))
+            s = learn_from_bags(
+                args.bags,
+                args.model,
+                args.out,
+                topics=args.topics,
+                table=args.table,
+                calibration=args.calibration,
+                sink=log,
+                on_trial=lambda n: update(trials=n),
+            )
         except BaseException:
             if log is not None:
                 log.close(ok=False)
@@ -69,8 +85,10 @@ def run(args) -> int:
     for note in s.notes:
         print(f"note: {note}", file=sys.stderr)
     speed = s.duration_s / s.wall_s if s.wall_s > 0 else float("inf")
-    print(f"{len(s.bags)} bag(s), {s.duration_s:.0f} s of driving: {s.trials} trials, {s.legs} legs "
-          f"({s.reached} reached, {s.timeouts} timeouts, {s.abandoned} abandoned) in {s.wall_s:.1f} s "
-          f"({speed:.0f}x real time); calibration: {s.calibration}")
+    print(
+        f"{len(s.bags)} bag(s), {s.duration_s:.0f} s of driving: {s.trials} trials, {s.legs} legs "
+        f"({s.reached} reached, {s.timeouts} timeouts, {s.abandoned} abandoned) in {s.wall_s:.1f} s "
+        f"({speed:.0f}x real time); calibration: {s.calibration}"
+    )
     print(f"model: {s.model}\ntable: {s.table}")
     return 0

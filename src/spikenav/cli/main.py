@@ -32,8 +32,10 @@ def parse_cell(text: str) -> tuple[int, int]:
     from spikenav.core.limits import MAX_GRID_SIDE, bounded_int
 
     try:  # ASCII digits only, bounded: "٣,٤" or a 26-digit row is refused (spikenav.core.limits)
-        r, c = (bounded_int(v, "a waypoint", -MAX_GRID_SIDE, MAX_GRID_SIDE)
-                for v in text.replace("(", "").replace(")", "").split(","))
+        r, c = (
+            bounded_int(v, "a waypoint", -MAX_GRID_SIDE, MAX_GRID_SIDE)
+            for v in text.replace("(", "").replace(")", "").split(",")
+        )
     except ValueError:
         raise argparse.ArgumentTypeError(f"a waypoint is ROW,COL (two integers), got {text!r}") from None
     return (r, c)
@@ -56,8 +58,11 @@ def int_in_range(lo: int, hi: int):
     return parse
 
 
-def finish_parser(p: argparse.ArgumentParser, run: Callable[[argparse.Namespace], int | None],
-                  declared: Callable[[argparse.Namespace], Declaration]) -> None:
+def finish_parser(
+    p: argparse.ArgumentParser,
+    run: Callable[[argparse.Namespace], int | None],
+    declared: Callable[[argparse.Namespace], Declaration],
+) -> None:
     """What a command's parser ends with: ``--json``, the function it runs, and what it reads
     and writes (``declared(args)``, which also gives it ``--force``).
     """
@@ -66,8 +71,9 @@ def finish_parser(p: argparse.ArgumentParser, run: Callable[[argparse.Namespace]
     declare(p, declared)
 
 
-def sub_commands(p: argparse.ArgumentParser, dest: str = "what", metavar: str = "WHAT",
-                 missing: str | None = None) -> argparse._SubParsersAction:
+def sub_commands(
+    p: argparse.ArgumentParser, dest: str = "what", metavar: str = "WHAT", missing: str | None = None
+) -> argparse._SubParsersAction:
     """The sub-commands of a command (``spikenav data fetch``): without one, the command prints its
     help and exits 2, or with ``missing`` says that as a usage error.
     """
@@ -203,8 +209,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"spikenav {args.command}: error: trial store: {one_line(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except (MemoryError, RecursionError) as exc:  # a limit missed somewhere: still one line, never a traceback
-        print(f"spikenav {args.command}: error: input too large or too deeply nested ({type(exc).__name__})",
-              file=sys.stderr)
+        print(
+            f"spikenav {args.command}: error: input too large or too deeply nested ({type(exc).__name__})",
+            file=sys.stderr,
+        )
         return EXIT_USAGE
     except KeyboardInterrupt:
         print(f"spikenav {args.command}: interrupted", file=sys.stderr)

@@ -12,30 +12,63 @@ from spikenav.swp import BACKENDS
 
 
 def register(sub) -> None:
-    p = sub.add_parser("plan", help="plan a route on a model", description="Plan a route from START to GOAL on a model file.")
+    p = sub.add_parser(
+        "plan", help="plan a route on a model", description="Plan a route from START to GOAL on a model file."
+    )
     p.add_argument("--model", required=True, help="model file (.npz, see `spikenav import-legacy`)")
-    p.add_argument("--start", required=True, type=_place,
-                   help="start waypoint ROW,COL (on an imported route graph also its node id); X,Y metres with "
-                        "--frame map")
+    p.add_argument(
+        "--start",
+        required=True,
+        type=_place,
+        help="start waypoint ROW,COL (on an imported route graph also its node id); X,Y metres with --frame map",
+    )
     p.add_argument("--goal", required=True, type=_place, help="goal waypoint, as --start")
-    p.add_argument("--frame", default="cells", choices=("cells", "map"),
-                   help="cells: --start/--goal are ROW,COL (default); map: X,Y in metres in the map frame "
-                        "(origin and yaw of the map YAML)")
-    p.add_argument("--costs", default=None, choices=("metric", "cell"),
-                   help="metric: a move costs its length in metres times the cell cost; cell: the cost of the cell "
-                        "entered (default: the model's own; imported Nav2 maps are metric)")
+    p.add_argument(
+        "--frame",
+        default="cells",
+        choices=("cells", "map"),
+        help="cells: --start/--goal are ROW,COL (default); map: X,Y in metres in the map frame "
+        "(origin and yaw of the map YAML)",
+    )
+    p.add_argument(
+        "--costs",
+        default=None,
+        choices=("metric", "cell"),
+        help="metric: a move costs its length in metres times the cell cost; cell: the cost of the cell "
+        "entered (default: the model's own; imported Nav2 maps are metric)",
+    )
     add_inflation_options(p)
-    p.add_argument("--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)")
+    p.add_argument(
+        "--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)"
+    )
     p.add_argument("--planner", default="swp", help="planner name (default swp)")
     p.add_argument("--readout", default="causal", choices=("causal", "legacy"), help="SWP path readout")
-    p.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
-    p.add_argument("--backend", default="engine", choices=BACKENDS,
-                   help="SWP simulator: event engine (default), literal Eqs. 1-4, or Brian2")
-    p.add_argument("--figure", default=None, metavar="OUT.svg|OUT.png",
-                   help="also draw the route on the map, edges coloured by the chosen layers' combined cost")
-    p.add_argument("--refires", action=argparse.BooleanOptionalAction, default=None,
-                   help="count the paper's echo re-fires (Eqs. 1-4 with recovery) in the summary; default: on maps "
-                        f"of at most {REFIRES_AUTO_MAX_NODES:,} neurons (beyond, counting takes far longer than the plan)")
+    p.add_argument(
+        "--delay-resolution",
+        type=int_in_range(1, MAX_DELAY_RESOLUTION),
+        default=1,
+        metavar="K",
+        help="SWP delays are round(K * cost)",
+    )
+    p.add_argument(
+        "--backend",
+        default="engine",
+        choices=BACKENDS,
+        help="SWP simulator: event engine (default), literal Eqs. 1-4, or Brian2",
+    )
+    p.add_argument(
+        "--figure",
+        default=None,
+        metavar="OUT.svg|OUT.png",
+        help="also draw the route on the map, edges coloured by the chosen layers' combined cost",
+    )
+    p.add_argument(
+        "--refires",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="count the paper's echo re-fires (Eqs. 1-4 with recovery) in the summary; default: on maps "
+        f"of at most {REFIRES_AUTO_MAX_NODES:,} neurons (beyond, counting takes far longer than the plan)",
+    )
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
     declare(p, declared)
@@ -50,21 +83,36 @@ def add_inflation_options(p) -> None:
     """Nav2's inflation layer options (``maps.inflation``), shared by ``plan`` and ``import-map``."""
     g = p.add_argument_group("footprint and inflation (Nav2's inflation layer)")
     num = float
-    g.add_argument("--robot-radius", type=num, default=None, metavar="M",
-                   help="circular footprint radius (m): inscribed = circumscribed radius")
+    g.add_argument(
+        "--robot-radius",
+        type=num,
+        default=None,
+        metavar="M",
+        help="circular footprint radius (m): inscribed = circumscribed radius",
+    )
     g.add_argument("--inscribed-radius", type=num, default=None, metavar="M", help="inscribed radius (m)")
     g.add_argument("--circumscribed-radius", type=num, default=None, metavar="M", help="circumscribed radius (m)")
     g.add_argument("--inflation-radius", type=num, default=None, metavar="M", help="inflation radius (m, default 0.55)")
-    g.add_argument("--cost-scaling-factor", type=num, default=None, metavar="K",
-                   help="exponential decay per metre beyond the inscribed radius (default 10)")
+    g.add_argument(
+        "--cost-scaling-factor",
+        type=num,
+        default=None,
+        metavar="K",
+        help="exponential decay per metre beyond the inscribed radius (default 10)",
+    )
 
 
 def inflation_of(args):
     """The :class:`~spikenav.formats.nav2.inflation.Inflation` of parsed options, or None."""
     from spikenav.formats.nav2.inflation import Inflation
 
-    return Inflation.from_options(args.robot_radius, args.inscribed_radius, args.circumscribed_radius,
-                                  args.inflation_radius, args.cost_scaling_factor)
+    return Inflation.from_options(
+        args.robot_radius,
+        args.inscribed_radius,
+        args.circumscribed_radius,
+        args.inflation_radius,
+        args.cost_scaling_factor,
+    )
 
 
 def _place(text: str) -> str:
@@ -78,8 +126,10 @@ def _place(text: str) -> str:
         try:
             parse_xy(text, "start")
         except MapError:
-            raise argparse.ArgumentTypeError(f"a waypoint is ROW,COL (two integers), a route graph's node id, or "
-                                             f"X,Y metres with --frame map, got {text!r}") from None
+            raise argparse.ArgumentTypeError(
+                f"a waypoint is ROW,COL (two integers), a route graph's node id, or "
+                f"X,Y metres with --frame map, got {text!r}"
+            ) from None
     return text
 
 
@@ -89,8 +139,9 @@ def _waypoint(text: str):
     try:
         return parse_waypoint(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"a waypoint is ROW,COL (two integers) or a route graph's node id, "
-                                         f"got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"a waypoint is ROW,COL (two integers) or a route graph's node id, got {text!r}"
+        ) from None
 
 
 def _cells(text: str, what: str):
@@ -127,10 +178,19 @@ def run(args) -> int:
         start = frame.node_at_pose(model, *frame.parse_xy(args.start, "start"), "start")
         goal = frame.node_at_pose(model, *frame.parse_xy(args.goal, "goal"), "goal")
     else:
-        start, goal = (resolve_waypoint(model, _cells(text, what), what)
-                       for text, what in ((args.start, "start"), (args.goal, "goal")))
-    res = model.plan(start, goal, layers=args.layers, planner=args.planner, readout=args.readout,
-                     delay_resolution=args.delay_resolution, backend=args.backend)
+        start, goal = (
+            resolve_waypoint(model, _cells(text, what), what)
+            for text, what in ((args.start, "start"), (args.goal, "goal"))
+        )
+    res = model.plan(
+        start,
+        goal,
+        layers=args.layers,
+        planner=args.planner,
+        readout=args.readout,
+        delay_resolution=args.delay_resolution,
+        backend=args.backend,
+    )
     out = res.to_dict(refires=args.refires)
     out["layers"] = list(model.costmap(args.layers, args.delay_resolution).layers)
     if res.planner == "swp":
@@ -151,9 +211,15 @@ def run(args) -> int:
         print_json(out)
     else:
         print(" -> ".join(str(i) for i in ids) if ids is not None else " -> ".join(f"({r},{c})" for r, c in res.path))
-        print(f"{len(res.path) - 1} steps, {res.length_m:.2f} m, normalized cost {res.normalized_cost:.2f}, "
-              f"delay cost {res.delay_cost}" + (f", {res.spikes} spikes, {res.synaptic_events} synaptic events"
-                                                if res.planner == "swp" else f", {res.edge_relaxations} edge relaxations"))
+        print(
+            f"{len(res.path) - 1} steps, {res.length_m:.2f} m, normalized cost {res.normalized_cost:.2f}, "
+            f"delay cost {res.delay_cost}"
+            + (
+                f", {res.spikes} spikes, {res.synaptic_events} synaptic events"
+                if res.planner == "swp"
+                else f", {res.edge_relaxations} edge relaxations"
+            )
+        )
         if ids is not None:
             print("edge ids: " + ", ".join(str(i) for i in out["edge_ids"]))
         if args.figure is not None:

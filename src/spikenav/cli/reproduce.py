@@ -30,43 +30,78 @@ from spikenav.paper.table1_authors import T1_COLUMNS, T1_LABELS
 
 
 def register(sub) -> None:
-    p = sub.add_parser("reproduce", help="reproduce the paper's tables and figures from the released data",
-                       description="Reproduce Tables I/II and Figs. 3-6 of Espino, Bain, Krichmar 2024 "
-                                   "from the authors' released robot data.")
+    p = sub.add_parser(
+        "reproduce",
+        help="reproduce the paper's tables and figures from the released data",
+        description="Reproduce Tables I/II and Figs. 3-6 of Espino, Bain, Krichmar 2024 "
+        "from the authors' released robot data.",
+    )
     rs = sub_commands(p)
 
-    t1 = rs.add_parser("table1", help="Table I from real route logs (RRT* / A* / SWP)",
-                       description="Table I: per planner, mean path length, normalized cost, the paper's "
-                                   "'current drawn', mean current, charge, obstacles and slope over the routes "
-                                   "driven by all three planners; t-tests SWP vs each (Bonferroni). By default the "
-                                   "released analysis: start record kept, scipy.stats.ttest_ind two-sided, "
-                                   "Bonferroni over the 2 comparisons; the alternatives are shown where they differ.")
+    t1 = rs.add_parser(
+        "table1",
+        help="Table I from real route logs (RRT* / A* / SWP)",
+        description="Table I: per planner, mean path length, normalized cost, the paper's "
+        "'current drawn', mean current, charge, obstacles and slope over the routes "
+        "driven by all three planners; t-tests SWP vs each (Bonferroni). By default the "
+        "released analysis: start record kept, scipy.stats.ttest_ind two-sided, "
+        "Bonferroni over the 2 comparisons; the alternatives are shown where they differ.",
+    )
     t1.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({DEFAULT_NOTE})")
     t1.add_argument("--routes", metavar="DIR", help=f"folder of route logs PLANNER_R-C_R-C.txt ({DEFAULT_NOTE})")
     start = t1.add_mutually_exclusive_group()
-    start.add_argument("--include-start-record", dest="include_start_record", action="store_true", default=True,
-                       help="count each log's first record (the start waypoint itself), as the released analysis "
-                            "did (the default)")
-    start.add_argument("--exclude-start-record", dest="include_start_record", action="store_false",
-                       help="drop each log's first record (the approach drive to the start)")
-    t1.add_argument("--test", choices=("released", "paired"), default="released",
-                    help="released: scipy.stats.ttest_ind as the released analysis (default); paired: ttest_rel "
-                         "over the same routes. Both two-sided, Bonferroni x2")
+    start.add_argument(
+        "--include-start-record",
+        dest="include_start_record",
+        action="store_true",
+        default=True,
+        help="count each log's first record (the start waypoint itself), as the released analysis did (the default)",
+    )
+    start.add_argument(
+        "--exclude-start-record",
+        dest="include_start_record",
+        action="store_false",
+        help="drop each log's first record (the approach drive to the start)",
+    )
+    t1.add_argument(
+        "--test",
+        choices=("released", "paired"),
+        default="released",
+        help="released: scipy.stats.ttest_ind as the released analysis (default); paired: ttest_rel "
+        "over the same routes. Both two-sided, Bonferroni x2",
+    )
     add_outputs(t1)
     t1.set_defaults(func=run_table1)
 
-    t2 = rs.add_parser("table2", help="Table II: all pairs at grid distance >= 2 on a network",
-                       description="Table II and Fig. 6: every ordered pair at grid distance >= 2 planned by each planner.")
+    t2 = rs.add_parser(
+        "table2",
+        help="Table II: all pairs at grid distance >= 2 on a network",
+        description="Table II and Fig. 6: every ordered pair at grid distance >= 2 planned by each planner.",
+    )
     t2.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({DEFAULT_NOTE})")
     t2.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
-    t2.add_argument("--delay-resolution", type=int_in_range(1, MAX_DELAY_RESOLUTION), default=1, metavar="K", help="SWP delays are round(K * cost)")
-    t2.add_argument("--rrt-seeds", type=int_in_range(1, 1000), default=3, metavar="N",
-                    help="seeds of the released RRT* (the paper's RRT* row: mean over seeds; default 3)")
+    t2.add_argument(
+        "--delay-resolution",
+        type=int_in_range(1, MAX_DELAY_RESOLUTION),
+        default=1,
+        metavar="K",
+        help="SWP delays are round(K * cost)",
+    )
+    t2.add_argument(
+        "--rrt-seeds",
+        type=int_in_range(1, 1000),
+        default=3,
+        metavar="N",
+        help="seeds of the released RRT* (the paper's RRT* row: mean over seeds; default 3)",
+    )
     add_outputs(t2)
     t2.set_defaults(func=run_table2)
 
-    le = rs.add_parser("learning", help="Fig. 4: learning curve from per-trial pickles wp_N.pkl",
-                       description="Fig. 4: MSE of each trial's combined map (layers 0,1,4,5) against the last trial's.")
+    le = rs.add_parser(
+        "learning",
+        help="Fig. 4: learning curve from per-trial pickles wp_N.pkl",
+        description="Fig. 4: MSE of each trial's combined map (layers 0,1,4,5) against the last trial's.",
+    )
     le.add_argument("--checkpoints", metavar="DIR", help=f"folder of wp_N.pkl network pickles ({DEFAULT_NOTE})")
     le.add_argument("--rounded", action="store_true", help="compare the integer delays round(w), not the float map")
     add_outputs(le)
@@ -76,16 +111,25 @@ def register(sub) -> None:
 
     add_training(rs, DEFAULT_NOTE, located)
 
-    ad = rs.add_parser("adaptation", help="Fig. 5: re-planning after updates with an obstacle",
-                       description="Fig. 5: the SWP route on the network before and after each update, and the "
-                                   "per-edge changes of the combined map between consecutive networks.")
+    ad = rs.add_parser(
+        "adaptation",
+        help="Fig. 5: re-planning after updates with an obstacle",
+        description="Fig. 5: the SWP route on the network before and after each update, and the "
+        "per-edge changes of the combined map between consecutive networks.",
+    )
     ad.add_argument("--before", metavar="PKL", help=f"network before the obstacle (chkpt.pkl; {DEFAULT_NOTE})")
-    ad.add_argument("--after", nargs="+", metavar="PKL",
-                    help=f"networks after each update, in order (adaptive/trial1.pkl trial2.pkl; {DEFAULT_NOTE})")
+    ad.add_argument(
+        "--after",
+        nargs="+",
+        metavar="PKL",
+        help=f"networks after each update, in order (adaptive/trial1.pkl trial2.pkl; {DEFAULT_NOTE})",
+    )
     ad.add_argument("--start", type=parse_cell, default=(12, 11), help="start ROW,COL (default 12,11)")
     ad.add_argument("--goal", type=parse_cell, default=(5, 11), help="goal ROW,COL (default 5,11)")
     ad.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
-    ad.add_argument("--top", type=int_in_range(1, 10**6), default=10, metavar="N", help="largest edge changes to list (default 10)")
+    ad.add_argument(
+        "--top", type=int_in_range(1, 10**6), default=10, metavar="N", help="largest edge changes to list (default 10)"
+    )
     add_outputs(ad)
     ad.set_defaults(func=run_adaptation)
 
@@ -124,13 +168,26 @@ def run_table1(args) -> int:
     warnings_to_stderr(caught, "table1")
     ignored = t["_meta"].get("ignored_dirs") or []
     if ignored:
-        print(f"spikenav reproduce table1: note: ignored {len(ignored)} subfolder(s) of {args.routes}, which are not "
-              f"routes: {', '.join(d + '/' for d in ignored)}", file=sys.stderr)
+        print(
+            f"spikenav reproduce table1: note: ignored {len(ignored)} subfolder(s) of {args.routes}, which are not "
+            f"routes: {', '.join(d + '/' for d in ignored)}",
+            file=sys.stderr,
+        )
     t["_meta"]["settings"].update({"network": str(args.network), "routes_dir": str(args.routes)})
-    out = Outputs(args, "table1", "Table I: planners on routes driven by the robot",
-               {"network": args.network, "routes": args.routes, "routes used": t["swp"]["n"],
-                "skipped logs": len(t["_meta"]["skipped"]), "include start record": args.include_start_record,
-                "layers": ", ".join(t["_meta"]["settings"]["layers"]), "test": t["_meta"]["settings"]["test"]})
+    out = Outputs(
+        args,
+        "table1",
+        "Table I: planners on routes driven by the robot",
+        {
+            "network": args.network,
+            "routes": args.routes,
+            "routes used": t["swp"]["n"],
+            "skipped logs": len(t["_meta"]["skipped"]),
+            "include start record": args.include_start_record,
+            "layers": ", ".join(t["_meta"]["settings"]["layers"]),
+            "test": t["_meta"]["settings"]["test"],
+        },
+    )
     if out.wanted:
         _table1_figures(model, t, out, fig3, fig3_paths, wave_gif)
     if args.json:
@@ -138,17 +195,30 @@ def run_table1(args) -> int:
         print_json(t)
         return 0
     n = t["swp"]["n"]
-    print(f"Table I: {n} route{'s' if n != 1 else ''} driven by RRT*, A* and SWP "
-          f"(paper: 25); {len(t['_meta']['skipped'])} log(s) skipped")
+    print(
+        f"Table I: {n} route{'s' if n != 1 else ''} driven by RRT*, A* and SWP "
+        f"(paper: 25); {len(t['_meta']['skipped'])} log(s) skipped"
+    )
     print_rows(table1_rows(t))
     rep = t["_meta"]["repeats"]
-    print(f"{rep['n_routes_with_repeats']} route(s) had repeated drives ({rep['n_logs_with_repeats']} log(s)); "
-          "the table uses each route's first drive.")
+    print(
+        f"{rep['n_routes_with_repeats']} route(s) had repeated drives ({rep['n_logs_with_repeats']} log(s)); "
+        "the table uses each route's first drive."
+    )
     if rep["n_logs_with_repeats"]:
         print("Later drives (separately):")
-        print_rows([{"measure": label, **{f"{T1_LABELS[k]} (n={rep['later_drives'][k]['n_drives']})":
-                                           rep["later_drives"][k][m] for k in ("rrtstar", "astar", "swp")}}
-                     for m, label in T1_COLUMNS])
+        print_rows(
+            [
+                {
+                    "measure": label,
+                    **{
+                        f"{T1_LABELS[k]} (n={rep['later_drives'][k]['n_drives']})": rep["later_drives"][k][m]
+                        for k in ("rrtstar", "astar", "swp")
+                    },
+                }
+                for m, label in T1_COLUMNS
+            ]
+        )
     if n < 2:
         print("p-values need at least two routes per planner (shown as -).")
     _print_table1_marks(t)
@@ -163,15 +233,23 @@ def _print_table1_marks(t: dict) -> None:
 
     for k in ("rrtstar", "astar"):
         ours = [m for m in t[k]["significant"] if m in PAPER_COLUMNS]
-        print(f"significant vs SWP, {T1_LABELS[k]}: {', '.join(ours) or 'none'} "
-              f"(paper: {', '.join(paper.TABLE1[k]['significant']) or 'none'})")
+        print(
+            f"significant vs SWP, {T1_LABELS[k]}: {', '.join(ours) or 'none'} "
+            f"(paper: {', '.join(paper.TABLE1[k]['significant']) or 'none'})"
+        )
     for name, v in t["_meta"].get("variants", {}).items():
         if not v["differs"]:
             print(f"with {name}: the same to 2 decimals")
             continue
-        cells = [f"{T1_LABELS[d['planner']]} {d['column']} " + (
-            f"{', '.join(d['variant']) or 'none'} (not {', '.join(d['this']) or 'none'})" if d["column"] == "significant"
-            else f"{d['variant']:.2f} (not {d['this']:.2f})") for d in v["differs"]]
+        cells = [
+            f"{T1_LABELS[d['planner']]} {d['column']} "
+            + (
+                f"{', '.join(d['variant']) or 'none'} (not {', '.join(d['this']) or 'none'})"
+                if d["column"] == "significant"
+                else f"{d['variant']:.2f} (not {d['this']:.2f})"
+            )
+            for d in v["differs"]
+        ]
         print(f"with {name}: " + "; ".join(cells))
 
 
@@ -184,9 +262,13 @@ def _table1_figures(model, t, out, fig3, fig3_paths, wave_gif) -> None:
     if out.report is not None:
         out.report.add_table("Table I (ours beside the paper's)", table1_rows(t))
         out.report.add_table("Skipped route logs", t["_meta"]["skipped"] or [{"file": "none", "reason": ""}])
-    out.figure("fig3_costmap.png", fig3(model, info), "Fig. 3: combined cost map (layers current, obstacle, slope, "
-               "blocked); nodes coloured by mean incoming cost; SWP paths minimising current (green), obstacle (red), "
-               f"slope (blue) from {tuple(info['start'])} to {tuple(info['goal'])}.")
+    out.figure(
+        "fig3_costmap.png",
+        fig3(model, info),
+        "Fig. 3: combined cost map (layers current, obstacle, slope, "
+        "blocked); nodes coloured by mean incoming cost; SWP paths minimising current (green), obstacle (red), "
+        f"slope (blue) from {tuple(info['start'])} to {tuple(info['goal'])}.",
+    )
     values = model.costmap(list(LEGACY_QUERY)).values
     for r in t["_meta"]["routes"][:8]:
         paths = []
@@ -196,9 +278,11 @@ def _table1_figures(model, t, out, fig3, fig3_paths, wave_gif) -> None:
             log = read_route_log(Path(out.args.routes) / r["files"][key])
             paths.append((label, log.waypoints, PLANNER_COLORS[key]))
         s, g = tuple(r["start"]), tuple(r["goal"])
-        out.figure(f"table1_route_{s[0]}-{s[1]}_{g[0]}-{g[1]}.png",
-                   plot_costmap(model.graph, values, paths, f"driven routes {s} -> {g}"),
-                   f"Routes driven from {s} to {g} by RRT*, A* and the SWP.")
+        out.figure(
+            f"table1_route_{s[0]}-{s[1]}_{g[0]}-{g[1]}.png",
+            plot_costmap(model.graph, values, paths, f"driven routes {s} -> {g}"),
+            f"Routes driven from {s} to {g} by RRT*, A* and the SWP.",
+        )
     out.gif("swp_wave.gif", lambda p: wave_gif(model, info["start"], info["goal"], p))
 
 
@@ -212,13 +296,22 @@ def run_table2(args) -> int:
     model = load_network(args.network)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        res = t2.run_table2(model, readout=args.readout, delay_resolution=args.delay_resolution,
-                            rrt_seeds=args.rrt_seeds)
+        res = t2.run_table2(
+            model, readout=args.readout, delay_resolution=args.delay_resolution, rrt_seeds=args.rrt_seeds
+        )
     warnings_to_stderr(caught, "table2")
     rows = t2.rows_beside_paper(res)
-    out = Outputs(args, "table2", "Table II: planners on every pair of the learned map",
-               {"network": args.network, "readout": args.readout, "delay resolution": args.delay_resolution,
-                "RRT* seeds": args.rrt_seeds})
+    out = Outputs(
+        args,
+        "table2",
+        "Table II: planners on every pair of the learned map",
+        {
+            "network": args.network,
+            "readout": args.readout,
+            "delay resolution": args.delay_resolution,
+            "RRT* seeds": args.rrt_seeds,
+        },
+    )
     curves = None
     if out.wanted:
         from spikenav.paper.figures import fig3, fig3_paths, wave_gif
@@ -230,16 +323,21 @@ def run_table2(args) -> int:
         if curves:
             from spikenav.paper.published import LABELS
 
-            out.figure("fig6_cost_vs_distance.png", plot_cost_vs_distance(curves, "Fig. 6", labels=LABELS),
-                       "Fig. 6: mean normalized cost of the pairs whose minimum path length is at least x, per "
-                       "planner; bands are 99% confidence intervals.")
+            out.figure(
+                "fig6_cost_vs_distance.png",
+                plot_cost_vs_distance(curves, "Fig. 6", labels=LABELS),
+                "Fig. 6: mean normalized cost of the pairs whose minimum path length is at least x, per "
+                "planner; bands are 99% confidence intervals.",
+            )
         info = fig3_paths(model, readout=args.readout)
         out.figure("fig3_costmap.png", fig3(model, info), "Fig. 3: combined cost map and single-cost SWP paths.")
         out.gif("swp_wave.gif", lambda p: wave_gif(model, info["start"], info["goal"], p, args.readout))
     if args.json:
         out.finish()
-        doc = {k: ({kk: vv for kk, vv in v.items() if kk != "per_pair"} if isinstance(v, dict) else v)
-               for k, v in res.items()}
+        doc = {
+            k: ({kk: vv for kk, vv in v.items() if kk != "per_pair"} if isinstance(v, dict) else v)
+            for k, v in res.items()
+        }
         if curves is not None:
             doc.setdefault("_meta", {})
             doc["_meta"] = {**doc["_meta"], "fig6": curves}
@@ -250,9 +348,13 @@ def run_table2(args) -> int:
     rr = res.get("rrtstar")
     if rr and "per_seed" in rr:
         ps = rr["per_seed"]
-        print("RRT* row = the released RRT* (rrtstar_legacy), per seed: " + "; ".join(
-            f"seed {s}: {L:.2f} m / {C:.2f} ({t:.1f} s)"
-            for s, L, C, t in zip(rr["seeds"], ps["length_m"], ps["normalized_cost"], ps["seconds"])))
+        print(
+            "RRT* row = the released RRT* (rrtstar_legacy), per seed: "
+            + "; ".join(
+                f"seed {s}: {L:.2f} m / {C:.2f} ({t:.1f} s)"
+                for s, L, C, t in zip(rr["seeds"], ps["length_m"], ps["normalized_cost"], ps["seconds"])
+            )
+        )
     out.finish()
     return 0
 
@@ -268,16 +370,24 @@ def run_learning(args) -> int:
         warnings.simplefilter("always")
         res = learning_curve(args.checkpoints, rounded=args.rounded)
     warnings_to_stderr(caught, "learning")
-    out = Outputs(args, "learning", "Fig. 4: learning curve",
-               {"checkpoints": args.checkpoints, "reference": res["reference"], "layers": ", ".join(res["layers"])})
+    out = Outputs(
+        args,
+        "learning",
+        "Fig. 4: learning curve",
+        {"checkpoints": args.checkpoints, "reference": res["reference"], "layers": ", ".join(res["layers"])},
+    )
     if out.wanted:
         from spikenav.report.figures import plot_learning_curve
 
         if out.report is not None:
-            out.report.add_table("MSE per trial", [{"trial": n, "mse": m} for n, m in zip(res["trials"], res["mse"])],
-                                 digits=5)
-        out.figure("fig4_learning_curve.png", plot_learning_curve(res["trials"], res["mse"], "Fig. 4"),
-                   f"Fig. 4: MSE of each trial's combined delays against {res['reference']}.")
+            out.report.add_table(
+                "MSE per trial", [{"trial": n, "mse": m} for n, m in zip(res["trials"], res["mse"])], digits=5
+            )
+        out.figure(
+            "fig4_learning_curve.png",
+            plot_learning_curve(res["trials"], res["mse"], "Fig. 4"),
+            f"Fig. 4: MSE of each trial's combined delays against {res['reference']}.",
+        )
     if args.json:
         out.finish()
         print_json(res)
@@ -301,29 +411,58 @@ def run_adaptation(args) -> int:
     files = [args.before, *args.after]
     models = [load_network(f) for f in files]
     res = adaptation(files, args.start, args.goal, readout=args.readout, top=args.top, models=models)
-    out = Outputs(args, "adaptation", "Fig. 5: adaptation to a placed obstacle",
-               {"networks": ", ".join(map(str, files)), "start": args.start, "goal": args.goal,
-                "readout": args.readout})
+    out = Outputs(
+        args,
+        "adaptation",
+        "Fig. 5: adaptation to a placed obstacle",
+        {"networks": ", ".join(map(str, files)), "start": args.start, "goal": args.goal, "readout": args.readout},
+    )
     if out.wanted:
         from spikenav.formats.authors.legacy import LEGACY_QUERY
         from spikenav.report.figures import plot_adaptation
 
         if out.report is not None:
-            out.report.add_table("Planned paths", [{"network": n["file"], "path": " ".join(f"({r},{c})" for r, c in n["path"]),
-                                                    "normalized cost": n["normalized_cost"], "length (m)": n["length_m"]}
-                                                   for n in res["networks"]])
+            out.report.add_table(
+                "Planned paths",
+                [
+                    {
+                        "network": n["file"],
+                        "path": " ".join(f"({r},{c})" for r, c in n["path"]),
+                        "normalized cost": n["normalized_cost"],
+                        "length (m)": n["length_m"],
+                    }
+                    for n in res["networks"]
+                ],
+            )
             for c in res["changes"]:
-                out.report.add_table(f"Largest changes {c['from']} -> {c['to']}",
-                                     [{"edge": f"{tuple(x['edge'][0])}->{tuple(x['edge'][1])}", "before": x["before"],
-                                       "after": x["after"], "change": x["change"], **x["layer_changes"]}
-                                      for x in c["largest"]] or [{"edge": "none"}])
+                out.report.add_table(
+                    f"Largest changes {c['from']} -> {c['to']}",
+                    [
+                        {
+                            "edge": f"{tuple(x['edge'][0])}->{tuple(x['edge'][1])}",
+                            "before": x["before"],
+                            "after": x["after"],
+                            "change": x["change"],
+                            **x["layer_changes"],
+                        }
+                        for x in c["largest"]
+                    ]
+                    or [{"edge": "none"}],
+                )
         g = models[0].graph
-        fig = plot_adaptation(g, models[0].costmap(list(LEGACY_QUERY)).values,
-                              [[tuple(p) for p in n["path"]] for n in res["networks"]],
-                              [np.asarray(c["delta"]) for c in res["changes"]],
-                              labels=[f"{k} update{'s' if k != 1 else ''} ({n['file']})" for k, n in enumerate(res["networks"])])
-        out.figure("fig5_adaptation.png", fig, "Fig. 5: SWP paths after 0 (red), 1 (blue), 2 (green) updates over the "
-                   "first network's cost map (top); per-edge change of the combined map after each update (bottom).")
+        fig = plot_adaptation(
+            g,
+            models[0].costmap(list(LEGACY_QUERY)).values,
+            [[tuple(p) for p in n["path"]] for n in res["networks"]],
+            [np.asarray(c["delta"]) for c in res["changes"]],
+            labels=[f"{k} update{'s' if k != 1 else ''} ({n['file']})" for k, n in enumerate(res["networks"])],
+        )
+        out.figure(
+            "fig5_adaptation.png",
+            fig,
+            "Fig. 5: SWP paths after 0 (red), 1 (blue), 2 (green) updates over the "
+            "first network's cost map (top); per-edge change of the combined map after each update (bottom).",
+        )
     if args.json:
         out.finish()
         print_json(res)
@@ -337,6 +476,8 @@ def run_adaptation(args) -> int:
         for x in c["largest"][: min(5, len(c["largest"]))]:
             lay = ", ".join(f"{k} {v:+.2f}" for k, v in x["layer_changes"].items() if v)
             print(f"    {tuple(x['edge'][0])}->{tuple(x['edge'][1])}: {x['before']:.2f} -> {x['after']:.2f} ({lay})")
-    print(f"  paths differ: {'yes' if res['paths_differ'] else 'no'}; all distinct: {'yes' if res['all_distinct'] else 'no'}")
+    print(
+        f"  paths differ: {'yes' if res['paths_differ'] else 'no'}; all distinct: {'yes' if res['all_distinct'] else 'no'}"
+    )
     out.finish()
     return 0

@@ -35,15 +35,20 @@ def add_outputs(p) -> None:
 
 def _inputs(args) -> list:
     """The networks, route logs and checkpoints a sub-command reads (None where not given)."""
-    return [*(getattr(args, k, None) for k in ("network", "routes", "checkpoints", "before")),
-            *(getattr(args, "after", None) or [])]
+    return [
+        *(getattr(args, k, None) for k in ("network", "routes", "checkpoints", "before")),
+        *(getattr(args, "after", None) or []),
+    ]
 
 
 def declared(args) -> Declaration:
     """Reads the networks, route logs and checkpoints given; writes into --figures and --report."""
     inputs = _inputs(args)
-    outputs = [Output(getattr(args, o), f"--{o}", kind="dir", owned=lambda d: True)
-               for o in ("figures", "report") if getattr(args, o, None)]
+    outputs = [
+        Output(getattr(args, o), f"--{o}", kind="dir", owned=lambda d: True)
+        for o in ("figures", "report")
+        if getattr(args, o, None)
+    ]
     return Declaration(inputs, outputs)
 
 

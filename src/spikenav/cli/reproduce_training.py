@@ -12,17 +12,24 @@ from spikenav.core.errors import SpikenavError
 
 def add_parser(rs, default_note: str, located) -> None:
     """Add ``training`` to ``rs``; ``located(value, item, flag)`` finds the authors' data item."""
-    tr = rs.add_parser("training", help="recover the authors' training schedule from wps/ and check each E-prop rule",
-                       description="Read the per-trial snapshots wp_N.pkl, recover each trial's driven chain, reached "
-                                   "waypoints and timeouts, and check with the network before each trial which E-prop "
-                                   "rule explains the change; check the fill-in of the last snapshot against "
-                                   "fixed_wgts.pkl and chkpt.pkl, and the first trials against log.txt.")
+    tr = rs.add_parser(
+        "training",
+        help="recover the authors' training schedule from wps/ and check each E-prop rule",
+        description="Read the per-trial snapshots wp_N.pkl, recover each trial's driven chain, reached "
+        "waypoints and timeouts, and check with the network before each trial which E-prop "
+        "rule explains the change; check the fill-in of the last snapshot against "
+        "fixed_wgts.pkl and chkpt.pkl, and the first trials against log.txt.",
+    )
     tr.add_argument("--checkpoints", metavar="DIR", help=f"folder of wp_N.pkl snapshots ({default_note})")
     tr.add_argument("--network", metavar="PKL", help="fixed_wgts.pkl to compare the fill-in with (default: beside DIR)")
     tr.add_argument("--chkpt", metavar="PKL", help="chkpt.pkl to compare (default: beside DIR)")
     tr.add_argument("--log", metavar="TXT", help="the authors' log.txt (default: beside DIR)")
-    tr.add_argument("--eprop-rule", choices=("driven", "incoming", "text"), default="driven",
-                    help="the rule whose unexplained transitions are listed (default driven; all are counted)")
+    tr.add_argument(
+        "--eprop-rule",
+        choices=("driven", "incoming", "text"),
+        default="driven",
+        help="the rule whose unexplained transitions are listed (default driven; all are counted)",
+    )
     tr.add_argument("--json", action="store_true", help="print every number as JSON")
     tr.set_defaults(func=run, locate=located)
 
@@ -55,8 +62,10 @@ def run(args) -> int:
                     refs[key] = import_legacy(p)
                 except SpikenavError as exc:
                     problems.append(str(exc))
-        res["fill_in"] = {"snapshot": max(models), **check_fill_in(models[max(models)], refs.get("fixed"),
-                                                                   refs.get("chkpt"))}
+        res["fill_in"] = {
+            "snapshot": max(models),
+            **check_fill_in(models[max(models)], refs.get("fixed"), refs.get("chkpt")),
+        }
     log = _beside(args.log, folder, "log.txt")
     if log is not None:
         try:
@@ -76,8 +85,10 @@ def run(args) -> int:
 
 def _print(res: dict, rule: str) -> None:
     n = res["transitions"]
-    print(f"{res['snapshots']} snapshots, {n} transitions, {res['timeouts']} timed-out trials; "
-          f"the SWP on the network before plans the driven chain in {res['same_path']}")
+    print(
+        f"{res['snapshots']} snapshots, {n} transitions, {res['timeouts']} timed-out trials; "
+        f"the SWP on the network before plans the driven chain in {res['same_path']}"
+    )
     for r, k in res["explained"].items():
         print(f"rule {r}: explains {k} of {n} transitions")
     bad = res["unexplained"].get(rule, [])
@@ -90,10 +101,16 @@ def _print(res: dict, rule: str) -> None:
     fi = res.get("fill_in")
     if fi:
         c = fi["changed"]
-        print(f"fill-in of wp_{fi['snapshot']}: {c['edges']} edges change (" +
-              ", ".join(f"{k} {v}" for k, v in c.items() if k != "edges") + ")" +
-              "".join(f"; {name} {'equal' if d['equal'] else 'differs by ' + format(d['max_abs_difference'], '.3g')}"
-                      for name, d in fi.items() if name in ("fixed_wgts", "chkpt")))
+        print(
+            f"fill-in of wp_{fi['snapshot']}: {c['edges']} edges change ("
+            + ", ".join(f"{k} {v}" for k, v in c.items() if k != "edges")
+            + ")"
+            + "".join(
+                f"; {name} {'equal' if d['equal'] else 'differs by ' + format(d['max_abs_difference'], '.3g')}"
+                for name, d in fi.items()
+                if name in ("fixed_wgts", "chkpt")
+            )
+        )
     lg = res.get("log")
     if lg:
         print(f"log.txt: {lg['matched']} of {lg['log_trials']} trials match the recovered chains")

@@ -23,77 +23,160 @@ def _positive_float(text: str) -> float:
 def add_run_options(r: argparse.ArgumentParser) -> None:
     """The options of a learning run on a robot that ``ros run`` and ``ros2 run`` share."""
     r.add_argument("--trials", type=int_in_range(1, MAX_TRIALS), default=None, help="number of trials (default 350)")
-    r.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=None, help="seed of the goal sequence (default 0)")
+    r.add_argument(
+        "--seed", type=int_in_range(0, 2**63 - 1), default=None, help="seed of the goal sequence (default 0)"
+    )
     r.add_argument("--resume", action="store_true", help="continue the run in --out (or start it when new)")
 
 
 def register(sub) -> None:
-    p = sub.add_parser("ros", help="ROS 1 nodes: the simulated park (sim) and the learning loop on a robot (run)",
-                       description="ROS 1 (rospy) nodes. Needs ROS 1 from Debian packages: `make ros`.")
+    p = sub.add_parser(
+        "ros",
+        help="ROS 1 nodes: the simulated park (sim) and the learning loop on a robot (run)",
+        description="ROS 1 (rospy) nodes. Needs ROS 1 from Debian packages: `make ros`.",
+    )
     rs = sub_commands(p, "ros_command", "{sim,run}", missing="choose a ROS command: sim or run")
 
-    s = rs.add_parser("sim", help="the simulated park and robot as a ROS node, on simulated time",
-                      description="Publish the Jackal's topics (scan, feedback, imu, fix, odometry) from the "
-                                  "simulated park on /clock time, and drive the robot by cmd_vel "
-                                  "(or move_base goals).")
+    s = rs.add_parser(
+        "sim",
+        help="the simulated park and robot as a ROS node, on simulated time",
+        description="Publish the Jackal's topics (scan, feedback, imu, fix, odometry) from the "
+        "simulated park on /clock time, and drive the robot by cmd_vel "
+        "(or move_base goals).",
+    )
     s.add_argument("--world", default="park", help="world name (default park)")
-    s.add_argument("--seed", type=int_in_range(0, 2**63 - 1), default=0,
-                   help="seed of the world, split as by `spikenav train --seed` (default 0)")
+    s.add_argument(
+        "--seed",
+        type=int_in_range(0, 2**63 - 1),
+        default=0,
+        help="seed of the world, split as by `spikenav train --seed` (default 0)",
+    )
     s.add_argument("--topics", default=None, metavar="FILE.toml", help="topic names (default: the authors' Jackal)")
     s.add_argument("--record", default=None, metavar="FILE.bag", help="record every message published (ROS 1 bag)")
-    s.add_argument("--realtime", type=_positive_float, default=None, metavar="FACTOR",
-                   help="run on a clock FACTOR times real time instead of in lock-step with cmd_vel")
-    s.add_argument("--strict", action="store_true",
-                   help="lock-step without fallbacks: wait for a node however long, then for every command "
-                        "however long (by default a tick waits 5 s for a driving node's command, else 0.2 s)")
+    s.add_argument(
+        "--realtime",
+        type=_positive_float,
+        default=None,
+        metavar="FACTOR",
+        help="run on a clock FACTOR times real time instead of in lock-step with cmd_vel",
+    )
+    s.add_argument(
+        "--strict",
+        action="store_true",
+        help="lock-step without fallbacks: wait for a node however long, then for every command "
+        "however long (by default a tick waits 5 s for a driving node's command, else 0.2 s)",
+    )
     s.add_argument("--faults", default=None, metavar="SPEC", help="sensor faults, as `spikenav train --faults`")
-    s.add_argument("--silence", action="append", default=[], metavar="ROLE@T[+D]",
-                   help="stop publishing a sensor (scan, feedback, imu, fix, odometry) from sim second T on "
-                        "(for D seconds with +D)")
-    s.add_argument("--time-jump", action="append", default=[], metavar="T:S",
-                   help="at sim second T, set the clock S seconds back (S > 0)")
-    s.add_argument("--rates", default=None, metavar="ROLE=N,...",
-                   help="messages per 10 Hz tick for imu, feedback, odometry (default imu=10,feedback=5,odometry=5: "
-                        "100, 50, 50 Hz)")
-    s.add_argument("--write-model", default=None, metavar="FILE.npz",
-                   help="write the park's waypoint map (untrained) for `ros run --model` and exit")
-    s.add_argument("--duration", type=_positive_float, default=None, metavar="S",
-                   help="stop after S simulated seconds (default: until interrupted)")
-    s.add_argument("--wait", type=_positive_float, default=15.0, metavar="S",
-                   help="seconds (wall clock) to wait for the master, and in lock-step for a node to "
-                        "subscribe (default 15)")
+    s.add_argument(
+        "--silence",
+        action="append",
+        default=[],
+        metavar="ROLE@T[+D]",
+        help="stop publishing a sensor (scan, feedback, imu, fix, odometry) from sim second T on "
+        "(for D seconds with +D)",
+    )
+    s.add_argument(
+        "--time-jump",
+        action="append",
+        default=[],
+        metavar="T:S",
+        help="at sim second T, set the clock S seconds back (S > 0)",
+    )
+    s.add_argument(
+        "--rates",
+        default=None,
+        metavar="ROLE=N,...",
+        help="messages per 10 Hz tick for imu, feedback, odometry (default imu=10,feedback=5,odometry=5: "
+        "100, 50, 50 Hz)",
+    )
+    s.add_argument(
+        "--write-model",
+        default=None,
+        metavar="FILE.npz",
+        help="write the park's waypoint map (untrained) for `ros run --model` and exit",
+    )
+    s.add_argument(
+        "--duration",
+        type=_positive_float,
+        default=None,
+        metavar="S",
+        help="stop after S simulated seconds (default: until interrupted)",
+    )
+    s.add_argument(
+        "--wait",
+        type=_positive_float,
+        default=15.0,
+        metavar="S",
+        help="seconds (wall clock) to wait for the master, and in lock-step for a node to subscribe (default 15)",
+    )
     s.add_argument("--json", action="store_true", help="machine-readable summary at the end")
     s.set_defaults(func=run_sim)
     declare(s, declared_sim)
 
-    r = rs.add_parser("run", help="the paper's loop on a robot: Levy goal, SWP plan, drive, measure, E-prop",
-                      description="Learn cost maps on a ROS robot (or `spikenav ros sim`): plan with SWP, drive "
-                                  "waypoint to waypoint by cmd_vel or move_base goals, measure each leg, update with "
-                                  "E-prop. The run directory is that of `spikenav train`; --resume continues it.")
-    r.add_argument("--model", required=True, help="the map to start from (its waypoints are where the robot drives): a model file, "
-                        "a run folder, or an authors' network pickle such as fixed_wgts.pkl")
+    r = rs.add_parser(
+        "run",
+        help="the paper's loop on a robot: Levy goal, SWP plan, drive, measure, E-prop",
+        description="Learn cost maps on a ROS robot (or `spikenav ros sim`): plan with SWP, drive "
+        "waypoint to waypoint by cmd_vel or move_base goals, measure each leg, update with "
+        "E-prop. The run directory is that of `spikenav train`; --resume continues it.",
+    )
+    r.add_argument(
+        "--model",
+        required=True,
+        help="the map to start from (its waypoints are where the robot drives): a model file, "
+        "a run folder, or an authors' network pickle such as fixed_wgts.pkl",
+    )
     r.add_argument("--out", required=True, help="run directory (trial store, checkpoints, model.npz)")
     r.add_argument("--topics", default=None, metavar="FILE.toml", help="topic names (default: the authors' Jackal)")
     add_run_options(r)
-    r.add_argument("--drive", choices=("cmd_vel", "move_base"), default="cmd_vel",
-                   help="drive by publishing cmd_vel (our waypoint controller) or goals for move_base")
-    r.add_argument("--calibration", default=None, metavar="RUN/config.json|release",
-                   help="the sensor -> cost calibration of a training run, or `release` for the released code's "
-                        "fixed bands (the default on the authors' Jackal topic map); no calibration drives")
-    r.add_argument("--calibration-drives", type=int_in_range(2, 10_000), default=None,
-                   help="calibrate by this many random drives before the first trial (default with --topics: 8)")
-    r.add_argument("--wait", type=_positive_float, default=15.0, metavar="S",
-                   help="seconds (wall clock) to wait for the master and each sensor's first message (default 15)")
-    r.add_argument("--record-inputs", default=None, metavar="FILE.bag",
-                   help="record every sensor message the node used, in the order used (ROS 1 bag)")
+    r.add_argument(
+        "--drive",
+        choices=("cmd_vel", "move_base"),
+        default="cmd_vel",
+        help="drive by publishing cmd_vel (our waypoint controller) or goals for move_base",
+    )
+    r.add_argument(
+        "--calibration",
+        default=None,
+        metavar="RUN/config.json|release",
+        help="the sensor -> cost calibration of a training run, or `release` for the released code's "
+        "fixed bands (the default on the authors' Jackal topic map); no calibration drives",
+    )
+    r.add_argument(
+        "--calibration-drives",
+        type=int_in_range(2, 10_000),
+        default=None,
+        help="calibrate by this many random drives before the first trial (default with --topics: 8)",
+    )
+    r.add_argument(
+        "--wait",
+        type=_positive_float,
+        default=15.0,
+        metavar="S",
+        help="seconds (wall clock) to wait for the master and each sensor's first message (default 15)",
+    )
+    r.add_argument(
+        "--record-inputs",
+        default=None,
+        metavar="FILE.bag",
+        help="record every sensor message the node used, in the order used (ROS 1 bag)",
+    )
     r.add_argument("--mcap", default=None, metavar="FILE.mcap", help="write the run's Foxglove MCAP log")
-    r.add_argument("--live", action="store_true",
-                   help="serve the Foxglove WebSocket on 127.0.0.1 (subprotocols foxglove.sdk.v1 and "
-                        "foxglove.websocket.v1: Foxglove, Lichtblick)")
-    r.add_argument("--keep", action="store_true",
-                   help="with --live: keep the server up after training until interrupted (Ctrl-C)")
-    r.add_argument("--port", type=int_in_range(0, 65535), default=8765,
-                   help="port of the Foxglove WebSocket (default 8765; 0: any free one, printed)")
+    r.add_argument(
+        "--live",
+        action="store_true",
+        help="serve the Foxglove WebSocket on 127.0.0.1 (subprotocols foxglove.sdk.v1 and "
+        "foxglove.websocket.v1: Foxglove, Lichtblick)",
+    )
+    r.add_argument(
+        "--keep", action="store_true", help="with --live: keep the server up after training until interrupted (Ctrl-C)"
+    )
+    r.add_argument(
+        "--port",
+        type=int_in_range(0, 65535),
+        default=8765,
+        help="port of the Foxglove WebSocket (default 8765; 0: any free one, printed)",
+    )
     r.add_argument("--json", action="store_true", help="machine-readable summary")
     r.set_defaults(func=run_node)
     declare(r, declared_run)
@@ -101,8 +184,11 @@ def register(sub) -> None:
 
 def declared_sim(args) -> Declaration:
     """Reads --topics; writes --record and --write-model."""
-    outs = [Output(getattr(args, k), f"--{k.replace('_', '-')}") for k in ("record", "write_model")
-            if getattr(args, k, None)]
+    outs = [
+        Output(getattr(args, k), f"--{k.replace('_', '-')}")
+        for k in ("record", "write_model")
+        if getattr(args, k, None)
+    ]
     return Declaration([args.topics], outs)
 
 
@@ -113,8 +199,11 @@ def declared_run(args) -> Declaration:
     from spikenav.cli.train import RUN_OUTPUTS
 
     outs = [Output(args.out, "--out", kind="dir", files=RUN_OUTPUTS, owned=new_or_marked("config.json", ".lock"))]
-    outs += [Output(getattr(args, k), f"--{k.replace('_', '-')}") for k in ("record_inputs", "mcap", "route_graph")
-             if getattr(args, k, None)]
+    outs += [
+        Output(getattr(args, k), f"--{k.replace('_', '-')}")
+        for k in ("record_inputs", "mcap", "route_graph")
+        if getattr(args, k, None)
+    ]
     return Declaration([args.model, args.topics, getattr(args, "calibration", None)], outs, rollback=False)
 
 
@@ -135,8 +224,10 @@ def print_summary(summary, as_json: bool) -> None:
     if as_json:
         print_json(summary.to_dict())
     else:
-        print(f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h of robot time in "
-              f"{summary.wall_s:.1f} s")
+        print(
+            f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h of robot time in "
+            f"{summary.wall_s:.1f} s"
+        )
         print(f"model: {summary.model}")
     sys.stdout.flush()
 
@@ -156,8 +247,9 @@ def run_node(args) -> int:
         print_summary(summary, args.json)
 
     with progress_bar("ros run", opts.trials or 350, enabled=not args.json) as update:
-        summary = run_ros_node(opts, on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts),
-                               on_summary=show)
+        summary = run_ros_node(
+            opts, on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts), on_summary=show
+        )
     if not printed:
         show(summary)
     return 0

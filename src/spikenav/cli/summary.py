@@ -45,33 +45,73 @@ def print_summary(results: dict) -> None:
     con = console()
     tr = results.get("training", {})
     s = results.get("settings", {})
-    con.print(f"trained {tr.get('trials')} trials ({tr.get('timeouts')} timeouts, {_f(tr.get('sim_hours'))} h simulated); "
-              f"MSE vs truth {_f(tr.get('mse_truth_first'))} -> {_f(tr.get('mse_truth_last'))}")
+    con.print(
+        f"trained {tr.get('trials')} trials ({tr.get('timeouts')} timeouts, {_f(tr.get('sim_hours'))} h simulated); "
+        f"MSE vs truth {_f(tr.get('mse_truth_first'))} -> {_f(tr.get('mse_truth_last'))}"
+    )
     paper = results.get("paper", {})
     if "table2" in results:
-        con.print(planner_table("Table II: all pairs on the learned map (paper's value in brackets)", results["table2"],
-                                [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"), ("p_value", "p vs SWP")],
-                                paper.get("table2")))
+        con.print(
+            planner_table(
+                "Table II: all pairs on the learned map (paper's value in brackets)",
+                results["table2"],
+                [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"), ("p_value", "p vs SWP")],
+                paper.get("table2"),
+            )
+        )
     if "table1" in results:
-        con.print(planner_table("Table I: routes driven in simulation (paper's value in brackets)", results["table1"],
-                                [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"), ("charge_As", "charge A s"),
-                                 ("mean_current_A", "current A"), ("obstacle_pct", "obstacle %"), ("slope_deg", "slope deg"),
-                                 ("p_value", "p vs SWP")], paper.get("table1")))
+        con.print(
+            planner_table(
+                "Table I: routes driven in simulation (paper's value in brackets)",
+                results["table1"],
+                [
+                    ("n", "n"),
+                    ("length_m", "length m"),
+                    ("normalized_cost", "norm. cost"),
+                    ("charge_As", "charge A s"),
+                    ("mean_current_A", "current A"),
+                    ("obstacle_pct", "obstacle %"),
+                    ("slope_deg", "slope deg"),
+                    ("p_value", "p vs SWP"),
+                ],
+                paper.get("table1"),
+            )
+        )
     rep = results.get("reproduction")
     if rep:
-        con.print(planner_table("Table II reproduced from the authors' fixed_wgts.pkl (paper's value in brackets)",
-                                rep["table2"], [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"),
-                                                ("p_value", "p vs SWP")], paper.get("table2")))
+        con.print(
+            planner_table(
+                "Table II reproduced from the authors' fixed_wgts.pkl (paper's value in brackets)",
+                rep["table2"],
+                [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"), ("p_value", "p vs SWP")],
+                paper.get("table2"),
+            )
+        )
         if rep.get("table1"):
-            con.print(planner_table("Table I from the authors' route logs (paper's value in brackets)", rep["table1"],
-                                    [("n", "n"), ("length_m", "length m"), ("normalized_cost", "norm. cost"),
-                                     ("paper_current", "paper current"), ("mean_current_A", "current A"),
-                                     ("obstacle_pct", "obstacle %"), ("slope_deg", "slope deg")], paper.get("table1")))
+            con.print(
+                planner_table(
+                    "Table I from the authors' route logs (paper's value in brackets)",
+                    rep["table1"],
+                    [
+                        ("n", "n"),
+                        ("length_m", "length m"),
+                        ("normalized_cost", "norm. cost"),
+                        ("paper_current", "paper current"),
+                        ("mean_current_A", "current A"),
+                        ("obstacle_pct", "obstacle %"),
+                        ("slope_deg", "slope deg"),
+                    ],
+                    paper.get("table1"),
+                )
+            )
     ad = results.get("adaptation")
     if ad:
         con.print(f"adaptation: obstacle at {tuple(ad['obstacle'])} on {tuple(ad['start'])} -> {tuple(ad['goal'])}")
         for k, (p, av) in enumerate(zip(ad["paths"], ad["avoids_obstacle"])):
-            con.print(f"  after {k} update(s): {' '.join(f'({r},{c})' for r, c in p)}" + ("" if av else "  [through obstacle]"))
+            con.print(
+                f"  after {k} update(s): {' '.join(f'({r},{c})' for r, c in p)}"
+                + ("" if av else "  [through obstacle]")
+            )
     tm = s.get("timings", {})
     if tm:
         con.print("wall time: " + ", ".join(f"{k[:-2]} {v:.1f} s" for k, v in tm.items()))

@@ -10,17 +10,27 @@ from spikenav.core.errors import SpikenavError
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--schedule", metavar="DIR", default=None,
-                   help="replay the authors' training schedule recovered from DIR (wps/ of wp_N.pkl) in the Aldrich "
-                        "twin (--world aldrich), fitted to the last snapshot without one fold of the waypoints at a "
-                        "time, and score the learned layers on the held-back fold")
-    p.add_argument("--replan", action="store_true",
-                   help="with --schedule: plan each trial's start and goal with the SWP on the network learned so far "
-                        "(default: drive the recovered path exactly)")
+    p.add_argument(
+        "--schedule",
+        metavar="DIR",
+        default=None,
+        help="replay the authors' training schedule recovered from DIR (wps/ of wp_N.pkl) in the Aldrich "
+        "twin (--world aldrich), fitted to the last snapshot without one fold of the waypoints at a "
+        "time, and score the learned layers on the held-back fold",
+    )
+    p.add_argument(
+        "--replan",
+        action="store_true",
+        help="with --schedule: plan each trial's start and goal with the SWP on the network learned so far "
+        "(default: drive the recovered path exactly)",
+    )
     p.add_argument("--folds", type=int, default=3, metavar="K", help="with --schedule: waypoint folds (default 3)")
-    p.add_argument("--twin-target", choices=("implied", "learned"), default="implied",
-                   help="with --schedule: fit the twin to the leg costs the snapshots imply (default) or to "
-                        "wp_350's delays")
+    p.add_argument(
+        "--twin-target",
+        choices=("implied", "learned"),
+        default="implied",
+        help="with --schedule: fit the twin to the leg costs the snapshots imply (default) or to wp_350's delays",
+    )
 
 
 def run_schedule(args, rule: str) -> int:
@@ -30,8 +40,9 @@ def run_schedule(args, rule: str) -> int:
     from spikenav.paper.training_replay import cross_validated_replay, load_schedule
 
     if args.world != "aldrich":
-        raise SpikenavError(f"--schedule replays the authors' trials in the Aldrich twin: use --world aldrich, "
-                            f"not {args.world}")
+        raise SpikenavError(
+            f"--schedule replays the authors' trials in the Aldrich twin: use --world aldrich, not {args.world}"
+        )
     if args.resume:
         raise SpikenavError("--schedule runs a replay from the start; not with --resume")
     out = check_output(args.out, inputs=[args.schedule], kind="dir")
@@ -40,8 +51,16 @@ def run_schedule(args, rule: str) -> int:
     schedule = load_schedule(args.schedule)
     total = args.folds * len(schedule[0])
     with progress_bar("replaying", total, enabled=not args.json) as update:
-        res = cross_validated_replay(schedule, seed=args.seed or 0, folds=args.folds, rule=rule, replan=args.replan,
-                                     keep_models=True, on_step=lambda f, n: update(), target=args.twin_target)
+        res = cross_validated_replay(
+            schedule,
+            seed=args.seed or 0,
+            folds=args.folds,
+            rule=rule,
+            replan=args.replan,
+            keep_models=True,
+            on_step=lambda f, n: update(),
+            target=args.twin_target,
+        )
     models = res.pop("models")
     out.mkdir(parents=True, exist_ok=True)
     models[0].save(out / "learned.npz")
@@ -50,9 +69,11 @@ def run_schedule(args, rule: str) -> int:
     if args.json:
         print_json(res)
         return 0
-    print(f"replayed {res['trials']} trials x {res['folds']} folds (seed {res['seed']}, rule {rule}, "
-          f"{'replanned' if args.replan else 'recovered paths'}, twin fitted to the {res['target']} costs); scored on the {res['authors_driven_edges']} "
-          "edges the authors drove")
+    print(
+        f"replayed {res['trials']} trials x {res['folds']} folds (seed {res['seed']}, rule {rule}, "
+        f"{'replanned' if args.replan else 'recovered paths'}, twin fitted to the {res['target']} costs); scored on the {res['authors_driven_edges']} "
+        "edges the authors drove"
+    )
     print("layer      fitted r  held-back r  (held-back edges)")
     for k, v in res["r"].items():
         print(f"{k:<9} {v['fitted']:9.3f} {v['held_back']:12.3f}  ({v['n_held_back']})")
@@ -61,9 +82,13 @@ def run_schedule(args, rule: str) -> int:
         print("Table II on fold 0's map, filled in (before the fill-in) vs the paper:")
         for k, row in t2["filled_in"].items():
             b = t2["before_fill_in"][k]
-            print(f"  {k:<8} length {row['length_m']:6.2f} ({b['length_m']:6.2f}) paper {row['paper']['length_m']:6.2f}; "
-                  f"cost {row['normalized_cost']:6.2f} ({b['normalized_cost']:6.2f}) paper "
-                  f"{row['paper']['normalized_cost']:6.2f}")
-    print(f"model (fold 0, filled in): {out / 'model.npz'}; before the fill-in: {out / 'learned.npz'}; "
-          f"figures: {out / 'replay.json'}")
+            print(
+                f"  {k:<8} length {row['length_m']:6.2f} ({b['length_m']:6.2f}) paper {row['paper']['length_m']:6.2f}; "
+                f"cost {row['normalized_cost']:6.2f} ({b['normalized_cost']:6.2f}) paper "
+                f"{row['paper']['normalized_cost']:6.2f}"
+            )
+    print(
+        f"model (fold 0, filled in): {out / 'model.npz'}; before the fill-in: {out / 'learned.npz'}; "
+        f"figures: {out / 'replay.json'}"
+    )
     return 0

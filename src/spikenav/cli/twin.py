@@ -14,13 +14,19 @@ from spikenav.cli.main import print_json
 
 
 def register(sub) -> None:
-    p = sub.add_parser("twin", help="a run in the Aldrich Park twin beside the paper (layers, Tables I and II)",
-                       description="Compare a run trained with --world aldrich to the authors' learned map and the "
-                                   "paper's Tables I and II, on the same scale.")
+    p = sub.add_parser(
+        "twin",
+        help="a run in the Aldrich Park twin beside the paper (layers, Tables I and II)",
+        description="Compare a run trained with --world aldrich to the authors' learned map and the "
+        "paper's Tables I and II, on the same scale.",
+    )
     p.add_argument("run", nargs="?", help="finished training run directory (spikenav train --world aldrich)")
     p.add_argument("--info", action="store_true", help="describe the twin (counts, fit figures) and stop")
-    p.add_argument("--schedule", action="store_true",
-                   help="the r a twin with ideal readings reaches on its own trial schedules, per E-prop rule; stop")
+    p.add_argument(
+        "--schedule",
+        action="store_true",
+        help="the r a twin with ideal readings reaches on its own trial schedules, per E-prop rule; stop",
+    )
     p.add_argument("--no-table1", action="store_true", help="skip Table I (driving the 25 routes takes longest)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=run)
@@ -44,15 +50,22 @@ def run(args) -> int:
         from spikenav.worlds.aldrich.twin import network_path
 
         real = import_legacy(network_path())
-        out = {f"{tr}/{lg}": schedule_estimate(real, tr, lg) for tr, lg in
-               (("text", "own"), ("released", "own"), ("released", "previous"))}
+        out = {
+            f"{tr}/{lg}": schedule_estimate(real, tr, lg)
+            for tr, lg in (("text", "own"), ("released", "own"), ("released", "previous"))
+        }
         if args.json:
             print_json(out)
         else:
             for rule, layers in out.items():
-                print(f"{rule}: " + ", ".join(f"{k} r {v['node_r']:.2f} (node-constant), {v['free_r']:.2f} "
-                                              f"(free per leg; {v['fit_r']:.2f} on its own schedules)"
-                                              for k, v in layers.items()))
+                print(
+                    f"{rule}: "
+                    + ", ".join(
+                        f"{k} r {v['node_r']:.2f} (node-constant), {v['free_r']:.2f} "
+                        f"(free per leg; {v['fit_r']:.2f} on its own schedules)"
+                        for k, v in layers.items()
+                    )
+                )
         return 0
     if not args.run:
         raise RunError("give a run directory (spikenav train --world aldrich --out RUN) or --info")
@@ -78,15 +91,27 @@ def run(args) -> int:
         t.add_column(h, justify="right")
     for row in result["rows"]:
         d = row["diff_pct"]
-        t.add_row(row["table"], row["planner"], row["metric"], f"{row['twin']:.2f}", f"{row['paper']:.2f}",
-                  "-" if d is None else f"{d:+.1f}")
+        t.add_row(
+            row["table"],
+            row["planner"],
+            row["metric"],
+            f"{row['twin']:.2f}",
+            f"{row['paper']:.2f}",
+            "-" if d is None else f"{d:+.1f}",
+        )
     con.print(t)
     t = Table(title="Table II after the fill-in (as the paper's map), the map as learned beside")
     for h in ("planner", "metric", "filled in", "as learned", "paper", "diff % (filled in)"):
         t.add_column(h, justify="right")
     for row in result.get("table2_filled_in", []):
         d = row["diff_pct"]
-        t.add_row(row["planner"], row["metric"], f"{row['filled_in']:.2f}", f"{row['learned']:.2f}",
-                  f"{row['paper']:.2f}", "-" if d is None else f"{d:+.1f}")
+        t.add_row(
+            row["planner"],
+            row["metric"],
+            f"{row['filled_in']:.2f}",
+            f"{row['learned']:.2f}",
+            f"{row['paper']:.2f}",
+            "-" if d is None else f"{d:+.1f}",
+        )
     con.print(t)
     return 0

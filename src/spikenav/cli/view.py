@@ -10,19 +10,32 @@ from spikenav.cli.main import finish_parser, int_in_range, print_json
 
 
 def register(sub) -> None:
-    p = sub.add_parser("view", help="write (and optionally serve) a clickable map page",
-                       description="Write one self-contained HTML page showing the map of a model file or a training "
-                                   "run: edges coloured by the learned cost of the layers you pick, click a start and a "
-                                   "goal and the Spiking Wavefront Planner runs in the page (the same path, cost and "
-                                   "length as `spikenav plan`), with the wave animated; a learned/true toggle and, "
-                                   "for a training run, a slider over the trials.")
+    p = sub.add_parser(
+        "view",
+        help="write (and optionally serve) a clickable map page",
+        description="Write one self-contained HTML page showing the map of a model file or a training "
+        "run: edges coloured by the learned cost of the layers you pick, click a start and a "
+        "goal and the Spiking Wavefront Planner runs in the page (the same path, cost and "
+        "length as `spikenav plan`), with the wave animated; a learned/true toggle and, "
+        "for a training run, a slider over the trials.",
+    )
     p.add_argument("source", metavar="RUN|MODEL", help="training run directory or model file (.npz)")
-    p.add_argument("-o", "--out", default=None, metavar="PAGE.html",
-                   help="page to write (default: view.html in RUN, or MODEL with .html)")
+    p.add_argument(
+        "-o",
+        "--out",
+        default=None,
+        metavar="PAGE.html",
+        help="page to write (default: view.html in RUN, or MODEL with .html)",
+    )
     p.add_argument("--serve", action="store_true", help="serve the page on http://127.0.0.1:PORT/ until Ctrl-C")
     p.add_argument("--port", type=int_in_range(0, 65535), default=8765, help="port for --serve (0: any free port)")
-    p.add_argument("--checkpoints", type=int_in_range(1, 1000), default=None, metavar="N",
-                   help="checkpoints on the trial slider of a run (default 24)")
+    p.add_argument(
+        "--checkpoints",
+        type=int_in_range(1, 1000),
+        default=None,
+        metavar="N",
+        help="checkpoints on the trial slider of a run (default 24)",
+    )
     finish_parser(p, run, declared)
 
 
@@ -38,8 +51,9 @@ def declared(args) -> Declaration:
     """Reads the model or every file of the run; writes the page (a default name: only over a page of ours)."""
     from spikenav.viewer import GENERATOR
 
-    return Declaration([args.source], [Output(page_path(args), "-o", named=args.out is not None,
-                                              owned=has_marker(GENERATOR.encode()))])
+    return Declaration(
+        [args.source], [Output(page_path(args), "-o", named=args.out is not None, owned=has_marker(GENERATOR.encode()))]
+    )
 
 
 def run(args) -> int:
@@ -55,6 +69,7 @@ def run(args) -> int:
         return 0
     print(f"page: {page}", flush=True)
     if args.serve:
+
         def ready(url):
             print(f"serving {url} (Ctrl-C to stop)", flush=True)
 

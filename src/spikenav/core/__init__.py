@@ -11,5 +11,12 @@ from spikenav.core.graph import GraphError, WaypointGraph
 from spikenav.core.layers import Calibration, CostLayers, CostMap, LayerError
 
 __all__ = [
-    "Calibration", "CostLayers", "CostMap", "GraphError", "LayerError", "NoPathError", "SpikenavError", "WaypointGraph",
+    "Calibration",
+    "CostLayers",
+    "CostMap",
+    "GraphError",
+    "LayerError",
+    "NoPathError",
+    "SpikenavError",
+    "WaypointGraph",
 ]

@@ -42,8 +42,14 @@ from spikenav.core.layout import (
 # The coordinate conversions, the grid constants and csr_order were defined here first; they
 # stay importable from this module.
 __all__ = [
-    "DEFAULT_CONNECT_RADIUS_M", "NEIGHBOURS_8", "GraphError", "WaypointGraph", "csr_order", "enu_to_geodetic",
-    "geodetic_to_enu", "haversine_m",
+    "DEFAULT_CONNECT_RADIUS_M",
+    "NEIGHBOURS_8",
+    "GraphError",
+    "WaypointGraph",
+    "csr_order",
+    "enu_to_geodetic",
+    "geodetic_to_enu",
+    "haversine_m",
 ]
 
 _T = TypeVar("_T")
@@ -204,8 +210,9 @@ class WaypointGraph:
         return cls(rowcol, xy, indptr, indices, latlon=latlon, origin=origin, shape=shape)
 
     @classmethod
-    def from_edges(cls, rowcol: npt.ArrayLike, xy: npt.ArrayLike, src: npt.ArrayLike, dst: npt.ArrayLike,
-                   **kwargs: Any) -> WaypointGraph:
+    def from_edges(
+        cls, rowcol: npt.ArrayLike, xy: npt.ArrayLike, src: npt.ArrayLike, dst: npt.ArrayLike, **kwargs: Any
+    ) -> WaypointGraph:
         """Nodes and an explicit list of directed edges ``src[k] -> dst[k]`` (any order; with
         ``multi=True`` every pair is kept, parallel ones in the order given: see :func:`csr_order`).
         """
@@ -250,7 +257,9 @@ class WaypointGraph:
     @property
     def edge_src(self) -> IntArray:
         """Source node of each edge."""
-        return self._cached("edge_src", lambda: np.repeat(np.arange(self.n_nodes, dtype=np.int64), np.diff(self.indptr)))
+        return self._cached(
+            "edge_src", lambda: np.repeat(np.arange(self.n_nodes, dtype=np.int64), np.diff(self.indptr))
+        )
 
     @property
     def edge_dst(self) -> IntArray:
@@ -324,8 +333,10 @@ class WaypointGraph:
         if not (0 <= r < rows and 0 <= c < cols) or self.node_at[r, c] < 0:
             where = "a removed cell" if 0 <= r < rows and 0 <= c < cols else "outside the grid"
             near = ", ".join(f"({a}, {b})" for a, b in self.nearest_cells((r, c)))
-            raise GraphError(f"no waypoint at ({r}, {c}) in this {rows}x{cols} map ({where})"
-                             + (f"; nearest waypoints: {near}" if near else ""))
+            raise GraphError(
+                f"no waypoint at ({r}, {c}) in this {rows}x{cols} map ({where})"
+                + (f"; nearest waypoints: {near}" if near else "")
+            )
         return int(self.node_at[r, c])
 
     def nearest_cells(self, rc: tuple[int, int], k: int = 3) -> list[tuple[int, int]]:

@@ -67,8 +67,11 @@ def to_delays(values: npt.ArrayLike, resolution: int = 1) -> IntArray:
     LayerError
         If ``resolution`` is not an integer in ``[1, MAX_DELAY_RESOLUTION]``.
     """
-    if (not isinstance(resolution, (int, np.integer)) or isinstance(resolution, bool)
-            or not 1 <= resolution <= MAX_DELAY_RESOLUTION):
+    if (
+        not isinstance(resolution, (int, np.integer))
+        or isinstance(resolution, bool)
+        or not 1 <= resolution <= MAX_DELAY_RESOLUTION
+    ):
         raise LayerError(f"delay resolution must be an integer in [1, {MAX_DELAY_RESOLUTION}], got {resolution!r}")
     d = np.rint(np.asarray(values, dtype=np.float64) * int(resolution)).astype(np.int64)
     return np.maximum(d, 1)
@@ -245,7 +248,9 @@ class CostLayers:
         try:
             return self._names.index(name)
         except ValueError:
-            raise LayerError(f"unknown cost layer {name!r}; this model has {', '.join(self._names) or 'none'}") from None
+            raise LayerError(
+                f"unknown cost layer {name!r}; this model has {', '.join(self._names) or 'none'}"
+            ) from None
 
     def add(self, name: str, values: npt.ArrayLike | None = None) -> None:
         """Add a layer (a user layer is as good as a standard one)."""
@@ -343,10 +348,17 @@ class Calibration:
     n_sd: float = 2.0
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.mean) and np.isfinite(self.sd) and self.sd >= 0
-                and np.isfinite(self.n_sd) and self.n_sd >= 0):
-            raise LayerError(f"calibration needs a finite mean and finite sd, n_sd >= 0, got "
-                             f"mean={self.mean!r} sd={self.sd!r} n_sd={self.n_sd!r}")
+        if not (
+            np.isfinite(self.mean)
+            and np.isfinite(self.sd)
+            and self.sd >= 0
+            and np.isfinite(self.n_sd)
+            and self.n_sd >= 0
+        ):
+            raise LayerError(
+                f"calibration needs a finite mean and finite sd, n_sd >= 0, got "
+                f"mean={self.mean!r} sd={self.sd!r} n_sd={self.n_sd!r}"
+            )
 
     @classmethod
     def fit(cls, samples: npt.ArrayLike, n_sd: float = 2.0) -> Calibration:

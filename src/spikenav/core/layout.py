@@ -19,8 +19,9 @@ DEFAULT_CONNECT_RADIUS_M = 7.75
 NEIGHBOURS_8 = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1))
 
 
-def grid_layout(keep: npt.NDArray[np.bool_], spacing_m: float, rotation_deg: float
-                ) -> tuple[IntArray, FloatArray, IntArray, IntArray]:
+def grid_layout(
+    keep: npt.NDArray[np.bool_], spacing_m: float, rotation_deg: float
+) -> tuple[IntArray, FloatArray, IntArray, IntArray]:
     """Nodes at the kept cells of a grid, linked to their 8 neighbours.
 
     Node ids run row by row over the ``True`` cells of ``keep``. Row 0 is the northern edge and
@@ -122,7 +123,9 @@ def reverse_edges(n: int, src: IntArray, dst: IntArray) -> IntArray:
     return np.where(found, pos, -1).astype(np.int64)
 
 
-def least_parallel(n: int, src: IntArray, dst: IntArray, weights: npt.ArrayLike) -> tuple[IntArray, IntArray, FloatArray]:
+def least_parallel(
+    n: int, src: IntArray, dst: IntArray, weights: npt.ArrayLike
+) -> tuple[IntArray, IntArray, FloatArray]:
     """A multigraph's edges as ``(rows, cols, weight)`` with one entry per node pair: of parallel
     edges the least weight, self-loops dropped.
     """

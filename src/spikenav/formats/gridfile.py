@@ -50,8 +50,12 @@ _EPOCH = (1980, 1, 1, 0, 0, 0)
 #: The model file version of a grid file whose cells are stored as ``grid_cell_planes``.
 PLANES_VERSION = 3
 #: The grid members a reader accepts: name -> (dtype kinds, ndim).
-GRID_MEMBERS = {"grid_nodes": ("u", 1), "grid_cells": ("i", 2), "grid_cell_planes": ("u", 2),
-                **{f"grid_layer_{k}": ("uf", 2) for k in range(MAX_LAYERS)}}
+GRID_MEMBERS = {
+    "grid_nodes": ("u", 1),
+    "grid_cells": ("i", 2),
+    "grid_cell_planes": ("u", 2),
+    **{f"grid_layer_{k}": ("uf", 2) for k in range(MAX_LAYERS)},
+}
 
 
 def _member(zf: zipfile.ZipFile, name: str, arr: np.ndarray) -> None:
@@ -70,12 +74,12 @@ def cell_planes(cells: np.ndarray) -> np.ndarray | None:
     planes = np.empty((2, (flat.size + 7) // 8), np.uint8)
     step = 1 << 18  # pixels per block, a multiple of 8 (whole bytes of the planes)
     for a in range(0, flat.size, step):
-        block = flat[a:a + step]
+        block = flat[a : a + step]
         free, occupied = block == 0, block == nav2.OCCUPIED
         if np.count_nonzero(free) + np.count_nonzero(occupied) + np.count_nonzero(block == nav2.UNKNOWN) != block.size:
             return None
-        planes[0, a // 8:(a + step) // 8] = np.packbits(free)
-        planes[1, a // 8:(a + step) // 8] = np.packbits(occupied)
+        planes[0, a // 8 : (a + step) // 8] = np.packbits(free)
+        planes[1, a // 8 : (a + step) // 8] = np.packbits(occupied)
     return planes
 
 
@@ -103,9 +107,16 @@ def write_grid_to(gm, raw, fmt: str, version: int) -> None:
     planes = gm.stored_planes()  # the import's own, while its cells are unchanged; else made here
     if planes is None:
         planes = cell_planes(gm.cells)
-    meta = {"format": fmt, "version": version if planes is None else max(version, PLANES_VERSION), "storage": "grid", "layers": names, "shape": list(gm.shape),
-            "origin": None, "grid": {"resolution": float(gm.resolution), "origin": [float(v) for v in gm.origin],
-                                     "derived": derived}, "meta": gm.meta}
+    meta = {
+        "format": fmt,
+        "version": version if planes is None else max(version, PLANES_VERSION),
+        "storage": "grid",
+        "layers": names,
+        "shape": list(gm.shape),
+        "origin": None,
+        "grid": {"resolution": float(gm.resolution), "origin": [float(v) for v in gm.origin], "derived": derived},
+        "meta": gm.meta,
+    }
     members = {"grid_nodes.npy": np.packbits(gm.nodes.ravel())}
     if planes is None:
         members["grid_cells.npy"] = gm.cells.astype(np.int8, copy=False)
@@ -135,20 +146,34 @@ def grid_from_members(path, members: dict, meta: dict):
         Missing or inconsistent members, or more waypoints than fit the memory available.
     """
     names = meta.get("layers")
-    if not isinstance(names, list) or not all(isinstance(n, str) for n in names) or len(names) > MAX_LAYERS \
-            or len(set(names)) != len(names):
+    if (
+        not isinstance(names, list)
+        or not all(isinstance(n, str) for n in names)
+        or len(names) > MAX_LAYERS
+        or len(set(names)) != len(names)
+    ):
         raise ModelFileError(f"{path}: meta.json layers must be a list of distinct names")
     shape, grid = meta.get("shape"), meta.get("grid")
-    if not (isinstance(shape, list) and len(shape) == 2 and all(isinstance(v, int) and not isinstance(v, bool)
-                                                                  and v >= 1 for v in shape)):
+    if not (
+        isinstance(shape, list)
+        and len(shape) == 2
+        and all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in shape)
+    ):
         raise ModelFileError(f"{path}: meta.json shape must be [rows, cols], got {shape!r}")
     H, W = shape
     if H * W > MAX_GRID_NODES:
         raise ModelFileError(f"{path}: a {H}x{W} grid is over the {MAX_GRID_NODES:,} cells a grid model may have")
     res = grid.get("resolution") if isinstance(grid, dict) else None
     origin = grid.get("origin") if isinstance(grid, dict) else None
-    if not (isinstance(grid, dict) and isinstance(res, (int, float)) and _number(res) and res > 0
-            and isinstance(origin, list) and len(origin) == 3 and all(map(_number, origin))):
+    if not (
+        isinstance(grid, dict)
+        and isinstance(res, (int, float))
+        and _number(res)
+        and res > 0
+        and isinstance(origin, list)
+        and len(origin) == 3
+        and all(map(_number, origin))
+    ):
         raise ModelFileError(f"{path}: meta.json grid needs a positive resolution and an origin [x, y, yaw]")
     derived = grid.get("derived", [])
     if not isinstance(derived, list) or not set(derived) <= set(names):
@@ -161,7 +186,12 @@ def grid_from_members(path, members: dict, meta: dict):
     packed, cells = members["grid_nodes"], members[cells_key]
     if cells_key == "grid_cell_planes":
         cells = _cells_of_planes(path, cells, (H, W))
-    if packed.dtype != np.uint8 or packed.shape != ((H * W + 7) // 8,) or cells.dtype != np.int8 or cells.shape != (H, W):
+    if (
+        packed.dtype != np.uint8
+        or packed.shape != ((H * W + 7) // 8,)
+        or cells.dtype != np.int8
+        or cells.shape != (H, W)
+    ):
         raise ModelFileError(f"{path}: grid_nodes and grid_cells do not match the {H}x{W} grid")
     if cells.size and (cells.min() < -1 or cells.max() > 100):
         raise ModelFileError(f"{path}: grid_cells holds values outside -1..100")
@@ -171,9 +201,11 @@ def grid_from_members(path, members: dict, meta: dict):
         raise ModelFileError(f"{path}: the waypoint graph is empty (no waypoints)")
     avail = nav2.available_memory()
     if avail is not None and n * PLAN_BYTES_PER_NODE > avail:
-        raise ModelFileError(f"{path}: its {n:,} waypoints need about {n * PLAN_BYTES_PER_NODE / 1e9:.1f} GB to plan "
-                             f"on, more than the {avail / 1e9:.1f} GB available (at most "
-                             f"{avail // PLAN_BYTES_PER_NODE:,} waypoints fit)")
+        raise ModelFileError(
+            f"{path}: its {n:,} waypoints need about {n * PLAN_BYTES_PER_NODE / 1e9:.1f} GB to plan "
+            f"on, more than the {avail / 1e9:.1f} GB available (at most "
+            f"{avail // PLAN_BYTES_PER_NODE:,} waypoints fit)"
+        )
     layers: dict[str, np.ndarray | None] = {}
     for k, name in enumerate(names):
         if name in derived:

@@ -123,8 +123,14 @@ def save_grid(gm, path: str | Path) -> Path:
 
 #: The members of a model file: name -> (dtype kinds accepted, number of dimensions).
 MEMBERS = {
-    "rowcol": ("iu", 2), "xy": ("fiu", 2), "latlon": ("fiu", 2), "indptr": ("iu", 1),
-    "indices": ("iu", 1), "layers": ("fiu", 2), "map_cells": ("i", 2), **GRID_MEMBERS,
+    "rowcol": ("iu", 2),
+    "xy": ("fiu", 2),
+    "latlon": ("fiu", 2),
+    "indptr": ("iu", 1),
+    "indices": ("iu", 1),
+    "layers": ("fiu", 2),
+    "map_cells": ("i", 2),
+    **GRID_MEMBERS,
 }
 REQUIRED = ("rowcol", "xy", "indptr", "indices", "layers")
 
@@ -166,8 +172,9 @@ def validate_arrays(path, arrays: dict, meta: dict) -> tuple:
         raise ModelFileError(f"{path}: meta.json has no shape")
     rows, cols = _pair(path, "shape", meta["shape"], "integer")
     if not (1 <= rows <= MAX_GRID_SIDE and 1 <= cols <= MAX_GRID_SIDE) or rows * cols > MAX_GRID_CELLS:
-        raise ModelFileError(f"{path}: grid shape {rows}x{cols} is outside 1..{MAX_GRID_SIDE} per side or over "
-                             f"{MAX_GRID_CELLS} cells")
+        raise ModelFileError(
+            f"{path}: grid shape {rows}x{cols} is outside 1..{MAX_GRID_SIDE} per side or over {MAX_GRID_CELLS} cells"
+        )
     origin = meta.get("origin")
     if origin is not None:
         origin = _pair(path, "origin", origin, "number")
@@ -202,8 +209,9 @@ def validate_arrays(path, arrays: dict, meta: dict) -> tuple:
     if m and (indices.min() < 0 or indices.max() >= n):
         raise ModelFileError(f"{path}: an edge target is outside 0..{n - 1}")
     if values.shape != (len(layer_names), m):
-        raise ModelFileError(f"{path}: layer array shape {values.shape} does not match the graph "
-                             f"({len(layer_names)} layers x {m} edges)")
+        raise ModelFileError(
+            f"{path}: layer array shape {values.shape} does not match the graph ({len(layer_names)} layers x {m} edges)"
+        )
     _finite(path, "layers", values)
     return (int(rows), int(cols)), (None if origin is None else (float(origin[0]), float(origin[1])))
 
@@ -215,8 +223,10 @@ def _checked_members(path: Path) -> tuple[dict, dict]:
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise ModelFileError(f"{path} is not a spikenav model file")
     if meta.get("version") not in VERSIONS:
-        raise ModelFileError(f"{path} has model format version {meta.get('version')!r}; this spikenav reads versions "
-                             f"{', '.join(map(str, VERSIONS))}")
+        raise ModelFileError(
+            f"{path} has model format version {meta.get('version')!r}; this spikenav reads versions "
+            f"{', '.join(map(str, VERSIONS))}"
+        )
     return members, meta
 
 
@@ -264,16 +274,24 @@ def load(path: str | Path):
         raise ModelFileError(f"{path} lacks {', '.join(missing)}")
     shape, origin = validate_arrays(path, members, meta)
     try:
-        graph = WaypointGraph(members["rowcol"], members["xy"].astype(np.float64), members["indptr"],
-                              members["indices"], latlon=None if "latlon" not in members else members["latlon"].astype(np.float64),
-                              origin=origin, shape=shape, multi=meta.get("multigraph") is True)
+        graph = WaypointGraph(
+            members["rowcol"],
+            members["xy"].astype(np.float64),
+            members["indptr"],
+            members["indices"],
+            latlon=None if "latlon" not in members else members["latlon"].astype(np.float64),
+            origin=origin,
+            shape=shape,
+            multi=meta.get("multigraph") is True,
+        )
         layers = CostLayers(graph.n_edges, ())
         for name, row in zip(meta["layers"], members["layers"].astype(np.float64)):
             layers.add(name, row)
     except (GraphError, LayerError, TypeError, ValueError) as exc:
         raise ModelFileError(f"{path}: {one_line(exc)}") from None
     cells = members.get("map_cells")
-    if cells is not None and (cells.shape != graph.shape or cells.dtype != np.int8
-                              or (cells.size and (cells.min() < -1 or cells.max() > 100))):
+    if cells is not None and (
+        cells.shape != graph.shape or cells.dtype != np.int8 or (cells.size and (cells.min() < -1 or cells.max() > 100))
+    ):
         raise ModelFileError(f"{path}: map_cells is not an int8 occupancy (-1..100) of the {graph.shape} grid")
     return ModelParts(graph, layers, meta.get("meta") or {}, cells)

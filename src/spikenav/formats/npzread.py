@@ -51,13 +51,15 @@ def _member_info(zf: zipfile.ZipFile, path: Path, name: str) -> zipfile.ZipInfo:
     if info.flag_bits & 0x1:
         raise ModelFileError(f"{path}: member {name} is encrypted")
     if info.compress_type not in _METHODS:
-        raise ModelFileError(f"{path}: member {name} uses zip compression method {info.compress_type} "
-                             "(only stored and deflate are read)")
+        raise ModelFileError(
+            f"{path}: member {name} uses zip compression method {info.compress_type} (only stored and deflate are read)"
+        )
     return info
 
 
-def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, kinds: str, ndim: int | None,
-              max_elements: int) -> np.ndarray:
+def _read_npy(
+    zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, kinds: str, ndim: int | None, max_elements: int
+) -> np.ndarray:
     """One ``.npy`` member, its header checked before its data is read."""
     name = info.filename
     with zf.open(info) as fh:
@@ -65,22 +67,30 @@ def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, kinds: str
             version = np.lib.format.read_magic(fh)
             # type ignores: numpy's stubs lack max_header_size, which numpy has had since 1.24
             if version == (1, 0):
-                shape, fortran, dtype = np.lib.format.read_array_header_1_0(
-                    fh, max_header_size=MAX_NPY_HEADER_BYTES)  # type: ignore[call-arg]
+                shape, fortran, dtype = np.lib.format.read_array_header_1_0(fh, max_header_size=MAX_NPY_HEADER_BYTES)  # type: ignore[call-arg]
             elif version in ((2, 0), (3, 0)):
-                shape, fortran, dtype = np.lib.format.read_array_header_2_0(
-                    fh, max_header_size=MAX_NPY_HEADER_BYTES)  # type: ignore[call-arg]
+                shape, fortran, dtype = np.lib.format.read_array_header_2_0(fh, max_header_size=MAX_NPY_HEADER_BYTES)  # type: ignore[call-arg]
             else:
                 raise ValueError(f"unsupported .npy version {version}")
         except ModelFileError:
             raise
         except Exception as exc:  # numpy parses the (size-bounded) header with ast; any failure means garbage
-            raise ModelFileError(f"{path}: {name} has no valid .npy header ({type(exc).__name__}: {one_line(exc)})") from None
-        if dtype.hasobject or dtype.fields is not None or dtype.subdtype is not None or dtype.kind not in kinds \
-                or dtype.itemsize > 8:
+            raise ModelFileError(
+                f"{path}: {name} has no valid .npy header ({type(exc).__name__}: {one_line(exc)})"
+            ) from None
+        if (
+            dtype.hasobject
+            or dtype.fields is not None
+            or dtype.subdtype is not None
+            or dtype.kind not in kinds
+            or dtype.itemsize > 8
+        ):
             raise ModelFileError(f"{path}: {name} has dtype {dtype}, not a plain number type")
-        if not isinstance(shape, tuple) or (ndim is not None and len(shape) != ndim) \
-                or any(not isinstance(d, int) or d < 0 for d in shape):
+        if (
+            not isinstance(shape, tuple)
+            or (ndim is not None and len(shape) != ndim)
+            or any(not isinstance(d, int) or d < 0 for d in shape)
+        ):
             raise ModelFileError(f"{path}: {name} has shape {shape}, expected {ndim} dimensions")
         count = math.prod(shape)
         if count > max_elements:
@@ -88,8 +98,9 @@ def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, kinds: str
         nbytes = count * dtype.itemsize
         header = fh.tell()
         if header + nbytes != info.file_size:
-            raise ModelFileError(f"{path}: {name} declares shape {shape} ({nbytes} bytes) but holds "
-                                 f"{info.file_size - header}")
+            raise ModelFileError(
+                f"{path}: {name} declares shape {shape} ({nbytes} bytes) but holds {info.file_size - header}"
+            )
         data = fh.read(nbytes)
         if len(data) != nbytes:
             raise ModelFileError(f"{path}: {name} is truncated")
@@ -97,9 +108,16 @@ def _read_npy(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path: Path, kinds: str
     return arr.reshape(shape, order="F" if fortran else "C").copy()
 
 
-def read_npy_members(path: str | Path, allowed: dict | None = None, *, json_members: tuple = (),
-                     max_members: int = 256, max_elements: int = MAX_MODEL_EDGES * MAX_LAYERS,
-                     max_file_bytes: int = MAX_MODEL_FILE_BYTES, required: tuple = ()) -> dict:
+def read_npy_members(
+    path: str | Path,
+    allowed: dict | None = None,
+    *,
+    json_members: tuple = (),
+    max_members: int = 256,
+    max_elements: int = MAX_MODEL_EDGES * MAX_LAYERS,
+    max_file_bytes: int = MAX_MODEL_FILE_BYTES,
+    required: tuple = (),
+) -> dict:
     """The ``.npy`` (and JSON) members of an NPZ, each checked before it is decompressed.
 
     Parameters
@@ -138,7 +156,9 @@ def read_npy_members(path: str | Path, allowed: dict | None = None, *, json_memb
                 if name in json_members:
                     info = _member_info(zf, path, name)
                     if info.file_size > MAX_JSON_BYTES:
-                        raise ModelFileError(f"{path}: {name} is {info.file_size} bytes, over the limit of {MAX_JSON_BYTES}")
+                        raise ModelFileError(
+                            f"{path}: {name} is {info.file_size} bytes, over the limit of {MAX_JSON_BYTES}"
+                        )
                     total += info.file_size
                     if total > MAX_MODEL_UNCOMPRESSED_BYTES:
                         raise ModelFileError(f"{path} would decompress to over {MAX_MODEL_UNCOMPRESSED_BYTES} bytes")
@@ -162,7 +182,17 @@ def read_npy_members(path: str | Path, allowed: dict | None = None, *, json_memb
                 out[key] = _read_npy(zf, info, path, kinds, ndim, max_elements)
     except ModelFileError:
         raise
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, RuntimeError, ValueError, OSError,
-            EOFError, KeyError, OverflowError, UnicodeDecodeError) as exc:
+    except (
+        zipfile.BadZipFile,
+        zipfile.LargeZipFile,
+        NotImplementedError,
+        RuntimeError,
+        ValueError,
+        OSError,
+        EOFError,
+        KeyError,
+        OverflowError,
+        UnicodeDecodeError,
+    ) as exc:
         raise ModelFileError(f"{path} is not a readable spikenav model ({one_line(exc)})") from None
     return out

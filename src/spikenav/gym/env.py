@@ -88,8 +88,14 @@ class ParkEnv(gymnasium.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, world: str = "park", action: str = "waypoint", world_seed: int = 0, max_steps: int | None = None,
-                 **world_options):
+    def __init__(
+        self,
+        world: str = "park",
+        action: str = "waypoint",
+        world_seed: int = 0,
+        max_steps: int | None = None,
+        **world_options,
+    ):
         from spikenav.worlds import make_world
 
         if action not in ("waypoint", "velocity"):
@@ -108,9 +114,12 @@ class ParkEnv(gymnasium.Env):
         xy = spaces.Box(lo.astype(np.float32), hi.astype(np.float32), (2,), np.float32)
         # The boxes observations are clipped to, kept typed (a spaces.Dict's items are plain Spaces).
         self._xy_box = xy
-        self._leg_box = spaces.Box(np.zeros(4, np.float32),
-                                   np.array([c.current_limit_A * 4, 1.0, math.pi, c.timeout_s + 1], np.float32),
-                                   (4,), np.float32)
+        self._leg_box = spaces.Box(
+            np.zeros(4, np.float32),
+            np.array([c.current_limit_A * 4, 1.0, math.pi, c.timeout_s + 1], np.float32),
+            (4,),
+            np.float32,
+        )
         self._n_beams = 0
         if action == "waypoint":
             self.action_space = spaces.Discrete(len(DIRECTIONS))
@@ -121,14 +130,22 @@ class ParkEnv(gymnasium.Env):
             self.range_max = float(s.range_max)
             self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
             big = np.array([4.0, 4.0, 4.0, 50.0, 50.0, 50.0, 500.0, 500.0, 500.0], np.float32)
-            self.observation_space = spaces.Dict({
-                "gps": xy, "goal": xy, "imu": spaces.Box(-big, big, (9,), np.float32),
-                "current_A": spaces.Box(0.0, 100.0, (2,), np.float32), "wheel_speed": spaces.Box(-100.0, 100.0, (2,), np.float32),
-                "scan": spaces.Box(0.0, self.range_max, (n,), np.float32)})
+            self.observation_space = spaces.Dict(
+                {
+                    "gps": xy,
+                    "goal": xy,
+                    "imu": spaces.Box(-big, big, (9,), np.float32),
+                    "current_A": spaces.Box(0.0, 100.0, (2,), np.float32),
+                    "wheel_speed": spaces.Box(-100.0, 100.0, (2,), np.float32),
+                    "scan": spaces.Box(0.0, self.range_max, (n,), np.float32),
+                }
+            )
         g = self.world.graph
         from scipy.sparse.csgraph import connected_components
 
-        _, self._component = connected_components(g.to_csr_matrix(np.ones(g.n_edges)), directed=True, connection="strong")
+        _, self._component = connected_components(
+            g.to_csr_matrix(np.ones(g.n_edges)), directed=True, connection="strong"
+        )
         self.goal = -1
         self._steps = 0
 
@@ -224,11 +241,17 @@ class ParkEnv(gymnasium.Env):
         scan = self._msgs.get("scan")
         n = self._n_beams
         assert self._fix is not None  # reset() reads a fix or takes one
-        ranges = np.full(n, self.range_max) if scan is None else np.clip(np.nan_to_num(scan.ranges, posinf=self.range_max),
-                                                                           0.0, self.range_max)
+        ranges = (
+            np.full(n, self.range_max)
+            if scan is None
+            else np.clip(np.nan_to_num(scan.ranges, posinf=self.range_max), 0.0, self.range_max)
+        )
         return {
-            "gps": self._xy((self._fix.east_m, self._fix.north_m)), "goal": goal,
-            "imu": np.array([*quat_to_rpy(imu.orientation), *imu.angular_velocity, *imu.linear_acceleration], np.float32),
+            "gps": self._xy((self._fix.east_m, self._fix.north_m)),
+            "goal": goal,
+            "imu": np.array(
+                [*quat_to_rpy(imu.orientation), *imu.angular_velocity, *imu.linear_acceleration], np.float32
+            ),
             "current_A": np.maximum(np.array(fb.current_A, np.float32), 0.0),
             "wheel_speed": np.array(fb.measured_velocity, np.float32),
             "scan": ranges.astype(np.float32),
@@ -241,6 +264,11 @@ class ParkEnv(gymnasium.Env):
     def _info(self) -> dict:
         w = self.world
         x, y, psi = w.robot_pose
-        return {"pose": (x, y, psi), "node": int(w.robot_node) if self.mode == "waypoint" else None,
-                "goal": int(self.goal), "distance_m": self._true_distance(), "surface": w.surface(x, y),
-                "sim_time_s": w.sim_time_s}
+        return {
+            "pose": (x, y, psi),
+            "node": int(w.robot_node) if self.mode == "waypoint" else None,
+            "goal": int(self.goal),
+            "distance_m": self._true_distance(),
+            "surface": w.surface(x, y),
+            "sim_time_s": w.sim_time_s,
+        }

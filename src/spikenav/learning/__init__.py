@@ -22,6 +22,17 @@ from spikenav.learning.rules import RULES, TRAINING_RULE, apply_rule
 from spikenav.learning.step import LearnedTrial, learn_drive, learn_trial, pair_legs
 
 __all__ = [
-    "EXPLORATIONS", "RULES", "TRAINING_RULE", "EpropError", "LearnedTrial", "apply_rule", "eligibility",
-    "explore_goal", "fill_unlearned", "leg_costs", "learn_drive", "learn_trial", "pair_legs",
+    "EXPLORATIONS",
+    "RULES",
+    "TRAINING_RULE",
+    "EpropError",
+    "LearnedTrial",
+    "apply_rule",
+    "eligibility",
+    "explore_goal",
+    "fill_unlearned",
+    "leg_costs",
+    "learn_drive",
+    "learn_trial",
+    "pair_legs",
 ]

@@ -73,9 +73,24 @@ from spikenav.worlds import make_world
 from spikenav.worlds.park.faults import SensorFaults
 
 __all__ = [
-    "EPROP_LEGS", "TRACE_RULES", "Agent", "RunError", "TrainConfig", "TrainSummary", "TrialOutcome", "count_timeouts",
-    "latest_checkpoint", "load_truth", "mse_against_truth", "open_run_folder", "read_run_config",
-    "restore_checkpoint", "run_lock", "save_checkpoint", "start_world", "train",
+    "EPROP_LEGS",
+    "TRACE_RULES",
+    "Agent",
+    "RunError",
+    "TrainConfig",
+    "TrainSummary",
+    "TrialOutcome",
+    "count_timeouts",
+    "latest_checkpoint",
+    "load_truth",
+    "mse_against_truth",
+    "open_run_folder",
+    "read_run_config",
+    "restore_checkpoint",
+    "run_lock",
+    "save_checkpoint",
+    "start_world",
+    "train",
 ]
 
 
@@ -130,8 +145,12 @@ def start_world(config: TrainConfig) -> tuple[TrainingWorld, np.random.Generator
     (True, 'Generator')
     """
     world_ss, agent_ss = np.random.SeedSequence(config.seed).spawn(2)
-    world = make_world(config.world, seed=int(world_ss.generate_state(1)[0]), faults=SensorFaults.from_dict(config.faults),
-                       **config.world_overrides)
+    world = make_world(
+        config.world,
+        seed=int(world_ss.generate_state(1)[0]),
+        faults=SensorFaults.from_dict(config.faults),
+        **config.world_overrides,
+    )
     return world, np.random.default_rng(agent_ss)
 
 
@@ -215,9 +234,15 @@ def train(
         return _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall, created, record)
 
 
-def _settle_config(run: Path, config: TrainConfig | None, resume: bool, trials: int | None, seed: int | None,
-                   faults: SensorFaults | None,
-                   recording: Recording | None) -> tuple[TrainConfig, dict[str, Calibration] | None]:
+def _settle_config(
+    run: Path,
+    config: TrainConfig | None,
+    resume: bool,
+    trials: int | None,
+    seed: int | None,
+    faults: SensorFaults | None,
+    recording: Recording | None,
+) -> tuple[TrainConfig, dict[str, Calibration] | None]:
     """The run's settings (a saved run's, checked against the call's) and, on resume, its calibration.
 
     The calibration is None for a new run (it is measured when the run begins).
@@ -232,7 +257,9 @@ def _settle_config(run: Path, config: TrainConfig | None, resume: bool, trials: 
         if seed is not None and seed != saved_cfg.seed:
             raise RunError(f"{run} was started with seed {saved_cfg.seed}, not {seed}")
         if faults is not None and faults != SensorFaults.from_dict(saved_cfg.faults):
-            raise RunError(f"{run} was started with sensor faults {saved_cfg.faults or 'none'}, not {faults.to_dict() or 'none'}")
+            raise RunError(
+                f"{run} was started with sensor faults {saved_cfg.faults or 'none'}, not {faults.to_dict() or 'none'}"
+            )
         if trials is not None:
             saved_cfg.trials = trials
         config = saved_cfg
@@ -249,8 +276,9 @@ def _settle_config(run: Path, config: TrainConfig | None, resume: bool, trials: 
     return config, calibration
 
 
-def _begin_run(run: Path, world: Any, model: Model, config: TrainConfig, created: list[Path],
-               recording: Recording | None) -> tuple[dict[str, Calibration], Truth]:
+def _begin_run(
+    run: Path, world: Any, model: Model, config: TrainConfig, created: list[Path], recording: Recording | None
+) -> tuple[dict[str, Calibration], Truth]:
     """A fresh run: calibrate, place the robot, save the truth, then ``config.json`` (the run exists)."""
     calibration: dict[str, Calibration] = world.calibrate(n_drives=config.calibration_drives)
     if recording is not None:  # from the robot's placement on, every message is recorded
@@ -261,15 +289,25 @@ def _begin_run(run: Path, world: Any, model: Model, config: TrainConfig, created
         created.append(run / "truth.npz")
     save_truth(run / "truth.npz", truth)
     # config.json last: until it exists the directory holds no run and a relaunch starts afresh.
-    write_text_atomic(run / "config.json", json.dumps({
-        "format": "spikenav-run", "version": 1, "config": asdict(config),
-        "calibration": {k: v.to_dict() for k, v in calibration.items()},
-    }, indent=1, sort_keys=True))
+    write_text_atomic(
+        run / "config.json",
+        json.dumps(
+            {
+                "format": "spikenav-run",
+                "version": 1,
+                "config": asdict(config),
+                "calibration": {k: v.to_dict() for k, v in calibration.items()},
+            },
+            indent=1,
+            sort_keys=True,
+        ),
+    )
     return calibration, truth
 
 
-def _resume_run(run: Path, store: TrialStore, world: Any, model: Model, config: TrainConfig,
-                agent_rng: np.random.Generator) -> tuple[int, Model, Truth]:
+def _resume_run(
+    run: Path, store: TrialStore, world: Any, model: Model, config: TrainConfig, agent_rng: np.random.Generator
+) -> tuple[int, Model, Truth]:
     """A saved run: the trials done, the model and world as after the last, and the truth."""
     store.check()  # a corrupt row fails the resume now, before any trial runs
     truth = load_truth(run, world.graph.n_edges)
@@ -282,8 +320,9 @@ def _resume_run(run: Path, store: TrialStore, world: Any, model: Model, config: 
     done, path = ck
     model = restore_checkpoint(path, agent_rng, world)
     if model.graph.n_edges != world.graph.n_edges:
-        raise RunError(f"checkpoint {path} holds a map of {model.graph.n_edges} edges, the world has "
-                       f"{world.graph.n_edges}")
+        raise RunError(
+            f"checkpoint {path} holds a map of {model.graph.n_edges} edges, the world has {world.graph.n_edges}"
+        )
     return done, model, truth
 
 
@@ -307,23 +346,41 @@ def save_checkpoint(run: Path, model: Model, trial: int, agent_rng: np.random.Ge
     ...     latest_checkpoint(pathlib.Path(d))[0]
     3
     """
-    ck_model = Model(model.graph, model.layers, meta={**model.meta, "trials": trial, "checkpoint": {
-        "trial": trial, "agent_rng": agent_rng.bit_generator.state, "world": world.state_dict()}})
+    ck_model = Model(
+        model.graph,
+        model.layers,
+        meta={
+            **model.meta,
+            "trials": trial,
+            "checkpoint": {"trial": trial, "agent_rng": agent_rng.bit_generator.state, "world": world.state_dict()},
+        },
+    )
     ck_model.save(checkpoint_path(run, trial))
 
 
-def _train_locked(run: Path, config: TrainConfig | None, resume: bool, trials: int | None, seed: int | None,
-                  on_trial: Callable[[TrialOutcome, int], None] | None, stop_after: int | None,
-                  faults: SensorFaults | None, t_wall: float, created: list[Path],
-                  recording: Recording | None = None) -> TrainSummary:
+def _train_locked(
+    run: Path,
+    config: TrainConfig | None,
+    resume: bool,
+    trials: int | None,
+    seed: int | None,
+    on_trial: Callable[[TrialOutcome, int], None] | None,
+    stop_after: int | None,
+    faults: SensorFaults | None,
+    t_wall: float,
+    created: list[Path],
+    recording: Recording | None = None,
+) -> TrainSummary:
     config, calibration = _settle_config(run, config, resume, trials, seed, faults, recording)
     resumed = calibration is not None
     world: Any
     world, agent_rng = start_world(config)
     done = 0
-    model = Model(world.graph, CostLayers(world.graph.n_edges, STANDARD_LAYERS),
-                  meta={"source": "spikenav train", "world": config.world, "seed": config.seed,
-                        "eprop_rule": config.eprop_rule})
+    model = Model(
+        world.graph,
+        CostLayers(world.graph.n_edges, STANDARD_LAYERS),
+        meta={"source": "spikenav train", "world": config.world, "seed": config.seed, "eprop_rule": config.eprop_rule},
+    )
     if calibration is None:
         calibration, truth = _begin_run(run, world, model, config, created, recording)
     if not (run / "trials.sqlite").exists():
@@ -334,8 +391,9 @@ def _train_locked(run: Path, config: TrainConfig | None, resume: bool, trials: i
             done, model, truth = _resume_run(run, store, world, model, config, agent_rng)
         if done > config.trials:
             raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
-        agent = Agent(world, model, calibration, agent_rng, config, truth,
-                      sinks=recording.sinks() if recording else None)
+        agent = Agent(
+            world, model, calibration, agent_rng, config, truth, sinks=recording.sinks() if recording else None
+        )
         # Only now that the resume is known to work is the store changed.
         store.truncate_after(done)
         if store.get_meta("config") != asdict(config):

@@ -118,8 +118,9 @@ def _load_calibration(path: str | Path) -> dict[str, Calibration]:
         raise BagError(f"{path} holds no calibration of current, obstacle and slope ({exc})") from None
 
 
-def _read_bags(bags: Sequence[str | Path], tmap: TopicMap, graph: WaypointGraph, sink: BagSink | None,
-               notes: list[str]) -> list[_BagDrive]:
+def _read_bags(
+    bags: Sequence[str | Path], tmap: TopicMap, graph: WaypointGraph, sink: BagSink | None, notes: list[str]
+) -> list[_BagDrive]:
     """Read and measure every bag (the legs as the robot would have ended them); notes on what each lacks."""
     drives = []
     for bag in bags:
@@ -129,20 +130,21 @@ def _read_bags(bags: Sequence[str | Path], tmap: TopicMap, graph: WaypointGraph,
         except RobotConfigError as exc:
             raise BagError(f"{bag}: its robot settings are not usable ({exc})") from None
         intent = len(data.streams.plan) > 0
-        legs = measure(data.streams, rc, graph.xy, intent=intent, state=ReplayState(),
-                       imu_upside_down=tmap.imu_upside_down)
+        legs = measure(
+            data.streams, rc, graph.xy, intent=intent, state=ReplayState(), imu_upside_down=tmap.imu_upside_down
+        )
         if sink is not None and hasattr(sink, "bag"):
             sink.bag(graph, data)
         drives.append(_BagDrive(data, legs, intent, rc))
         notes += [f"{bag}: {n}" for n in data.notes] + [f"{bag}: {n}" for n in [handled_note(legs)] if n]
         if not intent and not len(data.goals[0]):
-            notes.append(f"{bag}: no planned path (intent) in the bag: only reached waypoints are learned, "
-                         f"no timeouts")
+            notes.append(f"{bag}: no planned path (intent) in the bag: only reached waypoints are learned, no timeouts")
     return drives
 
 
-def _choose_calibration(given: dict[str, Calibration] | None, drives: list[_BagDrive], model: Model,
-                        notes: list[str]) -> tuple[dict[str, Calibration], str]:
+def _choose_calibration(
+    given: dict[str, Calibration] | None, drives: list[_BagDrive], model: Model, notes: list[str]
+) -> tuple[dict[str, Calibration], str]:
     """The calibration and where it came from: given, a bag's message, the model's metadata, or fitted."""
     if given is not None:
         return given, "--calibration"
@@ -167,8 +169,17 @@ def _choose_calibration(given: dict[str, Calibration] | None, drives: list[_BagD
 class _BagLearner:
     """The learning step trial by trial on one model, and the per-leg table it writes."""
 
-    def __init__(self, model: Model, calibration: dict[str, Calibration], rule: str, tau: float, delta: float,
-                 sink: BagSink | None, on_trial: Callable[[int], None] | None, notes: list[str]) -> None:
+    def __init__(
+        self,
+        model: Model,
+        calibration: dict[str, Calibration],
+        rule: str,
+        tau: float,
+        delta: float,
+        sink: BagSink | None,
+        on_trial: Callable[[int], None] | None,
+        notes: list[str],
+    ) -> None:
         self.model, self.calibration, self.rule, self.tau, self.delta = model, calibration, rule, tau, delta
         self.sink, self.on_trial, self.notes = sink, on_trial, notes
         self.rows: list[LegRow] = []
@@ -184,8 +195,16 @@ class _BagLearner:
             self.notes.append(f"{where}: no path {g.cell(start)} -> {g.cell(goal)} on the model")
             return None
 
-    def learn(self, data: BagData, trial: int, legs: list[MeasuredLeg], start: int, goal: int,
-              recorded: npt.NDArray[np.int64] | None = None, plan: PlanResult | None = None) -> None:
+    def learn(
+        self,
+        data: BagData,
+        trial: int,
+        legs: list[MeasuredLeg],
+        start: int,
+        goal: int,
+        recorded: npt.NDArray[np.int64] | None = None,
+        plan: PlanResult | None = None,
+    ) -> None:
         """E-prop for one trial's legs (as the agent's run_trial); its table rows."""
         learned = [leg for leg in legs if leg.status == LegStatus.REACHED]
         timeout = next((leg for leg in legs if leg.status == LegStatus.TIMED_OUT), None)
@@ -195,11 +214,21 @@ class _BagLearner:
                 plan = self.plan(start, goal, f"{data.path}: trial {trial}")
             if plan is not None:
                 if recorded is not None and list(plan.nodes) != [int(v) for v in recorded]:
-                    self.notes.append(f"{data.path}: trial {trial}: the recorded plan differs from the model's plan "
-                                      f"(the starting model is not the one the robot planned with)")
-                step = learn_trial(self.model, plan, start, [leg.reading for leg in learned], self.calibration,
-                                   rule=self.rule, delta=self.delta, tau=self.tau,
-                                   timeout=timeout.reading if timeout is not None else None)
+                    self.notes.append(
+                        f"{data.path}: trial {trial}: the recorded plan differs from the model's plan "
+                        f"(the starting model is not the one the robot planned with)"
+                    )
+                step = learn_trial(
+                    self.model,
+                    plan,
+                    start,
+                    [leg.reading for leg in learned],
+                    self.calibration,
+                    rule=self.rule,
+                    delta=self.delta,
+                    tau=self.tau,
+                    timeout=timeout.reading if timeout is not None else None,
+                )
                 costs = step.costs
                 self.trials += 1
                 if self.sink is not None:
@@ -208,8 +237,9 @@ class _BagLearner:
         if self.on_trial:
             self.on_trial(self.trials)
 
-    def _add_rows(self, data: BagData, trial: int, legs: list[MeasuredLeg], learned: list[MeasuredLeg],
-                  costs: Costs) -> None:
+    def _add_rows(
+        self, data: BagData, trial: int, legs: list[MeasuredLeg], learned: list[MeasuredLeg], costs: Costs
+    ) -> None:
         pos = {id(leg): k for k, leg in enumerate(learned)}
         for leg in legs:
             i = pos.get(id(leg)) if costs else None
@@ -250,8 +280,11 @@ class _BagLearner:
             goal = int(goals[k])
             plan = self.plan(start, goal, f"{data.path}: goal {k}") if start != goal else None
             if plan is not None:
-                w.plan = PlanStream(t=np.array([int(times[k])], np.int64), offsets=np.array([0, len(plan.nodes)], np.int64),
-                                    nodes=np.asarray(plan.nodes, np.int64))
+                w.plan = PlanStream(
+                    t=np.array([int(times[k])], np.int64),
+                    offsets=np.array([0, len(plan.nodes)], np.int64),
+                    nodes=np.asarray(plan.nodes, np.int64),
+                )
             legs = measure(w, drive.robot, g.xy, intent=True, state=state)
             for leg in legs:
                 leg.trial = k
@@ -261,11 +294,19 @@ class _BagLearner:
         return out
 
 
-def learn_from_bags(bags: Sequence[str | Path], model: str | Path, out: str | Path,
-                    topics: str | Path | None = None, table: str | Path | None = None,
-                    calibration: str | Path | None = None, tau: float = eprop.TAU, delta: float = eprop.DELTA,
-                    sink: BagSink | None = None, on_trial: Callable[[int], None] | None = None,
-                    rule: str | None = None) -> LearnSummary:
+def learn_from_bags(
+    bags: Sequence[str | Path],
+    model: str | Path,
+    out: str | Path,
+    topics: str | Path | None = None,
+    table: str | Path | None = None,
+    calibration: str | Path | None = None,
+    tau: float = eprop.TAU,
+    delta: float = eprop.DELTA,
+    sink: BagSink | None = None,
+    on_trial: Callable[[int], None] | None = None,
+    rule: str | None = None,
+) -> LearnSummary:
     """Learn a model from bags (see the module notes).
 
     Parameters
@@ -319,11 +360,15 @@ def learn_from_bags(bags: Sequence[str | Path], model: str | Path, out: str | Pa
     notes: list[str] = []
     drives = _read_bags(bags, tmap, m.graph, sink, notes)
     if not any(leg.status == LegStatus.REACHED for d in drives for leg in d.legs):
-        raise BagError("no fix came within reach of any waypoint of the model: the bag does not drive on this map "
-                       "(check the topic mapping and [frame] origin)")
+        raise BagError(
+            "no fix came within reach of any waypoint of the model: the bag does not drive on this map "
+            "(check the topic mapping and [frame] origin)"
+        )
     cal, cal_src = _choose_calibration(given, drives, m, notes)
     learner = _BagLearner(m, cal, rule or str(m.meta.get("eprop_rule") or "text"), tau, delta, sink, on_trial, notes)
-    all_legs = [leg for d in drives for leg in (learner.learn_goals(d) if d.goals_as_intent else learner.learn_recorded(d))]
+    all_legs = [
+        leg for d in drives for leg in (learner.learn_goals(d) if d.goals_as_intent else learner.learn_recorded(d))
+    ]
     m.meta["trials"] = int(m.meta.get("trials", 0)) + learner.trials
     write_text_atomic(table, table_rows(learner.rows, table))
     saved = m.save(out)
@@ -332,13 +377,21 @@ def learn_from_bags(bags: Sequence[str | Path], model: str | Path, out: str | Pa
         for k, v in d.data.messages.items():
             msgs[k] = msgs.get(k, 0) + v
     return LearnSummary(
-        bags=[str(b) for b in bags], trials=learner.trials, legs=len(all_legs),
+        bags=[str(b) for b in bags],
+        trials=learner.trials,
+        legs=len(all_legs),
         reached=sum(leg.status == LegStatus.REACHED for leg in all_legs),
         timeouts=sum(leg.status == LegStatus.TIMED_OUT for leg in all_legs),
         abandoned=sum(leg.status == LegStatus.ABANDONED for leg in all_legs),
-        duration_s=float(sum(d.data.duration_s for d in drives)), wall_s=time.perf_counter() - t_wall,
-        model=str(saved), table=str(table), calibration=cal_src, intent=any(d.intent or d.goals_as_intent for d in drives),
-        notes=notes, messages=msgs)
+        duration_s=float(sum(d.data.duration_s for d in drives)),
+        wall_s=time.perf_counter() - t_wall,
+        model=str(saved),
+        table=str(table),
+        calibration=cal_src,
+        intent=any(d.intent or d.goals_as_intent for d in drives),
+        notes=notes,
+        messages=msgs,
+    )
 
 
 __all__ = ["BagError", "LearnSummary", "SpikenavError", "TABLE_FIELDS", "learn_from_bags", "table_rows"]

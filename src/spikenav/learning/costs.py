@@ -40,6 +40,7 @@ class Reading(Protocol):
     @property
     def slope_mean_rad(self) -> float: ...
 
+
 _RAW = {"current": "current_mean_A", "obstacle": "obstacle_fraction", "slope": "slope_mean_rad"}
 #: How a rule learns the blocked layer: on timeouts only, or 1 on every arrival as well.
 BLOCKED = ("timeout", "arrival")
@@ -80,8 +81,12 @@ def leg_costs(readings: Iterable[Reading], calibration: dict[str, Calibration], 
     if blocked not in BLOCKED:
         raise ValueError(f"blocked must be one of {', '.join(BLOCKED)}, not {blocked!r}")
     readings = list(readings)
-    out: Costs = {k: np.asarray(calibration[k].to_cost(np.array([getattr(r, _RAW[k]) for r in readings], np.float64)),
-                         dtype=np.float64).reshape(-1) for k in MEASURED}
+    out: Costs = {
+        k: np.asarray(
+            calibration[k].to_cost(np.array([getattr(r, _RAW[k]) for r in readings], np.float64)), dtype=np.float64
+        ).reshape(-1)
+        for k in MEASURED
+    }
     out["blocked"] = np.full(len(readings), np.nan if blocked == "timeout" else 1.0)
     return out
 

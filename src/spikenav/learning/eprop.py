@@ -103,9 +103,19 @@ _OK, _BAD_ELIGIBILITY, _BAD_NODE = 0, 1, 2
 
 
 @njit(cache=True)
-def _update(values: npt.NDArray[np.float64], in_indptr: npt.NDArray[np.int64], in_edges: npt.NDArray[np.int64],
-            edge_src: npt.NDArray[np.int64], nodes: npt.NDArray[np.int64], measured: npt.NDArray[np.float64],
-            elig: npt.NDArray[np.float64], delta: float, lo: float, hi: float, released: bool) -> int:
+def _update(
+    values: npt.NDArray[np.float64],
+    in_indptr: npt.NDArray[np.int64],
+    in_edges: npt.NDArray[np.int64],
+    edge_src: npt.NDArray[np.int64],
+    nodes: npt.NDArray[np.int64],
+    measured: npt.NDArray[np.float64],
+    elig: npt.NDArray[np.float64],
+    delta: float,
+    lo: float,
+    hi: float,
+    released: bool,
+) -> int:
     # Checks first, all of them, so a refused update changes nothing; compiled, because the
     # same checks in numpy cost more than the update itself.
     for i in range(elig.shape[0]):
@@ -186,8 +196,19 @@ def update(
         measured[:, layers.index(name)] = vals
     released = trace == "released"
     with layers.edit() as values:
-        code = _update(values, graph.in_indptr, graph.in_edges, np.ascontiguousarray(graph.edge_src, dtype=np.int64),
-                       nodes, measured, elig, delta, COST_MIN, COST_MAX, released)
+        code = _update(
+            values,
+            graph.in_indptr,
+            graph.in_edges,
+            np.ascontiguousarray(graph.edge_src, dtype=np.int64),
+            nodes,
+            measured,
+            elig,
+            delta,
+            COST_MIN,
+            COST_MAX,
+            released,
+        )
     if code == _BAD_ELIGIBILITY:
         raise EpropError("eligibility must be one finite, non-negative value per neuron")
     if code == _BAD_NODE:
@@ -196,7 +217,10 @@ def update(
         into = graph.in_edges[graph.in_indptr[timeout_node] : graph.in_indptr[timeout_node + 1]]
         b = layers["blocked"]
         if released:  # toward 10 at the timed-out waypoint's own rate, as the released networks show
-            layers.set("blocked", into, np.clip(b[into] + delta * elig[int(timeout_node)] * (COST_MAX - b[into]),
-                                                COST_MIN, COST_MAX))
+            layers.set(
+                "blocked",
+                into,
+                np.clip(b[into] + delta * elig[int(timeout_node)] * (COST_MAX - b[into]), COST_MIN, COST_MAX),
+            )
         else:
             layers.set("blocked", into, COST_MAX)

@@ -78,8 +78,9 @@ def levy_goal(
 EXPLORATIONS = ("released", "isotropic")
 
 
-def levy_steps_released(rng: np.random.Generator, n: int = 2, beta: float = LEVY_BETA,
-                        scale: float = LEVY_SCALE_WAYPOINTS) -> npt.NDArray[np.float64]:
+def levy_steps_released(
+    rng: np.random.Generator, n: int = 2, beta: float = LEVY_BETA, scale: float = LEVY_SCALE_WAYPOINTS
+) -> npt.NDArray[np.float64]:
     """``n`` independent Mantegna steps as the released ``levy_flight(2, 3)`` drew them.
 
     Each coordinate is ``scale * u / |v| ** (1 / beta)`` with ``v ~ N(0, 1)`` and ``u`` drawn
@@ -129,8 +130,15 @@ def levy_goal_released(
     raise SpikenavError(f"no reachable waypoint found by Levy flight from {graph.cell(current)}")
 
 
-def explore_goal(kind: str, graph: WaypointGraph, current: int, rng: np.random.Generator, beta: float = LEVY_BETA,
-                 scale: float = LEVY_SCALE_WAYPOINTS, allowed: npt.NDArray[np.bool_] | None = None) -> int:
+def explore_goal(
+    kind: str,
+    graph: WaypointGraph,
+    current: int,
+    rng: np.random.Generator,
+    beta: float = LEVY_BETA,
+    scale: float = LEVY_SCALE_WAYPOINTS,
+    allowed: npt.NDArray[np.bool_] | None = None,
+) -> int:
     """The next goal by exploration ``kind`` (:data:`EXPLORATIONS`).
 
     Parameters

@@ -37,13 +37,14 @@ class FillableModel(Protocol):
 _M = TypeVar("_M", bound=FillableModel)
 
 
-def fill_values(values: npt.NDArray[np.float64], in_indptr: npt.NDArray[np.int64],
-                in_edges: npt.NDArray[np.int64]) -> tuple[npt.NDArray[np.float64], int]:
+def fill_values(
+    values: npt.NDArray[np.float64], in_indptr: npt.NDArray[np.int64], in_edges: npt.NDArray[np.int64]
+) -> tuple[npt.NDArray[np.float64], int]:
     """One layer filled in (a new array) and how many delays changed."""
     out = np.array(values, dtype=np.float64, copy=True)
     changed = 0
     for i in range(len(in_indptr) - 1):
-        into = in_edges[in_indptr[i]: in_indptr[i + 1]]
+        into = in_edges[in_indptr[i] : in_indptr[i + 1]]
         vals = out[into]
         above = vals > COST_MIN
         count = int(above.sum())

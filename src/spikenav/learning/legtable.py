@@ -24,9 +24,26 @@ from spikenav.learning.costs import Costs
 from spikenav.robot.replay import MeasuredLeg
 from spikenav.robot.status import LegStatus
 
-TABLE_FIELDS = ("bag", "trial", "from_row", "from_col", "to_row", "to_col", "t0_s", "seconds", "ticks", "status",
-                "timeout", "current_A", "obstacle_fraction", "slope_rad", "cost_current", "cost_obstacle",
-                "cost_slope", "learned")
+TABLE_FIELDS = (
+    "bag",
+    "trial",
+    "from_row",
+    "from_col",
+    "to_row",
+    "to_col",
+    "t0_s",
+    "seconds",
+    "ticks",
+    "status",
+    "timeout",
+    "current_A",
+    "obstacle_fraction",
+    "slope_rad",
+    "cost_current",
+    "cost_obstacle",
+    "cost_slope",
+    "learned",
+)
 
 
 class LegRow(TypedDict):
@@ -81,8 +98,15 @@ def table_rows(rows: Sequence[LegRow], path: Path) -> str:
     ['bag', 'trial', 'from_row']
     """
     if path.suffix.lower() == ".json":
-        return json.dumps({"format": "spikenav-legs", "version": 1, "fields": list(TABLE_FIELDS), "legs": rows},
-                          indent=1, allow_nan=False, default=lambda v: None) + "\n"
+        return (
+            json.dumps(
+                {"format": "spikenav-legs", "version": 1, "fields": list(TABLE_FIELDS), "legs": rows},
+                indent=1,
+                allow_nan=False,
+                default=lambda v: None,
+            )
+            + "\n"
+        )
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=TABLE_FIELDS, lineterminator="\n")
     w.writeheader()
@@ -95,8 +119,7 @@ def _finite(v: float | None) -> float | None:
     return None if v is None or not math.isfinite(v) else float(v)
 
 
-def leg_row(bag: str, trial: int, leg: MeasuredLeg, graph: WaypointGraph, costs: Costs,
-            index: int | None) -> LegRow:
+def leg_row(bag: str, trial: int, leg: MeasuredLeg, graph: WaypointGraph, costs: Costs, index: int | None) -> LegRow:
     """The table row of one leg.
 
     Parameters
@@ -134,10 +157,19 @@ def leg_row(bag: str, trial: int, leg: MeasuredLeg, graph: WaypointGraph, costs:
     fr, fc = graph.cell(r.from_node)
     tr, tc = graph.cell(r.node)
     return {
-        "bag": bag, "trial": int(trial), "from_row": fr, "from_col": fc, "to_row": tr,
-        "to_col": tc, "t0_s": leg.t0_ns / 1e9, "seconds": r.seconds, "ticks": r.ticks,
-        "status": leg.status.label, "timeout": int(leg.status == LegStatus.TIMED_OUT),
-        "current_A": _finite(r.current_mean_A), "obstacle_fraction": _finite(r.obstacle_fraction),
+        "bag": bag,
+        "trial": int(trial),
+        "from_row": fr,
+        "from_col": fc,
+        "to_row": tr,
+        "to_col": tc,
+        "t0_s": leg.t0_ns / 1e9,
+        "seconds": r.seconds,
+        "ticks": r.ticks,
+        "status": leg.status.label,
+        "timeout": int(leg.status == LegStatus.TIMED_OUT),
+        "current_A": _finite(r.current_mean_A),
+        "obstacle_fraction": _finite(r.obstacle_fraction),
         "slope_rad": _finite(r.slope_mean_rad),
         "cost_current": _finite(costs["current"][index]) if index is not None else None,
         "cost_obstacle": _finite(costs["obstacle"][index]) if index is not None else None,

@@ -52,10 +52,17 @@ def check_rule(rule: str) -> str:
     return rule
 
 
-def apply_rule(rule: str, layers: CostLayers, graph: WaypointGraph, chain: Sequence[int],
-               costs: Mapping[str, npt.ArrayLike], elig: npt.ArrayLike,
-               delta: float = eprop.DELTA, timeout_node: int | None = None,
-               timeout_costs: dict[str, float] | None = None) -> None:
+def apply_rule(
+    rule: str,
+    layers: CostLayers,
+    graph: WaypointGraph,
+    chain: Sequence[int],
+    costs: Mapping[str, npt.ArrayLike],
+    elig: npt.ArrayLike,
+    delta: float = eprop.DELTA,
+    timeout_node: int | None = None,
+    timeout_costs: dict[str, float] | None = None,
+) -> None:
     """Move the delays of ``layers`` in place for one trial.
 
     Parameters
@@ -96,8 +103,10 @@ def apply_rule(rule: str, layers: CostLayers, graph: WaypointGraph, chain: Seque
         raise eprop.EpropError(f"learning rate delta must be finite and >= 0, got {delta!r}")
     if elig.shape != (graph.n_nodes,) or not np.all(np.isfinite(elig) & (elig >= 0)):
         raise eprop.EpropError("eligibility must be one finite, non-negative value per neuron")
-    legs = [(chain[k], chain[k + 1], {name: float(np.asarray(v, float)[k]) for name, v in costs.items()})
-            for k in range(len(chain) - 1)]
+    legs = [
+        (chain[k], chain[k + 1], {name: float(np.asarray(v, float)[k]) for name, v in costs.items()})
+        for k in range(len(chain) - 1)
+    ]
     if timeout_node is not None:
         legs.append((chain[-1], int(timeout_node), {**(timeout_costs or {}), "blocked": COST_MAX}))
     for a, b, leg in legs:
@@ -111,14 +120,17 @@ def apply_rule(rule: str, layers: CostLayers, graph: WaypointGraph, chain: Seque
             layers.set(name, np.array([edge]), min(max(d + rate * (m - d), COST_MIN), COST_MAX))
 
 
-def driven_edges_of(rule: str, graph: WaypointGraph, chain: Sequence[int],
-                    timeout_node: int | None = None) -> npt.NDArray[np.int64]:
+def driven_edges_of(
+    rule: str, graph: WaypointGraph, chain: Sequence[int], timeout_node: int | None = None
+) -> npt.NDArray[np.int64]:
     """The edges ``rule`` may move for this chain (for checks): driven legs, or every edge into an entered waypoint."""
     check_rule(rule)
     chain = [int(v) for v in chain]
     targets = chain[1:] + ([int(timeout_node)] if timeout_node is not None else [])
     if rule == "driven":
-        pairs = list(zip(chain[:-1], chain[1:])) + ([(chain[-1], int(timeout_node))] if timeout_node is not None else [])
+        pairs = list(zip(chain[:-1], chain[1:])) + (
+            [(chain[-1], int(timeout_node))] if timeout_node is not None else []
+        )
         return np.unique(np.array([graph.edge_id(a, b) for a, b in pairs], dtype=np.int64))
-    into = [graph.in_edges[graph.in_indptr[t]: graph.in_indptr[t + 1]] for t in targets]
+    into = [graph.in_edges[graph.in_indptr[t] : graph.in_indptr[t + 1]] for t in targets]
     return np.unique(np.concatenate(into)) if into else np.zeros(0, np.int64)

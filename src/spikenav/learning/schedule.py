@@ -68,8 +68,9 @@ def snapshot_files(folder: str | Path) -> dict[int, Path]:
     return dict(sorted(found.items()))
 
 
-def read_snapshots(folder: str | Path,
-                   on_file: Callable[[int], None] | None = None) -> tuple[dict[int, FillableModel], list[str]]:
+def read_snapshots(
+    folder: str | Path, on_file: Callable[[int], None] | None = None
+) -> tuple[dict[int, FillableModel], list[str]]:
     """The readable snapshots as model parts, ``{N: ModelParts}``, and one line per problem (file named).
 
     A gap in 1..max, a file that is not a network pickle, or a map unlike ``wp_1``'s (the
@@ -78,8 +79,11 @@ def read_snapshots(folder: str | Path,
     from spikenav.formats.authors.legacy import LegacyFormatError, legacy_parts
 
     files = snapshot_files(folder)
-    problems = [f"{Path(folder) / f'wp_{n}.pkl'}: missing (the snapshots jump from wp_{n - 1} to a later one)"
-                for n in range(1, max(files) + 1) if n not in files]
+    problems = [
+        f"{Path(folder) / f'wp_{n}.pkl'}: missing (the snapshots jump from wp_{n - 1} to a later one)"
+        for n in range(1, max(files) + 1)
+        if n not in files
+    ]
     models: dict[int, FillableModel] = {}
     ref: tuple[int, WaypointGraph] | None = None
     for n, path in files.items():
@@ -93,17 +97,24 @@ def read_snapshots(folder: str | Path,
         if ref is None:
             ref = (n, m.graph)
         elif not _same_map(m.graph, ref[1]):
-            problems.append(f"{path}: a map of {m.graph.n_nodes} waypoints / {m.graph.n_edges} edges "
-                            f"({m.graph.shape[0]}x{m.graph.shape[1]}), not wp_{ref[0]}.pkl's "
-                            f"{ref[1].n_nodes} / {ref[1].n_edges}")
+            problems.append(
+                f"{path}: a map of {m.graph.n_nodes} waypoints / {m.graph.n_edges} edges "
+                f"({m.graph.shape[0]}x{m.graph.shape[1]}), not wp_{ref[0]}.pkl's "
+                f"{ref[1].n_nodes} / {ref[1].n_edges}"
+            )
             continue
         models[n] = m
     return models, problems
 
 
 def _same_map(a: WaypointGraph, b: WaypointGraph) -> bool:
-    return (a.n_nodes == b.n_nodes and a.n_edges == b.n_edges and a.shape == b.shape
-            and np.array_equal(a.rowcol, b.rowcol) and np.array_equal(a.indices, b.indices))
+    return (
+        a.n_nodes == b.n_nodes
+        and a.n_edges == b.n_edges
+        and a.shape == b.shape
+        and np.array_equal(a.rowcol, b.rowcol)
+        and np.array_equal(a.indices, b.indices)
+    )
 
 
 def untrained(model: _M) -> _M:
@@ -131,12 +142,18 @@ def recover_trial(snapshot: int, before: FillableModel, after: FillableModel) ->
     visits = {int(i): int(dv[i]) for i in np.flatnonzero(dv)}
     trial = RecoveredTrial(snapshot, changed=changed, visits=visits)
     if not len(changed):
-        trial.problem = "the snapshot equals its predecessor (no delay changed)" if not visits else \
-            "visit counters changed but no delay did"
+        trial.problem = (
+            "the snapshot equals its predecessor (no delay changed)"
+            if not visits
+            else "visit counters changed but no delay did"
+        )
         return trial
     blocked = "blocked" in before.layers.names
-    bchanged = set(changed[np.abs(after.layers["blocked"][changed] - before.layers["blocked"][changed]) > TOL]) \
-        if blocked else set()
+    bchanged = (
+        set(changed[np.abs(after.layers["blocked"][changed] - before.layers["blocked"][changed]) > TOL])
+        if blocked
+        else set()
+    )
     legs = [(int(g.edge_src[e]), int(g.edge_dst[e])) for e in changed if e not in bchanged]
     timeouts = [(int(g.edge_src[e]), int(g.edge_dst[e])) for e in changed if e in bchanged]
     chain, why = _walk(legs)
@@ -152,8 +169,10 @@ def recover_trial(snapshot: int, before: FillableModel, after: FillableModel) ->
         for n in chain[1:]:
             want[n] = want.get(n, 0) + 1
         if want != visits:
-            why = (f"visit counters rose by {sum(visits.values())} on {len(visits)} waypoints, the chain enters "
-                   f"{len(chain) - 1}")
+            why = (
+                f"visit counters rose by {sum(visits.values())} on {len(visits)} waypoints, the chain enters "
+                f"{len(chain) - 1}"
+            )
     if why is not None:
         trial.problem = f"not one trial: {why} (several trials merged?)"
         return trial

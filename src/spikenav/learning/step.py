@@ -107,10 +107,19 @@ def pair_legs(costs: Costs, legs: str = "own") -> Costs:
     return {k: (np.concatenate([v[:1], v[:-1]]) if k in MEASURED else v) for k, v in costs.items()}
 
 
-def learn_trial(model: LearningModel, plan: PlanResult, start: int, reached: Iterable[NodeReading],
-                calibration: dict[str, Calibration], rule: str = "driven", delta: float = eprop.DELTA,
-                tau: float = eprop.TAU, timeout: NodeReading | None = None, timeout_node: int | None = None,
-                legs: str = "own") -> LearnedTrial:
+def learn_trial(
+    model: LearningModel,
+    plan: PlanResult,
+    start: int,
+    reached: Iterable[NodeReading],
+    calibration: dict[str, Calibration],
+    rule: str = "driven",
+    delta: float = eprop.DELTA,
+    tau: float = eprop.TAU,
+    timeout: NodeReading | None = None,
+    timeout_node: int | None = None,
+    legs: str = "own",
+) -> LearnedTrial:
     """Learn one trial into ``model.layers`` in place.
 
     Parameters
@@ -170,14 +179,31 @@ def learn_trial(model: LearningModel, plan: PlanResult, start: int, reached: Ite
     costs = pair_legs(leg_costs(reached, calibration, "timeout" if rule == "driven" else "arrival"), legs)
     if timeout is not None and timeout_node is None:
         timeout_node = int(timeout.node)
-    apply_rule(rule, model.layers, model.graph, chain, costs, elig, delta=delta, timeout_node=timeout_node,
-               timeout_costs=timeout_costs(timeout, calibration) if timeout is not None else None)
+    apply_rule(
+        rule,
+        model.layers,
+        model.graph,
+        chain,
+        costs,
+        elig,
+        delta=delta,
+        timeout_node=timeout_node,
+        timeout_costs=timeout_costs(timeout, calibration) if timeout is not None else None,
+    )
     return LearnedTrial(chain, costs, elig, timeout_node)
 
 
-def learn_drive(model: LearningModel, plan: PlanResult, start: int, drive: DriveResult,
-                calibration: dict[str, Calibration], rule: str = "driven", delta: float = eprop.DELTA,
-                tau: float = eprop.TAU, legs: str = "own") -> LearnedTrial:
+def learn_drive(
+    model: LearningModel,
+    plan: PlanResult,
+    start: int,
+    drive: DriveResult,
+    calibration: dict[str, Calibration],
+    rule: str = "driven",
+    delta: float = eprop.DELTA,
+    tau: float = eprop.TAU,
+    legs: str = "own",
+) -> LearnedTrial:
     """:func:`learn_trial` of a world's drive: its reached legs and, after a timeout, the timed-out leg.
 
     Parameters
@@ -206,7 +232,21 @@ def learn_drive(model: LearningModel, plan: PlanResult, start: int, drive: Drive
     True
     """
     reached = [v for v in drive.visits if v.reached]
-    timeout = next((v for v in drive.visits if not v.reached and int(v.node) == drive.timeout_node), None) \
-        if drive.timed_out else None
-    return learn_trial(model, plan, start, reached, calibration, rule=rule, delta=delta, tau=tau, timeout=timeout,
-                       timeout_node=drive.timeout_node if drive.timed_out else None, legs=legs)
+    timeout = (
+        next((v for v in drive.visits if not v.reached and int(v.node) == drive.timeout_node), None)
+        if drive.timed_out
+        else None
+    )
+    return learn_trial(
+        model,
+        plan,
+        start,
+        reached,
+        calibration,
+        rule=rule,
+        delta=delta,
+        tau=tau,
+        timeout=timeout,
+        timeout_node=drive.timeout_node if drive.timed_out else None,
+        legs=legs,
+    )

@@ -109,8 +109,16 @@ def _visit_rows(graph: WaypointGraph, drive: DriveResult, learned: LearnedTrial)
         r, c = graph.cell(v.node)
         cst = cost_by_node.get(int(v.node), {}) if v.reached else {}
         row = v.to_dict()
-        row.update({"row": r, "col": c, "reached": int(bool(v.reached)), "cost_current": cst.get("current"),
-                    "cost_obstacle": cst.get("obstacle"), "cost_slope": cst.get("slope")})
+        row.update(
+            {
+                "row": r,
+                "col": c,
+                "reached": int(bool(v.reached)),
+                "cost_current": cst.get("current"),
+                "cost_obstacle": cst.get("obstacle"),
+                "cost_slope": cst.get("slope"),
+            }
+        )
         rows.append(row)
     return rows
 
@@ -154,15 +162,23 @@ class Agent:
     >>> outcome, record, rows = agent.run_trial(1)  # doctest: +SKIP
     """
 
-    def __init__(self, world: TrainingWorld, model: Model, calibration: dict[str, Calibration],
-                 rng: np.random.Generator, config: TrainConfig, truth: Truth | None = None,
-                 sinks: Sequence[TrialSink] | None = None) -> None:
+    def __init__(
+        self,
+        world: TrainingWorld,
+        model: Model,
+        calibration: dict[str, Calibration],
+        rng: np.random.Generator,
+        config: TrainConfig,
+        truth: Truth | None = None,
+        sinks: Sequence[TrialSink] | None = None,
+    ) -> None:
         self.world, self.model, self.calibration, self.rng, self.config = world, model, calibration, rng, config
         self.truth = truth
         self.sinks = list(sinks or [])
         g = model.graph
-        _, self._component = connected_components(g.to_csr_matrix(np.ones(g.n_edges)), directed=True,
-                                                  connection="strong")
+        _, self._component = connected_components(
+            g.to_csr_matrix(np.ones(g.n_edges)), directed=True, connection="strong"
+        )
 
     def measurements(self, visits: Sequence[LegReading]) -> tuple[list[int], Costs]:
         """Costs in [1, 10] per reached waypoint with a waypoint rule's ``blocked = 1`` on arrival."""
@@ -175,8 +191,17 @@ class Agent:
 
     def learn(self, plan: PlanResult, start: int, drive: DriveResult) -> LearnedTrial:
         """The learning step of one drive of ``plan`` from ``start`` (:func:`spikenav.learning.step.learn_drive`)."""
-        return learn_drive(self.model, plan, start, drive, self.calibration, rule=self.config.rule,
-                           delta=self.config.delta, tau=self.config.tau, legs=self.config.eprop_legs)
+        return learn_drive(
+            self.model,
+            plan,
+            start,
+            drive,
+            self.calibration,
+            rule=self.config.rule,
+            delta=self.config.delta,
+            tau=self.config.tau,
+            legs=self.config.eprop_legs,
+        )
 
     def plan_trial(self, trial: int) -> tuple[int, int, PlanResult]:
         """The trial's start (where the robot is), its goal (the exploration's draw) and the SWP plan."""
@@ -184,8 +209,15 @@ class Agent:
         start = int(self.world.robot_node)
         allowed = self._component == self._component[start]
         planner = self.model.planner("swp", STANDARD_LAYERS)
-        goal = explore_goal(self.config.exploration or "released", g, start, self.rng, self.config.levy_beta,
-                            self.config.levy_scale, allowed=allowed)
+        goal = explore_goal(
+            self.config.exploration or "released",
+            g,
+            start,
+            self.rng,
+            self.config.levy_beta,
+            self.config.levy_scale,
+            allowed=allowed,
+        )
         try:
             return start, goal, planner.plan(start, goal)
         except NoPathError:  # cannot happen within a strongly connected component; kept for safety
@@ -212,15 +244,23 @@ class Agent:
         driven = [start] + [int(v.node) for v in drive.visits if v.reached]
         faults = drive.fault_counts()
         record: dict[str, Any] = {
-            "start": start, "goal": goal, "planned_path": plan.path, "driven_path": [g.cell(n) for n in driven],
+            "start": start,
+            "goal": goal,
+            "planned_path": plan.path,
+            "driven_path": [g.cell(n) for n in driven],
             "timed_out": int(bool(drive.timed_out)),
             "timeout_node": None if drive.timeout_node is None else int(drive.timeout_node),
-            "delay_cost": int(plan.delay_cost), "normalized_cost": float(plan.normalized_cost),
-            "spikes": int(plan.spikes), "sim_seconds": float(drive.seconds),
-            "sim_time_s": float(self.world.sim_time_s), "mse_truth": mse, "faults": faults,
+            "delay_cost": int(plan.delay_cost),
+            "normalized_cost": float(plan.normalized_cost),
+            "spikes": int(plan.spikes),
+            "sim_seconds": float(drive.seconds),
+            "sim_time_s": float(self.world.sim_time_s),
+            "mse_truth": mse,
+            "faults": faults,
         }
-        outcome = TrialOutcome(trial, start, goal, plan.nodes, driven, bool(drive.timed_out), mse,
-                               float(drive.seconds), faults)
+        outcome = TrialOutcome(
+            trial, start, goal, plan.nodes, driven, bool(drive.timed_out), mse, float(drive.seconds), faults
+        )
         visit_rows = _visit_rows(g, drive, learned)
         for sink in self.sinks:
             sink.trial(self.model, plan, driven, drive)

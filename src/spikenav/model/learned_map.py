@@ -62,7 +62,9 @@ class Model:
         self._costmaps: dict = {}
         self._planners: dict = {}
         self._fast: dict = {}  # (layers, delay_resolution) -> swp.event.fastplan.FastPlan (default SWP plan)
-        self._fast_default: FastPlan | GoalPlan | NoGoalPlan | None = None  # the same for layers=None, delay_resolution=1
+        self._fast_default: FastPlan | GoalPlan | NoGoalPlan | None = (
+            None  # the same for layers=None, delay_resolution=1
+        )
 
     def __repr__(self) -> str:
         return f"Model({self.graph!r}, layers={list(self.layers.names)})"
@@ -215,8 +217,9 @@ class Model:
                 raise PlannerError(f"backend {backend!r} simulates the SWP; planner {planner!r} has no backends")
             if options:
                 raise PlannerError(f"options {sorted(options)} are not supported with backend {backend!r}")
-            return backends.plan(self.graph, self.costmap(layers, delay_resolution), s, g, backend=backend,
-                                 readout=readout)
+            return backends.plan(
+                self.graph, self.costmap(layers, delay_resolution), s, g, backend=backend, readout=readout
+            )
         if planner == "swp":
             options = {"readout": readout, **options}
         return self.planner(planner, layers, delay_resolution, **options).plan(s, g)
@@ -266,8 +269,17 @@ class Model:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def grid(cls, rows: int, cols: int, spacing_m: float = 5.0, removed=(), origin=None, rotation_deg: float = 0.0,
-             layers: Sequence[str] = STANDARD_LAYERS, meta: dict | None = None) -> Model:
+    def grid(
+        cls,
+        rows: int,
+        cols: int,
+        spacing_m: float = 5.0,
+        removed=(),
+        origin=None,
+        rotation_deg: float = 0.0,
+        layers: Sequence[str] = STANDARD_LAYERS,
+        meta: dict | None = None,
+    ) -> Model:
         """An untrained model (every layer 1) on a grid."""
         graph = WaypointGraph.grid(rows, cols, spacing_m, removed=removed, origin=origin, rotation_deg=rotation_deg)
         return cls(graph, CostLayers(graph.n_edges, layers), meta=meta)

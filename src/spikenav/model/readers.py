@@ -78,8 +78,15 @@ def import_legacy(path: str | Path) -> Model:
     return Model.from_parts(legacy_parts(path))
 
 
-def model_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
-                   downsample: int = 1, costs: str = "metric", inflation=None) -> Model:
+def model_from_map(
+    path: str | Path,
+    unknown: str = "blocked",
+    layer: str = "occupancy",
+    masks=(),
+    downsample: int = 1,
+    costs: str = "metric",
+    inflation=None,
+) -> Model:
     r"""Import a Nav2 map_server map (YAML + image) as a grid model (``spikenav import-map``).
 
     Parameters are those of :func:`spikenav.formats.nav2.gridmodel.grid_from_map`: ``unknown``

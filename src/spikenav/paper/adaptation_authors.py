@@ -33,8 +33,15 @@ def edge_cells(graph, e: int) -> list[list[int]]:
     return [list(graph.cell(int(graph.edge_src[e]))), list(graph.cell(int(graph.indices[e])))]
 
 
-def adaptation(paths: Sequence[str | Path], start=ROUTE[0], goal=ROUTE[1], readout: str = "legacy",
-               top: int = 10, layers=LEGACY_QUERY, models=None) -> dict:
+def adaptation(
+    paths: Sequence[str | Path],
+    start=ROUTE[0],
+    goal=ROUTE[1],
+    readout: str = "legacy",
+    top: int = 10,
+    layers=LEGACY_QUERY,
+    models=None,
+) -> dict:
     """Plan ``start -> goal`` on each network and diff consecutive combined maps.
 
     Parameters
@@ -55,7 +62,9 @@ def adaptation(paths: Sequence[str | Path], start=ROUTE[0], goal=ROUTE[1], reado
     if len(paths) < 2:
         raise AdaptationError("give the network before the update and at least one after")
     models = models or [import_legacy(p) for p in paths]
-    names = [Path(p).name if Path(p).parent.name in ("", ".") else f"{Path(p).parent.name}/{Path(p).name}" for p in paths]
+    names = [
+        Path(p).name if Path(p).parent.name in ("", ".") else f"{Path(p).parent.name}/{Path(p).name}" for p in paths
+    ]
     for name, m in zip(names[1:], models[1:]):
         if not same_graph(m, models[0]):
             raise AdaptationError(f"{name} has other waypoints or edges than {names[0]}")
@@ -63,8 +72,16 @@ def adaptation(paths: Sequence[str | Path], start=ROUTE[0], goal=ROUTE[1], reado
     nets = []
     for name, m in zip(names, models):
         r = m.plan(start, goal, layers=layers, planner="swp", readout=readout)
-        nets.append({"file": name, "path": [list(c) for c in r.path], "nodes": list(r.nodes),
-                     "normalized_cost": r.normalized_cost, "length_m": r.length_m, "delay_cost": r.delay_cost})
+        nets.append(
+            {
+                "file": name,
+                "path": [list(c) for c in r.path],
+                "nodes": list(r.nodes),
+                "normalized_cost": r.normalized_cost,
+                "length_m": r.length_m,
+                "delay_cost": r.delay_cost,
+            }
+        )
     g = models[0].graph
     changes = []
     for (na, a), (nb, b) in zip(zip(names, models), zip(names[1:], models[1:])):
@@ -73,15 +90,34 @@ def adaptation(paths: Sequence[str | Path], start=ROUTE[0], goal=ROUTE[1], reado
         order = np.argsort(-np.abs(d), kind="stable")[: max(int(top), 0)]
         raw_a = np.stack([a.layers[n] for n in layers])
         raw_b = np.stack([b.layers[n] for n in layers])
-        largest = [{"edge": edge_cells(g, e), "before": float(va[e]), "after": float(vb[e]), "change": float(d[e]),
-                    "layer_changes": {n: float(raw_b[k, e] - raw_a[k, e]) for k, n in enumerate(layers)}}
-                   for e in order if d[e] != 0]
-        changes.append({"from": na, "to": nb, "n_changed": int(np.count_nonzero(d)),
-                        "max_abs_change": float(np.abs(d).max()), "mean_abs_change": float(np.abs(d).mean()),
-                        "largest": largest, "delta": d.tolist()})
+        largest = [
+            {
+                "edge": edge_cells(g, e),
+                "before": float(va[e]),
+                "after": float(vb[e]),
+                "change": float(d[e]),
+                "layer_changes": {n: float(raw_b[k, e] - raw_a[k, e]) for k, n in enumerate(layers)},
+            }
+            for e in order
+            if d[e] != 0
+        ]
+        changes.append(
+            {
+                "from": na,
+                "to": nb,
+                "n_changed": int(np.count_nonzero(d)),
+                "max_abs_change": float(np.abs(d).max()),
+                "mean_abs_change": float(np.abs(d).mean()),
+                "largest": largest,
+                "delta": d.tolist(),
+            }
+        )
     ps = [tuple(map(tuple, n["path"])) for n in nets]
     return {
-        "start": list(start), "goal": list(goal), "readout": readout, "layers": layers,
+        "start": list(start),
+        "goal": list(goal),
+        "readout": readout,
+        "layers": layers,
         "networks": nets,
         "changes": changes,
         "paths_differ": any(p != q for p, q in zip(ps, ps[1:])),

@@ -41,8 +41,18 @@ def choose_route(model: Model, rng: np.random.Generator, min_steps: int = 6) -> 
     return best[0], best[1]
 
 
-def run_adaptation(world, model: Model, calibration, start: int, goal: int, updates: int = 2, seed: int = 0,
-                   obstacle_radius_m: float = 0.6, config: TrainConfig | None = None, rule: str = "text") -> dict:
+def run_adaptation(
+    world,
+    model: Model,
+    calibration,
+    start: int,
+    goal: int,
+    updates: int = 2,
+    seed: int = 0,
+    obstacle_radius_m: float = 0.6,
+    config: TrainConfig | None = None,
+    rule: str = "text",
+) -> dict:
     """Run the experiment on a copy of ``model`` (the world gets the obstacle; clear it after).
 
     ``rule`` is the learning step's rule (:data:`spikenav.learning.rules.RULES`; default
@@ -67,23 +77,31 @@ def run_adaptation(world, model: Model, calibration, start: int, goal: int, upda
         after = model.costmap(STANDARD_LAYERS).values
         delta = after - before
         top = np.argsort(-np.abs(delta))[:10]
-        changes.append({
-            "edges_changed": int(np.count_nonzero(np.abs(delta) > 1e-9)),
-            "max_abs_change": float(np.abs(delta).max()),
-            "largest": [{"from": list(g.cell(g.edge_src[e])), "to": list(g.cell(g.indices[e])), "change": float(delta[e])}
-                        for e in top if abs(delta[e]) > 1e-9],
-            "per_edge": delta.tolist(),
-        })
+        changes.append(
+            {
+                "edges_changed": int(np.count_nonzero(np.abs(delta) > 1e-9)),
+                "max_abs_change": float(np.abs(delta).max()),
+                "largest": [
+                    {"from": list(g.cell(g.edge_src[e])), "to": list(g.cell(g.indices[e])), "change": float(delta[e])}
+                    for e in top
+                    if abs(delta[e]) > 1e-9
+                ],
+                "per_edge": delta.tolist(),
+            }
+        )
         drives.append({"timed_out": bool(drive.timed_out), "obstacle_pct": _obstacle_pct(drive)})
         plan = planner().plan(start, goal)
         paths.append(plan.path)
     world.clear_scenario()
     obstacle_cell = list(g.cell(obstacle_node))
     return {
-        "start": list(g.cell(start)), "goal": list(g.cell(goal)), "obstacle": obstacle_cell,
+        "start": list(g.cell(start)),
+        "goal": list(g.cell(goal)),
+        "obstacle": obstacle_cell,
         "paths": [[list(p) for p in path] for path in paths],
         "avoids_obstacle": [obstacle_cell not in [list(p) for p in path] for path in paths],
-        "changes": changes, "drives": drives,
+        "changes": changes,
+        "drives": drives,
     }
 
 

@@ -26,9 +26,16 @@ def reproduce_all(aldrich: Path | None = None, rrt_seeds: int = 3) -> dict:
 
     if aldrich is not None:
         aldrich = Path(aldrich)
-        found = {k: Located(aldrich / rel, "given") for k, rel in
-                 (("network", "fixed_wgts.pkl"), ("chkpt", "chkpt.pkl"), ("adaptive", "adaptive"), ("routes", "routes"))
-                 if (aldrich / rel).exists()}
+        found = {
+            k: Located(aldrich / rel, "given")
+            for k, rel in (
+                ("network", "fixed_wgts.pkl"),
+                ("chkpt", "chkpt.pkl"),
+                ("adaptive", "adaptive"),
+                ("routes", "routes"),
+            )
+            if (aldrich / rel).exists()
+        }
     else:
         found = {k: loc for k in ("network", "chkpt", "adaptive", "routes") if (loc := locate(k)) is not None}
     if "network" not in found:
@@ -36,8 +43,11 @@ def reproduce_all(aldrich: Path | None = None, rrt_seeds: int = 3) -> dict:
 
         raise DataError("the authors' learned network fixed_wgts.pkl is not here; run `spikenav data fetch`")
     model = import_legacy(found["network"].path)
-    out = {"model": model, "sources": {k: {"path": str(v.path), "source": v.source} for k, v in found.items()},
-           "table2": run_table2(model, readout="legacy", rrt_seeds=rrt_seeds)}
+    out = {
+        "model": model,
+        "sources": {k: {"path": str(v.path), "source": v.source} for k, v in found.items()},
+        "table2": run_table2(model, readout="legacy", rrt_seeds=rrt_seeds),
+    }
     if "routes" in found:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # unusable logs are listed in _meta.skipped

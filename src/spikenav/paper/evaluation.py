@@ -41,8 +41,17 @@ PlannerSpec = str | tuple[str, dict[str, Any]] | NamedSpec
 PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
 
 PAPER_N_PAIRS = paper.TABLE2_N_PAIRS
-DEFAULT_PLANNERS = ("swp", "astar", "astar_admissible", "astar_legacy", "rrtstar", "rrtstar_legacy", "naive", "dijkstra",
-                    "dstar_lite")
+DEFAULT_PLANNERS = (
+    "swp",
+    "astar",
+    "astar_admissible",
+    "astar_legacy",
+    "rrtstar",
+    "rrtstar_legacy",
+    "naive",
+    "dijkstra",
+    "dstar_lite",
+)
 
 
 def uniform_costmap(costmap: CostMap) -> CostMap:
@@ -201,14 +210,26 @@ def evaluate_pairs(
     if not keep_per_pair:
         for row in out.values():
             row.pop("per_pair", None)
-    out["_meta"] = {"n_pairs": int(len(S)), "min_grid_distance": int(min_grid_distance), "layers": list(costmap.layers),
-                    "delay_resolution": int(costmap.delay_resolution), "reference": reference,
-                    "test": "paired two-sided t-test (scipy.stats.ttest_rel), Bonferroni over the compared planners"}
+    out["_meta"] = {
+        "n_pairs": int(len(S)),
+        "min_grid_distance": int(min_grid_distance),
+        "layers": list(costmap.layers),
+        "delay_resolution": int(costmap.delay_resolution),
+        "reference": reference,
+        "test": "paired two-sided t-test (scipy.stats.ttest_rel), Bonferroni over the compared planners",
+    }
     return out
 
 
-def _evaluate_one(graph: WaypointGraph, costmap: CostMap, model: Model | None, name: str, opts: dict[str, Any],
-                  S: npt.NDArray[np.int64], G: npt.NDArray[np.int64]) -> dict[str, Any]:
+def _evaluate_one(
+    graph: WaypointGraph,
+    costmap: CostMap,
+    model: Model | None,
+    name: str,
+    opts: dict[str, Any],
+    S: npt.NDArray[np.int64],
+    G: npt.NDArray[np.int64],
+) -> dict[str, Any]:
     """One planner's row of :func:`evaluate_pairs`: its paths for all pairs, scored on ``costmap``."""
     t0 = time.perf_counter()
     # A planner may search with finer delays (e.g. the SWP at resolution 10); every path
@@ -225,8 +246,16 @@ def _evaluate_one(graph: WaypointGraph, costmap: CostMap, model: Model | None, n
     return row
 
 
-def _scored_row(graph: WaypointGraph, search: CostMap, costmap: CostMap, name: str, opts: dict[str, Any],
-                S: npt.NDArray[np.int64], G: npt.NDArray[np.int64], t0: float) -> dict[str, Any]:
+def _scored_row(
+    graph: WaypointGraph,
+    search: CostMap,
+    costmap: CostMap,
+    name: str,
+    opts: dict[str, Any],
+    S: npt.NDArray[np.int64],
+    G: npt.NDArray[np.int64],
+    t0: float,
+) -> dict[str, Any]:
     """One planner's paths searched on ``search``, scored on ``costmap`` (seconds since ``t0``)."""
     batch = run_planner(graph, search, name, S, G, **opts)
     scores = batch.score(graph, costmap)
@@ -258,8 +287,15 @@ def add_pvalues(rows: dict, reference: str = "swp", metrics=("length_m", "normal
         rows[k]["ttest"] = {m: {kk: tests[m][kk] for kk in ("t", "p", "n", "n_comparisons")} for m in metrics}
 
 
-def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, rrt_seeds: int = 3,
-                     layers: Iterable[str] | None = None, min_grid_distance: int = 2, keep_per_pair: bool = False) -> dict:
+def reproduce_table2(
+    model,
+    readout: str = "legacy",
+    delay_resolution: int = 1,
+    rrt_seeds: int = 3,
+    layers: Iterable[str] | None = None,
+    min_grid_distance: int = 2,
+    keep_per_pair: bool = False,
+) -> dict:
     """The paper's Table II settings plus the corrected planners, as a JSON-serialisable dict.
 
     Rows (keys) follow the paper's columns: ``swp`` (readout ``readout``, delays at
@@ -316,16 +352,27 @@ def reproduce_table2(model, readout: str = "legacy", delay_resolution: int = 1, 
         for r in rows.values():
             r.pop("per_pair", None)
     rows["_meta"] = {
-        "n_pairs": int(len(S)), "paper_n_pairs": PAPER_N_PAIRS, "min_grid_distance": int(min_grid_distance),
-        "layers": list(costmap.layers), "delay_resolution": int(delay_resolution), "readout": readout,
+        "n_pairs": int(len(S)),
+        "paper_n_pairs": PAPER_N_PAIRS,
+        "min_grid_distance": int(min_grid_distance),
+        "layers": list(costmap.layers),
+        "delay_resolution": int(delay_resolution),
+        "readout": readout,
         "rrt_seeds": int(rrt_seeds),
         "test": "paired two-sided t-test vs swp (scipy.stats.ttest_rel), Bonferroni over the compared rows",
     }
     return rows
 
 
-def _table2_rows(graph: WaypointGraph, costmap: CostMap, cm10: CostMap, S: npt.NDArray[np.int64],
-                 G: npt.NDArray[np.int64], readout: str, rrt_seeds: int) -> dict[str, Any]:
+def _table2_rows(
+    graph: WaypointGraph,
+    costmap: CostMap,
+    cm10: CostMap,
+    S: npt.NDArray[np.int64],
+    G: npt.NDArray[np.int64],
+    readout: str,
+    rrt_seeds: int,
+) -> dict[str, Any]:
     """Every row of :func:`reproduce_table2`, each planner's paths scored on the trained map."""
     rows: dict[str, Any] = {}
 
@@ -347,14 +394,18 @@ def _table2_rows(graph: WaypointGraph, costmap: CostMap, cm10: CostMap, S: npt.N
         rr = dict(seeds[0])
         Ls = [s["length_m"] for s in seeds]
         Cs = [s["normalized_cost"] for s in seeds]
-        rr.update({
-            "length_m": float(np.mean(Ls)), "normalized_cost": float(np.mean(Cs)),
-            "length_m_seed_sd": float(np.std(Ls, ddof=1)) if len(Ls) > 1 else 0.0,
-            "normalized_cost_seed_sd": float(np.std(Cs, ddof=1)) if len(Cs) > 1 else 0.0,
-            "seeds": list(range(int(rrt_seeds))),
-            "per_seed": {"length_m": Ls, "normalized_cost": Cs, "seconds": [s["seconds"] for s in seeds]},
-            "seconds": float(time.perf_counter() - t0), "seconds_per_seed": float((time.perf_counter() - t0) / len(seeds)),
-        })
+        rr.update(
+            {
+                "length_m": float(np.mean(Ls)),
+                "normalized_cost": float(np.mean(Cs)),
+                "length_m_seed_sd": float(np.std(Ls, ddof=1)) if len(Ls) > 1 else 0.0,
+                "normalized_cost_seed_sd": float(np.std(Cs, ddof=1)) if len(Cs) > 1 else 0.0,
+                "seeds": list(range(int(rrt_seeds))),
+                "per_seed": {"length_m": Ls, "normalized_cost": Cs, "seconds": [s["seconds"] for s in seeds]},
+                "seconds": float(time.perf_counter() - t0),
+                "seconds_per_seed": float((time.perf_counter() - t0) / len(seeds)),
+            }
+        )
         rows["rrtstar"] = rr
     run("rrtstar_textbook", "rrtstar", costmap, seed=0)
     run("swp_causal", "swp", costmap, readout="causal")

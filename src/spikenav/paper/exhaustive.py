@@ -32,8 +32,15 @@ from spikenav.planners._common import find_edge
 TREE_PLANNERS = ("swp", "dijkstra", "naive")
 
 #: Columns of a per-source row.
-COLUMNS = ("count", "sum_length_m", "sum_normalized_cost", "sum_delay_cost", "sum_length_m_sq",
-           "sum_normalized_cost_sq", "unreachable")
+COLUMNS = (
+    "count",
+    "sum_length_m",
+    "sum_normalized_cost",
+    "sum_delay_cost",
+    "sum_length_m_sq",
+    "sum_normalized_cost_sq",
+    "unreachable",
+)
 
 DEFAULT_CHUNK = 64
 
@@ -63,14 +70,17 @@ def check_planners(planners: Sequence[str]) -> tuple[str, ...]:
         raise ExhaustiveError("give at least one planner")
     for p in planners:
         if p not in TREE_PLANNERS:
-            raise ExhaustiveError(f"exhaustive evaluation supports the tree planners {', '.join(TREE_PLANNERS)}; "
-                                  f"{p!r} plans pair by pair (evaluate it with `spikenav evaluate --model` on a smaller map)")
+            raise ExhaustiveError(
+                f"exhaustive evaluation supports the tree planners {', '.join(TREE_PLANNERS)}; "
+                f"{p!r} plans pair by pair (evaluate it with `spikenav evaluate --model` on a smaller map)"
+            )
     return planners
 
 
 @njit(cache=True)
-def _source_row(indptr, indices, rowcol, elen, values, delays, source, parent, reached, mgd, accL, accC, accD,
-                done, stack, out):
+def _source_row(
+    indptr, indices, rowcol, elen, values, delays, source, parent, reached, mgd, accL, accC, accD, done, stack, out
+):
     n = indptr.shape[0] - 1
     for v in range(n):
         done[v] = False
@@ -135,8 +145,24 @@ def _rows(indptr, indices, rowcol, elen, values, delays, sources, parents, reach
         accD = np.empty(n, np.int64)
         done = np.empty(n, np.bool_)
         stack = np.empty(n, np.int64)
-        _source_row(indptr, indices, rowcol, elen, values, delays, sources[q], parents[q], reached[q], mgd,
-                    accL, accC, accD, done, stack, out[q])
+        _source_row(
+            indptr,
+            indices,
+            rowcol,
+            elen,
+            values,
+            delays,
+            sources[q],
+            parents[q],
+            reached[q],
+            mgd,
+            accL,
+            accC,
+            accD,
+            done,
+            stack,
+            out[q],
+        )
 
 
 def map_arrays(graph, costmap) -> dict:
@@ -205,8 +231,19 @@ def chunk_rows(arrays: dict, planner: str, sources: np.ndarray, min_grid_distanc
         reached = np.isfinite(dist)
     out = np.zeros((len(sources), len(COLUMNS)))
     if len(sources):
-        _rows(a["indptr"], a["indices"], a["rowcol"], a["elen"], a["values"], a["delays"], sources,
-              np.ascontiguousarray(parents), np.ascontiguousarray(reached), int(min_grid_distance), out)
+        _rows(
+            a["indptr"],
+            a["indices"],
+            a["rowcol"],
+            a["elen"],
+            a["values"],
+            a["delays"],
+            sources,
+            np.ascontiguousarray(parents),
+            np.ascontiguousarray(reached),
+            int(min_grid_distance),
+            out,
+        )
     return out
 
 
@@ -269,12 +306,18 @@ def source_chunks(n_nodes: int, chunk_size: int = DEFAULT_CHUNK) -> list[np.ndar
     if int(chunk_size) < 1:
         raise ExhaustiveError(f"chunk size must be >= 1, got {chunk_size}")
     ids = np.arange(int(n_nodes), dtype=np.int64)
-    return [ids[i:i + int(chunk_size)] for i in range(0, len(ids), int(chunk_size))]
+    return [ids[i : i + int(chunk_size)] for i in range(0, len(ids), int(chunk_size))]
 
 
-def evaluate_exhaustive(graph, costmap, planners: Sequence[str] = TREE_PLANNERS, min_grid_distance: int = 2,
-                        chunk_size: int = DEFAULT_CHUNK, client=None,
-                        on_chunk: Callable[[int, int], None] | None = None) -> dict:
+def evaluate_exhaustive(
+    graph,
+    costmap,
+    planners: Sequence[str] = TREE_PLANNERS,
+    min_grid_distance: int = 2,
+    chunk_size: int = DEFAULT_CHUNK,
+    client=None,
+    on_chunk: Callable[[int, int], None] | None = None,
+) -> dict:
     """Every ordered pair at Chebyshev distance >= ``min_grid_distance``, per tree planner.
 
     Parameters
@@ -321,17 +364,23 @@ def evaluate_exhaustive(graph, costmap, planners: Sequence[str] = TREE_PLANNERS,
         from distributed import as_completed
 
         shared = client.scatter(arrays, broadcast=True)
-        futures = {client.submit(chunk_rows, shared, p, chunks[i], int(min_grid_distance), pure=False, retries=2): (p, i)
-                   for p, i in jobs}
+        futures = {
+            client.submit(chunk_rows, shared, p, chunks[i], int(min_grid_distance), pure=False, retries=2): (p, i)
+            for p, i in jobs
+        }
         for done, fut in enumerate(as_completed(futures), 1):
             parts[futures[fut]] = fut.result()
             if on_chunk:
                 on_chunk(done, total)
     out = {p: merge_rows(np.concatenate([parts[(p, i)] for i in range(len(chunks))])) for p in planners}
     out["_meta"] = {
-        "n_nodes": int(graph.n_nodes), "n_pairs": int(out[planners[0]]["n"] + out[planners[0]]["unreachable"]),
-        "min_grid_distance": int(min_grid_distance), "chunk_size": int(chunk_size), "n_chunks": len(chunks),
-        "layers": list(costmap.layers), "delay_resolution": int(costmap.delay_resolution),
+        "n_nodes": int(graph.n_nodes),
+        "n_pairs": int(out[planners[0]]["n"] + out[planners[0]]["unreachable"]),
+        "min_grid_distance": int(min_grid_distance),
+        "chunk_size": int(chunk_size),
+        "n_chunks": len(chunks),
+        "layers": list(costmap.layers),
+        "delay_resolution": int(costmap.delay_resolution),
         "method": "per-source shortest-path tree sums, merged with math.fsum (schedule-independent)",
     }
     return out
@@ -361,7 +410,9 @@ def synthetic_model(grid: int, seed: int = 0):
 
     if int(grid) < 2:
         raise ExhaustiveError(f"--grid must be >= 2, got {grid}")
-    model = Model.grid(int(grid), int(grid), meta={"source": "spikenav synthetic", "grid": int(grid), "seed": int(seed)})
+    model = Model.grid(
+        int(grid), int(grid), meta={"source": "spikenav synthetic", "grid": int(grid), "seed": int(seed)}
+    )
     rng = np.random.default_rng(int(seed))
     dst = model.graph.indices
     for name in STANDARD_LAYERS:

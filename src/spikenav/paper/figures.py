@@ -35,8 +35,11 @@ def fig3_paths(model, start=None, goal=None, readout: str = "legacy") -> dict:
         if layer not in model.layers:
             continue
         r = model.plan(start, goal, layers=[layer], planner="swp", readout=readout)
-        out["paths"][layer] = {"path": [list(c) for c in r.path], "normalized_cost": r.normalized_cost,
-                               "length_m": r.length_m}
+        out["paths"][layer] = {
+            "path": [list(c) for c in r.path],
+            "normalized_cost": r.normalized_cost,
+            "length_m": r.length_m,
+        }
     return out
 
 
@@ -46,9 +49,13 @@ def fig3(model, info: dict, title: str | None = None):
 
     values = model.costmap(list(LEGACY_QUERY)).values
     paths = [(f"min {k}", [tuple(c) for c in v["path"]], PATH_COLORS[k]) for k, v in info["paths"].items()]
-    return plot_costmap(model.graph, values, paths,
-                        title or f"combined cost map; paths {tuple(info['start'])} -> {tuple(info['goal'])}",
-                        label="mean incoming combined cost")
+    return plot_costmap(
+        model.graph,
+        values,
+        paths,
+        title or f"combined cost map; paths {tuple(info['start'])} -> {tuple(info['goal'])}",
+        label="mean incoming combined cost",
+    )
 
 
 def wave_gif(model, start, goal, out_gif, readout: str = "legacy"):

@@ -47,8 +47,13 @@ def checkpoint_files(directory: str | Path) -> list[tuple[int, Path]]:
 
 def same_graph(a, b) -> bool:
     ga, gb = a.graph, b.graph
-    return (ga.n_nodes == gb.n_nodes and ga.n_edges == gb.n_edges and np.array_equal(ga.rowcol, gb.rowcol)
-            and np.array_equal(ga.indptr, gb.indptr) and np.array_equal(ga.indices, gb.indices))
+    return (
+        ga.n_nodes == gb.n_nodes
+        and ga.n_edges == gb.n_edges
+        and np.array_equal(ga.rowcol, gb.rowcol)
+        and np.array_equal(ga.indptr, gb.indptr)
+        and np.array_equal(ga.indices, gb.indices)
+    )
 
 
 def learning_curve(directory: str | Path, layers=LEGACY_QUERY, rounded: bool = False) -> dict:
@@ -88,5 +93,12 @@ def learning_curve(directory: str | Path, layers=LEGACY_QUERY, rounded: bool = F
         v = pick(m.costmap(list(layers)))
         trials.append(n)
         mse.append(float(np.mean((v - ref_values) ** 2)))
-    return {"trials": trials, "mse": mse, "reference": ref_path.name, "layers": list(layers),
-            "n_edges": int(ref.graph.n_edges), "rounded": bool(rounded), "skipped": skipped}
+    return {
+        "trials": trials,
+        "mse": mse,
+        "reference": ref_path.name,
+        "layers": list(layers),
+        "n_edges": int(ref.graph.n_edges),
+        "rounded": bool(rounded),
+        "skipped": skipped,
+    }

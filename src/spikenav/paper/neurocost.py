@@ -93,8 +93,15 @@ def survey(model, layers=None, min_grid_distance: int = 1, progress=None) -> Neu
         return float(np.mean(xs)) if xs else float("nan")
 
     return NeuroCost(
-        pairs=len(spikes), unreachable=unreachable, layers=list(model.costmap(layers).layers),
-        min_grid_distance=int(min_grid_distance), swp_spikes_mean=mean(spikes), swp_synaptic_events_mean=mean(events),
-        swp_steps_mean=mean(steps), astar_edge_relaxations_mean=mean(relax), astar_expansions_mean=mean(expand),
-        neurons=model.graph.n_nodes, synapses=model.graph.n_edges,
+        pairs=len(spikes),
+        unreachable=unreachable,
+        layers=list(model.costmap(layers).layers),
+        min_grid_distance=int(min_grid_distance),
+        swp_spikes_mean=mean(spikes),
+        swp_synaptic_events_mean=mean(events),
+        swp_steps_mean=mean(steps),
+        astar_edge_relaxations_mean=mean(relax),
+        astar_expansions_mean=mean(expand),
+        neurons=model.graph.n_nodes,
+        synapses=model.graph.n_edges,
     )

@@ -20,8 +20,12 @@ def _hops(graph, sources: np.ndarray) -> np.ndarray:
     """(len(sources), n) fewest edges between nodes, direction ignored (inf: not connected)."""
     from scipy.sparse.csgraph import shortest_path
 
-    return shortest_path(graph.to_csr_matrix(np.ones(graph.n_edges)), directed=False, unweighted=True,
-                         indices=np.asarray(sources, np.int64))
+    return shortest_path(
+        graph.to_csr_matrix(np.ones(graph.n_edges)),
+        directed=False,
+        unweighted=True,
+        indices=np.asarray(sources, np.int64),
+    )
 
 
 def pair_distance(graph, a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -68,14 +72,18 @@ def all_pairs(graph, min_grid_distance: int = 2) -> tuple[np.ndarray, np.ndarray
     if int(min_grid_distance) < 1:
         raise QueryError(f"the minimum grid distance must be >= 1, got {min_grid_distance}")
     if graph.n_nodes > MAX_ALL_PAIRS_NODES:
-        raise QueryError(f"this map has {graph.n_nodes} waypoints: all {graph.n_nodes * (graph.n_nodes - 1)} ordered "
-                         f"pairs are too many to evaluate one by one; sample some (evaluate --pairs N), or evaluate "
-                         f"them all from shortest-path trees (evaluate --scheduler serial)")
+        raise QueryError(
+            f"this map has {graph.n_nodes} waypoints: all {graph.n_nodes * (graph.n_nodes - 1)} ordered "
+            f"pairs are too many to evaluate one by one; sample some (evaluate --pairs N), or evaluate "
+            f"them all from shortest-path trees (evaluate --scheduler serial)"
+        )
     if graph.is_grid():
         rc = graph.rowcol.astype(np.int32)  # row blocks: no n x n x 2 temporary
         far = np.empty((graph.n_nodes, graph.n_nodes), bool)
         for i in range(0, graph.n_nodes, 512):
-            far[i:i + 512] = np.max(np.abs(rc[i:i + 512, None, :] - rc[None, :, :]), axis=-1) >= int(min_grid_distance)
+            far[i : i + 512] = np.max(np.abs(rc[i : i + 512, None, :] - rc[None, :, :]), axis=-1) >= int(
+                min_grid_distance
+            )
     else:
         far = _hops(graph, np.arange(graph.n_nodes)) >= int(min_grid_distance)
     s, g = np.nonzero(far)

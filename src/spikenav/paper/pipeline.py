@@ -44,20 +44,34 @@ def _strip(row: dict) -> dict:
 
 #: Extra Table II rows the demo shows: the SWP at delay resolution 10 (closer to the float
 #: optimum) and the released A* that produced the paper's A* row.
-EXTRA_TABLE2: tuple[NamedSpec, ...] = (("swp_res10", "swp", {"delay_resolution": 10}), ("astar_legacy", "astar_legacy", {}))
+EXTRA_TABLE2: tuple[NamedSpec, ...] = (
+    ("swp_res10", "swp", {"delay_resolution": 10}),
+    ("astar_legacy", "astar_legacy", {}),
+)
 
 
-def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2, extra=(), pairs=None,
-               progress=None) -> dict:
+def table2_for(model, planners=TABLE_PLANNERS, min_grid_distance: int = 2, extra=(), pairs=None, progress=None) -> dict:
     """Table II on ``model``: all ordered pairs at grid distance >= ``min_grid_distance`` (or ``pairs``);
     ``progress(key)`` is called after each planner.
     """
-    return evaluate_pairs(model, planners=list(planners) + list(extra), min_grid_distance=min_grid_distance,
-                          pairs=pairs, progress=progress)
+    return evaluate_pairs(
+        model,
+        planners=list(planners) + list(extra),
+        min_grid_distance=min_grid_distance,
+        pairs=pairs,
+        progress=progress,
+    )
 
 
-def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | None = None,
-             log: Callable[[str], None] = lambda s: None, on_trial=None, world: str = "park") -> dict:
+def run_demo(
+    out: str | Path,
+    quick: bool = False,
+    seed: int = 0,
+    trials: int | None = None,
+    log: Callable[[str], None] = lambda s: None,
+    on_trial=None,
+    world: str = "park",
+) -> dict:
     """Train in ``out/run_seed{seed}_{trials}trials`` (resumed if it exists), evaluate, report into ``out``.
 
     ``world``: where to learn and drive (``run_{world}_seed...`` for a world other than the park).
@@ -66,11 +80,20 @@ def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | 
     out = Path(out).resolve()
     n_trials = trials if trials is not None else (8 if quick else 350)
     run = out / (f"run_seed{seed}_{n_trials}trials" if world == "park" else f"run_{world}_seed{seed}_{n_trials}trials")
-    log(f"training {n_trials} trials in the simulated park (seed {seed})" if world == "park"
-        else f"training {n_trials} trials in the {world} world (seed {seed})")
+    log(
+        f"training {n_trials} trials in the simulated park (seed {seed})"
+        if world == "park"
+        else f"training {n_trials} trials in the {world} world (seed {seed})"
+    )
     t = time.perf_counter()
-    train(run, TrainConfig(trials=n_trials, seed=seed, world=world), resume=(run / "config.json").exists(), trials=n_trials,
-          seed=seed, on_trial=on_trial)
+    train(
+        run,
+        TrainConfig(trials=n_trials, seed=seed, world=world),
+        resume=(run / "config.json").exists(),
+        trials=n_trials,
+        seed=seed,
+        on_trial=on_trial,
+    )
     train_s = time.perf_counter() - t
     authors = None
     from spikenav.formats.authors.data import locate
@@ -96,7 +119,9 @@ def run_demo(out: str | Path, quick: bool = False, seed: int = 0, trials: int | 
     return results
 
 
-def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None] = lambda s: None) -> tuple[dict, dict]:
+def evaluate_run(
+    run: str | Path, quick: bool = False, log: Callable[[str], None] = lambda s: None
+) -> tuple[dict, dict]:
     """Every experiment on a finished training run.
 
     Returns ``(results, full)``: ``results`` is what ``results.json`` holds (planner rows
@@ -110,7 +135,9 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
 
     run = Path(run)
     if not (run / "model.npz").exists() or not (run / "config.json").exists():
-        raise RunError(f"{run} is not a finished training run (no model.npz/config.json); run `spikenav train --out {run}`")
+        raise RunError(
+            f"{run} is not a finished training run (no model.npz/config.json); run `spikenav train --out {run}`"
+        )
     from spikenav.runs.folder import read_run_config
 
     saved, config, calibration = read_run_config(run, TrainConfig, Calibration)  # checked, one-line errors
@@ -149,21 +176,35 @@ def evaluate_run(run: str | Path, quick: bool = False, log: Callable[[str], None
     results = {
         "table1": {k: _strip(v) for k, v in table1.items()},
         "table2": {k: _strip(v) for k, v in table2.items() if not k.startswith("_")},
-        "adaptation": {k: v for k, v in adaptation.items() if k != "changes"} | {
-            "changes": [{k: v for k, v in c.items() if k != "per_edge"} for c in adaptation["changes"]]},
+        "adaptation": {k: v for k, v in adaptation.items() if k != "changes"}
+        | {"changes": [{k: v for k, v in c.items() if k != "per_edge"} for c in adaptation["changes"]]},
         "learning": learning,
         "training": training,
         "paper": {"table1": paper.TABLE1, "table2": paper.TABLE2},
-        "settings": {"run": str(run), "seed": config.seed, "trials": config.trials, "world": config.world, "quick": quick,
-                     "routes": n_routes, "layers": list(STANDARD_LAYERS), "table2_min_grid_distance": 2,
-                     "table1_min_grid_distance": 3, "timings": timings},
+        "settings": {
+            "run": str(run),
+            "seed": config.seed,
+            "trials": config.trials,
+            "world": config.world,
+            "quick": quick,
+            "routes": n_routes,
+            "layers": list(STANDARD_LAYERS),
+            "table2_min_grid_distance": 2,
+            "table1_min_grid_distance": 3,
+            "timings": timings,
+        },
     }
     full = {"table1": table1, "table2": table2, "adaptation": adaptation, "model": model, "run": run}
     return results, full
 
 
-def report_run(run: str | Path, out: str | Path, quick: bool = False, log: Callable[[str], None] = lambda s: None,
-               authors: dict | None = None) -> dict:
+def report_run(
+    run: str | Path,
+    out: str | Path,
+    quick: bool = False,
+    log: Callable[[str], None] = lambda s: None,
+    authors: dict | None = None,
+) -> dict:
     """Evaluate a finished run and write ``out/index.html``, figures and ``out/results.json``.
 
     ``authors`` (from :func:`spikenav.paper.authors.reproduce_all`) adds the

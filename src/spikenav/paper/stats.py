@@ -69,13 +69,15 @@ def ttest_vs(reference, other, n_comparisons: int = 1, paired: bool = True) -> d
             res = _st.ttest_ind(b, a, equal_var=False)
             t, p = float(res.statistic), float(res.pvalue)
         out = {"n_reference": int(len(a)), "n_other": int(len(b))}
-    out.update({
-        "t": t,
-        "p": p,
-        "p_value": bonferroni(p, n_comparisons) if np.isfinite(p) else math.nan,
-        "paired": bool(paired),
-        "n_comparisons": int(n_comparisons),
-    })
+    out.update(
+        {
+            "t": t,
+            "p": p,
+            "p_value": bonferroni(p, n_comparisons) if np.isfinite(p) else math.nan,
+            "paired": bool(paired),
+            "n_comparisons": int(n_comparisons),
+        }
+    )
     return out
 
 
@@ -92,8 +94,14 @@ def confidence_interval(x, level: float = DEFAULT_LEVEL) -> tuple[float, float, 
     return (m, m - half, m + half)
 
 
-def cost_vs_distance(reference_lengths, per_pair_costs, thresholds: Sequence[float] | None = None,
-                     level: float = DEFAULT_LEVEL, confidence: float | None = None, n_points: int = 40) -> dict:
+def cost_vs_distance(
+    reference_lengths,
+    per_pair_costs,
+    thresholds: Sequence[float] | None = None,
+    level: float = DEFAULT_LEVEL,
+    confidence: float | None = None,
+    n_points: int = 40,
+) -> dict:
     """Mean cost of the pairs whose reference length is at least ``x``, with CI bands.
 
     This is the paper's "cost vs minimum path length" figure: for each threshold ``x`` keep the
@@ -122,7 +130,9 @@ def cost_vs_distance(reference_lengths, per_pair_costs, thresholds: Sequence[flo
         fin = ref[np.isfinite(ref)]
         thresholds = np.unique(np.quantile(fin, np.linspace(0, 0.95, n_points))) if len(fin) else []
     thr = np.asarray(thresholds, dtype=np.float64).reshape(-1)
-    costs: Mapping[str, np.ndarray] = per_pair_costs if isinstance(per_pair_costs, Mapping) else {"cost": per_pair_costs}
+    costs: Mapping[str, np.ndarray] = (
+        per_pair_costs if isinstance(per_pair_costs, Mapping) else {"cost": per_pair_costs}
+    )
     out: dict = {"thresholds": thr.tolist(), "n": [int(np.sum(ref >= x)) for x in thr], "level": level}
     for key, c in costs.items():
         c = np.asarray(c, dtype=np.float64).reshape(-1)
@@ -131,5 +141,7 @@ def cost_vs_distance(reference_lengths, per_pair_costs, thresholds: Sequence[flo
         rows = [confidence_interval(c[ref >= x], level) for x in thr]
         out[key] = {"mean": [r[0] for r in rows], "low": [r[1] for r in rows], "high": [r[2] for r in rows]}
     if not isinstance(per_pair_costs, Mapping):
-        out.update({"x": out["thresholds"], "mean": out["cost"]["mean"], "lo": out["cost"]["low"], "hi": out["cost"]["high"]})
+        out.update(
+            {"x": out["thresholds"], "mean": out["cost"]["mean"], "lo": out["cost"]["low"], "hi": out["cost"]["high"]}
+        )
     return out

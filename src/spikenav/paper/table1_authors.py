@@ -66,9 +66,15 @@ from spikenav.formats.authors.routes import (
 from spikenav.paper import published as paper
 
 #: Table I's columns as printed and reported: (key of a planner's row, label).
-T1_COLUMNS = (("length_m", "Path length (m)"), ("paper_current", "Current drawn (paper formula)"),
-              ("obstacle_pct", "Obstacles (%)"), ("slope_deg", "Slope (deg)"), ("normalized_cost", "Normalized cost"),
-              ("mean_current_A", "Mean current (A)"), ("charge_As", "Charge (A s)"))
+T1_COLUMNS = (
+    ("length_m", "Path length (m)"),
+    ("paper_current", "Current drawn (paper formula)"),
+    ("obstacle_pct", "Obstacles (%)"),
+    ("slope_deg", "Slope (deg)"),
+    ("normalized_cost", "Normalized cost"),
+    ("mean_current_A", "Mean current (A)"),
+    ("charge_As", "Charge (A s)"),
+)
 
 #: Table I's planner labels: the routes are the authors' drives, so their SWP is theirs, not ours.
 T1_LABELS = {"rrtstar": "RRT*", "astar": "A*", "swp": "SWP (authors')"}
@@ -80,10 +86,12 @@ METRICS = ("length_m", "normalized_cost", "paper_current", "mean_current_A", "ch
 
 
 #: The tests ``reproduce_table1`` runs: name -> description.
-TESTS = {"released": "two-sample two-sided t-test (scipy.stats.ttest_ind) SWP vs each planner, per column; "
-                     "Bonferroni x2 (the released analysis)",
-         "paired": "paired two-sided t-test (scipy.stats.ttest_rel, same routes) SWP vs each planner, per column; "
-                   "Bonferroni x2"}
+TESTS = {
+    "released": "two-sample two-sided t-test (scipy.stats.ttest_ind) SWP vs each planner, per column; "
+    "Bonferroni x2 (the released analysis)",
+    "paired": "paired two-sided t-test (scipy.stats.ttest_rel, same routes) SWP vs each planner, per column; "
+    "Bonferroni x2",
+}
 
 
 def route_metrics(log: RouteLog, model, include_start: bool = True, layers=LEGACY_QUERY) -> dict:
@@ -102,8 +110,12 @@ def route_metrics(log: RouteLog, model, include_start: bool = True, layers=LEGAC
     sec, n_cur, amps = col("seconds"), col("current_readings"), col("current_sum_amps")
     blocked, ticks = col("blocked_ticks"), col("control_ticks")
     slope, n_slope = col("slope_sum_rad"), col("slope_readings")
-    for name, total in (("current_sum_amps", amps.sum()), ("current_readings", n_cur.sum()),
-                        ("control_ticks", ticks.sum()), ("slope_readings", n_slope.sum())):
+    for name, total in (
+        ("current_sum_amps", amps.sum()),
+        ("current_readings", n_cur.sum()),
+        ("control_ticks", ticks.sum()),
+        ("slope_readings", n_slope.sum()),
+    ):
         if not total > 0:
             raise RouteLogError(f"{log.path.name}: sum of {name} is zero over the route")
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -139,8 +151,9 @@ def ttest_bonferroni(a, b, n_comparisons: int, test: str = "released") -> float 
     return float(bonferroni(p, n_comparisons)) if np.isfinite(p) else None
 
 
-def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool = True, test: str = "released",
-                     variants: bool = True) -> dict:
+def reproduce_table1(
+    model, routes: str | Path | RouteSet, include_start: bool = True, test: str = "released", variants: bool = True
+) -> dict:
     """Table I from route logs.
 
     Parameters
@@ -190,20 +203,24 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
         routes = read_route_logs(routes, model.graph, planners=PREFIXES)
     if not routes.logs:
         first = f" (first: {routes.skipped[0][0]}: {routes.skipped[0][1]})" if routes.skipped else ""
-        raise RouteLogError(f"no usable route logs in {source}: "
-                            f"{len(routes.skipped)} skipped{first}")
+        raise RouteLogError(f"no usable route logs in {source}: {len(routes.skipped)} skipped{first}")
     skipped = [{"file": f, "reason": r} for f, r in routes.skipped]
     by_pair, files, later = _drives(routes, model, include_start, skipped)
     complete = sorted(p for p, d in by_pair.items() if all(k in d for k in PLANNERS))
-    incomplete = [{"start": list(p[0]), "goal": list(p[1]), "planners": sorted(by_pair[p])}
-                  for p in sorted(by_pair) if p not in complete]
+    incomplete = [
+        {"start": list(p[0]), "goal": list(p[1]), "planners": sorted(by_pair[p])}
+        for p in sorted(by_pair)
+        if p not in complete
+    ]
     cols = {k: {m: np.array([by_pair[p][k][m] for p in complete], float) for m in METRICS} for k in PLANNERS}
     table: dict[str, Any] = {k: _planner_row(k, cols, len(complete), test) for k in PLANNERS}
     table["_meta"] = {
         "repeats": _repeats(complete, later, files),
         "ignored_dirs": list(getattr(routes, "ignored_dirs", [])),
-        "routes": [{"start": list(p[0]), "goal": list(p[1]), "files": files[p], **{k: by_pair[p][k] for k in PLANNERS}}
-                   for p in complete],
+        "routes": [
+            {"start": list(p[0]), "goal": list(p[1]), "files": files[p], **{k: by_pair[p][k] for k in PLANNERS}}
+            for p in complete
+        ],
         "skipped": skipped,
         "incomplete_pairs": incomplete,
         "paper": {"n": paper.TABLE1_N_ROUTES, **paper.TABLE1},
@@ -222,8 +239,19 @@ def reproduce_table1(model, routes: str | Path | RouteSet, include_start: bool =
 
 
 Pair = tuple[tuple[int, int], tuple[int, int]]
-_ROW_KEYS = ("n", "length_m", "normalized_cost", "p_value", "p_values", "paper_current", "mean_current_A", "charge_As",
-             "obstacle_pct", "slope_deg", "significant")
+_ROW_KEYS = (
+    "n",
+    "length_m",
+    "normalized_cost",
+    "p_value",
+    "p_values",
+    "paper_current",
+    "mean_current_A",
+    "charge_As",
+    "obstacle_pct",
+    "slope_deg",
+    "significant",
+)
 
 
 def _skip(skipped: list[dict[str, str]], log: RouteLog, reason: str) -> None:
@@ -232,8 +260,11 @@ def _skip(skipped: list[dict[str, str]], log: RouteLog, reason: str) -> None:
     warnings.warn(f"skipped route log {log.path.name}: {reason}", RouteLogWarning, stacklevel=4)
 
 
-def _drives(routes: RouteSet, model: Any, include_start: bool, skipped: list[dict[str, str]]) -> tuple[
-        dict[Pair, dict[str, dict[str, Any]]], dict[Pair, dict[str, str]], dict[Pair, dict[str, list[dict[str, Any]]]]]:
+def _drives(
+    routes: RouteSet, model: Any, include_start: bool, skipped: list[dict[str, str]]
+) -> tuple[
+    dict[Pair, dict[str, dict[str, Any]]], dict[Pair, dict[str, str]], dict[Pair, dict[str, list[dict[str, Any]]]]
+]:
     """Each usable log's metrics by (start, goal) and planner: the first drive, its file, the later drives."""
     by_pair: dict[Pair, dict[str, dict[str, Any]]] = {}
     files: dict[Pair, dict[str, str]] = {}
@@ -290,8 +321,11 @@ def _variants(model, routes: RouteSet, include_start: bool, test: str, table: di
     out: dict[str, Any] = {}
     variants: tuple[tuple[str, dict[str, Any]], ...] = (
         (f"start record {'dropped' if include_start else 'kept'}", {"include_start": not include_start, "test": test}),
-        ("paired tests" if test != "paired" else "released test",
-         {"include_start": include_start, "test": "released" if test == "paired" else "paired"}))
+        (
+            "paired tests" if test != "paired" else "released test",
+            {"include_start": include_start, "test": "released" if test == "paired" else "paired"},
+        ),
+    )
     for name, kw in variants:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # already reported by the main table
@@ -305,24 +339,32 @@ def _variants(model, routes: RouteSet, include_start: bool, test: str, table: di
             marks = [sorted(m for m in r[k]["significant"] if m in PAPER_COLUMNS) for r in (table, alt)]
             if marks[0] != marks[1]:
                 differs.append({"planner": k, "column": "significant", "this": marks[0], "variant": marks[1]})
-        out[name] = {"settings": {"include_start_record": kw["include_start"], "test": TESTS[kw["test"]]},
-                     "rows": {k: {**{m: alt[k][m] for m in PAPER_COLUMNS}, "significant": alt[k]["significant"]}
-                              for k in PLANNERS},
-                     "differs": differs}
+        out[name] = {
+            "settings": {"include_start_record": kw["include_start"], "test": TESTS[kw["test"]]},
+            "rows": {
+                k: {**{m: alt[k][m] for m in PAPER_COLUMNS}, "significant": alt[k]["significant"]} for k in PLANNERS
+            },
+            "differs": differs,
+        }
     return out
 
 
 def _repeats(complete, later, files) -> dict:
     """How many routes (of the table) were driven more than once, and the later drives' figures."""
-    logs = [{"file": files[p][k], "planner": k, "later_drives": len(later[p][k])}
-            for p in complete for k in PLANNERS if later.get(p, {}).get(k)]
+    logs = [
+        {"file": files[p][k], "planner": k, "later_drives": len(later[p][k])}
+        for p in complete
+        for k in PLANNERS
+        if later.get(p, {}).get(k)
+    ]
     rows = {}
     for k in PLANNERS:
         ms = [m for p in complete for m in later.get(p, {}).get(k, [])]
         rows[k] = {"n_drives": len(ms), **{m: (float(np.mean([d[m] for d in ms])) if ms else None) for m in METRICS}}
     return {
-        "n_routes_with_repeats": len({(tuple(p[0]), tuple(p[1])) for p in complete
-                                      if any(later.get(p, {}).get(k) for k in PLANNERS)}),
+        "n_routes_with_repeats": len(
+            {(tuple(p[0]), tuple(p[1])) for p in complete if any(later.get(p, {}).get(k) for k in PLANNERS)}
+        ),
         "n_logs_with_repeats": len(logs),
         "logs": logs,
         "later_drives": rows,

@@ -50,8 +50,14 @@ def random_routes(model: Model, n: int, rng: np.random.Generator, min_grid_dista
     return routes
 
 
-def drive_routes(world, model: Model, routes: list[RouteSpec], planners=DEFAULT_PLANNERS, layers=None,
-                 planner_options: dict | None = None) -> dict:
+def drive_routes(
+    world,
+    model: Model,
+    routes: list[RouteSpec],
+    planners=DEFAULT_PLANNERS,
+    layers=None,
+    planner_options: dict | None = None,
+) -> dict:
     """Plan each route with each planner on ``model``, drive it in ``world``, measure.
 
     Returns
@@ -89,8 +95,11 @@ def drive_routes(world, model: Model, routes: list[RouteSpec], planners=DEFAULT_
             entry[m] = float(np.nanmean(row[m])) if row[m] else float("nan")
         entry["p_values"] = {}
         for m in METRICS:
-            entry["p_values"][m] = (None if name == "swp" or "swp" not in per
-                                  else ttest_vs(per["swp"][m], row[m], n_comp, paired=True)["p_value"])
+            entry["p_values"][m] = (
+                None
+                if name == "swp" or "swp" not in per
+                else ttest_vs(per["swp"][m], row[m], n_comp, paired=True)["p_value"]
+            )
         entry["p_value"] = entry["p_values"]["normalized_cost"]
         entry["per_route"] = {m: [float(v) for v in row[m]] for m in METRICS}
         entry["paths"] = [[list(p) for p in path] for path in row["paths"]]

@@ -27,10 +27,17 @@ def rows_beside_paper(result: dict) -> list[dict]:
         if key.startswith("_") or not isinstance(row, dict) or "normalized_cost" not in row:
             continue
         pub = paper.TABLE2.get(key, {})
-        rows.append({"planner": paper.LABELS.get(key, key), "n": row.get("n"),
-                     "length_m": row.get("length_m"), "paper length_m": pub.get("length_m"),
-                     "normalized_cost": row.get("normalized_cost"), "paper normalized_cost": pub.get("normalized_cost"),
-                     "p_value": row.get("p_value")})
+        rows.append(
+            {
+                "planner": paper.LABELS.get(key, key),
+                "n": row.get("n"),
+                "length_m": row.get("length_m"),
+                "paper length_m": pub.get("length_m"),
+                "normalized_cost": row.get("normalized_cost"),
+                "paper normalized_cost": pub.get("normalized_cost"),
+                "p_value": row.get("p_value"),
+            }
+        )
     return rows
 
 

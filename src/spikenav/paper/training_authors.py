@@ -39,8 +39,9 @@ from spikenav.model import Model
 RANGE_TOL = 1e-6
 
 
-def trial_traces(before, after, trial: RecoveredTrial, tau: float = TAU,
-                 delta: float = DELTA) -> tuple[np.ndarray | None, str | None, bool]:
+def trial_traces(
+    before, after, trial: RecoveredTrial, tau: float = TAU, delta: float = DELTA
+) -> tuple[np.ndarray | None, str | None, bool]:
     """Eligibility per neuron for ``trial`` on the network ``before`` (or why not), and whether the
     SWP's path is the chain driven.
     """
@@ -56,14 +57,21 @@ def trial_traces(before, after, trial: RecoveredTrial, tau: float = TAU,
         rate = (d1 - d0) / (COST_MAX - d0) / delta if d0 < COST_MAX else float("nan")
         k = round(math.log(rate) / math.log(1 - 1 / tau)) if rate > 0 else -1
         if k < 0 or abs((1 - 1 / tau) ** k - rate) > 1e-9:
-            return None, (f"the timed-out leg's blocked change {d1 - d0:.6g} is not delta e (10 - D) for any "
-                          f"trace e = (1 - 1/tau)^k"), same_path
+            return (
+                None,
+                (
+                    f"the timed-out leg's blocked change {d1 - d0:.6g} is not delta e (10 - D) for any "
+                    f"trace e = (1 - 1/tau)^k"
+                ),
+                same_path,
+            )
         goal_time = int(plan.first_spike[trial.chain[-1]]) + k
     return eligibility(plan.first_spike, goal_time, tau), None, same_path
 
 
-def explains(rule: str, before, after, trial: RecoveredTrial, elig: np.ndarray, delta: float = DELTA,
-             implied: dict | None = None) -> str | None:
+def explains(
+    rule: str, before, after, trial: RecoveredTrial, elig: np.ndarray, delta: float = DELTA, implied: dict | None = None
+) -> str | None:
     """None when ``rule`` explains the trial's change; else why not (one line). ``implied``
     collects the implied leg costs, ``{layer: {edge: [m, ...]}}``, of an explained change.
     """
@@ -107,8 +115,9 @@ def explains(rule: str, before, after, trial: RecoveredTrial, elig: np.ndarray, 
     return None
 
 
-def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = DELTA, on_trial=None,
-                   implied: dict | None = None) -> dict:
+def check_schedule(
+    folder, rules=tuple(RULES), tau: float = TAU, delta: float = DELTA, on_trial=None, implied: dict | None = None
+) -> dict:
     """Recover and check the schedule in ``folder`` (``wps/``); see the module docstring.
 
     Returns ``{"snapshots", "problems", "trials": [...], "explained": {rule: n}, "unexplained":
@@ -136,8 +145,11 @@ def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = 
             same += bool(same_path)
             row["same_path"] = bool(same_path)
             for r in rules:
-                row["rules"][r] = why if elig is None else explains(r, before, after, t, elig, delta,
-                                                                    implied if r == rules[0] else None)
+                row["rules"][r] = (
+                    why
+                    if elig is None
+                    else explains(r, before, after, t, elig, delta, implied if r == rules[0] else None)
+                )
         for r in rules:
             why = row["rules"].get(r, t.problem)
             if why is None:
@@ -145,10 +157,18 @@ def check_schedule(folder, rules=tuple(RULES), tau: float = TAU, delta: float = 
             else:
                 unexplained[r].append({"snapshot": t.snapshot, "why": why})
         rows.append(row)
-    return {"snapshots": len(models), "transitions": len(trials), "problems": problems, "trials": rows,
-            "explained": explained, "unexplained": unexplained,
-            "timeouts": sum(1 for t in trials if t.ok and t.timeout_node is not None), "same_path": same,
-            "models": models, "recovered": trials}
+    return {
+        "snapshots": len(models),
+        "transitions": len(trials),
+        "problems": problems,
+        "trials": rows,
+        "explained": explained,
+        "unexplained": unexplained,
+        "timeouts": sum(1 for t in trials if t.ok and t.timeout_node is not None),
+        "same_path": same,
+        "models": models,
+        "recovered": trials,
+    }
 
 
 def check_fill_in(last, fixed=None, chkpt=None) -> dict:
@@ -181,9 +201,13 @@ def match_log(rows: list[dict], log: list) -> dict:
         driven = reached + ([tuple(r["timeout"])] if r["timeout"] else [])
         path = [tuple(c) for c in path]
         # A timed-out trial's log line holds the part reached; a completed one the planned path.
-        if reached and (path == reached or path[:len(driven)] == driven):
+        if reached and (path == reached or path[: len(driven)] == driven):
             matched += 1
         elif first_bad is None:
-            first_bad = {"log_trial": k + 1, "snapshot": r["snapshot"], "log": [list(c) for c in path],
-                         "recovered": [list(c) for c in driven]}
+            first_bad = {
+                "log_trial": k + 1,
+                "snapshot": r["snapshot"],
+                "log": [list(c) for c in path],
+                "recovered": [list(c) for c in driven],
+            }
     return {"log_trials": len(log), "matched": matched, "first_mismatch": first_bad}

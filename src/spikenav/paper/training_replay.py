@@ -69,17 +69,29 @@ def check_same_waypoints(world_graph, schedule_graph) -> None:
         raise ScheduleError(f"the world has {a.n_nodes} waypoints, the schedule's network {b.n_nodes}")
     for k in range(a.n_nodes):
         if tuple(a.rowcol[k]) != tuple(b.rowcol[k]):
-            raise ScheduleError(f"waypoint {k} is {tuple(int(x) for x in a.rowcol[k])} in the world, "
-                                f"{tuple(int(x) for x in b.rowcol[k])} in the schedule")
+            raise ScheduleError(
+                f"waypoint {k} is {tuple(int(x) for x in a.rowcol[k])} in the world, "
+                f"{tuple(int(x) for x in b.rowcol[k])} in the schedule"
+            )
     if a.n_edges != b.n_edges or not np.array_equal(a.indices, b.indices):
-        first = next((k for k in range(a.n_nodes)
-                      if not np.array_equal(a.neighbours(k), b.neighbours(k))), 0)
-        raise ScheduleError(f"the neighbours of waypoint {tuple(int(x) for x in a.rowcol[first])} differ "
-                            f"between the world and the schedule")
+        first = next((k for k in range(a.n_nodes) if not np.array_equal(a.neighbours(k), b.neighbours(k))), 0)
+        raise ScheduleError(
+            f"the neighbours of waypoint {tuple(int(x) for x in a.rowcol[first])} differ "
+            f"between the world and the schedule"
+        )
 
 
-def replay_schedule(world, model, trials, calibration, rule: str = "driven", replan: bool = False,
-                    tau: float = eprop.TAU, delta: float = eprop.DELTA, on_trial=None) -> dict:
+def replay_schedule(
+    world,
+    model,
+    trials,
+    calibration,
+    rule: str = "driven",
+    replan: bool = False,
+    tau: float = eprop.TAU,
+    delta: float = eprop.DELTA,
+    on_trial=None,
+) -> dict:
     """Drive and learn every trial in ``world`` (``model`` updated in place); counts of what happened."""
     timeouts = replanned_same = 0
     for k, t in enumerate(trials):
@@ -111,9 +123,17 @@ def _r(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.corrcoef(a, b)[0, 1]) if len(a) > 2 and a.std() > 0 and b.std() > 0 else float("nan")
 
 
-def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = "driven", replan: bool = False,
-                           table2: bool = True, on_step=None, keep_models: bool = False,
-                           target: str = "implied") -> dict:
+def cross_validated_replay(
+    schedule,
+    seed: int = 0,
+    folds: int = 3,
+    rule: str = "driven",
+    replan: bool = False,
+    table2: bool = True,
+    on_step=None,
+    keep_models: bool = False,
+    target: str = "implied",
+) -> dict:
     """Fit on k-1 folds of the waypoints, replay, score on the held-back fold (see the module docstring).
 
     ``schedule``: a ``wps/`` folder or what :func:`load_schedule` returned. With ``keep_models``
@@ -134,30 +154,62 @@ def cross_validated_replay(schedule, seed: int = 0, folds: int = 3, rule: str = 
     held: dict[str, tuple[list[Any], list[Any]]] = {k: ([], []) for k in ("current", "obstacle", "slope")}
     per_fold, models = [], []
     for f, part in enumerate(parts):
-        world = make_aldrich(seed=seed, network=last_path, holdout=tuple(int(v) for v in part),
-                             targets=targets if target == "implied" else None)
+        world = make_aldrich(
+            seed=seed,
+            network=last_path,
+            holdout=tuple(int(v) for v in part),
+            targets=targets if target == "implied" else None,
+        )
         check_same_waypoints(world.graph, g)
-        model = Model(world.graph, CostLayers(world.graph.n_edges, STANDARD_LAYERS),
-                      meta={"source": "replay", "seed": seed, "fold": f, "eprop_rule": rule})
-        stats = replay_schedule(world, model, trials, world.spec.calibration(), rule=rule, replan=replan,
-                                on_trial=(lambda n, f=f: on_step(f, n)) if on_step else None)
+        model = Model(
+            world.graph,
+            CostLayers(world.graph.n_edges, STANDARD_LAYERS),
+            meta={"source": "replay", "seed": seed, "fold": f, "eprop_rule": rule},
+        )
+        stats = replay_schedule(
+            world,
+            model,
+            trials,
+            world.spec.calibration(),
+            rule=rule,
+            replan=replan,
+            on_trial=(lambda n, f=f: on_step(f, n)) if on_step else None,
+        )
         into_fold = np.isin(g.edge_dst, part)
         row = {"fold": f, "waypoints": len(part), **stats, "r": {}}
         for k in held:
             h, fit = authors_driven & into_fold, authors_driven & ~into_fold
             held[k][0].append(model.layers[k][h])
             held[k][1].append(real[k][h])
-            row["r"][k] = {"fitted": _r(model.layers[k][fit], real[k][fit]), "held_back": _r(model.layers[k][h], real[k][h]),
-                           "n_fitted": int(fit.sum()), "n_held_back": int(h.sum())}
+            row["r"][k] = {
+                "fitted": _r(model.layers[k][fit], real[k][fit]),
+                "held_back": _r(model.layers[k][h], real[k][h]),
+                "n_fitted": int(fit.sum()),
+                "n_held_back": int(h.sum()),
+            }
         if table2 and f == 0:  # one map is enough for Table II (each takes minutes)
             filled = model.fill_unlearned()
             row["table2"] = {"filled_in": table2_rows(filled), "before_fill_in": table2_rows(model)}
         per_fold.append(row)
         if keep_models:
             models.append(model)
-    pooled = {k: {"held_back": _r(np.concatenate(v[0]), np.concatenate(v[1])),
-                  "fitted": float(np.nanmean([r["r"][k]["fitted"] for r in per_fold])),
-                  "n_held_back": int(sum(len(x) for x in v[0]))} for k, v in held.items()}
-    return {"seed": seed, "folds": folds, "rule": rule, "replan": replan, "trials": len(trials), "target": target,
-            "authors_driven_edges": int(authors_driven.sum()), "r": pooled, "per_fold": per_fold,
-            **({"models": models} if keep_models else {})}
+    pooled = {
+        k: {
+            "held_back": _r(np.concatenate(v[0]), np.concatenate(v[1])),
+            "fitted": float(np.nanmean([r["r"][k]["fitted"] for r in per_fold])),
+            "n_held_back": int(sum(len(x) for x in v[0])),
+        }
+        for k, v in held.items()
+    }
+    return {
+        "seed": seed,
+        "folds": folds,
+        "rule": rule,
+        "replan": replan,
+        "trials": len(trials),
+        "target": target,
+        "authors_driven_edges": int(authors_driven.sum()),
+        "r": pooled,
+        "per_fold": per_fold,
+        **({"models": models} if keep_models else {}),
+    }

@@ -24,9 +24,17 @@ from spikenav.worlds.aldrich.fit import driven_edges, node_means
 #: Layers compared with the authors' map (blocked is set by timeouts, not by a reading).
 COMPARED = ("current", "obstacle", "slope")
 #: Table II with the paper's settings: planner key -> (planner, options) as evaluate runs them.
-PAPER_TABLE2: dict[str, tuple[str, dict[str, Any]]] = {"swp": ("swp", {"readout": "legacy"}), "astar": ("astar_legacy", {}), "naive": ("naive", {"legacy": True})}
+PAPER_TABLE2: dict[str, tuple[str, dict[str, Any]]] = {
+    "swp": ("swp", {"readout": "legacy"}),
+    "astar": ("astar_legacy", {}),
+    "naive": ("naive", {"legacy": True}),
+}
 #: Table I planners: the paper's RRT*, A* and SWP as the released code ran them.
-PAPER_TABLE1: dict[str, tuple[str, dict[str, Any]]] = {"rrtstar": ("rrtstar", {}), "astar": ("astar_legacy", {}), "swp": ("swp", {"readout": "legacy"})}
+PAPER_TABLE1: dict[str, tuple[str, dict[str, Any]]] = {
+    "rrtstar": ("rrtstar", {}),
+    "astar": ("astar_legacy", {}),
+    "swp": ("swp", {"readout": "legacy"}),
+}
 
 
 def layer_correlations(model, real_model) -> dict:
@@ -48,7 +56,9 @@ def layer_correlations(model, real_model) -> dict:
         into a waypoint by the same step, so that is every map it learns. It is the r of the
         authors' layer with its own mean per waypoint (the conditional mean maximises r).
     """
-    if model.graph.n_edges != real_model.graph.n_edges or not np.array_equal(model.graph.indices, real_model.graph.indices):
+    if model.graph.n_edges != real_model.graph.n_edges or not np.array_equal(
+        model.graph.indices, real_model.graph.indices
+    ):
         from spikenav.worlds.park.config import WorldError
 
         raise WorldError("the model was not learned on the Aldrich twin (its graph differs from the authors')")
@@ -61,8 +71,11 @@ def layer_correlations(model, real_model) -> dict:
         r = float(np.corrcoef(a, b)[0, 1]) if both.sum() > 2 and a.std() > 0 and b.std() > 0 else float("nan")
         g = real_model.graph
         per_node = node_means(g.edge_dst, real[k], both, g.n_nodes)[g.edge_dst][both]
-        ceiling = (float(np.corrcoef(per_node, b)[0, 1]) if both.sum() > 2 and per_node.std() > 0 and b.std() > 0
-                   else float("nan"))
+        ceiling = (
+            float(np.corrcoef(per_node, b)[0, 1])
+            if both.sum() > 2 and per_node.std() > 0 and b.std() > 0
+            else float("nan")
+        )
         out[k] = {"r": r, "n_edges": int(both.sum()), "ceiling_r": ceiling}
     return out
 
@@ -73,8 +86,10 @@ def table2_rows(model, min_grid_distance: int = 2) -> dict:
 
     specs = [(k, name, dict(opts)) for k, (name, opts) in PAPER_TABLE2.items()]
     res = evaluate_pairs(model, planners=specs, min_grid_distance=min_grid_distance, keep_per_pair=False)
-    rows = {k: {m: res[k][m] for m in ("n", "length_m", "normalized_cost")} | {"paper": dict(paper.TABLE2[k])}
-            for k in PAPER_TABLE2}
+    rows = {
+        k: {m: res[k][m] for m in ("n", "length_m", "normalized_cost")} | {"paper": dict(paper.TABLE2[k])}
+        for k in PAPER_TABLE2
+    }
     return rows
 
 
@@ -134,8 +149,11 @@ def table1_rows(run: str | Path, n_routes: int = 25, routes: str = "paper") -> d
     planners = list(PAPER_TABLE1)
     opts = {k: o for k, (_, o) in PAPER_TABLE1.items() if o}
     res = _drive(world, model, specs, planners, opts)
-    return {k: {m: res[k][m] for m in ("n", "length_m", "normalized_cost", "obstacle_pct", "slope_deg", "timeouts")}
-            | {"paper": dict(paper.TABLE1[k])} for k in planners}
+    return {
+        k: {m: res[k][m] for m in ("n", "length_m", "normalized_cost", "obstacle_pct", "slope_deg", "timeouts")}
+        | {"paper": dict(paper.TABLE1[k])}
+        for k in planners
+    }
 
 
 def _drive(world, model, specs, planners, opts):
@@ -190,19 +208,46 @@ def compare_run(run: str | Path, table1: bool = True) -> dict:
     for key, row in table2_rows(model).items():
         name, opts = PAPER_TABLE2[key]
         for m in ("length_m", "normalized_cost"):
-            rows.append({"table": "II", "planner": paper.LABELS.get(key, key), "key": key, "metric": m,
-                         "twin": row[m], "paper": row["paper"][m], "diff_pct": _pct(row[m], row["paper"][m]),
-                         "source": f"{run / 'model.npz'}: {row['n']} ordered pairs, planner {name} {opts or ''}".rstrip()})
-    filled = [{"planner": paper.LABELS.get(key, key), "key": key, "metric": m, "filled_in": row[m],
-               "learned": next(r["twin"] for r in rows if r["key"] == key and r["metric"] == m),
-               "paper": row["paper"][m], "diff_pct": _pct(row[m], row["paper"][m])}
-              for key, row in table2_rows(model.fill_unlearned()).items() for m in ("length_m", "normalized_cost")]
+            rows.append(
+                {
+                    "table": "II",
+                    "planner": paper.LABELS.get(key, key),
+                    "key": key,
+                    "metric": m,
+                    "twin": row[m],
+                    "paper": row["paper"][m],
+                    "diff_pct": _pct(row[m], row["paper"][m]),
+                    "source": f"{run / 'model.npz'}: {row['n']} ordered pairs, planner {name} {opts or ''}".rstrip(),
+                }
+            )
+    filled = [
+        {
+            "planner": paper.LABELS.get(key, key),
+            "key": key,
+            "metric": m,
+            "filled_in": row[m],
+            "learned": next(r["twin"] for r in rows if r["key"] == key and r["metric"] == m),
+            "paper": row["paper"][m],
+            "diff_pct": _pct(row[m], row["paper"][m]),
+        }
+        for key, row in table2_rows(model.fill_unlearned()).items()
+        for m in ("length_m", "normalized_cost")
+    ]
     if table1:
         for key, row in table1_rows(run).items():
             for m in ("length_m", "normalized_cost"):
-                rows.append({"table": "I", "planner": paper.LABELS.get(key, key), "key": key, "metric": m,
-                             "twin": row[m], "paper": row["paper"][m], "diff_pct": _pct(row[m], row["paper"][m]),
-                             "source": f"{run}: {row['n']} routes driven in the twin ({row['timeouts']} timeouts)"})
+                rows.append(
+                    {
+                        "table": "I",
+                        "planner": paper.LABELS.get(key, key),
+                        "key": key,
+                        "metric": m,
+                        "twin": row[m],
+                        "paper": row["paper"][m],
+                        "diff_pct": _pct(row[m], row["paper"][m]),
+                        "source": f"{run}: {row['n']} routes driven in the twin ({row['timeouts']} timeouts)",
+                    }
+                )
     return {"run": str(run), "layers": layers, "rows": rows, "table2_filled_in": filled}
 
 
@@ -268,8 +313,15 @@ def learning_operator(model, seed: int, trials: int = 350, trace: str = "text", 
     return sp.csr_matrix((vals, (rows, cols)), shape=(g.n_edges, g.n_edges)), w0
 
 
-def schedule_estimate(real_model, trace: str = "text", legs: str = "own", fit_seeds=range(10, 16),
-                      test_seeds=(101, 102, 103), damp: float = 0.3, trials: int = 350) -> dict:
+def schedule_estimate(
+    real_model,
+    trace: str = "text",
+    legs: str = "own",
+    fit_seeds=range(10, 16),
+    test_seeds=(101, 102, 103),
+    damp: float = 0.3,
+    trials: int = 350,
+) -> dict:
     """How closely a twin with ideal readings learns the authors' layers on its own schedules.
 
     Two choices of readings (one per directed leg, as cost), each learned through the
@@ -313,6 +365,9 @@ def schedule_estimate(real_model, trace: str = "text", legs: str = "own", fit_se
         A = W[drv]
         m = mu + lsqr(A, (y - w0)[drv] - A @ np.full(len(y), mu), damp=damp)[0]
         nm = harmonic_fill(g.edge_src, g.edge_dst, node_means(g.edge_dst, y, drv, g.n_nodes))
-        out[k] = {"node_r": fresh(nm[g.edge_dst], y), "free_r": fresh(m, y),
-                  "fit_r": float(np.corrcoef((w0 + W @ m)[drv], y[drv])[0, 1])}
+        out[k] = {
+            "node_r": fresh(nm[g.edge_dst], y),
+            "free_r": fresh(m, y),
+            "fit_r": float(np.corrcoef((w0 + W @ m)[drv], y[drv])[0, 1]),
+        }
     return out

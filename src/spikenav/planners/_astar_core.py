@@ -47,9 +47,25 @@ def _h(rowcol: IntArray, hmode: int, hscale: float, v: int, goal: int) -> float:
 
 
 @njit(cache=True)
-def astar_search(indptr: IntArray, indices: IntArray, cost: FloatArray, rowcol: IntArray, hmode: int, hscale: float,
-                 legacy: bool, s: int, goal: int, g: FloatArray, f: FloatArray, parent: IntArray, closed: BoolArray,
-                 hk: FloatArray, ht: FloatArray, hn: IntArray, stats: IntArray) -> int:
+def astar_search(
+    indptr: IntArray,
+    indices: IntArray,
+    cost: FloatArray,
+    rowcol: IntArray,
+    hmode: int,
+    hscale: float,
+    legacy: bool,
+    s: int,
+    goal: int,
+    g: FloatArray,
+    f: FloatArray,
+    parent: IntArray,
+    closed: BoolArray,
+    hk: FloatArray,
+    ht: FloatArray,
+    hn: IntArray,
+    stats: IntArray,
+) -> int:
     """One query; fills ``parent``. Returns the number of expansions, or -1 if the goal is unreachable.
 
     ``stats[0]`` receives the number of edge relaxations: out-edges of expanded nodes whose
@@ -87,9 +103,21 @@ def astar_search(indptr: IntArray, indices: IntArray, cost: FloatArray, rowcol: 
 
 
 @njit(cache=True, parallel=True)
-def _astar_many(indptr: IntArray, indices: IntArray, cost: FloatArray, rowcol: IntArray, hmode: int, hscale: float,
-                legacy: bool, S: IntArray, G: IntArray, lens: IntArray, flat: IntArray, offsets: IntArray,
-                write: bool) -> None:
+def _astar_many(
+    indptr: IntArray,
+    indices: IntArray,
+    cost: FloatArray,
+    rowcol: IntArray,
+    hmode: int,
+    hscale: float,
+    legacy: bool,
+    S: IntArray,
+    G: IntArray,
+    lens: IntArray,
+    flat: IntArray,
+    offsets: IntArray,
+    write: bool,
+) -> None:
     n = indptr.shape[0] - 1
     m = indices.shape[0]
     npairs = S.shape[0]
@@ -110,8 +138,12 @@ def _astar_many(indptr: IntArray, indices: IntArray, cost: FloatArray, rowcol: I
             if s == t:
                 k = 1
                 out[0] = s
-            elif astar_search(indptr, indices, cost, rowcol, hmode, hscale, legacy, s, t, g, f, parent, closed, hk, ht, hn,
-                              stats) < 0:
+            elif (
+                astar_search(
+                    indptr, indices, cost, rowcol, hmode, hscale, legacy, s, t, g, f, parent, closed, hk, ht, hn, stats
+                )
+                < 0
+            ):
                 k = 0
             else:
                 k = trace_to(parent, s, t, out)
@@ -133,8 +165,15 @@ class AStarBase:
         self._cost = np.ascontiguousarray(cost, np.float64)
         self.hscale = float(hscale)
         n, m = graph.n_nodes, graph.n_edges
-        self._work = (np.empty(n), np.empty(n), np.empty(n, np.int64), np.empty(n, np.bool_),
-                      np.empty(m + 2), np.empty(m + 2), np.empty(m + 2, np.int64))
+        self._work = (
+            np.empty(n),
+            np.empty(n),
+            np.empty(n, np.int64),
+            np.empty(n, np.bool_),
+            np.empty(m + 2),
+            np.empty(m + 2),
+            np.empty(m + 2, np.int64),
+        )
         self._stats = np.zeros(1, np.int64)
         self.last_expanded = 0
         self.last_relaxations = 0
@@ -152,8 +191,25 @@ class AStarBase:
             self.last_expanded = self.last_relaxations = 0
             return np.array([start], np.int64)
         g, f, parent, closed, hk, ht, hn = self._work
-        k = astar_search(self._indptr, self._indices, self._cost, self._rowcol, self._hmode, self.hscale, self._legacy,
-                         start, goal, g, f, parent, closed, hk, ht, hn, self._stats)
+        k = astar_search(
+            self._indptr,
+            self._indices,
+            self._cost,
+            self._rowcol,
+            self._hmode,
+            self.hscale,
+            self._legacy,
+            start,
+            goal,
+            g,
+            f,
+            parent,
+            closed,
+            hk,
+            ht,
+            hn,
+            self._stats,
+        )
         if k < 0:
             raise no_path(self.graph, start, goal)
         self.last_expanded = k
@@ -163,8 +219,9 @@ class AStarBase:
 
     def plan(self, start: int, goal: int) -> PlanResult:
         nodes = self.plan_nodes(start, goal)
-        return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_expanded,
-                           edge_relaxations=self.last_relaxations)
+        return make_result(
+            self.graph, self.costmap, nodes, self.name, steps=self.last_expanded, edge_relaxations=self.last_relaxations
+        )
 
     def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
         """Paths for many ``(start, goal)`` pairs in one parallel numba call (empty path = unreachable)."""

@@ -75,9 +75,18 @@ def find_edge(indptr: IntArray, indices: IntArray, u: int, v: int) -> int:
 
 
 @njit(cache=True)
-def score_batch(indptr: IntArray, indices: IntArray, flat: IntArray, offsets: IntArray, elen: FloatArray,
-                values: FloatArray, delays: IntArray, out_len: FloatArray, out_cost: FloatArray,
-                out_delay: IntArray) -> None:
+def score_batch(
+    indptr: IntArray,
+    indices: IntArray,
+    flat: IntArray,
+    offsets: IntArray,
+    elen: FloatArray,
+    values: FloatArray,
+    delays: IntArray,
+    out_len: FloatArray,
+    out_cost: FloatArray,
+    out_delay: IntArray,
+) -> None:
     for q in range(offsets.shape[0] - 1):
         a = offsets[q]
         b = offsets[q + 1]
@@ -129,9 +138,16 @@ class PathBatch:
         m = len(self)
         out_len, out_cost, out_delay = np.empty(m), np.empty(m), np.empty(m, np.int64)
         score_batch(
-            graph.indptr, graph.indices, np.ascontiguousarray(self.flat, np.int64), np.ascontiguousarray(self.offsets, np.int64),
-            np.ascontiguousarray(graph.edge_length_m, np.float64), np.ascontiguousarray(costmap.values, np.float64),
-            np.ascontiguousarray(costmap.delays, np.int64), out_len, out_cost, out_delay,
+            graph.indptr,
+            graph.indices,
+            np.ascontiguousarray(self.flat, np.int64),
+            np.ascontiguousarray(self.offsets, np.int64),
+            np.ascontiguousarray(graph.edge_length_m, np.float64),
+            np.ascontiguousarray(costmap.values, np.float64),
+            np.ascontiguousarray(costmap.delays, np.int64),
+            out_len,
+            out_cost,
+            out_delay,
         )
         return {"length_m": out_len, "normalized_cost": out_cost, "delay_cost": out_delay}
 
@@ -139,7 +155,11 @@ class PathBatch:
     def from_paths(cls, paths: Sequence[Sequence[int] | IntArray]) -> PathBatch:
         lens = np.array([len(p) for p in paths], dtype=np.int64)
         offsets = np.concatenate([[0], np.cumsum(lens)]).astype(np.int64)
-        flat = np.concatenate([np.asarray(p, np.int64) for p in paths]) if len(paths) and lens.sum() else np.zeros(0, np.int64)
+        flat = (
+            np.concatenate([np.asarray(p, np.int64) for p in paths])
+            if len(paths) and lens.sum()
+            else np.zeros(0, np.int64)
+        )
         return cls(flat, offsets)
 
 
@@ -165,8 +185,9 @@ def no_path(graph: WaypointGraph, start: int, goal: int) -> NoPathError:
     return NoPathError(f"no path from {graph.cell(start)} to {graph.cell(goal)}")
 
 
-def run_two_pass(kernel_lengths: Callable[[IntArray], object], kernel_write: Callable[[IntArray, IntArray], object],
-                 npairs: int) -> PathBatch:
+def run_two_pass(
+    kernel_lengths: Callable[[IntArray], object], kernel_write: Callable[[IntArray, IntArray], object], npairs: int
+) -> PathBatch:
     """Run a path kernel twice: once for the path sizes, once writing into the exact buffer."""
     lens = np.zeros(npairs, np.int64)
     kernel_lengths(lens)

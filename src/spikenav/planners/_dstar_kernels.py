@@ -22,8 +22,9 @@ def _kless(a1: float, a2: float, b1: float, b2: float) -> bool:
 
 
 @njit(cache=True)
-def _clean_top(h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, inU: BoolArray, key1: FloatArray,
-               key2: FloatArray) -> int:
+def _clean_top(
+    h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, inU: BoolArray, key1: FloatArray, key2: FloatArray
+) -> int:
     while size > 0:
         u = hn[0]
         if inU[u] and key1[u] == h1[0] and key2[u] == h2[0]:
@@ -33,8 +34,18 @@ def _clean_top(h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, inU: Boo
 
 
 @njit(cache=True)
-def _insert(h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, inU: BoolArray, key1: FloatArray, key2: FloatArray,
-            u: int, k1: float, k2: float) -> int:
+def _insert(
+    h1: FloatArray,
+    h2: FloatArray,
+    hn: IntArray,
+    size: int,
+    inU: BoolArray,
+    key1: FloatArray,
+    key2: FloatArray,
+    u: int,
+    k1: float,
+    k2: float,
+) -> int:
     if size >= h1.shape[0]:
         # compact: keep only the valid entries (at most one per vertex)
         size = 0
@@ -55,9 +66,22 @@ def _h(rowcol: IntArray, hscale: float, a: int, b: int) -> float:
 
 
 @njit(cache=True)
-def _update_vertex(u: int, g: FloatArray, rhs: FloatArray, inU: BoolArray, key1: FloatArray, key2: FloatArray,
-                   h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, rowcol: IntArray, hscale: float, start: int,
-                   km: float) -> int:
+def _update_vertex(
+    u: int,
+    g: FloatArray,
+    rhs: FloatArray,
+    inU: BoolArray,
+    key1: FloatArray,
+    key2: FloatArray,
+    h1: FloatArray,
+    h2: FloatArray,
+    hn: IntArray,
+    size: int,
+    rowcol: IntArray,
+    hscale: float,
+    start: int,
+    km: float,
+) -> int:
     if g[u] != rhs[u]:
         m = min(g[u], rhs[u])
         k1 = m + _h(rowcol, hscale, start, u) + km
@@ -79,8 +103,21 @@ def _best_succ(indptr: IntArray, indices: IntArray, cost: FloatArray, g: FloatAr
 
 
 @njit(cache=True)
-def init_search(n: int, goal: int, start: int, g: FloatArray, rhs: FloatArray, inU: BoolArray, key1: FloatArray,
-                key2: FloatArray, h1: FloatArray, h2: FloatArray, hn: IntArray, rowcol: IntArray, hscale: float) -> int:
+def init_search(
+    n: int,
+    goal: int,
+    start: int,
+    g: FloatArray,
+    rhs: FloatArray,
+    inU: BoolArray,
+    key1: FloatArray,
+    key2: FloatArray,
+    h1: FloatArray,
+    h2: FloatArray,
+    hn: IntArray,
+    rowcol: IntArray,
+    hscale: float,
+) -> int:
     """Fresh search state for ``goal``: every vertex unknown, the goal queued; returns the heap size."""
     for i in range(n):
         g[i] = _INF
@@ -91,10 +128,28 @@ def init_search(n: int, goal: int, start: int, g: FloatArray, rhs: FloatArray, i
 
 
 @njit(cache=True)
-def compute_shortest_path(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edges: IntArray,
-                          edge_src: IntArray, cost: FloatArray, rowcol: IntArray, hscale: float, start: int, goal: int,
-                          km: float, g: FloatArray, rhs: FloatArray, inU: BoolArray, key1: FloatArray,
-                          key2: FloatArray, h1: FloatArray, h2: FloatArray, hn: IntArray, size: int) -> tuple[int, int]:
+def compute_shortest_path(
+    indptr: IntArray,
+    indices: IntArray,
+    in_indptr: IntArray,
+    in_edges: IntArray,
+    edge_src: IntArray,
+    cost: FloatArray,
+    rowcol: IntArray,
+    hscale: float,
+    start: int,
+    goal: int,
+    km: float,
+    g: FloatArray,
+    rhs: FloatArray,
+    inU: BoolArray,
+    key1: FloatArray,
+    key2: FloatArray,
+    h1: FloatArray,
+    h2: FloatArray,
+    hn: IntArray,
+    size: int,
+) -> tuple[int, int]:
     """ComputeShortestPath; returns ``(size, expansions)``."""
     expanded = 0
     while True:
@@ -142,8 +197,16 @@ def compute_shortest_path(indptr: IntArray, indices: IntArray, in_indptr: IntArr
 
 
 @njit(cache=True)
-def extract_path(indptr: IntArray, indices: IntArray, cost: FloatArray, g: FloatArray, rhs_start: float, start: int,
-                 goal: int, out: IntArray) -> int:
+def extract_path(
+    indptr: IntArray,
+    indices: IntArray,
+    cost: FloatArray,
+    g: FloatArray,
+    rhs_start: float,
+    start: int,
+    goal: int,
+    out: IntArray,
+) -> int:
     """Greedy descent on ``cost + g`` from ``start``; returns the node count (0: no path)."""
     n = g.shape[0]
     if min(g[start], rhs_start) == _INF:
@@ -172,10 +235,28 @@ def extract_path(indptr: IntArray, indices: IntArray, cost: FloatArray, g: Float
 
 
 @njit(cache=True)
-def update_edge(e: int, new_cost: float, indptr: IntArray, indices: IntArray, edge_src: IntArray, cost: FloatArray,
-                g: FloatArray, rhs: FloatArray, inU: BoolArray, key1: FloatArray, key2: FloatArray,
-                h1: FloatArray, h2: FloatArray, hn: IntArray, size: int, rowcol: IntArray, hscale: float, start: int, goal: int,
-                km: float) -> int:
+def update_edge(
+    e: int,
+    new_cost: float,
+    indptr: IntArray,
+    indices: IntArray,
+    edge_src: IntArray,
+    cost: FloatArray,
+    g: FloatArray,
+    rhs: FloatArray,
+    inU: BoolArray,
+    key1: FloatArray,
+    key2: FloatArray,
+    h1: FloatArray,
+    h2: FloatArray,
+    hn: IntArray,
+    size: int,
+    rowcol: IntArray,
+    hscale: float,
+    start: int,
+    goal: int,
+    km: float,
+) -> int:
     """Set edge ``e``'s cost and repair its source vertex; returns the heap size."""
     u = edge_src[e]
     v = indices[e]
@@ -192,9 +273,24 @@ def update_edge(e: int, new_cost: float, indptr: IntArray, indices: IntArray, ed
 
 
 @njit(cache=True, parallel=True)
-def plan_pairs(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edges: IntArray, edge_src: IntArray,
-               cost: FloatArray, rowcol: IntArray, hscale: float, goals: IntArray, gstart: IntArray, gorder: IntArray,
-               S: IntArray, lens: IntArray, flat: IntArray, offsets: IntArray, write: bool) -> None:
+def plan_pairs(
+    indptr: IntArray,
+    indices: IntArray,
+    in_indptr: IntArray,
+    in_edges: IntArray,
+    edge_src: IntArray,
+    cost: FloatArray,
+    rowcol: IntArray,
+    hscale: float,
+    goals: IntArray,
+    gstart: IntArray,
+    gorder: IntArray,
+    S: IntArray,
+    lens: IntArray,
+    flat: IntArray,
+    offsets: IntArray,
+    write: bool,
+) -> None:
     """Pairs grouped by goal (``gorder[gstart[i]:gstart[i+1]]`` share ``goals[i]``); starts move, state is reused."""
     n = indptr.shape[0] - 1
     for i in prange(goals.shape[0]):
@@ -217,7 +313,27 @@ def plan_pairs(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edge
             s = S[q]
             km += _h(rowcol, hscale, last, s)
             last = s
-            size, _ = compute_shortest_path(indptr, indices, in_indptr, in_edges, edge_src, cost, rowcol, hscale, s, goal, km,
-                               g, rhs, inU, key1, key2, h1, h2, hn, size)
+            size, _ = compute_shortest_path(
+                indptr,
+                indices,
+                in_indptr,
+                in_edges,
+                edge_src,
+                cost,
+                rowcol,
+                hscale,
+                s,
+                goal,
+                km,
+                g,
+                rhs,
+                inU,
+                key1,
+                key2,
+                h1,
+                h2,
+                hn,
+                size,
+            )
             k = extract_path(indptr, indices, cost, g, rhs[s], s, goal, out)
             emit_path(flat, offsets, lens, q, out, k, write)

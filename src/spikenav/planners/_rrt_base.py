@@ -52,8 +52,7 @@ def pair_key(base: np.uint64, start: int, goal: int, n: int) -> np.uint64:
 
 
 @njit(cache=True, inline="always")
-def store_path(parent: IntArray, start: int, goal: int, joined: bool, out: IntArray, buf: Int32Array,
-               q: int) -> int:
+def store_path(parent: IntArray, start: int, goal: int, joined: bool, out: IntArray, buf: Int32Array, q: int) -> int:
     """Pair ``q``'s path, start first, into ``buf[q]``; returns its node count (0: no path)."""
     if start == goal:
         buf[q, 0] = start
@@ -113,7 +112,9 @@ class RRTStarBase:
 
     def plan(self, start: int, goal: int) -> PlanResult:
         nodes = self.plan_nodes(start, goal)
-        return make_result(self.graph, self.costmap, nodes, self.name, steps=self.last_iterations if len(nodes) > 1 else 0)
+        return make_result(
+            self.graph, self.costmap, nodes, self.name, steps=self.last_iterations if len(nodes) > 1 else 0
+        )
 
     def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
         """Paths for many pairs, in parallel numba calls (the same paths as :meth:`plan`)."""

@@ -23,8 +23,19 @@ from spikenav.swp.readout import _legacy_trace
 
 
 @njit(cache=True, parallel=True)
-def _legacy_many(indptr: IntArray, indices: IntArray, rowcol: IntArray, T: IntArray, row_of_pair: IntArray, S: IntArray,
-                 G: IntArray, lens: IntArray, flat: IntArray, offsets: IntArray, write: bool) -> None:
+def _legacy_many(
+    indptr: IntArray,
+    indices: IntArray,
+    rowcol: IntArray,
+    T: IntArray,
+    row_of_pair: IntArray,
+    S: IntArray,
+    G: IntArray,
+    lens: IntArray,
+    flat: IntArray,
+    offsets: IntArray,
+    write: bool,
+) -> None:
     n = T.shape[1]
     npairs = S.shape[0]
     nchunk = min(npairs, 256)
@@ -43,8 +54,13 @@ def _legacy_many(indptr: IntArray, indices: IntArray, rowcol: IntArray, T: IntAr
             emit_path(flat, offsets, lens, q, out, k, write)
 
 
-def swp_plan_many(graph: WaypointGraph, costmap: CostMap, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None,
-                  readout: str = "causal") -> PathBatch:
+def swp_plan_many(
+    graph: WaypointGraph,
+    costmap: CostMap,
+    starts: npt.ArrayLike,
+    goals: npt.ArrayLike | None = None,
+    readout: str = "causal",
+) -> PathBatch:
     """SWP paths for many pairs (empty path: the goal never fires).
 
     Parameters
@@ -76,6 +92,8 @@ def swp_plan_many(graph: WaypointGraph, costmap: CostMap, starts: npt.ArrayLike,
     indices = np.ascontiguousarray(graph.indices, np.int64)
     rowcol = np.ascontiguousarray(graph.rowcol, np.int64)
     dummy = np.zeros(1, np.int64)
-    return run_two_pass(lambda lens: _legacy_many(indptr, indices, rowcol, T, inv, S, G, lens, dummy, dummy, False),
-                        lambda flat, offsets: _legacy_many(indptr, indices, rowcol, T, inv, S, G, dummy, flat, offsets, True),
-                        len(S))
+    return run_two_pass(
+        lambda lens: _legacy_many(indptr, indices, rowcol, T, inv, S, G, lens, dummy, dummy, False),
+        lambda flat, offsets: _legacy_many(indptr, indices, rowcol, T, inv, S, G, dummy, flat, offsets, True),
+        len(S),
+    )

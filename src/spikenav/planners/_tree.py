@@ -35,9 +35,21 @@ def _better(a1: float, a2: float, b1: float, b2: float) -> bool:
 
 
 @njit(cache=True)
-def dijkstra_tree(indptr: IntArray, indices: IntArray, w1: FloatArray, w2: FloatArray, s: int, goal: int,
-                  d1: FloatArray, d2: FloatArray, parent: IntArray, closed: BoolArray, hk: FloatArray, ht: FloatArray,
-                  hn: IntArray) -> int:
+def dijkstra_tree(
+    indptr: IntArray,
+    indices: IntArray,
+    w1: FloatArray,
+    w2: FloatArray,
+    s: int,
+    goal: int,
+    d1: FloatArray,
+    d2: FloatArray,
+    parent: IntArray,
+    closed: BoolArray,
+    hk: FloatArray,
+    ht: FloatArray,
+    hn: IntArray,
+) -> int:
     """Tree from ``s`` (stops early once ``goal >= 0`` is settled). Returns settled count."""
     reset_search(d1, d2, parent, closed)
     d1[s] = 0.0
@@ -67,8 +79,15 @@ def dijkstra_tree(indptr: IntArray, indices: IntArray, w1: FloatArray, w2: Float
 
 
 @njit(cache=True, parallel=True)
-def _trees(indptr: IntArray, indices: IntArray, w1: FloatArray, w2: FloatArray, sources: IntArray,
-           out_parent: IntArray, out_d1: FloatArray) -> None:
+def _trees(
+    indptr: IntArray,
+    indices: IntArray,
+    w1: FloatArray,
+    w2: FloatArray,
+    sources: IntArray,
+    out_parent: IntArray,
+    out_d1: FloatArray,
+) -> None:
     n = indptr.shape[0] - 1
     m = indices.shape[0]
     for q in prange(sources.shape[0]):
@@ -86,8 +105,16 @@ def _trees(indptr: IntArray, indices: IntArray, w1: FloatArray, w2: FloatArray, 
 
 
 @njit(cache=True, parallel=True)
-def trace_pairs(parents: IntArray, row_of_pair: IntArray, S: IntArray, G: IntArray, lens: IntArray, flat: IntArray,
-                offsets: IntArray, write: bool) -> None:
+def trace_pairs(
+    parents: IntArray,
+    row_of_pair: IntArray,
+    S: IntArray,
+    G: IntArray,
+    lens: IntArray,
+    flat: IntArray,
+    offsets: IntArray,
+    write: bool,
+) -> None:
     """Trace pair ``q`` through ``parents[row_of_pair[q]]``; two-pass (sizes, then writing)."""
     n = parents.shape[1]
     npairs = S.shape[0]
@@ -108,8 +135,11 @@ def batch_from_parents(parents: npt.ArrayLike, row_of_pair: npt.ArrayLike, S: In
     P = np.ascontiguousarray(parents, np.int64)
     rows = np.ascontiguousarray(row_of_pair, np.int64)
     dummy = np.zeros(1, np.int64)
-    return run_two_pass(lambda lens: trace_pairs(P, rows, S, G, lens, dummy, dummy, False),
-                        lambda flat, offsets: trace_pairs(P, rows, S, G, dummy, flat, offsets, True), len(S))
+    return run_two_pass(
+        lambda lens: trace_pairs(P, rows, S, G, lens, dummy, dummy, False),
+        lambda flat, offsets: trace_pairs(P, rows, S, G, dummy, flat, offsets, True),
+        len(S),
+    )
 
 
 class TreePlanner:
@@ -124,16 +154,24 @@ class TreePlanner:
         self._w1 = np.ascontiguousarray(w1, np.float64)
         self._w2 = np.ascontiguousarray(w2, np.float64)
         n, m = graph.n_nodes, graph.n_edges
-        self._work = (np.empty(n), np.empty(n), np.empty(n, np.int64), np.empty(n, np.bool_),
-                      np.empty(2 * m + 2), np.empty(2 * m + 2), np.empty(2 * m + 2, np.int64))
+        self._work = (
+            np.empty(n),
+            np.empty(n),
+            np.empty(n, np.int64),
+            np.empty(n, np.bool_),
+            np.empty(2 * m + 2),
+            np.empty(2 * m + 2),
+            np.empty(2 * m + 2, np.int64),
+        )
         self.last_settled = 0
 
     def plan_nodes(self, start: int, goal: int) -> IntArray:
         check_nodes(self.graph, start, goal)
         start, goal = int(start), int(goal)
         d1, d2, parent, closed, hk, ht, hn = self._work
-        self.last_settled = dijkstra_tree(self._indptr, self._indices, self._w1, self._w2, start, goal,
-                                          d1, d2, parent, closed, hk, ht, hn)
+        self.last_settled = dijkstra_tree(
+            self._indptr, self._indices, self._w1, self._w2, start, goal, d1, d2, parent, closed, hk, ht, hn
+        )
         if not closed[goal]:
             raise no_path(self.graph, start, goal)
         out = np.empty(self.graph.n_nodes, np.int64)

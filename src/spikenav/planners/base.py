@@ -127,8 +127,11 @@ class PlanResult:
         if refires is None:
             from spikenav.core import limits
 
-            refires = (self._refires is not None or self._refire_args is None
-                       or len(self._refire_args[0]) - 1 <= limits.REFIRES_AUTO_MAX_NODES)
+            refires = (
+                self._refires is not None
+                or self._refire_args is None
+                or len(self._refire_args[0]) - 1 <= limits.REFIRES_AUTO_MAX_NODES
+            )
         return {
             "planner": self.planner,
             "path": [list(p) for p in self.path],
@@ -184,8 +187,9 @@ PlanResult.synaptic_events = property(_get_events, _set_events, doc="Synaptic ev
 PlanResult.path = property(_get_path, _set_path, doc="The path's (row, col) cells, start first.")  # type: ignore[assignment]
 
 
-def make_result(graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int] | IntArray, planner: str,
-                **extra: Any) -> PlanResult:
+def make_result(
+    graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int] | IntArray, planner: str, **extra: Any
+) -> PlanResult:
     """Score a node path on the shared objective.
 
     Parameters
@@ -224,8 +228,10 @@ def make_result(graph: WaypointGraph, costmap: CostMap, nodes: Sequence[int] | I
         # an SWP wave: its re-fires (paper's beta) are counted from the same delays on first read
         from spikenav.swp.dynamics import DEFAULT_BETA
 
-        extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, ids[0],
-                                          int(extra.get("steps", 0)), DEFAULT_BETA))
+        extra.setdefault(
+            "_refire_args",
+            (graph.indptr, graph.indices, costmap.delays, ids[0], int(extra.get("steps", 0)), DEFAULT_BETA),
+        )
     return PlanResult(
         nodes=ids,
         path=[graph.cell(n) for n in ids],

@@ -83,14 +83,45 @@ class DStarLitePlanner:
     # -------------------------------------------------------------- state
     def _reset(self, start: int, goal: int) -> None:
         self.start, self.goal, self._km = start, goal, 0.0
-        self._size = init_search(self.graph.n_nodes, goal, start, self._g, self._rhs, self._inU, self._key1, self._key2,
-                                 self._h1, self._h2, self._hn, self._rowcol, self.hscale)
+        self._size = init_search(
+            self.graph.n_nodes,
+            goal,
+            start,
+            self._g,
+            self._rhs,
+            self._inU,
+            self._key1,
+            self._key2,
+            self._h1,
+            self._h2,
+            self._hn,
+            self._rowcol,
+            self.hscale,
+        )
 
     def _compute(self, start: int, goal: int) -> None:
         self._size, self.last_expanded = compute_shortest_path(
-            self._indptr, self._indices, self._in_indptr, self._in_edges, self._edge_src, self._cost, self._rowcol,
-            self.hscale, start, goal, self._km, self._g, self._rhs, self._inU, self._key1, self._key2,
-            self._h1, self._h2, self._hn, self._size)
+            self._indptr,
+            self._indices,
+            self._in_indptr,
+            self._in_edges,
+            self._edge_src,
+            self._cost,
+            self._rowcol,
+            self.hscale,
+            start,
+            goal,
+            self._km,
+            self._g,
+            self._rhs,
+            self._inU,
+            self._key1,
+            self._key2,
+            self._h1,
+            self._h2,
+            self._hn,
+            self._size,
+        )
 
     @property
     def costs(self) -> FloatArray:
@@ -144,9 +175,27 @@ class DStarLitePlanner:
             if active is None:
                 self._cost[e[k]] = v[k]
             else:
-                self._size = update_edge(int(e[k]), float(v[k]), self._indptr, self._indices, self._edge_src, self._cost,
-                                         self._g, self._rhs, self._inU, self._key1, self._key2, self._h1, self._h2,
-                                         self._hn, self._size, self._rowcol, self.hscale, *active, self._km)
+                self._size = update_edge(
+                    int(e[k]),
+                    float(v[k]),
+                    self._indptr,
+                    self._indices,
+                    self._edge_src,
+                    self._cost,
+                    self._g,
+                    self._rhs,
+                    self._inU,
+                    self._key1,
+                    self._key2,
+                    self._h1,
+                    self._h2,
+                    self._hn,
+                    self._size,
+                    self._rowcol,
+                    self.hscale,
+                    *active,
+                    self._km,
+                )
         new_scale = chebyshev_scale(self.graph, self._cost)
         if new_scale < self.hscale:
             # the heuristic would overestimate: rebuild the search with the new bound
@@ -154,8 +203,12 @@ class DStarLitePlanner:
             if active is not None:
                 self._reset(*active)
         cm = self.costmap
-        self._scoring = CostMap(self._cost.copy(), to_delays(np.maximum(self._cost, 1e-12), cm.delay_resolution),
-                                cm.layers, cm.delay_resolution)
+        self._scoring = CostMap(
+            self._cost.copy(),
+            to_delays(np.maximum(self._cost, 1e-12), cm.delay_resolution),
+            cm.layers,
+            cm.delay_resolution,
+        )
 
     def _active(self) -> tuple[int, int] | None:
         """The ``(start, goal)`` of the search state, None before the first plan."""
@@ -181,8 +234,23 @@ class DStarLitePlanner:
         gorder = np.argsort(G, kind="stable").astype(np.int64)
         ug, first = np.unique(G[gorder], return_index=True)
         gstart = np.concatenate([first, [len(S)]]).astype(np.int64)
-        args = (self._indptr, self._indices, self._in_indptr, self._in_edges, self._edge_src, self._cost, self._rowcol,
-                self.hscale, ug.astype(np.int64), gstart, gorder, S)
+        args = (
+            self._indptr,
+            self._indices,
+            self._in_indptr,
+            self._in_edges,
+            self._edge_src,
+            self._cost,
+            self._rowcol,
+            self.hscale,
+            ug.astype(np.int64),
+            gstart,
+            gorder,
+            S,
+        )
         dummy = np.zeros(1, np.int64)
-        return run_two_pass(lambda lens: plan_pairs(*args, lens, dummy, dummy, False),
-                            lambda flat, offsets: plan_pairs(*args, dummy, flat, offsets, True), len(S))
+        return run_two_pass(
+            lambda lens: plan_pairs(*args, lens, dummy, dummy, False),
+            lambda flat, offsets: plan_pairs(*args, dummy, flat, offsets, True),
+            len(S),
+        )

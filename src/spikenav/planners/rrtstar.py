@@ -37,10 +37,26 @@ from spikenav.planners.base import PlannerError, register
 
 
 @njit(cache=True)
-def _rrt_query(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edges: IntArray, edge_src: IntArray,
-               cost: FloatArray, xy: FloatArray, near_order: IntArray, start: int, goal: int, key: np.uint64,
-               max_iter: int, budget: int, goal_bias: float, in_tree: BoolArray, parent: IntArray, gcost: FloatArray,
-               stack: IntArray) -> int:
+def _rrt_query(
+    indptr: IntArray,
+    indices: IntArray,
+    in_indptr: IntArray,
+    in_edges: IntArray,
+    edge_src: IntArray,
+    cost: FloatArray,
+    xy: FloatArray,
+    near_order: IntArray,
+    start: int,
+    goal: int,
+    key: np.uint64,
+    max_iter: int,
+    budget: int,
+    goal_bias: float,
+    in_tree: BoolArray,
+    parent: IntArray,
+    gcost: FloatArray,
+    stack: IntArray,
+) -> int:
     """One RRT* query; fills ``parent``. Returns iterations used, or -1 if the goal never joined."""
     n = indptr.shape[0] - 1
     for i in range(n):
@@ -136,9 +152,24 @@ def _rrt_query(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edge
 
 
 @njit(cache=True, parallel=True)
-def _rrt_many(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edges: IntArray, edge_src: IntArray,
-              cost: FloatArray, xy: FloatArray, near_order: IntArray, S: IntArray, G: IntArray, base: np.uint64,
-              max_iter: int, budget: int, goal_bias: float, lens: IntArray, buf: Int32Array) -> None:
+def _rrt_many(
+    indptr: IntArray,
+    indices: IntArray,
+    in_indptr: IntArray,
+    in_edges: IntArray,
+    edge_src: IntArray,
+    cost: FloatArray,
+    xy: FloatArray,
+    near_order: IntArray,
+    S: IntArray,
+    G: IntArray,
+    base: np.uint64,
+    max_iter: int,
+    budget: int,
+    goal_bias: float,
+    lens: IntArray,
+    buf: Int32Array,
+) -> None:
     n = indptr.shape[0] - 1
     nchunk = min(S.shape[0], 256)
     for c in prange(nchunk):
@@ -149,9 +180,30 @@ def _rrt_many(indptr: IntArray, indices: IntArray, in_indptr: IntArray, in_edges
         out = np.empty(n, np.int64)
         for q in range(c, S.shape[0], nchunk):
             s, t = S[q], G[q]
-            it = 0 if s == t else _rrt_query(indptr, indices, in_indptr, in_edges, edge_src, cost, xy, near_order, s, t,
-                                             pair_key(base, s, t, n), max_iter, budget, goal_bias, in_tree, parent,
-                                             gcost, stack)
+            it = (
+                0
+                if s == t
+                else _rrt_query(
+                    indptr,
+                    indices,
+                    in_indptr,
+                    in_edges,
+                    edge_src,
+                    cost,
+                    xy,
+                    near_order,
+                    s,
+                    t,
+                    pair_key(base, s, t, n),
+                    max_iter,
+                    budget,
+                    goal_bias,
+                    in_tree,
+                    parent,
+                    gcost,
+                    stack,
+                )
+            )
             lens[q] = store_path(parent, s, t, it >= 0, out, buf, q)
 
 
@@ -177,8 +229,15 @@ class RRTStarPlanner(RRTStarBase):
     name = "rrtstar"
     label = "RRT* (textbook)"
 
-    def __init__(self, graph: WaypointGraph, costmap: CostMap, seed: int = 0, max_iter: int | None = None,
-                 budget: int = 100, goal_bias: float = 0.05) -> None:
+    def __init__(
+        self,
+        graph: WaypointGraph,
+        costmap: CostMap,
+        seed: int = 0,
+        max_iter: int | None = None,
+        budget: int = 100,
+        goal_bias: float = 0.05,
+    ) -> None:
         if not 0.0 <= goal_bias <= 1.0:
             raise PlannerError("goal_bias must be within [0, 1]")
         if budget < 0:
@@ -198,13 +257,41 @@ class RRTStarPlanner(RRTStarBase):
         self._stack: IntArray = np.empty(n + 1, np.int64)
 
     def _graph_args(self) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray, FloatArray, FloatArray, IntArray]:
-        return (self._indptr, self._indices, self._in_indptr, self._in_edges, self._edge_src, self._cost, self._xy,
-                self._near)
+        return (
+            self._indptr,
+            self._indices,
+            self._in_indptr,
+            self._in_edges,
+            self._edge_src,
+            self._cost,
+            self._xy,
+            self._near,
+        )
 
     def _query(self, start: int, goal: int, key: np.uint64) -> int:
-        return _rrt_query(*self._graph_args(), start, goal, key, self.max_iter, self.budget, self.goal_bias,
-                          self._in_tree, self._parent, self._gcost, self._stack)
+        return _rrt_query(
+            *self._graph_args(),
+            start,
+            goal,
+            key,
+            self.max_iter,
+            self.budget,
+            self.goal_bias,
+            self._in_tree,
+            self._parent,
+            self._gcost,
+            self._stack,
+        )
 
     def _batch(self, starts: IntArray, goals: IntArray, lens: IntArray, buf: Int32Array) -> None:
-        _rrt_many(*self._graph_args(), starts, goals, np.uint64(self._base), self.max_iter, self.budget,
-                  self.goal_bias, lens, buf)
+        _rrt_many(
+            *self._graph_args(),
+            starts,
+            goals,
+            np.uint64(self._base),
+            self.max_iter,
+            self.budget,
+            self.goal_bias,
+            lens,
+            buf,
+        )

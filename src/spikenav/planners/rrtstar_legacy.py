@@ -55,9 +55,21 @@ def _d2(rc: FloatArray, a: int, b: int) -> float:
 
 
 @njit(cache=True)
-def _legacy_query(indptr: IntArray, indices: IntArray, cost: FloatArray, rc: FloatArray, start: int, goal: int,
-                  key: np.uint64, max_draws: int, cand: IntArray, is_cand: BoolArray, order: IntArray, parent: IntArray,
-                  gcost: FloatArray) -> int:
+def _legacy_query(
+    indptr: IntArray,
+    indices: IntArray,
+    cost: FloatArray,
+    rc: FloatArray,
+    start: int,
+    goal: int,
+    key: np.uint64,
+    max_draws: int,
+    cand: IntArray,
+    is_cand: BoolArray,
+    order: IntArray,
+    parent: IntArray,
+    gcost: FloatArray,
+) -> int:
     """One query; fills ``parent``. Returns the number of draws, or -1 if the goal never joined."""
     n = indptr.shape[0] - 1
     nc = 0
@@ -153,8 +165,18 @@ def _legacy_query(indptr: IntArray, indices: IntArray, cost: FloatArray, rc: Flo
 
 
 @njit(cache=True, parallel=True)
-def _legacy_many(indptr: IntArray, indices: IntArray, cost: FloatArray, rc: FloatArray, S: IntArray, G: IntArray,
-                 base: np.uint64, max_draws: int, lens: IntArray, buf: Int32Array) -> None:
+def _legacy_many(
+    indptr: IntArray,
+    indices: IntArray,
+    cost: FloatArray,
+    rc: FloatArray,
+    S: IntArray,
+    G: IntArray,
+    base: np.uint64,
+    max_draws: int,
+    lens: IntArray,
+    buf: Int32Array,
+) -> None:
     n = indptr.shape[0] - 1
     nchunk = min(S.shape[0], 256)
     for c in prange(nchunk):
@@ -166,8 +188,25 @@ def _legacy_many(indptr: IntArray, indices: IntArray, cost: FloatArray, rc: Floa
         out = np.empty(n, np.int64)
         for q in range(c, S.shape[0], nchunk):
             s, t = S[q], G[q]
-            it = 0 if s == t else _legacy_query(indptr, indices, cost, rc, s, t, pair_key(base, s, t, n), max_draws,
-                                                cand, is_cand, order, parent, gcost)
+            it = (
+                0
+                if s == t
+                else _legacy_query(
+                    indptr,
+                    indices,
+                    cost,
+                    rc,
+                    s,
+                    t,
+                    pair_key(base, s, t, n),
+                    max_draws,
+                    cand,
+                    is_cand,
+                    order,
+                    parent,
+                    gcost,
+                )
+            )
             lens[q] = store_path(parent, s, t, it >= 0, out, buf, q)
 
 
@@ -208,9 +247,32 @@ class LegacyRRTStarPlanner(RRTStarBase):
         return self.last_iterations
 
     def _query(self, start: int, goal: int, key: np.uint64) -> int:
-        return _legacy_query(self._indptr, self._indices, self._cost, self._rc, start, goal, key, self.max_draws,
-                             self._cand, self._is_cand, self._order, self._parent, self._gcost)
+        return _legacy_query(
+            self._indptr,
+            self._indices,
+            self._cost,
+            self._rc,
+            start,
+            goal,
+            key,
+            self.max_draws,
+            self._cand,
+            self._is_cand,
+            self._order,
+            self._parent,
+            self._gcost,
+        )
 
     def _batch(self, starts: IntArray, goals: IntArray, lens: IntArray, buf: Int32Array) -> None:
-        _legacy_many(self._indptr, self._indices, self._cost, self._rc, starts, goals, np.uint64(self._base),
-                     self.max_draws, lens, buf)
+        _legacy_many(
+            self._indptr,
+            self._indices,
+            self._cost,
+            self._rc,
+            starts,
+            goals,
+            np.uint64(self._base),
+            self.max_draws,
+            lens,
+            buf,
+        )

@@ -41,8 +41,14 @@ class SWPPlanner:
 
     name = "swp"
 
-    def __init__(self, graph: WaypointGraph, costmap: CostMap, readout: str = "causal", engine: str = "event",
-                 beta: int = dynamics.DEFAULT_BETA) -> None:
+    def __init__(
+        self,
+        graph: WaypointGraph,
+        costmap: CostMap,
+        readout: str = "causal",
+        engine: str = "event",
+        beta: int = dynamics.DEFAULT_BETA,
+    ) -> None:
         if readout not in readouts.READOUTS:
             raise PlannerError(f"unknown readout {readout!r}; choose causal or legacy")
         if engine not in ("event", "grid", "csr", "reference"):
@@ -132,8 +138,15 @@ class SWPPlanner:
         nodes = self._read(first, parent, start, goal)
         # Synaptic events of the fire-once wave (swp.neurocost), from the first-spike times.
         _, events = neurocost.wavefront_counts(self.graph.edge_src, self._delays, first, goal_time)
-        return grid_result(self.graph, self.costmap, nodes, spikes=spikes, steps=goal_time, first_spike=first.copy(),
-                           synaptic_events=events)
+        return grid_result(
+            self.graph,
+            self.costmap,
+            nodes,
+            spikes=spikes,
+            steps=goal_time,
+            first_spike=first.copy(),
+            synaptic_events=events,
+        )
 
     def _plan_grid(self, gq: GridQuery, start: int, goal: int) -> PlanResult:
         """:meth:`plan` on the grid engine: one compiled call (wave, per-node times, causal path),
@@ -153,8 +166,15 @@ class SWPPlanner:
             if goal_time < 0:
                 raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}")
             nodes = self._read(first, None, start, goal)
-        return grid_result(self.graph, self.costmap, nodes, spikes=spikes, steps=goal_time, first_spike=first,
-                           synaptic_events=gq.events)
+        return grid_result(
+            self.graph,
+            self.costmap,
+            nodes,
+            spikes=spikes,
+            steps=goal_time,
+            first_spike=first,
+            synaptic_events=gq.events,
+        )
 
 
 def grid_result(graph: WaypointGraph, costmap: CostMap, nodes: npt.ArrayLike, **extra: Any) -> PlanResult:
@@ -177,8 +197,23 @@ def grid_result(graph: WaypointGraph, costmap: CostMap, nodes: npt.ArrayLike, **
         length = float(np.linalg.norm(graph.xy[ids[1:]] - graph.xy[ids[:-1]], axis=1).sum())
     if len(ids) > 1 and extra.get("first_spike") is not None and "_refires" not in extra:
         # as make_result: the wave's re-fires (paper's beta) are counted from the same delays on first read
-        extra.setdefault("_refire_args", (graph.indptr, graph.indices, costmap.delays, int(ids[0]),
-                                          int(extra.get("steps", 0)), dynamics.DEFAULT_BETA))
-    return PlanResult(nodes=ids.tolist(), path=list(map(tuple, rc.tolist())),
-                      delay_cost=int(costmap.delays[edges].sum()), normalized_cost=float(costmap.values[edges].sum()),
-                      length_m=length, planner="swp", **extra)
+        extra.setdefault(
+            "_refire_args",
+            (
+                graph.indptr,
+                graph.indices,
+                costmap.delays,
+                int(ids[0]),
+                int(extra.get("steps", 0)),
+                dynamics.DEFAULT_BETA,
+            ),
+        )
+    return PlanResult(
+        nodes=ids.tolist(),
+        path=list(map(tuple, rc.tolist())),
+        delay_cost=int(costmap.delays[edges].sum()),
+        normalized_cost=float(costmap.values[edges].sum()),
+        length_m=length,
+        planner="swp",
+        **extra,
+    )

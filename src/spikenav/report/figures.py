@@ -43,22 +43,57 @@ from spikenav.report.mapplot import GREY, as_nodes, draw_map, draw_paths, half_s
 
 #: Default path colours (the paper's Fig. 3: current green, obstacle red, slope blue).
 PATH_COLORS = {"current": "tab:green", "obstacle": "tab:red", "slope": "tab:blue"}
-PLANNER_COLORS = {"swp": "tab:green", "astar": "tab:blue", "rrtstar": "tab:red", "naive": "tab:orange",
-                  "dijkstra": "tab:purple", "astar_legacy": "tab:cyan", "dstar_lite": "tab:brown"}
+PLANNER_COLORS = {
+    "swp": "tab:green",
+    "astar": "tab:blue",
+    "rrtstar": "tab:red",
+    "naive": "tab:orange",
+    "dijkstra": "tab:purple",
+    "astar_legacy": "tab:cyan",
+    "dstar_lite": "tab:brown",
+}
 #: Readable type in every figure (the report shows them at about their natural size).
-STYLE: dict[str, Any] = {"font.size": 10, "axes.titlesize": 11, "axes.labelsize": 10, "xtick.labelsize": 9, "ytick.labelsize": 9,
-         "legend.fontsize": 8, "svg.fonttype": "none", "svg.hashsalt": "spikenav"}
+STYLE: dict[str, Any] = {
+    "font.size": 10,
+    "axes.titlesize": 11,
+    "axes.labelsize": 10,
+    "xtick.labelsize": 9,
+    "ytick.labelsize": 9,
+    "legend.fontsize": 8,
+    "svg.fonttype": "none",
+    "svg.hashsalt": "spikenav",
+}
 matplotlib.style.use(STYLE)  # (rcParams.update, typed for a dict of any keys)
 
-__all__ = ["PATH_COLORS", "PLANNER_COLORS", "as_nodes", "plot_costmap", "plot_edge_changes", "plot_adaptation",
-           "plot_learning_curve", "plot_cost_vs_distance", "plot_learned_vs_true", "plot_wave", "animate_wave",
-           "svg_text", "save_figure", "save_png", "png_bytes"]
+__all__ = [
+    "PATH_COLORS",
+    "PLANNER_COLORS",
+    "as_nodes",
+    "plot_costmap",
+    "plot_edge_changes",
+    "plot_adaptation",
+    "plot_learning_curve",
+    "plot_cost_vs_distance",
+    "plot_learned_vs_true",
+    "plot_wave",
+    "animate_wave",
+    "svg_text",
+    "save_figure",
+    "save_png",
+    "png_bytes",
+]
 
 
 # ---------------------------------------------------------------------- maps
-def plot_costmap(graph, values: np.ndarray, paths: Sequence | None = None, title: str | None = None,
-                 cmap: str = "viridis", label: str = "edge cost (combined, rescaled to 1-10)",
-                 grey: np.ndarray | None = None) -> Figure:
+def plot_costmap(
+    graph,
+    values: np.ndarray,
+    paths: Sequence | None = None,
+    title: str | None = None,
+    cmap: str = "viridis",
+    label: str = "edge cost (combined, rescaled to 1-10)",
+    grey: np.ndarray | None = None,
+) -> Figure:
     """Edges coloured by ``values`` (per edge); ``grey`` marks edges never driven.
 
     ``paths``: sequence of ``(label, path, color)`` or dicts ``{label, path, color}``; path =
@@ -117,7 +152,9 @@ def plot_edge_changes(graph, delta: np.ndarray, title: str | None = None) -> Fig
 def same_paths_note(paths: Sequence[Sequence], labels: Sequence[str]) -> dict[int, str]:
     """For each path equal to a later one, ``index -> "same as <later label>"`` (it is drawn under it)."""
     out = {}
-    norm = [[tuple(int(v) for v in c) if isinstance(c, (list, tuple, np.ndarray)) else int(c) for c in p] for p in paths]
+    norm = [
+        [tuple(int(v) for v in c) if isinstance(c, (list, tuple, np.ndarray)) else int(c) for c in p] for p in paths
+    ]
     for k in range(len(norm)):
         for j in range(len(norm) - 1, k, -1):
             if norm[j] == norm[k]:
@@ -126,10 +163,16 @@ def same_paths_note(paths: Sequence[Sequence], labels: Sequence[str]) -> dict[in
     return out
 
 
-def plot_adaptation(graph, values: np.ndarray, paths: Sequence[Sequence], deltas: Sequence[np.ndarray],
-                    labels: Sequence[str] | None = None, obstacle: tuple[int, int] | None = None,
-                    colors: Sequence[str] = ("tab:red", "tab:blue", "tab:green", "tab:purple"),
-                    grey: np.ndarray | None = None) -> Figure:
+def plot_adaptation(
+    graph,
+    values: np.ndarray,
+    paths: Sequence[Sequence],
+    deltas: Sequence[np.ndarray],
+    labels: Sequence[str] | None = None,
+    obstacle: tuple[int, int] | None = None,
+    colors: Sequence[str] = ("tab:red", "tab:blue", "tab:green", "tab:purple"),
+    grey: np.ndarray | None = None,
+) -> Figure:
     """Fig. 5: planned paths after 0, 1, 2 ... updates over the first cost map with the obstacle
     marked (top), and one panel per update with the per-edge change of the combined map (bottom).
     A path identical to a later one says so in the legend (it is drawn wider, under it).
@@ -140,7 +183,9 @@ def plot_adaptation(graph, values: np.ndarray, paths: Sequence[Sequence], deltas
     ax = fig.add_subplot(gs[0, :])
     labels = list(labels or [f"after {k} update{'s' if k != 1 else ''}" for k in range(len(paths))])
     notes = same_paths_note(paths, labels)
-    items = [(labels[k] + (f" ({notes[k]})" if k in notes else ""), p, colors[k % len(colors)]) for k, p in enumerate(paths)]
+    items = [
+        (labels[k] + (f" ({notes[k]})" if k in notes else ""), p, colors[k % len(colors)]) for k, p in enumerate(paths)
+    ]
     draw_map(ax, graph, values, grey=grey, label="edge cost before the updates")
     handles = draw_paths(ax, graph, items, legend=False)
     if obstacle is not None:
@@ -157,9 +202,15 @@ def plot_adaptation(graph, values: np.ndarray, paths: Sequence[Sequence], deltas
     return fig
 
 
-def plot_learned_vs_true(graph, learned: np.ndarray, true: np.ndarray, titles: Sequence[str] = ("learned", "true"),
-                         paths: Sequence | None = None, grey: np.ndarray | None = None,
-                         label: str = "mean of the layers per edge") -> Figure:
+def plot_learned_vs_true(
+    graph,
+    learned: np.ndarray,
+    true: np.ndarray,
+    titles: Sequence[str] = ("learned", "true"),
+    paths: Sequence | None = None,
+    grey: np.ndarray | None = None,
+    label: str = "mean of the layers per edge",
+) -> Figure:
     """Two maps of per-edge values on one colour scale (``grey``: never-driven edges, left only)."""
     fig, axes = plt.subplots(1, 2, figsize=(12.0, 5.4), constrained_layout=True)
     both = np.concatenate([np.asarray(learned, float), np.asarray(true, float)])
@@ -174,8 +225,9 @@ def plot_learned_vs_true(graph, learned: np.ndarray, true: np.ndarray, titles: S
 
 
 # ---------------------------------------------------------------------- curves
-def plot_learning_curve(trials: Sequence[float], mse: Sequence[float], title: str = "learning curve",
-                        ylabel: str = "mean squared error") -> Figure:
+def plot_learning_curve(
+    trials: Sequence[float], mse: Sequence[float], title: str = "learning curve", ylabel: str = "mean squared error"
+) -> Figure:
     """An error after each trial (Fig. 4)."""
     fig, ax = plt.subplots(figsize=(6.4, 3.8), constrained_layout=True)
     ax.plot(np.asarray(trials), np.asarray(mse), "-o", ms=2.5, color="tab:blue")
@@ -186,9 +238,13 @@ def plot_learning_curve(trials: Sequence[float], mse: Sequence[float], title: st
     return fig
 
 
-def plot_cost_vs_distance(curves: Mapping[str, Mapping[str, Sequence[float]]], title: str = "cost vs distance",
-                          xlabel: str = "minimum path length (m)", ylabel: str = "mean normalized cost",
-                          labels: Mapping[str, str] | None = None) -> Figure:
+def plot_cost_vs_distance(
+    curves: Mapping[str, Mapping[str, Sequence[float]]],
+    title: str = "cost vs distance",
+    xlabel: str = "minimum path length (m)",
+    ylabel: str = "mean normalized cost",
+    labels: Mapping[str, str] | None = None,
+) -> Figure:
     """Fig. 6: ``curves[planner] = {"x", "mean", "lo", "hi"}`` (lo/hi optional: a CI band)."""
     fig, ax = plt.subplots(figsize=(6.8, 4.4), constrained_layout=True)
     for k, (name, c) in enumerate(curves.items()):
@@ -216,8 +272,15 @@ def wave_colors(first_spike_times: np.ndarray, cmap: str = "plasma") -> tuple[np
     return colors, t_end
 
 
-def plot_wave(graph, first_spike_times: np.ndarray, path: Sequence | None = None, title: str | None = None,
-              node_gid: str | None = None, path_gid: str | None = None, figsize=(7.0, 6.0)) -> Figure:
+def plot_wave(
+    graph,
+    first_spike_times: np.ndarray,
+    path: Sequence | None = None,
+    title: str | None = None,
+    node_gid: str | None = None,
+    path_gid: str | None = None,
+    figsize=(7.0, 6.0),
+) -> Figure:
     """Nodes coloured by first-spike time (colour bar in steps), start and goal marked, the path drawn.
 
     ``node_gid`` / ``path_gid`` name the SVG groups of the nodes and the path (the report's wave
@@ -241,19 +304,32 @@ def plot_wave(graph, first_spike_times: np.ndarray, path: Sequence | None = None
             ln.set_gid(path_gid)
         ax.plot(*pos[nodes[0]], "o", ms=12, mfc="white", mec="black", mew=1.8, zorder=20)
         ax.plot(*pos[nodes[-1]], "*", ms=18, mfc="gold", mec="black", zorder=20)
-        ax.legend(handles=[Line2D([], [], ls="none", marker="o", ms=9, mfc="white", mec="black", label="start"),
-                           Line2D([], [], ls="none", marker="*", ms=13, mfc="gold", mec="black", label="goal"),
-                           Line2D([], [], color="#00a651", lw=3, label="read-out path"),
-                           Line2D([], [], ls="none", marker="o", ms=8, mfc=GREY, mec="0.35", label="not fired yet")],
-                  loc="best", fontsize=8, framealpha=0.85)
+        ax.legend(
+            handles=[
+                Line2D([], [], ls="none", marker="o", ms=9, mfc="white", mec="black", label="start"),
+                Line2D([], [], ls="none", marker="*", ms=13, mfc="gold", mec="black", label="goal"),
+                Line2D([], [], color="#00a651", lw=3, label="read-out path"),
+                Line2D([], [], ls="none", marker="o", ms=8, mfc=GREY, mec="0.35", label="not fired yet"),
+            ],
+            loc="best",
+            fontsize=8,
+            framealpha=0.85,
+        )
     cb = fig.colorbar(ScalarMappable(Normalize(0, max(t_end, 1)), cmap="plasma"), ax=ax, shrink=0.85, pad=0.02)
     cb.set_label("first-spike time (steps)")
     ax.set_title(title or "spike wave")
     return fig
 
 
-def animate_wave(graph, first_spike_times: np.ndarray, path: Sequence | None, out_gif: str | Path,
-                 max_frames: int = 40, fps: int = 8, dpi: int = 90) -> Path:
+def animate_wave(
+    graph,
+    first_spike_times: np.ndarray,
+    path: Sequence | None,
+    out_gif: str | Path,
+    max_frames: int = 40,
+    fps: int = 8,
+    dpi: int = 90,
+) -> Path:
     """GIF of the spike wave: nodes light up (coloured by first-spike time) as the wave reaches
     them (-1 = never); the read-out ``path`` appears in the last frame. At most ``max_frames``
     frames (time is subsampled). Written atomically; returns ``out_gif``.
@@ -304,7 +380,7 @@ def svg_text(fig: Figure, close: bool = True, inline: bool = True) -> str:
     if close:
         plt.close(fig)
     text = buf.getvalue()
-    text = text[text.index("<svg"):]
+    text = text[text.index("<svg") :]
     if not inline:
         return text
     text = re.sub(r"<metadata>.*?</metadata>\s*", "", text, count=1, flags=re.S)  # RDF boilerplate
@@ -331,6 +407,8 @@ def save_figure(fig: Figure, path: str | Path) -> Path:
     """Write SVG or PNG by the suffix of ``path`` (atomically, closing the figure)."""
     path = Path(path)
     if path.suffix.lower() == ".svg":
-        write_text_atomic(path, '<?xml version="1.0" encoding="utf-8" standalone="no"?>\n' + svg_text(fig, inline=False))
+        write_text_atomic(
+            path, '<?xml version="1.0" encoding="utf-8" standalone="no"?>\n' + svg_text(fig, inline=False)
+        )
         return path
     return save_png(fig, path)

@@ -105,8 +105,9 @@ def format_value(v: Any, digits: int = 2) -> str:
     return str(v)
 
 
-def render_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None, caption: str | None = None,
-                 digits: int = 2) -> str:
+def render_table(
+    rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None, caption: str | None = None, digits: int = 2
+) -> str:
     """An escaped HTML ``<table>`` (in a horizontally scrolling box) from dict rows.
 
     Parameters
@@ -149,7 +150,9 @@ def render_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | Non
     for r in rows:
         if not isinstance(r, Mapping):
             raise ReportError("table rows must be mappings of column -> value")
-        out.append("<tr>" + "".join(f"<td>{html.escape(format_value(r.get(c), digits))}</td>" for c in columns) + "</tr>")
+        out.append(
+            "<tr>" + "".join(f"<td>{html.escape(format_value(r.get(c), digits))}</td>" for c in columns) + "</tr>"
+        )
     out.append("</tbody></table></div>")
     return "".join(out)
 
@@ -239,13 +242,22 @@ class Report:
 
     def add_meta(self, items: Mapping[str, Any]) -> Report:
         """A box of ``label: value`` lines (source, n, the paper's value, statistics)."""
-        body = "<br>".join(f"<b>{html.escape(str(k))}:</b> {html.escape(format_value(v, 6))}" for k, v in items.items()
-                           if v is not None)
+        body = "<br>".join(
+            f"<b>{html.escape(str(k))}:</b> {html.escape(format_value(v, 6))}"
+            for k, v in items.items()
+            if v is not None
+        )
         self._parts.append(f'<div class="meta">{body}</div>')
         return self
 
-    def add_table(self, caption: str, rows: Sequence[Mapping[str, Any]], columns: Sequence[str] | None = None,
-                  digits: int = 2, note: str | None = None) -> Report:
+    def add_table(
+        self,
+        caption: str,
+        rows: Sequence[Mapping[str, Any]],
+        columns: Sequence[str] | None = None,
+        digits: int = 2,
+        note: str | None = None,
+    ) -> Report:
         """A table of dict rows (e.g. our numbers beside the published ones)."""
         self._parts.append(render_table(rows, columns, caption, digits))
         if note:
@@ -269,15 +281,18 @@ class Report:
             body = svg.replace("<svg ", f'<svg role="img" aria-label="{alt}" ', 1)
         else:
             raise ReportError("a report figure must be PNG or GIF data or a matplotlib figure")
-        self._parts.append(f'<figure id="fig-{self._n_fig}">{body}<figcaption>{html.escape(caption)}</figcaption></figure>')
+        self._parts.append(
+            f'<figure id="fig-{self._n_fig}">{body}<figcaption>{html.escape(caption)}</figcaption></figure>'
+        )
         return self
 
     def save_svg(self, inline_svg: str, caption: str) -> None:
         """Write an inline SVG (from :func:`.figures.svg_text`) as a standalone file into ``figdir``."""
         if self.figdir is None:
             return
-        standalone = inline_svg.replace("<svg ", '<svg xmlns="http://www.w3.org/2000/svg" '
-                                                 'xmlns:xlink="http://www.w3.org/1999/xlink" ', 1)
+        standalone = inline_svg.replace(
+            "<svg ", '<svg xmlns="http://www.w3.org/2000/svg" xmlns:xlink="http://www.w3.org/1999/xlink" ', 1
+        )
         name = f"fig{self._n_fig:02d}_{slug(caption)[:40].rstrip('-')}.svg"
         write_text_atomic(self.figdir / name, '<?xml version="1.0" encoding="utf-8"?>\n' + standalone)
 
@@ -310,14 +325,18 @@ class Report:
 
     def to_html(self) -> str:
         stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
-        head = (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
-                f'<meta name="viewport" content="width=device-width,initial-scale=1"><link rel="icon" href="data:,">'
-                f"<title>{html.escape(self.title)}</title><style>{_CSS}</style></head><body><main>"
-                f"<h1>{html.escape(self.title)}</h1><p class=\"note\">generated {stamp} by spikenav</p>")
+        head = (
+            f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
+            f'<meta name="viewport" content="width=device-width,initial-scale=1"><link rel="icon" href="data:,">'
+            f"<title>{html.escape(self.title)}</title><style>{_CSS}</style></head><body><main>"
+            f'<h1>{html.escape(self.title)}</h1><p class="note">generated {stamp} by spikenav</p>'
+        )
         settings = ""
         if self.settings:
-            rows = "".join(f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(format_value(v, 6))}</td></tr>"
-                           for k, v in self.settings.items())
+            rows = "".join(
+                f"<tr><th>{html.escape(str(k))}</th><td>{html.escape(format_value(v, 6))}</td></tr>"
+                for k, v in self.settings.items()
+            )
             settings = f'<h2 id="settings">Settings</h2><div class="tablewrap"><table class="settings"><tbody>{rows}</tbody></table></div>'
         scripts = "".join(f"<script>{s}</script>" for s in self._scripts.values())
         return head + self._toc_html() + settings + "".join(self._parts) + "</main>" + scripts + "</body></html>\n"

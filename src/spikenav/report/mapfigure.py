@@ -75,8 +75,14 @@ def plan_figure(model, result, layers=None, delay_resolution: int = 1, title: st
     """The route of ``result`` on the map coloured by the combined cost of the chosen layers;
     an imported Nav2 map is drawn as its image, a route graph with its own node ids.
     """
-    return routes_figure(model, [result], ["#e4007c"], layers, delay_resolution,
-                         title or f"{result.planner} route {route_ends(model, result.nodes)}")
+    return routes_figure(
+        model,
+        [result],
+        ["#e4007c"],
+        layers,
+        delay_resolution,
+        title or f"{result.planner} route {route_ends(model, result.nodes)}",
+    )
 
 
 def routes_figure(model, results, colours, layers=None, delay_resolution: int = 1, title: str | None = None):
@@ -93,12 +99,14 @@ def routes_figure(model, results, colours, layers=None, delay_resolution: int = 
     if kind == "map":
         draw_map_image(ax, model, cm.layers)
     else:
-        draw_map(ax, model.graph, cm.values, grey=grey, label=f"cost: {' + '.join(cm.layers)}, rescaled to 1-10",
-                 bar=False)
+        draw_map(
+            ax, model.graph, cm.values, grey=grey, label=f"cost: {' + '.join(cm.layers)}, rescaled to 1-10", bar=False
+        )
         if kind == "route graph":
             label_nodes(ax, model)
-    items = [(f"{r.planner}: {r.length_m:.1f} m, cost {r.normalized_cost:.2f}", r.nodes, c)
-             for r, c in zip(results, colours)]
+    items = [
+        (f"{r.planner}: {r.length_m:.1f} m, cost {r.normalized_cost:.2f}", r.nodes, c) for r, c in zip(results, colours)
+    ]
     handles = draw_paths(ax, model.graph, items, legend=False)
     scale_bar(ax)
     _legend_below(ax, handles, grey)
@@ -129,8 +137,14 @@ def _legend_below(ax, handles, grey) -> None:
         handles.append(Line2D([], [], color=GREY, lw=2, label="never driven (initial cost)"))
     if not handles:
         return
-    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=min(len(handles), 4),
-              fontsize=8, frameon=False)
+    ax.legend(
+        handles=handles,
+        loc="upper center",
+        bbox_to_anchor=(0.5, -0.09),
+        ncol=min(len(handles), 4),
+        fontsize=8,
+        frameon=False,
+    )
 
 
 def write(fig, path: str | Path) -> Path:

@@ -52,8 +52,16 @@ def draw_map_image(ax, model, layers=None, colorbar: bool = True):
     cmap = plt.get_cmap("gray_r").copy()
     cmap.set_bad(NOT_A_WAYPOINT)
     # white (cost 1) .. 80 % grey (cost 10): the darkest cost stays apart from the black non-waypoints
-    im = ax.imshow(np.ma.masked_invalid(cost), cmap=cmap, vmin=1.0, vmax=1.0 + 9.0 / 0.8, origin="upper",
-                   extent=(0.0, W * res, 0.0, H * res), interpolation="nearest", zorder=0)
+    im = ax.imshow(
+        np.ma.masked_invalid(cost),
+        cmap=cmap,
+        vmin=1.0,
+        vmax=1.0 + 9.0 / 0.8,
+        origin="upper",
+        extent=(0.0, W * res, 0.0, H * res),
+        interpolation="nearest",
+        zorder=0,
+    )
     im.set_transform(Affine2D().rotate(yaw).translate(ox, oy) + ax.transData)
     corners = np.array([[0, 0], [W * res, 0], [0, H * res], [W * res, H * res]], float)
     c, s = np.cos(yaw), np.sin(yaw)

@@ -71,8 +71,18 @@ def scale_bar(ax, length_m: float | None = None, loc: str = "lower left") -> Non
     x0, x1 = ax.get_xlim()
     length = length_m or _nice(abs(x1 - x0) / 5.0)
     label = f"{length:g} m"
-    bar = AnchoredSizeBar(ax.transData, length, label, loc, pad=0.4, borderpad=0.3, sep=3, frameon=True,
-                          size_vertical=0, fontproperties={"size": 9})
+    bar = AnchoredSizeBar(
+        ax.transData,
+        length,
+        label,
+        loc,
+        pad=0.4,
+        borderpad=0.3,
+        sep=3,
+        frameon=True,
+        size_vertical=0,
+        fontproperties={"size": 9},
+    )
     bar.patch.set_alpha(0.8)
     bar.patch.set_edgecolor("none")
     ax.add_artist(bar)
@@ -102,10 +112,22 @@ def removed_positions(graph) -> np.ndarray:
 removed_cells = removed_positions
 
 
-def draw_map(ax, graph, values: np.ndarray | None = None, *, cmap: str = COST_CMAP, vmin: float | None = None,
-             vmax: float | None = None, grey: np.ndarray | None = None, label: str = "edge cost",
-             colorbar: bool = True, node_size: float | None = None, show_removed: bool = True,
-             bar: bool = True, lw: float | None = None):
+def draw_map(
+    ax,
+    graph,
+    values: np.ndarray | None = None,
+    *,
+    cmap: str = COST_CMAP,
+    vmin: float | None = None,
+    vmax: float | None = None,
+    grey: np.ndarray | None = None,
+    label: str = "edge cost",
+    colorbar: bool = True,
+    node_size: float | None = None,
+    show_removed: bool = True,
+    bar: bool = True,
+    lw: float | None = None,
+):
     """Draw the map on ``ax``; returns the edge :class:`LineCollection` (the colour-bar mappable).
 
     Parameters
@@ -176,8 +198,9 @@ def _item(item):
     return label, nodes, color, "-"
 
 
-def draw_paths(ax, graph, paths: Sequence | None, legend: bool = True, markers: bool = True,
-               legend_loc: str = "best") -> list:
+def draw_paths(
+    ax, graph, paths: Sequence | None, legend: bool = True, markers: bool = True, legend_loc: str = "best"
+) -> list:
     """Draw paths (``(label, path, color)`` or dicts with ``label, path, color, style``).
 
     Earlier paths are drawn wider, so paths that overlap stay visible. Start: white circle,
@@ -193,8 +216,17 @@ def draw_paths(ax, graph, paths: Sequence | None, legend: bool = True, markers: 
         if len(nodes) == 0:
             continue
         lw = 2.2 + 1.8 * (len(paths) - 1 - k)
-        (h,) = ax.plot(pos[nodes, 0], pos[nodes, 1], style, color=color, lw=lw, alpha=0.9, label=label,
-                       solid_capstyle="round", zorder=3 + k)
+        (h,) = ax.plot(
+            pos[nodes, 0],
+            pos[nodes, 1],
+            style,
+            color=color,
+            lw=lw,
+            alpha=0.9,
+            label=label,
+            solid_capstyle="round",
+            zorder=3 + k,
+        )
         if label:
             handles.append(h)
         ends.append((nodes[0], nodes[-1]))
@@ -202,8 +234,10 @@ def draw_paths(ax, graph, paths: Sequence | None, legend: bool = True, markers: 
         for s, g in set((int(a), int(b)) for a, b in ends):
             ax.plot(*pos[s], "o", ms=10, mfc="white", mec="black", mew=1.5, zorder=20)
             ax.plot(*pos[g], "*", ms=16, mfc="gold", mec="black", mew=1.0, zorder=20)
-        handles += [Line2D([], [], ls="none", marker="o", ms=9, mfc="white", mec="black", label="start"),
-                    Line2D([], [], ls="none", marker="*", ms=13, mfc="gold", mec="black", label="goal")]
+        handles += [
+            Line2D([], [], ls="none", marker="o", ms=9, mfc="white", mec="black", label="start"),
+            Line2D([], [], ls="none", marker="*", ms=13, mfc="gold", mec="black", label="goal"),
+        ]
     if legend and handles:
         ax.legend(handles=handles, loc=legend_loc, fontsize=8, framealpha=0.85)
     return handles

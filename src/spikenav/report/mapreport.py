@@ -19,8 +19,12 @@ if TYPE_CHECKING:
     from spikenav.paper.evaluation import NamedSpec
 
 #: Planners compared on a map: (row key, registered planner, options).
-MAP_PLANNERS: tuple[NamedSpec, ...] = (("swp", "swp", {}), ("dijkstra", "dijkstra", {}), ("astar_admissible", "astar_admissible", {}),
-                ("naive", "naive", {}))
+MAP_PLANNERS: tuple[NamedSpec, ...] = (
+    ("swp", "swp", {}),
+    ("dijkstra", "dijkstra", {}),
+    ("astar_admissible", "astar_admissible", {}),
+    ("naive", "naive", {}),
+)
 #: Maps up to this many waypoints are evaluated on every pair (at most ~90,000 pairs).
 ALL_PAIRS_MAX_NODES = 300
 #: Pairs sampled on larger maps (``quick``: fewer).
@@ -62,18 +66,32 @@ def _planner_table(report, res: dict, path, pairs_note: str) -> None:
 
     rows = _rows(res)
     n = max((r.get("n", 0) or 0 for r in rows.values()), default=0)
-    report.add_meta({"Source": f"{path}: the map's own costs (no paper values: the paper's are on its park's scale)",
-                     "n": f"{n} pairs: {pairs_note}",
-                     "Statistics": "means over pairs; p: " + _bonferroni(res).format("pairs")})
+    report.add_meta(
+        {
+            "Source": f"{path}: the map's own costs (no paper values: the paper's are on its park's scale)",
+            "n": f"{n} pairs: {pairs_note}",
+            "Statistics": "means over pairs; p: " + _bonferroni(res).format("pairs"),
+        }
+    )
     out = []
     for k, r in rows.items():
-        out.append({"planner": planner_label(k, r), "pairs": r.get("n"), "unreachable": r.get("unreachable"),
-                    "length (m)": r.get("length_m"), "normalized cost": r.get("normalized_cost"),
-                    "p (cost vs SWP)": cost_pvalue(r)})
-    report.add_table(f"The planners on {n} pairs of this map: means", out,
-                     note="Length: metres along the route. Normalized cost: the sum of the rescaled (1-10) costs of "
-                          "the edges driven, as in the paper's Table II. Dijkstra: the least-cost route; A* "
-                          "(admissible): the same cost, found with a heuristic; Naive: the shortest route in metres.")
+        out.append(
+            {
+                "planner": planner_label(k, r),
+                "pairs": r.get("n"),
+                "unreachable": r.get("unreachable"),
+                "length (m)": r.get("length_m"),
+                "normalized cost": r.get("normalized_cost"),
+                "p (cost vs SWP)": cost_pvalue(r),
+            }
+        )
+    report.add_table(
+        f"The planners on {n} pairs of this map: means",
+        out,
+        note="Length: metres along the route. Normalized cost: the sum of the rescaled (1-10) costs of "
+        "the edges driven, as in the paper's Table II. Dijkstra: the least-cost route; A* "
+        "(admissible): the same cost, found with a heuristic; Naive: the shortest route in metres.",
+    )
 
 
 def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s: None, bar: bool = False) -> dict:
@@ -102,32 +120,56 @@ def build_map_report(path, out, quick: bool = False, seed: int = 0, log=lambda s
     examples = _example_routes(pairs, res["swp"])
     for row in res.values():
         row.pop("per_pair", None)
-    settings = {"source": str(path), "kind": kind, "waypoints": g.n_nodes, "edges": g.n_edges,
-                "layers": list(model.costmap(None).layers), "pairs": pairs_note, "seed": seed}
+    settings = {
+        "source": str(path),
+        "kind": kind,
+        "waypoints": g.n_nodes,
+        "edges": g.n_edges,
+        "layers": list(model.costmap(None).layers),
+        "pairs": pairs_note,
+        "seed": seed,
+    }
     meta = model.meta.get("map") if isinstance(model.meta, dict) else None
     if isinstance(meta, dict):
-        settings.update(resolution_m=meta.get("resolution"), origin=meta.get("origin"),
-                        downsample=meta.get("downsample", 1), image=meta.get("image"))
+        settings.update(
+            resolution_m=meta.get("resolution"),
+            origin=meta.get("origin"),
+            downsample=meta.get("downsample", 1),
+            image=meta.get("image"),
+        )
     report = Report(f"spikenav report: {Path(path).name}", settings=settings)
     report.add_section("The map")
-    report.add_figure("The map as planned on: " + ("its image in the map frame, each cell grey by its cost of entry "
-                      "(white: cost 1), black where there is no waypoint." if kind == "map" else
-                      "waypoints and edges, each half segment coloured by the cost of driving into the waypoint it "
-                      "touches" + (", node labels the graph's own ids." if kind == "route graph" else ".")),
-                      show_figure(model))
+    report.add_figure(
+        "The map as planned on: "
+        + (
+            "its image in the map frame, each cell grey by its cost of entry "
+            "(white: cost 1), black where there is no waypoint."
+            if kind == "map"
+            else "waypoints and edges, each half segment coloured by the cost of driving into the waypoint it "
+            "touches" + (", node labels the graph's own ids." if kind == "route graph" else ".")
+        ),
+        show_figure(model),
+    )
     report.add_section("Planners on this map")
     _planner_table(report, res, path, pairs_note)
     report.add_section("Routes on the map")
     for a, b in examples:
-        report.add_figure("The SWP's route (magenta), Dijkstra's least-cost route (blue) and the shortest route "
-                          "(orange) between the same waypoints; start: white circle, goal: gold star.",
-                          route_figure(model, a, b))
+        report.add_figure(
+            "The SWP's route (magenta), Dijkstra's least-cost route (blue) and the shortest route "
+            "(orange) between the same waypoints; start: white circle, goal: gold star.",
+            route_figure(model, a, b),
+        )
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     page = report.write(out / "index.html")
-    results = {"settings": settings, "planners": {k: {m: v for m, v in r.items() if not m.startswith("_")}
-                                                   for k, r in res.items() if not k.startswith("_")},
-               "routes": [[int(a), int(b)] for a, b in examples], "seconds": time.perf_counter() - t0,
-               "report": str(page)}
+    results = {
+        "settings": settings,
+        "planners": {
+            k: {m: v for m, v in r.items() if not m.startswith("_")} for k, r in res.items() if not k.startswith("_")
+        },
+        "routes": [[int(a), int(b)] for a, b in examples],
+        "seconds": time.perf_counter() - t0,
+        "report": str(page),
+    }
     write_text_atomic(out / "results.json", jsonio.dumps(results, indent=1))
     return results

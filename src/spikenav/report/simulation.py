@@ -34,24 +34,31 @@ from spikenav.report.sections import (
 from spikenav.runs.folder import load_truth
 
 #: Order of the sections (the paper's).
-SECTIONS = (("table1", "Table I: routes driven by each planner"),
-            ("table2", "Table II: every pair of waypoints"),
-            ("fig3", "Fig. 3: the learned cost map and single-cost paths"),
-            ("fig4", "Fig. 4: learning curve"),
-            ("fig5", "Fig. 5: adaptation to a new obstacle"),
-            ("fig6", "Fig. 6: cost against distance"))
+SECTIONS = (
+    ("table1", "Table I: routes driven by each planner"),
+    ("table2", "Table II: every pair of waypoints"),
+    ("fig3", "Fig. 3: the learned cost map and single-cost paths"),
+    ("fig4", "Fig. 4: learning curve"),
+    ("fig5", "Fig. 5: adaptation to a new obstacle"),
+    ("fig6", "Fig. 6: cost against distance"),
+)
 
 
 def git_commit() -> str:
     """The source checkout's commit (``+dirty`` with local changes), or ``unknown``."""
     here = Path(__file__).resolve().parent
     try:
-        rev = subprocess.run(["git", "-C", str(here), "rev-parse", "--short=12", "HEAD"], capture_output=True, text=True,
-                             timeout=10)
+        rev = subprocess.run(
+            ["git", "-C", str(here), "rev-parse", "--short=12", "HEAD"], capture_output=True, text=True, timeout=10
+        )
         if rev.returncode != 0:
             return "unknown (not a git checkout)"
-        dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(here), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
         return rev.stdout.strip() + ("+dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown (git not available)"
@@ -132,14 +139,23 @@ def table2_reading(t2: dict) -> str:
     def gap(key):
         return 100.0 * (t2[key]["normalized_cost"] - opt) / opt
 
-    parts = [f"The SWP's paths cost {gap('swp'):.1f}% more than the optimum (Dijkstra on the float costs): its delays are "
-             "the costs rounded to integers."]
+    parts = [
+        f"The SWP's paths cost {gap('swp'):.1f}% more than the optimum (Dijkstra on the float costs): its delays are "
+        "the costs rounded to integers."
+    ]
     if "swp_res10" in t2:
         parts.append(f"At delay resolution 10 the gap is {gap('swp_res10'):.2f}%.")
     if "astar" in t2:
-        parts.append(f"{planner_label('astar', t2['astar'])} with the paper's Euclidean heuristic is {gap('astar'):.1f}% "
-                     "above the optimum" + (f"; A* (released code), which adds the parent's heuristic to every child's "
-                                            f"cost, {gap('astar_legacy'):.1f}%." if "astar_legacy" in t2 else "."))
+        parts.append(
+            f"{planner_label('astar', t2['astar'])} with the paper's Euclidean heuristic is {gap('astar'):.1f}% "
+            "above the optimum"
+            + (
+                f"; A* (released code), which adds the parent's heuristic to every child's "
+                f"cost, {gap('astar_legacy'):.1f}%."
+                if "astar_legacy" in t2
+                else "."
+            )
+        )
     if "rrtstar" in t2 and "naive" in t2:
         parts.append(f"RRT* is {gap('rrtstar'):.1f}% and the cost-blind naive route {gap('naive'):.1f}% above it.")
     return " ".join(parts)
@@ -156,17 +172,28 @@ def _settings(results: dict, run: Path, authors: dict | None) -> dict:
     cfg = {}
     if (run / "config.json").is_file():
         cfg = json.loads((run / "config.json").read_text()).get("config", {})
-    out = {"world": s["world"], "seed (one seed drives the run)": s["seed"], "trials": s["trials"],
-           "tau (eligibility time constant, steps)": _g(cfg.get("tau")), "delta (learning rate)": _g(cfg.get("delta")),
-           "layers": ", ".join(s["layers"]), "Table I routes": s["routes"],
-           "Table II pairs": f"every ordered pair at grid distance >= {s.get('table2_min_grid_distance', 2)}",
-           "run": s["run"], "spikenav version": __version__, "git commit": git_commit(),
-           "training": f"{results['training']['trials']} trials, {results['training']['timeouts']} timeouts, "
-                       f"{results['training']['sim_hours']:.2f} h simulated"}
+    out = {
+        "world": s["world"],
+        "seed (one seed drives the run)": s["seed"],
+        "trials": s["trials"],
+        "tau (eligibility time constant, steps)": _g(cfg.get("tau")),
+        "delta (learning rate)": _g(cfg.get("delta")),
+        "layers": ", ".join(s["layers"]),
+        "Table I routes": s["routes"],
+        "Table II pairs": f"every ordered pair at grid distance >= {s.get('table2_min_grid_distance', 2)}",
+        "run": s["run"],
+        "spikenav version": __version__,
+        "git commit": git_commit(),
+        "training": f"{results['training']['trials']} trials, {results['training']['timeouts']} timeouts, "
+        f"{results['training']['sim_hours']:.2f} h simulated",
+    }
     if authors is not None:
         meta = authors["table2"].get("_meta", {})
-        where = "; ".join(f"{k}: {v.get('source')} ({v.get('path')})" for k, v in (authors.get("sources") or {}).items()
-                          if isinstance(v, dict)) or str(authors.get("path") or authors_label(authors))
+        where = "; ".join(
+            f"{k}: {v.get('source')} ({v.get('path')})"
+            for k, v in (authors.get("sources") or {}).items()
+            if isinstance(v, dict)
+        ) or str(authors.get("path") or authors_label(authors))
         out["authors' data"] = f"{where} (RRT* seeds: {meta.get('rrt_seeds')}, readout {meta.get('readout')})"
     return out
 
@@ -207,22 +234,34 @@ class _Sections:
     grey: Any
 
     def table1(self) -> None:
-        table1_block(self.report, self.full["table1"], self.sim,
-                     routes_note="Charge and mean current are physical (A s, A). A* (correct) is the textbook A* with "
-                                 "the paper's Euclidean heuristic; Dijkstra and D* Lite are optimal on the same costs.")
+        table1_block(
+            self.report,
+            self.full["table1"],
+            self.sim,
+            routes_note="Charge and mean current are physical (A s, A). A* (correct) is the textbook A* with "
+            "the paper's Euclidean heuristic; Dijkstra and D* Lite are optimal on the same costs.",
+        )
         if self.authors and self.authors.get("table1"):
             meta = self.authors["table1"].get("_meta", {})
-            table1_block(self.report, self.authors["table1"], self.a_src,
-                         routes_note=f"{len(meta.get('skipped', []))} log(s) skipped. 'Current drawn (paper formula)' "
-                                     "is time / mean current, as the released analysis computed it; mean current and "
-                                     "charge are the physical values. A* is the released code the robot ran.")
+            table1_block(
+                self.report,
+                self.authors["table1"],
+                self.a_src,
+                routes_note=f"{len(meta.get('skipped', []))} log(s) skipped. 'Current drawn (paper formula)' "
+                "is time / mean current, as the released analysis computed it; mean current and "
+                "charge are the physical values. A* is the released code the robot ran.",
+            )
 
     def table2(self) -> None:
         table2_block(self.report, self.full["table2"], self.sim, reading=table2_reading(self.results["table2"]))
         if self.authors:
-            table2_block(self.report, self.authors["table2"], self.a_src,
-                         reading="The paper's settings: the SWP with the released (legacy) trace-back, A* and Naive "
-                                 "as the released A* ran them; the corrected planners and the optimum below them.")
+            table2_block(
+                self.report,
+                self.authors["table2"],
+                self.a_src,
+                reading="The paper's settings: the SWP with the released (legacy) trace-back, A* and Naive "
+                "as the released A* ran them; the corrected planners and the optimum below them.",
+            )
 
     def fig3(self) -> None:
         model = self.full["model"]
@@ -241,37 +280,56 @@ class _Sections:
 
     def fig5(self) -> None:
         ad, model = self.full["adaptation"], self.full["model"]
-        fig5_block(self.report, model.graph, model.costmap(STANDARD_LAYERS).values,
-                   [[tuple(c) for c in p] for p in ad["paths"]],
-                   [np.asarray(c["per_edge"]) for c in ad["changes"]], self.sim, obstacle=tuple(ad["obstacle"]),
-                   grey=self.grey, what=f"an obstacle placed at {tuple(ad['obstacle'])} on the learned route "
-                                        f"{tuple(ad['start'])} -> {tuple(ad['goal'])}, driven and learned twice")
-        self.report.add_table("Adaptation paths (simulation)", [
-            {"updates": k, "path": " ".join(f"({r},{c})" for r, c in p), "avoids obstacle": av}
-            for k, (p, av) in enumerate(zip(ad["paths"], ad["avoids_obstacle"]))])
+        fig5_block(
+            self.report,
+            model.graph,
+            model.costmap(STANDARD_LAYERS).values,
+            [[tuple(c) for c in p] for p in ad["paths"]],
+            [np.asarray(c["per_edge"]) for c in ad["changes"]],
+            self.sim,
+            obstacle=tuple(ad["obstacle"]),
+            grey=self.grey,
+            what=f"an obstacle placed at {tuple(ad['obstacle'])} on the learned route "
+            f"{tuple(ad['start'])} -> {tuple(ad['goal'])}, driven and learned twice",
+        )
+        self.report.add_table(
+            "Adaptation paths (simulation)",
+            [
+                {"updates": k, "path": " ".join(f"({r},{c})" for r, c in p), "avoids obstacle": av}
+                for k, (p, av) in enumerate(zip(ad["paths"], ad["avoids_obstacle"]))
+            ],
+        )
         if self.authors and self.authors.get("adaptation"):
             aa = self.authors["adaptation"]
             am = self.authors["model"]
-            fig5_block(self.report, am.graph, am.costmap(aa["layers"]).values,
-                       [[tuple(c) for c in n["path"]] for n in aa["networks"]],
-                       [np.asarray(c["delta"]) for c in aa["changes"]], self.a_src,
-                       labels=["chkpt.pkl (before)", "trial1.pkl (1 update)", "trial2.pkl (2 updates)"],
-                       what=f"route {tuple(aa['start'])} -> {tuple(aa['goal'])} on the three released networks")
+            fig5_block(
+                self.report,
+                am.graph,
+                am.costmap(aa["layers"]).values,
+                [[tuple(c) for c in n["path"]] for n in aa["networks"]],
+                [np.asarray(c["delta"]) for c in aa["changes"]],
+                self.a_src,
+                labels=["chkpt.pkl (before)", "trial1.pkl (1 update)", "trial2.pkl (2 updates)"],
+                what=f"route {tuple(aa['start'])} -> {tuple(aa['goal'])} on the three released networks",
+            )
 
     def fig6(self) -> None:
         fig6_block(self.report, self.full["table2"], self.sim)
         if self.authors:
-            fig6_block(self.report, self.authors["table2"], self.a_src,
-                       keep=("swp", "astar", "rrtstar", "naive", "dijkstra"))
+            fig6_block(
+                self.report, self.authors["table2"], self.a_src, keep=("swp", "astar", "rrtstar", "naive", "dijkstra")
+            )
 
 
-_ABOUT = ("The robot learned per-edge cost layers (current, obstacle, slope, blocked) online with E-prop while the "
-          "Spiking Wavefront Planner planned every trial. Each section below is one result of the paper, in the "
-          "paper's order; within it, one block per source of numbers: a simulation (here: {sim}) or the authors' "
-          "released robot data. The paper's published values appear only beside numbers on the same scale, i.e. "
-          "computed from the authors' own map and logs, or from the Aldrich twin (the authors' waypoints and edges, "
-          "the paper's settings and routes); a simulated world's own tables are rescaled over its own map and show "
-          "no paper values.")
+_ABOUT = (
+    "The robot learned per-edge cost layers (current, obstacle, slope, blocked) online with E-prop while the "
+    "Spiking Wavefront Planner planned every trial. Each section below is one result of the paper, in the "
+    "paper's order; within it, one block per source of numbers: a simulation (here: {sim}) or the authors' "
+    "released robot data. The paper's published values appear only beside numbers on the same scale, i.e. "
+    "computed from the authors' own map and logs, or from the Aldrich twin (the authors' waypoints and edges, "
+    "the paper's settings and routes); a simulated world's own tables are rescaled over its own map and show "
+    "no paper values."
+)
 
 
 def build_report(out: Path, results: dict, full: dict, extra: dict | None = None) -> Path:
@@ -294,14 +352,25 @@ def build_report(out: Path, results: dict, full: dict, extra: dict | None = None
     model, run = full["model"], Path(full["run"])
     authors = full.get("authors")
     sim = sim_source(results)
-    report = Report("spikenav: the paper's results, reproduced", settings=_settings(results, run, authors),
-                    figdir=out / "figures")
+    report = Report(
+        "spikenav: the paper's results, reproduced", settings=_settings(results, run, authors), figdir=out / "figures"
+    )
     report.add_text(_ABOUT.format(sim=sim), heading="About this report")
     write_page(run, out / "view.html")
-    report.add_raw('<p class="note">To plan routes yourself on the learned map (and on the checkpoints of the run), '
-                   'open <a href="view.html">view.html</a>: click a start and a goal; the planner runs in the page.</p>')
-    sections = _Sections(report, results, full, sim, authors, authors_label(authors) if authors else "",
-                         load_truth(run), never_driven(model.layers))
+    report.add_raw(
+        '<p class="note">To plan routes yourself on the learned map (and on the checkpoints of the run), '
+        'open <a href="view.html">view.html</a>: click a start and a goal; the planner runs in the page.</p>'
+    )
+    sections = _Sections(
+        report,
+        results,
+        full,
+        sim,
+        authors,
+        authors_label(authors) if authors else "",
+        load_truth(run),
+        never_driven(model.layers),
+    )
     for key, title in SECTIONS:
         report.add_section(title)
         getattr(sections, key)()

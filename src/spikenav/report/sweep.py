@@ -22,17 +22,29 @@ from spikenav.paper.stats import confidence_interval
 LEVEL = 0.95
 
 #: (experiment, metric, label) shown per planner; metrics of experiments without planners below.
-PLANNER_METRICS = (("table2", "normalized_cost", "Table II mean normalized cost"),
-                   ("table2", "length_m", "Table II mean length (m)"),
-                   ("table1", "normalized_cost", "Table I (sim) normalized cost"),
-                   ("table1", "charge_As", "Table I (sim) charge (A s)"))
-SCALAR_METRICS = (("training", "mse_truth_last", "MSE vs truth after training"),
-                  ("adaptation", "avoids_after_updates", "adaptation: final path avoids the obstacle"))
+PLANNER_METRICS = (
+    ("table2", "normalized_cost", "Table II mean normalized cost"),
+    ("table2", "length_m", "Table II mean length (m)"),
+    ("table1", "normalized_cost", "Table I (sim) normalized cost"),
+    ("table1", "charge_As", "Table I (sim) charge (A s)"),
+)
+SCALAR_METRICS = (
+    ("training", "mse_truth_last", "MSE vs truth after training"),
+    ("adaptation", "avoids_after_updates", "adaptation: final path avoids the obstacle"),
+)
 
 
 #: Human names of the sweep axes (table headers, figure captions).
-AXIS_NAMES = {"seed": "seed", "trials": "trials", "tau": "tau", "delta": "delta", "delay_resolution": "delay resolution",
-              "layers": "layers", "planners": "planners", "grid": "grid size"}
+AXIS_NAMES = {
+    "seed": "seed",
+    "trials": "trials",
+    "tau": "tau",
+    "delta": "delta",
+    "delay_resolution": "delay resolution",
+    "layers": "layers",
+    "planners": "planners",
+    "grid": "grid size",
+}
 
 
 def metric_label(name: str) -> tuple[str, str]:
@@ -91,7 +103,9 @@ def summarize(cells: list[dict], axes: Sequence[str]) -> list[dict]:
         g = groups.setdefault(key, {"params": params, "values": {}})
         for name, v in flatten(cell["results"]).items():
             g["values"].setdefault(name, []).append(v)
-    return [{"params": g["params"], "metrics": {n: _interval(v) for n, v in g["values"].items()}} for g in groups.values()]
+    return [
+        {"params": g["params"], "metrics": {n: _interval(v) for n, v in g["values"].items()}} for g in groups.values()
+    ]
 
 
 def axis_curves(cells: list[dict], axis: str, experiment: str, metric: str) -> tuple[list, dict]:
@@ -142,8 +156,15 @@ def plot_axis(axis: str, values: list, series: dict, title: str):
         hi = np.array([p["high"] for p in points], float)
         err = np.vstack([np.where(np.isfinite(lo), m - lo, 0.0), np.where(np.isfinite(hi), hi - m, 0.0)])
         shift = (k - (len(series) - 1) / 2) * 0.02 * (np.ptp(x) if len(x) > 1 and np.ptp(x) > 0 else 1.0)
-        ax.errorbar(x + shift, m, yerr=err, marker="o", capsize=3, color=PLANNER_COLORS.get(label),
-                    label=planner_label(label) if label in PLANNER_COLORS or label.startswith(("swp", "astar")) else label)
+        ax.errorbar(
+            x + shift,
+            m,
+            yerr=err,
+            marker="o",
+            capsize=3,
+            color=PLANNER_COLORS.get(label),
+            label=planner_label(label) if label in PLANNER_COLORS or label.startswith(("swp", "astar")) else label,
+        )
     if not numeric:
         ax.set_xticks(x, [_label(v) for v in values], rotation=15, fontsize=8)
     ax.set_xlabel(AXIS_NAMES.get(axis, axis))
@@ -179,11 +200,22 @@ def build_sweep_report(out: str | Path, cells: list[dict], axes: Sequence[str], 
         params = {AXIS_NAMES.get(a, a): _label(v) for a, v in group["params"].items()}
         for name, ci in group["metrics"].items():
             what, planner = metric_label(name)
-            rows.append({**params, "metric": what, "planner": planner, "mean": ci["mean"],
-                         "95% interval": f"[{ci['low']:.3f}, {ci['high']:.3f}]" if np.isfinite(ci["low"]) else "\u2014",
-                         "seeds": ci["n"]})
-    report.add_table("Mean [95% t confidence interval] over seeds, per combination of the other axes", rows, digits=3,
-                     note="Seeds are the replicates; an interval needs at least two seeds.")
+            rows.append(
+                {
+                    **params,
+                    "metric": what,
+                    "planner": planner,
+                    "mean": ci["mean"],
+                    "95% interval": f"[{ci['low']:.3f}, {ci['high']:.3f}]" if np.isfinite(ci["low"]) else "\u2014",
+                    "seeds": ci["n"],
+                }
+            )
+    report.add_table(
+        "Mean [95% t confidence interval] over seeds, per combination of the other axes",
+        rows,
+        digits=3,
+        note="Seeds are the replicates; an interval needs at least two seeds.",
+    )
     k = 0
     for axis in axes:
         if axis == "seed" or len({json.dumps(c["params"].get(axis)) for c in cells}) < 2:
@@ -195,7 +227,12 @@ def build_sweep_report(out: str | Path, cells: list[dict], axes: Sequence[str], 
                 continue
             k += 1
             fig = plot_axis(axis, values, series, label)
-            write_bytes_atomic(out / "figures" / f"sweep_{k:02d}_{axis}_{exp}_{metric}.png", png_bytes(fig, close=False))
-            report.add_figure(f"{label} against {AXIS_NAMES.get(axis, axis)}: mean and 95% t interval over the cells with "
-                              "each value (seeds, pooled over the other axes).", fig)
+            write_bytes_atomic(
+                out / "figures" / f"sweep_{k:02d}_{axis}_{exp}_{metric}.png", png_bytes(fig, close=False)
+            )
+            report.add_figure(
+                f"{label} against {AXIS_NAMES.get(axis, axis)}: mean and 95% t interval over the cells with "
+                "each value (seeds, pooled over the other axes).",
+                fig,
+            )
     return report.write(out / "report.html")

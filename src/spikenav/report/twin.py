@@ -61,22 +61,34 @@ def twin_block(report: Report, result: dict, source: str) -> None:
     table, rows = result["table"], result["rows"]
     tol = TOLERANCE_PCT[table]
     report.add_subsection(f"Table {table}: the Aldrich twin beside the paper")
-    what = ("every ordered pair at grid distance >= 2 on the twin's learned map, with the paper's settings (SWP with "
-            "the released trace-back, the released A*, the paper's Naive)" if table == "II" else
-            "the paper's 25 start/goal pairs driven in the twin by each planner on its learned map")
-    report.add_meta({
-        "Source": f"{source}: {what}",
-        "n": rows[0]["source"] if rows else None,
-        "Paper's values": "beside the twin's, on the same scale: the same waypoints and edges, the normalized cost "
-                          "rescaled over the twin's own map exactly as the authors' over theirs",
-        "Target": f"within {tol:g} % of the paper on every length and normalized cost",
-    })
+    what = (
+        "every ordered pair at grid distance >= 2 on the twin's learned map, with the paper's settings (SWP with "
+        "the released trace-back, the released A*, the paper's Naive)"
+        if table == "II"
+        else "the paper's 25 start/goal pairs driven in the twin by each planner on its learned map"
+    )
+    report.add_meta(
+        {
+            "Source": f"{source}: {what}",
+            "n": rows[0]["source"] if rows else None,
+            "Paper's values": "beside the twin's, on the same scale: the same waypoints and edges, the normalized cost "
+            "rescaled over the twin's own map exactly as the authors' over theirs",
+            "Target": f"within {tol:g} % of the paper on every length and normalized cost",
+        }
+    )
     out = []
     for r in rows:
         ok = within(r, table)
-        out.append({"planner": r["planner"], "measure": METRICS.get(r["metric"], r["metric"]), "twin": r["twin"],
-                    "paper": r["paper"], "difference (%)": r["diff_pct"],
-                    f"within {tol:g} %": None if ok is None else ("yes" if ok else "no")})
+        out.append(
+            {
+                "planner": r["planner"],
+                "measure": METRICS.get(r["metric"], r["metric"]),
+                "twin": r["twin"],
+                "paper": r["paper"],
+                "difference (%)": r["diff_pct"],
+                f"within {tol:g} %": None if ok is None else ("yes" if ok else "no"),
+            }
+        )
     met = sum(1 for r in rows if within(r, table))
     report.add_table(f"Table {table}, Aldrich twin and paper: {met} of {len(rows)} values within {tol:g} %", out)
     report.add_figure(f"Table {table}: twin and paper side by side", plot_twin_vs_paper(rows, f"Table {table}"))
@@ -85,17 +97,31 @@ def twin_block(report: Report, result: dict, source: str) -> None:
 def layers_block(report: Report, layers: dict, source: str) -> None:
     """Pearson r of each learned layer of the twin run against the authors' learned layer."""
     report.add_subsection("The twin's learned layers against the authors'")
-    report.add_meta({"Source": f"{source}: the run's learned map and the authors' fixed_wgts.pkl, edge by edge",
-                     "n": f"{layers.get('edges_both')} edges both runs drove (a value off the initial delay 1)",
-                     "Target": "Pearson r >= 0.7 per layer"})
-    rows = [{"layer": k, "Pearson r": v["r"], "edges": v["n_edges"], "r >= 0.7": "yes" if v["r"] >= 0.7 else "no",
-             "ceiling r": v.get("ceiling_r", float("nan"))}
-            for k, v in layers.items() if isinstance(v, dict)]
+    report.add_meta(
+        {
+            "Source": f"{source}: the run's learned map and the authors' fixed_wgts.pkl, edge by edge",
+            "n": f"{layers.get('edges_both')} edges both runs drove (a value off the initial delay 1)",
+            "Target": "Pearson r >= 0.7 per layer",
+        }
+    )
+    rows = [
+        {
+            "layer": k,
+            "Pearson r": v["r"],
+            "edges": v["n_edges"],
+            "r >= 0.7": "yes" if v["r"] >= 0.7 else "no",
+            "ceiling r": v.get("ceiling_r", float("nan")),
+        }
+        for k, v in layers.items()
+        if isinstance(v, dict)
+    ]
     report.add_table("Learned layers, twin against the authors' map", rows)
-    report.add_text("Ceiling r: the highest r that any map with one value for all edges into a waypoint can reach "
-                    "(the authors' layer against its own mean per waypoint). The text's E-prop rule moves every "
-                    "delay into a waypoint by the same step, so every map it learns is of that kind; where the "
-                    "ceiling is below 0.7, no twin learning by that rule can reach the target.")
+    report.add_text(
+        "Ceiling r: the highest r that any map with one value for all edges into a waypoint can reach "
+        "(the authors' layer against its own mean per waypoint). The text's E-prop rule moves every "
+        "delay into a waypoint by the same step, so every map it learns is of that kind; where the "
+        "ceiling is below 0.7, no twin learning by that rule can reach the target."
+    )
 
 
 def plot_twin_vs_paper(rows: list[dict], title: str):

@@ -60,13 +60,19 @@ def add_wave(report: Report, graph, first_spike_times, path, caption: str, title
     svg = unique_svg_ids(raw, f"f{k}-")
     import matplotlib.colors as mcolors
 
-    attrs = {"data-times": json.dumps(t.tolist()), "data-colors": json.dumps([_hex(c) for c in colors]),
-             "data-grey": _hex(mcolors.to_rgba(GREY)), "data-tend": str(t_end)}
+    attrs = {
+        "data-times": json.dumps(t.tolist()),
+        "data-colors": json.dumps([_hex(c) for c in colors]),
+        "data-grey": _hex(mcolors.to_rgba(GREY)),
+        "data-tend": str(t_end),
+    }
     attr = " ".join(f'{a}="{html.escape(v, quote=True)}"' for a, v in attrs.items())
-    markup = (f'<figure class="wave" id="fig-{k}" {attr}>'
-              + svg.replace("<svg ", '<svg role="img" aria-label="spike wave" ', 1)
-              + '<div class="wave-controls"><button type="button">Play</button>'
-              f'<input type="range" min="0" max="{t_end}" value="{t_end}" step="1" aria-label="time step">'
-              f'<span class="wave-time">t = {t_end} of {t_end} steps</span></div>'
-              f"<figcaption>{html.escape(caption)}</figcaption></figure>")
+    markup = (
+        f'<figure class="wave" id="fig-{k}" {attr}>'
+        + svg.replace("<svg ", '<svg role="img" aria-label="spike wave" ', 1)
+        + '<div class="wave-controls"><button type="button">Play</button>'
+        f'<input type="range" min="0" max="{t_end}" value="{t_end}" step="1" aria-label="time step">'
+        f'<span class="wave-time">t = {t_end} of {t_end} steps</span></div>'
+        f"<figcaption>{html.escape(caption)}</figcaption></figure>"
+    )
     return report.add_raw(markup, "wave", SCRIPT)

@@ -93,8 +93,9 @@ class LegReading:
         return asdict(self)
 
     @classmethod
-    def from_accumulators(cls, node: int, from_node: int, L: FloatArray, dt: float,
-                          seconds: float | None = None) -> LegReading:
+    def from_accumulators(
+        cls, node: int, from_node: int, L: FloatArray, dt: float, seconds: float | None = None
+    ) -> LegReading:
         """The readings of a finished leg from its accumulators (``seconds`` defaults to ``ticks * dt``)."""
         ticks = int(L[L_TICKS])
         nan = float("nan")
@@ -103,11 +104,18 @@ class LegReading:
         # simulators, five per tick from a 50 Hz DriveFeedback
         charge = L[L_CUR] * dt if ncur == ticks else (L[L_CUR] / ncur * ticks * dt if ncur else 0.0)
         return cls(
-            node=int(node), from_node=int(from_node), seconds=ticks * dt if seconds is None else float(seconds),
-            ticks=ticks, current_mean_A=float(L[L_CUR] / ncur) if ncur else nan, charge_As=float(charge),
-            obstacle_ticks=int(L[L_OBS]), obstacle_fraction=float(L[L_OBS] / ticks) if ticks else nan,
-            slope_mean_rad=float(L[L_SLOPE] / nslope) if nslope else nan, slope_sum_rad=float(L[L_SLOPE]),
-            slope_readings=nslope, reached=bool(L[L_REACHED] > 0.5),
+            node=int(node),
+            from_node=int(from_node),
+            seconds=ticks * dt if seconds is None else float(seconds),
+            ticks=ticks,
+            current_mean_A=float(L[L_CUR] / ncur) if ncur else nan,
+            charge_As=float(charge),
+            obstacle_ticks=int(L[L_OBS]),
+            obstacle_fraction=float(L[L_OBS] / ticks) if ticks else nan,
+            slope_mean_rad=float(L[L_SLOPE] / nslope) if nslope else nan,
+            slope_sum_rad=float(L[L_SLOPE]),
+            slope_readings=nslope,
+            reached=bool(L[L_REACHED] > 0.5),
         )
 
 

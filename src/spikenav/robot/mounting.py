@@ -44,8 +44,9 @@ def gravity_z(acc_z: npt.ArrayLike) -> float | None:
     return m if abs(abs(m) - STANDARD_GRAVITY) < 0.3 * STANDARD_GRAVITY else None
 
 
-def check_mounting(roll: npt.ArrayLike, upside_down: bool | None, where: str,
-                   acc_z: npt.ArrayLike | None = None) -> None:
+def check_mounting(
+    roll: npt.ArrayLike, upside_down: bool | None, where: str, acc_z: npt.ArrayLike | None = None
+) -> None:
     """Refuse readings whose roll says the IMU is the other way up.
 
     Parameters
@@ -67,9 +68,16 @@ def check_mounting(roll: npt.ArrayLike, upside_down: bool | None, where: str,
     share = flipped_share(roll)
     if share <= FLIPPED_SHARE:
         return
-    fits = "upside_down = true" if upside_down is False else "upside_down = false" if upside_down else \
-        "the other [imu] upside_down setting"
+    fits = (
+        "upside_down = true"
+        if upside_down is False
+        else "upside_down = false"
+        if upside_down
+        else "the other [imu] upside_down setting"
+    )
     g = gravity_z(acc_z) if acc_z is not None else None
     gravity = f", accelerometer z {g:+.1f} m/s^2" if g is not None else ""
-    raise ImuMountingError(f"{where}: {100 * share:.0f}% of IMU readings roll beyond +/-90 deg{gravity}: the IMU "
-                           f"is mounted the other way up; set [imu] {fits} in the topic map")
+    raise ImuMountingError(
+        f"{where}: {100 * share:.0f}% of IMU readings roll beyond +/-90 deg{gravity}: the IMU "
+        f"is mounted the other way up; set [imu] {fits} in the topic map"
+    )

@@ -24,9 +24,29 @@ class RobotConfigError(SpikenavError, ValueError):
 
 
 # ---- parameter vector indices (RobotConfig.vector)
-(P_DT, P_SPEED, P_W_DRIVE, P_W_INPLACE, P_KP, P_HEAD_TOL, P_REACH, P_TIMEOUT_TICKS, P_AVOID_TICKS, P_GPS_ALPHA,
- P_GPS_GATE, P_TILT_LIMIT, P_HEAD_GATE, P_CUR_LIMIT, P_MIN_RUN, P_WIN_LO, P_WIN_HI, P_N_BEAMS, P_TIMEOUT_S,
- P_SCAN_LO, P_SCAN_HI) = range(21)
+(
+    P_DT,
+    P_SPEED,
+    P_W_DRIVE,
+    P_W_INPLACE,
+    P_KP,
+    P_HEAD_TOL,
+    P_REACH,
+    P_TIMEOUT_TICKS,
+    P_AVOID_TICKS,
+    P_GPS_ALPHA,
+    P_GPS_GATE,
+    P_TILT_LIMIT,
+    P_HEAD_GATE,
+    P_CUR_LIMIT,
+    P_MIN_RUN,
+    P_WIN_LO,
+    P_WIN_HI,
+    P_N_BEAMS,
+    P_TIMEOUT_S,
+    P_SCAN_LO,
+    P_SCAN_HI,
+) = range(21)
 N_RPARAMS = 21
 
 
@@ -105,8 +125,19 @@ class RobotConfig:
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise RobotConfigError(f"robot setting {f.name} must be a finite number, got {v!r}")
-        for name in ("dt_s", "speed_mps", "turn_drive_radps", "turn_inplace_radps", "reach_m", "timeout_s",
-                     "gps_gate_m", "imu_tilt_limit_rad", "imu_heading_gate_rad", "current_limit_A", "scan_max_m"):
+        for name in (
+            "dt_s",
+            "speed_mps",
+            "turn_drive_radps",
+            "turn_inplace_radps",
+            "reach_m",
+            "timeout_s",
+            "gps_gate_m",
+            "imu_tilt_limit_rad",
+            "imu_heading_gate_rad",
+            "current_limit_A",
+            "scan_max_m",
+        ):
             if not getattr(self, name) > 0:
                 raise RobotConfigError(f"robot setting {name} must be positive, got {getattr(self, name)!r}")
         if not 0 < self.gps_filter_alpha <= 1:
@@ -114,8 +145,9 @@ class RobotConfig:
         if not (int(self.obstacle_min_run) >= 1 and int(self.n_beams) >= 1):
             raise RobotConfigError("obstacle_min_run and n_beams must be at least 1")
         if not 0 <= int(self.window_lo) <= int(self.window_hi) < int(self.n_beams):
-            raise RobotConfigError(f"the front window [{self.window_lo}, {self.window_hi}] must lie in the "
-                                   f"{self.n_beams} beams")
+            raise RobotConfigError(
+                f"the front window [{self.window_lo}, {self.window_hi}] must lie in the {self.n_beams} beams"
+            )
         if not self.scan_min_m < self.scan_max_m:
             raise RobotConfigError("scan_min_m must be below scan_max_m")
 
@@ -126,11 +158,20 @@ class RobotConfig:
         fov_min = -math.radians(c.lidar_fov_deg) / 2
         win = math.radians(c.front_window_deg)
         return cls(
-            dt_s=c.dt_s, speed_mps=c.speed_mps, turn_drive_radps=c.turn_drive_radps,
-            turn_inplace_radps=c.turn_inplace_radps, heading_gain=c.heading_gain, heading_tol_rad=c.heading_tol_rad,
-            reach_m=c.reach_m, timeout_s=c.timeout_s, avoid_drive_s=c.avoid_drive_s,
-            gps_filter_alpha=c.gps_filter_alpha, gps_gate_m=c.gps_gate_m, imu_tilt_limit_rad=c.imu_tilt_limit_rad,
-            imu_heading_gate_rad=c.imu_heading_gate_rad, current_limit_A=c.current_limit_A,
+            dt_s=c.dt_s,
+            speed_mps=c.speed_mps,
+            turn_drive_radps=c.turn_drive_radps,
+            turn_inplace_radps=c.turn_inplace_radps,
+            heading_gain=c.heading_gain,
+            heading_tol_rad=c.heading_tol_rad,
+            reach_m=c.reach_m,
+            timeout_s=c.timeout_s,
+            avoid_drive_s=c.avoid_drive_s,
+            gps_filter_alpha=c.gps_filter_alpha,
+            gps_gate_m=c.gps_gate_m,
+            imu_tilt_limit_rad=c.imu_tilt_limit_rad,
+            imu_heading_gate_rad=c.imu_heading_gate_rad,
+            current_limit_A=c.current_limit_A,
             obstacle_min_run=int(c.obstacle_min_run),
             window_lo=int(math.ceil((-win - fov_min) / step - 1e-9)),
             window_hi=int(math.floor((win - fov_min) / step + 1e-9)),
@@ -160,16 +201,27 @@ class RobotConfig:
     def vector(self) -> FloatArray:
         """The parameter vector the kernels read (indices ``P_*``)."""
         P = np.zeros(N_RPARAMS)
-        P[P_DT], P[P_SPEED], P[P_W_DRIVE], P[P_W_INPLACE] = self.dt_s, self.speed_mps, self.turn_drive_radps, \
-            self.turn_inplace_radps
+        P[P_DT], P[P_SPEED], P[P_W_DRIVE], P[P_W_INPLACE] = (
+            self.dt_s,
+            self.speed_mps,
+            self.turn_drive_radps,
+            self.turn_inplace_radps,
+        )
         P[P_KP], P[P_HEAD_TOL], P[P_REACH] = self.heading_gain, self.heading_tol_rad, self.reach_m
         P[P_TIMEOUT_TICKS] = self.timeout_ticks
         P[P_TIMEOUT_S] = self.timeout_s
         P[P_AVOID_TICKS] = int(round(self.avoid_drive_s / self.dt_s))
         P[P_GPS_ALPHA], P[P_GPS_GATE] = self.gps_filter_alpha, self.gps_gate_m
-        P[P_TILT_LIMIT], P[P_HEAD_GATE], P[P_CUR_LIMIT] = self.imu_tilt_limit_rad, self.imu_heading_gate_rad, \
-            self.current_limit_A
-        P[P_MIN_RUN], P[P_WIN_LO], P[P_WIN_HI], P[P_N_BEAMS] = self.obstacle_min_run, self.window_lo, \
-            self.window_hi, self.n_beams
+        P[P_TILT_LIMIT], P[P_HEAD_GATE], P[P_CUR_LIMIT] = (
+            self.imu_tilt_limit_rad,
+            self.imu_heading_gate_rad,
+            self.current_limit_A,
+        )
+        P[P_MIN_RUN], P[P_WIN_LO], P[P_WIN_HI], P[P_N_BEAMS] = (
+            self.obstacle_min_run,
+            self.window_lo,
+            self.window_hi,
+            self.n_beams,
+        )
         P[P_SCAN_LO], P[P_SCAN_HI] = self.scan_min_m, self.scan_max_m
         return P

@@ -45,8 +45,19 @@ N_LCOL = 4 + N_LEG + N_HANDLED
 
 
 @njit(cache=True)
-def _close(out: FloatArray, ts: IntArray, n: int, trial: int, frm: int, to: int, status: int, L: FloatArray,
-           hc: IntArray, t0: int, t1: int) -> int:
+def _close(
+    out: FloatArray,
+    ts: IntArray,
+    n: int,
+    trial: int,
+    frm: int,
+    to: int,
+    status: int,
+    L: FloatArray,
+    hc: IntArray,
+    t0: int,
+    t1: int,
+) -> int:
     out[n, C_TRIAL] = trial
     out[n, C_FROM] = frm
     out[n, C_TO] = to
@@ -74,12 +85,39 @@ def _nearest(xy: FloatArray, x: float, y: float, reach: float) -> int:
 
 
 @njit(cache=True)
-def _measure(P: FloatArray, xy: FloatArray, intent: bool, ti: IntArray, roll: FloatArray, pitch: FloatArray,
-             yaw: FloatArray, tsc: IntArray, ranges: npt.NDArray[np.float32], tf: IntArray, fx: FloatArray,
-             fy: FloatArray, tc: IntArray, cv: FloatArray, cw: FloatArray, tcur: IntArray, il: FloatArray,
-             ir: FloatArray, to_: IntArray, ov: FloatArray, tp: IntArray, px: FloatArray, py: FloatArray,
-             pyaw: FloatArray, tpl: IntArray, offs: IntArray, pnodes: IntArray, out: FloatArray, ts: IntArray,
-             R: FloatArray, clk: IntArray) -> int:
+def _measure(
+    P: FloatArray,
+    xy: FloatArray,
+    intent: bool,
+    ti: IntArray,
+    roll: FloatArray,
+    pitch: FloatArray,
+    yaw: FloatArray,
+    tsc: IntArray,
+    ranges: npt.NDArray[np.float32],
+    tf: IntArray,
+    fx: FloatArray,
+    fy: FloatArray,
+    tc: IntArray,
+    cv: FloatArray,
+    cw: FloatArray,
+    tcur: IntArray,
+    il: FloatArray,
+    ir: FloatArray,
+    to_: IntArray,
+    ov: FloatArray,
+    tp: IntArray,
+    px: FloatArray,
+    py: FloatArray,
+    pyaw: FloatArray,
+    tpl: IntArray,
+    offs: IntArray,
+    pnodes: IntArray,
+    out: FloatArray,
+    ts: IntArray,
+    R: FloatArray,
+    clk: IntArray,
+) -> int:
     """Merge every stream by time and feed each message to the shared robot, leg by leg.
 
     One compiled loop on purpose: the merge keeps a cursor per stream and the robot's state in
@@ -90,8 +128,9 @@ def _measure(P: FloatArray, xy: FloatArray, intent: bool, ti: IntArray, roll: Fl
     hc = np.zeros(N_HANDLED, np.int64)
     hit = np.zeros(max(int(P[P_N_BEAMS]), ranges.shape[1]), np.int8)
     ts_all = (ti, tsc, tf, tc, tcur, to_, tp, tpl)
-    n_k = np.array([ti.shape[0], tsc.shape[0], tf.shape[0], tc.shape[0], tcur.shape[0], to_.shape[0], tp.shape[0],
-                    tpl.shape[0]])
+    n_k = np.array(
+        [ti.shape[0], tsc.shape[0], tf.shape[0], tc.shape[0], tcur.shape[0], to_.shape[0], tp.shape[0], tpl.shape[0]]
+    )
     ptr = np.zeros(8, np.int64)
     timeout_ns = int(round(P[P_TIMEOUT_S] * 1e9))
     has_odom = to_.shape[0] > 0
@@ -228,7 +267,6 @@ def _measure(P: FloatArray, xy: FloatArray, intent: bool, ti: IntArray, roll: Fl
     return n
 
 
-
 @dataclass
 class MeasuredLeg:
     """One leg of a recording: the readings and where it belongs."""
@@ -249,8 +287,14 @@ class ReplayState:
         self.clk = np.array([NO_STAMP, NO_STAMP, 0, 0], np.int64)  # last IMU, last odometry, scan seen, placed
 
 
-def measure(streams: Streams, config: RobotConfig, node_xy: npt.ArrayLike, intent: bool | None = None,
-            state: ReplayState | None = None, imu_upside_down: bool | None = None) -> list[MeasuredLeg]:
+def measure(
+    streams: Streams,
+    config: RobotConfig,
+    node_xy: npt.ArrayLike,
+    intent: bool | None = None,
+    state: ReplayState | None = None,
+    imu_upside_down: bool | None = None,
+) -> list[MeasuredLeg]:
     """Per-leg readings of a recorded drive.
 
     Parameters
@@ -300,19 +344,52 @@ def measure(streams: Streams, config: RobotConfig, node_xy: npt.ArrayLike, inten
         ranges = np.zeros((0, max(int(config.n_beams), 1)), np.float32)
     P = config.vector()
     state = state if state is not None else ReplayState()
-    n = _measure(P, xy, bool(intent), s.imu.t, s.imu.roll, s.imu.pitch, s.imu.yaw, s.scan.t, ranges, s.fix.t,
-                 s.fix.x, s.fix.y, s.cmd.t, s.cmd.v, s.cmd.w, s.current.t, s.current.left, s.current.right, s.odom.t,
-                 s.odom.v, s.pose.t, s.pose.x, s.pose.y, s.pose.yaw, s.plan.t, s.plan.offsets, s.plan.nodes, out, ts,
-                 state.R, state.clk)
+    n = _measure(
+        P,
+        xy,
+        bool(intent),
+        s.imu.t,
+        s.imu.roll,
+        s.imu.pitch,
+        s.imu.yaw,
+        s.scan.t,
+        ranges,
+        s.fix.t,
+        s.fix.x,
+        s.fix.y,
+        s.cmd.t,
+        s.cmd.v,
+        s.cmd.w,
+        s.current.t,
+        s.current.left,
+        s.current.right,
+        s.odom.t,
+        s.odom.v,
+        s.pose.t,
+        s.pose.x,
+        s.pose.y,
+        s.pose.yaw,
+        s.plan.t,
+        s.plan.offsets,
+        s.plan.nodes,
+        out,
+        ts,
+        state.R,
+        state.clk,
+    )
     legs = []
     for k in range(n):
         row = out[k]
-        L = row[4:4 + N_LEG]
+        L = row[4 : 4 + N_LEG]
         secs = (int(ts[k, 1]) - int(ts[k, 0])) / 1e9
         reading = LegReading.from_accumulators(int(row[C_TO]), int(row[C_FROM]), L, config.dt_s, seconds=secs)
         handled = {name: int(row[4 + N_LEG + j]) for j, name in enumerate(HANDLED_KINDS)}
         reading.faults = handled
-        legs.append(MeasuredLeg(int(row[C_TRIAL]), LegStatus(int(row[C_STATUS])), int(ts[k, 0]), int(ts[k, 1]), reading, handled))
+        legs.append(
+            MeasuredLeg(
+                int(row[C_TRIAL]), LegStatus(int(row[C_STATUS])), int(ts[k, 0]), int(ts[k, 1]), reading, handled
+            )
+        )
     return legs
 
 

@@ -51,8 +51,9 @@ def wrap(a: float) -> float:
 
 
 @njit(cache=True)
-def on_imu(R: FloatArray, P: FloatArray, L: FloatArray, hc: IntArray, dt: float, pitch: float, roll: float,
-           yaw: float) -> None:
+def on_imu(
+    R: FloatArray, P: FloatArray, L: FloatArray, hc: IntArray, dt: float, pitch: float, roll: float, yaw: float
+) -> None:
     """An IMU reading (pitch nose-up, roll left-side-up, yaw CCW from east), ``dt`` after the last one.
 
     Guards the reading, keeps it as the heading and tilt in use, adds ``|pitch| + |roll|`` to

@@ -26,14 +26,22 @@ from numba import njit
 
 from spikenav.robot.arrays import FloatArray
 
-EX, EY, PSIM, PM, RM, MODE, AVOID, ADIR, WASBLK, LGX, LGY, LGAGE, HPREV, WCMD, LPITCH, LROLL, LCUR, HIN, HBLK, \
-    HSIDE = range(20)
+EX, EY, PSIM, PM, RM, MODE, AVOID, ADIR, WASBLK, LGX, LGY, LGAGE, HPREV, WCMD, LPITCH, LROLL, LCUR, HIN, HBLK, HSIDE = (
+    range(20)
+)
 N_RSTATE = 20
 ROTATE, DRIVE = 0.0, 1.0
 
 #: What the robot did about bad readings, in the order of the ``hc`` counters.
-HANDLED_KINDS = ("gps_held", "gps_rejected", "imu_held", "lidar_held", "current_held", "imu_tilt_held",
-                 "imu_heading_held")
+HANDLED_KINDS = (
+    "gps_held",
+    "gps_rejected",
+    "imu_held",
+    "lidar_held",
+    "current_held",
+    "imu_tilt_held",
+    "imu_heading_held",
+)
 H_GPS_HELD, H_GPS_REJECTED, H_IMU_HELD, H_LIDAR_HELD, H_CURRENT_HELD, H_IMU_TILT_HELD, H_IMU_HEADING_HELD = range(7)
 N_HANDLED = 7
 

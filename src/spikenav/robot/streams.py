@@ -66,7 +66,9 @@ class _Stream:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            dtype = np.int64 if f.name in ("t", "offsets", "nodes") else (np.float32 if f.name == "ranges" else np.float64)
+            dtype = (
+                np.int64 if f.name in ("t", "offsets", "nodes") else (np.float32 if f.name == "ranges" else np.float64)
+            )
             setattr(self, f.name, np.ascontiguousarray(v, dtype=dtype))
 
     def __len__(self) -> int:
@@ -84,12 +86,14 @@ class _Stream:
             if f.name in ("offsets", "nodes"):
                 continue
             if getattr(self, f.name).shape[0] != n:
-                raise StreamError(f"stream {name}: field {f.name} has {getattr(self, f.name).shape[0]} values, "
-                                  f"the stamps {n}")
+                raise StreamError(
+                    f"stream {name}: field {f.name} has {getattr(self, f.name).shape[0]} values, the stamps {n}"
+                )
         if n > 1 and bool(np.any(np.diff(self.t) < 0)):
             k = int(np.argmax(np.diff(self.t) < 0)) + 1
-            raise StreamError(f"stream {name}: timestamps out of order at message {k} "
-                              f"({self.t[k - 1]} ns then {self.t[k]} ns)")
+            raise StreamError(
+                f"stream {name}: timestamps out of order at message {k} ({self.t[k - 1]} ns then {self.t[k]} ns)"
+            )
 
 
 # One dataclass per message kind: their field lists share a shape (arrays with defaults), each
@@ -159,7 +163,7 @@ class PlanStream(_Stream):
 
     def plan(self, k: int) -> IntArray:
         """Waypoints of plan ``k``."""
-        return self.nodes[self.offsets[k]:self.offsets[k + 1]]
+        return self.nodes[self.offsets[k] : self.offsets[k + 1]]
 
     def check(self, name: str) -> None:
         super().check(name)
@@ -205,8 +209,11 @@ class Streams:
             b = len(st) if t1 is None else int(np.searchsorted(st.t, t1, side="left"))
             if name == "plan":
                 base = st.offsets[a]
-                setattr(out, name, PlanStream(t=st.t[a:b], offsets=st.offsets[a:b + 1] - base,
-                                              nodes=st.nodes[base:st.offsets[b]]))
+                setattr(
+                    out,
+                    name,
+                    PlanStream(t=st.t[a:b], offsets=st.offsets[a : b + 1] - base, nodes=st.nodes[base : st.offsets[b]]),
+                )
                 continue
             setattr(out, name, type(st)(**{f.name: getattr(st, f.name)[a:b] for f in fields(st)}))
         return out
@@ -224,9 +231,15 @@ class Streams:
                     nodes.append(it.nodes)
                     offs.append(it.offsets[1:] + base)
                     base += it.nodes.shape[0]
-                setattr(out, name, cls(t=np.concatenate([it.t for it in items]) if items else np.zeros(0, np.int64),
-                                       offsets=np.concatenate(offs), nodes=np.concatenate(nodes) if nodes else
-                                       np.zeros(0, np.int64)))
+                setattr(
+                    out,
+                    name,
+                    cls(
+                        t=np.concatenate([it.t for it in items]) if items else np.zeros(0, np.int64),
+                        offsets=np.concatenate(offs),
+                        nodes=np.concatenate(nodes) if nodes else np.zeros(0, np.int64),
+                    ),
+                )
                 continue
             kw = {}
             for f in fields(cls):

@@ -49,8 +49,12 @@ def quat_from_rpy(roll: float, pitch_ros: float, yaw: float) -> Quat:
     sp = math.sin(0.5 * pitch_ros)
     cy = math.cos(0.5 * yaw)
     sy = math.sin(0.5 * yaw)
-    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
-            cr * cp * cy + sr * sp * sy)
+    return (
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    )
 
 
 @njit(cache=True)
@@ -100,8 +104,12 @@ def yaw_of(q: Sequence[float] | FloatArray) -> float:
 def _qmul(a: Quat, b: Quat) -> Quat:
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
 
 
 def body_rates(q0: Quat, q1: Quat, dt: float) -> tuple[float, float, float]:
@@ -118,8 +126,9 @@ def body_rates(q0: Quat, q1: Quat, dt: float) -> tuple[float, float, float]:
     return dx * k, dy * k, dz * k
 
 
-def specific_force(q: Quat, forward_mps2: float = 0.0, left_mps2: float = 0.0,
-                   g: float = 9.80665) -> tuple[float, float, float]:
+def specific_force(
+    q: Quat, forward_mps2: float = 0.0, left_mps2: float = 0.0, g: float = 9.80665
+) -> tuple[float, float, float]:
     """What an accelerometer at orientation ``q`` (x, y, z, w; body to world) reads, m/s^2 in
     the body frame: gravity's reaction (+g up when level, -g on z upside down) plus the motion's
     forward and sideways (centripetal) acceleration.

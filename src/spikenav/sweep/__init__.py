@@ -11,5 +11,17 @@ from spikenav.sweep.scheduler import SchedulerError, open_client
 from spikenav.sweep.spec import Cell, SpecError, SweepSpec, load_spec, parse_spec
 from spikenav.sweep.store import SweepStore, SweepStoreError
 
-__all__ = ["Cell", "SchedulerError", "SpecError", "SweepError", "SweepOutcome", "SweepSpec", "SweepStore",
-           "SweepStoreError", "load_spec", "open_client", "parse_spec", "run_sweep"]
+__all__ = [
+    "Cell",
+    "SchedulerError",
+    "SpecError",
+    "SweepError",
+    "SweepOutcome",
+    "SweepSpec",
+    "SweepStore",
+    "SweepStoreError",
+    "load_spec",
+    "open_client",
+    "parse_spec",
+    "run_sweep",
+]

@@ -58,8 +58,11 @@ def train_config(params: dict):
     """
     from spikenav.learning.agent import TrainConfig
 
-    config = TrainConfig(trials=int(_param(params, "trials")), seed=int(_param(params, "seed")),
-                         world_overrides=world_overrides(int(_param(params, "grid"))))
+    config = TrainConfig(
+        trials=int(_param(params, "trials")),
+        seed=int(_param(params, "seed")),
+        world_overrides=world_overrides(int(_param(params, "grid"))),
+    )
     if params.get("tau") is not None:
         config.tau = float(params["tau"])
     if params.get("delta") is not None:
@@ -103,13 +106,22 @@ def run_cell(params: dict, experiments, settings: dict) -> dict:
         model = load(run / "model.npz")
         saved = json.loads((run / "config.json").read_text())
     calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
-    out["training"] = {k: v for k, v in summary.to_dict().items() if k in ("trials", "timeouts", "sim_hours",
-                                                                          "mse_truth_first", "mse_truth_last")}
+    out["training"] = {
+        k: v
+        for k, v in summary.to_dict().items()
+        if k in ("trials", "timeouts", "sim_hours", "mse_truth_first", "mse_truth_last")
+    }
     # the streams after training, as evaluate_run derives them: routes, then the adaptation route
     rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])
     if "table2" in experiments:
-        rows = evaluate_pairs(model, planners=planners, layers=layers, delay_resolution=resolution,
-                              min_grid_distance=int(settings["min_grid_distance"]), keep_per_pair=False)
+        rows = evaluate_pairs(
+            model,
+            planners=planners,
+            layers=layers,
+            delay_resolution=resolution,
+            min_grid_distance=int(settings["min_grid_distance"]),
+            keep_per_pair=False,
+        )
         out["table2"] = rows  # planner rows plus "_meta" (pairs, layers, delay resolution)
     if "table1" in experiments or "adaptation" in experiments:
         world, _ = start_world(config)
@@ -118,7 +130,9 @@ def run_cell(params: dict, experiments, settings: dict) -> dict:
 
             routes = random_routes(model, int(settings["routes"]), rng, min_grid_distance=3)
             options = {p: {"delay_resolution": resolution} for p in planners} if resolution != 1 else None
-            out["table1"] = drive_routes(world, model, routes, planners=planners, layers=layers, planner_options=options)
+            out["table1"] = drive_routes(
+                world, model, routes, planners=planners, layers=layers, planner_options=options
+            )
         if "adaptation" in experiments:
             from spikenav.paper.adaptation_sim import choose_route, run_adaptation
 

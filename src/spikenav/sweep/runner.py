@@ -91,8 +91,10 @@ def _prepare(spec: SweepSpec, out: Path, resume: bool) -> None:
         except (FileNotFoundError, SpecError) as exc:
             raise SweepError(f"{out} holds no readable {SPEC_FILE} to resume ({exc})") from None
         if saved.canonical() != spec.canonical():
-            raise SweepError(f"{out} holds a different sweep (its {SPEC_FILE} differs from this SPEC); "
-                             "resume with the same SPEC or choose another --out")
+            raise SweepError(
+                f"{out} holds a different sweep (its {SPEC_FILE} differs from this SPEC); "
+                "resume with the same SPEC or choose another --out"
+            )
         return
     if out.exists() and any(out.iterdir()):
         raise SweepError(f"--out {out} is not empty and holds no sweep; choose a new directory")
@@ -100,9 +102,17 @@ def _prepare(spec: SweepSpec, out: Path, resume: bool) -> None:
     write_text_atomic(out / SPEC_FILE, spec.text if spec.text.endswith("\n") else spec.text + "\n")
 
 
-def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str = "local", workers: int | None = None,
-              resume: bool = False, client=None, on_cell: Callable[[int, int, dict], None] | None = None,
-              stop_after: int | None = None, retries: int = 2) -> SweepOutcome:
+def run_sweep(
+    spec: SweepSpec,
+    out: str | Path,
+    scheduler: str = "local",
+    workers: int | None = None,
+    resume: bool = False,
+    client=None,
+    on_cell: Callable[[int, int, dict], None] | None = None,
+    stop_after: int | None = None,
+    retries: int = 2,
+) -> SweepOutcome:
     r"""Run the cells of ``spec`` not yet in ``out/results.sqlite``.
 
     Parameters
@@ -159,7 +169,9 @@ def run_sweep(spec: SweepSpec, out: str | Path, scheduler: str = "local", worker
         def record(cell: Cell, task: dict) -> bool:
             """Store one finished cell; True when this call should stop (``stop_after``)."""
             nonlocal finished
-            store.add_cell(cell.key, cell.position, cell.params, task["results"], run_id, task["wall_s"], task["worker"])
+            store.add_cell(
+                cell.key, cell.position, cell.params, task["results"], run_id, task["wall_s"], task["worker"]
+            )
             outcome.ran.append(cell.key)
             finished += 1
             if on_cell:
@@ -199,8 +211,9 @@ def _run_serial(missing, experiments, settings, record, outcome) -> None:
 def _run_dask(client, missing, experiments, settings, record, outcome, retries) -> None:
     from distributed import as_completed
 
-    futures = {client.submit(timed_cell, c.params, experiments, settings, pure=False, retries=int(retries)): c
-               for c in missing}
+    futures = {
+        client.submit(timed_cell, c.params, experiments, settings, pure=False, retries=int(retries)): c for c in missing
+    }
     pending = set(futures)
     try:
         for fut in as_completed(list(futures)):

@@ -46,7 +46,9 @@ def check_scheduler(scheduler: str, workers: int | None = None) -> str:
     if scheduler in (SERIAL, LOCAL):
         return scheduler
     if not scheduler or "://" not in scheduler and ":" not in scheduler or not _ADDRESS.match(scheduler):
-        raise SchedulerError(f"--scheduler is serial, local or a cluster address such as tcp://host:8786, got {scheduler!r}")
+        raise SchedulerError(
+            f"--scheduler is serial, local or a cluster address such as tcp://host:8786, got {scheduler!r}"
+        )
     return scheduler
 
 
@@ -83,8 +85,13 @@ def open_client(scheduler: str = LOCAL, workers: int | None = None, timeout_s: f
     distributed = require_distributed()
     if scheduler == LOCAL:
         n = int(workers) if workers else default_workers()
-        cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0",
-                                           env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"})
+        cluster = distributed.LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+        )
         try:
             with distributed.Client(cluster) as client:
                 yield client

@@ -50,8 +50,16 @@ AXES = ("seed", "trials", "tau", "delta", "delay_resolution", "layers", "planner
 SETTINGS = {"experiments": None, "routes": 5, "min_grid_distance": 2}
 #: Value of an axis a SPEC leaves out (tau, delta: None = the E-prop defaults of
 #: :mod:`spikenav.learning.eprop`).
-DEFAULTS = {"seed": 0, "trials": 20, "tau": None, "delta": None, "delay_resolution": 1, "layers": ("current", "obstacle", "slope", "blocked"),
-            "planners": ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite"), "grid": 17}
+DEFAULTS = {
+    "seed": 0,
+    "trials": 20,
+    "tau": None,
+    "delta": None,
+    "delay_resolution": 1,
+    "layers": ("current", "obstacle", "slope", "blocked"),
+    "planners": ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite"),
+    "grid": 17,
+}
 
 
 class SpecError(SpikenavError, ValueError):
@@ -224,8 +232,9 @@ class SweepSpec:
 
     def canonical(self) -> str:
         """What makes two SPECs the same sweep (axes in order, experiments, settings)."""
-        return json.dumps({"axes": self.axes, "experiments": list(self.experiments), "settings": self.settings},
-                          separators=(",", ":"))
+        return json.dumps(
+            {"axes": self.axes, "experiments": list(self.experiments), "settings": self.settings}, separators=(",", ":")
+        )
 
 
 def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
@@ -298,8 +307,7 @@ def parse_spec(text: str, source: str = "SPEC") -> SweepSpec:
                 raise SpecError(f"axis {key} repeats a value")
             axes[key] = vals
         else:
-            raise SpecError(f"unknown key {key!r} in [sweep]; axes: {', '.join(AXES)}; "
-                            f"settings: {', '.join(SETTINGS)}")
+            raise SpecError(f"unknown key {key!r} in [sweep]; axes: {', '.join(AXES)}; settings: {', '.join(SETTINGS)}")
     if experiments is None:
         raise SpecError("[sweep] needs experiments = [...] (any of table2, table1, adaptation)")
     if not axes:

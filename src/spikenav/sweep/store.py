@@ -131,8 +131,10 @@ class SweepStore:
     def begin_run(self, scheduler: str, workers: int | None, planned: int) -> int:
         """Record the start of one invocation; returns its ``run_id``."""
         with self.db:
-            cur = self.db.execute("INSERT INTO runs(started_at, scheduler, workers, planned) VALUES (?, ?, ?, ?)",
-                                  (_now(), scheduler, workers, int(planned)))
+            cur = self.db.execute(
+                "INSERT INTO runs(started_at, scheduler, workers, planned) VALUES (?, ?, ?, ?)",
+                (_now(), scheduler, workers, int(planned)),
+            )
         assert cur.lastrowid is not None  # set by the INSERT
         return int(cur.lastrowid)
 
@@ -140,20 +142,33 @@ class SweepStore:
         with self.db:
             self.db.execute("UPDATE runs SET finished_at = ? WHERE run_id = ?", (_now(), int(run_id)))
 
-    def add_cell(self, key: str, position: int, params: dict, results: dict, run_id: int, wall_s: float,
-                 worker: str) -> None:
+    def add_cell(
+        self, key: str, position: int, params: dict, results: dict, run_id: int, wall_s: float, worker: str
+    ) -> None:
         """Insert one finished cell (one transaction)."""
         with self.db:
-            self.db.execute("INSERT INTO cells VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
-                            (key, int(position), json.dumps(params), json.dumps(results), int(run_id), float(wall_s),
-                             str(worker), _now()))
+            self.db.execute(
+                "INSERT INTO cells VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                (
+                    key,
+                    int(position),
+                    json.dumps(params),
+                    json.dumps(results),
+                    int(run_id),
+                    float(wall_s),
+                    str(worker),
+                    _now(),
+                ),
+            )
 
     def done_keys(self) -> set[str]:
         return {r[0] for r in self.db.execute("SELECT key FROM cells")}
 
     def cells(self) -> list[dict]:
         """Finished cells in SPEC order: ``{key, position, params, results, run_id, wall_s, worker}``."""
-        rows = self.db.execute("SELECT key, position, params, results, run_id, wall_s, worker FROM cells ORDER BY position")
+        rows = self.db.execute(
+            "SELECT key, position, params, results, run_id, wall_s, worker FROM cells ORDER BY position"
+        )
         out = []
         for k, p, a, r, rid, w, wk in rows:
             where = f"cell {str(k)[:80]}"
@@ -164,10 +179,21 @@ class SweepStore:
                 raise SweepStoreError(f"{self.path}: {where} position is {p!r}, not an integer")
             if w is not None and (isinstance(w, bool) or not isinstance(w, (int, float))):
                 raise SweepStoreError(f"{self.path}: {where} wall_s is {w!r}, not a number")
-            out.append({"key": k, "position": p, "params": params, "results": results, "run_id": rid,
-                        "wall_s": w, "worker": wk})
+            out.append(
+                {
+                    "key": k,
+                    "position": p,
+                    "params": params,
+                    "results": results,
+                    "run_id": rid,
+                    "wall_s": w,
+                    "worker": wk,
+                }
+            )
         return out
 
     def runs(self) -> list[dict]:
-        rows = self.db.execute("SELECT run_id, started_at, finished_at, scheduler, workers, planned FROM runs ORDER BY run_id")
+        rows = self.db.execute(
+            "SELECT run_id, started_at, finished_at, scheduler, workers, planned FROM runs ORDER BY run_id"
+        )
         return [dict(zip(("run_id", "started_at", "finished_at", "scheduler", "workers", "planned"), r)) for r in rows]

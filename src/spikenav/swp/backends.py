@@ -100,8 +100,9 @@ def run_wave(backend: str, indptr: IntArray, indices: IntArray, delays: IntArray
     return brian2_wave(indptr, indices, delays, source, goal)
 
 
-def read_path(graph: WaypointGraph, delays: IntArray, wave: Wave, start: int, goal: int,
-              readout: str = "causal") -> I64Array:
+def read_path(
+    graph: WaypointGraph, delays: IntArray, wave: Wave, start: int, goal: int, readout: str = "causal"
+) -> I64Array:
     """Node path from a wave's first-spike times with the chosen readout (:mod:`spikenav.swp.readout`).
 
     The causal readout's causes are recomputed from first-spike times and edge lengths
@@ -111,13 +112,20 @@ def read_path(graph: WaypointGraph, delays: IntArray, wave: Wave, start: int, go
         return np.array([start], np.int64)
     if readout == "legacy":
         return readouts.legacy_path(graph.indptr, graph.indices, graph.rowcol, wave.first_spike, start, goal)
-    parent, _ = readouts.causal_parents(graph.indptr, graph.indices, np.asarray(delays, np.int64),
-                                        np.asarray(graph.edge_length_m, np.float64), wave.first_spike, start)
+    parent, _ = readouts.causal_parents(
+        graph.indptr,
+        graph.indices,
+        np.asarray(delays, np.int64),
+        np.asarray(graph.edge_length_m, np.float64),
+        wave.first_spike,
+        start,
+    )
     return readouts.trace_parents(parent, start, goal)
 
 
-def plan(graph: WaypointGraph, costmap: CostMap, start: int, goal: int, backend: str = "engine",
-         readout: str = "causal") -> PlanResult:
+def plan(
+    graph: WaypointGraph, costmap: CostMap, start: int, goal: int, backend: str = "engine", readout: str = "causal"
+) -> PlanResult:
     """Plan ``start -> goal`` with the SWP simulated on ``backend``.
 
     Parameters
@@ -158,12 +166,34 @@ def plan(graph: WaypointGraph, costmap: CostMap, start: int, goal: int, backend:
     extra: dict[str, Any] = {}
     if start != goal:
         if backend == "reference":  # step the paper's dynamics (beta = -10) too: re-fires measured
-            table = dynamics.simulate(graph.indptr, graph.indices, np.asarray(costmap.delays, np.int64), start, goal,
-                                      beta=dynamics.DEFAULT_BETA)
-            extra["_refires"] = table.n_spikes - int(np.count_nonzero(
-                (table.first_spike >= 0) & (table.first_spike <= table.goal_time)))
+            table = dynamics.simulate(
+                graph.indptr,
+                graph.indices,
+                np.asarray(costmap.delays, np.int64),
+                start,
+                goal,
+                beta=dynamics.DEFAULT_BETA,
+            )
+            extra["_refires"] = table.n_spikes - int(
+                np.count_nonzero((table.first_spike >= 0) & (table.first_spike <= table.goal_time))
+            )
         else:
-            extra["_refire_args"] = (graph.indptr, graph.indices, np.asarray(costmap.delays, np.int64), start,
-                                     wave.goal_time, dynamics.DEFAULT_BETA)
-    return make_result(graph, costmap, nodes.tolist(), "swp", spikes=wave.spikes_emitted, synaptic_events=wave.synaptic_events,
-                       steps=wave.goal_time, first_spike=wave.first_spike, **extra)
+            extra["_refire_args"] = (
+                graph.indptr,
+                graph.indices,
+                np.asarray(costmap.delays, np.int64),
+                start,
+                wave.goal_time,
+                dynamics.DEFAULT_BETA,
+            )
+    return make_result(
+        graph,
+        costmap,
+        nodes.tolist(),
+        "swp",
+        spikes=wave.spikes_emitted,
+        synaptic_events=wave.synaptic_events,
+        steps=wave.goal_time,
+        first_spike=wave.first_spike,
+        **extra,
+    )

@@ -44,8 +44,9 @@ def require_brian2() -> ModuleType:
     return module
 
 
-def brian2_wave(indptr: IntArray, indices: IntArray, delays: IntArray, source: int, goal: int,
-                max_steps: int | None = None) -> Wave:
+def brian2_wave(
+    indptr: IntArray, indices: IntArray, delays: IntArray, source: int, goal: int, max_steps: int | None = None
+) -> Wave:
     """Run the fire-once SWP in Brian2 from ``source`` until ``goal`` fires.
 
     Parameters
@@ -95,15 +96,22 @@ def _network(indptr: I64Array, indices: I64Array, delays: I64Array, source: int,
     prefs.codegen.target = "numpy"  # no compiler needed, deterministic
     n = len(indptr) - 1
     clock = Clock(dt=1 * ms)
-    neurons = NeuronGroup(n, "v : 1", threshold="v >= 1", reset="v = -1e9", method="exact", clock=clock,
-                          name="swp_neurons")
+    neurons = NeuronGroup(
+        n, "v : 1", threshold="v >= 1", reset="v = -1e9", method="exact", clock=clock, name="swp_neurons"
+    )
     neurons.v = 0
     neurons.v[source] = 1
     objects = [neurons]
     syn = None
     if len(indices):
-        syn = Synapses(neurons, neurons, model="delivered : 1\nt_delivered : second",
-                       on_pre="v_post += 1\ndelivered += 1\nt_delivered = t", clock=clock, name="swp_synapses")
+        syn = Synapses(
+            neurons,
+            neurons,
+            model="delivered : 1\nt_delivered : second",
+            on_pre="v_post += 1\ndelivered += 1\nt_delivered = t",
+            clock=clock,
+            name="swp_synapses",
+        )
         syn.connect(i=np.repeat(np.arange(n), np.diff(indptr)), j=indices)
         syn.delay = (delays - 1) * ms
         syn.t_delivered = -1 * ms

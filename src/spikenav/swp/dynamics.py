@@ -140,8 +140,15 @@ class _Network:
     per-step allocation except the spike records).
     """
 
-    def __init__(self, indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, source: int,
-                 goal: int | None, beta: int) -> None:
+    def __init__(
+        self,
+        indptr: npt.ArrayLike,
+        indices: npt.ArrayLike,
+        delays: npt.ArrayLike,
+        source: int,
+        goal: int | None,
+        beta: int,
+    ) -> None:
         self.indptr = np.asarray(indptr, dtype=np.int64)
         self.indices = np.asarray(indices, dtype=np.int64)
         self.delays = np.asarray(delays, dtype=np.int64)
@@ -219,8 +226,9 @@ class _Network:
 
 
 @njit(cache=True)
-def _count_refires(indptr: I64Array, indices: I64Array, delays: I64Array, source: int, goal_time: int,
-                   beta: int) -> tuple[int, int]:
+def _count_refires(
+    indptr: I64Array, indices: I64Array, delays: I64Array, source: int, goal_time: int, beta: int
+) -> tuple[int, int]:
     n = indptr.shape[0] - 1
     m = indices.shape[0]
     R = 1
@@ -280,8 +288,14 @@ def _count_refires(indptr: I64Array, indices: I64Array, delays: I64Array, source
     return first, refires
 
 
-def count_refires(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, source: int, goal_time: int,
-                  beta: int = DEFAULT_BETA) -> tuple[int, int]:
+def count_refires(
+    indptr: npt.ArrayLike,
+    indices: npt.ArrayLike,
+    delays: npt.ArrayLike,
+    source: int,
+    goal_time: int,
+    beta: int = DEFAULT_BETA,
+) -> tuple[int, int]:
     """``(first_spikes, refires)`` of Eqs. (1)-(4) with ``beta`` in steps ``0..goal_time``.
 
     An event-driven count of the same dynamics :func:`simulate` steps (same timing, recovery
@@ -292,6 +306,12 @@ def count_refires(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.Arr
     """
     if beta >= 0:
         raise ValueError("beta must be negative")
-    first, refires = _count_refires(np.ascontiguousarray(indptr, np.int64), np.ascontiguousarray(indices, np.int64),
-                                    np.ascontiguousarray(delays, np.int64), int(source), int(goal_time), int(beta))
+    first, refires = _count_refires(
+        np.ascontiguousarray(indptr, np.int64),
+        np.ascontiguousarray(indices, np.int64),
+        np.ascontiguousarray(delays, np.int64),
+        int(source),
+        int(goal_time),
+        int(beta),
+    )
     return int(first), int(refires)

@@ -33,8 +33,12 @@ import numpy as np
 import numpy.typing as npt
 
 
-def wavefront_counts(edge_src: npt.NDArray[np.integer[Any]], delays: npt.NDArray[np.integer[Any]],
-                     first_spike: npt.NDArray[np.integer[Any]], goal_time: int) -> tuple[int, int]:
+def wavefront_counts(
+    edge_src: npt.NDArray[np.integer[Any]],
+    delays: npt.NDArray[np.integer[Any]],
+    first_spike: npt.NDArray[np.integer[Any]],
+    goal_time: int,
+) -> tuple[int, int]:
     """``(spikes_emitted, synaptic_events)`` of a fire-once wave stopped after step ``goal_time``.
 
     Parameters

@@ -33,8 +33,9 @@ from spikenav.swp._types import F64Array, I64Array, IntArray
 READOUTS = ("causal", "legacy")
 
 
-def causal_parents(indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Array,
-                   first_spike: IntArray, source: int) -> tuple[I64Array, F64Array]:
+def causal_parents(
+    indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Array, first_spike: IntArray, source: int
+) -> tuple[I64Array, F64Array]:
     """Causes of every first spike, from first-spike times (reference implementation).
 
     Returns ``(parent, length)``; ``parent[source] = -1``, ``-1`` for neurons that did not fire.
@@ -70,8 +71,9 @@ def trace_parents(parent: IntArray, source: int, goal: int) -> I64Array:
 
 
 @njit(cache=True)
-def _legacy_trace(indptr: IntArray, indices: IntArray, rowcol: IntArray, first_spike: IntArray, source: int, goal: int,
-                  out: IntArray) -> int:
+def _legacy_trace(
+    indptr: IntArray, indices: IntArray, rowcol: IntArray, first_spike: IntArray, source: int, goal: int, out: IntArray
+) -> int:
     # In the released code the spike table lists neurons by time, then by id within a step, and
     # the search keeps the last of equally good candidates: hence ">=" on the id below.
     k = 0
@@ -102,8 +104,14 @@ def _legacy_trace(indptr: IntArray, indices: IntArray, rowcol: IntArray, first_s
     return k
 
 
-def legacy_path(indptr: npt.ArrayLike, indices: npt.ArrayLike, rowcol: npt.ArrayLike, first_spike: npt.ArrayLike,
-                source: int, goal: int) -> I64Array:
+def legacy_path(
+    indptr: npt.ArrayLike,
+    indices: npt.ArrayLike,
+    rowcol: npt.ArrayLike,
+    first_spike: npt.ArrayLike,
+    source: int,
+    goal: int,
+) -> I64Array:
     """The authors' trace-back, reconstructed (see the module docstring): earliest-firing
     connected neighbour; ties to the nearer grid neighbour (cardinal before diagonal), then the
     higher id (the one listed last in the spike table), chosen to reproduce Table II.
@@ -111,8 +119,13 @@ def legacy_path(indptr: npt.ArrayLike, indices: npt.ArrayLike, rowcol: npt.Array
     first_spike = np.asarray(first_spike, np.int64)
     out = np.empty(len(first_spike), dtype=np.int64)
     k = _legacy_trace(
-        np.asarray(indptr, np.int64), np.asarray(indices, np.int64), np.asarray(rowcol, np.int64),
-        np.asarray(first_spike, np.int64), int(source), int(goal), out,
+        np.asarray(indptr, np.int64),
+        np.asarray(indices, np.int64),
+        np.asarray(rowcol, np.int64),
+        np.asarray(first_spike, np.int64),
+        int(source),
+        int(goal),
+        out,
     )
     if k < 0:
         raise ValueError("spike table has no earlier-firing neighbour to trace back through")

@@ -53,11 +53,18 @@ def _graph_data(graph) -> dict:
     from spikenav.report.mapplot import removed_positions
 
     xy = np.asarray(graph.xy, float)
-    return {"n": int(graph.n_nodes), "m": int(graph.n_edges), "shape": list(map(int, graph.shape)),
-            "indptr": _b64(graph.indptr, "i4"), "indices": _b64(graph.indices, "i4"),
-            "elen": _b64(graph.edge_length_m, "f8"), "rowcol": _b64(graph.rowcol.ravel(), "i4"),
-            "xy": _b64(xy.ravel(), "f8"), "removed": _b64(removed_positions(graph).ravel(), "f8"),
-            "geodetic": graph.latlon is not None}
+    return {
+        "n": int(graph.n_nodes),
+        "m": int(graph.n_edges),
+        "shape": list(map(int, graph.shape)),
+        "indptr": _b64(graph.indptr, "i4"),
+        "indices": _b64(graph.indices, "i4"),
+        "elen": _b64(graph.edge_length_m, "f8"),
+        "rowcol": _b64(graph.rowcol.ravel(), "i4"),
+        "xy": _b64(xy.ravel(), "f8"),
+        "removed": _b64(removed_positions(graph).ravel(), "f8"),
+        "geodetic": graph.latlon is not None,
+    }
 
 
 def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dict:
@@ -115,12 +122,24 @@ def export_data(path: str | Path, max_checkpoints: int = MAX_CHECKPOINTS) -> dic
     from spikenav.report.mapimage import imported_kind
 
     names = list(model.layers.names)
-    data: dict[str, Any] = {"format": "spikenav-viewer/1", "title": f"spikenav view: {path.name}", "source": str(path), "kind": kind,
-            "imported": imported_kind(model),  # a Nav2 map or route graph: every cost is the map's, none "never driven"
-            "graph": _graph_data(model.graph), "layers": names,
-            "default_layers": [n for n in DEFAULT_QUERY if n in names] or names,
-            "learned": [{"trial": int(model.meta.get("trials", 0) or 0), "label": "final", "values": _layer_set(model.layers, names)}],
-            "truth": None}
+    data: dict[str, Any] = {
+        "format": "spikenav-viewer/1",
+        "title": f"spikenav view: {path.name}",
+        "source": str(path),
+        "kind": kind,
+        "imported": imported_kind(model),  # a Nav2 map or route graph: every cost is the map's, none "never driven"
+        "graph": _graph_data(model.graph),
+        "layers": names,
+        "default_layers": [n for n in DEFAULT_QUERY if n in names] or names,
+        "learned": [
+            {
+                "trial": int(model.meta.get("trials", 0) or 0),
+                "label": "final",
+                "values": _layer_set(model.layers, names),
+            }
+        ],
+        "truth": None,
+    }
     if kind == "run":
         _add_run(data, path, model, names, max_checkpoints)
     return data
@@ -160,8 +179,11 @@ def _add_run(data: dict[str, Any], path: Path, model: Any, names: list[str], max
         truth = load_truth(path)
         if all(n in truth for n in names):
             data["truth"] = {n: _b64(np.asarray(truth[n], float), "f8") for n in names}
-    cks = sorted((int(p.stem.split("_")[1]), p) for p in (path / "checkpoints").glob("trial_*.npz")
-                 if p.stem.split("_")[1].isdigit())
+    cks = sorted(
+        (int(p.stem.split("_")[1]), p)
+        for p in (path / "checkpoints").glob("trial_*.npz")
+        if p.stem.split("_")[1].isdigit()
+    )
     if cks:
         keep = np.unique(np.linspace(0, len(cks) - 1, min(max_checkpoints, len(cks))).round().astype(int))
         steps: list[dict[str, Any]] = [{"trial": 0, "label": "untrained", "values": None}]
@@ -199,14 +221,15 @@ def build_page(data: dict) -> str:
     True
     """
     # every "<" (and ">", "&") escaped: neither "</script>" nor "<!--" can end or bend the data block
-    payload = (json.dumps(data, separators=(",", ":"))
-               .replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026"))
+    payload = (
+        json.dumps(data, separators=(",", ":")).replace("<", "\\u003c").replace(">", "\\u003e").replace("&", "\\u0026")
+    )
     title = html.escape(data["title"])
     src = html.escape(data["source"])
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">{GENERATOR}<meta name="viewport" content="width=device-width,initial-scale=1"><link rel="icon" href="data:,">
 <title>{title}</title><style>{_CSS}</style></head><body>
-<header><h1>{title}</h1><p>{src} &middot; {data['graph']['n']} waypoints, {data['graph']['m']} edges &middot;
+<header><h1>{title}</h1><p>{src} &middot; {data["graph"]["n"]} waypoints, {data["graph"]["m"]} edges &middot;
 click a start, then a goal: the Spiking Wavefront Planner runs in this page</p></header>
 <main>
 <div id="mapbox"><svg id="map" xmlns="http://www.w3.org/2000/svg" role="img" aria-label="waypoint map"></svg></div>
@@ -310,8 +333,7 @@ def serve(page: str | Path, port: int = 0, on_ready=None) -> None:
 
             exc = sys.exc_info()[1]
             if not isinstance(exc, (ConnectionError, TimeoutError)):
-                print(f"spikenav view: error serving {client_address[0]}: {type(exc).__name__}: {exc}",
-                      file=sys.stderr)
+                print(f"spikenav view: error serving {client_address[0]}: {type(exc).__name__}: {exc}", file=sys.stderr)
 
     with Server(("127.0.0.1", int(port)), Handler) as httpd:
         if on_ready is not None:

@@ -129,7 +129,9 @@ def shared_dir() -> Path:
     env = os.environ.get("SPIKENAV_SHARED")
     if env:
         return Path(env)
-    return Path(__file__).resolve().parents[4].parent / "shared"  # src/spikenav/formats/authors/data.py -> <checkout>/..
+    return (
+        Path(__file__).resolve().parents[4].parent / "shared"
+    )  # src/spikenav/formats/authors/data.py -> <checkout>/..
 
 
 def data_home(directory: str | Path | None = None) -> Path:
@@ -206,10 +208,16 @@ class FetchResult:
     bytes_downloaded: int = 0
 
 
-def fetch(groups: Iterable[str] | None = None, directory: str | Path | None = None, base_url: str | None = None,
-          timeout: float = 30.0, advance: Callable[[int], None] | None = None,
-          on_file: Callable[[Entry, bool], None] | None = None, registry: Registry | None = None,
-          min_rate: float | None = None) -> FetchResult:
+def fetch(
+    groups: Iterable[str] | None = None,
+    directory: str | Path | None = None,
+    base_url: str | None = None,
+    timeout: float = 30.0,
+    advance: Callable[[int], None] | None = None,
+    on_file: Callable[[Entry, bool], None] | None = None,
+    registry: Registry | None = None,
+    min_rate: float | None = None,
+) -> FetchResult:
     """Download the release files of ``groups`` (all by default) into :func:`data_home`.
 
     Files already there with the right sha256 are not downloaded again; any other file at a
@@ -267,13 +275,21 @@ def fetch(groups: Iterable[str] | None = None, directory: str | Path | None = No
                 on_file(e, False)
             continue
         try:
-            download(base + e.path, target, e.size, e.sha256, timeout=timeout, advance=advance,
-                     **({"min_rate": min_rate} if min_rate else {}))
+            download(
+                base + e.path,
+                target,
+                e.size,
+                e.sha256,
+                timeout=timeout,
+                advance=advance,
+                **({"min_rate": min_rate} if min_rate else {}),
+            )
         except Unreachable as exc:
             raise DataUnreachableError(f"could not reach {base} ({exc})") from None
         except HashMismatch:
-            raise DataHashError(f"{e.path} does not match its sha256 in the registry; nothing was kept "
-                                f"({target} not written)") from None
+            raise DataHashError(
+                f"{e.path} does not match its sha256 in the registry; nothing was kept ({target} not written)"
+            ) from None
         except DownloadError as exc:
             raise DataError(f"could not download {e.path}: {exc}") from None
         except OSError as exc:
@@ -314,5 +330,7 @@ def _already_there(target: Path, e: Entry) -> bool:
                 digest.update(block)
         if digest.hexdigest() == e.sha256:
             return True
-    raise DataError(f"{target} exists and is not the registered {e.path} (size or sha256 differ); "
-                    "it is left as it is: move it away to fetch the file again")
+    raise DataError(
+        f"{target} exists and is not the registered {e.path} (size or sha256 differ); "
+        "it is left as it is: move it away to fetch the file again"
+    )

@@ -187,7 +187,9 @@ def _cells(cells: list, id_to_rc: dict, where: str) -> dict[int, tuple[list | tu
             raise LegacyFormatError(f"{where}: cell {cid} position is {ll!r}, expected (lat, lon)")
         lat, lon = _real(ll[0], f"{where}: cell {cid} latitude"), _real(ll[1], f"{where}: cell {cid} longitude")
         if not (math.isfinite(lat) and math.isfinite(lon) and -90 <= lat <= 90 and -180 <= lon <= 180):
-            raise LegacyFormatError(f"{where}: cell {cid} position ({lat}, {lon}) is not a finite (lat, lon) in degrees")
+            raise LegacyFormatError(
+                f"{where}: cell {cid} position ({lat}, {lon}) is not a finite (lat, lon) in degrees"
+            )
         by_id[cid] = (cell, lat, lon)
     if not by_id:
         raise LegacyFormatError(f"{where}: the network has no cells")
@@ -255,7 +257,9 @@ def legacy_parts(path: str | Path) -> ModelParts:
     latlon = raw["latlon"]
     origin = (float(latlon[:, 0].mean()), float(latlon[:, 1].mean())) if len(latlon) else None
     xy = geodetic_to_enu(latlon, origin) if origin else np.zeros((0, 2))
-    graph = WaypointGraph.from_edges(raw["rowcol"], xy, raw["src"], raw["dst"], latlon=latlon, origin=origin, shape=raw["shape"])
+    graph = WaypointGraph.from_edges(
+        raw["rowcol"], xy, raw["src"], raw["dst"], latlon=latlon, origin=origin, shape=raw["shape"]
+    )
     # Edges were given cell by cell; map each to its CSR slot.
     n = graph.n_nodes
     order = np.argsort(raw["src"] * n + raw["dst"], kind="stable")

@@ -23,24 +23,96 @@ from spikenav.core.limits import MAX_PICKLE_ALLOC_FACTOR
 _SCALAR_GLOBALS = frozenset({("numpy.core.multiarray", "scalar"), ("numpy._core.multiarray", "scalar")})
 _DTYPE_GLOBALS = frozenset({("numpy", "dtype")})
 #: The only dtypes a pickle may name, built here (never from the pickle's state).
-_DTYPES = {code: np.dtype(spec) for code, spec in {
-    "f8": "<f8", "f4": "<f4", "i8": "<i8", "i4": "<i4", "b1": "?", "float64": "<f8", "float32": "<f4",
-    "int64": "<i8", "int32": "<i4", "bool": "?"}.items()}
+_DTYPES = {
+    code: np.dtype(spec)
+    for code, spec in {
+        "f8": "<f8",
+        "f4": "<f4",
+        "i8": "<i8",
+        "i4": "<i4",
+        "b1": "?",
+        "float64": "<f8",
+        "float32": "<f4",
+        "int64": "<i8",
+        "int32": "<i4",
+        "bool": "?",
+    }.items()
+}
 
 #: Opcodes of plain data (protocols 0-4) the interpreter below executes; every other opcode
 #: (objects, persistent ids, extension registry, out-of-band buffers, bytearray) is refused.
-_DATA_OPCODES = frozenset({
-    "PROTO", "FRAME", "STOP", "MARK", "POP", "POP_MARK", "DUP",
-    "NONE", "NEWTRUE", "NEWFALSE", "INT", "BININT", "BININT1", "BININT2", "LONG", "LONG1", "FLOAT", "BINFLOAT",
-    "STRING", "BINSTRING", "SHORT_BINSTRING", "UNICODE", "BINUNICODE", "SHORT_BINUNICODE", "BINBYTES",
-    "SHORT_BINBYTES", "EMPTY_LIST", "APPEND", "APPENDS", "LIST", "EMPTY_TUPLE", "TUPLE", "TUPLE1", "TUPLE2", "TUPLE3",
-    "EMPTY_DICT", "DICT", "SETITEM", "SETITEMS", "PUT", "BINPUT", "LONG_BINPUT", "GET", "BINGET", "LONG_BINGET",
-    "MEMOIZE", "GLOBAL", "STACK_GLOBAL", "REDUCE", "BUILD",
-})
+_DATA_OPCODES = frozenset(
+    {
+        "PROTO",
+        "FRAME",
+        "STOP",
+        "MARK",
+        "POP",
+        "POP_MARK",
+        "DUP",
+        "NONE",
+        "NEWTRUE",
+        "NEWFALSE",
+        "INT",
+        "BININT",
+        "BININT1",
+        "BININT2",
+        "LONG",
+        "LONG1",
+        "FLOAT",
+        "BINFLOAT",
+        "STRING",
+        "BINSTRING",
+        "SHORT_BINSTRING",
+        "UNICODE",
+        "BINUNICODE",
+        "SHORT_BINUNICODE",
+        "BINBYTES",
+        "SHORT_BINBYTES",
+        "EMPTY_LIST",
+        "APPEND",
+        "APPENDS",
+        "LIST",
+        "EMPTY_TUPLE",
+        "TUPLE",
+        "TUPLE1",
+        "TUPLE2",
+        "TUPLE3",
+        "EMPTY_DICT",
+        "DICT",
+        "SETITEM",
+        "SETITEMS",
+        "PUT",
+        "BINPUT",
+        "LONG_BINPUT",
+        "GET",
+        "BINGET",
+        "LONG_BINGET",
+        "MEMOIZE",
+        "GLOBAL",
+        "STACK_GLOBAL",
+        "REDUCE",
+        "BUILD",
+    }
+)
 _INTS = frozenset({"INT", "BININT", "BININT1", "BININT2", "LONG", "LONG1"})
 _FLOATS = frozenset({"FLOAT", "BINFLOAT"})
-_LITERALS = _INTS | _FLOATS | frozenset({"STRING", "BINSTRING", "SHORT_BINSTRING", "UNICODE", "BINUNICODE",
-                                         "SHORT_BINUNICODE", "BINBYTES", "SHORT_BINBYTES"})
+_LITERALS = (
+    _INTS
+    | _FLOATS
+    | frozenset(
+        {
+            "STRING",
+            "BINSTRING",
+            "SHORT_BINSTRING",
+            "UNICODE",
+            "BINUNICODE",
+            "SHORT_BINUNICODE",
+            "BINBYTES",
+            "SHORT_BINBYTES",
+        }
+    )
+)
 #: Largest integer a network pickle may hold (int64): ids, sizes and counts beyond are nonsense.
 _INT_LIMIT = 2**63
 
@@ -97,8 +169,12 @@ def _reduce(func, args):
     if not isinstance(args, tuple):
         raise LegacyFormatError("REDUCE arguments are not a tuple")
     if func is _DTYPE:
-        if not (1 <= len(args) <= 3) or not isinstance(args[0], str) or args[0] not in _DTYPES \
-                or not all(isinstance(a, bool) for a in args[1:]):
+        if (
+            not (1 <= len(args) <= 3)
+            or not isinstance(args[0], str)
+            or args[0] not in _DTYPES
+            or not all(isinstance(a, bool) for a in args[1:])
+        ):
             raise LegacyFormatError(f"refusing numpy.dtype{args!r}: only {', '.join(sorted(set(_DTYPES)))}")
         return _DType(_DTYPES[args[0]])
     if func is _SCALAR:
@@ -165,8 +241,17 @@ def safe_load_pickle(data: bytes, alloc_factor: int = MAX_PICKLE_ALLOC_FACTOR):
                 return vm.result
     except LegacyFormatError:
         raise
-    except (ValueError, TypeError, IndexError, KeyError, EOFError, OverflowError, UnicodeDecodeError,
-            AttributeError, RecursionError) as exc:  # truncated or corrupt stream
+    except (
+        ValueError,
+        TypeError,
+        IndexError,
+        KeyError,
+        EOFError,
+        OverflowError,
+        UnicodeDecodeError,
+        AttributeError,
+        RecursionError,
+    ) as exc:  # truncated or corrupt stream
         raise LegacyFormatError(f"not a readable network pickle ({type(exc).__name__}: {one_line(exc)})") from None
     raise LegacyFormatError("not a readable network pickle (no STOP)")
 

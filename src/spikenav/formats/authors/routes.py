@@ -58,7 +58,9 @@ RECORD_FIELDS = (
 #: Largest log we parse (the released logs are ~2 kB); bigger files are refused unread.
 MAX_LOG_BYTES = 1 << 20
 
-_NAME = re.compile(r"^(?P<planner>[A-Za-z][A-Za-z0-9]*(?:_[A-Za-z][A-Za-z0-9]*)*)_(?P<r0>\d+)-(?P<c0>\d+)_(?P<r1>\d+)-(?P<c1>\d+)\.txt$")
+_NAME = re.compile(
+    r"^(?P<planner>[A-Za-z][A-Za-z0-9]*(?:_[A-Za-z][A-Za-z0-9]*)*)_(?P<r0>\d+)-(?P<c0>\d+)_(?P<r1>\d+)-(?P<c1>\d+)\.txt$"
+)
 
 
 class RouteLogError(SpikenavError, ValueError):
@@ -150,7 +152,9 @@ def _is_number(v) -> bool:
     return (isinstance(v, (int, float)) and not isinstance(v, bool)) and math.isfinite(v)
 
 
-def parse_route_text(text: str, name: str, start: Cell | None = None, goal: Cell | None = None) -> tuple[list[Cell], np.ndarray]:
+def parse_route_text(
+    text: str, name: str, start: Cell | None = None, goal: Cell | None = None
+) -> tuple[list[Cell], np.ndarray]:
     """Parse a one-drive log (exactly two lines); ``name`` is used in error messages.
 
     Returns ``(waypoints, records)``; see :class:`RouteLog`. :func:`parse_route_drives` reads
@@ -162,8 +166,9 @@ def parse_route_text(text: str, name: str, start: Cell | None = None, goal: Cell
     return parse_route_drives(text, name, start, goal)[0]
 
 
-def parse_route_drives(text: str, name: str, start: Cell | None = None,
-                       goal: Cell | None = None) -> list[tuple[list[Cell], np.ndarray]]:
+def parse_route_drives(
+    text: str, name: str, start: Cell | None = None, goal: Cell | None = None
+) -> list[tuple[list[Cell], np.ndarray]]:
     """Parse every drive of a log (2k non-blank lines: k drives, oldest first).
 
     Every drive must run from ``start`` to ``goal`` (the first drive's, when not given).
@@ -278,8 +283,9 @@ class RouteSet:
         return [log for log in self.logs if log.later]
 
 
-def read_route_logs(directory: str | Path, graph=None, planners: Iterable[str] | None = None,
-                    pattern: str = "*.txt") -> RouteSet:
+def read_route_logs(
+    directory: str | Path, graph=None, planners: Iterable[str] | None = None, pattern: str = "*.txt"
+) -> RouteSet:
     """Read every ``*.txt`` log at the top of ``directory`` (sorted by name), every drive of each.
 
     Subfolders are not routes (the release sets runs aside in ``INCOMPLETE/`` and
@@ -305,7 +311,9 @@ def read_route_logs(directory: str | Path, graph=None, planners: Iterable[str] |
         try:
             log = read_route_log(path, graph)
             if wanted is not None and log.planner not in wanted:
-                raise RouteLogError(f"{path.name}: planner prefix {log.planner!r} is not one of {', '.join(sorted(wanted))}")
+                raise RouteLogError(
+                    f"{path.name}: planner prefix {log.planner!r} is not one of {', '.join(sorted(wanted))}"
+                )
             key = (log.planner, log.start, log.goal)
             if key in seen:
                 raise RouteLogError(f"{path.name}: duplicate of {seen[key]} (same planner, start and goal)")
@@ -313,7 +321,7 @@ def read_route_logs(directory: str | Path, graph=None, planners: Iterable[str] |
         except RouteLogError as exc:
             reason = str(exc)
             if reason.startswith(path.name + ": "):
-                reason = reason[len(path.name) + 2:]
+                reason = reason[len(path.name) + 2 :]
             skipped.append((path.name, reason))
             warnings.warn(f"skipped route log {path.name}: {reason}", RouteLogWarning, stacklevel=2)
             continue

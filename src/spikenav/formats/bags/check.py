@@ -127,8 +127,9 @@ def check_mcap(path: Path) -> None:
                 raise BagError(f"{path}: truncated MCAP record at byte {pos}")
             opcode, length = struct.unpack("<BQ", head)
             if length > size - pos - 9:
-                raise BagError(f"{path}: MCAP record at byte {pos} claims {length} bytes, the file has "
-                               f"{size - pos - 9} left")
+                raise BagError(
+                    f"{path}: MCAP record at byte {pos} claims {length} bytes, the file has {size - pos - 9} left"
+                )
             pos += 9 + length
             fh.seek(pos)
             if opcode == 0x02:  # Footer: the magic follows
@@ -156,8 +157,10 @@ def _mcap_crcs(path: Path) -> None:
         raise BagError(f"{path}: a damaged MCAP file ({type(exc).__name__})") from None
     # A flipped byte in a message's header (its channel, its length) shows in the statistics
     # the writer recorded; one in a payload does not when the writer left the CRCs at 0.
-    if stats is not None and (stats.message_count != sum(counts.values())
-                              or any(stats.channel_message_counts.get(c, 0) != n for c, n in counts.items())):
+    if stats is not None and (
+        stats.message_count != sum(counts.values())
+        or any(stats.channel_message_counts.get(c, 0) != n for c, n in counts.items())
+    ):
         raise BagError(f"{path}: a damaged MCAP file (its messages do not match its statistics record)")
 
 
@@ -169,7 +172,7 @@ def _ros1_fields(header: bytes) -> dict[bytes, bytes]:
         i += 4
         if n > len(header) - i:
             raise ValueError("header field runs past its header")
-        name, _, value = header[i:i + n].partition(b"=")
+        name, _, value = header[i : i + n].partition(b"=")
         fields[name] = value
         i += n
     return fields
@@ -191,8 +194,9 @@ def check_ros1(path: Path) -> None:
             header = fh.read(hlen)
             (dlen,) = struct.unpack("<I", fh.read(4))
             if dlen > size - pos - 8 - hlen:
-                raise BagError(f"{path}: ROS 1 record at byte {pos} claims {dlen} data bytes, "
-                               f"{size - pos - 8 - hlen} are left")
+                raise BagError(
+                    f"{path}: ROS 1 record at byte {pos} claims {dlen} data bytes, {size - pos - 8 - hlen} are left"
+                )
             try:
                 fields = _ros1_fields(header)
             except ValueError as exc:
@@ -210,8 +214,10 @@ def _check_chunk(path: Path, pos: int, fields: dict, dlen: int) -> None:
     (n,) = struct.unpack("<I", raw)
     compression = fields.get(b"compression", b"none")
     if (compression == b"none" and n != dlen) or n > MAX_ROS1_CHUNK_BYTES:
-        raise BagError(f"{path}: ROS 1 chunk at byte {pos} claims {n} bytes uncompressed "
-                       f"({compression.decode('ascii', 'replace')}, {dlen} stored)")
+        raise BagError(
+            f"{path}: ROS 1 chunk at byte {pos} claims {n} bytes uncompressed "
+            f"({compression.decode('ascii', 'replace')}, {dlen} stored)"
+        )
 
 
 _CHECKS = {".db3": check_sqlite, ".mcap": check_mcap}

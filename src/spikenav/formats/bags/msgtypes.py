@@ -87,38 +87,60 @@ class Messages:
 
     def _pose(self, x, y, q):
         T = self.T
-        return T["geometry_msgs/msg/Pose"](position=T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0),
-                                           orientation=self._q(q))
+        return T["geometry_msgs/msg/Pose"](
+            position=T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0), orientation=self._q(q)
+        )
 
     def imu(self, t_ns, q, frame="imu_link"):
         """Orientation only (the covariances say the rates and accelerations are not given)."""
         unknown = np.zeros(9)
         unknown[0] = -1.0
-        return self.T[IMU](header=self.header(t_ns, frame), orientation=self._q(q), orientation_covariance=self._zero9,
-                           angular_velocity=self._v3(), angular_velocity_covariance=unknown,
-                           linear_acceleration=self._v3(), linear_acceleration_covariance=unknown)
+        return self.T[IMU](
+            header=self.header(t_ns, frame),
+            orientation=self._q(q),
+            orientation_covariance=self._zero9,
+            angular_velocity=self._v3(),
+            angular_velocity_covariance=unknown,
+            linear_acceleration=self._v3(),
+            linear_acceleration_covariance=unknown,
+        )
 
     def scan(self, t_ns, ranges, angle_min, angle_increment, range_max, frame="base_laser", scan_time=0.1):
-        return self.T[SCAN](header=self.header(t_ns, frame), angle_min=float(angle_min),
-                            angle_max=float(angle_min + angle_increment * (len(ranges) - 1)),
-                            angle_increment=float(angle_increment), time_increment=0.0, scan_time=float(scan_time),
-                            range_min=0.05, range_max=float(range_max), ranges=np.asarray(ranges, np.float32),
-                            intensities=np.zeros(0, np.float32))
+        return self.T[SCAN](
+            header=self.header(t_ns, frame),
+            angle_min=float(angle_min),
+            angle_max=float(angle_min + angle_increment * (len(ranges) - 1)),
+            angle_increment=float(angle_increment),
+            time_increment=0.0,
+            scan_time=float(scan_time),
+            range_min=0.05,
+            range_max=float(range_max),
+            ranges=np.asarray(ranges, np.float32),
+            intensities=np.zeros(0, np.float32),
+        )
 
     def navsatfix(self, t_ns, lat, lon, ok, sigma_m, frame="gps"):
         T = self.T
         status = T["sensor_msgs/msg/NavSatStatus"](status=0 if ok else -1, service=1)
         cov = np.zeros(9)
-        cov[0] = cov[4] = sigma_m ** 2
+        cov[0] = cov[4] = sigma_m**2
         cov[8] = (2 * sigma_m) ** 2
-        return T[NAVSATFIX](header=self.header(t_ns, frame), status=status, latitude=float(lat), longitude=float(lon),
-                            altitude=0.0, position_covariance=cov, position_covariance_type=2 if ok else 0)
+        return T[NAVSATFIX](
+            header=self.header(t_ns, frame),
+            status=status,
+            latitude=float(lat),
+            longitude=float(lon),
+            altitude=0.0,
+            position_covariance=cov,
+            position_covariance_type=2 if ok else 0,
+        )
 
     def odometry(self, t_ns, x, y, q, v, w, frame="map", child="base_link"):
         T = self.T
         pose = T["geometry_msgs/msg/PoseWithCovariance"](pose=self._pose(x, y, q), covariance=self._cov36)
         twist = T["geometry_msgs/msg/TwistWithCovariance"](
-            twist=T[TWIST](linear=self._v3(v), angular=self._v3(0.0, 0.0, w)), covariance=self._cov36)
+            twist=T[TWIST](linear=self._v3(v), angular=self._v3(0.0, 0.0, w)), covariance=self._cov36
+        )
         return T[ODOMETRY](header=self.header(t_ns, frame), child_frame_id=child, pose=pose, twist=twist)
 
     def twist(self, v, w):
@@ -128,24 +150,38 @@ class Messages:
         T = self.T
 
         def drv(i):
-            return T[DRIVE_FEEDBACK](current=float(i), bridge_temperature=30.0, motor_temperature=30.0,
-                                     measured_speed=0.0, measured_travel=0.0, driver_fault=False)
+            return T[DRIVE_FEEDBACK](
+                current=float(i),
+                bridge_temperature=30.0,
+                motor_temperature=30.0,
+                measured_speed=0.0,
+                measured_travel=0.0,
+                driver_fault=False,
+            )
 
-        return T[FEEDBACK](header=self.header(t_ns, frame), drivers=[drv(left), drv(right)], pcb_temperature=35.0,
-                           mcu_temperature=35.0, commanded_mode=1, actual_mode=1)
+        return T[FEEDBACK](
+            header=self.header(t_ns, frame),
+            drivers=[drv(left), drv(right)],
+            pcb_temperature=35.0,
+            mcu_temperature=35.0,
+            commanded_mode=1,
+            actual_mode=1,
+        )
 
     def pose_cov(self, t_ns, x, y, q, frame="map"):
         T = self.T
-        return T[POSE_COV](header=self.header(t_ns, frame),
-                           pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=self._pose(x, y, q),
-                                                                          covariance=self._cov36))
+        return T[POSE_COV](
+            header=self.header(t_ns, frame),
+            pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=self._pose(x, y, q), covariance=self._cov36),
+        )
 
     def pose_stamped(self, t_ns, x, y, q=(0.0, 0.0, 0.0, 1.0), frame="map"):
         return self.T[POSE_STAMPED](header=self.header(t_ns, frame), pose=self._pose(x, y, q))
 
     def path(self, t_ns, xy, frame="map"):
-        return self.T[PATH](header=self.header(t_ns, frame),
-                            poses=[self.pose_stamped(t_ns, x, y, frame=frame) for x, y in xy])
+        return self.T[PATH](
+            header=self.header(t_ns, frame), poses=[self.pose_stamped(t_ns, x, y, frame=frame) for x, y in xy]
+        )
 
     def string(self, text):
         return self.T[STRING](data=str(text))

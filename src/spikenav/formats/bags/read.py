@@ -35,9 +35,17 @@ from spikenav.robot.units import rpy_from_quats, yaw_of
 
 #: Accepted message types per stream.
 EXPECTED = {
-    "imu": (BT.IMU,), "scan": (BT.SCAN,), "fix": (BT.NAVSATFIX,), "fix_local": (BT.ODOMETRY,),
-    "feedback": (BT.FEEDBACK,), "odometry": (BT.ODOMETRY,), "cmd_vel": (BT.TWIST, "geometry_msgs/msg/TwistStamped"),
-    "initialpose": (BT.POSE_COV,), "plan": (BT.PATH,), "goal": (BT.POSE_STAMPED,), "calibration": (BT.STRING,),
+    "imu": (BT.IMU,),
+    "scan": (BT.SCAN,),
+    "fix": (BT.NAVSATFIX,),
+    "fix_local": (BT.ODOMETRY,),
+    "feedback": (BT.FEEDBACK,),
+    "odometry": (BT.ODOMETRY,),
+    "cmd_vel": (BT.TWIST, "geometry_msgs/msg/TwistStamped"),
+    "initialpose": (BT.POSE_COV,),
+    "plan": (BT.PATH,),
+    "goal": (BT.POSE_STAMPED,),
+    "calibration": (BT.STRING,),
 }
 
 
@@ -73,7 +81,9 @@ def _open(path: Path):
         reader = AnyReader([path], default_typestore=BT.typestore(False))
         reader.open()
     except Exception as exc:  # rosbags raises several kinds for damaged files
-        raise BagError(f"{path}: not a readable bag ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'damaged'})") from None
+        raise BagError(
+            f"{path}: not a readable bag ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'damaged'})"
+        ) from None
     return reader
 
 
@@ -99,8 +109,10 @@ def read_bag(path: str | Path, tmap: TopicMap, graph) -> BagData:
     except BagError:
         raise
     except Exception as exc:  # a message that does not deserialize: a damaged or mislabelled bag
-        raise BagError(f"{path}: cannot read its messages ({type(exc).__name__}: "
-                       f"{str(exc).splitlines()[0] if str(exc) else 'damaged'})") from None
+        raise BagError(
+            f"{path}: cannot read its messages ({type(exc).__name__}: "
+            f"{str(exc).splitlines()[0] if str(exc) else 'damaged'})"
+        ) from None
     finally:
         reader.close()
 
@@ -121,8 +133,10 @@ def _read(reader, path: Path, tmap: TopicMap, graph) -> BagData:
         name = name.lstrip("/")
         if name not in in_bag:
             if key in tmap.explicit:
-                raise BagError(f"{path}: topic {name!r} ({key}) named in the mapping is not in the bag; "
-                               f"the bag has: {', '.join(sorted(in_bag)) or 'no topics'}")
+                raise BagError(
+                    f"{path}: topic {name!r} ({key}) named in the mapping is not in the bag; "
+                    f"the bag has: {', '.join(sorted(in_bag)) or 'no topics'}"
+                )
             continue
         cs = in_bag[name]
         for c in cs:
@@ -131,15 +145,19 @@ def _read(reader, path: Path, tmap: TopicMap, graph) -> BagData:
         conns[key] = cs
         data.topics[key] = cs[0].topic  # as the bag names it
     if "fix_local" not in conns and "fix" not in conns:
-        raise BagError(f"{path}: no position fixes: neither {t.fix!r} (NavSatFix) nor {t.fix_local!r} (local "
-                       f"Odometry) is in the bag (map other names with --topics)")
+        raise BagError(
+            f"{path}: no position fixes: neither {t.fix!r} (NavSatFix) nor {t.fix_local!r} (local "
+            f"Odometry) is in the bag (map other names with --topics)"
+        )
     if "fix_local" in conns:
         conns.pop("fix", None)
         data.topics.pop("fix", None)
     for key in ("imu", "feedback", "scan"):
         if key not in conns:
-            data.notes.append(f"no {key} topic ({getattr(t, key) or 'unmapped'}): "
-                              f"{ {'imu': 'slope', 'feedback': 'current', 'scan': 'obstacle'}[key]} not measured")
+            data.notes.append(
+                f"no {key} topic ({getattr(t, key) or 'unmapped'}): "
+                f"{ {'imu': 'slope', 'feedback': 'current', 'scan': 'obstacle'}[key] } not measured"
+            )
     cols: dict[str, dict[str, list]] = {}
     for key, cs in conns.items():
         got = cols.setdefault(key, {})
@@ -149,8 +167,10 @@ def _read(reader, path: Path, tmap: TopicMap, graph) -> BagData:
             try:
                 msg = reader.deserialize(raw, conn.msgtype)
             except Exception as exc:
-                raise BagError(f"{path}: topic {conn.topic!r}: unknown or undecodable message type "
-                               f"{conn.msgtype} ({type(exc).__name__})") from None
+                raise BagError(
+                    f"{path}: topic {conn.topic!r}: unknown or undecodable message type "
+                    f"{conn.msgtype} ({type(exc).__name__})"
+                ) from None
             stamps.append(_stamp(msg, t_bag))
             _take(key, msg, got)
             n += 1
@@ -158,8 +178,10 @@ def _read(reader, path: Path, tmap: TopicMap, graph) -> BagData:
         ts = np.asarray(stamps, np.int64)
         if ts.size > 1 and bool(np.any(np.diff(ts) < 0)):
             k = int(np.argmax(np.diff(ts) < 0)) + 1
-            raise BagError(f"{path}: topic {data.topics[key]!r}: timestamps out of order at message {k} "
-                           f"({ts[k - 1]} ns then {ts[k]} ns)")
+            raise BagError(
+                f"{path}: topic {data.topics[key]!r}: timestamps out of order at message {k} "
+                f"({ts[k - 1]} ns then {ts[k]} ns)"
+            )
     data.streams = _streams(cols, tmap, graph, path, data)
     data.duration_s = data.streams.span_s()
     return data
@@ -188,11 +210,13 @@ def _take(key: str, msg, got: dict) -> None:
         got.setdefault("vw", []).append((tw.linear.x, tw.angular.z))
     elif key == "initialpose":
         p = msg.pose.pose
-        got.setdefault("pose", []).append((p.position.x, p.position.y, yaw_of(
-            (p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w))))
+        got.setdefault("pose", []).append(
+            (p.position.x, p.position.y, yaw_of((p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w)))
+        )
     elif key == "plan":
-        got.setdefault("xy", []).append(np.asarray([(ps.pose.position.x, ps.pose.position.y) for ps in msg.poses],
-                                                   float).reshape(-1, 2))
+        got.setdefault("xy", []).append(
+            np.asarray([(ps.pose.position.x, ps.pose.position.y) for ps in msg.poses], float).reshape(-1, 2)
+        )
     elif key == "goal":
         got.setdefault("xy", []).append((msg.pose.position.x, msg.pose.position.y))
     elif key == "calibration":
@@ -221,7 +245,7 @@ def _streams(cols, tmap: TopicMap, graph, path, data: BagData) -> Streams:
         width = max(r.shape[0] for r in c["ranges"])
         rr = np.full((len(c["ranges"]), width), np.inf, np.float32)
         for k, r in enumerate(c["ranges"]):
-            rr[k, :r.shape[0]] = r
+            rr[k, : r.shape[0]] = r
         s.scan = ScanStream(t=c["t"], ranges=rr)
     if "fix_local" in cols and cols["fix_local"]["t"]:
         xy = np.asarray(cols["fix_local"]["xy"], float).reshape(-1, 2)

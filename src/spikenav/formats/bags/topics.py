@@ -113,13 +113,16 @@ def load_topic_map(path: str | Path | None) -> TopicMap:
         regular_input(path, "topic mapping", MAX_SPEC_BYTES, BagError)  # stat first: a FIFO is never opened
         data = tomllib.loads(Path(path).read_text())
     except (OSError, UnicodeDecodeError) as exc:
-        raise BagError(f"cannot read topic mapping {path}: {exc.strerror if hasattr(exc, 'strerror') and exc.strerror else exc}") from None
+        raise BagError(
+            f"cannot read topic mapping {path}: {exc.strerror if hasattr(exc, 'strerror') and exc.strerror else exc}"
+        ) from None
     except tomllib.TOMLDecodeError as exc:
         raise BagError(f"topic mapping {path} is not valid TOML: {exc}") from None
     unknown = set(data) - _TABLES
     if unknown:
-        raise BagError(f"topic mapping {path}: unknown table(s) {', '.join(sorted(unknown))}; "
-                       f"known: {', '.join(sorted(_TABLES))}")
+        raise BagError(
+            f"topic mapping {path}: unknown table(s) {', '.join(sorted(unknown))}; known: {', '.join(sorted(_TABLES))}"
+        )
     for name in _TABLES & set(data):
         if not isinstance(data[name], dict):
             raise BagError(f"topic mapping {path}: {name} must be a table")
@@ -127,14 +130,17 @@ def load_topic_map(path: str | Path | None) -> TopicMap:
     t = data.get("topics", {})
     bad = set(t) - names
     if bad:
-        raise BagError(f"topic mapping {path}: unknown topic key(s) {', '.join(sorted(bad))}; "
-                       f"known: {', '.join(sorted(names))}")
+        raise BagError(
+            f"topic mapping {path}: unknown topic key(s) {', '.join(sorted(bad))}; known: {', '.join(sorted(names))}"
+        )
     for k, v in t.items():
         if not isinstance(v, str):
-            raise BagError(f"topic mapping {path}: topics.{k} must be a string (a topic name, or \"\" for none)")
+            raise BagError(f'topic mapping {path}: topics.{k} must be a string (a topic name, or "" for none)')
     imu = data.get("imu", {})
     if set(imu) - {"upside_down"}:
-        raise BagError(f"topic mapping {path}: unknown key(s) in [imu]: {', '.join(sorted(set(imu) - {'upside_down'}))}")
+        raise BagError(
+            f"topic mapping {path}: unknown key(s) in [imu]: {', '.join(sorted(set(imu) - {'upside_down'}))}"
+        )
     if not isinstance(imu.get("upside_down", False), bool):
         raise BagError(f"topic mapping {path}: imu.upside_down must be true or false")
     frame = data.get("frame", {})
@@ -159,5 +165,10 @@ def load_topic_map(path: str | Path | None) -> TopicMap:
         RobotConfig.from_dict({**RobotConfig().to_dict(), **robot})
     except (RobotConfigError, TypeError) as exc:
         raise BagError(f"topic mapping {path} [robot]: {exc}") from None
-    return TopicMap(topics=replace(Topics(), **t), imu_upside_down=bool(imu.get("upside_down", False)),
-                    origin=origin, robot=dict(robot), explicit=frozenset(t))
+    return TopicMap(
+        topics=replace(Topics(), **t),
+        imu_upside_down=bool(imu.get("upside_down", False)),
+        origin=origin,
+        robot=dict(robot),
+        explicit=frozenset(t),
+    )

@@ -145,8 +145,16 @@ class DriveBag:
     robot_config : RobotConfig written with the calibration
     """
 
-    def __init__(self, path, graph, world_config, calibration: dict | None = None, fmt: str | None = None,
-                 topics: Topics = Topics(), robot_config=None):
+    def __init__(
+        self,
+        path,
+        graph,
+        world_config,
+        calibration: dict | None = None,
+        fmt: str | None = None,
+        topics: Topics = Topics(),
+        robot_config=None,
+    ):
         self.w = BagWriter(path, fmt, topics)
         self.graph, self.c, self.tp = graph, world_config, topics
         self.calibration, self.robot_config = calibration, robot_config
@@ -184,10 +192,15 @@ class DriveBag:
         s, m, tp, c, e0 = chunk.streams, self.w.msgs, self.tp, self.c, EPOCH_NS
         ang_min = -math.radians(c.lidar_fov_deg) / 2
         ang_inc = math.radians(c.lidar_step_deg)
-        fix_ll = (enu_to_geodetic(np.column_stack([s.fix.x, s.fix.y]), self.graph.origin)
-                  if self.graph.origin is not None and len(s.fix) else None)
-        events = sorted([(int(s.pose.t[k]), 6, "pose", k) for k in range(len(s.pose))]
-                        + [(int(s.plan.t[k]), 7, "plan", k) for k in range(len(s.plan))])
+        fix_ll = (
+            enu_to_geodetic(np.column_stack([s.fix.x, s.fix.y]), self.graph.origin)
+            if self.graph.origin is not None and len(s.fix)
+            else None
+        )
+        events = sorted(
+            [(int(s.pose.t[k]), 6, "pose", k) for k in range(len(s.pose))]
+            + [(int(s.plan.t[k]), 7, "plan", k) for k in range(len(s.plan))]
+        )
         ev = iter(events)
         nxt = next(ev, None)
         i_scan = i_fix = 0
@@ -205,7 +218,7 @@ class DriveBag:
                 fx, fy = float(s.fix.x[i_fix]), float(s.fix.y[i_fix])
                 ok = math.isfinite(fx) and math.isfinite(fy)
                 if fix_ll is not None:
-                    lat, lon = (fix_ll[i_fix] if ok else (math.nan, math.nan))
+                    lat, lon = fix_ll[i_fix] if ok else (math.nan, math.nan)
                     self._put(tp.fix, m.navsatfix(te, lat, lon, ok, c.gps_sigma_m), te)
                 self._put(tp.fix_local, m.odometry(te, fx, fy, (0.0, 0.0, 0.0, 1.0), 0.0, 0.0, child="gps"), te)
                 i_fix += 1
@@ -216,8 +229,9 @@ class DriveBag:
         while nxt is not None:
             self._event(nxt, s, chunk.pose_quats)
             nxt = next(ev, None)
-        ts = [int(x.t[0]) for x in (s.imu, s.pose, s.plan) if len(x)] + [int(x.t[-1]) for x in (s.imu, s.pose, s.plan)
-                                                                          if len(x)]
+        ts = [int(x.t[0]) for x in (s.imu, s.pose, s.plan) if len(x)] + [
+            int(x.t[-1]) for x in (s.imu, s.pose, s.plan) if len(x)
+        ]
         if ts:
             lo, hi = min(ts), max(ts)
             self.t_first = lo if self.t_first is None else min(self.t_first, lo)
@@ -232,8 +246,16 @@ class DriveBag:
             self._put(self.tp.plan, self.w.msgs.path(te, self.graph.xy[s.plan.plan(k)]), te)
 
 
-def write_drive(path: str | Path, recorder, graph, world_config, calibration: dict | None = None,
-                fmt: str | None = None, topics: Topics = Topics(), robot_config=None) -> dict:
+def write_drive(
+    path: str | Path,
+    recorder,
+    graph,
+    world_config,
+    calibration: dict | None = None,
+    fmt: str | None = None,
+    topics: Topics = Topics(),
+    robot_config=None,
+) -> dict:
     """Write everything a :class:`~spikenav.worlds.park.recorder.StreamRecorder` holds as one bag (see :class:`DriveBag`).
 
     Returns

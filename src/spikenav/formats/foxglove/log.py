@@ -40,15 +40,28 @@ import numpy as np
 from spikenav._util.atomic import atomic_path
 from spikenav.core.errors import SpikenavError
 
-CHANNELS = ("/robot/gps", "/robot/pose", "/tf", "/tf_static", "/waypoints", "/plan/spike_wave", "/plan/path",
-            "/drive/path")
+CHANNELS = (
+    "/robot/gps",
+    "/robot/pose",
+    "/tf",
+    "/tf_static",
+    "/waypoints",
+    "/plan/spike_wave",
+    "/plan/path",
+    "/drive/path",
+)
 #: JSON schema of the ``/imu`` channel (Foxglove has no IMU schema): sensor_msgs/Imu's fields.
 _VEC = {"type": "object", "properties": {k: {"type": "number"} for k in "xyz"}}
-IMU_SCHEMA = {"type": "object", "properties": {
-    "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
-    "frame_id": {"type": "string"},
-    "orientation": {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}},
-    "angular_velocity": _VEC, "linear_acceleration": _VEC}}
+IMU_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
+        "frame_id": {"type": "string"},
+        "orientation": {"type": "object", "properties": {k: {"type": "number"} for k in "xyzw"}},
+        "angular_velocity": _VEC,
+        "linear_acceleration": _VEC,
+    },
+}
 
 
 #: How far (m) each direction's line is drawn to the right of its edge.
@@ -90,8 +103,16 @@ class FoxgloveLog:
     (True, 1)
     """
 
-    def __init__(self, graph, mcap=None, live: bool = False, host: str = "127.0.0.1", port: int = 8765,
-                 pose_hz: float = 2.0, layers=("current", "obstacle", "slope", "blocked")):
+    def __init__(
+        self,
+        graph,
+        mcap=None,
+        live: bool = False,
+        host: str = "127.0.0.1",
+        port: int = 8765,
+        pose_hz: float = 2.0,
+        layers=("current", "obstacle", "slope", "blocked"),
+    ):
         try:
             import foxglove
             from foxglove import channels as C
@@ -167,11 +188,23 @@ class FoxgloveLog:
         """One sphere per waypoint, labelled (row, col)."""
         from foxglove.messages import Color, SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Vector3
 
-        spheres = [SpherePrimitive(pose=self._pose(x, y), size=Vector3(x=0.6, y=0.6, z=0.6),
-                                   color=Color(r=0.2, g=0.5, b=1.0, a=0.8)) for x, y in self._xy]
-        texts = [TextPrimitive(pose=self._pose(x, y), billboard=True, font_size=12.0, scale_invariant=True,
-                               color=Color(r=1, g=1, b=1, a=1), text=f"{tuple(self.graph.cell(i))}")
-                 for i, (x, y) in enumerate(self._xy)]
+        spheres = [
+            SpherePrimitive(
+                pose=self._pose(x, y), size=Vector3(x=0.6, y=0.6, z=0.6), color=Color(r=0.2, g=0.5, b=1.0, a=0.8)
+            )
+            for x, y in self._xy
+        ]
+        texts = [
+            TextPrimitive(
+                pose=self._pose(x, y),
+                billboard=True,
+                font_size=12.0,
+                scale_invariant=True,
+                color=Color(r=1, g=1, b=1, a=1),
+                text=f"{tuple(self.graph.cell(i))}",
+            )
+            for i, (x, y) in enumerate(self._xy)
+        ]
         ent = SceneEntity(timestamp=_ts(t_ns), frame_id="map", id="waypoints", spheres=spheres, texts=texts)
         self._log("/waypoints", SceneUpdate(entities=[ent]), t_ns)
         self._static_frames(t_ns)
@@ -183,10 +216,22 @@ class FoxgloveLog:
 
         frames = SENSOR_FRAMES if frames is None else frames
         self._framed.update(frames)
-        self._log("/tf_static", FrameTransforms(transforms=[FrameTransform(
-            timestamp=_ts(t_ns), parent_frame_id="base_link", child_frame_id=frame,
-            translation=Vector3(x=x, y=y, z=z), rotation=self._quat()) for frame, (x, y, z) in frames.items()]),
-            t_ns)
+        self._log(
+            "/tf_static",
+            FrameTransforms(
+                transforms=[
+                    FrameTransform(
+                        timestamp=_ts(t_ns),
+                        parent_frame_id="base_link",
+                        child_frame_id=frame,
+                        translation=Vector3(x=x, y=y, z=z),
+                        rotation=self._quat(),
+                    )
+                    for frame, (x, y, z) in frames.items()
+                ]
+            ),
+            t_ns,
+        )
 
     def _placed(self, frame_id: str, t_ns: int) -> None:
         """A raw message's frame gets a transform: an unknown one is put on ``base_link`` (its
@@ -221,12 +266,29 @@ class FoxgloveLog:
             ts = _ts(t)
             h = h if math.isfinite(h) else 0.0
             self._log("/robot/pose", PoseInFrame(timestamp=ts, frame_id="map", pose=self._pose(x, y, h)), t)
-            self._log("/tf", FrameTransforms(transforms=[FrameTransform(
-                timestamp=ts, parent_frame_id="map", child_frame_id="base_link",
-                translation=Vector3(x=float(x), y=float(y), z=0.0), rotation=self._quat(h))]), t)
+            self._log(
+                "/tf",
+                FrameTransforms(
+                    transforms=[
+                        FrameTransform(
+                            timestamp=ts,
+                            parent_frame_id="map",
+                            child_frame_id="base_link",
+                            translation=Vector3(x=float(x), y=float(y), z=0.0),
+                            rotation=self._quat(h),
+                        )
+                    ]
+                ),
+                t,
+            )
             if ll is not None:
-                self._log("/robot/gps", LocationFix(timestamp=ts, frame_id="gps", latitude=float(ll[j, 0]),
-                                                    longitude=float(ll[j, 1]), altitude=0.0), t)
+                self._log(
+                    "/robot/gps",
+                    LocationFix(
+                        timestamp=ts, frame_id="gps", latitude=float(ll[j, 0]), longitude=float(ll[j, 1]), altitude=0.0
+                    ),
+                    t,
+                )
 
     def plan(self, t_ns: int, nodes, first_spike: np.ndarray) -> None:
         """A plan: its path and its spike wave (first-spike time of every neuron that fired)."""
@@ -241,8 +303,11 @@ class FoxgloveLog:
         )
 
         ts = _ts(t_ns)
-        self._log("/plan/path", PosesInFrame(timestamp=ts, frame_id="map",
-                                             poses=[self._pose(*self._xy[n]) for n in nodes]), t_ns)
+        self._log(
+            "/plan/path",
+            PosesInFrame(timestamp=ts, frame_id="map", poses=[self._pose(*self._xy[n]) for n in nodes]),
+            t_ns,
+        )
         fs = np.asarray(first_spike)
         fired = np.flatnonzero(fs >= 0)
         top = max(int(fs.max(initial=0)), 1)
@@ -250,10 +315,21 @@ class FoxgloveLog:
         for i in fired:
             u = float(fs[i]) / top  # early spikes red, late ones blue
             x, y = self._xy[i]
-            spheres.append(SpherePrimitive(pose=self._pose(x, y), size=Vector3(x=1.0, y=1.0, z=1.0),
-                                           color=Color(r=1.0 - u, g=0.2, b=u, a=0.7)))
-            texts.append(TextPrimitive(pose=self._pose(x, y), billboard=True, font_size=11.0, scale_invariant=True,
-                                       color=Color(r=1, g=1, b=1, a=1), text=str(int(fs[i]))))
+            spheres.append(
+                SpherePrimitive(
+                    pose=self._pose(x, y), size=Vector3(x=1.0, y=1.0, z=1.0), color=Color(r=1.0 - u, g=0.2, b=u, a=0.7)
+                )
+            )
+            texts.append(
+                TextPrimitive(
+                    pose=self._pose(x, y),
+                    billboard=True,
+                    font_size=11.0,
+                    scale_invariant=True,
+                    color=Color(r=1, g=1, b=1, a=1),
+                    text=str(int(fs[i])),
+                )
+            )
         ent = SceneEntity(timestamp=ts, frame_id="map", id="spike_wave", spheres=spheres, texts=texts)
         self._log("/plan/spike_wave", SceneUpdate(entities=[ent]), t_ns)
 
@@ -261,8 +337,11 @@ class FoxgloveLog:
         """The waypoints a drive entered."""
         from foxglove.messages import PosesInFrame
 
-        self._log("/drive/path", PosesInFrame(timestamp=_ts(t_ns), frame_id="map",
-                                              poses=[self._pose(*self._xy[n]) for n in nodes]), t_ns)
+        self._log(
+            "/drive/path",
+            PosesInFrame(timestamp=_ts(t_ns), frame_id="map", poses=[self._pose(*self._xy[n]) for n in nodes]),
+            t_ns,
+        )
 
     def layers(self, t_ns: int, layers) -> None:
         """Each cost layer in frame ``map``: a line along each directed edge, on its right,
@@ -291,10 +370,21 @@ class FoxgloveLog:
             vals = np.asarray(layers[name], float)
             u = np.clip((vals - 1.0) / 9.0, 0.0, 1.0)
             colors = [Color(r=float(k), g=float(1.0 - k), b=0.1, a=0.9) for k in u for _ in (0, 1)]
-            line = LinePrimitive(type=LinePrimitiveLineType.LineList, pose=self._pose(0.0, 0.0), thickness=0.25,
-                                 scale_invariant=False, points=points, colors=colors)
-            ent = SceneEntity(timestamp=_ts(t_ns), frame_id="map", id=f"layer_{name}", lines=[line],
-                              metadata=[KeyValuePair(key="values", value=",".join(f"{v:.6g}" for v in vals))])
+            line = LinePrimitive(
+                type=LinePrimitiveLineType.LineList,
+                pose=self._pose(0.0, 0.0),
+                thickness=0.25,
+                scale_invariant=False,
+                points=points,
+                colors=colors,
+            )
+            ent = SceneEntity(
+                timestamp=_ts(t_ns),
+                frame_id="map",
+                id=f"layer_{name}",
+                lines=[line],
+                metadata=[KeyValuePair(key="values", value=",".join(f"{v:.6g}" for v in vals))],
+            )
             self._log(f"/layers/{name}", SceneUpdate(entities=[ent]), t_ns)
 
     def scan(self, t_ns: int, frame_id: str, start_angle: float, end_angle: float, ranges) -> None:
@@ -307,9 +397,18 @@ class FoxgloveLog:
 
             self.ch["/scan"] = C.LaserScanChannel("/scan", context=self.ctx)
             self.counts["/scan"] = 0
-        self._log("/scan", LaserScan(timestamp=_ts(t_ns), frame_id=frame_id, pose=self._pose(0.0, 0.0),
-                                     start_angle=float(start_angle), end_angle=float(end_angle),
-                                     ranges=[float(r) for r in ranges]), t_ns)
+        self._log(
+            "/scan",
+            LaserScan(
+                timestamp=_ts(t_ns),
+                frame_id=frame_id,
+                pose=self._pose(0.0, 0.0),
+                start_angle=float(start_angle),
+                end_angle=float(end_angle),
+                ranges=[float(r) for r in ranges],
+            ),
+            t_ns,
+        )
 
     def imu(self, t_ns: int, frame_id: str, q, gyro, acc) -> None:
         """A raw IMU reading: orientation (x, y, z, w), angular velocity, linear acceleration."""
@@ -322,10 +421,13 @@ class FoxgloveLog:
             schema = foxglove.Schema(name="spikenav.Imu", encoding="jsonschema", data=json.dumps(IMU_SCHEMA).encode())
             self.ch["/imu"] = foxglove.Channel("/imu", schema=schema, message_encoding="json", context=self.ctx)
             self.counts["/imu"] = 0
-        msg = {"timestamp": {"sec": int(t_ns // 1_000_000_000), "nsec": int(t_ns % 1_000_000_000)},
-               "frame_id": frame_id, "orientation": dict(zip("xyzw", map(float, q))),
-               "angular_velocity": dict(zip("xyz", map(float, gyro))),
-               "linear_acceleration": dict(zip("xyz", map(float, acc)))}
+        msg = {
+            "timestamp": {"sec": int(t_ns // 1_000_000_000), "nsec": int(t_ns % 1_000_000_000)},
+            "frame_id": frame_id,
+            "orientation": dict(zip("xyzw", map(float, q))),
+            "angular_velocity": dict(zip("xyz", map(float, gyro))),
+            "linear_acceleration": dict(zip("xyz", map(float, acc))),
+        }
         self._log("/imu", msg, t_ns)
 
     def close(self) -> None:

@@ -38,8 +38,7 @@ class SubprotocolBridge:
         self._loop = asyncio.new_event_loop()
         self._ready = threading.Event()
         self._error: BaseException | None = None
-        self._thread = threading.Thread(target=self._run, args=(host, int(port)), daemon=True,
-                                        name="foxglove-bridge")
+        self._thread = threading.Thread(target=self._run, args=(host, int(port)), daemon=True, name="foxglove-bridge")
         self._thread.start()
         self._ready.wait(30)
         if self._error is not None:
@@ -62,8 +61,14 @@ class SubprotocolBridge:
         from websockets.asyncio.server import serve
         from websockets.typing import Subprotocol
 
-        return await serve(self._client, host, port, subprotocols=[Subprotocol(p) for p in SUBPROTOCOLS], max_size=None,
-                           compression=None)
+        return await serve(
+            self._client,
+            host,
+            port,
+            subprotocols=[Subprotocol(p) for p in SUBPROTOCOLS],
+            max_size=None,
+            compression=None,
+        )
 
     async def _client(self, ws) -> None:
         from websockets.asyncio.client import connect
@@ -71,8 +76,13 @@ class SubprotocolBridge:
         from websockets.typing import Subprotocol
 
         try:
-            async with connect(f"ws://127.0.0.1:{self.sdk.port}", subprotocols=[Subprotocol(SUBPROTOCOLS[0])], max_size=None,
-                               compression=None) as sdk:
+            async with connect(
+                f"ws://127.0.0.1:{self.sdk.port}",
+                subprotocols=[Subprotocol(SUBPROTOCOLS[0])],
+                max_size=None,
+                compression=None,
+            ) as sdk:
+
                 async def pump(src, dst):
                     async for frame in src:
                         await dst.send(frame)
@@ -87,6 +97,7 @@ class SubprotocolBridge:
     def stop(self) -> None:
         """Close the bridge and the SDK's server."""
         if self._loop.is_running():
+
             async def shutdown():
                 self._server.close()
                 await self._server.wait_closed()

@@ -20,10 +20,21 @@ from spikenav.formats.nav2.map_server import MapError, MapInfo, read_map
 from spikenav.formats.nav2.mapexport import write_map, write_mask
 
 __all__ = [
-    "MapError", "MapInfo", "cell_costs", "geojson_doc", "geojson_parts", "map_frame", "map_image", "map_parts",
-    "read_map", "write_geojson", "write_map", "write_mask",
+    "MapError",
+    "MapInfo",
+    "cell_costs",
+    "geojson_doc",
+    "geojson_parts",
+    "map_frame",
+    "map_image",
+    "map_parts",
+    "read_map",
+    "write_geojson",
+    "write_map",
+    "write_mask",
 ]
 
 #: These build a Model, so they moved up to :mod:`spikenav.model`; the old names warn and forward.
-__getattr__ = moved_names(__name__, dict.fromkeys(("model_from_map", "model_from_geojson", "load_map"),
-                                                  "spikenav.model"))
+__getattr__ = moved_names(
+    __name__, dict.fromkeys(("model_from_map", "model_from_geojson", "load_map"), "spikenav.model")
+)

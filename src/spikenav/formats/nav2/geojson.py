@@ -127,8 +127,10 @@ def _check_size_before_parsing(path: Path) -> None:
         while chunk := fh.read(16 << 20):
             non_blank += len(chunk) - int(np.count_nonzero(blank[np.frombuffer(chunk, np.uint8)]))
     if non_blank > limit:
-        raise MapError(f"{path} holds {non_blank >> 20} MB of JSON, more than a model's metadata can hold "
-                       f"({MAX_JSON_BYTES >> 20} MB); split the graph")
+        raise MapError(
+            f"{path} holds {non_blank >> 20} MB of JSON, more than a model's metadata can hold "
+            f"({MAX_JSON_BYTES >> 20} MB); split the graph"
+        )
 
 
 def _check_metadata_fits(path, doc: dict) -> None:
@@ -143,8 +145,10 @@ def _check_metadata_fits(path, doc: dict) -> None:
     except (TypeError, ValueError, RecursionError):
         return  # not plain JSON values: the feature checks below say which
     if size > MAX_JSON_BYTES:
-        raise MapError(f"{path}: its {len(doc['features']):,} features need over {size >> 20} MB of model metadata, "
-                       f"over the {MAX_JSON_BYTES >> 20} MB a model file may hold; split the graph")
+        raise MapError(
+            f"{path}: its {len(doc['features']):,} features need over {size >> 20} MB of model metadata, "
+            f"over the {MAX_JSON_BYTES >> 20} MB a model file may hold; split the graph"
+        )
 
 
 def unusual(node_ids, edge_ids, src, dst) -> list[str]:
@@ -215,17 +219,25 @@ def geojson_parts(path: str | Path, layer: str = "cost") -> ModelParts:
     multi = bool(np.any(src == dst)) or len(np.unique(src * n + dst)) < len(src)
     xy = np.array([[x, y] for _, x, y, _ in nodes], np.float64)
     try:
-        g = WaypointGraph.from_edges(np.column_stack([np.zeros(n, np.int64), np.arange(n)]), xy, src, dst,
-                                     shape=(1, n), multi=multi)
+        g = WaypointGraph.from_edges(
+            np.column_stack([np.zeros(n, np.int64), np.arange(n)]), xy, src, dst, shape=(1, n), multi=multi
+        )
     except GraphError as exc:
         raise MapError(str(exc)) from None
     raw, has_cost = _raw_layers(edges, order, layer, g.edge_length_m)
     layers, ranges = _unit_layers(raw, g.n_edges)
-    rg = {"collection": {k: v for k, v in doc.items() if k != "features"},
-          "nodes": [f for (*_, f) in nodes], "edges": [edges[i][5] for i in order],
-          "layer": layer, "ranges": ranges, "original": {k: v.tolist() for k, v in raw.items()},
-          "unit_values": {k: layers[k].tolist() for k in raw}, "had_cost": has_cost.tolist(),
-          "feature_order": feature_order, "notes": notes}
+    rg = {
+        "collection": {k: v for k, v in doc.items() if k != "features"},
+        "nodes": [f for (*_, f) in nodes],
+        "edges": [edges[i][5] for i in order],
+        "layer": layer,
+        "ranges": ranges,
+        "original": {k: v.tolist() for k, v in raw.items()},
+        "unit_values": {k: layers[k].tolist() for k in raw},
+        "had_cost": has_cost.tolist(),
+        "feature_order": feature_order,
+        "notes": notes,
+    }
     meta = {"source": "nav2 route graph", "frame": _frame(nodes), "route_graph": rg}
     return ModelParts(g, layers, meta)
 
@@ -322,14 +334,18 @@ def geojson_doc(model, layers=None) -> dict:
         for k, f in enumerate(rg["edges"]):
             f = json.loads(json.dumps(f))
             p = f["properties"]
-            changed = {name for name in model.layers.names
-                       if name not in unit or unit[name][k] != model.layers[name][k]}
+            changed = {
+                name for name in model.layers.names if name not in unit or unit[name][k] != model.layers[name][k]
+            }
             if not single or rg["layer"] in changed:
                 p["cost"] = float(cost[k])
             md = p.get("metadata") if isinstance(p.get("metadata"), dict) else None
             had = set((md or {}).get("layers", {}) or {})
-            write = {name: float(per[name][k]) for name in model.layers.names
-                     if name != rg["layer"] and (name in changed or name in had)}
+            write = {
+                name: float(per[name][k])
+                for name in model.layers.names
+                if name != rg["layer"] and (name in changed or name in had)
+            }
             for name in had & set(write):
                 if name not in changed and md is not None:
                     write[name] = md["layers"][name]  # unchanged: the original number as it was
@@ -338,8 +354,9 @@ def geojson_doc(model, layers=None) -> dict:
             feats_e.append(f)
         fo = rg.get("feature_order")
         if isinstance(fo, list) and sum(not isinstance(k, dict) for k in fo) == g.n_nodes + g.n_edges:
-            doc["features"] = [k if isinstance(k, dict) else doc["features"][k] if k >= 0 else feats_e[-k - 1]
-                               for k in fo]
+            doc["features"] = [
+                k if isinstance(k, dict) else doc["features"][k] if k >= 0 else feats_e[-k - 1] for k in fo
+            ]
         else:
             doc["features"] += feats_e
         return doc
@@ -350,18 +367,37 @@ def geojson_doc(model, layers=None) -> dict:
         node_meta: dict[str, float] = {"row": int(g.rowcol[k, 0]), "col": int(g.rowcol[k, 1])}
         if g.latlon is not None:
             node_meta.update(lat=float(g.latlon[k, 0]), lon=float(g.latlon[k, 1]))
-        props = {"id": k, "frame": model.meta.get("frame", "map") if isinstance(model.meta, dict) else "map",
-                 "metadata": node_meta}
-        feats.append({"type": "Feature", "properties": props,
-                      "geometry": {"type": "Point", "coordinates": [float(g.xy[k, 0]), float(g.xy[k, 1])]}})
+        props = {
+            "id": k,
+            "frame": model.meta.get("frame", "map") if isinstance(model.meta, dict) else "map",
+            "metadata": node_meta,
+        }
+        feats.append(
+            {
+                "type": "Feature",
+                "properties": props,
+                "geometry": {"type": "Point", "coordinates": [float(g.xy[k, 0]), float(g.xy[k, 1])]},
+            }
+        )
     src, dst = g.edge_src, g.indices
     for e in range(g.n_edges):
         a, b = int(src[e]), int(dst[e])
-        feats.append({"type": "Feature", "properties": {
-            "id": n + e, "startid": a, "endid": b, "cost": _num(cost[e]),
-            "metadata": {"layers": {name: _num(per[name][e]) for name in model.layers.names}}},
-            "geometry": {"type": "MultiLineString", "coordinates": [[[float(g.xy[a, 0]), float(g.xy[a, 1])],
-                                                                      [float(g.xy[b, 0]), float(g.xy[b, 1])]]]}})
+        feats.append(
+            {
+                "type": "Feature",
+                "properties": {
+                    "id": n + e,
+                    "startid": a,
+                    "endid": b,
+                    "cost": _num(cost[e]),
+                    "metadata": {"layers": {name: _num(per[name][e]) for name in model.layers.names}},
+                },
+                "geometry": {
+                    "type": "MultiLineString",
+                    "coordinates": [[[float(g.xy[a, 0]), float(g.xy[a, 1])], [float(g.xy[b, 0]), float(g.xy[b, 1])]]],
+                },
+            }
+        )
     return {"type": "FeatureCollection", "name": "spikenav", "features": feats}
 
 
@@ -376,5 +412,9 @@ def write_geojson(model, out: str | Path, layers=None) -> dict:
     rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
     if layers is None and isinstance(rg, dict) and rg.get("layer") in model.layers:
         layers = [rg["layer"]]
-    return {"path": str(out), "nodes": model.graph.n_nodes, "edges": model.graph.n_edges,
-            "layers": list(model.layers.resolve(layers))}
+    return {
+        "path": str(out),
+        "nodes": model.graph.n_nodes,
+        "edges": model.graph.n_edges,
+        "layers": list(model.layers.resolve(layers)),
+    }

@@ -105,9 +105,9 @@ def edge_count(nodes: np.ndarray) -> int:
     buf = np.empty(H * W, np.bool_)
     pairs = 0
     for dr, dc in ((0, 1), (1, -1), (1, 0), (1, 1)):
-        a = nodes[:H - dr, max(-dc, 0):W - max(dc, 0)]
-        b = nodes[dr:, max(dc, 0):W + min(dc, 0) if dc < 0 else W]
-        out = buf[:a.size].reshape(a.shape)
+        a = nodes[: H - dr, max(-dc, 0) : W - max(dc, 0)]
+        b = nodes[dr:, max(dc, 0) : W + min(dc, 0) if dc < 0 else W]
+        out = buf[: a.size].reshape(a.shape)
         np.logical_and(a, b, out=out)
         pairs += int(np.count_nonzero(out))
     return 2 * pairs
@@ -123,8 +123,16 @@ class GridMap:
     cannot disagree; assigning ``cells`` drops the planes.
     """
 
-    def __init__(self, nodes: np.ndarray, cells: np.ndarray | None, layers: dict, resolution: float, origin: tuple,
-                 meta: dict | None = None, planes: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        nodes: np.ndarray,
+        cells: np.ndarray | None,
+        layers: dict,
+        resolution: float,
+        origin: tuple,
+        meta: dict | None = None,
+        planes: np.ndarray | None = None,
+    ) -> None:
         if cells is None and planes is None:
             raise ValueError("a GridMap needs its cells or their planes")
         self.nodes, self.layers, self.resolution, self.origin = nodes, layers, resolution, origin

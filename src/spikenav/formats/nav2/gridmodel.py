@@ -82,8 +82,10 @@ def downsample_blocks(keep: np.ndarray, costs: list[np.ndarray], k: int):
     kp = np.pad(keep, ((top, 0), (0, right)), constant_values=True)
     Hb, Wb = kp.shape[0] // k, kp.shape[1] // k
     out_keep = kp.reshape(Hb, k, Wb, k).all(axis=(1, 3))
-    out_costs = [np.pad(c, ((top, 0), (0, right)), constant_values=_lowest(c.dtype)).reshape(Hb, k, Wb, k)
-                 .max(axis=(1, 3)) for c in costs]
+    out_costs = [
+        np.pad(c, ((top, 0), (0, right)), constant_values=_lowest(c.dtype)).reshape(Hb, k, Wb, k).max(axis=(1, 3))
+        for c in costs
+    ]
     return out_keep, out_costs
 
 
@@ -101,11 +103,16 @@ def check_nodes(n: int, k: int = 1) -> None:
         need = 1
         while need * need * fits < n:
             need += 1
-        why = (f"the {MAX_GRID_NODES:,} waypoints a grid model may have" if avail is None or fits == MAX_GRID_NODES else
-               f"the {fits:,} waypoints whose model fits the {avail / 1e9:.1f} GB of memory available "
-               f"(about {PLAN_BYTES_PER_NODE} bytes each to plan)")
-        raise MapError(f"the map has {n:,} traversable cells{'' if k == 1 else f' at --downsample {k}'}, over {why}; "
-                       f"give --downsample {need} or more (blocks of K x K pixels as cells)")
+        why = (
+            f"the {MAX_GRID_NODES:,} waypoints a grid model may have"
+            if avail is None or fits == MAX_GRID_NODES
+            else f"the {fits:,} waypoints whose model fits the {avail / 1e9:.1f} GB of memory available "
+            f"(about {PLAN_BYTES_PER_NODE} bytes each to plan)"
+        )
+        raise MapError(
+            f"the map has {n:,} traversable cells{'' if k == 1 else f' at --downsample {k}'}, over {why}; "
+            f"give --downsample {need} or more (blocks of K x K pixels as cells)"
+        )
 
 
 def _mask_layer(m, kind: str):
@@ -117,8 +124,15 @@ def _mask_layer(m, kind: str):
     return np.where(mv == OCCUPIED, 99, np.clip(mv, 0, 99)).astype(np.uint8)  # occupied: cost 10
 
 
-def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
-                  downsample: int = 1, costs: str = "metric", inflation=None):
+def grid_from_map(
+    path: str | Path,
+    unknown: str = "blocked",
+    layer: str = "occupancy",
+    masks=(),
+    downsample: int = 1,
+    costs: str = "metric",
+    inflation=None,
+):
     """Import a map_server map as a :class:`~spikenav.formats.nav2.gridmap.GridMap` (no graph built).
 
     Parameters
@@ -164,8 +178,9 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
         m = read_map(mpath)
         assert m.cells is not None  # read_map always reads the cells (MapInfo.cells is None only for a YAML alone)
         if m.cells.shape != cells.shape:
-            raise MapError(f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map "
-                           f"{cells.shape[1]}x{cells.shape[0]}")
+            raise MapError(
+                f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map {cells.shape[1]}x{cells.shape[0]}"
+            )
         layers[name] = _mask_layer(m, kind)
         if kind == "keepout":
             keep = keep & (m.cells != OCCUPIED)
@@ -174,8 +189,7 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
         keep, inflated = inflation.apply(cells == OCCUPIED, keep, level_cost(derived_levels(cells)), info.resolution)
         layers[layer] = inflated  # float costs: the occupancy levels raised by the inflation
     if k > 1:
-        keep, blocks = downsample_blocks(keep, [derived_levels(cells) if a is None else a for a in layers.values()],
-                                         k)
+        keep, blocks = downsample_blocks(keep, [derived_levels(cells) if a is None else a for a in layers.values()], k)
         layers = dict(zip(layers, blocks))
         cells, planes = np.where(keep, 0, OCCUPIED).astype(np.int8), None  # a block is free or not
     n = int(np.count_nonzero(keep))
@@ -183,15 +197,33 @@ def grid_from_map(path: str | Path, unknown: str = "blocked", layer: str = "occu
         raise MapError("the map has no free cell: nothing to plan on")
     check_nodes(n, k)
     resolution = float(f"{info.resolution * k:.12g}")  # 0.05 x 3 is 0.15 in the YAML, not 0.15000000000000002
-    meta = {"source": "nav2 map", "frame": "map", **_cost_meta(costs, inflation),
-            "map": {**info.to_meta(image_shape), "resolution": resolution, "downsample": k,
-                    "image_resolution": info.resolution, "unknown": unknown, "layer": layer, "masks": mask_meta,
-                    "cost": "1 + occupancy / 11 of the cell entered; occupied cells are not nodes"}}
+    meta = {
+        "source": "nav2 map",
+        "frame": "map",
+        **_cost_meta(costs, inflation),
+        "map": {
+            **info.to_meta(image_shape),
+            "resolution": resolution,
+            "downsample": k,
+            "image_resolution": info.resolution,
+            "unknown": unknown,
+            "layer": layer,
+            "masks": mask_meta,
+            "cost": "1 + occupancy / 11 of the cell entered; occupied cells are not nodes",
+        },
+    }
     return GridMap(keep, cells, layers, resolution, info.origin, meta, planes)
 
 
-def map_parts(path: str | Path, unknown: str = "blocked", layer: str = "occupancy", masks=(),
-              downsample: int = 1, costs: str = "metric", inflation=None) -> ModelParts:
+def map_parts(
+    path: str | Path,
+    unknown: str = "blocked",
+    layer: str = "occupancy",
+    masks=(),
+    downsample: int = 1,
+    costs: str = "metric",
+    inflation=None,
+) -> ModelParts:
     r"""Import a map_server map as a grid model's parts (see :func:`grid_from_map`).
 
     Examples
@@ -231,7 +263,7 @@ def map_frame(model) -> tuple[float, tuple[float, float, float]]:
         return float(m["resolution"]), (ox, oy, yaw)
     g = model.graph
     rc, xy = g.rowcol, g.xy
-    card = (np.abs(rc[g.indices] - rc[g.edge_src]).sum(axis=1) == 1)
+    card = np.abs(rc[g.indices] - rc[g.edge_src]).sum(axis=1) == 1
     if not card.any():
         raise MapError("the model has no grid steps: its spacing (the map's resolution) is unknown")
     res = float(np.median(g.edge_length_m[card]))
@@ -276,5 +308,13 @@ def info_of(model) -> MapInfo | None:
     m = model.meta.get("map") if isinstance(model.meta, dict) else None
     if not isinstance(m, dict):
         return None
-    return MapInfo(Path(m["yaml"]), Path(m["image"]), float(m["resolution"]), tuple(m["origin"]), int(m["negate"]),
-                   float(m["occupied_thresh"]), float(m["free_thresh"]), m["mode"])
+    return MapInfo(
+        Path(m["yaml"]),
+        Path(m["image"]),
+        float(m["resolution"]),
+        tuple(m["origin"]),
+        int(m["negate"]),
+        float(m["occupied_thresh"]),
+        float(m["free_thresh"]),
+        m["mode"],
+    )

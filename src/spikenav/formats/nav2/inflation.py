@@ -58,12 +58,20 @@ class Inflation:
         if c is not None and (not math.isfinite(c) or c < self.inscribed_radius):
             raise MapError(f"circumscribed radius {c} m is below the inscribed radius {self.inscribed_radius} m")
         if self.inflation_radius < self.inscribed_radius:
-            raise MapError(f"inflation radius {self.inflation_radius} m is below the inscribed radius "
-                           f"{self.inscribed_radius} m: cells within the footprint would not be lethal")
+            raise MapError(
+                f"inflation radius {self.inflation_radius} m is below the inscribed radius "
+                f"{self.inscribed_radius} m: cells within the footprint would not be lethal"
+            )
 
     @classmethod
-    def from_options(cls, robot_radius=None, inscribed_radius=None, circumscribed_radius=None,
-                     inflation_radius=None, cost_scaling_factor=None) -> Inflation | None:
+    def from_options(
+        cls,
+        robot_radius=None,
+        inscribed_radius=None,
+        circumscribed_radius=None,
+        inflation_radius=None,
+        cost_scaling_factor=None,
+    ) -> Inflation | None:
         """The inflation of command-line options (None when no footprint is given)."""
         if robot_radius is not None and (inscribed_radius is not None or circumscribed_radius is not None):
             raise MapError("give --robot-radius or --inscribed-radius/--circumscribed-radius, not both")
@@ -73,13 +81,20 @@ class Inflation:
                 raise MapError("inflation needs the footprint: give --robot-radius (or --inscribed-radius)")
             return None
         circ = robot_radius if robot_radius is not None else circumscribed_radius
-        return cls(float(inscribed), DEFAULT_INFLATION_RADIUS if inflation_radius is None else float(inflation_radius),
-                   DEFAULT_COST_SCALING if cost_scaling_factor is None else float(cost_scaling_factor),
-                   None if circ is None else float(circ))
+        return cls(
+            float(inscribed),
+            DEFAULT_INFLATION_RADIUS if inflation_radius is None else float(inflation_radius),
+            DEFAULT_COST_SCALING if cost_scaling_factor is None else float(cost_scaling_factor),
+            None if circ is None else float(circ),
+        )
 
     def to_meta(self) -> dict:
-        return {"inscribed_radius": self.inscribed_radius, "circumscribed_radius": self.circumscribed_radius,
-                "inflation_radius": self.inflation_radius, "cost_scaling_factor": self.cost_scaling_factor}
+        return {
+            "inscribed_radius": self.inscribed_radius,
+            "circumscribed_radius": self.circumscribed_radius,
+            "inflation_radius": self.inflation_radius,
+            "cost_scaling_factor": self.cost_scaling_factor,
+        }
 
     def nav2_costs(self, occupied: np.ndarray, resolution: float) -> np.ndarray:
         """Nav2's inflated cost (uint8, 0..254) of every cell of a map whose ``occupied`` cells are lethal."""
@@ -90,8 +105,9 @@ class Inflation:
         dist = np.sqrt(np.where(d2 <= radius * radius, d2, 0).astype(np.float64))
         within = d2 <= radius * radius
         metres = dist * resolution
-        decay = np.floor((INSCRIBED_INFLATED_OBSTACLE - 1)
-                         * np.exp(-self.cost_scaling_factor * (metres - self.inscribed_radius)))
+        decay = np.floor(
+            (INSCRIBED_INFLATED_OBSTACLE - 1) * np.exp(-self.cost_scaling_factor * (metres - self.inscribed_radius))
+        )
         cost = np.where(metres <= self.inscribed_radius, INSCRIBED_INFLATED_OBSTACLE, decay)
         cost = np.where(within, cost, 0)
         cost[occ] = LETHAL_OBSTACLE
@@ -105,8 +121,10 @@ class Inflation:
         lethal = nav2 >= INSCRIBED_INFLATED_OBSTACLE
         out_keep = keep & ~lethal
         if keep.any() and not out_keep.any():
-            raise MapError(f"inflation with inscribed radius {self.inscribed_radius} m makes every free cell lethal "
-                           f"(resolution {resolution} m); give a smaller --robot-radius")
+            raise MapError(
+                f"inflation with inscribed radius {self.inscribed_radius} m makes every free cell lethal "
+                f"(resolution {resolution} m); give a smaller --robot-radius"
+            )
         return out_keep, np.maximum(cost, cell_cost(nav2))
 
 

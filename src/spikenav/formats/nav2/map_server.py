@@ -71,11 +71,17 @@ class MapInfo:
         """JSON-able description (stored in an imported model's metadata); ``shape`` when the
         cells were not made (:func:`classify_planes`).
         """
-        return {"yaml": str(Path(self.yaml_path).resolve()), "image": str(Path(self.image).resolve()),
-                "resolution": self.resolution,
-                "origin": list(self.origin), "negate": self.negate, "occupied_thresh": self.occupied_thresh,
-                "free_thresh": self.free_thresh, "mode": self.mode,
-                "shape": list(self.shape if shape is None else shape)}
+        return {
+            "yaml": str(Path(self.yaml_path).resolve()),
+            "image": str(Path(self.image).resolve()),
+            "resolution": self.resolution,
+            "origin": list(self.origin),
+            "negate": self.negate,
+            "occupied_thresh": self.occupied_thresh,
+            "free_thresh": self.free_thresh,
+            "mode": self.mode,
+            "shape": list(self.shape if shape is None else shape),
+        }
 
 
 def _number(doc: dict, key: str, default=None) -> float:
@@ -115,7 +121,9 @@ def read_yaml(path: str | Path) -> MapInfo:
 
     res = _number(doc, "resolution")
     if not RESOLUTION_RANGE[0] <= res <= RESOLUTION_RANGE[1]:
-        raise MapError(f"{path}: resolution must be in [{RESOLUTION_RANGE[0]:g}, {RESOLUTION_RANGE[1]:g}] m, got {res:g}")
+        raise MapError(
+            f"{path}: resolution must be in [{RESOLUTION_RANGE[0]:g}, {RESOLUTION_RANGE[1]:g}] m, got {res:g}"
+        )
     origin = doc.get("origin", [0.0, 0.0, 0.0])
     if not isinstance(origin, list) or len(origin) not in (2, 3):
         raise MapError(f"{path}: origin must be [x, y, yaw] in metres and radians, got {str(origin)[:60]}")
@@ -128,8 +136,10 @@ def read_yaml(path: str | Path) -> MapInfo:
     occ = _number(doc, "occupied_thresh", DEFAULT_OCCUPIED)
     free = _number(doc, "free_thresh", DEFAULT_FREE)
     if not 0.0 <= free < occ <= 1.0:
-        raise MapError(f"{path}: thresholds out of order: need 0 <= free_thresh < occupied_thresh <= 1, "
-                       f"got free_thresh={free} occupied_thresh={occ}")
+        raise MapError(
+            f"{path}: thresholds out of order: need 0 <= free_thresh < occupied_thresh <= 1, "
+            f"got free_thresh={free} occupied_thresh={occ}"
+        )
     mode = doc.get("mode", "trinary")
     if mode not in MODES:
         raise MapError(f"{path}: unknown mode {mode!r}; choose trinary, scale or raw")
@@ -149,9 +159,11 @@ def check_size(width: int, height: int, what: str) -> None:
         raise MapError(f"{what} is {width}x{height} = {cells} cells; at most {MAX_MAP_CELLS} are imported")
     avail = available_memory()
     if avail is not None and cells * BYTES_PER_CELL > avail:
-        raise MapError(f"{what} is {width}x{height}: importing it needs about {cells * BYTES_PER_CELL / 1e9:.1f} GB, "
-                       f"more than the {avail / 1e9:.1f} GB of memory available (at most "
-                       f"{avail // BYTES_PER_CELL:,} pixels fit)")
+        raise MapError(
+            f"{what} is {width}x{height}: importing it needs about {cells * BYTES_PER_CELL / 1e9:.1f} GB, "
+            f"more than the {avail / 1e9:.1f} GB of memory available (at most "
+            f"{avail // BYTES_PER_CELL:,} pixels fit)"
+        )
 
 
 def available_memory() -> int | None:
@@ -213,8 +225,15 @@ def read_pixels(path: Path) -> Pixels:
         raise
     except UnidentifiedImageError:
         raise MapError(f"map image {path} is not an image Pillow can read") from None
-    except (OSError, ValueError, SyntaxError, EOFError, Image.DecompressionBombError, Image.DecompressionBombWarning,
-            MemoryError) as exc:
+    except (
+        OSError,
+        ValueError,
+        SyntaxError,
+        EOFError,
+        Image.DecompressionBombError,
+        Image.DecompressionBombWarning,
+        MemoryError,
+    ) as exc:
         raise MapError(f"map image {path} cannot be decoded ({type(exc).__name__}: {str(exc)[:80]})") from None
 
 

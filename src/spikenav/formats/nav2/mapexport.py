@@ -103,9 +103,19 @@ def write_map(model, out_yaml: str | Path, layers=None, mode: str = "scale") -> 
         doc = {"mode": "scale", **frame, "occupied_thresh": EXPORT_OCCUPIED_THRESH, "free_thresh": EXPORT_FREE_THRESH}
     image = image_path(out_yaml, model, mode)
     _write(out_yaml, image, img, alpha, doc)
-    return {"yaml": str(out_yaml), "image": str(image), "mode": mode, "width": img.shape[1], "height": img.shape[0],
-            "resolution": res, "origin": list(origin), "cells": int(node.sum()), "unknown": int(unknown.sum()),
-            "layers": list(model.layers.resolve(layers)), "per_cell_exact": exact}
+    return {
+        "yaml": str(out_yaml),
+        "image": str(image),
+        "mode": mode,
+        "width": img.shape[1],
+        "height": img.shape[0],
+        "resolution": res,
+        "origin": list(origin),
+        "cells": int(node.sum()),
+        "unknown": int(unknown.sum()),
+        "layers": list(model.layers.resolve(layers)),
+        "per_cell_exact": exact,
+    }
 
 
 def mask_values(cost: np.ndarray, kind: str) -> np.ndarray:
@@ -137,15 +147,39 @@ def write_mask(model, out_yaml: str | Path, kind: str, layers=None) -> dict:
     cost, exact = cell_costs(model, layers)
     values = mask_values(cost, kind)
     img = (255 - values).astype(np.uint8)  # scale mode with these thresholds reads 255 - x back exactly
-    doc = {"mode": "scale", "resolution": res, "origin": [float(v) for v in origin], "negate": 0,
-           "occupied_thresh": EXPORT_OCCUPIED_THRESH, "free_thresh": EXPORT_FREE_THRESH}
+    doc = {
+        "mode": "scale",
+        "resolution": res,
+        "origin": [float(v) for v in origin],
+        "negate": 0,
+        "occupied_thresh": EXPORT_OCCUPIED_THRESH,
+        "free_thresh": EXPORT_FREE_THRESH,
+    }
     image = out_yaml.with_suffix(".pgm")
-    info = {"costmap_filter_info_server": {"ros__parameters": {
-        "type": FILTER_TYPE[kind], "filter_info_topic": "/costmap_filter_info",
-        "mask_topic": f"/{kind}_filter_mask", "base": 0.0, "multiplier": 1.0}}}
+    info = {
+        "costmap_filter_info_server": {
+            "ros__parameters": {
+                "type": FILTER_TYPE[kind],
+                "filter_info_topic": "/costmap_filter_info",
+                "mask_topic": f"/{kind}_filter_mask",
+                "base": 0.0,
+                "multiplier": 1.0,
+            }
+        }
+    }
     _write(out_yaml, image, img, None, doc)
     write_text_atomic(filter_info_path(out_yaml), yaml.safe_dump(info, sort_keys=False))
-    return {"yaml": str(out_yaml), "image": str(image), "filter_info": str(filter_info_path(out_yaml)), "mask": kind,
-            "filter_type": FILTER_TYPE[kind], "base": 0.0, "multiplier": 1.0, "width": img.shape[1],
-            "height": img.shape[0], "marked": int((values > 0).sum()), "layers": list(model.layers.resolve(layers)),
-            "per_cell_exact": exact}
+    return {
+        "yaml": str(out_yaml),
+        "image": str(image),
+        "filter_info": str(filter_info_path(out_yaml)),
+        "mask": kind,
+        "filter_type": FILTER_TYPE[kind],
+        "base": 0.0,
+        "multiplier": 1.0,
+        "width": img.shape[1],
+        "height": img.shape[0],
+        "marked": int((values > 0).sum()),
+        "layers": list(model.layers.resolve(layers)),
+        "per_cell_exact": exact,
+    }

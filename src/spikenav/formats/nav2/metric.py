@@ -40,9 +40,14 @@ def step_factors(graph) -> np.ndarray:
     """Per edge, its length in cells: 1 for a straight step, sqrt(2) for a diagonal one (else the
     Euclidean distance of the two cells).
     """
-    return graph._cached("step_factors", lambda: _factors(np.ascontiguousarray(graph.indptr, np.int64),
-                                                          np.ascontiguousarray(graph.indices, np.int64),
-                                                          np.ascontiguousarray(graph.rowcol, np.int64)))
+    return graph._cached(
+        "step_factors",
+        lambda: _factors(
+            np.ascontiguousarray(graph.indptr, np.int64),
+            np.ascontiguousarray(graph.indices, np.int64),
+            np.ascontiguousarray(graph.rowcol, np.int64),
+        ),
+    )
 
 
 @njit(cache=True, nogil=True)

@@ -51,8 +51,10 @@ def resolve_waypoint(model, where, what: str = "waypoint") -> int:
         return model.node(where)
     ids = route_graph_ids(model)
     if ids is None:
-        raise MapError(f"{what} {where}: this model's waypoints are ROW,COL (a single number is the node id of "
-                       "an imported route graph)")
+        raise MapError(
+            f"{what} {where}: this model's waypoints are ROW,COL (a single number is the node id of "
+            "an imported route graph)"
+        )
     k = int(np.searchsorted(ids, int(where), side="right")) - 1  # of nodes sharing an id the last, as Nav2
     if k < 0 or ids[k] != int(where):
         raise MapError(f"{what} {where}: the route graph has no node with that id")

@@ -181,8 +181,10 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
     if m == 0:
         raise NirExportError("the model has no synapses (edges): nothing to export")
     if n * m > MAX_DENSE_ENTRIES:
-        raise NirExportError(f"{n} neurons x {m} synapses is too large for NIR's dense Linear nodes "
-                             f"({n * m} > {MAX_DENSE_ENTRIES} entries per matrix)")
+        raise NirExportError(
+            f"{n} neurons x {m} synapses is too large for NIR's dense Linear nodes "
+            f"({n * m} > {MAX_DENSE_ENTRIES} entries per matrix)"
+        )
     src = np.asarray(g.edge_src, dtype=np.int64)
     dst = np.asarray(g.indices, dtype=np.int64)
     steps = np.asarray(cm.delays, dtype=np.int64)
@@ -195,27 +197,48 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
     in_degree = np.bincount(dst, minlength=n)
     v_reset = np.minimum(float(DEFAULT_BETA), -in_degree.astype(np.float64))
     nodes = {
-        "input": nir.Input(input_type={"input": np.array([n])},
-                           metadata={"description": "start stimulus: one spike on the start neuron's channel at t=0"}),
-        "neurons": nir.IF(r=np.ones(n), v_threshold=np.full(n, NIR_THRESHOLD), v_reset=v_reset,
-                          metadata=_neuron_meta(g)),
+        "input": nir.Input(
+            input_type={"input": np.array([n])},
+            metadata={"description": "start stimulus: one spike on the start neuron's channel at t=0"},
+        ),
+        "neurons": nir.IF(
+            r=np.ones(n), v_threshold=np.full(n, NIR_THRESHOLD), v_reset=v_reset, metadata=_neuron_meta(g)
+        ),
         "fanout": nir.Linear(weight=fanout, metadata={"description": "one-hot: channel e = spikes of edge_src[e]"}),
-        "delays": nir.Delay(delay=steps.astype(np.float64) * dt,
-                            metadata={"delay_steps": steps, "edge_src": src, "edge_dst": dst, "dt": dt,
-                                      "cost_values": np.asarray(cm.values, np.float64)}),
+        "delays": nir.Delay(
+            delay=steps.astype(np.float64) * dt,
+            metadata={
+                "delay_steps": steps,
+                "edge_src": src,
+                "edge_dst": dst,
+                "dt": dt,
+                "cost_values": np.asarray(cm.values, np.float64),
+            },
+        ),
         "fanin": nir.Linear(weight=fanin, metadata={"description": "one-hot: channel e adds into edge_dst[e]"}),
-        "output": nir.Output(output_type={"output": np.array([n])},
-                             metadata={"description": "spikes of the waypoint neurons"}),
+        "output": nir.Output(
+            output_type={"output": np.array([n])}, metadata={"description": "spikes of the waypoint neurons"}
+        ),
     }
-    edges = [("input", "neurons"), ("neurons", "fanout"), ("fanout", "delays"), ("delays", "fanin"),
-             ("fanin", "neurons"), ("neurons", "output")]
+    edges = [
+        ("input", "neurons"),
+        ("neurons", "fanout"),
+        ("fanout", "delays"),
+        ("delays", "fanin"),
+        ("fanin", "neurons"),
+        ("neurons", "output"),
+    ]
     return nir.NIRGraph(nodes=nodes, edges=edges, metadata=_graph_meta(model, cm, dt))
 
 
 def _neuron_meta(g) -> dict:
     """The waypoint geometry the causal readout needs, kept on the ``neurons`` node."""
-    meta = {"waypoint_rowcol": np.asarray(g.rowcol, np.int64), "xy_m": np.asarray(g.xy, np.float64),
-            "beta": DEFAULT_BETA, "paper_threshold": 1.0}
+    meta = {
+        "waypoint_rowcol": np.asarray(g.rowcol, np.int64),
+        "xy_m": np.asarray(g.xy, np.float64),
+        "beta": DEFAULT_BETA,
+        "paper_threshold": 1.0,
+    }
     if g.latlon is not None:
         meta["latlon_deg"] = np.asarray(g.latlon, np.float64)
     return meta
@@ -229,11 +252,19 @@ def _graph_meta(model, cm, dt: float) -> dict:
     except (TypeError, ValueError):
         model_meta = "{}"
     return {
-        "generator": "spikenav", "spikenav_version": __version__,
+        "generator": "spikenav",
+        "spikenav_version": __version__,
         "network": "Spiking Wavefront Planner (Espino, Bain, Krichmar 2024, Eqs. 1-4)",
-        "layers": ",".join(cm.layers), "delay_resolution": int(cm.delay_resolution), "dt": dt,
-        "n_neurons": int(g.n_nodes), "n_synapses": int(g.n_edges), "beta": DEFAULT_BETA, "paper_threshold": 1.0,
-        "nir_threshold": NIR_THRESHOLD, "delay_convention": DELAY_CONVENTION, "recovery": RECOVERY_NOTE,
+        "layers": ",".join(cm.layers),
+        "delay_resolution": int(cm.delay_resolution),
+        "dt": dt,
+        "n_neurons": int(g.n_nodes),
+        "n_synapses": int(g.n_edges),
+        "beta": DEFAULT_BETA,
+        "paper_threshold": 1.0,
+        "nir_threshold": NIR_THRESHOLD,
+        "delay_convention": DELAY_CONVENTION,
+        "recovery": RECOVERY_NOTE,
         "model_meta_json": model_meta,
         "graph_shape": np.asarray(g.shape if g.shape is not None else (), np.int64),
         "graph_origin": np.asarray(g.origin if g.origin is not None else (), np.float64),

@@ -79,8 +79,14 @@ class NirPlanner:
         missing = [k for k in _NODES if k not in nodes]
         if missing:
             raise NirExportError(f"not an exported SWP network: NIR nodes {missing} are missing")
-        kinds = {"input": nir.Input, "neurons": nir.IF, "fanout": nir.Linear, "delays": nir.Delay, "fanin": nir.Linear,
-                 "output": nir.Output}
+        kinds = {
+            "input": nir.Input,
+            "neurons": nir.IF,
+            "fanout": nir.Linear,
+            "delays": nir.Delay,
+            "fanin": nir.Linear,
+            "output": nir.Output,
+        }
         for k, kind in kinds.items():
             if not isinstance(nodes[k], kind):
                 raise NirExportError(f"NIR node {k!r} is a {type(nodes[k]).__name__}, expected {kind.__name__}")
@@ -115,9 +121,15 @@ class NirPlanner:
             raise NirExportError(f"{len(rowcol)} waypoints in the metadata for {n} neurons")
         indptr = np.concatenate([[0], np.cumsum(np.bincount(src, minlength=n))]).astype(np.int64)
         try:
-            self.graph = WaypointGraph(rowcol, xy, indptr, dst, latlon=latlon,
-                                       origin=(float(origin[0]), float(origin[1])) if origin.size == 2 else None,
-                                       shape=(int(shape[0]), int(shape[1])) if shape.size == 2 else None)
+            self.graph = WaypointGraph(
+                rowcol,
+                xy,
+                indptr,
+                dst,
+                latlon=latlon,
+                origin=(float(origin[0]), float(origin[1])) if origin.size == 2 else None,
+                shape=(int(shape[0]), int(shape[1])) if shape.size == 2 else None,
+            )
         except GraphError as exc:
             raise NirExportError(f"the NIR network is not a waypoint graph: {exc}") from None
         values = dmeta.get("cost_values")
@@ -184,8 +196,16 @@ class NirPlanner:
             raise NoPathError(f"no path from {self.graph.cell(s)} to {self.graph.cell(g)}")
         wave = Wave(run.first_spike, run.goal_time, run.spikes_emitted, run.synaptic_events)
         nodes = backends.read_path(self.graph, self.costmap.delays, wave, s, g, readout)
-        return make_result(self.graph, self.costmap, [int(v) for v in nodes], "swp", spikes=wave.spikes_emitted,
-                           synaptic_events=wave.synaptic_events, steps=wave.goal_time, first_spike=wave.first_spike)
+        return make_result(
+            self.graph,
+            self.costmap,
+            [int(v) for v in nodes],
+            "swp",
+            spikes=wave.spikes_emitted,
+            synaptic_events=wave.synaptic_events,
+            steps=wave.goal_time,
+            first_spike=wave.first_spike,
+        )
 
 
 def from_nir(path_or_graph) -> NirPlanner:

@@ -101,8 +101,9 @@ def _compile(graph, nir, dt: float, source: int, goal: int | None) -> _Program:
     preds: dict[str, list[str]] = {k: [] for k in nodes}
     for a, b in edges:
         preds[b].append(a)
-    prog = _Program(inp, out, int(np.prod(nodes[inp].input_type["input"])),
-                    int(np.prod(nodes[out].output_type["output"])), preds)
+    prog = _Program(
+        inp, out, int(np.prod(nodes[inp].input_type["input"])), int(np.prod(nodes[out].output_type["output"])), preds
+    )
     if not 0 <= int(source) < prog.n_in:
         raise NirExportError(f"source {source} out of range for an input of {prog.n_in} channels")
     if goal is not None and not 0 <= int(goal) < prog.n_out:
@@ -125,8 +126,11 @@ def _read_parameters(prog: _Program, nodes: dict, nir, dt: float) -> None:
                 raise NirExportError(f"delays of {k!r} are not non-negative multiples of dt={dt}")
             prog.dly[k] = kk
         elif isinstance(node, nir.IF):
-            prog.neur[k] = (np.asarray(node.r, np.float64).ravel(), np.asarray(node.v_threshold, np.float64).ravel(),
-                            np.asarray(node.v_reset, np.float64).ravel())
+            prog.neur[k] = (
+                np.asarray(node.r, np.float64).ravel(),
+                np.asarray(node.v_threshold, np.float64).ravel(),
+                np.asarray(node.v_reset, np.float64).ravel(),
+            )
         elif not isinstance(node, (nir.Input, nir.Output)):
             raise NirExportError(f"simulate_nir does not interpret {type(node).__name__} nodes ({k!r})")
 
@@ -250,9 +254,12 @@ def run_nir(graph, source: int, goal: int | None = None, steps: int | None = Non
     prog = _compile(graph, nir, dt, source, goal)
     stim = np.zeros(prog.n_in)
     stim[int(source)] = 1.0
-    st = _State(hist={k: np.zeros((int(kk.max(initial=0)) + 1, kk.size)) for k, kk in prog.dly.items()},
-                v={k: np.zeros(prm[0].size) for k, prm in prog.neur.items()}, stim=stim,
-                first=np.full(prog.n_out, -1, np.int64))
+    st = _State(
+        hist={k: np.zeros((int(kk.max(initial=0)) + 1, kk.size)) for k, kk in prog.dly.items()},
+        v={k: np.zeros(prm[0].size) for k, prm in prog.neur.items()},
+        stim=stim,
+        first=np.full(prog.n_out, -1, np.int64),
+    )
     if steps is None:
         # Bounds every first-spike time of a fire-once network; stops networks that keep re-firing.
         steps = (prog.n_out + 1) * (1 + max((int(kk.max(initial=0)) for kk in prog.dly.values()), default=0)) + 1

@@ -22,8 +22,18 @@ import numpy as np
 from spikenav.core.graph import enu_to_geodetic, geodetic_to_enu
 from spikenav.robot.units import rpy_from_quat, rpy_from_quats, yaw_of, yaw_quat
 
-__all__ = ["stamp_ns", "imu_reading", "pose_reading", "fix_xy", "latlon", "feedback_currents", "odom_speed",
-           "scan_ranges", "yaw_of", "yaw_quat"]
+__all__ = [
+    "stamp_ns",
+    "imu_reading",
+    "pose_reading",
+    "fix_xy",
+    "latlon",
+    "feedback_currents",
+    "odom_speed",
+    "scan_ranges",
+    "yaw_of",
+    "yaw_quat",
+]
 
 
 def stamp_ns(stamp) -> int:

@@ -14,16 +14,36 @@ from spikenav.core.errors import SpikenavError
 
 #: Debian packages that provide what spikenav's ROS node imports (``make ros`` installs them).
 DEBIAN_PACKAGES = (
-    "ros-core", "python3-rospy", "python3-rosbag", "python3-genpy", "python3-std-msgs", "python3-sensor-msgs",
-    "python3-nav-msgs", "python3-geometry-msgs", "python3-visualization-msgs", "python3-rosgraph-msgs",
+    "ros-core",
+    "python3-rospy",
+    "python3-rosbag",
+    "python3-genpy",
+    "python3-std-msgs",
+    "python3-sensor-msgs",
+    "python3-nav-msgs",
+    "python3-geometry-msgs",
+    "python3-visualization-msgs",
+    "python3-rosgraph-msgs",
 )
 
 #: Modules that must import for the node to run.
-REQUIRED_MODULES = ("rospy", "rosgraph", "genpy", "std_msgs.msg", "sensor_msgs.msg", "nav_msgs.msg",
-                    "geometry_msgs.msg", "visualization_msgs.msg", "rosgraph_msgs.msg")
+REQUIRED_MODULES = (
+    "rospy",
+    "rosgraph",
+    "genpy",
+    "std_msgs.msg",
+    "sensor_msgs.msg",
+    "nav_msgs.msg",
+    "geometry_msgs.msg",
+    "visualization_msgs.msg",
+    "rosgraph_msgs.msg",
+)
 
-INSTALL_HINT = ("ROS 1 is not installed: run `make ros` as root (apt-get install " + " ".join(DEBIAN_PACKAGES)
-                + ", then a .pth file adding /usr/lib/python3/dist-packages to the venv)")
+INSTALL_HINT = (
+    "ROS 1 is not installed: run `make ros` as root (apt-get install "
+    + " ".join(DEBIAN_PACKAGES)
+    + ", then a .pth file adding /usr/lib/python3/dist-packages to the venv)"
+)
 
 
 class RosUnavailableError(SpikenavError):

@@ -39,8 +39,15 @@ _SEP = "=" * 80 + "\n"
 
 def feedback_definition() -> str:
     """The full (dependency-concatenated) definition of ``jackal_msgs/Feedback``, as in a bag."""
-    return (FEEDBACK + _SEP + "MSG: std_msgs/Header\n" + _HEADER
-            + _SEP + "MSG: jackal_msgs/DriveFeedback\n" + DRIVE_FEEDBACK)
+    return (
+        FEEDBACK
+        + _SEP
+        + "MSG: std_msgs/Header\n"
+        + _HEADER
+        + _SEP
+        + "MSG: jackal_msgs/DriveFeedback\n"
+        + DRIVE_FEEDBACK
+    )
 
 
 @lru_cache(maxsize=1)

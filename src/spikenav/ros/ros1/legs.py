@@ -63,8 +63,14 @@ class RosWorld:
     def __init__(self, graph, link, config: RobotConfig, drive: str = "cmd_vel", on_event=print, recorder=None):
         self.graph, self.link, self.config, self.mode, self.on_event = graph, link, config, drive, on_event
         self.origin = link.topics.origin or graph.origin
-        self.pipe = LivePipeline(config, graph.xy, self.origin, record=recorder, locate=getattr(link, "locate", None),
-                                 imu_upside_down=link.topics.imu_upside_down)
+        self.pipe = LivePipeline(
+            config,
+            graph.xy,
+            self.origin,
+            record=recorder,
+            locate=getattr(link, "locate", None),
+            imu_upside_down=link.topics.imu_upside_down,
+        )
         self.dt_ns = int(round(config.dt_s * 1e9))
         self.mono_ns = 0
         self._clock_ns: int | None = None
@@ -136,17 +142,23 @@ class RosWorld:
             role = _ROLE_OF[kind]
             if t is None:
                 if self.link.seen(role) == 0 and time.monotonic() - self._wall0 > self.link.wait_s:
-                    raise TopicError(f"no message on {self.link._resolved(role)} ({self.link.topics.type_of(role)}, "
-                                     f"the {role} topic) within {self.link.wait_s:g} s; check the robot's drivers "
-                                     "or the --topics map")
+                    raise TopicError(
+                        f"no message on {self.link._resolved(role)} ({self.link.topics.type_of(role)}, "
+                        f"the {role} topic) within {self.link.wait_s:g} s; check the robot's drivers "
+                        "or the --topics map"
+                    )
                 continue
             if self.mono_ns - t > GIVE_UP_S * 1e9:
-                raise TopicError(f"no message on {self.link._resolved(role)} (the {role} topic) for "
-                                 f"{(self.mono_ns - t) / 1e9:.0f} s of robot time; stopping (continue with --resume)")
+                raise TopicError(
+                    f"no message on {self.link._resolved(role)} (the {role} topic) for "
+                    f"{(self.mono_ns - t) / 1e9:.0f} s of robot time; stopping (continue with --resume)"
+                )
         ok = self.pipe.last_fix_ok
         if ok is not None and self.mono_ns - ok > GIVE_UP_S * 1e9:
-            raise TopicError(f"no usable fix on {self.link._resolved('fix')} for {(self.mono_ns - ok) / 1e9:.0f} s "
-                             "of robot time (localisation lost); stopping (continue with --resume)")
+            raise TopicError(
+                f"no usable fix on {self.link._resolved('fix')} for {(self.mono_ns - ok) / 1e9:.0f} s "
+                "of robot time (localisation lost); stopping (continue with --resume)"
+            )
 
     # ------------------------------------------------------------------ start
     def _start(self) -> None:
@@ -169,9 +181,12 @@ class RosWorld:
             fixes = [h for h in heap if h[1] == K_FIX and math.isfinite(self.pipe.locate(h[3])[0])]
             imus = [h for h in heap if h[1] == K_IMU]
             if imus:
-                check_mounting([convert.imu_reading(h[3], self.pipe.upside_down)[0] for h in imus],
-                               self.pipe.upside_down, self.link._resolved("imu"),
-                               acc_z=[h[3].linear_acceleration.z for h in imus])
+                check_mounting(
+                    [convert.imu_reading(h[3], self.pipe.upside_down)[0] for h in imus],
+                    self.pipe.upside_down,
+                    self.link._resolved("imu"),
+                    acc_z=[h[3].linear_acceleration.z for h in imus],
+                )
             if fixes and imus:
                 t0 = fixes[-1][0]
                 x, y = self.pipe.locate(fixes[-1][3])
@@ -181,8 +196,10 @@ class RosWorld:
                 self.pipe.place(x, y, yaw, t0)
                 break
             if time.monotonic() > deadline:
-                raise TopicError(f"no usable GPS fix on {self.link._resolved('fix')} (and no initialpose) "
-                                 f"within {self.link.wait_s:g} s to start from")
+                raise TopicError(
+                    f"no usable GPS fix on {self.link._resolved('fix')} (and no initialpose) "
+                    f"within {self.link.wait_s:g} s to start from"
+                )
             time.sleep(0.02)
         self._passive = []
 
@@ -253,10 +270,12 @@ class RosWorld:
             if self._lost is None:
                 break
             lost = res.untaught[-1][0]
-            self.on_event(f"trial {self.trial}: sensor outage ({self._outage_what(self._lost)}) on the leg "
-                          f"{lost.from_node} -> {lost.node}; the leg teaches nothing and is driven again")
+            self.on_event(
+                f"trial {self.trial}: sensor outage ({self._outage_what(self._lost)}) on the leg "
+                f"{lost.from_node} -> {lost.node}; the leg teaches nothing and is driven again"
+            )
             self._wait_for_sensors()
-            todo = todo[todo.index(lost.from_node):]
+            todo = todo[todo.index(lost.from_node) :]
         if res.timed_out:
             self._return_to(nodes[nodes.index(res.timeout_node) - 1] if res.timeout_node in nodes[1:] else nodes[0])
         res.end_node = self.robot_node
@@ -271,8 +290,10 @@ class RosWorld:
         t = self.pipe.last_use.get(kind)
         silent = (self.mono_ns - t) / 1e9 if t is not None else float("nan")
         if kind == K_FIX and self.pipe.last_fix_ok is not None and silent <= STALE_S[K_FIX]:
-            return f"no usable fix on {self.link._resolved(role)} for " \
-                   f"{(self.mono_ns - self.pipe.last_fix_ok) / 1e9:.1f} s: localisation lost"
+            return (
+                f"no usable fix on {self.link._resolved(role)} for "
+                f"{(self.mono_ns - self.pipe.last_fix_ok) / 1e9:.1f} s: localisation lost"
+            )
         return f"{self.link._resolved(role)} silent for {silent:.1f} s"
 
     def _wait_for_sensors(self) -> None:
@@ -332,4 +353,3 @@ class RosWorld:
 
     def publish_map(self, model) -> None:
         self.link.publish_map(model)
-

@@ -43,8 +43,20 @@ def message_classes() -> dict[str, type]:
 
     from spikenav.ros.ros1.jackal import classes
 
-    return {"scan": LaserScan, "feedback": classes()[0], "drive_feedback": classes()[1], "imu": Imu, "fix": NavSatFix, "fix_accuracy": Float32,
-            "odometry": Odometry, "initialpose": PoseWithCovarianceStamped, "cmd_vel": Twist, "goal": PoseStamped, "plan": Path, "learned_map": MarkerArray}
+    return {
+        "scan": LaserScan,
+        "feedback": classes()[0],
+        "drive_feedback": classes()[1],
+        "imu": Imu,
+        "fix": NavSatFix,
+        "fix_accuracy": Float32,
+        "odometry": Odometry,
+        "initialpose": PoseWithCovarianceStamped,
+        "cmd_vel": Twist,
+        "goal": PoseStamped,
+        "plan": Path,
+        "learned_map": MarkerArray,
+    }
 
 
 #: Sensor stamps this far (s) from the node's clock are on another clock (sim time read as wall, or back).
@@ -71,8 +83,9 @@ class RosLink:
         Receives one-line notices (master lost / back, clock jumps).
     """
 
-    def __init__(self, topics: RobotTopics, wait_s: float, on_event, listen_cmd: bool = False,
-                 node_name: str = NODE_NAME):
+    def __init__(
+        self, topics: RobotTopics, wait_s: float, on_event, listen_cmd: bool = False, node_name: str = NODE_NAME
+    ):
         self.topics, self.wait_s, self.on_event = topics, float(wait_s), on_event
         self.listen_cmd, self.node_name = listen_cmd, node_name
         self._lock = threading.Lock()
@@ -107,16 +120,40 @@ class RosLink:
         rospy.init_node(self.node_name, disable_signals=True, disable_rosout=True)
         classes = message_classes()
         self.classes = classes
-        self._subs = [rospy.Subscriber(self.topics.name(role), classes[role], self._on_msg, callback_args=role,
-                                       queue_size=1000, tcp_nodelay=True) for role in SENSOR_ROLES]
+        self._subs = [
+            rospy.Subscriber(
+                self.topics.name(role),
+                classes[role],
+                self._on_msg,
+                callback_args=role,
+                queue_size=1000,
+                tcp_nodelay=True,
+            )
+            for role in SENSOR_ROLES
+        ]
         if self.listen_cmd:  # move_base drives: its cmd_vel are the control ticks
-            self._subs.append(rospy.Subscriber(self.topics.name("cmd_vel"), classes["cmd_vel"], self._on_msg,
-                                               callback_args="cmd_vel", queue_size=1000, tcp_nodelay=True))
+            self._subs.append(
+                rospy.Subscriber(
+                    self.topics.name("cmd_vel"),
+                    classes["cmd_vel"],
+                    self._on_msg,
+                    callback_args="cmd_vel",
+                    queue_size=1000,
+                    tcp_nodelay=True,
+                )
+            )
         # always: a simulator started with the node may set /use_sim_time only after this start
         self._subs.append(rospy.Subscriber("/clock", Clock, self._on_clock, queue_size=100, tcp_nodelay=True))
-        self.pub = {role: rospy.Publisher(self.topics.name(role), classes[role], queue_size=10,
-                                          latch=role in ("plan", "learned_map"), tcp_nodelay=True)
-                    for role in ("cmd_vel", "goal", "plan", "learned_map")}
+        self.pub = {
+            role: rospy.Publisher(
+                self.topics.name(role),
+                classes[role],
+                queue_size=10,
+                latch=role in ("plan", "learned_map"),
+                tcp_nodelay=True,
+            )
+            for role in ("cmd_vel", "goal", "plan", "learned_map")
+        }
         self.watch = M.MasterWatch(uri, self.on_event)
         self.watch.start()
         return self
@@ -204,11 +241,15 @@ class RosLink:
                 raise TopicError(wrong)
             if time.monotonic() >= deadline:
                 if not clock_ok:
-                    raise TopicError(f"/use_sim_time is set but /clock never published within {self.wait_s:g} s; "
-                                     "start the simulator or unset /use_sim_time")
+                    raise TopicError(
+                        f"/use_sim_time is set but /clock never published within {self.wait_s:g} s; "
+                        "start the simulator or unset /use_sim_time"
+                    )
                 r = missing[0]
-                raise TopicError(f"no message on {self._resolved(r)} ({self.topics.type_of(r)}, the {r} topic) "
-                                 f"within {self.wait_s:g} s; check the robot's drivers or the --topics map")
+                raise TopicError(
+                    f"no message on {self._resolved(r)} ({self.topics.type_of(r)}, the {r} topic) "
+                    f"within {self.wait_s:g} s; check the robot's drivers or the --topics map"
+                )
             time.sleep(0.05)
 
     def _sim_time_param(self) -> bool:
@@ -231,8 +272,10 @@ class RosLink:
         for r, t in newest.items():
             if abs(t - now) > CLOCK_MISMATCH_S * 1e9:
                 clock = "/clock" if self.sim_time else "the wall clock (/use_sim_time is not set)"
-                raise TopicError(f"{self._resolved(r)} is stamped {(t - now) / 1e9:+.0f} s from the node's time, "
-                                 f"{clock}; set /use_sim_time as the robot's clock needs")
+                raise TopicError(
+                    f"{self._resolved(r)} is stamped {(t - now) / 1e9:+.0f} s from the node's time, "
+                    f"{clock}; set /use_sim_time as the robot's clock needs"
+                )
 
     def _resolved(self, role: str) -> str:
         import rospy
@@ -251,8 +294,10 @@ class RosLink:
         for r in roles:
             name = self._resolved(r)
             if name in by_name and by_name[name] != self.topics.type_of(r):
-                return (f"{name} is published as {by_name[name]}, but the {r} topic must be "
-                        f"{self.topics.type_of(r)}; fix the --topics map")
+                return (
+                    f"{name} is published as {by_name[name]}, but the {r} topic must be "
+                    f"{self.topics.type_of(r)}; fix the --topics map"
+                )
         return None
 
     # ------------------------------------------------------------------ per tick
@@ -282,8 +327,10 @@ class RosLink:
                     return c
                 left = deadline - time.monotonic()
                 if left <= 0:
-                    raise ClockStoppedError(f"/clock stopped at {c:.1f} s for {self.wait_s:g} s (wall); "
-                                            "is the robot or simulator still running?")
+                    raise ClockStoppedError(
+                        f"/clock stopped at {c:.1f} s for {self.wait_s:g} s (wall); "
+                        "is the robot or simulator still running?"
+                    )
                 self._tick.wait(min(left, 0.5))
 
     def settle(self, stamp: float, timeout: float = 1.0) -> None:
@@ -303,8 +350,11 @@ class RosLink:
         deadline = time.monotonic() + timeout
         with self._tick:
             while True:
-                pending = [r for r, t in self._newest.items()
-                           if r in self._gaps and r not in self._missed and t + max(self._gaps[r]) <= due_ns]
+                pending = [
+                    r
+                    for r, t in self._newest.items()
+                    if r in self._gaps and r not in self._missed and t + max(self._gaps[r]) <= due_ns
+                ]
                 if not pending:
                     return
                 left = deadline - time.monotonic()

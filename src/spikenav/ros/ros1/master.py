@@ -83,8 +83,10 @@ def wait_for_master(uri: str, timeout: float) -> int:
         if pid is not None:
             return pid
         if time.monotonic() >= deadline:
-            raise MasterUnreachableError(f"no ROS master at {uri} (ROS_MASTER_URI) within {timeout:g} s; "
-                                         "start one with `roscore` or set ROS_MASTER_URI")
+            raise MasterUnreachableError(
+                f"no ROS master at {uri} (ROS_MASTER_URI) within {timeout:g} s; "
+                "start one with `roscore` or set ROS_MASTER_URI"
+            )
         time.sleep(0.1)
 
 
@@ -120,8 +122,14 @@ class Master:
     def env(self, base: dict | None = None) -> dict:
         """An environment for nodes that talk to this master."""
         env = dict(os.environ if base is None else base)
-        env.update({"ROS_MASTER_URI": self.uri, "ROS_IP": "127.0.0.1", "ROS_HOME": str(self.home / "ros_home"),
-                    "ROS_LOG_DIR": str(self.home / "ros_log")})
+        env.update(
+            {
+                "ROS_MASTER_URI": self.uri,
+                "ROS_IP": "127.0.0.1",
+                "ROS_HOME": str(self.home / "ros_home"),
+                "ROS_LOG_DIR": str(self.home / "ros_log"),
+            }
+        )
         env.pop("ROS_HOSTNAME", None)
         return env
 
@@ -136,9 +144,14 @@ class Master:
         self.home.mkdir(parents=True, exist_ok=True)
         log = open(self.home / f"rosmaster_{self.port}.log", "ab")
         try:
-            self.proc = subprocess.Popen(["rosmaster", "--core", "-p", str(self.port), "-w", "2"], env=self.env(),
-                                         stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                                         start_new_session=True)
+            self.proc = subprocess.Popen(
+                ["rosmaster", "--core", "-p", str(self.port), "-w", "2"],
+                env=self.env(),
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
         finally:
             log.close()
         try:
@@ -204,8 +217,10 @@ class MasterWatch(threading.Thread):
             if pid is None:
                 if self.away_since is None:
                     self.away_since = now
-                    self.on_event(f"ROS master at {self.uri} is not answering; carrying on over the open "
-                                  "connections and waiting for it")
+                    self.on_event(
+                        f"ROS master at {self.uri} is not answering; carrying on over the open "
+                        "connections and waiting for it"
+                    )
                 elif self.give_up_s is not None and now - self.away_since > self.give_up_s and not self.lost.is_set():
                     self.lost.set()
                     self.on_event(f"ROS master at {self.uri} gone for over {self.give_up_s:g} s")

@@ -84,16 +84,31 @@ class NodeOptions:
 
     @classmethod
     def from_args(cls, args) -> NodeOptions:
-        return cls(model=args.model, out=args.out, topics=load_topics(args.topics), trials=args.trials, seed=args.seed,
-                   resume=args.resume, drive=args.drive, calibration=args.calibration,
-                   calibration_drives=args.calibration_drives, wait_s=args.wait, record_inputs=args.record_inputs,
-                   mcap=args.mcap, live=args.live, keep=args.keep, port=args.port, topics_file=args.topics)
+        return cls(
+            model=args.model,
+            out=args.out,
+            topics=load_topics(args.topics),
+            trials=args.trials,
+            seed=args.seed,
+            resume=args.resume,
+            drive=args.drive,
+            calibration=args.calibration,
+            calibration_drives=args.calibration_drives,
+            wait_s=args.wait,
+            record_inputs=args.record_inputs,
+            mcap=args.mcap,
+            live=args.live,
+            keep=args.keep,
+            port=args.port,
+            topics_file=args.topics,
+        )
 
 
 def chosen_calibration(opts: NodeOptions) -> tuple[dict[str, Calibration] | None, str]:
     """The calibration known before driving (None: calibrate by driving) and where it came from."""
-    if opts.calibration == "release" or (opts.calibration is None and opts.topics_file is None
-                                         and opts.calibration_drives is None):
+    if opts.calibration == "release" or (
+        opts.calibration is None and opts.topics_file is None and opts.calibration_drives is None
+    ):
         return release_calibration(), "release bands"
     if opts.calibration:
         return read_calibration(opts.calibration), str(opts.calibration)
@@ -201,8 +216,9 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
                     from spikenav.ros.ros1.record import InputRecorder
 
                     recorder = InputRecorder(opts.record_inputs, opts.topics, start_model.graph, rospy.resolve_name)
-                world = RosWorld(start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice,
-                                 recorder=recorder)
+                world = RosWorld(
+                    start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice, recorder=recorder
+                )
                 if opts.mcap or opts.live:
                     flog, sink = _open_foxglove(opts, start_model.graph, world)
                 summary = _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall, sink)
@@ -228,8 +244,10 @@ def _checked_start(opts: NodeOptions, link) -> tuple[Model, Path, dict[str, Cali
     """The start model, the run folder and the calibration, each checked before anything is written."""
     start_model = load_start_model(opts.model)
     if start_model.graph.origin is None and opts.topics.origin is None and getattr(link, "needs_origin", True):
-        raise RunError(f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
-                       "(give [frame] origin in the --topics file)")
+        raise RunError(
+            f"{opts.model} has no geographic origin, so GPS fixes cannot be placed on its waypoints "
+            "(give [frame] origin in the --topics file)"
+        )
     run = Path(opts.out)
     if (run / "config.json").exists() and not opts.resume:
         raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
@@ -261,8 +279,9 @@ def _keep_serving(port: int, summary, on_summary) -> None:
         _notice("interrupted; closing the Foxglove WebSocket")
 
 
-def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibration, on_trial, t_wall,
-                sink=None) -> TrainSummary:
+def _run_locked(
+    run: Path, opts: NodeOptions, start_model: Model, world, calibration, on_trial, t_wall, sink=None
+) -> TrainSummary:
     cfg_path = run / "config.json"
     if cfg_path.exists():
         try:
@@ -286,18 +305,34 @@ def _run_locked(run: Path, opts: NodeOptions, start_model: Model, world, calibra
         config.validate()
         if calibration is None:
             calibration = world.calibrate(config.calibration_drives, np.random.default_rng([config.seed, 0xCA1]))
-        write_text_atomic(cfg_path, json.dumps({
-            "format": "spikenav-run", "version": 1, "config": asdict(config),
-            "calibration": {k: v.to_dict() for k, v in calibration.items()},
-            "ros": {"model": str(opts.model), "topics": opts.topics.to_dict(), "drive": opts.drive,
-                    "calibration": opts.extra.get("calibration_source")},
-        }, indent=1, sort_keys=True))
+        write_text_atomic(
+            cfg_path,
+            json.dumps(
+                {
+                    "format": "spikenav-run",
+                    "version": 1,
+                    "config": asdict(config),
+                    "calibration": {k: v.to_dict() for k, v in calibration.items()},
+                    "ros": {
+                        "model": str(opts.model),
+                        "topics": opts.topics.to_dict(),
+                        "drive": opts.drive,
+                        "calibration": opts.extra.get("calibration_source"),
+                    },
+                },
+                indent=1,
+                sort_keys=True,
+            ),
+        )
     config.validate()
     # The goal stream is split from the seed exactly as in `spikenav train`.
     _world_ss, agent_ss = np.random.SeedSequence(config.seed).spawn(2)
     agent_rng = np.random.default_rng(agent_ss)
-    model = Model(start_model.graph, start_model.layers.copy(),
-                  meta={**start_model.meta, "source": "spikenav ros run", "seed": config.seed})
+    model = Model(
+        start_model.graph,
+        start_model.layers.copy(),
+        meta={**start_model.meta, "source": "spikenav ros run", "seed": config.seed},
+    )
     done = 0
     store = TrialStore(run / "trials.sqlite")
     try:

@@ -49,8 +49,14 @@ from spikenav.robot.streams import (
 from spikenav.ros.ros1 import convert
 
 #: topic role -> stream kind
-ROLE_KIND = {"imu": K_IMU, "scan": K_SCAN, "fix": K_FIX, "feedback": K_CURRENT, "odometry": K_ODOM,
-             "initialpose": K_POSE}
+ROLE_KIND = {
+    "imu": K_IMU,
+    "scan": K_SCAN,
+    "fix": K_FIX,
+    "feedback": K_CURRENT,
+    "odometry": K_ODOM,
+    "initialpose": K_POSE,
+}
 
 
 @dataclass
@@ -89,8 +95,9 @@ class LivePipeline:
         message for sensors; for ``cmd`` the (v, w) pair, ``pose`` (x, y, yaw), ``plan`` the nodes).
     """
 
-    def __init__(self, config: RobotConfig, node_xy: np.ndarray, origin, record=None, imu_upside_down: bool = False,
-                 locate=None):
+    def __init__(
+        self, config: RobotConfig, node_xy: np.ndarray, origin, record=None, imu_upside_down: bool = False, locate=None
+    ):
         self.config = config
         self.upside_down = bool(imu_upside_down)
         self.P = config.vector()
@@ -98,7 +105,7 @@ class LivePipeline:
         self.origin = origin
         self.record = record
         # position message -> local (x, y): a GPS fix at the origin by default; ROS 2 also gives map-frame poses
-        self.locate = (lambda msg: (locate or convert.fix_xy)(msg, origin))
+        self.locate = lambda msg: (locate or convert.fix_xy)(msg, origin)
         self.R = new_state()
         self.L = np.zeros(N_LEG)
         self.scratch = np.zeros(N_LEG)

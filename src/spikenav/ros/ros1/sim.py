@@ -58,6 +58,8 @@ def rospy_shutdown() -> bool:
     import rospy
 
     return rospy.is_shutdown()
+
+
 CMD_TIMEOUT_S = 0.5
 
 
@@ -135,8 +137,9 @@ class SimNode:
         classes = message_classes()
         self.classes = classes
         t = opts.topics
-        self.pub = {role: rospy.Publisher(t.name(role), classes[role], queue_size=200, tcp_nodelay=True)
-                    for role in SIM_ROLES}
+        self.pub = {
+            role: rospy.Publisher(t.name(role), classes[role], queue_size=200, tcp_nodelay=True) for role in SIM_ROLES
+        }
         self.pose_pub = rospy.Publisher(t.name("initialpose"), classes["initialpose"], queue_size=1, latch=True)
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True, latch=True)
         from geometry_msgs.msg import TransformStamped
@@ -289,8 +292,9 @@ class SimNode:
         pose = self.sim.initialpose_message(self.classes)
         pose.header.stamp = self._clock_t(self.sim.time_ns)
         self.pose_pub.publish(pose)
-        self._publish_tf(self.sim.static_tf_message(self._clock_t(self.sim.time_ns), *self._tf_classes),
-                         self.tf_static_pub)
+        self._publish_tf(
+            self.sim.static_tf_message(self._clock_t(self.sim.time_ns), *self._tf_classes), self.tf_static_pub
+        )
         self._clock(self.sim.time_ns)  # all latched: a node that comes later still gets them
         if self.opts.realtime is None:
             # with its node there, the first tick waits for the node's first command as for any other
@@ -317,8 +321,14 @@ class SimNode:
                 if lag > 0:
                     time.sleep(lag)
         x, y, _ = self.sim.pose
-        return {"ticks": ticks, "sim_seconds": self.sim.time_s - t_start, "wall_s": time.monotonic() - wall0,
-                "published": dict(self.published), "commands": self.commands, "pose": [x, y]}
+        return {
+            "ticks": ticks,
+            "sim_seconds": self.sim.time_s - t_start,
+            "wall_s": time.monotonic() - wall0,
+            "published": dict(self.published),
+            "commands": self.commands,
+            "pose": [x, y],
+        }
 
     def _clock_t(self, t_ns: int):
         import genpy

@@ -19,8 +19,9 @@ def _parse_silence(items) -> dict[str, tuple[float, float]]:
     for item in items:
         role, _, when = item.partition("@")
         if role not in SIM_ROLES or not when:
-            raise SimOptionError(f"--silence takes ROLE@T or ROLE@T+D with ROLE one of {', '.join(SIM_ROLES)}, "
-                                 f"got {item!r}")
+            raise SimOptionError(
+                f"--silence takes ROLE@T or ROLE@T+D with ROLE one of {', '.join(SIM_ROLES)}, got {item!r}"
+            )
         start, plus, dur = when.partition("+")
         try:
             t0 = float(start)
@@ -91,7 +92,18 @@ class SimOptions:
 
     @classmethod
     def from_args(cls, args) -> SimOptions:
-        return cls(world=args.world, seed=args.seed, topics=load_topics(args.topics), record=args.record,
-                   realtime=args.realtime, faults=args.faults, silence=_parse_silence(args.silence),
-                   time_jumps=_parse_jumps(args.time_jump), write_model=args.write_model, duration=args.duration,
-                   rates=_parse_rates(args.rates), wait_s=args.wait, strict=args.strict)
+        return cls(
+            world=args.world,
+            seed=args.seed,
+            topics=load_topics(args.topics),
+            record=args.record,
+            realtime=args.realtime,
+            faults=args.faults,
+            silence=_parse_silence(args.silence),
+            time_jumps=_parse_jumps(args.time_jump),
+            write_model=args.write_model,
+            duration=args.duration,
+            rates=_parse_rates(args.rates),
+            wait_s=args.wait,
+            strict=args.strict,
+        )

@@ -55,7 +55,6 @@ GPS_ACCURACY_M = 1.2  # the authors' GPS: about 1.2 m
 LIDAR_RANGE_M = 20.0
 
 
-
 class SimWorld:
     """A park world stepped by external commands (:meth:`sense`, :meth:`act`).
 
@@ -85,7 +84,9 @@ class SimWorld:
         self._tick = 0
         self._cal_done = False
         self.goal_robot: Robot | None = None  # the move_base stand-in's own robot (goal mode)
-        self._q_prev: tuple[float, ...] | None = None  # the IMU's orientation at the last tick (its gyro differences it)
+        self._q_prev: tuple[float, ...] | None = (
+            None  # the IMU's orientation at the last tick (its gyro differences it)
+        )
         self._motion = (0.0, 0.0, 0.0)  # wheel speed now, a tick before, and the turn rate (m/s, rad/s)
 
     def start(self) -> None:
@@ -98,8 +99,11 @@ class SimWorld:
 
     def start_model(self) -> Model:
         """The untrained map of this park (what ``spikenav train`` starts from)."""
-        return Model(self.graph, CostLayers(self.graph.n_edges, STANDARD_LAYERS),
-                     meta={"source": "spikenav ros sim", "world": self.config.world, "seed": self.config.seed})
+        return Model(
+            self.graph,
+            CostLayers(self.graph.n_edges, STANDARD_LAYERS),
+            meta={"source": "spikenav ros sim", "world": self.config.world, "seed": self.config.seed},
+        )
 
     @property
     def time_s(self) -> float:
@@ -124,15 +128,33 @@ class SimWorld:
         """
         w = self.world
         hit = w._hit
-        sense_tick(w._W, w._P, w.layout.heights, w.layout.tg, w.layout.surface, w._surf, w._circ, w._peds,
-                   w.layout.road, w.layout.road_cum, w.rng, hit, self._lohi, w._pxy, w._F, w._fc, True, self._rrow,
-                   self._tv)
+        sense_tick(
+            w._W,
+            w._P,
+            w.layout.heights,
+            w.layout.tg,
+            w.layout.surface,
+            w._surf,
+            w._circ,
+            w._peds,
+            w.layout.road,
+            w.layout.road_cum,
+            w.rng,
+            hit,
+            self._lohi,
+            w._pxy,
+            w._F,
+            w._fc,
+            True,
+            self._rrow,
+            self._tv,
+        )
         tv = self._tv
         scan = None
         if tv[TV_SCAN] == 0:
             lo, hi = int(self._lohi[0]), int(self._lohi[1])
             if hi >= lo:
-                hit[lo:hi + 1] = 0
+                hit[lo : hi + 1] = 0
             lo_m = np.nextafter(np.float32(w.robot_config.scan_min_m), np.float32(np.inf))
             hi_m = np.nextafter(np.float32(w.robot_config.scan_max_m), np.float32(0))
             scan = self._rrow.astype(np.float32)
@@ -143,14 +165,34 @@ class SimWorld:
         else:
             assert tv[TV_SCAN] == SCAN_MISSING
         fix = (float(tv[TV_FX]), float(tv[TV_FY])) if tv[TV_FIX] > 0.5 else None
-        return {"imu": (float(tv[TV_RM]), float(tv[TV_PM]), float(tv[TV_PSIM])),
-                "imu_q": (float(tv[TV_QX]), float(tv[TV_QY]), float(tv[TV_QZ]), float(tv[TV_QW])), "scan": scan, "fix": fix}
+        return {
+            "imu": (float(tv[TV_RM]), float(tv[TV_PM]), float(tv[TV_PSIM])),
+            "imu_q": (float(tv[TV_QX]), float(tv[TV_QY]), float(tv[TV_QZ]), float(tv[TV_QW])),
+            "scan": scan,
+            "fix": fix,
+        }
 
     def act(self, v: float, w_: float) -> tuple[float, float, float]:
         """Apply (v, w) for one tick: (left A, right A, wheel speed m/s); the clock advances."""
         w = self.world
-        act_tick(w._W, w._P, float(v), float(w_), w._surf, w._circ, w._coll, w._closed_xy, False, 1.0, 0.0, 0.0,
-                 w.rng, w._F, w._fc, self._tv)
+        act_tick(
+            w._W,
+            w._P,
+            float(v),
+            float(w_),
+            w._surf,
+            w._circ,
+            w._coll,
+            w._closed_xy,
+            False,
+            1.0,
+            0.0,
+            0.0,
+            w.rng,
+            w._F,
+            w._fc,
+            self._tv,
+        )
         self._tick += 1
         w._W[T] = self._t0 + self._tick * w.config.dt_s
         return float(self._tv[TV_IL]), float(self._tv[TV_IR]), float(self._tv[TV_ODO])
@@ -222,8 +264,9 @@ class SimWorld:
         acc = specific_force(q, (v - v_prev) / dt, v * w)
         return gyro, acc
 
-    def motion_messages(self, il: float, ir: float, wheel: float, w_cmd: float, stamp: int,
-                        classes: dict) -> list[tuple[str, int, object]]:
+    def motion_messages(
+        self, il: float, ir: float, wheel: float, w_cmd: float, stamp: int, classes: dict
+    ) -> list[tuple[str, int, object]]:
         """Driver feedback and odometry of :meth:`act` after the command of the tick ending ``stamp`` ns.
 
         They are stamped after ``stamp``, in the first half of the next tick (the feedback, then
@@ -240,8 +283,10 @@ class SimWorld:
         for k in range(nf):
             m = Fb()
             m.header.frame_id = "base_link"
-            m.drivers = [Drive(current=il, measured_speed=(wheel - w_cmd * track / 2) / radius),
-                         Drive(current=ir, measured_speed=(wheel + w_cmd * track / 2) / radius)]
+            m.drivers = [
+                Drive(current=il, measured_speed=(wheel - w_cmd * track / 2) / radius),
+                Drive(current=ir, measured_speed=(wheel + w_cmd * track / 2) / radius),
+            ]
             m.pcb_temperature, m.mcu_temperature = 35.0, 40.0
             m.commanded_mode = m.actual_mode = 1
             out.append(("feedback", stamp + (k + 1) * (dt // (4 * nf)), m))
@@ -266,15 +311,21 @@ class SimWorld:
         """
         x, y, psi = self.pose
         qx, qy, qz, qw = convert.yaw_quat(psi)
-        return tf_class(transforms=[_transform(transform_class, stamp_t, "map", "odom", (0.0, 0.0, 0.0)),
-                                    _transform(transform_class, stamp_t, "odom", "base_link", (x, y, 0.0),
-                                               (qx, qy, qz, qw))])
+        return tf_class(
+            transforms=[
+                _transform(transform_class, stamp_t, "map", "odom", (0.0, 0.0, 0.0)),
+                _transform(transform_class, stamp_t, "odom", "base_link", (x, y, 0.0), (qx, qy, qz, qw)),
+            ]
+        )
 
     @staticmethod
     def static_tf_message(stamp_t, tf_class, transform_class):
         """``/tf_static``: each sensor frame on ``base_link`` (:data:`SENSOR_FRAMES`)."""
-        return tf_class(transforms=[_transform(transform_class, stamp_t, "base_link", frame, xyz)
-                                    for frame, xyz in SENSOR_FRAMES.items()])
+        return tf_class(
+            transforms=[
+                _transform(transform_class, stamp_t, "base_link", frame, xyz) for frame, xyz in SENSOR_FRAMES.items()
+            ]
+        )
 
     def initialpose_message(self, classes: dict):
         """Where the park put the robot (its estimate and heading), as ``initialpose``."""

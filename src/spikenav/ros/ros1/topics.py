@@ -45,7 +45,11 @@ ROLES: dict[str, tuple[str, str, str]] = {
     "fix_accuracy": ("/fone_gps/acc", "std_msgs/Float32", "GPS accuracy"),
     "odometry": ("odometry/filtered", "nav_msgs/Odometry", "dead reckoning between fixes"),
     "cmd_vel": ("cmd_vel", "geometry_msgs/Twist", "driving (published)"),
-    "initialpose": ("initialpose", "geometry_msgs/PoseWithCovarianceStamped", "where the robot was put (estimate reset)"),
+    "initialpose": (
+        "initialpose",
+        "geometry_msgs/PoseWithCovarianceStamped",
+        "where the robot was put (estimate reset)",
+    ),
     "goal": ("move_base_simple/goal", "geometry_msgs/PoseStamped", "waypoint goals for move_base (published)"),
     "plan": ("plan", "nav_msgs/Path", "the planned path (intent), for rviz and recordings (published)"),
     "learned_map": ("spikenav/map", "visualization_msgs/MarkerArray", "the learned map, for rviz (published)"),
@@ -139,8 +143,9 @@ def topics_table(data: dict, tables: set[str], source: str) -> dict:
     """
     unknown = sorted(set(data) - tables)
     if unknown:
-        raise TopicConfigError(f"{source}: unknown key(s) {', '.join(unknown)}; expected the tables "
-                               f"{', '.join(sorted(tables))}")
+        raise TopicConfigError(
+            f"{source}: unknown key(s) {', '.join(unknown)}; expected the tables {', '.join(sorted(tables))}"
+        )
     table = data.get("topics", {})
     if not isinstance(table, dict):
         raise TopicConfigError(f"{source}: [topics] must be a table")
@@ -168,8 +173,9 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
             if bad:
                 raise TopicConfigError(f"{source}: topics.{role}: unknown key(s) {', '.join(bad)}; use name and type")
             if "type" in entry and entry["type"] != ROLES[role][1]:
-                raise TopicConfigError(f"{source}: topics.{role} must be of type {ROLES[role][1]}, "
-                                       f"not {entry['type']!r}")
+                raise TopicConfigError(
+                    f"{source}: topics.{role} must be of type {ROLES[role][1]}, not {entry['type']!r}"
+                )
             if "name" in entry:
                 names[role] = _check_name(role, entry["name"])
         else:
@@ -185,9 +191,13 @@ def parse_topics(data: dict, source: str = "topic map") -> TopicMap:
         raise TopicConfigError(f"{source}: [frame] takes only origin")
     origin = frame.get("origin")
     if origin is not None:
-        if not (isinstance(origin, list) and len(origin) == 2
-                and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in origin)
-                and -90 <= origin[0] <= 90 and -180 <= origin[1] <= 180):
+        if not (
+            isinstance(origin, list)
+            and len(origin) == 2
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in origin)
+            and -90 <= origin[0] <= 90
+            and -180 <= origin[1] <= 180
+        ):
             raise TopicConfigError(f"{source}: frame.origin must be [lat, lon] in degrees")
         origin = (float(origin[0]), float(origin[1]))
     robot = data.get("robot", {})

@@ -21,8 +21,9 @@ def _ros1_classes():
     from std_msgs.msg import ColorRGBA
     from visualization_msgs.msg import Marker, MarkerArray  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
-    return dict(Point=Point, PoseStamped=PoseStamped, Path=Path, ColorRGBA=ColorRGBA, Marker=Marker,
-                MarkerArray=MarkerArray)
+    return dict(
+        Point=Point, PoseStamped=PoseStamped, Path=Path, ColorRGBA=ColorRGBA, Marker=Marker, MarkerArray=MarkerArray
+    )
 
 
 def _color(cost: float, ColorRGBA):

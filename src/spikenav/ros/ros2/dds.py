@@ -79,8 +79,10 @@ def check_namespace(ns: str | None) -> str:
         return ""
     parts = [p for p in ns.strip("/").split("/")]
     if not all(p and (p[0].isalpha() or p[0] == "_") and all(c.isalnum() or c == "_" for c in p) for p in parts):
-        raise NameError_(f"namespace {ns!r} is not a ROS 2 namespace (letters, digits and _ between /, "
-                         "each part starting with a letter or _)")
+        raise NameError_(
+            f"namespace {ns!r} is not a ROS 2 namespace (letters, digits and _ between /, "
+            "each part starting with a letter or _)"
+        )
     return "/" + "/".join(parts)
 
 
@@ -134,9 +136,13 @@ def qos(profile: str, ros_type: str):
     reliability = Policy.Reliability.BestEffort if profile == SENSOR else Policy.Reliability.Reliable(1_000_000_000)
     durability = Policy.Durability.TransientLocal if profile == LATCHED else Policy.Durability.Volatile
     depth = {SENSOR: 5, DEFAULT: 10, LATCHED: 1}[profile]
-    return Qos(reliability, durability, Policy.History.KeepLast(depth),
-               Policy.DataRepresentation(use_cdrv0_representation=True),
-               Policy.Userdata(f"typehash={type_hash(ros_type)};".encode()))
+    return Qos(
+        reliability,
+        durability,
+        Policy.History.KeepLast(depth),
+        Policy.DataRepresentation(use_cdrv0_representation=True),
+        Policy.Userdata(f"typehash={type_hash(ros_type)};".encode()),
+    )
 
 
 def participant():
@@ -156,18 +162,22 @@ def participant():
     except DDSException as exc:
         uri = os.environ.get("CYCLONEDDS_URI")
         where = f" with CYCLONEDDS_URI={uri[:80]!r}" if uri else ""
-        raise DdsError(f"cannot start DDS on domain {dom}{where}: no usable network interface or a bad "
-                       f"configuration ({str(exc).strip()[:120]}); check `ip addr` and CYCLONEDDS_URI") from None
+        raise DdsError(
+            f"cannot start DDS on domain {dom}{where}: no usable network interface or a bad "
+            f"configuration ({str(exc).strip()[:120]}); check `ip addr` and CYCLONEDDS_URI"
+        ) from None
 
 
 def loopback_uri() -> str:
     """A ``CYCLONEDDS_URI`` keeping DDS on 127.0.0.1 (tests; one machine): no multicast, a
     unicast peer list on loopback.
     """
-    return ("<CycloneDDS><Domain id=\"any\"><General><Interfaces><NetworkInterface address=\"127.0.0.1\"/>"
-            "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
-            "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
-            "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery></Domain></CycloneDDS>")
+    return (
+        '<CycloneDDS><Domain id="any"><General><Interfaces><NetworkInterface address="127.0.0.1"/>'
+        "</Interfaces><AllowMulticast>false</AllowMulticast></General><Discovery>"
+        "<ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
+        '<Peers><Peer address="127.0.0.1"/></Peers></Discovery></Domain></CycloneDDS>'
+    )
 
 
 class Bus:

@@ -6,8 +6,9 @@ import importlib.util
 
 from spikenav.core.errors import SpikenavError
 
-INSTALL_HINT = ("ROS 2 over DDS needs the Python packages cyclonedds and rosbags: `make ros2`, or "
-                "`pip install 'spikenav[ros2]'`")
+INSTALL_HINT = (
+    "ROS 2 over DDS needs the Python packages cyclonedds and rosbags: `make ros2`, or `pip install 'spikenav[ros2]'`"
+)
 
 
 class Ros2UnavailableError(SpikenavError):

@@ -66,8 +66,16 @@ class Ros2Link(RosLink):
     needs_origin = True
     topics: Ros2Topics
 
-    def __init__(self, topics: Ros2Topics, wait_s: float, on_event, namespace: str = "", use_sim_time: bool = False,
-                 listen_cmd: bool = False, route_graph=None):
+    def __init__(
+        self,
+        topics: Ros2Topics,
+        wait_s: float,
+        on_event,
+        namespace: str = "",
+        use_sim_time: bool = False,
+        listen_cmd: bool = False,
+        route_graph=None,
+    ):
         super().__init__(topics, wait_s, on_event, listen_cmd=listen_cmd)
         self.route_graph = route_graph
         self.namespace = dds.check_namespace(namespace)
@@ -96,9 +104,12 @@ class Ros2Link(RosLink):
             roles.append("clock")
         self._classes = {r: msgs.TYPES[t.type_of(r)] for r in roles}
         self.readers = {r: self.bus.reader(t.name(r), msgs.TYPES[t.type_of(r)], _profile(r)) for r in roles}
-        self.writers = {r: self.bus.writer(t.name(r), msgs.TYPES[t.type_of(r)],
-                                           dds.LATCHED if r in ("plan", "learned_map") else dds.DEFAULT)
-                        for r in PUBLISHED}
+        self.writers = {
+            r: self.bus.writer(
+                t.name(r), msgs.TYPES[t.type_of(r)], dds.LATCHED if r in ("plan", "learned_map") else dds.DEFAULT
+            )
+            for r in PUBLISHED
+        }
         self._thread = threading.Thread(target=self._read_loop, name="spikenav-ros2-reader", daemon=True)
         self._thread.start()
         return self
@@ -195,8 +206,10 @@ class Ros2Link(RosLink):
             other = published.get(dds.dds_topic(self.topics.name(r), self.namespace), set()) - {want}
             if other:
                 have = sorted(other)[0]
-                return (f"{self._resolved(r)} is published as {_ros_name(have)} (DDS type {have}), but the {r} topic "
-                        f"must be {self.topics.type_of(r)}; fix the --topics map")
+                return (
+                    f"{self._resolved(r)} is published as {_ros_name(have)} (DDS type {have}), but the {r} topic "
+                    f"must be {self.topics.type_of(r)}; fix the --topics map"
+                )
         return None
 
     def wait_for_sensors(self, roles) -> None:
@@ -211,9 +224,11 @@ class Ros2Link(RosLink):
             super().wait_for_sensors([*roles, "fix"])
         except TopicError as exc:
             if self._started_bus().peers() == 0:
-                raise TopicError(f"no DDS participant found on domain {dds.domain_id()} (ROS_DOMAIN_ID) within "
-                                 f"{self.wait_s:g} s, so nothing publishes {self._resolved(roles[0])}: is the robot "
-                                 "up, on this domain, and reachable on this network interface (CYCLONEDDS_URI)?") from None
+                raise TopicError(
+                    f"no DDS participant found on domain {dds.domain_id()} (ROS_DOMAIN_ID) within "
+                    f"{self.wait_s:g} s, so nothing publishes {self._resolved(roles[0])}: is the robot "
+                    "up, on this domain, and reachable on this network interface (CYCLONEDDS_URI)?"
+                ) from None
             if self.topics.pose_source == "tf" and not self.seen("fix"):
                 f = self.topics.frames
                 try:
@@ -221,8 +236,10 @@ class Ros2Link(RosLink):
                 except MissingTransformError as missing:
                     raise TopicError(str(missing)) from None
             if self.topics.pose_source == "amcl" and not self.seen("fix") and all(self.seen(r) for r in roles):
-                raise TopicError(f"no pose on {self._resolved('fix')} ({self.topics.type_of('amcl_pose')}, the "
-                                 f"amcl_pose topic) within {self.wait_s:g} s; is AMCL running and localised?") from None
+                raise TopicError(
+                    f"no pose on {self._resolved('fix')} ({self.topics.type_of('amcl_pose')}, the "
+                    f"amcl_pose topic) within {self.wait_s:g} s; is AMCL running and localised?"
+                ) from None
             raise exc from None
 
     # ------------------------------------------------------------------ publishing
@@ -236,9 +253,12 @@ class Ros2Link(RosLink):
 
     def goal(self, x: float, y: float, stamp: float) -> None:
         """Publish a Nav2 goal (``goal_pose``) at map-frame (x, y)."""
-        self.writers["goal"].write(msgs.PoseStamped(
-            header=msgs.Header(stamp=msgs.stamp(int(max(stamp, 0.0) * 1e9)), frame_id=self.topics.frames["map"]),
-            pose=msgs.Pose(position=msgs.Point(x=float(x), y=float(y)))))
+        self.writers["goal"].write(
+            msgs.PoseStamped(
+                header=msgs.Header(stamp=msgs.stamp(int(max(stamp, 0.0) * 1e9)), frame_id=self.topics.frames["map"]),
+                pose=msgs.Pose(position=msgs.Point(x=float(x), y=float(y))),
+            )
+        )
 
     def publish(self, role: str, msg) -> None:
         self.writers[role].write(msg)

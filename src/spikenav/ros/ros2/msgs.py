@@ -285,26 +285,54 @@ class Feedback(IdlStruct, typename=dds_name("clearpath_platform_msgs/msg/Feedbac
 
 #: ROS 2 type name -> class, every type the node and the simulator use (nested ones included).
 TYPES: dict[str, type] = {
-    f"{pkg}/msg/{cls.__name__}": cls for pkg, classes in (
+    f"{pkg}/msg/{cls.__name__}": cls
+    for pkg, classes in (
         ("builtin_interfaces", (Time, Duration)),
         ("std_msgs", (Header, Float32, ColorRGBA)),
         ("rosgraph_msgs", (Clock,)),
-        ("geometry_msgs", (Vector3, Point, Quaternion, Pose, PoseStamped, PoseWithCovariance,
-                           PoseWithCovarianceStamped, Twist, TwistStamped, TwistWithCovariance, Transform,
-                           TransformStamped)),
+        (
+            "geometry_msgs",
+            (
+                Vector3,
+                Point,
+                Quaternion,
+                Pose,
+                PoseStamped,
+                PoseWithCovariance,
+                PoseWithCovarianceStamped,
+                Twist,
+                TwistStamped,
+                TwistWithCovariance,
+                Transform,
+                TransformStamped,
+            ),
+        ),
         ("tf2_msgs", (TFMessage,)),
         ("sensor_msgs", (Imu, LaserScan, NavSatStatus, NavSatFix, CompressedImage)),
         ("nav_msgs", (Odometry, Path)),
         ("visualization_msgs", (UVCoordinate, MeshFile, Marker, MarkerArray)),
         ("clearpath_platform_msgs", (DriveFeedback, Feedback)),
-    ) for cls in classes}
+    )
+    for cls in classes
+}
 
 #: The message types sent as topics (the rest only occur nested).
-TOPIC_TYPES = ("rosgraph_msgs/msg/Clock", "std_msgs/msg/Float32", "geometry_msgs/msg/PoseStamped",
-               "geometry_msgs/msg/PoseWithCovarianceStamped", "geometry_msgs/msg/TwistStamped",
-               "geometry_msgs/msg/Twist", "tf2_msgs/msg/TFMessage", "sensor_msgs/msg/Imu", "sensor_msgs/msg/LaserScan",
-               "sensor_msgs/msg/NavSatFix", "nav_msgs/msg/Odometry", "nav_msgs/msg/Path",
-               "visualization_msgs/msg/MarkerArray", "clearpath_platform_msgs/msg/Feedback")
+TOPIC_TYPES = (
+    "rosgraph_msgs/msg/Clock",
+    "std_msgs/msg/Float32",
+    "geometry_msgs/msg/PoseStamped",
+    "geometry_msgs/msg/PoseWithCovarianceStamped",
+    "geometry_msgs/msg/TwistStamped",
+    "geometry_msgs/msg/Twist",
+    "tf2_msgs/msg/TFMessage",
+    "sensor_msgs/msg/Imu",
+    "sensor_msgs/msg/LaserScan",
+    "sensor_msgs/msg/NavSatFix",
+    "nav_msgs/msg/Odometry",
+    "nav_msgs/msg/Path",
+    "visualization_msgs/msg/MarkerArray",
+    "clearpath_platform_msgs/msg/Feedback",
+)
 
 
 def ros_type(cls) -> str:
@@ -319,5 +347,11 @@ def stamp(ns: int) -> Time:
 
 
 #: The classes :mod:`spikenav.ros.ros1.viz` builds the plan and the learned map with.
-VIZ_CLASSES = {"Point": Point, "PoseStamped": PoseStamped, "Path": Path, "ColorRGBA": ColorRGBA, "Marker": Marker,
-               "MarkerArray": MarkerArray}
+VIZ_CLASSES = {
+    "Point": Point,
+    "PoseStamped": PoseStamped,
+    "Path": Path,
+    "ColorRGBA": ColorRGBA,
+    "Marker": Marker,
+    "MarkerArray": MarkerArray,
+}

@@ -32,10 +32,20 @@ class Ros2NodeOptions:
 
     @classmethod
     def from_args(cls, args) -> Ros2NodeOptions:
-        node = NodeOptions(model=args.model, out=args.out, topics=load_ros2_topics(args.topics), trials=args.trials,
-                           seed=args.seed, resume=args.resume, drive="move_base" if args.drive == "goal" else "cmd_vel",
-                           calibration=args.calibration, calibration_drives=args.calibration_drives, wait_s=args.wait,
-                           mcap=args.mcap, topics_file=args.topics)
+        node = NodeOptions(
+            model=args.model,
+            out=args.out,
+            topics=load_ros2_topics(args.topics),
+            trials=args.trials,
+            seed=args.seed,
+            resume=args.resume,
+            drive="move_base" if args.drive == "goal" else "cmd_vel",
+            calibration=args.calibration,
+            calibration_drives=args.calibration_drives,
+            wait_s=args.wait,
+            mcap=args.mcap,
+            topics_file=args.topics,
+        )
         return cls(node, args.namespace, args.use_sim_time, args.route_graph)
 
 
@@ -52,8 +62,17 @@ def run_ros2_node(opts: Ros2NodeOptions, on_trial=None) -> TrainSummary:
     """
     n = opts.node
     if not isinstance(n.topics, Ros2Topics):
-        raise TopicConfigError("spikenav ros2 run needs a ROS 2 topic map (spikenav.ros.ros2.topics.load_ros2_topics), "
-                               f"got {type(n.topics).__name__}")
-    link = Ros2Link(n.topics, n.wait_s, _notice, namespace=opts.namespace, use_sim_time=opts.use_sim_time,
-                    listen_cmd=n.drive == "move_base", route_graph=opts.route_graph)
+        raise TopicConfigError(
+            "spikenav ros2 run needs a ROS 2 topic map (spikenav.ros.ros2.topics.load_ros2_topics), "
+            f"got {type(n.topics).__name__}"
+        )
+    link = Ros2Link(
+        n.topics,
+        n.wait_s,
+        _notice,
+        namespace=opts.namespace,
+        use_sim_time=opts.use_sim_time,
+        listen_cmd=n.drive == "move_base",
+        route_graph=opts.route_graph,
+    )
     return run_ros_node(n, on_trial=on_trial, link=link)

@@ -32,9 +32,16 @@ def _drive_feedback(current: float = 0.0, measured_speed: float = 0.0):
 
 
 #: role -> message factory, as :class:`~spikenav.ros.ros1.simworld.SimWorld` builds them
-CLASSES = {"imu": msgs.Imu, "scan": msgs.LaserScan, "fix": msgs.NavSatFix, "fix_accuracy": msgs.Float32,
-           "feedback": msgs.Feedback, "drive_feedback": _drive_feedback, "odometry": msgs.Odometry,
-           "initialpose": msgs.PoseWithCovarianceStamped}
+CLASSES = {
+    "imu": msgs.Imu,
+    "scan": msgs.LaserScan,
+    "fix": msgs.NavSatFix,
+    "fix_accuracy": msgs.Float32,
+    "feedback": msgs.Feedback,
+    "drive_feedback": _drive_feedback,
+    "odometry": msgs.Odometry,
+    "initialpose": msgs.PoseWithCovarianceStamped,
+}
 
 
 @dataclass
@@ -135,8 +142,11 @@ class Ros2SimNode:
     def _publish_cmd(self, v: float, w: float) -> None:
         tw = msgs.Twist(linear=msgs.Vector3(x=v), angular=msgs.Vector3(z=w))
         if self.cmd_type is msgs.TwistStamped:
-            self.cmd_pub.write(msgs.TwistStamped(header=msgs.Header(stamp=msgs.stamp(self.sim.time_ns),
-                                                                    frame_id="base_link"), twist=tw))
+            self.cmd_pub.write(
+                msgs.TwistStamped(
+                    header=msgs.Header(stamp=msgs.stamp(self.sim.time_ns), frame_id="base_link"), twist=tw
+                )
+            )
         else:
             self.cmd_pub.write(tw)
 
@@ -150,15 +160,25 @@ class Ros2SimNode:
             self.published[role] += 1
             if role == "odometry":  # the TF a robot's localisation publishes with it
                 p = msg.pose.pose
-                self.tf_pub.write(msgs.TFMessage(transforms=[msgs.TransformStamped(
-                    header=msgs.Header(stamp=msgs.stamp(stamp), frame_id=f["odom"]), child_frame_id=f["base"],
-                    transform=msgs.Transform(translation=msgs.Vector3(x=p.position.x, y=p.position.y),
-                                             rotation=p.orientation))]))
+                self.tf_pub.write(
+                    msgs.TFMessage(
+                        transforms=[
+                            msgs.TransformStamped(
+                                header=msgs.Header(stamp=msgs.stamp(stamp), frame_id=f["odom"]),
+                                child_frame_id=f["base"],
+                                transform=msgs.Transform(
+                                    translation=msgs.Vector3(x=p.position.x, y=p.position.y), rotation=p.orientation
+                                ),
+                            )
+                        ]
+                    )
+                )
 
     def _wait_for_node(self) -> bool:
         deadline = time.monotonic() + self.opts.wait_s
-        _notice(f"lock-step: waiting for a node to read {self.opts.topics.name('clock')} "
-                f"(at most {self.opts.wait_s:g} s)")
+        _notice(
+            f"lock-step: waiting for a node to read {self.opts.topics.name('clock')} (at most {self.opts.wait_s:g} s)"
+        )
         while time.monotonic() < deadline and not self.stopping:
             if self.clock_pub.get_matched_subscriptions():
                 time.sleep(1.0)  # its other readers are created with it
@@ -179,8 +199,15 @@ class Ros2SimNode:
         pose = sim.initialpose_message(CLASSES)
         pose.header.stamp = msgs.stamp(sim.time_ns)
         self.pose_pub.write(pose)
-        self.tf_static.write(msgs.TFMessage(transforms=[msgs.TransformStamped(
-            header=msgs.Header(stamp=msgs.stamp(sim.time_ns), frame_id=f["map"]), child_frame_id=f["odom"])]))
+        self.tf_static.write(
+            msgs.TFMessage(
+                transforms=[
+                    msgs.TransformStamped(
+                        header=msgs.Header(stamp=msgs.stamp(sim.time_ns), frame_id=f["map"]), child_frame_id=f["odom"]
+                    )
+                ]
+            )
+        )
         self.clock_pub.write(msgs.Clock(clock=msgs.stamp(sim.time_ns)))
         answered = self._wait_for_node() if self.opts.realtime is None else False
         wall0, t_start, ticks = time.monotonic(), sim.time_s, 0
@@ -201,6 +228,13 @@ class Ros2SimNode:
                 if lag > 0:
                     time.sleep(lag)
         x, y, _ = sim.pose
-        return {"ticks": ticks, "sim_seconds": sim.time_s - t_start, "wall_s": time.monotonic() - wall0,
-                "published": dict(self.published), "commands": self.commands, "pose": [x, y],
-                "domain": dds.domain_id(), "namespace": self.bus.namespace}
+        return {
+            "ticks": ticks,
+            "sim_seconds": sim.time_s - t_start,
+            "wall_s": time.monotonic() - wall0,
+            "published": dict(self.published),
+            "commands": self.commands,
+            "pose": [x, y],
+            "domain": dds.domain_id(),
+            "namespace": self.bus.namespace,
+        }

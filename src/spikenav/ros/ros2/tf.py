@@ -33,8 +33,12 @@ class _Edge:
 def _qmul(a, b):
     ax, ay, az, aw = a
     bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+    return (
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+        aw * bw - ax * bx - ay * by - az * bz,
+    )
 
 
 def _rotate(q, v):
@@ -54,11 +58,16 @@ class TfBuffer:
         for ts in msg.transforms:
             child = ts.child_frame_id.lstrip("/")
             tr, rot = ts.transform.translation, ts.transform.rotation
-            n = math.sqrt(rot.x ** 2 + rot.y ** 2 + rot.z ** 2 + rot.w ** 2)
+            n = math.sqrt(rot.x**2 + rot.y**2 + rot.z**2 + rot.w**2)
             if not child or not n or not all(math.isfinite(v) for v in (tr.x, tr.y, tr.z, n)):
                 continue  # an unusable transform is ignored, as tf2 refuses it
-            self.edges[child] = _Edge(ts.header.frame_id.lstrip("/"), (tr.x, tr.y, tr.z),
-                                      (rot.x / n, rot.y / n, rot.z / n, rot.w / n), stamp_ns(ts.header.stamp), static)
+            self.edges[child] = _Edge(
+                ts.header.frame_id.lstrip("/"),
+                (tr.x, tr.y, tr.z),
+                (rot.x / n, rot.y / n, rot.z / n, rot.w / n),
+                stamp_ns(ts.header.stamp),
+                static,
+            )
             changed.add(child)
         return changed
 
@@ -74,11 +83,15 @@ class TfBuffer:
         while frames[-1] != target:
             edge = self.edges.get(frames[-1])
             if edge is None:
-                have = f" (known: {', '.join(sorted(f'{e.parent} -> {c}' for c, e in self.edges.items()))})" \
-                    if self.edges else " (no transform received)"
+                have = (
+                    f" (known: {', '.join(sorted(f'{e.parent} -> {c}' for c, e in self.edges.items()))})"
+                    if self.edges
+                    else " (no transform received)"
+                )
                 above = f"{target} -> {frames[-1]}" if len(frames) == 1 else f"{target} -> ... -> {frames[-1]}"
-                raise MissingTransformError(f"no transform {above}: nothing on /tf or /tf_static gives the parent "
-                                            f"of frame {frames[-1]!r}{have}")
+                raise MissingTransformError(
+                    f"no transform {above}: nothing on /tf or /tf_static gives the parent of frame {frames[-1]!r}{have}"
+                )
             if edge.parent in frames or len(frames) > 64:
                 raise MissingTransformError(f"TF frames form a loop at {edge.parent!r}")
             frames.append(edge.parent)

@@ -102,8 +102,10 @@ class Ros2Topics:
         return replace(RobotConfig.from_world_config(WorldConfig()), **(self.robot or {}))
 
     def to_dict(self) -> dict:
-        return {"topics": {r: {"name": self.names[r], "type": self.types[r]} for r in ROLES},
-                "pose": {"source": self.pose_source, **{f"{k}_frame": v for k, v in self.frames.items()}}}
+        return {
+            "topics": {r: {"name": self.names[r], "type": self.types[r]} for r in ROLES},
+            "pose": {"source": self.pose_source, **{f"{k}_frame": v for k, v in self.frames.items()}},
+        }
 
 
 def _entry(role: str, entry, source: str) -> tuple[str | None, str | None]:
@@ -114,8 +116,9 @@ def _entry(role: str, entry, source: str) -> tuple[str | None, str | None]:
         name, typ = entry.get("name"), entry.get("type")
     else:
         name, typ = entry, None
-    if name is not None and (not isinstance(name, str) or not name.strip() or any(c.isspace() for c in name)
-                             or name.startswith("~")):
+    if name is not None and (
+        not isinstance(name, str) or not name.strip() or any(c.isspace() for c in name) or name.startswith("~")
+    ):
         raise TopicConfigError(f"{source}: topic for {role!r} must be a ROS 2 name without spaces, got {name!r}")
     if typ is not None:
         choices = TYPE_CHOICES.get(role, (ROLES[role][1],))

@@ -19,9 +19,22 @@ NO_TIME = -1
 
 
 @njit(cache=True, nogil=True)
-def _wave(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, elen: F64Array, source: int, goal: int,
-          mask: int, t_first: I64Array, parent: I64Array, length: F64Array, pool: IntArray, link: IntArray,
-          tail: IntArray) -> tuple[int, int, int]:
+def _wave(
+    indptr: IntArray,
+    indices: IntArray,
+    delays: IntArray | None,
+    shift: int,
+    elen: F64Array,
+    source: int,
+    goal: int,
+    mask: int,
+    t_first: I64Array,
+    parent: I64Array,
+    length: F64Array,
+    pool: IntArray,
+    link: IntArray,
+    tail: IntArray,
+) -> tuple[int, int, int]:
     """Core bucket-queue wave. ``goal < 0`` runs a full wave. Returns (goal_time, spikes, last_time).
 
     Synapse ``k`` goes to ``indices[k]`` with delay ``delays[k]``; with ``delays=None`` the
@@ -195,8 +208,18 @@ def _wave(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: i
 
 
 @njit(cache=True, nogil=True)
-def _wave_times(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, source: int, mask: int,
-                t_first: I64Array, pool: IntArray, link: IntArray, tail: IntArray) -> tuple[int, int]:
+def _wave_times(
+    indptr: IntArray,
+    indices: IntArray,
+    delays: IntArray | None,
+    shift: int,
+    source: int,
+    mask: int,
+    t_first: I64Array,
+    pool: IntArray,
+    link: IntArray,
+    tail: IntArray,
+) -> tuple[int, int]:
     """Full wave that records first-spike times only (no causes, no route lengths).
 
     Synapses (``indices``, ``delays``, ``shift``) and queue as in :func:`_wave`.
@@ -278,8 +301,18 @@ def _wave_times(indptr: IntArray, indices: IntArray, delays: IntArray | None, sh
 
 
 @njit(cache=True, nogil=True)
-def _full_wave_alloc(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, elen: F64Array, source: int,
-                     mask: int, t_first: I64Array, parent: I64Array, length: F64Array) -> int:
+def _full_wave_alloc(
+    indptr: IntArray,
+    indices: IntArray,
+    delays: IntArray | None,
+    shift: int,
+    elen: F64Array,
+    source: int,
+    mask: int,
+    t_first: I64Array,
+    parent: I64Array,
+    length: F64Array,
+) -> int:
     """:func:`_wave` (full) with its own queue, enlarged until it suffices (for parallel kernels)."""
     n = t_first.shape[0]
     nblocks = queue_blocks(n, mask)
@@ -287,23 +320,39 @@ def _full_wave_alloc(indptr: IntArray, indices: IntArray, delays: IntArray | Non
     while True:
         pool = np.empty(nblocks << BLOCK_LOG, indices.dtype)
         link = np.empty(nblocks, np.int64)
-        _, spikes, _ = _wave(indptr, indices, delays, shift, elen, source, -1, mask, t_first, parent, length, pool, link,
-                             tail)
+        _, spikes, _ = _wave(
+            indptr, indices, delays, shift, elen, source, -1, mask, t_first, parent, length, pool, link, tail
+        )
         if spikes >= 0:
             return spikes
         nblocks *= 2
 
 
 @njit(cache=True, nogil=True)
-def _plan(indptr: IntArray, indices: IntArray, delays: IntArray | None, shift: int, elen: F64Array, source: int, goal: int,
-          mask: int, t_first: I64Array, parent: I64Array, length: F64Array, pool: IntArray, link: IntArray,
-          tail: IntArray, out: I64Array) -> int:
+def _plan(
+    indptr: IntArray,
+    indices: IntArray,
+    delays: IntArray | None,
+    shift: int,
+    elen: F64Array,
+    source: int,
+    goal: int,
+    mask: int,
+    t_first: I64Array,
+    parent: I64Array,
+    length: F64Array,
+    pool: IntArray,
+    link: IntArray,
+    tail: IntArray,
+    out: I64Array,
+) -> int:
     """Wave until ``goal`` fires, then trace its causes into ``out``; returns the path's node count (0: no path).
 
     -1: the queue was too small (see :func:`_wave`); enlarge it and call again.
     """
-    goal_time, spikes, _ = _wave(indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool,
-                                 link, tail)
+    goal_time, spikes, _ = _wave(
+        indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail
+    )
     if spikes < 0:
         return -1
     if goal_time < 0:

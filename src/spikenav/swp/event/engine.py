@@ -53,8 +53,9 @@ def _check(indptr: I64Array, indices: I64Array, delays: I64Array) -> None:
         raise ValueError("SWP delays are integers >= 1")
 
 
-def _run_wave(indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Array, source: int, goal: int,
-              ws: Workspace) -> tuple[int, int]:
+def _run_wave(
+    indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Array, source: int, goal: int, ws: Workspace
+) -> tuple[int, int]:
     """:func:`_wave` on ``ws``, enlarging its queue until it suffices; returns (goal_time, spikes)."""
     while True:
         goal_time, spikes, _ = _wave(indptr, indices, delays, 0, elen, source, goal, ws.mask, *ws.arrays())
@@ -63,8 +64,15 @@ def _run_wave(indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Ar
         ws.grow()
 
 
-def query(indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Array | None, source: int, goal: int,
-          workspace: Workspace | None = None) -> tuple[int, int, Workspace]:
+def query(
+    indptr: IntArray,
+    indices: IntArray,
+    delays: IntArray,
+    elen: F64Array | None,
+    source: int,
+    goal: int,
+    workspace: Workspace | None = None,
+) -> tuple[int, int, Workspace]:
     """Run a wave from ``source`` until ``goal`` fires.
 
     Parameters
@@ -166,8 +174,9 @@ class PathQuery:
 
     __slots__ = ("indptr", "elen", "n", "workspace", "_syn", "_delays", "_shift", "_pre", "_args", "_out")
 
-    def __init__(self, indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike,
-                 elen: npt.ArrayLike | None = None) -> None:
+    def __init__(
+        self, indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, elen: npt.ArrayLike | None = None
+    ) -> None:
         indptr, indices, delays = _csr(indptr, indices, delays)
         self.n = n = len(indptr) - 1
         self.indptr = indptr
@@ -177,7 +186,13 @@ class PathQuery:
             raise ValueError(f"one edge length per edge expected ({len(indices)}), got {len(self.elen)}")
         max_delay = int(delays.max()) if len(delays) else 1
         self.workspace = Workspace(n, len(indices), max_delay)
-        self._pre: tuple[IntArray, IntArray, IntArray | None, int, F64Array] = (self.indptr, self._syn, self._delays, self._shift, self.elen)
+        self._pre: tuple[IntArray, IntArray, IntArray | None, int, F64Array] = (
+            self.indptr,
+            self._syn,
+            self._delays,
+            self._shift,
+            self.elen,
+        )
         self._bind()
 
     @property
@@ -198,7 +213,10 @@ class PathQuery:
         ws = self.workspace
         self._out = ws.path
         self._args: tuple[int, I64Array, I64Array, F64Array, IntArray, IntArray, IntArray, I64Array] = (
-            ws.mask, *ws.arrays(), ws.path)
+            ws.mask,
+            *ws.arrays(),
+            ws.path,
+        )
 
     def _grow(self) -> None:
         self.workspace.grow()
@@ -240,15 +258,26 @@ class PathQuery:
             raise ValueError("source out of range")
         ws = self.workspace
         while True:
-            spikes, _ = _wave_times(self.indptr, self._syn, self._delays, self._shift, source, ws.mask, ws.t_first,
-                                    ws.pool, ws.link, ws.tail)
+            spikes, _ = _wave_times(
+                self.indptr,
+                self._syn,
+                self._delays,
+                self._shift,
+                source,
+                ws.mask,
+                ws.t_first,
+                ws.pool,
+                ws.link,
+                ws.tail,
+            )
             if spikes >= 0:
                 return int(spikes)
             self._grow()
 
 
-def full_wave(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, source: int,
-              elen: npt.ArrayLike | None = None) -> tuple[I64Array, I64Array]:
+def full_wave(
+    indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, source: int, elen: npt.ArrayLike | None = None
+) -> tuple[I64Array, I64Array]:
     """Every neuron's first-spike time for a wave started at ``source`` (-1: never fires).
 
     Parameters
@@ -289,16 +318,29 @@ def full_wave(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLi
 
 
 @njit(cache=True, parallel=True)
-def _batch(indptr: I64Array, indices: I64Array, delays: I64Array, elen: F64Array, sources: I64Array, mask: int,
-           out_t: I64Array, out_parent: I64Array) -> None:
+def _batch(
+    indptr: I64Array,
+    indices: I64Array,
+    delays: I64Array,
+    elen: F64Array,
+    sources: I64Array,
+    mask: int,
+    out_t: I64Array,
+    out_parent: I64Array,
+) -> None:
     n = indptr.shape[0] - 1
     for s in prange(sources.shape[0]):
         length = np.empty(n, np.float64)
         _full_wave_alloc(indptr, indices, delays, 0, elen, sources[s], mask, out_t[s], out_parent[s], length)
 
 
-def batch_waves(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.ArrayLike, sources: npt.ArrayLike,
-                elen: npt.ArrayLike | None = None) -> tuple[I64Array, I64Array]:
+def batch_waves(
+    indptr: npt.ArrayLike,
+    indices: npt.ArrayLike,
+    delays: npt.ArrayLike,
+    sources: npt.ArrayLike,
+    elen: npt.ArrayLike | None = None,
+) -> tuple[I64Array, I64Array]:
     """Full waves from each of ``sources`` (parallel over sources).
 
     Parameters
@@ -335,6 +377,7 @@ def batch_waves(indptr: npt.ArrayLike, indices: npt.ArrayLike, delays: npt.Array
     elen = np.zeros(0) if elen is None else np.ascontiguousarray(elen, np.float64)
     out_t = np.empty((len(sources), n), np.int64)
     out_parent = np.empty((len(sources), n), np.int64)
-    _batch(indptr, indices, delays, elen, sources, bucket_mask(int(delays.max()) if len(delays) else 1), out_t,
-           out_parent)
+    _batch(
+        indptr, indices, delays, elen, sources, bucket_mask(int(delays.max()) if len(delays) else 1), out_t, out_parent
+    )
     return out_t, out_parent

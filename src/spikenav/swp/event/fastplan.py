@@ -110,9 +110,26 @@ def pairwise_sum(a: F64Array, lo: Int, n: Int) -> float:
 
 
 @njit(cache=True, nogil=True)
-def _fast(source: Int, goal: Int, t_first: IntArray, indptr: IntArray, syn: IntArray, delays: IntArray | None,
-          shift: Int, elen: F64Array, mask: Int, parent: IntArray, length: F64Array, pool: IntArray, link: IntArray,
-          tail: IntArray, out: IntArray, ef: F64Array, res: F64Array, scratch: F64Array) -> Int:
+def _fast(
+    source: Int,
+    goal: Int,
+    t_first: IntArray,
+    indptr: IntArray,
+    syn: IntArray,
+    delays: IntArray | None,
+    shift: Int,
+    elen: F64Array,
+    mask: Int,
+    parent: IntArray,
+    length: F64Array,
+    pool: IntArray,
+    link: IntArray,
+    tail: IntArray,
+    out: IntArray,
+    ef: F64Array,
+    res: F64Array,
+    scratch: F64Array,
+) -> Int:
     """Returns the path's node count (0: no path, -1: queue too small).
 
     ``ef`` is (m, 2) float: each edge's cost-map value and length (one cache line per edge).
@@ -187,8 +204,9 @@ class FastPlan:
         self._res = np.zeros(5)
         self._scratch = np.zeros((2, max(self.n, 1)))  # per-edge costs and lengths of a path
         ind = np.ascontiguousarray(g.indices, np.int64)
-        self._ef = np.ascontiguousarray(np.stack([np.asarray(costmap.values, np.float64),
-                                                  np.asarray(g.edge_length_m, np.float64)], axis=1))
+        self._ef = np.ascontiguousarray(
+            np.stack([np.asarray(costmap.values, np.float64), np.asarray(g.edge_length_m, np.float64)], axis=1)
+        )
         self.refire_csr = (self.pq.indptr, ind, dl)
         from spikenav.swp.dynamics import DEFAULT_BETA
 
@@ -244,9 +262,18 @@ class FastPlan:
         r = _new(PlanResult)
         # fields left out take their class defaults (edge_relaxations 0, _refires None); path and
         # synaptic_events are made on first read (PlanResult's properties)
-        r.__dict__ = {"nodes": nodes, "_cells": self.cells, "delay_cost": int(d), "normalized_cost": c,
-                      "length_m": length, "planner": "swp", "spikes": int(spikes), "steps": int(T),
-                      "first_spike": first, "_refire_args": (*self.refire_csr, s, int(T), self.beta)}
+        r.__dict__ = {
+            "nodes": nodes,
+            "_cells": self.cells,
+            "delay_cost": int(d),
+            "normalized_cost": c,
+            "length_m": length,
+            "planner": "swp",
+            "spikes": int(spikes),
+            "steps": int(T),
+            "first_spike": first,
+            "_refire_args": (*self.refire_csr, s, int(T), self.beta),
+        }
         return r
 
 

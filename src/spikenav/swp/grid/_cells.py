@@ -37,13 +37,22 @@ def neighbour_counts(dcell: np.ndarray, off: np.ndarray, wp: int) -> np.ndarray:
     lo, hi = wp + 1, len(dcell) - wp - 1
     if hi > lo:
         for o in off:
-            deg[lo:hi] += occ[lo + o:hi + o]
+            deg[lo:hi] += occ[lo + o : hi + o]
     return deg
 
 
 @njit(cache=True, nogil=True)
-def cwave(dcell: IntArray, deg: IntArray, off: IntArray, source: Int, goal: Int, mask: Int, t_first: IntArray,
-          nxt: IntArray, head: IntArray) -> tuple[Int, Int, Int, Int]:
+def cwave(
+    dcell: IntArray,
+    deg: IntArray,
+    off: IntArray,
+    source: Int,
+    goal: Int,
+    mask: Int,
+    t_first: IntArray,
+    nxt: IntArray,
+    head: IntArray,
+) -> tuple[Int, Int, Int, Int]:
     """Wave from padded cell ``source`` until cell ``goal`` fires (``goal < 0``: every reachable neuron).
 
     ``deg[c]``: number of neurons among the 8 neighbours of cell ``c``. Leaves ``t_first[c]`` the
@@ -130,8 +139,20 @@ def cwave(dcell: IntArray, deg: IntArray, off: IntArray, source: Int, goal: Int,
 
 
 @njit(cache=True, nogil=True)
-def goal_causes(dcell: IntArray, off: IntArray, dlen: F64Array, t_first: IntArray, source: Int, goal: Int, mask: Int,
-                nxt: IntArray, head: IntArray, pdir: IntArray, length: F64Array, buf: IntArray) -> Int:
+def goal_causes(
+    dcell: IntArray,
+    off: IntArray,
+    dlen: F64Array,
+    t_first: IntArray,
+    source: Int,
+    goal: Int,
+    mask: Int,
+    nxt: IntArray,
+    head: IntArray,
+    pdir: IntArray,
+    length: F64Array,
+    buf: IntArray,
+) -> Int:
     """Causes (``pdir``, and route ``length`` in metres) of the goal's tight ancestors only.
 
     The ancestors are found back in time from ``goal`` (a bucket queue on ``nxt``/``head``, each
@@ -206,9 +227,26 @@ def node_of_cell(c: Int, wp: Int, cols: Int) -> Int:
 
 
 @njit(cache=True, nogil=True)
-def cplan(dcell: IntArray, deg: IntArray, off: IntArray, dlen: F64Array, cells: IntArray, node_of: IntArray,
-          cols: Int, source: Int, goal: Int, mask: Int, t_first: IntArray, nxt: IntArray, head: IntArray,
-          pdir: IntArray, length: F64Array, buf: IntArray, out: IntArray, times: IntArray) -> tuple[Int, Int, Int, Int]:
+def cplan(
+    dcell: IntArray,
+    deg: IntArray,
+    off: IntArray,
+    dlen: F64Array,
+    cells: IntArray,
+    node_of: IntArray,
+    cols: Int,
+    source: Int,
+    goal: Int,
+    mask: Int,
+    t_first: IntArray,
+    nxt: IntArray,
+    head: IntArray,
+    pdir: IntArray,
+    length: F64Array,
+    buf: IntArray,
+    out: IntArray,
+    times: IntArray,
+) -> tuple[Int, Int, Int, Int]:
     """Wave from neuron ``source`` until neuron ``goal`` fires, then its causal path as node ids in ``out``.
 
     ``cells``/``node_of`` map nodes to padded cells and back; both empty: a full grid of ``cols``

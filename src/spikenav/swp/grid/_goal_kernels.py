@@ -66,8 +66,9 @@ def _arrival(t: Int, dd: Int, ri: Int, ci: Int, d: Int, gr: Int, gc: Int, s: Int
 
 
 @njit(cache=True, inline="always")
-def _late_deliveries(state: IntArray, i: Int, t: Int, goal_time: Int, wp: Int, gr: Int, gc: Int, s: Int, dg: Int,
-                     use_h: bool) -> Int:
+def _late_deliveries(
+    state: IntArray, i: Int, t: Int, goal_time: Int, wp: Int, gr: Int, gc: Int, s: Int, dg: Int, use_h: bool
+) -> Int:
     """How many of the spikes neuron ``i`` fired at reduced time ``t`` arrive after ``goal_time``."""
     offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
     kind = (16, 0, 16, 0, 0, 16, 0, 16)
@@ -83,9 +84,24 @@ def _late_deliveries(state: IntArray, i: Int, t: Int, goal_time: Int, wp: Int, g
 
 
 @njit(cache=True, inline="always")
-def _fire(state: IntArray, pdir: IntArray, ent_cell: IntArray, ent_next: IntArray, head: IntArray, used: Int, i: Int,
-          t: Int, wp: Int, gr: Int, gc: Int, s: Int, dg: Int, shift: Int, mask: Int, use_h: bool
-          ) -> tuple[Int, Int, Int]:
+def _fire(
+    state: IntArray,
+    pdir: IntArray,
+    ent_cell: IntArray,
+    ent_next: IntArray,
+    head: IntArray,
+    used: Int,
+    i: Int,
+    t: Int,
+    wp: Int,
+    gr: Int,
+    gc: Int,
+    s: Int,
+    dg: Int,
+    shift: Int,
+    mask: Int,
+    use_h: bool,
+) -> tuple[Int, Int, Int]:
     """Neuron ``i`` fires at reduced time ``t``: each neighbour whose time improves takes ``i`` as
     its cause and, unless it waits in that window already, a new entry (from ``used`` on).
     Returns ``(latest arrival, entries added, deliveries)``.
@@ -125,8 +141,20 @@ def _fire(state: IntArray, pdir: IntArray, ent_cell: IntArray, ent_next: IntArra
 
 
 @njit(cache=True, nogil=True)
-def goal_wave(state: IntArray, wp: Int, source: Int, goal: Int, s: Int, dg: Int, shift: Int, mask: Int,
-              pdir: IntArray, ent_cell: IntArray, ent_next: IntArray, head: IntArray) -> tuple[Int, Int, Int, Int]:
+def goal_wave(
+    state: IntArray,
+    wp: Int,
+    source: Int,
+    goal: Int,
+    s: Int,
+    dg: Int,
+    shift: Int,
+    mask: Int,
+    pdir: IntArray,
+    ent_cell: IntArray,
+    ent_next: IntArray,
+    head: IntArray,
+) -> tuple[Int, Int, Int, Int]:
     """Goal-directed wave from padded cell ``source`` until ``goal`` fires; causes in ``pdir``.
 
     ``state[j]``: the neuron's reduced tentative time in the high 32 bits (:data:`UNREACHED`:
@@ -186,8 +214,9 @@ def goal_wave(state: IntArray, wp: Int, source: Int, goal: Int, s: Int, dg: Int,
             if used + 8 > cap:
                 status = -1
                 break
-            latest, queued, delivered = _fire(state, pdir, ent_cell, ent_next, head, used, i, t, wp, gr, gc, s, dg,
-                                              shift, mask, use_h)
+            latest, queued, delivered = _fire(
+                state, pdir, ent_cell, ent_next, head, used, i, t, wp, gr, gc, s, dg, shift, mask, use_h
+            )
             used += queued
             pending += queued
             made += delivered
@@ -205,8 +234,19 @@ def goal_wave(state: IntArray, wp: Int, source: Int, goal: Int, s: Int, dg: Int,
 
 
 @njit(cache=True, inline="always")
-def _reset(state: IntArray, ent_cell: IntArray, ent_next: IntArray, used: Int, goal_time: Int, wp: Int, gr: Int,
-           gc: Int, s: Int, dg: Int, use_h: bool) -> Int:
+def _reset(
+    state: IntArray,
+    ent_cell: IntArray,
+    ent_next: IntArray,
+    used: Int,
+    goal_time: Int,
+    wp: Int,
+    gr: Int,
+    gc: Int,
+    s: Int,
+    dg: Int,
+    use_h: bool,
+) -> Int:
     """Make every touched neuron unreached again; returns the deliveries arriving after
     ``goal_time`` (>= 0) of the neurons whose entries say their spikes arrive that late.
     """
@@ -221,8 +261,9 @@ def _reset(state: IntArray, ent_cell: IntArray, ent_next: IntArray, used: Int, g
 
 
 @njit(cache=True, nogil=True)
-def scan_edges(indptr: IntArray, indices: IntArray, cells: IntArray, delays: IntArray, wp: Int, dstr: IntArray,
-               ddia: IntArray) -> bool:
+def scan_edges(
+    indptr: IntArray, indices: IntArray, cells: IntArray, delays: IntArray, wp: Int, dstr: IntArray, ddia: IntArray
+) -> bool:
     """One pass over a CSR graph whose nodes sit at padded ``cells`` (ascending): the delay of
     entering each cell straight (``dstr``) and diagonally (``ddia``), zeros on entry.
 

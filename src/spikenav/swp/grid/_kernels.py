@@ -30,9 +30,25 @@ NO_DIR = 255
 
 
 @njit(cache=True, nogil=True)
-def gwave(dcell: IntArray, ddir: IntArray, off: IntArray, dlen: F64Array, cells: IntArray, source: Int, goal: Int,
-          mask: Int, unreached: Int, t_first: IntArray, pdir: IntArray, length: F64Array, pool: IntArray,
-          link: IntArray, tail: IntArray, ring: IntArray, causes: bool) -> tuple[Int, Int, Int]:
+def gwave(
+    dcell: IntArray,
+    ddir: IntArray,
+    off: IntArray,
+    dlen: F64Array,
+    cells: IntArray,
+    source: Int,
+    goal: Int,
+    mask: Int,
+    unreached: Int,
+    t_first: IntArray,
+    pdir: IntArray,
+    length: F64Array,
+    pool: IntArray,
+    link: IntArray,
+    tail: IntArray,
+    ring: IntArray,
+    causes: bool,
+) -> tuple[Int, Int, Int]:
     """Bucket-queue wave on the padded grid. ``goal < 0``: full wave.
 
     ``cells`` lists the padded index of every neuron (ascending); ``dlen[d]`` is the length of
@@ -179,15 +195,49 @@ def edge_ids(indptr: IntArray, indices: IntArray, nodes: IntArray, out: IntArray
 
 
 @njit(cache=True, nogil=True)
-def gplan(dcell: IntArray, ddir: IntArray, off: IntArray, dlen: F64Array, cells: IntArray, node_of: IntArray,
-          source: Int, goal: Int, mask: Int, unreached: Int, t_first: IntArray, pdir: IntArray, length: F64Array,
-          pool: IntArray, link: IntArray, tail: IntArray, ring: IntArray, out: IntArray) -> tuple[Int, Int, Int, Int]:
+def gplan(
+    dcell: IntArray,
+    ddir: IntArray,
+    off: IntArray,
+    dlen: F64Array,
+    cells: IntArray,
+    node_of: IntArray,
+    source: Int,
+    goal: Int,
+    mask: Int,
+    unreached: Int,
+    t_first: IntArray,
+    pdir: IntArray,
+    length: F64Array,
+    pool: IntArray,
+    link: IntArray,
+    tail: IntArray,
+    ring: IntArray,
+    out: IntArray,
+) -> tuple[Int, Int, Int, Int]:
     """Wave from neuron ``source`` until neuron ``goal`` fires, then its causal path as node ids in ``out``.
 
     Returns ``(count, goal_time, spikes, events)``; count 0: no path, -1: the pool was too small.
     """
-    gt, spikes, events = gwave(dcell, ddir, off, dlen, cells, cells[source], cells[goal], mask, unreached, t_first,
-                               pdir, length, pool, link, tail, ring, True)
+    gt, spikes, events = gwave(
+        dcell,
+        ddir,
+        off,
+        dlen,
+        cells,
+        cells[source],
+        cells[goal],
+        mask,
+        unreached,
+        t_first,
+        pdir,
+        length,
+        pool,
+        link,
+        tail,
+        ring,
+        True,
+    )
     if spikes < 0:
         return -1, gt, spikes, events
     if gt < 0:
@@ -199,8 +249,16 @@ def gplan(dcell: IntArray, ddir: IntArray, off: IntArray, dlen: F64Array, cells:
 
 
 @njit(cache=True, nogil=True)
-def scan_grid_edges(indptr: IntArray, indices: IntArray, cells: IntArray, delays: IntArray, off: IntArray,
-                    n_cells: Int, per_cell: IntArray, dirs: IntArray) -> tuple[bool, bool]:
+def scan_grid_edges(
+    indptr: IntArray,
+    indices: IntArray,
+    cells: IntArray,
+    delays: IntArray,
+    off: IntArray,
+    n_cells: Int,
+    per_cell: IntArray,
+    dirs: IntArray,
+) -> tuple[bool, bool]:
     """Tell, in one pass over a CSR graph whose nodes sit at padded ``cells`` (ascending), whether it is a grid model.
 
     Writes each edge's direction (index into ``off``) into ``dirs`` and, per target cell, the delay

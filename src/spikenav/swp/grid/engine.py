@@ -106,8 +106,18 @@ class GridQuery:
             self._post = (self.mask, self.t_first, self.nxt, self.head, self.pdir, self.length, self.buf, self.path)
         else:
             self._pre = (L.dcell, L.ddir, L.off, L.dlen, L.cells, self.node_of)
-            self._post = (self.mask, self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
-                          self.tail, self.ring, self.path)
+            self._post = (
+                self.mask,
+                self._unreached,
+                self.t_first,
+                self.pdir,
+                self.length,
+                self.pool,
+                self.link,
+                self.tail,
+                self.ring,
+                self.path,
+            )
 
     def delays_changed(self) -> None:
         """Re-size the bucket queue after ``layout``'s delays were changed in place (replanning)."""
@@ -142,8 +152,9 @@ class GridQuery:
         L = self.layout
         self._last_goal = goal_cell
         if self.per_cell and not causes:
-            gt, spikes, events, _ = cell_kernels.cwave(L.dcell, L.deg, L.off, source_cell, goal_cell, self.mask, self.t_first,
-                                            self.nxt, self.head)
+            gt, spikes, events, _ = cell_kernels.cwave(
+                L.dcell, L.deg, L.off, source_cell, goal_cell, self.mask, self.t_first, self.nxt, self.head
+            )
             self._causes = False
             self.last = (source_cell, int(gt), int(spikes), int(events))
             if out is not None:
@@ -152,9 +163,25 @@ class GridQuery:
         if self.pool is None:
             self._make_queue()
         while True:
-            gt, spikes, events = grid_kernels.gwave(L.dcell, L.ddir, L.off, L.dlen, L.cells, source_cell, goal_cell, self.mask,
-                                        self._unreached, self.t_first, self.pdir, self.length, self.pool, self.link,
-                                        self.tail, self.ring, causes)
+            gt, spikes, events = grid_kernels.gwave(
+                L.dcell,
+                L.ddir,
+                L.off,
+                L.dlen,
+                L.cells,
+                source_cell,
+                goal_cell,
+                self.mask,
+                self._unreached,
+                self.t_first,
+                self.pdir,
+                self.length,
+                self.pool,
+                self.link,
+                self.tail,
+                self.ring,
+                causes,
+            )
             if spikes >= 0:
                 self._causes = bool(causes)
                 self.last = (source_cell, int(gt), int(spikes), int(events))
@@ -205,8 +232,20 @@ class GridQuery:
         if not self._causes:
             if self.t_first[g] < 0:
                 raise ValueError("the goal did not fire in the last wave")
-            cell_kernels.goal_causes(L.dcell, L.off, L.dlen, self.t_first, s, g, self.mask, self.nxt, self.head, self.pdir,
-                          self.length, self.buf)
+            cell_kernels.goal_causes(
+                L.dcell,
+                L.off,
+                L.dlen,
+                self.t_first,
+                s,
+                g,
+                self.mask,
+                self.nxt,
+                self.head,
+                self.pdir,
+                self.length,
+                self.buf,
+            )
         k = follow_dirs(self.pdir, L.off, s, g, self.path)
         return L.nodes_of(self.path[:k])
 
@@ -233,8 +272,9 @@ class GridQuery:
         if times is not None and (times.shape != (self.n,) or times.dtype != np.int64):
             raise ValueError("times must be an int64 array with one entry per node")
         if self.per_cell:
-            k, gt, spikes, events = cell_kernels.cplan(*self._pre, source, goal, *self._post,
-                                            _NO_TIMES if times is None else times)
+            k, gt, spikes, events = cell_kernels.cplan(
+                *self._pre, source, goal, *self._post, _NO_TIMES if times is None else times
+            )
             self._causes = False
         else:
             k, gt, spikes, events = grid_kernels.gplan(*self._pre, source, goal, *self._post)

@@ -98,9 +98,9 @@ class GoalLayout:
         tables = [np.zeros((rows + 2, cols + 2), np.uint16) for _ in units]
         step = max(1, (1 << 20) // max(cols, 1))  # rows at a time: no full-size float temporaries
         for r0 in range(0, rows, step):
-            block = cost[r0:r0 + step]
+            block = cost[r0 : r0 + step]
             for table, u in zip(tables, units):
-                table[1 + r0:1 + r0 + len(block), 1:-1] = np.maximum(np.rint(block * u), 1)
+                table[1 + r0 : 1 + r0 + len(block), 1:-1] = np.maximum(np.rint(block * u), 1)
         return cls(cost.shape, tables[0].reshape(-1), tables[1].reshape(-1), None)
 
 
@@ -141,8 +141,15 @@ def goal_layout(graph, delays) -> GoalLayout | None:
         return None
     nc = (rows + 2) * wp
     dstr, ddia = np.zeros(nc, np.uint16), np.zeros(nc, np.uint16)
-    if not goal_kernels.scan_edges(np.ascontiguousarray(graph.indptr, np.int64), np.ascontiguousarray(graph.indices, np.int64),
-                        cells, delays, wp, dstr, ddia):
+    if not goal_kernels.scan_edges(
+        np.ascontiguousarray(graph.indptr, np.int64),
+        np.ascontiguousarray(graph.indices, np.int64),
+        cells,
+        delays,
+        wp,
+        dstr,
+        ddia,
+    ):
         return None
     return GoalLayout((rows, cols), dstr, ddia, None if n == rows * cols else cells.astype(np.int32))
 
@@ -202,8 +209,20 @@ class GoalQuery:
         s, g = (_padded_cell(L, v) for v in (source, goal))
         hs, hd = (L.s, L.dg) if self.heuristic else (0, 0)
         while True:
-            gt, spikes, events, used = goal_kernels.goal_wave(self.state, L.wp, s, g, hs, hd, self.shift, self.mask, self.pdir,
-                                                   self.ent_cell, self.ent_next, self.head)
+            gt, spikes, events, used = goal_kernels.goal_wave(
+                self.state,
+                L.wp,
+                s,
+                g,
+                hs,
+                hd,
+                self.shift,
+                self.mask,
+                self.pdir,
+                self.ent_cell,
+                self.ent_next,
+                self.head,
+            )
             if used == -2:
                 raise OverflowError("a first-spike time passed 31 bits: the goal-directed wave cannot plan this query")
             if used >= 0:
@@ -216,7 +235,6 @@ class GoalQuery:
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {source}")
         k = follow_dirs(self.pdir, self._off, s, g, self.path)
         return L.nodes_of(self.path[:k])
-
 
 
 def _padded_cell(layout: GoalLayout, node: int) -> int:
@@ -277,9 +295,18 @@ class GoalPlan:
         # as swp.event.fastplan's results: fields left out take their class defaults; the path's (row, col)
         # cells are made on first read (PlanResult.path reads them from "_cells"); the goal's first
         # spike on the original delays is the route's delay cost (the kernel's exact sum)
-        r.__dict__ = {"nodes": nodes.tolist(), "_cells": self._rowcol, "delay_cost": gt,
-                      "normalized_cost": float(cm.values[edges].sum()), "length_m": length, "planner": "swp",
-                      "spikes": spikes, "steps": gt, "first_spike": None, "_events": events}
+        r.__dict__ = {
+            "nodes": nodes.tolist(),
+            "_cells": self._rowcol,
+            "delay_cost": gt,
+            "normalized_cost": float(cm.values[edges].sum()),
+            "length_m": length,
+            "planner": "swp",
+            "spikes": spikes,
+            "steps": gt,
+            "first_spike": None,
+            "_events": events,
+        }
         return r
 
 

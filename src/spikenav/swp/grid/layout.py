@@ -117,8 +117,11 @@ class GridLayout:
         padded = np.zeros((rows + 2, Wp), _small_dtype(top))
         padded[1:-1, 1:-1] = cost
         off = np.array([a * Wp + b for a, b in NEIGHBOURS_8], np.int64)
-        dlen = np.zeros(0) if spacing is None else np.array(
-            [spacing * (np.sqrt(2.0) if a and b else 1.0) for a, b in NEIGHBOURS_8])
+        dlen = (
+            np.zeros(0)
+            if spacing is None
+            else np.array([spacing * (np.sqrt(2.0) if a and b else 1.0) for a, b in NEIGHBOURS_8])
+        )
         return cls((rows, cols), off, padded.reshape(-1), np.zeros(0, np.uint8), dlen, top)
 
 
@@ -179,9 +182,16 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
     n_cells = (rows + 2) * Wp
     per_cell = np.zeros(n_cells, np.int64)
     dirs = np.empty(len(delays), np.int8)
-    grid, uniform = grid_kernels.scan_grid_edges(np.ascontiguousarray(graph.indptr, np.int64),
-                                      np.ascontiguousarray(graph.indices, np.int64), cells, delays, off, n_cells,
-                                      per_cell, dirs)
+    grid, uniform = grid_kernels.scan_grid_edges(
+        np.ascontiguousarray(graph.indptr, np.int64),
+        np.ascontiguousarray(graph.indices, np.int64),
+        cells,
+        delays,
+        off,
+        n_cells,
+        per_cell,
+        dirs,
+    )
     if not grid:
         return None
     dlen = np.zeros(0)

@@ -55,8 +55,18 @@ def _bucket(k: Int, S: Int) -> Int:
 
 
 @njit(cache=True, inline="always")
-def _link(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, S: Int, v: Int,
-          k: Int, k2: Int) -> None:
+def _link(
+    Q: IntArray,
+    qnxt: IntArray,
+    qprv: IntArray,
+    qkey: IntArray,
+    qk2: IntArray,
+    st: IntArray,
+    S: Int,
+    v: Int,
+    k: Int,
+    k2: Int,
+) -> None:
     """Queue ``v`` with key ``(k, k2)`` on the first level (outside the popping loop)."""
     k = max(k, 0)  # (only the goal's key can be below 0: a stale time below its new delay; earlier is safe)
     b = _bucket(k, S)
@@ -110,9 +120,24 @@ def _rhs(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], v: Int) -> Int:
 
 
 @njit(cache=True, inline="always")
-def _update(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], tb: IntArray, hd: IntArray, hmode: Int, goal: Int,
-            Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, S: Int,
-            source: Int, v: Int) -> None:
+def _update(
+    t: IntArray,
+    dcell: IntArray,
+    offs: tuple[Int, ...],
+    tb: IntArray,
+    hd: IntArray,
+    hmode: Int,
+    goal: Int,
+    Q: IntArray,
+    qnxt: IntArray,
+    qprv: IntArray,
+    qkey: IntArray,
+    qk2: IntArray,
+    st: IntArray,
+    S: Int,
+    source: Int,
+    v: Int,
+) -> None:
     """LPA*'s UpdateVertex: queue ``v`` with its key if inconsistent, else take it off the queue."""
     if v == source:
         return
@@ -134,9 +159,25 @@ def _update(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], tb: IntArray, h
 
 
 @njit(cache=True, inline="always")
-def _lose(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], tb: IntArray, hd: IntArray, hmode: Int, goal: Int,
-          Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, S: Int,
-          source: Int, u: Int, g: Int) -> None:
+def _lose(
+    t: IntArray,
+    dcell: IntArray,
+    offs: tuple[Int, ...],
+    tb: IntArray,
+    hd: IntArray,
+    hmode: Int,
+    goal: Int,
+    Q: IntArray,
+    qnxt: IntArray,
+    qprv: IntArray,
+    qkey: IntArray,
+    qk2: IntArray,
+    st: IntArray,
+    S: Int,
+    source: Int,
+    u: Int,
+    g: Int,
+) -> None:
     """``t[u]`` (was ``g``) becomes infinite: update the neighbours that may have depended on it."""
     t[u] = -1
     for d in range(8):
@@ -149,9 +190,25 @@ def _lose(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], tb: IntArray, hd:
 
 
 @njit(cache=True)
-def apply_changes(t: IntArray, dcell: IntArray, deg: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int,
-                  goal: Int, Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray,
-                  source: Int, changed: IntArray, new_delay: IntArray) -> None:
+def apply_changes(
+    t: IntArray,
+    dcell: IntArray,
+    deg: IntArray,
+    off: IntArray,
+    tb: IntArray,
+    hd: IntArray,
+    hmode: Int,
+    goal: Int,
+    Q: IntArray,
+    qnxt: IntArray,
+    qprv: IntArray,
+    qkey: IntArray,
+    qk2: IntArray,
+    st: IntArray,
+    source: Int,
+    changed: IntArray,
+    new_delay: IntArray,
+) -> None:
     """Set ``dcell[changed[k]] = new_delay[k]`` and queue what became inconsistent. A removed cell
     (delay 0) loses its time at once (no neuron has a time), so no input is ever read from one.
     """
@@ -172,9 +229,24 @@ def apply_changes(t: IntArray, dcell: IntArray, deg: IntArray, off: IntArray, tb
 
 
 @njit(cache=True)
-def rekey(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int, goal: Int, Q: IntArray,
-          qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, source: Int, cells: IntArray,
-          n: Int) -> None:
+def rekey(
+    t: IntArray,
+    dcell: IntArray,
+    off: IntArray,
+    tb: IntArray,
+    hd: IntArray,
+    hmode: Int,
+    goal: Int,
+    Q: IntArray,
+    qnxt: IntArray,
+    qprv: IntArray,
+    qkey: IntArray,
+    qk2: IntArray,
+    st: IntArray,
+    source: Int,
+    cells: IntArray,
+    n: Int,
+) -> None:
     """New keys for the queued neurons among ``cells[:n]`` (their ``h`` changed)."""
     S = (Q.shape[0] - 2) // 2
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
@@ -185,9 +257,23 @@ def rekey(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArra
 
 
 @njit(cache=True)
-def rekey_all(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int, goal: Int, Q: IntArray,
-              qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, source: Int, buf: IntArray
-              ) -> Int:
+def rekey_all(
+    t: IntArray,
+    dcell: IntArray,
+    off: IntArray,
+    tb: IntArray,
+    hd: IntArray,
+    hmode: Int,
+    goal: Int,
+    Q: IntArray,
+    qnxt: IntArray,
+    qprv: IntArray,
+    qkey: IntArray,
+    qk2: IntArray,
+    st: IntArray,
+    source: Int,
+    buf: IntArray,
+) -> Int:
     """Every queued neuron keyed again with heuristic mode ``hmode``; returns the queue's size."""
     S = (Q.shape[0] - 2) // 2
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
@@ -220,8 +306,9 @@ def clear(Q: IntArray, qnxt: IntArray, qkey: IntArray, st: IntArray) -> None:
 
 
 @njit(cache=True)
-def regrow(Q: IntArray, Q2: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray
-           ) -> None:
+def regrow(
+    Q: IntArray, Q2: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray
+) -> None:
     """Move the queue to ``Q2`` (more buckets): the overflow's keys that now fit get theirs."""
     S = (Q.shape[0] - 2) // 2
     S2 = (Q2.shape[0] - 2) // 2

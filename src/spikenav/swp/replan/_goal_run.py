@@ -12,9 +12,24 @@ from spikenav.swp.replan._goal_kernels import BUDGET, DONE, GROW, KINF, _bucket
 
 
 @njit(cache=True)
-def run(t: IntArray, dcell: IntArray, off: IntArray, tb: IntArray, hd: IntArray, hmode: Int, goal: Int, Q: IntArray,
-        qnxt: IntArray, qprv: IntArray, qkey: IntArray, qk2: IntArray, st: IntArray, source: Int, counts: IntArray,
-        budget: Int) -> Int:
+def run(
+    t: IntArray,
+    dcell: IntArray,
+    off: IntArray,
+    tb: IntArray,
+    hd: IntArray,
+    hmode: Int,
+    goal: Int,
+    Q: IntArray,
+    qnxt: IntArray,
+    qprv: IntArray,
+    qkey: IntArray,
+    qk2: IntArray,
+    st: IntArray,
+    source: Int,
+    counts: IntArray,
+    budget: Int,
+) -> Int:
     """LPA*'s ComputeShortestPath until cell ``goal`` is settled (``goal < 0``: until every finite key is).
 
     Keys are ``(k, k2)`` in lexicographic order, ``k2 = min(t, rhs)``: a bucket ``k`` is moved to

@@ -105,8 +105,20 @@ def _set_time(t: IntArray, head: IntArray, nxt: IntArray, mask: Int, v: Int, tv:
 
 
 @njit(cache=True)
-def repair(dcell: IntArray, deg: IntArray, off: IntArray, t: IntArray, source: Int, changed: IntArray, new_delay: IntArray,
-           mask: Int, nxt: IntArray, lost: IntArray, skeys: IntArray, sitems: IntArray) -> Int:
+def repair(
+    dcell: IntArray,
+    deg: IntArray,
+    off: IntArray,
+    t: IntArray,
+    source: Int,
+    changed: IntArray,
+    new_delay: IntArray,
+    mask: Int,
+    nxt: IntArray,
+    lost: IntArray,
+    skeys: IntArray,
+    sitems: IntArray,
+) -> Int:
     """Apply ``dcell[changed[k]] = new_delay[k]`` and repair the first-spike times ``t`` in place.
 
     ``mask + 1`` buckets, a power of two above every delay (old and new); ``nxt`` (int per cell)
@@ -177,8 +189,18 @@ def repair(dcell: IntArray, deg: IntArray, off: IntArray, t: IntArray, source: I
 
 
 @njit(cache=True)
-def _invalidate(dcell: IntArray, off: IntArray, t: IntArray, keys: IntArray, items: IntArray, ns: Int, mask: Int,
-                nxt: IntArray, lost: IntArray, head: IntArray) -> tuple[Int, Int]:
+def _invalidate(
+    dcell: IntArray,
+    off: IntArray,
+    t: IntArray,
+    keys: IntArray,
+    items: IntArray,
+    ns: Int,
+    mask: Int,
+    nxt: IntArray,
+    lost: IntArray,
+    head: IntArray,
+) -> tuple[Int, Int]:
     """Find, in order of their old time, the neurons that lose every tight input (Ramalingam and Reps).
 
     ``items[:ns]`` (old times ``keys``, ``t`` = ``_QUEUED``) start it. A neuron queued at old time
@@ -228,8 +250,17 @@ def _invalidate(dcell: IntArray, off: IntArray, t: IntArray, keys: IntArray, ite
 
 
 @njit(cache=True)
-def _refire(dcell: IntArray, off: IntArray, t: IntArray, skeys: IntArray, sitems: IntArray, ns: Int, mask: Int,
-            nxt: IntArray, head: IntArray) -> Int:
+def _refire(
+    dcell: IntArray,
+    off: IntArray,
+    t: IntArray,
+    skeys: IntArray,
+    sitems: IntArray,
+    ns: Int,
+    mask: Int,
+    nxt: IntArray,
+    head: IntArray,
+) -> Int:
     """New times of the lost neurons (``t < -2``): their boundary neurons fire at their own times
     (``skeys``, joined in time order), then the wave spreads among the lost neurons. Returns the
     number of lost neurons that fired.
@@ -264,8 +295,18 @@ def _refire(dcell: IntArray, off: IntArray, t: IntArray, skeys: IntArray, sitems
 
 
 @njit(cache=True)
-def _improve(dcell: IntArray, off: IntArray, t: IntArray, keys: IntArray, items: IntArray, ns: Int, mask: Int,
-             nxt: IntArray, head: IntArray, rec: IntArray) -> Int:
+def _improve(
+    dcell: IntArray,
+    off: IntArray,
+    t: IntArray,
+    keys: IntArray,
+    items: IntArray,
+    ns: Int,
+    mask: Int,
+    nxt: IntArray,
+    head: IntArray,
+    rec: IntArray,
+) -> Int:
     """Falls: a wave from the changed neurons ``items`` (their earliest neighbour fired at ``keys``),
     spreading while it improves a first-spike time. Returns the neurons that fired again, listed in
     ``rec`` (as far as it holds them; a repair of falls only leaves there the neurons whose time fell).
@@ -306,9 +347,21 @@ def _improve(dcell: IntArray, off: IntArray, t: IntArray, keys: IntArray, items:
 
 
 @njit(cache=True)
-def prepare(nodes: IntArray, delays: IntArray, n_nodes: Int, cells: IntArray, cols: Int, top: Int, source: Int,
-            hd: IntArray, hgoal: Int, out_cells: IntArray, out_delays: IntArray, drop_cells: IntArray,
-            drop_delays: IntArray) -> tuple[Int, Int, Int, Int]:
+def prepare(
+    nodes: IntArray,
+    delays: IntArray,
+    n_nodes: Int,
+    cells: IntArray,
+    cols: Int,
+    top: Int,
+    source: Int,
+    hd: IntArray,
+    hgoal: Int,
+    out_cells: IntArray,
+    out_delays: IntArray,
+    drop_cells: IntArray,
+    drop_delays: IntArray,
+) -> tuple[Int, Int, Int, Int]:
     """Check and translate a change in one compiled call (a dozen numpy calls cost more than a repair).
 
     ``nodes`` (node ids) get ``delays`` (one each, or one for all): their padded cells (``cells``

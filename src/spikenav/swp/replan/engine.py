@@ -120,8 +120,9 @@ class Replanner:
         self.goal = int(goal)
         self._gcell = L.cell_of(self.goal)
         # the heuristic: a wave from the goal on delays hd that never exceed the current ones
-        back = GridLayout(L.shape, L.off, L.dcell.copy(), np.zeros(0, np.uint8), np.zeros(0), L.max_delay, L._cells,
-                          L.deg.copy())
+        back = GridLayout(
+            L.shape, L.off, L.dcell.copy(), np.zeros(0, np.uint8), np.zeros(0), L.max_delay, L._cells, L.deg.copy()
+        )
         self._back = Replanner(GridQuery(back), self.goal)
         nc = L.n_cells
         idt = self.gq.nxt.dtype
@@ -140,8 +141,22 @@ class Replanner:
 
     def _qargs(self, hmode: int, goal_cell: int):
         L, b = self.gq.layout, self._back
-        return (self.t, L.dcell, L.off, b.t, b.gq.layout.dcell, hmode, goal_cell, self._Q, self._qnxt,
-                self._qprv, self._qkey, self._qk2, self._st, self._src)
+        return (
+            self.t,
+            L.dcell,
+            L.off,
+            b.t,
+            b.gq.layout.dcell,
+            hmode,
+            goal_cell,
+            self._Q,
+            self._qnxt,
+            self._qprv,
+            self._qkey,
+            self._qk2,
+            self._st,
+            self._src,
+        )
 
     def _run(self, goal_cell: int, hmode: int, budget: int = 2**62) -> int:
         while (status := _goal_run(*self._qargs(hmode, goal_cell), self._counts, budget)) == lpa.GROW:
@@ -182,11 +197,29 @@ class Replanner:
             self._hcbuf, self._hdbuf = np.empty(m, np.int64), np.empty(m, np.int64)
         top = self._top
         hd = self._back.gq.layout.dcell if self.goal is not None else _NO_HD
-        m, nd, maxd, err = repair_kernels.prepare(nodes, delays, self.gq.n, _NO_CELLS if L.full else L.cells, L.shape[1], top,
-                                     self._src, hd, self._gcell, self._cbuf, self._dbuf, self._hcbuf, self._hdbuf)
+        m, nd, maxd, err = repair_kernels.prepare(
+            nodes,
+            delays,
+            self.gq.n,
+            _NO_CELLS if L.full else L.cells,
+            L.shape[1],
+            top,
+            self._src,
+            hd,
+            self._gcell,
+            self._cbuf,
+            self._dbuf,
+            self._hcbuf,
+            self._hdbuf,
+        )
         if err:
-            raise ReplanError(("node id out of range", f"delays must be in 0..{top} here (0 removes a cell)",
-                               "the wave's source cannot be removed")[err - 1])
+            raise ReplanError(
+                (
+                    "node id out of range",
+                    f"delays must be in 0..{top} here (0 removes a cell)",
+                    "the wave's source cannot be removed",
+                )[err - 1]
+            )
         cells, delays = self._cbuf[:m], self._dbuf[:m]
         if maxd > L.max_delay:
             L.max_delay = int(maxd)
@@ -198,8 +231,20 @@ class Replanner:
             self._head = np.empty(mask + 1, np.int64)
         if self.goal is not None:
             return self._replan_goal(cells, delays, nd)
-        n = repair_kernels.repair(L.dcell, L.deg, L.off, self.t, self._src, cells, delays, mask, self._nxt, self._lost, self._skeys,
-                     self._sitems)
+        n = repair_kernels.repair(
+            L.dcell,
+            L.deg,
+            L.off,
+            self.t,
+            self._src,
+            cells,
+            delays,
+            mask,
+            self._nxt,
+            self._lost,
+            self._skeys,
+            self._sitems,
+        )
         self.last_refired = int(n)
         return int(n)
 
@@ -208,8 +253,20 @@ class Replanner:
         nb = 0
         if nd:  # the heuristic's delays must stay at or below the current ones: repair its wave
             b = self._back
-            nb = repair_kernels.repair(b.gq.layout.dcell, b.gq.layout.deg, L.off, b.t, b._src, self._hcbuf[:nd], self._hdbuf[:nd],
-                          b.gq.mask, b._nxt, b._lost, b._skeys, b._sitems)
+            nb = repair_kernels.repair(
+                b.gq.layout.dcell,
+                b.gq.layout.deg,
+                L.off,
+                b.t,
+                b._src,
+                self._hcbuf[:nd],
+                self._hdbuf[:nd],
+                b.gq.mask,
+                b._nxt,
+                b._lost,
+                b._skeys,
+                b._sitems,
+            )
         self._counts[:] = 0
         q = self._qargs(1, self._gcell)
         lpa.apply_changes(q[0], q[1], L.deg, *q[2:], cells, delays)
@@ -246,7 +303,19 @@ class Replanner:
             self._complete()
         if self.t[g] < 0:
             raise NoPathError(f"no spike can reach neuron {goal} from neuron {self.source}")
-        cell_kernels.goal_causes(L.dcell, L.off, L.dlen, self.t, self._src, g, self.gq.mask, self._nxt, self._head, self._pdir,
-                      self._length, self._lost)
+        cell_kernels.goal_causes(
+            L.dcell,
+            L.off,
+            L.dlen,
+            self.t,
+            self._src,
+            g,
+            self.gq.mask,
+            self._nxt,
+            self._head,
+            self._pdir,
+            self._length,
+            self._lost,
+        )
         k = follow_dirs(self._pdir, L.off, self._src, g, self._out)
         return L.nodes_of(self._out[:k])

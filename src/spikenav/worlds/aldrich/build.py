@@ -70,8 +70,12 @@ def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None =
     key = hashlib.sha256(data).hexdigest()
     held = tuple(sorted(int(v) for v in holdout))
     if targets is not None:
-        key += ":" + hashlib.sha256(b"".join(np.ascontiguousarray(targets[k], float).tobytes()
-                                            for k in sorted(targets))).hexdigest()
+        key += (
+            ":"
+            + hashlib.sha256(
+                b"".join(np.ascontiguousarray(targets[k], float).tobytes() for k in sorted(targets))
+            ).hexdigest()
+        )
     if (key, held) not in _CACHE:
         _CACHE.clear()
         _CACHE[(key, held)] = build_twin(p, key, held, targets)
@@ -102,16 +106,31 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
     n = g.n_nodes
     crr = np.full(n + 1, 0.1)
     crr[n] = ROOTS[0]
-    spec = TwinSpec(network=Path(path).name, sha256=sha256, graph=g, removed_cells=removed, frame=frame, real=real,
-                    driven=driven, target=target, height=F.Heightfield(frame, heights), cell_crr=crr, node_at=node_at,
-                    trees=np.zeros((0, 3)), benches=np.zeros((0, 3)), walkway=g.xy[[0, 1]].copy(), n_pedestrians=0,
-                    bands={"current": CURRENT_BAND, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)})
+    spec = TwinSpec(
+        network=Path(path).name,
+        sha256=sha256,
+        graph=g,
+        removed_cells=removed,
+        frame=frame,
+        real=real,
+        driven=driven,
+        target=target,
+        height=F.Heightfield(frame, heights),
+        cell_crr=crr,
+        node_at=node_at,
+        trees=np.zeros((0, 3)),
+        benches=np.zeros((0, 3)),
+        walkway=g.xy[[0, 1]].copy(),
+        n_pedestrians=0,
+        bands={"current": CURRENT_BAND, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)},
+    )
     fit = {"terrain_model_r": info["r"]}
     _correct_terrain(spec, slope_t)
     # Obstacles: trees where the obstacle layer is high, benches where the blocked layer is.
     spec.trees = _place_trees(spec, node_target["obstacle"])
-    spec.benches = np.array([(g.xy[i, 0], g.xy[i, 1], BENCH_RADIUS_M) for i in range(n)
-                             if node_target["blocked"][i] >= BENCH_BLOCKED]).reshape(-1, 3)
+    spec.benches = np.array(
+        [(g.xy[i, 0], g.xy[i, 1], BENCH_RADIUS_M) for i in range(n) if node_target["blocked"][i] >= BENCH_BLOCKED]
+    ).reshape(-1, 3)
     spec.walkway = _walkway(g, node_target["obstacle"])
     spec.n_pedestrians = N_PEDESTRIANS
     _fit_resistance(spec, current_t)
@@ -146,8 +165,9 @@ def _grid_cells(g: WaypointGraph) -> tuple[int, int, np.ndarray, tuple[tuple[int
     return rows, cols, node_at, removed
 
 
-def _targets(g: WaypointGraph, real: dict[str, np.ndarray],
-             driven: np.ndarray) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+def _targets(
+    g: WaypointGraph, real: dict[str, np.ndarray], driven: np.ndarray
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Per-edge and per-node targets: the real value where the robot drove, the harmonic fill of node means elsewhere."""
     src, dst = g.edge_src, g.edge_dst
     target, node_target = {}, {}
@@ -161,13 +181,30 @@ def _targets(g: WaypointGraph, real: dict[str, np.ndarray],
     return target, node_target
 
 
-def _fit_terrain(g: WaypointGraph, frame: F.AffineFrame, shape: tuple[int, int], goal: np.ndarray,
-                 driven: np.ndarray, init: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+def _fit_terrain(
+    g: WaypointGraph,
+    frame: F.AffineFrame,
+    shape: tuple[int, int],
+    goal: np.ndarray,
+    driven: np.ndarray,
+    init: np.ndarray | None = None,
+) -> tuple[np.ndarray, dict]:
     """Grid heights whose legs read the slope readings ``goal`` (the analytic slope model)."""
     cfg = WorldConfig()
     noise = math.hypot(CELL_ROUGH, cfg.imu_tilt_sd_rad)
-    return F.fit_terrain(frame, shape, g.xy[g.edge_src], g.xy[g.edge_dst], goal, driven, noise, cfg.reach_m,
-                         smooth=TERRAIN_SMOOTH, init=init, dst=g.edge_dst if TERRAIN_NODE_MEANS else None)
+    return F.fit_terrain(
+        frame,
+        shape,
+        g.xy[g.edge_src],
+        g.xy[g.edge_dst],
+        goal,
+        driven,
+        noise,
+        cfg.reach_m,
+        smooth=TERRAIN_SMOOTH,
+        init=init,
+        dst=g.edge_dst if TERRAIN_NODE_MEANS else None,
+    )
 
 
 def _correct_terrain(spec: TwinSpec, slope_t: np.ndarray) -> None:
@@ -176,8 +213,9 @@ def _correct_terrain(spec: TwinSpec, slope_t: np.ndarray) -> None:
     for _ in range(TERRAIN_ROUNDS):
         sim = _simulate(spec)["slope"]
         goal = goal + (slope_t - sim) * spec.driven
-        heights, _ = _fit_terrain(spec.graph, spec.frame, spec.node_at.shape, np.maximum(goal, 1e-3), spec.driven,
-                                  init=spec.height.heights)
+        heights, _ = _fit_terrain(
+            spec.graph, spec.frame, spec.node_at.shape, np.maximum(goal, 1e-3), spec.driven, init=spec.height.heights
+        )
         spec.height = F.Heightfield(spec.frame, heights)
 
 
@@ -191,8 +229,9 @@ def _fit_resistance(spec: TwinSpec, current_t: np.ndarray) -> None:
     for _ in range(RESISTANCE_ROUNDS):
         sim = _simulate(spec, bare=False)
         use = spec.driven & (sim["timeout"] < 0.5)  # a leg that times out teaches nothing but "blocked"
-        spec.cell_crr = F.fit_resistance_step(W, sim["current"], current_t, use, spec.cell_crr, gain, g.edge_src,
-                                              g.edge_dst, smooth=RESISTANCE_SMOOTH)
+        spec.cell_crr = F.fit_resistance_step(
+            W, sim["current"], current_t, use, spec.cell_crr, gain, g.edge_src, g.edge_dst, smooth=RESISTANCE_SMOOTH
+        )
 
 
 def _fit_obstacle_band(spec: TwinSpec, simulated: np.ndarray, target: np.ndarray) -> float:
@@ -261,8 +300,9 @@ def _walkway(g, obstacle_node: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(g.xy[path[::-1]], dtype=np.float64)
 
 
-def make_aldrich(seed: int = 0, faults: SensorFaults | None = None, network=None, holdout=(), targets=None,
-                 **overrides) -> AldrichWorld:
+def make_aldrich(
+    seed: int = 0, faults: SensorFaults | None = None, network=None, holdout=(), targets=None, **overrides
+) -> AldrichWorld:
     """The Aldrich Park twin world (``network``: a network pickle instead of the authors' data;
     ``holdout``: waypoints the twin's fit must not see, :func:`build_twin`).
 

@@ -157,7 +157,7 @@ def _bilinear(H: np.ndarray, u: np.ndarray) -> np.ndarray:
     i = np.minimum(np.floor(r).astype(np.int64), ny - 2)
     j = np.minimum(np.floor(c).astype(np.int64), nx - 2)
     tr, tc = r - i, c - j
-    return ((H[i, j] * (1 - tc) + H[i, j + 1] * tc) * (1 - tr) + (H[i + 1, j] * (1 - tc) + H[i + 1, j + 1] * tc) * tr)
+    return (H[i, j] * (1 - tc) + H[i, j + 1] * tc) * (1 - tr) + (H[i + 1, j] * (1 - tc) + H[i + 1, j + 1] * tc) * tr
 
 
 def leg_samples(xy_src: np.ndarray, xy_dst: np.ndarray, reach_m: float, k: int = N_SAMPLES) -> np.ndarray:
@@ -242,6 +242,7 @@ def levenberg_marquardt(fun, jac, x0: np.ndarray, max_iter: int = 60, tol: float
 
 def _laplacian_grid(ny: int, nx: int) -> sp.csr_matrix:
     """5-point Laplacian (free boundary) of an ny x nx grid, as a sparse operator."""
+
     def lap1(n):
         D = sp.diags([np.ones(n - 1), -np.ones(n - 1)], [0, 1], shape=(n - 1, n))
         return D.T @ D
@@ -249,10 +250,20 @@ def _laplacian_grid(ny: int, nx: int) -> sp.csr_matrix:
     return (sp.kron(lap1(ny), sp.identity(nx)) + sp.kron(sp.identity(ny), lap1(nx))).tocsr()
 
 
-def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndarray, xy_dst: np.ndarray,
-                target_rad: np.ndarray, use: np.ndarray, noise_rad: float, reach_m: float,
-                smooth: float = 0.05, init: np.ndarray | None = None, seed: int = 2024,
-                dst: np.ndarray | None = None) -> tuple[np.ndarray, dict]:
+def fit_terrain(
+    frame: AffineFrame,
+    grid_shape: tuple[int, int],
+    xy_src: np.ndarray,
+    xy_dst: np.ndarray,
+    target_rad: np.ndarray,
+    use: np.ndarray,
+    noise_rad: float,
+    reach_m: float,
+    smooth: float = 0.05,
+    init: np.ndarray | None = None,
+    seed: int = 2024,
+    dst: np.ndarray | None = None,
+) -> tuple[np.ndarray, dict]:
     """Node heights whose mean ``|pitch| + |roll|`` along each used leg matches ``target_rad``.
 
     Parameters
@@ -319,14 +330,15 @@ def fit_terrain(frame: AffineFrame, grid_shape: tuple[int, int], xy_src: np.ndar
         for _ in range(4):
             ang = rng.uniform(0, 2 * math.pi)
             lam = rng.uniform(5.0, 9.0)
-            z0 += amp * np.sin(2 * math.pi * (rr * math.cos(ang) + cc * math.sin(ang)) / lam + rng.uniform(0, 2 * math.pi))
+            z0 += amp * np.sin(
+                2 * math.pi * (rr * math.cos(ang) + cc * math.sin(ang)) / lam + rng.uniform(0, 2 * math.pi)
+            )
         init = z0
     x, cost, nfev = levenberg_marquardt(fun, jac, np.asarray(init, float).ravel())
     z = x.reshape(ny, nx)
     fitted = model(x)[0]
     r = float(np.corrcoef(fitted, tgt)[0, 1]) if E > 2 else float("nan")
-    return z, {"cost": float(cost), "r": r, "nfev": int(nfev),
-               "rmse_rad": float(np.sqrt(np.mean((fitted - tgt) ** 2)))}
+    return z, {"cost": float(cost), "r": r, "nfev": int(nfev), "rmse_rad": float(np.sqrt(np.mean((fitted - tgt) ** 2)))}
 
 
 # ---------------------------------------------------------------------- cells and resistance
@@ -342,8 +354,9 @@ def cell_of(frame: AffineFrame, node_at: np.ndarray, xy: np.ndarray, outside: in
     return np.where(ids >= 0, ids, outside)
 
 
-def leg_cell_fractions(frame: AffineFrame, node_at: np.ndarray, xy_src: np.ndarray, xy_dst: np.ndarray,
-                       n_cells: int, reach_m: float) -> sp.csr_matrix:
+def leg_cell_fractions(
+    frame: AffineFrame, node_at: np.ndarray, xy_src: np.ndarray, xy_dst: np.ndarray, n_cells: int, reach_m: float
+) -> sp.csr_matrix:
     """(E, n_cells + 1) share of each leg's samples in each cell (last column: removed cells)."""
     samples = leg_samples(xy_src, xy_dst, reach_m, k=32)
     E, k, _ = samples.shape
@@ -359,9 +372,18 @@ def in_mean_operator(dst: np.ndarray, use: np.ndarray, n_nodes: int) -> sp.csr_m
     return sp.csr_matrix((1.0 / cnt[dst[e]], (dst[e], e)), shape=(n_nodes, len(dst)))
 
 
-def fit_resistance_step(W: sp.csr_matrix, simulated: np.ndarray, target: np.ndarray, use: np.ndarray,
-                        crr: np.ndarray, gain_A: float, src: np.ndarray, dst: np.ndarray,
-                        smooth: float = 0.05, bounds: tuple[float, float] = (0.01, 0.6)) -> np.ndarray:
+def fit_resistance_step(
+    W: sp.csr_matrix,
+    simulated: np.ndarray,
+    target: np.ndarray,
+    use: np.ndarray,
+    crr: np.ndarray,
+    gain_A: float,
+    src: np.ndarray,
+    dst: np.ndarray,
+    smooth: float = 0.05,
+    bounds: tuple[float, float] = (0.01, 0.6),
+) -> np.ndarray:
     """One Gauss-Newton step of the per-cell rolling resistance toward the node-level current.
 
     The mean current of a leg is modelled as ``simulated + gain_A * W @ (crr_new - crr)``

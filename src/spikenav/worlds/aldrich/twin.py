@@ -143,10 +143,18 @@ class TwinSpec:
 
     def summary(self) -> dict:
         """JSON-friendly counts and fit figures."""
-        return {"network": self.network, "sha256": self.sha256, "waypoints": int(self.graph.n_nodes),
-                "edges": int(self.graph.n_edges), "removed_cells": len(self.removed_cells),
-                "driven_edges": int(self.driven.sum()), "trees": int(len(self.trees)), "benches": int(len(self.benches)),
-                "pedestrians": int(self.n_pedestrians), "fit": dict(self.fit)}
+        return {
+            "network": self.network,
+            "sha256": self.sha256,
+            "waypoints": int(self.graph.n_nodes),
+            "edges": int(self.graph.n_edges),
+            "removed_cells": len(self.removed_cells),
+            "driven_edges": int(self.driven.sum()),
+            "trees": int(len(self.trees)),
+            "benches": int(len(self.benches)),
+            "pedestrians": int(self.n_pedestrians),
+            "fit": dict(self.fit),
+        }
 
 
 def network_path(path: str | Path | None = None) -> Path:
@@ -166,8 +174,10 @@ def network_path(path: str | Path | None = None) -> Path:
 
     d = aldrich_dir()
     if d is None or not (Path(d) / "fixed_wgts.pkl").is_file():
-        raise TwinDataError("the Aldrich Park twin needs the authors' network fixed_wgts.pkl: "
-                            "run `spikenav data fetch` (or put the shared data beside the checkout)")
+        raise TwinDataError(
+            "the Aldrich Park twin needs the authors' network fixed_wgts.pkl: "
+            "run `spikenav data fetch` (or put the shared data beside the checkout)"
+        )
     return Path(d) / "fixed_wgts.pkl"
 
 

@@ -34,11 +34,19 @@ def twin_config(spec: TwinSpec, **overrides) -> WorldConfig:
         raise WorldConfigError("the twin's waypoint graph has no GPS origin")
     rows, cols = spec.node_at.shape
     walk_rc = frame.to_rc(spec.walkway)
-    base = dict(rows=int(rows), cols=int(cols), spacing_m=round(frame.spacing_m, 6),
-                origin=tuple(round(float(v), 9) for v in g.origin), rotation_deg=round(frame.rotation_deg, 6),
-                root_zones=tuple((r, r, c, c) for r, c in spec.removed_cells),
-                road=tuple((round(float(a), 6), round(float(b), 6)) for a, b in walk_rc),
-                n_pedestrians=int(spec.n_pedestrians), tree_rows=(), n_extra_trees=0, benches=())
+    base = dict(
+        rows=int(rows),
+        cols=int(cols),
+        spacing_m=round(frame.spacing_m, 6),
+        origin=tuple(round(float(v), 9) for v in g.origin),
+        rotation_deg=round(frame.rotation_deg, 6),
+        root_zones=tuple((r, r, c, c) for r, c in spec.removed_cells),
+        road=tuple((round(float(a), 6), round(float(b), 6)) for a, b in walk_rc),
+        n_pedestrians=int(spec.n_pedestrians),
+        tree_rows=(),
+        n_extra_trees=0,
+        benches=(),
+    )
     base.update(overrides)
     return WorldConfig.from_overrides(**base)
 
@@ -60,8 +68,9 @@ def twin_layout(spec: TwinSpec, config: WorldConfig, bare: bool = False, benches
         road = np.ascontiguousarray(np.vstack([xy[0], xy[0] + 1.0]))
     road_cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(road, axis=0), axis=1))])
     trees = np.zeros((0, 3)) if bare else np.ascontiguousarray(spec.trees, dtype=np.float64).reshape(-1, 3)
-    bench_circles = (np.zeros((0, 3)) if bare or not benches
-                     else np.ascontiguousarray(spec.benches, dtype=np.float64).reshape(-1, 3))
+    bench_circles = (
+        np.zeros((0, 3)) if bare or not benches else np.ascontiguousarray(spec.benches, dtype=np.float64).reshape(-1, 3)
+    )
     return Layout(heights, surface, np.array([x0, y0, 1.0 / RASTER_M]), trees, bench_circles, road, road_cum)
 
 
@@ -112,8 +121,16 @@ class AldrichWorld(World):
     'cell 0,0'
     """
 
-    def __init__(self, spec: TwinSpec, config: WorldConfig, seed: int = 0, name: str = "aldrich",
-                 faults: SensorFaults | None = None, bare: bool = False, benches: bool = True):
+    def __init__(
+        self,
+        spec: TwinSpec,
+        config: WorldConfig,
+        seed: int = 0,
+        name: str = "aldrich",
+        faults: SensorFaults | None = None,
+        bare: bool = False,
+        benches: bool = True,
+    ):
         if not isinstance(config, WorldConfig):
             raise WorldConfigError(f"config must be a WorldConfig, got {type(config).__name__}")
         # The park's constructor sets up the robot, sensors and state (its grid has the same
@@ -126,10 +143,16 @@ class AldrichWorld(World):
         self.graph = spec.graph
         b = self.layout.benches
         t = self.layout.trees
-        self._tree_node = (np.argmin(np.linalg.norm(self.graph.xy[None, :, :] - t[:, None, :2], axis=-1), axis=1)
-                           if len(t) else np.zeros(0, np.int64))
-        self._bench_node = (np.argmin(np.linalg.norm(self.graph.xy[None, :, :] - b[:, None, :2], axis=-1), axis=1)
-                            if len(b) else np.zeros(0, np.int64))
+        self._tree_node = (
+            np.argmin(np.linalg.norm(self.graph.xy[None, :, :] - t[:, None, :2], axis=-1), axis=1)
+            if len(t)
+            else np.zeros(0, np.int64)
+        )
+        self._bench_node = (
+            np.argmin(np.linalg.norm(self.graph.xy[None, :, :] - b[:, None, :2], axis=-1), axis=1)
+            if len(b)
+            else np.zeros(0, np.int64)
+        )
         self._node_xy = np.ascontiguousarray(self.graph.xy, dtype=np.float64)
         self._surf = spec.surface_table()
         self._truth_cache = {}
@@ -141,8 +164,8 @@ class AldrichWorld(World):
     def _leg_obstacles(self, a: int, all_circ: np.ndarray, all_coll: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(circles, collision discs) of a leg leaving waypoint ``a``: without ``a``'s trees and bench."""
         t, b = self.layout.trees, self.layout.benches
-        circ = np.ascontiguousarray(np.vstack([t[self._tree_node != a], all_circ[len(t):]]), dtype=np.float64)
-        coll = np.ascontiguousarray(np.vstack([b[self._bench_node != a], all_coll[len(b):]]), dtype=np.float64)
+        circ = np.ascontiguousarray(np.vstack([t[self._tree_node != a], all_circ[len(t) :]]), dtype=np.float64)
+        coll = np.ascontiguousarray(np.vstack([b[self._bench_node != a], all_coll[len(b) :]]), dtype=np.float64)
         return circ, coll
 
     def _truth_groups(self):
@@ -161,7 +184,7 @@ class AldrichWorld(World):
         if not (len(self.layout.benches) or len(self.layout.trees)) or len(nodes) < 2:
             return super().drive(nodes)
         for a, c in zip(nodes[:-1], nodes[1:]):  # the whole path is checked before any leg is driven
-            if c not in self.graph.indices[self.graph.indptr[a]: self.graph.indptr[a + 1]]:
+            if c not in self.graph.indices[self.graph.indptr[a] : self.graph.indptr[a + 1]]:
                 return super().drive(nodes)  # World.drive refuses it with its own message
         all_coll = self._coll  # the benches, then the hidden obstacles an experiment placed
         all_circ = self._circ  # the trees, then the visible obstacles an experiment placed
@@ -183,8 +206,9 @@ class AldrichWorld(World):
             self._coll, self._circ = all_coll, all_circ
         return res
 
-    def calibrate(self, n_drives: int = 40, rng: np.random.Generator | None = None,
-                  steps: tuple[int, int] = (3, 5)) -> dict:
+    def calibrate(
+        self, n_drives: int = 40, rng: np.random.Generator | None = None, steps: tuple[int, int] = (3, 5)
+    ) -> dict:
         """Drive the calibration routes as the park does, then use the twin's band.
 
         The drives happen (they advance the clock and the generator exactly as in

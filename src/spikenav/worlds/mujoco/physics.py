@@ -53,13 +53,29 @@ def hfield_shape_for(config: WorldConfig) -> tuple[int, int]:
     if nx * ny > MAX_HFIELD_CELLS:
         raise WorldConfigError(
             f"a {ny} x {nx} heightfield ({ny * nx:,} samples, {ny * nx * 40 / 2**30:.1f} GiB with MuJoCo's copies) "
-            f"is more than the {MAX_HFIELD_CELLS:,} this machine's memory allows; use a coarser terrain_res_m or a smaller grid")
+            f"is more than the {MAX_HFIELD_CELLS:,} this machine's memory allows; use a coarser terrain_res_m or a smaller grid"
+        )
     return ny, nx
 
 
 @njit(cache=True)
-def _wheel_setup(S, tg, xpos, bodies, geoms, dofs, friction, rr_torque, stall, no_load, min_frac, qvel,
-                 geom_friction, dof_frictionloss, forcerange):
+def _wheel_setup(
+    S,
+    tg,
+    xpos,
+    bodies,
+    geoms,
+    dofs,
+    friction,
+    rr_torque,
+    stall,
+    no_load,
+    min_frac,
+    qvel,
+    geom_friction,
+    dof_frictionloss,
+    forcerange,
+):
     """Friction and rolling resistance of the surface under each wheel; the motors' torque limits."""
     ny, nx = S.shape
     for k in range(bodies.shape[0]):
@@ -87,8 +103,12 @@ def _people_init(n, road_cum, lo, hi, lateral, rng) -> np.ndarray:
     L = road_cum[-1]
     p = np.zeros((n, 4))
     for k in range(n):
-        p[k] = (rng.random() * L, (2 * rng.random() - 1) * lateral, lo + (hi - lo) * rng.random(),
-                1.0 if rng.random() < 0.5 else -1.0)
+        p[k] = (
+            rng.random() * L,
+            (2 * rng.random() - 1) * lateral,
+            lo + (hi - lo) * rng.random(),
+            1.0 if rng.random() < 0.5 else -1.0,
+        )
     return p
 
 
@@ -122,8 +142,20 @@ class Physics:
         Publish scans.
     """
 
-    def __init__(self, config: WorldConfig, frame, layout, rng, obstacles=(), closed_edges=(), closed_nodes=(),
-                 node_xy=None, lidar: bool = True, jackal: Jackal | None = None, friction=None):
+    def __init__(
+        self,
+        config: WorldConfig,
+        frame,
+        layout,
+        rng,
+        obstacles=(),
+        closed_edges=(),
+        closed_nodes=(),
+        node_xy=None,
+        lidar: bool = True,
+        jackal: Jackal | None = None,
+        friction=None,
+    ):
         mujoco = import_mujoco()
         self.mj = mujoco
         self.c, self.layout, self.jackal = config, layout, jackal or Jackal()
@@ -133,6 +165,7 @@ class Physics:
         hmin, hmax = float(H.min()), float(H.max())
         ez = max(hmax - hmin, 1e-3)
         rx, ry = 0.5 * (nx - 1) * res, 0.5 * (ny - 1) * res
+
         def z(xy):
             return heights_at(H, tg, xy)
 
@@ -146,7 +179,9 @@ class Physics:
             centre = frame.to_xy([r, cc])
             t = math.radians(ang)
             axis = frame.to_xy([r + math.sin(t), cc + math.cos(t)]) - centre
-            box_list.append((*centre, 0.5 * config.bench_length_m, 0.5 * config.bench_depth_m, math.atan2(axis[1], axis[0])))
+            box_list.append(
+                (*centre, 0.5 * config.bench_length_m, 0.5 * config.bench_depth_m, math.atan2(axis[1], axis[0]))
+            )
         for x, y, rad, vis in obstacles:
             if not vis:
                 box_list.append((x, y, rad, rad, 0.0))
@@ -161,15 +196,34 @@ class Physics:
             box_list.append((*node_xy[n], half, half, 0.0))
         boxes = np.asarray(box_list, float).reshape(-1, 5)
         tree_rows = np.column_stack([trees[:, :2], z(trees[:, :2]) if len(trees) else np.zeros(0), trees[:, 2]])
-        box_rows = np.column_stack([boxes[:, :2], z(boxes[:, :2]) if len(boxes) else np.zeros(0), boxes[:, 2:4],
-                                    np.full(len(boxes), LOW_BOX_HEIGHT_M), boxes[:, 4], np.zeros(len(boxes))])
+        box_rows = np.column_stack(
+            [
+                boxes[:, :2],
+                z(boxes[:, :2]) if len(boxes) else np.zeros(0),
+                boxes[:, 2:4],
+                np.full(len(boxes), LOW_BOX_HEIGHT_M),
+                boxes[:, 4],
+                np.zeros(len(boxes)),
+            ]
+        )
         # footprints of the static obstacles (x, y, bounding radius), to put the robot down beside them
-        self._footprints = np.vstack([tree_rows[:, [0, 1, 3]].reshape(-1, 3),
-                                      np.column_stack([box_rows[:, :2], np.hypot(box_rows[:, 3], box_rows[:, 4])]).reshape(-1, 3)])
+        self._footprints = np.vstack(
+            [
+                tree_rows[:, [0, 1, 3]].reshape(-1, 3),
+                np.column_stack([box_rows[:, :2], np.hypot(box_rows[:, 3], box_rows[:, 4])]).reshape(-1, 3),
+            ]
+        )
         self.n_people = int(config.n_pedestrians)
-        xml = scene_xml(self.jackal, hfield_shape=(ny, nx), hfield_size=(rx, ry, ez, 1.0),
-                        hfield_pos=(float(tg[0]) + rx, float(tg[1]) + ry, hmin), trees=tree_rows, boxes=box_rows,
-                        n_people=self.n_people, lidar_height_m=config.lidar_height_m)
+        xml = scene_xml(
+            self.jackal,
+            hfield_shape=(ny, nx),
+            hfield_size=(rx, ry, ez, 1.0),
+            hfield_pos=(float(tg[0]) + rx, float(tg[1]) + ry, hmin),
+            trees=tree_rows,
+            boxes=box_rows,
+            n_people=self.n_people,
+            lidar_height_m=config.lidar_height_m,
+        )
         self.xml = xml
         m = mujoco.MjModel.from_xml_string(xml)
         m.hfield_data[:] = ((H - hmin) / ez).astype(np.float32).ravel()
@@ -196,7 +250,7 @@ class Physics:
     # ------------------------------------------------------------------ robot
     def pose(self) -> tuple[float, float, float]:
         """True (x, y, heading)."""
-        q = self.d.qpos[self._free:self._free + 7]
+        q = self.d.qpos[self._free : self._free + 7]
         w, x, y, z = q[3:7]
         return float(q[0]), float(q[1]), math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
@@ -211,8 +265,11 @@ class Physics:
         H, tg = self.layout.heights, self.layout.tg
         a, b = 0.5 * self.jackal.wheelbase_m, 0.5 * self.jackal.track_m
         c, s = math.cos(psi), math.sin(psi)
-        hf, hb, hl, hr, h0 = heights_at(H, tg, [(x + c * a, y + s * a), (x - c * a, y - s * a), (x - s * b, y + c * b),
-                                                 (x + s * b, y - c * b), (x, y)])
+        hf, hb, hl, hr, h0 = heights_at(
+            H,
+            tg,
+            [(x + c * a, y + s * a), (x - c * a, y - s * a), (x - s * b, y + c * b), (x + s * b, y - c * b), (x, y)],
+        )
         pitch = -math.atan2(hf - hb, 2 * a)  # MuJoCo: rotation about +y, nose-down positive
         roll = math.atan2(hl - hr, 2 * b)
         quat = np.zeros(4)
@@ -221,8 +278,8 @@ class Physics:
         d.qvel[:] = 0.0
         d.qacc_warmstart[:] = 0.0
         d.ctrl[:] = 0.0
-        d.qpos[self._free:self._free + 3] = (x, y, h0 + self.jackal.wheel_radius_m + 0.01)
-        d.qpos[self._free + 3:self._free + 7] = quat
+        d.qpos[self._free : self._free + 3] = (x, y, h0 + self.jackal.wheel_radius_m + 0.01)
+        d.qpos[self._free + 3 : self._free + 7] = quat
         mj.mj_forward(m, d)
         mj.mj_step(m, d, int(round(SETTLE_S / m.opt.timestep)))
         self.tick = 0
@@ -272,8 +329,17 @@ class Physics:
         return self.d.mocap_pos[self._people_mocap, :2].copy()
 
     def _move_people(self, dt: float) -> None:
-        _people_step(self.peds, self.layout.road, self.layout.road_cum, dt, self.layout.heights, self.layout.tg,
-                     self.d.mocap_pos, self._people_mocap, np.empty((self.peds.shape[0], 2)))
+        _people_step(
+            self.peds,
+            self.layout.road,
+            self.layout.road_cum,
+            dt,
+            self.layout.heights,
+            self.layout.tg,
+            self.d.mocap_pos,
+            self._people_mocap,
+            np.empty((self.peds.shape[0], 2)),
+        )
 
     def _place_people(self) -> None:
         self._move_people(0.0)
@@ -302,9 +368,23 @@ class Physics:
         wl = min(max((v - w * half) / j.wheel_radius_m, -top), top)
         wr = min(max((v + w * half) / j.wheel_radius_m, -top), top)
         d.ctrl[:] = (wl, wl, wr, wr)
-        _wheel_setup(self.layout.surface, self.layout.tg, d.xpos, self._wheel_bodies, self._wheel_geoms,
-                     self._wheel_dofs, self._friction, self._rr_torque, j.stall_torque_Nm, j.no_load_speed,
-                     j.min_torque_fraction, d.qvel, m.geom_friction, m.dof_frictionloss, m.actuator_forcerange)
+        _wheel_setup(
+            self.layout.surface,
+            self.layout.tg,
+            d.xpos,
+            self._wheel_bodies,
+            self._wheel_geoms,
+            self._wheel_dofs,
+            self._friction,
+            self._rr_torque,
+            j.stall_torque_Nm,
+            j.no_load_speed,
+            j.min_torque_fraction,
+            d.qvel,
+            m.geom_friction,
+            m.dof_frictionloss,
+            m.actuator_forcerange,
+        )
         # the drivers' current readings average the torque over the tick
         mot, brk = self.tau_motoring, self.tau_braking
         mot[:] = 0.0
@@ -322,8 +402,13 @@ class Physics:
         sig = mj.mjtState.mjSTATE_INTEGRATION
         buf = np.zeros(mj.mj_stateSize(self.m, sig))
         mj.mj_getState(self.m, self.d, buf, sig)
-        return {"integration": buf.tolist(), "people": self.peds.tolist(), "gps_err": self.sensors.gps_err.tolist(),
-                "tick": int(self.tick), "tau": [self.tau_motoring.tolist(), self.tau_braking.tolist()]}
+        return {
+            "integration": buf.tolist(),
+            "people": self.peds.tolist(),
+            "gps_err": self.sensors.gps_err.tolist(),
+            "tick": int(self.tick),
+            "tau": [self.tau_motoring.tolist(), self.tau_braking.tolist()],
+        }
 
     def load_state(self, st: dict) -> None:
         mj = self.mj

@@ -17,8 +17,10 @@ import numpy as np
 
 from spikenav.worlds.park.config import WorldError
 
-_PROBE = ("import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/></worldbody></mujoco>');"
-          "r = mujoco.Renderer(m, 8, 8); d = mujoco.MjData(m); mujoco.mj_forward(m, d); r.update_scene(d); r.render()")
+_PROBE = (
+    "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/></worldbody></mujoco>');"
+    "r = mujoco.Renderer(m, 8, 8); d = mujoco.MjData(m); mujoco.mj_forward(m, d); r.update_scene(d); r.render()"
+)
 
 
 class RenderUnavailableError(WorldError):
@@ -45,8 +47,9 @@ def gl_available(backend: str | None = None) -> str | None:
     return None
 
 
-def render_clip(world, nodes, out: str | Path, width: int = 320, height: int = 240, every: int = 2,
-                max_frames: int = 300) -> dict:
+def render_clip(
+    world, nodes, out: str | Path, width: int = 320, height: int = 240, every: int = 2, max_frames: int = 300
+) -> dict:
     """Drive ``nodes`` on a MuJoCo world and write what a camera behind the robot sees as a GIF.
 
     Parameters
@@ -83,8 +86,10 @@ def render_clip(world, nodes, out: str | Path, width: int = 320, height: int = 2
     phys = world.physics
     mj = phys.mj
     if os.environ.get("MUJOCO_GL") not in ("egl", "osmesa"):
-        raise RenderUnavailableError("rendering needs an offscreen GL: set MUJOCO_GL=egl (libegl1) or "
-                                     "MUJOCO_GL=osmesa (libosmesa6) before starting")
+        raise RenderUnavailableError(
+            "rendering needs an offscreen GL: set MUJOCO_GL=egl (libegl1) or "
+            "MUJOCO_GL=osmesa (libosmesa6) before starting"
+        )
     try:
         renderer = mj.Renderer(phys.m, int(height), int(width))
     except Exception as exc:

@@ -14,8 +14,14 @@ from spikenav.worlds.park.config import GRASS, WorldConfig
 from spikenav.worlds.park.terrain import GridFrame, Layout
 
 
-def ramp_layout(slope_deg: float = 0.0, surface: int = GRASS, length_m: float = 40.0, width_m: float = 12.0,
-                res: float = 0.25, trees=()) -> Layout:
+def ramp_layout(
+    slope_deg: float = 0.0,
+    surface: int = GRASS,
+    length_m: float = 40.0,
+    width_m: float = 12.0,
+    res: float = 0.25,
+    trees=(),
+) -> Layout:
     """Terrain rising along +x at ``slope_deg`` (0: flat), from x = 0, y in [-width/2, width/2]."""
     xs = np.arange(0.0, length_m + 1e-9, res)
     ys = np.arange(-width_m / 2, width_m / 2 + 1e-9, res)
@@ -23,8 +29,15 @@ def ramp_layout(slope_deg: float = 0.0, surface: int = GRASS, length_m: float = 
     heights = np.ascontiguousarray(math.tan(math.radians(slope_deg)) * gx)
     surf = np.full(heights.shape, surface, dtype=np.uint8)
     road = np.array([[0.0, 0.0], [length_m, 0.0]])
-    return Layout(heights, surf, np.array([0.0, -width_m / 2, 1.0 / res]),
-                  np.asarray(trees, float).reshape(-1, 3), np.zeros((0, 3)), road, np.array([0.0, length_m]))
+    return Layout(
+        heights,
+        surf,
+        np.array([0.0, -width_m / 2, 1.0 / res]),
+        np.asarray(trees, float).reshape(-1, 3),
+        np.zeros((0, 3)),
+        road,
+        np.array([0.0, length_m]),
+    )
 
 
 def physics(layout: Layout, seed: int = 0, obstacles=(), **overrides):
@@ -32,8 +45,14 @@ def physics(layout: Layout, seed: int = 0, obstacles=(), **overrides):
     from spikenav.worlds.mujoco.physics import Physics
 
     cfg = WorldConfig.from_overrides(**{"n_pedestrians": 0, "benches": (), **overrides})
-    return Physics(cfg, GridFrame(cfg.spacing_m, cfg.rotation_deg), layout, np.random.default_rng(seed),
-                   obstacles=obstacles, node_xy=np.zeros((0, 2)))
+    return Physics(
+        cfg,
+        GridFrame(cfg.spacing_m, cfg.rotation_deg),
+        layout,
+        np.random.default_rng(seed),
+        obstacles=obstacles,
+        node_xy=np.zeros((0, 2)),
+    )
 
 
 def drive_open_loop(phys, v: float, w: float, seconds: float, start=(4.0, 0.0), settle_s: float = 2.0) -> dict:
@@ -50,8 +69,14 @@ def drive_open_loop(phys, v: float, w: float, seconds: float, start=(4.0, 0.0), 
             yaw.append(imu.angular_velocity[2])
         phys.act(v, w, dt)
     sides = np.asarray(cur)
-    return {"left": float(sides[:, 0].mean()), "right": float(sides[:, 1].mean()), "min": float(sides.min(axis=1).mean()),
-            "speed": float(np.mean(speed)), "yaw_rate": float(np.mean(yaw)), "pose": phys.pose()}
+    return {
+        "left": float(sides[:, 0].mean()),
+        "right": float(sides[:, 1].mean()),
+        "min": float(sides.min(axis=1).mean()),
+        "speed": float(np.mean(speed)),
+        "yaw_rate": float(np.mean(yaw)),
+        "pose": phys.pose(),
+    }
 
 
 def main() -> None:
@@ -61,7 +86,10 @@ def main() -> None:
     print("| scene | command (v m/s, w rad/s) | left / right current (A) | speed (m/s) | yaw rate (rad/s) |")
     print("| --- | --- | --- | --- | --- |")
     rows = [(f"paved, {s} deg climb", s, PAVED, 0.5, 0.0) for s in (0, 10, 20, 30)]
-    rows += [("grass, flat", 0, GRASS, v, w) for v, w in ((0.25, 0.0), (0.5, 0.0), (1.0, 0.0), (2.0, 0.0), (0.5, 0.5), (0.0, 0.5))]
+    rows += [
+        ("grass, flat", 0, GRASS, v, w)
+        for v, w in ((0.25, 0.0), (0.5, 0.0), (1.0, 0.0), (2.0, 0.0), (0.5, 0.5), (0.0, 0.5))
+    ]
     for label, slope, surf, v, w in rows:
         r = drive_open_loop(physics(ramp_layout(slope, surf)), v, w, 8.0)
         print(f"| {label} | {v}, {w} | {r['left']:.2f} / {r['right']:.2f} | {r['speed']:.3f} | {r['yaw_rate']:.2f} |")

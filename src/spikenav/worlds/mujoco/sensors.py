@@ -79,7 +79,9 @@ def _height(H, tg, x, y):
     j = min(max(int(math.floor(fy)), 0), ny - 2)
     tx = min(max(fx - i, 0.0), 1.0)
     ty = min(max(fy - j, 0.0), 1.0)
-    return (H[j, i] * (1.0 - tx) + H[j, i + 1] * tx) * (1.0 - ty) + (H[j + 1, i] * (1.0 - tx) + H[j + 1, i + 1] * tx) * ty
+    return (H[j, i] * (1.0 - tx) + H[j, i + 1] * tx) * (1.0 - ty) + (
+        H[j + 1, i] * (1.0 - tx) + H[j + 1, i + 1] * tx
+    ) * ty
 
 
 _BLOCK = 8  # samples per side of a block of the max-pooled height grid
@@ -92,7 +94,7 @@ def block_max(H) -> np.ndarray:
     out = np.empty((by, bx))
     for j in range(by):
         for i in range(bx):
-            out[j, i] = H[j * _BLOCK:(j + 1) * _BLOCK + 1, i * _BLOCK:(i + 1) * _BLOCK + 1].max()
+            out[j, i] = H[j * _BLOCK : (j + 1) * _BLOCK + 1, i * _BLOCK : (i + 1) * _BLOCK + 1].max()
     return out
 
 
@@ -168,8 +170,18 @@ class Sensors:
     rng : numpy.random.Generator
     """
 
-    def __init__(self, model, data, jackal: Jackal, config, heights, tg, rng, range_max_m: float = 10.0,
-                 rays_on_heightfield: bool = False):
+    def __init__(
+        self,
+        model,
+        data,
+        jackal: Jackal,
+        config,
+        heights,
+        tg,
+        rng,
+        range_max_m: float = 10.0,
+        rays_on_heightfield: bool = False,
+    ):
         import mujoco
 
         self._mj = mujoco
@@ -209,7 +221,9 @@ class Sensors:
         gg = model.geom_group
         self._obs_geoms = np.flatnonzero(self._groups[gg] > 0).astype(np.int64)
         self._obs_rbound = np.asarray(model.geom_rbound[self._obs_geoms], float)
-        self._dofs = [int(model.jnt_dofadr[model.joint(n).id]) for n in ("front_left", "rear_left", "front_right", "rear_right")]
+        self._dofs = [
+            int(model.jnt_dofadr[model.joint(n).id]) for n in ("front_left", "rear_left", "front_right", "rear_right")
+        ]
 
     def reset_gps(self) -> None:
         """Draw a fresh GPS error (after a reset)."""
@@ -226,23 +240,29 @@ class Sensors:
         i0, kt, rf = j.no_load_current_A, j.torque_per_A, j.regen_fraction
         left = i0 + (tau_motoring[0] + tau_motoring[1] + rf * (tau_braking[0] + tau_braking[1])) / kt
         right = i0 + (tau_motoring[2] + tau_motoring[3] + rf * (tau_braking[2] + tau_braking[3])) / kt
-        return DriveFeedback(float(self.d.time), (float(left), float(right)),
-                             (0.5 * float(q[dofs[0]] + q[dofs[1]]), 0.5 * float(q[dofs[2]] + q[dofs[3]])))
+        return DriveFeedback(
+            float(self.d.time),
+            (float(left), float(right)),
+            (0.5 * float(q[dofs[0]] + q[dofs[1]]), 0.5 * float(q[dofs[2]] + q[dofs[3]])),
+        )
 
     def imu(self) -> Imu:
         """Body orientation, rates and acceleration with white noise (heading sd, tilt sd of the config)."""
         s, a, c = self._sadr, self.d.sensordata, self.c
         n = self.rng.normal(size=9)
-        q = a[s["imu_quat"]:s["imu_quat"] + 4]
+        q = a[s["imu_quat"] : s["imu_quat"] + 4]
         roll, pitch, yaw = quat_to_rpy(q)
         roll += c.imu_tilt_sd_rad * n[0]
         pitch += c.imu_tilt_sd_rad * n[1]
         yaw += c.imu_heading_sd_rad * n[2]
-        g = a[s["imu_gyro"]:s["imu_gyro"] + 3]
-        ac = a[s["imu_acc"]:s["imu_acc"] + 3]
-        return Imu(float(self.d.time), tuple(rpy_to_quat(roll, pitch, yaw).tolist()),
-                   (float(g[0] + 0.005 * n[3]), float(g[1] + 0.005 * n[4]), float(g[2] + 0.005 * n[5])),
-                   (float(ac[0] + 0.05 * n[6]), float(ac[1] + 0.05 * n[7]), float(ac[2] + 0.05 * n[8])))
+        g = a[s["imu_gyro"] : s["imu_gyro"] + 3]
+        ac = a[s["imu_acc"] : s["imu_acc"] + 3]
+        return Imu(
+            float(self.d.time),
+            tuple(rpy_to_quat(roll, pitch, yaw).tolist()),
+            (float(g[0] + 0.005 * n[3]), float(g[1] + 0.005 * n[4]), float(g[2] + 0.005 * n[5])),
+            (float(ac[0] + 0.05 * n[6]), float(ac[1] + 0.05 * n[7]), float(ac[2] + 0.05 * n[8])),
+        )
 
     def gps(self, dt_since_last: float) -> NavSatFix:
         """Body position plus the wandering error and white noise."""
@@ -251,10 +271,13 @@ class Sensors:
         q = c.gps_sigma_m * math.sqrt(1.0 - ph * ph)
         n = rng.normal(size=4)
         self.gps_err = self.gps_err * ph + q * n[:2]
-        p = self.d.sensordata[self._sadr["pos"]:self._sadr["pos"] + 2]
+        p = self.d.sensordata[self._sadr["pos"] : self._sadr["pos"] + 2]
         # the receiver reports millimetres, as in every world (robot.units.fix_mm)
-        return NavSatFix(float(self.d.time), float(fix_mm(p[0] + self.gps_err[0] + c.gps_white_m * n[2])),
-                         float(fix_mm(p[1] + self.gps_err[1] + c.gps_white_m * n[3])))
+        return NavSatFix(
+            float(self.d.time),
+            float(fix_mm(p[0] + self.gps_err[0] + c.gps_white_m * n[2])),
+            float(fix_mm(p[1] + self.gps_err[1] + c.gps_white_m * n[3])),
+        )
 
     def scan(self) -> LaserScan:
         """One 270 deg scan: obstacle rays by ``mj_multiRay``, ground returns from the terrain function.
@@ -269,8 +292,20 @@ class Sensors:
         np.matmul(self._local, R.T, out=self._vec)
         n = len(self._dist)
         if self.rays_on_heightfield or _any_within(d.geom_xpos, self._obs_geoms, self._obs_rbound, p, self.range_max):
-            self._mj.mj_multiRay(self.m, d, p, self._vec.reshape(-1), self._groups, 1, self._base, self._gid,
-                                 self._dist, None, n, self.range_max)
+            self._mj.mj_multiRay(
+                self.m,
+                d,
+                p,
+                self._vec.reshape(-1),
+                self._groups,
+                1,
+                self._base,
+                self._gid,
+                self._dist,
+                None,
+                n,
+                self.range_max,
+            )
         else:
             self._dist[:] = -1.0
         if self.rays_on_heightfield:
@@ -318,5 +353,11 @@ def rpy_to_quat(roll: float, pitch: float, yaw: float) -> np.ndarray:
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)
     cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return np.array([cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-                     cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy])
+    return np.array(
+        [
+            cr * cp * cy + sr * sp * sy,
+            sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy,
+            cr * cp * sy - sr * sp * cy,
+        ]
+    )

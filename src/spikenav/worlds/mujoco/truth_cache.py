@@ -54,8 +54,11 @@ def truth_key(world) -> str:
     """Hex key of everything the world's truth depends on."""
     import mujoco
 
-    scenario = {"closed_edges": sorted(world._closed_edges), "closed_nodes": sorted(world._closed_nodes),
-                "obstacles": [list(o) for o in world._obstacles]}
+    scenario = {
+        "closed_edges": sorted(world._closed_edges),
+        "closed_nodes": sorted(world._closed_nodes),
+        "obstacles": [list(o) for o in world._obstacles],
+    }
     h = hashlib.sha256()  # the built world itself: a twin's map data are not in its config
     for arr in (world._node_xy, world.layout.heights, world.layout.surface, world._friction_table()):
         if arr is None:  # the park's own surfaces (an object array's bytes would be an address)
@@ -64,9 +67,19 @@ def truth_key(world) -> str:
         a = np.ascontiguousarray(arr, dtype=np.float64)
         h.update(str((a.dtype, a.shape)).encode())
         h.update(a.tobytes())
-    spec = {"format": _FORMAT, "layout": h.hexdigest(), "name": world.name, "class": type(world).__name__, "seed": world.seed,
-            "config": asdict(world.config), "scenario": scenario, "lidar": world._lidar_on,
-            "robot": asdict(world.robot_config), "mujoco": mujoco.__version__, "code": _code_hash()}
+    spec = {
+        "format": _FORMAT,
+        "layout": h.hexdigest(),
+        "name": world.name,
+        "class": type(world).__name__,
+        "seed": world.seed,
+        "config": asdict(world.config),
+        "scenario": scenario,
+        "lidar": world._lidar_on,
+        "robot": asdict(world.robot_config),
+        "mujoco": mujoco.__version__,
+        "code": _code_hash(),
+    }
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:32]
 
 

@@ -101,13 +101,22 @@ def _vehicle_xml(j: Jackal, lidar_height_m: float) -> str:
       <site name="imu" pos="0 0 0"/>
       <camera name="chase" pos="-2.4 0 1.1" xyaxes="0 -1 0 0.34 0 0.94" fovy="60"/>
       <site name="lidar" pos="0.12 0 {lidar_height_m - j.wheel_radius_m}"/>
-      {''.join(wheels)}
+      {"".join(wheels)}
     </body>"""
 
 
-def scene_xml(j: Jackal, *, hfield_shape: tuple[int, int], hfield_size: tuple[float, float, float, float],
-              hfield_pos: tuple[float, float, float], trees: np.ndarray, boxes: np.ndarray, n_people: int,
-              lidar_height_m: float, timestep_s: float = 0.005) -> str:
+def scene_xml(
+    j: Jackal,
+    *,
+    hfield_shape: tuple[int, int],
+    hfield_size: tuple[float, float, float, float],
+    hfield_pos: tuple[float, float, float],
+    trees: np.ndarray,
+    boxes: np.ndarray,
+    n_people: int,
+    lidar_height_m: float,
+    timestep_s: float = 0.005,
+) -> str:
     """The whole scene as MJCF.
 
     Parameters
@@ -136,22 +145,32 @@ def scene_xml(j: Jackal, *, hfield_shape: tuple[int, int], hfield_size: tuple[fl
     px, py, pz = hfield_pos
     statics = []
     for k, (x, y, zg, r) in enumerate(np.asarray(trees, float).reshape(-1, 4)):
-        statics.append(f'<geom name="tree{k}" type="cylinder" size="{r} 1.5" pos="{x} {y} {zg + 1.4}" '
-                       f'group="{G_STATIC}" rgba="0.4 0.25 0.1 1" contype="2" conaffinity="1"/>')
+        statics.append(
+            f'<geom name="tree{k}" type="cylinder" size="{r} 1.5" pos="{x} {y} {zg + 1.4}" '
+            f'group="{G_STATIC}" rgba="0.4 0.25 0.1 1" contype="2" conaffinity="1"/>'
+        )
     for k, (x, y, zg, hl, hd, h, yaw, _vis) in enumerate(np.asarray(boxes, float).reshape(-1, 8)):
-        statics.append(f'<geom name="box{k}" type="box" size="{hl} {hd} {0.5 * h + 0.1}" '
-                       f'pos="{x} {y} {zg + 0.5 * h - 0.1}" euler="0 0 {yaw}" group="{G_STATIC}" '
-                       f'rgba="0.5 0.5 0.55 1" contype="2" conaffinity="1"/>')
+        statics.append(
+            f'<geom name="box{k}" type="box" size="{hl} {hd} {0.5 * h + 0.1}" '
+            f'pos="{x} {y} {zg + 0.5 * h - 0.1}" euler="0 0 {yaw}" group="{G_STATIC}" '
+            f'rgba="0.5 0.5 0.55 1" contype="2" conaffinity="1"/>'
+        )
     people = []
     for k in range(int(n_people)):
-        people.append(f'<body name="person{k}" mocap="true" pos="0 0 -10"><geom name="person{k}" type="cylinder" '
-                      f'size="0.25 0.85" group="{G_PEOPLE}" contype="0" conaffinity="0" rgba="0.2 0.3 0.8 1"/></body>')
+        people.append(
+            f'<body name="person{k}" mocap="true" pos="0 0 -10"><geom name="person{k}" type="cylinder" '
+            f'size="0.25 0.85" group="{G_PEOPLE}" contype="0" conaffinity="0" rgba="0.2 0.3 0.8 1"/></body>'
+        )
     r = j.wheel_radius_m
     actuators = "".join(
         f'<velocity name="{n}" joint="{n}" kv="{j.speed_gain}" ctrlrange="{-j.max_wheel_speed} {j.max_wheel_speed}" '
-        f'forcerange="{-j.stall_torque_Nm} {j.stall_torque_Nm}"/>' for n in WHEELS)
-    sensors = ('<framequat name="imu_quat" objtype="site" objname="imu"/><gyro name="imu_gyro" site="imu"/>'
-               '<accelerometer name="imu_acc" site="imu"/><framepos name="pos" objtype="site" objname="imu"/>')
+        f'forcerange="{-j.stall_torque_Nm} {j.stall_torque_Nm}"/>'
+        for n in WHEELS
+    )
+    sensors = (
+        '<framequat name="imu_quat" objtype="site" objname="imu"/><gyro name="imu_gyro" site="imu"/>'
+        '<accelerometer name="imu_acc" site="imu"/><framepos name="pos" objtype="site" objname="imu"/>'
+    )
     return f"""<mujoco model="spikenav_jackal">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{timestep_s}" integrator="implicitfast" cone="pyramidal" iterations="8" ls_iterations="8">
@@ -173,8 +192,8 @@ def scene_xml(j: Jackal, *, hfield_shape: tuple[int, int], hfield_size: tuple[fl
   <worldbody>
     <geom name="ground" type="hfield" hfield="terrain" pos="{px} {py} {pz}" friction="0.01 0 0" condim="3"
           group="{G_GROUND}" contype="1" conaffinity="1" material="lawn"/>
-    {''.join(statics)}
-    {''.join(people)}
+    {"".join(statics)}
+    {"".join(people)}
     {_vehicle_xml(j, lidar_height_m)}
   </worldbody>
   <actuator>{actuators}</actuator>

@@ -91,8 +91,14 @@ class MujocoWorld(World):
         Cast the LiDAR scan (False: no scan, nothing in view; for speed comparisons).
     """
 
-    def __init__(self, config: WorldConfig, seed: int = 0, name: str = "mujoco", faults: SensorFaults | None = None,
-                 lidar: bool = True):
+    def __init__(
+        self,
+        config: WorldConfig,
+        seed: int = 0,
+        name: str = "mujoco",
+        faults: SensorFaults | None = None,
+        lidar: bool = True,
+    ):
         _refuse_faults(faults)
         if not isinstance(config, WorldConfig):
             raise WorldConfigError(f"config must be a WorldConfig, got {type(config).__name__}")
@@ -100,8 +106,14 @@ class MujocoWorld(World):
         rng = np.random.default_rng(int(seed))
         frame = GridFrame(config.spacing_m, config.rotation_deg)
         layout = build_layout(config, frame, rng)
-        graph = WaypointGraph.grid(config.rows, config.cols, config.spacing_m, removed=config.removed_cells(),
-                                   origin=(config.origin[0], config.origin[1]), rotation_deg=config.rotation_deg)
+        graph = WaypointGraph.grid(
+            config.rows,
+            config.cols,
+            config.spacing_m,
+            removed=config.removed_cells(),
+            origin=(config.origin[0], config.origin[1]),
+            rotation_deg=config.rotation_deg,
+        )
         self._setup(config, seed, name, rng, frame, layout, graph, lidar)
 
     def _setup(self, config, seed, name, rng, frame, layout, graph, lidar) -> None:
@@ -146,9 +158,18 @@ class MujocoWorld(World):
         return None
 
     def _physics(self, rng) -> Physics:
-        return Physics(self.config, self.frame, self.layout, rng, obstacles=self._obstacles,
-                       closed_edges=self._closed_edges, closed_nodes=self._closed_nodes, node_xy=self._node_xy,
-                       lidar=self._lidar_on, friction=self._friction_table())
+        return Physics(
+            self.config,
+            self.frame,
+            self.layout,
+            rng,
+            obstacles=self._obstacles,
+            closed_edges=self._closed_edges,
+            closed_nodes=self._closed_nodes,
+            node_xy=self._node_xy,
+            lidar=self._lidar_on,
+            friction=self._friction_table(),
+        )
 
     def close_edge(self, i: int, j: int, both: bool = True) -> None:
         """Put a low barrier across the middle of the leg ``i -> j`` (blocks both ways).
@@ -280,8 +301,7 @@ class MujocoWorld(World):
                     phys.init_people(trng)
                     self._put_down(phys, robot)
                     v = drive_path(ticks, robot, [int(a), int(b)], self._node_xy).visits[0]
-                    result[e, k] = (v.current_mean_A, v.obstacle_fraction, v.slope_mean_rad,
-                                    0.0 if v.reached else 1.0)
+                    result[e, k] = (v.current_mean_A, v.obstacle_fraction, v.slope_mean_rad, 0.0 if v.reached else 1.0)
                 update()
         m = result.mean(axis=1)
         return {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
@@ -290,8 +310,12 @@ class MujocoWorld(World):
     def state_dict(self) -> dict:
         d = super().state_dict()
         r = self.robot
-        d["mujoco"] = {"version": _STATE_VERSION, "clock": self._clock, "physics": self.physics.state(),
-                       "robot": {"R": r.R.tolist(), "L": r.L.tolist(), "hc": r.hc.tolist()}}
+        d["mujoco"] = {
+            "version": _STATE_VERSION,
+            "clock": self._clock,
+            "physics": self.physics.state(),
+            "robot": {"R": r.R.tolist(), "L": r.L.tolist(), "hc": r.hc.tolist()},
+        }
         return d
 
     def load_state_dict(self, d: dict) -> None:
@@ -328,8 +352,16 @@ class MujocoAldrichWorld(MujocoWorld):
 
     def __init__(self, spec, config: WorldConfig, seed: int = 0, name: str = "mujoco-aldrich", lidar: bool = True):
         self.spec = spec
-        self._setup(config, seed, name, np.random.default_rng(int(seed)), spec.frame, twin_layout(spec, config),
-                    spec.graph, lidar)
+        self._setup(
+            config,
+            seed,
+            name,
+            np.random.default_rng(int(seed)),
+            spec.frame,
+            twin_layout(spec, config),
+            spec.graph,
+            lidar,
+        )
 
     def _friction_table(self):
         crr = np.asarray(self.spec.cell_crr, float)

@@ -41,8 +41,9 @@ class CalibrationMixin:
 
     _calibration: dict[str, Calibration] | None
 
-    def calibrate(self: ParkHost, n_drives: int = 40, rng: np.random.Generator | None = None,
-                  steps: tuple[int, int] = (3, 5)) -> dict[str, Calibration]:
+    def calibrate(
+        self: ParkHost, n_drives: int = 40, rng: np.random.Generator | None = None, steps: tuple[int, int] = (3, 5)
+    ) -> dict[str, Calibration]:
         """Drive random short routes and fit the sensor -> cost calibrations (mean +/- 2 sd).
 
         Parameters
@@ -124,11 +125,30 @@ class CalibrationMixin:
             trng = np.random.default_rng([self.seed, 0x7275])
             for e, circ, coll in self._truth_groups():
                 part = np.zeros((len(g.edge_src[e]), reps, 4))
-                truth_kernel(np.ascontiguousarray(self._node_xy[src[e]]), np.ascontiguousarray(self._node_xy[dst[e]]),
-                             np.ascontiguousarray(closed[e]), np.ascontiguousarray(g.edge_length_m[e], dtype=np.float64),
-                             reps, self._P, self._RP, self.layout.heights, self.layout.tg, self.layout.surface,
-                             self._surf, circ, coll, self.layout.road, self.layout.road_cum, self._closed_xy,
-                             int(self.config.n_pedestrians), float(lo), float(hi), self._ped_lateral(), trng, part)
+                truth_kernel(
+                    np.ascontiguousarray(self._node_xy[src[e]]),
+                    np.ascontiguousarray(self._node_xy[dst[e]]),
+                    np.ascontiguousarray(closed[e]),
+                    np.ascontiguousarray(g.edge_length_m[e], dtype=np.float64),
+                    reps,
+                    self._P,
+                    self._RP,
+                    self.layout.heights,
+                    self.layout.tg,
+                    self.layout.surface,
+                    self._surf,
+                    circ,
+                    coll,
+                    self.layout.road,
+                    self.layout.road_cum,
+                    self._closed_xy,
+                    int(self.config.n_pedestrians),
+                    float(lo),
+                    float(hi),
+                    self._ped_lateral(),
+                    trng,
+                    part,
+                )
                 result[e] = part
             m = result.mean(axis=1)
             raw = {"current": m[:, 0], "obstacle": m[:, 1], "slope": m[:, 2], "timeout": m[:, 3]}
@@ -162,8 +182,10 @@ class CalibrationMixin:
         if calibration is None:
             raise WorldError("truth needs a calibration: call world.calibrate() first or pass one")
         raw = self.truth_raw()
-        out = {name: np.asarray(calibration[name].to_cost(raw[name]), dtype=np.float64)
-               for name in ("current", "obstacle", "slope")}
+        out = {
+            name: np.asarray(calibration[name].to_cost(raw[name]), dtype=np.float64)
+            for name in ("current", "obstacle", "slope")
+        }
         out["blocked"] = COST_MIN + (COST_MAX - COST_MIN) * raw["timeout"]
         return out
 

@@ -157,10 +157,28 @@ class WorldConfig:
                 raise WorldConfigError(f"bad WorldConfig: {msg}")
 
         need(int(self.rows) >= 2 and int(self.cols) >= 2, f"grid must be at least 2x2, got {self.rows}x{self.cols}")
-        for name in ("spacing_m", "dt_s", "speed_mps", "turn_drive_radps", "turn_inplace_radps", "timeout_s",
-                     "reach_m", "obstacle_range_m", "terrain_res_m", "lidar_step_deg", "robot_radius_m",
-                     "mass_kg", "force_per_A_N", "gps_tau_s", "lidar_height_m", "heading_tol_rad", "gps_gate_m",
-                     "imu_tilt_limit_rad", "imu_heading_gate_rad", "current_limit_A"):
+        for name in (
+            "spacing_m",
+            "dt_s",
+            "speed_mps",
+            "turn_drive_radps",
+            "turn_inplace_radps",
+            "timeout_s",
+            "reach_m",
+            "obstacle_range_m",
+            "terrain_res_m",
+            "lidar_step_deg",
+            "robot_radius_m",
+            "mass_kg",
+            "force_per_A_N",
+            "gps_tau_s",
+            "lidar_height_m",
+            "heading_tol_rad",
+            "gps_gate_m",
+            "imu_tilt_limit_rad",
+            "imu_heading_gate_rad",
+            "current_limit_A",
+        ):
             v = getattr(self, name)
             need(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, f"{name} must be positive, got {v!r}")
         need(0 < self.lidar_fov_deg <= 360, f"lidar_fov_deg must be in (0, 360], got {self.lidar_fov_deg}")
@@ -171,16 +189,20 @@ class WorldConfig:
         need(0 < self.gps_filter_alpha <= 1, "gps_filter_alpha must be in (0, 1]")
         need(int(self.truth_repeats) >= 1, "truth_repeats must be >= 1")
         need(self.timeout_s >= self.dt_s, "timeout_s must be at least one tick")
-        need(min(self.gps_sigma_m, self.gps_white_m, self.lidar_noise_m, self.hill_height_m, self.undulation_m) >= 0,
-             "noise levels and heights must be >= 0")
+        need(
+            min(self.gps_sigma_m, self.gps_white_m, self.lidar_noise_m, self.hill_height_m, self.undulation_m) >= 0,
+            "noise levels and heights must be >= 0",
+        )
         need(len(self.origin) == 2 and -90 <= self.origin[0] <= 90, f"origin must be (lat, lon), got {self.origin!r}")
         lo, hi = self.pedestrian_speed_mps
         need(0 < lo <= hi, f"pedestrian_speed_mps must be 0 < lo <= hi, got {self.pedestrian_speed_mps!r}")
         for z in self.root_zones:
             need(len(z) == 4, f"root zone must be (row0, row1, col0, col1), got {z!r}")
             r0, r1, c0, c1 = z
-            need(0 <= r0 <= r1 < self.rows and 0 <= c0 <= c1 < self.cols,
-                 f"root zone {tuple(z)} is outside the {self.rows}x{self.cols} grid")
+            need(
+                0 <= r0 <= r1 < self.rows and 0 <= c0 <= c1 < self.cols,
+                f"root zone {tuple(z)} is outside the {self.rows}x{self.cols} grid",
+            )
         for name in ("road", "dirt_path"):
             need(len(getattr(self, name)) >= 2, f"{name} needs at least two (row, col) points")
         need(len(self.hill_ridge) == 2, "hill_ridge must be two (row, col) points")

@@ -195,8 +195,14 @@ class SensorFaults:
 PRESETS = {
     "none": {},
     "mild": {k: 0.02 for k in FAULT_KINDS},
-    "harsh": {"gps_dropout": 0.3, "gps_jump": 0.1, "imu_spike": 0.1, "lidar_missing": 0.1, "lidar_zero": 0.1,
-              "current_spike": 0.1},
+    "harsh": {
+        "gps_dropout": 0.3,
+        "gps_jump": 0.1,
+        "imu_spike": 0.1,
+        "lidar_missing": 0.1,
+        "lidar_zero": 0.1,
+        "current_spike": 0.1,
+    },
 }
 
 

@@ -32,7 +32,26 @@ N_STATE_V1 = 14
 S_CRR, S_ROUGH, S_INOISE, S_SPEEDF = range(4)
 
 # ---- tape columns (one row per tick when a leg is recorded, see spikenav.worlds.park.leg)
-(TP_QX, TP_QY, TP_QZ, TP_QW, TP_SCAN, TP_FIX, TP_FX, TP_FY, TP_V, TP_W, TP_IL, TP_IR, TP_ODO, TP_EX, TP_EY,
- TP_PSIM, TP_X, TP_Y, TP_PSI) = range(19)
+(
+    TP_QX,
+    TP_QY,
+    TP_QZ,
+    TP_QW,
+    TP_SCAN,
+    TP_FIX,
+    TP_FX,
+    TP_FY,
+    TP_V,
+    TP_W,
+    TP_IL,
+    TP_IR,
+    TP_ODO,
+    TP_EX,
+    TP_EY,
+    TP_PSIM,
+    TP_X,
+    TP_Y,
+    TP_PSI,
+) = range(19)
 N_TAPE = 19
 SCAN_OK, SCAN_MISSING, SCAN_ZERO = 0, 1, 2

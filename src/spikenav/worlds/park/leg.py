@@ -91,8 +91,35 @@ from spikenav.worlds.park.tick import (
 
 
 @njit(cache=True)
-def run_leg(W, P, R, RP, L, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, coll, peds, road, road_cum,
-            closed_xy, rng, hit, pxy, F, fc, hc, tape, ranges):
+def run_leg(
+    W,
+    P,
+    R,
+    RP,
+    L,
+    tx,
+    ty,
+    leg_closed,
+    leg_len,
+    H,
+    tg,
+    S,
+    surf,
+    circ,
+    coll,
+    peds,
+    road,
+    road_cum,
+    closed_xy,
+    rng,
+    hit,
+    pxy,
+    F,
+    fc,
+    hc,
+    tape,
+    ranges,
+):
     """Drive from the current pose toward waypoint (tx, ty) until the robot reaches it or times out.
 
     ``W`` (world state), ``R`` (robot state) and ``peds`` are updated in place; ``L`` receives
@@ -158,8 +185,30 @@ def run_leg(W, P, R, RP, L, tx, ty, leg_closed, leg_len, H, tg, S, surf, circ, c
 
 
 @njit(cache=True)
-def truth_kernel(src_xy, dst_xy, closed, elen, reps, P, RP, H, tg, S, surf, circ, coll, road, road_cum, closed_xy,
-                 n_peds, ped_lo, ped_hi, ped_lat, rng, result):
+def truth_kernel(
+    src_xy,
+    dst_xy,
+    closed,
+    elen,
+    reps,
+    P,
+    RP,
+    H,
+    tg,
+    S,
+    surf,
+    circ,
+    coll,
+    road,
+    road_cum,
+    closed_xy,
+    n_peds,
+    ped_lo,
+    ped_hi,
+    ped_lat,
+    rng,
+    result,
+):
     """Simulate every edge ``reps`` times from a fresh, aligned start; fill (E, reps, 4) raw measures.
 
     Columns: mean min-current [A], obstacle fraction, mean |pitch|+|roll| [rad], timed out (0/1).
@@ -193,8 +242,35 @@ def truth_kernel(src_xy, dst_xy, closed, elen, reps, P, RP, H, tg, S, surf, circ
                 init_pedestrians(peds, road_cum, ped_lo, ped_hi, ped_lat, rng)
                 for _ in range(20):  # settle positions (pxy) before the first scan
                     move_pedestrians(peds, road, road_cum, P[DT], pxy)
-            status = run_leg(W, P, R, RP, L, dst_xy[e, 0], dst_xy[e, 1], closed[e], elen[e], H, tg, S, surf, circ,
-                             coll, peds, road, road_cum, closed_xy, rng, hit, pxy, no_faults, fc, hc, tape, ranges)
+            status = run_leg(
+                W,
+                P,
+                R,
+                RP,
+                L,
+                dst_xy[e, 0],
+                dst_xy[e, 1],
+                closed[e],
+                elen[e],
+                H,
+                tg,
+                S,
+                surf,
+                circ,
+                coll,
+                peds,
+                road,
+                road_cum,
+                closed_xy,
+                rng,
+                hit,
+                pxy,
+                no_faults,
+                fc,
+                hc,
+                tape,
+                ranges,
+            )
             n = max(L[L_TICKS], 1.0)
             result[e, k, 0] = L[L_CUR] / n
             result[e, k, 1] = L[L_OBS] / n

@@ -109,15 +109,17 @@ class StreamRecorder:
         np.clip(ranges, self._lo, self._hi, out=ranges, where=hit)
         ranges[tp[ok, K.TP_SCAN] == K.SCAN_ZERO] = 0.0
         fix = tp[:, K.TP_FIX] > 0.5
-        self._parts.append({
-            "imu": (t, tp[:, K.TP_QX:K.TP_QW + 1].copy()),
-            "scan": (t[ok], ranges),
-            "fix": (t[fix], tp[fix, K.TP_FX].copy(), tp[fix, K.TP_FY].copy()),
-            "cmd": (t, tp[:, K.TP_V].copy(), tp[:, K.TP_W].copy()),
-            "current": (t, tp[:, K.TP_IL].copy(), tp[:, K.TP_IR].copy()),
-            "odom": (t, tp[:, K.TP_ODO].copy()),
-            "estimate": (t, tp[:, K.TP_EX].copy(), tp[:, K.TP_EY].copy(), tp[:, K.TP_PSIM].copy()),
-        })
+        self._parts.append(
+            {
+                "imu": (t, tp[:, K.TP_QX : K.TP_QW + 1].copy()),
+                "scan": (t[ok], ranges),
+                "fix": (t[fix], tp[fix, K.TP_FX].copy(), tp[fix, K.TP_FY].copy()),
+                "cmd": (t, tp[:, K.TP_V].copy(), tp[:, K.TP_W].copy()),
+                "current": (t, tp[:, K.TP_IL].copy(), tp[:, K.TP_IR].copy()),
+                "odom": (t, tp[:, K.TP_ODO].copy()),
+                "estimate": (t, tp[:, K.TP_EX].copy(), tp[:, K.TP_EY].copy(), tp[:, K.TP_PSIM].copy()),
+            }
+        )
 
     def _cat(self, kind: str, k: int, dtype=np.float64, width: int | None = None):
         arrs = [p[kind][k] for p in self._parts]
@@ -137,13 +139,21 @@ class StreamRecorder:
             scan=ScanStream(t=self._cat("scan", 0, np.int64), ranges=self._cat("scan", 1, np.float32, nb)),
             fix=FixStream(t=self._cat("fix", 0, np.int64), x=self._cat("fix", 1), y=self._cat("fix", 2)),
             cmd=CmdStream(t=self._cat("cmd", 0, np.int64), v=self._cat("cmd", 1), w=self._cat("cmd", 2)),
-            current=CurrentStream(t=self._cat("current", 0, np.int64), left=self._cat("current", 1),
-                                  right=self._cat("current", 2)),
+            current=CurrentStream(
+                t=self._cat("current", 0, np.int64), left=self._cat("current", 1), right=self._cat("current", 2)
+            ),
             odom=OdomStream(t=self._cat("odom", 0, np.int64), v=self._cat("odom", 1)),
-            pose=PoseStream(t=np.asarray(poses[:, 0], np.int64), x=np.asarray(poses[:, 1], float),
-                            y=np.asarray(poses[:, 2], float), yaw=np.asarray(poses[:, 3], float)),
-            plan=PlanStream(t=np.asarray([t for t, _ in self._plans], np.int64), offsets=offsets,
-                            nodes=np.asarray([v for n in plan_nodes for v in n], np.int64)),
+            pose=PoseStream(
+                t=np.asarray(poses[:, 0], np.int64),
+                x=np.asarray(poses[:, 1], float),
+                y=np.asarray(poses[:, 2], float),
+                yaw=np.asarray(poses[:, 3], float),
+            ),
+            plan=PlanStream(
+                t=np.asarray([t for t, _ in self._plans], np.int64),
+                offsets=offsets,
+                nodes=np.asarray([v for n in plan_nodes for v in n], np.int64),
+            ),
         )
 
     def drain(self) -> Chunk:

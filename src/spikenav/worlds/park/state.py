@@ -21,10 +21,33 @@ from spikenav.worlds.park.indices import GEX, GEY, N_STATE, N_STATE_V1, N_WSTATE
 STATE_VERSION = 2
 
 # saved index -> (0 world / 1 robot, index)
-_LAYOUT = [(0, X), (0, Y), (0, PSI), (1, RS.EX), (1, RS.EY), (0, GEX), (0, GEY), (0, T), (0, TICK), (1, RS.AVOID),
-           (1, RS.ADIR), (1, RS.MODE), (1, RS.WASBLK), (0, VPREV), (1, RS.LGX), (1, RS.LGY), (1, RS.LGAGE),
-           (1, RS.HPREV), (1, RS.WCMD), (1, RS.LPITCH), (1, RS.LROLL), (1, RS.LCUR), (1, RS.HIN), (1, RS.HBLK),
-           (1, RS.HSIDE)]
+_LAYOUT = [
+    (0, X),
+    (0, Y),
+    (0, PSI),
+    (1, RS.EX),
+    (1, RS.EY),
+    (0, GEX),
+    (0, GEY),
+    (0, T),
+    (0, TICK),
+    (1, RS.AVOID),
+    (1, RS.ADIR),
+    (1, RS.MODE),
+    (1, RS.WASBLK),
+    (0, VPREV),
+    (1, RS.LGX),
+    (1, RS.LGY),
+    (1, RS.LGAGE),
+    (1, RS.HPREV),
+    (1, RS.WCMD),
+    (1, RS.LPITCH),
+    (1, RS.LROLL),
+    (1, RS.LCUR),
+    (1, RS.HIN),
+    (1, RS.HBLK),
+    (1, RS.HSIDE),
+]
 assert len(_LAYOUT) == N_STATE
 
 
@@ -65,7 +88,8 @@ class StateMixin:
                 "closed_edges": sorted([list(e) for e in self._closed_edges]),
                 "closed_nodes": sorted(self._closed_nodes),
             },
-            "calibration": None if self._calibration is None
+            "calibration": None
+            if self._calibration is None
             else {k: v.to_dict() for k, v in self._calibration.items()},
             "faults": self.faults.to_dict(),
         }

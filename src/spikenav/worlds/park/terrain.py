@@ -125,7 +125,9 @@ def _trees(cfg: WorldConfig, frame: Frame, surface: np.ndarray, tg: np.ndarray, 
         for k in range(n):
             p = p0 + (p1 - p0) * (k / max(n - 1, 1)) + rng.normal(0.0, cfg.tree_jitter_m, 2)
             trees.append((p[0], p[1], cfg.tree_radius_m))
-    nodes_xy = frame.to_xy(np.stack(np.meshgrid(np.arange(cfg.rows), np.arange(cfg.cols), indexing="ij"), -1).reshape(-1, 2))
+    nodes_xy = frame.to_xy(
+        np.stack(np.meshgrid(np.arange(cfg.rows), np.arange(cfg.cols), indexing="ij"), -1).reshape(-1, 2)
+    )
     placed = 0
     for _ in range(200 * max(cfg.n_extra_trees, 1)):
         if placed >= cfg.n_extra_trees:

@@ -26,7 +26,9 @@ def height(H, tg, x, y):
         j, fy = ny - 2, float(ny - 1)
     tx = fx - i
     ty = fy - j
-    return (H[j, i] * (1.0 - tx) + H[j, i + 1] * tx) * (1.0 - ty) + (H[j + 1, i] * (1.0 - tx) + H[j + 1, i + 1] * tx) * ty
+    return (H[j, i] * (1.0 - tx) + H[j, i + 1] * tx) * (1.0 - ty) + (
+        H[j + 1, i] * (1.0 - tx) + H[j + 1, i + 1] * tx
+    ) * ty
 
 
 @njit(cache=True)

@@ -11,8 +11,26 @@ from __future__ import annotations
 from numba import njit
 
 # ---- per-tick values the world's two halves share (vector ``TV`` of sense_tick / act_tick)
-(TV_C, TV_S, TV_SID, TV_PITCH_T, TV_PM, TV_RM, TV_PSIM, TV_SCAN, TV_FIX, TV_FX, TV_FY, TV_IL, TV_IR,
- TV_ODO, TV_QX, TV_QY, TV_QZ, TV_QW) = range(18)
+(
+    TV_C,
+    TV_S,
+    TV_SID,
+    TV_PITCH_T,
+    TV_PM,
+    TV_RM,
+    TV_PSIM,
+    TV_SCAN,
+    TV_FIX,
+    TV_FX,
+    TV_FY,
+    TV_IL,
+    TV_IR,
+    TV_ODO,
+    TV_QX,
+    TV_QY,
+    TV_QZ,
+    TV_QW,
+) = range(18)
 N_TV = 18
 
 

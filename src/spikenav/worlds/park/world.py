@@ -97,8 +97,12 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         self.frame: Frame = GridFrame(config.spacing_m, config.rotation_deg)
         self.layout = build_layout(config, self.frame, self.rng)
         self.graph = WaypointGraph.grid(
-            config.rows, config.cols, config.spacing_m, removed=config.removed_cells(),
-            origin=(config.origin[0], config.origin[1]), rotation_deg=config.rotation_deg,
+            config.rows,
+            config.cols,
+            config.spacing_m,
+            removed=config.removed_cells(),
+            origin=(config.origin[0], config.origin[1]),
+            rotation_deg=config.rotation_deg,
         )
         if self.graph.n_nodes < 2:
             raise WorldConfigError("bad WorldConfig: root zones leave fewer than two waypoints")
@@ -133,15 +137,33 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         c = self.config
         P = np.zeros(K.N_PARAMS)
         vals = {
-            K.DT: c.dt_s, K.SPEED: c.speed_mps, K.W_INPLACE: c.turn_inplace_radps, K.R_ROBOT: c.robot_radius_m,
-            K.TRACK: c.track_m, K.WHEELBASE: c.wheelbase_m, K.MG2: c.mass_kg * 9.81 / 2, K.I_IDLE: c.idle_current_A,
-            K.I_SPEED: c.speed_current_A_per_mps, K.K_F: c.force_per_A_N, K.REGEN: c.regen_fraction,
-            K.SCRUB: c.scrub_coeff, K.GPS_SIG: c.gps_sigma_m, K.GPS_TAU: c.gps_tau_s, K.GPS_WHITE: c.gps_white_m,
-            K.GPS_PERIOD: c.gps_period_ticks, K.IMU_HEAD: c.imu_heading_sd_rad, K.IMU_TILT: c.imu_tilt_sd_rad,
-            K.LIDAR_H: c.lidar_height_m, K.FOV_MIN: -math.radians(c.lidar_fov_deg) / 2,
-            K.LIDAR_STEP: math.radians(c.lidar_step_deg), K.N_BEAMS: int(round(c.lidar_fov_deg / c.lidar_step_deg)) + 1,
-            K.LIDAR_NOISE: c.lidar_noise_m, K.OBS_RANGE: c.obstacle_range_m, K.PED_R: c.pedestrian_radius_m,
-            K.NOISE: 1.0, K.CLOSE_R: 0.5 * c.spacing_m,
+            K.DT: c.dt_s,
+            K.SPEED: c.speed_mps,
+            K.W_INPLACE: c.turn_inplace_radps,
+            K.R_ROBOT: c.robot_radius_m,
+            K.TRACK: c.track_m,
+            K.WHEELBASE: c.wheelbase_m,
+            K.MG2: c.mass_kg * 9.81 / 2,
+            K.I_IDLE: c.idle_current_A,
+            K.I_SPEED: c.speed_current_A_per_mps,
+            K.K_F: c.force_per_A_N,
+            K.REGEN: c.regen_fraction,
+            K.SCRUB: c.scrub_coeff,
+            K.GPS_SIG: c.gps_sigma_m,
+            K.GPS_TAU: c.gps_tau_s,
+            K.GPS_WHITE: c.gps_white_m,
+            K.GPS_PERIOD: c.gps_period_ticks,
+            K.IMU_HEAD: c.imu_heading_sd_rad,
+            K.IMU_TILT: c.imu_tilt_sd_rad,
+            K.LIDAR_H: c.lidar_height_m,
+            K.FOV_MIN: -math.radians(c.lidar_fov_deg) / 2,
+            K.LIDAR_STEP: math.radians(c.lidar_step_deg),
+            K.N_BEAMS: int(round(c.lidar_fov_deg / c.lidar_step_deg)) + 1,
+            K.LIDAR_NOISE: c.lidar_noise_m,
+            K.OBS_RANGE: c.obstacle_range_m,
+            K.PED_R: c.pedestrian_radius_m,
+            K.NOISE: 1.0,
+            K.CLOSE_R: 0.5 * c.spacing_m,
         }
         for k, v in vals.items():
             P[k] = v
@@ -313,11 +335,35 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
             leg_len = float(np.hypot(*(self._node_xy[b] - self._node_xy[a])))
             tape, ranges = rec.tapes() if rec is not None else self._no_tape
             t_leg = self.sim_time_s
-            status = run_leg(self._W, self._P, self._R, self._RP, self._L, float(tx), float(ty),
-                             (a, b) in self._closed_edges, leg_len, self.layout.heights, self.layout.tg,
-                             self.layout.surface, self._surf, self._circ, self._coll, self._peds, self.layout.road,
-                             self.layout.road_cum, self._closed_xy, self.rng, self._hit, self._pxy, self._F, self._fc,
-                             self._hc, tape, ranges)
+            status = run_leg(
+                self._W,
+                self._P,
+                self._R,
+                self._RP,
+                self._L,
+                float(tx),
+                float(ty),
+                (a, b) in self._closed_edges,
+                leg_len,
+                self.layout.heights,
+                self.layout.tg,
+                self.layout.surface,
+                self._surf,
+                self._circ,
+                self._coll,
+                self._peds,
+                self.layout.road,
+                self.layout.road_cum,
+                self._closed_xy,
+                self.rng,
+                self._hit,
+                self._pxy,
+                self._F,
+                self._fc,
+                self._hc,
+                tape,
+                ranges,
+            )
             visit = LegReading.from_accumulators(b, a, self._L, dt)
             visit.faults = counts_dict(self._fc, self._hc)
             res.visits.append(visit)
@@ -335,7 +381,9 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
     def _teleport(self, node: int, add_time: bool = True) -> None:
         W = self._W
         if add_time:
-            W[K.T] += math.hypot(W[K.X] - self._node_xy[node, 0], W[K.Y] - self._node_xy[node, 1]) / self.config.speed_mps
+            W[K.T] += (
+                math.hypot(W[K.X] - self._node_xy[node, 0], W[K.Y] - self._node_xy[node, 1]) / self.config.speed_mps
+            )
         W[K.X], W[K.Y] = self._node_xy[node]
         W[K.VPREV] = 0.0
         self._place(W[K.X] + W[K.GEX], W[K.Y] + W[K.GEY], W[K.PSI])
