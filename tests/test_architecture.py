@@ -135,15 +135,11 @@ KNOWN_LONG_MODULES = {
     "formats/authors/plainpickle.py",
     "formats/foxglove/log.py",
     "formats/nav2/geojson.py",
-    "learning/agent.py",
     "paper/evaluation.py",
     "paper/exhaustive.py",
     "report/figures.py",
-    "robot/replay.py",
     "ros/ros1/link.py",
     "swp/replan/_kernels.py",
-    "worlds/aldrich/fit.py",
-    "worlds/mujoco/physics.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
@@ -163,20 +159,13 @@ KNOWN_LONG_FUNCTIONS = {
     "formats/nav2/gridmodel.py:grid_from_map",
     "formats/nir/exporter.py:to_nir",
     "formats/npzread.py:read_npy_members",
-    "learning/bags.py:learn_from_bags",
-    "learning/eprop.py:update",
-    "learning/step.py:learn_trial",
     "paper/adaptation_authors.py:adaptation",
     "paper/evaluation.py:evaluate_pairs",
     "paper/table1_authors.py:reproduce_table1",
     "paper/training_replay.py:cross_validated_replay",
-    "robot/replay.py:measure",
     "ros/ros1/node.py:run_ros_node",
     "ros/ros1/node.py:_run_locked",
     "sweep/runner.py:run_sweep",
-    "worlds/aldrich/fit.py:fit_terrain",
-    "worlds/mujoco/physics.py:__init__",
-    "worlds/mujoco/vehicle.py:scene_xml",
 }
 
 

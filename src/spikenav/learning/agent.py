@@ -47,13 +47,13 @@ import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
 from spikenav._util.atomic import write_text_atomic
 from spikenav.core.layers import STANDARD_LAYERS, Calibration, CostLayers
-from spikenav.learning.trainconfig import EPROP_LEGS, TRACE_RULES, TrainConfig
+from spikenav.learning.trainconfig import EPROP_LEGS, TRACE_RULES, TrainConfig, settle_config
 from spikenav.learning.trial import Agent, TrainingWorld, TrialOutcome, Truth, mse_against_truth
 from spikenav.model import Model
 from spikenav.runs.folder import (
@@ -106,6 +106,7 @@ class TrainSummary:
     1
     """
 
+    # Written out, not shared: a record's own fields (LegReading's and LearnSummary's look alike).
     trials: int
     timeouts: int
     sim_hours: float
@@ -234,48 +235,6 @@ def train(
         return _train_locked(run, config, resume, trials, seed, on_trial, stop_after, faults, t_wall, created, record)
 
 
-def _settle_config(
-    run: Path,
-    config: TrainConfig | None,
-    resume: bool,
-    trials: int | None,
-    seed: int | None,
-    faults: SensorFaults | None,
-    recording: Recording | None,
-) -> tuple[TrainConfig, dict[str, Calibration] | None]:
-    """The run's settings (a saved run's, checked against the call's) and, on resume, its calibration.
-
-    The calibration is None for a new run (it is measured when the run begins).
-    """
-    config = config or TrainConfig()
-    calibration = None
-    if (run / "config.json").exists():
-        if not resume:
-            raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
-        _saved, loaded, calibration = read_run_config(run, TrainConfig, Calibration)
-        saved_cfg = cast(TrainConfig, loaded)
-        if seed is not None and seed != saved_cfg.seed:
-            raise RunError(f"{run} was started with seed {saved_cfg.seed}, not {seed}")
-        if faults is not None and faults != SensorFaults.from_dict(saved_cfg.faults):
-            raise RunError(
-                f"{run} was started with sensor faults {saved_cfg.faults or 'none'}, not {faults.to_dict() or 'none'}"
-            )
-        if trials is not None:
-            saved_cfg.trials = trials
-        config = saved_cfg
-        if recording is not None:
-            raise RunError("--bag, --mcap and --live record a run from its first trial; not with --resume")
-    else:
-        if seed is not None:
-            config.seed = seed
-        if trials is not None:
-            config.trials = trials
-        if faults is not None:
-            config.faults = faults.to_dict()
-    config.validate()
-    return config, calibration
-
-
 def _begin_run(
     run: Path, world: Any, model: Model, config: TrainConfig, created: list[Path], recording: Recording | None
 ) -> tuple[dict[str, Calibration], Truth]:
@@ -371,7 +330,7 @@ def _train_locked(
     created: list[Path],
     recording: Recording | None = None,
 ) -> TrainSummary:
-    config, calibration = _settle_config(run, config, resume, trials, seed, faults, recording)
+    config, calibration = settle_config(run, config, resume, trials, seed, faults, recording)
     resumed = calibration is not None
     world: Any
     world, agent_rng = start_world(config)

@@ -15,7 +15,7 @@ train --bag`` wrote, starting from the run's starting model, ends with the run's
   learned (no timeouts: the note says so).
 * **Calibration.** ``--calibration`` (a run's ``config.json`` or a JSON of calibrations), else
   the bag's calibration message, else the model's metadata, else fitted from the bag's own legs
-  (mean +/- 2 sd, as the simulator calibrates).
+  (mean +/- 2 sd, as the simulator calibrates; :mod:`spikenav.learning.bag_calibration`).
 
 The per-leg table (CSV, or JSON when the name ends in ``.json``) has one row per leg
 (:mod:`spikenav.learning.legtable`).
@@ -23,8 +23,6 @@ The per-leg table (CSV, or JSON when the name ends in ``.json``) has one row per
 
 from __future__ import annotations
 
-import json
-import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
@@ -41,7 +39,8 @@ from spikenav.core.layers import STANDARD_LAYERS, Calibration
 from spikenav.formats.bags.read import BagData, read_bag
 from spikenav.formats.bags.topics import BagError, TopicMap, load_topic_map
 from spikenav.learning import eprop
-from spikenav.learning.costs import MEASURED, Costs
+from spikenav.learning.bag_calibration import choose_calibration, load_calibration
+from spikenav.learning.costs import Costs
 from spikenav.learning.legtable import TABLE_FIELDS, LegRow, leg_row, table_rows
 from spikenav.learning.step import learn_trial
 from spikenav.model import Model, load
@@ -51,7 +50,6 @@ from spikenav.robot.replay import MeasuredLeg, ReplayState, handled_note, measur
 from spikenav.robot.state import EX, EY
 from spikenav.robot.status import LegStatus
 from spikenav.robot.streams import PlanStream
-from spikenav.worlds.park.calibration import fit_calibration
 
 
 class BagSink(Protocol):
@@ -107,21 +105,13 @@ class _BagDrive:
         return not self.intent and len(self.data.goals[0]) > 0
 
 
-def _load_calibration(path: str | Path) -> dict[str, Calibration]:
-    try:
-        raw = json.loads(Path(path).read_text())
-        raw = raw.get("calibration", raw)
-        return {k: Calibration(**raw[k]) for k in MEASURED}
-    except OSError as exc:
-        raise BagError(f"cannot read calibration {path}: {exc.strerror or exc}") from None
-    except (ValueError, KeyError, TypeError, AttributeError) as exc:
-        raise BagError(f"{path} holds no calibration of current, obstacle and slope ({exc})") from None
-
-
 def _read_bags(
     bags: Sequence[str | Path], tmap: TopicMap, graph: WaypointGraph, sink: BagSink | None, notes: list[str]
 ) -> list[_BagDrive]:
-    """Read and measure every bag (the legs as the robot would have ended them); notes on what each lacks."""
+    """Read and measure every bag (the legs as the robot would have ended them); notes on what each lacks.
+
+    Refuses bags in which no leg reached a waypoint (they do not drive on this map).
+    """
     drives = []
     for bag in bags:
         data = read_bag(bag, tmap, graph)
@@ -139,31 +129,12 @@ def _read_bags(
         notes += [f"{bag}: {n}" for n in data.notes] + [f"{bag}: {n}" for n in [handled_note(legs)] if n]
         if not intent and not len(data.goals[0]):
             notes.append(f"{bag}: no planned path (intent) in the bag: only reached waypoints are learned, no timeouts")
+    if not any(leg.status == LegStatus.REACHED for d in drives for leg in d.legs):
+        raise BagError(
+            "no fix came within reach of any waypoint of the model: the bag does not drive on this map "
+            "(check the topic mapping and [frame] origin)"
+        )
     return drives
-
-
-def _choose_calibration(
-    given: dict[str, Calibration] | None, drives: list[_BagDrive], model: Model, notes: list[str]
-) -> tuple[dict[str, Calibration], str]:
-    """The calibration and where it came from: given, a bag's message, the model's metadata, or fitted."""
-    if given is not None:
-        return given, "--calibration"
-    for d in drives:
-        if d.data.calibration is not None:
-            return d.data.calibration, f"{d.data.path} (calibration message)"
-    if isinstance(model.meta.get("calibration"), dict):
-        try:
-            return {k: Calibration(**model.meta["calibration"][k]) for k in MEASURED}, "model metadata"
-        except (KeyError, TypeError):
-            pass
-    r = [leg.reading for d in drives for leg in d.legs if leg.status == LegStatus.REACHED and leg.reading.ticks]
-    cur = [x.current_mean_A for x in r if math.isfinite(x.current_mean_A)]
-    slo = [x.slope_mean_rad for x in r if math.isfinite(x.slope_mean_rad)]
-    obs = [x.obstacle_fraction for x in r if math.isfinite(x.obstacle_fraction)]
-    if min(len(cur), len(slo), len(obs)) < 2:
-        raise BagError("no calibration given and fewer than two measured legs to fit one (--calibration)")
-    notes.append("calibration fitted to the bags' own legs (mean +/- 2 sd)")
-    return fit_calibration(cur, obs, slo), "fitted to the bags' legs"
 
 
 class _BagLearner:
@@ -294,6 +265,40 @@ class _BagLearner:
         return out
 
 
+def _summary(
+    bags: Sequence[str | Path],
+    drives: list[_BagDrive],
+    all_legs: list[MeasuredLeg],
+    trials: int,
+    wall_s: float,
+    saved: Path,
+    table: Path,
+    cal_src: str,
+    notes: list[str],
+) -> LearnSummary:
+    """What :func:`learn_from_bags` did: the legs by how they ended, the bags' time and messages."""
+    msgs: dict[str, int] = {}
+    for d in drives:
+        for k, v in d.data.messages.items():
+            msgs[k] = msgs.get(k, 0) + v
+    return LearnSummary(
+        bags=[str(b) for b in bags],
+        trials=trials,
+        legs=len(all_legs),
+        reached=sum(leg.status == LegStatus.REACHED for leg in all_legs),
+        timeouts=sum(leg.status == LegStatus.TIMED_OUT for leg in all_legs),
+        abandoned=sum(leg.status == LegStatus.ABANDONED for leg in all_legs),
+        duration_s=float(sum(d.data.duration_s for d in drives)),
+        wall_s=wall_s,
+        model=str(saved),
+        table=str(table),
+        calibration=cal_src,
+        intent=any(d.intent or d.goals_as_intent for d in drives),
+        notes=notes,
+        messages=msgs,
+    )
+
+
 def learn_from_bags(
     bags: Sequence[str | Path],
     model: str | Path,
@@ -356,15 +361,12 @@ def learn_from_bags(
     if not bags:
         raise BagError("give at least one bag")
     m = load(model)
-    given = _load_calibration(calibration) if calibration is not None else None
+    given = load_calibration(calibration) if calibration is not None else None
     notes: list[str] = []
     drives = _read_bags(bags, tmap, m.graph, sink, notes)
-    if not any(leg.status == LegStatus.REACHED for d in drives for leg in d.legs):
-        raise BagError(
-            "no fix came within reach of any waypoint of the model: the bag does not drive on this map "
-            "(check the topic mapping and [frame] origin)"
-        )
-    cal, cal_src = _choose_calibration(given, drives, m, notes)
+    cal, cal_src = choose_calibration(
+        given, [d.data for d in drives], [leg for d in drives for leg in d.legs], m.meta, notes
+    )
     learner = _BagLearner(m, cal, rule or str(m.meta.get("eprop_rule") or "text"), tau, delta, sink, on_trial, notes)
     all_legs = [
         leg for d in drives for leg in (learner.learn_goals(d) if d.goals_as_intent else learner.learn_recorded(d))
@@ -372,26 +374,7 @@ def learn_from_bags(
     m.meta["trials"] = int(m.meta.get("trials", 0)) + learner.trials
     write_text_atomic(table, table_rows(learner.rows, table))
     saved = m.save(out)
-    msgs: dict[str, int] = {}
-    for d in drives:
-        for k, v in d.data.messages.items():
-            msgs[k] = msgs.get(k, 0) + v
-    return LearnSummary(
-        bags=[str(b) for b in bags],
-        trials=learner.trials,
-        legs=len(all_legs),
-        reached=sum(leg.status == LegStatus.REACHED for leg in all_legs),
-        timeouts=sum(leg.status == LegStatus.TIMED_OUT for leg in all_legs),
-        abandoned=sum(leg.status == LegStatus.ABANDONED for leg in all_legs),
-        duration_s=float(sum(d.data.duration_s for d in drives)),
-        wall_s=time.perf_counter() - t_wall,
-        model=str(saved),
-        table=str(table),
-        calibration=cal_src,
-        intent=any(d.intent or d.goals_as_intent for d in drives),
-        notes=notes,
-        messages=msgs,
-    )
+    return _summary(bags, drives, all_legs, learner.trials, time.perf_counter() - t_wall, saved, table, cal_src, notes)
 
 
 __all__ = ["BagError", "LearnSummary", "SpikenavError", "TABLE_FIELDS", "learn_from_bags", "table_rows"]

@@ -142,6 +142,27 @@ def _update(
     return _OK
 
 
+def _measured(layers: CostLayers, measurements: Mapping[str, npt.ArrayLike], n: int) -> npt.NDArray[np.float64]:
+    """(n, layers) measurements per entered waypoint, NaN where a layer was not measured."""
+    measured = np.full((n, len(layers.names)), np.nan)
+    for name, vals in measurements.items():
+        vals = np.asarray(vals, dtype=np.float64).reshape(-1)
+        if vals.shape != (n,):
+            raise ValueError(f"layer {name!r}: one measurement per entered waypoint expected")
+        measured[:, layers.index(name)] = vals
+    return measured
+
+
+def _block_timeout(layers: CostLayers, graph: WaypointGraph, node: int, rate: float, released: bool) -> None:
+    """``blocked`` into the waypoint not reached: to 10, or (released) toward 10 at ``rate``."""
+    into = graph.in_edges[graph.in_indptr[node] : graph.in_indptr[node + 1]]
+    b = layers["blocked"]
+    if released:  # toward 10 at the timed-out waypoint's own rate, as the released networks show
+        layers.set("blocked", into, np.clip(b[into] + rate * (COST_MAX - b[into]), COST_MIN, COST_MAX))
+    else:
+        layers.set("blocked", into, COST_MAX)
+
+
 def update(
     layers: CostLayers,
     graph: WaypointGraph,
@@ -188,12 +209,7 @@ def update(
         raise EpropError("eligibility must be one finite, non-negative value per neuron")
     if timeout_node is not None and not 0 <= int(timeout_node) < graph.n_nodes:
         raise EpropError(f"timeout waypoint {timeout_node!r} is not a node of the graph")
-    measured = np.full((len(nodes), len(layers.names)), np.nan)
-    for name, vals in measurements.items():
-        vals = np.asarray(vals, dtype=np.float64).reshape(-1)
-        if vals.shape != (len(nodes),):
-            raise ValueError(f"layer {name!r}: one measurement per entered waypoint expected")
-        measured[:, layers.index(name)] = vals
+    measured = _measured(layers, measurements, len(nodes))
     released = trace == "released"
     with layers.edit() as values:
         code = _update(
@@ -214,13 +230,4 @@ def update(
     if code == _BAD_NODE:
         raise EpropError("an entered waypoint is not a node of the graph")
     if timeout_node is not None:
-        into = graph.in_edges[graph.in_indptr[timeout_node] : graph.in_indptr[timeout_node + 1]]
-        b = layers["blocked"]
-        if released:  # toward 10 at the timed-out waypoint's own rate, as the released networks show
-            layers.set(
-                "blocked",
-                into,
-                np.clip(b[into] + delta * elig[int(timeout_node)] * (COST_MAX - b[into]), COST_MIN, COST_MAX),
-            )
-        else:
-            layers.set("blocked", into, COST_MAX)
+        _block_timeout(layers, graph, int(timeout_node), float(delta * elig[int(timeout_node)]), released)

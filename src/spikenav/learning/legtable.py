@@ -89,6 +89,7 @@ def table_rows(rows: Sequence[LegRow], path: Path) -> str:
     Returns
     -------
     str
+        The whole table's text, header first.
 
     Examples
     --------
@@ -140,6 +141,7 @@ def leg_row(bag: str, trial: int, leg: MeasuredLeg, graph: WaypointGraph, costs:
     Returns
     -------
     LegRow
+        The leg's row: where it ran, how it ended, its readings and what it taught.
 
     Examples
     --------

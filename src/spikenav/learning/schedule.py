@@ -97,9 +97,10 @@ def read_snapshots(
         if ref is None:
             ref = (n, m.graph)
         elif not _same_map(m.graph, ref[1]):
+            rows, cols = m.graph.shape or ("?", "?")  # legacy networks are grids; "?" only if one is not
             problems.append(
                 f"{path}: a map of {m.graph.n_nodes} waypoints / {m.graph.n_edges} edges "
-                f"({m.graph.shape[0]}x{m.graph.shape[1]}), not wp_{ref[0]}.pkl's "
+                f"({rows}x{cols}), not wp_{ref[0]}.pkl's "
                 f"{ref[1].n_nodes} / {ref[1].n_edges}"
             )
             continue

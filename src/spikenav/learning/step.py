@@ -87,6 +87,7 @@ def pair_legs(costs: Costs, legs: str = "own") -> Costs:
     Returns
     -------
     dict of str to ndarray
+        Layer -> cost per entered waypoint, in driving order.
 
     Raises
     ------
@@ -179,16 +180,9 @@ def learn_trial(
     costs = pair_legs(leg_costs(reached, calibration, "timeout" if rule == "driven" else "arrival"), legs)
     if timeout is not None and timeout_node is None:
         timeout_node = int(timeout.node)
+    stuck = timeout_costs(timeout, calibration) if timeout is not None else None  # the timed-out leg's costs
     apply_rule(
-        rule,
-        model.layers,
-        model.graph,
-        chain,
-        costs,
-        elig,
-        delta=delta,
-        timeout_node=timeout_node,
-        timeout_costs=timeout_costs(timeout, calibration) if timeout is not None else None,
+        rule, model.layers, model.graph, chain, costs, elig, delta=delta, timeout_node=timeout_node, timeout_costs=stuck
     )
     return LearnedTrial(chain, costs, elig, timeout_node)
 

@@ -2,23 +2,29 @@
 
 ``eprop_trace`` is the deprecated former name of the rule (``"released"`` = ``"incoming"``); a
 run saved before ``eprop_rule`` existed resumes with the rule and the isotropic exploration it
-was started with (:meth:`TrainConfig.validate`).
+was started with (:meth:`TrainConfig.validate`). :func:`settle_config` checks a saved run's settings
+against a call's.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
+from spikenav.core.layers import Calibration
 from spikenav.core.limits import MAX_TRIALS
 from spikenav.learning import eprop
 from spikenav.learning.explore import EXPLORATIONS, LEVY_BETA, LEVY_SCALE_WAYPOINTS
 from spikenav.learning.rules import RULES, TRAINING_RULE
 from spikenav.learning.step import LEGS
-from spikenav.runs.folder import RunError
+from spikenav.runs.folder import RunError, read_run_config
 from spikenav.worlds.park.faults import SensorFaults
+
+if TYPE_CHECKING:
+    from spikenav.runs.recording import Recording
 
 #: Which leg's costs a waypoint entered learns from: its own, or the one before.
 EPROP_LEGS = LEGS
@@ -110,3 +116,64 @@ class TrainConfig:
         if self.eprop_legs not in EPROP_LEGS:
             raise RunError(f"--eprop-legs must be one of {', '.join(EPROP_LEGS)}, got {self.eprop_legs!r}")
         SensorFaults.from_dict(self.faults)
+
+
+def settle_config(
+    run: Path,
+    config: TrainConfig | None,
+    resume: bool,
+    trials: int | None,
+    seed: int | None,
+    faults: SensorFaults | None,
+    recording: Recording | None,
+) -> tuple[TrainConfig, dict[str, Calibration] | None]:
+    """The run's settings (a saved run's, checked against the call's) and, on resume, its calibration.
+
+    Parameters
+    ----------
+    run : Path
+        The run directory; a ``config.json`` there means a saved run.
+    config : TrainConfig, optional
+        Settings of a new run (ignored for a saved one).
+    resume, trials, seed, faults, recording
+        As :func:`spikenav.learning.agent.train` takes them.
+
+    Returns
+    -------
+    config : TrainConfig
+        Validated.
+    calibration : dict or None
+        The saved run's calibration; None for a new run (it is measured when the run begins).
+
+    Raises
+    ------
+    RunError
+        A saved run without ``resume``, or a seed, faults or recording that conflict with it.
+    """
+    config = config or TrainConfig()
+    calibration = None
+    if (run / "config.json").exists():
+        if not resume:
+            raise RunError(f"{run} already holds a run; pass --resume to continue it or choose another --out")
+        _saved, loaded, calibration = read_run_config(run, TrainConfig, Calibration)
+        saved_cfg = cast(TrainConfig, loaded)
+        if seed is not None and seed != saved_cfg.seed:
+            raise RunError(f"{run} was started with seed {saved_cfg.seed}, not {seed}")
+        if faults is not None and faults != SensorFaults.from_dict(saved_cfg.faults):
+            raise RunError(
+                f"{run} was started with sensor faults {saved_cfg.faults or 'none'}, not {faults.to_dict() or 'none'}"
+            )
+        if trials is not None:
+            saved_cfg.trials = trials
+        config = saved_cfg
+        if recording is not None:
+            raise RunError("--bag, --mcap and --live record a run from its first trial; not with --resume")
+    else:
+        if seed is not None:
+            config.seed = seed
+        if trials is not None:
+            config.trials = trials
+        if faults is not None:
+            config.faults = faults.to_dict()
+    config.validate()
+    return config, calibration

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from spikenav._util.numbers import is_finite_number
 from spikenav.core.errors import SpikenavError
 from spikenav.robot.arrays import FloatArray
 
@@ -123,7 +124,7 @@ class RobotConfig:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            if not is_finite_number(v):
                 raise RobotConfigError(f"robot setting {f.name} must be a finite number, got {v!r}")
         for name in (
             "dt_s",

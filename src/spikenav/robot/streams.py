@@ -96,8 +96,8 @@ class _Stream:
             )
 
 
-# One dataclass per message kind: their field lists share a shape (arrays with defaults), each
-# names its own readings, so they are not folded into one.
+# Written out, not shared: one dataclass per message kind. Their field lists share a shape
+# (arrays with defaults) but each names its own readings, which readers and mypy see.
 @dataclass
 class ImuStream(_Stream):
     """Orientation readings: roll (left side up), pitch (nose up), yaw (CCW from east), radians."""

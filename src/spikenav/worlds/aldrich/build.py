@@ -17,6 +17,7 @@ import numpy as np
 
 from spikenav.core.graph import WaypointGraph
 from spikenav.worlds.aldrich import fit as F
+from spikenav.worlds.aldrich import resistance as R
 from spikenav.worlds.aldrich.twin import (
     BENCH_BLOCKED,
     BENCH_RADIUS_M,
@@ -224,12 +225,12 @@ def _fit_resistance(spec: TwinSpec, current_t: np.ndarray) -> None:
     trees and benches in place (avoiding a tree turns the robot; a bench stalls it).
     """
     g, cfg = spec.graph, WorldConfig()
-    W = F.leg_cell_fractions(spec.frame, spec.node_at, g.xy[g.edge_src], g.xy[g.edge_dst], g.n_nodes, cfg.reach_m)
+    W = R.leg_cell_fractions(spec.frame, spec.node_at, g.xy[g.edge_src], g.xy[g.edge_dst], g.n_nodes, cfg.reach_m)
     gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
     for _ in range(RESISTANCE_ROUNDS):
         sim = _simulate(spec, bare=False)
         use = spec.driven & (sim["timeout"] < 0.5)  # a leg that times out teaches nothing but "blocked"
-        spec.cell_crr = F.fit_resistance_step(
+        spec.cell_crr = R.fit_resistance_step(
             W, sim["current"], current_t, use, spec.cell_crr, gain, g.edge_src, g.edge_dst, smooth=RESISTANCE_SMOOTH
         )
 

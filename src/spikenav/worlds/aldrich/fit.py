@@ -1,4 +1,4 @@
-"""Fitting the Aldrich Park twin to the authors' learned map: frame, fill, terrain, resistance.
+"""Fitting the Aldrich Park twin to the authors' learned map: frame, fill, terrain.
 
 Pure numpy/scipy building blocks used by :func:`spikenav.worlds.aldrich.build.build_twin`:
 
@@ -11,11 +11,8 @@ Pure numpy/scipy building blocks used by :func:`spikenav.worlds.aldrich.build.bu
   (:func:`scipy.optimize.least_squares`, trust region on the dense Jacobian) so that the mean ``|pitch| +
   |roll|`` along each driven edge matches a target, with a Laplacian smoothness term that
   alone shapes the terrain where the robot never drove;
-* :func:`cell_of` and :func:`leg_cell_fractions` - the waypoint cell (nearest grid cell) under
-  a point, and the share of each leg spent in each cell;
-* :func:`fit_resistance_step` - one damped Gauss-Newton step (:func:`scipy.sparse.linalg.lsqr`)
-  of the per-cell rolling resistance toward a per-edge current target, smoothed over the
-  waypoint graph.
+* the cells under the legs and the rolling resistance fitted to them:
+  :mod:`spikenav.worlds.aldrich.resistance`.
 """
 
 from __future__ import annotations
@@ -250,6 +247,34 @@ def _laplacian_grid(ny: int, nx: int) -> sp.csr_matrix:
     return (sp.kron(lap1(ny), sp.identity(nx)) + sp.kron(sp.identity(ny), lap1(nx))).tocsr()
 
 
+def in_mean_operator(dst: np.ndarray, use: np.ndarray, n_nodes: int) -> sp.csr_matrix:
+    """(n_nodes, E) averaging over the used edges into each node (zero rows where none)."""
+    e = np.where(use)[0]
+    cnt = np.bincount(dst[e], minlength=n_nodes).astype(float)
+    return sp.csr_matrix((1.0 / cnt[dst[e]], (dst[e], e)), shape=(n_nodes, len(dst)))
+
+
+def _target_operator(dst: np.ndarray | None, use: np.ndarray) -> sp.csr_matrix:
+    """What the fit matches: each used leg (``dst`` None), or the mean over the used legs into each node."""
+    E = int(use.sum())
+    if dst is None:
+        return sp.identity(E, format="csr")
+    M = in_mean_operator(np.asarray(dst), use, int(np.max(dst)) + 1)[:, np.where(use)[0]]
+    return M[np.asarray(M.sum(1)).ravel() > 0].tocsr()
+
+
+def _random_start(ny: int, nx: int, amp: float, seed: int) -> np.ndarray:
+    """A smooth random (ny, nx) terrain of amplitude ``amp``: four plane waves 5-9 cells long."""
+    rng = np.random.default_rng(seed)
+    rr, cc = np.meshgrid(np.arange(ny, dtype=float), np.arange(nx, dtype=float), indexing="ij")
+    z0 = np.zeros((ny, nx))
+    for _ in range(4):
+        ang = rng.uniform(0, 2 * math.pi)
+        lam = rng.uniform(5.0, 9.0)
+        z0 += amp * np.sin(2 * math.pi * (rr * math.cos(ang) + cc * math.sin(ang)) / lam + rng.uniform(0, 2 * math.pi))
+    return z0
+
+
 def fit_terrain(
     frame: AffineFrame,
     grid_shape: tuple[int, int],
@@ -300,11 +325,7 @@ def fit_terrain(
     n_h = ny * nx
     eps2 = (2.0 / math.pi) * noise_rad**2
     tgt = np.asarray(target_rad, float)[use]
-    if dst is None:
-        G = sp.identity(E, format="csr")
-    else:
-        M = in_mean_operator(np.asarray(dst), use, int(np.max(dst)) + 1)[:, np.where(use)[0]]
-        G = M[np.asarray(M.sum(1)).ravel() > 0].tocsr()
+    G = _target_operator(dst, use)
     ridge = 1e-3
 
     def model(z):
@@ -323,90 +344,9 @@ def fit_terrain(
         return sp.vstack([J, smooth * Lap, ridge * sp.identity(n_h)]).tocsr()
 
     if init is None:
-        rng = np.random.default_rng(seed)
-        rr, cc = np.meshgrid(np.arange(ny, dtype=float), np.arange(nx, dtype=float), indexing="ij")
-        z0 = np.zeros((ny, nx))
-        amp = float(np.mean(tgt)) * frame.spacing_m * 0.6
-        for _ in range(4):
-            ang = rng.uniform(0, 2 * math.pi)
-            lam = rng.uniform(5.0, 9.0)
-            z0 += amp * np.sin(
-                2 * math.pi * (rr * math.cos(ang) + cc * math.sin(ang)) / lam + rng.uniform(0, 2 * math.pi)
-            )
-        init = z0
+        init = _random_start(ny, nx, float(np.mean(tgt)) * frame.spacing_m * 0.6, seed)
     x, cost, nfev = levenberg_marquardt(fun, jac, np.asarray(init, float).ravel())
     z = x.reshape(ny, nx)
     fitted = model(x)[0]
     r = float(np.corrcoef(fitted, tgt)[0, 1]) if E > 2 else float("nan")
     return z, {"cost": float(cost), "r": r, "nfev": int(nfev), "rmse_rad": float(np.sqrt(np.mean((fitted - tgt) ** 2)))}
-
-
-# ---------------------------------------------------------------------- cells and resistance
-def cell_of(frame: AffineFrame, node_at: np.ndarray, xy: np.ndarray, outside: int) -> np.ndarray:
-    """Waypoint id of the grid cell (nearest grid point) under each point; ``outside`` where
-    that cell is a removed one. Points beyond the grid take the nearest border cell.
-    """
-    rc = np.rint(frame.to_rc(np.asarray(xy, float))).astype(np.int64)
-    rows, cols = node_at.shape
-    r = np.clip(rc[..., 0], 0, rows - 1)
-    c = np.clip(rc[..., 1], 0, cols - 1)
-    ids = node_at[r, c]
-    return np.where(ids >= 0, ids, outside)
-
-
-def leg_cell_fractions(
-    frame: AffineFrame, node_at: np.ndarray, xy_src: np.ndarray, xy_dst: np.ndarray, n_cells: int, reach_m: float
-) -> sp.csr_matrix:
-    """(E, n_cells + 1) share of each leg's samples in each cell (last column: removed cells)."""
-    samples = leg_samples(xy_src, xy_dst, reach_m, k=32)
-    E, k, _ = samples.shape
-    ids = cell_of(frame, node_at, samples.reshape(-1, 2), n_cells)
-    rows = np.repeat(np.arange(E), k)
-    return sp.csr_matrix((np.full(E * k, 1.0 / k), (rows, ids)), shape=(E, n_cells + 1))
-
-
-def in_mean_operator(dst: np.ndarray, use: np.ndarray, n_nodes: int) -> sp.csr_matrix:
-    """(n_nodes, E) averaging over the used edges into each node (zero rows where none)."""
-    e = np.where(use)[0]
-    cnt = np.bincount(dst[e], minlength=n_nodes).astype(float)
-    return sp.csr_matrix((1.0 / cnt[dst[e]], (dst[e], e)), shape=(n_nodes, len(dst)))
-
-
-def fit_resistance_step(
-    W: sp.csr_matrix,
-    simulated: np.ndarray,
-    target: np.ndarray,
-    use: np.ndarray,
-    crr: np.ndarray,
-    gain_A: float,
-    src: np.ndarray,
-    dst: np.ndarray,
-    smooth: float = 0.05,
-    bounds: tuple[float, float] = (0.01, 0.6),
-) -> np.ndarray:
-    """One Gauss-Newton step of the per-cell rolling resistance toward the node-level current.
-
-    The mean current of a leg is modelled as ``simulated + gain_A * W @ (crr_new - crr)``
-    (``gain_A`` = amperes per unit rolling coefficient: weight / 2 / force-per-ampere). The
-    equations are the means over the used legs *into* each waypoint (what a learner that
-    updates every delay into the waypoint it entered can represent), solved by LSQR together
-    with ``smooth`` times the graph Laplacian of ``crr_new`` (which alone sets the cells no
-    used leg reaches). Returns the new coefficients, clipped to ``bounds``; the last entry
-    (the removed cells' surface) is kept.
-    """
-    from scipy.sparse.linalg import lsqr
-
-    n = len(crr) - 1
-    M = in_mean_operator(dst, use, n)
-    keep = np.asarray(M.sum(1)).ravel() > 0
-    Wu = (M @ W[:, :n])[keep] * gain_A
-    resid = (M @ (np.asarray(target, float) - np.asarray(simulated, float)))[keep]
-    A_adj = sp.coo_matrix((np.ones(len(src)), (src, dst)), shape=(n, n)).tocsr()
-    A_adj = ((A_adj + A_adj.T) > 0).astype(float)
-    Lap = (sp.diags(np.asarray(A_adj.sum(1)).ravel()) - A_adj).tocsr()
-    A = sp.vstack([Wu, smooth * Lap]).tocsr()
-    b = np.concatenate([resid, -smooth * (Lap @ crr[:n])])
-    delta = lsqr(A, b, damp=1e-3, atol=1e-12, btol=1e-12, iter_lim=20000)[0]
-    out = crr.copy()
-    out[:n] = np.clip(crr[:n] + delta, *bounds)
-    return out

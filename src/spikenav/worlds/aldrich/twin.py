@@ -54,6 +54,7 @@ import numpy as np
 
 from spikenav.core.graph import WaypointGraph
 from spikenav.worlds.aldrich import fit as F
+from spikenav.worlds.aldrich import resistance as R
 from spikenav.worlds.park.config import WorldError
 
 #: The layers of the authors' map the twin reproduces (legacy indices 0, 1, 4, 5).
@@ -122,7 +123,7 @@ class TwinSpec:
     def cell_id(self, x, y) -> np.ndarray:
         """Waypoint cell under east/north points (``len(graph)`` on a removed cell)."""
         xy = np.stack(np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float)), axis=-1)
-        return F.cell_of(self.frame, self.node_at, xy, self.graph.n_nodes)
+        return R.cell_of(self.frame, self.node_at, xy, self.graph.n_nodes)
 
     def surface_table(self) -> np.ndarray:
         """(n_nodes + 1, 4) rows ``(crr, roughness, current noise, speed factor)`` per cell."""

@@ -1,8 +1,8 @@
 """``--world mujoco``: the park with the Jackal on the MuJoCo physics engine (``pip install spikenav[mujoco]``).
 
 Importing this package is cheap: MuJoCo is imported only when a world is built (:func:`build`,
-:func:`build_aldrich` for the Aldrich twin); the world is :mod:`.world`, its physics, sensors and
-vehicle :mod:`.physics`, :mod:`.sensors` and :mod:`.vehicle`.
+:func:`build_aldrich` for the Aldrich twin), and only through :mod:`.engine`. The world is
+:mod:`.world`, its physics, sensors and vehicle :mod:`.physics`, :mod:`.sensors` and :mod:`.vehicle`.
 
 >>> from spikenav.worlds import make_world
 >>> world = make_world("mujoco", seed=0, rows=4, cols=4, root_zones=(), n_pedestrians=0)  # doctest: +SKIP
@@ -46,7 +46,7 @@ def build(seed: int = 0, faults=None, **overrides):
     >>> world.reset(node=0), world.drive([0, 1]).end_node  # doctest: +SKIP
     (0, 1)
     """
-    from spikenav.worlds.mujoco.physics import import_mujoco
+    from spikenav.worlds.mujoco.engine import import_mujoco
     from spikenav.worlds.park.config import WorldConfig
 
     opts = {k: overrides.pop(k) for k in OPTIONS if k in overrides}
@@ -79,7 +79,7 @@ def build_aldrich(seed: int = 0, faults=None, network=None, **overrides):
     """
     from spikenav.worlds.aldrich.build import load_twin
     from spikenav.worlds.aldrich.world import twin_config
-    from spikenav.worlds.mujoco.physics import import_mujoco
+    from spikenav.worlds.mujoco.engine import import_mujoco
     from spikenav.worlds.park.config import WorldConfigError
     from spikenav.worlds.park.faults import SensorFaults
 

@@ -7,55 +7,16 @@ import math
 import numpy as np
 from numba import njit
 
-from spikenav.core.limits import MAX_HFIELD_CELLS
-from spikenav.worlds.mujoco.sensors import Sensors, _height, heights_at
+from spikenav.worlds.mujoco.engine import MujocoMissingError as MujocoMissingError  # where callers met it first
+from spikenav.worlds.mujoco.engine import import_mujoco
+from spikenav.worlds.mujoco.sensors import Sensors, heights_at, terrain_height
+from spikenav.worlds.mujoco.statics import clear_of, footprints, static_geoms
 from spikenav.worlds.mujoco.vehicle import SURFACE_FRICTION, WHEELS, Jackal, scene_xml
-from spikenav.worlds.park.config import WorldConfig, WorldConfigError, WorldError
+from spikenav.worlds.park.config import WorldConfig, WorldConfigError
 from spikenav.worlds.park.pedestrians import move_pedestrians
 
-#: Height of benches, barriers and hidden obstacles: under the 0.38 m scan plane, above the
-#: 0.25 m chassis top, so the robot pushes against them unseen.
-LOW_BOX_HEIGHT_M = 0.28
 #: Settling time after the robot is put down on the terrain (not on the clock).
 SETTLE_S = 0.4
-
-
-class MujocoMissingError(WorldError):
-    """The ``mujoco`` package is not installed."""
-
-
-def import_mujoco():
-    """``import mujoco``, or a one-line error saying how to install it."""
-    try:
-        import mujoco
-    except ImportError:
-        raise MujocoMissingError("the mujoco world needs MuJoCo: pip install 'spikenav[mujoco]'") from None
-    return mujoco
-
-
-def hfield_shape_for(config: WorldConfig) -> tuple[int, int]:
-    """(rows, cols) of the terrain grid the park's layout builds for ``config``, computed before it exists.
-
-    Raises
-    ------
-    WorldConfigError
-        More than :data:`spikenav.core.limits.MAX_HFIELD_CELLS` samples.
-    """
-    from spikenav.worlds.park.terrain import GridFrame
-
-    frame = GridFrame(config.spacing_m, config.rotation_deg)
-    corners = frame.to_xy([[0, 0], [0, config.cols - 1], [config.rows - 1, 0], [config.rows - 1, config.cols - 1]])
-    margin = 2.0 * config.spacing_m
-    lo, hi = corners.min(0) - margin, corners.max(0) + margin
-    res = float(config.terrain_res_m)
-    nx = int(math.ceil((hi[0] - lo[0]) / res)) + 1
-    ny = int(math.ceil((hi[1] - lo[1]) / res)) + 1
-    if nx * ny > MAX_HFIELD_CELLS:
-        raise WorldConfigError(
-            f"a {ny} x {nx} heightfield ({ny * nx:,} samples, {ny * nx * 40 / 2**30:.1f} GiB with MuJoCo's copies) "
-            f"is more than the {MAX_HFIELD_CELLS:,} this machine's memory allows; use a coarser terrain_res_m or a smaller grid"
-        )
-    return ny, nx
 
 
 @njit(cache=True)
@@ -124,7 +85,7 @@ def _people_step(peds, road, road_cum, dt, H, tg, mocap_pos, mocap_ids, pxy):
         y = pxy[k, 1]
         mocap_pos[i, 0] = x
         mocap_pos[i, 1] = y
-        mocap_pos[i, 2] = _height(H, tg, x, y) + 0.85
+        mocap_pos[i, 2] = terrain_height(H, tg, x, y) + 0.85
 
 
 class Physics:
@@ -166,53 +127,8 @@ class Physics:
         ez = max(hmax - hmin, 1e-3)
         rx, ry = 0.5 * (nx - 1) * res, 0.5 * (ny - 1) * res
 
-        def z(xy):
-            return heights_at(H, tg, xy)
-
-        tree_list = [(x, y, r) for x, y, r in layout.trees] + [(x, y, r) for x, y, r, v in obstacles if v]
-        trees = np.asarray(tree_list, float).reshape(-1, 3)
-        box_list: list[tuple[float, ...]] = []  # (x, y, half length, half width, yaw)
-        if not config.benches:  # benches given only as circles (the twin's): square low boxes
-            for x, y, rad in np.asarray(layout.benches, float).reshape(-1, 3):
-                box_list.append((x, y, rad, rad, 0.0))
-        for r, cc, ang in config.benches:
-            centre = frame.to_xy([r, cc])
-            t = math.radians(ang)
-            axis = frame.to_xy([r + math.sin(t), cc + math.cos(t)]) - centre
-            box_list.append(
-                (*centre, 0.5 * config.bench_length_m, 0.5 * config.bench_depth_m, math.atan2(axis[1], axis[0]))
-            )
-        for x, y, rad, vis in obstacles:
-            if not vis:
-                box_list.append((x, y, rad, rad, 0.0))
-        for a, b in closed_edges:
-            if a < b or (b, a) not in closed_edges:
-                pa, pb = node_xy[a], node_xy[b]
-                mid = 0.5 * (pa + pb)
-                yaw = math.atan2(pb[1] - pa[1], pb[0] - pa[0]) + math.pi / 2
-                box_list.append((*mid, 0.3 * config.spacing_m, 0.1, yaw))
-        for n in closed_nodes:
-            half = 0.5 * config.spacing_m - config.robot_radius_m
-            box_list.append((*node_xy[n], half, half, 0.0))
-        boxes = np.asarray(box_list, float).reshape(-1, 5)
-        tree_rows = np.column_stack([trees[:, :2], z(trees[:, :2]) if len(trees) else np.zeros(0), trees[:, 2]])
-        box_rows = np.column_stack(
-            [
-                boxes[:, :2],
-                z(boxes[:, :2]) if len(boxes) else np.zeros(0),
-                boxes[:, 2:4],
-                np.full(len(boxes), LOW_BOX_HEIGHT_M),
-                boxes[:, 4],
-                np.zeros(len(boxes)),
-            ]
-        )
-        # footprints of the static obstacles (x, y, bounding radius), to put the robot down beside them
-        self._footprints = np.vstack(
-            [
-                tree_rows[:, [0, 1, 3]].reshape(-1, 3),
-                np.column_stack([box_rows[:, :2], np.hypot(box_rows[:, 3], box_rows[:, 4])]).reshape(-1, 3),
-            ]
-        )
+        tree_rows, box_rows = static_geoms(config, frame, layout, obstacles, closed_edges, closed_nodes, node_xy)
+        self._footprints = footprints(tree_rows, box_rows)
         self.n_people = int(config.n_pedestrians)
         xml = scene_xml(
             self.jackal,
@@ -261,7 +177,8 @@ class Physics:
     def place_robot(self, xy, psi: float) -> None:
         """Put the robot down at ``xy`` heading ``psi``, level with the terrain there, and let it settle."""
         mj, m, d = self.mj, self.m, self.d
-        x, y = self._clear_of_obstacles(float(xy[0]), float(xy[1]))
+        reach = math.hypot(0.5 * self.jackal.length_m, 0.5 * self.jackal.width_m) + 0.05
+        x, y = clear_of(self._footprints, float(xy[0]), float(xy[1]), reach)
         H, tg = self.layout.heights, self.layout.tg
         a, b = 0.5 * self.jackal.wheelbase_m, 0.5 * self.jackal.track_m
         c, s = math.cos(psi), math.sin(psi)
@@ -285,25 +202,6 @@ class Physics:
         self.tick = 0
         self.tau_motoring = np.abs(d.actuator_force).copy()
         self.tau_braking = np.zeros(4)
-
-    def _clear_of_obstacles(self, x: float, y: float) -> tuple[float, float]:
-        """The nearest spot to (x, y) where the robot's footprint overlaps no obstacle's (as a person
-        carrying it would put it down beside a bench that stands on a waypoint).
-        """
-        reach = math.hypot(0.5 * self.jackal.length_m, 0.5 * self.jackal.width_m) + 0.05
-        for _ in range(20):
-            moved = False
-            for cx, cy, r in self._footprints:
-                dx, dy = x - cx, y - cy
-                dist = math.hypot(dx, dy)
-                if dist < r + reach:
-                    if dist < 1e-9:
-                        dx, dy, dist = 1.0, 0.0, 1.0
-                    x, y = cx + dx / dist * (r + reach), cy + dy / dist * (r + reach)
-                    moved = True
-            if not moved:
-                break
-        return x, y
 
     def copy_robot_from(self, other: Physics) -> None:
         """Take over the robot and people of another instance (after the scenario was rebuilt)."""

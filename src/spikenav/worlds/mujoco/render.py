@@ -15,12 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from spikenav.worlds.mujoco.engine import GL_PROBE
 from spikenav.worlds.park.config import WorldError
-
-_PROBE = (
-    "import mujoco; m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><geom size=\"1\"/></worldbody></mujoco>');"
-    "r = mujoco.Renderer(m, 8, 8); d = mujoco.MjData(m); mujoco.mj_forward(m, d); r.update_scene(d); r.render()"
-)
 
 
 class RenderUnavailableError(WorldError):
@@ -39,7 +35,7 @@ def gl_available(backend: str | None = None) -> str | None:
     for b in tries:
         env = {**os.environ, "MUJOCO_GL": b, "PYOPENGL_PLATFORM": b}
         try:
-            r = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True, timeout=60)
+            r = subprocess.run([sys.executable, "-c", GL_PROBE], env=env, capture_output=True, timeout=60)
         except (OSError, subprocess.TimeoutExpired):
             continue
         if r.returncode == 0:

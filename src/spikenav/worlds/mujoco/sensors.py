@@ -28,6 +28,7 @@ import numpy as np
 from numba import njit
 
 from spikenav.robot.units import fix_mm
+from spikenav.worlds.mujoco.engine import import_mujoco
 from spikenav.worlds.mujoco.vehicle import G_GROUND, G_PEOPLE, G_STATIC, Jackal
 
 
@@ -71,7 +72,8 @@ class LaserScan:
 
 
 @njit(cache=True)
-def _height(H, tg, x, y):
+def terrain_height(H, tg, x, y):
+    """Height of the terrain grid ``H`` (origin and 1/resolution ``tg``) at (x, y), bilinear, clamped at the edges."""
     fx = (x - tg[0]) * tg[2]
     fy = (y - tg[1]) * tg[2]
     ny, nx = H.shape
@@ -126,12 +128,12 @@ def ground_ranges(H, tg, p, vec, rmax, max_slope, out, HB):
         r0 = 0.0
         r = 0.0
         while r <= rmax:
-            gap = p[2] + r * vz - _height(H, tg, p[0] + r * vx, p[1] + r * vy)
+            gap = p[2] + r * vz - terrain_height(H, tg, p[0] + r * vx, p[1] + r * vy)
             if gap <= 0.0:
                 lo, hi = r0, r
                 while hi - lo > 0.01:
                     mid = 0.5 * (lo + hi)
-                    if p[2] + mid * vz <= _height(H, tg, p[0] + mid * vx, p[1] + mid * vy):
+                    if p[2] + mid * vz <= terrain_height(H, tg, p[0] + mid * vx, p[1] + mid * vy):
                         hi = mid
                     else:
                         lo = mid
@@ -153,7 +155,7 @@ def max_slope(H, res: float) -> float:
 def heights_at(H, tg, xy) -> np.ndarray:
     """Bilinear terrain heights at (n, 2) points."""
     xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-    return np.array([_height(H, tg, float(x), float(y)) for x, y in xy])
+    return np.array([terrain_height(H, tg, float(x), float(y)) for x, y in xy])
 
 
 class Sensors:
@@ -182,9 +184,7 @@ class Sensors:
         range_max_m: float = 10.0,
         rays_on_heightfield: bool = False,
     ):
-        import mujoco
-
-        self._mj = mujoco
+        self._mj = import_mujoco()
         self.m, self.d, self.j, self.c, self.H, self.tg, self.rng = model, data, jackal, config, heights, tg, rng
         self.range_max = float(range_max_m)
         n = int(round(config.lidar_fov_deg / config.lidar_step_deg)) + 1

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from spikenav._util.atomic import write_bytes_atomic
+from spikenav.worlds.mujoco.engine import mujoco_version
 
 FIELDS = ("current", "obstacle", "slope", "timeout")
 _FORMAT = 1
@@ -52,8 +53,6 @@ def _code_hash() -> str:
 
 def truth_key(world) -> str:
     """Hex key of everything the world's truth depends on."""
-    import mujoco
-
     scenario = {
         "closed_edges": sorted(world._closed_edges),
         "closed_nodes": sorted(world._closed_nodes),
@@ -77,7 +76,7 @@ def truth_key(world) -> str:
         "scenario": scenario,
         "lidar": world._lidar_on,
         "robot": asdict(world.robot_config),
-        "mujoco": mujoco.__version__,
+        "mujoco": mujoco_version(),
         "code": _code_hash(),
     }
     return hashlib.sha256(json.dumps(spec, sort_keys=True, default=str).encode()).hexdigest()[:32]

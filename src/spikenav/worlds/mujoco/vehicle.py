@@ -105,6 +105,41 @@ def _vehicle_xml(j: Jackal, lidar_height_m: float) -> str:
     </body>"""
 
 
+def _statics_xml(trees: np.ndarray, boxes: np.ndarray) -> str:
+    """Trees (3 m cylinders the LiDAR sees) and boxes, as :func:`scene_xml` takes them."""
+    statics = []
+    for k, (x, y, zg, r) in enumerate(np.asarray(trees, float).reshape(-1, 4)):
+        statics.append(
+            f'<geom name="tree{k}" type="cylinder" size="{r} 1.5" pos="{x} {y} {zg + 1.4}" '
+            f'group="{G_STATIC}" rgba="0.4 0.25 0.1 1" contype="2" conaffinity="1"/>'
+        )
+    for k, (x, y, zg, hl, hd, h, yaw, _vis) in enumerate(np.asarray(boxes, float).reshape(-1, 8)):
+        statics.append(
+            f'<geom name="box{k}" type="box" size="{hl} {hd} {0.5 * h + 0.1}" '
+            f'pos="{x} {y} {zg + 0.5 * h - 0.1}" euler="0 0 {yaw}" group="{G_STATIC}" '
+            f'rgba="0.5 0.5 0.55 1" contype="2" conaffinity="1"/>'
+        )
+    return "".join(statics)
+
+
+def _people_xml(n_people: int) -> str:
+    """Mocap bodies of the people: cylinders that do not collide, parked under the ground."""
+    return "".join(
+        f'<body name="person{k}" mocap="true" pos="0 0 -10"><geom name="person{k}" type="cylinder" '
+        f'size="0.25 0.85" group="{G_PEOPLE}" contype="0" conaffinity="0" rgba="0.2 0.3 0.8 1"/></body>'
+        for k in range(int(n_people))
+    )
+
+
+def _actuators_xml(j: Jackal) -> str:
+    """One velocity servo per wheel, its torque capped at the motor's stall torque."""
+    return "".join(
+        f'<velocity name="{n}" joint="{n}" kv="{j.speed_gain}" ctrlrange="{-j.max_wheel_speed} {j.max_wheel_speed}" '
+        f'forcerange="{-j.stall_torque_Nm} {j.stall_torque_Nm}"/>'
+        for n in WHEELS
+    )
+
+
 def scene_xml(
     j: Jackal,
     *,
@@ -143,30 +178,10 @@ def scene_xml(
     nrow, ncol = hfield_shape
     rx, ry, ez, base = hfield_size
     px, py, pz = hfield_pos
-    statics = []
-    for k, (x, y, zg, r) in enumerate(np.asarray(trees, float).reshape(-1, 4)):
-        statics.append(
-            f'<geom name="tree{k}" type="cylinder" size="{r} 1.5" pos="{x} {y} {zg + 1.4}" '
-            f'group="{G_STATIC}" rgba="0.4 0.25 0.1 1" contype="2" conaffinity="1"/>'
-        )
-    for k, (x, y, zg, hl, hd, h, yaw, _vis) in enumerate(np.asarray(boxes, float).reshape(-1, 8)):
-        statics.append(
-            f'<geom name="box{k}" type="box" size="{hl} {hd} {0.5 * h + 0.1}" '
-            f'pos="{x} {y} {zg + 0.5 * h - 0.1}" euler="0 0 {yaw}" group="{G_STATIC}" '
-            f'rgba="0.5 0.5 0.55 1" contype="2" conaffinity="1"/>'
-        )
-    people = []
-    for k in range(int(n_people)):
-        people.append(
-            f'<body name="person{k}" mocap="true" pos="0 0 -10"><geom name="person{k}" type="cylinder" '
-            f'size="0.25 0.85" group="{G_PEOPLE}" contype="0" conaffinity="0" rgba="0.2 0.3 0.8 1"/></body>'
-        )
     r = j.wheel_radius_m
-    actuators = "".join(
-        f'<velocity name="{n}" joint="{n}" kv="{j.speed_gain}" ctrlrange="{-j.max_wheel_speed} {j.max_wheel_speed}" '
-        f'forcerange="{-j.stall_torque_Nm} {j.stall_torque_Nm}"/>'
-        for n in WHEELS
-    )
+    statics = _statics_xml(trees, boxes)
+    people = _people_xml(n_people)
+    actuators = _actuators_xml(j)
     sensors = (
         '<framequat name="imu_quat" objtype="site" objname="imu"/><gyro name="imu_gyro" site="imu"/>'
         '<accelerometer name="imu_acc" site="imu"/><framepos name="pos" objtype="site" objname="imu"/>'
@@ -192,8 +207,8 @@ def scene_xml(
   <worldbody>
     <geom name="ground" type="hfield" hfield="terrain" pos="{px} {py} {pz}" friction="0.01 0 0" condim="3"
           group="{G_GROUND}" contype="1" conaffinity="1" material="lawn"/>
-    {"".join(statics)}
-    {"".join(people)}
+    {statics}
+    {people}
     {_vehicle_xml(j, lidar_height_m)}
   </worldbody>
   <actuator>{actuators}</actuator>

@@ -21,14 +21,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from spikenav.core.graph import WaypointGraph
 from spikenav.robot import state as RS
 from spikenav.robot.drive import Readings, Robot, drive_path
 from spikenav.robot.legs import DriveResult
 from spikenav.robot.params import RobotConfig
 from spikenav.worlds.aldrich.world import cell_name, twin_layout
-from spikenav.worlds.mujoco.physics import Physics, hfield_shape_for
+from spikenav.worlds.mujoco.physics import Physics
 from spikenav.worlds.mujoco.sensors import DriveFeedback, Imu, LaserScan, NavSatFix, quat_to_rpy
+from spikenav.worlds.mujoco.statics import hfield_shape_for
 from spikenav.worlds.mujoco.truth_cache import load_truth, save_truth, truth_key
 from spikenav.worlds.mujoco.vehicle import SURFACE_FRICTION
 from spikenav.worlds.park import indices as K
@@ -106,15 +106,7 @@ class MujocoWorld(World):
         rng = np.random.default_rng(int(seed))
         frame = GridFrame(config.spacing_m, config.rotation_deg)
         layout = build_layout(config, frame, rng)
-        graph = WaypointGraph.grid(
-            config.rows,
-            config.cols,
-            config.spacing_m,
-            removed=config.removed_cells(),
-            origin=(config.origin[0], config.origin[1]),
-            rotation_deg=config.rotation_deg,
-        )
-        self._setup(config, seed, name, rng, frame, layout, graph, lidar)
+        self._setup(config, seed, name, rng, frame, layout, config.waypoint_graph(), lidar)
 
     def _setup(self, config, seed, name, rng, frame, layout, graph, lidar) -> None:
         """What :class:`~spikenav.worlds.World`'s calibration, scenario and checkpoint methods use."""

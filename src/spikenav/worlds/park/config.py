@@ -10,6 +10,7 @@ import math
 from dataclasses import dataclass, fields
 
 from spikenav.core.errors import SpikenavError
+from spikenav.core.graph import WaypointGraph
 
 
 class WorldError(SpikenavError, ValueError):
@@ -99,7 +100,9 @@ class WorldConfig:
     n_pedestrians: int = 4
     pedestrian_speed_mps: tuple = (1.0, 1.5)
     pedestrian_radius_m: float = 0.25
-    # -- robot (Clearpath Jackal-like)
+    # -- robot (Clearpath Jackal-like). Written out, not shared with RobotConfig's (or
+    # SensorFaults') field lists, which look alike: these are the world's settings, and
+    # RobotConfig.from_world_config derives the robot's from them.
     dt_s: float = 0.1
     speed_mps: float = 0.5
     turn_drive_radps: float = 0.75
@@ -224,6 +227,17 @@ class WorldConfig:
                 for c in range(int(c0), int(c1) + 1):
                     cells.add((r, c))
         return sorted(cells)
+
+    def waypoint_graph(self) -> WaypointGraph:
+        """The park's waypoint grid: ``rows`` x ``cols`` at ``spacing_m``, root zones removed, placed at ``origin``."""
+        return WaypointGraph.grid(
+            self.rows,
+            self.cols,
+            self.spacing_m,
+            removed=self.removed_cells(),
+            origin=(self.origin[0], self.origin[1]),
+            rotation_deg=self.rotation_deg,
+        )
 
     def to_dict(self) -> dict:
         """JSON-friendly dict of all fields (tuples become lists)."""

@@ -37,11 +37,11 @@ costs. A leg still ends by reaching the waypoint or by the 45 s timeout.
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
+from spikenav._util.numbers import is_finite_number
 from spikenav.robot.state import HANDLED_KINDS
 from spikenav.worlds.park.config import WorldConfigError
 
@@ -98,6 +98,7 @@ class SensorFaults:
     0.1
     """
 
+    # Written out, not shared: one field per fault, a declaration that only looks like other settings'.
     gps_dropout: float = 0.0
     gps_jump: float = 0.0
     gps_jump_m: float = 15.0
@@ -111,7 +112,7 @@ class SensorFaults:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            if not is_finite_number(v):
                 raise FaultConfigError(f"fault {f.name} must be a finite number, got {v!r}")
             if f.name in FAULT_KINDS and not 0.0 <= v <= 1.0:
                 raise FaultConfigError(f"fault rate {f.name} must be in [0, 1], got {v!r}")

@@ -242,6 +242,7 @@ def truth_kernel(
                 init_pedestrians(peds, road_cum, ped_lo, ped_hi, ped_lat, rng)
                 for _ in range(20):  # settle positions (pxy) before the first scan
                     move_pedestrians(peds, road, road_cum, P[DT], pxy)
+            # Written out, not shared: the compiled kernel takes its arrays one by one (no structs in numba).
             status = run_leg(
                 W,
                 P,

@@ -26,7 +26,6 @@ from collections.abc import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import Calibration
 from spikenav.robot import state as RS
 from spikenav.robot.legs import N_LEG, DriveResult, LegReading
@@ -96,14 +95,7 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         self.rng = np.random.default_rng(self.seed)
         self.frame: Frame = GridFrame(config.spacing_m, config.rotation_deg)
         self.layout = build_layout(config, self.frame, self.rng)
-        self.graph = WaypointGraph.grid(
-            config.rows,
-            config.cols,
-            config.spacing_m,
-            removed=config.removed_cells(),
-            origin=(config.origin[0], config.origin[1]),
-            rotation_deg=config.rotation_deg,
-        )
+        self.graph = config.waypoint_graph()
         if self.graph.n_nodes < 2:
             raise WorldConfigError("bad WorldConfig: root zones leave fewer than two waypoints")
         self._node_xy = np.ascontiguousarray(self.graph.xy, dtype=np.float64)
