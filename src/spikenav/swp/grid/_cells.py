@@ -30,7 +30,7 @@ from spikenav.swp.grid._kernels import NO_DIR
 _ANCESTOR = 254
 
 
-def neighbour_counts(dcell: np.ndarray, off: np.ndarray, wp: int) -> np.ndarray:
+def neighbour_counts(dcell: IntArray, off: IntArray, wp: int) -> IntArray:
     """Per padded cell, the number of neurons (``dcell > 0``) among its 8 neighbours."""
     occ = (dcell > 0).view(np.uint8)
     deg = np.zeros(len(dcell), np.uint8)
@@ -120,7 +120,7 @@ def cwave(
     # reset what did not fire by step t; count deliveries arriving by t: a neuron that fired by
     # t - mask delivers on all its synapses in time (one pass, no branch: vectorised), one that
     # fired later on those with a short enough delay (its step's list, kept in fired_at)
-    events = 0
+    events: Int = 0
     lim = t - mask
     for c in range(nc):
         tc = t_first[c]

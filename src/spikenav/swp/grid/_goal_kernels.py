@@ -75,7 +75,7 @@ def _late_deliveries(
     ri = i // wp
     ci = i - ri * wp
     hi = _octile(ri, ci, gr, gc, s, dg) if use_h else 0
-    n = 0
+    n: Int = 0
     for d in range(8):
         dd = (state[i + offs[d]] >> kind[d]) & 0xFFFF
         if dd != 0:
@@ -108,6 +108,9 @@ def _fire(
     """
     offs = (-wp - 1, -wp, -wp + 1, -1, 1, wp - 1, wp, wp + 1)
     kind = (16, 0, 16, 0, 0, 16, 0, 16)  # the diagonal delay is the upper half of the low word
+    ri: Int
+    ci: Int
+    hi: Int
     ri = ci = hi = 0
     if use_h:
         ri = i // wp
@@ -170,7 +173,7 @@ def goal_wave(
     """
     cap = ent_cell.shape[0]
     list_clear(head)
-    use_h = s > 0 or dg > 0
+    use_h = bool(s > 0 or dg > 0)
     gr = goal // wp
     gc = goal - gr * wp
     sr = source // wp
@@ -188,7 +191,7 @@ def goal_wave(
     status = 0
     while pending > 0 and status == 0:
         b = k & mask
-        e = -1
+        e: Int = -1
         while True:
             if e < 0:  # the window's list, then what was queued into it meanwhile (reduced delay 0)
                 e = list_take(head, b)

@@ -68,6 +68,7 @@ def gwave(
     percell = dcell.shape[0] > 0
     for q in range(cells.shape[0]):
         t_first[cells[q]] = unreached
+    b: Int  # a bucket: a range index here, ``t & mask`` in the wave
     for b in range(nb):
         tail[b] = 0
         ring[b] = 0
@@ -84,7 +85,7 @@ def gwave(
     pending = 1
     t = 0
     spikes = 0
-    events = 0
+    events: Int = 0
     goal_time = -1
     while pending > 0:
         b = t & mask

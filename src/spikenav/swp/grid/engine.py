@@ -15,10 +15,14 @@ afterwards for the goal's tight ancestors only); per-direction delays on the blo
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from spikenav.core.graph import WaypointGraph
 from spikenav.swp._queue import BLOCK_LOG, UNREACHED, bucket_mask, queue_blocks
 from spikenav.swp._trace import follow_dirs
+from spikenav.swp._types import F64Array, I64Array, IntArray
 from spikenav.swp.grid import _cells as cell_kernels
 from spikenav.swp.grid import _kernels as grid_kernels
 from spikenav.swp.grid.layout import GridLayout, grid_layout
@@ -29,6 +33,14 @@ from spikenav.swp.grid.layout import GridLayout, grid_layout
 GRID_ENGINE_MIN_NODES = 4096
 
 _NO_TIMES = np.zeros(0, np.int64)  # cplan's ``times`` when per-node times are not asked for
+
+# The kernels' arguments before and after (source, goal), bound once per layout (:meth:`GridQuery._bind`).
+_CellPre = tuple[IntArray, IntArray, IntArray, F64Array, IntArray, IntArray, int]
+_CellPost = tuple[int, IntArray, IntArray, I64Array, IntArray, F64Array, IntArray, I64Array]
+_GridPre = tuple[IntArray, IntArray, IntArray, F64Array, IntArray, IntArray]
+_GridPost = tuple[
+    int, np.signedinteger[Any], IntArray, IntArray, F64Array, IntArray, I64Array, I64Array, I64Array, I64Array
+]
 
 
 class GridQuery:
@@ -62,33 +74,43 @@ class GridQuery:
         self.mask = bucket_mask(L.max_delay)
         nc = L.n_cells
         big = (self.n + 1) * max(L.max_delay, 1) >= 2**31 - 2
-        self._tdt = np.int64 if big else np.int32
-        self._unreached = np.int64(UNREACHED) if big else np.int32(2**31 - 1)
-        self.t_first = np.full(nc, -1, self._tdt)
-        self.pdir = np.full(nc, grid_kernels.NO_DIR, np.uint8)
-        self.length = np.empty(nc if len(L.dlen) else 1, np.float64)  # written only where causes are set
-        self.path = np.empty(max(self.n, 1), np.int64)
+        self._tdt: type[np.signedinteger[Any]] = np.int64 if big else np.int32
+        self._unreached: np.signedinteger[Any] = np.int64(UNREACHED) if big else np.int32(2**31 - 1)
+        self.t_first: IntArray = np.full(nc, -1, self._tdt)
+        self.pdir: IntArray = np.full(nc, grid_kernels.NO_DIR, np.uint8)
+        self.length: F64Array = np.empty(nc if len(L.dlen) else 1, np.float64)  # written only where causes are set
+        self.path: I64Array = np.empty(max(self.n, 1), np.int64)
         idt = np.int32 if nc < 2**31 - 1 else np.int64
-        self.nxt = np.empty(nc if self.per_cell else 0, idt)  # per-cell wave: bucket lists, goal ancestors
-        self.buf = np.empty(nc if self.per_cell else 0, idt)
-        self.head = np.empty(self.mask + 1, np.int64)
-        self._node_of = None
+        self.nxt: IntArray = np.empty(nc if self.per_cell else 0, idt)  # per-cell wave: bucket lists, goal ancestors
+        self.buf: IntArray = np.empty(nc if self.per_cell else 0, idt)
+        self.head: I64Array = np.empty(self.mask + 1, np.int64)
+        self._node_of: IntArray | None = None
         self._cells_arg = np.zeros(0, np.int32) if L.full else L.cells
-        self.last = None  # (source cell, goal_time, spikes, events) of the last wave
+        self.last: tuple[int, int, int, int] | None = None  # (source cell, goal_time, spikes, events) of the last wave
         self._last_goal = -1
         self._causes = False  # the last wave set every neuron's cause (block-queue wave)
-        self.pool = self.link = self.tail = self.ring = None  # block queue, made when first needed
+        # block queue, empty until first needed
+        self.pool: IntArray = np.zeros(0, np.int32)
+        self.link: I64Array = np.zeros(0, np.int64)
+        self.tail: I64Array = np.zeros(0, np.int64)
+        self.ring: I64Array = np.zeros(0, np.int64)
+        # bound by _bind: the per-cell kernels' arguments, or the block-queue kernels'
+        self._cell_pre: _CellPre
+        self._cell_post: _CellPost
+        self._grid_pre: _GridPre
+        self._grid_post: _GridPost
         if not self.per_cell:
             self._make_queue()
         self._bind()
 
     @property
-    def node_of(self) -> np.ndarray:
+    def node_of(self) -> IntArray:
         """Node id of every padded cell (-1: no neuron), made on first use."""
         if self._node_of is None:
             L = self.layout
-            self._node_of = np.full(L.n_cells, -1, np.int32 if self.n < 2**31 - 1 else np.int64)
-            self._node_of[L.cells] = np.arange(self.n)
+            node_of: IntArray = np.full(L.n_cells, -1, np.int32 if self.n < 2**31 - 1 else np.int64)
+            node_of[L.cells] = np.arange(self.n)
+            self._node_of = node_of
         return self._node_of
 
     def _make_queue(self, nblocks: int | None = None) -> None:
@@ -102,11 +124,20 @@ class GridQuery:
         L = self.layout
         if self.per_cell:
             node_of = np.zeros(0, np.int32) if L.full else self.node_of
-            self._pre = (L.dcell, L.deg, L.off, L.dlen, self._cells_arg, node_of, L.shape[1])
-            self._post = (self.mask, self.t_first, self.nxt, self.head, self.pdir, self.length, self.buf, self.path)
+            self._cell_pre = (L.dcell, L.deg, L.off, L.dlen, self._cells_arg, node_of, L.shape[1])
+            self._cell_post = (
+                self.mask,
+                self.t_first,
+                self.nxt,
+                self.head,
+                self.pdir,
+                self.length,
+                self.buf,
+                self.path,
+            )
         else:
-            self._pre = (L.dcell, L.ddir, L.off, L.dlen, L.cells, self.node_of)
-            self._post = (
+            self._grid_pre = (L.dcell, L.ddir, L.off, L.dlen, L.cells, self.node_of)
+            self._grid_post = (
                 self.mask,
                 self._unreached,
                 self.t_first,
@@ -129,7 +160,7 @@ class GridQuery:
         if mask != self.mask:
             self.mask = mask
             self.head = np.empty(mask + 1, np.int64)
-            if self.pool is not None:
+            if len(self.link):
                 self._make_queue()
         self._bind()
 
@@ -138,7 +169,9 @@ class GridQuery:
         self._bind()
 
     @classmethod
-    def from_graph(cls, graph, delays, edge_length=None) -> GridQuery | None:
+    def from_graph(
+        cls, graph: WaypointGraph, delays: IntArray, edge_length: F64Array | None = None
+    ) -> GridQuery | None:
         """A query object for ``graph`` with per-edge ``delays``, or None if it is not a grid model."""
         layout = grid_layout(graph, delays, edge_length)
         return None if layout is None else cls(layout)
@@ -148,7 +181,7 @@ class GridQuery:
             raise ValueError("source/goal out of range")
         return self.layout.cell_of(node)
 
-    def _run(self, source_cell: int, goal_cell: int, causes: bool, out=None) -> tuple[int, int, int]:
+    def _run(self, source_cell: int, goal_cell: int, causes: bool, out: I64Array | None = None) -> tuple[int, int, int]:
         L = self.layout
         self._last_goal = goal_cell
         if self.per_cell and not causes:
@@ -160,7 +193,7 @@ class GridQuery:
             if out is not None:
                 self._times(out)
             return int(gt), int(spikes), int(events)
-        if self.pool is None:
+        if not len(self.link):
             self._make_queue()
         while True:
             gt, spikes, events = grid_kernels.gwave(
@@ -190,7 +223,7 @@ class GridQuery:
                 return int(gt), int(spikes), int(events)
             self._grow()
 
-    def wave(self, source: int, goal: int = -1, out: np.ndarray | None = None) -> tuple[int, int]:
+    def wave(self, source: int, goal: int = -1, out: I64Array | None = None) -> tuple[int, int]:
         """Run a wave (full when ``goal < 0``); returns ``(goal_time, spikes)`` like ``PathQuery.wave``.
 
         Causes are then read by :meth:`trace` (the goal's ancestors only) or :meth:`parents`.
@@ -213,11 +246,11 @@ class GridQuery:
         """Synaptic events of the last wave (deliveries up to the goal's step; all for a full wave)."""
         return self.last[3] if self.last else 0
 
-    def first_spike(self) -> np.ndarray:
+    def first_spike(self) -> I64Array:
         """The last wave's first-spike time of every node (-1: did not fire), a new int64 array."""
         return self._times(np.empty(self.n, np.int64))
 
-    def _times(self, out: np.ndarray) -> np.ndarray:
+    def _times(self, out: I64Array) -> I64Array:
         L = self.layout
         if L.full:
             cell_kernels.full_times(self.t_first, L.shape[0], L.shape[1], out)
@@ -225,7 +258,7 @@ class GridQuery:
             grid_kernels.gather_times(self.t_first, L.cells, out)
         return out
 
-    def trace(self, source: int, goal: int) -> np.ndarray:
+    def trace(self, source: int, goal: int) -> I64Array:
         """Node path from the last wave's causes (the goal must have fired)."""
         L = self.layout
         s, g = L.cell_of(source), L.cell_of(goal)
@@ -249,7 +282,7 @@ class GridQuery:
         k = follow_dirs(self.pdir, L.off, s, g, self.path)
         return L.nodes_of(self.path[:k])
 
-    def parents(self) -> np.ndarray:
+    def parents(self) -> I64Array:
         """The last wave's cause of every node (-1: none), a new array."""
         L = self.layout
         if not self._causes and self.last is not None:  # times-only wave: run it again with every cause
@@ -261,7 +294,7 @@ class GridQuery:
         out[ok] = L.nodes_of(cells[ok] - L.off[pd[ok]])
         return out
 
-    def __call__(self, source: int, goal: int, times: np.ndarray | None = None) -> np.ndarray:
+    def __call__(self, source: int, goal: int, times: I64Array | None = None) -> I64Array:
         """The causal node path ``source -> goal`` (one compiled call: wave until the goal fires + trace).
 
         ``times`` (an int64 array of one entry per node), if given, receives the wave's
@@ -272,15 +305,16 @@ class GridQuery:
         if times is not None and (times.shape != (self.n,) or times.dtype != np.int64):
             raise ValueError("times must be an int64 array with one entry per node")
         if self.per_cell:
+            # *(...): the same bytecode as two star-args in the call, which mypy matches wrongly to the parameters
             k, gt, spikes, events = cell_kernels.cplan(
-                *self._pre, source, goal, *self._post, _NO_TIMES if times is None else times
+                *(*self._cell_pre, source, goal, *self._cell_post, _NO_TIMES if times is None else times)
             )
             self._causes = False
         else:
-            k, gt, spikes, events = grid_kernels.gplan(*self._pre, source, goal, *self._post)
+            k, gt, spikes, events = grid_kernels.gplan(*(*self._grid_pre, source, goal, *self._grid_post))
             while k < 0:
                 self._grow()
-                k, gt, spikes, events = grid_kernels.gplan(*self._pre, source, goal, *self._post)
+                k, gt, spikes, events = grid_kernels.gplan(*(*self._grid_pre, source, goal, *self._grid_post))
             self._causes = True
             if times is not None:
                 self._times(times)

@@ -14,14 +14,22 @@ the reduced wave leaves most neurons silent.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
+import numpy.typing as npt
 
-from spikenav.core.graph import NEIGHBOURS_8
+from spikenav.core.graph import NEIGHBOURS_8, WaypointGraph
+from spikenav.core.layers import CostMap
+from spikenav.swp._model import PlannedModel
 from spikenav.swp._queue import bucket_mask
 from spikenav.swp._trace import follow_dirs
+from spikenav.swp._types import I64Array, IntArray
 from spikenav.swp.grid import _goal_kernels as goal_kernels
 from spikenav.swp.grid._kernels import edge_ids
+
+if TYPE_CHECKING:
+    from spikenav.planners.base import PlanResult
 
 #: The heuristic is used when at least this share of the neurons are entered at the least delay.
 HEURISTIC_MIN_SHARE = 0.5
@@ -43,14 +51,16 @@ class GoalLayout:
     """
 
     shape: tuple[int, int]
-    dstr: np.ndarray
-    ddia: np.ndarray
-    cells: np.ndarray | None
+    dstr: IntArray | None
+    ddia: IntArray | None
+    cells: IntArray | None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
+        if self.dstr is None or self.ddia is None:
+            raise ValueError("a goal layout is made from its straight and diagonal delays")
         if max(int(self.dstr.max(initial=0)), int(self.ddia.max(initial=0))) > 0xFFFF:
             raise ValueError("goal-directed delays are below 65536")
-        self.dpack = self.dstr.astype(np.uint32) | (self.ddia.astype(np.uint32) << 16)
+        self.dpack: IntArray | None = self.dstr.astype(np.uint32) | (self.ddia.astype(np.uint32) << 16)
         pos_s, pos_d = self.dstr[self.dstr > 0], self.ddia[self.ddia > 0]
         self.max_delay = int(max(pos_s.max(initial=1), pos_d.max(initial=1)))
         s = int(pos_s.min()) if pos_s.size else int(pos_d.min(initial=1))
@@ -68,22 +78,25 @@ class GoalLayout:
     def n_nodes(self) -> int:
         return self.shape[0] * self.shape[1] if self.cells is None else len(self.cells)
 
-    def cells_of(self, nodes) -> np.ndarray:
+    def cells_of(self, nodes: npt.ArrayLike) -> I64Array:
         nodes = np.asarray(nodes, np.int64)
         if self.cells is not None:
-            return self.cells[nodes].astype(np.int64)
+            picked: I64Array = self.cells[nodes].astype(np.int64)
+            return picked
         r, c = np.divmod(nodes, self.shape[1])
-        return (r + 1) * self.wp + c + 1
+        cells: I64Array = (r + 1) * self.wp + c + 1
+        return cells
 
-    def nodes_of(self, cells) -> np.ndarray:
+    def nodes_of(self, cells: npt.ArrayLike) -> I64Array:
         cells = np.asarray(cells, np.int64)
         if self.cells is None:
             r, c = np.divmod(cells, self.wp)
-            return (r - 1) * self.shape[1] + c - 1
+            nodes: I64Array = (r - 1) * self.shape[1] + c - 1
+            return nodes
         return np.searchsorted(self.cells, cells.astype(self.cells.dtype)).astype(np.int64)
 
     @classmethod
-    def from_cell_costs(cls, cost: np.ndarray, metric_units: int | None = None) -> GoalLayout:
+    def from_cell_costs(cls, cost: npt.ArrayLike, metric_units: int | None = None) -> GoalLayout:
         """A full grid whose every cell is a neuron: entering ``(r, c)`` costs ``cost[r, c]``
         (integer delays >= 1), or with ``metric_units`` ``round(units * cost * f)``, ``f`` = 1 or sqrt(2).
         """
@@ -101,10 +114,10 @@ class GoalLayout:
             block = cost[r0 : r0 + step]
             for table, u in zip(tables, units):
                 table[1 + r0 : 1 + r0 + len(block), 1:-1] = np.maximum(np.rint(block * u), 1)
-        return cls(cost.shape, tables[0].reshape(-1), tables[1].reshape(-1), None)
+        return cls((rows, cols), tables[0].reshape(-1), tables[1].reshape(-1), None)
 
 
-def goal_layout(graph, delays) -> GoalLayout | None:
+def goal_layout(graph: WaypointGraph, delays: IntArray) -> GoalLayout | None:
     """The layout of a grid model whose every pair of 8-neighbouring nodes is joined both ways and
     whose delays depend only on the cell entered and the step's kind; None for any other graph.
 
@@ -127,6 +140,8 @@ def goal_layout(graph, delays) -> GoalLayout | None:
     >>> goal_layout(m.graph, m.costmap().delays).shape
     (3, 4)
     """
+    if graph.shape is None:  # (an empty graph)
+        return None
     rows, cols = graph.shape
     n = graph.n_nodes
     if n < 2 or (rows + 2) * (cols + 2) > 2**31 - 2 or len(delays) != graph.n_edges:
@@ -187,6 +202,8 @@ class GoalQuery:
         # windows of 2**shift steps: at most the least (reduced) delay
         self.shift = 0 if heuristic else max(int(min(L.s, L.dg)).bit_length() - 1, 0)
         self.mask = bucket_mask((2 * L.max_delay >> self.shift) + 1)
+        if L.dpack is None:
+            raise ValueError("the layout's delays are kept by another GoalQuery already")
         self.state = L.dpack.astype(np.int64)  # per cell: time (high word) | delays (low word)
         L.dpack = None  # kept in state
         self.state |= np.int64(goal_kernels.UNREACHED) << 32
@@ -199,9 +216,9 @@ class GoalQuery:
 
     def _entries(self, cap: int) -> None:
         self.ent_cell = np.empty(cap, np.int32)
-        self.ent_next = np.empty(cap, np.int32 if cap < 2**31 - 1 else np.int64)
+        self.ent_next: IntArray = np.empty(cap, np.int32 if cap < 2**31 - 1 else np.int64)
 
-    def __call__(self, source: int, goal: int) -> np.ndarray:
+    def __call__(self, source: int, goal: int) -> I64Array:
         """The node path ``source -> goal`` (start first); raises NoPathError when the goal never fires."""
         L = self.layout
         if not (0 <= source < L.n_nodes and 0 <= goal < L.n_nodes):
@@ -253,7 +270,7 @@ class GoalPlan:
     changed since it was built.
     """
 
-    def __init__(self, model, costmap, layout: GoalLayout):
+    def __init__(self, model: PlannedModel, costmap: CostMap, layout: GoalLayout):
         self.model_layers = model.layers
         self.version = model.layers.version
         self.graph = model.graph
@@ -262,11 +279,11 @@ class GoalPlan:
         self._rowcol = _Cells(model.graph.rowcol)
 
     @classmethod
-    def build(cls, model, costmap) -> GoalPlan | None:
+    def build(cls, model: PlannedModel, costmap: CostMap) -> GoalPlan | None:
         layout = goal_layout(model.graph, costmap.delays)
         return None if layout is None else cls(model, costmap, layout)
 
-    def plan(self, model, start, goal):
+    def plan(self, model: PlannedModel, start: object, goal: object) -> PlanResult | Literal[False] | None:
         from spikenav.planners.base import PlanResult
 
         if model.layers is not self.model_layers or model.layers._stamp != self.version:
@@ -315,10 +332,10 @@ class _Cells:
     million tuples on a large map).
     """
 
-    def __init__(self, rowcol):
+    def __init__(self, rowcol: IntArray):
         self.rowcol = rowcol
 
-    def __getitem__(self, node):
+    def __getitem__(self, node: int) -> tuple[int, int]:
         r, c = self.rowcol[node]
         return int(r), int(c)
 
@@ -328,8 +345,8 @@ class NoGoalPlan:
     check is made once per layers' version): every query goes the general path.
     """
 
-    def __init__(self, model):
+    def __init__(self, model: PlannedModel):
         self.model_layers, self.version = model.layers, model.layers.version
 
-    def plan(self, model, start, goal):
+    def plan(self, model: PlannedModel, start: object, goal: object) -> Literal[False] | None:
         return False if model.layers is not self.model_layers or model.layers._stamp != self.version else None

@@ -9,10 +9,12 @@ are numbered in the grid padded by one ring of empty cells, so a neighbour is an
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-from spikenav.core.graph import NEIGHBOURS_8
+from spikenav.core.graph import NEIGHBOURS_8, WaypointGraph
+from spikenav.swp._types import F64Array, I64Array, IntArray
 from spikenav.swp.grid import _cells as cell_kernels
 from spikenav.swp.grid import _kernels as grid_kernels
 
@@ -46,16 +48,16 @@ class GridLayout:
     """
 
     shape: tuple[int, int]
-    off: np.ndarray
-    dcell: np.ndarray
-    ddir: np.ndarray
-    dlen: np.ndarray
+    off: I64Array
+    dcell: IntArray
+    ddir: IntArray
+    dlen: F64Array
     max_delay: int
-    _cells: np.ndarray | None = None
-    deg: np.ndarray = field(default_factory=lambda: np.zeros(0, np.uint8))
+    _cells: IntArray | None = None
+    deg: IntArray = field(default_factory=lambda: np.zeros(0, np.uint8))
 
-    def __post_init__(self):
-        self._made = None  # a full grid's cells, once asked for
+    def __post_init__(self) -> None:
+        self._made: IntArray | None = None  # a full grid's cells, once asked for
         if len(self.dcell) and len(self.deg) != len(self.dcell):
             self.deg = cell_kernels.neighbour_counts(self.dcell, self.off, self.shape[1] + 2)
 
@@ -73,19 +75,21 @@ class GridLayout:
         return self.shape[0] * self.shape[1] if self._cells is None else len(self._cells)
 
     @property
-    def cells(self) -> np.ndarray:
+    def cells(self) -> IntArray:
         if self._cells is None:
             if self._made is None:
                 self._made = self.cells_of(np.arange(self.n_nodes, dtype=np.int64))
             return self._made
         return self._cells
 
-    def cells_of(self, nodes: np.ndarray) -> np.ndarray:
+    def cells_of(self, nodes: IntArray) -> IntArray:
         """Padded cell indices of node ids."""
         if self._cells is not None:
-            return self._cells[nodes]
+            picked: IntArray = self._cells[nodes]
+            return picked
         r, c = np.divmod(np.asarray(nodes, np.int64), self.shape[1])
-        return (r + 1) * (self.shape[1] + 2) + c + 1
+        cells: IntArray = (r + 1) * (self.shape[1] + 2) + c + 1
+        return cells
 
     def cell_of(self, node: int) -> int:
         if self._cells is not None:
@@ -93,17 +97,18 @@ class GridLayout:
         r, c = divmod(int(node), self.shape[1])
         return (r + 1) * (self.shape[1] + 2) + c + 1
 
-    def nodes_of(self, cells: np.ndarray) -> np.ndarray:
+    def nodes_of(self, cells: IntArray) -> I64Array:
         """Node ids of padded cell indices (which must hold neurons)."""
         cells = np.asarray(cells, np.int64)
         if self._cells is None:
             r, c = np.divmod(cells, self.shape[1] + 2)
-            return (r - 1) * self.shape[1] + c - 1
+            nodes: I64Array = (r - 1) * self.shape[1] + c - 1
+            return nodes
         # (the query in the table's dtype: numpy would otherwise convert the whole table per call)
         return np.searchsorted(self._cells, cells.astype(self._cells.dtype)).astype(np.int64)
 
     @classmethod
-    def from_cell_costs(cls, cost: np.ndarray, spacing: float | None = None) -> GridLayout:
+    def from_cell_costs(cls, cost: IntArray, spacing: float | None = None) -> GridLayout:
         """The layout of a full ``rows x cols`` grid whose delay of entering cell ``(r, c)`` is
         ``cost[r, c]`` (integers >= 1), built without any CSR; node ``r * cols + c``.
         ``spacing``: step length (diagonals ``sqrt(2)`` times) for the causal tie-break, None = none.
@@ -125,18 +130,18 @@ class GridLayout:
         return cls((rows, cols), off, padded.reshape(-1), np.zeros(0, np.uint8), dlen, top)
 
 
-def _small_dtype(top: int):
+def _small_dtype(top: int) -> type[np.integer[Any]]:
     for dt in (np.uint8, np.uint16, np.uint32):
         if top <= np.iinfo(dt).max:
             return dt
     return np.int64
 
 
-def _small(a: np.ndarray) -> np.ndarray:
+def _small(a: IntArray) -> IntArray:
     return a.astype(_small_dtype(int(a.max()) if a.size else 0))
 
 
-def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
+def grid_layout(graph: WaypointGraph, delays: IntArray, edge_length: F64Array | None = None) -> GridLayout | None:
     """The compact layout of a grid model, or None when the graph is not one.
 
     A grid model: node ids in row-major cell order and every edge joins two 8-neighbouring
@@ -168,6 +173,8 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
     >>> L.shape, L.n_nodes
     ((3, 4), 12)
     """
+    if graph.shape is None:  # (an empty graph)
+        return None
     rows, cols = graph.shape
     rc = graph.rowcol
     n = graph.n_nodes
@@ -194,14 +201,15 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
     )
     if not grid:
         return None
-    dlen = np.zeros(0)
+    dlen: F64Array = np.zeros(0)
     if edge_length is not None:
-        dlen = _step_lengths(graph)
-        if dlen is None:
+        steps = _step_lengths(graph)
+        if steps is None:
             return None
+        dlen = steps
     max_delay = int(delays.max()) if len(delays) else 1
-    dcell = np.zeros(0, np.uint8)
-    ddir = np.zeros(0, np.uint8)
+    dcell: IntArray = np.zeros(0, np.uint8)
+    ddir: IntArray = np.zeros(0, np.uint8)
     if uniform:
         per_cell[cells] = np.maximum(per_cell[cells], 1)  # isolated neurons: never entered
         dcell = _small(per_cell)
@@ -215,7 +223,7 @@ def grid_layout(graph, delays, edge_length=None) -> GridLayout | None:
     return GridLayout((rows, cols), off, dcell, ddir, dlen, max_delay, table)
 
 
-def _step_lengths(graph) -> np.ndarray | None:
+def _step_lengths(graph: WaypointGraph) -> F64Array | None:
     """Length of a step in each of the 8 directions when ``xy`` is affine in (row, col), else None."""
     rc = graph.rowcol
     xy = np.ascontiguousarray(graph.xy, np.float64)
