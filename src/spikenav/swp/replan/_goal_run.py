@@ -45,8 +45,12 @@ def run(
     100-cell patch on a 600 x 600 map takes 2-3x as long with the helpers inlined). The repeated
     link/unlink blocks below are those operations.
     """
-    S = (Q.shape[0] - 2) // 2
+    S: Int = (Q.shape[0] - 2) // 2
     S2 = S + 2  # the second level's first bucket
+    b: Int  # a bucket (of either level)
+    k: Int  # a neuron's first key
+    c: Int  # a second-level bucket
+    c2: Int  # lowest second-level bucket that may be non-empty
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
     cur = st[0]
     pops = 0
@@ -139,7 +143,7 @@ def run(
                     if hmode == 0:
                         k = cand
                     elif s == goal:
-                        k = max(cand - ds, 0)
+                        k = max(cand - ds, np.int64(0))
                     else:
                         x = np.int64(tb[s])
                         k = KINF if x < 0 else cand + x - np.int64(hd[s])
@@ -169,7 +173,7 @@ def run(
                     else:
                         x = np.int64(tb[u])
                         k = KINF if x < 0 else r + x - np.int64(hd[u])
-                    k = max(k, 0)
+                    k = max(k, np.int64(0))
                     if k == act:  # (only the goal, whose key is clipped at 0; else k > act: h is consistent)
                         c = min(r, S - 1)
                         b = S2 + c
@@ -208,7 +212,7 @@ def run(
                         if hmode == 0:
                             k = k2
                         elif s == goal:
-                            k = max(k2 - ds, 0)
+                            k = max(k2 - ds, np.int64(0))
                         else:
                             x = np.int64(tb[s])
                             k = KINF if x < 0 else k2 + x - np.int64(hd[s])

@@ -77,7 +77,8 @@ def _seed_order(keys: IntArray, ns: Int) -> tuple[I64Array, Int]:
 def _step_time(keys: IntArray, order: IntArray, si: Int, pending: Int, cur: Int) -> Int:
     """The step to run: ``cur``, or, with nothing queued, the next seed's time."""
     if pending == 0 and keys[order[si]] > cur:
-        return keys[order[si]]
+        seed_time: Int = keys[order[si]]
+        return seed_time
     return cur
 
 
@@ -148,6 +149,7 @@ def repair(
     naff, nlost = _invalidate(dcell, off, t, keys, items, ns, mask, nxt, lost, head)
     nseed = 0
     refired = naff
+    best: Int
     # each lost neuron's boundary time: its earliest unaffected neighbour (which fires at its own,
     # unchanged time); then the wave spreads among the lost neurons from there
     for a in range(naff - 1, -1, -1):  # (backwards: the wave below starts where this ends, in cache)
@@ -211,7 +213,7 @@ def _invalidate(
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])  # scalars: arrays may alias
     order, cur = _seed_order(keys, ns)
     naff = 0
-    nlost = 0  # (not removed)
+    nlost: Int = 0  # (not removed)
     pending = 0
     si = 0
     while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)

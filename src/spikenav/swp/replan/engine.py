@@ -31,10 +31,13 @@ taking a model's cached planner's, whose delays must keep matching the model's l
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
 from spikenav.core.errors import NoPathError, SpikenavError
 from spikenav.swp._trace import follow_dirs
+from spikenav.swp._types import F64Array, I64Array, IntArray
 from spikenav.swp.grid import _cells as cell_kernels
+from spikenav.swp.grid._kernels import NO_DIR
 from spikenav.swp.grid.engine import GridQuery
 from spikenav.swp.grid.layout import GridLayout
 from spikenav.swp.replan import _goal_kernels as lpa
@@ -43,6 +46,26 @@ from spikenav.swp.replan._goal_run import run as _goal_run
 
 _NO_HD = np.zeros(0, np.uint8)  # prepare's hd without a goal
 _NO_CELLS = np.zeros(0, np.int32)  # its node -> cell table on a full grid (arithmetic)
+
+#: The goal-directed kernels' leading arguments (:meth:`Replanner._qargs`): times, delays, offsets,
+#: the heuristic's times and delays, its mode, the goal cell, the queue (buckets, links, keys,
+#: lowest bucket) and the source cell.
+_QArgs = tuple[
+    IntArray,
+    IntArray,
+    IntArray,
+    IntArray,
+    IntArray,
+    int,
+    int,
+    I64Array,
+    IntArray,
+    IntArray,
+    I64Array,
+    I64Array,
+    I64Array,
+    int,
+]
 
 
 class ReplanError(SpikenavError, ValueError):
@@ -94,42 +117,42 @@ class Replanner:
         self.source = int(source)
         self._src = L.cell_of(self.source)
         gq.times(self.source)
-        self.t = gq.t_first.copy()  # the repaired state: every cell's first-spike time (-1: none)
+        self.t: IntArray = gq.t_first.copy()  # the repaired state: every cell's first-spike time (-1: none)
         nc = L.n_cells
         idt = gq.nxt.dtype
-        self._nxt = np.empty(nc, idt)
-        self._lost = np.empty(nc, idt)  # pages are touched only as far as a repair needs them
+        self._nxt: IntArray = np.empty(nc, idt)
+        self._lost: IntArray = np.empty(nc, idt)  # pages are touched only as far as a repair needs them
         self._skeys = np.empty(nc, np.int64)  # boundary times of the lost neurons
-        self._sitems = np.empty(nc, idt)
-        self._pdir = np.full(nc, cell_kernels.NO_DIR, np.uint8)
-        self._length = np.empty(nc if len(L.dlen) else 1, np.float64)
+        self._sitems: IntArray = np.empty(nc, idt)
+        self._pdir: IntArray = np.full(nc, NO_DIR, np.uint8)
+        self._length: F64Array = np.empty(nc if len(L.dlen) else 1, np.float64)
         self._head = np.empty(gq.mask + 1, np.int64)
         self._out = np.empty(max(gq.n, 1), np.int64)
         self.last_refired = 0
         self.last_popped = 0  # goal-directed: neurons taken off the queue by the last call
         self._cbuf = self._dbuf = self._hcbuf = self._hdbuf = np.empty(0, np.int64)
         self._top = int(np.iinfo(L.dcell.dtype).max)  # largest delay the layout can hold
-        self.goal = None
+        self.goal: int | None = None
         self._gcell = -1
         if goal is not None:
             self._set_goal(goal)
 
     # ------------------------------------------------------------------ goal-directed state
-    def _set_goal(self, goal) -> None:
+    def _set_goal(self, goal: int) -> None:
         L = self.gq.layout
-        self.goal = int(goal)
-        self._gcell = L.cell_of(self.goal)
+        self.goal = g = int(goal)
+        self._gcell = L.cell_of(g)
         # the heuristic: a wave from the goal on delays hd that never exceed the current ones
         back = GridLayout(
             L.shape, L.off, L.dcell.copy(), np.zeros(0, np.uint8), np.zeros(0), L.max_delay, L._cells, L.deg.copy()
         )
-        self._back = Replanner(GridQuery(back), self.goal)
+        self._back = Replanner(GridQuery(back), g)
         nc = L.n_cells
         idt = self.gq.nxt.dtype
         # the queue, every page written now (untimed, as the waves): a repair meets no first-touch fault
         self._qkey = np.full(nc, -1, np.int64)
-        self._qnxt = np.full(nc, -1, idt)
-        self._qprv = np.full(nc, -1, idt)
+        self._qnxt: IntArray = np.full(nc, -1, idt)
+        self._qprv: IntArray = np.full(nc, -1, idt)
         self._qk2 = np.full(nc, -1, np.int64)
         for a in (self._nxt, self._lost, self._length):  # (the path's readout buffers too)
             a.fill(0)
@@ -139,7 +162,7 @@ class Replanner:
         self._st = np.array([S], np.int64)  # lowest bucket that may be non-empty
         self._counts = np.zeros(2, np.int64)
 
-    def _qargs(self, hmode: int, goal_cell: int):
+    def _qargs(self, hmode: int, goal_cell: int) -> _QArgs:
         L, b = self.gq.layout, self._back
         return (
             self.t,
@@ -163,7 +186,7 @@ class Replanner:
             new = np.empty(4 * ((len(self._Q) - 2) // 2) + 2, np.int64)
             lpa.regrow(self._Q, new, self._qnxt, self._qprv, self._qkey, self._qk2, self._st)
             self._Q = new
-        return status
+        return int(status)
 
     def _complete(self) -> None:
         """Settle every neuron: the work goal-directed repairs left queued is done (h = 0), or, once
@@ -181,25 +204,25 @@ class Replanner:
                 lpa.clear(self._Q, self._qnxt, self._qkey, self._st)
         self.last_popped = int(self._counts[0])
 
-    def replan(self, nodes, delays) -> int:
+    def replan(self, nodes: npt.ArrayLike, delays: npt.ArrayLike) -> int:
         """Set the delay of entering each of ``nodes`` (0 removes the cell, as an obstacle) and
         repair the first-spike times; returns the number of neurons that fired again (with a goal:
         that fired at a new time, ``last_popped`` counts every neuron the repair took up).
         """
         L = self.gq.layout
-        nodes = np.ascontiguousarray(np.atleast_1d(np.asarray(nodes, np.int64)).reshape(-1))
-        delays = np.ascontiguousarray(np.atleast_1d(np.asarray(delays, np.int64)).reshape(-1))
-        if len(delays) != len(nodes) and len(delays) != 1:
+        node_ids = np.ascontiguousarray(np.atleast_1d(np.asarray(nodes, np.int64)).reshape(-1))
+        new_delays = np.ascontiguousarray(np.atleast_1d(np.asarray(delays, np.int64)).reshape(-1))
+        if len(new_delays) != len(node_ids) and len(new_delays) != 1:
             raise ReplanError("delays: one value, or one per node")
-        m = len(nodes)
+        m = len(node_ids)
         if len(self._cbuf) < m:
             self._cbuf, self._dbuf = np.empty(m, np.int64), np.empty(m, np.int64)
             self._hcbuf, self._hdbuf = np.empty(m, np.int64), np.empty(m, np.int64)
         top = self._top
         hd = self._back.gq.layout.dcell if self.goal is not None else _NO_HD
-        m, nd, maxd, err = repair_kernels.prepare(
-            nodes,
-            delays,
+        n_changed, nd, maxd, err = repair_kernels.prepare(
+            node_ids,
+            new_delays,
             self.gq.n,
             _NO_CELLS if L.full else L.cells,
             L.shape[1],
@@ -220,7 +243,7 @@ class Replanner:
                     "the wave's source cannot be removed",
                 )[err - 1]
             )
-        cells, delays = self._cbuf[:m], self._dbuf[:m]
+        cells, cell_delays = self._cbuf[:n_changed], self._dbuf[:n_changed]
         if maxd > L.max_delay:
             L.max_delay = int(maxd)
             self.gq.delays_changed()
@@ -230,7 +253,7 @@ class Replanner:
         if len(self._head) != mask + 1:
             self._head = np.empty(mask + 1, np.int64)
         if self.goal is not None:
-            return self._replan_goal(cells, delays, nd)
+            return self._replan_goal(cells, cell_delays, int(nd))
         n = repair_kernels.repair(
             L.dcell,
             L.deg,
@@ -238,7 +261,7 @@ class Replanner:
             self.t,
             self._src,
             cells,
-            delays,
+            cell_delays,
             mask,
             self._nxt,
             self._lost,
@@ -248,37 +271,39 @@ class Replanner:
         self.last_refired = int(n)
         return int(n)
 
-    def _replan_goal(self, cells, delays, nd) -> int:
+    def _replan_goal(self, cells: I64Array, delays: I64Array, nd: int) -> int:
         L = self.gq.layout
         nb = 0
         if nd:  # the heuristic's delays must stay at or below the current ones: repair its wave
             b = self._back
-            nb = repair_kernels.repair(
-                b.gq.layout.dcell,
-                b.gq.layout.deg,
-                L.off,
-                b.t,
-                b._src,
-                self._hcbuf[:nd],
-                self._hdbuf[:nd],
-                b.gq.mask,
-                b._nxt,
-                b._lost,
-                b._skeys,
-                b._sitems,
+            nb = int(
+                repair_kernels.repair(
+                    b.gq.layout.dcell,
+                    b.gq.layout.deg,
+                    L.off,
+                    b.t,
+                    b._src,
+                    self._hcbuf[:nd],
+                    self._hdbuf[:nd],
+                    b.gq.mask,
+                    b._nxt,
+                    b._lost,
+                    b._skeys,
+                    b._sitems,
+                )
             )
         self._counts[:] = 0
         q = self._qargs(1, self._gcell)
         lpa.apply_changes(q[0], q[1], L.deg, *q[2:], cells, delays)
         if nb:
-            lpa.rekey(*q, self._back._lost, min(int(nb), len(self._back._lost)))
+            lpa.rekey(*q, self._back._lost, min(nb, len(self._back._lost)))
         if L.dcell[self._gcell] > 0:  # (a removed goal never fires: nothing to settle)
             self._run(self._gcell, 1)
         self.last_popped = int(self._counts[0])
         self.last_refired = int(self._counts[1])
         return self.last_refired
 
-    def first_spike(self) -> np.ndarray:
+    def first_spike(self) -> I64Array:
         """Every node's first-spike time (-1: never fires), a new array.
 
         With a goal, the work the goal-directed repairs left queued is done first (about as
@@ -293,7 +318,7 @@ class Replanner:
             out[:] = self.t[L.cells]
         return out
 
-    def path(self, goal: int) -> np.ndarray:
+    def path(self, goal: int) -> I64Array:
         """The causal path from the source to ``goal`` on the current delays (the same as a fresh wave's)."""
         L = self.gq.layout
         if not 0 <= goal < self.gq.n:
