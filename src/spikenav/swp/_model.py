@@ -4,10 +4,13 @@ layer above ``swp``, so the plans name only these members).
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Protocol, TypeAlias
 
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostLayers
+
+#: A node, given as its ``(row, col)`` cell or as its id.
+Where: TypeAlias = tuple[int, int] | int
 
 
 class PlannedModel(Protocol):
@@ -18,6 +21,6 @@ class PlannedModel(Protocol):
     graph: WaypointGraph
     layers: CostLayers
 
-    def node(self, where: Any) -> int:
+    def node(self, where: Where) -> int:
         """The node id of a ``(row, col)`` cell or of a node id."""
         ...

@@ -12,7 +12,7 @@ from numba import njit
 
 from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK, UNREACHED, prefetch, queue_blocks
 from spikenav.swp._trace import LENGTH_TOL_M, follow_parents
-from spikenav.swp._types import F64Array, I64Array, IntArray
+from spikenav.swp._types import F64Array, I64Array, Int, IntArray
 
 #: First-spike time of a neuron that never fired.
 NO_TIME = -1
@@ -23,18 +23,18 @@ def _wave(
     indptr: IntArray,
     indices: IntArray,
     delays: IntArray | None,
-    shift: int,
+    shift: Int,
     elen: F64Array,
-    source: int,
-    goal: int,
-    mask: int,
-    t_first: I64Array,
-    parent: I64Array,
+    source: Int,
+    goal: Int,
+    mask: Int,
+    t_first: IntArray,
+    parent: IntArray,
     length: F64Array,
     pool: IntArray,
     link: IntArray,
     tail: IntArray,
-) -> tuple[int, int, int]:
+) -> tuple[Int, Int, Int]:
     """Core bucket-queue wave. ``goal < 0`` runs a full wave. Returns (goal_time, spikes, last_time).
 
     Synapse ``k`` goes to ``indices[k]`` with delay ``delays[k]``; with ``delays=None`` the
@@ -69,6 +69,7 @@ def _wave(
     dmask = (1 << shift) - 1
     for i in range(n):
         t_first[i] = UNREACHED
+    b: Int  # a bucket: a range index here, ``t & mask`` in the wave
     for b in range(nb):
         tail[b] = 0
     t_first[source] = 0
@@ -312,7 +313,7 @@ def _full_wave_alloc(
     t_first: I64Array,
     parent: I64Array,
     length: F64Array,
-) -> int:
+) -> Int:
     """:func:`_wave` (full) with its own queue, enlarged until it suffices (for parallel kernels)."""
     n = t_first.shape[0]
     nblocks = queue_blocks(n, mask)
@@ -333,19 +334,19 @@ def _plan(
     indptr: IntArray,
     indices: IntArray,
     delays: IntArray | None,
-    shift: int,
+    shift: Int,
     elen: F64Array,
-    source: int,
-    goal: int,
-    mask: int,
-    t_first: I64Array,
-    parent: I64Array,
+    source: Int,
+    goal: Int,
+    mask: Int,
+    t_first: IntArray,
+    parent: IntArray,
     length: F64Array,
     pool: IntArray,
     link: IntArray,
     tail: IntArray,
-    out: I64Array,
-) -> int:
+    out: IntArray,
+) -> Int:
     """Wave until ``goal`` fires, then trace its causes into ``out``; returns the path's node count (0: no path).
 
     -1: the queue was too small (see :func:`_wave`); enlarge it and call again.

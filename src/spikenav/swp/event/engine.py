@@ -225,10 +225,11 @@ class PathQuery:
     def __call__(self, source: int, goal: int) -> I64Array:
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
-        k = _plan(*self._pre, source, goal, *self._args)
+        # *(...): the same bytecode as two star-args in the call, which mypy matches wrongly to the parameters
+        k = _plan(*(*self._pre, source, goal, *self._args))
         while k < 0:
             self._grow()
-            k = _plan(*self._pre, source, goal, *self._args)
+            k = _plan(*(*self._pre, source, goal, *self._args))
         if k == 0:
             from spikenav.core.errors import NoPathError
 
@@ -243,7 +244,7 @@ class PathQuery:
         if not 0 <= source < self.n:
             raise ValueError("source out of range")
         while True:
-            goal_time, spikes, _ = _wave(*self._pre, source, goal, *self._args[:-1])
+            goal_time, spikes, _ = _wave(*(*self._pre, source, goal, *self._args[:-1]))
             if spikes >= 0:
                 return int(goal_time), int(spikes)
             self._grow()

@@ -22,11 +22,16 @@ The result is the same :class:`~spikenav.planners.base.PlanResult` as the planne
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, Literal
+
 import numpy as np
 from numba import njit
 
+from spikenav.core.layers import CostMap
 from spikenav.planners.base import PlanResult
-from spikenav.swp._types import F64Array, Int, IntArray
+from spikenav.swp._model import PlannedModel, Where
+from spikenav.swp._types import F64Array, I64Array, Int, IntArray
 from spikenav.swp.event._kernels import _plan
 from spikenav.swp.event.engine import PathQuery
 
@@ -61,7 +66,7 @@ def _pairwise_block(a: F64Array, lo: Int, n: Int) -> float:
     while i < n:
         res += a[lo + i]
         i += 1
-    return res
+    return float(res)  # (a float64 already: for the type checker, which reads ``a``'s items as Any)
 
 
 @njit(cache=True, nogil=True)
@@ -141,7 +146,7 @@ def _fast(
     if k <= 0:
         return k
     dmask = (1 << shift) - 1
-    dsum = 0
+    dsum: Int = 0
     for i in range(k - 1):
         u = out[i]
         v = out[i + 1]
@@ -188,7 +193,7 @@ class FastPlan:
         ``model.costmap(layers, delay_resolution)``.
     """
 
-    def __init__(self, model, costmap):
+    def __init__(self, model: PlannedModel, costmap: CostMap):
         g = model.graph
         self.model_layers = model.layers
         self.version = model.layers.version  # the plan is for these layers at this version only
@@ -196,8 +201,8 @@ class FastPlan:
         self.costmap = costmap
         dl = np.ascontiguousarray(costmap.delays, np.int64)
         self.pq = PathQuery(g.indptr, g.indices, dl, g.edge_length_m)
-        self.cells = [tuple(int(v) for v in rc) for rc in g.rowcol]
-        self.index = {c: i for i, c in enumerate(self.cells)}
+        self.cells = [(int(rc[0]), int(rc[1])) for rc in g.rowcol]
+        self.index: dict[tuple[int, int] | int, int] = {c: i for i, c in enumerate(self.cells)}
         self.index.update((i, i) for i in range(len(self.cells)))  # node ids look up as themselves
         self._cell = self.cells.__getitem__
         self.n = g.n_nodes
@@ -213,10 +218,18 @@ class FastPlan:
         self.beta = DEFAULT_BETA
         self._bind()
 
-    def _bind(self):
+    def _bind(self) -> None:
         ws = self.pq.workspace
         # t_first is not in here: each call writes the first-spike times into a new array, the result's
-        self._rest = (*self.pq._pre, ws.mask, *ws.arrays()[1:], ws.path, self._ef, self._res, self._scratch)
+        self._rest: tuple[Any, ...] = (
+            *self.pq._pre,
+            ws.mask,
+            *ws.arrays()[1:],
+            ws.path,
+            self._ef,
+            self._res,
+            self._scratch,
+        )
         self._path = ws.path
         # Compile (or load) the kernel for these argument types with a trivial query, then call its
         # entry point directly: it skips numba's type dispatch, and every array here keeps its dtype
@@ -225,10 +238,11 @@ class FastPlan:
 
         args = (0, 0, np.empty(self.n, np.int64), *self._rest)
         _fast(*args)
-        cres = _fast.overloads.get(tuple(typeof(a) for a in args))
-        self._call = cres.entry_point if cres is not None else _fast
+        # (a numba dispatcher's attribute: the numba stub types a kernel as its Python function)
+        cres = _fast.overloads.get(tuple(typeof(a) for a in args))  # type: ignore[attr-defined]
+        self._call: Callable[..., Int] = cres.entry_point if cres is not None else _fast
 
-    def plan(self, model, start, goal):
+    def plan(self, model: PlannedModel, start: Where, goal: Where) -> PlanResult | Literal[False] | None:
         """The :class:`PlanResult` of ``start -> goal``; ``None``: not for the fast path (the general
         path then plans or reports the error); ``False``: the model changed, build a new plan.
         """
@@ -245,7 +259,7 @@ class FastPlan:
             return self._unusual(k, s, g, first)
         return self._result(s, first, k)
 
-    def _unusual(self, k, s, g, first):
+    def _unusual(self, k: Int, s: int, g: int, first: I64Array) -> PlanResult:
         while k == -1:  # the queue's block pool was too small: enlarge it and run again
             self.pq._grow()
             self._bind()
@@ -256,7 +270,7 @@ class FastPlan:
             raise NoPathError(f"no path from {self.cells[s]} to {self.cells[g]}")
         return self._result(s, first, k)
 
-    def _result(self, s, first, k):
+    def _result(self, s: int, first: I64Array, k: Int) -> PlanResult:
         nodes = self._path[:k].tolist()
         d, c, length, T, spikes = self._res.tolist()
         r = _new(PlanResult)

@@ -170,7 +170,7 @@ class GridQuery:
 
     @classmethod
     def from_graph(
-        cls, graph: WaypointGraph, delays: IntArray, edge_length: F64Array | None = None
+        cls, graph: WaypointGraph, delays: IntArray, edge_length: F64Array | bool | None = None
     ) -> GridQuery | None:
         """A query object for ``graph`` with per-edge ``delays``, or None if it is not a grid model."""
         layout = grid_layout(graph, delays, edge_length)

@@ -21,7 +21,7 @@ import numpy.typing as npt
 
 from spikenav.core.graph import NEIGHBOURS_8, WaypointGraph
 from spikenav.core.layers import CostMap
-from spikenav.swp._model import PlannedModel
+from spikenav.swp._model import PlannedModel, Where
 from spikenav.swp._queue import bucket_mask
 from spikenav.swp._trace import follow_dirs
 from spikenav.swp._types import I64Array, IntArray
@@ -283,7 +283,7 @@ class GoalPlan:
         layout = goal_layout(model.graph, costmap.delays)
         return None if layout is None else cls(model, costmap, layout)
 
-    def plan(self, model: PlannedModel, start: object, goal: object) -> PlanResult | Literal[False] | None:
+    def plan(self, model: PlannedModel, start: Where, goal: Where) -> PlanResult | Literal[False] | None:
         from spikenav.planners.base import PlanResult
 
         if model.layers is not self.model_layers or model.layers._stamp != self.version:
@@ -348,5 +348,5 @@ class NoGoalPlan:
     def __init__(self, model: PlannedModel):
         self.model_layers, self.version = model.layers, model.layers.version
 
-    def plan(self, model: PlannedModel, start: object, goal: object) -> Literal[False] | None:
+    def plan(self, model: PlannedModel, start: Where, goal: Where) -> Literal[False] | None:
         return False if model.layers is not self.model_layers or model.layers._stamp != self.version else None

@@ -141,7 +141,9 @@ def _small(a: IntArray) -> IntArray:
     return a.astype(_small_dtype(int(a.max()) if a.size else 0))
 
 
-def grid_layout(graph: WaypointGraph, delays: IntArray, edge_length: F64Array | None = None) -> GridLayout | None:
+def grid_layout(
+    graph: WaypointGraph, delays: IntArray, edge_length: F64Array | bool | None = None
+) -> GridLayout | None:
     """The compact layout of a grid model, or None when the graph is not one.
 
     A grid model: node ids in row-major cell order and every edge joins two 8-neighbouring
@@ -156,8 +158,9 @@ def grid_layout(graph: WaypointGraph, delays: IntArray, edge_length: F64Array | 
         The model's graph (grid positions ``rowcol``, CSR ``indptr`` / ``indices``).
     delays : numpy.ndarray
         Integer delay >= 1 of each edge.
-    edge_length : numpy.ndarray, optional
-        Not None: the causal tie-break uses step lengths (computed from the positions).
+    edge_length : numpy.ndarray or bool, optional
+        Not None (the edge lengths, or True): the causal tie-break uses step lengths (computed
+        from the positions).
 
     Returns
     -------
