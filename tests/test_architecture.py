@@ -141,7 +141,6 @@ KNOWN_LONG_MODULES = {
     "report/figures.py",
     "robot/replay.py",
     "ros/ros1/link.py",
-    "swp/replan/_kernels.py",
     "worlds/aldrich/fit.py",
     "worlds/mujoco/physics.py",
 }

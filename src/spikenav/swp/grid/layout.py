@@ -176,9 +176,7 @@ def grid_layout(
     >>> L.shape, L.n_nodes
     ((3, 4), 12)
     """
-    if graph.shape is None:  # (an empty graph)
-        return None
-    rows, cols = graph.shape
+    rows, cols = graph.shape or (0, 0)  # (None: an empty graph)
     rc = graph.rowcol
     n = graph.n_nodes
     if n == 0 or (rows + 2) * (cols + 2) > 2**31 - 2:
@@ -204,12 +202,9 @@ def grid_layout(
     )
     if not grid:
         return None
-    dlen: F64Array = np.zeros(0)
-    if edge_length is not None:
-        steps = _step_lengths(graph)
-        if steps is None:
-            return None
-        dlen = steps
+    dlen = np.zeros(0) if edge_length is None else _step_lengths(graph)
+    if dlen is None:
+        return None
     max_delay = int(delays.max()) if len(delays) else 1
     dcell: IntArray = np.zeros(0, np.uint8)
     ddir: IntArray = np.zeros(0, np.uint8)

@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from spikenav.swp._types import Int, IntArray
-from spikenav.swp.replan._kernels import _set_delay
+from spikenav.swp.replan._changes import set_delay
 
 #: Key of a neuron that cannot reach the goal, and "infinite" time.
 KINF = np.int64(1) << 62
@@ -215,7 +215,7 @@ def apply_changes(
     S = (Q.shape[0] - 2) // 2
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
     for k in range(changed.shape[0]):
-        _set_delay(dcell, deg, off, changed[k], new_delay[k])
+        set_delay(dcell, deg, off, changed[k], new_delay[k])
     for k in range(changed.shape[0]):
         v = changed[k]
         if dcell[v] == 0:

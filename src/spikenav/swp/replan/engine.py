@@ -40,6 +40,7 @@ from spikenav.swp.grid import _cells as cell_kernels
 from spikenav.swp.grid._kernels import NO_DIR
 from spikenav.swp.grid.engine import GridQuery
 from spikenav.swp.grid.layout import GridLayout
+from spikenav.swp.replan import _changes as changes
 from spikenav.swp.replan import _goal_kernels as lpa
 from spikenav.swp.replan import _kernels as repair_kernels
 from spikenav.swp.replan._goal_run import run as _goal_run
@@ -220,7 +221,7 @@ class Replanner:
             self._hcbuf, self._hdbuf = np.empty(m, np.int64), np.empty(m, np.int64)
         top = self._top
         hd = self._back.gq.layout.dcell if self.goal is not None else _NO_HD
-        n_changed, nd, maxd, err = repair_kernels.prepare(
+        n_changed, nd, maxd, err = changes.prepare(
             node_ids,
             new_delays,
             self.gq.n,
