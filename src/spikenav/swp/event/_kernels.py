@@ -89,6 +89,8 @@ def _wave(
         p = tail[b]
         if p > 0:
             tail[b] = 0  # delays >= 1: nothing is pushed into the bucket being popped
+            # Written out, not shared: the block queue's pop (as its push below); a helper taking
+            # the queue's arrays, inlined here, costs reference counting per call (2-3x measured).
             while p > 0:
                 blk = (p - 1) >> BLOCK_LOG
                 first = blk << BLOCK_LOG
@@ -104,6 +106,8 @@ def _wave(
                     if goal_time >= 0:
                         continue
                     if has_len:
+                        # Written out, not shared: this loop and the one without lengths below differ
+                        # in the tie-break only; one loop testing has_len per synapse costs more.
                         li = length[i]
                         for k in range(indptr[i], indptr[i + 1]):
                             if delays is None:  # packed synapses: (target << shift) | delay
@@ -135,6 +139,7 @@ def _wave(
                             length[j] = lj
                             bj = tj & mask
                             pj = tail[bj]
+                            # Written out, not shared: the block queue's push (see the pop above).
                             if (pj & BLOCK_MASK) == 0:  # empty bucket or full block: take a block
                                 if free_head >= 0:
                                     nbk = free_head
@@ -152,6 +157,7 @@ def _wave(
                         continue
                     # No lengths: every route is equally long (0 m), ties go to the lowest id;
                     # ``length`` is not touched here (zeroed once at the end).
+                    # Written out, not shared: the loop with lengths above, but for the tie-break.
                     for k in range(indptr[i], indptr[i + 1]):
                         if delays is None:  # packed synapses: (target << shift) | delay
                             e = np.int64(indices[k])
@@ -176,6 +182,7 @@ def _wave(
                         parent[j] = i
                         bj = tj & mask
                         pj = tail[bj]
+                        # Written out, not shared: the block queue's push (see the pop above).
                         if (pj & BLOCK_MASK) == 0:  # empty bucket or full block: take a block
                             if free_head >= 0:
                                 nbk = free_head
@@ -248,6 +255,8 @@ def _wave_times(
         p = tail[b]
         if p > 0:
             tail[b] = 0
+            # Written out, not shared: the block queue's pop (as its push below); a helper taking
+            # the queue's arrays, inlined here, costs reference counting per call (2-3x measured).
             while p > 0:
                 blk = (p - 1) >> BLOCK_LOG
                 first = blk << BLOCK_LOG
@@ -258,6 +267,8 @@ def _wave_times(
                     if t_first[i] != t:
                         continue
                     spikes += 1
+                    # Written out, not shared: _wave's synapse loop without causes (its own loop: no
+                    # test per synapse for what this wave does not record).
                     for k in range(indptr[i], indptr[i + 1]):
                         if delays is None:  # packed synapses: (target << shift) | delay
                             e = np.int64(indices[k])
@@ -277,6 +288,7 @@ def _wave_times(
                         t_first[j] = tj
                         bj = tj & mask
                         pj = tail[bj]
+                        # Written out, not shared: the block queue's push (see the pop above).
                         if (pj & BLOCK_MASK) == 0:
                             if free_head >= 0:
                                 nbk = free_head

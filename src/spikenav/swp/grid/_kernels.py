@@ -94,6 +94,8 @@ def gwave(
         p = tail[b]
         if p > 0:
             tail[b] = 0
+            # Written out, not shared: the block queue's pop (as its push below); a helper taking
+            # the queue's arrays, inlined here, costs reference counting per call (2-3x measured).
             while p > 0:
                 blk = (p - 1) >> BLOCK_LOG
                 first = blk << BLOCK_LOG
@@ -143,6 +145,7 @@ def gwave(
                                 length[j] = li + dlen[d]
                         bj = tj & mask
                         pj = tail[bj]
+                        # Written out, not shared: the block queue's push (see the pop above).
                         if (pj & BLOCK_MASK) == 0:
                             if free_head >= 0:
                                 nbk = free_head

@@ -119,6 +119,8 @@ def _rhs(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], v: Int) -> Int:
     return m + dv if m < KINF else KINF
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True, inline="always")
 def _update(
     t: IntArray,
@@ -158,6 +160,8 @@ def _update(
     _link(Q, qnxt, qprv, qkey, qk2, st, S, v, k, k2)
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True, inline="always")
 def _lose(
     t: IntArray,
@@ -189,6 +193,8 @@ def _lose(
             _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, s)
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True)
 def apply_changes(
     t: IntArray,
@@ -228,6 +234,8 @@ def apply_changes(
             _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, v)
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True)
 def rekey(
     t: IntArray,
@@ -256,6 +264,8 @@ def rekey(
             _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, v)
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True)
 def rekey_all(
     t: IntArray,

@@ -11,6 +11,8 @@ from spikenav.swp._types import Int, IntArray
 from spikenav.swp.replan._goal_kernels import BUDGET, DONE, GROW, KINF, _bucket
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True)
 def run(
     t: IntArray,
@@ -126,6 +128,7 @@ def run(
                         if cand >= qk2[s]:
                             continue
                         # its k2 = min(t, rhs) falls to cand: unlink, then link again below
+                        # Written out, not shared: the unlink (_goal_kernels._unlink), as in its other place here.
                         p = qprv[s]
                         n = qnxt[s]
                         if ks == act:
@@ -140,6 +143,8 @@ def run(
                         ts = np.int64(t[s])
                         if ts >= 0 and cand >= ts:
                             continue
+                    # Written out, not shared: the key, its bucket and the link (_goal_kernels._link), as in
+                    # the two other places a neuron is queued here (see the docstring: helpers cost 2-3x).
                     if hmode == 0:
                         k = cand
                     elif s == goal:
@@ -166,6 +171,8 @@ def run(
             elif r > g:  # under-consistent: its time is lost; it is queued again at its inputs' time
                 t[u] = -1
                 if r < KINF:
+                    # Written out, not shared: the key, its bucket and the link (_goal_kernels._link), as in
+                    # the two other places a neuron is queued here (see the docstring: helpers cost 2-3x).
                     if hmode == 0:
                         k = r
                     elif u == goal:
@@ -209,6 +216,8 @@ def run(
                     k2 = min(gs, rs)
                     k = -1
                     if gs != rs:
+                        # Written out, not shared: the key, its bucket and the link (_goal_kernels._link), as in
+                        # the two other places a neuron is queued here (see the docstring: helpers cost 2-3x).
                         if hmode == 0:
                             k = k2
                         elif s == goal:
@@ -219,6 +228,7 @@ def run(
                         if ks == k and qk2[s] == k2:
                             continue
                     if ks >= 0:
+                        # Written out, not shared: the unlink (_goal_kernels._unlink), as in its other place here.
                         p = qprv[s]
                         n = qnxt[s]
                         if ks == act:

@@ -210,6 +210,8 @@ def _invalidate(
     nlost: Int = 0  # (not removed)
     pending = 0
     si = 0
+    # Written out, not shared: the seeded list queue's loop of each repair phase, the phase's work
+    # inside it (a shared driver would call that work through a function argument, per neuron).
     while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)
         cur = _step_time(keys, order, si, pending, cur)
         while si < ns and keys[order[si]] == cur:  # a changed neuron whose old time is now
@@ -265,6 +267,8 @@ def _refire(
     pending = 0
     fired = 0
     si = 0
+    # Written out, not shared: the seeded list queue's loop of each repair phase, the phase's work
+    # inside it (a shared driver would call that work through a function argument, per neuron).
     while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)
         cur = _step_time(skeys, order, si, pending, cur)
         while si < ns and skeys[order[si]] == cur:
@@ -311,6 +315,8 @@ def _improve(
     refired = 0
     pending = 0
     si = 0
+    # Written out, not shared: the seeded list queue's loop of each repair phase, the phase's work
+    # inside it (a shared driver would call that work through a function argument, per neuron).
     while si < ns or pending > 0:  # (the seeded list queue: each repair phase runs one)
         cur = _step_time(keys, order, si, pending, cur)
         while si < ns and keys[order[si]] == cur:
