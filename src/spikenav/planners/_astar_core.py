@@ -78,6 +78,7 @@ def astar_search(
     size = heap_push(hk, ht, hn, 0, f[s], 0.0, s)
     expanded = 0
     relaxed = 0
+    # Written out, not shared: the loop's head is dijkstra_tree's (_tree); see there.
     while True:
         u, size = pop_open(hk, ht, hn, size, closed)
         if u < 0:
@@ -122,6 +123,8 @@ def _astar_many(
     m = indices.shape[0]
     npairs = S.shape[0]
     nchunk = min(npairs, 256)
+    # Written out, not shared: the chunked prange loop of every batch kernel (_astar_core, _tree,
+    # _swp_batch); each thread's scratch and each pair's work differ, and a prange body cannot be passed in.
     for c in prange(nchunk):
         g = np.empty(n)
         f = np.empty(n)

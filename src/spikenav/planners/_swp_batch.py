@@ -39,6 +39,8 @@ def _legacy_many(
     n = T.shape[1]
     npairs = S.shape[0]
     nchunk = min(npairs, 256)
+    # Written out, not shared: the chunked prange loop of every batch kernel (_astar_core, _tree,
+    # _swp_batch); each thread's scratch and each pair's work differ, and a prange body cannot be passed in.
     for c in prange(nchunk):
         out = np.empty(n + 1, np.int64)
         for q in range(c, npairs, nchunk):

@@ -56,7 +56,8 @@ def dijkstra_tree(
     d2[s] = 0.0
     size = heap_push(hk, ht, hn, 0, 0.0, 0.0, s)
     settled = 0
-    # the loop's head is astar_search's: the two searches share the lazy heap, not their order
+    # Written out, not shared: the loop's head is astar_search's (_astar_core); the two searches share
+    # the lazy heap, not their order or relaxation, which a shared loop would call per edge.
     while True:
         u, size = pop_open(hk, ht, hn, size, closed)
         if u < 0:
@@ -119,6 +120,8 @@ def trace_pairs(
     n = parents.shape[1]
     npairs = S.shape[0]
     nchunk = min(npairs, 256)
+    # Written out, not shared: the chunked prange loop of every batch kernel (_astar_core, _tree,
+    # _swp_batch); each thread's scratch and each pair's work differ, and a prange body cannot be passed in.
     for c in prange(nchunk):
         out = np.empty(n, np.int64)
         for q in range(c, npairs, nchunk):

@@ -172,6 +172,8 @@ def _rrt_many(
 ) -> None:
     n = indptr.shape[0] - 1
     nchunk = min(S.shape[0], 256)
+    # Written out, not shared: the batch loop of rrtstar_legacy's kernel too; the per-thread scratch and the
+    # query kernel differ, and a compiled query passed in would compile the loop once per planner anyway.
     for c in prange(nchunk):
         in_tree = np.empty(n, np.bool_)
         parent = np.empty(n, np.int64)

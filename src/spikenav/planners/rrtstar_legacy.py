@@ -179,6 +179,8 @@ def _legacy_many(
 ) -> None:
     n = indptr.shape[0] - 1
     nchunk = min(S.shape[0], 256)
+    # Written out, not shared: the batch loop of rrtstar's kernel too; the per-thread scratch and the
+    # query kernel differ, and a compiled query passed in would compile the loop once per planner anyway.
     for c in prange(nchunk):
         cand = np.empty(n, np.int64)
         is_cand = np.empty(n, np.bool_)
