@@ -140,9 +140,7 @@ def goal_layout(graph: WaypointGraph, delays: IntArray) -> GoalLayout | None:
     >>> goal_layout(m.graph, m.costmap().delays).shape
     (3, 4)
     """
-    if graph.shape is None:  # (an empty graph)
-        return None
-    rows, cols = graph.shape
+    rows, cols = graph.shape or (0, 0)  # (None: an empty graph)
     n = graph.n_nodes
     if n < 2 or (rows + 2) * (cols + 2) > 2**31 - 2 or len(delays) != graph.n_edges:
         return None
