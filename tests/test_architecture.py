@@ -139,7 +139,6 @@ KNOWN_LONG_MODULES = {
     "paper/exhaustive.py",
     "report/figures.py",
     "ros/ros1/link.py",
-    "swp/replan/_kernels.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).

@@ -12,7 +12,7 @@ from numba import njit
 
 from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK, UNREACHED, prefetch, queue_blocks
 from spikenav.swp._trace import LENGTH_TOL_M, follow_parents
-from spikenav.swp._types import F64Array, I64Array, IntArray
+from spikenav.swp._types import F64Array, I64Array, Int, IntArray
 
 #: First-spike time of a neuron that never fired.
 NO_TIME = -1
@@ -23,18 +23,18 @@ def _wave(
     indptr: IntArray,
     indices: IntArray,
     delays: IntArray | None,
-    shift: int,
+    shift: Int,
     elen: F64Array,
-    source: int,
-    goal: int,
-    mask: int,
-    t_first: I64Array,
-    parent: I64Array,
+    source: Int,
+    goal: Int,
+    mask: Int,
+    t_first: IntArray,
+    parent: IntArray,
     length: F64Array,
     pool: IntArray,
     link: IntArray,
     tail: IntArray,
-) -> tuple[int, int, int]:
+) -> tuple[Int, Int, Int]:
     """Core bucket-queue wave. ``goal < 0`` runs a full wave. Returns (goal_time, spikes, last_time).
 
     Synapse ``k`` goes to ``indices[k]`` with delay ``delays[k]``; with ``delays=None`` the
@@ -69,6 +69,7 @@ def _wave(
     dmask = (1 << shift) - 1
     for i in range(n):
         t_first[i] = UNREACHED
+    b: Int  # a bucket: a range index here, ``t & mask`` in the wave
     for b in range(nb):
         tail[b] = 0
     t_first[source] = 0
@@ -88,6 +89,8 @@ def _wave(
         p = tail[b]
         if p > 0:
             tail[b] = 0  # delays >= 1: nothing is pushed into the bucket being popped
+            # Written out, not shared: the block queue's pop (as its push below); a helper taking
+            # the queue's arrays, inlined here, costs reference counting per call (2-3x measured).
             while p > 0:
                 blk = (p - 1) >> BLOCK_LOG
                 first = blk << BLOCK_LOG
@@ -103,6 +106,8 @@ def _wave(
                     if goal_time >= 0:
                         continue
                     if has_len:
+                        # Written out, not shared: this loop and the one without lengths below differ
+                        # in the tie-break only; one loop testing has_len per synapse costs more.
                         li = length[i]
                         for k in range(indptr[i], indptr[i + 1]):
                             if delays is None:  # packed synapses: (target << shift) | delay
@@ -134,6 +139,7 @@ def _wave(
                             length[j] = lj
                             bj = tj & mask
                             pj = tail[bj]
+                            # Written out, not shared: the block queue's push (see the pop above).
                             if (pj & BLOCK_MASK) == 0:  # empty bucket or full block: take a block
                                 if free_head >= 0:
                                     nbk = free_head
@@ -151,6 +157,7 @@ def _wave(
                         continue
                     # No lengths: every route is equally long (0 m), ties go to the lowest id;
                     # ``length`` is not touched here (zeroed once at the end).
+                    # Written out, not shared: the loop with lengths above, but for the tie-break.
                     for k in range(indptr[i], indptr[i + 1]):
                         if delays is None:  # packed synapses: (target << shift) | delay
                             e = np.int64(indices[k])
@@ -175,6 +182,7 @@ def _wave(
                         parent[j] = i
                         bj = tj & mask
                         pj = tail[bj]
+                        # Written out, not shared: the block queue's push (see the pop above).
                         if (pj & BLOCK_MASK) == 0:  # empty bucket or full block: take a block
                             if free_head >= 0:
                                 nbk = free_head
@@ -247,6 +255,8 @@ def _wave_times(
         p = tail[b]
         if p > 0:
             tail[b] = 0
+            # Written out, not shared: the block queue's pop (as its push below); a helper taking
+            # the queue's arrays, inlined here, costs reference counting per call (2-3x measured).
             while p > 0:
                 blk = (p - 1) >> BLOCK_LOG
                 first = blk << BLOCK_LOG
@@ -257,6 +267,8 @@ def _wave_times(
                     if t_first[i] != t:
                         continue
                     spikes += 1
+                    # Written out, not shared: _wave's synapse loop without causes (its own loop: no
+                    # test per synapse for what this wave does not record).
                     for k in range(indptr[i], indptr[i + 1]):
                         if delays is None:  # packed synapses: (target << shift) | delay
                             e = np.int64(indices[k])
@@ -276,6 +288,7 @@ def _wave_times(
                         t_first[j] = tj
                         bj = tj & mask
                         pj = tail[bj]
+                        # Written out, not shared: the block queue's push (see the pop above).
                         if (pj & BLOCK_MASK) == 0:
                             if free_head >= 0:
                                 nbk = free_head
@@ -312,7 +325,7 @@ def _full_wave_alloc(
     t_first: I64Array,
     parent: I64Array,
     length: F64Array,
-) -> int:
+) -> Int:
     """:func:`_wave` (full) with its own queue, enlarged until it suffices (for parallel kernels)."""
     n = t_first.shape[0]
     nblocks = queue_blocks(n, mask)
@@ -333,19 +346,19 @@ def _plan(
     indptr: IntArray,
     indices: IntArray,
     delays: IntArray | None,
-    shift: int,
+    shift: Int,
     elen: F64Array,
-    source: int,
-    goal: int,
-    mask: int,
-    t_first: I64Array,
-    parent: I64Array,
+    source: Int,
+    goal: Int,
+    mask: Int,
+    t_first: IntArray,
+    parent: IntArray,
     length: F64Array,
     pool: IntArray,
     link: IntArray,
     tail: IntArray,
-    out: I64Array,
-) -> int:
+    out: IntArray,
+) -> Int:
     """Wave until ``goal`` fires, then trace its causes into ``out``; returns the path's node count (0: no path).
 
     -1: the queue was too small (see :func:`_wave`); enlarge it and call again.

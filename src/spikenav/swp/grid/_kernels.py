@@ -68,6 +68,7 @@ def gwave(
     percell = dcell.shape[0] > 0
     for q in range(cells.shape[0]):
         t_first[cells[q]] = unreached
+    b: Int  # a bucket: a range index here, ``t & mask`` in the wave
     for b in range(nb):
         tail[b] = 0
         ring[b] = 0
@@ -84,7 +85,7 @@ def gwave(
     pending = 1
     t = 0
     spikes = 0
-    events = 0
+    events: Int = 0
     goal_time = -1
     while pending > 0:
         b = t & mask
@@ -93,6 +94,8 @@ def gwave(
         p = tail[b]
         if p > 0:
             tail[b] = 0
+            # Written out, not shared: the block queue's pop (as its push below); a helper taking
+            # the queue's arrays, inlined here, costs reference counting per call (2-3x measured).
             while p > 0:
                 blk = (p - 1) >> BLOCK_LOG
                 first = blk << BLOCK_LOG
@@ -142,6 +145,7 @@ def gwave(
                                 length[j] = li + dlen[d]
                         bj = tj & mask
                         pj = tail[bj]
+                        # Written out, not shared: the block queue's push (see the pop above).
                         if (pj & BLOCK_MASK) == 0:
                             if free_head >= 0:
                                 nbk = free_head

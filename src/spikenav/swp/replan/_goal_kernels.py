@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from spikenav.swp._types import Int, IntArray
-from spikenav.swp.replan._kernels import _set_delay
+from spikenav.swp.replan._changes import set_delay
 
 #: Key of a neuron that cannot reach the goal, and "infinite" time.
 KINF = np.int64(1) << 62
@@ -119,6 +119,8 @@ def _rhs(t: IntArray, dcell: IntArray, offs: tuple[Int, ...], v: Int) -> Int:
     return m + dv if m < KINF else KINF
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True, inline="always")
 def _update(
     t: IntArray,
@@ -158,6 +160,8 @@ def _update(
     _link(Q, qnxt, qprv, qkey, qk2, st, S, v, k, k2)
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True, inline="always")
 def _lose(
     t: IntArray,
@@ -189,6 +193,8 @@ def _lose(
             _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, s)
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True)
 def apply_changes(
     t: IntArray,
@@ -215,7 +221,7 @@ def apply_changes(
     S = (Q.shape[0] - 2) // 2
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
     for k in range(changed.shape[0]):
-        _set_delay(dcell, deg, off, changed[k], new_delay[k])
+        set_delay(dcell, deg, off, changed[k], new_delay[k])
     for k in range(changed.shape[0]):
         v = changed[k]
         if dcell[v] == 0:
@@ -228,6 +234,8 @@ def apply_changes(
             _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, v)
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True)
 def rekey(
     t: IntArray,
@@ -256,6 +264,8 @@ def rekey(
             _update(t, dcell, offs, tb, hd, hmode, goal, Q, qnxt, qprv, qkey, qk2, st, S, source, v)
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True)
 def rekey_all(
     t: IntArray,

@@ -11,6 +11,8 @@ from spikenav.swp._types import Int, IntArray
 from spikenav.swp.replan._goal_kernels import BUDGET, DONE, GROW, KINF, _bucket
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here
+# (compiled kernels take arrays, not a record; Replanner._qargs binds them once).
 @njit(cache=True)
 def run(
     t: IntArray,
@@ -45,8 +47,12 @@ def run(
     100-cell patch on a 600 x 600 map takes 2-3x as long with the helpers inlined). The repeated
     link/unlink blocks below are those operations.
     """
-    S = (Q.shape[0] - 2) // 2
+    S: Int = (Q.shape[0] - 2) // 2
     S2 = S + 2  # the second level's first bucket
+    b: Int  # a bucket (of either level)
+    k: Int  # a neuron's first key
+    c: Int  # a second-level bucket
+    c2: Int  # lowest second-level bucket that may be non-empty
     offs = (off[0], off[1], off[2], off[3], off[4], off[5], off[6], off[7])
     cur = st[0]
     pops = 0
@@ -122,6 +128,7 @@ def run(
                         if cand >= qk2[s]:
                             continue
                         # its k2 = min(t, rhs) falls to cand: unlink, then link again below
+                        # Written out, not shared: the unlink (_goal_kernels._unlink), as in its other place here.
                         p = qprv[s]
                         n = qnxt[s]
                         if ks == act:
@@ -136,10 +143,12 @@ def run(
                         ts = np.int64(t[s])
                         if ts >= 0 and cand >= ts:
                             continue
+                    # Written out, not shared: the key, its bucket and the link (_goal_kernels._link), as in
+                    # the two other places a neuron is queued here (see the docstring: helpers cost 2-3x).
                     if hmode == 0:
                         k = cand
                     elif s == goal:
-                        k = max(cand - ds, 0)
+                        k = max(cand - ds, np.int64(0))
                     else:
                         x = np.int64(tb[s])
                         k = KINF if x < 0 else cand + x - np.int64(hd[s])
@@ -162,6 +171,8 @@ def run(
             elif r > g:  # under-consistent: its time is lost; it is queued again at its inputs' time
                 t[u] = -1
                 if r < KINF:
+                    # Written out, not shared: the key, its bucket and the link (_goal_kernels._link), as in
+                    # the two other places a neuron is queued here (see the docstring: helpers cost 2-3x).
                     if hmode == 0:
                         k = r
                     elif u == goal:
@@ -169,7 +180,7 @@ def run(
                     else:
                         x = np.int64(tb[u])
                         k = KINF if x < 0 else r + x - np.int64(hd[u])
-                    k = max(k, 0)
+                    k = max(k, np.int64(0))
                     if k == act:  # (only the goal, whose key is clipped at 0; else k > act: h is consistent)
                         c = min(r, S - 1)
                         b = S2 + c
@@ -205,16 +216,19 @@ def run(
                     k2 = min(gs, rs)
                     k = -1
                     if gs != rs:
+                        # Written out, not shared: the key, its bucket and the link (_goal_kernels._link), as in
+                        # the two other places a neuron is queued here (see the docstring: helpers cost 2-3x).
                         if hmode == 0:
                             k = k2
                         elif s == goal:
-                            k = max(k2 - ds, 0)
+                            k = max(k2 - ds, np.int64(0))
                         else:
                             x = np.int64(tb[s])
                             k = KINF if x < 0 else k2 + x - np.int64(hd[s])
                         if ks == k and qk2[s] == k2:
                             continue
                     if ks >= 0:
+                        # Written out, not shared: the unlink (_goal_kernels._unlink), as in its other place here.
                         p = qprv[s]
                         n = qnxt[s]
                         if ks == act:
