@@ -79,11 +79,9 @@ def _has_examples(obj) -> bool:
 KNOWN_WITHOUT_EXAMPLES = {
     "spikenav.formats.nav2:MapInfo",
     "spikenav.formats.nav2:cell_costs",
-    "spikenav.formats.nav2:geojson_doc",
     "spikenav.formats.nav2:map_frame",
     "spikenav.formats.nav2:map_image",
     "spikenav.formats.nav2:read_map",
-    "spikenav.formats.nav2:write_geojson",
     "spikenav.formats.nav2:write_map",
     "spikenav.formats.nav2:write_mask",
     "spikenav:from_nir",

@@ -183,6 +183,26 @@ def regular_input(path, what: str, max_bytes: int | None = None, error=OutputPat
     return st
 
 
+def sized_regular_file(path: Path, limit: int, error: type[Exception], missing: str, label: str = "") -> int:
+    """The size of ``path`` (never opened): a regular file of at most ``limit`` bytes, else ``error``.
+
+    The messages read ``{missing} {path}`` (no such file), ``cannot read {label}{path}: why``,
+    ``{label}{path} is not a regular file`` and ``{label}{path} is N bytes, over the limit of
+    {limit}``: the model file's reader and the sweep's SPEC reader share them.
+    """
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        raise error(f"{missing} {path}") from None
+    except OSError as exc:
+        raise error(f"cannot read {label}{path}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise error(f"{label}{path} is not a regular file")
+    if st.st_size > limit:
+        raise error(f"{label}{path} is {st.st_size} bytes, over the limit of {limit}")
+    return st.st_size
+
+
 def protect_inputs(paths: Iterable[str | os.PathLike]) -> None:
     """Mark files as inputs of the running command: atomic writers will not replace them."""
     for p in paths:

@@ -33,8 +33,12 @@ from spikenav.core.layout import (
     csr_from_pairs,
     csr_order,
     csr_problem,
+    edge_lengths,
     grid_layout,
     least_parallel,
+    least_weight_steps,
+    multi_csr,
+    nearest_rows,
     radius_pairs,
     reverse_edges,
 )
@@ -218,11 +222,8 @@ class WaypointGraph:
         """
         nodes, coords = np.asarray(rowcol, np.int64), np.asarray(xy, np.float64)
         n = len(nodes.reshape(-1, 2))
-        if kwargs.get("multi"):
-            order = csr_order(n, src, dst)
-            indptr = np.concatenate([[0], np.cumsum(np.bincount(np.asarray(src, np.int64), minlength=n))])
-            return cls(nodes, coords, indptr.astype(np.int64), np.asarray(dst, np.int64)[order], **kwargs)
-        indptr, indices = csr_from_pairs(n, np.asarray(src), np.asarray(dst))
+        pairs = multi_csr if kwargs.get("multi") else csr_from_pairs
+        indptr, indices = pairs(n, np.asarray(src), np.asarray(dst))
         return cls(nodes, coords, indptr, indices, **kwargs)
 
     # ------------------------------------------------------------------ sizes
@@ -269,16 +270,7 @@ class WaypointGraph:
     @property
     def edge_length_m(self) -> FloatArray:
         """Length of each edge in metres: haversine when the graph is geodetic, else planar."""
-
-        def make() -> FloatArray:
-            s, d = self.edge_src, self.indices
-            if self.latlon is not None:
-                ll = self.latlon
-                return haversine_m(ll[s, 0], ll[s, 1], ll[d, 0], ll[d, 1])
-            planar: FloatArray = np.linalg.norm(self.xy[d] - self.xy[s], axis=1)
-            return planar
-
-        return self._cached("edge_length_m", make)
+        return self._cached("edge_length_m", lambda: edge_lengths(self.xy, self.latlon, self.edge_src, self.indices))
 
     @property
     def in_indptr(self) -> IntArray:
@@ -343,9 +335,7 @@ class WaypointGraph:
         """The ``k`` waypoints nearest to grid cell ``rc`` (row/column distance, ties: lower id)."""
         if self.n_nodes == 0:
             return []
-        d = np.hypot(self.rowcol[:, 0] - int(rc[0]), self.rowcol[:, 1] - int(rc[1]))
-        order = np.lexsort((np.arange(self.n_nodes), d))[:k]
-        return [self.cell(int(i)) for i in order]
+        return [self.cell(int(i)) for i in nearest_rows(self.rowcol, rc, k)]
 
     def cell(self, node: int) -> tuple[int, int]:
         """``(row, col)`` of a node id."""
@@ -378,11 +368,7 @@ class WaypointGraph:
         """
         edges = np.array([self.edge_id(a, b) for a, b in zip(nodes[:-1], nodes[1:])], dtype=np.int64)
         if self.multi and weights is not None and len(edges):
-            w = np.asarray(weights)
-            for k, e in enumerate(edges):
-                hi = int(self.indptr[nodes[k] + 1])
-                run = e + int(np.searchsorted(self.indices[e:hi], self.indices[e], side="right"))
-                edges[k] = e + int(np.argmin(w[e:run]))
+            return least_weight_steps(self.indptr, self.indices, nodes, edges, weights)
         return edges
 
     def is_grid(self) -> bool:

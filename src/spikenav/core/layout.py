@@ -11,6 +11,7 @@ import numpy as np
 import numpy.typing as npt
 
 from spikenav.core.arrays import FloatArray, IntArray
+from spikenav.core.geodesy import haversine_m
 
 #: The authors connect waypoints that are closer than this (metres).
 DEFAULT_CONNECT_RADIUS_M = 7.75
@@ -136,3 +137,39 @@ def least_parallel(
     least = np.full(len(uniq), np.inf)
     np.minimum.at(least, inv, w[keep])
     return uniq // n, uniq % n, least
+
+
+def multi_csr(n: int, src: npt.ArrayLike, dst: npt.ArrayLike) -> tuple[IntArray, IntArray]:
+    """A multigraph's CSR ``(indptr, indices)``: every pair kept, parallel ones in the order given."""
+    order = csr_order(n, src, dst)
+    indptr = np.concatenate([[0], np.cumsum(np.bincount(np.asarray(src, np.int64), minlength=n))])
+    return indptr.astype(np.int64), np.asarray(dst, np.int64)[order]
+
+
+def least_weight_steps(
+    indptr: IntArray, indices: IntArray, nodes: npt.ArrayLike, edges: IntArray, weights: npt.ArrayLike
+) -> IntArray:
+    """For each step ``nodes[k] -> nodes[k+1]`` along ``edges``, of its parallel edges the one of
+    least weight (ties: the lowest edge id).
+    """
+    steps, w, at = edges.copy(), np.asarray(weights), np.asarray(nodes)
+    for k, e in enumerate(edges):
+        hi = int(indptr[at[k] + 1])
+        run = e + int(np.searchsorted(indices[e:hi], indices[e], side="right"))
+        steps[k] = e + int(np.argmin(w[e:run]))
+    return steps
+
+
+def edge_lengths(xy: FloatArray, latlon: FloatArray | None, src: IntArray, dst: IntArray) -> FloatArray:
+    """Each edge's length in metres: haversine with geodetic coordinates, else planar."""
+    if latlon is not None:
+        return haversine_m(latlon[src, 0], latlon[src, 1], latlon[dst, 0], latlon[dst, 1])
+    planar: FloatArray = np.linalg.norm(xy[dst] - xy[src], axis=1)
+    return planar
+
+
+def nearest_rows(rowcol: IntArray, rc: tuple[int, int], k: int) -> IntArray:
+    """Ids of the ``k`` nodes nearest to grid cell ``rc`` (row/column distance, ties: lower id)."""
+    d = np.hypot(rowcol[:, 0] - int(rc[0]), rowcol[:, 1] - int(rc[1]))
+    nearest: IntArray = np.lexsort((np.arange(len(rowcol)), d))[:k]
+    return nearest

@@ -145,6 +145,24 @@ def grid_from_members(path, members: dict, meta: dict):
     ModelFileError
         Missing or inconsistent members, or more waypoints than fit the memory available.
     """
+    names, (H, W), res, origin, derived = _grid_meta(path, meta)
+    stored = [k for k, name in enumerate(names) if name not in derived]
+    cells_key = "grid_cell_planes" if "grid_cell_planes" in members else "grid_cells"
+    for key in ["grid_nodes", cells_key] + [f"grid_layer_{k}" for k in stored]:
+        if key not in members:
+            raise ModelFileError(f"{path} lacks {key}.npy")
+    nodes, cells = _nodes_and_cells(path, members, cells_key, (H, W))
+    layers: dict[str, np.ndarray | None] = {}
+    for k, name in enumerate(names):
+        layers[name] = None if name in derived else _grid_layer(path, k, members[f"grid_layer_{k}"], (H, W))
+    user = meta.get("meta") or {}
+    if not isinstance(user, dict):
+        raise ModelFileError(f"{path}: meta.json meta must be an object")
+    return GridMap(nodes, cells, layers, float(res), tuple(float(v) for v in origin), user)
+
+
+def _grid_meta(path, meta: dict) -> tuple[list[str], tuple[int, int], float, list, list]:
+    """``meta.json``'s layer names, shape, resolution, origin and derived layers, checked."""
     names = meta.get("layers")
     if (
         not isinstance(names, list)
@@ -178,11 +196,12 @@ def grid_from_members(path, members: dict, meta: dict):
     derived = grid.get("derived", [])
     if not isinstance(derived, list) or not set(derived) <= set(names):
         raise ModelFileError(f"{path}: meta.json grid.derived must list some of the layers")
-    stored = [k for k, name in enumerate(names) if name not in derived]
-    cells_key = "grid_cell_planes" if "grid_cell_planes" in members else "grid_cells"
-    for key in ["grid_nodes", cells_key] + [f"grid_layer_{k}" for k in stored]:
-        if key not in members:
-            raise ModelFileError(f"{path} lacks {key}.npy")
+    return names, (H, W), float(res), origin, derived
+
+
+def _nodes_and_cells(path, members: dict, cells_key: str, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """The waypoint mask and the occupancy, checked against the grid and the memory to plan on."""
+    H, W = shape
     packed, cells = members["grid_nodes"], members[cells_key]
     if cells_key == "grid_cell_planes":
         cells = _cells_of_planes(path, cells, (H, W))
@@ -206,23 +225,18 @@ def grid_from_members(path, members: dict, meta: dict):
             f"on, more than the {avail / 1e9:.1f} GB available (at most "
             f"{avail // PLAN_BYTES_PER_NODE:,} waypoints fit)"
         )
-    layers: dict[str, np.ndarray | None] = {}
-    for k, name in enumerate(names):
-        if name in derived:
-            layers[name] = None
-            continue
-        a = members[f"grid_layer_{k}"]
-        if a.shape != (H, W) or a.dtype not in (np.uint8, np.float64):
-            raise ModelFileError(f"{path}: grid_layer_{k} is {a.dtype} {a.shape}, expected uint8 or float64 ({H}, {W})")
-        if a.dtype == np.uint8 and a.size and a.max() > 99:
-            raise ModelFileError(f"{path}: grid_layer_{k} holds levels over 99")
-        if a.dtype == np.float64 and not np.isfinite(a).all():
-            raise ModelFileError(f"{path}: grid_layer_{k} holds NaN or infinite values")
-        layers[name] = a
-    user = meta.get("meta") or {}
-    if not isinstance(user, dict):
-        raise ModelFileError(f"{path}: meta.json meta must be an object")
-    return GridMap(nodes, cells, layers, float(res), tuple(float(v) for v in origin), user)
+    return nodes, cells
+
+
+def _grid_layer(path, k: int, a: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Stored layer ``k``: levels (uint8, at most 99) or finite costs (float64) of the grid's shape."""
+    if a.shape != shape or a.dtype not in (np.uint8, np.float64):
+        raise ModelFileError(f"{path}: grid_layer_{k} is {a.dtype} {a.shape}, expected uint8 or float64 {shape}")
+    if a.dtype == np.uint8 and a.size and a.max() > 99:
+        raise ModelFileError(f"{path}: grid_layer_{k} holds levels over 99")
+    if a.dtype == np.float64 and not np.isfinite(a).all():
+        raise ModelFileError(f"{path}: grid_layer_{k} holds NaN or infinite values")
+    return a
 
 
 def _number(v) -> bool:

@@ -11,13 +11,13 @@ that matches the member's size. Any failure is a :class:`~spikenav.core.errors.M
 from __future__ import annotations
 
 import math
-import stat
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from spikenav._util.jsonio import loads_bounded
+from spikenav._util.outpath import sized_regular_file
 from spikenav._util.text import one_line
 from spikenav.core.errors import ModelFileError, SpikenavError
 from spikenav.core.limits import (
@@ -30,20 +30,6 @@ from spikenav.core.limits import (
 )
 
 _METHODS = (zipfile.ZIP_STORED, zipfile.ZIP_DEFLATED)
-
-
-def _regular_file(path: Path, limit: int) -> int:
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise ModelFileError(f"no model file at {path}") from None
-    except OSError as exc:
-        raise ModelFileError(f"cannot read {path}: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise ModelFileError(f"{path} is not a regular file")
-    if st.st_size > limit:
-        raise ModelFileError(f"{path} is {st.st_size} bytes, over the limit of {limit}")
-    return st.st_size
 
 
 def _member_info(zf: zipfile.ZipFile, path: Path, name: str) -> zipfile.ZipInfo:
@@ -139,7 +125,7 @@ def read_npy_members(
         Anything that does not fit (see the module notes).
     """
     path = Path(path)
-    _regular_file(path, max_file_bytes)
+    sized_regular_file(path, max_file_bytes, ModelFileError, "no model file at")
     out: dict = {}
     try:
         with open(path, "rb") as raw, zipfile.ZipFile(raw) as zf:
@@ -150,36 +136,7 @@ def read_npy_members(
             missing = [r for r in required if f"{r}.npy" not in names and r not in names]
             if missing:
                 raise ModelFileError(f"{path} lacks {', '.join(missing)}")
-            total = 0
-            for info in infos:
-                name = info.filename
-                if name in json_members:
-                    info = _member_info(zf, path, name)
-                    if info.file_size > MAX_JSON_BYTES:
-                        raise ModelFileError(
-                            f"{path}: {name} is {info.file_size} bytes, over the limit of {MAX_JSON_BYTES}"
-                        )
-                    total += info.file_size
-                    if total > MAX_MODEL_UNCOMPRESSED_BYTES:
-                        raise ModelFileError(f"{path} would decompress to over {MAX_MODEL_UNCOMPRESSED_BYTES} bytes")
-                    try:
-                        out[name] = loads_bounded(zf.read(info), what=f"{path.name}:{name}")
-                    except SpikenavError as exc:
-                        raise ModelFileError(f"{path}: {exc}") from None
-                    continue
-                if not name.endswith(".npy"):
-                    continue
-                key = name[:-4]
-                if allowed is not None and key not in allowed:
-                    continue
-                if key in out:
-                    raise ModelFileError(f"{path} holds member {name} twice")
-                info = _member_info(zf, path, name)
-                total += info.file_size
-                if total > MAX_MODEL_UNCOMPRESSED_BYTES:
-                    raise ModelFileError(f"{path} would decompress to over {MAX_MODEL_UNCOMPRESSED_BYTES} bytes")
-                kinds, ndim = allowed[key] if allowed is not None else ("biuf", None)
-                out[key] = _read_npy(zf, info, path, kinds, ndim, max_elements)
+            _read_members(zf, path, infos, allowed, json_members, max_elements, out)
     except ModelFileError:
         raise
     except (
@@ -196,3 +153,46 @@ def read_npy_members(
     ) as exc:
         raise ModelFileError(f"{path} is not a readable spikenav model ({one_line(exc)})") from None
     return out
+
+
+def _read_members(
+    zf: zipfile.ZipFile,
+    path: Path,
+    infos: list[zipfile.ZipInfo],
+    allowed: dict | None,
+    json_members: tuple,
+    max_elements: int,
+    out: dict,
+) -> None:
+    """Read the wanted members into ``out``, their sizes summed against the uncompressed limit."""
+    total = 0
+    for info in infos:
+        name = info.filename
+        if name in json_members:
+            info = _member_info(zf, path, name)
+            if info.file_size > MAX_JSON_BYTES:
+                raise ModelFileError(f"{path}: {name} is {info.file_size} bytes, over the limit of {MAX_JSON_BYTES}")
+            total = _add_size(path, total, info)
+            try:
+                out[name] = loads_bounded(zf.read(info), what=f"{path.name}:{name}")
+            except SpikenavError as exc:
+                raise ModelFileError(f"{path}: {exc}") from None
+            continue
+        if not name.endswith(".npy"):
+            continue
+        key = name[:-4]
+        if allowed is not None and key not in allowed:
+            continue
+        if key in out:
+            raise ModelFileError(f"{path} holds member {name} twice")
+        info = _member_info(zf, path, name)
+        total = _add_size(path, total, info)
+        kinds, ndim = allowed[key] if allowed is not None else ("biuf", None)
+        out[key] = _read_npy(zf, info, path, kinds, ndim, max_elements)
+
+
+def _add_size(path: Path, total: int, info: zipfile.ZipInfo) -> int:
+    total += info.file_size
+    if total > MAX_MODEL_UNCOMPRESSED_BYTES:
+        raise ModelFileError(f"{path} would decompress to over {MAX_MODEL_UNCOMPRESSED_BYTES} bytes")
+    return total

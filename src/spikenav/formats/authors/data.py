@@ -255,7 +255,7 @@ def fetch(
     DataError
         The server answered with an error for a file (e.g. 404), or a group is unknown.
     """
-    from spikenav._util.download import DownloadError, HashMismatch, Unreachable, download, remove_stale_parts
+    from spikenav._util.download import remove_stale_parts
 
     registry = registry or load_registry()
     entries = registry.select(groups)
@@ -274,31 +274,45 @@ def fetch(
             if on_file:
                 on_file(e, False)
             continue
-        try:
-            download(
-                base + e.path,
-                target,
-                e.size,
-                e.sha256,
-                timeout=timeout,
-                advance=advance,
-                **({"min_rate": min_rate} if min_rate else {}),
-            )
-        except Unreachable as exc:
-            raise DataUnreachableError(f"could not reach {base} ({exc})") from None
-        except HashMismatch:
-            raise DataHashError(
-                f"{e.path} does not match its sha256 in the registry; nothing was kept ({target} not written)"
-            ) from None
-        except DownloadError as exc:
-            raise DataError(f"could not download {e.path}: {exc}") from None
-        except OSError as exc:
-            raise DataError(f"cannot write {target}: {exc.strerror or exc}") from None
+        _download_entry(base, target, e, timeout, advance, min_rate)
         result.downloaded.append(e.path)
         result.bytes_downloaded += e.size
         if on_file:
             on_file(e, True)
     return result
+
+
+def _download_entry(
+    base: str,
+    target: Path,
+    e: Entry,
+    timeout: float,
+    advance: Callable[[int], None] | None,
+    min_rate: float | None,
+) -> None:
+    """Download one registry file into ``target``, the download's failures as DataErrors."""
+    from spikenav._util.download import DownloadError, HashMismatch, Unreachable, download
+
+    try:
+        download(
+            base + e.path,
+            target,
+            e.size,
+            e.sha256,
+            timeout=timeout,
+            advance=advance,
+            **({"min_rate": min_rate} if min_rate else {}),
+        )
+    except Unreachable as exc:
+        raise DataUnreachableError(f"could not reach {base} ({exc})") from None
+    except HashMismatch:
+        raise DataHashError(
+            f"{e.path} does not match its sha256 in the registry; nothing was kept ({target} not written)"
+        ) from None
+    except DownloadError as exc:
+        raise DataError(f"could not download {e.path}: {exc}") from None
+    except OSError as exc:
+        raise DataError(f"cannot write {target}: {exc.strerror or exc}") from None
 
 
 #: Longest --timeout accepted (seconds): an hour per socket operation is already no deadline.

@@ -18,6 +18,10 @@ import numpy as np
 from spikenav._util.text import one_line
 from spikenav.core.errors import LegacyFormatError
 from spikenav.core.limits import MAX_PICKLE_ALLOC_FACTOR
+from spikenav.formats.authors.pickleops import DATA_OPCODES as _DATA_OPCODES
+from spikenav.formats.authors.pickleops import FLOAT_OPCODES as _FLOATS
+from spikenav.formats.authors.pickleops import INT_OPCODES as _INTS
+from spikenav.formats.authors.pickleops import LITERAL_OPCODES as _LITERALS
 
 #: numpy's scalar reconstructor under both of its module names (numpy 1.x and 2.x pickles).
 _SCALAR_GLOBALS = frozenset({("numpy.core.multiarray", "scalar"), ("numpy._core.multiarray", "scalar")})
@@ -39,80 +43,6 @@ _DTYPES = {
     }.items()
 }
 
-#: Opcodes of plain data (protocols 0-4) the interpreter below executes; every other opcode
-#: (objects, persistent ids, extension registry, out-of-band buffers, bytearray) is refused.
-_DATA_OPCODES = frozenset(
-    {
-        "PROTO",
-        "FRAME",
-        "STOP",
-        "MARK",
-        "POP",
-        "POP_MARK",
-        "DUP",
-        "NONE",
-        "NEWTRUE",
-        "NEWFALSE",
-        "INT",
-        "BININT",
-        "BININT1",
-        "BININT2",
-        "LONG",
-        "LONG1",
-        "FLOAT",
-        "BINFLOAT",
-        "STRING",
-        "BINSTRING",
-        "SHORT_BINSTRING",
-        "UNICODE",
-        "BINUNICODE",
-        "SHORT_BINUNICODE",
-        "BINBYTES",
-        "SHORT_BINBYTES",
-        "EMPTY_LIST",
-        "APPEND",
-        "APPENDS",
-        "LIST",
-        "EMPTY_TUPLE",
-        "TUPLE",
-        "TUPLE1",
-        "TUPLE2",
-        "TUPLE3",
-        "EMPTY_DICT",
-        "DICT",
-        "SETITEM",
-        "SETITEMS",
-        "PUT",
-        "BINPUT",
-        "LONG_BINPUT",
-        "GET",
-        "BINGET",
-        "LONG_BINGET",
-        "MEMOIZE",
-        "GLOBAL",
-        "STACK_GLOBAL",
-        "REDUCE",
-        "BUILD",
-    }
-)
-_INTS = frozenset({"INT", "BININT", "BININT1", "BININT2", "LONG", "LONG1"})
-_FLOATS = frozenset({"FLOAT", "BINFLOAT"})
-_LITERALS = (
-    _INTS
-    | _FLOATS
-    | frozenset(
-        {
-            "STRING",
-            "BINSTRING",
-            "SHORT_BINSTRING",
-            "UNICODE",
-            "BINUNICODE",
-            "SHORT_BINUNICODE",
-            "BINBYTES",
-            "SHORT_BINBYTES",
-        }
-    )
-)
 #: Largest integer a network pickle may hold (int64): ids, sizes and counts beyond are nonsense.
 _INT_LIMIT = 2**63
 

@@ -107,6 +107,31 @@ def load_topic_map(path: str | Path | None) -> TopicMap:
     """
     if path is None:
         return TopicMap()
+    data = _read_toml(path)
+    t = _checked_topics(path, data.get("topics", {}))
+    imu = data.get("imu", {})
+    if set(imu) - {"upside_down"}:
+        raise BagError(
+            f"topic mapping {path}: unknown key(s) in [imu]: {', '.join(sorted(set(imu) - {'upside_down'}))}"
+        )
+    if not isinstance(imu.get("upside_down", False), bool):
+        raise BagError(f"topic mapping {path}: imu.upside_down must be true or false")
+    frame = data.get("frame", {})
+    if set(frame) - {"origin"}:
+        raise BagError(f"topic mapping {path}: unknown key(s) in [frame]: {', '.join(sorted(set(frame) - {'origin'}))}")
+    robot = data.get("robot", {})
+    _check_robot(path, robot)
+    return TopicMap(
+        topics=replace(Topics(), **t),
+        imu_upside_down=bool(imu.get("upside_down", False)),
+        origin=_checked_origin(path, frame.get("origin")),
+        robot=dict(robot),
+        explicit=frozenset(t),
+    )
+
+
+def _read_toml(path: str | Path) -> dict:
+    """The mapping's TOML, its tables checked to be the known ones."""
     import tomllib
 
     try:
@@ -126,8 +151,12 @@ def load_topic_map(path: str | Path | None) -> TopicMap:
     for name in _TABLES & set(data):
         if not isinstance(data[name], dict):
             raise BagError(f"topic mapping {path}: {name} must be a table")
+    return data
+
+
+def _checked_topics(path: str | Path, t: dict) -> dict:
+    """The ``[topics]`` table: known keys, string values."""
     names = {f.name for f in fields(Topics)}
-    t = data.get("topics", {})
     bad = set(t) - names
     if bad:
         raise BagError(
@@ -136,25 +165,23 @@ def load_topic_map(path: str | Path | None) -> TopicMap:
     for k, v in t.items():
         if not isinstance(v, str):
             raise BagError(f'topic mapping {path}: topics.{k} must be a string (a topic name, or "" for none)')
-    imu = data.get("imu", {})
-    if set(imu) - {"upside_down"}:
-        raise BagError(
-            f"topic mapping {path}: unknown key(s) in [imu]: {', '.join(sorted(set(imu) - {'upside_down'}))}"
-        )
-    if not isinstance(imu.get("upside_down", False), bool):
-        raise BagError(f"topic mapping {path}: imu.upside_down must be true or false")
-    frame = data.get("frame", {})
-    if set(frame) - {"origin"}:
-        raise BagError(f"topic mapping {path}: unknown key(s) in [frame]: {', '.join(sorted(set(frame) - {'origin'}))}")
-    origin = frame.get("origin")
-    if origin is not None:
-        try:  # bounded (spikenav.core.limits): a 400-digit latitude is refused, not an OverflowError
-            if not isinstance(origin, list) or len(origin) != 2:
-                raise NumberError("not two numbers")
-            origin = (bounded_float(origin[0], "lat", -90, 90), bounded_float(origin[1], "lon", -180, 180))
-        except NumberError:
-            raise BagError(f"topic mapping {path}: frame.origin must be [lat, lon] in degrees") from None
-    robot = data.get("robot", {})
+    return t
+
+
+def _checked_origin(path: str | Path, origin) -> tuple[float, float] | None:
+    """``frame.origin`` as (lat, lon), None when not given."""
+    if origin is None:
+        return None
+    try:  # bounded (spikenav.core.limits): a 400-digit latitude is refused, not an OverflowError
+        if not isinstance(origin, list) or len(origin) != 2:
+            raise NumberError("not two numbers")
+        return (bounded_float(origin[0], "lat", -90, 90), bounded_float(origin[1], "lon", -180, 180))
+    except NumberError:
+        raise BagError(f"topic mapping {path}: frame.origin must be [lat, lon] in degrees") from None
+
+
+def _check_robot(path: str | Path, robot: dict) -> None:
+    """The ``[robot]`` table: bounded numbers that make a valid RobotConfig."""
     for k, v in robot.items():
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             try:
@@ -165,10 +192,3 @@ def load_topic_map(path: str | Path | None) -> TopicMap:
         RobotConfig.from_dict({**RobotConfig().to_dict(), **robot})
     except (RobotConfigError, TypeError) as exc:
         raise BagError(f"topic mapping {path} [robot]: {exc}") from None
-    return TopicMap(
-        topics=replace(Topics(), **t),
-        imu_upside_down=bool(imu.get("upside_down", False)),
-        origin=origin,
-        robot=dict(robot),
-        explicit=frozenset(t),
-    )

@@ -39,6 +39,18 @@ import numpy as np
 
 from spikenav._util.atomic import atomic_path
 from spikenav.core.errors import SpikenavError
+from spikenav.formats.foxglove.scenes import (
+    edge_lines,
+    layer_scene,
+    location_fix,
+    path_poses,
+    pose,
+    robot_pose,
+    sensor_transforms,
+    spike_wave_scene,
+    timestamp,
+    waypoint_scene,
+)
 
 CHANNELS = (
     "/robot/gps",
@@ -66,12 +78,6 @@ IMU_SCHEMA = {
 
 #: How far (m) each direction's line is drawn to the right of its edge.
 EDGE_OFFSET_M = 0.3
-
-
-def _ts(t_ns: int):
-    from foxglove.messages import Timestamp
-
-    return Timestamp(int(t_ns // 1_000_000_000), int(t_ns % 1_000_000_000))
 
 
 class FoxgloveLog:
@@ -165,17 +171,6 @@ class FoxgloveLog:
         self.ch[topic].log(msg, log_time=self._log_ns)
         self.counts[topic] += 1
 
-    @staticmethod
-    def _quat(yaw=0.0):
-        from foxglove.messages import Quaternion
-
-        return Quaternion(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2))
-
-    def _pose(self, x, y, yaw=0.0):
-        from foxglove.messages import Pose, Vector3
-
-        return Pose(position=Vector3(x=float(x), y=float(y), z=0.0), orientation=self._quat(yaw))
-
     def _latlon(self, xy: np.ndarray) -> np.ndarray | None:
         if self.graph.origin is None:
             return None
@@ -186,52 +181,16 @@ class FoxgloveLog:
     # -- what is logged
     def waypoints(self, t_ns: int) -> None:
         """One sphere per waypoint, labelled (row, col)."""
-        from foxglove.messages import Color, SceneEntity, SceneUpdate, SpherePrimitive, TextPrimitive, Vector3
-
-        spheres = [
-            SpherePrimitive(
-                pose=self._pose(x, y), size=Vector3(x=0.6, y=0.6, z=0.6), color=Color(r=0.2, g=0.5, b=1.0, a=0.8)
-            )
-            for x, y in self._xy
-        ]
-        texts = [
-            TextPrimitive(
-                pose=self._pose(x, y),
-                billboard=True,
-                font_size=12.0,
-                scale_invariant=True,
-                color=Color(r=1, g=1, b=1, a=1),
-                text=f"{tuple(self.graph.cell(i))}",
-            )
-            for i, (x, y) in enumerate(self._xy)
-        ]
-        ent = SceneEntity(timestamp=_ts(t_ns), frame_id="map", id="waypoints", spheres=spheres, texts=texts)
-        self._log("/waypoints", SceneUpdate(entities=[ent]), t_ns)
+        labels = [f"{tuple(self.graph.cell(i))}" for i in range(len(self._xy))]
+        self._log("/waypoints", waypoint_scene(self._xy, labels, t_ns), t_ns)
         self._static_frames(t_ns)
 
     def _static_frames(self, t_ns: int, frames: dict | None = None) -> None:
-        from foxglove.messages import FrameTransform, FrameTransforms, Vector3
-
         from spikenav.robot.frames import SENSOR_FRAMES
 
         frames = SENSOR_FRAMES if frames is None else frames
         self._framed.update(frames)
-        self._log(
-            "/tf_static",
-            FrameTransforms(
-                transforms=[
-                    FrameTransform(
-                        timestamp=_ts(t_ns),
-                        parent_frame_id="base_link",
-                        child_frame_id=frame,
-                        translation=Vector3(x=x, y=y, z=z),
-                        rotation=self._quat(),
-                    )
-                    for frame, (x, y, z) in frames.items()
-                ]
-            ),
-            t_ns,
-        )
+        self._log("/tf_static", sensor_transforms(frames, t_ns), t_ns)
 
     def _placed(self, frame_id: str, t_ns: int) -> None:
         """A raw message's frame gets a transform: an unknown one is put on ``base_link`` (its
@@ -242,8 +201,6 @@ class FoxgloveLog:
 
     def poses(self, t_ns: np.ndarray, xyh: np.ndarray, force: bool = False) -> None:
         """The robot's estimate over time (local pose, transform, WGS84 fix), thinned to ``pose_hz``."""
-        from foxglove.messages import FrameTransform, FrameTransforms, LocationFix, PoseInFrame, Vector3
-
         t_ns = np.asarray(t_ns, np.int64)
         if len(t_ns) == 0:
             return
@@ -263,129 +220,31 @@ class FoxgloveLog:
             x, y, h = sel[j]
             if not (math.isfinite(x) and math.isfinite(y)):
                 continue
-            ts = _ts(t)
             h = h if math.isfinite(h) else 0.0
-            self._log("/robot/pose", PoseInFrame(timestamp=ts, frame_id="map", pose=self._pose(x, y, h)), t)
-            self._log(
-                "/tf",
-                FrameTransforms(
-                    transforms=[
-                        FrameTransform(
-                            timestamp=ts,
-                            parent_frame_id="map",
-                            child_frame_id="base_link",
-                            translation=Vector3(x=float(x), y=float(y), z=0.0),
-                            rotation=self._quat(h),
-                        )
-                    ]
-                ),
-                t,
-            )
+            pose_msg, tf_msg = robot_pose(x, y, h, t)
+            self._log("/robot/pose", pose_msg, t)
+            self._log("/tf", tf_msg, t)
             if ll is not None:
-                self._log(
-                    "/robot/gps",
-                    LocationFix(
-                        timestamp=ts, frame_id="gps", latitude=float(ll[j, 0]), longitude=float(ll[j, 1]), altitude=0.0
-                    ),
-                    t,
-                )
+                self._log("/robot/gps", location_fix(ll[j, 0], ll[j, 1], t), t)
 
     def plan(self, t_ns: int, nodes, first_spike: np.ndarray) -> None:
         """A plan: its path and its spike wave (first-spike time of every neuron that fired)."""
-        from foxglove.messages import (
-            Color,
-            PosesInFrame,
-            SceneEntity,
-            SceneUpdate,
-            SpherePrimitive,
-            TextPrimitive,
-            Vector3,
-        )
-
-        ts = _ts(t_ns)
-        self._log(
-            "/plan/path",
-            PosesInFrame(timestamp=ts, frame_id="map", poses=[self._pose(*self._xy[n]) for n in nodes]),
-            t_ns,
-        )
-        fs = np.asarray(first_spike)
-        fired = np.flatnonzero(fs >= 0)
-        top = max(int(fs.max(initial=0)), 1)
-        spheres, texts = [], []
-        for i in fired:
-            u = float(fs[i]) / top  # early spikes red, late ones blue
-            x, y = self._xy[i]
-            spheres.append(
-                SpherePrimitive(
-                    pose=self._pose(x, y), size=Vector3(x=1.0, y=1.0, z=1.0), color=Color(r=1.0 - u, g=0.2, b=u, a=0.7)
-                )
-            )
-            texts.append(
-                TextPrimitive(
-                    pose=self._pose(x, y),
-                    billboard=True,
-                    font_size=11.0,
-                    scale_invariant=True,
-                    color=Color(r=1, g=1, b=1, a=1),
-                    text=str(int(fs[i])),
-                )
-            )
-        ent = SceneEntity(timestamp=ts, frame_id="map", id="spike_wave", spheres=spheres, texts=texts)
-        self._log("/plan/spike_wave", SceneUpdate(entities=[ent]), t_ns)
+        self._log("/plan/path", path_poses(self._xy[list(nodes)], t_ns), t_ns)
+        self._log("/plan/spike_wave", spike_wave_scene(self._xy, first_spike, t_ns), t_ns)
 
     def driven(self, t_ns: int, nodes) -> None:
         """The waypoints a drive entered."""
-        from foxglove.messages import PosesInFrame
-
-        self._log(
-            "/drive/path",
-            PosesInFrame(timestamp=_ts(t_ns), frame_id="map", poses=[self._pose(*self._xy[n]) for n in nodes]),
-            t_ns,
-        )
+        self._log("/drive/path", path_poses(self._xy[list(nodes)], t_ns), t_ns)
 
     def layers(self, t_ns: int, layers) -> None:
         """Each cost layer in frame ``map``: a line along each directed edge, on its right,
         coloured green (cost 1) to red (10); the values in the entity's metadata.
         """
-        from foxglove.messages import (
-            Color,
-            KeyValuePair,
-            LinePrimitive,
-            LinePrimitiveLineType,
-            Point3,
-            SceneEntity,
-            SceneUpdate,
-        )
-
         g = self.graph
-        a, b = self._xy[g.edge_src], self._xy[g.edge_dst]
-        d = b - a
-        n = np.column_stack([d[:, 1], -d[:, 0]]) / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-9)[:, None]
-        off = n * EDGE_OFFSET_M  # the right-hand side of each direction
-        p0, p1 = a + off + 0.1 * d, b + off - 0.1 * d  # short of the waypoint spheres
-        points = [Point3(x=float(x), y=float(y), z=0.05) for pair in zip(p0, p1) for x, y in pair]
+        lines = edge_lines(self._xy[g.edge_src], self._xy[g.edge_dst], EDGE_OFFSET_M)
         for name in self.layer_names:
-            if name not in layers.names:
-                continue
-            vals = np.asarray(layers[name], float)
-            u = np.clip((vals - 1.0) / 9.0, 0.0, 1.0)
-            colors = [Color(r=float(k), g=float(1.0 - k), b=0.1, a=0.9) for k in u for _ in (0, 1)]
-            line = LinePrimitive(
-                type=LinePrimitiveLineType.LineList,
-                pose=self._pose(0.0, 0.0),
-                thickness=0.25,
-                scale_invariant=False,
-                points=points,
-                colors=colors,
-            )
-            ent = SceneEntity(
-                timestamp=_ts(t_ns),
-                frame_id="map",
-                id=f"layer_{name}",
-                lines=[line],
-                metadata=[KeyValuePair(key="values", value=",".join(f"{v:.6g}" for v in vals))],
-            )
-            self._log(f"/layers/{name}", SceneUpdate(entities=[ent]), t_ns)
+            if name in layers.names:
+                self._log(f"/layers/{name}", layer_scene(name, lines, np.asarray(layers[name], float), t_ns), t_ns)
 
     def scan(self, t_ns: int, frame_id: str, start_angle: float, end_angle: float, ranges) -> None:
         """A raw LiDAR scan in its own frame (no returns as inf, as the scan reads)."""
@@ -400,9 +259,9 @@ class FoxgloveLog:
         self._log(
             "/scan",
             LaserScan(
-                timestamp=_ts(t_ns),
+                timestamp=timestamp(t_ns),
                 frame_id=frame_id,
-                pose=self._pose(0.0, 0.0),
+                pose=pose(0.0, 0.0),
                 start_angle=float(start_angle),
                 end_angle=float(end_angle),
                 ranges=[float(r) for r in ranges],
@@ -432,24 +291,22 @@ class FoxgloveLog:
 
     def close(self) -> None:
         """Finish the MCAP (renamed into place) and stop the server."""
-        if self.server is not None:
-            self.server.stop()
-            self.server = None
-        if self.writer is not None:
-            self.writer.close()
-            self.writer = None
-        if self._atomic is not None:  # set with the writer: the MCAP is renamed into place
-            self._atomic.__exit__(None, None, None)
-            self._atomic = None
+        self._finish(keep=True)
 
     def abort(self) -> None:
         """Stop without keeping the MCAP (an error ended the run)."""
+        self._finish(keep=False)
+
+    def _finish(self, keep: bool) -> None:
         if self.server is not None:
             self.server.stop()
             self.server = None
         if self.writer is not None:
             self.writer.close()
             self.writer = None
-        if self._atomic is not None:  # an exception into the atomic path: the temporary file goes
-            self._atomic.__exit__(SpikenavError, SpikenavError("aborted"), None)
+        if self._atomic is not None:  # set with the writer: renamed into place, or (an exception) removed
+            if keep:
+                self._atomic.__exit__(None, None, None)
+            else:
+                self._atomic.__exit__(SpikenavError, SpikenavError("aborted"), None)
             self._atomic = None

@@ -26,9 +26,13 @@ import numpy as np
 
 from spikenav.core.graph import GraphError, WaypointGraph, csr_order
 from spikenav.core.layers import CostLayers, LayerError
+from spikenav.formats.nav2.geojson_write import geojson_doc, write_geojson
 from spikenav.formats.nav2.map_server import MapError
-from spikenav.formats.nav2.route_costs import layer_costs, to_unit
+from spikenav.formats.nav2.route_costs import to_unit
 from spikenav.formats.parts import ModelParts
+
+# geojson_doc and write_geojson were defined here first; they stay importable from this module.
+__all__ = ["GEOJSON_LIMIT_BYTES", "geojson_doc", "geojson_parts", "read_geojson", "unusual", "write_geojson"]
 
 GEOJSON_LIMIT_BYTES = 1 << 30
 
@@ -305,116 +309,3 @@ def _frame(nodes) -> str:
         if isinstance(fr, str):
             return fr
     return "map"
-
-
-def _num(x: float):
-    return int(x) if float(x).is_integer() and abs(x) < 2**53 else float(x)
-
-
-def geojson_doc(model, layers=None) -> dict:
-    """The Route Server FeatureCollection of a model (see :func:`write_geojson`)."""
-    g = model.graph
-    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
-    if layers is None and isinstance(rg, dict) and rg.get("layer") in model.layers:
-        layers = [rg["layer"]]
-    chosen = model.layers.resolve(layers)
-    per = {name: layer_costs(model, name) for name in model.layers.names}
-    cost = np.sum([per[name] for name in chosen], axis=0) if g.n_edges else np.zeros(0)
-    if rg is not None and len(rg.get("nodes", [])) == g.n_nodes and len(rg.get("edges", [])) == g.n_edges:
-        doc = {**rg["collection"], "features": []}
-        for k, f in enumerate(rg["nodes"]):
-            f = json.loads(json.dumps(f))
-            c = f["geometry"]["coordinates"]
-            if float(c[0]) != g.xy[k, 0] or float(c[1]) != g.xy[k, 1]:  # moved: write the model's position
-                c[:2] = [float(g.xy[k, 0]), float(g.xy[k, 1])]
-            doc["features"].append(f)
-        single = list(chosen) == [rg["layer"]]
-        unit = rg["unit_values"]
-        feats_e = []
-        for k, f in enumerate(rg["edges"]):
-            f = json.loads(json.dumps(f))
-            p = f["properties"]
-            changed = {
-                name for name in model.layers.names if name not in unit or unit[name][k] != model.layers[name][k]
-            }
-            if not single or rg["layer"] in changed:
-                p["cost"] = float(cost[k])
-            md = p.get("metadata") if isinstance(p.get("metadata"), dict) else None
-            had = set((md or {}).get("layers", {}) or {})
-            write = {
-                name: float(per[name][k])
-                for name in model.layers.names
-                if name != rg["layer"] and (name in changed or name in had)
-            }
-            for name in had & set(write):
-                if name not in changed and md is not None:
-                    write[name] = md["layers"][name]  # unchanged: the original number as it was
-            if write:
-                p.setdefault("metadata", {})["layers"] = write
-            feats_e.append(f)
-        fo = rg.get("feature_order")
-        if isinstance(fo, list) and sum(not isinstance(k, dict) for k in fo) == g.n_nodes + g.n_edges:
-            doc["features"] = [
-                k if isinstance(k, dict) else doc["features"][k] if k >= 0 else feats_e[-k - 1] for k in fo
-            ]
-        else:
-            doc["features"] += feats_e
-        return doc
-    # a native model (e.g. the learned park): ids 0..n-1 for nodes, n.. for edges
-    n = g.n_nodes
-    feats = []
-    for k in range(n):
-        node_meta: dict[str, float] = {"row": int(g.rowcol[k, 0]), "col": int(g.rowcol[k, 1])}
-        if g.latlon is not None:
-            node_meta.update(lat=float(g.latlon[k, 0]), lon=float(g.latlon[k, 1]))
-        props = {
-            "id": k,
-            "frame": model.meta.get("frame", "map") if isinstance(model.meta, dict) else "map",
-            "metadata": node_meta,
-        }
-        feats.append(
-            {
-                "type": "Feature",
-                "properties": props,
-                "geometry": {"type": "Point", "coordinates": [float(g.xy[k, 0]), float(g.xy[k, 1])]},
-            }
-        )
-    src, dst = g.edge_src, g.indices
-    for e in range(g.n_edges):
-        a, b = int(src[e]), int(dst[e])
-        feats.append(
-            {
-                "type": "Feature",
-                "properties": {
-                    "id": n + e,
-                    "startid": a,
-                    "endid": b,
-                    "cost": _num(cost[e]),
-                    "metadata": {"layers": {name: _num(per[name][e]) for name in model.layers.names}},
-                },
-                "geometry": {
-                    "type": "MultiLineString",
-                    "coordinates": [[[float(g.xy[a, 0]), float(g.xy[a, 1])], [float(g.xy[b, 0]), float(g.xy[b, 1])]]],
-                },
-            }
-        )
-    return {"type": "FeatureCollection", "name": "spikenav", "features": feats}
-
-
-def write_geojson(model, out: str | Path, layers=None) -> dict:
-    """Write ``model`` as a Route Server graph: edge ``cost`` = the chosen layers' sum (each in
-    its own units), ``metadata.layers`` every layer's cost. Returns a summary.
-    """
-    from spikenav._util.atomic import write_text_atomic
-
-    doc = geojson_doc(model, layers)
-    write_text_atomic(Path(out), json.dumps(doc, indent=1))
-    rg = model.meta.get("route_graph") if isinstance(model.meta, dict) else None
-    if layers is None and isinstance(rg, dict) and rg.get("layer") in model.layers:
-        layers = [rg["layer"]]
-    return {
-        "path": str(out),
-        "nodes": model.graph.n_nodes,
-        "edges": model.graph.n_edges,
-        "layers": list(model.layers.resolve(layers)),
-    }

@@ -171,20 +171,8 @@ def grid_from_map(
     del px
     image_shape = keep.shape
     info.cells = cells
-    layers, mask_meta = {layer: None}, {}  # None: the occupancy levels, derived from the cells when needed
-    for name, mpath, kind in masks:
-        if kind not in MASK_KINDS:
-            raise MapError(f"unknown mask kind {kind!r}")
-        m = read_map(mpath)
-        assert m.cells is not None  # read_map always reads the cells (MapInfo.cells is None only for a YAML alone)
-        if m.cells.shape != cells.shape:
-            raise MapError(
-                f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map {cells.shape[1]}x{cells.shape[0]}"
-            )
-        layers[name] = _mask_layer(m, kind)
-        if kind == "keepout":
-            keep = keep & (m.cells != OCCUPIED)
-        mask_meta[name] = {"kind": kind, **m.to_meta()}
+    layers: dict = {layer: None}  # None: the occupancy levels, derived from the cells when needed
+    keep, mask_meta = _apply_masks(masks, cells, keep, layers)
     if inflation is not None:  # on the image's pixels, before any --downsample
         keep, inflated = inflation.apply(cells == OCCUPIED, keep, level_cost(derived_levels(cells)), info.resolution)
         layers[layer] = inflated  # float costs: the occupancy levels raised by the inflation
@@ -213,6 +201,27 @@ def grid_from_map(
         },
     }
     return GridMap(keep, cells, layers, resolution, info.origin, meta, planes)
+
+
+def _apply_masks(masks, cells: np.ndarray, keep: np.ndarray, layers: dict) -> tuple[np.ndarray, dict]:
+    """Each mask as a layer (added to ``layers``); keepout masks remove their occupied cells from
+    ``keep``. Returns the new ``keep`` and each mask's metadata.
+    """
+    mask_meta = {}
+    for name, mpath, kind in masks:
+        if kind not in MASK_KINDS:
+            raise MapError(f"unknown mask kind {kind!r}")
+        m = read_map(mpath)
+        assert m.cells is not None  # read_map always reads the cells (MapInfo.cells is None only for a YAML alone)
+        if m.cells.shape != cells.shape:
+            raise MapError(
+                f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map {cells.shape[1]}x{cells.shape[0]}"
+            )
+        layers[name] = _mask_layer(m, kind)
+        if kind == "keepout":
+            keep = keep & (m.cells != OCCUPIED)
+        mask_meta[name] = {"kind": kind, **m.to_meta()}
+    return keep, mask_meta
 
 
 def map_parts(

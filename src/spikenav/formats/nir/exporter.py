@@ -185,6 +185,21 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
             f"{n} neurons x {m} synapses is too large for NIR's dense Linear nodes "
             f"({n * m} > {MAX_DENSE_ENTRIES} entries per matrix)"
         )
+    nodes = _nir_nodes(nir, g, cm, dt)
+    edges = [
+        ("input", "neurons"),
+        ("neurons", "fanout"),
+        ("fanout", "delays"),
+        ("delays", "fanin"),
+        ("fanin", "neurons"),
+        ("neurons", "output"),
+    ]
+    return nir.NIRGraph(nodes=nodes, edges=edges, metadata=_graph_meta(model, cm, dt))
+
+
+def _nir_nodes(nir, g, cm, dt: float) -> dict:
+    """The six NIR nodes of the SWP network (module docstring): neurons, one-hot fan-out and fan-in, delays."""
+    n, m = g.n_nodes, g.n_edges
     src = np.asarray(g.edge_src, dtype=np.int64)
     dst = np.asarray(g.indices, dtype=np.int64)
     steps = np.asarray(cm.delays, dtype=np.int64)
@@ -220,15 +235,7 @@ def to_nir(model, layers=None, delay_resolution: int = 1, dt: float = 1.0):
             output_type={"output": np.array([n])}, metadata={"description": "spikes of the waypoint neurons"}
         ),
     }
-    edges = [
-        ("input", "neurons"),
-        ("neurons", "fanout"),
-        ("fanout", "delays"),
-        ("delays", "fanin"),
-        ("fanin", "neurons"),
-        ("neurons", "output"),
-    ]
-    return nir.NIRGraph(nodes=nodes, edges=edges, metadata=_graph_meta(model, cm, dt))
+    return nodes
 
 
 def _neuron_meta(g) -> dict:
