@@ -76,16 +76,7 @@ def _has_examples(obj) -> bool:
 
 
 #: Exported functions and classes still without an Examples section, ``package:name``.
-KNOWN_WITHOUT_EXAMPLES = {
-    "spikenav.formats.nav2:MapInfo",
-    "spikenav.formats.nav2:cell_costs",
-    "spikenav.formats.nav2:map_frame",
-    "spikenav.formats.nav2:map_image",
-    "spikenav.formats.nav2:read_map",
-    "spikenav.formats.nav2:write_map",
-    "spikenav.formats.nav2:write_mask",
-    "spikenav:from_nir",
-}
+KNOWN_WITHOUT_EXAMPLES: set[str] = set()
 
 
 @pytest.mark.parametrize("package", PACKAGES)

@@ -73,6 +73,16 @@ def from_nir(path_or_graph):
     ------
     NirExportError
         If nir is missing or the input is not an exported SWP network.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> import spikenav
+    >>> from spikenav.formats.nir import export_nir
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "swp.nir"
+    >>> _ = export_nir(spikenav.Model.grid(2, 3), path)
+    >>> spikenav.from_nir(path).plan((0, 0), (1, 2), backend="nir").path
+    [(0, 0), (0, 1), (1, 2)]
     """
     from spikenav.formats.nir.importer import from_nir as _from_nir
 

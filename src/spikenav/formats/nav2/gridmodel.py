@@ -265,6 +265,13 @@ def _cost_meta(costs: str, inflation) -> dict:
 def map_frame(model) -> tuple[float, tuple[float, float, float]]:
     """``(resolution, origin)`` of the map a model is drawn on: the imported map's, else the
     grid spacing and the lower-left corner of the cells (unrotated models).
+
+    Examples
+    --------
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nav2 import map_frame
+    >>> map_frame(Model.grid(2, 3, spacing_m=0.5))  # node (0, 0) at (0, 0): the corner half a cell off
+    (0.5, (-0.25, -0.75, 0.0))
     """
     m = model.meta.get("map") if isinstance(model.meta, dict) else None
     if isinstance(m, dict) and "resolution" in m and "origin" in m:
@@ -288,6 +295,14 @@ def cell_costs(model, layers=None) -> tuple[np.ndarray, bool]:
     in-edges agree (if not, the mean is written).
 
     One chosen layer: its values; several: the query's combination (sum, rescaled to [1, 10]).
+
+    Examples
+    --------
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nav2 import cell_costs
+    >>> cost, exact = cell_costs(Model.grid(2, 3, removed=[(0, 2)]), "current")
+    >>> cost.tolist(), exact
+    ([[1.0, 1.0, nan], [1.0, 1.0, 1.0]], True)
     """
     g = model.graph
     chosen = model.layers.resolve(layers)
@@ -304,7 +319,15 @@ def cell_costs(model, layers=None) -> tuple[np.ndarray, bool]:
 
 
 def map_image(model, layers=None) -> np.ndarray:
-    """The (H, W) uint8 scale-mode image of a model: 255 - level of each cell's cost, 0 = no node."""
+    """The (H, W) uint8 scale-mode image of a model: 255 - level of each cell's cost, 0 = no node.
+
+    Examples
+    --------
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nav2 import map_image
+    >>> map_image(Model.grid(2, 3, removed=[(0, 2)]), "current").tolist()  # cost 1: white; no node: black
+    [[255, 255, 0], [255, 255, 255]]
+    """
     cost, _ = cell_costs(model, layers)
     img = np.zeros(cost.shape, np.uint8)
     ok = np.isfinite(cost)

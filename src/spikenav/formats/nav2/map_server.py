@@ -48,6 +48,18 @@ class MapInfo:
     """A map_server map's YAML fields (paths resolved) and its decoded cells.
 
     ``cells`` is an (H, W) int8 array of occupancy values: -1 unknown, 0 free .. 100 occupied.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> from spikenav.formats.nav2 import MapInfo
+    >>> info = MapInfo(Path("map.yaml"), Path("map.pgm"), resolution=0.05, origin=(0.0, 0.0, 0.0))
+    >>> info.mode, info.to_meta(shape=(2, 3))["shape"]
+    ('trinary', [2, 3])
+    >>> info.cells = np.zeros((2, 3), np.int8)
+    >>> info.shape
+    (2, 3)
     """
 
     yaml_path: Path
@@ -359,13 +371,27 @@ def occupancy(px: Pixels, info: MapInfo) -> np.ndarray:
 
 
 def read_map(path: str | Path) -> MapInfo:
-    """Read a map_server map (YAML and image) into :class:`MapInfo` with its ``cells``.
+    r"""Read a map_server map (YAML and image) into :class:`MapInfo` with its ``cells``.
 
     Raises
     ------
     MapError
         On a bad YAML (no image, a non-positive resolution, an unknown mode, thresholds out of
         order), or an image that is missing, truncated, not an image, or too large.
+
+    Examples
+    --------
+    A 3 x 2 trinary map, one occupied pixel (black) and one unknown (grey):
+
+    >>> import tempfile, pathlib
+    >>> from spikenav.formats.nav2 import read_map
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> _ = (d / "map.pgm").write_bytes(b"P5 3 2 255 " + bytes([254, 0, 254, 205, 254, 254]))
+    >>> _ = (d / "map.yaml").write_text("image: map.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n"
+    ...                                 "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+    >>> info = read_map(d / "map.yaml")
+    >>> info.resolution, info.cells.tolist()
+    (0.5, [[0, 100, 0], [-1, 0, 0]])
     """
     info = read_yaml(path)
     info.cells = occupancy(read_pixels(info.image), info)

@@ -82,7 +82,20 @@ def _write(out_yaml: Path, image: Path, img: np.ndarray, alpha: np.ndarray | Non
 
 
 def write_map(model, out_yaml: str | Path, layers=None, mode: str = "scale") -> dict:
-    """Write ``model`` as a map_server map (see the module notes); returns a summary."""
+    """Write ``model`` as a map_server map (see the module notes); returns a summary.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nav2 import read_map, write_map
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "map.yaml"
+    >>> summary = write_map(Model.grid(2, 3, spacing_m=0.5, removed=[(0, 2)]), out, layers="current")
+    >>> summary["mode"], summary["width"], summary["height"], summary["cells"]
+    ('scale', 3, 2, 5)
+    >>> read_map(out).cells.tolist()  # the removed cell reads back occupied
+    [[0, 0, 100], [0, 0, 0]]
+    """
     if mode not in EXPORT_MODES:
         raise MapError(f"--mode is trinary or scale, got {mode!r}")
     out_yaml = _check_yaml(out_yaml)
@@ -139,6 +152,16 @@ def filter_info_path(out_yaml) -> Path:
 def write_mask(model, out_yaml: str | Path, kind: str, layers=None) -> dict:
     """Write a layer (or the query's combination) as a Nav2 costmap filter mask: the map_server
     YAML + PGM and ``<stem>_filter_info.yaml`` (``costmap_filter_info_server`` parameters).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nav2 import write_mask
+    >>> out = pathlib.Path(tempfile.mkdtemp()) / "keepout.yaml"
+    >>> summary = write_mask(Model.grid(2, 3), out, "keepout", layers="current")
+    >>> summary["filter_type"], summary["marked"], pathlib.Path(summary["filter_info"]).name
+    (0, 0, 'keepout_filter_info.yaml')
     """
     import yaml
 
