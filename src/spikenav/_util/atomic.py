@@ -18,7 +18,7 @@ from fnmatch import fnmatch
 from pathlib import Path
 
 from spikenav._util import outpolicy
-from spikenav._util.outpath import OutputPathError, describe_mode, is_protected, make_dirs, remove_created, resolve
+from spikenav._util.outpath import OutputPathError, describe_mode, discard_partial, is_protected, make_dirs, resolve
 from spikenav.core.errors import SpikenavError
 
 #: errno values that mean "this output cannot be written here" (full disk, quota, read-only).
@@ -93,12 +93,7 @@ def atomic_path(path: str | Path, suffix: str = ".tmp"):
         outpolicy.note_written(path, was_new)
         _fsync_dir(path.parent)
     except BaseException as exc:
-        if tmp is not None:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-        remove_created(created)
+        discard_partial(tmp, created)
         if isinstance(exc, OSError) and not isinstance(exc, SpikenavError) and exc.errno in _NO_ROOM:
             raise OutputWriteError(exc.errno, f"cannot write {path}: {os.strerror(exc.errno)}") from None
         raise

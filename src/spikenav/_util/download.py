@@ -30,7 +30,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from urllib.parse import urljoin, urlsplit
 
-from spikenav._util.outpath import make_dirs, remove_created
+from spikenav._util.outpath import discard_partial, make_dirs
 from spikenav.core.errors import SpikenavError
 
 #: Lowest average rate a download may keep after its first ``timeout`` seconds (bytes/s).
@@ -192,8 +192,4 @@ def download(
             tmp = None
         finally:
             if tmp is not None:
-                try:
-                    os.unlink(tmp)
-                except OSError:
-                    pass
-                remove_created(created)
+                discard_partial(tmp, created)

@@ -273,3 +273,15 @@ def remove_created(created: Iterable[Path]) -> None:
             os.rmdir(d)
         except OSError:  # not empty (someone put something there) or gone: leave it
             pass
+
+
+def discard_partial(tmp: str | os.PathLike | None, created: Iterable[Path]) -> None:
+    """Undo a write that did not finish: remove its temporary file (None: none left) and the
+    folders :func:`make_dirs` made for it (the atomic writers and the download share this).
+    """
+    if tmp is not None:
+        try:
+            os.unlink(tmp)
+        except OSError:  # already gone
+            pass
+    remove_created(created)

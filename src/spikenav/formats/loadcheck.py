@@ -12,6 +12,7 @@ import ends with the reader's reason and nothing is written.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 from spikenav._util.atomic import atomic_path
@@ -26,16 +27,8 @@ class UnloadableImportError(SpikenavError):
 
 def save_loadable(model, path: str | os.PathLike) -> Path:
     """Write ``model`` to ``path`` only if :func:`spikenav.formats.modelfile.load` reads it back."""
-    path = Path(path)
     data = dumps(model)
-    with atomic_path(path) as tmp:
-        Path(tmp).write_bytes(data)
-        try:
-            load(tmp)
-        except ModelFileError as exc:
-            why = str(exc).replace(str(tmp), path.name).replace(Path(tmp).name, path.name)
-            raise UnloadableImportError(f"the imported model could not be read back ({why}); nothing written") from None
-    return path
+    return _written_if_read_back(Path(path), lambda tmp: Path(tmp).write_bytes(data), load)
 
 
 def save_grid_loadable(gm, path: str | os.PathLike) -> Path:
@@ -43,12 +36,22 @@ def save_grid_loadable(gm, path: str | os.PathLike) -> Path:
     accepts its members and metadata (the same checks as :func:`save_loadable`, without building
     the waypoint graph of a map of millions of cells).
     """
-    path = Path(path)
-    with atomic_path(path) as tmp:
+
+    def write(tmp: str) -> None:
         with open(tmp, "wb") as raw:
             write_grid_to(gm, raw, FORMAT, VERSION)
+
+    return _written_if_read_back(Path(path), write, read_grid_members)
+
+
+def _written_if_read_back(path: Path, write: Callable[[str], object], read_back: Callable[[str], object]) -> Path:
+    """``write`` the file under its temporary name, ``read_back`` it, and move it to ``path`` only
+    when the reader accepts it (the reader's reason, naming ``path``, otherwise).
+    """
+    with atomic_path(path) as tmp:
+        write(tmp)
         try:
-            read_grid_members(tmp)
+            read_back(tmp)
         except ModelFileError as exc:
             why = str(exc).replace(str(tmp), path.name).replace(Path(tmp).name, path.name)
             raise UnloadableImportError(f"the imported model could not be read back ({why}); nothing written") from None

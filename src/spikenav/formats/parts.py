@@ -46,6 +46,10 @@ class ModelParts:
     >>> parts = ModelParts(g, CostLayers(g.n_edges, ("current",)), {"source": "example"})
     >>> parts.graph.n_nodes, list(parts.layers.names), parts.map_cells is None
     (4, ['current'], True)
+    >>> other = parts.copy()  # its own layers
+    >>> other.layers["current"] = [4.0] * g.n_edges
+    >>> float(parts.layers["current"].max()), float(other.layers["current"].max())
+    (1.0, 4.0)
     """
 
     graph: WaypointGraph
@@ -59,17 +63,6 @@ class ModelParts:
         Returns
         -------
         ModelParts
-
-        Examples
-        --------
-        >>> from spikenav.core.graph import WaypointGraph
-        >>> from spikenav.core.layers import CostLayers
-        >>> from spikenav.formats.parts import ModelParts
-        >>> g = WaypointGraph.grid(1, 2)
-        >>> parts = ModelParts(g, CostLayers(g.n_edges, ("current",)))
-        >>> other = parts.copy()
-        >>> other.layers["current"] = [4.0, 4.0]
-        >>> parts.layers["current"].tolist(), other.layers["current"].tolist()
-        ([1.0, 1.0], [4.0, 4.0])
+            See the class's example.
         """
         return ModelParts(self.graph, self.layers.copy(), dict(self.meta), self.map_cells)

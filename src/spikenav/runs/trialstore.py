@@ -39,6 +39,7 @@ import math
 import sqlite3
 from pathlib import Path
 
+from spikenav._util.sqlitestore import SqliteStore
 from spikenav.core.errors import SpikenavError
 from spikenav.core.limits import MAX_STORE_TEXT_BYTES
 
@@ -145,7 +146,7 @@ class _Decoder:
         return {k: self.value(where, k, v) for k, v in d.items()}
 
 
-class TrialStore:
+class TrialStore(SqliteStore):
     """Append-only store of trials (see module docstring).
 
     Parameters
@@ -169,7 +170,9 @@ class TrialStore:
     >>> store.close()
     """
 
-    def __init__(self, path: str | Path):
+    error = TrialStoreError
+
+    def __init__(self, path: str | Path):  # connects itself (the base's db and path), after its checks
         self.path = Path(path)
         self._decode = _Decoder(self.path)
         if self.path.exists() and not self.path.is_file():  # a FIFO would hang SQLite's first read
@@ -227,30 +230,10 @@ class TrialStore:
             self.db.execute("INSERT OR REPLACE INTO meta VALUES ('version', ?)", (str(SCHEMA_VERSION),))
         self.version = SCHEMA_VERSION
 
-    def close(self) -> None:
-        self.db.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
     def set_meta(self, key: str, value) -> None:
         self._writable()
         with self.db:
             self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value)))
-
-    def get_meta(self, key: str, default=None):
-        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
-        if row is None:
-            return default
-        from spikenav._util.jsonio import loads_bounded
-
-        try:
-            return loads_bounded(row[0] if isinstance(row[0], (str, bytes)) else "", what=f"meta {key!r}")
-        except SpikenavError as exc:
-            raise TrialStoreError(f"{self.path}: {exc}") from None
 
     def add_trial(self, trial: int, record: dict, visits: list[dict]) -> None:
         rec = dict(record)
