@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from spikenav.formats.bags.rosbags_io import typestore as rosbags_typestore
+
 FEEDBACK = "jackal_msgs/msg/Feedback"
 DRIVE_FEEDBACK = "jackal_msgs/msg/DriveFeedback"
 
@@ -43,14 +45,7 @@ STRING = "std_msgs/msg/String"
 
 def typestore(ros1: bool):
     """A ``rosbags`` typestore (ROS 1 Noetic or the latest ROS 2) with ``jackal_msgs`` registered."""
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-    ts = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.LATEST)
-    types = {}
-    for name, text in _JACKAL.items():
-        types.update(get_types_from_msg(text, name))
-    ts.register(types)
-    return ts
+    return rosbags_typestore("ros1" if ros1 else "ros2", _JACKAL)
 
 
 class Messages:

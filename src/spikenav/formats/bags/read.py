@@ -19,6 +19,7 @@ import numpy as np
 from spikenav.core.layers import Calibration
 from spikenav.formats.bags import msgtypes as BT
 from spikenav.formats.bags.check import check_bag
+from spikenav.formats.bags.rosbags_io import open_reader
 from spikenav.formats.bags.topics import BagError, TopicMap
 from spikenav.robot import streams as rs
 from spikenav.robot.units import rpy_from_quats, yaw_of
@@ -64,12 +65,10 @@ def _stamp(msg, t_bag: int) -> int:
 
 
 def _open(path: Path):
-    from rosbags.highlevel import AnyReader
-
     check_bag(path)  # stat before open, SQLite schema, container lengths and CRCs (bag_check)
+    ts = BT.typestore(False)  # outside the try: a missing rosbags is an ImportError, not a damaged bag
     try:
-        reader = AnyReader([path], default_typestore=BT.typestore(False))
-        reader.open()
+        reader = open_reader(path, ts)
     except Exception as exc:  # rosbags raises several kinds for damaged files
         raise BagError(
             f"{path}: not a readable bag ({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else 'damaged'})"

@@ -29,17 +29,14 @@ import shutil
 import tempfile
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 
 from spikenav._util.atomic import atomic_path, temp_prefix
 from spikenav.formats.bags import msgtypes as BT
+from spikenav.formats.bags.rosbags_io import bag_writer
 from spikenav.formats.bags.topics import BagError, Topics
-
-if TYPE_CHECKING:  # rosbags (the `bags` extra) is imported where a bag is opened
-    from rosbags.rosbag1 import Writer as Writer1
-    from rosbags.rosbag2 import Writer as Writer2
 
 #: Added to the recording's clock so stamps look like wall-clock time (2023-11-14).
 EPOCH_NS = 1_700_000_000 * 10**9
@@ -79,7 +76,7 @@ class BagWriter:
         self.ts = BT.typestore(self.ros1)
         self.msgs = BT.Messages(self.ts, self.ros1)
         self._conns: dict = {}
-        self._w: Writer1 | Writer2 | None = None
+        self._w: Any = None  # a rosbags writer (rosbags_io.bag_writer)
 
     def __enter__(self):
         if self.path.exists():
@@ -92,23 +89,14 @@ class BagWriter:
             self._ctx = _atomic_dir(self.path)
             tmp = self._ctx.__enter__()
         try:
-            if self.ros1:
-                from rosbags.rosbag1 import Writer as Writer1
-
-                self._w = Writer1(tmp)
-            else:
-                from rosbags.rosbag2 import StoragePlugin
-                from rosbags.rosbag2 import Writer as Writer2
-
-                plugin = StoragePlugin.MCAP if self.fmt == "mcap" else StoragePlugin.SQLITE3
-                self._w = Writer2(tmp, version=9, storage_plugin=plugin)
+            self._w = bag_writer(tmp, self.fmt)
             self._w.open()
         except BaseException as exc:
             self._ctx.__exit__(type(exc), exc, exc.__traceback__)
             raise
         return self
 
-    def _writer(self) -> Writer1 | Writer2:
+    def _writer(self) -> Any:
         if self._w is None:
             raise BagError(f"{self.path} is not open: write inside `with BagWriter(...)`")
         return self._w
