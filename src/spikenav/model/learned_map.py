@@ -147,6 +147,8 @@ class Model:
             p = self._planners[key] = make_planner(planner, self.graph, cm, **options)
         return p
 
+    # Its Raises section repeats those of the planners' make_result and NirPlanner.plan: each
+    # public plan documents its own errors (numpydoc), as they reach the caller from here.
     def plan(
         self,
         start: Cell | int,
@@ -268,6 +270,8 @@ class Model:
         return res if res is not False and not isinstance(res, bool) else None
 
     # ------------------------------------------------------------------ construction
+    # Written out, not shared: WaypointGraph.grid's parameters (and the model's layers), spelled
+    # out so the signature documents itself.
     @classmethod
     def grid(
         cls,

@@ -16,6 +16,8 @@ from spikenav.model.learned_map import Model
 __all__ = ["import_legacy", "inflate_model", "load", "load_map", "model_from_geojson", "model_from_map"]
 
 
+# Each reader below is a public entry point with its own numpydoc docstring: their Parameters,
+# Returns and Raises sections are alike by design, each telling what reaches its caller.
 def load(path: str | Path) -> Model:
     """Read a model file written by :meth:`Model.save` (:mod:`spikenav.formats.modelfile`).
 
@@ -78,6 +80,7 @@ def import_legacy(path: str | Path) -> Model:
     return Model.from_parts(legacy_parts(path))
 
 
+# Written out, not shared: grid_from_map's parameters, spelled out so the signature documents itself.
 def model_from_map(
     path: str | Path,
     unknown: str = "blocked",

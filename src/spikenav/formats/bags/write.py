@@ -234,6 +234,7 @@ class DriveBag:
             self._put(self.tp.plan, self.w.msgs.path(te, self.graph.xy[s.plan.plan(k)]), te)
 
 
+# Written out, not shared: DriveBag's parameters, spelled out so the signature documents itself.
 def write_drive(
     path: str | Path,
     recorder,

@@ -224,6 +224,8 @@ def _apply_masks(masks, cells: np.ndarray, keep: np.ndarray, layers: dict) -> tu
     return keep, mask_meta
 
 
+# Written out, not shared: map_parts and spikenav.model.model_from_map take grid_from_map's
+# parameters one by one, so each public signature documents itself (help(), the CLI docs).
 def map_parts(
     path: str | Path,
     unknown: str = "blocked",

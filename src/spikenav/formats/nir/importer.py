@@ -151,6 +151,7 @@ class NirPlanner:
             return int(where)
         return self.graph.node(where)
 
+    # Its Raises section repeats Model.plan's: the same errors reach the caller of either plan.
     def plan(self, start, goal, backend: str = "nir", readout: str = "causal"):
         """Plan from ``start`` to ``goal`` on the imported network.
 
