@@ -171,20 +171,8 @@ def grid_from_map(
     del px
     image_shape = keep.shape
     info.cells = cells
-    layers, mask_meta = {layer: None}, {}  # None: the occupancy levels, derived from the cells when needed
-    for name, mpath, kind in masks:
-        if kind not in MASK_KINDS:
-            raise MapError(f"unknown mask kind {kind!r}")
-        m = read_map(mpath)
-        assert m.cells is not None  # read_map always reads the cells (MapInfo.cells is None only for a YAML alone)
-        if m.cells.shape != cells.shape:
-            raise MapError(
-                f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map {cells.shape[1]}x{cells.shape[0]}"
-            )
-        layers[name] = _mask_layer(m, kind)
-        if kind == "keepout":
-            keep = keep & (m.cells != OCCUPIED)
-        mask_meta[name] = {"kind": kind, **m.to_meta()}
+    layers: dict = {layer: None}  # None: the occupancy levels, derived from the cells when needed
+    keep, mask_meta = _apply_masks(masks, cells, keep, layers)
     if inflation is not None:  # on the image's pixels, before any --downsample
         keep, inflated = inflation.apply(cells == OCCUPIED, keep, level_cost(derived_levels(cells)), info.resolution)
         layers[layer] = inflated  # float costs: the occupancy levels raised by the inflation
@@ -215,6 +203,29 @@ def grid_from_map(
     return GridMap(keep, cells, layers, resolution, info.origin, meta, planes)
 
 
+def _apply_masks(masks, cells: np.ndarray, keep: np.ndarray, layers: dict) -> tuple[np.ndarray, dict]:
+    """Each mask as a layer (added to ``layers``); keepout masks remove their occupied cells from
+    ``keep``. Returns the new ``keep`` and each mask's metadata.
+    """
+    mask_meta = {}
+    for name, mpath, kind in masks:
+        if kind not in MASK_KINDS:
+            raise MapError(f"unknown mask kind {kind!r}")
+        m = read_map(mpath)
+        assert m.cells is not None  # read_map always reads the cells (MapInfo.cells is None only for a YAML alone)
+        if m.cells.shape != cells.shape:
+            raise MapError(
+                f"mask {name} is {m.cells.shape[1]}x{m.cells.shape[0]}, the map {cells.shape[1]}x{cells.shape[0]}"
+            )
+        layers[name] = _mask_layer(m, kind)
+        if kind == "keepout":
+            keep = keep & (m.cells != OCCUPIED)
+        mask_meta[name] = {"kind": kind, **m.to_meta()}
+    return keep, mask_meta
+
+
+# Written out, not shared: map_parts and spikenav.model.model_from_map take grid_from_map's
+# parameters one by one, so each public signature documents itself (help(), the CLI docs).
 def map_parts(
     path: str | Path,
     unknown: str = "blocked",
@@ -256,6 +267,13 @@ def _cost_meta(costs: str, inflation) -> dict:
 def map_frame(model) -> tuple[float, tuple[float, float, float]]:
     """``(resolution, origin)`` of the map a model is drawn on: the imported map's, else the
     grid spacing and the lower-left corner of the cells (unrotated models).
+
+    Examples
+    --------
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nav2 import map_frame
+    >>> map_frame(Model.grid(2, 3, spacing_m=0.5))  # node (0, 0) at (0, 0): the corner half a cell off
+    (0.5, (-0.25, -0.75, 0.0))
     """
     m = model.meta.get("map") if isinstance(model.meta, dict) else None
     if isinstance(m, dict) and "resolution" in m and "origin" in m:
@@ -279,6 +297,14 @@ def cell_costs(model, layers=None) -> tuple[np.ndarray, bool]:
     in-edges agree (if not, the mean is written).
 
     One chosen layer: its values; several: the query's combination (sum, rescaled to [1, 10]).
+
+    Examples
+    --------
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nav2 import cell_costs
+    >>> cost, exact = cell_costs(Model.grid(2, 3, removed=[(0, 2)]), "current")
+    >>> cost.tolist(), exact
+    ([[1.0, 1.0, nan], [1.0, 1.0, 1.0]], True)
     """
     g = model.graph
     chosen = model.layers.resolve(layers)
@@ -295,7 +321,15 @@ def cell_costs(model, layers=None) -> tuple[np.ndarray, bool]:
 
 
 def map_image(model, layers=None) -> np.ndarray:
-    """The (H, W) uint8 scale-mode image of a model: 255 - level of each cell's cost, 0 = no node."""
+    """The (H, W) uint8 scale-mode image of a model: 255 - level of each cell's cost, 0 = no node.
+
+    Examples
+    --------
+    >>> from spikenav import Model
+    >>> from spikenav.formats.nav2 import map_image
+    >>> map_image(Model.grid(2, 3, removed=[(0, 2)]), "current").tolist()  # cost 1: white; no node: black
+    [[255, 255, 0], [255, 255, 255]]
+    """
     cost, _ = cell_costs(model, layers)
     img = np.zeros(cost.shape, np.uint8)
     ok = np.isfinite(cost)
