@@ -24,29 +24,15 @@ from spikenav.learning.agent import TrainConfig, start_world
 from spikenav.model import Model
 from spikenav.robot.drive import Robot
 from spikenav.robot.frames import GPS_FRAME, IMU_FRAME, LASER_FRAME, SENSOR_FRAMES
-from spikenav.robot.units import body_rates, specific_force
+from spikenav.robot.units import Quat, body_rates, specific_force
 from spikenav.ros.ros1 import convert
+from spikenav.worlds.park import tick
 from spikenav.worlds.park.act import act_tick
+from spikenav.worlds.park.config import WorldConfigError
 from spikenav.worlds.park.faults import SensorFaults
 from spikenav.worlds.park.indices import FOV_MIN, LIDAR_STEP, N_BEAMS, PSI, SCAN_MISSING, SCAN_ZERO, T, X, Y
 from spikenav.worlds.park.sense import sense_tick
-from spikenav.worlds.park.tick import (
-    N_TV,
-    TV_FIX,
-    TV_FX,
-    TV_FY,
-    TV_IL,
-    TV_IR,
-    TV_ODO,
-    TV_PM,
-    TV_PSIM,
-    TV_QW,
-    TV_QX,
-    TV_QY,
-    TV_QZ,
-    TV_RM,
-    TV_SCAN,
-)
+from spikenav.worlds.park.world import World
 
 #: Messages per 10 Hz tick for each stream (ros.md: IMU 100 Hz, feedback and odometry 50 Hz).
 DEFAULT_REPEATS = {"imu": 10, "feedback": 5, "odometry": 5}
@@ -74,19 +60,20 @@ class SimWorld:
         f = SensorFaults.parse(faults) if faults else SensorFaults()
         self.config = TrainConfig(world=name, seed=int(seed), faults=f.to_dict())
         self.config.validate()
-        self.world, _agent_rng = start_world(self.config)
+        world, _agent_rng = start_world(self.config)
+        if not isinstance(world, World):  # the ticks below step the park's own state vectors
+            raise WorldConfigError(f"spikenav ros sim runs park worlds, not {name!r}")
+        self.world: World = world
         self.graph = self.world.graph
         self.repeats = {**DEFAULT_REPEATS, **(repeats or {})}
-        self._tv = np.zeros(N_TV)
+        self._tv = np.zeros(tick.N_TV)
         self._lohi = np.empty(2, np.int64)
         w = self.world
         self._rrow = np.full(int(w._P[N_BEAMS]), np.inf)
         self._tick = 0
         self._cal_done = False
         self.goal_robot: Robot | None = None  # the move_base stand-in's own robot (goal mode)
-        self._q_prev: tuple[float, ...] | None = (
-            None  # the IMU's orientation at the last tick (its gyro differences it)
-        )
+        self._q_prev: Quat | None = None  # the IMU's orientation at the last tick (its gyro differences it)
         self._motion = (0.0, 0.0, 0.0)  # wheel speed now, a tick before, and the turn rate (m/s, rad/s)
 
     def start(self) -> None:
@@ -151,7 +138,7 @@ class SimWorld:
         )
         tv = self._tv
         scan = None
-        if tv[TV_SCAN] == 0:
+        if tv[tick.TV_SCAN] == 0:
             lo, hi = int(self._lohi[0]), int(self._lohi[1])
             if hi >= lo:
                 hit[lo : hi + 1] = 0
@@ -160,14 +147,14 @@ class SimWorld:
             scan = self._rrow.astype(np.float32)
             finite = np.isfinite(scan)
             np.clip(scan, lo_m, hi_m, out=scan, where=finite)
-        elif tv[TV_SCAN] == SCAN_ZERO:
+        elif tv[tick.TV_SCAN] == SCAN_ZERO:
             scan = np.zeros(self._rrow.shape[0], np.float32)
         else:
-            assert tv[TV_SCAN] == SCAN_MISSING
-        fix = (float(tv[TV_FX]), float(tv[TV_FY])) if tv[TV_FIX] > 0.5 else None
+            assert tv[tick.TV_SCAN] == SCAN_MISSING
+        fix = (float(tv[tick.TV_FX]), float(tv[tick.TV_FY])) if tv[tick.TV_FIX] > 0.5 else None
         return {
-            "imu": (float(tv[TV_RM]), float(tv[TV_PM]), float(tv[TV_PSIM])),
-            "imu_q": (float(tv[TV_QX]), float(tv[TV_QY]), float(tv[TV_QZ]), float(tv[TV_QW])),
+            "imu": (float(tv[tick.TV_RM]), float(tv[tick.TV_PM]), float(tv[tick.TV_PSIM])),
+            "imu_q": (float(tv[tick.TV_QX]), float(tv[tick.TV_QY]), float(tv[tick.TV_QZ]), float(tv[tick.TV_QW])),
             "scan": scan,
             "fix": fix,
         }
@@ -195,7 +182,7 @@ class SimWorld:
         )
         self._tick += 1
         w._W[T] = self._t0 + self._tick * w.config.dt_s
-        return float(self._tv[TV_IL]), float(self._tv[TV_IR]), float(self._tv[TV_ODO])
+        return float(self._tv[tick.TV_IL]), float(self._tv[tick.TV_IR]), float(self._tv[tick.TV_ODO])
 
     _t0 = 0.0
 
@@ -253,12 +240,12 @@ class SimWorld:
             out.append(("fix_accuracy", stamp, a))
         return out
 
-    def _inertial(self, q, dt: float):
+    def _inertial(self, q: Quat, dt: float) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """(gyro, accelerometer) of the tick: the rates from the last tick's orientation to this
         one, gravity seen at this orientation plus the wheels' forward and centripetal acceleration.
         """
         prev = self._q_prev if self._q_prev is not None else q
-        self._q_prev = tuple(q)
+        self._q_prev = q
         gyro = body_rates(prev, q, dt)
         v, v_prev, w = self._motion
         acc = specific_force(q, (v - v_prev) / dt, v * w)

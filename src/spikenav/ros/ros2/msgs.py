@@ -12,10 +12,26 @@ against ``rosbags``' serializer for every type here.
 
 # No `from __future__ import annotations`: cyclonedds resolves the field annotations at run time.
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Annotated, Any, TypeVar
 
 from cyclonedds.idl import IdlStruct
 from cyclonedds.idl import types as t
+
+_Msg = TypeVar("_Msg")
+
+# cyclonedds spells a fixed array ``t.array[T, n]`` and a sequence ``t.sequence[T]``; at run time
+# those build exactly the ``Annotated[Sequence[T], t.array(T, n)]`` written out here, which mypy
+# can read (cyclonedds' other answer, its mypy plugin, would change the checker for the tree).
+#: A 3 x 3 covariance, row-major (``float64[9]``).
+Covariance3 = Annotated[Sequence[t.float64], t.array(t.float64, 9)]
+#: A 6 x 6 covariance, row-major (``float64[36]``).
+Covariance6 = Annotated[Sequence[t.float64], t.array(t.float64, 36)]
+#: ``float32[]``.
+Float32s = Annotated[Sequence[t.float32], t.sequence(t.float32)]
+#: ``uint8[]``.
+Bytes = Annotated[Sequence[t.uint8], t.sequence(t.uint8)]
 
 
 def dds_name(ros_type: str) -> str:
@@ -24,15 +40,15 @@ def dds_name(ros_type: str) -> str:
     return f"{pkg}::{kind}::dds_::{name}_"
 
 
-def _zeros(n: int):
+def _zeros(n: int) -> list[float]:
     return field(default_factory=lambda: [0.0] * n)
 
 
-def _list():
+def _list() -> list[Any]:
     return field(default_factory=list)
 
 
-def _of(cls):
+def _of(cls: Callable[[], _Msg]) -> _Msg:
     return field(default_factory=cls)
 
 
@@ -114,7 +130,7 @@ class PoseStamped(IdlStruct, typename=dds_name("geometry_msgs/msg/PoseStamped"))
 @dataclass
 class PoseWithCovariance(IdlStruct, typename=dds_name("geometry_msgs/msg/PoseWithCovariance")):
     pose: Pose = _of(Pose)
-    covariance: t.array[t.float64, 36] = _zeros(36)
+    covariance: Covariance6 = _zeros(36)
 
 
 @dataclass
@@ -138,7 +154,7 @@ class TwistStamped(IdlStruct, typename=dds_name("geometry_msgs/msg/TwistStamped"
 @dataclass
 class TwistWithCovariance(IdlStruct, typename=dds_name("geometry_msgs/msg/TwistWithCovariance")):
     twist: Twist = _of(Twist)
-    covariance: t.array[t.float64, 36] = _zeros(36)
+    covariance: Covariance6 = _zeros(36)
 
 
 @dataclass
@@ -156,18 +172,18 @@ class TransformStamped(IdlStruct, typename=dds_name("geometry_msgs/msg/Transform
 
 @dataclass
 class TFMessage(IdlStruct, typename=dds_name("tf2_msgs/msg/TFMessage")):
-    transforms: t.sequence[TransformStamped] = _list()
+    transforms: Annotated[Sequence[TransformStamped], t.sequence(TransformStamped)] = _list()
 
 
 @dataclass
 class Imu(IdlStruct, typename=dds_name("sensor_msgs/msg/Imu")):
     header: Header = _of(Header)
     orientation: Quaternion = _of(Quaternion)
-    orientation_covariance: t.array[t.float64, 9] = _zeros(9)
+    orientation_covariance: Covariance3 = _zeros(9)
     angular_velocity: Vector3 = _of(Vector3)
-    angular_velocity_covariance: t.array[t.float64, 9] = _zeros(9)
+    angular_velocity_covariance: Covariance3 = _zeros(9)
     linear_acceleration: Vector3 = _of(Vector3)
-    linear_acceleration_covariance: t.array[t.float64, 9] = _zeros(9)
+    linear_acceleration_covariance: Covariance3 = _zeros(9)
 
 
 @dataclass
@@ -180,8 +196,8 @@ class LaserScan(IdlStruct, typename=dds_name("sensor_msgs/msg/LaserScan")):
     scan_time: t.float32 = 0.0
     range_min: t.float32 = 0.0
     range_max: t.float32 = 0.0
-    ranges: t.sequence[t.float32] = _list()
-    intensities: t.sequence[t.float32] = _list()
+    ranges: Float32s = _list()
+    intensities: Float32s = _list()
 
 
 @dataclass
@@ -197,7 +213,7 @@ class NavSatFix(IdlStruct, typename=dds_name("sensor_msgs/msg/NavSatFix")):
     latitude: t.float64 = 0.0
     longitude: t.float64 = 0.0
     altitude: t.float64 = 0.0
-    position_covariance: t.array[t.float64, 9] = _zeros(9)
+    position_covariance: Covariance3 = _zeros(9)
     position_covariance_type: t.uint8 = 0
 
 
@@ -205,7 +221,7 @@ class NavSatFix(IdlStruct, typename=dds_name("sensor_msgs/msg/NavSatFix")):
 class CompressedImage(IdlStruct, typename=dds_name("sensor_msgs/msg/CompressedImage")):
     header: Header = _of(Header)
     format: str = ""
-    data: t.sequence[t.uint8] = _list()
+    data: Bytes = _list()
 
 
 @dataclass
@@ -219,7 +235,7 @@ class Odometry(IdlStruct, typename=dds_name("nav_msgs/msg/Odometry")):
 @dataclass
 class Path(IdlStruct, typename=dds_name("nav_msgs/msg/Path")):
     header: Header = _of(Header)
-    poses: t.sequence[PoseStamped] = _list()
+    poses: Annotated[Sequence[PoseStamped], t.sequence(PoseStamped)] = _list()
 
 
 @dataclass
@@ -231,7 +247,7 @@ class UVCoordinate(IdlStruct, typename=dds_name("visualization_msgs/msg/UVCoordi
 @dataclass
 class MeshFile(IdlStruct, typename=dds_name("visualization_msgs/msg/MeshFile")):
     filename: str = ""
-    data: t.sequence[t.uint8] = _list()
+    data: Bytes = _list()
 
 
 @dataclass
@@ -248,11 +264,11 @@ class Marker(IdlStruct, typename=dds_name("visualization_msgs/msg/Marker")):
     color: ColorRGBA = _of(ColorRGBA)
     lifetime: Duration = _of(Duration)
     frame_locked: bool = False
-    points: t.sequence[Point] = _list()
-    colors: t.sequence[ColorRGBA] = _list()
+    points: Annotated[Sequence[Point], t.sequence(Point)] = _list()
+    colors: Annotated[Sequence[ColorRGBA], t.sequence(ColorRGBA)] = _list()
     texture_resource: str = ""
     texture: CompressedImage = _of(CompressedImage)
-    uv_coordinates: t.sequence[UVCoordinate] = _list()
+    uv_coordinates: Annotated[Sequence[UVCoordinate], t.sequence(UVCoordinate)] = _list()
     text: str = ""
     mesh_resource: str = ""
     mesh_file: MeshFile = _of(MeshFile)
@@ -261,7 +277,7 @@ class Marker(IdlStruct, typename=dds_name("visualization_msgs/msg/Marker")):
 
 @dataclass
 class MarkerArray(IdlStruct, typename=dds_name("visualization_msgs/msg/MarkerArray")):
-    markers: t.sequence[Marker] = _list()
+    markers: Annotated[Sequence[Marker], t.sequence(Marker)] = _list()
 
 
 @dataclass
@@ -278,7 +294,9 @@ class DriveFeedback(IdlStruct, typename=dds_name("clearpath_platform_msgs/msg/Dr
 @dataclass
 class Feedback(IdlStruct, typename=dds_name("clearpath_platform_msgs/msg/Feedback")):
     header: Header = _of(Header)
-    drivers: t.array[DriveFeedback, 2] = field(default_factory=lambda: [DriveFeedback(), DriveFeedback()])
+    drivers: Annotated[Sequence[DriveFeedback], t.array(DriveFeedback, 2)] = field(
+        default_factory=lambda: [DriveFeedback(), DriveFeedback()]
+    )
     commanded_mode: t.int8 = 0
     actual_mode: t.int8 = 0
 
@@ -335,7 +353,7 @@ TOPIC_TYPES = (
 )
 
 
-def ros_type(cls) -> str:
+def ros_type(cls: type) -> str:
     """The ROS 2 type name (``pkg/msg/Type``) of a message class here."""
     return next(k for k, v in TYPES.items() if v is cls)
 
