@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+from spikenav.ros.ros1.rospy_lib import genpy
+
 DRIVE_FEEDBACK = """\
 float32 current
 float32 bridge_temperature
@@ -56,7 +58,5 @@ def classes() -> tuple[type, type]:
     from spikenav.ros.ros1.env import require_ros
 
     require_ros()
-    import genpy.dynamic
-
-    types = genpy.dynamic.generate_dynamic("jackal_msgs/Feedback", feedback_definition())
+    types = genpy().dynamic.generate_dynamic("jackal_msgs/Feedback", feedback_definition())
     return types["jackal_msgs/Feedback"], types["jackal_msgs/DriveFeedback"]

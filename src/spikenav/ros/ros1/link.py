@@ -20,6 +20,8 @@ import xmlrpc.client
 from spikenav.core.errors import SpikenavError
 from spikenav.ros.ros1 import convert
 from spikenav.ros.ros1 import master as M
+from spikenav.ros.ros1.jackal import classes as jackal_classes
+from spikenav.ros.ros1.rospy_lib import msg_class, rospy, time_from_sec
 from spikenav.ros.ros1.topics import SENSOR_ROLES, RobotTopics
 
 NODE_NAME = "spikenav"
@@ -35,27 +37,20 @@ class ClockStoppedError(SpikenavError):
 
 def message_classes() -> dict[str, type]:
     """Message class per role (rospy)."""
-    from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
-    from nav_msgs.msg import Odometry, Path
-    from sensor_msgs.msg import Imu, LaserScan, NavSatFix
-    from std_msgs.msg import Float32
-    from visualization_msgs.msg import MarkerArray  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
-
-    from spikenav.ros.ros1.jackal import classes
-
+    feedback, drive_feedback = jackal_classes()
     return {
-        "scan": LaserScan,
-        "feedback": classes()[0],
-        "drive_feedback": classes()[1],
-        "imu": Imu,
-        "fix": NavSatFix,
-        "fix_accuracy": Float32,
-        "odometry": Odometry,
-        "initialpose": PoseWithCovarianceStamped,
-        "cmd_vel": Twist,
-        "goal": PoseStamped,
-        "plan": Path,
-        "learned_map": MarkerArray,
+        "scan": msg_class("sensor_msgs/LaserScan"),
+        "feedback": feedback,
+        "drive_feedback": drive_feedback,
+        "imu": msg_class("sensor_msgs/Imu"),
+        "fix": msg_class("sensor_msgs/NavSatFix"),
+        "fix_accuracy": msg_class("std_msgs/Float32"),
+        "odometry": msg_class("nav_msgs/Odometry"),
+        "initialpose": msg_class("geometry_msgs/PoseWithCovarianceStamped"),
+        "cmd_vel": msg_class("geometry_msgs/Twist"),
+        "goal": msg_class("geometry_msgs/PoseStamped"),
+        "plan": msg_class("nav_msgs/Path"),
+        "learned_map": msg_class("visualization_msgs/MarkerArray"),
     }
 
 
@@ -111,17 +106,14 @@ class RosLink:
         ------
         MasterUnreachableError, TopicError
         """
-        import rospy
-        from rosgraph_msgs.msg import Clock  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
-
         uri = self._uri = M.master_uri()
         M.wait_for_master(uri, self.wait_s)
-        self.sim_time = bool(_get_param(uri, "/use_sim_time", False))
-        rospy.init_node(self.node_name, disable_signals=True, disable_rosout=True)
+        self.sim_time = bool(M.get_param(uri, "/" + NODE_NAME, "/use_sim_time", False))
+        rospy().init_node(self.node_name, disable_signals=True, disable_rosout=True)
         classes = message_classes()
         self.classes = classes
         self._subs = [
-            rospy.Subscriber(
+            rospy().Subscriber(
                 self.topics.name(role),
                 classes[role],
                 self._on_msg,
@@ -133,7 +125,7 @@ class RosLink:
         ]
         if self.listen_cmd:  # move_base drives: its cmd_vel are the control ticks
             self._subs.append(
-                rospy.Subscriber(
+                rospy().Subscriber(
                     self.topics.name("cmd_vel"),
                     classes["cmd_vel"],
                     self._on_msg,
@@ -143,9 +135,10 @@ class RosLink:
                 )
             )
         # always: a simulator started with the node may set /use_sim_time only after this start
-        self._subs.append(rospy.Subscriber("/clock", Clock, self._on_clock, queue_size=100, tcp_nodelay=True))
+        clock = msg_class("rosgraph_msgs/Clock")
+        self._subs.append(rospy().Subscriber("/clock", clock, self._on_clock, queue_size=100, tcp_nodelay=True))
         self.pub = {
-            role: rospy.Publisher(
+            role: rospy().Publisher(
                 self.topics.name(role),
                 classes[role],
                 queue_size=10,
@@ -160,15 +153,13 @@ class RosLink:
 
     def close(self) -> None:
         """Stop the robot, close the input bag, leave the master."""
-        import rospy
-
         try:
             self.stop_robot()
         except Exception:
             pass
         if self.watch is not None:
             self.watch.stop()
-        rospy.signal_shutdown("spikenav ros run finished")
+        rospy().signal_shutdown("spikenav ros run finished")
 
     # ------------------------------------------------------------------ callbacks
     def _on_msg(self, msg, role: str) -> None:
@@ -256,7 +247,7 @@ class RosLink:
         """Whether the master's ``/use_sim_time`` is set now (a transport without one overrides this)."""
         if self._uri is None:  # not started: no master asked yet
             return False
-        return bool(_get_param(self._uri, "/use_sim_time", False))
+        return bool(M.get_param(self._uri, "/" + NODE_NAME, "/use_sim_time", False))
 
     def _switch_to_sim_time(self) -> None:
         """``/use_sim_time`` appeared: robot time is ``/clock``; stamps taken on the wall clock are dropped."""
@@ -278,13 +269,11 @@ class RosLink:
                 )
 
     def _resolved(self, role: str) -> str:
-        import rospy
-
-        return rospy.resolve_name(self.topics.name(role))
+        return rospy().resolve_name(self.topics.name(role))
 
     def _wrong_types(self, roles) -> str | None:
         try:
-            proxy = xmlrpc.client.ServerProxy(M.master_uri(), transport=M._TimeoutTransport(1.0))
+            proxy = M.master_proxy(M.master_uri(), 1.0)
             code, _m, published = M.rpc_reply(proxy.getPublishedTopics("/" + self.node_name, ""))
         except (OSError, xmlrpc.client.Error, ValueError):
             return None
@@ -376,9 +365,7 @@ class RosLink:
     # ------------------------------------------------------------------ publishing
     def command(self, v: float, w: float) -> None:
         """Publish ``cmd_vel`` (m/s forward, rad/s counter-clockwise)."""
-        from geometry_msgs.msg import Twist
-
-        msg = Twist()
+        msg = msg_class("geometry_msgs/Twist")()
         msg.linear.x, msg.angular.z = float(v), float(w)
         self.pub["cmd_vel"].publish(msg)
 
@@ -387,11 +374,8 @@ class RosLink:
 
     def goal(self, x: float, y: float, stamp: float) -> None:
         """Publish a move_base goal at local (x, y) metres in frame ``map``."""
-        import rospy
-        from geometry_msgs.msg import PoseStamped
-
-        msg = PoseStamped()
-        msg.header.stamp = rospy.Time.from_sec(max(stamp, 0.0))
+        msg = msg_class("geometry_msgs/PoseStamped")()
+        msg.header.stamp = time_from_sec(stamp)
         msg.header.frame_id = "map"
         msg.pose.position.x, msg.pose.position.y = float(x), float(y)
         msg.pose.orientation.w = 1.0
@@ -402,25 +386,12 @@ class RosLink:
 
     def publish_plan(self, graph, nodes) -> None:
         """The plan about to be driven as ``nav_msgs/Path`` (frame ``map``)."""
-        import rospy
-
         from spikenav.ros.ros1.viz import path_msg
 
-        self.publish("plan", path_msg(graph, nodes, rospy.Time.from_sec(max(self.now(), 0.0))))
+        self.publish("plan", path_msg(graph, nodes, time_from_sec(self.now())))
 
     def publish_map(self, model) -> None:
         """The learned layers as a ``MarkerArray`` (latched)."""
-        import rospy
-
         from spikenav.ros.ros1.viz import map_msg
 
-        self.publish("learned_map", map_msg(model, rospy.Time.from_sec(max(self.now(), 0.0))))
-
-
-def _get_param(uri: str, key: str, default):
-    proxy = xmlrpc.client.ServerProxy(uri, transport=M._TimeoutTransport(2.0))
-    try:
-        code, _m, value = M.rpc_reply(proxy.getParam("/" + NODE_NAME, key))
-    except (OSError, xmlrpc.client.Error, ValueError):
-        return default
-    return value if code == 1 else default
+        self.publish("learned_map", map_msg(model, time_from_sec(self.now())))

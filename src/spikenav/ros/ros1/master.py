@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from spikenav.core.errors import SpikenavError
+from spikenav.ros.ros1.rospy_lib import rospy, topic_manager
 
 
 class MasterUnreachableError(SpikenavError):
@@ -53,6 +54,28 @@ def rpc_reply(reply: object) -> tuple[int, str, Any]:
     return int(code), str(msg), value
 
 
+def master_proxy(uri: str, timeout: float) -> xmlrpc.client.ServerProxy:
+    """An XML-RPC proxy of the master (or a node's slave API) at ``uri`` whose calls give up after ``timeout`` s."""
+    return xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(timeout))
+
+
+def get_param(uri: str, caller: str, key: str, default: Any) -> Any:
+    """The master's parameter ``key`` as node ``caller`` asks for it; ``default`` when unset or unreachable."""
+    try:
+        code, _m, value = rpc_reply(master_proxy(uri, 2.0).getParam(caller, key))
+    except (OSError, xmlrpc.client.Error, ValueError):
+        return default
+    return value if code == 1 else default
+
+
+def set_param(uri: str, caller: str, key: str, value: Any) -> None:
+    """Set the master's parameter ``key`` as node ``caller`` (nothing when the master is unreachable)."""
+    try:
+        master_proxy(uri, 2.0).setParam(caller, key, value)
+    except (OSError, xmlrpc.client.Error):
+        pass
+
+
 def master_uri(env: dict | None = None) -> str:
     """``ROS_MASTER_URI`` from ``env`` (default the process environment), or ROS's default."""
     found = (os.environ if env is None else env).get("ROS_MASTER_URI")
@@ -61,7 +84,7 @@ def master_uri(env: dict | None = None) -> str:
 
 def master_pid(uri: str, timeout: float = 1.0) -> int | None:
     """The master's process id, or None when nothing answers at ``uri`` within ``timeout`` s."""
-    proxy = xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(timeout))
+    proxy = master_proxy(uri, timeout)
     try:
         code, _msg, pid = rpc_reply(proxy.getPid("/spikenav_probe"))
     except (OSError, xmlrpc.client.Error, ValueError):
@@ -238,12 +261,9 @@ def reregister(uri: str) -> int:
     Returns the number of registrations made. New publishers found for our subscriptions are
     connected as rospy would on a ``publisherUpdate`` call.
     """
-    import rospy
-    from rospy.impl.registration import get_topic_manager
-
-    tm = get_topic_manager()
-    caller, node_uri = rospy.get_name(), rospy.core.get_node_uri()
-    proxy = xmlrpc.client.ServerProxy(uri, transport=_TimeoutTransport(2.0))
+    tm = topic_manager()
+    caller, node_uri = rospy().get_name(), rospy().core.get_node_uri()
+    proxy = master_proxy(uri, 2.0)
     n = 0
     try:
         for name, type_ in tm.get_publications():
@@ -261,5 +281,5 @@ def reregister(uri: str) -> int:
 
 def _connect_publishers(node_uri: str, topic: str, uris: list[str]) -> None:
     # Tell this node about the publishers through its own slave API, as the master would.
-    proxy = xmlrpc.client.ServerProxy(node_uri, transport=_TimeoutTransport(2.0))
+    proxy = master_proxy(node_uri, 2.0)
     proxy.publisherUpdate("/master", topic, uris)

@@ -211,11 +211,10 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
             try:
                 link.wait_for_sensors(REQUIRED_SENSORS)
                 if opts.record_inputs:
-                    import rospy
-
                     from spikenav.ros.ros1.record import InputRecorder
+                    from spikenav.ros.ros1.rospy_lib import rospy
 
-                    recorder = InputRecorder(opts.record_inputs, opts.topics, start_model.graph, rospy.resolve_name)
+                    recorder = InputRecorder(opts.record_inputs, opts.topics, start_model.graph, rospy().resolve_name)
                 world = RosWorld(
                     start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice, recorder=recorder
                 )

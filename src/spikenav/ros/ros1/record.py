@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from spikenav.robot.streams import K_CMD, K_CURRENT, K_FIX, K_IMU, K_ODOM, K_PLAN, K_POSE, K_SCAN
 from spikenav.ros.ros1 import convert
+from spikenav.ros.ros1.rospy_lib import genpy, msg_class, rosbag
 
 _SENSOR_ROLE = {K_IMU: "imu", K_SCAN: "scan", K_FIX: "fix", K_CURRENT: "feedback", K_ODOM: "odometry"}
 
@@ -31,33 +32,26 @@ class InputRecorder:
     """
 
     def __init__(self, path: str, topics, graph, resolve):
-        import rosbag  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
 
-        self.bag = rosbag.Bag(str(path), "w")
+        self.bag = rosbag().Bag(str(path), "w")
         self.topics, self.graph, self.resolve = topics, graph, resolve
         self.count = 0
 
     def __call__(self, kind: int, t_ns: int, item) -> None:
-        import genpy
-
-        t = genpy.Time(nsecs=int(t_ns)) if t_ns >= 0 else genpy.Time()
+        t = genpy().Time(nsecs=int(t_ns)) if t_ns >= 0 else genpy().Time()
         if kind in _SENSOR_ROLE:
             role = _SENSOR_ROLE[kind]
             item.header.stamp = t
             self.bag.write(self.resolve(self.topics.name(role)), item, t=t)
         elif kind == K_CMD:
-            from geometry_msgs.msg import Twist
-
-            m = Twist()
+            m = msg_class("geometry_msgs/Twist")()
             m.linear.x, m.angular.z = float(item[0]), float(item[1])
             self.bag.write(self.resolve(self.topics.name("cmd_vel")), m, t=t)
         elif kind == K_POSE and not isinstance(item, tuple):  # an initialpose message received
             item.header.stamp = t
             self.bag.write(self.resolve(self.topics.name("initialpose")), item, t=t)
         elif kind == K_POSE:  # the node placed the robot at its first fix
-            from geometry_msgs.msg import PoseWithCovarianceStamped
-
-            m = PoseWithCovarianceStamped()
+            m = msg_class("geometry_msgs/PoseWithCovarianceStamped")()
             m.header.stamp, m.header.frame_id = t, "map"
             m.pose.pose.position.x, m.pose.pose.position.y = float(item[0]), float(item[1])
             qx, qy, qz, qw = convert.yaw_quat(float(item[2]))

@@ -41,6 +41,7 @@ from types import FrameType
 from typing import TypeVar
 
 from spikenav.ros.ros1 import master as M
+from spikenav.ros.ros1.rospy_lib import genpy, msg_class, rosbag, rospy
 from spikenav.ros.ros1.sim_options import SimOptions
 from spikenav.ros.ros1.topics import SIM_ROLES
 
@@ -55,9 +56,7 @@ NODE_GRACE_S = 1.0
 
 
 def rospy_shutdown() -> bool:
-    import rospy
-
-    return rospy.is_shutdown()
+    return rospy().is_shutdown()
 
 
 CMD_TIMEOUT_S = 0.5
@@ -125,29 +124,26 @@ class SimNode:
     """The ROS side of the simulator: publishers, the command subscriber, the clock loop."""
 
     def __init__(self, sim, opts: SimOptions, uri: str):
-        import rospy
-        from geometry_msgs.msg import PoseStamped, Twist
-        from rosgraph_msgs.msg import Clock  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
-
         from spikenav.ros.ros1.link import message_classes
 
+        Twist, PoseStamped = msg_class("geometry_msgs/Twist"), msg_class("geometry_msgs/PoseStamped")
         self.sim, self.opts, self.uri = sim, opts, uri
         _set_param(uri, "/use_sim_time", True)
-        rospy.init_node("spikenav_sim", disable_signals=True, disable_rostime=True, disable_rosout=True)
+        rospy().init_node("spikenav_sim", disable_signals=True, disable_rostime=True, disable_rosout=True)
         classes = message_classes()
         self.classes = classes
         t = opts.topics
         self.pub = {
-            role: rospy.Publisher(t.name(role), classes[role], queue_size=200, tcp_nodelay=True) for role in SIM_ROLES
+            role: rospy().Publisher(t.name(role), classes[role], queue_size=200, tcp_nodelay=True) for role in SIM_ROLES
         }
-        self.pose_pub = rospy.Publisher(t.name("initialpose"), classes["initialpose"], queue_size=1, latch=True)
-        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10, tcp_nodelay=True, latch=True)
-        from geometry_msgs.msg import TransformStamped
-        from tf2_msgs.msg import TFMessage  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
-
-        self._tf_classes = (TFMessage, TransformStamped)
-        self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=100, tcp_nodelay=True)
-        self.tf_static_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        self.pose_pub = rospy().Publisher(t.name("initialpose"), classes["initialpose"], queue_size=1, latch=True)
+        self.clock_pub = rospy().Publisher(
+            "/clock", msg_class("rosgraph_msgs/Clock"), queue_size=10, tcp_nodelay=True, latch=True
+        )
+        TFMessage = msg_class("tf2_msgs/TFMessage")
+        self._tf_classes = (TFMessage, msg_class("geometry_msgs/TransformStamped"))
+        self.tf_pub = rospy().Publisher("/tf", TFMessage, queue_size=100, tcp_nodelay=True)
+        self.tf_static_pub = rospy().Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
         self._cmd_lock = threading.Condition()
         self._cmd = (0.0, 0.0)
         self._cmd_t = -1e9
@@ -155,14 +151,12 @@ class SimNode:
         self._answered = False  # the last tick got its command in time
         self._goal: tuple[float, float] | None = None
         self.commands = 0
-        self.cmd_pub = rospy.Publisher(t.name("cmd_vel"), Twist, queue_size=10, tcp_nodelay=True)
-        rospy.Subscriber(t.name("cmd_vel"), Twist, self._on_cmd, queue_size=10, tcp_nodelay=True)
-        rospy.Subscriber(t.name("goal"), PoseStamped, self._on_goal, queue_size=10, tcp_nodelay=True)
+        self.cmd_pub = rospy().Publisher(t.name("cmd_vel"), Twist, queue_size=10, tcp_nodelay=True)
+        rospy().Subscriber(t.name("cmd_vel"), Twist, self._on_cmd, queue_size=10, tcp_nodelay=True)
+        rospy().Subscriber(t.name("goal"), PoseStamped, self._on_goal, queue_size=10, tcp_nodelay=True)
         self._bag = None
         if opts.record:
-            import rosbag  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
-
-            self._bag = rosbag.Bag(opts.record, "w")
+            self._bag = rosbag().Bag(opts.record, "w")
         self.watch = M.MasterWatch(uri, self._on_master_event)
         self.watch.start()
         self.published = {role: 0 for role in SIM_ROLES}
@@ -220,9 +214,7 @@ class SimNode:
         return cmd
 
     def _publish_cmd(self, v: float, w: float) -> None:
-        from geometry_msgs.msg import Twist
-
-        m = Twist()
+        m = msg_class("geometry_msgs/Twist")()
         m.linear.x, m.angular.z = float(v), float(w)
         self.cmd_pub.publish(m)
 
@@ -245,9 +237,7 @@ class SimNode:
             self._bag.write(pub.resolved_name, msg, t=msg.transforms[0].header.stamp)
 
     def _clock(self, t_ns: int) -> None:
-        from rosgraph_msgs.msg import Clock
-
-        c = Clock()
+        c = msg_class("rosgraph_msgs/Clock")()
         c.clock = self._clock_t(t_ns)
         self.clock_pub.publish(c)
 
@@ -256,13 +246,11 @@ class SimNode:
         node listens to ``/clock``, for at most 1 s more (it may map fewer topics); with no node at
         all, for at most ``--wait`` seconds (``--strict``: however long).
         """
-        import rospy
-
         strict = self.opts.strict
         _notice("lock-step: waiting for a node to subscribe" + ("" if strict else f" (at most {self.opts.wait_s:g} s)"))
         deadline = time.monotonic() + self.opts.wait_s
         grace = False
-        while not rospy.is_shutdown() and not self.stopping:
+        while not rospy().is_shutdown() and not self.stopping:
             if all(p.get_num_connections() > 0 for p in [self.clock_pub, *self.pub.values()]):
                 return True
             if not strict:
@@ -282,8 +270,6 @@ class SimNode:
         return run_stopping_on_signals(self._run, self._on_stop_signal)
 
     def _run(self) -> dict:
-        import rospy
-
         self.sim.start()
         dt = int(round(self.sim.world.config.dt_s * 1e9))
         wall0 = time.monotonic()
@@ -299,7 +285,7 @@ class SimNode:
         if self.opts.realtime is None:
             # with its node there, the first tick waits for the node's first command as for any other
             self._answered = self._wait_for_node()
-        while not rospy.is_shutdown() and not self.stopping:
+        while not rospy().is_shutdown() and not self.stopping:
             if self.opts.duration is not None and self.sim.time_s - t_start >= self.opts.duration:
                 break
             stamp = self.sim.time_ns + dt  # a tick's messages carry the tick's end, as recordings do
@@ -331,24 +317,14 @@ class SimNode:
         }
 
     def _clock_t(self, t_ns: int):
-        import genpy
-
-        return genpy.Time(nsecs=max(int(t_ns) + self.clock_offset, 0))
+        return genpy().Time(nsecs=max(int(t_ns) + self.clock_offset, 0))
 
     def close(self) -> None:
-        import rospy
-
         self.watch.stop()
         if self._bag is not None:
             self._bag.close()
-        rospy.signal_shutdown("spikenav ros sim finished")
+        rospy().signal_shutdown("spikenav ros sim finished")
 
 
 def _set_param(uri: str, key: str, value) -> None:
-    import xmlrpc.client
-
-    proxy = xmlrpc.client.ServerProxy(uri, transport=M._TimeoutTransport(2.0))
-    try:
-        proxy.setParam("/spikenav_sim", key, value)
-    except (OSError, xmlrpc.client.Error):
-        pass
+    M.set_param(uri, "/spikenav_sim", key, value)

@@ -12,18 +12,20 @@ from __future__ import annotations
 
 import numpy as np
 
+from spikenav.ros.ros1.rospy_lib import msg_class
+
 FRAME = "map"
 
 
 def _ros1_classes():
-    from geometry_msgs.msg import Point, PoseStamped
-    from nav_msgs.msg import Path
-    from std_msgs.msg import ColorRGBA
-    from visualization_msgs.msg import Marker, MarkerArray  # type: ignore[import-untyped]  # ROS 1 package, no stubs; not yet in [tool.mypy]'s list
-
-    return dict(
-        Point=Point, PoseStamped=PoseStamped, Path=Path, ColorRGBA=ColorRGBA, Marker=Marker, MarkerArray=MarkerArray
-    )
+    return {
+        "Point": msg_class("geometry_msgs/Point"),
+        "PoseStamped": msg_class("geometry_msgs/PoseStamped"),
+        "Path": msg_class("nav_msgs/Path"),
+        "ColorRGBA": msg_class("std_msgs/ColorRGBA"),
+        "Marker": msg_class("visualization_msgs/Marker"),
+        "MarkerArray": msg_class("visualization_msgs/MarkerArray"),
+    }
 
 
 def _color(cost: float, ColorRGBA):
