@@ -10,7 +10,14 @@ from spikenav.cli.main import int_in_range, print_json, sub_commands
 from spikenav.core.limits import MAX_TRIALS
 
 
-def _positive_float(text: str) -> float:
+def positive_float(text: str) -> float:
+    """An argparse type: a finite number above 0.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Not a number, or not positive and finite.
+    """
     try:
         v = float(text)
     except ValueError:
@@ -29,21 +36,8 @@ def add_run_options(r: argparse.ArgumentParser) -> None:
     r.add_argument("--resume", action="store_true", help="continue the run in --out (or start it when new)")
 
 
-def register(sub) -> None:
-    p = sub.add_parser(
-        "ros",
-        help="ROS 1 nodes: the simulated park (sim) and the learning loop on a robot (run)",
-        description="ROS 1 (rospy) nodes. Needs ROS 1 from Debian packages: `make ros`.",
-    )
-    rs = sub_commands(p, "ros_command", "{sim,run}", missing="choose a ROS command: sim or run")
-
-    s = rs.add_parser(
-        "sim",
-        help="the simulated park and robot as a ROS node, on simulated time",
-        description="Publish the Jackal's topics (scan, feedback, imu, fix, odometry) from the "
-        "simulated park on /clock time, and drive the robot by cmd_vel "
-        "(or move_base goals).",
-    )
+def add_sim_world_options(s: argparse.ArgumentParser, topics_help: str) -> None:
+    """The park a simulator (``ros sim``, ``ros2 sim``) runs: ``--world``, ``--seed``, ``--topics``."""
     s.add_argument("--world", default="park", help="world name (default park)")
     s.add_argument(
         "--seed",
@@ -51,22 +45,107 @@ def register(sub) -> None:
         default=0,
         help="seed of the world, split as by `spikenav train --seed` (default 0)",
     )
-    s.add_argument("--topics", default=None, metavar="FILE.toml", help="topic names (default: the authors' Jackal)")
-    s.add_argument("--record", default=None, metavar="FILE.bag", help="record every message published (ROS 1 bag)")
+    s.add_argument("--topics", default=None, metavar="FILE.toml", help=topics_help)
+
+
+def add_realtime_option(s: argparse.ArgumentParser) -> None:
+    """A simulator's ``--realtime FACTOR`` (instead of lock-step)."""
     s.add_argument(
         "--realtime",
-        type=_positive_float,
+        type=positive_float,
         default=None,
         metavar="FACTOR",
         help="run on a clock FACTOR times real time instead of in lock-step with cmd_vel",
     )
+
+
+def add_faults_option(s: argparse.ArgumentParser) -> None:
+    """A simulator's ``--faults SPEC`` (the park's sensor faults)."""
+    s.add_argument("--faults", default=None, metavar="SPEC", help="sensor faults, as `spikenav train --faults`")
+
+
+def add_write_model_option(s: argparse.ArgumentParser, run_command: str) -> None:
+    """A simulator's ``--write-model`` (the park's map for ``run_command --model``)."""
+    s.add_argument(
+        "--write-model",
+        default=None,
+        metavar="FILE.npz",
+        help=f"write the park's waypoint map (untrained) for `{run_command} --model` and exit",
+    )
+
+
+def add_duration_option(s: argparse.ArgumentParser) -> None:
+    """A simulator's ``--duration S`` (simulated seconds)."""
+    s.add_argument(
+        "--duration",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="stop after S simulated seconds (default: until interrupted)",
+    )
+
+
+def add_wait_option(p: argparse.ArgumentParser, what: str) -> None:
+    """``--wait S`` (default 15): the wall seconds to wait for ``what``."""
+    p.add_argument(
+        "--wait",
+        type=positive_float,
+        default=15.0,
+        metavar="S",
+        help=f"seconds (wall clock) to wait {what} (default 15)",
+    )
+
+
+def add_calibration_drives_option(p: argparse.ArgumentParser, help_text: str) -> None:
+    """``--calibration-drives N`` (2 to 10 000)."""
+    p.add_argument("--calibration-drives", type=int_in_range(2, 10_000), default=None, help=help_text)
+
+
+def add_json_option(p: argparse.ArgumentParser, help_text: str = "machine-readable summary") -> None:
+    """``--json``."""
+    p.add_argument("--json", action="store_true", help=help_text)
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "ros",
+        help="ROS 1 nodes: the simulated park (sim) and the learning loop on a robot (run)",
+        description="ROS 1 (rospy) nodes. Needs ROS 1 from Debian packages: `make ros`.",
+    )
+    rs = sub_commands(p, "ros_command", "{sim,run}", missing="choose a ROS command: sim or run")
+    _register_sim(rs)
+    _register_run(rs)
+
+
+def _register_sim(rs) -> None:
+    s = rs.add_parser(
+        "sim",
+        help="the simulated park and robot as a ROS node, on simulated time",
+        description="Publish the Jackal's topics (scan, feedback, imu, fix, odometry) from the "
+        "simulated park on /clock time, and drive the robot by cmd_vel "
+        "(or move_base goals).",
+    )
+    add_sim_world_options(s, "topic names (default: the authors' Jackal)")
+    s.add_argument("--record", default=None, metavar="FILE.bag", help="record every message published (ROS 1 bag)")
+    add_realtime_option(s)
     s.add_argument(
         "--strict",
         action="store_true",
         help="lock-step without fallbacks: wait for a node however long, then for every command "
         "however long (by default a tick waits 5 s for a driving node's command, else 0.2 s)",
     )
-    s.add_argument("--faults", default=None, metavar="SPEC", help="sensor faults, as `spikenav train --faults`")
+    add_faults_option(s)
+    _add_injection_options(s)
+    add_write_model_option(s, "ros run")
+    add_duration_option(s)
+    add_wait_option(s, "for the master, and in lock-step for a node to subscribe")
+    add_json_option(s, "machine-readable summary at the end")
+    s.set_defaults(func=run_sim)
+    declare(s, declared_sim)
+
+
+def _add_injection_options(s: argparse.ArgumentParser) -> None:
+    """``ros sim``'s silenced sensors, clock jumps and message rates."""
     s.add_argument(
         "--silence",
         action="append",
@@ -89,30 +168,9 @@ def register(sub) -> None:
         help="messages per 10 Hz tick for imu, feedback, odometry (default imu=10,feedback=5,odometry=5: "
         "100, 50, 50 Hz)",
     )
-    s.add_argument(
-        "--write-model",
-        default=None,
-        metavar="FILE.npz",
-        help="write the park's waypoint map (untrained) for `ros run --model` and exit",
-    )
-    s.add_argument(
-        "--duration",
-        type=_positive_float,
-        default=None,
-        metavar="S",
-        help="stop after S simulated seconds (default: until interrupted)",
-    )
-    s.add_argument(
-        "--wait",
-        type=_positive_float,
-        default=15.0,
-        metavar="S",
-        help="seconds (wall clock) to wait for the master, and in lock-step for a node to subscribe (default 15)",
-    )
-    s.add_argument("--json", action="store_true", help="machine-readable summary at the end")
-    s.set_defaults(func=run_sim)
-    declare(s, declared_sim)
 
+
+def _register_run(rs) -> None:
     r = rs.add_parser(
         "run",
         help="the paper's loop on a robot: Levy goal, SWP plan, drive, measure, E-prop",
@@ -142,26 +200,25 @@ def register(sub) -> None:
         help="the sensor -> cost calibration of a training run, or `release` for the released code's "
         "fixed bands (the default on the authors' Jackal topic map); no calibration drives",
     )
-    r.add_argument(
-        "--calibration-drives",
-        type=int_in_range(2, 10_000),
-        default=None,
-        help="calibrate by this many random drives before the first trial (default with --topics: 8)",
+    add_calibration_drives_option(
+        r, "calibrate by this many random drives before the first trial (default with --topics: 8)"
     )
-    r.add_argument(
-        "--wait",
-        type=_positive_float,
-        default=15.0,
-        metavar="S",
-        help="seconds (wall clock) to wait for the master and each sensor's first message (default 15)",
-    )
+    add_wait_option(r, "for the master and each sensor's first message")
+    _add_run_outputs(r)
+    add_json_option(r)
+    r.set_defaults(func=run_node)
+    declare(r, declared_run)
+
+
+def _add_run_outputs(r: argparse.ArgumentParser) -> None:
+    """``ros run``'s records of the run: the input bag, the Foxglove MCAP log and live server."""
     r.add_argument(
         "--record-inputs",
         default=None,
         metavar="FILE.bag",
         help="record every sensor message the node used, in the order used (ROS 1 bag)",
     )
-    r.add_argument("--mcap", default=None, metavar="FILE.mcap", help="write the run's Foxglove MCAP log")
+    add_mcap_option(r)
     r.add_argument(
         "--live",
         action="store_true",
@@ -177,9 +234,11 @@ def register(sub) -> None:
         default=8765,
         help="port of the Foxglove WebSocket (default 8765; 0: any free one, printed)",
     )
-    r.add_argument("--json", action="store_true", help="machine-readable summary")
-    r.set_defaults(func=run_node)
-    declare(r, declared_run)
+
+
+def add_mcap_option(r: argparse.ArgumentParser) -> None:
+    """``--mcap FILE.mcap`` (the run's Foxglove log)."""
+    r.add_argument("--mcap", default=None, metavar="FILE.mcap", help="write the run's Foxglove MCAP log")
 
 
 def declared_sim(args) -> Declaration:

@@ -2,9 +2,25 @@
 
 from __future__ import annotations
 
+import argparse
+
 from spikenav._util.outpolicy import declare
-from spikenav.cli.main import int_in_range, print_json, sub_commands
-from spikenav.cli.ros import _positive_float, add_run_options, declared_run, declared_sim, print_summary
+from spikenav.cli.main import print_json, sub_commands
+from spikenav.cli.ros import (
+    add_calibration_drives_option,
+    add_duration_option,
+    add_faults_option,
+    add_json_option,
+    add_mcap_option,
+    add_realtime_option,
+    add_run_options,
+    add_sim_world_options,
+    add_wait_option,
+    add_write_model_option,
+    declared_run,
+    declared_sim,
+    print_summary,
+)
 
 _TOPICS_HELP = (
     "topic map (TOML; default: Clearpath's ROS 2 Jackal, relative to --namespace; "
@@ -21,61 +37,39 @@ def register(sub) -> None:
         "(interfaces, peers) come from CYCLONEDDS_URI.",
     )
     rs = sub_commands(p, "ros2_command", "{sim,run}", missing="choose a ROS 2 command: sim or run")
+    _register_sim(rs)
+    _register_run(rs)
 
+
+def _add_namespace_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--namespace", default="", help="ROS 2 namespace of the robot's topics (e.g. /j100_0000)")
+
+
+def _register_sim(rs) -> None:
     s = rs.add_parser(
         "sim",
         help="the simulated park and robot as a ROS 2 participant, on /clock time",
         description="Publish a ROS 2 Jackal's topics (scan, motor feedback, IMU, GPS fix, odometry, "
         "TF) from the simulated park on /clock, driven by cmd_vel or goal_pose.",
     )
-    s.add_argument("--world", default="park", help="world name (default park)")
-    s.add_argument(
-        "--seed",
-        type=int_in_range(0, 2**63 - 1),
-        default=0,
-        help="seed of the world, split as by `spikenav train --seed` (default 0)",
-    )
-    s.add_argument("--topics", default=None, metavar="FILE.toml", help=_TOPICS_HELP)
-    s.add_argument("--namespace", default="", help="ROS 2 namespace of the robot's topics (e.g. /j100_0000)")
-    s.add_argument("--faults", default=None, metavar="SPEC", help="sensor faults, as `spikenav train --faults`")
-    s.add_argument(
-        "--realtime",
-        type=_positive_float,
-        default=None,
-        metavar="FACTOR",
-        help="run on a clock FACTOR times real time instead of in lock-step with cmd_vel",
-    )
-    s.add_argument(
-        "--duration",
-        type=_positive_float,
-        default=None,
-        metavar="S",
-        help="stop after S simulated seconds (default: until interrupted)",
-    )
-    s.add_argument(
-        "--wait",
-        type=_positive_float,
-        default=15.0,
-        metavar="S",
-        help="seconds (wall clock) to wait in lock-step for a node to read /clock (default 15)",
-    )
-    s.add_argument(
-        "--calibration-drives",
-        type=int_in_range(2, 10_000),
-        default=None,
-        help="the park's calibration drives before the first tick (default 40, as `spikenav train`; "
+    add_sim_world_options(s, _TOPICS_HELP)
+    _add_namespace_option(s)
+    add_faults_option(s)
+    add_realtime_option(s)
+    add_duration_option(s)
+    add_wait_option(s, "in lock-step for a node to read /clock")
+    add_calibration_drives_option(
+        s,
+        "the park's calibration drives before the first tick (default 40, as `spikenav train`; "
         "fewer start sooner, with the park then not in `train`'s state)",
     )
-    s.add_argument(
-        "--write-model",
-        default=None,
-        metavar="FILE.npz",
-        help="write the park's waypoint map (untrained) for `ros2 run --model` and exit",
-    )
-    s.add_argument("--json", action="store_true", help="machine-readable summary at the end")
+    add_write_model_option(s, "ros2 run")
+    add_json_option(s, "machine-readable summary at the end")
     s.set_defaults(func=run_sim)
     declare(s, declared_sim)
 
+
+def _register_run(rs) -> None:
     r = rs.add_parser(
         "run",
         help="the paper's loop on a ROS 2 robot: Levy goal, SWP plan, drive, measure, E-prop",
@@ -89,7 +83,7 @@ def register(sub) -> None:
     )
     r.add_argument("--out", required=True, help="run directory (trial store, checkpoints, model.npz)")
     r.add_argument("--topics", default=None, metavar="FILE.toml", help=_TOPICS_HELP)
-    r.add_argument("--namespace", default="", help="ROS 2 namespace of the robot's topics (e.g. /j100_0000)")
+    _add_namespace_option(r)
     r.add_argument("--use-sim-time", action="store_true", help="tick on /clock (a simulator), as ROS 2's use_sim_time")
     add_run_options(r)
     r.add_argument(
@@ -104,20 +98,9 @@ def register(sub) -> None:
         metavar="RUN/config.json",
         help="take the sensor -> cost calibration from a training run instead of calibration drives",
     )
-    r.add_argument(
-        "--calibration-drives",
-        type=int_in_range(2, 10_000),
-        default=None,
-        help="random calibration drives before the first trial (default 40)",
-    )
-    r.add_argument(
-        "--wait",
-        type=_positive_float,
-        default=15.0,
-        metavar="S",
-        help="seconds (wall clock) to wait for each stream's first message (default 15)",
-    )
-    r.add_argument("--mcap", default=None, metavar="FILE.mcap", help="write the run's Foxglove MCAP log")
+    add_calibration_drives_option(r, "random calibration drives before the first trial (default 40)")
+    add_wait_option(r, "for each stream's first message")
+    add_mcap_option(r)
     r.add_argument(
         "--route-graph",
         default=None,
@@ -125,7 +108,7 @@ def register(sub) -> None:
         help="keep a Nav2 Route Server graph of the learned edge costs (as export-graph writes it), "
         "rewritten atomically after every trial",
     )
-    r.add_argument("--json", action="store_true", help="machine-readable summary")
+    add_json_option(r)
     r.set_defaults(func=run_node)
     declare(r, declared_run)
 

@@ -8,6 +8,10 @@ the trial the robot's estimates tick by tick, the driven path and the cost layer
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
+from typing import Any
+
 
 class RosLogSink:
     """An :class:`~spikenav.learning.agent.Agent` sink writing a :class:`FoxgloveLog` from a :class:`RosWorld`.
@@ -62,3 +66,29 @@ class RosLogSink:
         t = self.world.mono_ns
         self.log.driven(t, driven)
         self.log.layers(t, model.layers)
+
+
+def open_foxglove(opts: Any, graph, world, notice: Callable[[str], None]) -> tuple[Any, RosLogSink]:
+    """The Foxglove log (``--mcap``, ``--live``) and the sink that feeds it the robot's messages.
+
+    ``opts`` is the node's :class:`~spikenav.ros.ros1.node.NodeOptions` (``mcap``, ``live``,
+    ``port`` are read); ``notice`` receives the line naming the WebSocket's address.
+    """
+    from spikenav.formats.foxglove.log import FoxgloveLog  # the MCAP / WebSocket writers: only when asked for
+
+    flog = FoxgloveLog(graph, mcap=opts.mcap, live=opts.live, port=opts.port)
+    if flog.port:
+        notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
+    return flog, RosLogSink(flog, world)
+
+
+def keep_serving(port: int, summary, on_summary, notice: Callable[[str], None]) -> None:
+    """``--live --keep``: the run is saved; serve its log until SIGINT, so a viewer can connect."""
+    if on_summary is not None:
+        on_summary(summary)
+    notice(f"training done; the Foxglove WebSocket stays up on ws://127.0.0.1:{port} until interrupted (Ctrl-C)")
+    try:
+        while True:
+            time.sleep(0.2)
+    except KeyboardInterrupt:
+        notice("interrupted; closing the Foxglove WebSocket")

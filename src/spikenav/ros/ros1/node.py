@@ -40,6 +40,7 @@ from spikenav._util.atomic import remove_stale_temps, write_text_atomic
 from spikenav.core.layers import Calibration
 from spikenav.learning.agent import Agent, TrainConfig, TrainSummary, count_timeouts, save_checkpoint
 from spikenav.model import Model, load
+from spikenav.robot.params import RobotConfig
 from spikenav.ros.ros1.topics import RobotTopics, load_topics
 from spikenav.runs.folder import RunError, latest_checkpoint, run_lock
 from spikenav.runs.trialstore import TrialStore
@@ -189,15 +190,13 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
     >>> opts = NodeOptions(model="park.npz", out="run", topics=load_topics(None), trials=3)
     >>> summary = run_ros_node(opts)  # doctest: +SKIP
     """
-    from spikenav.ros.ros1.legs import RosWorld
-
     if link is None:
         from spikenav.ros.ros1.link import RosLink
 
         link = RosLink(opts.topics, opts.wait_s, _notice, listen_cmd=opts.drive == "move_base")
     t_wall = time.perf_counter()
     start_model, run, calibration = _checked_start(opts, link)
-    robot_config = opts.topics.robot_config()
+    robot_config = opts.topics.robot_config()  # a bad [robot] table fails before anything is written
     created = not run.exists()
     run.mkdir(parents=True, exist_ok=True)
     try:
@@ -207,36 +206,61 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
             if opts.mcap and Path(opts.mcap).exists():
                 raise RunError(f"{opts.mcap} exists; choose another MCAP file")
             link.start()
-            recorder = flog = sink = None
             try:
-                link.wait_for_sensors(REQUIRED_SENSORS)
-                if opts.record_inputs:
-                    from spikenav.ros.ros1.record import InputRecorder
-                    from spikenav.ros.ros1.rospy_lib import rospy
-
-                    recorder = InputRecorder(opts.record_inputs, opts.topics, start_model.graph, rospy().resolve_name)
-                world = RosWorld(
-                    start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice, recorder=recorder
+                return _drive_run(
+                    run, opts, link, (start_model, robot_config, calibration), on_trial, t_wall, on_summary
                 )
-                if opts.mcap or opts.live:
-                    flog, sink = _open_foxglove(opts, start_model.graph, world)
-                summary = _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall, sink)
-                if opts.keep and flog is not None and flog.port:
-                    _keep_serving(flog.port, summary, on_summary)
-                if flog is not None:
-                    flog.close()
-                    flog = None
-                return summary
             finally:
-                if flog is not None:
-                    flog.abort()
-                if recorder is not None:
-                    recorder.close()
                 link.close()
     except BaseException:
         if created and not (run / "config.json").exists():
             shutil.rmtree(run, ignore_errors=True)
         raise
+
+
+def _drive_run(
+    run: Path,
+    opts: NodeOptions,
+    link,
+    start: tuple[Model, RobotConfig, dict[str, Calibration] | None],
+    on_trial,
+    t_wall: float,
+    on_summary,
+) -> TrainSummary:
+    """With the link started: the recorder, the world and the Foxglove log around the trials
+    (``start``: the start model, the robot's settings, the calibration when known).
+    """
+    from spikenav.ros.ros1.legs import RosWorld
+
+    start_model, robot_config, calibration = start
+
+    recorder = flog = sink = None
+    try:
+        link.wait_for_sensors(REQUIRED_SENSORS)
+        if opts.record_inputs:
+            from spikenav.ros.ros1.record import InputRecorder
+            from spikenav.ros.ros1.rospy_lib import rospy
+
+            recorder = InputRecorder(opts.record_inputs, opts.topics, start_model.graph, rospy().resolve_name)
+        world = RosWorld(start_model.graph, link, robot_config, drive=opts.drive, on_event=_notice, recorder=recorder)
+        if opts.mcap or opts.live:
+            from spikenav.ros.ros1.foxglove import open_foxglove
+
+            flog, sink = open_foxglove(opts, start_model.graph, world, _notice)
+        summary = _run_locked(run, opts, start_model, world, calibration, on_trial, t_wall, sink)
+        if opts.keep and flog is not None and flog.port:
+            from spikenav.ros.ros1.foxglove import keep_serving
+
+            keep_serving(flog.port, summary, on_summary, _notice)
+        if flog is not None:
+            flog.close()
+            flog = None
+        return summary
+    finally:
+        if flog is not None:
+            flog.abort()
+        if recorder is not None:
+            recorder.close()
 
 
 def _checked_start(opts: NodeOptions, link) -> tuple[Model, Path, dict[str, Calibration] | None]:
@@ -255,74 +279,14 @@ def _checked_start(opts: NodeOptions, link) -> tuple[Model, Path, dict[str, Cali
     return start_model, run, calibration
 
 
-def _open_foxglove(opts: NodeOptions, graph, world):
-    """The Foxglove log (``--mcap``, ``--live``) and the sink that feeds it the robot's messages."""
-    from spikenav.formats.foxglove.log import FoxgloveLog  # the MCAP / WebSocket writers: only when asked for
-    from spikenav.ros.ros1.foxglove import RosLogSink
-
-    flog = FoxgloveLog(graph, mcap=opts.mcap, live=opts.live, port=opts.port)
-    if flog.port:
-        _notice(f"Foxglove WebSocket on ws://127.0.0.1:{flog.port}")
-    return flog, RosLogSink(flog, world)
-
-
-def _keep_serving(port: int, summary, on_summary) -> None:
-    """``--live --keep``: the run is saved; serve its log until SIGINT, so a viewer can connect."""
-    if on_summary is not None:
-        on_summary(summary)
-    _notice(f"training done; the Foxglove WebSocket stays up on ws://127.0.0.1:{port} until interrupted (Ctrl-C)")
-    try:
-        while True:
-            time.sleep(0.2)
-    except KeyboardInterrupt:
-        _notice("interrupted; closing the Foxglove WebSocket")
-
-
 def _run_locked(
     run: Path, opts: NodeOptions, start_model: Model, world, calibration, on_trial, t_wall, sink=None
 ) -> TrainSummary:
     cfg_path = run / "config.json"
     if cfg_path.exists():
-        try:
-            saved = json.loads(cfg_path.read_text())
-            config = TrainConfig(**saved["config"])
-            calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
-        except (ValueError, KeyError, TypeError) as exc:
-            raise RunError(f"{cfg_path} is not a readable run configuration ({exc})") from None
-        if opts.seed is not None and opts.seed != config.seed:
-            raise RunError(f"{run} was started with seed {config.seed}, not {opts.seed}")
-        if opts.trials is not None:
-            config.trials = opts.trials
+        config, calibration = _saved_config(run, opts)
     else:
-        config = TrainConfig(world="ros")
-        if opts.seed is not None:
-            config.seed = opts.seed
-        if opts.trials is not None:
-            config.trials = opts.trials
-        if calibration is None:
-            config.calibration_drives = opts.calibration_drives or SHORT_CALIBRATION_DRIVES
-        config.validate()
-        if calibration is None:
-            calibration = world.calibrate(config.calibration_drives, np.random.default_rng([config.seed, 0xCA1]))
-        write_text_atomic(
-            cfg_path,
-            json.dumps(
-                {
-                    "format": "spikenav-run",
-                    "version": 1,
-                    "config": asdict(config),
-                    "calibration": {k: v.to_dict() for k, v in calibration.items()},
-                    "ros": {
-                        "model": str(opts.model),
-                        "topics": opts.topics.to_dict(),
-                        "drive": opts.drive,
-                        "calibration": opts.extra.get("calibration_source"),
-                    },
-                },
-                indent=1,
-                sort_keys=True,
-            ),
-        )
+        config, calibration = _new_config(run, opts, world, calibration)
     config.validate()
     # The goal stream is split from the seed exactly as in `spikenav train`.
     _world_ss, agent_ss = np.random.SeedSequence(config.seed).spawn(2)
@@ -332,34 +296,92 @@ def _run_locked(
         start_model.layers.copy(),
         meta={**start_model.meta, "source": "spikenav ros run", "seed": config.seed},
     )
-    done = 0
     store = TrialStore(run / "trials.sqlite")
     try:
-        ck = latest_checkpoint(run, at_most=store.last_trial())
-        if ck is not None:
-            done, path = ck
-            model = load(path)
-            state = model.meta.pop("checkpoint")
-            agent_rng.bit_generator.state = state["agent_rng"]
-        if done > config.trials:
-            raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
-        store.truncate_after(done)
-        store.set_meta("config", asdict(config))
-        world.publish_map(model)
-        if sink is not None:
-            sink.start(model)
-        agent = Agent(world, model, calibration, agent_rng, config, truth=None, sinks=[sink] if sink else None)
-        for trial in range(done + 1, config.trials + 1):
-            world.begin_trial(trial)
-            outcome, record, visits = agent.run_trial(trial)
-            store.add_trial(trial, record, visits)
-            save_checkpoint(run, model, trial, agent_rng, world)
-            world.publish_map(model)
-            if on_trial:
-                on_trial(outcome, count_timeouts(store))
+        model = _train(run, config, model, agent_rng, world, calibration, store, on_trial, sink)
         summary = store.summary()
     finally:
         store.close()
     model.meta["trials"] = config.trials
     final = model.save(run / "model.npz")
     return TrainSummary(**summary, wall_s=time.perf_counter() - t_wall, model=str(final), run=str(run))
+
+
+def _saved_config(run: Path, opts: NodeOptions) -> tuple[TrainConfig, dict[str, Calibration]]:
+    """The configuration and calibration of a run being resumed (``--trials`` may raise its count)."""
+    cfg_path = run / "config.json"
+    try:
+        saved = json.loads(cfg_path.read_text())
+        config = TrainConfig(**saved["config"])
+        calibration = {k: Calibration(**v) for k, v in saved["calibration"].items()}
+    except (ValueError, KeyError, TypeError) as exc:
+        raise RunError(f"{cfg_path} is not a readable run configuration ({exc})") from None
+    if opts.seed is not None and opts.seed != config.seed:
+        raise RunError(f"{run} was started with seed {config.seed}, not {opts.seed}")
+    if opts.trials is not None:
+        config.trials = opts.trials
+    return config, calibration
+
+
+def _new_config(
+    run: Path, opts: NodeOptions, world, calibration: dict[str, Calibration] | None
+) -> tuple[TrainConfig, dict[str, Calibration]]:
+    """A new run's configuration, its calibration (driven for when not known) and its ``config.json``."""
+    config = TrainConfig(world="ros")
+    if opts.seed is not None:
+        config.seed = opts.seed
+    if opts.trials is not None:
+        config.trials = opts.trials
+    if calibration is None:
+        config.calibration_drives = opts.calibration_drives or SHORT_CALIBRATION_DRIVES
+    config.validate()
+    if calibration is None:
+        calibration = world.calibrate(config.calibration_drives, np.random.default_rng([config.seed, 0xCA1]))
+    write_text_atomic(
+        run / "config.json",
+        json.dumps(
+            {
+                "format": "spikenav-run",
+                "version": 1,
+                "config": asdict(config),
+                "calibration": {k: v.to_dict() for k, v in calibration.items()},
+                "ros": {
+                    "model": str(opts.model),
+                    "topics": opts.topics.to_dict(),
+                    "drive": opts.drive,
+                    "calibration": opts.extra.get("calibration_source"),
+                },
+            },
+            indent=1,
+            sort_keys=True,
+        ),
+    )
+    return config, calibration
+
+
+def _train(run: Path, config: TrainConfig, model: Model, agent_rng, world, calibration, store, on_trial, sink) -> Model:
+    """The trials from the newest checkpoint the store covers on, each stored and checkpointed; the model."""
+    done = 0
+    ck = latest_checkpoint(run, at_most=store.last_trial())
+    if ck is not None:
+        done, path = ck
+        model = load(path)
+        state = model.meta.pop("checkpoint")
+        agent_rng.bit_generator.state = state["agent_rng"]
+    if done > config.trials:
+        raise RunError(f"{run} already holds {done} trials; ask for at least that many (--trials {done})")
+    store.truncate_after(done)
+    store.set_meta("config", asdict(config))
+    world.publish_map(model)
+    if sink is not None:
+        sink.start(model)
+    agent = Agent(world, model, calibration, agent_rng, config, truth=None, sinks=[sink] if sink else None)
+    for trial in range(done + 1, config.trials + 1):
+        world.begin_trial(trial)
+        outcome, record, visits = agent.run_trial(trial)
+        store.add_trial(trial, record, visits)
+        save_checkpoint(run, model, trial, agent_rng, world)
+        world.publish_map(model)
+        if on_trial:
+            on_trial(outcome, count_timeouts(store))
+    return model
