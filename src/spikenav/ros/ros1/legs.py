@@ -25,6 +25,7 @@ import time
 
 import numpy as np
 
+from spikenav.robot.calibration_drives import add_band_readings, calibration_route
 from spikenav.robot.legs import DriveResult
 from spikenav.robot.mounting import check_mounting
 from spikenav.robot.params import RobotConfig
@@ -324,21 +325,13 @@ class RosWorld:
     # ------------------------------------------------------------------ calibration
     def calibrate(self, n_drives: int, rng: np.random.Generator, steps: tuple[int, int] = (3, 5)):
         """Random drives of ``steps`` waypoints from where the robot stands; the calibration bands."""
-        cur, obs, slo = [], [], []
-        g = self.graph
+        cur: list[float] = []
+        obs: list[float] = []
+        slo: list[float] = []
         for k in range(int(n_drives)):
             self.on_event(f"calibration drive {k + 1}/{n_drives}")
-            route = [self.robot_node]
-            for _ in range(int(rng.integers(steps[0], steps[1] + 1))):
-                nb = g.neighbours(route[-1])
-                if len(route) > 1:
-                    nb = nb[nb != route[-2]] if len(nb) > 1 else nb
-                route.append(int(nb[rng.integers(len(nb))]))
-            for v in self.drive(route).visits:
-                if v.ticks:
-                    cur.append(v.current_mean_A)
-                    obs.append(v.obstacle_fraction)
-                    slo.append(v.slope_mean_rad)
+            route = calibration_route(self.graph, self.robot_node, steps, rng)
+            add_band_readings(self.drive(route).visits, cur, obs, slo)
         if len(cur) < 2:
             from spikenav.worlds.park.config import WorldError
 

@@ -27,10 +27,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from spikenav.robot.arrays import HitArray
 from spikenav.robot.controller import control, count_tick, start_leg
 from spikenav.robot.legs import L_REACHED, N_LEG, LegReading
-from spikenav.robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
+from spikenav.robot.obstacles import on_scan_lost
 from spikenav.robot.params import P_REACH, RobotConfig
+from spikenav.robot.scan_input import take_scan
 from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
 from spikenav.robot.state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, WCMD, new_state, set_pose
 from spikenav.robot.status import LegStatus
@@ -110,7 +112,7 @@ class LivePipeline:
         self.L = np.zeros(N_LEG)
         self.scratch = np.zeros(N_LEG)
         self.hc = np.zeros(N_HANDLED, np.int64)
-        self._hit = np.zeros(int(config.n_beams), np.int8)
+        self._hit: HitArray = np.zeros(int(config.n_beams), np.int8)
         self.dt_ns = int(round(config.dt_s * 1e9))
         self.timeout_ns = int(round(config.timeout_s * 1e9))
         self.t_imu = NO_STAMP
@@ -173,15 +175,7 @@ class LivePipeline:
             on_imu(self.R, self.P, Lc, self.hc, dt, pitch, roll, yaw)
         elif kind == K_SCAN:
             self.scan_seen = True
-            r = convert.scan_ranges(msg)
-            if r.shape[0] > self._hit.shape[0]:
-                self._hit = np.zeros(r.shape[0], np.int8)
-            lo, hi, dead = hits_from_ranges(r, self.P, self._hit)
-            if dead:
-                self._hit[:] = 0
-                on_scan_lost(self.hc)
-            else:
-                on_scan(self.R, self.P, self._hit, lo, hi)
+            self._hit = take_scan(self.R, self.P, self.hc, self._hit, convert.scan_ranges(msg))
         elif kind == K_FIX:
             x, y = self.locate(msg)
             if math.isfinite(x) and math.isfinite(y):

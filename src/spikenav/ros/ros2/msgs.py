@@ -52,9 +52,10 @@ def _of(cls: Callable[[], _Msg]) -> _Msg:
     return field(default_factory=cls)
 
 
-# Each ROS 2 message below is its own IDL struct, field by field as in its .msg file: cyclonedds
-# derives the wire format from these declarations, so messages of the same shape (stamped and
-# unstamped twins, poses with and without covariance) repeat their lines rather than share them.
+# Written out, not shared: each ROS 2 message below is its own IDL struct, field by field as in
+# its .msg file. cyclonedds derives the wire format from these declarations, so messages of the
+# same shape (stamped and unstamped twins, poses with and without covariance) repeat their lines
+# rather than share them: each class reads as its .msg file and checks against it line by line.
 
 
 @dataclass
@@ -127,6 +128,7 @@ class PoseStamped(IdlStruct, typename=dds_name("geometry_msgs/msg/PoseStamped"))
     pose: Pose = _of(Pose)
 
 
+# Written out, not shared: its .msg's fields, in its order (see above).
 @dataclass
 class PoseWithCovariance(IdlStruct, typename=dds_name("geometry_msgs/msg/PoseWithCovariance")):
     pose: Pose = _of(Pose)
@@ -151,6 +153,7 @@ class TwistStamped(IdlStruct, typename=dds_name("geometry_msgs/msg/TwistStamped"
     twist: Twist = _of(Twist)
 
 
+# Written out, not shared: its .msg's fields, in its order (see above).
 @dataclass
 class TwistWithCovariance(IdlStruct, typename=dds_name("geometry_msgs/msg/TwistWithCovariance")):
     twist: Twist = _of(Twist)

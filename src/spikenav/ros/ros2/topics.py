@@ -27,8 +27,9 @@ from pathlib import Path
 from spikenav.robot.params import RobotConfig
 from spikenav.ros.ros1.topics import TopicConfigError, parse_topics, read_topic_file, topics_table
 
-#: role -> (default name, ROS 2 type, what for). Shaped like ROS 1's table (ros1/topics.py) on purpose:
-#: the same roles, with a Clearpath ROS 2 Jackal's names and ROS 2's types.
+# Written out, not shared: a data table shaped like ROS 1's (ros1/topics.py) on purpose, the same
+# roles with a Clearpath ROS 2 Jackal's names and ROS 2's types.
+#: role -> (default name, ROS 2 type, what for).
 ROLES: dict[str, tuple[str, str, str]] = {
     "scan": ("sensors/lidar2d_0/scan", "sensor_msgs/msg/LaserScan", "obstacles and blocking"),
     "feedback": ("platform/motors/feedback", "clearpath_platform_msgs/msg/Feedback", "current drawn"),
