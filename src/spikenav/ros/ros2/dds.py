@@ -22,9 +22,8 @@ from typing import TYPE_CHECKING
 
 from spikenav.core.errors import SpikenavError
 
-if TYPE_CHECKING:  # cyclonedds is imported where a participant is made
-    from cyclonedds.builtin import BuiltinDataReader
-    from cyclonedds.topic import Topic
+if TYPE_CHECKING:  # cyclonedds (through ros2.cyclone) is imported where a participant is made
+    from spikenav.ros.ros2.cyclone import BuiltinDataReader, Topic
 
 SENSOR, DEFAULT, LATCHED = "sensor", "default", "latched"
 #: ROS 2's largest usable domain id on Linux (the RTPS port formula runs out above it).
@@ -131,7 +130,7 @@ def typestore():
 
 def qos(profile: str, ros_type: str):
     """The cyclonedds ``Qos`` of a ROS 2 profile, plain CDR, with the type hash in USER_DATA."""
-    from cyclonedds.core import Policy, Qos
+    from spikenav.ros.ros2.cyclone import Policy, Qos
 
     reliability = Policy.Reliability.BestEffort if profile == SENSOR else Policy.Reliability.Reliable(1_000_000_000)
     durability = Policy.Durability.TransientLocal if profile == LATCHED else Policy.Durability.Volatile
@@ -153,8 +152,7 @@ def participant():
     DdsError
         Cyclone DDS could not start: no usable network interface, or a broken ``CYCLONEDDS_URI``.
     """
-    from cyclonedds.core import DDSException
-    from cyclonedds.domain import DomainParticipant
+    from spikenav.ros.ros2.cyclone import DDSException, DomainParticipant
 
     dom = domain_id()
     try:
@@ -196,8 +194,7 @@ class Bus:
         self._pubs: BuiltinDataReader | None = None
 
     def _topic(self, name: str, cls, q):
-        from cyclonedds.topic import Topic
-
+        from spikenav.ros.ros2.cyclone import Topic
         from spikenav.ros.ros2.msgs import ros_type
 
         dds = dds_topic(name, self.namespace)
@@ -209,16 +206,14 @@ class Bus:
         return have[0]
 
     def writer(self, name: str, cls, profile: str | None = None):
-        from cyclonedds.pub import DataWriter
-
+        from spikenav.ros.ros2.cyclone import DataWriter
         from spikenav.ros.ros2.msgs import ros_type
 
         q = qos(profile or profile_of(resolve(name, self.namespace)), ros_type(cls))
         return DataWriter(self.dp, self._topic(name, cls, q), qos=q)
 
     def reader(self, name: str, cls, profile: str | None = None):
-        from cyclonedds.sub import DataReader
-
+        from spikenav.ros.ros2.cyclone import DataReader
         from spikenav.ros.ros2.msgs import ros_type
 
         q = qos(profile or profile_of(resolve(name, self.namespace)), ros_type(cls))
@@ -226,7 +221,7 @@ class Bus:
 
     def published_types(self) -> dict[str, set[str]]:
         """DDS topic -> the type names other participants publish it with (discovery data)."""
-        from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsPublication
+        from spikenav.ros.ros2.cyclone import BuiltinDataReader, BuiltinTopicDcpsPublication
 
         if self._pubs is None:
             self._pubs = BuiltinDataReader(self.dp, BuiltinTopicDcpsPublication)
@@ -238,7 +233,7 @@ class Bus:
 
     def peers(self) -> int:
         """Other participants discovered on the domain."""
-        from cyclonedds.builtin import BuiltinDataReader, BuiltinTopicDcpsParticipant
+        from spikenav.ros.ros2.cyclone import BuiltinDataReader, BuiltinTopicDcpsParticipant
 
         if not hasattr(self, "_parts"):
             self._parts = BuiltinDataReader(self.dp, BuiltinTopicDcpsParticipant)

@@ -33,6 +33,6 @@ def require_ros2() -> None:
         if importlib.util.find_spec(name) is None:
             raise Ros2UnavailableError(f"{INSTALL_HINT}; `import {name}` failed")
     try:
-        import cyclonedds.core  # noqa: F401  (loads the bundled C library)
+        import spikenav.ros.ros2.cyclone  # noqa: F401  (loads the binding and its bundled C library)
     except Exception as exc:  # a wheel without its C library raises here
         raise Ros2UnavailableError(f"{INSTALL_HINT}; the cyclonedds C library does not load ({exc})") from None

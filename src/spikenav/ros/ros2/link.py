@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 from spikenav.ros.ros1.convert import fix_xy
 from spikenav.ros.ros1.link import RosLink, TopicError
-from spikenav.ros.ros2 import dds, msgs
+from spikenav.ros.ros2 import cyclone, dds, msgs
 from spikenav.ros.ros2.tf import MissingTransformError, TfBuffer
 from spikenav.ros.ros2.topics import PUBLISHED, Ros2Topics
 
@@ -134,14 +134,12 @@ class Ros2Link(RosLink):
 
     # ------------------------------------------------------------------ reading
     def _read_loop(self) -> None:
-        from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState, WaitSet
-        from cyclonedds.util import duration
-
-        ws = WaitSet(self._started_bus().dp)
+        ws = cyclone.WaitSet(self._started_bus().dp)
+        unread = cyclone.SampleState.NotRead | cyclone.ViewState.Any | cyclone.InstanceState.Any
         for reader in self.readers.values():
-            ws.attach(ReadCondition(reader, SampleState.NotRead | ViewState.Any | InstanceState.Any))
+            ws.attach(cyclone.ReadCondition(reader, unread))
         while not self._stop.is_set():
-            ws.wait(duration(milliseconds=100))
+            ws.wait(cyclone.duration(milliseconds=100))
             for role, reader in self.readers.items():
                 for msg in reader.take(N=256):
                     if isinstance(msg, self._classes[role]):  # not a writer's dispose/unregister notice

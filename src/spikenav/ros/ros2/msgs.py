@@ -16,8 +16,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Annotated, Any, TypeVar
 
-from cyclonedds.idl import IdlStruct
-from cyclonedds.idl import types as t
+from spikenav.ros.ros2.cyclone import IdlStruct
+from spikenav.ros.ros2.cyclone import idl_types as t
 
 _Msg = TypeVar("_Msg")
 
