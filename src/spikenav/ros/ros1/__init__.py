@@ -4,6 +4,8 @@ Modules
 -------
 env
     Is ROS 1 importable here (and how to install it when not).
+rospy_lib
+    The one module that imports rospy, genpy, rosbag and the message packages (on first use).
 master
     The ROS master: reachability with a timeout, starting one, watching it restart.
 topics
@@ -15,8 +17,9 @@ sim
 node
     ``spikenav ros run``: Levy goal, SWP plan, drive, measure, E-prop, over real topics.
 
-Nothing here imports rospy at import time: :func:`spikenav.ros.ros1.env.require_ros` does, and
-fails with one line saying how to install ROS 1 when it is missing.
+Nothing here imports rospy at import time: the modules reach it through :mod:`.rospy_lib` when
+they talk to ROS, after :func:`spikenav.ros.ros1.env.require_ros` has checked it is there (one
+line saying how to install ROS 1 when it is missing).
 """
 
 from spikenav.ros.ros1.env import require_ros

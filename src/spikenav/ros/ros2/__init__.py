@@ -6,6 +6,8 @@ env
     Is the DDS binding importable here (and how to install it when not).
 topics
     The ROS 2 topic map (names, types, the pose source and frames) from a TOML file.
+cyclone
+    The one module that imports the Cyclone DDS binding (``cyclonedds``).
 msgs, dds, tf
     The ROS 2 messages as IDL structs, the DDS participant, a TF buffer.
 link, node
@@ -14,7 +16,7 @@ sim
     ``spikenav ros2 sim``: the park publishing a Jackal's topics on DDS.
 
 The package exports only what needs no DDS binding; :mod:`.node` and :mod:`.sim` import
-Cyclone DDS, so a machine without it still gets :func:`require_ros2`'s one-line message.
+Cyclone DDS (through :mod:`.cyclone`), so a machine without it still gets :func:`require_ros2`'s one-line message.
 """
 
 from spikenav.ros.ros2.env import require_ros2
