@@ -134,7 +134,6 @@ KNOWN_LONG_MODULES = {
     "paper/evaluation.py",
     "paper/exhaustive.py",
     "report/figures.py",
-    "ros/ros1/link.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
@@ -143,16 +142,12 @@ KNOWN_LONG_FUNCTIONS = {
     "cli/evaluate.py:register",
     "cli/reproduce.py:register",
     "cli/reproduce.py:run_adaptation",
-    "cli/ros.py:register",
-    "cli/ros2.py:register",
     "cli/train.py:run",
     "cli/twin.py:run",
     "paper/adaptation_authors.py:adaptation",
     "paper/evaluation.py:evaluate_pairs",
     "paper/table1_authors.py:reproduce_table1",
     "paper/training_replay.py:cross_validated_replay",
-    "ros/ros1/node.py:run_ros_node",
-    "ros/ros1/node.py:_run_locked",
     "sweep/runner.py:run_sweep",
 }
 
