@@ -42,7 +42,6 @@ The agent, its settings and the run folder's helpers are importable from here as
 
 from __future__ import annotations
 
-import json
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -51,7 +50,6 @@ from typing import Any
 
 import numpy as np
 
-from spikenav._util.atomic import write_text_atomic
 from spikenav.core.layers import STANDARD_LAYERS, Calibration, CostLayers
 from spikenav.learning.trainconfig import EPROP_LEGS, TRACE_RULES, TrainConfig, settle_config
 from spikenav.learning.trial import Agent, TrainingWorld, TrialOutcome, Truth, mse_against_truth
@@ -66,6 +64,7 @@ from spikenav.runs.folder import (
     restore_checkpoint,
     run_lock,
     save_truth,
+    write_run_config,
 )
 from spikenav.runs.recording import Recording
 from spikenav.runs.trialstore import TrialStore
@@ -248,19 +247,7 @@ def _begin_run(
         created.append(run / "truth.npz")
     save_truth(run / "truth.npz", truth)
     # config.json last: until it exists the directory holds no run and a relaunch starts afresh.
-    write_text_atomic(
-        run / "config.json",
-        json.dumps(
-            {
-                "format": "spikenav-run",
-                "version": 1,
-                "config": asdict(config),
-                "calibration": {k: v.to_dict() for k, v in calibration.items()},
-            },
-            indent=1,
-            sort_keys=True,
-        ),
-    )
+    write_run_config(run, config, calibration)
     return calibration, truth
 
 

@@ -101,7 +101,15 @@ def yaw_of(q: Sequence[float] | FloatArray) -> float:
     return float(rpy_from_quat(float(q[0]), float(q[1]), float(q[2]), float(q[3]))[2])
 
 
-def _qmul(a: Quat, b: Quat) -> Quat:
+def quat_mul(a: Quat, b: Quat) -> Quat:
+    """Hamilton product ``a * b`` of two quaternions (x, y, z, w): ``b``'s rotation, then ``a``'s.
+
+    Examples
+    --------
+    >>> from spikenav.robot.units import quat_mul
+    >>> quat_mul((0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 1.0, 0.0))
+    (0.0, 0.0, 1.0, 0.0)
+    """
     ax, ay, az, aw = a
     bx, by, bz, bw = b
     return (
@@ -116,7 +124,7 @@ def body_rates(q0: Quat, q1: Quat, dt: float) -> tuple[float, float, float]:
     """Angular velocity (rad/s, body frame x forward, y left, z up) turning orientation ``q0``
     into ``q1`` (x, y, z, w; body to world) at a constant rate over ``dt`` seconds: a gyro's reading.
     """
-    dx, dy, dz, dw = _qmul((-q0[0], -q0[1], -q0[2], q0[3]), q1)
+    dx, dy, dz, dw = quat_mul((-q0[0], -q0[1], -q0[2], q0[3]), q1)
     if dw < 0.0:  # the short way round
         dx, dy, dz, dw = -dx, -dy, -dz, -dw
     s = math.sqrt(dx * dx + dy * dy + dz * dz)

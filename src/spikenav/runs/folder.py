@@ -26,13 +26,13 @@ import stat
 import threading
 import zipfile
 from contextlib import contextmanager
-from dataclasses import fields
+from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from spikenav._util.atomic import atomic_write, remove_stale_temps
+from spikenav._util.atomic import atomic_write, remove_stale_temps, write_text_atomic
 from spikenav._util.jsonio import loads_bounded
 from spikenav._util.outpath import check_output, make_dirs, remove_created
 from spikenav.core.errors import SpikenavError
@@ -217,8 +217,11 @@ def read_run_config(run: Path, config_cls, calibration_cls) -> tuple[dict, objec
         if path.stat().st_size > MAX_JSON_BYTES:
             raise ValueError(f"over {MAX_JSON_BYTES} bytes")
         saved = loads_bounded(path.read_bytes())
-        if not isinstance(saved, dict) or not isinstance(saved.get("config"), dict) \
-                or not isinstance(saved.get("calibration"), dict):
+        if (
+            not isinstance(saved, dict)
+            or not isinstance(saved.get("config"), dict)
+            or not isinstance(saved.get("calibration"), dict)
+        ):
             raise ValueError("expected an object with 'config' and 'calibration' objects")
         known = {f.name: f for f in fields(config_cls)}
         cfg = saved["config"]
@@ -241,6 +244,35 @@ def read_run_config(run: Path, config_cls, calibration_cls) -> tuple[dict, objec
     except (ValueError, KeyError, TypeError, OSError, RecursionError) as exc:
         raise RunError(f"{path} is not a readable run configuration ({exc})") from None
     return saved, config, calibration
+
+
+def write_run_config(run: Path, config: Any, calibration: dict[str, Any], **extra: Any) -> None:
+    """Write ``run/config.json`` (atomically): the run's settings, its calibration and ``extra`` sections.
+
+    Written last when a run folder is made: until it exists the folder holds no run, and a
+    relaunch starts afresh (:func:`open_run_folder`). :func:`read_run_config` reads it back.
+
+    Examples
+    --------
+    >>> import json, tempfile, pathlib
+    >>> from dataclasses import dataclass
+    >>> from spikenav.runs.folder import write_run_config
+    >>> @dataclass
+    ... class Settings:
+    ...     seed: int = 3
+    >>> run = pathlib.Path(tempfile.mkdtemp())
+    >>> write_run_config(run, Settings(), {}, ros={"drive": "sim"})
+    >>> json.loads((run / "config.json").read_text())["config"], json.loads((run / "config.json").read_text())["ros"]
+    ({'seed': 3}, {'drive': 'sim'})
+    """
+    doc = {
+        "format": "spikenav-run",
+        "version": 1,
+        "config": asdict(config),
+        "calibration": {k: v.to_dict() for k, v in calibration.items()},
+        **extra,
+    }
+    write_text_atomic(run / "config.json", json.dumps(doc, indent=1, sort_keys=True))
 
 
 def _check_type(key: str, value, default) -> None:
@@ -316,7 +348,10 @@ def restore_checkpoint(path: Path, agent_rng: np.random.Generator, world):
         if not isinstance(state, dict) or not {"agent_rng", "world"} <= set(state):
             raise ValueError("no checkpoint state (agent_rng, world) in its metadata")
         rng_state = state["agent_rng"]
-        if not isinstance(rng_state, dict) or rng_state.get("bit_generator") != agent_rng.bit_generator.state["bit_generator"]:
+        if (
+            not isinstance(rng_state, dict)
+            or rng_state.get("bit_generator") != agent_rng.bit_generator.state["bit_generator"]
+        ):
             raise ValueError("the agent RNG state is not of this run's generator")
         agent_rng.bit_generator.state = rng_state
         world.load_state_dict(state["world"])

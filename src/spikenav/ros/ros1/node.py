@@ -36,13 +36,13 @@ from pathlib import Path
 
 import numpy as np
 
-from spikenav._util.atomic import remove_stale_temps, write_text_atomic
+from spikenav._util.atomic import remove_stale_temps
 from spikenav.core.layers import Calibration
 from spikenav.learning.agent import Agent, TrainConfig, TrainSummary, count_timeouts, save_checkpoint
 from spikenav.model import Model, load
 from spikenav.robot.params import RobotConfig
 from spikenav.ros.ros1.topics import RobotTopics, load_topics
-from spikenav.runs.folder import RunError, latest_checkpoint, run_lock
+from spikenav.runs.folder import RunError, latest_checkpoint, run_lock, write_run_config
 from spikenav.runs.trialstore import TrialStore
 from spikenav.worlds.park.calibration import release_calibration
 
@@ -337,24 +337,16 @@ def _new_config(
     config.validate()
     if calibration is None:
         calibration = world.calibrate(config.calibration_drives, np.random.default_rng([config.seed, 0xCA1]))
-    write_text_atomic(
-        run / "config.json",
-        json.dumps(
-            {
-                "format": "spikenav-run",
-                "version": 1,
-                "config": asdict(config),
-                "calibration": {k: v.to_dict() for k, v in calibration.items()},
-                "ros": {
-                    "model": str(opts.model),
-                    "topics": opts.topics.to_dict(),
-                    "drive": opts.drive,
-                    "calibration": opts.extra.get("calibration_source"),
-                },
-            },
-            indent=1,
-            sort_keys=True,
-        ),
+    write_run_config(
+        run,
+        config,
+        calibration,
+        ros={
+            "model": str(opts.model),
+            "topics": opts.topics.to_dict(),
+            "drive": opts.drive,
+            "calibration": opts.extra.get("calibration_source"),
+        },
     )
     return config, calibration
 

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 
 from spikenav.core.errors import SpikenavError
+from spikenav.robot.units import quat_mul
 from spikenav.ros.ros1.convert import stamp_ns
 
 
@@ -30,19 +31,8 @@ class _Edge:
     static: bool
 
 
-def _qmul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    )
-
-
 def _rotate(q, v):
-    x, y, z, _w = _qmul(_qmul(q, (v[0], v[1], v[2], 0.0)), (-q[0], -q[1], -q[2], q[3]))
+    x, y, z, _w = quat_mul(quat_mul(q, (v[0], v[1], v[2], 0.0)), (-q[0], -q[1], -q[2], q[3]))
     return x, y, z
 
 
@@ -111,7 +101,7 @@ class TfBuffer:
             e = self.edges[child]
             r = _rotate(e.q, t)
             t = (r[0] + e.t[0], r[1] + e.t[1], r[2] + e.t[2])
-            q = _qmul(e.q, q)
+            q = quat_mul(e.q, q)
             if not e.static:
                 stamps.append(e.stamp_ns)
         x, y, z, w = q
