@@ -129,7 +129,6 @@ def test_the_checker_sees_an_upward_import():
 #: only shrinks), by path below src/spikenav.
 MAX_MODULE_LINES = 400
 KNOWN_LONG_MODULES = {
-    "bench/cases_maps.py",
     "cli/reproduce.py",
     "core/graph.py",
     "formats/authors/plainpickle.py",

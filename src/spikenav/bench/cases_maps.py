@@ -15,8 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from spikenav.bench import peers as peer_mod
-from spikenav.bench.cases import _result, skipped
-from spikenav.bench.context import child_json
+from spikenav.bench.cases import _result
 from spikenav.bench.timing import measure, timed
 
 
@@ -28,7 +27,7 @@ def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | Non
     ``time.thread_time_ns`` the CPU time of the calling thread, which leaves out the time the
     shared machine gives other processes (for single-threaded calls).
     """
-    from spikenav.bench.timing import Stats, balanced_orders
+    from spikenav.bench.timing import balanced_orders, stats_of
 
     clock = clock or time.perf_counter_ns
     setups = setups or {}
@@ -48,21 +47,11 @@ def interleaved(fns: dict, repeats: int = 9, warmup: int = 1, setups: dict | Non
             t0 = clock()
             fn()
             samples[k].append((clock() - t0) / 1e9)
-    out = {}
-    for k, v in samples.items():
-        a = np.asarray(v)
-        out[k] = Stats(
-            float(np.median(a)),
-            float(np.percentile(a, 25)),
-            float(np.percentile(a, 75)),
-            float(a.min()),
-            float(a.max()),
-            len(a),
-        )
-    return out
+    return {k: stats_of(v) for k, v in samples.items()}
 
 
-def _side(ctx) -> int:
+def big_side(ctx) -> int:
+    """Side of the large-map cases' square grid: 1000, or 60 with ``--quick``."""
     return 60 if ctx.quick else 1000
 
 
@@ -88,9 +77,29 @@ def _astar_cost(cost, path) -> int:
     return int(cost[p[1:, 0], p[1:, 1]].sum())
 
 
+def _plan_vs_pyastar2d(name: str, st, kern, peers: dict, ok: bool, notes: list, build_s: float) -> dict:
+    """The result of a ``Model.plan`` case timed against pyastar2d (when installed): target 0.35x."""
+    ratio = st.median / peers["pyastar2d"] if peers else None
+    extra = {"kernel_s": kern.median}
+    if peers:
+        extra.update(ratio_pyastar2d=ratio, ratio_kernel=kern.median / peers["pyastar2d"])
+    return _result(
+        name,
+        st,
+        peers,
+        "pyastar2d" if peers else None,
+        "Model.plan <= 0.35x pyastar2d",
+        bool(ok and (ratio is None or ratio <= 0.35)),
+        notes,
+        build_s=build_s,
+        verified=bool(ok),
+        **extra,
+    )
+
+
 # ============================================================================ grid query
 def case_grid_query(ctx) -> dict:
-    side = _side(ctx)
+    side = big_side(ctx)
     cost = cell_cost(side, ctx.seed)
     model, build_s = timed(lambda: grid_model(cost))
     s, t = 0, side * side - 1
@@ -124,22 +133,7 @@ def case_grid_query(ctx) -> dict:
         c = _astar_cost(cost, peer_mod.astar_path(astar, w, (0, 0), (side - 1, side - 1)))
         ok &= c == res.delay_cost
         notes.append(f"pyastar2d: path only, cost {c} (ours {res.delay_cost})")
-    ratio = st.median / peers["pyastar2d"] if peers else None
-    extra = {"kernel_s": kern.median}
-    if peers:
-        extra.update(ratio_pyastar2d=ratio, ratio_kernel=kern.median / peers["pyastar2d"])
-    return _result(
-        "grid query",
-        st,
-        peers,
-        "pyastar2d" if peers else None,
-        "Model.plan <= 0.35x pyastar2d",
-        bool(ok and (ratio is None or ratio <= 0.35)),
-        notes,
-        build_s=build_s,
-        verified=bool(ok),
-        **extra,
-    )
+    return _plan_vs_pyastar2d("grid query", st, kern, peers, bool(ok), notes, build_s)
 
 
 # ============================================================================ full wave
@@ -148,7 +142,7 @@ def case_grid_wave(ctx) -> dict:
 
     from spikenav.swp.grid import GridLayout, GridQuery
 
-    side = _side(ctx)
+    side = big_side(ctx)
     cost = cell_cost(side, ctx.seed)
     gq, build_s = timed(lambda: GridQuery(GridLayout.from_cell_costs(cost)))
     model = grid_model(cost)
@@ -184,110 +178,6 @@ def case_grid_wave(ctx) -> dict:
         verified=ok,
         wave_with_causes_s=wv.median,
     )
-
-
-# ============================================================================ memory
-_MEM_CHILD = r"""
-import json, sys
-side, seed, who = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3]
-
-
-def peak_kb():
-    with open("/proc/self/status") as fh:
-        for line in fh:
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1])
-
-
-import numpy as np
-numpy_kb = peak_kb()
-if who == "goal":
-    import numba  # noqa: F401
-    numba_kb = peak_kb()
-    from spikenav.swp.grid import GoalLayout, GoalQuery
-    GoalQuery(GoalLayout.from_cell_costs(np.ones((4, 4)), 100))(0, 15)  # runtime loaded, kernels compiled
-    base = peak_kb()
-    cost = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64)
-    gq = GoalQuery(GoalLayout.from_cell_costs(cost, 100))  # metric delays, as Model.plan's on a metric map
-    del cost
-    gq(0, side * side - 1)
-elif who == "ours":
-    import numba  # noqa: F401  (llvmlite's LLVM library is mapped here)
-    numba_kb = peak_kb()
-    from spikenav.swp.grid import GridLayout, GridQuery
-    GridQuery(GridLayout.from_cell_costs(np.ones((4, 4), np.int64)))(0, 15)  # runtime loaded, kernels compiled
-    base = peak_kb()
-    cost = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64)
-    gq = GridQuery(GridLayout.from_cell_costs(cost, 1.0))
-    del cost
-    gq(0, side * side - 1)
-else:
-    import pyastar2d
-    pyastar2d.astar_path(np.ones((4, 4), np.float32), (0, 0), (3, 3), allow_diagonal=True)
-    base = peak_kb()
-    w = np.random.default_rng(seed).integers(1, 11, size=(side, side), dtype=np.int64).astype(np.float32)
-    pyastar2d.astar_path(w, (0, 0), (side - 1, side - 1), allow_diagonal=True)
-    numba_kb = numpy_kb
-print(json.dumps({"peak_kb": peak_kb(), "base_kb": base, "numpy_kb": numpy_kb, "numba_kb": numba_kb}))
-"""
-
-
-def _child(side: int, seed: int, who: str) -> dict:
-    return child_json(_MEM_CHILD, side, seed, who)
-
-
-def case_grid_memory(ctx, who: str = "ours", name: str = "grid memory") -> dict:
-    side = _side(ctx)
-    target = "map memory (peak RSS above the loaded runtime) <= 2x pyastar2d's"
-    ours = _child(side, ctx.seed, who)
-    gb = lambda kb: kb / 1024**2  # noqa: E731
-    notes = [
-        f"{side}x{side} cell costs, corner-to-corner query with path, each side in a fresh subprocess (VmHWM)",
-        "ours: GridQuery built from the cell costs (GridLayout.from_cell_costs), no CSR; "
-        f"total peak {gb(ours['peak_kb']):.3f} GB, of which {gb(ours['base_kb']):.3f} GB is Python + numpy + "
-        "numba/LLVM with the kernels loaded (before the map exists): Python + numpy "
-        f"{gb(ours['numpy_kb']):.3f} GB, + import numba {gb(ours['numba_kb'] - ours['numpy_kb']):.3f} GB, + "
-        f"LLVM initialised and our kernels loaded {gb(ours['base_kb'] - ours['numba_kb']):.3f} GB",
-    ]
-    if peer_mod.load("pyastar2d") is None:
-        return {**skipped(name, target, "pyastar2d not installed"), "ours_gb": gb(ours["peak_kb"])}
-    peer = _child(side, ctx.seed, "astar")
-    mine, theirs = ours["peak_kb"] - ours["base_kb"], peer["peak_kb"] - peer["base_kb"]
-    notes.append(f"pyastar2d: total peak {gb(peer['peak_kb']):.3f} GB, {gb(peer['base_kb']):.3f} GB before the map")
-    numba_kb = ours["numba_kb"] - ours["numpy_kb"]
-    notes.append(
-        f"total peaks: ours {gb(ours['peak_kb']) / gb(peer['peak_kb']):.2f}x pyastar2d's; numba's runtime is "
-        f"a fixed cost independent of the map (import numba alone: {gb(numba_kb):.3f} GB = "
-        f"{numba_kb / peer['peak_kb']:.2f}x pyastar2d's whole peak)"
-    )
-    ratio = mine / max(theirs, 1)
-    if who == "goal":
-        notes[0] = (
-            f"{side}x{side} cell costs 1..10, metric delays, corner-to-corner query with path, each side in "
-            "a fresh subprocess (VmHWM)"
-        )
-        notes[1] = notes[1].replace(
-            "GridQuery built from the cell costs (GridLayout.from_cell_costs)",
-            "GoalQuery (goal-directed wave) built from the cell costs (GoalLayout.from_cell_costs)",
-        )
-    return {
-        "name": name,
-        "ours_s": None,
-        "ours_gb": gb(mine),
-        "peers": {"pyastar2d": gb(theirs)},
-        "ratio": ratio,
-        "target": target,
-        "met": bool(ratio <= 2.0),
-        "repeats": 1,
-        "spread": 0.0,
-        "notes": notes,
-        "unit": "GB",
-        "total_peak_gb": gb(ours["peak_kb"]),
-        "peer_total_peak_gb": gb(peer["peak_kb"]),
-        "ratio_total": ours["peak_kb"] / peer["peak_kb"],
-        "numba_import_gb": gb(ours["numba_kb"] - ours["numpy_kb"]),
-        "runtime_gb": gb(ours["base_kb"]),
-    }
 
 
 # ============================================================================ scaling
@@ -377,7 +267,7 @@ def nav2_test_map(directory: Path, side: int, seed: int) -> Path:
 def case_map_query(ctx) -> dict:
     from spikenav.model import model_from_map
 
-    side = _side(ctx)
+    side = big_side(ctx)
     with tempfile.TemporaryDirectory(prefix="spikenav-map-") as tmp:
         y = nav2_test_map(Path(tmp), side, ctx.seed)
         # one delay per cell (the cost of the cell entered), as pyastar2d's weights: the metric default
@@ -416,17 +306,4 @@ def case_map_query(ctx) -> dict:
         notes.append(f"pyastar2d on the same per-cell delays (inf = no node): path cost {c} (ours {res.delay_cost})")
     else:
         notes.append("pyastar2d not installed: skipped")
-    ratio = st.median / peers["pyastar2d"] if peers else None
-    return _result(
-        "map query",
-        st,
-        peers,
-        "pyastar2d" if peers else None,
-        "Model.plan <= 0.35x pyastar2d",
-        bool(ok and (ratio is None or ratio <= 0.35)),
-        notes,
-        build_s=build_s,
-        verified=bool(ok),
-        kernel_s=kern.median,
-        **({"ratio_pyastar2d": ratio, "ratio_kernel": kern.median / peers["pyastar2d"]} if peers else {}),
-    )
+    return _plan_vs_pyastar2d("map query", st, kern, peers, bool(ok), notes, build_s)

@@ -226,11 +226,11 @@ def case_replan(ctx: Context) -> dict[str, Any]:
     """A patch on the path and a cost drop beside it, repaired by the Replanner, against a fresh wave
     and D* Lite's replan (see the module docstring).
     """
-    from spikenav.bench.cases_maps import _side, cell_cost
+    from spikenav.bench.cases_maps import big_side, cell_cost
     from spikenav.swp.grid import GridLayout, GridQuery
     from spikenav.swp.replan import Replanner
 
-    side = _side(ctx)
+    side = big_side(ctx)
     cost = cell_cost(side, ctx.seed)
     flat = cost.reshape(-1)
     gq = GridQuery(GridLayout.from_cell_costs(cost, 1.0))

@@ -14,6 +14,7 @@ from spikenav.bench import cases_park as CP
 from spikenav.bench import cases_robot as CR
 from spikenav.bench.cases_goal import GOAL_CASES
 from spikenav.bench.cases_import import IMPORT_CASES
+from spikenav.bench.cases_memory import case_grid_memory
 from spikenav.bench.cases_mujoco import case_mujoco
 from spikenav.bench.cases_replan import case_replan
 from spikenav.bench.cases_user import NAME as USER_CASE
@@ -34,17 +35,17 @@ CASES: dict[str, Callable] = {
     "learn-bag": CR.case_learn_bag,
     "mujoco": case_mujoco,
 }
-# large maps: grid engine, imported Nav2 map, replanning, the goal-directed wave (bench/cases_maps.py, ...)
+# large maps: grid engine, imported Nav2 map, replanning, the goal-directed wave (bench/cases_maps.py, cases_memory.py, ...)
 CASES.update(
     {
         "grid query": CM.case_grid_query,
         "grid wave": CM.case_grid_wave,
-        "grid memory": CM.case_grid_memory,
+        "grid memory": case_grid_memory,
         "grid scaling": CM.case_grid_scaling,
         "map query": CM.case_map_query,
         "replan": case_replan,
         **GOAL_CASES,
-        "goal memory": lambda ctx: CM.case_grid_memory(ctx, "goal", "goal memory"),
+        "goal memory": lambda ctx: case_grid_memory(ctx, "goal", "goal memory"),
     }
 )
 CASES.update(IMPORT_CASES)  # import-map on a 4000 x 4000 map vs Pillow + numpy (bench/cases_import.py)
