@@ -129,7 +129,6 @@ def test_the_checker_sees_an_upward_import():
 #: only shrinks), by path below src/spikenav.
 MAX_MODULE_LINES = 400
 KNOWN_LONG_MODULES = {
-    "cli/reproduce.py",
     "core/graph.py",
     "formats/authors/plainpickle.py",
     "formats/foxglove/log.py",
@@ -149,8 +148,6 @@ KNOWN_LONG_MODULES = {
 MAX_FUNCTION_LINES = 80
 KNOWN_LONG_FUNCTIONS = {
     "cli/evaluate.py:register",
-    "cli/reproduce.py:register",
-    "cli/reproduce.py:run_adaptation",
     "cli/ros.py:register",
     "cli/ros2.py:register",
     "cli/train.py:run",

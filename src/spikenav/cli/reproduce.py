@@ -14,7 +14,8 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from spikenav.cli.main import int_in_range, parse_cell, print_json, sub_commands
+from spikenav.cli.main import print_json, sub_commands
+from spikenav.cli.reproduce_adaptation import add_parser as add_adaptation
 from spikenav.cli.reproduce_common import (
     DEFAULT_NOTE,
     Outputs,
@@ -25,7 +26,8 @@ from spikenav.cli.reproduce_common import (
     print_rows,
     warnings_to_stderr,
 )
-from spikenav.core.limits import MAX_DELAY_RESOLUTION
+from spikenav.cli.reproduce_table2 import add_parser as add_table2
+from spikenav.cli.reproduce_training import add_parser as add_training
 from spikenav.paper.table1_authors import T1_COLUMNS, T1_LABELS
 
 
@@ -37,7 +39,14 @@ def register(sub) -> None:
         "from the authors' released robot data.",
     )
     rs = sub_commands(p)
+    _add_table1(rs)
+    add_table2(rs)
+    _add_learning(rs)
+    add_training(rs, DEFAULT_NOTE, located)
+    add_adaptation(rs)
 
+
+def _add_table1(rs) -> None:
     t1 = rs.add_parser(
         "table1",
         help="Table I from real route logs (RRT* / A* / SWP)",
@@ -73,30 +82,8 @@ def register(sub) -> None:
     add_outputs(t1)
     t1.set_defaults(func=run_table1)
 
-    t2 = rs.add_parser(
-        "table2",
-        help="Table II: all pairs at grid distance >= 2 on a network",
-        description="Table II and Fig. 6: every ordered pair at grid distance >= 2 planned by each planner.",
-    )
-    t2.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({DEFAULT_NOTE})")
-    t2.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
-    t2.add_argument(
-        "--delay-resolution",
-        type=int_in_range(1, MAX_DELAY_RESOLUTION),
-        default=1,
-        metavar="K",
-        help="SWP delays are round(K * cost)",
-    )
-    t2.add_argument(
-        "--rrt-seeds",
-        type=int_in_range(1, 1000),
-        default=3,
-        metavar="N",
-        help="seeds of the released RRT* (the paper's RRT* row: mean over seeds; default 3)",
-    )
-    add_outputs(t2)
-    t2.set_defaults(func=run_table2)
 
+def _add_learning(rs) -> None:
     le = rs.add_parser(
         "learning",
         help="Fig. 4: learning curve from per-trial pickles wp_N.pkl",
@@ -106,32 +93,6 @@ def register(sub) -> None:
     le.add_argument("--rounded", action="store_true", help="compare the integer delays round(w), not the float map")
     add_outputs(le)
     le.set_defaults(func=run_learning)
-
-    from spikenav.cli.reproduce_training import add_parser as add_training
-
-    add_training(rs, DEFAULT_NOTE, located)
-
-    ad = rs.add_parser(
-        "adaptation",
-        help="Fig. 5: re-planning after updates with an obstacle",
-        description="Fig. 5: the SWP route on the network before and after each update, and the "
-        "per-edge changes of the combined map between consecutive networks.",
-    )
-    ad.add_argument("--before", metavar="PKL", help=f"network before the obstacle (chkpt.pkl; {DEFAULT_NOTE})")
-    ad.add_argument(
-        "--after",
-        nargs="+",
-        metavar="PKL",
-        help=f"networks after each update, in order (adaptive/trial1.pkl trial2.pkl; {DEFAULT_NOTE})",
-    )
-    ad.add_argument("--start", type=parse_cell, default=(12, 11), help="start ROW,COL (default 12,11)")
-    ad.add_argument("--goal", type=parse_cell, default=(5, 11), help="goal ROW,COL (default 5,11)")
-    ad.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
-    ad.add_argument(
-        "--top", type=int_in_range(1, 10**6), default=10, metavar="N", help="largest edge changes to list (default 10)"
-    )
-    add_outputs(ad)
-    ad.set_defaults(func=run_adaptation)
 
 
 # ---------------------------------------------------------------------- table1
@@ -286,79 +247,6 @@ def _table1_figures(model, t, out, fig3, fig3_paths, wave_gif) -> None:
     out.gif("swp_wave.gif", lambda p: wave_gif(model, info["start"], info["goal"], p))
 
 
-# ---------------------------------------------------------------------- table2
-def run_table2(args) -> int:
-    check_outputs(args)
-    from spikenav.paper import table2_authors as t2
-
-    args.network = located(args.network, "network", "--network")
-
-    model = load_network(args.network)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        res = t2.run_table2(
-            model, readout=args.readout, delay_resolution=args.delay_resolution, rrt_seeds=args.rrt_seeds
-        )
-    warnings_to_stderr(caught, "table2")
-    rows = t2.rows_beside_paper(res)
-    out = Outputs(
-        args,
-        "table2",
-        "Table II: planners on every pair of the learned map",
-        {
-            "network": args.network,
-            "readout": args.readout,
-            "delay resolution": args.delay_resolution,
-            "RRT* seeds": args.rrt_seeds,
-        },
-    )
-    curves = None
-    if out.wanted:
-        from spikenav.paper.figures import fig3, fig3_paths, wave_gif
-        from spikenav.report.figures import plot_cost_vs_distance
-
-        if out.report is not None:
-            out.report.add_table("Table II (ours beside the paper's)", rows)
-        curves = t2.fig6_curves(res)
-        if curves:
-            from spikenav.paper.published import LABELS
-
-            out.figure(
-                "fig6_cost_vs_distance.png",
-                plot_cost_vs_distance(curves, "Fig. 6", labels=LABELS),
-                "Fig. 6: mean normalized cost of the pairs whose minimum path length is at least x, per "
-                "planner; bands are 99% confidence intervals.",
-            )
-        info = fig3_paths(model, readout=args.readout)
-        out.figure("fig3_costmap.png", fig3(model, info), "Fig. 3: combined cost map and single-cost SWP paths.")
-        out.gif("swp_wave.gif", lambda p: wave_gif(model, info["start"], info["goal"], p, args.readout))
-    if args.json:
-        out.finish()
-        doc = {
-            k: ({kk: vv for kk, vv in v.items() if kk != "per_pair"} if isinstance(v, dict) else v)
-            for k, v in res.items()
-        }
-        if curves is not None:
-            doc.setdefault("_meta", {})
-            doc["_meta"] = {**doc["_meta"], "fig6": curves}
-        print_json(doc)
-        return 0
-    print(f"Table II ({args.readout} readout, delay resolution {args.delay_resolution})")
-    print_rows([{k: v for k, v in r.items()} for r in rows])
-    rr = res.get("rrtstar")
-    if rr and "per_seed" in rr:
-        ps = rr["per_seed"]
-        print(
-            "RRT* row = the released RRT* (rrtstar_legacy), per seed: "
-            + "; ".join(
-                f"seed {s}: {L:.2f} m / {C:.2f} ({t:.1f} s)"
-                for s, L, C, t in zip(rr["seeds"], ps["length_m"], ps["normalized_cost"], ps["seconds"])
-            )
-        )
-    out.finish()
-    return 0
-
-
 # ---------------------------------------------------------------------- learning
 def run_learning(args) -> int:
     check_outputs(args)
@@ -395,89 +283,5 @@ def run_learning(args) -> int:
     print(f"learning curve: {len(res['trials'])} trials, reference {res['reference']}")
     for n, m in zip(res["trials"], res["mse"]):
         print(f"  trial {n:5d}  mse {m:.5f}")
-    out.finish()
-    return 0
-
-
-# ---------------------------------------------------------------------- adaptation
-def run_adaptation(args) -> int:
-    check_outputs(args)
-    import numpy as np
-
-    from spikenav.paper.adaptation_authors import adaptation
-
-    args.before = located(args.before, "chkpt", "--before")
-    args.after = args.after or [located(None, "adaptive", "--after", f"trial{k}.pkl") for k in (1, 2)]
-    files = [args.before, *args.after]
-    models = [load_network(f) for f in files]
-    res = adaptation(files, args.start, args.goal, readout=args.readout, top=args.top, models=models)
-    out = Outputs(
-        args,
-        "adaptation",
-        "Fig. 5: adaptation to a placed obstacle",
-        {"networks": ", ".join(map(str, files)), "start": args.start, "goal": args.goal, "readout": args.readout},
-    )
-    if out.wanted:
-        from spikenav.formats.authors.legacy import LEGACY_QUERY
-        from spikenav.report.figures import plot_adaptation
-
-        if out.report is not None:
-            out.report.add_table(
-                "Planned paths",
-                [
-                    {
-                        "network": n["file"],
-                        "path": " ".join(f"({r},{c})" for r, c in n["path"]),
-                        "normalized cost": n["normalized_cost"],
-                        "length (m)": n["length_m"],
-                    }
-                    for n in res["networks"]
-                ],
-            )
-            for c in res["changes"]:
-                out.report.add_table(
-                    f"Largest changes {c['from']} -> {c['to']}",
-                    [
-                        {
-                            "edge": f"{tuple(x['edge'][0])}->{tuple(x['edge'][1])}",
-                            "before": x["before"],
-                            "after": x["after"],
-                            "change": x["change"],
-                            **x["layer_changes"],
-                        }
-                        for x in c["largest"]
-                    ]
-                    or [{"edge": "none"}],
-                )
-        g = models[0].graph
-        fig = plot_adaptation(
-            g,
-            models[0].costmap(list(LEGACY_QUERY)).values,
-            [[tuple(p) for p in n["path"]] for n in res["networks"]],
-            [np.asarray(c["delta"]) for c in res["changes"]],
-            labels=[f"{k} update{'s' if k != 1 else ''} ({n['file']})" for k, n in enumerate(res["networks"])],
-        )
-        out.figure(
-            "fig5_adaptation.png",
-            fig,
-            "Fig. 5: SWP paths after 0 (red), 1 (blue), 2 (green) updates over the "
-            "first network's cost map (top); per-edge change of the combined map after each update (bottom).",
-        )
-    if args.json:
-        out.finish()
-        print_json(res)
-        return 0
-    print(f"route {tuple(args.start)} -> {tuple(args.goal)} (SWP, {args.readout} readout)")
-    for k, n in enumerate(res["networks"]):
-        path = " ".join(f"({r},{c})" for r, c in n["path"])
-        print(f"  after {k} update(s) [{n['file']}]: {path}  cost {n['normalized_cost']:.2f}, {n['length_m']:.2f} m")
-    for c in res["changes"]:
-        print(f"  {c['from']} -> {c['to']}: {c['n_changed']} edges changed, max |change| {c['max_abs_change']:.3f}")
-        for x in c["largest"][: min(5, len(c["largest"]))]:
-            lay = ", ".join(f"{k} {v:+.2f}" for k, v in x["layer_changes"].items() if v)
-            print(f"    {tuple(x['edge'][0])}->{tuple(x['edge'][1])}: {x['before']:.2f} -> {x['after']:.2f} ({lay})")
-    print(
-        f"  paths differ: {'yes' if res['paths_differ'] else 'no'}; all distinct: {'yes' if res['all_distinct'] else 'no'}"
-    )
     out.finish()
     return 0
