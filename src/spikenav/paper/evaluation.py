@@ -14,7 +14,6 @@ the same pairs, Bonferroni-corrected by the number of planners compared (see
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Iterable, Sequence
 from typing import TYPE_CHECKING, Any
@@ -24,21 +23,24 @@ import numpy.typing as npt
 
 from spikenav.core.layers import CostMap, to_delays
 from spikenav.paper import published as paper
-from spikenav.paper import stats
 from spikenav.paper.pairs import MAX_ALL_PAIRS_NODES, all_pairs, pair_distance, sample_pairs  # noqa: F401  (here too)
-from spikenav.planners.base import make_planner
+from spikenav.paper.scoring import (  # noqa: F401  (the evaluation's parts, importable from here as before)
+    PAPER_LAYERS,
+    add_pvalues,
+    evaluate_one,
+    resolve_map,
+    run_planner,
+    run_specs,
+    scored_row,
+)
 
 if TYPE_CHECKING:
     from spikenav.core.graph import WaypointGraph
-    from spikenav.model import Model
 
 #: A planner to evaluate in full: ``(key, planner name, options)``.
 NamedSpec = tuple[str, str, dict[str, Any]]
 #: A planner to evaluate: its key, ``(key, options)`` or ``(key, planner name, options)``.
 PlannerSpec = str | tuple[str, dict[str, Any]] | NamedSpec
-
-#: Layers the paper planned and evaluated with (legacy indices 0, 1, 4, 5).
-PAPER_LAYERS = ("current", "obstacle", "slope", "blocked")
 
 PAPER_N_PAIRS = paper.TABLE2_N_PAIRS
 DEFAULT_PLANNERS = (
@@ -58,82 +60,6 @@ def uniform_costmap(costmap: CostMap) -> CostMap:
     """The untrained map: every value 1 (an all-constant map rescales to 1), every delay equal."""
     v = np.ones_like(np.asarray(costmap.values, np.float64))
     return CostMap(v, to_delays(v, costmap.delay_resolution), costmap.layers, costmap.delay_resolution)
-
-
-def _resolve(model_or_graph, costmap, layers, delay_resolution):
-    if hasattr(model_or_graph, "layers") and hasattr(model_or_graph, "graph"):
-        model = model_or_graph
-        graph = model.graph
-        if costmap is None:
-            if layers is None and not set(PAPER_LAYERS) <= set(model.layers.names):
-                layers = model.layers.resolve(None)  # e.g. an imported map's occupancy layer
-            costmap = model.costmap(layers if layers is not None else PAPER_LAYERS, delay_resolution)
-        return graph, costmap, model
-    if costmap is None:
-        raise ValueError("give a Model, or a WaypointGraph together with its CostMap")
-    return model_or_graph, costmap, None
-
-
-def _spec(item):
-    """Planner spec -> (key, planner name, options)."""
-    if isinstance(item, str):
-        return item, item, {}
-    if len(item) == 2:
-        return item[0], item[0], dict(item[1])
-    return item[0], item[1], dict(item[2])
-
-
-def run_specs(planners) -> list[tuple[str, str, dict]]:
-    """The ``(key, planner, options)`` that :func:`evaluate_pairs` runs, in order: the given ones
-    and Dijkstra's optimum if not among them.
-    """
-    specs = [_spec(p) for p in planners]
-    if not any(k == "dijkstra" for k, _, _ in specs):
-        specs.append(("dijkstra", "dijkstra", {}))
-    return specs
-
-
-def run_planner(graph, costmap, name: str, starts, goals, **options):
-    """Paths of one planner for all pairs (a :class:`~spikenav.planners._common.PathBatch`).
-
-    ``name`` is a registered planner; ``"swp"`` takes ``readout`` and runs as batch waves. A
-    planner without ``plan_many`` is run pair by pair (unreachable pairs get an empty path).
-    """
-    from spikenav.core.errors import NoPathError
-    from spikenav.planners._common import PathBatch
-    from spikenav.planners._swp_batch import swp_plan_many
-
-    if name == "swp":
-        readout = options.pop("readout", "causal")
-        options.pop("engine", None)
-        return swp_plan_many(graph, costmap, starts, goals, readout=readout)
-    planner = make_planner(name, graph, costmap, **options)
-    if hasattr(planner, "plan_many"):
-        return planner.plan_many(starts, goals)
-    paths = []
-    for s, g in zip(starts, goals):
-        try:
-            paths.append(np.asarray(planner.plan(int(s), int(g)).nodes, np.int64))
-        except NoPathError:
-            paths.append(np.zeros(0, np.int64))
-    return PathBatch.from_paths(paths)
-
-
-def _row(scores, seconds, keep_per_pair, found) -> dict[str, Any]:
-    L, C, D = scores["length_m"], scores["normalized_cost"], scores["delay_cost"]
-    row: dict[str, Any] = {
-        "n": int(np.sum(found)),
-        "length_m": float(np.nanmean(L)) if np.any(found) else math.nan,
-        "normalized_cost": float(np.nanmean(C)) if np.any(found) else math.nan,
-        "delay_cost": float(np.mean(D[found])) if np.any(found) else math.nan,
-        "length_m_sd": float(np.nanstd(L, ddof=1)) if np.sum(found) > 1 else math.nan,
-        "normalized_cost_sd": float(np.nanstd(C, ddof=1)) if np.sum(found) > 1 else math.nan,
-        "unreachable": int(np.sum(~found)),
-        "seconds": float(seconds),
-    }
-    if keep_per_pair:
-        row["per_pair"] = {"length_m": L, "normalized_cost": C, "delay_cost": D}
-    return row
 
 
 def evaluate_pairs(
@@ -198,93 +124,36 @@ def evaluate_pairs(
     >>> [k for k in res], res["_meta"]["n_pairs"], res["swp"]["normalized_cost"] >= res["dijkstra"]["normalized_cost"]
     (['swp', 'astar', 'dijkstra', '_meta'], 156, True)
     """
-    graph, costmap, model = _resolve(model_or_graph, costmap, layers, delay_resolution)
+    graph, costmap, model = resolve_map(model_or_graph, costmap, layers, delay_resolution)
     S, G = (np.asarray(a, np.int64) for a in (pairs if pairs is not None else all_pairs(graph, min_grid_distance)))
-    options = options or {}
     out: dict[str, Any] = {}
     for key, name, opts in run_specs(planners):
-        out[key] = _evaluate_one(graph, costmap, model, name, {**opts, **options.get(key, {})}, S, G)
+        out[key] = evaluate_one(graph, costmap, model, name, {**opts, **(options or {}).get(key, {})}, S, G)
         if progress is not None:
             progress(key)
     add_pvalues(out, reference)
     if not keep_per_pair:
-        for row in out.values():
-            row.pop("per_pair", None)
-    out["_meta"] = {
-        "n_pairs": int(len(S)),
+        drop_per_pair(out)
+    out["_meta"] = _pairs_meta(len(S), min_grid_distance, costmap, reference)
+    return out
+
+
+def drop_per_pair(rows: dict[str, Any]) -> None:
+    """Remove every row's per-pair arrays (in place), once the statistics are computed."""
+    for row in rows.values():
+        row.pop("per_pair", None)
+
+
+def _pairs_meta(n_pairs: int, min_grid_distance: int, costmap: CostMap, reference: str) -> dict[str, Any]:
+    """The ``"_meta"`` of :func:`evaluate_pairs`: what was evaluated, and how it was tested."""
+    return {
+        "n_pairs": int(n_pairs),
         "min_grid_distance": int(min_grid_distance),
         "layers": list(costmap.layers),
         "delay_resolution": int(costmap.delay_resolution),
         "reference": reference,
         "test": "paired two-sided t-test (scipy.stats.ttest_rel), Bonferroni over the compared planners",
     }
-    return out
-
-
-def _evaluate_one(
-    graph: WaypointGraph,
-    costmap: CostMap,
-    model: Model | None,
-    name: str,
-    opts: dict[str, Any],
-    S: npt.NDArray[np.int64],
-    G: npt.NDArray[np.int64],
-) -> dict[str, Any]:
-    """One planner's row of :func:`evaluate_pairs`: its paths for all pairs, scored on ``costmap``."""
-    t0 = time.perf_counter()
-    # A planner may search with finer delays (e.g. the SWP at resolution 10); every path
-    # is still scored on the same cost map.
-    res = opts.pop("delay_resolution", None)
-    if res is not None and model is None:
-        raise ValueError("a per-planner delay_resolution needs a Model")
-    search = costmap if res is None or model is None else model.costmap(costmap.layers, int(res))
-    row = _scored_row(graph, search, costmap, name, opts, S, G, t0)
-    if res is not None:
-        opts["delay_resolution"] = int(res)
-    if opts:
-        row["options"] = {k: v for k, v in opts.items()}
-    return row
-
-
-def _scored_row(
-    graph: WaypointGraph,
-    search: CostMap,
-    costmap: CostMap,
-    name: str,
-    opts: dict[str, Any],
-    S: npt.NDArray[np.int64],
-    G: npt.NDArray[np.int64],
-    t0: float,
-) -> dict[str, Any]:
-    """One planner's paths searched on ``search``, scored on ``costmap`` (seconds since ``t0``)."""
-    batch = run_planner(graph, search, name, S, G, **opts)
-    scores = batch.score(graph, costmap)
-    row = _row(scores, time.perf_counter() - t0, True, batch.found)
-    row["planner"] = name
-    return row
-
-
-def add_pvalues(rows: dict, reference: str = "swp", metrics=("length_m", "normalized_cost")) -> None:
-    """Fill ``p_value``/``p_values``/``ttest`` of every row with ``per_pair`` (in place).
-
-    ``p_values[metric]`` is the Bonferroni-corrected p of the paired test against
-    ``rows[reference]``; ``p_value`` is the headline one, on ``normalized_cost`` (None for the
-    reference itself).
-    """
-    keys = [k for k, r in rows.items() if not k.startswith("_") and "per_pair" in r]
-    if reference not in rows:
-        for k in keys:
-            rows[k]["p_value"] = rows[k]["p_values"] = None
-        return
-    others = [k for k in keys if k != reference]
-    ncomp = max(1, len(others))
-    ref = rows[reference]["per_pair"]
-    rows[reference]["p_value"] = rows[reference]["p_values"] = None
-    for k in others:
-        tests = {m: stats.ttest_vs(ref[m], rows[k]["per_pair"][m], ncomp, paired=True) for m in metrics}
-        rows[k]["p_values"] = {m: tests[m]["p_value"] for m in metrics}
-        rows[k]["p_value"] = rows[k]["p_values"].get("normalized_cost")
-        rows[k]["ttest"] = {m: {kk: tests[m][kk] for kk in ("t", "p", "n", "n_comparisons")} for m in metrics}
 
 
 def reproduce_table2(
@@ -341,7 +210,7 @@ def reproduce_table2(
     >>> res["swp"]["n"], "paper" in res["swp"], "paper" in res["dijkstra"]
     (156, True, False)
     """
-    graph, costmap, _ = _resolve(model, None, layers if layers is not None else PAPER_LAYERS, delay_resolution)
+    graph, costmap, _ = resolve_map(model, None, layers if layers is not None else PAPER_LAYERS, delay_resolution)
     S, G = all_pairs(graph, min_grid_distance)
     rows = _table2_rows(graph, costmap, model.costmap(costmap.layers, 10), S, G, readout, rrt_seeds)
     add_pvalues(rows, "swp")
@@ -349,8 +218,7 @@ def reproduce_table2(
         if key in rows:
             rows[key]["paper"] = dict(pub)
     if not keep_per_pair:
-        for r in rows.values():
-            r.pop("per_pair", None)
+        drop_per_pair(rows)
     rows["_meta"] = {
         "n_pairs": int(len(S)),
         "paper_n_pairs": PAPER_N_PAIRS,
@@ -377,7 +245,7 @@ def _table2_rows(
     rows: dict[str, Any] = {}
 
     def run(key: str, name: str, cm_search: CostMap, **opts: Any) -> None:
-        rows[key] = _scored_row(graph, cm_search, costmap, name, opts, S, G, time.perf_counter())
+        rows[key] = scored_row(graph, cm_search, costmap, name, opts, S, G, time.perf_counter())
         if opts:
             rows[key]["options"] = dict(opts)
 
