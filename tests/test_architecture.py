@@ -135,7 +135,6 @@ KNOWN_LONG_MODULES = {
     "formats/nav2/geojson.py",
     "learning/agent.py",
     "paper/exhaustive.py",
-    "report/figures.py",
     "robot/replay.py",
     "ros/ros1/link.py",
     "swp/replan/_kernels.py",
