@@ -134,7 +134,6 @@ KNOWN_LONG_MODULES = {
     "formats/foxglove/log.py",
     "formats/nav2/geojson.py",
     "learning/agent.py",
-    "paper/exhaustive.py",
     "robot/replay.py",
     "ros/ros1/link.py",
     "swp/replan/_kernels.py",

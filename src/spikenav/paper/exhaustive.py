@@ -23,30 +23,24 @@ import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from numba import njit, prange
 
 from spikenav.core.errors import SpikenavError
-from spikenav.planners._common import find_edge
+from spikenav.paper.tree_sums import COLUMNS, chunk_sums
 
 #: Planners whose paths from one start form a tree computed once per source.
 TREE_PLANNERS = ("swp", "dijkstra", "naive")
-
-#: Columns of a per-source row.
-COLUMNS = (
-    "count",
-    "sum_length_m",
-    "sum_normalized_cost",
-    "sum_delay_cost",
-    "sum_length_m_sq",
-    "sum_normalized_cost_sq",
-    "unreachable",
-)
 
 DEFAULT_CHUNK = 64
 
 
 class ExhaustiveError(SpikenavError, ValueError):
     """A planner without a per-source tree, or bad settings for the exhaustive evaluation."""
+
+
+def _at_least(value, low: int, what: str) -> None:
+    """Refuse a setting below ``low`` (one :class:`ExhaustiveError` naming it)."""
+    if int(value) < low:
+        raise ExhaustiveError(f"{what} must be >= {low}, got {value}")
 
 
 def check_planners(planners: Sequence[str]) -> tuple[str, ...]:
@@ -75,94 +69,6 @@ def check_planners(planners: Sequence[str]) -> tuple[str, ...]:
                 f"{p!r} plans pair by pair (evaluate it with `spikenav evaluate --model` on a smaller map)"
             )
     return planners
-
-
-@njit(cache=True)
-def _source_row(
-    indptr, indices, rowcol, elen, values, delays, source, parent, reached, mgd, accL, accC, accD, done, stack, out
-):
-    n = indptr.shape[0] - 1
-    for v in range(n):
-        done[v] = False
-    done[source] = True
-    accL[source] = 0.0
-    accC[source] = 0.0
-    accD[source] = 0
-    for v in range(n):
-        if done[v] or not reached[v]:
-            continue
-        k = 0
-        u = v
-        while not done[u]:  # climb to a node already summed, then unwind down the tree
-            stack[k] = u
-            k += 1
-            u = parent[u]
-        while k > 0:
-            k -= 1
-            w = stack[k]
-            p = parent[w]
-            e = find_edge(indptr, indices, p, w)
-            accL[w] = accL[p] + elen[e]
-            accC[w] = accC[p] + values[e]
-            accD[w] = accD[p] + delays[e]
-            done[w] = True
-    count = 0
-    unreachable = 0
-    sL = 0.0
-    sC = 0.0
-    sD = 0.0
-    sL2 = 0.0
-    sC2 = 0.0
-    r0 = rowcol[source, 0]
-    c0 = rowcol[source, 1]
-    for t in range(n):
-        if max(abs(rowcol[t, 0] - r0), abs(rowcol[t, 1] - c0)) < mgd:
-            continue
-        if not reached[t]:
-            unreachable += 1
-            continue
-        count += 1
-        sL += accL[t]
-        sC += accC[t]
-        sD += accD[t]
-        sL2 += accL[t] * accL[t]
-        sC2 += accC[t] * accC[t]
-    out[0] = count
-    out[1] = sL
-    out[2] = sC
-    out[3] = sD
-    out[4] = sL2
-    out[5] = sC2
-    out[6] = unreachable
-
-
-@njit(cache=True, parallel=True)
-def _rows(indptr, indices, rowcol, elen, values, delays, sources, parents, reached, mgd, out):
-    n = indptr.shape[0] - 1
-    for q in prange(sources.shape[0]):
-        accL = np.empty(n)
-        accC = np.empty(n)
-        accD = np.empty(n, np.int64)
-        done = np.empty(n, np.bool_)
-        stack = np.empty(n, np.int64)
-        _source_row(
-            indptr,
-            indices,
-            rowcol,
-            elen,
-            values,
-            delays,
-            sources[q],
-            parents[q],
-            reached[q],
-            mgd,
-            accL,
-            accC,
-            accD,
-            done,
-            stack,
-            out[q],
-        )
 
 
 def map_arrays(graph, costmap) -> dict:
@@ -231,7 +137,7 @@ def chunk_rows(arrays: dict, planner: str, sources: np.ndarray, min_grid_distanc
         reached = np.isfinite(dist)
     out = np.zeros((len(sources), len(COLUMNS)))
     if len(sources):
-        _rows(
+        chunk_sums(
             a["indptr"],
             a["indices"],
             a["rowcol"],
@@ -303,8 +209,7 @@ def source_chunks(n_nodes: int, chunk_size: int = DEFAULT_CHUNK) -> list[np.ndar
     ExhaustiveError
         ``chunk_size < 1``.
     """
-    if int(chunk_size) < 1:
-        raise ExhaustiveError(f"chunk size must be >= 1, got {chunk_size}")
+    _at_least(chunk_size, 1, "chunk size")
     ids = np.arange(int(n_nodes), dtype=np.int64)
     return [ids[i : i + int(chunk_size)] for i in range(0, len(ids), int(chunk_size))]
 
@@ -348,8 +253,7 @@ def evaluate_exhaustive(
         A planner that is not a tree planner, or a bad chunk size / distance.
     """
     planners = check_planners(planners)
-    if int(min_grid_distance) < 1:  # a pair is two waypoints; start = goal is no query
-        raise ExhaustiveError(f"min grid distance must be >= 1, got {min_grid_distance}")
+    _at_least(min_grid_distance, 1, "min grid distance")  # a pair is two waypoints; start = goal is no query
     chunks = source_chunks(graph.n_nodes, chunk_size)
     arrays = map_arrays(graph, costmap)
     jobs = [(p, i) for p in planners for i in range(len(chunks))]
@@ -408,8 +312,7 @@ def synthetic_model(grid: int, seed: int = 0):
     from spikenav.core.layers import STANDARD_LAYERS
     from spikenav.model import Model
 
-    if int(grid) < 2:
-        raise ExhaustiveError(f"--grid must be >= 2, got {grid}")
+    _at_least(grid, 2, "--grid")
     model = Model.grid(
         int(grid), int(grid), meta={"source": "spikenav synthetic", "grid": int(grid), "seed": int(seed)}
     )
