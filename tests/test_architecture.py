@@ -144,7 +144,6 @@ KNOWN_LONG_MODULES = {
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
 MAX_FUNCTION_LINES = 80
 KNOWN_LONG_FUNCTIONS = {
-    "cli/evaluate.py:register",
     "cli/ros.py:register",
     "cli/ros2.py:register",
     "cli/train.py:run",

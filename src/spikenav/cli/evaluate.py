@@ -24,6 +24,16 @@ def register(sub) -> None:
         description="All ordered pairs at grid distance >= 2 on MODEL, every planner; mean length, mean "
         "normalized cost, paired t-tests vs the SWP (Bonferroni).",
     )
+    _add_evaluation_options(p)
+    _add_exhaustive_options(p)
+    _add_sample_options(p)
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run_evaluate)
+    _add_routes(sub)
+
+
+def _add_evaluation_options(p) -> None:
+    """What is evaluated: the map, the planners, the pairs' distance and the readout."""
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--model", help="model file (.npz)")
     src.add_argument(
@@ -52,6 +62,10 @@ def register(sub) -> None:
         "the released code as reproduce table2 runs it, the SWP's earliest-neighbour trace-back and "
         "naive = the released A* on the untrained map",
     )
+
+
+def _add_exhaustive_options(p) -> None:
+    """How the exhaustive evaluation runs: the scheduler, its workers and tasks, the --grid map."""
     p.add_argument(
         "--scheduler",
         default=None,
@@ -73,6 +87,10 @@ def register(sub) -> None:
         default=1,
         help="SWP delay resolution (exhaustive; default 1)",
     )
+
+
+def _add_sample_options(p) -> None:
+    """Seeded random pairs instead of all (large maps)."""
     p.add_argument(
         "--pairs",
         type=int_in_range(1, 10**7),
@@ -80,9 +98,9 @@ def register(sub) -> None:
         help="evaluate N seeded random pairs instead of all (large maps, e.g. an imported Nav2 map)",
     )
     p.add_argument("--pairs-seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of --pairs (default 0)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=run_evaluate)
 
+
+def _add_routes(sub) -> None:
     r = sub.add_parser(
         "routes",
         help="Table I in simulation: routes driven by every planner",
