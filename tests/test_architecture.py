@@ -146,8 +146,6 @@ MAX_FUNCTION_LINES = 80
 KNOWN_LONG_FUNCTIONS = {
     "cli/ros.py:register",
     "cli/ros2.py:register",
-    "cli/train.py:run",
-    "cli/twin.py:run",
     "formats/authors/data.py:fetch",
     "formats/bags/topics.py:load_topic_map",
     "formats/gridfile.py:grid_from_members",

@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 from spikenav._util.outpolicy import Declaration, Output, declare, has_marker
-from spikenav.cli.main import print_json
+from spikenav.cli.main import print_json, run_closing
 from spikenav.cli.progress import progress_bar
 
 
@@ -62,8 +62,9 @@ def run(args) -> int:
             from spikenav.formats.foxglove.sinks import BagLogSink
 
             log = BagLogSink(args.mcap)
-        try:
-            s = learn_from_bags(
+        s = run_closing(
+            log,
+            lambda: learn_from_bags(
                 args.bags,
                 args.model,
                 args.out,
@@ -72,13 +73,8 @@ def run(args) -> int:
                 calibration=args.calibration,
                 sink=log,
                 on_trial=lambda n: update(trials=n),
-            )
-        except BaseException:
-            if log is not None:
-                log.close(ok=False)
-            raise
-        if log is not None:
-            log.close()
+            ),
+        )
     if args.json:
         print_json(s.to_dict())
         return 0

@@ -16,11 +16,13 @@ import pkgutil
 import sqlite3
 import sys
 from collections.abc import Callable
+from typing import TypeVar
 
 from spikenav._util.outpolicy import Declaration, Output, declare
 from spikenav.core.errors import SpikenavError
 
 EXIT_USAGE = 2
+T = TypeVar("T")
 
 
 class UsageError(SpikenavError):
@@ -96,6 +98,21 @@ def reads_writes_o(source: str, out: str = "out") -> Callable[[argparse.Namespac
         return Declaration([getattr(args, source)], [Output(getattr(args, out), "-o")])
 
     return declared
+
+
+def run_closing(sink, work: Callable[[], T]) -> T:
+    """``work()``, then ``sink.close()``; after an error ``sink.close(ok=False)`` (which drops what
+    the sink left unfinished) and the error goes on. Without a sink (None), just ``work()``.
+    """
+    try:
+        result = work()
+    except BaseException:
+        if sink is not None:
+            sink.close(ok=False)
+        raise
+    if sink is not None:
+        sink.close()
+    return result
 
 
 def one_line(message: object) -> str:

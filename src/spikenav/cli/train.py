@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from spikenav._util.outpolicy import Declaration, Output, declare, new_or_marked
-from spikenav.cli.main import int_in_range, print_json
+from spikenav.cli.main import int_in_range, print_json, run_closing
 from spikenav.cli.progress import progress_bar
 from spikenav.cli.train_schedule import add_arguments as add_schedule_arguments
 from spikenav.cli.train_schedule import run_schedule
@@ -110,6 +110,44 @@ def run(args) -> int:
     from spikenav.worlds.park.faults import SensorFaults
 
     config = TrainConfig(world=args.world)
+    eprop_rule = _eprop_rule(args)
+    if args.schedule is not None:
+        return run_schedule(args, eprop_rule or "driven")
+    _set_rule(args, config, eprop_rule)
+    faults = SensorFaults.parse(args.faults) if args.faults is not None else None  # bad specs fail before any work
+    total = args.trials if args.trials is not None else config.trials
+    record = _recording(args)
+
+    def training():
+        with progress_bar("training", total, enabled=not args.json) as update:
+            return train(
+                args.out,
+                config,
+                resume=args.resume,
+                trials=args.trials,
+                seed=args.seed,
+                faults=faults,
+                on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts, mse_truth=f"{o.mse_truth:.3f}"),
+                record=record,
+            )
+
+    summary = run_closing(record, training)
+    out = summary.to_dict()
+    if record is not None:
+        out["recording"] = {
+            "bag": record.bag_info or None,
+            "mcap": str(record.mcap) if record.mcap else None,
+            "start_model": str(record.start_model) if record.start_model else None,
+        }
+    if args.json:
+        print_json(out)
+    else:
+        _print_summary(summary, record)
+    return 0
+
+
+def _eprop_rule(args) -> str | None:
+    """``--eprop-rule``, or the deprecated ``--eprop-trace``'s name for it (with a warning)."""
     eprop_rule = args.eprop_rule
     if args.eprop_trace is not None:
         alias = {"text": "text", "released": "incoming"}[args.eprop_trace]
@@ -119,8 +157,11 @@ def run(args) -> int:
 
             raise SpikenavError(f"--eprop-trace {args.eprop_trace} is --eprop-rule {alias}, not {eprop_rule}")
         eprop_rule = alias
-    if args.schedule is not None:
-        return run_schedule(args, eprop_rule or "driven")
+    return eprop_rule
+
+
+def _set_rule(args, config, eprop_rule: str | None) -> None:
+    """The E-prop rule, legs and exploration the flags give, on ``config`` (a resumed run keeps its own)."""
     rule = {
         k: v
         for k, v in (("eprop_rule", eprop_rule), ("eprop_legs", args.eprop_legs), ("exploration", args.exploration))
@@ -133,61 +174,38 @@ def run(args) -> int:
     if not args.resume:  # a new run states its choices; a resumed one keeps its saved ones
         config.eprop_rule = config.eprop_rule or "driven"
         config.exploration = config.exploration or "released"
-    faults = SensorFaults.parse(args.faults) if args.faults is not None else None  # bad specs fail before any work
-    total = args.trials if args.trials is not None else config.trials
-    record = None
+
+
+def _recording(args):
+    """The bag, MCAP log and live view of the run (a ``Recording``), or None without them."""
     if args.bag_format and not args.bag:
         from spikenav.core.errors import SpikenavError
 
         raise SpikenavError("--bag-format needs --bag PATH")
-    if args.bag or args.mcap or args.live:
-        from spikenav.runs.recording import Recording
+    if not (args.bag or args.mcap or args.live):
+        return None
+    from spikenav.runs.recording import Recording
 
-        record = Recording(bag=args.bag, bag_format=args.bag_format, mcap=args.mcap, live=args.live, port=args.port)
-    try:
-        with progress_bar("training", total, enabled=not args.json) as update:
-            summary = train(
-                args.out,
-                config,
-                resume=args.resume,
-                trials=args.trials,
-                seed=args.seed,
-                faults=faults,
-                on_trial=lambda o, timeouts: update(trial=o.trial, timeouts=timeouts, mse_truth=f"{o.mse_truth:.3f}"),
-                record=record,
-            )
-    except BaseException:
-        if record is not None:
-            record.close(ok=False)
-        raise
-    if record is not None:
-        record.close()
-    out = summary.to_dict()
-    if record is not None:
-        out["recording"] = {
-            "bag": record.bag_info or None,
-            "mcap": str(record.mcap) if record.mcap else None,
-            "start_model": str(record.start_model) if record.start_model else None,
-        }
-    if args.json:
-        print_json(out)
-    else:
+    return Recording(bag=args.bag, bag_format=args.bag_format, mcap=args.mcap, live=args.live, port=args.port)
+
+
+def _print_summary(summary, record) -> None:
+    """The run's summary as text, with what was recorded."""
+    print(
+        f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h simulated in "
+        f"{summary.wall_s:.1f} s; MSE vs truth {summary.mse_truth_first:.3f} -> {summary.mse_truth_last:.3f}"
+    )
+    if summary.faults:
+        print("sensor faults: " + ", ".join(f"{k} {v}" for k, v in summary.faults.items()))
+    print(f"model: {summary.model}")
+    if record is not None and record.bag_info:
         print(
-            f"{summary.trials} trials, {summary.timeouts} timeouts, {summary.sim_hours:.2f} h simulated in "
-            f"{summary.wall_s:.1f} s; MSE vs truth {summary.mse_truth_first:.3f} -> {summary.mse_truth_last:.3f}"
+            f"bag: {record.bag_info['path']} ({record.bag_info['format']}, "
+            f"{sum(record.bag_info['messages'].values())} messages, {record.bag_info['duration_s']:.0f} s); "
+            f"start model: {record.start_model}"
         )
-        if summary.faults:
-            print("sensor faults: " + ", ".join(f"{k} {v}" for k, v in summary.faults.items()))
-        print(f"model: {summary.model}")
-        if record is not None and record.bag_info:
-            print(
-                f"bag: {record.bag_info['path']} ({record.bag_info['format']}, "
-                f"{sum(record.bag_info['messages'].values())} messages, {record.bag_info['duration_s']:.0f} s); "
-                f"start model: {record.start_model}"
-            )
-        if record is not None and record.mcap:
-            print(f"mcap: {record.mcap}")
-    return 0
+    if record is not None and record.mcap:
+        print(f"mcap: {record.mcap}")
 
 
 def _check_resumed_rule(out, rule: dict) -> None:

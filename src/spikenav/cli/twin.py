@@ -45,28 +45,7 @@ def run(args) -> int:
                 print(f"{k}: {v}")
         return 0
     if args.schedule:
-        from spikenav.model import import_legacy
-        from spikenav.paper.twin_check import schedule_estimate
-        from spikenav.worlds.aldrich.twin import network_path
-
-        real = import_legacy(network_path())
-        out = {
-            f"{tr}/{lg}": schedule_estimate(real, tr, lg)
-            for tr, lg in (("text", "own"), ("released", "own"), ("released", "previous"))
-        }
-        if args.json:
-            print_json(out)
-        else:
-            for rule, layers in out.items():
-                print(
-                    f"{rule}: "
-                    + ", ".join(
-                        f"{k} r {v['node_r']:.2f} (node-constant), {v['free_r']:.2f} "
-                        f"(free per leg; {v['fit_r']:.2f} on its own schedules)"
-                        for k, v in layers.items()
-                    )
-                )
-        return 0
+        return _run_schedule(args)
     if not args.run:
         raise RunError("give a run directory (spikenav train --world aldrich --out RUN) or --info")
     from spikenav.paper.twin_check import compare_run
@@ -75,6 +54,38 @@ def run(args) -> int:
     if args.json:
         print_json(result)
         return 0
+    _print_comparison(result)
+    return 0
+
+
+def _run_schedule(args) -> int:
+    """``--schedule``: the r a twin with ideal readings reaches on its own schedules, per E-prop rule."""
+    from spikenav.model import import_legacy
+    from spikenav.paper.twin_check import schedule_estimate
+    from spikenav.worlds.aldrich.twin import network_path
+
+    real = import_legacy(network_path())
+    out = {
+        f"{tr}/{lg}": schedule_estimate(real, tr, lg)
+        for tr, lg in (("text", "own"), ("released", "own"), ("released", "previous"))
+    }
+    if args.json:
+        print_json(out)
+    else:
+        for rule, layers in out.items():
+            print(
+                f"{rule}: "
+                + ", ".join(
+                    f"{k} r {v['node_r']:.2f} (node-constant), {v['free_r']:.2f} "
+                    f"(free per leg; {v['fit_r']:.2f} on its own schedules)"
+                    for k, v in layers.items()
+                )
+            )
+    return 0
+
+
+def _print_comparison(result: dict) -> None:
+    """The run's learned layers and tables beside the authors' map and the paper, as rich tables."""
     from rich.table import Table
 
     from spikenav.cli.summary import console
@@ -114,4 +125,3 @@ def run(args) -> int:
             "-" if d is None else f"{d:+.1f}",
         )
     con.print(t)
-    return 0
