@@ -69,49 +69,11 @@ def adaptation(
         if not same_graph(m, models[0]):
             raise AdaptationError(f"{name} has other waypoints or edges than {names[0]}")
     layers = list(layers)
-    nets = []
-    for name, m in zip(names, models):
-        r = m.plan(start, goal, layers=layers, planner="swp", readout=readout)
-        nets.append(
-            {
-                "file": name,
-                "path": [list(c) for c in r.path],
-                "nodes": list(r.nodes),
-                "normalized_cost": r.normalized_cost,
-                "length_m": r.length_m,
-                "delay_cost": r.delay_cost,
-            }
-        )
-    g = models[0].graph
-    changes = []
-    for (na, a), (nb, b) in zip(zip(names, models), zip(names[1:], models[1:])):
-        va, vb = a.costmap(layers).values, b.costmap(layers).values
-        d = vb - va
-        order = np.argsort(-np.abs(d), kind="stable")[: max(int(top), 0)]
-        raw_a = np.stack([a.layers[n] for n in layers])
-        raw_b = np.stack([b.layers[n] for n in layers])
-        largest = [
-            {
-                "edge": edge_cells(g, e),
-                "before": float(va[e]),
-                "after": float(vb[e]),
-                "change": float(d[e]),
-                "layer_changes": {n: float(raw_b[k, e] - raw_a[k, e]) for k, n in enumerate(layers)},
-            }
-            for e in order
-            if d[e] != 0
-        ]
-        changes.append(
-            {
-                "from": na,
-                "to": nb,
-                "n_changed": int(np.count_nonzero(d)),
-                "max_abs_change": float(np.abs(d).max()),
-                "mean_abs_change": float(np.abs(d).mean()),
-                "largest": largest,
-                "delta": d.tolist(),
-            }
-        )
+    nets = [_planned(name, m, start, goal, layers, readout) for name, m in zip(names, models)]
+    changes = [
+        _change(models[0].graph, na, a, nb, b, layers, top)
+        for (na, a), (nb, b) in zip(zip(names, models), zip(names[1:], models[1:]))
+    ]
     ps = [tuple(map(tuple, n["path"])) for n in nets]
     return {
         "start": list(start),
@@ -122,4 +84,46 @@ def adaptation(
         "changes": changes,
         "paths_differ": any(p != q for p, q in zip(ps, ps[1:])),
         "all_distinct": len(set(ps)) == len(ps),
+    }
+
+
+def _planned(name: str, model, start, goal, layers: list[str], readout: str) -> dict:
+    """One network's SWP route ``start -> goal`` (an entry of ``networks``)."""
+    r = model.plan(start, goal, layers=layers, planner="swp", readout=readout)
+    return {
+        "file": name,
+        "path": [list(c) for c in r.path],
+        "nodes": list(r.nodes),
+        "normalized_cost": r.normalized_cost,
+        "length_m": r.length_m,
+        "delay_cost": r.delay_cost,
+    }
+
+
+def _change(g, na: str, a, nb: str, b, layers: list[str], top: int) -> dict:
+    """The per-edge change of the combined map from network ``a`` to ``b`` (an entry of ``changes``)."""
+    va, vb = a.costmap(layers).values, b.costmap(layers).values
+    d = vb - va
+    order = np.argsort(-np.abs(d), kind="stable")[: max(int(top), 0)]
+    raw_a = np.stack([a.layers[n] for n in layers])
+    raw_b = np.stack([b.layers[n] for n in layers])
+    largest = [
+        {
+            "edge": edge_cells(g, e),
+            "before": float(va[e]),
+            "after": float(vb[e]),
+            "change": float(d[e]),
+            "layer_changes": {n: float(raw_b[k, e] - raw_a[k, e]) for k, n in enumerate(layers)},
+        }
+        for e in order
+        if d[e] != 0
+    ]
+    return {
+        "from": na,
+        "to": nb,
+        "n_changed": int(np.count_nonzero(d)),
+        "max_abs_change": float(np.abs(d).max()),
+        "mean_abs_change": float(np.abs(d).mean()),
+        "largest": largest,
+        "delta": d.tolist(),
     }

@@ -198,12 +198,7 @@ def reproduce_table1(
     """
     if test not in TESTS:
         raise ValueError(f"test must be one of {', '.join(TESTS)}, not {test!r}")
-    source = "the given route set" if isinstance(routes, RouteSet) else str(routes)
-    if not isinstance(routes, RouteSet):
-        routes = read_route_logs(routes, model.graph, planners=PREFIXES)
-    if not routes.logs:
-        first = f" (first: {routes.skipped[0][0]}: {routes.skipped[0][1]})" if routes.skipped else ""
-        raise RouteLogError(f"no usable route logs in {source}: {len(routes.skipped)} skipped{first}")
+    routes = _usable_routes(routes, model)
     skipped = [{"file": f, "reason": r} for f, r in routes.skipped]
     by_pair, files, later = _drives(routes, model, include_start, skipped)
     complete = sorted(p for p, d in by_pair.items() if all(k in d for k in PLANNERS))
@@ -224,18 +219,34 @@ def reproduce_table1(
         "skipped": skipped,
         "incomplete_pairs": incomplete,
         "paper": {"n": paper.TABLE1_N_ROUTES, **paper.TABLE1},
-        "settings": {
-            "layers": list(LEGACY_QUERY),
-            "include_start_record": bool(include_start),
-            "test": TESTS[test],
-            "test_name": test,
-            "aggregation": "each column computed per route from that route's record sums, then averaged over routes",
-            "drives": "Table I uses the first drive of each route; later drives are in repeats",
-        },
+        "settings": _settings(include_start, test),
     }
     if variants:
         table["_meta"]["variants"] = _variants(model, routes, include_start, test, table)
     return table
+
+
+def _usable_routes(routes: str | Path | RouteSet, model) -> RouteSet:
+    """The route logs read from a folder (or given), refused when none is usable."""
+    source = "the given route set" if isinstance(routes, RouteSet) else str(routes)
+    if not isinstance(routes, RouteSet):
+        routes = read_route_logs(routes, model.graph, planners=PREFIXES)
+    if not routes.logs:
+        first = f" (first: {routes.skipped[0][0]}: {routes.skipped[0][1]})" if routes.skipped else ""
+        raise RouteLogError(f"no usable route logs in {source}: {len(routes.skipped)} skipped{first}")
+    return routes
+
+
+def _settings(include_start: bool, test: str) -> dict[str, Any]:
+    """The ``_meta.settings`` of :func:`reproduce_table1`: how the table was computed."""
+    return {
+        "layers": list(LEGACY_QUERY),
+        "include_start_record": bool(include_start),
+        "test": TESTS[test],
+        "test_name": test,
+        "aggregation": "each column computed per route from that route's record sums, then averaged over routes",
+        "drives": "Table I uses the first drive of each route; later drives are in repeats",
+    }
 
 
 Pair = tuple[tuple[int, int], tuple[int, int]]

@@ -176,31 +176,13 @@ def cross_validated_replay(
             on_trial=(lambda n, f=f: on_step(f, n)) if on_step else None,
         )
         into_fold = np.isin(g.edge_dst, part)
-        row = {"fold": f, "waypoints": len(part), **stats, "r": {}}
-        for k in held:
-            h, fit = authors_driven & into_fold, authors_driven & ~into_fold
-            held[k][0].append(model.layers[k][h])
-            held[k][1].append(real[k][h])
-            row["r"][k] = {
-                "fitted": _r(model.layers[k][fit], real[k][fit]),
-                "held_back": _r(model.layers[k][h], real[k][h]),
-                "n_fitted": int(fit.sum()),
-                "n_held_back": int(h.sum()),
-            }
+        row = {"fold": f, "waypoints": len(part), **stats, "r": _fold_r(model, real, authors_driven, into_fold, held)}
         if table2 and f == 0:  # one map is enough for Table II (each takes minutes)
             filled = model.fill_unlearned()
             row["table2"] = {"filled_in": table2_rows(filled), "before_fill_in": table2_rows(model)}
         per_fold.append(row)
         if keep_models:
             models.append(model)
-    pooled = {
-        k: {
-            "held_back": _r(np.concatenate(v[0]), np.concatenate(v[1])),
-            "fitted": float(np.nanmean([r["r"][k]["fitted"] for r in per_fold])),
-            "n_held_back": int(sum(len(x) for x in v[0])),
-        }
-        for k, v in held.items()
-    }
     return {
         "seed": seed,
         "folds": folds,
@@ -209,7 +191,37 @@ def cross_validated_replay(
         "trials": len(trials),
         "target": target,
         "authors_driven_edges": int(authors_driven.sum()),
-        "r": pooled,
+        "r": _pooled_r(held, per_fold),
         "per_fold": per_fold,
         **({"models": models} if keep_models else {}),
+    }
+
+
+def _fold_r(model, real: dict, authors_driven, into_fold, held: dict) -> dict:
+    """One fold's r per layer on the edges it was fitted on and those it held back; the held-back
+    values are added to ``held`` (learned, real) for the pooled r.
+    """
+    out = {}
+    for k in held:
+        h, fit = authors_driven & into_fold, authors_driven & ~into_fold
+        held[k][0].append(model.layers[k][h])
+        held[k][1].append(real[k][h])
+        out[k] = {
+            "fitted": _r(model.layers[k][fit], real[k][fit]),
+            "held_back": _r(model.layers[k][h], real[k][h]),
+            "n_fitted": int(fit.sum()),
+            "n_held_back": int(h.sum()),
+        }
+    return out
+
+
+def _pooled_r(held: dict, per_fold: list) -> dict:
+    """The r over every fold's held-back edges pooled, and the folds' mean fitted r, per layer."""
+    return {
+        k: {
+            "held_back": _r(np.concatenate(v[0]), np.concatenate(v[1])),
+            "fitted": float(np.nanmean([r["r"][k]["fitted"] for r in per_fold])),
+            "n_held_back": int(sum(len(x) for x in v[0])),
+        }
+        for k, v in held.items()
     }

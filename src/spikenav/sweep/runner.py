@@ -154,11 +154,8 @@ def run_sweep(
         check_scheduler(scheduler, workers)
     _prepare(spec, out, resume)
     cells = spec.cells()
-    experiments = list(spec.experiments)
     with SweepStore(out / STORE_FILE) as store:
-        store.cells()  # a corrupt store fails here, before anything is written to it
-        if store.get_meta("spec") != spec.canonical():
-            store.set_meta("spec", spec.canonical())
+        _claim(store, spec)
         done = store.done_keys()
         missing = [c for c in cells if c.key not in done]
         label = "client" if client is not None else scheduler
@@ -179,18 +176,31 @@ def run_sweep(
             return stop_after is not None and len(outcome.ran) >= stop_after
 
         if missing:
-            if client is None and scheduler == SERIAL:
-                _run_serial(missing, experiments, spec.settings, record, outcome)
-            elif client is not None:
-                _run_dask(client, missing, experiments, spec.settings, record, outcome, retries)
-            else:
-                with open_client(scheduler, workers) as own:
-                    _run_dask(own, missing, experiments, spec.settings, record, outcome, retries)
+            _run_cells(spec, missing, client, scheduler, workers, record, outcome, retries)
         if not outcome.interrupted:
             store.finish_run(run_id)
         outcome.cells = store.cells()
     outcome.wall_s = time.perf_counter() - t0
     return outcome
+
+
+def _claim(store: SweepStore, spec: SweepSpec) -> None:
+    """Check that the store can be read, and record the SPEC it holds the cells of."""
+    store.cells()  # a corrupt store fails here, before anything is written to it
+    if store.get_meta("spec") != spec.canonical():
+        store.set_meta("spec", spec.canonical())
+
+
+def _run_cells(spec: SweepSpec, missing: list[Cell], client, scheduler: str, workers, record, outcome, retries: int):
+    """Run the missing cells in this process, on ``client``, or on a client of ``scheduler`` opened here."""
+    experiments = list(spec.experiments)
+    if client is None and scheduler == SERIAL:
+        _run_serial(missing, experiments, spec.settings, record, outcome)
+    elif client is not None:
+        _run_dask(client, missing, experiments, spec.settings, record, outcome, retries)
+    else:
+        with open_client(scheduler, workers) as own:
+            _run_dask(own, missing, experiments, spec.settings, record, outcome, retries)
 
 
 def _failed(cell: Cell, exc: BaseException) -> SweepError:
