@@ -280,7 +280,7 @@ def case_map_query(ctx) -> dict:
     res = model.plan(s, t)
     gq = model.planner("swp").query
     astar = peer_mod.load("pyastar2d")
-    w = np.full(g.shape, np.inf, np.float32)
+    w = np.full((side, side), np.inf, np.float32)  # the map's grid (g.shape)
     if astar is not None:
         cm = model.costmap(None)
         w[g.rowcol[g.indices, 0], g.rowcol[g.indices, 1]] = cm.delays  # the same integer delay per cell

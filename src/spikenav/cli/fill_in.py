@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from spikenav._util.outpolicy import Declaration, Output, declare
 from spikenav.cli.main import print_json
+
+if TYPE_CHECKING:
+    from spikenav.model import Model
 
 
 def register(sub) -> None:
@@ -24,7 +28,7 @@ def register(sub) -> None:
     declare(p, lambda args: Declaration([args.model], [Output(args.out, "-o")]))
 
 
-def load_any(path) -> object:
+def load_any(path) -> Model:
     """A model file, or an authors' network pickle (by its ``.pkl`` suffix)."""
     from spikenav.model import import_legacy, load_map
 
@@ -38,7 +42,7 @@ def run(args) -> int:
     out = check_output(args.out, inputs=[args.model], kind="file", option="-o")
     filled, counts = fill_unlearned(load_any(args.model))
     path = filled.save(out)
-    info = {
+    info: dict[str, Any] = {
         "model": str(path),
         "edges_changed": counts["edges"],
         "changed": {k: v for k, v in counts.items() if k != "edges"},

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
@@ -24,12 +26,12 @@ def run(args) -> int:
     out = check_output(args.out, inputs=[args.file], kind="file", option="-o")
     model = import_legacy(args.file)
     path = save_loadable(model, out)  # only what `load` reads back (spikenav.formats.loadcheck)
-    info = {
+    info: dict[str, Any] = {
         "model": str(path),
         "nodes": model.graph.n_nodes,
         "edges": model.graph.n_edges,
         "layers": list(model.layers.names),
-        "shape": list(model.graph.shape),
+        "shape": list(model.graph.shape) if model.graph.shape is not None else None,
     }
     if args.json:
         print_json(info)

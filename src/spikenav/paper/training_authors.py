@@ -23,7 +23,7 @@ import ast
 import math
 import re
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -34,6 +34,10 @@ from spikenav.learning.fillin import fill_unlearned
 from spikenav.learning.rules import RULES, driven_edges_of
 from spikenav.learning.schedule import TOL, RecoveredTrial, read_snapshots, recover_schedule, untrained
 from spikenav.model import Model
+
+if TYPE_CHECKING:
+    from spikenav.formats.parts import ModelParts
+    from spikenav.learning.fillin import FillableModel
 
 #: Implied costs may leave 1..10 by this much (float64 round-off of the stored values).
 RANGE_TOL = 1e-6
@@ -126,8 +130,10 @@ def check_schedule(
     collects the first rule's implied leg costs (:func:`explains`).
     """
     parts, problems = read_snapshots(folder, on_file=on_trial)
-    models = {n: Model.from_parts(p) for n, p in parts.items()}  # planned on below
-    trials = recover_schedule(models)
+    # read_snapshots gives ModelParts (its annotation says FillableModel, which a Model is too)
+    models = {n: Model.from_parts(cast("ModelParts", p)) for n, p in parts.items()}  # planned on below
+    fillable: dict[int, FillableModel] = dict(models)
+    trials = recover_schedule(fillable)
     rows: list[dict[str, Any]] = []
     explained: dict[str, int] = {r: 0 for r in rules}
     unexplained: dict[str, list[Any]] = {r: [] for r in rules}
@@ -174,7 +180,7 @@ def check_schedule(
 def check_fill_in(last, fixed=None, chkpt=None) -> dict:
     """The fill-in of ``last`` (the last snapshot) against ``fixed_wgts.pkl`` and ``chkpt.pkl`` models."""
     filled, counts = fill_unlearned(last)
-    out = {"changed": counts}
+    out: dict[str, Any] = {"changed": counts}
     for name, ref in (("fixed_wgts", fixed), ("chkpt", chkpt)):
         if ref is None:
             continue

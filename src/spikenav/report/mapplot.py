@@ -64,7 +64,7 @@ def _nice(x: float) -> float:
 
 def scale_bar(ax, length_m: float | None = None, loc: str = "lower left") -> None:
     """A metre scale bar (about a fifth of the map's width unless ``length_m`` is given)."""
-    from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-untyped]  # matplotlib's toolkit ships no types
+    from mpl_toolkits.axes_grid1.anchored_artists import (
         AnchoredSizeBar,
     )
 
