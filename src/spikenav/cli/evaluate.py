@@ -260,7 +260,7 @@ def run_exhaustive(args) -> int:
 def run_routes(args) -> int:
     import numpy as np
 
-    from spikenav.cli.summary import planner_table
+    from spikenav.cli.summary import TABLE1_COLUMNS, planner_table
     from spikenav.learning.agent import TrainConfig, start_world
     from spikenav.model import load
     from spikenav.paper.pipeline import TABLE_PLANNERS, _strip
@@ -318,16 +318,7 @@ def run_routes(args) -> int:
             planner_table(
                 "Table I (simulation)",
                 res,
-                [
-                    ("n", "n"),
-                    ("length_m", "length m"),
-                    ("normalized_cost", "norm. cost"),
-                    ("charge_As", "charge A s"),
-                    ("mean_current_A", "current A"),
-                    ("obstacle_pct", "obstacle %"),
-                    ("slope_deg", "slope deg"),
-                    ("p_value", "p vs SWP"),
-                ],
+                TABLE1_COLUMNS,
             )
         )
     return 0

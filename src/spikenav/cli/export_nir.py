@@ -5,8 +5,7 @@
 
 from __future__ import annotations
 
-from spikenav.cli.main import finish_parser, int_in_range, print_json, reads_writes_o
-from spikenav.core.limits import MAX_DELAY_RESOLUTION
+from spikenav.cli.main import add_delay_resolution, finish_parser, print_json, reads_writes_o
 
 
 def add_parser(sub, name: str, help_text: str) -> None:
@@ -24,13 +23,7 @@ def add_parser(sub, name: str, help_text: str) -> None:
     p.add_argument(
         "--layers", default=None, help="comma-separated cost layers (default current,obstacle,slope,blocked)"
     )
-    p.add_argument(
-        "--delay-resolution",
-        type=int_in_range(1, MAX_DELAY_RESOLUTION),
-        default=1,
-        metavar="K",
-        help="SWP delays are round(K * cost)",
-    )
+    add_delay_resolution(p)
     p.add_argument("--dt", type=float, default=1.0, help="NIR time units per SWP step (default 1)")
     finish_parser(p, run, reads_writes_o("model", "output"))
 

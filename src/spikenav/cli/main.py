@@ -60,6 +60,19 @@ def int_in_range(lo: int, hi: int):
     return parse
 
 
+def add_delay_resolution(p: argparse.ArgumentParser) -> None:
+    """``--delay-resolution K``: the SWP's integer delays are ``round(K * cost)`` (default 1)."""
+    from spikenav.core.limits import MAX_DELAY_RESOLUTION
+
+    p.add_argument(
+        "--delay-resolution",
+        type=int_in_range(1, MAX_DELAY_RESOLUTION),
+        default=1,
+        metavar="K",
+        help="SWP delays are round(K * cost)",
+    )
+
+
 def finish_parser(
     p: argparse.ArgumentParser,
     run: Callable[[argparse.Namespace], int | None],

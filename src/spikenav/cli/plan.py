@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 
 from spikenav._util.outpolicy import Declaration, Output, declare
-from spikenav.cli.main import int_in_range, print_json
-from spikenav.core.limits import MAX_DELAY_RESOLUTION, REFIRES_AUTO_MAX_NODES
+from spikenav.cli.main import add_delay_resolution, print_json
+from spikenav.core.limits import REFIRES_AUTO_MAX_NODES
 from spikenav.planners.base import available
 from spikenav.swp import BACKENDS
 
@@ -43,13 +43,7 @@ def register(sub) -> None:
     )
     p.add_argument("--planner", default="swp", help="planner name (default swp)")
     p.add_argument("--readout", default="causal", choices=("causal", "legacy"), help="SWP path readout")
-    p.add_argument(
-        "--delay-resolution",
-        type=int_in_range(1, MAX_DELAY_RESOLUTION),
-        default=1,
-        metavar="K",
-        help="SWP delays are round(K * cost)",
-    )
+    add_delay_resolution(p)
     p.add_argument(
         "--backend",
         default="engine",

@@ -2,15 +2,8 @@
 
 from __future__ import annotations
 
+from spikenav.cli import reproduce_common as common
 from spikenav.cli.main import int_in_range, parse_cell, print_json
-from spikenav.cli.reproduce_common import (
-    DEFAULT_NOTE,
-    Outputs,
-    add_outputs,
-    check_outputs,
-    load_network,
-    located,
-)
 
 
 def add_parser(rs) -> None:
@@ -21,12 +14,12 @@ def add_parser(rs) -> None:
         description="Fig. 5: the SWP route on the network before and after each update, and the "
         "per-edge changes of the combined map between consecutive networks.",
     )
-    ad.add_argument("--before", metavar="PKL", help=f"network before the obstacle (chkpt.pkl; {DEFAULT_NOTE})")
+    ad.add_argument("--before", metavar="PKL", help=f"network before the obstacle (chkpt.pkl; {common.DEFAULT_NOTE})")
     ad.add_argument(
         "--after",
         nargs="+",
         metavar="PKL",
-        help=f"networks after each update, in order (adaptive/trial1.pkl trial2.pkl; {DEFAULT_NOTE})",
+        help=f"networks after each update, in order (adaptive/trial1.pkl trial2.pkl; {common.DEFAULT_NOTE})",
     )
     ad.add_argument("--start", type=parse_cell, default=(12, 11), help="start ROW,COL (default 12,11)")
     ad.add_argument("--goal", type=parse_cell, default=(5, 11), help="goal ROW,COL (default 5,11)")
@@ -34,21 +27,21 @@ def add_parser(rs) -> None:
     ad.add_argument(
         "--top", type=int_in_range(1, 10**6), default=10, metavar="N", help="largest edge changes to list (default 10)"
     )
-    add_outputs(ad)
+    common.add_outputs(ad)
     ad.set_defaults(func=run_adaptation)
 
 
 def run_adaptation(args) -> int:
     """Run ``spikenav reproduce adaptation``: the table, ``--json``, and the figure and report when asked."""
-    check_outputs(args)
+    common.check_outputs(args)
     from spikenav.paper.adaptation_authors import adaptation
 
-    args.before = located(args.before, "chkpt", "--before")
-    args.after = args.after or [located(None, "adaptive", "--after", f"trial{k}.pkl") for k in (1, 2)]
+    args.before = common.located(args.before, "chkpt", "--before")
+    args.after = args.after or [common.located(None, "adaptive", "--after", f"trial{k}.pkl") for k in (1, 2)]
     files = [args.before, *args.after]
-    models = [load_network(f) for f in files]
+    models = [common.load_network(f) for f in files]
     res = adaptation(files, args.start, args.goal, readout=args.readout, top=args.top, models=models)
-    out = Outputs(
+    out = common.Outputs(
         args,
         "adaptation",
         "Fig. 5: adaptation to a placed obstacle",
@@ -98,7 +91,7 @@ def _report_tables(report, res: dict) -> None:
         )
 
 
-def _figure(out: Outputs, models: list, res: dict) -> None:
+def _figure(out: common.Outputs, models: list, res: dict) -> None:
     """Fig. 5: the paths over the first network's cost map, and the per-edge changes of each update."""
     import numpy as np
 

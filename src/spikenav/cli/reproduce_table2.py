@@ -4,18 +4,8 @@ from __future__ import annotations
 
 import warnings
 
-from spikenav.cli.main import int_in_range, print_json
-from spikenav.cli.reproduce_common import (
-    DEFAULT_NOTE,
-    Outputs,
-    add_outputs,
-    check_outputs,
-    load_network,
-    located,
-    print_rows,
-    warnings_to_stderr,
-)
-from spikenav.core.limits import MAX_DELAY_RESOLUTION
+from spikenav.cli import reproduce_common as common
+from spikenav.cli.main import add_delay_resolution, int_in_range, print_json
 
 
 def add_parser(rs) -> None:
@@ -25,15 +15,9 @@ def add_parser(rs) -> None:
         help="Table II: all pairs at grid distance >= 2 on a network",
         description="Table II and Fig. 6: every ordered pair at grid distance >= 2 planned by each planner.",
     )
-    t2.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({DEFAULT_NOTE})")
+    t2.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({common.DEFAULT_NOTE})")
     t2.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
-    t2.add_argument(
-        "--delay-resolution",
-        type=int_in_range(1, MAX_DELAY_RESOLUTION),
-        default=1,
-        metavar="K",
-        help="SWP delays are round(K * cost)",
-    )
+    add_delay_resolution(t2)
     t2.add_argument(
         "--rrt-seeds",
         type=int_in_range(1, 1000),
@@ -41,25 +25,25 @@ def add_parser(rs) -> None:
         metavar="N",
         help="seeds of the released RRT* (the paper's RRT* row: mean over seeds; default 3)",
     )
-    add_outputs(t2)
+    common.add_outputs(t2)
     t2.set_defaults(func=run_table2)
 
 
 def run_table2(args) -> int:
-    check_outputs(args)
+    common.check_outputs(args)
     from spikenav.paper import table2_authors as t2
 
-    args.network = located(args.network, "network", "--network")
+    args.network = common.located(args.network, "network", "--network")
 
-    model = load_network(args.network)
+    model = common.load_network(args.network)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         res = t2.run_table2(
             model, readout=args.readout, delay_resolution=args.delay_resolution, rrt_seeds=args.rrt_seeds
         )
-    warnings_to_stderr(caught, "table2")
+    common.warnings_to_stderr(caught, "table2")
     rows = t2.rows_beside_paper(res)
-    out = Outputs(
+    out = common.Outputs(
         args,
         "table2",
         "Table II: planners on every pair of the learned map",
@@ -102,7 +86,7 @@ def run_table2(args) -> int:
         print_json(doc)
         return 0
     print(f"Table II ({args.readout} readout, delay resolution {args.delay_resolution})")
-    print_rows([{k: v for k, v in r.items()} for r in rows])
+    common.print_rows([{k: v for k, v in r.items()} for r in rows])
     rr = res.get("rrtstar")
     if rr and "per_seed" in rr:
         ps = rr["per_seed"]

@@ -7,6 +7,18 @@ from rich.table import Table
 
 from spikenav.paper.published import LABELS
 
+#: Table I's columns in simulation: ``(result key, heading)``.
+TABLE1_COLUMNS = [
+    ("n", "n"),
+    ("length_m", "length m"),
+    ("normalized_cost", "norm. cost"),
+    ("charge_As", "charge A s"),
+    ("mean_current_A", "current A"),
+    ("obstacle_pct", "obstacle %"),
+    ("slope_deg", "slope deg"),
+    ("p_value", "p vs SWP"),
+]
+
 
 def _f(v, d=2):
     if v is None:
@@ -64,16 +76,7 @@ def print_summary(results: dict) -> None:
             planner_table(
                 "Table I: routes driven in simulation (paper's value in brackets)",
                 results["table1"],
-                [
-                    ("n", "n"),
-                    ("length_m", "length m"),
-                    ("normalized_cost", "norm. cost"),
-                    ("charge_As", "charge A s"),
-                    ("mean_current_A", "current A"),
-                    ("obstacle_pct", "obstacle %"),
-                    ("slope_deg", "slope deg"),
-                    ("p_value", "p vs SWP"),
-                ],
+                TABLE1_COLUMNS,
                 paper.get("table1"),
             )
         )
