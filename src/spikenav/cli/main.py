@@ -4,6 +4,10 @@ Each command lives in its own module under :mod:`spikenav.cli` and provides
 ``register(subparsers)``, which adds its parser and sets ``func`` (called with the parsed
 arguments; returns an exit code or None). Errors spikenav raises on purpose, and bad input,
 end as one line on stderr and exit code 2; never a traceback.
+
+The registers look alike: each command's options are written out in its own module, as its
+``--help`` reads; an option several commands define the same way is added by one helper here
+(:func:`add_delay_resolution`).
 """
 
 from __future__ import annotations

@@ -173,6 +173,20 @@ def _pct(a, b):
     return None if a is None or b in (None, 0) else 100.0 * (a - b) / b
 
 
+def _beside_paper(table: str, key: str, metric: str, row: dict, source: str) -> dict:
+    """One metric of one planner's row of the twin beside the paper's value (a row of ``compare_run``)."""
+    return {
+        "table": table,
+        "planner": paper.LABELS.get(key, key),
+        "key": key,
+        "metric": metric,
+        "twin": row[metric],
+        "paper": row["paper"][metric],
+        "diff_pct": _pct(row[metric], row["paper"][metric]),
+        "source": source,
+    }
+
+
 def compare_run(run: str | Path, table1: bool = True) -> dict:
     """Layers, Table II and (optionally) Table I of a twin run beside the paper.
 
@@ -207,19 +221,8 @@ def compare_run(run: str | Path, table1: bool = True) -> dict:
     rows = []
     for key, row in table2_rows(model).items():
         name, opts = PAPER_TABLE2[key]
-        for m in ("length_m", "normalized_cost"):
-            rows.append(
-                {
-                    "table": "II",
-                    "planner": paper.LABELS.get(key, key),
-                    "key": key,
-                    "metric": m,
-                    "twin": row[m],
-                    "paper": row["paper"][m],
-                    "diff_pct": _pct(row[m], row["paper"][m]),
-                    "source": f"{run / 'model.npz'}: {row['n']} ordered pairs, planner {name} {opts or ''}".rstrip(),
-                }
-            )
+        source = f"{run / 'model.npz'}: {row['n']} ordered pairs, planner {name} {opts or ''}".rstrip()
+        rows += [_beside_paper("II", key, m, row, source) for m in ("length_m", "normalized_cost")]
     filled = [
         {
             "planner": paper.LABELS.get(key, key),
@@ -235,19 +238,8 @@ def compare_run(run: str | Path, table1: bool = True) -> dict:
     ]
     if table1:
         for key, row in table1_rows(run).items():
-            for m in ("length_m", "normalized_cost"):
-                rows.append(
-                    {
-                        "table": "I",
-                        "planner": paper.LABELS.get(key, key),
-                        "key": key,
-                        "metric": m,
-                        "twin": row[m],
-                        "paper": row["paper"][m],
-                        "diff_pct": _pct(row[m], row["paper"][m]),
-                        "source": f"{run}: {row['n']} routes driven in the twin ({row['timeouts']} timeouts)",
-                    }
-                )
+            source = f"{run}: {row['n']} routes driven in the twin ({row['timeouts']} timeouts)"
+            rows += [_beside_paper("I", key, m, row, source) for m in ("length_m", "normalized_cost")]
     return {"run": str(run), "layers": layers, "rows": rows, "table2_filled_in": filled}
 
 

@@ -346,6 +346,7 @@ def load_spec(path: str | Path) -> SweepSpec:
     3
     """
     path = Path(path)
+    # The checks of formats.npzread's model files, written out: every message names the SPEC.
     try:
         st = path.stat()
     except FileNotFoundError:

@@ -102,6 +102,8 @@ class SweepStore:
             self.db.close()
             raise SweepStoreError(f"{self.path} is a {fmt!r} store version {version}, not {FORMAT} {SCHEMA_VERSION}")
 
+    # Written out as runs.trialstore.TrialStore's: the context-manager protocol of one connection,
+    # too small for a base class that would tie the sweep's store to the runs' schema module.
     def close(self) -> None:
         self.db.close()
 
