@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from spikenav.bench import peers as peer_mod
-from spikenav.bench.context import Context, _result, child_json, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
+from spikenav.bench.context import Context, case_result, child_json, shared_dir, skipped  # noqa: F401  (the cases' shared helpers)
 from spikenav.bench.grids import cost_grid
 from spikenav.bench.timing import measure, timed
 
@@ -53,7 +53,7 @@ def case_big_wave(ctx: Context) -> dict:
         (f"PathQuery.wave(corner) (times and causes): {wv.median * 1e3:.2f} ms ({wv.median / sp.median:.3f}x scipy)"),
         f"engine.full_wave (public function, times and causes, converts/allocates per call): {fw.median:.4f} s",
     ]
-    return _result(
+    return case_result(
         "big wave",
         st,
         {"scipy dijkstra": sp.median},
@@ -133,7 +133,7 @@ def case_big_query(ctx: Context) -> dict:
         met &= st.median <= 0.5 * peers["skimage MCP"]
     main = "pyastar2d" if "pyastar2d" in peers else ("skimage MCP" if peers else None)
     extra = {f"ratio_{k.replace(' ', '_')}": st.median / v for k, v in peers.items()}
-    return _result(
+    return case_result(
         "big query",
         st,
         peers,
@@ -262,7 +262,7 @@ def case_scaling(ctx: Context) -> dict:
         f"log-log slope of time vs edges: {slope:.3f} (ns per edge: {per_edge})",
         f"PathQuery.wave (times and causes), context only: slope {wave_slope:.3f}",
     ] + ([f"figure: {fig}"] if fig else ["no --out: figure not written"])
-    return _result(
+    return case_result(
         "scaling",
         largest,
         {},
@@ -329,7 +329,7 @@ def case_learning(ctx: Context) -> dict:
 
     st = measure(lambda: [ours() for _ in range(100)], repeats=5 if not ctx.quick else 3, warmup=1, per=100)
     notes = [park["source"], "eprop.eligibility (Eq. 6) + eprop.update (Eq. 5) for 12 entered waypoints, 4 layers"]
-    return _result("learning", st, {}, None, "<= 50 us", bool(st.median <= 50e-6), notes)
+    return case_result("learning", st, {}, None, "<= 50 us", bool(st.median <= 50e-6), notes)
 
 
 # ============================================================================ training
@@ -375,4 +375,4 @@ def case_training(ctx: Context) -> dict:
     met = bool(secs <= 60.0) if n == 350 else None
     if n != 350:
         notes.append("--quick: fewer trials, target not assessed")
-    return _result("training", st, {}, None, target, met, notes, trials=n)
+    return case_result("training", st, {}, None, target, met, notes, trials=n)

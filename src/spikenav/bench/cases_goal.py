@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from spikenav.bench import peers as peer_mod
-from spikenav.bench.cases import _result
+from spikenav.bench.cases import case_result
 from spikenav.bench.cases_maps import interleaved
 from spikenav.bench.timing import timed
 
@@ -152,7 +152,7 @@ def corner_case(
             f"wall time (the same turns): ours {wall['ours'].median * 1e3:.2f} ms, pyastar2d "
             f"{wall['pyastar2d'].median * 1e3:.2f} ms ({extra['wall_ratio_pyastar2d']:.3f}x)"
         )
-    return _result(
+    return case_result(
         name,
         tm["ours"],
         peers,

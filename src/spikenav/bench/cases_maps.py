@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from spikenav.bench import peers as peer_mod
-from spikenav.bench.cases import _result
+from spikenav.bench.cases import case_result
 from spikenav.bench.timing import measure, timed
 
 
@@ -83,7 +83,7 @@ def _plan_vs_pyastar2d(name: str, st, kern, peers: dict, ok: bool, notes: list, 
     extra = {"kernel_s": kern.median}
     if peers:
         extra.update(ratio_pyastar2d=ratio, ratio_kernel=kern.median / peers["pyastar2d"])
-    return _result(
+    return case_result(
         name,
         st,
         peers,
@@ -166,7 +166,7 @@ def case_grid_wave(ctx) -> dict:
         f"GridQuery.wave(corner) (times; causes are read afterwards, for a goal's path): {wv.median * 1e3:.2f} ms "
         f"({wv.median / sp.median:.3f}x scipy)",
     ]
-    return _result(
+    return case_result(
         "grid wave",
         st,
         {"scipy dijkstra": sp.median},
@@ -226,7 +226,7 @@ def case_grid_scaling(ctx) -> dict:
         f"log-log slope of thread CPU time vs cells: {slope:.3f} (ns per cell: {per_cell}); "
         f"of wall time: {wall_slope:.3f}",
     ]
-    return _result(
+    return case_result(
         "grid scaling",
         largest,
         {},

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from spikenav.bench.cases import Context, _result, skipped
+from spikenav.bench.cases import Context, case_result, skipped
 from spikenav.bench.timing import measure
 
 TARGET = 40.0
@@ -139,7 +139,7 @@ def case_mujoco(ctx: Context) -> dict:
         and all(v.ticks > 0 and v.current_mean_A > 0.4 for v in legs)
         and sim >= sum(v.seconds for v in legs) - 1e-6
     )
-    return _result(
+    return case_result(
         name,
         st,
         peers,

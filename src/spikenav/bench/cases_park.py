@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from spikenav.bench import peers as peer_mod
-from spikenav.bench.context import Context, Park, _result, child_env, shared_dir  # noqa: F401
+from spikenav.bench.context import Context, Park, case_result, child_env, shared_dir  # noqa: F401
 from spikenav.bench.timing import measure, measure_interleaved, paired_ratio, timed
 
 _PARK_TARGET = "Model.plan <= 1.5x inner PathQuery, <= 0.25x scipy single-source, <= 0.5x igraph point-to-point"
@@ -154,7 +154,7 @@ def case_park_query(ctx: Context) -> dict[str, Any]:
     if not ok:
         notes.append("MISMATCH between our paths and the optimum")
     main = "igraph" if "igraph" in peers else "scipy dijkstra"
-    out = _result(
+    out = case_result(
         "park query",
         ours,
         peers,
@@ -215,7 +215,7 @@ def case_plan_command(ctx: Context) -> dict:
         "context: a new process that only imports numpy and scipy",
         "the plan call itself is the park query case's headline",
     ]
-    return _result(
+    return case_result(
         "plan command",
         st,
         {"python -c 'import numpy, scipy'": bare.median},
@@ -245,7 +245,7 @@ def case_park_reference(ctx: Context) -> dict:
     M = g.to_csr_matrix(cm.delays)
     ok = all(dynamics.simulate(ip, ind, dl, s, t).first_spike[t] == dijkstra(M, indices=s)[t] for s, t in pairs[:50])
     notes = [park["source"], "literal time-stepped Eqs. 1-4 (swp.dynamics.simulate), goal first-spike ends the run"]
-    return _result(
+    return case_result(
         "park reference",
         st,
         {},
@@ -283,7 +283,7 @@ def case_table2(ctx: Context) -> dict:
         "ours: batch of full waves (parallel over sources) + trace + metrics in one numba kernel",
         "peer (context only): scipy all-pairs dijkstra with predecessors, no paths or metrics",
     ]
-    return _result(
+    return case_result(
         "Table II",
         st,
         {"scipy dijkstra all-pairs": sp.median},

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from spikenav.bench.context import Context, _result
+from spikenav.bench.context import Context, case_result
 from spikenav.bench.timing import Stats, measure, stats_of, timed
 
 if TYPE_CHECKING:
@@ -275,7 +275,7 @@ def case_replan(ctx: Context) -> dict[str, Any]:
     met = bool(
         ok and st.median / fresh_s <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"])
     )
-    return _result(
+    return case_result(
         "replan",
         st,
         peers,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import tempfile
 from pathlib import Path
 
-from spikenav.bench.cases import Context, _result, skipped
+from spikenav.bench.cases import Context, case_result, skipped
 from spikenav.bench.timing import measure
 
 
@@ -48,6 +48,6 @@ def case_learn_bag(ctx: Context) -> dict:
     met = bool(speed >= 120.0) if duration >= 3600.0 else None
     if duration < 3600.0:
         notes.append("less than an hour of driving (--quick): target not assessed")
-    return _result(
+    return case_result(
         "learn-bag", st, {}, None, target, met, notes, realtime_factor=speed, bag_duration_s=duration, messages=n_msgs
     )

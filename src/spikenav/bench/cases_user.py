@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from spikenav.bench import peers as peer_mod
-from spikenav.bench.cases import _result, skipped
+from spikenav.bench.cases import case_result, skipped
 from spikenav.bench.timing import timed
 
 NAME = USER_CASE_NAME = "your map"
@@ -84,7 +84,7 @@ def case_user_map(ctx) -> dict:
             "pyastar2d skipped: the map's in-edges of a cell differ (pyastar2d takes one cost per cell"
             + ("; metric costs: a diagonal step costs sqrt 2 times a straight one)" if model.metric else ")")
         )
-    return _result(
+    return case_result(
         NAME,
         tm["ours"],
         peers,

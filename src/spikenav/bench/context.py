@@ -1,6 +1,6 @@
 """What every benchmark case shares: the :class:`Context` of a run, the result record, and the park map.
 
-Each case takes a :class:`Context` and returns one JSON-able result dict (:func:`_result`):
+Each case takes a :class:`Context` and returns one JSON-able result dict (:func:`case_result`):
 ``name, ours_s, peers {name: seconds}, ratio (ours / main peer, or None), target, met`` plus
 ``spread, repeats, notes, build_s`` and case-specific extras.
 """
@@ -72,7 +72,7 @@ class Context:
         return self._park
 
 
-def _result(
+def case_result(
     name: str,
     ours: Stats | None,
     peers: dict[str, float],
@@ -82,6 +82,9 @@ def _result(
     notes: list[str],
     **extra: Any,
 ) -> dict[str, Any]:
+    """A case's result record: our stats, the peers' medians, the ratio to ``main_peer``, the target
+    and whether it was met, the notes, and any ``extra`` fields.
+    """
     ratio: float | None = None
     if ours is not None and main_peer and peers.get(main_peer):
         ratio = ours.median / peers[main_peer]

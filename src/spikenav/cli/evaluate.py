@@ -122,7 +122,7 @@ def _add_routes(sub) -> None:
 def run_evaluate(args) -> int:
     from spikenav.cli.summary import planner_table
     from spikenav.model import load
-    from spikenav.paper.pipeline import TABLE_PLANNERS, _strip, table2_for
+    from spikenav.paper.pipeline import TABLE_PLANNERS, results_row, table2_for
     from spikenav.planners.base import PlannerError, available
 
     if args.scheduler is not None or args.grid is not None:
@@ -143,7 +143,7 @@ def run_evaluate(args) -> int:
     specs = _with_readout(planners, args.readout)
     with progress_bar("planners", len(run_specs(specs)), enabled=not args.json) as update:
         table = table2_for(model, specs, args.min_grid_distance, pairs=pairs, progress=lambda key: update(status=key))
-    res = {k: _strip(v) for k, v in table.items() if not k.startswith("_")}
+    res = {k: results_row(v) for k, v in table.items() if not k.startswith("_")}
     if args.json:
         print_json(res)
     else:
@@ -263,7 +263,7 @@ def run_routes(args) -> int:
     from spikenav.cli.summary import TABLE1_COLUMNS, planner_table
     from spikenav.learning.agent import TrainConfig, start_world
     from spikenav.model import load
-    from spikenav.paper.pipeline import TABLE_PLANNERS, _strip
+    from spikenav.paper.pipeline import TABLE_PLANNERS, results_row
     from spikenav.paper.table1_sim import drive_routes, random_routes
     from spikenav.runs.folder import RunError
 
@@ -306,7 +306,7 @@ def run_routes(args) -> int:
     world, _ = start_world(config)
     rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])
     res = {
-        k: _strip(v)
+        k: results_row(v)
         for k, v in drive_routes(world, model, random_routes(model, args.routes, rng), TABLE_PLANNERS).items()
     }
     if args.json:

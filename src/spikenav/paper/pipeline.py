@@ -24,7 +24,7 @@ from spikenav.paper.evaluation import NamedSpec, evaluate_pairs
 TABLE_PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite")
 
 
-def _strip(row: dict) -> dict:
+def results_row(row: dict) -> dict:
     """A table row for ``results.json``: no per-pair/per-route arrays (those feed the figures).
 
     ``p_value`` is the headline test (normalized cost vs the SWP, Bonferroni-corrected; None
@@ -174,8 +174,8 @@ def evaluate_run(
     learning = learning_curve(run)
     timings["learning_s"] = time.perf_counter() - t
     results = {
-        "table1": {k: _strip(v) for k, v in table1.items()},
-        "table2": {k: _strip(v) for k, v in table2.items() if not k.startswith("_")},
+        "table1": {k: results_row(v) for k, v in table1.items()},
+        "table2": {k: results_row(v) for k, v in table2.items() if not k.startswith("_")},
         "adaptation": {k: v for k, v in adaptation.items() if k != "changes"}
         | {"changes": [{k: v for k, v in c.items() if k != "per_edge"} for c in adaptation["changes"]]},
         "learning": learning,
@@ -215,8 +215,8 @@ def report_run(
     results, full = evaluate_run(run, quick=quick, log=log)
     if authors is not None:
         results["reproduction"] = {
-            "table2": {k: _strip(v) for k, v in authors["table2"].items() if not k.startswith("_")},
-            "table1": {k: _strip(v) for k, v in authors.get("table1", {}).items() if not k.startswith("_")},
+            "table2": {k: results_row(v) for k, v in authors["table2"].items() if not k.startswith("_")},
+            "table1": {k: results_row(v) for k, v in authors.get("table1", {}).items() if not k.startswith("_")},
             "adaptation": {k: v for k, v in authors.get("adaptation", {}).items() if k != "changes"},
             "seconds": authors.get("seconds"),
             "sources": authors.get("sources", {}),

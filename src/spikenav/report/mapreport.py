@@ -62,15 +62,15 @@ def route_figure(model, start: int, goal: int):
 
 
 def _planner_table(report, res: dict, path, pairs_note: str) -> None:
-    from spikenav.report.sections import _bonferroni, _rows, cost_pvalue, planner_label
+    from spikenav.report.sections import bonferroni_note, cost_pvalue, planner_label, planner_rows
 
-    rows = _rows(res)
+    rows = planner_rows(res)
     n = max((r.get("n", 0) or 0 for r in rows.values()), default=0)
     report.add_meta(
         {
             "Source": f"{path}: the map's own costs (no paper values: the paper's are on its park's scale)",
             "n": f"{n} pairs: {pairs_note}",
-            "Statistics": "means over pairs; p: " + _bonferroni(res).format("pairs"),
+            "Statistics": "means over pairs; p: " + bonferroni_note(res).format("pairs"),
         }
     )
     out = []

@@ -65,19 +65,21 @@ def planner_label(key: str, row: dict | None = None) -> str:
     return _NAMES.get(key, paper.LABELS.get(key, key))
 
 
-def _rows(result: dict) -> dict:
+def planner_rows(result: dict) -> dict:
+    """The planners' rows of an evaluation result (every entry but ``_meta`` and the like)."""
     return {k: v for k, v in result.items() if not k.startswith("_") and isinstance(v, dict)}
 
 
-def _bonferroni(result: dict) -> str:
-    k = max(len(_rows(result)) - 1, 1)
+def bonferroni_note(result: dict) -> str:
+    """How the result's p-values were tested, with a ``{}`` for what was paired (pairs, routes)."""
+    k = max(len(planner_rows(result)) - 1, 1)
     return f"two-sided paired t-test against the SWP on the same {{}}, Bonferroni-corrected over {k} planners"
 
 
 # ---------------------------------------------------------------------- Table I
 def table1_block(report: Report, result: dict, source: str, *, routes_note: str | None = None) -> None:
     """Table I (routes driven by every planner) from ``source``."""
-    rows = _rows(result)
+    rows = planner_rows(result)
     n = max((r.get("n", 0) for r in rows.values()), default=0)
     report.add_subsection(f"Table I from {source}")
     authors = same_scale(source)
@@ -94,7 +96,7 @@ def table1_block(report: Report, result: dict, source: str, *, routes_note: str 
             if authors
             else "not shown: the paper's come from the real park, its costs on another scale",
             "Statistics": "mean over routes; p: "
-            + ((result.get("_meta") or {}).get("settings", {}).get("test") or _bonferroni(result).format("routes"))
+            + ((result.get("_meta") or {}).get("settings", {}).get("test") or bonferroni_note(result).format("routes"))
             + ("; with n = 1 no test is possible" if n < 2 else ""),
         }
     )
@@ -158,7 +160,7 @@ def cost_pvalue(row: dict[str, Any]) -> PValue | None:
 
 def table2_block(report: Report, result: dict, source: str, *, reading: str | None = None) -> None:
     """Table II (every ordered pair at grid distance >= 2) from ``source``."""
-    rows = _rows(result)
+    rows = planner_rows(result)
     n = max((r.get("n", 0) or 0 for r in rows.values()), default=0)
     authors = same_scale(source)
     report.add_subsection(f"Table II from {source}")
@@ -171,7 +173,7 @@ def table2_block(report: Report, result: dict, source: str, *, reading: str | No
             if authors
             else "not shown: the paper's costs are on its own learned map's scale",
             "Statistics": "means over pairs; p: "
-            + _bonferroni(result).format("pairs")
+            + bonferroni_note(result).format("pairs")
             + " (p below 1e-300 underflows and is written < 1e-300)",
         }
     )
@@ -322,7 +324,7 @@ def fig6_block(report: Report, result: dict, source: str, keep=None) -> None:
     if not curves:
         report.add_meta({"Source": source, "n": "no per-pair results: nothing to plot"})
         return
-    rows = _rows(result)
+    rows = planner_rows(result)
     n = max((r.get("n", 0) or 0 for r in rows.values()), default=0)
     report.add_meta(
         {
