@@ -129,26 +129,11 @@ def test_the_checker_sees_an_upward_import():
 #: only shrinks), by path below src/spikenav.
 MAX_MODULE_LINES = 400
 KNOWN_LONG_MODULES = {
-    "bench/cases_maps.py",
-    "cli/reproduce.py",
-    "paper/evaluation.py",
-    "paper/exhaustive.py",
-    "report/figures.py",
 }
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
 MAX_FUNCTION_LINES = 80
 KNOWN_LONG_FUNCTIONS = {
-    "cli/evaluate.py:register",
-    "cli/reproduce.py:register",
-    "cli/reproduce.py:run_adaptation",
-    "cli/train.py:run",
-    "cli/twin.py:run",
-    "paper/adaptation_authors.py:adaptation",
-    "paper/evaluation.py:evaluate_pairs",
-    "paper/table1_authors.py:reproduce_table1",
-    "paper/training_replay.py:cross_validated_replay",
-    "sweep/runner.py:run_sweep",
 }
 
 

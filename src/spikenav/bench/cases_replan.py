@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import numpy.typing as npt
 
-from spikenav.bench.context import Context, _result
+from spikenav.bench.context import Context, case_result
 from spikenav.bench.timing import Stats, measure, stats_of, timed
 
 if TYPE_CHECKING:
@@ -226,11 +226,11 @@ def case_replan(ctx: Context) -> dict[str, Any]:
     """A patch on the path and a cost drop beside it, repaired by the Replanner, against a fresh wave
     and D* Lite's replan (see the module docstring).
     """
-    from spikenav.bench.cases_maps import _side, cell_cost
+    from spikenav.bench.cases_maps import big_side, cell_cost
     from spikenav.swp.grid import GridLayout, GridQuery
     from spikenav.swp.replan import Replanner
 
-    side = _side(ctx)
+    side = big_side(ctx)
     cost = cell_cost(side, ctx.seed)
     flat = cost.reshape(-1)
     gq = GridQuery(GridLayout.from_cell_costs(cost, 1.0))
@@ -275,7 +275,7 @@ def case_replan(ctx: Context) -> dict[str, Any]:
     met = bool(
         ok and st.median / fresh_s <= 0.1 and ("D* Lite replan" not in peers or st.median < peers["D* Lite replan"])
     )
-    return _result(
+    return case_result(
         "replan",
         st,
         peers,

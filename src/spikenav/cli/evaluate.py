@@ -24,6 +24,16 @@ def register(sub) -> None:
         description="All ordered pairs at grid distance >= 2 on MODEL, every planner; mean length, mean "
         "normalized cost, paired t-tests vs the SWP (Bonferroni).",
     )
+    _add_evaluation_options(p)
+    _add_exhaustive_options(p)
+    _add_sample_options(p)
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=run_evaluate)
+    _add_routes(sub)
+
+
+def _add_evaluation_options(p) -> None:
+    """What is evaluated: the map, the planners, the pairs' distance and the readout."""
     src = p.add_mutually_exclusive_group(required=True)
     src.add_argument("--model", help="model file (.npz)")
     src.add_argument(
@@ -52,6 +62,10 @@ def register(sub) -> None:
         "the released code as reproduce table2 runs it, the SWP's earliest-neighbour trace-back and "
         "naive = the released A* on the untrained map",
     )
+
+
+def _add_exhaustive_options(p) -> None:
+    """How the exhaustive evaluation runs: the scheduler, its workers and tasks, the --grid map."""
     p.add_argument(
         "--scheduler",
         default=None,
@@ -73,6 +87,10 @@ def register(sub) -> None:
         default=1,
         help="SWP delay resolution (exhaustive; default 1)",
     )
+
+
+def _add_sample_options(p) -> None:
+    """Seeded random pairs instead of all (large maps)."""
     p.add_argument(
         "--pairs",
         type=int_in_range(1, 10**7),
@@ -80,9 +98,9 @@ def register(sub) -> None:
         help="evaluate N seeded random pairs instead of all (large maps, e.g. an imported Nav2 map)",
     )
     p.add_argument("--pairs-seed", type=int_in_range(0, 2**63 - 1), default=0, help="seed of --pairs (default 0)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-    p.set_defaults(func=run_evaluate)
 
+
+def _add_routes(sub) -> None:
     r = sub.add_parser(
         "routes",
         help="Table I in simulation: routes driven by every planner",
@@ -104,7 +122,7 @@ def register(sub) -> None:
 def run_evaluate(args) -> int:
     from spikenav.cli.summary import planner_table
     from spikenav.model import load
-    from spikenav.paper.pipeline import TABLE_PLANNERS, _strip, table2_for
+    from spikenav.paper.pipeline import TABLE_PLANNERS, results_row, table2_for
     from spikenav.planners.base import PlannerError, available
 
     if args.scheduler is not None or args.grid is not None:
@@ -125,7 +143,7 @@ def run_evaluate(args) -> int:
     specs = _with_readout(planners, args.readout)
     with progress_bar("planners", len(run_specs(specs)), enabled=not args.json) as update:
         table = table2_for(model, specs, args.min_grid_distance, pairs=pairs, progress=lambda key: update(status=key))
-    res = {k: _strip(v) for k, v in table.items() if not k.startswith("_")}
+    res = {k: results_row(v) for k, v in table.items() if not k.startswith("_")}
     if args.json:
         print_json(res)
     else:
@@ -242,10 +260,10 @@ def run_exhaustive(args) -> int:
 def run_routes(args) -> int:
     import numpy as np
 
-    from spikenav.cli.summary import planner_table
+    from spikenav.cli.summary import TABLE1_COLUMNS, planner_table
     from spikenav.learning.agent import TrainConfig, start_world
     from spikenav.model import load
-    from spikenav.paper.pipeline import TABLE_PLANNERS, _strip
+    from spikenav.paper.pipeline import TABLE_PLANNERS, results_row
     from spikenav.paper.table1_sim import drive_routes, random_routes
     from spikenav.runs.folder import RunError
 
@@ -288,7 +306,7 @@ def run_routes(args) -> int:
     world, _ = start_world(config)
     rng = np.random.default_rng(np.random.SeedSequence(config.seed).spawn(3)[2])
     res = {
-        k: _strip(v)
+        k: results_row(v)
         for k, v in drive_routes(world, model, random_routes(model, args.routes, rng), TABLE_PLANNERS).items()
     }
     if args.json:
@@ -300,16 +318,7 @@ def run_routes(args) -> int:
             planner_table(
                 "Table I (simulation)",
                 res,
-                [
-                    ("n", "n"),
-                    ("length_m", "length m"),
-                    ("normalized_cost", "norm. cost"),
-                    ("charge_As", "charge A s"),
-                    ("mean_current_A", "current A"),
-                    ("obstacle_pct", "obstacle %"),
-                    ("slope_deg", "slope deg"),
-                    ("p_value", "p vs SWP"),
-                ],
+                TABLE1_COLUMNS,
             )
         )
     return 0

@@ -4,6 +4,10 @@ Each command lives in its own module under :mod:`spikenav.cli` and provides
 ``register(subparsers)``, which adds its parser and sets ``func`` (called with the parsed
 arguments; returns an exit code or None). Errors spikenav raises on purpose, and bad input,
 end as one line on stderr and exit code 2; never a traceback.
+
+The registers look alike: each command's options are written out in its own module, as its
+``--help`` reads; an option several commands define the same way is added by one helper here
+(:func:`add_delay_resolution`).
 """
 
 from __future__ import annotations
@@ -16,11 +20,13 @@ import pkgutil
 import sqlite3
 import sys
 from collections.abc import Callable
+from typing import TypeVar
 
 from spikenav._util.outpolicy import Declaration, Output, declare
 from spikenav.core.errors import SpikenavError
 
 EXIT_USAGE = 2
+T = TypeVar("T")
 
 
 class UsageError(SpikenavError):
@@ -56,6 +62,19 @@ def int_in_range(lo: int, hi: int):
         return value
 
     return parse
+
+
+def add_delay_resolution(p: argparse.ArgumentParser) -> None:
+    """``--delay-resolution K``: the SWP's integer delays are ``round(K * cost)`` (default 1)."""
+    from spikenav.core.limits import MAX_DELAY_RESOLUTION
+
+    p.add_argument(
+        "--delay-resolution",
+        type=int_in_range(1, MAX_DELAY_RESOLUTION),
+        default=1,
+        metavar="K",
+        help="SWP delays are round(K * cost)",
+    )
 
 
 def finish_parser(
@@ -96,6 +115,21 @@ def reads_writes_o(source: str, out: str = "out") -> Callable[[argparse.Namespac
         return Declaration([getattr(args, source)], [Output(getattr(args, out), "-o")])
 
     return declared
+
+
+def run_closing(sink, work: Callable[[], T]) -> T:
+    """``work()``, then ``sink.close()``; after an error ``sink.close(ok=False)`` (which drops what
+    the sink left unfinished) and the error goes on. Without a sink (None), just ``work()``.
+    """
+    try:
+        result = work()
+    except BaseException:
+        if sink is not None:
+            sink.close(ok=False)
+        raise
+    if sink is not None:
+        sink.close()
+    return result
 
 
 def one_line(message: object) -> str:
