@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-$(shell cat pyproject.toml | cksum | cut -d' ' -f1)
 
-.PHONY: install test check lint demo bench clean ros ros2 browser docs
+.PHONY: install test check lint types demo bench clean ros ros2 browser docs
 
 $(BIN)/python:
 	$(PYTHON) -c 'import sys; sys.exit("spikenav needs Python >= 3.11") if sys.version_info < (3, 11) else None'
@@ -29,6 +29,11 @@ test: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/python -m ruff check src tests tools
 	$(BIN)/python -m ruff format --check src tests tools typings
+
+# Types (mypy, configured in pyproject.toml: strict on core, swp, planners, learning and robot; the
+# rest with checked bodies). typings/ holds the one stub the project writes (numba's njit).
+types: $(STAMP)
+	$(BIN)/python -m mypy
 
 # Quick iteration (~2 min): lint, types when the project configures them, then the fast tests
 # (not `slow`: no ROS, DDS, browser or sweep stack, none of the tests that take seconds).

@@ -128,13 +128,11 @@ def test_the_checker_sees_an_upward_import():
 #: Modules over MAX_MODULE_LINES still to be split (the test fails when one is split, so the list
 #: only shrinks), by path below src/spikenav.
 MAX_MODULE_LINES = 400
-KNOWN_LONG_MODULES = {
-}
+KNOWN_LONG_MODULES: set[str] = set()
 #: Functions over MAX_FUNCTION_LINES still to be split, ``path:name``. Compiled kernels
 #: (``@njit``) may be longer when their docstring says why (one loop the compiler keeps in registers).
 MAX_FUNCTION_LINES = 80
-KNOWN_LONG_FUNCTIONS = {
-}
+KNOWN_LONG_FUNCTIONS: set[str] = set()
 
 
 def _sources():
