@@ -166,3 +166,58 @@ def test_functions_stay_under_the_line_limit():
     assert unexplained_kernels == [], "a long compiled kernel says in its docstring why it is one function"
     assert sorted(long - KNOWN_LONG_FUNCTIONS) == [], f"functions over {MAX_FUNCTION_LINES} lines"
     assert sorted(KNOWN_LONG_FUNCTIONS - long) == [], "split: remove them from KNOWN_LONG_FUNCTIONS"
+
+
+def _is_module(dotted: str) -> bool:
+    rel = Path(*dotted.split(".")[1:])
+    return (SRC / rel).with_suffix(".py").is_file() or (SRC / rel / "__init__.py").is_file()
+
+
+def _where(path: Path) -> str:
+    return str(path.relative_to(SRC)) if path.is_relative_to(SRC) else path.name
+
+
+def _private_uses(path: Path) -> list[str]:
+    """Private names (``_name``, not a module) that ``path`` takes from another spikenav module."""
+    tree = ast.parse(path.read_text())
+    modules: dict[str, str] = {}  # local name -> the spikenav module it is bound to
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("spikenav"):
+            for a in node.names:
+                dotted = f"{node.module}.{a.name}"
+                if _is_module(dotted):
+                    modules[a.asname or a.name] = dotted
+                elif a.name.startswith("_") and not a.name.startswith("__"):
+                    found.append(f"{_where(path)}:{node.lineno} from {node.module} import {a.name}")
+        elif isinstance(node, ast.Import):
+            modules.update({a.asname: a.name for a in node.names if a.asname and a.name.startswith("spikenav")})
+    for node in ast.walk(tree):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in modules
+            and node.attr.startswith("_")
+            and not node.attr.startswith("__")
+            and not _is_module(f"{modules[node.value.id]}.{node.attr}")
+        ):
+            found.append(f"{_where(path)}:{node.lineno} {modules[node.value.id]}.{node.attr}")
+    return found
+
+
+def test_no_module_uses_another_modules_private_names():
+    # A private module (``swp/grid/_kernels.py``) may be imported by its package; what it offers is
+    # named without the underscore. A name with one is its own module's business.
+    found = [use for p in _sources() for use in _private_uses(p)]
+    assert found == [], "private names used outside their module (make them public, or keep them inside)"
+
+
+def test_the_private_name_check_sees_one(tmp_path):
+    bad = tmp_path / "bad.py"
+    bad.write_text(
+        "from spikenav.core import graph\nfrom spikenav.core.graph import _x\ngraph._y\nfrom spikenav.swp import _queue\n"
+    )
+    assert [use.split(" ", 1)[1] for use in _private_uses(bad)] == [
+        "from spikenav.core.graph import _x",
+        "spikenav.core.graph._y",
+    ]

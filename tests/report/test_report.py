@@ -14,7 +14,7 @@ from repro_helpers import shared, write_network_pickle
 
 from spikenav.cli.main import main
 from spikenav.model import import_legacy
-from spikenav.report import figures as F
+from spikenav.report import figures
 from spikenav.report.html import Report, ReportError
 
 
@@ -79,19 +79,19 @@ def test_report_with_all_figures(tmp_path, model):
     v = model.costmap(["current", "obstacle", "slope", "blocked"]).values
     r = model.plan((0, 0), (4, 5), planner="swp", readout="legacy")
     figs = {
-        "costmap": F.plot_costmap(g, v, [("min", r.path, "tab:green"), ("ids", r.nodes, "tab:red")], "t"),
-        "learning": F.plot_learning_curve([1, 2, 3], [0.5, 0.2, 0.0]),
-        "adaptation": F.plot_adaptation(g, v, [r.path, r.nodes], [v - 1.0], obstacle=(2, 2)),
-        "edges": F.plot_edge_changes(g, np.where(np.arange(len(v)) % 7 == 0, 1.0, 0.0)),
-        "cvd": F.plot_cost_vs_distance(
+        "costmap": figures.plot_costmap(g, v, [("min", r.path, "tab:green"), ("ids", r.nodes, "tab:red")], "t"),
+        "learning": figures.plot_learning_curve([1, 2, 3], [0.5, 0.2, 0.0]),
+        "adaptation": figures.plot_adaptation(g, v, [r.path, r.nodes], [v - 1.0], obstacle=(2, 2)),
+        "edges": figures.plot_edge_changes(g, np.where(np.arange(len(v)) % 7 == 0, 1.0, 0.0)),
+        "cvd": figures.plot_cost_vs_distance(
             {
                 "swp": {"x": [1, 2, 3], "mean": [3, 4, 5], "lo": [2, 3, 4], "hi": [4, 5, 6]},
                 "astar": {"x": [1, 2, 3], "mean": [3.5, 4.5, 5.5]},
             }
         ),
-        "lvt": F.plot_learned_vs_true(g, v, np.ones_like(v), paths=[("p", r.path, "k")]),
+        "lvt": figures.plot_learned_vs_true(g, v, np.ones_like(v), paths=[("p", r.path, "k")]),
     }
-    gif = F.animate_wave(g, r.first_spike, r.nodes, tmp_path / "wave.gif", max_frames=12)
+    gif = figures.animate_wave(g, r.first_spike, r.nodes, tmp_path / "wave.gif", max_frames=12)
     with Image.open(gif) as im:
         assert im.format == "GIF" and im.n_frames >= 2
     rep = Report('Test <report> & "quotes"', settings={"network": "<b>x</b>", "n": 3})
@@ -99,7 +99,7 @@ def test_report_with_all_figures(tmp_path, model):
     rep.add_text("note with <tags> & ampersands", heading="Notes")
     for name, fig in figs.items():
         rep.add_figure(f"{name} <fig>", fig)
-    rep.add_figure("png bytes", F.png_bytes(F.plot_learning_curve([0, 1], [1, 0])))
+    rep.add_figure("png bytes", figures.png_bytes(figures.plot_learning_curve([0, 1], [1, 0])))
     rep.add_figure("wave", gif)
     out = rep.write(tmp_path / "r" / "report.html")
     text = out.read_text()
@@ -135,7 +135,7 @@ def test_p_values_and_toc():
 def test_svg_ids_unique_across_figures():
     r = Report("t")
     for _ in range(2):
-        r.add_figure("same figure twice", F.plot_learning_curve([0, 1], [1, 0]))
+        r.add_figure("same figure twice", figures.plot_learning_curve([0, 1], [1, 0]))
     ids = re.findall(r'\bid="([^"]+)"', r.to_html())
     assert len(ids) == len(set(ids))
 
@@ -148,7 +148,7 @@ def _coloured(im) -> int:
 def test_wave_gif_spreads(tmp_path, model):
     """The GIF's frames differ and the coloured (fired) area grows frame by frame."""
     r = model.plan((0, 0), (4, 5))
-    gif = F.animate_wave(model.graph, r.first_spike, r.nodes, tmp_path / "w.gif", max_frames=8)
+    gif = figures.animate_wave(model.graph, r.first_spike, r.nodes, tmp_path / "w.gif", max_frames=8)
     with Image.open(gif) as im:
         assert im.size[0] >= 500
         frames = []
@@ -162,7 +162,7 @@ def test_wave_gif_spreads(tmp_path, model):
 
 
 def test_save_png_atomic(tmp_path):
-    p = F.save_png(F.plot_learning_curve([0, 1], [1, 0]), tmp_path / "a" / "c.png")
+    p = figures.save_png(figures.plot_learning_curve([0, 1], [1, 0]), tmp_path / "a" / "c.png")
     assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [q.name for q in p.parent.iterdir()] == ["c.png"]
 
@@ -236,7 +236,7 @@ def test_figures_also_written_as_standalone_svg(tmp_path):
     import xml.etree.ElementTree as ET
 
     r = Report("t", figdir=tmp_path / "figs")
-    r.add_figure("a curve", F.plot_learning_curve([0, 1, 2], [2, 1, 0]))
+    r.add_figure("a curve", figures.plot_learning_curve([0, 1, 2], [2, 1, 0]))
     (f,) = (tmp_path / "figs").iterdir()
     root = ET.parse(f).getroot()  # a well-formed SVG document on its own
     assert root.tag == "{http://www.w3.org/2000/svg}svg"

@@ -7,7 +7,7 @@ import pytest
 
 from spikenav.core.errors import SpikenavError
 from spikenav.worlds import COUNTERS, FAULT_KINDS, FaultConfigError, SensorFaults, make_world
-from spikenav.worlds.park import kernels as K
+from spikenav.worlds.park import kernels as park_kernels
 
 #: Which guard answers which fault kind.
 HANDLER = {
@@ -153,7 +153,7 @@ def test_version_1_world_states_still_load():
     a = make_world("park", seed=4)
     random_drives(a, n_routes=2)
     state = a.state_dict()
-    old = dict(state, version=1, robot=state["robot"][: K.N_STATE_V1])
+    old = dict(state, version=1, robot=state["robot"][: park_kernels.N_STATE_V1])
     old.pop("faults")
     new_fields = ("gps_gate_m", "imu_tilt_limit_rad", "imu_heading_gate_rad", "current_limit_A")
     old["config"] = {k: v for k, v in state["config"].items() if k not in new_fields}

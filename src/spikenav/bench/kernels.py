@@ -6,7 +6,7 @@ import numpy as np
 from numba import njit, prange
 
 from spikenav.swp._queue import bucket_mask as _bucket_mask
-from spikenav.swp.event._kernels import _full_wave_alloc
+from spikenav.swp.event._kernels import event_full_wave
 
 
 @njit(cache=True, parallel=True)
@@ -16,7 +16,7 @@ def _all_pairs(indptr, indices, delays, elen, values, rowcol, min_grid, mask, ou
         t_first = np.empty(n, np.int64)
         parent = np.empty(n, np.int64)
         length = np.empty(n, np.float64)
-        _full_wave_alloc(indptr, indices, delays, 0, elen, s, mask, t_first, parent, length)
+        event_full_wave(indptr, indices, delays, 0, elen, s, mask, t_first, parent, length)
         for g in range(n):
             dist = max(abs(rowcol[s, 0] - rowcol[g, 0]), abs(rowcol[s, 1] - rowcol[g, 1]))
             if dist < min_grid or t_first[g] < 0:

@@ -8,10 +8,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from spikenav.bench import cases as C
-from spikenav.bench import cases_maps as CM
-from spikenav.bench import cases_park as CP
-from spikenav.bench import cases_robot as CR
+from spikenav.bench import cases, cases_maps, cases_park, cases_robot
 from spikenav.bench.cases_goal import GOAL_CASES
 from spikenav.bench.cases_import import IMPORT_CASES
 from spikenav.bench.cases_memory import case_grid_memory
@@ -22,27 +19,27 @@ from spikenav.bench.cases_user import case_user_map
 from spikenav.bench.timing import machine_info
 
 CASES: dict[str, Callable] = {
-    "park query": CP.case_park_query,
-    "plan command": CP.case_plan_command,
-    "park reference": CP.case_park_reference,
-    "Table II": CP.case_table2,
-    "big wave": C.case_big_wave,
-    "big query": C.case_big_query,
-    "memory": C.case_memory,
-    "scaling": C.case_scaling,
-    "learning": C.case_learning,
-    "training": C.case_training,
-    "learn-bag": CR.case_learn_bag,
+    "park query": cases_park.case_park_query,
+    "plan command": cases_park.case_plan_command,
+    "park reference": cases_park.case_park_reference,
+    "Table II": cases_park.case_table2,
+    "big wave": cases.case_big_wave,
+    "big query": cases.case_big_query,
+    "memory": cases.case_memory,
+    "scaling": cases.case_scaling,
+    "learning": cases.case_learning,
+    "training": cases.case_training,
+    "learn-bag": cases_robot.case_learn_bag,
     "mujoco": case_mujoco,
 }
 # large maps: grid engine, imported Nav2 map, replanning, the goal-directed wave (bench/cases_maps.py, cases_memory.py, ...)
 CASES.update(
     {
-        "grid query": CM.case_grid_query,
-        "grid wave": CM.case_grid_wave,
+        "grid query": cases_maps.case_grid_query,
+        "grid wave": cases_maps.case_grid_wave,
         "grid memory": case_grid_memory,
-        "grid scaling": CM.case_grid_scaling,
-        "map query": CM.case_map_query,
+        "grid scaling": cases_maps.case_grid_scaling,
+        "map query": cases_maps.case_map_query,
         "replan": case_replan,
         **GOAL_CASES,
         "goal memory": lambda ctx: case_grid_memory(ctx, "goal", "goal memory"),
@@ -119,7 +116,7 @@ def run_suite(
     """
     names = names or list(CASES)
     out_path = Path(out) if out else None
-    ctx = C.Context(
+    ctx = cases.Context(
         quick=quick,
         out_dir=out_path.parent if out_path else None,
         out_stem=out_path.stem if out_path else "bench",
@@ -134,7 +131,7 @@ def run_suite(
         try:
             r = CASES[name](ctx)
         except Exception as exc:  # a broken case must not hide the others
-            r = C.skipped(name, "", f"error: {type(exc).__name__}: {exc}")
+            r = cases.skipped(name, "", f"error: {type(exc).__name__}: {exc}")
             r["met"] = False
         results.append(r)
     skipped_peers = sorted(k for k, v in machine_info()["peers"].items() if v is None)

@@ -85,13 +85,13 @@ def declared(args) -> Declaration:
 
 def run(args) -> int:
     from spikenav.formats.loadcheck import save_grid_loadable
-    from spikenav.formats.nav2.gridmodel import _parse_mask, grid_from_map
+    from spikenav.formats.nav2.gridmodel import grid_from_map, parse_mask
     from spikenav.formats.nav2.outputs import check_outputs
 
     masks = (
-        [_parse_mask(s, "cost") for s in args.mask]
-        + [_parse_mask(s, "keepout") for s in args.keepout]
-        + [_parse_mask(s, "speed") for s in args.speed]
+        [parse_mask(s, "cost") for s in args.mask]
+        + [parse_mask(s, "keepout") for s in args.keepout]
+        + [parse_mask(s, "speed") for s in args.speed]
     )
     inputs = [args.map] + [str(m[1]) for m in masks]
     (out,) = check_outputs([args.out], inputs)

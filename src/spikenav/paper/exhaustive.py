@@ -118,7 +118,7 @@ def chunk_rows(arrays: dict, planner: str, sources: np.ndarray, min_grid_distanc
     ExhaustiveError
         ``planner`` has no per-source tree.
     """
-    from spikenav.planners._tree import _trees
+    from spikenav.planners._tree import dijkstra_trees
     from spikenav.swp.event import engine
 
     check_planners([planner])
@@ -133,7 +133,7 @@ def chunk_rows(arrays: dict, planner: str, sources: np.ndarray, min_grid_distanc
         parents = np.empty((len(sources), n), np.int64)
         dist = np.empty((len(sources), n))
         if len(sources):
-            _trees(a["indptr"], a["indices"], w1, w2, sources, parents, dist)
+            dijkstra_trees(a["indptr"], a["indices"], w1, w2, sources, parents, dist)
         reached = np.isfinite(dist)
     out = np.zeros((len(sources), len(COLUMNS)))
     if len(sources):

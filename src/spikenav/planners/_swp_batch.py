@@ -19,7 +19,7 @@ from spikenav.core.layers import CostMap
 from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, run_two_pass
 from spikenav.planners._tree import batch_from_parents
 from spikenav.swp.event import engine as swp_engine
-from spikenav.swp.readout import _legacy_trace
+from spikenav.swp.readout import legacy_trace
 
 
 @njit(cache=True, parallel=True)
@@ -50,7 +50,7 @@ def _legacy_many(
                 out[0] = S[q]
                 k = 1
             else:
-                k = _legacy_trace(indptr, indices, rowcol, T[row_of_pair[q]], S[q], G[q], out)
+                k = legacy_trace(indptr, indices, rowcol, T[row_of_pair[q]], S[q], G[q], out)
                 if k < 0:
                     k = 0
             emit_path(flat, offsets, lens, q, out, k, write)

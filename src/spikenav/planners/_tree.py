@@ -80,7 +80,7 @@ def dijkstra_tree(
 
 
 @njit(cache=True, parallel=True)
-def _trees(
+def dijkstra_trees(
     indptr: IntArray,
     indices: IntArray,
     w1: FloatArray,
@@ -191,7 +191,7 @@ class TreePlanner:
         parent = np.empty((len(src), n), np.int64)
         dist = np.empty((len(src), n))
         if len(src):
-            _trees(self._indptr, self._indices, self._w1, self._w2, src, parent, dist)
+            dijkstra_trees(self._indptr, self._indices, self._w1, self._w2, src, parent, dist)
         return parent, dist
 
     def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:

@@ -9,7 +9,7 @@ Two layouts:
   ``tail[b]`` is one past the bucket's last entry (0: empty), ``link`` chains a bucket's blocks
   and the free blocks (:func:`queue_blocks` of them always suffice while no time improves). A
   neuron whose time improves is pushed again and its old entry is skipped when popped. The two
-  block waves (:func:`spikenav.swp.event._kernels._wave`, :func:`spikenav.swp.grid._kernels.gwave`)
+  block waves (:func:`spikenav.swp.event._kernels.event_wave`, :func:`spikenav.swp.grid._kernels.gwave`)
   write push and pop out in their loops: as inlined helpers taking the queue's arrays they cost
   reference counting on every push (measured 2.5-3x slower).
 * **lists** (waves in which each neuron is queued once per phase: per-cell delays, the

@@ -71,7 +71,7 @@ def trace_parents(parent: IntArray, source: int, goal: int) -> I64Array:
 
 
 @njit(cache=True)
-def _legacy_trace(
+def legacy_trace(
     indptr: IntArray, indices: IntArray, rowcol: IntArray, first_spike: IntArray, source: int, goal: int, out: IntArray
 ) -> int:
     # In the released code the spike table lists neurons by time, then by id within a step, and
@@ -118,7 +118,7 @@ def legacy_path(
     """
     first_spike = np.asarray(first_spike, np.int64)
     out = np.empty(len(first_spike), dtype=np.int64)
-    k = _legacy_trace(
+    k = legacy_trace(
         np.asarray(indptr, np.int64),
         np.asarray(indices, np.int64),
         np.asarray(rowcol, np.int64),

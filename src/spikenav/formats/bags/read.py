@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from spikenav.core.layers import Calibration
-from spikenav.formats.bags import msgtypes as BT
+from spikenav.formats.bags import msgtypes
 from spikenav.formats.bags.check import check_bag
 from spikenav.formats.bags.rosbags_io import open_reader
 from spikenav.formats.bags.topics import BagError, TopicMap
@@ -26,17 +26,17 @@ from spikenav.robot.units import rpy_from_quats, yaw_of
 
 #: Accepted message types per stream.
 EXPECTED = {
-    "imu": (BT.IMU,),
-    "scan": (BT.SCAN,),
-    "fix": (BT.NAVSATFIX,),
-    "fix_local": (BT.ODOMETRY,),
-    "feedback": (BT.FEEDBACK,),
-    "odometry": (BT.ODOMETRY,),
-    "cmd_vel": (BT.TWIST, "geometry_msgs/msg/TwistStamped"),
-    "initialpose": (BT.POSE_COV,),
-    "plan": (BT.PATH,),
-    "goal": (BT.POSE_STAMPED,),
-    "calibration": (BT.STRING,),
+    "imu": (msgtypes.IMU,),
+    "scan": (msgtypes.SCAN,),
+    "fix": (msgtypes.NAVSATFIX,),
+    "fix_local": (msgtypes.ODOMETRY,),
+    "feedback": (msgtypes.FEEDBACK,),
+    "odometry": (msgtypes.ODOMETRY,),
+    "cmd_vel": (msgtypes.TWIST, "geometry_msgs/msg/TwistStamped"),
+    "initialpose": (msgtypes.POSE_COV,),
+    "plan": (msgtypes.PATH,),
+    "goal": (msgtypes.POSE_STAMPED,),
+    "calibration": (msgtypes.STRING,),
 }
 
 
@@ -66,7 +66,7 @@ def _stamp(msg, t_bag: int) -> int:
 
 def _open(path: Path):
     check_bag(path)  # stat before open, SQLite schema, container lengths and CRCs (bag_check)
-    ts = BT.typestore(False)  # outside the try: a missing rosbags is an ImportError, not a damaged bag
+    ts = msgtypes.typestore(False)  # outside the try: a missing rosbags is an ImportError, not a damaged bag
     try:
         reader = open_reader(path, ts)
     except Exception as exc:  # rosbags raises several kinds for damaged files

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from spikenav._util.atomic import atomic_path, temp_prefix
-from spikenav.formats.bags import msgtypes as BT
+from spikenav.formats.bags import msgtypes
 from spikenav.formats.bags.rosbags_io import bag_writer
 from spikenav.formats.bags.topics import BagError, Topics
 
@@ -73,8 +73,8 @@ class BagWriter:
         self.fmt = guess_format(self.path, fmt)
         self.ros1 = self.fmt == "ros1"
         self.topics = topics
-        self.ts = BT.typestore(self.ros1)
-        self.msgs = BT.Messages(self.ts, self.ros1)
+        self.ts = msgtypes.typestore(self.ros1)
+        self.msgs = msgtypes.Messages(self.ts, self.ros1)
         self._conns: dict = {}
         self._w: Any = None  # a rosbags writer (rosbags_io.bag_writer)
 

@@ -121,7 +121,7 @@ class FoxgloveLog:
     ):
         try:
             import foxglove
-            from foxglove import channels as C
+            from foxglove import channels
         except ImportError:  # pragma: no cover - the bags extra brings it
             raise SpikenavError("--mcap and --live need foxglove-sdk (pip install spikenav[bags])") from None
         self.graph = graph
@@ -144,18 +144,18 @@ class FoxgloveLog:
             self.server = SubprotocolBridge(sdk, host=host, port=int(port))
         self.port = self.server.port if self.server is not None else None
         self.ch: dict[str, Any] = {  # the SDK's typed channels, one class per message type
-            "/robot/gps": C.LocationFixChannel("/robot/gps", context=self.ctx),
-            "/robot/pose": C.PoseInFrameChannel("/robot/pose", context=self.ctx),
-            "/tf": C.FrameTransformsChannel("/tf", context=self.ctx),
-            "/tf_static": C.FrameTransformsChannel("/tf_static", context=self.ctx),
-            "/waypoints": C.SceneUpdateChannel("/waypoints", context=self.ctx),
-            "/plan/spike_wave": C.SceneUpdateChannel("/plan/spike_wave", context=self.ctx),
-            "/plan/path": C.PosesInFrameChannel("/plan/path", context=self.ctx),
-            "/drive/path": C.PosesInFrameChannel("/drive/path", context=self.ctx),
+            "/robot/gps": channels.LocationFixChannel("/robot/gps", context=self.ctx),
+            "/robot/pose": channels.PoseInFrameChannel("/robot/pose", context=self.ctx),
+            "/tf": channels.FrameTransformsChannel("/tf", context=self.ctx),
+            "/tf_static": channels.FrameTransformsChannel("/tf_static", context=self.ctx),
+            "/waypoints": channels.SceneUpdateChannel("/waypoints", context=self.ctx),
+            "/plan/spike_wave": channels.SceneUpdateChannel("/plan/spike_wave", context=self.ctx),
+            "/plan/path": channels.PosesInFrameChannel("/plan/path", context=self.ctx),
+            "/drive/path": channels.PosesInFrameChannel("/drive/path", context=self.ctx),
         }
         self.layer_names = tuple(layers)
         for name in self.layer_names:
-            self.ch[f"/layers/{name}"] = C.SceneUpdateChannel(f"/layers/{name}", context=self.ctx)
+            self.ch[f"/layers/{name}"] = channels.SceneUpdateChannel(f"/layers/{name}", context=self.ctx)
         self.counts = {k: 0 for k in self.ch}
         self._log_ns = 0  # the newest log time so far
         self.pose_period_ns = int(1e9 / pose_hz) if pose_hz > 0 else 0
@@ -252,9 +252,9 @@ class FoxgloveLog:
 
         self._placed(frame_id, t_ns)
         if "/scan" not in self.ch:
-            from foxglove import channels as C
+            from foxglove import channels
 
-            self.ch["/scan"] = C.LaserScanChannel("/scan", context=self.ctx)
+            self.ch["/scan"] = channels.LaserScanChannel("/scan", context=self.ctx)
             self.counts["/scan"] = 0
         self._log(
             "/scan",

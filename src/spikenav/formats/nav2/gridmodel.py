@@ -62,7 +62,7 @@ def cost_level(c: np.ndarray) -> np.ndarray:
     return np.clip(np.rint((np.asarray(c, np.float64) - 1.0) * 11.0), 0, 99).astype(np.int64)
 
 
-def _parse_mask(spec: str, kind: str) -> tuple[str, Path, str]:
+def parse_mask(spec: str, kind: str) -> tuple[str, Path, str]:
     name, sep, path = spec.partition("=")
     if not sep or not name.strip() or not path.strip():
         raise MapError(f"a mask is NAME=FILE.yaml, got {spec!r}")

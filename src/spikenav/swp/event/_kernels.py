@@ -19,7 +19,7 @@ NO_TIME = -1
 
 
 @njit(cache=True, nogil=True)
-def _wave(
+def event_wave(
     indptr: IntArray,
     indices: IntArray,
     delays: IntArray | None,
@@ -216,7 +216,7 @@ def _wave(
 
 
 @njit(cache=True, nogil=True)
-def _wave_times(
+def event_wave_times(
     indptr: IntArray,
     indices: IntArray,
     delays: IntArray | None,
@@ -230,7 +230,7 @@ def _wave_times(
 ) -> tuple[int, int]:
     """Full wave that records first-spike times only (no causes, no route lengths).
 
-    Synapses (``indices``, ``delays``, ``shift``) and queue as in :func:`_wave`.
+    Synapses (``indices``, ``delays``, ``shift``) and queue as in :func:`event_wave`.
     Returns (spikes, last_time); ``spikes < 0``: pool too small.
     """
     n = t_first.shape[0]
@@ -267,7 +267,7 @@ def _wave_times(
                     if t_first[i] != t:
                         continue
                     spikes += 1
-                    # Written out, not shared: _wave's synapse loop without causes (its own loop: no
+                    # Written out, not shared: event_wave's synapse loop without causes (its own loop: no
                     # test per synapse for what this wave does not record).
                     for k in range(indptr[i], indptr[i + 1]):
                         if delays is None:  # packed synapses: (target << shift) | delay
@@ -314,7 +314,7 @@ def _wave_times(
 
 
 @njit(cache=True, nogil=True)
-def _full_wave_alloc(
+def event_full_wave(
     indptr: IntArray,
     indices: IntArray,
     delays: IntArray | None,
@@ -326,14 +326,14 @@ def _full_wave_alloc(
     parent: I64Array,
     length: F64Array,
 ) -> Int:
-    """:func:`_wave` (full) with its own queue, enlarged until it suffices (for parallel kernels)."""
+    """:func:`event_wave` (full) with its own queue, enlarged until it suffices (for parallel kernels)."""
     n = t_first.shape[0]
     nblocks = queue_blocks(n, mask)
     tail = np.empty(mask + 1, np.int64)
     while True:
         pool = np.empty(nblocks << BLOCK_LOG, indices.dtype)
         link = np.empty(nblocks, np.int64)
-        _, spikes, _ = _wave(
+        _, spikes, _ = event_wave(
             indptr, indices, delays, shift, elen, source, -1, mask, t_first, parent, length, pool, link, tail
         )
         if spikes >= 0:
@@ -342,7 +342,7 @@ def _full_wave_alloc(
 
 
 @njit(cache=True, nogil=True)
-def _plan(
+def event_plan(
     indptr: IntArray,
     indices: IntArray,
     delays: IntArray | None,
@@ -361,9 +361,9 @@ def _plan(
 ) -> Int:
     """Wave until ``goal`` fires, then trace its causes into ``out``; returns the path's node count (0: no path).
 
-    -1: the queue was too small (see :func:`_wave`); enlarge it and call again.
+    -1: the queue was too small (see :func:`event_wave`); enlarge it and call again.
     """
-    goal_time, spikes, _ = _wave(
+    goal_time, spikes, _ = event_wave(
         indptr, indices, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail
     )
     if spikes < 0:

@@ -31,7 +31,7 @@ from numba import njit, prange
 
 from spikenav.swp._queue import bucket_mask
 from spikenav.swp._types import F64Array, I64Array, IntArray
-from spikenav.swp.event._kernels import _full_wave_alloc, _plan, _wave, _wave_times
+from spikenav.swp.event._kernels import event_full_wave, event_plan, event_wave, event_wave_times
 from spikenav.swp.event.workspace import Workspace
 
 __all__ = ["PathQuery", "Workspace", "batch_waves", "full_wave", "query"]
@@ -56,9 +56,9 @@ def _check(indptr: I64Array, indices: I64Array, delays: I64Array) -> None:
 def _run_wave(
     indptr: IntArray, indices: IntArray, delays: IntArray, elen: F64Array, source: int, goal: int, ws: Workspace
 ) -> tuple[int, int]:
-    """:func:`_wave` on ``ws``, enlarging its queue until it suffices; returns (goal_time, spikes)."""
+    """:func:`event_wave` on ``ws``, enlarging its queue until it suffices; returns (goal_time, spikes)."""
     while True:
-        goal_time, spikes, _ = _wave(indptr, indices, delays, 0, elen, source, goal, ws.mask, *ws.arrays())
+        goal_time, spikes, _ = event_wave(indptr, indices, delays, 0, elen, source, goal, ws.mask, *ws.arrays())
         if spikes >= 0:
             return int(goal_time), int(spikes)
         ws.grow()
@@ -226,10 +226,10 @@ class PathQuery:
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
         # *(...): the same bytecode as two star-args in the call, which mypy matches wrongly to the parameters
-        k = _plan(*(*self._pre, source, goal, *self._args))
+        k = event_plan(*(*self._pre, source, goal, *self._args))
         while k < 0:
             self._grow()
-            k = _plan(*(*self._pre, source, goal, *self._args))
+            k = event_plan(*(*self._pre, source, goal, *self._args))
         if k == 0:
             from spikenav.core.errors import NoPathError
 
@@ -244,7 +244,7 @@ class PathQuery:
         if not 0 <= source < self.n:
             raise ValueError("source out of range")
         while True:
-            goal_time, spikes, _ = _wave(*(*self._pre, source, goal, *self._args[:-1]))
+            goal_time, spikes, _ = event_wave(*(*self._pre, source, goal, *self._args[:-1]))
             if spikes >= 0:
                 return int(goal_time), int(spikes)
             self._grow()
@@ -259,7 +259,7 @@ class PathQuery:
             raise ValueError("source out of range")
         ws = self.workspace
         while True:
-            spikes, _ = _wave_times(
+            spikes, _ = event_wave_times(
                 self.indptr,
                 self._syn,
                 self._delays,
@@ -332,7 +332,7 @@ def _batch(
     n = indptr.shape[0] - 1
     for s in prange(sources.shape[0]):
         length = np.empty(n, np.float64)
-        _full_wave_alloc(indptr, indices, delays, 0, elen, sources[s], mask, out_t[s], out_parent[s], length)
+        event_full_wave(indptr, indices, delays, 0, elen, sources[s], mask, out_t[s], out_parent[s], length)
 
 
 def batch_waves(

@@ -32,7 +32,7 @@ from spikenav.core.layers import CostMap
 from spikenav.planners.base import PlanResult
 from spikenav.swp._model import PlannedModel, Where
 from spikenav.swp._types import F64Array, I64Array, Int, IntArray
-from spikenav.swp.event._kernels import _plan
+from spikenav.swp.event._kernels import event_plan
 from spikenav.swp.event.engine import PathQuery
 
 #: The fast path is for small maps, where per-call overheads are what a plan costs. From this
@@ -142,7 +142,7 @@ def _fast(
     sorted by target, packed or not). ``res`` <- (delay cost, normalized cost, length m, goal
     time, first spikes).
     """
-    k = _plan(indptr, syn, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out)
+    k = event_plan(indptr, syn, delays, shift, elen, source, goal, mask, t_first, parent, length, pool, link, tail, out)
     if k <= 0:
         return k
     dmask = (1 << shift) - 1

@@ -62,7 +62,7 @@ class Workspace:
 
     @property
     def mask(self) -> int:
-        """Bucket index mask (``buckets - 1``), :func:`_wave`'s argument before the arrays."""
+        """Bucket index mask (``buckets - 1``), :func:`event_wave`'s argument before the arrays."""
         return len(self.tail) - 1
 
     def fits(self, n: int, max_delay: int) -> bool:
@@ -73,5 +73,5 @@ class Workspace:
         self._alloc_queue(2 * len(self.link), self.pool.dtype)
 
     def arrays(self) -> tuple[I64Array, I64Array, F64Array, IntArray, IntArray, IntArray]:
-        """The work arrays in :func:`_wave`'s argument order (after ``mask``)."""
+        """The work arrays in :func:`event_wave`'s argument order (after ``mask``)."""
         return (self.t_first, self.parent, self.length, self.pool, self.link, self.tail)

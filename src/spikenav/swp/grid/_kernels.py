@@ -10,7 +10,7 @@ of cell ``i`` are ``i + off[d]`` without bounds checks. A synapse's delay is eit
   one neuron differ (``dcell`` is then empty).
 
 The queue, the stale-entry rule, the LIFO order inside a bucket and the causal tie-break are
-those of :func:`spikenav.swp.event._kernels._wave`, and neighbours are visited in ascending cell
+those of :func:`spikenav.swp.event._kernels.event_wave`, and neighbours are visited in ascending cell
 order (= ascending node id), so first-spike times, causes and spike counts are the same as the
 CSR engine's. A cause is stored as the direction it came from (one byte per cell, 255: none).
 Synaptic events (deliveries up to the goal's step, see :mod:`spikenav.swp.neurocost`) are
@@ -58,7 +58,7 @@ def gwave(
 
     One function, over 80 lines: the wave is one loop whose state (time, queue scalars, counts)
     the compiler keeps in registers. The block queue's push and pop are written out, as in
-    :func:`spikenav.swp.event._kernels._wave` and for the same reason (inlined helpers taking the
+    :func:`spikenav.swp.event._kernels.event_wave` and for the same reason (inlined helpers taking the
     queue's arrays cost reference counting on every push).
     """
     n = t_first.shape[0]

@@ -48,7 +48,7 @@ DONE, GROW, BUDGET = 0, 1, 2
 
 
 @njit(cache=True, inline="always")
-def _bucket(k: Int, S: Int) -> Int:
+def bucket_of(k: Int, S: Int) -> Int:
     if k < S:
         return k
     return S + 1 if k >= KINF else S
@@ -69,7 +69,7 @@ def _link(
 ) -> None:
     """Queue ``v`` with key ``(k, k2)`` on the first level (outside the popping loop)."""
     k = max(k, 0)  # (only the goal's key can be below 0: a stale time below its new delay; earlier is safe)
-    b = _bucket(k, S)
+    b = bucket_of(k, S)
     if k < st[0]:
         st[0] = k
     h = Q[b]  # (written out, not a helper: see _goal_run.run on inlined helpers)
@@ -89,7 +89,7 @@ def _unlink(Q: IntArray, qnxt: IntArray, qprv: IntArray, qkey: IntArray, S: Int,
     if p >= 0:
         qnxt[p] = n
     else:
-        Q[_bucket(qkey[v], S)] = n
+        Q[bucket_of(qkey[v], S)] = n
     if n >= 0:
         qprv[n] = p
     qkey[v] = -1

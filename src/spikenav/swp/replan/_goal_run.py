@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit
 
 from spikenav.swp._types import Int, IntArray
-from spikenav.swp.replan._goal_kernels import BUDGET, DONE, GROW, KINF, _bucket
+from spikenav.swp.replan._goal_kernels import BUDGET, DONE, GROW, KINF, bucket_of
 
 
 # Written out, not shared: the repair state's parameters one by one, as in the other kernels here
@@ -136,7 +136,7 @@ def run(
                         if p >= 0:
                             qnxt[p] = n
                         else:
-                            Q[S2 + min(qk2[s], S - 1) if ks == act else _bucket(ks, S)] = n
+                            Q[S2 + min(qk2[s], S - 1) if ks == act else bucket_of(ks, S)] = n
                         if n >= 0:
                             qprv[n] = p
                     else:
@@ -158,7 +158,7 @@ def run(
                         n2 += 1
                         c2 = min(c2, c)
                     else:
-                        b = _bucket(k, S)
+                        b = bucket_of(k, S)
                         lo = min(lo, k)
                     h = Q[b]
                     qnxt[s] = h
@@ -187,7 +187,7 @@ def run(
                         n2 += 1
                         c2 = min(c2, c)
                     else:
-                        b = _bucket(k, S)
+                        b = bucket_of(k, S)
                         lo = min(lo, k)
                     h = Q[b]
                     qnxt[u] = h
@@ -236,7 +236,7 @@ def run(
                         if p >= 0:
                             qnxt[p] = n
                         else:
-                            Q[S2 + min(qk2[s], S - 1) if ks == act else _bucket(ks, S)] = n
+                            Q[S2 + min(qk2[s], S - 1) if ks == act else bucket_of(ks, S)] = n
                         if n >= 0:
                             qprv[n] = p
                         qkey[s] = -1
@@ -248,7 +248,7 @@ def run(
                         n2 += 1
                         c2 = min(c2, c)
                     else:
-                        b = _bucket(k, S)
+                        b = bucket_of(k, S)
                         lo = min(lo, k)
                     h = Q[b]
                     qnxt[s] = h

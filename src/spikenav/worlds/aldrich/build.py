@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from spikenav.core.graph import WaypointGraph
-from spikenav.worlds.aldrich import fit as F
-from spikenav.worlds.aldrich import resistance as R
+from spikenav.worlds.aldrich import fit as twin_fit
+from spikenav.worlds.aldrich import resistance as twin_resistance
 from spikenav.worlds.aldrich.twin import (
     BENCH_BLOCKED,
     BENCH_RADIUS_M,
@@ -96,8 +96,8 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
     """
     g, real = _read_network(path, targets)
     rows, cols, node_at, removed = _grid_cells(g)
-    frame = F.AffineFrame.fit(g.rowcol, g.xy)
-    driven = F.driven_edges(real) if targets is None else np.asarray(targets["driven"], bool).copy()
+    frame = twin_fit.AffineFrame.fit(g.rowcol, g.xy)
+    driven = twin_fit.driven_edges(real) if targets is None else np.asarray(targets["driven"], bool).copy()
     if len(holdout):
         driven &= ~np.isin(g.edge_dst, np.asarray(sorted(holdout), dtype=np.int64))
     target, node_target = _targets(g, real, driven)
@@ -116,7 +116,7 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
         real=real,
         driven=driven,
         target=target,
-        height=F.Heightfield(frame, heights),
+        height=twin_fit.Heightfield(frame, heights),
         cell_crr=crr,
         node_at=node_at,
         trees=np.zeros((0, 3)),
@@ -173,10 +173,12 @@ def _targets(
     src, dst = g.edge_src, g.edge_dst
     target, node_target = {}, {}
     for name in TWIN_LAYERS:
-        nm = F.node_means(dst, real[name], driven, g.n_nodes)
+        nm = twin_fit.node_means(dst, real[name], driven, g.n_nodes)
         # Silent data: current and slope vary smoothly (harmonic fill); no evidence of an
         # obstacle or a blockage means none (the minimum cost 1).
-        nm = F.harmonic_fill(src, dst, nm) if name in ("current", "slope") else np.where(np.isfinite(nm), nm, 1.0)
+        nm = (
+            twin_fit.harmonic_fill(src, dst, nm) if name in ("current", "slope") else np.where(np.isfinite(nm), nm, 1.0)
+        )
         node_target[name] = nm
         target[name] = np.where(driven, real[name], nm[dst])
     return target, node_target
@@ -184,7 +186,7 @@ def _targets(
 
 def _fit_terrain(
     g: WaypointGraph,
-    frame: F.AffineFrame,
+    frame: twin_fit.AffineFrame,
     shape: tuple[int, int],
     goal: np.ndarray,
     driven: np.ndarray,
@@ -193,7 +195,7 @@ def _fit_terrain(
     """Grid heights whose legs read the slope readings ``goal`` (the analytic slope model)."""
     cfg = WorldConfig()
     noise = math.hypot(CELL_ROUGH, cfg.imu_tilt_sd_rad)
-    return F.fit_terrain(
+    return twin_fit.fit_terrain(
         frame,
         shape,
         g.xy[g.edge_src],
@@ -217,7 +219,7 @@ def _correct_terrain(spec: TwinSpec, slope_t: np.ndarray) -> None:
         heights, _ = _fit_terrain(
             spec.graph, spec.frame, spec.node_at.shape, np.maximum(goal, 1e-3), spec.driven, init=spec.height.heights
         )
-        spec.height = F.Heightfield(spec.frame, heights)
+        spec.height = twin_fit.Heightfield(spec.frame, heights)
 
 
 def _fit_resistance(spec: TwinSpec, current_t: np.ndarray) -> None:
@@ -225,12 +227,14 @@ def _fit_resistance(spec: TwinSpec, current_t: np.ndarray) -> None:
     trees and benches in place (avoiding a tree turns the robot; a bench stalls it).
     """
     g, cfg = spec.graph, WorldConfig()
-    W = R.leg_cell_fractions(spec.frame, spec.node_at, g.xy[g.edge_src], g.xy[g.edge_dst], g.n_nodes, cfg.reach_m)
+    W = twin_resistance.leg_cell_fractions(
+        spec.frame, spec.node_at, g.xy[g.edge_src], g.xy[g.edge_dst], g.n_nodes, cfg.reach_m
+    )
     gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
     for _ in range(RESISTANCE_ROUNDS):
         sim = _simulate(spec, bare=False)
         use = spec.driven & (sim["timeout"] < 0.5)  # a leg that times out teaches nothing but "blocked"
-        spec.cell_crr = R.fit_resistance_step(
+        spec.cell_crr = twin_resistance.fit_resistance_step(
             W, sim["current"], current_t, use, spec.cell_crr, gain, g.edge_src, g.edge_dst, smooth=RESISTANCE_SMOOTH
         )
 
@@ -242,8 +246,8 @@ def _fit_obstacle_band(spec: TwinSpec, simulated: np.ndarray, target: np.ndarray
     squares through cost 1 at no obstacle) to the node means of the layer.
     """
     dst, driven, n = spec.graph.edge_dst, spec.driven, spec.graph.n_nodes
-    f = F.node_means(dst, simulated, driven, n)
-    c = F.node_means(dst, target, driven, n) - 1.0
+    f = twin_fit.node_means(dst, simulated, driven, n)
+    c = twin_fit.node_means(dst, target, driven, n) - 1.0
     ok = np.isfinite(f) & np.isfinite(c)
     scale = float(np.dot(f[ok], c[ok]) / max(np.dot(f[ok], f[ok]), 1e-12))  # cost - 1 per unit fraction
     spec.bands["obstacle"] = (0.0, 9.0 / scale if scale > 0 else 0.5)

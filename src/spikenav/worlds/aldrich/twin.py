@@ -53,8 +53,8 @@ from pathlib import Path
 import numpy as np
 
 from spikenav.core.graph import WaypointGraph
-from spikenav.worlds.aldrich import fit as F
-from spikenav.worlds.aldrich import resistance as R
+from spikenav.worlds.aldrich import fit as twin_fit
+from spikenav.worlds.aldrich import resistance as twin_resistance
 from spikenav.worlds.park.config import WorldError
 
 #: The layers of the authors' map the twin reproduces (legacy indices 0, 1, 4, 5).
@@ -106,11 +106,11 @@ class TwinSpec:
     sha256: str
     graph: WaypointGraph
     removed_cells: tuple
-    frame: F.AffineFrame
+    frame: twin_fit.AffineFrame
     real: dict
     driven: np.ndarray
     target: dict
-    height: F.Heightfield
+    height: twin_fit.Heightfield
     cell_crr: np.ndarray
     node_at: np.ndarray
     trees: np.ndarray
@@ -123,7 +123,7 @@ class TwinSpec:
     def cell_id(self, x, y) -> np.ndarray:
         """Waypoint cell under east/north points (``len(graph)`` on a removed cell)."""
         xy = np.stack(np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float)), axis=-1)
-        return R.cell_of(self.frame, self.node_at, xy, self.graph.n_nodes)
+        return twin_resistance.cell_of(self.frame, self.node_at, xy, self.graph.n_nodes)
 
     def surface_table(self) -> np.ndarray:
         """(n_nodes + 1, 4) rows ``(crr, roughness, current noise, speed factor)`` per cell."""

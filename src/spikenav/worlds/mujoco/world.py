@@ -21,7 +21,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from spikenav.robot import state as RS
+from spikenav.robot import state as robot_state
 from spikenav.robot.drive import Readings, Robot, drive_path
 from spikenav.robot.legs import DriveResult
 from spikenav.robot.params import RobotConfig
@@ -31,7 +31,7 @@ from spikenav.worlds.mujoco.sensors import DriveFeedback, Imu, LaserScan, NavSat
 from spikenav.worlds.mujoco.statics import hfield_shape_for
 from spikenav.worlds.mujoco.truth_cache import load_truth, save_truth, truth_key
 from spikenav.worlds.mujoco.vehicle import SURFACE_FRICTION
-from spikenav.worlds.park import indices as K
+from spikenav.worlds.park import indices as park_indices
 from spikenav.worlds.park.config import WorldConfig, WorldConfigError, WorldError
 from spikenav.worlds.park.faults import SensorFaults
 from spikenav.worlds.park.terrain import GridFrame, build_layout
@@ -117,8 +117,10 @@ class MujocoWorld(World):
         self.frame, self.layout, self.graph = frame, layout, graph
         self._node_xy = np.ascontiguousarray(graph.xy, dtype=np.float64)
         self.robot_config = RobotConfig.from_world_config(config)
-        self._W = np.zeros(K.N_WSTATE)  # the park's kernel state: unused here, kept for the checkpoint layout
-        self._R = RS.new_state()
+        self._W = np.zeros(
+            park_indices.N_WSTATE
+        )  # the park's kernel state: unused here, kept for the checkpoint layout
+        self._R = robot_state.new_state()
         self._peds = np.zeros((int(config.n_pedestrians), 4))
         self._obstacles: list[tuple[float, float, float, bool]] = []
         self._closed_edges: set[tuple[int, int]] = set()

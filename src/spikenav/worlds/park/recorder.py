@@ -28,7 +28,7 @@ from spikenav.robot.streams import (
     Streams,
 )
 from spikenav.robot.units import rpy_from_quats
-from spikenav.worlds.park import indices as K
+from spikenav.worlds.park import indices as park_indices
 
 
 @dataclass
@@ -69,7 +69,7 @@ class StreamRecorder:
         self.clock_ns = 0
         self._t_world = world.sim_time_s
         n_ticks = cfg.timeout_ticks + 1
-        self._tape = np.zeros((n_ticks, K.N_TAPE))
+        self._tape = np.zeros((n_ticks, park_indices.N_TAPE))
         self._ranges = np.full((n_ticks, int(cfg.n_beams)), np.inf)
         self._lo = np.nextafter(np.float32(cfg.scan_min_m), np.float32(np.inf))
         self._hi = np.nextafter(np.float32(cfg.scan_max_m), np.float32(0))
@@ -103,21 +103,26 @@ class StreamRecorder:
         tp = self._tape[:ticks]
         t = self.clock_ns + self.dt_ns * np.arange(1, ticks + 1, dtype=np.int64)
         self.clock_ns += ticks * self.dt_ns
-        ok = tp[:, K.TP_SCAN] != K.SCAN_MISSING
+        ok = tp[:, park_indices.TP_SCAN] != park_indices.SCAN_MISSING
         ranges = self._ranges[:ticks][ok].astype(np.float32)
         hit = np.isfinite(ranges)
         np.clip(ranges, self._lo, self._hi, out=ranges, where=hit)
-        ranges[tp[ok, K.TP_SCAN] == K.SCAN_ZERO] = 0.0
-        fix = tp[:, K.TP_FIX] > 0.5
+        ranges[tp[ok, park_indices.TP_SCAN] == park_indices.SCAN_ZERO] = 0.0
+        fix = tp[:, park_indices.TP_FIX] > 0.5
         self._parts.append(
             {
-                "imu": (t, tp[:, K.TP_QX : K.TP_QW + 1].copy()),
+                "imu": (t, tp[:, park_indices.TP_QX : park_indices.TP_QW + 1].copy()),
                 "scan": (t[ok], ranges),
-                "fix": (t[fix], tp[fix, K.TP_FX].copy(), tp[fix, K.TP_FY].copy()),
-                "cmd": (t, tp[:, K.TP_V].copy(), tp[:, K.TP_W].copy()),
-                "current": (t, tp[:, K.TP_IL].copy(), tp[:, K.TP_IR].copy()),
-                "odom": (t, tp[:, K.TP_ODO].copy()),
-                "estimate": (t, tp[:, K.TP_EX].copy(), tp[:, K.TP_EY].copy(), tp[:, K.TP_PSIM].copy()),
+                "fix": (t[fix], tp[fix, park_indices.TP_FX].copy(), tp[fix, park_indices.TP_FY].copy()),
+                "cmd": (t, tp[:, park_indices.TP_V].copy(), tp[:, park_indices.TP_W].copy()),
+                "current": (t, tp[:, park_indices.TP_IL].copy(), tp[:, park_indices.TP_IR].copy()),
+                "odom": (t, tp[:, park_indices.TP_ODO].copy()),
+                "estimate": (
+                    t,
+                    tp[:, park_indices.TP_EX].copy(),
+                    tp[:, park_indices.TP_EY].copy(),
+                    tp[:, park_indices.TP_PSIM].copy(),
+                ),
             }
         )
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from spikenav.core.layers import Calibration
-from spikenav.robot import state as RS
+from spikenav.robot import state as robot_state
 from spikenav.worlds.park.config import WorldConfig, WorldError
 from spikenav.worlds.park.faults import SensorFaults
 from spikenav.worlds.park.host import ParkHost
@@ -25,28 +25,28 @@ _LAYOUT = [
     (0, X),
     (0, Y),
     (0, PSI),
-    (1, RS.EX),
-    (1, RS.EY),
+    (1, robot_state.EX),
+    (1, robot_state.EY),
     (0, GEX),
     (0, GEY),
     (0, T),
     (0, TICK),
-    (1, RS.AVOID),
-    (1, RS.ADIR),
-    (1, RS.MODE),
-    (1, RS.WASBLK),
+    (1, robot_state.AVOID),
+    (1, robot_state.ADIR),
+    (1, robot_state.MODE),
+    (1, robot_state.WASBLK),
     (0, VPREV),
-    (1, RS.LGX),
-    (1, RS.LGY),
-    (1, RS.LGAGE),
-    (1, RS.HPREV),
-    (1, RS.WCMD),
-    (1, RS.LPITCH),
-    (1, RS.LROLL),
-    (1, RS.LCUR),
-    (1, RS.HIN),
-    (1, RS.HBLK),
-    (1, RS.HSIDE),
+    (1, robot_state.LGX),
+    (1, robot_state.LGY),
+    (1, robot_state.LGAGE),
+    (1, robot_state.HPREV),
+    (1, robot_state.WCMD),
+    (1, robot_state.LPITCH),
+    (1, robot_state.LROLL),
+    (1, robot_state.LCUR),
+    (1, robot_state.HIN),
+    (1, robot_state.HBLK),
+    (1, robot_state.HSIDE),
 ]
 assert len(_LAYOUT) == N_STATE
 
@@ -58,13 +58,13 @@ def pack_state(W: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 def unpack_state(st: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Inverse of :func:`pack_state`; a version 1 state (14 numbers) gets its memory from the pose."""
-    W, R = np.zeros(N_WSTATE), RS.new_state()
+    W, R = np.zeros(N_WSTATE), robot_state.new_state()
     for k, v in enumerate(st):
         part, i = _LAYOUT[k]
         (W, R)[part][i] = v
     if len(st) == N_STATE_V1:
-        RS.restart_memory(R, W[PSI])
-    R[RS.PSIM] = R[RS.HPREV]
+        robot_state.restart_memory(R, W[PSI])
+    R[robot_state.PSIM] = R[robot_state.HPREV]
     return W, R
 
 

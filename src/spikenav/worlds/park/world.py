@@ -27,12 +27,12 @@ import numpy as np
 import numpy.typing as npt
 
 from spikenav.core.layers import Calibration
-from spikenav.robot import state as RS
+from spikenav.robot import state as robot_state
 from spikenav.robot.legs import N_LEG, DriveResult, LegReading
 from spikenav.robot.params import RobotConfig
 from spikenav.robot.status import LegStatus
 from spikenav.robot.units import yaw_of, yaw_quat
-from spikenav.worlds.park import indices as K
+from spikenav.worlds.park import indices as park_indices
 from spikenav.worlds.park.calibration import CalibrationMixin
 from spikenav.worlds.park.config import SURFACES, WorldConfig, WorldConfigError, WorldError
 from spikenav.worlds.park.faults import N_FAULT_COUNTERS, SensorFaults, counts_dict
@@ -103,13 +103,13 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         self._P = self._params()
         self._RP = self.robot_config.vector()
         self._surf = np.ascontiguousarray([s[1:] for s in SURFACES], dtype=np.float64)
-        self._W = np.zeros(K.N_WSTATE)
-        self._R = RS.new_state()
+        self._W = np.zeros(park_indices.N_WSTATE)
+        self._R = robot_state.new_state()
         self._L = np.zeros(N_LEG)
         self._peds = np.zeros((int(config.n_pedestrians), 4))
         self._pxy = np.zeros((int(config.n_pedestrians), 2))
-        self._hit = np.zeros(int(self._P[K.N_BEAMS]), np.int8)
-        self._no_tape = (np.zeros((0, K.N_TAPE)), np.zeros((1, 1)))
+        self._hit = np.zeros(int(self._P[park_indices.N_BEAMS]), np.int8)
+        self._no_tape = (np.zeros((0, park_indices.N_TAPE)), np.zeros((1, 1)))
         self._obstacles: list[tuple[float, float, float, bool]] = []
         self._closed_edges: set[tuple[int, int]] = set()
         self._closed_nodes: set[int] = set()
@@ -127,35 +127,35 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
     # ------------------------------------------------------------------ setup
     def _params(self) -> np.ndarray:
         c = self.config
-        P = np.zeros(K.N_PARAMS)
+        P = np.zeros(park_indices.N_PARAMS)
         vals = {
-            K.DT: c.dt_s,
-            K.SPEED: c.speed_mps,
-            K.W_INPLACE: c.turn_inplace_radps,
-            K.R_ROBOT: c.robot_radius_m,
-            K.TRACK: c.track_m,
-            K.WHEELBASE: c.wheelbase_m,
-            K.MG2: c.mass_kg * 9.81 / 2,
-            K.I_IDLE: c.idle_current_A,
-            K.I_SPEED: c.speed_current_A_per_mps,
-            K.K_F: c.force_per_A_N,
-            K.REGEN: c.regen_fraction,
-            K.SCRUB: c.scrub_coeff,
-            K.GPS_SIG: c.gps_sigma_m,
-            K.GPS_TAU: c.gps_tau_s,
-            K.GPS_WHITE: c.gps_white_m,
-            K.GPS_PERIOD: c.gps_period_ticks,
-            K.IMU_HEAD: c.imu_heading_sd_rad,
-            K.IMU_TILT: c.imu_tilt_sd_rad,
-            K.LIDAR_H: c.lidar_height_m,
-            K.FOV_MIN: -math.radians(c.lidar_fov_deg) / 2,
-            K.LIDAR_STEP: math.radians(c.lidar_step_deg),
-            K.N_BEAMS: int(round(c.lidar_fov_deg / c.lidar_step_deg)) + 1,
-            K.LIDAR_NOISE: c.lidar_noise_m,
-            K.OBS_RANGE: c.obstacle_range_m,
-            K.PED_R: c.pedestrian_radius_m,
-            K.NOISE: 1.0,
-            K.CLOSE_R: 0.5 * c.spacing_m,
+            park_indices.DT: c.dt_s,
+            park_indices.SPEED: c.speed_mps,
+            park_indices.W_INPLACE: c.turn_inplace_radps,
+            park_indices.R_ROBOT: c.robot_radius_m,
+            park_indices.TRACK: c.track_m,
+            park_indices.WHEELBASE: c.wheelbase_m,
+            park_indices.MG2: c.mass_kg * 9.81 / 2,
+            park_indices.I_IDLE: c.idle_current_A,
+            park_indices.I_SPEED: c.speed_current_A_per_mps,
+            park_indices.K_F: c.force_per_A_N,
+            park_indices.REGEN: c.regen_fraction,
+            park_indices.SCRUB: c.scrub_coeff,
+            park_indices.GPS_SIG: c.gps_sigma_m,
+            park_indices.GPS_TAU: c.gps_tau_s,
+            park_indices.GPS_WHITE: c.gps_white_m,
+            park_indices.GPS_PERIOD: c.gps_period_ticks,
+            park_indices.IMU_HEAD: c.imu_heading_sd_rad,
+            park_indices.IMU_TILT: c.imu_tilt_sd_rad,
+            park_indices.LIDAR_H: c.lidar_height_m,
+            park_indices.FOV_MIN: -math.radians(c.lidar_fov_deg) / 2,
+            park_indices.LIDAR_STEP: math.radians(c.lidar_step_deg),
+            park_indices.N_BEAMS: int(round(c.lidar_fov_deg / c.lidar_step_deg)) + 1,
+            park_indices.LIDAR_NOISE: c.lidar_noise_m,
+            park_indices.OBS_RANGE: c.obstacle_range_m,
+            park_indices.PED_R: c.pedestrian_radius_m,
+            park_indices.NOISE: 1.0,
+            park_indices.CLOSE_R: 0.5 * c.spacing_m,
         }
         for k, v in vals.items():
             P[k] = v
@@ -188,23 +188,23 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         self.faults = faults
         self._F = faults.vector()
         self._fc = np.zeros(N_FAULT_COUNTERS, np.int64)
-        self._hc = np.zeros(RS.N_HANDLED, np.int64)
+        self._hc = np.zeros(robot_state.N_HANDLED, np.int64)
 
     # ------------------------------------------------------------------ properties
     @property
     def position_estimate(self) -> tuple[float, float]:
         """The robot's own (x, y) estimate: GPS fixes blended into odometry."""
-        return float(self._R[RS.EX]), float(self._R[RS.EY])
+        return float(self._R[robot_state.EX]), float(self._R[robot_state.EY])
 
     @property
     def sim_time_s(self) -> float:
         """Simulated seconds since the last :meth:`reset`."""
-        return float(self._W[K.T])
+        return float(self._W[park_indices.T])
 
     @property
     def robot_pose(self) -> tuple[float, float, float]:
         """True (x east m, y north m, heading rad CCW from east)."""
-        return float(self._W[K.X]), float(self._W[K.Y]), float(self._W[K.PSI])
+        return float(self._W[park_indices.X]), float(self._W[park_indices.Y]), float(self._W[park_indices.PSI])
 
     @property
     def trees(self) -> np.ndarray:
@@ -273,10 +273,12 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         W, R = self._W, self._R
         W[:] = 0.0
         R[:] = 0.0
-        W[K.X], W[K.Y] = self._node_xy[node]
-        W[K.PSI] = self.rng.uniform(-math.pi, math.pi)
-        W[K.GEX], W[K.GEY] = self.rng.normal(0.0, self.config.gps_sigma_m, 2)
-        self._place(W[K.X] + W[K.GEX], W[K.Y] + W[K.GEY], W[K.PSI])
+        W[park_indices.X], W[park_indices.Y] = self._node_xy[node]
+        W[park_indices.PSI] = self.rng.uniform(-math.pi, math.pi)
+        W[park_indices.GEX], W[park_indices.GEY] = self.rng.normal(0.0, self.config.gps_sigma_m, 2)
+        self._place(
+            W[park_indices.X] + W[park_indices.GEX], W[park_indices.Y] + W[park_indices.GEY], W[park_indices.PSI]
+        )
         if len(self._peds):
             lo, hi = self.config.pedestrian_speed_mps
             init_pedestrians(self._peds, self.layout.road_cum, float(lo), float(hi), self._ped_lateral(), self.rng)
@@ -373,12 +375,15 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
     def _teleport(self, node: int, add_time: bool = True) -> None:
         W = self._W
         if add_time:
-            W[K.T] += (
-                math.hypot(W[K.X] - self._node_xy[node, 0], W[K.Y] - self._node_xy[node, 1]) / self.config.speed_mps
+            W[park_indices.T] += (
+                math.hypot(W[park_indices.X] - self._node_xy[node, 0], W[park_indices.Y] - self._node_xy[node, 1])
+                / self.config.speed_mps
             )
-        W[K.X], W[K.Y] = self._node_xy[node]
-        W[K.VPREV] = 0.0
-        self._place(W[K.X] + W[K.GEX], W[K.Y] + W[K.GEY], W[K.PSI])
+        W[park_indices.X], W[park_indices.Y] = self._node_xy[node]
+        W[park_indices.VPREV] = 0.0
+        self._place(
+            W[park_indices.X] + W[park_indices.GEX], W[park_indices.Y] + W[park_indices.GEY], W[park_indices.PSI]
+        )
         self.robot_node = node
         if self.recorder is not None:
             self.recorder("pose", self)
@@ -387,4 +392,4 @@ class World(CalibrationMixin, ScenarioMixin, StateMixin):
         # The robot is told where it was put as a pose message would tell it (the heading as
         # a quaternion, read back by the robot), so a recording replays bit for bit.
         self.pose_quat = yaw_quat(heading)
-        RS.set_pose(self._R, ex, ey, yaw_of(self.pose_quat))
+        robot_state.set_pose(self._R, ex, ey, yaw_of(self.pose_quat))
