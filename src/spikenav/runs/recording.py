@@ -74,8 +74,9 @@ class Recording:
         if self.bag is not None:
             from spikenav.formats.bags.write import DriveBag
 
-            self.drive_bag = DriveBag(self.bag, world.graph, world.config, calibration, fmt=self.bag_format,
-                                      robot_config=world.robot_config).__enter__()
+            self.drive_bag = DriveBag(
+                self.bag, world.graph, world.config, calibration, fmt=self.bag_format, robot_config=world.robot_config
+            ).__enter__()
         if self.mcap is not None or self.live:
             from spikenav.formats.bags.write import EPOCH_NS
             from spikenav.formats.foxglove.log import FoxgloveLog

@@ -50,6 +50,7 @@ FORMAT = "spikenav-trials"
 class TrialStoreError(SpikenavError):
     """A trial store that is not ours, of a newer version, or holds a corrupt row."""
 
+
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta(key TEXT PRIMARY KEY, value TEXT);
 CREATE TABLE IF NOT EXISTS trials(
@@ -64,23 +65,73 @@ CREATE TABLE IF NOT EXISTS visits(
 """
 
 VISIT_FIELDS = (
-    "node", "row", "col", "from_node", "reached", "seconds", "ticks", "current_mean_A", "charge_As",
-    "obstacle_fraction", "obstacle_ticks", "slope_mean_rad", "slope_sum_rad", "slope_readings",
-    "cost_current", "cost_obstacle", "cost_slope",
+    "node",
+    "row",
+    "col",
+    "from_node",
+    "reached",
+    "seconds",
+    "ticks",
+    "current_mean_A",
+    "charge_As",
+    "obstacle_fraction",
+    "obstacle_ticks",
+    "slope_mean_rad",
+    "slope_sum_rad",
+    "slope_readings",
+    "cost_current",
+    "cost_obstacle",
+    "cost_slope",
 )
 TRIAL_FIELDS = (
-    "start", "goal", "planned_path", "driven_path", "timed_out", "timeout_node", "delay_cost",
-    "normalized_cost", "spikes", "sim_seconds", "sim_time_s", "mse_truth", "faults",
+    "start",
+    "goal",
+    "planned_path",
+    "driven_path",
+    "timed_out",
+    "timeout_node",
+    "delay_cost",
+    "normalized_cost",
+    "spikes",
+    "sim_seconds",
+    "sim_time_s",
+    "mse_truth",
+    "faults",
 )
 #: Column kinds: "int", "int?" (NULL allowed), "float", "float?" (NULL stays None), "path", "faults".
 _KINDS = {
-    "trial": "int", "start": "int", "goal": "int", "planned_path": "path", "driven_path": "path", "timed_out": "int",
-    "timeout_node": "int?", "delay_cost": "int", "normalized_cost": "float", "spikes": "int", "sim_seconds": "float",
-    "sim_time_s": "float", "mse_truth": "float", "faults": "faults",
-    "seq": "int", "node": "int", "row": "int", "col": "int", "from_node": "int?", "reached": "int", "seconds": "float",
-    "ticks": "int?", "current_mean_A": "float", "charge_As": "float", "obstacle_fraction": "float",
-    "obstacle_ticks": "int?", "slope_mean_rad": "float", "slope_sum_rad": "float", "slope_readings": "int?",
-    "cost_current": "float?", "cost_obstacle": "float?", "cost_slope": "float?",
+    "trial": "int",
+    "start": "int",
+    "goal": "int",
+    "planned_path": "path",
+    "driven_path": "path",
+    "timed_out": "int",
+    "timeout_node": "int?",
+    "delay_cost": "int",
+    "normalized_cost": "float",
+    "spikes": "int",
+    "sim_seconds": "float",
+    "sim_time_s": "float",
+    "mse_truth": "float",
+    "faults": "faults",
+    "seq": "int",
+    "node": "int",
+    "row": "int",
+    "col": "int",
+    "from_node": "int?",
+    "reached": "int",
+    "seconds": "float",
+    "ticks": "int?",
+    "current_mean_A": "float",
+    "charge_As": "float",
+    "obstacle_fraction": "float",
+    "obstacle_ticks": "int?",
+    "slope_mean_rad": "float",
+    "slope_sum_rad": "float",
+    "slope_readings": "int?",
+    "cost_current": "float?",
+    "cost_obstacle": "float?",
+    "cost_slope": "float?",
 }
 _NONFINITE = {"nan": math.nan, "inf": math.inf, "-inf": -math.inf}
 
@@ -132,10 +183,15 @@ class _Decoder:
                 raise TrialStoreError(f"{self.path}: {exc}") from None
             if kind == "path":
                 if not isinstance(data, list) or not all(
-                        isinstance(p, list) and len(p) == 2 and all(isinstance(x, int) and not isinstance(x, bool) for x in p)
-                        for p in data):
+                    isinstance(p, list)
+                    and len(p) == 2
+                    and all(isinstance(x, int) and not isinstance(x, bool) for x in p)
+                    for p in data
+                ):
                     raise self.bad(where, column, v, "a JSON list of [row, col]")
-            elif not isinstance(data, dict) or not all(isinstance(x, int) and not isinstance(x, bool) for x in data.values()):
+            elif not isinstance(data, dict) or not all(
+                isinstance(x, int) and not isinstance(x, bool) for x in data.values()
+            ):
                 raise self.bad(where, column, v, "a JSON object of counts")
             return data
         return v
@@ -212,7 +268,9 @@ class TrialStore(SqliteStore):
         except (TypeError, ValueError):
             raise TrialStoreError(f"{self.path} has store version {meta.get('version')!r}") from None
         if not 1 <= version <= SCHEMA_VERSION:
-            raise TrialStoreError(f"{self.path} has trial store version {version}; this spikenav reads 1 to {SCHEMA_VERSION}")
+            raise TrialStoreError(
+                f"{self.path} has trial store version {version}; this spikenav reads 1 to {SCHEMA_VERSION}"
+            )
         return version
 
     def _writable(self) -> None:
@@ -310,12 +368,18 @@ class TrialStore(SqliteStore):
             ``faults``: :meth:`fault_totals`.
         """
         names = ("trial", "timed_out", "sim_seconds", "mse_truth")
-        rows = [self._decode.row(names, r) for r in
-                self.db.execute("SELECT trial, timed_out, sim_seconds, mse_truth FROM trials ORDER BY trial")]
-        return {"trials": len(rows), "timeouts": int(sum(r["timed_out"] for r in rows)),
-                "sim_hours": float(sum(r["sim_seconds"] for r in rows) / 3600.0),
-                "mse_truth_first": rows[0]["mse_truth"] if rows else float("nan"),
-                "mse_truth_last": rows[-1]["mse_truth"] if rows else float("nan"), "faults": self.fault_totals()}
+        rows = [
+            self._decode.row(names, r)
+            for r in self.db.execute("SELECT trial, timed_out, sim_seconds, mse_truth FROM trials ORDER BY trial")
+        ]
+        return {
+            "trials": len(rows),
+            "timeouts": int(sum(r["timed_out"] for r in rows)),
+            "sim_hours": float(sum(r["sim_seconds"] for r in rows) / 3600.0),
+            "mse_truth_first": rows[0]["mse_truth"] if rows else float("nan"),
+            "mse_truth_last": rows[-1]["mse_truth"] if rows else float("nan"),
+            "faults": self.fault_totals(),
+        }
 
     def visits(self, trial: int | None = None) -> list[dict]:
         if not self.db.execute("SELECT 1 FROM sqlite_master WHERE type='table' AND name='visits'").fetchone():
