@@ -1,7 +1,7 @@
 """The common face of a store kept in one SQLite file: closing it and reading its ``meta`` table.
 
-A store (:class:`spikenav.runs.trialstore.TrialStore`; the sweep's results store can take the
-same base) holds its connection in ``db`` and a ``meta`` table of ``key -> JSON text`` rows.
+A store (:class:`spikenav.runs.trialstore.TrialStore`, :class:`spikenav.sweep.store.SweepStore`)
+holds its connection in ``db`` and a ``meta`` table of ``key -> JSON text`` rows.
 Each store names its own one-line error (``error``) and the size limit of one stored JSON
 text (``text_limit``) for :meth:`SqliteStore.decode_json`.
 """

@@ -34,13 +34,13 @@ not fit the memory available to plan (:data:`~spikenav.formats.nav2.gridmap.PLAN
 from __future__ import annotations
 
 import json
-import math
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
 from spikenav._util.atomic import atomic_write
+from spikenav._util.numbers import is_finite_number
 from spikenav.core.errors import ModelFileError
 from spikenav.core.limits import MAX_LAYERS
 from spikenav.formats.nav2 import map_server as nav2
@@ -186,11 +186,11 @@ def _grid_meta(path, meta: dict) -> tuple[list[str], tuple[int, int], float, lis
     if not (
         isinstance(grid, dict)
         and isinstance(res, (int, float))
-        and _number(res)
+        and is_finite_number(res)
         and res > 0
         and isinstance(origin, list)
         and len(origin) == 3
-        and all(map(_number, origin))
+        and all(map(is_finite_number, origin))
     ):
         raise ModelFileError(f"{path}: meta.json grid needs a positive resolution and an origin [x, y, yaw]")
     derived = grid.get("derived", [])
@@ -237,7 +237,3 @@ def _grid_layer(path, k: int, a: np.ndarray, shape: tuple[int, int]) -> np.ndarr
     if a.dtype == np.float64 and not np.isfinite(a).all():
         raise ModelFileError(f"{path}: grid_layer_{k} holds NaN or infinite values")
     return a
-
-
-def _number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)

@@ -19,7 +19,6 @@ schema; a file that fails becomes a :class:`RunError` (one line, exit 2).
 from __future__ import annotations
 
 import json
-import math
 import os
 import signal
 import stat
@@ -34,6 +33,7 @@ import numpy as np
 
 from spikenav._util.atomic import atomic_write, remove_stale_temps, write_text_atomic
 from spikenav._util.jsonio import loads_bounded
+from spikenav._util.numbers import is_finite_number
 from spikenav._util.outpath import check_output, make_dirs, remove_created
 from spikenav.core.errors import SpikenavError
 from spikenav.core.limits import MAX_JSON_BYTES, MAX_MODEL_EDGES, MAX_NPZ_MEMBERS
@@ -238,7 +238,7 @@ def read_run_config(run: Path, config_cls, calibration_cls) -> tuple[dict, objec
             if not isinstance(c, dict) or set(c) - cal_fields:
                 raise ValueError(f"calibration {name!r} is not an object of {sorted(cal_fields)}")
             for k, v in c.items():
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                if not is_finite_number(v):
                     raise ValueError(f"calibration {name}.{k} is not a finite number ({v!r})")
             calibration[name] = calibration_cls(**c)
     except (ValueError, KeyError, TypeError, OSError, RecursionError) as exc:
@@ -281,7 +281,7 @@ def _check_type(key: str, value, default) -> None:
     elif isinstance(default, int):
         ok = isinstance(value, int) and not isinstance(value, bool)
     elif isinstance(default, float):
-        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        ok = is_finite_number(value)
     elif isinstance(default, str):
         ok = isinstance(value, str)
     elif isinstance(default, dict):

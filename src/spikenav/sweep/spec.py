@@ -27,11 +27,12 @@ import itertools
 import json
 import math
 import re
-import stat
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from spikenav._util.numbers import is_finite_number
+from spikenav._util.outpath import sized_regular_file
 from spikenav.core.errors import SpikenavError
 from spikenav.core.limits import (
     MAX_DELAY_RESOLUTION,
@@ -75,7 +76,7 @@ def _int(axis, v, lo, hi=2**63 - 1):
 
 
 def _positive(axis, v):
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+    if not is_finite_number(v) or v <= 0:
         raise SpecError(f"{axis} values are positive numbers, got {v!r}")
     return float(v)
 
@@ -346,17 +347,7 @@ def load_spec(path: str | Path) -> SweepSpec:
     3
     """
     path = Path(path)
-    # The checks of formats.npzread's model files, written out: every message names the SPEC.
-    try:
-        st = path.stat()
-    except FileNotFoundError:
-        raise SpecError(f"no such SPEC file: {path}") from None
-    except OSError as exc:
-        raise SpecError(f"cannot read SPEC {path}: {exc.strerror or exc}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise SpecError(f"SPEC {path} is not a regular file")
-    if st.st_size > MAX_SPEC_BYTES:
-        raise SpecError(f"SPEC {path} is {st.st_size} bytes, over the limit of {MAX_SPEC_BYTES}")
+    sized_regular_file(path, MAX_SPEC_BYTES, SpecError, "no such SPEC file:", label="SPEC ")
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -25,7 +25,7 @@ import json
 import sqlite3
 from pathlib import Path
 
-from spikenav._util.jsonio import loads_bounded
+from spikenav._util.sqlitestore import SqliteStore
 from spikenav.core.errors import SpikenavError
 from spikenav.core.limits import MAX_STORE_TEXT_BYTES
 
@@ -49,7 +49,7 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
-class SweepStore:
+class SweepStore(SqliteStore):
     """Open (or create) a sweep's results store.
 
     Parameters
@@ -74,6 +74,9 @@ class SweepStore:
     ...     [(c["params"], c["results"]) for c in store.cells()]
     [({'seed': 0}, {'table2': {'n': 4}})]
     """
+
+    error = SweepStoreError
+    text_limit = MAX_STORE_TEXT_BYTES
 
     def __init__(self, path: str | Path, readonly: bool = False):
         self.path = Path(path)
@@ -101,30 +104,6 @@ class SweepStore:
         if fmt != FORMAT or version != str(SCHEMA_VERSION):
             self.db.close()
             raise SweepStoreError(f"{self.path} is a {fmt!r} store version {version}, not {FORMAT} {SCHEMA_VERSION}")
-
-    # Written out as runs.trialstore.TrialStore's: the context-manager protocol of one connection,
-    # too small for a base class that would tie the sweep's store to the runs' schema module.
-    def close(self) -> None:
-        self.db.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def get_meta(self, key: str, default=None):
-        row = self.db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
-        return default if row is None else self._json(row[0], f"meta {key!r}")
-
-    def _json(self, text, where: str):
-        """Decode one stored JSON field (bounded); a corrupt one is a one-line :class:`SweepStoreError`."""
-        if not isinstance(text, (str, bytes)):
-            raise SweepStoreError(f"{self.path}: {where} holds {type(text).__name__} {text!r}, not JSON text")
-        try:
-            return loads_bounded(text, max_bytes=MAX_STORE_TEXT_BYTES, what=where)
-        except SpikenavError as exc:
-            raise SweepStoreError(f"{self.path}: {exc}") from None
 
     def set_meta(self, key: str, value) -> None:
         with self.db:
@@ -174,7 +153,7 @@ class SweepStore:
         out = []
         for k, p, a, r, rid, w, wk in rows:
             where = f"cell {str(k)[:80]}"
-            params, results = self._json(a, f"{where} params"), self._json(r, f"{where} results")
+            params, results = self.decode_json(a, f"{where} params"), self.decode_json(r, f"{where} results")
             if not isinstance(params, dict) or not isinstance(results, dict):
                 raise SweepStoreError(f"{self.path}: {where} params and results must be JSON objects")
             if isinstance(p, bool) or not isinstance(p, int):

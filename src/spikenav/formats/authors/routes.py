@@ -32,7 +32,6 @@ are listed in :attr:`RouteSet.ignored_dirs`, not read), skips unusable logs with
 from __future__ import annotations
 
 import ast
-import math
 import re
 import warnings
 from collections.abc import Iterable
@@ -41,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from spikenav._util.numbers import is_finite_number
 from spikenav.core.errors import SpikenavError
 
 Cell = tuple[int, int]
@@ -148,10 +148,6 @@ def _is_int(v) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def _is_number(v) -> bool:
-    return (isinstance(v, (int, float)) and not isinstance(v, bool)) and math.isfinite(v)
-
-
 def parse_route_text(
     text: str, name: str, start: Cell | None = None, goal: Cell | None = None
 ) -> tuple[list[Cell], np.ndarray]:
@@ -214,7 +210,7 @@ def _parse_drive(line1: str, line2: str, name: str, start, goal) -> tuple[list[C
         if not isinstance(rec, (list, tuple)) or len(rec) != len(RECORD_FIELDS):
             n = len(rec) if isinstance(rec, (list, tuple)) else type(rec).__name__
             raise RouteLogError(f"{name}: record {k} has {n} fields, expected {len(RECORD_FIELDS)}")
-        if not all(_is_number(v) for v in rec):
+        if not all(is_finite_number(v) for v in rec):
             raise RouteLogError(f"{name}: record {k} holds a non-numeric or non-finite value")
         if any(v < 0 for v in rec):
             raise RouteLogError(f"{name}: record {k} holds a negative value")

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from spikenav._util.numbers import is_finite_number
 from spikenav.core.layers import CostLayers
 from spikenav.formats.nav2.gridmodel import grid_graph, map_frame
 from spikenav.formats.nav2.map_server import MapError
@@ -52,7 +53,7 @@ class Inflation:
     def __post_init__(self):
         for name in ("inscribed_radius", "inflation_radius", "cost_scaling_factor"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            if not is_finite_number(v) or v < 0:
                 raise MapError(f"{name.replace('_', '-')} must be a finite number >= 0, got {v!r}")
         c = self.circumscribed_radius
         if c is not None and (not math.isfinite(c) or c < self.inscribed_radius):
