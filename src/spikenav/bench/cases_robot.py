@@ -7,6 +7,7 @@ from pathlib import Path
 
 from spikenav.bench.cases import Context, case_result, skipped
 from spikenav.bench.timing import measure
+from spikenav.formats.bags import rosbags_io
 
 
 def case_learn_bag(ctx: Context) -> dict:
@@ -17,9 +18,7 @@ def case_learn_bag(ctx: Context) -> dict:
     pipeline, planning and E-prop per trial, the model and the per-leg table written).
     """
     target = ">= 120x real time (bag duration / learning time) on an hour of driving"
-    try:
-        import rosbags  # noqa: F401
-    except ImportError:
+    if not rosbags_io.rosbags_available():
         return skipped("learn-bag", target, "rosbags not installed (pip install spikenav[bags])")
     from spikenav.learning.agent import TrainConfig, train
     from spikenav.learning.bags import learn_from_bags

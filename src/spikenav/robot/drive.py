@@ -22,11 +22,12 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from spikenav.robot.arrays import FloatArray
+from spikenav.robot.arrays import FloatArray, HitArray
 from spikenav.robot.controller import control, leg_status, start_leg
 from spikenav.robot.legs import N_LEG, DriveResult, LegReading
-from spikenav.robot.obstacles import hits_from_ranges, on_scan, on_scan_lost
+from spikenav.robot.obstacles import on_scan_lost
 from spikenav.robot.params import RobotConfig
+from spikenav.robot.scan_input import take_scan
 from spikenav.robot.sensing import on_current, on_fix, on_imu, on_odom
 from spikenav.robot.state import EX, EY, HANDLED_KINDS, N_HANDLED, PSIM, new_state, set_pose
 from spikenav.robot.status import LegStatus
@@ -69,7 +70,7 @@ class Robot:
         self.R = new_state()
         self.L = np.zeros(N_LEG)
         self.hc = np.zeros(N_HANDLED, np.int64)
-        self._hit = np.zeros(int(self.config.n_beams), np.int8)
+        self._hit: HitArray = np.zeros(int(self.config.n_beams), np.int8)
 
     # -- state
     def place(self, x: float, y: float, heading: float) -> None:
@@ -90,15 +91,7 @@ class Robot:
         if ranges is None:
             on_scan_lost(self.hc)
             return
-        r = np.ascontiguousarray(ranges, dtype=np.float32)
-        if r.shape[0] > self._hit.shape[0]:
-            self._hit = np.zeros(r.shape[0], np.int8)
-        lo, hi, dead = hits_from_ranges(r, self.P, self._hit)
-        if dead:
-            self._hit[:] = 0
-            on_scan_lost(self.hc)
-        else:
-            on_scan(self.R, self.P, self._hit, lo, hi)
+        self._hit = take_scan(self.R, self.P, self.hc, self._hit, np.ascontiguousarray(ranges, dtype=np.float32))
 
     def fix(self, x: float, y: float) -> None:
         on_fix(self.R, self.P, self.hc, float(x), float(y))

@@ -21,6 +21,7 @@ import os
 from typing import TYPE_CHECKING
 
 from spikenav.core.errors import SpikenavError
+from spikenav.formats.bags import rosbags_io
 
 if TYPE_CHECKING:  # cyclonedds (through ros2.cyclone) is imported where a participant is made
     from spikenav.ros.ros2.cyclone import BuiltinDataReader, Topic
@@ -107,14 +108,7 @@ def profile_of(name: str) -> str:
 
 @functools.cache
 def _typestore():
-    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
-
-    store = get_typestore(Stores.ROS2_JAZZY)
-    types = {}
-    for name, text in CLEARPATH_MSGS.items():
-        types.update(get_types_from_msg(text, name))
-    store.register(types)
-    return store
+    return rosbags_io.typestore("jazzy", CLEARPATH_MSGS)
 
 
 @functools.cache

@@ -7,6 +7,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from spikenav.core.layers import COST_MAX, COST_MIN, Calibration
+from spikenav.robot.calibration_drives import add_band_readings, calibration_route
 from spikenav.worlds.park.config import WorldError
 from spikenav.worlds.park.host import ParkHost, TruthGroup
 from spikenav.worlds.park.leg import truth_kernel
@@ -79,21 +80,14 @@ class CalibrationMixin:
         lo, hi = int(steps[0]), int(steps[1])
         if not 1 <= lo <= hi:
             raise WorldError(f"steps must be 1 <= lo <= hi, got {steps!r}")
-        cur, obs, slo = [], [], []
+        cur: list[float] = []
+        obs: list[float] = []
+        slo: list[float] = []
         for _ in range(int(n_drives)):
             # Start each route on a random waypoint so the band covers the whole park.
             self._teleport(int(route_rng.integers(self.graph.n_nodes)), add_time=False)
-            route = [self.robot_node]
-            for _ in range(int(route_rng.integers(lo, hi + 1))):
-                nb = self.graph.neighbours(route[-1])
-                if len(route) > 1:
-                    nb = nb[nb != route[-2]] if len(nb) > 1 else nb
-                route.append(int(nb[route_rng.integers(len(nb))]))
-            for v in self.drive(route).visits:
-                if v.ticks:
-                    cur.append(v.current_mean_A)
-                    obs.append(v.obstacle_fraction)
-                    slo.append(v.slope_mean_rad)
+            route = calibration_route(self.graph, self.robot_node, (lo, hi), route_rng)
+            add_band_readings(self.drive(route).visits, cur, obs, slo)
         if len(cur) < 2:
             raise WorldError("calibration collected fewer than two readings; use more drives")
         cal = fit_calibration(cur, obs, slo)
