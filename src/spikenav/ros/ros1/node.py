@@ -86,23 +86,42 @@ class NodeOptions:
     @classmethod
     def from_args(cls, args) -> NodeOptions:
         return cls(
-            model=args.model,
-            out=args.out,
+            **run_options_of(args),
             topics=load_topics(args.topics),
-            trials=args.trials,
-            seed=args.seed,
-            resume=args.resume,
             drive=args.drive,
-            calibration=args.calibration,
-            calibration_drives=args.calibration_drives,
-            wait_s=args.wait,
             record_inputs=args.record_inputs,
-            mcap=args.mcap,
             live=args.live,
             keep=args.keep,
             port=args.port,
-            topics_file=args.topics,
         )
+
+
+def run_options_of(args) -> dict:
+    """The :class:`NodeOptions` fields ``spikenav ros run`` and ``spikenav ros2 run`` both take, from their arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        With ``model``, ``out``, ``topics``, ``trials``, ``seed``, ``resume``, ``calibration``,
+        ``calibration_drives``, ``wait`` and ``mcap``.
+
+    Returns
+    -------
+    dict
+        Keyword arguments of :class:`NodeOptions` (not ``topics`` and ``drive``: each ROS reads its own).
+    """
+    return {
+        "model": args.model,
+        "out": args.out,
+        "trials": args.trials,
+        "seed": args.seed,
+        "resume": args.resume,
+        "calibration": args.calibration,
+        "calibration_drives": args.calibration_drives,
+        "wait_s": args.wait,
+        "mcap": args.mcap,
+        "topics_file": args.topics,
+    }
 
 
 def chosen_calibration(opts: NodeOptions) -> tuple[dict[str, Calibration] | None, str]:

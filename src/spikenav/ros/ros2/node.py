@@ -15,7 +15,7 @@ import sys
 from dataclasses import dataclass
 
 from spikenav.learning.agent import TrainSummary
-from spikenav.ros.ros1.node import NodeOptions, run_ros_node
+from spikenav.ros.ros1.node import NodeOptions, run_options_of, run_ros_node
 from spikenav.ros.ros1.topics import TopicConfigError
 from spikenav.ros.ros2.link import Ros2Link
 from spikenav.ros.ros2.topics import Ros2Topics, load_ros2_topics
@@ -33,18 +33,9 @@ class Ros2NodeOptions:
     @classmethod
     def from_args(cls, args) -> Ros2NodeOptions:
         node = NodeOptions(
-            model=args.model,
-            out=args.out,
+            **run_options_of(args),
             topics=load_ros2_topics(args.topics),
-            trials=args.trials,
-            seed=args.seed,
-            resume=args.resume,
             drive="move_base" if args.drive == "goal" else "cmd_vel",
-            calibration=args.calibration,
-            calibration_drives=args.calibration_drives,
-            wait_s=args.wait,
-            mcap=args.mcap,
-            topics_file=args.topics,
         )
         return cls(node, args.namespace, args.use_sim_time, args.route_graph)
 
