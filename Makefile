@@ -17,13 +17,16 @@ $(STAMP): $(BIN)/python pyproject.toml
 
 install: $(STAMP)
 
-# The full suite (CI's contract) on every logical CPU (TEST_WORKERS=N to choose) with pytest-xdist;
-# tests that share a fixture or must not run beside each other are grouped by tests/conftest.py
-# (loadgroup; the long groups first).
-TEST_WORKERS ?= logical
-XDIST := -n $(TEST_WORKERS) --dist loadgroup --no-loadscope-reorder
+# The full suite (CI's contract) with pytest-xdist; tests that share a fixture or must not run
+# beside each other are grouped by tests/conftest.py (loadgroup; the long groups first).
+# Two workers more than CPUs (TEST_WORKERS=N to choose): the ROS 1, ROS 2 and browser groups hold a
+# worker each for minutes while mostly waiting on real processes, so the CPU-bound tests still get
+# every core; more workers only add each one's collection (~12 CPU-s).
+CPUS := $(shell nproc 2>/dev/null || echo 2)
+TEST_WORKERS ?= $(shell echo $$(( $(CPUS) + 2 )))
+XDIST_OPTS := --dist loadgroup --no-loadscope-reorder
 test: $(STAMP)
-	$(BIN)/python -m pytest $(XDIST) --durations=25
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) $(XDIST_OPTS) --durations=25
 
 # Lint and format (ruff, configured in pyproject.toml): the rules, and the formatter's layout checked.
 lint: $(STAMP)
@@ -31,12 +34,14 @@ lint: $(STAMP)
 	$(BIN)/python -m ruff format --check src tests tools typings
 
 # Quick iteration (~2 min): lint, types when the project configures them, then the fast tests
-# (not `slow`: no ROS, DDS, browser or sweep stack, none of the tests that take seconds).
+# (not `slow`: no ROS, DDS, browser or sweep stack, none of the tests that take seconds). They are
+# CPU-bound, so one worker per CPU (CHECK_WORKERS=N to choose).
+CHECK_WORKERS ?= $(CPUS)
 check: lint
 	@if grep -q '^\[tool\.mypy' pyproject.toml; then \
 	  echo "mypy"; $(BIN)/python -m mypy $$(grep -q '^files *=' pyproject.toml || echo src/spikenav) || exit 1; \
 	else echo "make check: no [tool.mypy] in pyproject.toml, type check skipped"; fi
-	$(BIN)/python -m pytest $(XDIST) -m "not slow"
+	$(BIN)/python -m pytest -n $(CHECK_WORKERS) $(XDIST_OPTS) -m "not slow"
 
 demo: $(STAMP)
 	$(BIN)/spikenav demo

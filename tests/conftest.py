@@ -98,7 +98,7 @@ def random_grid_graph(rng: np.random.Generator, rows: int, cols: int, p_remove: 
     return WaypointGraph.grid(rows, cols, 5.0, removed=removed)
 
 
-# --- Parallel runs (`make test`: pytest-xdist, -n 2 --dist loadgroup) --------------------------
+# --- Parallel runs (`make test`: pytest-xdist, -n CPUs+2 --dist loadgroup) ------------------------
 #
 # Tests that share an expensive fixture, or that must not run beside each other, get one
 # ``xdist_group`` so loadgroup keeps them on one worker, one after the other:

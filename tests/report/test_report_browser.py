@@ -31,6 +31,12 @@ def _img(data: bytes) -> np.ndarray:
     return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"), dtype=np.int16)
 
 
+def _colours(a: np.ndarray) -> int:
+    """Distinct RGB colours (one int per pixel: a 1-D unique is ~50x cheaper than rows' unique)."""
+    rgb = a.astype(np.int32)
+    return len(np.unique((rgb[..., 0] << 16) | (rgb[..., 1] << 8) | rgb[..., 2]))
+
+
 def _coloured(a: np.ndarray) -> int:
     """Pixels with a clear hue (not white, grey or black)."""
     return int(((a.max(axis=2) - a.min(axis=2)) > 60).sum())
@@ -50,7 +56,7 @@ def test_report_loads_clean_and_every_figure_is_drawn(report_page, open_page, sh
         box = fig.locator("svg, img").first.bounding_box()
         assert box["width"] > 250 and box["height"] > 150, k
         a = _img(fig.locator("svg, img").first.screenshot())
-        assert a.std() > 15 and len(np.unique(a.reshape(-1, 3), axis=0)) > 50, k  # a picture, not a blank box
+        assert a.std() > 15 and _colours(a) > 50, k  # a picture, not a blank box
         assert fig.locator("figcaption").inner_text().strip()
     headings = page.eval_on_selector_all("h2", "hs => hs.map(h => h.textContent)")
     order = [
