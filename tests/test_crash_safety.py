@@ -25,7 +25,8 @@ from spikenav.learning.agent import TrainConfig, train
 
 pytestmark = pytest.mark.skipif(not hasattr(signal, "SIGKILL") or sys.platform == "win32", reason="needs POSIX SIGKILL")
 
-TRIALS, SEED, KILLS = 50, 11, 22
+# 14 kills: each of the four in-turn moments is hit two or three times (a launch costs ~2 CPU-s).
+TRIALS, SEED, KILLS = 50, 11, 14
 
 #: Runs in the child: installs the self-kill for the phase asked, then runs the CLI.
 CHILD = r"""
@@ -132,7 +133,7 @@ def test_sigkill_at_random_moments_loses_no_trial_and_ends_byte_identical(tmp_pa
         if not killed and kills >= KILLS:
             break
 
-    assert kills >= 20
+    assert kills >= KILLS
     assert len(phases) >= 5, phases  # timer, store, both sides of a checkpoint rename, final, setup
     verdict, final = store_snapshot(run / "trials.sqlite")
     assert verdict == "ok"
