@@ -21,7 +21,7 @@ install: $(STAMP)
 # beside each other are grouped by tests/conftest.py (loadgroup; the long groups first).
 # Two workers more than CPUs (TEST_WORKERS=N to choose): the ROS 1, ROS 2 and browser groups hold a
 # worker each for minutes while mostly waiting on real processes, so the CPU-bound tests still get
-# every core; more workers only add each one's collection (~12 CPU-s).
+# every core; each worker more costs only its collection (~10 CPU-s).
 CPUS := $(shell nproc 2>/dev/null || echo 2)
 TEST_WORKERS ?= $(shell echo $$(( $(CPUS) + 2 )))
 XDIST_OPTS := --dist loadgroup --no-loadscope-reorder
