@@ -12,12 +12,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from types import ModuleType
 from typing import Any
 
 import numpy as np
-from scipy import stats as _st
 
 DEFAULT_LEVEL = 0.99
+
+
+def _scipy_stats() -> ModuleType:
+    """scipy.stats, imported when a test runs: it takes about a second to import, and every
+    command line would pay it (the CLI's parsers import the tables' column names from here).
+    """
+    import scipy.stats
+
+    return scipy.stats
 
 
 def bonferroni(p: float | np.ndarray, n_comparisons: int):
@@ -58,7 +67,7 @@ def ttest_vs(reference, other, n_comparisons: int = 1, paired: bool = True) -> d
         elif np.all(a == b):
             t, p = 0.0, 1.0  # identical samples: no difference (scipy would return nan)
         else:
-            res = _st.ttest_rel(b, a)
+            res = _scipy_stats().ttest_rel(b, a)
             t, p = float(res.statistic), float(res.pvalue)
         out: dict[str, Any] = {"n": int(len(a))}
     else:
@@ -66,7 +75,7 @@ def ttest_vs(reference, other, n_comparisons: int = 1, paired: bool = True) -> d
         if len(a) < 2 or len(b) < 2:
             t, p = math.nan, math.nan
         else:
-            res = _st.ttest_ind(b, a, equal_var=False)
+            res = _scipy_stats().ttest_ind(b, a, equal_var=False)
             t, p = float(res.statistic), float(res.pvalue)
         out = {"n_reference": int(len(a)), "n_other": int(len(b))}
     out.update(
@@ -90,7 +99,7 @@ def confidence_interval(x, level: float = DEFAULT_LEVEL) -> tuple[float, float, 
     m = float(x.mean())
     if len(x) < 2:
         return (m, math.nan, math.nan)
-    half = float(_st.t.ppf(0.5 + level / 2, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
+    half = float(_scipy_stats().t.ppf(0.5 + level / 2, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x)))
     return (m, m - half, m + half)
 
 
