@@ -254,10 +254,10 @@ def test_trinary_cells_are_stored_as_bit_planes_and_version_2_files_still_load(t
         load(tmp_path / "bad.npz")
 
 
-def test_import_checks_the_cost_modes_of_the_metric_module():
+def test_the_cost_modes_are_the_ones_the_metric_costs_compute():
     from spikenav.formats.nav2 import gridmodel, metric
 
-    assert gridmodel.COST_MODES == metric.COST_MODES
+    assert gridmodel.COST_MODES == ("metric", "cell") and not hasattr(metric, "COST_MODES")
 
 
 @pytest.mark.parametrize(

@@ -23,6 +23,11 @@ from spikenav.core.graph import NEIGHBOURS_8, WaypointGraph
 from spikenav.core.layers import CostLayers, LayerError
 from spikenav.formats.nav2.map_server import OCCUPIED, UNKNOWN, MapError
 
+#: How a grid map's moves cost: ``metric`` (length in metres times the cell cost, diagonals
+#: sqrt 2) or ``cell`` (the cell entered). Defined here, not beside the metric kernels, because
+#: those load numba and an import that does not plan needs none.
+COST_MODES = ("metric", "cell")
+
 #: Memory a grid model takes per waypoint once loaded to plan on (graph arrays, 8 synapses with
 #: per-layer costs, the cost map, the grid engine's layout): 400 measured on a 4000 x 4000 map
 #: (15.4 M waypoints, load and a corner-to-corner plan), plus a 10% margin.

@@ -20,6 +20,7 @@ import numpy as np
 
 from spikenav.formats.nav2 import map_server as nav2
 from spikenav.formats.nav2.gridmap import (  # noqa: F401
+    COST_MODES,
     MAX_GRID_NODES,
     PLAN_BYTES_PER_NODE,
     GridMap,
@@ -47,9 +48,6 @@ EXPORT_FREE_THRESH = 0.0
 EXPORT_OCCUPIED_THRESH = 100.0 / 255.0
 UNKNOWN_CHOICES = ("blocked", "free")
 MASK_KINDS = ("cost", "keepout", "speed")
-#: :data:`spikenav.formats.nav2.metric.COST_MODES`, named here: importing that module loads numba, which
-#: an import (no planning) does not need.
-COST_MODES = ("metric", "cell")
 
 
 def occupancy_cost(v: np.ndarray) -> np.ndarray:

@@ -27,7 +27,6 @@ from spikenav.core.layers import CostMap, to_delays
 
 #: Delay steps per cell length at cost 1 (times the query's delay resolution).
 METRIC_DELAY_UNITS = 100
-COST_MODES = ("metric", "cell")
 SQRT2 = float(np.sqrt(2.0))
 
 
