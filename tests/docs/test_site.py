@@ -7,7 +7,7 @@ anchor exists, and every built page is reached. In real headless Chromium (Debia
 report's browser tests): the pages load without a console error and the search finds "E-prop".
 """
 
-import importlib.util
+import os
 import subprocess
 import sys
 import threading
@@ -34,11 +34,8 @@ for _name in (
 ):
     pytest.importorskip(_name, reason=f"{_name} is not installed (pip install spikenav[docs])")
 
-# The report's page watcher; the `browser` fixture itself is tests/conftest.py's (one per process).
-_spec = importlib.util.spec_from_file_location("_report_browser", REPO / "tests" / "report" / "conftest.py")
-_report_browser = importlib.util.module_from_spec(_spec)
-_spec.loader.exec_module(_report_browser)
-Watched = _report_browser.Watched
+# The page watcher; the `browser` fixture itself is tests/conftest.py's (one per process).
+from browser_pages import Watched  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -61,7 +58,7 @@ def site(tmp_path_factory) -> Path:
         cwd=REPO,
         capture_output=True,
         text=True,
-        env=_report_browser.os.environ | {"DISABLE_MKDOCS_2_WARNING": "true", "NO_MKDOCS_2_WARNING": "1"},
+        env=os.environ | {"DISABLE_MKDOCS_2_WARNING": "true", "NO_MKDOCS_2_WARNING": "1"},
     )
     assert done.returncode == 0, f"mkdocs build --strict failed:\n{done.stdout[-4000:]}\n{done.stderr[-4000:]}"
     return out

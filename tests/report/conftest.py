@@ -6,20 +6,9 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
 
-# The `browser` fixture (one Chromium per test process) is in tests/conftest.py.
-
-
-class Watched:
-    """A page plus every console error, page error, failed request and HTTP error it saw."""
-
-    def __init__(self, page):
-        self.page, self.problems = page, []
-        page.on("console", lambda m: self.problems.append(f"console {m.type}: {m.text}") if m.type == "error" else None)
-        page.on("pageerror", lambda e: self.problems.append(f"page error: {e}"))
-        page.on("requestfailed", lambda r: self.problems.append(f"request failed: {r.url} {r.failure}"))
-        page.on("response", lambda r: self.problems.append(f"HTTP {r.status}: {r.url}") if r.status >= 400 else None)
-        self.requests = []
-        page.on("request", lambda r: self.requests.append(r.url))
+# The `browser` fixture (one Chromium per test process) is in tests/conftest.py, the page watcher
+# in tests/browser_pages.py (tests/ is on sys.path: pytest puts the root conftest's folder there).
+from browser_pages import Watched
 
 
 @pytest.fixture
