@@ -10,6 +10,7 @@ from spikenav.cli.main import UsageError, int_in_range, print_json
 
 
 def register(sub) -> None:
+    """Add the `spikenav bench` parser to `sub`."""
     p = sub.add_parser(
         "bench",
         help="run the performance benchmarks",
@@ -62,6 +63,7 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    """Run `spikenav bench`; returns the exit code."""
     from spikenav.bench.runner import print_table, run_suite, select
 
     try:

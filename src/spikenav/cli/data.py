@@ -27,6 +27,7 @@ def _groups(text: str) -> list[str]:
 
 
 def register(sub) -> None:
+    """Add the `spikenav data` parser and its `fetch` and `status` sub-commands to `sub`."""
     p = sub.add_parser(
         "data",
         help="fetch the authors' released robot data, or show where it is",
@@ -72,6 +73,15 @@ def register(sub) -> None:
 
 
 def run_fetch(args) -> int:
+    """Run `spikenav data fetch`: download the missing release files into the cache; returns 0.
+
+    Raises
+    ------
+    UsageError
+        If ``--timeout`` is not positive.
+    SpikenavError
+        If the release repository cannot be reached.
+    """
     from spikenav.formats.authors.data import DataUnreachableError, fetch, load_registry
 
     if not args.timeout > 0:
@@ -108,6 +118,7 @@ def run_fetch(args) -> int:
 
 
 def run_status(args) -> int:
+    """Run `spikenav data status`: print where each data item is read from; returns 0."""
     from spikenav.formats.authors.data import ITEMS, data_home, locate
 
     rows = {}

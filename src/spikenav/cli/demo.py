@@ -11,6 +11,7 @@ from spikenav.core.limits import MAX_TRIALS, argparse_float
 
 
 def register(sub) -> None:
+    """Add the `spikenav demo` parser to `sub`."""
     p = sub.add_parser(
         "demo",
         help="learn the park, run every experiment, write the report",
@@ -85,6 +86,7 @@ def fetch_if_missing(timeout: float, quiet: bool = False, base_url: str | None =
 
 
 def run(args) -> int:
+    """Run `spikenav demo`; returns the exit code."""
     from spikenav._util.outpath import check_output
     from spikenav.cli.summary import print_summary
     from spikenav.paper.pipeline import run_demo

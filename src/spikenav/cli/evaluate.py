@@ -18,6 +18,7 @@ if TYPE_CHECKING:  # the evaluation engine is imported when a command runs (the 
 
 
 def register(sub) -> None:
+    """Add the `spikenav evaluate` and `spikenav routes` parsers to `sub`."""
     p = sub.add_parser(
         "evaluate",
         help="Table II: every planner on all pairs of a model",
@@ -120,6 +121,13 @@ def _add_routes(sub) -> None:
 
 
 def run_evaluate(args) -> int:
+    """Run `spikenav evaluate` (Table II on a model, or the exhaustive evaluation); returns the exit code.
+
+    Raises
+    ------
+    PlannerError
+        If ``--planners`` names a planner that is not registered.
+    """
     from spikenav.cli.summary import planner_table
     from spikenav.model import load
     from spikenav.paper.pipeline import TABLE_PLANNERS, results_row, table2_for
@@ -258,6 +266,13 @@ def run_exhaustive(args) -> int:
 
 
 def run_routes(args) -> int:
+    """Run `spikenav routes`: Table I in simulation on a finished training run; returns the exit code.
+
+    Raises
+    ------
+    RunError
+        If the run has no ``model.npz``/``config.json`` or ``--routes`` is below 1.
+    """
     import numpy as np
 
     from spikenav.cli.summary import TABLE1_COLUMNS, planner_table

@@ -6,6 +6,7 @@ from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
+    """Add the `spikenav export-graph` parser to `sub`."""
     p = sub.add_parser(
         "export-graph",
         help="write a model as a Nav2 route graph (GeoJSON)",
@@ -21,6 +22,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run `spikenav export-graph`; returns the exit code."""
     from spikenav.formats.nav2.geojson import write_geojson
     from spikenav.formats.nav2.outputs import check_outputs
     from spikenav.model import load

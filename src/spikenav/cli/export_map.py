@@ -7,6 +7,7 @@ from spikenav.cli.main import finish_parser, print_json
 
 
 def register(sub) -> None:
+    """Add the `spikenav export-map` parser to `sub`."""
     p = sub.add_parser(
         "export-map",
         help="write a model as a Nav2 map or a costmap filter mask (image + YAML)",
@@ -56,6 +57,7 @@ def _named_by(yaml_path, image):
 
 
 def run(args) -> int:
+    """Run `spikenav export-map`; returns the exit code."""
     from pathlib import Path
 
     from spikenav.formats.nav2.map_server import MapError

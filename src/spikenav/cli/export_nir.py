@@ -29,10 +29,12 @@ def add_parser(sub, name: str, help_text: str) -> None:
 
 
 def register(sub) -> None:
+    """Add the `spikenav export-nir` parser to `sub`."""
     add_parser(sub, "export-nir", "export a model's SWP network to NIR")
 
 
 def run(args) -> int:
+    """Run `spikenav export-nir` (and its alias `spikenav export`); returns the exit code."""
     from spikenav._util.outpath import check_output
     from spikenav.formats.nir.exporter import export_nir, require_nir
     from spikenav.model import load

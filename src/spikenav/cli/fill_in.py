@@ -13,6 +13,7 @@ if TYPE_CHECKING:
 
 
 def register(sub) -> None:
+    """Add the `spikenav fill-in` parser to `sub`."""
     p = sub.add_parser(
         "fill-in",
         help="fill in the never-learned delays of a model as the authors did",
@@ -36,6 +37,7 @@ def load_any(path) -> Model:
 
 
 def run(args) -> int:
+    """Run `spikenav fill-in`; returns the exit code."""
     from spikenav._util.outpath import check_output
     from spikenav.learning.fillin import fill_unlearned
 

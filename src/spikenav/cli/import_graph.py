@@ -6,6 +6,7 @@ from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
+    """Add the `spikenav import-graph` parser to `sub`."""
     p = sub.add_parser(
         "import-graph",
         help="read a Nav2 route graph (GeoJSON) into a model",
@@ -22,6 +23,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run `spikenav import-graph`; returns the exit code."""
     from spikenav.formats.loadcheck import save_loadable
     from spikenav.formats.nav2.outputs import check_outputs
     from spikenav.model import model_from_geojson

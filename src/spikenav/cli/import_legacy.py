@@ -8,6 +8,7 @@ from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
+    """Add the `spikenav import-legacy` parser to `sub`."""
     p = sub.add_parser(
         "import-legacy",
         help="import an authors' network pickle",
@@ -19,6 +20,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run `spikenav import-legacy`; returns the exit code."""
     from spikenav._util.outpath import check_output
     from spikenav.formats.loadcheck import save_loadable
     from spikenav.model import import_legacy

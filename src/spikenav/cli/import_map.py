@@ -8,6 +8,7 @@ from spikenav.cli.plan import add_inflation_options, inflation_of
 
 
 def register(sub) -> None:
+    """Add the `spikenav import-map` parser to `sub`."""
     p = sub.add_parser(
         "import-map",
         help="read a Nav2 map (YAML + PGM/PNG) into a grid model",
@@ -84,6 +85,7 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    """Run `spikenav import-map`; returns the exit code."""
     from spikenav.formats.loadcheck import save_grid_loadable
     from spikenav.formats.nav2.gridmodel import grid_from_map, parse_mask
     from spikenav.formats.nav2.outputs import check_outputs

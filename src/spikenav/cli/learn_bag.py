@@ -11,6 +11,7 @@ from spikenav.cli.progress import progress_bar
 
 
 def register(sub) -> None:
+    """Add the `spikenav learn-bag` parser to `sub`."""
     p = sub.add_parser(
         "learn-bag",
         help="learn cost maps from recorded drives (ROS 1 .bag, ROS 2 SQLite or MCAP bags)",
@@ -50,6 +51,7 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    """Run `spikenav learn-bag`; returns the exit code."""
     from spikenav.learning.bags import learn_from_bags
 
     log = None

@@ -138,6 +138,7 @@ def one_line(message: object) -> str:
 
 
 def print_json(obj) -> None:
+    """Print ``obj`` to stdout as indented JSON (numpy values and tuples as JSON numbers and lists), then a newline."""
     from spikenav._util.jsonio import json_default
 
     json.dump(obj, sys.stdout, indent=2, sort_keys=False, default=json_default)
@@ -150,6 +151,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``spikenav`` argument parser, with the sub-command of every module in :mod:`spikenav.cli` that has ``register``."""
     from spikenav._version import __version__
 
     parser = _Parser(prog="spikenav", description="Spiking Wavefront Planner with E-prop delay learning.")

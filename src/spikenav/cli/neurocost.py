@@ -7,6 +7,7 @@ from spikenav.cli.progress import progress_bar
 
 
 def register(sub) -> None:
+    """Add the `spikenav neurocost` parser to `sub`."""
     p = sub.add_parser(
         "neurocost",
         help="spikes and synaptic events per SWP plan vs A* edge relaxations",
@@ -34,6 +35,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run `spikenav neurocost`; returns the exit code."""
     from spikenav.model import import_legacy, load
     from spikenav.paper.neurocost import survey
 

@@ -12,6 +12,7 @@ from spikenav.swp import BACKENDS
 
 
 def register(sub) -> None:
+    """Add the `spikenav plan` parser to `sub`."""
     p = sub.add_parser(
         "plan", help="plan a route on a model", description="Plan a route from START to GOAL on a model file."
     )
@@ -148,6 +149,7 @@ def _cells(text: str, what: str):
 
 
 def run(args) -> int:
+    """Run `spikenav plan`; returns the exit code."""
     from spikenav.model import load
     from spikenav.planners.base import PlannerError
 

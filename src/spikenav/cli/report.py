@@ -11,6 +11,7 @@ from spikenav.core.errors import SpikenavError
 
 
 def register(sub) -> None:
+    """Add the `spikenav report` parser to `sub`."""
     p = sub.add_parser(
         "report",
         help="evaluate a training run and write the HTML report",
@@ -48,6 +49,7 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    """Run `spikenav report`; returns the exit code."""
     from spikenav._util.outpath import check_output
     from spikenav.cli.summary import print_summary
     from spikenav.paper.pipeline import report_run
@@ -98,6 +100,7 @@ def run_map_report(args) -> int:
 
 
 def is_sweep(path: Path) -> bool:
+    """Whether ``path`` is a sweep directory (it holds the sweep's spec and result store)."""
     from spikenav.sweep.runner import SPEC_FILE, STORE_FILE
 
     return (path / SPEC_FILE).is_file() and (path / STORE_FILE).is_file()

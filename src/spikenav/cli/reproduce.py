@@ -32,6 +32,7 @@ from spikenav.paper.table1_authors import T1_COLUMNS, T1_LABELS
 
 
 def register(sub) -> None:
+    """Add the `spikenav reproduce` parser and its sub-commands to `sub`."""
     p = sub.add_parser(
         "reproduce",
         help="reproduce the paper's tables and figures from the released data",
@@ -99,6 +100,19 @@ def _add_learning(rs) -> None:
 
 
 def table1_rows(t: dict) -> list[dict]:
+    """The rows of the Table I printout: one per measure, each planner's value beside the paper's.
+
+    Parameters
+    ----------
+    t : dict
+        The result of :func:`spikenav.paper.table1_authors.reproduce_table1`.
+
+    Returns
+    -------
+    list of dict
+        ``{"measure": label, PLANNER: value, "PLANNER paper": value, "p PLANNER": p}`` per
+        measure (no p-value for the SWP, the reference).
+    """
     from spikenav.paper import published as paper
 
     rows = []
@@ -115,6 +129,7 @@ def table1_rows(t: dict) -> list[dict]:
 
 
 def run_table1(args) -> int:
+    """Run `spikenav reproduce table1`; returns the exit code."""
     check_outputs(args)
     from spikenav.paper.figures import fig3, fig3_paths, wave_gif
     from spikenav.paper.table1_authors import reproduce_table1
@@ -249,6 +264,7 @@ def _table1_figures(model, t, out, fig3, fig3_paths, wave_gif) -> None:
 
 # ---------------------------------------------------------------------- learning
 def run_learning(args) -> int:
+    """Run `spikenav reproduce learning`; returns the exit code."""
     check_outputs(args)
     from spikenav.paper.learning_authors import learning_curve
 

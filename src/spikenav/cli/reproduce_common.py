@@ -76,15 +76,18 @@ class Outputs:
 
     @property
     def wanted(self) -> bool:
+        """Whether any figure is wanted (``--figures`` or ``--report`` given)."""
         return self.fig_dir is not None or self.report is not None
 
     def figure(self, filename: str, fig, caption: str) -> None:
+        """Add the matplotlib figure ``fig`` as PNG ``filename`` with ``caption``."""
         from spikenav.report.figures import png_bytes
 
         data = png_bytes(fig)
         self.image(filename, data, caption)
 
     def image(self, filename: str, data: bytes, caption: str) -> None:
+        """Write PNG ``data`` as ``filename`` into the figures folder and/or add it to the report with ``caption``."""
         from spikenav._util.atomic import write_bytes_atomic
 
         if self.fig_dir is not None:
@@ -94,6 +97,7 @@ class Outputs:
             self.report.add_figure(caption, data)
 
     def gif(self, filename: str, make) -> None:
+        """Add the GIF that ``make(path)`` writes (and returns the path of) as ``filename``."""
         import tempfile
 
         with tempfile.TemporaryDirectory() as tmp:
@@ -101,6 +105,7 @@ class Outputs:
             self.image(filename, Path(path).read_bytes(), "spike wave (first-spike times) and the read-out path")
 
     def finish(self) -> list[str]:
+        """Write the report, print each written file (unless ``--json``); returns the written paths."""
         if self.report is not None:
             path = self.report.write(Path(self.args.report) / f"{self.name}.html")
             self.written.append(str(path))
@@ -111,17 +116,26 @@ class Outputs:
 
 
 def warnings_to_stderr(caught, command: str) -> None:
+    """Print each caught warning as one ``spikenav reproduce COMMAND: warning:`` line on stderr."""
     for w in caught:
         print(f"spikenav reproduce {command}: warning: {w.message}", file=sys.stderr)
 
 
 def fmt(v, digits=2) -> str:
+    """``v`` as table text with ``digits`` decimals (see :func:`spikenav.report.html.format_value`)."""
     from spikenav.report.html import format_value
 
     return format_value(v, digits)
 
 
 def load_network(path):
+    """The model of the authors' network pickle at ``path``.
+
+    Raises
+    ------
+    SpikenavError
+        If ``path`` is not a file.
+    """
     from spikenav.model import import_legacy
 
     if not Path(path).is_file():
@@ -130,6 +144,7 @@ def load_network(path):
 
 
 def print_rows(rows: list[dict]) -> None:
+    """Print ``rows`` (dicts with the same keys) as an aligned plain-text table, the first column left-aligned."""
     cols = list(rows[0])
     text = [[fmt(r.get(c), 3 if c.startswith("p ") else 2).replace("\u2014", "-") for c in cols] for r in rows]
     width = [max(len(c), *(len(t[k]) for t in text)) for k, c in enumerate(cols)]

@@ -30,6 +30,7 @@ def add_parser(rs) -> None:
 
 
 def run_table2(args) -> int:
+    """Run `spikenav reproduce table2`; returns the exit code."""
     common.check_outputs(args)
     from spikenav.paper import table2_authors as t2
 

@@ -42,6 +42,7 @@ def _beside(value, folder: Path, name: str) -> Path | None:
 
 
 def run(args) -> int:
+    """Run `spikenav reproduce training`; returns the exit code."""
     from spikenav.learning.schedule import snapshot_files
     from spikenav.model import import_legacy
     from spikenav.paper.training_authors import check_fill_in, check_schedule, match_log, read_log

@@ -107,6 +107,7 @@ def add_json_option(p: argparse.ArgumentParser, help_text: str = "machine-readab
 
 
 def register(sub) -> None:
+    """Add the `spikenav ros` parser and its `sim` and `run` sub-commands to `sub`."""
     p = sub.add_parser(
         "ros",
         help="ROS 1 nodes: the simulated park (sim) and the learning loop on a robot (run)",
@@ -267,6 +268,7 @@ def declared_run(args) -> Declaration:
 
 
 def run_sim(args) -> int:
+    """Run `spikenav ros sim` (needs rospy); returns the exit code."""
     from spikenav.ros.ros1.env import require_ros
 
     require_ros()
@@ -292,6 +294,7 @@ def print_summary(summary, as_json: bool) -> None:
 
 
 def run_node(args) -> int:
+    """Run `spikenav ros run` (needs rospy); returns the exit code."""
     from spikenav.ros.ros1.env import require_ros
 
     require_ros()

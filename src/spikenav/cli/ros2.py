@@ -29,6 +29,7 @@ _TOPICS_HELP = (
 
 
 def register(sub) -> None:
+    """Add the `spikenav ros2` parser and its `sim` and `run` sub-commands to `sub`."""
     p = sub.add_parser(
         "ros2",
         help="ROS 2 over DDS: the simulated park (sim) and the learning loop on a robot (run)",
@@ -120,6 +121,7 @@ def _require():
 
 
 def run_sim(args) -> int:
+    """Run `spikenav ros2 sim` (needs cyclonedds); returns the exit code."""
     _require()
     from spikenav.ros.ros2.sim import Ros2SimOptions, run_ros2_sim
     from spikenav.ros.ros2.topics import load_ros2_topics
@@ -143,6 +145,7 @@ def run_sim(args) -> int:
 
 
 def run_node(args) -> int:
+    """Run `spikenav ros2 run` (needs cyclonedds); returns the exit code."""
     _require()
     from spikenav.cli.progress import progress_bar
     from spikenav.ros.ros2.node import Ros2NodeOptions, run_ros2_node

@@ -6,6 +6,7 @@ from spikenav.cli.main import finish_parser, print_json, reads_writes_o
 
 
 def register(sub) -> None:
+    """Add the `spikenav show` parser to `sub`."""
     p = sub.add_parser(
         "show",
         help="draw a model's map to SVG or PNG",
@@ -25,6 +26,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run `spikenav show`; returns the exit code."""
     from spikenav.model import load
     from spikenav.report.mapfigure import check_output, show_figure, write
 

@@ -29,6 +29,23 @@ def _f(v, d=2):
 
 
 def planner_table(title: str, rows: dict, columns: list[tuple[str, str]], paper: dict | None = None) -> Table:
+    """A table of one row per planner, one column per result.
+
+    Parameters
+    ----------
+    title : str
+        The table's title.
+    rows : dict
+        Planner key -> its results; keys starting with ``_`` and non-dict values are skipped.
+    columns : list of (str, str)
+        ``(result key, heading)`` of each column, in order.
+    paper : dict, optional
+        Planner key -> published results; a published value is shown in brackets after ours.
+
+    Returns
+    -------
+    rich.table.Table
+    """
     t = Table(title=title)
     t.add_column("planner")
     for _, head in columns:
@@ -54,6 +71,7 @@ def console() -> Console:
 
 
 def print_summary(results: dict) -> None:
+    """Print the training summary and the Table I and Table II tables of a run's ``results.json`` content."""
     con = console()
     tr = results.get("training", {})
     s = results.get("settings", {})

@@ -10,6 +10,7 @@ from spikenav.cli.progress import progress_bar
 
 
 def register(sub) -> None:
+    """Add the `spikenav sweep` parser to `sub`."""
     p = sub.add_parser(
         "sweep",
         help="parameter sweep (train + experiments per cell), serial or on Dask",
@@ -43,6 +44,7 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    """Run `spikenav sweep`; returns the exit code."""
     from spikenav._util.outpath import check_output
     from spikenav.sweep import load_spec, run_sweep
     from spikenav.sweep.scheduler import check_scheduler

@@ -15,6 +15,7 @@ from spikenav.learning.rules import RULES
 
 
 def register(sub) -> None:
+    """Add the `spikenav train` parser to `sub`."""
     p = sub.add_parser(
         "train",
         help="learn cost maps in the simulated park",
@@ -106,6 +107,7 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    """Run `spikenav train`; returns the exit code."""
     from spikenav.learning.agent import TrainConfig, train
     from spikenav.worlds.park.faults import SensorFaults
 

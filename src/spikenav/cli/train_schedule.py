@@ -10,6 +10,7 @@ from spikenav.core.errors import SpikenavError
 
 
 def add_arguments(p) -> None:
+    """Add the ``--schedule`` options (replaying the authors' recovered schedule) to the train parser ``p``."""
     p.add_argument(
         "--schedule",
         metavar="DIR",
@@ -34,6 +35,13 @@ def add_arguments(p) -> None:
 
 
 def run_schedule(args, rule: str) -> int:
+    """Run `spikenav train --schedule DIR` with E-prop rule ``rule``; returns the exit code.
+
+    Raises
+    ------
+    SpikenavError
+        If ``--world`` is not ``aldrich``, ``--resume`` is given or ``--out`` is not empty.
+    """
     from spikenav._util.atomic import write_text_atomic
     from spikenav._util.jsonio import json_default
     from spikenav._util.outpath import check_output

@@ -14,6 +14,7 @@ from spikenav.cli.main import print_json
 
 
 def register(sub) -> None:
+    """Add the `spikenav twin` parser to `sub`."""
     p = sub.add_parser(
         "twin",
         help="a run in the Aldrich Park twin beside the paper (layers, Tables I and II)",
@@ -33,6 +34,7 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
+    """Run `spikenav twin`; returns the exit code."""
     from spikenav.runs.folder import RunError
     from spikenav.worlds.aldrich.build import load_twin
 

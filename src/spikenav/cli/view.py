@@ -10,6 +10,7 @@ from spikenav.cli.main import finish_parser, int_in_range, print_json
 
 
 def register(sub) -> None:
+    """Add the `spikenav view` parser to `sub`."""
     p = sub.add_parser(
         "view",
         help="write (and optionally serve) a clickable map page",
@@ -57,6 +58,7 @@ def declared(args) -> Declaration:
 
 
 def run(args) -> int:
+    """Run `spikenav view`; returns the exit code."""
     from spikenav.viewer import MAX_CHECKPOINTS, ViewError, serve, write_page
 
     source = Path(args.source)
