@@ -51,16 +51,19 @@ class RosLogSink:
                 self.log.poses(np.array([t], np.int64), np.asarray([item], np.float64))
 
     def start(self, model) -> None:
+        """Log the waypoints and ``model``'s cost layers at the start of the run (after any held raw messages)."""
         t = self.world.mono_ns
         self._flush()
         self.log.waypoints(t)
         self.log.layers(t, model.layers)
 
     def plan(self, trial: int, plan) -> None:
+        """Log trial ``trial``'s ``plan`` (its nodes and spike wave) at the node's robot time."""
         self._flush()
         self.log.plan(self.world.mono_ns, plan.nodes, plan.first_spike)
 
     def trial(self, model, plan, driven, drive) -> None:
+        """Log a finished trial: the held raw messages and estimates by time, the ``driven`` path and ``model``'s layers."""
         est, self.world.estimates = self.world.estimates, []
         self._flush(est)
         t = self.world.mono_ns

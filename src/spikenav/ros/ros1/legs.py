@@ -217,6 +217,13 @@ class RosWorld:
         return self.mono_ns / 1e9
 
     def begin_trial(self, trial: int) -> None:
+        """Start trial ``trial``.
+
+        Raises
+        ------
+        TopicError
+            If a sensor topic has been silent too long (never seen, or stale for the give-up time).
+        """
         self.trial = trial
         self._give_up_if_silent()
 
@@ -345,4 +352,5 @@ class RosWorld:
         return {"world": "ros", "robot_node": self.robot_node, "estimate": [x, y, h], "robot_time_s": self.sim_time_s}
 
     def publish_map(self, model) -> None:
+        """Publish ``model``'s learned map on ``learned_map`` (``visualization_msgs/MarkerArray``, for rviz)."""
         self.link.publish_map(model)

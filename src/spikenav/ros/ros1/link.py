@@ -359,6 +359,7 @@ class RosLink:
         return out
 
     def seen(self, role: str) -> int:
+        """How many messages of ``role`` have arrived since the link started."""
         with self._lock:
             return self._seen.get(role, 0)
 
@@ -370,6 +371,7 @@ class RosLink:
         self.pub["cmd_vel"].publish(msg)
 
     def stop_robot(self) -> None:
+        """Publish a zero ``cmd_vel``."""
         self.command(0.0, 0.0)
 
     def goal(self, x: float, y: float, stamp: float) -> None:
@@ -382,6 +384,7 @@ class RosLink:
         self.pub["goal"].publish(msg)
 
     def publish(self, role: str, msg) -> None:
+        """Publish ``msg`` on the topic of ``role``."""
         self.pub[role].publish(msg)
 
     def publish_plan(self, graph, nodes) -> None:

@@ -231,9 +231,11 @@ class MasterWatch(threading.Thread):
         self._stop = threading.Event()
 
     def stop(self) -> None:
+        """Ask the watch thread to end after its current check."""
         self._stop.set()
 
     def run(self) -> None:
+        """Poll the master every ``period`` s; report it gone and back, re-registering topics when it returns."""
         while not self._stop.wait(self.period):
             pid = master_pid(self.uri, timeout=min(1.0, self.period * 2))
             now = time.monotonic()

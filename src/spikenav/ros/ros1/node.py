@@ -85,6 +85,7 @@ class NodeOptions:
 
     @classmethod
     def from_args(cls, args) -> NodeOptions:
+        """The options of `spikenav ros run` from its parsed arguments."""
         return cls(
             **run_options_of(args),
             topics=load_topics(args.topics),

@@ -300,4 +300,5 @@ class LivePipeline:
 
     @property
     def estimate(self) -> tuple[float, float, float]:
+        """The current pose estimate ``(x, y, heading)`` (metres, radians)."""
         return float(self.R[EX]), float(self.R[EY]), float(self.R[PSIM])

@@ -38,6 +38,19 @@ class InputRecorder:
         self.count = 0
 
     def __call__(self, kind: int, t_ns: int, item) -> None:
+        """Write one used input to the bag at ``t_ns`` (a negative stamp writes time 0).
+
+        Parameters
+        ----------
+        kind : int
+            What ``item`` is: a sensor message (its role's topic), ``K_CMD`` ``(v, w)`` as ``cmd_vel``,
+            ``K_POSE`` an ``initialpose`` message or ``(x, y, heading)`` of the node's placement, or
+            ``K_PLAN`` a plan's waypoint nodes as ``plan``.
+        t_ns : int
+            Node time in nanoseconds; sensor messages are restamped with it.
+        item : object
+            The message or value.
+        """
         t = genpy().Time(nsecs=int(t_ns)) if t_ns >= 0 else genpy().Time()
         if kind in _SENSOR_ROLE:
             role = _SENSOR_ROLE[kind]
@@ -65,4 +78,5 @@ class InputRecorder:
         self.count += 1
 
     def close(self) -> None:
+        """Close the bag (its index is written then)."""
         self.bag.close()

@@ -56,6 +56,7 @@ NODE_GRACE_S = 1.0
 
 
 def rospy_shutdown() -> bool:
+    """Whether rospy is shutting down."""
     return rospy().is_shutdown()
 
 
@@ -320,6 +321,7 @@ class SimNode:
         return genpy().Time(nsecs=max(int(t_ns) + self.clock_offset, 0))
 
     def close(self) -> None:
+        """Stop watching the master, close the recording bag and shut rospy down."""
         self.watch.stop()
         if self._bag is not None:
             self._bag.close()

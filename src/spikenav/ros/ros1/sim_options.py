@@ -92,6 +92,7 @@ class SimOptions:
 
     @classmethod
     def from_args(cls, args) -> SimOptions:
+        """The options of `spikenav ros sim` from its parsed arguments."""
         return cls(
             world=args.world,
             seed=args.seed,

@@ -70,18 +70,24 @@ class RobotTopics(Protocol):
     """What the node and its link read of a topic map: ROS 1's :class:`TopicMap` or ROS 2's ``Ros2Topics``."""
 
     @property
-    def imu_upside_down(self) -> bool: ...
+    def imu_upside_down(self) -> bool:
+        """Whether the IMU is mounted upside down (``[imu] upside_down``; its roll then reads about +/-pi)."""
 
     @property
-    def origin(self) -> tuple | None: ...
+    def origin(self) -> tuple | None:
+        """The geodetic origin ``(lat, lon)`` of the map frame (``[frame]``), or None to use the model's."""
 
-    def name(self, role: str) -> str: ...
+    def name(self, role: str) -> str:
+        """The topic name of ``role``."""
 
-    def type_of(self, role: str) -> str: ...
+    def type_of(self, role: str) -> str:
+        """The message type of ``role`` (``pkg/Type`` or ``pkg/msg/Type``)."""
 
-    def robot_config(self) -> RobotConfig: ...
+    def robot_config(self) -> RobotConfig:
+        """The robot's settings with the topic map's ``[robot]`` table applied."""
 
-    def to_dict(self) -> dict: ...
+    def to_dict(self) -> dict:
+        """The topic map as plain data (for run records)."""
 
 
 @dataclass(frozen=True)
@@ -112,13 +118,16 @@ class TopicMap:
         return replace(base, **(self.robot or {}))
 
     def name(self, role: str) -> str:
+        """The topic name of ``role``."""
         return self.names[role]
 
     @staticmethod
     def type_of(role: str) -> str:
+        """The ROS 1 message type of ``role`` (fixed per role, see :data:`ROLES`)."""
         return ROLES[role][1]
 
     def to_dict(self) -> dict:
+        """Every role's topic name and type, ``{role: {"name": ..., "type": ...}}``."""
         return {role: {"name": self.names[role], "type": ROLES[role][1]} for role in ROLES}
 
 

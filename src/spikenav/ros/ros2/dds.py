@@ -200,6 +200,7 @@ class Bus:
         return have[0]
 
     def writer(self, name: str, cls, profile: str | None = None):
+        """A DDS writer of ``cls`` on ROS topic ``name`` in the bus's namespace, with its QoS profile."""
         from spikenav.ros.ros2.cyclone import DataWriter
         from spikenav.ros.ros2.msgs import ros_type
 
@@ -207,6 +208,7 @@ class Bus:
         return DataWriter(self.dp, self._topic(name, cls, q), qos=q)
 
     def reader(self, name: str, cls, profile: str | None = None):
+        """A DDS reader of ``cls`` on ROS topic ``name`` in the bus's namespace, with its QoS profile."""
         from spikenav.ros.ros2.cyclone import DataReader
         from spikenav.ros.ros2.msgs import ros_type
 
@@ -234,5 +236,6 @@ class Bus:
         return len({s.key for s in self._parts.read(N=1000)} - {self.dp.guid})
 
     def close(self) -> None:
+        """Drop the topics and the participant."""
         self._topics.clear()
         self.dp = None

@@ -115,6 +115,7 @@ class Ros2Link(RosLink):
         return self
 
     def close(self) -> None:
+        """Stop the robot (errors ignored), end the reader thread and close the bus."""
         try:
             if self.bus is not None:
                 self.stop_robot()
@@ -242,6 +243,7 @@ class Ros2Link(RosLink):
 
     # ------------------------------------------------------------------ publishing
     def command(self, v: float, w: float) -> None:
+        """Publish ``cmd_vel`` (m/s forward, rad/s counter-clockwise), stamped if its type is ``TwistStamped``."""
         twist = msgs.Twist(linear=msgs.Vector3(x=float(v)), angular=msgs.Vector3(z=float(w)))
         if self.topics.type_of("cmd_vel").endswith("TwistStamped"):
             header = msgs.Header(stamp=msgs.stamp(self.now_ns()), frame_id=self.topics.frames["base"])
@@ -259,14 +261,17 @@ class Ros2Link(RosLink):
         )
 
     def publish(self, role: str, msg) -> None:
+        """Publish ``msg`` with the writer of ``role``."""
         self.writers[role].write(msg)
 
     def publish_plan(self, graph, nodes) -> None:
+        """Publish the plan about to be driven as ``nav_msgs/Path`` on ``plan``."""
         from spikenav.ros.ros1.viz import path_msg
 
         self.publish("plan", path_msg(graph, nodes, msgs.stamp(self.now_ns()), msgs.VIZ_CLASSES))
 
     def publish_map(self, model) -> None:
+        """Publish ``model``'s learned map on ``learned_map`` and rewrite the ``--route-graph`` file, if any."""
         from spikenav.ros.ros1.viz import map_msg
 
         self.publish("learned_map", map_msg(model, msgs.stamp(self.now_ns()), classes=msgs.VIZ_CLASSES))

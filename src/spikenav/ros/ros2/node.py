@@ -32,6 +32,7 @@ class Ros2NodeOptions:
 
     @classmethod
     def from_args(cls, args) -> Ros2NodeOptions:
+        """The options of `spikenav ros2 run` from its parsed arguments."""
         node = NodeOptions(
             **run_options_of(args),
             topics=load_ros2_topics(args.topics),

@@ -46,6 +46,8 @@ CLASSES = {
 
 @dataclass
 class Ros2SimOptions:
+    """What `spikenav ros2 sim` runs: the world and seed, topic map and namespace, faults and limits."""
+
     world: str = "park"
     seed: int = 0
     topics: Ros2Topics = field(default_factory=lambda: parse_ros2_topics({}))
@@ -187,6 +189,7 @@ class Ros2SimNode:
         return False
 
     def run(self) -> dict:
+        """Run the simulation until done or signalled (SIGINT/SIGTERM); returns its summary."""
         return run_stopping_on_signals(self._run, self._on_stop)
 
     def _on_stop(self, signum, frame) -> None:

@@ -82,9 +82,11 @@ class Ros2Topics:
     frames: dict = field(default_factory=lambda: {"map": "map", "odom": "odom", "base": "base_link"})
 
     def name(self, role: str) -> str:
+        """The topic name of ``role``."""
         return self.names[role]
 
     def type_of(self, role: str) -> str:
+        """The ROS 2 message type of ``role`` (``pkg/msg/Type``)."""
         return self.types[role]
 
     def position_role(self) -> str:
@@ -96,6 +98,7 @@ class Ros2Topics:
         return ("scan", "feedback", "imu", "odometry", *POSE_SOURCES[self.pose_source], "initialpose")
 
     def robot_config(self) -> RobotConfig:
+        """The robot's settings: the park's robot with the ``[robot]`` table applied."""
         from dataclasses import replace
 
         from spikenav.worlds.park.config import WorldConfig
@@ -103,6 +106,7 @@ class Ros2Topics:
         return replace(RobotConfig.from_world_config(WorldConfig()), **(self.robot or {}))
 
     def to_dict(self) -> dict:
+        """The topic map as plain data: every role's name and type, and the pose source and frames."""
         return {
             "topics": {r: {"name": self.names[r], "type": self.types[r]} for r in ROLES},
             "pose": {"source": self.pose_source, **{f"{k}_frame": v for k, v in self.frames.items()}},
