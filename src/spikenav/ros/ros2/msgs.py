@@ -1,13 +1,11 @@
 """The ROS 2 Jazzy messages the node uses, as ``cyclonedds`` IDL structs with ROS 2's DDS names.
 
-Each class follows its Jazzy ``.msg`` file field for field (ros2/common_interfaces,
-ros2/geometry2 ``tf2_msgs``, ros2/rcl_interfaces ``builtin_interfaces`` and
-``rosgraph_msgs``; Clearpath's ``clearpath_platform_msgs`` as its Jazzy branch is quoted in
-``docs/ros2.md``), and carries the DDS type name ROS 2 gives it: ``pkg/msg/Type`` is
-``pkg::msg::dds_::Type_``. Fields default as ROS 2 defaults them (zeros, empty strings,
-``Quaternion.w = 1``), so ``Imu()`` is a valid message. The bytes are plain little-endian
-CDR (XCDR1), as every ROS 2 RMW writes them; ``tests/ros2/test_ros2_cdr.py`` checks them
-against ``rosbags``' serializer for every type here.
+Each class follows its Jazzy ``.msg`` file field for field (ros2/common_interfaces, ros2/geometry2 ``tf2_msgs``,
+ros2/rcl_interfaces ``builtin_interfaces`` and ``rosgraph_msgs``; Clearpath's ``clearpath_platform_msgs`` as its
+Jazzy branch is quoted in ``docs/ros2.md``), and carries ROS 2's DDS type name: ``pkg/msg/Type`` is
+``pkg::msg::dds_::Type_``. Fields default as in ROS 2 (zeros, empty strings, ``Quaternion.w = 1``), so ``Imu()`` is
+a valid message. The bytes are plain little-endian CDR (XCDR1), as every ROS 2 RMW writes them;
+``tests/ros2/test_ros2_cdr.py`` checks them against ``rosbags``' serializer for every type here.
 """
 
 # No `from __future__ import annotations`: cyclonedds resolves the field annotations at run time.
@@ -21,9 +19,8 @@ from spikenav.ros.ros2.cyclone import idl_types as t
 
 _Msg = TypeVar("_Msg")
 
-# cyclonedds spells a fixed array ``t.array[T, n]`` and a sequence ``t.sequence[T]``; at run time
-# those build exactly the ``Annotated[Sequence[T], t.array(T, n)]`` written out here, which mypy
-# can read (cyclonedds' other answer, its mypy plugin, would change the checker for the tree).
+# cyclonedds spells a fixed array ``t.array[T, n]`` and a sequence ``t.sequence[T]``; at run time those build exactly
+# the ``Annotated[Sequence[T], t.array(T, n)]`` written out here, which mypy reads (without cyclonedds' mypy plugin).
 #: A 3 x 3 covariance, row-major (``float64[9]``).
 Covariance3 = Annotated[Sequence[t.float64], t.array(t.float64, 9)]
 #: A 6 x 6 covariance, row-major (``float64[36]``).
@@ -52,12 +49,8 @@ def _of(cls: Callable[[], _Msg]) -> _Msg:
     return field(default_factory=cls)
 
 
-# Written out, not shared: each ROS 2 message below is its own IDL struct, field by field as in
-# its .msg file. cyclonedds derives the wire format from these declarations, so messages of the
-# same shape (stamped and unstamped twins, poses with and without covariance) repeat their lines
-# rather than share them: each class reads as its .msg file and checks against it line by line.
-
-
+# Written out, not shared: cyclonedds derives the wire format from the declarations below, so messages of the same
+# shape (stamped twins, poses with and without covariance) repeat lines: each class reads as its .msg, line by line.
 @dataclass
 class Time(IdlStruct, typename=dds_name("builtin_interfaces/msg/Time")):
     sec: t.int32 = 0
@@ -78,6 +71,8 @@ class Header(IdlStruct, typename=dds_name("std_msgs/msg/Header")):
 
 @dataclass
 class Float32(IdlStruct, typename=dds_name("std_msgs/msg/Float32")):
+    """One ``float32`` value (the GPS accuracy topic)."""
+
     data: t.float32 = 0.0
 
 
@@ -91,6 +86,8 @@ class ColorRGBA(IdlStruct, typename=dds_name("std_msgs/msg/ColorRGBA")):
 
 @dataclass
 class Clock(IdlStruct, typename=dds_name("rosgraph_msgs/msg/Clock")):
+    """The simulation's time, published on ``/clock``."""
+
     clock: Time = _of(Time)
 
 
@@ -124,6 +121,8 @@ class Pose(IdlStruct, typename=dds_name("geometry_msgs/msg/Pose")):
 
 @dataclass
 class PoseStamped(IdlStruct, typename=dds_name("geometry_msgs/msg/PoseStamped")):
+    """A pose in a frame at a time (Nav2 goals, the poses of a path)."""
+
     header: Header = _of(Header)
     pose: Pose = _of(Pose)
 
@@ -137,18 +136,24 @@ class PoseWithCovariance(IdlStruct, typename=dds_name("geometry_msgs/msg/PoseWit
 
 @dataclass
 class PoseWithCovarianceStamped(IdlStruct, typename=dds_name("geometry_msgs/msg/PoseWithCovarianceStamped")):
+    """A pose with covariance in a frame at a time (``initialpose``, ``amcl_pose``)."""
+
     header: Header = _of(Header)
     pose: PoseWithCovariance = _of(PoseWithCovariance)
 
 
 @dataclass
 class Twist(IdlStruct, typename=dds_name("geometry_msgs/msg/Twist")):
+    """A linear and an angular velocity (``cmd_vel``)."""
+
     linear: Vector3 = _of(Vector3)
     angular: Vector3 = _of(Vector3)
 
 
 @dataclass
 class TwistStamped(IdlStruct, typename=dds_name("geometry_msgs/msg/TwistStamped")):
+    """A twist in a frame at a time (``cmd_vel`` of controllers that take it stamped)."""
+
     header: Header = _of(Header)
     twist: Twist = _of(Twist)
 
@@ -175,11 +180,15 @@ class TransformStamped(IdlStruct, typename=dds_name("geometry_msgs/msg/Transform
 
 @dataclass
 class TFMessage(IdlStruct, typename=dds_name("tf2_msgs/msg/TFMessage")):
+    """The transforms of one ``/tf`` or ``/tf_static`` message."""
+
     transforms: Annotated[Sequence[TransformStamped], t.sequence(TransformStamped)] = _list()
 
 
 @dataclass
 class Imu(IdlStruct, typename=dds_name("sensor_msgs/msg/Imu")):
+    """Orientation, angular velocity and linear acceleration with their covariances (slope and heading)."""
+
     header: Header = _of(Header)
     orientation: Quaternion = _of(Quaternion)
     orientation_covariance: Covariance3 = _zeros(9)
@@ -191,6 +200,8 @@ class Imu(IdlStruct, typename=dds_name("sensor_msgs/msg/Imu")):
 
 @dataclass
 class LaserScan(IdlStruct, typename=dds_name("sensor_msgs/msg/LaserScan")):
+    """One planar laser scan: ranges from ``angle_min`` in steps of ``angle_increment`` (obstacles and blocking)."""
+
     header: Header = _of(Header)
     angle_min: t.float32 = 0.0
     angle_max: t.float32 = 0.0
@@ -211,6 +222,8 @@ class NavSatStatus(IdlStruct, typename=dds_name("sensor_msgs/msg/NavSatStatus"))
 
 @dataclass
 class NavSatFix(IdlStruct, typename=dds_name("sensor_msgs/msg/NavSatFix")):
+    """A GNSS position (degrees, metres above the ellipsoid) with its covariance (the robot's position)."""
+
     header: Header = _of(Header)
     status: NavSatStatus = _of(NavSatStatus)
     latitude: t.float64 = 0.0
@@ -229,6 +242,8 @@ class CompressedImage(IdlStruct, typename=dds_name("sensor_msgs/msg/CompressedIm
 
 @dataclass
 class Odometry(IdlStruct, typename=dds_name("nav_msgs/msg/Odometry")):
+    """Pose and twist estimates of ``child_frame_id`` in ``header.frame_id`` (dead reckoning)."""
+
     header: Header = _of(Header)
     child_frame_id: str = ""
     pose: PoseWithCovariance = _of(PoseWithCovariance)
@@ -237,6 +252,8 @@ class Odometry(IdlStruct, typename=dds_name("nav_msgs/msg/Odometry")):
 
 @dataclass
 class Path(IdlStruct, typename=dds_name("nav_msgs/msg/Path")):
+    """A sequence of stamped poses: the planned path (``plan``)."""
+
     header: Header = _of(Header)
     poses: Annotated[Sequence[PoseStamped], t.sequence(PoseStamped)] = _list()
 
@@ -280,6 +297,8 @@ class Marker(IdlStruct, typename=dds_name("visualization_msgs/msg/Marker")):
 
 @dataclass
 class MarkerArray(IdlStruct, typename=dds_name("visualization_msgs/msg/MarkerArray")):
+    """Markers sent together: the learned map (``learned_map``)."""
+
     markers: Annotated[Sequence[Marker], t.sequence(Marker)] = _list()
 
 
@@ -296,6 +315,8 @@ class DriveFeedback(IdlStruct, typename=dds_name("clearpath_platform_msgs/msg/Dr
 
 @dataclass
 class Feedback(IdlStruct, typename=dds_name("clearpath_platform_msgs/msg/Feedback")):
+    """The Clearpath platform's drive feedback: both drivers and the drive mode (the current drawn)."""
+
     header: Header = _of(Header)
     drivers: Annotated[Sequence[DriveFeedback], t.array(DriveFeedback, 2)] = field(
         default_factory=lambda: [DriveFeedback(), DriveFeedback()]
