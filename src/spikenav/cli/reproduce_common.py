@@ -105,7 +105,7 @@ class Outputs:
             self.image(filename, Path(path).read_bytes(), "spike wave (first-spike times) and the read-out path")
 
     def finish(self) -> list[str]:
-        """Write the report, print each written file (unless ``--json``); returns the written paths."""
+        """Write the report (with ``--report``) and print each written file unless ``--json``; returns the written paths."""
         if self.report is not None:
             path = self.report.write(Path(self.args.report) / f"{self.name}.html")
             self.written.append(str(path))

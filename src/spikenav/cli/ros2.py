@@ -121,7 +121,7 @@ def _require():
 
 
 def run_sim(args) -> int:
-    """Run `spikenav ros2 sim` (needs cyclonedds); returns the exit code."""
+    """Run `spikenav ros2 sim` (needs cyclonedds and rosbags); returns the exit code."""
     _require()
     from spikenav.ros.ros2.sim import Ros2SimOptions, run_ros2_sim
     from spikenav.ros.ros2.topics import load_ros2_topics
@@ -145,7 +145,7 @@ def run_sim(args) -> int:
 
 
 def run_node(args) -> int:
-    """Run `spikenav ros2 run` (needs cyclonedds); returns the exit code."""
+    """Run `spikenav ros2 run` (needs cyclonedds and rosbags); returns the exit code."""
     _require()
     from spikenav.cli.progress import progress_bar
     from spikenav.ros.ros2.node import Ros2NodeOptions, run_ros2_node

@@ -71,7 +71,7 @@ def console() -> Console:
 
 
 def print_summary(results: dict) -> None:
-    """Print the training summary and the Table I and Table II tables of a run's ``results.json`` content."""
+    """Print a run's ``results.json`` content: the training line, Tables II and I, and any reproduction from the authors' data."""
     con = console()
     tr = results.get("training", {})
     s = results.get("settings", {})

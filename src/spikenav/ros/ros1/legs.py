@@ -222,7 +222,7 @@ class RosWorld:
         Raises
         ------
         TopicError
-            If a sensor topic has been silent too long (never seen, or stale for the give-up time).
+            If a sensor topic has been silent too long (never seen, or stale for the give-up time) or no fix was usable.
         """
         self.trial = trial
         self._give_up_if_silent()

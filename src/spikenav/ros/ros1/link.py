@@ -359,7 +359,7 @@ class RosLink:
         return out
 
     def seen(self, role: str) -> int:
-        """How many messages of ``role`` have arrived since the link started."""
+        """How many messages of ``role`` the link has received so far."""
         with self._lock:
             return self._seen.get(role, 0)
 

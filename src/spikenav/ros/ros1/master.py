@@ -235,7 +235,7 @@ class MasterWatch(threading.Thread):
         self._stop.set()
 
     def run(self) -> None:
-        """Poll the master every ``period`` s; report it gone and back, re-registering topics when it returns."""
+        """Poll the master every ``period`` s: report it gone (``lost`` after ``give_up_s``) and back, re-registering then."""
         while not self._stop.wait(self.period):
             pid = master_pid(self.uri, timeout=min(1.0, self.period * 2))
             now = time.monotonic()
