@@ -23,6 +23,7 @@ from spikenav.bench.timing import measure, timed
 
 # ============================================================================ big grid
 def case_big_wave(ctx: Context) -> dict:
+    """Time every node's first-spike time from a corner of the big cost grid against scipy's Dijkstra."""
     from scipy.sparse.csgraph import dijkstra
 
     from spikenav.swp.event import engine
@@ -85,6 +86,7 @@ def path_cost_cells(cost: np.ndarray, cells: np.ndarray) -> int:
 
 
 def case_big_query(ctx: Context) -> dict:
+    """Time a corner-to-corner PathQuery with path on the big grid against pyastar2d and scikit-image's MCP."""
     side = ctx.big_side
     (G, pq, s, t), build_s = timed(lambda: big_query_problem(side, ctx.seed))
     reps = 3 if ctx.quick else 9
@@ -187,6 +189,7 @@ def _child_rss(side: int, seed: int, who: str) -> dict:
 
 
 def case_memory(ctx: Context) -> dict:
+    """Measure the peak RSS (GB) of a fresh process that builds the big grid and runs the big query."""
     side = ctx.big_side
     r, secs = timed(lambda: _child_rss(side, ctx.seed, "ours"))
     peak_gb = r["peak_kb"] / 1024**2
@@ -225,6 +228,7 @@ def case_memory(ctx: Context) -> dict:
 
 
 def case_scaling(ctx: Context) -> dict:
+    """Time the full first-spike wave over growing grid sides and fit the log-log slope of time against edge count."""
     from spikenav.swp.event import engine
 
     rows = []
@@ -303,6 +307,7 @@ def _scaling_figure(rows, slope, path: Path) -> Path:
 
 # ============================================================================ learning
 def case_learning(ctx: Context) -> dict:
+    """Time one E-prop eligibility + update step for a 12-waypoint trial on the park map (target <= 50 us)."""
     from spikenav.learning import eprop
     from spikenav.swp.event import engine
 
@@ -334,6 +339,7 @@ def case_learning(ctx: Context) -> dict:
 
 # ============================================================================ training
 def case_training(ctx: Context) -> dict:
+    """Time ``spikenav.learning.agent.train`` for 350 simulated trials (10 with ``--quick``)."""
     import importlib
 
     target = "350 simulated trials <= 60 s"

@@ -168,6 +168,7 @@ def corner_case(
 
 
 def case_goal_uniform(ctx) -> dict:
+    """Corner-to-corner goal-directed plan on uniform free space (1000 x 1000 cells, 60 x 60 with ``--quick``)."""
     side = 60 if ctx.quick else 1000
     keep = np.ones((side, side), bool)
     return corner_case(
@@ -182,6 +183,7 @@ def case_goal_uniform(ctx) -> dict:
 
 
 def case_goal_varied(ctx) -> dict:
+    """Corner-to-corner goal-directed plan on random cell costs 1..10 (1000 x 1000 cells, 60 x 60 quick)."""
     side = 60 if ctx.quick else 1000
     cost = np.random.default_rng(ctx.seed).integers(1, 11, size=(side, side)).astype(np.float64)
     return corner_case(
@@ -196,6 +198,7 @@ def case_goal_varied(ctx) -> dict:
 
 
 def case_goal_warehouse(ctx) -> dict:
+    """Corner-to-corner goal-directed plan on the Nav2 warehouse-shaped map (racks, aisles, inflation)."""
     shape = (100, 167) if ctx.quick else WAREHOUSE_SHAPE
     _, keep, cost = warehouse_cells(shape, ctx.seed)
     return corner_case(

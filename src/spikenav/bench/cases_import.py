@@ -132,6 +132,7 @@ def _measure(tmp: Path, side: int, seed: int, fmt: str, repeats: int) -> dict:
 
 
 def case_map_import(ctx) -> dict:
+    """Time and peak memory of ``import-map`` on a large trinary PGM and PNG against Pillow + numpy."""
     side = 300 if ctx.quick else 4000
     repeats = 3 if ctx.quick else 5
     target = "import-map <= 2x the time and 2x the memory of reading the image with Pillow + numpy"

@@ -99,6 +99,7 @@ def _plan_vs_pyastar2d(name: str, st, kern, peers: dict, ok: bool, notes: list, 
 
 # ============================================================================ grid query
 def case_grid_query(ctx) -> dict:
+    """Time ``Model.plan`` and its grid kernel corner to corner on random cell costs against pyastar2d."""
     side = big_side(ctx)
     cost = cell_cost(side, ctx.seed)
     model, build_s = timed(lambda: grid_model(cost))
@@ -138,6 +139,7 @@ def case_grid_query(ctx) -> dict:
 
 # ============================================================================ full wave
 def case_grid_wave(ctx) -> dict:
+    """Time the grid engine's every-node first-spike times from a corner against scipy's Dijkstra on the same delays."""
     from scipy.sparse.csgraph import dijkstra
 
     from spikenav.swp.grid import GridLayout, GridQuery
@@ -265,6 +267,7 @@ def nav2_test_map(directory: Path, side: int, seed: int) -> Path:
 
 
 def case_map_query(ctx) -> dict:
+    """Time ``Model.plan`` corner to corner on a Nav2 map (``model_from_map``) against pyastar2d."""
     from spikenav.model import model_from_map
 
     side = big_side(ctx)

@@ -62,6 +62,22 @@ def _child(side: int, seed: int, who: str) -> dict:
 
 
 def case_grid_memory(ctx, who: str = "ours", name: str = "grid memory") -> dict:
+    """Measure a grid map's memory (peak RSS above the loaded runtime) for a corner-to-corner query against pyastar2d.
+
+    Parameters
+    ----------
+    ctx : Context
+        The bench run (its size and seed).
+    who : str
+        Which child measures "ours": the name passed to the measuring subprocess.
+    name : str
+        The case name written into the result.
+
+    Returns
+    -------
+    dict
+        The case's result dict, with the peak sizes in GB.
+    """
     side = big_side(ctx)
     target = "map memory (peak RSS above the loaded runtime) <= 2x pyastar2d's"
     ours = _child(side, ctx.seed, who)

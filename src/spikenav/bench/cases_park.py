@@ -228,6 +228,7 @@ def case_plan_command(ctx: Context) -> dict:
 
 
 def case_park_reference(ctx: Context) -> dict:
+    """Time the literal time-stepped SWP (Eqs. 1-4) on park pairs; goal times checked against Dijkstra."""
     from scipy.sparse.csgraph import dijkstra
 
     from spikenav.swp import dynamics
@@ -259,6 +260,7 @@ def case_park_reference(ctx: Context) -> dict:
 
 
 def case_table2(ctx: Context) -> dict:
+    """Time the park's all-pairs Table II metrics in one kernel, checked against scipy's all-pairs Dijkstra."""
     from scipy.sparse.csgraph import dijkstra
 
     from spikenav.bench.kernels import all_pairs_metrics

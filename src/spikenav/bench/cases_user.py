@@ -21,6 +21,7 @@ NAME = USER_CASE_NAME = "your map"
 
 
 def case_user_map(ctx) -> dict:
+    """Plan on the user's map (``bench --model``) from waypoint 0 to the farthest reachable one, against peers."""
     from scipy.sparse.csgraph import dijkstra
 
     from spikenav.bench.cases_maps import interleaved

@@ -37,8 +37,8 @@ class Park(TypedDict):
     build_s: float
 
 
-#: Where the authors' data sits: ``<repo>/../shared`` (override: SPIKENAV_SHARED).
 def shared_dir() -> Path:
+    """Return where the authors' data sits: ``$SPIKENAV_SHARED`` if set, else ``<repo>/../shared``."""
     env = os.environ.get("SPIKENAV_SHARED")
     if env:
         return Path(env)
@@ -47,6 +47,8 @@ def shared_dir() -> Path:
 
 @dataclass
 class Context:
+    """The settings of one bench run (quick sizes, output place, seed, the user's map) and the lazily built park map."""
+
     quick: bool = False
     out_dir: Path | None = None
     out_stem: str = "bench"
@@ -59,10 +61,12 @@ class Context:
     # sizes
     @property
     def big_side(self) -> int:
+        """Side of the big square grid: 1000 cells (60 with ``--quick``)."""
         return 60 if self.quick else 1000
 
     @property
     def scaling_sides(self) -> tuple[int, ...]:
+        """Grid sides the scaling case runs over."""
         return (30, 60, 120) if self.quick else (100, 200, 500, 1000, 2000)
 
     def park(self) -> Park:
@@ -126,6 +130,7 @@ def child_json(script: str, *args: object) -> Any:
 
 
 def skipped(name: str, target: str, reason: str) -> dict:
+    """Return the result dict of a case that did not run, with ``reason`` as its ``skipped`` field and only note."""
     return {
         "name": name,
         "ours_s": None,

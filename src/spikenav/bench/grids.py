@@ -21,6 +21,8 @@ _OFFSETS = ((-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)
 
 @dataclass
 class CostGrid:
+    """An 8-connected cost grid as CSR arrays; per edge the target cell's cost as delay, and its length."""
+
     cost: np.ndarray  # (rows, cols) int64 cell costs
     indptr: np.ndarray
     indices: np.ndarray
@@ -29,20 +31,25 @@ class CostGrid:
 
     @property
     def shape(self) -> tuple[int, int]:
+        """The grid's ``(rows, cols)``."""
         return self.cost.shape
 
     @property
     def n_nodes(self) -> int:
+        """Number of cells (one node each)."""
         return self.cost.size
 
     @property
     def n_edges(self) -> int:
+        """Number of directed edges."""
         return len(self.indices)
 
     def node(self, r: int, c: int) -> int:
+        """Return the node id of cell ``(r, c)`` (row-major)."""
         return int(r) * self.cost.shape[1] + int(c)
 
     def csr_matrix(self):
+        """Return the edge delays as a scipy ``csr_matrix`` of shape ``(n_nodes, n_nodes)``."""
         from scipy.sparse import csr_matrix
 
         n = self.n_nodes

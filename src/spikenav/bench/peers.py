@@ -35,6 +35,7 @@ def load(name: str):
 
 
 def versions() -> dict[str, str | None]:
+    """Return the installed version of every optional peer distribution, None where it is not importable."""
     from importlib.metadata import PackageNotFoundError, version
 
     out: dict[str, str | None] = {}
@@ -66,6 +67,7 @@ def mcp_solver(skgraph, cost):
 
 
 def mcp_query(mcp, start, goal):
+    """Run a scikit-image MCP query; return the cumulative cost at ``goal`` and the traced path of cells."""
     costs, _ = mcp.find_costs([start], [goal], find_all_ends=True)
     return costs[goal], mcp.traceback(goal)
 
@@ -84,6 +86,7 @@ def igraph_path(g, s: int, t: int) -> list[int]:
 
 
 def networkx_graph(nx, edge_src, edge_dst, weights):
+    """Build a networkx ``DiGraph`` with one weighted edge per ``(edge_src, edge_dst, weight)``."""
     g = nx.DiGraph()
     g.add_weighted_edges_from(zip(map(int, edge_src), map(int, edge_dst), map(float, weights)))
     return g

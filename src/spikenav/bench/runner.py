@@ -205,6 +205,7 @@ def write_html(report: dict, path: Path) -> Path:
 
 
 def fmt_time(s) -> str:
+    """Format seconds ``s`` for the table in us, ms or s (``-`` for None)."""
     if s is None:
         return "-"
     if s < 1e-3:
@@ -236,6 +237,7 @@ def _ratios(r) -> str:
 
 
 def print_table(report: dict, file=None) -> None:
+    """Print the report as a rich table, then the machine it ran on, to ``file`` (stdout if None)."""
     from rich.console import Console
     from rich.table import Table
 

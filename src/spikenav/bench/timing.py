@@ -29,6 +29,7 @@ class Stats:
     repeats: int
 
     def to_dict(self) -> dict:
+        """Return the statistics as a JSON-able dict with ``_s`` (seconds) keys."""
         return {
             "median_s": self.median,
             "q1_s": self.q1,
