@@ -58,6 +58,8 @@ class DataHashError(DataError):
 
 @dataclass(frozen=True)
 class Entry:
+    """One file of the authors' data in the registry: its group, path under the data root, size in bytes and sha256."""
+
     group: str
     path: str
     size: int
@@ -66,6 +68,8 @@ class Entry:
 
 @dataclass(frozen=True)
 class Registry:
+    """The registry of the authors' data files at one upstream commit."""
+
     commit: str
     entries: tuple[Entry, ...]
 
@@ -202,6 +206,8 @@ def missing(groups: Iterable[str] | None = None, directory: str | Path | None = 
 # ---------------------------------------------------------------------------- fetch
 @dataclass
 class FetchResult:
+    """What :func:`fetch` did: the data root, the files it downloaded, those already present, and bytes downloaded."""
+
     root: Path
     downloaded: list[str] = field(default_factory=list)
     present: list[str] = field(default_factory=list)

@@ -67,6 +67,7 @@ class Messages:
         self._cov36 = np.zeros(36)
 
     def header(self, t_ns: int, frame: str):
+        """Return a ``std_msgs/Header`` stamped ``t_ns`` in ``frame`` (ROS 1: with the next ``seq``)."""
         T = self.T
         stamp = T["builtin_interfaces/msg/Time"](sec=int(t_ns // 1_000_000_000), nanosec=int(t_ns % 1_000_000_000))
         if self.ros1:
@@ -101,6 +102,7 @@ class Messages:
         )
 
     def scan(self, t_ns, ranges, angle_min, angle_increment, range_max, frame="base_laser", scan_time=0.1):
+        """Return a ``sensor_msgs/LaserScan`` of ``ranges`` starting at ``angle_min``, ``angle_increment`` apart."""
         return self.T[SCAN](
             header=self.header(t_ns, frame),
             angle_min=float(angle_min),
@@ -115,6 +117,7 @@ class Messages:
         )
 
     def navsatfix(self, t_ns, lat, lon, ok, sigma_m, frame="gps"):
+        """Return a ``sensor_msgs/NavSatFix`` at ``lat``/``lon``; ``ok`` False: no fix; ``sigma_m``: the covariance."""
         T = self.T
         status = T["sensor_msgs/msg/NavSatStatus"](status=0 if ok else -1, service=1)
         cov = np.zeros(9)
@@ -131,6 +134,7 @@ class Messages:
         )
 
     def odometry(self, t_ns, x, y, q, v, w, frame="map", child="base_link"):
+        """Return a ``nav_msgs/Odometry`` at ``(x, y)`` with quaternion ``q``, speed ``v`` and turn rate ``w``."""
         T = self.T
         pose = T["geometry_msgs/msg/PoseWithCovariance"](pose=self._pose(x, y, q), covariance=self._cov36)
         twist = T["geometry_msgs/msg/TwistWithCovariance"](
@@ -139,9 +143,11 @@ class Messages:
         return T[ODOMETRY](header=self.header(t_ns, frame), child_frame_id=child, pose=pose, twist=twist)
 
     def twist(self, v, w):
+        """Return a ``geometry_msgs/Twist`` of forward speed ``v`` (m/s) and turn rate ``w`` (rad/s)."""
         return self.T[TWIST](linear=self._v3(v), angular=self._v3(0.0, 0.0, w))
 
     def feedback(self, t_ns, left, right, frame="base_link"):
+        """Return the drive feedback message carrying the ``left`` and ``right`` motor currents."""
         T = self.T
 
         def drv(i):
@@ -164,6 +170,7 @@ class Messages:
         )
 
     def pose_cov(self, t_ns, x, y, q, frame="map"):
+        """Return a ``geometry_msgs/PoseWithCovarianceStamped`` at ``(x, y)``, quaternion ``q`` (zero covariance)."""
         T = self.T
         return T[POSE_COV](
             header=self.header(t_ns, frame),
@@ -171,17 +178,21 @@ class Messages:
         )
 
     def pose_stamped(self, t_ns, x, y, q=(0.0, 0.0, 0.0, 1.0), frame="map"):
+        """Return a ``geometry_msgs/PoseStamped`` at ``(x, y)`` with quaternion ``q`` (default: no rotation)."""
         return self.T[POSE_STAMPED](header=self.header(t_ns, frame), pose=self._pose(x, y, q))
 
     def path(self, t_ns, xy, frame="map"):
+        """Return a ``nav_msgs/Path`` through the ``(x, y)`` points of ``xy``, all stamped ``t_ns``."""
         return self.T[PATH](
             header=self.header(t_ns, frame), poses=[self.pose_stamped(t_ns, x, y, frame=frame) for x, y in xy]
         )
 
     def string(self, text):
+        """Return a ``std_msgs/String`` holding ``text``."""
         return self.T[STRING](data=str(text))
 
     def serialize(self, msg) -> bytes:
+        """Serialize ``msg`` as the bag stores it: ROS 1 wire format or CDR (ROS 2)."""
         if self.ros1:
             return self.ts.serialize_ros1(msg, msg.__msgtype__)
         return self.ts.serialize_cdr(msg, msg.__msgtype__)

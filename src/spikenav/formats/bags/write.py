@@ -109,6 +109,7 @@ class BagWriter:
         return False
 
     def write(self, topic: str, msg, t_ns: int) -> None:
+        """Write ``msg`` on ``topic`` at ``t_ns`` (connection added on first use); empty topic: skipped."""
         if not topic:
             return
         writer = self._writer()

@@ -15,13 +15,16 @@ class TrainLogSink:
         self.log, self.e0 = log, int(epoch_ns)
 
     def start(self, model) -> None:
+        """Log the waypoints and the model's starting cost layers at the run's epoch."""
         self.log.waypoints(self.e0)
         self.log.layers(self.e0, model.layers)
 
     def plan(self, clock_ns: int, plan) -> None:
+        """Log a plan's route and wave at ``clock_ns`` after the epoch."""
         self.log.plan(self.e0 + clock_ns, plan.nodes, plan.first_spike)
 
     def trial(self, chunk, model, plan, driven) -> None:
+        """Log a trial: its estimated poses, then the driven path and the updated layers at the trial's end."""
         t, est = chunk.est_t, chunk.est
         self.log.poses(self.e0 + t, est)
         end = self.e0 + (int(t[-1]) if len(t) else int(chunk.streams.span_s() * 1e9))
@@ -39,6 +42,7 @@ class BagLogSink:
         self.log: FoxgloveLog | None = None
 
     def bag(self, graph, data) -> None:
+        """Open the log on the first bag and log its waypoints and its finite GPS fixes as poses."""
         if self.log is None:
             self.log = FoxgloveLog(graph, mcap=self.path)
         f = data.streams.fix
@@ -49,6 +53,13 @@ class BagLogSink:
         self.log.poses(f.t[ok], np.column_stack([f.x[ok], f.y[ok], yaw]))
 
     def trial(self, model, plan, driven, legs) -> None:
+        """Log a trial's plan at its first leg's start, and the driven path and layers at its last leg's end.
+
+        Raises
+        ------
+        SpikenavError
+            If no bag was logged before (the log is not open).
+        """
         if self.log is None:
             raise SpikenavError("a trial was logged before its bag (BagLogSink.bag opens the log)")
         t0, t1 = legs[0].t0_ns, legs[-1].t1_ns
@@ -57,5 +68,6 @@ class BagLogSink:
         self.log.layers(t1, model.layers)
 
     def close(self, ok: bool = True) -> None:
+        """Close the log, or abort it (not finished) when ``ok`` is False."""
         if self.log is not None:
             self.log.close() if ok else self.log.abort()

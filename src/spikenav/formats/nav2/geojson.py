@@ -58,6 +58,13 @@ def _int_id(v, what: str) -> int:
 
 
 def read_geojson(path: str | Path) -> dict:
+    """Read a GeoJSON FeatureCollection, refusing files too large to parse safely.
+
+    Raises
+    ------
+    MapError
+        If the file is missing, too large, not JSON, or not a FeatureCollection.
+    """
     path = Path(path)
     if not path.is_file():
         raise MapError(f"no GeoJSON file at {path}")

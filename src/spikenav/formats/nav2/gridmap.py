@@ -160,14 +160,17 @@ class GridMap:
 
     @property
     def shape(self) -> tuple[int, int]:
+        """The grid's ``(H, W)``."""
         return tuple(self.nodes.shape)
 
     @property
     def n_nodes(self) -> int:
+        """Number of waypoints (cells set in ``nodes``)."""
         return int(np.count_nonzero(self.nodes))
 
     @property
     def n_edges(self) -> int:
+        """Number of directed edges of the 8-connected graph of the waypoints."""
         return edge_count(self.nodes)
 
     def layer_costs(self, name: str) -> np.ndarray:

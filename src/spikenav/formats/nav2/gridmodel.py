@@ -63,6 +63,13 @@ def cost_level(c: np.ndarray) -> np.ndarray:
 
 
 def parse_mask(spec: str, kind: str) -> tuple[str, Path, str]:
+    """Split a ``NAME=FILE.yaml`` mask option into ``(name, path, kind)``.
+
+    Raises
+    ------
+    MapError
+        If ``spec`` lacks a name or a file.
+    """
     name, sep, path = spec.partition("=")
     if not sep or not name.strip() or not path.strip():
         raise MapError(f"a mask is NAME=FILE.yaml, got {spec!r}")

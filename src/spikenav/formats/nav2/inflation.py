@@ -90,6 +90,7 @@ class Inflation:
         )
 
     def to_meta(self) -> dict:
+        """Return the inflation parameters as a dict for the model's metadata."""
         return {
             "inscribed_radius": self.inscribed_radius,
             "circumscribed_radius": self.circumscribed_radius,

@@ -74,6 +74,7 @@ class MapInfo:
 
     @property
     def shape(self) -> tuple[int, int]:
+        """The map's ``(rows, cols)``; raises MapError if its cells have not been read."""
         if self.cells is None:
             raise MapError(f"{self.image}: the map's cells have not been read")
         rows, cols = self.cells.shape
@@ -179,6 +180,7 @@ def check_size(width: int, height: int, what: str) -> None:
 
 
 def available_memory() -> int | None:
+    """Return the available memory in bytes (``MemAvailable``, else sysconf), or None if unknown."""
     try:
         with open("/proc/meminfo") as fh:
             for line in fh:

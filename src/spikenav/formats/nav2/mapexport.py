@@ -145,6 +145,7 @@ def mask_values(cost: np.ndarray, kind: str) -> np.ndarray:
 
 
 def filter_info_path(out_yaml) -> Path:
+    """Return the path of the ``<stem>_filter_info.yaml`` written beside the mask ``out_yaml``."""
     p = Path(out_yaml)
     return p.with_name(p.stem + "_filter_info.yaml")
 
