@@ -82,6 +82,7 @@ class SpikeTable:
 
     @property
     def n_spikes(self) -> int:
+        """Number of spikes in the table."""
         return len(self.times)
 
 

@@ -74,6 +74,14 @@ def trace_parents(parent: IntArray, source: int, goal: int) -> I64Array:
 def legacy_trace(
     indptr: IntArray, indices: IntArray, rowcol: IntArray, first_spike: IntArray, source: int, goal: int, out: IntArray
 ) -> int:
+    """Trace the authors' legacy readout back from ``goal`` into ``out``; the compiled loop of :func:`legacy_path`.
+
+    Returns
+    -------
+    int
+        The path's length ``k`` (``out[:k]`` is the path, start first), or -1 if some neuron on
+        the way has no connected neighbour that fired earlier.
+    """
     # In the released code the spike table lists neurons by time, then by id within a step, and
     # the search keeps the last of equally good candidates: hence ">=" on the id below.
     k = 0

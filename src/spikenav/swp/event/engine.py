@@ -223,6 +223,15 @@ class PathQuery:
         self._bind()
 
     def __call__(self, source: int, goal: int) -> I64Array:
+        """Return the node path ``source -> goal``, start first, as a new array.
+
+        Raises
+        ------
+        ValueError
+            If ``source`` or ``goal`` is not a node of the graph.
+        NoPathError
+            If no spike from ``source`` reaches ``goal``.
+        """
         if not (0 <= source < self.n and 0 <= goal < self.n):
             raise ValueError("source/goal out of range")
         # *(...): the same bytecode as two star-args in the call, which mypy matches wrongly to the parameters

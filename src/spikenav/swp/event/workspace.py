@@ -58,6 +58,7 @@ class Workspace:
 
     @property
     def max_delay(self) -> int:
+        """Largest delay the bucket queue is sized for."""
         return self._max_delay
 
     @property
@@ -66,6 +67,7 @@ class Workspace:
         return len(self.tail) - 1
 
     def fits(self, n: int, max_delay: int) -> bool:
+        """Whether this workspace serves a graph of ``n`` nodes with delays up to ``max_delay`` as is."""
         return len(self.t_first) == n and self._max_delay >= max_delay
 
     def grow(self) -> None:

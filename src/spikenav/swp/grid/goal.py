@@ -72,13 +72,16 @@ class GoalLayout:
 
     @property
     def wp(self) -> int:
+        """Width of the padded grid (``cols + 2``): the row stride of padded cell indices."""
         return self.shape[1] + 2
 
     @property
     def n_nodes(self) -> int:
+        """Number of nodes (neurons)."""
         return self.shape[0] * self.shape[1] if self.cells is None else len(self.cells)
 
     def cells_of(self, nodes: npt.ArrayLike) -> I64Array:
+        """Return the padded cell index of each node in ``nodes``."""
         nodes = np.asarray(nodes, np.int64)
         if self.cells is not None:
             picked: I64Array = self.cells[nodes].astype(np.int64)
@@ -88,6 +91,7 @@ class GoalLayout:
         return cells
 
     def nodes_of(self, cells: npt.ArrayLike) -> I64Array:
+        """Return the node of each padded cell in ``cells`` (the inverse of :meth:`cells_of`)."""
         cells = np.asarray(cells, np.int64)
         if self.cells is None:
             r, c = np.divmod(cells, self.wp)
@@ -278,10 +282,20 @@ class GoalPlan:
 
     @classmethod
     def build(cls, model: PlannedModel, costmap: CostMap) -> GoalPlan | None:
+        """Return the goal-directed plan of ``model`` for ``costmap``, or None if the model is not a grid model."""
         layout = goal_layout(model.graph, costmap.delays)
         return None if layout is None else cls(model, costmap, layout)
 
     def plan(self, model: PlannedModel, start: Where, goal: Where) -> PlanResult | Literal[False] | None:
+        """Plan ``start -> goal`` with the goal-directed wave.
+
+        Returns
+        -------
+        PlanResult, False or None
+            The plan; False if the model's layers changed since this was built (rebuild it); None if
+            the query is not for it (same start and goal, or a place with no waypoint), so that the
+            general path plans or reports the error.
+        """
         from spikenav.planners.base import PlanResult
 
         if model.layers is not self.model_layers or model.layers._stamp != self.version:
@@ -347,4 +361,5 @@ class NoGoalPlan:
         self.model_layers, self.version = model.layers, model.layers.version
 
     def plan(self, model: PlannedModel, start: Where, goal: Where) -> Literal[False] | None:
+        """Return False if the model's layers changed since this was made, else None (plan the general way)."""
         return False if model.layers is not self.model_layers or model.layers._stamp != self.version else None

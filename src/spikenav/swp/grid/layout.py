@@ -63,6 +63,7 @@ class GridLayout:
 
     @property
     def n_cells(self) -> int:
+        """Number of cells of the padded grid, ``(rows + 2) * (cols + 2)``."""
         return (self.shape[0] + 2) * (self.shape[1] + 2)
 
     @property
@@ -72,10 +73,12 @@ class GridLayout:
 
     @property
     def n_nodes(self) -> int:
+        """Number of nodes (neurons)."""
         return self.shape[0] * self.shape[1] if self._cells is None else len(self._cells)
 
     @property
     def cells(self) -> IntArray:
+        """Per node its padded cell index (a full grid's made once, on first use)."""
         if self._cells is None:
             if self._made is None:
                 self._made = self.cells_of(np.arange(self.n_nodes, dtype=np.int64))
@@ -92,6 +95,7 @@ class GridLayout:
         return cells
 
     def cell_of(self, node: int) -> int:
+        """Return the padded cell index of one node."""
         if self._cells is not None:
             return int(self._cells[node])
         r, c = divmod(int(node), self.shape[1])

@@ -309,6 +309,13 @@ class Physics:
         }
 
     def load_state(self, st: dict) -> None:
+        """Restore a state made by :meth:`state` (integration state, people, GPS error, tick, torques).
+
+        Raises
+        ------
+        WorldConfigError
+            If the integration state does not have this world's size.
+        """
         mj = self.mj
         sig = mj.mjtState.mjSTATE_INTEGRATION
         buf = np.asarray(st["integration"], float)

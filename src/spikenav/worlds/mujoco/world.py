@@ -194,18 +194,22 @@ class MujocoWorld(World):
 
     @property
     def position_estimate(self) -> tuple[float, float]:
+        """The robot's own estimate of its ``(x, y)`` in metres."""
         x, y, _ = self.robot.estimate
         return x, y
 
     @property
     def sim_time_s(self) -> float:
+        """Simulated seconds since the last reset."""
         return float(self._clock)
 
     @property
     def robot_pose(self) -> tuple[float, float, float]:
+        """The true ``(x, y, heading)`` of the robot in the physics."""
         return self.physics.pose()
 
     def pedestrian_xy(self) -> np.ndarray:
+        """Return the pedestrians' ``(x, y)`` positions, one row each."""
         return self.physics.people_xy()
 
     def _tick(self, dt: float) -> None:
@@ -213,6 +217,7 @@ class MujocoWorld(World):
 
     # ------------------------------------------------------------------ episode
     def reset(self, seed: int | None = None, node: int | None = None) -> int:
+        """Start an episode: reseed if ``seed`` is given, place the robot at ``node`` (random if None) and return it."""
         if seed is not None:
             self.rng = np.random.default_rng(int(seed))
         self.physics.sensors.rng = self.rng
@@ -235,6 +240,13 @@ class MujocoWorld(World):
         robot.place(x + phys.sensors.gps_err[0], y + phys.sensors.gps_err[1], psi)
 
     def drive(self, nodes: Sequence[int]) -> DriveResult:
+        """Drive the waypoints ``nodes`` in the physics; on a timeout put the robot at the last waypoint reached.
+
+        Returns
+        -------
+        DriveResult
+            The visits, with ``end_node`` the robot's node afterwards and ``seconds`` the simulated time taken.
+        """
         nodes = self._check_path(nodes)
         t0 = self._clock
         res = drive_path(_Ticks(self.physics, self.config.dt_s, self._tick), self.robot, nodes, self._node_xy)
@@ -302,6 +314,7 @@ class MujocoWorld(World):
 
     # ------------------------------------------------------------------ checkpointing
     def state_dict(self) -> dict:
+        """Return the world's checkpoint: the base state plus the MuJoCo clock, physics and robot filter state."""
         d = super().state_dict()
         r = self.robot
         d["mujoco"] = {
@@ -313,6 +326,13 @@ class MujocoWorld(World):
         return d
 
     def load_state_dict(self, d: dict) -> None:
+        """Restore a checkpoint made by :meth:`state_dict`.
+
+        Raises
+        ------
+        WorldError
+            If the state has no or a malformed ``mujoco`` section, or another version.
+        """
         try:
             mj = d["mujoco"]
             if mj["version"] != _STATE_VERSION:

@@ -82,6 +82,7 @@ class StreamRecorder:
         return self._tape, self._ranges
 
     def __call__(self, event: str, data) -> None:
+        """Record a world event: on ``pose`` the robot's pose at the recorder's clock, on ``leg`` the leg's ticks."""
         if event == "pose":
             world = data
             gap = world.sim_time_s - self._t_world

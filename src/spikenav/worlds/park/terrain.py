@@ -15,9 +15,13 @@ from spikenav.worlds.park.config import DIRT, GRASS, PAVED, ROOTS, WorldConfig
 class Frame(Protocol):
     """Grid coordinates ``(row, col)`` <-> local east/north metres (a park's grid, or the twin's fitted one)."""
 
-    def to_xy(self, rc: npt.ArrayLike) -> np.ndarray: ...
+    def to_xy(self, rc: npt.ArrayLike) -> np.ndarray:
+        """Return the east/north metres of grid coordinates ``rc``."""
+        ...
 
-    def to_rc(self, xy: npt.ArrayLike) -> np.ndarray: ...
+    def to_rc(self, xy: npt.ArrayLike) -> np.ndarray:
+        """Return the grid coordinates of east/north metres ``xy``."""
+        ...
 
 
 class GridFrame:
