@@ -229,10 +229,12 @@ class WaypointGraph:
     # ------------------------------------------------------------------ sizes
     @property
     def n_nodes(self) -> int:
+        """Number of waypoints (nodes)."""
         return len(self.rowcol)
 
     @property
     def n_edges(self) -> int:
+        """Number of directed edges."""
         return len(self.indices)
 
     def __len__(self) -> int:

@@ -1,15 +1,15 @@
 """Per-edge cost layers, their combination into one planning map, and sensor calibration.
 
-Each layer (Nav2 costmap style) owns one float per directed edge, in [1, 10]: the expected cost
-of entering the edge's target waypoint from its source, as measured by one sensor. A *query*
-picks any subset of layers and combines them at planning time:
+Each layer (Nav2 costmap style) owns one float per directed edge, in [1, 10]: the expected cost of entering
+the edge's target waypoint from its source, as measured by one sensor. A *query* picks any subset of layers
+and combines them at planning time:
 
 1. per edge, sum the chosen layers;
 2. rescale min-max over all edges to [1, 10] (as the authors' released analysis does);
 3. the SWP delay of an edge is ``round(k * w)`` for delay resolution ``k`` (default 1).
 
-``round`` is numpy's round half to even, which is also Python's ``round()``: the released code
-rounds with Python's builtin, and the two agree on every float.
+``round`` is numpy's round half to even, which is also Python's ``round()``: the released code rounds with
+Python's builtin, and the two agree on every float.
 """
 
 from __future__ import annotations
@@ -43,8 +43,8 @@ class LayerError(SpikenavError, ValueError):
 def rescale(total: npt.ArrayLike, lo: float = COST_MIN, hi: float = COST_MAX) -> FloatArray:
     """Min-max rescale to ``[lo, hi]`` over all entries; a constant map becomes all ``lo``.
 
-    A constant map carries no preference, so every edge gets the least cost: planning on it
-    is planning by hop count, which is what an untrained network does.
+    A constant map carries no preference, so every edge gets the least cost: planning on it is planning by
+    hop count, which is what an untrained network does.
     """
     t: FloatArray = np.asarray(total, dtype=np.float64)
     if t.size == 0:
@@ -128,11 +128,10 @@ _STAMPS = itertools.count(1)
 class CostLayers:
     """Named per-edge cost layers over one graph's edges.
 
-    The layers own their values (as Nav2's costmap layers do): what :attr:`values` and
-    ``layers[name]`` return is read-only, and every write goes through :attr:`values`'s setter,
-    ``layers[name] = ...``, :meth:`set` or :meth:`edit`. Each write gives the layers a new
-    :attr:`version`, so a model knows in O(1) that its cached cost maps and plans are stale
-    (no read of the values per plan).
+    The layers own their values (as Nav2's costmap layers do): what :attr:`values` and ``layers[name]``
+    return is read-only, and every write goes through :attr:`values`'s setter, ``layers[name] = ...``,
+    :meth:`set` or :meth:`edit`. Each write gives the layers a new :attr:`version`, so a model knows in
+    O(1) that its cached cost maps and plans are stale (no read of the values per plan).
 
     Parameters
     ----------
@@ -185,14 +184,13 @@ class CostLayers:
     def version(self) -> int:
         """A stamp that changes with every write, unique over all layers of the process.
 
-        0 while an :meth:`edit` block is open: the values may change at any moment, so nothing
-        may be cached against them.
+        0 while an :meth:`edit` block is open: the values may change at any moment, so nothing may be cached.
         """
         return self._stamp
 
-    # ------------------------------------------------------------------ structure
     @property
     def names(self) -> tuple[str, ...]:
+        """The layer names, in storage order."""
         return tuple(self._names)
 
     @property
@@ -245,6 +243,7 @@ class CostLayers:
         return name in self._names
 
     def index(self, name: str) -> int:
+        """Return the position of layer ``name``; raises LayerError if there is no such layer."""
         try:
             return self._names.index(name)
         except ValueError:
@@ -282,12 +281,12 @@ class CostLayers:
         return _in_range(v).copy()
 
     def copy(self) -> CostLayers:
+        """Return an independent copy (same names, copied values, a new version stamp)."""
         other = CostLayers(self.n_edges, ())
         other._names = list(self._names)
         other._adopt(self._values.copy())
         return other
 
-    # ------------------------------------------------------------------ queries
     def resolve(self, layers: Iterable[str] | str | None) -> tuple[str, ...]:
         """Normalise a layer selection (None = the paper's four, or all present if absent)."""
         if layers is None:
@@ -320,9 +319,9 @@ class CostLayers:
 class Calibration:
     """Sensor -> cost mapping from calibration drives: mean +/- 2 sd maps linearly onto [1, 10].
 
-    Readings outside the band are clamped first (the paper clamps outliers). A larger reading
-    always means a larger cost. A non-finite reading (NaN, or an infinity from a broken
-    sensor) is no measurement: its cost is NaN, which learning skips.
+    Readings outside the band are clamped first (the paper clamps outliers). A larger reading always means
+    a larger cost. A non-finite reading (NaN, or an infinity from a broken sensor) is no measurement: its
+    cost is NaN, which learning skips.
 
     Raises
     ------
@@ -362,6 +361,7 @@ class Calibration:
 
     @classmethod
     def fit(cls, samples: npt.ArrayLike, n_sd: float = 2.0) -> Calibration:
+        """Fit a calibration to the mean and sample sd of the finite ``samples``; raises LayerError below two."""
         s = np.asarray(samples, dtype=np.float64)
         s = s[np.isfinite(s)]
         if s.size < 2:
@@ -370,10 +370,12 @@ class Calibration:
 
     @property
     def low(self) -> float:
+        """The reading mapped to the least cost: ``mean - n_sd * sd``."""
         return self.mean - self.n_sd * self.sd
 
     @property
     def high(self) -> float:
+        """The reading mapped to the greatest cost: ``mean + n_sd * sd``."""
         return self.mean + self.n_sd * self.sd
 
     @overload
@@ -394,4 +396,5 @@ class Calibration:
         return float(out) if out.ndim == 0 else out
 
     def to_dict(self) -> dict[str, float]:
+        """Return the calibration as a JSON-able dict (``mean``, ``sd``, ``n_sd``)."""
         return {"mean": self.mean, "sd": self.sd, "n_sd": self.n_sd}

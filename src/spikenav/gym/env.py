@@ -151,6 +151,7 @@ class ParkEnv(gymnasium.Env):
 
     # ------------------------------------------------------------------ gymnasium API
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        """Start an episode at a random waypoint with a random reachable goal; return ``(observation, info)``."""
         super().reset(seed=seed)
         g, rng = self.world.graph, self.np_random
         start = int(rng.integers(g.n_nodes))
@@ -171,6 +172,7 @@ class ParkEnv(gymnasium.Env):
         return self._obs(), self._info()
 
     def step(self, action):
+        """Apply ``action`` (a direction or a velocity); return ``(obs, reward, terminated, truncated, info)``."""
         self._steps += 1
         if self.mode == "waypoint":
             reward, terminated = self._step_waypoint(int(action))

@@ -32,13 +32,19 @@ class Reading(Protocol):
     """A leg's raw readings (a :class:`~spikenav.robot.legs.LegReading`, a bag's leg reading)."""
 
     @property
-    def current_mean_A(self) -> float: ...
+    def current_mean_A(self) -> float:
+        """Mean drive current over the leg, in amperes."""
+        ...
 
     @property
-    def obstacle_fraction(self) -> float: ...
+    def obstacle_fraction(self) -> float:
+        """Share of the leg's scans that saw an obstacle, 0..1."""
+        ...
 
     @property
-    def slope_mean_rad(self) -> float: ...
+    def slope_mean_rad(self) -> float:
+        """Mean slope over the leg, in radians."""
+        ...
 
 
 _RAW = {"current": "current_mean_A", "obstacle": "obstacle_fraction", "slope": "slope_mean_rad"}

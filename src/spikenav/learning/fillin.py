@@ -31,7 +31,9 @@ class FillableModel(Protocol):
     layers: CostLayers
     meta: dict[str, Any]
 
-    def copy(self: _M) -> _M: ...
+    def copy(self: _M) -> _M:
+        """Return an independent copy of the model."""
+        ...
 
 
 _M = TypeVar("_M", bound=FillableModel)

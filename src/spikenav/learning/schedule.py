@@ -54,6 +54,7 @@ class RecoveredTrial:
 
     @property
     def ok(self) -> bool:
+        """Whether the transition was recovered as one trial (no ``problem``)."""
         return self.problem is None
 
 

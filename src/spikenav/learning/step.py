@@ -30,17 +30,23 @@ class LearningModel(Protocol):
     """What the step reads and moves: a map and its cost layers (a :class:`spikenav.Model`)."""
 
     @property
-    def graph(self) -> WaypointGraph: ...
+    def graph(self) -> WaypointGraph:
+        """The waypoint graph whose edges the layers cost."""
+        ...
 
     @property
-    def layers(self) -> CostLayers: ...
+    def layers(self) -> CostLayers:
+        """The cost layers the step moves."""
+        ...
 
 
 class NodeReading(Reading, Protocol):
     """A leg's readings and the waypoint it drove to."""
 
     @property
-    def node(self) -> int: ...
+    def node(self) -> int:
+        """The waypoint the leg drove to."""
+        ...
 
 
 @dataclass

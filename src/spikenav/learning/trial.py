@@ -37,17 +37,25 @@ class TrainingWorld(Protocol):
     robot_node: int
 
     @property
-    def sim_time_s(self) -> float: ...
+    def sim_time_s(self) -> float:
+        """Simulated seconds so far."""
+        ...
 
-    def drive(self, nodes: Sequence[int]) -> DriveResult: ...
+    def drive(self, nodes: Sequence[int]) -> DriveResult:
+        """Drive the waypoints ``nodes`` and return the drive's visits and outcome."""
+        ...
 
 
 class TrialSink(Protocol):
     """An observer of each trial: the bag recorder, the MCAP log, the live Foxglove server."""
 
-    def plan(self, trial: int, plan: PlanResult) -> None: ...
+    def plan(self, trial: int, plan: PlanResult) -> None:
+        """Observe the plan of trial ``trial`` before it is driven."""
+        ...
 
-    def trial(self, model: Model, plan: PlanResult, driven: list[int], drive: DriveResult) -> None: ...
+    def trial(self, model: Model, plan: PlanResult, driven: list[int], drive: DriveResult) -> None:
+        """Observe a finished trial: the model after learning, its plan, the driven waypoints and the drive."""
+        ...
 
 
 @dataclass

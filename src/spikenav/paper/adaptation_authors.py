@@ -30,6 +30,7 @@ class AdaptationError(SpikenavError, ValueError):
 
 
 def edge_cells(graph, e: int) -> list[list[int]]:
+    """Return the ``[row, col]`` cells of edge ``e``'s source and target."""
     return [list(graph.cell(int(graph.edge_src[e]))), list(graph.cell(int(graph.indices[e])))]
 
 

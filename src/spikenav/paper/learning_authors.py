@@ -46,6 +46,7 @@ def checkpoint_files(directory: str | Path) -> list[tuple[int, Path]]:
 
 
 def same_graph(a, b) -> bool:
+    """Whether models ``a`` and ``b`` have the same waypoint graph (cells and edges)."""
     ga, gb = a.graph, b.graph
     return (
         ga.n_nodes == gb.n_nodes

@@ -33,6 +33,7 @@ class NeuroCost:
     synapses: int
 
     def to_dict(self) -> dict:
+        """Return the counts as a dict."""
         return asdict(self)
 
 

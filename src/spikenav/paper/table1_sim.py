@@ -28,6 +28,8 @@ DEFAULT_PLANNERS = ("swp", "astar", "rrtstar", "naive", "dijkstra", "dstar_lite"
 
 @dataclass
 class RouteSpec:
+    """One route to drive: start and goal waypoints and the seed of its drive."""
+
     start: int
     goal: int
     seed: int

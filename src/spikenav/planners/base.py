@@ -266,7 +266,9 @@ class Planner(Protocol):
 
     def __init__(self, graph: WaypointGraph, costmap: CostMap, **options: Any) -> None: ...
 
-    def plan(self, start: int, goal: int) -> PlanResult: ...
+    def plan(self, start: int, goal: int) -> PlanResult:
+        """Return the least-cost plan ``start -> goal``."""
+        ...
 
 
 _REGISTRY: dict[str, Callable[..., Planner]] = {}

@@ -136,6 +136,15 @@ class DStarLitePlanner:
 
     # -------------------------------------------------------------- queries
     def plan_nodes(self, start: int, goal: int) -> IntArray:
+        """Return the node path ``start -> goal``, start first, reusing the search of the previous call where it can.
+
+        A new goal restarts the search; a moved start keeps it (D* Lite's key modifier grows).
+
+        Raises
+        ------
+        NoPathError
+            If ``goal`` cannot be reached from ``start``.
+        """
         check_nodes(self.graph, start, goal)
         start, goal = int(start), int(goal)
         if self.goal != goal or self.start is None:
@@ -151,6 +160,7 @@ class DStarLitePlanner:
         return out[:k].copy()
 
     def plan(self, start: int, goal: int) -> PlanResult:
+        """Plan ``start -> goal`` (see :meth:`plan_nodes`); ``steps`` counts the nodes expanded."""
         nodes = self.plan_nodes(start, goal)
         return make_result(self.graph, self._scoring, nodes, self.name, steps=self.last_expanded)
 

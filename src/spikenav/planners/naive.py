@@ -49,17 +49,20 @@ class NaivePlanner(TreePlanner):
         self._inner = LegacyAStarPlanner(graph, costmap, uniform=True) if self.legacy else None
 
     def plan_nodes(self, start: int, goal: int) -> IntArray:
+        """Return the node path ``start -> goal`` (with ``legacy``: the released A*'s on uniform costs)."""
         if self._inner is not None:
             return self._inner.plan_nodes(start, goal)
         return super().plan_nodes(start, goal)
 
     def plan(self, start: int, goal: int) -> PlanResult:
+        """Plan ``start -> goal`` on uniform costs, scored on the real cost map."""
         if self._inner is None:
             return super().plan(start, goal)
         nodes = self._inner.plan_nodes(start, goal)
         return make_result(self.graph, self.costmap, nodes, self.name, steps=self._inner.last_expanded)
 
     def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
+        """Plan every ``starts[i] -> goals[i]`` (see :meth:`Planner.plan_many`), by the released A* with ``legacy``."""
         if self._inner is not None:
             return self._inner.plan_many(starts, goals)
         return super().plan_many(starts, goals)

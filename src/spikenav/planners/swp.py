@@ -132,6 +132,7 @@ class SWPPlanner:
         return nodes
 
     def plan(self, start: int, goal: int) -> PlanResult:
+        """Plan ``start -> goal`` with the spike wave: the path read out, its wave and its synaptic event count."""
         if self._grid is not None and start != goal:
             return self._plan_grid(self._grid, start, goal)
         first, goal_time, spikes, parent = self.spike_wave(start, goal)

@@ -63,6 +63,7 @@ def sniff_image(data: bytes) -> str:
 
 
 def data_uri(data: bytes) -> str:
+    """Return ``data`` as a base64 ``data:`` URI with its sniffed image MIME type."""
     return f"data:{sniff_image(data)};base64,{base64.b64encode(data).decode('ascii')}"
 
 
@@ -158,6 +159,7 @@ def render_table(
 
 
 def slug(text: str) -> str:
+    """Return an anchor id of ``text``: lower-case letter and digit runs joined by ``-`` (else ``section``)."""
     return re.sub(r"[^a-z0-9]+", "-", text.lower()).strip("-") or "section"
 
 
@@ -228,13 +230,16 @@ class Report:
         return a
 
     def add_subsection(self, text: str) -> str:
+        """Add a level-3 heading listed in the table of contents; return its anchor."""
         return self.add_section(text, level=3)
 
     def add_heading(self, text: str) -> Report:
+        """Add a level-2 heading listed in the table of contents; return the report (chainable)."""
         self.add_section(text)
         return self
 
     def add_text(self, text: str, heading: str | None = None) -> Report:
+        """Add an escaped paragraph of ``text``, after a new section ``heading`` if given; return the report."""
         if heading:
             self.add_section(heading)
         self._parts.append(f'<p class="note">{html.escape(str(text))}</p>')
@@ -304,6 +309,7 @@ class Report:
         return self
 
     def next_figure_id(self) -> int:
+        """Return the next figure number (1, 2, ...)."""
         self._n_fig += 1
         return self._n_fig
 
@@ -324,6 +330,7 @@ class Report:
         return "".join(out)
 
     def to_html(self) -> str:
+        """Return the whole report as one self-contained HTML page (styles, contents, settings, parts, scripts)."""
         stamp = _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
         head = (
             f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'

@@ -148,6 +148,7 @@ def _legend_below(ax, handles, grey) -> None:
 
 
 def write(fig, path: str | Path) -> Path:
+    """Save ``fig`` to ``path`` (.svg or .png, checked first) and return the path written."""
     from spikenav.report.figures import save_figure
 
     return save_figure(fig, check_output(path))

@@ -84,6 +84,7 @@ class Robot:
 
     # -- readings (dt: seconds since the previous reading of the same kind)
     def imu(self, roll: float, pitch: float, yaw: float, dt: float) -> None:
+        """Take an IMU reading (attitude in radians, ``dt`` seconds since the last one)."""
         on_imu(self.R, self.P, self.L, self.hc, float(dt), float(pitch), float(roll), float(yaw))
 
     def scan(self, ranges: npt.ArrayLike | None) -> None:
@@ -94,12 +95,15 @@ class Robot:
         self._hit = take_scan(self.R, self.P, self.hc, self._hit, np.ascontiguousarray(ranges, dtype=np.float32))
 
     def fix(self, x: float, y: float) -> None:
+        """Take a GPS fix at ``(x, y)`` in metres."""
         on_fix(self.R, self.P, self.hc, float(x), float(y))
 
     def currents(self, left: float, right: float) -> None:
+        """Take the left and right motor currents (A)."""
         on_current(self.R, self.P, self.L, self.hc, float(left), float(right))
 
     def odometry(self, v: float, dt: float) -> None:
+        """Take a wheel-odometry speed ``v`` (m/s) over ``dt`` seconds."""
         on_odom(self.R, float(v), float(dt))
 
     # -- control

@@ -166,6 +166,7 @@ class PlanStream(_Stream):
         return self.nodes[self.offsets[k] : self.offsets[k + 1]]
 
     def check(self, name: str) -> None:
+        """Check the stream's columns and that ``offsets`` delimit its plans; raises StreamError otherwise."""
         super().check(name)
         if self.offsets.shape[0] != len(self) + 1 or (len(self) and self.offsets[-1] != self.nodes.shape[0]):
             raise StreamError(f"stream {name}: offsets do not match the plans")

@@ -100,12 +100,14 @@ class Recording:
         return self.recorder
 
     def plan(self, trial: int, plan) -> None:
+        """Record trial ``trial``'s plan in the bag recorder and the Foxglove log."""
         recorder = self._recorder()
         recorder.plan(plan.nodes)
         if self.log is not None:
             self.log.plan(recorder.clock_ns, plan)
 
     def trial(self, model, plan, driven, drive) -> None:
+        """Write the trial's recorded streams to the drive bag and the trial to the Foxglove log."""
         # trial by trial into the bag and the log, so a long run is not held in memory
         chunk = self._recorder().drain()
         if self.drive_bag is not None:

@@ -289,11 +289,13 @@ class TrialStore(SqliteStore):
         self.version = SCHEMA_VERSION
 
     def set_meta(self, key: str, value) -> None:
+        """Store ``value`` (JSON) under ``key`` in the meta table."""
         self._writable()
         with self.db:
             self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value)))
 
     def add_trial(self, trial: int, record: dict, visits: list[dict]) -> None:
+        """Store one trial's record and its visits, replacing any earlier row of that trial (one transaction)."""
         rec = dict(record)
         for k in ("planned_path", "driven_path"):
             rec[k] = json.dumps([list(map(int, p)) for p in rec[k]])
@@ -320,6 +322,7 @@ class TrialStore(SqliteStore):
             self.db.execute("DELETE FROM visits WHERE trial > ?", (trial,))
 
     def trials(self) -> list[dict]:
+        """Return every trial's record, by trial number (missing newer columns read as None)."""
         columns = {row[1] for row in self.db.execute("PRAGMA table_info(trials)")}
         select = ", ".join(k if k in columns else f"NULL AS {k}" for k in TRIAL_FIELDS)  # a version 1 store: no faults
         cur = self.db.execute(f"SELECT trial, {select} FROM trials ORDER BY trial")
@@ -382,6 +385,7 @@ class TrialStore(SqliteStore):
         }
 
     def visits(self, trial: int | None = None) -> list[dict]:
+        """Return the visits of ``trial`` (all trials if None) in order; [] for an old store without visits."""
         if not self.db.execute("SELECT 1 FROM sqlite_master WHERE type='table' AND name='visits'").fetchone():
             return []  # an old store without visits
         q = f"SELECT trial, seq, {', '.join(VISIT_FIELDS)} FROM visits"

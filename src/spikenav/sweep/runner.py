@@ -75,6 +75,7 @@ class SweepOutcome:
     run_id: int = 0
 
     def to_dict(self) -> dict:
+        """Return the finished cells' params and results as a JSON-able dict."""
         return {"cells": [{"params": c["params"], "results": c["results"]} for c in self.cells]}
 
 

@@ -106,6 +106,7 @@ class SweepStore(SqliteStore):
             raise SweepStoreError(f"{self.path} is a {fmt!r} store version {version}, not {FORMAT} {SCHEMA_VERSION}")
 
     def set_meta(self, key: str, value) -> None:
+        """Store ``value`` (JSON) under ``key`` in the meta table."""
         with self.db:
             self.db.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (key, json.dumps(value)))
 
@@ -120,6 +121,7 @@ class SweepStore(SqliteStore):
         return int(cur.lastrowid)
 
     def finish_run(self, run_id: int) -> None:
+        """Record the end time of run ``run_id``."""
         with self.db:
             self.db.execute("UPDATE runs SET finished_at = ? WHERE run_id = ?", (_now(), int(run_id)))
 
@@ -143,6 +145,7 @@ class SweepStore(SqliteStore):
             )
 
     def done_keys(self) -> set[str]:
+        """Return the keys of the cells already finished."""
         return {r[0] for r in self.db.execute("SELECT key FROM cells")}
 
     def cells(self) -> list[dict]:
@@ -174,6 +177,7 @@ class SweepStore(SqliteStore):
         return out
 
     def runs(self) -> list[dict]:
+        """Return every recorded invocation (run id, start and end times, scheduler, workers, cells planned)."""
         rows = self.db.execute(
             "SELECT run_id, started_at, finished_at, scheduler, workers, planned FROM runs ORDER BY run_id"
         )
