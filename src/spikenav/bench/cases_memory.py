@@ -69,7 +69,8 @@ def case_grid_memory(ctx, who: str = "ours", name: str = "grid memory") -> dict:
     ctx : Context
         The bench run (its size and seed).
     who : str
-        Which child measures "ours": the name passed to the measuring subprocess.
+        Which engine the measuring subprocess runs for "ours": ``"ours"`` the plain grid wave
+    (GridQuery), ``"goal"`` the goal-directed wave on metric delays (GoalQuery).
     name : str
         The case name written into the result.
 

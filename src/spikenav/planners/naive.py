@@ -62,7 +62,7 @@ class NaivePlanner(TreePlanner):
         return make_result(self.graph, self.costmap, nodes, self.name, steps=self._inner.last_expanded)
 
     def plan_many(self, starts: npt.ArrayLike, goals: npt.ArrayLike | None = None) -> PathBatch:
-        """Plan every ``starts[i] -> goals[i]`` (see :meth:`Planner.plan_many`), by the released A* with ``legacy``."""
+        """Plan every ``starts[i] -> goals[i]`` as one batch, by the released A* with ``legacy``."""
         if self._inner is not None:
             return self._inner.plan_many(starts, goals)
         return super().plan_many(starts, goals)
