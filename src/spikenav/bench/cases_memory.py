@@ -70,7 +70,7 @@ def case_grid_memory(ctx, who: str = "ours", name: str = "grid memory") -> dict:
         The bench run (its size and seed).
     who : str
         Which engine the measuring subprocess runs for "ours": ``"ours"`` the plain grid wave
-    (GridQuery), ``"goal"`` the goal-directed wave on metric delays (GoalQuery).
+        (GridQuery), ``"goal"`` the goal-directed wave on metric delays (GoalQuery).
     name : str
         The case name written into the result.
 
