@@ -1,12 +1,12 @@
 """D* Lite (Koenig & Likhachev 2002) with incremental replanning, in numba.
 
 The search runs backwards from the goal (``g``/``rhs`` are costs *to* the goal), so the start
-may move and edge costs may change between queries while the work already done is reused:
+may move and edge costs may change between queries while the work already done is reused::
 
->>> p = DStarLitePlanner(graph, costmap)          # doctest: +SKIP
->>> p.plan(s, g)                                  # full search
->>> p.update_costs([e1, e2], [9.0, 1.5])          # only the affected vertices are repaired
->>> p.replan()                                    # = p.plan(s, g) on the changed map
+    p = DStarLitePlanner(graph, costmap)
+    p.plan(s, g)                                  # full search
+    p.update_costs([e1, e2], [9.0, 1.5])          # only the affected vertices are repaired
+    p.replan()                                    # = p.plan(s, g) on the changed map
 
 This is the optimised version of the paper's Fig. 4 with a lazy heap: a vertex's queue entry is
 valid while its stored key equals the key it was pushed with. The heuristic is the Chebyshev

@@ -7,7 +7,9 @@ the report's own wave player (:mod:`.wave`). Every piece of text is escaped with
 
 >>> r = Report("Table I", settings={"network": "fixed_wgts.pkl"})
 >>> r.add_section("Table I")
->>> r.add_table("Table I", [{"planner": "SWP", "ours": 46.6, "paper": 46.6}])
+'table-i'
+>>> r.add_table("Table I", [{"planner": "SWP", "ours": 46.6, "paper": 46.6}]) is r
+True
 >>> "<table" in r.to_html() and 'href="#table-i"' in r.to_html()
 True
 """
