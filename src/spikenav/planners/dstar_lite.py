@@ -1,12 +1,12 @@
 """D* Lite (Koenig & Likhachev 2002) with incremental replanning, in numba.
 
 The search runs backwards from the goal (``g``/``rhs`` are costs *to* the goal), so the start
-may move and edge costs may change between queries while the work already done is reused:
+may move and edge costs may change between queries while the work already done is reused::
 
->>> p = DStarLitePlanner(graph, costmap)          # doctest: +SKIP
->>> p.plan(s, g)                                  # full search
->>> p.update_costs([e1, e2], [9.0, 1.5])          # only the affected vertices are repaired
->>> p.replan()                                    # = p.plan(s, g) on the changed map
+    p = DStarLitePlanner(graph, costmap)
+    p.plan(s, g)                                  # full search
+    p.update_costs([e1, e2], [9.0, 1.5])          # only the affected vertices are repaired
+    p.replan()                                    # = p.plan(s, g) on the changed map
 
 This is the optimised version of the paper's Fig. 4 with a lazy heap: a vertex's queue entry is
 valid while its stored key equals the key it was pushed with. The heuristic is the Chebyshev
@@ -136,6 +136,15 @@ class DStarLitePlanner:
 
     # -------------------------------------------------------------- queries
     def plan_nodes(self, start: int, goal: int) -> IntArray:
+        """Return the node path ``start -> goal``, start first, reusing the search of the previous call where it can.
+
+        A new goal restarts the search; a moved start keeps it (D* Lite's key modifier grows).
+
+        Raises
+        ------
+        NoPathError
+            If ``goal`` cannot be reached from ``start``.
+        """
         check_nodes(self.graph, start, goal)
         start, goal = int(start), int(goal)
         if self.goal != goal or self.start is None:
@@ -151,6 +160,7 @@ class DStarLitePlanner:
         return out[:k].copy()
 
     def plan(self, start: int, goal: int) -> PlanResult:
+        """Plan ``start -> goal`` (see :meth:`plan_nodes`); ``steps`` counts the nodes expanded."""
         nodes = self.plan_nodes(start, goal)
         return make_result(self.graph, self._scoring, nodes, self.name, steps=self.last_expanded)
 
