@@ -221,3 +221,19 @@ def test_the_private_name_check_sees_one(tmp_path):
         "from spikenav.core.graph import _x",
         "spikenav.core.graph._y",
     ]
+
+
+#: numpy, scipy.sparse, cyclonedds.idl.types: each library's own convention.
+CONVENTIONAL_ALIASES = ("np", "sp", "t")
+
+
+def test_modules_are_imported_under_their_own_names():
+    # `K` meant a different module in each file that used it; a module's name says what it is.
+    short = []
+    for p in _sources():
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, (ast.Import, ast.ImportFrom)):
+                for a in node.names:
+                    if a.asname and len(a.asname) <= 2 and a.asname not in CONVENTIONAL_ALIASES:
+                        short.append(f"{_where(p)}:{node.lineno} {a.name} as {a.asname}")
+    assert short == [], "one- or two-letter aliases"

@@ -10,40 +10,44 @@ from spikenav.cli.main import add_delay_resolution, int_in_range, print_json
 
 def add_parser(rs) -> None:
     """Add ``table2`` to the ``reproduce`` sub-commands ``rs``."""
-    t2 = rs.add_parser(
+    table2_authors = rs.add_parser(
         "table2",
         help="Table II: all pairs at grid distance >= 2 on a network",
         description="Table II and Fig. 6: every ordered pair at grid distance >= 2 planned by each planner.",
     )
-    t2.add_argument("--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({common.DEFAULT_NOTE})")
-    t2.add_argument("--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)")
-    add_delay_resolution(t2)
-    t2.add_argument(
+    table2_authors.add_argument(
+        "--network", metavar="PKL", help=f"network pickle, e.g. fixed_wgts.pkl ({common.DEFAULT_NOTE})"
+    )
+    table2_authors.add_argument(
+        "--readout", default="legacy", choices=("legacy", "causal"), help="SWP readout (default legacy)"
+    )
+    add_delay_resolution(table2_authors)
+    table2_authors.add_argument(
         "--rrt-seeds",
         type=int_in_range(1, 1000),
         default=3,
         metavar="N",
         help="seeds of the released RRT* (the paper's RRT* row: mean over seeds; default 3)",
     )
-    common.add_outputs(t2)
-    t2.set_defaults(func=run_table2)
+    common.add_outputs(table2_authors)
+    table2_authors.set_defaults(func=run_table2)
 
 
 def run_table2(args) -> int:
     """Run `spikenav reproduce table2`; returns the exit code."""
     common.check_outputs(args)
-    from spikenav.paper import table2_authors as t2
+    from spikenav.paper import table2_authors
 
     args.network = common.located(args.network, "network", "--network")
 
     model = common.load_network(args.network)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        res = t2.run_table2(
+        res = table2_authors.run_table2(
             model, readout=args.readout, delay_resolution=args.delay_resolution, rrt_seeds=args.rrt_seeds
         )
     common.warnings_to_stderr(caught, "table2")
-    rows = t2.rows_beside_paper(res)
+    rows = table2_authors.rows_beside_paper(res)
     out = common.Outputs(
         args,
         "table2",
@@ -62,7 +66,7 @@ def run_table2(args) -> int:
 
         if out.report is not None:
             out.report.add_table("Table II (ours beside the paper's)", rows)
-        curves = t2.fig6_curves(res)
+        curves = table2_authors.fig6_curves(res)
         if curves:
             from spikenav.paper.published import LABELS
 

@@ -21,7 +21,7 @@ from spikenav.formats.bags import msgtypes
 from spikenav.formats.bags.check import check_bag
 from spikenav.formats.bags.rosbags_io import open_reader
 from spikenav.formats.bags.topics import BagError, TopicMap
-from spikenav.robot import streams as rs
+from spikenav.robot import streams as robot_streams
 from spikenav.robot.units import rpy_from_quats, yaw_of
 
 #: Accepted message types per stream.
@@ -45,7 +45,7 @@ class BagData:
     """What a bag gave: the streams, the goals, a calibration if it carried one, and notes."""
 
     path: str
-    streams: rs.Streams
+    streams: robot_streams.Streams
     goals: tuple[np.ndarray, np.ndarray] = (np.zeros(0, np.int64), np.zeros((0, 2)))
     calibration: dict | None = None
     #: Robot settings the recording carried (RobotConfig fields; train --bag writes them).
@@ -113,7 +113,7 @@ def _read(reader, path: Path, tmap: TopicMap, graph) -> BagData:
     # `rosbag record` writes it, so names are compared without their leading slash.
     for c in reader.connections:
         in_bag.setdefault(c.topic.lstrip("/"), []).append(c)
-    data = BagData(path=str(path), streams=rs.Streams())
+    data = BagData(path=str(path), streams=robot_streams.Streams())
     conns: dict[str, list] = {}
     for key, types in EXPECTED.items():
         name = getattr(t, key)
@@ -225,28 +225,28 @@ def _nodes_at(graph, xy: np.ndarray, what: str, path) -> np.ndarray:
 
 #: Streams whose messages are rows of numbers: topic -> (column, Streams field, stream, its fields).
 _ROW_STREAMS = {
-    "feedback": ("lr", "current", rs.CurrentStream, ("left", "right")),
-    "cmd_vel": ("vw", "cmd", rs.CmdStream, ("v", "w")),
-    "initialpose": ("pose", "pose", rs.PoseStream, ("x", "y", "yaw")),
+    "feedback": ("lr", "current", robot_streams.CurrentStream, ("left", "right")),
+    "cmd_vel": ("vw", "cmd", robot_streams.CmdStream, ("v", "w")),
+    "initialpose": ("pose", "pose", robot_streams.PoseStream, ("x", "y", "yaw")),
 }
 
 
-def _streams(cols, tmap: TopicMap, graph, path, data: BagData) -> rs.Streams:
-    s = rs.Streams()
+def _streams(cols, tmap: TopicMap, graph, path, data: BagData) -> robot_streams.Streams:
+    s = robot_streams.Streams()
     c = cols.get("imu")
     if c and c["t"]:
         rpy = rpy_from_quats(np.asarray(c["q"], np.float64).reshape(-1, 4), tmap.imu_upside_down)
-        s.imu = rs.ImuStream(t=c["t"], roll=rpy[:, 0], pitch=rpy[:, 1], yaw=rpy[:, 2])
+        s.imu = robot_streams.ImuStream(t=c["t"], roll=rpy[:, 0], pitch=rpy[:, 1], yaw=rpy[:, 2])
     c = cols.get("scan")
     if c and c["t"]:
         width = max(r.shape[0] for r in c["ranges"])
         rr = np.full((len(c["ranges"]), width), np.inf, np.float32)
         for k, r in enumerate(c["ranges"]):
             rr[k, : r.shape[0]] = r
-        s.scan = rs.ScanStream(t=c["t"], ranges=rr)
+        s.scan = robot_streams.ScanStream(t=c["t"], ranges=rr)
     if "fix_local" in cols and cols["fix_local"]["t"]:
         xy = np.asarray(cols["fix_local"]["xy"], float).reshape(-1, 2)
-        s.fix = rs.FixStream(t=cols["fix_local"]["t"], x=xy[:, 0], y=xy[:, 1])
+        s.fix = robot_streams.FixStream(t=cols["fix_local"]["t"], x=xy[:, 0], y=xy[:, 1])
     elif "fix" in cols and cols["fix"]["t"]:
         from spikenav.core.graph import geodetic_to_enu
 
@@ -258,7 +258,7 @@ def _streams(cols, tmap: TopicMap, graph, path, data: BagData) -> rs.Streams:
         xy = np.full((len(ll), 2), np.nan)
         if ok.any():
             xy[ok] = geodetic_to_enu(ll[ok], origin)
-        s.fix = rs.FixStream(t=cols["fix"]["t"], x=xy[:, 0], y=xy[:, 1])
+        s.fix = robot_streams.FixStream(t=cols["fix"]["t"], x=xy[:, 0], y=xy[:, 1])
     for topic, (key, attr, stream, names) in _ROW_STREAMS.items():
         c = cols.get(topic)
         if c and c["t"]:
@@ -266,12 +266,12 @@ def _streams(cols, tmap: TopicMap, graph, path, data: BagData) -> rs.Streams:
             setattr(s, attr, stream(t=c["t"], **{name: rows[:, k] for k, name in enumerate(names)}))
     c = cols.get("odometry")
     if c and c["t"]:
-        s.odom = rs.OdomStream(t=c["t"], v=c["v"])
+        s.odom = robot_streams.OdomStream(t=c["t"], v=c["v"])
     c = cols.get("plan")
     if c and c["t"]:
         nodes = [_nodes_at(graph, xy, "plan", path) for xy in c["xy"]]
         offsets = np.concatenate([[0], np.cumsum([len(n) for n in nodes])]).astype(np.int64)
-        s.plan = rs.PlanStream(
+        s.plan = robot_streams.PlanStream(
             t=c["t"], offsets=offsets, nodes=np.concatenate(nodes) if nodes else np.zeros(0, np.int64)
         )
     c = cols.get("goal")

@@ -19,7 +19,7 @@ import xmlrpc.client
 
 from spikenav.core.errors import SpikenavError
 from spikenav.ros.ros1 import convert
-from spikenav.ros.ros1 import master as M
+from spikenav.ros.ros1 import master as ros_master
 from spikenav.ros.ros1.jackal import classes as jackal_classes
 from spikenav.ros.ros1.rospy_lib import msg_class, rospy, time_from_sec
 from spikenav.ros.ros1.topics import SENSOR_ROLES, RobotTopics
@@ -94,7 +94,7 @@ class RosLink:
         self._missed: set[str] = set()
         self._clock: float | None = None
         self._clock_ns = 0
-        self.watch: M.MasterWatch | None = None
+        self.watch: ros_master.MasterWatch | None = None
         self.sim_time = False
         self._uri: str | None = None
 
@@ -106,9 +106,9 @@ class RosLink:
         ------
         MasterUnreachableError, TopicError
         """
-        uri = self._uri = M.master_uri()
-        M.wait_for_master(uri, self.wait_s)
-        self.sim_time = bool(M.get_param(uri, "/" + NODE_NAME, "/use_sim_time", False))
+        uri = self._uri = ros_master.master_uri()
+        ros_master.wait_for_master(uri, self.wait_s)
+        self.sim_time = bool(ros_master.get_param(uri, "/" + NODE_NAME, "/use_sim_time", False))
         rospy().init_node(self.node_name, disable_signals=True, disable_rosout=True)
         classes = message_classes()
         self.classes = classes
@@ -147,7 +147,7 @@ class RosLink:
             )
             for role in ("cmd_vel", "goal", "plan", "learned_map")
         }
-        self.watch = M.MasterWatch(uri, self.on_event)
+        self.watch = ros_master.MasterWatch(uri, self.on_event)
         self.watch.start()
         return self
 
@@ -236,10 +236,9 @@ class RosLink:
                         f"/use_sim_time is set but /clock never published within {self.wait_s:g} s; "
                         "start the simulator or unset /use_sim_time"
                     )
-                r = missing[0]
-                raise TopicError(
-                    f"no message on {self._resolved(r)} ({self.topics.type_of(r)}, the {r} topic) "
-                    f"within {self.wait_s:g} s; check the robot's drivers or the --topics map"
+                silent = ", ".join(f"{self._resolved(r)} ({self.topics.type_of(r)}, the {r} topic)" for r in missing)
+                raise TopicError(  # every silent topic in the one line: a slow sensor must not hide a wrong name
+                    f"no message on {silent} within {self.wait_s:g} s; check the robot's drivers or the --topics map"
                 )
             time.sleep(0.05)
 
@@ -247,7 +246,7 @@ class RosLink:
         """Whether the master's ``/use_sim_time`` is set now (a transport without one overrides this)."""
         if self._uri is None:  # not started: no master asked yet
             return False
-        return bool(M.get_param(self._uri, "/" + NODE_NAME, "/use_sim_time", False))
+        return bool(ros_master.get_param(self._uri, "/" + NODE_NAME, "/use_sim_time", False))
 
     def _switch_to_sim_time(self) -> None:
         """``/use_sim_time`` appeared: robot time is ``/clock``; stamps taken on the wall clock are dropped."""
@@ -273,8 +272,8 @@ class RosLink:
 
     def _wrong_types(self, roles) -> str | None:
         try:
-            proxy = M.master_proxy(M.master_uri(), 1.0)
-            code, _m, published = M.rpc_reply(proxy.getPublishedTopics("/" + self.node_name, ""))
+            proxy = ros_master.master_proxy(ros_master.master_uri(), 1.0)
+            code, _m, published = ros_master.rpc_reply(proxy.getPublishedTopics("/" + self.node_name, ""))
         except (OSError, xmlrpc.client.Error, ValueError):
             return None
         if code != 1:

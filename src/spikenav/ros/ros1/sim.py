@@ -40,7 +40,7 @@ from collections.abc import Callable
 from types import FrameType
 from typing import TypeVar
 
-from spikenav.ros.ros1 import master as M
+from spikenav.ros.ros1 import master as ros_master
 from spikenav.ros.ros1.rospy_lib import genpy, msg_class, rosbag, rospy
 from spikenav.ros.ros1.sim_options import SimOptions
 from spikenav.ros.ros1.topics import SIM_ROLES
@@ -106,9 +106,9 @@ def run_sim_node(opts: SimOptions) -> dict | None:
     """
     from spikenav.ros.ros1.simworld import SimWorld
 
-    uri = M.master_uri()
+    uri = ros_master.master_uri()
     if not opts.write_model:
-        M.wait_for_master(uri, opts.wait_s)
+        ros_master.wait_for_master(uri, opts.wait_s)
         _set_param(uri, "/use_sim_time", True)  # before anything else: nodes read it when they start
     sim = SimWorld(opts.world, opts.seed, faults=opts.faults, repeats=opts.rates)
     if opts.write_model:
@@ -158,7 +158,7 @@ class SimNode:
         self._bag = None
         if opts.record:
             self._bag = rosbag().Bag(opts.record, "w")
-        self.watch = M.MasterWatch(uri, self._on_master_event)
+        self.watch = ros_master.MasterWatch(uri, self._on_master_event)
         self.watch.start()
         self.published = {role: 0 for role in SIM_ROLES}
         self.clock_offset = 0  # ns: minus the sum of the backward jumps so far
@@ -329,4 +329,4 @@ class SimNode:
 
 
 def _set_param(uri: str, key: str, value) -> None:
-    M.set_param(uri, "/spikenav_sim", key, value)
+    ros_master.set_param(uri, "/spikenav_sim", key, value)
