@@ -26,6 +26,7 @@ import numpy as np
 
 from spikenav.core.errors import SpikenavError
 from spikenav.paper.tree_sums import COLUMNS, chunk_sums
+from spikenav.sweep.scheduler import require_distributed
 
 #: Planners whose paths from one start form a tree computed once per source.
 TREE_PLANNERS = ("swp", "dijkstra", "naive")
@@ -265,8 +266,7 @@ def evaluate_exhaustive(
             if on_chunk:
                 on_chunk(done, total)
     else:
-        from distributed import as_completed
-
+        as_completed = require_distributed().as_completed
         shared = client.scatter(arrays, broadcast=True)
         futures = {
             client.submit(chunk_rows, shared, p, chunks[i], int(min_grid_distance), pure=False, retries=2): (p, i)

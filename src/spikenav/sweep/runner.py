@@ -22,7 +22,7 @@ from pathlib import Path
 from spikenav._util.atomic import write_text_atomic
 from spikenav.core.errors import SpikenavError
 from spikenav.sweep.cells import timed_cell
-from spikenav.sweep.scheduler import SERIAL, check_scheduler, open_client
+from spikenav.sweep.scheduler import SERIAL, check_scheduler, open_client, require_distributed
 from spikenav.sweep.spec import Cell, SpecError, SweepSpec, parse_spec
 from spikenav.sweep.store import SweepStore
 
@@ -220,8 +220,7 @@ def _run_serial(missing, experiments, settings, record, outcome) -> None:
 
 
 def _run_dask(client, missing, experiments, settings, record, outcome, retries) -> None:
-    from distributed import as_completed
-
+    as_completed = require_distributed().as_completed
     futures = {
         client.submit(timed_cell, c.params, experiments, settings, pure=False, retries=int(retries)): c for c in missing
     }

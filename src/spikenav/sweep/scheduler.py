@@ -1,6 +1,7 @@
 """Where work runs: in this process (``serial``), a fresh ``LocalCluster`` or a running cluster.
 
-Dask is imported only here and only when asked for, so the rest of spikenav works without
+Dask is imported only here (:func:`require_distributed`, which the sweep runner and the
+exhaustive evaluation go through) and only when asked for, so the rest of spikenav works without
 it; a missing ``dask[distributed]`` is a one-line :class:`SchedulerError` with the install hint.
 """
 
