@@ -38,14 +38,11 @@ lint: $(STAMP)
 types: $(STAMP)
 	$(BIN)/python -m mypy
 
-# Quick iteration (~2 min): lint, types when the project configures them, then the fast tests
+# Quick iteration (~2 min): lint, types, then the fast tests
 # (not `slow`: no ROS, DDS, browser or sweep stack, none of the tests that take seconds). They are
 # CPU-bound, so one worker per CPU (CHECK_WORKERS=N to choose).
 CHECK_WORKERS ?= $(CPUS)
-check: lint
-	@if grep -q '^\[tool\.mypy' pyproject.toml; then \
-	  echo "mypy"; $(BIN)/python -m mypy $$(grep -q '^files *=' pyproject.toml || echo src/spikenav) || exit 1; \
-	else echo "make check: no [tool.mypy] in pyproject.toml, type check skipped"; fi
+check: lint types
 	$(BIN)/python -m pytest -n $(CHECK_WORKERS) $(XDIST_OPTS) -m "not slow"
 
 demo: $(STAMP)
