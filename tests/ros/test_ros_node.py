@@ -143,10 +143,12 @@ def test_learns_at_least_as_far_as_in_process_training(master, spawn, park, tmp_
     """Same seed, same calibration, same number of trials, one message per tick: the park moves
     exactly as in-process (fixes travel as latitude/longitude and are read back on the same
     millimetre grid; every message of a tick is in before the node answers it), so every trial
-    is driven through the same waypoints, tick for tick, and the learned maps are equal."""
+    is driven through the same waypoints, tick for tick, and the learned maps are equal. ``--settle``:
+    under CI load a message can come more than the default second after its tick's clock; read as a
+    silent stream, it would make this a test of the machine's speed."""
     start_sim(master, spawn, "--strict", *LOW_RATES)
     run = tmp_path / "run"
-    node = start_node(master, spawn, park, run, "--trials", "4", "--json")
+    node = start_node(master, spawn, park, run, "--trials", "4", "--settle", str(T_RUN), "--json")
     assert node.wait(T_RUN) == 0, node.stderr()
     drop_in, drop_ros = _learning(park, run)
     assert drop_ros >= drop_in, (drop_in, drop_ros)
@@ -162,10 +164,11 @@ def test_learns_as_in_process_at_the_rates_of_ros_md(master, spawn, park, tmp_pa
     in-process, waypoint for waypoint and tick for tick; readings agree to rounding (a 50 Hz
     odometry is integrated in five steps), so the error falls as far. ``--strict``: the default
     lock-step gives up on a command after a few wall seconds, and a loaded CI machine can take
-    that long to plan, which would make the comparison a test of the machine's speed."""
+    that long to plan, which would make the comparison a test of the machine's speed (``--settle``
+    likewise for a sensor message that comes late)."""
     start_sim(master, spawn, "--strict")
     run = tmp_path / "run"
-    node = start_node(master, spawn, park, run, "--trials", "4", "--json")
+    node = start_node(master, spawn, park, run, "--trials", "4", "--settle", str(T_RUN), "--json")
     assert node.wait(T_RUN) == 0, node.stderr()
     drop_in, drop_ros = _learning(park, run)
     assert drop_ros >= 0.95 * drop_in, (drop_in, drop_ros)

@@ -96,6 +96,19 @@ def add_wait_option(p: argparse.ArgumentParser, what: str) -> None:
     )
 
 
+def add_settle_option(p: argparse.ArgumentParser) -> None:
+    """``--settle S``: under sim time, the wall seconds to wait for a sensor message that is due."""
+    p.add_argument(
+        "--settle",
+        type=positive_float,
+        default=None,
+        metavar="S",
+        help="under sim time, wall seconds to wait for a sensor message that is due before reading its "
+        "stream as silent until it publishes again (default 1; raise it on a loaded machine for "
+        "tick-exact lock-step)",
+    )
+
+
 def add_calibration_drives_option(p: argparse.ArgumentParser, help_text: str) -> None:
     """``--calibration-drives N`` (2 to 10 000)."""
     p.add_argument("--calibration-drives", type=int_in_range(2, 10_000), default=None, help=help_text)
@@ -205,6 +218,7 @@ def _register_run(rs) -> None:
         r, "calibrate by this many random drives before the first trial (default with --topics: 8)"
     )
     add_wait_option(r, "for the master and each sensor's first message")
+    add_settle_option(r)
     _add_run_outputs(r)
     add_json_option(r)
     r.set_defaults(func=run_node)

@@ -14,6 +14,7 @@ from spikenav.cli.ros import (
     add_mcap_option,
     add_realtime_option,
     add_run_options,
+    add_settle_option,
     add_sim_world_options,
     add_wait_option,
     add_write_model_option,
@@ -101,6 +102,7 @@ def _register_run(rs) -> None:
     )
     add_calibration_drives_option(r, "random calibration drives before the first trial (default 40)")
     add_wait_option(r, "for each stream's first message")
+    add_settle_option(r)
     add_mcap_option(r)
     r.add_argument(
         "--route-graph",

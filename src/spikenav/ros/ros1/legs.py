@@ -121,7 +121,7 @@ class RosWorld:
         last = self.link.now()
         if self._commanded is not None and last < self._commanded + self.config.dt_s * 0.999:
             last = self.link.wait_until(self._commanded + self.config.dt_s * 0.999, self._commanded)
-        self.link.settle(last)  # under sim time: every message due by then
+        self.link.settle(last, self.config.dt_s)  # under sim time: every message due by then
         self._pull()
 
     def _stale(self) -> int | None:

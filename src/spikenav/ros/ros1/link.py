@@ -12,7 +12,6 @@ once per jump and the tick counter follows it; legs count only forward time (see
 
 from __future__ import annotations
 
-import collections
 import threading
 import time
 import xmlrpc.client
@@ -22,6 +21,7 @@ from spikenav.ros.ros1 import convert
 from spikenav.ros.ros1 import master as ros_master
 from spikenav.ros.ros1.jackal import classes as jackal_classes
 from spikenav.ros.ros1.rospy_lib import msg_class, rospy, time_from_sec
+from spikenav.ros.ros1.schedule import StreamSchedule
 from spikenav.ros.ros1.topics import SENSOR_ROLES, RobotTopics
 
 NODE_NAME = "spikenav"
@@ -56,8 +56,9 @@ def message_classes() -> dict[str, type]:
 
 #: Sensor stamps this far (s) from the node's clock are on another clock (sim time read as wall, or back).
 CLOCK_MISMATCH_S = 86_400.0
-#: Gaps of a stream remembered to know when its next message is due (more than a tick's burst).
-GAP_HISTORY = 32
+#: Wall seconds :meth:`RosLink.settle` waits for a message that is due (``--settle``), and at
+#: most for one only guessed due (a stream whose schedule is not known yet).
+SETTLE_S = 1.0
 
 
 def stamp_of(msg, fallback_ns: int) -> int:
@@ -87,11 +88,8 @@ class RosLink:
         self._tick = threading.Condition(self._lock)
         self._inbox: list[tuple[str, float, object]] = []
         self._seen: dict[str, int] = {}
-        # per sensor role: the newest stamp (ns), its recent gaps (ns) and whether the last wait
-        # for it ran out (a silent stream is not waited for again until it speaks)
-        self._newest: dict[str, int] = {}
-        self._gaps: dict[str, collections.deque] = {}
-        self._missed: set[str] = set()
+        self.schedule = StreamSchedule()
+        self.settle_s = SETTLE_S
         self._clock: float | None = None
         self._clock_ns = 0
         self.watch: ros_master.MasterWatch | None = None
@@ -169,13 +167,7 @@ class RosLink:
             self._seen[role] = self._seen.get(role, 0) + 1
             if not hasattr(msg, "header"):  # stamped on arrival: no schedule to wait for
                 return
-            last = self._newest.get(role)
-            if last is not None and stamp > last:
-                self._gaps.setdefault(role, collections.deque(maxlen=GAP_HISTORY)).append(stamp - last)
-            elif last is not None:  # the same stamp again, or time went back: the schedule is unknown
-                self._gaps.pop(role, None)
-            self._newest[role] = stamp
-            self._missed.discard(role)
+            self.schedule.heard(role, stamp)
             self._tick.notify_all()
 
     def _on_clock(self, msg) -> None:
@@ -226,6 +218,8 @@ class RosLink:
                 clock_ok = not self.sim_time or self._clock is not None
             if not missing and clock_ok:
                 self._check_clock_agrees(roles)
+                if self.sim_time:  # /clock may come after the messages it stamps: let it catch up
+                    self.wait_until(max(self.schedule.newest.get(r, 0) for r in roles) / 1e9, self.now())
                 return
             wrong = self._wrong_types([r for r in SENSOR_ROLES if r != "initialpose"])
             if wrong:
@@ -258,7 +252,7 @@ class RosLink:
     def _check_clock_agrees(self, roles) -> None:
         with self._lock:
             now = self._now_ns_locked()
-            newest = {r: self._newest[r] for r in roles if r in self._newest}
+            newest = {r: self.schedule.newest[r] for r in roles if r in self.schedule.newest}
         for r, t in newest.items():
             if abs(t - now) > CLOCK_MISMATCH_S * 1e9:
                 clock = "/clock" if self.sim_time else "the wall clock (/use_sim_time is not set)"
@@ -278,7 +272,7 @@ class RosLink:
             return None
         if code != 1:
             return None
-        by_name = dict((n, t) for n, t in published)
+        by_name = dict(published)
         for r in roles:
             name = self._resolved(r)
             if name in by_name and by_name[name] != self.topics.type_of(r):
@@ -321,35 +315,39 @@ class RosLink:
                     )
                 self._tick.wait(min(left, 0.5))
 
-    def settle(self, stamp: float, timeout: float = 1.0) -> None:
-        """Wait up to ``timeout`` wall seconds for every message due by robot time ``stamp``.
+    def settle(self, stamp: float, tick_s: float) -> None:
+        """Wait up to ``settle_s`` wall seconds for every message due by robot time ``stamp``.
 
-        Messages of one tick travel on separate connections, so the clock may arrive before
-        them. A stream is due when its newest stamp plus the longest of its recent gaps is at
-        or before ``stamp`` (a stream publishing bursts within a tick is due again only next
-        tick). A stream still silent when the wait runs out is not waited for again until it
-        publishes, so a dead sensor costs one wait, not one per tick: the wait can be long enough
-        for a loaded machine (a late message read as a dead stream changes the leg's readings).
-        On a real robot's wall clock nothing is waited for.
+        Messages of one tick travel on separate connections, so the clock may arrive before them.
+        When a stream's next message is due is read from its stamps by
+        :class:`~spikenav.ros.ros1.schedule.StreamSchedule` (``tick_s``: the control tick); one only
+        guessed due is waited for at most :data:`SETTLE_S`. A stream whose known schedule runs out
+        is read as silent (one notice) until it publishes: a dead sensor costs one wait. A late
+        message read so changes the leg's readings; a loaded machine may need a longer
+        ``--settle``. No wait on a wall clock.
         """
         if not self.sim_time:
             return
-        due_ns = int(round(stamp * 1e9)) + 1000
-        deadline = time.monotonic() + timeout
+        due_ns, tick_ns = int(round(stamp * 1e9)) + 1000, int(round(tick_s * 1e9))
+        start, widened = time.monotonic(), False
         with self._tick:
             while True:
-                pending = [
-                    r
-                    for r, t in self._newest.items()
-                    if r in self._gaps and r not in self._missed and t + max(self._gaps[r]) <= due_ns
-                ]
-                if not pending:
-                    return
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    self._missed.update(pending)
-                    return
-                self._tick.wait(min(left, 0.05))
+                known, guessed = self.schedule.due(due_ns, tick_ns)
+                waited = time.monotonic() - start
+                if guessed and not widened and waited >= min(self.settle_s, SETTLE_S):
+                    self.schedule.widen(guessed)
+                    widened = True
+                if waited >= self.settle_s:
+                    self.schedule.silent.update(known)
+                    break
+                if not known and (widened or not guessed):
+                    break
+                self._tick.wait(0.05)
+        if known:
+            self.on_event(
+                f"no {', '.join(sorted(known))} message due by {stamp:.2f} s came within {self.settle_s:g} s "
+                "(wall); read as silent until it publishes (--settle waits longer)"
+            )
 
     def drain(self) -> list[tuple[str, float, object]]:
         """Every sensor message received since the last drain, in arrival order."""

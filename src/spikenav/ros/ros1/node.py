@@ -39,8 +39,9 @@ import numpy as np
 from spikenav._util.atomic import remove_stale_temps
 from spikenav.core.layers import Calibration
 from spikenav.learning.agent import Agent, TrainConfig, TrainSummary, count_timeouts, save_checkpoint
-from spikenav.model import Model, load
+from spikenav.model import Model, import_legacy, load
 from spikenav.robot.params import RobotConfig
+from spikenav.ros.ros1.link import RosLink
 from spikenav.ros.ros1.topics import RobotTopics, load_topics
 from spikenav.runs.folder import RunError, latest_checkpoint, run_lock, write_run_config
 from spikenav.runs.trialstore import TrialStore
@@ -75,6 +76,7 @@ class NodeOptions:
     calibration: str | None = None
     calibration_drives: int | None = None
     wait_s: float = 15.0
+    settle_s: float | None = None  # None: the link's own (SETTLE_S)
     record_inputs: str | None = None
     mcap: str | None = None
     live: bool = False
@@ -104,7 +106,7 @@ def run_options_of(args) -> dict:
     ----------
     args : argparse.Namespace
         With ``model``, ``out``, ``topics``, ``trials``, ``seed``, ``resume``, ``calibration``,
-        ``calibration_drives``, ``wait`` and ``mcap``.
+        ``calibration_drives``, ``wait``, ``settle`` and ``mcap``.
 
     Returns
     -------
@@ -120,6 +122,7 @@ def run_options_of(args) -> dict:
         "calibration": args.calibration,
         "calibration_drives": args.calibration_drives,
         "wait_s": args.wait,
+        "settle_s": args.settle,
         "mcap": args.mcap,
         "topics_file": args.topics,
     }
@@ -172,8 +175,6 @@ def load_start_model(path) -> Model:
     if p.is_dir():
         p = p / "model.npz"
     if p.suffix.lower() == ".pkl":
-        from spikenav.model import import_legacy
-
         return import_legacy(p)
     return load(p)
 
@@ -211,9 +212,9 @@ def run_ros_node(opts: NodeOptions, on_trial=None, link=None, on_summary=None) -
     >>> summary = run_ros_node(opts)  # doctest: +SKIP
     """
     if link is None:
-        from spikenav.ros.ros1.link import RosLink
-
         link = RosLink(opts.topics, opts.wait_s, _notice, listen_cmd=opts.drive == "move_base")
+    if opts.settle_s is not None:
+        link.settle_s = opts.settle_s
     t_wall = time.perf_counter()
     start_model, run, calibration = _checked_start(opts, link)
     robot_config = opts.topics.robot_config()  # a bad [robot] table fails before anything is written
