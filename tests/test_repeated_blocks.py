@@ -2,20 +2,22 @@
 
 Lines are compared as the workplace's ``duplicates`` reads them: blank lines, comments, import
 lines and lone punctuation are passed over and white space is folded. Every place a run of
-:data:`MIN_LINES` such lines stands in must carry a comment saying why it is written out: one
-with "not shared" in it, in the block, in the few lines above it, or in the function or class
-that holds it (a compiled kernel says so once at its head).
+:data:`MIN_LINES` such lines stands in must carry a comment saying why it is written out (one of
+:data:`MARKERS` in it): in the block, in the few lines above it, or in the function or class that
+holds it, its docstring included (a compiled kernel says so once at its head).
 """
 
 from __future__ import annotations
 
+import ast
 import re
 from collections import defaultdict
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "spikenav"
 MIN_LINES = 6
-MARKER = "not shared"
+#: What a comment saying why says: "Written out, not shared: ...", "... repeats X's ...".
+MARKERS = ("not shared", "repeat")
 ABOVE = 5  # raw lines above a block where its comment may stand
 _PUNCTUATION = re.compile(r"^[()\[\]{},:;.]*$")
 _HEAD = re.compile(r"^(\s*)(async\s+def|def|class)\s")
@@ -32,29 +34,60 @@ def _normalised(line: str) -> str | None:
     return code
 
 
+def _import_lines(text: str) -> set[int]:
+    """0-based lines of import statements, the names of a multi-line one included."""
+    out: set[int] = set()
+    for node in ast.walk(ast.parse(text)):
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            out.update(range(node.lineno - 1, node.end_lineno or node.lineno))
+    return out
+
+
 def _windows(path: Path):
     """(first raw line, last raw line, the window's text) of every MIN_LINES compared lines."""
-    kept = [(i, n) for i, raw in enumerate(path.read_text().splitlines()) if (n := _normalised(raw)) is not None]
+    text = path.read_text()
+    imports = _import_lines(text)
+    kept = [
+        (i, n) for i, raw in enumerate(text.splitlines()) if i not in imports and (n := _normalised(raw)) is not None
+    ]
     for k in range(len(kept) - MIN_LINES + 1):
         run = kept[k : k + MIN_LINES]
         yield run[0][0], run[-1][0], "\n".join(n for _i, n in run)
 
 
-def _explained(lines: list[str], first: int, last: int) -> bool:
-    """Whether a comment says why the block at raw lines first..last is written out."""
-    if any(MARKER in lines[i].lower() and "#" in lines[i] for i in range(max(0, first - ABOVE), last + 1)):
+def _comment(line: str) -> str:
+    return line.split("#", 1)[1].lower() if "#" in line else ""
+
+
+def _says_why(text: str) -> bool:
+    return any(m in text for m in MARKERS)
+
+
+def _scopes(path: Path) -> list[tuple[int, int, range]]:
+    """(first line incl. decorators, last line, docstring lines) of every def and class, 0-based."""
+    out = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            first = min([node.lineno] + [d.lineno for d in node.decorator_list]) - 1
+            body0 = node.body[0]
+            doc = range(0)
+            if isinstance(body0, ast.Expr) and isinstance(body0.value, ast.Constant):
+                if isinstance(body0.value.value, str):
+                    doc = range(body0.lineno - 1, (body0.end_lineno or body0.lineno))
+            out.append((first, (node.end_lineno or node.lineno) - 1, doc))
+    return out
+
+
+def _explained(lines: list[str], scopes, first: int, last: int) -> bool:
+    """Whether a comment (or the enclosing docstring) says why the block at first..last is written out."""
+    if any(_says_why(_comment(lines[i])) for i in range(max(0, first - ABOVE), last + 1)):
         return True
-    indent = len(lines[first]) - len(lines[first].lstrip())
-    for i in range(first, -1, -1):  # up to the enclosing def/class, docstring included
-        m = _HEAD.match(lines[i])
-        if m and len(m.group(1)) < indent:
-            body_end = last
-            for j in range(max(0, i - ABOVE), body_end + 1):
-                if MARKER in lines[j].lower():
-                    return True
-            indent = len(m.group(1))
-            if indent == 0:
-                break
+    for a, b, doc in scopes:
+        if a <= first <= b:
+            if any(_says_why(_comment(lines[i])) for i in range(max(0, a - ABOVE), last + 1)):
+                return True
+            if any(_says_why(lines[i].lower()) for i in doc):
+                return True
     return False
 
 
@@ -65,6 +98,7 @@ def repeated_blocks() -> list[str]:
         for first, last, text in _windows(path):
             places[text].append((path, first, last))
     unexplained: set[tuple[Path, int]] = set()
+    texts: dict[Path, tuple[list[str], list]] = {}
     shown: list[str] = []
     for text, where in places.items():
         distinct = []
@@ -73,8 +107,10 @@ def repeated_blocks() -> list[str]:
                 distinct.append((p, a, b))
         if len(distinct) < 2:
             continue
-        texts = {p: p.read_text().splitlines() for p, _a, _b in distinct}
-        bad = [(p, a, b) for p, a, b in distinct if not _explained(texts[p], a, b)]
+        for p, _a, _b in distinct:
+            if p not in texts:
+                texts[p] = (p.read_text().splitlines(), _scopes(p))
+        bad = [(p, a, b) for p, a, b in distinct if not _explained(*texts[p], a, b)]
         for p, a, b in bad:
             if not any(p == q and abs(a - s) < MIN_LINES for q, s in unexplained):  # one row per block
                 unexplained.add((p, a))
@@ -85,7 +121,7 @@ def repeated_blocks() -> list[str]:
 
 def test_no_block_of_six_lines_is_repeated_without_a_comment_saying_why():
     shown = repeated_blocks()
-    assert shown == [], f"{len(shown)} repeated blocks with no '{MARKER}' comment:\n" + "\n".join(shown)
+    assert shown == [], f"{len(shown)} repeated blocks with no comment saying why {MARKERS}:\n" + "\n".join(shown)
 
 
 def test_the_check_sees_a_repeat_and_its_comment(tmp_path, monkeypatch):

@@ -150,6 +150,7 @@ class WaypointGraph:
             object.__setattr__(self, "shape", (int(rowcol[:, 0].max()) + 1, int(rowcol[:, 1].max()) + 1))
 
     # ------------------------------------------------------------------ construction
+    # Model.grid (spikenav.model) repeats these parameters, so its signature documents itself.
     @classmethod
     def grid(
         cls,

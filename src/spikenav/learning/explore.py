@@ -95,7 +95,8 @@ def levy_steps_released(
     return steps
 
 
-# The same parameters as levy_goal (the two are alternatives behind explore_goal), less min_grid_distance.
+# Written out, not shared: the same parameters as levy_goal (the two are alternatives behind
+# explore_goal), less min_grid_distance, so each signature documents itself.
 def levy_goal_released(
     graph: WaypointGraph,
     current: int,
@@ -130,6 +131,7 @@ def levy_goal_released(
     raise SpikenavError(f"no reachable waypoint found by Levy flight from {graph.cell(current)}")
 
 
+# The parameters both explorations take repeat here, so the dispatcher's signature documents itself.
 def explore_goal(
     kind: str,
     graph: WaypointGraph,

@@ -17,7 +17,7 @@ __all__ = ["import_legacy", "inflate_model", "load", "load_map", "model_from_geo
 
 
 # Each reader below is a public entry point with its own numpydoc docstring: their Parameters,
-# Returns and Raises sections are alike by design, each telling what reaches its caller.
+# The readers' Returns and Raises sections repeat by design, each telling what reaches its caller.
 def load(path: str | Path) -> Model:
     """Read a model file written by :meth:`Model.save` (:mod:`spikenav.formats.modelfile`).
 
@@ -48,6 +48,7 @@ def load(path: str | Path) -> Model:
     return Model.from_parts(read_parts(path))
 
 
+# Its Returns and Raises sections repeat load's by design (see above).
 def import_legacy(path: str | Path) -> Model:
     """Read one of the authors' network pickles safely (:func:`spikenav.formats.authors.legacy.legacy_parts`).
 

@@ -123,6 +123,8 @@ class BagWriter:
 class DriveBag:
     """A simulated drive written as a bag chunk by chunk (a context manager).
 
+    Its parameters repeat in :func:`write_drive`'s signature, which documents itself.
+
     Parameters
     ----------
     path : bag file (``ros1``) or directory (ROS 2)

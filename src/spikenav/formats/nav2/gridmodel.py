@@ -129,6 +129,7 @@ def _mask_layer(m, kind: str):
     return np.where(mv == OCCUPIED, 99, np.clip(mv, 0, 99)).astype(np.uint8)  # occupied: cost 10
 
 
+# map_parts and spikenav.model.model_from_map repeat these parameters (see map_parts).
 def grid_from_map(
     path: str | Path,
     unknown: str = "blocked",

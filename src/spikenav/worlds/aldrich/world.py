@@ -83,7 +83,34 @@ def cell_name(spec: TwinSpec, x: float, y: float) -> str:
     return f"cell {r},{c}"
 
 
-class AldrichWorld(World):
+class TwinWorld(World):
+    """What a world on the Aldrich Park twin does whatever its engine (the park's or MuJoCo's):
+    it calibrates to the twin's band and names the twin's cells.
+    """
+
+    spec: TwinSpec
+
+    def calibrate(
+        self, n_drives: int = 40, rng: np.random.Generator | None = None, steps: tuple[int, int] = (3, 5)
+    ) -> dict:
+        """Drive the calibration routes as the park does, then use the twin's band.
+
+        The drives happen (they advance the clock and the generator exactly as in
+        :meth:`World.calibrate`), but the band is the twin's (:meth:`TwinSpec.calibration`):
+        the one the authors' calibration gave, which their learned map is on. A band refitted
+        to random drives through the whole twin would centre every layer on cost 5.5, while the
+        authors' costs sit near the bottom of their band (see ``docs/modelling.md``).
+        """
+        super().calibrate(n_drives=n_drives, rng=rng, steps=steps)
+        self._calibration = self.spec.calibration()
+        return dict(self._calibration)
+
+    def surface(self, x: float, y: float) -> str:
+        """``"cell R,C"`` of the waypoint cell under a point, or ``"roots"`` on a removed cell."""
+        return cell_name(self.spec, x, y)
+
+
+class AldrichWorld(TwinWorld):
     """The park simulator on the Aldrich Park twin (build it with ``make_world("aldrich")``).
 
     Parameters
@@ -205,22 +232,3 @@ class AldrichWorld(World):
         finally:
             self._coll, self._circ = all_coll, all_circ
         return res
-
-    def calibrate(
-        self, n_drives: int = 40, rng: np.random.Generator | None = None, steps: tuple[int, int] = (3, 5)
-    ) -> dict:
-        """Drive the calibration routes as the park does, then use the twin's band.
-
-        The drives happen (they advance the clock and the generator exactly as in
-        :meth:`World.calibrate`), but the band is the twin's (:meth:`TwinSpec.calibration`):
-        the one the authors' calibration gave, which their learned map is on. A band refitted
-        to random drives through the whole twin would centre every layer on cost 5.5, while the
-        authors' costs sit near the bottom of their band (see ``docs/modelling.md``).
-        """
-        super().calibrate(n_drives=n_drives, rng=rng, steps=steps)
-        self._calibration = self.spec.calibration()
-        return dict(self._calibration)
-
-    def surface(self, x: float, y: float) -> str:
-        """``"cell R,C"`` of the waypoint cell under a point, or ``"roots"`` on a removed cell."""
-        return cell_name(self.spec, x, y)

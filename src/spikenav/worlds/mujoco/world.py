@@ -25,7 +25,7 @@ from spikenav.robot import state as robot_state
 from spikenav.robot.drive import Readings, Robot, drive_path
 from spikenav.robot.legs import DriveResult
 from spikenav.robot.params import RobotConfig
-from spikenav.worlds.aldrich.world import cell_name, twin_layout
+from spikenav.worlds.aldrich.world import TwinWorld, twin_layout
 from spikenav.worlds.mujoco.physics import Physics
 from spikenav.worlds.mujoco.sensors import DriveFeedback, Imu, LaserScan, NavSatFix, quat_to_rpy
 from spikenav.worlds.mujoco.statics import hfield_shape_for
@@ -355,7 +355,7 @@ class MujocoWorld(World):
             raise WorldError(f"malformed mujoco world state: {exc}") from None
 
 
-class MujocoAldrichWorld(MujocoWorld):
+class MujocoAldrichWorld(TwinWorld, MujocoWorld):
     """The Aldrich Park twin (:class:`~spikenav.worlds.aldrich.twin.TwinSpec`) on MuJoCo.
 
     The twin's terrain becomes the heightfield, its trees and benches geoms, its walkway the
@@ -382,16 +382,6 @@ class MujocoAldrichWorld(MujocoWorld):
         mu = np.full(len(crr), TWIN_FRICTION)
         mu[-1] = SURFACE_FRICTION[ROOTS_ID][0]
         return np.column_stack([mu, crr])
-
-    def calibrate(self, n_drives: int = 40, rng: np.random.Generator | None = None, steps: tuple[int, int] = (3, 5)):
-        """Drive the calibration routes as the park does, then use the twin's band (see ``--world aldrich``)."""
-        super().calibrate(n_drives=n_drives, rng=rng, steps=steps)
-        self._calibration = self.spec.calibration()
-        return dict(self._calibration)
-
-    def surface(self, x: float, y: float) -> str:
-        """``"cell R,C"`` of the waypoint cell under a point, or ``"roots"`` on a removed cell."""
-        return cell_name(self.spec, x, y)
 
 
 def _refuse_faults(faults) -> None:

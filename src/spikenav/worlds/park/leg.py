@@ -70,7 +70,8 @@ from spikenav.worlds.park.indices import (
 from spikenav.worlds.park.pedestrians import init_pedestrians, move_pedestrians
 from spikenav.worlds.park.sense import sense_tick
 
-# The tick vector's slots run_leg passes on (sense.py imports the ones it writes: a list of names, not logic).
+# The tick vector's slots run_leg passes on (sense.py imports the ones it writes: a list of names, not
+# logic, not shared).
 from spikenav.worlds.park.tick import (
     N_TV,
     TV_FIX,
@@ -127,6 +128,9 @@ def run_leg(
     magnitudes; ``fc`` receives this leg's injected faults, ``hc`` the readings the robot
     handled. A fault kind with rate 0 draws no random numbers. Returns the robot's
     :func:`~spikenav.robot.controller.leg_status` (1 reached, -1 timed out).
+
+    Its parameters are written out, not shared with :func:`truth_kernel`'s: numba takes no
+    structs of arrays, so each compiled kernel lists the arrays it is given.
 
     Each tick is :func:`sense_tick` (the world), the robot's reading handlers and controller,
     :func:`act_tick` (the world) and the robot's current and odometry handlers.
@@ -212,6 +216,8 @@ def truth_kernel(
     """Simulate every edge ``reps`` times from a fresh, aligned start; fill (E, reps, 4) raw measures.
 
     Columns: mean min-current [A], obstacle fraction, mean |pitch|+|roll| [rad], timed out (0/1).
+    Its parameters and its call of :func:`run_leg` are written out, not shared (numba takes no
+    structs of arrays).
     """
     W = np.zeros(N_WSTATE)
     R = np.zeros(N_RSTATE)

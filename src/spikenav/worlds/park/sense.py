@@ -55,7 +55,8 @@ from spikenav.worlds.park.lidar import cast_circle, cast_ground
 from spikenav.worlds.park.pedestrians import move_pedestrians
 from spikenav.worlds.park.terrain_kernels import height, surface_at
 
-# The tick vector's slots sense_tick writes (leg.py imports the ones it reads: a list of names, not logic).
+# The tick vector's slots sense_tick writes (leg.py imports the ones it reads: a list of names, not
+# logic, not shared).
 from spikenav.worlds.park.tick import (
     TV_C,
     TV_FIX,

@@ -11,7 +11,7 @@ from __future__ import annotations
 from numba import njit
 
 # ---- per-tick values the world's two halves share (vector ``TV`` of sense_tick / act_tick)
-# (leg.py and sense.py import the slots they use by name: lists of names, not logic)
+# (leg.py and sense.py import the slots they use by name: lists of names, not logic, not shared)
 (
     TV_C,
     TV_S,
