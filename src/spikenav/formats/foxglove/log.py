@@ -29,6 +29,7 @@ written to a temporary name and renamed when closed.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 from contextlib import AbstractContextManager
@@ -39,6 +40,7 @@ import numpy as np
 
 from spikenav._util.atomic import atomic_path
 from spikenav.core.errors import SpikenavError
+from spikenav.formats.foxglove import sdk
 from spikenav.formats.foxglove.scenes import (
     edge_lines,
     layer_scene,
@@ -119,11 +121,7 @@ class FoxgloveLog:
         pose_hz: float = 2.0,
         layers=("current", "obstacle", "slope", "blocked"),
     ):
-        try:
-            import foxglove
-            from foxglove import channels
-        except ImportError:  # pragma: no cover - the bags extra brings it
-            raise SpikenavError("--mcap and --live need foxglove-sdk (pip install spikenav[bags])") from None
+        foxglove, channels = sdk.foxglove(), sdk.channels()
         self.graph = graph
         self.ctx = foxglove.Context()
         self.mcap = Path(mcap) if mcap else None
@@ -140,8 +138,8 @@ class FoxgloveLog:
         if live:  # the SDK's server on a loopback port, behind a bridge speaking both subprotocols
             from spikenav.formats.foxglove.websocket import SubprotocolBridge
 
-            sdk = foxglove.start_server(host="127.0.0.1", port=0, context=self.ctx)
-            self.server = SubprotocolBridge(sdk, host=host, port=int(port))
+            sdk_server = foxglove.start_server(host="127.0.0.1", port=0, context=self.ctx)
+            self.server = SubprotocolBridge(sdk_server, host=host, port=int(port))
         self.port = self.server.port if self.server is not None else None
         self.ch: dict[str, Any] = {  # the SDK's typed channels, one class per message type
             "/robot/gps": channels.LocationFixChannel("/robot/gps", context=self.ctx),
@@ -248,17 +246,13 @@ class FoxgloveLog:
 
     def scan(self, t_ns: int, frame_id: str, start_angle: float, end_angle: float, ranges) -> None:
         """A raw LiDAR scan in its own frame (no returns as inf, as the scan reads)."""
-        from foxglove.messages import LaserScan
-
         self._placed(frame_id, t_ns)
         if "/scan" not in self.ch:
-            from foxglove import channels
-
-            self.ch["/scan"] = channels.LaserScanChannel("/scan", context=self.ctx)
+            self.ch["/scan"] = sdk.channels().LaserScanChannel("/scan", context=self.ctx)
             self.counts["/scan"] = 0
         self._log(
             "/scan",
-            LaserScan(
+            sdk.messages().LaserScan(
                 timestamp=timestamp(t_ns),
                 frame_id=frame_id,
                 pose=pose(0.0, 0.0),
@@ -273,10 +267,7 @@ class FoxgloveLog:
         """A raw IMU reading: orientation (x, y, z, w), angular velocity, linear acceleration."""
         self._placed(frame_id, t_ns)
         if "/imu" not in self.ch:
-            import json
-
-            import foxglove
-
+            foxglove = sdk.foxglove()
             schema = foxglove.Schema(name="spikenav.Imu", encoding="jsonschema", data=json.dumps(IMU_SCHEMA).encode())
             self.ch["/imu"] = foxglove.Channel("/imu", schema=schema, message_encoding="json", context=self.ctx)
             self.counts["/imu"] = 0
