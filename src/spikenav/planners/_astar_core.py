@@ -32,7 +32,7 @@ from spikenav.planners._common import (
     run_two_pass,
     trace_to,
 )
-from spikenav.planners._heap import heap_push, pop_open, reset_search
+from spikenav.planners._heap import heap_push, pop_open, reset_search, search_scratch
 from spikenav.planners.base import PlanResult, make_result
 
 
@@ -46,6 +46,8 @@ def _h(rowcol: IntArray, hmode: int, hscale: float, v: int, goal: int) -> float:
     return hscale * max(dr, dc)
 
 
+# Written out, not shared: the parameters open as _astar_many's; numba takes the arrays one by one, and
+# packing them in a tuple would only move the list to every caller.
 @njit(cache=True)
 def astar_search(
     indptr: IntArray,
@@ -103,6 +105,8 @@ def astar_search(
     return -1
 
 
+# Written out, not shared: the parameters of astar_search, then the batch tail (S, G, lens, flat, offsets,
+# write) of every two-pass batch kernel (_tree, _swp_batch); numba takes the arrays one by one.
 @njit(cache=True, parallel=True)
 def _astar_many(
     indptr: IntArray,
@@ -167,16 +171,7 @@ class AStarBase:
         self._rowcol = np.ascontiguousarray(graph.rowcol, np.int64)
         self._cost = np.ascontiguousarray(cost, np.float64)
         self.hscale = float(hscale)
-        n, m = graph.n_nodes, graph.n_edges
-        self._work = (
-            np.empty(n),
-            np.empty(n),
-            np.empty(n, np.int64),
-            np.empty(n, np.bool_),
-            np.empty(m + 2),
-            np.empty(m + 2),
-            np.empty(m + 2, np.int64),
-        )
+        self._work = search_scratch(graph.n_nodes, graph.n_edges + 2)
         self._stats = np.zeros(1, np.int64)
         self.last_expanded = 0
         self.last_relaxations = 0

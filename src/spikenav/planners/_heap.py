@@ -98,3 +98,32 @@ def reset_search(dist1: Keys, dist2: Keys, parent: Nodes, closed: npt.NDArray[np
         dist2[i] = np.inf
         parent[i] = -1
         closed[i] = False
+
+
+def search_scratch(
+    n_nodes: int, heap_capacity: int
+) -> tuple[Keys, Keys, Nodes, npt.NDArray[np.bool_], Keys, Keys, Nodes]:
+    """Work arrays of one single-query search, in the order the search kernels take them.
+
+    Parameters
+    ----------
+    n_nodes : int
+        Nodes of the graph.
+    heap_capacity : int
+        Entries the lazy heap must hold (every push of one search).
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(dist1, dist2, parent, closed)`` of length ``n_nodes`` and the heap's
+        ``(key1, key2, node)`` of length ``heap_capacity``.
+    """
+    return (
+        np.empty(n_nodes),
+        np.empty(n_nodes),
+        np.empty(n_nodes, np.int64),
+        np.empty(n_nodes, np.bool_),
+        np.empty(heap_capacity),
+        np.empty(heap_capacity),
+        np.empty(heap_capacity, np.int64),
+    )

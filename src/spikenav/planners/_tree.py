@@ -15,7 +15,7 @@ from spikenav.core.arrays import BoolArray, FloatArray, IntArray
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap
 from spikenav.planners._common import PathBatch, as_pairs, check_nodes, emit_path, no_path, run_two_pass, trace_to
-from spikenav.planners._heap import heap_push, pop_open, reset_search
+from spikenav.planners._heap import heap_push, pop_open, reset_search, search_scratch
 from spikenav.planners.base import PlanResult, make_result
 
 #: Relative tolerance under which two primary sums count as equal (float rounding of equal sums).
@@ -105,6 +105,8 @@ def dijkstra_trees(
         out_d1[q, :] = d1
 
 
+# Written out, not shared: the batch tail (S, G, lens, flat, offsets, write) of every two-pass batch kernel
+# (_astar_core, _swp_batch); numba takes the arrays one by one.
 @njit(cache=True, parallel=True)
 def trace_pairs(
     parents: IntArray,
@@ -156,16 +158,7 @@ class TreePlanner:
         self._indices = np.ascontiguousarray(graph.indices, np.int64)
         self._w1 = np.ascontiguousarray(w1, np.float64)
         self._w2 = np.ascontiguousarray(w2, np.float64)
-        n, m = graph.n_nodes, graph.n_edges
-        self._work = (
-            np.empty(n),
-            np.empty(n),
-            np.empty(n, np.int64),
-            np.empty(n, np.bool_),
-            np.empty(2 * m + 2),
-            np.empty(2 * m + 2),
-            np.empty(2 * m + 2, np.int64),
-        )
+        self._work = search_scratch(graph.n_nodes, 2 * graph.n_edges + 2)
         self.last_settled = 0
 
     def plan_nodes(self, start: int, goal: int) -> IntArray:
