@@ -201,3 +201,21 @@ def group_by_start(starts: npt.ArrayLike) -> tuple[IntArray, IntArray]:
     """Unique starts and, for each pair, the index of its start in that array."""
     uniq, inv = np.unique(starts, return_inverse=True)
     return uniq.astype(np.int64), inv.astype(np.int64)
+
+
+def csr_both_ways(graph: WaypointGraph) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray]:
+    """A graph's out- and in-edge arrays as contiguous int64, in the order the kernels take them.
+
+    Parameters
+    ----------
+    graph : WaypointGraph
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(indptr, indices, in_indptr, in_edges, edge_src)``: out-edges as CSR, in-edges as
+        ids into them per target node, and each edge's source node.
+    """
+    arrays = (graph.indptr, graph.indices, graph.in_indptr, graph.in_edges, graph.edge_src)
+    indptr, indices, in_indptr, in_edges, edge_src = (np.ascontiguousarray(a, np.int64) for a in arrays)
+    return indptr, indices, in_indptr, in_edges, edge_src

@@ -65,6 +65,9 @@ def _h(rowcol: IntArray, hscale: float, a: int, b: int) -> float:
     return h
 
 
+# Written out, not shared: the search state (g, rhs, inU, key1, key2, h1, h2, hn) and graph arrays are the
+# parameters of every D* Lite kernel; numba takes the arrays one by one, and packing them in a tuple would only
+# move the list to every caller.
 @njit(cache=True)
 def _update_vertex(
     u: int,
@@ -102,6 +105,9 @@ def _best_succ(indptr: IntArray, indices: IntArray, cost: FloatArray, g: FloatAr
     return best
 
 
+# Written out, not shared: the search state (g, rhs, inU, key1, key2, h1, h2, hn) and graph arrays are the
+# parameters of every D* Lite kernel; numba takes the arrays one by one, and packing them in a tuple would only
+# move the list to every caller.
 @njit(cache=True)
 def init_search(
     n: int,
@@ -127,6 +133,8 @@ def init_search(
     return _insert(h1, h2, hn, 0, inU, key1, key2, goal, _h(rowcol, hscale, start, goal), 0.0)
 
 
+# Written out, not shared: the graph arrays open as plan_pairs's and rrtstar's kernels (the CSR both
+# ways and the costs), the search state as the other D* Lite kernels'; numba takes the arrays one by one.
 @njit(cache=True)
 def compute_shortest_path(
     indptr: IntArray,
@@ -234,6 +242,9 @@ def extract_path(
     return k
 
 
+# Written out, not shared: the search state (g, rhs, inU, key1, key2, h1, h2, hn) and graph arrays are the
+# parameters of every D* Lite kernel; numba takes the arrays one by one, and packing them in a tuple would only
+# move the list to every caller.
 @njit(cache=True)
 def update_edge(
     e: int,
@@ -272,6 +283,8 @@ def update_edge(
     return _update_vertex(u, g, rhs, inU, key1, key2, h1, h2, hn, size, rowcol, hscale, start, km)
 
 
+# Written out, not shared: the parameters open as compute_shortest_path's, which it calls with them spelled
+# out (as rrtstar's batch kernel calls its query); numba takes the arrays one by one.
 @njit(cache=True, parallel=True)
 def plan_pairs(
     indptr: IntArray,

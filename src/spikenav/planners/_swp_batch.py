@@ -22,6 +22,8 @@ from spikenav.swp.event import engine as swp_engine
 from spikenav.swp.readout import legacy_trace
 
 
+# Written out, not shared: the batch tail (row_of_pair, S, G, lens, flat, offsets, write) of every two-pass
+# batch kernel (_astar_core, _tree); numba takes the arrays one by one.
 @njit(cache=True, parallel=True)
 def _legacy_many(
     indptr: IntArray,

@@ -23,7 +23,7 @@ import numpy.typing as npt
 from spikenav.core.arrays import FloatArray, IntArray
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap, to_delays
-from spikenav.planners._common import PathBatch, as_pairs, check_nodes, no_path, run_two_pass
+from spikenav.planners._common import PathBatch, as_pairs, check_nodes, csr_both_ways, no_path, run_two_pass
 from spikenav.planners._dstar_kernels import (
     compute_shortest_path,
     extract_path,
@@ -57,11 +57,8 @@ class DStarLitePlanner:
 
     def __init__(self, graph: WaypointGraph, costmap: CostMap) -> None:
         self.graph, self.costmap = graph, costmap
-        self._indptr = np.ascontiguousarray(graph.indptr, np.int64)
-        self._indices = np.ascontiguousarray(graph.indices, np.int64)
-        self._in_indptr = np.ascontiguousarray(graph.in_indptr, np.int64)
-        self._in_edges = np.ascontiguousarray(graph.in_edges, np.int64)
-        self._edge_src = np.ascontiguousarray(graph.edge_src, np.int64)
+        self._csr = csr_both_ways(graph)
+        self._indptr, self._indices, _, _, self._edge_src = self._csr
         self._rowcol = np.ascontiguousarray(graph.rowcol, np.int64)
         self._cost = np.array(costmap.values, dtype=np.float64)
         if len(self._cost) and self._cost.min() <= 0:
@@ -73,6 +70,8 @@ class DStarLitePlanner:
         self._key1, self._key2 = np.empty(n), np.empty(n)
         cap = 4 * n + 16
         self._h1, self._h2, self._hn = np.empty(cap), np.empty(cap), np.empty(cap, np.int64)
+        # the search state in the order the kernels take it
+        self._search = (self._g, self._rhs, self._inU, self._key1, self._key2, self._h1, self._h2, self._hn)
         self._size = 0
         self._km = 0.0
         self.start: int | None = None
@@ -83,45 +82,16 @@ class DStarLitePlanner:
     # -------------------------------------------------------------- state
     def _reset(self, start: int, goal: int) -> None:
         self.start, self.goal, self._km = start, goal, 0.0
-        self._size = init_search(
-            self.graph.n_nodes,
-            goal,
-            start,
-            self._g,
-            self._rhs,
-            self._inU,
-            self._key1,
-            self._key2,
-            self._h1,
-            self._h2,
-            self._hn,
-            self._rowcol,
-            self.hscale,
-        )
+        self._size = init_search(self.graph.n_nodes, goal, start, *self._search, self._rowcol, self.hscale)
 
     def _compute(self, start: int, goal: int) -> None:
         self._size, self.last_expanded = compute_shortest_path(
-            self._indptr,
-            self._indices,
-            self._in_indptr,
-            self._in_edges,
-            self._edge_src,
-            self._cost,
-            self._rowcol,
-            self.hscale,
-            start,
-            goal,
-            self._km,
-            self._g,
-            self._rhs,
-            self._inU,
-            self._key1,
-            self._key2,
-            self._h1,
-            self._h2,
-            self._hn,
-            self._size,
+            *self._graph_args(), start, goal, self._km, *self._search, self._size
         )
+
+    def _graph_args(self) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray, FloatArray, IntArray, float]:
+        """The graph, costs and heuristic scale, in the order the kernels take them."""
+        return (*self._csr, self._cost, self._rowcol, self.hscale)
 
     @property
     def costs(self) -> FloatArray:
@@ -192,14 +162,7 @@ class DStarLitePlanner:
                     self._indices,
                     self._edge_src,
                     self._cost,
-                    self._g,
-                    self._rhs,
-                    self._inU,
-                    self._key1,
-                    self._key2,
-                    self._h1,
-                    self._h2,
-                    self._hn,
+                    *self._search,
                     self._size,
                     self._rowcol,
                     self.hscale,
@@ -244,20 +207,7 @@ class DStarLitePlanner:
         gorder = np.argsort(G, kind="stable").astype(np.int64)
         ug, first = np.unique(G[gorder], return_index=True)
         gstart = np.concatenate([first, [len(S)]]).astype(np.int64)
-        args = (
-            self._indptr,
-            self._indices,
-            self._in_indptr,
-            self._in_edges,
-            self._edge_src,
-            self._cost,
-            self._rowcol,
-            self.hscale,
-            ug.astype(np.int64),
-            gstart,
-            gorder,
-            S,
-        )
+        args = (*self._graph_args(), ug.astype(np.int64), gstart, gorder, S)
         dummy = np.zeros(1, np.int64)
         return run_two_pass(
             lambda lens: plan_pairs(*args, lens, dummy, dummy, False),

@@ -32,10 +32,13 @@ from numba import njit, prange
 from spikenav.core.arrays import BoolArray, FloatArray, IntArray
 from spikenav.core.graph import WaypointGraph
 from spikenav.core.layers import CostMap
+from spikenav.planners._common import csr_both_ways
 from spikenav.planners._rrt_base import Int32Array, RRTStarBase, pair_key, splitmix, store_path, uniform
 from spikenav.planners.base import PlannerError, register
 
 
+# Written out, not shared: the graph arrays (the CSR both ways and the costs) open every kernel taking them
+# (_rrt_many, D* Lite's); numba takes the arrays one by one.
 @njit(cache=True)
 def _rrt_query(
     indptr: IntArray,
@@ -151,6 +154,8 @@ def _rrt_query(
     return it
 
 
+# Written out, not shared: the parameters open as _rrt_query's, which it calls with them spelled out (as D* Lite's
+# plan_pairs calls its search); numba takes the arrays one by one.
 @njit(cache=True, parallel=True)
 def _rrt_many(
     indptr: IntArray,
@@ -247,9 +252,7 @@ class RRTStarPlanner(RRTStarBase):
         self._setup(graph, costmap, seed)
         self.max_iter = int(max_iter) if max_iter is not None else 50 * max(graph.n_nodes, 1)
         self.budget, self.goal_bias = int(budget), float(goal_bias)
-        self._in_indptr: IntArray = np.ascontiguousarray(graph.in_indptr, np.int64)
-        self._in_edges: IntArray = np.ascontiguousarray(graph.in_edges, np.int64)
-        self._edge_src: IntArray = np.ascontiguousarray(graph.edge_src, np.int64)
+        self._csr = csr_both_ways(graph)
         self._xy: FloatArray = np.ascontiguousarray(graph.xy, np.float64)
         d = np.linalg.norm(self._xy[:, None, :] - self._xy[None, :, :], axis=-1)
         self._near: IntArray = np.ascontiguousarray(np.argsort(d, axis=1, kind="stable"), np.int64)
@@ -259,16 +262,8 @@ class RRTStarPlanner(RRTStarBase):
         self._stack: IntArray = np.empty(n + 1, np.int64)
 
     def _graph_args(self) -> tuple[IntArray, IntArray, IntArray, IntArray, IntArray, FloatArray, FloatArray, IntArray]:
-        return (
-            self._indptr,
-            self._indices,
-            self._in_indptr,
-            self._in_edges,
-            self._edge_src,
-            self._cost,
-            self._xy,
-            self._near,
-        )
+        """The graph, costs and nearness order, in the order the kernels take them."""
+        return (*self._csr, self._cost, self._xy, self._near)
 
     def _query(self, start: int, goal: int, key: np.uint64) -> int:
         return _rrt_query(
