@@ -207,6 +207,7 @@ def make_result(
     Returns
     -------
     PlanResult
+        The path's cells, costs and length, recorded under ``planner`` with ``extra``.
 
     Raises
     ------

@@ -139,15 +139,7 @@ class SWPPlanner:
         nodes = self._read(first, parent, start, goal)
         # Synaptic events of the fire-once wave (swp.neurocost), from the first-spike times.
         _, events = neurocost.wavefront_counts(self.graph.edge_src, self._delays, first, goal_time)
-        return grid_result(
-            self.graph,
-            self.costmap,
-            nodes,
-            spikes=spikes,
-            steps=goal_time,
-            first_spike=first.copy(),
-            synaptic_events=events,
-        )
+        return self._result(nodes, first.copy(), goal_time, spikes, events)
 
     def _plan_grid(self, gq: GridQuery, start: int, goal: int) -> PlanResult:
         """:meth:`plan` on the grid engine: one compiled call (wave, per-node times, causal path),
@@ -167,14 +159,12 @@ class SWPPlanner:
             if goal_time < 0:
                 raise NoPathError(f"no path from {self.graph.cell(start)} to {self.graph.cell(goal)}")
             nodes = self._read(first, None, start, goal)
+        return self._result(nodes, first, goal_time, spikes, gq.events)
+
+    def _result(self, nodes: IntArray, first: IntArray, goal_time: int, spikes: int, events: int) -> PlanResult:
+        """The plan's result: the path scored, with its wave's first-spike times and counts."""
         return grid_result(
-            self.graph,
-            self.costmap,
-            nodes,
-            spikes=spikes,
-            steps=goal_time,
-            first_spike=first,
-            synaptic_events=gq.events,
+            self.graph, self.costmap, nodes, spikes=spikes, steps=goal_time, first_spike=first, synaptic_events=events
         )
 
 
