@@ -65,9 +65,8 @@ def _h(rowcol: IntArray, hscale: float, a: int, b: int) -> float:
     return h
 
 
-# Written out, not shared: the search state (g, rhs, inU, key1, key2, h1, h2, hn) and graph arrays are the
-# parameters of every D* Lite kernel; numba takes the arrays one by one, and packing them in a tuple would only
-# move the list to every caller.
+# Written out, not shared: every D* Lite kernel takes the search state (g .. hn) and graph arrays; numba takes
+# arrays one by one, and a tuple of them would only move the list to every caller.
 @njit(cache=True)
 def _update_vertex(
     u: int,
@@ -105,9 +104,8 @@ def _best_succ(indptr: IntArray, indices: IntArray, cost: FloatArray, g: FloatAr
     return best
 
 
-# Written out, not shared: the search state (g, rhs, inU, key1, key2, h1, h2, hn) and graph arrays are the
-# parameters of every D* Lite kernel; numba takes the arrays one by one, and packing them in a tuple would only
-# move the list to every caller.
+# Written out, not shared: every D* Lite kernel takes the search state (g .. hn) and graph arrays; numba takes
+# arrays one by one, and a tuple of them would only move the list to every caller.
 @njit(cache=True)
 def init_search(
     n: int,
@@ -242,9 +240,8 @@ def extract_path(
     return k
 
 
-# Written out, not shared: the search state (g, rhs, inU, key1, key2, h1, h2, hn) and graph arrays are the
-# parameters of every D* Lite kernel; numba takes the arrays one by one, and packing them in a tuple would only
-# move the list to every caller.
+# Written out, not shared: every D* Lite kernel takes the search state (g .. hn) and graph arrays; numba takes
+# arrays one by one, and a tuple of them would only move the list to every caller.
 @njit(cache=True)
 def update_edge(
     e: int,
