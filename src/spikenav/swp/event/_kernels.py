@@ -18,6 +18,8 @@ from spikenav.swp._types import F64Array, I64Array, Int, IntArray
 NO_TIME = -1
 
 
+# Not shared: these parameters stand again in event_plan and fastplan's _fast, which pass them on
+# (compiled kernels take their arrays one by one, not as a record).
 @njit(cache=True, nogil=True)
 def event_wave(
     indptr: IntArray,
@@ -341,6 +343,8 @@ def event_full_wave(
         nblocks *= 2
 
 
+# Written out, not shared: event_wave's parameters, passed on to it (compiled kernels take their
+# arrays one by one, not as a record).
 @njit(cache=True, nogil=True)
 def event_plan(
     indptr: IntArray,

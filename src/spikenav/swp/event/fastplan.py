@@ -114,6 +114,8 @@ def pairwise_sum(a: F64Array, lo: Int, n: Int) -> float:
         top += 1
 
 
+# Written out, not shared: event_plan's parameters (in another order), passed on to it (compiled
+# kernels take their arrays one by one, not as a record).
 @njit(cache=True, nogil=True)
 def _fast(
     source: Int,

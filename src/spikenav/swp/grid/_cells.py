@@ -41,6 +41,8 @@ def neighbour_counts(dcell: IntArray, off: IntArray, wp: int) -> IntArray:
     return deg
 
 
+# Not shared: these parameters stand again in cplan, which passes them on (compiled kernels take
+# their arrays one by one, not as a record).
 @njit(cache=True, nogil=True)
 def cwave(
     dcell: IntArray,
@@ -226,6 +228,8 @@ def node_of_cell(c: Int, wp: Int, cols: Int) -> Int:
     return (r - 1) * cols + (c - r * wp - 1)
 
 
+# Written out, not shared: cwave's parameters, passed on to it (compiled kernels take their arrays
+# one by one, not as a record).
 @njit(cache=True, nogil=True)
 def cplan(
     dcell: IntArray,

@@ -29,6 +29,8 @@ from spikenav.swp._types import F64Array, Int, IntArray
 NO_DIR = 255
 
 
+# Not shared: these parameters stand again in gplan, which passes them on (compiled kernels take
+# their arrays one by one, not as a record).
 @njit(cache=True, nogil=True)
 def gwave(
     dcell: IntArray,
@@ -198,6 +200,8 @@ def edge_ids(indptr: IntArray, indices: IntArray, nodes: IntArray, out: IntArray
                 break
 
 
+# Written out, not shared: gwave's parameters, passed on to it (compiled kernels take their arrays
+# one by one, not as a record).
 @njit(cache=True, nogil=True)
 def gplan(
     dcell: IntArray,

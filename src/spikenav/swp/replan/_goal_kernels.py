@@ -54,6 +54,8 @@ def bucket_of(k: Int, S: Int) -> Int:
     return S + 1 if k >= KINF else S
 
 
+# Written out, not shared: the repair state's parameters one by one, as in the other kernels here;
+# _goal_run.run writes this link out in its loops (inlined helpers there cost 2-3x, see its docstring).
 @njit(cache=True, inline="always")
 def _link(
     Q: IntArray,

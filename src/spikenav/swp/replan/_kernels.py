@@ -184,6 +184,8 @@ def repair(
     return refired
 
 
+# Written out, not shared: the repair state's parameters one by one, as in _improve (compiled
+# kernels take arrays, not a record).
 @njit(cache=True)
 def _invalidate(
     dcell: IntArray,
@@ -294,6 +296,8 @@ def _refire(
     return fired
 
 
+# Written out, not shared: the repair state's parameters one by one, as in _invalidate (compiled
+# kernels take arrays, not a record).
 @njit(cache=True)
 def _improve(
     dcell: IntArray,
