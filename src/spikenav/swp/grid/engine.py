@@ -38,6 +38,7 @@ _NO_TIMES = np.zeros(0, np.int64)  # cplan's ``times`` when per-node times are n
 _CellPre = tuple[IntArray, IntArray, IntArray, F64Array, IntArray, IntArray, int]
 _CellPost = tuple[int, IntArray, IntArray, I64Array, IntArray, F64Array, IntArray, I64Array]
 _GridPre = tuple[IntArray, IntArray, IntArray, F64Array, IntArray, IntArray]
+_GridState = tuple[int, np.signedinteger[Any], IntArray, IntArray, F64Array, IntArray, I64Array, I64Array, I64Array]
 _GridPost = tuple[
     int, np.signedinteger[Any], IntArray, IntArray, F64Array, IntArray, I64Array, I64Array, I64Array, I64Array
 ]
@@ -137,18 +138,21 @@ class GridQuery:
             )
         else:
             self._grid_pre = (L.dcell, L.ddir, L.off, L.dlen, L.cells, self.node_of)
-            self._grid_post = (
-                self.mask,
-                self._unreached,
-                self.t_first,
-                self.pdir,
-                self.length,
-                self.pool,
-                self.link,
-                self.tail,
-                self.ring,
-                self.path,
-            )
+            self._grid_post = (*self._gwave_state(), self.path)
+
+    def _gwave_state(self) -> _GridState:
+        """The block-queue kernels' arguments from the bucket mask on: results and queue, as bound now."""
+        return (
+            self.mask,
+            self._unreached,
+            self.t_first,
+            self.pdir,
+            self.length,
+            self.pool,
+            self.link,
+            self.tail,
+            self.ring,
+        )
 
     def delays_changed(self) -> None:
         """Re-size the bucket queue after ``layout``'s delays were changed in place (replanning)."""
@@ -197,23 +201,7 @@ class GridQuery:
             self._make_queue()
         while True:
             gt, spikes, events = grid_kernels.gwave(
-                L.dcell,
-                L.ddir,
-                L.off,
-                L.dlen,
-                L.cells,
-                source_cell,
-                goal_cell,
-                self.mask,
-                self._unreached,
-                self.t_first,
-                self.pdir,
-                self.length,
-                self.pool,
-                self.link,
-                self.tail,
-                self.ring,
-                causes,
+                L.dcell, L.ddir, L.off, L.dlen, L.cells, source_cell, goal_cell, *self._gwave_state(), causes
             )
             if spikes >= 0:
                 self._causes = bool(causes)
