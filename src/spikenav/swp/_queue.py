@@ -11,7 +11,8 @@ Two layouts:
   neuron whose time improves is pushed again and its old entry is skipped when popped. The two
   block waves (:func:`spikenav.swp.event._kernels.event_wave`, :func:`spikenav.swp.grid._kernels.gwave`)
   write push and pop out in their loops: as inlined helpers taking the queue's arrays they cost
-  reference counting on every push (measured 2.5-3x slower).
+  reference counting on every push (measured 2.5-3x slower). They start the queue with
+  :func:`block_queue_start` (once per wave).
 * **lists** (waves in which each neuron is queued once per phase: per-cell delays, the
   goal-directed wave, repairs): an intrusive singly linked list per bucket, ``head[b]`` its first
   neuron and ``nxt[v]`` the next, pushed at the head (last in, first out): :func:`list_push`,
@@ -76,6 +77,21 @@ def queue_blocks(n: int, mask: int) -> int:
     so that kernels size their own queues with it too.
     """
     return n // BLOCK + min(mask + 1, max(n, 1)) + 2
+
+
+@njit(cache=True, inline="always")
+def block_queue_start(pool: IntArray, link: IntArray, tail: IntArray, source: Int) -> tuple[Int, Int, Int]:
+    """Empty every bucket of the block queue, then queue ``source`` alone in bucket 0 (block 0).
+
+    Returns the queue's scalars, which a wave keeps in its own variables: ``(nused, free_head,
+    pending)``, the blocks ever handed out, the first free block (-1: none) and the entries waiting.
+    """
+    for b in range(tail.shape[0]):
+        tail[b] = 0
+    link[0] = -1
+    pool[0] = source
+    tail[0] = 1
+    return 1, -1, 1
 
 
 # -------------------------------------------------------------------------------- list queue

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK, UNREACHED, prefetch, queue_blocks
+from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK, UNREACHED, block_queue_start, prefetch, queue_blocks
 from spikenav.swp._trace import LENGTH_TOL_M, follow_parents
 from spikenav.swp._types import F64Array, I64Array, Int, IntArray
 
@@ -65,24 +65,16 @@ def event_wave(
     test inside the innermost loop costs more than the duplication.
     """
     n = t_first.shape[0]
-    nb = mask + 1
     nblocks = link.shape[0]
     has_len = elen.shape[0] > 0  # no lengths: every route counts as equally long
     dmask = (1 << shift) - 1
     for i in range(n):
         t_first[i] = UNREACHED
-    b: Int  # a bucket: a range index here, ``t & mask`` in the wave
-    for b in range(nb):
-        tail[b] = 0
     t_first[source] = 0
     parent[source] = -1
     length[source] = 0.0
-    link[0] = -1
-    pool[0] = source
-    tail[0] = 1
-    nused = 1  # blocks ever handed out
-    free_head = -1  # freed blocks, chained through link
-    pending = 1  # entries waiting in buckets (stale ones included)
+    # blocks ever handed out, freed blocks (chained through link), entries waiting (stale ones included)
+    nused, free_head, pending = block_queue_start(pool, link, tail, source)
     t = 0
     spikes = 0
     goal_time = -1
@@ -236,20 +228,12 @@ def event_wave_times(
     Returns (spikes, last_time); ``spikes < 0``: pool too small.
     """
     n = t_first.shape[0]
-    nb = mask + 1
     nblocks = link.shape[0]
     dmask = (1 << shift) - 1
     for i in range(n):
         t_first[i] = UNREACHED
-    for b in range(nb):
-        tail[b] = 0
     t_first[source] = 0
-    link[0] = -1
-    pool[0] = source
-    tail[0] = 1
-    nused = 1
-    free_head = -1
-    pending = 1
+    nused, free_head, pending = block_queue_start(pool, link, tail, source)
     t = 0
     spikes = 0
     while pending > 0:

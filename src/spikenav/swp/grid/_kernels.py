@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK
+from spikenav.swp._queue import BLOCK_LOG, BLOCK_MASK, block_queue_start
 from spikenav.swp._trace import LENGTH_TOL_M, follow_dirs
 from spikenav.swp._types import F64Array, Int, IntArray
 
@@ -72,19 +72,13 @@ def gwave(
         t_first[cells[q]] = unreached
     b: Int  # a bucket: a range index here, ``t & mask`` in the wave
     for b in range(nb):
-        tail[b] = 0
         ring[b] = 0
     t_first[source] = 0
     if causes:
         pdir[source] = NO_DIR
     if has_len:
         length[source] = 0.0
-    link[0] = -1
-    pool[0] = source
-    tail[0] = 1
-    nused = 1
-    free_head = -1
-    pending = 1
+    nused, free_head, pending = block_queue_start(pool, link, tail, source)
     t = 0
     spikes = 0
     events: Int = 0
