@@ -27,6 +27,7 @@ from spikenav.swp._trace import follow_dirs
 from spikenav.swp._types import I64Array, IntArray
 from spikenav.swp.grid import _goal_kernels as goal_kernels
 from spikenav.swp.grid._kernels import edge_ids
+from spikenav.swp.grid.layout import padded_cells
 
 if TYPE_CHECKING:
     from spikenav.planners.base import PlanResult
@@ -152,9 +153,8 @@ def goal_layout(graph: WaypointGraph, delays: IntArray) -> GoalLayout | None:
     if delays.min() < 1 or delays.max() > 0xFFFF:
         return None
     wp = cols + 2
-    rc = graph.rowcol
-    cells = (rc[:, 0] + 1) * wp + rc[:, 1] + 1
-    if np.any(np.diff(cells) <= 0):
+    cells = padded_cells(graph, wp)
+    if cells is None:
         return None
     nc = (rows + 2) * wp
     dstr, ddia = np.zeros(nc, np.uint16), np.zeros(nc, np.uint16)

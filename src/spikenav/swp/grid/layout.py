@@ -181,13 +181,12 @@ def grid_layout(
     ((3, 4), 12)
     """
     rows, cols = graph.shape or (0, 0)  # (None: an empty graph)
-    rc = graph.rowcol
     n = graph.n_nodes
     if n == 0 or (rows + 2) * (cols + 2) > 2**31 - 2:
         return None
     Wp = cols + 2
-    cells = (rc[:, 0] + 1) * Wp + (rc[:, 1] + 1)
-    if n > 1 and np.any(np.diff(cells) <= 0):
+    cells = padded_cells(graph, Wp)
+    if cells is None:
         return None
     off = np.array([a * Wp + b for a, b in NEIGHBOURS_8], np.int64)
     delays = np.ascontiguousarray(delays, np.int64)
@@ -223,6 +222,33 @@ def grid_layout(
     whole = n == rows * cols  # every cell a neuron: no tables needed
     table = None if whole else cells.astype(np.int32)  # fewer than 2**31 cells (checked above)
     return GridLayout((rows, cols), off, dcell, ddir, dlen, max_delay, table)
+
+
+def padded_cells(graph: WaypointGraph, wp: int) -> IntArray | None:
+    """Each node's cell in its grid padded by one ring of empty cells, when nodes run in row-major order.
+
+    Parameters
+    ----------
+    graph : WaypointGraph
+        A graph whose nodes have grid positions (``graph.rowcol``).
+    wp : int
+        Columns of the padded grid (the grid's columns + 2).
+
+    Returns
+    -------
+    numpy.ndarray or None
+        ``(row + 1) * wp + col + 1`` per node, ascending; None when the cells do not ascend with
+        the node ids (two nodes in one cell, or nodes out of row-major order).
+
+    Examples
+    --------
+    >>> import spikenav
+    >>> padded_cells(spikenav.Model.grid(2, 3).graph, 5).tolist()
+    [6, 7, 8, 11, 12, 13]
+    """
+    rc = graph.rowcol
+    cells: IntArray = (rc[:, 0] + 1) * wp + (rc[:, 1] + 1)
+    return None if np.any(np.diff(cells) <= 0) else cells
 
 
 def _step_lengths(graph: WaypointGraph) -> F64Array | None:
