@@ -49,6 +49,38 @@ def test_waits_for_every_message_stamped_by_the_clock_and_no_other(per_tick):
     assert guessed_waits <= 2  # the start's guesses cost a few short waits, not one per tick
 
 
+@pytest.mark.parametrize("per_tick", [1, 5, 10])
+def test_in_order_nothing_is_waited_for_past_the_start(per_tick):
+    """Every message sent by a tick's clock is in (the usual order): no known schedule asks for
+    anything, and the guesses that run out (a burst sent after the command, a 5 Hz fix) are a few
+    short waits at the start, none later."""
+    s = StreamSchedule(roles=("imu", "feedback", "fix", "scan"))
+    stamps = sorted((t, r) for k in range(40) for r in s.roles for t in sim_stamps(r, k, per_tick))
+    ran_out = []
+    for k in range(30):
+        clock = (k + 1) * TICK
+        for t, r in stamps:
+            if t <= clock and t > s.newest.get(r, -1):
+                s.heard(r, t)
+        known, guessed = s.due(clock + 1000, TICK)
+        assert known == [], (k, known)
+        if guessed:
+            ran_out.append((k, sorted(guessed)))
+            s.widen(guessed)
+    assert all(k <= 3 for k, _ in ran_out) and len(ran_out) <= 3, ran_out
+
+
+def test_the_rest_of_a_first_burst_is_waited_for():
+    s = StreamSchedule(roles=("imu",))
+    s.due(0, TICK)
+    for j in range(3):  # 3 of the 10 messages of the first tick's 100 Hz burst are in
+        s.heard("imu", 55_000_000 + j * 5_000_000)
+    assert s.due(TICK + 1000, TICK) == ([], ["imu"])
+    for j in range(3, 10):
+        s.heard("imu", 55_000_000 + j * 5_000_000)
+    assert s.due(TICK + 1000, TICK) == ([], [])
+
+
 def test_a_dead_stream_is_read_as_silent_after_a_few_guesses_and_again_heard_when_it_sends():
     s = StreamSchedule(roles=("odometry",))
     assert s.due(0, TICK) == ([], [])

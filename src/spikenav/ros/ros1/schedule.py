@@ -4,9 +4,11 @@ Under sim time the node answers a tick only once every message stamped by the ti
 in: messages of one tick travel on separate connections, so ``/clock`` may arrive before them.
 A stream's schedule is read from its recent gaps. Until they span a control tick (a stream that
 sends a burst of messages within each tick shows only its short in-burst gaps at first), its next
-message is guessed due one tick after its newest, and waited for only briefly. A guess that runs
-out is doubled, not taken for a silent stream: a slower stream (a 5 Hz GPS) then costs one short
-wait at the start, and its next message is still waited for.
+message is guessed due its longest gap so far after its newest (one tick with no gap yet), and
+waited for only briefly: the rest of a first burst is waited for, and a burst sent only after the
+node's command (driver feedback) costs one short wait. A guess that runs out is doubled, not taken
+for a silent stream: a slower stream (a 5 Hz GPS) then costs one short wait at the start, and its
+next message is still waited for.
 """
 
 from __future__ import annotations
@@ -82,8 +84,10 @@ class StreamSchedule:
         """Streams of :attr:`roles` with a message due by ``by_ns`` that has not come: (schedule known, guessed).
 
         A schedule is known once the remembered gaps span at least one control tick (``tick_ns``);
-        a stream's next message is then due its longest recent gap after its newest. A stream
-        never heard is guessed due a tick after the first call.
+        a stream's next message is then due its longest recent gap after its newest. Until then it
+        is guessed due its longest gap so far after its newest (the rest of a first burst), or a
+        tick after it with no gap yet; a stream never heard is guessed due a tick after the first
+        call. Each guess is times its :attr:`guess` factor.
         """
         if self.since_ns is None:
             self.since_ns = by_ns
@@ -95,7 +99,10 @@ class StreamSchedule:
             if gaps and sum(gaps) >= tick_ns:
                 if t is not None and t + max(gaps) <= by_ns:
                     known.append(role)
-            elif (self.since_ns if t is None else t) + self.guess.get(role, 1) * tick_ns <= by_ns:
+            elif t is None:
+                if self.since_ns + self.guess.get(role, 1) * tick_ns <= by_ns:
+                    guessed.append(role)
+            elif t + self.guess.get(role, 1) * (max(gaps) if gaps else tick_ns) <= by_ns:
                 guessed.append(role)
         return known, guessed
 
