@@ -33,6 +33,7 @@ from hypothesis import strategies as st
 from fuzz_server import ForkServer
 from spikenav import Model
 from spikenav.formats.modelfile import dumps
+from spikenav.runs.trialstore import TRIAL_FIELDS
 
 TOTAL = int(os.environ.get("SPIKENAV_FUZZ_EXAMPLES", "100"))
 SHARE = {"model": 0.25, "pickle": 0.25, "routes": 0.15, "toml": 0.2, "store": 0.15}
@@ -262,21 +263,7 @@ STORE_VALUES = st.one_of(
     st.binary(max_size=16),
 )
 STORE_COLUMNS = {
-    "trials": [
-        "start",
-        "goal",
-        "planned_path",
-        "driven_path",
-        "timed_out",
-        "timeout_node",
-        "delay_cost",
-        "normalized_cost",
-        "spikes",
-        "sim_seconds",
-        "sim_time_s",
-        "mse_truth",
-        "faults",
-    ],
+    "trials": list(TRIAL_FIELDS),
     "visits": ["node", "row", "col", "reached", "seconds", "current_mean_A", "cost_current", "slope_readings"],
     "meta": ["value"],
 }
