@@ -103,7 +103,8 @@ def replay_schedule(
         recovered = t.chain + ([t.timeout_node] if t.timeout_node is not None else [])
         path = list(plan.nodes) if replan else recovered
         replanned_same += list(plan.nodes) == recovered
-        drive = world.drive(path)
+        # Recovered paths keep the authors' outcomes (the same edges learned); a replan meets the twin's own.
+        drive = world.drive(path) if replan else world.drive_recovered(path, t.timeout_node is not None)
         timeouts += bool(drive.timed_out)
         learn_drive(model, plan, start, drive, calibration, rule=rule, delta=delta, tau=tau)
         if on_trial:
@@ -133,13 +134,15 @@ def cross_validated_replay(
     on_step=None,
     keep_models: bool = False,
     target: str = "implied",
+    graded: bool = True,
 ) -> dict:
     """Fit on k-1 folds of the waypoints, replay, score on the held-back fold (see the module docstring).
 
     ``schedule``: a ``wps/`` folder or what :func:`load_schedule` returned. With ``keep_models``
     the result's ``models`` holds each fold's learned model (before the fill-in). ``target``:
     fit the twin to the leg costs the snapshots imply (``"implied"``) or to ``wp_350``'s delays
-    (``"learned"``, which the replay's delays only move toward).
+    (``"learned"``, which the replay's delays only move toward). ``graded``: the twin's terrain
+    also carries the grade the current's asymmetry implies (:func:`build_twin`).
     """
     from spikenav.model import Model
     from spikenav.paper.twin_check import table2_rows
@@ -159,6 +162,7 @@ def cross_validated_replay(
             network=last_path,
             holdout=tuple(int(v) for v in part),
             targets=targets if target == "implied" else None,
+            graded=graded,
         )
         check_same_waypoints(world.graph, g)
         model = Model(
@@ -190,6 +194,7 @@ def cross_validated_replay(
         "replan": replan,
         "trials": len(trials),
         "target": target,
+        "graded": graded,
         "authors_driven_edges": int(authors_driven.sum()),
         "r": _pooled_r(held, per_fold),
         "per_fold": per_fold,

@@ -17,6 +17,7 @@ import numpy as np
 
 from spikenav.core.graph import WaypointGraph
 from spikenav.worlds.aldrich import fit as twin_fit
+from spikenav.worlds.aldrich import grade as twin_grade
 from spikenav.worlds.aldrich import resistance as twin_resistance
 from spikenav.worlds.aldrich.twin import (
     BENCH_BLOCKED,
@@ -48,9 +49,9 @@ from spikenav.worlds.park.faults import SensorFaults
 _CACHE: dict = {}
 
 
-def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None = None) -> TwinSpec:
+def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None = None, graded: bool = False) -> TwinSpec:
     """The twin of the network at ``path`` (default: the authors' data), built once per process
-    (per ``holdout``, the waypoints the fit must not see; see :func:`build_twin`).
+    (per ``holdout``, the waypoints the fit must not see, ``targets`` and ``graded``; see :func:`build_twin`).
 
     Raises
     ------
@@ -77,18 +78,27 @@ def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None =
                 b"".join(np.ascontiguousarray(targets[k], float).tobytes() for k in sorted(targets))
             ).hexdigest()
         )
-    if (key, held) not in _CACHE:
+    if (key, held, graded) not in _CACHE:
         _CACHE.clear()
-        _CACHE[(key, held)] = build_twin(p, key, held, targets)
-    return _CACHE[(key, held)]
+        _CACHE[(key, held, graded)] = build_twin(p, key, held, targets, graded)
+    return _CACHE[(key, held, graded)]
 
 
-def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = None) -> TwinSpec:
+def build_twin(
+    path: Path, sha256: str = "", holdout=(), targets: dict | None = None, graded: bool = False
+) -> TwinSpec:
     """Fit the twin to the network at ``path`` (a few seconds; use :func:`load_twin`).
 
     ``holdout``: waypoints (node ids) whose incoming delays the fit must not see: their edges
     count as not driven, so their targets are the fill of the other waypoints' (a twin scored
-    on them was not fitted to them; :mod:`spikenav.paper.training_replay`).
+    on them was not fitted to them; :mod:`spikenav.paper.training_replay`). Their obstacle
+    target is the harmonic fill of the others' (held back is unknown, not empty); a waypoint
+    never driven has none.
+
+    ``graded``: the terrain is fitted to the grade the current's asymmetry implies as well
+    (:mod:`spikenav.worlds.aldrich.grade`), and the current band is derived from it. For
+    ``targets`` that are measured leg costs (the replay's); a filled-in network's current
+    holds node means where it was not learned, which carry no grade.
 
     The steps, in order: the terrain toward the slope targets (corrected with the simulator),
     the trees, benches and walkway from the obstacle and blocked layers, the rolling resistance
@@ -100,10 +110,19 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
     driven = twin_fit.driven_edges(real) if targets is None else np.asarray(targets["driven"], bool).copy()
     if len(holdout):
         driven &= ~np.isin(g.edge_dst, np.asarray(sorted(holdout), dtype=np.int64))
-    target, node_target = _targets(g, real, driven)
+    target, node_target = _targets(g, real, driven, holdout)
     slope_t = band_reading(target["slope"], SLOPE_BAND)
-    current_t = band_reading(target["current"], CURRENT_BAND)
-    heights, info = _fit_terrain(g, frame, (rows, cols), slope_t, driven)
+    grade = None
+    if graded:
+        _, potential = twin_grade.grade_potential(g.edge_src, g.edge_dst, target["current"], driven, g.n_nodes)
+        grade = twin_grade.edge_grades(potential, g.edge_src, g.edge_dst)
+    heights, info = _fit_terrain(g, frame, (rows, cols), slope_t, driven, grade=grade)
+    current_band = CURRENT_BAND
+    if grade is not None:
+        cfg = WorldConfig()
+        gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
+        current_band = twin_grade.current_band(CURRENT_BAND[0], info["grade_scale"], gain)
+    current_t = band_reading(target["current"], current_band)
     n = g.n_nodes
     crr = np.full(n + 1, 0.1)
     crr[n] = ROOTS[0]
@@ -123,10 +142,12 @@ def build_twin(path: Path, sha256: str = "", holdout=(), targets: dict | None = 
         benches=np.zeros((0, 3)),
         walkway=g.xy[[0, 1]].copy(),
         n_pedestrians=0,
-        bands={"current": CURRENT_BAND, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)},
+        bands={"current": current_band, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)},
     )
     fit = {"terrain_model_r": info["r"]}
-    _correct_terrain(spec, slope_t)
+    if grade is not None:
+        fit.update(grade_scale_rad=info["grade_scale"], grade_r=info["grade_r"])
+    _correct_terrain(spec, slope_t, grade, info.get("grade_scale"))
     # Obstacles: trees where the obstacle layer is high, benches where the blocked layer is.
     spec.trees = _place_trees(spec, node_target["obstacle"])
     spec.benches = np.array(
@@ -167,18 +188,24 @@ def _grid_cells(g: WaypointGraph) -> tuple[int, int, np.ndarray, tuple[tuple[int
 
 
 def _targets(
-    g: WaypointGraph, real: dict[str, np.ndarray], driven: np.ndarray
+    g: WaypointGraph, real: dict[str, np.ndarray], driven: np.ndarray, holdout=()
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """Per-edge and per-node targets: the real value where the robot drove, the harmonic fill of node means elsewhere."""
     src, dst = g.edge_src, g.edge_dst
+    held = np.asarray(sorted(holdout), dtype=np.int64)
     target, node_target = {}, {}
     for name in TWIN_LAYERS:
         nm = twin_fit.node_means(dst, real[name], driven, g.n_nodes)
+        fill = twin_fit.harmonic_fill(src, dst, nm)
         # Silent data: current and slope vary smoothly (harmonic fill); no evidence of an
-        # obstacle or a blockage means none (the minimum cost 1).
-        nm = (
-            twin_fit.harmonic_fill(src, dst, nm) if name in ("current", "slope") else np.where(np.isfinite(nm), nm, 1.0)
-        )
+        # obstacle or a blockage means none (the minimum cost 1), but a held-back waypoint's
+        # obstacles are unknown, not absent: the fill of its neighbours' (trees stand in groves).
+        if name in ("obstacle", "blocked"):
+            unknown = np.where(np.isfinite(nm), nm, 1.0)
+            if name == "obstacle" and len(held):
+                unknown[held] = fill[held]
+            fill = unknown
+        nm = fill
         node_target[name] = nm
         target[name] = np.where(driven, real[name], nm[dst])
     return target, node_target
@@ -191,6 +218,8 @@ def _fit_terrain(
     goal: np.ndarray,
     driven: np.ndarray,
     init: np.ndarray | None = None,
+    grade: np.ndarray | None = None,
+    grade_scale: float | None = None,
 ) -> tuple[np.ndarray, dict]:
     """Grid heights whose legs read the slope readings ``goal`` (the analytic slope model)."""
     cfg = WorldConfig()
@@ -207,17 +236,28 @@ def _fit_terrain(
         smooth=TERRAIN_SMOOTH,
         init=init,
         dst=g.edge_dst if TERRAIN_NODE_MEANS else None,
+        grade=grade,
+        grade_scale=grade_scale,
     )
 
 
-def _correct_terrain(spec: TwinSpec, slope_t: np.ndarray) -> None:
+def _correct_terrain(
+    spec: TwinSpec, slope_t: np.ndarray, grade: np.ndarray | None = None, grade_scale: float | None = None
+) -> None:
     """Correct the analytic slope model with the simulator: refit toward target + (target - simulated)."""
     goal = slope_t.copy()
     for _ in range(TERRAIN_ROUNDS):
         sim = _simulate(spec)["slope"]
         goal = goal + (slope_t - sim) * spec.driven
         heights, _ = _fit_terrain(
-            spec.graph, spec.frame, spec.node_at.shape, np.maximum(goal, 1e-3), spec.driven, init=spec.height.heights
+            spec.graph,
+            spec.frame,
+            spec.node_at.shape,
+            np.maximum(goal, 1e-3),
+            spec.driven,
+            init=spec.height.heights,
+            grade=grade,
+            grade_scale=grade_scale,
         )
         spec.height = twin_fit.Heightfield(spec.frame, heights)
 
@@ -306,10 +346,16 @@ def _walkway(g, obstacle_node: np.ndarray) -> np.ndarray:
 
 
 def make_aldrich(
-    seed: int = 0, faults: SensorFaults | None = None, network=None, holdout=(), targets=None, **overrides
+    seed: int = 0,
+    faults: SensorFaults | None = None,
+    network=None,
+    holdout=(),
+    targets=None,
+    graded: bool = False,
+    **overrides,
 ) -> AldrichWorld:
     """The Aldrich Park twin world (``network``: a network pickle instead of the authors' data;
-    ``holdout``: waypoints the twin's fit must not see, :func:`build_twin`).
+    ``holdout``, ``targets``, ``graded``: as :func:`build_twin`).
 
     Raises
     ------
@@ -325,5 +371,5 @@ def make_aldrich(
     >>> world.graph.n_nodes  # doctest: +SKIP
     243
     """
-    spec = load_twin(network, holdout, targets)
+    spec = load_twin(network, holdout, targets, graded)
     return AldrichWorld(spec, twin_config(spec, **overrides), seed=seed, name="aldrich", faults=faults)

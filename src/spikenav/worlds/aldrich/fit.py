@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.linalg import lsqr
 
 #: Grid cells of margin around the 17 x 17 grid in the height grid (terrain beyond the park).
 MARGIN = 2
@@ -288,6 +289,8 @@ def fit_terrain(
     init: np.ndarray | None = None,
     seed: int = 2024,
     dst: np.ndarray | None = None,
+    grade: np.ndarray | None = None,
+    grade_scale: float | None = None,
 ) -> tuple[np.ndarray, dict]:
     """Node heights whose mean ``|pitch| + |roll|`` along each used leg matches ``target_rad``.
 
@@ -307,11 +310,18 @@ def fit_terrain(
     dst : optional (E,) target node of each leg: fit the means over the used legs into each
         node instead of each leg (what a learner that moves every delay into a waypoint by
         the same amount can represent).
+    grade : optional (E,) signed grade of each leg in cost units of current
+        (:func:`spikenav.worlds.aldrich.grade.edge_grades`): the legs' mean signed pitch is
+        fitted to ``scale * grade`` too, with the scale (rad per cost unit) a free parameter.
+        It fixes the sign the magnitudes leave open; without ``init`` the fit starts from the
+        terrain of the grade alone.
+    grade_scale : the scale's starting value (with ``init``).
 
     Returns
     -------
     heights : (rows + 2 MARGIN, cols + 2 MARGIN) array
-    info : dict with the final cost, the fitted readings and their Pearson r with the target.
+    info : dict with the final cost, the fitted readings and their Pearson r with the target;
+        with ``grade``, also ``grade_scale`` and ``grade_r`` (fitted against given grades).
     """
     ny, nx = grid_shape[0] + 2 * MARGIN, grid_shape[1] + 2 * MARGIN
     d = xy_dst - xy_src
@@ -334,19 +344,43 @@ def fit_terrain(
         sp_, sq = np.sqrt(p * p + eps2), np.sqrt(q * q + eps2)
         return avg @ (sp_ + sq), p / sp_, q / sq
 
-    def fun(z):
+    # With a grade, the unknowns are the heights and, last, the scale (rad per cost unit).
+    gr = None if grade is None else np.asarray(grade, float)[use]
+    AP = (avg @ P).tocsr()
+
+    def fun(x):
+        z = x[:n_h]
         m, _, _ = model(z)
-        return np.concatenate([G @ (m - tgt), smooth * (Lap @ z), ridge * z])
+        parts = [G @ (m - tgt)] + ([AP @ z - x[n_h] * gr] if gr is not None else [])
+        return np.concatenate(parts + [smooth * (Lap @ z), ridge * z])
 
-    def jac(z):
-        _, dp, dq = model(z)
+    def jac(x):
+        _, dp, dq = model(x[:n_h])
         J = G @ (avg @ (sp.diags(dp) @ P + sp.diags(dq) @ R))
-        return sp.vstack([J, smooth * Lap, ridge * sp.identity(n_h)]).tocsr()
+        if gr is None:
+            return sp.vstack([J, smooth * Lap, ridge * sp.identity(n_h)]).tocsr()
+        pad = lambda M: sp.hstack([M, sp.csr_matrix((M.shape[0], 1))])  # noqa: E731
+        return sp.vstack(
+            [pad(J), sp.hstack([AP, sp.csr_matrix(-gr[:, None])]), pad(smooth * Lap), pad(ridge * sp.identity(n_h))]
+        ).tocsr()
 
+    if gr is not None and init is None:
+        # Start from the terrain of the grade alone, pitch about half the target tilt.
+        s0 = 0.25 * float(np.mean(tgt)) / max(float(np.mean(np.abs(gr))), 1e-9)
+        A0 = sp.vstack([AP, smooth * Lap, ridge * sp.identity(n_h)]).tocsr()
+        init = lsqr(A0, np.concatenate([s0 * gr, np.zeros(2 * n_h)]), atol=1e-12, btol=1e-12, iter_lim=20000)[0]
+        grade_scale = s0
     if init is None:
         init = _random_start(ny, nx, float(np.mean(tgt)) * frame.spacing_m * 0.6, seed)
-    x, cost, nfev = levenberg_marquardt(fun, jac, np.asarray(init, float).ravel())
-    z = x.reshape(ny, nx)
-    fitted = model(x)[0]
+    x0 = np.asarray(init, float).ravel()
+    if gr is not None:
+        x0 = np.concatenate([x0, [float(grade_scale if grade_scale is not None else 0.03)]])
+    x, cost, nfev = levenberg_marquardt(fun, jac, x0)
+    z = x[:n_h].reshape(ny, nx)
+    fitted = model(x[:n_h])[0]
     r = float(np.corrcoef(fitted, tgt)[0, 1]) if E > 2 else float("nan")
-    return z, {"cost": float(cost), "r": r, "nfev": int(nfev), "rmse_rad": float(np.sqrt(np.mean((fitted - tgt) ** 2)))}
+    extra = {}
+    if gr is not None:
+        extra = {"grade_scale": float(x[n_h]), "grade_r": float(np.corrcoef(AP @ x[:n_h], gr)[0, 1])}
+    rmse = float(np.sqrt(np.mean((fitted - tgt) ** 2)))
+    return z, {"cost": float(cost), "r": r, "nfev": int(nfev), "rmse_rad": rmse, **extra}

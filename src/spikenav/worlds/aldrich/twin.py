@@ -76,6 +76,9 @@ TREES_PER_COST, MAX_TREES, TREE_RING_M, TREE_RADIUS_M = 1.5, 3, 1.8, 0.25
 #: arrives only when its GPS estimate errs toward the waypoint (after pushing, at a high
 #: current); a leg leaving the waypoint is driven without its bench (AldrichWorld.drive).
 BENCH_BLOCKED, BENCH_RADIUS_M = 1.5, 1.0
+#: A recovered timeout replayed (AldrichWorld.drive_recovered): the waypoint behind a
+#: LiDAR-visible blockage of this radius, beyond the 0.9 m reach with the robot's radius.
+BLOCKAGE_RADIUS_M = 1.5
 #: Foot traffic: people on the walkway through the most obstacle-laden waypoints.
 N_PEDESTRIANS = 2
 #: Fitting: Laplacian weight of the terrain, simulator correction rounds, resistance rounds.

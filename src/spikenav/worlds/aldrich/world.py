@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from spikenav.worlds.aldrich.twin import TwinSpec
+from spikenav.worlds.aldrich.twin import BLOCKAGE_RADIUS_M, TwinSpec
 from spikenav.worlds.park.config import WorldConfig, WorldConfigError
 from spikenav.worlds.park.faults import SensorFaults
 from spikenav.worlds.park.terrain import Layout
@@ -207,8 +207,38 @@ class AldrichWorld(TwinWorld):
 
     def drive(self, nodes):
         """Drive a path (:meth:`World.drive`, leg by leg), each leg without the obstacles it leaves."""
+        if not (len(self.layout.benches) or len(self.layout.trees)):
+            return super().drive(nodes)
+        return self._drive_legs(nodes, lambda k, a, c, circ, coll: self._leg_obstacles(a, circ, coll))
+
+    def drive_recovered(self, nodes, timed_out: bool):
+        """Drive a recovered trial with the authors' outcome: every leg but a timed-out last one arrives.
+
+        A leg the authors completed is driven without the destination's bench as well (the robot
+        got through). A recovered timeout (``timed_out``: the last leg) is driven with the
+        waypoint behind a LiDAR-visible blockage of :data:`BLOCKAGE_RADIUS_M` instead of its
+        bench: most of the authors' timed-out legs read high obstacle costs at ordinary currents
+        (something in view stopped the robot, it did not push), see ``docs/modelling.md``.
+        """
+        n = len(nodes)
+
+        def obstacles(k, a, c, circ, coll):
+            circ, coll = self._leg_obstacles(a, circ, coll)
+            nb = len(self.layout.benches) - int(np.sum(self._bench_node == a))  # benches lead coll
+            away = np.ones(len(coll), bool)
+            away[:nb] = self._bench_node[self._bench_node != a] != c
+            coll = np.ascontiguousarray(coll[away])
+            if timed_out and k == n - 2:
+                block = np.array([[self._node_xy[c, 0], self._node_xy[c, 1], BLOCKAGE_RADIUS_M]])
+                circ = np.ascontiguousarray(np.vstack([circ, block]))
+            return circ, coll
+
+        return self._drive_legs(nodes, obstacles)
+
+    def _drive_legs(self, nodes, obstacles):
+        """Drive ``nodes`` leg by leg; ``obstacles(k, a, c, circles, discs)`` gives leg k's (a -> c) obstacles."""
         nodes = [self._check_node(v) for v in nodes]
-        if not (len(self.layout.benches) or len(self.layout.trees)) or len(nodes) < 2:
+        if len(nodes) < 2:
             return super().drive(nodes)
         for a, c in zip(nodes[:-1], nodes[1:]):  # the whole path is checked before any leg is driven
             if c not in self.graph.indices[self.graph.indptr[a] : self.graph.indptr[a + 1]]:
@@ -217,9 +247,8 @@ class AldrichWorld(TwinWorld):
         all_circ = self._circ  # the trees, then the visible obstacles an experiment placed
         res = None
         try:
-            for a, c in zip(nodes[:-1], nodes[1:]):
-                # The bench and the trees of the waypoint being left are passed (see the class notes).
-                self._circ, self._coll = self._leg_obstacles(a, all_circ, all_coll)
+            for k, (a, c) in enumerate(zip(nodes[:-1], nodes[1:])):
+                self._circ, self._coll = obstacles(k, a, c, all_circ, all_coll)
                 leg = super().drive([a, c])
                 if res is None:
                     res = leg
