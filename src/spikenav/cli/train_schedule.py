@@ -33,10 +33,11 @@ def add_arguments(p) -> None:
         help="with --schedule: fit the twin to the leg costs the snapshots imply (default) or to wp_350's delays",
     )
     p.add_argument(
-        "--no-grade",
+        "--node-means",
         action="store_true",
-        help="with --schedule: fit the twin's terrain to the slope layer only, not also to the grade the "
-        "current's asymmetry implies (the current then comes from rolling resistance per waypoint cell)",
+        help="with --schedule: fit the twin to the mean costs into each waypoint, as for a learner that moves "
+        "every delay into a waypoint (default: each driven edge's costs, with the grade the current's "
+        "asymmetry implies)",
     )
 
 
@@ -74,7 +75,7 @@ def run_schedule(args, rule: str) -> int:
             keep_models=True,
             on_step=lambda f, n: update(),
             target=args.twin_target,
-            graded=not args.no_grade,
+            per_edge=not args.node_means,
         )
     models = res.pop("models")
     out.mkdir(parents=True, exist_ok=True)
@@ -86,7 +87,7 @@ def run_schedule(args, rule: str) -> int:
         return 0
     print(
         f"replayed {res['trials']} trials x {res['folds']} folds (seed {res['seed']}, rule {rule}, "
-        f"{'replanned' if args.replan else 'recovered paths'}, twin fitted to the {res['target']} costs{'' if res['graded'] else ', no grade'}); scored on the {res['authors_driven_edges']} "
+        f"{'replanned' if args.replan else 'recovered paths'}, twin fitted to the {res['target']} costs{'' if res['per_edge'] else ', node means'}); scored on the {res['authors_driven_edges']} "
         "edges the authors drove"
     )
     print("layer      fitted r  held-back r  (held-back edges)")

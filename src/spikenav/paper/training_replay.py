@@ -134,15 +134,16 @@ def cross_validated_replay(
     on_step=None,
     keep_models: bool = False,
     target: str = "implied",
-    graded: bool = True,
+    per_edge: bool = True,
 ) -> dict:
     """Fit on k-1 folds of the waypoints, replay, score on the held-back fold (see the module docstring).
 
     ``schedule``: a ``wps/`` folder or what :func:`load_schedule` returned. With ``keep_models``
     the result's ``models`` holds each fold's learned model (before the fill-in). ``target``:
     fit the twin to the leg costs the snapshots imply (``"implied"``) or to ``wp_350``'s delays
-    (``"learned"``, which the replay's delays only move toward). ``graded``: the twin's terrain
-    also carries the grade the current's asymmetry implies (:func:`build_twin`).
+    (``"learned"``, which the replay's delays only move toward). ``per_edge``: the twin is fitted
+    to each driven edge's costs, grade included (:func:`~spikenav.worlds.aldrich.build.build_twin`);
+    False fits node means, as for a learner that moves every delay into a waypoint.
     """
     from spikenav.model import Model
     from spikenav.paper.twin_check import table2_rows
@@ -162,7 +163,7 @@ def cross_validated_replay(
             network=last_path,
             holdout=tuple(int(v) for v in part),
             targets=targets if target == "implied" else None,
-            graded=graded,
+            per_edge=per_edge,
         )
         check_same_waypoints(world.graph, g)
         model = Model(
@@ -194,7 +195,7 @@ def cross_validated_replay(
         "replan": replan,
         "trials": len(trials),
         "target": target,
-        "graded": graded,
+        "per_edge": per_edge,
         "authors_driven_edges": int(authors_driven.sum()),
         "r": _pooled_r(held, per_fold),
         "per_fold": per_fold,

@@ -49,9 +49,9 @@ from spikenav.worlds.park.faults import SensorFaults
 _CACHE: dict = {}
 
 
-def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None = None, graded: bool = False) -> TwinSpec:
+def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None = None, per_edge: bool = False) -> TwinSpec:
     """The twin of the network at ``path`` (default: the authors' data), built once per process
-    (per ``holdout``, the waypoints the fit must not see, ``targets`` and ``graded``; see :func:`build_twin`).
+    (per ``holdout``, the waypoints the fit must not see, ``targets`` and ``per_edge``; see :func:`build_twin`).
 
     Raises
     ------
@@ -78,14 +78,14 @@ def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None =
                 b"".join(np.ascontiguousarray(targets[k], float).tobytes() for k in sorted(targets))
             ).hexdigest()
         )
-    if (key, held, graded) not in _CACHE:
+    if (key, held, per_edge) not in _CACHE:
         _CACHE.clear()
-        _CACHE[(key, held, graded)] = build_twin(p, key, held, targets, graded)
-    return _CACHE[(key, held, graded)]
+        _CACHE[(key, held, per_edge)] = build_twin(p, key, held, targets, per_edge)
+    return _CACHE[(key, held, per_edge)]
 
 
 def build_twin(
-    path: Path, sha256: str = "", holdout=(), targets: dict | None = None, graded: bool = False
+    path: Path, sha256: str = "", holdout=(), targets: dict | None = None, per_edge: bool = False
 ) -> TwinSpec:
     """Fit the twin to the network at ``path`` (a few seconds; use :func:`load_twin`).
 
@@ -95,10 +95,11 @@ def build_twin(
     target is the harmonic fill of the others' (held back is unknown, not empty); a waypoint
     never driven has none.
 
-    ``graded``: the terrain is fitted to the grade the current's asymmetry implies as well
-    (:mod:`spikenav.worlds.aldrich.grade`), and the current band is derived from it. For
-    ``targets`` that are measured leg costs (the replay's); a filled-in network's current
-    holds node means where it was not learned, which carry no grade.
+    ``per_edge``: fit each driven edge's costs, not the means into each waypoint: the terrain
+    also carries the grade the current's asymmetry implies (:mod:`spikenav.worlds.aldrich.grade`),
+    the current band is derived from it, and the rolling resistance is fitted leg by leg. For
+    ``targets`` that are measured leg costs (the replay's, learned by the driven-edge rule); a
+    filled-in network's current holds node means where it was not learned, which carry no grade.
 
     The steps, in order: the terrain toward the slope targets (corrected with the simulator),
     the trees, benches and walkway from the obstacle and blocked layers, the rolling resistance
@@ -113,7 +114,7 @@ def build_twin(
     target, node_target = _targets(g, real, driven, holdout)
     slope_t = band_reading(target["slope"], SLOPE_BAND)
     grade = None
-    if graded:
+    if per_edge:
         _, potential = twin_grade.grade_potential(g.edge_src, g.edge_dst, target["current"], driven, g.n_nodes)
         grade = twin_grade.edge_grades(potential, g.edge_src, g.edge_dst)
     heights, info = _fit_terrain(g, frame, (rows, cols), slope_t, driven, grade=grade)
@@ -155,7 +156,7 @@ def build_twin(
     ).reshape(-1, 3)
     spec.walkway = _walkway(g, node_target["obstacle"])
     spec.n_pedestrians = N_PEDESTRIANS
-    _fit_resistance(spec, current_t)
+    _fit_resistance(spec, current_t, per_edge)
     sim = _simulate(spec, bare=False)
     fit.update(_fit_figures(sim, slope_t, current_t, driven))
     fit["obstacle_node_r"] = _fit_obstacle_band(spec, sim["obstacle"], target["obstacle"])
@@ -262,7 +263,7 @@ def _correct_terrain(
         spec.height = twin_fit.Heightfield(spec.frame, heights)
 
 
-def _fit_resistance(spec: TwinSpec, current_t: np.ndarray) -> None:
+def _fit_resistance(spec: TwinSpec, current_t: np.ndarray, per_edge: bool = False) -> None:
     """Rolling resistance per cell, toward the current target, with the terrain final and the
     trees and benches in place (avoiding a tree turns the robot; a bench stalls it).
     """
@@ -275,7 +276,16 @@ def _fit_resistance(spec: TwinSpec, current_t: np.ndarray) -> None:
         sim = _simulate(spec, bare=False)
         use = spec.driven & (sim["timeout"] < 0.5)  # a leg that times out teaches nothing but "blocked"
         spec.cell_crr = twin_resistance.fit_resistance_step(
-            W, sim["current"], current_t, use, spec.cell_crr, gain, g.edge_src, g.edge_dst, smooth=RESISTANCE_SMOOTH
+            W,
+            sim["current"],
+            current_t,
+            use,
+            spec.cell_crr,
+            gain,
+            g.edge_src,
+            g.edge_dst,
+            smooth=RESISTANCE_SMOOTH,
+            per_edge=per_edge,
         )
 
 
@@ -351,11 +361,11 @@ def make_aldrich(
     network=None,
     holdout=(),
     targets=None,
-    graded: bool = False,
+    per_edge: bool = False,
     **overrides,
 ) -> AldrichWorld:
     """The Aldrich Park twin world (``network``: a network pickle instead of the authors' data;
-    ``holdout``, ``targets``, ``graded``: as :func:`build_twin`).
+    ``holdout``, ``targets``, ``per_edge``: as :func:`build_twin`).
 
     Raises
     ------
@@ -371,5 +381,5 @@ def make_aldrich(
     >>> world.graph.n_nodes  # doctest: +SKIP
     243
     """
-    spec = load_twin(network, holdout, targets, graded)
+    spec = load_twin(network, holdout, targets, per_edge)
     return AldrichWorld(spec, twin_config(spec, **overrides), seed=seed, name="aldrich", faults=faults)

@@ -52,6 +52,7 @@ def fit_resistance_step(
     dst: np.ndarray,
     smooth: float = 0.05,
     bounds: tuple[float, float] = (0.01, 0.6),
+    per_edge: bool = False,
 ) -> np.ndarray:
     """One Gauss-Newton step of the per-cell rolling resistance toward the node-level current.
 
@@ -61,12 +62,15 @@ def fit_resistance_step(
     updates every delay into the waypoint it entered can represent), solved by LSQR together
     with ``smooth`` times the graph Laplacian of ``crr_new`` (which alone sets the cells no
     used leg reaches). Returns the new coefficients, clipped to ``bounds``; the last entry
-    (the removed cells' surface) is kept.
+    (the removed cells' surface) is kept. With ``per_edge`` every used leg is an equation of its
+    own (for targets that are measured leg costs, which a learner of driven edges can hold).
     """
     from scipy.sparse.linalg import lsqr
 
     n = len(crr) - 1
-    M = in_mean_operator(dst, use, n)
+    e = np.where(use)[0]
+    M = sp.csr_matrix((np.ones(len(e)), (np.arange(len(e)), e)), shape=(len(e), len(dst))) if per_edge else None
+    M = in_mean_operator(dst, use, n) if M is None else M
     keep = np.asarray(M.sum(1)).ravel() > 0
     Wu = (M @ W[:, :n])[keep] * gain_A
     resid = (M @ (np.asarray(target, float) - np.asarray(simulated, float)))[keep]
