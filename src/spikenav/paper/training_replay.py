@@ -92,8 +92,16 @@ def replay_schedule(
     delta: float = eprop.DELTA,
     on_trial=None,
 ) -> dict:
-    """Drive and learn every trial in ``world`` (``model`` updated in place); counts of what happened."""
-    timeouts = replanned_same = 0
+    """Drive and learn every trial in ``world`` (``model`` updated in place); counts of what happened.
+
+    The recovered paths are driven with the authors' outcomes
+    (:meth:`~spikenav.worlds.aldrich.world.AldrichWorld.drive_recovered`): a leg they completed
+    is driven without the destination's bench, a timed-out leg toward a blocked waypoint. So the
+    same edges are learned as they learned them, the blocked layer included (the twin's own
+    outcomes put two timeouts on some edges, which the authors' map never holds: its largest
+    blocked delay is one timeout's). With ``replan`` the twin's own outcomes count.
+    """
+    timeouts = replanned_same = recovered_timeouts = as_recovered = 0
     for k, t in enumerate(trials):
         start = t.chain[0]
         goal = t.timeout_node if t.timeout_node is not None else t.chain[-1]
@@ -106,10 +114,20 @@ def replay_schedule(
         # Recovered paths keep the authors' outcomes (the same edges learned); a replan meets the twin's own.
         drive = world.drive(path) if replan else world.drive_recovered(path, t.timeout_node is not None)
         timeouts += bool(drive.timed_out)
+        recovered_timeouts += t.timeout_node is not None
+        as_recovered += drive.timed_out == (t.timeout_node is not None) and (
+            not drive.timed_out or drive.timeout_node == t.timeout_node
+        )
         learn_drive(model, plan, start, drive, calibration, rule=rule, delta=delta, tau=tau)
         if on_trial:
             on_trial(k + 1)
-    return {"trials": len(trials), "timeouts": timeouts, "plan_is_recovered_path": replanned_same}
+    return {
+        "trials": len(trials),
+        "timeouts": timeouts,
+        "recovered_timeouts": recovered_timeouts,
+        "outcome_as_recovered": as_recovered,
+        "plan_is_recovered_path": replanned_same,
+    }
 
 
 def waypoint_folds(n_nodes: int, k: int, seed: int) -> list[np.ndarray]:

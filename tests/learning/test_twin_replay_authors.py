@@ -1,0 +1,86 @@
+"""The authors' recovered schedule replayed in the Aldrich twin, scored on waypoints its fit did not see.
+
+Needs the authors' release (``../shared/data/aldrich``; skipped without it). The figures asserted
+are the ones ``docs/modelling.md`` ("The authors' training, recovered and replayed") gives for
+``spikenav train --world aldrich --schedule wps/ --seed S``, seeds 0, 1 and 2: the held-back r
+against the authors' ``wp_350`` on the 775 edges they drove, and Table II on fold 0's
+filled-in map against the paper's published numbers.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spikenav.paper.training_replay import cross_validated_replay, load_schedule
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
+from repro_helpers import shared
+
+SEEDS = (0, 1, 2)
+#: The held-back r the docs claim on every seed (the issue's targets: current 0.6, slope 0.7,
+#: obstacle 0.7, which the obstacle layer does not reach; see the docs for why).
+HELD_BACK_AT_LEAST = {"current": 0.66, "slope": 0.77, "obstacle": 0.22}
+
+
+@pytest.fixture(scope="module")
+def schedule():
+    return load_schedule(shared("wps"))
+
+
+@pytest.fixture(scope="module")
+def replays(schedule):
+    return {s: cross_validated_replay(schedule, seed=s) for s in SEEDS}
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_held_back_r_per_layer(replays, seed):
+    res = replays[seed]
+    assert res["authors_driven_edges"] == 775 and res["per_edge"] and res["rule"] == "driven"
+    r = res["r"]
+    for layer, low in HELD_BACK_AT_LEAST.items():
+        assert r[layer]["held_back"] >= low, (seed, layer, r[layer])
+    # every edge the authors drove is scored once, held back in exactly one fold
+    assert sum(r[k]["n_held_back"] for k in ("current",)) == 775
+    assert r["current"]["fitted"] >= 0.8 and r["slope"]["fitted"] >= 0.78
+    assert r["obstacle"]["held_back"] < 0.7  # the shortfall the docs report, not hidden
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_table2_on_the_filled_in_map(replays, seed):
+    rows = replays[seed]["per_fold"][0]["table2"]["filled_in"]
+    before = replays[seed]["per_fold"][0]["table2"]["before_fill_in"]
+    for name, row in rows.items():
+        paper = row["paper"]
+        assert abs(row["length_m"] / paper["length_m"] - 1) <= 0.05, (seed, name)
+        dev = row["normalized_cost"] / paper["normalized_cost"] - 1
+        # seeds 1 and 2 within 5 % on every cell; seed 0's A* and Naive costs are the known misses
+        limit = 0.05 if seed != 0 or name == "swp" else 0.10
+        assert abs(dev) <= limit, (seed, name, dev)
+        # the fill-in is what brings the costs to the paper's scale, as it did for the authors
+        assert before[name]["normalized_cost"] < 0.8 * row["normalized_cost"], (seed, name)
+    assert rows["swp"]["normalized_cost"] < rows["astar"]["normalized_cost"] < rows["naive"]["normalized_cost"]
+
+
+def test_recovered_outcomes_are_kept(replays):
+    for res in replays.values():
+        for fold in res["per_fold"]:
+            assert fold["recovered_timeouts"] == 22 and fold["trials"] == 348
+            # the twin arrives where the authors did and is stopped where they were, nearly always
+            assert fold["outcome_as_recovered"] >= 340, fold
+
+
+def test_node_means_fit_loses_the_current(schedule, replays):
+    """The fit the twin had before: node means, no grade. Held back, the current falls well under 0.6."""
+    old = cross_validated_replay(schedule, seed=0, table2=False, per_edge=False)
+    assert old["r"]["current"]["held_back"] < 0.45 < replays[0]["r"]["current"]["held_back"] - 0.2
+    assert not old["per_edge"]
+
+
+def test_same_seed_same_figures(schedule, replays):
+    again = cross_validated_replay(schedule, seed=1, table2=False)
+    for layer in ("current", "obstacle", "slope"):
+        assert np.isclose(again["r"][layer]["held_back"], replays[1]["r"][layer]["held_back"], rtol=0, atol=0)
