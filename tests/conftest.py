@@ -125,6 +125,7 @@ SLOW = frozenset(
         # whole files: a dear module fixture, or every test drives a whole stack
         "tests/test_demo.py",
         "tests/world/test_aldrich_twin.py",
+        "tests/learning/test_twin_replay_authors.py",
         "tests/test_hostile_fuzz.py",
         "tests/test_hostile_fuzz2.py",
         "tests/test_hostile_containers.py",

@@ -52,6 +52,7 @@ def run_schedule(args, rule: str) -> int:
     from spikenav._util.atomic import write_text_atomic
     from spikenav._util.jsonio import json_default
     from spikenav._util.outpath import check_output
+    from spikenav.paper.leg_predictability import KINDS, leg_predictability
     from spikenav.paper.training_replay import cross_validated_replay, load_schedule
 
     if args.world != "aldrich":
@@ -63,7 +64,8 @@ def run_schedule(args, rule: str) -> int:
     out = check_output(args.out, inputs=[args.schedule], kind="dir")
     if out.exists() and any(out.iterdir()):
         raise SpikenavError(f"{out} is not empty; choose another --out")
-    schedule = load_schedule(args.schedule)
+    legs: list = []
+    schedule = load_schedule(args.schedule, legs=legs)
     total = args.folds * len(schedule[0])
     with progress_bar("replaying", total, enabled=not args.json) as update:
         res = cross_validated_replay(
@@ -78,6 +80,7 @@ def run_schedule(args, rule: str) -> int:
             per_edge=not args.node_means,
         )
     models = res.pop("models")
+    res["leg_predictability"] = leg_predictability(legs, schedule[1].graph)
     out.mkdir(parents=True, exist_ok=True)
     models[0].save(out / "learned.npz")
     models[0].fill_unlearned().save(out / "model.npz")
@@ -93,6 +96,10 @@ def run_schedule(args, rule: str) -> int:
     print("layer      fitted r  held-back r  (held-back edges)")
     for k, v in res["r"].items():
         print(f"{k:<9} {v['fitted']:9.3f} {v['held_back']:12.3f}  ({v['n_held_back']})")
+    print("the authors' legs: a leg's cost predicted by another leg (Pearson r), per kind")
+    print("layer     " + "  ".join(f"{k:>13}" for k in KINDS))
+    for k, v in res["leg_predictability"].items():
+        print(f"{k:<9} " + "  ".join(f"{v[kind]['r']:13.3f}" for kind in KINDS))
     t2 = res["per_fold"][0].get("table2")
     if t2:
         print("Table II on fold 0's map, filled in (before the fill-in) vs the paper:")

@@ -74,10 +74,19 @@ def trial_traces(
 
 
 def explains(
-    rule: str, before, after, trial: RecoveredTrial, elig: np.ndarray, delta: float = DELTA, implied: dict | None = None
+    rule: str,
+    before,
+    after,
+    trial: RecoveredTrial,
+    elig: np.ndarray,
+    delta: float = DELTA,
+    implied: dict | None = None,
+    legs: list | None = None,
 ) -> str | None:
     """None when ``rule`` explains the trial's change; else why not (one line). ``implied``
-    collects the implied leg costs, ``{layer: {edge: [m, ...]}}``, of an explained change.
+    collects the implied leg costs, ``{layer: {edge: [m, ...]}}``, of an explained change;
+    ``legs`` one ``(snapshot, edge, {layer: m})`` per leg, in order (a layer that did not move
+    implies the cost it held).
     """
     g = before.graph
     entered = trial.chain[1:] + ([trial.timeout_node] if trial.timeout_node is not None else [])
@@ -116,18 +125,36 @@ def explains(
     if implied is not None:
         for name, e, m in seen:
             implied.setdefault(name, {}).setdefault(e, []).append(min(max(m, COST_MIN), COST_MAX))
+    if legs is not None:
+        moved = {(name, e): m for name, e, m in seen}
+        for e in _in_chain_order(g, trial, changed):
+            held = {name: float(before.layers[name][e]) for name in before.layers.names}
+            legs.append((trial.snapshot, e, {k: min(max(moved.get((k, e), v), COST_MIN), COST_MAX) for k, v in held.items()}))
     return None
 
 
+def _in_chain_order(g, trial: RecoveredTrial, changed: set) -> list[int]:
+    """The trial's changed edges in the order they were driven (chain, then the timed-out leg)."""
+    path = trial.chain + ([trial.timeout_node] if trial.timeout_node is not None else [])
+    order = [g.edge_id(a, b) for a, b in zip(path[:-1], path[1:])]
+    return [e for e in order if e in changed]
+
+
 def check_schedule(
-    folder, rules=tuple(RULES), tau: float = TAU, delta: float = DELTA, on_trial=None, implied: dict | None = None
+    folder,
+    rules=tuple(RULES),
+    tau: float = TAU,
+    delta: float = DELTA,
+    on_trial=None,
+    implied: dict | None = None,
+    legs: list | None = None,
 ) -> dict:
     """Recover and check the schedule in ``folder`` (``wps/``); see the module docstring.
 
     Returns ``{"snapshots", "problems", "trials": [...], "explained": {rule: n}, "unexplained":
     {rule: [{snapshot, why}]}, "timeouts", "same_path", "models", "recovered"}``; each trial row
     holds the snapshot, chain (cells), timeout cell, and per rule None or why not. ``implied``
-    collects the first rule's implied leg costs (:func:`explains`).
+    collects the first rule's implied leg costs, ``legs`` its legs (:func:`explains`).
     """
     parts, problems = read_snapshots(folder, on_file=on_trial)
     # read_snapshots gives ModelParts (its annotation says FillableModel, which a Model is too)
@@ -154,7 +181,9 @@ def check_schedule(
                 row["rules"][r] = (
                     why
                     if elig is None
-                    else explains(r, before, after, t, elig, delta, implied if r == rules[0] else None)
+                    else explains(
+                        r, before, after, t, elig, delta, *((implied, legs) if r == rules[0] else (None, None))
+                    )
                 )
         for r in rules:
             why = row["rules"].get(r, t.problem)

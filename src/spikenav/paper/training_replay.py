@@ -28,10 +28,11 @@ from spikenav.learning.schedule import RecoveredTrial, ScheduleError, snapshot_f
 from spikenav.learning.step import learn_drive
 
 
-def load_schedule(folder) -> tuple[list[RecoveredTrial], object, str, dict]:
+def load_schedule(folder, legs: list | None = None) -> tuple[list[RecoveredTrial], object, str, dict]:
     """The replayable trials of a ``wps/`` folder, the last snapshot's model, its path, and the
     twin's targets: per edge and layer the mean leg cost the driven rule implies (the costs the
-    robot measured, which its delays only moved toward), blocked as learned.
+    robot measured, which its delays only moved toward), blocked as learned. ``legs`` collects
+    every explained leg, ``(snapshot, edge, {layer: cost})``, in order.
 
     Raises
     ------
@@ -42,7 +43,7 @@ def load_schedule(folder) -> tuple[list[RecoveredTrial], object, str, dict]:
 
     snapshot_files(folder)  # not a schedule folder: said before any work
     implied: dict = {}
-    res = check_schedule(folder, rules=("driven",), implied=implied)
+    res = check_schedule(folder, rules=("driven",), implied=implied, legs=legs)
     if res["problems"]:
         raise ScheduleError(res["problems"][0])
     models = res["models"]
