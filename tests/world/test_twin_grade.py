@@ -13,8 +13,9 @@ import numpy as np
 import pytest
 
 from spikenav import WaypointGraph
-from spikenav.worlds.aldrich.fit import MARGIN, AffineFrame, fit_terrain
+from spikenav.worlds.aldrich.fit import MARGIN, AffineFrame
 from spikenav.worlds.aldrich.grade import current_band, edge_grades, grade_potential
+from spikenav.worlds.aldrich.terrain_fit import fit_terrain
 
 ROWS = COLS = 9
 #: The plane rises this many radians along +row (south), and a little along +col.

@@ -80,7 +80,7 @@ def run_schedule(args, rule: str) -> int:
             per_edge=not args.node_means,
         )
     models = res.pop("models")
-    res["leg_predictability"] = leg_predictability(legs, schedule[1].graph)
+    res["leg_predictability"] = leg_predictability(legs, models[0].graph)
     out.mkdir(parents=True, exist_ok=True)
     models[0].save(out / "learned.npz")
     models[0].fill_unlearned().save(out / "model.npz")

@@ -96,7 +96,7 @@ def leg_predictability(
 
 
 def _other_edges(groups: dict) -> dict:
-    """r over pairs of legs in one group that drove different edges."""
+    """Pearson r over pairs of legs in one group that drove different edges."""
     split = {k: [(kk, x) for kk, (e, x) in items] for k, items in groups.items()}
     edge_of = {kk: e for items in groups.values() for kk, (e, _) in items}
     xs, ys = [], []
@@ -111,7 +111,7 @@ def _other_edges(groups: dict) -> dict:
 
 
 def _neighbours(by_dst: dict, graph) -> dict:
-    """r over pairs (leg into a waypoint, leg into one of its neighbours)."""
+    """Pearson r over pairs (leg into a waypoint, leg into one of its neighbours)."""
     xs, ys = [], []
     for v, items in by_dst.items():
         for w in graph.neighbours(v):

@@ -129,7 +129,9 @@ def explains(
         moved = {(name, e): m for name, e, m in seen}
         for e in _in_chain_order(g, trial, changed):
             held = {name: float(before.layers[name][e]) for name in before.layers.names}
-            legs.append((trial.snapshot, e, {k: min(max(moved.get((k, e), v), COST_MIN), COST_MAX) for k, v in held.items()}))
+            legs.append(
+                (trial.snapshot, e, {k: min(max(moved.get((k, e), v), COST_MIN), COST_MAX) for k, v in held.items()})
+            )
     return None
 
 

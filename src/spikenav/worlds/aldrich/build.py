@@ -19,6 +19,7 @@ from spikenav.core.graph import WaypointGraph
 from spikenav.worlds.aldrich import fit as twin_fit
 from spikenav.worlds.aldrich import grade as twin_grade
 from spikenav.worlds.aldrich import resistance as twin_resistance
+from spikenav.worlds.aldrich import terrain_fit
 from spikenav.worlds.aldrich.twin import (
     BENCH_BLOCKED,
     BENCH_RADIUS_M,
@@ -49,7 +50,9 @@ from spikenav.worlds.park.faults import SensorFaults
 _CACHE: dict = {}
 
 
-def load_twin(path: str | Path | None = None, holdout=(), targets: dict | None = None, per_edge: bool = False) -> TwinSpec:
+def load_twin(
+    path: str | Path | None = None, holdout=(), targets: dict | None = None, per_edge: bool = False
+) -> TwinSpec:
     """The twin of the network at ``path`` (default: the authors' data), built once per process
     (per ``holdout``, the waypoints the fit must not see, ``targets`` and ``per_edge``; see :func:`build_twin`).
 
@@ -225,7 +228,7 @@ def _fit_terrain(
     """Grid heights whose legs read the slope readings ``goal`` (the analytic slope model)."""
     cfg = WorldConfig()
     noise = math.hypot(CELL_ROUGH, cfg.imu_tilt_sd_rad)
-    return twin_fit.fit_terrain(
+    return terrain_fit.fit_terrain(
         frame,
         shape,
         g.xy[g.edge_src],

@@ -78,7 +78,9 @@ def grade_potential(
         ),
         shape=(len(und), n_nodes + 1),
     )
-    R = sp.csr_matrix((np.full(n_nodes, _RIDGE), (np.arange(n_nodes), 1 + np.arange(n_nodes))), shape=(n_nodes, n_nodes + 1))
+    R = sp.csr_matrix(
+        (np.full(n_nodes, _RIDGE), (np.arange(n_nodes), 1 + np.arange(n_nodes))), shape=(n_nodes, n_nodes + 1)
+    )
     b = np.concatenate([np.asarray(cost, float)[e], np.zeros(len(und) + n_nodes)])
     x = lsqr(sp.vstack([A, S, R]).tocsr(), b, atol=1e-12, btol=1e-12, iter_lim=20000)[0]
     return float(x[0]), x[1:]
