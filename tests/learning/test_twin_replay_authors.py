@@ -84,3 +84,27 @@ def test_same_seed_same_figures(schedule, replays):
     again = cross_validated_replay(schedule, seed=1, table2=False)
     for layer in ("current", "obstacle", "slope"):
         assert np.isclose(again["r"][layer]["held_back"], replays[1]["r"][layer]["held_back"], rtol=0, atol=0)
+
+
+def test_the_authors_rates_on_their_own_legs_give_back_their_delays_and_guesses_fall_short(schedule):
+    """No simulator: the driven rule at the authors' rates. On each leg's own cost it must give
+    back ``wp_350`` (the check of the rule, rates and leg order); on costs guessed from the other
+    folds the obstacle layer stays far under 0.7, the figure the docs give for why the twin does.
+    """
+    from spikenav.core.layers import STANDARD_LAYERS
+    from spikenav.paper.leg_predictability import held_back_guesses, leg_predictability
+    from spikenav.paper.training_replay import waypoint_folds
+    from spikenav.worlds.aldrich.fit import driven_edges
+
+    legs: list = []
+    _, last, _, _ = load_schedule(shared("wps"), legs=legs)
+    assert len(legs) == 1003  # the 348 explained trials' legs, the timed-out ones included
+    learned = {k: np.asarray(last.layers[k], float) for k in STANDARD_LAYERS}
+    for seed in SEEDS:
+        parts = waypoint_folds(last.graph.n_nodes, 3, seed)
+        g = held_back_guesses(legs, last.graph, learned, driven_edges(learned), parts)
+        assert min(g[k]["own legs"] for k in g) >= 0.98, g
+        assert max(g["obstacle"][k] for k in ("neighbours", "reverse edge", "blend")) < 0.6, g["obstacle"]
+    p = leg_predictability(legs, last.graph)
+    assert p["current"]["reverse edge"]["r"] < -0.4 and abs(p["current"]["same waypoint"]["r"]) < 0.1
+    assert p["obstacle"]["same edge"]["r"] < 0.6 and p["slope"]["same edge"]["r"] > 0.9

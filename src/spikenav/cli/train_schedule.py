@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
+
 from spikenav.cli.main import print_json
 from spikenav.cli.progress import progress_bar
 from spikenav.core.errors import SpikenavError
@@ -52,8 +54,10 @@ def run_schedule(args, rule: str) -> int:
     from spikenav._util.atomic import write_text_atomic
     from spikenav._util.jsonio import json_default
     from spikenav._util.outpath import check_output
-    from spikenav.paper.leg_predictability import KINDS, leg_predictability
-    from spikenav.paper.training_replay import cross_validated_replay, load_schedule
+    from spikenav.core.layers import STANDARD_LAYERS
+    from spikenav.paper.leg_predictability import GUESSES, KINDS, held_back_guesses, leg_predictability
+    from spikenav.paper.training_replay import cross_validated_replay, load_schedule, waypoint_folds
+    from spikenav.worlds.aldrich.fit import driven_edges
 
     if args.world != "aldrich":
         raise SpikenavError(
@@ -80,7 +84,13 @@ def run_schedule(args, rule: str) -> int:
             per_edge=not args.node_means,
         )
     models = res.pop("models")
-    res["leg_predictability"] = leg_predictability(legs, models[0].graph)
+    graph = models[0].graph
+    res["leg_predictability"] = leg_predictability(legs, graph)
+    last = schedule[1]
+    learned = {k: np.asarray(last.layers[k], float) for k in ("current", "obstacle", "slope")}  # type: ignore[attr-defined]
+    scored = driven_edges({k: np.asarray(last.layers[k], float) for k in STANDARD_LAYERS})  # type: ignore[attr-defined]
+    parts = waypoint_folds(graph.n_nodes, args.folds, args.seed or 0)
+    res["held_back_guesses"] = held_back_guesses(legs, graph, learned, scored, parts)
     out.mkdir(parents=True, exist_ok=True)
     models[0].save(out / "learned.npz")
     models[0].fill_unlearned().save(out / "model.npz")
@@ -100,6 +110,10 @@ def run_schedule(args, rule: str) -> int:
     print("layer     " + "  ".join(f"{k:>13}" for k in KINDS))
     for k, v in res["leg_predictability"].items():
         print(f"{k:<9} " + "  ".join(f"{v[kind]['r']:13.3f}" for kind in KINDS))
+    print("held-back r with no simulator: the authors' rates on leg costs guessed from the other folds")
+    print("layer     " + "  ".join(f"{k:>12}" for k in GUESSES))
+    for k, v in res["held_back_guesses"].items():
+        print(f"{k:<9} " + "  ".join(f"{v[g]:12.3f}" for g in GUESSES))
     t2 = res["per_fold"][0].get("table2")
     if t2:
         print("Table II on fold 0's map, filled in (before the fill-in) vs the paper:")

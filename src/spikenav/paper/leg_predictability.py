@@ -17,13 +17,17 @@ by another leg of each kind (Pearson r over all such pairs, both ways round):
 ``neighbour``
     a drive of an edge into a neighbouring waypoint (what a spatial fill rests on).
 
+:func:`held_back_guesses` goes one step further, without any simulator: it learns with the
+authors' own rates, each leg into a fold's waypoints reading a guess made from the other folds'
+legs only, and scores the delays as the replay does.
+
 Examples
 --------
 >>> from spikenav import WaypointGraph
 >>> g = WaypointGraph.grid(2, 2)
 >>> e01, e10 = g.edge_id(0, 1), g.edge_id(1, 0)
->>> legs = [(1, e01, {"current": 3.0}), (2, e10, {"current": 2.0}), (3, e01, {"current": 3.2}),
-...         (4, e10, {"current": 1.9}), (5, e01, {"current": 2.9})]
+>>> legs = [(1, e01, 0.5, {"current": 3.0}), (2, e10, 0.5, {"current": 2.0}), (3, e01, 0.5, {"current": 3.2}),
+...         (4, e10, 0.5, {"current": 1.9}), (5, e01, 0.5, {"current": 2.9})]
 >>> r = leg_predictability(legs, g, layers=("current",))["current"]
 >>> r["same edge"]["pairs"], round(r["same edge"]["r"], 2), round(r["reverse edge"]["r"], 2)
 (4, 0.92, -0.97)
@@ -36,9 +40,11 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-__all__ = ["KINDS", "leg_predictability"]
+__all__ = ["GUESSES", "KINDS", "held_back_guesses", "leg_predictability"]
 
 KINDS = ("same edge", "reverse edge", "same waypoint", "same source", "neighbour")
+#: Guesses of a held-back leg's cost (:func:`held_back_guesses`); "own legs" is the check.
+GUESSES = ("neighbours", "reverse edge", "blend", "own legs")
 
 
 def _pairs_r(groups_a: dict, groups_b: dict, same: bool) -> dict:
@@ -61,11 +67,11 @@ def _pairs_r(groups_a: dict, groups_b: dict, same: bool) -> dict:
 
 
 def leg_predictability(
-    legs: Iterable[tuple[int, int, dict]], graph, layers: Sequence[str] = ("current", "obstacle", "slope")
+    legs: Iterable[tuple[int, int, float, dict]], graph, layers: Sequence[str] = ("current", "obstacle", "slope")
 ) -> dict:
     """``{layer: {kind: {"r", "pairs"}}}`` for the kinds in :data:`KINDS` (see the module docstring).
 
-    ``legs``: ``(snapshot, edge, {layer: cost})`` per leg (:func:`spikenav.paper.training_replay.load_schedule`).
+    ``legs``: ``(snapshot, edge, rate, {layer: cost})`` per leg (:func:`spikenav.paper.training_replay.load_schedule`).
     """
     src, dst = np.asarray(graph.edge_src), np.asarray(graph.edge_dst)
     rev = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(src, dst))}
@@ -73,7 +79,7 @@ def leg_predictability(
     rows = list(legs)
     for layer in layers:
         by_edge: dict = defaultdict(list)
-        for k, (_, e, costs) in enumerate(rows):
+        for k, (_, e, _, costs) in enumerate(rows):
             if layer in costs:
                 by_edge[int(e)].append((k, float(costs[layer])))
         by_dst: dict = defaultdict(list)
@@ -123,3 +129,66 @@ def _neighbours(by_dst: dict, graph) -> dict:
                     ys += [y, x]
     n = len(xs) // 2
     return {"r": float(np.corrcoef(xs, ys)[0, 1]) if n >= 3 and np.std(xs) > 0 else float("nan"), "pairs": n}
+
+
+def held_back_guesses(
+    legs, graph, learned: dict, scored: np.ndarray, folds, layers=("current", "obstacle", "slope")
+) -> dict:
+    """``{layer: {guess: r}}``: the driven rule at the authors' rates on guessed leg costs.
+
+    A leg into a waypoint of fold f reads a guess made from the legs into the other folds:
+    ``neighbours`` the mean of the neighbouring waypoints' in-legs, ``reverse edge`` the
+    reverse edge's mean (else the neighbours'), ``blend`` half of each, ``own legs`` its own
+    cost (the check: the rule and rates give back the authors' delays). r is Pearson's over the
+    ``scored`` edges (the authors' driven ones) against ``learned`` (``wp_350``), pooled.
+    """
+    rows = list(legs)
+    src, dst = np.asarray(graph.edge_src), np.asarray(graph.edge_dst)
+    n_e, n_v = len(src), graph.n_nodes
+    edge = np.array([int(r[1]) for r in rows], np.int64)
+    rate = np.array([float(r[2]) for r in rows])
+    fold_of = np.full(n_v, -1)
+    for f, part in enumerate(folds):
+        fold_of[np.asarray(part, np.int64)] = f
+    leg_fold = fold_of[dst[edge]]
+    rev = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(src, dst))}
+    back = np.array([rev.get((int(b), int(a)), -1) for a, b in zip(src, dst)])
+    out: dict = {}
+    for layer in layers:
+        cost = np.array([float(r[3].get(layer, np.nan)) for r in rows])
+        guess = {k: cost.copy() for k in GUESSES}
+        for f in range(len(folds)):
+            fit = (leg_fold != f) & np.isfinite(cost)
+            em = _mean_by(edge[fit], cost[fit], n_e)
+            nm = _mean_by(dst[edge[fit]], cost[fit], n_v)
+            nb = np.array(
+                [
+                    np.nanmean(nm[graph.neighbours(v)]) if np.isfinite(nm[graph.neighbours(v)]).any() else np.nan
+                    for v in range(n_v)
+                ]
+            )
+            nb = np.where(np.isfinite(nb), nb, float(np.mean(cost[fit])))
+            held = np.where(leg_fold == f)[0]
+            e = edge[held]
+            near = nb[dst[e]]
+            back_mean = np.where(back[e] >= 0, em[np.maximum(back[e], 0)], np.nan)
+            rv = np.where(np.isfinite(back_mean), back_mean, near)
+            guess["neighbours"][held], guess["reverse edge"][held], guess["blend"][held] = near, rv, 0.5 * (rv + near)
+        out[layer] = {k: _learned_r(edge, rate, g, n_e, learned[layer], scored) for k, g in guess.items()}
+    return out
+
+
+def _mean_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    cnt = np.bincount(index, minlength=n).astype(float)
+    tot = np.bincount(index, weights=values, minlength=n)
+    return np.where(cnt > 0, tot / np.maximum(cnt, 1), np.nan)
+
+
+def _learned_r(edge, rate, cost, n_e, learned, scored) -> float:
+    """Pearson r of the delays the driven rule learns from ``cost`` (in leg order) with ``learned``."""
+    delay = np.ones(n_e)
+    for e, a, m in zip(edge, rate, cost):
+        if np.isfinite(m):
+            delay[e] += a * (m - delay[e])
+    x, y = delay[scored], np.asarray(learned, float)[scored]
+    return float(np.corrcoef(x, y)[0, 1]) if x.std() > 0 and y.std() > 0 else float("nan")

@@ -85,8 +85,8 @@ def explains(
 ) -> str | None:
     """None when ``rule`` explains the trial's change; else why not (one line). ``implied``
     collects the implied leg costs, ``{layer: {edge: [m, ...]}}``, of an explained change;
-    ``legs`` one ``(snapshot, edge, {layer: m})`` per leg, in order (a layer that did not move
-    implies the cost it held).
+    ``legs`` one ``(snapshot, edge, rate, {layer: m})`` per leg, in order (``rate`` = delta e; a
+    layer that did not move implies the cost it held).
     """
     g = before.graph
     entered = trial.chain[1:] + ([trial.timeout_node] if trial.timeout_node is not None else [])
@@ -129,9 +129,9 @@ def explains(
         moved = {(name, e): m for name, e, m in seen}
         for e in _in_chain_order(g, trial, changed):
             held = {name: float(before.layers[name][e]) for name in before.layers.names}
-            legs.append(
-                (trial.snapshot, e, {k: min(max(moved.get((k, e), v), COST_MIN), COST_MAX) for k, v in held.items()})
-            )
+            rate = delta * float(elig[g.edge_dst[e]] if rule == "text" else elig[g.edge_src[e]])
+            costs = {k: min(max(moved.get((k, e), v), COST_MIN), COST_MAX) for k, v in held.items()}
+            legs.append((trial.snapshot, e, rate, costs))
     return None
 
 

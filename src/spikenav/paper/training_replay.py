@@ -32,7 +32,7 @@ def load_schedule(folder, legs: list | None = None) -> tuple[list[RecoveredTrial
     """The replayable trials of a ``wps/`` folder, the last snapshot's model, its path, and the
     twin's targets: per edge and layer the mean leg cost the driven rule implies (the costs the
     robot measured, which its delays only moved toward), blocked as learned. ``legs`` collects
-    every explained leg, ``(snapshot, edge, {layer: cost})``, in order.
+    every explained leg, ``(snapshot, edge, rate, {layer: cost})``, in order.
 
     Raises
     ------
