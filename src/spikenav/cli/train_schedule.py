@@ -87,8 +87,8 @@ def run_schedule(args, rule: str) -> int:
     graph = models[0].graph
     res["leg_predictability"] = leg_predictability(legs, graph)
     last = schedule[1]
-    learned = {k: np.asarray(last.layers[k], float) for k in ("current", "obstacle", "slope")}  # type: ignore[attr-defined]
-    scored = driven_edges({k: np.asarray(last.layers[k], float) for k in STANDARD_LAYERS})  # type: ignore[attr-defined]
+    learned = {k: np.asarray(last.layers[k], dtype=np.float64) for k in STANDARD_LAYERS}
+    scored = driven_edges(learned)
     parts = waypoint_folds(graph.n_nodes, args.folds, args.seed or 0)
     res["held_back_guesses"] = held_back_guesses(legs, graph, learned, scored, parts)
     out.mkdir(parents=True, exist_ok=True)

@@ -17,7 +17,7 @@ the map before the fill-in beside it.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,8 +27,11 @@ from spikenav.learning import eprop
 from spikenav.learning.schedule import RecoveredTrial, ScheduleError, snapshot_files
 from spikenav.learning.step import learn_drive
 
+if TYPE_CHECKING:
+    from spikenav.model import Model
 
-def load_schedule(folder, legs: list | None = None) -> tuple[list[RecoveredTrial], object, str, dict]:
+
+def load_schedule(folder, legs: list | None = None) -> tuple[list[RecoveredTrial], Model, str, dict]:
     """The replayable trials of a ``wps/`` folder, the last snapshot's model, its path, and the
     twin's targets: per edge and layer the mean leg cost the driven rule implies (the costs the
     robot measured, which its delays only moved toward), blocked as learned. ``legs`` collects
