@@ -55,7 +55,7 @@ def run_schedule(args, rule: str) -> int:
     from spikenav._util.jsonio import json_default
     from spikenav._util.outpath import check_output
     from spikenav.core.layers import STANDARD_LAYERS
-    from spikenav.paper.leg_predictability import GUESSES, KINDS, held_back_guesses, leg_predictability
+    from spikenav.paper.leg_predictability import held_back_guesses, leg_predictability
     from spikenav.paper.training_replay import cross_validated_replay, load_schedule, waypoint_folds
     from spikenav.worlds.aldrich.fit import driven_edges
 
@@ -98,9 +98,17 @@ def run_schedule(args, rule: str) -> int:
     if args.json:
         print_json(res)
         return 0
+    _print_result(res, rule, out)
+    return 0
+
+
+def _print_result(res: dict, rule: str, out) -> None:
+    """The replay's figures as text: layer r, the legs' predictability, the guesses, Table II."""
+    from spikenav.paper.leg_predictability import GUESSES, KINDS
+
     print(
         f"replayed {res['trials']} trials x {res['folds']} folds (seed {res['seed']}, rule {rule}, "
-        f"{'replanned' if args.replan else 'recovered paths'}, twin fitted to the {res['target']} costs{'' if res['per_edge'] else ', node means'}); scored on the {res['authors_driven_edges']} "
+        f"{'replanned' if res['replan'] else 'recovered paths'}, twin fitted to the {res['target']} costs{'' if res['per_edge'] else ', node means'}); scored on the {res['authors_driven_edges']} "
         "edges the authors drove"
     )
     print("layer      fitted r  held-back r  (held-back edges)")
@@ -128,4 +136,3 @@ def run_schedule(args, rule: str) -> int:
         f"model (fold 0, filled in): {out / 'model.npz'}; before the fill-in: {out / 'learned.npz'}; "
         f"figures: {out / 'replay.json'}"
     )
-    return 0
