@@ -121,12 +121,6 @@ def build_twin(
         _, potential = twin_grade.grade_potential(g.edge_src, g.edge_dst, target["current"], driven, g.n_nodes)
         grade = twin_grade.edge_grades(potential, g.edge_src, g.edge_dst)
     heights, info = _fit_terrain(g, frame, (rows, cols), slope_t, driven, grade=grade)
-    current_band = CURRENT_BAND
-    if grade is not None:
-        cfg = WorldConfig()
-        gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
-        current_band = twin_grade.current_band(CURRENT_BAND[0], info["grade_scale"], gain)
-    current_t = band_reading(target["current"], current_band)
     n = g.n_nodes
     crr = np.full(n + 1, 0.1)
     crr[n] = ROOTS[0]
@@ -146,12 +140,17 @@ def build_twin(
         benches=np.zeros((0, 3)),
         walkway=g.xy[[0, 1]].copy(),
         n_pedestrians=0,
-        bands={"current": current_band, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)},
+        bands={"current": CURRENT_BAND, "slope": SLOPE_BAND, "obstacle": (0.0, 0.5)},
     )
     fit = {"terrain_model_r": info["r"]}
+    info = _correct_terrain(spec, slope_t, grade, info.get("grade_scale")) or info
     if grade is not None:
+        # The band from the final terrain's scale: one cost unit of grade is gain * scale amperes.
+        cfg = WorldConfig()
+        gain = cfg.mass_kg * 9.81 / 2 / cfg.force_per_A_N
+        spec.bands["current"] = twin_grade.current_band(CURRENT_BAND[0], info["grade_scale"], gain)
         fit.update(grade_scale_rad=info["grade_scale"], grade_r=info["grade_r"])
-    _correct_terrain(spec, slope_t, grade, info.get("grade_scale"))
+    current_t = band_reading(target["current"], spec.bands["current"])
     # Obstacles: trees where the obstacle layer is high, benches where the blocked layer is.
     spec.trees = _place_trees(spec, node_target["obstacle"])
     spec.benches = np.array(
@@ -247,13 +246,17 @@ def _fit_terrain(
 
 def _correct_terrain(
     spec: TwinSpec, slope_t: np.ndarray, grade: np.ndarray | None = None, grade_scale: float | None = None
-) -> None:
-    """Correct the analytic slope model with the simulator: refit toward target + (target - simulated)."""
+) -> dict | None:
+    """Correct the analytic slope model with the simulator: refit toward target + (target - simulated).
+
+    Returns the last refit's figures (None without a round).
+    """
     goal = slope_t.copy()
+    info = None
     for _ in range(TERRAIN_ROUNDS):
         sim = _simulate(spec)["slope"]
         goal = goal + (slope_t - sim) * spec.driven
-        heights, _ = _fit_terrain(
+        heights, info = _fit_terrain(
             spec.graph,
             spec.frame,
             spec.node_at.shape,
@@ -264,6 +267,8 @@ def _correct_terrain(
             grade_scale=grade_scale,
         )
         spec.height = twin_fit.Heightfield(spec.frame, heights)
+        grade_scale = info.get("grade_scale", grade_scale)
+    return info
 
 
 def _fit_resistance(spec: TwinSpec, current_t: np.ndarray, per_edge: bool = False) -> None:
