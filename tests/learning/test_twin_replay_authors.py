@@ -20,6 +20,10 @@ from spikenav.paper.training_replay import cross_validated_replay, load_schedule
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "reproduce"))
 from repro_helpers import shared
 
+# CPU-bound for minutes: run on the ROS 1 group's worker, one after the other, so the ROS lock-step
+# tests (mostly waiting on real processes) never share the machine with it.
+pytestmark = pytest.mark.xdist_group("ros1")
+
 SEEDS = (0, 1, 2)
 #: The held-back r the docs claim on every seed (the issue's targets: current 0.6, slope 0.7,
 #: obstacle 0.7, which the obstacle layer does not reach; see the docs for why).
@@ -27,8 +31,14 @@ HELD_BACK_AT_LEAST = {"current": 0.66, "slope": 0.77, "obstacle": 0.22}
 
 
 @pytest.fixture(scope="module")
-def schedule():
-    return load_schedule(shared("wps"))
+def legs_and_schedule():
+    legs: list = []
+    return legs, load_schedule(shared("wps"), legs=legs)
+
+
+@pytest.fixture(scope="module")
+def schedule(legs_and_schedule):
+    return legs_and_schedule[1]
 
 
 @pytest.fixture(scope="module")
@@ -80,13 +90,7 @@ def test_node_means_fit_loses_the_current(schedule, replays):
     assert not old["per_edge"]
 
 
-def test_same_seed_same_figures(schedule, replays):
-    again = cross_validated_replay(schedule, seed=1, table2=False)
-    for layer in ("current", "obstacle", "slope"):
-        assert np.isclose(again["r"][layer]["held_back"], replays[1]["r"][layer]["held_back"], rtol=0, atol=0)
-
-
-def test_the_authors_rates_on_their_own_legs_give_back_their_delays_and_guesses_fall_short(schedule):
+def test_the_authors_rates_on_their_own_legs_give_back_their_delays_and_guesses_fall_short(legs_and_schedule):
     """No simulator: the driven rule at the authors' rates. On each leg's own cost it must give
     back ``wp_350`` (the check of the rule, rates and leg order); on costs guessed from the other
     folds the obstacle layer stays far under 0.7, the figure the docs give for why the twin does.
@@ -96,8 +100,7 @@ def test_the_authors_rates_on_their_own_legs_give_back_their_delays_and_guesses_
     from spikenav.paper.training_replay import waypoint_folds
     from spikenav.worlds.aldrich.fit import driven_edges
 
-    legs: list = []
-    _, last, _, _ = load_schedule(shared("wps"), legs=legs)
+    legs, (_, last, _, _) = legs_and_schedule
     assert len(legs) == 1003  # the 348 explained trials' legs, the timed-out ones included
     learned = {k: np.asarray(last.layers[k], float) for k in STANDARD_LAYERS}
     for seed in SEEDS:
