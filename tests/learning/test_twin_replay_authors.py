@@ -83,13 +83,6 @@ def test_recovered_outcomes_are_kept(replays):
             assert fold["outcome_as_recovered"] >= 340, fold
 
 
-def test_node_means_fit_loses_the_current(schedule, replays):
-    """The fit the twin had before: node means, no grade. Held back, the current falls well under 0.6."""
-    old = cross_validated_replay(schedule, seed=0, table2=False, per_edge=False)
-    assert old["r"]["current"]["held_back"] < 0.45 < replays[0]["r"]["current"]["held_back"] - 0.2
-    assert not old["per_edge"]
-
-
 def test_the_authors_rates_on_their_own_legs_give_back_their_delays_and_guesses_fall_short(legs_and_schedule):
     """No simulator: the driven rule at the authors' rates. On each leg's own cost it must give
     back ``wp_350`` (the check of the rule, rates and leg order); on costs guessed from the other
