@@ -40,6 +40,8 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
+from spikenav.worlds.aldrich.fit import node_means
+
 __all__ = ["GUESSES", "KINDS", "held_back_guesses", "leg_predictability"]
 
 KINDS = ("same edge", "reverse edge", "same waypoint", "same source", "neighbour")
@@ -47,23 +49,13 @@ KINDS = ("same edge", "reverse edge", "same waypoint", "same source", "neighbour
 GUESSES = ("neighbours", "reverse edge", "blend", "own legs")
 
 
-def _pairs_r(groups_a: dict, groups_b: dict, same: bool) -> dict:
-    """Pearson r over every pair (x in group k of a, y in group k of b), both ways round."""
-    xs, ys = [], []
-    for k, a in groups_a.items():
-        b = groups_b.get(k)
-        if not b:
-            continue
-        for i, (ia, x) in enumerate(a):
-            for j, (ib, y) in enumerate(b):
-                if ia == ib or (same and j <= i):
-                    continue  # a leg with itself; within one group each pair once
-                xs += [x, y]
-                ys += [y, x]
-    n = len(xs) // 2
-    if n < 3 or np.std(xs) == 0:
-        return {"r": float("nan"), "pairs": n}
-    return {"r": float(np.corrcoef(xs, ys)[0, 1]), "pairs": n}
+def _pairs_r(pairs: list[tuple[float, float]]) -> dict:
+    """Pearson r over ``pairs`` of leg costs taken both ways round (neither leg comes first), and their count."""
+    if len(pairs) < 3:
+        return {"r": float("nan"), "pairs": len(pairs)}
+    a = np.array(pairs, dtype=np.float64)
+    x, y = np.concatenate([a[:, 0], a[:, 1]]), np.concatenate([a[:, 1], a[:, 0]])
+    return {"r": float(np.corrcoef(x, y)[0, 1]) if x.std() > 0 else float("nan"), "pairs": len(pairs)}
 
 
 def leg_predictability(
@@ -73,62 +65,44 @@ def leg_predictability(
 
     ``legs``: ``(snapshot, edge, rate, {layer: cost})`` per leg (:func:`spikenav.paper.training_replay.load_schedule`).
     """
-    src, dst = np.asarray(graph.edge_src), np.asarray(graph.edge_dst)
-    rev = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(src, dst))}
-    out: dict = {}
+    src, dst, back = np.asarray(graph.edge_src), np.asarray(graph.edge_dst), graph.reverse_edge
     rows = list(legs)
+    out: dict = {}
     for layer in layers:
         by_edge: dict = defaultdict(list)
-        for k, (_, e, _, costs) in enumerate(rows):
+        for _, e, _, costs in rows:
             if layer in costs:
-                by_edge[int(e)].append((k, float(costs[layer])))
+                by_edge[int(e)].append(float(costs[layer]))
         by_dst: dict = defaultdict(list)
         by_src: dict = defaultdict(list)
-        for e, items in by_edge.items():
-            by_dst[int(dst[e])] += [(k, (e, x)) for k, x in items]
-            by_src[int(src[e])] += [(k, (e, x)) for k, x in items]
-        reverse = {e: by_edge.get(rev.get((int(dst[e]), int(src[e])), -1), []) for e in by_edge}
-        res = {
-            "same edge": _pairs_r(by_edge, by_edge, same=True),
-            "reverse edge": _pairs_r(by_edge, reverse, same=False),
-            "same waypoint": _other_edges(by_dst),
-            "same source": _other_edges(by_src),
-            "neighbour": _neighbours(by_dst, graph),
+        for e, xs in by_edge.items():
+            by_dst[int(dst[e])] += [(e, x) for x in xs]
+            by_src[int(src[e])] += [(e, x) for x in xs]
+        into = {v: [x for _, x in items] for v, items in by_dst.items()}
+        out[layer] = {
+            "same edge": _pairs_r([(x, y) for xs in by_edge.values() for i, x in enumerate(xs) for y in xs[i + 1 :]]),
+            "reverse edge": _pairs_r(
+                [(x, y) for e, xs in by_edge.items() if e < back[e] for x in xs for y in by_edge.get(int(back[e]), [])]
+            ),
+            "same waypoint": _pairs_r(_other_edge_pairs(by_dst)),
+            "same source": _pairs_r(_other_edge_pairs(by_src)),
+            "neighbour": _pairs_r(
+                [
+                    (x, y)
+                    for v in into
+                    for w in graph.neighbours(v)
+                    if int(w) > v
+                    for x in into[v]
+                    for y in into.get(int(w), [])
+                ]
+            ),
         }
-        # the reverse pairs were counted from both ends: each pair twice
-        res["reverse edge"]["pairs"] //= 2
-        out[layer] = res
     return out
 
 
-def _other_edges(groups: dict) -> dict:
-    """Pearson r over pairs of legs in one group that drove different edges."""
-    split = {k: [(kk, x) for kk, (e, x) in items] for k, items in groups.items()}
-    edge_of = {kk: e for items in groups.values() for kk, (e, _) in items}
-    xs, ys = [], []
-    for items in split.values():
-        for i, (ka, x) in enumerate(items):
-            for kb, y in items[i + 1 :]:
-                if edge_of[ka] != edge_of[kb]:
-                    xs += [x, y]
-                    ys += [y, x]
-    n = len(xs) // 2
-    return {"r": float(np.corrcoef(xs, ys)[0, 1]) if n >= 3 and np.std(xs) > 0 else float("nan"), "pairs": n}
-
-
-def _neighbours(by_dst: dict, graph) -> dict:
-    """Pearson r over pairs (leg into a waypoint, leg into one of its neighbours)."""
-    xs, ys = [], []
-    for v, items in by_dst.items():
-        for w in graph.neighbours(v):
-            if int(w) <= v or int(w) not in by_dst:
-                continue
-            for _, (_, x) in items:
-                for _, (_, y) in by_dst[int(w)]:
-                    xs += [x, y]
-                    ys += [y, x]
-    n = len(xs) // 2
-    return {"r": float(np.corrcoef(xs, ys)[0, 1]) if n >= 3 and np.std(xs) > 0 else float("nan"), "pairs": n}
+def _other_edge_pairs(groups: dict) -> list[tuple[float, float]]:
+    """Pairs of legs in one group (``(edge, cost)`` items) that drove different edges."""
+    return [(x, y) for items in groups.values() for i, (e, x) in enumerate(items) for f, y in items[i + 1 :] if e != f]
 
 
 def held_back_guesses(
@@ -151,22 +125,16 @@ def held_back_guesses(
     for f, part in enumerate(folds):
         fold_of[np.asarray(part, np.int64)] = f
     leg_fold = fold_of[dst[edge]]
-    rev = {(int(a), int(b)): e for e, (a, b) in enumerate(zip(src, dst))}
-    back = np.array([rev.get((int(b), int(a)), -1) for a, b in zip(src, dst)])
+    back = graph.reverse_edge
     out: dict = {}
     for layer in layers:
         cost = np.array([float(r[3].get(layer, np.nan)) for r in rows])
         guess = {k: cost.copy() for k in GUESSES}
         for f in range(len(folds)):
             fit = (leg_fold != f) & np.isfinite(cost)
-            em = _mean_by(edge[fit], cost[fit], n_e)
-            nm = _mean_by(dst[edge[fit]], cost[fit], n_v)
-            nb = np.array(
-                [
-                    np.nanmean(nm[graph.neighbours(v)]) if np.isfinite(nm[graph.neighbours(v)]).any() else np.nan
-                    for v in range(n_v)
-                ]
-            )
+            em = node_means(edge, cost, fit, n_e)  # per edge: the means "into" each edge id
+            nm = node_means(dst[edge], cost, fit, n_v)
+            nb = np.array([_nanmean(nm[graph.neighbours(v)]) for v in range(n_v)])
             nb = np.where(np.isfinite(nb), nb, float(np.mean(cost[fit])))
             held = np.where(leg_fold == f)[0]
             e = edge[held]
@@ -178,10 +146,10 @@ def held_back_guesses(
     return out
 
 
-def _mean_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
-    cnt = np.bincount(index, minlength=n).astype(float)
-    tot = np.bincount(index, weights=values, minlength=n)
-    return np.where(cnt > 0, tot / np.maximum(cnt, 1), np.nan)
+def _nanmean(values: np.ndarray) -> float:
+    """The mean of the finite values, NaN when there are none (no warning)."""
+    ok = np.isfinite(values)
+    return float(values[ok].mean()) if ok.any() else float("nan")
 
 
 def _learned_r(edge, rate, cost, n_e, learned, scored) -> float:

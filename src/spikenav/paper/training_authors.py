@@ -138,8 +138,7 @@ def explains(
 def _in_chain_order(g, trial: RecoveredTrial, changed: set) -> list[int]:
     """The trial's changed edges in the order they were driven (chain, then the timed-out leg)."""
     path = trial.chain + ([trial.timeout_node] if trial.timeout_node is not None else [])
-    order = [g.edge_id(a, b) for a, b in zip(path[:-1], path[1:])]
-    return [e for e in order if e in changed]
+    return [int(e) for e in g.path_edges(path) if int(e) in changed]
 
 
 def check_schedule(

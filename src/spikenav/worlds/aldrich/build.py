@@ -199,16 +199,16 @@ def _targets(
     target, node_target = {}, {}
     for name in TWIN_LAYERS:
         nm = twin_fit.node_means(dst, real[name], driven, g.n_nodes)
-        fill = twin_fit.harmonic_fill(src, dst, nm)
         # Silent data: current and slope vary smoothly (harmonic fill); no evidence of an
         # obstacle or a blockage means none (the minimum cost 1), but a held-back waypoint's
         # obstacles are unknown, not absent: the fill of its neighbours' (trees stand in groves).
-        if name in ("obstacle", "blocked"):
-            unknown = np.where(np.isfinite(nm), nm, 1.0)
+        if name in ("current", "slope"):
+            nm = twin_fit.harmonic_fill(src, dst, nm)
+        else:
+            filled = np.where(np.isfinite(nm), nm, 1.0)
             if name == "obstacle" and len(held):
-                unknown[held] = fill[held]
-            fill = unknown
-        nm = fill
+                filled[held] = twin_fit.harmonic_fill(src, dst, nm)[held]
+            nm = filled
         node_target[name] = nm
         target[name] = np.where(driven, real[name], nm[dst])
     return target, node_target

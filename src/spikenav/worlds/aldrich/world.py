@@ -188,11 +188,16 @@ class AldrichWorld(TwinWorld):
         self.robot_node = -1
         self.reset()
 
-    def _leg_obstacles(self, a: int, all_circ: np.ndarray, all_coll: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(circles, collision discs) of a leg leaving waypoint ``a``: without ``a``'s trees and bench."""
+    def _leg_obstacles(
+        self, a: int, all_circ: np.ndarray, all_coll: np.ndarray, bench_gone: int = -1
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(circles, collision discs) of a leg leaving waypoint ``a``: without ``a``'s trees and
+        bench (and without the bench of waypoint ``bench_gone``).
+        """
         t, b = self.layout.trees, self.layout.benches
+        keep = (self._bench_node != a) & (self._bench_node != bench_gone)
         circ = np.ascontiguousarray(np.vstack([t[self._tree_node != a], all_circ[len(t) :]]), dtype=np.float64)
-        coll = np.ascontiguousarray(np.vstack([b[self._bench_node != a], all_coll[len(b) :]]), dtype=np.float64)
+        coll = np.ascontiguousarray(np.vstack([b[keep], all_coll[len(b) :]]), dtype=np.float64)
         return circ, coll
 
     def _truth_groups(self):
@@ -223,11 +228,7 @@ class AldrichWorld(TwinWorld):
         n = len(nodes)
 
         def obstacles(k, a, c, circ, coll):
-            circ, coll = self._leg_obstacles(a, circ, coll)
-            nb = len(self.layout.benches) - int(np.sum(self._bench_node == a))  # benches lead coll
-            away = np.ones(len(coll), bool)
-            away[:nb] = self._bench_node[self._bench_node != a] != c
-            coll = np.ascontiguousarray(coll[away])
+            circ, coll = self._leg_obstacles(a, circ, coll, bench_gone=c)
             if timed_out and k == n - 2:
                 block = np.array([[self._node_xy[c, 0], self._node_xy[c, 1], BLOCKAGE_RADIUS_M]])
                 circ = np.ascontiguousarray(np.vstack([circ, block]))
